@@ -1,0 +1,8 @@
+"""ocp-elastica: elastic curves with variable bending stiffness by direct collocation (CasADi + Ipopt)."""
+
+from .problem import Problem, ProblemError, load_problem, problem_from_dict
+from .solution import Solution
+from .solve import Solver, solve
+
+__all__ = ["Problem", "ProblemError", "Solution", "Solver", "load_problem", "problem_from_dict", "solve"]
+__version__ = "0.1.0"

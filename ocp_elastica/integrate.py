@@ -1,0 +1,34 @@
+"""High-accuracy integration of the Euler–Lagrange ODEs (CasADi cvodes) with s as time.
+
+Used by the shooting initial guess and by the certificate; the right-hand sides come from
+:mod:`ocp_elastica.equations`, ϱ(s) from :mod:`ocp_elastica.stiffness`.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import casadi as ca
+import numpy as np
+
+from .stiffness import Profile
+
+RTOL = 1e-13
+ATOL = 1e-13
+
+
+def integrate(rhs: Callable, nx: int, profile: Profile, constants: np.ndarray, x0: np.ndarray,
+              grid: np.ndarray, rtol: float = RTOL, atol: float = ATOL) -> np.ndarray:
+    """Integrate ``x' = rhs(x, ϱ(s), constants)`` from ``x0`` at s = grid[0]; returns the states at
+    ``grid`` as an array of shape (len(grid), nx). Raises ``RuntimeError`` if cvodes fails."""
+    s = ca.SX.sym("s")
+    x = ca.SX.sym("x", nx)
+    k = ca.SX.sym("k", len(constants))
+    rho = profile.expression(s, ca.DM(profile.params))
+    dae = {"t": s, "x": x, "p": k, "ode": rhs(x, rho, k)}
+    grid = np.asarray(grid, dtype=float)
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000}
+    F = ca.integrator("reintegration", "cvodes", dae, float(grid[0]), grid[1:], opts)
+    out = F(x0=ca.DM(x0), p=ca.DM(constants))
+    xf = np.asarray(out["xf"]).T
+    return np.vstack([np.asarray(x0, dtype=float)[None, :], xf])

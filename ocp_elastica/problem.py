@@ -1,0 +1,531 @@
+"""Problem description: reading a TOML problem file, validating it field by field, filling defaults.
+
+Every error is a :class:`ProblemError` that names the file, the line (where it can be found), the field
+and what was expected; nothing here raises anything else for bad input. The schema is documented in the
+README ("Problem files"); :data:`DEFAULTS` holds every default in one place.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import expr
+
+TWO_PI = 2.0 * math.pi
+
+DEFAULTS: dict[str, dict[str, Any]] = {
+    "solver": {"mode": "minimize", "intervals": 64, "degree": 5, "scheme": "legendre", "tol": 1e-8,
+               "max_iter": 500},
+    "output": {"samples": 401, "plot": True},
+}
+PROFILES = ("constant", "sinusoid", "gaussian", "table")
+SHAPES = ("circle", "figure_eight", "line", "arc", "shooting", "file", "torus_knot", "helix")
+STIFFNESS_GRID = 4001  # points of the positivity check of ϱ on [0, L]
+
+
+class ProblemError(ValueError):
+    """Invalid problem input: ``file``, ``line`` (or None), ``field`` (dotted path) and the message."""
+
+    def __init__(self, file: str, field: str, message: str, line: int | None = None):
+        self.file, self.field, self.message, self.line = file, field, message, line
+        where = f"{file}:{line}" if line else file
+        super().__init__(f"{where}: {field}: {message}" if field else f"{where}: {message}")
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A validated problem. Arrays are plain lists of floats; every optional field has its default filled in.
+
+    ``curve``: dimension (2 or 3), closed, length L (> 0), turning_number (closed planar), holonomy
+    (radians in [0, 2π), or None); ``stiffness``: the profile table; ``ends``: for open curves
+    ``{"start": {...}, "end": {...}}`` with optional position, unit tangent and unit normal;
+    ``initial``: the guess; ``solver`` and ``output``: options. ``source`` is the file it came from.
+    """
+
+    name: str
+    description: str
+    curve: dict
+    stiffness: dict
+    ends: dict
+    initial: dict
+    solver: dict
+    output: dict
+    source: str = "<dict>"
+
+    @property
+    def dimension(self) -> int:
+        return self.curve["dimension"]
+
+    @property
+    def closed(self) -> bool:
+        return self.curve["closed"]
+
+    @property
+    def length(self) -> float:
+        return self.curve["length"]
+
+    def to_dict(self) -> dict:
+        """The validated problem as a plain dict (the ``problem`` field of the solution JSON), in the file's
+        structure: absent optional fields (None) are left out, so it validates back to the same problem."""
+        return _prune({"name": self.name, "description": self.description, "curve": self.curve,
+                       "stiffness": self.stiffness, "ends": self.ends, "initial": self.initial,
+                       "solver": self.solver, "output": self.output})
+
+    def replace(self, **changes: Any) -> "Problem":
+        """A re-validated copy with ``changes`` applied: keys are dotted field paths with ``__`` for the dot,
+        e.g. ``replace(curve__length=10.0, solver__intervals=128)``."""
+        data = self.to_dict()
+        for key, value in changes.items():
+            *path, last = key.split("__")
+            target = data
+            for part in path:
+                target = target.setdefault(part, {})
+            target[last] = value
+        return validate(data, self.source, text=None, base_dir=Path(self.source).parent)
+
+
+def _prune(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        pruned = {k: _prune(v) for k, v in obj.items() if v is not None}
+        return {k: v for k, v in pruned.items() if v != {} or k not in ("ends", "start", "end")}
+    if isinstance(obj, list):
+        return [_prune(v) for v in obj]
+    return obj
+
+
+def load_problem(path: str | Path) -> Problem:
+    """Read and validate a TOML problem file; raises :class:`ProblemError` on any bad input."""
+    path = Path(path)
+    name = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ProblemError(name, "", f"cannot read the file ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise ProblemError(name, "", "the file is not UTF-8 text") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        match = re.search(r"line (\d+)", str(exc))
+        raise ProblemError(name, "", f"TOML syntax error: {exc}", int(match.group(1)) if match else None) from None
+    return validate(data, name, text=text, base_dir=path.parent, stem=path.stem)
+
+
+def problem_from_dict(data: dict, source: str = "<dict>") -> Problem:
+    """Validate a problem given as a dict with the file's structure (e.g. the ``problem`` field of a solution)."""
+    return validate(copy.deepcopy(data), source, text=None, base_dir=Path("."))
+
+
+# --------------------------------------------------------------------------------------------------
+class _Checker:
+    """Field access with errors that carry file, line and dotted field name."""
+
+    def __init__(self, file: str, text: str | None):
+        self.file = file
+        self.lines = text.splitlines() if text else []
+
+    def line_of(self, field: str) -> int | None:
+        parts = field.split(".")
+        table, key = parts[:-1], parts[-1]
+        current: list[str] = []
+        for number, raw in enumerate(self.lines, start=1):
+            line = raw.split("#", 1)[0].strip()
+            header = re.fullmatch(r"\[\[?\s*([^\]]+?)\s*\]?\]", line)
+            if header:
+                current = [p.strip().strip('"') for p in header.group(1).split(".")]
+                continue
+            if re.match(rf'"?{re.escape(key)}"?\s*=', line):
+                for depth in range(len(table), -1, -1):
+                    if current == table[:depth] or (depth == 0 and not current):
+                        return number
+        if table:
+            return self.line_of(".".join(table))
+        return None
+
+    def fail(self, field: str, message: str) -> ProblemError:
+        return ProblemError(self.file, field, message, self.line_of(field) if field else None)
+
+    def table(self, data: dict, field: str, allowed: tuple[str, ...], required: bool = False) -> dict:
+        value = data.get(field.split(".")[-1]) if field else data
+        if value is None:
+            if required:
+                raise self.fail(field, "missing required table")
+            return {}
+        if not isinstance(value, dict):
+            raise self.fail(field, f"expected a table, got {_kind(value)}")
+        for key in value:
+            if key not in allowed:
+                close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
+                hint = f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(allowed)}"
+                raise self.fail(f"{field}.{key}" if field else key, f"unknown key{hint}")
+        return value
+
+    def number(self, table: dict, field: str, default: Any = ..., positive: bool = False,
+               finite: bool = True) -> Any:
+        key = field.split(".")[-1]
+        if key not in table:
+            if default is ...:
+                raise self.fail(field, "missing required number")
+            return default
+        raw = table[key]
+        if isinstance(raw, bool) or not isinstance(raw, (int, float, str)):
+            raise self.fail(field, f"expected a number or an arithmetic string like \"6*pi\", got {_kind(raw)}")
+        if isinstance(raw, str):
+            try:
+                value = expr.evaluate(raw)
+            except ValueError as exc:
+                raise self.fail(field, f"expected a number or an arithmetic string like \"6*pi\": {exc}") from None
+        else:
+            value = float(raw)
+        if finite and not math.isfinite(value):
+            raise self.fail(field, f"expected a finite number, got {value}")
+        if positive and not value > 0:
+            raise self.fail(field, f"expected a positive number, got {value:g}")
+        return value
+
+    def integer(self, table: dict, field: str, default: Any = ..., low: int | None = None,
+                high: int | None = None) -> Any:
+        key = field.split(".")[-1]
+        if key not in table:
+            if default is ...:
+                raise self.fail(field, "missing required integer")
+            return default
+        value = table[key]
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(field, f"expected an integer, got {_kind(value)}")
+        if (low is not None and value < low) or (high is not None and value > high):
+            rng = f"from {low}" if high is None else f"from {low} to {high}"
+            raise self.fail(field, f"expected an integer {rng}, got {value}")
+        return value
+
+    def boolean(self, table: dict, field: str, default: Any = ...) -> Any:
+        key = field.split(".")[-1]
+        if key not in table:
+            if default is ...:
+                raise self.fail(field, "missing required true/false")
+            return default
+        if not isinstance(table[key], bool):
+            raise self.fail(field, f"expected true or false, got {_kind(table[key])}")
+        return table[key]
+
+    def choice(self, table: dict, field: str, options: tuple[str, ...], default: Any = ...) -> Any:
+        key = field.split(".")[-1]
+        if key not in table:
+            if default is ...:
+                raise self.fail(field, f"missing; expected one of {', '.join(options)}")
+            return default
+        value = table[key]
+        if not isinstance(value, str) or value not in options:
+            close = difflib.get_close_matches(str(value), options, n=1, cutoff=0.6)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise self.fail(field, f"expected one of {', '.join(options)}, got {value!r}{hint}")
+        return value
+
+    def string(self, table: dict, field: str, default: Any = ...) -> Any:
+        key = field.split(".")[-1]
+        if key not in table:
+            if default is ...:
+                raise self.fail(field, "missing required string")
+            return default
+        if not isinstance(table[key], str):
+            raise self.fail(field, f"expected a string, got {_kind(table[key])}")
+        return table[key]
+
+    def vector(self, table: dict, field: str, size: int | None, default: Any = ...,
+               unit: bool = False) -> Any:
+        key = field.split(".")[-1]
+        if key not in table:
+            if default is ...:
+                raise self.fail(field, f"missing required list of {size} numbers")
+            return default
+        raw = table[key]
+        what = f"a list of {size} numbers" if size else "a list of numbers"
+        if not isinstance(raw, list):
+            raise self.fail(field, f"expected {what}, got {_kind(raw)}")
+        if size is not None and len(raw) != size:
+            raise self.fail(field, f"expected {what} (the curve's dimension), got {len(raw)}")
+        values = [_element(self, item, field, i) for i, item in enumerate(raw)]
+        if unit:
+            norm = math.sqrt(sum(v * v for v in values))
+            if norm < 1e-12:
+                raise self.fail(field, "expected a non-zero direction, got a vector of zero length")
+            values = [v / norm for v in values]
+        return values
+
+
+def _element(check: _Checker, item: Any, field: str, index: int) -> float:
+    if isinstance(item, bool) or not isinstance(item, (int, float, str)):
+        raise check.fail(field, f"element {index}: expected a number, got {_kind(item)}")
+    try:
+        value = expr.evaluate(item) if isinstance(item, str) else float(item)
+    except ValueError as exc:
+        raise check.fail(field, f"element {index}: {exc}") from None
+    if not math.isfinite(value):
+        raise check.fail(field, f"element {index}: expected a finite number, got {value}")
+    return value
+
+
+def _kind(value: Any) -> str:
+    return {bool: "a boolean", str: "a string", int: "an integer", float: "a number", list: "a list",
+            dict: "a table"}.get(type(value), type(value).__name__)
+
+
+# --------------------------------------------------------------------------------------------------
+def validate(data: dict, file: str, text: str | None, base_dir: Path, stem: str | None = None) -> Problem:
+    """Validate the parsed problem ``data``; ``file``/``text`` are used for error messages."""
+    check = _Checker(file, text)
+    check.table(data, "", ("name", "description", "curve", "stiffness", "ends", "initial", "solver", "output"))
+    name = check.string(data, "name", stem or Path(file).stem)
+    description = check.string(data, "description", "")
+    curve = _curve(check, data)
+    stiffness = _stiffness(check, data, curve)
+    ends = _ends(check, data, curve)
+    initial = _initial(check, data, curve, base_dir)
+    solver = _solver(check, data)
+    output = _output(check, data)
+    problem = Problem(name, description, curve, stiffness, ends, initial, solver, output, file)
+    _check_stiffness_positive(check, problem)
+    return problem
+
+
+def _curve(check: _Checker, data: dict) -> dict:
+    t = check.table(data, "curve", ("dimension", "closed", "length", "turning_number", "holonomy"), required=True)
+    dim = check.integer(t, "curve.dimension", 2, 2, 3)
+    closed = check.boolean(t, "curve.closed")
+    length = check.number(t, "curve.length", positive=True)
+    out = {"dimension": dim, "closed": closed, "length": length, "turning_number": None, "holonomy": None}
+    if "turning_number" in t:
+        if dim != 2 or not closed:
+            raise check.fail("curve.turning_number", "a turning number is defined only for closed planar curves "
+                             "(dimension = 2, closed = true)")
+        out["turning_number"] = check.integer(t, "curve.turning_number")
+    elif dim == 2 and closed:
+        out["turning_number"] = 1
+    if "holonomy" in t:
+        if dim != 3:
+            raise check.fail("curve.holonomy", "a holonomy is defined only for space curves (dimension = 3)")
+        out["holonomy"] = check.number(t, "curve.holonomy") % TWO_PI
+    return out
+
+
+def _stiffness(check: _Checker, data: dict, curve: dict) -> dict:
+    allowed = ("profile", "value", "amplitude", "offset", "phase", "wavenumber", "bumps", "s", "values")
+    t = check.table(data, "stiffness", allowed, required=True)
+    kind = check.choice(t, "stiffness.profile", PROFILES)
+    per_kind = {"constant": ("value",), "sinusoid": ("amplitude", "offset", "phase", "wavenumber"),
+                "gaussian": ("offset", "bumps"), "table": ("s", "values")}
+    for key in t:
+        if key != "profile" and key not in per_kind[kind]:
+            raise check.fail(f"stiffness.{key}", f"not a parameter of profile '{kind}' "
+                             f"(expected: {', '.join(per_kind[kind])})")
+    out: dict[str, Any] = {"profile": kind}
+    if kind == "constant":
+        out["value"] = check.number(t, "stiffness.value", positive=True)
+    elif kind == "sinusoid":
+        out["amplitude"] = check.number(t, "stiffness.amplitude")
+        out["offset"] = check.number(t, "stiffness.offset")
+        out["phase"] = check.number(t, "stiffness.phase", 0.0)
+        out["wavenumber"] = check.number(t, "stiffness.wavenumber", 1.0)
+    elif kind == "gaussian":
+        out["offset"] = check.number(t, "stiffness.offset")
+        bumps = t.get("bumps", [])
+        if not isinstance(bumps, list):
+            raise check.fail("stiffness.bumps", f"expected a list of {{amplitude, center, width}} tables, got {_kind(bumps)}")
+        out["bumps"] = []
+        for i, bump in enumerate(bumps):
+            field = f"stiffness.bumps[{i}]"
+            if not isinstance(bump, dict):
+                raise check.fail("stiffness.bumps", f"element {i}: expected a table {{amplitude, center, width}}, got {_kind(bump)}")
+            for key in bump:
+                if key not in ("amplitude", "center", "width"):
+                    raise check.fail("stiffness.bumps", f"element {i}: unknown key '{key}' (expected amplitude, center, width)")
+            try:
+                out["bumps"].append({"amplitude": check.number(bump, "stiffness.bumps.amplitude"),
+                                     "center": check.number(bump, "stiffness.bumps.center"),
+                                     "width": check.number(bump, "stiffness.bumps.width", positive=True)})
+            except ProblemError as exc:
+                raise check.fail("stiffness.bumps", f"element {i}: {exc.message} ({field}.{exc.field.split('.')[-1]})") from None
+    else:
+        s = check.vector(t, "stiffness.s", None)
+        values = check.vector(t, "stiffness.values", None)
+        _check_table(check, s, values, curve)
+        out["s"], out["values"] = s, values
+    return out
+
+
+def _check_table(check: _Checker, s: list[float], values: list[float], curve: dict) -> None:
+    closed, length = curve["closed"], curve["length"]
+    if len(s) != len(values):
+        raise check.fail("stiffness.values", f"expected as many values as stiffness.s has points ({len(s)}), got {len(values)}")
+    minimum = 3 if closed else 4
+    if len(s) < minimum:
+        raise check.fail("stiffness.s", f"expected at least {minimum} points for a cubic spline, got {len(s)}")
+    steps = np.diff(s)
+    if np.any(steps <= 0):
+        i = int(np.argmax(steps <= 0))
+        raise check.fail("stiffness.s", f"expected strictly increasing arc lengths; s[{i}] = {s[i]:g} is followed by "
+                         f"s[{i + 1}] = {s[i + 1]:g} (unsorted or repeated)")
+    if closed:
+        if abs(s[0]) > 1e-12 * length or abs(s[-1] - length) > 1e-12 * length:
+            raise check.fail("stiffness.s", f"a closed curve needs a periodic table spanning exactly [0, L] = "
+                             f"[0, {length:g}], got [{s[0]:g}, {s[-1]:g}]")
+        if abs(values[0] - values[-1]) > 1e-12 * max(abs(values[0]), 1.0):
+            raise check.fail("stiffness.values", f"a closed curve needs a periodic table: first and last value must "
+                             f"agree, got {values[0]:g} and {values[-1]:g}")
+    elif s[0] > 0 or s[-1] < length * (1 - 1e-12):
+        raise check.fail("stiffness.s", f"the table must span [0, L] = [0, {length:g}], got [{s[0]:g}, {s[-1]:g}]")
+
+
+def _ends(check: _Checker, data: dict, curve: dict) -> dict:
+    dim, closed, length = curve["dimension"], curve["closed"], curve["length"]
+    if "ends" in data and closed:
+        raise check.fail("ends", "a closed curve has no end conditions: remove [ends] or set curve.closed = false")
+    t = check.table(data, "ends", ("start", "end"))
+    out: dict[str, dict] = {}
+    for which in ("start", "end"):
+        e = check.table(t, f"ends.{which}", ("position", "tangent", "normal"))
+        out[which] = {"position": check.vector(e, f"ends.{which}.position", dim, None),
+                      "tangent": check.vector(e, f"ends.{which}.tangent", dim, None, unit=True),
+                      "normal": check.vector(e, f"ends.{which}.normal", dim, None, unit=True)}
+        if out[which]["normal"] is not None:
+            if dim != 3:
+                raise check.fail(f"ends.{which}.normal", "end normals exist only for space curves (dimension = 3)")
+            if out[which]["tangent"] is None:
+                raise check.fail(f"ends.{which}.normal", "a normal needs the tangent at the same end")
+            if abs(np.dot(out[which]["normal"], out[which]["tangent"])) > 1e-9:
+                raise check.fail(f"ends.{which}.normal", "expected a unit vector orthogonal to the tangent at that end")
+    if closed:
+        return {}
+    start, end = out["start"], out["end"]
+    if start["position"] is None and end["position"] is None:
+        raise check.fail("ends", "an open curve needs at least one end position (with both ends free the "
+                         "minimiser is a straight line anywhere)")
+    if (start["position"] is None or end["position"] is None) and start["tangent"] is None and end["tangent"] is None:
+        raise check.fail("ends", "an open curve with a free end position needs a prescribed tangent at one end "
+                         "(otherwise it can rotate freely)")
+    if start["position"] is not None and end["position"] is not None:
+        gap = float(np.linalg.norm(np.subtract(end["position"], start["position"])))
+        if gap > length * (1 + 1e-12):
+            raise check.fail("ends.end.position", f"infeasible: the end points are {gap:g} apart, further than the "
+                             f"curve's length L = {length:g}")
+        if gap > length * (1 - 1e-12):
+            chord = np.subtract(end["position"], start["position"]) / gap
+            for which in ("start", "end"):
+                tan = out[which]["tangent"]
+                if tan is not None and np.dot(tan, chord) < 1 - 1e-9:
+                    raise check.fail(f"ends.{which}.tangent", "infeasible: the end points are exactly L apart, so the "
+                                     "curve is the straight segment and its tangent must point from start to end")
+    if curve["holonomy"] is not None and (start["normal"] is None or end["normal"] is None):
+        raise check.fail("curve.holonomy", "an open curve's holonomy needs a unit normal at both ends "
+                         "(ends.start.normal and ends.end.normal)")
+    return out
+
+
+def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:
+    allowed = ("shape", "turns", "tilt", "perturbation", "a", "b", "c", "position", "tangent", "path", "p", "q",
+               "pitch")
+    t = check.table(data, "initial", allowed)
+    dim, closed = curve["dimension"], curve["closed"]
+    if closed:
+        default = "figure_eight" if curve["turning_number"] == 0 else "circle"
+    else:
+        default = "arc"
+    shape = check.choice(t, "initial.shape", SHAPES, default)
+    per_shape: dict[str, tuple[str, ...]] = {
+        "circle": ("turns", "tilt", "perturbation"), "figure_eight": ("perturbation",), "line": (), "arc": (),
+        "shooting": ("a", "b", "c", "position", "tangent"), "file": ("path",),
+        "torus_knot": ("p", "q", "perturbation"), "helix": ("turns", "pitch"),
+    }
+    for key in t:
+        if key != "shape" and key not in per_shape[shape]:
+            raise check.fail(f"initial.{key}", f"not an option of shape '{shape}' "
+                             f"(expected: {', '.join(per_shape[shape]) or 'none'})")
+    if shape in ("torus_knot", "helix") and dim != 3:
+        raise check.fail("initial.shape", f"shape '{shape}' is a space curve: it needs curve.dimension = 3")
+    if shape in ("circle", "figure_eight", "torus_knot") and not closed:
+        raise check.fail("initial.shape", f"shape '{shape}' is closed: for an open curve use arc, line, shooting or file")
+    if shape in ("line", "arc", "helix") and closed:
+        raise check.fail("initial.shape", f"shape '{shape}' is open: for a closed curve use circle, figure_eight, "
+                         "torus_knot, shooting or file")
+    out: dict[str, Any] = {"shape": shape}
+    if shape == "circle":
+        turns = curve["turning_number"] if curve["turning_number"] else 1
+        out["turns"] = check.integer(t, "initial.turns", turns, 1)
+        out["tilt"] = check.number(t, "initial.tilt", 0.0)
+        out["perturbation"] = check.number(t, "initial.perturbation", 0.0)
+    elif shape in ("figure_eight",):
+        out["perturbation"] = check.number(t, "initial.perturbation", 0.0)
+    elif shape == "torus_knot":
+        out["p"] = check.integer(t, "initial.p", 2, 1)
+        out["q"] = check.integer(t, "initial.q", 3, 1)
+        out["perturbation"] = check.number(t, "initial.perturbation", 0.0)
+    elif shape == "helix":
+        out["turns"] = check.integer(t, "initial.turns", 1, 1)
+        out["pitch"] = check.number(t, "initial.pitch", 0.0)
+    elif shape == "shooting":
+        out["a"] = check.vector(t, "initial.a", dim)
+        if dim == 2:
+            out["c"] = check.number(t, "initial.c")
+            if "b" in t:
+                raise check.fail("initial.b", "in 2-D the shooting constants are a = [a1, a2] and c")
+        else:
+            out["b"] = check.vector(t, "initial.b", 3)
+            if "c" in t:
+                raise check.fail("initial.c", "in 3-D the shooting constants are a = [3] and b = [3]")
+        origin = [0.0] * dim
+        e1 = [1.0] + [0.0] * (dim - 1)
+        out["position"] = check.vector(t, "initial.position", dim, origin)
+        out["tangent"] = check.vector(t, "initial.tangent", dim, e1, unit=True)
+    elif shape == "file":
+        raw = check.string(t, "initial.path")
+        path = Path(raw) if Path(raw).is_absolute() else base_dir / raw
+        if not path.is_file():
+            raise check.fail("initial.path", f"expected an existing solution file, '{path}' does not exist")
+        out["path"] = str(path)
+    return out
+
+
+def _solver(check: _Checker, data: dict) -> dict:
+    d = DEFAULTS["solver"]
+    t = check.table(data, "solver", tuple(d))
+    tol = check.number(t, "solver.tol", d["tol"], positive=True)
+    if tol < 1e-14 or tol > 1e-1:
+        raise check.fail("solver.tol", f"expected a tolerance between 1e-14 and 1e-1, got {tol:g}")
+    return {"mode": check.choice(t, "solver.mode", ("minimize", "stationary"), d["mode"]),
+            "intervals": check.integer(t, "solver.intervals", d["intervals"], 1, 100000),
+            "degree": check.integer(t, "solver.degree", d["degree"], 1, 12),
+            "scheme": check.choice(t, "solver.scheme", ("legendre", "radau"), d["scheme"]),
+            "tol": tol,
+            "max_iter": check.integer(t, "solver.max_iter", d["max_iter"], 1)}
+
+
+def _output(check: _Checker, data: dict) -> dict:
+    d = DEFAULTS["output"]
+    t = check.table(data, "output", tuple(d))
+    return {"samples": check.integer(t, "output.samples", d["samples"], 2, 10**6),
+            "plot": check.boolean(t, "output.plot", d["plot"])}
+
+
+def _check_stiffness_positive(check: _Checker, problem: Problem) -> None:
+    from .stiffness import make_profile
+
+    profile = make_profile(problem.stiffness, problem.closed)
+    s = np.linspace(0.0, problem.length, STIFFNESS_GRID)
+    if problem.stiffness["profile"] == "table":
+        s = np.union1d(s, np.clip(problem.stiffness["s"], 0.0, problem.length))
+    rho, _ = profile.evaluate(s)
+    bad = ~np.isfinite(rho) | (rho <= 0)
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        raise check.fail("stiffness.profile", f"the stiffness must be positive and finite on [0, L]; "
+                         f"ϱ({s[i]:.6g}) = {rho[i]:.6g}")
+

@@ -1,0 +1,90 @@
+"""Direct collocation of a :class:`~ocp_elastica.models.Model` into one sparse NLP.
+
+Variables: the states at the d+1 nodes of each of N intervals, the end state, the controls at the
+collocation points and the model's global constants. Constraints: collocation defects, continuity
+between intervals, the model's boundary conditions. Parameters: ϱ̂ at the collocation points and the
+boundary values, so a solver built once serves every problem of the same structure.
+The per-interval equations are one CasADi Function mapped over the intervals.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .collocation import Scheme
+from .models import Model
+
+
+@dataclass
+class Layout:
+    """Where each block lives in the NLP vectors (all counts for N intervals of degree d)."""
+
+    nx: int
+    nu: int
+    ng: int
+    N: int
+    d: int
+
+    @property
+    def n_nodes(self) -> int:
+        return self.N * (self.d + 1)
+
+    @property
+    def n_points(self) -> int:
+        return self.N * self.d
+
+    def split_w(self, w) -> tuple:
+        """(X nodes [nx × N(d+1)], X_end [nx], U [nu × Nd], G [ng]) from the variable vector ``w``."""
+        i = 0
+        X = ca.reshape(w[i:i + self.nx * self.n_nodes], self.nx, self.n_nodes); i += self.nx * self.n_nodes
+        xe = w[i:i + self.nx]; i += self.nx
+        U = ca.reshape(w[i:i + self.nu * self.n_points], self.nu, self.n_points); i += self.nu * self.n_points
+        G = w[i:i + self.ng]
+        return X, xe, U, G
+
+    def join_w(self, X: np.ndarray, xe: np.ndarray, U: np.ndarray, G: np.ndarray) -> np.ndarray:
+        return np.concatenate([np.asarray(X).ravel(order="F"), np.ravel(xe), np.asarray(U).ravel(order="F"),
+                               np.ravel(G)])
+
+    def n_w(self) -> int:
+        return self.nx * (self.n_nodes + 1) + self.nu * self.n_points + self.ng
+
+    def continuity_slice(self) -> slice:
+        """Rows of g holding the continuity constraints (interval k+1 start − interval k end), k = 0..N−1."""
+        start = self.nx * self.n_points
+        return slice(start, start + self.nx * self.N)
+
+
+def transcribe(model: Model, scheme: Scheme, N: int, minimize: bool) -> tuple[dict, Layout]:
+    """The NLP ``{x, p, f, g}`` (MX) of ``model`` on a uniform mesh of N intervals of [0, 1]."""
+    lay = Layout(model.nx, model.nu, model.ng, N, scheme.degree)
+    d = scheme.degree
+    # one interval: defects, end state and cost
+    Xk = ca.SX.sym("Xk", model.nx, d + 1)
+    Uk = ca.SX.sym("Uk", model.nu, d)
+    Rk = ca.SX.sym("Rk", 1, d)
+    h = ca.SX.sym("h")
+    G = ca.SX.sym("G", model.ng)
+    slopes = ca.mtimes(Xk, ca.DM(scheme.C))
+    defects, cost = [], 0
+    for j in range(d):
+        x, u, rho = Xk[:, j + 1], Uk[:, j], Rk[0, j]
+        defects.append(h * model.dynamics(x, u, rho, G) - slopes[:, j])
+        cost += h * scheme.B[j] * model.cost(x, u, rho, G)
+    interval = ca.Function("interval", [Xk, Uk, Rk, h, G],
+                           [ca.horzcat(*defects), ca.mtimes(Xk, ca.DM(scheme.D)), cost])
+    mapped = interval.map(N, "serial")
+
+    w = ca.MX.sym("w", lay.n_w())
+    X, xe, U, Gv = lay.split_w(w)
+    R = ca.MX.sym("rho", 1, lay.n_points)
+    pb = ca.MX.sym("pb", model.n_boundary_params)
+    H = ca.DM.ones(1, N) / N
+    defect, ends, costs = mapped(X, U, R, H, ca.repmat(Gv, 1, N))
+    starts = ca.horzcat(X[:, (d + 1)::(d + 1)], xe)
+    g = ca.vertcat(ca.vec(defect), ca.vec(starts - ends), model.boundary(X[:, 0], xe, Gv, pb))
+    f = ca.sum2(costs) if minimize else ca.MX(0)
+    return {"x": w, "p": ca.vertcat(ca.vec(R), pb), "f": f, "g": g}, lay
