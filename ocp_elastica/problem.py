@@ -84,6 +84,8 @@ class Problem:
         """A re-validated copy with ``changes`` applied: keys are dotted field paths with ``__`` for the dot,
         e.g. ``replace(curve__length=10.0, solver__intervals=128)``."""
         data = self.to_dict()
+        if "initial__shape" in changes:
+            data["initial"] = {}  # options of the old shape do not carry over to a new one
         for key, value in changes.items():
             *path, last = key.split("__")
             target = data

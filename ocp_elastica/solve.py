@@ -58,7 +58,7 @@ class Solver:
         self.guess = planar_guess(problem, self.profile)
         self.model: Model = planar_model(problem, self.scale, end_angle_guess=float(self.guess.theta[-1]))
         nlp, self.layout = transcribe(self.model, self.scheme, N, minimize=opts["mode"] == "minimize")
-        ipopt_tol = min(1e-10, 1e-2 * opts["tol"])
+        ipopt_tol = max(1e-14, min(1e-12, 1e-3 * opts["tol"]))
         self.nlpsol = ca.nlpsol("elastica", "ipopt", nlp, {
             "expand": True, "print_time": False,
             "ipopt": {"tol": ipopt_tol, "constr_viol_tol": ipopt_tol, "acceptable_tol": 10 * ipopt_tol,

@@ -1,0 +1,30 @@
+import math
+from pathlib import Path
+
+import pytest
+
+import ocp_elastica as oe
+
+ROOT = Path(__file__).resolve().parent.parent
+PROBLEMS = ROOT / "problems"
+
+
+def problem(name: str, **changes) -> oe.Problem:
+    p = oe.load_problem(PROBLEMS / f"{name}.toml")
+    return p.replace(**changes) if changes else p
+
+
+def constant_moment_exact(n: int, k: int, amplitude: float = 1.0, offset: float = 1.5) -> tuple[float, float]:
+    """(c, B) of the constant-moment curve on n periods of ϱ = A sin(s + ξ) + c₀ with turning number k
+    (NOTES.md): ∫ϱ⁻¹ ds = n·2π/√(c₀² − A²), c = 2πk/∫ϱ⁻¹, B = 2π²k²/∫ϱ⁻¹."""
+    inv = n * 2 * math.pi / math.sqrt(offset ** 2 - amplitude ** 2)
+    return 2 * math.pi * k / inv, 2 * math.pi ** 2 * k ** 2 / inv
+
+
+@pytest.fixture
+def tmp_problem(tmp_path):
+    def write(text: str, name: str = "p.toml") -> Path:
+        path = tmp_path / name
+        path.write_text(text, encoding="utf-8")
+        return path
+    return write

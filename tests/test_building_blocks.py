@@ -1,0 +1,84 @@
+"""Unit checks of the pieces against independent truth: spline, expressions, collocation, guesses, JSON."""
+
+import math
+
+import numpy as np
+import pytest
+
+import ocp_elastica as oe
+from conftest import problem
+from ocp_elastica import expr
+from ocp_elastica.collocation import scheme
+from ocp_elastica.stiffness import make_profile
+
+
+def test_not_a_knot_spline_reproduces_cubics():
+    s = [0.0, 0.3, 1.0, 1.7, 2.5, 3.0]
+    f = lambda x: x ** 3 - 2 * x + 1
+    prof = make_profile({"profile": "table", "s": s, "values": [f(x) for x in s]}, closed=False)
+    x = np.linspace(0, 3, 101)
+    rho, drho = prof.evaluate(x)
+    assert np.max(np.abs(rho - f(x))) < 1e-12
+    assert np.max(np.abs(drho - (3 * x ** 2 - 2))) < 1e-11
+
+
+def test_periodic_spline_is_c2_periodic_and_fourth_order():
+    errors = []
+    for n in (16, 32):
+        s = np.linspace(0, 2 * np.pi, n + 1)
+        v = 2 + np.sin(s)
+        v[-1] = v[0]
+        prof = make_profile({"profile": "table", "s": list(s), "values": list(v)}, closed=True)
+        x = np.linspace(0, 2 * np.pi, 1001)
+        errors.append(np.max(np.abs(prof.evaluate(x)[0] - 2 - np.sin(x))))
+        _, d = prof.evaluate(np.array([0.0, 2 * np.pi]))
+        assert d[0] == pytest.approx(d[1], abs=1e-12)
+    assert math.log2(errors[0] / errors[1]) == pytest.approx(4, abs=0.3)
+
+
+def test_expressions():
+    assert expr.evaluate("6*pi") == pytest.approx(6 * math.pi)
+    assert expr.evaluate("-(2**3)/4 + 1") == -1.0
+    for bad in ("__import__('os')", "pi()", "x", "1/0", "2 +"):
+        with pytest.raises(ValueError):
+            expr.evaluate(bad)
+
+
+@pytest.mark.parametrize("name", ["legendre", "radau"])
+@pytest.mark.parametrize("d", [1, 3, 6])
+def test_collocation_matrices_are_exact_on_polynomials(name, d):
+    sch = scheme(name, d)
+    p = np.polynomial.Polynomial(np.arange(1, d + 2))  # degree d
+    values = p(sch.tau)
+    assert np.allclose(values @ sch.C, p.deriv()(sch.tau[1:]))
+    assert values @ sch.D == pytest.approx(p(1.0))
+    q = np.polynomial.Polynomial(np.arange(1, 2 * d))  # degree 2d − 2: exact for both quadratures
+    assert sch.B @ q(sch.tau[1:]) == pytest.approx(q.integ()(1.0) - q.integ()(0.0))
+
+
+def test_figure_eight_guess_closes():
+    from ocp_elastica.guesses import planar_guess
+
+    p = problem("figure_eight")
+    g = planar_guess(p, make_profile(p.stiffness, True))
+    assert np.linalg.norm(g.position[-1]) < 1e-6
+
+
+def test_solution_roundtrip_and_resume(tmp_path):
+    sol = oe.solve(problem("pinned_pinned"))
+    path = sol.save(tmp_path / "pp.json")
+    back = oe.Solution.load(path)
+    assert back.to_dict() == sol.to_dict()
+    # a saved solution is a valid initial guess; the problem in it validates back to the same problem
+    again = oe.solve(oe.problem_from_dict(back.problem).replace(initial__shape="file", initial__path=str(path)))
+    assert again.status == "solved" and again.solver["iterations"] <= 2
+    assert again.energy == pytest.approx(sol.energy, rel=1e-10)
+
+
+def test_problem_defaults_are_filled():
+    p = problem("paper_planar_3fold_k1")
+    assert p.name == "paper-planar-3fold-k1"
+    assert p.solver == {"mode": "minimize", "intervals": 64, "degree": 5, "scheme": "legendre", "tol": 1e-8,
+                        "max_iter": 500}
+    assert p.length == pytest.approx(6 * math.pi)
+    assert p.initial == {"shape": "circle", "turns": 1, "tilt": 0.0, "perturbation": 0.0}

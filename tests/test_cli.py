@@ -1,0 +1,127 @@
+"""The command line as a user runs it: exit codes, outputs named after the problem file, messages."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from conftest import PROBLEMS
+from ocp_elastica.cli import main
+
+VALID = """
+[curve]
+dimension = 2
+closed = true
+length = "6*pi"
+turning_number = 1
+[stiffness]
+profile = "sinusoid"
+amplitude = 1.0
+offset = 1.5
+phase = 4.1314
+"""
+
+CONTRACT = ["status", "name", "dimension", "closed", "length", "s", "position", "tangent", "curvature", "stiffness",
+            "energy", "turning_number", "holonomy", "multipliers", "residuals", "solver", "problem"]
+
+
+def test_solve_shipped_problem_end_to_end(tmp_path):
+    out = tmp_path / "out"
+    run = subprocess.run([sys.executable, "-m", "ocp_elastica", "solve", str(PROBLEMS / "paper_planar_3fold_k1.toml"),
+                          "-o", str(out)], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert "SOLVED" in run.stdout and "build" in run.stdout and "Ipopt" in run.stdout
+    data = json.loads((out / "paper_planar_3fold_k1.json").read_text())
+    assert (out / "paper_planar_3fold_k1.png").stat().st_size > 10000
+    for key in CONTRACT:
+        assert key in data, key
+    assert data["status"] == "solved" and data["holonomy"] is None
+    assert set(data["multipliers"]) >= {"a", "c", "Lambda"}
+    assert set(data["residuals"]) >= {"euler_lagrange", "reintegration", "closure"}
+    assert set(data["solver"]) >= {"mode", "scheme", "intervals", "degree", "tol", "iterations", "ipopt_status",
+                                   "build_seconds", "solve_seconds"}
+    assert data["s"][0] == 0.0 and data["s"][-1] == pytest.approx(data["length"])
+    assert len(data["s"]) == len(data["position"]) == len(data["multipliers"]["Lambda"]) == 401
+    assert data["problem"]["solver"]["degree"] == 5  # defaults filled in
+
+
+def test_help_explains_options():
+    run = subprocess.run([sys.executable, "-m", "ocp_elastica", "solve", "--help"], capture_output=True, text=True)
+    assert run.returncode == 0
+    for word in ("--output-dir", "--mode", "--intervals", "--tol", "exit codes"):
+        assert word in run.stdout
+
+
+def test_failed_solve_exits_1_and_says_so(tmp_problem, tmp_path, capsys):
+    # a tolerance the mesh cannot reach: Ipopt converges, the certificate fails
+    path = tmp_problem(VALID + "[solver]\nintervals = 4\ndegree = 2\ntol = 1e-12\n", "coarse.toml")
+    code = main(["solve", str(path), "-o", str(tmp_path / "o"), "--no-plot"])
+    assert code == 1
+    data = json.loads((tmp_path / "o" / "coarse.json").read_text())
+    assert data["status"] == "not_certified" and "intervals" in data["message"]
+    assert "NOT_CERTIFIED" in capsys.readouterr().out
+
+
+def test_not_converged_is_reported(tmp_problem, tmp_path):
+    path = tmp_problem(VALID + "[solver]\nmax_iter = 1\nmode = \"stationary\"\n[initial]\nshape = \"circle\"\nturns = 2\n",
+                       "stuck.toml")
+    code = main(["solve", str(path), "-o", str(tmp_path / "o")])
+    assert code == 1
+    data = json.loads((tmp_path / "o" / "stuck.json").read_text())
+    assert data["status"] == "not_converged"
+    assert data["solver"]["ipopt_status"] == "Maximum_Iterations_Exceeded"
+
+
+BAD = [
+    ("syntax", "[curve\nclosed = true", "TOML syntax error"),
+    ("unknown_key", VALID.replace("amplitude", "amplitud"), "did you mean 'amplitude'"),
+    ("wrong_type", VALID.replace("closed = true", "closed = 1"), "curve.closed"),
+    ("missing_length", VALID.replace('length = "6*pi"', ""), "curve.length"),
+    ("bad_expression", VALID.replace('"6*pi"', '"6*pie"'), "curve.length"),
+    ("negative_stiffness", VALID.replace("offset = 1.5", "offset = 0.5"), "positive"),
+    ("nan_stiffness", VALID.replace("amplitude = 1.0", "amplitude = nan"), "stiffness.amplitude"),
+    ("turning_open", VALID.replace("closed = true", "closed = false")
+     + "[ends]\nstart = { position = [0.0, 0.0] }\nend = { position = [1.0, 0.0] }\n", "curve.turning_number"),
+    ("table_not_periodic", VALID.split("[stiffness]")[0]
+     + '[stiffness]\nprofile = "table"\ns = [0.0, 5.0, 10.0, "6*pi"]\nvalues = [1.0, 2.0, 1.5, 1.2]\n', "periodic"),
+    ("table_unsorted", VALID.split("[stiffness]")[0]
+     + '[stiffness]\nprofile = "table"\ns = [0.0, 10.0, 5.0, "6*pi"]\nvalues = [1.0, 2.0, 1.5, 1.0]\n', "increasing"),
+    ("ends_on_closed", VALID + "[ends]\nstart = { position = [0.0, 0.0] }\n", "closed curve has no end"),
+    ("ends_too_far", VALID.replace("closed = true", "closed = false").replace("turning_number = 1", "")
+     + "[ends]\nstart = { position = [0.0, 0.0] }\nend = { position = [30.0, 0.0] }\n", "further than"),
+    ("zero_tangent", VALID.replace("closed = true", "closed = false").replace("turning_number = 1", "")
+     + "[ends]\nstart = { position = [0.0, 0.0], tangent = [0.0, 0.0] }\nend = { position = [1.0, 0.0] }\n",
+     "zero length"),
+    ("vector_size", VALID.replace("closed = true", "closed = false").replace("turning_number = 1", "")
+     + "[ends]\nstart = { position = [0.0, 0.0, 0.0] }\nend = { position = [1.0, 0.0] }\n", "ends.start.position"),
+    ("bad_choice", VALID + '[solver]\nscheme = "lobatto"\n', "solver.scheme"),
+    ("bad_integer", VALID + "[solver]\nintervals = 0\n", "solver.intervals"),
+    ("holonomy_planar", VALID.replace("turning_number = 1", "turning_number = 1\nholonomy = 1.0"), "curve.holonomy"),
+    ("missing_file", VALID + '[initial]\nshape = "file"\npath = "nope.json"\n', "initial.path"),
+]
+
+
+@pytest.mark.parametrize("name,text,expected", BAD, ids=[b[0] for b in BAD])
+def test_bad_input_exit_2_with_message(name, text, expected, tmp_problem, tmp_path, capsys):
+    path = tmp_problem(text, f"{name}.toml")
+    out = tmp_path / "out"
+    code = main(["solve", str(path), "-o", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert expected in err, err
+    assert str(path) in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_error_names_the_line(tmp_problem, capsys):
+    path = tmp_problem(VALID.replace("offset = 1.5", "offset = \"x\""))
+    assert main(["solve", str(path)]) == 2
+    err = capsys.readouterr().err
+    line = next(i for i, l in enumerate(VALID.splitlines(), 1) if l.startswith("offset"))
+    assert f"p.toml:{line}: stiffness.offset" in err
+
+
+def test_missing_problem_file(tmp_path, capsys):
+    assert main(["solve", str(tmp_path / "absent.toml")]) == 2
+    assert "cannot read" in capsys.readouterr().err
