@@ -54,3 +54,61 @@ def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: flo
     return {"deviation": deviation, "closure": max(gaps.values()) if gaps else 0.0, "gaps": gaps,
             "turning_number": None if turning is None else float(turning),
             "end_position": re[-1, 1:3].tolist(), "integrator": "cvodes (BDF), rtol = atol = 1e-13"}
+
+
+def holonomy_angle(z: np.ndarray, w: np.ndarray, t: np.ndarray) -> float:
+    """The angle h ∈ [0, 2π) with z = cos h·w + sin h·t×w (Definition of holonomy, z the transported normal)."""
+    return float(math.atan2(np.dot(z, np.cross(t, w)), np.dot(z, w)) % (2 * math.pi))
+
+
+def wrapped(angle: float) -> float:
+    """|angle| reduced to [0, π]."""
+    return abs((angle + math.pi) % (2 * math.pi) - math.pi)
+
+
+def spatial_certificate(problem: Problem, profile: Profile, a: np.ndarray, b: np.ndarray, s: np.ndarray,
+                        position: np.ndarray, tangent0: np.ndarray, normal0: np.ndarray) -> dict:
+    """Certificate figures of a spatial solution sampled at ``s`` (physical units): re-integrate condition 4
+    with a transported parallel normal from γ(0), T(0), U(0) and the constants.
+
+    Returns ``deviation`` (max |γ_reint − γ|/L), ``closure`` (largest end-condition violation: positions /L,
+    tangents, holonomy angle, ϱ|T'|·L/ϱ_ref at free tangents, |a|L²/ϱ_ref at free positions, |μ|L/ϱ_ref for an
+    open curve without holonomy constraint), ``holonomy`` of the re-integrated curve (closed curves, or open
+    ones with both end normals), ``mu_drift`` = max |μ(s) − μ(0)|·L/ϱ_ref along it."""
+    L = problem.length
+    x0 = np.concatenate([position[0], tangent0, normal0])
+    re = integrate(lambda x, rho, k: eq.spatial_el_rhs(x, rho, k[0:3], k[3:6]), 9, profile,
+                   np.concatenate([a, b]), x0, s)
+    rho_ref = float(np.mean(profile.evaluate(np.linspace(0.0, L, 257))[0]))
+    deviation = float(np.max(np.linalg.norm(re[:, 0:3] - position, axis=1)) / L)
+    mu = np.array([float(eq.spatial_mu(r[0:3], r[3:6], a, b)) for r in re])
+    mu_drift = float(np.max(np.abs(mu - mu[0])) * L / rho_ref)
+    gaps: dict[str, float] = {}
+    holonomy = None
+    prescribed = problem.curve["holonomy"]
+    if problem.closed:
+        gaps["position"] = float(np.linalg.norm(re[-1, 0:3] - re[0, 0:3]) / L)
+        gaps["tangent"] = float(np.linalg.norm(re[-1, 3:6] - re[0, 3:6]))
+        holonomy = holonomy_angle(re[-1, 6:9], re[0, 6:9], re[0, 3:6])
+    else:
+        for index, which in ((0, "start"), (-1, "end")):
+            e = problem.ends[which]
+            if e["position"] is not None:
+                gaps[f"{which}.position"] = float(np.linalg.norm(re[index, 0:3] - e["position"]) / L)
+            else:
+                gaps[f"{which}.force"] = float(np.linalg.norm(a)) * L * L / rho_ref
+            if e["tangent"] is not None:
+                gaps[f"{which}.tangent"] = float(np.linalg.norm(re[index, 3:6] - e["tangent"]))
+            else:
+                moment = np.cross(np.asarray(eq.spatial_moment(re[index, 0:3], a, b)).ravel(), re[index, 3:6])
+                gaps[f"{which}.moment"] = float(np.linalg.norm(moment)) * L / rho_ref
+        ends = problem.ends
+        if ends["start"]["normal"] is not None and ends["end"]["normal"] is not None:
+            holonomy = holonomy_angle(re[-1, 6:9], np.asarray(ends["end"]["normal"]), re[-1, 3:6])
+        if prescribed is None:
+            gaps["twist.mu"] = abs(float(mu[0])) * L / rho_ref
+    if prescribed is not None and holonomy is not None:
+        gaps["holonomy"] = wrapped(holonomy - prescribed)
+    return {"deviation": deviation, "closure": max(gaps.values()) if gaps else 0.0, "gaps": gaps,
+            "holonomy": holonomy, "mu_drift": mu_drift, "end_position": re[-1, 0:3].tolist(),
+            "integrator": "cvodes (BDF), rtol = atol = 1e-13"}

@@ -10,6 +10,26 @@ import casadi as ca
 import numpy as np
 
 
+@lru_cache(maxsize=None)
+def _basis_coefficients(nodes: tuple[float, ...]) -> tuple[np.ndarray, ...]:
+    """Monomial coefficients of the Lagrange basis polynomials through ``nodes``."""
+    out = []
+    for r, nr in enumerate(nodes):
+        poly = np.polynomial.Polynomial([1.0])
+        for q, nq in enumerate(nodes):
+            if q != r:
+                poly *= np.polynomial.Polynomial([-nq, 1.0]) / (nr - nq)
+        out.append(poly.coef)
+    return tuple(out)
+
+
+def lagrange_basis(nodes: np.ndarray, t: np.ndarray, derivative: int = 0) -> np.ndarray:
+    """The ``derivative``-th derivative of the Lagrange basis through ``nodes`` at ``t``; shape (len(nodes), len(t))."""
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    polys = [np.polynomial.Polynomial(c) for c in _basis_coefficients(tuple(float(x) for x in nodes))]
+    return np.array([(p.deriv(derivative) if derivative else p)(t) for p in polys])
+
+
 @dataclass(frozen=True)
 class Scheme:
     """Lagrange basis through ``tau = [0, τ₁, …, τ_d]`` on [0, 1].
@@ -26,37 +46,9 @@ class Scheme:
     D: np.ndarray
     B: np.ndarray
 
-    def basis(self, t: np.ndarray) -> np.ndarray:
-        """Values l_r(t) of the d+1 state basis polynomials at the points ``t`` in [0, 1]; shape (d+1, len(t))."""
-        return _lagrange(self.tau, np.atleast_1d(np.asarray(t, dtype=float)))
-
-    def basis_derivative(self, t: np.ndarray) -> np.ndarray:
-        """Values l_r'(t) at the points ``t``; shape (d+1, len(t))."""
-        return _lagrange_derivative(self.tau, np.atleast_1d(np.asarray(t, dtype=float)))
-
-
-def _lagrange(nodes: np.ndarray, t: np.ndarray) -> np.ndarray:
-    out = np.ones((len(nodes), len(t)))
-    for r, nr in enumerate(nodes):
-        for q, nq in enumerate(nodes):
-            if q != r:
-                out[r] *= (t - nq) / (nr - nq)
-    return out
-
-
-def _lagrange_derivative(nodes: np.ndarray, t: np.ndarray) -> np.ndarray:
-    n = len(nodes)
-    out = np.zeros((n, len(t)))
-    for r in range(n):
-        for m in range(n):
-            if m == r:
-                continue
-            term = np.full(len(t), 1.0 / (nodes[r] - nodes[m]))
-            for q in range(n):
-                if q not in (r, m):
-                    term *= (t - nodes[q]) / (nodes[r] - nodes[q])
-            out[r] += term
-    return out
+    def basis(self, t: np.ndarray, derivative: int = 0) -> np.ndarray:
+        """The ``derivative``-th derivative of the d+1 state basis polynomials at ``t`` in [0, 1]; (d+1, len(t))."""
+        return lagrange_basis(self.tau, t, derivative)
 
 
 @lru_cache(maxsize=None)
@@ -64,10 +56,5 @@ def scheme(name: str, degree: int) -> Scheme:
     """The collocation scheme ``name`` ("legendre" or "radau") with ``degree`` collocation points."""
     points = np.array(ca.collocation_points(degree, name))
     tau = np.concatenate([[0.0], points])
-    C = _lagrange_derivative(tau, points)
-    D = _lagrange(tau, np.array([1.0]))[:, 0]
-    # quadrature weights of the collocation points: exact integrals of their own Lagrange basis
-    gl_x, gl_w = np.polynomial.legendre.leggauss(degree + 2)
-    x, w = 0.5 * (gl_x + 1.0), 0.5 * gl_w
-    B = _lagrange(points, x) @ w
-    return Scheme(name, degree, tau, C, D, B)
+    B = np.array([np.polynomial.Polynomial(c).integ()(1.0) for c in _basis_coefficients(tuple(points))])
+    return Scheme(name, degree, tau, lagrange_basis(tau, points, 1), lagrange_basis(tau, [1.0])[:, 0], B)

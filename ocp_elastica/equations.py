@@ -44,3 +44,48 @@ def planar_lambda(rho, kappa, a, tangent):
 def energy_density(rho, curvature_squared):
     """Integrand of the bending energy B = ½∫ϱ|T'|² ds (Definition: bending energy with bending stiffness)."""
     return 0.5 * rho * curvature_squared
+
+
+# ----------------------------------------------------------------------------- spatial (R³)
+def spatial_moment(gamma, a, b):
+    """The moment vector m = a×γ + b of condition 4 of the equivalence theorem (ϱγ'' = m×γ')."""
+    return ca.cross(a, gamma) + b
+
+
+def spatial_mu(gamma, tangent, a, b):
+    """μ = ⟨a×γ + b, T⟩, constant along a holonomy-constrained elastic curve (proof of Equiv3 ⇔ Equiv4)."""
+    return ca.dot(spatial_moment(gamma, a, b), tangent)
+
+
+def spatial_omega(gamma, tangent, a, b, rho):
+    """Darboux vector ω = T×T' of an elastic curve: ϱ T×T' = a×γ + b − μT (condition 3, Equiv3), so that
+    T' = ω×T = (a×γ + b)×T/ϱ is condition 4, ϱγ'' = (a×γ + b)×γ'."""
+    m = spatial_moment(gamma, a, b)
+    return (m - ca.dot(m, tangent) * tangent) / rho
+
+
+def spatial_kinematics(tangent, omega, normal=None):
+    """Arc-length parametrised space curve with a twist-free (parallel) frame: γ' = T, T' = ω×T and, when a
+    normal U is carried, U' = ω×U (= −⟨U, T'⟩T for ω ⊥ T: parallel transport, Definition of holonomy)."""
+    parts = [tangent, ca.cross(omega, tangent)]
+    if normal is not None:
+        parts.append(ca.cross(omega, normal))
+    return ca.vertcat(*parts)
+
+
+def spatial_el_rhs(state, rho, a, b):
+    """Euler–Lagrange ODE in the state (γ, T) or (γ, T, U): condition 4 with the frame transported along."""
+    omega = spatial_omega(state[0:3], state[3:6], a, b, rho)
+    return spatial_kinematics(state[3:6], omega, state[6:9] if state.numel() > 6 else None)
+
+
+def spatial_lambda(rho, curvature_squared, a, tangent):
+    """Arc-length multiplier Λ = ½ϱ|T'|² + ⟨a, T⟩ of Equiv1 (NOTES.md sign convention for the spatial a)."""
+    return 0.5 * rho * curvature_squared + ca.dot(a, tangent)
+
+
+def necessary_condition(rho, gamma, tangent, dtangent, a, b, mu):
+    """ϱ⟨γ'×γ'', a×γ + b − μT⟩, positive on holonomy-constrained elastic curves wherever κ ≠ 0
+    (corollary after the equivalence theorem; the paper prints γ×a, but with condition 3 as stated,
+    ϱγ'×γ'' = a×γ + b − μT, the quantity is ϱ²|γ'×γ''|²/ϱ ≥ 0 with a×γ)."""
+    return rho * ca.dot(ca.cross(tangent, dtangent), spatial_moment(gamma, a, b) - mu * tangent)

@@ -121,3 +121,168 @@ def fit_planar_constants(guess: Guess, rho: np.ndarray) -> np.ndarray:
     x, y = guess.position[:, 0], guess.position[:, 1]
     A = np.column_stack([-y, x, np.ones_like(x)])
     return np.linalg.lstsq(A, rho * guess.curvature, rcond=None)[0]
+
+
+# ----------------------------------------------------------------------------- spatial (R³)
+@dataclass
+class SpatialGuess:
+    """Samples of a space-curve guess: ``s``, ``position`` and ``tangent`` (n × 3), the Darboux vector
+    ``omega`` = T×T' (n × 3), a parallel normal ``normal`` (n × 3) and, when known, ``constants`` (a, b)."""
+
+    s: np.ndarray
+    position: np.ndarray
+    tangent: np.ndarray
+    omega: np.ndarray
+    normal: np.ndarray
+    constants: tuple[np.ndarray, np.ndarray] | None = None
+
+    def at(self, s: np.ndarray) -> dict[str, np.ndarray]:
+        """Linear interpolation of every sampled field at ``s``; each value has shape (3, len(s))."""
+        return {name: np.vstack([np.interp(s, self.s, getattr(self, name)[:, i]) for i in range(3)])
+                for name in ("position", "tangent", "omega", "normal")}
+
+
+def parallel_frame(position: np.ndarray, tangent: np.ndarray, u0: np.ndarray) -> np.ndarray:
+    """Parallel (rotation-minimising) unit normals along a sampled curve, from ``u0`` ⊥ T[0]: the double
+    reflection method (Wang, Jüttler, Zheng, Liu 2008), fourth-order accurate in the sample spacing."""
+    u = np.zeros_like(tangent)
+    u[0] = u0 - np.dot(u0, tangent[0]) * tangent[0]
+    u[0] /= np.linalg.norm(u[0])
+    for i in range(len(tangent) - 1):
+        v1 = position[i + 1] - position[i]
+        c1 = np.dot(v1, v1)
+        if c1 < 1e-300:
+            u[i + 1] = u[i]
+            continue
+        r = u[i] - (2 / c1) * np.dot(v1, u[i]) * v1
+        tl = tangent[i] - (2 / c1) * np.dot(v1, tangent[i]) * v1
+        v2 = tangent[i + 1] - tl
+        c2 = np.dot(v2, v2)
+        u[i + 1] = r - (2 / c2) * np.dot(v2, r) * v2 if c2 > 1e-300 else r
+    return u
+
+
+def _spatial_from_tangent(s: np.ndarray, tangent: np.ndarray, u0: np.ndarray | None = None,
+                          origin=np.zeros(3)) -> SpatialGuess:
+    tangent = tangent / np.linalg.norm(tangent, axis=1, keepdims=True)
+    ds = np.diff(s)[:, None]
+    position = np.vstack([np.zeros(3), np.cumsum(0.5 * (tangent[1:] + tangent[:-1]) * ds, axis=0)]) + origin
+    dt = np.gradient(tangent, s, axis=0, edge_order=2)
+    omega = np.cross(tangent, dt)
+    if u0 is None:
+        u0 = np.cross(tangent[0], np.eye(3)[int(np.argmin(np.abs(tangent[0])))])
+    return SpatialGuess(s, position, tangent, omega, parallel_frame(position, tangent, u0))
+
+
+def _rotation_to(t: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """A rotation matrix taking unit vector ``t`` to unit vector ``target``."""
+    v = np.cross(t, target)
+    c = float(np.dot(t, target))
+    if np.linalg.norm(v) < 1e-14:
+        if c > 0:
+            return np.eye(3)
+        axis = np.cross(t, np.eye(3)[int(np.argmin(np.abs(t)))])
+        axis /= np.linalg.norm(axis)
+        return 2 * np.outer(axis, axis) - np.eye(3)
+    vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + vx + vx @ vx / (1 + c)
+
+
+def spatial_guess(problem: Problem, profile: Profile) -> SpatialGuess:
+    """The initial guess of a spatial problem, as chosen in its ``[initial]`` table; closed curves are placed
+    in the gauge γ(0) = 0, T(0) = e₁, U(0) = e₂; open ones start at the start position (and tangent)."""
+    L = problem.length
+    s = np.linspace(0.0, L, FINE)
+    ini, shape = problem.initial, problem.initial["shape"]
+    e1, e2 = np.eye(3)[0], np.eye(3)[1]
+    if shape == "shooting":
+        a, b = np.asarray(ini["a"]), np.asarray(ini["b"])
+        t0 = np.asarray(ini["tangent"])
+        u0 = np.cross(t0, np.eye(3)[int(np.argmin(np.abs(t0)))])
+        u0 /= np.linalg.norm(u0)
+        if problem.closed and abs(np.dot(t0, e1)) > 1 - 1e-12:
+            u0 = e2
+        x0 = np.concatenate([ini["position"], t0, u0])
+        states = integrate(lambda x, rho, k: eq.spatial_el_rhs(x, rho, k[0:3], k[3:6]), 9, profile,
+                           np.concatenate([a, b]), x0, s)
+        rho, _ = profile.evaluate(s)
+        omega = np.array([np.asarray(eq.spatial_omega(states[i, 0:3], states[i, 3:6], a, b, rho[i])).ravel()
+                          for i in range(len(s))])
+        return SpatialGuess(s, states[:, 0:3], states[:, 3:6], omega, states[:, 6:9], (a, b))
+    if shape == "file":
+        with open(ini["path"], encoding="utf-8") as fh:
+            data = json.load(fh)
+        src_s = np.asarray(data["s"], dtype=float)
+        scale = L / src_s[-1]
+        pos = np.asarray(data["position"], dtype=float) * scale
+        tan = np.asarray(data["tangent"], dtype=float)
+        if pos.shape[1] == 2:
+            pos, tan = np.column_stack([pos, np.zeros(len(pos))]), np.column_stack([tan, np.zeros(len(tan))])
+        tangent = np.column_stack([np.interp(s, src_s * scale, tan[:, i]) for i in range(3)])
+        guess = _spatial_from_tangent(s, tangent, e2 if problem.closed else None, pos[0])
+        m = data.get("multipliers") or {}
+        if m.get("b") is not None and len(m.get("a") or []) == 3:
+            guess.constants = (np.asarray(m["a"]) / scale ** 2, np.asarray(m["b"]) / scale)
+        return guess
+    if shape in ("circle", "figure_eight", "torus_knot"):
+        sigma = s / L
+        if shape == "torus_knot":
+            p, q = ini["p"], ini["q"]
+            t = np.linspace(0, 2 * np.pi, 20 * FINE)
+            R, r = 1.0, 0.45
+            curve = np.column_stack([(R + r * np.cos(q * t)) * np.cos(p * t), (R + r * np.cos(q * t)) * np.sin(p * t),
+                                     r * np.sin(q * t)])
+            arc = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(curve, axis=0), axis=1))])
+            d = np.gradient(curve, arc, axis=0)
+            tangent = np.column_stack([np.interp(sigma * arc[-1], arc, d[:, i]) for i in range(3)])
+            tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+            tangent = tangent @ _rotation_to(tangent[0], e1).T
+        else:
+            if shape == "circle":
+                k = ini["turns"]
+                theta = 2 * np.pi * k * sigma
+                psi = ini["tilt"] * np.sin(2 * np.pi * sigma) + ini["perturbation"] * np.sin(2 * np.pi * (k + 1) * sigma)
+            else:
+                theta = J0_FIRST_ZERO * np.sin(2 * np.pi * sigma)
+                psi = ini["perturbation"] * np.sin(4 * np.pi * sigma)
+            tangent = np.column_stack([np.cos(psi) * np.cos(theta), np.cos(psi) * np.sin(theta), np.sin(psi)])
+        return _spatial_from_tangent(s, tangent, e2)
+    # open curves: line, arc, helix — in the plane of the chord and the start tangent
+    start, end = problem.ends["start"], problem.ends["end"]
+    p0 = np.asarray(start["position"] if start["position"] is not None else np.zeros(3), dtype=float)
+    if start["position"] is not None and end["position"] is not None:
+        chord = np.subtract(end["position"], start["position"])
+    else:
+        chord = L * np.asarray(start["tangent"] or end["tangent"])
+    e = chord / np.linalg.norm(chord) if np.linalg.norm(chord) > 0 else np.asarray(start["tangent"] or e1)
+    ref = np.asarray(start["tangent"]) if start["tangent"] is not None else None
+    f = ref - np.dot(ref, e) * e if ref is not None else np.zeros(3)
+    if np.linalg.norm(f) < 1e-9:
+        f = np.cross(e, np.eye(3)[int(np.argmin(np.abs(e)))])
+    f /= np.linalg.norm(f)
+    if shape == "helix":
+        n = ini["turns"]
+        climb = math.atan2(ini["pitch"], L / n) if ini["pitch"] else 0.3
+        phi = 2 * np.pi * n * s / L
+        g = np.cross(e, f)
+        tangent = (np.sin(climb) * e[None, :] + np.cos(climb) * (np.cos(phi)[:, None] * f + np.sin(phi)[:, None] * g))
+    else:
+        phi = _arc_angle(min(np.linalg.norm(chord) / L, 1.0)) if shape == "arc" else 0.0
+        angle = -phi / 2 + phi * s / L
+        tangent = np.cos(angle)[:, None] * e + np.sin(angle)[:, None] * f
+    u0 = np.asarray(start["normal"]) if start["normal"] is not None else None
+    guess = _spatial_from_tangent(s, tangent, u0, p0)
+    if start["position"] is None:
+        guess.position += np.asarray(end["position"]) - guess.position[-1]
+    return guess
+
+
+def fit_spatial_constants(guess: SpatialGuess, rho: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares (a, b) (and μ) of condition 3, ϱω = a×γ + b − μT, over the guess."""
+    rows, rhs = [], []
+    for g, t, w, r in zip(guess.position, guess.tangent, guess.omega, rho):
+        gx = np.array([[0, -g[2], g[1]], [g[2], 0, -g[0]], [-g[1], g[0], 0]])
+        rows.append(np.hstack([-gx, np.eye(3), -t[:, None]]))
+        rhs.append(r * w)
+    sol = np.linalg.lstsq(np.vstack(rows), np.concatenate(rhs), rcond=None)[0]
+    return sol[0:3], sol[3:6]

@@ -24,7 +24,8 @@ class Model:
     ``boundary(x(0), x(1), G, pb)`` (= 0) and the values ``boundary_params`` of ``pb``.
 
     ``nx`` states, ``nu`` controls (one per collocation point), ``ng`` global constants.
-    ``boundary_names`` label the boundary rows (for messages and multiplier recovery).
+    ``boundary_names`` label the boundary rows (for messages and multiplier recovery); ``path(x, u, ϱ̂, G)``
+    gives ``n_path`` equality constraints at every collocation point.
     """
 
     kind: str
@@ -37,6 +38,8 @@ class Model:
     boundary: Callable
     boundary_params: np.ndarray
     boundary_names: list[str] = field(default_factory=list)
+    path: Callable | None = None
+    n_path: int = 0
 
     @property
     def n_boundary_params(self) -> int:
@@ -122,3 +125,128 @@ def planar_model(problem: Problem, scale: Scaling, end_angle_guess: float | None
 
     return Model("planar", problem.solver["mode"], 3, 0 if stationary else 1, 3 if stationary else 0,
                  dynamics, cost, boundary, np.array(values, dtype=float), names)
+
+
+def _perpendicular_pair(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors completing the unit vector ``t`` to a right-handed orthonormal basis."""
+    helper = np.eye(3)[int(np.argmin(np.abs(t)))]
+    n1 = np.cross(t, helper)
+    n1 /= np.linalg.norm(n1)
+    return n1, np.cross(t, n1)
+
+
+def spatial_constants(G, closed: bool):
+    """(â, b̂) from the stationary model's globals: closed curves carry (â₁, â₃, b̂) with the gauge a₂ = 0."""
+    if closed:
+        return ca.vertcat(G[0], 0, G[1]), G[2:5]
+    return G[0:3], G[3:6]
+
+
+def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.ndarray]) -> Model:
+    """Spatial model, states (γ̂, T) and, when a holonomy is prescribed, a parallel normal U (9 states).
+
+    ``minimize``: control ω (the Darboux vector, T' = ω×T, U' = ω×U) with the path constraint ⟨ω, T⟩ = 0
+    (no twist: U is parallel), cost ½ϱ̂|ω|². ``stationary``: ω from condition 3 with globals (â, b̂); closed
+    curves fix the rotation about e₁ by a₂ = 0 and so carry (â₁, â₃, b̂).
+
+    Only independent end conditions are imposed: |T| = 1 is conserved by the dynamics, so a prescribed end
+    tangent gives two conditions (components orthogonal to it); in stationary mode on closed curves, where
+    μ = ⟨a×γ + b, T⟩ is conserved, one, ⟨T(1), e₁×b⟩ = 0. A prescribed holonomy h is the single scalar
+    ⟨U(1), −sin h·W + cos h·T×W⟩ = 0 (W the end normal: e₂ for closed curves). ``end_tangents`` are the
+    initial guess's end tangents: the natural condition m×T = 0 at a free tangent is imposed on the two
+    directions orthogonal to the guess's tangent there."""
+    stationary = problem.solver["mode"] == "stationary"
+    holonomy = problem.curve["holonomy"]
+    framed = holonomy is not None
+    nx = 9 if framed else 6
+    L = scale.length
+    closed = problem.closed
+    ng = (5 if closed else 6) if stationary else 0
+
+    def constants(G):
+        return spatial_constants(G, closed)
+
+    def omega_of(x, u, rho, G):
+        if stationary:
+            a, b = constants(G)
+            return eq.spatial_omega(x[0:3], x[3:6], a, b, rho)
+        return u[0:3]
+
+    def dynamics(x, u, rho, G):
+        return eq.spatial_kinematics(x[3:6], omega_of(x, u, rho, G), x[6:9] if framed else None)
+
+    def cost(x, u, rho, G):
+        w = omega_of(x, u, rho, G)
+        return eq.energy_density(rho, ca.dot(w, w))
+
+    def path(x, u, rho, G):
+        return ca.dot(u[0:3], x[3:6])
+
+    names: list[str] = []
+    values: list[float] = []
+    rows: list[Callable] = []
+
+    def add(name: str, value: float, row: Callable) -> None:
+        names.append(name); values.append(value); rows.append(row)
+
+    def add_vector(name: str, vec, row: Callable) -> None:
+        for i in range(len(vec)):
+            add(f"{name}[{i}]", float(vec[i]), lambda x0, xe, G, i=i: row(x0, xe, G)[i])
+
+    def holonomy_row(t_end: np.ndarray, w_end: np.ndarray) -> None:
+        target = -math.sin(holonomy) * w_end + math.cos(holonomy) * np.cross(t_end, w_end)
+        add("holonomy", 0.0, lambda x0, xe, G: ca.dot(xe[6:9], ca.DM(target)))
+
+    e1, e2 = np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
+    if closed:
+        add_vector("start.position", np.zeros(3), lambda x0, xe, G: x0[0:3])
+        add_vector("start.tangent", e1, lambda x0, xe, G: x0[3:6])
+        if framed:
+            add_vector("start.normal", e2, lambda x0, xe, G: x0[6:9])
+        add_vector("closure.position", np.zeros(3), lambda x0, xe, G: xe[0:3] - x0[0:3])
+        if stationary:
+            add("closure.tangent", 0.0, lambda x0, xe, G: ca.dot(xe[3:6], ca.cross(ca.DM(e1), constants(G)[1])))
+        else:
+            add("closure.tangent[1]", 0.0, lambda x0, xe, G: xe[4])
+            add("closure.tangent[2]", 0.0, lambda x0, xe, G: xe[5])
+        if framed:
+            holonomy_row(e1, e2)
+    else:
+        start, end = problem.ends["start"], problem.ends["end"]
+        sel = {"start": lambda x0, xe: x0, "end": lambda x0, xe: xe}
+        if start["position"] is not None:
+            add_vector("start.position", np.asarray(start["position"]) / L, lambda x0, xe, G: x0[0:3])
+        if start["tangent"] is not None:
+            add_vector("start.tangent", start["tangent"], lambda x0, xe, G: x0[3:6])
+        else:
+            add("start.unit_tangent", 1.0, lambda x0, xe, G: ca.dot(x0[3:6], x0[3:6]))
+        if framed:
+            add_vector("start.normal", start["normal"], lambda x0, xe, G: x0[6:9])
+        if end["position"] is not None:
+            add_vector("end.position", np.asarray(end["position"]) / L, lambda x0, xe, G: xe[0:3])
+        if end["tangent"] is not None:
+            for i, n in enumerate(_perpendicular_pair(np.asarray(end["tangent"]))):
+                add(f"end.tangent[{i}]", 0.0, lambda x0, xe, G, n=n: ca.dot(xe[3:6], ca.DM(n)))
+        if framed:
+            holonomy_row(np.asarray(end["tangent"]), np.asarray(end["normal"]))
+        if stationary:
+            for which in ("start", "end"):
+                if problem.ends[which]["tangent"] is None:
+                    # free tangent: ϱT' = m×T = 0, two independent components
+                    def moment_rows(x0, xe, G, which=which):
+                        x = sel[which](x0, xe)
+                        a, b = constants(G)
+                        return ca.cross(eq.spatial_moment(x[0:3], a, b), x[3:6])
+                    for i, n in enumerate(_perpendicular_pair(np.asarray(end_tangents[which]))):
+                        add(f"{which}.moment[{i}]", 0.0, lambda x0, xe, G, n=n, f=moment_rows: ca.dot(f(x0, xe, G), ca.DM(n)))
+            if start["position"] is None or end["position"] is None:
+                add_vector("force", np.zeros(3), lambda x0, xe, G: G[0:3])
+            if not framed:
+                # no holonomy constraint: its multiplier vanishes (natural condition μ = 0)
+                add("twist.mu", 0.0, lambda x0, xe, G: eq.spatial_mu(x0[0:3], x0[3:6], *constants(G)))
+
+    def boundary(x0, xe, G, pb):
+        return ca.vertcat(*[row(x0, xe, G) - pb[i] for i, row in enumerate(rows)])
+
+    return Model("spatial", problem.solver["mode"], nx, 0 if stationary else 3, ng, dynamics, cost, boundary,
+                 np.array(values, dtype=float), names, None if stationary else path, 0 if stationary else 1)

@@ -447,6 +447,8 @@ def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:
         "shooting": ("a", "b", "c", "position", "tangent"), "file": ("path",),
         "torus_knot": ("p", "q", "perturbation"), "helix": ("turns", "pitch"),
     }
+    if dim == 2:
+        per_shape.update(circle=("turns",), figure_eight=())
     for key in t:
         if key != "shape" and key not in per_shape[shape]:
             raise check.fail(f"initial.{key}", f"not an option of shape '{shape}' "
@@ -462,9 +464,10 @@ def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:
     if shape == "circle":
         turns = curve["turning_number"] if curve["turning_number"] else 1
         out["turns"] = check.integer(t, "initial.turns", turns, 1)
-        out["tilt"] = check.number(t, "initial.tilt", 0.0)
-        out["perturbation"] = check.number(t, "initial.perturbation", 0.0)
-    elif shape in ("figure_eight",):
+        if dim == 3:
+            out["tilt"] = check.number(t, "initial.tilt", 0.0)
+            out["perturbation"] = check.number(t, "initial.perturbation", 0.0)
+    elif shape == "figure_eight" and dim == 3:
         out["perturbation"] = check.number(t, "initial.perturbation", 0.0)
     elif shape == "torus_knot":
         out["p"] = check.integer(t, "initial.p", 2, 1)

@@ -1,8 +1,8 @@
 """The solve pipeline: validated problem → model → NLP → Ipopt → solution → certificate.
 
-``Solver(problem)`` builds the NLP and the Ipopt solver once (timed as ``build_seconds``);
-``Solver.solve()`` runs Ipopt (``solve_seconds``), recovers the constants, samples the curve, and
-certifies it by re-integration. :func:`solve` does both.
+``Solver(problem)`` builds the guess, the model, the NLP and the Ipopt solver once (timed as
+``build_seconds``); ``Solver.solve()`` runs Ipopt (``solve_seconds``), recovers the constants, samples the
+curve from the collocation polynomials and certifies it by re-integration. :func:`solve` does both.
 """
 
 from __future__ import annotations
@@ -15,10 +15,11 @@ import casadi as ca
 import numpy as np
 
 from . import equations as eq
-from .certificate import planar_certificate
+from .certificate import holonomy_angle, planar_certificate, spatial_certificate
 from .collocation import scheme as make_scheme
-from .guesses import fit_planar_constants, planar_guess
-from .models import Model, Scaling, planar_model
+from .guesses import (fit_planar_constants, fit_spatial_constants, parallel_frame, planar_guess,
+                      spatial_guess)
+from .models import Model, Scaling, planar_model, spatial_constants, spatial_model
 from .problem import Problem
 from .solution import Solution
 from .stiffness import make_profile
@@ -29,7 +30,8 @@ CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 @dataclass
 class _Raw:
-    """Unscaled collocation data: node arc lengths and states, controls and globals."""
+    """Scaled collocation data: node states X (nx × N(d+1)), end state, controls, globals and the
+    multipliers of the continuity constraints (nx × N: column k sits at the end of interval k)."""
 
     X: np.ndarray
     xe: np.ndarray
@@ -37,27 +39,38 @@ class _Raw:
     G: np.ndarray
     lam_continuity: np.ndarray
 
+    def mesh_states(self, d: int) -> np.ndarray:
+        """States at the mesh points s_1 … s_N where the continuity multipliers live (nx × N)."""
+        return np.concatenate([self.X[:, (d + 1)::(d + 1)], self.xe[:, None]], axis=1)
+
 
 class Solver:
-    """Build once (model, NLP, Ipopt) for a problem; :meth:`solve` runs and certifies it."""
+    """Build once (guess, model, NLP, Ipopt) for a problem; :meth:`solve` runs and certifies it."""
 
     def __init__(self, problem: Problem):
-        if problem.dimension != 2:
-            raise NotImplementedError("only planar problems (dimension = 2) are supported in this version")
         t0 = time.perf_counter()
         self.problem = problem
         opts = problem.solver
+        self.planar = problem.dimension == 2
         self.profile = make_profile(problem.stiffness, problem.closed)
         L = problem.length
         rho_grid, _ = self.profile.evaluate(np.linspace(0.0, L, 257))
         self.scale = Scaling(L, float(np.mean(rho_grid)))
         self.scheme = make_scheme(opts["scheme"], opts["degree"])
-        N, d = opts["intervals"], opts["degree"]
+        N = opts["intervals"]
         self.sigma_nodes = ((np.arange(N)[:, None] + self.scheme.tau[None, :]) / N).ravel()
         self.sigma_points = ((np.arange(N)[:, None] + self.scheme.tau[None, 1:]) / N).ravel()
-        self.guess = planar_guess(problem, self.profile)
-        self.model: Model = planar_model(problem, self.scale, end_angle_guess=float(self.guess.theta[-1]))
-        nlp, self.layout = transcribe(self.model, self.scheme, N, minimize=opts["mode"] == "minimize")
+        if self.planar:
+            self.guess = planar_guess(problem, self.profile)
+            self.model: Model = planar_model(problem, self.scale, end_angle_guess=float(self.guess.theta[-1]))
+        else:
+            self.guess = spatial_guess(problem, self.profile)
+            if problem.closed and opts["mode"] == "stationary":
+                self._gauge_rotate_guess()
+            tangents = {"start": self.guess.tangent[0], "end": self.guess.tangent[-1]}
+            self.model = spatial_model(problem, self.scale, tangents)
+        nlp, self.layout, self.energy_function = transcribe(self.model, self.scheme, N,
+                                                            minimize=opts["mode"] == "minimize")
         ipopt_tol = max(1e-14, min(1e-12, 1e-3 * opts["tol"]))
         self.nlpsol = ca.nlpsol("elastica", "ipopt", nlp, {
             "expand": True, "print_time": False,
@@ -67,23 +80,44 @@ class Solver:
         self.build_seconds = time.perf_counter() - t0
 
     # ------------------------------------------------------------------ initial point
+    def _constants_guess(self) -> np.ndarray:
+        """The guess's Euler–Lagrange constants, scaled, in the layout of the model's globals."""
+        L, rs = self.problem.length, self.scale.stiffness
+        rho, _ = self.profile.evaluate(self.guess.s)
+        if self.planar:
+            k = self.guess.constants if self.guess.constants is not None else fit_planar_constants(self.guess, rho)
+            return np.array([k[0] * L * L / rs, k[1] * L * L / rs, k[2] * L / rs])
+        a, b = self.guess.constants if self.guess.constants is not None else fit_spatial_constants(self.guess, rho)
+        a_hat, b_hat = np.asarray(a) * L * L / rs, np.asarray(b) * L / rs
+        return np.concatenate([[a_hat[0], a_hat[2]], b_hat]) if self.problem.closed else np.concatenate([a_hat, b_hat])
+
+    def _gauge_rotate_guess(self) -> None:
+        """Rotate a closed spatial guess about e₁ so that its fitted a has a₂ = 0 (the stationary gauge)."""
+        g = self.guess
+        rho, _ = self.profile.evaluate(g.s)
+        a, b = g.constants if g.constants is not None else fit_spatial_constants(g, rho)
+        alpha = math.atan2(a[1], a[2])
+        c, s = math.cos(alpha), math.sin(alpha)
+        R = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+        g.position, g.tangent, g.omega = g.position @ R.T, g.tangent @ R.T, g.omega @ R.T
+        g.normal = parallel_frame(g.position, g.tangent, np.array([0.0, 1.0, 0.0]))
+        g.constants = (R @ a, R @ b)
+
     def _initial_w(self) -> np.ndarray:
-        L, sc = self.problem.length, self.scale
-        states, _ = self.guess.at(L * self.sigma_nodes)
-        X = states / np.array([[1.0], [L], [L]])
-        end_states, _ = self.guess.at(np.array([L]))
-        xe = end_states[:, 0] / np.array([1.0, L, L])
-        _, kappa = self.guess.at(L * self.sigma_points)
-        U = (kappa * L)[None, :] if self.model.nu else np.zeros((0, self.layout.n_points))
-        G = np.zeros(self.model.ng)
-        if self.model.ng:
-            constants = self.guess.constants
-            if constants is None:
-                rho, _ = self.profile.evaluate(self.guess.s)
-                constants = fit_planar_constants(self.guess, rho)
-            G = np.array([constants[0] * L * L / sc.stiffness, constants[1] * L * L / sc.stiffness,
-                          constants[2] * L / sc.stiffness])
-        return self.layout.join_w(X, xe, U, G)
+        L = self.problem.length
+        s_nodes, s_points = L * self.sigma_nodes, L * self.sigma_points
+        if self.planar:
+            states, _ = self.guess.at(np.append(s_nodes, L))
+            states = states / np.array([[1.0], [L], [L]])
+            _, kappa = self.guess.at(s_points)
+            controls = (kappa * L)[None, :] if self.model.nu else np.zeros((0, self.layout.n_points))
+        else:
+            at = self.guess.at(np.append(s_nodes, L))
+            parts = [at["position"] / L, at["tangent"]] + ([at["normal"]] if self.model.nx == 9 else [])
+            states = np.vstack(parts)
+            controls = self.guess.at(s_points)["omega"] * L if self.model.nu else np.zeros((0, self.layout.n_points))
+        G = self._constants_guess() if self.model.ng else np.zeros(0)
+        return self.layout.join_w(states[:, :-1], states[:, -1], controls, G)
 
     # ------------------------------------------------------------------ solve
     def solve(self) -> Solution:
@@ -100,30 +134,33 @@ class Solver:
         raw = _Raw(X, xe.ravel(), U, G.ravel(), lam_c)
         status_ipopt = stats.get("return_status", "unknown")
         converged = bool(stats.get("success")) or status_ipopt in CONVERGED
+        energy = float(self.energy_function(w, p)) * self.scale.energy
         t1 = time.perf_counter()
-        fields = self._planar_fields(raw)
-        cert = planar_certificate(self.problem, self.profile, np.array(fields["multipliers"]["a"]),
-                                  fields["multipliers"]["c"], fields["s_array"], fields["theta"],
-                                  fields["position_array"])
+        fields = self._planar_fields(raw) if self.planar else self._spatial_fields(raw)
+        fields["energy"] = energy
         certify_seconds = time.perf_counter() - t1
-        return self._assemble(fields, cert, converged, status_ipopt, stats, solve_seconds, certify_seconds)
+        return self._assemble(fields, converged, status_ipopt, stats, solve_seconds, certify_seconds)
 
-    def _planar_fields(self, raw: _Raw) -> dict:
-        pr, sc, sch = self.problem, self.scale, self.scheme
-        L, N, d = pr.length, self.layout.N, sch.degree
-        samples = pr.output["samples"]
-        s = np.linspace(0.0, L, samples)
-        sigma = s / L
+    def _sample(self, raw: _Raw, s: np.ndarray, derivatives: int = 1) -> list[np.ndarray]:
+        """The state polynomials and their first ``derivatives`` σ-derivatives (scaled states) at ``s``."""
+        N, d = self.layout.N, self.scheme.degree
+        sigma = s / self.problem.length
         k = np.minimum((sigma * N).astype(int), N - 1)
         t = sigma * N - k
-        basis, dbasis = sch.basis(t), sch.basis_derivative(t)
-        nodes = raw.X.reshape(3, N, d + 1)
-        values = np.einsum("xkr,rk->xk", nodes[:, k, :], basis)
-        slopes = np.einsum("xkr,rk->xk", nodes[:, k, :], dbasis) * N
-        theta, position = values[0], values[1:3].T * L
-        curvature = slopes[0] / L
-        rho_s, _ = self.profile.evaluate(s)
+        nodes = raw.X.reshape(self.model.nx, N, d + 1)[:, k, :]
+        return [np.einsum("xkr,rk->xk", nodes, self.scheme.basis(t, m)) * N ** m for m in range(derivatives + 1)]
 
+    def _collocation_points(self, raw: _Raw) -> np.ndarray:
+        N, d = self.layout.N, self.scheme.degree
+        return raw.X.reshape(self.model.nx, N, d + 1)[:, :, 1:].reshape(self.model.nx, N * d)
+
+    def _planar_fields(self, raw: _Raw) -> dict:
+        pr, sc = self.problem, self.scale
+        L, d = pr.length, self.scheme.degree
+        s = np.linspace(0.0, L, pr.output["samples"])
+        values, slopes = self._sample(raw, s)
+        theta, position, curvature = values[0], values[1:3].T * L, slopes[0] / L
+        rho_s, _ = self.profile.evaluate(s)
         # constants: stationary mode has them as decision variables. In minimize mode they come from the
         # multipliers λ of the continuity constraints (Ipopt's Lagrangian f + λᵀg), which are minus the
         # costates p = (p_θ, p_γ) of H = ½ϱκ² + p_θκ + ⟨p_γ, T⟩ at the mesh points: H minimal in κ gives
@@ -132,38 +169,99 @@ class Solver:
             a_hat, c_hat = raw.G[0:2], float(raw.G[2])
         else:
             a_hat = -np.mean(raw.lam_continuity[1:3, :], axis=1)
-            mesh_nodes = np.concatenate([raw.X[:, (d + 1)::(d + 1)], raw.xe[:, None]], axis=1)
-            c_mesh = [raw.lam_continuity[0, j] - float(eq.planar_moment(mesh_nodes[1:3, j], a_hat, 0.0))
-                      for j in range(N)]
-            c_hat = float(np.mean(c_mesh))
-        a = a_hat * sc.stiffness / L ** 2
-        c = c_hat * sc.stiffness / L
-
-        # Euler–Lagrange residual at the collocation points (where the NLP imposes the equations)
-        pts = raw.X.reshape(3, N, d + 1)[:, :, 1:].reshape(3, N * d)
-        if pr.solver["mode"] == "stationary":
-            kappa_hat = np.array([float(eq.planar_moment(pts[1:3, j], a_hat, c_hat)) for j in range(N * d)]) / self.rho_points
-        else:
-            kappa_hat = raw.U[0]
-        moment_pts = self.rho_points * kappa_hat
-        predicted = np.array([float(eq.planar_moment(pts[1:3, j], a_hat, c_hat)) for j in range(N * d)])
-        el_res = float(np.max(np.abs(moment_pts - predicted)) / max(np.max(np.abs(moment_pts)), 1e-300))
-        energy_hat = float(np.sum(np.tile(sch.B, N) / N * eq.energy_density(self.rho_points, kappa_hat ** 2)))
+            mesh = raw.mesh_states(d)
+            c_hat = float(np.mean([raw.lam_continuity[0, j] - float(eq.planar_moment(mesh[1:3, j], a_hat, 0.0))
+                                   for j in range(mesh.shape[1])]))
+        a, c = a_hat * sc.stiffness / L ** 2, c_hat * sc.stiffness / L
+        # Euler–Lagrange residual at the collocation points (where the NLP imposes its equations)
+        pts = self._collocation_points(raw)
+        predicted = np.array([float(eq.planar_moment(pts[1:3, j], a_hat, c_hat)) for j in range(pts.shape[1])])
+        moment = predicted if pr.solver["mode"] == "stationary" else self.rho_points * raw.U[0]
+        el_res = float(np.max(np.abs(moment - predicted)) / max(np.max(np.abs(moment)), 1e-300))
         tangent = np.column_stack([np.cos(theta), np.sin(theta)])
-        lam = np.array([float(eq.planar_lambda(rho_s[i], curvature[i], a, tangent[i])) for i in range(samples)])
+        lam = np.array([float(eq.planar_lambda(rho_s[i], curvature[i], a, tangent[i])) for i in range(len(s))])
+        cert = planar_certificate(pr, self.profile, a, c, s, theta, position)
         turning = (raw.xe[0] - raw.X[0, 0]) / (2 * math.pi) if pr.closed else None
-        return {"s_array": s, "theta": theta, "position_array": position, "tangent": tangent,
-                "curvature": curvature, "stiffness": rho_s, "energy": energy_hat * sc.energy,
-                "multipliers": {"a": a.tolist(), "c": c, "Lambda": lam.tolist()},
-                "euler_lagrange": el_res, "turning_number": turning}
+        return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
+                "multipliers": {"a": a, "c": c, "Lambda": lam}, "certificate": cert,
+                "residuals": {"euler_lagrange": el_res}, "turning_number": turning, "holonomy": None}
 
-    def _assemble(self, f: dict, cert: dict, converged: bool, status_ipopt: str, stats: dict,
-                  solve_seconds: float, certify_seconds: float) -> Solution:
+    def _spatial_fields(self, raw: _Raw) -> dict:
+        pr, sc = self.problem, self.scale
+        L, d = pr.length, self.scheme.degree
+        framed = self.model.nx == 9
+        s = np.linspace(0.0, L, pr.output["samples"])
+        values, slopes, second = self._sample(raw, s, derivatives=2)
+        position, tangent = values[0:3].T * L, values[3:6].T
+        dtangent, ddt = slopes[3:6].T / L, second[3:6].T / L ** 2
+        rho_s, drho_s = self.profile.evaluate(s)
+        # constants: stationary mode has them as decision variables. In minimize mode, from the continuity
+        # multipliers λ = −p (costates): a = −p_γ = λ_γ and b = −(γ×p_γ + T×p_T + U×p_U), constant along the
+        # curve (Noether: translations and rotations); averaged over the mesh points.
+        if pr.solver["mode"] == "stationary":
+            a_hat, b_hat = (np.asarray(v, dtype=float).ravel() for v in spatial_constants(ca.DM(raw.G), pr.closed))
+        else:
+            lam, mesh = raw.lam_continuity, raw.mesh_states(d)
+            a_hat = np.mean(lam[0:3], axis=1)
+            b_all = np.cross(mesh[0:3].T, lam[0:3].T) + np.cross(mesh[3:6].T, lam[3:6].T)
+            if framed:
+                b_all += np.cross(mesh[6:9].T, lam[6:9].T)
+            b_hat = np.mean(b_all, axis=0)
+        a, b = a_hat * sc.stiffness / L ** 2, b_hat * sc.stiffness / L
+        mu = float(eq.spatial_mu(position[0], tangent[0], a, b))
+        # Euler–Lagrange residual (condition 3: ϱω = a×γ + b − μT) at the collocation points
+        pts = self._collocation_points(raw)
+        predicted = np.array([np.asarray(self.rho_points[j] * eq.spatial_omega(pts[0:3, j], pts[3:6, j], a_hat, b_hat,
+                                                                               self.rho_points[j])).ravel()
+                              for j in range(pts.shape[1])])
+        actual = predicted if pr.solver["mode"] == "stationary" else (self.rho_points * raw.U).T
+        el_res = float(np.max(np.linalg.norm(actual - predicted, axis=1)) /
+                       max(np.max(np.linalg.norm(actual, axis=1)), 1e-300))
+        # parallel frame: the model's own when it carries one, else transported along the samples
+        if framed:
+            normal = values[6:9].T
+        else:
+            u0 = np.array([0.0, 1.0, 0.0]) if pr.closed else np.cross(tangent[0], np.eye(3)[int(np.argmin(np.abs(tangent[0])))])
+            normal = parallel_frame(position, tangent, u0)
+        binormal = np.cross(tangent, normal)
+        curvature = np.column_stack([-np.sum(dtangent * normal, axis=1), -np.sum(dtangent * binormal, axis=1)])
+        k2 = np.sum(dtangent ** 2, axis=1)
+        lam_s = np.array([float(eq.spatial_lambda(rho_s[i], k2[i], a, tangent[i])) for i in range(len(s))])
+        # Equiv1: ϱT'' + (3/2)ϱ|T'|²T + ϱ'T' − ΛT − μ T×T' + a = 0 (T'' from the state polynomials)
+        equiv1 = (rho_s[:, None] * ddt + 1.5 * (rho_s * k2)[:, None] * tangent + drho_s[:, None] * dtangent
+                  - lam_s[:, None] * tangent - mu * np.cross(tangent, dtangent) + a[None, :])
+        scale_force = max(np.max(np.abs(rho_s[:, None] * ddt)), np.linalg.norm(a), 1e-300)
+        necessary = np.array([float(eq.necessary_condition(rho_s[i], position[i], tangent[i], dtangent[i], a, b, mu))
+                              for i in range(len(s))])
+        u0 = normal[0] if framed else (np.array([0.0, 1.0, 0.0]) if pr.closed else normal[0])
+        cert = spatial_certificate(pr, self.profile, a, b, s, position, tangent[0], u0)
+        kappa_max = float(np.max(k2))
+        cert["necessary_condition"] = {
+            "min": float(np.min(necessary)),
+            "passed": bool(np.min(necessary) >= -1e-6 * max(np.max(np.abs(necessary)), 1e-300)),
+            "note": "ϱ⟨γ'×γ'', a×γ + b − μT⟩ ≥ 0 (> 0 where κ ≠ 0), corollary after the equivalence theorem"}
+        if framed:
+            w_end = np.array([0.0, 1.0, 0.0]) if pr.closed else np.asarray(pr.ends["end"]["normal"])
+            t_end = tangent[0] if pr.closed else np.asarray(pr.ends["end"]["tangent"])
+            holonomy = holonomy_angle(raw.xe[6:9], w_end, t_end)
+        else:
+            holonomy = cert["holonomy"]
+        return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
+                "multipliers": {"a": a, "b": b, "mu": mu, "Lambda": lam_s}, "certificate": cert,
+                "residuals": {"euler_lagrange": el_res,
+                              "equiv1": float(np.max(np.linalg.norm(equiv1, axis=1)) / scale_force),
+                              "mu_drift": cert["mu_drift"]},
+                "turning_number": None, "holonomy": holonomy, "kappa_max": kappa_max}
+
+    def _assemble(self, f: dict, converged: bool, status_ipopt: str, stats: dict, solve_seconds: float,
+                  certify_seconds: float) -> Solution:
         pr = self.problem
         tol = pr.solver["tol"]
-        finite = all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in
-                     (f["position_array"], f["curvature"], f["multipliers"]["a"], [f["energy"], f["multipliers"]["c"]]))
-        cert_ok = finite and cert["deviation"] <= tol and cert["closure"] <= tol
+        cert = f["certificate"]
+        numbers = [f["position"], f["curvature"], f["energy"]] + [np.ravel(v) for v in f["multipliers"].values()]
+        finite = all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in numbers)
+        mu_ok = cert.get("mu_drift", 0.0) <= tol
+        cert_ok = finite and cert["deviation"] <= tol and cert["closure"] <= tol and mu_ok
         if not converged or not finite:
             status = "not_converged"
             message = (f"Ipopt stopped with {status_ipopt} after {stats.get('iter_count')} iterations: the result is "
@@ -171,34 +269,37 @@ class Solver:
                        "more intervals, or solver.mode = \"minimize\" to get a starting curve.")
         elif not cert_ok:
             status = "not_certified"
+            worst = max(cert["gaps"], key=cert["gaps"].get) if cert["gaps"] else "-"
             message = (f"Ipopt converged but the certificate failed: re-integration deviation "
-                       f"{cert['deviation']:.3g}·L, end-condition gap {cert['closure']:.3g} (tolerance {tol:g}). "
-                       "Increase solver.intervals or solver.degree, or loosen solver.tol.")
+                       f"{cert['deviation']:.3g}·L, end-condition gap {cert['closure']:.3g} ({worst})"
+                       + (f", μ drift {cert['mu_drift']:.3g}" if "mu_drift" in cert else "")
+                       + f" (tolerance {tol:g}). Increase solver.intervals or solver.degree, or loosen solver.tol.")
         else:
             status = "solved"
             message = (f"converged ({status_ipopt}) and certified: re-integration deviation {cert['deviation']:.2e}·L, "
                        f"end-condition gap {cert['closure']:.2e} (tolerance {tol:g})")
         turning = None
-        if pr.closed and f["turning_number"] is not None and math.isfinite(f["turning_number"]):
+        if f["turning_number"] is not None and math.isfinite(f["turning_number"]):
             turning = int(round(f["turning_number"]))
-        clean = lambda arr: np.nan_to_num(np.asarray(arr, dtype=float), nan=0.0, posinf=0.0, neginf=0.0).tolist()
-        cert_out = {**cert, "tolerance": tol, "passed": bool(cert_ok), "certify_seconds": certify_seconds}
-        cert_out = _finite(cert_out)
+        multipliers = {k: (_clean(v) if np.ndim(v) else _num(v)) for k, v in f["multipliers"].items()}
+        residuals = {**{k: _num(v) for k, v in f["residuals"].items()},
+                     "reintegration": _num(cert["deviation"]), "closure": _num(cert["closure"])}
+        cert_out = _finite({**cert, "tolerance": tol, "passed": bool(cert_ok), "certify_seconds": certify_seconds})
         return Solution(
             status=status, message=message, name=pr.name, dimension=pr.dimension, closed=pr.closed,
-            length=pr.length, s=clean(f["s_array"]), position=clean(f["position_array"]),
-            tangent=clean(f["tangent"]), curvature=clean(f["curvature"]), stiffness=clean(f["stiffness"]),
-            energy=_num(f["energy"]), turning_number=turning, holonomy=None,
-            multipliers={"a": clean(f["multipliers"]["a"]), "c": _num(f["multipliers"]["c"]),
-                         "Lambda": clean(f["multipliers"]["Lambda"])},
-            residuals={"euler_lagrange": _num(f["euler_lagrange"]), "reintegration": _num(cert["deviation"]),
-                       "closure": _num(cert["closure"])},
-            certificate=cert_out,
+            length=pr.length, s=_clean(f["s"]), position=_clean(f["position"]), tangent=_clean(f["tangent"]),
+            curvature=_clean(f["curvature"]), stiffness=_clean(f["stiffness"]), energy=_num(f["energy"]),
+            turning_number=turning, holonomy=None if f["holonomy"] is None else _num(f["holonomy"]),
+            multipliers=multipliers, residuals=residuals, certificate=cert_out,
             solver={"mode": pr.solver["mode"], "scheme": pr.solver["scheme"], "intervals": pr.solver["intervals"],
                     "degree": pr.solver["degree"], "tol": tol, "iterations": int(stats.get("iter_count", -1)),
                     "ipopt_status": status_ipopt, "build_seconds": self.build_seconds,
                     "solve_seconds": solve_seconds},
             problem=pr.to_dict())
+
+
+def _clean(values) -> list:
+    return np.nan_to_num(np.asarray(values, dtype=float), nan=0.0, posinf=0.0, neginf=0.0).tolist()
 
 
 def _num(x: float) -> float | None:

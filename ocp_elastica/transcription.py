@@ -58,8 +58,9 @@ class Layout:
         return slice(start, start + self.nx * self.N)
 
 
-def transcribe(model: Model, scheme: Scheme, N: int, minimize: bool) -> tuple[dict, Layout]:
-    """The NLP ``{x, p, f, g}`` (MX) of ``model`` on a uniform mesh of N intervals of [0, 1]."""
+def transcribe(model: Model, scheme: Scheme, N: int, minimize: bool) -> tuple[dict, Layout, ca.Function]:
+    """The NLP ``{x, p, f, g}`` (MX) of ``model`` on a uniform mesh of N intervals of [0, 1], its layout, and
+    the Function ``energy(w, p)`` (the scaled bending energy by the scheme's quadrature, in both modes)."""
     lay = Layout(model.nx, model.nu, model.ng, N, scheme.degree)
     d = scheme.degree
     # one interval: defects, end state and cost
@@ -69,13 +70,16 @@ def transcribe(model: Model, scheme: Scheme, N: int, minimize: bool) -> tuple[di
     h = ca.SX.sym("h")
     G = ca.SX.sym("G", model.ng)
     slopes = ca.mtimes(Xk, ca.DM(scheme.C))
-    defects, cost = [], 0
+    defects, paths, cost = [], [], 0
     for j in range(d):
         x, u, rho = Xk[:, j + 1], Uk[:, j], Rk[0, j]
         defects.append(h * model.dynamics(x, u, rho, G) - slopes[:, j])
         cost += h * scheme.B[j] * model.cost(x, u, rho, G)
+        if model.n_path:
+            paths.append(model.path(x, u, rho, G))
+    path_block = ca.horzcat(*paths) if paths else ca.SX(0, d)
     interval = ca.Function("interval", [Xk, Uk, Rk, h, G],
-                           [ca.horzcat(*defects), ca.mtimes(Xk, ca.DM(scheme.D)), cost])
+                           [ca.horzcat(*defects), ca.mtimes(Xk, ca.DM(scheme.D)), cost, path_block])
     mapped = interval.map(N, "serial")
 
     w = ca.MX.sym("w", lay.n_w())
@@ -83,8 +87,10 @@ def transcribe(model: Model, scheme: Scheme, N: int, minimize: bool) -> tuple[di
     R = ca.MX.sym("rho", 1, lay.n_points)
     pb = ca.MX.sym("pb", model.n_boundary_params)
     H = ca.DM.ones(1, N) / N
-    defect, ends, costs = mapped(X, U, R, H, ca.repmat(Gv, 1, N))
+    defect, ends, costs, path = mapped(X, U, R, H, ca.repmat(Gv, 1, N))
     starts = ca.horzcat(X[:, (d + 1)::(d + 1)], xe)
-    g = ca.vertcat(ca.vec(defect), ca.vec(starts - ends), model.boundary(X[:, 0], xe, Gv, pb))
-    f = ca.sum2(costs) if minimize else ca.MX(0)
-    return {"x": w, "p": ca.vertcat(ca.vec(R), pb), "f": f, "g": g}, lay
+    g = ca.vertcat(ca.vec(defect), ca.vec(starts - ends), ca.vec(path), model.boundary(X[:, 0], xe, Gv, pb))
+    energy = ca.sum2(costs)
+    f = energy if minimize else ca.MX(0)
+    p = ca.vertcat(ca.vec(R), pb)
+    return {"x": w, "p": p, "f": f, "g": g}, lay, ca.Function("energy", [w, p], [energy])

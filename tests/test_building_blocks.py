@@ -81,4 +81,4 @@ def test_problem_defaults_are_filled():
     assert p.solver == {"mode": "minimize", "intervals": 64, "degree": 5, "scheme": "legendre", "tol": 1e-8,
                         "max_iter": 500}
     assert p.length == pytest.approx(6 * math.pi)
-    assert p.initial == {"shape": "circle", "turns": 1, "tilt": 0.0, "perturbation": 0.0}
+    assert p.initial == {"shape": "circle", "turns": 1}
