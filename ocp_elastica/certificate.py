@@ -15,6 +15,12 @@ from .problem import Problem
 from .stiffness import Profile
 
 
+def failed(reason: str) -> dict:
+    """The certificate of a curve whose re-integration failed: infinite figures and the reason."""
+    return {"deviation": math.inf, "closure": math.inf, "gaps": {}, "turning_number": None, "end_position": None,
+            "integrator": f"cvodes: {reason}"}
+
+
 def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: float, s: np.ndarray,
                        theta: np.ndarray, position: np.ndarray) -> dict:
     """Certificate figures of a planar solution sampled at ``s`` (physical units).
@@ -27,7 +33,10 @@ def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: flo
     L = problem.length
     x0 = np.array([theta[0], position[0, 0], position[0, 1]])
     constants = np.array([a[0], a[1], c])
-    re = integrate(lambda x, rho, k: eq.planar_el_rhs(x, rho, k[0:2], k[2]), 3, profile, constants, x0, s)
+    try:
+        re = integrate(lambda x, rho, k: eq.planar_el_rhs(x, rho, k[0:2], k[2]), 3, profile, constants, x0, s)
+    except RuntimeError as exc:
+        return failed(str(exc))
     deviation = float(np.max(np.linalg.norm(re[:, 1:3] - position, axis=1)) / L)
     tangent = np.column_stack([np.cos(re[:, 0]), np.sin(re[:, 0])])
     rho, _ = profile.evaluate(np.array([0.0, L]))
@@ -77,8 +86,11 @@ def spatial_certificate(problem: Problem, profile: Profile, a: np.ndarray, b: np
     ones with both end normals), ``mu_drift`` = max |μ(s) − μ(0)|·L/ϱ_ref along it."""
     L = problem.length
     x0 = np.concatenate([position[0], tangent0, normal0])
-    re = integrate(lambda x, rho, k: eq.spatial_el_rhs(x, rho, k[0:3], k[3:6]), 9, profile,
-                   np.concatenate([a, b]), x0, s)
+    try:
+        re = integrate(lambda x, rho, k: eq.spatial_el_rhs(x, rho, k[0:3], k[3:6]), 9, profile,
+                       np.concatenate([a, b]), x0, s)
+    except RuntimeError as exc:
+        return {**failed(str(exc)), "holonomy": None, "mu_drift": math.inf}
     rho_ref = float(np.mean(profile.evaluate(np.linspace(0.0, L, 257))[0]))
     deviation = float(np.max(np.linalg.norm(re[:, 0:3] - position, axis=1)) / L)
     mu = np.array([float(eq.spatial_mu(r[0:3], r[3:6], a, b)) for r in re])

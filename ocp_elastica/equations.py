@@ -73,6 +73,12 @@ def spatial_kinematics(tangent, omega, normal=None):
     return ca.vertcat(*parts)
 
 
+def parallel_frame_omega(tangent, normal, kappa):
+    """Darboux vector of a twist-free frame (U, V = T×U) with curvature function κ = (κ₁, κ₂), T' = −Nκ
+    (paper, section "The curvature of elastic curves"): ω = T×T' = −κ₁ T×U + κ₂ U."""
+    return -kappa[0] * ca.cross(tangent, normal) + kappa[1] * normal
+
+
 def spatial_el_rhs(state, rho, a, b):
     """Euler–Lagrange ODE in the state (γ, T) or (γ, T, U): condition 4 with the frame transported along."""
     omega = spatial_omega(state[0:3], state[3:6], a, b, rho)

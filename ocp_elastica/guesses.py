@@ -78,6 +78,9 @@ def planar_guess(problem: Problem, profile: Profile) -> Guess:
         guess = _from_theta(s, np.full_like(s, direction), np.zeros_like(s), p0)
     else:
         phi = _arc_angle(min(np.linalg.norm(chord) / L, 1.0))
+        tangent = start["tangent"]
+        if tangent is not None and chord[0] * tangent[1] - chord[1] * tangent[0] < 0:
+            phi = -phi  # bulge to the side the start tangent points to
         kappa = phi / L
         guess = _from_theta(s, direction - phi / 2 + kappa * s, np.full_like(s, kappa), p0)
     if start["position"] is None:
@@ -262,13 +265,14 @@ def spatial_guess(problem: Problem, profile: Profile) -> SpatialGuess:
     f /= np.linalg.norm(f)
     if shape == "helix":
         n = ini["turns"]
-        climb = math.atan2(ini["pitch"], L / n) if ini["pitch"] else 0.3
+        advance = ini["pitch"] * n if ini["pitch"] else np.linalg.norm(chord)  # along the chord by default
+        climb = math.asin(min(advance / L, 1.0))
         phi = 2 * np.pi * n * s / L
         g = np.cross(e, f)
         tangent = (np.sin(climb) * e[None, :] + np.cos(climb) * (np.cos(phi)[:, None] * f + np.sin(phi)[:, None] * g))
     else:
         phi = _arc_angle(min(np.linalg.norm(chord) / L, 1.0)) if shape == "arc" else 0.0
-        angle = -phi / 2 + phi * s / L
+        angle = phi / 2 - phi * s / L  # leaves towards f, the start tangent's side of the chord
         tangent = np.cos(angle)[:, None] * e + np.sin(angle)[:, None] * f
     u0 = np.asarray(start["normal"]) if start["normal"] is not None else None
     guess = _spatial_from_tangent(s, tangent, u0, p0)

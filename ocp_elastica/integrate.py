@@ -20,7 +20,8 @@ ATOL = 1e-13
 def integrate(rhs: Callable, nx: int, profile: Profile, constants: np.ndarray, x0: np.ndarray,
               grid: np.ndarray, rtol: float = RTOL, atol: float = ATOL) -> np.ndarray:
     """Integrate ``x' = rhs(x, ϱ(s), constants)`` from ``x0`` at s = grid[0]; returns the states at
-    ``grid`` as an array of shape (len(grid), nx). Raises ``RuntimeError`` if cvodes fails."""
+    ``grid`` as an array of shape (len(grid), nx). Raises ``RuntimeError`` (with a short reason) if cvodes
+    fails, e.g. for the huge constants of a solve that did not converge."""
     s = ca.SX.sym("s")
     x = ca.SX.sym("x", nx)
     k = ca.SX.sym("k", len(constants))
@@ -29,6 +30,12 @@ def integrate(rhs: Callable, nx: int, profile: Profile, constants: np.ndarray, x
     grid = np.asarray(grid, dtype=float)
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000}
     F = ca.integrator("reintegration", "cvodes", dae, float(grid[0]), grid[1:], opts)
-    out = F(x0=ca.DM(x0), p=ca.DM(constants))
+    if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(constants))):
+        raise RuntimeError("non-finite initial state or constants")
+    try:
+        out = F(x0=ca.DM(x0), p=ca.DM(constants))
+    except RuntimeError as exc:
+        reason = "CV_TOO_MUCH_WORK" if "TOO_MUCH_WORK" in str(exc) else str(exc).splitlines()[-1]
+        raise RuntimeError(f"cvodes failed ({reason})") from None
     xf = np.asarray(out["xf"]).T
     return np.vstack([np.asarray(x0, dtype=float)[None, :], xf])

@@ -25,7 +25,11 @@ class Model:
 
     ``nx`` states, ``nu`` controls (one per collocation point), ``ng`` global constants.
     ``boundary_names`` label the boundary rows (for messages and multiplier recovery); ``path(x, u, ϱ̂, G)``
-    gives ``n_path`` equality constraints at every collocation point.
+    gives ``n_path`` equality constraints at every collocation point; ``branch(x(0), x(1), G)`` gives
+    ``n_branch`` inequalities (≥ 0) that pick the branch of end conditions imposed through fewer equations
+    than components (T(1) = +t rather than −t, the holonomy h rather than h + π); they are inactive at the
+    solution. ``gauge(x)``, when given, is integrated over [0, 1] and constrained to zero (a condition
+    fixing a continuous symmetry that the boundary conditions leave free).
     """
 
     kind: str
@@ -40,6 +44,9 @@ class Model:
     boundary_names: list[str] = field(default_factory=list)
     path: Callable | None = None
     n_path: int = 0
+    branch: Callable | None = None
+    n_branch: int = 0
+    gauge: Callable | None = None
 
     @property
     def n_boundary_params(self) -> int:
@@ -145,8 +152,9 @@ def spatial_constants(G, closed: bool):
 def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.ndarray]) -> Model:
     """Spatial model, states (γ̂, T) and, when a holonomy is prescribed, a parallel normal U (9 states).
 
-    ``minimize``: control ω (the Darboux vector, T' = ω×T, U' = ω×U) with the path constraint ⟨ω, T⟩ = 0
-    (no twist: U is parallel), cost ½ϱ̂|ω|². ``stationary``: ω from condition 3 with globals (â, b̂); closed
+    ``minimize``: without a frame, control ω (the Darboux vector, T' = ω×T) with the path constraint
+    ⟨ω, T⟩ = 0 (no twist); with the frame, controls κ = (κ₁, κ₂) in the parallel frame (U, T×U), T' = −κ₁U − κ₂T×U,
+    U' = ω×U; cost ½ϱ̂|ω|² = ½ϱ̂|T'|². ``stationary``: ω from condition 3 with globals (â, b̂); closed
     curves fix the rotation about e₁ by a₂ = 0 and so carry (â₁, â₃, b̂).
 
     Only independent end conditions are imposed: |T| = 1 is conserved by the dynamics, so a prescribed end
@@ -170,6 +178,8 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
         if stationary:
             a, b = constants(G)
             return eq.spatial_omega(x[0:3], x[3:6], a, b, rho)
+        if framed:
+            return eq.parallel_frame_omega(x[3:6], x[6:9], u[0:2])
         return u[0:3]
 
     def dynamics(x, u, rho, G):
@@ -193,9 +203,13 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
         for i in range(len(vec)):
             add(f"{name}[{i}]", float(vec[i]), lambda x0, xe, G, i=i: row(x0, xe, G)[i])
 
+    branches: list[Callable] = []
+
     def holonomy_row(t_end: np.ndarray, w_end: np.ndarray) -> None:
         target = -math.sin(holonomy) * w_end + math.cos(holonomy) * np.cross(t_end, w_end)
         add("holonomy", 0.0, lambda x0, xe, G: ca.dot(xe[6:9], ca.DM(target)))
+        along = math.cos(holonomy) * w_end + math.sin(holonomy) * np.cross(t_end, w_end)
+        branches.append(lambda x0, xe, G: ca.dot(xe[6:9], ca.DM(along)))
 
     e1, e2 = np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
     if closed:
@@ -204,6 +218,7 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
         if framed:
             add_vector("start.normal", e2, lambda x0, xe, G: x0[6:9])
         add_vector("closure.position", np.zeros(3), lambda x0, xe, G: xe[0:3] - x0[0:3])
+        branches.append(lambda x0, xe, G: xe[3])
         if stationary:
             add("closure.tangent", 0.0, lambda x0, xe, G: ca.dot(xe[3:6], ca.cross(ca.DM(e1), constants(G)[1])))
         else:
@@ -227,6 +242,7 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
         if end["tangent"] is not None:
             for i, n in enumerate(_perpendicular_pair(np.asarray(end["tangent"]))):
                 add(f"end.tangent[{i}]", 0.0, lambda x0, xe, G, n=n: ca.dot(xe[3:6], ca.DM(n)))
+            branches.append(lambda x0, xe, G: ca.dot(xe[3:6], ca.DM(end["tangent"])))
         if framed:
             holonomy_row(np.asarray(end["tangent"]), np.asarray(end["normal"]))
         if stationary:
@@ -248,5 +264,15 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
     def boundary(x0, xe, G, pb):
         return ca.vertcat(*[row(x0, xe, G) - pb[i] for i, row in enumerate(rows)])
 
-    return Model("spatial", problem.solver["mode"], nx, 0 if stationary else 3, ng, dynamics, cost, boundary,
-                 np.array(values, dtype=float), names, None if stationary else path, 0 if stationary else 1)
+    def branch(x0, xe, G):
+        return ca.vertcat(*[row(x0, xe, G) for row in branches])
+
+    # closed curves in minimize mode: the rotation about e₁ still maps solutions to solutions (a zero
+    # curvature direction that slows Ipopt down); fix it by putting the centroid in the e₁e₂ plane.
+    # Stationary mode fixes it by a₂ = 0 instead.
+    gauge = (lambda x: x[2]) if closed and not stationary else None
+    nu = 0 if stationary else (2 if framed else 3)
+    free_twist = not stationary and not framed
+    return Model("spatial", problem.solver["mode"], nx, nu, ng, dynamics, cost, boundary,
+                 np.array(values, dtype=float), names, path if free_twist else None, 1 if free_twist else 0,
+                 branch, len(branches), gauge)

@@ -29,6 +29,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
 }
 PROFILES = ("constant", "sinusoid", "gaussian", "table")
 SHAPES = ("circle", "figure_eight", "line", "arc", "shooting", "file", "torus_knot", "helix")
+STATIONARY_MAX_ITER = 100  # stationary mode converges in a few iterations from a good guess, or not at all
 STIFFNESS_GRID = 4001  # points of the positivity check of ϱ on [0, L]
 
 
@@ -86,6 +87,8 @@ class Problem:
         data = self.to_dict()
         if "initial__shape" in changes:
             data["initial"] = {}  # options of the old shape do not carry over to a new one
+        if "solver__mode" in changes and "solver__max_iter" not in changes:
+            data["solver"].pop("max_iter", None)  # the new mode's default iteration limit
         for key, value in changes.items():
             *path, last = key.split("__")
             target = data
@@ -505,12 +508,14 @@ def _solver(check: _Checker, data: dict) -> dict:
     tol = check.number(t, "solver.tol", d["tol"], positive=True)
     if tol < 1e-14 or tol > 1e-1:
         raise check.fail("solver.tol", f"expected a tolerance between 1e-14 and 1e-1, got {tol:g}")
-    return {"mode": check.choice(t, "solver.mode", ("minimize", "stationary"), d["mode"]),
+    mode = check.choice(t, "solver.mode", ("minimize", "stationary"), d["mode"])
+    return {"mode": mode,
             "intervals": check.integer(t, "solver.intervals", d["intervals"], 1, 100000),
             "degree": check.integer(t, "solver.degree", d["degree"], 1, 12),
             "scheme": check.choice(t, "solver.scheme", ("legendre", "radau"), d["scheme"]),
             "tol": tol,
-            "max_iter": check.integer(t, "solver.max_iter", d["max_iter"], 1)}
+            "max_iter": check.integer(t, "solver.max_iter", d["max_iter"] if mode == "minimize" else
+                                      STATIONARY_MAX_ITER, 1)}
 
 
 def _output(check: _Checker, data: dict) -> dict:

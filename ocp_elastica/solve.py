@@ -75,7 +75,8 @@ class Solver:
         self.nlpsol = ca.nlpsol("elastica", "ipopt", nlp, {
             "expand": True, "print_time": False,
             "ipopt": {"tol": ipopt_tol, "constr_viol_tol": ipopt_tol, "acceptable_tol": 10 * ipopt_tol,
-                      "max_iter": opts["max_iter"], "print_level": 0, "sb": "yes", "mumps_scaling": 0}})
+                      "max_iter": opts["max_iter"], "print_level": 0, "sb": "yes", "mumps_scaling": 0,
+                      "mu_strategy": "monotone" if self.planar else "adaptive"}})
         self.rho_points = self.profile.evaluate(L * self.sigma_points)[0] / self.scale.stiffness
         self.build_seconds = time.perf_counter() - t0
 
@@ -115,7 +116,15 @@ class Solver:
             at = self.guess.at(np.append(s_nodes, L))
             parts = [at["position"] / L, at["tangent"]] + ([at["normal"]] if self.model.nx == 9 else [])
             states = np.vstack(parts)
-            controls = self.guess.at(s_points)["omega"] * L if self.model.nu else np.zeros((0, self.layout.n_points))
+            at_points = self.guess.at(s_points)
+            if self.model.nu == 2:  # curvature function in the parallel frame: κᵢ = −⟨T', Nᵢ⟩, T' = ω×T
+                dt = np.cross(at_points["omega"].T, at_points["tangent"].T)
+                frame = (at_points["normal"].T, np.cross(at_points["tangent"].T, at_points["normal"].T))
+                controls = -np.vstack([np.sum(dt * n, axis=1) for n in frame]) * L
+            elif self.model.nu == 3:
+                controls = at_points["omega"] * L
+            else:
+                controls = np.zeros((0, self.layout.n_points))
         G = self._constants_guess() if self.model.ng else np.zeros(0)
         return self.layout.join_w(states[:, :-1], states[:, -1], controls, G)
 
@@ -124,7 +133,9 @@ class Solver:
         """Run Ipopt from the initial guess, extract, certify; never raises for a failed solve."""
         t0 = time.perf_counter()
         p = np.concatenate([self.rho_points, self.model.boundary_params])
-        result = self.nlpsol(x0=self._initial_w(), p=p, lbg=0, ubg=0)
+        ubg = np.zeros(self.nlpsol.size1_out("g"))
+        ubg[len(ubg) - self.model.n_branch:] = np.inf
+        result = self.nlpsol(x0=self._initial_w(), p=p, lbg=0, ubg=ubg)
         solve_seconds = time.perf_counter() - t0
         stats = self.nlpsol.stats()
         w = np.asarray(result["x"]).ravel()
@@ -214,7 +225,14 @@ class Solver:
         predicted = np.array([np.asarray(self.rho_points[j] * eq.spatial_omega(pts[0:3, j], pts[3:6, j], a_hat, b_hat,
                                                                                self.rho_points[j])).ravel()
                               for j in range(pts.shape[1])])
-        actual = predicted if pr.solver["mode"] == "stationary" else (self.rho_points * raw.U).T
+        if pr.solver["mode"] == "stationary":
+            actual = predicted
+        elif framed:
+            actual = np.array([self.rho_points[j] * np.asarray(eq.parallel_frame_omega(pts[3:6, j], pts[6:9, j],
+                                                                                       raw.U[:, j])).ravel()
+                               for j in range(pts.shape[1])])
+        else:
+            actual = (self.rho_points * raw.U).T
         el_res = float(np.max(np.linalg.norm(actual - predicted, axis=1)) /
                        max(np.max(np.linalg.norm(actual, axis=1)), 1e-300))
         # parallel frame: the model's own when it carries one, else transported along the samples

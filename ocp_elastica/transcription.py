@@ -60,7 +60,8 @@ class Layout:
 
 def transcribe(model: Model, scheme: Scheme, N: int, minimize: bool) -> tuple[dict, Layout, ca.Function]:
     """The NLP ``{x, p, f, g}`` (MX) of ``model`` on a uniform mesh of N intervals of [0, 1], its layout, and
-    the Function ``energy(w, p)`` (the scaled bending energy by the scheme's quadrature, in both modes)."""
+    the Function ``energy(w, p)`` (the scaled bending energy by the scheme's quadrature, in both modes).
+    All rows of g are equalities (= 0) except the last ``model.n_branch`` (≥ 0)."""
     lay = Layout(model.nx, model.nu, model.ng, N, scheme.degree)
     d = scheme.degree
     # one interval: defects, end state and cost
@@ -70,16 +71,18 @@ def transcribe(model: Model, scheme: Scheme, N: int, minimize: bool) -> tuple[di
     h = ca.SX.sym("h")
     G = ca.SX.sym("G", model.ng)
     slopes = ca.mtimes(Xk, ca.DM(scheme.C))
-    defects, paths, cost = [], [], 0
+    defects, paths, cost, gauge = [], [], 0, 0
     for j in range(d):
         x, u, rho = Xk[:, j + 1], Uk[:, j], Rk[0, j]
         defects.append(h * model.dynamics(x, u, rho, G) - slopes[:, j])
         cost += h * scheme.B[j] * model.cost(x, u, rho, G)
         if model.n_path:
             paths.append(model.path(x, u, rho, G))
+        if model.gauge is not None:
+            gauge += h * scheme.B[j] * model.gauge(x)
     path_block = ca.horzcat(*paths) if paths else ca.SX(0, d)
     interval = ca.Function("interval", [Xk, Uk, Rk, h, G],
-                           [ca.horzcat(*defects), ca.mtimes(Xk, ca.DM(scheme.D)), cost, path_block])
+                           [ca.horzcat(*defects), ca.mtimes(Xk, ca.DM(scheme.D)), cost, path_block, gauge])
     mapped = interval.map(N, "serial")
 
     w = ca.MX.sym("w", lay.n_w())
@@ -87,9 +90,13 @@ def transcribe(model: Model, scheme: Scheme, N: int, minimize: bool) -> tuple[di
     R = ca.MX.sym("rho", 1, lay.n_points)
     pb = ca.MX.sym("pb", model.n_boundary_params)
     H = ca.DM.ones(1, N) / N
-    defect, ends, costs, path = mapped(X, U, R, H, ca.repmat(Gv, 1, N))
+    defect, ends, costs, path, gauge = mapped(X, U, R, H, ca.repmat(Gv, 1, N))
     starts = ca.horzcat(X[:, (d + 1)::(d + 1)], xe)
     g = ca.vertcat(ca.vec(defect), ca.vec(starts - ends), ca.vec(path), model.boundary(X[:, 0], xe, Gv, pb))
+    if model.gauge is not None:
+        g = ca.vertcat(g, ca.sum2(gauge))
+    if model.n_branch:
+        g = ca.vertcat(g, model.branch(X[:, 0], xe, Gv))
     energy = ca.sum2(costs)
     f = energy if minimize else ca.MX(0)
     p = ca.vertcat(ca.vec(R), pb)
