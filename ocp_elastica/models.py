@@ -47,6 +47,7 @@ class Model:
     branch: Callable | None = None
     n_branch: int = 0
     gauge: Callable | None = None
+    rotation_gauge: str | None = None
 
     @property
     def n_boundary_params(self) -> int:
@@ -142,20 +143,25 @@ def _perpendicular_pair(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return n1, np.cross(t, n1)
 
 
-def spatial_constants(G, closed: bool):
-    """(â, b̂) from the stationary model's globals: closed curves carry (â₁, â₃, b̂) with the gauge a₂ = 0."""
-    if closed:
+def spatial_constants(G, gauge: str | None):
+    """(â, b̂) from the stationary model's globals. Closed curves fix the rotation about e₁ by a zero
+    component: ``gauge = "a2"`` carries (â₁, â₃, b̂) with a₂ = 0 (the paper's tables), ``"b2"`` carries
+    (â, b̂₁, b̂₃) with b₂ = 0 (needed when a is parallel to e₁, e.g. a = 0); open curves (None) carry all six."""
+    if gauge == "a2":
         return ca.vertcat(G[0], 0, G[1]), G[2:5]
+    if gauge == "b2":
+        return G[0:3], ca.vertcat(G[3], 0, G[4])
     return G[0:3], G[3:6]
 
 
-def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.ndarray]) -> Model:
+def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.ndarray],
+                  gauge: str | None = None) -> Model:
     """Spatial model, states (γ̂, T) and, when a holonomy is prescribed, a parallel normal U (9 states).
 
     ``minimize``: without a frame, control ω (the Darboux vector, T' = ω×T) with the path constraint
     ⟨ω, T⟩ = 0 (no twist); with the frame, controls κ = (κ₁, κ₂) in the parallel frame (U, T×U), T' = −κ₁U − κ₂T×U,
     U' = ω×U; cost ½ϱ̂|ω|² = ½ϱ̂|T'|². ``stationary``: ω from condition 3 with globals (â, b̂); closed
-    curves fix the rotation about e₁ by a₂ = 0 and so carry (â₁, â₃, b̂).
+    curves fix the rotation about e₁ by ``gauge`` (a₂ = 0 or b₂ = 0, see :func:`spatial_constants`).
 
     Only independent end conditions are imposed: |T| = 1 is conserved by the dynamics, so a prescribed end
     tangent gives two conditions (components orthogonal to it); in stationary mode on closed curves, where
@@ -172,7 +178,7 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
     ng = (5 if closed else 6) if stationary else 0
 
     def constants(G):
-        return spatial_constants(G, closed)
+        return spatial_constants(G, gauge if closed else None)
 
     def omega_of(x, u, rho, G):
         if stationary:
@@ -221,6 +227,9 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
         branches.append(lambda x0, xe, G: xe[3])
         if stationary:
             add("closure.tangent", 0.0, lambda x0, xe, G: ca.dot(xe[3:6], ca.cross(ca.DM(e1), constants(G)[1])))
+            if not framed:
+                # free holonomy: its multiplier vanishes (natural condition μ = 0)
+                add("twist.mu", 0.0, lambda x0, xe, G: eq.spatial_mu(x0[0:3], x0[3:6], *constants(G)))
         else:
             add("closure.tangent[1]", 0.0, lambda x0, xe, G: xe[4])
             add("closure.tangent[2]", 0.0, lambda x0, xe, G: xe[5])
@@ -270,9 +279,9 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
     # closed curves in minimize mode: the rotation about e₁ still maps solutions to solutions (a zero
     # curvature direction that slows Ipopt down); fix it by putting the centroid in the e₁e₂ plane.
     # Stationary mode fixes it by a₂ = 0 instead.
-    gauge = (lambda x: x[2]) if closed and not stationary else None
+    centroid = (lambda x: x[2]) if closed and not stationary else None
     nu = 0 if stationary else (2 if framed else 3)
     free_twist = not stationary and not framed
     return Model("spatial", problem.solver["mode"], nx, nu, ng, dynamics, cost, boundary,
                  np.array(values, dtype=float), names, path if free_twist else None, 1 if free_twist else 0,
-                 branch, len(branches), gauge)
+                 branch, len(branches), centroid, gauge if closed and stationary else None)

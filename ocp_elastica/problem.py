@@ -171,7 +171,8 @@ class _Checker:
             if key not in allowed:
                 close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
                 hint = f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(allowed)}"
-                raise self.fail(f"{field}.{key}" if field else key, f"unknown key{hint}")
+                name = key if key else '""'
+                raise self.fail(f"{field}.{name}" if field else name, f"unknown key{hint}")
         return value
 
     def number(self, table: dict, field: str, default: Any = ..., positive: bool = False,
@@ -190,7 +191,10 @@ class _Checker:
             except ValueError as exc:
                 raise self.fail(field, f"expected a number or an arithmetic string like \"6*pi\": {exc}") from None
         else:
-            value = float(raw)
+            try:
+                value = float(raw)
+            except OverflowError:
+                raise self.fail(field, "expected a number within the double-precision range") from None
         if finite and not math.isfinite(value):
             raise self.fail(field, f"expected a finite number, got {value}")
         if positive and not value > 0:
@@ -260,9 +264,11 @@ class _Checker:
             raise self.fail(field, f"expected {what} (the curve's dimension), got {len(raw)}")
         values = [_element(self, item, field, i) for i, item in enumerate(raw)]
         if unit:
-            norm = math.sqrt(sum(v * v for v in values))
-            if norm < 1e-12:
+            big = max(abs(v) for v in values) if values else 0.0
+            if big == 0.0:
                 raise self.fail(field, "expected a non-zero direction, got a vector of zero length")
+            values = [v / big for v in values]  # rescaled first, so the norm cannot overflow
+            norm = math.sqrt(sum(v * v for v in values))
             values = [v / norm for v in values]
         return values
 
@@ -274,6 +280,8 @@ def _element(check: _Checker, item: Any, field: str, index: int) -> float:
         value = expr.evaluate(item) if isinstance(item, str) else float(item)
     except ValueError as exc:
         raise check.fail(field, f"element {index}: {exc}") from None
+    except OverflowError:
+        raise check.fail(field, f"element {index}: expected a number within the double-precision range") from None
     if not math.isfinite(value):
         raise check.fail(field, f"element {index}: expected a finite number, got {value}")
     return value
@@ -318,7 +326,8 @@ def _curve(check: _Checker, data: dict) -> dict:
     if "holonomy" in t:
         if dim != 3:
             raise check.fail("curve.holonomy", "a holonomy is defined only for space curves (dimension = 3)")
-        out["holonomy"] = check.number(t, "curve.holonomy") % TWO_PI
+        h = check.number(t, "curve.holonomy") % TWO_PI
+        out["holonomy"] = 0.0 if h >= TWO_PI else h  # x % 2π rounds to 2π for tiny negative x
     return out
 
 
@@ -375,6 +384,10 @@ def _check_table(check: _Checker, s: list[float], values: list[float], curve: di
     if len(s) < minimum:
         raise check.fail("stiffness.s", f"expected at least {minimum} points for a cubic spline, got {len(s)}")
     steps = np.diff(s)
+    if np.any(steps <= 1e-9 * length) and not np.any(steps <= 0):
+        i = int(np.argmax(steps <= 1e-9 * length))
+        raise check.fail("stiffness.s", f"points s[{i}] and s[{i + 1}] are closer than 1e-9·L: the spline would be "
+                         "ill-conditioned")
     if np.any(steps <= 0):
         i = int(np.argmax(steps <= 0))
         raise check.fail("stiffness.s", f"expected strictly increasing arc lengths; s[{i}] = {s[i]:g} is followed by "
@@ -466,7 +479,9 @@ def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:
     out: dict[str, Any] = {"shape": shape}
     if shape == "circle":
         turns = curve["turning_number"] if curve["turning_number"] else 1
-        out["turns"] = check.integer(t, "initial.turns", turns, 1)
+        out["turns"] = check.integer(t, "initial.turns", turns, -10**6 if dim == 2 else 1, 10**6)
+        if out["turns"] == 0:
+            raise check.fail("initial.turns", "expected a non-zero number of turns (negative: clockwise, 2-D only)")
         if dim == 3:
             out["tilt"] = check.number(t, "initial.tilt", 0.0)
             out["perturbation"] = check.number(t, "initial.perturbation", 0.0)

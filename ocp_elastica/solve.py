@@ -65,10 +65,9 @@ class Solver:
             self.model: Model = planar_model(problem, self.scale, end_angle_guess=float(self.guess.theta[-1]))
         else:
             self.guess = spatial_guess(problem, self.profile)
-            if problem.closed and opts["mode"] == "stationary":
-                self._gauge_rotate_guess()
+            gauge = self._gauge_rotate_guess() if problem.closed and opts["mode"] == "stationary" else None
             tangents = {"start": self.guess.tangent[0], "end": self.guess.tangent[-1]}
-            self.model = spatial_model(problem, self.scale, tangents)
+            self.model = spatial_model(problem, self.scale, tangents, gauge)
         nlp, self.layout, self.energy_function = transcribe(self.model, self.scheme, N,
                                                             minimize=opts["mode"] == "minimize")
         ipopt_tol = max(1e-14, min(1e-12, 1e-3 * opts["tol"]))
@@ -90,19 +89,28 @@ class Solver:
             return np.array([k[0] * L * L / rs, k[1] * L * L / rs, k[2] * L / rs])
         a, b = self.guess.constants if self.guess.constants is not None else fit_spatial_constants(self.guess, rho)
         a_hat, b_hat = np.asarray(a) * L * L / rs, np.asarray(b) * L / rs
-        return np.concatenate([[a_hat[0], a_hat[2]], b_hat]) if self.problem.closed else np.concatenate([a_hat, b_hat])
+        if self.model.rotation_gauge == "a2":
+            return np.concatenate([[a_hat[0], a_hat[2]], b_hat])
+        if self.model.rotation_gauge == "b2":
+            return np.concatenate([a_hat, [b_hat[0], b_hat[2]]])
+        return np.concatenate([a_hat, b_hat])
 
-    def _gauge_rotate_guess(self) -> None:
-        """Rotate a closed spatial guess about e₁ so that its fitted a has a₂ = 0 (the stationary gauge)."""
+    def _gauge_rotate_guess(self) -> str:
+        """Rotate a closed spatial guess about e₁ so that its fitted constants satisfy the stationary gauge,
+        and return the gauge: a₂ = 0 when a has a component off the e₁ axis, else b₂ = 0."""
         g = self.guess
         rho, _ = self.profile.evaluate(g.s)
         a, b = g.constants if g.constants is not None else fit_spatial_constants(g, rho)
-        alpha = math.atan2(a[1], a[2])
+        L, rs = self.problem.length, self.scale.stiffness
+        use_a = math.hypot(a[1], a[2]) * L * L / rs > 1e-6
+        vec = a if use_a else b
+        alpha = math.atan2(vec[1], vec[2])
         c, s = math.cos(alpha), math.sin(alpha)
         R = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
         g.position, g.tangent, g.omega = g.position @ R.T, g.tangent @ R.T, g.omega @ R.T
         g.normal = parallel_frame(g.position, g.tangent, np.array([0.0, 1.0, 0.0]))
         g.constants = (R @ a, R @ b)
+        return "a2" if use_a else "b2"
 
     def _initial_w(self) -> np.ndarray:
         L = self.problem.length
@@ -210,7 +218,8 @@ class Solver:
         # multipliers λ = −p (costates): a = −p_γ = λ_γ and b = −(γ×p_γ + T×p_T + U×p_U), constant along the
         # curve (Noether: translations and rotations); averaged over the mesh points.
         if pr.solver["mode"] == "stationary":
-            a_hat, b_hat = (np.asarray(v, dtype=float).ravel() for v in spatial_constants(ca.DM(raw.G), pr.closed))
+            a_hat, b_hat = (np.asarray(v, dtype=float).ravel()
+                            for v in spatial_constants(ca.DM(raw.G), self.model.rotation_gauge))
         else:
             lam, mesh = raw.lam_continuity, raw.mesh_states(d)
             a_hat = np.mean(lam[0:3], axis=1)

@@ -1,0 +1,141 @@
+"""Spatial (R³) solves: planar answers embedded in 3-D, scaling, the paper's "right" example, conserved μ,
+the Λ identity, prescribed holonomy, both modes agreeing."""
+
+import math
+
+import numpy as np
+import pytest
+
+import ocp_elastica as oe
+from conftest import constant_moment_exact, problem
+from ocp_elastica.stiffness import make_profile
+
+RIGHT_A = np.array([-7.4559e-5, -6.3287e-13, 7.5643e-2])
+RIGHT_B = np.array([0.0927, 0.0081, 1.4851])
+
+
+def as_spatial(name: str, **changes) -> oe.Problem:
+    data = problem(name).to_dict()
+    data["curve"]["dimension"] = 3
+    data["curve"].pop("turning_number", None)
+    for end in data.get("ends", {}).values():
+        for key in ("position", "tangent"):
+            if key in end:
+                end[key] = end[key] + [0.0]
+    if data["initial"]["shape"] == "circle":
+        data["initial"] = {"shape": "circle", "turns": data["initial"]["turns"]}
+    return oe.problem_from_dict(data).replace(**changes) if changes else oe.problem_from_dict(data)
+
+
+def test_planar_constant_moment_curve_in_3d(tmp_path):
+    # minimize in 3-D from a planar circle stays planar (symmetry) and finds the planar answer; stationary
+    # mode, started from that result (the documented way: it needs a good guess), returns it again
+    c, B = constant_moment_exact(3, 1)
+    first = oe.solve(as_spatial("paper_planar_3fold_k1"))
+    path = first.save(tmp_path / "first.json")
+    second = oe.solve(as_spatial("paper_planar_3fold_k1", solver__mode="stationary", initial__shape="file",
+                                 initial__path=str(path)))
+    for sol in (first, second):
+        assert sol.status == "solved", sol.message
+        assert sol.energy == pytest.approx(B, rel=1e-9)
+        assert math.cos(sol.holonomy) == pytest.approx(1.0, abs=1e-12)  # holonomy 0 (mod 2π)
+        assert np.max(np.abs(np.asarray(sol.position)[:, 2])) < 1e-9
+        # spatial constants of a planar curve: a₃ᴰ = −(a, 0) = 0, b₃ᴰ = (0, 0, c) (NOTES.md)
+        assert np.allclose(sol.multipliers["b"], [0, 0, c], atol=1e-8)
+        assert np.linalg.norm(sol.multipliers["a"]) < 1e-8
+    assert second.solver["iterations"] <= 3
+
+
+def _axial(sol):
+    """x and the distance from the e₁ axis: invariant under the rotation about e₁ that the problem allows."""
+    pos = np.asarray(sol.position)
+    return np.column_stack([pos[:, 0], np.linalg.norm(pos[:, 1:], axis=1)])
+
+
+def test_planar_open_rod_in_3d():
+    flat = oe.solve(problem("clamped_gaussian_bump"))
+    sol = oe.solve(as_spatial("clamped_gaussian_bump"))
+    assert sol.status == flat.status == "solved"
+    # both ends on the e₁ axis with tangents e₁: the 3-D problem may rotate the planar answer about e₁
+    assert sol.energy == pytest.approx(flat.energy, rel=1e-9)
+    flat_pos = np.column_stack([np.asarray(flat.position), np.zeros(len(flat.s))])
+    assert np.max(np.abs(_axial(sol) - _axial(type("F", (), {"position": flat_pos})))) < 1e-8
+    # a₃ᴰ = −(a, 0) (NOTES.md), up to that rotation: same magnitude, a₁ component
+    assert np.linalg.norm(sol.multipliers["a"]) == pytest.approx(np.linalg.norm(flat.multipliers["a"]), rel=1e-6)
+    assert sol.multipliers["a"][0] == pytest.approx(-flat.multipliers["a"][0], rel=1e-6, abs=1e-9)
+
+
+def test_scaling_law_constant_stiffness():
+    base = problem("holonomy_circle_constant")
+    lam = 2.5
+    a = oe.solve(base)
+    b = oe.solve(base.replace(curve__length=lam * base.length))
+    assert a.status == b.status == "solved"
+    assert b.energy == pytest.approx(a.energy / lam, rel=1e-9)
+    assert b.holonomy == pytest.approx(a.holonomy, abs=1e-9)
+    # with constant stiffness the start point may slide along the curve (a family of solutions in the gauge
+    # γ(0) = 0, T(0) = e₁): compare what does not depend on it, the range of |κ|, which scales as 1/λ
+    ka, kb = (np.linalg.norm(np.asarray(x.curvature), axis=1) for x in (a, b))
+    assert kb.max() == pytest.approx(ka.max() / lam, rel=1e-6)
+    assert kb.min() == pytest.approx(ka.min() / lam, rel=1e-6)
+
+
+def test_paper_right_example_polished_by_stationary_mode():
+    p = problem("paper_3d_right_stationary")
+    sol = oe.solve(p)
+    assert sol.status == "solved", sol.message
+    assert sol.solver["iterations"] <= 5
+    gaps = sol.certificate["gaps"]
+    assert gaps["position"] < 1e-9 and gaps["tangent"] < 1e-9
+    assert sol.holonomy == pytest.approx(5.6769, abs=1e-9)
+    assert sol.energy == pytest.approx(18.6657, abs=1e-3)
+    assert np.max(np.abs(np.asarray(sol.multipliers["a"]) - RIGHT_A)) < 3e-3
+    assert np.max(np.abs(np.asarray(sol.multipliers["b"]) - RIGHT_B)) < 3e-3
+    assert sol.certificate["necessary_condition"]["passed"]
+    again = oe.solve(p.replace(solver__intervals=120))
+    assert again.energy == pytest.approx(sol.energy, rel=1e-9)  # reproducible, and mesh-converged
+
+
+def test_mu_constant_and_lambda_identity_on_variable_stiffness_curve():
+    sol = oe.solve(problem("rod3d_clamped_clamped", output__samples=2001))
+    assert sol.status == "solved"
+    assert sol.residuals["mu_drift"] < 1e-9
+    # Λ' = −½ϱ'|T'|² (curvature theorem for elastic curves), with Λ from the multipliers
+    s = np.asarray(sol.s)
+    lam = np.asarray(sol.multipliers["Lambda"])
+    _, drho = make_profile(sol.problem["stiffness"], False).evaluate(s)
+    k2 = np.sum(np.asarray(sol.curvature) ** 2, axis=1)
+    dlam = np.gradient(lam, s, edge_order=2)
+    expected = -0.5 * drho * k2
+    assert np.max(np.abs(dlam - expected)[5:-5]) < 1e-3 * np.max(np.abs(expected))
+
+
+@pytest.mark.parametrize("h", [0.05, math.pi - 0.05, math.pi + 0.05, 2 * math.pi - 0.05, -0.05 + 4 * math.pi])
+def test_prescribed_holonomy_is_achieved(h):
+    # near 0 and 2π from a tilted circle; near π the minimiser is far from any circle: from a trefoil
+    guess = {} if math.cos(h) > 0 else {"initial__shape": "torus_knot"}
+    sol = oe.solve(problem("holonomy_circle_constant", curve__holonomy=h, **guess))
+    assert sol.status == "solved", sol.message
+    assert math.cos(sol.holonomy - h) == pytest.approx(1.0, abs=1e-12)
+    assert sol.certificate["gaps"]["holonomy"] < 1e-8
+    assert sol.residuals["mu_drift"] < 1e-9
+
+
+def test_modes_agree_in_3d():
+    a = oe.solve(problem("rod3d_clamped_clamped"))
+    b = oe.solve(problem("rod3d_clamped_clamped", solver__mode="stationary"))
+    assert a.status == b.status == "solved"
+    assert b.energy == pytest.approx(a.energy, rel=1e-9)
+    assert np.allclose(a.multipliers["a"], b.multipliers["a"], rtol=1e-6, atol=1e-8)
+    assert np.allclose(a.multipliers["b"], b.multipliers["b"], rtol=1e-6, atol=1e-8)
+
+
+@pytest.mark.parametrize("name", ["rod3d_free_tangent", "rod3d_twisted_ends", "holonomy_torus_knot",
+                                  "closed3d_gaussian_bumps"])
+def test_shipped_spatial_problems_certify(name):
+    sol = oe.solve(problem(name))
+    assert sol.status == "solved", sol.message
+    assert sol.residuals["mu_drift"] < 1e-9
+    assert sol.residuals["euler_lagrange"] < 1e-5
+    if sol.problem["curve"].get("holonomy") is not None:
+        assert sol.certificate["gaps"]["holonomy"] < 1e-8
