@@ -74,10 +74,12 @@ def test_scaling_law_constant_stiffness():
     assert b.energy == pytest.approx(a.energy / lam, rel=1e-9)
     assert b.holonomy == pytest.approx(a.holonomy, abs=1e-9)
     # with constant stiffness the start point may slide along the curve (a family of solutions in the gauge
-    # γ(0) = 0, T(0) = e₁): compare what does not depend on it, the range of |κ|, which scales as 1/λ
-    ka, kb = (np.linalg.norm(np.asarray(x.curvature), axis=1) for x in (a, b))
-    assert kb.max() == pytest.approx(ka.max() / lam, rel=1e-6)
-    assert kb.min() == pytest.approx(ka.min() / lam, rel=1e-6)
+    # γ(0) = 0, T(0) = e₁): compare what does not depend on it, ∫|κ|⁴ ds, which scales as λ⁻³ (trapezoid
+    # rule on the periodic samples: spectrally accurate)
+    def k4(x):
+        k = np.linalg.norm(np.asarray(x.curvature), axis=1)
+        return np.sum(k[:-1] ** 4) * (x.s[1] - x.s[0])
+    assert k4(b) == pytest.approx(k4(a) / lam ** 3, rel=1e-8)
 
 
 def test_paper_right_example_polished_by_stationary_mode():
