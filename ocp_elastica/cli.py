@@ -72,10 +72,19 @@ def _solve(args: argparse.Namespace) -> int:
     except ProblemError as exc:
         print(f"ocp-elastica: invalid input: {exc}", file=sys.stderr)
         return EXIT_INPUT
+    except Exception as exc:  # a validation gap must still not end in a traceback
+        print(f"ocp-elastica: invalid input: {path}: could not be validated ({type(exc).__name__}: {exc})",
+              file=sys.stderr)
+        return EXIT_INPUT
 
     from .solve import Solver
 
-    solution = Solver(problem).solve()
+    try:
+        solution = Solver(problem).solve()
+    except Exception as exc:
+        print(f"ocp-elastica: internal error while solving {path} ({type(exc).__name__}: {exc}); nothing written. "
+              "Please report it with the problem file.", file=sys.stderr)
+        return EXIT_FAILED
     out = Path(args.output_dir)
     json_path = solution.save(out / f"{path.stem}.json")
     written = [json_path]
