@@ -12,7 +12,30 @@ import numpy as np
 from . import equations as eq
 from .integrate import integrate
 from .problem import Problem
-from .stiffness import Profile
+from .stiffness import Profile, reference_stiffness
+
+
+def _end_gaps(problem: Problem, position: np.ndarray, tangent: np.ndarray, moment_at, force: float,
+              rho_ref: float) -> dict[str, float]:
+    """Closure gaps (closed) or end-condition violations (open) of a re-integrated curve, dimensionless:
+    positions / L, tangents, the bending moment |ϱT'| = ``moment_at(index)`` · L/ϱ_ref at a free tangent,
+    the force |a| · L²/ϱ_ref at a free position."""
+    L = problem.length
+    if problem.closed:
+        return {"position": float(np.linalg.norm(position[-1] - position[0]) / L),
+                "tangent": float(np.linalg.norm(tangent[-1] - tangent[0]))}
+    gaps: dict[str, float] = {}
+    for index, which in ((0, "start"), (-1, "end")):
+        e = problem.ends[which]
+        if e["position"] is not None:
+            gaps[f"{which}.position"] = float(np.linalg.norm(position[index] - e["position"]) / L)
+        else:
+            gaps[f"{which}.force"] = force * L * L / rho_ref
+        if e["tangent"] is not None:
+            gaps[f"{which}.tangent"] = float(np.linalg.norm(tangent[index] - e["tangent"]))
+        else:
+            gaps[f"{which}.moment"] = moment_at(index) * L / rho_ref
+    return gaps
 
 
 def failed(reason: str) -> dict:
@@ -39,27 +62,13 @@ def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: flo
         return failed(str(exc))
     deviation = float(np.max(np.linalg.norm(re[:, 1:3] - position, axis=1)) / L)
     tangent = np.column_stack([np.cos(re[:, 0]), np.sin(re[:, 0])])
-    rho, _ = profile.evaluate(np.array([0.0, L]))
-    rho_ref = float(np.mean(profile.evaluate(np.linspace(0.0, L, 257))[0]))
-    gaps: dict[str, float] = {}
+    rho_ref = reference_stiffness(profile, L)
+    gaps = _end_gaps(problem, re[:, 1:3], tangent, lambda i: abs(float(eq.planar_moment(re[i, 1:3], a, c))),
+                     float(np.linalg.norm(a)), rho_ref)
     turning = None
     if problem.closed:
-        gaps["position"] = float(np.linalg.norm(re[-1, 1:3] - re[0, 1:3]) / L)
-        gaps["tangent"] = float(np.linalg.norm(tangent[-1] - tangent[0]))
         turning = (re[-1, 0] - re[0, 0]) / (2 * math.pi)
         gaps["turning_number"] = float(abs(turning - problem.curve["turning_number"]))
-    else:
-        for index, which in ((0, "start"), (-1, "end")):
-            e = problem.ends[which]
-            if e["position"] is not None:
-                gaps[f"{which}.position"] = float(np.linalg.norm(re[index, 1:3] - e["position"]) / L)
-            if e["tangent"] is not None:
-                gaps[f"{which}.tangent"] = float(np.linalg.norm(tangent[index] - e["tangent"]))
-            else:
-                moment = float(eq.planar_moment(re[index, 1:3], a, c))
-                gaps[f"{which}.moment"] = abs(moment) * L / rho_ref
-            if e["position"] is None:
-                gaps[f"{which}.force"] = float(np.linalg.norm(a)) * L * L / rho_ref
     return {"deviation": deviation, "closure": max(gaps.values()) if gaps else 0.0, "gaps": gaps,
             "turning_number": None if turning is None else float(turning),
             "end_position": re[-1, 1:3].tolist(), "integrator": "cvodes (BDF), rtol = atol = 1e-13"}
@@ -91,30 +100,20 @@ def spatial_certificate(problem: Problem, profile: Profile, a: np.ndarray, b: np
                        np.concatenate([a, b]), x0, s)
     except RuntimeError as exc:
         return {**failed(str(exc)), "holonomy": None, "mu_drift": math.inf}
-    rho_ref = float(np.mean(profile.evaluate(np.linspace(0.0, L, 257))[0]))
+    rho_ref = reference_stiffness(profile, L)
     deviation = float(np.max(np.linalg.norm(re[:, 0:3] - position, axis=1)) / L)
     mu = np.array([float(eq.spatial_mu(r[0:3], r[3:6], a, b)) for r in re])
     mu_drift = float(np.max(np.abs(mu - mu[0])) * L / rho_ref)
-    gaps: dict[str, float] = {}
+    gaps = _end_gaps(problem, re[:, 0:3], re[:, 3:6],
+                     lambda i: float(np.linalg.norm(np.cross(np.asarray(eq.spatial_moment(re[i, 0:3], a, b)).ravel(),
+                                                             re[i, 3:6]))),
+                     float(np.linalg.norm(a)), rho_ref)
     holonomy = None
     prescribed = problem.curve["holonomy"]
+    ends = problem.ends
     if problem.closed:
-        gaps["position"] = float(np.linalg.norm(re[-1, 0:3] - re[0, 0:3]) / L)
-        gaps["tangent"] = float(np.linalg.norm(re[-1, 3:6] - re[0, 3:6]))
         holonomy = holonomy_angle(re[-1, 6:9], re[0, 6:9], re[0, 3:6])
     else:
-        for index, which in ((0, "start"), (-1, "end")):
-            e = problem.ends[which]
-            if e["position"] is not None:
-                gaps[f"{which}.position"] = float(np.linalg.norm(re[index, 0:3] - e["position"]) / L)
-            else:
-                gaps[f"{which}.force"] = float(np.linalg.norm(a)) * L * L / rho_ref
-            if e["tangent"] is not None:
-                gaps[f"{which}.tangent"] = float(np.linalg.norm(re[index, 3:6] - e["tangent"]))
-            else:
-                moment = np.cross(np.asarray(eq.spatial_moment(re[index, 0:3], a, b)).ravel(), re[index, 3:6])
-                gaps[f"{which}.moment"] = float(np.linalg.norm(moment)) * L / rho_ref
-        ends = problem.ends
         if ends["start"]["normal"] is not None and ends["end"]["normal"] is not None:
             holonomy = holonomy_angle(re[-1, 6:9], np.asarray(ends["end"]["normal"]), re[-1, 3:6])
         if prescribed is None:

@@ -67,6 +67,30 @@ class Scaling:
         return self.stiffness / self.length
 
 
+class _Rows:
+    """Boundary conditions row(x(0), x(1), G) = value, collected with their names."""
+
+    def __init__(self) -> None:
+        self.names: list[str] = []
+        self._values: list[float] = []
+        self._rows: list[Callable] = []
+
+    def add(self, name: str, value: float, row: Callable) -> None:
+        self.names.append(name); self._values.append(value); self._rows.append(row)
+
+    def add_vector(self, name: str, vec, row: Callable) -> None:
+        for i in range(len(vec)):
+            self.add(f"{name}[{i}]", float(vec[i]), lambda x0, xe, G, i=i: row(x0, xe, G)[i])
+
+    @property
+    def values(self) -> np.ndarray:
+        return np.array(self._values, dtype=float)
+
+    def boundary(self, x0, xe, G, pb):
+        """The residuals row(x(0), x(1), G) − pb, pb the NLP parameters holding the values."""
+        return ca.vertcat(*[row(x0, xe, G) - pb[i] for i, row in enumerate(self._rows)])
+
+
 def _angle(v) -> float:
     return math.atan2(v[1], v[0])
 
@@ -91,12 +115,8 @@ def planar_model(problem: Problem, scale: Scaling, end_angle_guess: float | None
         kappa = eq.planar_moment(x[1:3], G[0:2], G[2]) / rho if stationary else u[0]
         return eq.energy_density(rho, kappa ** 2)
 
-    names: list[str] = []
-    values: list[float] = []
-    rows: list[Callable] = []
-
-    def add(name: str, value: float, row: Callable) -> None:
-        names.append(name); values.append(value); rows.append(row)
+    rows = _Rows()
+    add = rows.add
 
     if problem.closed:
         k = problem.curve["turning_number"]
@@ -128,11 +148,8 @@ def planar_model(problem: Problem, scale: Scaling, end_angle_guess: float | None
                 add("force.a1", 0.0, lambda x0, xe, G: G[0])
                 add("force.a2", 0.0, lambda x0, xe, G: G[1])
 
-    def boundary(x0, xe, G, pb):
-        return ca.vertcat(*[row(x0, xe, G) - pb[i] for i, row in enumerate(rows)])
-
     return Model("planar", problem.solver["mode"], 3, 0 if stationary else 1, 3 if stationary else 0,
-                 dynamics, cost, boundary, np.array(values, dtype=float), names)
+                 dynamics, cost, rows.boundary, rows.values, rows.names)
 
 
 def _perpendicular_pair(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -198,16 +215,8 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
     def path(x, u, rho, G):
         return ca.dot(u[0:3], x[3:6])
 
-    names: list[str] = []
-    values: list[float] = []
-    rows: list[Callable] = []
-
-    def add(name: str, value: float, row: Callable) -> None:
-        names.append(name); values.append(value); rows.append(row)
-
-    def add_vector(name: str, vec, row: Callable) -> None:
-        for i in range(len(vec)):
-            add(f"{name}[{i}]", float(vec[i]), lambda x0, xe, G, i=i: row(x0, xe, G)[i])
+    rows = _Rows()
+    add, add_vector = rows.add, rows.add_vector
 
     branches: list[Callable] = []
 
@@ -270,9 +279,6 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
                 # no holonomy constraint: its multiplier vanishes (natural condition μ = 0)
                 add("twist.mu", 0.0, lambda x0, xe, G: eq.spatial_mu(x0[0:3], x0[3:6], *constants(G)))
 
-    def boundary(x0, xe, G, pb):
-        return ca.vertcat(*[row(x0, xe, G) - pb[i] for i, row in enumerate(rows)])
-
     def branch(x0, xe, G):
         return ca.vertcat(*[row(x0, xe, G) for row in branches])
 
@@ -282,6 +288,6 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
     centroid = (lambda x: x[2]) if closed and not stationary else None
     nu = 0 if stationary else (2 if framed else 3)
     free_twist = not stationary and not framed
-    return Model("spatial", problem.solver["mode"], nx, nu, ng, dynamics, cost, boundary,
-                 np.array(values, dtype=float), names, path if free_twist else None, 1 if free_twist else 0,
+    return Model("spatial", problem.solver["mode"], nx, nu, ng, dynamics, cost, rows.boundary,
+                 rows.values, rows.names, path if free_twist else None, 1 if free_twist else 0,
                  branch, len(branches), centroid, gauge if closed and stationary else None)

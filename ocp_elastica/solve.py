@@ -22,7 +22,7 @@ from .guesses import (fit_planar_constants, fit_spatial_constants, parallel_fram
 from .models import Model, Scaling, planar_model, spatial_constants, spatial_model
 from .problem import Problem
 from .solution import Solution
-from .stiffness import make_profile
+from .stiffness import make_profile, reference_stiffness
 from .transcription import transcribe
 
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -54,8 +54,7 @@ class Solver:
         self.planar = problem.dimension == 2
         self.profile = make_profile(problem.stiffness, problem.closed)
         L = problem.length
-        rho_grid, _ = self.profile.evaluate(np.linspace(0.0, L, 257))
-        self.scale = Scaling(L, float(np.mean(rho_grid)))
+        self.scale = Scaling(L, reference_stiffness(self.profile, L))
         self.scheme = make_scheme(opts["scheme"], opts["degree"])
         N = opts["intervals"]
         self.sigma_nodes = ((np.arange(N)[:, None] + self.scheme.tau[None, :]) / N).ravel()

@@ -105,6 +105,12 @@ class Profile:
         return np.asarray(rho).reshape(s.shape), np.asarray(drho).reshape(s.shape)
 
 
+def reference_stiffness(profile: Profile, length: float) -> float:
+    """ϱ_ref, the mean of ϱ over [0, L] (257 points): the stiffness scale of the nondimensionalisation and of
+    the dimensionless certificate figures."""
+    return float(np.mean(profile.evaluate(np.linspace(0.0, length, 257))[0]))
+
+
 def make_profile(spec: dict, closed: bool) -> Profile:
     """Build the :class:`Profile` of a validated ``[stiffness]`` table."""
     kind = spec["profile"]
