@@ -80,7 +80,14 @@ def _solve(args: argparse.Namespace) -> int:
     from .solve import Solver
 
     try:
-        solution = Solver(problem).solve()
+        solver = Solver(problem)
+    except ProblemError as exc:
+        print(f"ocp-elastica: invalid input: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    try:
+        solution = solver.solve()
+    except KeyboardInterrupt:
+        raise
     except Exception as exc:
         print(f"ocp-elastica: internal error while solving {path} ({type(exc).__name__}: {exc}); nothing written. "
               "Please report it with the problem file.", file=sys.stderr)

@@ -29,6 +29,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
 }
 PROFILES = ("constant", "sinusoid", "gaussian", "table")
 SHAPES = ("circle", "figure_eight", "line", "arc", "shooting", "file", "torus_knot", "helix")
+CERTIFIABLE_TOL = 1e-11  # relative accuracy that double precision and the certificate's cvodes (1e-13) can verify
 STATIONARY_MAX_ITER = 100  # stationary mode converges in a few iterations from a good guess, or not at all
 STIFFNESS_GRID = 4001  # points of the positivity check of ϱ on [0, L]
 
@@ -521,8 +522,9 @@ def _solver(check: _Checker, data: dict) -> dict:
     d = DEFAULTS["solver"]
     t = check.table(data, "solver", tuple(d))
     tol = check.number(t, "solver.tol", d["tol"], positive=True)
-    if tol < 1e-14 or tol > 1e-1:
-        raise check.fail("solver.tol", f"expected a tolerance between 1e-14 and 1e-1, got {tol:g}")
+    if tol < 1e-16 or tol > 1e-1:
+        raise check.fail("solver.tol", f"expected a tolerance between 1e-16 and 1e-1, got {tol:g} (below about "
+                         f"{CERTIFIABLE_TOL:g} double precision cannot certify a curve anyway)")
     mode = check.choice(t, "solver.mode", ("minimize", "stationary"), d["mode"])
     return {"mode": mode,
             "intervals": check.integer(t, "solver.intervals", d["intervals"], 1, 100000),
@@ -545,6 +547,7 @@ def _check_stiffness_positive(check: _Checker, problem: Problem) -> None:
 
     profile = make_profile(problem.stiffness, problem.closed)
     s = np.linspace(0.0, problem.length, STIFFNESS_GRID)
+    s = np.union1d(s, profile.critical_points(problem.length))
     if problem.stiffness["profile"] == "table":
         s = np.union1d(s, np.clip(problem.stiffness["s"], 0.0, problem.length))
     rho, _ = profile.evaluate(s)

@@ -7,7 +7,10 @@ curve from the collocation polynomials and certifies it by re-integration. :func
 
 from __future__ import annotations
 
+import contextlib
 import math
+import signal
+import threading
 import time
 from dataclasses import dataclass
 
@@ -20,7 +23,7 @@ from .collocation import scheme as make_scheme
 from .guesses import (fit_planar_constants, fit_spatial_constants, parallel_frame, planar_guess,
                       spatial_guess)
 from .models import Model, Scaling, planar_model, spatial_constants, spatial_model
-from .problem import Problem
+from .problem import CERTIFIABLE_TOL, Problem, ProblemError
 from .solution import Solution
 from .stiffness import make_profile, reference_stiffness
 from .transcription import transcribe
@@ -59,11 +62,14 @@ class Solver:
         N = opts["intervals"]
         self.sigma_nodes = ((np.arange(N)[:, None] + self.scheme.tau[None, :]) / N).ravel()
         self.sigma_points = ((np.arange(N)[:, None] + self.scheme.tau[None, 1:]) / N).ravel()
+        try:
+            self.guess = planar_guess(problem, self.profile) if self.planar else spatial_guess(problem, self.profile)
+        except RuntimeError as exc:  # a shooting guess that cvodes cannot integrate over [0, L]
+            raise ProblemError(problem.source, "initial", f"the shooting guess could not be integrated over [0, L] "
+                               f"({exc}): choose other constants or another initial shape") from None
         if self.planar:
-            self.guess = planar_guess(problem, self.profile)
             self.model: Model = planar_model(problem, self.scale, end_angle_guess=float(self.guess.theta[-1]))
         else:
-            self.guess = spatial_guess(problem, self.profile)
             gauge = self._gauge_rotate_guess() if problem.closed and opts["mode"] == "stationary" else None
             tangents = {"start": self.guess.tangent[0], "end": self.guess.tangent[-1]}
             self.model = spatial_model(problem, self.scale, tangents, gauge)
@@ -142,7 +148,10 @@ class Solver:
         p = np.concatenate([self.rho_points, self.model.boundary_params])
         ubg = np.zeros(self.nlpsol.size1_out("g"))
         ubg[len(ubg) - self.model.n_branch:] = np.inf
-        result = self.nlpsol(x0=self._initial_w(), p=p, lbg=0, ubg=ubg)
+        with _interruptible() as interrupted:
+            result = self.nlpsol(x0=self._initial_w(), p=p, lbg=0, ubg=ubg)
+        if interrupted():
+            raise KeyboardInterrupt("solve interrupted")
         solve_seconds = time.perf_counter() - t0
         stats = self.nlpsol.stats()
         w = np.asarray(result["x"]).ravel()
@@ -296,10 +305,17 @@ class Solver:
         elif not cert_ok:
             status = "not_certified"
             worst = max(cert["gaps"], key=cert["gaps"].get) if cert["gaps"] else "-"
+            advice = []
+            if max(cert["deviation"], cert["closure"]) > 10 * CERTIFIABLE_TOL:
+                advice.append("Increase solver.intervals or solver.degree, or loosen solver.tol")
+            if tol < CERTIFIABLE_TOL:
+                advice.append(f"solver.tol = {tol:g} is below the ≈{CERTIFIABLE_TOL:g} that double precision and "
+                              f"the certificate can verify: use tol ≥ {CERTIFIABLE_TOL:g}")
+            advice = ". ".join(advice)
             message = (f"Ipopt converged but the certificate failed: re-integration deviation "
                        f"{cert['deviation']:.3g}·L, end-condition gap {cert['closure']:.3g} ({worst})"
                        + (f", μ drift {cert['mu_drift']:.3g}" if "mu_drift" in cert else "")
-                       + f" (tolerance {tol:g}). Increase solver.intervals or solver.degree, or loosen solver.tol.")
+                       + f" (tolerance {tol:g}). {advice}.")
         else:
             status = "solved"
             message = (f"converged ({status_ipopt}) and certified: re-integration deviation {cert['deviation']:.2e}·L, "
@@ -322,6 +338,30 @@ class Solver:
                     "ipopt_status": status_ipopt, "build_seconds": self.build_seconds,
                     "solve_seconds": solve_seconds},
             problem=pr.to_dict())
+
+
+@contextlib.contextmanager
+def _interruptible():
+    """Record Ctrl-C during an Ipopt run: CasADi turns it into an Ipopt stop (NonIpopt_Exception_Thrown),
+    so the caller re-raises KeyboardInterrupt instead of reporting a result. Yields ``interrupted()``."""
+    flag = {"hit": False}
+    if threading.current_thread() is not threading.main_thread():
+        yield lambda: False
+        return
+    previous = signal.getsignal(signal.SIGINT)
+
+    def handler(signum, frame):
+        flag["hit"] = True
+        raise KeyboardInterrupt
+
+    if previous is signal.SIG_IGN:
+        yield lambda: False
+        return
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield lambda: flag["hit"]
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _clean(values) -> list:

@@ -89,6 +89,35 @@ class Profile:
             return rho
         raise ValueError(f"unknown stiffness profile {self.kind!r}")
 
+    def critical_points(self, length: float) -> np.ndarray:
+        """Arc lengths in [0, L] where ϱ can have an interior minimum: the troughs of a sinusoid, the centres
+        of Gaussian bumps, the stationary points of each cubic piece of a table; with a fine grid they make
+        the positivity check of the problem exact for sinusoids and tables."""
+        p = np.asarray(self.params, dtype=float)
+        if self.kind == "sinusoid" and p[3] != 0 and p[0] != 0:
+            amplitude, _, phase, k = p
+            trough = -np.pi / 2 if amplitude > 0 else np.pi / 2  # where sin(ks + phase) = −sign(A)
+            lo, hi = sorted(((phase - trough) / (2 * np.pi), (k * length + phase - trough) / (2 * np.pi)))
+            if hi - lo > 1e6:
+                return np.zeros(0)  # a million periods: left to the grid
+            m = np.arange(np.ceil(lo), np.floor(hi) + 1)
+            pts = (trough + 2 * np.pi * m - phase) / k
+            return pts[(pts >= 0) & (pts <= length)]
+        if self.kind == "gaussian":
+            pts = p[2::3]
+            return pts[(pts >= 0) & (pts <= length)]
+        if self.kind == "table":
+            knots = np.asarray(self.knots)
+            coeffs = np.asarray(p).reshape(len(knots) - 1, 4)
+            out = []
+            for i, (c0, c1, c2, c3) in enumerate(coeffs):
+                for t in np.roots([3 * c3, 2 * c2, c1]) if abs(c3) + abs(c2) > 0 else []:
+                    if abs(t.imag) < 1e-12 and 0 <= t.real <= knots[i + 1] - knots[i]:
+                        out.append(knots[i] + t.real)
+            pts = np.asarray(out)
+            return pts[(pts >= 0) & (pts <= length)] if len(pts) else pts
+        return np.zeros(0)
+
     def function(self) -> ca.Function:
         """CasADi Function ``rho(s, p) -> (ϱ, ϱ')``."""
         s = ca.SX.sym("s")

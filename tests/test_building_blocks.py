@@ -82,3 +82,18 @@ def test_problem_defaults_are_filled():
                         "max_iter": 500}
     assert p.length == pytest.approx(6 * math.pi)
     assert p.initial == {"shape": "circle", "turns": 1}
+
+
+@pytest.mark.parametrize("spec", [
+    {"profile": "sinusoid", "amplitude": 1.0, "offset": 1.0, "phase": 0.3, "wavenumber": 7.0},
+    {"profile": "sinusoid", "amplitude": -0.8, "offset": 1.0, "phase": 2.0, "wavenumber": -3.0},
+    {"profile": "table", "s": [0.0, 0.7, 1.1, 2.0, 3.0], "values": [1.0, 0.2, 0.9, 0.1, 1.0]},
+])
+def test_critical_points_find_the_minimum(spec):
+    L = 3.0
+    prof = make_profile(spec, closed=False)
+    pts = prof.critical_points(L)
+    fine = np.linspace(0, L, 200001)
+    true_min = prof.evaluate(fine)[0].min()
+    found = min(prof.evaluate(np.append(pts, [0.0, L]))[0])
+    assert found == pytest.approx(true_min, abs=1e-9)

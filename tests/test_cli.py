@@ -125,3 +125,40 @@ def test_error_names_the_line(tmp_problem, capsys):
 def test_missing_problem_file(tmp_path, capsys):
     assert main(["solve", str(tmp_path / "absent.toml")]) == 2
     assert "cannot read" in capsys.readouterr().err
+
+
+def test_ctrl_c_stops_cleanly_without_output(tmp_path):
+    # SIGINT during the build or during Ipopt (CasADi turns it into an Ipopt stop): exit 130, a message, no files
+    import signal
+    import time
+
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "ocp_elastica", "solve", str(PROBLEMS / "holonomy_torus_knot.toml"),
+                             "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(2.5)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130
+    assert "interrupted; no output written" in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_wild_shooting_guess_fails_clearly(tmp_problem, tmp_path, capsys):
+    path = tmp_problem(VALID + '[initial]\nshape = "shooting"\na = [1e150, 1e150]\nc = 1e150\n', "wild.toml")
+    assert main(["solve", str(path), "-o", str(tmp_path / "o"), "--no-plot"]) == 1
+    data = json.loads((tmp_path / "o" / "wild.json").read_text())
+    assert data["status"] in ("not_converged", "not_certified") and "guess" in data["message"] + "intervals"
+
+
+def test_unintegrable_shooting_guess_is_an_input_error(tmp_problem, tmp_path, capsys, monkeypatch):
+    import ocp_elastica.guesses as guesses
+
+    def fail(*args, **kwargs):
+        raise RuntimeError("cvodes failed (CV_TOO_MUCH_WORK)")
+
+    monkeypatch.setattr(guesses, "integrate", fail)
+    path = tmp_problem(VALID + '[initial]\nshape = "shooting"\na = [0.0, 0.0]\nc = 0.3\n')
+    assert main(["solve", str(path), "-o", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "initial" in err and "shooting guess could not be integrated" in err and "CV_TOO_MUCH_WORK" in err
+    assert not (tmp_path / "o").exists()

@@ -422,8 +422,8 @@ def test_cli_rejects_cleanly(tmp_path, capsys, stem, what, content):
     assert not outdir.exists()
 
 
-# Documented limitation (README: "checked on 4001 points and the table's knots"): a stiffness that is negative
-# only between the sample points is accepted. Strict xfail so that a stricter check shows up as XPASS.
+# A stiffness that is negative only between the 4001 grid points: the check also visits each profile's
+# critical points (sinusoid troughs, Gaussian centres), so it must still be rejected.
 def _aliased(kind):
     data = _copy("paper_planar_3fold_k1")
     L = 6 * math.pi
@@ -446,12 +446,9 @@ def _min_stiffness(st: dict, L: float) -> float:
     return float(rho.min())
 
 
-@pytest.mark.xfail(strict=True, reason="positivity of the stiffness is only sampled on 4001 points (documented)")
 @pytest.mark.parametrize("kind", ["sinusoid", "gaussian"])
 def test_stiffness_negative_between_samples_is_rejected(tmp_path, kind):
     path = _write(tmp_path, kind, _aliased(kind))
-    try:
+    with pytest.raises(oe.ProblemError, match="positive"):
         problem = oe.load_problem(path)
-    except oe.ProblemError:
-        return
-    assert _min_stiffness(problem.stiffness, problem.length) > 0, "accepted a stiffness that is negative on [0, L]"
+        assert _min_stiffness(problem.stiffness, problem.length) > 0

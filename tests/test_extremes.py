@@ -1,0 +1,53 @@
+"""Numerical stability at the extremes: each case is certified-solved with the exact answer (where known), or
+ends in a clear non-success status whose message says what to change. Never "solved" with a wrong answer."""
+
+import time
+
+import pytest
+
+import ocp_elastica as oe
+from extremes import CASES
+
+
+def run(case):
+    t0 = time.perf_counter()
+    sol = oe.solve(case.build())
+    return sol, time.perf_counter() - t0
+
+
+def check(case, sol):
+    if case.expect == "solved":
+        assert sol.status == "solved", sol.message
+    elif case.expect == "fails" or sol.status != "solved":
+        assert sol.status in ("not_certified", "not_converged"), sol.status
+        assert case.advice in sol.message, sol.message
+    if sol.status == "solved":
+        assert sol.residuals["reintegration"] <= sol.solver["tol"] and sol.residuals["closure"] <= sol.solver["tol"]
+        if sol.problem["curve"].get("turning_number") is not None:
+            assert sol.turning_number == sol.problem["curve"]["turning_number"]
+    if sol.status == "solved" and case.energy is not None:
+        # certified means accurate: the energy is right to far better than the certificate tolerance
+        assert sol.energy == pytest.approx(case.energy, rel=1e-7, abs=1e-12), (sol.energy, case.energy)
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if not c.slow], ids=lambda c: c.name)
+def test_extreme(case):
+    sol, _ = run(case)
+    check(case, sol)
+
+
+@pytest.mark.benchmark
+def test_extremes_table():
+    """Prints the README's table of extreme cases: status, energy error, certificate figures, time."""
+    rows = ["| case | expected | status | energy error | re-integration | closure | Ipopt its | time s |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for case in CASES:
+        sol, seconds = run(case)
+        check(case, sol)
+        err = "—" if case.energy is None else f"{abs(sol.energy - case.energy) / max(abs(case.energy), 1e-300):.1e}"
+        if case.energy == 0.0:
+            err = f"{abs(sol.energy):.1e} (abs)"
+        r = sol.residuals
+        rows.append(f"| {case.name} | {case.expect} | {sol.status} | {err} | {r['reintegration']:.1e} | "
+                    f"{r['closure']:.1e} | {sol.solver['iterations']} | {seconds:.2f} |")
+    print("\n" + "\n".join(rows))
