@@ -284,7 +284,7 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
 
     # closed curves in minimize mode: the rotation about e₁ still maps solutions to solutions (a zero
     # curvature direction that slows Ipopt down); fix it by putting the centroid in the e₁e₂ plane.
-    # Stationary mode fixes it by a₂ = 0 instead.
+    # Stationary mode fixes it by a₂ = 0 or b₂ = 0 instead (see spatial_constants).
     centroid = (lambda x: x[2]) if closed and not stationary else None
     nu = 0 if stationary else (2 if framed else 3)
     free_twist = not stationary and not framed
