@@ -162,3 +162,41 @@ def test_unintegrable_shooting_guess_is_an_input_error(tmp_problem, tmp_path, ca
     err = capsys.readouterr().err
     assert "initial" in err and "shooting guess could not be integrated" in err and "CV_TOO_MUCH_WORK" in err
     assert not (tmp_path / "o").exists()
+
+
+SPATIAL = """
+[curve]
+dimension = 3
+closed = false
+length = 1.0
+[stiffness]
+profile = "constant"
+value = 1.0
+[ends]
+start = { position = [0.0, 0.0, 0.0], tangent = [1.0, 0.0, 0.0] }
+end = { position = [0.5, 0.0, 0.0] }
+"""
+
+BAD_3D = [
+    ("turning_number_3d", SPATIAL.replace("length = 1.0", "length = 1.0\nturning_number = 1"), "curve.turning_number"),
+    ("holonomy_open_without_normals", SPATIAL.replace("length = 1.0", "length = 1.0\nholonomy = 1.0"),
+     "normal at both ends"),
+    ("two_vector_in_3d", SPATIAL.replace("[0.5, 0.0, 0.0]", "[0.5, 0.0]"), "ends.end.position"),
+    ("normal_not_orthogonal", SPATIAL.replace("tangent = [1.0, 0.0, 0.0] }",
+                                              "tangent = [1.0, 0.0, 0.0], normal = [1.0, 1.0, 0.0] }"), "orthogonal"),
+    ("normal_in_2d", VALID.replace("closed = true", "closed = false").replace("turning_number = 1", "")
+     + "[ends]\nstart = { position = [0.0, 0.0], tangent = [1.0, 0.0], normal = [0.0, 1.0] }\n"
+       "end = { position = [1.0, 0.0] }\n", "space curves"),
+    ("torus_knot_in_2d", VALID + '[initial]\nshape = "torus_knot"\n', "dimension = 3"),
+    ("shooting_b_in_2d", VALID + '[initial]\nshape = "shooting"\na = [0.0, 0.0]\nb = [0.0, 0.0, 1.0]\nc = 1.0\n',
+     "initial.b"),
+]
+
+
+@pytest.mark.parametrize("name,text,expected", BAD_3D, ids=[b[0] for b in BAD_3D])
+def test_bad_spatial_input_exit_2(name, text, expected, tmp_problem, tmp_path, capsys):
+    path = tmp_problem(text, f"{name}.toml")
+    assert main(["solve", str(path), "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert expected in err, err
+    assert "Traceback" not in err and not (tmp_path / "out").exists()
