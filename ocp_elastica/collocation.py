@@ -10,24 +10,25 @@ import casadi as ca
 import numpy as np
 
 
-@lru_cache(maxsize=None)
-def _basis_coefficients(nodes: tuple[float, ...]) -> tuple[np.ndarray, ...]:
-    """Monomial coefficients of the Lagrange basis polynomials through ``nodes``."""
-    out = []
-    for r, nr in enumerate(nodes):
-        poly = np.polynomial.Polynomial([1.0])
-        for q, nq in enumerate(nodes):
-            if q != r:
-                poly *= np.polynomial.Polynomial([-nq, 1.0]) / (nr - nq)
-        out.append(poly.coef)
-    return tuple(out)
-
-
 def lagrange_basis(nodes: np.ndarray, t: np.ndarray, derivative: int = 0) -> np.ndarray:
-    """The ``derivative``-th derivative of the Lagrange basis through ``nodes`` at ``t``; shape (len(nodes), len(t))."""
+    """The ``derivative``-th derivative (0, 1 or 2) of the Lagrange basis through ``nodes`` at the points ``t``;
+    shape (len(nodes), len(t)). Evaluated in product form, multiplying the linear factors one by one with
+    the product rule (stable; monomial coefficients lose digits fast with the degree)."""
+    nodes = np.asarray(nodes, dtype=float)
     t = np.atleast_1d(np.asarray(t, dtype=float))
-    polys = [np.polynomial.Polynomial(c) for c in _basis_coefficients(tuple(float(x) for x in nodes))]
-    return np.array([(p.deriv(derivative) if derivative else p)(t) for p in polys])
+    out = np.empty((len(nodes), len(t)))
+    for r, nr in enumerate(nodes):
+        p, dp, ddp = np.ones_like(t), np.zeros_like(t), np.zeros_like(t)
+        for q, nq in enumerate(nodes):
+            if q == r:
+                continue
+            slope = 1.0 / (nr - nq)
+            g = (t - nq) * slope
+            ddp = ddp * g + 2 * dp * slope
+            dp = dp * g + p * slope
+            p = p * g
+        out[r] = (p, dp, ddp)[derivative]
+    return out
 
 
 @dataclass(frozen=True)
@@ -47,7 +48,7 @@ class Scheme:
     B: np.ndarray
 
     def basis(self, t: np.ndarray, derivative: int = 0) -> np.ndarray:
-        """The ``derivative``-th derivative of the d+1 state basis polynomials at ``t`` in [0, 1]; (d+1, len(t))."""
+        """The ``derivative``-th derivative (0–2) of the d+1 state basis polynomials at ``t`` in [0, 1]."""
         return lagrange_basis(self.tau, t, derivative)
 
 
@@ -56,5 +57,8 @@ def scheme(name: str, degree: int) -> Scheme:
     """The collocation scheme ``name`` ("legendre" or "radau") with ``degree`` collocation points."""
     points = np.array(ca.collocation_points(degree, name))
     tau = np.concatenate([[0.0], points])
-    B = np.array([np.polynomial.Polynomial(c).integ()(1.0) for c in _basis_coefficients(tuple(points))])
+    # not ca.collocation_coeff: its matrices lose digits with the degree (the weights of d = 5 sum to
+    # 1 − 3e-14, D of d = 9 is off by 1e-10), which shows up directly in the energy
+    x, w = np.polynomial.legendre.leggauss(degree + 2)
+    B = lagrange_basis(points, 0.5 * (x + 1.0)) @ (0.5 * w)
     return Scheme(name, degree, tau, lagrange_basis(tau, points, 1), lagrange_basis(tau, [1.0])[:, 0], B)

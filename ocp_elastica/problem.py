@@ -528,7 +528,7 @@ def _solver(check: _Checker, data: dict) -> dict:
     mode = check.choice(t, "solver.mode", ("minimize", "stationary"), d["mode"])
     return {"mode": mode,
             "intervals": check.integer(t, "solver.intervals", d["intervals"], 1, 100000),
-            "degree": check.integer(t, "solver.degree", d["degree"], 1, 12),
+            "degree": check.integer(t, "solver.degree", d["degree"], 1, 9),  # CasADi has points up to 9
             "scheme": check.choice(t, "solver.scheme", ("legendre", "radau"), d["scheme"]),
             "tol": tol,
             "max_iter": check.integer(t, "solver.max_iter", d["max_iter"] if mode == "minimize" else

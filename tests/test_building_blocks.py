@@ -45,15 +45,18 @@ def test_expressions():
 
 
 @pytest.mark.parametrize("name", ["legendre", "radau"])
-@pytest.mark.parametrize("d", [1, 3, 6])
+@pytest.mark.parametrize("d", [1, 3, 6, 9])
 def test_collocation_matrices_are_exact_on_polynomials(name, d):
+    # to rounding, also at high degree (CasADi's collocation_coeff is off by 1e-10 at d = 9, which showed up
+    # as a 2e-9 energy error)
     sch = scheme(name, d)
-    p = np.polynomial.Polynomial(np.arange(1, d + 2))  # degree d
+    p = np.polynomial.Polynomial(np.linspace(1, -1, d + 1))  # degree d
     values = p(sch.tau)
-    assert np.allclose(values @ sch.C, p.deriv()(sch.tau[1:]))
-    assert values @ sch.D == pytest.approx(p(1.0))
-    q = np.polynomial.Polynomial(np.arange(1, 2 * d))  # degree 2d − 2: exact for both quadratures
-    assert sch.B @ q(sch.tau[1:]) == pytest.approx(q.integ()(1.0) - q.integ()(0.0))
+    assert np.max(np.abs(values @ sch.C - p.deriv()(sch.tau[1:]))) < 1e-11 * d * d
+    assert abs(values @ sch.D - p(1.0)) < 1e-14 * d
+    assert abs(sch.B.sum() - 1.0) < 1e-15 * d
+    q = np.polynomial.Polynomial(np.linspace(1, 2, 2 * d - 1))  # degree 2d − 2: exact for both quadratures
+    assert abs(sch.B @ q(sch.tau[1:]) - (q.integ()(1.0) - q.integ()(0.0))) < 1e-14 * d
 
 
 def test_figure_eight_guess_closes():

@@ -97,6 +97,7 @@ BAD = [
      + "[ends]\nstart = { position = [0.0, 0.0, 0.0] }\nend = { position = [1.0, 0.0] }\n", "ends.start.position"),
     ("bad_choice", VALID + '[solver]\nscheme = "lobatto"\n', "solver.scheme"),
     ("bad_integer", VALID + "[solver]\nintervals = 0\n", "solver.intervals"),
+    ("degree_too_high", VALID + "[solver]\ndegree = 10\n", "solver.degree"),
     ("holonomy_planar", VALID.replace("turning_number = 1", "turning_number = 1\nholonomy = 1.0"), "curve.holonomy"),
     ("missing_file", VALID + '[initial]\nshape = "file"\npath = "nope.json"\n', "initial.path"),
 ]
