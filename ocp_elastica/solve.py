@@ -80,7 +80,10 @@ class Solver:
             "expand": True, "print_time": False,
             "ipopt": {"tol": ipopt_tol, "constr_viol_tol": ipopt_tol, "acceptable_tol": 10 * ipopt_tol,
                       "max_iter": opts["max_iter"], "print_level": 0, "sb": "yes", "mumps_scaling": 0,
-                      "mu_strategy": "monotone" if self.planar else "adaptive"}})
+                      # 3-D: the adaptive barrier update with the probing oracle was the one setting that
+                      # converged on every shipped space-curve problem (monotone stalls on some)
+                      **({"mu_strategy": "monotone"} if self.planar else
+                         {"mu_strategy": "adaptive", "mu_oracle": "probing"})}})
         self.rho_points = self.profile.evaluate(L * self.sigma_points)[0] / self.scale.stiffness
         self.build_seconds = time.perf_counter() - t0
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import ocp_elastica as oe
-from conftest import constant_moment_exact, problem
+from conftest import PROBLEMS, constant_moment_exact, problem
 from ocp_elastica.stiffness import make_profile
 
 RIGHT_A = np.array([-7.4559e-5, -6.3287e-13, 7.5643e-2])
@@ -98,6 +98,17 @@ def test_paper_right_example_polished_by_stationary_mode():
     assert again.energy == pytest.approx(sol.energy, rel=1e-9)  # reproducible, and mesh-converged
 
 
+def test_minimize_leaves_the_paper_saddle_for_a_lower_energy_curve():
+    # same length and holonomy as the paper's "right" curve (a saddle, B = 18.666): minimize mode, started on
+    # the paper's curve, must find a certified curve of much lower energy with the prescribed holonomy
+    sol = oe.solve(problem("paper_3d_right_minimize"))
+    assert sol.status == "solved", sol.message
+    assert sol.energy < 0.5 * 18.6657
+    assert sol.holonomy == pytest.approx(5.6769, abs=1e-9)
+    assert sol.residuals["mu_drift"] < 1e-9
+    assert sol.certificate["necessary_condition"]["passed"]
+
+
 def test_mu_constant_and_lambda_identity_on_variable_stiffness_curve():
     sol = oe.solve(problem("rod3d_clamped_clamped", output__samples=2001))
     assert sol.status == "solved"
@@ -132,8 +143,10 @@ def test_modes_agree_in_3d():
     assert np.allclose(a.multipliers["b"], b.multipliers["b"], rtol=1e-6, atol=1e-8)
 
 
-@pytest.mark.parametrize("name", ["rod3d_free_tangent", "rod3d_twisted_ends", "holonomy_torus_knot",
-                                  "closed3d_gaussian_bumps"])
+SPATIAL_FILES = sorted(p.stem for p in PROBLEMS.glob("*.toml") if oe.load_problem(p).dimension == 3)
+
+
+@pytest.mark.parametrize("name", SPATIAL_FILES)
 def test_shipped_spatial_problems_certify(name):
     sol = oe.solve(problem(name))
     assert sol.status == "solved", sol.message
