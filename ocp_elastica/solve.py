@@ -55,6 +55,8 @@ class Solver:
         self.problem = problem
         opts = problem.solver
         self.planar = problem.dimension == 2
+        self._warm: np.ndarray | None = None
+        self._solves = 0
         self.profile = make_profile(problem.stiffness, problem.closed)
         L = problem.length
         self.scale = Scaling(L, reference_stiffness(self.profile, L))
@@ -86,6 +88,36 @@ class Solver:
                          {"mu_strategy": "adaptive", "mu_oracle": "probing"})}})
         self.rho_points = self.profile.evaluate(L * self.sigma_points)[0] / self.scale.stiffness
         self.build_seconds = time.perf_counter() - t0
+
+    # ------------------------------------------------------------------ re-solves
+    def _reparametrise(self, problem: Problem) -> None:
+        """Switch to ``problem``, which must have the same NLP structure: new ϱ̂ at the collocation points and
+        new boundary values; the built Ipopt solver is kept."""
+        if _structure(problem) != _structure(self.problem):
+            raise ValueError("these changes alter the NLP's structure (only the length, the turning number, the "
+                             "stiffness numbers and end positions are parameters): build a new Solver for them")
+        self.problem = problem
+        self.profile = make_profile(problem.stiffness, problem.closed)
+        L = problem.length
+        self.scale = Scaling(L, reference_stiffness(self.profile, L))
+        self.rho_points = self.profile.evaluate(L * self.sigma_points)[0] / self.scale.stiffness
+        if self._warm is None:
+            self.guess = planar_guess(problem, self.profile) if self.planar else spatial_guess(problem, self.profile)
+        if self.planar:
+            end_angle = float(self._end_state()[0]) if self._warm is not None else float(self.guess.theta[-1])
+            model = planar_model(problem, self.scale, end_angle_guess=end_angle)
+        else:
+            X, xe = (self._node_states(), self._end_state()) if self._warm is not None else (None, None)
+            tangents = ({"start": X[3:6, 0], "end": xe[3:6]} if X is not None else
+                        {"start": self.guess.tangent[0], "end": self.guess.tangent[-1]})
+            model = spatial_model(problem, self.scale, tangents, self.model.rotation_gauge)
+        self.model.boundary_params = model.boundary_params
+
+    def _node_states(self) -> np.ndarray:
+        return np.asarray(self.layout.split_w(ca.DM(self._warm))[0])
+
+    def _end_state(self) -> np.ndarray:
+        return np.asarray(self.layout.split_w(ca.DM(self._warm))[1]).ravel()
 
     # ------------------------------------------------------------------ initial point
     def _constants_guess(self) -> np.ndarray:
@@ -145,19 +177,35 @@ class Solver:
         return self.layout.join_w(states[:, :-1], states[:, -1], controls, G)
 
     # ------------------------------------------------------------------ solve
-    def solve(self) -> Solution:
-        """Run Ipopt from the initial guess, extract, certify; never raises for a failed solve."""
+    def solve(self, **changes) -> Solution:
+        """Run Ipopt, extract, certify; never raises for a failed solve.
+
+        The first call starts from the problem's initial guess. Later calls reuse the built NLP and start
+        warm from the previous solution (in the scaled variables). ``changes`` (dotted fields with ``__``, as
+        :meth:`Problem.replace`) may set new values of what enters the NLP as parameters: ``curve__length``,
+        ``curve__turning_number``, the numbers of the stiffness profile (a table's values, not its knots),
+        end positions (``ends__end={"position": [...], ...}`` with the same entries present). Anything else
+        changes the NLP's structure and raises ``ValueError``: build a new ``Solver`` for it."""
+        t_update = time.perf_counter()
+        if changes:
+            self._reparametrise(self.problem.replace(**changes))
+        reused = self._solves > 0
+        self._build_reported = time.perf_counter() - t_update if reused else self.build_seconds
+        self._solves += 1
         t0 = time.perf_counter()
         p = np.concatenate([self.rho_points, self.model.boundary_params])
         ubg = np.zeros(self.nlpsol.size1_out("g"))
         ubg[len(ubg) - self.model.n_branch:] = np.inf
+        x0 = self._warm if self._warm is not None else self._initial_w()
         with _interruptible() as interrupted:
-            result = self.nlpsol(x0=self._initial_w(), p=p, lbg=0, ubg=ubg)
+            result = self.nlpsol(x0=x0, p=p, lbg=0, ubg=ubg)
         if interrupted():
             raise KeyboardInterrupt("solve interrupted")
         solve_seconds = time.perf_counter() - t0
         stats = self.nlpsol.stats()
         w = np.asarray(result["x"]).ravel()
+        if np.all(np.isfinite(w)) and (stats.get("success") or stats.get("return_status") in CONVERGED):
+            self._warm = w
         lam_g = np.asarray(result["lam_g"]).ravel()
         X, xe, U, G = (np.asarray(v) for v in self.layout.split_w(ca.DM(w)))
         lam_c = lam_g[self.layout.continuity_slice()].reshape(self.model.nx, self.layout.N, order="F")
@@ -338,8 +386,8 @@ class Solver:
             multipliers=multipliers, residuals=residuals, certificate=cert_out,
             solver={"mode": pr.solver["mode"], "scheme": pr.solver["scheme"], "intervals": pr.solver["intervals"],
                     "degree": pr.solver["degree"], "tol": tol, "iterations": int(stats.get("iter_count", -1)),
-                    "ipopt_status": status_ipopt, "build_seconds": self.build_seconds,
-                    "solve_seconds": solve_seconds},
+                    "ipopt_status": status_ipopt, "build_seconds": self._build_reported,
+                    "solve_seconds": solve_seconds, "reused_build": self._solves > 1},
             problem=pr.to_dict())
 
 
@@ -365,6 +413,17 @@ def _interruptible():
         yield lambda: flag["hit"]
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def _structure(problem: Problem) -> tuple:
+    """What fixes the NLP (variables, constraints, baked-in constants); everything else is a parameter value."""
+    st = problem.stiffness
+    ends = tuple((which, tuple((key, None if value is None else (tuple(value) if key != "position" else "given"))
+                               for key, value in sorted(e.items())))
+                 for which, e in sorted(problem.ends.items()))
+    c = problem.curve
+    return (c["dimension"], c["closed"], c["holonomy"], c["turning_number"] is None, st["profile"],
+            len(st.get("bumps", ())), tuple(st.get("s", ())), ends, tuple(sorted(problem.solver.items())))
 
 
 def _clean(values) -> list:

@@ -100,3 +100,29 @@ def test_critical_points_find_the_minimum(spec):
     true_min = prof.evaluate(fine)[0].min()
     found = min(prof.evaluate(np.append(pts, [0.0, L]))[0])
     assert found == pytest.approx(true_min, abs=1e-9)
+
+
+@pytest.mark.parametrize("name,change", [
+    ("pinned_pinned", {"ends__end": {"position": [0.6, 0.0]}}),
+    ("paper_planar_3fold_k1", {"curve__length": 19.5}),
+    ("clamped_gaussian_bump", {"stiffness__bumps": [{"amplitude": 5.0, "center": 0.45, "width": 0.08}]}),
+    ("rod3d_clamped_clamped", {"ends__end": {"position": [0.3, 0.35, 0.25], "tangent": [0.0, 0.0, 1.0]}}),
+])
+def test_resolve_with_new_parameters_matches_a_fresh_build(name, change):
+    solver = oe.Solver(problem(name))
+    first = solver.solve()
+    again = solver.solve(**change)
+    fresh = oe.solve(problem(name).replace(**change))
+    assert first.status == again.status == fresh.status == "solved"
+    assert again.solver["reused_build"] and not fresh.solver["reused_build"]
+    assert again.energy == pytest.approx(fresh.energy, rel=1e-10)
+    assert np.max(np.abs(np.subtract(again.position, fresh.position))) < 1e-10 * fresh.length
+    assert again.problem == fresh.problem
+
+
+def test_resolve_refuses_structural_changes():
+    solver = oe.Solver(problem("pinned_pinned"))
+    with pytest.raises(ValueError, match="structure"):
+        solver.solve(solver__intervals=32)
+    with pytest.raises(ValueError, match="structure"):
+        solver.solve(ends__end={"position": [0.5, 0.0], "tangent": [1.0, 0.0]})
