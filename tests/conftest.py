@@ -14,6 +14,18 @@ def problem(name: str, **changes) -> oe.Problem:
     return p.replace(**changes) if changes else p
 
 
+def shipped(dimension: int) -> list[str]:
+    """Stems of the shipped problem files of the given dimension."""
+    return sorted(p.stem for p in PROBLEMS.glob("*.toml") if oe.load_problem(p).dimension == dimension)
+
+
+def solve_shipped(name: str) -> oe.Solution:
+    """Solve a shipped problem at its own settings; it must certify."""
+    sol = oe.solve(problem(name))
+    assert sol.status == "solved", sol.message
+    return sol
+
+
 def constant_moment_exact(n: int, k: int, amplitude: float = 1.0, offset: float = 1.5) -> tuple[float, float]:
     """(c, B) of the constant-moment curve on n periods of ϱ = A sin(s + ξ) + c₀ with turning number k
     (NOTES.md): ∫ϱ⁻¹ ds = n·2π/√(c₀² − A²), c = 2πk/∫ϱ⁻¹, B = 2π²k²/∫ϱ⁻¹."""

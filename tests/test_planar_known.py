@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import ocp_elastica as oe
-from conftest import PROBLEMS, constant_moment_exact, problem
+from conftest import constant_moment_exact, problem, shipped, solve_shipped
 
 PAPER = [(3, 1), (3, 2), (3, 4), (3, 7), (5, 1), (5, 3), (5, 6), (5, 11)]
 
@@ -171,11 +171,6 @@ def test_energy_converges_at_the_scheme_order(scheme, degree, order, tmp_problem
     assert abs(observed - order) < 0.6, (errors, observed)
 
 
-PLANAR_FILES = sorted(p.stem for p in PROBLEMS.glob("*.toml") if oe.load_problem(p).dimension == 2)
-
-
-@pytest.mark.parametrize("name", PLANAR_FILES)
+@pytest.mark.parametrize("name", shipped(2))
 def test_shipped_planar_problems_certify(name):
-    sol = oe.solve(problem(name))
-    assert sol.status == "solved", sol.message
-    assert sol.residuals["euler_lagrange"] < 1e-6
+    assert solve_shipped(name).residuals["euler_lagrange"] < 1e-6

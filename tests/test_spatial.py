@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import ocp_elastica as oe
-from conftest import PROBLEMS, constant_moment_exact, problem
+from conftest import constant_moment_exact, problem, shipped, solve_shipped
 from ocp_elastica.stiffness import make_profile
 
 RIGHT_A = np.array([-7.4559e-5, -6.3287e-13, 7.5643e-2])
@@ -143,13 +143,9 @@ def test_modes_agree_in_3d():
     assert np.allclose(a.multipliers["b"], b.multipliers["b"], rtol=1e-6, atol=1e-8)
 
 
-SPATIAL_FILES = sorted(p.stem for p in PROBLEMS.glob("*.toml") if oe.load_problem(p).dimension == 3)
-
-
-@pytest.mark.parametrize("name", SPATIAL_FILES)
+@pytest.mark.parametrize("name", shipped(3))
 def test_shipped_spatial_problems_certify(name):
-    sol = oe.solve(problem(name))
-    assert sol.status == "solved", sol.message
+    sol = solve_shipped(name)
     assert sol.residuals["mu_drift"] < 1e-9
     assert sol.residuals["euler_lagrange"] < 1e-5
     if sol.problem["curve"].get("holonomy") is not None:
