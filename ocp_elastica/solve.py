@@ -52,18 +52,15 @@ class Solver:
 
     def __init__(self, problem: Problem):
         t0 = time.perf_counter()
-        self.problem = problem
         opts = problem.solver
         self.planar = problem.dimension == 2
         self._warm: np.ndarray | None = None
         self._solves = 0
-        self.profile = make_profile(problem.stiffness, problem.closed)
-        L = problem.length
-        self.scale = Scaling(L, reference_stiffness(self.profile, L))
         self.scheme = make_scheme(opts["scheme"], opts["degree"])
         N = opts["intervals"]
         self.sigma_nodes = ((np.arange(N)[:, None] + self.scheme.tau[None, :]) / N).ravel()
         self.sigma_points = ((np.arange(N)[:, None] + self.scheme.tau[None, 1:]) / N).ravel()
+        self._bind(problem)
         try:
             self.guess = planar_guess(problem, self.profile) if self.planar else spatial_guess(problem, self.profile)
         except RuntimeError as exc:  # a shooting guess that cvodes cannot integrate over [0, L]
@@ -86,8 +83,16 @@ class Solver:
                       # converged on every shipped space-curve problem (monotone stalls on some)
                       **({"mu_strategy": "monotone"} if self.planar else
                          {"mu_strategy": "adaptive", "mu_oracle": "probing"})}})
-        self.rho_points = self.profile.evaluate(L * self.sigma_points)[0] / self.scale.stiffness
         self.build_seconds = time.perf_counter() - t0
+
+    def _bind(self, problem: Problem) -> None:
+        """The values the NLP is solved for: the problem, its stiffness profile, the scales and ϱ̂ at the
+        collocation points (an NLP parameter)."""
+        self.problem = problem
+        self.profile = make_profile(problem.stiffness, problem.closed)
+        L = problem.length
+        self.scale = Scaling(L, reference_stiffness(self.profile, L))
+        self.rho_points = self.profile.evaluate(L * self.sigma_points)[0] / self.scale.stiffness
 
     # ------------------------------------------------------------------ re-solves
     def _reparametrise(self, problem: Problem) -> None:
@@ -96,11 +101,7 @@ class Solver:
         if _structure(problem) != _structure(self.problem):
             raise ValueError("these changes alter the NLP's structure (only the length, the turning number, the "
                              "stiffness numbers and end positions are parameters): build a new Solver for them")
-        self.problem = problem
-        self.profile = make_profile(problem.stiffness, problem.closed)
-        L = problem.length
-        self.scale = Scaling(L, reference_stiffness(self.profile, L))
-        self.rho_points = self.profile.evaluate(L * self.sigma_points)[0] / self.scale.stiffness
+        self._bind(problem)
         if self._warm is None:
             self.guess = planar_guess(problem, self.profile) if self.planar else spatial_guess(problem, self.profile)
         if self.planar:
