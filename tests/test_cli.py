@@ -148,7 +148,7 @@ def test_wild_shooting_guess_fails_clearly(tmp_problem, tmp_path, capsys):
     path = tmp_problem(VALID + '[initial]\nshape = "shooting"\na = [1e150, 1e150]\nc = 1e150\n', "wild.toml")
     assert main(["solve", str(path), "-o", str(tmp_path / "o"), "--no-plot"]) == 1
     data = json.loads((tmp_path / "o" / "wild.json").read_text())
-    assert data["status"] in ("not_converged", "not_certified") and "guess" in data["message"] + "intervals"
+    assert data["status"] == "not_converged" and "initial guess" in data["message"]
 
 
 def test_unintegrable_shooting_guess_is_an_input_error(tmp_problem, tmp_path, capsys, monkeypatch):
