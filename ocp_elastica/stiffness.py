@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import functools
+
 import casadi as ca
 import numpy as np
 
@@ -118,19 +120,19 @@ class Profile:
             return pts[(pts >= 0) & (pts <= length)] if len(pts) else pts
         return np.zeros(0)
 
+    @functools.cached_property
     def function(self) -> ca.Function:
-        """CasADi Function ``rho(s, p) -> (ϱ, ϱ')``."""
+        """CasADi Function ``rho(s, p) -> (ϱ, ϱ')``, built once per profile."""
         s = ca.SX.sym("s")
         p = ca.SX.sym("p", len(self.params))
         rho = self.expression(s, p)
         return ca.Function("rho", [s, p], [rho, ca.jacobian(rho, s)], ["s", "p"], ["rho", "drho"])
 
     def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """ϱ and ϱ' at the arc-length values ``s`` (numpy, same shape as ``s``)."""
+        """ϱ and ϱ' at the arc-length values ``s`` (numpy, same shape as ``s``); the scalar Function is
+        evaluated column by column on the row of all values."""
         s = np.asarray(s, dtype=float)
-        flat = s.reshape(1, -1)
-        f = self.function().map(flat.shape[1])
-        rho, drho = f(flat, ca.repmat(ca.DM(self.params), 1, flat.shape[1]))
+        rho, drho = self.function(s.reshape(1, -1), ca.DM(self.params))
         return np.asarray(rho).reshape(s.shape), np.asarray(drho).reshape(s.shape)
 
 
