@@ -19,7 +19,7 @@ import numpy as np
 
 from . import equations as eq
 from .certificate import holonomy_angle, planar_certificate, spatial_certificate
-from .collocation import scheme as make_scheme
+from .collocation import lagrange_basis, scheme as make_scheme
 from .guesses import (fit_planar_constants, fit_spatial_constants, parallel_frame, planar_guess,
                       spatial_guess)
 from .models import Model, Scaling, planar_model, spatial_constants, spatial_model
@@ -50,33 +50,47 @@ class _Raw:
 class Solver:
     """Build once (guess, model, NLP, Ipopt) for a problem; :meth:`solve` runs and certifies it."""
 
-    def __init__(self, problem: Problem):
+    def __init__(self, problem: Problem, mesh: np.ndarray | None = None, start: "Solver | None" = None):
+        """Build for ``problem`` on ``mesh`` (interval edges in σ = s/L, 0 = σ₀ < … < σ_N = 1; default: the
+        problem's ``solver.intervals`` equal intervals). ``start``: a solved Solver of the same problem (any
+        mesh) whose solution, interpolated, replaces the initial guess."""
         t0 = time.perf_counter()
         opts = problem.solver
         self.planar = problem.dimension == 2
         self._warm: np.ndarray | None = None
         self._solves = 0
         self.scheme = make_scheme(opts["scheme"], opts["degree"])
-        N = opts["intervals"]
-        self.sigma_nodes = ((np.arange(N)[:, None] + self.scheme.tau[None, :]) / N).ravel()
-        self.sigma_points = ((np.arange(N)[:, None] + self.scheme.tau[None, 1:]) / N).ravel()
+        self.mesh = uniform_mesh(opts["intervals"]) if mesh is None else np.asarray(mesh, dtype=float)
+        h = np.diff(self.mesh)
+        self.sigma_nodes = (self.mesh[:-1, None] + h[:, None] * self.scheme.tau[None, :]).ravel()
+        self.sigma_points = (self.mesh[:-1, None] + h[:, None] * self.scheme.tau[None, 1:]).ravel()
         self._bind(problem)
-        try:
-            self.guess = planar_guess(problem, self.profile) if self.planar else spatial_guess(problem, self.profile)
-        except RuntimeError as exc:  # a shooting guess that cvodes cannot integrate over [0, L]
-            raise ProblemError(problem.source, "initial", f"the shooting guess could not be integrated over [0, L] "
-                               f"({exc}): choose other constants or another initial shape") from None
-        if self.planar:
-            self.model: Model = planar_model(problem, self.scale, end_angle_guess=float(self.guess.theta[-1]))
+        if start is not None and start._warm is not None:
+            self.guess = start.guess
+            gauge = start.model.rotation_gauge
+            ends = start._raw(start._warm)
+            self.model = self._make_model(problem, gauge, (ends.X[:, 0], ends.xe))
         else:
-            gauge = self._gauge_rotate_guess() if problem.closed and opts["mode"] == "stationary" else None
-            tangents = {"start": self.guess.tangent[0], "end": self.guess.tangent[-1]}
-            self.model = spatial_model(problem, self.scale, tangents, gauge)
-        nlp, self.layout, self.energy_function = transcribe(self.model, self.scheme, N,
+            start = None
+            try:
+                self.guess = (planar_guess(problem, self.profile) if self.planar else
+                              spatial_guess(problem, self.profile))
+            except RuntimeError as exc:  # a shooting guess that cvodes cannot integrate over [0, L]
+                raise ProblemError(problem.source, "initial", f"the shooting guess could not be integrated over "
+                                   f"[0, L] ({exc}): choose other constants or another initial shape") from None
+            gauge = (self._gauge_rotate_guess() if not self.planar and problem.closed and opts["mode"] == "stationary"
+                     else None)
+            self.model = self._make_model(problem, gauge, None)
+        nlp, self.layout, self.energy_function = transcribe(self.model, self.scheme, self.mesh,
                                                             minimize=opts["mode"] == "minimize")
+        self._start_w = self._interpolated_w(start) if start is not None else None
         ipopt_tol = max(1e-14, min(1e-12, 1e-3 * opts["tol"]))
+        # expanding to SX makes each Ipopt iteration ~3× faster but the derivative generation ~10× slower
+        # (measured, 64–256 intervals): worth it only for 3-D minimization (~100 iterations); planar solves and
+        # stationary polishing take a few iterations, so their NLP stays MX (the interval map keeps it sparse)
+        self.expanded = not self.planar and opts["mode"] == "minimize"
         self.nlpsol = ca.nlpsol("elastica", "ipopt", nlp, {
-            "expand": True, "print_time": False,
+            "expand": self.expanded, "print_time": False,
             "ipopt": {"tol": ipopt_tol, "constr_viol_tol": ipopt_tol, "acceptable_tol": 10 * ipopt_tol,
                       "max_iter": opts["max_iter"], "print_level": 0, "sb": "yes", "mumps_scaling": 0,
                       # 3-D: the adaptive barrier update with the probing oracle was the one setting that
@@ -104,21 +118,42 @@ class Solver:
         self._bind(problem)
         if self._warm is None:
             self.guess = planar_guess(problem, self.profile) if self.planar else spatial_guess(problem, self.profile)
-        if self.planar:
-            end_angle = float(self._end_state()[0]) if self._warm is not None else float(self.guess.theta[-1])
-            model = planar_model(problem, self.scale, end_angle_guess=end_angle)
+            self._start_w = None
+            ends = None
         else:
-            X, xe = (self._node_states(), self._end_state()) if self._warm is not None else (None, None)
-            tangents = ({"start": X[3:6, 0], "end": xe[3:6]} if X is not None else
-                        {"start": self.guess.tangent[0], "end": self.guess.tangent[-1]})
-            model = spatial_model(problem, self.scale, tangents, self.model.rotation_gauge)
-        self.model.boundary_params = model.boundary_params
+            raw = self._raw(self._warm)
+            ends = (raw.X[:, 0], raw.xe)
+        self.model.boundary_params = self._make_model(problem, self.model.rotation_gauge, ends).boundary_params
 
-    def _node_states(self) -> np.ndarray:
-        return np.asarray(self.layout.split_w(ca.DM(self._warm))[0])
+    def _make_model(self, problem: Problem, gauge: str | None, ends: tuple | None) -> Model:
+        """The problem's model; ``ends`` = (x(0), x(1)) of a previous solution (scaled), else the guess, picks
+        the branch of the end conditions (end angle, directions of the natural conditions)."""
+        if self.planar:
+            end_angle = float(ends[1][0]) if ends is not None else float(self.guess.theta[-1])
+            return planar_model(problem, self.scale, end_angle_guess=end_angle)
+        tangents = ({"start": ends[0][3:6], "end": ends[1][3:6]} if ends is not None else
+                    {"start": self.guess.tangent[0], "end": self.guess.tangent[-1]})
+        return spatial_model(problem, self.scale, tangents, gauge)
 
-    def _end_state(self) -> np.ndarray:
-        return np.asarray(self.layout.split_w(ca.DM(self._warm))[1]).ravel()
+    def _raw(self, w: np.ndarray, lam_g: np.ndarray | None = None) -> _Raw:
+        """The blocks of the variable vector ``w`` (globals: their value, the first interval's copy)."""
+        X, xe, U, G = (np.asarray(v) for v in self.layout.split_w(ca.DM(w)))
+        lam_c = (lam_g[self.layout.continuity_slice()].reshape(self.model.nx, self.layout.N, order="F")
+                 if lam_g is not None else np.zeros((self.model.nx, self.layout.N)))
+        return _Raw(X, xe.ravel(), U, G[:, 0] if G.size else np.zeros(0), lam_c)
+
+    def _interpolated_w(self, start: "Solver") -> np.ndarray:
+        """``start``'s solution on this solver's mesh: its state polynomials at the new nodes, its controls
+        interpolated (degree d−1 through the collocation points of their interval) at the new points."""
+        raw = start._raw(start._warm)
+        X = start._sample(raw, self.sigma_nodes, derivatives=0)[0]
+        k, t = start._locate(self.sigma_points)
+        d = start.scheme.degree
+        U = np.zeros((start.model.nu, len(self.sigma_points)))
+        if start.model.nu:
+            blocks = raw.U.reshape(start.model.nu, start.layout.N, d)[:, k, :]
+            U = np.einsum("xkr,rk->xk", blocks, lagrange_basis(start.scheme.tau[1:], t))
+        return self.layout.join_w(X, raw.xe, U, raw.G)
 
     # ------------------------------------------------------------------ initial point
     def _constants_guess(self) -> np.ndarray:
@@ -197,7 +232,8 @@ class Solver:
         p = np.concatenate([self.rho_points, self.model.boundary_params])
         ubg = np.zeros(self.nlpsol.size1_out("g"))
         ubg[len(ubg) - self.model.n_branch:] = np.inf
-        x0 = self._warm if self._warm is not None else self._initial_w()
+        x0 = (self._warm if self._warm is not None else
+              self._start_w if self._start_w is not None else self._initial_w())
         with _interruptible() as interrupted:
             result = self.nlpsol(x0=x0, p=p, lbg=0, ubg=ubg)
         if interrupted():
@@ -207,10 +243,7 @@ class Solver:
         w = np.asarray(result["x"]).ravel()
         if np.all(np.isfinite(w)) and (stats.get("success") or stats.get("return_status") in CONVERGED):
             self._warm = w
-        lam_g = np.asarray(result["lam_g"]).ravel()
-        X, xe, U, G = (np.asarray(v) for v in self.layout.split_w(ca.DM(w)))
-        lam_c = lam_g[self.layout.continuity_slice()].reshape(self.model.nx, self.layout.N, order="F")
-        raw = _Raw(X, xe.ravel(), U, G.ravel(), lam_c)
+        raw = self._raw(w, np.asarray(result["lam_g"]).ravel())
         status_ipopt = stats.get("return_status", "unknown")
         converged = bool(stats.get("success")) or status_ipopt in CONVERGED
         energy = float(self.energy_function(w, p)) * self.scale.energy
@@ -220,14 +253,18 @@ class Solver:
         certify_seconds = time.perf_counter() - t1
         return self._assemble(fields, converged, status_ipopt, stats, solve_seconds, certify_seconds)
 
-    def _sample(self, raw: _Raw, s: np.ndarray, derivatives: int = 1) -> list[np.ndarray]:
-        """The state polynomials and their first ``derivatives`` σ-derivatives (scaled states) at ``s``."""
+    def _locate(self, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Interval index k and local coordinate t ∈ [0, 1] of the points ``sigma`` on the mesh."""
+        k = np.clip(np.searchsorted(self.mesh, sigma, side="right") - 1, 0, self.layout.N - 1)
+        return k, (sigma - self.mesh[k]) / (self.mesh[k + 1] - self.mesh[k])
+
+    def _sample(self, raw: _Raw, sigma: np.ndarray, derivatives: int = 1) -> list[np.ndarray]:
+        """The state polynomials and their first ``derivatives`` σ-derivatives (scaled states) at ``sigma``."""
         N, d = self.layout.N, self.scheme.degree
-        sigma = s / self.problem.length
-        k = np.minimum((sigma * N).astype(int), N - 1)
-        t = sigma * N - k
+        k, t = self._locate(sigma)
+        h = self.mesh[k + 1] - self.mesh[k]
         nodes = raw.X.reshape(self.model.nx, N, d + 1)[:, k, :]
-        return [np.einsum("xkr,rk->xk", nodes, self.scheme.basis(t, m)) * N ** m for m in range(derivatives + 1)]
+        return [np.einsum("xkr,rk->xk", nodes, self.scheme.basis(t, m)) / h ** m for m in range(derivatives + 1)]
 
     def _collocation_points(self, raw: _Raw) -> np.ndarray:
         N, d = self.layout.N, self.scheme.degree
@@ -237,7 +274,7 @@ class Solver:
         pr, sc = self.problem, self.scale
         L, d = pr.length, self.scheme.degree
         s = np.linspace(0.0, L, pr.output["samples"])
-        values, slopes = self._sample(raw, s)
+        values, slopes = self._sample(raw, s / L)
         theta, position, curvature = values[0], values[1:3].T * L, slopes[0] / L
         rho_s, _ = self.profile.evaluate(s)
         # constants: stationary mode has them as decision variables. In minimize mode they come from the
@@ -270,7 +307,7 @@ class Solver:
         L, d = pr.length, self.scheme.degree
         framed = self.model.nx == 9
         s = np.linspace(0.0, L, pr.output["samples"])
-        values, slopes, second = self._sample(raw, s, derivatives=2)
+        values, slopes, second = self._sample(raw, s / L, derivatives=2)
         position, tangent = values[0:3].T * L, values[3:6].T
         dtangent, ddt = slopes[3:6].T / L, second[3:6].T / L ** 2
         rho_s, drho_s = self.profile.evaluate(s)
@@ -385,7 +422,7 @@ class Solver:
             curvature=_clean(f["curvature"]), stiffness=_clean(f["stiffness"]), energy=_num(f["energy"]),
             turning_number=turning, holonomy=None if f["holonomy"] is None else _num(f["holonomy"]),
             multipliers=multipliers, residuals=residuals, certificate=cert_out,
-            solver={"mode": pr.solver["mode"], "scheme": pr.solver["scheme"], "intervals": pr.solver["intervals"],
+            solver={"mode": pr.solver["mode"], "scheme": pr.solver["scheme"], "intervals": self.layout.N,
                     "degree": pr.solver["degree"], "tol": tol, "iterations": int(stats.get("iter_count", -1)),
                     "ipopt_status": status_ipopt, "build_seconds": self._build_reported,
                     "solve_seconds": solve_seconds, "reused_build": self._solves > 1},
@@ -414,6 +451,11 @@ def _interruptible():
         yield lambda: flag["hit"]
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def uniform_mesh(intervals: int) -> np.ndarray:
+    """Edges of ``intervals`` equal intervals of [0, 1]."""
+    return np.linspace(0.0, 1.0, intervals + 1)
 
 
 def _structure(problem: Problem) -> tuple:
