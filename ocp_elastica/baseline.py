@@ -1,0 +1,257 @@
+"""The peer method of the benchmark: single shooting of the Euler–Lagrange ODE with a fixed-step RK4
+integrator and Ipopt on the end-condition residual (the paper's approach, with a Newton-type optimiser).
+
+The unknowns are the Euler–Lagrange constants (and the start angle where the start tangent is free); the
+curve is one RK4 sweep over [0, L] from the gauge-fixed start. Nothing here re-writes an equation: the
+right-hand sides and the energy density come from :mod:`ocp_elastica.equations`, ϱ(s) from the profile's
+CasADi expression. The sweep is one SX function per step, ``mapaccum``-ed over ``steps`` steps, with the
+energy ½∫ϱκ² as an extra quadrature state; Ipopt solves ``r(z) = 0`` as equality constraints when the
+system is square and ``min ½|r(z)|²`` otherwise. The NLP's graph is MX, the mapped step stays one node
+(not expanded to SX): on the 3-D example expanding made the build ~10× slower for a ~3× faster Ipopt run,
+a loss in total time at every step count tried (50–3200). Square systems use a limited-memory Hessian: with
+as many rows as unknowns the Newton step J·Δz = −r does not depend on it.
+
+Scaled variables as in the collocation (equations.py): σ = s/L, γ̂ = γ/L, ϱ̂ = ϱ/ϱ_ref, â = aL²/ϱ_ref,
+b̂ = bL/ϱ_ref, ĉ = cL/ϱ_ref, B̂ = BL/ϱ_ref; :class:`ShootingResult` reports physical units.
+
+Supported problems:
+
+- planar closed, turning number k: γ(0) = 0, θ(0) = 0; unknowns (â₁, â₂, ĉ); residual γ̂(1) = 0,
+  θ(1) = 2πk (square). With constant stiffness and k = 0 the start point slides freely along the curve; the
+  gauge c = 0 starts the curve at an inflection point (unknowns â₁, â₂, least squares on the 3 rows).
+- planar open with a given start position: unknowns (â₁, â₂, ĉ) and θ(0) if the start tangent is free;
+  rows: the end position (or a = 0 where it is free), the end angle (or ϱκ = 0 where it is free), ϱκ(0) = 0
+  at a free start tangent (square).
+- spatial closed with prescribed holonomy h (stationary form): γ(0) = 0, T(0) = e₁, U(0) = e₂; unknowns
+  (â, b̂) with the rotation gauge a₂ = 0 (or b₂ = 0 when a ∥ e₁, as the collocation). Of the 9 closure
+  components γ̂(1) = 0, T(1) = e₁, U(1) = cos h·e₂ + sin h·e₃ only 5 are independent (|T|, |U|, ⟨T, U⟩ and
+  μ = ⟨a×γ + b, T⟩ are conserved, NOTES.md), so the rows are the collocation model's: γ̂(1) = 0,
+  ⟨T(1), e₁×b⟩ = 0 and ⟨U(1), −sin h·e₂ + cos h·e₃⟩ = 0 (square), with the branch T(1)·e₁ > 0,
+  ⟨U(1), cos h·e₂ + sin h·e₃⟩ > 0 checked. RK4 conserves those invariants only to O(h⁴), so the dropped
+  components close to that order. (Least squares on all 9 rows gave the same energies to 1e-6 relative but
+  needed 5–95 Ipopt iterations instead of 3–5.)
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import casadi as ca
+import numpy as np
+
+from . import equations as eq
+from .guesses import fit_planar_constants, fit_spatial_constants, planar_guess, spatial_guess
+from .models import Scaling, spatial_constants
+from .problem import Problem
+from .stiffness import Profile, make_profile, reference_stiffness
+
+CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+MAP_BASE = 100  # mapaccum unrolls its loop in blocks of this many steps
+LSQ_GAP = 1e-3  # a least-squares point leaving a larger scaled closure gap is a local minimum, not a curve
+
+
+@dataclass(frozen=True)
+class ShootingResult:
+    """Outcome of :func:`shoot`, physical units (those of the problem file).
+
+    ``status``: "solved" (Ipopt converged, on the right branch and, for least squares, with a closure gap
+    ≤ LSQ_GAP: the gap left is the O(h⁴) inconsistency of the discrete end conditions) or "not_converged";
+    ``energy`` B = ½∫ϱκ² ds by the RK4
+    quadrature state; ``s`` the RK4 grid (steps + 1 points on [0, L]) and ``position`` the curve there
+    ((steps + 1) × dim); ``constants`` ``{"a": [a1, a2], "c": c, "theta0": θ(0)}`` (2-D, ϱκ = −⟨Ja, γ⟩ + c)
+    or ``{"a": [3], "b": [3]}`` (3-D, ϱγ'' = (a×γ + b)×γ'); ``residual`` max |r| of the scaled end
+    conditions at the returned point; ``iterations`` Ipopt iterations; ``build_seconds`` the time to build
+    the RK4 map and the Ipopt solver, ``solve_seconds`` the Ipopt run."""
+
+    status: str
+    energy: float
+    s: np.ndarray
+    position: np.ndarray
+    constants: dict
+    residual: float
+    iterations: int
+    ipopt_status: str
+    build_seconds: float
+    solve_seconds: float
+
+
+@dataclass
+class _Setup:
+    """One shooting problem in scaled variables: ``nx`` states and ``nk`` constants of ``rhs(x, ϱ̂, k)``
+    (κ̂² from the state derivative by ``curvature_squared``), the start value ``z0`` of the unknowns z, the ODE
+    constants ``k(z)`` and start state ``x0(z)`` (symbolic), the residual ``residual(x(1), z)`` and ``physical(z)``,
+    the constants in physical units (numeric z); ``branch(x(1))`` must be > 0 at a solution (it picks the
+    branch of end conditions imposed through fewer rows than components)."""
+
+    nx: int
+    nk: int
+    rhs: Callable
+    curvature_squared: Callable
+    z0: np.ndarray
+    k: Callable
+    x0: Callable
+    residual: Callable
+    physical: Callable
+    branch: Callable = lambda xe: ca.DM.ones(1)
+
+
+def shoot(problem: Problem, steps: int) -> ShootingResult:
+    """Solve ``problem`` by RK4 single shooting with ``steps`` fixed steps of length L/steps."""
+    t0 = time.perf_counter()
+    profile = make_profile(problem.stiffness, problem.closed)
+    L = problem.length
+    scale = Scaling(L, reference_stiffness(profile, L))
+    setup = _planar(problem, profile, scale) if problem.dimension == 2 else _spatial(problem, profile, scale)
+    z = ca.MX.sym("z", len(setup.z0))
+    start = ca.vertcat(setup.x0(z), 0)
+    states = _rk4_map(setup, profile, scale, steps)(start, ca.DM(np.arange(steps) / steps).T,
+                                                    ca.repmat(setup.k(z), 1, steps))
+    trajectory = ca.horzcat(start, states)
+    r = setup.residual(states[:setup.nx, -1], z)
+    square = r.numel() == z.numel()
+    nlp = {"x": z, "f": 0, "g": r} if square else {"x": z, "f": 0.5 * ca.dot(r, r)}
+    tol = max(1e-14, min(1e-12, 1e-3 * problem.solver["tol"]))  # the collocation Solver's Ipopt tolerance
+    solver = ca.nlpsol("shooting", "ipopt", nlp, {
+        "print_time": False,
+        "ipopt": {"tol": tol, "constr_viol_tol": tol, "acceptable_tol": 10 * tol,
+                  "max_iter": problem.solver["max_iter"], "print_level": 0, "sb": "yes",
+                  # square: the Newton step solves J·Δz = −r whatever the Hessian, so none is computed
+                  **({"hessian_approximation": "limited-memory"} if square else {})}})
+    outputs = ca.Function("outputs", [z], [trajectory, r, setup.branch(states[:setup.nx, -1])])
+    build_seconds = time.perf_counter() - t0
+
+    t1 = time.perf_counter()
+    result = solver(x0=setup.z0, **({"lbg": 0, "ubg": 0} if square else {}))
+    solve_seconds = time.perf_counter() - t1
+    stats = solver.stats()
+    z_opt = np.asarray(result["x"]).ravel()
+    X, res, branch = (np.asarray(v) for v in outputs(z_opt))
+    status_ipopt = stats.get("return_status", "unknown")
+    gap = float(np.max(np.abs(res)))
+    converged = ((bool(stats.get("success")) or status_ipopt in CONVERGED) and bool(np.all(np.isfinite(X)))
+                 and bool(np.all(branch > 0)) and (square or gap <= LSQ_GAP))
+    pos = slice(1, 3) if problem.dimension == 2 else slice(0, 3)
+    return ShootingResult(
+        status="solved" if converged else "not_converged",
+        energy=float(X[setup.nx, -1]) * scale.energy, s=np.linspace(0.0, L, steps + 1),
+        position=X[pos, :].T * L, constants=setup.physical(z_opt), residual=gap,
+        iterations=int(stats.get("iter_count", -1)), ipopt_status=status_ipopt,
+        build_seconds=build_seconds, solve_seconds=solve_seconds)
+
+
+def _rk4_map(setup: _Setup, profile: Profile, scale: Scaling, steps: int) -> ca.Function:
+    """(x(0), σ-row of step starts, constants repeated per step) ↦ the states (x, B̂) after each step,
+    (nx + 1) × steps: one RK4 step of length 1/steps as an SX Function, ``mapaccum``-ed over the steps.
+    The last state is the energy quadrature B̂ = ∫½ϱ̂κ̂² dσ."""
+    x = ca.SX.sym("x", setup.nx + 1)
+    sigma = ca.SX.sym("sigma")
+    k = ca.SX.sym("k", setup.nk)
+    params = ca.DM(profile.params)
+
+    def f(x, sigma):
+        rho = profile.expression(scale.length * sigma, params) / scale.stiffness
+        dx = setup.rhs(x[:setup.nx], rho, k)
+        return ca.vertcat(dx, eq.energy_density(rho, setup.curvature_squared(dx)))
+
+    h = 1.0 / steps
+    k1 = f(x, sigma)
+    k2 = f(x + 0.5 * h * k1, sigma + 0.5 * h)
+    k3 = f(x + 0.5 * h * k2, sigma + 0.5 * h)
+    k4 = f(x + h * k3, sigma + h)
+    step = ca.Function("rk4_step", [x, sigma, k], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
+    return step.mapaccum("rk4", steps, 1, {"base": MAP_BASE})
+
+
+def _planar(problem: Problem, profile: Profile, scale: Scaling) -> _Setup:
+    L, rs = scale.length, scale.stiffness
+    guess = planar_guess(problem, profile)
+    rho_guess, _ = profile.evaluate(guess.s)
+    a1, a2, c = guess.constants if guess.constants is not None else fit_planar_constants(guess, rho_guess)
+    a, c = np.array([a1, a2]) * L * L / rs, c * L / rs
+    rhs = lambda x, rho, k: eq.planar_el_rhs(x, rho, k[0:2], k[2])  # noqa: E731
+    kappa2 = lambda dx: dx[0] ** 2  # noqa: E731  (θ' = κ̂)
+
+    def physical(k: np.ndarray, theta0: float) -> dict:
+        return {"a": [float(v) * rs / L ** 2 for v in k[0:2]], "c": float(k[2]) * rs / L, "theta0": float(theta0)}
+
+    if problem.closed:
+        turning = problem.curve["turning_number"]
+        if problem.stiffness["profile"] == "constant" and turning == 0:
+            # start at an inflection point (c = 0): the guess's first one, rotated to θ = 0 there (a ↦ R(−θ)a)
+            i = int(np.argmax(np.sign(guess.curvature[1:]) != np.sign(guess.curvature[0]))) + 1
+            phi = -guess.theta[i]
+            z0 = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]]) @ a
+            k = lambda z: ca.vertcat(z, 0)  # noqa: E731
+        else:
+            z0, k = np.append(a, c), (lambda z: z)
+        return _Setup(3, 3, rhs, kappa2, z0, k, lambda z: ca.DM.zeros(3),
+                      lambda xe, z: ca.vertcat(xe[0] - 2 * math.pi * turning, xe[1], xe[2]),
+                      lambda z: physical(np.append(z, 0.0)[:3], 0.0))  # (a₁, a₂, c) or (a₁, a₂, 0)
+
+    start, end = problem.ends["start"], problem.ends["end"]
+    if start["position"] is None:
+        raise NotImplementedError("RK4 shooting of open planar curves needs a given start position")
+    free_start = start["tangent"] is None
+    fixed_theta0 = None if free_start else math.atan2(start["tangent"][1], start["tangent"][0])
+    z0 = np.append(a, c) if not free_start else np.append(np.append(a, c), guess.theta[0])
+
+    def x0(z):
+        return ca.vertcat(z[3] if free_start else fixed_theta0, start["position"][0] / L, start["position"][1] / L)
+
+    def residual(xe, z):
+        rows = []
+        if end["position"] is not None:
+            rows += [xe[1] - end["position"][0] / L, xe[2] - end["position"][1] / L]
+        else:
+            rows += [z[0], z[1]]  # free end position: no force, a = 0
+        if end["tangent"] is not None:
+            target = math.atan2(end["tangent"][1], end["tangent"][0])
+            target += 2 * math.pi * round((guess.theta[-1] - target) / (2 * math.pi))  # the guess's branch
+            rows.append(xe[0] - target)
+        else:
+            rows.append(eq.planar_moment(xe[1:3], z[0:2], z[2]))  # free end tangent: ϱκ = 0
+        if free_start:
+            rows.append(eq.planar_moment(x0(z)[1:3], z[0:2], z[2]))
+        return ca.vertcat(*rows)
+
+    return _Setup(3, 3, rhs, kappa2, z0, lambda z: z[0:3], x0, residual,
+                  lambda z: physical(z, z[3] if free_start else fixed_theta0))
+
+
+def _spatial(problem: Problem, profile: Profile, scale: Scaling) -> _Setup:
+    holonomy = problem.curve["holonomy"]
+    if not problem.closed or holonomy is None:
+        raise NotImplementedError("RK4 shooting in 3-D is implemented for closed curves with a prescribed holonomy")
+    L, rs = scale.length, scale.stiffness
+    guess = spatial_guess(problem, profile)
+    rho_guess, _ = profile.evaluate(guess.s)
+    a, b = guess.constants if guess.constants is not None else fit_spatial_constants(guess, rho_guess)
+    a_hat, b_hat = np.asarray(a) * L * L / rs, np.asarray(b) * L / rs
+    # the collocation's rotation gauge about e₁: a₂ = 0 with a₃ > 0, or b₂ = 0 when a ∥ e₁
+    gauge = "a2" if math.hypot(a_hat[1], a_hat[2]) > 1e-6 else "b2"
+    vec = a_hat if gauge == "a2" else b_hat
+    alpha = math.atan2(vec[1], vec[2])
+    R = np.array([[1, 0, 0], [0, math.cos(alpha), -math.sin(alpha)], [0, math.sin(alpha), math.cos(alpha)]])
+    a_hat, b_hat = R @ a_hat, R @ b_hat
+    z0 = np.concatenate([a_hat[[0, 2]], b_hat]) if gauge == "a2" else np.concatenate([a_hat, b_hat[[0, 2]]])
+    e1, e2, e3 = np.eye(3)
+    # U(L) of holonomy h is cos h·e₂ + sin h·e₃ (NOTES.md); the row below is its component along
+    # −sin h·e₂ + cos h·e₃, the branch check its component along U(L) itself
+    u_end = math.cos(holonomy) * e2 + math.sin(holonomy) * e3
+    u_perp = -math.sin(holonomy) * e2 + math.cos(holonomy) * e3
+
+    def residual(xe, z):
+        b = spatial_constants(z, gauge)[1]
+        return ca.vertcat(xe[0:3], ca.dot(xe[3:6], ca.cross(ca.DM(e1), b)), ca.dot(xe[6:9], ca.DM(u_perp)))
+
+    def physical(z):
+        ah, bh = (np.asarray(v, dtype=float).ravel() for v in spatial_constants(ca.DM(z), gauge))
+        return {"a": (ah * rs / L ** 2).tolist(), "b": (bh * rs / L).tolist()}
+
+    return _Setup(9, 6, lambda x, rho, k: eq.spatial_el_rhs(x, rho, k[0:3], k[3:6]),
+                  lambda dx: ca.dot(dx[3:6], dx[3:6]), z0, lambda z: ca.vertcat(*spatial_constants(z, gauge)),
+                  lambda z: ca.DM(np.concatenate([np.zeros(3), e1, e2])), residual, physical,
+                  lambda xe: ca.vertcat(xe[3], ca.dot(xe[6:9], ca.DM(u_end))))
