@@ -15,6 +15,7 @@ time).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import math
 import os
@@ -26,6 +27,7 @@ from typing import Callable
 
 import numpy as np
 
+from . import cache
 from . import equations as eq
 from .baseline import shoot
 from .integrate import integrate
@@ -177,6 +179,7 @@ def _row(case: str, method: str, scheme: str, degree: int | str, size: int, stat
 def collocation_run(case: str, problem: Problem, ref: Reference, scheme: str, degree: int, N: int) -> dict:
     """One fixed-mesh solve; status as the Solver reports it (not_certified: Ipopt converged but the curve is
     less accurate than solver.tol)."""
+    cache.clear_memory()  # every build is timed cold (a repetition must not reuse the previous one's solver)
     sol = Solver(problem.replace(solver__intervals=N, solver__degree=degree, solver__scheme=scheme)).solve()
     errors = _errors(ref, problem.length, sol.energy, np.asarray(sol.s), np.asarray(sol.position))
     return _row(case, "collocation", scheme, degree, N, sol.status, sol.solver["iterations"], sol.energy, errors,
@@ -252,8 +255,9 @@ def markdown(rows: list[dict], refs: dict[str, Reference], config: Config, wall:
            f"Machine: {machine()}. Benchmark wall time {wall:.1f} s.", "",
            "Errors: energy |B − B_ref|/|B_ref|; position max |γ − γ_ref|/L over the method's samples (collocation: "
            "the solution's uniform samples, between nodes; RK4: its grid points). Time: build + Ipopt solve "
-           f"(seconds; runs faster than {REPEAT_BUDGET:g} s are repeated up to 3 times and the fastest counts; the "
-           "collocation's sampling and certificate are not counted). Status "
+           f"(seconds; runs faster than {REPEAT_BUDGET:g} s are repeated up to 3 times and the fastest counts; every "
+           "build is cold, the solver cache is off; the collocation's sampling and certificate are not counted). "
+           "Status "
            "`not_certified`: Ipopt converged, the curve is less accurate than the certificate tolerance (counted as "
            "converged); `not_converged`: Ipopt failed (never counted).", "",
            "## References", "", "| case | reference | B_ref | uncertainty (energy / position) |", "|---|---|---|---|"]
@@ -369,8 +373,26 @@ def command(args: argparse.Namespace) -> int:
 def run(quick: bool, out_dir: Path, config: Config | None = None) -> int:
     """Run the suite (``config`` overrides the quick/full choice), write DIR/bench.{csv,md,png} and print the
     Markdown; returns the exit code (0 done; 1 a reference could not be computed, nothing written)."""
+    with _no_disk_cache():
+        return _run(config or configuration(quick), Path(out_dir))
+
+
+@contextlib.contextmanager
+def _no_disk_cache():
+    """Builds are timed cold: no solver loaded from the disk cache (ocp_elastica.cache) while benchmarking."""
+    previous = os.environ.get(cache.ENV_DIRECTORY)
+    os.environ[cache.ENV_DIRECTORY] = "off"
+    try:
+        yield
+    finally:
+        if previous is None:
+            del os.environ[cache.ENV_DIRECTORY]
+        else:
+            os.environ[cache.ENV_DIRECTORY] = previous
+
+
+def _run(config: Config, out_dir: Path) -> int:
     t0 = time.perf_counter()
-    config = config or configuration(quick)
     problems = {case: load_problem(PROBLEMS / f"{case}.toml") for case in config.cases}
     shoot(problems[config.cases[0]], 10)  # warm-up: loads the Ipopt plugin before anything is timed
     try:
@@ -385,7 +407,6 @@ def run(quick: bool, out_dir: Path, config: Config | None = None) -> int:
                 rows += [best_of(lambda: collocation_run(case, p, refs[case], scheme, degree, N))
                          for N in config.meshes]
         rows += [best_of(lambda: shooting_run(case, p, refs[case], steps)) for steps in config.steps]
-    out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     with open(out_dir / "bench.csv", "w", newline="", encoding="utf-8") as fh:
         writer = csv.DictWriter(fh, fieldnames=COLUMNS)
