@@ -2,7 +2,8 @@
 
 from .problem import Problem, ProblemError, load_problem, problem_from_dict
 from .solution import Solution
-from .solve import Solver, solve
+from .refinement import solve
+from .solve import Solver
 
 __all__ = ["Problem", "ProblemError", "Solution", "Solver", "load_problem", "problem_from_dict", "solve"]
 __version__ = "0.1.0"

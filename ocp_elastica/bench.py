@@ -358,15 +358,8 @@ def plot(rows: list[dict], refs: dict[str, Reference], path: Path) -> Path:
 
 
 # ----------------------------------------------------------------------------- entry points
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``ocp-elastica bench``."""
-    parser.add_argument("--quick", action="store_true", help="fewer degrees, meshes and step counts (< 2 min)")
-    parser.add_argument("-o", "--output-dir", default=".", metavar="DIR",
-                        help="directory for bench.csv, bench.md and bench.png (created if missing; default: .)")
-
-
 def command(args: argparse.Namespace) -> int:
-    """Run the benchmark from parsed ``add_arguments`` options."""
+    """Run the benchmark from the parsed ``ocp-elastica bench`` options (``quick``, ``output_dir``)."""
     return run(args.quick, Path(args.output_dir))
 
 

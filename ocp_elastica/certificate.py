@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 from . import equations as eq
-from .integrate import integrate
+from .integrate import INTEGRATOR, integrate
 from .problem import Problem
 from .stiffness import Profile, reference_stiffness
 
@@ -71,7 +71,7 @@ def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: flo
         gaps["turning_number"] = float(abs(turning - problem.curve["turning_number"]))
     return {"deviation": deviation, "closure": max(gaps.values()) if gaps else 0.0, "gaps": gaps,
             "turning_number": None if turning is None else float(turning),
-            "end_position": re[-1, 1:3].tolist(), "integrator": "cvodes (BDF), rtol = atol = 1e-13"}
+            "end_position": re[-1, 1:3].tolist(), "integrator": INTEGRATOR}
 
 
 def holonomy_angle(z: np.ndarray, w: np.ndarray, t: np.ndarray) -> float:
@@ -122,4 +122,4 @@ def spatial_certificate(problem: Problem, profile: Profile, a: np.ndarray, b: np
         gaps["holonomy"] = wrapped(holonomy - prescribed)
     return {"deviation": deviation, "closure": max(gaps.values()) if gaps else 0.0, "gaps": gaps,
             "holonomy": holonomy, "mu_drift": mu_drift, "end_position": re[-1, 0:3].tolist(),
-            "integrator": "cvodes (BDF), rtol = atol = 1e-13"}
+            "integrator": INTEGRATOR}

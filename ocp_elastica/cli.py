@@ -37,18 +37,44 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--intervals", type=int, metavar="N", help="number of collocation intervals")
     p.add_argument("--degree", type=int, metavar="D", help="collocation points per interval")
     p.add_argument("--scheme", choices=("legendre", "radau"), help="collocation points")
+    p.add_argument("--accuracy", choices=("draft", "standard", "fine"),
+                   help="preset of the first mesh and tol: draft 16×4, 1e-4; standard 64×5, 1e-8 (default); "
+                        "fine 128×6, 1e-10 (explicit --intervals/--degree/--tol override it)")
     p.add_argument("--tol", type=float, metavar="TOL",
-                   help="certificate tolerance: re-integration deviation and end-condition gap, relative to L")
+                   help="error wanted in the answer: estimated position error / L and relative energy error; the "
+                        "mesh is refined until both estimates are below it (also the certificate's tolerance)")
+    p.add_argument("--max-intervals", type=int, metavar="N",
+                   help="cap of the refined mesh (default 1024); above it the solve ends not_converged")
+    p.add_argument("--no-refine", action="store_true",
+                   help="solve once on the given mesh: no refinement and no error estimate (certificate only)")
     p.add_argument("--samples", type=int, metavar="M", help="points of the uniform s-grid in the JSON")
     p.add_argument("--no-plot", action="store_true", help="do not write the PNG (matplotlib is not imported)")
     p.add_argument("-q", "--quiet", action="store_true", help="print only the status line")
+    b = sub.add_parser("bench", help="measure accuracy against wall time (ours and an RK4 shooting baseline)",
+                       description=BENCH_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    b.add_argument("--quick", action="store_true", help="fewer degrees, meshes and step counts (< 2 min)")
+    b.add_argument("-o", "--output-dir", default=".", metavar="DIR",
+                   help="directory for bench.csv, bench.md and bench.png (created if missing; default: .)")
     return parser
+
+
+BENCH_HELP = """\
+Run the known-solution suite (constant-moment curves, figure-eight, pinned-pinned elastica, the paper's 3-D
+"right" example) with our collocation over schemes, degrees and meshes and with the baseline (RK4 single
+shooting + Ipopt on the end conditions) over step counts; write DIR/bench.csv, DIR/bench.md (true errors,
+times, observed orders, time ratios at equal accuracy) and DIR/bench.png (error against wall time).
+--quick takes about a minute on 2 cores, the full run about 4 minutes.
+"""
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``ocp-elastica`` command; returns the exit code."""
     args = _parser().parse_args(argv)
     try:
+        if args.command == "bench":
+            from .bench import command
+
+            return command(args)
         return _solve(args)
     except KeyboardInterrupt:
         print("ocp-elastica: interrupted; no output written", file=sys.stderr)
@@ -61,8 +87,11 @@ def _solve(args: argparse.Namespace) -> int:
     path = Path(args.problem)
     try:
         problem = load_problem(path)
-        changes = {f"solver__{k}": getattr(args, k) for k in ("mode", "intervals", "degree", "scheme", "tol")
+        changes = {f"solver__{k}": getattr(args, k)
+                   for k in ("accuracy", "mode", "intervals", "degree", "scheme", "tol", "max_intervals")
                    if getattr(args, k) is not None}
+        if args.no_refine:
+            changes["solver__refine"] = False
         if args.samples is not None:
             changes["output__samples"] = args.samples
         if args.no_plot:
@@ -77,15 +106,13 @@ def _solve(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return EXIT_INPUT
 
-    from .solve import Solver
+    from .refinement import solve
 
     try:
-        solver = Solver(problem)
+        solution = solve(problem)
     except ProblemError as exc:
         print(f"ocp-elastica: invalid input: {exc}", file=sys.stderr)
         return EXIT_INPUT
-    try:
-        solution = solver.solve()
     except KeyboardInterrupt:
         raise
     except Exception as exc:
@@ -125,9 +152,14 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
         lines.append(f"  holonomy         {sol.holonomy:.12g} rad")
     lines += [
         "  residuals        " + ", ".join(f"{k} {v:.2e}" if v is not None else f"{k} n/a" for k, v in r.items()),
-        f"  mesh             {so['intervals']} intervals × degree {so['degree']} ({so['scheme']}), mode {so['mode']}",
+        f"  mesh             {so['intervals']} intervals × degree {so['degree']} ({so['scheme']}), mode {so['mode']}"
+        + (f"; meshes tried: {' → '.join(str(h['intervals']) for h in sol.mesh['history'])}" if sol.mesh else ""),
+        "  error estimate   " + (f"position {sol.error_estimate['position']:.2e}·L, energy "
+                                 f"{sol.error_estimate['energy']:.2e} (relative), tol {so['tol']:g}"
+                                 if sol.error_estimate else "none (solver.refine = false)"),
         f"  Ipopt            {so['ipopt_status']}, {so['iterations']} iterations",
-        f"  wall time        build {so['build_seconds']:.3f} s, Ipopt {so['solve_seconds']:.3f} s",
+        f"  wall time        build {so['build_seconds']:.3f} s, Ipopt {so['solve_seconds']:.3f} s"
+        + (f" over {so['solves']} solves, total {so['total_seconds']:.3f} s" if "solves" in so else ""),
         "  wrote            " + ", ".join(str(p) for p in written),
     ]
     print("\n".join(lines))

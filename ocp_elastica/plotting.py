@@ -13,20 +13,22 @@ from .solution import Solution
 
 def plot_solution(sol: Solution, path: str | Path) -> Path:
     """Write the figure of ``sol`` to ``path`` (PNG); returns the path."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # the object API with the Agg canvas: no pyplot, no backend selection, no global figure registry
+    # (saves about 0.2 s of imports per CLI run)
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.collections import LineCollection
+    from matplotlib.colors import Normalize
+    from matplotlib.figure import Figure
 
     s = np.asarray(sol.s)
     pos = np.asarray(sol.position)
     rho = np.asarray(sol.stiffness)
     curv = np.asarray(sol.curvature)
     lam = np.asarray(sol.multipliers["Lambda"])
-    fig = plt.figure(figsize=(11, 6.2))
+    fig = Figure(figsize=(11, 6.2))
+    FigureCanvasAgg(fig)
     grid = fig.add_gridspec(3, 2, width_ratios=[1.35, 1], hspace=0.45)
-    norm = plt.Normalize(rho.min(), rho.max() if rho.max() > rho.min() else rho.min() + 1)
+    norm = Normalize(rho.min(), rho.max() if rho.max() > rho.min() else rho.min() + 1)
     if sol.dimension == 3:
         from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
@@ -81,6 +83,5 @@ def plot_solution(sol: Solution, path: str | Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp.png")
     fig.savefig(tmp, dpi=110)
-    plt.close(fig)
     tmp.replace(path)
     return path

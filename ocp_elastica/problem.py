@@ -22,9 +22,15 @@ from . import expr
 
 TWO_PI = 2.0 * math.pi
 
+# accuracy presets: the first mesh (intervals × degree) and the tolerance on the estimated error of the answer
+PRESETS: dict[str, dict[str, Any]] = {
+    "draft": {"intervals": 16, "degree": 4, "tol": 1e-4},
+    "standard": {"intervals": 64, "degree": 5, "tol": 1e-8},
+    "fine": {"intervals": 128, "degree": 6, "tol": 1e-10},
+}
 DEFAULTS: dict[str, dict[str, Any]] = {
-    "solver": {"mode": "minimize", "intervals": 64, "degree": 5, "scheme": "legendre", "tol": 1e-8,
-               "max_iter": 500},
+    "solver": {"accuracy": "standard", "mode": "minimize", **PRESETS["standard"], "scheme": "legendre",
+               "refine": True, "max_intervals": 1024, "max_iter": 500},
     "output": {"samples": 401, "plot": True},
 }
 PROFILES = ("constant", "sinusoid", "gaussian", "table")
@@ -90,6 +96,10 @@ class Problem:
             data["initial"] = {}  # options of the old shape do not carry over to a new one
         if "solver__mode" in changes and "solver__max_iter" not in changes:
             data["solver"].pop("max_iter", None)  # the new mode's default iteration limit
+        if "solver__accuracy" in changes:  # a new preset brings its own mesh and tolerance
+            for key in PRESETS[changes["solver__accuracy"]] if changes["solver__accuracy"] in PRESETS else ():
+                if f"solver__{key}" not in changes:
+                    data["solver"].pop(key, None)
         for key, value in changes.items():
             *path, last = key.split("__")
             target = data
@@ -519,18 +529,23 @@ def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:
 
 
 def _solver(check: _Checker, data: dict) -> dict:
-    d = DEFAULTS["solver"]
-    t = check.table(data, "solver", tuple(d))
+    t = check.table(data, "solver", tuple(DEFAULTS["solver"]))
+    accuracy = check.choice(t, "solver.accuracy", tuple(PRESETS), DEFAULTS["solver"]["accuracy"])
+    d = {**DEFAULTS["solver"], **PRESETS[accuracy]}
     tol = check.number(t, "solver.tol", d["tol"], positive=True)
     if tol < 1e-16 or tol > 1e-1:
         raise check.fail("solver.tol", f"expected a tolerance between 1e-16 and 1e-1, got {tol:g} (below about "
                          f"{CERTIFIABLE_TOL:g} double precision cannot certify a curve anyway)")
     mode = check.choice(t, "solver.mode", ("minimize", "stationary"), d["mode"])
-    return {"mode": mode,
-            "intervals": check.integer(t, "solver.intervals", d["intervals"], 1, 100000),
+    intervals = check.integer(t, "solver.intervals", d["intervals"], 1, 100000)
+    return {"accuracy": accuracy, "mode": mode,
+            "intervals": intervals,
             "degree": check.integer(t, "solver.degree", d["degree"], 1, 9),  # CasADi has points up to 9
             "scheme": check.choice(t, "solver.scheme", ("legendre", "radau"), d["scheme"]),
             "tol": tol,
+            "refine": check.boolean(t, "solver.refine", d["refine"]),
+            "max_intervals": check.integer(t, "solver.max_intervals", max(d["max_intervals"], intervals), intervals,
+                                           100000),
             "max_iter": check.integer(t, "solver.max_iter", d["max_iter"] if mode == "minimize" else
                                       STATIONARY_MAX_ITER, 1)}
 

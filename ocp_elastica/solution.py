@@ -28,6 +28,10 @@ class Solution:
     collocation curve and the cvodes re-integration at the samples, relative to L), ``closure``
     (closure or end-condition gap of the re-integrated curve, relative to L). ``certificate`` holds
     the raw figures and thresholds; ``solver`` the discretisation, iterations and timings (seconds).
+    ``error_estimate``: ``{"position": max |γ − γ_exact| / L over the samples, "energy": |B − B_exact| /
+    max(|B|, ϱ_ref/L)}`` estimated by comparison with the solve on the mesh with every interval halved (None
+    without refinement); ``mesh``: ``{"intervals", "uniform", "edges" (in s), "history"}``, one history entry
+    per mesh tried (intervals, status, energy, estimate, iterations, timings).
     """
 
     status: str
@@ -49,6 +53,8 @@ class Solution:
     certificate: dict
     solver: dict
     problem: dict
+    error_estimate: dict | None = None
+    mesh: dict | None = None
     conventions: str = ("arc length s; T = γ'; planar: T' = κ JT (J = +90° rotation), ϱκ = −⟨Ja, γ⟩ + c, "
                         "Λ = ½ϱκ² − ⟨a, T⟩; B = ½∫ϱ|T'|² ds")
     extra: dict = field(default_factory=dict)

@@ -2,7 +2,8 @@
 
 ``Solver(problem)`` builds the guess, the model, the NLP and the Ipopt solver once (timed as
 ``build_seconds``); ``Solver.solve()`` runs Ipopt (``solve_seconds``), recovers the constants, samples the
-curve from the collocation polynomials and certifies it by re-integration. :func:`solve` does both.
+curve from the collocation polynomials and certifies it by re-integration, all on one mesh;
+:func:`ocp_elastica.refinement.solve` drives it over refined meshes to a requested accuracy.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import casadi as ca
 import numpy as np
 
 from . import equations as eq
+from .cache import cached_nlpsol, default_directory
 from .certificate import holonomy_angle, planar_certificate, spatial_certificate
 from .collocation import lagrange_basis, scheme as make_scheme
 from .guesses import (fit_planar_constants, fit_spatial_constants, parallel_frame, planar_guess,
@@ -89,14 +91,14 @@ class Solver:
         # (measured, 64–256 intervals): worth it only for 3-D minimization (~100 iterations); planar solves and
         # stationary polishing take a few iterations, so their NLP stays MX (the interval map keeps it sparse)
         self.expanded = not self.planar and opts["mode"] == "minimize"
-        self.nlpsol = ca.nlpsol("elastica", "ipopt", nlp, {
+        self.nlpsol, self.cache_info = cached_nlpsol("elastica", nlp, {
             "expand": self.expanded, "print_time": False,
             "ipopt": {"tol": ipopt_tol, "constr_viol_tol": ipopt_tol, "acceptable_tol": 10 * ipopt_tol,
                       "max_iter": opts["max_iter"], "print_level": 0, "sb": "yes", "mumps_scaling": 0,
                       # 3-D: the adaptive barrier update with the probing oracle was the one setting that
                       # converged on every shipped space-curve problem (monotone stalls on some)
                       **({"mu_strategy": "monotone"} if self.planar else
-                         {"mu_strategy": "adaptive", "mu_oracle": "probing"})}})
+                         {"mu_strategy": "adaptive", "mu_oracle": "probing"})}}, default_directory())
         self.build_seconds = time.perf_counter() - t0
 
     def _bind(self, problem: Problem) -> None:
@@ -266,6 +268,24 @@ class Solver:
         nodes = raw.X.reshape(self.model.nx, N, d + 1)[:, k, :]
         return [np.einsum("xkr,rk->xk", nodes, self.scheme.basis(t, m)) / h ** m for m in range(derivatives + 1)]
 
+    def interval_errors(self) -> np.ndarray:
+        """Local error indicator of each mesh interval after a solve: h_k · max |x̂' − f(x̂, ϱ̂, k̂)|, the defect of
+        the state polynomials in the Euler–Lagrange ODE (f: the Hafner theorem in 2-D, condition 4 in 3-D, with
+        the solve's constants k̂) halfway between the nodes, where collocation does not impose it; relative to L
+        (positions) and in radians (directions). It scales as h^(d+1) and says where to refine."""
+        raw, constants = self._last
+        tau = self.scheme.tau
+        test = np.append(0.5 * (tau[:-1] + tau[1:]), 0.5 * (tau[-1] + 1.0))
+        h = np.diff(self.mesh)
+        sigma = (self.mesh[:-1, None] + h[:, None] * test[None, :]).ravel()
+        values, slopes = self._sample(raw, sigma)
+        rho = self.profile.evaluate(self.problem.length * sigma)[0] / self.scale.stiffness
+        x, r, k = ca.SX.sym("x", self.model.nx), ca.SX.sym("rho"), ca.SX.sym("k", len(constants))
+        rhs = (eq.planar_el_rhs(x, r, k[0:2], k[2]) if self.planar else eq.spatial_el_rhs(x, r, k[0:3], k[3:6]))
+        f = ca.Function("el_rhs", [x, r, k], [rhs]).map(len(sigma))
+        defect = np.abs(slopes - np.asarray(f(values, rho[None, :], constants)))
+        return h * defect.max(axis=0).reshape(len(h), len(test)).max(axis=1)
+
     def _collocation_points(self, raw: _Raw) -> np.ndarray:
         N, d = self.layout.N, self.scheme.degree
         return raw.X.reshape(self.model.nx, N, d + 1)[:, :, 1:].reshape(self.model.nx, N * d)
@@ -298,6 +318,7 @@ class Solver:
         lam = np.array([float(eq.planar_lambda(rho_s[i], curvature[i], a, tangent[i])) for i in range(len(s))])
         cert = planar_certificate(pr, self.profile, a, c, s, theta, position)
         turning = (raw.xe[0] - raw.X[0, 0]) / (2 * math.pi) if pr.closed else None
+        self._last = (raw, np.array([a_hat[0], a_hat[1], c_hat]))
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
                 "multipliers": {"a": a, "c": c, "Lambda": lam}, "certificate": cert,
                 "residuals": {"euler_lagrange": el_res}, "turning_number": turning, "holonomy": None}
@@ -370,6 +391,7 @@ class Solver:
             holonomy = holonomy_angle(raw.xe[6:9], w_end, t_end)
         else:
             holonomy = cert["holonomy"]
+        self._last = (raw, np.concatenate([a_hat, b_hat]))
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
                 "multipliers": {"a": a, "b": b, "mu": mu, "Lambda": lam_s}, "certificate": cert,
                 "residuals": {"euler_lagrange": el_res,
@@ -425,7 +447,8 @@ class Solver:
             solver={"mode": pr.solver["mode"], "scheme": pr.solver["scheme"], "intervals": self.layout.N,
                     "degree": pr.solver["degree"], "tol": tol, "iterations": int(stats.get("iter_count", -1)),
                     "ipopt_status": status_ipopt, "build_seconds": self._build_reported,
-                    "solve_seconds": solve_seconds, "reused_build": self._solves > 1},
+                    "solve_seconds": solve_seconds, "reused_build": self._solves > 1,
+                    "solver_cache": self.cache_info["source"]},
             problem=pr.to_dict())
 
 
@@ -486,8 +509,3 @@ def _finite(obj):
     if isinstance(obj, float):
         return _num(obj)
     return obj
-
-
-def solve(problem: Problem) -> Solution:
-    """Build and solve ``problem``; the returned :class:`Solution` carries status, message and certificate."""
-    return Solver(problem).solve()

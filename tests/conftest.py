@@ -1,9 +1,12 @@
 import math
+import os
 from pathlib import Path
 
 import pytest
 
 import ocp_elastica as oe
+
+os.environ["OCP_ELASTICA_CACHE"] = "off"  # the suite never reads or writes the user's solver cache
 
 ROOT = Path(__file__).resolve().parent.parent
 PROBLEMS = ROOT / "problems"

@@ -54,13 +54,35 @@ def test_help_explains_options():
 
 
 def test_failed_solve_exits_1_and_says_so(tmp_problem, tmp_path, capsys):
-    # a tolerance the mesh cannot reach: Ipopt converges, the certificate fails
-    path = tmp_problem(VALID + "[solver]\nintervals = 4\ndegree = 2\ntol = 1e-12\n", "coarse.toml")
-    code = main(["solve", str(path), "-o", str(tmp_path / "o"), "--no-plot"])
+    # a tolerance the mesh cannot reach without refinement: Ipopt converges, the certificate fails
+    path = tmp_problem(VALID + "[solver]\nintervals = 4\ndegree = 2\ntol = 1e-10\n", "coarse.toml")
+    code = main(["solve", str(path), "-o", str(tmp_path / "o"), "--no-plot", "--no-refine"])
     assert code == 1
     data = json.loads((tmp_path / "o" / "coarse.json").read_text())
     assert data["status"] == "not_certified" and "intervals" in data["message"]
+    assert data["error_estimate"] is None
     assert "NOT_CERTIFIED" in capsys.readouterr().out
+
+
+def test_tol_out_of_reach_within_max_intervals_exits_1_with_the_estimate(tmp_problem, tmp_path, capsys):
+    path = tmp_problem(VALID + "[solver]\nintervals = 4\ndegree = 2\ntol = 1e-10\n", "capped.toml")
+    code = main(["solve", str(path), "-o", str(tmp_path / "o"), "--no-plot", "--max-intervals", "16"])
+    assert code == 1
+    data = json.loads((tmp_path / "o" / "capped.json").read_text())
+    assert data["status"] == "not_converged" and "max_intervals" in data["message"]
+    assert data["error_estimate"]["position"] > 1e-10
+    assert [h["intervals"] for h in data["mesh"]["history"]][0] == 4
+    assert "NOT_CONVERGED" in capsys.readouterr().out
+
+
+def test_accuracy_preset_from_the_command_line(tmp_path, capsys):
+    code = main(["solve", str(PROBLEMS / "paper_planar_3fold_k1.toml"), "-o", str(tmp_path), "--no-plot",
+                 "--accuracy", "draft"])
+    assert code == 0
+    data = json.loads((tmp_path / "paper_planar_3fold_k1.json").read_text())
+    assert data["problem"]["solver"]["accuracy"] == "draft" and data["solver"]["tol"] == 1e-4
+    assert data["error_estimate"]["position"] <= 1e-4 and data["error_estimate"]["energy"] <= 1e-4
+    assert "error estimate" in capsys.readouterr().out
 
 
 def test_not_converged_is_reported(tmp_problem, tmp_path):

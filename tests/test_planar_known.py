@@ -162,10 +162,10 @@ def test_energy_converges_at_the_scheme_order(scheme, degree, order, tmp_problem
     # so no spectral accident; the reference is degree 7 on 64 intervals (error < 1e-13). Measured
     # between N = 16 and 32, where all five are in their asymptotic range (observed 2.01, 3.99, 5.97, 2.99, 4.64).
     base = oe.load_problem(tmp_problem(ORDER_PROBLEM))
-    ref = oe.solve(base.replace(solver__degree=7, solver__intervals=64)).energy
+    ref = oe.Solver(base.replace(solver__degree=7, solver__intervals=64)).solve().energy
     errors = []
-    for N in (16, 32):
-        sol = oe.solve(base.replace(solver__scheme=scheme, solver__degree=degree, solver__intervals=N))
+    for N in (16, 32):  # fixed meshes: one Solver each, no refinement
+        sol = oe.Solver(base.replace(solver__scheme=scheme, solver__degree=degree, solver__intervals=N)).solve()
         errors.append(abs(sol.energy - ref))
     observed = math.log2(errors[0] / errors[1])
     assert abs(observed - order) < 0.6, (errors, observed)

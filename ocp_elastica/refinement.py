@@ -1,0 +1,132 @@
+"""Solving to a requested accuracy: a posteriori error estimates and mesh refinement.
+
+``solver.tol`` is the error of the answer. The position error of a solution on a mesh M is estimated by
+its certificate's re-integration deviation (the distance to the exact elastica with the same start and
+constants, order d + 1); the energy error by comparison with the solution on M with every interval halved
+(warm-started from it): for an energy of order p (2d Legendre, 2d − 1 Radau) the difference is the error of
+the coarser solution times 1 ± 2⁻ᵖ, so the estimate is tight once the discretisation error dominates. The
+estimates belong to the returned solution (the coarser one) and are reported with it. While it exceeds tol, the intervals whose
+local defect (:meth:`Solver.interval_errors`) is largest are split, each into as many pieces as an
+h^(d+1) local error needs to come below its share, until the estimate is ≤ tol or the mesh would exceed
+``solver.max_intervals`` (then the status is "not_converged" and the reached estimate is reported).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from .problem import CERTIFIABLE_TOL, Problem
+from .solution import Solution
+from .solve import Solver
+from .stiffness import reference_stiffness
+
+MAX_SPLIT = 8  # pieces one interval may be split into per refinement step
+SAFETY = 0.25  # aim the refined mesh's estimate at SAFETY · tol
+
+
+def halved(mesh: np.ndarray) -> np.ndarray:
+    """The mesh with every interval split in two equal halves."""
+    return np.sort(np.concatenate([mesh, 0.5 * (mesh[:-1] + mesh[1:])]))
+
+
+def refined(mesh: np.ndarray, indicators: np.ndarray, estimate: float, tol: float, order: int) -> np.ndarray:
+    """Split the intervals whose local indicator exceeds the target max(indicators) · SAFETY · tol / estimate
+    into ⌈(indicator / target)^(1/order)⌉ ≤ MAX_SPLIT equal pieces (at least the worst interval is halved)."""
+    target = float(np.max(indicators)) * min(1.0, SAFETY * tol / estimate)
+    pieces = np.ceil((indicators / max(target, 1e-300)) ** (1.0 / order) - 1e-9).astype(int)
+    pieces = np.clip(pieces, 1, MAX_SPLIT)
+    pieces[np.argmax(indicators)] = max(2, pieces[np.argmax(indicators)])
+    edges = [np.linspace(a, b, m + 1)[:-1] for a, b, m in zip(mesh[:-1], mesh[1:], pieces)]
+    return np.append(np.concatenate(edges), 1.0)
+
+
+def difference(coarse: Solution, fine: Solution, energy_scale: float) -> dict[str, float]:
+    """The error estimate of ``coarse``: position = its certificate's re-integration deviation (max over the
+    samples of the distance to the exact elastica through the same start point with the same constants,
+    relative to L; it converges at the stage order d + 1 and measured within a factor 1–4 of the true error
+    on the constant-moment curves, → 1 as the mesh is refined); energy = |B − B_fine| / max(|B_fine|,
+    ``energy_scale``), ``fine`` the solve on the halved mesh. Both are invariant under the symmetries that
+    leave a solution family (a shift of the start point on a closed curve of constant stiffness, a rotation
+    about the axis of aligned clamped ends), where comparing two meshes' positions would not be."""
+    de = abs(coarse.energy - fine.energy) / max(abs(fine.energy), energy_scale)
+    return {"position": float(coarse.residuals["reintegration"]), "energy": float(de)}
+
+
+def _level(solver: Solver, sol: Solution, estimate: dict | None) -> dict:
+    return {"intervals": int(solver.layout.N), "status": sol.status, "energy": sol.energy,
+            "estimate": estimate, "iterations": sol.solver["iterations"],
+            "build_seconds": sol.solver["build_seconds"], "solve_seconds": sol.solver["solve_seconds"]}
+
+
+def solve(problem: Problem) -> Solution:
+    """Solve ``problem`` to its ``solver.tol`` (or once on its mesh when ``solver.refine`` is false) and return
+    the solution with ``error_estimate`` {position, energy} and ``mesh`` {intervals, edges, history}."""
+    opts = problem.solver
+    t0 = time.perf_counter()
+    solver = Solver(problem)
+    sol = solver.solve()
+    if not opts["refine"] or opts["tol"] < CERTIFIABLE_TOL:  # below it the certificate says why; no mesh helps
+        return _finish(sol, solver, None, [_level(solver, sol, None)], [sol], t0, None)
+    tol, cap = opts["tol"], opts["max_intervals"]
+    energy_scale = reference_stiffness(solver.profile, problem.length) / problem.length
+    order = opts["degree"] + 1
+    history: list[dict] = []
+    spent: list[Solution] = [sol]
+    while True:
+        if sol.status == "not_converged":
+            history.append(_level(solver, sol, None))
+            return _finish(sol, solver, None, history, spent, t0, None)
+        check = Solver(problem, halved(solver.mesh), start=solver)
+        check_sol = check.solve()
+        spent.append(check_sol)
+        if check_sol.status == "not_converged":
+            history.append(_level(solver, sol, None))
+            return _finish(sol, solver, None, history, spent, t0,
+                           f"the check solve on {check.layout.N} intervals did not converge "
+                           f"({check_sol.solver['ipopt_status']}), so there is no error estimate")
+        estimate = difference(sol, check_sol, energy_scale)
+        history.append(_level(solver, sol, estimate))
+        worst = max(estimate.values())
+        if worst <= tol and sol.status == "solved":
+            return _finish(sol, solver, estimate, history, spent, t0, None)
+        mesh = refined(solver.mesh, solver.interval_errors(), max(worst, tol), tol, order)
+        if len(mesh) - 1 > cap:
+            history.append({"intervals": len(mesh) - 1, "status": "not attempted", "estimate": None})
+            return _finish(sol, solver, estimate, history, spent, t0,
+                           f"the error estimate {worst:.2g} is above tol = {tol:g} and the next mesh needs "
+                           f"{len(mesh) - 1} intervals > solver.max_intervals = {cap}: raise max_intervals or "
+                           f"the degree, or loosen tol")
+        if len(mesh) == len(check.mesh) and np.allclose(mesh, check.mesh, rtol=0, atol=1e-15):
+            solver, sol = check, check_sol
+        else:
+            solver = Solver(problem, mesh, start=solver)
+            sol = solver.solve()
+            spent.append(sol)
+
+
+def _finish(sol: Solution, solver: Solver, estimate: dict | None, history: list[dict], spent: list[Solution],
+            t0: float, failure: str | None) -> Solution:
+    """The returned solution: status and message with the estimate, the mesh and the summed timings."""
+    tol = sol.solver["tol"]
+    status, message = sol.status, sol.message
+    if failure is not None and status != "not_converged":
+        status = "not_converged"
+        message = f"{failure}. The last solve: {message}"
+    elif estimate is not None:
+        worst = max(estimate.values())
+        message += (f"; estimated error: position {estimate['position']:.2e}·L, energy {estimate['energy']:.2e} "
+                    f"(relative), ≤ tol" if worst <= tol else "")
+    mesh_info = {"intervals": int(solver.layout.N), "uniform": bool(np.allclose(np.diff(solver.mesh),
+                                                                              1.0 / solver.layout.N)),
+                 "edges": (solver.mesh * sol.length).tolist(), "history": history}
+    timing = {**sol.solver,
+              "build_seconds": math.fsum(s.solver["build_seconds"] for s in spent),
+              "solve_seconds": math.fsum(s.solver["solve_seconds"] for s in spent),
+              "total_seconds": time.perf_counter() - t0, "solves": len(spent)}
+    return dataclasses.replace(sol, status=status, message=message, error_estimate=estimate, mesh=mesh_info,
+                               solver=timing)
+

@@ -1,0 +1,128 @@
+"""Solving to a requested accuracy (issue 4): refinement reaches tol, the error estimates are honest, presets.
+
+Truth: the constant-moment curves of NOTES.md (closed-form energy; the exact curve is the cvodes-Adams
+integration of κ = c/ϱ with the exact c, accurate to about 1e-12·L, see the certificate), the figure-eight
+(B·L closed form). Honesty, as the issue states it: true/2 ≤ estimate ≤ 100·true, checked wherever the true
+error is above the floor that Ipopt's tolerance and double precision leave (1e-12 relative).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import ocp_elastica as oe
+from ocp_elastica import equations as eq
+from ocp_elastica.integrate import integrate
+from ocp_elastica.stiffness import make_profile
+from conftest import constant_moment_exact, problem
+
+FLOOR = 1e-12
+FIGURE_EIGHT_BL = 56.21980487066069
+
+
+def exact_curve(p: oe.Problem, c: float, s: np.ndarray) -> np.ndarray:
+    """The constant-moment curve (a = 0, ϱκ = c) from γ(0) = 0, θ(0) = 0 at the arc lengths s."""
+    profile = make_profile(p.stiffness, p.closed)
+    states = integrate(lambda x, rho, k: eq.planar_el_rhs(x, rho, k[0:2], k[2]), 3, profile,
+                       np.array([0.0, 0.0, c]), np.zeros(3), s)
+    return states[:, 1:3]
+
+
+def honest(estimate: float, true: float) -> bool:
+    return true < FLOOR or true / 2 <= estimate <= 100 * true
+
+
+@pytest.mark.parametrize("name,n,k", [("paper_planar_3fold_k1", 3, 1), ("paper_planar_5fold_k3", 5, 3)])
+@pytest.mark.parametrize("tol", [1e-6, 1e-8, 1e-10])
+def test_refinement_reaches_tol_with_honest_estimates(name, n, k, tol):
+    # start far too coarse (8 intervals) so that the loop has to refine
+    sol = oe.solve(problem(name, solver__tol=tol, solver__intervals=8))
+    c, B = constant_moment_exact(n, k)
+    assert sol.status == "solved", sol.message
+    true_position = np.max(np.linalg.norm(np.asarray(sol.position) - exact_curve(sol_problem(sol), c,
+                                                                                 np.asarray(sol.s)), axis=1))
+    true_position /= sol.length
+    true_energy = abs(sol.energy - B) / B
+    est = sol.error_estimate
+    assert true_position <= tol and true_energy <= tol
+    assert est["position"] <= tol and est["energy"] <= tol
+    assert honest(est["position"], true_position), (est, true_position)
+    assert honest(est["energy"], true_energy), (est, true_energy)
+    # every mesh tried: its energy estimate against its true energy error
+    history = sol.mesh["history"]
+    assert len(history) >= 2 and history[0]["intervals"] == 8 and history[-1]["intervals"] == sol.mesh["intervals"]
+    for level in history:
+        assert honest(level["estimate"]["energy"], abs(level["energy"] - B) / B), level
+
+
+def sol_problem(sol: oe.Solution) -> oe.Problem:
+    return oe.problem_from_dict(sol.problem)
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_figure_eight_energy_estimate_is_honest(tol):
+    # constant stiffness: the start point slides along the curve, the energy does not
+    sol = oe.solve(problem("figure_eight", solver__tol=tol, solver__intervals=8, solver__degree=3))
+    assert sol.status == "solved", sol.message
+    B = FIGURE_EIGHT_BL / sol.length
+    for level in sol.mesh["history"]:
+        assert honest(level["estimate"]["energy"], abs(level["energy"] - B) / B), level
+    assert abs(sol.energy - B) / B <= tol
+
+
+def test_unreachable_tol_within_the_cap_is_not_converged_with_its_estimate():
+    sol = oe.solve(problem("paper_planar_3fold_k1", solver__tol=1e-10, solver__intervals=4, solver__degree=2,
+                           solver__max_intervals=16))
+    assert sol.status == "not_converged"
+    assert "max_intervals = 16" in sol.message
+    assert sol.error_estimate is not None and max(sol.error_estimate.values()) > 1e-10
+    assert sol.mesh["intervals"] <= 16 and sol.mesh["history"][-1]["status"] == "not attempted"
+
+
+def test_refined_mesh_is_graded_where_the_stiffness_is_small():
+    # stiffness contrast 100 on the constant-moment family: the curvature c/ϱ peaks where ϱ is small, so the
+    # refinement splits the intervals there; the answer meets tol against the closed form
+    A = 99 / 101
+    sol = oe.solve(problem("paper_planar_3fold_k1", stiffness__amplitude=A, stiffness__offset=1.0,
+                           solver__tol=1e-8))
+    assert sol.status == "solved", sol.message
+    assert not sol.mesh["uniform"] and len(sol.mesh["history"]) >= 2
+    h = np.diff(sol.mesh["edges"])
+    assert h.max() / h.min() >= 4
+    # the smallest intervals sit where ϱ(s) = 1 + A sin(s + ξ) is small (its minimum is 1 − A ≈ 0.02)
+    mid = 0.5 * (np.asarray(sol.mesh["edges"][:-1]) + np.asarray(sol.mesh["edges"][1:]))
+    rho_mid = make_profile(sol_problem(sol).stiffness, True).evaluate(mid)[0]
+    assert rho_mid[np.argmin(h)] < 0.2 and rho_mid[np.argmax(h)] > 1.0
+    c, B = constant_moment_exact(3, 1, A, 1.0)
+    assert abs(sol.energy - B) / B <= 1e-8
+    true_position = np.max(np.linalg.norm(np.asarray(sol.position) - exact_curve(sol_problem(sol), c,
+                                                                                 np.asarray(sol.s)), axis=1))
+    assert true_position / sol.length <= 1e-8
+    assert honest(sol.error_estimate["position"], true_position / sol.length)
+
+
+def test_no_refine_solves_once_without_estimate():
+    sol = oe.solve(problem("paper_planar_3fold_k1", solver__refine=False))
+    assert sol.status == "solved" and sol.error_estimate is None
+    assert sol.solver["solves"] == 1 and len(sol.mesh["history"]) == 1
+
+
+def test_presets_and_overrides():
+    draft = problem("paper_planar_3fold_k1", solver__accuracy="draft")
+    assert (draft.solver["intervals"], draft.solver["degree"], draft.solver["tol"]) == (16, 4, 1e-4)
+    fine = draft.replace(solver__accuracy="fine", solver__degree=7)
+    assert (fine.solver["intervals"], fine.solver["degree"], fine.solver["tol"]) == (128, 7, 1e-10)
+    sol = oe.solve(draft)
+    c, B = constant_moment_exact(3, 1)
+    assert sol.status == "solved" and abs(sol.energy - B) / B <= 1e-4
+    assert sol.error_estimate["position"] <= 1e-4
+
+
+def test_preset_in_a_file_and_a_bad_preset(tmp_problem):
+    text = (problem("paper_planar_3fold_k1").source and open(problem("paper_planar_3fold_k1").source).read())
+    text = text.replace("[solver]", "[solver]\naccuracy = \"draft\"") if "[solver]" in text else \
+        text + "\n[solver]\naccuracy = \"draft\"\n"
+    assert oe.load_problem(tmp_problem(text)).solver["intervals"] == 16
+    with pytest.raises(oe.ProblemError, match="solver.accuracy"):
+        oe.load_problem(tmp_problem(text.replace('"draft"', '"ultra"')))
