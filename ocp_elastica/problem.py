@@ -96,6 +96,9 @@ class Problem:
             data["initial"] = {}  # options of the old shape do not carry over to a new one
         if "solver__mode" in changes and "solver__max_iter" not in changes:
             data["solver"].pop("max_iter", None)  # the new mode's default iteration limit
+        new_intervals = changes.get("solver__intervals")
+        if isinstance(new_intervals, int) and "solver__max_intervals" not in changes and "max_intervals" in data["solver"]:
+            data["solver"]["max_intervals"] = max(data["solver"]["max_intervals"], new_intervals)  # the cap follows
         if "solver__accuracy" in changes:  # a new preset brings its own mesh and tolerance
             for key in PRESETS[changes["solver__accuracy"]] if changes["solver__accuracy"] in PRESETS else ():
                 if f"solver__{key}" not in changes:

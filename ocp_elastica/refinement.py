@@ -8,7 +8,8 @@ the coarser solution times 1 ± 2⁻ᵖ, so the estimate is tight once the discr
 estimates belong to the returned solution (the coarser one) and are reported with it. While it exceeds tol, the intervals whose
 local defect (:meth:`Solver.interval_errors`) is largest are split, each into as many pieces as an
 h^(d+1) local error needs to come below its share, until the estimate is ≤ tol or the mesh would exceed
-``solver.max_intervals`` (then the status is "not_converged" and the reached estimate is reported).
+``solver.max_intervals`` (then the status is "not_converged" and the reached estimate is reported). If Ipopt
+does not converge on the first mesh, it is halved and solved again from the guess, at most twice.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from .stiffness import reference_stiffness
 
 MAX_SPLIT = 8  # pieces one interval may be split into per refinement step
 SAFETY = 0.25  # aim the refined mesh's estimate at SAFETY · tol
+RETRIES = 2  # halvings of a first mesh on which Ipopt does not converge (it may be too coarse for the curve)
 
 
 def halved(mesh: np.ndarray) -> np.ndarray:
@@ -76,6 +78,13 @@ def solve(problem: Problem) -> Solution:
     order = opts["degree"] + 1
     history: list[dict] = []
     spent: list[Solution] = [sol]
+    retries = RETRIES
+    while sol.status == "not_converged" and retries and 2 * solver.layout.N <= cap:
+        # a first mesh too coarse for the curve: start again from the guess on the halved mesh
+        history.append(_level(solver, sol, None))
+        solver, retries = Solver(problem, halved(solver.mesh)), retries - 1
+        sol = solver.solve()
+        spent.append(sol)
     while True:
         if sol.status == "not_converged":
             history.append(_level(solver, sol, None))

@@ -88,9 +88,10 @@ class Solver:
         self._start_w = self._interpolated_w(start) if start is not None else None
         ipopt_tol = max(1e-14, min(1e-12, 1e-3 * opts["tol"]))
         # expanding to SX makes each Ipopt iteration ~3× faster but the derivative generation ~10× slower
-        # (measured, 64–256 intervals): worth it only for 3-D minimization (~100 iterations); planar solves and
-        # stationary polishing take a few iterations, so their NLP stays MX (the interval map keeps it sparse)
-        self.expanded = not self.planar and opts["mode"] == "minimize"
+        # (measured, 64–256 intervals): worth it only for a cold-started 3-D minimization (~100 iterations);
+        # planar solves, stationary polishing and warm starts from another mesh take a few iterations, so their
+        # NLP stays MX (the interval map keeps it sparse)
+        self.expanded = not self.planar and opts["mode"] == "minimize" and start is None
         self.nlpsol, self.cache_info = cached_nlpsol("elastica", nlp, {
             "expand": self.expanded, "print_time": False,
             "ipopt": {"tol": ipopt_tol, "constr_viol_tol": ipopt_tol, "acceptable_tol": 10 * ipopt_tol,

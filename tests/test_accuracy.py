@@ -71,6 +71,15 @@ def test_figure_eight_energy_estimate_is_honest(tol):
     assert abs(sol.energy - B) / B <= tol
 
 
+def test_a_first_mesh_too_coarse_to_converge_is_halved():
+    # 7 turns on 8 intervals: Ipopt fails there; the loop starts again on 16 and refines to tol
+    sol = oe.solve(problem("paper_planar_3fold_k7", solver__tol=1e-10, solver__intervals=8))
+    assert sol.status == "solved", sol.message
+    assert sol.mesh["history"][0]["status"] == "not_converged" and sol.mesh["history"][1]["intervals"] == 16
+    B = constant_moment_exact(3, 7)[1]
+    assert abs(sol.energy - B) / B <= 1e-10
+
+
 def test_unreachable_tol_within_the_cap_is_not_converged_with_its_estimate():
     sol = oe.solve(problem("paper_planar_3fold_k1", solver__tol=1e-10, solver__intervals=4, solver__degree=2,
                            solver__max_intervals=16))
@@ -113,6 +122,7 @@ def test_presets_and_overrides():
     assert (draft.solver["intervals"], draft.solver["degree"], draft.solver["tol"]) == (16, 4, 1e-4)
     fine = draft.replace(solver__accuracy="fine", solver__degree=7)
     assert (fine.solver["intervals"], fine.solver["degree"], fine.solver["tol"]) == (128, 7, 1e-10)
+    assert draft.replace(solver__intervals=2000).solver["max_intervals"] == 2000  # the cap follows the mesh
     sol = oe.solve(draft)
     c, B = constant_moment_exact(3, 1)
     assert sol.status == "solved" and abs(sol.energy - B) / B <= 1e-4

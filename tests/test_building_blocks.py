@@ -112,7 +112,7 @@ def test_resolve_with_new_parameters_matches_a_fresh_build(name, change):
     solver = oe.Solver(problem(name))
     first = solver.solve()
     again = solver.solve(**change)
-    fresh = oe.solve(problem(name).replace(**change))
+    fresh = oe.Solver(problem(name).replace(**change)).solve()  # the same mesh, built anew
     assert first.status == again.status == fresh.status == "solved"
     assert again.solver["reused_build"] and not fresh.solver["reused_build"]
     assert again.energy == pytest.approx(fresh.energy, rel=1e-10)

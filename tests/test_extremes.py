@@ -39,7 +39,7 @@ def test_extreme(case):
 @pytest.mark.benchmark
 def test_extremes_table():
     """Prints the README's table of extreme cases: status, energy error, certificate figures, time."""
-    rows = ["| case | expected | status | energy error | re-integration | closure | Ipopt its | time s |",
+    rows = ["| case | expected | status | energy error | re-integration | closure | meshes tried | time s |",
             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for case in CASES:
         sol, seconds = run(case)
@@ -49,5 +49,6 @@ def test_extremes_table():
             err = f"{abs(sol.energy):.1e} (abs)"
         r = sol.residuals
         rows.append(f"| {case.name} | {case.expect} | {sol.status} | {err} | {r['reintegration']:.1e} | "
-                    f"{r['closure']:.1e} | {sol.solver['iterations']} | {seconds:.2f} |")
+                    f"{r['closure']:.1e} | {' → '.join(str(h['intervals']) for h in sol.mesh['history'])} | "
+                    f"{seconds:.2f} |")
     print("\n" + "\n".join(rows))
