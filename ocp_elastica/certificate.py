@@ -102,7 +102,9 @@ def spatial_certificate(problem: Problem, profile: Profile, a: np.ndarray, b: np
         return {**failed(str(exc)), "holonomy": None, "mu_drift": math.inf}
     rho_ref = reference_stiffness(profile, L)
     deviation = float(np.max(np.linalg.norm(re[:, 0:3] - position, axis=1)) / L)
-    mu = np.array([float(eq.spatial_mu(r[0:3], r[3:6], a, b)) for r in re])
+    n = len(re)
+    mu = eq.pointwise(eq.spatial_mu, re[:, 0:3], re[:, 3:6], np.broadcast_to(a, (n, 3)),
+                      np.broadcast_to(b, (n, 3))).ravel()
     mu_drift = float(np.max(np.abs(mu - mu[0])) * L / rho_ref)
     gaps = _end_gaps(problem, re[:, 0:3], re[:, 3:6],
                      lambda i: float(np.linalg.norm(np.cross(np.asarray(eq.spatial_moment(re[i, 0:3], a, b)).ravel(),

@@ -136,6 +136,8 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
     if quiet:
         return
     m, r, so = sol.multipliers, sol.residuals, sol.solver
+    tried = " → ".join(str(h["intervals"]) for h in (sol.mesh or {}).get("history", [])
+                       if h["status"] != "not attempted")
     consts = f"a = [{', '.join(f'{v:.10g}' for v in m['a'])}]"
     if m.get("c") is not None:
         consts += f", c = {m['c']:.12g}"
@@ -153,7 +155,7 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
     lines += [
         "  residuals        " + ", ".join(f"{k} {v:.2e}" if v is not None else f"{k} n/a" for k, v in r.items()),
         f"  mesh             {so['intervals']} intervals × degree {so['degree']} ({so['scheme']}), mode {so['mode']}"
-        + (f"; meshes tried: {' → '.join(str(h['intervals']) for h in sol.mesh['history'])}" if sol.mesh else ""),
+        + (f"; meshes tried: {tried}" if tried else ""),
         "  error estimate   " + (f"position {sol.error_estimate['position']:.2e}·L, energy "
                                  f"{sol.error_estimate['energy']:.2e} (relative), tol {so['tol']:g}"
                                  if sol.error_estimate else "none (solver.refine = false)"),

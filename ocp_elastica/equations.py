@@ -12,6 +12,7 @@ scaled variables they hold with κ̂ = Lκ, â = a L²/ϱ_ref, b̂ = b L/ϱ_ref,
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 
 def rotate90(v):
@@ -95,3 +96,18 @@ def necessary_condition(rho, gamma, tangent, dtangent, a, b, mu):
     (corollary after the equivalence theorem; the paper prints γ×a, but with condition 3 as stated,
     ϱγ'×γ'' = a×γ + b − μT, the quantity is ϱ²|γ'×γ''|²/ϱ ≥ 0 with a×γ)."""
     return rho * ca.dot(ca.cross(tangent, dtangent), spatial_moment(gamma, a, b) - mu * tangent)
+
+
+# ----------------------------------------------------------------------------- evaluation at many points
+def pointwise(equation, *args) -> np.ndarray:
+    """Evaluate ``equation`` at n points at once: every argument is an array whose first axis runs over the
+    points (shape (n,) or (n, k); repeat a constant with ``np.broadcast_to``). Returns shape (n, m), m the
+    size of the output. One CasADi Function of a single point, mapped over the points (n separate calls on
+    DM cost about 0.1 ms each)."""
+    cols = [np.asarray(a, dtype=float) for a in args]
+    n = cols[0].shape[0]
+    cols = [c.reshape(n, -1) for c in cols]
+    syms = [ca.SX.sym(f"x{i}", c.shape[1]) for i, c in enumerate(cols)]
+    f = ca.Function("pointwise", syms, [ca.vec(equation(*syms))]).map(n)
+    return np.asarray(f(*[c.T for c in cols])).T
+

@@ -209,8 +209,9 @@ def spatial_guess(problem: Problem, profile: Profile) -> SpatialGuess:
         states = integrate(lambda x, rho, k: eq.spatial_el_rhs(x, rho, k[0:3], k[3:6]), 9, profile,
                            np.concatenate([a, b]), x0, s)
         rho, _ = profile.evaluate(s)
-        omega = np.array([np.asarray(eq.spatial_omega(states[i, 0:3], states[i, 3:6], a, b, rho[i])).ravel()
-                          for i in range(len(s))])
+        n = len(s)
+        omega = eq.pointwise(eq.spatial_omega, states[:, 0:3], states[:, 3:6], np.broadcast_to(a, (n, 3)),
+                             np.broadcast_to(b, (n, 3)), rho)
         return SpatialGuess(s, states[:, 0:3], states[:, 3:6], omega, states[:, 6:9], (a, b))
     if shape == "file":
         with open(ini["path"], encoding="utf-8") as fh:

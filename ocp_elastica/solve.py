@@ -307,16 +307,20 @@ class Solver:
         else:
             a_hat = -np.mean(raw.lam_continuity[1:3, :], axis=1)
             mesh = raw.mesh_states(d)
-            c_hat = float(np.mean([raw.lam_continuity[0, j] - float(eq.planar_moment(mesh[1:3, j], a_hat, 0.0))
-                                   for j in range(mesh.shape[1])]))
+            n = mesh.shape[1]
+            c_hat = float(np.mean(raw.lam_continuity[0] - eq.pointwise(eq.planar_moment, mesh[1:3].T,
+                                                                       np.broadcast_to(a_hat, (n, 2)),
+                                                                       np.zeros(n)).ravel()))
         a, c = a_hat * sc.stiffness / L ** 2, c_hat * sc.stiffness / L
         # Euler–Lagrange residual at the collocation points (where the NLP imposes its equations)
         pts = self._collocation_points(raw)
-        predicted = np.array([float(eq.planar_moment(pts[1:3, j], a_hat, c_hat)) for j in range(pts.shape[1])])
+        n = pts.shape[1]
+        predicted = eq.pointwise(eq.planar_moment, pts[1:3].T, np.broadcast_to(a_hat, (n, 2)),
+                                 np.full(n, c_hat)).ravel()
         moment = predicted if pr.solver["mode"] == "stationary" else self.rho_points * raw.U[0]
         el_res = float(np.max(np.abs(moment - predicted)) / max(np.max(np.abs(moment)), 1e-300))
         tangent = np.column_stack([np.cos(theta), np.sin(theta)])
-        lam = np.array([float(eq.planar_lambda(rho_s[i], curvature[i], a, tangent[i])) for i in range(len(s))])
+        lam = eq.pointwise(eq.planar_lambda, rho_s, curvature, np.broadcast_to(a, (len(s), 2)), tangent).ravel()
         cert = planar_certificate(pr, self.profile, a, c, s, theta, position)
         turning = (raw.xe[0] - raw.X[0, 0]) / (2 * math.pi) if pr.closed else None
         self._last = (raw, np.array([a_hat[0], a_hat[1], c_hat]))
@@ -350,15 +354,15 @@ class Solver:
         mu = float(eq.spatial_mu(position[0], tangent[0], a, b))
         # Euler–Lagrange residual (condition 3: ϱω = a×γ + b − μT) at the collocation points
         pts = self._collocation_points(raw)
-        predicted = np.array([np.asarray(self.rho_points[j] * eq.spatial_omega(pts[0:3, j], pts[3:6, j], a_hat, b_hat,
-                                                                               self.rho_points[j])).ravel()
-                              for j in range(pts.shape[1])])
+        n = pts.shape[1]
+        predicted = self.rho_points[:, None] * eq.pointwise(eq.spatial_omega, pts[0:3].T, pts[3:6].T,
+                                                            np.broadcast_to(a_hat, (n, 3)),
+                                                            np.broadcast_to(b_hat, (n, 3)), self.rho_points)
         if pr.solver["mode"] == "stationary":
             actual = predicted
         elif framed:
-            actual = np.array([self.rho_points[j] * np.asarray(eq.parallel_frame_omega(pts[3:6, j], pts[6:9, j],
-                                                                                       raw.U[:, j])).ravel()
-                               for j in range(pts.shape[1])])
+            actual = self.rho_points[:, None] * eq.pointwise(eq.parallel_frame_omega, pts[3:6].T, pts[6:9].T,
+                                                             raw.U.T)
         else:
             actual = (self.rho_points * raw.U).T
         el_res = float(np.max(np.linalg.norm(actual - predicted, axis=1)) /
@@ -372,13 +376,14 @@ class Solver:
         binormal = np.cross(tangent, normal)
         curvature = np.column_stack([-np.sum(dtangent * normal, axis=1), -np.sum(dtangent * binormal, axis=1)])
         k2 = np.sum(dtangent ** 2, axis=1)
-        lam_s = np.array([float(eq.spatial_lambda(rho_s[i], k2[i], a, tangent[i])) for i in range(len(s))])
+        n = len(s)
+        lam_s = eq.pointwise(eq.spatial_lambda, rho_s, k2, np.broadcast_to(a, (n, 3)), tangent).ravel()
         # Equiv1: ϱT'' + (3/2)ϱ|T'|²T + ϱ'T' − ΛT − μ T×T' + a = 0 (T'' from the state polynomials)
         equiv1 = (rho_s[:, None] * ddt + 1.5 * (rho_s * k2)[:, None] * tangent + drho_s[:, None] * dtangent
                   - lam_s[:, None] * tangent - mu * np.cross(tangent, dtangent) + a[None, :])
         scale_force = max(np.max(np.abs(rho_s[:, None] * ddt)), np.linalg.norm(a), 1e-300)
-        necessary = np.array([float(eq.necessary_condition(rho_s[i], position[i], tangent[i], dtangent[i], a, b, mu))
-                              for i in range(len(s))])
+        necessary = eq.pointwise(eq.necessary_condition, rho_s, position, tangent, dtangent,
+                                 np.broadcast_to(a, (n, 3)), np.broadcast_to(b, (n, 3)), np.full(n, mu)).ravel()
         u0 = normal[0] if framed else (np.array([0.0, 1.0, 0.0]) if pr.closed else normal[0])
         cert = spatial_certificate(pr, self.profile, a, b, s, position, tangent[0], u0)
         kappa_max = float(np.max(k2))

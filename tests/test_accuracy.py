@@ -136,3 +136,36 @@ def test_preset_in_a_file_and_a_bad_preset(tmp_problem):
     assert oe.load_problem(tmp_problem(text)).solver["intervals"] == 16
     with pytest.raises(oe.ProblemError, match="solver.accuracy"):
         oe.load_problem(tmp_problem(text.replace('"draft"', '"ultra"')))
+
+
+@pytest.mark.parametrize("m", [1, 3])
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_circle_estimates_are_honest(m, tol):
+    # ϱ ≡ r: the m-fold circle, B = 2π²m²r/L; through γ(0) = 0 with T(0) = e₁ it is
+    # γ(s) = (sin κs, 1 − cos κs)/κ, κ = 2πm/L, so the position error is known too
+    sol = oe.solve(problem("circle_3fold", curve__turning_number=m, initial__turns=m, solver__tol=tol,
+                           solver__intervals=4, solver__degree=3))
+    assert sol.status == "solved", sol.message
+    L, r = sol.length, sol.problem["stiffness"]["value"]
+    kappa, B = 2 * math.pi * m / L, 2 * math.pi ** 2 * m ** 2 * r / L
+    s = np.asarray(sol.s)
+    exact = np.column_stack([np.sin(kappa * s), 1 - np.cos(kappa * s)]) / kappa
+    true_position = np.max(np.linalg.norm(np.asarray(sol.position) - exact, axis=1)) / L
+    assert true_position <= tol and abs(sol.energy - B) / B <= tol
+    assert honest(sol.error_estimate["position"], true_position), (sol.error_estimate, true_position)
+    for level in sol.mesh["history"]:
+        assert honest(level["estimate"]["energy"], abs(level["energy"] - B) / B), level
+
+
+@pytest.mark.parametrize("n,k", [(3, 2), (3, 4), (5, 1), (5, 6), (5, 11)])
+def test_other_paper_examples_refine_honestly(n, k):
+    sol = oe.solve(problem(f"paper_planar_{n}fold_k{k}", solver__intervals=16))
+    c, B = constant_moment_exact(n, k)
+    assert sol.status == "solved", sol.message
+    true_position = np.max(np.linalg.norm(np.asarray(sol.position) - exact_curve(sol_problem(sol), c,
+                                                                                 np.asarray(sol.s)), axis=1))
+    true_position /= sol.length
+    assert true_position <= 1e-8 and abs(sol.energy - B) / B <= 1e-8
+    assert honest(sol.error_estimate["position"], true_position), (sol.error_estimate, true_position)
+    for level in sol.mesh["history"]:
+        assert honest(level["estimate"]["energy"], abs(level["energy"] - B) / B), level

@@ -48,7 +48,7 @@ def test_extremes_table():
         if case.energy == 0.0:
             err = f"{abs(sol.energy):.1e} (abs)"
         r = sol.residuals
+        tried = " → ".join(str(h["intervals"]) for h in sol.mesh["history"] if h["status"] != "not attempted")
         rows.append(f"| {case.name} | {case.expect} | {sol.status} | {err} | {r['reintegration']:.1e} | "
-                    f"{r['closure']:.1e} | {' → '.join(str(h['intervals']) for h in sol.mesh['history'])} | "
-                    f"{seconds:.2f} |")
+                    f"{r['closure']:.1e} | {tried} | {seconds:.2f} |")
     print("\n" + "\n".join(rows))
