@@ -20,6 +20,7 @@ import csv
 import math
 import os
 import platform
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,7 +36,7 @@ from .problem import Problem, load_problem
 from .solve import Solver
 from .stiffness import make_profile
 
-PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
+PROBLEMS = Path(__file__).resolve().parent.parent / "problems"  # the repository's, for an editable install
 FIGURE_EIGHT_BL = 56.21980487066069  # B·L of the figure-eight elastica, constant ϱ = 1 (NOTES.md)
 TARGETS = (1e-4, 1e-6, 1e-8, 1e-10)
 REPEAT_BUDGET = 0.5  # s: fast runs are repeated (up to 3 times) and timed by their fastest repetition
@@ -359,15 +360,33 @@ def plot(rows: list[dict], refs: dict[str, Reference], path: Path) -> Path:
 
 # ----------------------------------------------------------------------------- entry points
 def command(args: argparse.Namespace) -> int:
-    """Run the benchmark from the parsed ``ocp-elastica bench`` options (``quick``, ``output_dir``)."""
-    return run(args.quick, Path(args.output_dir))
+    """Run the benchmark from the parsed ``ocp-elastica bench`` options (``quick``, ``output_dir``,
+    ``problems``)."""
+    return run(args.quick, Path(args.output_dir), problems=args.problems)
 
 
-def run(quick: bool, out_dir: Path, config: Config | None = None) -> int:
-    """Run the suite (``config`` overrides the quick/full choice), write DIR/bench.{csv,md,png} and print the
-    Markdown; returns the exit code (0 done; 1 a reference could not be computed, nothing written)."""
+def problems_directory(given: str | Path | None) -> Path | None:
+    """Where the benchmark's problem files are: ``given``, else ``./problems`` when it holds them, else the
+    repository's next to the package; None when none of these has them."""
+    wanted = configuration(False).cases
+    candidates = [Path(given)] if given is not None else [Path("problems"), PROBLEMS]
+    for directory in candidates:
+        if all((directory / f"{case}.toml").is_file() for case in wanted):
+            return directory
+    return None
+
+
+def run(quick: bool, out_dir: Path, config: Config | None = None, problems: str | Path | None = None) -> int:
+    """Run the suite (``config`` overrides the quick/full choice) on the problem files in ``problems`` (see
+    :func:`problems_directory`), write DIR/bench.{csv,md,png} and print the Markdown; returns the exit code
+    (0 done; 1 a reference could not be computed, nothing written; 2 the problem files were not found)."""
+    directory = problems_directory(problems)
+    if directory is None:
+        print("ocp-elastica bench: the shipped problem files were not found: run it from the repository root "
+              "(it reads problems/*.toml) or pass --problems DIR", file=sys.stderr)
+        return 2
     with _no_disk_cache():
-        return _run(config or configuration(quick), Path(out_dir))
+        return _run(config or configuration(quick), Path(out_dir), directory)
 
 
 @contextlib.contextmanager
@@ -384,9 +403,9 @@ def _no_disk_cache():
             os.environ[cache.ENV_DIRECTORY] = previous
 
 
-def _run(config: Config, out_dir: Path) -> int:
+def _run(config: Config, out_dir: Path, directory: Path) -> int:
     t0 = time.perf_counter()
-    problems = {case: load_problem(PROBLEMS / f"{case}.toml") for case in config.cases}
+    problems = {case: load_problem(directory / f"{case}.toml") for case in config.cases}
     shoot(problems[config.cases[0]], 10)  # warm-up: loads the Ipopt plugin before anything is timed
     try:
         refs = {case: reference(p, config) for case, p in problems.items()}

@@ -55,6 +55,8 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--quick", action="store_true", help="fewer degrees, meshes and step counts (< 2 min)")
     b.add_argument("-o", "--output-dir", default=".", metavar="DIR",
                    help="directory for bench.csv, bench.md and bench.png (created if missing; default: .)")
+    b.add_argument("--problems", metavar="DIR",
+                   help="directory with the shipped problem files (default: ./problems, or the repository's)")
     return parser
 
 
@@ -74,7 +76,14 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "bench":
             from .bench import command
 
-            return command(args)
+            try:
+                return command(args)
+            except KeyboardInterrupt:
+                raise
+            except Exception as exc:  # never a traceback
+                print(f"ocp-elastica bench: internal error ({type(exc).__name__}: {exc}); please report it",
+                      file=sys.stderr)
+                return EXIT_FAILED
         return _solve(args)
     except KeyboardInterrupt:
         print("ocp-elastica: interrupted; no output written", file=sys.stderr)

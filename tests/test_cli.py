@@ -223,3 +223,9 @@ def test_bad_spatial_input_exit_2(name, text, expected, tmp_problem, tmp_path, c
     err = capsys.readouterr().err
     assert expected in err, err
     assert "Traceback" not in err and not (tmp_path / "out").exists()
+
+
+def test_bench_without_the_problem_files_says_where_to_run_it(tmp_path, capsys):
+    assert main(["bench", "--quick", "--problems", str(tmp_path), "-o", str(tmp_path / "b")]) == 2
+    assert "--problems DIR" in capsys.readouterr().err
+    assert not (tmp_path / "b").exists()
