@@ -8,7 +8,8 @@ values) it is later called with. :func:`cached_nlpsol` therefore keeps built sol
 * on disk with CasADi's own serialisation (``Function.save`` / ``Function.load``, which handles Ipopt
   solvers: the loaded one returns bit-identical iterates), so that a later run of the same structure loads
   the solver instead of building it. Only builds of at least :data:`MIN_BUILD_SECONDS` are written: loading
-  is not faster than building an MX NLP, it pays for expanded (SX) ones.
+  is not faster than building an MX NLP with the transcription's assembled derivatives, which stays below
+  that up to several hundred intervals; it pays for the largest meshes.
 
 The key is a sha256 over the serialised NLP graph ``(x, p) -> (f, g)`` (which holds every constant baked
 into it, to the last bit, and is the same in every process), the solver name and plugin, the options (JSON,
@@ -20,8 +21,8 @@ On disk an entry is ``<key>.casadi`` (what ``Function.save`` writes) and ``<key>
 and the versions): a file whose digest does not match, or that CasADi cannot read, is a miss and is rebuilt
 and overwritten, never an error; so is an unwritable directory (the solver is just built). Both files are
 written atomically (temporary file + ``os.replace``), so concurrent runs can only race to write the same
-content. Files are large (they hold the derivative functions): 50 MB for the expanded 3-D problem of 64
-intervals of degree 5, 200 MB for 256.
+content. Files are large (they hold the derivative functions): 36 MB for the 3-D stationary problem of 64
+intervals of degree 5, 110 MB for 256.
 """
 
 from __future__ import annotations
@@ -46,9 +47,9 @@ FORMAT = 1
 SUFFIX = ".casadi"
 MIN_BUILD_SECONDS = 1.0
 """Builds faster than this are not written to disk. Measured (CasADi 3.8.2, 2 cores): a loaded solver
-takes about as long as a build of the MX NLP (planar 256×5: build 0.07 s, load 0.12 s; 3-D stationary
-256×5: 0.41 s vs 0.81 s), and half to a third of an expanded (SX) one (3-D minimize 256×5: 6.0 s vs
-2.3 s)."""
+takes about as long as a build of an MX NLP (planar 256×5: build 0.07 s, load 0.12 s; 3-D stationary
+256×5: 0.41 s vs 0.81 s, before the assembled derivatives made that build 0.2 s), and half to a third of
+an NLP expanded to SX (3-D minimize 256×5: 6.0 s vs 2.3 s)."""
 MAX_BYTES = 2 * 1024 ** 3
 """After a write, the oldest entries (by last use) are removed until the ``.casadi`` files fit in this."""
 MEMORY_ENTRIES = 8

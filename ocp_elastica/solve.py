@@ -83,17 +83,15 @@ class Solver:
             gauge = (self._gauge_rotate_guess() if not self.planar and problem.closed and opts["mode"] == "stationary"
                      else None)
             self.model = self._make_model(problem, gauge, None)
-        nlp, self.layout, self.energy_function = transcribe(self.model, self.scheme, self.mesh,
-                                                            minimize=opts["mode"] == "minimize")
+        nlp, self.layout, self.energy_function, derivatives = transcribe(self.model, self.scheme, self.mesh,
+                                                                         minimize=opts["mode"] == "minimize")
         self._start_w = self._interpolated_w(start) if start is not None else None
         ipopt_tol = max(1e-14, min(1e-12, 1e-3 * opts["tol"]))
-        # expanding to SX makes each Ipopt iteration ~3× faster but the derivative generation ~10× slower
-        # (measured, 64–256 intervals): worth it only for a cold-started 3-D minimization (~100 iterations);
-        # planar solves, stationary polishing and warm starts from another mesh take a few iterations, so their
-        # NLP stays MX (the interval map keeps it sparse)
-        self.expanded = not self.planar and opts["mode"] == "minimize" and start is None
+        # the NLP stays MX, with its exact derivatives assembled from one interval's (transcription): as fast
+        # per Ipopt iteration as an NLP expanded to SX, at a fraction of the build (measured: 3-D minimize on
+        # 64 intervals 0.09 s against 1.0 s expanded; 256 intervals 0.19 s against 4.9 s)
         self.nlpsol, self.cache_info = cached_nlpsol("elastica", nlp, {
-            "expand": self.expanded, "print_time": False,
+            "expand": False, "print_time": False, **derivatives,
             "ipopt": {"tol": ipopt_tol, "constr_viol_tol": ipopt_tol, "acceptable_tol": 10 * ipopt_tol,
                       "max_iter": opts["max_iter"], "print_level": 0, "sb": "yes", "mumps_scaling": 0,
                       # 3-D: the adaptive barrier update with the probing oracle was the one setting that

@@ -63,10 +63,12 @@ class Layout:
         return slice(start, start + self.nx * self.N)
 
 
-def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray, minimize: bool) -> tuple[dict, Layout, ca.Function]:
+def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray,
+               minimize: bool) -> tuple[dict, Layout, ca.Function, dict[str, ca.Function]]:
     """The NLP ``{x, p, f, g}`` (MX) of ``model`` on the mesh with edges ``mesh`` (0 = σ₀ < … < σ_N = 1), its
-    layout, and the Function ``energy(w, p)`` (the scaled bending energy by the scheme's quadrature, in both
-    modes). All rows of g are equalities (= 0) except the last ``model.n_branch`` (≥ 0)."""
+    layout, the Function ``energy(w, p)`` (the scaled bending energy by the scheme's quadrature, in both
+    modes) and the NLP's exact derivatives ``{"jac_g", "hess_lag"}`` for ``nlpsol`` (see :func:`_derivatives`).
+    All rows of g are equalities (= 0) except the last ``model.n_branch`` (≥ 0)."""
     mesh = np.asarray(mesh, dtype=float)
     N = len(mesh) - 1
     lay = Layout(model.nx, model.nu, model.ng, N, scheme.degree)
@@ -88,8 +90,8 @@ def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray, minimize: bool) -
         if model.gauge is not None:
             gauge += h * scheme.B[j] * model.gauge(x)
     path_block = ca.horzcat(*paths) if paths else ca.SX(0, d)
-    interval = ca.Function("interval", [Xk, Uk, Rk, h, G],
-                           [ca.horzcat(*defects), ca.mtimes(Xk, ca.DM(scheme.D)), cost, path_block, gauge])
+    outputs = [ca.horzcat(*defects), ca.mtimes(Xk, ca.DM(scheme.D)), cost, path_block, gauge]
+    interval = ca.Function("interval", [Xk, Uk, Rk, h, G], outputs)
     mapped = interval.map(N, "serial")
 
     w = ca.MX.sym("w", lay.n_w())
@@ -97,16 +99,136 @@ def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray, minimize: bool) -
     R = ca.MX.sym("rho", 1, lay.n_points)
     pb = ca.MX.sym("pb", model.n_boundary_params)
     H = ca.DM(np.diff(mesh)).T
-    defect, ends, costs, path, gauge = mapped(X, U, R, H, Gv)
+    defect, ends, costs, path, gauge_k = mapped(X, U, R, H, Gv)
     starts = ca.horzcat(X[:, (d + 1)::(d + 1)], xe)
     G0 = Gv[:, 0]
     g = ca.vertcat(ca.vec(defect), ca.vec(starts - ends), ca.vec(path), model.boundary(X[:, 0], xe, G0, pb),
                    ca.vec(Gv[:, 1:] - Gv[:, :-1]))
     if model.gauge is not None:
-        g = ca.vertcat(g, ca.sum2(gauge))
+        g = ca.vertcat(g, ca.sum2(gauge_k))
     if model.n_branch:
         g = ca.vertcat(g, model.branch(X[:, 0], xe, G0))
     energy = ca.sum2(costs)
     f = energy if minimize else ca.MX(0)
     p = ca.vertcat(ca.vec(R), pb)
-    return {"x": w, "p": p, "f": f, "g": g}, lay, ca.Function("energy", [w, p], [energy])
+    nlp = {"x": w, "p": p, "f": f, "g": g}
+    local = {"z": ca.vertcat(ca.vec(Xk), ca.vec(Uk), G), "args": [Xk, Uk, Rk, h, G],
+             "c": ca.vertcat(ca.vec(outputs[0]), -outputs[1], ca.vec(path_block),
+                             *([outputs[4]] if model.gauge is not None else [])),
+             "cost": cost if minimize else ca.SX(0)}
+    derivatives = _derivatives(model, lay, nlp, local, (X, U, R, H, Gv))
+    return nlp, lay, ca.Function("energy", [w, p], [energy]), derivatives
+
+
+def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tuple) -> dict[str, ca.Function]:
+    """Exact Jacobian of g and Hessian of the Lagrangian σf + λᵀg, assembled from per-interval blocks.
+
+    Every row of g belongs to one interval (its defects, path rows, −end in the continuity row, its share of
+    the gauge integral) or to the few boundary and branch rows of (x(0), x(1), G₀); every interval's variables
+    z_k = (X_k, U_k, G_k) are its own. So the Jacobian is the SX Jacobian of one interval, mapped over the
+    mesh, scattered into place, plus the constant ±1 of the continuity and globals-link rows and the small
+    boundary block; the Hessian is the interval Hessian of λ_kᵀc_k + σ·cost_k, mapped, plus the boundary
+    block. Building them costs one interval's derivatives, not the derivatives of the whole graph (which is
+    what CasADi's generic ``nlpsol`` set-up spends its time on: 10× the Ipopt time of a polishing solve)."""
+    nx, nu, ng, N, d = lay.nx, lay.nu, lay.ng, lay.N, lay.d
+    w, p, g = nlp["x"], nlp["p"], nlp["g"]
+    n_g, n_w = g.numel(), lay.n_w()
+    X, U, R, H, Gv = blocks
+    # boundary and branch rows on y = (x(0), x(1), G₀)
+    x0, x1, g0 = ca.SX.sym("x0", nx), ca.SX.sym("x1", nx), ca.SX.sym("g0", ng)
+    pbs = ca.SX.sym("pb", model.n_boundary_params)
+    y = ca.vertcat(x0, x1, g0)
+    boundary = model.boundary(x0, x1, g0, pbs)
+    b = ca.vertcat(boundary, *([model.branch(x0, x1, g0)] if model.n_branch else []))
+    n_b = boundary.numel()
+    # global offsets of the rows of g and of the variable blocks of w
+    r_cont = nx * N * d
+    r_path = r_cont + nx * N
+    r_bound = r_path + model.n_path * N * d
+    r_link = r_bound + n_b
+    r_gauge = r_link + ng * (N - 1)
+    r_branch = r_gauge + (1 if model.gauge is not None else 0)
+    c_xe = nx * lay.n_nodes
+    c_u = c_xe + nx
+    c_g = c_u + nu * lay.n_points
+    k = np.arange(N)
+    # local rows → global rows (per interval k), local z → global columns
+    n_def, n_path = nx * d, model.n_path * d
+    row_of = np.concatenate([np.arange(n_def), r_cont + np.arange(nx), r_path + np.arange(n_path)])
+    row_step = np.concatenate([np.full(n_def, n_def), np.full(nx, nx), np.full(n_path, n_path)])
+    if model.gauge is not None:
+        row_of, row_step = np.append(row_of, r_gauge), np.append(row_step, 0)
+    col_of = np.concatenate([np.arange(nx * (d + 1)), c_u + np.arange(nu * d), c_g + np.arange(ng)])
+    col_step = np.concatenate([np.full(nx * (d + 1), nx * (d + 1)), np.full(nu * d, nu * d), np.full(ng, ng)])
+    args = local["args"]
+    z, c = local["z"], local["c"]
+    b_rows = np.concatenate([r_bound + np.arange(n_b), r_branch + np.arange(model.n_branch)])
+    y_cols = np.concatenate([np.arange(nx), c_xe + np.arange(nx), c_g + np.arange(ng)])
+    X0, Xe, G0 = X[:, 0], w[c_xe:c_xe + nx], Gv[:, 0]
+    pb = p[lay.n_points:]
+
+    # Jacobian
+    jac_local = ca.jacobian(c, z)
+    Jk = ca.Function("jac_interval", args, [jac_local]).map(N, "serial")(X, U, R, H, Gv)
+    lr, lc = jac_local.sparsity().get_triplet()
+    lr, lc = np.asarray(lr, dtype=int), np.asarray(lc, dtype=int)
+    rows = [(row_of[lr][None, :] + k[:, None] * row_step[lr][None, :]).ravel()]
+    cols = [(col_of[lc][None, :] + k[:, None] * col_step[lc][None, :]).ravel()]
+    values = [_nonzeros(Jk)]
+    # continuity: + the next interval's first node (x(1) for the last interval)
+    r = r_cont + np.arange(nx * N)
+    nxt = np.where(np.repeat(k, nx) < N - 1, np.tile(np.arange(nx), N) + nx * (d + 1) * (np.repeat(k, nx) + 1),
+                   c_xe + np.tile(np.arange(nx), N))
+    rows.append(r); cols.append(nxt); values.append(ca.DM.ones(nx * N))
+    # globals links G_{k+1} − G_k
+    r = r_link + np.arange(ng * (N - 1))
+    gk = c_g + np.arange(ng * (N - 1))
+    rows += [r, r]; cols += [gk + ng, gk]; values += [ca.DM.ones(len(r)), -ca.DM.ones(len(r))]
+    jac_b = ca.jacobian(b, y)
+    br, bc = (np.asarray(v, dtype=int) for v in jac_b.sparsity().get_triplet())
+    rows.append(b_rows[br]); cols.append(y_cols[bc])
+    values.append(_nonzeros(ca.Function("jac_boundary", [x0, x1, g0, pbs], [jac_b])(X0, Xe, G0, pb)))
+    jac = _assemble(n_g, n_w, rows, cols, values)
+    jac_g = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
+
+    # Hessian of the Lagrangian (upper triangle)
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_g)
+    lam_c, sigma = ca.SX.sym("lam_c", c.numel()), ca.SX.sym("sigma")
+    hess_local = ca.triu(ca.hessian(ca.dot(lam_c, c) + sigma * local["cost"], z)[0])
+    lam_blocks = [ca.reshape(lam_g[:r_cont], n_def, N), ca.reshape(lam_g[r_cont:r_path], nx, N),
+                  ca.reshape(lam_g[r_path:r_bound], n_path, N)]
+    if model.gauge is not None:
+        lam_blocks.append(ca.repmat(lam_g[r_gauge], 1, N))
+    Hk = ca.Function("hess_interval", args + [lam_c, sigma], [hess_local]).map(N, "serial")(
+        X, U, R, H, Gv, ca.vertcat(*lam_blocks), ca.repmat(lam_f, 1, N))
+    hr, hc = (np.asarray(v, dtype=int) for v in hess_local.sparsity().get_triplet())
+    rows = [(col_of[hr][None, :] + k[:, None] * col_step[hr][None, :]).ravel()]
+    cols = [(col_of[hc][None, :] + k[:, None] * col_step[hc][None, :]).ravel()]
+    values = [_nonzeros(Hk)]
+    lam_b = ca.SX.sym("lam_b", b.numel())
+    hess_b = ca.triu(ca.hessian(ca.dot(lam_b, b), y)[0])
+    br, bc = (np.asarray(v, dtype=int) for v in hess_b.sparsity().get_triplet())
+    rows.append(y_cols[br]); cols.append(y_cols[bc])
+    lam_bv = ca.vertcat(lam_g[r_bound:r_bound + n_b], lam_g[r_branch:r_branch + model.n_branch])
+    values.append(_nonzeros(ca.Function("hess_boundary", [x0, x1, g0, pbs, lam_b], [hess_b])(X0, Xe, G0, pb, lam_bv)))
+    hess = _assemble(n_w, n_w, rows, cols, values)
+    hess_lag = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"],
+                           ["triu_hess_gamma_x_x"])
+    return {"jac_g": jac_g, "hess_lag": hess_lag}
+
+
+def _nonzeros(m) -> ca.MX:
+    """The structural nonzeros of ``m`` as a column, in CCS order."""
+    return m.nz[:] if m.nnz() else ca.MX(0, 1)
+
+
+def _assemble(n_rows: int, n_cols: int, rows: list, cols: list, values: list) -> ca.MX:
+    """The sparse n_rows × n_cols MX matrix with entries values[i] at (rows[i], cols[i]), duplicates summed."""
+    r, c = np.concatenate(rows).astype(int), np.concatenate(cols).astype(int)
+    v = ca.vertcat(*[ca.MX(x) if isinstance(x, ca.DM) else x for x in values])
+    key = c * n_rows + r  # CCS order: by column, then row
+    unique, inverse = np.unique(key, return_inverse=True)
+    combine = ca.DM(ca.Sparsity.triplet(len(unique), len(key), inverse.tolist(), list(range(len(key)))),
+                    np.ones(len(key)))
+    sp = ca.Sparsity.triplet(n_rows, n_cols, (unique % n_rows).tolist(), (unique // n_rows).tolist())
+    return ca.MX(sp, ca.mtimes(combine, v))

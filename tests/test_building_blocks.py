@@ -126,3 +126,29 @@ def test_resolve_refuses_structural_changes():
         solver.solve(solver__intervals=32)
     with pytest.raises(ValueError, match="structure"):
         solver.solve(ends__end={"position": [0.5, 0.0], "tangent": [1.0, 0.0]})
+
+
+@pytest.mark.parametrize("name,mode", [("pinned_pinned", "minimize"), ("paper_planar_3fold_k1", "stationary"),
+                                       ("holonomy_torus_knot", "minimize"), ("paper_3d_right_stationary", "stationary"),
+                                       ("rod3d_free_tangent", "minimize")])
+def test_assembled_derivatives_equal_casadis(name, mode):
+    # the transcription's Jacobian of g and Hessian of the Lagrangian (assembled from one interval's blocks)
+    # against CasADi's own derivatives of the whole NLP graph, at a random point with random multipliers
+    import casadi as ca
+
+    from ocp_elastica.transcription import transcribe
+
+    solver = oe.Solver(problem(name, solver__mode=mode, solver__intervals=6, solver__degree=3))
+    nlp, _, _, derivatives = transcribe(solver.model, solver.scheme, solver.mesh, minimize=mode == "minimize")
+    F = ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]], ["x", "p"], ["f", "g"])
+    jac = F.factory("j", ["x", "p"], ["jac:g:x"])
+    hess = F.factory("h", ["x", "p", "lam:f", "lam:g"], ["hess:gamma:x:x"], {"gamma": ["f", "g"]})
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=nlp["x"].numel())
+    p = np.concatenate([solver.rho_points, solver.model.boundary_params])
+    lam_g = rng.normal(size=nlp["g"].numel())
+    ours_j = np.asarray(ca.densify(derivatives["jac_g"](x, p)[1]))
+    assert np.allclose(ours_j, np.asarray(ca.densify(jac(x, p))), rtol=1e-12, atol=1e-12)
+    ours_h = np.asarray(ca.densify(derivatives["hess_lag"](x, p, 0.7, lam_g)))
+    theirs_h = np.triu(np.asarray(ca.densify(hess(x, p, 0.7, lam_g))))
+    assert np.allclose(ours_h, theirs_h, rtol=1e-12, atol=1e-12)
