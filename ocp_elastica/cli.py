@@ -16,6 +16,8 @@ SOLVE_HELP = """\
 Solve the elastic-curve problem in PROBLEM (a TOML file, see problems/ and the README) and write
 DIR/<stem>.json (the solution with its certificate) and DIR/<stem>.png (the figure), where <stem> is the
 problem file's name without .toml. Command-line options override the file's [solver] and [output] values.
+The mesh is refined until the estimated error of the curve (position / L) and of the energy (relative) is
+below solver.tol; the JSON reports both estimates and every mesh tried.
 
 exit codes: 0 solved and certified, 1 not converged or certificate failed (the JSON says why),
             2 invalid input (nothing written), 130 interrupted (nothing written)
