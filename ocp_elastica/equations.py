@@ -11,6 +11,8 @@ scaled variables they hold with κ̂ = Lκ, â = a L²/ϱ_ref, b̂ = b L/ϱ_ref,
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
 import numpy as np
 
@@ -102,12 +104,17 @@ def necessary_condition(rho, gamma, tangent, dtangent, a, b, mu):
 def pointwise(equation, *args) -> np.ndarray:
     """Evaluate ``equation`` at n points at once: every argument is an array whose first axis runs over the
     points (shape (n,) or (n, k); repeat a constant with ``np.broadcast_to``). Returns shape (n, m), m the
-    size of the output. One CasADi Function of a single point, mapped over the points (n separate calls on
-    DM cost about 0.1 ms each)."""
+    size of the output. One CasADi Function of a single point (built once per equation and argument sizes),
+    mapped over the points (n separate calls on DM cost about 0.1 ms each)."""
     cols = [np.asarray(a, dtype=float) for a in args]
     n = cols[0].shape[0]
     cols = [c.reshape(n, -1) for c in cols]
-    syms = [ca.SX.sym(f"x{i}", c.shape[1]) for i, c in enumerate(cols)]
-    f = ca.Function("pointwise", syms, [ca.vec(equation(*syms))]).map(n)
+    f = _point_function(equation, tuple(c.shape[1] for c in cols)).map(n)
     return np.asarray(f(*[c.T for c in cols])).T
 
+
+@lru_cache(maxsize=None)
+def _point_function(equation, widths: tuple[int, ...]) -> ca.Function:
+    """``equation`` on one point as an SX Function of arguments of the given sizes."""
+    syms = [ca.SX.sym(f"x{i}", w) for i, w in enumerate(widths)]
+    return ca.Function(equation.__name__, syms, [ca.vec(equation(*syms))])

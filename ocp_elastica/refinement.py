@@ -5,8 +5,8 @@ its certificate's re-integration deviation (the distance to the exact elastica w
 constants, order d + 1); the energy error by comparison with the solution on M with every interval halved
 (warm-started from it): for an energy of order p (2d Legendre, 2d − 1 Radau) the difference is the error of
 the coarser solution times 1 ± 2⁻ᵖ, so the estimate is tight once the discretisation error dominates. The
-estimates belong to the returned solution (the coarser one) and are reported with it. While it exceeds tol, the intervals whose
-local defect (:meth:`Solver.interval_errors`) is largest are split, each into as many pieces as an
+estimates belong to the returned solution (the coarser one) and are reported with it. While they exceed
+tol, the intervals whose local defect (:meth:`Solver.interval_errors`) is largest are split, each into as many pieces as an
 h^(d+1) local error needs to come below its share, until the estimate is ≤ tol or the mesh would exceed
 ``solver.max_intervals`` (then the status is "not_converged" and the reached estimate is reported). If Ipopt
 does not converge on the first mesh, it is halved and solved again from the guess, at most twice.
@@ -125,10 +125,9 @@ def _finish(sol: Solution, solver: Solver, estimate: dict | None, history: list[
     if failure is not None and status != "not_converged":
         status = "not_converged"
         message = f"{failure}. The last solve: {message}"
-    elif estimate is not None:
-        worst = max(estimate.values())
+    elif estimate is not None and max(estimate.values()) <= tol:
         message += (f"; estimated error: position {estimate['position']:.2e}·L, energy {estimate['energy']:.2e} "
-                    f"(relative), ≤ tol" if worst <= tol else "")
+                    "(relative), ≤ tol")
     mesh_info = {"intervals": int(solver.layout.N), "uniform": bool(np.allclose(np.diff(solver.mesh),
                                                                               1.0 / solver.layout.N)),
                  "edges": (solver.mesh * sol.length).tolist(), "history": history}

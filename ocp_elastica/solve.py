@@ -70,8 +70,8 @@ class Solver:
         if start is not None and start._warm is not None:
             self.guess = start.guess
             gauge = start.model.rotation_gauge
-            ends = start._raw(start._warm)
-            self.model = self._make_model(problem, gauge, (ends.X[:, 0], ends.xe))
+            start_raw = start._raw(start._warm)
+            self.model = self._make_model(problem, gauge, (start_raw.X[:, 0], start_raw.xe))
         else:
             start = None
             try:
@@ -85,7 +85,7 @@ class Solver:
             self.model = self._make_model(problem, gauge, None)
         nlp, self.layout, self.energy_function, derivatives = transcribe(self.model, self.scheme, self.mesh,
                                                                          minimize=opts["mode"] == "minimize")
-        self._start_w = self._interpolated_w(start) if start is not None else None
+        self._start_w = self._interpolated_w(start, start_raw) if start is not None else None
         ipopt_tol = max(1e-14, min(1e-12, 1e-3 * opts["tol"]))
         # the NLP stays MX, with its exact derivatives assembled from one interval's (transcription): as fast
         # per Ipopt iteration as an NLP expanded to SX, at a fraction of the build (measured: 3-D minimize on
@@ -143,10 +143,9 @@ class Solver:
                  if lam_g is not None else np.zeros((self.model.nx, self.layout.N)))
         return _Raw(X, xe.ravel(), U, G[:, 0] if G.size else np.zeros(0), lam_c)
 
-    def _interpolated_w(self, start: "Solver") -> np.ndarray:
-        """``start``'s solution on this solver's mesh: its state polynomials at the new nodes, its controls
-        interpolated (degree d−1 through the collocation points of their interval) at the new points."""
-        raw = start._raw(start._warm)
+    def _interpolated_w(self, start: "Solver", raw: _Raw) -> np.ndarray:
+        """``start``'s solution ``raw`` on this solver's mesh: its state polynomials at the new nodes, its
+        controls interpolated (degree d−1 through the collocation points of their interval) at the new points."""
         X = start._sample(raw, self.sigma_nodes, derivatives=0)[0]
         k, t = start._locate(self.sigma_points)
         d = start.scheme.degree
@@ -279,10 +278,10 @@ class Solver:
         sigma = (self.mesh[:-1, None] + h[:, None] * test[None, :]).ravel()
         values, slopes = self._sample(raw, sigma)
         rho = self.profile.evaluate(self.problem.length * sigma)[0] / self.scale.stiffness
-        x, r, k = ca.SX.sym("x", self.model.nx), ca.SX.sym("rho"), ca.SX.sym("k", len(constants))
-        rhs = (eq.planar_el_rhs(x, r, k[0:2], k[2]) if self.planar else eq.spatial_el_rhs(x, r, k[0:3], k[3:6]))
-        f = ca.Function("el_rhs", [x, r, k], [rhs]).map(len(sigma))
-        defect = np.abs(slopes - np.asarray(f(values, rho[None, :], constants)))
+        n, split = len(sigma), 2 if self.planar else 3
+        a, b = (np.broadcast_to(part, (n, len(part))) for part in (constants[:split], constants[split:]))
+        rhs = eq.pointwise(eq.planar_el_rhs if self.planar else eq.spatial_el_rhs, values.T, rho, a, b)
+        defect = np.abs(slopes - rhs.T)
         return h * defect.max(axis=0).reshape(len(h), len(test)).max(axis=1)
 
     def _collocation_points(self, raw: _Raw) -> np.ndarray:
