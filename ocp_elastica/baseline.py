@@ -144,11 +144,12 @@ def shoot(problem: Problem, steps: int) -> ShootingResult:
 
 def _rk4_map(setup: _Setup, profile: Profile, scale: Scaling, steps: int) -> ca.Function:
     """(x(0), σ-row of step starts, constants repeated per step) ↦ the states (x, B̂) after each step,
-    (nx + 1) × steps: one RK4 step of length 1/steps as an SX Function, ``mapaccum``-ed over the steps.
+    (nx + 1) × steps: one RK4 step of length 1/steps as an SX Function (MX for a table's B-spline), ``mapaccum``-ed over the steps.
     The last state is the energy quadrature B̂ = ∫½ϱ̂κ̂² dσ."""
-    x = ca.SX.sym("x", setup.nx + 1)
-    sigma = ca.SX.sym("sigma")
-    k = ca.SX.sym("k", setup.nk)
+    sym = profile.symbol
+    x = sym.sym("x", setup.nx + 1)
+    sigma = sym.sym("sigma")
+    k = sym.sym("k", setup.nk)
     params = ca.DM(profile.params)
 
     def f(x, sigma):

@@ -23,9 +23,10 @@ def integrate(rhs: Callable, nx: int, profile: Profile, constants: np.ndarray, x
     """Integrate ``x' = rhs(x, ϱ(s), constants)`` from ``x0`` at s = grid[0]; returns the states at
     ``grid`` as an array of shape (len(grid), nx). Raises ``RuntimeError`` (with a short reason) if cvodes
     fails, e.g. for the huge constants of a solve that did not converge."""
-    s = ca.SX.sym("s")
-    x = ca.SX.sym("x", nx)
-    k = ca.SX.sym("k", len(constants))
+    sym = profile.symbol
+    s = sym.sym("s")
+    x = sym.sym("x", nx)
+    k = sym.sym("k", len(constants))
     rho = profile.expression(s, ca.DM(profile.params))
     dae = {"t": s, "x": x, "p": k, "ode": rhs(x, rho, k)}
     grid = np.asarray(grid, dtype=float)

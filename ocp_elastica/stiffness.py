@@ -20,40 +20,68 @@ import casadi as ca
 import numpy as np
 
 
+def _slopes(h: np.ndarray, delta: np.ndarray, periodic: bool) -> np.ndarray:
+    """First derivatives of the C² cubic spline at the n + 1 knots, from the interval lengths ``h`` and the
+    secant slopes ``delta`` (n each): the tridiagonal system of C² continuity (cyclic when ``periodic``; else
+    the not-a-knot rows at both ends, as in scipy's CubicSpline), solved as one sparse LU (CasADi csparse):
+    3n nonzeros, time and memory linear in n."""
+    n = len(h)
+    if periodic:
+        # unknowns s_0 … s_{n−1} (s_n = s_0); row i: C² at knot i between intervals i − 1 (mod n) and i
+        i = np.arange(n)
+        prev = (i - 1) % n
+        rows = np.concatenate([i, i, i])
+        cols = np.concatenate([prev, i, (i + 1) % n])
+        vals = np.concatenate([h, 2 * (h[prev] + h), h[prev]])
+        rhs = 3 * (h * delta[prev] + h[prev] * delta)
+    else:
+        i = np.arange(1, n)
+        d0, d1 = h[0] + h[1], h[-2] + h[-1]
+        rows = np.concatenate([[0, 0], i, i, i, [n, n]])
+        cols = np.concatenate([[0, 1], i - 1, i, i + 1, [n - 1, n]])
+        vals = np.concatenate([[h[1], d0], h[1:], 2 * (h[:-1] + h[1:]), h[:-1], [d1, h[-2]]])
+        rhs = np.concatenate([[((h[0] + 2 * d0) * h[1] * delta[0] + h[0] ** 2 * delta[1]) / d0],
+                              3 * (h[1:] * delta[:-1] + h[:-1] * delta[1:]),
+                              [(h[-1] ** 2 * delta[-2] + (2 * d1 + h[-1]) * h[-2] * delta[-1]) / d1]])
+    size = n if periodic else n + 1
+    # entries of one (row, column) summed: with two intervals the cyclic neighbours coincide
+    flat, where = np.unique(rows * size + cols, return_inverse=True)
+    A = ca.DM.triplet((flat // size).tolist(), (flat % size).tolist(),
+                      np.bincount(where, weights=vals).tolist(), size, size)
+    slopes = np.asarray(ca.solve(A, ca.DM(rhs), "csparse")).ravel()
+    return np.append(slopes, slopes[0]) if periodic else slopes
+
+
 def spline_coefficients(knots: np.ndarray, values: np.ndarray, periodic: bool) -> np.ndarray:
     """Coefficients ``c[i] = (c0, c1, c2, c3)`` of the cubic c0 + c1 t + c2 t² + c3 t³, t = s − sᵢ, on each
     interval [sᵢ, sᵢ₊₁] of the C² interpolating spline; ``periodic`` closes it C² (values[0] must equal
-    values[-1]), otherwise the not-a-knot end conditions (third derivative continuous at s₁ and s_{n−2})."""
-    n = len(knots) - 1
+    values[-1]), otherwise the not-a-knot end conditions (third derivative continuous at s₁ and s_{n−2}).
+    Time and memory are linear in the number of knots."""
+    knots, values = np.asarray(knots, dtype=float), np.asarray(values, dtype=float)
     h = np.diff(knots)
-    A = np.zeros((4 * n, 4 * n))
-    rhs = np.zeros(4 * n)
-    row = 0
+    delta = np.diff(values) / h
+    slopes = _slopes(h, delta, periodic)
+    c2 = (3 * delta - 2 * slopes[:-1] - slopes[1:]) / h
+    c3 = (slopes[:-1] + slopes[1:] - 2 * delta) / h ** 2
+    return np.column_stack([values[:-1], slopes[:-1], c2, c3])
 
-    def put(i: int, coeffs: list[float]) -> None:
-        A[row, 4 * i:4 * i + 4] += coeffs
 
-    def value(t: float) -> list[float]:
-        return [1.0, t, t * t, t ** 3]
-
-    def d1(t: float) -> list[float]:
-        return [0.0, 1.0, 2 * t, 3 * t * t]
-
-    def d2(t: float) -> list[float]:
-        return [0.0, 0.0, 2.0, 6 * t]
-
-    d3 = [0.0, 0.0, 0.0, 6.0]
-    for i in range(n):
-        put(i, value(0.0)); rhs[row] = values[i]; row += 1
-        put(i, value(h[i])); rhs[row] = values[i + 1]; row += 1
-    joins = [(i, i + 1) for i in range(n - 1)] + ([(n - 1, 0)] if periodic else [])
-    for i, j in joins:
-        for deriv in (d1, d2):
-            put(i, deriv(h[i])); put(j, [-c for c in deriv(0.0)]); row += 1
-    if not periodic:
-        put(0, d3); put(1, [-c for c in d3]); row += 1
-        put(n - 2, d3); put(n - 1, [-c for c in d3]); row += 1
-    return np.linalg.solve(A, rhs).reshape(n, 4)
+def bspline_form(knots: np.ndarray, coeffs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The piecewise cubic ``coeffs`` (as from :func:`spline_coefficients`) on ``knots`` as a cubic B-spline:
+    (knot vector, B-spline coefficients), the same C² spline. Control point j is the blossom of a piece over
+    its support at (u_{j+1}, u_{j+2}, u_{j+3}). The end pieces are continued polynomially for one length of the
+    table beyond each end (as the piecewise form extrapolates), so that an integrator stepping slightly past
+    s = L sees the same smooth ϱ."""
+    n = len(knots) - 1
+    pad = knots[-1] - knots[0]
+    breaks = np.concatenate([[knots[0] - pad], knots, [knots[-1] + pad]])
+    u = np.concatenate([[breaks[0]] * 3, breaks, [breaks[-1]] * 3])
+    j = np.arange(len(u) - 4)
+    piece = _control_piece(n, len(j))
+    c = coeffs[piece]
+    a, b, d = (u[j + m] - knots[piece] for m in (1, 2, 3))
+    ctrl = c[:, 0] + c[:, 1] * (a + b + d) / 3 + c[:, 2] * (a * b + a * d + b * d) / 3 + c[:, 3] * a * b * d
+    return u, ctrl
 
 
 @dataclass(frozen=True)
@@ -80,15 +108,11 @@ class Profile:
                 rho += amp * ca.exp(-((s - center) ** 2) / (2 * width ** 2))
             return rho
         if self.kind == "table":
-            knots = np.asarray(self.knots)
-            coeffs = ca.reshape(p, 4, len(knots) - 1)
-            def piece(i: int) -> ca.SX:
-                t = s - knots[i]
-                return coeffs[0, i] + t * (coeffs[1, i] + t * (coeffs[2, i] + t * coeffs[3, i]))
-            rho = piece(len(knots) - 2)
-            for i in range(len(knots) - 3, -1, -1):
-                rho = ca.if_else(s < knots[i + 1], piece(i), rho)
-            return rho
+            if not isinstance(s, ca.MX):
+                raise TypeError("a table's ϱ(s) is a B-spline node: call it with MX symbols (Profile.symbol)")
+            u, to_control = self._bspline
+            control = ca.mtimes(to_control, p if isinstance(p, ca.MX) else ca.DM(p))
+            return ca.bspline(s, control, [u], [3], 1, {"lookup_mode": ["binary"]})
         raise ValueError(f"unknown stiffness profile {self.kind!r}")
 
     def critical_points(self, length: float) -> np.ndarray:
@@ -109,31 +133,77 @@ class Profile:
             pts = p[2::3]
             return pts[(pts >= 0) & (pts <= length)]
         if self.kind == "table":
-            knots = np.asarray(self.knots)
-            coeffs = np.asarray(p).reshape(len(knots) - 1, 4)
-            out = []
-            for i, (c0, c1, c2, c3) in enumerate(coeffs):
-                for t in np.roots([3 * c3, 2 * c2, c1]) if abs(c3) + abs(c2) > 0 else []:
-                    if abs(t.imag) < 1e-12 and 0 <= t.real <= knots[i + 1] - knots[i]:
-                        out.append(knots[i] + t.real)
-            pts = np.asarray(out)
-            return pts[(pts >= 0) & (pts <= length)] if len(pts) else pts
+            knots = self._knot_array
+            c1, c2, c3 = (np.asarray(p).reshape(len(knots) - 1, 4)[:, m] for m in (1, 2, 3))
+            # roots of ϱ' = c1 + 2c2 t + 3c3 t² on each piece, all pieces at once
+            qa, qb = 3 * c3, 2 * c2
+            disc = qb * qb - 4 * qa * c1
+            root = np.sqrt(np.where(disc >= 0, disc, np.nan))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                # the numerically stable pair: q = −(b + sign(b)√disc)/2, t = q/a and c/q; linear when a = 0
+                q = -0.5 * (qb + np.where(qb >= 0, root, -root))
+                t = np.concatenate([np.where(qa != 0, q / qa, -c1 / qb), np.where(q != 0, c1 / q, np.nan)])
+            left = np.concatenate([knots[:-1], knots[:-1]])
+            width = np.concatenate([np.diff(knots)] * 2)
+            pts = left[np.isfinite(t) & (t >= 0) & (t <= width)] + t[np.isfinite(t) & (t >= 0) & (t <= width)]
+            return pts[(pts >= 0) & (pts <= length)]
         return np.zeros(0)
+
+    @property
+    def symbol(self) -> type:
+        """The CasADi symbol class that :meth:`expression` takes for ``s``: MX for tables (a B-spline node,
+        cheap at any number of knots), SX for the analytic profiles."""
+        return ca.MX if self.kind == "table" else ca.SX
+
+    @functools.cached_property
+    def _knot_array(self) -> np.ndarray:
+        return np.asarray(self.knots, dtype=float)
+
+    @functools.cached_property
+    def _bspline(self) -> tuple[list[float], ca.DM]:
+        """A table's B-spline knot vector and the sparse linear map (four nonzeros a row) from its piece
+        coefficients, the parameter vector, to its control points: the blossom is linear in the coefficients,
+        so column m of the map comes from the unit monomial tᵐ on every piece."""
+        knots = self._knot_array
+        n = len(knots) - 1
+        rows, cols, vals = [], [], []
+        for m in range(4):
+            unit = np.zeros((n, 4))
+            unit[:, m] = 1.0
+            u, weights = bspline_form(knots, unit)
+            rows.append(np.arange(len(weights))); cols.append(4 * _control_piece(n, len(weights)) + m)
+            vals.append(weights)
+        r, c, v = (np.concatenate(x) for x in (rows, cols, vals))
+        return u.tolist(), ca.DM.triplet(r.tolist(), c.tolist(), v.tolist(), len(rows[0]), 4 * n)
 
     @functools.cached_property
     def function(self) -> ca.Function:
         """CasADi Function ``rho(s, p) -> (ϱ, ϱ')``, built once per profile."""
-        s = ca.SX.sym("s")
-        p = ca.SX.sym("p", len(self.params))
+        s = self.symbol.sym("s")
+        p = self.symbol.sym("p", len(self.params))
         rho = self.expression(s, p)
         return ca.Function("rho", [s, p], [rho, ca.jacobian(rho, s)], ["s", "p"], ["rho", "drho"])
 
     def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """ϱ and ϱ' at the arc-length values ``s`` (numpy, same shape as ``s``); the scalar Function is
-        evaluated column by column on the row of all values."""
+        """ϱ and ϱ' at the arc-length values ``s`` (numpy, same shape as ``s``). Tables: the piece of each s by
+        binary search, Horner's rule (linear in len(s), logarithmic in the knots); the analytic profiles: the
+        scalar Function evaluated column by column on the row of all values."""
         s = np.asarray(s, dtype=float)
+        if self.kind == "table":
+            knots = self._knot_array
+            coeffs = np.asarray(self.params, dtype=float).reshape(len(knots) - 1, 4)
+            i = np.clip(np.searchsorted(knots, s, side="right") - 1, 0, len(knots) - 2)
+            t = s - knots[i]
+            c0, c1, c2, c3 = (coeffs[i, m] for m in range(4))
+            return c0 + t * (c1 + t * (c2 + t * c3)), c1 + t * (2 * c2 + 3 * t * c3)
         rho, drho = self.function(s.reshape(1, -1), ca.DM(self.params))
         return np.asarray(rho).reshape(s.shape), np.asarray(drho).reshape(s.shape)
+
+
+def _control_piece(n: int, count: int) -> np.ndarray:
+    """The table piece whose polynomial :func:`bspline_form` blossoms for each of its ``count`` control points."""
+    piece = np.clip(np.arange(n + 2) - 1, 0, n - 1)
+    return piece[np.clip(np.arange(count) - 2, 0, n + 1)]
 
 
 def reference_stiffness(profile: Profile, length: float) -> float:
