@@ -161,6 +161,9 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
     ]
     if sol.turning_number is not None:
         lines.append(f"  turning number   {sol.turning_number}")
+    if sol.ends_turning is not None:
+        source = "ends.end.turning" if sol.problem["ends"]["end"].get("turning") is not None else "from the guess"
+        lines.append(f"  end turning      {sol.ends_turning:.12g} turns imposed (θ(L) − θ(0))/2π, {source}")
     if sol.holonomy is not None:
         lines.append(f"  holonomy         {sol.holonomy:.12g} rad")
     lines += [

@@ -77,15 +77,107 @@ def planar_guess(problem: Problem, profile: Profile) -> Guess:
     if shape == "line":
         guess = _from_theta(s, np.full_like(s, direction), np.zeros_like(s), p0)
     else:
-        phi = _arc_angle(min(np.linalg.norm(chord) / L, 1.0))
-        tangent = start["tangent"]
-        if tangent is not None and chord[0] * tangent[1] - chord[1] * tangent[0] < 0:
-            phi = -phi  # bulge to the side the start tangent points to
-        kappa = phi / L
-        guess = _from_theta(s, direction - phi / 2 + kappa * s, np.full_like(s, kappa), p0)
+        theta = _open_arc_angle(s, chord, start["tangent"], end["tangent"], end.get("turning"),
+                                start["position"] is not None and end["position"] is not None)
+        guess = _from_theta(s, theta, np.gradient(theta, s, edge_order=2), p0)
     if start["position"] is None:
         guess.position += np.asarray(end["position"]) - guess.position[-1]
     return guess
+
+
+def _open_arc_angle(s: np.ndarray, chord: np.ndarray, t0: list | None, t1: list | None, turning: float | None,
+                    meet_chord: bool) -> np.ndarray:
+    """Tangent angle θ(s) of the ``arc`` guess of an open planar curve: θ(0) along the start tangent ``t0`` and
+    θ(L) along the end tangent ``t1`` where given, and, when both positions are given (``meet_chord``),
+    ∫₀ᴸ (cos θ, sin θ) ds = ``chord``. Without tangents: the circular arc over the chord. With tangents:
+    θ = (the tangents' linear interpolation, or the given end angle) + p·φ₁ + q·φ₂ with two shape functions
+    that keep the prescribed end angles, (p, q) solved for the chord (:func:`_meet_chord`). With both tangents
+    the total turning (θ(L) − θ(0))/2π is ``turning`` (the file's ``ends.end.turning``) or, when None, the one
+    of least ∫θ'² among the three branches nearest the tangents' angle difference: the least bent guess."""
+    L = s[-1]
+    sigma = s / L
+    a0 = math.atan2(t0[1], t0[0]) if t0 is not None else None
+    a1 = math.atan2(t1[1], t1[0]) if t1 is not None else None
+    if a0 is None and a1 is None:
+        phi = _arc_angle(min(np.linalg.norm(chord) / L, 1.0))
+        return math.atan2(chord[1], chord[0]) - phi / 2 + phi * sigma
+    if a0 is None or a1 is None:
+        shapes = np.vstack([sigma, sigma ** 2]) if a0 is not None else np.vstack([1 - sigma, (1 - sigma) ** 2])
+        bases = [np.full_like(s, a0 if a0 is not None else a1)]
+    else:
+        shapes = np.vstack([np.sin(np.pi * sigma), np.sin(2 * np.pi * sigma)])
+        difference = (a1 - a0) / (2 * math.pi)
+        least = difference - math.ceil(difference - 0.5)  # in (−½, ½]
+        turnings = [turning] if turning is not None else [least, least - 1, least + 1]
+        bases = [a0 + 2 * math.pi * k * sigma for k in turnings]
+    if not meet_chord:
+        return bases[0]
+    best = None
+    for base in bases:
+        pq = _meet_chord(sigma, base, shapes, complex(chord[0], chord[1]) / L)
+        if pq is not None:
+            theta = base + pq @ shapes
+            bend = float(np.sum(np.diff(theta) ** 2 / np.diff(sigma)))
+            if best is None or bend < best[0] * (1 - 1e-9):
+                best = (bend, theta)
+    return best[1] if best is not None else bases[0]  # no solution in the family: the tangents only
+
+
+def _meet_chord(sigma: np.ndarray, base: np.ndarray, shapes: np.ndarray, target: complex) -> np.ndarray | None:
+    """(p, q) with ∫₀¹ exp(i(base + p·φ₁ + q·φ₂)) dσ = ``target`` (trapezoidal rule on ``sigma``, the rule that
+    builds the positions), of least ∫θ'²: Newton from a grid of starts on every tenth sample, the least bent
+    solution polished on all samples; None when no start converges."""
+    coarse = slice(None, None, 10) if (len(sigma) - 1) % 10 == 0 else slice(None)
+    candidates = []
+    grid = np.linspace(-3 * np.pi, 3 * np.pi, 13)
+    starts = np.array([(p, q) for p in grid for q in grid])
+    f_coarse = _chord_residual(sigma[coarse], base[coarse], shapes[:, coarse], target)
+    order = np.argsort([np.linalg.norm(f_coarse(pq)[0]) for pq in starts])
+    for pq in starts[order[:12]]:
+        pq = _newton(f_coarse, pq, 1e-11, 30)
+        if pq is not None:
+            theta = base[coarse] + pq @ shapes[:, coarse]
+            bend = float(np.sum(np.diff(theta) ** 2 / np.diff(sigma[coarse])))
+            candidates.append((round(bend, 6), float(np.linalg.norm(pq)), tuple(pq)))
+    for *_, pq in sorted(candidates):
+        polished = _newton(_chord_residual(sigma, base, shapes, target), np.array(pq), 1e-13, 10)
+        if polished is not None:
+            return polished
+    return None
+
+
+def _chord_residual(sigma: np.ndarray, base: np.ndarray, shapes: np.ndarray, target: complex):
+    """(p, q) ↦ (∫₀¹ exp(iθ) dσ − target as (re, im), its 2 × 2 Jacobian), θ = base + p·φ₁ + q·φ₂, trapezoidal."""
+    w = np.empty_like(sigma)
+    w[1:-1] = 0.5 * (sigma[2:] - sigma[:-2])
+    w[0], w[-1] = 0.5 * (sigma[1] - sigma[0]), 0.5 * (sigma[-1] - sigma[-2])
+
+    def residual(pq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        e = np.exp(1j * (base + pq @ shapes))
+        f = np.dot(w, e) - target
+        jac = (1j * e * shapes) @ w
+        return np.array([f.real, f.imag]), np.array([jac.real, jac.imag])
+    return residual
+
+
+def _newton(residual, pq: np.ndarray, tol: float, iterations: int) -> np.ndarray | None:
+    """Damped Newton (step halving) on a 2 × 2 system; the root, or None if |f| does not fall below ``tol``."""
+    f, jac = residual(pq)
+    for _ in range(iterations):
+        if np.linalg.norm(f) < tol:
+            return pq
+        step = np.linalg.lstsq(jac, -f, rcond=None)[0]
+        t = 1.0
+        while t > 1e-3:
+            trial = pq + t * step
+            f_trial, jac_trial = residual(trial)
+            if np.linalg.norm(f_trial) < np.linalg.norm(f):
+                pq, f, jac = trial, f_trial, jac_trial
+                break
+            t *= 0.5
+        else:
+            return None
+    return pq if np.linalg.norm(f) < tol else None
 
 
 def _arc_angle(ratio: float) -> float:

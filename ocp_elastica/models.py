@@ -53,6 +53,16 @@ class Model:
     def n_boundary_params(self) -> int:
         return len(self.boundary_params)
 
+    @property
+    def ends_turning(self) -> float | None:
+        """The turning (θ(L) − θ(0))/2π, in turns, that the end conditions of an open planar curve impose (both
+        tangents prescribed), else None."""
+        names = self.boundary_names
+        if "start.theta" not in names or "end.theta" not in names:
+            return None
+        values = self.boundary_params
+        return float(values[names.index("end.theta")] - values[names.index("start.theta")]) / (2 * math.pi)
+
 
 @dataclass(frozen=True)
 class Scaling:
@@ -100,8 +110,8 @@ def planar_model(problem: Problem, scale: Scaling, end_angle_guess: float | None
     κ̂ from the Euler–Lagrange equation with globals (â₁, â₂, ĉ).
 
     Closed curves: gauge γ(0) = 0, θ(0) = 0, closure γ(1) = 0, θ(1) = 2π·turning number.
-    Open curves: prescribed positions/tangents as given; the end tangent's angle is taken on the branch
-    nearest ``end_angle_guess`` (the initial guess's end angle). Stationary mode adds the natural conditions
+    Open curves: prescribed positions/tangents as given; the end tangent's angle is taken on the branch that
+    ``ends.end.turning`` sets, else on the one nearest ``end_angle_guess`` (the initial guess's end angle). Stationary mode adds the natural conditions
     of the free ends (ϱκ = 0 at a free tangent, a = 0 where a position is free)."""
     stationary = problem.solver["mode"] == "stationary"
     L = scale.length
@@ -137,6 +147,8 @@ def planar_model(problem: Problem, scale: Scaling, end_angle_guess: float | None
             add("start.theta", _angle(start["tangent"]), lambda x0, xe, G: x0[0])
         if end["tangent"] is not None:
             target = _angle(end["tangent"])
+            if end.get("turning") is not None:  # the file's branch: θ(L) = θ(0) + 2π·turning (validated)
+                end_angle_guess = _angle(start["tangent"]) + 2 * math.pi * end["turning"]
             if end_angle_guess is not None:
                 target += 2 * math.pi * round((end_angle_guess - target) / (2 * math.pi))
             add("end.theta", target, lambda x0, xe, G: xe[0])

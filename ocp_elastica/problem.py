@@ -55,7 +55,8 @@ class Problem:
 
     ``curve``: dimension (2 or 3), closed, length L (> 0), turning_number (closed planar), holonomy
     (radians in [0, 2π), or None); ``stiffness``: the profile table; ``ends``: for open curves
-    ``{"start": {...}, "end": {...}}`` with optional position, unit tangent and unit normal;
+    ``{"start": {...}, "end": {...}}`` with optional position, unit tangent and unit normal, and at the end
+    ``turning`` (planar: (θ(L) − θ(0))/2π in turns, the branch of the end angle, or None: from the guess);
     ``initial``: the guess; ``solver`` and ``output``: options. ``source`` is the file it came from.
     """
 
@@ -424,10 +425,12 @@ def _ends(check: _Checker, data: dict, curve: dict) -> dict:
     t = check.table(data, "ends", ("start", "end"))
     out: dict[str, dict] = {}
     for which in ("start", "end"):
-        e = check.table(t, f"ends.{which}", ("position", "tangent", "normal"))
+        e = check.table(t, f"ends.{which}", ("position", "tangent", "normal") + (("turning",) if which == "end" else ()))
         out[which] = {"position": check.vector(e, f"ends.{which}.position", dim, None),
                       "tangent": check.vector(e, f"ends.{which}.tangent", dim, None, unit=True),
                       "normal": check.vector(e, f"ends.{which}.normal", dim, None, unit=True)}
+        if which == "end":
+            out[which]["turning"] = check.number(e, "ends.end.turning", None)
         if out[which]["normal"] is not None:
             if dim != 3:
                 raise check.fail(f"ends.{which}.normal", "end normals exist only for space curves (dimension = 3)")
@@ -456,10 +459,32 @@ def _ends(check: _Checker, data: dict, curve: dict) -> dict:
                 if tan is not None and np.dot(tan, chord) < 1 - 1e-9:
                     raise check.fail(f"ends.{which}.tangent", "infeasible: the end points are exactly L apart, so the "
                                      "curve is the straight segment and its tangent must point from start to end")
+    if end["turning"] is not None:
+        _check_turning(check, start["tangent"], end["tangent"], end["turning"], dim)
     if curve["holonomy"] is not None and (start["normal"] is None or end["normal"] is None):
         raise check.fail("curve.holonomy", "an open curve's holonomy needs a unit normal at both ends "
                          "(ends.start.normal and ends.end.normal)")
     return out
+
+
+MAX_TURNING = 1e4  # turns of an open planar curve's end angle (ends.end.turning)
+
+
+def _check_turning(check: _Checker, t0: list | None, t1: list | None, turning: float, dim: int) -> None:
+    """``ends.end.turning`` = (θ(L) − θ(0))/2π picks the branch of a planar curve's end angle: it needs both
+    tangents and must agree with them up to whole turns."""
+    if dim != 2:
+        raise check.fail("ends.end.turning", "a turning (in turns) exists only for planar curves (dimension = 2)")
+    if t0 is None or t1 is None:
+        raise check.fail("ends.end.turning", "the turning picks the branch of the end angle between two prescribed "
+                         "tangents: it needs ends.start.tangent and ends.end.tangent")
+    if abs(turning) > MAX_TURNING:
+        raise check.fail("ends.end.turning", f"expected at most {MAX_TURNING:g} turns either way, got {turning:g}")
+    base = (math.atan2(t1[1], t1[0]) - math.atan2(t0[1], t0[0])) / (2 * math.pi)
+    if abs(turning - base - round(turning - base)) > 1e-9:
+        near = base + math.floor(turning - base)
+        raise check.fail("ends.end.turning", f"expected the tangents' angle difference plus whole turns, "
+                         f"{base:.9g} + k (e.g. {near:.9g} or {near + 1:.9g}), got {turning:.9g}")
 
 
 def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:

@@ -446,6 +446,7 @@ class Solver:
             length=pr.length, s=_clean(f["s"]), position=_clean(f["position"]), tangent=_clean(f["tangent"]),
             curvature=_clean(f["curvature"]), stiffness=_clean(f["stiffness"]), energy=_num(f["energy"]),
             turning_number=turning, holonomy=None if f["holonomy"] is None else _num(f["holonomy"]),
+            ends_turning=self.model.ends_turning,
             multipliers=multipliers, residuals=residuals, certificate=cert_out,
             solver={"mode": pr.solver["mode"], "scheme": pr.solver["scheme"], "intervals": self.layout.N,
                     "degree": pr.solver["degree"], "tol": tol, "iterations": int(stats.get("iter_count", -1)),
