@@ -1,0 +1,163 @@
+"""The open-curve `arc` guess: it leaves along the prescribed start tangent, arrives along the prescribed end
+tangent and meets the chord; the end-angle branch (total turning) it imposes, and `ends.end.turning`."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import ocp_elastica as oe
+from conftest import PROBLEMS, problem
+from ocp_elastica.cli import main
+from ocp_elastica.guesses import planar_guess, spatial_guess
+from ocp_elastica.stiffness import make_profile
+
+R3 = math.sqrt(3) / 2
+
+
+def _open(dimension: int) -> list[str]:
+    return sorted(p.stem for p in PROBLEMS.glob("*.toml")
+                  if not (q := oe.load_problem(p)).closed and q.dimension == dimension and q.initial["shape"] == "arc")
+
+
+# the shipped open planar problems and clamped variants whose tangents are not along the chord
+VARIANTS = {
+    "strip ±60°": ("clamped_gaussian_bump", {"ends__start": {"position": [0.0, 0.0], "tangent": [0.5, R3]},
+                                             "ends__end": {"position": [0.6, 0.0], "tangent": [0.5, -R3]}}),
+    "strip up, down": ("clamped_gaussian_bump", {"ends__start": {"position": [0.0, 0.0], "tangent": [0.0, 1.0]},
+                                                 "ends__end": {"position": [0.6, 0.0], "tangent": [0.0, -1.0]}}),
+    "strip 120°, −120°": ("clamped_gaussian_bump", {
+        "ends__start": {"position": [0.0, 0.0], "tangent": [-0.5, R3]},
+        "ends__end": {"position": [0.6, 0.0], "tangent": [-0.5, -R3]}}),
+    "sinusoid clamped up, down": ("sinusoid_open_pinned_clamped",
+                                  {"ends__end": {"position": [1.2, 0.0], "tangent": [0.0, -1.0]}}),
+    "free end, two tangents": ("sinusoid_open_pinned_clamped",
+                               {"ends__end": {"tangent": [1.0, 0.0]}}),
+}
+
+
+def _cases():
+    return [(name, problem(name)) for name in _open(2)] + [(k, problem(b, **c)) for k, (b, c) in VARIANTS.items()]
+
+
+@pytest.mark.parametrize("name, prob", _cases(), ids=[c[0] for c in _cases()])
+def test_planar_arc_guess_honours_tangents_and_ends(name, prob):
+    g = planar_guess(prob, make_profile(prob.stiffness, False))
+    start, end = prob.ends["start"], prob.ends["end"]
+    L = prob.length
+    for index, e in ((0, start), (-1, end)):
+        if e["tangent"] is not None:
+            direction = np.array([math.cos(g.theta[index]), math.sin(g.theta[index])])
+            assert np.abs(direction - e["tangent"]).max() < 1e-12, (name, index)
+        if e["position"] is not None:
+            # chord by Newton on the same trapezoidal rule; the tangent-free circular arc to its rule's error
+            tol = 1e-12 if start["tangent"] or end["tangent"] else 1e-6
+            assert np.abs(g.position[index] - e["position"]).max() < tol * L, (name, index)
+    # the stored curvature is the derivative of the angle
+    assert np.abs(np.trapezoid(g.curvature, g.s) - (g.theta[-1] - g.theta[0])) < 1e-6
+
+
+@pytest.mark.parametrize("name", _open(3))
+def test_spatial_arc_guess_leaves_to_the_start_tangents_side(name):
+    # 3-D has no turning classes; the arc must still bend towards the start tangent, not away from it
+    prob = problem(name)
+    g = spatial_guess(prob, make_profile(prob.stiffness, False))
+    t0 = np.asarray(prob.ends["start"]["tangent"])
+    chord = np.subtract(prob.ends["end"]["position"], prob.ends["start"]["position"])
+    chord /= np.linalg.norm(chord)
+    side = t0 - np.dot(t0, chord) * chord
+    assert np.dot(g.tangent[0], side) > 0
+    assert np.dot(g.tangent[0], t0) > np.dot(chord, t0)  # turned from the chord towards the start tangent
+    assert np.abs(g.position[-1] - prob.ends["end"]["position"]).max() < 1e-6 * prob.length
+
+
+def _turning(sol) -> float:
+    t = np.asarray(sol.tangent)
+    theta = np.unwrap(np.arctan2(t[:, 1], t[:, 0]))
+    return (theta[-1] - theta[0]) / (2 * math.pi)
+
+
+@pytest.mark.parametrize("name", ["strip ±60°", "strip 120°, −120°", "sinusoid clamped up, down"])
+def test_default_guess_reaches_the_least_energy_turning_class(name):
+    # independent truth: the other turning classes, imposed through ends.end.turning, all have higher energy,
+    # and the straight-line guess (no bulge to get wrong) reaches the same curve
+    base, changes = VARIANTS[name]
+    sol = oe.solve(problem(base, **changes))
+    assert sol.status == "solved"
+    assert sol.ends_turning == pytest.approx(_turning(sol), abs=1e-9)
+    line = oe.solve(problem(base, initial__shape="line", **changes))
+    assert line.status == "solved" and sol.energy == pytest.approx(line.energy, rel=1e-9)
+    for other in (sol.ends_turning - 1, sol.ends_turning + 1):
+        end = {**changes.get("ends__end", problem(base).ends["end"]), "turning": other}
+        forced = oe.solve(problem(base, **{**changes, "ends__end": end}))
+        assert forced.status == "solved"
+        assert forced.ends_turning == pytest.approx(other, abs=1e-12)
+        assert _turning(forced) == pytest.approx(other, abs=1e-9)
+        assert forced.energy > 1.5 * sol.energy
+
+
+def test_strip_at_60_degrees_is_the_arch():
+    # the ±60° clamped strip (issue 15): the old guess left the wrong way and certified a W of 5.5× the energy;
+    # the arch stays above the chord with a single crest
+    base, changes = VARIANTS["strip ±60°"]
+    sol = oe.solve(problem(base, **changes))
+    y = np.asarray(sol.position)[:, 1]
+    assert sol.status == "solved" and sol.ends_turning == pytest.approx(-1 / 3, abs=1e-12)
+    assert np.all(y[1:-1] > 0)  # an arch above the chord, leaving upwards at 60°
+    assert np.count_nonzero(np.diff(np.sign(np.diff(y)))) == 1  # one crest: not a W
+
+
+def test_turning_in_json_and_summary(tmp_path, capsys):
+    text = (PROBLEMS / "clamped_gaussian_bump.toml").read_text().replace(
+        "end = { position = [0.6, 0.0], tangent = [1.0, 0.0] }",
+        "end = { position = [0.6, 0.0], tangent = [1.0, 0.0], turning = -1 }")
+    path = tmp_path / "strip.toml"
+    path.write_text(text)
+    assert main(["solve", str(path), "-o", str(tmp_path / "o"), "--no-plot"]) == 0
+    out = capsys.readouterr().out
+    assert "end turning      -1 turns imposed" in out and "ends.end.turning" in out
+    data = json.loads((tmp_path / "o" / "strip.json").read_text())
+    assert data["ends_turning"] == pytest.approx(-1.0, abs=1e-12)
+    assert data["problem"]["ends"]["end"]["turning"] == -1
+    assert oe.problem_from_dict(data["problem"]).ends["end"]["turning"] == -1  # validates back
+    t = np.asarray(data["tangent"])
+    theta = np.unwrap(np.arctan2(t[:, 1], t[:, 0]))
+    assert (theta[-1] - theta[0]) / (2 * math.pi) == pytest.approx(-1.0, abs=1e-9)
+    # the default: the branch from the guess, said so
+    assert main(["solve", str(PROBLEMS / "clamped_gaussian_bump.toml"), "-o", str(tmp_path / "d"), "--no-plot"]) == 0
+    assert "end turning      0 turns imposed" in capsys.readouterr().out
+    assert json.loads((tmp_path / "d" / "clamped_gaussian_bump.json").read_text())["ends_turning"] == 0.0
+    # no branch without two tangents
+    assert main(["solve", str(PROBLEMS / "pinned_pinned.toml"), "-o", str(tmp_path / "p"), "--no-plot"]) == 0
+    assert "end turning" not in capsys.readouterr().out
+    assert json.loads((tmp_path / "p" / "pinned_pinned.json").read_text())["ends_turning"] is None
+
+
+BAD_TURNING = [
+    ("not whole turns", "tangent = [1.0, 0.0], turning = 0.25", "0 + k"),
+    ("no end tangent", "turning = 1", "needs ends.start.tangent and ends.end.tangent"),
+    ("huge", "tangent = [1.0, 0.0], turning = 1e9", "at most"),
+    ("not a number", "tangent = [1.0, 0.0], turning = \"one\"", "expected a number"),
+]
+
+
+@pytest.mark.parametrize("name, end, words", BAD_TURNING, ids=[b[0] for b in BAD_TURNING])
+def test_bad_turning_is_an_input_error(name, end, words, tmp_path, capsys):
+    text = (PROBLEMS / "clamped_gaussian_bump.toml").read_text().replace(
+        "end = { position = [0.6, 0.0], tangent = [1.0, 0.0] }", f"end = {{ position = [0.6, 0.0], {end} }}")
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    assert main(["solve", str(path), "-o", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "ends.end.turning" in err and words in err and "Traceback" not in err, err
+    assert not (tmp_path / "o").exists()
+
+
+def test_turning_on_a_space_curve_is_an_input_error(tmp_path, capsys):
+    text = (PROBLEMS / "rod3d_clamped_clamped.toml").read_text().replace(
+        "tangent = [0.0, 0.0, 1.0] }", "tangent = [0.0, 0.0, 1.0], turning = 0 }")
+    path = tmp_path / "bad3d.toml"
+    path.write_text(text)
+    assert main(["solve", str(path), "-o", str(tmp_path / "o")]) == 2
+    assert "only for planar curves" in capsys.readouterr().err
