@@ -367,11 +367,69 @@ def spatial_guess(problem: Problem, profile: Profile) -> SpatialGuess:
         phi = _arc_angle(min(np.linalg.norm(chord) / L, 1.0)) if shape == "arc" else 0.0
         angle = phi / 2 - phi * s / L  # leaves towards f, the start tangent's side of the chord
         tangent = np.cos(angle)[:, None] * e + np.sin(angle)[:, None] * f
+        if shape == "arc":
+            tangent = _spatial_end_tangents(s, tangent, start["tangent"], end["tangent"],
+                                            chord if start["position"] is not None and end["position"] is not None
+                                            else None)
     u0 = np.asarray(start["normal"]) if start["normal"] is not None else None
     guess = _spatial_from_tangent(s, tangent, u0, p0)
     if start["position"] is None:
         guess.position += np.asarray(end["position"]) - guess.position[-1]
     return guess
+
+
+def _spatial_end_tangents(s: np.ndarray, tangent: np.ndarray, t0: list | None, t1: list | None,
+                          chord: np.ndarray | None) -> np.ndarray:
+    """The arc's tangents (n × 3) bent to leave along ``t0`` and arrive along ``t1`` where given, still meeting
+    ``chord`` (when not None): v = arc + (t0 − arc(0))(1 − σ)³ + (t1 − arc(1))σ³ + Σ φₘ(σ)cₘ, T = v/|v|, with
+    two shape functions φₘ that vanish at the prescribed ends and cₘ ∈ R³ from least-norm Gauss–Newton on
+    ∫T ds = chord (trapezoidal, the rule that builds the positions). If that fails, the arc unchanged."""
+    L = s[-1]
+    sigma = (s / L)[:, None]
+    v = tangent.copy()
+    if t0 is not None:
+        v += (1 - sigma) ** 3 * (np.asarray(t0) - tangent[0])
+    if t1 is not None:
+        v += sigma ** 3 * (np.asarray(t1) - tangent[-1])
+    if (t0 is None and t1 is None) or np.any(np.linalg.norm(v, axis=1) < 1e-6):
+        return tangent
+    if chord is None:
+        return v / np.linalg.norm(v, axis=1, keepdims=True)
+    if t0 is not None and t1 is not None:
+        shapes = np.hstack([sigma * (1 - sigma), sigma ** 2 * (1 - sigma)])
+    elif t0 is not None:
+        shapes = np.hstack([sigma, sigma ** 2])
+    else:
+        shapes = np.hstack([1 - sigma, (1 - sigma) ** 2])
+    w = np.empty(len(s))
+    w[1:-1] = 0.5 * (s[2:] - s[:-2]) / L
+    w[0], w[-1] = 0.5 * (s[1] - s[0]) / L, 0.5 * (s[-1] - s[-2]) / L
+    target = np.asarray(chord) / L
+
+    def residual(c: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        vc = v + shapes @ c.reshape(2, 3)
+        norm = np.linalg.norm(vc, axis=1, keepdims=True)
+        t = vc / norm
+        project = (np.eye(3)[None] - t[:, :, None] * t[:, None, :]) / norm[:, :, None]  # ∂T/∂v
+        jac = np.einsum("k,kij,km->imj", w, project, shapes).reshape(3, 6)  # columns (c₁, c₂) component-wise
+        return w @ t - target, jac, t
+
+    c = np.zeros(6)
+    f, jac, t = residual(c)
+    for _ in range(40):
+        if np.linalg.norm(f) < 1e-13:
+            return t
+        step = np.linalg.lstsq(jac, -f, rcond=None)[0]
+        h = 1.0
+        while h > 1e-3:
+            f_new, jac_new, t_new = residual(c + h * step)
+            if np.linalg.norm(f_new) < np.linalg.norm(f):
+                c, f, jac, t = c + h * step, f_new, jac_new, t_new
+                break
+            h *= 0.5
+        else:
+            break
+    return t if np.linalg.norm(f) < 1e-13 else tangent
 
 
 def fit_spatial_constants(guess: SpatialGuess, rho: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

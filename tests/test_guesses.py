@@ -58,18 +58,22 @@ def test_planar_arc_guess_honours_tangents_and_ends(name, prob):
     assert np.abs(np.trapezoid(g.curvature, g.s) - (g.theta[-1] - g.theta[0])) < 1e-6
 
 
-@pytest.mark.parametrize("name", _open(3))
-def test_spatial_arc_guess_leaves_to_the_start_tangents_side(name):
-    # 3-D has no turning classes; the arc must still bend towards the start tangent, not away from it
-    prob = problem(name)
+@pytest.mark.parametrize("name", _open(3) + ["strip as a space curve"])
+def test_spatial_arc_guess_honours_tangents_and_ends(name):
+    # 3-D has no turning classes, but the arc must leave and arrive along the prescribed tangents too
+    if name == "strip as a space curve":
+        flat = problem("clamped_gaussian_bump").to_dict()
+        flat["curve"]["dimension"] = 3
+        flat["ends"] = {w: {k: v + [0.0] for k, v in e.items()} for w, e in flat["ends"].items()}
+        prob = oe.problem_from_dict(flat)
+    else:
+        prob = problem(name)
     g = spatial_guess(prob, make_profile(prob.stiffness, False))
-    t0 = np.asarray(prob.ends["start"]["tangent"])
-    chord = np.subtract(prob.ends["end"]["position"], prob.ends["start"]["position"])
-    chord /= np.linalg.norm(chord)
-    side = t0 - np.dot(t0, chord) * chord
-    assert np.dot(g.tangent[0], side) > 0
-    assert np.dot(g.tangent[0], t0) > np.dot(chord, t0)  # turned from the chord towards the start tangent
-    assert np.abs(g.position[-1] - prob.ends["end"]["position"]).max() < 1e-6 * prob.length
+    for index, e in ((0, prob.ends["start"]), (-1, prob.ends["end"])):
+        if e["tangent"] is not None:
+            assert np.abs(g.tangent[index] - e["tangent"]).max() < 1e-12, (name, index)
+    assert np.abs(g.position[-1] - prob.ends["end"]["position"]).max() < 1e-12 * prob.length
+    assert np.abs(np.linalg.norm(g.tangent, axis=1) - 1).max() < 1e-12
 
 
 def _turning(sol) -> float:
