@@ -488,7 +488,9 @@ def uniform_mesh(intervals: int) -> np.ndarray:
 def _structure(problem: Problem) -> tuple:
     """What fixes the NLP (variables, constraints, baked-in constants); everything else is a parameter value."""
     st = problem.stiffness
-    ends = tuple((which, tuple((key, None if value is None else (tuple(value) if key != "position" else "given"))
+    # positions and the end turning are boundary values (parameters); tangents and normals are baked in
+    ends = tuple((which, tuple((key, None if value is None or key == "turning" else
+                                (tuple(value) if key != "position" else "given"))
                                for key, value in sorted(e.items())))
                  for which, e in sorted(problem.ends.items()))
     c = problem.curve

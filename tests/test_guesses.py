@@ -165,3 +165,17 @@ def test_turning_on_a_space_curve_is_an_input_error(tmp_path, capsys):
     path.write_text(text)
     assert main(["solve", str(path), "-o", str(tmp_path / "o")]) == 2
     assert "only for planar curves" in capsys.readouterr().err
+
+
+def test_resolve_with_another_turning_matches_a_fresh_build():
+    base, changes = VARIANTS["strip ±60°"]
+    solver = oe.Solver(problem(base, **changes))
+    first = solver.solve()
+    end = {**changes["ends__end"], "turning": 2 / 3}
+    again = solver.solve(ends__end=end)
+    fresh = oe.Solver(problem(base, **{**changes, "ends__end": end})).solve()
+    assert first.ends_turning == pytest.approx(-1 / 3, abs=1e-12)
+    assert again.solver["reused_build"] and again.ends_turning == pytest.approx(2 / 3, abs=1e-12)
+    assert again.status == fresh.status == "solved"
+    assert _turning(again) == pytest.approx(2 / 3, abs=1e-9)
+    assert again.energy == pytest.approx(fresh.energy, rel=1e-9)
