@@ -130,11 +130,15 @@ def _meet_chord(sigma: np.ndarray, base: np.ndarray, shapes: np.ndarray, target:
     coarse = slice(None, None, 10) if (len(sigma) - 1) % 10 == 0 else slice(None)
     candidates = []
     grid = np.linspace(-3 * np.pi, 3 * np.pi, 13)
-    starts = np.array([(p, q) for p in grid for q in grid])
+    starts = np.stack(np.meshgrid(grid, grid), axis=-1).reshape(-1, 2)
     f_coarse = _chord_residual(sigma[coarse], base[coarse], shapes[:, coarse], target)
-    order = np.argsort([np.linalg.norm(f_coarse(pq)[0]) for pq in starts])
-    for pq in starts[order[:12]]:
-        pq = _newton(f_coarse, pq, 1e-11, 30)
+    w = f_coarse.weights
+    phis = shapes[:, coarse]
+    # (complex matrix) · (real vector) takes a slow path in numpy: multiply and sum instead
+    misses = np.abs((np.exp(1j * (base[coarse] + starts[:, :1] * phis[0] + starts[:, 1:] * phis[1])) * w).sum(axis=1)
+                    - target)
+    for pq in starts[np.argsort(misses)[:12]]:
+        pq = _newton(f_coarse, pq, 1e-11, 40)
         if pq is not None:
             theta = base[coarse] + pq @ shapes[:, coarse]
             bend = float(np.sum(np.diff(theta) ** 2 / np.diff(sigma[coarse])))
@@ -153,31 +157,37 @@ def _chord_residual(sigma: np.ndarray, base: np.ndarray, shapes: np.ndarray, tar
     w[0], w[-1] = 0.5 * (sigma[1] - sigma[0]), 0.5 * (sigma[-1] - sigma[-2])
 
     def residual(pq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        e = np.exp(1j * (base + pq @ shapes))
-        f = np.dot(w, e) - target
-        jac = (1j * e * shapes) @ w
+        e = np.exp(1j * (base + pq[0] * shapes[0] + pq[1] * shapes[1])) * w
+        f = e.sum() - target
+        jac = 1j * (e * shapes).sum(axis=1)
         return np.array([f.real, f.imag]), np.array([jac.real, jac.imag])
+    residual.weights = w
     return residual
 
 
 def _newton(residual, pq: np.ndarray, tol: float, iterations: int) -> np.ndarray | None:
     """Damped Newton (step halving) on a 2 × 2 system; the root, or None if |f| does not fall below ``tol``."""
     f, jac = residual(pq)
+    size = math.hypot(*f)
     for _ in range(iterations):
-        if np.linalg.norm(f) < tol:
+        if size < tol:
             return pq
-        step = np.linalg.lstsq(jac, -f, rcond=None)[0]
+        det = jac[0, 0] * jac[1, 1] - jac[0, 1] * jac[1, 0]
+        if abs(det) > 1e-14 * (np.abs(jac).max() ** 2 + 1e-300):
+            step = np.array([jac[0, 1] * f[1] - jac[1, 1] * f[0], jac[1, 0] * f[0] - jac[0, 0] * f[1]]) / det
+        else:  # singular (e.g. a straight line shortened): least squares
+            step = np.linalg.lstsq(jac, -f, rcond=None)[0]
         t = 1.0
         while t > 1e-3:
             trial = pq + t * step
             f_trial, jac_trial = residual(trial)
-            if np.linalg.norm(f_trial) < np.linalg.norm(f):
-                pq, f, jac = trial, f_trial, jac_trial
+            if math.hypot(*f_trial) < size:
+                pq, f, jac, size = trial, f_trial, jac_trial, math.hypot(*f_trial)
                 break
             t *= 0.5
         else:
             return None
-    return pq if np.linalg.norm(f) < tol else None
+    return pq if size < tol else None
 
 
 def _arc_angle(ratio: float) -> float:

@@ -30,6 +30,12 @@ VARIANTS = {
     "strip 120°, −120°": ("clamped_gaussian_bump", {
         "ends__start": {"position": [0.0, 0.0], "tangent": [-0.5, R3]},
         "ends__end": {"position": [0.6, 0.0], "tangent": [-0.5, -R3]}}),
+    "strip 120°, −60°": ("clamped_gaussian_bump", {
+        "ends__start": {"position": [0.0, 0.0], "tangent": [-0.5, R3]},
+        "ends__end": {"position": [0.6, 0.0], "tangent": [0.5, -R3]}}),
+    "strip 120°, 120°": ("clamped_gaussian_bump", {
+        "ends__start": {"position": [0.0, 0.0], "tangent": [-0.5, R3]},
+        "ends__end": {"position": [0.6, 0.0], "tangent": [-0.5, R3]}}),
     "sinusoid clamped up, down": ("sinusoid_open_pinned_clamped",
                                   {"ends__end": {"position": [1.2, 0.0], "tangent": [0.0, -1.0]}}),
     "free end, two tangents": ("sinusoid_open_pinned_clamped",
@@ -82,7 +88,8 @@ def _turning(sol) -> float:
     return (theta[-1] - theta[0]) / (2 * math.pi)
 
 
-@pytest.mark.parametrize("name", ["strip ±60°", "strip 120°, −120°", "sinusoid clamped up, down"])
+@pytest.mark.parametrize("name", ["strip ±60°", "strip 120°, −120°", "strip 120°, −60°", "strip 120°, 120°",
+                                  "sinusoid clamped up, down"])
 def test_default_guess_reaches_the_least_energy_turning_class(name):
     # independent truth: the other turning classes, imposed through ends.end.turning, all have higher energy,
     # and the straight-line guess (no bulge to get wrong) reaches the same curve
