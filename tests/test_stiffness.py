@@ -146,3 +146,16 @@ def test_table_cost_against_knots():
     for n, v, b, i, t, status in rows:
         fmt = (lambda x: "—" if x is None else f"{x:.3f}")
         print(f"| {n} | {v:.3f} | {fmt(b)} | {fmt(i)} | {fmt(t)} | {status} |")
+
+
+def test_rk4_baseline_runs_on_a_table():
+    # the baseline's RK4 step sees the table as the MX B-spline node: its energy converges to the collocation
+    # one at order 4 (measured 5.5e-9, 3.2e-10, 8.2e-12 relative at 200, 400, 800 steps)
+    from conftest import problem
+    from ocp_elastica.baseline import shoot
+
+    pr = problem("closed_table_stiffness")
+    ref = oe.solve(pr)
+    rk4 = shoot(pr, 800)
+    assert ref.status == rk4.status == "solved"
+    assert rk4.energy == pytest.approx(ref.energy, rel=1e-9)
