@@ -111,8 +111,9 @@ def planar_model(problem: Problem, scale: Scaling, end_angle_guess: float | None
 
     Closed curves: gauge γ(0) = 0, θ(0) = 0, closure γ(1) = 0, θ(1) = 2π·turning number.
     Open curves: prescribed positions/tangents as given; the end tangent's angle is taken on the branch that
-    ``ends.end.turning`` sets, else on the one nearest ``end_angle_guess`` (the initial guess's end angle). Stationary mode adds the natural conditions
-    of the free ends (ϱκ = 0 at a free tangent, a = 0 where a position is free)."""
+    ``ends.end.turning`` sets, else on the one nearest ``end_angle_guess`` (the initial guess's end angle).
+    Stationary mode adds the natural conditions of the free ends (ϱκ = 0 at a free tangent, a = 0 where a
+    position is free)."""
     stationary = problem.solver["mode"] == "stationary"
     L = scale.length
 

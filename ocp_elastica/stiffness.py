@@ -145,7 +145,8 @@ class Profile:
                 t = np.concatenate([np.where(qa != 0, q / qa, -c1 / qb), np.where(q != 0, c1 / q, np.nan)])
             left = np.concatenate([knots[:-1], knots[:-1]])
             width = np.concatenate([np.diff(knots)] * 2)
-            pts = left[np.isfinite(t) & (t >= 0) & (t <= width)] + t[np.isfinite(t) & (t >= 0) & (t <= width)]
+            inside = np.isfinite(t) & (t >= 0) & (t <= width)
+            pts = left[inside] + t[inside]
             return pts[(pts >= 0) & (pts <= length)]
         return np.zeros(0)
 
