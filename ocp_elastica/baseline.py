@@ -101,10 +101,8 @@ class _Setup:
 def shoot(problem: Problem, steps: int) -> ShootingResult:
     """Solve ``problem`` by RK4 single shooting with ``steps`` fixed steps of length L/steps."""
     t0 = time.perf_counter()
-    profile = make_profile(problem.stiffness, problem.closed)
+    setup, profile, scale = shooting_setup(problem)
     L = problem.length
-    scale = Scaling(L, reference_stiffness(profile, L))
-    setup = _planar(problem, profile, scale) if problem.dimension == 2 else _spatial(problem, profile, scale)
     z = ca.MX.sym("z", len(setup.z0))
     start = ca.vertcat(setup.x0(z), 0)
     states = _rk4_map(setup, profile, scale, steps)(start, ca.DM(np.arange(steps) / steps).T,
@@ -140,6 +138,15 @@ def shoot(problem: Problem, steps: int) -> ShootingResult:
         position=X[pos, :].T * L, constants=setup.physical(z_opt), residual=gap,
         iterations=int(stats.get("iter_count", -1)), ipopt_status=status_ipopt,
         build_seconds=build_seconds, solve_seconds=solve_seconds)
+
+
+def shooting_setup(problem: Problem) -> tuple[_Setup, Profile, Scaling]:
+    """The scaled boundary-value problem of ``problem`` (states, unknown constants, start state, end rows),
+    its stiffness profile and scales: shared by the RK4 shooting and the solve_bvp baseline."""
+    profile = make_profile(problem.stiffness, problem.closed)
+    scale = Scaling(problem.length, reference_stiffness(profile, problem.length))
+    setup = _planar(problem, profile, scale) if problem.dimension == 2 else _spatial(problem, profile, scale)
+    return setup, profile, scale
 
 
 def _rk4_map(setup: _Setup, profile: Profile, scale: Scaling, steps: int) -> ca.Function:

@@ -1,6 +1,7 @@
 """``ocp-elastica bench``: accuracy against wall time on problems with known solutions, for our direct
 collocation (schemes × degrees × meshes, one fixed-mesh :class:`~ocp_elastica.solve.Solver` solve each) and
-the peer method, RK4 single shooting with Ipopt (:mod:`ocp_elastica.baseline`, over step counts).
+the peer methods, RK4 single shooting with Ipopt (:mod:`ocp_elastica.baseline`, over step counts) and, where
+scipy is installed, scipy's ``solve_bvp`` (:mod:`ocp_elastica.baseline_bvp`, over its tolerances).
 
 Errors are true errors against a reference: the relative energy error |B − B_ref|/|B_ref| and the position
 error max |γ(s) − γ_ref(s)|/L over the method's samples (collocation: the solution's uniform samples, which
@@ -31,6 +32,7 @@ import numpy as np
 from . import cache
 from . import equations as eq
 from .baseline import shoot
+from .baseline_bvp import solve_bvp_baseline
 from .integrate import integrate
 from .problem import Problem, load_problem
 from .solve import Solver
@@ -48,7 +50,7 @@ COLUMNS = ("case", "method", "scheme", "degree", "size", "status", "iterations",
 @dataclass(frozen=True)
 class Config:
     """What to run: problem stems (``problems/<stem>.toml``), collocation ``schemes`` × ``degrees`` ×
-    ``meshes`` (intervals), RK4 ``steps``, and the fine collocation reference (legendre ``reference`` =
+    ``meshes`` (intervals), RK4 ``steps``, solve_bvp tolerances ``bvp_tols``, and the fine collocation reference (legendre ``reference`` =
     (intervals, degree); the same mesh with radau estimates its uncertainty)."""
 
     cases: tuple[str, ...]
@@ -57,6 +59,7 @@ class Config:
     meshes: tuple[int, ...] = (8, 16, 32, 64, 128, 256)
     steps: tuple[int, ...] = (50, 100, 200, 400, 800, 1600, 3200)
     reference: tuple[int, int] = (256, 8)
+    bvp_tols: tuple[float, ...] = (1e-4, 1e-6, 1e-8, 1e-10)
 
 
 def configuration(quick: bool) -> Config:
@@ -64,7 +67,7 @@ def configuration(quick: bool) -> Config:
     cases = ("paper_planar_3fold_k1", "figure_eight", "pinned_pinned", "paper_3d_right_stationary")
     if quick:
         return Config(cases, degrees=(3, 5), meshes=(8, 16, 32, 64), steps=(50, 100, 200, 400, 800, 1600),
-                      reference=(128, 8))
+                      reference=(128, 8), bvp_tols=(1e-4, 1e-6, 1e-8))
     return Config(cases[:1] + ("paper_planar_5fold_k3",) + cases[1:])
 
 
@@ -72,13 +75,15 @@ def configuration(quick: bool) -> Config:
 @dataclass(frozen=True)
 class Reference:
     """Reference energy, curve ``curve(s) -> positions`` (None: not compared), how they were obtained, and
-    their relative uncertainties (0 for closed forms)."""
+    their relative uncertainties (0 for closed forms); ``mu`` the conserved μ of a closed space curve (it picks
+    the family member for solve_bvp)."""
 
     energy: float
     curve: Callable[[np.ndarray], np.ndarray] | None
     note: str
     energy_uncertainty: float = 0.0
     position_uncertainty: float = 0.0
+    mu: float | None = None
 
     def floor(self, metric: str) -> float:
         """Errors below this are not resolved by the reference (or by double precision)."""
@@ -142,7 +147,7 @@ def fine_reference(problem: Problem, config: Config) -> Reference:
     return Reference(sols[0].energy, curves[0], f"collocation legendre {N}×{d}, solver.tol = {tols[0]:g} "
                      f"(check: radau {N}×{d}, solver.tol = {tols[1]:g})",
                      abs(sols[1].energy - sols[0].energy) / abs(sols[0].energy),
-                     max(gap, *(sol.residuals["reintegration"] for sol in sols)))
+                     max(gap, *(sol.residuals["reintegration"] for sol in sols)), sols[0].multipliers.get("mu"))
 
 
 def _start(problem: Problem, sol) -> tuple[np.ndarray, np.ndarray]:
@@ -193,6 +198,22 @@ def shooting_run(case: str, problem: Problem, ref: Reference, steps: int) -> dic
                 _errors(ref, problem.length, r.energy, r.s, r.position), r.build_seconds, r.solve_seconds)
 
 
+def bvp_run(case: str, problem: Problem, ref: Reference, tol: float) -> dict:
+    r = solve_bvp_baseline(problem, tol, mu=ref.mu)
+    return _row(case, "solve_bvp", "lobatto", "", len(r.s), r.status, r.iterations, r.energy,
+                _errors(ref, problem.length, r.energy, r.s, r.position), r.build_seconds, r.solve_seconds)
+
+
+def bvp_available(problem: Problem) -> bool:
+    """scipy is installed and the problem has a square solve_bvp form (not the least-squares figure-eight)."""
+    try:
+        import scipy.integrate  # noqa: F401
+    except ImportError:
+        return False
+    return not (problem.dimension == 2 and problem.closed and problem.curve["turning_number"] == 0
+                and problem.stiffness["profile"] == "constant")
+
+
 def best_of(run: Callable[[], dict], repeats: int = 3) -> dict:
     """The repetition of ``run`` with the least total time; repeats only while the repetitions so far took
     less than REPEAT_BUDGET seconds, so the timing noise of the fast runs is damped at little cost."""
@@ -207,7 +228,12 @@ def converged(row: dict) -> bool:
 
 
 def label(row: dict) -> str:
-    return "RK4 shooting" if row["method"] == "rk4-shooting" else f"{row['scheme']} d={row['degree']}"
+    if row["method"] in PEERS:
+        return PEERS[row["method"]]
+    return f"{row['scheme']} d={row['degree']}"
+
+
+PEERS = {"rk4-shooting": "RK4 shooting", "solve_bvp": "scipy solve_bvp"}
 
 
 # ----------------------------------------------------------------------------- analysis
@@ -220,7 +246,7 @@ def orders(rows: list[dict], metric: str, floor: float) -> list[float]:
 
 
 def theory(row: dict, metric: str) -> int:
-    if row["method"] == "rk4-shooting":
+    if row["method"] in PEERS:
         return 4
     d = int(row["degree"])
     if metric == "position":
@@ -252,10 +278,11 @@ def machine() -> str:
 
 
 def markdown(rows: list[dict], refs: dict[str, Reference], config: Config, wall: float) -> str:
-    out = ["# Benchmark: direct collocation vs RK4 single shooting", "",
+    out = ["# Benchmark: direct collocation vs RK4 single shooting and scipy's solve_bvp", "",
            f"Machine: {machine()}. Benchmark wall time {wall:.1f} s.", "",
            "Errors: energy |B − B_ref|/|B_ref|; position max |γ − γ_ref|/L over the method's samples (collocation: "
-           "the solution's uniform samples, between nodes; RK4: its grid points). Time: build + Ipopt solve "
+           "the solution's uniform samples, between nodes; RK4: its grid points; solve_bvp: its final mesh nodes). "
+           "Time: build + solve (Ipopt, or solve_bvp's Newton iterations on its adaptive mesh) "
            f"(seconds; runs faster than {REPEAT_BUDGET:g} s are repeated up to 3 times and the fastest counts; every "
            "build is cold, the solver cache is off; the collocation's sampling and certificate are not counted). "
            "Status "
@@ -267,7 +294,8 @@ def markdown(rows: list[dict], refs: dict[str, Reference], config: Config, wall:
                    f"{_fmt(ref.position_uncertainty) if ref.curve else '—'} |")
     out += ["", "## Equal accuracy: fastest run reaching the target", "",
             "| case | error | target | collocation (fastest) | time [s] | RK4 shooting (fastest) | time [s] | "
-            "ours / RK4 |", "|---|---|---|---|---|---|---|---|"]
+            "ours / RK4 | solve_bvp (fastest) | time [s] | ours / solve_bvp |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for case in refs:
         case_rows = [r for r in rows if r["case"] == case]
         for metric in ("energy", "position"):
@@ -277,21 +305,24 @@ def markdown(rows: list[dict], refs: dict[str, Reference], config: Config, wall:
                 if target < refs[case].floor(metric):
                     continue
                 ours = fastest([r for r in case_rows if r["method"] == "collocation"], metric, target)
-                peer = fastest([r for r in case_rows if r["method"] == "rk4-shooting"], metric, target)
-                ratio = _fmt(ours["total_seconds"] / peer["total_seconds"], ".3g") if ours and peer else "—"
                 what = f"{label(ours)}, N={ours['size']}" if ours else "not reached"
-                peer_what = f"{peer['size']} steps" if peer else "not reached"
-                out.append(f"| {case} | {metric} | {target:.0e} | {what} | "
-                           f"{_fmt(ours and ours['total_seconds'], '.3f')} | {peer_what} | "
-                           f"{_fmt(peer and peer['total_seconds'], '.3f')} | {ratio} |")
+                cells = [f"{case} | {metric} | {target:.0e} | {what} | {_fmt(ours and ours['total_seconds'], '.3f')}"]
+                for method, unit in (("rk4-shooting", "steps"), ("solve_bvp", "nodes")):
+                    peer = fastest([r for r in case_rows if r["method"] == method], metric, target)
+                    ratio = _fmt(ours["total_seconds"] / peer["total_seconds"], ".3g") if ours and peer else "—"
+                    ran = any(r["method"] == method for r in case_rows)
+                    peer_what = f"{peer['size']} {unit}" if peer else ("not reached" if ran else "not run")
+                    cells.append(f"{peer_what} | {_fmt(peer and peer['total_seconds'], '.3f')} | {ratio}")
+                out.append("| " + " | ".join(cells) + " |")
     failed = [r for r in rows if not converged(r)]
     out += ["", f"Runs that did not converge: {len(failed)} of {len(rows)}"
             + (": " + "; ".join(f"{r['case']} {label(r)} N={r['size']} ({r['iterations']} iterations)" for r in failed)
                if failed else "") + "."]
     out += ["", "## Observed convergence orders", "",
-            "Slopes −Δlog(error)/Δlog(N) between successive meshes (N intervals or RK4 steps), leaving out errors "
-            f"below max({ROUND_OFF:g}, 10 × the reference's uncertainty). Theory: energy 2d (Legendre), 2d − 1 "
-            "(Radau), 4 (RK4); positions at the samples d + 1 (collocation), 4 (RK4).", "",
+            "Slopes −Δlog(error)/Δlog(N) between successive meshes (N intervals, RK4 steps or solve_bvp's final "
+            f"nodes), leaving out errors below max({ROUND_OFF:g}, 10 × the reference's uncertainty). Theory: energy "
+            "2d (Legendre), 2d − 1 (Radau), 4 (RK4, solve_bvp); positions at the samples d + 1 (collocation), 4 "
+            "(RK4, solve_bvp).", "",
             "| case | method | energy: theory | energy: observed | position: theory | position: observed |",
             "|---|---|---|---|---|---|"]
     for (case, name), series in _series(rows).items():
@@ -338,9 +369,12 @@ def plot(rows: list[dict], refs: dict[str, Reference], path: Path) -> Path:
                 if not pts:
                     continue
                 r0 = series[0]
-                style = (dict(color="black", lw=2, marker="s") if r0["method"] == "rk4-shooting" else
-                         dict(color=colours[r0["degree"]], marker="o" if r0["scheme"] == "legendre" else "^",
-                              ls="-" if r0["scheme"] == "legendre" else "--"))
+                if r0["method"] in PEERS:
+                    style = dict(color="black" if r0["method"] == "rk4-shooting" else "tab:red", lw=2,
+                                 marker="s" if r0["method"] == "rk4-shooting" else "D")
+                else:
+                    style = dict(color=colours[r0["degree"]], marker="o" if r0["scheme"] == "legendre" else "^",
+                                 ls="-" if r0["scheme"] == "legendre" else "--")
                 ax.loglog(*zip(*pts), label=name, ms=4, **style)
             ax.xaxis.set_minor_locator(LogLocator(subs=(2, 5)))
             for which in ("major", "minor"):
@@ -419,6 +453,8 @@ def _run(config: Config, out_dir: Path, directory: Path) -> int:
                 rows += [best_of(lambda: collocation_run(case, p, refs[case], scheme, degree, N))
                          for N in config.meshes]
         rows += [best_of(lambda: shooting_run(case, p, refs[case], steps)) for steps in config.steps]
+        if bvp_available(p):
+            rows += [best_of(lambda: bvp_run(case, p, refs[case], tol)) for tol in config.bvp_tols]
     out_dir.mkdir(parents=True, exist_ok=True)
     with open(out_dir / "bench.csv", "w", newline="", encoding="utf-8") as fh:
         writer = csv.DictWriter(fh, fieldnames=COLUMNS)
