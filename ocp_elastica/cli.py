@@ -52,7 +52,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=int, metavar="M", help="points of the uniform s-grid in the JSON")
     p.add_argument("--no-plot", action="store_true", help="do not write the PNG (matplotlib is not imported)")
     p.add_argument("-q", "--quiet", action="store_true", help="print only the status line")
-    b = sub.add_parser("bench", help="measure accuracy against wall time (ours and an RK4 shooting baseline)",
+    b = sub.add_parser("bench", help="measure accuracy against wall time (ours, RK4 shooting and solve_bvp)",
                        description=BENCH_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     b.add_argument("--quick", action="store_true", help="fewer degrees, meshes and step counts (< 2 min)")
     b.add_argument("-o", "--output-dir", default=".", metavar="DIR",
@@ -65,7 +65,8 @@ def _parser() -> argparse.ArgumentParser:
 BENCH_HELP = """\
 Run the known-solution suite (constant-moment curves, figure-eight, pinned-pinned elastica, the paper's 3-D
 "right" example) with our collocation over schemes, degrees and meshes and with the baseline (RK4 single
-shooting + Ipopt on the end conditions) over step counts; write DIR/bench.csv, DIR/bench.md (true errors,
+shooting + Ipopt on the end conditions) over step counts and with scipy's solve_bvp (if scipy is installed:
+pip install 'ocp-elastica[bench]') over its tolerances; write DIR/bench.csv, DIR/bench.md (true errors,
 times, observed orders, time ratios at equal accuracy) and DIR/bench.png (error against wall time).
 --quick takes about a minute on 2 cores, the full run about 4 minutes.
 """
