@@ -31,12 +31,13 @@ def _functions(problem: Problem, mu: float | None):
     setup, profile, scale = shooting_setup(problem)
     spatial = problem.dimension == 3
     nx, nz = (6 if spatial else setup.nx), len(setup.z0)
-    sigma, y, p = ca.SX.sym("sigma"), ca.SX.sym("y", nx + 1), ca.SX.sym("p", nz)
+    sym = profile.symbol
+    sigma, y, p = sym.sym("sigma"), sym.sym("y", nx + 1), sym.sym("p", nz)
     rho = profile.expression(scale.length * sigma, ca.DM(profile.params)) / scale.stiffness
     dx = setup.rhs(y[:nx], rho, setup.k(p))
     f = ca.vertcat(dx, eq.energy_density(rho, setup.curvature_squared(dx)))
     rhs = ca.Function("bvp_rhs", [sigma, y, p], [f, ca.jacobian(f, y), ca.jacobian(f, p)])
-    ya, yb = ca.SX.sym("ya", nx + 1), ca.SX.sym("yb", nx + 1)
+    ya, yb = sym.sym("ya", nx + 1), sym.sym("yb", nx + 1)
     if spatial:
         # γ(0) = 0, T(0) = e₁, γ(1) = 0, ⟨T(1), e₁×b⟩ = 0 and μ = ⟨b, e₁⟩ fixed (NOTES.md, "a peer for the polish")
         b, e1 = setup.k(p)[3:6], ca.DM([1.0, 0.0, 0.0])

@@ -54,3 +54,12 @@ def test_bench_table_has_the_solve_bvp_columns(tmp_path):
     assert "ours / solve_bvp" in text and "scipy solve_bvp" in text
     rows = [line for line in text.splitlines() if line.startswith("| pinned_pinned | energy | 1e-06")]
     assert rows and "nodes" in rows[0]
+
+
+def test_solve_bvp_on_a_table_stiffness_matches_the_collocation():
+    # a table's ϱ(s) is an MX B-spline node: the solve_bvp set-up must take it too
+    pr = problem("closed_table_stiffness")
+    ours = bench.Solver(pr).solve()
+    r = solve_bvp_baseline(pr, 1e-8)
+    assert ours.status == "solved" and r.status == "solved"
+    assert abs(r.energy - ours.energy) / ours.energy < 1e-8
