@@ -51,6 +51,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="solve once on the given mesh: no refinement and no error estimate (certificate only)")
     p.add_argument("--samples", type=int, metavar="M", help="points of the uniform s-grid in the JSON")
     p.add_argument("--no-plot", action="store_true", help="do not write the PNG (matplotlib is not imported)")
+    p.add_argument("--formats", metavar="LIST",
+                   help="also export DIR/<stem>.<format> for each of the comma-separated formats csv, npz, obj, svg, "
+                        "vtp (output.formats; see `ocp-elastica export --help`)")
     p.add_argument("-q", "--quiet", action="store_true", help="print only the status line")
     b = sub.add_parser("bench", help="measure accuracy against wall time (ours and an RK4 shooting baseline)",
                        description=BENCH_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -59,6 +62,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="directory for bench.csv, bench.md and bench.png (created if missing; default: .)")
     b.add_argument("--problems", metavar="DIR",
                    help="directory with the shipped problem files (default: ./problems, or the repository's)")
+    from .export import add_parser as add_export_parser
+
+    add_export_parser(sub)
     return parser
 
 
@@ -86,6 +92,10 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"ocp-elastica bench: internal error ({type(exc).__name__}: {exc}); please report it",
                       file=sys.stderr)
                 return EXIT_FAILED
+        if args.command == "export":
+            from .export import command
+
+            return command(args)
         return _solve(args)
     except KeyboardInterrupt:
         print("ocp-elastica: interrupted; no output written", file=sys.stderr)
@@ -107,6 +117,8 @@ def _solve(args: argparse.Namespace) -> int:
             changes["output__samples"] = args.samples
         if args.no_plot:
             changes["output__plot"] = False
+        if args.formats is not None:
+            changes["output__formats"] = [f.strip() for f in args.formats.split(",") if f.strip()]
         if changes:
             problem = problem.replace(**changes)
     except ProblemError as exc:
@@ -137,6 +149,10 @@ def _solve(args: argparse.Namespace) -> int:
         from .plotting import plot_solution
 
         written.append(plot_solution(solution, out / f"{path.stem}.png"))
+    if problem.output["formats"]:
+        from .export import export_all
+
+        written += export_all(solution, [out / f"{path.stem}.{f}" for f in problem.output["formats"]])
     _summary(solution, written, args.quiet)
     return EXIT_SOLVED if solution.status == "solved" else EXIT_FAILED
 

@@ -31,7 +31,7 @@ PRESETS: dict[str, dict[str, Any]] = {
 DEFAULTS: dict[str, dict[str, Any]] = {
     "solver": {"accuracy": "standard", "mode": "minimize", **PRESETS["standard"], "scheme": "legendre",
                "refine": True, "max_intervals": 1024, "max_iter": 500},
-    "output": {"samples": 401, "plot": True},
+    "output": {"samples": 401, "plot": True, "formats": ()},
 }
 PROFILES = ("constant", "sinusoid", "gaussian", "table")
 SHAPES = ("circle", "figure_eight", "line", "arc", "shooting", "file", "torus_knot", "helix")
@@ -318,7 +318,7 @@ def validate(data: dict, file: str, text: str | None, base_dir: Path, stem: str 
     ends = _ends(check, data, curve)
     initial = _initial(check, data, curve, base_dir)
     solver = _solver(check, data)
-    output = _output(check, data)
+    output = _output(check, data, curve)
     problem = Problem(name, description, curve, stiffness, ends, initial, solver, output, file)
     _check_stiffness_positive(check, problem)
     return problem
@@ -553,11 +553,34 @@ def _solver(check: _Checker, data: dict) -> dict:
                                       STATIONARY_MAX_ITER, 1)}
 
 
-def _output(check: _Checker, data: dict) -> dict:
+def _output(check: _Checker, data: dict, curve: dict) -> dict:
     d = DEFAULTS["output"]
     t = check.table(data, "output", tuple(d))
     return {"samples": check.integer(t, "output.samples", d["samples"], 2, 10**6),
-            "plot": check.boolean(t, "output.plot", d["plot"])}
+            "plot": check.boolean(t, "output.plot", d["plot"]),
+            "formats": _formats(check, t, curve)}
+
+
+def _formats(check: _Checker, table: dict, curve: dict) -> list[str]:
+    from .export import FORMATS, PLANAR_ONLY
+
+    raw = table.get("formats", [])
+    if not isinstance(raw, list) or not all(isinstance(f, str) for f in raw):
+        raise check.fail("output.formats", f"expected a list of format names ({', '.join(FORMATS)}), got "
+                         f"{_kind(raw) if not isinstance(raw, list) else 'a list with non-strings'}")
+    out: list[str] = []
+    for name in raw:
+        key = name.lower().lstrip(".")
+        if key not in FORMATS:
+            hint = (" (the JSON is always written; the PNG is output.plot)" if key in ("json", "png") else
+                    "".join(f" (did you mean '{c}'?)" for c in difflib.get_close_matches(key, FORMATS, n=1)))
+            raise check.fail("output.formats", f"unknown format {name!r}; expected some of {', '.join(FORMATS)}{hint}")
+        if key in PLANAR_ONLY and curve["dimension"] != 2:
+            raise check.fail("output.formats", f"{key} holds planar curves only (curve.dimension = 2); a space "
+                             "curve can be exported as obj or vtp")
+        if key not in out:
+            out.append(key)
+    return out
 
 
 def _check_stiffness_positive(check: _Checker, problem: Problem) -> None:

@@ -17,6 +17,26 @@ from typing import Any
 STATUSES = ("solved", "not_certified", "not_converged")
 
 
+def write_atomic(path: str | Path, data: str | bytes) -> Path:
+    """Write ``data`` (text as UTF-8) to ``path`` atomically: a temporary file in the same folder, renamed into
+    place, with the mode a plain open would give (0666 less the umask). Parent folders are created."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    payload = data.encode("utf-8") if isinstance(data, str) else data
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(payload)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
 @dataclass(frozen=True)
 class Solution:
     """A computed curve with its evidence. Units: those of the problem file (arc length s, positions,
@@ -71,24 +91,17 @@ class Solution:
 
     def save(self, path: str | Path) -> Path:
         """Write the JSON atomically (a temporary file renamed into place); returns the path."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                json.dump(self.to_dict(), fh, indent=1, allow_nan=False)
-                fh.write("\n")
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
-        return path
+        return write_atomic(path, json.dumps(self.to_dict(), indent=1, allow_nan=False) + "\n")
 
     @classmethod
     def load(cls, path: str | Path) -> "Solution":
         """Read a solution JSON written by :meth:`save`."""
         with open(path, encoding="utf-8") as fh:
-            data = json.load(fh)
+            return cls.from_dict(json.load(fh))
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "Solution":
+        """The inverse of :meth:`to_dict`: fields not of this version go to ``extra``."""
         names = {f for f in cls.__dataclass_fields__ if f != "extra"}
         known = {k: v for k, v in data.items() if k in names}
         return cls(**known, extra={k: v for k, v in data.items() if k not in names})
