@@ -1,0 +1,490 @@
+"""Exports read back with independent readers: csv, numpy, xml.etree (SVG, VTP) and trimesh (OBJ)."""
+
+import csv
+import dataclasses
+import json
+import math
+import re
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+import ocp_elastica as oe
+from conftest import problem
+from ocp_elastica.cli import main
+from ocp_elastica.export import (FORMATS, ExportError, columns, hermite, parallel_frame, render, tube_mesh)
+
+trimesh = pytest.importorskip("trimesh")
+
+SVG = "{http://www.w3.org/2000/svg}"
+CASES = {  # one solution of each kind: (dimension, closed)
+    "planar_closed": "paper_planar_3fold_k1",  # ϱ = sin(s + ξ) + 1.5
+    "planar_open": "sinusoid_open_pinned_clamped",
+    "space_closed": "closed3d_gaussian_bumps",  # holonomy 0.8, two stiffness bumps
+    "space_open": "rod3d_clamped_clamped",
+}
+
+
+@pytest.fixture(scope="module")
+def loaded(tmp_path_factory):
+    """Each case solved (draft accuracy), saved as JSON and loaded back, as the export command sees it."""
+    folder = tmp_path_factory.mktemp("solutions")
+    out = {}
+    for key, name in CASES.items():
+        sol = oe.solve(problem(name, solver__accuracy="draft"))
+        assert sol.status == "solved", sol.message
+        out[key] = oe.Solution.load(sol.save(folder / f"{name}.json"))
+    return out
+
+
+def arrays(sol):
+    return {"s": np.asarray(sol.s), "position": np.asarray(sol.position), "tangent": np.asarray(sol.tangent),
+            "curvature": np.asarray(sol.curvature), "stiffness": np.asarray(sol.stiffness),
+            "Lambda": np.asarray(sol.multipliers["Lambda"])}
+
+
+# ---------------------------------------------------------------------------------------------- CSV, NPZ, VTP
+@pytest.mark.parametrize("case", CASES)
+def test_csv_round_trip(loaded, case, tmp_path):
+    sol = loaded[case]
+    path = oe.export(sol, tmp_path / "deep" / "folder" / "curve.csv")  # parent folders created
+    lines = path.read_text(encoding="utf-8").splitlines()
+    header = [line for line in lines if line.startswith("#")]
+    assert any("units" in line for line in header) and any("conventions" in line for line in header)
+    assert any("status solved" in line for line in header)
+    rows = list(csv.reader(line for line in lines if not line.startswith("#")))
+    assert rows[0] == columns(sol.dimension)
+    table = np.array(rows[1:], dtype=float)
+    x = arrays(sol)
+    d = sol.dimension
+    expected = np.column_stack([x["s"], x["position"], x["tangent"], x["curvature"], x["stiffness"], x["Lambda"]])
+    assert table.shape == (len(sol.s), 1 + 2 * d + (1 if d == 2 else 2) + 2)
+    assert np.array_equal(table, expected)  # printed with repr: exact
+
+
+@pytest.mark.parametrize("case", ["planar_closed", "space_closed"])
+def test_npz_holds_the_whole_solution(loaded, case, tmp_path):
+    sol = loaded[case]
+    path = oe.export(sol, tmp_path / "curve.npz")
+    with np.load(path, allow_pickle=False) as data:
+        for key, value in arrays(sol).items():
+            assert np.array_equal(data[key], value), key
+        meta = json.loads(str(data["metadata"]))
+    assert meta["energy"] == sol.energy and meta["multipliers"]["a"] == sol.multipliers["a"]
+    assert meta["problem"] == sol.problem
+    assert oe.read_npz(path).to_dict() == sol.to_dict()
+
+
+def vtp_arrays(path):
+    root = ET.parse(path).getroot()
+    assert root.tag == "VTKFile" and root.get("type") == "PolyData"
+    piece = root.find("PolyData/Piece")
+
+    def values(node):
+        kind = float if node.get("type") == "Float64" else int
+        flat = np.array([kind(v) for v in node.text.split()])
+        k = int(node.get("NumberOfComponents", "1"))
+        return flat.reshape(-1, k) if k > 1 else flat
+
+    point_data = {a.get("Name"): values(a) for a in piece.find("PointData")}
+    field = {a.get("Name"): values(a) for a in root.find("PolyData/FieldData")}
+    lines = {a.get("Name"): values(a) for a in piece.find("Lines")}
+    return piece, values(piece.find("Points/DataArray")), point_data, field, lines
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_vtp_round_trip(loaded, case, tmp_path):
+    sol = loaded[case]
+    piece, points, data, field, lines = vtp_arrays(oe.export(sol, tmp_path / "curve.vtp"))
+    n, d = len(sol.s), sol.dimension
+    x = arrays(sol)
+    assert int(piece.get("NumberOfPoints")) == n and int(piece.get("NumberOfLines")) == 1
+    assert points.shape == (n, 3) and np.array_equal(points[:, :d], x["position"])
+    assert np.all(points[:, d:] == 0)
+    assert np.array_equal(lines["connectivity"], np.arange(n)) and np.array_equal(lines["offsets"], [n])
+    assert np.array_equal(data["s"], x["s"]) and np.array_equal(data["tangent"][:, :d], x["tangent"])
+    assert np.array_equal(data["curvature"], x["curvature"])
+    assert np.array_equal(data["stiffness"], x["stiffness"]) and np.array_equal(data["Lambda"], x["Lambda"])
+    assert field["energy"][0] == sol.energy and field["length"][0] == sol.length
+    if sol.holonomy is not None:
+        assert field["holonomy"][0] == sol.holonomy
+
+
+# ---------------------------------------------------------------------------------------------- OBJ
+def load_obj(path):
+    mesh = trimesh.load(path, process=False, force="mesh")
+    normals = np.array([[float(v) for v in line.split()[1:]] for line in path.read_text().splitlines()
+                        if line.startswith("vn ")])
+    return mesh, normals
+
+
+def polygon_area_factor(sides):
+    """Area of the regular polygon inscribed in the unit circle."""
+    return 0.5 * sides * math.sin(2 * math.pi / sides)
+
+
+@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("law, power", [("quartic-root", 0.25), ("linear", 1.0), ("constant", 0.0)])
+def test_obj_tube_is_a_watertight_solid_with_radii_from_the_stiffness(loaded, case, law, power, tmp_path):
+    sol = loaded[case]
+    sides = 12
+    mesh, normals = load_obj(oe.export(sol, tmp_path / "tube.obj", radius_law=law, sides=sides))
+    n = len(sol.s)
+    rings = n - 1 if sol.closed else n
+    assert len(mesh.vertices) == rings * sides + (0 if sol.closed else 2)
+    assert len(mesh.faces) == 2 * sides * (rings if sol.closed else rings - 1) + (0 if sol.closed else 2 * sides)
+    assert mesh.is_watertight and mesh.is_winding_consistent and mesh.is_volume
+    # radii: every ring vertex lies at r = r₀(ϱ/ϱ_max)^p from its curve point, r₀ = the default L/100 here
+    pos = np.zeros((n, 3))
+    pos[:, :sol.dimension] = sol.position
+    rho = np.asarray(sol.stiffness)
+    r = 0.01 * sol.length * (rho / rho.max()) ** power
+    ring = mesh.vertices[:rings * sides].reshape(rings, sides, 3)
+    distance = np.linalg.norm(ring - pos[:rings, None, :], axis=2)
+    assert np.allclose(distance, r[:rings, None], rtol=0, atol=1e-9 * sol.length)  # OBJ: 10 digits
+    # the rings lie in the normal planes
+    tangent = np.zeros((n, 3))
+    tangent[:, :sol.dimension] = sol.tangent
+    assert np.max(np.abs(np.einsum("ijk,ik->ij", ring - pos[:rings, None, :], tangent[:rings]))) < 1e-9 * sol.length
+    # volume of a tube = cross-section area × length (Pappus), here ∫ polygon area ds, trapezoidal in s
+    cross = polygon_area_factor(sides) * r ** 2
+    expected = np.trapezoid(cross, sol.s)
+    assert mesh.volume == pytest.approx(expected, rel=2e-4)
+    # outward: every face normal points away from the centreline (caps: along ∓T at the ends), and so do the
+    # vertex normals
+    centroids = mesh.triangles_center
+    nearest = np.argmin(np.linalg.norm(centroids[:, None, :] - pos[None, :, :], axis=2), axis=1)
+    away = centroids - pos[nearest]
+    tube_faces = 2 * sides * (rings if sol.closed else rings - 1)
+    assert np.all(np.einsum("ij,ij->i", mesh.face_normals[:tube_faces], away[:tube_faces]) > 0)
+    if not sol.closed:
+        assert np.allclose(mesh.face_normals[tube_faces:tube_faces + sides], -tangent[0], atol=1e-6)
+        assert np.allclose(mesh.face_normals[tube_faces + sides:], tangent[-1], atol=1e-6)
+    # vertex normals: those of the tube surface, within 3° of the area-weighted mean of the faces around each
+    # tube vertex (the cap rims take the mean of the tube's and the cap's normal)
+    assert len(normals) == len(mesh.vertices)
+    mean = np.zeros_like(normals)
+    for corner in range(3):
+        np.add.at(mean, mesh.faces[:, corner], mesh.face_normals * mesh.area_faces[:, None])
+    mean /= np.linalg.norm(mean, axis=1, keepdims=True)
+    inner = slice(0 if sol.closed else sides, rings * sides - (0 if sol.closed else sides))
+    assert np.min(np.einsum("ij,ij->i", normals[inner], mean[inner])) > math.cos(math.radians(3))
+    assert np.all(np.einsum("ij,ij->i", normals, mean) > 0)
+
+
+def test_closed_space_curve_tube_takes_out_the_holonomy_without_a_seam(loaded):
+    sol = loaded["space_closed"]
+    tube = tube_mesh(sol, sides=16)
+    # the transported frame fails to close by the holonomy angle: the solver's h, from its own ODE for U
+    assert tube.twist % (2 * math.pi) == pytest.approx(sol.holonomy, abs=1e-6)
+    # the twist is spread evenly: the edges along the curve are as long at the seam as elsewhere
+    rings = len(sol.s) - 1
+    ring = tube.vertices.reshape(rings, 16, 3)
+    along = np.linalg.norm(np.roll(ring, -1, axis=0) - ring, axis=2)  # ring i → ring i + 1, the last → the first
+    h = np.diff(sol.s)[0]
+    assert along.max() < 1.5 * h
+    assert np.max(along[-1]) / np.median(along) < 1.1
+
+
+def test_parallel_frame_agrees_with_the_closed_form_on_a_helix():
+    # helix of radius R and pitch 2πc: the parallel frame turns against the Frenet frame at the torsion's rate;
+    # the double-reflection frame converges at order 4
+    R, c = 1.0, 0.4
+    w = 1 / math.hypot(R, c)
+    errors = []
+    for samples in (201, 401, 801):
+        s = np.linspace(0.0, 20.0, samples)
+        pos = np.column_stack([R * np.cos(w * s), R * np.sin(w * s), c * w * s])
+        tan = np.column_stack([-R * w * np.sin(w * s), R * w * np.cos(w * s), np.full_like(s, c * w)])
+        normal = np.column_stack([-np.cos(w * s), -np.sin(w * s), np.zeros_like(s)])  # Frenet normal
+        binormal = np.cross(tan, normal)
+        u = parallel_frame(pos, tan, normal[0])
+        tau = c * w ** 2
+        exact = np.cos(tau * s)[:, None] * normal - np.sin(tau * s)[:, None] * binormal  # U' = −⟨U, T'⟩T
+        errors.append(np.max(np.linalg.norm(u - exact, axis=1)))
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(orders > 3.8) and errors[-1] < 1e-9, (errors, orders)
+
+
+def test_planar_tube_frame_closes_without_twist(loaded):
+    assert tube_mesh(loaded["planar_closed"]).twist == 0.0
+
+
+def synthetic_circle(radius, stiffness=1.0, samples=201):
+    """A circle of the given radius (closed, constant ϱ): exact positions, tangents, curvature."""
+    length = 2 * math.pi * radius
+    s = np.linspace(0.0, length, samples)
+    phi = s / radius
+    return oe.Solution(
+        status="solved", message="synthetic circle", name="circle", dimension=2, closed=True, length=length,
+        s=s.tolist(), position=np.column_stack([radius * np.sin(phi), radius * (1 - np.cos(phi))]).tolist(),
+        tangent=np.column_stack([np.cos(phi), np.sin(phi)]).tolist(), curvature=[1 / radius] * samples,
+        stiffness=[stiffness] * samples, energy=math.pi * stiffness / radius, turning_number=1, holonomy=None,
+        multipliers={"a": [0.0, 0.0], "c": stiffness / radius, "Lambda": [0.5 * stiffness / radius ** 2] * samples},
+        residuals={}, certificate={}, solver={}, problem={})
+
+
+def test_torus_volume_and_radius_limit():
+    sol = synthetic_circle(2.0)
+    mesh, _ = load_obj_from_bytes(render(sol, "obj", radius=0.5, sides=64))
+    # the polyhedral torus: N = 200 planar cross-sections (a 64-gon of area A, centroid at distance R from the
+    # axis) joined by planar trapezoids; each wedge has volume sin(2π/N)·∫ρ dA = sin(2π/N)·A·R
+    area = polygon_area_factor(64) * 0.5 ** 2
+    assert mesh.volume == pytest.approx(200 * math.sin(2 * math.pi / 200) * area * 2.0, rel=1e-9)
+    with pytest.raises(ExportError, match="too large.*below 2"):
+        render(sol, "obj", radius=2.0)
+    assert tube_mesh(sol).r0 == pytest.approx(0.01 * sol.length)  # default L/100, far below the limit 2
+
+
+def test_default_radius_shrinks_where_the_curve_bends_tightly():
+    sol = synthetic_circle(1.0)
+    kappa = np.full(len(sol.s), 1.0)
+    kappa[50] = 1000.0  # a kink: curvature radius 1e-3 at one sample
+    kinky = dataclasses.replace(sol, curvature=kappa.tolist())
+    r0 = tube_mesh(kinky).r0
+    assert r0 < 0.5e-3 and r0 > 0.2e-3  # halved from L/100 until below half the limit 1e-3
+
+
+def load_obj_from_bytes(data):
+    import io
+
+    return trimesh.load(io.BytesIO(data), file_type="obj", process=False, force="mesh"), None
+
+
+def test_units_scale_obj_and_svg_to_millimetres(loaded):
+    sol = loaded["planar_open"]
+    plain, _ = load_obj_from_bytes(render(sol, "obj"))
+    inches, _ = load_obj_from_bytes(render(sol, "obj", units="in"))
+    assert np.allclose(inches.vertices, 25.4 * plain.vertices, rtol=1e-9, atol=1e-12)
+    root = ET.fromstring(render(sol, "svg", units="cm"))
+    width = float(root.get("viewBox").split()[2])
+    assert root.get("width") == f"{10 * width:.9g}mm"
+
+
+# ---------------------------------------------------------------------------------------------- SVG
+def bezier_segments(d):
+    """(start, control 1, control 2, end) of every cubic segment of an SVG path made of M, C and Z."""
+    tokens = re.findall(r"[MCZ]|-?[\d.]+(?:e-?\d+)?", d)
+    assert tokens[0] == "M"
+    current = np.array([float(tokens[1]), float(tokens[2])])
+    segments, i = [], 3
+    while i < len(tokens):
+        if tokens[i] == "Z":
+            i += 1
+            continue
+        assert tokens[i] == "C"
+        q = np.array([float(v) for v in tokens[i + 1:i + 7]]).reshape(3, 2)
+        segments.append((current, *q))
+        current = q[2]
+        i += 7
+    return segments
+
+
+@pytest.mark.parametrize("case", ["planar_closed", "planar_open"])
+def test_svg_centreline_at_true_scale_and_strip_width_from_stiffness(loaded, case):
+    sol = loaded[case]
+    root = ET.fromstring(render(sol, "svg", units="mm", strip_width=0.7))
+    vb = [float(v) for v in root.get("viewBox").split()]
+    assert root.get("width") == f"{vb[2]:.9g}mm" and root.get("height") == f"{vb[3]:.9g}mm"  # 1 unit = 1 mm
+    path = root.find(f".//{SVG}path[@id='centreline']")
+    segments = bezier_segments(path.get("d"))
+    n = len(sol.s)
+    assert len(segments) == n - 1
+    ends = np.array([seg[0] for seg in segments] + [segments[-1][3]])
+    pos = np.asarray(sol.position)
+    # y is flipped (SVG y points down), not mirrored: the drawing is the curve translated
+    drawn = np.column_stack([ends[:, 0], -ends[:, 1]])
+    offset = drawn[0] - pos[0]
+    gap = drawn - offset - pos
+    if sol.closed:
+        gap[-1] = drawn[-1] - offset - pos[0]  # welded: the path ends exactly at its start
+    assert np.max(np.abs(gap)) < 1e-7 * sol.length
+    assert (path.get("d").strip().endswith("Z")) == sol.closed
+    # strip: length L, half-width w0/2 · ϱ/ϱ_max at every sample
+    outline = root.find(f".//{SVG}path[@id='strip-outline']").get("d")
+    pts = np.array([[float(a), float(b)] for a, b in re.findall(r"(-?[\d.e-]+) (-?[\d.e-]+)", outline)])
+    top, bottom = pts[:n], pts[n:][::-1]
+    assert np.allclose(top[:, 0] - top[0, 0], sol.s, atol=1e-7) and np.allclose(bottom[:, 0], top[:, 0])
+    rho = np.asarray(sol.stiffness)
+    assert np.allclose(bottom[:, 1] - top[:, 1], 0.7 * rho / rho.max(), rtol=1e-7, atol=1e-8)
+    marks = root.findall(f".//{SVG}g[@id='strip-marks']/{SVG}line")
+    assert len(marks) == 11
+    assert float(marks[-1].get("x1")) - float(marks[0].get("x1")) == pytest.approx(sol.length, rel=1e-8)
+    assert "status solved" in "".join(root.itertext())
+
+
+def thinned(sol):
+    """Every other sample of ``sol``."""
+    keep = slice(None, None, 2)
+    return dataclasses.replace(sol, s=sol.s[keep], position=sol.position[keep], tangent=sol.tangent[keep],
+                               curvature=sol.curvature[keep], stiffness=sol.stiffness[keep],
+                               multipliers={**sol.multipliers, "Lambda": sol.multipliers["Lambda"][keep]})
+
+
+def bezier_midpoints(sol):
+    """Midpoints (t = 1/2) of the centreline's Bézier segments in file coordinates (the first one at γ(0))."""
+    root = ET.fromstring(render(sol, "svg"))
+    segments = bezier_segments(root.find(f".//{SVG}path[@id='centreline']").get("d"))
+    mid = np.array([(p0 + 3 * p1 + 3 * p2 + p3) / 8 for p0, p1, p2, p3 in segments])
+    start = np.array(segments[0][0])
+    return np.column_stack([mid[:, 0] - start[0], start[1] - mid[:, 1]]) + np.asarray(sol.position[0])
+
+
+def test_svg_bezier_follows_the_curve_between_samples(loaded):
+    # a circle of radius R drawn from every other sample: at the left-out samples (the segments' midpoints) the
+    # cubic Hermite curve is off by h⁴·|γ⁗|/384 = h⁴/(384 R³)
+    R = 1.5
+    full = synthetic_circle(R, samples=161)
+    thin = thinned(full)
+    h = thin.s[1] - thin.s[0]
+    error = np.linalg.norm(bezier_midpoints(thin) - np.asarray(full.position)[1::2], axis=1)
+    assert error == pytest.approx(np.full_like(error, h ** 4 / (384 * R ** 3)), rel=0.05)  # 9 printed digits of coordinates ~R: ±3e-9
+    # a solution: the path is the curve that hermite() evaluates
+    sol = loaded["planar_closed"]
+    thin = thinned(sol)
+    assert np.allclose(bezier_midpoints(thin), hermite(np.asarray(thin.s), np.asarray(thin.position),
+                                                       np.asarray(thin.tangent), np.asarray(sol.s[1::2])),
+                       rtol=0, atol=1e-7 * sol.length)
+
+
+def test_svg_of_a_space_curve_is_refused(loaded):
+    with pytest.raises(ExportError, match="planar curves only"):
+        render(loaded["space_open"], "svg")
+
+
+def test_unsolved_solution_says_so_in_every_format(loaded, tmp_path):
+    sol = dataclasses.replace(loaded["planar_open"], status="not_converged", message="Ipopt gave up")
+    for fmt in FORMATS:
+        data = render(sol, fmt)
+        if fmt == "npz":
+            path = tmp_path / "x.npz"
+            path.write_bytes(data)
+            assert oe.read_npz(path).status == "not_converged"
+        else:
+            assert b"NOT_CONVERGED" in data, fmt
+
+
+# ---------------------------------------------------------------------------------------------- CLI
+@pytest.fixture
+def solution_file(loaded, tmp_path):
+    def write(case, **changes):
+        sol = dataclasses.replace(loaded[case], **changes) if changes else loaded[case]
+        return sol.save(tmp_path / f"{case}.json")
+    return write
+
+
+def test_cli_export_every_format(solution_file, tmp_path, capsys):
+    src = solution_file("planar_closed")
+    targets = [tmp_path / "out" / "sub" / f"curve.{f}" for f in FORMATS]
+    code = main(["export", str(src), *sum((["--to", str(t)] for t in targets), []), "--units", "mm",
+                 "--radius", "0.05", "--radius-law", "linear", "--sides", "8", "--strip-width", "1"])
+    assert code == 0, capsys.readouterr().err
+    printed = capsys.readouterr().out
+    for t in targets:
+        assert t.stat().st_size > 1000 and f"wrote {t}" in printed
+    mesh, _ = load_obj_from_bytes((tmp_path / "out" / "sub" / "curve.obj").read_bytes())
+    assert len(mesh.vertices) == 400 * 8 and mesh.is_watertight
+    rho = np.asarray(loaded_planar_closed_stiffness(src))
+    ring = mesh.vertices.reshape(400, 8, 3)
+    radius = np.linalg.norm(ring - ring.mean(axis=1, keepdims=True), axis=2)
+    assert np.allclose(radius, 0.05 * rho[:-1, None] / rho.max(), rtol=1e-6)  # linear law, in mm = file units
+
+
+def loaded_planar_closed_stiffness(path):
+    return json.loads(path.read_text())["stiffness"]
+
+
+@pytest.mark.parametrize("args, expected", [
+    (["--to", "{out}/a.stl"], "unknown export format '.stl'"),
+    (["--to", "{out}/a.csv", "--to", "{out}/b.xyz"], "unknown export format '.xyz'"),
+    (["--to", "{out}/noext"], "no file extension"),
+    (["--to", "{out}/a.svg"], "SVG holds planar curves only"),
+    (["--to", "{out}/a.obj", "--radius", "-1"], "radius must be a positive number"),
+    (["--to", "{out}/a.obj", "--radius", "nan"], "radius must be a positive number"),
+    (["--to", "{out}/a.obj", "--radius", "10"], "is too large: the tube would fold"),
+    (["--to", "{out}/a.obj", "--sides", "2"], "sides must be an integer from 3"),
+    (["--to", "{out}/a.csv", "--to", "{out}/a.svg", "--strip-width", "0"], "SVG holds planar curves only"),
+])
+def test_cli_export_bad_input_exit_2_nothing_written(solution_file, tmp_path, capsys, args, expected):
+    src = solution_file("space_open")
+    out = tmp_path / "out"
+    code = main(["export", str(src), *(a.format(out=out) for a in args)])
+    err = capsys.readouterr().err
+    assert code == 2 and expected in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_cli_export_bad_strip_width(solution_file, tmp_path, capsys):
+    code = main(["export", str(solution_file("planar_open")), "--to", str(tmp_path / "o" / "a.svg"),
+                 "--strip-width", "-2"])
+    assert code == 2 and "strip width must be a positive number" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("content, expected", [
+    (None, "no such file"),
+    ("{not json", "invalid JSON"),
+    ('{"status": "solved"}', "not a solution JSON file written by ocp-elastica"),
+    ("[1, 2]", "not a solution JSON file written by ocp-elastica"),
+])
+def test_cli_export_unreadable_solution_exit_2(tmp_path, capsys, content, expected):
+    src = tmp_path / "sol.json"
+    if content is not None:
+        src.write_text(content)
+    code = main(["export", str(src), "--to", str(tmp_path / "o" / "a.csv")])
+    err = capsys.readouterr().err
+    assert code == 2 and expected in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_cli_export_inconsistent_samples_exit_2(solution_file, loaded, tmp_path, capsys):
+    sol = loaded["planar_open"]
+    src = solution_file("planar_open", position=sol.position[:-1])
+    code = main(["export", str(src), "--to", str(tmp_path / "o" / "a.csv")])
+    assert code == 2 and "field 'position'" in capsys.readouterr().err
+
+
+def test_cli_export_of_an_unsolved_solution_exits_1(solution_file, tmp_path, capsys):
+    src = solution_file("planar_open", status="not_certified", message="certificate failed")
+    target = tmp_path / "a.csv"
+    assert main(["export", str(src), "--to", str(target)]) == 1
+    assert "NOT_CERTIFIED" in capsys.readouterr().err and "NOT_CERTIFIED" in target.read_text()
+
+
+def test_solve_writes_the_formats_of_the_problem_file(tmp_problem, tmp_path, capsys):
+    text = open(problem("pinned_pinned").source).read()
+    path = tmp_problem(text + '\n[output]\nformats = ["csv", "SVG", "csv"]\nplot = false\n', "pp.toml")
+    out = tmp_path / "o"
+    assert main(["solve", str(path), "-o", str(out), "--accuracy", "draft"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["pp.csv", "pp.json", "pp.svg"]
+    data = json.loads((out / "pp.json").read_text())
+    assert data["problem"]["output"]["formats"] == ["csv", "svg"]
+    rows = [r for r in csv.reader((out / "pp.csv").read_text().splitlines()) if not r[0].startswith("#")]
+    assert np.array_equal(np.array(rows[1:], dtype=float)[:, 0], data["s"])
+    assert main(["solve", str(path), "-o", str(tmp_path / "p"), "--accuracy", "draft", "--formats", "vtp,obj"]) == 0
+    assert sorted(p.name for p in (tmp_path / "p").iterdir()) == ["pp.json", "pp.obj", "pp.vtp"]
+
+
+@pytest.mark.parametrize("formats, expected", [
+    ('["stl"]', "unknown format 'stl'"),
+    ('["json"]', "the JSON is always written"),
+    ('["svgg"]', "did you mean 'svg'"),
+    ('"csv"', "expected a list of format names"),
+    ('["csv", 3]', "expected a list of format names"),
+])
+def test_bad_formats_in_the_problem_file_exit_2(tmp_problem, tmp_path, capsys, formats, expected):
+    text = open(problem("pinned_pinned").source).read()
+    path = tmp_problem(text + f"\n[output]\nformats = {formats}\n")
+    assert main(["solve", str(path), "-o", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "output.formats" in err and expected in err and f":{len(text.splitlines()) + 3}:" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_svg_format_of_a_space_problem_exit_2(tmp_path, capsys):
+    code = main(["solve", str(problem("rod3d_clamped_clamped").source), "-o", str(tmp_path / "o"),
+                 "--formats", "obj,svg"])
+    err = capsys.readouterr().err
+    assert code == 2 and "output.formats" in err and "planar curves only" in err
+    assert not (tmp_path / "o").exists()
