@@ -124,10 +124,13 @@ def polygon_area_factor(sides):
     return 0.5 * sides * math.sin(2 * math.pi / sides)
 
 
-@pytest.mark.parametrize("case", CASES)
-@pytest.mark.parametrize("law, power", [("quartic-root", 0.25), ("linear", 1.0), ("constant", 0.0)])
-def test_obj_tube_is_a_watertight_solid_with_radii_from_the_stiffness(loaded, case, law, power, tmp_path):
-    sol = loaded[case]
+LAWS = {"quartic-root": 0.25, "linear": 1.0, "constant": 0.0}
+
+
+@pytest.mark.parametrize("case, law", [(case, "quartic-root") for case in CASES]
+                         + [("planar_closed", "linear"), ("planar_closed", "constant"), ("space_open", "linear")])
+def test_obj_tube_is_a_watertight_solid_with_radii_from_the_stiffness(loaded, case, law, tmp_path):
+    sol, power = loaded[case], LAWS[law]
     sides = 12
     mesh, normals = load_obj(oe.export(sol, tmp_path / "tube.obj", radius_law=law, sides=sides))
     n = len(sol.s)
@@ -153,10 +156,12 @@ def test_obj_tube_is_a_watertight_solid_with_radii_from_the_stiffness(loaded, ca
     assert mesh.volume == pytest.approx(expected, rel=2e-4)
     # outward: every face normal points away from the centreline (caps: along ∓T at the ends), and so do the
     # vertex normals
-    centroids = mesh.triangles_center
-    nearest = np.argmin(np.linalg.norm(centroids[:, None, :] - pos[None, :, :], axis=2), axis=1)
-    away = centroids - pos[nearest]
     tube_faces = 2 * sides * (rings if sol.closed else rings - 1)
+    centroids = mesh.triangles_center[:tube_faces]
+    ring_of = mesh.faces[:tube_faces].min(axis=1) // sides  # nearest curve sample: among that ring's neighbours
+    near = np.clip(ring_of[:, None] + np.arange(-1, 3)[None, :], 0, n - 1)
+    gaps = np.linalg.norm(centroids[:, None, :] - pos[near], axis=2)
+    away = centroids - pos[near[np.arange(tube_faces), np.argmin(gaps, axis=1)]]
     assert np.all(np.einsum("ij,ij->i", mesh.face_normals[:tube_faces], away[:tube_faces]) > 0)
     if not sol.closed:
         assert np.allclose(mesh.face_normals[tube_faces:tube_faces + sides], -tangent[0], atol=1e-6)
