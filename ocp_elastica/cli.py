@@ -150,9 +150,12 @@ def _solve(args: argparse.Namespace) -> int:
 
         written.append(plot_solution(solution, out / f"{path.stem}.png"))
     if problem.output["formats"]:
-        from .export import export_all
+        from .export import ExportError, export_all
 
-        written += export_all(solution, [out / f"{path.stem}.{f}" for f in problem.output["formats"]])
+        try:
+            written += export_all(solution, [out / f"{path.stem}.{f}" for f in problem.output["formats"]])
+        except ExportError as exc:  # only a solution with unusable samples (then it is not "solved")
+            print(f"ocp-elastica: {solution.status}; no exports written: {exc}", file=sys.stderr)
     _summary(solution, written, args.quiet)
     return EXIT_SOLVED if solution.status == "solved" else EXIT_FAILED
 

@@ -150,10 +150,11 @@ def render(solution: Solution, fmt: str, *, radius: float | None = None, radius_
     polygonal cross-section; ``units`` the length unit of the file (mm, cm, m, in): SVG and OBJ are then in
     millimetres at true scale; ``strip_width`` the SVG strip's width where ϱ = ϱ_max (default L/20), the width
     elsewhere ∝ ϱ (a flat strip of one thickness). Raises :class:`ExportError` for an unknown format, a
-    planar-only format of a space curve, or a bad option.
+    planar-only format of a space curve, a bad option, or samples that are inconsistent (:func:`check_solution`).
     """
     if fmt not in FORMATS:
         raise ExportError(f"unknown export format {fmt!r}; expected one of {', '.join(FORMATS)}")
+    check_solution(solution, solution.name)
     if fmt in PLANAR_ONLY and solution.dimension != 2:
         raise ExportError(f"{fmt.upper()} holds planar curves only, and this solution is a space curve "
                           f"(dimension {solution.dimension}): export it as obj or vtp")

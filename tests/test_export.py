@@ -493,3 +493,26 @@ def test_svg_format_of_a_space_problem_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and "output.formats" in err and "planar curves only" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_failed_solve_exports_say_so(tmp_problem, tmp_path, capsys):
+    # a mesh too coarse for the tolerance, no refinement: Ipopt converges, the certificate fails
+    text = open(problem("paper_planar_3fold_k1").source).read()
+    path = tmp_problem(text + "\n[solver]\nintervals = 4\ndegree = 2\ntol = 1e-10\nrefine = false\n"
+                       "[output]\nplot = false\nformats = [\"csv\", \"obj\"]\n", "coarse.toml")
+    out = tmp_path / "o"
+    assert main(["solve", str(path), "-o", str(out)]) == 1
+    assert "NOT_CERTIFIED" in (out / "coarse.csv").read_text().splitlines()[1]
+    assert "NOT_CERTIFIED" in (out / "coarse.obj").read_text().splitlines()[1]
+
+
+def test_exports_get_the_mode_of_the_umask(loaded, tmp_path):
+    import os
+
+    old = os.umask(0o027)
+    try:
+        path = oe.export(loaded["planar_open"], tmp_path / "a.vtp")
+    finally:
+        os.umask(old)
+    assert path.stat().st_mode & 0o777 == 0o640
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left behind
