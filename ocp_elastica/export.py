@@ -16,7 +16,7 @@ import math
 import sys
 from dataclasses import MISSING, dataclass
 from pathlib import Path
-from xml.sax.saxutils import escape, quoteattr
+from xml.sax.saxutils import escape
 
 import numpy as np
 
@@ -45,11 +45,12 @@ class ExportError(ValueError):
 
 @dataclass(frozen=True)
 class Tube:
-    """Triangle mesh of a tube around the curve. ``vertices`` (V×3), ``faces`` (F×3 vertex indices, 0-based,
-    counter-clockwise seen from outside), ``normals`` (V×3 unit outward vertex normals: the tube surface's, and
-    at the rims of the end caps the mean of the tube's and the cap's); ``radius`` r at the samples, ``r0`` the radius at ϱ_max; ``twist``
-    the angle (radians) by which the parallel-transported frame failed to close and which was distributed
-    along a closed curve (0 for open curves)."""
+    """Triangle mesh of a tube around the curve. ``vertices`` (V×3; ring after ring of ``sides`` vertices, then
+    the two cap centres of an open curve), ``faces`` (F×3 vertex indices, 0-based, counter-clockwise seen from
+    outside), ``normals`` (V×3 unit outward vertex normals: the tube surface's, at the rims of the end caps the
+    mean of the tube's and the cap's); ``radius`` r at the samples, ``r0`` the radius at ϱ_max (file units);
+    ``twist`` the angle (radians) by which the parallel-transported frame fails to close on a closed curve, which
+    is distributed along it (0 for open curves)."""
 
     vertices: np.ndarray
     faces: np.ndarray
@@ -134,8 +135,8 @@ def format_of(path: str | Path) -> str:
     """The export format named by the extension of ``path`` (lower case); :class:`ExportError` if none fits."""
     ext = Path(path).suffix.lower().lstrip(".")
     if ext not in FORMATS:
-        raise ExportError(f"{path}: unknown export format '.{ext}'" if ext else f"{path}: no file extension"
-                          + f"; expected one of {', '.join('.' + f for f in FORMATS)}")
+        what = f"unknown export format '.{ext}'" if ext else "no file extension"
+        raise ExportError(f"{path}: {what}; expected one of {', '.join('.' + f for f in FORMATS)}")
     return ext
 
 
@@ -155,10 +156,11 @@ def render(solution: Solution, fmt: str, *, radius: float | None = None, radius_
     if fmt not in FORMATS:
         raise ExportError(f"unknown export format {fmt!r}; expected one of {', '.join(FORMATS)}")
     check_solution(solution, solution.name)
+    check_options(radius=radius, radius_law=radius_law, sides=sides, units=units, strip_width=strip_width)
     if fmt in PLANAR_ONLY and solution.dimension != 2:
         raise ExportError(f"{fmt.upper()} holds planar curves only, and this solution is a space curve "
                           f"(dimension {solution.dimension}): export it as obj or vtp")
-    scale = _units_scale(units)
+    scale = UNITS_MM[units] if units else 1.0
     if fmt == "csv":
         return _csv(solution)
     if fmt == "npz":
@@ -302,13 +304,19 @@ def _vtp(sol: Solution) -> bytes:
 
 
 # ---------------------------------------------------------------------------------------------- tube
-def _units_scale(units: str | None) -> float:
-    if units is None:
-        return 1.0
-    if units not in UNITS_MM:
+def check_options(radius: float | None = None, radius_law: str = "quartic-root", sides: int = DEFAULT_SIDES,
+                  units: str | None = None, strip_width: float | None = None) -> None:
+    """Check the export options of :func:`render` whatever the format (the tube's folding limit, which depends
+    on the curve, is checked by :func:`radius_profile`); raises :class:`ExportError`."""
+    _positive(radius, "the radius")
+    _positive(strip_width, "the strip width")
+    if radius_law not in RADIUS_LAWS:
+        raise ExportError(f"unknown radius law {radius_law!r}; expected one of {', '.join(RADIUS_LAWS)}")
+    if isinstance(sides, bool) or not isinstance(sides, int) or not 3 <= sides <= 1024:
+        raise ExportError(f"sides must be an integer from 3 to 1024, got {sides!r}")
+    if units is not None and units not in UNITS_MM:
         raise ExportError(f"unknown units {units!r}; expected one of {', '.join(UNITS_MM)} (the length unit of "
                           "the problem file)")
-    return UNITS_MM[units]
 
 
 def _positive(value: float | None, name: str) -> float | None:
@@ -334,8 +342,7 @@ def _frame3(sol: Solution) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def radius_profile(solution: Solution, radius: float | None = None, radius_law: str = "quartic-root") -> np.ndarray:
     """Tube radius at the samples: r = r₀·(ϱ/ϱ_max)^p (see :func:`render`); raises :class:`ExportError` for an
     unknown law, a radius that is not positive, or one so large that the tube folds (r·|κ| ≥ 1 somewhere)."""
-    if radius_law not in RADIUS_LAWS:
-        raise ExportError(f"unknown radius law {radius_law!r}; expected one of {', '.join(RADIUS_LAWS)}")
+    check_options(radius=radius, radius_law=radius_law)
     radius = _positive(radius, "the radius")
     rho = np.asarray(solution.stiffness, dtype=float)
     shape = (rho / rho.max()) ** RADIUS_LAWS[radius_law]
@@ -365,8 +372,7 @@ def tube_mesh(solution: Solution, radius: float | None = None, radius_law: str =
     the ring there is welded to the first one, and the angle by which the transported frame fails to close (the
     holonomy, for a closed space curve) is taken out by a twist growing linearly in s, so the rings match.
     """
-    if isinstance(sides, bool) or not isinstance(sides, int) or not 3 <= sides <= 1024:
-        raise ExportError(f"sides must be an integer from 3 to 1024, got {sides!r}")
+    check_options(sides=sides)
     full_r = r = radius_profile(solution, radius, radius_law)
     pos, tan, _ = _frame3(solution)
     s = np.asarray(solution.s, dtype=float)

@@ -409,7 +409,9 @@ def loaded_planar_closed_stiffness(path):
     (["--to", "{out}/a.obj", "--radius", "nan"], "radius must be a positive number"),
     (["--to", "{out}/a.obj", "--radius", "10"], "is too large: the tube would fold"),
     (["--to", "{out}/a.obj", "--sides", "2"], "sides must be an integer from 3"),
-    (["--to", "{out}/a.csv", "--to", "{out}/a.svg", "--strip-width", "0"], "SVG holds planar curves only"),
+    (["--to", "{out}/a.csv", "--radius", "0"], "radius must be a positive number"),  # whatever the format
+    (["--to", "{out}/a.csv", "--to", "{out}/a.svg"], "SVG holds planar curves only"),  # all or none
+    (["--to", "{out}/a.csv", "--strip-width", "0"], "strip width must be a positive number"),
 ])
 def test_cli_export_bad_input_exit_2_nothing_written(solution_file, tmp_path, capsys, args, expected):
     src = solution_file("space_open")
