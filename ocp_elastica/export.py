@@ -373,6 +373,8 @@ def tube_mesh(solution: Solution, radius: float | None = None, radius_law: str =
     holonomy, for a closed space curve) is taken out by a twist growing linearly in s, so the rings match.
     """
     check_options(sides=sides)
+    if solution.closed and len(solution.s) < 4:
+        raise ExportError(f"a closed curve's tube needs at least 4 samples, got {len(solution.s)}")
     full_r = r = radius_profile(solution, radius, radius_law)
     pos, tan, _ = _frame3(solution)
     s = np.asarray(solution.s, dtype=float)
@@ -381,20 +383,20 @@ def tube_mesh(solution: Solution, radius: float | None = None, radius_law: str =
     twist = 0.0
     if solution.closed:
         twist = float(np.arctan2(u[-1] @ v[0], u[-1] @ u[0]))
-        alpha = -twist * s / s[-1]
-        u, v = np.cos(alpha)[:, None] * u + np.sin(alpha)[:, None] * v, np.cos(alpha)[:, None] * v - np.sin(alpha)[:, None] * u
+        cos, sin = np.cos(twist * s / s[-1])[:, None], np.sin(twist * s / s[-1])[:, None]
+        u, v = cos * u - sin * v, cos * v + sin * u  # turned back by twist·s/L about T: U(L) → U(0)
         pos, tan, u, v, r, s = pos[:-1], tan[:-1], u[:-1], v[:-1], r[:-1], s[:-1]
     rings = len(pos)
     theta = 2 * np.pi * np.arange(sides) / sides
     radial = np.cos(theta)[None, :, None] * u[:, None, :] + np.sin(theta)[None, :, None] * v[:, None, :]
     vertices = (pos[:, None, :] + r[:, None, None] * radial).reshape(-1, 3)
     # outward surface normal of the tube: e_r − r'/(1 − r⟨e_r, T'⟩)·T
-    ds_r = np.gradient(r, s) if rings > 1 else np.zeros_like(r)
-    ds_t = np.gradient(tan, s, axis=0) if rings > 1 else np.zeros_like(tan)
     if solution.closed:
         full_s = np.append(s, solution.s[-1])
         ds_r = _periodic_gradient(np.append(r, r[0]), full_s)
         ds_t = _periodic_gradient(np.vstack([tan, tan[:1]]), full_s)
+    else:
+        ds_r, ds_t = np.gradient(r, s), np.gradient(tan, s, axis=0)
     bend = np.einsum("ijk,ik->ij", radial, ds_t)
     normals = radial - (ds_r[:, None] / (1 - r[:, None] * bend))[:, :, None] * tan[:, None, :]
     normals = (normals / np.linalg.norm(normals, axis=2, keepdims=True)).reshape(-1, 3)
@@ -496,7 +498,7 @@ def _svg(sol: Solution, strip_width: float | None, units: str | None, scale: flo
     half = 0.5 * w0 * rho / rho.max()
     lo, hi = pos.min(axis=0), pos.max(axis=0)
     size = max(float(np.max(hi - lo)), length / 10, w0)
-    margin, text, mark = 0.08 * size, 0.025 * size, 0.03 * size
+    margin, text, mark = 0.12 * size, 0.025 * size, 0.03 * size  # the margin holds the mark labels
     stroke = 0.1 / scale if units else size / 1000  # a hairline: 0.1 mm at true scale
     width = max(hi[0] - lo[0], length) + 2 * margin
     strip_y = hi[1] - lo[1] + 3 * margin + w0 / 2  # centre line of the strip, below the jig

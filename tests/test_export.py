@@ -344,7 +344,8 @@ def test_svg_bezier_follows_the_curve_between_samples(loaded):
     thin = thinned(full)
     h = thin.s[1] - thin.s[0]
     error = np.linalg.norm(bezier_midpoints(thin) - np.asarray(full.position)[1::2], axis=1)
-    assert error == pytest.approx(np.full_like(error, h ** 4 / (384 * R ** 3)), rel=0.05)  # 9 printed digits of coordinates ~R: ±3e-9
+    # to 5 %: the SVG prints 9 digits, ±3e-9 on coordinates of order R, against an error of 1.5e-7
+    assert error == pytest.approx(np.full_like(error, h ** 4 / (384 * R ** 3)), rel=0.05)
     # a solution: the path is the curve that hermite() evaluates
     sol = loaded["planar_closed"]
     thin = thinned(sol)
