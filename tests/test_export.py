@@ -446,11 +446,20 @@ def test_cli_export_unreadable_solution_exit_2(tmp_path, capsys, content, expect
     assert not (tmp_path / "o").exists()
 
 
-def test_cli_export_inconsistent_samples_exit_2(solution_file, loaded, tmp_path, capsys):
+@pytest.mark.parametrize("field, change, expected", [
+    ("position", lambda v: v[:-1], "field 'position': expected 401 samples of 2 numbers"),
+    ("tangent", lambda v: [[0.0, 0.0]] * len(v), "field 'tangent': expected unit vectors"),
+    ("stiffness", lambda v: [-1.0] * len(v), "field 'stiffness': expected positive values"),
+    ("s", lambda v: v[::-1], "field 's': expected increasing arc lengths"),
+    ("curvature", lambda v: [[1.0, 2.0]] * len(v), "field 'curvature': expected 401 samples"),
+    ("dimension", lambda v: 4, "field 'dimension': expected 2 or 3"),
+])
+def test_cli_export_inconsistent_samples_exit_2(solution_file, loaded, tmp_path, capsys, field, change, expected):
     sol = loaded["planar_open"]
-    src = solution_file("planar_open", position=sol.position[:-1])
+    src = solution_file("planar_open", **{field: change(getattr(sol, field))})
     code = main(["export", str(src), "--to", str(tmp_path / "o" / "a.csv")])
-    assert code == 2 and "field 'position'" in capsys.readouterr().err
+    assert code == 2 and expected in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
 
 
 def test_cli_export_of_an_unsolved_solution_exits_1(solution_file, tmp_path, capsys):
