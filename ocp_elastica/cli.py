@@ -10,6 +10,9 @@ import argparse
 import sys
 from pathlib import Path
 
+from . import __version__
+from .interrupt import checkpoint, interruptible
+
 EXIT_SOLVED, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 SOLVE_HELP = """\
@@ -27,6 +30,7 @@ exit codes: 0 solved and certified, 1 not converged or certificate failed (the J
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ocp-elastica", description="Elastic curves with variable bending "
                                      "stiffness: direct collocation (CasADi) + Ipopt, with an independent certificate.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     p = sub.add_parser("solve", help="solve a problem file", description=SOLVE_HELP,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -75,24 +79,37 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``ocp-elastica`` command; returns the exit code."""
     args = _parser().parse_args(argv)
     try:
-        if args.command == "bench":
-            from .bench import command
-
-            try:
-                return command(args)
-            except KeyboardInterrupt:
-                raise
-            except Exception as exc:  # never a traceback
-                print(f"ocp-elastica bench: internal error ({type(exc).__name__}: {exc}); please report it",
-                      file=sys.stderr)
-                return EXIT_FAILED
-        return _solve(args)
+        with interruptible():
+            if args.command == "bench":
+                return _bench(args)
+            return _solve(args)
     except KeyboardInterrupt:
-        print("ocp-elastica: interrupted; no output written", file=sys.stderr)
+        _say("ocp-elastica: interrupted; no output written")
         return EXIT_INTERRUPTED
 
 
+def _bench(args: argparse.Namespace) -> int:
+    from .bench import command
+
+    try:
+        return command(args)
+    except KeyboardInterrupt:
+        raise
+    except Exception as exc:  # never a traceback
+        _say(f"ocp-elastica bench: internal error ({type(exc).__name__}: {exc}); please report it")
+        return EXIT_FAILED
+
+
+def _say(line: str) -> None:
+    """One line on stderr; a closed or full stderr is not worth a traceback."""
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except OSError:
+        pass
+
+
 def _solve(args: argparse.Namespace) -> int:
+    from .outputs import OutputError, prepare_directory, remove_created
     from .problem import ProblemError, load_problem
 
     path = Path(args.problem)
@@ -110,35 +127,87 @@ def _solve(args: argparse.Namespace) -> int:
         if changes:
             problem = problem.replace(**changes)
     except ProblemError as exc:
-        print(f"ocp-elastica: invalid input: {exc}", file=sys.stderr)
+        _say(f"ocp-elastica: invalid input: {exc}")
         return EXIT_INPUT
     except Exception as exc:  # a validation gap must still not end in a traceback
-        print(f"ocp-elastica: invalid input: {path}: could not be validated ({type(exc).__name__}: {exc})",
-              file=sys.stderr)
+        _say(f"ocp-elastica: invalid input: {path}: could not be validated ({type(exc).__name__}: {exc})")
         return EXIT_INPUT
+    checkpoint("validated")
+    out = Path(args.output_dir)
+    try:
+        created = prepare_directory(out)
+    except OutputError as exc:
+        _say(f"ocp-elastica: invalid input (-o): {exc}; nothing written")
+        return EXIT_INPUT
+    written: list[Path] = []
+    try:
+        code = _solve_and_write(problem, path, out, args.quiet, written)
+    finally:
+        if not written:
+            remove_created(created)
+    return code
 
+
+def _solve_and_write(problem, path: Path, out: Path, quiet: bool, written: list[Path]) -> int:
+    """Solve, stage every output, print the summary, then rename the outputs into place (all or none);
+    ``written`` receives the final paths once they are in place."""
+    from .outputs import Staged
+    from .problem import ProblemError
     from .refinement import solve
 
     try:
         solution = solve(problem)
     except ProblemError as exc:
-        print(f"ocp-elastica: invalid input: {exc}", file=sys.stderr)
+        _say(f"ocp-elastica: invalid input: {exc}")
         return EXIT_INPUT
     except KeyboardInterrupt:
         raise
     except Exception as exc:
-        print(f"ocp-elastica: internal error while solving {path} ({type(exc).__name__}: {exc}); nothing written. "
-              "Please report it with the problem file.", file=sys.stderr)
+        _say(f"ocp-elastica: internal error while solving {path} ({type(exc).__name__}: {exc}); nothing written. "
+             "Please report it with the problem file.")
         return EXIT_FAILED
-    out = Path(args.output_dir)
-    json_path = solution.save(out / f"{path.stem}.json")
-    written = [json_path]
-    if problem.output["plot"]:
-        from .plotting import plot_solution
+    finals = [out / f"{path.stem}.json"] + ([out / f"{path.stem}.png"] if problem.output["plot"] else [])
+    with Staged() as staged:
+        try:
+            staged.write_text(finals[0], solution.to_json())
+            if problem.output["plot"]:
+                from .plotting import plot_solution
 
-        written.append(plot_solution(solution, out / f"{path.stem}.png"))
-    _summary(solution, written, args.quiet)
+                plot_solution(solution, staged.temporary(finals[1]))
+        except OSError as exc:
+            _say(f"ocp-elastica: cannot write the outputs to {out} ({exc.strerror or exc}); nothing written")
+            return EXIT_FAILED
+        checkpoint("outputs")
+        try:
+            _summary(solution, finals, quiet)
+            sys.stdout.flush()
+        except BrokenPipeError:  # stdout closed early (e.g. | head -1): not an error of the run
+            _silence_stdout()
+        except OSError as exc:
+            _say(f"ocp-elastica: cannot write the summary to stdout ({exc.strerror or exc}); nothing written")
+            return EXIT_FAILED
+        checkpoint("summary")
+        try:
+            written.extend(staged.commit())
+        except OSError as exc:
+            _say(f"ocp-elastica: cannot write the outputs to {out} ({exc.strerror or exc}); nothing written")
+            for done in written:
+                done.unlink(missing_ok=True)
+            written.clear()
+            return EXIT_FAILED
     return EXIT_SOLVED if solution.status == "solved" else EXIT_FAILED
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so that the interpreter's final flush does not fail again."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
 
 
 def _summary(sol, written: list[Path], quiet: bool) -> None:

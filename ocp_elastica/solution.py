@@ -8,11 +8,11 @@ what to change.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
+
+from .outputs import Staged
 
 STATUSES = ("solved", "not_certified", "not_converged")
 
@@ -69,19 +69,18 @@ class Solution:
         data.update(extra)
         return data
 
+    def to_json(self) -> str:
+        """The JSON text of the solution file (strict JSON: no NaN or infinity)."""
+        return json.dumps(self.to_dict(), indent=1, allow_nan=False) + "\n"
+
     def save(self, path: str | Path) -> Path:
-        """Write the JSON atomically (a temporary file renamed into place); returns the path."""
+        """Write the JSON atomically (a temporary file renamed into place, created with the umask's mode);
+        creates missing parent folders; returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                json.dump(self.to_dict(), fh, indent=1, allow_nan=False)
-                fh.write("\n")
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with Staged() as staged:
+            staged.write_text(path, self.to_json())
+            staged.commit()
         return path
 
     @classmethod

@@ -8,10 +8,7 @@ curve from the collocation polynomials and certifies it by re-integration, all o
 
 from __future__ import annotations
 
-import contextlib
 import math
-import signal
-import threading
 import time
 from dataclasses import dataclass
 
@@ -22,6 +19,7 @@ from . import equations as eq
 from .cache import cached_nlpsol, default_directory
 from .certificate import holonomy_angle, planar_certificate, spatial_certificate
 from .collocation import lagrange_basis, scheme as make_scheme
+from .interrupt import checkpoint, interruptible
 from .guesses import (fit_planar_constants, fit_spatial_constants, parallel_frame, planar_guess,
                       spatial_guess)
 from .models import Model, Scaling, planar_model, spatial_constants, spatial_model
@@ -56,6 +54,10 @@ class Solver:
         """Build for ``problem`` on ``mesh`` (interval edges in σ = s/L, 0 = σ₀ < … < σ_N = 1; default: the
         problem's ``solver.intervals`` equal intervals). ``start``: a solved Solver of the same problem (any
         mesh) whose solution, interpolated, replaces the initial guess."""
+        with interruptible():  # a Ctrl-C inside CasADi's build ends as KeyboardInterrupt, never as a failure
+            self._build(problem, mesh, start)
+
+    def _build(self, problem: Problem, mesh: np.ndarray | None, start: "Solver | None") -> None:
         t0 = time.perf_counter()
         opts = problem.solver
         self.planar = problem.dimension == 2
@@ -86,6 +88,7 @@ class Solver:
         nlp, self.layout, self.energy_function, derivatives = transcribe(self.model, self.scheme, self.mesh,
                                                                          minimize=opts["mode"] == "minimize")
         self._start_w = self._interpolated_w(start, start_raw) if start is not None else None
+        checkpoint("build")
         ipopt_tol = max(1e-14, min(1e-12, 1e-3 * opts["tol"]))
         # the NLP stays MX, with its exact derivatives assembled from one interval's (transcription): as fast
         # per Ipopt iteration as an NLP expanded to SX, at a fraction of the build (measured: 3-D minimize on
@@ -221,7 +224,12 @@ class Solver:
         :meth:`Problem.replace`) may set new values of what enters the NLP as parameters: ``curve__length``,
         ``curve__turning_number``, the numbers of the stiffness profile (a table's values, not its knots),
         end positions (``ends__end={"position": [...], ...}`` with the same entries present). Anything else
-        changes the NLP's structure and raises ``ValueError``: build a new ``Solver`` for it."""
+        changes the NLP's structure and raises ``ValueError``: build a new ``Solver`` for it. A Ctrl-C anywhere
+        in it (Ipopt, extraction, the certificate's cvodes) raises ``KeyboardInterrupt``."""
+        with interruptible():
+            return self._solve(changes)
+
+    def _solve(self, changes: dict) -> Solution:
         t_update = time.perf_counter()
         if changes:
             self._reparametrise(self.problem.replace(**changes))
@@ -234,10 +242,8 @@ class Solver:
         ubg[len(ubg) - self.model.n_branch:] = np.inf
         x0 = (self._warm if self._warm is not None else
               self._start_w if self._start_w is not None else self._initial_w())
-        with _interruptible() as interrupted:
-            result = self.nlpsol(x0=x0, p=p, lbg=0, ubg=ubg)
-        if interrupted():
-            raise KeyboardInterrupt("solve interrupted")
+        checkpoint("ipopt")
+        result = self.nlpsol(x0=x0, p=p, lbg=0, ubg=ubg)
         solve_seconds = time.perf_counter() - t0
         stats = self.nlpsol.stats()
         w = np.asarray(result["x"]).ravel()
@@ -248,6 +254,7 @@ class Solver:
         converged = bool(stats.get("success")) or status_ipopt in CONVERGED
         energy = float(self.energy_function(w, p)) * self.scale.energy
         t1 = time.perf_counter()
+        checkpoint("certificate")
         fields = self._planar_fields(raw) if self.planar else self._spatial_fields(raw)
         fields["energy"] = energy
         certify_seconds = time.perf_counter() - t1
@@ -453,30 +460,6 @@ class Solver:
                     "solve_seconds": solve_seconds, "reused_build": self._solves > 1,
                     "solver_cache": self.cache_info["source"]},
             problem=pr.to_dict())
-
-
-@contextlib.contextmanager
-def _interruptible():
-    """Record Ctrl-C during an Ipopt run: CasADi turns it into an Ipopt stop (NonIpopt_Exception_Thrown),
-    so the caller re-raises KeyboardInterrupt instead of reporting a result. Yields ``interrupted()``."""
-    flag = {"hit": False}
-    if threading.current_thread() is not threading.main_thread():
-        yield lambda: False
-        return
-    previous = signal.getsignal(signal.SIGINT)
-
-    def handler(signum, frame):
-        flag["hit"] = True
-        raise KeyboardInterrupt
-
-    if previous is signal.SIG_IGN:
-        yield lambda: False
-        return
-    signal.signal(signal.SIGINT, handler)
-    try:
-        yield lambda: flag["hit"]
-    finally:
-        signal.signal(signal.SIGINT, previous)
 
 
 def uniform_mesh(intervals: int) -> np.ndarray:

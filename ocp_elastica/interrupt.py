@@ -1,0 +1,60 @@
+"""Ctrl-C (SIGINT) that always ends as an interruption, whatever phase it lands in.
+
+CasADi turns a SIGINT that arrives inside its C++ code into something else: Ipopt stops with
+``NonIpopt_Exception_Thrown``, cvodes fails with ``CV_RHSFUNC_FAIL`` (a ``RuntimeError``), a build may fail.
+:func:`interruptible` records the signal and turns whatever comes out of its block — a result or any
+exception — into ``KeyboardInterrupt``. :func:`checkpoint` is the test hook: with
+``OCP_ELASTICA_INTERRUPT_AT=<phase>`` in the environment the process sends itself SIGINT when it reaches that
+phase, so that tests interrupt each phase at a known point instead of after a sleep.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import threading
+from collections.abc import Iterator
+
+ENVIRONMENT = "OCP_ELASTICA_INTERRUPT_AT"
+PHASES = ("validated", "build", "ipopt", "certificate", "refinement", "outputs", "summary")
+
+
+def checkpoint(phase: str) -> None:
+    """Send SIGINT to this process if the environment asks for an interruption at ``phase`` (a test hook)."""
+    if os.environ.get(ENVIRONMENT) == phase:
+        os.kill(os.getpid(), signal.SIGINT)
+
+
+@contextlib.contextmanager
+def interruptible() -> Iterator[None]:
+    """Run the block with a SIGINT handler that records the signal, calls the previous handler (or raises
+    ``KeyboardInterrupt``); when the block ends — normally or by any exception — after a SIGINT, it raises
+    ``KeyboardInterrupt``. Does nothing outside the main thread or where SIGINT is ignored."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.getsignal(signal.SIGINT)
+    if previous is signal.SIG_IGN:
+        yield
+        return
+    hit = False
+
+    def handler(signum, frame):
+        nonlocal hit
+        hit = True
+        if callable(previous):
+            previous(signum, frame)
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    except BaseException:
+        if hit:
+            raise KeyboardInterrupt("interrupted") from None
+        raise
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if hit:
+        raise KeyboardInterrupt("interrupted")

@@ -1,0 +1,129 @@
+"""The output files of a run, all or none.
+
+:func:`prepare_directory` checks the output folder before any work is done (creating what is missing and
+probing that a file can be made there); :class:`Staged` writes every output to a temporary file beside its
+final name and renames them all at the end, removing the temporaries on any failure. Files are created with
+the mode the umask gives (0666 & ~umask), like any other program's output.
+"""
+
+from __future__ import annotations
+
+import os
+import secrets
+from pathlib import Path
+
+
+class OutputError(Exception):
+    """An output folder or file that cannot be used or written; the message is one line for the user."""
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or type(exc).__name__
+
+
+def _create(final: Path) -> tuple[int, Path]:
+    """A new empty file next to ``final`` (hidden, random name, same suffix), opened for writing."""
+    for _ in range(100):
+        tmp = final.with_name(f".{final.name}.{secrets.token_hex(4)}.tmp{final.suffix}")
+        try:
+            return os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), tmp
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"no free temporary name beside {final}")
+
+
+def prepare_directory(directory: str | Path) -> list[Path]:
+    """Make ``directory`` usable for output before a run: create it (and missing parents) and create and
+    remove a probe file in it. Returns the folders created, deepest first (see :func:`remove_created`).
+    Raises :class:`OutputError` naming the folder and the reason (an existing regular file, a parent that is
+    a file, a read-only or virtual file system, no permission); anything it created is removed again."""
+    directory = Path(directory)
+    created: list[Path] = []
+    missing = []
+    probe = directory
+    while not probe.exists() and not probe.is_symlink() and probe != probe.parent:
+        missing.append(probe)
+        probe = probe.parent
+    try:
+        if probe.exists() and not probe.is_dir():
+            what = "is" if probe == directory else f"is inside {probe}, which is"
+            raise OutputError(f"output folder {directory} {what} not a folder")
+        for folder in reversed(missing):
+            folder.mkdir()
+            created.insert(0, folder)
+        fd, tmp = _create(directory / "probe")
+        os.close(fd)
+        tmp.unlink()
+    except OutputError:
+        remove_created(created)
+        raise
+    except OSError as exc:
+        remove_created(created)
+        raise OutputError(f"output folder {directory} cannot be written ({_reason(exc)})") from None
+    return created
+
+
+def remove_created(folders: list[Path]) -> None:
+    """Remove the folders :func:`prepare_directory` created, deepest first, as far as they are empty."""
+    for folder in folders:
+        try:
+            folder.rmdir()
+        except OSError:
+            return
+
+
+class Staged:
+    """Outputs written to temporaries and renamed into place together by :meth:`commit`.
+
+    Use as a context manager: leaving it by an exception (or without :meth:`commit`) removes every
+    temporary. ``write_text(final, text)`` stages a text file; ``temporary(final)`` reserves a temporary path
+    for a writer that opens the file itself (e.g. matplotlib)."""
+
+    def __init__(self) -> None:
+        self._pairs: list[tuple[Path, Path]] = []
+
+    def temporary(self, final: str | Path) -> Path:
+        """A new empty temporary file for ``final`` (same folder and suffix); renamed onto it by commit."""
+        final = Path(final)
+        fd, tmp = _create(final)
+        os.close(fd)
+        self._pairs.append((tmp, final))
+        return tmp
+
+    def write_text(self, final: str | Path, text: str) -> None:
+        """Stage ``text`` (UTF-8) as the content of ``final``; the data is on disk when this returns."""
+        final = Path(final)
+        fd, tmp = _create(final)
+        self._pairs.append((tmp, final))
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+
+    def commit(self) -> list[Path]:
+        """Rename every temporary onto its final name; returns the final paths. If a rename fails, the
+        temporaries not yet renamed are removed and :class:`OSError` propagates."""
+        done = []
+        try:
+            for tmp, final in self._pairs:
+                os.replace(tmp, final)
+                done.append(final)
+        finally:
+            self._pairs = self._pairs[len(done):]
+            self.discard()
+        return done
+
+    def discard(self) -> None:
+        """Remove every temporary not yet renamed."""
+        for tmp, _ in self._pairs:
+            try:
+                tmp.unlink()
+            except OSError:
+                pass
+        self._pairs = []
+
+    def __enter__(self) -> "Staged":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.discard()
