@@ -4,7 +4,6 @@ ends, shooting from the Euler–Lagrange constants (the paper's way), or a previ
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 
@@ -13,6 +12,7 @@ import numpy as np
 from . import equations as eq
 from .integrate import integrate
 from .problem import Problem
+from .solution import read_guess_file
 from .stiffness import Profile
 
 FINE = 2001
@@ -100,21 +100,17 @@ def _arc_angle(ratio: float) -> float:
 
 
 def file_guess(path: str, length: float, s: np.ndarray) -> Guess:
-    """A previous solution file, rescaled in arc length to ``length`` and resampled at ``s``."""
-    with open(path, encoding="utf-8") as fh:
-        data = json.load(fh)
-    src_s = np.asarray(data["s"], dtype=float)
-    scale = length / src_s[-1]
-    src_s = src_s * scale
-    position = np.asarray(data["position"], dtype=float) * scale
-    tangent = np.asarray(data["tangent"], dtype=float)
+    """A previous planar solution file, rescaled in arc length to ``length`` and resampled at ``s`` (the file
+    is checked by :func:`ocp_elastica.solution.read_guess_file`, as the problem's validation did)."""
+    data = read_guess_file(path, 2)
+    scale = length / data["s"][-1]
+    tangent = data["tangent"]
     theta = np.unwrap(np.arctan2(tangent[:, 1], tangent[:, 0]))
-    kappa = np.asarray(data["curvature"], dtype=float) / scale
-    guess = Guess(src_s, theta, position, kappa)
+    guess = Guess(data["s"] * scale, theta, data["position"] * scale, data["curvature"] / scale)
     states, curv = guess.at(s)
     constants = None
-    m = data.get("multipliers") or {}
-    if m.get("a") is not None and m.get("c") is not None and len(m["a"]) == 2:
+    m = data["multipliers"]
+    if "a" in m and "c" in m:
         constants = np.array([m["a"][0] / scale ** 2, m["a"][1] / scale ** 2, m["c"] / scale])
     return Guess(s, states[0], states[1:3].T, curv, constants)
 
@@ -214,18 +210,16 @@ def spatial_guess(problem: Problem, profile: Profile) -> SpatialGuess:
                              np.broadcast_to(b, (n, 3)), rho)
         return SpatialGuess(s, states[:, 0:3], states[:, 3:6], omega, states[:, 6:9], (a, b))
     if shape == "file":
-        with open(ini["path"], encoding="utf-8") as fh:
-            data = json.load(fh)
-        src_s = np.asarray(data["s"], dtype=float)
+        data = read_guess_file(ini["path"], 3)
+        src_s = data["s"]
         scale = L / src_s[-1]
-        pos = np.asarray(data["position"], dtype=float) * scale
-        tan = np.asarray(data["tangent"], dtype=float)
+        pos, tan = data["position"] * scale, data["tangent"]
         if pos.shape[1] == 2:
             pos, tan = np.column_stack([pos, np.zeros(len(pos))]), np.column_stack([tan, np.zeros(len(tan))])
         tangent = np.column_stack([np.interp(s, src_s * scale, tan[:, i]) for i in range(3)])
         guess = _spatial_from_tangent(s, tangent, e2 if problem.closed else None, pos[0])
-        m = data.get("multipliers") or {}
-        if m.get("b") is not None and len(m.get("a") or []) == 3:
+        m = data["multipliers"]
+        if "a" in m and "b" in m:
             guess.constants = (np.asarray(m["a"]) / scale ** 2, np.asarray(m["b"]) / scale)
         return guess
     if shape in ("circle", "figure_eight", "torus_knot"):

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from . import expr
+from .solution import read_guess_file
 
 TWO_PI = 2.0 * math.pi
 
@@ -38,15 +39,52 @@ SHAPES = ("circle", "figure_eight", "line", "arc", "shooting", "file", "torus_kn
 CERTIFIABLE_TOL = 1e-11  # relative accuracy that double precision and the certificate's cvodes (1e-13) can verify
 STATIONARY_MAX_ITER = 100  # stationary mode converges in a few iterations from a good guess, or not at all
 STIFFNESS_GRID = 4001  # points of the positivity check of ϱ on [0, L]
+# Ranges the nondimensionalisation (s by L, ϱ by its mean) carries in double precision: the scaled constants
+# a·L²/ϱ and c·L/ϱ, the energy B·L/ϱ and their squares stay far from overflow and underflow.
+HUGE = 1e50  # largest magnitude of a length, a stiffness or a stiffness parameter; smallest positive one: 1/HUGE
+FAR = 1e6  # largest |position| / L (ends, shooting start, Gaussian centres, table knots) and |angle| in radians
+MAX_COUNT = 10**6  # largest turning number, number of turns, Ipopt iterations
+MAX_SAMPLES = 100_001  # output.samples: the JSON and the figure grow with it, the certificate does not
+
+
+def _cut(text: str, limit: int = 60) -> str:
+    """Quoted user input cut to a readable length for a message."""
+    return text if len(text) <= limit else f"{text[:limit]}… ({len(text)} characters)"
 
 
 class ProblemError(ValueError):
     """Invalid problem input: ``file``, ``line`` (or None), ``field`` (dotted path) and the message."""
 
     def __init__(self, file: str, field: str, message: str, line: int | None = None):
+        field, message = _cut(field, 200), _cut(message, 2000)
         self.file, self.field, self.message, self.line = file, field, message, line
         where = f"{file}:{line}" if line else file
         super().__init__(f"{where}: {field}: {message}" if field else f"{where}: {message}")
+
+
+class Fields(dict):
+    """A table of the problem: a dict whose entries are also attributes (``problem.curve.length``,
+    ``problem.ends.start.position``); nested tables are Fields too."""
+
+    def __init__(self, data: dict | None = None):
+        super().__init__({k: _fields(v) for k, v in (data or {}).items()})
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            return self[name]
+        except KeyError:
+            raise AttributeError(f"no field {name!r} (fields: {', '.join(self) or 'none'})") from None
+
+    def __dir__(self) -> list[str]:
+        return sorted(set(super().__dir__()) | set(self))
+
+
+def _fields(value: Any) -> Any:
+    if isinstance(value, dict):
+        return Fields(value)
+    if isinstance(value, list):
+        return [_fields(v) for v in value]
+    return value
 
 
 @dataclass(frozen=True)
@@ -56,7 +94,8 @@ class Problem:
     ``curve``: dimension (2 or 3), closed, length L (> 0), turning_number (closed planar), holonomy
     (radians in [0, 2π), or None); ``stiffness``: the profile table; ``ends``: for open curves
     ``{"start": {...}, "end": {...}}`` with optional position, unit tangent and unit normal;
-    ``initial``: the guess; ``solver`` and ``output``: options. ``source`` is the file it came from.
+    ``initial``: the guess; ``solver`` and ``output``: options. ``source`` is the file it came from. The
+    tables are :class:`Fields`: ``problem.curve["length"]`` and ``problem.curve.length`` are the same.
     """
 
     name: str
@@ -183,14 +222,15 @@ class _Checker:
             raise self.fail(field, f"expected a table, got {_kind(value)}")
         for key in value:
             if key not in allowed:
-                close = difflib.get_close_matches(key, allowed, n=1, cutoff=0.6)
+                close = difflib.get_close_matches(key[:100], allowed, n=1, cutoff=0.6)
                 hint = f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(allowed)}"
-                name = key if key else '""'
+                name = _cut(key) if key else '""'
                 raise self.fail(f"{field}.{name}" if field else name, f"unknown key{hint}")
         return value
 
     def number(self, table: dict, field: str, default: Any = ..., positive: bool = False,
-               finite: bool = True) -> Any:
+               finite: bool = True, bound: float = HUGE) -> Any:
+        """A number (or arithmetic string) with |value| ≤ ``bound``; ``positive``: also ≥ 1/HUGE."""
         key = field.split(".")[-1]
         if key not in table:
             if default is ...:
@@ -213,6 +253,12 @@ class _Checker:
             raise self.fail(field, f"expected a finite number, got {value}")
         if positive and not value > 0:
             raise self.fail(field, f"expected a positive number, got {value:g}")
+        if positive and value < 1 / HUGE:
+            raise self.fail(field, f"expected a positive number of at least {1 / HUGE:g} (the range the "
+                            f"nondimensionalisation carries), got {value:g}")
+        if finite and abs(value) > bound:
+            raise self.fail(field, f"expected a number of magnitude at most {bound:g} (the range the "
+                            f"nondimensionalisation carries), got {value:g}")
         return value
 
     def integer(self, table: dict, field: str, default: Any = ..., low: int | None = None,
@@ -227,7 +273,7 @@ class _Checker:
             raise self.fail(field, f"expected an integer, got {_kind(value)}")
         if (low is not None and value < low) or (high is not None and value > high):
             rng = f"from {low}" if high is None else f"from {low} to {high}"
-            raise self.fail(field, f"expected an integer {rng}, got {value}")
+            raise self.fail(field, f"expected an integer {rng}, got {_cut(str(value), 30)}")
         return value
 
     def boolean(self, table: dict, field: str, default: Any = ...) -> Any:
@@ -248,9 +294,9 @@ class _Checker:
             return default
         value = table[key]
         if not isinstance(value, str) or value not in options:
-            close = difflib.get_close_matches(str(value), options, n=1, cutoff=0.6)
+            close = difflib.get_close_matches(str(value)[:100], options, n=1, cutoff=0.6)
             hint = f" (did you mean '{close[0]}'?)" if close else ""
-            raise self.fail(field, f"expected one of {', '.join(options)}, got {value!r}{hint}")
+            raise self.fail(field, f"expected one of {', '.join(options)}, got {_cut(repr(value))}{hint}")
         return value
 
     def string(self, table: dict, field: str, default: Any = ...) -> Any:
@@ -264,7 +310,7 @@ class _Checker:
         return table[key]
 
     def vector(self, table: dict, field: str, size: int | None, default: Any = ...,
-               unit: bool = False) -> Any:
+               unit: bool = False, bound: float = HUGE) -> Any:
         key = field.split(".")[-1]
         if key not in table:
             if default is ...:
@@ -276,7 +322,7 @@ class _Checker:
             raise self.fail(field, f"expected {what}, got {_kind(raw)}")
         if size is not None and len(raw) != size:
             raise self.fail(field, f"expected {what} (the curve's dimension), got {len(raw)}")
-        values = [_element(self, item, field, i) for i, item in enumerate(raw)]
+        values = [_element(self, item, field, i, bound) for i, item in enumerate(raw)]
         if unit:
             big = max(abs(v) for v in values) if values else 0.0
             if big == 0.0:
@@ -287,7 +333,7 @@ class _Checker:
         return values
 
 
-def _element(check: _Checker, item: Any, field: str, index: int) -> float:
+def _element(check: _Checker, item: Any, field: str, index: int, bound: float = HUGE) -> float:
     if isinstance(item, bool) or not isinstance(item, (int, float, str)):
         raise check.fail(field, f"element {index}: expected a number, got {_kind(item)}")
     try:
@@ -298,6 +344,9 @@ def _element(check: _Checker, item: Any, field: str, index: int) -> float:
         raise check.fail(field, f"element {index}: expected a number within the double-precision range") from None
     if not math.isfinite(value):
         raise check.fail(field, f"element {index}: expected a finite number, got {value}")
+    if abs(value) > bound:
+        raise check.fail(field, f"element {index}: expected a number of magnitude at most {bound:g} (the range the "
+                         f"nondimensionalisation carries), got {value:g}")
     return value
 
 
@@ -319,7 +368,8 @@ def validate(data: dict, file: str, text: str | None, base_dir: Path, stem: str 
     initial = _initial(check, data, curve, base_dir)
     solver = _solver(check, data)
     output = _output(check, data)
-    problem = Problem(name, description, curve, stiffness, ends, initial, solver, output, file)
+    problem = Problem(name, description, *(Fields(t) for t in (curve, stiffness, ends, initial, solver, output)),
+                      file)
     _check_stiffness_positive(check, problem)
     return problem
 
@@ -334,13 +384,13 @@ def _curve(check: _Checker, data: dict) -> dict:
         if dim != 2 or not closed:
             raise check.fail("curve.turning_number", "a turning number is defined only for closed planar curves "
                              "(dimension = 2, closed = true)")
-        out["turning_number"] = check.integer(t, "curve.turning_number")
+        out["turning_number"] = check.integer(t, "curve.turning_number", ..., -MAX_COUNT, MAX_COUNT)
     elif dim == 2 and closed:
         out["turning_number"] = 1
     if "holonomy" in t:
         if dim != 3:
             raise check.fail("curve.holonomy", "a holonomy is defined only for space curves (dimension = 3)")
-        h = check.number(t, "curve.holonomy") % TWO_PI
+        h = check.number(t, "curve.holonomy", bound=FAR) % TWO_PI
         out["holonomy"] = 0.0 if h >= TWO_PI else h  # x % 2π rounds to 2π for tiny negative x
     return out
 
@@ -361,8 +411,8 @@ def _stiffness(check: _Checker, data: dict, curve: dict) -> dict:
     elif kind == "sinusoid":
         out["amplitude"] = check.number(t, "stiffness.amplitude")
         out["offset"] = check.number(t, "stiffness.offset")
-        out["phase"] = check.number(t, "stiffness.phase", 0.0)
-        out["wavenumber"] = check.number(t, "stiffness.wavenumber", 1.0)
+        out["phase"] = check.number(t, "stiffness.phase", 0.0, bound=FAR)
+        out["wavenumber"] = check.number(t, "stiffness.wavenumber", 1.0, bound=FAR / curve["length"])
     elif kind == "gaussian":
         out["offset"] = check.number(t, "stiffness.offset")
         bumps = t.get("bumps", [])
@@ -378,12 +428,13 @@ def _stiffness(check: _Checker, data: dict, curve: dict) -> dict:
                     raise check.fail("stiffness.bumps", f"element {i}: unknown key '{key}' (expected amplitude, center, width)")
             try:
                 out["bumps"].append({"amplitude": check.number(bump, "stiffness.bumps.amplitude"),
-                                     "center": check.number(bump, "stiffness.bumps.center"),
+                                     "center": check.number(bump, "stiffness.bumps.center",
+                                                            bound=FAR * curve["length"]),
                                      "width": check.number(bump, "stiffness.bumps.width", positive=True)})
             except ProblemError as exc:
                 raise check.fail("stiffness.bumps", f"element {i}: {exc.message} ({field}.{exc.field.split('.')[-1]})") from None
     else:
-        s = check.vector(t, "stiffness.s", None)
+        s = check.vector(t, "stiffness.s", None, bound=FAR * curve["length"])
         values = check.vector(t, "stiffness.values", None)
         _check_table(check, s, values, curve)
         out["s"], out["values"] = s, values
@@ -394,9 +445,13 @@ def _check_table(check: _Checker, s: list[float], values: list[float], curve: di
     closed, length = curve["closed"], curve["length"]
     if len(s) != len(values):
         raise check.fail("stiffness.values", f"expected as many values as stiffness.s has points ({len(s)}), got {len(values)}")
-    minimum = 3 if closed else 4
+    from .stiffness import periodic_table
+
+    periodic = closed and periodic_table(values)
+    minimum = 3 if periodic else 4
     if len(s) < minimum:
-        raise check.fail("stiffness.s", f"expected at least {minimum} points for a cubic spline, got {len(s)}")
+        raise check.fail("stiffness.s", f"expected at least {minimum} points for a "
+                         f"{'periodic' if periodic else 'not-a-knot'} cubic spline, got {len(s)}")
     steps = np.diff(s)
     if np.any(steps <= 1e-9 * length) and not np.any(steps <= 0):
         i = int(np.argmax(steps <= 1e-9 * length))
@@ -408,11 +463,8 @@ def _check_table(check: _Checker, s: list[float], values: list[float], curve: di
                          f"s[{i + 1}] = {s[i + 1]:g} (unsorted or repeated)")
     if closed:
         if abs(s[0]) > 1e-12 * length or abs(s[-1] - length) > 1e-12 * length:
-            raise check.fail("stiffness.s", f"a closed curve needs a periodic table spanning exactly [0, L] = "
+            raise check.fail("stiffness.s", f"a closed curve needs a table spanning exactly [0, L] = "
                              f"[0, {length:g}], got [{s[0]:g}, {s[-1]:g}]")
-        if abs(values[0] - values[-1]) > 1e-12 * max(abs(values[0]), 1.0):
-            raise check.fail("stiffness.values", f"a closed curve needs a periodic table: first and last value must "
-                             f"agree, got {values[0]:g} and {values[-1]:g}")
     elif s[0] > 0 or s[-1] < length * (1 - 1e-12):
         raise check.fail("stiffness.s", f"the table must span [0, L] = [0, {length:g}], got [{s[0]:g}, {s[-1]:g}]")
 
@@ -425,7 +477,7 @@ def _ends(check: _Checker, data: dict, curve: dict) -> dict:
     out: dict[str, dict] = {}
     for which in ("start", "end"):
         e = check.table(t, f"ends.{which}", ("position", "tangent", "normal"))
-        out[which] = {"position": check.vector(e, f"ends.{which}.position", dim, None),
+        out[which] = {"position": check.vector(e, f"ends.{which}.position", dim, None, bound=FAR * length),
                       "tangent": check.vector(e, f"ends.{which}.tangent", dim, None, unit=True),
                       "normal": check.vector(e, f"ends.{which}.normal", dim, None, unit=True)}
         if out[which]["normal"] is not None:
@@ -493,40 +545,42 @@ def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:
     out: dict[str, Any] = {"shape": shape}
     if shape == "circle":
         turns = curve["turning_number"] if curve["turning_number"] else 1
-        out["turns"] = check.integer(t, "initial.turns", turns, -10**6 if dim == 2 else 1, 10**6)
+        out["turns"] = check.integer(t, "initial.turns", turns, -MAX_COUNT if dim == 2 else 1, MAX_COUNT)
         if out["turns"] == 0:
             raise check.fail("initial.turns", "expected a non-zero number of turns (negative: clockwise, 2-D only)")
         if dim == 3:
-            out["tilt"] = check.number(t, "initial.tilt", 0.0)
-            out["perturbation"] = check.number(t, "initial.perturbation", 0.0)
+            out["tilt"] = check.number(t, "initial.tilt", 0.0, bound=FAR)
+            out["perturbation"] = check.number(t, "initial.perturbation", 0.0, bound=FAR)
     elif shape == "figure_eight" and dim == 3:
-        out["perturbation"] = check.number(t, "initial.perturbation", 0.0)
+        out["perturbation"] = check.number(t, "initial.perturbation", 0.0, bound=FAR)
     elif shape == "torus_knot":
-        out["p"] = check.integer(t, "initial.p", 2, 1)
-        out["q"] = check.integer(t, "initial.q", 3, 1)
-        out["perturbation"] = check.number(t, "initial.perturbation", 0.0)
+        out["p"] = check.integer(t, "initial.p", 2, 1, 1000)
+        out["q"] = check.integer(t, "initial.q", 3, 1, 1000)
+        out["perturbation"] = check.number(t, "initial.perturbation", 0.0, bound=FAR)
     elif shape == "helix":
-        out["turns"] = check.integer(t, "initial.turns", 1, 1)
-        out["pitch"] = check.number(t, "initial.pitch", 0.0)
+        out["turns"] = check.integer(t, "initial.turns", 1, 1, MAX_COUNT)
+        out["pitch"] = check.number(t, "initial.pitch", 0.0, bound=FAR * curve["length"])
     elif shape == "shooting":
-        out["a"] = check.vector(t, "initial.a", dim)
+        out["a"] = check.vector(t, "initial.a", dim, bound=1e100)
         if dim == 2:
-            out["c"] = check.number(t, "initial.c")
+            out["c"] = check.number(t, "initial.c", bound=1e100)
             if "b" in t:
                 raise check.fail("initial.b", "in 2-D the shooting constants are a = [a1, a2] and c")
         else:
-            out["b"] = check.vector(t, "initial.b", 3)
+            out["b"] = check.vector(t, "initial.b", 3, bound=1e100)
             if "c" in t:
                 raise check.fail("initial.c", "in 3-D the shooting constants are a = [3] and b = [3]")
         origin = [0.0] * dim
         e1 = [1.0] + [0.0] * (dim - 1)
-        out["position"] = check.vector(t, "initial.position", dim, origin)
+        out["position"] = check.vector(t, "initial.position", dim, origin, bound=FAR * curve["length"])
         out["tangent"] = check.vector(t, "initial.tangent", dim, e1, unit=True)
     elif shape == "file":
         raw = check.string(t, "initial.path")
         path = Path(raw) if Path(raw).is_absolute() else base_dir / raw
-        if not path.is_file():
-            raise check.fail("initial.path", f"expected an existing solution file, '{path}' does not exist")
+        try:
+            read_guess_file(path, dim)
+        except ValueError as exc:
+            raise check.fail("initial.path", f"'{_cut(str(path), 200)}': {exc}") from None
         out["path"] = str(path)
     return out
 
@@ -550,13 +604,13 @@ def _solver(check: _Checker, data: dict) -> dict:
             "max_intervals": check.integer(t, "solver.max_intervals", max(d["max_intervals"], intervals), intervals,
                                            100000),
             "max_iter": check.integer(t, "solver.max_iter", d["max_iter"] if mode == "minimize" else
-                                      STATIONARY_MAX_ITER, 1)}
+                                      STATIONARY_MAX_ITER, 1, MAX_COUNT)}
 
 
 def _output(check: _Checker, data: dict) -> dict:
     d = DEFAULTS["output"]
     t = check.table(data, "output", tuple(d))
-    return {"samples": check.integer(t, "output.samples", d["samples"], 2, 10**6),
+    return {"samples": check.integer(t, "output.samples", d["samples"], 2, MAX_SAMPLES),
             "plot": check.boolean(t, "output.plot", d["plot"])}
 
 
@@ -568,10 +622,11 @@ def _check_stiffness_positive(check: _Checker, problem: Problem) -> None:
     s = np.union1d(s, profile.critical_points(problem.length))
     if problem.stiffness["profile"] == "table":
         s = np.union1d(s, np.clip(problem.stiffness["s"], 0.0, problem.length))
-    rho, _ = profile.evaluate(s)
-    bad = ~np.isfinite(rho) | (rho <= 0)
+    with np.errstate(all="ignore"):
+        rho, _ = profile.evaluate(s)
+    bad = ~np.isfinite(rho) | (rho < 1 / HUGE) | (rho > HUGE)
     if np.any(bad):
         i = int(np.argmax(bad))
-        raise check.fail("stiffness.profile", f"the stiffness must be positive and finite on [0, L]; "
-                         f"ϱ({s[i]:.6g}) = {rho[i]:.6g}")
+        raise check.fail("stiffness.profile", f"the stiffness must be positive and finite on [0, L], within "
+                         f"[{1 / HUGE:g}, {HUGE:g}]; ϱ({s[i]:.6g}) = {rho[i]:.6g}")
 

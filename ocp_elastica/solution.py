@@ -8,6 +8,8 @@ what to change.
 from __future__ import annotations
 
 import json
+import math
+import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -91,3 +93,122 @@ class Solution:
         names = {f for f in cls.__dataclass_fields__ if f != "extra"}
         known = {k: v for k, v in data.items() if k in names}
         return cls(**known, extra={k: v for k, v in data.items() if k not in names})
+
+
+MAX_GUESS_BYTES = 512 * 2 ** 20  # a solution file of 10⁶ samples is about 200 MB
+
+
+def read_guess_file(path: str | Path, dimension: int) -> dict[str, Any]:
+    """The curve of a solution file for use as an initial guess of a problem of ``dimension`` (a 2-D solution
+    may start a 3-D problem, not the other way round).
+
+    Returns ``{"dimension", "s" (n,), "position" (n × m), "tangent" (n × m), "curvature" (n,) in 2-D or
+    (n × 2) in 3-D, "multipliers" (dict, possibly empty)}`` as numpy arrays, m the file's dimension.
+    Raises ``ValueError`` with a one-line reason: not a regular file (directory, FIFO, device), not UTF-8 JSON,
+    not a solution file (top level not an object, a missing or malformed field, arrays of different
+    lengths, fewer than 2 samples), non-finite numbers, arc lengths not starting at 0 or not strictly
+    increasing, a ``dimension`` field that disagrees with the arrays, a 3-D solution for a 2-D problem."""
+    import stat
+
+    import numpy as np
+
+    path = Path(path)
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise ValueError("does not exist") from None
+    except OSError as exc:
+        raise ValueError(f"cannot be read ({exc.strerror})") from None
+    if not stat.S_ISREG(info.st_mode):
+        kind = "a folder" if stat.S_ISDIR(info.st_mode) else "a FIFO" if stat.S_ISFIFO(info.st_mode) else \
+            "a device" if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode) else "a special file"
+        raise ValueError(f"not a regular file (it is {kind})")
+    if info.st_size > MAX_GUESS_BYTES:
+        raise ValueError(f"not a solution file: larger than {MAX_GUESS_BYTES // 2 ** 20} MiB")
+    try:
+        data = json.loads(path.read_bytes().decode("utf-8"))
+    except OSError as exc:
+        raise ValueError(f"cannot be read ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise ValueError("not a solution file: not UTF-8 text") from None
+    except (json.JSONDecodeError, RecursionError) as exc:
+        where = f" (line {exc.lineno})" if isinstance(exc, json.JSONDecodeError) else ""
+        raise ValueError(f"not a solution file: not JSON{where}") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"not a solution file: expected a JSON object at the top level, got {_json_kind(data)}")
+    for key in ("s", "position", "tangent", "curvature"):
+        if key not in data:
+            raise ValueError(f"not a solution file: missing '{key}'")
+
+    def array(key: str, columns: tuple[int, ...] | None) -> np.ndarray:
+        raw = data[key]
+        if not isinstance(raw, list) or not raw:
+            got = "an empty list" if raw == [] else _json_kind(raw)
+            raise ValueError(f"not a solution file: '{key}' must be a non-empty list, got {got}")
+        try:
+            values = np.array(raw, dtype=float)
+        except (TypeError, ValueError, OverflowError):
+            raise ValueError(f"not a solution file: '{key}' must hold numbers only") from None
+        if values.ndim != (1 if columns is None else 2) or (columns is not None and values.shape[1] not in columns):
+            shape = "numbers" if columns is None else f"rows of {' or '.join(map(str, columns))} numbers"
+            raise ValueError(f"not a solution file: '{key}' must be a list of {shape}")
+        if not np.all(np.isfinite(values)):
+            raise ValueError(f"'{key}' holds a NaN or infinite value")
+        return values
+
+    s = array("s", None)
+    position = array("position", (2, 3))
+    m = position.shape[1]
+    tangent = array("tangent", (m,))
+    curvature = array("curvature", None) if m == 2 else array("curvature", (2,))
+    n = len(s)
+    if n < 2:
+        raise ValueError("not a solution file: 's' needs at least 2 samples")
+    for key, values in (("position", position), ("tangent", tangent), ("curvature", curvature)):
+        if len(values) != n:
+            raise ValueError(f"not a solution file: '{key}' has {len(values)} samples, 's' has {n}")
+    if "dimension" in data and (isinstance(data["dimension"], bool) or data["dimension"] != m):
+        raise ValueError(f"'dimension' is {_cut(repr(data['dimension']))} but 'position' has {m} coordinates")
+    if m > dimension:
+        raise ValueError(f"a {m}-D solution for a {dimension}-D problem (a 2-D solution may start a 3-D one, not "
+                         "the other way round)")
+    length = s[-1] - s[0]
+    if np.any(np.diff(s) <= 0):
+        i = int(np.argmax(np.diff(s) <= 0))
+        raise ValueError(f"'s' must be strictly increasing: s[{i}] = {s[i]:g}, s[{i + 1}] = {s[i + 1]:g}")
+    if abs(s[0]) > 1e-12 * length:
+        raise ValueError(f"'s' must start at 0, got {s[0]:g}")
+    if not 1e-50 <= length <= 1e50:
+        raise ValueError(f"the curve's length s[-1] = {length:g} is outside [1e-50, 1e50]")
+    if np.max(np.abs(position)) > 1e6 * length:
+        raise ValueError("'position' is further than 10⁶·L from the origin")
+    if np.min(np.linalg.norm(tangent, axis=1)) == 0.0:
+        raise ValueError("'tangent' has a zero vector")
+    multipliers = data.get("multipliers") or {}
+    if not isinstance(multipliers, dict):
+        raise ValueError(f"'multipliers' must be an object, got {_json_kind(multipliers)}")
+    for key, size in (("a", m), ("b", 3), ("c", None)):
+        value = multipliers.get(key)
+        if value is None:
+            continue
+        ok = (isinstance(value, list) and len(value) == size and all(_finite_number(v) for v in value)) \
+            if size else _finite_number(value)
+        if not ok:
+            what = f"a list of {size} finite numbers" if size else "a finite number"
+            raise ValueError(f"'multipliers.{key}' must be {what}")
+    return {"dimension": m, "s": s, "position": position, "tangent": tangent, "curvature": curvature,
+            "multipliers": {k: multipliers[k] for k in ("a", "b", "c") if multipliers.get(k) is not None}}
+
+
+def _finite_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _json_kind(value: Any) -> str:
+    return {dict: "an object", list: "a list", str: "a string", bool: "a boolean", int: "a number",
+            float: "a number", type(None): "null"}.get(type(value), type(value).__name__)
+
+
+def _cut(text: str, limit: int = 200) -> str:
+    """``text`` cut to ``limit`` characters (quoted input in messages stays readable)."""
+    return text if len(text) <= limit else f"{text[:limit]}… ({len(text)} characters)"

@@ -7,7 +7,8 @@ Profiles (paper, appendix "Notes on Visualizations"):
 - ``constant``: ϱ = value
 - ``sinusoid``: ϱ = amplitude·sin(wavenumber·s + phase) + offset
 - ``gaussian``: ϱ = offset + Σ Aᵢ exp(−(s − ξᵢ)²/(2σᵢ²))
-- ``table``:    C² cubic spline through (sᵢ, ϱᵢ); periodic for closed curves, not-a-knot otherwise
+- ``table``:    C² cubic spline through (sᵢ, ϱᵢ); periodic for closed curves whose first and last value agree,
+                not-a-knot otherwise
 """
 
 from __future__ import annotations
@@ -142,6 +143,12 @@ def reference_stiffness(profile: Profile, length: float) -> float:
     return float(np.mean(profile.evaluate(np.linspace(0.0, length, 257))[0]))
 
 
+def periodic_table(values) -> bool:
+    """Whether a closed curve's table is periodic (first and last value agree to 1e-12): then its spline is
+    the periodic C² one; otherwise not-a-knot, and ϱ jumps at the closure point γ(0) = γ(L)."""
+    return abs(values[0] - values[-1]) <= 1e-12 * max(abs(values[0]), 1.0)
+
+
 def make_profile(spec: dict, closed: bool) -> Profile:
     """Build the :class:`Profile` of a validated ``[stiffness]`` table."""
     kind = spec["profile"]
@@ -156,6 +163,7 @@ def make_profile(spec: dict, closed: bool) -> Profile:
         return Profile(kind, tuple(flat))
     if kind == "table":
         knots = np.asarray(spec["s"], dtype=float)
-        coeffs = spline_coefficients(knots, np.asarray(spec["values"], dtype=float), periodic=closed)
-        return Profile(kind, tuple(coeffs.T.ravel(order="F")), tuple(knots), closed)
+        periodic = closed and periodic_table(spec["values"])
+        coeffs = spline_coefficients(knots, np.asarray(spec["values"], dtype=float), periodic=periodic)
+        return Profile(kind, tuple(coeffs.T.ravel(order="F")), tuple(knots), periodic)
     raise ValueError(f"unknown stiffness profile {kind!r}")
