@@ -233,18 +233,39 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
     if sol.holonomy is not None:
         lines.append(f"  holonomy         {sol.holonomy:.12g} rad")
     lines += [
-        "  residuals        " + ", ".join(f"{k} {v:.2e}" if v is not None else f"{k} n/a" for k, v in r.items()),
+        "  residuals        " + ", ".join(_figure(k, r) for k in GATED if k in r) + f" (gated: ≤ tol {so['tol']:g})",
+        "  not gated        " + ", ".join(_figure(k, r) for k in r if k not in GATED),
         f"  mesh             {so['intervals']} intervals × degree {so['degree']} ({so['scheme']}), mode {so['mode']}"
         + (f"; meshes tried: {tried}" if tried else ""),
         "  error estimate   " + (f"position {sol.error_estimate['position']:.2e}·L, energy "
                                  f"{sol.error_estimate['energy']:.2e} (relative), tol {so['tol']:g}"
-                                 if sol.error_estimate else "none (solver.refine = false)"),
+                                 if sol.error_estimate else f"none ({_no_estimate(sol)})"),
         f"  Ipopt            {so['ipopt_status']}, {so['iterations']} iterations",
         f"  wall time        build {so['build_seconds']:.3f} s, Ipopt {so['solve_seconds']:.3f} s"
         + (f" over {so['solves']} solves, total {so['total_seconds']:.3f} s" if "solves" in so else ""),
         "  wrote            " + ", ".join(str(p) for p in written),
     ]
     print("\n".join(lines))
+
+
+GATED = ("reintegration", "closure", "mu_drift")  # the residuals that decide "solved" (with Ipopt's status)
+
+
+def _figure(key: str, residuals: dict) -> str:
+    value = residuals[key]
+    return f"{key} {value:.2e}" if value is not None else f"{key} n/a"
+
+
+def _no_estimate(sol) -> str:
+    """Why a solution has no error estimate."""
+    from .problem import CERTIFIABLE_TOL
+
+    solver = sol.problem["solver"]
+    if not solver["refine"]:
+        return "solver.refine = false"
+    if solver["tol"] < CERTIFIABLE_TOL:
+        return f"tol below the certifiable {CERTIFIABLE_TOL:g}"
+    return "the refinement stopped before a converged check solve; see the message"
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ import time
 
 import numpy as np
 
+from .interrupt import checkpoint
 from .problem import CERTIFIABLE_TOL, Problem
 from .solution import Solution
 from .solve import Solver
@@ -89,6 +90,7 @@ def solve(problem: Problem) -> Solution:
         if sol.status == "not_converged":
             history.append(_level(solver, sol, None))
             return _finish(sol, solver, None, history, spent, t0, None)
+        checkpoint("refinement")
         check = Solver(problem, halved(solver.mesh), start=solver)
         check_sol = check.solve()
         spent.append(check_sol)

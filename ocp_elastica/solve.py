@@ -117,8 +117,9 @@ class Solver:
         """Switch to ``problem``, which must have the same NLP structure: new ϱ̂ at the collocation points and
         new boundary values; the built Ipopt solver is kept."""
         if _structure(problem) != _structure(self.problem):
-            raise ValueError("these changes alter the NLP's structure (only the length, the turning number, the "
-                             "stiffness numbers and end positions are parameters): build a new Solver for them")
+            raise ValueError(f"these changes alter the NLP's structure ({_what_changed(self.problem, problem)}; only "
+                             "the length, the turning number, the stiffness numbers and end positions are "
+                             "parameters): build a new Solver for them")
         self._bind(problem)
         if self._warm is None:
             self.guess = planar_guess(problem, self.profile) if self.planar else spatial_guess(problem, self.profile)
@@ -291,6 +292,13 @@ class Solver:
         defect = np.abs(slopes - rhs.T)
         return h * defect.max(axis=0).reshape(len(h), len(test)).max(axis=1)
 
+    def certificate_grid(self) -> np.ndarray:
+        """σ = s/L where the certificate compares the collocation curve with its re-integration: d + 2 equally
+        spaced points on every mesh interval (its edges included), whatever ``output.samples`` is."""
+        t = np.linspace(0.0, 1.0, self.scheme.degree + 2)[:-1]
+        h = np.diff(self.mesh)
+        return np.append((self.mesh[:-1, None] + h[:, None] * t[None, :]).ravel(), 1.0)
+
     def _collocation_points(self, raw: _Raw) -> np.ndarray:
         N, d = self.layout.N, self.scheme.degree
         return raw.X.reshape(self.model.nx, N, d + 1)[:, :, 1:].reshape(self.model.nx, N * d)
@@ -325,7 +333,9 @@ class Solver:
         el_res = float(np.max(np.abs(moment - predicted)) / max(np.max(np.abs(moment)), 1e-300))
         tangent = np.column_stack([np.cos(theta), np.sin(theta)])
         lam = eq.pointwise(eq.planar_lambda, rho_s, curvature, np.broadcast_to(a, (len(s), 2)), tangent).ravel()
-        cert = planar_certificate(pr, self.profile, a, c, s, theta, position)
+        sigma = self.certificate_grid()
+        at = self._sample(raw, sigma, derivatives=0)[0]
+        cert = planar_certificate(pr, self.profile, a, c, L * sigma, at[0], at[1:3].T * L)
         turning = (raw.xe[0] - raw.X[0, 0]) / (2 * math.pi) if pr.closed else None
         self._last = (raw, np.array([a_hat[0], a_hat[1], c_hat]))
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
@@ -389,7 +399,9 @@ class Solver:
         necessary = eq.pointwise(eq.necessary_condition, rho_s, position, tangent, dtangent,
                                  np.broadcast_to(a, (n, 3)), np.broadcast_to(b, (n, 3)), np.full(n, mu)).ravel()
         u0 = normal[0] if framed else (np.array([0.0, 1.0, 0.0]) if pr.closed else normal[0])
-        cert = spatial_certificate(pr, self.profile, a, b, s, position, tangent[0], u0)
+        sigma = self.certificate_grid()
+        cert = spatial_certificate(pr, self.profile, a, b, L * sigma, self._sample(raw, sigma, derivatives=0)[0][0:3].T * L,
+                                   tangent[0], u0)
         kappa_max = float(np.max(k2))
         cert["necessary_condition"] = {
             "min": float(np.min(necessary)),
@@ -421,8 +433,7 @@ class Solver:
         if not converged or not finite:
             status = "not_converged"
             message = (f"Ipopt stopped with {status_ipopt} after {stats.get('iter_count')} iterations: the result is "
-                       "not a solution. Try another initial guess ([initial] shape, or a previous solution file), "
-                       "more intervals, or solver.mode = \"minimize\" to get a starting curve.")
+                       f"not a solution. {failure_advice(pr)}")
         elif not cert_ok:
             status = "not_certified"
             worst = max(cert["gaps"], key=cert["gaps"].get) if cert["gaps"] else "-"
@@ -460,6 +471,44 @@ class Solver:
                     "solve_seconds": solve_seconds, "reused_build": self._solves > 1,
                     "solver_cache": self.cache_info["source"]},
             problem=pr.to_dict())
+
+
+def failure_advice(problem: Problem) -> str:
+    """What to try after Ipopt did not converge, fitted to the run: another guess, more intervals; a
+    ``minimize`` run to get a starting curve only for a stationary run; the trefoil guess for a closed space
+    curve with a holonomy near π started from another shape."""
+    advice = ["Try another initial guess ([initial] shape, or a previous solution file)", "more intervals"]
+    h = problem.curve["holonomy"]
+    if (problem.closed and h is not None and abs(h - math.pi) < 0.5 and problem.initial["shape"] != "torus_knot"):
+        advice[0] += (" — for a holonomy near π, [initial] shape = \"torus_knot\" (a trefoil) is close to the answer"
+                      " where a tilted circle is not")
+    if problem.solver["mode"] == "stationary":
+        advice.append("or solver.mode = \"minimize\" to get a starting curve (then shape = \"file\")")
+    return ", ".join(advice) + "."
+
+
+def _what_changed(old: Problem, new: Problem) -> str:
+    """The changed fields that fix the NLP's structure, e.g. "ends.end.tangent dropped"."""
+    notes = []
+    for which in ("start", "end"):
+        for key in ("position", "tangent", "normal"):
+            before = (old.ends.get(which) or {}).get(key)
+            after = (new.ends.get(which) or {}).get(key)
+            if (before is None) != (after is None):
+                notes.append(f"ends.{which}.{key} {'dropped' if after is None else 'added'}")
+            elif key != "position" and before is not None and list(before) != list(after):
+                notes.append(f"ends.{which}.{key} changed")
+    if any(n.endswith("dropped") for n in notes):
+        notes.append("a table such as ends__end={...} replaces the whole end: change one entry with "
+                     "ends__end__position=[...]")
+    for part in ("curve", "solver"):
+        for key in sorted(set(getattr(old, part)) | set(getattr(new, part))):
+            if getattr(old, part).get(key) != getattr(new, part).get(key) and (part, key) not in (
+                    ("curve", "length"), ("curve", "turning_number")):
+                notes.append(f"{part}.{key} changed")
+    if old.stiffness["profile"] != new.stiffness["profile"]:
+        notes.append("stiffness.profile changed")
+    return "; ".join(notes) or "the stiffness table's knots or the number of bumps changed"
 
 
 def uniform_mesh(intervals: int) -> np.ndarray:

@@ -105,8 +105,10 @@ BAD = [
     ("nan_stiffness", VALID.replace("amplitude = 1.0", "amplitude = nan"), "stiffness.amplitude"),
     ("turning_open", VALID.replace("closed = true", "closed = false")
      + "[ends]\nstart = { position = [0.0, 0.0] }\nend = { position = [1.0, 0.0] }\n", "curve.turning_number"),
-    ("table_not_periodic", VALID.split("[stiffness]")[0]
-     + '[stiffness]\nprofile = "table"\ns = [0.0, 5.0, 10.0, "6*pi"]\nvalues = [1.0, 2.0, 1.5, 1.2]\n', "periodic"),
+    ("table_closed_not_spanning", VALID.split("[stiffness]")[0]
+     + '[stiffness]\nprofile = "table"\ns = [0.0, 5.0, 10.0, 18.0]\nvalues = [1.0, 2.0, 1.5, 1.0]\n', "exactly [0, L]"),
+    ("table_closed_jump_too_few_points", VALID.split("[stiffness]")[0]
+     + '[stiffness]\nprofile = "table"\ns = [0.0, 10.0, "6*pi"]\nvalues = [1.0, 2.0, 1.5]\n', "at least 4 points"),
     ("table_unsorted", VALID.split("[stiffness]")[0]
      + '[stiffness]\nprofile = "table"\ns = [0.0, 10.0, 5.0, "6*pi"]\nvalues = [1.0, 2.0, 1.5, 1.0]\n', "increasing"),
     ("ends_on_closed", VALID + "[ends]\nstart = { position = [0.0, 0.0] }\n", "closed curve has no end"),
@@ -150,24 +152,10 @@ def test_missing_problem_file(tmp_path, capsys):
     assert "cannot read" in capsys.readouterr().err
 
 
-def test_ctrl_c_stops_cleanly_without_output(tmp_path):
-    # SIGINT during the build or during Ipopt (CasADi turns it into an Ipopt stop): exit 130, a message, no files
-    import signal
-    import time
-
-    out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "ocp_elastica", "solve", str(PROBLEMS / "holonomy_torus_knot.toml"),
-                             "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(2.5)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130
-    assert "interrupted; no output written" in err and "Traceback" not in err
-    assert not out.exists()
 
 
 def test_wild_shooting_guess_fails_clearly(tmp_problem, tmp_path, capsys):
-    path = tmp_problem(VALID + '[initial]\nshape = "shooting"\na = [1e150, 1e150]\nc = 1e150\n', "wild.toml")
+    path = tmp_problem(VALID + '[initial]\nshape = "shooting"\na = [1e90, 1e90]\nc = 1e90\n', "wild.toml")
     assert main(["solve", str(path), "-o", str(tmp_path / "o"), "--no-plot"]) == 1
     data = json.loads((tmp_path / "o" / "wild.json").read_text())
     assert data["status"] == "not_converged" and "initial guess" in data["message"]
@@ -229,3 +217,274 @@ def test_bench_without_the_problem_files_says_where_to_run_it(tmp_path, capsys):
     assert main(["bench", "--quick", "--problems", str(tmp_path), "-o", str(tmp_path / "b")]) == 2
     assert "--problems DIR" in capsys.readouterr().err
     assert not (tmp_path / "b").exists()
+
+
+# ------------------------------------------------------------------------------------- faults (issue 16)
+import os
+import signal
+import stat
+from pathlib import Path
+
+from ocp_elastica.interrupt import ENVIRONMENT, PHASES
+
+PINNED = str(PROBLEMS / "pinned_pinned.toml")
+
+
+def cli(*args, env=None, **kwargs):
+    """The command as a user runs it (a fresh interpreter, Ctrl-C with its default meaning)."""
+    return subprocess.run([sys.executable, "-m", "ocp_elastica", *args], capture_output=True, text=True, timeout=300,
+                          env={**os.environ, **(env or {})},
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL), **kwargs)
+
+
+def one_line(err: str) -> str:
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and "Traceback" not in err, err
+    return lines[0]
+
+
+@pytest.fixture
+def small_tmpfs(tmp_path):
+    """A 120 KB file system (room for the JSON of pinned_pinned, not for its PNG as well)."""
+    mount = tmp_path / "small"
+    mount.mkdir()
+    try:
+        done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=120k", "tmpfs", str(mount)], capture_output=True)
+    except OSError:
+        pytest.skip("no mount command: cannot make a small file system")
+    if done.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here (needs root): {done.stderr.decode().strip()}")
+    yield mount
+    subprocess.run(["umount", str(mount)], check=True)
+
+
+def test_full_file_system_writes_nothing_and_says_so_in_one_line(small_tmpfs):
+    run = cli("solve", PINNED, "-o", str(small_tmpfs / "out"))
+    assert run.returncode == 1
+    line = one_line(run.stderr)
+    assert "No space left on device" in line and "nothing written" in line
+    assert list(small_tmpfs.iterdir()) == []  # no JSON, no PNG, no temporaries, not even the folder
+    again = cli("solve", PINNED, "-o", str(small_tmpfs / "out"), "--no-plot")  # the JSON alone fits
+    assert again.returncode == 0 and [p.name for p in (small_tmpfs / "out").iterdir()] == ["pinned_pinned.json"]
+
+
+def test_full_stdout_writes_nothing_and_says_so(tmp_path):
+    with open("/dev/full", "w") as full:
+        run = subprocess.run([sys.executable, "-m", "ocp_elastica", "solve", PINNED, "-o", str(tmp_path / "out")],
+                             stdout=full, stderr=subprocess.PIPE, text=True, timeout=300)
+    assert run.returncode == 1
+    assert "No space left on device" in one_line(run.stderr)
+    assert not (tmp_path / "out").exists()
+
+
+def test_closed_stdout_is_not_an_error(tmp_path):
+    # `ocp-elastica solve FILE | head -1` with head already gone: the reader end is closed before anything is written
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "ocp_elastica", "solve", PINNED, "-o", str(out), "--no-plot"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc.stdout.close()
+    err = proc.stderr.read()
+    assert proc.wait(timeout=300) == 0
+    assert err == "" and (out / "pinned_pinned.json").is_file()
+
+
+def _unusable(tmp_path, kind):
+    if kind == "regular file":
+        (tmp_path / "f").write_text("x")
+        return tmp_path / "f", "is not a folder"
+    if kind == "parent is a file":
+        (tmp_path / "f").write_text("x")
+        return tmp_path / "f" / "sub" / "dir", "not a folder"
+    if kind == "read-only folder":
+        if os.geteuid() == 0:
+            pytest.skip("root writes into read-only folders")
+        ro = tmp_path / "ro"
+        ro.mkdir(mode=0o500)
+        return ro / "out", "Permission denied"
+    path = {"/proc/xyz": "/proc/xyz", "/sys/kernel": "/sys/kernel"}[kind]
+    if not os.path.isdir(os.path.dirname(path)):
+        pytest.skip(f"no {os.path.dirname(path)} here")
+    return path, "cannot be written"
+
+
+@pytest.mark.parametrize("kind", ["regular file", "parent is a file", "read-only folder", "/proc/xyz", "/sys/kernel"])
+def test_unusable_output_folder_is_an_input_error_before_the_solve(tmp_path, kind, capsys, monkeypatch):
+    out, expected = _unusable(tmp_path, kind)
+    import ocp_elastica.refinement as refinement
+
+    monkeypatch.setattr(refinement, "Solver", None)  # the solve must not start
+    assert main(["solve", PINNED, "-o", str(out)]) == 2
+    captured = capsys.readouterr()
+    line = one_line(captured.err)
+    assert expected in line and str(out) in line and "-o" in line
+    assert captured.out == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) in ([], ["f"], ["ro"])
+
+
+def _guess_case(tmp_path, name):
+    """A solution file broken in one way, and the words the message must contain."""
+    good = json.loads((tmp_path / "good.json").read_text())
+    n = len(good["s"])
+    target = tmp_path / f"{name}.json"
+    edits = {
+        "wrong length": (lambda d: d.update(position=d["position"][:-3]), "'position' has"),
+        "one point": (lambda d: d.update({k: d[k][:1] for k in ("s", "position", "tangent", "curvature")}),
+                      "at least 2 samples"),
+        "position is a string": (lambda d: d.update(position="abc"), "'position' must be a non-empty list"),
+        "empty arrays": (lambda d: d.update(s=[], position=[], tangent=[], curvature=[]), "empty list"),
+        "missing tangent": (lambda d: d.pop("tangent"), "missing 'tangent'"),
+        "NaN in s": (lambda d: d["s"].__setitem__(n // 2, float("nan")), "NaN"),
+        "reversed s": (lambda d: d.update(s=d["s"][::-1]), "strictly increasing"),
+        "constant s": (lambda d: d.update(s=[1.0] * n), "strictly increasing"),
+        "s not from 0": (lambda d: d.update(s=[v + 1.0 for v in d["s"]]), "start at 0"),
+        "dimension disagrees": (lambda d: d.update(dimension=3), "'dimension' is 3"),
+        "3-D for 2-D": (lambda d: d.update(position=[p + [0.0] for p in d["position"]],
+                                           tangent=[t + [0.0] for t in d["tangent"]],
+                                           curvature=[[k, 0.0] for k in d["curvature"]], dimension=3),
+                        "3-D solution for a 2-D problem"),
+        "bad multipliers": (lambda d: d["multipliers"].update(a="x"), "multipliers.a"),
+    }
+    if name in edits:
+        edit, words = edits[name]
+        edit(good)
+        target.write_text(json.dumps(good))
+        return target, words
+    if name == "top level list":
+        target.write_text("[1, 2, 3]")
+        return target, "top level, got a list"
+    if name == "top level null":
+        target.write_text("null")
+        return target, "got null"
+    if name == "not JSON":
+        target.write_text("root:x:0:0:root:/root:/bin/bash\n")
+        return target, "not JSON"
+    if name == "folder":
+        return tmp_path, "not a regular file (it is a folder)"
+    if name == "device":
+        return Path("/dev/zero"), "not a regular file (it is a device)"
+    if name == "FIFO":
+        os.mkfifo(target)
+        return target, "not a regular file (it is a FIFO)"
+    raise KeyError(name)
+
+
+GUESS_CASES = ["wrong length", "one point", "position is a string", "empty arrays", "missing tangent", "NaN in s",
+               "reversed s", "constant s", "s not from 0", "dimension disagrees", "3-D for 2-D", "bad multipliers",
+               "top level list", "top level null", "not JSON", "folder", "device", "FIFO"]
+
+
+@pytest.fixture(scope="module")
+def good_solution(tmp_path_factory):
+    out = tmp_path_factory.mktemp("good")
+    assert main(["solve", str(PROBLEMS / "figure_eight.toml"), "-o", str(out), "--no-plot", "-q",
+                 "--no-refine"]) in (0, 1)
+    return (out / "figure_eight.json").read_text()
+
+
+@pytest.mark.parametrize("name", GUESS_CASES)
+def test_bad_guess_file_is_an_input_error(tmp_path, tmp_problem, capsys, good_solution, name):
+    (tmp_path / "good.json").write_text(good_solution)
+    target, words = _guess_case(tmp_path, name)
+    path = tmp_problem(VALID.replace("turning_number = 1", "turning_number = 0")
+                       + f'[initial]\nshape = "file"\npath = "{target}"\n', "guess.toml")
+    out = tmp_path / "out"
+    assert main(["solve", str(path), "-o", str(out)]) == 2
+    line = one_line(capsys.readouterr().err)
+    assert "initial.path" in line and words in line and str(path) in line, line
+    assert not out.exists()
+
+
+def test_good_guess_file_still_starts_a_solve(tmp_path, tmp_problem, good_solution):
+    (tmp_path / "good.json").write_text(good_solution)
+    path = tmp_problem(VALID.replace("turning_number = 1", "turning_number = 0").replace(
+        'profile = "sinusoid"\namplitude = 1.0\noffset = 1.5\nphase = 4.1314', 'profile = "constant"\nvalue = 1.0')
+        + '[initial]\nshape = "file"\npath = "good.json"\n', "guess.toml")
+    assert main(["solve", str(path), "-o", str(tmp_path / "out"), "--no-plot", "-q"]) == 0
+
+
+EXTREME = [
+    ("curve.length", 'length = "6*pi"', "length = 1e308", "at most 1e+50"),
+    ("curve.length", 'length = "6*pi"', "length = 5e-324", "at least 1e-50"),
+    ("stiffness.amplitude", "amplitude = 1.0", "amplitude = 1e308", "at most 1e+50"),
+    ("stiffness.phase", "phase = 4.1314", "phase = 1e300", "at most 1e+06"),
+    ("solver.max_iter", "phase = 4.1314", "phase = 4.1314\n[solver]\nmax_iter = 100000000000000000000",
+     "from 1 to 1000000"),
+    ("solver.max_iter", "phase = 4.1314", f"phase = 4.1314\n[solver]\nmax_iter = {2**63 - 1}", "from 1 to 1000000"),
+    ("curve.turning_number", "turning_number = 1", f"turning_number = {2**63 - 1}", "to 1000000"),
+    ("output.samples", "phase = 4.1314", "phase = 4.1314\n[output]\nsamples = 1000000", "from 2 to 100001"),
+]
+
+
+@pytest.mark.parametrize("field,old,new,expected", EXTREME, ids=[f"{e[0]}: {e[2][-24:]}" for e in EXTREME])
+def test_numbers_outside_their_range_are_input_errors(tmp_problem, tmp_path, capsys, field, old, new, expected):
+    path = tmp_problem(VALID.replace(old, new))
+    assert main(["solve", str(path), "-o", str(tmp_path / "out")]) == 2
+    line = one_line(capsys.readouterr().err)
+    assert field in line and expected in line, line
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("value,expected", [("5e-324", "at least 1e-50"), ("1e308", "at most 1e+50")])
+def test_constant_stiffness_outside_its_range(tmp_problem, tmp_path, capsys, value, expected):
+    path = tmp_problem(VALID.replace('profile = "sinusoid"\namplitude = 1.0\noffset = 1.5\nphase = 4.1314',
+                                     f'profile = "constant"\nvalue = {value}'))
+    assert main(["solve", str(path), "-o", str(tmp_path / "out")]) == 2
+    line = one_line(capsys.readouterr().err)
+    assert "stiffness.value" in line and expected in line
+
+
+def test_samples_beyond_the_cap_from_the_command_line(tmp_path, capsys):
+    assert main(["solve", PINNED, "-o", str(tmp_path / "out"), "--samples", "1000000"]) == 2
+    assert "output.samples" in one_line(capsys.readouterr().err)
+
+
+def test_a_huge_key_is_cut_in_the_message(tmp_problem, tmp_path, capsys):
+    path = tmp_problem(VALID.replace("[stiffness]", "x" * 5_000_000 + " = 1\n[stiffness]"))
+    assert main(["solve", str(path), "-o", str(tmp_path / "out")]) == 2
+    line = one_line(capsys.readouterr().err)
+    assert len(line) < 500 and "5000000 characters" in line
+
+
+def test_certificate_does_not_depend_on_the_output_samples(tmp_path):
+    figures = []
+    for samples in ("2", "401", "1001"):
+        assert main(["solve", str(PROBLEMS / "paper_planar_3fold_k1.toml"), "-o", str(tmp_path / samples),
+                     "--no-plot", "-q", "--samples", samples]) == 0
+        data = json.loads((tmp_path / samples / "paper_planar_3fold_k1.json").read_text())
+        assert len(data["s"]) == int(samples)
+        figures.append((data["certificate"]["deviation"], data["certificate"]["closure"], data["error_estimate"]))
+    assert figures[0] == figures[1] == figures[2]
+    # dense enough for the mesh: d + 2 points per interval, so the 64 × 5 mesh is checked at 385 points and the
+    # deviation is the one of a 20 × denser look at the same curve to a few per cent
+    assert figures[0][0] > 1e-10
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o077])
+def test_outputs_get_the_mode_of_the_umask(tmp_path, umask):
+    old = os.umask(umask)
+    try:
+        assert main(["solve", PINNED, "-o", str(tmp_path / "out"), "-q"]) == 0
+    finally:
+        os.umask(old)
+    for name in ("pinned_pinned.json", "pinned_pinned.png"):
+        assert stat.S_IMODE((tmp_path / "out" / name).stat().st_mode) == 0o666 & ~umask, name
+
+
+@pytest.mark.parametrize("phase", PHASES)
+def test_ctrl_c_in_every_phase_ends_in_130_with_nothing_written(tmp_path, phase):
+    # the process interrupts itself at a known point of each phase (OCP_ELASTICA_INTERRUPT_AT): no sleeps
+    out = tmp_path / "out"
+    run = cli("solve", PINNED, "-o", str(out), env={ENVIRONMENT: phase})
+    assert run.returncode == 130, (phase, run.returncode, run.stderr)
+    assert one_line(run.stderr) == "ocp-elastica: interrupted; no output written"
+    assert not out.exists()
+
+
+def test_every_phase_is_reached_without_the_hook(monkeypatch, tmp_path):
+    reached = []
+    import importlib
+
+    for module in ("ocp_elastica.cli", "ocp_elastica.solve", "ocp_elastica.refinement"):
+        monkeypatch.setattr(importlib.import_module(module), "checkpoint", reached.append)
+    assert main(["solve", PINNED, "-o", str(tmp_path), "-q"]) == 0
+    assert set(reached) == set(PHASES)
