@@ -488,3 +488,72 @@ def test_every_phase_is_reached_without_the_hook(monkeypatch, tmp_path):
         monkeypatch.setattr(importlib.import_module(module), "checkpoint", reached.append)
     assert main(["solve", PINNED, "-o", str(tmp_path), "-q"]) == 0
     assert set(reached) == set(PHASES)
+
+
+def _swallowed_sigint(error=RuntimeError):
+    """Ctrl-C as CasADi's C++ code meets it: the Python handler runs (KeyboardInterrupt) inside the call, and
+    CasADi turns it into its own failure (cvodes: RuntimeError "rhs failed: KeyboardInterrupt"; Ipopt: a
+    stopped solve). Returns a function that delivers a real SIGINT and swallows it like that."""
+    def deliver():
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(1000):
+                pass
+        except KeyboardInterrupt:
+            if error is not None:
+                raise error("rhs failed: KeyboardInterrupt") from None
+            return
+        raise AssertionError("the SIGINT did not arrive")
+    return deliver
+
+
+class _InterruptedIpopt:
+    """An Ipopt Function that is interrupted inside its run and returns what it had (as CasADi does)."""
+
+    def __init__(self, solver):
+        self.solver = solver
+
+    def __call__(self, **kwargs):
+        _swallowed_sigint(None)()
+        return self.solver(**kwargs)
+
+    def __getattr__(self, name):
+        return getattr(self.solver, name)
+
+
+@pytest.mark.parametrize("where", ["certificate's cvodes", "Ipopt", "build", "shooting guess's cvodes"])
+def test_ctrl_c_that_casadi_turns_into_a_failure_still_ends_in_130(tmp_path, capsys, monkeypatch, where):
+    import importlib
+
+    solve_module = importlib.import_module("ocp_elastica.solve")
+    certificate = importlib.import_module("ocp_elastica.certificate")
+    guesses = importlib.import_module("ocp_elastica.guesses")
+    problem_file = PINNED
+    if where == "certificate's cvodes":
+        real = certificate.integrate
+
+        def integrate(*args, **kwargs):
+            _swallowed_sigint()()
+            return real(*args, **kwargs)
+
+        monkeypatch.setattr(certificate, "integrate", integrate)
+    elif where == "Ipopt":
+        real = solve_module.cached_nlpsol
+        monkeypatch.setattr(solve_module, "cached_nlpsol",
+                            lambda *a, **k: (lambda built: (_InterruptedIpopt(built[0]), built[1]))(real(*a, **k)))
+    elif where == "build":
+        def transcribe(*args, **kwargs):
+            _swallowed_sigint()()
+
+        monkeypatch.setattr(solve_module, "transcribe", transcribe)
+    else:
+        problem_file = str(PROBLEMS / "paper_planar_3fold_k1_shooting.toml")
+
+        def integrate(*args, **kwargs):
+            _swallowed_sigint()()
+
+        monkeypatch.setattr(guesses, "integrate", integrate)
+    out = tmp_path / "out"
+    assert main(["solve", problem_file, "-o", str(out), "--no-plot"]) == 130
+    assert one_line(capsys.readouterr().err) == "ocp-elastica: interrupted; no output written"
+    assert not out.exists()
