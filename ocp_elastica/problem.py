@@ -41,7 +41,9 @@ STATIONARY_MAX_ITER = 100  # stationary mode converges in a few iterations from 
 STIFFNESS_GRID = 4001  # points of the positivity check of ϱ on [0, L]
 # Ranges the nondimensionalisation (s by L, ϱ by its mean) carries in double precision: the scaled constants
 # a·L²/ϱ and c·L/ϱ, the energy B·L/ϱ and their squares stay far from overflow and underflow.
-HUGE = 1e50  # largest magnitude of a length, a stiffness or a stiffness parameter; smallest positive one: 1/HUGE
+HUGE = 1e50  # largest magnitude of a stiffness or a stiffness parameter; smallest positive one: 1/HUGE
+LENGTHS = (1e-6, 1e12)  # curve.length: below, the certificate's cvodes (absolute tolerance 1e-13) cannot resolve
+                        # the curve; both ends are solved and certified in tests/extremes.py
 FAR = 1e6  # largest |position| / L (ends, shooting start, Gaussian centres, table knots) and |angle| in radians
 MAX_COUNT = 10**6  # largest turning number, number of turns, Ipopt iterations
 MAX_SAMPLES = 100_001  # output.samples: the JSON and the figure grow with it, the certificate does not
@@ -379,6 +381,9 @@ def _curve(check: _Checker, data: dict) -> dict:
     dim = check.integer(t, "curve.dimension", 2, 2, 3)
     closed = check.boolean(t, "curve.closed")
     length = check.number(t, "curve.length", positive=True)
+    if not LENGTHS[0] <= length <= LENGTHS[1]:
+        raise check.fail("curve.length", f"expected a length from {LENGTHS[0]:g} to {LENGTHS[1]:g} (the range the "
+                         f"solver and its certificate are tested on; change the unit of length), got {length:g}")
     out = {"dimension": dim, "closed": closed, "length": length, "turning_number": None, "holonomy": None}
     if "turning_number" in t:
         if dim != 2 or not closed:

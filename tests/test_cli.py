@@ -405,6 +405,8 @@ def test_good_guess_file_still_starts_a_solve(tmp_path, tmp_problem, good_soluti
 EXTREME = [
     ("curve.length", 'length = "6*pi"', "length = 1e308", "at most 1e+50"),
     ("curve.length", 'length = "6*pi"', "length = 5e-324", "at least 1e-50"),
+    ("curve.length", 'length = "6*pi"', "length = 1e13", "from 1e-06 to 1e+12"),
+    ("curve.length", 'length = "6*pi"', "length = 1e-7", "from 1e-06 to 1e+12"),
     ("stiffness.amplitude", "amplitude = 1.0", "amplitude = 1e308", "at most 1e+50"),
     ("stiffness.phase", "phase = 4.1314", "phase = 1e300", "at most 1e+06"),
     ("solver.max_iter", "phase = 4.1314", "phase = 4.1314\n[solver]\nmax_iter = 100000000000000000000",

@@ -9,6 +9,7 @@ No solves are run.
 
 from __future__ import annotations
 
+import json
 import math
 import random
 import re
@@ -122,6 +123,7 @@ OTHER_VALUES = [
     "abc", "", "6*pi", "1/0", "pi**", "__import__('os')", "10**400", "(-8)**0.5", "1e308*10",
     True, False, [], [1.0], [1.0, 2.0, 3.0, 4.0], ["x", "y"], {}, {"x": 1},
     -1, -2.5, -1e-300, 0, 0.0, float("nan"), float("inf"), float("-inf"), 1e308, -1e308, 10**400, 2**63,
+    5e-324, 1e-300, 1e20, 10**20, 2**63 - 1, "x" * 100_000,
 ]
 
 
@@ -279,10 +281,51 @@ def m_far_ends(rng):
     return stem, f"end points {factor}x further apart than L", dumps(data)
 
 
+def _solution_text(dimension: int, n: int = 9) -> dict:
+    """A small well-formed solution file (a circle of length 1) to be broken by :func:`m_guess_file`."""
+    t = np.linspace(0.0, 1.0, n)
+    pos = np.column_stack([np.sin(2 * np.pi * t), 1 - np.cos(2 * np.pi * t)] + ([np.zeros(n)] if dimension == 3 else []))
+    tan = np.column_stack([np.cos(2 * np.pi * t), np.sin(2 * np.pi * t)] + ([np.zeros(n)] if dimension == 3 else []))
+    curv = np.full(n, 2 * np.pi) if dimension == 2 else np.column_stack([np.full(n, 2 * np.pi), np.zeros(n)])
+    return {"dimension": dimension, "s": t.tolist(), "position": pos.tolist(), "tangent": tan.tolist(),
+            "curvature": curv.tolist(), "multipliers": {"a": [0.0] * dimension}}
+
+
+def m_guess_file(rng):
+    """[initial] shape = "file" with a solution file broken in one way (or intact: it must then be accepted)."""
+    stem = rng.choice([x for x in STEMS if DATA[x]["curve"].get("closed")])
+    data = _copy(stem)
+    dim = data["curve"].get("dimension", 2)
+    sol = _solution_text(rng.choice([2, 3]) if dim == 3 else 2)
+    key = rng.choice(["s", "position", "tangent", "curvature", "dimension", "multipliers", None])
+    how = rng.choice(["nan", "reverse", "constant", "shorten", "string", "empty", "delete", "null", "huge"])
+    if key is not None:
+        value = sol.get(key)
+        if how == "delete":
+            sol.pop(key, None)
+        elif how == "nan" and isinstance(value, list):
+            sol[key] = [float("nan")] + value[1:]
+        elif how == "reverse" and isinstance(value, list):
+            sol[key] = value[::-1]
+        elif how == "constant" and isinstance(value, list):
+            sol[key] = [value[0]] * len(value)
+        elif how == "shorten" and isinstance(value, list):
+            sol[key] = value[:1]
+        elif how == "huge":
+            sol[key] = 1e308
+        else:
+            sol[key] = {"string": "abc", "empty": [], "null": None}.get(how, 3)
+    text = json.dumps(sol)
+    if rng.random() < 0.15:
+        text = rng.choice(["[1, 2, 3]", "null", "root:x:0:0", "", '{"s": [0, 1]}'])
+    data["initial"] = {"shape": "file", "path": "guess.json"}
+    return stem, f"guess file: {key} {how}", {"toml": dumps(data), "guess.json": text}
+
+
 MUTATIONS = [m_delete, m_typo, m_retype, m_vector_length, m_truncate, m_dup_header, m_garbage, m_nonpositive,
-             m_table_s, m_far_ends]
+             m_table_s, m_far_ends, m_guess_file]
 COUNT = {m_delete: 30, m_typo: 30, m_retype: 80, m_vector_length: 25, m_truncate: 30, m_dup_header: 15,
-         m_garbage: 30, m_nonpositive: 30, m_table_s: 15, m_far_ends: 15}  # 300 cases
+         m_garbage: 30, m_nonpositive: 30, m_table_s: 15, m_far_ends: 15, m_guess_file: 30}  # 330 cases
 
 
 def _cases():
@@ -329,6 +372,11 @@ CASES = _cases() + [pytest.param(stem, what, content, id=f"edge-{i:02d}-{stem}")
 
 def _write(tmp_path, stem, content) -> Path:
     path = tmp_path / f"{stem}.toml"
+    if isinstance(content, dict):  # the problem file and the files beside it
+        for name, text in content.items():
+            if name != "toml":
+                (tmp_path / name).write_text(text, encoding="utf-8")
+        content = content["toml"]
     if isinstance(content, bytes):
         path.write_bytes(content)
     else:
@@ -367,8 +415,8 @@ def test_writer_round_trips_shipped_files():
 
 
 def test_cases_are_distinct():
-    assert len(CASES) == 300 + len(EDGE)
-    assert len({c.values[2] for c in CASES}) >= 250  # mostly distinct contents
+    assert len(CASES) == 330 + len(EDGE)
+    assert len({str(c.values[2]) for c in CASES}) >= 270  # mostly distinct contents
 
 
 @pytest.mark.parametrize("stem, what, content", CASES)
@@ -379,6 +427,7 @@ def test_mutation_is_rejected_cleanly_or_valid(tmp_path, stem, what, content):
     except oe.ProblemError as exc:
         msg = str(exc)
         assert str(path) in msg, f"[{what}] message does not name the file: {msg}"
+        assert len(msg) < 2500, f"[{what}] message of {len(msg)} characters: quoted input must be cut"
         assert "Traceback" not in msg
         if _parses(path):
             assert exc.field and exc.field in msg, f"[{what}] message does not name a field: {msg}"
