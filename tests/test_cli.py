@@ -559,3 +559,79 @@ def test_ctrl_c_that_casadi_turns_into_a_failure_still_ends_in_130(tmp_path, cap
     assert main(["solve", problem_file, "-o", str(out), "--no-plot"]) == 130
     assert one_line(capsys.readouterr().err) == "ocp-elastica: interrupted; no output written"
     assert not out.exists()
+
+
+# ------------------------------------------------------------------------------------- friction (issue 12 §5)
+def test_version():
+    run = cli("--version")
+    assert run.returncode == 0 and run.stdout.strip() == f"ocp-elastica {__import__('ocp_elastica').__version__}"
+
+
+def test_failure_advice_fits_the_run(tmp_problem, tmp_path):
+    import ocp_elastica as oe
+    from ocp_elastica.solve import failure_advice
+
+    minimize = oe.load_problem(tmp_problem(VALID + "[solver]\nmax_iter = 1\n", "m.toml"))
+    stationary = minimize.replace(solver__mode="stationary")
+    assert "minimize" not in failure_advice(minimize) and "torus_knot" not in failure_advice(minimize)
+    assert 'solver.mode = "minimize"' in failure_advice(stationary)
+    near_pi = oe.load_problem(PROBLEMS / "holonomy_circle_constant.toml").replace(curve__holonomy=3.0)
+    assert "torus_knot" in failure_advice(near_pi)
+    assert "torus_knot" not in failure_advice(near_pi.replace(curve__holonomy=1.0))
+    assert "torus_knot" not in failure_advice(near_pi.replace(initial__shape="torus_knot"))
+    sol = oe.solve(minimize)  # a real failed minimize run: its message has no minimize advice
+    assert sol.status == "not_converged" and "minimize" not in sol.message and "initial guess" in sol.message
+
+
+def test_summary_says_why_there_is_no_estimate_and_what_is_gated(tmp_problem, tmp_path, capsys):
+    path = tmp_problem(VALID + "[solver]\nmax_iter = 1\n", "m.toml")
+    assert main(["solve", str(path), "-o", str(tmp_path / "a"), "--no-plot"]) == 1
+    out = capsys.readouterr().out
+    assert "error estimate" in out and "solver.refine = false" not in out
+    assert main(["solve", str(path), "-o", str(tmp_path / "b"), "--no-plot", "--no-refine"]) == 1
+    out = capsys.readouterr().out
+    assert "none (solver.refine = false)" in out
+    assert main(["solve", str(PROBLEMS / "rod3d_free_tangent.toml"), "-o", str(tmp_path / "c"), "--no-plot"]) == 0
+    lines = {line.split()[0]: line for line in capsys.readouterr().out.splitlines() if line.startswith("  ")}
+    assert "reintegration" in lines["residuals"] and "gated" in lines["residuals"]
+    assert "euler_lagrange" not in lines["residuals"] and "equiv1" not in lines["residuals"]
+    assert "euler_lagrange" in lines["not"] and "equiv1" in lines["not"]
+
+
+def test_resolve_with_a_whole_end_table_says_why_and_how():
+    import ocp_elastica as oe
+
+    solver = oe.Solver(oe.load_problem(PROBLEMS / "clamped_gaussian_bump.toml"))
+    with pytest.raises(ValueError, match=r"ends\.end\.tangent dropped.*ends__end__position="):
+        solver.solve(ends__end={"position": [0.4, 0.0]})
+    assert solver.solve(ends__end__position=[0.4, 0.0]).status == "solved"
+
+
+def test_problem_tables_have_attribute_access():
+    import copy
+    import pickle
+
+    import ocp_elastica as oe
+
+    p = oe.load_problem(PROBLEMS / "pinned_pinned.toml")
+    assert p.curve.length == p.curve["length"] == 1.0
+    assert p.ends.end.position == [0.5, 0.0] and p.solver.degree == 5
+    with pytest.raises(AttributeError, match="no field 'lenght'"):
+        p.curve.lenght
+    assert copy.deepcopy(p) == p and pickle.loads(pickle.dumps(p)) == p
+    assert json.loads(json.dumps(p.to_dict())) == p.to_dict()
+
+
+@pytest.mark.parametrize("stiffness", [
+    'profile = "table"\ns = [0.0, 5.0, 10.0, 15.0, "6*pi"]\nvalues = [1.0, 2.0, 1.5, 1.2, 1.8]',
+    'profile = "sinusoid"\namplitude = 0.5\noffset = 1.5\nwavenumber = 0.9'])
+def test_closed_curve_with_a_stiffness_jump_at_the_closure_is_solved(tmp_problem, tmp_path, stiffness):
+    # decided once for every profile: ϱ need not be periodic on a closed curve; it then jumps at γ(0) = γ(L)
+    import ocp_elastica as oe
+
+    path = tmp_problem(VALID.split("[stiffness]")[0] + "[stiffness]\n" + stiffness + "\n", "jump.toml")
+    problem = oe.load_problem(path)
+    sol = oe.solve(problem)
+    assert sol.status == "solved", sol.message
+    assert abs(sol.stiffness[0] - sol.stiffness[-1]) > 0.1  # the jump is there
+    assert sol.turning_number == 1
