@@ -53,7 +53,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="cap of the refined mesh (default 1024); above it the solve ends not_converged")
     p.add_argument("--no-refine", action="store_true",
                    help="solve once on the given mesh: no refinement and no error estimate (certificate only)")
-    p.add_argument("--samples", type=int, metavar="M", help="points of the uniform s-grid in the JSON")
+    p.add_argument("--samples", type=int, metavar="M", help="points of the uniform s-grid in the JSON (2 … 100001; the certificate uses its own grid)")
     p.add_argument("--no-plot", action="store_true", help="do not write the PNG (matplotlib is not imported)")
     p.add_argument("-q", "--quiet", action="store_true", help="print only the status line")
     b = sub.add_parser("bench", help="measure accuracy against wall time (ours and an RK4 shooting baseline)",
@@ -191,9 +191,6 @@ def _solve_and_write(problem, path: Path, out: Path, quiet: bool, written: list[
             written.extend(staged.commit())
         except OSError as exc:
             _say(f"ocp-elastica: cannot write the outputs to {out} ({exc.strerror or exc}); nothing written")
-            for done in written:
-                done.unlink(missing_ok=True)
-            written.clear()
             return EXIT_FAILED
     return EXIT_SOLVED if solution.status == "solved" else EXIT_FAILED
 

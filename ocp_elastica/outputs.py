@@ -101,13 +101,18 @@ class Staged:
             os.fsync(fh.fileno())
 
     def commit(self) -> list[Path]:
-        """Rename every temporary onto its final name; returns the final paths. If a rename fails, the
-        temporaries not yet renamed are removed and :class:`OSError` propagates."""
-        done = []
+        """Rename every temporary onto its final name; returns the final paths. If a rename fails, the files
+        already renamed and the temporaries are removed (none of the outputs stays) and :class:`OSError`
+        propagates."""
+        done: list[Path] = []
         try:
             for tmp, final in self._pairs:
                 os.replace(tmp, final)
                 done.append(final)
+        except BaseException:
+            for final in done:
+                final.unlink(missing_ok=True)
+            raise
         finally:
             self._pairs = self._pairs[len(done):]
             self.discard()

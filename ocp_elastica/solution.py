@@ -27,10 +27,11 @@ class Solution:
     ``multipliers``: in 2-D ``{"a": [a1, a2], "c": c, "Lambda": [...]}`` with ϱκ = −⟨Ja, γ⟩ + c and
     Λ = ½ϱκ² − ⟨a, T⟩ (Hafner theorem). ``residuals``: ``euler_lagrange`` (max |ϱκ + ⟨Ja, γ⟩ − c| at the
     collocation points, relative to max |ϱκ|), ``reintegration`` (largest distance between the
-    collocation curve and the cvodes re-integration at the samples, relative to L), ``closure``
+    collocation curve and the cvodes re-integration on the certificate's grid of d + 2 points per mesh interval,
+    relative to L), ``closure``
     (closure or end-condition gap of the re-integrated curve, relative to L). ``certificate`` holds
     the raw figures and thresholds; ``solver`` the discretisation, iterations and timings (seconds).
-    ``error_estimate``: ``{"position": max |γ − γ_exact| / L over the samples, "energy": |B − B_exact| /
+    ``error_estimate``: ``{"position": max |γ − γ_exact| / L over the certificate's grid, "energy": |B − B_exact| /
     max(|B|, ϱ_ref/L)}`` estimated by comparison with the solve on the mesh with every interval halved (None
     without refinement); ``mesh``: ``{"intervals", "uniform", "edges" (in s), "history"}``, one history entry
     per mesh tried (intervals, status, energy, estimate, iterations, timings).

@@ -635,3 +635,12 @@ def test_closed_curve_with_a_stiffness_jump_at_the_closure_is_solved(tmp_problem
     assert sol.status == "solved", sol.message
     assert abs(sol.stiffness[0] - sol.stiffness[-1]) > 0.1  # the jump is there
     assert sol.turning_number == 1
+
+
+def test_a_failed_rename_leaves_none_of_the_outputs(tmp_path, capsys):
+    out = tmp_path / "out"
+    (out / "pinned_pinned.png").mkdir(parents=True)  # the PNG cannot replace a folder: the JSON must go too
+    (out / "pinned_pinned.png" / "keep").write_text("x")
+    assert main(["solve", PINNED, "-o", str(out)]) == 1
+    assert "cannot write the outputs" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == ["pinned_pinned.png"]
