@@ -58,7 +58,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", help="print only the status line")
     b = sub.add_parser("bench", help="measure accuracy against wall time (ours and an RK4 shooting baseline)",
                        description=BENCH_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
-    b.add_argument("--quick", action="store_true", help="fewer degrees, meshes and step counts (< 2 min)")
+    b.add_argument("--quick", action="store_true", help="fewer degrees, meshes and step counts (0.5-1.5 min on 2 cores)")
     b.add_argument("-o", "--output-dir", default=".", metavar="DIR",
                    help="directory for bench.csv, bench.md and bench.png (created if missing; default: .)")
     b.add_argument("--problems", metavar="DIR",
@@ -71,7 +71,7 @@ Run the known-solution suite (constant-moment curves, figure-eight, pinned-pinne
 "right" example) with our collocation over schemes, degrees and meshes and with the baseline (RK4 single
 shooting + Ipopt on the end conditions) over step counts; write DIR/bench.csv, DIR/bench.md (true errors,
 times, observed orders, time ratios at equal accuracy) and DIR/bench.png (error against wall time).
---quick takes about a minute on 2 cores, the full run about 4 minutes.
+--quick takes 0.5-1.5 minutes on 2 cores (more when other jobs share them), the full run about 4 minutes.
 """
 
 
@@ -175,8 +175,7 @@ def _solve_and_write(problem, path: Path, out: Path, quiet: bool, written: list[
 
                 plot_solution(solution, staged.temporary(finals[1]))
         except OSError as exc:
-            _say(f"ocp-elastica: cannot write the outputs to {out} ({exc.strerror or exc}); nothing written")
-            return EXIT_FAILED
+            return _write_failed(out, exc)
         checkpoint("outputs")
         try:
             _summary(solution, finals, quiet)
@@ -190,9 +189,13 @@ def _solve_and_write(problem, path: Path, out: Path, quiet: bool, written: list[
         try:
             written.extend(staged.commit())
         except OSError as exc:
-            _say(f"ocp-elastica: cannot write the outputs to {out} ({exc.strerror or exc}); nothing written")
-            return EXIT_FAILED
+            return _write_failed(out, exc)
     return EXIT_SOLVED if solution.status == "solved" else EXIT_FAILED
+
+
+def _write_failed(out: Path, exc: OSError) -> int:
+    _say(f"ocp-elastica: cannot write the outputs to {out} ({exc.strerror or exc}); nothing written")
+    return EXIT_FAILED
 
 
 def _silence_stdout() -> None:
