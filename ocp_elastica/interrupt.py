@@ -17,13 +17,18 @@ import threading
 from collections.abc import Iterator
 
 ENVIRONMENT = "OCP_ELASTICA_INTERRUPT_AT"
+ANNOUNCE = "OCP_ELASTICA_ANNOUNCE_AT"
 PHASES = ("validated", "build", "ipopt", "certificate", "refinement", "outputs", "summary")
 
 
 def checkpoint(phase: str) -> None:
-    """Send SIGINT to this process if the environment asks for an interruption at ``phase`` (a test hook)."""
+    """Test hooks: send SIGINT to this process if ``OCP_ELASTICA_INTERRUPT_AT`` names ``phase``; print
+    ``entering <phase>`` on stderr if ``OCP_ELASTICA_ANNOUNCE_AT`` names it (so that a test can send a real
+    SIGINT from outside while the process is inside the C++ code that follows)."""
     if os.environ.get(ENVIRONMENT) == phase:
         os.kill(os.getpid(), signal.SIGINT)
+    if os.environ.get(ANNOUNCE) == phase:
+        os.write(2, f"entering {phase}\n".encode())
 
 
 @contextlib.contextmanager

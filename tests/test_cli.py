@@ -644,3 +644,22 @@ def test_a_failed_rename_leaves_none_of_the_outputs(tmp_path, capsys):
     assert main(["solve", PINNED, "-o", str(out)]) == 1
     assert "cannot write the outputs" in capsys.readouterr().err
     assert sorted(p.name for p in out.iterdir()) == ["pinned_pinned.png"]
+
+
+def test_a_real_ctrl_c_inside_ipopt_ends_in_130(tmp_path):
+    # the process says when it enters Ipopt (OCP_ELASTICA_ANNOUNCE_AT) and a real SIGINT is sent from outside
+    # right then: it arrives inside Ipopt's C++ code (CasADi then warns "KeyboardInterruptException") or in the
+    # few Python steps before it; both must end in 130 (the deterministic hooks above cover each phase alone)
+    from ocp_elastica.interrupt import ANNOUNCE
+
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "ocp_elastica", "solve", str(PROBLEMS / "holonomy_torus_knot.toml"),
+                             "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, ANNOUNCE: "ipopt"},
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert proc.stderr.readline() == "entering ipopt\n"
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines()[-1] == "ocp-elastica: interrupted; no output written" and "Traceback" not in err
+    assert not out.exists()
