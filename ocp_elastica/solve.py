@@ -477,14 +477,15 @@ def failure_advice(problem: Problem) -> str:
     """What to try after Ipopt did not converge, fitted to the run: another guess, more intervals; a
     ``minimize`` run to get a starting curve only for a stationary run; the trefoil guess for a closed space
     curve with a holonomy near π started from another shape."""
-    advice = ["Try another initial guess ([initial] shape, or a previous solution file)", "more intervals"]
+    advice = "Try another initial guess ([initial] shape, or a previous solution file)"
     h = problem.curve["holonomy"]
-    if (problem.closed and h is not None and abs(h - math.pi) < 0.5 and problem.initial["shape"] != "torus_knot"):
-        advice[0] += (" — for a holonomy near π, [initial] shape = \"torus_knot\" (a trefoil) is close to the answer"
-                      " where a tilted circle is not")
+    if problem.closed and h is not None and abs(h - math.pi) < 0.5 and problem.initial["shape"] != "torus_knot":
+        advice += ("; for a holonomy near π, [initial] shape = \"torus_knot\" (a trefoil) reaches it where a tilted "
+                   "circle does not")
+    advice += ", or more intervals"
     if problem.solver["mode"] == "stationary":
-        advice.append("or solver.mode = \"minimize\" to get a starting curve (then shape = \"file\")")
-    return ", ".join(advice) + "."
+        advice += ", or solver.mode = \"minimize\" to get a starting curve (then shape = \"file\")"
+    return advice + "."
 
 
 def _what_changed(old: Problem, new: Problem) -> str:
