@@ -456,9 +456,28 @@ def test_certificate_does_not_depend_on_the_output_samples(tmp_path):
         assert len(data["s"]) == int(samples)
         figures.append((data["certificate"]["deviation"], data["certificate"]["closure"], data["error_estimate"]))
     assert figures[0] == figures[1] == figures[2]
-    # dense enough for the mesh: d + 2 points per interval, so the 64 × 5 mesh is checked at 385 points and the
-    # deviation is the one of a 20 × denser look at the same curve to a few per cent
-    assert figures[0][0] > 1e-10
+
+
+@pytest.mark.parametrize("name,changes", [("paper_planar_3fold_k1", {}),
+                                          ("figure_eight", {"solver__intervals": 12, "solver__degree": 3,
+                                                            "solver__refine": False})])
+def test_certificate_grid_is_dense_enough_for_the_mesh(name, changes):
+    # the deviation inside an interval is a smooth function (the collocation error, of degree about d + 1):
+    # d + 2 equally spaced points per interval find its maximum to a few per cent. Independent check: the
+    # same re-integration compared on a uniform grid of 20001 output samples (measured ratios 0.97-1.00)
+    import numpy as np
+
+    import ocp_elastica as oe
+    from ocp_elastica.certificate import planar_certificate
+    from ocp_elastica.stiffness import make_profile
+
+    problem = oe.load_problem(PROBLEMS / f"{name}.toml").replace(output__samples=20001, **changes)
+    sol = oe.solve(problem)
+    tangent = np.asarray(sol.tangent)
+    dense = planar_certificate(problem, make_profile(problem.stiffness, problem.closed),
+                               np.asarray(sol.multipliers["a"]), sol.multipliers["c"], np.asarray(sol.s),
+                               np.unwrap(np.arctan2(tangent[:, 1], tangent[:, 0])), np.asarray(sol.position))
+    assert 0.9 * dense["deviation"] <= sol.certificate["deviation"] <= 1.01 * dense["deviation"]
 
 
 @pytest.mark.parametrize("umask", [0o022, 0o077])
