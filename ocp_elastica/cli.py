@@ -1,7 +1,8 @@
 """Command line: ``ocp-elastica solve PROBLEM.toml [-o DIR]``.
 
-Exit codes: 0 solved and certified; 1 ran but did not converge or failed its certificate;
-2 invalid input (nothing written); 130 interrupted (nothing written).
+Exit codes: 0 solved and certified; 1 ran but did not converge or failed its certificate, or the outputs
+could not be written (nothing written); 2 invalid input, including an unusable output folder (nothing
+written); 130 interrupted (nothing written).
 """
 
 from __future__ import annotations
@@ -22,8 +23,11 @@ problem file's name without .toml. Command-line options override the file's [sol
 The mesh is refined until the estimated error of the curve (position / L) and of the energy (relative) is
 below solver.tol; the JSON reports both estimates and every mesh tried.
 
-exit codes: 0 solved and certified, 1 not converged or certificate failed (the JSON says why),
-            2 invalid input (nothing written), 130 interrupted (nothing written)
+Outputs are all or none: nothing stays behind when writing any of them (or the summary) fails.
+
+exit codes: 0 solved and certified, 1 not converged or certificate failed (the JSON says why) or the outputs
+            could not be written (nothing written), 2 invalid input or an unusable -o DIR (nothing written,
+            found before the solve), 130 interrupted (nothing written)
 """
 
 
