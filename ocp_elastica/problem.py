@@ -324,7 +324,7 @@ class _Checker:
             raise self.fail(field, f"expected {what}, got {_kind(raw)}")
         if size is not None and len(raw) != size:
             raise self.fail(field, f"expected {what} (the curve's dimension), got {len(raw)}")
-        values = [_element(self, item, field, i, bound) for i, item in enumerate(raw)]
+        values = [_element(self, item, field, i, math.inf if unit else bound) for i, item in enumerate(raw)]
         if unit:
             big = max(abs(v) for v in values) if values else 0.0
             if big == 0.0:
