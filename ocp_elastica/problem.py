@@ -256,11 +256,11 @@ class _Checker:
         if positive and not value > 0:
             raise self.fail(field, f"expected a positive number, got {value:g}")
         if positive and value < 1 / HUGE:
-            raise self.fail(field, f"expected a positive number of at least {1 / HUGE:g} (the range the "
-                            f"nondimensionalisation carries), got {value:g}")
+            raise self.fail(field, f"expected a positive number of at least {1 / HUGE:g} (the field's documented "
+                            f"range), got {value:g}")
         if finite and abs(value) > bound:
-            raise self.fail(field, f"expected a number of magnitude at most {bound:g} (the range the "
-                            f"nondimensionalisation carries), got {value:g}")
+            raise self.fail(field, f"expected a number of magnitude at most {bound:g} (the field's documented "
+                            f"range), got {value:g}")
         return value
 
     def integer(self, table: dict, field: str, default: Any = ..., low: int | None = None,
@@ -347,8 +347,8 @@ def _element(check: _Checker, item: Any, field: str, index: int, bound: float = 
     if not math.isfinite(value):
         raise check.fail(field, f"element {index}: expected a finite number, got {value}")
     if abs(value) > bound:
-        raise check.fail(field, f"element {index}: expected a number of magnitude at most {bound:g} (the range the "
-                         f"nondimensionalisation carries), got {value:g}")
+        raise check.fail(field, f"element {index}: expected a number of magnitude at most {bound:g} (the field's "
+                         f"documented range), got {value:g}")
     return value
 
 

@@ -169,7 +169,7 @@ def read_guess_file(path: str | Path, dimension: int) -> dict[str, Any]:
         if len(values) != n:
             raise ValueError(f"not a solution file: '{key}' has {len(values)} samples, 's' has {n}")
     if "dimension" in data and (isinstance(data["dimension"], bool) or data["dimension"] != m):
-        raise ValueError(f"'dimension' is {_cut(repr(data['dimension']))} but 'position' has {m} coordinates")
+        raise ValueError(f"'dimension' is {repr(data['dimension'])[:60]} but 'position' has {m} coordinates")
     if m > dimension:
         raise ValueError(f"a {m}-D solution for a {dimension}-D problem (a 2-D solution may start a 3-D one, not "
                          "the other way round)")
@@ -209,7 +209,3 @@ def _json_kind(value: Any) -> str:
     return {dict: "an object", list: "a list", str: "a string", bool: "a boolean", int: "a number",
             float: "a number", type(None): "null"}.get(type(value), type(value).__name__)
 
-
-def _cut(text: str, limit: int = 200) -> str:
-    """``text`` cut to ``limit`` characters (quoted input in messages stays readable)."""
-    return text if len(text) <= limit else f"{text[:limit]}… ({len(text)} characters)"
