@@ -219,7 +219,7 @@ def spatial_guess(problem: Problem, profile: Profile) -> SpatialGuess:
         tangent = np.column_stack([np.interp(s, src_s * scale, tan[:, i]) for i in range(3)])
         guess = _spatial_from_tangent(s, tangent, e2 if problem.closed else None, pos[0])
         m = data["multipliers"]
-        if "a" in m and "b" in m:
+        if data["dimension"] == 3 and "a" in m and "b" in m:
             guess.constants = (np.asarray(m["a"]) / scale ** 2, np.asarray(m["b"]) / scale)
         return guess
     if shape in ("circle", "figure_eight", "torus_knot"):
