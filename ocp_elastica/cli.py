@@ -1,7 +1,8 @@
 """Command line: ``ocp-elastica solve PROBLEM.toml [-o DIR]``.
 
-Exit codes: 0 solved and certified; 1 ran but did not converge or failed its certificate;
-2 invalid input (nothing written); 130 interrupted (nothing written).
+Exit codes: 0 solved and certified; 1 ran but did not converge or failed its certificate, or the outputs
+could not be written (nothing written); 2 invalid input, including an unusable output folder (nothing
+written); 130 interrupted (nothing written).
 """
 
 from __future__ import annotations
@@ -9,6 +10,9 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+
+from . import __version__
+from .interrupt import checkpoint, interruptible
 
 EXIT_SOLVED, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -19,14 +23,18 @@ problem file's name without .toml. Command-line options override the file's [sol
 The mesh is refined until the estimated error of the curve (position / L) and of the energy (relative) is
 below solver.tol; the JSON reports both estimates and every mesh tried.
 
-exit codes: 0 solved and certified, 1 not converged or certificate failed (the JSON says why),
-            2 invalid input (nothing written), 130 interrupted (nothing written)
+Outputs are all or none: nothing stays behind when writing any of them (or the summary) fails.
+
+exit codes: 0 solved and certified, 1 not converged or certificate failed (the JSON says why) or the outputs
+            could not be written (nothing written), 2 invalid input or an unusable -o DIR (nothing written,
+            found before the solve), 130 interrupted (nothing written)
 """
 
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="ocp-elastica", description="Elastic curves with variable bending "
                                      "stiffness: direct collocation (CasADi) + Ipopt, with an independent certificate.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     p = sub.add_parser("solve", help="solve a problem file", description=SOLVE_HELP,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -49,7 +57,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="cap of the refined mesh (default 1024); above it the solve ends not_converged")
     p.add_argument("--no-refine", action="store_true",
                    help="solve once on the given mesh: no refinement and no error estimate (certificate only)")
-    p.add_argument("--samples", type=int, metavar="M", help="points of the uniform s-grid in the JSON")
+    p.add_argument("--samples", type=int, metavar="M", help="points of the uniform s-grid in the JSON (2 … 100001; the certificate uses its own grid)")
     p.add_argument("--no-plot", action="store_true", help="do not write the PNG (matplotlib is not imported)")
     p.add_argument("--formats", metavar="LIST",
                    help="also export DIR/<stem>.<format> for each of the comma-separated formats csv, npz, obj, svg, "
@@ -57,7 +65,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", help="print only the status line")
     b = sub.add_parser("bench", help="measure accuracy against wall time (ours, RK4 shooting and solve_bvp)",
                        description=BENCH_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
-    b.add_argument("--quick", action="store_true", help="fewer degrees, meshes and step counts (< 2 min)")
+    b.add_argument("--quick", action="store_true", help="fewer degrees, meshes and step counts (0.5-1.5 min on 2 cores)")
     b.add_argument("-o", "--output-dir", default=".", metavar="DIR",
                    help="directory for bench.csv, bench.md and bench.png (created if missing; default: .)")
     b.add_argument("--problems", metavar="DIR",
@@ -74,7 +82,7 @@ Run the known-solution suite (constant-moment curves, figure-eight, pinned-pinne
 shooting + Ipopt on the end conditions) over step counts and with scipy's solve_bvp (if scipy is installed:
 pip install 'ocp-elastica[bench]') over its tolerances; write DIR/bench.csv, DIR/bench.md (true errors,
 times, observed orders, time ratios at equal accuracy) and DIR/bench.png (error against wall time).
---quick takes about a minute on 2 cores, the full run about 4 minutes.
+--quick takes 0.5-1.5 minutes on 2 cores (more when other jobs share them), the full run about 4 minutes.
 """
 
 
@@ -82,28 +90,41 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``ocp-elastica`` command; returns the exit code."""
     args = _parser().parse_args(argv)
     try:
-        if args.command == "bench":
-            from .bench import command
+        with interruptible():
+            if args.command == "bench":
+                return _bench(args)
+            if args.command == "export":
+                from .export import command
 
-            try:
                 return command(args)
-            except KeyboardInterrupt:
-                raise
-            except Exception as exc:  # never a traceback
-                print(f"ocp-elastica bench: internal error ({type(exc).__name__}: {exc}); please report it",
-                      file=sys.stderr)
-                return EXIT_FAILED
-        if args.command == "export":
-            from .export import command
-
-            return command(args)
-        return _solve(args)
+            return _solve(args)
     except KeyboardInterrupt:
-        print("ocp-elastica: interrupted; no output written", file=sys.stderr)
+        _say("ocp-elastica: interrupted; no output written")
         return EXIT_INTERRUPTED
 
 
+def _bench(args: argparse.Namespace) -> int:
+    from .bench import command
+
+    try:
+        return command(args)
+    except KeyboardInterrupt:
+        raise
+    except Exception as exc:  # never a traceback
+        _say(f"ocp-elastica bench: internal error ({type(exc).__name__}: {exc}); please report it")
+        return EXIT_FAILED
+
+
+def _say(line: str) -> None:
+    """One line on stderr; a closed or full stderr is not worth a traceback."""
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except OSError:
+        pass
+
+
 def _solve(args: argparse.Namespace) -> int:
+    from .outputs import OutputError, prepare_directory, remove_created
     from .problem import ProblemError, load_problem
 
     path = Path(args.problem)
@@ -123,42 +144,102 @@ def _solve(args: argparse.Namespace) -> int:
         if changes:
             problem = problem.replace(**changes)
     except ProblemError as exc:
-        print(f"ocp-elastica: invalid input: {exc}", file=sys.stderr)
+        _say(f"ocp-elastica: invalid input: {exc}")
         return EXIT_INPUT
     except Exception as exc:  # a validation gap must still not end in a traceback
-        print(f"ocp-elastica: invalid input: {path}: could not be validated ({type(exc).__name__}: {exc})",
-              file=sys.stderr)
+        _say(f"ocp-elastica: invalid input: {path}: could not be validated ({type(exc).__name__}: {exc})")
         return EXIT_INPUT
+    checkpoint("validated")
+    out = Path(args.output_dir)
+    try:
+        created = prepare_directory(out)
+    except OutputError as exc:
+        _say(f"ocp-elastica: invalid input (-o): {exc}; nothing written")
+        return EXIT_INPUT
+    written: list[Path] = []
+    try:
+        code = _solve_and_write(problem, path, out, args.quiet, written)
+    finally:
+        if not written:
+            remove_created(created)
+    return code
 
+
+def _solve_and_write(problem, path: Path, out: Path, quiet: bool, written: list[Path]) -> int:
+    """Solve, stage every output, print the summary, then rename the outputs into place (all or none);
+    ``written`` receives the final paths once they are in place."""
+    from .outputs import Staged
+    from .problem import ProblemError
     from .refinement import solve
 
     try:
         solution = solve(problem)
     except ProblemError as exc:
-        print(f"ocp-elastica: invalid input: {exc}", file=sys.stderr)
+        _say(f"ocp-elastica: invalid input: {exc}")
         return EXIT_INPUT
     except KeyboardInterrupt:
         raise
     except Exception as exc:
-        print(f"ocp-elastica: internal error while solving {path} ({type(exc).__name__}: {exc}); nothing written. "
-              "Please report it with the problem file.", file=sys.stderr)
+        _say(f"ocp-elastica: internal error while solving {path} ({type(exc).__name__}: {exc}); nothing written. "
+             "Please report it with the problem file.")
         return EXIT_FAILED
-    out = Path(args.output_dir)
-    json_path = solution.save(out / f"{path.stem}.json")
-    written = [json_path]
-    if problem.output["plot"]:
-        from .plotting import plot_solution
-
-        written.append(plot_solution(solution, out / f"{path.stem}.png"))
-    if problem.output["formats"]:
-        from .export import ExportError, export_all
-
+    finals = [out / f"{path.stem}.json"] + ([out / f"{path.stem}.png"] if problem.output["plot"] else [])
+    with Staged() as staged:
         try:
-            written += export_all(solution, [out / f"{path.stem}.{f}" for f in problem.output["formats"]])
-        except ExportError as exc:  # only a solution with unusable samples (then it is not "solved")
-            print(f"ocp-elastica: {solution.status}; no exports written: {exc}", file=sys.stderr)
-    _summary(solution, written, args.quiet)
+            staged.write_text(finals[0], solution.to_json())
+            if problem.output["plot"]:
+                from .plotting import plot_solution
+
+                plot_solution(solution, staged.temporary(finals[1]))
+            finals += _stage_exports(solution, problem.output["formats"], out / path.stem, staged)
+        except OSError as exc:
+            return _write_failed(out, exc)
+        checkpoint("outputs")
+        try:
+            _summary(solution, finals, quiet)
+            sys.stdout.flush()
+        except BrokenPipeError:  # stdout closed early (e.g. | head -1): not an error of the run
+            _silence_stdout()
+        except OSError as exc:
+            _say(f"ocp-elastica: cannot write the summary to stdout ({exc.strerror or exc}); nothing written")
+            return EXIT_FAILED
+        checkpoint("summary")
+        try:
+            written.extend(staged.commit())
+        except OSError as exc:
+            return _write_failed(out, exc)
     return EXIT_SOLVED if solution.status == "solved" else EXIT_FAILED
+
+
+def _stage_exports(solution, formats: list[str], stem: Path, staged) -> list[Path]:
+    """Stage the ``[output] formats`` exports beside the JSON (same transaction); returns their paths. A
+    solution whose samples cannot be exported (it is then not "solved") gets a warning instead."""
+    if not formats:
+        return []
+    from .export import ExportError, stage_all
+
+    try:
+        return stage_all(solution, [stem.with_name(f"{stem.name}.{f}") for f in formats], staged)
+    except ExportError as exc:
+        _say(f"ocp-elastica: {solution.status}; no exports written: {exc}")
+        return []
+
+
+def _write_failed(out: Path, exc: OSError) -> int:
+    _say(f"ocp-elastica: cannot write the outputs to {out} ({exc.strerror or exc}); nothing written")
+    return EXIT_FAILED
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so that the interpreter's final flush does not fail again."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
 
 
 def _summary(sol, written: list[Path], quiet: bool) -> None:
@@ -187,18 +268,39 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
     if sol.holonomy is not None:
         lines.append(f"  holonomy         {sol.holonomy:.12g} rad")
     lines += [
-        "  residuals        " + ", ".join(f"{k} {v:.2e}" if v is not None else f"{k} n/a" for k, v in r.items()),
+        "  residuals        " + ", ".join(_figure(k, r) for k in GATED if k in r) + f" (gated: ≤ tol {so['tol']:g})",
+        "  not gated        " + ", ".join(_figure(k, r) for k in r if k not in GATED),
         f"  mesh             {so['intervals']} intervals × degree {so['degree']} ({so['scheme']}), mode {so['mode']}"
         + (f"; meshes tried: {tried}" if tried else ""),
         "  error estimate   " + (f"position {sol.error_estimate['position']:.2e}·L, energy "
                                  f"{sol.error_estimate['energy']:.2e} (relative), tol {so['tol']:g}"
-                                 if sol.error_estimate else "none (solver.refine = false)"),
+                                 if sol.error_estimate else f"none ({_no_estimate(sol)})"),
         f"  Ipopt            {so['ipopt_status']}, {so['iterations']} iterations",
         f"  wall time        build {so['build_seconds']:.3f} s, Ipopt {so['solve_seconds']:.3f} s"
         + (f" over {so['solves']} solves, total {so['total_seconds']:.3f} s" if "solves" in so else ""),
         "  wrote            " + ", ".join(str(p) for p in written),
     ]
     print("\n".join(lines))
+
+
+GATED = ("reintegration", "closure", "mu_drift")  # the residuals that decide "solved" (with Ipopt's status)
+
+
+def _figure(key: str, residuals: dict) -> str:
+    value = residuals[key]
+    return f"{key} {value:.2e}" if value is not None else f"{key} n/a"
+
+
+def _no_estimate(sol) -> str:
+    """Why a solution has no error estimate."""
+    from .problem import CERTIFIABLE_TOL
+
+    solver = sol.problem["solver"]
+    if not solver["refine"]:
+        return "solver.refine = false"
+    if solver["tol"] < CERTIFIABLE_TOL:
+        return f"tol below the certifiable {CERTIFIABLE_TOL:g}"
+    return "the refinement stopped before a converged check solve; see the message"
 
 
 if __name__ == "__main__":

@@ -20,7 +20,8 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from .solution import Solution, write_atomic
+from .outputs import Staged
+from .solution import Solution
 
 FORMATS = {
     "csv": "the samples (s, position, tangent, curvature, ϱ, Λ) as a table with a commented header",
@@ -179,18 +180,29 @@ def export(solution: Solution, path: str | Path, **options) -> Path:
 
 
 def export_all(solution: Solution, paths: list[str | Path], **options) -> list[Path]:
-    """Write ``solution`` to every path (format from each extension): all are rendered before any is written,
-    so bad options or formats write none. Returns the paths."""
-    rendered = [(Path(p), render(solution, format_of(p), **options)) for p in paths]
-    written: list[Path] = []
-    try:
+    """Write ``solution`` to every path (format from each extension), parent folders created: all are rendered
+    before anything is created, so bad options or formats write none, and a failed write leaves none of them.
+    Returns the paths."""
+    rendered = _render_all(solution, paths, **options)
+    for path, _ in rendered:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    with Staged() as staged:
         for path, data in rendered:
-            written.append(write_atomic(path, data))
-    except BaseException:
-        for path in written:  # a later write failed: none of this call's files stays
-            path.unlink(missing_ok=True)
-        raise
-    return written
+            staged.write_bytes(path, data)
+        return staged.commit()
+
+
+def stage_all(solution: Solution, paths: list[str | Path], staged: Staged, **options) -> list[Path]:
+    """Render ``solution`` for every path and stage the files in ``staged`` (renamed into place by its
+    ``commit``, with whatever else it holds); the folders must exist. Returns the final paths."""
+    rendered = _render_all(solution, paths, **options)
+    for path, data in rendered:
+        staged.write_bytes(path, data)
+    return [path for path, _ in rendered]
+
+
+def _render_all(solution: Solution, paths: list[str | Path], **options) -> list[tuple[Path, bytes]]:
+    return [(Path(p), render(solution, format_of(p), **options)) for p in paths]
 
 
 def read_npz(path: str | Path) -> Solution:

@@ -8,10 +8,7 @@ curve from the collocation polynomials and certifies it by re-integration, all o
 
 from __future__ import annotations
 
-import contextlib
 import math
-import signal
-import threading
 import time
 from dataclasses import dataclass
 
@@ -22,6 +19,7 @@ from . import equations as eq
 from .cache import cached_nlpsol, default_directory
 from .certificate import holonomy_angle, planar_certificate, spatial_certificate
 from .collocation import lagrange_basis, scheme as make_scheme
+from .interrupt import checkpoint, interruptible
 from .guesses import (fit_planar_constants, fit_spatial_constants, parallel_frame, planar_guess,
                       spatial_guess)
 from .models import Model, Scaling, planar_model, spatial_constants, spatial_model
@@ -56,6 +54,10 @@ class Solver:
         """Build for ``problem`` on ``mesh`` (interval edges in σ = s/L, 0 = σ₀ < … < σ_N = 1; default: the
         problem's ``solver.intervals`` equal intervals). ``start``: a solved Solver of the same problem (any
         mesh) whose solution, interpolated, replaces the initial guess."""
+        with interruptible():  # a Ctrl-C inside CasADi's build ends as KeyboardInterrupt, never as a failure
+            self._build(problem, mesh, start)
+
+    def _build(self, problem: Problem, mesh: np.ndarray | None, start: "Solver | None") -> None:
         t0 = time.perf_counter()
         opts = problem.solver
         self.planar = problem.dimension == 2
@@ -86,6 +88,7 @@ class Solver:
         nlp, self.layout, self.energy_function, derivatives = transcribe(self.model, self.scheme, self.mesh,
                                                                          minimize=opts["mode"] == "minimize")
         self._start_w = self._interpolated_w(start, start_raw) if start is not None else None
+        checkpoint("build")
         ipopt_tol = max(1e-14, min(1e-12, 1e-3 * opts["tol"]))
         # the NLP stays MX, with its exact derivatives assembled from one interval's (transcription): as fast
         # per Ipopt iteration as an NLP expanded to SX, at a fraction of the build (measured: 3-D minimize on
@@ -114,8 +117,9 @@ class Solver:
         """Switch to ``problem``, which must have the same NLP structure: new ϱ̂ at the collocation points and
         new boundary values; the built Ipopt solver is kept."""
         if _structure(problem) != _structure(self.problem):
-            raise ValueError("these changes alter the NLP's structure (only the length, the turning number, the "
-                             "stiffness numbers and end positions are parameters): build a new Solver for them")
+            raise ValueError(f"these changes alter the NLP's structure ({_what_changed(self.problem, problem)}; only "
+                             "the length, the turning number, the stiffness numbers and end positions are "
+                             "parameters): build a new Solver for them")
         self._bind(problem)
         if self._warm is None:
             self.guess = planar_guess(problem, self.profile) if self.planar else spatial_guess(problem, self.profile)
@@ -221,7 +225,12 @@ class Solver:
         :meth:`Problem.replace`) may set new values of what enters the NLP as parameters: ``curve__length``,
         ``curve__turning_number``, the numbers of the stiffness profile (a table's values, not its knots),
         end positions (``ends__end={"position": [...], ...}`` with the same entries present). Anything else
-        changes the NLP's structure and raises ``ValueError``: build a new ``Solver`` for it."""
+        changes the NLP's structure and raises ``ValueError``: build a new ``Solver`` for it. A Ctrl-C anywhere
+        in it (Ipopt, extraction, the certificate's cvodes) raises ``KeyboardInterrupt``."""
+        with interruptible():
+            return self._solve(changes)
+
+    def _solve(self, changes: dict) -> Solution:
         t_update = time.perf_counter()
         if changes:
             self._reparametrise(self.problem.replace(**changes))
@@ -234,10 +243,8 @@ class Solver:
         ubg[len(ubg) - self.model.n_branch:] = np.inf
         x0 = (self._warm if self._warm is not None else
               self._start_w if self._start_w is not None else self._initial_w())
-        with _interruptible() as interrupted:
-            result = self.nlpsol(x0=x0, p=p, lbg=0, ubg=ubg)
-        if interrupted():
-            raise KeyboardInterrupt("solve interrupted")
+        checkpoint("ipopt")
+        result = self.nlpsol(x0=x0, p=p, lbg=0, ubg=ubg)
         solve_seconds = time.perf_counter() - t0
         stats = self.nlpsol.stats()
         w = np.asarray(result["x"]).ravel()
@@ -248,6 +255,7 @@ class Solver:
         converged = bool(stats.get("success")) or status_ipopt in CONVERGED
         energy = float(self.energy_function(w, p)) * self.scale.energy
         t1 = time.perf_counter()
+        checkpoint("certificate")
         fields = self._planar_fields(raw) if self.planar else self._spatial_fields(raw)
         fields["energy"] = energy
         certify_seconds = time.perf_counter() - t1
@@ -284,6 +292,13 @@ class Solver:
         defect = np.abs(slopes - rhs.T)
         return h * defect.max(axis=0).reshape(len(h), len(test)).max(axis=1)
 
+    def certificate_grid(self) -> np.ndarray:
+        """σ = s/L where the certificate compares the collocation curve with its re-integration: d + 2 equally
+        spaced points on every mesh interval (its edges included), whatever ``output.samples`` is."""
+        t = np.linspace(0.0, 1.0, self.scheme.degree + 2)[:-1]
+        h = np.diff(self.mesh)
+        return np.append((self.mesh[:-1, None] + h[:, None] * t[None, :]).ravel(), 1.0)
+
     def _collocation_points(self, raw: _Raw) -> np.ndarray:
         N, d = self.layout.N, self.scheme.degree
         return raw.X.reshape(self.model.nx, N, d + 1)[:, :, 1:].reshape(self.model.nx, N * d)
@@ -318,7 +333,9 @@ class Solver:
         el_res = float(np.max(np.abs(moment - predicted)) / max(np.max(np.abs(moment)), 1e-300))
         tangent = np.column_stack([np.cos(theta), np.sin(theta)])
         lam = eq.pointwise(eq.planar_lambda, rho_s, curvature, np.broadcast_to(a, (len(s), 2)), tangent).ravel()
-        cert = planar_certificate(pr, self.profile, a, c, s, theta, position)
+        sigma = self.certificate_grid()
+        at = self._sample(raw, sigma, derivatives=0)[0]
+        cert = planar_certificate(pr, self.profile, a, c, L * sigma, at[0], at[1:3].T * L)
         turning = (raw.xe[0] - raw.X[0, 0]) / (2 * math.pi) if pr.closed else None
         self._last = (raw, np.array([a_hat[0], a_hat[1], c_hat]))
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
@@ -382,7 +399,9 @@ class Solver:
         necessary = eq.pointwise(eq.necessary_condition, rho_s, position, tangent, dtangent,
                                  np.broadcast_to(a, (n, 3)), np.broadcast_to(b, (n, 3)), np.full(n, mu)).ravel()
         u0 = normal[0] if framed else (np.array([0.0, 1.0, 0.0]) if pr.closed else normal[0])
-        cert = spatial_certificate(pr, self.profile, a, b, s, position, tangent[0], u0)
+        sigma = self.certificate_grid()
+        cert = spatial_certificate(pr, self.profile, a, b, L * sigma, self._sample(raw, sigma, derivatives=0)[0][0:3].T * L,
+                                   tangent[0], u0)
         kappa_max = float(np.max(k2))
         cert["necessary_condition"] = {
             "min": float(np.min(necessary)),
@@ -414,8 +433,7 @@ class Solver:
         if not converged or not finite:
             status = "not_converged"
             message = (f"Ipopt stopped with {status_ipopt} after {stats.get('iter_count')} iterations: the result is "
-                       "not a solution. Try another initial guess ([initial] shape, or a previous solution file), "
-                       "more intervals, or solver.mode = \"minimize\" to get a starting curve.")
+                       f"not a solution. {failure_advice(pr)}")
         elif not cert_ok:
             status = "not_certified"
             worst = max(cert["gaps"], key=cert["gaps"].get) if cert["gaps"] else "-"
@@ -456,28 +474,43 @@ class Solver:
             problem=pr.to_dict())
 
 
-@contextlib.contextmanager
-def _interruptible():
-    """Record Ctrl-C during an Ipopt run: CasADi turns it into an Ipopt stop (NonIpopt_Exception_Thrown),
-    so the caller re-raises KeyboardInterrupt instead of reporting a result. Yields ``interrupted()``."""
-    flag = {"hit": False}
-    if threading.current_thread() is not threading.main_thread():
-        yield lambda: False
-        return
-    previous = signal.getsignal(signal.SIGINT)
+def failure_advice(problem: Problem) -> str:
+    """What to try after Ipopt did not converge, fitted to the run: another guess, more intervals; a
+    ``minimize`` run to get a starting curve only for a stationary run; the trefoil guess for a closed space
+    curve with a holonomy near π started from another shape."""
+    advice = "Try another initial guess ([initial] shape, or a previous solution file)"
+    h = problem.curve["holonomy"]
+    if problem.closed and h is not None and abs(h - math.pi) < 0.5 and problem.initial["shape"] != "torus_knot":
+        advice += ("; for a holonomy near π, [initial] shape = \"torus_knot\" (a trefoil) reaches it where a tilted "
+                   "circle does not")
+    advice += ", or more intervals"
+    if problem.solver["mode"] == "stationary":
+        advice += ", or solver.mode = \"minimize\" to get a starting curve (then shape = \"file\")"
+    return advice + "."
 
-    def handler(signum, frame):
-        flag["hit"] = True
-        raise KeyboardInterrupt
 
-    if previous is signal.SIG_IGN:
-        yield lambda: False
-        return
-    signal.signal(signal.SIGINT, handler)
-    try:
-        yield lambda: flag["hit"]
-    finally:
-        signal.signal(signal.SIGINT, previous)
+def _what_changed(old: Problem, new: Problem) -> str:
+    """The changed fields that fix the NLP's structure, e.g. "ends.end.tangent dropped"."""
+    notes = []
+    for which in ("start", "end"):
+        for key in ("position", "tangent", "normal"):
+            before = (old.ends.get(which) or {}).get(key)
+            after = (new.ends.get(which) or {}).get(key)
+            if (before is None) != (after is None):
+                notes.append(f"ends.{which}.{key} {'dropped' if after is None else 'added'}")
+            elif key != "position" and before is not None and list(before) != list(after):
+                notes.append(f"ends.{which}.{key} changed")
+    if any(n.endswith("dropped") for n in notes):
+        notes.append("a table such as ends__end={...} replaces the whole end: change one entry with "
+                     "ends__end__position=[...]")
+    for part in ("curve", "solver"):
+        for key in sorted(set(getattr(old, part)) | set(getattr(new, part))):
+            if getattr(old, part).get(key) != getattr(new, part).get(key) and (part, key) not in (
+                    ("curve", "length"), ("curve", "turning_number")):
+                notes.append(f"{part}.{key} changed")
+    if old.stiffness["profile"] != new.stiffness["profile"]:
+        notes.append("stiffness.profile changed")
+    return "; ".join(notes) or "the stiffness table's knots or the number of bumps changed"
 
 
 def uniform_mesh(intervals: int) -> np.ndarray:

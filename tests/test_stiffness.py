@@ -106,7 +106,6 @@ def test_hundred_thousand_knots_validate():
 @pytest.mark.parametrize("change, field, words", [
     (lambda d: d["stiffness"]["s"].__setitem__(2, d["stiffness"]["s"][1]), "stiffness.s", "repeated"),
     (lambda d: d["stiffness"]["s"].reverse(), "stiffness.s", "increasing"),
-    (lambda d: d["stiffness"]["values"].__setitem__(-1, 7.0), "stiffness.values", "periodic"),
     (lambda d: d["stiffness"].update(s=d["stiffness"]["s"][:2], values=d["stiffness"]["values"][:2]),
      "stiffness.s", "at least 3"),
 ])
@@ -116,6 +115,19 @@ def test_bad_tables_are_input_errors(change, field, words):
     with pytest.raises(ProblemError) as err:
         problem_from_dict(data)
     assert err.value.field == field and words in err.value.message
+
+
+def test_closed_table_with_different_end_values_is_the_not_a_knot_spline():
+    # the README's rule: a closed curve's ϱ need not be periodic; then the spline is scipy's not-a-knot one and
+    # ϱ jumps at the closure point
+    from scipy.interpolate import CubicSpline
+
+    data = _ring(9)
+    data["stiffness"]["values"][-1] = 7.0
+    p = problem_from_dict(data)
+    s = np.linspace(0.0, p.length, 301)
+    ref = CubicSpline(data["stiffness"]["s"], data["stiffness"]["values"], bc_type="not-a-knot")
+    assert np.allclose(make_profile(p.stiffness, True).evaluate(s)[0], ref(s), rtol=0, atol=1e-12)
 
 
 def test_table_solution_does_not_depend_on_the_knot_count():
