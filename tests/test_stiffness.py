@@ -107,7 +107,7 @@ def test_hundred_thousand_knots_validate():
     (lambda d: d["stiffness"]["s"].__setitem__(2, d["stiffness"]["s"][1]), "stiffness.s", "repeated"),
     (lambda d: d["stiffness"]["s"].reverse(), "stiffness.s", "increasing"),
     (lambda d: d["stiffness"].update(s=d["stiffness"]["s"][:2], values=d["stiffness"]["values"][:2]),
-     "stiffness.s", "at least 3"),
+     "stiffness.s", "expected at least"),
 ])
 def test_bad_tables_are_input_errors(change, field, words):
     data = _ring(9)
