@@ -51,7 +51,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="solve once on the given mesh: no refinement and no error estimate (certificate only)")
     p.add_argument("--samples", type=int, metavar="M", help="points of the uniform s-grid in the JSON")
     p.add_argument("--no-plot", action="store_true", help="do not write the PNG (matplotlib is not imported)")
-    p.add_argument("-q", "--quiet", action="store_true", help="print only the status line")
+    p.add_argument("--time-limit", type=float, metavar="SECONDS",
+                   help="stop after this much wall time: status not_converged with the best result so far")
+    p.add_argument("--style", choices=("standard", "paper"),
+                   help="figure style: standard panels, or paper (the curve as a band whose width follows ϱ)")
+    p.add_argument("-q", "--quiet", action="store_true", help="print only the status line (no progress on stderr)")
     b = sub.add_parser("bench", help="measure accuracy against wall time (ours and an RK4 shooting baseline)",
                        description=BENCH_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     b.add_argument("--quick", action="store_true", help="fewer degrees, meshes and step counts (< 2 min)")
@@ -99,7 +103,7 @@ def _solve(args: argparse.Namespace) -> int:
     try:
         problem = load_problem(path)
         changes = {f"solver__{k}": getattr(args, k)
-                   for k in ("accuracy", "mode", "intervals", "degree", "scheme", "tol", "max_intervals")
+                   for k in ("accuracy", "mode", "intervals", "degree", "scheme", "tol", "max_intervals", "time_limit")
                    if getattr(args, k) is not None}
         if args.no_refine:
             changes["solver__refine"] = False
@@ -107,6 +111,8 @@ def _solve(args: argparse.Namespace) -> int:
             changes["output__samples"] = args.samples
         if args.no_plot:
             changes["output__plot"] = False
+        if args.style is not None:
+            changes["output__style"] = args.style
         if changes:
             problem = problem.replace(**changes)
     except ProblemError as exc:
@@ -117,10 +123,12 @@ def _solve(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return EXIT_INPUT
 
+    from .progress import monitor
     from .refinement import solve
 
     try:
-        solution = solve(problem)
+        with monitor(stream=None if args.quiet else sys.stderr):
+            solution = solve(problem)
     except ProblemError as exc:
         print(f"ocp-elastica: invalid input: {exc}", file=sys.stderr)
         return EXIT_INPUT

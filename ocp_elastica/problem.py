@@ -30,8 +30,8 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 DEFAULTS: dict[str, dict[str, Any]] = {
     "solver": {"accuracy": "standard", "mode": "minimize", **PRESETS["standard"], "scheme": "legendre",
-               "refine": True, "max_intervals": 1024, "max_iter": 500},
-    "output": {"samples": 401, "plot": True},
+               "refine": True, "max_intervals": 1024, "max_iter": 500, "time_limit": None},
+    "output": {"samples": 401, "plot": True, "style": "standard"},
 }
 PROFILES = ("constant", "sinusoid", "gaussian", "table")
 SHAPES = ("circle", "figure_eight", "line", "arc", "shooting", "file", "torus_knot", "helix")
@@ -550,14 +550,16 @@ def _solver(check: _Checker, data: dict) -> dict:
             "max_intervals": check.integer(t, "solver.max_intervals", max(d["max_intervals"], intervals), intervals,
                                            100000),
             "max_iter": check.integer(t, "solver.max_iter", d["max_iter"] if mode == "minimize" else
-                                      STATIONARY_MAX_ITER, 1)}
+                                      STATIONARY_MAX_ITER, 1),
+            "time_limit": check.number(t, "solver.time_limit", None, positive=True)}
 
 
 def _output(check: _Checker, data: dict) -> dict:
     d = DEFAULTS["output"]
     t = check.table(data, "output", tuple(d))
     return {"samples": check.integer(t, "output.samples", d["samples"], 2, 10**6),
-            "plot": check.boolean(t, "output.plot", d["plot"])}
+            "plot": check.boolean(t, "output.plot", d["plot"]),
+            "style": check.choice(t, "output.style", ("standard", "paper"), d["style"])}
 
 
 def _check_stiffness_positive(check: _Checker, problem: Problem) -> None:

@@ -20,9 +20,10 @@ import time
 
 import numpy as np
 
+from . import progress
 from .problem import CERTIFIABLE_TOL, Problem
 from .solution import Solution
-from .solve import Solver
+from .solve import TIME_LIMIT, Solver
 from .stiffness import reference_stiffness
 
 MAX_SPLIT = 8  # pieces one interval may be split into per refinement step
@@ -66,9 +67,17 @@ def _level(solver: Solver, sol: Solution, estimate: dict | None) -> dict:
 
 def solve(problem: Problem) -> Solution:
     """Solve ``problem`` to its ``solver.tol`` (or once on its mesh when ``solver.refine`` is false) and return
-    the solution with ``error_estimate`` {position, energy} and ``mesh`` {intervals, edges, history}."""
+    the solution with ``error_estimate`` {position, energy} and ``mesh`` {intervals, edges, history}. With
+    ``solver.time_limit`` the work stops at that many seconds: the best converged solution so far (else the
+    stopped one) is returned as "not_converged". Progress goes to the active :func:`progress.monitor`."""
+    with progress.monitor(problem.solver["time_limit"]) as mon:
+        return _refine(problem, mon)
+
+
+def _refine(problem: Problem, mon: progress.Monitor) -> Solution:
     opts = problem.solver
     t0 = time.perf_counter()
+    mon.say(f"{problem.name}: solving on {opts['intervals']} intervals × degree {opts['degree']}")
     solver = Solver(problem)
     sol = solver.solve()
     if not opts["refine"] or opts["tol"] < CERTIFIABLE_TOL:  # below it the certificate says why; no mesh helps
@@ -79,27 +88,40 @@ def solve(problem: Problem) -> Solution:
     history: list[dict] = []
     spent: list[Solution] = [sol]
     retries = RETRIES
-    while sol.status == "not_converged" and retries and 2 * solver.layout.N <= cap:
+    while sol.status == "not_converged" and retries and 2 * solver.layout.N <= cap and not mon.expired():
         # a first mesh too coarse for the curve: start again from the guess on the halved mesh
         history.append(_level(solver, sol, None))
         solver, retries = Solver(problem, halved(solver.mesh)), retries - 1
+        mon.say(f"Ipopt did not converge; solving again from the guess on {solver.layout.N} intervals")
         sol = solver.solve()
         spent.append(sol)
+    best: tuple[Solution, Solver, dict | None] | None = None  # the last converged solve and its estimate
     while True:
         if sol.status == "not_converged":
             history.append(_level(solver, sol, None))
+            if best is not None and sol.solver["ipopt_status"] == TIME_LIMIT:
+                return _finish(best[0], best[1], best[2], history, spent, t0, _time_limit(best[2], mon))
             return _finish(sol, solver, None, history, spent, t0, None)
+        best = (sol, solver, None)
+        if mon.expired():
+            history.append(_level(solver, sol, None))
+            return _finish(sol, solver, None, history, spent, t0, _time_limit(None, mon))
         check = Solver(problem, halved(solver.mesh), start=solver)
+        mon.say(f"estimating the error: solving on {check.layout.N} intervals (every interval halved)")
         check_sol = check.solve()
         spent.append(check_sol)
         if check_sol.status == "not_converged":
             history.append(_level(solver, sol, None))
-            return _finish(sol, solver, None, history, spent, t0,
-                           f"the check solve on {check.layout.N} intervals did not converge "
-                           f"({check_sol.solver['ipopt_status']}), so there is no error estimate")
+            failure = (_time_limit(None, mon) if check_sol.solver["ipopt_status"] == TIME_LIMIT else
+                       f"the check solve on {check.layout.N} intervals did not converge "
+                       f"({check_sol.solver['ipopt_status']}), so there is no error estimate")
+            return _finish(sol, solver, None, history, spent, t0, failure)
         estimate = difference(sol, check_sol, energy_scale)
         history.append(_level(solver, sol, estimate))
+        best = (sol, solver, estimate)
         worst = max(estimate.values())
+        mon.say(f"{solver.layout.N} intervals: estimated error position {estimate['position']:.1e}·L, energy "
+                f"{estimate['energy']:.1e} (tol {tol:g})")
         if worst <= tol and sol.status == "solved":
             return _finish(sol, solver, estimate, history, spent, t0, None)
         mesh = refined(solver.mesh, solver.interval_errors(), max(worst, tol), tol, order)
@@ -109,12 +131,24 @@ def solve(problem: Problem) -> Solution:
                            f"the error estimate {worst:.2g} is above tol = {tol:g} and the next mesh needs "
                            f"{len(mesh) - 1} intervals > solver.max_intervals = {cap}: raise max_intervals or "
                            f"the degree, or loosen tol")
+        if mon.expired():
+            return _finish(sol, solver, estimate, history, spent, t0, _time_limit(estimate, mon))
         if len(mesh) == len(check.mesh) and np.allclose(mesh, check.mesh, rtol=0, atol=1e-15):
             solver, sol = check, check_sol
         else:
             solver = Solver(problem, mesh, start=solver)
+            mon.say(f"refining: solving on {solver.layout.N} intervals")
             sol = solver.solve()
             spent.append(sol)
+
+
+def _time_limit(estimate: dict | None, mon: progress.Monitor) -> str:
+    """The failure message of a refinement stopped by the time limit."""
+    reached = (f"the estimate reached is position {estimate['position']:.2g}·L, energy {estimate['energy']:.2g}"
+               if estimate is not None else "there is no error estimate yet")
+    return (f"stopped at the time limit (solver.time_limit = {mon.time_limit:g} s) before the requested accuracy "
+            f"was reached; {reached}. Raise solver.time_limit (--time-limit), loosen solver.tol, or start from "
+            f"this result ([initial] shape = \"file\")")
 
 
 def _finish(sol: Solution, solver: Solver, estimate: dict | None, history: list[dict], spent: list[Solution],

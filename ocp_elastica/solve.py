@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from . import equations as eq
+from . import equations as eq, progress
 from .cache import cached_nlpsol, default_directory
 from .certificate import holonomy_angle, planar_certificate, spatial_certificate
 from .collocation import lagrange_basis, scheme as make_scheme
@@ -31,6 +31,7 @@ from .stiffness import make_profile, reference_stiffness
 from .transcription import transcribe
 
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+TIME_LIMIT = "Stopped_At_Time_Limit"  # our status for an Ipopt run stopped by solver.time_limit (not Ipopt's)
 
 
 @dataclass
@@ -234,12 +235,20 @@ class Solver:
         ubg[len(ubg) - self.model.n_branch:] = np.inf
         x0 = (self._warm if self._warm is not None else
               self._start_w if self._start_w is not None else self._initial_w())
-        with _interruptible() as interrupted:
-            result = self.nlpsol(x0=x0, p=p, lbg=0, ubg=ubg)
+        result = None
+        with progress.monitor(self.problem.solver["time_limit"]) as mon:
+            mon.label = f"mesh of {self.layout.N} intervals"
+            with _interruptible() as interrupted, progress.watching(self.nlpsol) as timed_out:
+                result = self.nlpsol(x0=x0, p=p, lbg=0, ubg=ubg)
         if interrupted():
             raise KeyboardInterrupt("solve interrupted")
         solve_seconds = time.perf_counter() - t0
-        stats = self.nlpsol.stats()
+        if result is None:  # the time limit struck before Ipopt started
+            result, stats = {"x": x0, "lam_g": np.zeros(len(ubg))}, {"iter_count": 0}
+        else:
+            stats = self.nlpsol.stats()
+        if timed_out():
+            stats = {**stats, "success": False, "return_status": TIME_LIMIT, "time_limit": mon.time_limit}
         w = np.asarray(result["x"]).ravel()
         if np.all(np.isfinite(w)) and (stats.get("success") or stats.get("return_status") in CONVERGED):
             self._warm = w
@@ -411,7 +420,13 @@ class Solver:
         finite = all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in numbers)
         mu_ok = cert.get("mu_drift", 0.0) <= tol
         cert_ok = finite and cert["deviation"] <= tol and cert["closure"] <= tol and mu_ok
-        if not converged or not finite:
+        if status_ipopt == TIME_LIMIT:
+            status = "not_converged"
+            message = (f"stopped at the time limit (solver.time_limit = {stats['time_limit']:g} s) after "
+                       f"{stats.get('iter_count')} Ipopt iterations on {self.layout.N} intervals: the result is not "
+                       "a solution. Raise solver.time_limit (--time-limit), or ask for less: a coarser first mesh "
+                       "(solver.accuracy = \"draft\"), a looser solver.tol, a closer initial guess.")
+        elif not converged or not finite:
             status = "not_converged"
             message = (f"Ipopt stopped with {status_ipopt} after {stats.get('iter_count')} iterations: the result is "
                        "not a solution. Try another initial guess ([initial] shape, or a previous solution file), "
@@ -492,7 +507,8 @@ def _structure(problem: Problem) -> tuple:
                  for which, e in sorted(problem.ends.items()))
     c = problem.curve
     return (c["dimension"], c["closed"], c["holonomy"], c["turning_number"] is None, st["profile"],
-            len(st.get("bumps", ())), tuple(st.get("s", ())), ends, tuple(sorted(problem.solver.items())))
+            len(st.get("bumps", ())), tuple(st.get("s", ())), ends,
+            tuple(sorted((k, v) for k, v in problem.solver.items() if k != "time_limit")))
 
 
 def _clean(values) -> list:

@@ -1,0 +1,113 @@
+"""Progress on stderr and the time limit, through the command line and the API."""
+
+import json
+import re
+import time
+
+import pytest
+
+import ocp_elastica as oe
+from conftest import PROBLEMS, constant_moment_exact, problem
+from ocp_elastica import progress
+from ocp_elastica.cli import main
+from ocp_elastica.solve import TIME_LIMIT, Solver
+
+STAMP = re.compile(r"^ocp-elastica: \[\s*([0-9.]+) s\] (.*)$")
+
+
+def _lines(err: str) -> list[tuple[float, str]]:
+    out = []
+    for line in err.splitlines():
+        m = STAMP.match(line)
+        assert m, f"unexpected stderr line {line!r}"
+        out.append((float(m.group(1)), m.group(2)))
+    return out
+
+
+def test_progress_names_meshes_iterations_and_estimates(tmp_path, capsys, monkeypatch):
+    # every line shown (a tiny interval), on a solve that refines from a coarse first mesh
+    monkeypatch.setattr(progress, "INTERVAL", 0.002)
+    code = main(["solve", str(PROBLEMS / "paper_3d_right_minimize.toml"), "-o", str(tmp_path), "--no-plot",
+                 "--intervals", "16", "--tol", "1e-6"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.out
+    lines = _lines(captured.err)
+    texts = [t for _, t in lines]
+    data = json.loads((tmp_path / "paper_3d_right_minimize.json").read_text())
+    tried = [h["intervals"] for h in data["mesh"]["history"] if h["status"] != "not attempted"]
+    assert len(tried) >= 2, tried  # a multi-mesh solve
+    assert texts[0].startswith("paper-3d-right-minimize: solving on 16 intervals")
+    assert any(t.startswith("estimating the error: solving on 32 intervals") for t in texts)
+    estimates = [t for t in texts if "estimated error position" in t]
+    assert len(estimates) == len(tried)
+    last = data["mesh"]["history"][-1]["estimate"]
+    assert f"{last['position']:.1e}" in estimates[-1] and f"{last['energy']:.1e}" in estimates[-1]
+    counts = [int(m.group(1)) for t in texts for m in [re.search(r"Ipopt iteration (\d+)", t)] if m]
+    assert counts, texts  # Ipopt is watched while it runs (the first 3-D solve takes well over 2 ms)
+    assert all(0 <= c <= data["problem"]["solver"]["max_iter"] for c in counts)
+    assert [t for _, t in lines] == texts and all(b >= a for (a, _), (b, _) in zip(lines, lines[1:]))
+
+
+def test_progress_at_most_once_a_second_and_silenced_by_quiet(tmp_path, capsys):
+    args = ["solve", str(PROBLEMS / "paper_3d_right_minimize.toml"), "-o", str(tmp_path), "--no-plot",
+            "--intervals", "16", "--tol", "1e-6"]
+    assert main(args) == 0
+    lines = _lines(capsys.readouterr().err)
+    assert lines
+    stamps = [t for t, _ in lines]
+    # stamps are rounded to 0.1 s
+    assert all(b - a >= progress.INTERVAL - 0.1 for a, b in zip(stamps, stamps[1:])), stamps
+    assert main(args + ["-q"]) == 0
+    captured = capsys.readouterr()
+    assert captured.err == "" and captured.out.startswith("SOLVED")
+
+
+def test_tiny_time_limit_ends_not_converged(tmp_path, capsys):
+    code = main(["solve", str(PROBLEMS / "paper_planar_3fold_k1.toml"), "-o", str(tmp_path), "--no-plot",
+                 "--time-limit", "1e-4", "-q"])
+    out = capsys.readouterr().out
+    assert code == 1
+    assert out.startswith("NOT_CONVERGED") and "time limit" in out and "--time-limit" in out
+    data = json.loads((tmp_path / "paper_planar_3fold_k1.json").read_text())
+    assert data["status"] == "not_converged"
+    assert data["solver"]["ipopt_status"] == TIME_LIMIT
+    assert data["problem"]["solver"]["time_limit"] == 1e-4
+
+
+def test_time_limit_from_the_file_is_validated(tmp_problem, tmp_path, capsys):
+    text = (PROBLEMS / "paper_planar_3fold_k1.toml").read_text()
+    for bad, expect in (("-1", "positive"), ('"soon"', "number"), ("true", "number")):
+        path = tmp_problem(text + f"\n[solver]\ntime_limit = {bad}\n" if "[solver]" not in text else
+                           text.replace("[solver]", f"[solver]\ntime_limit = {bad}"), "limit.toml")
+        assert main(["solve", str(path), "-o", str(tmp_path / "o"), "--no-plot"]) == 2
+        err = capsys.readouterr().err
+        assert "solver.time_limit" in err and expect in err and "Traceback" not in err
+        assert not (tmp_path / "o").exists()
+
+
+def test_ipopt_stopped_mid_run_by_the_deadline():
+    solver = Solver(problem("paper_3d_right_minimize", solver__intervals=64))  # built without a limit
+    with progress.monitor(time_limit=0.3):
+        sol = solver.solve()
+    assert sol.status == "not_converged" and sol.solver["ipopt_status"] == TIME_LIMIT
+    assert 0 < sol.solver["iterations"] < 100  # this solve takes over 100 iterations to converge
+    assert "time limit" in sol.message
+
+
+def test_time_limit_returns_the_best_result_so_far(monkeypatch):
+    # the deadline passes right after the first (converged) solve: the refinement stops there and returns it
+    real = Solver.solve
+    calls = []
+
+    def solve_then_expire(self, **changes):
+        sol = real(self, **changes)
+        calls.append(sol)
+        progress.current().deadline = time.perf_counter() - 1.0
+        return sol
+
+    monkeypatch.setattr(Solver, "solve", solve_then_expire)
+    sol = oe.solve(problem("paper_planar_3fold_k1", solver__intervals=16, solver__time_limit=100.0))
+    assert len(calls) == 1 and calls[0].status != "not_converged"  # Ipopt converged (too coarse to certify)
+    assert sol.status == "not_converged" and "time limit" in sol.message and "no error estimate" in sol.message
+    _, exact = constant_moment_exact(3, 1)
+    assert sol.energy == calls[0].energy and abs(sol.energy - exact) < 1e-6 * exact
