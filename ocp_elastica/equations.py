@@ -100,6 +100,30 @@ def necessary_condition(rho, gamma, tangent, dtangent, a, b, mu):
     return rho * ca.dot(ca.cross(tangent, dtangent), spatial_moment(gamma, a, b) - mu * tangent)
 
 
+# ----------------------------------------------------------------------------- connections with dynamics
+def pendulum_residual(rho, drho, theta, dtheta, ddtheta, a):
+    """ϱθ'' + ϱ'θ' − ⟨a, JT⟩ with T = (cos θ, sin θ): zero on a planar elastic curve (pendulum theorem,
+    eq. PendulumEqDefiningEq, whose component along JT this is; with a = q(cos φ, sin φ) it is the damped,
+    variable-length pendulum θ'' = −(q/ϱ) sin(θ − φ) − (ϱ'/ϱ)θ', eq. DampedPendulumEquation). The theorem's a
+    is the planar a of the Hafner theorem: differentiating ϱκ = −⟨Ja, γ⟩ + c gives (ϱθ')' = ⟨a, JT⟩."""
+    tangent = ca.vertcat(ca.cos(theta), ca.sin(theta))
+    return rho * ddtheta + drho * dtheta - ca.dot(a, rotate90(tangent))
+
+
+def filament_velocity(rho, drho, tangent, dtangent, c2):
+    """Velocity of a thin vortex filament of thickness a₁^ϱ: −ϱ T×T' − c₂ϱ'T (asymptotic filament evolution,
+    eq. AsymptoticFilamentEvolution, section Vortex Filament Flow). Its part normal to T is −ϱ T×T', which by
+    condition 3 (Equiv3) is −(a×γ + b) + μT on an elastic curve: the velocity field of the infinitesimal
+    Euclidean motion x ↦ −a×x − b, modulo T (the corollary of that section)."""
+    return -rho * ca.cross(tangent, dtangent) - c2 * drho * tangent
+
+
+def inflection_line_offset(point, a, c):
+    """Signed distance (⟨Ja, x⟩ − c)/|a| of a point x from the line ⟨Ja, x⟩ = c, on which the inflection
+    points (κ = 0) of a planar elastic curve lie (Hafner theorem, eq. inflection_points_equ)."""
+    return (ca.dot(rotate90(a), point) - c) / ca.norm_2(a)
+
+
 # ----------------------------------------------------------------------------- evaluation at many points
 def pointwise(equation, *args) -> np.ndarray:
     """Evaluate ``equation`` at n points at once: every argument is an array whose first axis runs over the

@@ -31,7 +31,9 @@ class Solution:
     ``error_estimate``: ``{"position": max |γ − γ_exact| / L over the samples, "energy": |B − B_exact| /
     max(|B|, ϱ_ref/L)}`` estimated by comparison with the solve on the mesh with every interval halved (None
     without refinement); ``mesh``: ``{"intervals", "uniform", "edges" (in s), "history"}``, one history entry
-    per mesh tried (intervals, status, energy, estimate, iterations, timings).
+    per mesh tried (intervals, status, energy, estimate, iterations, timings). ``connections``: the paper's
+    connections with dynamics (README, "The paper's connections"): in 3-D ``{"filament": {rotation,
+    translation, axis, …}}``, in 2-D ``{"pendulum": {q, phi, …}, "inflection_points": {s, position, …}}``.
     """
 
     status: str
@@ -55,6 +57,7 @@ class Solution:
     problem: dict
     error_estimate: dict | None = None
     mesh: dict | None = None
+    connections: dict | None = None
     conventions: str = ("arc length s; T = γ'; planar: T' = κ JT (J = +90° rotation), ϱκ = −⟨Ja, γ⟩ + c, "
                         "Λ = ½ϱκ² − ⟨a, T⟩; B = ½∫ϱ|T'|² ds")
     extra: dict = field(default_factory=dict)

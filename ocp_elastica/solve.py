@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from . import equations as eq, progress
+from . import connections, equations as eq, progress
 from .cache import cached_nlpsol, default_directory
 from .certificate import holonomy_angle, planar_certificate, spatial_certificate
 from .collocation import lagrange_basis, scheme as make_scheme
@@ -301,9 +301,9 @@ class Solver:
         pr, sc = self.problem, self.scale
         L, d = pr.length, self.scheme.degree
         s = np.linspace(0.0, L, pr.output["samples"])
-        values, slopes = self._sample(raw, s / L)
+        values, slopes, second = self._sample(raw, s / L, derivatives=2)
         theta, position, curvature = values[0], values[1:3].T * L, slopes[0] / L
-        rho_s, _ = self.profile.evaluate(s)
+        rho_s, drho_s = self.profile.evaluate(s)
         # constants: stationary mode has them as decision variables. In minimize mode they come from the
         # multipliers λ of the continuity constraints (Ipopt's Lagrangian f + λᵀg), which are minus the
         # costates p = (p_θ, p_γ) of H = ½ϱκ² + p_θκ + ⟨p_γ, T⟩ at the mesh points: H minimal in κ gives
@@ -330,9 +330,21 @@ class Solver:
         cert = planar_certificate(pr, self.profile, a, c, s, theta, position)
         turning = (raw.xe[0] - raw.X[0, 0]) / (2 * math.pi) if pr.closed else None
         self._last = (raw, np.array([a_hat[0], a_hat[1], c_hat]))
+        # the paper's connections: the pendulum theorem on the tangent angle, Hafner's inflection line
+        pendulum = connections.pendulum_residual(rho_s, drho_s, theta, curvature, second[0] / L ** 2, a, L)
+        sigma_inflection = connections.inflection_points(s / L, curvature,
+                                                         lambda q: self._sample(raw, q, derivatives=1)[1][0])
+        inflections = self._sample(raw, sigma_inflection, derivatives=0)[0][1:3].T * L
+        line = connections.inflection_line_distance(inflections, a, c, L, sc.stiffness)
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
                 "multipliers": {"a": a, "c": c, "Lambda": lam}, "certificate": cert,
-                "residuals": {"euler_lagrange": el_res}, "turning_number": turning, "holonomy": None}
+                "residuals": {"euler_lagrange": el_res, "pendulum": pendulum, "inflection_line": line},
+                "turning_number": turning, "holonomy": None,
+                "connections": {"pendulum": {"q": float(np.linalg.norm(a)), "phi": float(math.atan2(a[1], a[0])),
+                                             "equation": "θ'' = −(q/ϱ) sin(θ − φ) − (ϱ'/ϱ)θ'"},
+                                "inflection_points": {"s": (L * sigma_inflection).tolist(),
+                                                      "position": inflections.tolist(),
+                                                      "line": "⟨Ja, x⟩ = c"}}}
 
     def _spatial_fields(self, raw: _Raw) -> dict:
         pr, sc = self.problem, self.scale
@@ -404,12 +416,15 @@ class Solver:
         else:
             holonomy = cert["holonomy"]
         self._last = (raw, np.concatenate([a_hat, b_hat]))
+        filament = connections.filament_motion(s, position, tangent, dtangent, rho_s, drho_s, L)
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
                 "multipliers": {"a": a, "b": b, "mu": mu, "Lambda": lam_s}, "certificate": cert,
                 "residuals": {"euler_lagrange": el_res,
                               "equiv1": float(np.max(np.linalg.norm(equiv1, axis=1)) / scale_force),
-                              "mu_drift": cert["mu_drift"]},
-                "turning_number": None, "holonomy": holonomy, "kappa_max": kappa_max}
+                              "mu_drift": cert["mu_drift"], "filament_rigidity": filament.pop("residual")},
+                "turning_number": None, "holonomy": holonomy, "kappa_max": kappa_max,
+                "connections": {"filament": {**filament, "c2": connections.C2,
+                                             "velocity": "−ϱ T×T' − c₂ϱ'T, fitted modulo T by ω×x + v"}}}
 
     def _assemble(self, f: dict, converged: bool, status_ipopt: str, stats: dict, solve_seconds: float,
                   certify_seconds: float) -> Solution:
@@ -453,7 +468,7 @@ class Solver:
         if f["turning_number"] is not None and math.isfinite(f["turning_number"]):
             turning = int(round(f["turning_number"]))
         multipliers = {k: (_clean(v) if np.ndim(v) else _num(v)) for k, v in f["multipliers"].items()}
-        residuals = {**{k: _num(v) for k, v in f["residuals"].items()},
+        residuals = {**{k: None if v is None else _num(v) for k, v in f["residuals"].items()},
                      "reintegration": _num(cert["deviation"]), "closure": _num(cert["closure"])}
         cert_out = _finite({**cert, "tolerance": tol, "passed": bool(cert_ok), "certify_seconds": certify_seconds})
         return Solution(
@@ -462,6 +477,7 @@ class Solver:
             curvature=_clean(f["curvature"]), stiffness=_clean(f["stiffness"]), energy=_num(f["energy"]),
             turning_number=turning, holonomy=None if f["holonomy"] is None else _num(f["holonomy"]),
             multipliers=multipliers, residuals=residuals, certificate=cert_out,
+            connections=_finite(f["connections"]),
             solver={"mode": pr.solver["mode"], "scheme": pr.solver["scheme"], "intervals": self.layout.N,
                     "degree": pr.solver["degree"], "tol": tol, "iterations": int(stats.get("iter_count", -1)),
                     "ipopt_status": status_ipopt, "build_seconds": self._build_reported,

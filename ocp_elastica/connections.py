@@ -1,0 +1,126 @@
+"""The paper's connections with dynamics, computed on a sampled curve (numpy; the equations are in
+:mod:`ocp_elastica.equations`):
+
+* vortex filament flow (section Vortex Filament Flow, corollary): the filament velocity −ϱT×T' − c₂ϱ'T of a
+  holonomy-constrained elastic curve is, modulo T, the velocity field x ↦ ω×x + v of one infinitesimal
+  Euclidean motion: :func:`filament_motion` fits (ω, v) by least squares and reports the fit's residual and
+  the screw axis;
+* pendulum analogy (pendulum theorem): :func:`pendulum_residual` of the tangent angle;
+* Hafner's theorem: the inflection points lie on ⟨Ja, x⟩ = c: :func:`inflection_points` (sign changes of κ,
+  located on the curve's own interpolant) and :func:`inflection_line_distance`.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from . import equations as eq
+
+C2 = 1.0
+"""c₂ of the filament's tangential velocity (Padilla et al.'s constant). The fit is modulo T, so the residual
+and the motion do not depend on it."""
+BISECTIONS = 60  # halvings of a bracket of a sign change of κ (to rounding in σ ∈ [0, 1])
+
+
+def trapezoid_weights(s: np.ndarray) -> np.ndarray:
+    """Weights of the trapezoidal rule on the samples ``s``."""
+    h = np.diff(s)
+    w = np.zeros_like(s)
+    w[:-1] += h / 2
+    w[1:] += h / 2
+    return w
+
+
+def filament_motion(s: np.ndarray, position: np.ndarray, tangent: np.ndarray, dtangent: np.ndarray,
+                    rho: np.ndarray, drho: np.ndarray, length: float) -> dict:
+    """Least-squares fit of an infinitesimal Euclidean motion x ↦ ω×x + v to the filament velocity
+    V = −ϱT×T' − c₂ϱ'T modulo T: minimise ∫|P(V − ω×γ − v)|² ds, P = I − TTᵀ, over (ω, v).
+
+    Returns ``residual`` = √(∫|P(V − ω×γ − v)|²) / √(∫|PV|²) (≈ 0 on an elastic curve, where ω = −a and
+    v = −b), ``rotation`` ω (1/length · stiffness/length: V has units of stiffness/length), ``translation`` v,
+    and the screw ``axis``: its unit ``direction`` (ω/|ω|, or v/|v| for a pure translation, when
+    |ω|·L ≤ 1e-8·|v|), a ``point`` on it (ω×v/|ω|², None for a translation) and the ``pitch`` ⟨ω, v⟩/|ω|²
+    (length; None for a translation)."""
+    n = len(s)
+    velocity = eq.pointwise(eq.filament_velocity, rho, drho, tangent, dtangent, np.full(n, C2))
+    centre = np.mean(position, axis=0)
+    x = position - centre
+    unit = tangent / np.linalg.norm(tangent, axis=1)[:, None]  # |T| = 1 to the interpolant's accuracy only
+    proj = np.eye(3)[None, :, :] - unit[:, :, None] * unit[:, None, :]
+    cross = np.zeros((n, 3, 3))  # ω×x = −[x]ₓ ω
+    cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = x[:, 2], -x[:, 1], x[:, 0]
+    cross[:, 1, 0], cross[:, 2, 0], cross[:, 2, 1] = -x[:, 2], x[:, 1], -x[:, 0]
+    design = np.concatenate([cross, np.broadcast_to(np.eye(3), (n, 3, 3))], axis=2)  # [ω; v'] ↦ ω×x + v'
+    root_w = np.sqrt(trapezoid_weights(s))[:, None, None]
+    lhs = (root_w * proj @ design).reshape(3 * n, 6)
+    rhs = (root_w[:, :, 0] * np.einsum("nij,nj->ni", proj, velocity)).reshape(3 * n)
+    scale = np.ones(6)
+    scale[:3] = 1.0 / length  # columns of ω carry positions: equilibrate them against those of v
+    z, *_ = np.linalg.lstsq(lhs * scale, rhs, rcond=1e-12)
+    z *= scale
+    norm = float(np.linalg.norm(rhs))
+    residual = float(np.linalg.norm(lhs @ z - rhs) / norm) if norm > 0 else 0.0
+    omega = z[:3]
+    v = z[3:] - np.cross(omega, centre)  # the motion about the origin: ω×(x − centre) + v' = ω×x + v
+    w2 = float(omega @ omega)
+    if np.sqrt(w2) * length > 1e-8 * np.linalg.norm(v) and w2 > 0:
+        axis = {"direction": (omega / np.sqrt(w2)).tolist(), "point": (np.cross(omega, v) / w2).tolist(),
+                "pitch": float(omega @ v / w2)}
+    else:
+        nv = float(np.linalg.norm(v))
+        axis = {"direction": (v / nv).tolist() if nv > 0 else None, "point": None, "pitch": None}
+    return {"residual": residual, "rotation": omega.tolist(), "translation": v.tolist(), "axis": axis}
+
+
+def pendulum_residual(rho: np.ndarray, drho: np.ndarray, theta: np.ndarray, dtheta: np.ndarray,
+                      ddtheta: np.ndarray, a: np.ndarray, length: float) -> float:
+    """max |ϱθ'' + ϱ'θ' − ⟨a, JT⟩| over the samples, relative to the largest of max |ϱθ''|, max |ϱ'θ'|, |a|
+    and mean(ϱ)/L² (pendulum theorem, :func:`ocp_elastica.equations.pendulum_residual`)."""
+    n = len(theta)
+    defect = eq.pointwise(eq.pendulum_residual, rho, drho, theta, dtheta, ddtheta,
+                          np.broadcast_to(np.asarray(a, dtype=float), (n, 2))).ravel()
+    scale = max(float(np.max(np.abs(rho * ddtheta))), float(np.max(np.abs(drho * dtheta))),
+                float(np.linalg.norm(a)), float(np.mean(rho)) / length ** 2)
+    return float(np.max(np.abs(defect)) / scale)
+
+
+def sign_changes(curvature: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Brackets (i, j), i < j, of the sign changes of κ over the samples: consecutive samples of strictly
+    opposite signs once the samples at rounding level (|κ| ≤ 10⁻⁹·max |κ|) are set aside, so that a zero
+    that falls on a sample is found once and a straight stretch gives none."""
+    k = np.asarray(curvature, dtype=float)
+    if k.size == 0:
+        return np.zeros(0, int), np.zeros(0, int)
+    kept = np.nonzero(np.abs(k) > 1e-9 * float(np.max(np.abs(k))))[0]
+    flips = np.nonzero(k[kept[:-1]] * k[kept[1:]] < 0)[0]
+    return kept[flips], kept[flips + 1]
+
+
+def inflection_points(sigma: np.ndarray, curvature: np.ndarray,
+                      curvature_at: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    """Parameters of the inflection points: each sign change of ``curvature`` over the samples ``sigma``
+    (:func:`sign_changes`) narrowed by bisection on ``curvature_at`` (the curve's own κ, vectorised)."""
+    i, j = sign_changes(curvature)
+    lo, hi = np.asarray(sigma, dtype=float)[i], np.asarray(sigma, dtype=float)[j]
+    k_lo = np.asarray(curvature, dtype=float)[i]
+    for _ in range(BISECTIONS if len(i) else 0):
+        mid = 0.5 * (lo + hi)
+        k_mid = curvature_at(mid)
+        left = np.sign(k_mid) == np.sign(k_lo)
+        lo, hi = np.where(left, mid, lo), np.where(left, hi, mid)
+    return 0.5 * (lo + hi)
+
+
+def inflection_line_distance(points: np.ndarray, a: np.ndarray, c: float, length: float,
+                             stiffness: float) -> float | None:
+    """Largest distance of ``points`` from the line ⟨Ja, x⟩ = c, relative to L (Hafner theorem); None without
+    points, or when a vanishes (|a|·L²/ϱ_ref ≤ 1e-12: then there is no line)."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    a = np.asarray(a, dtype=float)
+    if len(pts) == 0 or np.linalg.norm(a) * length ** 2 / stiffness <= 1e-12:
+        return None
+    n = len(pts)
+    offsets = eq.pointwise(eq.inflection_line_offset, pts, np.broadcast_to(a, (n, 2)), np.full(n, float(c)))
+    return float(np.max(np.abs(offsets)) / length)
