@@ -1,87 +1,339 @@
-"""Figures of a solution: the curve coloured by stiffness and the ϱ(s), κ(s), Λ(s) panels; in 2-D the line
-through the inflection points (Hafner theorem: ⟨Ja, x⟩ = c) where a ≠ 0. A solution that is not
-"solved" is titled so, in red. matplotlib is imported only here."""
+"""Figures of a solution. matplotlib is imported only here (object API on the Agg canvas: no pyplot).
+
+Standard style: the curve (start point and direction marked, coloured by ϱ only when ϱ varies; 2-D with the
+line through the inflection points, ⟨Ja, x⟩ = c of the Hafner theorem, where the curve has inflection points;
+3-D as three orthographic views and one perspective view at equal aspect), the ϱ(s), κ(s), Λ(s) panels and,
+in 2-D, the pendulum phase portrait (θ against the moment ϱθ', pendulum theorem). Paper style: the curve
+drawn as a band (2-D) or shaded tube (3-D) whose thickness follows ϱ, as in the paper's figures. A solution
+that is not "solved" is titled so, in red. Axes are in the units of the problem file.
+"""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 
+from .connections import sign_changes
 from .solution import Solution
 
+STYLES = ("standard", "paper")
+CURVE_COLOUR = "#1f4e79"
+BAND = 0.012  # half-width of the paper style's band at the largest ϱ, as a fraction of the curve's extent
+TUBE_SIDES = 18
 
-def plot_solution(sol: Solution, path: str | Path) -> Path:
-    """Write the figure of ``sol`` to ``path`` (PNG); returns the path."""
-    # the object API with the Agg canvas: no pyplot, no backend selection, no global figure registry
-    # (saves about 0.2 s of imports per CLI run)
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.collections import LineCollection
-    from matplotlib.colors import Normalize
-    from matplotlib.figure import Figure
 
-    s = np.asarray(sol.s)
-    pos = np.asarray(sol.position)
-    rho = np.asarray(sol.stiffness)
-    curv = np.asarray(sol.curvature)
-    lam = np.asarray(sol.multipliers["Lambda"])
-    fig = Figure(figsize=(11, 6.2))
-    FigureCanvasAgg(fig)
-    grid = fig.add_gridspec(3, 2, width_ratios=[1.35, 1], hspace=0.45)
-    norm = Normalize(rho.min(), rho.max() if rho.max() > rho.min() else rho.min() + 1)
-    if sol.dimension == 3:
-        from mpl_toolkits.mplot3d.art3d import Line3DCollection
-
-        ax = fig.add_subplot(grid[:, 0], projection="3d")
-        segments = np.stack([pos[:-1], pos[1:]], axis=1)
-        ax.add_collection(Line3DCollection(segments, cmap="viridis", norm=norm, array=rho[:-1], linewidth=2.5))
-        lo, hi = pos.min(axis=0), pos.max(axis=0)
-        centre, half = (lo + hi) / 2, max(np.max(hi - lo) / 2, 1e-12)
-        ax.set_xlim(centre[0] - half, centre[0] + half)
-        ax.set_ylim(centre[1] - half, centre[1] + half)
-        ax.set_zlim(centre[2] - half, centre[2] + half)
-        mappable = ax.collections[0]
-    else:
-        ax = fig.add_subplot(grid[:, 0])
-        segments = np.stack([pos[:-1], pos[1:]], axis=1)
-        mappable = LineCollection(segments, cmap="viridis", norm=norm, linewidth=2.5)
-        mappable.set_array(rho[:-1])
-        ax.add_collection(mappable)
-        ax.plot(*pos[0], "ko", ms=4, label="s = 0")
-        ax.set_aspect("equal")
-        pad = 0.08 * max(np.ptp(pos[:, 0]), np.ptp(pos[:, 1]), 1e-12)
-        ax.set_xlim(pos[:, 0].min() - pad, pos[:, 0].max() + pad)
-        ax.set_ylim(pos[:, 1].min() - pad, pos[:, 1].max() + pad)
-        a = np.asarray(sol.multipliers["a"], dtype=float)
-        c = sol.multipliers.get("c") or 0.0
-        scale = float(np.mean(rho)) / sol.length ** 2
-        if np.linalg.norm(a) > 1e-6 * scale:
-            ja = np.array([-a[1], a[0]])
-            base = c * ja / np.dot(a, a)
-            direction = a / np.linalg.norm(a)
-            span = 2 * np.max(np.linalg.norm(pos - base, axis=1))
-            line = base + np.outer(np.linspace(-span, span, 2), direction)
-            xl, yl = ax.get_xlim(), ax.get_ylim()
-            ax.plot(line[:, 0], line[:, 1], "r--", lw=1, label="inflection line ⟨Ja, x⟩ = c")
-            ax.set_xlim(xl); ax.set_ylim(yl)
-        ax.legend(loc="best", fontsize=8)
-    fig.colorbar(mappable, ax=ax, shrink=0.6, label="stiffness ϱ")
-    panels = [(rho, "ϱ(s)"), (curv if curv.ndim == 1 else np.linalg.norm(curv, axis=1), "κ(s)" if curv.ndim == 1 else "|κ|(s)"),
-              (lam, "Λ(s)")]
-    for row, (values, label) in enumerate(panels):
-        pax = fig.add_subplot(grid[row, 1])
-        pax.plot(s, values, lw=1.3)
-        pax.set_ylabel(label)
-        pax.grid(alpha=0.3)
-        if row == 2:
-            pax.set_xlabel("arc length s")
-    solved = sol.status == "solved"
-    title = f"{sol.name}: B = {sol.energy:.10g}, L = {sol.length:.6g}" if solved else \
-        f"{sol.name}: {sol.status.upper().replace('_', ' ')} — not a certified solution"
-    fig.suptitle(title, color="black" if solved else "red", fontsize=12)
+def plot_solution(sol: Solution, path: str | Path, style: str | None = None) -> Path:
+    """Write the figure of ``sol`` to ``path`` (PNG) in ``style`` ("standard" or "paper"; default: the
+    problem's ``output.style``); returns the path."""
+    fig = figure(sol, style)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
+    fig.savefig(tmp, dpi=100)
     tmp.replace(path)
     return path
+
+
+def figure(sol: Solution, style: str | None = None):
+    """The matplotlib Figure of ``sol`` (on an Agg canvas) in ``style``; see :func:`plot_solution`."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    style = style or (sol.problem.get("output", {}) or {}).get("style", "standard")
+    if style not in STYLES:
+        raise ValueError(f"style must be one of {', '.join(STYLES)}, got {style!r}")
+    data = _Data(sol)
+    fig = Figure(figsize=(13, 7.4) if sol.dimension == 3 else (13, 6.6))
+    FigureCanvasAgg(fig)
+    outer = fig.add_gridspec(1, 2, width_ratios=[2.0, 1.0], wspace=0.18, left=0.06, right=0.97, top=0.9,
+                             bottom=0.15)
+    if sol.dimension == 3:
+        _spatial_views(fig, outer[0], data, style)
+    else:
+        _planar_view(fig, outer[0], data, style)
+    _panels(fig, outer[1], data)
+    solved = sol.status == "solved"
+    title = (f"{sol.name}: B = {sol.energy:.10g}, L = {sol.length:.6g}" if solved else
+             f"{sol.name}: {sol.status.upper().replace('_', ' ')} — not a certified solution")
+    fig.suptitle(title, color="black" if solved else "red", fontsize=12)
+    return fig
+
+
+class _Data:
+    """The arrays a figure needs, read once from the solution."""
+
+    def __init__(self, sol: Solution):
+        self.sol = sol
+        self.s = np.asarray(sol.s, dtype=float)
+        self.pos = np.asarray(sol.position, dtype=float)
+        self.tan = np.asarray(sol.tangent, dtype=float)
+        self.rho = np.asarray(sol.stiffness, dtype=float)
+        curv = np.asarray(sol.curvature, dtype=float)
+        self.kappa = curv if curv.ndim == 1 else np.linalg.norm(curv, axis=1)
+        self.lam = np.asarray(sol.multipliers["Lambda"], dtype=float)
+        self.varies = bool(np.ptp(self.rho) > 1e-9 * np.max(np.abs(self.rho)))
+        res = sol.residuals or {}
+        estimate = sol.error_estimate or {}
+        # accuracy of the derived fields (κ, Λ): at least tol, the error estimate and the residuals of the
+        # checks built on the curve's derivatives
+        self.accuracy = max([float(sol.solver.get("tol", 1e-8))]
+                            + [float(v) for v in estimate.values() if v is not None]
+                            + [float(res[k]) for k in ("pendulum", "filament_rigidity") if res.get(k) is not None])
+
+    def norm(self):
+        from matplotlib.colors import Normalize
+
+        return Normalize(float(self.rho.min()), float(self.rho.max()))
+
+
+# ----------------------------------------------------------------------------- curve views
+def _lines(ax, pts: np.ndarray, data: _Data, width: float = 2.2):
+    """The curve through ``pts`` (2-D points of a view), coloured by ϱ when it varies; returns the artist."""
+    from matplotlib.collections import LineCollection
+
+    segments = np.stack([pts[:-1], pts[1:]], axis=1)
+    if data.varies:
+        lc = LineCollection(segments, cmap="viridis", norm=data.norm(), linewidth=width)
+        lc.set_array(0.5 * (data.rho[:-1] + data.rho[1:]))
+    else:
+        lc = LineCollection(segments, colors=CURVE_COLOUR, linewidth=width)
+    ax.add_collection(lc)
+    return lc
+
+
+def _band(ax, pts: np.ndarray, tangents: np.ndarray, data: _Data, extent: float):
+    """The paper style in a plane: quads between γ ± w·JT with half-width w ∝ ϱ (one quad per sample
+    interval, so self-crossings are filled without even-odd holes)."""
+    from matplotlib.collections import PolyCollection
+
+    t = tangents / np.maximum(np.linalg.norm(tangents, axis=1, keepdims=True), 1e-300)
+    normal = np.column_stack([-t[:, 1], t[:, 0]])
+    width = BAND * extent * data.rho / np.max(data.rho)
+    left, right = pts + width[:, None] * normal, pts - width[:, None] * normal
+    quads = np.stack([left[:-1], left[1:], right[1:], right[:-1]], axis=1)
+    ax.add_collection(PolyCollection(quads, facecolors=CURVE_COLOUR, edgecolors=CURVE_COLOUR, linewidths=0.3))
+
+
+def _start(ax, p0: np.ndarray, t0: np.ndarray, extent: float, label: bool) -> None:
+    """Mark γ(0) and the direction T(0)."""
+    ax.plot(*p0, "o", color="black", ms=5, zorder=5, label="start γ(0)" if label else None)
+    if np.linalg.norm(t0) > 1e-9:
+        d = 0.09 * extent * t0 / np.linalg.norm(t0)
+        ax.annotate("", xy=p0 + d, xytext=p0, zorder=6,
+                    arrowprops={"arrowstyle": "-|>", "color": "black", "lw": 1.4})
+        if label:
+            ax.plot([], [], marker=r"$\rightarrow$", ls="", color="black", ms=10, label="direction T(0)")
+
+
+def _frame(ax, pts: np.ndarray, xlabel: str, ylabel: str, pad: float = 0.08) -> float:
+    """Equal aspect, limits around ``pts`` with a margin (the shorter side widened to fill the panel),
+    labels; returns the extent."""
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    extent = max(float(np.max(hi - lo)), 1e-12)
+    corners = np.array([lo - pad * extent, hi + pad * extent])
+    ax.plot(corners[:, 0], corners[:, 1], alpha=0.0)  # the data limits the equal aspect widens
+    ax.margins(0.0)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.25)
+    ax.ticklabel_format(useOffset=False)
+    return extent
+
+
+def _planar_view(fig, cell, data: _Data, style: str) -> None:
+    sol, pos = data.sol, data.pos
+    grid = cell.subgridspec(1, 2, width_ratios=[1.6, 1.0], wspace=0.3)
+    ax = fig.add_subplot(grid[0], label="curve")
+    extent = _frame(ax, pos, "x [length]", "y [length]")
+    if style == "paper":
+        _band(ax, pos, data.tan, data, extent)
+        ax.plot([], [], color=CURVE_COLOUR, lw=6, label="band width ∝ ϱ")
+        mappable = None
+    else:
+        mappable = _lines(ax, pos, data) if data.varies else None
+        if mappable is None:
+            _lines(ax, pos, data)
+            ax.plot([], [], color=CURVE_COLOUR, lw=2.2, label=f"ϱ ≡ {data.rho[0]:.6g} (constant)")
+    _start(ax, pos[0], data.tan[0], extent, label=True)
+    points = _inflections(sol, data)
+    if len(points):
+        a = np.asarray(sol.multipliers["a"], dtype=float)
+        c = float(sol.multipliers.get("c") or 0.0)
+        if np.linalg.norm(a) > 0:
+            ja = np.array([-a[1], a[0]])
+            base = c * ja / np.dot(a, a)
+            direction = a / np.linalg.norm(a)
+            span = 3 * np.max(np.linalg.norm(pos - base, axis=1))
+            line = base + np.outer(np.linspace(-span, span, 2), direction)
+            ax.plot(line[:, 0], line[:, 1], "--", color="#c0392b", lw=1, label="inflection line ⟨Ja, x⟩ = c",
+                    scalex=False, scaley=False)
+        ax.plot(points[:, 0], points[:, 1], "x", color="#c0392b", ms=7, mew=1.6, label="inflection points (κ = 0)")
+    side = fig.add_subplot(grid[1], label="phase portrait")
+    _phase_portrait(side, data)
+    fig.legend(*ax.get_legend_handles_labels(), loc="lower left", bbox_to_anchor=(0.04, 0.0), ncol=3,
+               fontsize=8, frameon=False)
+    _colourbar(fig, mappable)
+
+
+def _colourbar(fig, mappable) -> None:
+    """A horizontal colour bar of ϱ below the curve views (only drawn when ϱ varies)."""
+    if mappable is None:
+        return
+    cax = fig.add_axes((0.42, 0.035, 0.2, 0.018), label="colour bar")
+    fig.colorbar(mappable, cax=cax, orientation="horizontal")
+    cax.set_title("stiffness ϱ [stiffness]", fontsize=8)
+    cax.tick_params(labelsize=8)
+
+
+def _inflections(sol: Solution, data: _Data) -> np.ndarray:
+    """The inflection points: those of the solution's connections (located on its polynomials), else the
+    sign changes of the sampled κ (files written before that field existed)."""
+    found = (sol.connections or {}).get("inflection_points") if sol.connections is not None else \
+        (sol.extra.get("connections") or {}).get("inflection_points")
+    if found is not None:
+        return np.asarray(found["position"], dtype=float).reshape(-1, 2)
+    i, j = sign_changes(data.kappa)
+    return 0.5 * (data.pos[i] + data.pos[j])
+
+
+def _phase_portrait(ax, data: _Data) -> None:
+    """θ against the moment ϱθ' (pendulum theorem: the damped / variable-length pendulum)."""
+    theta = np.unwrap(np.arctan2(data.tan[:, 1], data.tan[:, 0]))
+    moment = data.rho * data.kappa
+    if data.varies:
+        _lines(ax, np.column_stack([theta, moment]), data, width=1.6)
+    else:
+        ax.plot(theta, moment, color=CURVE_COLOUR, lw=1.6)
+    ax.plot(theta[0], moment[0], "o", color="black", ms=4)
+    ax.set_xlim(theta.min() - 0.05 * max(np.ptp(theta), 1.0), theta.max() + 0.05 * max(np.ptp(theta), 1.0))
+    pad = 0.08 * max(np.ptp(moment), 0.05 * max(np.max(np.abs(moment)), 1e-12))
+    ax.set_ylim(moment.min() - pad, moment.max() + pad)
+    ax.set_xlabel("tangent angle θ [rad]")
+    ax.set_ylabel("moment ϱθ′ [stiffness/length]")
+    ax.set_title("pendulum phase portrait", fontsize=10)
+    ax.grid(alpha=0.25)
+    ax.ticklabel_format(useOffset=False)
+
+
+def _spatial_views(fig, cell, data: _Data, style: str) -> None:
+    pos = data.pos
+    grid = cell.subgridspec(2, 2, wspace=0.25, hspace=0.28)
+    persp = fig.add_subplot(grid[0, 0], projection="3d", label="perspective")
+    lo, hi = pos.min(axis=0), pos.max(axis=0)
+    centre, half = 0.5 * (lo + hi), max(0.5 * float(np.max(hi - lo)), 1e-12)
+    extent = 2 * half
+    if style == "paper":
+        _tube(persp, data, extent)
+    elif data.varies:
+        from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+        seg = np.stack([pos[:-1], pos[1:]], axis=1)
+        lc = Line3DCollection(seg, cmap="viridis", norm=data.norm(), linewidth=2.2)
+        lc.set_array(0.5 * (data.rho[:-1] + data.rho[1:]))
+        persp.add_collection(lc)
+    else:
+        persp.plot(*pos.T, color=CURVE_COLOUR, lw=2.2)
+    persp.scatter(*pos[0], color="black", s=20, depthshade=False)
+    d = 0.12 * extent * data.tan[0]
+    persp.quiver(*pos[0], *d, color="black", lw=1.4, arrow_length_ratio=0.35)
+    for setter, k in ((persp.set_xlim, 0), (persp.set_ylim, 1), (persp.set_zlim, 2)):
+        setter(centre[k] - half, centre[k] + half)
+    persp.set_box_aspect((1, 1, 1))
+    persp.set_proj_type("persp", focal_length=0.5)
+    persp.set_xlabel("x")
+    persp.set_ylabel("y")
+    persp.set_zlabel("z")
+    persp.set_title("perspective [length]", fontsize=10)
+    mappable = None
+    for k, (i, j, name) in enumerate(((0, 1, "top view (x, y)"), (0, 2, "front view (x, z)"),
+                                      (1, 2, "side view (y, z)"))):
+        axes = "xyz"
+        ax = fig.add_subplot(grid[(k + 1) // 2, (k + 1) % 2], label=f"view {axes[i]}{axes[j]}")
+        pts = pos[:, [i, j]]
+        _cube_frame(ax, pts, centre[[i, j]], half, f"{axes[i]} [length]", f"{axes[j]} [length]")
+        if style == "paper":
+            _band(ax, pts, data.tan[:, [i, j]], data, extent)
+        else:
+            art = _lines(ax, pts, data)
+            mappable = art if data.varies else None
+        _start(ax, pts[0], data.tan[0, [i, j]], extent, label=False)
+        ax.set_title(name, fontsize=10)
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], marker="o", ls="", color="black", label="start γ(0)"),
+               Line2D([], [], marker=r"$\rightarrow$", ls="", color="black", ms=10, label="direction T(0)")]
+    if not data.varies:
+        handles.append(Line2D([], [], color=CURVE_COLOUR, lw=2.2, label=f"ϱ ≡ {data.rho[0]:.6g} (constant)"))
+    if style == "paper":
+        handles.append(Line2D([], [], color=CURVE_COLOUR, lw=6, label="thickness ∝ ϱ"))
+    fig.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.04, 0.0), ncol=len(handles), fontsize=8,
+               frameon=False)
+    _colourbar(fig, mappable)
+
+
+def _cube_frame(ax, pts, centre, half, xlabel, ylabel) -> None:
+    """An orthographic view with the same scale in every view (the curve's bounding cube)."""
+    ax.set_xlim(centre[0] - 1.08 * half, centre[0] + 1.08 * half)
+    ax.set_ylim(centre[1] - 1.08 * half, centre[1] + 1.08 * half)
+    ax.set_aspect("equal")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.25)
+    ax.ticklabel_format(useOffset=False)
+
+
+def _tube(ax, data: _Data, extent: float) -> None:
+    """The paper style in 3-D: a shaded tube of radius ∝ ϱ around the curve (parallel frame)."""
+    from .guesses import parallel_frame
+
+    pos, tan = data.pos, data.tan / np.linalg.norm(data.tan, axis=1, keepdims=True)
+    helper = np.eye(3)[int(np.argmin(np.abs(tan[0])))]
+    u = parallel_frame(pos, tan, np.cross(tan[0], helper))
+    v = np.cross(tan, u)
+    radius = BAND * extent * data.rho / np.max(data.rho)
+    phi = np.linspace(0.0, 2 * math.pi, TUBE_SIDES + 1)
+    ring = np.cos(phi)[None, :, None] * u[:, None, :] + np.sin(phi)[None, :, None] * v[:, None, :]
+    surface = pos[:, None, :] + radius[:, None, None] * ring
+    ax.plot_surface(surface[..., 0], surface[..., 1], surface[..., 2], color="#6f8fbf", shade=True,
+                    linewidth=0, antialiased=False, rcount=len(pos), ccount=TUBE_SIDES + 1)
+
+
+# ----------------------------------------------------------------------------- panels along s
+def _panels(fig, cell, data: _Data) -> None:
+    sol = data.sol
+    grid = cell.subgridspec(3, 1, hspace=0.45)
+    planar = sol.dimension == 2
+    rows = [(data.rho, "ϱ(s) [stiffness]"), (data.kappa, "κ(s) [1/length]" if planar else "|κ|(s) [1/length]"),
+            (data.lam, "Λ(s) [stiffness/length²]")]
+    for row, (values, label) in enumerate(rows):
+        ax = fig.add_subplot(grid[row], label=("rho", "kappa", "Lambda")[row])
+        shown, note = _rounded(values, data, row == 2)
+        ax.plot(data.s, shown, lw=1.3, color=CURVE_COLOUR)
+        if row == 1 and planar and len(_inflections(sol, data)):
+            ax.axhline(0.0, color="#c0392b", lw=0.8, ls="--")
+        if note:
+            ax.text(0.02, 0.9, note, transform=ax.transAxes, fontsize=8, va="top")
+        ax.set_ylabel(label, fontsize=9)
+        ax.grid(alpha=0.3)
+        ax.ticklabel_format(useOffset=False)
+        ax.set_xlim(data.s[0], data.s[-1])
+        if row == 2:
+            ax.set_xlabel("arc length s [length]")
+
+
+def _rounded(values: np.ndarray, data: _Data, derived: bool) -> tuple[np.ndarray, str]:
+    """``values`` to plot: a field constant to within the solution's accuracy (its spread below accuracy ×
+    scale, scale = max |value|) is drawn as its rounded constant value, with a note, so rounding noise does
+    not become a wiggle on a magnified axis. ``derived``: a field built on derivatives (Λ)."""
+    scale = max(float(np.max(np.abs(values))), 1e-300)
+    quantum = 10.0 ** math.ceil(math.log10(max(data.accuracy * scale, 1e-300)))
+    spread = float(np.ptp(values))
+    if spread == 0.0 or (derived and spread <= 10 * quantum):
+        value = round(float(np.mean(values)) / quantum) * quantum
+        digits = max(0, -int(math.floor(math.log10(quantum)))) if quantum < 1 else 0
+        note = f"constant: {value:.{digits}f}" + (f" (± {quantum:.0e})" if spread else "")
+        return np.full_like(values, value), note
+    return values, ""
