@@ -21,6 +21,10 @@ from . import equations as eq
 C2 = 1.0
 """c₂ of the filament's tangential velocity (Padilla et al.'s constant). The fit is modulo T, so the residual
 and the motion do not depend on it."""
+KAPPA_FLOOR = 1e-6
+"""|κ| below this fraction of max |κ| is taken as zero when looking for sign changes: κ is read off the
+derivatives of the collocation polynomials, accurate to about h^d (1e-7 relative and better on the default
+meshes)."""
 BISECTIONS = 60  # halvings of a bracket of a sign change of κ (to rounding in σ ∈ [0, 1])
 
 
@@ -88,12 +92,13 @@ def pendulum_residual(rho: np.ndarray, drho: np.ndarray, theta: np.ndarray, dthe
 
 def sign_changes(curvature: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Brackets (i, j), i < j, of the sign changes of κ over the samples: consecutive samples of strictly
-    opposite signs once the samples at rounding level (|κ| ≤ 10⁻⁹·max |κ|) are set aside, so that a zero
-    that falls on a sample is found once and a straight stretch gives none."""
+    opposite signs once the samples at the level of κ's accuracy (|κ| ≤ :data:`KAPPA_FLOOR`·max |κ|) are set
+    aside, so that a zero that falls on a sample is found once, and neither a straight stretch nor a pinned
+    end (κ = 0 there, to the discretisation's accuracy) counts as an inflection."""
     k = np.asarray(curvature, dtype=float)
     if k.size == 0:
         return np.zeros(0, int), np.zeros(0, int)
-    kept = np.nonzero(np.abs(k) > 1e-9 * float(np.max(np.abs(k))))[0]
+    kept = np.nonzero(np.abs(k) > KAPPA_FLOOR * float(np.max(np.abs(k))))[0]
     flips = np.nonzero(k[kept[:-1]] * k[kept[1:]] < 0)[0]
     return kept[flips], kept[flips + 1]
 

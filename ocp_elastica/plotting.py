@@ -164,12 +164,11 @@ def _planar_view(fig, cell, data: _Data, style: str) -> None:
         c = float(sol.multipliers.get("c") or 0.0)
         if np.linalg.norm(a) > 0:
             ja = np.array([-a[1], a[0]])
-            base = c * ja / np.dot(a, a)
-            direction = a / np.linalg.norm(a)
-            span = 3 * np.max(np.linalg.norm(pos - base, axis=1))
-            line = base + np.outer(np.linspace(-span, span, 2), direction)
-            ax.plot(line[:, 0], line[:, 1], "--", color="#c0392b", lw=1, label="inflection line ⟨Ja, x⟩ = c",
-                    scalex=False, scaley=False)
+            # through the foot of the first inflection point on the line (two points inside the curve's box:
+            # axline counts them in the data limits)
+            foot = points[0] - (np.dot(ja, points[0]) - c) / np.dot(a, a) * ja
+            ax.axline(tuple(foot), tuple(foot + 1e-3 * extent * a / np.linalg.norm(a)), ls="--", color="#c0392b",
+                      lw=1, label="inflection line ⟨Ja, x⟩ = c")
         ax.plot(points[:, 0], points[:, 1], "x", color="#c0392b", ms=7, mew=1.6, label="inflection points (κ = 0)")
     side = fig.add_subplot(grid[1], label="phase portrait")
     _phase_portrait(side, data)
@@ -182,7 +181,7 @@ def _colourbar(fig, mappable) -> None:
     """A horizontal colour bar of ϱ below the curve views (only drawn when ϱ varies)."""
     if mappable is None:
         return
-    cax = fig.add_axes((0.42, 0.035, 0.2, 0.018), label="colour bar")
+    cax = fig.add_axes((0.72, 0.03, 0.22, 0.018), label="colour bar")
     fig.colorbar(mappable, cax=cax, orientation="horizontal")
     cax.set_title("stiffness ϱ [stiffness]", fontsize=8)
     cax.tick_params(labelsize=8)
@@ -310,7 +309,8 @@ def _panels(fig, cell, data: _Data) -> None:
             (data.lam, "Λ(s) [stiffness/length²]")]
     for row, (values, label) in enumerate(rows):
         ax = fig.add_subplot(grid[row], label=("rho", "kappa", "Lambda")[row])
-        shown, note = _rounded(values, data, row == 2)
+        # pendulum theorem: for constant ϱ, Λ is constant; any spread is the discretisation's
+        shown, note = _rounded(values, data, row > 0, constant=row == 2 and not data.varies)
         ax.plot(data.s, shown, lw=1.3, color=CURVE_COLOUR)
         if row == 1 and planar and len(_inflections(sol, data)):
             ax.axhline(0.0, color="#c0392b", lw=0.8, ls="--")
@@ -324,14 +324,15 @@ def _panels(fig, cell, data: _Data) -> None:
             ax.set_xlabel("arc length s [length]")
 
 
-def _rounded(values: np.ndarray, data: _Data, derived: bool) -> tuple[np.ndarray, str]:
+def _rounded(values: np.ndarray, data: _Data, derived: bool, constant: bool = False) -> tuple[np.ndarray, str]:
     """``values`` to plot: a field constant to within the solution's accuracy (its spread below accuracy ×
     scale, scale = max |value|) is drawn as its rounded constant value, with a note, so rounding noise does
-    not become a wiggle on a magnified axis. ``derived``: a field built on derivatives (Λ)."""
+    not become a wiggle on a magnified axis. ``derived``: a field read off derivatives (κ, Λ); others (ϱ)
+    only when exactly constant. ``constant``: known to be constant; rounded to its spread."""
     scale = max(float(np.max(np.abs(values))), 1e-300)
-    quantum = 10.0 ** math.ceil(math.log10(max(data.accuracy * scale, 1e-300)))
     spread = float(np.ptp(values))
-    if spread == 0.0 or (derived and spread <= 10 * quantum):
+    quantum = 10.0 ** math.ceil(math.log10(max(data.accuracy * scale, spread if constant else 0.0, 1e-300)))
+    if spread == 0.0 or constant or (derived and spread <= 10 * quantum):
         value = round(float(np.mean(values)) / quantum) * quantum
         digits = max(0, -int(math.floor(math.log10(quantum)))) if quantum < 1 else 0
         note = f"constant: {value:.{digits}f}" + (f" (± {quantum:.0e})" if spread else "")

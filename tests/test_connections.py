@@ -183,9 +183,9 @@ def test_pendulum_residual_fails_for_a_wrong_stiffness():
 
 
 # ----------------------------------------------------------------------------- Hafner's inflection line
-@pytest.mark.parametrize("name, count", [("figure_eight", 2), ("sinusoid_open_pinned_clamped", 1),
+@pytest.mark.parametrize("name, count", [("figure_eight", 2), ("sinusoid_open_pinned_clamped", 0),
                                          ("clamped_gaussian_bump", 2), ("paper_planar_3fold_k1", 0),
-                                         ("pinned_pinned", 0)])
+                                         ("pinned_pinned", 0)])  # κ = 0 at a pinned end is no inflection
 def test_inflection_points_lie_on_the_line(name, count):
     sol = oe.solve(problem(name))
     assert sol.status == "solved"

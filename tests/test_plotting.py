@@ -50,6 +50,20 @@ def test_planar_curve_panel(sols):
     assert np.allclose(points, sol.connections["inflection_points"]["position"])
 
 
+@pytest.mark.parametrize("name", ["figure_eight", "clamped_gaussian_bump", "paper_planar_3fold_k1"])
+def test_curve_fills_its_panel(sols, name):
+    # the (infinite) inflection line must not widen the limits: they enclose the curve with a margin only
+    sol = sols[name]
+    fig = figure(sol)
+    fig.canvas.draw()
+    curve = _axes(fig)["curve"]
+    pos = np.asarray(sol.position)
+    extent = np.max(np.ptp(pos, axis=0))
+    (x0, x1), (y0, y1) = curve.get_xlim(), curve.get_ylim()
+    assert x0 <= pos[:, 0].min() and x1 >= pos[:, 0].max() and y0 <= pos[:, 1].min() and y1 >= pos[:, 1].max()
+    assert max(x1 - x0, y1 - y0) < 1.6 * extent
+
+
 def test_no_inflection_line_on_convex_loops_and_colour_only_when_rho_varies(sols):
     sol = sols["paper_planar_3fold_k1"]
     fig = figure(sol)
