@@ -25,7 +25,7 @@ KAPPA_FLOOR = 1e-6
 """|κ| below this fraction of max |κ| is taken as zero when looking for sign changes: κ is read off the
 derivatives of the collocation polynomials, accurate to about h^d (1e-7 relative and better on the default
 meshes)."""
-BISECTIONS = 60  # halvings of a bracket of a sign change of κ (to rounding in σ ∈ [0, 1])
+ROOT_STEPS = 30  # at most, per inflection point (regula falsi, Illinois)
 
 
 def trapezoid_weights(s: np.ndarray) -> np.ndarray:
@@ -106,15 +106,25 @@ def sign_changes(curvature: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def inflection_points(sigma: np.ndarray, curvature: np.ndarray,
                       curvature_at: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
     """Parameters of the inflection points: each sign change of ``curvature`` over the samples ``sigma``
-    (:func:`sign_changes`) narrowed by bisection on ``curvature_at`` (the curve's own κ, vectorised)."""
+    (:func:`sign_changes`) narrowed on ``curvature_at`` (the curve's own κ, vectorised over points) by the
+    Illinois variant of regula falsi, which keeps the bracket and converges superlinearly (to rounding in a
+    dozen steps from a sample spacing)."""
     i, j = sign_changes(curvature)
+    k = np.asarray(curvature, dtype=float)
     lo, hi = np.asarray(sigma, dtype=float)[i], np.asarray(sigma, dtype=float)[j]
-    k_lo = np.asarray(curvature, dtype=float)[i]
-    for _ in range(BISECTIONS if len(i) else 0):
-        mid = 0.5 * (lo + hi)
-        k_mid = curvature_at(mid)
-        left = np.sign(k_mid) == np.sign(k_lo)
-        lo, hi = np.where(left, mid, lo), np.where(left, hi, mid)
+    f_lo, f_hi = k[i], k[j]
+    for _ in range(ROOT_STEPS if len(i) else 0):
+        if np.max(np.abs(hi - lo)) <= 1e-15:
+            break
+        with np.errstate(divide="ignore", invalid="ignore"):  # a converged bracket: fall back to its middle
+            x = hi - f_hi * (hi - lo) / (f_hi - f_lo)
+        x = np.where(np.isfinite(x) & (x > np.minimum(lo, hi)) & (x < np.maximum(lo, hi)), x, 0.5 * (lo + hi))
+        f_x = curvature_at(x)
+        flip = np.sign(f_x) != np.sign(f_hi)  # the root is between hi and x: hi becomes the other end
+        lo, f_lo = np.where(flip, hi, lo), np.where(flip, f_hi, 0.5 * f_lo)
+        hi, f_hi = x, f_x
+        done = f_x == 0
+        lo, f_lo = np.where(done, x, lo), np.where(done, f_x, f_lo)
     return 0.5 * (lo + hi)
 
 

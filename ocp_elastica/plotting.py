@@ -210,6 +210,10 @@ def _phase_portrait(ax, data: _Data) -> None:
     ax.set_xlim(theta.min() - 0.05 * max(np.ptp(theta), 1.0), theta.max() + 0.05 * max(np.ptp(theta), 1.0))
     pad = 0.08 * max(np.ptp(moment), 0.05 * max(np.max(np.abs(moment)), 1e-12))
     ax.set_ylim(moment.min() - pad, moment.max() + pad)
+    a = np.asarray(data.sol.multipliers["a"], dtype=float)
+    if np.linalg.norm(a) * data.sol.length ** 2 <= 1e-6 * float(np.mean(data.rho)):
+        ax.text(0.03, 0.95, "a = 0 (no gravity):\nthe moment ϱθ′ = c is constant", transform=ax.transAxes,
+                fontsize=8, va="top")
     ax.set_xlabel("tangent angle θ [rad]")
     ax.set_ylabel("moment ϱθ′ [stiffness/length]")
     ax.set_title("pendulum phase portrait", fontsize=10)
