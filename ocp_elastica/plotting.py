@@ -190,8 +190,7 @@ def _colourbar(fig, mappable) -> None:
 def _inflections(sol: Solution, data: _Data) -> np.ndarray:
     """The inflection points: those of the solution's connections (located on its polynomials), else the
     sign changes of the sampled κ (files written before that field existed)."""
-    found = (sol.connections or {}).get("inflection_points") if sol.connections is not None else \
-        (sol.extra.get("connections") or {}).get("inflection_points")
+    found = (sol.connections or {}).get("inflection_points")
     if found is not None:
         return np.asarray(found["position"], dtype=float).reshape(-1, 2)
     i, j = sign_changes(data.kappa)

@@ -157,3 +157,15 @@ def test_unsolved_title_is_red(sols):
     sol = dataclasses.replace(sols["figure_eight"], status="not_converged")
     fig = figure(sol)
     assert "NOT CONVERGED" in fig._suptitle.get_text() and fig._suptitle.get_color() == "red"
+
+
+def test_saved_solution_round_trips_and_old_files_still_plot(sols, tmp_path):
+    import dataclasses
+
+    sol = sols["figure_eight"]
+    again = oe.Solution.load(sol.save(tmp_path / "f.json"))
+    assert again.connections == sol.connections and again.residuals == sol.residuals
+    old = dataclasses.replace(again, connections=None)  # a file written before the field existed
+    points = _labelled(_axes(figure(old))["curve"], "inflection points (κ = 0)")[0].get_xydata()
+    spacing = sol.length / (len(sol.s) - 1)
+    assert np.max(np.abs(points - np.asarray(sol.connections["inflection_points"]["position"]))) < spacing
