@@ -142,13 +142,32 @@ def test_paper_style_band_width_follows_rho(sols):
         figure(sol, style="fancy")
 
 
-def test_png_written_through_the_cli_style_option(tmp_path, sols):
+def test_png_written(tmp_path, sols):
     from matplotlib.image import imread
 
     path = plot_solution(sols["figure_eight"], tmp_path / "f.png")
     img = imread(path)
     assert img.shape[0] > 500 and img.shape[1] > 1000
     assert not list(tmp_path.glob(".*tmp*"))
+
+
+def test_style_through_the_cli_and_the_file(tmp_path, tmp_problem, capsys):
+    import json
+
+    from matplotlib.image import imread
+
+    from conftest import PROBLEMS
+    from ocp_elastica.cli import main
+
+    src = PROBLEMS / "pinned_pinned.toml"
+    assert main(["solve", str(src), "-o", str(tmp_path), "--style", "paper", "-q"]) == 0
+    data = json.loads((tmp_path / "pinned_pinned.json").read_text())
+    assert data["problem"]["output"]["style"] == "paper"
+    assert imread(tmp_path / "pinned_pinned.png").shape[1] > 1000
+    bad = tmp_problem(src.read_text() + '\n[output]\nstyle = "fancy"\n', "bad.toml")
+    assert main(["solve", str(bad), "-o", str(tmp_path / "bad")]) == 2
+    err = capsys.readouterr().err
+    assert "output.style" in err and "standard, paper" in err and not (tmp_path / "bad").exists()
 
 
 def test_unsolved_title_is_red(sols):
