@@ -87,10 +87,10 @@ def test_time_limit_from_the_file_is_validated(tmp_problem, tmp_path, capsys):
 
 def test_ipopt_stopped_mid_run_by_the_deadline():
     solver = Solver(problem("paper_3d_right_minimize", solver__intervals=64))  # built without a limit
-    with progress.monitor(time_limit=0.3):
+    with progress.monitor(time_limit=1.0):
         sol = solver.solve()
     assert sol.status == "not_converged" and sol.solver["ipopt_status"] == TIME_LIMIT
-    assert 0 < sol.solver["iterations"] < 100  # this solve takes over 100 iterations to converge
+    assert 0 < sol.solver["iterations"] < 100  # unlimited, this solve takes 115 iterations (about 5 s here)
     assert "time limit" in sol.message
 
 
