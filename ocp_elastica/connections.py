@@ -23,8 +23,8 @@ C2 = 1.0
 and the motion do not depend on it."""
 KAPPA_FLOOR = 1e-6
 """|κ| below this fraction of max |κ| is taken as zero when looking for sign changes: κ is read off the
-derivatives of the collocation polynomials, accurate to about h^d (1e-7 relative and better on the default
-meshes)."""
+derivatives of the collocation polynomials, accurate to about h^d, so a zero imposed by the problem (a pinned
+end) comes out at that level, not exactly."""
 ROOT_STEPS = 30  # at most, per inflection point (regula falsi, Illinois)
 
 
