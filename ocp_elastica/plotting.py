@@ -255,7 +255,7 @@ def _spatial_views(fig, cell, data: _Data, style: str) -> None:
         axes = "xyz"
         ax = fig.add_subplot(grid[(k + 1) // 2, (k + 1) % 2], label=f"view {axes[i]}{axes[j]}")
         pts = pos[:, [i, j]]
-        _cube_frame(ax, pts, centre[[i, j]], half, f"{axes[i]} [length]", f"{axes[j]} [length]")
+        _cube_frame(ax, centre[[i, j]], half, f"{axes[i]} [length]", f"{axes[j]} [length]")
         if style == "paper":
             _band(ax, pts, data.tan[:, [i, j]], data, extent)
         else:
@@ -276,7 +276,7 @@ def _spatial_views(fig, cell, data: _Data, style: str) -> None:
     _colourbar(fig, mappable)
 
 
-def _cube_frame(ax, pts, centre, half, xlabel, ylabel) -> None:
+def _cube_frame(ax, centre, half, xlabel, ylabel) -> None:
     """An orthographic view with the same scale in every view (the curve's bounding cube)."""
     ax.set_xlim(centre[0] - 1.08 * half, centre[0] + 1.08 * half)
     ax.set_ylim(centre[1] - 1.08 * half, centre[1] + 1.08 * half)

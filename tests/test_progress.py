@@ -4,8 +4,6 @@ import json
 import re
 import time
 
-import pytest
-
 import ocp_elastica as oe
 from conftest import PROBLEMS, constant_moment_exact, problem
 from ocp_elastica import progress
