@@ -62,7 +62,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--formats", metavar="LIST",
                    help="also export DIR/<stem>.<format> for each of the comma-separated formats csv, npz, obj, svg, "
                         "vtp (output.formats; see `ocp-elastica export --help`)")
-    p.add_argument("-q", "--quiet", action="store_true", help="print only the status line")
+    p.add_argument("--time-limit", type=float, metavar="SECONDS",
+                   help="stop after this much wall time: status not_converged with the best result so far")
+    p.add_argument("--style", choices=("standard", "paper"),
+                   help="figure style: standard panels, or paper (the curve as a band whose width follows ϱ)")
+    p.add_argument("-q", "--quiet", action="store_true", help="print only the status line (no progress on stderr)")
     b = sub.add_parser("bench", help="measure accuracy against wall time (ours, RK4 shooting and solve_bvp)",
                        description=BENCH_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     b.add_argument("--quick", action="store_true", help="fewer degrees, meshes and step counts (0.5-1.5 min on 2 cores)")
@@ -131,7 +135,7 @@ def _solve(args: argparse.Namespace) -> int:
     try:
         problem = load_problem(path)
         changes = {f"solver__{k}": getattr(args, k)
-                   for k in ("accuracy", "mode", "intervals", "degree", "scheme", "tol", "max_intervals")
+                   for k in ("accuracy", "mode", "intervals", "degree", "scheme", "tol", "max_intervals", "time_limit")
                    if getattr(args, k) is not None}
         if args.no_refine:
             changes["solver__refine"] = False
@@ -141,6 +145,8 @@ def _solve(args: argparse.Namespace) -> int:
             changes["output__plot"] = False
         if args.formats is not None:
             changes["output__formats"] = [f.strip() for f in args.formats.split(",") if f.strip()]
+        if args.style is not None:
+            changes["output__style"] = args.style
         if changes:
             problem = problem.replace(**changes)
     except ProblemError as exc:
@@ -165,15 +171,18 @@ def _solve(args: argparse.Namespace) -> int:
     return code
 
 
+
 def _solve_and_write(problem, path: Path, out: Path, quiet: bool, written: list[Path]) -> int:
     """Solve, stage every output, print the summary, then rename the outputs into place (all or none);
     ``written`` receives the final paths once they are in place."""
     from .outputs import Staged
     from .problem import ProblemError
+    from .progress import monitor
     from .refinement import solve
 
     try:
-        solution = solve(problem)
+        with monitor(stream=None if quiet else sys.stderr):
+            solution = solve(problem)
     except ProblemError as exc:
         _say(f"ocp-elastica: invalid input: {exc}")
         return EXIT_INPUT

@@ -31,8 +31,8 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 DEFAULTS: dict[str, dict[str, Any]] = {
     "solver": {"accuracy": "standard", "mode": "minimize", **PRESETS["standard"], "scheme": "legendre",
-               "refine": True, "max_intervals": 1024, "max_iter": 500},
-    "output": {"samples": 401, "plot": True, "formats": ()},
+               "refine": True, "max_intervals": 1024, "max_iter": 500, "time_limit": None},
+    "output": {"samples": 401, "plot": True, "formats": (), "style": "standard"},
 }
 PROFILES = ("constant", "sinusoid", "gaussian", "table")
 SHAPES = ("circle", "figure_eight", "line", "arc", "shooting", "file", "torus_knot", "helix")
@@ -634,7 +634,8 @@ def _solver(check: _Checker, data: dict) -> dict:
             "max_intervals": check.integer(t, "solver.max_intervals", max(d["max_intervals"], intervals), intervals,
                                            100000),
             "max_iter": check.integer(t, "solver.max_iter", d["max_iter"] if mode == "minimize" else
-                                      STATIONARY_MAX_ITER, 1, MAX_COUNT)}
+                                      STATIONARY_MAX_ITER, 1, MAX_COUNT),
+            "time_limit": check.number(t, "solver.time_limit", None, positive=True)}
 
 
 def _output(check: _Checker, data: dict, curve: dict) -> dict:
@@ -642,7 +643,8 @@ def _output(check: _Checker, data: dict, curve: dict) -> dict:
     t = check.table(data, "output", tuple(d))
     return {"samples": check.integer(t, "output.samples", d["samples"], 2, MAX_SAMPLES),
             "plot": check.boolean(t, "output.plot", d["plot"]),
-            "formats": _formats(check, t, curve)}
+            "formats": _formats(check, t, curve),
+            "style": check.choice(t, "output.style", ("standard", "paper"), d["style"])}
 
 
 def _formats(check: _Checker, table: dict, curve: dict) -> list[str]:

@@ -47,7 +47,9 @@ class Solution:
     without refinement); ``mesh``: ``{"intervals", "uniform", "edges" (in s), "history"}``, one history entry
     per mesh tried (intervals, status, energy, estimate, iterations, timings). ``ends_turning``: the turning
     (θ(L) − θ(0))/2π in turns imposed between the two prescribed tangents of an open planar curve (the
-    branch of the end angle), else None.
+    branch of the end angle), else None. ``connections``: the paper's
+    connections with dynamics (README, "The paper's connections"): in 3-D ``{"filament": {rotation,
+    translation, axis, …}}``, in 2-D ``{"pendulum": {q, phi, …}, "inflection_points": {s, position, …}}``.
     """
 
     status: str
@@ -72,6 +74,7 @@ class Solution:
     error_estimate: dict | None = None
     mesh: dict | None = None
     ends_turning: float | None = None
+    connections: dict | None = None
     conventions: str = ("arc length s; T = γ'; planar: T' = κ JT (J = +90° rotation), ϱκ = −⟨Ja, γ⟩ + c, "
                         "Λ = ½ϱκ² − ⟨a, T⟩; B = ½∫ϱ|T'|² ds")
     extra: dict = field(default_factory=dict)

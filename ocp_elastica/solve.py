@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from . import equations as eq
+from . import connections, equations as eq, progress
 from .cache import cached_nlpsol, default_directory
 from .certificate import holonomy_angle, planar_certificate, spatial_certificate
 from .collocation import lagrange_basis, scheme as make_scheme
@@ -29,6 +29,7 @@ from .stiffness import make_profile, reference_stiffness
 from .transcription import transcribe
 
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+TIME_LIMIT = "Stopped_At_Time_Limit"  # our status for an Ipopt run stopped by solver.time_limit (not Ipopt's)
 
 
 @dataclass
@@ -244,9 +245,18 @@ class Solver:
         x0 = (self._warm if self._warm is not None else
               self._start_w if self._start_w is not None else self._initial_w())
         checkpoint("ipopt")
-        result = self.nlpsol(x0=x0, p=p, lbg=0, ubg=ubg)
+        result = None
+        with progress.monitor(self.problem.solver["time_limit"]) as mon:
+            mon.label = f"mesh of {self.layout.N} intervals"
+            with progress.watching(self.nlpsol) as timed_out:
+                result = self.nlpsol(x0=x0, p=p, lbg=0, ubg=ubg)
         solve_seconds = time.perf_counter() - t0
-        stats = self.nlpsol.stats()
+        if result is None:  # the time limit struck before Ipopt started
+            result, stats = {"x": x0, "lam_g": np.zeros(len(ubg))}, {"iter_count": 0}
+        else:
+            stats = self.nlpsol.stats()
+        if timed_out():
+            stats = {**stats, "success": False, "return_status": TIME_LIMIT, "time_limit": mon.time_limit}
         w = np.asarray(result["x"]).ravel()
         if np.all(np.isfinite(w)) and (stats.get("success") or stats.get("return_status") in CONVERGED):
             self._warm = w
@@ -307,9 +317,9 @@ class Solver:
         pr, sc = self.problem, self.scale
         L, d = pr.length, self.scheme.degree
         s = np.linspace(0.0, L, pr.output["samples"])
-        values, slopes = self._sample(raw, s / L)
+        values, slopes, second = self._sample(raw, s / L, derivatives=2)
         theta, position, curvature = values[0], values[1:3].T * L, slopes[0] / L
-        rho_s, _ = self.profile.evaluate(s)
+        rho_s, drho_s = self.profile.evaluate(s)
         # constants: stationary mode has them as decision variables. In minimize mode they come from the
         # multipliers λ of the continuity constraints (Ipopt's Lagrangian f + λᵀg), which are minus the
         # costates p = (p_θ, p_γ) of H = ½ϱκ² + p_θκ + ⟨p_γ, T⟩ at the mesh points: H minimal in κ gives
@@ -338,9 +348,21 @@ class Solver:
         cert = planar_certificate(pr, self.profile, a, c, L * sigma, at[0], at[1:3].T * L)
         turning = (raw.xe[0] - raw.X[0, 0]) / (2 * math.pi) if pr.closed else None
         self._last = (raw, np.array([a_hat[0], a_hat[1], c_hat]))
+        # the paper's connections: the pendulum theorem on the tangent angle, Hafner's inflection line
+        pendulum = connections.pendulum_residual(rho_s, drho_s, theta, curvature, second[0] / L ** 2, a, L)
+        sigma_inflection = connections.inflection_points(s / L, curvature,
+                                                         lambda q: self._sample(raw, q, derivatives=1)[1][0])
+        inflections = self._sample(raw, sigma_inflection, derivatives=0)[0][1:3].T * L
+        line = connections.inflection_line_distance(inflections, a, c, L, sc.stiffness)
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
                 "multipliers": {"a": a, "c": c, "Lambda": lam}, "certificate": cert,
-                "residuals": {"euler_lagrange": el_res}, "turning_number": turning, "holonomy": None}
+                "residuals": {"euler_lagrange": el_res, "pendulum": pendulum, "inflection_line": line},
+                "turning_number": turning, "holonomy": None,
+                "connections": {"pendulum": {"q": float(np.linalg.norm(a)), "phi": float(math.atan2(a[1], a[0])),
+                                             "equation": "θ'' = −(q/ϱ) sin(θ − φ) − (ϱ'/ϱ)θ'"},
+                                "inflection_points": {"s": (L * sigma_inflection).tolist(),
+                                                      "position": inflections.tolist(),
+                                                      "line": "⟨Ja, x⟩ = c"}}}
 
     def _spatial_fields(self, raw: _Raw) -> dict:
         pr, sc = self.problem, self.scale
@@ -414,12 +436,15 @@ class Solver:
         else:
             holonomy = cert["holonomy"]
         self._last = (raw, np.concatenate([a_hat, b_hat]))
+        filament = connections.filament_motion(s, position, tangent, dtangent, rho_s, drho_s, L)
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
                 "multipliers": {"a": a, "b": b, "mu": mu, "Lambda": lam_s}, "certificate": cert,
                 "residuals": {"euler_lagrange": el_res,
                               "equiv1": float(np.max(np.linalg.norm(equiv1, axis=1)) / scale_force),
-                              "mu_drift": cert["mu_drift"]},
-                "turning_number": None, "holonomy": holonomy, "kappa_max": kappa_max}
+                              "mu_drift": cert["mu_drift"], "filament_rigidity": filament.pop("residual")},
+                "turning_number": None, "holonomy": holonomy, "kappa_max": kappa_max,
+                "connections": {"filament": {**filament, "c2": connections.C2,
+                                             "velocity": "−ϱ T×T' − c₂ϱ'T, fitted modulo T by ω×x + v"}}}
 
     def _assemble(self, f: dict, converged: bool, status_ipopt: str, stats: dict, solve_seconds: float,
                   certify_seconds: float) -> Solution:
@@ -430,7 +455,13 @@ class Solver:
         finite = all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in numbers)
         mu_ok = cert.get("mu_drift", 0.0) <= tol
         cert_ok = finite and cert["deviation"] <= tol and cert["closure"] <= tol and mu_ok
-        if not converged or not finite:
+        if status_ipopt == TIME_LIMIT:
+            status = "not_converged"
+            message = (f"stopped at the time limit (solver.time_limit = {stats['time_limit']:g} s) after "
+                       f"{stats.get('iter_count')} Ipopt iterations on {self.layout.N} intervals: the result is not "
+                       "a solution. Raise solver.time_limit (--time-limit), or ask for less: a coarser first mesh "
+                       "(solver.accuracy = \"draft\"), a looser solver.tol, a closer initial guess.")
+        elif not converged or not finite:
             status = "not_converged"
             message = (f"Ipopt stopped with {status_ipopt} after {stats.get('iter_count')} iterations: the result is "
                        f"not a solution. {failure_advice(pr)}")
@@ -456,7 +487,7 @@ class Solver:
         if f["turning_number"] is not None and math.isfinite(f["turning_number"]):
             turning = int(round(f["turning_number"]))
         multipliers = {k: (_clean(v) if np.ndim(v) else _num(v)) for k, v in f["multipliers"].items()}
-        residuals = {**{k: _num(v) for k, v in f["residuals"].items()},
+        residuals = {**{k: None if v is None else _num(v) for k, v in f["residuals"].items()},
                      "reintegration": _num(cert["deviation"]), "closure": _num(cert["closure"])}
         cert_out = _finite({**cert, "tolerance": tol, "passed": bool(cert_ok), "certify_seconds": certify_seconds})
         return Solution(
@@ -466,6 +497,7 @@ class Solver:
             turning_number=turning, holonomy=None if f["holonomy"] is None else _num(f["holonomy"]),
             ends_turning=self.model.ends_turning,
             multipliers=multipliers, residuals=residuals, certificate=cert_out,
+            connections=_finite(f["connections"]),
             solver={"mode": pr.solver["mode"], "scheme": pr.solver["scheme"], "intervals": self.layout.N,
                     "degree": pr.solver["degree"], "tol": tol, "iterations": int(stats.get("iter_count", -1)),
                     "ipopt_status": status_ipopt, "build_seconds": self._build_reported,
@@ -528,7 +560,8 @@ def _structure(problem: Problem) -> tuple:
                  for which, e in sorted(problem.ends.items()))
     c = problem.curve
     return (c["dimension"], c["closed"], c["holonomy"], c["turning_number"] is None, st["profile"],
-            len(st.get("bumps", ())), tuple(st.get("s", ())), ends, tuple(sorted(problem.solver.items())))
+            len(st.get("bumps", ())), tuple(st.get("s", ())), ends,
+            tuple(sorted((k, v) for k, v in problem.solver.items() if k != "time_limit")))
 
 
 def _clean(values) -> list:

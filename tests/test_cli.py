@@ -238,7 +238,7 @@ def cli(*args, env=None, **kwargs):
 
 
 def one_line(err: str) -> str:
-    lines = [line for line in err.splitlines() if line.strip()]
+    lines = [line for line in err.splitlines() if line.strip() and not line.startswith("ocp-elastica: [")]  # progress
     assert len(lines) == 1 and "Traceback" not in err, err
     return lines[0]
 
@@ -285,7 +285,8 @@ def test_closed_stdout_is_not_an_error(tmp_path):
     proc.stdout.close()
     err = proc.stderr.read()
     assert proc.wait(timeout=300) == 0
-    assert err == "" and (out / "pinned_pinned.json").is_file()
+    assert all(line.startswith("ocp-elastica: [") for line in err.splitlines())  # progress only, no error
+    assert (out / "pinned_pinned.json").is_file()
 
 
 def _unusable(tmp_path, kind):
@@ -673,7 +674,7 @@ def test_a_real_ctrl_c_inside_ipopt_ends_in_130(tmp_path):
 
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "ocp_elastica", "solve", str(PROBLEMS / "holonomy_torus_knot.toml"),
-                             "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             "-o", str(out), "-q"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, ANNOUNCE: "ipopt"},
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert proc.stderr.readline() == "entering ipopt\n"
