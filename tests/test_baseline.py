@@ -78,13 +78,13 @@ def test_rk4_shooting_spatial_holonomy():
 
 def test_bench_writes_its_outputs(tmp_path, capsys):
     config = bench.Config(("paper_planar_3fold_k1", "pinned_pinned"), degrees=(3,), meshes=(8, 16), steps=(50, 100),
-                          reference=(16, 6))
+                          reference=(16, 6), bvp_tols=(1e-6,))
     assert bench.run(True, tmp_path, config) == 0
     with open(tmp_path / "bench.csv", newline="", encoding="utf-8") as fh:
         rows = list(csv.DictReader(fh))
     assert tuple(rows[0]) == bench.COLUMNS
-    assert len(rows) == 2 * (2 * 1 * 2 + 2)
-    assert {r["method"] for r in rows} == {"collocation", "rk4-shooting"}
+    assert len(rows) == 2 * (2 * 1 * 2 + 2 + 1)
+    assert {r["method"] for r in rows} == {"collocation", "rk4-shooting", "solve_bvp"}
     assert all(float(r["total_seconds"]) > 0 for r in rows)
     text = (tmp_path / "bench.md").read_text(encoding="utf-8")
     for heading in ("## References", "## Equal accuracy", "## Observed convergence orders", "## Runs"):
