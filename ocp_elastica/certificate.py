@@ -125,3 +125,18 @@ def spatial_certificate(problem: Problem, profile: Profile, a: np.ndarray, b: np
     return {"deviation": deviation, "closure": max(gaps.values()) if gaps else 0.0, "gaps": gaps,
             "holonomy": holonomy, "mu_drift": mu_drift, "end_position": re[-1, 0:3].tolist(),
             "integrator": INTEGRATOR}
+
+
+def necessary_condition_check(rho: np.ndarray, position: np.ndarray, tangent: np.ndarray, dtangent: np.ndarray,
+                              a: np.ndarray, b: np.ndarray, mu: float) -> dict:
+    """The paper's necessary condition for a holonomy-constrained elastic curve, ϱ⟨γ'×γ'', a×γ + b − μT⟩ ≥ 0
+    (corollary after the equivalence theorem, :func:`ocp_elastica.equations.necessary_condition`), on n
+    samples: ``rho`` (n,), ``position``, ``tangent``, ``dtangent`` = T' (n, 3), the constants a, b (3,) and μ,
+    all in the same (physical or scaled) units. Returns ``min`` (the smallest value), ``passed`` (min ≥ −1e-6
+    of the largest |value|: rounding) and a ``note``."""
+    n = len(rho)
+    values = eq.pointwise(eq.necessary_condition, rho, position, tangent, dtangent, np.broadcast_to(a, (n, 3)),
+                          np.broadcast_to(b, (n, 3)), np.full(n, mu)).ravel()
+    return {"min": float(np.min(values)),
+            "passed": bool(np.min(values) >= -1e-6 * max(np.max(np.abs(values)), 1e-300)),
+            "note": "ϱ⟨γ'×γ'', a×γ + b − μT⟩ ≥ 0 (> 0 where κ ≠ 0), corollary after the equivalence theorem"}

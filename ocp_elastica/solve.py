@@ -20,7 +20,7 @@ import numpy as np
 
 from . import equations as eq
 from .cache import cached_nlpsol, default_directory
-from .certificate import holonomy_angle, planar_certificate, spatial_certificate
+from .certificate import holonomy_angle, necessary_condition_check, planar_certificate, spatial_certificate
 from .collocation import lagrange_basis, scheme as make_scheme
 from .guesses import (fit_planar_constants, fit_spatial_constants, parallel_frame, planar_guess,
                       spatial_guess)
@@ -379,15 +379,10 @@ class Solver:
         equiv1 = (rho_s[:, None] * ddt + 1.5 * (rho_s * k2)[:, None] * tangent + drho_s[:, None] * dtangent
                   - lam_s[:, None] * tangent - mu * np.cross(tangent, dtangent) + a[None, :])
         scale_force = max(np.max(np.abs(rho_s[:, None] * ddt)), np.linalg.norm(a), 1e-300)
-        necessary = eq.pointwise(eq.necessary_condition, rho_s, position, tangent, dtangent,
-                                 np.broadcast_to(a, (n, 3)), np.broadcast_to(b, (n, 3)), np.full(n, mu)).ravel()
         u0 = normal[0] if framed else (np.array([0.0, 1.0, 0.0]) if pr.closed else normal[0])
         cert = spatial_certificate(pr, self.profile, a, b, s, position, tangent[0], u0)
         kappa_max = float(np.max(k2))
-        cert["necessary_condition"] = {
-            "min": float(np.min(necessary)),
-            "passed": bool(np.min(necessary) >= -1e-6 * max(np.max(np.abs(necessary)), 1e-300)),
-            "note": "ϱ⟨γ'×γ'', a×γ + b − μT⟩ ≥ 0 (> 0 where κ ≠ 0), corollary after the equivalence theorem"}
+        cert["necessary_condition"] = necessary_condition_check(rho_s, position, tangent, dtangent, a, b, mu)
         if framed:
             w_end = np.array([0.0, 1.0, 0.0]) if pr.closed else np.asarray(pr.ends["end"]["normal"])
             t_end = tangent[0] if pr.closed else np.asarray(pr.ends["end"]["tangent"])

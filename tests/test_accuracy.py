@@ -1,7 +1,8 @@
 """Solving to a requested accuracy (issue 4): refinement reaches tol, the error estimates are honest, presets.
 
-Truth: the constant-moment curves of NOTES.md (closed-form energy; the exact curve is the cvodes-Adams
-integration of κ = c/ϱ with the exact c, accurate to about 1e-12·L, see the certificate), the figure-eight
+Truth: the constant-moment curves of NOTES.md (closed-form energy; the exact curve is scipy's DOP853
+integration of κ = c/ϱ with the exact c and ϱ evaluated independently of the package, rtol 1e-12, see
+tests/independent.py), the figure-eight
 (B·L closed form). Honesty, as the issue states it: true/2 ≤ estimate ≤ 100·true, checked wherever the true
 error is above the floor that Ipopt's tolerance and double precision leave (1e-12 relative).
 """
@@ -11,9 +12,11 @@ import math
 import numpy as np
 import pytest
 
+import dataclasses
+
+import independent
 import ocp_elastica as oe
-from ocp_elastica import equations as eq
-from ocp_elastica.integrate import integrate
+from ocp_elastica import refinement
 from ocp_elastica.stiffness import make_profile
 from conftest import constant_moment_exact, problem
 
@@ -23,10 +26,8 @@ FIGURE_EIGHT_BL = 56.21980487066069
 
 def exact_curve(p: oe.Problem, c: float, s: np.ndarray) -> np.ndarray:
     """The constant-moment curve (a = 0, ϱκ = c) from γ(0) = 0, θ(0) = 0 at the arc lengths s."""
-    profile = make_profile(p.stiffness, p.closed)
-    states = integrate(lambda x, rho, k: eq.planar_el_rhs(x, rho, k[0:2], k[2]), 3, profile,
-                       np.array([0.0, 0.0, c]), np.zeros(3), s)
-    return states[:, 1:3]
+    rho = independent.stiffness(p.stiffness, p.closed)
+    return independent.planar_curve(rho, np.zeros(2), c, 0.0, np.zeros(2), s)[:, 1:3]
 
 
 def honest(estimate: float, true: float) -> bool:
@@ -71,13 +72,36 @@ def test_figure_eight_energy_estimate_is_honest(tol):
     assert abs(sol.energy - B) / B <= tol
 
 
-def test_a_first_mesh_too_coarse_to_converge_is_halved():
-    # 7 turns on 8 intervals: Ipopt fails there; the loop starts again on 16 and refines to tol
-    sol = oe.solve(problem("paper_planar_3fold_k7", solver__tol=1e-10, solver__intervals=8))
+def _failing_on(monkeypatch, failing: set[int]) -> None:
+    """Make every solve on a mesh of one of the ``failing`` interval counts report that Ipopt did not converge
+    (whether Ipopt fails on a given coarse mesh is an accident of rounding; the loop's answer to it is not)."""
+    class Failing(refinement.Solver):
+        def solve(self, **changes):
+            sol = super().solve(**changes)
+            return dataclasses.replace(sol, status="not_converged") if self.layout.N in failing else sol
+    monkeypatch.setattr(refinement, "Solver", Failing)
+
+
+@pytest.mark.parametrize("failing", [{8}, {8, 16}])
+def test_a_first_mesh_too_coarse_to_converge_is_halved(monkeypatch, failing):
+    # Ipopt fails on the first mesh (8 intervals) or on the first two: the loop starts again from the guess on
+    # the halved mesh (at most twice) and refines to tol
+    _failing_on(monkeypatch, failing)
+    sol = oe.solve(problem("paper_planar_3fold_k1", solver__tol=1e-10, solver__intervals=8))
     assert sol.status == "solved", sol.message
-    assert sol.mesh["history"][0]["status"] == "not_converged" and sol.mesh["history"][1]["intervals"] == 16
-    B = constant_moment_exact(3, 7)[1]
+    history = sol.mesh["history"]
+    assert [h["intervals"] for h in history[:len(failing) + 1]] == [8, 16, 32][:len(failing) + 1]
+    assert [h["status"] for h in history[:len(failing)]] == ["not_converged"] * len(failing)
+    assert all(h["status"] != "not_converged" for h in history[len(failing):])
+    B = constant_moment_exact(3, 1)[1]
     assert abs(sol.energy - B) / B <= 1e-10
+
+
+def test_a_first_mesh_that_never_converges_is_halved_twice_then_reported(monkeypatch):
+    _failing_on(monkeypatch, {8, 16, 32})
+    sol = oe.solve(problem("paper_planar_3fold_k1", solver__tol=1e-10, solver__intervals=8))
+    assert sol.status == "not_converged" and sol.error_estimate is None
+    assert [(h["intervals"], h["status"]) for h in sol.mesh["history"]] == [(i, "not_converged") for i in (8, 16, 32)]
 
 
 def test_unreachable_tol_within_the_cap_is_not_converged_with_its_estimate():

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import ocp_elastica as oe
+import independent
 from conftest import constant_moment_exact, problem, shipped, solve_shipped
 
 PAPER = [(3, 1), (3, 2), (3, 4), (3, 7), (5, 1), (5, 3), (5, 6), (5, 11)]
@@ -173,4 +174,7 @@ def test_energy_converges_at_the_scheme_order(scheme, degree, order, tmp_problem
 
 @pytest.mark.parametrize("name", shipped(2))
 def test_shipped_planar_problems_certify(name):
-    assert solve_shipped(name).residuals["euler_lagrange"] < 1e-6
+    sol = solve_shipped(name)
+    assert sol.residuals["euler_lagrange"] < 1e-6
+    # not only the project's own certificate: scipy re-integration of the Hafner equation with ϱ from the file
+    independent.assert_agrees(sol)

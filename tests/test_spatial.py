@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import ocp_elastica as oe
+import independent
 from conftest import constant_moment_exact, problem, shipped, solve_shipped
 from ocp_elastica.stiffness import make_profile
 
@@ -150,3 +151,6 @@ def test_shipped_spatial_problems_certify(name):
     assert sol.residuals["euler_lagrange"] < 1e-5
     if sol.problem["curve"].get("holonomy") is not None:
         assert sol.certificate["gaps"]["holonomy"] < 1e-8
+    # not only the project's own certificate: scipy re-integration of condition 4 with ϱ from the file, the
+    # parallel frame's κ₁, κ₂, μ and the holonomy (tests/independent.py)
+    independent.assert_agrees(sol)
