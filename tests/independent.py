@@ -87,6 +87,14 @@ def planar_curve(rho: Callable, a: np.ndarray, c: float, theta0: float, start: n
                       np.array([theta0, *np.asarray(start, dtype=float), 0.0]), np.asarray(s, dtype=float))
 
 
+def spatial_closure(rho: Callable, a: np.ndarray, b: np.ndarray, length: float) -> np.ndarray:
+    """(γ(L) − γ(0), T(L) − T(0)) of the spatial elastic curve with constants (a, b) from γ(0) = 0, T(0) = e₁."""
+    x0 = np.array([0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0])
+    end = _integrate(spatial_rhs(rho, np.asarray(a, dtype=float), np.asarray(b, dtype=float)), x0,
+                     np.array([0.0, length]))[-1]
+    return np.concatenate([end[0:3], end[3:6] - x0[3:6]])
+
+
 def reference_stiffness(rho: Callable, length: float) -> float:
     """Mean of ϱ over [0, L] (trapezoid rule on 4001 points): the stiffness scale of the figures."""
     s = np.linspace(0.0, length, 4001)

@@ -4,9 +4,12 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
-from conftest import PROBLEMS
+import independent
+import ocp_elastica as oe
+from conftest import PROBLEMS, constant_moment_exact
 from ocp_elastica.cli import main
 
 VALID = """
@@ -44,6 +47,12 @@ def test_solve_shipped_problem_end_to_end(tmp_path):
     assert data["s"][0] == 0.0 and data["s"][-1] == pytest.approx(data["length"])
     assert len(data["s"]) == len(data["position"]) == len(data["multipliers"]["Lambda"]) == 401
     assert data["problem"]["solver"]["degree"] == 5  # defaults filled in
+    # the values, not only the keys: this constant-moment curve's closed-form energy and moment (NOTES.md), and
+    # the JSON re-integrated independently (tests/independent.py)
+    c, B = constant_moment_exact(3, 1)
+    assert data["energy"] == pytest.approx(B, rel=1e-8) and data["multipliers"]["c"] == pytest.approx(c, rel=1e-8)
+    assert np.linalg.norm(data["multipliers"]["a"]) < 1e-8 and data["turning_number"] == 1
+    independent.assert_agrees(oe.Solution.load(out / "paper_planar_3fold_k1.json"))
 
 
 def test_help_explains_options():
@@ -83,6 +92,12 @@ def test_accuracy_preset_from_the_command_line(tmp_path, capsys):
     assert data["problem"]["solver"]["accuracy"] == "draft" and data["solver"]["tol"] == 1e-4
     assert data["error_estimate"]["position"] <= 1e-4 and data["error_estimate"]["energy"] <= 1e-4
     assert "error estimate" in capsys.readouterr().out
+    # the true errors, against the closed form and the exact curve (κ = c/ϱ integrated independently)
+    c, B = constant_moment_exact(3, 1)
+    assert abs(data["energy"] - B) / B <= 1e-4
+    rho = independent.stiffness(data["problem"]["stiffness"], True)
+    exact = independent.planar_curve(rho, np.zeros(2), c, 0.0, np.zeros(2), np.asarray(data["s"]))[:, 1:3]
+    assert np.max(np.linalg.norm(np.asarray(data["position"]) - exact, axis=1)) / data["length"] <= 1e-4
 
 
 def test_not_converged_is_reported(tmp_problem, tmp_path):

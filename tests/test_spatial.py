@@ -91,12 +91,26 @@ def test_paper_right_example_polished_by_stationary_mode():
     gaps = sol.certificate["gaps"]
     assert gaps["position"] < 1e-9 and gaps["tangent"] < 1e-9
     assert sol.holonomy == pytest.approx(5.6769, abs=1e-9)
-    assert sol.energy == pytest.approx(18.6657, abs=1e-3)
-    assert np.max(np.abs(np.asarray(sol.multipliers["a"]) - RIGHT_A)) < 3e-3
-    assert np.max(np.abs(np.asarray(sol.multipliers["b"]) - RIGHT_B)) < 3e-3
+    # printed to 4 decimals (±5e-5), for a length and phase printed to ±5e-5 that move B by ±3.4e-5 each
+    assert sol.energy == pytest.approx(18.6657, abs=1.2e-4)
     assert sol.certificate["necessary_condition"]["passed"]
+    # the printed constants are rounded and do not close (NOTES.md): they are ours plus a perturbation Δ, and
+    # Δ must explain their closure gap to first order, gap(paper) ≈ J·Δ with J = ∂(γ(L), T(L))/∂(a, b) at our
+    # curve (independent re-integration, central differences); the remainder is second order in Δ (measured
+    # 2.5 % of the gap)
+    rho = independent.stiffness(sol.problem["stiffness"], True)
+    ours = np.concatenate([sol.multipliers["a"], sol.multipliers["b"]])
+    paper = np.concatenate([RIGHT_A, RIGHT_B])
+    closure = lambda k: independent.spatial_closure(rho, k[:3], k[3:], sol.length)
+    assert np.linalg.norm(closure(ours)) < 1e-8
+    gap = closure(paper)
+    assert np.linalg.norm(gap[:3]) > 1e-3  # the printed numbers miss by about 3e-3
+    h = 1e-6
+    J = np.column_stack([(closure(ours + h * e) - closure(ours - h * e)) / (2 * h) for e in np.eye(6)])
+    assert np.linalg.norm(J @ (paper - ours) - gap) < 0.1 * np.linalg.norm(gap)
     again = oe.solve(p.replace(solver__intervals=120))
     assert again.energy == pytest.approx(sol.energy, rel=1e-9)  # reproducible, and mesh-converged
+    assert np.allclose(np.concatenate([again.multipliers["a"], again.multipliers["b"]]), ours, rtol=0, atol=1e-9)
 
 
 def test_minimize_leaves_the_paper_saddle_for_a_lower_energy_curve():
@@ -108,6 +122,13 @@ def test_minimize_leaves_the_paper_saddle_for_a_lower_energy_curve():
     assert sol.holonomy == pytest.approx(5.6769, abs=1e-9)
     assert sol.residuals["mu_drift"] < 1e-9
     assert sol.certificate["necessary_condition"]["passed"]
+    # not below the bound every closed space curve obeys, B ≥ 2π²/∫ϱ⁻¹ ds (Fenchel and Cauchy–Schwarz, NOTES.md),
+    # and a stationary curve: its constants re-integrate independently to the reported, closed curve
+    rho = independent.stiffness(sol.problem["stiffness"], True)
+    s = np.linspace(0.0, sol.length, 20001)
+    assert sol.energy > 2 * math.pi ** 2 / np.trapezoid(1 / rho(s), s)
+    independent.assert_agrees(sol)
+    assert sol.error_estimate["energy"] <= sol.solver["tol"]
 
 
 def test_mu_constant_and_lambda_identity_on_variable_stiffness_curve():
