@@ -334,7 +334,7 @@ def _curve(check: _Checker, data: dict) -> dict:
         if dim != 2 or not closed:
             raise check.fail("curve.turning_number", "a turning number is defined only for closed planar curves "
                              "(dimension = 2, closed = true)")
-        out["turning_number"] = check.integer(t, "curve.turning_number")
+        out["turning_number"] = check.integer(t, "curve.turning_number", low=-10**6, high=10**6)
     elif dim == 2 and closed:
         out["turning_number"] = 1
     if "holonomy" in t:

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import independent
 import ocp_elastica as oe
 from ocp_elastica.cli import main
 
@@ -360,6 +361,118 @@ def _close(a, b, where="") -> None:
         assert a == b, f"{where}: {a!r} != {b!r}"
 
 
+# ---------------------------------------------------------------------------------------------- an oracle
+def _is_number(x) -> bool:
+    """A finite int or float, not a bool (ints beyond the float range are not finite numbers either)."""
+    if isinstance(x, bool):
+        return False
+    return (isinstance(x, int) and abs(x) < 10 ** 308) or (isinstance(x, float) and math.isfinite(x))
+
+
+def _vector(x, n: int) -> bool:
+    return isinstance(x, list) and len(x) == n and all(_is_number(v) for v in x)
+
+
+def _violations(d: dict) -> list[str]:
+    """What makes an accepted problem (``Problem.to_dict()``) invalid by the README's rules: evident
+    violations only (the stiffness is sampled on 200001 points, so a dip between them is not seen here)."""
+    out = []
+    c, st = d["curve"], d["stiffness"]
+    dim, closed, L = c.get("dimension"), c.get("closed"), c.get("length")
+    if dim not in (2, 3) or not isinstance(closed, bool):
+        return [f"curve {c}"]
+    if not (_is_number(L) and L > 0):
+        return [f"length {L!r}"]
+    if closed and dim == 2 and not isinstance(c.get("turning_number"), int):
+        out.append(f"turning number {c.get('turning_number')!r}")
+    if c.get("holonomy") is not None and (dim != 3 or not _is_number(c["holonomy"])):
+        out.append(f"holonomy {c['holonomy']!r}")
+    if st["profile"] == "table":
+        s, v = st["s"], st["values"]
+        if not (all(_is_number(x) for x in s + v) and len(s) == len(v) and np.all(np.diff(s) > 0)):
+            return out + ["table s not strictly increasing, or values not numbers"]
+        if s[0] != 0 or not math.isclose(s[-1], L, rel_tol=1e-12) if closed else s[0] > 0 or s[-1] < L * (1 - 1e-12):
+            out.append(f"table s = [{s[0]}, …, {s[-1]}] does not span [0, L = {L}]")
+        if closed and v[0] != v[-1]:
+            out.append("periodic table with values[0] != values[-1]")
+    elif not all(_is_number(x) for x in st.values() if not isinstance(x, (str, list))):
+        out.append(f"stiffness numbers {st}")
+    if not out:
+        x = np.linspace(0.0, L, 200_001)
+        extra = np.asarray(st["s"], dtype=float) if st["profile"] == "table" else np.zeros(0)
+        with np.errstate(all="ignore"):
+            rho = independent.stiffness(st, closed)(np.concatenate([x, extra]))
+        if not np.all(np.isfinite(rho)) or np.min(rho) <= 0:
+            out.append(f"stiffness min {np.min(rho):.3g} on [0, L]")
+    if not closed:
+        ends = d.get("ends", {})
+        start, end = ends.get("start", {}), ends.get("end", {})
+        p0, p1 = start.get("position"), end.get("position")
+        if p0 is None and p1 is None:
+            out.append("no end position")
+        for e in (start, end):
+            for key in ("position", "tangent", "normal"):
+                if e.get(key) is not None and not _vector(e[key], dim):
+                    out.append(f"end {key} {e[key]!r}")
+        if not out:
+            if p0 is not None and p1 is not None and math.dist(p0, p1) > L * (1 + 1e-12):
+                out.append(f"end points {math.dist(p0, p1)} apart > L = {L}")
+            if (p0 is None or p1 is None) and start.get("tangent") is None and end.get("tangent") is None:
+                out.append("a free position without any tangent")
+            for e in (start, end):
+                t, n = e.get("tangent"), e.get("normal")
+                if t is not None and not math.isclose(np.linalg.norm(t), 1.0, rel_tol=1e-12):
+                    out.append(f"tangent {t} not normalised")
+                if n is not None and (t is None or abs(np.dot(t, n)) > 1e-9 or
+                                      not math.isclose(np.linalg.norm(n), 1.0, rel_tol=1e-9)):
+                    out.append(f"normal {n} not a unit vector ⊥ tangent {t}")
+            if c.get("holonomy") is not None and (start.get("normal") is None or end.get("normal") is None):
+                out.append("open curve with a holonomy but without both end normals")
+    elif d.get("ends"):
+        out.append("a closed curve with end conditions")
+    so = d["solver"]
+    if not (_is_number(so["tol"]) and 1e-16 <= so["tol"] <= 1e-1):
+        out.append(f"solver.tol {so['tol']!r}")
+    for key in ("intervals", "degree", "max_intervals", "max_iter"):
+        if not (isinstance(so[key], int) and not isinstance(so[key], bool) and so[key] >= 1):
+            out.append(f"solver.{key} {so[key]!r}")
+    if so["mode"] not in ("minimize", "stationary") or so["scheme"] not in ("legendre", "radau"):
+        out.append(f"solver mode/scheme {so['mode']!r}, {so['scheme']!r}")
+    return out
+
+
+def _unfaithful(raw, accepted, where=()) -> list[str]:
+    """Keys of the file missing from the accepted problem, and numbers (not expressions) it changed. Unit
+    vectors (tangents, normals) may be normalised: compared as directions."""
+    out = []
+    if isinstance(raw, dict):
+        if not isinstance(accepted, dict):
+            return [f"{'.'.join(map(str, where))}: a table became {accepted!r:.40}"]
+        for k, v in raw.items():
+            if k not in accepted:
+                out.append(f"{'.'.join(map(str, where + (k,)))} dropped")
+            else:
+                out += _unfaithful(v, accepted[k], where + (k,))
+    elif isinstance(raw, list) and where and where[-1] in ("tangent", "normal") and _vector(raw, len(raw)):
+        u, w = np.asarray(raw, dtype=float), np.asarray(accepted, dtype=float)
+        u = u / max(np.max(np.abs(u)), 1e-300)  # scaled first: components up to 1e308 must not overflow
+        if u.shape != w.shape or np.linalg.norm(u) == 0 or \
+                np.linalg.norm(u / np.linalg.norm(u) - w / max(np.linalg.norm(w), 1e-300)) > 1e-12:
+            out.append(f"{'.'.join(map(str, where))}: {raw} became {accepted}")
+    elif isinstance(raw, list):
+        if not isinstance(accepted, list) or len(raw) != len(accepted):
+            return [f"{'.'.join(map(str, where))}: {raw!r:.40} became {accepted!r:.40}"]
+        for i, (x, y) in enumerate(zip(raw, accepted)):
+            out += _unfaithful(x, y, where + (i,))
+    elif isinstance(raw, bool) or isinstance(accepted, bool):
+        if type(raw) is not type(accepted):
+            out.append(f"{'.'.join(map(str, where))}: {raw!r} became {accepted!r}")
+    elif _is_number(raw) and where[-1] != "holonomy":  # the holonomy is reduced mod 2π
+        if not (_is_number(accepted) and math.isclose(raw, accepted, rel_tol=1e-12, abs_tol=1e-300)):
+            out.append(f"{'.'.join(map(str, where))}: {raw!r} became {accepted!r}")
+    return out
+
+
 # ---------------------------------------------------------------------------------------------- tests
 def test_writer_round_trips_shipped_files():
     for stem, data in DATA.items():
@@ -387,6 +500,11 @@ def test_mutation_is_rejected_cleanly_or_valid(tmp_path, stem, what, content):
         pytest.fail(f"[{what}] load_problem raised {type(exc).__name__}: {exc}")
     assert isinstance(problem, oe.Problem)
     data = problem.to_dict()
+    # accepted: then it must be valid by the README's rules, checked here without the package's validator, and
+    # carry the file's numbers (a validator that accepts too much, or silently replaces a value, fails here)
+    problems = _violations(data) + (_unfaithful(tomllib.loads(path.read_text(encoding="utf-8")), data)
+                                    if _parses(path) else [])
+    assert not problems, f"[{what}] accepted an invalid problem: {problems}"
     try:
         again = oe.problem_from_dict(data)
     except Exception as exc:  # noqa: BLE001
@@ -448,7 +566,12 @@ def _min_stiffness(st: dict, L: float) -> float:
 
 @pytest.mark.parametrize("kind", ["sinusoid", "gaussian"])
 def test_stiffness_negative_between_samples_is_rejected(tmp_path, kind):
-    path = _write(tmp_path, kind, _aliased(kind))
+    content = _aliased(kind)
+    st, L = tomllib.loads(content)["stiffness"], 6 * math.pi
+    # the case is what it claims: negative on a fine grid, positive on the validator's 4001 sample points
+    assert _min_stiffness(st, L) < -0.9
+    grid = independent.stiffness(st, True)(np.linspace(0.0, L, 4001))
+    assert np.min(grid) > 0
+    path = _write(tmp_path, kind, content)
     with pytest.raises(oe.ProblemError, match="positive"):
-        problem = oe.load_problem(path)
-        assert _min_stiffness(problem.stiffness, problem.length) > 0
+        oe.load_problem(path)
