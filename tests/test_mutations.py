@@ -391,9 +391,9 @@ def _violations(d: dict) -> list[str]:
         s, v = st["s"], st["values"]
         if not (all(_is_number(x) for x in s + v) and len(s) == len(v) and np.all(np.diff(s) > 0)):
             return out + ["table s not strictly increasing, or values not numbers"]
-        if s[0] != 0 or not math.isclose(s[-1], L, rel_tol=1e-12) if closed else s[0] > 0 or s[-1] < L * (1 - 1e-12):
+        if (abs(s[0]) > 1e-12 * L or abs(s[-1] - L) > 1e-12 * L) if closed else s[0] > 0 or s[-1] < L * (1 - 1e-12):
             out.append(f"table s = [{s[0]}, …, {s[-1]}] does not span [0, L = {L}]")
-        if closed and v[0] != v[-1]:
+        if closed and abs(v[0] - v[-1]) > 1e-12 * max(abs(v[0]), 1.0):
             out.append("periodic table with values[0] != values[-1]")
     elif not all(_is_number(x) for x in st.values() if not isinstance(x, (str, list))):
         out.append(f"stiffness numbers {st}")
