@@ -1,0 +1,231 @@
+"""Plant small bugs in ocp_elastica/ one at a time and check that the test suite catches each of them.
+
+Run from the repository root:  python tests/mutants.py [--list] [--only ID ...] [--timeout SECONDS]
+
+For every mutant the listed replacements are made in the source (each old text must occur exactly once), the
+suite runs as ``python -m pytest -x -q`` with PYTHONPATH set to the repository root (the mutated tree), the
+tests most likely to catch the bug first (a run of their own), and the first failure stops it. Every touched file is restored from
+an in-memory copy (bytes and modification time) after each mutant, also on Ctrl-C or SIGTERM. A table and,
+as the last line, ``caught K of N`` are printed; the exit code is 0 only if every mutant was caught.
+Extend the list whenever a new equation or output field lands. (If the process is killed with SIGKILL,
+``git checkout ocp_elastica`` restores the sources.)
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = ROOT / "ocp_elastica"
+
+
+@dataclass(frozen=True)
+class Mutant:
+    """``edits``: (file under ocp_elastica/, old text, new text); ``first``: test files or node ids run first."""
+
+    id: str
+    what: str
+    edits: tuple[tuple[str, str, str], ...]
+    first: tuple[str, ...] = field(default=())
+
+
+def m(id: str, what: str, file: str, old: str, new: str, *first: str) -> Mutant:
+    return Mutant(id, what, ((file, old, new),), tuple(first))
+
+
+INDEPENDENT = "tests/test_independent.py"
+SHIPPED_2D = "tests/test_planar_known.py::test_shipped_planar_problems_certify"
+SHIPPED_3D = "tests/test_spatial.py::test_shipped_spatial_problems_certify"
+
+MUTANTS = [
+    # ------------------------------------------------------------------ the paper's equations
+    m("rotate90-sign", "J rotates by −90° instead of +90°", "equations.py",
+      "return ca.vertcat(-v[1], v[0])", "return ca.vertcat(v[1], -v[0])", SHIPPED_2D),
+    m("moment-drop-c", "planar moment without its constant c", "equations.py",
+      "return -ca.dot(rotate90(a), gamma) + c", "return -ca.dot(rotate90(a), gamma)", SHIPPED_2D),
+    m("moment-sign", "planar moment +⟨Ja, γ⟩ instead of −", "equations.py",
+      "return -ca.dot(rotate90(a), gamma) + c", "return ca.dot(rotate90(a), gamma) + c", SHIPPED_2D),
+    m("lambda2d-sign", "planar Λ = ½ϱκ² + ⟨a, T⟩", "equations.py",
+      "return 0.5 * rho * kappa ** 2 - ca.dot(a, tangent)", "return 0.5 * rho * kappa ** 2 + ca.dot(a, tangent)",
+      SHIPPED_2D),
+    m("energy-factor", "energy density ϱ|T'|² without the ½", "equations.py",
+      "return 0.5 * rho * curvature_squared\n", "return rho * curvature_squared\n", "tests/test_planar_known.py"),
+    m("moment3d-sign", "spatial moment γ×a + b instead of a×γ + b", "equations.py",
+      "return ca.cross(a, gamma) + b", "return ca.cross(gamma, a) + b", SHIPPED_3D),
+    m("mu-sign", "μ = −⟨a×γ + b, T⟩", "equations.py",
+      "return ca.dot(spatial_moment(gamma, a, b), tangent)", "return -ca.dot(spatial_moment(gamma, a, b), tangent)",
+      SHIPPED_3D),
+    m("omega-drop-mu", "Darboux vector without the −μT term (the frame twists)", "equations.py",
+      "return (m - ca.dot(m, tangent) * tangent) / rho", "return m / rho", SHIPPED_3D),
+    m("frame-omega-sign", "parallel-frame Darboux vector with +κ₁ T×U", "equations.py",
+      "return -kappa[0] * ca.cross(tangent, normal) + kappa[1] * normal",
+      "return kappa[0] * ca.cross(tangent, normal) + kappa[1] * normal", SHIPPED_3D),
+    m("lambda3d-sign", "spatial Λ = ½ϱ|T'|² − ⟨a, T⟩", "equations.py",
+      "return 0.5 * rho * curvature_squared + ca.dot(a, tangent)",
+      "return 0.5 * rho * curvature_squared - ca.dot(a, tangent)", SHIPPED_3D),
+    m("necessary-sign", "necessary condition with the moment's sign flipped", "equations.py",
+      "return rho * ca.dot(ca.cross(tangent, dtangent), spatial_moment(gamma, a, b) - mu * tangent)",
+      "return -rho * ca.dot(ca.cross(tangent, dtangent), spatial_moment(gamma, a, b) - mu * tangent)", INDEPENDENT),
+    # ------------------------------------------------------------------ stiffness
+    Mutant("spline-natural", "closed tables with a natural instead of a periodic spline", (
+        ("stiffness.py", "joins = [(i, i + 1) for i in range(n - 1)] + ([(n - 1, 0)] if periodic else [])",
+         "joins = [(i, i + 1) for i in range(n - 1)]"),
+        ("stiffness.py", "    if not periodic:\n        put(0, d3)",
+         "    if periodic:\n        put(0, d2(0.0)); row += 1\n        put(n - 1, d2(h[n - 1])); row += 1\n"
+         "    else:\n        put(0, d3)")), (INDEPENDENT,)),
+    m("spline-not-a-knot-closed", "closed tables with the open curves' not-a-knot spline", "stiffness.py",
+      "periodic=closed)", "periodic=False)", INDEPENDENT),
+    m("table-drop-cubic", "table pieces without their cubic term", "stiffness.py",
+      "t * (coeffs[2, i] + t * coeffs[3, i])", "t * coeffs[2, i]", "tests/test_building_blocks.py"),
+    m("sinusoid-cos", "sinusoid profile with cos instead of sin", "stiffness.py",
+      "amplitude * ca.sin(wavenumber * s + phase) + offset", "amplitude * ca.cos(wavenumber * s + phase) + offset",
+      SHIPPED_2D),
+    m("gaussian-width", "Gaussian bump exp(−(s − ξ)²/σ²) instead of /(2σ²)", "stiffness.py",
+      "(2 * width ** 2)", "(width ** 2)", SHIPPED_2D),
+    # ------------------------------------------------------------------ certificate
+    m("necessary-forced", "necessary_condition.passed forced to True", "certificate.py",
+      '"passed": bool(np.min(values) >= -1e-6 * max(np.max(np.abs(values)), 1e-300)),', '"passed": True,',
+      INDEPENDENT),
+    m("deviation-zero", "planar certificate's re-integration deviation forced to 0", "certificate.py",
+      "deviation = float(np.max(np.linalg.norm(re[:, 1:3] - position, axis=1)) / L)", "deviation = 0.0",
+      "tests/test_accuracy.py"),
+    m("holonomy-sign", "holonomy angle measured the other way round", "certificate.py",
+      "return float(math.atan2(np.dot(z, np.cross(t, w)), np.dot(z, w)) % (2 * math.pi))",
+      "return float(math.atan2(np.dot(z, np.cross(w, t)), np.dot(z, w)) % (2 * math.pi))", SHIPPED_3D),
+    m("cvodes-loose", "certificate's cvodes at rtol 1e-6", "integrate.py", "RTOL = 1e-13", "RTOL = 1e-6",
+      SHIPPED_2D),
+    # ------------------------------------------------------------------ outputs
+    m("equiv1-drop-a", "the +a term dropped from the Equiv1 residual", "solve.py",
+      "- mu * np.cross(tangent, dtangent) + a[None, :])", "- mu * np.cross(tangent, dtangent))", INDEPENDENT),
+    m("kappa-swap", "spatial κ₁ and κ₂ swapped in the output", "solve.py",
+      "curvature = np.column_stack([-np.sum(dtangent * normal, axis=1), -np.sum(dtangent * binormal, axis=1)])",
+      "curvature = np.column_stack([-np.sum(dtangent * binormal, axis=1), -np.sum(dtangent * normal, axis=1)])",
+      INDEPENDENT),
+    m("mu-output-sign", "the reported μ with the wrong sign", "solve.py",
+      '"multipliers": {"a": a, "b": b, "mu": mu, "Lambda": lam_s}',
+      '"multipliers": {"a": a, "b": b, "mu": -mu, "Lambda": lam_s}', INDEPENDENT),
+    m("a2d-from-multipliers-sign", "planar minimize: a = +mean(λ_γ) instead of −", "solve.py",
+      "a_hat = -np.mean(raw.lam_continuity[1:3, :], axis=1)", "a_hat = np.mean(raw.lam_continuity[1:3, :], axis=1)",
+      SHIPPED_2D),
+    m("b3d-from-multipliers-sign", "spatial minimize: b with the wrong sign", "solve.py",
+      "b_hat = np.mean(b_all, axis=0)", "b_hat = -np.mean(b_all, axis=0)", SHIPPED_3D),
+    m("tangent2d-swap", "planar output tangent (sin θ, cos θ)", "solve.py",
+      "tangent = np.column_stack([np.cos(theta), np.sin(theta)])",
+      "tangent = np.column_stack([np.sin(theta), np.cos(theta)])", SHIPPED_2D),
+    m("curvature2d-units", "planar curvature without the 1/L of the scaling", "solve.py",
+      "theta, position, curvature = values[0], values[1:3].T * L, slopes[0] / L",
+      "theta, position, curvature = values[0], values[1:3].T * L, slopes[0]", SHIPPED_2D),
+    # ------------------------------------------------------------------ model, refinement, validation
+    m("turning-off-by-one", "closure θ(L) − θ(0) = 2π(k + 1)", "models.py",
+      'add("closure.theta", 2 * math.pi * k,', 'add("closure.theta", 2 * math.pi * (k + 1),',
+      "tests/test_planar_known.py"),
+    m("no-halving", "a first mesh on which Ipopt fails is not halved", "refinement.py",
+      "    retries = RETRIES\n", "    retries = 0\n", "tests/test_accuracy.py"),
+    m("estimate-zero", "the position error estimate forced to 0", "refinement.py",
+      '"position": float(coarse.residuals["reintegration"])', '"position": 0.0', "tests/test_accuracy.py"),
+    m("accept-far-ends", "end points further apart than L accepted", "problem.py",
+      "        if gap > length * (1 + 1e-12):\n", "        if False:\n", "tests/test_mutations.py"),
+    m("accept-nonpositive", "a non-positive stiffness accepted", "problem.py",
+      "    if np.any(bad):\n", "    if False:\n", "tests/test_mutations.py"),
+    m("accept-unsorted-table", "an unsorted table accepted", "problem.py",
+      "    if np.any(steps <= 0):\n", "    if False:\n", "tests/test_mutations.py"),
+]
+
+
+class Sources:
+    """The original bytes and modification times of the package's files, restored on demand."""
+
+    def __init__(self) -> None:
+        self.original = {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in PACKAGE.glob("*.py")}
+
+    def apply(self, mutant: Mutant) -> None:
+        texts: dict[Path, str] = {}
+        for name, old, new in mutant.edits:
+            path = PACKAGE / name
+            text = texts.get(path, self.original[path][0].decode("utf-8"))
+            count = text.count(old)
+            if count != 1:
+                raise ValueError(f"{mutant.id}: the text to replace occurs {count} times in {name}: {old!r:.80}")
+            texts[path] = text.replace(old, new)
+        for path, text in texts.items():
+            compile(text, str(path), "exec")
+            path.write_text(text, encoding="utf-8")
+
+    def restore(self) -> None:
+        for path, (data, mtime) in self.original.items():
+            if not path.exists() or path.read_bytes() != data:
+                path.write_bytes(data)
+            os.utime(path, ns=(mtime, mtime))
+
+
+def run_suite(mutant: Mutant, timeout: float) -> tuple[str, float]:
+    """Run the suite on the mutated tree; returns (what caught it, or "SURVIVED", seconds)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "PYTHONDONTWRITEBYTECODE": "1"}
+    t0 = time.perf_counter()
+    # pytest does not keep the order of overlapping arguments: the likely catchers run alone first
+    for targets in ([list(mutant.first)] if mutant.first else []) + [["tests"]]:
+        cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *targets]
+        try:
+            run = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True,
+                                 timeout=max(1.0, timeout - (time.perf_counter() - t0)))
+        except subprocess.TimeoutExpired:
+            return f"timeout after {timeout:g} s", time.perf_counter() - t0
+        if run.returncode != 0:
+            found = re.search(r"^(?:FAILED|ERROR) (\S+)", run.stdout, re.MULTILINE)
+            return (found.group(1) if found else f"pytest exit {run.returncode}"), time.perf_counter() - t0
+    return "SURVIVED", time.perf_counter() - t0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--list", action="store_true", help="list the mutants and exit")
+    parser.add_argument("--only", nargs="+", metavar="ID", help="run only these mutants")
+    parser.add_argument("--timeout", type=float, default=1800.0, help="seconds per suite run (default 1800)")
+    args = parser.parse_args(argv)
+    mutants = [x for x in MUTANTS if not args.only or x.id in args.only]
+    if args.list:
+        for x in mutants:
+            print(f"{x.id:28s} {x.what}")
+        return 0
+    sources = Sources()
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    rows = []
+    try:
+        for x in mutants:
+            try:
+                sources.apply(x)
+                caught_by, seconds = run_suite(x, args.timeout)
+            finally:
+                sources.restore()
+            rows.append((x, caught_by, seconds))
+            print(f"{x.id:28s} {seconds:7.1f} s  {caught_by}", file=sys.stderr, flush=True)
+    except KeyboardInterrupt:
+        sources.restore()
+        print("interrupted: sources restored", file=sys.stderr)
+        return 130
+    finally:
+        sources.restore()
+        signal.signal(signal.SIGTERM, previous)
+    width = max(len(x.id) for x, _, _ in rows)
+    print(f"{'mutant':{width}s}  {'seconds':>7s}  caught by")
+    for x, caught_by, seconds in rows:
+        print(f"{x.id:{width}s}  {seconds:7.1f}  {caught_by}   ({x.what})")
+    caught = sum(1 for _, c, _ in rows if c != "SURVIVED")
+    print(f"caught {caught} of {len(rows)}")
+    return 0 if caught == len(rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
