@@ -67,7 +67,7 @@ MUTANTS = [
       "return (m - ca.dot(m, tangent) * tangent) / rho", "return m / rho", SHIPPED_3D),
     m("frame-omega-sign", "parallel-frame Darboux vector with +κ₁ T×U", "equations.py",
       "return -kappa[0] * ca.cross(tangent, normal) + kappa[1] * normal",
-      "return kappa[0] * ca.cross(tangent, normal) + kappa[1] * normal", SHIPPED_3D),
+      "return kappa[0] * ca.cross(tangent, normal) + kappa[1] * normal", INDEPENDENT),
     m("lambda3d-sign", "spatial Λ = ½ϱ|T'|² − ⟨a, T⟩", "equations.py",
       "return 0.5 * rho * curvature_squared + ca.dot(a, tangent)",
       "return 0.5 * rho * curvature_squared - ca.dot(a, tangent)", SHIPPED_3D),
@@ -99,7 +99,7 @@ MUTANTS = [
       "tests/test_accuracy.py"),
     m("holonomy-sign", "holonomy angle measured the other way round", "certificate.py",
       "return float(math.atan2(np.dot(z, np.cross(t, w)), np.dot(z, w)) % (2 * math.pi))",
-      "return float(math.atan2(np.dot(z, np.cross(w, t)), np.dot(z, w)) % (2 * math.pi))", SHIPPED_3D),
+      "return float(math.atan2(np.dot(z, np.cross(w, t)), np.dot(z, w)) % (2 * math.pi))", INDEPENDENT),
     m("cvodes-loose", "certificate's cvodes at rtol 1e-6", "integrate.py", "RTOL = 1e-13", "RTOL = 1e-6",
       SHIPPED_2D),
     # ------------------------------------------------------------------ outputs

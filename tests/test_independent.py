@@ -1,6 +1,7 @@
-"""Outputs checked against independent values: the table spline against scipy, the paper's necessary condition
-on a curve that violates it, the Equiv1 residual, μ and the parallel-frame curvature (κ₁, κ₂) on known
-solutions (an elastic helix, Euler's pinned–pinned elastica in the plane and in space)."""
+"""Outputs checked against independent values: the table spline against scipy, the parallel frame and the
+holonomy angle against their definitions, the paper's necessary condition on a curve that violates it, the
+Equiv1 residual, μ and the parallel-frame curvature (κ₁, κ₂) on known solutions (an elastic helix, Euler's
+pinned–pinned elastica in the plane and in space)."""
 
 import math
 
@@ -13,7 +14,8 @@ from scipy.special import ellipe, ellipk
 import independent
 import ocp_elastica as oe
 from conftest import problem
-from ocp_elastica.certificate import necessary_condition_check
+from ocp_elastica import equations as eq
+from ocp_elastica.certificate import holonomy_angle, necessary_condition_check
 from ocp_elastica.stiffness import make_profile
 
 # ---------------------------------------------------------------------------------------------- table spline
@@ -36,6 +38,36 @@ def test_table_spline_is_scipys(table, closed):
     # the same cubic pieces: equal up to rounding of the coefficients' linear solve
     assert np.max(np.abs(rho - reference(x))) < 1e-12 * np.max(np.abs(values))
     assert np.max(np.abs(drho - reference(x, 1))) < 1e-11 * np.max(np.abs(reference(x, 1)))
+
+
+# ---------------------------------------------------------------------------------------------- frame and holonomy
+def _orthonormal_pairs(n: int, seed: int = 7) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    t = rng.normal(size=(n, 3))
+    t /= np.linalg.norm(t, axis=1)[:, None]
+    u = np.cross(t, rng.normal(size=(n, 3)))
+    return t, u / np.linalg.norm(u, axis=1)[:, None]
+
+
+def test_parallel_frame_darboux_vector_gives_the_curvature_function():
+    # definition (paper, "The curvature of elastic curves"): T' = −κ₁U − κ₂V, V = T×U, the frame twist-free
+    t, u = _orthonormal_pairs(50)
+    kappa = np.random.default_rng(8).normal(size=(50, 2))
+    omega = eq.pointwise(eq.parallel_frame_omega, t, u, kappa)
+    v = np.cross(t, u)
+    assert np.allclose(np.cross(omega, t), -kappa[:, :1] * u - kappa[:, 1:] * v, rtol=0, atol=1e-14)
+    assert np.allclose(np.sum(omega * t, axis=1), 0.0, atol=1e-14)
+    # U' = ω×U = −⟨U, T'⟩T: parallel transport
+    du = np.cross(omega, u)
+    assert np.allclose(du, -np.sum(u * np.cross(omega, t), axis=1)[:, None] * t, rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize("h", [0.3, 2.0, math.pi + 0.4, 6.0])
+def test_holonomy_angle_inverts_its_definition(h):
+    # U(L) = cos h·W + sin h·T×W defines h ∈ [0, 2π)
+    for t, w in zip(*_orthonormal_pairs(5)):
+        z = math.cos(h) * w + math.sin(h) * np.cross(t, w)
+        assert holonomy_angle(z, w, t) == pytest.approx(h, abs=1e-14)
 
 
 # ---------------------------------------------------------------------------------------------- an elastic helix
