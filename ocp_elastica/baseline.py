@@ -46,9 +46,9 @@ from . import equations as eq
 from .guesses import fit_planar_constants, fit_spatial_constants, planar_guess, spatial_guess
 from .models import Scaling, spatial_constants
 from .problem import Problem
+from .status import Status, ipopt_converged, ipopt_tolerance
 from .stiffness import Profile, make_profile, reference_stiffness
 
-CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 MAP_BASE = 100  # mapaccum unrolls its loop in blocks of this many steps
 LSQ_GAP = 1e-3  # a least-squares point leaving a larger scaled closure gap is a local minimum, not a curve
 
@@ -111,7 +111,7 @@ def shoot(problem: Problem, steps: int) -> ShootingResult:
     r = setup.residual(states[:setup.nx, -1], z)
     square = r.numel() == z.numel()
     nlp = {"x": z, "f": 0, "g": r} if square else {"x": z, "f": 0.5 * ca.dot(r, r)}
-    tol = max(1e-14, min(1e-12, 1e-3 * problem.solver["tol"]))  # the collocation Solver's Ipopt tolerance
+    tol = ipopt_tolerance(problem.solver["tol"])
     solver = ca.nlpsol("shooting", "ipopt", nlp, {
         "print_time": False,
         "ipopt": {"tol": tol, "constr_viol_tol": tol, "acceptable_tol": 10 * tol,
@@ -129,11 +129,11 @@ def shoot(problem: Problem, steps: int) -> ShootingResult:
     X, res, branch = (np.asarray(v) for v in outputs(z_opt))
     status_ipopt = stats.get("return_status", "unknown")
     gap = float(np.max(np.abs(res)))
-    converged = ((bool(stats.get("success")) or status_ipopt in CONVERGED) and bool(np.all(np.isfinite(X)))
+    converged = (ipopt_converged(stats) and bool(np.all(np.isfinite(X)))
                  and bool(np.all(branch > 0)) and (square or gap <= LSQ_GAP))
     pos = slice(1, 3) if problem.dimension == 2 else slice(0, 3)
     return ShootingResult(
-        status="solved" if converged else "not_converged",
+        status=(Status.SOLVED if converged else Status.NOT_CONVERGED).value,
         energy=float(X[setup.nx, -1]) * scale.energy, s=np.linspace(0.0, L, steps + 1),
         position=X[pos, :].T * L, constants=setup.physical(z_opt), residual=gap,
         iterations=int(stats.get("iter_count", -1)), ipopt_status=status_ipopt,

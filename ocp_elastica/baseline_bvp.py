@@ -21,6 +21,7 @@ import numpy as np
 from . import equations as eq
 from .baseline import ShootingResult, shooting_setup
 from .problem import Problem
+from .status import Status
 
 FIRST_NODES = 101
 
@@ -102,7 +103,7 @@ def solve_bvp_baseline(problem: Problem, tol: float, mu: float | None = None,
     ok = sol.status == 0 and bool(np.all(np.isfinite(sol.y))) and bool(np.all(branch > 0))
     pos = slice(1, 3) if problem.dimension == 2 else slice(0, 3)
     return ShootingResult(
-        status="solved" if ok else "not_converged", energy=float(sol.y[nx, -1]) * scale.energy,
+        status=(Status.SOLVED if ok else Status.NOT_CONVERGED).value, energy=float(sol.y[nx, -1]) * scale.energy,
         s=sol.x * scale.length, position=sol.y[pos, :].T * scale.length, constants=setup.physical(sol.p),
         residual=gap, iterations=int(sol.niter), ipopt_status=sol.message, build_seconds=build_seconds,
         solve_seconds=solve_seconds)

@@ -24,7 +24,8 @@ from . import progress
 from .interrupt import checkpoint
 from .problem import CERTIFIABLE_TOL, Problem
 from .solution import Solution
-from .solve import TIME_LIMIT, Solver
+from .solve import Solver
+from .status import TIME_LIMIT, Status, conclude
 from .stiffness import reference_stiffness
 
 MAX_SPLIT = 8  # pieces one interval may be split into per refinement step
@@ -89,7 +90,7 @@ def _refine(problem: Problem, mon: progress.Monitor) -> Solution:
     history: list[dict] = []
     spent: list[Solution] = [sol]
     retries = RETRIES
-    while sol.status == "not_converged" and retries and 2 * solver.layout.N <= cap and not mon.expired():
+    while sol.status == Status.NOT_CONVERGED and retries and 2 * solver.layout.N <= cap and not mon.expired():
         # a first mesh too coarse for the curve: start again from the guess on the halved mesh
         history.append(_level(solver, sol, None))
         solver, retries = Solver(problem, halved(solver.mesh)), retries - 1
@@ -98,7 +99,7 @@ def _refine(problem: Problem, mon: progress.Monitor) -> Solution:
         spent.append(sol)
     best: tuple[Solution, Solver, dict | None] | None = None  # the last converged solve and its estimate
     while True:
-        if sol.status == "not_converged":
+        if sol.status == Status.NOT_CONVERGED:
             history.append(_level(solver, sol, None))
             if best is not None and sol.solver["ipopt_status"] == TIME_LIMIT:
                 return _finish(best[0], best[1], best[2], history, spent, t0, _time_limit(best[2], mon))
@@ -112,7 +113,7 @@ def _refine(problem: Problem, mon: progress.Monitor) -> Solution:
         mon.say(f"estimating the error: solving on {check.layout.N} intervals (every interval halved)")
         check_sol = check.solve()
         spent.append(check_sol)
-        if check_sol.status == "not_converged":
+        if check_sol.status == Status.NOT_CONVERGED:
             history.append(_level(solver, sol, None))
             failure = (_time_limit(None, mon) if check_sol.solver["ipopt_status"] == TIME_LIMIT else
                        f"the check solve on {check.layout.N} intervals did not converge "
@@ -124,7 +125,7 @@ def _refine(problem: Problem, mon: progress.Monitor) -> Solution:
         worst = max(estimate.values())
         mon.say(f"{solver.layout.N} intervals: estimated error position {estimate['position']:.1e}·L, energy "
                 f"{estimate['energy']:.1e} (tol {tol:g})")
-        if worst <= tol and sol.status == "solved":
+        if worst <= tol and sol.status == Status.SOLVED:
             return _finish(sol, solver, estimate, history, spent, t0, None)
         mesh = refined(solver.mesh, solver.interval_errors(), max(worst, tol), tol, order)
         if len(mesh) - 1 > cap:
@@ -156,14 +157,7 @@ def _time_limit(estimate: dict | None, mon: progress.Monitor) -> str:
 def _finish(sol: Solution, solver: Solver, estimate: dict | None, history: list[dict], spent: list[Solution],
             t0: float, failure: str | None) -> Solution:
     """The returned solution: status and message with the estimate, the mesh and the summed timings."""
-    tol = sol.solver["tol"]
-    status, message = sol.status, sol.message
-    if failure is not None and status != "not_converged":
-        status = "not_converged"
-        message = f"{failure}. The last solve: {message}"
-    elif estimate is not None and max(estimate.values()) <= tol:
-        message += (f"; estimated error: position {estimate['position']:.2e}·L, energy {estimate['energy']:.2e} "
-                    "(relative), ≤ tol")
+    verdict = conclude(sol.status, sol.message, estimate, failure, sol.solver["tol"])
     mesh_info = {"intervals": int(solver.layout.N), "uniform": bool(np.allclose(np.diff(solver.mesh),
                                                                               1.0 / solver.layout.N)),
                  "edges": (solver.mesh * sol.length).tolist(), "history": history}
@@ -171,6 +165,6 @@ def _finish(sol: Solution, solver: Solver, estimate: dict | None, history: list[
               "build_seconds": math.fsum(s.solver["build_seconds"] for s in spent),
               "solve_seconds": math.fsum(s.solver["solve_seconds"] for s in spent),
               "total_seconds": time.perf_counter() - t0, "solves": len(spent)}
-    return dataclasses.replace(sol, status=status, message=message, error_estimate=estimate, mesh=mesh_info,
-                               solver=timing)
+    return dataclasses.replace(sol, status=verdict.status.value, message=verdict.message, error_estimate=estimate,
+                               mesh=mesh_info, solver=timing)
 

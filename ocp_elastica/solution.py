@@ -15,8 +15,9 @@ from pathlib import Path
 from typing import Any
 
 from .outputs import Staged
+from .status import Status
 
-STATUSES = ("solved", "not_certified", "not_converged")
+STATUSES = tuple(s.value for s in Status)  # the JSON strings of ocp_elastica.status.Status
 
 
 def write_atomic(path: str | Path, data: str | bytes) -> Path:

@@ -23,13 +23,13 @@ from .interrupt import checkpoint, interruptible
 from .guesses import (fit_planar_constants, fit_spatial_constants, parallel_frame, planar_guess,
                       spatial_guess)
 from .models import Model, Scaling, planar_model, spatial_constants, spatial_model
-from .problem import CERTIFIABLE_TOL, Problem, ProblemError
+from .problem import Problem, ProblemError
 from .solution import Solution
+from .status import (TIME_LIMIT, IpoptOutcome, certificate_passed, decide, failure_advice, ipopt_converged,  # noqa: F401
+                     ipopt_tolerance)
 from .stiffness import make_profile, reference_stiffness
 from .transcription import transcribe
 
-CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-TIME_LIMIT = "Stopped_At_Time_Limit"  # our status for an Ipopt run stopped by solver.time_limit (not Ipopt's)
 
 
 @dataclass
@@ -90,7 +90,7 @@ class Solver:
                                                                          minimize=opts["mode"] == "minimize")
         self._start_w = self._interpolated_w(start, start_raw) if start is not None else None
         checkpoint("build")
-        ipopt_tol = max(1e-14, min(1e-12, 1e-3 * opts["tol"]))
+        ipopt_tol = ipopt_tolerance(opts["tol"])
         # the NLP stays MX, with its exact derivatives assembled from one interval's (transcription): as fast
         # per Ipopt iteration as an NLP expanded to SX, at a fraction of the build (measured: 3-D minimize on
         # 64 intervals 0.09 s against 1.0 s expanded; 256 intervals 0.19 s against 4.9 s)
@@ -258,18 +258,18 @@ class Solver:
         if timed_out():
             stats = {**stats, "success": False, "return_status": TIME_LIMIT, "time_limit": mon.time_limit}
         w = np.asarray(result["x"]).ravel()
-        if np.all(np.isfinite(w)) and (stats.get("success") or stats.get("return_status") in CONVERGED):
+        if np.all(np.isfinite(w)) and ipopt_converged(stats):
             self._warm = w
         raw = self._raw(w, np.asarray(result["lam_g"]).ravel())
-        status_ipopt = stats.get("return_status", "unknown")
-        converged = bool(stats.get("success")) or status_ipopt in CONVERGED
+        ipopt = IpoptOutcome(stats.get("return_status", "unknown"), bool(stats.get("success")),
+                             int(stats.get("iter_count", -1)), self.layout.N, stats.get("time_limit"))
         energy = float(self.energy_function(w, p)) * self.scale.energy
         t1 = time.perf_counter()
         checkpoint("certificate")
         fields = self._planar_fields(raw) if self.planar else self._spatial_fields(raw)
         fields["energy"] = energy
         certify_seconds = time.perf_counter() - t1
-        return self._assemble(fields, converged, status_ipopt, stats, solve_seconds, certify_seconds)
+        return self._assemble(fields, ipopt, solve_seconds, certify_seconds)
 
     def _locate(self, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Interval index k and local coordinate t ∈ [0, 1] of the points ``sigma`` on the mesh."""
@@ -441,43 +441,14 @@ class Solver:
                 "connections": {"filament": {**filament, "c2": connections.C2,
                                              "velocity": "−ϱ T×T' − c₂ϱ'T, fitted modulo T by ω×x + v"}}}
 
-    def _assemble(self, f: dict, converged: bool, status_ipopt: str, stats: dict, solve_seconds: float,
-                  certify_seconds: float) -> Solution:
+    def _assemble(self, f: dict, ipopt: IpoptOutcome, solve_seconds: float, certify_seconds: float) -> Solution:
         pr = self.problem
         tol = pr.solver["tol"]
         cert = f["certificate"]
         numbers = [f["position"], f["curvature"], f["energy"]] + [np.ravel(v) for v in f["multipliers"].values()]
         finite = all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in numbers)
-        mu_ok = cert.get("mu_drift", 0.0) <= tol
-        cert_ok = finite and cert["deviation"] <= tol and cert["closure"] <= tol and mu_ok
-        if status_ipopt == TIME_LIMIT:
-            status = "not_converged"
-            message = (f"stopped at the time limit (solver.time_limit = {stats['time_limit']:g} s) after "
-                       f"{stats.get('iter_count')} Ipopt iterations on {self.layout.N} intervals: the result is not "
-                       "a solution. Raise solver.time_limit (--time-limit), or ask for less: a coarser first mesh "
-                       "(solver.accuracy = \"draft\"), a looser solver.tol, a closer initial guess.")
-        elif not converged or not finite:
-            status = "not_converged"
-            message = (f"Ipopt stopped with {status_ipopt} after {stats.get('iter_count')} iterations: the result is "
-                       f"not a solution. {failure_advice(pr)}")
-        elif not cert_ok:
-            status = "not_certified"
-            worst = max(cert["gaps"], key=cert["gaps"].get) if cert["gaps"] else "-"
-            advice = []
-            if max(cert["deviation"], cert["closure"]) > 10 * CERTIFIABLE_TOL:
-                advice.append("Increase solver.intervals or solver.degree, or loosen solver.tol")
-            if tol < CERTIFIABLE_TOL:
-                advice.append(f"solver.tol = {tol:g} is below the ≈{CERTIFIABLE_TOL:g} that double precision and "
-                              f"the certificate can verify: use tol ≥ {CERTIFIABLE_TOL:g}")
-            advice = ". ".join(advice)
-            message = (f"Ipopt converged but the certificate failed: re-integration deviation "
-                       f"{cert['deviation']:.3g}·L, end-condition gap {cert['closure']:.3g} ({worst})"
-                       + (f", μ drift {cert['mu_drift']:.3g}" if "mu_drift" in cert else "")
-                       + f" (tolerance {tol:g}). {advice}.")
-        else:
-            status = "solved"
-            message = (f"converged ({status_ipopt}) and certified: re-integration deviation {cert['deviation']:.2e}·L, "
-                       f"end-condition gap {cert['closure']:.2e} (tolerance {tol:g})")
+        verdict = decide(ipopt, cert, finite, pr)
+        cert_ok = certificate_passed(cert, finite, tol)
         turning = None
         if f["turning_number"] is not None and math.isfinite(f["turning_number"]):
             turning = int(round(f["turning_number"]))
@@ -486,7 +457,7 @@ class Solver:
                      "reintegration": _num(cert["deviation"]), "closure": _num(cert["closure"])}
         cert_out = _finite({**cert, "tolerance": tol, "passed": bool(cert_ok), "certify_seconds": certify_seconds})
         return Solution(
-            status=status, message=message, name=pr.name, dimension=pr.dimension, closed=pr.closed,
+            status=verdict.status.value, message=verdict.message, name=pr.name, dimension=pr.dimension, closed=pr.closed,
             length=pr.length, s=_clean(f["s"]), position=_clean(f["position"]), tangent=_clean(f["tangent"]),
             curvature=_clean(f["curvature"]), stiffness=_clean(f["stiffness"]), energy=_num(f["energy"]),
             turning_number=turning, holonomy=None if f["holonomy"] is None else _num(f["holonomy"]),
@@ -494,26 +465,11 @@ class Solver:
             multipliers=multipliers, residuals=residuals, certificate=cert_out,
             connections=_finite(f["connections"]),
             solver={"mode": pr.solver["mode"], "scheme": pr.solver["scheme"], "intervals": self.layout.N,
-                    "degree": pr.solver["degree"], "tol": tol, "iterations": int(stats.get("iter_count", -1)),
-                    "ipopt_status": status_ipopt, "build_seconds": self._build_reported,
+                    "degree": pr.solver["degree"], "tol": tol, "iterations": ipopt.iterations,
+                    "ipopt_status": ipopt.return_status, "build_seconds": self._build_reported,
                     "solve_seconds": solve_seconds, "reused_build": self._solves > 1,
                     "solver_cache": self.cache_info["source"]},
             problem=pr.to_dict())
-
-
-def failure_advice(problem: Problem) -> str:
-    """What to try after Ipopt did not converge, fitted to the run: another guess, more intervals; a
-    ``minimize`` run to get a starting curve only for a stationary run; the trefoil guess for a closed space
-    curve with a holonomy near π started from another shape."""
-    advice = "Try another initial guess ([initial] shape, or a previous solution file)"
-    h = problem.curve["holonomy"]
-    if problem.closed and h is not None and abs(h - math.pi) < 0.5 and problem.initial["shape"] != "torus_knot":
-        advice += ("; for a holonomy near π, [initial] shape = \"torus_knot\" (a trefoil) reaches it where a tilted "
-                   "circle does not")
-    advice += ", or more intervals"
-    if problem.solver["mode"] == "stationary":
-        advice += ", or solver.mode = \"minimize\" to get a starting curve (then shape = \"file\")"
-    return advice + "."
 
 
 def _what_changed(old: Problem, new: Problem) -> str:

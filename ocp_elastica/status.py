@@ -1,0 +1,161 @@
+"""The status of a result: what it is, why, and the one message that says so.
+
+A :class:`Status` is one of the JSON strings "solved", "not_certified", "not_converged" (the output contract);
+a :class:`Reason` names why, with its message template. :func:`decide` is the single place where a solve's
+status is decided from the Ipopt outcome and the certificate; :func:`conclude` is where a refinement's
+result is decided from that and the error estimate.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .problem import Problem
+
+CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")  # Ipopt return statuses that are a solution
+TIME_LIMIT = "Stopped_At_Time_Limit"  # our status for an Ipopt run stopped by solver.time_limit (not Ipopt's)
+
+
+class Status(str, enum.Enum):
+    """The status of a result, its value the string written to the JSON ``status`` field."""
+
+    SOLVED = "solved"
+    NOT_CERTIFIED = "not_certified"
+    NOT_CONVERGED = "not_converged"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+class Reason(enum.Enum):
+    """Why a result has its status: (status, message template). The templates' fields are those of
+    :func:`decide` and :func:`conclude`."""
+
+    CERTIFIED = (Status.SOLVED, "converged ({ipopt}) and certified: re-integration deviation {deviation:.2e}·L, "
+                                "end-condition gap {closure:.2e} (tolerance {tol:g})")
+    CERTIFICATE_FAILED = (Status.NOT_CERTIFIED,
+                          "Ipopt converged but the certificate failed: re-integration deviation {deviation:.3g}·L, "
+                          "end-condition gap {closure:.3g} ({worst}){drift} (tolerance {tol:g}). {advice}.")
+    IPOPT_FAILED = (Status.NOT_CONVERGED, "Ipopt stopped with {ipopt} after {iterations} iterations: the result is "
+                                          "not a solution. {advice}")
+    TIME_LIMIT = (Status.NOT_CONVERGED,
+                  "stopped at the time limit (solver.time_limit = {time_limit:g} s) after {iterations} Ipopt "
+                  "iterations on {intervals} intervals: the result is not a solution. Raise solver.time_limit "
+                  "(--time-limit), or ask for less: a coarser first mesh (solver.accuracy = \"draft\"), a looser "
+                  "solver.tol, a closer initial guess.")
+    REFINEMENT_FAILED = (Status.NOT_CONVERGED, "{failure}. The last solve: {message}")
+
+    @property
+    def status(self) -> Status:
+        return self.value[0]
+
+    def message(self, **fields) -> str:
+        """The message of this reason with ``fields`` filled in."""
+        return self.value[1].format(**fields)
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """A decided status with its reason and message."""
+
+    status: Status
+    reason: Reason | None
+    message: str
+
+
+@dataclass(frozen=True)
+class IpoptOutcome:
+    """What one Ipopt run returned: its ``return_status`` (or :data:`TIME_LIMIT`), whether casadi reported
+    success, the iteration count, the mesh's number of intervals and the time limit (s) when it struck."""
+
+    return_status: str
+    success: bool
+    iterations: int | None
+    intervals: int
+    time_limit: float | None = None
+
+    @property
+    def converged(self) -> bool:
+        return self.success or self.return_status in CONVERGED
+
+
+def ipopt_converged(stats: dict) -> bool:
+    """Whether an Ipopt ``stats()`` dictionary reports a solution (success or an acceptable level)."""
+    return bool(stats.get("success")) or stats.get("return_status", "unknown") in CONVERGED
+
+
+def ipopt_tolerance(tol: float) -> float:
+    """Ipopt's tolerance for a requested accuracy ``solver.tol``: three orders tighter, within [1e-14, 1e-12]."""
+    return max(1e-14, min(1e-12, 1e-3 * tol))
+
+
+def certificate_passed(certificate: dict, finite: bool, tol: float) -> bool:
+    """The certificate's verdict: finite numbers, re-integration deviation, end-condition gap and (3-D) μ drift
+    all ≤ ``tol``."""
+    return (finite and certificate["deviation"] <= tol and certificate["closure"] <= tol
+            and certificate.get("mu_drift", 0.0) <= tol)
+
+
+def decide(ipopt: IpoptOutcome, certificate: dict, finite: bool, problem: Problem) -> Verdict:
+    """The status of one solve: not converged when Ipopt stopped (time limit, failure) or returned non-finite
+    numbers, not certified when the certificate (``deviation``, ``closure``, ``gaps``, optional ``mu_drift``,
+    relative to L) exceeds ``solver.tol``, else solved."""
+    from .problem import CERTIFIABLE_TOL  # problem.py imports solution.py, which imports this module
+
+    tol = problem.solver["tol"]
+    if ipopt.return_status == TIME_LIMIT:
+        reason = Reason.TIME_LIMIT
+        return Verdict(reason.status, reason, reason.message(time_limit=ipopt.time_limit, iterations=ipopt.iterations,
+                                                             intervals=ipopt.intervals))
+    if not ipopt.converged or not finite:
+        reason = Reason.IPOPT_FAILED
+        return Verdict(reason.status, reason, reason.message(ipopt=ipopt.return_status, iterations=ipopt.iterations,
+                                                             advice=failure_advice(problem)))
+    if not certificate_passed(certificate, finite, tol):
+        reason = Reason.CERTIFICATE_FAILED
+        gaps = certificate["gaps"]
+        advice = []
+        if max(certificate["deviation"], certificate["closure"]) > 10 * CERTIFIABLE_TOL:
+            advice.append("Increase solver.intervals or solver.degree, or loosen solver.tol")
+        if tol < CERTIFIABLE_TOL:
+            advice.append(f"solver.tol = {tol:g} is below the ≈{CERTIFIABLE_TOL:g} that double precision and "
+                          f"the certificate can verify: use tol ≥ {CERTIFIABLE_TOL:g}")
+        drift = f", μ drift {certificate['mu_drift']:.3g}" if "mu_drift" in certificate else ""
+        return Verdict(reason.status, reason, reason.message(
+            deviation=certificate["deviation"], closure=certificate["closure"],
+            worst=max(gaps, key=gaps.get) if gaps else "-", drift=drift, tol=tol, advice=". ".join(advice)))
+    reason = Reason.CERTIFIED
+    return Verdict(reason.status, reason, reason.message(ipopt=ipopt.return_status, deviation=certificate["deviation"],
+                                                         closure=certificate["closure"], tol=tol))
+
+
+def conclude(status: str, message: str, estimate: dict | None, failure: str | None, tol: float) -> Verdict:
+    """The status of a refined result from its last solve's ``status`` and ``message``: not converged when the
+    refinement stopped short (``failure`` says why), else the solve's, with the error estimate {position,
+    energy} added to the message when it is ≤ ``tol``."""
+    if failure is not None and status != Status.NOT_CONVERGED:
+        reason = Reason.REFINEMENT_FAILED
+        return Verdict(reason.status, reason, reason.message(failure=failure, message=message))
+    if estimate is not None and max(estimate.values()) <= tol:
+        message += (f"; estimated error: position {estimate['position']:.2e}·L, energy {estimate['energy']:.2e} "
+                    "(relative), ≤ tol")
+    return Verdict(Status(status), None, message)
+
+
+def failure_advice(problem: Problem) -> str:
+    """What to try after Ipopt did not converge, fitted to the run: another guess, more intervals; a
+    ``minimize`` run to get a starting curve only for a stationary run; the trefoil guess for a closed space
+    curve with a holonomy near π started from another shape."""
+    advice = "Try another initial guess ([initial] shape, or a previous solution file)"
+    h = problem.curve["holonomy"]
+    if problem.closed and h is not None and abs(h - math.pi) < 0.5 and problem.initial["shape"] != "torus_knot":
+        advice += ("; for a holonomy near π, [initial] shape = \"torus_knot\" (a trefoil) reaches it where a tilted "
+                   "circle does not")
+    advice += ", or more intervals"
+    if problem.solver["mode"] == "stationary":
+        advice += ", or solver.mode = \"minimize\" to get a starting curve (then shape = \"file\")"
+    return advice + "."
