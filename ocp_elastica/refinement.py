@@ -22,31 +22,14 @@ import numpy as np
 
 from . import progress
 from .interrupt import checkpoint
+from .mesh import MAX_SPLIT, SAFETY, halved, refined  # noqa: F401  (re-exported)
 from .problem import CERTIFIABLE_TOL, Problem
 from .solution import Solution
 from .solve import Solver
 from .status import TIME_LIMIT, Status, conclude
 from .stiffness import reference_stiffness
 
-MAX_SPLIT = 8  # pieces one interval may be split into per refinement step
-SAFETY = 0.25  # aim the refined mesh's estimate at SAFETY · tol
 RETRIES = 2  # halvings of a first mesh on which Ipopt does not converge (it may be too coarse for the curve)
-
-
-def halved(mesh: np.ndarray) -> np.ndarray:
-    """The mesh with every interval split in two equal halves."""
-    return np.sort(np.concatenate([mesh, 0.5 * (mesh[:-1] + mesh[1:])]))
-
-
-def refined(mesh: np.ndarray, indicators: np.ndarray, estimate: float, tol: float, order: int) -> np.ndarray:
-    """Split the intervals whose local indicator exceeds the target max(indicators) · SAFETY · tol / estimate
-    into ⌈(indicator / target)^(1/order)⌉ ≤ MAX_SPLIT equal pieces (at least the worst interval is halved)."""
-    target = float(np.max(indicators)) * min(1.0, SAFETY * tol / estimate)
-    pieces = np.ceil((indicators / max(target, 1e-300)) ** (1.0 / order) - 1e-9).astype(int)
-    pieces = np.clip(pieces, 1, MAX_SPLIT)
-    pieces[np.argmax(indicators)] = max(2, pieces[np.argmax(indicators)])
-    edges = [np.linspace(a, b, m + 1)[:-1] for a, b, m in zip(mesh[:-1], mesh[1:], pieces)]
-    return np.append(np.concatenate(edges), 1.0)
 
 
 def difference(coarse: Solution, fine: Solution, energy_scale: float) -> dict[str, float]:

@@ -18,8 +18,9 @@ import numpy as np
 from . import connections, equations as eq, progress
 from .cache import cached_nlpsol, default_directory
 from .certificate import holonomy_angle, necessary_condition_check, planar_certificate, spatial_certificate
-from .collocation import lagrange_basis, scheme as make_scheme
+from .collocation import scheme as make_scheme
 from .interrupt import checkpoint, interruptible
+from .mesh import Mesh, uniform_mesh  # noqa: F401  (uniform_mesh: re-exported)
 from .guesses import (fit_planar_constants, fit_spatial_constants, parallel_frame, planar_guess,
                       spatial_guess)
 from .models import Model, Scaling, planar_model, spatial_constants, spatial_model
@@ -28,24 +29,9 @@ from .solution import Solution
 from .status import (TIME_LIMIT, IpoptOutcome, certificate_passed, decide, failure_advice, ipopt_converged,  # noqa: F401
                      ipopt_tolerance)
 from .stiffness import make_profile, reference_stiffness
+from .trajectory import Trajectory
 from .transcription import transcribe
 
-
-
-@dataclass
-class _Raw:
-    """Scaled collocation data: node states X (nx × N(d+1)), end state, controls, globals and the
-    multipliers of the continuity constraints (nx × N: column k sits at the end of interval k)."""
-
-    X: np.ndarray
-    xe: np.ndarray
-    U: np.ndarray
-    G: np.ndarray
-    lam_continuity: np.ndarray
-
-    def mesh_states(self, d: int) -> np.ndarray:
-        """States at the mesh points s_1 … s_N where the continuity multipliers live (nx × N)."""
-        return np.concatenate([self.X[:, (d + 1)::(d + 1)], self.xe[:, None]], axis=1)
 
 
 class Solver:
@@ -66,15 +52,15 @@ class Solver:
         self._solves = 0
         self.scheme = make_scheme(opts["scheme"], opts["degree"])
         self.mesh = uniform_mesh(opts["intervals"]) if mesh is None else np.asarray(mesh, dtype=float)
-        h = np.diff(self.mesh)
-        self.sigma_nodes = (self.mesh[:-1, None] + h[:, None] * self.scheme.tau[None, :]).ravel()
-        self.sigma_points = (self.mesh[:-1, None] + h[:, None] * self.scheme.tau[None, 1:]).ravel()
+        self.grid = Mesh(self.mesh, self.scheme)
+        self.trajectory: Trajectory | None = None
+        self.warm_trajectory: Trajectory | None = None
         self._bind(problem)
-        if start is not None and start._warm is not None:
+        start_traj = start.warm_trajectory if start is not None else None
+        if start_traj is not None:
             self.guess = start.guess
             gauge = start.model.rotation_gauge
-            start_raw = start._raw(start._warm)
-            self.model = self._make_model(problem, gauge, (start_raw.X[:, 0], start_raw.xe))
+            self.model = self._make_model(problem, gauge, (start_traj.start, start_traj.xe))
         else:
             start = None
             try:
@@ -88,7 +74,7 @@ class Solver:
             self.model = self._make_model(problem, gauge, None)
         nlp, self.layout, self.energy_function, derivatives = transcribe(self.model, self.scheme, self.mesh,
                                                                          minimize=opts["mode"] == "minimize")
-        self._start_w = self._interpolated_w(start, start_raw) if start is not None else None
+        self._start_w = self._interpolated_w(start_traj) if start is not None else None
         checkpoint("build")
         ipopt_tol = ipopt_tolerance(opts["tol"])
         # the NLP stays MX, with its exact derivatives assembled from one interval's (transcription): as fast
@@ -111,7 +97,7 @@ class Solver:
         self.profile = make_profile(problem.stiffness, problem.closed)
         L = problem.length
         self.scale = Scaling(L, reference_stiffness(self.profile, L))
-        self.rho_points = self.profile.evaluate(L * self.sigma_points)[0] / self.scale.stiffness
+        self.rho_points = self.profile.evaluate(L * self.grid.collocation_points)[0] / self.scale.stiffness
 
     # ------------------------------------------------------------------ re-solves
     def _reparametrise(self, problem: Problem) -> None:
@@ -122,13 +108,12 @@ class Solver:
                              "the length, the turning number, the stiffness numbers and end positions are "
                              "parameters): build a new Solver for them")
         self._bind(problem)
-        if self._warm is None:
+        if self.warm_trajectory is None:
             self.guess = planar_guess(problem, self.profile) if self.planar else spatial_guess(problem, self.profile)
             self._start_w = None
             ends = None
         else:
-            raw = self._raw(self._warm)
-            ends = (raw.X[:, 0], raw.xe)
+            ends = (self.warm_trajectory.start, self.warm_trajectory.xe)
         self.model.boundary_params = self._make_model(problem, self.model.rotation_gauge, ends).boundary_params
 
     def _make_model(self, problem: Problem, gauge: str | None, ends: tuple | None) -> Model:
@@ -141,24 +126,19 @@ class Solver:
                     {"start": self.guess.tangent[0], "end": self.guess.tangent[-1]})
         return spatial_model(problem, self.scale, tangents, gauge)
 
-    def _raw(self, w: np.ndarray, lam_g: np.ndarray | None = None) -> _Raw:
-        """The blocks of the variable vector ``w`` (globals: their value, the first interval's copy)."""
+    def _trajectory(self, w: np.ndarray, lam_g: np.ndarray | None = None) -> Trajectory:
+        """The collocation polynomials of the variable vector ``w`` (globals: the first interval's copy) with the
+        continuity multipliers from ``lam_g`` (zero without)."""
         X, xe, U, G = (np.asarray(v) for v in self.layout.split_w(ca.DM(w)))
         lam_c = (lam_g[self.layout.continuity_slice()].reshape(self.model.nx, self.layout.N, order="F")
                  if lam_g is not None else np.zeros((self.model.nx, self.layout.N)))
-        return _Raw(X, xe.ravel(), U, G[:, 0] if G.size else np.zeros(0), lam_c)
+        return Trajectory(self.grid, X, xe.ravel(), U, G[:, 0] if G.size else np.zeros(0), lam_c)
 
-    def _interpolated_w(self, start: "Solver", raw: _Raw) -> np.ndarray:
-        """``start``'s solution ``raw`` on this solver's mesh: its state polynomials at the new nodes, its
-        controls interpolated (degree d−1 through the collocation points of their interval) at the new points."""
-        X = start._sample(raw, self.sigma_nodes, derivatives=0)[0]
-        k, t = start._locate(self.sigma_points)
-        d = start.scheme.degree
-        U = np.zeros((start.model.nu, len(self.sigma_points)))
-        if start.model.nu:
-            blocks = raw.U.reshape(start.model.nu, start.layout.N, d)[:, k, :]
-            U = np.einsum("xkr,rk->xk", blocks, lagrange_basis(start.scheme.tau[1:], t))
-        return self.layout.join_w(X, raw.xe, U, raw.G)
+    def _interpolated_w(self, start: Trajectory) -> np.ndarray:
+        """The solution ``start`` (of another mesh) on this solver's mesh: its state polynomials at the new nodes,
+        its controls interpolated at the new collocation points."""
+        X = start.states(self.grid.nodes, derivatives=0)[0]
+        return self.layout.join_w(X, start.xe, start.controls(self.grid.collocation_points), start.G)
 
     # ------------------------------------------------------------------ initial point
     def _constants_guess(self) -> np.ndarray:
@@ -195,7 +175,7 @@ class Solver:
 
     def _initial_w(self) -> np.ndarray:
         L = self.problem.length
-        s_nodes, s_points = L * self.sigma_nodes, L * self.sigma_points
+        s_nodes, s_points = L * self.grid.nodes, L * self.grid.collocation_points
         if self.planar:
             states, _ = self.guess.at(np.append(s_nodes, L))
             states = states / np.array([[1.0], [L], [L]])
@@ -258,9 +238,11 @@ class Solver:
         if timed_out():
             stats = {**stats, "success": False, "return_status": TIME_LIMIT, "time_limit": mon.time_limit}
         w = np.asarray(result["x"]).ravel()
+        raw = self._trajectory(w, np.asarray(result["lam_g"]).ravel())
+        self.trajectory = raw
         if np.all(np.isfinite(w)) and ipopt_converged(stats):
             self._warm = w
-        raw = self._raw(w, np.asarray(result["lam_g"]).ravel())
+            self.warm_trajectory = self._trajectory(w)
         ipopt = IpoptOutcome(stats.get("return_status", "unknown"), bool(stats.get("success")),
                              int(stats.get("iter_count", -1)), self.layout.N, stats.get("time_limit"))
         energy = float(self.energy_function(w, p)) * self.scale.energy
@@ -271,53 +253,32 @@ class Solver:
         certify_seconds = time.perf_counter() - t1
         return self._assemble(fields, ipopt, solve_seconds, certify_seconds)
 
-    def _locate(self, sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Interval index k and local coordinate t ∈ [0, 1] of the points ``sigma`` on the mesh."""
-        k = np.clip(np.searchsorted(self.mesh, sigma, side="right") - 1, 0, self.layout.N - 1)
-        return k, (sigma - self.mesh[k]) / (self.mesh[k + 1] - self.mesh[k])
-
-    def _sample(self, raw: _Raw, sigma: np.ndarray, derivatives: int = 1) -> list[np.ndarray]:
-        """The state polynomials and their first ``derivatives`` σ-derivatives (scaled states) at ``sigma``."""
-        N, d = self.layout.N, self.scheme.degree
-        k, t = self._locate(sigma)
-        h = self.mesh[k + 1] - self.mesh[k]
-        nodes = raw.X.reshape(self.model.nx, N, d + 1)[:, k, :]
-        return [np.einsum("xkr,rk->xk", nodes, self.scheme.basis(t, m)) / h ** m for m in range(derivatives + 1)]
-
     def interval_errors(self) -> np.ndarray:
         """Local error indicator of each mesh interval after a solve: h_k · max |x̂' − f(x̂, ϱ̂, k̂)|, the defect of
         the state polynomials in the Euler–Lagrange ODE (f: the Hafner theorem in 2-D, condition 4 in 3-D, with
         the solve's constants k̂) halfway between the nodes, where collocation does not impose it; relative to L
         (positions) and in radians (directions). It scales as h^(d+1) and says where to refine."""
-        raw, constants = self._last
-        tau = self.scheme.tau
-        test = np.append(0.5 * (tau[:-1] + tau[1:]), 0.5 * (tau[-1] + 1.0))
-        h = np.diff(self.mesh)
-        sigma = (self.mesh[:-1, None] + h[:, None] * test[None, :]).ravel()
-        values, slopes = self._sample(raw, sigma)
-        rho = self.profile.evaluate(self.problem.length * sigma)[0] / self.scale.stiffness
-        n, split = len(sigma), 2 if self.planar else 3
-        a, b = (np.broadcast_to(part, (n, len(part))) for part in (constants[:split], constants[split:]))
-        rhs = eq.pointwise(eq.planar_el_rhs if self.planar else eq.spatial_el_rhs, values.T, rho, a, b)
-        defect = np.abs(slopes - rhs.T)
-        return h * defect.max(axis=0).reshape(len(h), len(test)).max(axis=1)
+        constants = self.scaled_constants
+        split = 2 if self.planar else 3
+
+        def rhs(x, rho):
+            n = len(rho)
+            a, b = (np.broadcast_to(part, (n, len(part))) for part in (constants[:split], constants[split:]))
+            return eq.pointwise(eq.planar_el_rhs if self.planar else eq.spatial_el_rhs, x, rho, a, b)
+
+        return self.trajectory.interval_defects(
+            rhs, lambda sigma: self.profile.evaluate(self.problem.length * sigma)[0] / self.scale.stiffness)
 
     def certificate_grid(self) -> np.ndarray:
         """σ = s/L where the certificate compares the collocation curve with its re-integration: d + 2 equally
         spaced points on every mesh interval (its edges included), whatever ``output.samples`` is."""
-        t = np.linspace(0.0, 1.0, self.scheme.degree + 2)[:-1]
-        h = np.diff(self.mesh)
-        return np.append((self.mesh[:-1, None] + h[:, None] * t[None, :]).ravel(), 1.0)
-
-    def _collocation_points(self, raw: _Raw) -> np.ndarray:
-        N, d = self.layout.N, self.scheme.degree
-        return raw.X.reshape(self.model.nx, N, d + 1)[:, :, 1:].reshape(self.model.nx, N * d)
+        return self.grid.certificate_grid()
 
     def _planar_fields(self, raw: _Raw) -> dict:
         pr, sc = self.problem, self.scale
         L, d = pr.length, self.scheme.degree
         s = np.linspace(0.0, L, pr.output["samples"])
-        values, slopes, second = self._sample(raw, s / L, derivatives=2)
+        values, slopes, second = raw.states(s / L, derivatives=2)
         theta, position, curvature = values[0], values[1:3].T * L, slopes[0] / L
         rho_s, drho_s = self.profile.evaluate(s)
         # constants: stationary mode has them as decision variables. In minimize mode they come from the
@@ -328,14 +289,14 @@ class Solver:
             a_hat, c_hat = raw.G[0:2], float(raw.G[2])
         else:
             a_hat = -np.mean(raw.lam_continuity[1:3, :], axis=1)
-            mesh = raw.mesh_states(d)
+            mesh = raw.mesh_states()
             n = mesh.shape[1]
             c_hat = float(np.mean(raw.lam_continuity[0] - eq.pointwise(eq.planar_moment, mesh[1:3].T,
                                                                        np.broadcast_to(a_hat, (n, 2)),
                                                                        np.zeros(n)).ravel()))
         a, c = a_hat * sc.stiffness / L ** 2, c_hat * sc.stiffness / L
         # Euler–Lagrange residual at the collocation points (where the NLP imposes its equations)
-        pts = self._collocation_points(raw)
+        pts = raw.collocation_states()
         n = pts.shape[1]
         predicted = eq.pointwise(eq.planar_moment, pts[1:3].T, np.broadcast_to(a_hat, (n, 2)),
                                  np.full(n, c_hat)).ravel()
@@ -344,15 +305,15 @@ class Solver:
         tangent = np.column_stack([np.cos(theta), np.sin(theta)])
         lam = eq.pointwise(eq.planar_lambda, rho_s, curvature, np.broadcast_to(a, (len(s), 2)), tangent).ravel()
         sigma = self.certificate_grid()
-        at = self._sample(raw, sigma, derivatives=0)[0]
+        at = raw.states(sigma, derivatives=0)[0]
         cert = planar_certificate(pr, self.profile, a, c, L * sigma, at[0], at[1:3].T * L)
         turning = (raw.xe[0] - raw.X[0, 0]) / (2 * math.pi) if pr.closed else None
-        self._last = (raw, np.array([a_hat[0], a_hat[1], c_hat]))
+        self.scaled_constants = np.array([a_hat[0], a_hat[1], c_hat])
         # the paper's connections: the pendulum theorem on the tangent angle, Hafner's inflection line
         pendulum = connections.pendulum_residual(rho_s, drho_s, theta, curvature, second[0] / L ** 2, a, L)
         sigma_inflection = connections.inflection_points(s / L, curvature,
-                                                         lambda q: self._sample(raw, q, derivatives=1)[1][0])
-        inflections = self._sample(raw, sigma_inflection, derivatives=0)[0][1:3].T * L
+                                                         lambda q: raw.states(q, derivatives=1)[1][0])
+        inflections = raw.states(sigma_inflection, derivatives=0)[0][1:3].T * L
         line = connections.inflection_line_distance(inflections, a, c, L, sc.stiffness)
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
                 "multipliers": {"a": a, "c": c, "Lambda": lam}, "certificate": cert,
@@ -369,7 +330,7 @@ class Solver:
         L, d = pr.length, self.scheme.degree
         framed = self.model.nx == 9
         s = np.linspace(0.0, L, pr.output["samples"])
-        values, slopes, second = self._sample(raw, s / L, derivatives=2)
+        values, slopes, second = raw.states(s / L, derivatives=2)
         position, tangent = values[0:3].T * L, values[3:6].T
         dtangent, ddt = slopes[3:6].T / L, second[3:6].T / L ** 2
         rho_s, drho_s = self.profile.evaluate(s)
@@ -380,7 +341,7 @@ class Solver:
             a_hat, b_hat = (np.asarray(v, dtype=float).ravel()
                             for v in spatial_constants(ca.DM(raw.G), self.model.rotation_gauge))
         else:
-            lam, mesh = raw.lam_continuity, raw.mesh_states(d)
+            lam, mesh = raw.lam_continuity, raw.mesh_states()
             a_hat = np.mean(lam[0:3], axis=1)
             b_all = np.cross(mesh[0:3].T, lam[0:3].T) + np.cross(mesh[3:6].T, lam[3:6].T)
             if framed:
@@ -389,7 +350,7 @@ class Solver:
         a, b = a_hat * sc.stiffness / L ** 2, b_hat * sc.stiffness / L
         mu = float(eq.spatial_mu(position[0], tangent[0], a, b))
         # Euler–Lagrange residual (condition 3: ϱω = a×γ + b − μT) at the collocation points
-        pts = self._collocation_points(raw)
+        pts = raw.collocation_states()
         n = pts.shape[1]
         predicted = self.rho_points[:, None] * eq.pointwise(eq.spatial_omega, pts[0:3].T, pts[3:6].T,
                                                             np.broadcast_to(a_hat, (n, 3)),
@@ -420,7 +381,7 @@ class Solver:
         scale_force = max(np.max(np.abs(rho_s[:, None] * ddt)), np.linalg.norm(a), 1e-300)
         u0 = normal[0] if framed else (np.array([0.0, 1.0, 0.0]) if pr.closed else normal[0])
         sigma = self.certificate_grid()
-        cert = spatial_certificate(pr, self.profile, a, b, L * sigma, self._sample(raw, sigma, derivatives=0)[0][0:3].T * L,
+        cert = spatial_certificate(pr, self.profile, a, b, L * sigma, raw.states(sigma, derivatives=0)[0][0:3].T * L,
                                    tangent[0], u0)
         kappa_max = float(np.max(k2))
         cert["necessary_condition"] = necessary_condition_check(rho_s, position, tangent, dtangent, a, b, mu)
@@ -430,7 +391,7 @@ class Solver:
             holonomy = holonomy_angle(raw.xe[6:9], w_end, t_end)
         else:
             holonomy = cert["holonomy"]
-        self._last = (raw, np.concatenate([a_hat, b_hat]))
+        self.scaled_constants = np.concatenate([a_hat, b_hat])
         filament = connections.filament_motion(s, position, tangent, dtangent, rho_s, drho_s, L)
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
                 "multipliers": {"a": a, "b": b, "mu": mu, "Lambda": lam_s}, "certificate": cert,
@@ -494,11 +455,6 @@ def _what_changed(old: Problem, new: Problem) -> str:
     if old.stiffness["profile"] != new.stiffness["profile"]:
         notes.append("stiffness.profile changed")
     return "; ".join(notes) or "the stiffness table's knots or the number of bumps changed"
-
-
-def uniform_mesh(intervals: int) -> np.ndarray:
-    """Edges of ``intervals`` equal intervals of [0, 1]."""
-    return np.linspace(0.0, 1.0, intervals + 1)
 
 
 def _structure(problem: Problem) -> tuple:

@@ -1,0 +1,78 @@
+"""The solved collocation polynomials as one object (dense output, as scipy's ``solve_bvp`` returns a PPoly).
+
+A :class:`Trajectory` holds the scaled node states of a solve on its :class:`~ocp_elastica.mesh.Mesh`, the
+end state, the controls at the collocation points, the global constants and the continuity multipliers; it
+evaluates the states (and σ-derivatives) at any σ, gives the mesh-point and collocation-point states, the
+defects of an ODE between the nodes, and the variable vector of another mesh (the warm start of a refinement).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .collocation import lagrange_basis
+from .mesh import Mesh
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Scaled collocation data on ``mesh``: node states ``X`` (nx × N(d+1)), end state ``xe`` (nx), controls
+    ``U`` (nu × Nd), globals ``G`` (ng; their first interval's copy) and the multipliers of the continuity
+    constraints ``lam_continuity`` (nx × N: column k sits at the end of interval k)."""
+
+    mesh: Mesh
+    X: np.ndarray
+    xe: np.ndarray
+    U: np.ndarray
+    G: np.ndarray
+    lam_continuity: np.ndarray
+
+    @property
+    def nx(self) -> int:
+        return self.X.shape[0]
+
+    @property
+    def start(self) -> np.ndarray:
+        """The state at σ = 0."""
+        return self.X[:, 0]
+
+    def states(self, sigma: np.ndarray, derivatives: int = 1) -> list[np.ndarray]:
+        """The state polynomials and their first ``derivatives`` σ-derivatives at ``sigma`` (each nx × n)."""
+        mesh, d = self.mesh, self.mesh.scheme.degree
+        k, t = mesh.locate(sigma)
+        h = mesh.edges[k + 1] - mesh.edges[k]
+        nodes = self.X.reshape(self.nx, mesh.N, d + 1)[:, k, :]
+        return [np.einsum("xkr,rk->xk", nodes, mesh.scheme.basis(t, m)) / h ** m for m in range(derivatives + 1)]
+
+    def controls(self, sigma: np.ndarray) -> np.ndarray:
+        """The controls interpolated (degree d − 1 through the collocation points of their interval) at ``sigma``."""
+        nu, mesh, d = self.U.shape[0], self.mesh, self.mesh.scheme.degree
+        if not nu:
+            return np.zeros((0, len(sigma)))
+        k, t = mesh.locate(sigma)
+        blocks = self.U.reshape(nu, mesh.N, d)[:, k, :]
+        return np.einsum("xkr,rk->xk", blocks, lagrange_basis(mesh.scheme.tau[1:], t))
+
+    def mesh_states(self) -> np.ndarray:
+        """States at the mesh points σ_1 … σ_N where the continuity multipliers live (nx × N)."""
+        d = self.mesh.scheme.degree
+        return np.concatenate([self.X[:, (d + 1)::(d + 1)], self.xe[:, None]], axis=1)
+
+    def collocation_states(self) -> np.ndarray:
+        """States at the collocation points (nx × Nd), where the NLP imposes its equations."""
+        N, d = self.mesh.N, self.mesh.scheme.degree
+        return self.X.reshape(self.nx, N, d + 1)[:, :, 1:].reshape(self.nx, N * d)
+
+    def interval_defects(self, rhs: Callable[[np.ndarray, np.ndarray], np.ndarray],
+                         rho: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+        """Local error indicator of each interval: h_k · max |x̂' − rhs(x̂, ϱ̂)| halfway between the nodes, where
+        collocation does not impose the ODE (``rhs(states n × nx, ϱ̂ n)`` → n × nx, ``rho(σ)`` → ϱ̂). It scales as
+        h^(d+1) and says where to refine."""
+        sigma = self.mesh.defect_points()
+        values, slopes = self.states(sigma)
+        defect = np.abs(slopes - rhs(values.T, rho(sigma)).T)
+        h = self.mesh.h
+        return h * defect.max(axis=0).reshape(len(h), -1).max(axis=1)

@@ -1,0 +1,73 @@
+"""The mesh and the dense trajectory (ocp_elastica/mesh.py, trajectory.py) against polynomials they must
+reproduce exactly: a degree-d polynomial is its own collocation interpolant on every interval."""
+
+import numpy as np
+import pytest
+
+from ocp_elastica.collocation import scheme
+from ocp_elastica.mesh import Mesh, halved, refined, uniform_mesh
+from ocp_elastica.trajectory import Trajectory
+
+EDGES = np.array([0.0, 0.1, 0.35, 0.4, 0.8, 1.0])
+
+
+def poly(sigma, d):
+    """Two state components: σ^d and 1 − 2σ + σ², and their σ-derivatives."""
+    return (np.vstack([sigma ** d, 1 - 2 * sigma + sigma ** 2]),
+            np.vstack([d * sigma ** (d - 1), -2 + 2 * sigma]))
+
+
+def trajectory(name, d):
+    mesh = Mesh(EDGES, scheme(name, d))
+    X = poly(mesh.nodes, d)[0]
+    U = np.vstack([np.cos(mesh.collocation_points)])
+    return Trajectory(mesh, X, poly(np.array([1.0]), d)[0][:, 0], U, np.zeros(0), np.zeros((2, mesh.N)))
+
+
+@pytest.mark.parametrize("name", ["legendre", "radau"])
+@pytest.mark.parametrize("d", [2, 3, 5])
+def test_states_and_slopes_of_a_degree_d_polynomial_are_exact(name, d):
+    traj = trajectory(name, d)
+    sigma = np.random.default_rng(1).uniform(0, 1, 200)
+    values, slopes = traj.states(sigma)
+    exact, dexact = poly(sigma, d)
+    assert np.allclose(values, exact, rtol=0, atol=1e-13) and np.allclose(slopes, dexact, rtol=0, atol=1e-11)
+    assert np.allclose(traj.mesh_states(), poly(EDGES[1:], d)[0], rtol=0, atol=1e-14)
+    assert np.allclose(traj.collocation_states(), poly(traj.mesh.collocation_points, d)[0], rtol=0, atol=1e-14)
+
+
+def test_controls_interpolate_through_the_collocation_points():
+    traj = trajectory("legendre", 3)
+    pts = traj.mesh.collocation_points
+    assert np.allclose(traj.controls(pts), np.cos(pts)[None, :], rtol=0, atol=1e-14)
+    mid = 0.5 * (pts[:-1] + pts[1:])
+    assert np.allclose(traj.controls(mid), np.cos(mid)[None, :], rtol=0, atol=1e-3)  # degree-2 interpolant of cos
+
+
+def test_defects_vanish_for_the_ode_the_polynomial_solves_and_scale_with_h_otherwise():
+    d = 3
+    traj = trajectory("legendre", d)
+
+    def rhs(x, rho):  # x' of the polynomial as a function of x: σ = x₀^(1/d) = 1 − √x₁
+        return np.column_stack([d * np.cbrt(x[:, 0]) ** (d - 1), -2 + 2 * (1 - np.sqrt(x[:, 1]))]) * rho[:, None]
+
+    assert np.max(traj.interval_defects(rhs, lambda s: np.ones_like(s))) < 1e-12
+    off = traj.interval_defects(lambda x, rho: rhs(x, np.ones_like(rho)) + 0.5, lambda s: np.ones_like(s))
+    assert np.allclose(off, 0.5 * np.diff(EDGES), rtol=1e-12)  # a defect of 0.5 everywhere: h_k · 0.5
+
+
+def test_mesh_nodes_locate_and_certificate_grid():
+    mesh = Mesh(EDGES, scheme("radau", 2))
+    assert mesh.N == 5 and len(mesh.nodes) == 15 and len(mesh.collocation_points) == 10
+    k, t = mesh.locate(np.array([0.0, 0.1, 0.37, 1.0]))
+    assert list(k) == [0, 1, 2, 4] and np.allclose(t, [0.0, 0.0, 0.4, 1.0])
+    grid = mesh.certificate_grid()
+    assert len(grid) == 5 * 3 + 1 and np.all(np.isin(EDGES, grid)) and np.all(np.diff(grid) > 0)
+
+
+def test_halved_and_refined_meshes():
+    assert np.allclose(halved(uniform_mesh(2)), [0, 0.25, 0.5, 0.75, 1])
+    new = refined(uniform_mesh(4), np.array([1e-3, 1e-9, 1e-9, 1e-6]), 1e-3, 1e-6, 4)
+    assert np.all(np.isin(uniform_mesh(4), new))
+    counts = np.histogram(new[:-1], bins=uniform_mesh(4))[0]
+    assert counts[1] == counts[2] == 1 and counts[0] > counts[3] >= 1
