@@ -45,6 +45,7 @@ import numpy as np
 from . import equations as eq
 from .guesses import fit_planar_constants, fit_spatial_constants, planar_guess, spatial_guess
 from .models import Scaling, spatial_constants
+from .curves import geometry_for
 from .problem import Problem
 from .status import Status, ipopt_converged, ipopt_tolerance
 from .stiffness import Profile, make_profile, reference_stiffness
@@ -131,7 +132,7 @@ def shoot(problem: Problem, steps: int) -> ShootingResult:
     gap = float(np.max(np.abs(res)))
     converged = (ipopt_converged(stats) and bool(np.all(np.isfinite(X)))
                  and bool(np.all(branch > 0)) and (square or gap <= LSQ_GAP))
-    pos = slice(1, 3) if problem.dimension == 2 else slice(0, 3)
+    pos = geometry_for(problem).position
     return ShootingResult(
         status=(Status.SOLVED if converged else Status.NOT_CONVERGED).value,
         energy=float(X[setup.nx, -1]) * scale.energy, s=np.linspace(0.0, L, steps + 1),
@@ -145,7 +146,7 @@ def shooting_setup(problem: Problem) -> tuple[_Setup, Profile, Scaling]:
     its stiffness profile and scales: shared by the RK4 shooting and the solve_bvp baseline."""
     profile = make_profile(problem.stiffness, problem.closed)
     scale = Scaling(problem.length, reference_stiffness(profile, problem.length))
-    setup = _planar(problem, profile, scale) if problem.dimension == 2 else _spatial(problem, profile, scale)
+    setup = geometry_for(problem).shooting_setup(problem, profile, scale)
     return setup, profile, scale
 
 
@@ -173,13 +174,14 @@ def _rk4_map(setup: _Setup, profile: Profile, scale: Scaling, steps: int) -> ca.
     return step.mapaccum("rk4", steps, 1, {"base": MAP_BASE})
 
 
-def _planar(problem: Problem, profile: Profile, scale: Scaling) -> _Setup:
+def planar_setup(problem: Problem, profile: Profile, scale: Scaling) -> _Setup:
+    """The planar shooting problem (module docstring)."""
     L, rs = scale.length, scale.stiffness
     guess = planar_guess(problem, profile)
     rho_guess, _ = profile.evaluate(guess.s)
     a1, a2, c = guess.constants if guess.constants is not None else fit_planar_constants(guess, rho_guess)
     a, c = np.array([a1, a2]) * L * L / rs, c * L / rs
-    rhs = lambda x, rho, k: eq.planar_el_rhs(x, rho, k[0:2], k[2])  # noqa: E731
+    rhs = eq.planar_el_rhs_packed
     kappa2 = lambda dx: dx[0] ** 2  # noqa: E731  (θ' = κ̂)
 
     def physical(k: np.ndarray, theta0: float) -> dict:
@@ -229,7 +231,8 @@ def _planar(problem: Problem, profile: Profile, scale: Scaling) -> _Setup:
                   lambda z: physical(z, z[3] if free_start else fixed_theta0))
 
 
-def _spatial(problem: Problem, profile: Profile, scale: Scaling) -> _Setup:
+def spatial_setup(problem: Problem, profile: Profile, scale: Scaling) -> _Setup:
+    """The spatial shooting problem (module docstring)."""
     holonomy = problem.curve["holonomy"]
     if not problem.closed or holonomy is None:
         raise NotImplementedError("RK4 shooting in 3-D is implemented for closed curves with a prescribed holonomy")
@@ -259,7 +262,7 @@ def _spatial(problem: Problem, profile: Profile, scale: Scaling) -> _Setup:
         ah, bh = (np.asarray(v, dtype=float).ravel() for v in spatial_constants(ca.DM(z), gauge))
         return {"a": (ah * rs / L ** 2).tolist(), "b": (bh * rs / L).tolist()}
 
-    return _Setup(9, 6, lambda x, rho, k: eq.spatial_el_rhs(x, rho, k[0:3], k[3:6]),
+    return _Setup(9, 6, eq.spatial_el_rhs_packed,
                   lambda dx: ca.dot(dx[3:6], dx[3:6]), z0, lambda z: ca.vertcat(*spatial_constants(z, gauge)),
                   lambda z: ca.DM(np.concatenate([np.zeros(3), e1, e2])), residual, physical,
                   lambda xe: ca.vertcat(xe[3], ca.dot(xe[6:9], ca.DM(u_end))))

@@ -20,6 +20,7 @@ import numpy as np
 
 from . import equations as eq
 from .baseline import ShootingResult, shooting_setup
+from .curves import geometry_for
 from .problem import Problem
 from .status import Status
 
@@ -101,7 +102,7 @@ def solve_bvp_baseline(problem: Problem, tol: float, mu: float | None = None,
     branch = np.asarray(ca.DM(setup.branch(ca.DM(y_end)))).ravel() if nx == setup.nx else y_end[3:4]
     gap = float(np.max(np.abs(bcs(sol.y[:, 0], sol.y[:, -1], sol.p))))
     ok = sol.status == 0 and bool(np.all(np.isfinite(sol.y))) and bool(np.all(branch > 0))
-    pos = slice(1, 3) if problem.dimension == 2 else slice(0, 3)
+    pos = geometry_for(problem).position
     return ShootingResult(
         status=(Status.SOLVED if ok else Status.NOT_CONVERGED).value, energy=float(sol.y[nx, -1]) * scale.energy,
         s=sol.x * scale.length, position=sol.y[pos, :].T * scale.length, constants=setup.physical(sol.p),

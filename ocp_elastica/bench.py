@@ -30,9 +30,9 @@ from typing import Callable
 import numpy as np
 
 from . import cache
-from . import equations as eq
 from .baseline import shoot
 from .baseline_bvp import solve_bvp_baseline
+from .curves import geometry_for
 from .integrate import integrate
 from .problem import Problem, load_problem
 from .solve import Solver
@@ -93,11 +93,8 @@ class Reference:
 def _curve(problem: Problem, constants: np.ndarray, x0: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
     """γ(s) by cvodes from the start state ``x0`` ((θ, x, y) or (γ, T, U)) with the Euler–Lagrange constants."""
     profile = make_profile(problem.stiffness, problem.closed)
-    if problem.dimension == 2:
-        rhs, nx, pos = (lambda x, rho, k: eq.planar_el_rhs(x, rho, k[0:2], k[2])), 3, slice(1, 3)
-    else:
-        rhs, nx, pos = (lambda x, rho, k: eq.spatial_el_rhs(x, rho, k[0:3], k[3:6])), 9, slice(0, 3)
-    return lambda s: integrate(rhs, nx, profile, constants, x0, s)[:, pos]
+    g = geometry_for(problem)
+    return lambda s: integrate(g.el_rhs, g.el_states, profile, constants, x0, s)[:, g.position]
 
 
 def constant_moment_reference(problem: Problem) -> Reference:

@@ -57,7 +57,7 @@ def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: flo
     x0 = np.array([theta[0], position[0, 0], position[0, 1]])
     constants = np.array([a[0], a[1], c])
     try:
-        re = integrate(lambda x, rho, k: eq.planar_el_rhs(x, rho, k[0:2], k[2]), 3, profile, constants, x0, s)
+        re = integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, s)
     except RuntimeError as exc:
         return failed(str(exc))
     deviation = float(np.max(np.linalg.norm(re[:, 1:3] - position, axis=1)) / L)
@@ -96,7 +96,7 @@ def spatial_certificate(problem: Problem, profile: Profile, a: np.ndarray, b: np
     L = problem.length
     x0 = np.concatenate([position[0], tangent0, normal0])
     try:
-        re = integrate(lambda x, rho, k: eq.spatial_el_rhs(x, rho, k[0:3], k[3:6]), 9, profile,
+        re = integrate(eq.spatial_el_rhs_packed, 9, profile,
                        np.concatenate([a, b]), x0, s)
     except RuntimeError as exc:
         return {**failed(str(exc)), "holonomy": None, "mu_drift": math.inf}

@@ -39,6 +39,11 @@ def planar_el_rhs(state, rho, a, c):
     return planar_kinematics(state[0], kappa)
 
 
+def planar_el_rhs_packed(state, rho, k):
+    """:func:`planar_el_rhs` with the constants packed as k = (a₁, a₂, c)."""
+    return planar_el_rhs(state, rho, k[0:2], k[2])
+
+
 def planar_lambda(rho, kappa, a, tangent):
     """Arc-length multiplier Λ = ½ϱκ² − ⟨a, T⟩ (Hafner theorem, eq. bending_energy_HafnerAnalogy)."""
     return 0.5 * rho * kappa ** 2 - ca.dot(a, tangent)
@@ -88,9 +93,21 @@ def spatial_el_rhs(state, rho, a, b):
     return spatial_kinematics(state[3:6], omega, state[6:9] if state.numel() > 6 else None)
 
 
+def spatial_el_rhs_packed(state, rho, k):
+    """:func:`spatial_el_rhs` with the constants packed as k = (a, b) (six numbers)."""
+    return spatial_el_rhs(state, rho, k[0:3], k[3:6])
+
+
 def spatial_lambda(rho, curvature_squared, a, tangent):
     """Arc-length multiplier Λ = ½ϱ|T'|² + ⟨a, T⟩ of Equiv1 (NOTES.md sign convention for the spatial a)."""
     return 0.5 * rho * curvature_squared + ca.dot(a, tangent)
+
+
+def equiv1_residual(rho, drho, tangent, dtangent, ddtangent, lam, mu, a):
+    """ϱT'' + (3/2)ϱ|T'|²T + ϱ'T' − ΛT − μ T×T' + a: zero on an elastic curve (condition 1 of the equivalence
+    theorem, Equiv1, with the arc-length multiplier Λ of :func:`spatial_lambda`)."""
+    return (rho * ddtangent + 1.5 * rho * ca.dot(dtangent, dtangent) * tangent + drho * dtangent
+            - lam * tangent - mu * ca.cross(tangent, dtangent) + a)
 
 
 def necessary_condition(rho, gamma, tangent, dtangent, a, b, mu):

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import equations as eq
+from .curves.frames import parallel_frame, perpendicular  # noqa: F401  (parallel_frame: re-exported)
 from .integrate import integrate
 from .problem import Problem
 from .solution import read_guess_file
@@ -60,9 +61,11 @@ def planar_guess(problem: Problem, profile: Profile) -> Guess:
     if shape == "shooting":
         constants = np.array([ini["a"][0], ini["a"][1], ini["c"]])
         x0 = np.array([math.atan2(ini["tangent"][1], ini["tangent"][0]), *ini["position"]])
-        states = integrate(lambda x, rho, k: eq.planar_el_rhs(x, rho, k[0:2], k[2]), 3, profile, constants, x0, s)
+        states = integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, s)
         rho, _ = profile.evaluate(s)
-        kappa = (constants[1] * states[:, 1] - constants[0] * states[:, 2] + constants[2]) / rho
+        n = len(s)
+        kappa = eq.pointwise(eq.planar_moment, states[:, 1:3], np.broadcast_to(constants[0:2], (n, 2)),
+                             np.full(n, constants[2])).ravel() / rho
         return Guess(s, states[:, 0], states[:, 1:3], kappa, constants)
     if shape == "file":
         return file_guess(ini["path"], L, s)
@@ -243,26 +246,6 @@ class SpatialGuess:
                 for name in ("position", "tangent", "omega", "normal")}
 
 
-def parallel_frame(position: np.ndarray, tangent: np.ndarray, u0: np.ndarray) -> np.ndarray:
-    """Parallel (rotation-minimising) unit normals along a sampled curve, from ``u0`` ⊥ T[0]: the double
-    reflection method (Wang, Jüttler, Zheng, Liu 2008), fourth-order accurate in the sample spacing."""
-    u = np.zeros_like(tangent)
-    u[0] = u0 - np.dot(u0, tangent[0]) * tangent[0]
-    u[0] /= np.linalg.norm(u[0])
-    for i in range(len(tangent) - 1):
-        v1 = position[i + 1] - position[i]
-        c1 = np.dot(v1, v1)
-        if c1 < 1e-300:
-            u[i + 1] = u[i]
-            continue
-        r = u[i] - (2 / c1) * np.dot(v1, u[i]) * v1
-        tl = tangent[i] - (2 / c1) * np.dot(v1, tangent[i]) * v1
-        v2 = tangent[i + 1] - tl
-        c2 = np.dot(v2, v2)
-        u[i + 1] = r - (2 / c2) * np.dot(v2, r) * v2 if c2 > 1e-300 else r
-    return u
-
-
 def _spatial_from_tangent(s: np.ndarray, tangent: np.ndarray, u0: np.ndarray | None = None,
                           origin=np.zeros(3)) -> SpatialGuess:
     tangent = tangent / np.linalg.norm(tangent, axis=1, keepdims=True)
@@ -271,7 +254,7 @@ def _spatial_from_tangent(s: np.ndarray, tangent: np.ndarray, u0: np.ndarray | N
     dt = np.gradient(tangent, s, axis=0, edge_order=2)
     omega = np.cross(tangent, dt)
     if u0 is None:
-        u0 = np.cross(tangent[0], np.eye(3)[int(np.argmin(np.abs(tangent[0])))])
+        u0 = perpendicular(tangent[0])
     return SpatialGuess(s, position, tangent, omega, parallel_frame(position, tangent, u0))
 
 
@@ -282,7 +265,7 @@ def _rotation_to(t: np.ndarray, target: np.ndarray) -> np.ndarray:
     if np.linalg.norm(v) < 1e-14:
         if c > 0:
             return np.eye(3)
-        axis = np.cross(t, np.eye(3)[int(np.argmin(np.abs(t)))])
+        axis = perpendicular(t)
         axis /= np.linalg.norm(axis)
         return 2 * np.outer(axis, axis) - np.eye(3)
     vx = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
@@ -299,12 +282,12 @@ def spatial_guess(problem: Problem, profile: Profile) -> SpatialGuess:
     if shape == "shooting":
         a, b = np.asarray(ini["a"]), np.asarray(ini["b"])
         t0 = np.asarray(ini["tangent"])
-        u0 = np.cross(t0, np.eye(3)[int(np.argmin(np.abs(t0)))])
+        u0 = perpendicular(t0)
         u0 /= np.linalg.norm(u0)
         if problem.closed and abs(np.dot(t0, e1)) > 1 - 1e-12:
             u0 = e2
         x0 = np.concatenate([ini["position"], t0, u0])
-        states = integrate(lambda x, rho, k: eq.spatial_el_rhs(x, rho, k[0:3], k[3:6]), 9, profile,
+        states = integrate(eq.spatial_el_rhs_packed, 9, profile,
                            np.concatenate([a, b]), x0, s)
         rho, _ = profile.evaluate(s)
         n = len(s)
@@ -358,7 +341,7 @@ def spatial_guess(problem: Problem, profile: Profile) -> SpatialGuess:
     ref = np.asarray(start["tangent"]) if start["tangent"] is not None else None
     f = ref - np.dot(ref, e) * e if ref is not None else np.zeros(3)
     if np.linalg.norm(f) < 1e-9:
-        f = np.cross(e, np.eye(3)[int(np.argmin(np.abs(e)))])
+        f = perpendicular(e)
     f /= np.linalg.norm(f)
     if shape == "helix":
         n = ini["turns"]

@@ -15,6 +15,7 @@ import casadi as ca
 import numpy as np
 
 from . import equations as eq
+from .curves.frames import perpendicular_pair
 from .problem import Problem
 
 
@@ -165,14 +166,6 @@ def planar_model(problem: Problem, scale: Scaling, end_angle_guess: float | None
                  dynamics, cost, rows.boundary, rows.values, rows.names)
 
 
-def _perpendicular_pair(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two unit vectors completing the unit vector ``t`` to a right-handed orthonormal basis."""
-    helper = np.eye(3)[int(np.argmin(np.abs(t)))]
-    n1 = np.cross(t, helper)
-    n1 /= np.linalg.norm(n1)
-    return n1, np.cross(t, n1)
-
-
 def spatial_constants(G, gauge: str | None):
     """(â, b̂) from the stationary model's globals. Closed curves fix the rotation about e₁ by a zero
     component: ``gauge = "a2"`` carries (â₁, â₃, b̂) with a₂ = 0 (the paper's tables), ``"b2"`` carries
@@ -271,7 +264,7 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
         if end["position"] is not None:
             add_vector("end.position", np.asarray(end["position"]) / L, lambda x0, xe, G: xe[0:3])
         if end["tangent"] is not None:
-            for i, n in enumerate(_perpendicular_pair(np.asarray(end["tangent"]))):
+            for i, n in enumerate(perpendicular_pair(np.asarray(end["tangent"]))):
                 add(f"end.tangent[{i}]", 0.0, lambda x0, xe, G, n=n: ca.dot(xe[3:6], ca.DM(n)))
             branches.append(lambda x0, xe, G: ca.dot(xe[3:6], ca.DM(end["tangent"])))
         if framed:
@@ -284,7 +277,7 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
                         x = sel[which](x0, xe)
                         a, b = constants(G)
                         return ca.cross(eq.spatial_moment(x[0:3], a, b), x[3:6])
-                    for i, n in enumerate(_perpendicular_pair(np.asarray(end_tangents[which]))):
+                    for i, n in enumerate(perpendicular_pair(np.asarray(end_tangents[which]))):
                         add(f"{which}.moment[{i}]", 0.0, lambda x0, xe, G, n=n, f=moment_rows: ca.dot(f(x0, xe, G), ca.DM(n)))
             if start["position"] is None or end["position"] is None:
                 add_vector("force", np.zeros(3), lambda x0, xe, G: G[0:3])

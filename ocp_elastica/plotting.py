@@ -293,11 +293,10 @@ def _cube_frame(ax, centre, half, xlabel, ylabel) -> None:
 
 def _tube(ax, data: _Data, extent: float) -> None:
     """The paper style in 3-D: a shaded tube of radius ∝ ϱ around the curve (parallel frame)."""
-    from .guesses import parallel_frame
+    from .curves.frames import parallel_frame, perpendicular
 
     pos, tan = data.pos, data.tan / np.linalg.norm(data.tan, axis=1, keepdims=True)
-    helper = np.eye(3)[int(np.argmin(np.abs(tan[0])))]
-    u = parallel_frame(pos, tan, np.cross(tan[0], helper))
+    u = parallel_frame(pos, tan, perpendicular(tan[0]))
     v = np.cross(tan, u)
     radius = BAND * extent * data.rho / np.max(data.rho)
     phi = np.linspace(0.0, 2 * math.pi, TUBE_SIDES + 1)

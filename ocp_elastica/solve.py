@@ -10,20 +10,17 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from . import connections, equations as eq, progress
+from . import equations as eq, progress
 from .cache import cached_nlpsol, default_directory
-from .certificate import holonomy_angle, necessary_condition_check, planar_certificate, spatial_certificate
 from .collocation import scheme as make_scheme
+from .curves import geometry_for
 from .interrupt import checkpoint, interruptible
 from .mesh import Mesh, uniform_mesh  # noqa: F401  (uniform_mesh: re-exported)
-from .guesses import (fit_planar_constants, fit_spatial_constants, parallel_frame, planar_guess,
-                      spatial_guess)
-from .models import Model, Scaling, planar_model, spatial_constants, spatial_model
+from .models import Model, Scaling
 from .problem import Problem, ProblemError
 from .solution import Solution
 from .status import (TIME_LIMIT, IpoptOutcome, certificate_passed, decide, failure_advice, ipopt_converged,  # noqa: F401
@@ -47,7 +44,7 @@ class Solver:
     def _build(self, problem: Problem, mesh: np.ndarray | None, start: "Solver | None") -> None:
         t0 = time.perf_counter()
         opts = problem.solver
-        self.planar = problem.dimension == 2
+        self.geometry = geometry_for(problem)
         self._warm: np.ndarray | None = None
         self._solves = 0
         self.scheme = make_scheme(opts["scheme"], opts["degree"])
@@ -64,13 +61,11 @@ class Solver:
         else:
             start = None
             try:
-                self.guess = (planar_guess(problem, self.profile) if self.planar else
-                              spatial_guess(problem, self.profile))
+                self.guess = self.geometry.guess(problem, self.profile)
             except RuntimeError as exc:  # a shooting guess that cvodes cannot integrate over [0, L]
                 raise ProblemError(problem.source, "initial", f"the shooting guess could not be integrated over "
                                    f"[0, L] ({exc}): choose other constants or another initial shape") from None
-            gauge = (self._gauge_rotate_guess() if not self.planar and problem.closed and opts["mode"] == "stationary"
-                     else None)
+            self.guess, gauge = self.geometry.orient(self)
             self.model = self._make_model(problem, gauge, None)
         nlp, self.layout, self.energy_function, derivatives = transcribe(self.model, self.scheme, self.mesh,
                                                                          minimize=opts["mode"] == "minimize")
@@ -84,10 +79,7 @@ class Solver:
             "expand": False, "print_time": False, **derivatives,
             "ipopt": {"tol": ipopt_tol, "constr_viol_tol": ipopt_tol, "acceptable_tol": 10 * ipopt_tol,
                       "max_iter": opts["max_iter"], "print_level": 0, "sb": "yes", "mumps_scaling": 0,
-                      # 3-D: the adaptive barrier update with the probing oracle was the one setting that
-                      # converged on every shipped space-curve problem (monotone stalls on some)
-                      **({"mu_strategy": "monotone"} if self.planar else
-                         {"mu_strategy": "adaptive", "mu_oracle": "probing"})}}, default_directory())
+                      **self.geometry.ipopt_options}}, default_directory())
         self.build_seconds = time.perf_counter() - t0
 
     def _bind(self, problem: Problem) -> None:
@@ -109,7 +101,7 @@ class Solver:
                              "parameters): build a new Solver for them")
         self._bind(problem)
         if self.warm_trajectory is None:
-            self.guess = planar_guess(problem, self.profile) if self.planar else spatial_guess(problem, self.profile)
+            self.guess = self.geometry.guess(problem, self.profile)
             self._start_w = None
             ends = None
         else:
@@ -119,12 +111,7 @@ class Solver:
     def _make_model(self, problem: Problem, gauge: str | None, ends: tuple | None) -> Model:
         """The problem's model; ``ends`` = (x(0), x(1)) of a previous solution (scaled), else the guess, picks
         the branch of the end conditions (end angle, directions of the natural conditions)."""
-        if self.planar:
-            end_angle = float(ends[1][0]) if ends is not None else float(self.guess.theta[-1])
-            return planar_model(problem, self.scale, end_angle_guess=end_angle)
-        tangents = ({"start": ends[0][3:6], "end": ends[1][3:6]} if ends is not None else
-                    {"start": self.guess.tangent[0], "end": self.guess.tangent[-1]})
-        return spatial_model(problem, self.scale, tangents, gauge)
+        return self.geometry.model(problem, self.scale, self.guess, ends, gauge)
 
     def _trajectory(self, w: np.ndarray, lam_g: np.ndarray | None = None) -> Trajectory:
         """The collocation polynomials of the variable vector ``w`` (globals: the first interval's copy) with the
@@ -140,61 +127,8 @@ class Solver:
         X = start.states(self.grid.nodes, derivatives=0)[0]
         return self.layout.join_w(X, start.xe, start.controls(self.grid.collocation_points), start.G)
 
-    # ------------------------------------------------------------------ initial point
-    def _constants_guess(self) -> np.ndarray:
-        """The guess's Euler–Lagrange constants, scaled, in the layout of the model's globals."""
-        L, rs = self.problem.length, self.scale.stiffness
-        rho, _ = self.profile.evaluate(self.guess.s)
-        if self.planar:
-            k = self.guess.constants if self.guess.constants is not None else fit_planar_constants(self.guess, rho)
-            return np.array([k[0] * L * L / rs, k[1] * L * L / rs, k[2] * L / rs])
-        a, b = self.guess.constants if self.guess.constants is not None else fit_spatial_constants(self.guess, rho)
-        a_hat, b_hat = np.asarray(a) * L * L / rs, np.asarray(b) * L / rs
-        if self.model.rotation_gauge == "a2":
-            return np.concatenate([[a_hat[0], a_hat[2]], b_hat])
-        if self.model.rotation_gauge == "b2":
-            return np.concatenate([a_hat, [b_hat[0], b_hat[2]]])
-        return np.concatenate([a_hat, b_hat])
-
-    def _gauge_rotate_guess(self) -> str:
-        """Rotate a closed spatial guess about e₁ so that its fitted constants satisfy the stationary gauge,
-        and return the gauge: a₂ = 0 when a has a component off the e₁ axis, else b₂ = 0."""
-        g = self.guess
-        rho, _ = self.profile.evaluate(g.s)
-        a, b = g.constants if g.constants is not None else fit_spatial_constants(g, rho)
-        L, rs = self.problem.length, self.scale.stiffness
-        use_a = math.hypot(a[1], a[2]) * L * L / rs > 1e-6
-        vec = a if use_a else b
-        alpha = math.atan2(vec[1], vec[2])
-        c, s = math.cos(alpha), math.sin(alpha)
-        R = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
-        g.position, g.tangent, g.omega = g.position @ R.T, g.tangent @ R.T, g.omega @ R.T
-        g.normal = parallel_frame(g.position, g.tangent, np.array([0.0, 1.0, 0.0]))
-        g.constants = (R @ a, R @ b)
-        return "a2" if use_a else "b2"
-
     def _initial_w(self) -> np.ndarray:
-        L = self.problem.length
-        s_nodes, s_points = L * self.grid.nodes, L * self.grid.collocation_points
-        if self.planar:
-            states, _ = self.guess.at(np.append(s_nodes, L))
-            states = states / np.array([[1.0], [L], [L]])
-            _, kappa = self.guess.at(s_points)
-            controls = (kappa * L)[None, :] if self.model.nu else np.zeros((0, self.layout.n_points))
-        else:
-            at = self.guess.at(np.append(s_nodes, L))
-            parts = [at["position"] / L, at["tangent"]] + ([at["normal"]] if self.model.nx == 9 else [])
-            states = np.vstack(parts)
-            at_points = self.guess.at(s_points)
-            if self.model.nu == 2:  # curvature function in the parallel frame: κᵢ = −⟨T', Nᵢ⟩, T' = ω×T
-                dt = np.cross(at_points["omega"].T, at_points["tangent"].T)
-                frame = (at_points["normal"].T, np.cross(at_points["tangent"].T, at_points["normal"].T))
-                controls = -np.vstack([np.sum(dt * n, axis=1) for n in frame]) * L
-            elif self.model.nu == 3:
-                controls = at_points["omega"] * L
-            else:
-                controls = np.zeros((0, self.layout.n_points))
-        G = self._constants_guess() if self.model.ng else np.zeros(0)
+        states, controls, G = self.geometry.initial_point(self)
         return self.layout.join_w(states[:, :-1], states[:, -1], controls, G)
 
     # ------------------------------------------------------------------ solve
@@ -248,7 +182,8 @@ class Solver:
         energy = float(self.energy_function(w, p)) * self.scale.energy
         t1 = time.perf_counter()
         checkpoint("certificate")
-        fields = self._planar_fields(raw) if self.planar else self._spatial_fields(raw)
+        fields = self.geometry.fields(self, raw)
+        self.scaled_constants = fields.pop("scaled_constants")
         fields["energy"] = energy
         certify_seconds = time.perf_counter() - t1
         return self._assemble(fields, ipopt, solve_seconds, certify_seconds)
@@ -258,149 +193,15 @@ class Solver:
         the state polynomials in the Euler–Lagrange ODE (f: the Hafner theorem in 2-D, condition 4 in 3-D, with
         the solve's constants k̂) halfway between the nodes, where collocation does not impose it; relative to L
         (positions) and in radians (directions). It scales as h^(d+1) and says where to refine."""
-        constants = self.scaled_constants
-        split = 2 if self.planar else 3
-
-        def rhs(x, rho):
-            n = len(rho)
-            a, b = (np.broadcast_to(part, (n, len(part))) for part in (constants[:split], constants[split:]))
-            return eq.pointwise(eq.planar_el_rhs if self.planar else eq.spatial_el_rhs, x, rho, a, b)
-
+        k = self.scaled_constants
         return self.trajectory.interval_defects(
-            rhs, lambda sigma: self.profile.evaluate(self.problem.length * sigma)[0] / self.scale.stiffness)
+            lambda x, rho: eq.pointwise(self.geometry.el_rhs, x, rho, np.broadcast_to(k, (len(rho), len(k)))),
+            lambda sigma: self.profile.evaluate(self.problem.length * sigma)[0] / self.scale.stiffness)
 
     def certificate_grid(self) -> np.ndarray:
         """σ = s/L where the certificate compares the collocation curve with its re-integration: d + 2 equally
         spaced points on every mesh interval (its edges included), whatever ``output.samples`` is."""
         return self.grid.certificate_grid()
-
-    def _planar_fields(self, raw: _Raw) -> dict:
-        pr, sc = self.problem, self.scale
-        L, d = pr.length, self.scheme.degree
-        s = np.linspace(0.0, L, pr.output["samples"])
-        values, slopes, second = raw.states(s / L, derivatives=2)
-        theta, position, curvature = values[0], values[1:3].T * L, slopes[0] / L
-        rho_s, drho_s = self.profile.evaluate(s)
-        # constants: stationary mode has them as decision variables. In minimize mode they come from the
-        # multipliers λ of the continuity constraints (Ipopt's Lagrangian f + λᵀg), which are minus the
-        # costates p = (p_θ, p_γ) of H = ½ϱκ² + p_θκ + ⟨p_γ, T⟩ at the mesh points: H minimal in κ gives
-        # ϱκ = −p_θ = λ_θ, and p_γ' = 0, p_θ' = ⟨p_γ, JT⟩ match the Hafner theorem with a = p_γ = −λ_γ.
-        if pr.solver["mode"] == "stationary":
-            a_hat, c_hat = raw.G[0:2], float(raw.G[2])
-        else:
-            a_hat = -np.mean(raw.lam_continuity[1:3, :], axis=1)
-            mesh = raw.mesh_states()
-            n = mesh.shape[1]
-            c_hat = float(np.mean(raw.lam_continuity[0] - eq.pointwise(eq.planar_moment, mesh[1:3].T,
-                                                                       np.broadcast_to(a_hat, (n, 2)),
-                                                                       np.zeros(n)).ravel()))
-        a, c = a_hat * sc.stiffness / L ** 2, c_hat * sc.stiffness / L
-        # Euler–Lagrange residual at the collocation points (where the NLP imposes its equations)
-        pts = raw.collocation_states()
-        n = pts.shape[1]
-        predicted = eq.pointwise(eq.planar_moment, pts[1:3].T, np.broadcast_to(a_hat, (n, 2)),
-                                 np.full(n, c_hat)).ravel()
-        moment = predicted if pr.solver["mode"] == "stationary" else self.rho_points * raw.U[0]
-        el_res = float(np.max(np.abs(moment - predicted)) / max(np.max(np.abs(moment)), 1e-300))
-        tangent = np.column_stack([np.cos(theta), np.sin(theta)])
-        lam = eq.pointwise(eq.planar_lambda, rho_s, curvature, np.broadcast_to(a, (len(s), 2)), tangent).ravel()
-        sigma = self.certificate_grid()
-        at = raw.states(sigma, derivatives=0)[0]
-        cert = planar_certificate(pr, self.profile, a, c, L * sigma, at[0], at[1:3].T * L)
-        turning = (raw.xe[0] - raw.X[0, 0]) / (2 * math.pi) if pr.closed else None
-        self.scaled_constants = np.array([a_hat[0], a_hat[1], c_hat])
-        # the paper's connections: the pendulum theorem on the tangent angle, Hafner's inflection line
-        pendulum = connections.pendulum_residual(rho_s, drho_s, theta, curvature, second[0] / L ** 2, a, L)
-        sigma_inflection = connections.inflection_points(s / L, curvature,
-                                                         lambda q: raw.states(q, derivatives=1)[1][0])
-        inflections = raw.states(sigma_inflection, derivatives=0)[0][1:3].T * L
-        line = connections.inflection_line_distance(inflections, a, c, L, sc.stiffness)
-        return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
-                "multipliers": {"a": a, "c": c, "Lambda": lam}, "certificate": cert,
-                "residuals": {"euler_lagrange": el_res, "pendulum": pendulum, "inflection_line": line},
-                "turning_number": turning, "holonomy": None,
-                "connections": {"pendulum": {"q": float(np.linalg.norm(a)), "phi": float(math.atan2(a[1], a[0])),
-                                             "equation": "θ'' = −(q/ϱ) sin(θ − φ) − (ϱ'/ϱ)θ'"},
-                                "inflection_points": {"s": (L * sigma_inflection).tolist(),
-                                                      "position": inflections.tolist(),
-                                                      "line": "⟨Ja, x⟩ = c"}}}
-
-    def _spatial_fields(self, raw: _Raw) -> dict:
-        pr, sc = self.problem, self.scale
-        L, d = pr.length, self.scheme.degree
-        framed = self.model.nx == 9
-        s = np.linspace(0.0, L, pr.output["samples"])
-        values, slopes, second = raw.states(s / L, derivatives=2)
-        position, tangent = values[0:3].T * L, values[3:6].T
-        dtangent, ddt = slopes[3:6].T / L, second[3:6].T / L ** 2
-        rho_s, drho_s = self.profile.evaluate(s)
-        # constants: stationary mode has them as decision variables. In minimize mode, from the continuity
-        # multipliers λ = −p (costates): a = −p_γ = λ_γ and b = −(γ×p_γ + T×p_T + U×p_U), constant along the
-        # curve (Noether: translations and rotations); averaged over the mesh points.
-        if pr.solver["mode"] == "stationary":
-            a_hat, b_hat = (np.asarray(v, dtype=float).ravel()
-                            for v in spatial_constants(ca.DM(raw.G), self.model.rotation_gauge))
-        else:
-            lam, mesh = raw.lam_continuity, raw.mesh_states()
-            a_hat = np.mean(lam[0:3], axis=1)
-            b_all = np.cross(mesh[0:3].T, lam[0:3].T) + np.cross(mesh[3:6].T, lam[3:6].T)
-            if framed:
-                b_all += np.cross(mesh[6:9].T, lam[6:9].T)
-            b_hat = np.mean(b_all, axis=0)
-        a, b = a_hat * sc.stiffness / L ** 2, b_hat * sc.stiffness / L
-        mu = float(eq.spatial_mu(position[0], tangent[0], a, b))
-        # Euler–Lagrange residual (condition 3: ϱω = a×γ + b − μT) at the collocation points
-        pts = raw.collocation_states()
-        n = pts.shape[1]
-        predicted = self.rho_points[:, None] * eq.pointwise(eq.spatial_omega, pts[0:3].T, pts[3:6].T,
-                                                            np.broadcast_to(a_hat, (n, 3)),
-                                                            np.broadcast_to(b_hat, (n, 3)), self.rho_points)
-        if pr.solver["mode"] == "stationary":
-            actual = predicted
-        elif framed:
-            actual = self.rho_points[:, None] * eq.pointwise(eq.parallel_frame_omega, pts[3:6].T, pts[6:9].T,
-                                                             raw.U.T)
-        else:
-            actual = (self.rho_points * raw.U).T
-        el_res = float(np.max(np.linalg.norm(actual - predicted, axis=1)) /
-                       max(np.max(np.linalg.norm(actual, axis=1)), 1e-300))
-        # parallel frame: the model's own when it carries one, else transported along the samples
-        if framed:
-            normal = values[6:9].T
-        else:
-            u0 = np.array([0.0, 1.0, 0.0]) if pr.closed else np.cross(tangent[0], np.eye(3)[int(np.argmin(np.abs(tangent[0])))])
-            normal = parallel_frame(position, tangent, u0)
-        binormal = np.cross(tangent, normal)
-        curvature = np.column_stack([-np.sum(dtangent * normal, axis=1), -np.sum(dtangent * binormal, axis=1)])
-        k2 = np.sum(dtangent ** 2, axis=1)
-        n = len(s)
-        lam_s = eq.pointwise(eq.spatial_lambda, rho_s, k2, np.broadcast_to(a, (n, 3)), tangent).ravel()
-        # Equiv1: ϱT'' + (3/2)ϱ|T'|²T + ϱ'T' − ΛT − μ T×T' + a = 0 (T'' from the state polynomials)
-        equiv1 = (rho_s[:, None] * ddt + 1.5 * (rho_s * k2)[:, None] * tangent + drho_s[:, None] * dtangent
-                  - lam_s[:, None] * tangent - mu * np.cross(tangent, dtangent) + a[None, :])
-        scale_force = max(np.max(np.abs(rho_s[:, None] * ddt)), np.linalg.norm(a), 1e-300)
-        u0 = normal[0] if framed else (np.array([0.0, 1.0, 0.0]) if pr.closed else normal[0])
-        sigma = self.certificate_grid()
-        cert = spatial_certificate(pr, self.profile, a, b, L * sigma, raw.states(sigma, derivatives=0)[0][0:3].T * L,
-                                   tangent[0], u0)
-        kappa_max = float(np.max(k2))
-        cert["necessary_condition"] = necessary_condition_check(rho_s, position, tangent, dtangent, a, b, mu)
-        if framed:
-            w_end = np.array([0.0, 1.0, 0.0]) if pr.closed else np.asarray(pr.ends["end"]["normal"])
-            t_end = tangent[0] if pr.closed else np.asarray(pr.ends["end"]["tangent"])
-            holonomy = holonomy_angle(raw.xe[6:9], w_end, t_end)
-        else:
-            holonomy = cert["holonomy"]
-        self.scaled_constants = np.concatenate([a_hat, b_hat])
-        filament = connections.filament_motion(s, position, tangent, dtangent, rho_s, drho_s, L)
-        return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
-                "multipliers": {"a": a, "b": b, "mu": mu, "Lambda": lam_s}, "certificate": cert,
-                "residuals": {"euler_lagrange": el_res,
-                              "equiv1": float(np.max(np.linalg.norm(equiv1, axis=1)) / scale_force),
-                              "mu_drift": cert["mu_drift"], "filament_rigidity": filament.pop("residual")},
-                "turning_number": None, "holonomy": holonomy, "kappa_max": kappa_max,
-                "connections": {"filament": {**filament, "c2": connections.C2,
-                                             "velocity": "−ϱ T×T' − c₂ϱ'T, fitted modulo T by ω×x + v"}}}
 
     def _assemble(self, f: dict, ipopt: IpoptOutcome, solve_seconds: float, certify_seconds: float) -> Solution:
         pr = self.problem

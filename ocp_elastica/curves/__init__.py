@@ -1,0 +1,65 @@
+"""One geometry per dimension behind the small :class:`Geometry` protocol; :func:`geometry_for` is the only
+place that looks at the problem's dimension.
+
+A geometry knows everything that differs between plane and space curves: the initial guess and how to place
+it, the optimal-control model, the initial point of the NLP, the Euler–Lagrange right-hand side with its
+constants packed in one vector, the fields of a solved trajectory (curve samples, constants from the
+multipliers, residuals, certificate) and the single-shooting set-up of the baseline.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, Protocol
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from ..baseline import _Setup
+    from ..models import Model, Scaling
+    from ..problem import Problem
+    from ..stiffness import Profile
+    from ..trajectory import Trajectory
+
+
+class Geometry(Protocol):
+    """What differs between planar (R²) and spatial (R³) elastic curves. ``solver`` arguments are a
+    :class:`~ocp_elastica.solve.Solver` being built or solved; the geometry reads its ``problem``, ``profile``,
+    ``scale``, ``model``, ``guess``, ``grid``, ``layout`` and ``rho_points``."""
+
+    dimension: int
+    el_states: int  # states of the Euler–Lagrange ODE el_rhs: (θ, x, y) or (γ, T, U)
+    position: slice  # where the position sits in those states
+    ipopt_options: dict  # the Ipopt options this geometry's NLPs converge with
+
+    def el_rhs(self, x, rho, k):
+        """The Euler–Lagrange right-hand side with the constants packed as k = (a, c) or (a, b)."""
+
+    def guess(self, problem: "Problem", profile: "Profile") -> Any:
+        """The initial guess of ``[initial]`` (raises RuntimeError when a shooting guess cannot be integrated)."""
+
+    def orient(self, solver) -> tuple[Any, str | None]:
+        """The guess placed in the model's gauge (a new object) and the rotation gauge of the model's globals."""
+
+    def model(self, problem: "Problem", scale: "Scaling", guess: Any, ends: tuple | None,
+              rotation: str | None) -> "Model":
+        """The optimal-control model; ``ends`` = (x(0), x(1)) of a previous solution, else the guess, picks the
+        branch of the end conditions."""
+
+    def initial_point(self, solver) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(states at the nodes and the end (nx × (N(d+1) + 1)), controls (nu × Nd), globals) from the guess."""
+
+    def fields(self, solver, trajectory: "Trajectory") -> dict:
+        """Samples, constants, residuals, certificate and connections of a solved trajectory (physical units),
+        with ``scaled_constants`` (the packed k of :meth:`el_rhs`, scaled) for the error indicators."""
+
+    def shooting_setup(self, problem: "Problem", profile: "Profile", scale: "Scaling") -> "_Setup":
+        """The scaled single-shooting problem of the baselines."""
+
+
+def geometry_for(problem: "Problem") -> Geometry:
+    """The geometry of ``problem``'s dimension: the one dimension dispatch of the package."""
+    if problem.dimension == 2:
+        from .planar import PLANAR
+        return PLANAR
+    from .spatial import SPATIAL
+    return SPATIAL

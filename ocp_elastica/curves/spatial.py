@@ -1,0 +1,178 @@
+"""Spatial elastic curves (R³): states (γ, T) and, with a prescribed holonomy, a parallel normal U; constants
+(a, b) of condition 4 of the equivalence theorem, ϱγ'' = (a×γ + b)×γ'."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import casadi as ca
+import numpy as np
+
+from .. import connections, equations as eq
+from ..certificate import holonomy_angle, necessary_condition_check, spatial_certificate
+from ..guesses import SpatialGuess, fit_spatial_constants, spatial_guess
+from ..models import Model, Scaling, spatial_constants, spatial_model
+from ..problem import Problem
+from ..stiffness import Profile
+from ..trajectory import Trajectory
+from .frames import parallel_frame, perpendicular
+
+E2 = np.array([0.0, 1.0, 0.0])
+
+
+def _framed(problem: Problem) -> bool:
+    """Whether the model carries a parallel normal U (a prescribed holonomy)."""
+    return problem.curve["holonomy"] is not None
+
+
+class Spatial:
+    """The spatial geometry (see :class:`~ocp_elastica.curves.Geometry`)."""
+
+    dimension = 3
+    el_states = 9
+    position = slice(0, 3)
+    # the adaptive barrier update with the probing oracle was the one setting that converged on every shipped
+    # space-curve problem (monotone stalls on some)
+    ipopt_options = {"mu_strategy": "adaptive", "mu_oracle": "probing"}
+    el_rhs = staticmethod(eq.spatial_el_rhs_packed)
+
+    def guess(self, problem: Problem, profile: Profile) -> SpatialGuess:
+        return spatial_guess(problem, profile)
+
+    def orient(self, solver) -> tuple[SpatialGuess, str | None]:
+        """A closed stationary guess rotated about e₁ so that its fitted constants satisfy the stationary gauge
+        (a new guess), with the gauge: a₂ = 0 when a has a component off the e₁ axis, else b₂ = 0. Other
+        problems keep the guess and have no rotation gauge."""
+        pr, g = solver.problem, solver.guess
+        if not (pr.closed and pr.solver["mode"] == "stationary"):
+            return g, None
+        rho, _ = solver.profile.evaluate(g.s)
+        a, b = g.constants if g.constants is not None else fit_spatial_constants(g, rho)
+        L, rs = pr.length, solver.scale.stiffness
+        use_a = math.hypot(a[1], a[2]) * L * L / rs > 1e-6
+        vec = a if use_a else b
+        alpha = math.atan2(vec[1], vec[2])
+        c, s = math.cos(alpha), math.sin(alpha)
+        R = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+        position, tangent = g.position @ R.T, g.tangent @ R.T
+        rotated = dataclasses.replace(g, position=position, tangent=tangent, omega=g.omega @ R.T,
+                                      normal=parallel_frame(position, tangent, E2), constants=(R @ a, R @ b))
+        return rotated, "a2" if use_a else "b2"
+
+    def model(self, problem: Problem, scale: Scaling, guess: SpatialGuess, ends: tuple | None,
+              rotation: str | None) -> Model:
+        tangents = ({"start": ends[0][3:6], "end": ends[1][3:6]} if ends is not None else
+                    {"start": guess.tangent[0], "end": guess.tangent[-1]})
+        return spatial_model(problem, scale, tangents, rotation)
+
+    def initial_point(self, solver) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        L, guess, grid, model = solver.problem.length, solver.guess, solver.grid, solver.model
+        framed = _framed(solver.problem)
+        at = guess.at(np.append(L * grid.nodes, L))
+        states = np.vstack([at["position"] / L, at["tangent"]] + ([at["normal"]] if framed else []))
+        at_points = guess.at(L * grid.collocation_points)
+        if not model.nu:
+            controls = np.zeros((0, solver.layout.n_points))
+        elif framed:  # curvature function in the parallel frame: κᵢ = −⟨T', Nᵢ⟩, T' = ω×T
+            dt = np.cross(at_points["omega"].T, at_points["tangent"].T)
+            frame = (at_points["normal"].T, np.cross(at_points["tangent"].T, at_points["normal"].T))
+            controls = -np.vstack([np.sum(dt * n, axis=1) for n in frame]) * L
+        else:
+            controls = at_points["omega"] * L
+        return states, controls, self._constants_guess(solver) if model.ng else np.zeros(0)
+
+    @staticmethod
+    def _constants_guess(solver) -> np.ndarray:
+        """The guess's (â, b̂), scaled, in the layout of the model's globals (its rotation gauge)."""
+        L, rs, guess = solver.problem.length, solver.scale.stiffness, solver.guess
+        rho, _ = solver.profile.evaluate(guess.s)
+        a, b = guess.constants if guess.constants is not None else fit_spatial_constants(guess, rho)
+        a_hat, b_hat = np.asarray(a) * L * L / rs, np.asarray(b) * L / rs
+        if solver.model.rotation_gauge == "a2":
+            return np.concatenate([[a_hat[0], a_hat[2]], b_hat])
+        if solver.model.rotation_gauge == "b2":
+            return np.concatenate([a_hat, [b_hat[0], b_hat[2]]])
+        return np.concatenate([a_hat, b_hat])
+
+    @staticmethod
+    def _constants(solver, raw: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+        """(â, b̂), scaled. Stationary mode has them as decision variables. In minimize mode, from the continuity
+        multipliers λ = −p (costates): a = −p_γ = λ_γ and b = −(γ×p_γ + T×p_T + U×p_U), constant along the curve
+        (Noether: translations and rotations); averaged over the mesh points."""
+        if solver.problem.solver["mode"] == "stationary":
+            return tuple(np.asarray(v, dtype=float).ravel()
+                         for v in spatial_constants(ca.DM(raw.G), solver.model.rotation_gauge))
+        lam, mesh = raw.lam_continuity, raw.mesh_states()
+        b_all = np.cross(mesh[0:3].T, lam[0:3].T) + np.cross(mesh[3:6].T, lam[3:6].T)
+        if _framed(solver.problem):
+            b_all += np.cross(mesh[6:9].T, lam[6:9].T)
+        return np.mean(lam[0:3], axis=1), np.mean(b_all, axis=0)
+
+    @staticmethod
+    def _el_residual(solver, raw: Trajectory, a_hat: np.ndarray, b_hat: np.ndarray) -> float:
+        """Euler–Lagrange residual (condition 3: ϱω = a×γ + b − μT) at the collocation points, relative."""
+        pts, rho = raw.collocation_states(), solver.rho_points
+        n = pts.shape[1]
+        predicted = rho[:, None] * eq.pointwise(eq.spatial_omega, pts[0:3].T, pts[3:6].T,
+                                                np.broadcast_to(a_hat, (n, 3)), np.broadcast_to(b_hat, (n, 3)), rho)
+        if solver.problem.solver["mode"] == "stationary":
+            actual = predicted
+        elif _framed(solver.problem):
+            actual = rho[:, None] * eq.pointwise(eq.parallel_frame_omega, pts[3:6].T, pts[6:9].T, raw.U.T)
+        else:
+            actual = (rho * raw.U).T
+        return float(np.max(np.linalg.norm(actual - predicted, axis=1)) /
+                     max(np.max(np.linalg.norm(actual, axis=1)), 1e-300))
+
+    def fields(self, solver, raw: Trajectory) -> dict:
+        pr, sc = solver.problem, solver.scale
+        L, framed = pr.length, _framed(pr)
+        s = np.linspace(0.0, L, pr.output["samples"])
+        values, slopes, second = raw.states(s / L, derivatives=2)
+        position, tangent = values[0:3].T * L, values[3:6].T
+        dtangent, ddt = slopes[3:6].T / L, second[3:6].T / L ** 2
+        rho_s, drho_s = solver.profile.evaluate(s)
+        a_hat, b_hat = self._constants(solver, raw)
+        a, b = a_hat * sc.stiffness / L ** 2, b_hat * sc.stiffness / L
+        mu = float(eq.spatial_mu(position[0], tangent[0], a, b))
+        # parallel frame: the model's own when it carries one, else transported along the samples
+        if framed:
+            normal = values[6:9].T
+        else:
+            normal = parallel_frame(position, tangent, E2 if pr.closed else perpendicular(tangent[0]))
+        binormal = np.cross(tangent, normal)
+        curvature = np.column_stack([-np.sum(dtangent * normal, axis=1), -np.sum(dtangent * binormal, axis=1)])
+        k2 = np.sum(dtangent ** 2, axis=1)
+        n = len(s)
+        lam_s = eq.pointwise(eq.spatial_lambda, rho_s, k2, np.broadcast_to(a, (n, 3)), tangent).ravel()
+        equiv1 = eq.pointwise(eq.equiv1_residual, rho_s, drho_s, tangent, dtangent, ddt, lam_s, np.full(n, mu),
+                              np.broadcast_to(a, (n, 3)))  # T'' from the state polynomials
+        scale_force = max(np.max(np.abs(rho_s[:, None] * ddt)), np.linalg.norm(a), 1e-300)
+        u0 = E2 if pr.closed and not framed else normal[0]
+        sigma = solver.grid.certificate_grid()
+        cert = spatial_certificate(pr, solver.profile, a, b, L * sigma,
+                                   raw.states(sigma, derivatives=0)[0][0:3].T * L, tangent[0], u0)
+        cert["necessary_condition"] = necessary_condition_check(rho_s, position, tangent, dtangent, a, b, mu)
+        if framed:
+            w_end = E2 if pr.closed else np.asarray(pr.ends["end"]["normal"])
+            t_end = tangent[0] if pr.closed else np.asarray(pr.ends["end"]["tangent"])
+            holonomy = holonomy_angle(raw.xe[6:9], w_end, t_end)
+        else:
+            holonomy = cert["holonomy"]
+        filament = connections.filament_motion(s, position, tangent, dtangent, rho_s, drho_s, L)
+        return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
+                "multipliers": {"a": a, "b": b, "mu": mu, "Lambda": lam_s}, "certificate": cert,
+                "residuals": {"euler_lagrange": self._el_residual(solver, raw, a_hat, b_hat),
+                              "equiv1": float(np.max(np.linalg.norm(equiv1, axis=1)) / scale_force),
+                              "mu_drift": cert["mu_drift"], "filament_rigidity": filament.pop("residual")},
+                "turning_number": None, "holonomy": holonomy, "scaled_constants": np.concatenate([a_hat, b_hat]),
+                "connections": {"filament": {**filament, "c2": connections.C2,
+                                             "velocity": "−ϱ T×T' − c₂ϱ'T, fitted modulo T by ω×x + v"}}}
+
+    def shooting_setup(self, problem: Problem, profile: Profile, scale: Scaling):
+        from ..baseline import spatial_setup
+        return spatial_setup(problem, profile, scale)
+
+
+SPATIAL = Spatial()
