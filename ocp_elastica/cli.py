@@ -10,6 +10,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from . import sweep
+
 EXIT_SOLVED, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
 SOLVE_HELP = """\
@@ -59,6 +61,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="directory for bench.csv, bench.md and bench.png (created if missing; default: .)")
     b.add_argument("--problems", metavar="DIR",
                    help="directory with the shipped problem files (default: ./problems, or the repository's)")
+    sweep.add_parser(sub)
     return parser
 
 
@@ -75,6 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``ocp-elastica`` command; returns the exit code."""
     args = _parser().parse_args(argv)
     try:
+        if args.command == "sweep":
+            return sweep.command(args)
         if args.command == "bench":
             from .bench import command
 

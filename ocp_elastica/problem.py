@@ -8,6 +8,7 @@ README ("Problem files"); :data:`DEFAULTS` holds every default in one place.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import difflib
 import math
 import re
@@ -68,6 +69,7 @@ class Problem:
     solver: dict
     output: dict
     source: str = "<dict>"
+    sweep: dict | None = None  # the [sweep] table (vary, combine), validated by ocp_elastica.sweep
 
     @property
     def dimension(self) -> int:
@@ -86,7 +88,7 @@ class Problem:
         structure: absent optional fields (None) are left out, so it validates back to the same problem."""
         return _prune({"name": self.name, "description": self.description, "curve": self.curve,
                        "stiffness": self.stiffness, "ends": self.ends, "initial": self.initial,
-                       "solver": self.solver, "output": self.output})
+                       "solver": self.solver, "output": self.output, "sweep": self.sweep})
 
     def replace(self, **changes: Any) -> "Problem":
         """A re-validated copy with ``changes`` applied: keys are dotted field paths with ``__`` for the dot,
@@ -310,7 +312,8 @@ def _kind(value: Any) -> str:
 def validate(data: dict, file: str, text: str | None, base_dir: Path, stem: str | None = None) -> Problem:
     """Validate the parsed problem ``data``; ``file``/``text`` are used for error messages."""
     check = _Checker(file, text)
-    check.table(data, "", ("name", "description", "curve", "stiffness", "ends", "initial", "solver", "output"))
+    check.table(data, "", ("name", "description", "curve", "stiffness", "ends", "initial", "solver", "output",
+                           "sweep"))
     name = check.string(data, "name", stem or Path(file).stem)
     description = check.string(data, "description", "")
     curve = _curve(check, data)
@@ -321,6 +324,13 @@ def validate(data: dict, file: str, text: str | None, base_dir: Path, stem: str 
     output = _output(check, data)
     problem = Problem(name, description, curve, stiffness, ends, initial, solver, output, file)
     _check_stiffness_positive(check, problem)
+    if "sweep" in data:
+        from .sweep import SweepError, check_table
+
+        try:
+            problem = dataclasses.replace(problem, sweep=check_table(data["sweep"], problem.to_dict()))
+        except SweepError as exc:
+            raise check.fail(f"sweep.{exc.argument}" if exc.argument else "sweep", exc.message) from None
     return problem
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from typing import Callable
 
 import numpy as np
 
@@ -64,13 +65,23 @@ def _level(solver: Solver, sol: Solution, estimate: dict | None) -> dict:
             "build_seconds": sol.solver["build_seconds"], "solve_seconds": sol.solver["solve_seconds"]}
 
 
-def solve(problem: Problem) -> Solution:
+Step = Callable[[Problem, "np.ndarray | None", "Solver | None"], "tuple[Solver, Solution]"]
+
+
+def fresh_step(problem: Problem, mesh: np.ndarray | None, start: Solver | None) -> tuple[Solver, Solution]:
+    """One solve on ``mesh`` with a new build (warm-started from ``start``'s solution when given)."""
+    solver = Solver(problem, mesh, start=start)
+    return solver, solver.solve()
+
+
+def solve(problem: Problem, step: Step = fresh_step) -> Solution:
     """Solve ``problem`` to its ``solver.tol`` (or once on its mesh when ``solver.refine`` is false) and return
-    the solution with ``error_estimate`` {position, energy} and ``mesh`` {intervals, edges, history}."""
+    the solution with ``error_estimate`` {position, energy} and ``mesh`` {intervals, edges, history}.
+    ``step(problem, mesh, start)`` runs each solve (default :func:`fresh_step`; a sweep passes one that
+    re-solves solvers it built before)."""
     opts = problem.solver
     t0 = time.perf_counter()
-    solver = Solver(problem)
-    sol = solver.solve()
+    solver, sol = step(problem, None, None)
     if not opts["refine"] or opts["tol"] < CERTIFIABLE_TOL:  # below it the certificate says why; no mesh helps
         return _finish(sol, solver, None, [_level(solver, sol, None)], [sol], t0, None)
     tol, cap = opts["tol"], opts["max_intervals"]
@@ -82,15 +93,13 @@ def solve(problem: Problem) -> Solution:
     while sol.status == "not_converged" and retries and 2 * solver.layout.N <= cap:
         # a first mesh too coarse for the curve: start again from the guess on the halved mesh
         history.append(_level(solver, sol, None))
-        solver, retries = Solver(problem, halved(solver.mesh)), retries - 1
-        sol = solver.solve()
+        (solver, sol), retries = step(problem, halved(solver.mesh), None), retries - 1
         spent.append(sol)
     while True:
         if sol.status == "not_converged":
             history.append(_level(solver, sol, None))
             return _finish(sol, solver, None, history, spent, t0, None)
-        check = Solver(problem, halved(solver.mesh), start=solver)
-        check_sol = check.solve()
+        check, check_sol = step(problem, halved(solver.mesh), solver)
         spent.append(check_sol)
         if check_sol.status == "not_converged":
             history.append(_level(solver, sol, None))
@@ -112,8 +121,7 @@ def solve(problem: Problem) -> Solution:
         if len(mesh) == len(check.mesh) and np.allclose(mesh, check.mesh, rtol=0, atol=1e-15):
             solver, sol = check, check_sol
         else:
-            solver = Solver(problem, mesh, start=solver)
-            sol = solver.solve()
+            solver, sol = step(problem, mesh, solver)
             spent.append(sol)
 
 
