@@ -44,7 +44,7 @@ CHUNKS_PER_WORKER = 4  # contiguous chunks per worker and structure group: balan
 MAX_CHUNK = 64  # points of one local chunk
 DASK_CHUNK = 8  # points of one Dask task: its results arrive (and are written) when the task finishes
 KEEP_SOLVERS = 4  # built solvers a worker keeps (least recently used dropped first)
-CONNECT_TIMEOUT = 5.0  # seconds to reach a Dask scheduler
+CONNECT_TIMEOUT = 3.0  # seconds to reach a Dask scheduler
 PROGRESS_INTERVAL = 1.0  # seconds between progress lines
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "VECLIB_MAXIMUM_THREADS",
                     "NUMEXPR_NUM_THREADS")
@@ -324,7 +324,7 @@ class PointSolver:
     last converged solver of the same variable layout on the same first mesh."""
 
     def __init__(self, worker: str):
-        self.worker = worker
+        self.worker, self.count = worker, 0
         self.base_key: str | None = None
         self.base: Problem | None = None
         self.solvers: OrderedDict[tuple, Any] = OrderedDict()
@@ -351,7 +351,8 @@ class PointSolver:
             return failure_row(item, "invalid", str(exc), self.worker), None
         except Exception as exc:
             return failure_row(item, "error", f"{type(exc).__name__}: {exc}", self.worker), None
-        row = solution_row(item, sol, self.worker, time.perf_counter() - t0)
+        self.count += 1
+        row = {**solution_row(item, sol, self.worker, time.perf_counter() - t0), "worker_points": self.count}
         return row, dataclasses.replace(sol, extra={**sol.extra, "sweep": row})
 
     def _solve(self, problem: Problem, changes: dict) -> Solution:
@@ -403,13 +404,24 @@ def solution_row(item: dict, sol: Solution, worker: str, seconds: float) -> dict
             "iterations": sol.solver.get("iterations"), "intervals": sol.solver.get("intervals"),
             "error_position": est.get("position"), "error_energy": est.get("energy"),
             "build_seconds": sol.solver.get("build_seconds"), "solve_seconds": sol.solver.get("solve_seconds"),
-            "seconds": seconds, "worker": worker, "point": item["index"], "message": sol.message}
+            "seconds": seconds, "rss_mb": resident_mb(), "worker": worker, "point": item["index"],
+            "message": sol.message}
+
+
+def resident_mb() -> float | None:
+    """This process's resident memory in MB (Linux /proc; None elsewhere)."""
+    try:
+        with open("/proc/self/statm", encoding="ascii") as fh:
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1e6
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 def failure_row(item: dict, status: str, message: str, worker: str) -> dict:
     """The table row of a point without a solution ("invalid" or "error")."""
     empty = dict.fromkeys(("energy", *CONSTANTS, "turning_number", "holonomy", "iterations", "intervals",
-                           "error_position", "error_energy", "build_seconds", "solve_seconds", "seconds"))
+                           "error_position", "error_energy", "build_seconds", "solve_seconds", "seconds", "rss_mb",
+                           "worker_points"))
     return {**item["values"], "status": status, **empty, "worker": worker, "point": item["index"],
             "message": message}
 
@@ -556,7 +568,7 @@ class Progress:
     def __init__(self, total: int, already: int, failed: int, quiet: bool, stream: Any = None):
         self.total, self.done, self.failed, self.quiet = total, already, failed, quiet
         self.stream = stream or sys.stderr
-        self.new, self.t0, self.shown, self.last = 0, time.perf_counter(), 0.0, ""
+        self.new, self.t0, self.shown, self.last = 0, time.perf_counter(), 0.0, -1
 
     def point(self, status: str) -> None:
         self.done += 1
@@ -575,10 +587,13 @@ class Progress:
     def show(self, final: bool = False) -> None:
         self.shown = time.perf_counter()
         line = self.line()
-        if self.quiet or (final and line == self.last):
+        if self.quiet:
             return
-        self.last = line
         tty = getattr(self.stream, "isatty", lambda: False)()
+        if final and self.done == self.last:
+            print("", file=self.stream, end="\n" if tty else "", flush=True)
+            return
+        self.last = self.done
         end = "\n" if final or not tty else ""
         print(("\r" if tty else "") + line + end, file=self.stream, end="", flush=True)
 
@@ -809,7 +824,7 @@ def _run_dask(plan: SweepPlan, todo: list[int], client: Any, record: Callable) -
     for items in _chunks(plan, todo, n, DASK_CHUNK):
         futures[client.submit(_dask_chunk, base, plan.problem.source, items, pure=False)] = items
     try:
-        for future in as_completed(list(futures)):
+        for future in as_completed(list(futures), loop=client.loop):
             items = futures.pop(future)
             try:
                 results = future.result()
