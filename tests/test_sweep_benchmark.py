@@ -52,7 +52,7 @@ def test_sweep_benchmark(tmp_path):
              "| --- | --- | --- | --- | --- | --- | --- |"]
     checks = []
     dask_overhead = []
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
     try:
         for label, (name, vary) in SWEEPS.items():
             base = problem(name)

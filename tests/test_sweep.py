@@ -1,0 +1,313 @@
+"""Parameter sweeps: specs and plans, answers against the closed form and fresh solves, resumption, failures,
+a killed worker, Ctrl-C, the pool, a real Dask LocalCluster, the CLI and the [sweep] table."""
+
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ocp_elastica as oe
+from ocp_elastica.sweep import SweepError, Vary, plan_sweep
+
+from conftest import PROBLEMS, ROOT, problem
+
+PLANAR = PROBLEMS / "paper_planar_3fold_k1.toml"
+
+
+def exact_energy(amplitude: float, offset: float = 1.5, length: float = 6 * math.pi) -> float:
+    """Constant-moment curve on whole periods (NOTES.md): B = 2π²k²/∫ϱ⁻¹ ds, ∫ϱ⁻¹ = L/√(c₀² − A²), k = 1."""
+    return 2 * math.pi ** 2 * math.sqrt(offset ** 2 - amplitude ** 2) / length
+
+
+def cli(*args: str, cwd: Path = ROOT, timeout: float = 240) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "OCP_ELASTICA_CACHE": "off"}
+    return subprocess.run([sys.executable, "-m", "ocp_elastica", "sweep", *args], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def point_files(out: Path) -> list[Path]:
+    return sorted((out / "points").glob("p*.json"))
+
+
+# ------------------------------------------------------------------------------------------ specs and plans
+def test_vary_parses_ranges_and_arithmetic():
+    v = Vary.parse("curve.length=4*pi:8*pi:5")
+    assert v.name == "curve.length" and v.count == 5
+    np.testing.assert_allclose(v.values(), np.linspace(4 * math.pi, 8 * math.pi, 5), rtol=0, atol=0)
+    assert Vary.parse("stiffness.amplitude=0.5:0.5:1").values().tolist() == [0.5]
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("stiffness.amplitude=1:0:3", "reversed range"),
+    ("stiffness.amplitude=1:1:3", "empty range"),
+    ("stiffness.amplitude=0:1:0", "at least 1"),
+    ("stiffness.amplitude=0:1:-1", "at least 1"),
+    ("stiffness.amplitude=0:1:2.5", "positive integer"),
+    ("stiffness.amplitude=0:1:1", "COUNT = 1"),
+    ("stiffness.amplitude=0:x:3", "START and STOP"),
+    ("stiffness.amplitude=0:inf:3", "START and STOP"),
+    ("stiffness.amplitude", "NAME=START:STOP:COUNT"),
+])
+def test_bad_ranges_name_the_argument(text, fragment):
+    with pytest.raises(SweepError) as err:
+        Vary.parse(text)
+    assert err.value.argument == f"--vary {text}" and fragment in err.value.message
+
+
+@pytest.mark.parametrize("vary, argument, fragment", [
+    (["nope=0:1:2"], "--vary nope", "no such field"),
+    (["amplitude=0:1:2"], "--vary amplitude", "stiffness.amplitude"),
+    (["curve.closed=0:1:2"], "--vary curve.closed", "not a numeric field"),
+    (["name=0:1:2"], "--vary name", "not a numeric field"),
+    (["curve.turning_number=1:2:3"], "--vary curve.turning_number=1:2:3", "integer field"),
+    (["curve.length=1:2:2", "curve.length=1:3:2"], "--vary curve.length", "more than once"),
+])
+def test_bad_names(vary, argument, fragment):
+    with pytest.raises(SweepError) as err:
+        plan_sweep(oe.load_problem(PLANAR), vary)
+    assert err.value.argument == argument and fragment in err.value.message
+
+
+def test_large_sweeps_need_yes_and_are_not_materialised():
+    p = oe.load_problem(PLANAR)
+    t0 = time.perf_counter()
+    with pytest.raises(SweepError) as err:
+        plan_sweep(p, ["stiffness.amplitude=0:1:10000", "curve.length=15:25:1000"])
+    assert err.value.argument == "--yes" and "10,000,000" in err.value.message
+    assert time.perf_counter() - t0 < 30  # a bound against building 10⁷ problems, not a timing goal
+
+
+def test_zip_needs_equal_counts():
+    p = oe.load_problem(PLANAR)
+    with pytest.raises(SweepError, match="same COUNT"):
+        plan_sweep(p, ["stiffness.amplitude=0:1:3", "curve.length=15:25:4"], "zip")
+    plan = plan_sweep(p, ["stiffness.amplitude=0:1:3", "curve.length=15:25:3"], "zip")
+    assert [pt.values for pt in plan.points] == [{"stiffness.amplitude": 0.0, "curve.length": 15.0},
+                                                 {"stiffness.amplitude": 0.5, "curve.length": 20.0},
+                                                 {"stiffness.amplitude": 1.0, "curve.length": 25.0}]
+
+
+def test_grid_order_is_a_snake_through_neighbours():
+    p = oe.load_problem(PLANAR)
+    plan = plan_sweep(p, ["stiffness.amplitude=0:1:3", "curve.length=15:25:4", "stiffness.offset=2:3:2"])
+    assert len(plan.points) == 24 and sorted(plan.order) == list(range(24))
+    steps = [np.abs(np.subtract(np.unravel_index(a, plan.shape), np.unravel_index(b, plan.shape))).sum()
+             for a, b in zip(plan.order, plan.order[1:])]
+    assert steps == [1] * 23  # each step changes one value by one grid step
+    assert plan.points[7].values == {"stiffness.amplitude": 0.0, "curve.length": 25.0, "stiffness.offset": 3.0}
+
+
+def test_vector_elements_and_integer_fields():
+    p = oe.load_problem(PROBLEMS / "pinned_pinned.toml")
+    plan = plan_sweep(p, ["ends.end.position[0]=0.3:0.5:3", "solver.intervals=16:32:2"])
+    point = plan.points[3]
+    assert point.values == {"ends.end.position[0]": 0.4, "solver.intervals": 32}
+    q = p.replace(**point.changes)
+    assert q.ends["end"]["position"][0] == 0.4 and q.solver["intervals"] == 32
+    assert q.ends["end"]["position"][1] == p.ends["end"]["position"][1]
+
+
+def test_invalid_combinations_are_points_not_errors():
+    plan = plan_sweep(oe.load_problem(PLANAR), ["stiffness.amplitude=0.3:1.8:6"])
+    invalid = [pt.index for pt in plan.points if pt.invalid]
+    assert invalid == [4, 5]  # amplitude 1.5 and 1.8 ≥ offset 1.5: ϱ ≤ 0 somewhere
+    assert "stiffness must be positive" in plan.points[5].invalid
+    assert 4 not in plan.order and 5 not in plan.order
+
+
+# ------------------------------------------------------------------------------------------ answers
+def test_sweep_matches_the_closed_form_and_fresh_solves(tmp_path):
+    """Energy along the amplitude of ϱ = A sin(s + ξ) + 1.5 on L = 6π: B(A) = π√(2.25 − A²)/3 (constant-moment
+    curves), at the re-solved points to the solver's tol; and two points equal fresh single solves to 1e-10."""
+    p = oe.load_problem(PLANAR)
+    vary = ["stiffness.amplitude=0.3:1.8:6"]
+    result = oe.run_sweep(p, vary, tmp_path, workers=1)
+    t = result.table()
+    assert list(t["status"]) == ["solved"] * 4 + ["invalid"] * 2 and result.failed == 2 and not result.ok
+    amplitudes = t["stiffness.amplitude"][:4]
+    exact = np.array([exact_energy(a) for a in amplitudes])
+    np.testing.assert_allclose(t["energy"][:4], exact, rtol=1e-9)  # tol 1e-8, estimates ≈ 1e-13
+    np.testing.assert_allclose(t["c"][:4], exact / math.pi, rtol=1e-8)  # c = 2πk/∫ϱ⁻¹ = B/(πk), k = 1
+    plan = plan_sweep(p, vary)
+    for i in (1, 3):
+        fresh = oe.solve(p.replace(**plan.points[i].changes))
+        assert abs(fresh.energy - t["energy"][i]) <= 1e-10 * fresh.energy
+    sol = oe.Solution.load(tmp_path / "points" / "p0000002.json")
+    assert sol.status == "solved" and sol.certificate["passed"] and sol.error_estimate is not None
+    assert sol.extra["sweep"]["energy"] == sol.energy == t["energy"][2]
+    assert sol.problem["stiffness"]["amplitude"] == pytest.approx(0.9)
+    bad = json.loads((tmp_path / "points" / "p0000005.json").read_text())
+    assert bad["status"] == "invalid" and "stiffness" in bad["message"]
+    header = (tmp_path / "sweep.csv").read_text().splitlines()[0].split(",")
+    assert header[:4] == ["stiffness.amplitude", "status", "energy", "a1"]
+    assert (tmp_path / "sweep.png").stat().st_size > 0
+
+
+def test_resolves_use_each_points_own_parameters(tmp_path):
+    """Two varied fields on a grid, re-solved in snake order on one build: every point's energy is that of
+    its own amplitude and length (fresh solves of two corners; all six energies distinct)."""
+    p = oe.load_problem(PLANAR)
+    vary = ["stiffness.amplitude=0.4:0.8:2", "curve.length=16:20:3"]
+    t = oe.run_sweep(p, vary, tmp_path, workers=1, plot=True).table()
+    assert set(t["status"]) == {"solved"}
+    assert t["solve_seconds"].shape == (6,) and len(set(np.round(t["energy"], 9))) == 6
+    plan = plan_sweep(p, vary)
+    for i in (0, 5):
+        fresh = oe.solve(p.replace(**plan.points[i].changes))
+        assert abs(fresh.energy - t["energy"][i]) <= 1e-10 * fresh.energy
+
+
+# ------------------------------------------------------------------------------------------ resumption, failures
+def test_rerun_skips_finished_points_and_retry_recomputes_failed(tmp_path):
+    """solver.max_iter = 1 cannot converge: that point is recorded as not_converged and the sweep goes on."""
+    p = oe.load_problem(PLANAR)
+    vary = ["solver.max_iter=1:41:2"]
+    first = oe.run_sweep(p, vary, tmp_path, workers=1)
+    t = first.table()
+    assert list(t["status"]) == ["not_converged", "solved"] and first.computed == 2
+    assert "Ipopt stopped" in t["message"][0]
+    again = oe.run_sweep(p, vary, tmp_path, workers=1)
+    assert again.computed == 0 and list(again.table()["status"]) == ["not_converged", "solved"]
+    retry = oe.run_sweep(p, vary, tmp_path, workers=1, retry_failed=True)
+    assert retry.computed == 1
+    (tmp_path / "points" / "p0000001.json").unlink()
+    missing = oe.run_sweep(p, vary, tmp_path, workers=1)
+    assert missing.computed == 1 and missing.table()["status"][1] == "solved"
+
+
+def test_another_sweep_in_the_same_directory_is_refused(tmp_path):
+    p = oe.load_problem(PLANAR)
+    oe.run_sweep(p, ["stiffness.amplitude=0.3:0.6:2"], tmp_path, workers=1, plot=False)
+    before = {f: f.stat().st_mtime_ns for f in tmp_path.rglob("*")}
+    with pytest.raises(SweepError) as err:
+        oe.run_sweep(p, ["stiffness.amplitude=0.3:0.7:2"], tmp_path, workers=1)
+    assert err.value.argument == "-o" and "another sweep" in err.value.message
+    assert {f: f.stat().st_mtime_ns for f in tmp_path.rglob("*")} == before
+
+
+def test_pool_matches_one_process_and_survives_a_killed_worker(tmp_path):
+    """Two spawned workers; one is killed (SIGKILL) once the first point is written: the point it was solving
+    is recorded as "error", the rest of its chunk goes to a replacement, every other point is solved with the
+    same energy as in one process; a rerun with --retry-failed completes the sweep."""
+    p = oe.load_problem(PLANAR)
+    vary = ["stiffness.amplitude=0.2:1.0:9"]
+    here = oe.run_sweep(p, vary, tmp_path / "one", workers=1, plot=False).table()
+    out = tmp_path / "pool"
+    killed: list[int] = []
+
+    def kill_one():
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not point_files(out):
+            time.sleep(0.02)
+        children = multiprocessing.active_children()
+        if children:
+            os.kill(children[0].pid, signal.SIGKILL)
+            killed.append(children[0].pid)
+
+    killer = threading.Thread(target=kill_one)
+    killer.start()
+    result = oe.run_sweep(p, vary, out, workers=2, plot=False)
+    killer.join()
+    assert killed
+    t = result.table()
+    errors = np.flatnonzero(t["status"] == "error")
+    assert len(errors) <= 1 and np.all(t["status"][t["status"] != "error"] == "solved")
+    if len(errors):  # the worker may have been between points
+        assert "worker process died" in t["message"][errors[0]]
+    ok = t["status"] == "solved"
+    np.testing.assert_allclose(t["energy"][ok], here["energy"][ok], rtol=1e-10)
+    assert len(point_files(out)) == 9
+    final = oe.run_sweep(p, vary, out, workers=2, plot=False, retry_failed=True)
+    assert final.ok and final.computed == len(errors)
+
+
+def test_dask_local_cluster_runs_the_sweep(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    p = oe.load_problem(PLANAR)
+    vary = ["stiffness.amplitude=0.3:0.9:3", "curve.length=6*pi:6*pi:1"]
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0") as cluster:
+        result = oe.run_sweep(p, vary, tmp_path, scheduler=cluster.scheduler_address, plot=False)
+    t = result.table()
+    assert result.ok and result.computed == 3
+    np.testing.assert_allclose(t["energy"], [exact_energy(a) for a in (0.3, 0.6, 0.9)], rtol=1e-9)
+    assert oe.Solution.load(tmp_path / "points" / "p0000001.json").certificate["passed"]
+
+
+# ------------------------------------------------------------------------------------------ command line
+def test_cli_sweep_progress_outputs_and_exit_codes(tmp_path):
+    out = tmp_path / "out"
+    r = cli(str(PLANAR), "--vary", "stiffness.amplitude=0.3:1.5:3", "-o", str(out), "--workers", "1")
+    assert r.returncode == 1, r.stderr  # amplitude 1.5 is invalid
+    assert "points/s" in r.stderr and "3/3 points" in r.stderr and "Traceback" not in r.stderr
+    assert r.stdout.startswith("FAILED: 2/3 points solved, 1 failed")
+    assert {f.name for f in out.iterdir()} == {"points", "sweep.csv", "sweep.npz", "sweep.json", "sweep.png"}
+    assert len(point_files(out)) == 3
+    quiet = cli(str(PLANAR), "--vary", "stiffness.amplitude=0.3:1.5:3", "-o", str(out), "-q")
+    assert quiet.returncode == 1 and quiet.stderr == "" and "(0 computed now)" in quiet.stdout
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--vary", "nope=0:1:2"], "--vary nope: no such field"),
+    (["--vary", "stiffness.amplitude=1:0:2"], "reversed range"),
+    (["--vary", "stiffness.amplitude=0:1:0"], "COUNT must be at least 1"),
+    (["--vary", "stiffness.amplitude=0:1:10000", "--vary", "curve.length=15:25:1000"], "--yes"),
+    (["--vary", "stiffness.amplitude=0:1:2", "--workers", "0"], "--workers"),
+    (["--vary", "stiffness.amplitude=0:1:2", "--scheduler", "tcp://127.0.0.1:9"], "--scheduler: cannot reach"),
+    ([], "nothing to vary"),
+])
+def test_cli_bad_input_exits_2_and_writes_nothing(tmp_path, args, fragment):
+    out = tmp_path / "out"
+    r = cli(str(PLANAR), *args, "-o", str(out))
+    assert r.returncode == 2 and fragment in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not out.exists()
+
+
+def test_sweep_table_in_the_problem_file(tmp_path, tmp_problem):
+    text = PLANAR.read_text() + '\n[sweep]\nvary = ["stiffness.amplitude=0.3:0.6:2"]\ncombine = "grid"\n'
+    path = tmp_problem(text)
+    assert oe.load_problem(path).sweep == {"vary": ["stiffness.amplitude=0.3:0.6:2"], "combine": "grid"}
+    r = cli(str(path), "-o", str(tmp_path / "out"), "-q")
+    assert r.returncode == 0, r.stderr
+    energy = np.load(tmp_path / "out" / "sweep.npz")["energy"]
+    np.testing.assert_allclose(energy, [exact_energy(0.3), exact_energy(0.6)], rtol=1e-9)
+    bad = tmp_problem(PLANAR.read_text() + '\n[sweep]\nvary = ["stiffness.amplitud=0.3:0.6:2"]\n', "bad.toml")
+    r = cli(str(bad), "-o", str(tmp_path / "bad"))
+    line = len(PLANAR.read_text().splitlines()) + 3
+    assert r.returncode == 2 and f"bad.toml:{line}: sweep.vary: stiffness.amplitud: no such field" in r.stderr
+    assert not (tmp_path / "bad").exists()
+    with pytest.raises(oe.ProblemError, match="sweep.combine"):
+        oe.load_problem(tmp_problem(text.replace('"grid"', '"mesh"'), "c.toml"))
+
+
+def test_ctrl_c_keeps_finished_points_and_a_rerun_completes(tmp_path):
+    out = tmp_path / "out"
+    args = [sys.executable, "-m", "ocp_elastica", "sweep", str(PLANAR), "--vary", "stiffness.amplitude=0.2:1.2:40",
+            "-o", str(out), "--workers", "1", "--no-plot"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "OCP_ELASTICA_CACHE": "off"}
+    proc = subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(point_files(out)) < 2:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    assert "interrupted" in stderr and "Traceback" not in stderr
+    done = len(point_files(out))
+    assert 2 <= done < 40
+    t = np.load(out / "sweep.npz")
+    assert (t["status"] == "solved").sum() == done and (t["status"] == "missing").sum() == 40 - done
+    r = cli(str(PLANAR), "--vary", "stiffness.amplitude=0.2:1.2:40", "-o", str(out), "--workers", "1",
+            "--no-plot", "-q")
+    assert r.returncode == 0 and f"({40 - done} computed now)" in r.stdout
