@@ -443,6 +443,7 @@ def _process_main(wid: int, base: dict, source: str, tasks: Any, results: Any) -
     _limit_threads()
     solver = PointSolver(f"{socket.gethostname()}:{os.getpid()}")
     while True:
+        results.put(("idle", wid))
         chunk = tasks.get()
         if chunk is None:
             return
@@ -745,6 +746,7 @@ def _run_pool(plan: SweepPlan, todo: list[int], workers: int, record: Callable) 
     chunks = dict(enumerate(_chunks(plan, todo, workers, MAX_CHUNK)))
     for cid, items in chunks.items():
         tasks.put((cid, items))
+    queued = len(chunks)  # chunks put but not yet taken by a worker
     base = plan.problem.to_dict()
     saved = {k: os.environ.get(k) for k in THREAD_VARIABLES}
     _limit_threads()  # inherited by the spawned workers: one BLAS/MUMPS thread each
@@ -756,7 +758,7 @@ def _run_pool(plan: SweepPlan, todo: list[int], workers: int, record: Callable) 
         procs[wid] = ctx.Process(target=_process_main, args=(wid, base, plan.problem.source, tasks, results),
                                  daemon=True)
         procs[wid].start()
-        state[wid] = {"chunk": None, "current": None}
+        state[wid] = {"chunk": None, "current": None, "idle": False}
 
     try:
         for wid in range(workers):
@@ -774,8 +776,11 @@ def _run_pool(plan: SweepPlan, todo: list[int], workers: int, record: Callable) 
                 msg = None
             if msg is not None:
                 kind, wid = msg[0], msg[1]
-                if kind == "chunk":
-                    state[wid]["chunk"] = msg[2]
+                if kind == "idle":
+                    state[wid]["idle"] = True
+                elif kind == "chunk":
+                    state[wid].update(chunk=msg[2], idle=False)
+                    queued -= 1
                 elif kind == "start":
                     state[wid]["current"] = msg[2]
                 else:
@@ -785,6 +790,14 @@ def _run_pool(plan: SweepPlan, todo: list[int], workers: int, record: Callable) 
                         done.add(row["point"])
                         record(row, sol)
                 continue
+            if queued == 0 and all(st["idle"] for st in state.values()):
+                # every chunk was taken and every worker waits: points still missing were lost with a worker
+                for i in todo:
+                    if i not in done:
+                        done.add(i)
+                        record(failure_row(_item(plan.points[i]), "error", "lost: its worker process ended "
+                                           "before reporting it", "coordinator"), None)
+                break
             for wid, proc in list(procs.items()):
                 if proc.is_alive():
                     continue
@@ -799,6 +812,7 @@ def _run_pool(plan: SweepPlan, todo: list[int], workers: int, record: Callable) 
                 if rest:
                     chunks[next_id] = rest
                     tasks.put((next_id, rest))
+                    queued += 1
                     next_id += 1
                 start(next_id)
                 next_id += 1

@@ -196,10 +196,12 @@ def test_another_sweep_in_the_same_directory_is_refused(tmp_path):
     assert {f: f.stat().st_mtime_ns for f in tmp_path.rglob("*")} == before
 
 
-def test_pool_matches_one_process_and_survives_a_killed_worker(tmp_path):
-    """Two spawned workers; one is killed (SIGKILL) once the first point is written: the point it was solving
-    is recorded as "error", the rest of its chunk goes to a replacement, every other point is solved with the
-    same energy as in one process; a rerun with --retry-failed completes the sweep."""
+def test_pool_matches_one_process_and_survives_a_killed_worker(tmp_path, monkeypatch):
+    """Two spawned workers with one chunk each (5 and 4 points); one is killed (SIGKILL) once the first point
+    is written, so its chunk has points left: the point it was solving is recorded as "error", the rest of its
+    chunk goes to a replacement, every other point is solved with the same energy as in one process; a rerun
+    with --retry-failed completes the sweep."""
+    monkeypatch.setattr("ocp_elastica.sweep.CHUNKS_PER_WORKER", 1)
     p = oe.load_problem(PLANAR)
     vary = ["stiffness.amplitude=0.2:1.0:9"]
     here = oe.run_sweep(p, vary, tmp_path / "one", workers=1, plot=False).table()
