@@ -207,13 +207,12 @@ def _check_varies(varies: Sequence[Vary], combine: str, data: dict) -> list[bool
 @dataclass
 class Point:
     """One point: its index (row of the table, in the order of the grid, last --vary fastest), the values
-    of the varied fields, the changes for ``Problem.replace`` and, if the values do not give a valid
-    problem, the message."""
+    of the varied fields, the changes for ``Problem.replace`` and its variable layout (see :func:`_layout`).
+    The point's problem is validated by the worker that solves it (an invalid one is recorded as such)."""
 
     index: int
     values: dict[str, float]
     changes: dict[str, Any]
-    invalid: str | None = None
     group: tuple = ()
 
 
@@ -237,10 +236,10 @@ class SweepPlan:
 
 def plan_sweep(problem: Problem, vary: Sequence[Vary | str] | None = None, combine: str | None = None,
                yes: bool = False) -> SweepPlan:
-    """Validate the sweep and every point (nothing is solved or written). ``vary`` defaults to the problem's
-    ``[sweep]`` table, ``combine`` ("grid": every combination; "zip": the i-th values together) to the table's
-    or "grid". Raises :class:`SweepError` for bad input; a point whose values make an invalid problem is kept
-    with its message (it is recorded as "invalid", it does not stop the sweep)."""
+    """Validate the sweep (nothing is solved or written). ``vary`` defaults to the problem's ``[sweep]``
+    table, ``combine`` ("grid": every combination; "zip": the i-th values together) to the table's or
+    "grid". Raises :class:`SweepError` for bad input. A point whose values make an invalid problem (found by
+    its worker) is recorded as "invalid"; it does not stop the sweep."""
     table = problem.sweep or {}
     if vary is None or len(vary) == 0:
         if not table:
@@ -261,12 +260,12 @@ def plan_sweep(problem: Problem, vary: Sequence[Vary | str] | None = None, combi
         raise SweepError("--yes", f"the sweep has {total:,} points (more than {LARGE_SWEEP:,}): pass --yes to run it")
     columns = [[int(round(x)) if is_int else float(x) for x in v.values()] for v, is_int in zip(varies, integer)]
     combos = itertools.product(*columns) if combine == "grid" else zip(*columns)
-    points = [_point(i, base, data, varies, combo) for i, combo in enumerate(combos)]
+    points = [_point(i, data, varies, combo) for i, combo in enumerate(combos)]
     shape = tuple(counts) if combine == "grid" else None
     return SweepPlan(base, varies, combine, shape, points, _solving_order(points, shape))
 
 
-def _point(index: int, base: Problem, data: dict, varies: Sequence[Vary], combo: Sequence[float]) -> Point:
+def _point(index: int, data: dict, varies: Sequence[Vary], combo: Sequence[float]) -> Point:
     new = copy.deepcopy(data)
     roots: dict[str, list[str | int]] = {}
     for v, value in zip(varies, combo):
@@ -277,19 +276,17 @@ def _point(index: int, base: Problem, data: dict, varies: Sequence[Vary], combo:
         roots["__".join(head)] = head
     changes = {key: _lookup(new, head) for key, head in roots.items()}
     values = {v.name: value for v, value in zip(varies, combo)}
-    try:
-        problem = base.replace(**changes)
-    except ProblemError as exc:
-        return Point(index, values, changes, invalid=str(exc))
-    return Point(index, values, changes, group=_layout(problem))
+    return Point(index, values, changes, group=_layout(new))
 
 
-def _layout(problem: Problem) -> tuple:
-    """What fixes the NLP's variable layout (so that one point's solution can start another's solve): the
-    structure less the parameters baked into it (holonomy value, profile, mesh)."""
-    c, s = problem.curve, problem.solver
-    ends = tuple((w, tuple(k for k, v in sorted(e.items()) if v is not None)) for w, e in sorted(problem.ends.items()))
-    return (c["dimension"], c["closed"], c["holonomy"] is None, s["mode"], ends)
+def _layout(data: dict) -> tuple:
+    """What fixes the NLP's variable layout (so that one point's solution can start another's solve), from a
+    problem dict (``Problem.to_dict()``): the structure less the parameters baked into it (holonomy value,
+    profile, mesh)."""
+    c = data.get("curve", {})
+    ends = tuple((w, tuple(sorted(k for k, v in e.items() if v is not None)))
+                 for w, e in sorted(data.get("ends", {}).items()))
+    return (c.get("dimension"), c.get("closed"), c.get("holonomy") is None, data.get("solver", {}).get("mode"), ends)
 
 
 def _solving_order(points: list[Point], shape: tuple[int, ...] | None) -> list[int]:
@@ -301,8 +298,7 @@ def _solving_order(points: list[Point], shape: tuple[int, ...] | None) -> list[i
         snake = [int(np.ravel_multi_index(idx, shape)) for idx in _snake(shape)]
     groups: OrderedDict[tuple, list[int]] = OrderedDict()
     for i in snake:
-        if points[i].invalid is None:
-            groups.setdefault(points[i].group, []).append(i)
+        groups.setdefault(points[i].group, []).append(i)
     return [i for group in groups.values() for i in group]
 
 
@@ -359,7 +355,7 @@ class PointSolver:
         from .refinement import solve
         from .solve import Solver, _structure
 
-        structure, layout = _structure(problem), _layout(problem)
+        structure, layout = _structure(problem), _layout(problem.to_dict())
 
         def step(p: Problem, mesh: np.ndarray | None, start: Any) -> tuple[Any, Solution]:
             # only uniform meshes are kept (the first mesh and its halvings): graded ones are the point's own
@@ -591,8 +587,9 @@ class Progress:
         if self.quiet:
             return
         tty = getattr(self.stream, "isatty", lambda: False)()
-        if final and self.done == self.last:
-            print("", file=self.stream, end="\n" if tty else "", flush=True)
+        if final and self.done == self.last:  # already shown: only end the line of a terminal
+            if tty:
+                print(file=self.stream, flush=True)
             return
         self.last = self.done
         end = "\n" if final or not tty else ""
@@ -672,11 +669,6 @@ def execute(plan: SweepPlan, output_dir: str | Path, *, workers: int | None = No
     out.check(plan)
     rows = out.finished(plan)
     out.start(plan)
-    for p in plan.points:
-        if p.invalid is not None and (p.index not in rows or retry_failed):
-            row = failure_row(_item(p), "invalid", p.invalid, "coordinator")
-            out.write_point(row, None)
-            rows[p.index] = row
     todo = [i for i in plan.order if i not in rows or (retry_failed and rows[i]["status"] != "solved")]
     for i in todo:
         rows.pop(i, None)
@@ -911,11 +903,19 @@ def command(args: argparse.Namespace) -> int:
                          retry_failed=args.retry_failed, quiet=args.quiet, plot=not args.no_plot)
     except (ProblemError, SweepError) as exc:
         return invalid(str(exc))
+    except OSError as exc:
+        return invalid(f"-o {args.output_dir}: cannot write there ({exc.strerror or exc})")
     except SweepInterrupted as exc:
         r = exc.result
         print(f"ocp-elastica sweep: interrupted; {r.total - r.missing}/{r.total} points are in {r.directory} "
               "(rerun the same command to continue)", file=sys.stderr)
         return 130
+    except KeyboardInterrupt:
+        raise
+    except Exception as exc:  # never a traceback
+        print(f"ocp-elastica sweep: internal error ({type(exc).__name__}: {exc}); the points written so far are "
+              "kept. Please report it.", file=sys.stderr)
+        return 1
     finally:
         if client is not None:
             client.close()

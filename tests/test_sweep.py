@@ -118,12 +118,16 @@ def test_vector_elements_and_integer_fields():
     assert q.ends["end"]["position"][1] == p.ends["end"]["position"][1]
 
 
-def test_invalid_combinations_are_points_not_errors():
-    plan = plan_sweep(oe.load_problem(PLANAR), ["stiffness.amplitude=0.3:1.8:6"])
-    invalid = [pt.index for pt in plan.points if pt.invalid]
-    assert invalid == [4, 5]  # amplitude 1.5 and 1.8 ≥ offset 1.5: ϱ ≤ 0 somewhere
-    assert "stiffness must be positive" in plan.points[5].invalid
-    assert 4 not in plan.order and 5 not in plan.order
+def test_points_are_grouped_by_variable_layout():
+    """End positions are NLP parameters, holonomy values are baked into the NLP (a new build per point), but
+    neither changes the variable layout: one group each, in snake order, so each point starts from its
+    neighbour."""
+    p = oe.load_problem(PROBLEMS / "pinned_pinned.toml")
+    plan = plan_sweep(p, ["ends.end.position[0]=0.3:0.5:3"])
+    assert len({pt.group for pt in plan.points}) == 1 and plan.order == [0, 1, 2]
+    q = oe.load_problem(PROBLEMS / "holonomy_circle_constant.toml")
+    plan = plan_sweep(q, ["curve.holonomy=0.5:1.5:3", "curve.length=6:7:2"])
+    assert len({pt.group for pt in plan.points}) == 1 and plan.order == [0, 1, 3, 2, 4, 5]
 
 
 # ------------------------------------------------------------------------------------------ answers
