@@ -48,8 +48,8 @@ def _sample_check(base, vary, table, count, seed=1):
 def test_sweep_benchmark(tmp_path):
     from dask.distributed import LocalCluster
 
-    lines = ["| sweep | runner | points | solved | wall s | points/s | efficiency vs 1 worker |",
-             "| --- | --- | --- | --- | --- | --- | --- |"]
+    lines = ["| sweep | runner | points | solved | wall s | points/s | efficiency vs 1 worker | s per point in its "
+             "worker | workers busy | Ipopt iterations |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     checks = []
     dask_overhead = []
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
@@ -63,13 +63,15 @@ def test_sweep_benchmark(tmp_path):
                 result, wall = _timed(base, vary, out, plot=False, **kw)
                 walls[runner] = wall
                 rate = result.total / wall
-                eff = "" if not walls or runner.startswith("1 ") else \
-                    f"{walls['1 process, re-solves'] / (2 * wall):.2f}"
+                single = runner.startswith("1 ")
+                eff = "" if single else f"{walls['1 process, re-solves'] / (2 * wall):.2f}"
+                t = result.table()
+                busy = np.nansum(t["seconds"]) / ((1 if single else 2) * wall)  # share of wall time spent solving
                 lines.append(f"| {label} | {runner} | {result.total} | {result.solved} | {wall:.1f} | {rate:.2f} "
-                             f"| {eff} |")
+                             f"| {eff} | {np.nanmean(t['seconds']):.3f} | {busy:.2f} | {int(np.nansum(t['iterations']))} |")
                 print(lines[-1], flush=True)
-                if runner.startswith("1 "):
-                    table = result.table()
+                if single:
+                    table = t
             dask_overhead.append((label, (walls["Dask LocalCluster, 2 workers"] - walls["--workers 2"]) / result.total))
             diffs, fresh_failed, n = _sample_check(base, vary, table, 10 if name.startswith("paper") else 5)
             checks.append(f"| {label} | {n} | {len(diffs)} | {fresh_failed} | {max(diffs) if diffs else float('nan'):.1e} |")
