@@ -431,8 +431,9 @@ def _limit_threads() -> None:
         os.environ[name] = "1"
 
 
-def _process_main(wid: int, base: dict, source: str, tasks: Any, results: Any) -> None:
-    """A local worker process: solve chunks from ``tasks`` until None, reporting each point to ``results``."""
+def _process_main(wid: int, base: dict, source: str, directory: str, tasks: Any, results: Any) -> None:
+    """A local worker process: solve chunks from ``tasks`` until None, writing each point's file into the sweep
+    ``directory`` and reporting its row to ``results``."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the coordinator handles Ctrl-C and ends the workers
@@ -448,7 +449,8 @@ def _process_main(wid: int, base: dict, source: str, tasks: Any, results: Any) -
         for item in items:
             results.put(("start", wid, item["index"]))
             row, sol = solver.run(base, source, item)
-            results.put(("done", wid, row, sol))
+            SweepDirectory(directory).write_point(row, sol)
+            results.put(("done", wid, row))
 
 
 _DASK_STATE: dict[int, PointSolver] = {}
@@ -501,12 +503,20 @@ class SweepDirectory:
         for path in folder.glob("p*.json"):
             try:
                 index = int(path.stem[1:])
-                row = json.loads(path.read_text(encoding="utf-8"))["sweep"]
-            except (OSError, ValueError, KeyError, TypeError):
+            except ValueError:
                 continue
-            if 0 <= index < len(plan.points):
+            row = self.read_row(index)
+            if row is not None and 0 <= index < len(plan.points):
                 rows[index] = row
         return rows
+
+    def read_row(self, index: int) -> dict | None:
+        """The table row in a point's file, or None if it has none (missing, partial or foreign)."""
+        try:
+            row = json.loads(self.point_path(index).read_text(encoding="utf-8"))["sweep"]
+        except (OSError, ValueError, KeyError, TypeError):
+            return None
+        return row if isinstance(row, dict) and row.get("point") == index else None
 
     def write_point(self, row: dict, sol: Solution | None) -> None:
         path = self.point_path(row["point"])
@@ -675,9 +685,10 @@ def execute(plan: SweepPlan, output_dir: str | Path, *, workers: int | None = No
     progress = Progress(len(plan.points), len(rows), sum(r["status"] != "solved" for r in rows.values()), quiet)
     computed = 0
 
-    def record(row: dict, sol: Solution | None) -> None:
+    def record(row: dict, sol: Solution | None, written: bool = False) -> None:
         nonlocal computed
-        out.write_point(row, sol)
+        if not written:
+            out.write_point(row, sol)
         rows[row["point"]] = row
         computed += 1
         progress.point(row["status"])
@@ -688,8 +699,11 @@ def execute(plan: SweepPlan, output_dir: str | Path, *, workers: int | None = No
             if client is not None:
                 _run_dask(plan, todo, client, record)
             else:
-                n = workers or len(os.sched_getaffinity(0))
-                (_run_here if n <= 1 or len(todo) == 1 else _run_pool)(plan, todo, min(n, len(todo)), record)
+                n = min(workers or len(os.sched_getaffinity(0)), len(todo))
+                if n <= 1:
+                    _run_here(plan, todo, record)
+                else:
+                    _run_pool(plan, todo, n, record, out)
     except KeyboardInterrupt:
         interrupted = True
     progress.show(final=True)
@@ -720,16 +734,17 @@ def _chunks(plan: SweepPlan, todo: list[int], workers: int, limit: int) -> list[
     return out
 
 
-def _run_here(plan: SweepPlan, todo: list[int], workers: int, record: Callable) -> None:
+def _run_here(plan: SweepPlan, todo: list[int], record: Callable) -> None:
     solver = PointSolver(f"{socket.gethostname()}:{os.getpid()}")
     base = plan.problem.to_dict()
     for i in todo:
         record(*solver.run(base, plan.problem.source, _item(plan.points[i])))
 
 
-def _run_pool(plan: SweepPlan, todo: list[int], workers: int, record: Callable) -> None:
-    """Spawned worker processes pulling chunks from a queue and reporting every point; a worker that dies
-    gets its point in flight recorded as "error" and the rest of its chunk handed to a replacement."""
+def _run_pool(plan: SweepPlan, todo: list[int], workers: int, record: Callable, out: SweepDirectory) -> None:
+    """Spawned worker processes pulling chunks from a queue, writing each point's file and reporting its row;
+    a worker that dies gets its point in flight recorded as "error" and the rest of its chunk handed to a
+    replacement."""
     import multiprocessing as mp
     import queue
 
@@ -747,8 +762,8 @@ def _run_pool(plan: SweepPlan, todo: list[int], workers: int, record: Callable) 
     done: set[int] = set()
 
     def start(wid: int) -> None:
-        procs[wid] = ctx.Process(target=_process_main, args=(wid, base, plan.problem.source, tasks, results),
-                                 daemon=True)
+        procs[wid] = ctx.Process(target=_process_main, args=(wid, base, plan.problem.source, str(out.path), tasks,
+                                                             results), daemon=True)
         procs[wid].start()
         state[wid] = {"chunk": None, "current": None, "idle": False}
 
@@ -776,11 +791,11 @@ def _run_pool(plan: SweepPlan, todo: list[int], workers: int, record: Callable) 
                 elif kind == "start":
                     state[wid]["current"] = msg[2]
                 else:
-                    row, sol = msg[2], msg[3]
+                    row = msg[2]
                     state[wid]["current"] = None
                     if row["point"] not in done:
                         done.add(row["point"])
-                        record(row, sol)
+                        record(row, None, written=True)
                 continue
             if queued == 0 and all(st["idle"] for st in state.values()):
                 # every chunk was taken and every worker waits: points still missing were lost with a worker
@@ -797,9 +812,12 @@ def _run_pool(plan: SweepPlan, todo: list[int], workers: int, record: Callable) 
                 current, cid = info[1]["current"], info[1]["chunk"]
                 if current is not None and current not in done:
                     done.add(current)
-                    item = _item(plan.points[current])
-                    record(failure_row(item, "error", f"the worker process died (exit code {proc.exitcode}) while "
-                                       "solving this point", f"pid {proc.pid}"), None)
+                    row = out.read_row(current)  # written just before the worker died?
+                    if row is not None:
+                        record(row, None, written=True)
+                    else:
+                        record(failure_row(_item(plan.points[current]), "error", f"the worker process died (exit "
+                                           f"code {proc.exitcode}) while solving this point", f"pid {proc.pid}"), None)
                 rest = [it for it in chunks.get(cid, []) if it["index"] not in done]
                 if rest:
                     chunks[next_id] = rest
