@@ -48,9 +48,9 @@ CONNECT_TIMEOUT = 3.0  # seconds to reach a Dask scheduler
 PROGRESS_INTERVAL = 1.0  # seconds between progress lines
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "VECLIB_MAXIMUM_THREADS",
                     "NUMEXPR_NUM_THREADS")
-FAILED = ("not_certified", "not_converged", "invalid", "error")
-"""Point statuses other than "solved": "invalid" = the combination of values is not a valid problem,
-"error" = the solve raised or its worker died."""
+STATUSES = ("solved", "not_certified", "not_converged", "invalid", "error", "missing")
+"""Point statuses in the table: those of a solve, "invalid" (the combination of values is not a valid
+problem), "error" (the solve raised or its worker died) and "missing" (not computed yet)."""
 CONSTANTS = ("a1", "a2", "a3", "b1", "b2", "b3", "c", "mu")
 
 

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import ocp_elastica as oe
-from ocp_elastica.sweep import SweepError, Vary, plan_sweep
+from ocp_elastica.sweep import STATUSES, SweepError, Vary, plan_sweep
 
 from conftest import PROBLEMS, ROOT, problem
 
@@ -139,6 +139,7 @@ def test_sweep_matches_the_closed_form_and_fresh_solves(tmp_path):
     result = oe.run_sweep(p, vary, tmp_path, workers=1)
     t = result.table()
     assert list(t["status"]) == ["solved"] * 4 + ["invalid"] * 2 and result.failed == 2 and not result.ok
+    assert set(t["status"]) <= set(STATUSES)
     amplitudes = t["stiffness.amplitude"][:4]
     exact = np.array([exact_energy(a) for a in amplitudes])
     np.testing.assert_allclose(t["energy"][:4], exact, rtol=1e-9)  # tol 1e-8, estimates ≈ 1e-13
