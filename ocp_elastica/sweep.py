@@ -339,14 +339,23 @@ class PointSolver:
             problem = self.base.replace(**item["changes"])
         except ProblemError as exc:
             return failure_row(item, "invalid", str(exc), self.worker), None
-        try:
-            sol = self._solve(problem, item["changes"])
-        except KeyboardInterrupt:
-            raise
-        except ProblemError as exc:
-            return failure_row(item, "invalid", str(exc), self.worker), None
-        except Exception as exc:
-            return failure_row(item, "error", f"{type(exc).__name__}: {exc}", self.worker), None
+        from .solve import _interruptible
+
+        # Ctrl-C may land in a CasADi callback (the certificate's cvodes), which turns it into a failed
+        # integration: the flag tells an interrupt from a failing point
+        with _interruptible() as interrupted:
+            try:
+                sol = self._solve(problem, item["changes"])
+            except KeyboardInterrupt:
+                raise
+            except ProblemError as exc:
+                return failure_row(item, "invalid", str(exc), self.worker), None
+            except Exception as exc:
+                if interrupted():
+                    raise KeyboardInterrupt from None
+                return failure_row(item, "error", f"{type(exc).__name__}: {exc}", self.worker), None
+            if interrupted():
+                raise KeyboardInterrupt
         self.count += 1
         row = {**solution_row(item, sol, self.worker, time.perf_counter() - t0), "worker_points": self.count}
         return row, dataclasses.replace(sol, extra={**sol.extra, "sweep": row})
