@@ -1,4 +1,4 @@
-"""Sweep benchmark (``python -m pytest tests/test_sweep_benchmark.py -m benchmark -s``; about 15 minutes on
+"""Sweep benchmark (``python -m pytest tests/test_sweep_benchmark.py -m benchmark -s``; 28 minutes on a loaded
 2 cores): points per second for one process with re-solves, a 2-process pool and a Dask LocalCluster of 2
 workers, on a 400-point planar sweep and a 100-point 3-D holonomy sweep; a sample of points against fresh
 single solves; worker and coordinator memory over a 2,000-point sweep. Prints Markdown tables."""
