@@ -75,8 +75,10 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--problems", metavar="DIR",
                    help="directory with the shipped problem files (default: ./problems, or the repository's)")
     from .export import add_parser as add_export_parser
+    from .sweep import add_parser as add_sweep_parser
 
     add_export_parser(sub)
+    add_sweep_parser(sub)
     return parser
 
 
@@ -94,6 +96,10 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``ocp-elastica`` command; returns the exit code."""
     args = _parser().parse_args(argv)
     try:
+        if args.command == "sweep":  # keeps the points finished before a Ctrl-C, and says so itself
+            from .sweep import command
+
+            return command(args)
         with interruptible():
             if args.command == "bench":
                 return _bench(args)
