@@ -76,15 +76,17 @@ MUTANTS = [
       "return -rho * ca.dot(ca.cross(tangent, dtangent), spatial_moment(gamma, a, b) - mu * tangent)", INDEPENDENT),
     # ------------------------------------------------------------------ stiffness
     Mutant("spline-natural", "closed tables with a natural instead of a periodic spline", (
-        ("stiffness.py", "joins = [(i, i + 1) for i in range(n - 1)] + ([(n - 1, 0)] if periodic else [])",
-         "joins = [(i, i + 1) for i in range(n - 1)]"),
-        ("stiffness.py", "    if not periodic:\n        put(0, d3)",
-         "    if periodic:\n        put(0, d2(0.0)); row += 1\n        put(n - 1, d2(h[n - 1])); row += 1\n"
-         "    else:\n        put(0, d3)")), (INDEPENDENT,)),
+        ("stiffness.py", "    if periodic:\n        # unknowns",
+         "    natural, periodic = periodic, False\n    if periodic:\n        # unknowns"),
+        ("stiffness.py", "(2 * d1 + h[-1]) * h[-2] * delta[-1]) / d1]])\n",
+         "(2 * d1 + h[-1]) * h[-2] * delta[-1]) / d1]])\n        if natural:\n"
+         "            vals[[0, 1, -2, -1]] = [2.0, 1.0, 1.0, 2.0]\n"
+         "            rhs[[0, -1]] = 3 * delta[0], 3 * delta[-1]\n")), (INDEPENDENT,)),
     m("spline-not-a-knot-closed", "closed tables with the open curves' not-a-knot spline", "stiffness.py",
-      "periodic=closed)", "periodic=False)", INDEPENDENT),
+      "periodic = closed and periodic_table(spec[\"values\"])", "periodic = False", INDEPENDENT),
     m("table-drop-cubic", "table pieces without their cubic term", "stiffness.py",
-      "t * (coeffs[2, i] + t * coeffs[3, i])", "t * coeffs[2, i]", "tests/test_building_blocks.py"),
+      "return c0 + t * (c1 + t * (c2 + t * c3)), c1 + t * (2 * c2 + 3 * t * c3)",
+      "return c0 + t * (c1 + t * c2), c1 + t * 2 * c2", INDEPENDENT, "tests/test_stiffness.py"),
     m("sinusoid-cos", "sinusoid profile with cos instead of sin", "stiffness.py",
       "amplitude * ca.sin(wavenumber * s + phase) + offset", "amplitude * ca.cos(wavenumber * s + phase) + offset",
       SHIPPED_2D),
@@ -137,6 +139,24 @@ MUTANTS = [
       "    if np.any(bad):\n", "    if False:\n", "tests/test_mutations.py"),
     m("accept-unsorted-table", "an unsorted table accepted", "problem.py",
       "    if np.any(steps <= 0):\n", "    if False:\n", "tests/test_mutations.py"),
+    # ------------------------------------------------------------------ added with the guesses, connections, exports
+    m("arc-turning-branch", "the arc guess takes the most bent of its turning branches", "guesses.py",
+      "if best is None or bend < best[0] * (1 - 1e-9):", "if best is None or bend > best[0] * (1 + 1e-9):",
+      "tests/test_guesses.py"),
+    m("pendulum-drop-damping", "pendulum residual without the ϱ'θ' term", "equations.py",
+      "return rho * ddtheta + drho * dtheta - ca.dot(a, rotate90(tangent))",
+      "return rho * ddtheta - ca.dot(a, rotate90(tangent))", "tests/test_connections.py"),
+    m("filament-sign", "filament velocity +ϱ T×T'", "equations.py",
+      "return -rho * ca.cross(tangent, dtangent) - c2 * drho * tangent",
+      "return rho * ca.cross(tangent, dtangent) - c2 * drho * tangent", "tests/test_connections.py"),
+    m("inflection-line-sign", "inflection line ⟨Ja, x⟩ = −c", "equations.py",
+      "return (ca.dot(rotate90(a), point) - c) / ca.norm_2(a)",
+      "return (ca.dot(rotate90(a), point) + c) / ca.norm_2(a)", "tests/test_connections.py"),
+    m("obj-radius-law", "OBJ round wire with r ∝ ϱ^(1/3)", "export.py",
+      '"quartic-root": 0.25', '"quartic-root": 1 / 3', "tests/test_export.py"),
+    m("bvp-energy-start", "solve_bvp peer with the energy quadrature started off zero", "baseline_bvp.py",
+      "g = ca.vertcat(ya[:nx] - setup.x0(p), ya[nx],", "g = ca.vertcat(ya[:nx] - setup.x0(p), ya[nx] - 1e-6,",
+      "tests/test_baseline_bvp.py"),
 ]
 
 
