@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from typing import Callable
 
 import numpy as np
 
@@ -50,21 +51,31 @@ def _level(solver: Solver, sol: Solution, estimate: dict | None) -> dict:
             "build_seconds": sol.solver["build_seconds"], "solve_seconds": sol.solver["solve_seconds"]}
 
 
-def solve(problem: Problem) -> Solution:
+Step = Callable[[Problem, "np.ndarray | None", "Solver | None"], "tuple[Solver, Solution]"]
+
+
+def fresh_step(problem: Problem, mesh: np.ndarray | None, start: Solver | None) -> tuple[Solver, Solution]:
+    """One solve on ``mesh`` with a new build (warm-started from ``start``'s solution when given)."""
+    solver = Solver(problem, mesh, start=start)
+    return solver, solver.solve()
+
+
+def solve(problem: Problem, step: Step = fresh_step) -> Solution:
     """Solve ``problem`` to its ``solver.tol`` (or once on its mesh when ``solver.refine`` is false) and return
     the solution with ``error_estimate`` {position, energy} and ``mesh`` {intervals, edges, history}. With
     ``solver.time_limit`` the work stops at that many seconds: the best converged solution so far (else the
-    stopped one) is returned as "not_converged". Progress goes to the active :func:`progress.monitor`."""
+    stopped one) is returned as "not_converged". Progress goes to the active :func:`progress.monitor`.
+    ``step(problem, mesh, start)`` runs each solve (default :func:`fresh_step`; a sweep passes one that
+    re-solves solvers it built before)."""
     with progress.monitor(problem.solver["time_limit"]) as mon:
-        return _refine(problem, mon)
+        return _refine(problem, mon, step)
 
 
-def _refine(problem: Problem, mon: progress.Monitor) -> Solution:
+def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
     opts = problem.solver
     t0 = time.perf_counter()
     mon.say(f"{problem.name}: solving on {opts['intervals']} intervals × degree {opts['degree']}")
-    solver = Solver(problem)
-    sol = solver.solve()
+    solver, sol = step(problem, None, None)
     if not opts["refine"] or opts["tol"] < CERTIFIABLE_TOL:  # below it the certificate says why; no mesh helps
         return _finish(sol, solver, None, [_level(solver, sol, None)], [sol], t0, None)
     tol, cap = opts["tol"], opts["max_intervals"]
@@ -76,9 +87,8 @@ def _refine(problem: Problem, mon: progress.Monitor) -> Solution:
     while sol.status == Status.NOT_CONVERGED and retries and 2 * solver.layout.N <= cap and not mon.expired():
         # a first mesh too coarse for the curve: start again from the guess on the halved mesh
         history.append(_level(solver, sol, None))
-        solver, retries = Solver(problem, halved(solver.mesh)), retries - 1
-        mon.say(f"Ipopt did not converge; solving again from the guess on {solver.layout.N} intervals")
-        sol = solver.solve()
+        mon.say(f"Ipopt did not converge; solving again from the guess on {2 * solver.layout.N} intervals")
+        (solver, sol), retries = step(problem, halved(solver.mesh), None), retries - 1
         spent.append(sol)
     best: tuple[Solution, Solver, dict | None] | None = None  # the last converged solve and its estimate
     while True:
@@ -92,9 +102,8 @@ def _refine(problem: Problem, mon: progress.Monitor) -> Solution:
         if mon.expired():
             history.append(_level(solver, sol, None))
             return _finish(sol, solver, None, history, spent, t0, _time_limit(None, mon))
-        check = Solver(problem, halved(solver.mesh), start=solver)
-        mon.say(f"estimating the error: solving on {check.layout.N} intervals (every interval halved)")
-        check_sol = check.solve()
+        mon.say(f"estimating the error: solving on {2 * solver.layout.N} intervals (every interval halved)")
+        check, check_sol = step(problem, halved(solver.mesh), solver)
         spent.append(check_sol)
         if check_sol.status == Status.NOT_CONVERGED:
             history.append(_level(solver, sol, None))
@@ -122,9 +131,8 @@ def _refine(problem: Problem, mon: progress.Monitor) -> Solution:
         if len(mesh) == len(check.mesh) and np.allclose(mesh, check.mesh, rtol=0, atol=1e-15):
             solver, sol = check, check_sol
         else:
-            solver = Solver(problem, mesh, start=solver)
-            mon.say(f"refining: solving on {solver.layout.N} intervals")
-            sol = solver.solve()
+            mon.say(f"refining: solving on {len(mesh) - 1} intervals")
+            solver, sol = step(problem, mesh, solver)
             spent.append(sol)
 
 

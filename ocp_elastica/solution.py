@@ -226,3 +226,8 @@ def _json_kind(value: Any) -> str:
     return {dict: "an object", list: "a list", str: "a string", bool: "a boolean", int: "a number",
             float: "a number", type(None): "null"}.get(type(value), type(value).__name__)
 
+
+def write_json(path: str | Path, data: Any) -> Path:
+    """Write ``data`` as JSON (no NaN) atomically with the umask's mode (:func:`write_atomic`); the folder is
+    created if missing. Returns the path."""
+    return write_atomic(path, json.dumps(data, indent=1, allow_nan=False) + "\n")
