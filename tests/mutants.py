@@ -105,24 +105,26 @@ MUTANTS = [
     m("cvodes-loose", "certificate's cvodes at rtol 1e-6", "integrate.py", "RTOL = 1e-13", "RTOL = 1e-6",
       SHIPPED_2D),
     # ------------------------------------------------------------------ outputs
-    m("equiv1-drop-a", "the +a term dropped from the Equiv1 residual", "solve.py",
-      "- mu * np.cross(tangent, dtangent) + a[None, :])", "- mu * np.cross(tangent, dtangent))", INDEPENDENT),
-    m("kappa-swap", "spatial κ₁ and κ₂ swapped in the output", "solve.py",
+    m("equiv1-drop-a", "the +a term dropped from the Equiv1 residual", "equations.py",
+      "- lam * tangent - mu * ca.cross(tangent, dtangent) + a)", "- lam * tangent - mu * ca.cross(tangent, dtangent))",
+      INDEPENDENT),
+    m("kappa-swap", "spatial κ₁ and κ₂ swapped in the output", "curves/spatial.py",
       "curvature = np.column_stack([-np.sum(dtangent * normal, axis=1), -np.sum(dtangent * binormal, axis=1)])",
       "curvature = np.column_stack([-np.sum(dtangent * binormal, axis=1), -np.sum(dtangent * normal, axis=1)])",
       INDEPENDENT),
-    m("mu-output-sign", "the reported μ with the wrong sign", "solve.py",
+    m("mu-output-sign", "the reported μ with the wrong sign", "curves/spatial.py",
       '"multipliers": {"a": a, "b": b, "mu": mu, "Lambda": lam_s}',
       '"multipliers": {"a": a, "b": b, "mu": -mu, "Lambda": lam_s}', INDEPENDENT),
-    m("a2d-from-multipliers-sign", "planar minimize: a = +mean(λ_γ) instead of −", "solve.py",
+    m("a2d-from-multipliers-sign", "planar minimize: a = +mean(λ_γ) instead of −", "curves/planar.py",
       "a_hat = -np.mean(raw.lam_continuity[1:3, :], axis=1)", "a_hat = np.mean(raw.lam_continuity[1:3, :], axis=1)",
       SHIPPED_2D),
-    m("b3d-from-multipliers-sign", "spatial minimize: b with the wrong sign", "solve.py",
-      "b_hat = np.mean(b_all, axis=0)", "b_hat = -np.mean(b_all, axis=0)", SHIPPED_3D),
-    m("tangent2d-swap", "planar output tangent (sin θ, cos θ)", "solve.py",
+    m("b3d-from-multipliers-sign", "spatial minimize: b with the wrong sign", "curves/spatial.py",
+      "return np.mean(lam[0:3], axis=1), np.mean(b_all, axis=0)", "return np.mean(lam[0:3], axis=1), -np.mean(b_all, axis=0)",
+      SHIPPED_3D),
+    m("tangent2d-swap", "planar output tangent (sin θ, cos θ)", "curves/planar.py",
       "tangent = np.column_stack([np.cos(theta), np.sin(theta)])",
       "tangent = np.column_stack([np.sin(theta), np.cos(theta)])", SHIPPED_2D),
-    m("curvature2d-units", "planar curvature without the 1/L of the scaling", "solve.py",
+    m("curvature2d-units", "planar curvature without the 1/L of the scaling", "curves/planar.py",
       "theta, position, curvature = values[0], values[1:3].T * L, slopes[0] / L",
       "theta, position, curvature = values[0], values[1:3].T * L, slopes[0]", SHIPPED_2D),
     # ------------------------------------------------------------------ model, refinement, validation
@@ -164,7 +166,7 @@ class Sources:
     """The original bytes and modification times of the package's files, restored on demand."""
 
     def __init__(self) -> None:
-        self.original = {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in PACKAGE.glob("*.py")}
+        self.original = {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in PACKAGE.rglob("*.py")}
 
     def apply(self, mutant: Mutant) -> None:
         texts: dict[Path, str] = {}
