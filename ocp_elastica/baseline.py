@@ -7,8 +7,7 @@ right-hand sides and the energy density come from :mod:`ocp_elastica.equations`,
 CasADi expression. The sweep is one SX function per step, ``mapaccum``-ed over ``steps`` steps, with the
 energy ½∫ϱκ² as an extra quadrature state; Ipopt solves ``r(z) = 0`` as equality constraints when the
 system is square and ``min ½|r(z)|²`` otherwise. The NLP's graph is MX, the mapped step stays one node
-(not expanded to SX): on the 3-D example expanding made the build ~10× slower for a ~3× faster Ipopt run,
-a loss in total time at every step count tried (50–3200). Square systems use a limited-memory Hessian: with
+(not expanded to SX: that loses in total time, docs/design-measurements.md). Square systems use a limited-memory Hessian: with
 as many rows as unknowns the Newton step J·Δz = −r does not depend on it.
 
 Scaled variables as in the collocation (equations.py): σ = s/L, γ̂ = γ/L, ϱ̂ = ϱ/ϱ_ref, â = aL²/ϱ_ref,
@@ -44,7 +43,8 @@ import numpy as np
 
 from . import equations as eq
 from .guesses import fit_planar_constants, fit_spatial_constants, planar_guess, spatial_guess
-from .models import Scaling, spatial_constants
+from .models import spatial_constants
+from .scaling import Scaling
 from .curves import geometry_for
 from .problem import Problem
 from .status import Status, ipopt_converged, ipopt_tolerance

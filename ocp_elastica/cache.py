@@ -46,10 +46,8 @@ FORMAT = 1
 """Layout version of the cache entries (part of the key)."""
 SUFFIX = ".casadi"
 MIN_BUILD_SECONDS = 1.0
-"""Builds faster than this are not written to disk. Measured (CasADi 3.8.2, 2 cores): a loaded solver
-takes about as long as a build of an MX NLP (planar 256×5: build 0.07 s, load 0.12 s; 3-D stationary
-256×5: 0.41 s vs 0.81 s, before the assembled derivatives made that build 0.2 s), and half to a third of
-an NLP expanded to SX (3-D minimize 256×5: 6.0 s vs 2.3 s)."""
+"""Builds faster than this are not written to disk: loading a solver takes about as long as building an MX NLP,
+and pays off only for slower builds (docs/design-measurements.md)."""
 MAX_BYTES = 2 * 1024 ** 3
 """After a write, the oldest entries (by last use) are removed until the ``.casadi`` files fit in this."""
 MEMORY_ENTRIES = 8

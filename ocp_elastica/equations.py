@@ -146,7 +146,7 @@ def pointwise(equation, *args) -> np.ndarray:
     """Evaluate ``equation`` at n points at once: every argument is an array whose first axis runs over the
     points (shape (n,) or (n, k); repeat a constant with ``np.broadcast_to``). Returns shape (n, m), m the
     size of the output. One CasADi Function of a single point (built once per equation and argument sizes),
-    mapped over the points (n separate calls on DM cost about 0.1 ms each)."""
+    mapped over the points (far cheaper than n separate calls on DM)."""
     cols = [np.asarray(a, dtype=float) for a in args]
     n = cols[0].shape[0]
     cols = [c.reshape(n, -1) for c in cols]

@@ -17,9 +17,10 @@ import numpy as np
 from . import equations as eq
 from .curves.frames import perpendicular_pair
 from .problem import Problem
+from .scaling import Scaling  # noqa: F401  (re-exported: its home was here)
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Model:
     """A collocation model: ``dynamics(x, u, ϱ̂, G)`` and ``cost(x, u, ϱ̂, G)`` on one point,
     ``boundary(x(0), x(1), G, pb)`` (= 0) and the values ``boundary_params`` of ``pb``.
@@ -29,12 +30,12 @@ class Model:
     gives ``n_path`` equality constraints at every collocation point; ``branch(x(0), x(1), G)`` gives
     ``n_branch`` inequalities (≥ 0) that pick the branch of end conditions imposed through fewer equations
     than components (T(1) = +t rather than −t, the holonomy h rather than h + π); they are inactive at the
-    solution. ``gauge(x)``, when given, is integrated over [0, 1] and constrained to zero (a condition
-    fixing a continuous symmetry that the boundary conditions leave free).
+    solution. ``symmetry_integral(x)``, when given, is integrated over [0, 1] and constrained to zero (a
+    condition fixing a continuous symmetry that the boundary conditions leave free). ``rotation_gauge``
+    ("a2", "b2" or None) says which component of the stationary globals is fixed to zero instead (see
+    :func:`spatial_constants`).
     """
 
-    kind: str
-    mode: str
     nx: int
     nu: int
     ng: int
@@ -47,7 +48,7 @@ class Model:
     n_path: int = 0
     branch: Callable | None = None
     n_branch: int = 0
-    gauge: Callable | None = None
+    symmetry_integral: Callable | None = None
     rotation_gauge: str | None = None
 
     @property
@@ -63,19 +64,6 @@ class Model:
             return None
         values = self.boundary_params
         return float(values[names.index("end.theta")] - values[names.index("start.theta")]) / (2 * math.pi)
-
-
-@dataclass(frozen=True)
-class Scaling:
-    """Reference scales: lengths by L, stiffness by ϱ_ref (mean of ϱ on [0, L])."""
-
-    length: float
-    stiffness: float
-
-    @property
-    def energy(self) -> float:
-        """B = energy · B̂."""
-        return self.stiffness / self.length
 
 
 class _Rows:
@@ -162,8 +150,8 @@ def planar_model(problem: Problem, scale: Scaling, end_angle_guess: float | None
                 add("force.a1", 0.0, lambda x0, xe, G: G[0])
                 add("force.a2", 0.0, lambda x0, xe, G: G[1])
 
-    return Model("planar", problem.solver["mode"], 3, 0 if stationary else 1, 3 if stationary else 0,
-                 dynamics, cost, rows.boundary, rows.values, rows.names)
+    return Model(nx=3, nu=0 if stationary else 1, ng=3 if stationary else 0, dynamics=dynamics, cost=cost,
+                 boundary=rows.boundary, boundary_params=rows.values, boundary_names=rows.names)
 
 
 def spatial_constants(G, gauge: str | None):
@@ -294,6 +282,7 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
     centroid = (lambda x: x[2]) if closed and not stationary else None
     nu = 0 if stationary else (2 if framed else 3)
     free_twist = not stationary and not framed
-    return Model("spatial", problem.solver["mode"], nx, nu, ng, dynamics, cost, rows.boundary,
-                 rows.values, rows.names, path if free_twist else None, 1 if free_twist else 0,
-                 branch, len(branches), centroid, gauge if closed and stationary else None)
+    return Model(nx=nx, nu=nu, ng=ng, dynamics=dynamics, cost=cost, boundary=rows.boundary,
+                 boundary_params=rows.values, boundary_names=rows.names, path=path if free_twist else None,
+                 n_path=1 if free_twist else 0, branch=branch, n_branch=len(branches), symmetry_integral=centroid,
+                 rotation_gauge=gauge if closed and stationary else None)

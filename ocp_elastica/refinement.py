@@ -36,8 +36,8 @@ RETRIES = 2  # halvings of a first mesh on which Ipopt does not converge (it may
 def difference(coarse: Solution, fine: Solution, energy_scale: float) -> dict[str, float]:
     """The error estimate of ``coarse``: position = its certificate's re-integration deviation (max over the
     samples of the distance to the exact elastica through the same start point with the same constants,
-    relative to L; it converges at the stage order d + 1 and measured within a factor 1–4 of the true error
-    on the constant-moment curves, → 1 as the mesh is refined); energy = |B − B_fine| / max(|B_fine|,
+    relative to L; it converges at the stage order d + 1 and tracks the true error, docs/design-measurements.md);
+    energy = |B − B_fine| / max(|B_fine|,
     ``energy_scale``), ``fine`` the solve on the halved mesh. Both are invariant under the symmetries that
     leave a solution family (a shift of the start point on a closed curve of constant stiffness, a rotation
     about the axis of aligned clamped ends), where comparing two meshes' positions would not be."""

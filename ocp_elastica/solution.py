@@ -78,11 +78,39 @@ class Solution:
     connections: dict | None = None
     conventions: str = ("arc length s; T = γ'; planar: T' = κ JT (J = +90° rotation), ϱκ = −⟨Ja, γ⟩ + c, "
                         "Λ = ½ϱκ² − ⟨a, T⟩; B = ½∫ϱ|T'|² ds")
+    collocation: dict | None = None
     extra: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
         return self.status == "solved"
+
+    def evaluate(self, s) -> dict[str, Any]:
+        """The curve at the arc lengths ``s`` (any values in [0, L], scalar or array), read off the solve's own
+        collocation polynomials (``collocation``: scheme, degree, mesh ``edges`` in σ = s/L, scaled node states
+        and end state), not interpolated between the samples. Returns ``{"s", "position" (n × dim), "tangent"
+        (n × dim), "curvature"}`` with the curvature the signed κ (n) in 2-D and the curvature vector T' (n × 3)
+        in 3-D. A solution loaded from its JSON evaluates identically. Raises ``ValueError`` without a
+        collocation record (files of earlier versions) or with a null in it (a failed solve)."""
+        import numpy as np
+
+        from .collocation import scheme
+        from .curves import geometry_for
+        from .trajectory import Trajectory
+        from .mesh import Mesh
+
+        c = self.collocation
+        if not c or any(v is None for row in c["nodes"] for v in row) or None in c["end"]:
+            raise ValueError("this solution has no finite collocation record to evaluate (an earlier version's "
+                             "file, or a solve that returned non-finite numbers)")
+        mesh = Mesh(np.asarray(c["edges"], dtype=float), scheme(c["scheme"], int(c["degree"])))
+        nodes = np.asarray(c["nodes"], dtype=float)
+        empty = np.zeros((0, 0))
+        trajectory = Trajectory(mesh, nodes, np.asarray(c["end"], dtype=float), empty, empty, empty)
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        values, slopes = trajectory.states(s / self.length)
+        position, tangent, curvature = geometry_for(self.dimension).curve(values, slopes, self.length)
+        return {"s": s, "position": position, "tangent": tangent, "curvature": curvature}
 
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)

@@ -20,7 +20,8 @@ from .collocation import scheme as make_scheme
 from .curves import geometry_for
 from .interrupt import checkpoint, interruptible
 from .mesh import Mesh, uniform_mesh  # noqa: F401  (uniform_mesh: re-exported)
-from .models import Model, Scaling
+from .models import Model
+from .scaling import Scaling
 from .problem import Problem, ProblemError
 from .solution import Solution
 from .status import (TIME_LIMIT, IpoptOutcome, certificate_passed, decide, failure_advice, ipopt_converged,  # noqa: F401
@@ -56,8 +57,8 @@ class Solver:
         start_traj = start.warm_trajectory if start is not None else None
         if start_traj is not None:
             self.guess = start.guess
-            gauge = start.model.rotation_gauge
-            self.model = self._make_model(problem, gauge, (start_traj.start, start_traj.xe))
+            rotation = start.model.rotation_gauge
+            self.model = self._make_model(problem, rotation, (start_traj.start, start_traj.xe))
         else:
             start = None
             try:
@@ -65,16 +66,15 @@ class Solver:
             except RuntimeError as exc:  # a shooting guess that cvodes cannot integrate over [0, L]
                 raise ProblemError(problem.source, "initial", f"the shooting guess could not be integrated over "
                                    f"[0, L] ({exc}): choose other constants or another initial shape") from None
-            self.guess, gauge = self.geometry.orient(self)
-            self.model = self._make_model(problem, gauge, None)
+            self.guess, rotation = self.geometry.orient(self)
+            self.model = self._make_model(problem, rotation, None)
         nlp, self.layout, self.energy_function, derivatives = transcribe(self.model, self.scheme, self.mesh,
                                                                          minimize=opts["mode"] == "minimize")
         self._start_w = self._interpolated_w(start_traj) if start is not None else None
         checkpoint("build")
         ipopt_tol = ipopt_tolerance(opts["tol"])
         # the NLP stays MX, with its exact derivatives assembled from one interval's (transcription): as fast
-        # per Ipopt iteration as an NLP expanded to SX, at a fraction of the build (measured: 3-D minimize on
-        # 64 intervals 0.09 s against 1.0 s expanded; 256 intervals 0.19 s against 4.9 s)
+        # per Ipopt iteration as an NLP expanded to SX, at a fraction of the build (docs/design-measurements.md)
         self.nlpsol, self.cache_info = cached_nlpsol("elastica", nlp, {
             "expand": False, "print_time": False, **derivatives,
             "ipopt": {"tol": ipopt_tol, "constr_viol_tol": ipopt_tol, "acceptable_tol": 10 * ipopt_tol,
@@ -108,10 +108,10 @@ class Solver:
             ends = (self.warm_trajectory.start, self.warm_trajectory.xe)
         self.model.boundary_params = self._make_model(problem, self.model.rotation_gauge, ends).boundary_params
 
-    def _make_model(self, problem: Problem, gauge: str | None, ends: tuple | None) -> Model:
+    def _make_model(self, problem: Problem, rotation: str | None, ends: tuple | None) -> Model:
         """The problem's model; ``ends`` = (x(0), x(1)) of a previous solution (scaled), else the guess, picks
         the branch of the end conditions (end angle, directions of the natural conditions)."""
-        return self.geometry.model(problem, self.scale, self.guess, ends, gauge)
+        return self.geometry.model(problem, self.scale, self.guess, ends, rotation)
 
     def _trajectory(self, w: np.ndarray, lam_g: np.ndarray | None = None) -> Trajectory:
         """The collocation polynomials of the variable vector ``w`` (globals: the first interval's copy) with the
@@ -186,7 +186,7 @@ class Solver:
         self.scaled_constants = fields.pop("scaled_constants")
         fields["energy"] = energy
         certify_seconds = time.perf_counter() - t1
-        return self._assemble(fields, ipopt, solve_seconds, certify_seconds)
+        return self._assemble(fields, raw, ipopt, solve_seconds, certify_seconds)
 
     def interval_errors(self) -> np.ndarray:
         """Local error indicator of each mesh interval after a solve: h_k · max |x̂' − f(x̂, ϱ̂, k̂)|, the defect of
@@ -203,11 +203,15 @@ class Solver:
         spaced points on every mesh interval (its edges included), whatever ``output.samples`` is."""
         return self.grid.certificate_grid()
 
-    def _assemble(self, f: dict, ipopt: IpoptOutcome, solve_seconds: float, certify_seconds: float) -> Solution:
+    def _assemble(self, f: dict, raw: Trajectory, ipopt: IpoptOutcome, solve_seconds: float,
+                  certify_seconds: float) -> Solution:
+        """The Solution of one solve: its status from :func:`~ocp_elastica.status.decide`, the fields with every
+        non-finite number written as null (JSON), the collocation record of :meth:`Solution.evaluate`."""
         pr = self.problem
         tol = pr.solver["tol"]
         cert = f["certificate"]
-        numbers = [f["position"], f["curvature"], f["energy"]] + [np.ravel(v) for v in f["multipliers"].values()]
+        numbers = ([f[k] for k in ("position", "tangent", "curvature", "stiffness", "energy")]
+                   + [np.ravel(v) for v in f["multipliers"].values()])
         finite = all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in numbers)
         verdict = decide(ipopt, cert, finite, pr)
         cert_ok = certificate_passed(cert, finite, tol)
@@ -225,7 +229,9 @@ class Solver:
             turning_number=turning, holonomy=None if f["holonomy"] is None else _num(f["holonomy"]),
             ends_turning=self.model.ends_turning,
             multipliers=multipliers, residuals=residuals, certificate=cert_out,
-            connections=_finite(f["connections"]),
+            connections=_finite(f["connections"]), conventions=self.geometry.conventions,
+            collocation=_finite({"scheme": pr.solver["scheme"], "degree": pr.solver["degree"],
+                                 "edges": self.mesh.tolist(), "nodes": raw.X.tolist(), "end": raw.xe.tolist()}),
             solver={"mode": pr.solver["mode"], "scheme": pr.solver["scheme"], "intervals": self.layout.N,
                     "degree": pr.solver["degree"], "tol": tol, "iterations": ipopt.iterations,
                     "ipopt_status": ipopt.return_status, "build_seconds": self._build_reported,
@@ -273,7 +279,8 @@ def _structure(problem: Problem) -> tuple:
 
 
 def _clean(values) -> list:
-    return np.nan_to_num(np.asarray(values, dtype=float), nan=0.0, posinf=0.0, neginf=0.0).tolist()
+    """The array as nested lists, a non-finite number as None (JSON null: never a plausible number)."""
+    return _finite(np.asarray(values, dtype=float).tolist())
 
 
 def _num(x: float) -> float | None:

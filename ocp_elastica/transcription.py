@@ -80,17 +80,17 @@ def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray,
     h = ca.SX.sym("h")
     G = ca.SX.sym("G", model.ng)
     slopes = ca.mtimes(Xk, ca.DM(scheme.C))
-    defects, paths, cost, gauge = [], [], 0, 0
+    defects, paths, cost, symmetry = [], [], 0, 0
     for j in range(d):
         x, u, rho = Xk[:, j + 1], Uk[:, j], Rk[0, j]
         defects.append(h * model.dynamics(x, u, rho, G) - slopes[:, j])
         cost += h * scheme.B[j] * model.cost(x, u, rho, G)
         if model.n_path:
             paths.append(model.path(x, u, rho, G))
-        if model.gauge is not None:
-            gauge += h * scheme.B[j] * model.gauge(x)
+        if model.symmetry_integral is not None:
+            symmetry += h * scheme.B[j] * model.symmetry_integral(x)
     path_block = ca.horzcat(*paths) if paths else ca.SX(0, d)
-    outputs = [ca.horzcat(*defects), ca.mtimes(Xk, ca.DM(scheme.D)), cost, path_block, gauge]
+    outputs = [ca.horzcat(*defects), ca.mtimes(Xk, ca.DM(scheme.D)), cost, path_block, symmetry]
     interval = ca.Function("interval", [Xk, Uk, Rk, h, G], outputs)
     mapped = interval.map(N, "serial")
 
@@ -99,13 +99,13 @@ def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray,
     R = ca.MX.sym("rho", 1, lay.n_points)
     pb = ca.MX.sym("pb", model.n_boundary_params)
     H = ca.DM(np.diff(mesh)).T
-    defect, ends, costs, path, gauge_k = mapped(X, U, R, H, Gv)
+    defect, ends, costs, path, symmetry_k = mapped(X, U, R, H, Gv)
     starts = ca.horzcat(X[:, (d + 1)::(d + 1)], xe)
     G0 = Gv[:, 0]
     g = ca.vertcat(ca.vec(defect), ca.vec(starts - ends), ca.vec(path), model.boundary(X[:, 0], xe, G0, pb),
                    ca.vec(Gv[:, 1:] - Gv[:, :-1]))
-    if model.gauge is not None:
-        g = ca.vertcat(g, ca.sum2(gauge_k))
+    if model.symmetry_integral is not None:
+        g = ca.vertcat(g, ca.sum2(symmetry_k))
     if model.n_branch:
         g = ca.vertcat(g, model.branch(X[:, 0], xe, G0))
     energy = ca.sum2(costs)
@@ -114,7 +114,7 @@ def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray,
     nlp = {"x": w, "p": p, "f": f, "g": g}
     local = {"z": ca.vertcat(ca.vec(Xk), ca.vec(Uk), G), "args": [Xk, Uk, Rk, h, G],
              "c": ca.vertcat(ca.vec(outputs[0]), -outputs[1], ca.vec(path_block),
-                             *([outputs[4]] if model.gauge is not None else [])),
+                             *([outputs[4]] if model.symmetry_integral is not None else [])),
              "cost": cost if minimize else ca.SX(0)}
     derivatives = _derivatives(model, lay, nlp, local, (X, U, R, H, Gv))
     return nlp, lay, ca.Function("energy", [w, p], [energy]), derivatives
@@ -124,7 +124,7 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     """Exact Jacobian of g and Hessian of the Lagrangian σf + λᵀg, assembled from per-interval blocks.
 
     Every row of g belongs to one interval (its defects, path rows, −end in the continuity row, its share of
-    the gauge integral) or to the few boundary and branch rows of (x(0), x(1), G₀); every interval's variables
+    the symmetry integral) or to the few boundary and branch rows of (x(0), x(1), G₀); every interval's variables
     z_k = (X_k, U_k, G_k) are its own. So the Jacobian is the SX Jacobian of one interval, mapped over the
     mesh, scattered into place, plus the constant ±1 of the continuity and globals-link rows and the small
     boundary block; the Hessian is the interval Hessian of λ_kᵀc_k + σ·cost_k, mapped, plus the boundary
@@ -146,8 +146,8 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     r_path = r_cont + nx * N
     r_bound = r_path + model.n_path * N * d
     r_link = r_bound + n_b
-    r_gauge = r_link + ng * (N - 1)
-    r_branch = r_gauge + (1 if model.gauge is not None else 0)
+    r_symmetry = r_link + ng * (N - 1)
+    r_branch = r_symmetry + (1 if model.symmetry_integral is not None else 0)
     c_xe = nx * lay.n_nodes
     c_u = c_xe + nx
     c_g = c_u + nu * lay.n_points
@@ -156,8 +156,8 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     n_def, n_path = nx * d, model.n_path * d
     row_of = np.concatenate([np.arange(n_def), r_cont + np.arange(nx), r_path + np.arange(n_path)])
     row_step = np.concatenate([np.full(n_def, n_def), np.full(nx, nx), np.full(n_path, n_path)])
-    if model.gauge is not None:
-        row_of, row_step = np.append(row_of, r_gauge), np.append(row_step, 0)
+    if model.symmetry_integral is not None:
+        row_of, row_step = np.append(row_of, r_symmetry), np.append(row_step, 0)
     col_of = np.concatenate([np.arange(nx * (d + 1)), c_u + np.arange(nu * d), c_g + np.arange(ng)])
     col_step = np.concatenate([np.full(nx * (d + 1), nx * (d + 1)), np.full(nu * d, nu * d), np.full(ng, ng)])
     args = local["args"]
@@ -197,8 +197,8 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     hess_local = ca.triu(ca.hessian(ca.dot(lam_c, c) + sigma * local["cost"], z)[0])
     lam_blocks = [ca.reshape(lam_g[:r_cont], n_def, N), ca.reshape(lam_g[r_cont:r_path], nx, N),
                   ca.reshape(lam_g[r_path:r_bound], n_path, N)]
-    if model.gauge is not None:
-        lam_blocks.append(ca.repmat(lam_g[r_gauge], 1, N))
+    if model.symmetry_integral is not None:
+        lam_blocks.append(ca.repmat(lam_g[r_symmetry], 1, N))
     Hk = ca.Function("hess_interval", args + [lam_c, sigma], [hess_local]).map(N, "serial")(
         X, U, R, H, Gv, ca.vertcat(*lam_blocks), ca.repmat(lam_f, 1, N))
     hr, hc = (np.asarray(v, dtype=int) for v in hess_local.sparsity().get_triplet())

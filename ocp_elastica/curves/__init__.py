@@ -15,7 +15,8 @@ import numpy as np
 
 if TYPE_CHECKING:
     from ..baseline import _Setup
-    from ..models import Model, Scaling
+    from ..models import Model
+    from ..scaling import Scaling
     from ..problem import Problem
     from ..stiffness import Profile
     from ..trajectory import Trajectory
@@ -30,9 +31,14 @@ class Geometry(Protocol):
     el_states: int  # states of the Euler–Lagrange ODE el_rhs: (θ, x, y) or (γ, T, U)
     position: slice  # where the position sits in those states
     ipopt_options: dict  # the Ipopt options this geometry's NLPs converge with
+    conventions: str  # the sign conventions, as written to the solution's ``conventions``
 
     def el_rhs(self, x, rho, k):
         """The Euler–Lagrange right-hand side with the constants packed as k = (a, c) or (a, b)."""
+
+    def curve(self, values: np.ndarray, slopes: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(position, tangent, curvature: signed κ in 2-D, the vector T' in 3-D), physical units, from the model's
+        scaled states and their σ-derivatives (nx × n)."""
 
     def guess(self, problem: "Problem", profile: "Profile") -> Any:
         """The initial guess of ``[initial]`` (raises RuntimeError when a shooting guess cannot be integrated)."""
@@ -56,9 +62,10 @@ class Geometry(Protocol):
         """The scaled single-shooting problem of the baselines."""
 
 
-def geometry_for(problem: "Problem") -> Geometry:
-    """The geometry of ``problem``'s dimension: the one dimension dispatch of the package."""
-    if problem.dimension == 2:
+def geometry_for(problem: "Problem | int") -> Geometry:
+    """The geometry of ``problem``'s dimension (or of the dimension 2 or 3 given): the one dimension dispatch
+    of the package."""
+    if (problem if isinstance(problem, int) else problem.dimension) == 2:
         from .planar import PLANAR
         return PLANAR
     from .spatial import SPATIAL

@@ -10,7 +10,8 @@ import numpy as np
 from .. import connections, equations as eq
 from ..certificate import planar_certificate
 from ..guesses import Guess, fit_planar_constants, planar_guess
-from ..models import Model, Scaling, planar_model
+from ..models import Model, planar_model
+from ..scaling import Scaling
 from ..problem import Problem
 from ..stiffness import Profile
 from ..trajectory import Trajectory
@@ -24,6 +25,15 @@ class Planar:
     position = slice(1, 3)
     ipopt_options = {"mu_strategy": "monotone"}
     el_rhs = staticmethod(eq.planar_el_rhs_packed)
+    conventions = ("arc length s; T = γ'; planar: T' = κ JT (J = +90° rotation), ϱκ = −⟨Ja, γ⟩ + c, "
+                   "Λ = ½ϱκ² − ⟨a, T⟩; B = ½∫ϱ|T'|² ds")
+
+    @staticmethod
+    def curve(values: np.ndarray, slopes: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(position (n × 2), tangent (n × 2), signed curvature κ (n)) from the scaled states (θ, x̂, ŷ) and
+        their σ-derivatives (nx × n) of a curve of length L."""
+        theta = values[0]
+        return values[1:3].T * length, np.column_stack([np.cos(theta), np.sin(theta)]), slopes[0] / length
 
     def guess(self, problem: Problem, profile: Profile) -> Guess:
         return planar_guess(problem, profile)
@@ -81,11 +91,11 @@ class Planar:
         L = pr.length
         s = np.linspace(0.0, L, pr.output["samples"])
         values, slopes, second = raw.states(s / L, derivatives=2)
-        theta, position, curvature = values[0], values[1:3].T * L, slopes[0] / L
+        theta = values[0]
+        position, tangent, curvature = self.curve(values, slopes, L)
         rho_s, drho_s = solver.profile.evaluate(s)
         a_hat, c_hat = self._constants(solver, raw)
         a, c = a_hat * sc.stiffness / L ** 2, c_hat * sc.stiffness / L
-        tangent = np.column_stack([np.cos(theta), np.sin(theta)])
         lam = eq.pointwise(eq.planar_lambda, rho_s, curvature, np.broadcast_to(a, (len(s), 2)), tangent).ravel()
         sigma = solver.grid.certificate_grid()
         at = raw.states(sigma, derivatives=0)[0]

@@ -12,7 +12,8 @@ import numpy as np
 from .. import connections, equations as eq
 from ..certificate import holonomy_angle, necessary_condition_check, spatial_certificate
 from ..guesses import SpatialGuess, fit_spatial_constants, spatial_guess
-from ..models import Model, Scaling, spatial_constants, spatial_model
+from ..models import Model, spatial_constants, spatial_model
+from ..scaling import Scaling
 from ..problem import Problem
 from ..stiffness import Profile
 from ..trajectory import Trajectory
@@ -32,10 +33,19 @@ class Spatial:
     dimension = 3
     el_states = 9
     position = slice(0, 3)
-    # the adaptive barrier update with the probing oracle was the one setting that converged on every shipped
-    # space-curve problem (monotone stalls on some)
+    # the adaptive barrier update with the probing oracle converges on every shipped space-curve problem, the
+    # monotone one stalls on some (docs/design-measurements.md)
     ipopt_options = {"mu_strategy": "adaptive", "mu_oracle": "probing"}
     el_rhs = staticmethod(eq.spatial_el_rhs_packed)
+    conventions = ("arc length s; T = γ'; space: ϱγ'' = (a×γ + b)×γ' (condition 4), μ = ⟨a×γ + b, T⟩, "
+                   "ϱ T×T' = a×γ + b − μT, Λ = ½ϱ|T'|² + ⟨a, T⟩; curvature (κ₁, κ₂) = (−⟨T', U⟩, −⟨T', T×U⟩) in a "
+                   "parallel frame U; B = ½∫ϱ|T'|² ds")
+
+    @staticmethod
+    def curve(values: np.ndarray, slopes: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(position (n × 3), tangent (n × 3), curvature vector T' (n × 3)) from the scaled states (γ̂, T[, U])
+        and their σ-derivatives (nx × n) of a curve of length L."""
+        return values[0:3].T * length, values[3:6].T, slopes[3:6].T / length
 
     def guess(self, problem: Problem, profile: Profile) -> SpatialGuess:
         return spatial_guess(problem, profile)
@@ -130,8 +140,8 @@ class Spatial:
         L, framed = pr.length, _framed(pr)
         s = np.linspace(0.0, L, pr.output["samples"])
         values, slopes, second = raw.states(s / L, derivatives=2)
-        position, tangent = values[0:3].T * L, values[3:6].T
-        dtangent, ddt = slopes[3:6].T / L, second[3:6].T / L ** 2
+        position, tangent, dtangent = self.curve(values, slopes, L)
+        ddt = second[3:6].T / L ** 2
         rho_s, drho_s = solver.profile.evaluate(s)
         a_hat, b_hat = self._constants(solver, raw)
         a, b = a_hat * sc.stiffness / L ** 2, b_hat * sc.stiffness / L

@@ -1,0 +1,76 @@
+"""Solution.evaluate(s): the solve's own collocation polynomials at any arc length, identical after a JSON round
+trip, against closed forms between the samples; and non-finite numbers written as null, never as 0."""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ocp_elastica as oe
+from ocp_elastica.solve import _clean
+
+PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
+
+
+@pytest.fixture(scope="module")
+def circle():
+    return oe.solve(oe.load_problem(PROBLEMS / "circle_3fold.toml"))
+
+
+@pytest.fixture(scope="module")
+def space():
+    return oe.solve(oe.load_problem(PROBLEMS / "holonomy_circle_constant.toml"))
+
+
+def test_at_the_samples_it_gives_the_samples(circle, space):
+    for sol in (circle, space):
+        e = sol.evaluate(sol.s)
+        assert np.allclose(e["position"], sol.position, rtol=0, atol=1e-14 * sol.length)
+        assert np.allclose(e["tangent"], sol.tangent, rtol=0, atol=1e-14)
+    assert np.allclose(circle.evaluate(circle.s)["curvature"], circle.curvature, rtol=0, atol=1e-12)
+    # 3-D: the part of T' normal to T is (κ₁, κ₂) in the parallel frame (T of the polynomials is unit only to
+    # the discretisation's accuracy between the nodes, hence the tolerance)
+    e = space.evaluate(space.s)
+    t, dt = e["tangent"], e["curvature"]
+    normal_part = dt - np.sum(dt * t, axis=1)[:, None] * t / np.sum(t * t, axis=1)[:, None]
+    assert np.allclose(np.linalg.norm(normal_part, axis=1), np.linalg.norm(space.curvature, axis=1), rtol=1e-6)
+
+
+def test_between_the_samples_it_follows_the_closed_form(circle):
+    # circle_3fold: the 3-fold circle of constant ϱ, κ = 2π·3/L, centre at (0, L/(6π)) from γ(0) = 0, T(0) = e₁
+    L = circle.length
+    s = np.random.default_rng(7).uniform(0, L, 500)
+    e = circle.evaluate(s)
+    kappa = 2 * math.pi * 3 / L
+    assert np.allclose(e["curvature"], kappa, rtol=1e-6)
+    radius = np.linalg.norm(e["position"] - np.array([0.0, 1 / kappa]), axis=1)
+    assert np.allclose(radius, 1 / kappa, rtol=1e-8)
+    assert np.allclose(np.linalg.norm(e["tangent"], axis=1), 1.0, atol=1e-12)
+    assert np.allclose(e["tangent"][:, 0], np.cos(kappa * s), atol=1e-7)  # θ = κs
+
+
+def test_a_loaded_solution_evaluates_identically(circle, space, tmp_path):
+    s = np.linspace(0, 1, 97) ** 2
+    for sol in (circle, space):
+        back = oe.Solution.load(sol.save(tmp_path / f"{sol.name}.json"))
+        a, b = sol.evaluate(s * sol.length), back.evaluate(s * sol.length)
+        assert all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_a_file_without_the_record_says_so(circle):
+    data = json.loads(circle.to_json())
+    del data["collocation"]
+    with pytest.raises(ValueError, match="collocation record"):
+        oe.Solution.from_dict(data).evaluate([0.0])
+
+
+def test_conventions_follow_the_dimension(circle, space):
+    assert "planar" in circle.conventions and "JT" in circle.conventions
+    assert "condition 4" in space.conventions and "planar" not in space.conventions
+
+
+def test_non_finite_numbers_become_null_never_zero():
+    assert _clean([1.5, math.nan, math.inf, -math.inf]) == [1.5, None, None, None]
+    assert _clean([[0.0, math.nan]]) == [[0.0, None]]
