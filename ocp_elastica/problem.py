@@ -233,14 +233,19 @@ class _Checker:
                 raise self.fail(f"{field}.{name}" if field else name, f"unknown key{hint}")
         return value
 
+    def _absent(self, field: str, default: Any, missing: str) -> Any:
+        """The ``default`` of a field left out of its table; a failure saying ``missing`` when it is required
+        (``default`` is ``...``)."""
+        if default is ...:
+            raise self.fail(field, missing)
+        return default
+
     def number(self, table: dict, field: str, default: Any = ..., positive: bool = False,
                finite: bool = True, bound: float = HUGE) -> Any:
         """A number (or arithmetic string) with |value| ≤ ``bound``; ``positive``: also ≥ 1/HUGE."""
         key = field.split(".")[-1]
         if key not in table:
-            if default is ...:
-                raise self.fail(field, "missing required number")
-            return default
+            return self._absent(field, default, "missing required number")
         raw = table[key]
         if isinstance(raw, bool) or not isinstance(raw, (int, float, str)):
             raise self.fail(field, f"expected a number or an arithmetic string like \"6*pi\", got {_kind(raw)}")
@@ -270,9 +275,7 @@ class _Checker:
                 high: int | None = None) -> Any:
         key = field.split(".")[-1]
         if key not in table:
-            if default is ...:
-                raise self.fail(field, "missing required integer")
-            return default
+            return self._absent(field, default, "missing required integer")
         value = table[key]
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.fail(field, f"expected an integer, got {_kind(value)}")
@@ -282,21 +285,12 @@ class _Checker:
         return value
 
     def boolean(self, table: dict, field: str, default: Any = ...) -> Any:
-        key = field.split(".")[-1]
-        if key not in table:
-            if default is ...:
-                raise self.fail(field, "missing required true/false")
-            return default
-        if not isinstance(table[key], bool):
-            raise self.fail(field, f"expected true or false, got {_kind(table[key])}")
-        return table[key]
+        return self._of_type(table, field, default, bool, "true/false", "true or false")
 
     def choice(self, table: dict, field: str, options: tuple[str, ...], default: Any = ...) -> Any:
         key = field.split(".")[-1]
         if key not in table:
-            if default is ...:
-                raise self.fail(field, f"missing; expected one of {', '.join(options)}")
-            return default
+            return self._absent(field, default, f"missing; expected one of {', '.join(options)}")
         value = table[key]
         if not isinstance(value, str) or value not in options:
             close = difflib.get_close_matches(str(value)[:100], options, n=1, cutoff=0.6)
@@ -305,22 +299,22 @@ class _Checker:
         return value
 
     def string(self, table: dict, field: str, default: Any = ...) -> Any:
+        return self._of_type(table, field, default, str, "string", "a string")
+
+    def _of_type(self, table: dict, field: str, default: Any, kind: type, name: str, expected: str) -> Any:
+        """The field's value when it is of ``kind``; its default when absent (see :meth:`_absent`)."""
         key = field.split(".")[-1]
         if key not in table:
-            if default is ...:
-                raise self.fail(field, "missing required string")
-            return default
-        if not isinstance(table[key], str):
-            raise self.fail(field, f"expected a string, got {_kind(table[key])}")
+            return self._absent(field, default, f"missing required {name}")
+        if not isinstance(table[key], kind):
+            raise self.fail(field, f"expected {expected}, got {_kind(table[key])}")
         return table[key]
 
     def vector(self, table: dict, field: str, size: int | None, default: Any = ...,
                unit: bool = False, bound: float = HUGE) -> Any:
         key = field.split(".")[-1]
         if key not in table:
-            if default is ...:
-                raise self.fail(field, f"missing required list of {size} numbers")
-            return default
+            return self._absent(field, default, f"missing required list of {size} numbers")
         raw = table[key]
         what = f"a list of {size} numbers" if size else "a list of numbers"
         if not isinstance(raw, list):
