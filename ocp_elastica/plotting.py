@@ -167,10 +167,12 @@ def _planar_view(fig, cell, data: _Data, style: str) -> None:
         a = np.asarray(sol.multipliers["a"], dtype=float)
         c = float(sol.multipliers.get("c") or 0.0)
         if np.linalg.norm(a) > 0:
-            ja = np.array([-a[1], a[0]])
+            from . import equations as eq
+
             # through the foot of the first inflection point on the line (two points inside the curve's box:
-            # axline counts them in the data limits)
-            foot = points[0] - (np.dot(ja, points[0]) - c) / np.dot(a, a) * ja
+            # axline counts them in the data limits): Ja/|a| is the line's unit normal
+            normal = np.asarray(eq.rotate90(a), dtype=float).ravel() / np.linalg.norm(a)
+            foot = points[0] - float(eq.inflection_line_offset(points[0], a, c)) * normal
             ax.axline(tuple(foot), tuple(foot + 1e-3 * extent * a / np.linalg.norm(a)), ls="--", color="#c0392b",
                       lw=1, label="inflection line ⟨Ja, x⟩ = c")
         ax.plot(points[:, 0], points[:, 1], "x", color="#c0392b", ms=7, mew=1.6, label="inflection points (κ = 0)")

@@ -186,7 +186,7 @@ class Solver:
         self.scaled_constants = fields.pop("scaled_constants")
         fields["energy"] = energy
         certify_seconds = time.perf_counter() - t1
-        return self._assemble(fields, raw, ipopt, solve_seconds, certify_seconds)
+        return self._solution(fields, raw, ipopt, solve_seconds, certify_seconds)
 
     def interval_errors(self) -> np.ndarray:
         """Local error indicator of each mesh interval after a solve: h_k · max |x̂' − f(x̂, ϱ̂, k̂)|, the defect of
@@ -203,7 +203,7 @@ class Solver:
         spaced points on every mesh interval (its edges included), whatever ``output.samples`` is."""
         return self.grid.certificate_grid()
 
-    def _assemble(self, f: dict, raw: Trajectory, ipopt: IpoptOutcome, solve_seconds: float,
+    def _solution(self, f: dict, raw: Trajectory, ipopt: IpoptOutcome, solve_seconds: float,
                   certify_seconds: float) -> Solution:
         """The Solution of one solve: its status from :func:`~ocp_elastica.status.decide`, the fields with every
         non-finite number written as null (JSON), the collocation record of :meth:`Solution.evaluate`."""

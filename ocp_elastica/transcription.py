@@ -188,7 +188,7 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     br, bc = (np.asarray(v, dtype=int) for v in jac_b.sparsity().get_triplet())
     rows.append(b_rows[br]); cols.append(y_cols[bc])
     values.append(_nonzeros(ca.Function("jac_boundary", [x0, x1, g0, pbs], [jac_b])(X0, Xe, G0, pb)))
-    jac = _assemble(n_g, n_w, rows, cols, values)
+    jac = _sparse(n_g, n_w, rows, cols, values)
     jac_g = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
 
     # Hessian of the Lagrangian (upper triangle)
@@ -211,7 +211,7 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     rows.append(y_cols[br]); cols.append(y_cols[bc])
     lam_bv = ca.vertcat(lam_g[r_bound:r_bound + n_b], lam_g[r_branch:r_branch + model.n_branch])
     values.append(_nonzeros(ca.Function("hess_boundary", [x0, x1, g0, pbs, lam_b], [hess_b])(X0, Xe, G0, pb, lam_bv)))
-    hess = _assemble(n_w, n_w, rows, cols, values)
+    hess = _sparse(n_w, n_w, rows, cols, values)
     hess_lag = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"],
                            ["triu_hess_gamma_x_x"])
     return {"jac_g": jac_g, "hess_lag": hess_lag}
@@ -222,7 +222,7 @@ def _nonzeros(m) -> ca.MX:
     return m.nz[:] if m.nnz() else ca.MX(0, 1)
 
 
-def _assemble(n_rows: int, n_cols: int, rows: list, cols: list, values: list) -> ca.MX:
+def _sparse(n_rows: int, n_cols: int, rows: list, cols: list, values: list) -> ca.MX:
     """The sparse n_rows × n_cols MX matrix with entries values[i] at (rows[i], cols[i]), duplicates summed."""
     r, c = np.concatenate(rows).astype(int), np.concatenate(cols).astype(int)
     v = ca.vertcat(*[ca.MX(x) if isinstance(x, ca.DM) else x for x in values])

@@ -188,3 +188,17 @@ def test_saved_solution_round_trips_and_old_files_still_plot(sols, tmp_path):
     points = _labelled(_axes(figure(old))["curve"], "inflection points (κ = 0)")[0].get_xydata()
     spacing = sol.length / (len(sol.s) - 1)
     assert np.max(np.abs(points - np.asarray(sol.connections["inflection_points"]["position"]))) < spacing
+
+
+@pytest.mark.parametrize("name", ["figure_eight", "clamped_gaussian_bump"])
+def test_the_inflection_line_passes_through_the_inflection_points(sols, name):
+    # Hafner: the inflection points lie on ⟨Ja, x⟩ = c; the drawn line must be that line (to the solve's accuracy)
+    sol = sols[name]
+    curve = _axes(figure(sol))["curve"]
+    line = _labelled(curve, "inflection line ⟨Ja, x⟩ = c")[0]
+    p1, p2 = np.asarray(line._xy1, dtype=float), np.asarray(line._xy2, dtype=float)
+    direction = (p2 - p1) / np.linalg.norm(p2 - p1)
+    points = np.asarray(sol.connections["inflection_points"]["position"])
+    off = points - p1
+    distance = np.abs(off[:, 0] * direction[1] - off[:, 1] * direction[0])
+    assert len(points) >= 1 and np.max(distance) < 1e-6 * sol.length
