@@ -149,12 +149,7 @@ def fine_reference(problem: Problem, config: Config) -> Reference:
 
 def _start(problem: Problem, sol) -> tuple[np.ndarray, np.ndarray]:
     """(Euler–Lagrange constants, start state) of a collocation solution, for :func:`_curve`."""
-    m, p0, t0 = sol.multipliers, np.asarray(sol.position[0]), np.asarray(sol.tangent[0])
-    if problem.dimension == 2:
-        return np.array([*m["a"], m["c"]]), np.array([math.atan2(t0[1], t0[0]), *p0])
-    if not problem.closed:
-        raise NotImplementedError("reference curves of open space curves")
-    return np.array([*m["a"], *m["b"]]), np.concatenate([p0, t0, [0.0, 1.0, 0.0]])  # U(0) = e₂ (closed gauge)
+    return geometry_for(problem).start(sol)
 
 
 def reference(problem: Problem, config: Config) -> Reference:

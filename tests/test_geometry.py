@@ -80,3 +80,17 @@ def test_the_gauge_rotation_leaves_the_original_guess_alone():
     for name in ("position", "tangent", "omega", "normal"):
         assert np.array_equal(getattr(tilted, name), getattr(before, name)), name  # the input is untouched
     assert all(np.array_equal(x, y) for x, y in zip(tilted.constants, before.constants))
+
+
+@pytest.mark.parametrize("name", ["paper_planar_3fold_k1", "holonomy_circle_constant"])
+def test_a_solutions_start_and_constants_re_integrate_to_its_curve(name):
+    from ocp_elastica.integrate import integrate
+    from ocp_elastica.stiffness import make_profile
+
+    problem = load(name)
+    sol = oe.solve(problem)
+    g = geometry_for(problem)
+    constants, x0 = g.start(sol)
+    curve = integrate(g.el_rhs, g.el_states, make_profile(problem.stiffness, problem.closed), constants, x0,
+                      np.asarray(sol.s))[:, g.position]
+    assert np.max(np.linalg.norm(curve - np.asarray(sol.position), axis=1)) < 1e-6 * sol.length

@@ -58,6 +58,9 @@ class Geometry(Protocol):
         """Samples, constants, residuals, certificate and connections of a solved trajectory (physical units),
         with ``scaled_constants`` (the packed k of :meth:`el_rhs`, scaled) for the error indicators."""
 
+    def start(self, sol) -> tuple[np.ndarray, np.ndarray]:
+        """(packed constants, start state) of a solution for :meth:`el_rhs`: the bench's reference curves."""
+
     def shooting_setup(self, problem: "Problem", profile: "Profile", scale: "Scaling") -> "_Setup":
         """The scaled single-shooting problem of the baselines."""
 

@@ -119,6 +119,12 @@ class Planar:
                                                       "position": inflections.tolist(),
                                                       "line": "⟨Ja, x⟩ = c"}}}
 
+    @staticmethod
+    def start(sol) -> tuple[np.ndarray, np.ndarray]:
+        """(constants (a₁, a₂, c), start state (θ, x, y)) of a solution, physical units, for :meth:`el_rhs`."""
+        m, p0, t0 = sol.multipliers, np.asarray(sol.position[0]), np.asarray(sol.tangent[0])
+        return np.array([*m["a"], m["c"]]), np.array([math.atan2(t0[1], t0[0]), *p0])
+
     def shooting_setup(self, problem: Problem, profile: Profile, scale: Scaling):
         from ..baseline import planar_setup
         return planar_setup(problem, profile, scale)

@@ -180,6 +180,15 @@ class Spatial:
                 "connections": {"filament": {**filament, "c2": connections.C2,
                                              "velocity": "−ϱ T×T' − c₂ϱ'T, fitted modulo T by ω×x + v"}}}
 
+    @staticmethod
+    def start(sol) -> tuple[np.ndarray, np.ndarray]:
+        """(constants (a, b), start state (γ, T, U)) of a closed solution, physical units, for :meth:`el_rhs`
+        (U(0) = e₂, the closed gauge)."""
+        if not sol.closed:
+            raise NotImplementedError("reference curves of open space curves")
+        m, p0, t0 = sol.multipliers, np.asarray(sol.position[0]), np.asarray(sol.tangent[0])
+        return np.array([*m["a"], *m["b"]]), np.concatenate([p0, t0, E2])
+
     def shooting_setup(self, problem: Problem, profile: Profile, scale: Scaling):
         from ..baseline import spatial_setup
         return spatial_setup(problem, profile, scale)
