@@ -210,8 +210,7 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
         return ca.dot(u[0:3], x[3:6])
 
     rows = _Rows()
-    add, add_vector = rows.add, rows.add_vector
-
+    add = rows.add
     branches: list[Callable] = []
 
     def holonomy_row(t_end: np.ndarray, w_end: np.ndarray) -> None:
@@ -220,58 +219,10 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
         along = math.cos(holonomy) * w_end + math.sin(holonomy) * np.cross(t_end, w_end)
         branches.append(lambda x0, xe, G: ca.dot(xe[6:9], ca.DM(along)))
 
-    e1, e2 = np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
     if closed:
-        add_vector("start.position", np.zeros(3), lambda x0, xe, G: x0[0:3])
-        add_vector("start.tangent", e1, lambda x0, xe, G: x0[3:6])
-        if framed:
-            add_vector("start.normal", e2, lambda x0, xe, G: x0[6:9])
-        add_vector("closure.position", np.zeros(3), lambda x0, xe, G: xe[0:3] - x0[0:3])
-        branches.append(lambda x0, xe, G: xe[3])
-        if stationary:
-            add("closure.tangent", 0.0, lambda x0, xe, G: ca.dot(xe[3:6], ca.cross(ca.DM(e1), constants(G)[1])))
-            if not framed:
-                # free holonomy: its multiplier vanishes (natural condition μ = 0)
-                add("twist.mu", 0.0, lambda x0, xe, G: eq.spatial_mu(x0[0:3], x0[3:6], *constants(G)))
-        else:
-            add("closure.tangent[1]", 0.0, lambda x0, xe, G: xe[4])
-            add("closure.tangent[2]", 0.0, lambda x0, xe, G: xe[5])
-        if framed:
-            holonomy_row(e1, e2)
+        _closed_spatial_rows(rows, branches, constants, framed, stationary, holonomy_row)
     else:
-        start, end = problem.ends["start"], problem.ends["end"]
-        sel = {"start": lambda x0, xe: x0, "end": lambda x0, xe: xe}
-        if start["position"] is not None:
-            add_vector("start.position", np.asarray(start["position"]) / L, lambda x0, xe, G: x0[0:3])
-        if start["tangent"] is not None:
-            add_vector("start.tangent", start["tangent"], lambda x0, xe, G: x0[3:6])
-        else:
-            add("start.unit_tangent", 1.0, lambda x0, xe, G: ca.dot(x0[3:6], x0[3:6]))
-        if framed:
-            add_vector("start.normal", start["normal"], lambda x0, xe, G: x0[6:9])
-        if end["position"] is not None:
-            add_vector("end.position", np.asarray(end["position"]) / L, lambda x0, xe, G: xe[0:3])
-        if end["tangent"] is not None:
-            for i, n in enumerate(perpendicular_pair(np.asarray(end["tangent"]))):
-                add(f"end.tangent[{i}]", 0.0, lambda x0, xe, G, n=n: ca.dot(xe[3:6], ca.DM(n)))
-            branches.append(lambda x0, xe, G: ca.dot(xe[3:6], ca.DM(end["tangent"])))
-        if framed:
-            holonomy_row(np.asarray(end["tangent"]), np.asarray(end["normal"]))
-        if stationary:
-            for which in ("start", "end"):
-                if problem.ends[which]["tangent"] is None:
-                    # free tangent: ϱT' = m×T = 0, two independent components
-                    def moment_rows(x0, xe, G, which=which):
-                        x = sel[which](x0, xe)
-                        a, b = constants(G)
-                        return ca.cross(eq.spatial_moment(x[0:3], a, b), x[3:6])
-                    for i, n in enumerate(perpendicular_pair(np.asarray(end_tangents[which]))):
-                        add(f"{which}.moment[{i}]", 0.0, lambda x0, xe, G, n=n, f=moment_rows: ca.dot(f(x0, xe, G), ca.DM(n)))
-            if start["position"] is None or end["position"] is None:
-                add_vector("force", np.zeros(3), lambda x0, xe, G: G[0:3])
-            if not framed:
-                # no holonomy constraint: its multiplier vanishes (natural condition μ = 0)
-                add("twist.mu", 0.0, lambda x0, xe, G: eq.spatial_mu(x0[0:3], x0[3:6], *constants(G)))
+        _open_spatial_rows(problem, L, end_tangents, rows, branches, constants, framed, stationary, holonomy_row)
 
     def branch(x0, xe, G):
         return ca.vertcat(*[row(x0, xe, G) for row in branches])
@@ -286,3 +237,68 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
                  boundary_params=rows.values, boundary_names=rows.names, path=path if free_twist else None,
                  n_path=1 if free_twist else 0, branch=branch, n_branch=len(branches), symmetry_integral=centroid,
                  rotation_gauge=gauge if closed and stationary else None)
+
+
+def _closed_spatial_rows(rows: _Rows, branches: list, constants: Callable, framed: bool, stationary: bool,
+                         holonomy_row: Callable) -> None:
+    """The end rows of a closed space curve: the gauge γ(0) = 0, T(0) = e₁ (U(0) = e₂), closure, the tangent's
+    independent closure rows, μ = 0 for a free holonomy, the holonomy."""
+    add, add_vector = rows.add, rows.add_vector
+    e1, e2 = np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
+    add_vector("start.position", np.zeros(3), lambda x0, xe, G: x0[0:3])
+    add_vector("start.tangent", e1, lambda x0, xe, G: x0[3:6])
+    if framed:
+        add_vector("start.normal", e2, lambda x0, xe, G: x0[6:9])
+    add_vector("closure.position", np.zeros(3), lambda x0, xe, G: xe[0:3] - x0[0:3])
+    branches.append(lambda x0, xe, G: xe[3])
+    if stationary:
+        add("closure.tangent", 0.0, lambda x0, xe, G: ca.dot(xe[3:6], ca.cross(ca.DM(e1), constants(G)[1])))
+        if not framed:
+            # free holonomy: its multiplier vanishes (natural condition μ = 0)
+            add("twist.mu", 0.0, lambda x0, xe, G: eq.spatial_mu(x0[0:3], x0[3:6], *constants(G)))
+    else:
+        add("closure.tangent[1]", 0.0, lambda x0, xe, G: xe[4])
+        add("closure.tangent[2]", 0.0, lambda x0, xe, G: xe[5])
+    if framed:
+        holonomy_row(e1, e2)
+
+
+def _open_spatial_rows(problem: Problem, L: float, end_tangents: dict[str, np.ndarray], rows: _Rows,
+                       branches: list, constants: Callable, framed: bool, stationary: bool,
+                       holonomy_row: Callable) -> None:
+    """The end rows of an open space curve: the prescribed positions, tangents (two rows at the end), normals
+    and holonomy; in stationary mode the natural conditions of free ends (m×T = 0, a = 0, μ = 0)."""
+    add, add_vector = rows.add, rows.add_vector
+    start, end = problem.ends["start"], problem.ends["end"]
+    sel = {"start": lambda x0, xe: x0, "end": lambda x0, xe: xe}
+    if start["position"] is not None:
+        add_vector("start.position", np.asarray(start["position"]) / L, lambda x0, xe, G: x0[0:3])
+    if start["tangent"] is not None:
+        add_vector("start.tangent", start["tangent"], lambda x0, xe, G: x0[3:6])
+    else:
+        add("start.unit_tangent", 1.0, lambda x0, xe, G: ca.dot(x0[3:6], x0[3:6]))
+    if framed:
+        add_vector("start.normal", start["normal"], lambda x0, xe, G: x0[6:9])
+    if end["position"] is not None:
+        add_vector("end.position", np.asarray(end["position"]) / L, lambda x0, xe, G: xe[0:3])
+    if end["tangent"] is not None:
+        for i, n in enumerate(perpendicular_pair(np.asarray(end["tangent"]))):
+            add(f"end.tangent[{i}]", 0.0, lambda x0, xe, G, n=n: ca.dot(xe[3:6], ca.DM(n)))
+        branches.append(lambda x0, xe, G: ca.dot(xe[3:6], ca.DM(end["tangent"])))
+    if framed:
+        holonomy_row(np.asarray(end["tangent"]), np.asarray(end["normal"]))
+    if stationary:
+        for which in ("start", "end"):
+            if problem.ends[which]["tangent"] is None:
+                # free tangent: ϱT' = m×T = 0, two independent components
+                def moment_rows(x0, xe, G, which=which):
+                    x = sel[which](x0, xe)
+                    a, b = constants(G)
+                    return ca.cross(eq.spatial_moment(x[0:3], a, b), x[3:6])
+                for i, n in enumerate(perpendicular_pair(np.asarray(end_tangents[which]))):
+                    add(f"{which}.moment[{i}]", 0.0, lambda x0, xe, G, n=n, f=moment_rows: ca.dot(f(x0, xe, G), ca.DM(n)))
+        if start["position"] is None or end["position"] is None:
+            add_vector("force", np.zeros(3), lambda x0, xe, G: G[0:3])
+        if not framed:
+            # no holonomy constraint: its multiplier vanishes (natural condition μ = 0)
+            add("twist.mu", 0.0, lambda x0, xe, G: eq.spatial_mu(x0[0:3], x0[3:6], *constants(G)))

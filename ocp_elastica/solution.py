@@ -51,6 +51,9 @@ class Solution:
     branch of the end angle), else None. ``connections``: the paper's
     connections with dynamics (README, "The paper's connections"): in 3-D ``{"filament": {rotation,
     translation, axis, …}}``, in 2-D ``{"pendulum": {q, phi, …}, "inflection_points": {s, position, …}}``.
+    ``conventions``: the sign conventions of the solution's dimension. ``collocation``: the solve's own
+    polynomials ``{"scheme", "degree", "edges" (σ = s/L), "nodes" (scaled node states), "end"}``, read by
+    :meth:`evaluate` (None in files of earlier versions).
     """
 
     status: str

@@ -11,13 +11,12 @@ from __future__ import annotations
 import math
 import time
 
-import casadi as ca
 import numpy as np
 
 from . import equations as eq, progress
 from .cache import cached_nlpsol, default_directory
 from .collocation import scheme as make_scheme
-from .curves import geometry_for
+from .curves import geometry_for, planar, spatial  # noqa: F401  (loaded with the solver, not in its first build)
 from .interrupt import checkpoint, interruptible
 from .mesh import Mesh, uniform_mesh  # noqa: F401  (uniform_mesh: re-exported)
 from .models import Model
@@ -33,7 +32,14 @@ from .transcription import transcribe
 
 
 class Solver:
-    """Build once (guess, model, NLP, Ipopt) for a problem; :meth:`solve` runs and certifies it."""
+    """Build once (guess, model, NLP, Ipopt) for a problem; :meth:`solve` runs and certifies it.
+
+    Attributes read by other modules: ``problem``, ``geometry`` (:func:`~ocp_elastica.curves.geometry_for`),
+    ``profile``, ``scale``, ``mesh`` (edges in σ) and ``grid`` (:class:`~ocp_elastica.mesh.Mesh`), ``guess``,
+    ``model``, the NLP's ``layout`` (:class:`~ocp_elastica.transcription.Layout`), ``nlpsol`` and
+    ``energy_function``, ``rho_points`` (ϱ̂ at the collocation points); after a solve ``trajectory`` (its
+    :class:`~ocp_elastica.trajectory.Trajectory`), ``warm_trajectory`` (the last converged one, the warm start of
+    another mesh) and ``scaled_constants``."""
 
     def __init__(self, problem: Problem, mesh: np.ndarray | None = None, start: "Solver | None" = None):
         """Build for ``problem`` on ``mesh`` (interval edges in σ = s/L, 0 = σ₀ < … < σ_N = 1; default: the
@@ -113,14 +119,6 @@ class Solver:
         the branch of the end conditions (end angle, directions of the natural conditions)."""
         return self.geometry.model(problem, self.scale, self.guess, ends, rotation)
 
-    def _trajectory(self, w: np.ndarray, lam_g: np.ndarray | None = None) -> Trajectory:
-        """The collocation polynomials of the variable vector ``w`` (globals: the first interval's copy) with the
-        continuity multipliers from ``lam_g`` (zero without)."""
-        X, xe, U, G = (np.asarray(v) for v in self.layout.split_w(ca.DM(w)))
-        lam_c = (lam_g[self.layout.continuity_slice()].reshape(self.model.nx, self.layout.N, order="F")
-                 if lam_g is not None else np.zeros((self.model.nx, self.layout.N)))
-        return Trajectory(self.grid, X, xe.ravel(), U, G[:, 0] if G.size else np.zeros(0), lam_c)
-
     def _interpolated_w(self, start: Trajectory) -> np.ndarray:
         """The solution ``start`` (of another mesh) on this solver's mesh: its state polynomials at the new nodes,
         its controls interpolated at the new collocation points."""
@@ -172,11 +170,11 @@ class Solver:
         if timed_out():
             stats = {**stats, "success": False, "return_status": TIME_LIMIT, "time_limit": mon.time_limit}
         w = np.asarray(result["x"]).ravel()
-        raw = self._trajectory(w, np.asarray(result["lam_g"]).ravel())
+        raw = Trajectory.from_nlp(self.grid, self.layout, w, np.asarray(result["lam_g"]).ravel())
         self.trajectory = raw
         if np.all(np.isfinite(w)) and ipopt_converged(stats):
             self._warm = w
-            self.warm_trajectory = self._trajectory(w)
+            self.warm_trajectory = Trajectory.from_nlp(self.grid, self.layout, w)
         ipopt = IpoptOutcome(stats.get("return_status", "unknown"), bool(stats.get("success")),
                              int(stats.get("iter_count", -1)), self.layout.N, stats.get("time_limit"))
         energy = float(self.energy_function(w, p)) * self.scale.energy
