@@ -228,8 +228,8 @@ class Solver:
             ends_turning=self.model.ends_turning,
             multipliers=multipliers, residuals=residuals, certificate=cert_out,
             connections=_finite(f["connections"]), conventions=self.geometry.conventions,
-            collocation=_finite({"scheme": pr.solver["scheme"], "degree": pr.solver["degree"],
-                                 "edges": self.mesh.tolist(), "nodes": raw.X.tolist(), "end": raw.xe.tolist()}),
+            collocation={"scheme": pr.solver["scheme"], "degree": pr.solver["degree"], "edges": self.mesh.tolist(),
+                         "nodes": _clean(raw.X), "end": _clean(raw.xe)},
             solver={"mode": pr.solver["mode"], "scheme": pr.solver["scheme"], "intervals": self.layout.N,
                     "degree": pr.solver["degree"], "tol": tol, "iterations": ipopt.iterations,
                     "ipopt_status": ipopt.return_status, "build_seconds": self._build_reported,
@@ -278,7 +278,8 @@ def _structure(problem: Problem) -> tuple:
 
 def _clean(values) -> list:
     """The array as nested lists, a non-finite number as None (JSON null: never a plausible number)."""
-    return _finite(np.asarray(values, dtype=float).tolist())
+    values = np.asarray(values, dtype=float)
+    return values.tolist() if np.all(np.isfinite(values)) else _finite(values.tolist())
 
 
 def _num(x: float) -> float | None:
