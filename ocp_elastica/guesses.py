@@ -277,60 +277,83 @@ def spatial_guess(problem: Problem, profile: Profile) -> SpatialGuess:
     in the gauge γ(0) = 0, T(0) = e₁, U(0) = e₂; open ones start at the start position (and tangent)."""
     L = problem.length
     s = np.linspace(0.0, L, FINE)
-    ini, shape = problem.initial, problem.initial["shape"]
-    e1, e2 = np.eye(3)[0], np.eye(3)[1]
+    shape = problem.initial["shape"]
     if shape == "shooting":
-        a, b = np.asarray(ini["a"]), np.asarray(ini["b"])
-        t0 = np.asarray(ini["tangent"])
-        u0 = perpendicular(t0)
-        u0 /= np.linalg.norm(u0)
-        if problem.closed and abs(np.dot(t0, e1)) > 1 - 1e-12:
-            u0 = e2
-        x0 = np.concatenate([ini["position"], t0, u0])
-        states = integrate(eq.spatial_el_rhs_packed, 9, profile,
-                           np.concatenate([a, b]), x0, s)
-        rho, _ = profile.evaluate(s)
-        n = len(s)
-        omega = eq.pointwise(eq.spatial_omega, states[:, 0:3], states[:, 3:6], np.broadcast_to(a, (n, 3)),
-                             np.broadcast_to(b, (n, 3)), rho)
-        return SpatialGuess(s, states[:, 0:3], states[:, 3:6], omega, states[:, 6:9], (a, b))
+        return _spatial_shooting(problem, profile, s)
     if shape == "file":
-        data = read_guess_file(ini["path"], 3)
-        src_s = data["s"]
-        scale = L / src_s[-1]
-        pos, tan = data["position"] * scale, data["tangent"]
-        if pos.shape[1] == 2:
-            pos, tan = np.column_stack([pos, np.zeros(len(pos))]), np.column_stack([tan, np.zeros(len(tan))])
-        tangent = np.column_stack([np.interp(s, src_s * scale, tan[:, i]) for i in range(3)])
-        guess = _spatial_from_tangent(s, tangent, e2 if problem.closed else None, pos[0])
-        m = data["multipliers"]
-        if data["dimension"] == 3 and "a" in m and "b" in m:
-            guess.constants = (np.asarray(m["a"]) / scale ** 2, np.asarray(m["b"]) / scale)
-        return guess
+        return _spatial_file(problem, s)
     if shape in ("circle", "figure_eight", "torus_knot"):
-        sigma = s / L
-        if shape == "torus_knot":
-            p, q = ini["p"], ini["q"]
-            t = np.linspace(0, 2 * np.pi, 20 * FINE)
-            R, r = 1.0, 0.45
-            curve = np.column_stack([(R + r * np.cos(q * t)) * np.cos(p * t), (R + r * np.cos(q * t)) * np.sin(p * t),
-                                     r * np.sin(q * t)])
-            arc = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(curve, axis=0), axis=1))])
-            d = np.gradient(curve, arc, axis=0)
-            tangent = np.column_stack([np.interp(sigma * arc[-1], arc, d[:, i]) for i in range(3)])
-            tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
-            tangent = tangent @ _rotation_to(tangent[0], e1).T
+        return _spatial_closed_shape(problem, s)
+    return _spatial_open_shape(problem, s)
+
+
+def _spatial_shooting(problem: Problem, profile: Profile, s: np.ndarray) -> SpatialGuess:
+    """Condition 4 integrated from the file's constants, start position and tangent."""
+    ini, e1, e2 = problem.initial, np.eye(3)[0], np.eye(3)[1]
+    a, b = np.asarray(ini["a"]), np.asarray(ini["b"])
+    t0 = np.asarray(ini["tangent"])
+    u0 = perpendicular(t0)
+    u0 /= np.linalg.norm(u0)
+    if problem.closed and abs(np.dot(t0, e1)) > 1 - 1e-12:
+        u0 = e2
+    x0 = np.concatenate([ini["position"], t0, u0])
+    states = integrate(eq.spatial_el_rhs_packed, 9, profile,
+                       np.concatenate([a, b]), x0, s)
+    rho, _ = profile.evaluate(s)
+    n = len(s)
+    omega = eq.pointwise(eq.spatial_omega, states[:, 0:3], states[:, 3:6], np.broadcast_to(a, (n, 3)),
+                         np.broadcast_to(b, (n, 3)), rho)
+    return SpatialGuess(s, states[:, 0:3], states[:, 3:6], omega, states[:, 6:9], (a, b))
+
+
+def _spatial_file(problem: Problem, s: np.ndarray) -> SpatialGuess:
+    """A previous solution (2-D or 3-D), scaled to the length, with its constants when it has them."""
+    L, ini, e2 = problem.length, problem.initial, np.eye(3)[1]
+    data = read_guess_file(ini["path"], 3)
+    src_s = data["s"]
+    scale = L / src_s[-1]
+    pos, tan = data["position"] * scale, data["tangent"]
+    if pos.shape[1] == 2:
+        pos, tan = np.column_stack([pos, np.zeros(len(pos))]), np.column_stack([tan, np.zeros(len(tan))])
+    tangent = np.column_stack([np.interp(s, src_s * scale, tan[:, i]) for i in range(3)])
+    guess = _spatial_from_tangent(s, tangent, e2 if problem.closed else None, pos[0])
+    m = data["multipliers"]
+    if data["dimension"] == 3 and "a" in m and "b" in m:
+        guess.constants = (np.asarray(m["a"]) / scale ** 2, np.asarray(m["b"]) / scale)
+    return guess
+
+
+def _spatial_closed_shape(problem: Problem, s: np.ndarray) -> SpatialGuess:
+    """A tilted, perturbed circle of k turns, a figure-eight or a (p, q) torus knot, in the closed gauge."""
+    L, ini, e1, e2 = problem.length, problem.initial, np.eye(3)[0], np.eye(3)[1]
+    shape = ini["shape"]
+    sigma = s / L
+    if shape == "torus_knot":
+        p, q = ini["p"], ini["q"]
+        t = np.linspace(0, 2 * np.pi, 20 * FINE)
+        R, r = 1.0, 0.45
+        curve = np.column_stack([(R + r * np.cos(q * t)) * np.cos(p * t), (R + r * np.cos(q * t)) * np.sin(p * t),
+                                 r * np.sin(q * t)])
+        arc = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(curve, axis=0), axis=1))])
+        d = np.gradient(curve, arc, axis=0)
+        tangent = np.column_stack([np.interp(sigma * arc[-1], arc, d[:, i]) for i in range(3)])
+        tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+        tangent = tangent @ _rotation_to(tangent[0], e1).T
+    else:
+        if shape == "circle":
+            k = ini["turns"]
+            theta = 2 * np.pi * k * sigma
+            psi = ini["tilt"] * np.sin(2 * np.pi * sigma) + ini["perturbation"] * np.sin(2 * np.pi * (k + 1) * sigma)
         else:
-            if shape == "circle":
-                k = ini["turns"]
-                theta = 2 * np.pi * k * sigma
-                psi = ini["tilt"] * np.sin(2 * np.pi * sigma) + ini["perturbation"] * np.sin(2 * np.pi * (k + 1) * sigma)
-            else:
-                theta = J0_FIRST_ZERO * np.sin(2 * np.pi * sigma)
-                psi = ini["perturbation"] * np.sin(4 * np.pi * sigma)
-            tangent = np.column_stack([np.cos(psi) * np.cos(theta), np.cos(psi) * np.sin(theta), np.sin(psi)])
-        return _spatial_from_tangent(s, tangent, e2)
-    # open curves: line, arc, helix — in the plane of the chord and the start tangent
+            theta = J0_FIRST_ZERO * np.sin(2 * np.pi * sigma)
+            psi = ini["perturbation"] * np.sin(4 * np.pi * sigma)
+        tangent = np.column_stack([np.cos(psi) * np.cos(theta), np.cos(psi) * np.sin(theta), np.sin(psi)])
+    return _spatial_from_tangent(s, tangent, e2)
+
+
+def _spatial_open_shape(problem: Problem, s: np.ndarray) -> SpatialGuess:
+    """A line, arc or helix between the ends, in the plane of the chord and the start tangent."""
+    L, ini, shape, e1 = problem.length, problem.initial, problem.initial["shape"], np.eye(3)[0]
     start, end = problem.ends["start"], problem.ends["end"]
     p0 = np.asarray(start["position"] if start["position"] is not None else np.zeros(3), dtype=float)
     if start["position"] is not None and end["position"] is not None:
