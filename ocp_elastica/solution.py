@@ -157,34 +157,9 @@ def read_guess_file(path: str | Path, dimension: int) -> dict[str, Any]:
     not a solution file (top level not an object, a missing or malformed field, arrays of different
     lengths, fewer than 2 samples), non-finite numbers, arc lengths not starting at 0 or not strictly
     increasing, a ``dimension`` field that disagrees with the arrays, a 3-D solution for a 2-D problem."""
-    import stat
-
     import numpy as np
 
-    path = Path(path)
-    try:
-        info = os.stat(path)
-    except FileNotFoundError:
-        raise ValueError("does not exist") from None
-    except OSError as exc:
-        raise ValueError(f"cannot be read ({exc.strerror})") from None
-    if not stat.S_ISREG(info.st_mode):
-        kind = "a folder" if stat.S_ISDIR(info.st_mode) else "a FIFO" if stat.S_ISFIFO(info.st_mode) else \
-            "a device" if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode) else "a special file"
-        raise ValueError(f"not a regular file (it is {kind})")
-    if info.st_size > MAX_GUESS_BYTES:
-        raise ValueError(f"not a solution file: larger than {MAX_GUESS_BYTES // 2 ** 20} MiB")
-    try:
-        data = json.loads(path.read_bytes().decode("utf-8"))
-    except OSError as exc:
-        raise ValueError(f"cannot be read ({exc.strerror})") from None
-    except UnicodeDecodeError:
-        raise ValueError("not a solution file: not UTF-8 text") from None
-    except (json.JSONDecodeError, RecursionError) as exc:
-        where = f" (line {exc.lineno})" if isinstance(exc, json.JSONDecodeError) else ""
-        raise ValueError(f"not a solution file: not JSON{where}") from None
-    if not isinstance(data, dict):
-        raise ValueError(f"not a solution file: expected a JSON object at the top level, got {_json_kind(data)}")
+    data = _read_json_object(Path(path))
     for key in ("s", "position", "tangent", "curvature"):
         if key not in data:
             raise ValueError(f"not a solution file: missing '{key}'")
@@ -247,6 +222,37 @@ def read_guess_file(path: str | Path, dimension: int) -> dict[str, Any]:
             raise ValueError(f"'multipliers.{key}' must be {what}")
     return {"dimension": m, "s": s, "position": position, "tangent": tangent, "curvature": curvature,
             "multipliers": {k: multipliers[k] for k in ("a", "b", "c") if multipliers.get(k) is not None}}
+
+
+def _read_json_object(path: Path) -> dict[str, Any]:
+    """The JSON object in the regular file ``path`` (at most MAX_GUESS_BYTES, UTF-8); ``ValueError`` with a
+    one-line reason otherwise (see :func:`read_guess_file`)."""
+    import stat
+
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise ValueError("does not exist") from None
+    except OSError as exc:
+        raise ValueError(f"cannot be read ({exc.strerror})") from None
+    if not stat.S_ISREG(info.st_mode):
+        kind = "a folder" if stat.S_ISDIR(info.st_mode) else "a FIFO" if stat.S_ISFIFO(info.st_mode) else \
+            "a device" if stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode) else "a special file"
+        raise ValueError(f"not a regular file (it is {kind})")
+    if info.st_size > MAX_GUESS_BYTES:
+        raise ValueError(f"not a solution file: larger than {MAX_GUESS_BYTES // 2 ** 20} MiB")
+    try:
+        data = json.loads(path.read_bytes().decode("utf-8"))
+    except OSError as exc:
+        raise ValueError(f"cannot be read ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise ValueError("not a solution file: not UTF-8 text") from None
+    except (json.JSONDecodeError, RecursionError) as exc:
+        where = f" (line {exc.lineno})" if isinstance(exc, json.JSONDecodeError) else ""
+        raise ValueError(f"not a solution file: not JSON{where}") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"not a solution file: expected a JSON object at the top level, got {_json_kind(data)}")
+    return data
 
 
 def _finite_number(value: Any) -> bool:
