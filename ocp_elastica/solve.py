@@ -500,6 +500,46 @@ class Solver:
                     "solver_cache": self.cache_info["source"]},
             problem=pr.to_dict())
 
+    # ------------------------------------------------------------------ second variation
+    def kkt(self) -> "KKT | None":
+        """The KKT data of the energy-minimisation NLP at the last converged solution (None before one): the
+        ``minimize`` transcription of this problem on this mesh — whose objective is the bending energy — at
+        the solved curve, with its exact sparse Hessian of the Lagrangian and constraint Jacobian
+        (:mod:`ocp_elastica.stability` reduces them). In ``stationary`` mode the controls are the curvature
+        that the Euler–Lagrange equation gives at the collocation points and the multipliers are fitted by
+        least squares (:func:`ocp_elastica.stability.kkt_point`)."""
+        from .stability import kkt_point
+
+        if self._warm is None:
+            return None
+        pr = self.problem
+        stationary = pr.solver["mode"] == "stationary"
+        problem = pr.replace(solver__mode="minimize") if stationary else pr
+        raw = self._raw(self._warm)
+        model = self._make_model(problem, None, (raw.X[:, 0], raw.xe))
+        nlp, layout, _, derivatives = transcribe(model, self.scheme, self.mesh, minimize=True)
+        U = raw.U
+        if stationary:
+            pts = self._collocation_points(raw)
+            n = pts.shape[1]
+            if self.planar:
+                U = (eq.pointwise(eq.planar_moment, pts[1:3].T, np.broadcast_to(raw.G[0:2], (n, 2)),
+                                  np.full(n, raw.G[2])).ravel() / self.rho_points)[None, :]
+            else:
+                a, b = (np.asarray(v, dtype=float).ravel()
+                        for v in spatial_constants(ca.DM(raw.G), self.model.rotation_gauge))
+                omega = eq.pointwise(eq.spatial_omega, pts[0:3].T, pts[3:6].T, np.broadcast_to(a, (n, 3)),
+                                     np.broadcast_to(b, (n, 3)), self.rho_points)
+                if model.nu == 2:  # ω = −κ₁ T×U + κ₂ U (parallel_frame_omega)
+                    U = np.vstack([-np.sum(omega * np.cross(pts[3:6].T, pts[6:9].T), axis=1),
+                                   np.sum(omega * pts[6:9].T, axis=1)])
+                else:
+                    U = omega.T
+        w = layout.join_w(raw.X, raw.xe, U, np.zeros(0))
+        p = np.concatenate([self.rho_points, model.boundary_params])
+        return kkt_point(nlp, layout, derivatives, w, p, model, self.scheme, self.mesh,
+                         self.scale, self.problem.closed)
+
 
 def failure_advice(problem: Problem) -> str:
     """What to try after Ipopt did not converge, fitted to the run: another guess, more intervals; a
