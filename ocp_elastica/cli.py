@@ -66,6 +66,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="stop after this much wall time: status not_converged with the best result so far")
     p.add_argument("--style", choices=("standard", "paper"),
                    help="figure style: standard panels, or paper (the curve as a band whose width follows ϱ)")
+    p.add_argument("--stability", action="store_true",
+                   help="also compute the stability index (solver.stability; README, Stability)")
     p.add_argument("-q", "--quiet", action="store_true", help="print only the status line (no progress on stderr)")
     b = sub.add_parser("bench", help="measure accuracy against wall time (ours, RK4 shooting and solve_bvp)",
                        description=BENCH_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -139,6 +141,8 @@ def _solve(args: argparse.Namespace) -> int:
                    if getattr(args, k) is not None}
         if args.no_refine:
             changes["solver__refine"] = False
+        if args.stability:
+            changes["solver__stability"] = True
         if args.samples is not None:
             changes["output__samples"] = args.samples
         if args.no_plot:
@@ -257,6 +261,8 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
     if quiet:
         return
     m, r, so = sol.multipliers, sol.residuals, sol.solver
+    from .stability import summary as stability_line
+
     tried = " → ".join(str(h["intervals"]) for h in (sol.mesh or {}).get("history", [])
                        if h["status"] != "not attempted")
     consts = f"a = [{', '.join(f'{v:.10g}' for v in m['a'])}]"
@@ -285,6 +291,7 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
                                  f"{sol.error_estimate['energy']:.2e} (relative), tol {so['tol']:g}"
                                  if sol.error_estimate else f"none ({_no_estimate(sol)})"),
         f"  Ipopt            {so['ipopt_status']}, {so['iterations']} iterations",
+        f"  stability        {stability_line(sol.stability)}",
         f"  wall time        build {so['build_seconds']:.3f} s, Ipopt {so['solve_seconds']:.3f} s"
         + (f" over {so['solves']} solves, total {so['total_seconds']:.3f} s" if "solves" in so else ""),
         "  wrote            " + ", ".join(str(p) for p in written),

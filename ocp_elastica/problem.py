@@ -31,7 +31,8 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 DEFAULTS: dict[str, dict[str, Any]] = {
     "solver": {"accuracy": "standard", "mode": "minimize", **PRESETS["standard"], "scheme": "legendre",
-               "refine": True, "max_intervals": 1024, "max_iter": 500, "time_limit": None},
+               "refine": True, "max_intervals": 1024, "max_iter": 500, "time_limit": None,
+               "stability": False},
     "output": {"samples": 401, "plot": True, "formats": (), "style": "standard"},
 }
 PROFILES = ("constant", "sinusoid", "gaussian", "table")
@@ -635,7 +636,8 @@ def _solver(check: _Checker, data: dict) -> dict:
                                            100000),
             "max_iter": check.integer(t, "solver.max_iter", d["max_iter"] if mode == "minimize" else
                                       STATIONARY_MAX_ITER, 1, MAX_COUNT),
-            "time_limit": check.number(t, "solver.time_limit", None, positive=True)}
+            "time_limit": check.number(t, "solver.time_limit", None, positive=True),
+            "stability": check.boolean(t, "solver.stability", d["stability"])}
 
 
 def _output(check: _Checker, data: dict, curve: dict) -> dict:

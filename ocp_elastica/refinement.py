@@ -125,7 +125,7 @@ def _refine(problem: Problem, mon: progress.Monitor) -> Solution:
         mon.say(f"{solver.layout.N} intervals: estimated error position {estimate['position']:.1e}·L, energy "
                 f"{estimate['energy']:.1e} (tol {tol:g})")
         if worst <= tol and sol.status == "solved":
-            return _finish(sol, solver, estimate, history, spent, t0, None)
+            return _finish(sol, solver, estimate, history, spent, t0, None, check)
         mesh = refined(solver.mesh, solver.interval_errors(), max(worst, tol), tol, order)
         if len(mesh) - 1 > cap:
             history.append({"intervals": len(mesh) - 1, "status": "not attempted", "estimate": None})
@@ -154,10 +154,18 @@ def _time_limit(estimate: dict | None, mon: progress.Monitor) -> str:
 
 
 def _finish(sol: Solution, solver: Solver, estimate: dict | None, history: list[dict], spent: list[Solution],
-            t0: float, failure: str | None) -> Solution:
-    """The returned solution: status and message with the estimate, the mesh and the summed timings."""
+            t0: float, failure: str | None, check: Solver | None = None) -> Solution:
+    """The returned solution: status and message with the estimate, the mesh and the summed timings, and with
+    ``solver.stability`` the stability index (``check``: the solved halved mesh, for its mesh check)."""
     tol = sol.solver["tol"]
     status, message = sol.status, sol.message
+    stability = None
+    if sol.problem["solver"]["stability"] and sol.status != "not_converged":
+        from .stability import report, saddle_warning
+
+        checkpoint("stability")
+        stability = report(solver, check)
+        message += saddle_warning(sol.problem["solver"]["mode"], stability)
     if failure is not None and status != "not_converged":
         status = "not_converged"
         message = f"{failure}. The last solve: {message}"
@@ -172,5 +180,5 @@ def _finish(sol: Solution, solver: Solver, estimate: dict | None, history: list[
               "solve_seconds": math.fsum(s.solver["solve_seconds"] for s in spent),
               "total_seconds": time.perf_counter() - t0, "solves": len(spent)}
     return dataclasses.replace(sol, status=status, message=message, error_estimate=estimate, mesh=mesh_info,
-                               solver=timing)
+                               solver=timing, stability=stability)
 

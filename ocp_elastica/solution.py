@@ -50,6 +50,9 @@ class Solution:
     branch of the end angle), else None. ``connections``: the paper's
     connections with dynamics (README, "The paper's connections"): in 3-D ``{"filament": {rotation,
     translation, axis, …}}``, in 2-D ``{"pendulum": {q, phi, …}, "inflection_points": {s, position, …}}``.
+    ``stability`` (with ``solver.stability``, else None): ``{"index", "eigenvalues" (the smallest second
+    variations δ²B, energy units, directions with (1/L)∫|δT|² ds = 1), "zero_modes", "stable", "mesh_check",
+    …}`` (README, "Stability").
     """
 
     status: str
@@ -75,6 +78,7 @@ class Solution:
     mesh: dict | None = None
     ends_turning: float | None = None
     connections: dict | None = None
+    stability: dict | None = None
     conventions: str = ("arc length s; T = γ'; planar: T' = κ JT (J = +90° rotation), ϱκ = −⟨Ja, γ⟩ + c, "
                         "Λ = ½ϱκ² − ⟨a, T⟩; B = ½∫ϱ|T'|² ds")
     extra: dict = field(default_factory=dict)

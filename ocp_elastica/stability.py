@@ -201,7 +201,8 @@ def _reduce(kkt: KKT) -> _Reduced:
     same = (kr == kc) & (kr < N)
     Hloc = np.zeros((N, n_loc, n_loc))
     np.add.at(Hloc, (kr[same], lr[same], lc[same]), H.values[same])
-    hess = _sandwich(Hloc, Z)
+    used = nx + (np.arange(N) + 1) * q
+    hess = _sandwich(Hloc, Z, used)
     if np.any(~same):
         hess += rows_of(H.rows[~same]).T @ (H.values[~same][:, None] * rows_of(H.cols[~same]))
     # ---- mass matrix of δT over each interval's state polynomial (exact Gauss–Legendre quadrature)
@@ -213,7 +214,7 @@ def _reduce(kkt: KKT) -> _Reduced:
     for i in kkt.tangent:
         idx = np.arange(d + 1) * nx + i
         Mloc[:, idx[:, None], idx[None, :]] += h[:, None, None] * m_ref[None]
-    mass = _sandwich(Mloc, Z)
+    mass = _sandwich(Mloc, Z, used)
     hess, mass = (_eliminate(0.5 * (m + m.T), basic, free, K) for m in (hess, mass))
     # ---- coordinates of a w-vector and its violation of the linearised constraints
     lay = kkt.layout
@@ -235,13 +236,19 @@ def _reduce(kkt: KKT) -> _Reduced:
     return _Reduced(hess, mass, coordinates, constraint_residual)
 
 
-def _sandwich(blocks: np.ndarray, Z: np.ndarray) -> np.ndarray:
-    """Σ_k Z_kᵀ A_k Z_k over the rows where the blocks A_k are nonzero."""
+def _sandwich(blocks: np.ndarray, Z: np.ndarray, used: np.ndarray) -> np.ndarray:
+    """Σ_k Z_kᵀ A_k Z_k over the rows where the blocks A_k are nonzero; Z_k vanishes beyond column used[k]
+    (interval k depends on the start state and the free parameters of intervals 0…k only)."""
     idx = np.nonzero(np.any(blocks != 0, axis=(0, 2)) | np.any(blocks != 0, axis=(0, 1)))[0]
+    n = Z.shape[2]
+    out = np.zeros((n, n))
     if len(idx) == 0:
-        return np.zeros((Z.shape[2], Z.shape[2]))
-    Zs = Z[:, idx, :]
-    return np.tensordot(Zs, blocks[:, idx][:, :, idx] @ Zs, axes=([0, 1], [0, 1]))
+        return out
+    A = blocks[:, idx][:, :, idx]
+    for k in range(Z.shape[0]):
+        zk = Z[k, idx, :used[k]]
+        out[:used[k], :used[k]] += zk.T @ (A[k] @ zk)
+    return out
 
 
 def _pivots(C: np.ndarray, rtol: float = 1e-10) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -422,3 +429,30 @@ def report(solver, refined=None) -> dict | None:
     return {**main, "stable": stable, "mesh_check": check,
             "normalisation": "(1/L)∫₀ᴸ|δT|² ds = 1; eigenvalues = δ²B in energy units",
             "seconds": time.perf_counter() - t0}
+
+
+def saddle_warning(mode: str, stability: dict | None) -> str:
+    """The text appended to the message of a ``minimize`` result with index > 0 (else "")."""
+    if mode != "minimize" or not stability or not stability.get("index"):
+        return ""
+    return (f"; WARNING: index {stability['index']}: not a minimum but a saddle of the energy that Ipopt stopped "
+            "at (a lower-energy curve exists nearby under the same constraints); try another initial guess or "
+            "perturb this one")
+
+
+def summary(stability: dict | None) -> str:
+    """One line for the command line's summary."""
+    if stability is None:
+        return "not computed (solver.stability = false, or the solve did not converge)"
+    if stability.get("index") is None:
+        return stability.get("message", "not computed")
+    what = {True: "stable", False: "UNSTABLE", None: "stability undecided"}[stability["stable"]]
+    zero = stability["zero_modes"]
+    check = stability["mesh_check"]
+    mesh = ("no mesh check" if check is None else
+            f"same on {check['intervals']} intervals (eigenvalues agree to {check['difference']:.1e})"
+            if check["converged"] else f"NOT mesh-converged: index {check['index']} on {check['intervals']} intervals")
+    eig = ", ".join(f"{v:.6g}" for v in stability["eigenvalues"][:3])
+    return (f"index {stability['index']} ({what}); smallest δ²B {eig}; {len(zero)} zero mode(s)"
+            + (f" ({'; '.join(z['generator'] for z in zero)})" if zero else "") + f"; {mesh}; "
+            f"{stability['seconds']:.2f} s")
