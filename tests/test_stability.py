@@ -1,0 +1,131 @@
+"""The stability index (ocp_elastica/stability.py) against known truth: the closed-form eigenvalues of a planar
+circle's second variation, Maddocks' n − 1 for the n-th pinned–pinned Euler elastica under rigid loading,
+Langer–Singer for closed space curves of constant stiffness, the paper's 3-D saddle, a clamped rod's first
+buckled mode, and the zero mode of the figure-eight's sliding start point."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.special import ellipe, ellipk
+from scipy.optimize import brentq
+
+import ocp_elastica as oe
+from ocp_elastica.cli import main
+
+
+def _solve(data):
+    data.setdefault("solver", {})["stability"] = True
+    return oe.solve(oe.problem_from_dict(data))
+
+
+def _checked(sol):
+    """The stability report, after checking that it exists and is mesh-converged."""
+    s = sol.stability
+    assert sol.status == "solved" and s is not None and s["index"] is not None
+    assert s["mesh_check"]["converged"] and s["mesh_check"]["index"] == s["index"]
+    assert s["mesh_check"]["intervals"] == 2 * sol.mesh["intervals"]
+    return s
+
+
+def test_planar_circle_eigenvalues_are_the_closed_form():
+    # a = 0 on the circle, so δ²B = ∫ϱ δθ'² ds on {δθ(0) = δθ(L) = 0 (gauge, turning number), ∫δθ JT ds = 0
+    # (closure)}, directions with (1/L)∫δθ² ds = 1. Independent truth: a Galerkin solve in the sine basis.
+    L, rho, k = 5.0, 2.0, 3
+    sol = oe.solve(oe.load_problem("problems/circle_3fold.toml").replace(solver__stability=True))
+    s = _checked(sol)
+    assert s["index"] == 0 and s["stable"] is True
+    n = np.arange(1, 801)
+    x, w = np.polynomial.legendre.leggauss(4000)
+    t = 0.5 * L * (x + 1.0)
+    wt = 0.5 * L * w
+    theta = 2 * math.pi * k * t / L
+    basis = np.sin(np.outer(n, t) * math.pi / L)
+    C = np.vstack([basis @ (wt * np.cos(theta)), basis @ (wt * np.sin(theta))])
+    Z = np.linalg.svd(C)[2][2:].T
+    stiff = np.diag(rho * (n * math.pi / L) ** 2 * L / 2)
+    mass = np.eye(len(n)) / 2  # (1/L)∫ sin² = 1/2
+    exact = np.linalg.eigvalsh(np.linalg.solve(Z.T @ mass @ Z, Z.T @ stiff @ Z))
+    exact = np.sort(exact)[:3]
+    assert np.allclose(s["eigenvalues"][:3], exact, rtol=1e-6)
+    assert s["zero_modes"] == []  # on a circle the slide is a rotation, which the gauge fixes
+
+
+def _pinned_mode(n, gap=0.5):
+    m = brentq(lambda m: 2 * ellipe(m) / ellipk(m) - 1 - gap, 1e-9, 1 - 1e-12)
+    K, E = ellipk(m), ellipe(m)
+    alpha = 2 * math.asin(math.sqrt(m))
+    data = {"curve": {"dimension": 2, "closed": False, "length": 1.0},
+            "stiffness": {"profile": "constant", "value": 1.0},
+            "ends": {"start": {"position": [0, 0]}, "end": {"position": [gap, 0]}},
+            "initial": {"shape": "shooting", "a": [(2 * n * K) ** 2, 0.0], "c": 0.0, "position": [0, 0],
+                        "tangent": [math.cos(alpha), math.sin(alpha)]},
+            "solver": {"mode": "stationary"}}
+    return _solve(data), 8 * n * n * K * (E - (1 - m) * K)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_pinned_pinned_nth_mode_has_index_n_minus_1(n):
+    sol, energy = _pinned_mode(n)
+    assert sol.energy == pytest.approx(energy, rel=1e-10)  # it is the n-th mode
+    s = _checked(sol)
+    assert s["index"] == n - 1
+    assert s["stable"] is (n == 1)
+    assert s["eigenvalues"][n - 1] > 1.0 and (n == 1 or s["eigenvalues"][n - 2] < -1.0)
+
+
+@pytest.mark.parametrize("turns", [1, 2])
+def test_closed_space_circles_langer_singer(turns):
+    # free holonomy, constant ϱ: only the once-covered circle is stable; an exactly planar guess keeps minimize
+    # on the doubly covered circle, a saddle, and the message says so (the status stays the certificate's)
+    sol = _solve({"curve": {"dimension": 3, "closed": True, "length": 2 * math.pi},
+                  "stiffness": {"profile": "constant", "value": 1.0}, "initial": {"shape": "circle", "turns": turns}})
+    assert sol.energy == pytest.approx(2 * math.pi ** 2 * turns ** 2 / (2 * math.pi), rel=1e-10)
+    s = _checked(sol)
+    if turns == 1:
+        assert s["index"] == 0 and s["stable"] is True and "WARNING" not in sol.message
+    else:
+        assert s["index"] >= 1 and s["stable"] is False
+        assert sol.status == "solved" and "WARNING: index" in sol.message and "saddle" in sol.message
+
+
+def test_paper_3d_right_is_a_saddle():
+    sol = oe.solve(oe.load_problem("problems/paper_3d_right_stationary.toml").replace(solver__stability=True))
+    s = _checked(sol)
+    assert s["index"] >= 1 and s["stable"] is False
+    assert s["eigenvalues"][0] < -1.0
+    assert "WARNING" not in sol.message  # stationary mode was asked for a stationary curve, not a minimum
+
+
+def test_nearly_straight_clamped_rod_first_mode_is_stable():
+    sol = _solve({"curve": {"dimension": 2, "closed": False, "length": 1.0},
+                  "stiffness": {"profile": "constant", "value": 1.0},
+                  "ends": {"start": {"position": [0, 0], "tangent": [1, 0]},
+                           "end": {"position": [0.95, 0], "tangent": [1, 0]}}})
+    s = _checked(sol)
+    assert s["index"] == 0 and s["stable"] is True and s["eigenvalues"][0] > 0.1
+
+
+def test_figure_eight_slide_is_a_zero_mode_not_an_instability():
+    sol = oe.solve(oe.load_problem("problems/figure_eight.toml").replace(solver__stability=True))
+    s = _checked(sol)
+    assert len(s["zero_modes"]) == 1 and "slide" in s["zero_modes"][0]["generator"]
+    assert abs(s["zero_modes"][0]["eigenvalue"]) < 1e-8
+    assert s["index"] == 0 and s["eigenvalues"][0] > 1.0
+
+
+def test_off_by_default_and_the_cli_flag(tmp_path):
+    assert oe.solve(oe.load_problem("problems/pinned_pinned.toml")).stability is None
+    assert main(["solve", "problems/pinned_pinned.toml", "-o", str(tmp_path), "--no-plot", "--stability"]) == 0
+    data = json.loads((tmp_path / "pinned_pinned.json").read_text())
+    assert data["stability"]["index"] == 0 and data["problem"]["solver"]["stability"] is True
+
+
+def test_stability_field_must_be_a_boolean(tmp_path, capsys):
+    text = open("problems/pinned_pinned.toml").read() + '\n[solver]\nstability = "yes"\n'
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    assert main(["solve", str(path), "-o", str(tmp_path / "out")]) == 2
+    assert "solver.stability" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
