@@ -12,6 +12,7 @@ from scipy.special import ellipe, ellipk
 from scipy.optimize import brentq
 
 import ocp_elastica as oe
+from conftest import PROBLEMS, problem
 from ocp_elastica.cli import main
 
 
@@ -33,21 +34,20 @@ def test_planar_circle_eigenvalues_are_the_closed_form():
     # a = 0 on the circle, so δ²B = ∫ϱ δθ'² ds on {δθ(0) = δθ(L) = 0 (gauge, turning number), ∫δθ JT ds = 0
     # (closure)}, directions with (1/L)∫δθ² ds = 1. Independent truth: a Galerkin solve in the sine basis.
     L, rho, k = 5.0, 2.0, 3
-    sol = oe.solve(oe.load_problem("problems/circle_3fold.toml").replace(solver__stability=True))
+    sol = oe.solve(problem("circle_3fold", solver__stability=True))
     s = _checked(sol)
     assert s["index"] == 0 and s["stable"] is True
     n = np.arange(1, 801)
-    x, w = np.polynomial.legendre.leggauss(4000)
-    t = 0.5 * L * (x + 1.0)
-    wt = 0.5 * L * w
+    x, w = np.polynomial.legendre.leggauss(40)  # on each of 100 panels
+    edges = np.linspace(0.0, L, 101)
+    t = (edges[:-1, None] + 0.5 * np.diff(edges)[:, None] * (x + 1.0)).ravel()
+    wt = (0.5 * np.diff(edges)[:, None] * w).ravel()
     theta = 2 * math.pi * k * t / L
     basis = np.sin(np.outer(n, t) * math.pi / L)
     C = np.vstack([basis @ (wt * np.cos(theta)), basis @ (wt * np.sin(theta))])
     Z = np.linalg.svd(C)[2][2:].T
-    stiff = np.diag(rho * (n * math.pi / L) ** 2 * L / 2)
-    mass = np.eye(len(n)) / 2  # (1/L)∫ sin² = 1/2
-    exact = np.linalg.eigvalsh(np.linalg.solve(Z.T @ mass @ Z, Z.T @ stiff @ Z))
-    exact = np.sort(exact)[:3]
+    stiff = rho * (n * math.pi / L) ** 2 * L / 2  # ∫ϱφ_n'² ds; the mass (1/L)∫φ_n² ds = 1/2, Z orthonormal
+    exact = np.linalg.eigvalsh(2 * Z.T @ (stiff[:, None] * Z))[:3]  # Galerkin error ~ n⁻³: 3e-8 here
     assert np.allclose(s["eigenvalues"][:3], exact, rtol=1e-6)
     assert s["zero_modes"] == []  # on a circle the slide is a rotation, which the gauge fixes
 
@@ -91,7 +91,7 @@ def test_closed_space_circles_langer_singer(turns):
 
 
 def test_paper_3d_right_is_a_saddle():
-    sol = oe.solve(oe.load_problem("problems/paper_3d_right_stationary.toml").replace(solver__stability=True))
+    sol = oe.solve(problem("paper_3d_right_stationary", solver__stability=True))
     s = _checked(sol)
     assert s["index"] >= 1 and s["stable"] is False
     assert s["eigenvalues"][0] < -1.0
@@ -108,7 +108,7 @@ def test_nearly_straight_clamped_rod_first_mode_is_stable():
 
 
 def test_figure_eight_slide_is_a_zero_mode_not_an_instability():
-    sol = oe.solve(oe.load_problem("problems/figure_eight.toml").replace(solver__stability=True))
+    sol = oe.solve(problem("figure_eight", solver__stability=True))
     s = _checked(sol)
     assert len(s["zero_modes"]) == 1 and "slide" in s["zero_modes"][0]["generator"]
     assert abs(s["zero_modes"][0]["eigenvalue"]) < 1e-8
@@ -116,14 +116,14 @@ def test_figure_eight_slide_is_a_zero_mode_not_an_instability():
 
 
 def test_off_by_default_and_the_cli_flag(tmp_path):
-    assert oe.solve(oe.load_problem("problems/pinned_pinned.toml")).stability is None
-    assert main(["solve", "problems/pinned_pinned.toml", "-o", str(tmp_path), "--no-plot", "--stability"]) == 0
+    assert oe.solve(problem("pinned_pinned")).stability is None
+    assert main(["solve", str(PROBLEMS / "pinned_pinned.toml"), "-o", str(tmp_path), "--no-plot", "--stability"]) == 0
     data = json.loads((tmp_path / "pinned_pinned.json").read_text())
     assert data["stability"]["index"] == 0 and data["problem"]["solver"]["stability"] is True
 
 
 def test_stability_field_must_be_a_boolean(tmp_path, capsys):
-    text = open("problems/pinned_pinned.toml").read() + '\n[solver]\nstability = "yes"\n'
+    text = (PROBLEMS / "pinned_pinned.toml").read_text() + '\n[solver]\nstability = "yes"\n'
     path = tmp_path / "bad.toml"
     path.write_text(text)
     assert main(["solve", str(path), "-o", str(tmp_path / "out")]) == 2
