@@ -325,6 +325,11 @@ def _generators(kkt: KKT) -> tuple[np.ndarray, list[str]]:
                 r[3 * part:3 * part + 3] = np.cross(e[:, None], allx[3 * part:3 * part + 3], axis=0)
             u = np.cross(e[:, None], U, axis=0) if nu == 3 else zero_u
             add(f"rotation e{i + 1}", r[:, :-1], r[:, -1], u)
+        if kkt.framed:
+            # the parallel frame turned about T by a constant angle: U → U + φ T×U, κ → κ + φ(κ₂, −κ₁)
+            spin = np.zeros_like(allx)
+            spin[6:9] = np.cross(allx[3:6], allx[6:9], axis=0)
+            add("frame spin", spin[:, :-1], spin[:, -1], np.vstack([U[1], -U[0]]))
     return np.column_stack(cols), names
 
 
@@ -423,9 +428,10 @@ def report(solver, refined=None) -> dict | None:
         check = {"intervals": fine["intervals"], "index": fine["index"], "eigenvalues": fine["eigenvalues"],
                  "zero_modes": len(fine["zero_modes"]), "difference": diff, "tolerance": MESH_TOL,
                  "converged": bool(agree)}
-    stable = (main["index"] == 0 and main["degenerate"] == 0) if check and check["converged"] else None
-    if main["index"] > 0 and check and check["converged"]:
-        stable = False
+    # undecided when the index is not mesh-converged or a zero eigenvalue is not explained by a symmetry
+    stable = None
+    if check is not None and check["converged"]:
+        stable = False if main["index"] > 0 else (True if main["degenerate"] == 0 else None)
     return {**main, "stable": stable, "mesh_check": check,
             "normalisation": "(1/L)∫₀ᴸ|δT|² ds = 1; eigenvalues = δ²B in energy units",
             "seconds": time.perf_counter() - t0}

@@ -115,6 +115,14 @@ def test_figure_eight_slide_is_a_zero_mode_not_an_instability():
     assert s["index"] == 0 and s["eigenvalues"][0] > 1.0
 
 
+def test_aligned_clamped_ends_rotation_is_a_zero_mode():
+    # ends clamped along e₁ with end normals: turning the rod about e₁ (and its frame back) costs nothing
+    sol = oe.solve(problem("rod3d_twisted_ends", solver__stability=True))
+    s = _checked(sol)
+    assert len(s["zero_modes"]) == 1 and "rotation e1" in s["zero_modes"][0]["generator"]
+    assert s["index"] == 0 and s["degenerate"] == 0 and s["stable"] is True and s["eigenvalues"][0] > 1.0
+
+
 def test_off_by_default_and_the_cli_flag(tmp_path):
     assert oe.solve(problem("pinned_pinned")).stability is None
     assert main(["solve", str(PROBLEMS / "pinned_pinned.toml"), "-o", str(tmp_path), "--no-plot", "--stability"]) == 0
