@@ -83,7 +83,7 @@ def test_problem_defaults_are_filled():
     assert p.name == "paper-planar-3fold-k1"
     assert p.solver == {"accuracy": "standard", "mode": "minimize", "intervals": 64, "degree": 5,
                         "scheme": "legendre", "tol": 1e-8, "refine": True, "max_intervals": 1024, "max_iter": 500,
-                        "time_limit": None}
+                        "time_limit": None, "stability": False}
     assert p.length == pytest.approx(6 * math.pi)
     assert p.initial == {"shape": "circle", "turns": 1}
 
