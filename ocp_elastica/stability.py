@@ -401,7 +401,7 @@ def report(solver, refined=None) -> dict | None:
         return None
     try:
         main = analyse(kkt)
-    except (ValueError, np.linalg.LinAlgError) as exc:
+    except (ValueError, IndexError, np.linalg.LinAlgError) as exc:
         return {"index": None, "stable": None, "eigenvalues": [], "zero_modes": [], "mesh_check": None,
                 "message": f"not computed: {exc}", "seconds": time.perf_counter() - t0}
     if refined is None:
@@ -415,7 +415,7 @@ def report(solver, refined=None) -> dict | None:
     if fine_kkt is not None:
         try:
             fine = analyse(fine_kkt)
-        except (ValueError, np.linalg.LinAlgError):
+        except (ValueError, IndexError, np.linalg.LinAlgError):
             fine = None
     unit = kkt.stiffness / kkt.length
     check = None
