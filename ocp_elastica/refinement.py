@@ -118,7 +118,7 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
         mon.say(f"{solver.layout.N} intervals: estimated error position {estimate['position']:.1e}·L, energy "
                 f"{estimate['energy']:.1e} (tol {tol:g})")
         if worst <= tol and sol.status == Status.SOLVED:
-            return _finish(sol, solver, estimate, history, spent, t0, None)
+            return _finish(sol, solver, estimate, history, spent, t0, None, check)
         mesh = refined(solver.mesh, solver.interval_errors(), max(worst, tol), tol, order)
         if len(mesh) - 1 > cap:
             history.append({"intervals": len(mesh) - 1, "status": "not attempted", "estimate": None})
@@ -146,9 +146,17 @@ def _time_limit(estimate: dict | None, mon: progress.Monitor) -> str:
 
 
 def _finish(sol: Solution, solver: Solver, estimate: dict | None, history: list[dict], spent: list[Solution],
-            t0: float, failure: str | None) -> Solution:
-    """The returned solution: status and message with the estimate, the mesh and the summed timings."""
-    verdict = conclude(sol.status, sol.message, estimate, failure, sol.solver["tol"])
+            t0: float, failure: str | None, check: Solver | None = None) -> Solution:
+    """The returned solution: status and message with the estimate, the mesh and the summed timings, and with
+    ``solver.stability`` the stability index (``check``: the solved halved mesh, for its mesh check)."""
+    message, stability = sol.message, None
+    if sol.problem["solver"]["stability"] and sol.status != Status.NOT_CONVERGED:
+        from .stability import report, saddle_warning
+
+        checkpoint("stability")
+        stability = report(solver, check)
+        message += saddle_warning(sol.problem["solver"]["mode"], stability)
+    verdict = conclude(sol.status, message, estimate, failure, sol.solver["tol"])
     mesh_info = {"intervals": int(solver.layout.N), "uniform": bool(np.allclose(np.diff(solver.mesh),
                                                                               1.0 / solver.layout.N)),
                  "edges": (solver.mesh * sol.length).tolist(), "history": history}
@@ -157,5 +165,5 @@ def _finish(sol: Solution, solver: Solver, estimate: dict | None, history: list[
               "solve_seconds": math.fsum(s.solver["solve_seconds"] for s in spent),
               "total_seconds": time.perf_counter() - t0, "solves": len(spent)}
     return dataclasses.replace(sol, status=verdict.status.value, message=verdict.message, error_estimate=estimate,
-                               mesh=mesh_info, solver=timing)
+                               mesh=mesh_info, solver=timing, stability=stability)
 

@@ -54,6 +54,9 @@ class Solution:
     ``conventions``: the sign conventions of the solution's dimension. ``collocation``: the solve's own
     polynomials ``{"scheme", "degree", "edges" (σ = s/L), "nodes" (scaled node states), "end"}``, read by
     :meth:`evaluate` (None in files of earlier versions).
+    ``stability`` (with ``solver.stability``, else None): ``{"index", "eigenvalues" (the smallest second
+    variations δ²B, energy units, directions with (1/L)∫|δT|² ds = 1), "zero_modes", "stable", "mesh_check",
+    …}`` (README, "Stability").
     """
 
     status: str
@@ -79,6 +82,7 @@ class Solution:
     mesh: dict | None = None
     ends_turning: float | None = None
     connections: dict | None = None
+    stability: dict | None = None
     conventions: str = ("arc length s; T = γ'; planar: T' = κ JT (J = +90° rotation), ϱκ = −⟨Ja, γ⟩ + c, "
                         "Λ = ½ϱκ² − ⟨a, T⟩; B = ½∫ϱ|T'|² ds")
     collocation: dict | None = None

@@ -237,6 +237,26 @@ class Solver:
                     "solver_cache": self.cache_info["source"]},
             problem=pr.to_dict())
 
+    # ------------------------------------------------------------------ second variation
+    def kkt(self) -> "KKT | None":
+        """The KKT data of the energy-minimisation NLP at the last converged solution (None before one): the
+        ``minimize`` transcription of this problem on this mesh — whose objective is the bending energy — at
+        the solved curve, with its exact sparse Hessian of the Lagrangian and constraint Jacobian
+        (:mod:`ocp_elastica.stability` reduces them). The controls are the geometry's
+        :meth:`energy_controls` (a stationary solve's from its Euler–Lagrange equation); the multipliers are
+        fitted by least squares (:func:`ocp_elastica.stability.kkt_point`)."""
+        from .stability import kkt_point
+
+        raw = self.warm_trajectory
+        if raw is None:
+            return None
+        problem = self.problem.replace(solver__mode="minimize")
+        model = self._make_model(problem, None, (raw.start, raw.xe))
+        nlp, layout, _, derivatives = transcribe(model, self.scheme, self.mesh, minimize=True)
+        w = layout.join_w(raw.X, raw.xe, self.geometry.energy_controls(self, raw, model), np.zeros(0))
+        p = np.concatenate([self.rho_points, model.boundary_params])
+        return kkt_point(nlp, layout, derivatives, w, p, model, self.scheme, self.mesh, self.scale, problem,
+                         self.geometry)
 
 def _what_changed(old: Problem, new: Problem) -> str:
     """The changed fields that fix the NLP's structure, e.g. "ends.end.tangent dropped"."""
@@ -273,7 +293,7 @@ def _structure(problem: Problem) -> tuple:
     c = problem.curve
     return (c["dimension"], c["closed"], c["holonomy"], c["turning_number"] is None, st["profile"],
             len(st.get("bumps", ())), tuple(st.get("s", ())), ends,
-            tuple(sorted((k, v) for k, v in problem.solver.items() if k != "time_limit")))
+            tuple(sorted((k, v) for k, v in problem.solver.items() if k not in ("time_limit", "stability"))))
 
 
 def _clean(values) -> list:

@@ -303,7 +303,9 @@ def test_ctrl_c_keeps_finished_points_and_a_rerun_completes(tmp_path):
     args = [sys.executable, "-m", "ocp_elastica", "sweep", str(PLANAR), "--vary", "stiffness.amplitude=0.2:1.2:40",
             "-o", str(out), "--workers", "1", "--no-plot"]
     env = {**os.environ, "PYTHONPATH": str(ROOT), "OCP_ELASTICA_CACHE": "off"}
-    proc = subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # a shell's background job inherits SIGINT ignored: the sweep must get the terminal's default
+    proc = subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and len(point_files(out)) < 2:
         time.sleep(0.02)

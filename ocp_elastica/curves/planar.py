@@ -86,6 +86,33 @@ class Planar:
         moment = predicted if solver.problem.solver["mode"] == "stationary" else solver.rho_points * raw.U[0]
         return float(np.max(np.abs(moment - predicted)) / max(np.max(np.abs(moment)), 1e-300))
 
+    def energy_controls(self, solver, raw: Trajectory, model: Model) -> np.ndarray:
+        """The energy (minimize) model's controls κ̂ at the collocation points of a solved trajectory: its own in
+        minimize mode, else the curvature of the Euler–Lagrange equation ϱ̂κ̂ = −⟨Jâ, γ̂⟩ + ĉ (Hafner theorem)."""
+        if solver.problem.solver["mode"] == "minimize":
+            return raw.U
+        pts = raw.collocation_states()
+        n = pts.shape[1]
+        a_hat, c_hat = self._constants(solver, raw)
+        moment = eq.pointwise(eq.planar_moment, pts[1:3].T, np.broadcast_to(a_hat, (n, 2)), np.full(n, c_hat))
+        return (moment.ravel() / solver.rho_points)[None, :]
+
+    tangent_states = (0,)  # θ: the state whose variation δθ measures a variation of the tangent
+
+    @staticmethod
+    def rigid_motions(problem: Problem, states: np.ndarray, controls: np.ndarray) -> list[tuple]:
+        """The infinitesimal rigid motions of the plane as (name, δstates, δcontrols) at the given nodes:
+        translations along e₁, e₂ and the rotation about e₃ (δθ = 1, δγ = Jγ)."""
+        out = []
+        for i in range(2):
+            t = np.zeros_like(states)
+            t[1 + i] = 1.0
+            out.append((f"translation e{i + 1}", t, np.zeros_like(controls)))
+        r = np.zeros_like(states)
+        r[0], r[1], r[2] = 1.0, -states[2], states[1]
+        out.append(("rotation e3", r, np.zeros_like(controls)))
+        return out
+
     def fields(self, solver, raw: Trajectory) -> dict:
         pr, sc = solver.problem, solver.scale
         L = pr.length

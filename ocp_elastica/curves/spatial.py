@@ -135,6 +135,47 @@ class Spatial:
         return float(np.max(np.linalg.norm(actual - predicted, axis=1)) /
                      max(np.max(np.linalg.norm(actual, axis=1)), 1e-300))
 
+    def energy_controls(self, solver, raw: Trajectory, model: Model) -> np.ndarray:
+        """The energy (minimize) model's controls at the collocation points of a solved trajectory: its own in
+        minimize mode, else those of the Darboux vector of condition 3, ϱ̂ω = â×γ̂ + b̂ − μ̂T (Equiv3): the
+        parallel-frame curvature (κ₁, κ₂) with ω = −κ₁ T×U + κ₂ U when the model carries the frame, else ω."""
+        if solver.problem.solver["mode"] == "minimize":
+            return raw.U
+        pts = raw.collocation_states()
+        n = pts.shape[1]
+        a_hat, b_hat = self._constants(solver, raw)
+        omega = eq.pointwise(eq.spatial_omega, pts[0:3].T, pts[3:6].T, np.broadcast_to(a_hat, (n, 3)),
+                             np.broadcast_to(b_hat, (n, 3)), solver.rho_points)
+        if _framed(solver.problem):
+            return np.vstack([-np.sum(omega * np.cross(pts[3:6].T, pts[6:9].T), axis=1),
+                              np.sum(omega * pts[6:9].T, axis=1)])
+        return omega.T
+
+    tangent_states = (3, 4, 5)  # T: the states whose variation δT measures a variation of the tangent
+
+    @staticmethod
+    def rigid_motions(problem: Problem, states: np.ndarray, controls: np.ndarray) -> list[tuple]:
+        """The infinitesimal rigid motions of space as (name, δstates, δcontrols) at the given nodes: translations
+        along eᵢ, rotations about eᵢ (every vector state and a Darboux-vector control turn with them; the
+        frame curvatures κ₁, κ₂ do not) and, with a parallel frame, its turn about T by a constant angle
+        (U → U + φ T×U, κ → κ + φ(κ₂, −κ₁))."""
+        out = []
+        zero = np.zeros_like(controls)
+        for i in range(3):
+            t = np.zeros_like(states)
+            t[i] = 1.0
+            out.append((f"translation e{i + 1}", t, zero))
+        framed = _framed(problem)
+        for i in range(3):
+            e = np.eye(3)[i][:, None]
+            r = np.vstack([np.cross(e, states[3 * p:3 * p + 3], axis=0) for p in range(states.shape[0] // 3)])
+            out.append((f"rotation e{i + 1}", r, zero if framed else np.cross(e, controls, axis=0)))
+        if framed:
+            spin = np.zeros_like(states)
+            spin[6:9] = np.cross(states[3:6], states[6:9], axis=0)
+            out.append(("frame spin", spin, np.vstack([controls[1], -controls[0]])))
+        return out
+
     def fields(self, solver, raw: Trajectory) -> dict:
         pr, sc = solver.problem, solver.scale
         L, framed = pr.length, _framed(pr)
