@@ -58,6 +58,16 @@ class Geometry(Protocol):
         """Samples, constants, residuals, certificate and connections of a solved trajectory (physical units),
         with ``scaled_constants`` (the packed k of :meth:`el_rhs`, scaled) for the error indicators."""
 
+    tangent_states: tuple[int, ...]  # the model states whose variation is the tangent's: θ, or T
+
+    def energy_controls(self, solver, trajectory: "Trajectory", model: "Model") -> np.ndarray:
+        """The controls of the energy (minimize) ``model`` at the collocation points of a solved trajectory
+        (a stationary solve's from its Euler–Lagrange equation): the point of the stability analysis."""
+
+    def rigid_motions(self, problem: "Problem", states: np.ndarray, controls: np.ndarray) -> list[tuple]:
+        """The infinitesimal rigid motions as (name, δstates, δcontrols) at the given node states and controls:
+        the symmetries the stability analysis reports as zero modes."""
+
     def start(self, sol) -> tuple[np.ndarray, np.ndarray]:
         """(packed constants, start state) of a solution for :meth:`el_rhs`: the bench's reference curves."""
 
