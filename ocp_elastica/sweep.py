@@ -402,6 +402,7 @@ def solution_row(item: dict, sol: Solution, worker: str, seconds: float) -> dict
             "a1": a[0], "a2": a[1], "a3": a[2] if sol.dimension == 3 else None,
             "b1": b[0], "b2": b[1], "b3": b[2], "c": m.get("c"), "mu": m.get("mu"),
             "turning_number": sol.turning_number, "holonomy": sol.holonomy,
+            "stability_index": (sol.stability or {}).get("index"),
             "iterations": sol.solver.get("iterations"), "intervals": sol.solver.get("intervals"),
             "error_position": est.get("position"), "error_energy": est.get("energy"),
             "build_seconds": sol.solver.get("build_seconds"), "solve_seconds": sol.solver.get("solve_seconds"),
@@ -420,7 +421,8 @@ def resident_mb() -> float | None:
 
 def failure_row(item: dict, status: str, message: str, worker: str) -> dict:
     """The table row of a point without a solution ("invalid" or "error")."""
-    empty = dict.fromkeys(("energy", *CONSTANTS, "turning_number", "holonomy", "iterations", "intervals",
+    empty = dict.fromkeys(("energy", *CONSTANTS, "turning_number", "holonomy", "stability_index", "iterations",
+                           "intervals",
                            "error_position", "error_energy", "build_seconds", "solve_seconds", "seconds", "rss_mb",
                            "worker_points"))
     return {**item["values"], "status": status, **empty, "worker": worker, "point": item["index"],

@@ -173,6 +173,17 @@ def test_resolves_use_each_points_own_parameters(tmp_path):
         assert abs(fresh.energy - t["energy"][i]) <= 1e-10 * fresh.energy
 
 
+def test_the_stability_index_is_a_column_when_the_file_asks_for_it(tmp_path):
+    # the constant-moment curves are the energy minimisers of their turning number (NOTES.md): index 0; without
+    # solver.stability the column is empty (NaN), never a made-up 0
+    p = oe.load_problem(PLANAR)
+    on = oe.run_sweep(p.replace(solver__stability=True), ["stiffness.amplitude=0.4:0.8:2"], tmp_path / "on",
+                      workers=1, plot=False).table()
+    assert list(on["stability_index"]) == [0, 0]
+    off = oe.run_sweep(p, ["stiffness.amplitude=0.4:0.8:2"], tmp_path / "off", workers=1, plot=False).table()
+    assert np.all(np.isnan(off["stability_index"]))
+
+
 # ------------------------------------------------------------------------------------------ resumption, failures
 def test_rerun_skips_finished_points_and_retry_recomputes_failed(tmp_path):
     """solver.max_iter = 1 cannot converge: that point is recorded as not_converged and the sweep goes on."""
