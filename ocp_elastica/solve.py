@@ -58,6 +58,7 @@ class Solver:
         self.mesh = uniform_mesh(opts["intervals"]) if mesh is None else np.asarray(mesh, dtype=float)
         self.grid = Mesh(self.mesh, self.scheme)
         self.trajectory: Trajectory | None = None
+        self._energy_nlp: tuple | None = None  # the minimize transcription of kkt(), built on first use
         self.warm_trajectory: Trajectory | None = None
         self._bind(problem)
         start_traj = start.warm_trajectory if start is not None else None
@@ -245,17 +246,20 @@ class Solver:
         (:mod:`ocp_elastica.stability` reduces them). The controls are the geometry's
         :meth:`energy_controls` (a stationary solve's from its Euler–Lagrange equation); the multipliers are
         fitted by least squares (:func:`ocp_elastica.stability.kkt_point`)."""
-        from .stability import kkt_point
+        from .stability import energy_gradient, kkt_point
 
         raw = self.warm_trajectory
         if raw is None:
             return None
         problem = self.problem.replace(solver__mode="minimize")
         model = self._make_model(problem, None, (raw.start, raw.xe))
-        nlp, layout, _, derivatives = transcribe(model, self.scheme, self.mesh, minimize=True)
+        if self._energy_nlp is None:  # one structure per Solver: re-solves and sweeps reuse it (values are in p)
+            nlp, layout, _, derivatives = transcribe(model, self.scheme, self.mesh, minimize=True)
+            self._energy_nlp = (nlp, layout, derivatives, energy_gradient(nlp))
+        nlp, layout, derivatives, gradient = self._energy_nlp
         w = layout.join_w(raw.X, raw.xe, self.geometry.energy_controls(self, raw, model), np.zeros(0))
         p = np.concatenate([self.rho_points, model.boundary_params])
-        return kkt_point(nlp, layout, derivatives, w, p, model, self.scheme, self.mesh, self.scale, problem,
+        return kkt_point(gradient, layout, derivatives, w, p, model, self.scheme, self.mesh, self.scale, problem,
                          self.geometry)
 
 def _what_changed(old: Problem, new: Problem) -> str:

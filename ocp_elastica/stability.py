@@ -84,15 +84,20 @@ class KKT:
         return bool(self.problem.closed)
 
 
-def kkt_point(nlp: dict, layout, derivatives: dict, w: np.ndarray, p: np.ndarray, model, scheme, mesh: np.ndarray,
-              scale, problem, geometry) -> KKT:
-    """The :class:`KKT` of the minimize-mode NLP ``nlp`` (its exact ``derivatives`` from the transcription) at
-    ``w`` with parameters ``p``; λ is the least-squares solution of ∇f + Jᵀλ = 0 (normal equations by sparse
+def energy_gradient(nlp: dict) -> ca.Function:
+    """``grad_f(w, p)``: the gradient of the energy NLP's objective, built once per structure."""
+    return ca.Function("grad_f", [nlp["x"], nlp["p"]], [ca.gradient(nlp["f"], nlp["x"])])
+
+
+def kkt_point(gradient: ca.Function, layout, derivatives: dict, w: np.ndarray, p: np.ndarray, model, scheme,
+              mesh: np.ndarray, scale, problem, geometry) -> KKT:
+    """The :class:`KKT` of the minimize-mode NLP (its objective's ``gradient`` from :func:`energy_gradient`, its
+    exact ``derivatives`` from the transcription) at ``w`` with parameters ``p``; λ is the least-squares solution of ∇f + Jᵀλ = 0 (normal equations by sparse
     Cholesky, one step of refinement)."""
     _, jac = derivatives["jac_g"](w, p)
     n_eq = jac.shape[0] - model.n_branch
     jeq = jac[:n_eq, :]
-    grad = ca.Function("grad_f", [nlp["x"], nlp["p"]], [ca.gradient(nlp["f"], nlp["x"])])(w, p)
+    grad = gradient(w, p)
     normal = ca.mtimes(jeq, jeq.T)
     lam = -ca.solve(normal, ca.mtimes(jeq, grad), "csparsecholesky")
     residual = grad + ca.mtimes(jeq.T, lam)

@@ -137,3 +137,22 @@ def test_stability_field_must_be_a_boolean(tmp_path, capsys):
     assert main(["solve", str(path), "-o", str(tmp_path / "out")]) == 2
     assert "solver.stability" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_re_solve_reuses_the_energy_nlp_and_agrees_with_a_fresh_build():
+    # the energy NLP of the analysis is built once per Solver; after a re-solve with new parameter values its
+    # eigenvalues must be the fresh build's (same arithmetic up to rounding: 1e-9 relative)
+    from ocp_elastica.stability import report
+
+    p = oe.load_problem(PROBLEMS / "paper_planar_3fold_k1.toml").replace(solver__stability=True)
+    solver = oe.Solver(p)
+    solver.solve()
+    report(solver, None)
+    built = solver._energy_nlp
+    solver.solve(stiffness__amplitude=0.8)
+    again = report(solver, None)
+    assert solver._energy_nlp is built
+    fresh = oe.Solver(p.replace(stiffness__amplitude=0.8))
+    fresh.solve()
+    want = np.array(report(fresh, None)["eigenvalues"])
+    assert again["index"] == 0 and np.allclose(again["eigenvalues"], want, rtol=1e-9, atol=0)
