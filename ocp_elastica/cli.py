@@ -207,9 +207,9 @@ def _solve_and_write(problem, path: Path, out: Path, quiet: bool, written: list[
         try:
             staged.write_text(finals[0], solution.to_json())
             if problem.output["plot"]:
-                from .plotting import plot_solution
+                from .plotting import figure, png
 
-                plot_solution(solution, staged.temporary(finals[1]))
+                staged.write_bytes(finals[1], png(figure(solution)))
             finals += _stage_exports(solution, problem.output["formats"], out / path.stem, staged)
         except OSError as exc:
             return _write_failed(out, exc)

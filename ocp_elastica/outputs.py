@@ -76,19 +76,10 @@ class Staged:
     """Outputs written to temporaries and renamed into place together by :meth:`commit`.
 
     Use as a context manager: leaving it by an exception (or without :meth:`commit`) removes every
-    temporary. ``write_text(final, text)`` / ``write_bytes(final, data)`` stage a file; ``temporary(final)`` reserves a temporary path
-    for a writer that opens the file itself (e.g. matplotlib)."""
+    temporary. ``write_text(final, text)`` / ``write_bytes(final, data)`` stage a file."""
 
     def __init__(self) -> None:
         self._pairs: list[tuple[Path, Path]] = []
-
-    def temporary(self, final: str | Path) -> Path:
-        """A new empty temporary file for ``final`` (same folder and suffix); renamed onto it by commit."""
-        final = Path(final)
-        fd, tmp = _create(final)
-        os.close(fd)
-        self._pairs.append((tmp, final))
-        return tmp
 
     def write_text(self, final: str | Path, text: str) -> None:
         """Stage ``text`` (UTF-8) as the content of ``final``; the data is on disk when this returns."""

@@ -27,17 +27,18 @@ TUBE_SIDES = 18
 def plot_solution(sol: Solution, path: str | Path, style: str | None = None) -> Path:
     """Write the figure of ``sol`` to ``path`` (PNG) in ``style`` ("standard" or "paper"; default: the
     problem's ``output.style``); returns the path."""
-    fig = figure(sol, style)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    try:
-        fig.savefig(tmp, dpi=100)
-        tmp.replace(path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    from .solution import write_atomic
+
+    return write_atomic(path, png(figure(sol, style)))
+
+
+def png(fig) -> bytes:
+    """The PNG file of a matplotlib Figure (100 dpi), to be written atomically by the caller."""
+    import io
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=100)
+    return buffer.getvalue()
 
 
 def figure(sol: Solution, style: str | None = None):

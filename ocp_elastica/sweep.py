@@ -19,6 +19,7 @@ import argparse
 import copy
 import csv
 import dataclasses
+import io
 import itertools
 import json
 import math
@@ -35,8 +36,9 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 
 from . import expr
+from .progress import INTERVAL
 from .problem import Problem, ProblemError, problem_from_dict
-from .solution import Solution, write_json
+from .solution import Solution, write_atomic, write_json
 
 LARGE_SWEEP = 100_000
 """Sweeps with more points than this need ``yes=True`` (``--yes``)."""
@@ -45,7 +47,7 @@ MAX_CHUNK = 64  # points of one local chunk
 DASK_CHUNK = 8  # points of one Dask task: its results arrive (and are written) when the task finishes
 KEEP_SOLVERS = 4  # built solvers a worker keeps (least recently used dropped first)
 CONNECT_TIMEOUT = 3.0  # seconds to reach a Dask scheduler
-PROGRESS_INTERVAL = 1.0  # seconds between progress lines
+PROGRESS_INTERVAL = INTERVAL  # seconds between progress lines: the solver's (progress.INTERVAL)
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "VECLIB_MAXIMUM_THREADS",
                     "NUMEXPR_NUM_THREADS")
 STATUSES = ("solved", "not_certified", "not_converged", "invalid", "error", "missing")
@@ -550,15 +552,12 @@ class SweepDirectory:
         return written
 
     def _csv(self, columns: list[str], table: list[dict]) -> Path:
-        path = self.path / "sweep.csv"
-        tmp = path.with_name(".sweep.csv.tmp")
-        with open(tmp, "w", newline="", encoding="utf-8") as fh:
-            writer = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
-            writer.writeheader()
-            for row in table:
-                writer.writerow({k: ("" if row.get(k) is None else row[k]) for k in columns})
-        os.replace(tmp, path)
-        return path
+        text = io.StringIO(newline="")
+        writer = csv.DictWriter(text, fieldnames=columns, extrasaction="ignore")
+        writer.writeheader()
+        for row in table:
+            writer.writerow({k: ("" if row.get(k) is None else row[k]) for k in columns})
+        return write_atomic(self.path / "sweep.csv", text.getvalue())
 
     def _npz(self, plan: SweepPlan, columns: list[str], table: list[dict]) -> Path:
         arrays: dict[str, np.ndarray] = {}
@@ -569,11 +568,9 @@ class SweepDirectory:
             else:
                 arrays[k] = np.array([np.nan if v is None else float(v) for v in values])
         arrays["grid_shape"] = np.array(plan.shape or (len(plan.points),))
-        path = self.path / "sweep.npz"
-        tmp = path.with_name(".sweep.tmp.npz")
-        np.savez(tmp, **arrays)
-        os.replace(tmp, path)
-        return path
+        data = io.BytesIO()
+        np.savez(data, **arrays)
+        return write_atomic(self.path / "sweep.npz", data.getvalue())
 
 
 class Progress:

@@ -53,8 +53,7 @@ def plot_sweep(plan: Any, table: list[dict], path: str | Path) -> Path:
     n_bad = int(failed.sum())
     ax.set_title(f"{plan.problem.name}: {int(solved.sum())}/{len(table)} points solved"
                  + (f", {n_bad} failed" if n_bad else ""), color="red" if n_bad else "black")
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=100)
-    tmp.replace(path)
-    return path
+    from .plotting import png
+    from .solution import write_atomic
+
+    return write_atomic(path, png(fig))
