@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import casadi as ca
 import numpy as np
@@ -18,6 +18,9 @@ from . import equations as eq
 from .curves.frames import perpendicular_pair
 from .problem import Problem
 from .scaling import Scaling  # noqa: F401  (re-exported: its home was here)
+
+if TYPE_CHECKING:
+    from .curves.modes import Mode
 
 
 @dataclass(kw_only=True)
@@ -94,7 +97,16 @@ def _angle(v) -> float:
     return math.atan2(v[1], v[0])
 
 
-def planar_model(problem: Problem, scale: Scaling, end_angle_guess: float | None = None) -> Model:
+def _mode(problem: Problem, mode: "Mode | None") -> "Mode":
+    """The given solve mode, else the problem's (as its geometry has it)."""
+    if mode is not None:
+        return mode
+    from .curves import geometry_for
+    return geometry_for(problem).mode
+
+
+def planar_model(problem: Problem, scale: Scaling, end_angle_guess: float | None = None,
+                 mode: "Mode | None" = None) -> Model:
     """Planar model: states (θ, x̂, ŷ). ``minimize``: control κ̂, cost ½ϱ̂κ̂². ``stationary``: no control,
     κ̂ from the Euler–Lagrange equation with globals (â₁, â₂, ĉ).
 
@@ -102,8 +114,9 @@ def planar_model(problem: Problem, scale: Scaling, end_angle_guess: float | None
     Open curves: prescribed positions/tangents as given; the end tangent's angle is taken on the branch that
     ``ends.end.turning`` sets, else on the one nearest ``end_angle_guess`` (the initial guess's end angle).
     Stationary mode adds the natural conditions of the free ends (ϱκ = 0 at a free tangent, a = 0 where a
-    position is free)."""
-    stationary = problem.solver["mode"] == "stationary"
+    position is free). ``mode``: a :mod:`~ocp_elastica.curves.modes` strategy (default: the problem's)."""
+    mode = _mode(problem, mode)
+    stationary = mode.carries_constants
     L = scale.length
 
     def dynamics(x, u, rho, G):
@@ -150,7 +163,8 @@ def planar_model(problem: Problem, scale: Scaling, end_angle_guess: float | None
                 add("force.a1", 0.0, lambda x0, xe, G: G[0])
                 add("force.a2", 0.0, lambda x0, xe, G: G[1])
 
-    return Model(nx=3, nu=0 if stationary else 1, ng=3 if stationary else 0, dynamics=dynamics, cost=cost,
+    nu, ng = mode.unknowns(controls=1, constants=3)
+    return Model(nx=3, nu=nu, ng=ng, dynamics=dynamics, cost=cost,
                  boundary=rows.boundary, boundary_params=rows.values, boundary_names=rows.names)
 
 
@@ -166,7 +180,7 @@ def spatial_constants(G, gauge: str | None):
 
 
 def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.ndarray],
-                  gauge: str | None = None) -> Model:
+                  gauge: str | None = None, mode: "Mode | None" = None) -> Model:
     """Spatial model, states (γ̂, T) and, when a holonomy is prescribed, a parallel normal U (9 states).
 
     ``minimize``: without a frame, control ω (the Darboux vector, T' = ω×T) with the path constraint
@@ -179,14 +193,15 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
     μ = ⟨a×γ + b, T⟩ is conserved, one, ⟨T(1), e₁×b⟩ = 0. A prescribed holonomy h is the single scalar
     ⟨U(1), −sin h·W + cos h·T×W⟩ = 0 (W the end normal: e₂ for closed curves). ``end_tangents`` are the
     initial guess's end tangents: the natural condition m×T = 0 at a free tangent is imposed on the two
-    directions orthogonal to the guess's tangent there."""
-    stationary = problem.solver["mode"] == "stationary"
+    directions orthogonal to the guess's tangent there. ``mode``: a :mod:`~ocp_elastica.curves.modes`
+    strategy (default: the problem's)."""
+    mode = _mode(problem, mode)
+    stationary = mode.carries_constants
     holonomy = problem.curve["holonomy"]
     framed = holonomy is not None
     nx = 9 if framed else 6
     L = scale.length
     closed = problem.closed
-    ng = (5 if closed else 6) if stationary else 0
 
     def constants(G):
         return spatial_constants(G, gauge if closed else None)
@@ -231,7 +246,7 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
     # curvature direction that slows Ipopt down); fix it by putting the centroid in the e₁e₂ plane.
     # Stationary mode fixes it by a₂ = 0 or b₂ = 0 instead (see spatial_constants).
     centroid = (lambda x: x[2]) if closed and not stationary else None
-    nu = 0 if stationary else (2 if framed else 3)
+    nu, ng = mode.unknowns(controls=2 if framed else 3, constants=5 if closed else 6)
     free_twist = not stationary and not framed
     return Model(nx=nx, nu=nu, ng=ng, dynamics=dynamics, cost=cost, boundary=rows.boundary,
                  boundary_params=rows.values, boundary_names=rows.names, path=path if free_twist else None,

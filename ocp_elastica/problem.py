@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from . import expr
+from .curves.modes import MODES, STATIONARY_MAX_ITER  # noqa: F401  (re-exported: its home was here)
 from .solution import read_guess_file
 
 TWO_PI = 2.0 * math.pi
@@ -39,7 +40,6 @@ DEFAULTS: dict[str, dict[str, Any]] = {
 PROFILES = ("constant", "sinusoid", "gaussian", "table")
 SHAPES = ("circle", "figure_eight", "line", "arc", "shooting", "file", "torus_knot", "helix")
 CERTIFIABLE_TOL = 1e-11  # relative accuracy that double precision and the certificate's cvodes (1e-13) can verify
-STATIONARY_MAX_ITER = 100  # stationary mode converges in a few iterations from a good guess, or not at all
 STIFFNESS_GRID = 4001  # points of the positivity check of ϱ on [0, L]
 # Ranges the nondimensionalisation (s by L, ϱ by its mean) carries in double precision: the scaled constants
 # a·L²/ϱ and c·L/ϱ, the energy B·L/ϱ and their squares stay far from overflow and underflow.
@@ -628,7 +628,7 @@ def _solver(check: _Checker, data: dict) -> dict:
     if tol < 1e-16 or tol > 1e-1:
         raise check.fail("solver.tol", f"expected a tolerance between 1e-16 and 1e-1, got {tol:g} (below about "
                          f"{CERTIFIABLE_TOL:g} double precision cannot certify a curve anyway)")
-    mode = check.choice(t, "solver.mode", ("minimize", "stationary"), d["mode"])
+    mode = check.choice(t, "solver.mode", tuple(MODES), d["mode"])
     intervals = check.integer(t, "solver.intervals", d["intervals"], 1, 100000)
     return {"accuracy": accuracy, "mode": mode,
             "intervals": intervals,
@@ -638,8 +638,8 @@ def _solver(check: _Checker, data: dict) -> dict:
             "refine": check.boolean(t, "solver.refine", d["refine"]),
             "max_intervals": check.integer(t, "solver.max_intervals", max(d["max_intervals"], intervals), intervals,
                                            100000),
-            "max_iter": check.integer(t, "solver.max_iter", d["max_iter"] if mode == "minimize" else
-                                      STATIONARY_MAX_ITER, 1, MAX_COUNT),
+            "max_iter": check.integer(t, "solver.max_iter", MODES[mode].default_max_iter(d["max_iter"]), 1,
+                                      MAX_COUNT),
             "time_limit": check.number(t, "solver.time_limit", None, positive=True),
             "stability": check.boolean(t, "solver.stability", d["stability"])}
 

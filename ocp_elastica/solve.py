@@ -16,7 +16,7 @@ import numpy as np
 from . import equations as eq, progress
 from .cache import cached_nlpsol, default_directory
 from .collocation import scheme as make_scheme
-from .curves import geometry_for, planar, spatial  # noqa: F401  (loaded with the solver, not in its first build)
+from .curves import geometry_for, modes, planar, spatial  # noqa: F401  (loaded with the solver, not in its first build)
 from .interrupt import checkpoint, interruptible
 from .mesh import Mesh, uniform_mesh  # noqa: F401  (uniform_mesh: re-exported)
 from .models import Model
@@ -76,7 +76,7 @@ class Solver:
             self.guess, rotation = self.geometry.orient(self)
             self.model = self._make_model(problem, rotation, None)
         nlp, self.layout, self.energy_function, derivatives = transcribe(self.model, self.scheme, self.mesh,
-                                                                         minimize=opts["mode"] == "minimize")
+                                                                         minimize=self.geometry.mode.minimize)
         self._start_w = self._interpolated_w(start_traj) if start is not None else None
         checkpoint("build")
         ipopt_tol = ipopt_tolerance(opts["tol"])
@@ -231,7 +231,7 @@ class Solver:
             connections=_finite(f["connections"]), conventions=self.geometry.conventions,
             collocation={"scheme": pr.solver["scheme"], "degree": pr.solver["degree"], "edges": self.mesh.tolist(),
                          "nodes": _clean(raw.X), "end": _clean(raw.xe)},
-            solver={"mode": pr.solver["mode"], "scheme": pr.solver["scheme"], "intervals": self.layout.N,
+            solver={"mode": self.geometry.mode.name, "scheme": pr.solver["scheme"], "intervals": self.layout.N,
                     "degree": pr.solver["degree"], "tol": tol, "iterations": ipopt.iterations,
                     "ipopt_status": ipopt.return_status, "build_seconds": self._build_reported,
                     "solve_seconds": solve_seconds, "reused_build": self._solves > 1,
@@ -251,10 +251,11 @@ class Solver:
         raw = self.warm_trajectory
         if raw is None:
             return None
-        problem = self.problem.replace(solver__mode="minimize")
-        model = self._make_model(problem, None, (raw.start, raw.xe))
+        problem = self.problem.replace(solver__mode=modes.MINIMIZE.name)
+        energy = geometry_for(problem)
+        model = energy.model(problem, self.scale, self.guess, (raw.start, raw.xe), None)
         if self._energy_nlp is None:  # one structure per Solver: re-solves and sweeps reuse it (values are in p)
-            nlp, layout, _, derivatives = transcribe(model, self.scheme, self.mesh, minimize=True)
+            nlp, layout, _, derivatives = transcribe(model, self.scheme, self.mesh, minimize=energy.mode.minimize)
             self._energy_nlp = (nlp, layout, derivatives, energy_gradient(nlp))
         nlp, layout, derivatives, gradient = self._energy_nlp
         w = layout.join_w(raw.X, raw.xe, self.geometry.energy_controls(self, raw, model), np.zeros(0))

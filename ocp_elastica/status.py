@@ -156,6 +156,5 @@ def failure_advice(problem: Problem) -> str:
         advice += ("; for a holonomy near π, [initial] shape = \"torus_knot\" (a trefoil) reaches it where a tilted "
                    "circle does not")
     advice += ", or more intervals"
-    if problem.solver["mode"] == "stationary":
-        advice += ", or solver.mode = \"minimize\" to get a starting curve (then shape = \"file\")"
-    return advice + "."
+    from .curves import geometry_for
+    return advice + geometry_for(problem).mode.advice + "."

@@ -1,5 +1,6 @@
-"""One geometry per dimension behind the small :class:`Geometry` protocol; :func:`geometry_for` is the only
-place that looks at the problem's dimension.
+"""One geometry per dimension behind the small :class:`Geometry` protocol, with the solve mode
+(:mod:`~ocp_elastica.curves.modes`) it is used in; :func:`geometry_for` is the only place that looks at the
+problem's dimension and mode.
 
 A geometry knows everything that differs between plane and space curves: the initial guess and how to place
 it, the optimal-control model, the initial point of the NLP, the Euler–Lagrange right-hand side with its
@@ -20,6 +21,7 @@ if TYPE_CHECKING:
     from ..problem import Problem
     from ..stiffness import Profile
     from ..trajectory import Trajectory
+    from .modes import Mode
 
 
 class Geometry(Protocol):
@@ -28,6 +30,7 @@ class Geometry(Protocol):
     ``scale``, ``model``, ``guess``, ``grid``, ``layout`` and ``rho_points``."""
 
     dimension: int
+    mode: "Mode"  # the solve mode (curves/modes.py): what the NLP's unknowns are
     el_states: int  # states of the Euler–Lagrange ODE el_rhs: (θ, x, y) or (γ, T, U)
     position: slice  # where the position sits in those states
     ipopt_options: dict  # the Ipopt options this geometry's NLPs converge with
@@ -76,10 +79,15 @@ class Geometry(Protocol):
 
 
 def geometry_for(problem: "Problem | int") -> Geometry:
-    """The geometry of ``problem``'s dimension (or of the dimension 2 or 3 given): the one dimension dispatch
-    of the package."""
-    if (problem if isinstance(problem, int) else problem.dimension) == 2:
-        from .planar import PLANAR
-        return PLANAR
-    from .spatial import SPATIAL
-    return SPATIAL
+    """The geometry of ``problem``'s dimension, in its ``solver.mode`` (or of the dimension 2 or 3 given, in
+    minimize mode: enough for :meth:`Geometry.curve`): the one dimension and mode dispatch of the package."""
+    from .modes import MINIMIZE, MODES
+    if isinstance(problem, int):
+        dimension, mode = problem, MINIMIZE
+    else:
+        dimension, mode = problem.dimension, MODES[problem.solver["mode"]]
+    if dimension == 2:
+        from .planar import Planar
+        return Planar(mode)
+    from .spatial import Spatial
+    return Spatial(mode)

@@ -15,12 +15,16 @@ from ..scaling import Scaling
 from ..problem import Problem
 from ..stiffness import Profile
 from ..trajectory import Trajectory
+from .modes import Mode
 
 
 class Planar:
     """The planar geometry (see :class:`~ocp_elastica.curves.Geometry`)."""
 
     dimension = 2
+
+    def __init__(self, mode: Mode) -> None:
+        self.mode = mode
     el_states = 3
     position = slice(1, 3)
     ipopt_options = {"mu_strategy": "monotone"}
@@ -43,7 +47,7 @@ class Planar:
 
     def model(self, problem: Problem, scale: Scaling, guess: Guess, ends: tuple | None, rotation: None) -> Model:
         end_angle = float(ends[1][0]) if ends is not None else float(guess.theta[-1])
-        return planar_model(problem, scale, end_angle_guess=end_angle)
+        return planar_model(problem, scale, end_angle_guess=end_angle, mode=self.mode)
 
     def initial_point(self, solver) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         L, guess, grid = solver.problem.length, solver.guess, solver.grid
@@ -61,14 +65,21 @@ class Planar:
         k = guess.constants if guess.constants is not None else fit_planar_constants(guess, rho)
         return np.array([k[0] * L * L / rs, k[1] * L * L / rs, k[2] * L / rs])
 
+    def constants(self, solver, raw: Trajectory) -> tuple[np.ndarray, float]:
+        """(â, ĉ), scaled, of a solved trajectory: the mode's (globals or multipliers)."""
+        return self.mode.constants(self, solver, raw)
+
     @staticmethod
-    def _constants(solver, raw: Trajectory) -> tuple[np.ndarray, float]:
-        """(â, ĉ), scaled. Stationary mode has them as decision variables. In minimize mode they come from the
-        multipliers λ of the continuity constraints (Ipopt's Lagrangian f + λᵀg), which are minus the costates
-        p = (p_θ, p_γ) of H = ½ϱκ² + p_θκ + ⟨p_γ, T⟩ at the mesh points: H minimal in κ gives ϱκ = −p_θ = λ_θ, and
-        p_γ' = 0, p_θ' = ⟨p_γ, JT⟩ match the Hafner theorem with a = p_γ = −λ_γ."""
-        if solver.problem.solver["mode"] == "stationary":
-            return raw.G[0:2], float(raw.G[2])
+    def constants_from_globals(solver, raw: Trajectory) -> tuple[np.ndarray, float]:
+        """(â, ĉ), scaled: the stationary model's decision variables."""
+        return raw.G[0:2], float(raw.G[2])
+
+    @staticmethod
+    def constants_from_multipliers(solver, raw: Trajectory) -> tuple[np.ndarray, float]:
+        """(â, ĉ), scaled, from the multipliers λ of the continuity constraints (Ipopt's Lagrangian f + λᵀg),
+        which are minus the costates p = (p_θ, p_γ) of H = ½ϱκ² + p_θκ + ⟨p_γ, T⟩ at the mesh points: H minimal
+        in κ gives ϱκ = −p_θ = λ_θ, and p_γ' = 0, p_θ' = ⟨p_γ, JT⟩ match the Hafner theorem with
+        a = p_γ = −λ_γ."""
         a_hat = -np.mean(raw.lam_continuity[1:3, :], axis=1)
         mesh = raw.mesh_states()
         n = mesh.shape[1]
@@ -77,25 +88,33 @@ class Planar:
                                                                         np.zeros(n)).ravel()))
 
     @staticmethod
-    def _el_residual(solver, raw: Trajectory, a_hat: np.ndarray, c_hat: float) -> float:
-        """Euler–Lagrange residual at the collocation points (where the NLP imposes its equations), relative."""
+    def _predicted_moment(raw: Trajectory, a_hat: np.ndarray, c_hat: float) -> np.ndarray:
+        """ϱ̂κ̂ = −⟨Jâ, γ̂⟩ + ĉ (Hafner theorem) at the collocation points."""
         pts = raw.collocation_states()
         n = pts.shape[1]
-        predicted = eq.pointwise(eq.planar_moment, pts[1:3].T, np.broadcast_to(a_hat, (n, 2)),
-                                 np.full(n, c_hat)).ravel()
-        moment = predicted if solver.problem.solver["mode"] == "stationary" else solver.rho_points * raw.U[0]
+        return eq.pointwise(eq.planar_moment, pts[1:3].T, np.broadcast_to(a_hat, (n, 2)), np.full(n, c_hat)).ravel()
+
+    @staticmethod
+    def control_moment(solver, raw: Trajectory) -> np.ndarray:
+        """ϱ̂κ̂ of the minimize model's controls at the collocation points."""
+        return solver.rho_points * raw.U[0]
+
+    def _el_residual(self, solver, raw: Trajectory, a_hat: np.ndarray, c_hat: float) -> float:
+        """Euler–Lagrange residual at the collocation points (where the NLP imposes its equations), relative."""
+        predicted = self._predicted_moment(raw, a_hat, c_hat)
+        moment = self.mode.moment(self, solver, raw, predicted)
         return float(np.max(np.abs(moment - predicted)) / max(np.max(np.abs(moment)), 1e-300))
 
     def energy_controls(self, solver, raw: Trajectory, model: Model) -> np.ndarray:
-        """The energy (minimize) model's controls κ̂ at the collocation points of a solved trajectory: its own in
-        minimize mode, else the curvature of the Euler–Lagrange equation ϱ̂κ̂ = −⟨Jâ, γ̂⟩ + ĉ (Hafner theorem)."""
-        if solver.problem.solver["mode"] == "minimize":
-            return raw.U
-        pts = raw.collocation_states()
-        n = pts.shape[1]
-        a_hat, c_hat = self._constants(solver, raw)
-        moment = eq.pointwise(eq.planar_moment, pts[1:3].T, np.broadcast_to(a_hat, (n, 2)), np.full(n, c_hat))
-        return (moment.ravel() / solver.rho_points)[None, :]
+        """The energy (minimize) model's controls κ̂ at the collocation points of a solved trajectory: the mode's
+        (its own, or :meth:`el_controls`)."""
+        return self.mode.energy_controls(self, solver, raw)
+
+    def el_controls(self, solver, raw: Trajectory) -> np.ndarray:
+        """κ̂ at the collocation points from the Euler–Lagrange equation ϱ̂κ̂ = −⟨Jâ, γ̂⟩ + ĉ (Hafner theorem)
+        with the trajectory's constants."""
+        moment = self._predicted_moment(raw, *self.constants(solver, raw))
+        return (moment / solver.rho_points)[None, :]
 
     tangent_states = (0,)  # θ: the state whose variation δθ measures a variation of the tangent
 
@@ -121,7 +140,7 @@ class Planar:
         theta = values[0]
         position, tangent, curvature = self.curve(values, slopes, L)
         rho_s, drho_s = solver.profile.evaluate(s)
-        a_hat, c_hat = self._constants(solver, raw)
+        a_hat, c_hat = self.constants(solver, raw)
         a, c = a_hat * sc.stiffness / L ** 2, c_hat * sc.stiffness / L
         lam = eq.pointwise(eq.planar_lambda, rho_s, curvature, np.broadcast_to(a, (len(s), 2)), tangent).ravel()
         sigma = solver.grid.certificate_grid()
@@ -156,5 +175,3 @@ class Planar:
         from ..baseline import planar_setup
         return planar_setup(problem, profile, scale)
 
-
-PLANAR = Planar()

@@ -18,6 +18,7 @@ from ..problem import Problem
 from ..stiffness import Profile
 from ..trajectory import Trajectory
 from .frames import parallel_frame, perpendicular
+from .modes import Mode
 
 E2 = np.array([0.0, 1.0, 0.0])
 
@@ -31,6 +32,9 @@ class Spatial:
     """The spatial geometry (see :class:`~ocp_elastica.curves.Geometry`)."""
 
     dimension = 3
+
+    def __init__(self, mode: Mode) -> None:
+        self.mode = mode
     el_states = 9
     position = slice(0, 3)
     # the adaptive barrier update with the probing oracle converges on every shipped space-curve problem, the
@@ -55,7 +59,7 @@ class Spatial:
         (a new guess), with the gauge: a₂ = 0 when a has a component off the e₁ axis, else b₂ = 0. Other
         problems keep the guess and have no rotation gauge."""
         pr, g = solver.problem, solver.guess
-        if not (pr.closed and pr.solver["mode"] == "stationary"):
+        if not (pr.closed and self.mode.carries_constants):
             return g, None
         rho, _ = solver.profile.evaluate(g.s)
         a, b = g.constants if g.constants is not None else fit_spatial_constants(g, rho)
@@ -74,7 +78,7 @@ class Spatial:
               rotation: str | None) -> Model:
         tangents = ({"start": ends[0][3:6], "end": ends[1][3:6]} if ends is not None else
                     {"start": guess.tangent[0], "end": guess.tangent[-1]})
-        return spatial_model(problem, scale, tangents, rotation)
+        return spatial_model(problem, scale, tangents, rotation, mode=self.mode)
 
     def initial_point(self, solver) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         L, guess, grid, model = solver.problem.length, solver.guess, solver.grid, solver.model
@@ -105,14 +109,21 @@ class Spatial:
             return np.concatenate([a_hat, [b_hat[0], b_hat[2]]])
         return np.concatenate([a_hat, b_hat])
 
+    def constants(self, solver, raw: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+        """(â, b̂), scaled, of a solved trajectory: the mode's (globals or multipliers)."""
+        return self.mode.constants(self, solver, raw)
+
     @staticmethod
-    def _constants(solver, raw: Trajectory) -> tuple[np.ndarray, np.ndarray]:
-        """(â, b̂), scaled. Stationary mode has them as decision variables. In minimize mode, from the continuity
-        multipliers λ = −p (costates): a = −p_γ = λ_γ and b = −(γ×p_γ + T×p_T + U×p_U), constant along the curve
-        (Noether: translations and rotations); averaged over the mesh points."""
-        if solver.problem.solver["mode"] == "stationary":
-            return tuple(np.asarray(v, dtype=float).ravel()
-                         for v in spatial_constants(ca.DM(raw.G), solver.model.rotation_gauge))
+    def constants_from_globals(solver, raw: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+        """(â, b̂), scaled: the stationary model's decision variables in its rotation gauge."""
+        return tuple(np.asarray(v, dtype=float).ravel()
+                     for v in spatial_constants(ca.DM(raw.G), solver.model.rotation_gauge))
+
+    @staticmethod
+    def constants_from_multipliers(solver, raw: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+        """(â, b̂), scaled, from the continuity multipliers λ = −p (costates): a = −p_γ = λ_γ and
+        b = −(γ×p_γ + T×p_T + U×p_U), constant along the curve (Noether: translations and rotations); averaged
+        over the mesh points."""
         lam, mesh = raw.lam_continuity, raw.mesh_states()
         b_all = np.cross(mesh[0:3].T, lam[0:3].T) + np.cross(mesh[3:6].T, lam[3:6].T)
         if _framed(solver.problem):
@@ -120,33 +131,41 @@ class Spatial:
         return np.mean(lam[0:3], axis=1), np.mean(b_all, axis=0)
 
     @staticmethod
-    def _el_residual(solver, raw: Trajectory, a_hat: np.ndarray, b_hat: np.ndarray) -> float:
-        """Euler–Lagrange residual (condition 3: ϱω = a×γ + b − μT) at the collocation points, relative."""
-        pts, rho = raw.collocation_states(), solver.rho_points
+    def _omega(solver, raw: Trajectory, a_hat: np.ndarray, b_hat: np.ndarray) -> np.ndarray:
+        """The Darboux vector of condition 3, ϱ̂ω = â×γ̂ + b̂ − μ̂T (Equiv3), at the collocation points (n × 3)."""
+        pts = raw.collocation_states()
         n = pts.shape[1]
-        predicted = rho[:, None] * eq.pointwise(eq.spatial_omega, pts[0:3].T, pts[3:6].T,
-                                                np.broadcast_to(a_hat, (n, 3)), np.broadcast_to(b_hat, (n, 3)), rho)
-        if solver.problem.solver["mode"] == "stationary":
-            actual = predicted
-        elif _framed(solver.problem):
-            actual = rho[:, None] * eq.pointwise(eq.parallel_frame_omega, pts[3:6].T, pts[6:9].T, raw.U.T)
-        else:
-            actual = (rho * raw.U).T
+        return eq.pointwise(eq.spatial_omega, pts[0:3].T, pts[3:6].T, np.broadcast_to(a_hat, (n, 3)),
+                            np.broadcast_to(b_hat, (n, 3)), solver.rho_points)
+
+    @staticmethod
+    def control_moment(solver, raw: Trajectory) -> np.ndarray:
+        """ϱ̂ω of the minimize model's controls at the collocation points (n × 3): ω itself, or from the
+        parallel-frame curvature when the model carries the frame."""
+        rho = solver.rho_points
+        if _framed(solver.problem):
+            pts = raw.collocation_states()
+            return rho[:, None] * eq.pointwise(eq.parallel_frame_omega, pts[3:6].T, pts[6:9].T, raw.U.T)
+        return (rho * raw.U).T
+
+    def _el_residual(self, solver, raw: Trajectory, a_hat: np.ndarray, b_hat: np.ndarray) -> float:
+        """Euler–Lagrange residual (condition 3: ϱω = a×γ + b − μT) at the collocation points, relative."""
+        predicted = solver.rho_points[:, None] * self._omega(solver, raw, a_hat, b_hat)
+        actual = self.mode.moment(self, solver, raw, predicted)
         return float(np.max(np.linalg.norm(actual - predicted, axis=1)) /
                      max(np.max(np.linalg.norm(actual, axis=1)), 1e-300))
 
     def energy_controls(self, solver, raw: Trajectory, model: Model) -> np.ndarray:
-        """The energy (minimize) model's controls at the collocation points of a solved trajectory: its own in
-        minimize mode, else those of the Darboux vector of condition 3, ϱ̂ω = â×γ̂ + b̂ − μ̂T (Equiv3): the
+        """The energy (minimize) model's controls at the collocation points of a solved trajectory: the mode's
+        (its own, or :meth:`el_controls`)."""
+        return self.mode.energy_controls(self, solver, raw)
+
+    def el_controls(self, solver, raw: Trajectory) -> np.ndarray:
+        """The controls of the Darboux vector of condition 3 (Equiv3) with the trajectory's constants: the
         parallel-frame curvature (κ₁, κ₂) with ω = −κ₁ T×U + κ₂ U when the model carries the frame, else ω."""
-        if solver.problem.solver["mode"] == "minimize":
-            return raw.U
-        pts = raw.collocation_states()
-        n = pts.shape[1]
-        a_hat, b_hat = self._constants(solver, raw)
-        omega = eq.pointwise(eq.spatial_omega, pts[0:3].T, pts[3:6].T, np.broadcast_to(a_hat, (n, 3)),
-                             np.broadcast_to(b_hat, (n, 3)), solver.rho_points)
+        omega = self._omega(solver, raw, *self.constants(solver, raw))
         if _framed(solver.problem):
+            pts = raw.collocation_states()
             return np.vstack([-np.sum(omega * np.cross(pts[3:6].T, pts[6:9].T), axis=1),
                               np.sum(omega * pts[6:9].T, axis=1)])
         return omega.T
@@ -184,7 +203,7 @@ class Spatial:
         position, tangent, dtangent = self.curve(values, slopes, L)
         ddt = second[3:6].T / L ** 2
         rho_s, drho_s = solver.profile.evaluate(s)
-        a_hat, b_hat = self._constants(solver, raw)
+        a_hat, b_hat = self.constants(solver, raw)
         a, b = a_hat * sc.stiffness / L ** 2, b_hat * sc.stiffness / L
         mu = float(eq.spatial_mu(position[0], tangent[0], a, b))
         # parallel frame: the model's own when it carries one, else transported along the samples
@@ -234,5 +253,3 @@ class Spatial:
         from ..baseline import spatial_setup
         return spatial_setup(problem, profile, scale)
 
-
-SPATIAL = Spatial()
