@@ -2,13 +2,13 @@
 
 ``Solver(problem)`` builds the guess, the model, the NLP and the Ipopt solver once (timed as
 ``build_seconds``); ``Solver.solve()`` runs Ipopt (``solve_seconds``), recovers the constants, samples the
-curve from the collocation polynomials and certifies it by re-integration, all on one mesh;
-:func:`ocp_elastica.refinement.solve` drives it over refined meshes to a requested accuracy.
+curve from the collocation polynomials and certifies it by re-integration, all on one mesh (the Solution is
+assembled by :mod:`ocp_elastica.assembly`); :func:`ocp_elastica.refinement.solve` drives it over refined
+meshes to a requested accuracy.
 """
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -22,6 +22,7 @@ from .mesh import Mesh, uniform_mesh  # noqa: F401  (uniform_mesh: re-exported)
 from .models import Model
 from .scaling import Scaling
 from .problem import Problem, ProblemError
+from .assembly import _clean, assemble  # noqa: F401  (_clean: re-exported)
 from .solution import Solution
 from .status import (TIME_LIMIT, IpoptOutcome, certificate_passed, decide, failure_advice, ipopt_converged,  # noqa: F401
                      ipopt_tolerance)
@@ -149,7 +150,7 @@ class Solver:
         if changes:
             self._reparametrise(self.problem.replace(**changes))
         reused = self._solves > 0
-        self._build_reported = time.perf_counter() - t_update if reused else self.build_seconds
+        build_reported = time.perf_counter() - t_update if reused else self.build_seconds
         self._solves += 1
         t0 = time.perf_counter()
         p = np.concatenate([self.rho_points, self.model.boundary_params])
@@ -185,7 +186,8 @@ class Solver:
         self.scaled_constants = fields.pop("scaled_constants")
         fields["energy"] = energy
         certify_seconds = time.perf_counter() - t1
-        return self._solution(fields, raw, ipopt, solve_seconds, certify_seconds)
+        return assemble(self, fields, raw, ipopt, {"build": build_reported, "solve": solve_seconds,
+                                                   "certify": certify_seconds}, reused)
 
     def interval_errors(self) -> np.ndarray:
         """Local error indicator of each mesh interval after a solve: h_k · max |x̂' − f(x̂, ϱ̂, k̂)|, the defect of
@@ -201,42 +203,6 @@ class Solver:
         """σ = s/L where the certificate compares the collocation curve with its re-integration: d + 2 equally
         spaced points on every mesh interval (its edges included), whatever ``output.samples`` is."""
         return self.grid.certificate_grid()
-
-    def _solution(self, f: dict, raw: Trajectory, ipopt: IpoptOutcome, solve_seconds: float,
-                  certify_seconds: float) -> Solution:
-        """The Solution of one solve: its status from :func:`~ocp_elastica.status.decide`, the fields with every
-        non-finite number written as null (JSON), the collocation record of :meth:`Solution.evaluate`."""
-        pr = self.problem
-        tol = pr.solver["tol"]
-        cert = f["certificate"]
-        numbers = ([f[k] for k in ("position", "tangent", "curvature", "stiffness", "energy")]
-                   + [np.ravel(v) for v in f["multipliers"].values()])
-        finite = all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in numbers)
-        verdict = decide(ipopt, cert, finite, pr)
-        cert_ok = certificate_passed(cert, finite, tol)
-        turning = None
-        if f["turning_number"] is not None and math.isfinite(f["turning_number"]):
-            turning = int(round(f["turning_number"]))
-        multipliers = {k: (_clean(v) if np.ndim(v) else _num(v)) for k, v in f["multipliers"].items()}
-        residuals = {**{k: None if v is None else _num(v) for k, v in f["residuals"].items()},
-                     "reintegration": _num(cert["deviation"]), "closure": _num(cert["closure"])}
-        cert_out = _finite({**cert, "tolerance": tol, "passed": bool(cert_ok), "certify_seconds": certify_seconds})
-        return Solution(
-            status=verdict.status.value, message=verdict.message, name=pr.name, dimension=pr.dimension, closed=pr.closed,
-            length=pr.length, s=_clean(f["s"]), position=_clean(f["position"]), tangent=_clean(f["tangent"]),
-            curvature=_clean(f["curvature"]), stiffness=_clean(f["stiffness"]), energy=_num(f["energy"]),
-            turning_number=turning, holonomy=None if f["holonomy"] is None else _num(f["holonomy"]),
-            ends_turning=self.model.ends_turning,
-            multipliers=multipliers, residuals=residuals, certificate=cert_out,
-            connections=_finite(f["connections"]), conventions=self.geometry.conventions,
-            collocation={"scheme": pr.solver["scheme"], "degree": pr.solver["degree"], "edges": self.mesh.tolist(),
-                         "nodes": _clean(raw.X), "end": _clean(raw.xe)},
-            solver={"mode": self.geometry.mode.name, "scheme": pr.solver["scheme"], "intervals": self.layout.N,
-                    "degree": pr.solver["degree"], "tol": tol, "iterations": ipopt.iterations,
-                    "ipopt_status": ipopt.return_status, "build_seconds": self._build_reported,
-                    "solve_seconds": solve_seconds, "reused_build": self._solves > 1,
-                    "solver_cache": self.cache_info["source"]},
-            problem=pr.to_dict())
 
     # ------------------------------------------------------------------ second variation
     def kkt(self) -> "KKT | None":
@@ -299,24 +265,3 @@ def _structure(problem: Problem) -> tuple:
     return (c["dimension"], c["closed"], c["holonomy"], c["turning_number"] is None, st["profile"],
             len(st.get("bumps", ())), tuple(st.get("s", ())), ends,
             tuple(sorted((k, v) for k, v in problem.solver.items() if k not in ("time_limit", "stability"))))
-
-
-def _clean(values) -> list:
-    """The array as nested lists, a non-finite number as None (JSON null: never a plausible number)."""
-    values = np.asarray(values, dtype=float)
-    return values.tolist() if np.all(np.isfinite(values)) else _finite(values.tolist())
-
-
-def _num(x: float) -> float | None:
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-def _finite(obj):
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, float):
-        return _num(obj)
-    return obj
