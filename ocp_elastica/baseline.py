@@ -33,19 +33,16 @@ Supported problems:
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
-from typing import Callable
 
 import casadi as ca
 import numpy as np
 
 from . import equations as eq
-from .guesses import fit_planar_constants, fit_spatial_constants, planar_guess, spatial_guess
-from .models import spatial_constants
 from .scaling import Scaling
 from .curves import geometry_for
+from .curves.shooting import ShootingSetup as _Setup  # the set-up each geometry fills in
 from .problem import Problem
 from .status import Status, ipopt_converged, ipopt_tolerance
 from .stiffness import Profile, make_profile, reference_stiffness
@@ -77,26 +74,6 @@ class ShootingResult:
     ipopt_status: str
     build_seconds: float
     solve_seconds: float
-
-
-@dataclass
-class _Setup:
-    """One shooting problem in scaled variables: ``nx`` states and ``nk`` constants of ``rhs(x, ϱ̂, k)``
-    (κ̂² from the state derivative by ``curvature_squared``), the start value ``z0`` of the unknowns z, the ODE
-    constants ``k(z)`` and start state ``x0(z)`` (symbolic), the residual ``residual(x(1), z)`` and ``physical(z)``,
-    the constants in physical units (numeric z); ``branch(x(1))`` must be > 0 at a solution (it picks the
-    branch of end conditions imposed through fewer rows than components)."""
-
-    nx: int
-    nk: int
-    rhs: Callable
-    curvature_squared: Callable
-    z0: np.ndarray
-    k: Callable
-    x0: Callable
-    residual: Callable
-    physical: Callable
-    branch: Callable = lambda xe: ca.DM.ones(1)
 
 
 def shoot(problem: Problem, steps: int) -> ShootingResult:
@@ -172,97 +149,3 @@ def _rk4_map(setup: _Setup, profile: Profile, scale: Scaling, steps: int) -> ca.
     k4 = f(x + h * k3, sigma + h)
     step = ca.Function("rk4_step", [x, sigma, k], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
     return step.mapaccum("rk4", steps, 1, {"base": MAP_BASE})
-
-
-def planar_setup(problem: Problem, profile: Profile, scale: Scaling) -> _Setup:
-    """The planar shooting problem (module docstring)."""
-    L, rs = scale.length, scale.stiffness
-    guess = planar_guess(problem, profile)
-    rho_guess, _ = profile.evaluate(guess.s)
-    a1, a2, c = guess.constants if guess.constants is not None else fit_planar_constants(guess, rho_guess)
-    a, c = np.array([a1, a2]) * L * L / rs, c * L / rs
-    rhs = eq.planar_el_rhs_packed
-    kappa2 = lambda dx: dx[0] ** 2  # noqa: E731  (θ' = κ̂)
-
-    def physical(k: np.ndarray, theta0: float) -> dict:
-        return {"a": [float(v) * rs / L ** 2 for v in k[0:2]], "c": float(k[2]) * rs / L, "theta0": float(theta0)}
-
-    if problem.closed:
-        turning = problem.curve["turning_number"]
-        if problem.stiffness["profile"] == "constant" and turning == 0:
-            # start at an inflection point (c = 0): the guess's first one, rotated to θ = 0 there (a ↦ R(−θ)a)
-            i = int(np.argmax(np.sign(guess.curvature[1:]) != np.sign(guess.curvature[0]))) + 1
-            phi = -guess.theta[i]
-            z0 = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]]) @ a
-            k = lambda z: ca.vertcat(z, 0)  # noqa: E731
-        else:
-            z0, k = np.append(a, c), (lambda z: z)
-        return _Setup(3, 3, rhs, kappa2, z0, k, lambda z: ca.DM.zeros(3),
-                      lambda xe, z: ca.vertcat(xe[0] - 2 * math.pi * turning, xe[1], xe[2]),
-                      lambda z: physical(np.append(z, 0.0)[:3], 0.0))  # (a₁, a₂, c) or (a₁, a₂, 0)
-
-    start, end = problem.ends["start"], problem.ends["end"]
-    if start["position"] is None:
-        raise NotImplementedError("RK4 shooting of open planar curves needs a given start position")
-    free_start = start["tangent"] is None
-    fixed_theta0 = None if free_start else math.atan2(start["tangent"][1], start["tangent"][0])
-    z0 = np.append(a, c) if not free_start else np.append(np.append(a, c), guess.theta[0])
-
-    def x0(z):
-        return ca.vertcat(z[3] if free_start else fixed_theta0, start["position"][0] / L, start["position"][1] / L)
-
-    def residual(xe, z):
-        rows = []
-        if end["position"] is not None:
-            rows += [xe[1] - end["position"][0] / L, xe[2] - end["position"][1] / L]
-        else:
-            rows += [z[0], z[1]]  # free end position: no force, a = 0
-        if end["tangent"] is not None:
-            target = math.atan2(end["tangent"][1], end["tangent"][0])
-            target += 2 * math.pi * round((guess.theta[-1] - target) / (2 * math.pi))  # the guess's branch
-            rows.append(xe[0] - target)
-        else:
-            rows.append(eq.planar_moment(xe[1:3], z[0:2], z[2]))  # free end tangent: ϱκ = 0
-        if free_start:
-            rows.append(eq.planar_moment(x0(z)[1:3], z[0:2], z[2]))
-        return ca.vertcat(*rows)
-
-    return _Setup(3, 3, rhs, kappa2, z0, lambda z: z[0:3], x0, residual,
-                  lambda z: physical(z, z[3] if free_start else fixed_theta0))
-
-
-def spatial_setup(problem: Problem, profile: Profile, scale: Scaling) -> _Setup:
-    """The spatial shooting problem (module docstring)."""
-    holonomy = problem.curve["holonomy"]
-    if not problem.closed or holonomy is None:
-        raise NotImplementedError("RK4 shooting in 3-D is implemented for closed curves with a prescribed holonomy")
-    L, rs = scale.length, scale.stiffness
-    guess = spatial_guess(problem, profile)
-    rho_guess, _ = profile.evaluate(guess.s)
-    a, b = guess.constants if guess.constants is not None else fit_spatial_constants(guess, rho_guess)
-    a_hat, b_hat = np.asarray(a) * L * L / rs, np.asarray(b) * L / rs
-    # the collocation's rotation gauge about e₁: a₂ = 0 with a₃ > 0, or b₂ = 0 when a ∥ e₁
-    gauge = "a2" if math.hypot(a_hat[1], a_hat[2]) > 1e-6 else "b2"
-    vec = a_hat if gauge == "a2" else b_hat
-    alpha = math.atan2(vec[1], vec[2])
-    R = np.array([[1, 0, 0], [0, math.cos(alpha), -math.sin(alpha)], [0, math.sin(alpha), math.cos(alpha)]])
-    a_hat, b_hat = R @ a_hat, R @ b_hat
-    z0 = np.concatenate([a_hat[[0, 2]], b_hat]) if gauge == "a2" else np.concatenate([a_hat, b_hat[[0, 2]]])
-    e1, e2, e3 = np.eye(3)
-    # U(L) of holonomy h is cos h·e₂ + sin h·e₃ (NOTES.md); the row below is its component along
-    # −sin h·e₂ + cos h·e₃, the branch check its component along U(L) itself
-    u_end = math.cos(holonomy) * e2 + math.sin(holonomy) * e3
-    u_perp = -math.sin(holonomy) * e2 + math.cos(holonomy) * e3
-
-    def residual(xe, z):
-        b = spatial_constants(z, gauge)[1]
-        return ca.vertcat(xe[0:3], ca.dot(xe[3:6], ca.cross(ca.DM(e1), b)), ca.dot(xe[6:9], ca.DM(u_perp)))
-
-    def physical(z):
-        ah, bh = (np.asarray(v, dtype=float).ravel() for v in spatial_constants(ca.DM(z), gauge))
-        return {"a": (ah * rs / L ** 2).tolist(), "b": (bh * rs / L).tolist()}
-
-    return _Setup(9, 6, eq.spatial_el_rhs_packed,
-                  lambda dx: ca.dot(dx[3:6], dx[3:6]), z0, lambda z: ca.vertcat(*spatial_constants(z, gauge)),
-                  lambda z: ca.DM(np.concatenate([np.zeros(3), e1, e2])), residual, physical,
-                  lambda xe: ca.vertcat(xe[3], ca.dot(xe[6:9], ca.DM(u_end))))

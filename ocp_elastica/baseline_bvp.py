@@ -28,11 +28,12 @@ FIRST_NODES = 101
 
 
 def _functions(problem: Problem, mu: float | None):
-    """(state count, the set-up, scales, f with its Jacobians, the boundary rows with theirs, the first-guess
-    integrator) as CasADi Functions of the scaled problem."""
+    """(state count, the set-up, scales, f with its Jacobians, the boundary rows with theirs, the branch test of
+    y(1), the first-guess integrator) as CasADi Functions of the scaled problem; the boundary rows are the
+    geometry's (:meth:`Geometry.bvp_setup`)."""
     setup, profile, scale = shooting_setup(problem)
-    spatial = problem.dimension == 3
-    nx, nz = (6 if spatial else setup.nx), len(setup.z0)
+    nx, rows, branch = geometry_for(problem).bvp_setup(setup, scale, mu)
+    nz = len(setup.z0)
     sym = profile.symbol
     sigma, y, p = sym.sym("sigma"), sym.sym("y", nx + 1), sym.sym("p", nz)
     rho = profile.expression(scale.length * sigma, ca.DM(profile.params)) / scale.stiffness
@@ -40,17 +41,11 @@ def _functions(problem: Problem, mu: float | None):
     f = ca.vertcat(dx, eq.energy_density(rho, setup.curvature_squared(dx)))
     rhs = ca.Function("bvp_rhs", [sigma, y, p], [f, ca.jacobian(f, y), ca.jacobian(f, p)])
     ya, yb = sym.sym("ya", nx + 1), sym.sym("yb", nx + 1)
-    if spatial:
-        # γ(0) = 0, T(0) = e₁, γ(1) = 0, ⟨T(1), e₁×b⟩ = 0 and μ = ⟨b, e₁⟩ fixed (NOTES.md, "a peer for the polish")
-        b, e1 = setup.k(p)[3:6], ca.DM([1.0, 0.0, 0.0])
-        mu_hat = float(setup.k(ca.DM(setup.z0))[3]) if mu is None else mu * scale.length / scale.stiffness
-        g = ca.vertcat(ya[0:3], ya[3:6] - e1, ya[6], yb[0:3], ca.dot(yb[3:6], ca.cross(e1, b)), b[0] - mu_hat)
-    else:
-        g = ca.vertcat(ya[:nx] - setup.x0(p), ya[nx], setup.residual(yb[:nx], p))
+    g = rows(ya, yb, p)
     bc = ca.Function("bvp_bc", [ya, yb, p], [g, ca.jacobian(g, ya), ca.jacobian(g, yb), ca.jacobian(g, p)])
     shot = ca.integrator("bvp_guess", "cvodes", {"t": sigma, "x": y, "p": p, "ode": f}, 0.0,
                          np.linspace(0.0, 1.0, FIRST_NODES)[1:], {"abstol": 1e-10, "reltol": 1e-10})
-    return nx, setup, scale, rhs, bc, shot
+    return nx, setup, scale, rhs, bc, branch, shot
 
 
 def solve_bvp_baseline(problem: Problem, tol: float, mu: float | None = None,
@@ -65,7 +60,7 @@ def solve_bvp_baseline(problem: Problem, tol: float, mu: float | None = None,
     from scipy.integrate import solve_bvp
 
     t0 = time.perf_counter()
-    nx, setup, scale, rhs, bc, shot = _functions(problem, mu)
+    nx, setup, scale, rhs, bc, branch_of, shot = _functions(problem, mu)
     nz = len(setup.z0)
     if bc.size1_out(0) != nx + 1 + nz:
         raise NotImplementedError(f"{problem.name}: solve_bvp needs as many boundary rows as states and "
@@ -99,7 +94,7 @@ def solve_bvp_baseline(problem: Problem, tol: float, mu: float | None = None,
                     tol=tol, bc_tol=tol, max_nodes=max_nodes)
     solve_seconds = time.perf_counter() - t1
     y_end = sol.y[:nx, -1]
-    branch = np.asarray(ca.DM(setup.branch(ca.DM(y_end)))).ravel() if nx == setup.nx else y_end[3:4]
+    branch = branch_of(y_end)
     gap = float(np.max(np.abs(bcs(sol.y[:, 0], sol.y[:, -1], sol.p))))
     ok = sol.status == 0 and bool(np.all(np.isfinite(sol.y))) and bool(np.all(branch > 0))
     pos = geometry_for(problem).position

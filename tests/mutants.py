@@ -155,8 +155,8 @@ MUTANTS = [
       "return (ca.dot(rotate90(a), point) + c) / ca.norm_2(a)", "tests/test_connections.py"),
     m("obj-radius-law", "OBJ round wire with r ∝ ϱ^(1/3)", "export.py",
       '"quartic-root": 0.25', '"quartic-root": 1 / 3', "tests/test_export.py"),
-    m("bvp-energy-start", "solve_bvp peer with the energy quadrature started off zero", "baseline_bvp.py",
-      "g = ca.vertcat(ya[:nx] - setup.x0(p), ya[nx],", "g = ca.vertcat(ya[:nx] - setup.x0(p), ya[nx] - 1e-6,",
+    m("bvp-energy-start", "solve_bvp peer with the energy quadrature started off zero", "curves/planar.py",
+      "return ca.vertcat(ya[:nx] - setup.x0(p), ya[nx],", "return ca.vertcat(ya[:nx] - setup.x0(p), ya[nx] - 1e-6,",
       "tests/test_baseline_bvp.py"),
 ]
 

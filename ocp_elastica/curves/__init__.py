@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 
 if TYPE_CHECKING:
-    from ..baseline import _Setup
+    from .shooting import ShootingSetup
     from ..models import Model
     from ..scaling import Scaling
     from ..problem import Problem
@@ -74,8 +74,12 @@ class Geometry(Protocol):
     def start(self, sol) -> tuple[np.ndarray, np.ndarray]:
         """(packed constants, start state) of a solution for :meth:`el_rhs`: the bench's reference curves."""
 
-    def shooting_setup(self, problem: "Problem", profile: "Profile", scale: "Scaling") -> "_Setup":
+    def shooting_setup(self, problem: "Problem", profile: "Profile", scale: "Scaling") -> "ShootingSetup":
         """The scaled single-shooting problem of the baselines."""
+
+    def bvp_setup(self, setup: "ShootingSetup", scale: "Scaling", mu: float | None) -> tuple:
+        """(states, boundary rows (y(0), y(1), p) ↦ g, branch y(1) ↦ (> 0)) of the solve_bvp baseline on the
+        shooting ``setup``; ``mu``: the conserved μ that replaces the holonomy in 3-D (physical units)."""
 
 
 def geometry_for(problem: "Problem | int") -> Geometry:

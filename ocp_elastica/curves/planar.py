@@ -4,7 +4,9 @@ Hafner theorem, ϱκ = −⟨Ja, γ⟩ + c."""
 from __future__ import annotations
 
 import math
+from typing import Callable
 
+import casadi as ca
 import numpy as np
 
 from .. import connections, equations as eq
@@ -16,6 +18,7 @@ from ..problem import Problem
 from ..stiffness import Profile
 from ..trajectory import Trajectory
 from .modes import Mode
+from .shooting import ShootingSetup
 
 
 class Planar:
@@ -171,7 +174,74 @@ class Planar:
         m, p0, t0 = sol.multipliers, np.asarray(sol.position[0]), np.asarray(sol.tangent[0])
         return np.array([*m["a"], m["c"]]), np.array([math.atan2(t0[1], t0[0]), *p0])
 
-    def shooting_setup(self, problem: Problem, profile: Profile, scale: Scaling):
-        from ..baseline import planar_setup
-        return planar_setup(problem, profile, scale)
+    @staticmethod
+    def shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> ShootingSetup:
+        return shooting_setup(problem, profile, scale)
 
+    @staticmethod
+    def bvp_setup(setup: ShootingSetup, scale: Scaling, mu: float | None) -> tuple[int, Callable, Callable]:
+        """(states, boundary rows (y(0), y(1), p) ↦ g, branch y(1) ↦ (> 0)) of the solve_bvp baseline: the
+        shooting set-up's start state, B̂(0) = 0 and its end rows; ``mu`` is not used in the plane."""
+        nx = setup.nx
+
+        def rows(ya, yb, p):
+            return ca.vertcat(ya[:nx] - setup.x0(p), ya[nx], setup.residual(yb[:nx], p))
+
+        return nx, rows, lambda y_end: np.asarray(ca.DM(setup.branch(ca.DM(y_end)))).ravel()
+
+
+def shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> ShootingSetup:
+    """The planar shooting problem of the baselines (:mod:`ocp_elastica.baseline`'s docstring)."""
+    L, rs = scale.length, scale.stiffness
+    guess = planar_guess(problem, profile)
+    rho_guess, _ = profile.evaluate(guess.s)
+    a1, a2, c = guess.constants if guess.constants is not None else fit_planar_constants(guess, rho_guess)
+    a, c = np.array([a1, a2]) * L * L / rs, c * L / rs
+    rhs = eq.planar_el_rhs_packed
+    kappa2 = lambda dx: dx[0] ** 2  # noqa: E731  (θ' = κ̂)
+
+    def physical(k: np.ndarray, theta0: float) -> dict:
+        return {"a": [float(v) * rs / L ** 2 for v in k[0:2]], "c": float(k[2]) * rs / L, "theta0": float(theta0)}
+
+    if problem.closed:
+        turning = problem.curve["turning_number"]
+        if problem.stiffness["profile"] == "constant" and turning == 0:
+            # start at an inflection point (c = 0): the guess's first one, rotated to θ = 0 there (a ↦ R(−θ)a)
+            i = int(np.argmax(np.sign(guess.curvature[1:]) != np.sign(guess.curvature[0]))) + 1
+            phi = -guess.theta[i]
+            z0 = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]]) @ a
+            k = lambda z: ca.vertcat(z, 0)  # noqa: E731
+        else:
+            z0, k = np.append(a, c), (lambda z: z)
+        return ShootingSetup(3, 3, rhs, kappa2, z0, k, lambda z: ca.DM.zeros(3),
+                      lambda xe, z: ca.vertcat(xe[0] - 2 * math.pi * turning, xe[1], xe[2]),
+                      lambda z: physical(np.append(z, 0.0)[:3], 0.0))  # (a₁, a₂, c) or (a₁, a₂, 0)
+
+    start, end = problem.ends["start"], problem.ends["end"]
+    if start["position"] is None:
+        raise NotImplementedError("RK4 shooting of open planar curves needs a given start position")
+    free_start = start["tangent"] is None
+    fixed_theta0 = None if free_start else math.atan2(start["tangent"][1], start["tangent"][0])
+    z0 = np.append(a, c) if not free_start else np.append(np.append(a, c), guess.theta[0])
+
+    def x0(z):
+        return ca.vertcat(z[3] if free_start else fixed_theta0, start["position"][0] / L, start["position"][1] / L)
+
+    def residual(xe, z):
+        rows = []
+        if end["position"] is not None:
+            rows += [xe[1] - end["position"][0] / L, xe[2] - end["position"][1] / L]
+        else:
+            rows += [z[0], z[1]]  # free end position: no force, a = 0
+        if end["tangent"] is not None:
+            target = math.atan2(end["tangent"][1], end["tangent"][0])
+            target += 2 * math.pi * round((guess.theta[-1] - target) / (2 * math.pi))  # the guess's branch
+            rows.append(xe[0] - target)
+        else:
+            rows.append(eq.planar_moment(xe[1:3], z[0:2], z[2]))  # free end tangent: ϱκ = 0
+        if free_start:
+            rows.append(eq.planar_moment(x0(z)[1:3], z[0:2], z[2]))
+        return ca.vertcat(*rows)
+
+    return ShootingSetup(3, 3, rhs, kappa2, z0, lambda z: z[0:3], x0, residual,
+                  lambda z: physical(z, z[3] if free_start else fixed_theta0))

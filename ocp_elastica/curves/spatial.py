@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Callable
 
 import casadi as ca
 import numpy as np
@@ -19,6 +20,7 @@ from ..stiffness import Profile
 from ..trajectory import Trajectory
 from .frames import parallel_frame, perpendicular
 from .modes import Mode
+from .shooting import ShootingSetup, rotation_about_e1
 
 E2 = np.array([0.0, 1.0, 0.0])
 
@@ -66,9 +68,7 @@ class Spatial:
         L, rs = pr.length, solver.scale.stiffness
         use_a = math.hypot(a[1], a[2]) * L * L / rs > 1e-6
         vec = a if use_a else b
-        alpha = math.atan2(vec[1], vec[2])
-        c, s = math.cos(alpha), math.sin(alpha)
-        R = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+        R = rotation_about_e1(vec)
         position, tangent = g.position @ R.T, g.tangent @ R.T
         rotated = dataclasses.replace(g, position=position, tangent=tangent, omega=g.omega @ R.T,
                                       normal=parallel_frame(position, tangent, E2), constants=(R @ a, R @ b))
@@ -249,7 +249,57 @@ class Spatial:
         m, p0, t0 = sol.multipliers, np.asarray(sol.position[0]), np.asarray(sol.tangent[0])
         return np.array([*m["a"], *m["b"]]), np.concatenate([p0, t0, E2])
 
-    def shooting_setup(self, problem: Problem, profile: Profile, scale: Scaling):
-        from ..baseline import spatial_setup
-        return spatial_setup(problem, profile, scale)
+    @staticmethod
+    def shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> ShootingSetup:
+        return shooting_setup(problem, profile, scale)
 
+    @staticmethod
+    def bvp_setup(setup: ShootingSetup, scale: Scaling, mu: float | None) -> tuple[int, Callable, Callable]:
+        """(states, boundary rows (y(0), y(1), p) ↦ g, branch y(1) ↦ (> 0)) of the solve_bvp baseline, posed as
+        an expert would (NOTES.md, "a peer for the polish"): states (γ, T) without the frame; γ(0) = 0,
+        T(0) = e₁, B̂(0) = 0, γ(1) = 0, ⟨T(1), e₁×b⟩ = 0 and, instead of the holonomy, μ = ⟨b, e₁⟩ fixed to
+        ``mu`` (physical units; None: the start constants')."""
+        e1 = ca.DM([1.0, 0.0, 0.0])
+        mu_hat = float(setup.k(ca.DM(setup.z0))[3]) if mu is None else mu * scale.length / scale.stiffness
+
+        def rows(ya, yb, p):
+            b = setup.k(p)[3:6]
+            return ca.vertcat(ya[0:3], ya[3:6] - e1, ya[6], yb[0:3], ca.dot(yb[3:6], ca.cross(e1, b)), b[0] - mu_hat)
+
+        return 6, rows, lambda y_end: y_end[3:4]
+
+
+def shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> ShootingSetup:
+    """The spatial shooting problem of the baselines (:mod:`ocp_elastica.baseline`'s docstring)."""
+    holonomy = problem.curve["holonomy"]
+    if not problem.closed or holonomy is None:
+        raise NotImplementedError("RK4 shooting in 3-D is implemented for closed curves with a prescribed holonomy")
+    L, rs = scale.length, scale.stiffness
+    guess = spatial_guess(problem, profile)
+    rho_guess, _ = profile.evaluate(guess.s)
+    a, b = guess.constants if guess.constants is not None else fit_spatial_constants(guess, rho_guess)
+    a_hat, b_hat = np.asarray(a) * L * L / rs, np.asarray(b) * L / rs
+    # the collocation's rotation gauge about e₁: a₂ = 0 with a₃ > 0, or b₂ = 0 when a ∥ e₁
+    gauge = "a2" if math.hypot(a_hat[1], a_hat[2]) > 1e-6 else "b2"
+    vec = a_hat if gauge == "a2" else b_hat
+    R = rotation_about_e1(vec)
+    a_hat, b_hat = R @ a_hat, R @ b_hat
+    z0 = np.concatenate([a_hat[[0, 2]], b_hat]) if gauge == "a2" else np.concatenate([a_hat, b_hat[[0, 2]]])
+    e1, e2, e3 = np.eye(3)
+    # U(L) of holonomy h is cos h·e₂ + sin h·e₃ (NOTES.md); the row below is its component along
+    # −sin h·e₂ + cos h·e₃, the branch check its component along U(L) itself
+    u_end = math.cos(holonomy) * e2 + math.sin(holonomy) * e3
+    u_perp = -math.sin(holonomy) * e2 + math.cos(holonomy) * e3
+
+    def residual(xe, z):
+        b = spatial_constants(z, gauge)[1]
+        return ca.vertcat(xe[0:3], ca.dot(xe[3:6], ca.cross(ca.DM(e1), b)), ca.dot(xe[6:9], ca.DM(u_perp)))
+
+    def physical(z):
+        ah, bh = (np.asarray(v, dtype=float).ravel() for v in spatial_constants(ca.DM(z), gauge))
+        return {"a": (ah * rs / L ** 2).tolist(), "b": (bh * rs / L).tolist()}
+
+    return ShootingSetup(9, 6, eq.spatial_el_rhs_packed,
+                  lambda dx: ca.dot(dx[3:6], dx[3:6]), z0, lambda z: ca.vertcat(*spatial_constants(z, gauge)),
+                  lambda z: ca.DM(np.concatenate([np.zeros(3), e1, e2])), residual, physical,
+                  lambda xe: ca.vertcat(xe[3], ca.dot(xe[6:9], ca.DM(u_end))))
