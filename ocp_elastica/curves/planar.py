@@ -25,15 +25,15 @@ class Planar:
     """The planar geometry (see :class:`~ocp_elastica.curves.Geometry`)."""
 
     dimension = 2
-
-    def __init__(self, mode: Mode) -> None:
-        self.mode = mode
     el_states = 3
     position = slice(1, 3)
     ipopt_options = {"mu_strategy": "monotone"}
     el_rhs = staticmethod(eq.planar_el_rhs_packed)
     conventions = ("arc length s; T = γ'; planar: T' = κ JT (J = +90° rotation), ϱκ = −⟨Ja, γ⟩ + c, "
                    "Λ = ½ϱκ² − ⟨a, T⟩; B = ½∫ϱ|T'|² ds")
+
+    def __init__(self, mode: Mode) -> None:
+        self.mode = mode
 
     @staticmethod
     def curve(values: np.ndarray, slopes: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -214,8 +214,8 @@ def shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> Shooti
         else:
             z0, k = np.append(a, c), (lambda z: z)
         return ShootingSetup(3, 3, rhs, kappa2, z0, k, lambda z: ca.DM.zeros(3),
-                      lambda xe, z: ca.vertcat(xe[0] - 2 * math.pi * turning, xe[1], xe[2]),
-                      lambda z: physical(np.append(z, 0.0)[:3], 0.0))  # (a₁, a₂, c) or (a₁, a₂, 0)
+                             lambda xe, z: ca.vertcat(xe[0] - 2 * math.pi * turning, xe[1], xe[2]),
+                             lambda z: physical(np.append(z, 0.0)[:3], 0.0))  # (a₁, a₂, c) or (a₁, a₂, 0)
 
     start, end = problem.ends["start"], problem.ends["end"]
     if start["position"] is None:
@@ -244,4 +244,4 @@ def shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> Shooti
         return ca.vertcat(*rows)
 
     return ShootingSetup(3, 3, rhs, kappa2, z0, lambda z: z[0:3], x0, residual,
-                  lambda z: physical(z, z[3] if free_start else fixed_theta0))
+                         lambda z: physical(z, z[3] if free_start else fixed_theta0))

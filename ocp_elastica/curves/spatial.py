@@ -30,13 +30,45 @@ def _framed(problem: Problem) -> bool:
     return problem.curve["holonomy"] is not None
 
 
+def _certificate(solver, raw: Trajectory, a: np.ndarray, b: np.ndarray, mu: float, samples: tuple) -> tuple[dict, float]:
+    """(certificate with its necessary-condition check, holonomy) of a solved trajectory with constants (a, b),
+    μ; ``samples`` = (ϱ, γ, T, T', U) at the output samples. The holonomy is the model's U(L) when it carries
+    the frame, else the certificate's transported one."""
+    pr, L, framed = solver.problem, solver.problem.length, _framed(solver.problem)
+    rho_s, position, tangent, dtangent, normal = samples
+    u0 = E2 if pr.closed and not framed else normal[0]
+    sigma = solver.grid.certificate_grid()
+    cert = spatial_certificate(pr, solver.profile, a, b, L * sigma,
+                               raw.states(sigma, derivatives=0)[0][0:3].T * L, tangent[0], u0)
+    cert["necessary_condition"] = necessary_condition_check(rho_s, position, tangent, dtangent, a, b, mu)
+    if framed:
+        w_end = E2 if pr.closed else np.asarray(pr.ends["end"]["normal"])
+        t_end = tangent[0] if pr.closed else np.asarray(pr.ends["end"]["tangent"])
+        holonomy = holonomy_angle(raw.xe[6:9], w_end, t_end)
+    else:
+        holonomy = cert["holonomy"]
+    return cert, holonomy
+
+
+def _into_rotation_gauge(g: SpatialGuess, profile: Profile, L: float, rs: float) -> tuple[SpatialGuess, str]:
+    """The guess ``g`` of a curve of length ``L`` (reference stiffness ``rs``) rotated about e₁ so that its
+    constants (its own, else fitted) satisfy the stationary gauge (a new guess), with the gauge: a₂ = 0 when a
+    has a component off the e₁ axis, else b₂ = 0."""
+    rho, _ = profile.evaluate(g.s)
+    a, b = g.constants if g.constants is not None else fit_spatial_constants(g, rho)
+    use_a = math.hypot(a[1], a[2]) * L * L / rs > 1e-6
+    vec = a if use_a else b
+    R = rotation_about_e1(vec)
+    position, tangent = g.position @ R.T, g.tangent @ R.T
+    rotated = dataclasses.replace(g, position=position, tangent=tangent, omega=g.omega @ R.T,
+                                  normal=parallel_frame(position, tangent, E2), constants=(R @ a, R @ b))
+    return rotated, "a2" if use_a else "b2"
+
+
 class Spatial:
     """The spatial geometry (see :class:`~ocp_elastica.curves.Geometry`)."""
 
     dimension = 3
-
-    def __init__(self, mode: Mode) -> None:
-        self.mode = mode
     el_states = 9
     position = slice(0, 3)
     # the adaptive barrier update with the probing oracle converges on every shipped space-curve problem, the
@@ -46,6 +78,9 @@ class Spatial:
     conventions = ("arc length s; T = γ'; space: ϱγ'' = (a×γ + b)×γ' (condition 4), μ = ⟨a×γ + b, T⟩, "
                    "ϱ T×T' = a×γ + b − μT, Λ = ½ϱ|T'|² + ⟨a, T⟩; curvature (κ₁, κ₂) = (−⟨T', U⟩, −⟨T', T×U⟩) in a "
                    "parallel frame U; B = ½∫ϱ|T'|² ds")
+
+    def __init__(self, mode: Mode) -> None:
+        self.mode = mode
 
     @staticmethod
     def curve(values: np.ndarray, slopes: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -60,19 +95,10 @@ class Spatial:
         """A closed stationary guess rotated about e₁ so that its fitted constants satisfy the stationary gauge
         (a new guess), with the gauge: a₂ = 0 when a has a component off the e₁ axis, else b₂ = 0. Other
         problems keep the guess and have no rotation gauge."""
-        pr, g = solver.problem, solver.guess
+        pr = solver.problem
         if not (pr.closed and self.mode.carries_constants):
-            return g, None
-        rho, _ = solver.profile.evaluate(g.s)
-        a, b = g.constants if g.constants is not None else fit_spatial_constants(g, rho)
-        L, rs = pr.length, solver.scale.stiffness
-        use_a = math.hypot(a[1], a[2]) * L * L / rs > 1e-6
-        vec = a if use_a else b
-        R = rotation_about_e1(vec)
-        position, tangent = g.position @ R.T, g.tangent @ R.T
-        rotated = dataclasses.replace(g, position=position, tangent=tangent, omega=g.omega @ R.T,
-                                      normal=parallel_frame(position, tangent, E2), constants=(R @ a, R @ b))
-        return rotated, "a2" if use_a else "b2"
+            return solver.guess, None
+        return _into_rotation_gauge(solver.guess, solver.profile, pr.length, solver.scale.stiffness)
 
     def model(self, problem: Problem, scale: Scaling, guess: SpatialGuess, ends: tuple | None,
               rotation: str | None) -> Model:
@@ -219,17 +245,7 @@ class Spatial:
         equiv1 = eq.pointwise(eq.equiv1_residual, rho_s, drho_s, tangent, dtangent, ddt, lam_s, np.full(n, mu),
                               np.broadcast_to(a, (n, 3)))  # T'' from the state polynomials
         scale_force = max(np.max(np.abs(rho_s[:, None] * ddt)), np.linalg.norm(a), 1e-300)
-        u0 = E2 if pr.closed and not framed else normal[0]
-        sigma = solver.grid.certificate_grid()
-        cert = spatial_certificate(pr, solver.profile, a, b, L * sigma,
-                                   raw.states(sigma, derivatives=0)[0][0:3].T * L, tangent[0], u0)
-        cert["necessary_condition"] = necessary_condition_check(rho_s, position, tangent, dtangent, a, b, mu)
-        if framed:
-            w_end = E2 if pr.closed else np.asarray(pr.ends["end"]["normal"])
-            t_end = tangent[0] if pr.closed else np.asarray(pr.ends["end"]["tangent"])
-            holonomy = holonomy_angle(raw.xe[6:9], w_end, t_end)
-        else:
-            holonomy = cert["holonomy"]
+        cert, holonomy = _certificate(solver, raw, a, b, mu, (rho_s, position, tangent, dtangent, normal))
         filament = connections.filament_motion(s, position, tangent, dtangent, rho_s, drho_s, L)
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
                 "multipliers": {"a": a, "b": b, "mu": mu, "Lambda": lam_s}, "certificate": cert,
@@ -255,18 +271,7 @@ class Spatial:
 
     @staticmethod
     def bvp_setup(setup: ShootingSetup, scale: Scaling, mu: float | None) -> tuple[int, Callable, Callable]:
-        """(states, boundary rows (y(0), y(1), p) ↦ g, branch y(1) ↦ (> 0)) of the solve_bvp baseline, posed as
-        an expert would (NOTES.md, "a peer for the polish"): states (γ, T) without the frame; γ(0) = 0,
-        T(0) = e₁, B̂(0) = 0, γ(1) = 0, ⟨T(1), e₁×b⟩ = 0 and, instead of the holonomy, μ = ⟨b, e₁⟩ fixed to
-        ``mu`` (physical units; None: the start constants')."""
-        e1 = ca.DM([1.0, 0.0, 0.0])
-        mu_hat = float(setup.k(ca.DM(setup.z0))[3]) if mu is None else mu * scale.length / scale.stiffness
-
-        def rows(ya, yb, p):
-            b = setup.k(p)[3:6]
-            return ca.vertcat(ya[0:3], ya[3:6] - e1, ya[6], yb[0:3], ca.dot(yb[3:6], ca.cross(e1, b)), b[0] - mu_hat)
-
-        return 6, rows, lambda y_end: y_end[3:4]
+        return bvp_setup(setup, scale, mu)
 
 
 def shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> ShootingSetup:
@@ -300,6 +305,21 @@ def shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> Shooti
         return {"a": (ah * rs / L ** 2).tolist(), "b": (bh * rs / L).tolist()}
 
     return ShootingSetup(9, 6, eq.spatial_el_rhs_packed,
-                  lambda dx: ca.dot(dx[3:6], dx[3:6]), z0, lambda z: ca.vertcat(*spatial_constants(z, gauge)),
-                  lambda z: ca.DM(np.concatenate([np.zeros(3), e1, e2])), residual, physical,
-                  lambda xe: ca.vertcat(xe[3], ca.dot(xe[6:9], ca.DM(u_end))))
+                         lambda dx: ca.dot(dx[3:6], dx[3:6]), z0, lambda z: ca.vertcat(*spatial_constants(z, gauge)),
+                         lambda z: ca.DM(np.concatenate([np.zeros(3), e1, e2])), residual, physical,
+                         lambda xe: ca.vertcat(xe[3], ca.dot(xe[6:9], ca.DM(u_end))))
+
+
+def bvp_setup(setup: ShootingSetup, scale: Scaling, mu: float | None) -> tuple[int, Callable, Callable]:
+    """(states, boundary rows (y(0), y(1), p) ↦ g, branch y(1) ↦ (> 0)) of the solve_bvp baseline, posed as
+    an expert would (NOTES.md, "a peer for the polish"): states (γ, T) without the frame; γ(0) = 0,
+    T(0) = e₁, B̂(0) = 0, γ(1) = 0, ⟨T(1), e₁×b⟩ = 0 and, instead of the holonomy, μ = ⟨b, e₁⟩ fixed to
+    ``mu`` (physical units; None: the start constants')."""
+    e1 = ca.DM([1.0, 0.0, 0.0])
+    mu_hat = float(setup.k(ca.DM(setup.z0))[3]) if mu is None else mu * scale.length / scale.stiffness
+
+    def rows(ya, yb, p):
+        b = setup.k(p)[3:6]
+        return ca.vertcat(ya[0:3], ya[3:6] - e1, ya[6], yb[0:3], ca.dot(yb[3:6], ca.cross(e1, b)), b[0] - mu_hat)
+
+    return 6, rows, lambda y_end: y_end[3:4]
