@@ -153,9 +153,12 @@ def _start(problem: Problem, sol) -> tuple[np.ndarray, np.ndarray]:
 
 
 def reference(problem: Problem, config: Config) -> Reference:
-    if problem.dimension == 2 and problem.closed and problem.stiffness["profile"] == "sinusoid":
+    """The problem's closed form when its geometry knows one (:meth:`Geometry.known_solution`), else a fine
+    collocation solve."""
+    known = geometry_for(problem).known_solution(problem)
+    if known == "constant_moment":
         return constant_moment_reference(problem)
-    if problem.dimension == 2 and problem.closed and problem.curve["turning_number"] == 0:
+    if known == "figure_eight":
         return figure_eight_reference(problem)
     return fine_reference(problem, config)
 
@@ -202,8 +205,7 @@ def bvp_available(problem: Problem) -> bool:
         import scipy.integrate  # noqa: F401
     except ImportError:
         return False
-    return not (problem.dimension == 2 and problem.closed and problem.curve["turning_number"] == 0
-                and problem.stiffness["profile"] == "constant")
+    return geometry_for(problem).known_solution(problem) != "figure_eight"
 
 
 def best_of(run: Callable[[], dict], repeats: int = 3) -> dict:

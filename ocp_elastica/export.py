@@ -20,6 +20,8 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
+from .curves.layouts import layout_for
+from .curves.frames import parallel_frame  # the one parallel-frame transport (also public here)
 from .outputs import Staged
 from .solution import Solution
 
@@ -96,8 +98,10 @@ def check_solution(sol: Solution, source: str = "<solution>") -> None:
     def fail(field: str, message: str) -> ExportError:
         return ExportError(f"{source}: field '{field}': {message}")
 
-    if sol.dimension not in (2, 3) or isinstance(sol.dimension, bool):
-        raise fail("dimension", f"expected 2 or 3, got {sol.dimension!r}")
+    try:
+        layout = layout_for(sol.dimension)
+    except ValueError as exc:
+        raise fail("dimension", str(exc)) from None
     d = sol.dimension
     try:
         length = float(sol.length)
@@ -107,7 +111,7 @@ def check_solution(sol: Solution, source: str = "<solution>") -> None:
         raise fail("length", f"expected a positive number, got {sol.length!r}")
     lam = sol.multipliers.get("Lambda") if isinstance(sol.multipliers, dict) else None
     fields = {"s": (sol.s, ()), "position": (sol.position, (d,)), "tangent": (sol.tangent, (d,)),
-              "curvature": (sol.curvature, () if d == 2 else (2,)), "stiffness": (sol.stiffness, ()),
+              "curvature": (sol.curvature, layout.curvature_shape), "stiffness": (sol.stiffness, ()),
               "multipliers.Lambda": (lam, ())}
     n = None
     for name, (value, tail) in fields.items():
@@ -158,7 +162,7 @@ def render(solution: Solution, fmt: str, *, radius: float | None = None, radius_
         raise ExportError(f"unknown export format {fmt!r}; expected one of {', '.join(FORMATS)}")
     check_solution(solution, solution.name)
     check_options(radius=radius, radius_law=radius_law, sides=sides, units=units, strip_width=strip_width)
-    if fmt in PLANAR_ONLY and solution.dimension != 2:
+    if fmt in PLANAR_ONLY and not layout_for(solution.dimension).in_plane:
         raise ExportError(f"{fmt.upper()} holds planar curves only, and this solution is a space curve "
                           f"(dimension {solution.dimension}): export it as obj or vtp")
     scale = UNITS_MM[units] if units else 1.0
@@ -229,8 +233,7 @@ def columns(dimension: int) -> list[str]:
     """Column names of the CSV export: s, position, tangent, curvature (2-D: signed κ; 3-D: κ₁, κ₂ in the
     parallel frame), rho (ϱ), Lambda (Λ)."""
     xyz = "xyz"[:dimension]
-    curvature = ["kappa"] if dimension == 2 else ["kappa1", "kappa2"]
-    return ["s", *xyz, *(f"t{c}" for c in xyz), *curvature, "rho", "Lambda"]
+    return ["s", *xyz, *(f"t{c}" for c in xyz), *layout_for(dimension).curvature_columns, "rho", "Lambda"]
 
 
 def _status_line(sol: Solution) -> str:
@@ -242,18 +245,13 @@ def _status_line(sol: Solution) -> str:
 def _csv(sol: Solution) -> bytes:
     x = _samples(sol)
     table = np.column_stack([x["s"], x["position"], x["tangent"], x["curvature"], x["stiffness"], x["Lambda"]])
-    if sol.dimension == 2:
-        curvature = "kappa = signed curvature (1/length), T' = kappa J T with J the +90° rotation"
-    else:
-        curvature = ("kappa1, kappa2 = curvature function in the parallel frame N = (U, T×U), T' = −N kappa "
-                     "(1/length)")
     head = [
         f"ocp-elastica solution samples of {sol.name!r}: dimension {sol.dimension}, "
         f"{'closed' if sol.closed else 'open'}, length L = {sol.length!r}, energy B = {sol.energy!r}",
         _status_line(sol),
         "units: those of the problem file; s = arc length in [0, L]; x, y(, z) = position (length); "
         "tx, ty(, tz) = unit tangent T = dγ/ds",
-        curvature,
+        layout_for(sol.dimension).curvature_note,
         "rho = bending stiffness ϱ(s) (stiffness units); Lambda = arc-length multiplier Λ (stiffness/length²)",
         f"conventions: {sol.conventions}",
     ]
@@ -347,7 +345,7 @@ def _frame3(sol: Solution) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     pos[:, :sol.dimension] = x["position"]
     tan[:, :sol.dimension] = x["tangent"]
     tan /= np.linalg.norm(tan, axis=1, keepdims=True)
-    kappa = np.abs(x["curvature"]) if sol.dimension == 2 else np.linalg.norm(x["curvature"], axis=1)
+    kappa = layout_for(sol.dimension).magnitude(x["curvature"])
     return pos, tan, kappa
 
 
@@ -443,33 +441,6 @@ def _periodic_gradient(values: np.ndarray, s: np.ndarray) -> np.ndarray:
     hb = np.roll(h, 1).reshape(-1, *([1] * (values.ndim - 1)))
     hf = h.reshape(-1, *([1] * (values.ndim - 1)))
     return (slope * hb + before * hf) / (hb + hf)
-
-
-def parallel_frame(position: np.ndarray, tangent: np.ndarray, normal: np.ndarray | None = None) -> np.ndarray:
-    """Unit normals U at the samples transported parallel along the curve (U' = −⟨U, T'⟩T), by the
-    double-reflection method of Wang, Jüttler, Zheng and Liu (2008), from ``normal`` ⊥ T(0) (default: e_z for a
-    curve in the xy plane, else the axis least aligned with T(0), made orthogonal to it)."""
-    n = len(position)
-    t0 = tangent[0]
-    if normal is None:
-        axis = np.eye(3)[2] if abs(t0[2]) < 0.5 else np.eye(3)[int(np.argmin(np.abs(t0)))]
-        normal = axis - (axis @ t0) * t0
-    u = np.empty((n, 3))
-    u[0] = normal / np.linalg.norm(normal)
-    for i in range(n - 1):
-        v1 = position[i + 1] - position[i]
-        c1 = v1 @ v1
-        ri, ti = u[i], tangent[i]
-        if c1 > 0:
-            ri = ri - (2 / c1) * (v1 @ ri) * v1
-            ti = ti - (2 / c1) * (v1 @ ti) * v1
-        v2 = tangent[i + 1] - ti
-        c2 = v2 @ v2
-        if c2 > 0:
-            ri = ri - (2 / c2) * (v2 @ ri) * v2
-        ri = ri - (ri @ tangent[i + 1]) * tangent[i + 1]
-        u[i + 1] = ri / np.linalg.norm(ri)
-    return u
 
 
 def _obj(sol: Solution, tube: Tube, law: str, units: str | None, scale: float) -> bytes:

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .connections import sign_changes
+from .curves.layouts import layout_for
 from .solution import Solution
 
 STYLES = ("standard", "paper")
@@ -50,14 +51,11 @@ def figure(sol: Solution, style: str | None = None):
     if style not in STYLES:
         raise ValueError(f"style must be one of {', '.join(STYLES)}, got {style!r}")
     data = _Data(sol)
-    fig = Figure(figsize=(13, 7.4) if sol.dimension == 3 else (13, 6.6))
+    fig = Figure(figsize=data.layout.figure_size)
     FigureCanvasAgg(fig)
     outer = fig.add_gridspec(1, 2, width_ratios=[2.0, 1.0], wspace=0.18, left=0.06, right=0.97, top=0.9,
                              bottom=0.15)
-    if sol.dimension == 3:
-        _spatial_views(fig, outer[0], data, style)
-    else:
-        _planar_view(fig, outer[0], data, style)
+    (_planar_view if data.layout.in_plane else _spatial_views)(fig, outer[0], data, style)
     _panels(fig, outer[1], data)
     solved = sol.status == "solved"
     title = (f"{sol.name}: B = {sol.energy:.10g}, L = {sol.length:.6g}" if solved else
@@ -71,12 +69,13 @@ class _Data:
 
     def __init__(self, sol: Solution):
         self.sol = sol
+        self.layout = layout_for(sol.dimension)
         self.s = np.asarray(sol.s, dtype=float)
         self.pos = np.asarray(sol.position, dtype=float)
         self.tan = np.asarray(sol.tangent, dtype=float)
         self.rho = np.asarray(sol.stiffness, dtype=float)
         curv = np.asarray(sol.curvature, dtype=float)
-        self.kappa = curv if curv.ndim == 1 else np.linalg.norm(curv, axis=1)
+        self.kappa = curv if self.layout.in_plane else self.layout.magnitude(curv)  # signed in the plane
         self.lam = np.asarray(sol.multipliers["Lambda"], dtype=float)
         self.varies = bool(np.ptp(self.rho) > 1e-9 * np.max(np.abs(self.rho)))
         res = sol.residuals or {}
@@ -313,8 +312,8 @@ def _tube(ax, data: _Data, extent: float) -> None:
 def _panels(fig, cell, data: _Data) -> None:
     sol = data.sol
     grid = cell.subgridspec(3, 1, hspace=0.45)
-    planar = sol.dimension == 2
-    rows = [(data.rho, "ϱ(s) [stiffness]"), (data.kappa, "κ(s) [1/length]" if planar else "|κ|(s) [1/length]"),
+    planar = data.layout.in_plane
+    rows = [(data.rho, "ϱ(s) [stiffness]"), (data.kappa, data.layout.curvature_label),
             (data.lam, "Λ(s) [stiffness/length²]")]
     for row, (values, label) in enumerate(rows):
         ax = fig.add_subplot(grid[row], label=("rho", "kappa", "Lambda")[row])

@@ -74,6 +74,9 @@ class Geometry(Protocol):
     def start(self, sol) -> tuple[np.ndarray, np.ndarray]:
         """(packed constants, start state) of a solution for :meth:`el_rhs`: the bench's reference curves."""
 
+    def known_solution(self, problem: "Problem") -> str | None:
+        """The name of the closed form ``problem`` has ("constant_moment", "figure_eight"), else None."""
+
     def shooting_setup(self, problem: "Problem", profile: "Profile", scale: "Scaling") -> "ShootingSetup":
         """The scaled single-shooting problem of the baselines."""
 

@@ -17,9 +17,14 @@ def perpendicular_pair(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return n1, np.cross(t, n1)
 
 
-def parallel_frame(position: np.ndarray, tangent: np.ndarray, u0: np.ndarray) -> np.ndarray:
-    """Parallel (rotation-minimising) unit normals along a sampled curve, from ``u0`` ⊥ T[0]: the double
-    reflection method (Wang, Jüttler, Zheng, Liu 2008), fourth-order accurate in the sample spacing."""
+def parallel_frame(position: np.ndarray, tangent: np.ndarray, u0: np.ndarray | None = None) -> np.ndarray:
+    """Parallel (rotation-minimising) unit normals U along a sampled curve in R³ (U' = −⟨U, T'⟩T), from ``u0``
+    made orthogonal to T[0] (default: e_z for a curve in the xy plane, else the axis least aligned with T[0]):
+    the double reflection method (Wang, Jüttler, Zheng, Liu 2008), fourth-order accurate in the sample
+    spacing. ``tangent``: unit tangents (n × 3) at the samples ``position`` (n × 3)."""
+    if u0 is None:
+        t0 = tangent[0]
+        u0 = np.eye(3)[2] if abs(t0[2]) < 0.5 else np.eye(3)[int(np.argmin(np.abs(t0)))]
     u = np.zeros_like(tangent)
     u[0] = u0 - np.dot(u0, tangent[0]) * tangent[0]
     u[0] /= np.linalg.norm(u[0])

@@ -175,6 +175,17 @@ class Planar:
         return np.array([*m["a"], m["c"]]), np.array([math.atan2(t0[1], t0[0]), *p0])
 
     @staticmethod
+    def known_solution(problem: Problem) -> str | None:
+        """The closed form this problem has, for the bench's reference (NOTES.md, "Known exact solutions"):
+        "constant_moment" (closed, ϱ a sinusoid), "figure_eight" (closed, turning number 0, constant ϱ), else
+        None."""
+        if problem.closed and problem.stiffness["profile"] == "sinusoid":
+            return "constant_moment"
+        if problem.closed and problem.curve["turning_number"] == 0 and problem.stiffness["profile"] == "constant":
+            return "figure_eight"
+        return None
+
+    @staticmethod
     def shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> ShootingSetup:
         return shooting_setup(problem, profile, scale)
 

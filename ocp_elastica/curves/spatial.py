@@ -266,6 +266,11 @@ class Spatial:
         return np.array([*m["a"], *m["b"]]), np.concatenate([p0, t0, E2])
 
     @staticmethod
+    def known_solution(problem: Problem) -> None:
+        """No closed form is used as the bench's reference in space."""
+        return None
+
+    @staticmethod
     def shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> ShootingSetup:
         return shooting_setup(problem, profile, scale)
 

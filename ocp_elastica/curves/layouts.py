@@ -1,0 +1,45 @@
+"""How a solution of each dimension is laid out in the outputs (export columns, figure panels): a small
+descriptor per dimension, reachable from :func:`layout_for` — the outputs' only dimension dispatch. It reads
+nothing but the dimension, so a solution loaded from JSON (no problem object, no CasADi) has one too."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The output layout of a curve in R^``dimension``.
+
+    ``in_plane``: drawn in its plane (one planar view, the inflection points) and held by the planar-only
+    export formats; ``curvature_columns`` the CSV names of the curvature and ``curvature_shape`` its shape per
+    sample; ``curvature_note`` the CSV header's line about it; ``curvature_label`` the figure panel's label;
+    ``magnitude(curvature)`` |κ| per sample (n), 1/length; ``figure_size`` in inches."""
+
+    dimension: int
+    in_plane: bool
+    curvature_columns: tuple[str, ...]
+    curvature_shape: tuple[int, ...]
+    curvature_note: str
+    curvature_label: str
+    magnitude: Callable[[np.ndarray], np.ndarray]
+    figure_size: tuple[float, float]
+
+
+PLANAR = Layout(2, True, ("kappa",), (),
+                "kappa = signed curvature (1/length), T' = kappa J T with J the +90° rotation",
+                "κ(s) [1/length]", np.abs, (13, 6.6))
+SPATIAL = Layout(3, False, ("kappa1", "kappa2"), (2,),
+                 "kappa1, kappa2 = curvature function in the parallel frame N = (U, T×U), T' = −N kappa (1/length)",
+                 "|κ|(s) [1/length]", lambda curvature: np.linalg.norm(curvature, axis=1), (13, 7.4))
+
+
+def layout_for(dimension: int) -> Layout:
+    """The layout of a solution of ``dimension`` (2 or 3; anything else raises ValueError)."""
+    layouts = {2: PLANAR, 3: SPATIAL}
+    if isinstance(dimension, bool) or dimension not in layouts:
+        raise ValueError(f"expected 2 or 3, got {dimension!r}")
+    return layouts[dimension]
