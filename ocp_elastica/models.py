@@ -140,32 +140,40 @@ def planar_model(problem: Problem, scale: Scaling, end_angle_guess: float | None
         add("closure.x", 0.0, lambda x0, xe, G: xe[1] - x0[1])
         add("closure.y", 0.0, lambda x0, xe, G: xe[2] - x0[2])
     else:
-        start, end = problem.ends["start"], problem.ends["end"]
-        for which, sel in (("start", lambda x0, xe: x0), ("end", lambda x0, xe: xe)):
-            e = problem.ends[which]
-            if e["position"] is not None:
-                add(f"{which}.x", e["position"][0] / L, lambda x0, xe, G, sel=sel: sel(x0, xe)[1])
-                add(f"{which}.y", e["position"][1] / L, lambda x0, xe, G, sel=sel: sel(x0, xe)[2])
-        if start["tangent"] is not None:
-            add("start.theta", _angle(start["tangent"]), lambda x0, xe, G: x0[0])
-        if end["tangent"] is not None:
-            target = _angle(end["tangent"])
-            if end.get("turning") is not None:  # the file's branch: θ(L) = θ(0) + 2π·turning (validated)
-                end_angle_guess = _angle(start["tangent"]) + 2 * math.pi * end["turning"]
-            if end_angle_guess is not None:
-                target += 2 * math.pi * round((end_angle_guess - target) / (2 * math.pi))
-            add("end.theta", target, lambda x0, xe, G: xe[0])
-        if stationary:
-            for which, sel in (("start", lambda x0, xe: x0), ("end", lambda x0, xe: xe)):
-                if problem.ends[which]["tangent"] is None:
-                    add(f"{which}.moment", 0.0, lambda x0, xe, G, sel=sel: eq.planar_moment(sel(x0, xe)[1:3], G[0:2], G[2]))
-            if start["position"] is None or end["position"] is None:
-                add("force.a1", 0.0, lambda x0, xe, G: G[0])
-                add("force.a2", 0.0, lambda x0, xe, G: G[1])
+        _open_planar_rows(problem, L, end_angle_guess, rows, stationary)
 
     nu, ng = mode.unknowns(controls=1, constants=3)
     return Model(nx=3, nu=nu, ng=ng, dynamics=dynamics, cost=cost,
                  boundary=rows.boundary, boundary_params=rows.values, boundary_names=rows.names)
+
+
+def _open_planar_rows(problem: Problem, L: float, end_angle_guess: float | None, rows: _Rows,
+                      stationary: bool) -> None:
+    """The end rows of an open plane curve: the prescribed positions and tangent angles (the end's on its
+    branch), and in stationary mode the natural conditions of free ends (ϱκ = 0, a = 0)."""
+    add = rows.add
+    start, end = problem.ends["start"], problem.ends["end"]
+    for which, sel in (("start", lambda x0, xe: x0), ("end", lambda x0, xe: xe)):
+        e = problem.ends[which]
+        if e["position"] is not None:
+            add(f"{which}.x", e["position"][0] / L, lambda x0, xe, G, sel=sel: sel(x0, xe)[1])
+            add(f"{which}.y", e["position"][1] / L, lambda x0, xe, G, sel=sel: sel(x0, xe)[2])
+    if start["tangent"] is not None:
+        add("start.theta", _angle(start["tangent"]), lambda x0, xe, G: x0[0])
+    if end["tangent"] is not None:
+        target = _angle(end["tangent"])
+        if end.get("turning") is not None:  # the file's branch: θ(L) = θ(0) + 2π·turning (validated)
+            end_angle_guess = _angle(start["tangent"]) + 2 * math.pi * end["turning"]
+        if end_angle_guess is not None:
+            target += 2 * math.pi * round((end_angle_guess - target) / (2 * math.pi))
+        add("end.theta", target, lambda x0, xe, G: xe[0])
+    if stationary:
+        for which, sel in (("start", lambda x0, xe: x0), ("end", lambda x0, xe: xe)):
+            if problem.ends[which]["tangent"] is None:
+                add(f"{which}.moment", 0.0, lambda x0, xe, G, sel=sel: eq.planar_moment(sel(x0, xe)[1:3], G[0:2], G[2]))
+        if start["position"] is None or end["position"] is None:
+            add("force.a1", 0.0, lambda x0, xe, G: G[0])
+            add("force.a2", 0.0, lambda x0, xe, G: G[1])
 
 
 def spatial_constants(G, gauge: str | None):
@@ -199,20 +207,12 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
     stationary = mode.carries_constants
     holonomy = problem.curve["holonomy"]
     framed = holonomy is not None
-    nx = 9 if framed else 6
-    L = scale.length
-    closed = problem.closed
+    L, closed = scale.length, problem.closed
 
     def constants(G):
         return spatial_constants(G, gauge if closed else None)
 
-    def omega_of(x, u, rho, G):
-        if stationary:
-            a, b = constants(G)
-            return eq.spatial_omega(x[0:3], x[3:6], a, b, rho)
-        if framed:
-            return eq.parallel_frame_omega(x[3:6], x[6:9], u[0:2])
-        return u[0:3]
+    omega_of = _darboux(stationary, framed, constants)
 
     def dynamics(x, u, rho, G):
         return eq.spatial_kinematics(x[3:6], omega_of(x, u, rho, G), x[6:9] if framed else None)
@@ -224,16 +224,8 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
     def path(x, u, rho, G):
         return ca.dot(u[0:3], x[3:6])
 
-    rows = _Rows()
-    add = rows.add
-    branches: list[Callable] = []
-
-    def holonomy_row(t_end: np.ndarray, w_end: np.ndarray) -> None:
-        target = -math.sin(holonomy) * w_end + math.cos(holonomy) * np.cross(t_end, w_end)
-        add("holonomy", 0.0, lambda x0, xe, G: ca.dot(xe[6:9], ca.DM(target)))
-        along = math.cos(holonomy) * w_end + math.sin(holonomy) * np.cross(t_end, w_end)
-        branches.append(lambda x0, xe, G: ca.dot(xe[6:9], ca.DM(along)))
-
+    rows, branches = _Rows(), []
+    holonomy_row = _holonomy_row(rows, branches, holonomy)
     if closed:
         _closed_spatial_rows(rows, branches, constants, framed, stationary, holonomy_row)
     else:
@@ -248,10 +240,36 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
     centroid = (lambda x: x[2]) if closed and not stationary else None
     nu, ng = mode.unknowns(controls=2 if framed else 3, constants=5 if closed else 6)
     free_twist = not stationary and not framed
-    return Model(nx=nx, nu=nu, ng=ng, dynamics=dynamics, cost=cost, boundary=rows.boundary,
+    return Model(nx=9 if framed else 6, nu=nu, ng=ng, dynamics=dynamics, cost=cost, boundary=rows.boundary,
                  boundary_params=rows.values, boundary_names=rows.names, path=path if free_twist else None,
                  n_path=1 if free_twist else 0, branch=branch, n_branch=len(branches), symmetry_integral=centroid,
                  rotation_gauge=gauge if closed and stationary else None)
+
+
+def _darboux(stationary: bool, framed: bool, constants: Callable) -> Callable:
+    """ω(x, u, ϱ̂, G), the Darboux vector (T' = ω×T) of a space-curve model: condition 3 with the constants of
+    the globals (stationary), the parallel-frame curvature controls (with the frame), else the control ω."""
+    def omega_of(x, u, rho, G):
+        if stationary:
+            a, b = constants(G)
+            return eq.spatial_omega(x[0:3], x[3:6], a, b, rho)
+        if framed:
+            return eq.parallel_frame_omega(x[3:6], x[6:9], u[0:2])
+        return u[0:3]
+
+    return omega_of
+
+
+def _holonomy_row(rows: _Rows, branches: list, holonomy: float) -> Callable:
+    """The function adding the holonomy row ⟨U(1), −sin h·W + cos h·T×W⟩ = 0 and its branch
+    ⟨U(1), cos h·W + sin h·T×W⟩ > 0 for the end tangent T and end normal W it is given."""
+    def holonomy_row(t_end: np.ndarray, w_end: np.ndarray) -> None:
+        target = -math.sin(holonomy) * w_end + math.cos(holonomy) * np.cross(t_end, w_end)
+        rows.add("holonomy", 0.0, lambda x0, xe, G: ca.dot(xe[6:9], ca.DM(target)))
+        along = math.cos(holonomy) * w_end + math.sin(holonomy) * np.cross(t_end, w_end)
+        branches.append(lambda x0, xe, G: ca.dot(xe[6:9], ca.DM(along)))
+
+    return holonomy_row
 
 
 def _closed_spatial_rows(rows: _Rows, branches: list, constants: Callable, framed: bool, stationary: bool,
