@@ -550,6 +550,8 @@ def _check_turning(check: _Checker, t0: list | None, t1: list | None, turning: f
 
 
 def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:
+    """The ``[initial]`` table: its shape (default: the figure-eight or the circle for closed curves, the arc
+    for open ones), checked against the curve, and the options of that shape."""
     allowed = ("shape", "turns", "tilt", "perturbation", "a", "b", "c", "position", "tangent", "path", "p", "q",
                "pitch")
     t = check.table(data, "initial", allowed)
@@ -566,10 +568,17 @@ def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:
     }
     if dim == 2:
         per_shape.update(circle=("turns",), figure_eight=())
+    _check_shape(check, t, shape, per_shape[shape], dim, closed)
+    return _shape_options(check, t, shape, curve, base_dir)
+
+
+def _check_shape(check: _Checker, t: dict, shape: str, options: tuple[str, ...], dim: int, closed: bool) -> None:
+    """Raise the file's error for an option that ``shape`` has not, or a shape of the wrong dimension or
+    closedness."""
     for key in t:
-        if key != "shape" and key not in per_shape[shape]:
+        if key != "shape" and key not in options:
             raise check.fail(f"initial.{key}", f"not an option of shape '{shape}' "
-                             f"(expected: {', '.join(per_shape[shape]) or 'none'})")
+                             f"(expected: {', '.join(options) or 'none'})")
     if shape in ("torus_knot", "helix") and dim != 3:
         raise check.fail("initial.shape", f"shape '{shape}' is a space curve: it needs curve.dimension = 3")
     if shape in ("circle", "figure_eight", "torus_knot") and not closed:
@@ -577,6 +586,11 @@ def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:
     if shape in ("line", "arc", "helix") and closed:
         raise check.fail("initial.shape", f"shape '{shape}' is open: for a closed curve use circle, figure_eight, "
                          "torus_knot, shooting or file")
+
+
+def _shape_options(check: _Checker, t: dict, shape: str, curve: dict, base_dir: Path) -> dict:
+    """The validated options of the initial ``shape`` (with their defaults) from the table ``t``."""
+    dim = curve["dimension"]
     out: dict[str, Any] = {"shape": shape}
     if shape == "circle":
         turns = curve["turning_number"] if curve["turning_number"] else 1

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .curves.layouts import layout_for
 from .outputs import Staged
 from .status import Status
 
@@ -161,34 +162,16 @@ def read_guess_file(path: str | Path, dimension: int) -> dict[str, Any]:
     not a solution file (top level not an object, a missing or malformed field, arrays of different
     lengths, fewer than 2 samples), non-finite numbers, arc lengths not starting at 0 or not strictly
     increasing, a ``dimension`` field that disagrees with the arrays, a 3-D solution for a 2-D problem."""
-    import numpy as np
-
     data = _read_json_object(Path(path))
     for key in ("s", "position", "tangent", "curvature"):
         if key not in data:
             raise ValueError(f"not a solution file: missing '{key}'")
 
-    def array(key: str, columns: tuple[int, ...] | None) -> np.ndarray:
-        raw = data[key]
-        if not isinstance(raw, list) or not raw:
-            got = "an empty list" if raw == [] else _json_kind(raw)
-            raise ValueError(f"not a solution file: '{key}' must be a non-empty list, got {got}")
-        try:
-            values = np.array(raw, dtype=float)
-        except (TypeError, ValueError, OverflowError):
-            raise ValueError(f"not a solution file: '{key}' must hold numbers only") from None
-        if values.ndim != (1 if columns is None else 2) or (columns is not None and values.shape[1] not in columns):
-            shape = "numbers" if columns is None else f"rows of {' or '.join(map(str, columns))} numbers"
-            raise ValueError(f"not a solution file: '{key}' must be a list of {shape}")
-        if not np.all(np.isfinite(values)):
-            raise ValueError(f"'{key}' holds a NaN or infinite value")
-        return values
-
-    s = array("s", None)
-    position = array("position", (2, 3))
+    s = _array(data, "s", None)
+    position = _array(data, "position", (2, 3))
     m = position.shape[1]
-    tangent = array("tangent", (m,))
-    curvature = array("curvature", None) if m == 2 else array("curvature", (2,))
+    tangent = _array(data, "tangent", (m,))
+    curvature = _array(data, "curvature", layout_for(m).curvature_shape or None)
     n = len(s)
     if n < 2:
         raise ValueError("not a solution file: 's' needs at least 2 samples")
@@ -200,6 +183,17 @@ def read_guess_file(path: str | Path, dimension: int) -> dict[str, Any]:
     if m > dimension:
         raise ValueError(f"a {m}-D solution for a {dimension}-D problem (a 2-D solution may start a 3-D one, not "
                          "the other way round)")
+    _check_curve(s, position, tangent)
+    multipliers = _guess_multipliers(data, m)
+    return {"dimension": m, "s": s, "position": position, "tangent": tangent, "curvature": curvature,
+            "multipliers": {k: multipliers[k] for k in ("a", "b", "c") if multipliers.get(k) is not None}}
+
+
+def _check_curve(s, position, tangent) -> None:
+    """``ValueError`` for arc lengths not strictly increasing from 0, a length outside [1e-50, 1e50], positions
+    far from the origin or a zero tangent (see :func:`read_guess_file`)."""
+    import numpy as np
+
     length = s[-1] - s[0]
     if np.any(np.diff(s) <= 0):
         i = int(np.argmax(np.diff(s) <= 0))
@@ -212,6 +206,11 @@ def read_guess_file(path: str | Path, dimension: int) -> dict[str, Any]:
         raise ValueError("'position' is further than 10⁶·L from the origin")
     if np.min(np.linalg.norm(tangent, axis=1)) == 0.0:
         raise ValueError("'tangent' has a zero vector")
+
+
+def _guess_multipliers(data: dict, m: int) -> dict:
+    """The file's ``multipliers`` (an object: a of m numbers, b of 3, c a number, each finite when present);
+    ``ValueError`` otherwise."""
     multipliers = data.get("multipliers") or {}
     if not isinstance(multipliers, dict):
         raise ValueError(f"'multipliers' must be an object, got {_json_kind(multipliers)}")
@@ -224,8 +223,28 @@ def read_guess_file(path: str | Path, dimension: int) -> dict[str, Any]:
         if not ok:
             what = f"a list of {size} finite numbers" if size else "a finite number"
             raise ValueError(f"'multipliers.{key}' must be {what}")
-    return {"dimension": m, "s": s, "position": position, "tangent": tangent, "curvature": curvature,
-            "multipliers": {k: multipliers[k] for k in ("a", "b", "c") if multipliers.get(k) is not None}}
+    return multipliers
+
+
+def _array(data: dict, key: str, columns: tuple[int, ...] | None):
+    """``data[key]`` as a float array: numbers (``columns`` None) or rows of one of ``columns`` numbers, all
+    finite; ``ValueError`` with a one-line reason otherwise (see :func:`read_guess_file`)."""
+    import numpy as np
+
+    raw = data[key]
+    if not isinstance(raw, list) or not raw:
+        got = "an empty list" if raw == [] else _json_kind(raw)
+        raise ValueError(f"not a solution file: '{key}' must be a non-empty list, got {got}")
+    try:
+        values = np.array(raw, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise ValueError(f"not a solution file: '{key}' must hold numbers only") from None
+    if values.ndim != (1 if columns is None else 2) or (columns is not None and values.shape[1] not in columns):
+        shape = "numbers" if columns is None else f"rows of {' or '.join(map(str, columns))} numbers"
+        raise ValueError(f"not a solution file: '{key}' must be a list of {shape}")
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"'{key}' holds a NaN or infinite value")
+    return values
 
 
 def _read_json_object(path: Path) -> dict[str, Any]:
