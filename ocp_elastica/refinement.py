@@ -83,13 +83,7 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
     order = opts["degree"] + 1
     history: list[dict] = []
     spent: list[Solution] = [sol]
-    retries = RETRIES
-    while sol.status == Status.NOT_CONVERGED and retries and 2 * solver.layout.N <= cap and not mon.expired():
-        # a first mesh too coarse for the curve: start again from the guess on the halved mesh
-        history.append(_level(solver, sol, None))
-        mon.say(f"Ipopt did not converge; solving again from the guess on {2 * solver.layout.N} intervals")
-        (solver, sol), retries = step(problem, halved(solver.mesh), None), retries - 1
-        spent.append(sol)
+    solver, sol = _retry_halved(problem, mon, step, solver, sol, history, spent)
     best: tuple[Solution, Solver, dict | None] | None = None  # the last converged solve and its estimate
     while True:
         if sol.status == Status.NOT_CONVERGED:
@@ -134,6 +128,21 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
             mon.say(f"refining: solving on {len(mesh) - 1} intervals")
             solver, sol = step(problem, mesh, solver)
             spent.append(sol)
+
+
+def _retry_halved(problem: Problem, mon: progress.Monitor, step: Step, solver: Solver, sol: Solution,
+                  history: list[dict], spent: list[Solution]) -> tuple[Solver, Solution]:
+    """A first mesh on which Ipopt fails is too coarse for the curve: start again from the guess on the halved
+    mesh, at most RETRIES times, within ``solver.max_intervals`` and the time limit; returns the last solve
+    (``history`` and ``spent`` record the attempts)."""
+    retries = RETRIES
+    while (sol.status == Status.NOT_CONVERGED and retries and 2 * solver.layout.N <= problem.solver["max_intervals"]
+           and not mon.expired()):
+        history.append(_level(solver, sol, None))
+        mon.say(f"Ipopt did not converge; solving again from the guess on {2 * solver.layout.N} intervals")
+        (solver, sol), retries = step(problem, halved(solver.mesh), None), retries - 1
+        spent.append(sol)
+    return solver, sol
 
 
 def _time_limit(estimate: dict | None, mon: progress.Monitor) -> str:

@@ -749,93 +749,128 @@ def _run_pool(plan: SweepPlan, todo: list[int], workers: int, record: Callable, 
     """Spawned worker processes pulling chunks from a queue, writing each point's file and reporting its row;
     a worker that dies gets its point in flight recorded as "error" and the rest of its chunk handed to a
     replacement."""
-    import multiprocessing as mp
     import queue
 
-    ctx = mp.get_context("spawn")
-    tasks, results = ctx.Queue(), ctx.Queue()
-    chunks = dict(enumerate(_chunks(plan, todo, workers, MAX_CHUNK)))
-    for cid, items in chunks.items():
-        tasks.put((cid, items))
-    queued = len(chunks)  # chunks put but not yet taken by a worker
-    base = plan.problem.to_dict()
-    saved = {k: os.environ.get(k) for k in THREAD_VARIABLES}
-    _limit_threads()  # inherited by the spawned workers: one BLAS/MUMPS thread each
-    procs: dict[int, Any] = {}
-    state: dict[int, dict] = {}  # worker id → {"chunk": id, "current": index}
-    done: set[int] = set()
-
-    def start(wid: int) -> None:
-        procs[wid] = ctx.Process(target=_process_main, args=(wid, base, plan.problem.source, str(out.path), tasks,
-                                                             results), daemon=True)
-        procs[wid].start()
-        state[wid] = {"chunk": None, "current": None, "idle": False}
-
+    pool = _Pool(plan, todo, workers, record, out)
     try:
-        for wid in range(workers):
-            start(wid)
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-        next_id = workers
-        while len(done) < len(todo):
+        pool.start_all(workers)
+        while len(pool.done) < len(todo):
             try:
-                msg = results.get(timeout=0.5)
+                msg = pool.results.get(timeout=0.5)
             except queue.Empty:
                 msg = None
             if msg is not None:
-                kind, wid = msg[0], msg[1]
-                if kind == "idle":
-                    state[wid]["idle"] = True
-                elif kind == "chunk":
-                    state[wid].update(chunk=msg[2], idle=False)
-                    queued -= 1
-                elif kind == "start":
-                    state[wid]["current"] = msg[2]
-                else:
-                    row = msg[2]
-                    state[wid]["current"] = None
-                    if row["point"] not in done:
-                        done.add(row["point"])
-                        record(row, None, written=True)
+                pool.receive(msg)
                 continue
-            if queued == 0 and all(st["idle"] for st in state.values()):
-                # every chunk was taken and every worker waits: points still missing were lost with a worker
-                for i in todo:
-                    if i not in done:
-                        done.add(i)
-                        record(failure_row(_item(plan.points[i]), "error", "lost: its worker process ended "
-                                           "before reporting it", "coordinator"), None)
+            if pool.queued == 0 and all(st["idle"] for st in pool.state.values()):
+                pool.record_lost()  # every chunk was taken and every worker waits: the rest died with a worker
                 break
-            for wid, proc in list(procs.items()):
-                if proc.is_alive():
-                    continue
-                info = procs.pop(wid), state.pop(wid)
-                current, cid = info[1]["current"], info[1]["chunk"]
-                if current is not None and current not in done:
-                    done.add(current)
-                    row = out.read_row(current)  # written just before the worker died?
-                    if row is not None:
-                        record(row, None, written=True)
-                    else:
-                        record(failure_row(_item(plan.points[current]), "error", f"the worker process died (exit "
-                                           f"code {proc.exitcode}) while solving this point", f"pid {proc.pid}"), None)
-                rest = [it for it in chunks.get(cid, []) if it["index"] not in done]
-                if rest:
-                    chunks[next_id] = rest
-                    tasks.put((next_id, rest))
-                    queued += 1
-                    next_id += 1
-                start(next_id)
-                next_id += 1
+            pool.replace_dead()
     finally:
-        for _ in procs:
-            tasks.put(None)
+        pool.stop()
+
+
+class _Pool:
+    """The worker processes of :func:`_run_pool` and the coordinator's book-keeping: ``chunks`` by id,
+    ``queued`` (put but not yet taken), ``state`` per worker id {"chunk", "current", "idle"}, ``done`` (the
+    points recorded)."""
+
+    def __init__(self, plan: SweepPlan, todo: list[int], workers: int, record: Callable, out: SweepDirectory):
+        import multiprocessing as mp
+
+        self.plan, self.todo, self.record, self.out = plan, todo, record, out
+        self.ctx = mp.get_context("spawn")
+        self.tasks, self.results = self.ctx.Queue(), self.ctx.Queue()
+        self.chunks = dict(enumerate(_chunks(plan, todo, workers, MAX_CHUNK)))
+        for cid, items in self.chunks.items():
+            self.tasks.put((cid, items))
+        self.queued = len(self.chunks)
+        self.base = plan.problem.to_dict()
+        self.procs: dict[int, Any] = {}
+        self.state: dict[int, dict] = {}
+        self.done: set[int] = set()
+        self.next_id = workers
+
+    def start_all(self, workers: int) -> None:
+        """Start the workers with one BLAS/MUMPS thread each (the environment they inherit), then restore this
+        process's thread variables."""
+        saved = {k: os.environ.get(k) for k in THREAD_VARIABLES}
+        _limit_threads()
+        try:
+            for wid in range(workers):
+                self.start(wid)
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+
+    def start(self, wid: int) -> None:
+        self.procs[wid] = self.ctx.Process(target=_process_main, args=(wid, self.base, self.plan.problem.source,
+                                                                       str(self.out.path), self.tasks, self.results),
+                                           daemon=True)
+        self.procs[wid].start()
+        self.state[wid] = {"chunk": None, "current": None, "idle": False}
+
+    def receive(self, msg: tuple) -> None:
+        """One worker message: idle, took a chunk, started a point, or a point's row."""
+        kind, wid = msg[0], msg[1]
+        if kind == "idle":
+            self.state[wid]["idle"] = True
+        elif kind == "chunk":
+            self.state[wid].update(chunk=msg[2], idle=False)
+            self.queued -= 1
+        elif kind == "start":
+            self.state[wid]["current"] = msg[2]
+        else:
+            row = msg[2]
+            self.state[wid]["current"] = None
+            if row["point"] not in self.done:
+                self.done.add(row["point"])
+                self.record(row, None, written=True)
+
+    def record_lost(self) -> None:
+        for i in self.todo:
+            if i not in self.done:
+                self.done.add(i)
+                self.record(failure_row(_item(self.plan.points[i]), "error", "lost: its worker process ended "
+                                        "before reporting it", "coordinator"), None)
+
+    def replace_dead(self) -> None:
+        """A dead worker's point in flight is recorded (its file, if written just before, else an error row), the
+        rest of its chunk queued again, and a new worker started."""
+        for wid, proc in list(self.procs.items()):
+            if proc.is_alive():
+                continue
+            self.procs.pop(wid)
+            info = self.state.pop(wid)
+            current, cid = info["current"], info["chunk"]
+            if current is not None and current not in self.done:
+                self.done.add(current)
+                row = self.out.read_row(current)
+                if row is not None:
+                    self.record(row, None, written=True)
+                else:
+                    self.record(failure_row(_item(self.plan.points[current]), "error", f"the worker process died "
+                                            f"(exit code {proc.exitcode}) while solving this point",
+                                            f"pid {proc.pid}"), None)
+            rest = [it for it in self.chunks.get(cid, []) if it["index"] not in self.done]
+            if rest:
+                self.chunks[self.next_id] = rest
+                self.tasks.put((self.next_id, rest))
+                self.queued += 1
+                self.next_id += 1
+            self.start(self.next_id)
+            self.next_id += 1
+
+    def stop(self) -> None:
+        """Ask every worker to end; after a complete run wait up to 2 s in all, then terminate the rest."""
+        for _ in self.procs:
+            self.tasks.put(None)
         deadline = time.monotonic() + 2.0
-        for proc in procs.values():
-            proc.join(max(0.0, deadline - time.monotonic()) if len(done) == len(todo) else 0)
+        for proc in self.procs.values():
+            proc.join(max(0.0, deadline - time.monotonic()) if len(self.done) == len(self.todo) else 0)
             if proc.is_alive():
                 proc.terminate()
                 proc.join(1.0)
