@@ -16,6 +16,7 @@ import math
 import sys
 from dataclasses import MISSING, dataclass
 from pathlib import Path
+from typing import Callable
 from xml.sax.saxutils import escape
 
 import numpy as np
@@ -472,7 +473,67 @@ def hermite(s: np.ndarray, position: np.ndarray, tangent: np.ndarray, at: np.nda
     return h00 * position[i] + h10 * h * tangent[i] + h01 * position[i + 1] + h11 * h * tangent[i + 1]
 
 
+def _centreline(closed: bool, s: np.ndarray, pos: np.ndarray, tan: np.ndarray, xy: Callable) -> list[str]:
+    """The SVG path of the centreline: one cubic Bézier per sample interval with the Hermite control points
+    γ ± (h/3)T (``xy``: file coordinates to SVG user units); a closed curve ends exactly at its start with the
+    start's tangent."""
+    h = np.diff(s)[:, None]
+    p = xy(pos)
+    ctl1 = xy(pos[:-1] + h / 3 * tan[:-1])
+    ctl2 = xy(pos[1:] - h / 3 * tan[1:])
+    ends = p[1:].copy()
+    if closed:  # the last sample is the first: end the path exactly there, with the start's tangent
+        ends[-1] = p[0]
+        ctl2[-1] = xy(pos[0] - h[-1] / 3 * tan[0])[0]
+    path = [f"M {_pts(p[0])}", *(f"C {_pts(a, b, c)}" for a, b, c in zip(ctl1, ctl2, ends))]
+    if closed:
+        path.append("Z")
+    return path
+
+
+def _num(v: float) -> str:
+    return f"{v:.9g}"
+
+
+def _pts(*points: np.ndarray) -> str:
+    """Points as SVG coordinate text "x y x y …"."""
+    return " ".join(f"{_num(q[0])} {_num(q[1])}" for q in points)
+
+
+def _label(at: np.ndarray, words: str, text: float, anchor: str = "middle") -> str:
+    """An SVG text of height ``text`` (user units) at ``at``: drawn at font size 10 in a frame scaled to the
+    drawing (tiny font sizes render badly in some viewers)."""
+    return (f'<text transform="translate({_pts(at)}) scale({_num(text / 10)})" text-anchor="{anchor}">'
+            f"{escape(words)}</text>")
+
+
+def _marks(closed: bool, s: np.ndarray, pos: np.ndarray, tan: np.ndarray, length: float) -> tuple:
+    """(arc lengths k·L/STRIP_TICKS of the marks, their points on the centreline (Hermite) and unit normals
+    there); on a closed curve the last mark is the first, so the jig has one fewer."""
+    marks_s = np.linspace(0.0, length, STRIP_TICKS + 1)
+    jig_s = marks_s[:-1] if closed else marks_s  # on a closed curve mark 10 is mark 0
+    marks_p = hermite(s, pos, tan, jig_s)
+    marks_t = np.column_stack([np.interp(jig_s, s, tan[:, k]) for k in range(2)])
+    marks_n = np.column_stack([-marks_t[:, 1], marks_t[:, 0]]) / np.linalg.norm(marks_t, axis=1)[:, None]
+    return marks_s, marks_p, marks_n
+
+
+def _svg_caption(sol: Solution, length: float, w0: float, units: str | None) -> tuple[str, list[str]]:
+    """(title, caption lines) of the SVG: what the drawing is, its scale, the jig and strip, the status."""
+    title = f"{sol.name}: {'closed' if sol.closed else 'open'} planar elastic curve, L = {length:.6g}"
+    caption = [title + ("; true scale, 1 file unit = 1 " + units + " (drawing in mm)" if units else
+                        "; drawn in file units (1 SVG user unit = 1 file length unit)"),
+               f"jig: the centreline from the arrow (s = 0), marks k at s = k·L/{STRIP_TICKS}; "
+               f"strip (cut, red): length L, width w = w0·rho/rho_max with w0 = {w0:.6g}, "
+               "a flat strip of one thickness" + ("; its ends join" if sol.closed else ""),
+               "status solved" if sol.status == "solved" else
+               f"STATUS {sol.status.upper()}: NOT A VALID ELASTIC CURVE (see the solution's message)"]
+    return title, caption
+
+
 def _svg(sol: Solution, strip_width: float | None, units: str | None, scale: float) -> bytes:
+    """The SVG jig (the centreline with marks every L/STRIP_TICKS) and the strip to cut (width ∝ ϱ) of a
+    planar solution; ``scale`` mm per file unit when ``units`` is given (true scale)."""
     x = _samples(sol)
     s, pos, tan, rho = x["s"], x["position"], x["tangent"], x["stiffness"]
     tan = tan / np.linalg.norm(tan, axis=1, keepdims=True)
@@ -491,71 +552,39 @@ def _svg(sol: Solution, strip_width: float | None, units: str | None, scale: flo
         p = np.atleast_2d(p)
         return np.column_stack([p[:, 0] - lo[0] + margin, hi[1] - p[:, 1] + margin])
 
-    def num(v: float) -> str:
-        return f"{v:.9g}"
-
-    def pts(*points: np.ndarray) -> str:
-        return " ".join(f"{num(q[0])} {num(q[1])}" for q in points)
-
-    def label(at: np.ndarray, words: str, anchor: str = "middle") -> str:
-        # text drawn at font size 10 in a frame scaled to the drawing (tiny font sizes render badly in some viewers)
-        return (f'<text transform="translate({pts(at)}) scale({num(text / 10)})" text-anchor="{anchor}">'
-                f"{escape(words)}</text>")
-
-    h = np.diff(s)[:, None]
-    p = xy(pos)
-    ctl1 = xy(pos[:-1] + h / 3 * tan[:-1])
-    ctl2 = xy(pos[1:] - h / 3 * tan[1:])
-    ends = p[1:].copy()
-    if sol.closed:  # the last sample is the first: end the path exactly there, with the start's tangent
-        ends[-1] = p[0]
-        ctl2[-1] = xy(pos[0] - h[-1] / 3 * tan[0])[0]
-    path = [f"M {pts(p[0])}", *(f"C {pts(a, b, c)}" for a, b, c in zip(ctl1, ctl2, ends))]
-    if sol.closed:
-        path.append("Z")
-    marks_s = np.linspace(0.0, length, STRIP_TICKS + 1)
-    jig_s = marks_s[:-1] if sol.closed else marks_s  # on a closed curve mark 10 is mark 0
-    marks_p = hermite(s, pos, tan, jig_s)
-    marks_t = np.column_stack([np.interp(jig_s, s, tan[:, k]) for k in range(2)])
-    marks_n = np.column_stack([-marks_t[:, 1], marks_t[:, 0]]) / np.linalg.norm(marks_t, axis=1)[:, None]
+    path = _centreline(sol.closed, s, pos, tan, xy)
+    marks_s, marks_p, marks_n = _marks(sol.closed, s, pos, tan, length)
     t0, n0 = tan[0], np.array([-tan[0, 1], tan[0, 0]])
     arrow = xy(np.array([pos[0] + 2 * mark * t0, pos[0] + 0.6 * mark * n0, pos[0] - 0.6 * mark * n0]))
     outline = np.vstack([np.column_stack([margin + s, strip_y - half]),
                          np.column_stack([margin + s, strip_y + half])[::-1]])
     marks_half = np.interp(marks_s, s, half)
-    title = f"{sol.name}: {'closed' if sol.closed else 'open'} planar elastic curve, L = {length:.6g}"
+    title, caption = _svg_caption(sol, length, w0, units)
     colour = "black" if sol.status == "solved" else "red"
-    caption = [title + ("; true scale, 1 file unit = 1 " + units + " (drawing in mm)" if units else
-                        "; drawn in file units (1 SVG user unit = 1 file length unit)"),
-               f"jig: the centreline from the arrow (s = 0), marks k at s = k·L/{STRIP_TICKS}; "
-               f"strip (cut, red): length L, width w = w0·rho/rho_max with w0 = {w0:.6g}, "
-               "a flat strip of one thickness" + ("; its ends join" if sol.closed else ""),
-               "status solved" if sol.status == "solved" else
-               f"STATUS {sol.status.upper()}: NOT A VALID ELASTIC CURVE (see the solution's message)"]
-    size_attr = (f'width="{num(width * scale)}mm" height="{num(height * scale)}mm"' if units else
-                 f'width="{num(width)}" height="{num(height)}"')
+    size_attr = (f'width="{_num(width * scale)}mm" height="{_num(height * scale)}mm"' if units else
+                 f'width="{_num(width)}" height="{_num(height)}"')
     out = [
         '<?xml version="1.0" encoding="UTF-8"?>',
-        f'<svg xmlns="http://www.w3.org/2000/svg" version="1.1" {size_attr} viewBox="0 0 {num(width)} {num(height)}">',
+        f'<svg xmlns="http://www.w3.org/2000/svg" version="1.1" {size_attr} viewBox="0 0 {_num(width)} {_num(height)}">',
         f"<title>{escape(title)}</title>",
         f"<desc>{escape(sol.conventions)}. {escape(_status_line(sol))}</desc>",
-        f'<g id="jig" fill="none" stroke="{colour}" stroke-width="{num(stroke)}">',
+        f'<g id="jig" fill="none" stroke="{colour}" stroke-width="{_num(stroke)}">',
         f'<path id="centreline" d="{" ".join(path)}"/>',
-        f'<path id="start" fill="{colour}" d="M {pts(*arrow)} Z"/>',
+        f'<path id="start" fill="{colour}" d="M {_pts(*arrow)} Z"/>',
         '<g id="jig-marks" stroke="blue">',
-        *(f'<line x1="{num(a[0])}" y1="{num(a[1])}" x2="{num(b[0])}" y2="{num(b[1])}"/>'
+        *(f'<line x1="{_num(a[0])}" y1="{_num(a[1])}" x2="{_num(b[0])}" y2="{_num(b[1])}"/>'
           for a, b in zip(xy(marks_p - mark * marks_n), xy(marks_p + mark * marks_n))),
         "</g>", "</g>",
-        f'<g id="strip" fill="none" stroke-width="{num(stroke)}">',
-        f'<path id="strip-outline" stroke="red" d="M {" L ".join(pts(q) for q in outline)} Z"/>',
+        f'<g id="strip" fill="none" stroke-width="{_num(stroke)}">',
+        f'<path id="strip-outline" stroke="red" d="M {" L ".join(_pts(q) for q in outline)} Z"/>',
         '<g id="strip-marks" stroke="blue">',
-        *(f'<line x1="{num(margin + m)}" y1="{num(strip_y - w)}" x2="{num(margin + m)}" y2="{num(strip_y + w)}"/>'
+        *(f'<line x1="{_num(margin + m)}" y1="{_num(strip_y - w)}" x2="{_num(margin + m)}" y2="{_num(strip_y + w)}"/>'
           for m, w in zip(marks_s, marks_half)),
         "</g>", "</g>",
         f'<g id="labels" font-family="sans-serif" font-size="10" fill="{colour}">',
-        *(label(q, str(k)) for k, q in enumerate(xy(marks_p + 2.2 * mark * marks_n + 0.5 * text * np.array([0, -1])))),
-        *(label(np.array([margin + m, strip_y + w0 / 2 + 1.5 * text]), str(k)) for k, m in enumerate(marks_s)),
-        *(label(np.array([margin, strip_y + w0 / 2 + margin + (k + 2) * 1.3 * text]), line, "start")
+        *(_label(q, str(k), text) for k, q in enumerate(xy(marks_p + 2.2 * mark * marks_n + 0.5 * text * np.array([0, -1])))),
+        *(_label(np.array([margin + m, strip_y + w0 / 2 + 1.5 * text]), str(k), text) for k, m in enumerate(marks_s)),
+        *(_label(np.array([margin, strip_y + w0 / 2 + margin + (k + 2) * 1.3 * text]), line, text, "start")
           for k, line in enumerate(caption)),
         "</g>",
         "</svg>", ""]
