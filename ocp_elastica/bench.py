@@ -271,7 +271,32 @@ def machine() -> str:
             f"Python {platform.python_version()}, CasADi {casadi.__version__}, NumPy {np.__version__}")
 
 
+def _equal_accuracy(case: str, case_rows: list[dict], ref: Reference) -> list[str]:
+    """The rows of the equal-accuracy table of one case: for each error metric and target above the
+    reference's floor, the fastest collocation run reaching it and the fastest of each peer, with the ratios."""
+    out = []
+    for metric in ("energy", "position"):
+        if metric == "position" and ref.curve is None:
+            continue
+        for target in TARGETS:
+            if target < ref.floor(metric):
+                continue
+            ours = fastest([r for r in case_rows if r["method"] == "collocation"], metric, target)
+            what = f"{label(ours)}, N={ours['size']}" if ours else "not reached"
+            cells = [f"{case} | {metric} | {target:.0e} | {what} | {_fmt(ours and ours['total_seconds'], '.3f')}"]
+            for method, unit in (("rk4-shooting", "steps"), ("solve_bvp", "nodes")):
+                peer = fastest([r for r in case_rows if r["method"] == method], metric, target)
+                ratio = _fmt(ours["total_seconds"] / peer["total_seconds"], ".3g") if ours and peer else "—"
+                ran = any(r["method"] == method for r in case_rows)
+                peer_what = f"{peer['size']} {unit}" if peer else ("not reached" if ran else "not run")
+                cells.append(f"{peer_what} | {_fmt(peer and peer['total_seconds'], '.3f')} | {ratio}")
+            out.append("| " + " | ".join(cells) + " |")
+    return out
+
+
 def markdown(rows: list[dict], refs: dict[str, Reference], config: Config, wall: float) -> str:
+    """The benchmark report (Markdown): the references, the equal-accuracy table, the failed runs, the observed
+    convergence orders and every run."""
     out = ["# Benchmark: direct collocation vs RK4 single shooting and scipy's solve_bvp", "",
            f"Machine: {machine()}. Benchmark wall time {wall:.1f} s.", "",
            "Errors: energy |B − B_ref|/|B_ref|; position max |γ − γ_ref|/L over the method's samples (collocation: "
@@ -291,23 +316,7 @@ def markdown(rows: list[dict], refs: dict[str, Reference], config: Config, wall:
             "ours / RK4 | solve_bvp (fastest) | time [s] | ours / solve_bvp |",
             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for case in refs:
-        case_rows = [r for r in rows if r["case"] == case]
-        for metric in ("energy", "position"):
-            if metric == "position" and refs[case].curve is None:
-                continue
-            for target in TARGETS:
-                if target < refs[case].floor(metric):
-                    continue
-                ours = fastest([r for r in case_rows if r["method"] == "collocation"], metric, target)
-                what = f"{label(ours)}, N={ours['size']}" if ours else "not reached"
-                cells = [f"{case} | {metric} | {target:.0e} | {what} | {_fmt(ours and ours['total_seconds'], '.3f')}"]
-                for method, unit in (("rk4-shooting", "steps"), ("solve_bvp", "nodes")):
-                    peer = fastest([r for r in case_rows if r["method"] == method], metric, target)
-                    ratio = _fmt(ours["total_seconds"] / peer["total_seconds"], ".3g") if ours and peer else "—"
-                    ran = any(r["method"] == method for r in case_rows)
-                    peer_what = f"{peer['size']} {unit}" if peer else ("not reached" if ran else "not run")
-                    cells.append(f"{peer_what} | {_fmt(peer and peer['total_seconds'], '.3f')} | {ratio}")
-                out.append("| " + " | ".join(cells) + " |")
+        out += _equal_accuracy(case, [r for r in rows if r["case"] == case], refs[case])
     failed = [r for r in rows if not converged(r)]
     out += ["", f"Runs that did not converge: {len(failed)} of {len(rows)}"
             + (": " + "; ".join(f"{r['case']} {label(r)} N={r['size']} ({r['iterations']} iterations)" for r in failed)

@@ -65,6 +65,29 @@ def _into_rotation_gauge(g: SpatialGuess, profile: Profile, L: float, rs: float)
     return rotated, "a2" if use_a else "b2"
 
 
+def _rigid_motions(problem: Problem, states: np.ndarray, controls: np.ndarray) -> list[tuple]:
+    """The infinitesimal rigid motions of space as (name, δstates, δcontrols) at the given nodes: translations
+    along eᵢ, rotations about eᵢ (every vector state and a Darboux-vector control turn with them; the
+    frame curvatures κ₁, κ₂ do not) and, with a parallel frame, its turn about T by a constant angle
+    (U → U + φ T×U, κ → κ + φ(κ₂, −κ₁))."""
+    out = []
+    zero = np.zeros_like(controls)
+    for i in range(3):
+        t = np.zeros_like(states)
+        t[i] = 1.0
+        out.append((f"translation e{i + 1}", t, zero))
+    framed = _framed(problem)
+    for i in range(3):
+        e = np.eye(3)[i][:, None]
+        r = np.vstack([np.cross(e, states[3 * p:3 * p + 3], axis=0) for p in range(states.shape[0] // 3)])
+        out.append((f"rotation e{i + 1}", r, zero if framed else np.cross(e, controls, axis=0)))
+    if framed:
+        spin = np.zeros_like(states)
+        spin[6:9] = np.cross(states[3:6], states[6:9], axis=0)
+        out.append(("frame spin", spin, np.vstack([controls[1], -controls[0]])))
+    return out
+
+
 class Spatial:
     """The spatial geometry (see :class:`~ocp_elastica.curves.Geometry`)."""
 
@@ -198,28 +221,7 @@ class Spatial:
 
     tangent_states = (3, 4, 5)  # T: the states whose variation δT measures a variation of the tangent
 
-    @staticmethod
-    def rigid_motions(problem: Problem, states: np.ndarray, controls: np.ndarray) -> list[tuple]:
-        """The infinitesimal rigid motions of space as (name, δstates, δcontrols) at the given nodes: translations
-        along eᵢ, rotations about eᵢ (every vector state and a Darboux-vector control turn with them; the
-        frame curvatures κ₁, κ₂ do not) and, with a parallel frame, its turn about T by a constant angle
-        (U → U + φ T×U, κ → κ + φ(κ₂, −κ₁))."""
-        out = []
-        zero = np.zeros_like(controls)
-        for i in range(3):
-            t = np.zeros_like(states)
-            t[i] = 1.0
-            out.append((f"translation e{i + 1}", t, zero))
-        framed = _framed(problem)
-        for i in range(3):
-            e = np.eye(3)[i][:, None]
-            r = np.vstack([np.cross(e, states[3 * p:3 * p + 3], axis=0) for p in range(states.shape[0] // 3)])
-            out.append((f"rotation e{i + 1}", r, zero if framed else np.cross(e, controls, axis=0)))
-        if framed:
-            spin = np.zeros_like(states)
-            spin[6:9] = np.cross(states[3:6], states[6:9], axis=0)
-            out.append(("frame spin", spin, np.vstack([controls[1], -controls[0]])))
-        return out
+    rigid_motions = staticmethod(_rigid_motions)
 
     def fields(self, solver, raw: Trajectory) -> dict:
         pr, sc = solver.problem, solver.scale
