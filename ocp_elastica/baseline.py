@@ -27,8 +27,7 @@ Supported problems:
   μ = ⟨a×γ + b, T⟩ are conserved, NOTES.md), so the rows are the collocation model's: γ̂(1) = 0,
   ⟨T(1), e₁×b⟩ = 0 and ⟨U(1), −sin h·e₂ + cos h·e₃⟩ = 0 (square), with the branch T(1)·e₁ > 0,
   ⟨U(1), cos h·e₂ + sin h·e₃⟩ > 0 checked. RK4 conserves those invariants only to O(h⁴), so the dropped
-  components close to that order. (Least squares on all 9 rows gave the same energies to 1e-6 relative but
-  needed 5–95 Ipopt iterations instead of 3–5.)
+  components close to that order (rather than least squares on all 9 rows: docs/design-measurements.md).
 """
 
 from __future__ import annotations

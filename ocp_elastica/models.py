@@ -17,7 +17,7 @@ import numpy as np
 from . import equations as eq
 from .curves.frames import perpendicular_pair
 from .problem import Problem
-from .scaling import Scaling  # noqa: F401  (re-exported: its home was here)
+from .scaling import Scaling  # noqa: F401  (re-exported)
 
 if TYPE_CHECKING:
     from .curves.modes import Mode

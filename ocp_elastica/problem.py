@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from . import expr
-from .curves.modes import MODES, STATIONARY_MAX_ITER  # noqa: F401  (re-exported: its home was here)
+from .curves.modes import MODES, STATIONARY_MAX_ITER  # noqa: F401  (re-exported)
 from .solution import read_guess_file
 
 TWO_PI = 2.0 * math.pi

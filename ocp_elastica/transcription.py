@@ -129,7 +129,7 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     mesh, scattered into place, plus the constant ±1 of the continuity and globals-link rows and the small
     boundary block; the Hessian is the interval Hessian of λ_kᵀc_k + σ·cost_k, mapped, plus the boundary
     block. Building them costs one interval's derivatives, not the derivatives of the whole graph (which is
-    what CasADi's generic ``nlpsol`` set-up spends its time on: 10× the Ipopt time of a polishing solve)."""
+    what CasADi's generic ``nlpsol`` set-up spends its time on, docs/design-measurements.md)."""
     # one function on purpose: the Jacobian and the Hessian share the row and column maps set up first (a dozen
     # offsets and index arrays that a split would have to pass around)
     nx, nu, ng, N, d = lay.nx, lay.nu, lay.ng, lay.N, lay.d
