@@ -84,10 +84,17 @@ class Solution:
     ends_turning: float | None = None
     connections: dict | None = None
     stability: dict | None = None
-    conventions: str = ("arc length s; T = γ'; planar: T' = κ JT (J = +90° rotation), ϱκ = −⟨Ja, γ⟩ + c, "
-                        "Λ = ½ϱκ² − ⟨a, T⟩; B = ½∫ϱ|T'|² ds")
+    conventions: str | None = None  # None: those of the dimension (a file written without the field)
     collocation: dict | None = None
     extra: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.conventions is None:
+            try:
+                conventions = layout_for(self.dimension).conventions
+            except (TypeError, ValueError):  # a bad dimension: the checks of the loader say so
+                conventions = ""
+            object.__setattr__(self, "conventions", conventions)
 
     @property
     def ok(self) -> bool:

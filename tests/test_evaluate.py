@@ -69,6 +69,10 @@ def test_a_file_without_the_record_says_so(circle):
 def test_conventions_follow_the_dimension(circle, space):
     assert "planar" in circle.conventions and "JT" in circle.conventions
     assert "condition 4" in space.conventions and "planar" not in space.conventions
+    for sol in (circle, space):  # a file written without the field gets those of its dimension
+        data = json.loads(sol.to_json())
+        del data["conventions"]
+        assert oe.Solution.from_dict(data).conventions == sol.conventions
 
 
 def test_non_finite_numbers_become_null_never_zero():

@@ -17,6 +17,7 @@ from ..scaling import Scaling
 from ..problem import Problem
 from ..stiffness import Profile
 from ..trajectory import Trajectory
+from . import layouts
 from .modes import Mode
 from .shooting import ShootingSetup
 
@@ -29,8 +30,7 @@ class Planar:
     position = slice(1, 3)
     ipopt_options = {"mu_strategy": "monotone"}
     el_rhs = staticmethod(eq.planar_el_rhs_packed)
-    conventions = ("arc length s; T = γ'; planar: T' = κ JT (J = +90° rotation), ϱκ = −⟨Ja, γ⟩ + c, "
-                   "Λ = ½ϱκ² − ⟨a, T⟩; B = ½∫ϱ|T'|² ds")
+    conventions = layouts.PLANAR.conventions
 
     def __init__(self, mode: Mode) -> None:
         self.mode = mode

@@ -19,6 +19,7 @@ from ..problem import Problem
 from ..stiffness import Profile
 from ..trajectory import Trajectory
 from .frames import parallel_frame, perpendicular
+from . import layouts
 from .modes import Mode
 from .shooting import ShootingSetup, rotation_about_e1
 
@@ -98,9 +99,7 @@ class Spatial:
     # monotone one stalls on some (docs/design-measurements.md)
     ipopt_options = {"mu_strategy": "adaptive", "mu_oracle": "probing"}
     el_rhs = staticmethod(eq.spatial_el_rhs_packed)
-    conventions = ("arc length s; T = γ'; space: ϱγ'' = (a×γ + b)×γ' (condition 4), μ = ⟨a×γ + b, T⟩, "
-                   "ϱ T×T' = a×γ + b − μT, Λ = ½ϱ|T'|² + ⟨a, T⟩; curvature (κ₁, κ₂) = (−⟨T', U⟩, −⟨T', T×U⟩) in a "
-                   "parallel frame U; B = ½∫ϱ|T'|² ds")
+    conventions = layouts.SPATIAL.conventions
 
     def __init__(self, mode: Mode) -> None:
         self.mode = mode
