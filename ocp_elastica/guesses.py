@@ -313,8 +313,8 @@ def _spatial_file(problem: Problem, s: np.ndarray) -> SpatialGuess:
     src_s = data["s"]
     scale = L / src_s[-1]
     pos, tan = data["position"] * scale, data["tangent"]
-    if pos.shape[1] == 2:
-        pos, tan = np.column_stack([pos, np.zeros(len(pos))]), np.column_stack([tan, np.zeros(len(tan))])
+    pad = np.zeros((len(pos), 3 - pos.shape[1]))  # a plane curve embedded in R³ at z = 0
+    pos, tan = np.hstack([pos, pad]), np.hstack([tan, pad])
     tangent = np.column_stack([np.interp(s, src_s * scale, tan[:, i]) for i in range(3)])
     guess = _spatial_from_tangent(s, tangent, e2 if problem.closed else None, pos[0])
     m = data["multipliers"]
