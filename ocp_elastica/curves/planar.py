@@ -18,11 +18,68 @@ from ..problem import Problem
 from ..stiffness import Profile
 from ..trajectory import Trajectory
 from . import layouts
-from .modes import Mode
+from .base import GeometryBase
 from .shooting import ShootingSetup
 
 
-class Planar:
+def _shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> ShootingSetup:
+    """The planar shooting problem of the baselines (:mod:`ocp_elastica.baseline`'s docstring)."""
+    L, rs = scale.length, scale.stiffness
+    guess = planar_guess(problem, profile)
+    rho_guess, _ = profile.evaluate(guess.s)
+    a1, a2, c = guess.constants if guess.constants is not None else fit_planar_constants(guess, rho_guess)
+    a, c = np.array([a1, a2]) * L * L / rs, c * L / rs
+    rhs = eq.planar_el_rhs_packed
+    kappa2 = lambda dx: dx[0] ** 2  # noqa: E731  (θ' = κ̂)
+
+    def physical(k: np.ndarray, theta0: float) -> dict:
+        return {"a": [float(v) * rs / L ** 2 for v in k[0:2]], "c": float(k[2]) * rs / L, "theta0": float(theta0)}
+
+    if problem.closed:
+        turning = problem.curve["turning_number"]
+        if problem.stiffness["profile"] == "constant" and turning == 0:
+            # start at an inflection point (c = 0): the guess's first one, rotated to θ = 0 there (a ↦ R(−θ)a)
+            i = int(np.argmax(np.sign(guess.curvature[1:]) != np.sign(guess.curvature[0]))) + 1
+            phi = -guess.theta[i]
+            z0 = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]]) @ a
+            k = lambda z: ca.vertcat(z, 0)  # noqa: E731
+        else:
+            z0, k = np.append(a, c), (lambda z: z)
+        return ShootingSetup(3, 3, rhs, kappa2, z0, k, lambda z: ca.DM.zeros(3),
+                             lambda xe, z: ca.vertcat(xe[0] - 2 * math.pi * turning, xe[1], xe[2]),
+                             lambda z: physical(np.append(z, 0.0)[:3], 0.0))  # (a₁, a₂, c) or (a₁, a₂, 0)
+
+    start, end = problem.ends["start"], problem.ends["end"]
+    if start["position"] is None:
+        raise NotImplementedError("RK4 shooting of open planar curves needs a given start position")
+    free_start = start["tangent"] is None
+    fixed_theta0 = None if free_start else math.atan2(start["tangent"][1], start["tangent"][0])
+    z0 = np.append(a, c) if not free_start else np.append(np.append(a, c), guess.theta[0])
+
+    def x0(z):
+        return ca.vertcat(z[3] if free_start else fixed_theta0, start["position"][0] / L, start["position"][1] / L)
+
+    def residual(xe, z):
+        rows = []
+        if end["position"] is not None:
+            rows += [xe[1] - end["position"][0] / L, xe[2] - end["position"][1] / L]
+        else:
+            rows += [z[0], z[1]]  # free end position: no force, a = 0
+        if end["tangent"] is not None:
+            target = math.atan2(end["tangent"][1], end["tangent"][0])
+            target += 2 * math.pi * round((guess.theta[-1] - target) / (2 * math.pi))  # the guess's branch
+            rows.append(xe[0] - target)
+        else:
+            rows.append(eq.planar_moment(xe[1:3], z[0:2], z[2]))  # free end tangent: ϱκ = 0
+        if free_start:
+            rows.append(eq.planar_moment(x0(z)[1:3], z[0:2], z[2]))
+        return ca.vertcat(*rows)
+
+    return ShootingSetup(3, 3, rhs, kappa2, z0, lambda z: z[0:3], x0, residual,
+                         lambda z: physical(z, z[3] if free_start else fixed_theta0))
+
+
+class Planar(GeometryBase):
     """The planar geometry (see :class:`~ocp_elastica.curves.Geometry`)."""
 
     dimension = 2
@@ -31,9 +88,6 @@ class Planar:
     ipopt_options = {"mu_strategy": "monotone"}
     el_rhs = staticmethod(eq.planar_el_rhs_packed)
     conventions = layouts.PLANAR.conventions
-
-    def __init__(self, mode: Mode) -> None:
-        self.mode = mode
 
     @staticmethod
     def curve(values: np.ndarray, slopes: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -67,10 +121,6 @@ class Planar:
         rho, _ = solver.profile.evaluate(guess.s)
         k = guess.constants if guess.constants is not None else fit_planar_constants(guess, rho)
         return np.array([k[0] * L * L / rs, k[1] * L * L / rs, k[2] * L / rs])
-
-    def constants(self, solver, raw: Trajectory) -> tuple[np.ndarray, float]:
-        """(â, ĉ), scaled, of a solved trajectory: the mode's (globals or multipliers)."""
-        return self.mode.constants(self, solver, raw)
 
     @staticmethod
     def constants_from_globals(solver, raw: Trajectory) -> tuple[np.ndarray, float]:
@@ -107,11 +157,6 @@ class Planar:
         predicted = self._predicted_moment(raw, a_hat, c_hat)
         moment = self.mode.moment(self, solver, raw, predicted)
         return float(np.max(np.abs(moment - predicted)) / max(np.max(np.abs(moment)), 1e-300))
-
-    def energy_controls(self, solver, raw: Trajectory, model: Model) -> np.ndarray:
-        """The energy (minimize) model's controls κ̂ at the collocation points of a solved trajectory: the mode's
-        (its own, or :meth:`el_controls`)."""
-        return self.mode.energy_controls(self, solver, raw)
 
     def el_controls(self, solver, raw: Trajectory) -> np.ndarray:
         """κ̂ at the collocation points from the Euler–Lagrange equation ϱ̂κ̂ = −⟨Jâ, γ̂⟩ + ĉ (Hafner theorem)
@@ -185,9 +230,7 @@ class Planar:
             return "figure_eight"
         return None
 
-    @staticmethod
-    def shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> ShootingSetup:
-        return shooting_setup(problem, profile, scale)
+    shooting_setup = staticmethod(_shooting_setup)
 
     @staticmethod
     def bvp_setup(setup: ShootingSetup, scale: Scaling, mu: float | None) -> tuple[int, Callable, Callable]:
@@ -199,60 +242,3 @@ class Planar:
             return ca.vertcat(ya[:nx] - setup.x0(p), ya[nx], setup.residual(yb[:nx], p))
 
         return nx, rows, lambda y_end: np.asarray(ca.DM(setup.branch(ca.DM(y_end)))).ravel()
-
-
-def shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> ShootingSetup:
-    """The planar shooting problem of the baselines (:mod:`ocp_elastica.baseline`'s docstring)."""
-    L, rs = scale.length, scale.stiffness
-    guess = planar_guess(problem, profile)
-    rho_guess, _ = profile.evaluate(guess.s)
-    a1, a2, c = guess.constants if guess.constants is not None else fit_planar_constants(guess, rho_guess)
-    a, c = np.array([a1, a2]) * L * L / rs, c * L / rs
-    rhs = eq.planar_el_rhs_packed
-    kappa2 = lambda dx: dx[0] ** 2  # noqa: E731  (θ' = κ̂)
-
-    def physical(k: np.ndarray, theta0: float) -> dict:
-        return {"a": [float(v) * rs / L ** 2 for v in k[0:2]], "c": float(k[2]) * rs / L, "theta0": float(theta0)}
-
-    if problem.closed:
-        turning = problem.curve["turning_number"]
-        if problem.stiffness["profile"] == "constant" and turning == 0:
-            # start at an inflection point (c = 0): the guess's first one, rotated to θ = 0 there (a ↦ R(−θ)a)
-            i = int(np.argmax(np.sign(guess.curvature[1:]) != np.sign(guess.curvature[0]))) + 1
-            phi = -guess.theta[i]
-            z0 = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]]) @ a
-            k = lambda z: ca.vertcat(z, 0)  # noqa: E731
-        else:
-            z0, k = np.append(a, c), (lambda z: z)
-        return ShootingSetup(3, 3, rhs, kappa2, z0, k, lambda z: ca.DM.zeros(3),
-                             lambda xe, z: ca.vertcat(xe[0] - 2 * math.pi * turning, xe[1], xe[2]),
-                             lambda z: physical(np.append(z, 0.0)[:3], 0.0))  # (a₁, a₂, c) or (a₁, a₂, 0)
-
-    start, end = problem.ends["start"], problem.ends["end"]
-    if start["position"] is None:
-        raise NotImplementedError("RK4 shooting of open planar curves needs a given start position")
-    free_start = start["tangent"] is None
-    fixed_theta0 = None if free_start else math.atan2(start["tangent"][1], start["tangent"][0])
-    z0 = np.append(a, c) if not free_start else np.append(np.append(a, c), guess.theta[0])
-
-    def x0(z):
-        return ca.vertcat(z[3] if free_start else fixed_theta0, start["position"][0] / L, start["position"][1] / L)
-
-    def residual(xe, z):
-        rows = []
-        if end["position"] is not None:
-            rows += [xe[1] - end["position"][0] / L, xe[2] - end["position"][1] / L]
-        else:
-            rows += [z[0], z[1]]  # free end position: no force, a = 0
-        if end["tangent"] is not None:
-            target = math.atan2(end["tangent"][1], end["tangent"][0])
-            target += 2 * math.pi * round((guess.theta[-1] - target) / (2 * math.pi))  # the guess's branch
-            rows.append(xe[0] - target)
-        else:
-            rows.append(eq.planar_moment(xe[1:3], z[0:2], z[2]))  # free end tangent: ϱκ = 0
-        if free_start:
-            rows.append(eq.planar_moment(x0(z)[1:3], z[0:2], z[2]))
-        return ca.vertcat(*rows)
-
-    return ShootingSetup(3, 3, rhs, kappa2, z0, lambda z: z[0:3], x0, residual,
-                         lambda z: physical(z, z[3] if free_start else fixed_theta0))

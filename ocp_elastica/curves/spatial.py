@@ -20,7 +20,7 @@ from ..stiffness import Profile
 from ..trajectory import Trajectory
 from .frames import parallel_frame, perpendicular
 from . import layouts
-from .modes import Mode
+from .base import GeometryBase
 from .shooting import ShootingSetup, rotation_about_e1
 
 E2 = np.array([0.0, 1.0, 0.0])
@@ -89,7 +89,58 @@ def _rigid_motions(problem: Problem, states: np.ndarray, controls: np.ndarray) -
     return out
 
 
-class Spatial:
+def _shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> ShootingSetup:
+    """The spatial shooting problem of the baselines (:mod:`ocp_elastica.baseline`'s docstring)."""
+    holonomy = problem.curve["holonomy"]
+    if not problem.closed or holonomy is None:
+        raise NotImplementedError("RK4 shooting in 3-D is implemented for closed curves with a prescribed holonomy")
+    L, rs = scale.length, scale.stiffness
+    guess = spatial_guess(problem, profile)
+    rho_guess, _ = profile.evaluate(guess.s)
+    a, b = guess.constants if guess.constants is not None else fit_spatial_constants(guess, rho_guess)
+    a_hat, b_hat = np.asarray(a) * L * L / rs, np.asarray(b) * L / rs
+    # the collocation's rotation gauge about e₁: a₂ = 0 with a₃ > 0, or b₂ = 0 when a ∥ e₁
+    gauge = "a2" if math.hypot(a_hat[1], a_hat[2]) > 1e-6 else "b2"
+    vec = a_hat if gauge == "a2" else b_hat
+    R = rotation_about_e1(vec)
+    a_hat, b_hat = R @ a_hat, R @ b_hat
+    z0 = np.concatenate([a_hat[[0, 2]], b_hat]) if gauge == "a2" else np.concatenate([a_hat, b_hat[[0, 2]]])
+    e1, e2, e3 = np.eye(3)
+    # U(L) of holonomy h is cos h·e₂ + sin h·e₃ (NOTES.md); the row below is its component along
+    # −sin h·e₂ + cos h·e₃, the branch check its component along U(L) itself
+    u_end = math.cos(holonomy) * e2 + math.sin(holonomy) * e3
+    u_perp = -math.sin(holonomy) * e2 + math.cos(holonomy) * e3
+
+    def residual(xe, z):
+        b = spatial_constants(z, gauge)[1]
+        return ca.vertcat(xe[0:3], ca.dot(xe[3:6], ca.cross(ca.DM(e1), b)), ca.dot(xe[6:9], ca.DM(u_perp)))
+
+    def physical(z):
+        ah, bh = (np.asarray(v, dtype=float).ravel() for v in spatial_constants(ca.DM(z), gauge))
+        return {"a": (ah * rs / L ** 2).tolist(), "b": (bh * rs / L).tolist()}
+
+    return ShootingSetup(9, 6, eq.spatial_el_rhs_packed,
+                         lambda dx: ca.dot(dx[3:6], dx[3:6]), z0, lambda z: ca.vertcat(*spatial_constants(z, gauge)),
+                         lambda z: ca.DM(np.concatenate([np.zeros(3), e1, e2])), residual, physical,
+                         lambda xe: ca.vertcat(xe[3], ca.dot(xe[6:9], ca.DM(u_end))))
+
+
+def _bvp_setup(setup: ShootingSetup, scale: Scaling, mu: float | None) -> tuple[int, Callable, Callable]:
+    """(states, boundary rows (y(0), y(1), p) ↦ g, branch y(1) ↦ (> 0)) of the solve_bvp baseline, posed as
+    an expert would (NOTES.md, "a peer for the polish"): states (γ, T) without the frame; γ(0) = 0,
+    T(0) = e₁, B̂(0) = 0, γ(1) = 0, ⟨T(1), e₁×b⟩ = 0 and, instead of the holonomy, μ = ⟨b, e₁⟩ fixed to
+    ``mu`` (physical units; None: the start constants')."""
+    e1 = ca.DM([1.0, 0.0, 0.0])
+    mu_hat = float(setup.k(ca.DM(setup.z0))[3]) if mu is None else mu * scale.length / scale.stiffness
+
+    def rows(ya, yb, p):
+        b = setup.k(p)[3:6]
+        return ca.vertcat(ya[0:3], ya[3:6] - e1, ya[6], yb[0:3], ca.dot(yb[3:6], ca.cross(e1, b)), b[0] - mu_hat)
+
+    return 6, rows, lambda y_end: y_end[3:4]
+
+
+class Spatial(GeometryBase):
     """The spatial geometry (see :class:`~ocp_elastica.curves.Geometry`)."""
 
     dimension = 3
@@ -100,9 +151,6 @@ class Spatial:
     ipopt_options = {"mu_strategy": "adaptive", "mu_oracle": "probing"}
     el_rhs = staticmethod(eq.spatial_el_rhs_packed)
     conventions = layouts.SPATIAL.conventions
-
-    def __init__(self, mode: Mode) -> None:
-        self.mode = mode
 
     @staticmethod
     def curve(values: np.ndarray, slopes: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -157,10 +205,6 @@ class Spatial:
             return np.concatenate([a_hat, [b_hat[0], b_hat[2]]])
         return np.concatenate([a_hat, b_hat])
 
-    def constants(self, solver, raw: Trajectory) -> tuple[np.ndarray, np.ndarray]:
-        """(â, b̂), scaled, of a solved trajectory: the mode's (globals or multipliers)."""
-        return self.mode.constants(self, solver, raw)
-
     @staticmethod
     def constants_from_globals(solver, raw: Trajectory) -> tuple[np.ndarray, np.ndarray]:
         """(â, b̂), scaled: the stationary model's decision variables in its rotation gauge."""
@@ -202,11 +246,6 @@ class Spatial:
         actual = self.mode.moment(self, solver, raw, predicted)
         return float(np.max(np.linalg.norm(actual - predicted, axis=1)) /
                      max(np.max(np.linalg.norm(actual, axis=1)), 1e-300))
-
-    def energy_controls(self, solver, raw: Trajectory, model: Model) -> np.ndarray:
-        """The energy (minimize) model's controls at the collocation points of a solved trajectory: the mode's
-        (its own, or :meth:`el_controls`)."""
-        return self.mode.energy_controls(self, solver, raw)
 
     def el_controls(self, solver, raw: Trajectory) -> np.ndarray:
         """The controls of the Darboux vector of condition 3 (Equiv3) with the trajectory's constants: the
@@ -271,61 +310,6 @@ class Spatial:
         """No closed form is used as the bench's reference in space."""
         return None
 
-    @staticmethod
-    def shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> ShootingSetup:
-        return shooting_setup(problem, profile, scale)
+    shooting_setup = staticmethod(_shooting_setup)
 
-    @staticmethod
-    def bvp_setup(setup: ShootingSetup, scale: Scaling, mu: float | None) -> tuple[int, Callable, Callable]:
-        return bvp_setup(setup, scale, mu)
-
-
-def shooting_setup(problem: Problem, profile: Profile, scale: Scaling) -> ShootingSetup:
-    """The spatial shooting problem of the baselines (:mod:`ocp_elastica.baseline`'s docstring)."""
-    holonomy = problem.curve["holonomy"]
-    if not problem.closed or holonomy is None:
-        raise NotImplementedError("RK4 shooting in 3-D is implemented for closed curves with a prescribed holonomy")
-    L, rs = scale.length, scale.stiffness
-    guess = spatial_guess(problem, profile)
-    rho_guess, _ = profile.evaluate(guess.s)
-    a, b = guess.constants if guess.constants is not None else fit_spatial_constants(guess, rho_guess)
-    a_hat, b_hat = np.asarray(a) * L * L / rs, np.asarray(b) * L / rs
-    # the collocation's rotation gauge about e₁: a₂ = 0 with a₃ > 0, or b₂ = 0 when a ∥ e₁
-    gauge = "a2" if math.hypot(a_hat[1], a_hat[2]) > 1e-6 else "b2"
-    vec = a_hat if gauge == "a2" else b_hat
-    R = rotation_about_e1(vec)
-    a_hat, b_hat = R @ a_hat, R @ b_hat
-    z0 = np.concatenate([a_hat[[0, 2]], b_hat]) if gauge == "a2" else np.concatenate([a_hat, b_hat[[0, 2]]])
-    e1, e2, e3 = np.eye(3)
-    # U(L) of holonomy h is cos h·e₂ + sin h·e₃ (NOTES.md); the row below is its component along
-    # −sin h·e₂ + cos h·e₃, the branch check its component along U(L) itself
-    u_end = math.cos(holonomy) * e2 + math.sin(holonomy) * e3
-    u_perp = -math.sin(holonomy) * e2 + math.cos(holonomy) * e3
-
-    def residual(xe, z):
-        b = spatial_constants(z, gauge)[1]
-        return ca.vertcat(xe[0:3], ca.dot(xe[3:6], ca.cross(ca.DM(e1), b)), ca.dot(xe[6:9], ca.DM(u_perp)))
-
-    def physical(z):
-        ah, bh = (np.asarray(v, dtype=float).ravel() for v in spatial_constants(ca.DM(z), gauge))
-        return {"a": (ah * rs / L ** 2).tolist(), "b": (bh * rs / L).tolist()}
-
-    return ShootingSetup(9, 6, eq.spatial_el_rhs_packed,
-                         lambda dx: ca.dot(dx[3:6], dx[3:6]), z0, lambda z: ca.vertcat(*spatial_constants(z, gauge)),
-                         lambda z: ca.DM(np.concatenate([np.zeros(3), e1, e2])), residual, physical,
-                         lambda xe: ca.vertcat(xe[3], ca.dot(xe[6:9], ca.DM(u_end))))
-
-
-def bvp_setup(setup: ShootingSetup, scale: Scaling, mu: float | None) -> tuple[int, Callable, Callable]:
-    """(states, boundary rows (y(0), y(1), p) ↦ g, branch y(1) ↦ (> 0)) of the solve_bvp baseline, posed as
-    an expert would (NOTES.md, "a peer for the polish"): states (γ, T) without the frame; γ(0) = 0,
-    T(0) = e₁, B̂(0) = 0, γ(1) = 0, ⟨T(1), e₁×b⟩ = 0 and, instead of the holonomy, μ = ⟨b, e₁⟩ fixed to
-    ``mu`` (physical units; None: the start constants')."""
-    e1 = ca.DM([1.0, 0.0, 0.0])
-    mu_hat = float(setup.k(ca.DM(setup.z0))[3]) if mu is None else mu * scale.length / scale.stiffness
-
-    def rows(ya, yb, p):
-        b = setup.k(p)[3:6]
-        return ca.vertcat(ya[0:3], ya[3:6] - e1, ya[6], yb[0:3], ca.dot(yb[3:6], ca.cross(e1, b)), b[0] - mu_hat)
-
-    return 6, rows, lambda y_end: y_end[3:4]
+    bvp_setup = staticmethod(_bvp_setup)
