@@ -94,3 +94,30 @@ def test_a_solutions_start_and_constants_re_integrate_to_its_curve(name):
     curve = integrate(g.el_rhs, g.el_states, make_profile(problem.stiffness, problem.closed), constants, x0,
                       np.asarray(sol.s))[:, g.position]
     assert np.max(np.linalg.norm(curve - np.asarray(sol.position), axis=1)) < 1e-6 * sol.length
+
+
+def test_the_closed_forms_the_geometry_names_are_those_of_the_shipped_solutions():
+    """Geometry.known_solution (the bench's reference) names a closed form exactly for the shipped problems that
+    have one, and that closed form's energy (NOTES.md, written out here) is the golden solve's to its tolerance:
+    constant-moment curves B = 2π²k²/∫ϱ⁻¹ on whole periods of ϱ = A sin(s + ξ) + c₀, the figure-eight
+    B·L/ϱ = 56.21980487066069."""
+    import json
+
+    golden = json.loads((Path(__file__).resolve().parent / "golden.json").read_text())
+    named = {}
+    for path in sorted(PROBLEMS.glob("*.toml")):
+        problem = oe.load_problem(path)
+        named[path.stem] = known = geometry_for(problem).known_solution(problem)
+        st, L = problem.stiffness, problem.length
+        if known == "constant_moment":
+            inverse = L / math.sqrt(st["offset"] ** 2 - st["amplitude"] ** 2)
+            expected = 2 * math.pi ** 2 * problem.curve["turning_number"] ** 2 / inverse
+        elif known == "figure_eight":
+            expected = 56.21980487066069 * st["value"] / L
+        else:
+            continue
+        assert golden[path.stem]["energy"] == pytest.approx(expected, rel=10 * problem.solver["tol"]), path.stem
+    assert {n for n, k in named.items() if k == "constant_moment"} == {n for n in named if n.startswith("paper_planar")}
+    assert [n for n, k in named.items() if k == "figure_eight"] == ["figure_eight"]
+    assert geometry_for(load("closed_table_stiffness")).known_solution(load("closed_table_stiffness",
+                                                                             curve__turning_number=0)) is None
