@@ -121,3 +121,22 @@ def test_the_closed_forms_the_geometry_names_are_those_of_the_shipped_solutions(
     assert [n for n, k in named.items() if k == "figure_eight"] == ["figure_eight"]
     assert geometry_for(load("closed_table_stiffness")).known_solution(load("closed_table_stiffness",
                                                                              curve__turning_number=0)) is None
+
+
+@pytest.mark.parametrize("name", ["figure_eight", "paper_3d_right_stationary"])
+def test_the_mode_is_chosen_with_the_geometry(name):
+    """geometry_for picks the mode of solver.mode: the model's unknowns (curvature controls, or the
+    Euler–Lagrange constants as globals: 3 in the plane, 6 less the rotation gauge on a closed space curve) and
+    Ipopt's default iteration limit (the package's, or the stationary mode's own)."""
+    from ocp_elastica.curves.modes import STATIONARY_MAX_ITER
+    from ocp_elastica.problem import DEFAULTS
+
+    counts = {2: {"minimize": (1, 0), "stationary": (0, 3)}, 3: {"minimize": (2, 0), "stationary": (0, 5)}}
+    max_iter = {"minimize": DEFAULTS["solver"]["max_iter"], "stationary": STATIONARY_MAX_ITER}
+    assert "max_iter" not in (PROBLEMS / f"{name}.toml").read_text()
+    for mode in ("minimize", "stationary"):
+        problem = load(name, solver__mode=mode)
+        assert geometry_for(problem).mode.name == mode
+        assert problem.solver["max_iter"] == max_iter[mode]
+        model = oe.Solver(problem).model
+        assert (model.nu, model.ng) == counts[problem.dimension][mode]

@@ -22,8 +22,8 @@ class Mode:
     """A solve mode. ``minimize``: the NLP's objective is the bending energy (else none: a feasibility
     problem); ``carries_constants``: the Euler–Lagrange constants are NLP unknowns (the model's globals) and the
     curvature follows from them, so the free ends' natural conditions are rows of the model (else they are
-    the optimality's own); ``max_iter``: Ipopt's iteration limit when the file sets none (None: the accuracy
-    preset's); ``advice``: appended to the advice after a failure.
+    the optimality's own); ``max_iter``: Ipopt's iteration limit when the file sets none (None: the package
+    default); ``advice``: appended to the advice after a failure.
 
     The strategy functions take the geometry ``g``, the :class:`~ocp_elastica.solve.Solver` and a solved
     :class:`~ocp_elastica.trajectory.Trajectory`: ``constants`` gives the scaled Euler–Lagrange constants,
@@ -44,9 +44,9 @@ class Mode:
         """(nu, ng) of a model with that many curvature controls and Euler–Lagrange constants."""
         return (0, constants) if self.carries_constants else (controls, 0)
 
-    def default_max_iter(self, preset: int) -> int:
-        """Ipopt's iteration limit when the file sets none, given the accuracy preset's."""
-        return preset if self.max_iter is None else self.max_iter
+    def default_max_iter(self, default: int) -> int:
+        """Ipopt's iteration limit when the file sets none, given the package default."""
+        return default if self.max_iter is None else self.max_iter
 
 
 MINIMIZE = Mode("minimize", minimize=True, carries_constants=False, max_iter=None, advice="",
