@@ -63,6 +63,23 @@ def test_csv_round_trip(loaded, case, tmp_path):
     assert np.array_equal(table, expected)  # printed with repr: exact
 
 
+def test_csv_curvature_columns_are_what_their_names_say(loaded, tmp_path):
+    """3-D: κ₁ = −⟨T', U⟩ and κ₂ = −⟨T', T×U⟩ in the parallel frame, which a closed curve starts at U(0) = e₂
+    (the closed gauge); at s = 0, against T'(0) of the solution's own polynomials (Solution.evaluate). 2-D: the
+    signed κ with T' = κJT."""
+    for case, e2 in (("space_closed", np.array([0.0, 1.0, 0.0])), ("planar_closed", None)):
+        sol = loaded[case]
+        text = oe.export(sol, tmp_path / f"{case}.csv").read_text(encoding="utf-8")
+        first = next(csv.DictReader(line for line in text.splitlines() if not line.startswith("#")))
+        at = sol.evaluate([0.0])
+        t, dt = at["tangent"][0], at["curvature"][0]
+        if e2 is None:
+            assert float(first["kappa"]) == pytest.approx(float(dt), abs=1e-9 * abs(float(dt)) + 1e-12)
+            continue
+        assert float(first["kappa1"]) == pytest.approx(-dt @ e2, abs=1e-9)
+        assert float(first["kappa2"]) == pytest.approx(-dt @ np.cross(t, e2), abs=1e-9)
+
+
 @pytest.mark.parametrize("case", ["planar_closed", "space_closed"])
 def test_npz_holds_the_whole_solution(loaded, case, tmp_path):
     sol = loaded[case]
