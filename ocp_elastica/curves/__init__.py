@@ -61,6 +61,23 @@ class Geometry(Protocol):
         """Samples, constants, residuals, certificate and connections of a solved trajectory (physical units),
         with ``scaled_constants`` (the packed k of :meth:`el_rhs`, scaled) for the error indicators."""
 
+    def constants(self, solver, trajectory: "Trajectory") -> tuple:
+        """The scaled Euler–Lagrange constants of a solved trajectory, (â, ĉ) or (â, b̂): the mode's choice of
+        the two below."""
+
+    def constants_from_globals(self, solver, trajectory: "Trajectory") -> tuple:
+        """The constants as the stationary model's decision variables (its globals)."""
+
+    def constants_from_multipliers(self, solver, trajectory: "Trajectory") -> tuple:
+        """The constants from the multipliers of the minimize model's continuity constraints (the costates)."""
+
+    def control_moment(self, solver, trajectory: "Trajectory") -> np.ndarray:
+        """ϱ̂ times the minimize model's curvature controls at the collocation points (the Euler–Lagrange
+        residual compares it with the moment the constants predict)."""
+
+    def el_controls(self, solver, trajectory: "Trajectory") -> np.ndarray:
+        """The minimize model's controls from the Euler–Lagrange equation with the trajectory's constants."""
+
     tangent_states: tuple[int, ...]  # the model states whose variation is the tangent's: θ, or T
 
     def energy_controls(self, solver, trajectory: "Trajectory", model: "Model") -> np.ndarray:
