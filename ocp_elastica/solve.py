@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from . import equations as eq, progress
+from . import equations as eq, newton, progress
 from .cache import cached_nlpsol, default_directory
 from .collocation import scheme as make_scheme
 from .curves import geometry_for, planar, spatial  # noqa: F401  (loaded with the solver, not in its first build)
@@ -58,6 +58,7 @@ class Solver:
         self.mesh = uniform_mesh(opts["intervals"]) if mesh is None else np.asarray(mesh, dtype=float)
         self.grid = Mesh(self.mesh, self.scheme)
         self.trajectory: Trajectory | None = None
+        self.polish: newton.NewtonResult | None = None  # the last solve's Newton run (None: Ipopt only)
         self._energy_nlp: tuple | None = None  # the minimize transcription of kkt(), built on first use
         self.warm_trajectory: Trajectory | None = None
         self._bind(problem)
@@ -80,14 +81,27 @@ class Solver:
         self._start_w = self._interpolated_w(start_traj) if start is not None else None
         checkpoint("build")
         ipopt_tol = ipopt_tolerance(opts["tol"])
+        self.newton = newton.for_stationary(nlp, derivatives, self.layout, self.model, opts["mode"])
+        self._n_g = nlp["g"].numel()
         # the NLP stays MX, with its exact derivatives assembled from one interval's (transcription): as fast
         # per Ipopt iteration as an NLP expanded to SX, at a fraction of the build (docs/design-measurements.md)
-        self.nlpsol, self.cache_info = cached_nlpsol("elastica", nlp, {
+        self._ipopt = newton.Lazy(lambda: cached_nlpsol("elastica", nlp, {
             "expand": False, "print_time": False, **derivatives,
             "ipopt": {"tol": ipopt_tol, "constr_viol_tol": ipopt_tol, "acceptable_tol": 10 * ipopt_tol,
                       "max_iter": opts["max_iter"], "print_level": 0, "sb": "yes", "mumps_scaling": 0,
-                      **self.geometry.ipopt_options}}, default_directory())
+                      **self.geometry.ipopt_options}}, default_directory()), eager=self.newton is None)
         self.build_seconds = time.perf_counter() - t0
+
+    @property
+    def nlpsol(self):
+        """Ipopt's solver Function; in stationary mode created on first use (when Newton falls back to it)."""
+        return self._ipopt.get()[0]
+
+    @property
+    def cache_info(self) -> dict:
+        """Where the Ipopt solver came from (:func:`~ocp_elastica.cache.cached_nlpsol`); source "not built" while
+        Newton has needed no Ipopt."""
+        return self._ipopt.get()[1] if self._ipopt.ready else {"source": "not built"}
 
     def _bind(self, problem: Problem) -> None:
         """The values the NLP is solved for: the problem, its stiffness profile, the scales and ϱ̂ at the
@@ -153,7 +167,7 @@ class Solver:
         self._solves += 1
         t0 = time.perf_counter()
         p = np.concatenate([self.rho_points, self.model.boundary_params])
-        ubg = np.zeros(self.nlpsol.size1_out("g"))
+        ubg = np.zeros(self._n_g)
         ubg[len(ubg) - self.model.n_branch:] = np.inf
         x0 = (self._warm if self._warm is not None else
               self._start_w if self._start_w is not None else self._initial_w())
@@ -161,12 +175,16 @@ class Solver:
         result = None
         with progress.monitor(self.problem.solver["time_limit"]) as mon:
             mon.label = f"mesh of {self.layout.N} intervals"
-            with progress.watching(self.nlpsol) as timed_out:
-                result = self.nlpsol(x0=x0, p=p, lbg=0, ubg=ubg)
+            self.polish = newton.run(self.newton, x0, p, ipopt_tolerance(self.problem.solver["tol"]))
+            if self.polish is not None and self.polish.converged:
+                result, stats, timed_out = self.polish.result(len(ubg)), self.polish.stats(), lambda: False
+            else:
+                with progress.watching(self.nlpsol) as timed_out:
+                    result = self.nlpsol(x0=x0, p=p, lbg=0, ubg=ubg)
         solve_seconds = time.perf_counter() - t0
         if result is None:  # the time limit struck before Ipopt started
             result, stats = {"x": x0, "lam_g": np.zeros(len(ubg))}, {"iter_count": 0}
-        else:
+        elif self.polish is None or not self.polish.converged:
             stats = self.nlpsol.stats()
         if timed_out():
             stats = {**stats, "success": False, "return_status": TIME_LIMIT, "time_limit": mon.time_limit}
@@ -235,7 +253,7 @@ class Solver:
                     "degree": pr.solver["degree"], "tol": tol, "iterations": ipopt.iterations,
                     "ipopt_status": ipopt.return_status, "build_seconds": self._build_reported,
                     "solve_seconds": solve_seconds, "reused_build": self._solves > 1,
-                    "solver_cache": self.cache_info["source"]},
+                    "solver_cache": self.cache_info["source"], **newton.report(self.polish)},
             problem=pr.to_dict())
 
     # ------------------------------------------------------------------ second variation

@@ -30,6 +30,7 @@ class Layout:
     ng: int
     N: int
     d: int
+    n_path: int = 0
 
     @property
     def n_nodes(self) -> int:
@@ -57,6 +58,30 @@ class Layout:
     def n_w(self) -> int:
         return self.nx * (self.n_nodes + 1) + self.nu * self.n_points + self.ng * self.N
 
+    def interior_columns(self) -> np.ndarray:
+        """[N × (nx + nu)·d] the columns of w private to each interval: its states at the collocation points
+        (nodes 1 … d) and its controls."""
+        k = np.arange(self.N)[:, None]
+        nodes = self.nx * (self.d + 1) * k + self.nx + np.arange(self.nx * self.d)
+        controls = self.nx * (self.n_nodes + 1) + self.nu * self.d * k + np.arange(self.nu * self.d)
+        return np.hstack([nodes, controls])
+
+    def interior_rows(self) -> np.ndarray:
+        """[N × (nx + n_path)·d] the rows of g that involve one interval only: its collocation defects and its
+        path rows."""
+        k = np.arange(self.N)[:, None]
+        defects = self.nx * self.d * k + np.arange(self.nx * self.d)
+        paths = self.nx * (self.n_points + self.N) + self.n_path * self.d * k + np.arange(self.n_path * self.d)
+        return np.hstack([defects, paths])
+
+    def interval_columns(self) -> np.ndarray:
+        """[N × (nx + ng)] the columns of each interval's mesh-point state (node 0) and its copy of the globals,
+        the interval's unknowns that other rows of g share."""
+        k = np.arange(self.N)[:, None]
+        start = self.nx * (self.d + 1) * k + np.arange(self.nx)
+        globals_ = self.nx * (self.n_nodes + 1) + self.nu * self.n_points + self.ng * k + np.arange(self.ng)
+        return np.hstack([start, globals_])
+
     def continuity_slice(self) -> slice:
         """Rows of g holding the continuity constraints (interval k+1 start − interval k end), k = 0..N−1."""
         start = self.nx * self.n_points
@@ -71,7 +96,7 @@ def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray,
     All rows of g are equalities (= 0) except the last ``model.n_branch`` (≥ 0)."""
     mesh = np.asarray(mesh, dtype=float)
     N = len(mesh) - 1
-    lay = Layout(model.nx, model.nu, model.ng, N, scheme.degree)
+    lay = Layout(model.nx, model.nu, model.ng, N, scheme.degree, model.n_path)
     d = scheme.degree
     # one interval: defects, end state and cost
     Xk = ca.SX.sym("Xk", model.nx, d + 1)

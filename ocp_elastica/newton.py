@@ -1,0 +1,253 @@
+"""Newton's method on the square stationary system g(w, p) = 0, with each interval's interior unknowns condensed.
+
+In stationary mode the NLP has no objective and as many equality rows as unknowns (the last ``n_branch`` rows
+of g are inequalities that only pick a branch: they are checked after convergence). Its solution is the root of
+the collocation equations, which Newton's method finds in a few steps from a good guess. Each step solves
+J δw = −g with the transcription's exact Jacobian (``jac_g``, the same CasADi expressions Ipopt uses). The rows
+and columns of J split into
+
+* the interior of each interval k: its collocation defects (and path rows) E_k, and the unknowns only they and
+  the interval's own rows touch, the states at its collocation points (and its controls) I_k; the block
+  A_k = J[E_k, I_k] is square and dense;
+* the rest: continuity, boundary and link rows R; mesh-point states, end state and the globals' copies B.
+
+Eliminating δI_k = −A_k⁻¹ (g_E,k + J[E_k, B] δb) — one batch of small dense solves — leaves the Schur complement
+S = J[R, B] − Σ_k J[R, I_k] A_k⁻¹ J[E_k, B] on the mesh-point unknowns, a sparse block-bidiagonal matrix of
+about (nx + ng)·N rows, factored by CasADi's sparse QR. A backtracking line search on ½|g|² damps the steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import casadi as ca
+import numpy as np
+
+from . import progress
+from .transcription import Layout
+
+MAX_ITERATIONS = 12
+"""Newton steps before giving up (the caller then falls back to Ipopt): from a guess in the basin the iteration
+converges quadratically in a handful of steps, or not at all."""
+MIN_STEP = 2.0 ** -8
+"""Smallest step length the line search tries before it gives up."""
+ARMIJO = 1e-4
+"""Sufficient decrease of ½|g|² asked of a step of length α: a factor 1 − ARMIJO·α."""
+CONVERGED = "Newton_Converged"
+"""The solve's ``solver.ipopt_status`` when Newton converged (and Ipopt was not run)."""
+
+
+@dataclass(frozen=True)
+class NewtonResult:
+    """The outcome of :meth:`Newton.solve`: the last iterate ``w``, whether max |g| over the equality rows reached
+    the tolerance with every branch row ≥ −tolerance (``converged``), the number of Newton steps taken, the
+    final max |g| (``residual``, scaled NLP units) and, when not converged, why (``reason``)."""
+
+    w: np.ndarray
+    converged: bool
+    iterations: int
+    residual: float
+    reason: str
+
+    def result(self, n_g: int) -> dict:
+        """The solve's result in the shape of Ipopt's: the root and the ``n_g`` constraint multipliers, zero (the
+        stationary NLP has no objective)."""
+        return {"x": self.w, "lam_g": np.zeros(n_g)}
+
+    def stats(self) -> dict:
+        """The solve's statistics in the shape of Ipopt's ``stats()``."""
+        return {"success": self.converged, "return_status": CONVERGED if self.converged else self.reason,
+                "iter_count": self.iterations}
+
+
+def for_stationary(nlp: dict, derivatives: dict, layout: Layout, model, mode: str) -> "Newton | None":
+    """The Newton solver of a stationary NLP whose structure admits the condensation, else None (Ipopt only)."""
+    if mode != "stationary":
+        return None
+    solver = Newton(nlp, derivatives["jac_g"], layout, model.n_branch)
+    return solver if solver.square else None
+
+
+def run(solver: "Newton | None", w0: np.ndarray, p: np.ndarray, tol: float) -> NewtonResult | None:
+    """:meth:`Newton.solve` when there is a Newton solver, else None."""
+    return None if solver is None else solver.solve(w0, p, tol)
+
+
+def report(result: NewtonResult | None) -> dict:
+    """The JSON ``solver`` entries of a solve: ``method`` ("newton" when Newton converged, else "ipopt"),
+    ``newton_iterations`` (0 without a Newton run) and, after a fallback to Ipopt, ``newton_failure`` (why)."""
+    if result is None:
+        return {"method": "ipopt", "newton_iterations": 0}
+    out = {"method": "newton" if result.converged else "ipopt", "newton_iterations": result.iterations}
+    if not result.converged:
+        out["newton_failure"] = result.reason
+    return out
+
+
+class Lazy:
+    """A value made on first :meth:`get` (at once with ``eager``), then kept."""
+
+    def __init__(self, make: Callable[[], tuple], eager: bool = False):
+        self._make, self._value = make, None
+        if eager:
+            self.get()
+
+    @property
+    def ready(self) -> bool:
+        return self._value is not None
+
+    def get(self) -> tuple:
+        if self._value is None:
+            self._value = self._make()
+        return self._value
+
+
+class Newton:
+    """Damped Newton with condensed linear algebra for the stationary NLP ``nlp`` of layout ``layout``.
+
+    ``jac_g``: the transcription's Function (w, p) → (g, J) with J sparse; ``n_branch``: the number of
+    inequality rows at the end of g. :attr:`square` says whether the structure admits the condensation (each
+    interval's interior block square, as many remaining rows as remaining unknowns); if not, :meth:`solve`
+    must not be called."""
+
+    def __init__(self, nlp: dict, jac_g: ca.Function, layout: Layout, n_branch: int):
+        self.jac_g = jac_g
+        self.g = ca.Function("newton_g", [nlp["x"], nlp["p"]], [nlp["g"]])
+        sp = jac_g.sparsity_out(1)
+        n_g, n_w = sp.shape
+        self.n_eq = n_g - n_branch
+        interior_cols, interior_rows = layout.interior_columns(), layout.interior_rows()
+        N, n_i = interior_cols.shape
+        self.square = interior_rows.shape[1] == n_i and n_g - n_branch - interior_rows.size == n_w - interior_cols.size
+        if not self.square:
+            return
+        self.N, self.n_i, self.n_w = N, n_i, n_w
+        self.I, self.E = interior_cols, interior_rows
+        shared = layout.interval_columns()
+        nb = shared.shape[1]
+        self.nb = nb
+        # classification of the columns: interior of interval k (local j) or outer (index among the outer)
+        col_k = np.full(n_w, -1)
+        col_j = np.zeros(n_w, dtype=int)
+        col_k[interior_cols] = np.arange(N)[:, None]
+        col_j[interior_cols] = np.arange(n_i)[None, :]
+        self.outer_cols = np.flatnonzero(col_k < 0)
+        col_o = np.full(n_w, -1)
+        col_o[self.outer_cols] = np.arange(len(self.outer_cols))
+        shared_k = np.full(n_w, -1)
+        shared_j = np.zeros(n_w, dtype=int)
+        shared_k[shared] = np.arange(N)[:, None]
+        shared_j[shared] = np.arange(nb)[None, :]
+        self.shared_o = col_o[shared]  # [N × nb] outer index of each interval's shared columns
+        # rows: interior of interval k (local i), outer equality rows, branch rows (ignored)
+        row_k = np.full(n_g, -1)
+        row_i = np.zeros(n_g, dtype=int)
+        row_k[interior_rows] = np.arange(N)[:, None]
+        row_i[interior_rows] = np.arange(n_i)[None, :]
+        self.outer_rows = np.flatnonzero((row_k < 0) & (np.arange(n_g) < self.n_eq))
+        row_o = np.full(n_g, -1)
+        row_o[self.outer_rows] = np.arange(len(self.outer_rows))
+        m = len(self.outer_rows)
+        self.m = m
+        r, c = (np.asarray(v, dtype=int) for v in sp.get_triplet())
+        nz = np.arange(len(r))
+        rk, ck = row_k[r], col_k[c]
+        inner = (rk >= 0) & (ck >= 0)
+        if np.any(inner & (rk != ck)) or np.any((rk >= 0) & (ck < 0) & (shared_k[c] != rk)):
+            self.square = False  # an interior row reaches into another interval: not condensable
+            return
+        self.a_nz = nz[inner]
+        self.a_at = (rk[inner] * n_i + row_i[r[inner]]) * n_i + col_j[c[inner]]
+        sel = (rk >= 0) & (ck < 0)
+        self.b_nz = nz[sel]
+        self.b_at = (rk[sel] * n_i + row_i[r[sel]]) * (nb + 1) + shared_j[c[sel]]
+        outer_row = (rk < 0) & (row_o[r] >= 0)
+        sel = outer_row & (ck < 0)
+        self.s_nz = nz[sel]
+        direct_keys = col_o[c[sel]] * m + row_o[r[sel]]
+        sel = outer_row & (ck >= 0)
+        self.c_nz, self.c_row, self.c_k, self.c_j = nz[sel], row_o[r[sel]], ck[sel], col_j[c[sel]]
+        fill_keys = self.shared_o[self.c_k] * m + self.c_row[:, None]  # [n_C × nb]
+        keys, slots = np.unique(np.concatenate([direct_keys, fill_keys.ravel()]), return_inverse=True)
+        self.s_slot = slots[:len(direct_keys)]
+        self.c_slot = slots[len(direct_keys):]
+        self.schur_sparsity = ca.Sparsity.triplet(m, m, (keys % m).tolist(), (keys // m).tolist())
+        self.linsol = ca.Linsol("schur", "qr", self.schur_sparsity)
+        self._factored_once = False
+
+    # ------------------------------------------------------------------ one step
+    def step(self, g: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """The Newton step δw solving J δw = −g on the equality rows, for J's structural non-zeros ``values``
+        (in ``jac_g``'s order) and the residual ``g`` (the branch rows ignored)."""
+        N, n_i, nb = self.N, self.n_i, self.nb
+        A = np.zeros(N * n_i * n_i)
+        A[self.a_at] = values[self.a_nz]
+        rhs = np.zeros(N * n_i * (nb + 1))
+        rhs[self.b_at] = values[self.b_nz]
+        rhs = rhs.reshape(N, n_i, nb + 1)
+        rhs[:, :, nb] = g[self.E]
+        Y = np.linalg.solve(A.reshape(N, n_i, n_i), rhs)  # A_k⁻¹ [J(E_k, shared_k) | g(E_k)]
+        coupling = values[self.c_nz]
+        n_slots = self.schur_sparsity.nnz()
+        schur = (np.bincount(self.s_slot, values[self.s_nz], minlength=n_slots)
+                 - np.bincount(self.c_slot, (coupling[:, None] * Y[self.c_k, self.c_j, :nb]).ravel(),
+                               minlength=n_slots))
+        b = -g[self.outer_rows] + np.bincount(self.c_row, coupling * Y[self.c_k, self.c_j, nb], minlength=self.m)
+        S = ca.DM(self.schur_sparsity, schur)
+        if not self._factored_once:
+            self.linsol.sfact(S)
+            self._factored_once = True
+        self.linsol.nfact(S)
+        db = np.asarray(self.linsol.solve(S, ca.DM(b))).ravel()
+        dw = np.zeros(self.n_w)
+        dw[self.outer_cols] = db
+        dw[self.I] = -Y[:, :, nb] - np.einsum("kij,kj->ki", Y[:, :, :nb], db[self.shared_o])
+        return dw
+
+    # ------------------------------------------------------------------ the iteration
+    def solve(self, w0: np.ndarray, p: np.ndarray, tol: float, max_iter: int = MAX_ITERATIONS) -> NewtonResult:
+        """Damped Newton from ``w0`` for parameters ``p`` until max |g| ≤ ``tol`` on the equality rows (then the
+        branch rows must be ≥ −tol), at most ``max_iter`` steps; stops early, not converged, when a step is not
+        finite, the line search fails or the active progress monitor's deadline has passed."""
+        w = np.array(w0, dtype=float)
+        mon = progress.current()
+        g, values = self._evaluate(w, p)
+        merit = 0.5 * float(g[:self.n_eq] @ g[:self.n_eq])
+        for it in range(max_iter + 1):
+            residual = float(np.max(np.abs(g[:self.n_eq]))) if self.n_eq else 0.0
+            if not np.isfinite(residual):
+                return NewtonResult(w, False, it, residual, "non-finite residual")
+            if residual <= tol:
+                branch = g[self.n_eq:]
+                if branch.size and np.min(branch) < -tol:
+                    return NewtonResult(w, False, it, residual, "converged to the wrong branch of the end conditions")
+                return NewtonResult(w, True, it, residual, "")
+            if it == max_iter:
+                break
+            if mon is not None and mon.expired():
+                return NewtonResult(w, False, it, residual, "time limit")
+            try:
+                dw = self.step(g, values)
+            except RuntimeError as exc:  # the factorisation failed (singular Schur complement)
+                return NewtonResult(w, False, it, residual, f"linear solve failed ({exc})")
+            if not np.all(np.isfinite(dw)):
+                return NewtonResult(w, False, it, residual, "non-finite step")
+            alpha = 1.0
+            while True:
+                trial = w + alpha * dw
+                g_trial = np.asarray(self.g(trial, p)).ravel()
+                merit_trial = 0.5 * float(g_trial[:self.n_eq] @ g_trial[:self.n_eq])
+                if np.isfinite(merit_trial) and merit_trial <= (1 - ARMIJO * alpha) * merit:
+                    break
+                alpha *= 0.5
+                if alpha < MIN_STEP:
+                    return NewtonResult(w, False, it, residual, "line search failed")
+            w, merit = trial, merit_trial
+            g, values = self._evaluate(w, p)
+        return NewtonResult(w, False, max_iter, residual, f"not converged in {max_iter} Newton steps")
+
+    def _evaluate(self, w: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """g and the non-zeros of its Jacobian at ``w``."""
+        g, J = self.jac_g(w, p)
+        return np.asarray(g).ravel(), np.fromiter(J.nonzeros(), float, J.nnz())
