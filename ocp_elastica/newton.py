@@ -206,10 +206,12 @@ class Newton:
         return dw
 
     # ------------------------------------------------------------------ the iteration
-    def solve(self, w0: np.ndarray, p: np.ndarray, tol: float, max_iter: int = MAX_ITERATIONS) -> NewtonResult:
+    def solve(self, w0: np.ndarray, p: np.ndarray, tol: float, max_iter: int | None = None) -> NewtonResult:
         """Damped Newton from ``w0`` for parameters ``p`` until max |g| ≤ ``tol`` on the equality rows (then the
-        branch rows must be ≥ −tol), at most ``max_iter`` steps; stops early, not converged, when a step is not
-        finite, the line search fails or the active progress monitor's deadline has passed."""
+        branch rows must be ≥ −tol), at most ``max_iter`` steps (default :data:`MAX_ITERATIONS`); stops early, not
+        converged, when a step is not finite, the line search fails or the active progress monitor's deadline has
+        passed."""
+        max_iter = MAX_ITERATIONS if max_iter is None else max_iter
         w = np.array(w0, dtype=float)
         mon = progress.current()
         g, values = self._evaluate(w, p)

@@ -44,6 +44,7 @@ def m(id: str, what: str, file: str, old: str, new: str, *first: str) -> Mutant:
 INDEPENDENT = "tests/test_independent.py"
 SHIPPED_2D = "tests/test_planar_known.py::test_shipped_planar_problems_certify"
 SHIPPED_3D = "tests/test_spatial.py::test_shipped_spatial_problems_certify"
+NEWTON = "tests/test_newton.py"
 
 MUTANTS = [
     # ------------------------------------------------------------------ the paper's equations
@@ -158,7 +159,18 @@ MUTANTS = [
     m("bvp-energy-start", "solve_bvp peer with the energy quadrature started off zero", "baseline_bvp.py",
       "g = ca.vertcat(ya[:nx] - setup.x0(p), ya[nx],", "g = ca.vertcat(ya[:nx] - setup.x0(p), ya[nx] - 1e-6,",
       "tests/test_baseline_bvp.py"),
+    m("newton-schur-sign", "Schur complement J_RB + J_RI A⁻¹ J_EB", "newton.py",
+      "                 - np.bincount(self.c_slot,", "                 + np.bincount(self.c_slot,", NEWTON),
+    m("newton-drop-coupling", "Newton's back-substitution without the mesh-point coupling", "newton.py",
+      'dw[self.I] = -Y[:, :, nb] - np.einsum("kij,kj->ki", Y[:, :, :nb], db[self.shared_o])',
+      'dw[self.I] = -Y[:, :, nb]', NEWTON),
+    m("newton-drop-direct", "Schur complement without the direct block J_RB", "newton.py",
+      "schur = (np.bincount(self.s_slot, values[self.s_nz], minlength=n_slots)",
+      "schur = (0 * np.bincount(self.s_slot, values[self.s_nz], minlength=n_slots)", NEWTON),
+    m("newton-branch-unchecked", "Newton accepts a root on the wrong branch of the end conditions", "newton.py",
+      "if branch.size and np.min(branch) < -tol:", "if branch.size and np.min(branch) < -np.inf:", NEWTON),
 ]
+
 
 
 class Sources:

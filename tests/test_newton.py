@@ -1,0 +1,144 @@
+"""Newton's method on the square stationary system (ocp_elastica/newton.py): the condensed linear algebra against
+a dense solve of the whole Jacobian, the same solution as Ipopt on the shipped stationary problems, the fallback
+to Ipopt, warm re-solves in a few steps."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import ocp_elastica as oe
+from ocp_elastica import newton
+from ocp_elastica.solve import Solver
+from ocp_elastica.status import ipopt_tolerance
+from ocp_elastica.transcription import transcribe
+
+PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
+STATIONARY = ["paper_3d_right_stationary", "paper_planar_3fold_k1_shooting"]
+
+
+def _problem(name: str, **changes) -> oe.Problem:
+    return oe.load_problem(PROBLEMS / f"{name}.toml").replace(**changes)
+
+
+def _system(solver: Solver) -> tuple:
+    """(Newton, g, Jacobian non-zeros, dense J on the equality rows, x0, p) at the solver's initial point."""
+    nlp, layout, _, derivatives = transcribe(solver.model, solver.scheme, solver.mesh, minimize=False)
+    nt = newton.Newton(nlp, derivatives["jac_g"], layout, solver.model.n_branch)
+    p = np.concatenate([solver.rho_points, solver.model.boundary_params])
+    x0 = solver._initial_w()
+    g, J = derivatives["jac_g"](x0, p)
+    dense = np.asarray(ca.densify(J))[:nt.n_eq]
+    return nt, np.asarray(g).ravel(), np.asarray(J.nonzeros()), dense, x0, p
+
+
+@pytest.mark.parametrize("name, changes", [
+    ("paper_planar_3fold_k1_shooting", {"solver__intervals": 6, "solver__degree": 3}),
+    ("paper_3d_right_stationary", {"solver__intervals": 5, "solver__degree": 4}),
+    ("pinned_pinned", {"solver__mode": "stationary", "solver__intervals": 4, "solver__degree": 3}),
+    ("rod3d_clamped_clamped", {"solver__mode": "stationary", "solver__intervals": 4, "solver__degree": 3}),
+])
+def test_condensed_step_equals_a_dense_solve_of_the_whole_jacobian(name, changes):
+    nt, g, values, dense, _, _ = _system(Solver(_problem(name, **changes)))
+    assert nt.square and dense.shape[0] == dense.shape[1]
+    # the Schur complement is far smaller than J: mesh-point states, end state, the globals' copies
+    assert nt.m == dense.shape[0] - nt.I.size
+    want = np.linalg.solve(dense, -g[:nt.n_eq])
+    got = nt.step(g, values)
+    assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want))
+    # and it is a Newton step: the linearised residual vanishes
+    assert np.max(np.abs(dense @ got + g[:nt.n_eq])) <= 1e-12 * max(1.0, np.max(np.abs(g)))
+
+
+def test_minimize_mode_and_non_square_structures_have_no_newton():
+    solver = Solver(_problem("paper_3d_right_stationary", solver__mode="minimize", solver__intervals=4,
+                             solver__degree=3))
+    assert solver.newton is None
+    sol = solver.solve()
+    assert sol.solver["method"] == "ipopt" and sol.solver["newton_iterations"] == 0
+    assert sol.solver["solver_cache"] != "not built"
+
+
+@pytest.mark.parametrize("name", STATIONARY)
+def test_newton_and_ipopt_reach_the_same_solution(name):
+    problem = _problem(name)
+    by_newton = Solver(problem)
+    sol = by_newton.solve()
+    assert sol.status == "solved", sol.message
+    assert sol.solver["method"] == "newton" and sol.solver["ipopt_status"] == newton.CONVERGED
+    assert 1 <= sol.solver["newton_iterations"] == sol.solver["iterations"] <= 5
+    assert sol.solver["solver_cache"] == "not built"  # Ipopt was never needed
+    by_ipopt = Solver(problem)
+    by_ipopt.newton = None
+    ref = by_ipopt.solve()
+    assert ref.status == "solved" and ref.solver["method"] == "ipopt"
+    # both stop at max |g| ≤ ipopt_tolerance(tol) = 1e-11 of the same square system, whose root is isolated
+    assert sol.energy == pytest.approx(ref.energy, rel=1e-11)
+    for key, value in ref.multipliers.items():
+        if key in ("a", "b", "c", "mu") and value is not None:
+            assert np.allclose(sol.multipliers[key], value, rtol=0, atol=1e-9), key
+    assert sol.certificate["passed"] and ref.certificate["passed"]
+    assert sol.certificate["closure"] == pytest.approx(ref.certificate["closure"], rel=1e-2, abs=5e-12)
+    assert np.max(np.abs(np.asarray(sol.position) - np.asarray(ref.position))) <= 1e-9 * problem.length
+
+
+def test_newton_converges_quadratically_to_the_ipopt_tolerance():
+    solver = Solver(_problem("paper_3d_right_stationary"))
+    nt = solver.newton
+    p = np.concatenate([solver.rho_points, solver.model.boundary_params])
+    w = solver._initial_w()
+    residuals = []
+    for _ in range(3):
+        g, values = nt._evaluate(w, p)
+        residuals.append(np.max(np.abs(g[:nt.n_eq])))
+        w = w + nt.step(g, values)
+    residuals.append(np.max(np.abs(nt._evaluate(w, p)[0][:nt.n_eq])))
+    # from the paper's rounded constants (max |g| ~1e-3): each full step squares the residual (up to a constant,
+    # 3.5 and 0.4 here) until rounding
+    assert residuals[0] > 1e-4
+    assert residuals[1] <= 10 * residuals[0] ** 2 and residuals[2] <= 10 * residuals[1] ** 2
+    assert residuals[3] <= ipopt_tolerance(1e-8)
+
+
+def test_a_failed_newton_falls_back_to_ipopt_and_says_so(monkeypatch):
+    monkeypatch.setattr(newton, "MAX_ITERATIONS", 1)  # the paper's constants need 3 steps
+    sol = Solver(_problem("paper_3d_right_stationary")).solve()
+    assert sol.status == "solved"
+    assert sol.solver["method"] == "ipopt" and sol.solver["newton_iterations"] == 1
+    assert "not converged in 1 Newton steps" in sol.solver["newton_failure"]
+    assert sol.solver["ipopt_status"] == "Solve_Succeeded" and sol.solver["solver_cache"] != "not built"
+
+
+def test_a_bad_guess_fails_newton_and_ipopt_decides():
+    # shooting from constants far from the polished curve: Newton's line search or step limit gives up
+    problem = _problem("paper_planar_3fold_k1_shooting", initial__c=0.7)
+    sol = Solver(problem).solve()
+    assert sol.solver["method"] == "ipopt" and sol.solver["newton_failure"]
+    assert sol.solver["ipopt_status"] != newton.CONVERGED
+
+
+def test_a_re_solve_takes_a_few_newton_steps():
+    problem = _problem("paper_3d_right_stationary")
+    solver = Solver(problem)
+    first = solver.solve()
+    again = solver.solve(curve__length=problem.length * 1.002)
+    assert first.status == again.status == "solved"
+    assert again.solver["method"] == "newton" and again.solver["newton_iterations"] <= 4
+    fresh = Solver(problem.replace(curve__length=problem.length * 1.002)).solve()
+    assert again.energy == pytest.approx(fresh.energy, rel=1e-11)
+
+
+def test_a_root_on_the_wrong_branch_is_left_to_ipopt():
+    # the holonomy row ⟨U(L), target⟩ = 0 holds for h and h − π alike; the branch row ⟨U(L), along⟩ ≥ 0 tells
+    # them apart. Started from the curve of holonomy h, the problem of h − π is at a root of its equalities at
+    # once, on the wrong branch: Newton must not accept it.
+    problem = _problem("paper_3d_right_stationary", solver__intervals=40)
+    first = Solver(problem)
+    first.solve()
+    flipped = Solver(problem.replace(curve__holonomy=problem.curve.holonomy - np.pi), start=first).solve()
+    assert flipped.solver["method"] == "ipopt"
+    assert flipped.solver["newton_failure"] == "converged to the wrong branch of the end conditions"
+    assert flipped.status != "solved" or abs(flipped.holonomy - (problem.curve.holonomy - np.pi)) < 1e-6
