@@ -189,7 +189,8 @@ class Profile:
     def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """ϱ and ϱ' at the arc-length values ``s`` (numpy, same shape as ``s``). Tables: the piece of each s by
         binary search, Horner's rule (linear in len(s), logarithmic in the knots); the analytic profiles: the
-        scalar Function evaluated column by column on the row of all values."""
+        scalar Function mapped over the row of all values (a constant ϱ called unmapped on a row takes 0.17 s
+        for 4001 values)."""
         s = np.asarray(s, dtype=float)
         if self.kind == "table":
             knots = self._knot_array
@@ -198,7 +199,9 @@ class Profile:
             t = s - knots[i]
             c0, c1, c2, c3 = (coeffs[i, m] for m in range(4))
             return c0 + t * (c1 + t * (c2 + t * c3)), c1 + t * (2 * c2 + 3 * t * c3)
-        rho, drho = self.function(s.reshape(1, -1), ca.DM(self.params))
+        if s.size == 0:
+            return np.zeros(s.shape), np.zeros(s.shape)
+        rho, drho = self.function.map(s.size)(s.reshape(1, -1), ca.DM(self.params))
         return np.asarray(rho).reshape(s.shape), np.asarray(drho).reshape(s.shape)
 
 
