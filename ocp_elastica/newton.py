@@ -34,6 +34,9 @@ MIN_STEP = 2.0 ** -8
 """Smallest step length the line search tries before it gives up."""
 ARMIJO = 1e-4
 """Sufficient decrease of ½|g|² asked of a step of length α: a factor 1 − ARMIJO·α."""
+ROUNDING_RESIDUAL, ROUNDING_STEP = 100.0, 1e-12
+"""A tol below what double precision reaches: max |g| ≤ ROUNDING_RESIDUAL·tol and a Newton step below
+ROUNDING_STEP·max(1, |w|∞) (a root to rounding, the residual no longer falling) also count as converged."""
 CONVERGED = "Newton_Converged"
 """The solve's ``solver.ipopt_status`` when Newton converged (and Ipopt was not run)."""
 
@@ -221,10 +224,7 @@ class Newton:
             if not np.isfinite(residual):
                 return NewtonResult(w, False, it, residual, "non-finite residual")
             if residual <= tol:
-                branch = g[self.n_eq:]
-                if branch.size and np.min(branch) < -tol:
-                    return NewtonResult(w, False, it, residual, "converged to the wrong branch of the end conditions")
-                return NewtonResult(w, True, it, residual, "")
+                return self._finish(w, g, it, residual, tol)
             if it == max_iter:
                 break
             if mon is not None and mon.expired():
@@ -235,6 +235,8 @@ class Newton:
                 return NewtonResult(w, False, it, residual, f"linear solve failed ({exc})")
             if not np.all(np.isfinite(dw)):
                 return NewtonResult(w, False, it, residual, "non-finite step")
+            if residual <= ROUNDING_RESIDUAL * tol and np.max(np.abs(dw)) <= ROUNDING_STEP * max(1.0, np.max(np.abs(w))):
+                return self._finish(w, g, it, residual, tol)  # a root to rounding: tol is below double precision
             alpha = 1.0
             while True:
                 trial = w + alpha * dw
@@ -248,6 +250,13 @@ class Newton:
             w, merit = trial, merit_trial
             g, values = self._evaluate(w, p)
         return NewtonResult(w, False, max_iter, residual, f"not converged in {max_iter} Newton steps")
+
+    def _finish(self, w: np.ndarray, g: np.ndarray, iterations: int, residual: float, tol: float) -> NewtonResult:
+        """The result at a root of the equality rows: converged unless a branch row is below −tol."""
+        branch = g[self.n_eq:]
+        if branch.size and np.min(branch) < -tol:
+            return NewtonResult(w, False, iterations, residual, "converged to the wrong branch of the end conditions")
+        return NewtonResult(w, True, iterations, residual, "")
 
     def _evaluate(self, w: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """g and the non-zeros of its Jacobian at ``w``."""

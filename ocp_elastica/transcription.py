@@ -12,6 +12,7 @@ graph stay mapped and the NLP is built without expanding it to one large SX grap
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 
 import casadi as ca
@@ -145,7 +146,7 @@ def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray,
     return nlp, lay, ca.Function("energy", [w, p], [energy]), derivatives
 
 
-def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tuple) -> dict[str, ca.Function]:
+def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tuple) -> "Derivatives":
     """Exact Jacobian of g and Hessian of the Lagrangian σf + λᵀg, assembled from per-interval blocks.
 
     Every row of g belongs to one interval (its defects, path rows, −end in the continuity row, its share of
@@ -155,8 +156,8 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     boundary block; the Hessian is the interval Hessian of λ_kᵀc_k + σ·cost_k, mapped, plus the boundary
     block. Building them costs one interval's derivatives, not the derivatives of the whole graph (which is
     what CasADi's generic ``nlpsol`` set-up spends its time on: 10× the Ipopt time of a polishing solve)."""
-    # one function on purpose: the Jacobian and the Hessian share the row and column maps set up first (a dozen
-    # offsets and index arrays that a split would have to pass around)
+    # one function on purpose: the Jacobian and the (lazy) Hessian share the row and column maps set up first (a
+    # dozen offsets and index arrays that a split would have to pass around)
     nx, nu, ng, N, d = lay.nx, lay.nu, lay.ng, lay.N, lay.d
     w, p, g = nlp["x"], nlp["p"], nlp["g"]
     n_g, n_w = g.numel(), lay.n_w()
@@ -218,30 +219,52 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     jac = _sparse(n_g, n_w, rows, cols, values)
     jac_g = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
 
-    # Hessian of the Lagrangian (upper triangle)
-    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_g)
-    lam_c, sigma = ca.SX.sym("lam_c", c.numel()), ca.SX.sym("sigma")
-    hess_local = ca.triu(ca.hessian(ca.dot(lam_c, c) + sigma * local["cost"], z)[0])
-    lam_blocks = [ca.reshape(lam_g[:r_cont], n_def, N), ca.reshape(lam_g[r_cont:r_path], nx, N),
-                  ca.reshape(lam_g[r_path:r_bound], n_path, N)]
-    if model.symmetry_integral is not None:
-        lam_blocks.append(ca.repmat(lam_g[r_symmetry], 1, N))
-    Hk = ca.Function("hess_interval", args + [lam_c, sigma], [hess_local]).map(N, "serial")(
-        X, U, R, H, Gv, ca.vertcat(*lam_blocks), ca.repmat(lam_f, 1, N))
-    hr, hc = (np.asarray(v, dtype=int) for v in hess_local.sparsity().get_triplet())
-    rows = [(col_of[hr][None, :] + k[:, None] * col_step[hr][None, :]).ravel()]
-    cols = [(col_of[hc][None, :] + k[:, None] * col_step[hc][None, :]).ravel()]
-    values = [_nonzeros(Hk)]
-    lam_b = ca.SX.sym("lam_b", b.numel())
-    hess_b = ca.triu(ca.hessian(ca.dot(lam_b, b), y)[0])
-    br, bc = (np.asarray(v, dtype=int) for v in hess_b.sparsity().get_triplet())
-    rows.append(y_cols[br]); cols.append(y_cols[bc])
-    lam_bv = ca.vertcat(lam_g[r_bound:r_bound + n_b], lam_g[r_branch:r_branch + model.n_branch])
-    values.append(_nonzeros(ca.Function("hess_boundary", [x0, x1, g0, pbs, lam_b], [hess_b])(X0, Xe, G0, pb, lam_bv)))
-    hess = _sparse(n_w, n_w, rows, cols, values)
-    hess_lag = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"],
+    def hessian() -> ca.Function:
+        """The Hessian of the Lagrangian (upper triangle), built when first asked for."""
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_g)
+        lam_c, sigma = ca.SX.sym("lam_c", c.numel()), ca.SX.sym("sigma")
+        hess_local = ca.triu(ca.hessian(ca.dot(lam_c, c) + sigma * local["cost"], z)[0])
+        lam_blocks = [ca.reshape(lam_g[:r_cont], n_def, N), ca.reshape(lam_g[r_cont:r_path], nx, N),
+                      ca.reshape(lam_g[r_path:r_bound], n_path, N)]
+        if model.symmetry_integral is not None:
+            lam_blocks.append(ca.repmat(lam_g[r_symmetry], 1, N))
+        Hk = ca.Function("hess_interval", args + [lam_c, sigma], [hess_local]).map(N, "serial")(
+            X, U, R, H, Gv, ca.vertcat(*lam_blocks), ca.repmat(lam_f, 1, N))
+        hr, hc = (np.asarray(v, dtype=int) for v in hess_local.sparsity().get_triplet())
+        rows = [(col_of[hr][None, :] + k[:, None] * col_step[hr][None, :]).ravel()]
+        cols = [(col_of[hc][None, :] + k[:, None] * col_step[hc][None, :]).ravel()]
+        values = [_nonzeros(Hk)]
+        lam_b = ca.SX.sym("lam_b", b.numel())
+        hess_b = ca.triu(ca.hessian(ca.dot(lam_b, b), y)[0])
+        br, bc = (np.asarray(v, dtype=int) for v in hess_b.sparsity().get_triplet())
+        rows.append(y_cols[br]); cols.append(y_cols[bc])
+        lam_bv = ca.vertcat(lam_g[r_bound:r_bound + n_b], lam_g[r_branch:r_branch + model.n_branch])
+        values.append(_nonzeros(ca.Function("hess_boundary", [x0, x1, g0, pbs, lam_b], [hess_b])(X0, Xe, G0, pb, lam_bv)))
+        hess = _sparse(n_w, n_w, rows, cols, values)
+        return ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"],
                            ["triu_hess_gamma_x_x"])
-    return {"jac_g": jac_g, "hess_lag": hess_lag}
+
+    return Derivatives(jac_g, hessian)
+
+
+class Derivatives(Mapping):
+    """``{"jac_g", "hess_lag"}`` for ``nlpsol``; the Hessian is built on first access (Newton's stationary solves
+    need the Jacobian only)."""
+
+    def __init__(self, jac_g: ca.Function, hessian: Callable[[], ca.Function]):
+        self._values = {"jac_g": jac_g}
+        self._hessian = hessian
+
+    def __getitem__(self, key: str) -> ca.Function:
+        if key == "hess_lag" and key not in self._values:
+            self._values[key] = self._hessian()
+        return self._values[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(("jac_g", "hess_lag"))
+
+    def __len__(self) -> int:
+        return 2
 
 
 def _nonzeros(m) -> ca.MX:
@@ -255,7 +278,9 @@ def _sparse(n_rows: int, n_cols: int, rows: list, cols: list, values: list) -> c
     v = ca.vertcat(*[ca.MX(x) if isinstance(x, ca.DM) else x for x in values])
     key = c * n_rows + r  # CCS order: by column, then row
     unique, inverse = np.unique(key, return_inverse=True)
+    sp = ca.Sparsity.triplet(n_rows, n_cols, (unique % n_rows).tolist(), (unique // n_rows).tolist())
+    if len(unique) == len(key):  # no duplicates: a permutation of the values
+        return ca.MX(sp, v[np.argsort(key, kind="stable").tolist()])
     combine = ca.DM(ca.Sparsity.triplet(len(unique), len(key), inverse.tolist(), list(range(len(key)))),
                     np.ones(len(key)))
-    sp = ca.Sparsity.triplet(n_rows, n_cols, (unique % n_rows).tolist(), (unique // n_rows).tolist())
     return ca.MX(sp, ca.mtimes(combine, v))
