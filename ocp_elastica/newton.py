@@ -64,9 +64,14 @@ class NewtonResult:
                 "iter_count": self.iterations}
 
 
+ENABLED = True
+"""Whether stationary solves try Newton first (the benchmark switches it off to time the Ipopt-only path)."""
+
+
 def for_stationary(nlp: dict, derivatives: dict, layout: Layout, model, mode: str) -> "Newton | None":
-    """The Newton solver of a stationary NLP whose structure admits the condensation, else None (Ipopt only)."""
-    if mode != "stationary":
+    """The Newton solver of a stationary NLP whose structure admits the condensation, else None (Ipopt only; also
+    when :data:`ENABLED` is off)."""
+    if mode != "stationary" or not ENABLED:
         return None
     solver = Newton(nlp, derivatives["jac_g"], layout, model.n_branch)
     return solver if solver.square else None

@@ -17,11 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import cache
+from . import cache, newton
 from .baseline_bvp import solve_bvp_baseline
 from .certificate import planar_certificate, spatial_certificate
 from .problem import Problem, load_problem
 from .refinement import solve
+from .solve import Solver
 from .stiffness import make_profile
 
 PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
@@ -110,16 +111,16 @@ HEADER = ["| case | gap ≤ | ours: setting | s | gap | solve_bvp: setting | s |
 
 
 def run(repeats: int = 3, our_menu: dict | None = None, bvp_menu: dict | None = None) -> tuple[list[Run], str]:
-    """Every run of the menus and the markdown table: the 3-D "right" stationary polish at :data:`LEVELS` and the
-    planar 3-fold k = 1 curve at the gap our default solve reaches (equal accuracy)."""
+    """Every run of the menus and the markdown table: the 3-D "right" stationary polish and the planar 3-fold
+    k = 1 curve (minimize mode), each at :data:`LEVELS`."""
     right = load_problem(PROBLEMS / "paper_3d_right_stationary.toml")
     planar = load_problem(PROBLEMS / "paper_planar_3fold_k1.toml")
     our_menu = our_menu or {
         "3-D right": [(1e-8, 40, 8), (1e-8, 80, 5), (1e-9, 40, 8), (1e-10, 40, 8), (1e-10, 48, 8), (1e-11, 48, 8),
                       (1e-11, 64, 8)],
-        "planar 3-fold k=1": [(1e-8, 64, 5)]}
+        "planar 3-fold k=1": [(1e-6, 16, 5), (1e-7, 32, 5), (1e-8, 64, 5), (1e-8, 32, 6), (1e-10, 64, 5)]}
     bvp_menu = bvp_menu or {"3-D right": [1e-7, 1e-8, 1e-9, 1e-10, 1e-11],
-                            "planar 3-fold k=1": [1e-6, 1e-7, 1e-8, 1e-9, 1e-10]}
+                            "planar 3-fold k=1": [1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]}
     runs: dict[str, list[Run]] = {}
     for case, problem in (("3-D right", right), ("planar 3-fold k=1", planar)):
         mu = None
@@ -130,9 +131,7 @@ def run(repeats: int = 3, our_menu: dict | None = None, bvp_menu: dict | None = 
         found += [bvp(problem, tol, repeats, mu) for tol in bvp_menu[case]]
         runs[case] = found
     lines = HEADER + table("3-D right", runs["3-D right"], LEVELS)
-    planar_runs = runs["planar 3-fold k=1"]
-    level = min(r.gap for r in planar_runs if r.method == "ocp-elastica")
-    lines += table("planar 3-fold k=1", planar_runs, [float(f"{level:.1e}") * 1.0000001])
+    lines += table("planar 3-fold k=1", runs["planar 3-fold k=1"], LEVELS)
     every = ["", "| case | method | setting | s | gap | energy | ok |", "| --- | --- | --- | --- | --- | --- | --- |"]
     every += [f"| {case} | {r.method} | {r.setting} | {r.seconds:.3f} | {r.gap:.1e} | {r.energy:.15g} | {r.ok} |"
               for case, rs in runs.items() for r in rs]
@@ -143,3 +142,72 @@ def _mu(problem: Problem, ref: Run) -> float | None:
     """μ = ⟨b, e₁⟩ of our finest 3-D run (γ(0) = 0, T(0) = e₁): solve_bvp fixes it instead of the holonomy."""
     sol = solve(problem.replace(solver__tol=1e-10, solver__intervals=48, solver__degree=8))
     return float(sol.multipliers["b"][0]) if sol.status == "solved" else None
+
+
+STATIONARY = ("paper_3d_right_stationary", "paper_planar_3fold_k1_shooting")
+"""The shipped stationary problems."""
+
+
+def before_after(repeats: int = 5) -> str:
+    """Markdown: each shipped stationary problem by ``oe.solve`` with Ipopt only (Newton switched off, the path
+    before issue 10) and with Newton, alternated in one process: median time, iterations, closure, the energy
+    difference."""
+    lines = ["| problem | Ipopt only: s | iterations | closure | Newton: s | Newton steps | closure | "
+             "energy difference (relative) | speed-up |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for name in STATIONARY:
+        problem = load_problem(PROBLEMS / f"{name}.toml")
+        times: dict[bool, list[float]] = {False: [], True: []}
+        sols = {}
+        for _ in range(repeats):
+            for enabled in (False, True):
+                newton.ENABLED = enabled
+                try:
+                    seconds, sols[enabled] = _median(lambda: solve(problem), 1)
+                finally:
+                    newton.ENABLED = True
+                times[enabled].append(seconds)
+        old, new = sols[False], sols[True]
+        t_old, t_new = statistics.median(times[False]), statistics.median(times[True])
+        its = (lambda sol: "+".join(str(h["iterations"]) for h in sol.mesh["history"]))
+        lines.append(f"| `{name}` | {t_old:.3f} | {its(old)} | {old.certificate['closure']:.1e} | {t_new:.3f} | "
+                     f"{its(new)} | {new.certificate['closure']:.1e} | "
+                     f"{abs(new.energy - old.energy) / abs(old.energy):.1e} | {t_old / t_new:.2f} |")
+    return "\n".join(lines)
+
+
+RESOLVES = (("pinned_pinned", "ends__end__position", lambda i: [0.5 + 0.01 * (i % 5 + 1), 0.0]),
+            ("paper_planar_3fold_k1", "stiffness__amplitude", lambda i: 1.0 + 0.01 * (i % 5 + 1)),
+            ("paper_3d_right_stationary", "curve__length", lambda i: 18.9069 * (1 + 0.0005 * (i % 5 + 1))))
+"""Re-solve cases: problem, the changed field, its i-th value."""
+
+
+def resolves(repeats: int = 5) -> str:
+    """Markdown: a cold solve (``oe.solve`` whole call; ``Solver(problem).solve()``) against a warm re-solve
+    ``Solver.solve(**changes)`` with a small change, medians in one process."""
+    lines = ["| problem | change | cold `oe.solve` s | cold `Solver` build + solve s | re-solve s | method, "
+             "iterations | oe.solve ÷ re-solve | Solver ÷ re-solve |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for name, field, value in RESOLVES:
+        problem = load_problem(PROBLEMS / f"{name}.toml")
+        whole, _ = _median(lambda: solve(problem), repeats)
+        cold, _ = _median(lambda: Solver(problem).solve(), repeats)
+        solver = Solver(problem)
+        solver.solve()
+        count = iter(range(10 * repeats))
+        times, again = [], None
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            again = solver.solve(**{field: value(next(count))})
+            times.append(time.perf_counter() - t0)
+        warm = statistics.median(times)
+        lines.append(f"| `{name}` | {field} | {whole:.3f} | {cold:.3f} | {warm:.3f} | {again.solver['method']}, "
+                     f"{again.solver['iterations']} | {whole / warm:.1f} | {cold / warm:.1f} |")
+    return "\n".join(lines)
+
+
+def machine_line() -> str:
+    """The machine and its load average (the runs share the cores with whatever else runs)."""
+    import os
+
+    from .bench import machine
+
+    return f"{machine()}; load average at the end {os.getloadavg()[0]:.1f}"

@@ -142,3 +142,17 @@ def test_a_root_on_the_wrong_branch_is_left_to_ipopt():
     assert flipped.solver["method"] == "ipopt"
     assert flipped.solver["newton_failure"] == "converged to the wrong branch of the end conditions"
     assert flipped.status != "solved" or abs(flipped.holonomy - (problem.curve.holonomy - np.pi)) < 1e-6
+
+
+@pytest.mark.benchmark
+def test_polish_benchmark(capsys):
+    """Prints the README's Speed tables of issue 10 (one run): oe.solve against solve_bvp at equal closure gap,
+    the shipped stationary problems before (Ipopt only) and after (Newton), re-solves against cold solves."""
+    pytest.importorskip("scipy")
+    from ocp_elastica import polish_bench
+
+    runs, text = polish_bench.run()
+    with capsys.disabled():
+        print("\n" + polish_bench.machine_line() + "\n\n" + text + "\n\n" + polish_bench.before_after() + "\n\n"
+              + polish_bench.resolves(), flush=True)
+    assert all(r.gap < 1e-6 for r in runs if r.ok)
