@@ -93,6 +93,22 @@ def report(result: NewtonResult | None) -> dict:
     return out
 
 
+def _classify(interior: np.ndarray, n: int, shared: np.ndarray) -> tuple[np.ndarray, ...]:
+    """For indices 0 … n−1 (rows of g or columns of w) given each interval's ``interior`` ones [N × n_i]: the
+    interval of each (−1: outer), its place in the interval, its place among the outer ones (−1: interior), and
+    the interval and place of each interval's ``shared`` ones [N × nb] (−1: none)."""
+    N = interior.shape[0]
+    k, j = np.full(n, -1), np.zeros(n, dtype=int)
+    k[interior] = np.arange(N)[:, None]
+    j[interior] = np.arange(interior.shape[1])[None, :]
+    outer = np.full(n, -1)
+    outer[k < 0] = np.arange(np.count_nonzero(k < 0))
+    shared_k, shared_j = np.full(n, -1), np.zeros(n, dtype=int)
+    shared_k[shared] = np.arange(shared.shape[0])[:, None]
+    shared_j[shared] = np.arange(shared.shape[1])[None, :]
+    return k, j, outer, shared_k, shared_j
+
+
 class Lazy:
     """A value made on first :meth:`get` (at once with ``eager``), then kept."""
 
@@ -135,26 +151,12 @@ class Newton:
         shared = layout.interval_columns()
         nb = shared.shape[1]
         self.nb = nb
-        # classification of the columns: interior of interval k (local j) or outer (index among the outer)
-        col_k = np.full(n_w, -1)
-        col_j = np.zeros(n_w, dtype=int)
-        col_k[interior_cols] = np.arange(N)[:, None]
-        col_j[interior_cols] = np.arange(n_i)[None, :]
+        col_k, col_j, col_o, shared_k, shared_j = _classify(interior_cols, n_w, shared)
         self.outer_cols = np.flatnonzero(col_k < 0)
-        col_o = np.full(n_w, -1)
-        col_o[self.outer_cols] = np.arange(len(self.outer_cols))
-        shared_k = np.full(n_w, -1)
-        shared_j = np.zeros(n_w, dtype=int)
-        shared_k[shared] = np.arange(N)[:, None]
-        shared_j[shared] = np.arange(nb)[None, :]
         self.shared_o = col_o[shared]  # [N × nb] outer index of each interval's shared columns
-        # rows: interior of interval k (local i), outer equality rows, branch rows (ignored)
-        row_k = np.full(n_g, -1)
-        row_i = np.zeros(n_g, dtype=int)
-        row_k[interior_rows] = np.arange(N)[:, None]
-        row_i[interior_rows] = np.arange(n_i)[None, :]
-        self.outer_rows = np.flatnonzero((row_k < 0) & (np.arange(n_g) < self.n_eq))
-        row_o = np.full(n_g, -1)
+        row_k, row_i, row_o, _, _ = _classify(interior_rows, n_g, np.zeros((1, 0), dtype=int))
+        row_o[self.n_eq:] = -1  # the branch rows: checked after convergence, not solved for
+        self.outer_rows = np.flatnonzero(row_o >= 0)
         row_o[self.outer_rows] = np.arange(len(self.outer_rows))
         m = len(self.outer_rows)
         self.m = m
@@ -236,7 +238,7 @@ class Newton:
                 return NewtonResult(w, False, it, residual, "time limit")
             try:
                 dw = self.step(g, values)
-            except RuntimeError as exc:  # the factorisation failed (singular Schur complement)
+            except (RuntimeError, np.linalg.LinAlgError) as exc:  # a singular interval block or Schur complement
                 return NewtonResult(w, False, it, residual, f"linear solve failed ({exc})")
             if not np.all(np.isfinite(dw)):
                 return NewtonResult(w, False, it, residual, "non-finite step")
