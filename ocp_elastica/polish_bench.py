@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import statistics
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -61,13 +62,21 @@ def closure_gap(problem: Problem, constants: dict) -> float:
     return max(gaps.get("position", math.inf), gaps.get("tangent", math.inf))
 
 
+SLOW = 2.0
+"""s: a run slower than this is not repeated (its noise is a small part of it)."""
+
+
 def _median(run, repeats: int) -> tuple[float, object]:
+    """The median wall time of up to ``repeats`` calls of ``run`` (one if it takes longer than :data:`SLOW`), each
+    with the in-memory solver cache cleared, and the last result."""
     times, out = [], None
     for _ in range(repeats):
         cache.clear_memory()
         t0 = time.perf_counter()
         out = run()
         times.append(time.perf_counter() - t0)
+        if times[-1] > SLOW:
+            break
     return statistics.median(times), out
 
 
@@ -110,7 +119,14 @@ HEADER = ["| case | gap ≤ | ours: setting | s | gap | solve_bvp: setting | s |
           "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
 
 
-def run(repeats: int = 3, our_menu: dict | None = None, bvp_menu: dict | None = None) -> tuple[list[Run], str]:
+def _said(run: Run, progress) -> Run:
+    if progress is not None:
+        progress(run)
+    return run
+
+
+def run(repeats: int = 3, our_menu: dict | None = None, bvp_menu: dict | None = None,
+        progress: Callable[[Run], None] | None = None) -> tuple[list[Run], str]:
     """Every run of the menus and the markdown table: the 3-D "right" stationary polish and the planar 3-fold
     k = 1 curve (minimize mode), each at :data:`LEVELS`."""
     right = load_problem(PROBLEMS / "paper_3d_right_stationary.toml")
@@ -124,11 +140,10 @@ def run(repeats: int = 3, our_menu: dict | None = None, bvp_menu: dict | None = 
     runs: dict[str, list[Run]] = {}
     for case, problem in (("3-D right", right), ("planar 3-fold k=1", planar)):
         mu = None
-        found = [ours(problem, *setting, repeats) for setting in our_menu[case]]
+        found = [_said(ours(problem, *setting, repeats), progress) for setting in our_menu[case]]
         if problem.dimension == 3:
-            ref = found[-1]
-            mu = None if not ref.ok else _mu(problem, ref)
-        found += [bvp(problem, tol, repeats, mu) for tol in bvp_menu[case]]
+            mu = _mu(problem)
+        found += [_said(bvp(problem, tol, repeats, mu), progress) for tol in bvp_menu[case]]
         runs[case] = found
     lines = HEADER + table("3-D right", runs["3-D right"], LEVELS)
     lines += table("planar 3-fold k=1", runs["planar 3-fold k=1"], LEVELS)
@@ -138,7 +153,7 @@ def run(repeats: int = 3, our_menu: dict | None = None, bvp_menu: dict | None = 
     return [r for rs in runs.values() for r in rs], "\n".join(lines + every)
 
 
-def _mu(problem: Problem, ref: Run) -> float | None:
+def _mu(problem: Problem) -> float | None:
     """μ = ⟨b, e₁⟩ of our finest 3-D run (γ(0) = 0, T(0) = e₁): solve_bvp fixes it instead of the holonomy."""
     sol = solve(problem.replace(solver__tol=1e-10, solver__intervals=48, solver__degree=8))
     return float(sol.multipliers["b"][0]) if sol.status == "solved" else None

@@ -151,8 +151,8 @@ def test_polish_benchmark(capsys):
     pytest.importorskip("scipy")
     from ocp_elastica import polish_bench
 
-    runs, text = polish_bench.run()
     with capsys.disabled():
+        runs, text = polish_bench.run(progress=lambda r: print(r, flush=True))
         print("\n" + polish_bench.machine_line() + "\n\n" + text + "\n\n" + polish_bench.before_after() + "\n\n"
               + polish_bench.resolves(), flush=True)
     assert all(r.gap < 1e-6 for r in runs if r.ok)
