@@ -132,10 +132,10 @@ def run(repeats: int = 3, our_menu: dict | None = None, bvp_menu: dict | None = 
     right = load_problem(PROBLEMS / "paper_3d_right_stationary.toml")
     planar = load_problem(PROBLEMS / "paper_planar_3fold_k1.toml")
     our_menu = our_menu or {
-        "3-D right": [(1e-8, 40, 8), (1e-8, 80, 5), (1e-9, 40, 8), (1e-10, 40, 8), (1e-10, 48, 8), (1e-11, 48, 8),
-                      (1e-11, 64, 8)],
+        "3-D right": [(1e-8, 40, 8), (1e-8, 80, 5), (1e-8, 32, 8), (1e-10, 40, 8), (1e-11, 48, 8)],
         "planar 3-fold k=1": [(1e-6, 16, 5), (1e-7, 32, 5), (1e-8, 64, 5), (1e-8, 32, 6), (1e-10, 64, 5)]}
-    bvp_menu = bvp_menu or {"3-D right": [1e-7, 1e-8, 1e-9, 1e-10, 1e-11],
+    # solve_bvp at tol 1e-8 already closes to ~1e-11 (the re-integration's floor): tighter tolerances only cost
+    bvp_menu = bvp_menu or {"3-D right": [1e-6, 1e-7, 1e-8],
                             "planar 3-fold k=1": [1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]}
     runs: dict[str, list[Run]] = {}
     for case, problem in (("3-D right", right), ("planar 3-fold k=1", planar)):
