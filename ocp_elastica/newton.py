@@ -126,6 +126,9 @@ class Lazy:
             self._value = self._make()
         return self._value
 
+    def set(self, value: tuple) -> None:
+        self._value = value
+
 
 class Newton:
     """Damped Newton with condensed linear algebra for the stationary NLP ``nlp`` of layout ``layout``.

@@ -97,6 +97,10 @@ class Solver:
         """Ipopt's solver Function; in stationary mode created on first use (when Newton falls back to it)."""
         return self._ipopt.get()[0]
 
+    @nlpsol.setter
+    def nlpsol(self, function) -> None:
+        self._ipopt.set((function, self.cache_info))
+
     @property
     def cache_info(self) -> dict:
         """Where the Ipopt solver came from (:func:`~ocp_elastica.cache.cached_nlpsol`); source "not built" while
