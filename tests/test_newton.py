@@ -156,3 +156,13 @@ def test_polish_benchmark(capsys):
         print("\n" + polish_bench.machine_line() + "\n\n" + text + "\n\n" + polish_bench.before_after() + "\n\n"
               + polish_bench.resolves(), flush=True)
     assert all(r.gap < 1e-6 for r in runs if r.ok)
+
+
+def test_a_tolerance_below_rounding_ends_at_a_root_to_rounding():
+    # tol 1e-11 asks Ipopt's tolerance 1e-14 of max |g|, below what the 40 × 8 residual reaches (1.6e-14): Newton
+    # stops when its step is at rounding level instead of spending its step limit and handing over to Ipopt
+    problem = _problem("paper_3d_right_stationary", solver__tol=1e-11)
+    solver = Solver(problem)
+    sol = solver.solve()
+    assert sol.solver["method"] == "newton" and sol.solver["newton_iterations"] <= 5
+    assert ipopt_tolerance(1e-11) < solver.polish.residual <= newton.ROUNDING_RESIDUAL * ipopt_tolerance(1e-11)
