@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import newton
 from .solution import Solution
 from .status import IpoptOutcome, certificate_passed, decide
 from .trajectory import Trajectory
@@ -52,7 +53,7 @@ def assemble(solver: "Solver", f: dict, raw: Trajectory, ipopt: IpoptOutcome, se
                 "degree": pr.solver["degree"], "tol": tol, "iterations": ipopt.iterations,
                 "ipopt_status": ipopt.return_status, "build_seconds": seconds["build"],
                 "solve_seconds": seconds["solve"], "reused_build": reused,
-                "solver_cache": solver.cache_info["source"]},
+                "solver_cache": solver.cache_info["source"], **newton.report(solver.polish)},
         problem=pr.to_dict())
 
 

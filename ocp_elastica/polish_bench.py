@@ -1,0 +1,228 @@
+"""The polish benchmark of issue 10: the whole ``oe.solve`` call against scipy's ``solve_bvp`` at equal closure gap.
+
+For each case a menu of runs of both methods is timed in one process (median of ``repeats``, cache off), the
+closure gap of every run is measured the same way — re-integrate the Euler–Lagrange ODE with cvodes from the
+run's start point and constants (:mod:`ocp_elastica.certificate`) and take max(|γ(L) − γ(0)|/L, |T(L) − T(0)|) —
+and for every gap level the fastest run of each method reaching it is reported. ``python -m pytest -m benchmark
+-s tests/test_newton.py`` prints the table (scipy: the ``bench`` or ``test`` extra).
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import cache, newton
+from .baseline_bvp import solve_bvp_baseline
+from .certificate import planar_certificate, spatial_certificate
+from .problem import Problem, load_problem
+from .refinement import solve
+from .solve import Solver
+from .stiffness import make_profile
+
+PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
+LEVELS = (1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
+"""The closure-gap levels of the 3-D table."""
+
+
+@dataclass(frozen=True)
+class Run:
+    """One timed configuration: ``method`` ("ocp-elastica" or "solve_bvp"), its ``setting`` (text), the median
+    wall time (s), the closure gap, the energy and whether the method reported success."""
+
+    method: str
+    setting: str
+    seconds: float
+    gap: float
+    energy: float
+    ok: bool
+
+
+def closure_gap(problem: Problem, constants: dict) -> float:
+    """max(|γ(L) − γ(0)|/L, |T(L) − T(0)|) of the curve re-integrated (cvodes) from γ(0) = 0, T(0) = e₁ (2-D: the
+    start angle ``theta0``) with the Euler–Lagrange ``constants`` of a closed curve."""
+    profile = make_profile(problem.stiffness, problem.closed)
+    L = problem.length
+    s = np.linspace(0.0, L, 3)
+    if problem.dimension == 2:
+        theta0 = float(constants.get("theta0", 0.0))
+        cert = planar_certificate(problem, profile, np.asarray(constants["a"], dtype=float), float(constants["c"]),
+                                  s, np.full(3, theta0), np.zeros((3, 2)))
+    else:
+        cert = spatial_certificate(problem, profile, np.asarray(constants["a"], dtype=float),
+                                   np.asarray(constants["b"], dtype=float), s, np.zeros((3, 3)),
+                                   np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
+    gaps = cert["gaps"]
+    return max(gaps.get("position", math.inf), gaps.get("tangent", math.inf))
+
+
+SLOW = 2.0
+"""s: a run slower than this is not repeated (its noise is a small part of it)."""
+
+
+def _median(run, repeats: int) -> tuple[float, object]:
+    """The median wall time of up to ``repeats`` calls of ``run`` (one if it takes longer than :data:`SLOW`), each
+    with the in-memory solver cache cleared, and the last result."""
+    times, out = [], None
+    for _ in range(repeats):
+        cache.clear_memory()
+        t0 = time.perf_counter()
+        out = run()
+        times.append(time.perf_counter() - t0)
+        if times[-1] > SLOW:
+            break
+    return statistics.median(times), out
+
+
+def ours(problem: Problem, tol: float, intervals: int, degree: int, repeats: int) -> Run:
+    """The whole ``oe.solve`` call (refinement, error estimate, certificate) at ``tol`` from a first mesh of
+    ``intervals`` × ``degree``."""
+    p = problem.replace(solver__tol=tol, solver__intervals=intervals, solver__degree=degree)
+    seconds, sol = _median(lambda: solve(p), repeats)
+    gaps = sol.certificate["gaps"]  # the certificate re-integrates from the reported start point and constants
+    gap = max(gaps.get("position") or math.inf, gaps.get("tangent") or math.inf)
+    return Run("ocp-elastica", f"tol {tol:g}, {intervals}×{degree}, {sol.mesh['intervals']} intervals",
+               seconds, gap, sol.energy if sol.energy is not None else math.nan, sol.status == "solved")
+
+
+def bvp(problem: Problem, tol: float, repeats: int, mu: float | None) -> Run:
+    """scipy's ``solve_bvp`` (:func:`~ocp_elastica.baseline_bvp.solve_bvp_baseline`) at ``tol``, build included."""
+    seconds, r = _median(lambda: solve_bvp_baseline(problem, tol, mu=mu), repeats)
+    return Run("solve_bvp", f"tol {tol:g}, {len(r.s)} nodes", seconds, closure_gap(problem, r.constants), r.energy,
+               r.status == "solved")
+
+
+def fastest(runs: list[Run], method: str, level: float) -> Run | None:
+    """The fastest successful run of ``method`` whose closure gap is ≤ ``level``."""
+    hits = [r for r in runs if r.method == method and r.ok and r.gap <= level]
+    return min(hits, key=lambda r: r.seconds) if hits else None
+
+
+def table(case: str, runs: list[Run], levels) -> list[str]:
+    """Markdown rows: per level, the fastest run of each method and the ratio solve_bvp ÷ ours."""
+    rows = []
+    for level in levels:
+        a, b = fastest(runs, "ocp-elastica", level), fastest(runs, "solve_bvp", level)
+        ratio = f"{b.seconds / a.seconds:.2f}" if a and b else "—"
+        cell = (lambda r: f"{r.setting} | {r.seconds:.3f} | {r.gap:.1e}" if r else "not reached | — | —")
+        rows.append(f"| {case} | {level:g} | {cell(a)} | {cell(b)} | {ratio} |")
+    return rows
+
+
+HEADER = ["| case | gap ≤ | ours: setting | s | gap | solve_bvp: setting | s | gap | solve_bvp ÷ ours |",
+          "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+
+
+def _said(run: Run, progress) -> Run:
+    if progress is not None:
+        progress(run)
+    return run
+
+
+def run(repeats: int = 3, our_menu: dict | None = None, bvp_menu: dict | None = None,
+        progress: Callable[[Run], None] | None = None) -> tuple[list[Run], str]:
+    """Every run of the menus and the markdown table: the 3-D "right" stationary polish and the planar 3-fold
+    k = 1 curve (minimize mode), each at :data:`LEVELS`."""
+    right = load_problem(PROBLEMS / "paper_3d_right_stationary.toml")
+    planar = load_problem(PROBLEMS / "paper_planar_3fold_k1.toml")
+    our_menu = our_menu or {
+        "3-D right": [(1e-8, 40, 8), (1e-8, 80, 5), (1e-8, 32, 8), (1e-10, 40, 8), (1e-11, 48, 8)],
+        "planar 3-fold k=1": [(1e-6, 16, 5), (1e-7, 32, 5), (1e-8, 64, 5), (1e-8, 32, 6), (1e-10, 64, 5)]}
+    # solve_bvp at tol 1e-8 already closes to ~1e-11 (the re-integration's floor): tighter tolerances only cost
+    bvp_menu = bvp_menu or {"3-D right": [1e-6, 1e-7, 1e-8],
+                            "planar 3-fold k=1": [1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]}
+    runs: dict[str, list[Run]] = {}
+    for case, problem in (("3-D right", right), ("planar 3-fold k=1", planar)):
+        mu = None
+        found = [_said(ours(problem, *setting, repeats), progress) for setting in our_menu[case]]
+        if problem.dimension == 3:
+            mu = _mu(problem)
+        found += [_said(bvp(problem, tol, repeats, mu), progress) for tol in bvp_menu[case]]
+        runs[case] = found
+    lines = HEADER + table("3-D right", runs["3-D right"], LEVELS)
+    lines += table("planar 3-fold k=1", runs["planar 3-fold k=1"], LEVELS)
+    every = ["", "| case | method | setting | s | gap | energy | ok |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    every += [f"| {case} | {r.method} | {r.setting} | {r.seconds:.3f} | {r.gap:.1e} | {r.energy:.15g} | {r.ok} |"
+              for case, rs in runs.items() for r in rs]
+    return [r for rs in runs.values() for r in rs], "\n".join(lines + every)
+
+
+def _mu(problem: Problem) -> float | None:
+    """μ = ⟨b, e₁⟩ of our finest 3-D run (γ(0) = 0, T(0) = e₁): solve_bvp fixes it instead of the holonomy."""
+    sol = solve(problem.replace(solver__tol=1e-10, solver__intervals=48, solver__degree=8))
+    return float(sol.multipliers["b"][0]) if sol.status == "solved" else None
+
+
+STATIONARY = ("paper_3d_right_stationary", "paper_planar_3fold_k1_shooting")
+"""The shipped stationary problems."""
+
+
+def before_after(repeats: int = 5) -> str:
+    """Markdown: each shipped stationary problem by ``oe.solve`` with Ipopt only (Newton switched off, the path
+    before issue 10) and with Newton, alternated in one process: median time, iterations, closure, the energy
+    difference."""
+    lines = ["| problem | Ipopt only: s | iterations | closure | Newton: s | Newton steps | closure | "
+             "energy difference (relative) | speed-up |", "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for name in STATIONARY:
+        problem = load_problem(PROBLEMS / f"{name}.toml")
+        times: dict[bool, list[float]] = {False: [], True: []}
+        sols = {}
+        for _ in range(repeats):
+            for enabled in (False, True):
+                newton.ENABLED = enabled
+                try:
+                    seconds, sols[enabled] = _median(lambda: solve(problem), 1)
+                finally:
+                    newton.ENABLED = True
+                times[enabled].append(seconds)
+        old, new = sols[False], sols[True]
+        t_old, t_new = statistics.median(times[False]), statistics.median(times[True])
+        its = (lambda sol: "+".join(str(h["iterations"]) for h in sol.mesh["history"]))
+        lines.append(f"| `{name}` | {t_old:.3f} | {its(old)} | {old.certificate['closure']:.1e} | {t_new:.3f} | "
+                     f"{its(new)} | {new.certificate['closure']:.1e} | "
+                     f"{abs(new.energy - old.energy) / abs(old.energy):.1e} | {t_old / t_new:.2f} |")
+    return "\n".join(lines)
+
+
+RESOLVES = (("pinned_pinned", "ends__end__position", lambda i: [0.5 + 0.01 * (i % 5 + 1), 0.0]),
+            ("paper_planar_3fold_k1", "stiffness__amplitude", lambda i: 1.0 + 0.01 * (i % 5 + 1)),
+            ("paper_3d_right_stationary", "curve__length", lambda i: 18.9069 * (1 + 0.0005 * (i % 5 + 1))))
+"""Re-solve cases: problem, the changed field, its i-th value."""
+
+
+def resolves(repeats: int = 5) -> str:
+    """Markdown: a cold solve (``oe.solve`` whole call; ``Solver(problem).solve()``) against a warm re-solve
+    ``Solver.solve(**changes)`` with a small change, medians in one process."""
+    lines = ["| problem | change | cold `oe.solve` s | cold `Solver` build + solve s | re-solve s | method, "
+             "iterations | oe.solve ÷ re-solve | Solver ÷ re-solve |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for name, field, value in RESOLVES:
+        problem = load_problem(PROBLEMS / f"{name}.toml")
+        whole, _ = _median(lambda: solve(problem), repeats)
+        cold, _ = _median(lambda: Solver(problem).solve(), repeats)
+        solver = Solver(problem)
+        solver.solve()
+        count = iter(range(10 * repeats))
+        times, again = [], None
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            again = solver.solve(**{field: value(next(count))})
+            times.append(time.perf_counter() - t0)
+        warm = statistics.median(times)
+        lines.append(f"| `{name}` | {field} | {whole:.3f} | {cold:.3f} | {warm:.3f} | {again.solver['method']}, "
+                     f"{again.solver['iterations']} | {whole / warm:.1f} | {cold / warm:.1f} |")
+    return "\n".join(lines)
+
+
+def machine_line() -> str:
+    """The machine and its load average (the runs share the cores with whatever else runs)."""
+    import os
+
+    from .bench import machine
+
+    return f"{machine()}; load average at the end {os.getloadavg()[0]:.1f}"
