@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from . import inertia
 from .collocation import lagrange_basis
 
 CONSTRAINT_TOL = 1e-4  # a symmetry generator satisfies the linearised constraints to this (relative) accuracy
@@ -114,17 +115,27 @@ def kkt_point(gradient: ca.Function, layout, derivatives: dict, w: np.ndarray, p
                problem, geometry)
 
 
-# ----------------------------------------------------------------------------- the reduced second variation
+# ----------------------------------------------------------------------------- per-interval blocks
 @dataclass
-class _Reduced:
-    hessian: np.ndarray  # Zᵀ H Z on the null space (free coordinates after eliminating the boundary rows)
-    mass: np.ndarray  # Zᵀ M Z
-    coordinates: object  # w-vector → reduced coordinates (least squares through the dynamics)
-    constraint_residual: object  # w-vector → |J_eq g| relative to the size of its rows
+class _Intervals:
+    """The KKT data split by mesh interval. Interval k's local columns are its d + 1 node states (x_0^k first) and
+    its d controls (``n_loc``); its dynamics rows are its defects and path rows (``n_dp``), then its continuity
+    row (nx). ``particular`` [N, n_loc − nx, nx] and ``null`` [N, n_loc − nx, q]: y_k = P_k x_0^k + N_k ν_k (the
+    interval's columns after x_0^k) solves the linearised defect and path rows for every ν_k (N_k orthonormal,
+    N_kᵀ P_k = 0)."""
+
+    local: np.ndarray  # [N, n_dp + nx, n_loc] the interval's dynamics rows on its own columns
+    nextb: np.ndarray  # [N, nx, nx] the continuity row's block on x_0^(k+1) (x(1) for the last interval)
+    particular: np.ndarray
+    null: np.ndarray
+    hessian: np.ndarray  # [N, n_loc, n_loc]
+    extra: Sparse  # the Hessian's entries that are not inside one interval (those of x(1))
+    mass: np.ndarray  # [N, n_loc, n_loc] of ∫|δT|² dσ over the interval (exact Gauss–Legendre quadrature)
+    rest: Sparse  # the boundary and gauge rows, numbered from 0
 
 
 def _blocks(kkt: KKT):
-    """Per-interval dense blocks of the dynamics rows (defects, path, continuity) of J."""
+    """Sizes and offsets of the transcription's row and column blocks."""
     lay = kkt.layout
     nx, nu, N, d, npath = lay.nx, lay.nu, lay.N, lay.d, kkt.n_path
     r_cont = nx * N * d
@@ -145,10 +156,9 @@ def _local_columns(kkt: KKT, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return k, local
 
 
-def _reduce(kkt: KKT) -> _Reduced:
+def _intervals(kkt: KKT) -> _Intervals:
     nx, nu, N, d, npath, r_cont, r_path, r_bound, c_xe, c_u, n_dp, n_loc = _blocks(kkt)
     J = kkt.jacobian
-    # ---- the dynamics rows, interval by interval: [defects; path; continuity] × [x_0^k, nodes 1…d, U_k]
     dyn = J.rows < r_bound
     r, c, v = J.rows[dyn], J.cols[dyn], J.values[dyn]
     k_row = np.where(r < r_cont, r // (nx * d), np.where(r < r_path, (r - r_cont) // nx,
@@ -168,9 +178,258 @@ def _reduce(kkt: KKT) -> _Reduced:
     if np.min(s_s) <= 1e-13 * np.max(s_s):
         raise ValueError("an interval's collocation block is singular")
     pinv = np.einsum("kji,kj,klj->kil", vt[:, :n_dp, :], 1.0 / s_s, u_s)
-    null = np.transpose(vt[:, n_dp:, :], (0, 2, 1))  # (N, m, q): what the interval's rows leave free
-    q = null.shape[2]
-    particular = -pinv @ B
+    null = np.transpose(vt[:, n_dp:, :], (0, 2, 1))  # what the interval's rows leave free
+    H = kkt.hessian
+    kr, lr = _local_columns(kkt, H.rows)
+    kc, lc = _local_columns(kkt, H.cols)
+    same = (kr == kc) & (kr < N)
+    hloc = np.zeros((N, n_loc, n_loc))
+    np.add.at(hloc, (kr[same], lr[same], lc[same]), H.values[same])
+    x, wq = np.polynomial.legendre.leggauss(d + 1)
+    basis = lagrange_basis(kkt.tau, 0.5 * (x + 1.0))
+    m_ref = basis @ np.diag(0.5 * wq) @ basis.T
+    mloc = np.zeros((N, n_loc, n_loc))
+    h = np.diff(kkt.mesh)
+    for i in kkt.geometry.tangent_states:
+        idx = np.arange(d + 1) * nx + i
+        mloc[:, idx[:, None], idx[None, :]] += h[:, None, None] * m_ref[None]
+    rest = Sparse(J.rows[~dyn] - r_bound, J.cols[~dyn], J.values[~dyn], (int(J.shape[0] - r_bound), J.shape[1]))
+    return _Intervals(local, nextb, -pinv @ B, null, hloc, Sparse(H.rows[~same], H.cols[~same], H.values[~same],
+                                                                      H.shape), mloc, rest)
+
+
+def _interval_coordinates(kkt: KKT, iv: _Intervals, g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x_0^k [N, nx], ν_k = N_kᵀ y_k [N, q], x(1) [nx]) of the w-vector ``g``."""
+    lay = kkt.layout
+    nx, nu, N, d = lay.nx, lay.nu, lay.N, lay.d
+    X, xe, U, _ = (np.asarray(b) for b in lay.split_w(ca.DM(g)))
+    nodes = X.reshape(nx, N, d + 1)
+    y = np.concatenate([nodes[:, :, 1:].transpose(1, 2, 0).reshape(N, nx * d),
+                        U.reshape(nu, N, d).transpose(1, 2, 0).reshape(N, nu * d)], axis=1)
+    return nodes[:, :, 0].T, np.einsum("kmq,km->kq", iv.null, y), xe.ravel()
+
+
+def _constraint_residual(kkt: KKT, g: np.ndarray) -> float:
+    """|J_eq g|, each row scaled by its norm, relative to |g| (root mean square over the rows)."""
+    J = kkt.jacobian
+    scale_rows = np.sqrt(np.bincount(J.rows, J.values ** 2, minlength=J.shape[0]))
+    res = J.matvec(g) / np.maximum(scale_rows, 1e-300)
+    return float(np.linalg.norm(res) / max(np.linalg.norm(g), 1e-300) / math.sqrt(max(len(res), 1)))
+
+
+# ----------------------------------------------------------------------------- sparse: inertia of the KKT matrix
+class _Banded:
+    """The second variation in the coordinates v = (v_0, …, v_{N−1}, x(1)), v_k = (x_0^k, ν_k) (interval k's
+    start state and the free parameters of its defect rows): per-interval blocks ``h``, ``m`` of the Hessian of
+    the Lagrangian and of the mass matrix, the couplings ``hx``, ``hxx`` of x(1), the continuity rows
+    c_k v_k + nextb_k x_0^(k+1) = 0 and the boundary rows ``cb`` v + ``cbx`` x(1) = 0. Its KKT matrix, ordered
+    interval by interval (v_k with the multipliers of its continuity row) with x(1), the boundary rows' and the
+    zero modes' multipliers as a border, is block tridiagonal (:mod:`ocp_elastica.inertia`)."""
+
+    def __init__(self, kkt: KKT):
+        iv = _intervals(kkt)
+        nx, N = kkt.layout.nx, kkt.layout.N
+        n_loc, q = iv.hessian.shape[1], iv.null.shape[2]
+        n = nx + q
+        T = np.zeros((N, n_loc, n))
+        T[:, :nx, :nx] = np.eye(nx)
+        T[:, nx:, :nx] = iv.particular
+        T[:, nx:, nx:] = iv.null
+        sym = lambda a: 0.5 * (a + np.swapaxes(a, 1, 2))  # noqa: E731
+        self.h = sym(np.swapaxes(T, 1, 2) @ iv.hessian @ T)
+        self.m = sym(np.swapaxes(T, 1, 2) @ iv.mass @ T)
+        self.c = iv.local[:, -nx:, :] @ T
+        self.nextb = iv.nextb
+        self.hx, self.hxx = np.zeros((N, n, nx)), np.zeros((nx, nx))
+        e = iv.extra
+        ka, la = _local_columns(kkt, e.rows)
+        kb, lb = _local_columns(kkt, e.cols)
+        if np.any((ka < N) & (kb < N)):
+            raise ValueError("the Hessian couples two intervals")
+        for i in np.nonzero(kb == N)[0]:  # the (x(1), interval) entries are the transposes of these
+            if ka[i] == N:
+                self.hxx[la[i], lb[i]] += e.values[i]
+            else:
+                self.hx[ka[i], :, lb[i]] += e.values[i] * T[ka[i], la[i]]
+        rest = iv.rest
+        kc, lc = _local_columns(kkt, rest.cols)
+        inner = kc < N
+        self.cb, self.cbx = np.zeros((rest.shape[0], N, n)), np.zeros((rest.shape[0], nx))
+        np.add.at(self.cb, (rest.rows[inner], kc[inner]), rest.values[inner][:, None] * T[kc[inner], lc[inner]])
+        np.add.at(self.cbx, (rest.rows[~inner], lc[~inner]), rest.values[~inner])
+        self.kkt, self.iv, self.N, self.n, self.nx = kkt, iv, N, n, nx
+        self.size = N * n + nx
+        self.n_rows = N * nx + rest.shape[0]  # equality rows in these coordinates
+
+    def split(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return v[:-self.nx].reshape(self.N, self.n, v.shape[1]), v[-self.nx:]
+
+    def hv(self, v: np.ndarray) -> np.ndarray:
+        """The Hessian of the Lagrangian times the columns of ``v``."""
+        V, xe = self.split(v)
+        top = self.h @ V + self.hx @ xe
+        end = np.einsum("kni,knp->ip", self.hx, V) + self.hxx @ xe
+        return np.concatenate([top.reshape(self.N * self.n, v.shape[1]), end])
+
+    def mv(self, v: np.ndarray) -> np.ndarray:
+        """The mass matrix times the columns of ``v``."""
+        V, xe = self.split(v)
+        return np.concatenate([(self.m @ V).reshape(self.N * self.n, v.shape[1]), np.zeros_like(xe)])
+
+    def forms(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return X.T @ self.hv(X), X.T @ self.mv(X)
+
+    def residual(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The continuity rows [N, nx, p] and the boundary rows [n_r, p] at the columns of ``v``."""
+        V, xe = self.split(v)
+        following = np.concatenate([V[1:, :self.nx], xe[None]], axis=0)
+        return (self.c @ V + self.nextb @ following,
+                np.einsum("rkn,knp->rp", self.cb, V) + self.cbx @ xe)
+
+    def matrix(self, blocks: np.ndarray, hx: np.ndarray, hxx: np.ndarray, rows: np.ndarray):
+        """The bordered block-tridiagonal KKT matrix (D, E, F, G of :func:`ocp_elastica.inertia.factorise`) with
+        the Hessian blocks ``blocks`` [..., N, n, n] (a leading batch axis: one matrix per shift), x(1)'s
+        couplings ``hx``, ``hxx`` and the extra rows ``rows``ᵀ v = 0 (the zero modes' M z)."""
+        N, n, nx = self.N, self.n, self.nx
+        g, nr, nz = n + nx, self.cb.shape[0], rows.shape[1]
+        D = np.zeros(blocks.shape[:-3] + (N, g, g))
+        D[..., :n, :n] = blocks
+        D[..., :n, n:] = np.swapaxes(self.c, 1, 2)
+        D[..., n:, :n] = self.c
+        E = np.zeros((N - 1, g, g))
+        E[:, n:, :nx] = self.nextb[:-1]
+        Z, Zx = self.split(rows)
+        F = np.zeros((N, g, nx + nr + nz))
+        F[:, :n, :nx] = hx
+        F[:, :n, nx:nx + nr] = np.transpose(self.cb, (1, 2, 0))
+        F[:, :n, nx + nr:] = Z
+        F[-1, n:, :nx] = self.nextb[-1]
+        G = np.zeros((nx + nr + nz,) * 2)
+        G[:nx, :nx] = hxx
+        G[:nx, nx:nx + nr], G[nx:nx + nr, :nx] = self.cbx.T, self.cbx
+        G[:nx, nx + nr:], G[nx + nr:, :nx] = Zx, Zx.T
+        return D, E, F, G
+
+    def shifted(self, sigma, rows: np.ndarray) -> inertia.Factorisation:
+        """The factorised KKT matrix of H − σM (σ a number, or an array of them: a batch)."""
+        sigma = np.asarray(sigma, dtype=float)
+        blocks = self.h - sigma[..., None, None, None] * self.m
+        return inertia.factorise(*self.matrix(blocks, self.hx, self.hxx, rows))
+
+    def count(self, sigma, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The number of eigenvalues below each ``sigma`` of the pencil (H, M) on the null space of the
+        constraints and of ``rows``ᵀ (negative eigenvalues of the KKT matrix minus its independent rows), and
+        the number of dependent rows."""
+        f = self.shifted(sigma, rows)
+        return f.negative - (self.n_rows + rows.shape[1] - f.null), f.null
+
+    def solve(self, f: inertia.Factorisation, rhs: np.ndarray, continuity=None, boundary=None) -> np.ndarray:
+        """The v-part of the KKT solve with right-hand side ``rhs`` (the Hessian rows) and the constraint rows'
+        values (default 0)."""
+        N, n, nx = self.N, self.n, self.nx
+        p = rhs.shape[1]
+        V, xe = self.split(rhs)
+        r = np.zeros((N, n + nx, p))
+        r[:, :n] = V
+        if continuity is not None:
+            r[:, n:] = continuity
+        rb = np.zeros((f.schur[0].shape[0], p))
+        rb[:nx] = xe
+        if boundary is not None:
+            rb[nx:nx + len(boundary)] = boundary
+        x, xb = inertia.solve(f, r, rb)
+        return np.concatenate([x[:, :n].reshape(-1, p), xb[:nx]])
+
+    def coordinates(self, g: np.ndarray) -> np.ndarray:
+        """The coordinates of the w-vector ``g``, moved onto the constraints' null space by the smallest
+        correction (Euclidean norm in v)."""
+        x0, nu, xe = _interval_coordinates(self.kkt, self.iv, g)
+        v = np.concatenate([np.concatenate([x0, nu], axis=1).ravel(), xe])[:, None]
+        eye = np.broadcast_to(np.eye(self.n), self.h.shape)
+        f = inertia.factorise(*self.matrix(eye, np.zeros_like(self.hx), np.eye(self.nx), np.zeros((self.size, 0))))
+        cont, bound = self.residual(v)
+        return (v + self.solve(f, np.zeros_like(v), -cont, -bound))[:, 0]
+
+
+def _ritz(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (ascending) and vectors of the pencil (A, B) on the range of B (B ≥ 0)."""
+    s, U = np.linalg.eigh(0.5 * (B + B.T))
+    keep = s > 1e-12 * max(s[-1], 1e-300)
+    W = U[:, keep] / np.sqrt(s[keep])
+    vals, vecs = np.linalg.eigh(W.T @ (0.5 * (A + A.T)) @ W)
+    return vals, W @ vecs
+
+
+def _krylov(space: _Banded, rows: np.ndarray, sigma: float, want: int, block: int = 6,
+            steps: int = 16) -> np.ndarray:
+    """The smallest eigenvalues of the pencil (H, M) on the constraints' null space by Rayleigh–Ritz on the
+    block Krylov space of the shift-and-invert operator (H − σM)⁻¹M (σ below the wanted eigenvalues), until the
+    ``want`` smallest change by less than 1e-10 relative."""
+    f = space.shifted(sigma, rows)
+    V = space.solve(f, space.mv(np.random.default_rng(0).standard_normal((space.size, block))))
+    Q = np.zeros((space.size, 0))
+    previous = None
+    for _ in range(steps):
+        for _ in range(2):
+            V = V - Q @ (Q.T @ V)
+        V = np.linalg.qr(V)[0]
+        Q = np.hstack([Q, V])
+        vals = _ritz(*space.forms(Q))[0]
+        if previous is not None and len(vals) > want and np.all(
+                np.abs(vals[:want] - previous[:want]) <= 1e-10 * np.maximum(np.abs(vals[:want]), 1.0)):
+            break
+        previous = vals
+        V = space.solve(f, space.mv(V))
+    return vals
+
+
+def _smallest(space: _Banded, rows: np.ndarray, index: int, want: int) -> np.ndarray:
+    """The ``want`` smallest eigenvalues (scaled) given the ``index``: the shift is chosen below all of them by
+    inertia counts, and the result is checked by one more count (no eigenvalue missed)."""
+    sigma = -ZERO_TOL
+    if index > 0:
+        lowest = _krylov(space, rows, sigma, want, steps=4)[0]
+        below = lowest - max(abs(lowest), 1.0) * np.array([0.05, 0.25, 1.0, 4.0, 16.0, 64.0])
+        free = below[space.count(below, rows)[0] == 0]
+        if not len(free):
+            raise inertia.SingularPivot("no shift below the smallest eigenvalue found")
+        sigma = float(free.max())
+    vals = _krylov(space, rows, sigma, want)
+    gaps = np.nonzero(np.diff(vals) > 1e-6 * np.maximum(np.abs(vals[1:]), 1.0))[0]
+    gaps = gaps[gaps >= want - 1]
+    if len(gaps):
+        j = gaps[0]
+        if int(space.count(0.5 * (vals[j] + vals[j + 1]), rows)[0]) != j + 1:
+            raise inertia.SingularPivot("the Krylov eigenvalues missed one (inertia count)")
+    return vals[:want]
+
+
+def _sparse_analysis(kkt: KKT) -> dict:
+    space = _Banded(kkt)
+    modes, zero = _zero_modes(kkt, space.coordinates, space.forms, space.size)
+    rows = space.mv(modes)
+    below, dependent = space.count(np.array([-ZERO_TOL, ZERO_TOL]), rows)
+    index, degenerate = int(below[0]), int(below[1] - below[0])
+    dimension = space.size - space.n_rows + int(dependent[0])
+    vals = _smallest(space, rows, index, min(REPORTED, dimension - len(zero)))
+    return {"index": index, "eigenvalues": vals, "zero_modes": zero, "degenerate": degenerate,
+            "dimension": dimension, "method": "inertia"}
+
+
+# ----------------------------------------------------------------------------- dense: the reduced Hessian
+@dataclass
+class _Reduced:
+    hessian: np.ndarray  # Zᵀ H Z on the null space (free coordinates after eliminating the boundary rows)
+    mass: np.ndarray  # Zᵀ M Z
+    coordinates: object  # w-vector → reduced coordinates (least squares through the dynamics)
+
+
+def _reduce(kkt: KKT) -> _Reduced:
+    """Null-space basis Z of all constraints: every solution of the linearised dynamics, swept forward from x(0)
+    and the intervals' free parameters, then the boundary rows eliminated by pivoting."""
+    nx, nu, N, d, npath, r_cont, r_path, r_bound, c_xe, c_u, n_dp, n_loc = _blocks(kkt)
+    iv = _intervals(kkt)
+    q = iv.null.shape[2]
     nF = nx + N * q
     Z = np.zeros((N, n_loc, nF))
     phi = np.zeros((nx, nF))
@@ -178,10 +437,10 @@ def _reduce(kkt: KKT) -> _Reduced:
     for k in range(N):
         used = nx + (k + 1) * q
         Z[k, :nx, :used] = phi[:, :used]
-        Z[k, nx:, :used] = particular[k] @ phi[:, :used]
-        Z[k, nx:, nx + k * q:used] += null[k]
+        Z[k, nx:, :used] = iv.particular[k] @ phi[:, :used]
+        Z[k, nx:, nx + k * q:used] += iv.null[k]
         phi = np.zeros((nx, nF))
-        phi[:, :used] = -np.linalg.solve(nextb[k], local[k, n_dp:] @ Z[k, :, :used])
+        phi[:, :used] = -np.linalg.solve(iv.nextb[k], iv.local[k, n_dp:] @ Z[k, :, :used])
     z_end = phi
     flat = Z.reshape(N * n_loc, nF)
 
@@ -193,51 +452,22 @@ def _reduce(kkt: KKT) -> _Reduced:
         out[end] = z_end[ll[end]]
         return out
 
-    # ---- the boundary and gauge rows on the free coordinates, eliminated with pivots
-    rest = ~dyn
-    C = np.zeros((int(J.shape[0] - r_bound), nF))
-    np.add.at(C, J.rows[rest] - r_bound, J.values[rest][:, None] * rows_of(J.cols[rest]))
+    rest = iv.rest
+    C = np.zeros((rest.shape[0], nF))
+    np.add.at(C, rest.rows, rest.values[:, None] * rows_of(rest.cols))
     basic, free, K = _pivots(C)
-    # ---- Hessian: per-interval blocks (+ the few entries that couple x(1) with anything)
-    H = kkt.hessian
-    kr, lr = _local_columns(kkt, H.rows)
-    kc, lc = _local_columns(kkt, H.cols)
-    same = (kr == kc) & (kr < N)
-    Hloc = np.zeros((N, n_loc, n_loc))
-    np.add.at(Hloc, (kr[same], lr[same], lc[same]), H.values[same])
     used = nx + (np.arange(N) + 1) * q
-    hess = _sandwich(Hloc, Z, used)
-    if np.any(~same):
-        hess += rows_of(H.rows[~same]).T @ (H.values[~same][:, None] * rows_of(H.cols[~same]))
-    # ---- mass matrix of δT over each interval's state polynomial (exact Gauss–Legendre quadrature)
-    x, wq = np.polynomial.legendre.leggauss(d + 1)
-    basis = lagrange_basis(kkt.tau, 0.5 * (x + 1.0))
-    m_ref = basis @ np.diag(0.5 * wq) @ basis.T
-    Mloc = np.zeros((N, n_loc, n_loc))
-    h = np.diff(kkt.mesh)
-    for i in kkt.geometry.tangent_states:
-        idx = np.arange(d + 1) * nx + i
-        Mloc[:, idx[:, None], idx[None, :]] += h[:, None, None] * m_ref[None]
-    mass = _sandwich(Mloc, Z, used)
+    hess = _sandwich(iv.hessian, Z, used)
+    if len(iv.extra.rows):
+        hess += rows_of(iv.extra.rows).T @ (iv.extra.values[:, None] * rows_of(iv.extra.cols))
+    mass = _sandwich(iv.mass, Z, used)
     hess, mass = (_eliminate(0.5 * (m + m.T), basic, free, K) for m in (hess, mass))
-    # ---- coordinates of a w-vector and its violation of the linearised constraints
-    lay = kkt.layout
 
     def coordinates(g: np.ndarray) -> np.ndarray:
-        X, xe, U, _ = (np.asarray(b) for b in lay.split_w(ca.DM(g)))
-        nodes = X.reshape(nx, N, d + 1)
-        y = np.concatenate([nodes[:, :, 1:].transpose(1, 2, 0).reshape(N, nx * d),
-                            U.reshape(nu, N, d).transpose(1, 2, 0).reshape(N, nu * d)], axis=1)
-        f = np.concatenate([nodes[:, 0, 0], np.einsum("kmq,km->kq", null, y).ravel()])
-        return f[free]
+        x0, nu_k, _ = _interval_coordinates(kkt, iv, g)
+        return np.concatenate([x0[0], nu_k.ravel()])[free]
 
-    scale_rows = np.sqrt(np.bincount(J.rows, J.values ** 2, minlength=J.shape[0]))
-
-    def constraint_residual(g: np.ndarray) -> float:
-        res = J.matvec(g) / np.maximum(scale_rows, 1e-300)
-        return float(np.linalg.norm(res) / max(np.linalg.norm(g), 1e-300) / math.sqrt(max(len(res), 1)))
-
-    return _Reduced(hess, mass, coordinates, constraint_residual)
+    return _Reduced(hess, mass, coordinates)
 
 
 def _sandwich(blocks: np.ndarray, Z: np.ndarray, used: np.ndarray) -> np.ndarray:
@@ -316,8 +546,10 @@ def _generators(kkt: KKT) -> tuple[np.ndarray, list[str]]:
     return np.column_stack(cols), names
 
 
-def _zero_modes(kkt: KKT, red: _Reduced) -> tuple[np.ndarray, list[dict]]:
-    """Reduced coordinates of the symmetry directions (columns) and their descriptions."""
+def _zero_modes(kkt: KKT, coordinates, forms, size: int) -> tuple[np.ndarray, list[dict]]:
+    """The symmetry directions with a vanishing second variation, as columns in the coordinates of a reduced
+    space (``coordinates``: w-vector → its coordinates on the constraints' null space; ``forms``: columns X →
+    (XᵀHX, XᵀMX); ``size``: its dimension), and their descriptions."""
     G, names = _generators(kkt)
     G = G / np.linalg.norm(G, axis=0)
     # an orthonormal basis of their span (on a circle the slide is a rotation about its centre)
@@ -327,12 +559,12 @@ def _zero_modes(kkt: KKT, red: _Reduced) -> tuple[np.ndarray, list[dict]]:
     # combinations that satisfy the linearised constraints: smallest |Jg| on the unit sphere of the span
     R = np.column_stack([kkt.jacobian.matvec(Q[:, i]) for i in range(rank)])
     vals, vecs = np.linalg.eigh(R.T @ R)
-    keep = [i for i in range(len(vals)) if red.constraint_residual(Q @ vecs[:, i]) <= CONSTRAINT_TOL]
+    keep = [i for i in range(len(vals)) if _constraint_residual(kkt, Q @ vecs[:, i]) <= CONSTRAINT_TOL]
     if not keep:
-        return np.zeros((red.hessian.shape[0], 0)), []
+        return np.zeros((size, 0)), []
     combos = vecs[:, keep]
-    X = np.column_stack([red.coordinates(Q @ combos[:, i]) for i in range(combos.shape[1])])
-    q, y = _generalised(X.T @ red.hessian @ X, X.T @ red.mass @ X)
+    X = np.column_stack([coordinates(Q @ combos[:, i]) for i in range(combos.shape[1])])
+    q, y = _generalised(*forms(X))
     modes, out = [], []
     for i in range(len(q)):
         if abs(q[i]) <= ZERO_TOL:
@@ -342,7 +574,7 @@ def _zero_modes(kkt: KKT, red: _Reduced) -> tuple[np.ndarray, list[dict]]:
             what = ", ".join(f"{alpha[j]:+.3g}·{names[j]}" for j in main if abs(alpha[j]) > 1e-6)
             modes.append(X @ y[:, i])
             out.append({"generator": what, "eigenvalue": float(q[i]) * kkt.stiffness / kkt.length})
-    return (np.column_stack(modes) if modes else np.zeros((red.hessian.shape[0], 0))), out
+    return (np.column_stack(modes) if modes else np.zeros((size, 0))), out
 
 
 def _generalised(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -354,23 +586,35 @@ def _generalised(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return vals, Li.T @ vecs
 
 
-def analyse(kkt: KKT) -> dict:
-    """The index, the smallest eigenvalues (energy units, directions with (1/L)∫|δT|² ds = 1) and the zero
-    modes of the second variation at ``kkt``."""
+def dense_analysis(kkt: KKT) -> dict:
+    """:func:`analyse` by the dense reduced Hessian (every eigenvalue of Zᵀ H Z against Zᵀ M Z): the reference
+    the inertia count is tested against, and the fallback when the block elimination meets a singular pivot.
+    Cost O((d·N·controls)³)."""
     red = _reduce(kkt)
-    modes, zero = _zero_modes(kkt, red)
     H, M = red.hessian, red.mass
+    modes, zero = _zero_modes(kkt, red.coordinates, lambda X: (X.T @ H @ X, X.T @ M @ X), H.shape[0])
     if modes.shape[1]:
         basic, free, K = _pivots((M @ modes).T)
         H, M = _eliminate(H, basic, free, K), _eliminate(M, basic, free, K)
-    L = np.linalg.cholesky(M)
-    Li = np.linalg.inv(L)
-    vals = np.linalg.eigvalsh(Li @ H @ Li.T)
-    index = int(np.sum(vals < -ZERO_TOL))
-    degenerate = int(np.sum(np.abs(vals) <= ZERO_TOL))
+    vals = _generalised(H, M)[0]
+    return {"index": int(np.sum(vals < -ZERO_TOL)), "eigenvalues": vals[:REPORTED], "zero_modes": zero,
+            "degenerate": int(np.sum(np.abs(vals) <= ZERO_TOL)), "dimension": int(len(vals) + len(zero)),
+            "method": "dense", "all_eigenvalues": vals}
+
+
+def analyse(kkt: KKT) -> dict:
+    """The index, the smallest eigenvalues (energy units, directions with (1/L)∫|δT|² ds = 1) and the zero
+    modes of the second variation at ``kkt``: the index by the inertia of the KKT matrix (block elimination over
+    the mesh intervals), the eigenvalues by shift-and-invert; the dense reduction (:func:`dense_analysis`) when
+    the elimination meets a singular pivot (``method`` says which)."""
+    with inertia.one_blas_thread():
+        try:
+            out = _sparse_analysis(kkt)
+        except inertia.SingularPivot as exc:
+            out = {**dense_analysis(kkt), "method": f"dense ({exc})"}
+            out.pop("all_eigenvalues")
     unit = kkt.stiffness / kkt.length
-    return {"index": index, "eigenvalues": (vals[:REPORTED] * unit).tolist(), "zero_modes": zero,
-            "degenerate": degenerate, "dimension": int(len(vals) + len(zero)),
+    return {**out, "eigenvalues": (np.asarray(out["eigenvalues"]) * unit).tolist(),
             "stationarity": kkt.stationarity, "intervals": int(kkt.layout.N)}
 
 

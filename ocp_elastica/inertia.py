@@ -1,0 +1,169 @@
+"""Inertia and solves of a symmetric block-tridiagonal matrix with a dense border, by block cyclic reduction.
+
+The matrix is K = [[T, Fᵀ...], [F..., G]] with T block tridiagonal: diagonal blocks ``D[i]`` (g × g), blocks
+``E[i]`` = K[i, i+1] above the diagonal, ``F[i]`` = K[i, border] (g × nb) and ``G`` = K[border, border]. Odd–even
+reduction eliminates every other block at once (the even ones: their blocks couple only to odd neighbours and the
+border), leaving a block-tridiagonal matrix of half the size for the odd ones, until one block is left; the
+border is eliminated last. Each pivot block is inverted through its eigen-decomposition, so by Sylvester's law
+of inertia the number of negative eigenvalues of K is the sum of those of the pivot blocks and of the final
+Schur complement on the border (the inertia of a symmetric matrix is that of any of its block LDLᵀ
+factorisations, whatever the order of elimination). Cost: O(m g³) in log₂ m vectorised levels, and a solve
+O(m g²) per right-hand side. Every array may carry leading batch dimensions (several matrices factorised at
+once, e.g. several shifts of one matrix); a solve uses an unbatched factorisation.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+
+import numpy as np
+
+PIVOT_TOL = 1e-13  # a pivot block with |eigenvalue| below this × its largest is singular: no factorisation
+
+
+@functools.cache
+def _openblas() -> tuple | None:
+    """(get, set) of the number of threads of the OpenBLAS that numpy loaded, or None (not found, not Linux)."""
+    try:
+        with open("/proc/self/maps") as maps:
+            paths = sorted({line.split()[-1] for line in maps if "openblas" in line.lower() and ".so" in line})
+        for path in paths:
+            lib = ctypes.CDLL(path)
+            for prefix, suffix in (("scipy_", "64_"), ("scipy_", ""), ("", "64_"), ("", "")):
+                get = getattr(lib, f"{prefix}openblas_get_num_threads{suffix}", None)
+                put = getattr(lib, f"{prefix}openblas_set_num_threads{suffix}", None)
+                if get is not None and put is not None:
+                    return get, put
+    except OSError:
+        pass
+    return None
+
+
+@contextmanager
+def one_blas_thread():
+    """Numpy's OpenBLAS on one thread inside the block: the elimination makes many small LAPACK calls, for which
+    threads only add synchronisation (on a loaded machine 10–100× the call itself). A no-op where the library's
+    thread control is not found."""
+    lib = _openblas()
+    if lib is None:
+        yield
+        return
+    get, put = lib
+    before = get()
+    put(1)
+    try:
+        yield
+    finally:
+        put(before)
+
+
+class SingularPivot(ValueError):
+    """A pivot block of the elimination is (numerically) singular: the elimination order breaks down here."""
+
+
+def _t(a: np.ndarray) -> np.ndarray:
+    return np.swapaxes(a, -1, -2)
+
+
+def _inverse(blocks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverses of the symmetric ``blocks`` and their numbers of negative eigenvalues (over the last axis
+    before the block)."""
+    e, v = np.linalg.eigh(blocks)
+    scale = np.max(np.abs(e), axis=-1, keepdims=True)
+    if np.any(np.abs(e) <= PIVOT_TOL * np.maximum(scale, 1e-300)):
+        raise SingularPivot("a pivot block of the block elimination is singular")
+    return (v / e[..., None, :]) @ _t(v), np.sum(e < 0, axis=(-1, -2))
+
+
+@dataclass
+class _Level:
+    inv: np.ndarray  # inverses of the eliminated (even) blocks
+    left: np.ndarray  # A_t = K[2t, 2t+1] (even block t to the odd block after it)
+    right: np.ndarray  # B_t = K[2t+1, 2t+2] (odd block t to the even block after it)
+    border: np.ndarray  # F of the eliminated blocks
+    m: int
+
+
+@dataclass
+class Factorisation:
+    """Block LDLᵀ of a bordered block-tridiagonal matrix: ``negative`` eigenvalues of the matrix, the ``rank``
+    deficiency of its final border Schur complement (``null``: its eigenvalues below ``tol`` × the largest —
+    dependent constraint rows) and what a solve needs."""
+
+    negative: np.ndarray
+    null: np.ndarray
+    levels: list = field(repr=False)
+    schur: tuple = field(repr=False)  # eigen-decomposition (values, vectors) of the final border block
+
+
+def factorise(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: float = 1e-10) -> Factorisation:
+    """Factorise the matrix with diagonal blocks ``D`` [..., m, g, g], super-diagonal blocks ``E``
+    [..., m−1, g, g], border columns ``F`` [..., m, g, nb] and border block ``G`` [..., nb, nb]. Raises
+    :class:`SingularPivot` when a pivot block is singular."""
+    batch = np.broadcast_shapes(D.shape[:-3], E.shape[:-3], F.shape[:-3], G.shape[:-2])
+    D = np.broadcast_to(D, batch + D.shape[-3:]).copy()
+    E = np.broadcast_to(E, batch + E.shape[-3:]).copy()
+    F = np.broadcast_to(F, batch + F.shape[-3:]).copy()
+    G = np.broadcast_to(G, batch + G.shape[-2:]).copy()
+    negative = np.zeros(batch, dtype=int)
+    levels = []
+    while D.shape[-3]:
+        m = D.shape[-3]
+        inv, neg = _inverse(D[..., 0::2, :, :])
+        negative += neg
+        ne, no = inv.shape[-3], m // 2
+        nr = min(no, ne - 1)  # odd blocks with an even block after them
+        A, B = E[..., 0::2, :, :][..., :no, :, :], E[..., 1::2, :, :][..., :nr, :, :]
+        Fe = F[..., 0::2, :, :]
+        levels.append(_Level(inv, A, B, Fe, m))
+        G = G - np.sum(_t(Fe) @ inv @ Fe, axis=-3)
+        if no == 0:
+            break
+        Do, Fo = D[..., 1::2, :, :], F[..., 1::2, :, :]
+        iA = inv[..., :no, :, :] @ A  # inv_{2t} A_t
+        Do = Do - _t(A) @ iA
+        Fo = Fo - _t(iA) @ Fe[..., :no, :, :]
+        Bi = B @ inv[..., 1:nr + 1, :, :]  # B_t inv_{2t+2}
+        Do[..., :nr, :, :] -= Bi @ _t(B)
+        Fo[..., :nr, :, :] -= Bi @ Fe[..., 1:nr + 1, :, :]
+        E = -(Bi[..., :no - 1, :, :] @ A[..., 1:no, :, :])
+        D, F = Do, Fo
+    e, v = np.linalg.eigh(G) if G.shape[-1] else (np.zeros(batch + (0,)), np.zeros(batch + (0, 0)))
+    scale = np.max(np.abs(e), axis=-1, keepdims=True) if G.shape[-1] else np.ones(batch + (1,))
+    small = np.abs(e) <= tol * np.maximum(scale, 1e-300)
+    negative += np.sum((e < 0) & ~small, axis=-1)
+    return Factorisation(negative, np.sum(small, axis=-1), levels, (e, v, small))
+
+
+def solve(f: Factorisation, r: np.ndarray, rb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The solution (x [m, g, p], x_b [nb, p]) of K x = (r, r_b) for an unbatched factorisation; on the
+    final border block's null space (dependent constraint rows) the least-squares solution."""
+    rb = rb.copy()
+    saved = []
+    for lev in f.levels:
+        re, ro = r[0::2], r[1::2]
+        u = lev.inv @ re
+        rb -= np.sum(_t(lev.border) @ u, axis=0)
+        no, nr = len(lev.left), len(lev.right)
+        ro = ro - _t(lev.left) @ u[:no]
+        ro[:nr] -= lev.right @ u[1:nr + 1]
+        saved.append(re)
+        r = ro
+    e, v, small = f.schur
+    coef = _t(v) @ rb
+    coef = np.where(small[:, None], 0.0, coef / np.where(small, 1.0, e)[:, None])
+    xb = v @ coef
+    x = np.zeros((0,) + r.shape[1:])
+    for lev, re in zip(reversed(f.levels), reversed(saved)):
+        no, nr = len(lev.left), len(lev.right)
+        rhs = re - lev.border @ xb
+        rhs[:no] -= lev.left @ x
+        rhs[1:nr + 1] -= _t(lev.right) @ x[:nr]
+        xe = lev.inv @ rhs
+        full = np.empty((lev.m,) + xe.shape[1:])
+        full[0::2], full[1::2] = xe, x
+        x = full
+    return x, xb
