@@ -77,6 +77,7 @@ class Solver:
             self.model = self._make_model(problem, rotation, None)
         nlp, self.layout, self.energy_function, derivatives = transcribe(self.model, self.scheme, self.mesh,
                                                                          minimize=opts["mode"] == "minimize")
+        self._own_nlp = (nlp, self.layout, derivatives)  # kkt() analyses a minimize solve in the NLP it solved
         self._start_w = self._interpolated_w(start_traj) if start is not None else None
         checkpoint("build")
         ipopt_tol = ipopt_tolerance(opts["tol"])
@@ -241,7 +242,8 @@ class Solver:
     # ------------------------------------------------------------------ second variation
     def kkt(self) -> "KKT | None":
         """The KKT data of the energy-minimisation NLP at the last converged solution (None before one): the
-        ``minimize`` transcription of this problem on this mesh — whose objective is the bending energy — at
+        ``minimize`` transcription of this problem on this mesh (in minimize mode the NLP this Solver solved) — whose
+        objective is the bending energy — at
         the solved curve, with its exact sparse Hessian of the Lagrangian and constraint Jacobian
         (:mod:`ocp_elastica.stability` reduces them). The controls are the geometry's
         :meth:`energy_controls` (a stationary solve's from its Euler–Lagrange equation); the multipliers are
@@ -252,9 +254,13 @@ class Solver:
         if raw is None:
             return None
         problem = self.problem.replace(solver__mode="minimize")
-        model = self._make_model(problem, None, (raw.start, raw.xe))
+        own = self.problem.solver["mode"] == "minimize"
+        model = self.model if own else self._make_model(problem, None, (raw.start, raw.xe))
         if self._energy_nlp is None:  # one structure per Solver: re-solves and sweeps reuse it (values are in p)
-            nlp, layout, _, derivatives = transcribe(model, self.scheme, self.mesh, minimize=True)
+            if own:
+                nlp, layout, derivatives = self._own_nlp
+            else:
+                nlp, layout, _, derivatives = transcribe(model, self.scheme, self.mesh, minimize=True)
             self._energy_nlp = (nlp, layout, derivatives, energy_gradient(nlp))
         nlp, layout, derivatives, gradient = self._energy_nlp
         w = layout.join_w(raw.X, raw.xe, self.geometry.energy_controls(self, raw, model), np.zeros(0))

@@ -174,11 +174,12 @@ def _intervals(kkt: KKT) -> _Intervals:
     nextb = np.zeros((N, nx, nx))
     np.add.at(nextb, (k_row[nxt], l_row[nxt] - n_dp, l_col[nxt]), v[nxt])
     A, B = local[:, :n_dp, nx:], local[:, :n_dp, :nx]
-    u_s, s_s, vt = np.linalg.svd(A)
-    if np.min(s_s) <= 1e-13 * np.max(s_s):
+    Q, R = np.linalg.qr(np.swapaxes(A, 1, 2), mode="complete")  # Aᵀ = Q R: A = R₁ᵀ Q₁ᵀ, null(A) = span Q₂
+    diag = np.abs(np.diagonal(R[:, :n_dp, :], axis1=1, axis2=2))
+    if np.min(diag) <= 1e-13 * np.max(diag):
         raise ValueError("an interval's collocation block is singular")
-    pinv = np.einsum("kji,kj,klj->kil", vt[:, :n_dp, :], 1.0 / s_s, u_s)
-    null = np.transpose(vt[:, n_dp:, :], (0, 2, 1))  # what the interval's rows leave free
+    particular = -Q[:, :, :n_dp] @ np.linalg.solve(np.swapaxes(R[:, :n_dp, :], 1, 2), B)  # least-norm y of A y = −B x
+    null = Q[:, :, n_dp:]  # what the interval's rows leave free
     H = kkt.hessian
     kr, lr = _local_columns(kkt, H.rows)
     kc, lc = _local_columns(kkt, H.cols)
@@ -194,7 +195,7 @@ def _intervals(kkt: KKT) -> _Intervals:
         idx = np.arange(d + 1) * nx + i
         mloc[:, idx[:, None], idx[None, :]] += h[:, None, None] * m_ref[None]
     rest = Sparse(J.rows[~dyn] - r_bound, J.cols[~dyn], J.values[~dyn], (int(J.shape[0] - r_bound), J.shape[1]))
-    return _Intervals(local, nextb, -pinv @ B, null, hloc, Sparse(H.rows[~same], H.cols[~same], H.values[~same],
+    return _Intervals(local, nextb, particular, null, hloc, Sparse(H.rows[~same], H.cols[~same], H.values[~same],
                                                                       H.shape), mloc, rest)
 
 
@@ -316,12 +317,11 @@ class _Banded:
         blocks = self.h - sigma[..., None, None, None] * self.m
         return inertia.factorise(*self.matrix(blocks, self.hx, self.hxx, rows))
 
-    def count(self, sigma, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The number of eigenvalues below each ``sigma`` of the pencil (H, M) on the null space of the
-        constraints and of ``rows``ᵀ (negative eigenvalues of the KKT matrix minus its independent rows), and
-        the number of dependent rows."""
-        f = self.shifted(sigma, rows)
-        return f.negative - (self.n_rows + rows.shape[1] - f.null), f.null
+    def below(self, f: inertia.Factorisation, rows: np.ndarray) -> np.ndarray:
+        """The number of eigenvalues of the pencil (H, M) below the shift σ of ``f`` = :meth:`shifted` (σ, rows),
+        on the null space of the constraints and of ``rows``ᵀ: the negative eigenvalues of the KKT matrix minus
+        its independent rows (Sylvester; Maddocks)."""
+        return f.negative - (self.n_rows + rows.shape[1] - f.null)
 
     def solve(self, f: inertia.Factorisation, rhs: np.ndarray, continuity=None, boundary=None) -> np.ndarray:
         """The v-part of the KKT solve with right-hand side ``rhs`` (the Hessian rows) and the constraint rows'
@@ -360,59 +360,62 @@ def _ritz(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return vals, W @ vecs
 
 
-def _krylov(space: _Banded, rows: np.ndarray, sigma: float, want: int, block: int = 6,
-            steps: int = 16) -> np.ndarray:
-    """The smallest eigenvalues of the pencil (H, M) on the constraints' null space by Rayleigh–Ritz on the
-    block Krylov space of the shift-and-invert operator (H − σM)⁻¹M (σ below the wanted eigenvalues), until the
-    ``want`` smallest change by less than 1e-10 relative."""
-    f = space.shifted(sigma, rows)
+def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6, steps: int = 16) -> tuple[np.ndarray, bool]:
+    """The smallest eigenvalues of the pencil (H, M) on the constraints' null space by Rayleigh–Ritz on the block
+    Krylov space of the shift-and-invert operator (H − σM)⁻¹M (``f``: the factorised KKT matrix of H − σM, σ below
+    the wanted eigenvalues, or near them), until the ``want`` smallest change by less than 1e-10 relative (the
+    flag: whether they did within ``steps``)."""
     V = space.solve(f, space.mv(np.random.default_rng(0).standard_normal((space.size, block))))
-    Q = np.zeros((space.size, 0))
+    Q, HQ, MQ = (np.zeros((space.size, 0)) for _ in range(3))
     previous = None
     for _ in range(steps):
         for _ in range(2):
             V = V - Q @ (Q.T @ V)
         V = np.linalg.qr(V)[0]
-        Q = np.hstack([Q, V])
-        vals = _ritz(*space.forms(Q))[0]
+        MV = space.mv(V)
+        Q, HQ, MQ = np.hstack([Q, V]), np.hstack([HQ, space.hv(V)]), np.hstack([MQ, MV])
+        vals = _ritz(Q.T @ HQ, Q.T @ MQ)[0]
         if previous is not None and len(vals) > want and np.all(
                 np.abs(vals[:want] - previous[:want]) <= 1e-10 * np.maximum(np.abs(vals[:want]), 1.0)):
-            break
+            return vals, True
         previous = vals
-        V = space.solve(f, space.mv(V))
-    return vals
-
-
-def _smallest(space: _Banded, rows: np.ndarray, index: int, want: int) -> np.ndarray:
-    """The ``want`` smallest eigenvalues (scaled) given the ``index``: the shift is chosen below all of them by
-    inertia counts, and the result is checked by one more count (no eigenvalue missed)."""
-    sigma = -ZERO_TOL
-    if index > 0:
-        lowest = _krylov(space, rows, sigma, want, steps=4)[0]
-        below = lowest - max(abs(lowest), 1.0) * np.array([0.05, 0.25, 1.0, 4.0, 16.0, 64.0])
-        free = below[space.count(below, rows)[0] == 0]
-        if not len(free):
-            raise inertia.SingularPivot("no shift below the smallest eigenvalue found")
-        sigma = float(free.max())
-    vals = _krylov(space, rows, sigma, want)
-    gaps = np.nonzero(np.diff(vals) > 1e-6 * np.maximum(np.abs(vals[1:]), 1.0))[0]
-    gaps = gaps[gaps >= want - 1]
-    if len(gaps):
-        j = gaps[0]
-        if int(space.count(0.5 * (vals[j] + vals[j + 1]), rows)[0]) != j + 1:
-            raise inertia.SingularPivot("the Krylov eigenvalues missed one (inertia count)")
-    return vals[:want]
+        V = space.solve(f, MV)
+    return vals, False
 
 
 def _sparse_analysis(kkt: KKT) -> dict:
+    """:func:`analyse` by inertia counts: index = (negative eigenvalues of the KKT matrix of H + ε·M, ε = ZERO_TOL,
+    with the zero modes' M-orthogonality as extra rows) − (independent rows); the smallest eigenvalues by
+    :func:`_krylov` at −ε (again below the lowest Ritz value if they do not converge), checked by a count at the
+    first gap after them
+    (every eigenvalue below it found); ``degenerate``: those within ZERO_TOL of 0."""
     space = _Banded(kkt)
     modes, zero = _zero_modes(kkt, space.coordinates, space.forms, space.size)
     rows = space.mv(modes)
-    below, dependent = space.count(np.array([-ZERO_TOL, ZERO_TOL]), rows)
-    index, degenerate = int(below[0]), int(below[1] - below[0])
-    dimension = space.size - space.n_rows + int(dependent[0])
-    vals = _smallest(space, rows, index, min(REPORTED, dimension - len(zero)))
-    return {"index": index, "eigenvalues": vals, "zero_modes": zero, "degenerate": degenerate,
+    f = space.shifted(-ZERO_TOL, rows)
+    index = int(space.below(f, rows))
+    dimension = space.size - space.n_rows + int(f.null)  # f.null: dependent constraint rows
+    want = min(REPORTED, dimension - len(zero))
+    vals, converged = _krylov(space, f, want)
+    if not converged:  # eigenvalues far below the shift: shift below the lowest Ritz value (counts say when)
+        for step in 0.05 * 4.0 ** np.arange(6):
+            sigma = vals[0] - step * max(abs(vals[0]), 1.0)
+            f = space.shifted(sigma, rows)
+            if space.below(f, rows) == 0:
+                break
+        else:
+            raise inertia.SingularPivot("no shift below the smallest eigenvalue found")
+        vals = _krylov(space, f, want)[0]
+    gaps = np.nonzero(np.diff(vals) > 1e-6 * np.maximum(np.abs(vals[1:]), 1.0))[0]
+    gaps = gaps[gaps >= want - 1]
+    cut = 0.5 * (vals[gaps[0]] + vals[gaps[0] + 1]) if len(gaps) else None
+    points = [cut] if cut is not None and cut > ZERO_TOL else [ZERO_TOL] + ([cut] if cut is not None else [])
+    counts = space.below(space.shifted(np.array(points), rows), rows)
+    if cut is not None and int(counts[-1]) != gaps[0] + 1:
+        raise inertia.SingularPivot("the Krylov eigenvalues missed one (inertia count)")
+    degenerate = (int(np.sum(np.abs(vals[:gaps[0] + 1]) <= ZERO_TOL)) if points[0] == cut
+                  else int(counts[0]) - index)
+    return {"index": index, "eigenvalues": vals[:want], "zero_modes": zero, "degenerate": degenerate,
             "dimension": dimension, "method": "inertia"}
 
 
