@@ -89,8 +89,8 @@ class _Level:
 
 @dataclass
 class Factorisation:
-    """Block LDLᵀ of a bordered block-tridiagonal matrix: ``negative`` eigenvalues of the matrix, the ``rank``
-    deficiency of its final border Schur complement (``null``: its eigenvalues below ``tol`` × the largest —
+    """Block LDLᵀ of a bordered block-tridiagonal matrix: ``negative`` eigenvalues of the matrix, the rank
+    deficiency ``null`` of its final border Schur complement (eigenvalues below ``tol`` once it is equilibrated:
     dependent constraint rows) and what a solve needs."""
 
     negative: np.ndarray
@@ -99,7 +99,7 @@ class Factorisation:
     schur: tuple = field(repr=False)  # eigen-decomposition (values, vectors) of the final border block
 
 
-def factorise(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: float = 1e-10) -> Factorisation:
+def factorise(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: float = 1e-12) -> Factorisation:
     """Factorise the matrix with diagonal blocks ``D`` [..., m, g, g], super-diagonal blocks ``E``
     [..., m−1, g, g], border columns ``F`` [..., m, g, nb] and border block ``G`` [..., nb, nb]. Raises
     :class:`SingularPivot` when a pivot block is singular."""
@@ -131,11 +131,14 @@ def factorise(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: f
         Fo[..., :nr, :, :] -= Bi @ Fe[..., 1:nr + 1, :, :]
         E = -(Bi[..., :no - 1, :, :] @ A[..., 1:no, :, :])
         D, F = Do, Fo
-    e, v = np.linalg.eigh(G) if G.shape[-1] else (np.zeros(batch + (0,)), np.zeros(batch + (0, 0)))
-    scale = np.max(np.abs(e), axis=-1, keepdims=True) if G.shape[-1] else np.ones(batch + (1,))
-    small = np.abs(e) <= tol * np.maximum(scale, 1e-300)
+    # the border mixes scales (states, multipliers): equilibrate it (a congruence, so the inertia is kept) before
+    # deciding which of its eigenvalues vanish
+    d = np.max(np.abs(G), axis=-1) if G.shape[-1] else np.ones(batch + (0,))
+    d = 1.0 / np.sqrt(np.where(d > 0, d, 1.0))
+    e, v = np.linalg.eigh(d[..., :, None] * G * d[..., None, :])
+    small = np.abs(e) <= tol
     negative += np.sum((e < 0) & ~small, axis=-1)
-    return Factorisation(negative, np.sum(small, axis=-1), levels, (e, v, small))
+    return Factorisation(negative, np.sum(small, axis=-1), levels, (e, d[..., :, None] * v, small))
 
 
 def solve(f: Factorisation, r: np.ndarray, rb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

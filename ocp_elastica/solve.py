@@ -8,6 +8,7 @@ curve from the collocation polynomials and certifies it by re-integration, all o
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -253,8 +254,9 @@ class Solver:
         raw = self.warm_trajectory
         if raw is None:
             return None
-        problem = self.problem.replace(solver__mode="minimize")
-        own = self.problem.solver["mode"] == "minimize"
+        own = self.problem.solver["mode"] == "minimize"  # the mode is valid either way: no re-validation
+        problem = self.problem if own else dataclasses.replace(
+            self.problem, solver=type(self.problem.solver)({**self.problem.solver, "mode": "minimize"}))
         model = self.model if own else self._make_model(problem, None, (raw.start, raw.xe))
         if self._energy_nlp is None:  # one structure per Solver: re-solves and sweeps reuse it (values are in p)
             if own:
