@@ -363,7 +363,7 @@ def _ritz(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6, steps: int = 16) -> tuple[np.ndarray, bool]:
     """The smallest eigenvalues of the pencil (H, M) on the constraints' null space by Rayleigh–Ritz on the block
     Krylov space of the shift-and-invert operator (H − σM)⁻¹M (``f``: the factorised KKT matrix of H − σM, σ below
-    the wanted eigenvalues, or near them), until the ``want`` smallest change by less than 1e-10 relative (the
+    the wanted eigenvalues, or near them), until the ``want`` smallest change by less than 1e-9 relative (the
     flag: whether they did within ``steps``)."""
     V = space.solve(f, space.mv(np.random.default_rng(0).standard_normal((space.size, block))))
     Q, HQ, MQ = (np.zeros((space.size, 0)) for _ in range(3))
@@ -376,26 +376,27 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
         Q, HQ, MQ = np.hstack([Q, V]), np.hstack([HQ, space.hv(V)]), np.hstack([MQ, MV])
         vals = _ritz(Q.T @ HQ, Q.T @ MQ)[0]
         if previous is not None and len(vals) > want and np.all(
-                np.abs(vals[:want] - previous[:want]) <= 1e-10 * np.maximum(np.abs(vals[:want]), 1.0)):
+                np.abs(vals[:want] - previous[:want]) <= 1e-9 * np.maximum(np.abs(vals[:want]), 1.0)):
             return vals, True
         previous = vals
         V = space.solve(f, MV)
     return vals, False
 
 
-def _sparse_analysis(kkt: KKT) -> dict:
+def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True) -> dict:
     """:func:`analyse` by inertia counts: index = (negative eigenvalues of the KKT matrix of H + ε·M, ε = ZERO_TOL,
     with the zero modes' M-orthogonality as extra rows) − (independent rows); the smallest eigenvalues by
     :func:`_krylov` at −ε (again below the lowest Ritz value if they do not converge), checked by a count at the
     first gap after them
-    (every eigenvalue below it found); ``degenerate``: those within ZERO_TOL of 0."""
+    (every eigenvalue below it found; skipped with ``verify`` false, and ``degenerate`` is then None); ``degenerate``:
+    those within ZERO_TOL of 0."""
     space = _Banded(kkt)
     modes, zero = _zero_modes(kkt, space.coordinates, space.forms, space.size)
     rows = space.mv(modes)
     f = space.shifted(-ZERO_TOL, rows)
     index = int(space.below(f, rows))
     dimension = space.size - space.n_rows + int(f.null)  # f.null: dependent constraint rows
-    want = min(REPORTED, dimension - len(zero))
+    want = min(want, dimension - len(zero))
     vals, converged = _krylov(space, f, want)
     if not converged:  # eigenvalues far below the shift: shift below the lowest Ritz value (counts say when)
         for step in 0.05 * 4.0 ** np.arange(6):
@@ -406,6 +407,9 @@ def _sparse_analysis(kkt: KKT) -> dict:
         else:
             raise inertia.SingularPivot("no shift below the smallest eigenvalue found")
         vals = _krylov(space, f, want)[0]
+    if not verify:
+        return {"index": index, "eigenvalues": vals[:want], "zero_modes": zero, "degenerate": None,
+                "dimension": dimension, "method": "inertia"}
     gaps = np.nonzero(np.diff(vals) > 1e-6 * np.maximum(np.abs(vals[1:]), 1.0))[0]
     gaps = gaps[gaps >= want - 1]
     cut = 0.5 * (vals[gaps[0]] + vals[gaps[0] + 1]) if len(gaps) else None
@@ -605,14 +609,15 @@ def dense_analysis(kkt: KKT) -> dict:
             "method": "dense", "all_eigenvalues": vals}
 
 
-def analyse(kkt: KKT) -> dict:
-    """The index, the smallest eigenvalues (energy units, directions with (1/L)∫|δT|² ds = 1) and the zero
-    modes of the second variation at ``kkt``: the index by the inertia of the KKT matrix (block elimination over
-    the mesh intervals), the eigenvalues by shift-and-invert; the dense reduction (:func:`dense_analysis`) when
-    the elimination meets a singular pivot (``method`` says which)."""
+def analyse(kkt: KKT, want: int = REPORTED, verify: bool = True) -> dict:
+    """The index, the ``want`` smallest eigenvalues (energy units, directions with (1/L)∫|δT|² ds = 1) and the
+    zero modes of the second variation at ``kkt``: the index by the inertia of the KKT matrix (block elimination
+    over the mesh intervals), the eigenvalues by shift-and-invert, checked by one more inertia count (``verify``);
+    the dense reduction (:func:`dense_analysis`) when the elimination meets a singular pivot (``method`` says
+    which)."""
     with inertia.one_blas_thread():
         try:
-            out = _sparse_analysis(kkt)
+            out = _sparse_analysis(kkt, want, verify)
         except inertia.SingularPivot as exc:
             out = {**dense_analysis(kkt), "method": f"dense ({exc})"}
             out.pop("all_eigenvalues")
@@ -644,7 +649,7 @@ def report(solver, refined=None) -> dict | None:
     fine = None
     if fine_kkt is not None:
         try:
-            fine = analyse(fine_kkt)
+            fine = analyse(fine_kkt, want=3, verify=False)  # what the comparison needs
         except (ValueError, IndexError, np.linalg.LinAlgError):
             fine = None
     unit = kkt.stiffness / kkt.length

@@ -156,3 +156,66 @@ def test_a_re_solve_reuses_the_energy_nlp_and_agrees_with_a_fresh_build():
     fresh.solve()
     want = np.array(report(fresh, None)["eigenvalues"])
     assert again["index"] == 0 and np.allclose(again["eigenvalues"], want, rtol=1e-9, atol=0)
+
+
+@pytest.mark.parametrize("name", ["pinned_pinned", "figure_eight", "rod3d_twisted_ends"])
+def test_inertia_count_equals_the_dense_reduced_hessian(name):
+    # the sparse path (inertia of the block-tridiagonal KKT matrix, shift-and-invert eigenvalues) against the dense
+    # reduction Zᵀ H Z / Zᵀ M Z (every eigenvalue): same index, zero modes, dimension; eigenvalues to 1e-8 relative
+    # (both are exact linear algebra on the same matrices: rounding, and the Krylov iteration stopped at 1e-10)
+    from ocp_elastica import stability
+
+    solver = oe.Solver(problem(name))
+    solver.solve()
+    kkt = solver.kkt()
+    sparse, dense = stability._sparse_analysis(kkt), stability.dense_analysis(kkt)
+    assert sparse["method"] == "inertia"
+    for key in ("index", "degenerate", "dimension"):
+        assert sparse[key] == dense[key]
+    assert len(sparse["zero_modes"]) == len(dense["zero_modes"])
+    assert np.allclose(sparse["eigenvalues"], dense["eigenvalues"], rtol=1e-8, atol=0)
+
+
+def test_inertia_count_of_saddles_equals_the_dense_count():
+    # index > 0: the 2nd and 3rd pinned–pinned modes (index 1, 2), counted both ways on their own meshes
+    from ocp_elastica import stability
+
+    for n in (2, 3):
+        sol, _ = _pinned_mode(n)
+        solver = oe.Solver(oe.problem_from_dict(sol.problem), np.asarray(sol.collocation["edges"]))
+        solver.solve()
+        kkt = solver.kkt()
+        sparse, dense = stability._sparse_analysis(kkt), stability.dense_analysis(kkt)
+        assert sparse["index"] == dense["index"] == n - 1
+        assert np.allclose(sparse["eigenvalues"], dense["eigenvalues"], rtol=1e-8, atol=0)
+
+
+def test_block_elimination_inertia_and_solve_against_numpy():
+    # random symmetric bordered block-tridiagonal matrices (odd and even block counts, batched shifts): the number
+    # of negative eigenvalues and the solution against numpy's dense eigvalsh and solve
+    from ocp_elastica import inertia
+
+    rng = np.random.default_rng(3)
+    for m in (1, 2, 3, 6, 11):
+        g, nb = 5, 3
+        D = rng.standard_normal((m, g, g)); D = D + np.swapaxes(D, 1, 2)
+        E = rng.standard_normal((m - 1, g, g))
+        F = rng.standard_normal((m, g, nb))
+        G = rng.standard_normal((nb, nb)); G = G + G.T
+        K = np.zeros((m * g + nb,) * 2)
+        for i in range(m):
+            K[i * g:(i + 1) * g, i * g:(i + 1) * g] = D[i]
+            K[i * g:(i + 1) * g, m * g:] = F[i]
+            K[m * g:, i * g:(i + 1) * g] = F[i].T
+            if i < m - 1:
+                K[i * g:(i + 1) * g, (i + 1) * g:(i + 2) * g] = E[i]
+                K[(i + 1) * g:(i + 2) * g, i * g:(i + 1) * g] = E[i].T
+        K[m * g:, m * g:] = G
+        shifts = np.array([-0.7, 0.0, 0.9])
+        f = inertia.factorise(D[None] - shifts[:, None, None, None] * np.eye(g), E, F, G)
+        Ks = [K - s * np.diag(np.r_[np.ones(m * g), np.zeros(nb)]) for s in shifts]
+        assert f.negative.tolist() == [int(np.sum(np.linalg.eigvalsh(k) < 0)) for k in Ks]
+        one = inertia.factorise(D, E, F, G)
+        b = rng.standard_normal((m * g + nb, 2))
+        x, xb = inertia.solve(one, b[:m * g].reshape(m, g, 2), b[m * g:])
+        assert np.allclose(np.concatenate([x.reshape(-1, 2), xb]), np.linalg.solve(K, b), rtol=1e-8, atol=1e-10)
