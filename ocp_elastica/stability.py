@@ -8,16 +8,22 @@ its number of negative eigenvalues is the index (Maddocks 1984; for a non-singul
 number of negative eigenvalues of [[H, Jᵀ], [J, 0]] minus the number of constraints). A ``stationary``
 solution is analysed in the same NLP at the same curve, its multipliers fitted by least squares.
 
-Null space: every interval's defects (and path rows) determine its states and part of its controls from its
-start state; what they leave free (ν_k, from an SVD of the interval's block) and the start state x(0)
-parametrise the solutions of the linearised dynamics, swept forward interval by interval; the few boundary
-and gauge rows are then eliminated with pivots. Eigenvalues are those of the pencil (Zᵀ H Z, Zᵀ M Z) with
-M the mass matrix of the tangent's variation: directions are normalised to (1/L)∫₀ᴸ |δT|² ds = 1, so the
+Coordinates: every interval's defects (and path rows) determine its states and part of its controls from its
+start state x_0^k; what they leave free (ν_k, from a QR factorisation of the interval's block) and x_0^k make
+the interval's coordinates v_k, in which the Hessian and the mass matrix M of the tangent's variation are
+per-interval blocks and the constraints are the continuity rows (v_k to x_0^(k+1)) and the few boundary and
+gauge rows. The KKT matrix in these coordinates is block tridiagonal with a border (x(1), the boundary rows'
+multipliers): its inertia, by block cyclic reduction (:mod:`ocp_elastica.inertia`), gives the number of
+eigenvalues of the pencil (Zᵀ H Z, Zᵀ M Z) below any shift σ (the KKT matrix of H − σM), so the index is a
+count at σ = −ZERO_TOL, in O(N) work. The smallest eigenvalues come from shift-and-invert block Krylov and
+Rayleigh–Ritz, checked by one more count. Directions are normalised to (1/L)∫₀ᴸ |δT|² ds = 1, so the
 eigenvalues are second variations δ²B in energy units. Continuous symmetries that the gauges leave free (the
 start point sliding along a closed curve of constant ϱ, a rotation about an axis the end conditions leave
 free) are found among the generators of rigid motions and of the shift s → s + ε: a combination that satisfies
 the linearised constraints and has a vanishing Rayleigh quotient is a zero mode; the index is counted on the
-M-orthogonal complement of the zero modes.
+M-orthogonal complement of the zero modes (their M z as extra rows of the KKT matrix). The dense reduction
+(a null-space basis swept forward over the intervals, every eigenvalue of the reduced pencil) is kept as
+:func:`dense_analysis`: the tests' reference, and the fallback when the elimination meets a singular pivot.
 """
 
 from __future__ import annotations
