@@ -4,8 +4,8 @@ The matrix is K = [[T, Fᵀ...], [F..., G]] with T block tridiagonal: diagonal b
 ``E[i]`` = K[i, i+1] above the diagonal, ``F[i]`` = K[i, border] (g × nb) and ``G`` = K[border, border]. Odd–even
 reduction eliminates every other block at once (the even ones: their blocks couple only to odd neighbours and the
 border), leaving a block-tridiagonal matrix of half the size for the odd ones, until one block is left; the
-border is eliminated last. Each pivot block is inverted through its eigen-decomposition, so by Sylvester's law
-of inertia the number of negative eigenvalues of K is the sum of those of the pivot blocks and of the final
+border is eliminated last. Each pivot block's eigenvalues give its inertia (and its inverse is formed by LU), so
+by Sylvester's law of inertia the number of negative eigenvalues of K is the sum of those of the pivot blocks and of the final
 Schur complement on the border (the inertia of a symmetric matrix is that of any of its block LDLᵀ
 factorisations, whatever the order of elimination). Cost: O(m g³) in log₂ m vectorised levels, and a solve
 O(m g²) per right-hand side. Every array may carry leading batch dimensions (several matrices factorised at
@@ -71,11 +71,12 @@ def _t(a: np.ndarray) -> np.ndarray:
 def _inverse(blocks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Inverses of the symmetric ``blocks`` and their numbers of negative eigenvalues (over the last axis
     before the block)."""
-    e, v = np.linalg.eigh(blocks)
+    e = np.linalg.eigvalsh(blocks)  # values only, and an LU inverse: 2/3 of the time of eigh's vectors
     scale = np.max(np.abs(e), axis=-1, keepdims=True)
     if np.any(np.abs(e) <= PIVOT_TOL * np.maximum(scale, 1e-300)):
         raise SingularPivot("a pivot block of the block elimination is singular")
-    return (v / e[..., None, :]) @ _t(v), np.sum(e < 0, axis=(-1, -2))
+    inv = np.linalg.inv(blocks)
+    return 0.5 * (inv + _t(inv)), np.sum(e < 0, axis=(-1, -2))
 
 
 @dataclass

@@ -357,13 +357,17 @@ class _Banded:
         return (v + self.solve(f, np.zeros_like(v), -cont, -bound))[:, 0]
 
 
-def _ritz(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues (ascending) and vectors of the pencil (A, B) on the range of B (B ≥ 0)."""
-    s, U = np.linalg.eigh(0.5 * (B + B.T))
-    keep = s > 1e-12 * max(s[-1], 1e-300)
-    W = U[:, keep] / np.sqrt(s[keep])
-    vals, vecs = np.linalg.eigh(W.T @ (0.5 * (A + A.T)) @ W)
-    return vals, W @ vecs
+def _ritz(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Eigenvalues (ascending) of the pencil (A, B), B positive definite (Cholesky), or on the range of B when it
+    is only semi-definite to rounding."""
+    try:
+        Li = np.linalg.inv(np.linalg.cholesky(0.5 * (B + B.T)))
+        return np.linalg.eigvalsh(Li @ (0.5 * (A + A.T)) @ Li.T)
+    except np.linalg.LinAlgError:
+        s, U = np.linalg.eigh(0.5 * (B + B.T))
+        W = U[:, s > 1e-12 * max(s[-1], 1e-300)]
+        W = W / np.sqrt(s[s > 1e-12 * max(s[-1], 1e-300)])
+        return np.linalg.eigvalsh(W.T @ (0.5 * (A + A.T)) @ W)
 
 
 def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6, steps: int = 16) -> tuple[np.ndarray, bool]:
@@ -380,8 +384,8 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
         V = np.linalg.qr(V)[0]
         MV = space.mv(V)
         Q, HQ, MQ = np.hstack([Q, V]), np.hstack([HQ, space.hv(V)]), np.hstack([MQ, MV])
-        vals = _ritz(Q.T @ HQ, Q.T @ MQ)[0]
-        if previous is not None and len(vals) > want and np.all(
+        vals = _ritz(Q.T @ HQ, Q.T @ MQ)
+        if previous is not None and len(previous) >= want and len(vals) > want and np.all(
                 np.abs(vals[:want] - previous[:want]) <= 1e-9 * np.maximum(np.abs(vals[:want]), 1.0)):
             return vals, True
         previous = vals
