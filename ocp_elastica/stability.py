@@ -376,15 +376,17 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
     the wanted eigenvalues, or near them), until the ``want`` smallest change by less than 1e-9 relative (the
     flag: whether they did within ``steps``)."""
     V = space.solve(f, space.mv(np.random.default_rng(0).standard_normal((space.size, block))))
-    Q, HQ, MQ = (np.zeros((space.size, 0)) for _ in range(3))
+    Q = np.zeros((space.size, 0))
+    A, B = np.zeros((0, 0)), np.zeros((0, 0))  # Qᵀ H Q and Qᵀ M Q, grown by the new block's rows and columns
     previous = None
     for _ in range(steps):
         for _ in range(2):
             V = V - Q @ (Q.T @ V)
         V = np.linalg.qr(V)[0]
         MV = space.mv(V)
-        Q, HQ, MQ = np.hstack([Q, V]), np.hstack([HQ, space.hv(V)]), np.hstack([MQ, MV])
-        vals = _ritz(Q.T @ HQ, Q.T @ MQ)
+        A, B = (np.block([[P, Q.T @ PV], [PV.T @ Q, V.T @ PV]]) for P, PV in ((A, space.hv(V)), (B, MV)))
+        Q = np.hstack([Q, V])
+        vals = _ritz(A, B)
         if previous is not None and len(previous) >= want and len(vals) > want and np.all(
                 np.abs(vals[:want] - previous[:want]) <= 1e-9 * np.maximum(np.abs(vals[:want]), 1.0)):
             return vals, True
