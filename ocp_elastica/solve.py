@@ -243,9 +243,9 @@ class Solver:
     # ------------------------------------------------------------------ second variation
     def kkt(self) -> "KKT | None":
         """The KKT data of the energy-minimisation NLP at the last converged solution (None before one): the
-        ``minimize`` transcription of this problem on this mesh (in minimize mode the NLP this Solver solved) — whose
-        objective is the bending energy — at
-        the solved curve, with its exact sparse Hessian of the Lagrangian and constraint Jacobian
+        ``minimize`` transcription of this problem on this mesh (in minimize mode the NLP this Solver solved) —
+        whose objective is the bending energy — at the solved curve, with its exact sparse Hessian of the
+        Lagrangian and constraint Jacobian
         (:mod:`ocp_elastica.stability` reduces them). The controls are the geometry's
         :meth:`energy_controls` (a stationary solve's from its Euler–Lagrange equation); the multipliers are
         fitted by least squares (:func:`ocp_elastica.stability.kkt_point`)."""
