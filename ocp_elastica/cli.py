@@ -68,6 +68,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="figure style: standard panels, or paper (the curve as a band whose width follows ϱ)")
     p.add_argument("--stability", action="store_true",
                    help="also compute the stability index (solver.stability; README, Stability)")
+    p.add_argument("--tries", type=int, metavar="N", help="solve from N distinct guesses and report every distinct "
+                   "certified curve ([initial] tries; README, More than one answer)")
     p.add_argument("-q", "--quiet", action="store_true", help="print only the status line (no progress on stderr)")
     b = sub.add_parser("bench", help="measure accuracy against wall time (ours, RK4 shooting and solve_bvp)",
                        description=BENCH_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -157,6 +159,8 @@ def _solve(args: argparse.Namespace) -> int:
             changes["output__formats"] = [f.strip() for f in args.formats.split(",") if f.strip()]
         if args.style is not None:
             changes["output__style"] = args.style
+        if args.tries is not None:
+            changes["initial__tries"] = args.tries
         if changes:
             problem = problem.replace(**changes)
     except ProblemError as exc:
@@ -268,6 +272,7 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
         return
     m, r, so = sol.multipliers, sol.residuals, sol.solver
     from .stability import summary as stability_line
+    from .tries import summary as tries_line
 
     tried = " → ".join(str(h["intervals"]) for h in (sol.mesh or {}).get("history", [])
                        if h["status"] != "not attempted")
@@ -298,6 +303,7 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
                                  if sol.error_estimate else f"none ({_no_estimate(sol)})"),
         f"  Ipopt            {so['ipopt_status']}, {so['iterations']} iterations",
         f"  stability        {stability_line(sol.stability)}",
+        *([f"  tries            {tries_line(sol)}"] if sol.tries else []),
         f"  wall time        build {so['build_seconds']:.3f} s, Ipopt {so['solve_seconds']:.3f} s"
         + (f" over {so['solves']} solves, total {so['total_seconds']:.3f} s" if "solves" in so else ""),
         "  wrote            " + ", ".join(str(p) for p in written),

@@ -451,3 +451,35 @@ def fit_spatial_constants(guess: SpatialGuess, rho: np.ndarray) -> tuple[np.ndar
         rhs.append(r * w)
     sol = np.linalg.lstsq(np.vstack(rows), np.concatenate(rhs), rcond=None)[0]
     return sol[0:3], sol[3:6]
+
+
+# ----------------------------------------------------------------------------- perturbations ([initial] tries)
+def low_modes(sigma: np.ndarray, coefficients: np.ndarray, closed: bool) -> np.ndarray:
+    """Σ_j c_j φ_j(σ) at σ = s/L, with modes that vanish at both ends: open curves φ_j = sin(jπσ), j = 1 … m;
+    closed curves the periodic pairs sin(2πjσ), 1 − cos(2πjσ) (``coefficients`` of length 2m, sines first),
+    so a perturbed angle keeps the start gauge and the turning number. ``coefficients``: (m,) or (m, n)
+    for n perturbed fields; returns (len(σ),) or (len(σ), n)."""
+    c = np.asarray(coefficients, dtype=float)
+    if closed:
+        m = len(c) // 2
+        j = np.arange(1, m + 1)
+        modes = np.hstack([np.sin(2 * np.pi * np.outer(sigma, j)), 1 - np.cos(2 * np.pi * np.outer(sigma, j))])
+    else:
+        modes = np.sin(np.pi * np.outer(sigma, np.arange(1, len(c) + 1)))
+    return modes @ c
+
+
+def perturbed(guess: "Guess | SpatialGuess", coefficients: np.ndarray, closed: bool) -> "Guess | SpatialGuess":
+    """``guess`` with its tangent turned by the low modes of :func:`low_modes` (radians): in 2-D θ + Σ c_j φ_j
+    (``coefficients`` (m,)), in 3-D T tilted towards its parallel normal U and T × U by two such sums
+    (``coefficients`` (m, 2)), renormalised. The start point and the tangents at both ends are kept; the
+    positions are re-integrated from the tangent and the guess's constants are dropped (they are fitted again)."""
+    s = guess.s
+    sigma = (s - s[0]) / (s[-1] - s[0])
+    delta = low_modes(sigma, coefficients, closed)
+    if isinstance(guess, Guess):
+        theta = guess.theta + delta
+        return _from_theta(s, theta, np.gradient(theta, s, edge_order=2), guess.position[0])
+    t, u = guess.tangent, guess.normal
+    tangent = t + delta[:, :1] * u + delta[:, 1:2] * np.cross(t, u)
+    return _spatial_from_tangent(s, tangent, u[0], guess.position[0])

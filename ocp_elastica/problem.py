@@ -549,9 +549,12 @@ def _check_turning(check: _Checker, t0: list | None, t1: list | None, turning: f
                          f"{base:.9g} + k (e.g. {near:.9g} or {near + 1:.9g}), got {turning:.9g}")
 
 
+MAX_TRIES = 64  # [initial] tries: solves from that many distinct guesses (ocp_elastica.tries)
+
+
 def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:
     allowed = ("shape", "turns", "tilt", "perturbation", "a", "b", "c", "position", "tangent", "path", "p", "q",
-               "pitch")
+               "pitch", "tries", "seed")
     t = check.table(data, "initial", allowed)
     dim, closed = curve["dimension"], curve["closed"]
     if closed:
@@ -567,7 +570,7 @@ def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:
     if dim == 2:
         per_shape.update(circle=("turns",), figure_eight=())
     for key in t:
-        if key != "shape" and key not in per_shape[shape]:
+        if key not in ("shape", "tries", "seed") and key not in per_shape[shape]:
             raise check.fail(f"initial.{key}", f"not an option of shape '{shape}' "
                              f"(expected: {', '.join(per_shape[shape]) or 'none'})")
     if shape in ("torus_knot", "helix") and dim != 3:
@@ -578,6 +581,9 @@ def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:
         raise check.fail("initial.shape", f"shape '{shape}' is open: for a closed curve use circle, figure_eight, "
                          "torus_knot, shooting or file")
     out: dict[str, Any] = {"shape": shape}
+    for key, high in (("tries", MAX_TRIES), ("seed", 2 ** 63 - 1)):  # absent = 1 try (the guess), seed 0
+        if key in t:
+            out[key] = check.integer(t, f"initial.{key}", low=1 if key == "tries" else 0, high=high)
     if shape == "circle":
         turns = curve["turning_number"] if curve["turning_number"] else 1
         out["turns"] = check.integer(t, "initial.turns", turns, -MAX_COUNT if dim == 2 else 1, MAX_COUNT)

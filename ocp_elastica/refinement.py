@@ -66,7 +66,12 @@ def solve(problem: Problem, step: Step = fresh_step) -> Solution:
     ``solver.time_limit`` the work stops at that many seconds: the best converged solution so far (else the
     stopped one) is returned as "not_converged". Progress goes to the active :func:`progress.monitor`.
     ``step(problem, mesh, start)`` runs each solve (default :func:`fresh_step`; a sweep passes one that
-    re-solves solvers it built before)."""
+    re-solves solvers it built before). With ``[initial] tries`` > 1 (and the default ``step``) the problem is
+    solved from that many guesses and the answer carries the others (:func:`ocp_elastica.tries.solve_tries`)."""
+    if step is fresh_step and problem.initial.get("tries", 1) > 1:
+        from .tries import solve_tries
+
+        return solve_tries(problem)
     with progress.monitor(problem.solver["time_limit"]) as mon:
         return _refine(problem, mon, step)
 

@@ -86,6 +86,8 @@ class Solution:
     conventions: str = ("arc length s; T = γ'; planar: T' = κ JT (J = +90° rotation), ϱκ = −⟨Ja, γ⟩ + c, "
                         "Λ = ½ϱκ² − ⟨a, T⟩; B = ½∫ϱ|T'|² ds")
     collocation: dict | None = None
+    alternatives: list | None = None  # with [initial] tries > 1: every distinct certified curve (ocp_elastica.tries)
+    tries: dict | None = None  # with [initial] tries > 1: count, seed, each try's label, status, energy
     extra: dict = field(default_factory=dict)
 
     @property
