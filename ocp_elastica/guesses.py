@@ -455,17 +455,17 @@ def fit_spatial_constants(guess: SpatialGuess, rho: np.ndarray) -> tuple[np.ndar
 
 # ----------------------------------------------------------------------------- perturbations ([initial] tries)
 def low_modes(sigma: np.ndarray, coefficients: np.ndarray, closed: bool) -> np.ndarray:
-    """Σ_j c_j φ_j(σ) at σ = s/L, with modes that vanish at both ends: open curves φ_j = sin(jπσ), j = 1 … m;
-    closed curves the periodic pairs sin(2πjσ), 1 − cos(2πjσ) (``coefficients`` of length 2m, sines first),
-    so a perturbed angle keeps the start gauge and the turning number. ``coefficients``: (m,) or (m, n)
-    for n perturbed fields; returns (len(σ),) or (len(σ), n)."""
+    """Σ_j c_j φ_j(σ) at σ = s/L over 2m low modes, in pairs of rising frequency: open curves sin(jπσ),
+    cos(jπσ) (the sines keep both end angles, the cosines turn them: pinned ends), closed curves sin(2πjσ),
+    1 − cos(2πjσ) (periodic and zero at σ = 0 and 1: a perturbed angle keeps the start gauge and the turning
+    number), j = 1 … m. ``coefficients``: (2m,) or (2m, n) for n perturbed fields; returns (len(σ),) or
+    (len(σ), n)."""
     c = np.asarray(coefficients, dtype=float)
-    if closed:
-        m = len(c) // 2
-        j = np.arange(1, m + 1)
-        modes = np.hstack([np.sin(2 * np.pi * np.outer(sigma, j)), 1 - np.cos(2 * np.pi * np.outer(sigma, j))])
-    else:
-        modes = np.sin(np.pi * np.outer(sigma, np.arange(1, len(c) + 1)))
+    j = np.repeat(np.arange(1, len(c) // 2 + 1), 2)
+    arg = (2 if closed else 1) * np.pi * np.outer(sigma, j)
+    even = np.arange(len(c)) % 2 == 0
+    cosine = np.cos(arg)
+    modes = np.where(even, np.sin(arg), 1 - cosine if closed else cosine)
     return modes @ c
 
 

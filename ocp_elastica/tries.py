@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -26,7 +27,7 @@ from .solution import Solution
 from .solve import Solver
 from .status import Status
 
-MODES = 3  # low modes in a perturbation
+MODES = 3  # frequencies in a perturbation (two modes each: guesses.low_modes)
 AMPLITUDE = 2.0  # radians: the perturbed mode's coefficient
 NOISE = 0.2  # radians: the standard deviation of the other modes' coefficients
 ENERGY_TOL = 1e-6  # relative energy difference below which two curves may be the same (also ≥ 100·tol)
@@ -54,7 +55,7 @@ def starts(problem: Problem, count: int, seed: int = 0) -> list[Start]:
         shapes = ["circle", "figure_eight"] + (["torus_knot"] if problem.dimension == 3 else [])
     out = [Start(f"the guess ({own})")]
     out += [Start(f"shape {s}", shape=s) for s in shapes if s != own]
-    n_modes = MODES * (2 if problem.closed else 1)
+    n_modes = 2 * MODES
     n = 0
     while len(out) < count:
         # the n-th perturbation: ±AMPLITUDE in one mode (mode 1 up, mode 1 down, mode 2 up, …; in 3-D first
@@ -80,19 +81,31 @@ class Attempt:
     check: Solver | None
 
 
-def attempt(problem: Problem, start: Start) -> Attempt:
-    """Solve ``problem`` (refined, certified, without the stability analysis) from the guess of ``start``."""
+def start_solver(problem: Problem, start: Start, mesh: np.ndarray | None = None) -> Solver:
+    """A Solver of ``problem`` on ``mesh`` whose initial guess is that of ``start`` (its shape, or the problem's
+    guess perturbed by its coefficients)."""
+    if start.shape is not None:
+        problem = problem.replace(initial__shape=start.shape)
+    solver = Solver(problem, mesh)
+    if start.coefficients is not None:
+        solver.guess = perturbed(solver.guess, start.coefficients, problem.closed)
+    return solver
+
+
+def attempt(problem: Problem, start: Start, warm: Any = None) -> Attempt:
+    """Solve ``problem`` (refined, certified, without the stability analysis) from the guess of ``start``, or,
+    with ``warm`` (what :class:`~ocp_elastica.solve.Solver` reads from a ``start`` Solver: ``warm_trajectory``,
+    ``guess``, ``model``), from that solution."""
     from .refinement import solve
 
     pr = problem.replace(solver__stability=False)
-    if start.shape is not None:
-        pr = pr.replace(initial__shape=start.shape)
     built: list[tuple[Solver, Solver | None]] = []
 
     def step(p: Problem, mesh: np.ndarray | None, previous: Solver | None) -> tuple[Solver, Solution]:
-        solver = Solver(p, mesh, start=previous)
-        if previous is None and start.coefficients is not None:
-            solver.guess = perturbed(solver.guess, start.coefficients, p.closed)
+        if previous is None and warm is None:
+            solver = start_solver(p, start, mesh)
+        else:
+            solver = Solver(p, mesh, start=previous if previous is not None else warm)
         built.append((solver, previous))
         return solver, solver.solve()
 

@@ -1,0 +1,228 @@
+"""Several stationary curves of one problem by deflation, and the ``explore`` command.
+
+Deflation (P. E. Farrell, Á. Birkisson, S. W. Funke, *Deflation techniques for finding distinct solutions of
+nonlinear partial differential equations*, SIAM J. Sci. Comput. 37 (2015)): once a root w* of the stationary
+system g(w) = 0 is known, the roots of M(w)·g(w) = 0 with M(w) = 1/‖w − w*‖ᵖ + σ are the other roots of g
+(M > 0 everywhere, and M·g does not vanish as w → w*), so a solve from the same guess must go elsewhere. Here
+M is a product over every curve found so far; the norm is the root mean square over the mesh-point states and
+the constants (cheap gradient). :class:`Deflated` builds the deflated NLP once — the known solutions' values
+and an on/off mask are NLP parameters — with M as one extra unknown μ and the row μ − M(w) = 0, so the Jacobian
+stays sparse (a column for μ and one row over the deflated entries) instead of gaining the dense rank-one term
+g∇Mᵀ. Every root it finds is then solved again on the undeflated problem, refined and certified like any solve
+(:func:`ocp_elastica.tries.attempt` with this start), and only then counts; distinct curves are those that
+:func:`ocp_elastica.tries.same_curve` does not identify, each with its stability index.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from . import progress
+from .interrupt import checkpoint
+from .problem import Problem
+from .solution import Solution
+from .solve import Solver
+from .status import ipopt_tolerance
+from .trajectory import Trajectory
+from .transcription import transcribe
+from .tries import Distinct, Start, attempt, collect, entry, start_solver, starts
+
+POWER = 2  # p of the deflation operator
+SHIFT = 1.0  # σ of the deflation operator
+MAX_COUNT = 64  # --count cap
+MAX_STEP = 1.0  # largest change of a scaled variable in one deflated Newton step
+ATTEMPTS_PER_CURVE = 3  # deflated solves allowed per curve asked for (mirror images and failures use some)
+
+
+class Deflated:
+    """Deflated Newton on the square stationary system of ``solver``'s problem and mesh, for up to ``slots``
+    known roots.
+
+    F(w) = M(w)·g(w) with M(w) = Π_k (1 + m_k (‖w − w_k‖⁻ᵖ + σ − 1)) over the slots (mask m_k ∈ {0, 1}); M and
+    ∇M are one CasADi Function built once, with the known roots and the mask as inputs. Its Newton step solves
+    (M J + g ∇Mᵀ) δ = −M g, which by Sherman–Morrison is the undeflated Newton step δ_N = −J⁻¹g scaled by
+    1 / (1 − ∇Mᵀδ_N / M) (Farrell–Birkisson–Funke 2015, eq. 3.3): one sparse solve with the stationary
+    transcription's own Jacobian per iteration, capped at :data:`MAX_STEP` in every scaled variable. (A
+    monotone line search on ‖F‖ stalls where ∇Mᵀδ_N ≈ M; the capped full steps do not.)"""
+
+    def __init__(self, solver: Solver, slots: int):
+        self.solver, self.slots = solver, slots
+        lay = solver.layout
+        _, _, _, derivatives = transcribe(solver.model, solver.scheme, solver.mesh, minimize=False)
+        self.jacobian = derivatives["jac_g"]
+        self.square = solver.model.n_branch == 0 and lay.n_w() == solver.nlpsol.size1_out("g")
+        self.index = _deflated_entries(lay)
+        x = ca.SX.sym("x", len(self.index))
+        known = ca.SX.sym("known", len(self.index), slots)
+        mask = ca.SX.sym("mask", slots)
+        M = 1
+        for k in range(slots):
+            d2 = ca.sumsqr(x - known[:, k]) / len(self.index)
+            M = M * (1 + mask[k] * (d2 ** (-POWER / 2) + SHIFT - 1))
+        self.M = ca.Function("deflation", [x, known, mask], [M, ca.gradient(M, x)])
+        self.tol = 1e3 * ipopt_tolerance(solver.problem.solver["tol"])  # the polish that follows tightens it
+        self.max_iter = solver.problem.solver["max_iter"]
+        self.known = np.full((len(self.index), slots), 1e6)
+        self.mask = np.zeros(slots)
+        self.count = 0
+
+    def deflate(self, w: np.ndarray) -> None:
+        """Add the root ``w`` (the solver's variable vector) to the known roots."""
+        if self.count < self.slots:
+            self.known[:, self.count] = w[self.index]
+            self.mask[self.count] = 1.0
+            self.count += 1
+
+    def _residual(self, w: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, Any, float, np.ndarray]:
+        g, J = self.jacobian(w, p)
+        M, dM = self.M(w[self.index], self.known, self.mask)
+        return np.asarray(g).ravel(), J, float(M), np.asarray(dM).ravel()
+
+    def solve(self, w0: np.ndarray) -> np.ndarray | None:
+        """A root of the deflated system from ``w0`` (the solver's variables): ‖g‖∞ ≤ the Ipopt tolerance of the
+        problem's ``solver.tol``, within ``solver.max_iter`` damped Newton steps; None when it fails."""
+        if not self.square:
+            return None
+        s = self.solver
+        p = np.concatenate([s.rho_points, s.model.boundary_params])
+        w = np.array(w0, dtype=float)
+        g, J, M, dM = self._residual(w, p)
+        for _ in range(self.max_iter):
+            checkpoint("ipopt")
+            if np.max(np.abs(g)) <= self.tol:
+                return w
+            try:
+                step = -np.asarray(ca.solve(J, ca.DM(g), "csparse")).ravel()
+            except RuntimeError:  # a singular Jacobian (e.g. at a straight line): this start cannot go on
+                return None
+            if not np.all(np.isfinite(step)):
+                return None
+            grad = np.zeros_like(w)
+            grad[self.index] = dM
+            denominator = 1 - float(grad @ step) / M
+            if abs(denominator) < 1e-12:
+                return None
+            step /= denominator
+            step *= min(1.0, MAX_STEP / np.max(np.abs(step)))
+            w = w + step
+            g, J, M, dM = self._residual(w, p)
+            if not np.all(np.isfinite(g)):
+                return None
+        return None
+
+
+def _deflated_entries(lay) -> np.ndarray:
+    """Indices in w of the mesh-point states (the first node of every interval and the end state) and of the
+    first copy of the constants: the entries of the deflation norm."""
+    nodes = np.arange(lay.N) * (lay.d + 1)
+    states = (lay.nx * nodes[:, None] + np.arange(lay.nx)[None, :]).ravel()
+    end = lay.nx * lay.n_nodes + np.arange(lay.nx)
+    constants = lay.nx * (lay.n_nodes + 1) + lay.nu * lay.n_points + np.arange(lay.ng)
+    return np.concatenate([states, end, constants])
+
+
+@dataclass
+class _WarmStart:
+    """What :class:`~ocp_elastica.solve.Solver` reads from its ``start``: a trajectory to interpolate, the guess
+    and the model (its rotation gauge)."""
+
+    warm_trajectory: Trajectory
+    guess: Any
+    model: Any
+
+
+@dataclass
+class Exploration:
+    """The result of :func:`explore`: the distinct certified curves (``curves``, by energy, each with its
+    stability index), every deflated solve (``log``), the count asked for and whether it was interrupted."""
+
+    problem: Problem
+    count: int
+    curves: list[Distinct] = field(default_factory=list)
+    log: list[dict] = field(default_factory=list)
+    seconds: float = 0.0
+    interrupted: bool = False
+
+    @property
+    def solutions(self) -> list[Solution]:
+        """The distinct curves' solutions, lowest energy first, with their stability in ``stability``."""
+        import dataclasses
+
+        return [dataclasses.replace(d.attempt.solution, stability=d.stability)
+                for d in sorted(self.curves, key=lambda d: d.attempt.solution.energy)]
+
+    def index(self, stem: str) -> dict:
+        """The ``<stem>_explore.json`` index: one entry per curve (file, energy, index, stable, constants, …)."""
+        ordered = sorted(self.curves, key=lambda d: d.attempt.solution.energy)
+        rows = []
+        for k, d in enumerate(ordered, 1):
+            row = entry(d.attempt.solution, d.stability, d.found_by)
+            row.pop("answer")
+            rows.append({"file": f"{stem}_{k}.json", **row})
+        return {"name": self.problem.name, "count": self.count, "found": len(rows), "mode": "stationary",
+                "deflation": {"power": POWER, "shift": SHIFT, "norm": "root mean square over the mesh-point "
+                              "states and the constants (scaled)"},
+                "interrupted": self.interrupted, "seconds": self.seconds, "curves": rows, "solves": self.log}
+
+
+def explore(problem: Problem, count: int, *, attempts: int | None = None) -> Exploration:
+    """Find up to ``count`` distinct certified stationary curves of ``problem`` (solved in ``stationary`` mode
+    whatever its file says) by deflation from its guess, then from the other starts of
+    :func:`ocp_elastica.tries.starts` when a deflated solve fails; at most ``attempts`` deflated solves
+    (default :data:`ATTEMPTS_PER_CURVE` per curve asked for, plus 2). Progress goes to the active monitor; a
+    Ctrl-C ends the search and returns what was found with ``interrupted`` set."""
+    pr = problem.replace(solver__mode="stationary", solver__stability=False)
+    attempts = ATTEMPTS_PER_CURVE * count + 2 if attempts is None else attempts
+    result = Exploration(pr, count)
+    t0 = time.perf_counter()
+    with progress.monitor(pr.solver["time_limit"]) as mon:
+        try:
+            _search(pr, count, attempts, result, mon)
+        except KeyboardInterrupt:
+            result.interrupted = True
+    result.seconds = time.perf_counter() - t0
+    return result
+
+
+def _search(pr: Problem, count: int, attempts: int, result: Exploration, mon: progress.Monitor) -> None:
+    from .tries import _say
+
+    plan = starts(pr, attempts, pr.initial.get("seed", 0))
+    deflated: Deflated | None = None
+    used = 0
+    for start in plan:
+        base = start_solver(pr, start)
+        if deflated is None:
+            deflated = Deflated(base, attempts)
+        states, controls, G = base.geometry.initial_point(base)
+        w0 = base.layout.join_w(states[:, :-1], states[:, -1], controls, G)
+        while used < attempts and len(result.curves) < count and not mon.expired():
+            used += 1
+            _say(mon, f"deflated solve {used} from {start.label} ({deflated.count} known roots)")
+            w = deflated.solve(w0)
+            if w is None:
+                result.log.append({"start": start.label, "known": deflated.count, "status": "not_converged"})
+                _say(mon, f"  deflated solve {used}: the deflated Newton iteration did not converge; next start")
+                break
+            deflated.deflate(w)
+            warm = _WarmStart(Trajectory.from_nlp(base.grid, base.layout, w), base.guess, base.model)
+            att = attempt(pr, Start(f"deflation from {start.label}"), warm)
+            before = len(result.curves)
+            collect(pr, [att], result.curves, mon)
+            status = "new" if len(result.curves) > before else (
+                "known" if att.solution.status == "solved" else att.solution.status)
+            result.log.append({"start": start.label, "known": deflated.count - 1, "status": status,
+                               "energy": att.solution.energy})
+            _say(mon, f"  deflated solve {used}: B = {att.solution.energy:.10g}, {status}; "
+                      f"{len(result.curves)} of {count} distinct curves")
+        if used >= attempts or len(result.curves) >= count or mon.expired():
+            return
