@@ -83,6 +83,9 @@ def _parser() -> argparse.ArgumentParser:
 
     add_export_parser(sub)
     add_sweep_parser(sub)
+    from .explore import add_parser as add_explore_parser
+
+    add_explore_parser(sub)
     return parser
 
 
@@ -104,6 +107,10 @@ def main(argv: list[str] | None = None) -> int:
             from .sweep import command
 
             return command(args)
+        if args.command == "explore":  # keeps the curves found before a Ctrl-C, and says so itself
+            from .explore import command as explore
+
+            return explore(args)
         with interruptible():
             if args.command == "bench":
                 return _bench(args)

@@ -23,18 +23,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from . import progress
 from .interrupt import checkpoint
 from .problem import Problem
-from .solution import Solution
-from .solve import Solver
-from .status import ipopt_tolerance
-from .trajectory import Trajectory
-from .transcription import transcribe
-from .tries import Distinct, Start, attempt, collect, entry, start_solver, starts
+
+# CasADi and the solver are imported where they are used, so that `ocp-elastica --help` does not load them
 
 POWER = 2  # p of the deflation operator
 SHIFT = 1.0  # σ of the deflation operator
@@ -54,7 +49,12 @@ class Deflated:
     transcription's own Jacobian per iteration, capped at :data:`MAX_STEP` in every scaled variable. (A
     monotone line search on ‖F‖ stalls where ∇Mᵀδ_N ≈ M; the capped full steps do not.)"""
 
-    def __init__(self, solver: Solver, slots: int):
+    def __init__(self, solver: Any, slots: int):
+        import casadi as ca
+
+        from .status import ipopt_tolerance
+        from .transcription import transcribe
+
         self.solver, self.slots = solver, slots
         lay = solver.layout
         _, _, _, derivatives = transcribe(solver.model, solver.scheme, solver.mesh, minimize=False)
@@ -90,6 +90,8 @@ class Deflated:
     def solve(self, w0: np.ndarray) -> np.ndarray | None:
         """A root of the deflated system from ``w0`` (the solver's variables): ‖g‖∞ ≤ the Ipopt tolerance of the
         problem's ``solver.tol``, within ``solver.max_iter`` damped Newton steps; None when it fails."""
+        import casadi as ca
+
         if not self.square:
             return None
         s = self.solver
@@ -135,7 +137,7 @@ class _WarmStart:
     """What :class:`~ocp_elastica.solve.Solver` reads from its ``start``: a trajectory to interpolate, the guess
     and the model (its rotation gauge)."""
 
-    warm_trajectory: Trajectory
+    warm_trajectory: Any  # a Trajectory
     guess: Any
     model: Any
 
@@ -147,13 +149,13 @@ class Exploration:
 
     problem: Problem
     count: int
-    curves: list[Distinct] = field(default_factory=list)
+    curves: list = field(default_factory=list)
     log: list[dict] = field(default_factory=list)
     seconds: float = 0.0
     interrupted: bool = False
 
     @property
-    def solutions(self) -> list[Solution]:
+    def solutions(self) -> list:
         """The distinct curves' solutions, lowest energy first, with their stability in ``stability``."""
         import dataclasses
 
@@ -162,6 +164,8 @@ class Exploration:
 
     def index(self, stem: str) -> dict:
         """The ``<stem>_explore.json`` index: one entry per curve (file, energy, index, stable, constants, …)."""
+        from .tries import entry
+
         ordered = sorted(self.curves, key=lambda d: d.attempt.solution.energy)
         rows = []
         for k, d in enumerate(ordered, 1):
@@ -194,7 +198,8 @@ def explore(problem: Problem, count: int, *, attempts: int | None = None) -> Exp
 
 
 def _search(pr: Problem, count: int, attempts: int, result: Exploration, mon: progress.Monitor) -> None:
-    from .tries import _say
+    from .trajectory import Trajectory
+    from .tries import Start, attempt, collect, say, start_solver, starts
 
     plan = starts(pr, attempts, pr.initial.get("seed", 0))
     deflated: Deflated | None = None
@@ -207,11 +212,11 @@ def _search(pr: Problem, count: int, attempts: int, result: Exploration, mon: pr
         w0 = base.layout.join_w(states[:, :-1], states[:, -1], controls, G)
         while used < attempts and len(result.curves) < count and not mon.expired():
             used += 1
-            _say(mon, f"deflated solve {used} from {start.label} ({deflated.count} known roots)")
+            say(mon, f"deflated solve {used} from {start.label} ({deflated.count} known roots)")
             w = deflated.solve(w0)
             if w is None:
                 result.log.append({"start": start.label, "known": deflated.count, "status": "not_converged"})
-                _say(mon, f"  deflated solve {used}: the deflated Newton iteration did not converge; next start")
+                say(mon, f"  deflated solve {used}: the deflated Newton iteration did not converge; next start")
                 break
             deflated.deflate(w)
             warm = _WarmStart(Trajectory.from_nlp(base.grid, base.layout, w), base.guess, base.model)
@@ -222,7 +227,117 @@ def _search(pr: Problem, count: int, attempts: int, result: Exploration, mon: pr
                 "known" if att.solution.status == "solved" else att.solution.status)
             result.log.append({"start": start.label, "known": deflated.count - 1, "status": status,
                                "energy": att.solution.energy})
-            _say(mon, f"  deflated solve {used}: B = {att.solution.energy:.10g}, {status}; "
+            say(mon, f"  deflated solve {used}: B = {att.solution.energy:.10g}, {status}; "
                       f"{len(result.curves)} of {count} distinct curves")
         if used >= attempts or len(result.curves) >= count or mon.expired():
             return
+
+
+HELP = """\
+Find up to COUNT distinct stationary curves of a problem (solved in stationary mode whatever the file says) by
+deflation: after each curve found, the stationary system is deflated by that solution and solved again from the
+same guess, then from the other starts of [initial] tries (the shipped shapes, low-mode perturbations) when that
+fails; every root is re-solved on the undeflated system, refined and certified before it counts, and gets its
+stability index. Writes DIR/<stem>_<k>.json (the usual solution JSON, k = 1 … by energy), DIR/<stem>_explore.json
+(the index: every curve's file, energy, index, constants; every deflated solve) and DIR/<stem>_explore.png (a
+contact sheet of the curves, titled with B and the index).
+
+exit codes: 0 at least one certified curve, 1 none, 2 invalid input (nothing written), 130 interrupted (the
+curves found so far are written)
+"""
+
+
+def add_parser(sub: Any) -> None:
+    """Register ``ocp-elastica explore`` on the subparsers ``sub``."""
+    p = sub.add_parser("explore", help="find several distinct stationary curves of a problem (deflation)",
+                       description=HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("problem", metavar="PROBLEM", help="problem definition file (TOML)")
+    p.add_argument("--count", type=int, default=3, metavar="N",
+                   help=f"distinct curves wanted (1 … {MAX_COUNT}; default 3)")
+    p.add_argument("-o", "--output-dir", required=True, metavar="DIR", help="directory for the curves' files")
+    p.add_argument("--no-plot", action="store_true", help="do not write the contact sheet PNG")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+
+
+def command(args: argparse.Namespace) -> int:
+    """Run ``ocp-elastica explore`` from parsed options; returns the exit code."""
+    from .outputs import OutputError, prepare_directory, remove_created
+    from .problem import ProblemError, load_problem
+
+    def say(line: str) -> None:
+        try:
+            print(line, file=sys.stderr, flush=True)
+        except OSError:
+            pass
+
+    if not 1 <= args.count <= MAX_COUNT:
+        say(f"ocp-elastica explore: invalid input: --count: expected an integer from 1 to {MAX_COUNT}, "
+            f"got {args.count}")
+        return 2
+    path, out = Path(args.problem), Path(args.output_dir)
+    try:
+        problem = load_problem(path)
+        created = prepare_directory(out)
+    except ProblemError as exc:
+        say(f"ocp-elastica explore: invalid input: {exc}")
+        return 2
+    except OutputError as exc:
+        say(f"ocp-elastica explore: invalid input (-o): {exc}; nothing written")
+        return 2
+    except KeyboardInterrupt:
+        say("ocp-elastica explore: interrupted; no output written")
+        return 130
+    written: list[Path] = []
+    try:
+        return _run(problem, path.stem, out, args, written, say)
+    except KeyboardInterrupt:
+        say("ocp-elastica explore: interrupted while writing; no output written")
+        return 130
+    except Exception as exc:  # never a traceback
+        say(f"ocp-elastica explore: internal error ({type(exc).__name__}: {exc}); nothing written. Please report it.")
+        return 1
+    finally:
+        if not written:
+            remove_created(created)
+
+
+def _run(problem: Problem, stem: str, out: Path, args: argparse.Namespace, written: list[Path], say) -> int:
+    from .outputs import Staged
+
+    with progress.monitor(stream=None if args.quiet else sys.stderr):
+        result = explore(problem, args.count)
+    index = result.index(stem)
+    solutions = result.solutions
+    with Staged() as staged:
+        try:
+            for k, sol in enumerate(solutions, 1):
+                staged.write_text(out / f"{stem}_{k}.json", sol.to_json())
+            staged.write_text(out / f"{stem}_explore.json", json.dumps(index, indent=1, allow_nan=False) + "\n")
+            if not args.no_plot:
+                from .plotting import contact_sheet, png
+
+                titles = [f"{k}: B = {row['energy']:.6g}, " + _stability_word(row)
+                          for k, row in enumerate(index["curves"], 1)]
+                staged.write_bytes(out / f"{stem}_explore.png", png(contact_sheet(solutions, titles, problem.name)))
+            written.extend(staged.commit())
+        except OSError as exc:
+            say(f"ocp-elastica explore: cannot write the outputs to {out} ({exc.strerror or exc}); nothing written")
+            return 1
+    found = ", ".join(f"{row['energy']:.10g} ({_stability_word(row)})" for row in index["curves"])
+    head = "INTERRUPTED" if result.interrupted else "FOUND" if solutions else "FAILED"
+    try:
+        print(f"{head}: {len(solutions)} of {args.count} distinct curves of {problem.name}"
+              + (f": B = {found}" if found else "") + f" in {result.seconds:.1f} s; wrote "
+              + ", ".join(str(p) for p in written), flush=True)
+    except OSError:
+        pass
+    if result.interrupted:
+        say(f"ocp-elastica explore: interrupted; the {len(solutions)} curve(s) found so far are written")
+        return 130
+    return 0 if solutions else 1
+
+
+def _stability_word(row: dict) -> str:
+    if row["index"] is None:
+        return "index not computed"
+    return "stable" if row["stable"] else f"index {row['index']}" + ("" if row["stable"] is False else ", undecided")

@@ -347,3 +347,32 @@ def _rounded(values: np.ndarray, data: _Data, derived: bool, constant: bool = Fa
         note = f"constant: {value:.{digits}f}" + (f" (± {quantum:.0e})" if spread else "")
         return np.full_like(values, value), note
     return values, ""
+
+
+def contact_sheet(solutions: list[Solution], titles: list[str], name: str = ""):
+    """A grid of the curves of ``solutions`` (2-D: x, y; 3-D: the (x, y) projection), each on its own equal-aspect
+    axes titled with ``titles[k]`` (e.g. B and the stability index), the start point marked; at most four
+    columns. Returns the matplotlib Figure (Agg canvas; :func:`png` renders it)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    n = max(len(solutions), 1)
+    cols = min(4, n)
+    rows = -(-n // cols)
+    fig = Figure(figsize=(3.4 * cols, 3.2 * rows + 0.6))
+    FigureCanvasAgg(fig)
+    for k, (sol, title) in enumerate(zip(solutions, titles)):
+        ax = fig.add_subplot(rows, cols, k + 1)
+        pts = np.asarray(sol.position, dtype=float)
+        ax.plot(pts[:, 0], pts[:, 1], color="C0" if sol.status == "solved" else "red", lw=1.8)
+        ax.plot(pts[0, 0], pts[0, 1], "o", color="black", ms=4)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(title, fontsize=9)
+        ax.tick_params(labelsize=7)
+    if not solutions:
+        ax = fig.add_subplot(1, 1, 1)
+        ax.text(0.5, 0.5, "no certified curve found", ha="center", va="center", color="red")
+        ax.set_axis_off()
+    fig.suptitle(f"{name}: {len(solutions)} distinct curve{'s' if len(solutions) != 1 else ''}", fontsize=11)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
+    return fig

@@ -165,7 +165,7 @@ def entry(sol: Solution, stability: dict | None, found_by: list[str]) -> dict:
             "status": sol.status, "error_estimate": sol.error_estimate, "found_by": found_by, "answer": False}
 
 
-def _say(mon: progress.Monitor, text: str) -> None:
+def say(mon: progress.Monitor, text: str) -> None:
     """A line of progress that is never rate-limited: one per finished try."""
     if mon.stream is not None:
         try:
@@ -200,7 +200,7 @@ def collect(problem: Problem, attempts: list[Attempt], distinct: list[Distinct],
             continue
         checkpoint("stability")
         distinct.append(Distinct(att, report(att.solver, att.check), [att.start.label]))
-        _say(mon, f"  a new curve: B = {sol.energy:.10g}, {_index_text(distinct[-1].stability)}")
+        say(mon, f"  a new curve: B = {sol.energy:.10g}, {_index_text(distinct[-1].stability)}")
 
 
 def _index_text(stability: dict | None) -> str:
@@ -240,11 +240,11 @@ def solve_tries(problem: Problem, count: int | None = None) -> Solution:
         for i, start in enumerate(plan, 1):
             if attempts and mon.expired():
                 break
-            _say(mon, f"try {i}/{len(plan)}: {start.label}")
+            say(mon, f"try {i}/{len(plan)}: {start.label}")
             att = attempt(problem, start)
             attempts.append(att)
             energy = "" if att.solution.energy is None else f", B = {att.solution.energy:.10g}"
-            _say(mon, f"try {i}/{len(plan)} ({start.label}): {att.solution.status}{energy}")
+            say(mon, f"try {i}/{len(plan)} ({start.label}): {att.solution.status}{energy}")
             collect(problem, [att], distinct, mon)
     return assemble(problem, attempts, distinct, time.perf_counter() - t0, len(plan))
 
