@@ -211,6 +211,8 @@ def _search(pr: Problem, count: int, attempts: int, result: Exploration, mon: pr
         states, controls, G = base.geometry.initial_point(base)
         w0 = base.layout.join_w(states[:, :-1], states[:, -1], controls, G)
         while used < attempts and len(result.curves) < count and not mon.expired():
+            if deflated.count:
+                checkpoint("deflation")  # a test hook: Ctrl-C once a curve is known
             used += 1
             say(mon, f"deflated solve {used} from {start.label} ({deflated.count} known roots)")
             w = deflated.solve(w0)

@@ -1,0 +1,226 @@
+"""More than one answer: [initial] tries, deflation and the explore command (issue 11 §2)."""
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+from scipy.special import ellipe, ellipk
+
+import ocp_elastica as oe
+from conftest import PROBLEMS
+from ocp_elastica.tries import SHAPE_TOL, same_curve, starts
+
+R3 = math.sqrt(3) / 2
+
+# the issue's strip: clamped–clamped with a stiff Gaussian bump, ends 0.6·L apart, tangents ±60° (up, then down)
+STRIP = """\
+description = "clamped-clamped strip with a Gaussian bump, tangents +-60 degrees"
+[curve]
+dimension = 2
+closed = false
+length = 1.0
+[stiffness]
+profile = "gaussian"
+offset = 1.0
+bumps = [{ amplitude = 4.0, center = 0.5, width = 0.08 }]
+[ends]
+start = { position = [0.0, 0.0], tangent = [0.5, 0.8660254037844386] }
+end = { position = [0.6, 0.0], tangent = [0.5, -0.8660254037844386] }
+[initial]
+shape = "arc"
+"""
+
+
+def cli(*args, env=None):
+    """The command as a user runs it (a fresh interpreter, Ctrl-C with its default meaning)."""
+    return subprocess.run([sys.executable, "-m", "ocp_elastica", *args], capture_output=True, text=True, timeout=600,
+                          env={**os.environ, **(env or {})},
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+
+
+def crests(sol) -> int:
+    """Turning points of the height y(s): 1 for an arch, 3 for a W."""
+    y = np.asarray(sol.position)[:, 1]
+    return int(np.count_nonzero(np.diff(np.sign(np.diff(y)))))
+
+
+def euler_mode_energy(n: int, gap: float, length: float = 1.0, rho: float = 1.0) -> float:
+    """L·B of the n-th pinned–pinned Euler elastica with end gap ``gap``·L (rigid loading): m from
+    2E(m)/K(m) − 1 = gap, L·B = 8n²ϱK(E − (1 − m)K) (NOTES.md), with scipy's elliptic integrals."""
+    m = brentq(lambda m: 2 * ellipe(m) / ellipk(m) - 1 - gap, 1e-12, 1 - 1e-12)
+    K, E = ellipk(m), ellipe(m)
+    return 8 * n * n * rho * K * (E - (1 - m) * K)
+
+
+# ------------------------------------------------------------------ tries
+def test_the_strip_with_tries_answers_the_arch_and_reports_the_w(tmp_path):
+    # one guess of the list (a mode-2 perturbation of the arc) reaches a W; minimize must answer the arch, the
+    # lowest-energy stable curve, and the summary must name the other
+    path = tmp_path / "strip.toml"
+    path.write_text(STRIP)
+    run = cli("solve", str(path), "-o", str(tmp_path / "out"), "--tries", "8", "--no-plot")
+    assert run.returncode == 0, run.stderr
+    sol = oe.Solution.load(tmp_path / "out" / "strip.json")
+    single = oe.solve(oe.load_problem(path).replace(initial__shape="line"))  # the arch, one solve from the line
+    assert sol.status == "solved" and crests(sol) == 1
+    assert sol.energy == pytest.approx(single.energy, rel=1e-9)
+    assert len(sol.alternatives) == 2 and sol.tries["run"] == 8 and sol.tries["certified"] == 8
+    arch, w = sol.alternatives
+    assert arch["answer"] and not w["answer"] and arch["energy"] == sol.energy
+    assert w["energy"] > 5 * arch["energy"] and w["status"] == "solved"
+    assert arch["index"] == 0 and arch["stable"] is True and sol.stability["index"] == 0
+    assert {e["alternative"] for e in sol.tries["list"]} == {0, 1}
+    line = next(x for x in run.stdout.splitlines() if x.strip().startswith("tries"))
+    assert "found 2 distinct curves" in line and f"{arch['energy']:.6g} (stable, the answer)" in line
+    assert f"{w['energy']:.6g} (" in line and "found 2 distinct curves" in run.stdout.splitlines()[0]
+
+
+def test_figure_eight_tries_give_one_curve_modulo_the_sliding_start():
+    # constant ϱ, closed: the perturbed tries land on the figure-eight with other start points (its slide is a
+    # zero mode); quotiented by the shift, exactly one distinct curve, with the closed-form energy
+    problem = oe.load_problem(PROBLEMS / "figure_eight.toml").replace(initial__tries=4)
+    sol = oe.solve(problem)
+    assert sol.status == "solved" and sol.tries["certified"] == 4
+    assert len(sol.alternatives) == 1 and sol.alternatives[0]["found_by"] == [t.label for t in starts(problem, 4)]
+    assert sol.energy * sol.length == pytest.approx(56.21980487066069, rel=1e-8)
+
+
+def test_circle_3fold_tries_give_one_curve():
+    problem = oe.load_problem(PROBLEMS / "circle_3fold.toml").replace(initial__tries=3)
+    sol = oe.solve(problem)
+    assert len(sol.alternatives) == 1 and sol.alternatives[0]["index"] == 0
+    assert sol.energy == pytest.approx(2 * math.pi ** 2 * 9 * 2.0 / 5.0, rel=1e-9)
+
+
+def test_same_curve_tells_the_modes_apart_and_quotients_the_slide():
+    fig8 = oe.load_problem(PROBLEMS / "figure_eight.toml")
+    from ocp_elastica.tries import attempt
+
+    plan = starts(fig8, 4)
+    a, b = (attempt(fig8, plan[k]).solution for k in (0, 3))
+    # the two start points differ (a slide), so a pointwise comparison of κ(s) (even up to its sign) would call
+    # them different: by 10× the shape tolerance at least
+    ka, kb = np.asarray(a.curvature), np.asarray(b.curvature)
+    gap = min(np.max(np.abs(ka - kb)), np.max(np.abs(ka + kb))) / np.max(np.abs(ka))
+    assert gap > 10 * SHAPE_TOL
+    assert same_curve(a, b)
+    pinned = oe.load_problem(PROBLEMS / "pinned_pinned.toml")
+    one = oe.solve(pinned)
+    two = oe.solve(pinned.replace(curve__length=1.0 + 1e-3))  # another problem: another energy
+    assert same_curve(one, one) and not same_curve(one, two)
+
+
+def test_starts_are_deterministic_from_the_seed():
+    problem = oe.load_problem(PROBLEMS / "pinned_pinned.toml")
+    a, b = starts(problem, 6), starts(problem, 6)
+    c = starts(problem, 6, seed=1)
+    assert [s.label for s in a] == ["the guess (arc)", "shape line"] + [f"perturbation {n} (seed 0)" for n in range(1, 5)]
+    assert all(np.array_equal(x.coefficients, y.coefficients) for x, y in zip(a[2:], b[2:]))
+    assert not np.allclose(a[2].coefficients, c[2].coefficients)
+
+
+def test_one_try_is_the_plain_solve():
+    problem = oe.load_problem(PROBLEMS / "pinned_pinned.toml")
+    sol = oe.solve(problem.replace(initial__tries=1))
+    assert sol.alternatives is None and sol.tries is None
+    assert "tries" not in problem.initial and "seed" not in problem.initial  # absent = today's behaviour
+
+
+# ------------------------------------------------------------------ deflation and explore
+def test_explore_finds_the_first_two_euler_modes_with_their_index(tmp_path):
+    out = tmp_path / "out"
+    run = cli("explore", str(PROBLEMS / "pinned_pinned.toml"), "--count", "2", "-o", str(out))
+    assert run.returncode == 0, run.stderr
+    index = json.loads((out / "pinned_pinned_explore.json").read_text())
+    assert index["found"] == 2 and not index["interrupted"]
+    assert sorted(p.name for p in out.iterdir()) == ["pinned_pinned_1.json", "pinned_pinned_2.json",
+                                                     "pinned_pinned_explore.json", "pinned_pinned_explore.png"]
+    for n, row in enumerate(index["curves"], 1):
+        sol = oe.Solution.load(out / row["file"])
+        assert sol.status == "solved" and sol.stability["index"] == n - 1 == row["index"]
+        assert sol.energy * sol.length == pytest.approx(euler_mode_energy(n, 0.5), rel=1e-8)
+        assert row["energy"] == sol.energy
+        # the n-th mode's force a₁ = ϱ(2nK/L)²
+        m = brentq(lambda m: 2 * ellipe(m) / ellipk(m) - 1.5, 1e-12, 1 - 1e-12)
+        assert abs(sol.multipliers["a"][0]) == pytest.approx((2 * n * ellipk(m)) ** 2, rel=1e-7)
+    assert "deflated solve" in run.stderr and "FOUND: 2 of 2 distinct curves" in run.stdout
+
+
+def test_deflation_moves_off_a_known_root():
+    # the deflated Newton iteration started at a known root must not return it
+    from ocp_elastica.explore import Deflated
+    from ocp_elastica.tries import start_solver
+
+    problem = oe.load_problem(PROBLEMS / "pinned_pinned.toml").replace(solver__mode="stationary")
+    plan = starts(problem, 3)
+    base = start_solver(problem, plan[0])
+    deflated = Deflated(base, 4)
+    states, controls, G = base.geometry.initial_point(base)
+    w0 = base.layout.join_w(states[:, :-1], states[:, -1], controls, G)
+    root = deflated.solve(w0)  # nothing deflated yet: the plain Newton iteration, mode 1
+    assert root is not None and root[-3] == pytest.approx((2 * ellipk(brentq(
+        lambda m: 2 * ellipe(m) / ellipk(m) - 1.5, 1e-12, 1 - 1e-12))) ** 2 / 1.0, rel=1e-8)
+    deflated.deflate(root)
+    again = deflated.solve(root + 1e-6)
+    assert again is None or np.sqrt(np.mean((again[deflated.index] - root[deflated.index]) ** 2)) > 1e-2
+
+
+def test_explore_ctrl_c_keeps_the_curves_found(tmp_path):
+    out = tmp_path / "out"
+    run = cli("explore", str(PROBLEMS / "pinned_pinned.toml"), "--count", "3", "-o", str(out), "--no-plot",
+              env={"OCP_ELASTICA_INTERRUPT_AT": "deflation"})
+    assert run.returncode == 130, run.stderr
+    index = json.loads((out / "pinned_pinned_explore.json").read_text())
+    assert index["interrupted"] and index["found"] == 1
+    assert oe.Solution.load(out / "pinned_pinned_1.json").status == "solved"
+    assert sorted(p.name for p in out.iterdir()) == ["pinned_pinned_1.json", "pinned_pinned_explore.json"]
+    assert "interrupted" in run.stderr and "Traceback" not in run.stderr
+
+
+# ------------------------------------------------------------------ bad input
+@pytest.mark.parametrize("value, expected", [("0", "initial.tries"), ("65", "initial.tries"), ("-3", "initial.tries")])
+def test_bad_tries_on_the_command_line(tmp_path, value, expected):
+    out = tmp_path / "new"
+    run = cli("solve", str(PROBLEMS / "pinned_pinned.toml"), "-o", str(out), "--tries", value)
+    assert run.returncode == 2 and expected in run.stderr and "Traceback" not in run.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("args, expected", [(["solve", "--tries", "two"], "--tries"),
+                                            (["solve", "--tries", "1.5"], "--tries"),
+                                            (["explore", "--count", "0"], "--count"),
+                                            (["explore", "--count", "-1"], "--count"),
+                                            (["explore", "--count", "65"], "--count"),
+                                            (["explore", "--count", "x"], "--count")])
+def test_bad_counts_exit_2_naming_the_argument(tmp_path, args, expected):
+    out = tmp_path / "new"
+    run = cli(args[0], str(PROBLEMS / "pinned_pinned.toml"), "-o", str(out), *args[1:])
+    assert run.returncode == 2 and expected in run.stderr and "Traceback" not in run.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("line, expected", [("tries = 0", "expected an integer from 1 to 64"),
+                                            ("tries = 1000", "expected an integer from 1 to 64"),
+                                            ("tries = 2.5", "expected an integer"),
+                                            ("tries = \"many\"", "expected an integer"),
+                                            ("seed = -1", "initial.seed")])
+def test_bad_tries_in_the_file(tmp_path, line, expected):
+    path = tmp_path / "strip.toml"
+    path.write_text(STRIP + line + "\n")
+    with pytest.raises(oe.ProblemError, match=expected) as info:
+        oe.load_problem(path)
+    assert "initial." in str(info.value) and str(path) in str(info.value)
+
+
+def test_tries_and_seed_in_the_file_validate_back(tmp_path):
+    path = tmp_path / "strip.toml"
+    path.write_text(STRIP + "tries = 3\nseed = 7\n")
+    problem = oe.load_problem(path)
+    assert problem.initial["tries"] == 3 and problem.initial["seed"] == 7
+    assert oe.problem_from_dict(problem.to_dict()).initial == problem.initial
