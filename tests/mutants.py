@@ -158,6 +158,22 @@ MUTANTS = [
     m("bvp-energy-start", "solve_bvp peer with the energy quadrature started off zero", "baseline_bvp.py",
       "g = ca.vertcat(ya[:nx] - setup.x0(p), ya[nx],", "g = ca.vertcat(ya[:nx] - setup.x0(p), ya[nx] - 1e-6,",
       "tests/test_baseline_bvp.py"),
+    # ------------------------------------------------------------------ added with tries, deflation and explore
+    m("deflation-step-sign", "deflated Newton step scaled by 1/(1 + ∇Mᵀδ/M)", "explore.py",
+      "denominator = 1 - float(grad @ step) / M", "denominator = 1 + float(grad @ step) / M", "tests/test_explore.py"),
+    m("deflation-off", "a found root is never deflated (mask stays 0)", "explore.py",
+      "self.mask[self.count] = 1.0", "self.mask[self.count] = 0.0", "tests/test_explore.py"),
+    m("tries-no-slide", "closed curves of constant ϱ compared without the shift quotient", "tries.py",
+      "if a.closed and constant:", "if False:", "tests/test_explore.py"),
+    m("tries-no-mirror", "planar curves compared without the reflection κ → −κ", "tries.py",
+      "images = [kb, -kb] if a.dimension == 2 else [kb]", "images = [kb]", "tests/test_explore.py"),
+    m("tries-highest-energy", "minimize answers the highest-energy stable curve", "tries.py",
+      "by_energy = sorted(distinct, key=lambda d: d.attempt.solution.energy)",
+      "by_energy = sorted(distinct, key=lambda d: -d.attempt.solution.energy)", "tests/test_explore.py"),
+    m("tries-accept-zero", "[initial] tries = 0 accepted", "problem.py",
+      'low=1 if key == "tries" else 0', "low=0", "tests/test_explore.py"),
+    m("perturbation-no-cosine", "open-curve perturbations without the cosines that turn pinned ends", "guesses.py",
+      "1 - cosine if closed else cosine", "1 - cosine", "tests/test_explore.py"),
 ]
 
 

@@ -1,5 +1,6 @@
 """More than one answer: [initial] tries, deflation and the explore command (issue 11 §2)."""
 
+import dataclasses
 import json
 import math
 import os
@@ -112,6 +113,13 @@ def test_same_curve_tells_the_modes_apart_and_quotients_the_slide():
     assert same_curve(a, b)
     pinned = oe.load_problem(PROBLEMS / "pinned_pinned.toml")
     one = oe.solve(pinned)
+    # its mirror image below the chord (θ, x, y) → (−θ, x, −y) solves the same problem: the same curve
+    c = one.collocation
+    flip = np.array([-1.0, 1.0, -1.0])
+    mirror = dataclasses.replace(one, collocation={**c, "nodes": (np.asarray(c["nodes"]) * flip[:, None]).tolist(),
+                                                   "end": (np.asarray(c["end"]) * flip).tolist()})
+    assert np.asarray(mirror.evaluate([0.3])["position"])[0, 1] == pytest.approx(-one.evaluate([0.3])["position"][0, 1])
+    assert same_curve(one, mirror)
     two = oe.solve(pinned.replace(curve__length=1.0 + 1e-3))  # another problem: another energy
     assert same_curve(one, one) and not same_curve(one, two)
 
