@@ -111,15 +111,16 @@ def test_same_curve_tells_the_modes_apart_and_quotients_the_slide():
     gap = min(np.max(np.abs(ka - kb)), np.max(np.abs(ka + kb))) / np.max(np.abs(ka))
     assert gap > 10 * SHAPE_TOL
     assert same_curve(a, b)
+    # a mirror image (θ, x, y) → (−θ, x, −y) is the same shape, also where ϱ is not symmetric (no reversal)
+    rod = oe.solve(oe.load_problem(PROBLEMS / "sinusoid_open_pinned_clamped.toml"))
+    c = rod.collocation
+    flip = np.array([-1.0, 1.0, -1.0])
+    mirror = dataclasses.replace(rod, collocation={**c, "nodes": (np.asarray(c["nodes"]) * flip[:, None]).tolist(),
+                                                   "end": (np.asarray(c["end"]) * flip).tolist()})
+    assert mirror.evaluate([0.3])["position"][0, 1] == pytest.approx(-rod.evaluate([0.3])["position"][0, 1])
+    assert same_curve(rod, mirror)
     pinned = oe.load_problem(PROBLEMS / "pinned_pinned.toml")
     one = oe.solve(pinned)
-    # its mirror image below the chord (θ, x, y) → (−θ, x, −y) solves the same problem: the same curve
-    c = one.collocation
-    flip = np.array([-1.0, 1.0, -1.0])
-    mirror = dataclasses.replace(one, collocation={**c, "nodes": (np.asarray(c["nodes"]) * flip[:, None]).tolist(),
-                                                   "end": (np.asarray(c["end"]) * flip).tolist()})
-    assert np.asarray(mirror.evaluate([0.3])["position"])[0, 1] == pytest.approx(-one.evaluate([0.3])["position"][0, 1])
-    assert same_curve(one, mirror)
     two = oe.solve(pinned.replace(curve__length=1.0 + 1e-3))  # another problem: another energy
     assert same_curve(one, one) and not same_curve(one, two)
 
