@@ -59,7 +59,8 @@ class Deflated:
         lay = solver.layout
         _, _, _, derivatives = transcribe(solver.model, solver.scheme, solver.mesh, minimize=False)
         self.jacobian = derivatives["jac_g"]
-        self.square = solver.model.n_branch == 0 and lay.n_w() == solver.nlpsol.size1_out("g")
+        self.n_eq = solver.nlpsol.size1_out("g") - solver.model.n_branch  # the branch rows (≥ 0) are left out
+        self.square = self.n_eq == lay.n_w()
         self.index = _deflated_entries(lay)
         x = ca.SX.sym("x", len(self.index))
         known = ca.SX.sym("known", len(self.index), slots)
@@ -85,11 +86,11 @@ class Deflated:
     def _residual(self, w: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, Any, float, np.ndarray]:
         g, J = self.jacobian(w, p)
         M, dM = self.M(w[self.index], self.known, self.mask)
-        return np.asarray(g).ravel(), J, float(M), np.asarray(dM).ravel()
+        return np.asarray(g).ravel()[:self.n_eq], J[:self.n_eq, :], float(M), np.asarray(dM).ravel()
 
     def solve(self, w0: np.ndarray) -> np.ndarray | None:
         """A root of the deflated system from ``w0`` (the solver's variables): ‖g‖∞ ≤ the Ipopt tolerance of the
-        problem's ``solver.tol``, within ``solver.max_iter`` damped Newton steps; None when it fails."""
+        problem's ``solver.tol`` (× 1000), within ``solver.max_iter`` capped Newton steps; None when it fails."""
         import casadi as ca
 
         if not self.square:
@@ -208,6 +209,13 @@ def _search(pr: Problem, count: int, attempts: int, result: Exploration, mon: pr
         base = start_solver(pr, start)
         if deflated is None:
             deflated = Deflated(base, attempts)
+        if not deflated.square:  # no square system to deflate: the tries' starts, undeflated
+            used += 1
+            collect(pr, [attempt(pr, start)], result.curves, mon)
+            result.log.append({"start": start.label, "known": 0, "status": "undeflated"})
+            if used >= attempts or len(result.curves) >= count or mon.expired():
+                return
+            continue
         states, controls, G = base.geometry.initial_point(base)
         w0 = base.layout.join_w(states[:, :-1], states[:, -1], controls, G)
         while used < attempts and len(result.curves) < count and not mon.expired():
