@@ -170,6 +170,8 @@ MUTANTS = [
     m("tries-highest-energy", "minimize answers the highest-energy stable curve", "tries.py",
       "by_energy = sorted(distinct, key=lambda d: d.attempt.solution.energy)",
       "by_energy = sorted(distinct, key=lambda d: -d.attempt.solution.energy)", "tests/test_explore.py"),
+    m("tries-stationary-last", "stationary mode answers the last distinct curve, not the default guess's", "tries.py",
+      "        return distinct[0]\n", "        return distinct[-1]\n", "tests/test_explore.py"),
     m("tries-accept-zero", "[initial] tries = 0 accepted", "problem.py",
       'low=1 if key == "tries" else 0', "low=0", "tests/test_explore.py"),
     m("perturbation-no-cosine", "open-curve perturbations without the cosines that turn pinned ends", "guesses.py",

@@ -82,6 +82,17 @@ def test_the_strip_with_tries_answers_the_arch_and_reports_the_w(tmp_path):
     assert f"{w['energy']:.6g} (" in line and "found 2 distinct curves" in run.stdout.splitlines()[0]
 
 
+def test_stationary_tries_answer_the_default_guess_and_list_the_others():
+    problem = oe.load_problem(PROBLEMS / "pinned_pinned.toml").replace(solver__mode="stationary", initial__tries=3)
+    sol = oe.solve(problem)
+    first = sol.tries["list"][0]
+    assert first["status"] == "solved" and sol.energy == first["energy"]
+    assert "this is the one from the default guess" in sol.message
+    energies = [e["energy"] * sol.length for e in sol.alternatives]
+    assert energies == pytest.approx([euler_mode_energy(1, 0.5), euler_mode_energy(2, 0.5)], rel=1e-8)
+    assert [e["index"] for e in sol.alternatives] == [0, 1]
+
+
 def test_figure_eight_tries_give_one_curve_modulo_the_sliding_start():
     # constant ϱ, closed: the perturbed tries land on the figure-eight with other start points (its slide is a
     # zero mode); quotiented by the shift, exactly one distinct curve, with the closed-form energy
