@@ -268,7 +268,7 @@ def assemble(problem: Problem, attempts: list[Attempt], distinct: list[Distinct]
     if chosen is None:
         sol = attempts[0].solution
         message = (f"{sol.message}; none of the {len(attempts)} tries gave a certified curve")
-        return dataclasses.replace(sol, message=message, alternatives=[], tries=record)
+        return dataclasses.replace(sol, message=message, alternatives=[], tries=record, problem=problem.to_dict())
     from .stability import saddle_warning
 
     sol = chosen.attempt.solution
@@ -278,7 +278,7 @@ def assemble(problem: Problem, attempts: list[Attempt], distinct: list[Distinct]
     message = (f"{sol.message}; {found_text(alternatives)} — this is {why}"
                + saddle_warning(problem.solver["mode"], chosen.stability))
     return dataclasses.replace(sol, message=message, stability=chosen.stability, alternatives=alternatives,
-                               tries=record)
+                               tries=record, problem=problem.to_dict())  # the problem as given, not the try's
 
 
 def found_text(alternatives: list[dict]) -> str:

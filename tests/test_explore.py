@@ -77,6 +77,7 @@ def test_the_strip_with_tries_answers_the_arch_and_reports_the_w(tmp_path):
     assert w["energy"] > 5 * arch["energy"] and w["status"] == "solved"
     assert arch["index"] == 0 and arch["stable"] is True and sol.stability["index"] == 0
     assert {e["alternative"] for e in sol.tries["list"]} == {0, 1}
+    assert oe.problem_from_dict(sol.problem).initial == {"shape": "arc", "tries": 8}  # the file's, with --tries
     line = next(x for x in run.stdout.splitlines() if x.strip().startswith("tries"))
     assert "found 2 distinct curves" in line and f"{arch['energy']:.6g} (stable, the answer)" in line
     assert f"{w['energy']:.6g} (" in line and "found 2 distinct curves" in run.stdout.splitlines()[0]
