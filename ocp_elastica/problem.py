@@ -549,11 +549,14 @@ def _check_turning(check: _Checker, t0: list | None, t1: list | None, turning: f
                          f"{base:.9g} + k (e.g. {near:.9g} or {near + 1:.9g}), got {turning:.9g}")
 
 
+MAX_TRIES = 64  # [initial] tries: solves from that many distinct guesses (ocp_elastica.tries)
+
+
 def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:
     """The ``[initial]`` table: its shape (default: the figure-eight or the circle for closed curves, the arc
     for open ones), checked against the curve, and the options of that shape."""
     allowed = ("shape", "turns", "tilt", "perturbation", "a", "b", "c", "position", "tangent", "path", "p", "q",
-               "pitch")
+               "pitch", "tries", "seed")
     t = check.table(data, "initial", allowed)
     dim, closed = curve["dimension"], curve["closed"]
     if closed:
@@ -576,7 +579,7 @@ def _check_shape(check: _Checker, t: dict, shape: str, options: tuple[str, ...],
     """Raise the file's error for an option that ``shape`` has not, or a shape of the wrong dimension or
     closedness."""
     for key in t:
-        if key != "shape" and key not in options:
+        if key not in ("shape", "tries", "seed") and key not in options:
             raise check.fail(f"initial.{key}", f"not an option of shape '{shape}' "
                              f"(expected: {', '.join(options) or 'none'})")
     if shape in ("torus_knot", "helix") and dim != 3:
@@ -592,6 +595,9 @@ def _shape_options(check: _Checker, t: dict, shape: str, curve: dict, base_dir: 
     """The validated options of the initial ``shape`` (with their defaults) from the table ``t``."""
     dim = curve["dimension"]
     out: dict[str, Any] = {"shape": shape}
+    for key, high in (("tries", MAX_TRIES), ("seed", 2 ** 63 - 1)):  # absent = 1 try (the guess), seed 0
+        if key in t:
+            out[key] = check.integer(t, f"initial.{key}", low=1 if key == "tries" else 0, high=high)
     if shape == "circle":
         turns = curve["turning_number"] if curve["turning_number"] else 1
         out["turns"] = check.integer(t, "initial.turns", turns, -MAX_COUNT if dim == 2 else 1, MAX_COUNT)

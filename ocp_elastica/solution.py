@@ -86,6 +86,8 @@ class Solution:
     stability: dict | None = None
     conventions: str | None = None  # None: those of the dimension (a file written without the field)
     collocation: dict | None = None
+    alternatives: list | None = None  # with [initial] tries > 1: every distinct certified curve (ocp_elastica.tries)
+    tries: dict | None = None  # with [initial] tries > 1: count, seed, each try's label, status, energy
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
