@@ -78,9 +78,11 @@ def _parser() -> argparse.ArgumentParser:
                    help="directory with the shipped problem files (default: ./problems, or the repository's)")
     from .export import add_parser as add_export_parser
     from .sweep import add_parser as add_sweep_parser
+    from .continuation import add_parser as add_continue_parser
 
     add_export_parser(sub)
     add_sweep_parser(sub)
+    add_continue_parser(sub)
     return parser
 
 
@@ -102,6 +104,10 @@ def main(argv: list[str] | None = None) -> int:
             from .sweep import command
 
             return command(args)
+        if args.command == "continue":  # keeps the branch computed before a Ctrl-C, and says so itself
+            from .continuation import command as continue_command
+
+            return continue_command(args)
         with interruptible():
             if args.command == "bench":
                 return _bench(args)

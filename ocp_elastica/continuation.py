@@ -1,0 +1,780 @@
+"""Pseudo-arclength continuation of a family of solutions in one parameter of the problem.
+
+Data flow: problem + parameter name → :func:`continue_branch` (the parameter checked, the start solved to
+``solver.tol`` in ``stationary`` mode) → on the start's mesh, predictor along the branch tangent and a Newton
+corrector on the bordered system {g(w, λ) = 0, θ⟨w − w_pred, ẇ⟩ + (λ − λ_pred)λ̇ = 0} (:class:`_Bordered`,
+one per Solver, with CasADi's sparse LU) → each accepted point re-solved by Ipopt at its λ (warm: the usual
+:class:`~ocp_elastica.solution.Solution` and certificate) and its stability index
+(:func:`ocp_elastica.stability.report`) → folds (sign change of λ̇) and index changes located on the step →
+a :class:`Branch`. The command ``ocp-elastica continue`` writes it (:func:`command`).
+
+Conventions: w are the NLP's scaled variables, λ the parameter in the problem file's units; the arclength
+metric is ds² = dλ² + θ‖dw‖² with θ = 1/len(w) (the mean square of the scaled variables), so a step of size
+h moves the parameter by at most h. Only ``stationary`` solutions are continued: a ``minimize`` problem is
+continued as the stationary points of its energy (the KKT points), whose stability index says which are
+minima.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import csv
+import dataclasses
+import io
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from .interrupt import checkpoint, interruptible
+from .problem import Problem, ProblemError
+from .solution import Solution
+
+MAX_STEPS = 100_000
+"""Largest ``steps`` accepted."""
+DEFAULT_STEPS = 20
+ROOTS = ("curve", "stiffness", "ends")  # the parts of a problem file that hold NLP parameters
+NEWTON_ITERATIONS = 8  # corrector iterations before a step counts as failed
+GROW, SHRINK = 1.5, 0.5  # step factors after a quick corrector / after a rejected step
+QUICK = 3  # corrector iterations that count as quick (the step grows)
+MIN_COSINE = 0.9  # consecutive tangents closer than this angle (≈ 26°), else the step shrinks
+MAX_OFFSET = 0.25  # the corrector may move at most this fraction of the step away from the predictor
+LOCATE_ITERATIONS = 4  # secant iterations that locate a fold or an index change
+CONSTANTS = ("a1", "a2", "a3", "b1", "b2", "b3", "c", "mu")
+
+
+class ContinuationError(ValueError):
+    """Invalid continuation input: ``argument`` (``--parameter``, ``--to``, ``--steps``, ``--max-step``) and
+    the message."""
+
+    def __init__(self, argument: str, message: str):
+        self.argument, self.message = argument, message
+        super().__init__(f"{argument}: {message}")
+
+
+# ----------------------------------------------------------------------------------------- the parameter
+@dataclass(frozen=True)
+class Parameter:
+    """A numeric field of the problem that the NLP takes as a parameter: its dotted ``name``
+    (``ends.end.position[0]``), the base problem and the value there."""
+
+    name: str
+    problem: Problem
+    start: float
+
+    def changes(self, value: float) -> dict[str, Any]:
+        """The ``Problem.replace`` / ``Solver.solve`` changes that set the field to ``value``."""
+        from .sweep import Vary, _point
+
+        return _point(0, self.problem.to_dict(), [Vary(self.name, value, value, 1)], [value]).changes
+
+    def problem_at(self, value: float) -> Problem:
+        """The validated problem with the field at ``value`` (raises :class:`ProblemError`)."""
+        return self.problem.replace(**self.changes(value))
+
+    def unchecked_at(self, value: float) -> Problem:
+        """The problem with the field at ``value``, not re-validated: for the values between the validated
+        start and target (the full validation samples ϱ on a fine grid and costs more than a warm re-solve;
+        the caller checks ϱ > 0 at the collocation points)."""
+        from .sweep import _tokens
+
+        tokens = _tokens(self.name)
+        table = copy.deepcopy(getattr(self.problem, tokens[0]))
+        parent = table
+        for t in tokens[1:-1]:
+            parent = parent[t]
+        parent[tokens[-1]] = float(value)
+        return dataclasses.replace(self.problem, **{tokens[0]: table})
+
+
+def parameter(problem: Problem, name: str) -> Parameter:
+    """Check that ``name`` is a continuous NLP parameter of ``problem``; raises :class:`ContinuationError`
+    (argument ``--parameter``) naming what is wrong: an unknown field, not a number, an integer, a field that
+    is no parameter of the NLP (the guess, the solver's or output's options) or one that changes its structure
+    (``curve.holonomy``, a tangent, a table's knots)."""
+    from .solve import _structure, _what_changed
+    from .sweep import _lookup, _tokens, numeric_fields
+
+    arg = f"--parameter {name}"
+    data = problem.to_dict()
+    try:
+        value = _lookup(data, _tokens(name))
+    except (ValueError, KeyError):
+        names = [n for n in numeric_fields(data) if n.split(".")[0] in ROOTS]
+        raise ContinuationError(arg, f"no such field in this problem; numeric fields: {', '.join(names)}") from None
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ContinuationError(arg, f"not a numeric field (it holds {type(value).__name__} {value!r})")
+    if isinstance(value, int):
+        raise ContinuationError(arg, "an integer field: a family is continued in a real number")
+    if name.split(".")[0] not in ROOTS:
+        raise ContinuationError(arg, "not a parameter of the NLP (only fields under curve, stiffness and ends are)")
+    par = Parameter(name, problem, float(value))
+    for trial in (value * (1 + 1e-3) + 1e-3, value * (1 - 1e-3) - 1e-3):
+        try:
+            moved = par.problem_at(trial)
+        except ProblemError:
+            continue
+        if _structure(moved) != _structure(problem):
+            raise ContinuationError(arg, f"changes the NLP's structure ({_what_changed(problem, moved)}), so it is "
+                                    "not a parameter of the NLP; continue the length, a stiffness number or an end "
+                                    "position component instead")
+        return par
+    raise ContinuationError(arg, f"no valid problem near its value {value:g}")
+
+
+# ----------------------------------------------------------------------------------------- results
+@dataclass
+class BranchPoint:
+    """One point of the branch: ``parameter`` λ, its certified ``solution`` (with ``stability`` attached when
+    computed), ``kind`` ("start", "point", "fold", "bifurcation", "end"), the branch tangent's parameter
+    component ``slope`` = dλ/ds, the arclength ``s`` from the start and the ``step`` that reached it."""
+
+    parameter: float
+    solution: Solution
+    kind: str
+    slope: float
+    s: float
+    step: float
+    newton: int = 0
+
+    @property
+    def energy(self) -> float | None:
+        return self.solution.energy
+
+    @property
+    def index(self) -> int | None:
+        st = self.solution.stability
+        return None if not st else st.get("index")
+
+    @property
+    def status(self) -> str:
+        return self.solution.status
+
+    def row(self, name: str) -> dict[str, Any]:
+        """The CSV row: parameter, energy, index, status, then kind, s, step and the constants."""
+        st = self.solution.stability or {}
+        return {"parameter": self.parameter, "energy": self.energy, "index": self.index, "status": self.status,
+                "kind": self.kind, "stable": st.get("stable"), "s": self.s, "step": self.step, "slope": self.slope,
+                **constants(self.solution), "name": name}
+
+
+@dataclass
+class Event:
+    """A fold (λ̇ changes sign) or a bifurcation (the stability index changes without a fold) located between
+    the accepted points ``between``: the located parameter value, index before and after, the point."""
+
+    kind: str
+    parameter: float
+    between: tuple[int, int]
+    index_before: int | None
+    index_after: int | None
+    point: BranchPoint | None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "parameter": self.parameter, "between": list(self.between),
+                "index_before": self.index_before, "index_after": self.index_after,
+                "energy": None if self.point is None else self.point.energy,
+                "status": None if self.point is None else self.point.status}
+
+
+@dataclass
+class Branch:
+    """A continued branch: the parameter's ``name``, ``start`` and ``target`` values, the points in order of
+    arclength (events included, with their kind), the events, whether the target was ``reached``, whether
+    it was ``interrupted``, the ``reason`` it stopped, wall ``seconds`` and the count of Ipopt re-solves."""
+
+    name: str
+    start: float
+    target: float
+    points: list[BranchPoint] = field(default_factory=list)
+    events: list[Event] = field(default_factory=list)
+    reached: bool = False
+    interrupted: bool = False
+    reason: str = ""
+    seconds: float = 0.0
+    solves: int = 0
+    problem: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        """The target was reached and every point is certified."""
+        return self.reached and all(p.status == "solved" for p in self.points)
+
+    def rows(self) -> list[dict[str, Any]]:
+        return [p.row(self.name) for p in self.points]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The branch JSON (without the curves: those are in the point files)."""
+        rate = len(self.points) / self.seconds if self.seconds > 0 else None
+        return {"parameter": self.name, "start": self.start, "target": self.target, "reached": self.reached,
+                "ok": self.ok, "interrupted": self.interrupted, "reason": self.reason, "seconds": self.seconds,
+                "points_per_second": rate, "ipopt_solves": self.solves, "mode": "stationary",
+                "points": [{k: v for k, v in r.items() if k != "name"} for r in self.rows()],
+                "events": [e.to_dict() for e in self.events], "problem": self.problem}
+
+
+def constants(sol: Solution) -> dict[str, float | None]:
+    """The solution's constants as CSV columns a1, a2, (a3), b1.. (3-D), c (2-D), mu (3-D)."""
+    m = sol.multipliers or {}
+    out: dict[str, float | None] = {}
+    for key in ("a", "b"):
+        if m.get(key) is not None:
+            out.update({f"{key}{i + 1}": v for i, v in enumerate(m[key])})
+    for key in ("c", "mu"):
+        if m.get(key) is not None:
+            out[key] = m[key]
+    return out
+
+
+# ----------------------------------------------------------------------------------------- the corrector
+class _Bordered:
+    """The NLP's equality rows g(w, p) and the bordered solve [[∂g/∂w, ∂g/∂p·t], [cᵀ, c_λ]] z = b (sparse
+    LU, CasADi csparse) of one Solver; ``values(λ)`` is p(λ) (the Solver re-parametrised)."""
+
+    def __init__(self, solver, par: Parameter):
+        import casadi as ca
+
+        from .transcription import transcribe
+
+        self.solver, self.par = solver, par
+        nlp, _, _, derivatives = transcribe(solver.model, solver.scheme, solver.mesh, minimize=False)
+        n_w = nlp["x"].numel()
+        self.n_eq = nlp["g"].numel() - solver.model.n_branch
+        self.theta = 1.0 / n_w
+        w, p = ca.MX.sym("w", n_w), ca.MX.sym("p", nlp["p"].numel())
+        t, c, cl = ca.MX.sym("t", p.numel()), ca.MX.sym("c", n_w), ca.MX.sym("cl")
+        b = ca.MX.sym("b", self.n_eq + 1)
+        g_of = ca.Function("g", [nlp["x"], nlp["p"]], [nlp["g"][:self.n_eq]])
+        g, jac = derivatives["jac_g"](w, p)
+        column = ca.jtimes(g_of(w, p), p, t)
+        A = ca.vertcat(ca.horzcat(jac[:self.n_eq, :], column), ca.horzcat(c.T, cl))
+        self.g = g_of
+        self.bordered = ca.Function("bordered", [w, p, t, c, cl, b], [ca.solve(A, b, "csparse")])
+        self.g_all = ca.Function("g_all", [w, p], [g])
+
+    def values(self, lam: float) -> np.ndarray:
+        """p(λ): ϱ̂ at the collocation points and the boundary values of the problem at λ."""
+        self.solver._reparametrise(self.par.unchecked_at(lam))
+        return np.concatenate([self.solver.rho_points, self.solver.model.boundary_params])
+
+    def slope(self, lam: float) -> np.ndarray:
+        """dp/dλ by central differences (p(λ) is a numpy evaluation of the stiffness and end values)."""
+        h = 1e-6 * max(1.0, abs(lam))
+        return (self.values(lam + h) - self.values(lam - h)) / (2 * h)
+
+    def solve(self, w: np.ndarray, lam: float, p: np.ndarray, t: np.ndarray, c: np.ndarray, cl: float,
+              b: np.ndarray) -> np.ndarray:
+        return np.asarray(self.bordered(w, p, t, c * self.theta, cl, b)).ravel()
+
+    def tangent(self, w: np.ndarray, lam: float, previous: tuple[np.ndarray, float]) -> tuple[np.ndarray, float]:
+        """The unit tangent (ẇ, λ̇) of the branch at (w, λ), oriented along ``previous`` (its inner product
+        with it is positive): the kernel of [∂g/∂w, ∂g/∂λ] bordered by the previous tangent."""
+        p, t = self.values(lam), self.slope(lam)
+        b = np.zeros(self.n_eq + 1)
+        b[-1] = 1.0
+        z = self.solve(w, lam, p, t, previous[0], previous[1], b)
+        return self._unit(z)
+
+    def _unit(self, z: np.ndarray) -> tuple[np.ndarray, float]:
+        n = math.sqrt(self.theta * float(z[:-1] @ z[:-1]) + z[-1] ** 2)
+        return z[:-1] / n, float(z[-1] / n)
+
+    def correct(self, w_pred: np.ndarray, lam_pred: float, tangent: tuple[np.ndarray, float],
+                tol: float) -> tuple[np.ndarray, float, int] | None:
+        """Newton on {g(w, p(λ)) = 0, θ⟨w − w_pred, ẇ⟩ + (λ − λ_pred)λ̇ = 0} from the predictor; (w, λ,
+        iterations) when max|g| ≤ ``tol`` (scaled rows), None when it diverges or does not converge."""
+        w, lam = w_pred.copy(), lam_pred
+        tw, tl = tangent
+        t = self.slope(lam)
+        last = math.inf
+        for it in range(NEWTON_ITERATIONS + 1):
+            p = self.values(lam)
+            r = np.asarray(self.g(w, p)).ravel()
+            norm = float(np.max(np.abs(r))) if len(r) else 0.0
+            if not math.isfinite(norm) or (it >= 2 and norm > last):
+                return None
+            if norm <= tol:
+                return w, lam, it
+            if it == NEWTON_ITERATIONS:
+                return None
+            arc = self.theta * float(tw @ (w - w_pred)) + tl * (lam - lam_pred)
+            z = self.solve(w, lam, p, t, tw, tl, -np.append(r, arc))
+            if not np.all(np.isfinite(z)):
+                return None
+            w, lam, last = w + z[:-1], lam + float(z[-1]), norm
+        return None
+
+
+# ----------------------------------------------------------------------------------------- continuation
+@dataclass
+class _State:
+    """An accepted point in the NLP's variables: w, λ, the unit tangent and the point's record."""
+
+    w: np.ndarray
+    lam: float
+    tangent: tuple[np.ndarray, float]
+    point: BranchPoint
+    eigenvalues: list = field(default_factory=list)
+
+
+def continue_branch(problem: Problem, parameter_name: str, to: float, steps: int | None = None,
+                    max_step: float | None = None, *, stability: bool = True,
+                    progress: Callable[[str], None] | None = None,
+                    on_point: Callable[[Branch], None] | None = None) -> Branch:
+    """Follow the branch of stationary solutions of ``problem`` through its current value of the field
+    ``parameter_name`` (dotted, ``[i]`` for a vector component: ``ends.end.position[0]``,
+    ``stiffness.amplitude``, ``curve.length``) until the field reaches ``to``, by pseudo-arclength
+    continuation: around folds in the parameter, with an adaptive step (the first moves the parameter by
+    ``|to − start|/steps``, default 20 steps; every step's arclength, in the metric ds² = dλ² + θ‖dw‖² of the
+    module's docstring, is at most ``max_step``, default the first step's); a step whose corrector fails, lands far from the predictor or turns the tangent sharply is
+    halved (never a silent jump to another branch). Every accepted point is re-solved by Ipopt on the start's
+    mesh and certified; with ``stability`` its index is computed (with the mesh check on the halved mesh), and
+    folds (sign change of dλ/ds) and index changes are located by the secant method on the step and reported
+    as events. ``progress(line)`` receives one line per accepted point; ``on_point(branch)`` is called after
+    each. Raises :class:`ContinuationError` for bad input and ``KeyboardInterrupt`` on Ctrl-C (the branch so
+    far is in the exception's ``branch`` attribute)."""
+    par, target = check(problem, parameter_name, to, steps, max_step)
+    span = abs(target - par.start)
+    runner = _Runner(par, target, span / (steps or DEFAULT_STEPS), max_step, stability,
+                     progress or (lambda line: None), on_point or (lambda branch: None))
+    return runner.run()
+
+
+def check(problem: Problem, parameter_name: str, to: float, steps: int | None = None,
+          max_step: float | None = None) -> tuple[Parameter, float]:
+    """The checked parameter and target of a continuation (nothing is solved); raises
+    :class:`ContinuationError` naming the argument."""
+    par = parameter(problem, parameter_name)
+    target = _check_target(par, to)
+    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= MAX_STEPS):
+        raise ContinuationError("--steps", f"expected a whole number of steps from 1 to {MAX_STEPS}, got {steps!r}")
+    if max_step is not None and not (isinstance(max_step, (int, float)) and math.isfinite(max_step) and max_step > 0):
+        raise ContinuationError("--max-step", f"expected a positive finite step, got {max_step!r}")
+    return par, target
+
+
+def _check_target(par: Parameter, to: float) -> float:
+    try:
+        to = float(to)
+    except (TypeError, ValueError):
+        raise ContinuationError("--to", f"expected a number, got {to!r}") from None
+    if not math.isfinite(to):
+        raise ContinuationError("--to", f"expected a finite number, got {to!r}")
+    if abs(to - par.start) <= 1e-12 * max(1.0, abs(par.start)):
+        raise ContinuationError("--to", f"equal to the start value {par.start:g} of {par.name}: nothing to continue")
+    try:
+        par.problem_at(to)
+    except ProblemError as exc:
+        raise ContinuationError("--to", f"{par.name} = {to:g} is not a valid problem ({exc.message if hasattr(exc, 'message') else exc})") from None
+    return to
+
+
+class ContinuationInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a continuation; ``branch`` holds the points accepted so far."""
+
+    def __init__(self, branch: Branch):
+        super().__init__("interrupted")
+        self.branch = branch
+
+
+class _Runner:
+    """One continuation run (the state of :func:`continue_branch`)."""
+
+    def __init__(self, par: Parameter, target: float, first: float, max_step: float | None, stability: bool,
+                 progress: Callable[[str], None], on_point: Callable[[Branch], None]):
+        self.par, self.target, self.first, self.max_step = par, target, first, max_step
+        self.h = self.h_max = self.h_min = 0.0  # set from the start's tangent
+        self.stability, self.say, self.on_point = stability, progress, on_point
+        self.direction = 1.0 if target > par.start else -1.0
+        self.branch = Branch(par.name, par.start, target, problem=par.problem.to_dict())
+        self.solver = self.fine = self.bordered = None
+
+    # -- set-up
+    def run(self) -> Branch:
+        t0 = time.perf_counter()
+        try:
+            with interruptible():
+                self._run()
+        except KeyboardInterrupt:
+            self.branch.interrupted, self.branch.reason = True, "interrupted (Ctrl-C)"
+            self.branch.seconds = time.perf_counter() - t0
+            raise ContinuationInterrupted(self.branch) from None
+        self.branch.seconds = time.perf_counter() - t0
+        return self.branch
+
+    def _run(self) -> None:
+        start = self._start()
+        if start is None:
+            return
+        state = start
+        while True:
+            checkpoint("continuation")
+            done = self._advance(state)
+            if done is None:
+                return
+            state, finished = done
+            if finished:
+                self.branch.reached = True
+                self.branch.reason = f"reached {self.par.name} = {self.target:g}"
+                return
+
+    def _start(self) -> _State | None:
+        from .refinement import solve
+        from .solve import Solver
+
+        problem = self.par.problem.replace(solver__mode="stationary", solver__stability=False)
+        self.par = dataclasses.replace(self.par, problem=problem)
+        built: list = []
+
+        def step(pr, mesh, start):
+            s = Solver(pr, mesh, start=start)
+            built.append(s)
+            return s, s.solve()
+
+        sol = solve(problem, step)
+        edges = np.asarray(sol.collocation["edges"])
+        solver = next((s for s in reversed(built) if len(s.mesh) == len(edges) and np.allclose(s.mesh, edges)), None)
+        if sol.status != "solved" or solver is None:
+            self.branch.reason = f"the start ({self.par.name} = {self.par.start:g}) is not certified: {sol.message}"
+            self.branch.points.append(BranchPoint(self.par.start, sol, "start", 0.0, 0.0, 0.0))
+            return None
+        self.solver = solver
+        self.branch.solves += solver._solves
+        self.bordered = _Bordered(solver, self.par)
+        if self.stability:
+            from .mesh import halved
+
+            self.fine = Solver(solver.problem, halved(solver.mesh), start=solver)
+        w = solver._warm.copy()
+        tol = self._newton_tol()
+        self.tol = tol
+        sol, eig = self._certify(w, self.par.start)
+        tangent = self.bordered.tangent(w, self.par.start, (np.zeros_like(w), self.direction))
+        # the first step moves the parameter by |to − start|/steps; by default no step is longer
+        self.h = self.first / max(abs(tangent[1]), 1e-3)
+        self.h_max = self.max_step if self.max_step is not None else self.h
+        self.h = min(self.h, self.h_max)
+        self.h_min = 1e-4 * self.h_max
+        point = BranchPoint(self.par.start, sol, "start", tangent[1], 0.0, 0.0)
+        self._accept(point)
+        return _State(self.solver._warm.copy(), self.par.start, tangent, point, eig)
+
+    def _newton_tol(self) -> float:
+        from .status import ipopt_tolerance
+
+        return 0.1 * ipopt_tolerance(self.solver.problem.solver["tol"])
+
+    # -- one step
+    def _advance(self, state: _State) -> tuple[_State, bool] | None:
+        """Take one accepted step from ``state`` (shrinking it as needed); None when the step falls below its
+        minimum (the branch stops, with the reason)."""
+        while True:
+            if self.h < self.h_min:
+                self.branch.reason = (f"stopped at {self.par.name} = {state.lam:.6g}: the step fell below "
+                                      f"{self.h_min:.3g} (corrector failures or sharp turns of the branch)")
+                return None
+            h = self.h
+            tw, tl = state.tangent
+            lam_pred = state.lam + h * tl
+            crossed = (lam_pred - self.target) * self.direction >= 0
+            if crossed and tl * self.direction > 0:
+                h = (self.target - state.lam) / tl
+                lam_pred = self.target
+            w_pred = state.w + h * tw
+            found = self._corrected(state, w_pred, lam_pred, h, exact=crossed)
+            if found is None:
+                self.h *= SHRINK
+                continue
+            w, lam, its, tangent = found
+            sol, eig = self._certify(w, lam)
+            if sol.status != "solved" or self.solver._warm is None:
+                self.h *= SHRINK
+                continue
+            w = self.solver._warm.copy()
+            finished = crossed and abs(lam - self.target) <= 1e-12 * max(1.0, abs(self.target))
+            kind = "end" if finished else "point"
+            point = BranchPoint(lam, sol, kind, tangent[1], state.point.s + h, h, its)
+            new = _State(w, lam, tangent, point, eig)
+            self._events(state, new)
+            self._accept(point)
+            if its <= QUICK:
+                self.h = min(self.h * GROW, self.h_max)
+            return new, finished
+
+    def _corrected(self, state: _State, w_pred: np.ndarray, lam_pred: float, h: float,
+                   exact: bool) -> tuple[np.ndarray, float, int, tuple] | None:
+        """The corrected point of a step: (w, λ, iterations, tangent) or None when it must shrink. ``exact``:
+        the corrector keeps λ = λ_pred (the last step lands on the target)."""
+        tangent = (np.zeros_like(state.w), 1.0) if exact else state.tangent
+        got = self.bordered.correct(w_pred, lam_pred, tangent, self.tol)
+        if got is None:
+            return None
+        w, lam, its = got
+        offset = math.sqrt(self.bordered.theta * float((w - w_pred) @ (w - w_pred)) + (lam - lam_pred) ** 2)
+        if offset > MAX_OFFSET * abs(h):
+            return None
+        new_tangent = self.bordered.tangent(w, lam, state.tangent)
+        cosine = self.bordered.theta * float(new_tangent[0] @ state.tangent[0]) + new_tangent[1] * state.tangent[1]
+        if cosine < MIN_COSINE:
+            return None
+        return w, lam, its, new_tangent
+
+    def _certify(self, w: np.ndarray, lam: float) -> tuple[Solution, list]:
+        """The Ipopt re-solve at λ warm from w (the point's Solution and certificate) and its stability."""
+        from . import stability
+
+        problem = self.par.unchecked_at(lam)
+        self.solver._reparametrise(problem)
+        self.solver._warm = w
+        sol = self.solver.solve()
+        self.branch.solves += 1
+        if not np.all(self.solver.rho_points > 0):
+            sol = dataclasses.replace(sol, status="not_certified", message=f"the stiffness is not positive at "
+                                      f"{self.par.name} = {lam:g}")
+        eig: list = []
+        if self.stability and sol.status == "solved":
+            self.fine._reparametrise(problem)
+            self.fine.solve()
+            st = stability.report(self.solver, self.fine)
+            sol = dataclasses.replace(sol, stability=st)
+            eig = list((st or {}).get("eigenvalues") or [])
+        return sol, eig
+
+    def _accept(self, point: BranchPoint) -> None:
+        self.branch.points.append(point)
+        k = len(self.branch.points) - 1
+        index = "—" if point.index is None else str(point.index)
+        energy = "—" if point.energy is None else f"{point.energy:.10g}"
+        self.say(f"point {k}: {self.par.name} = {point.parameter:.8g}, energy {energy}, index {index}, "
+                 f"step {point.step:.3g}, {point.status}" + ("" if point.kind in ("point", "end") else f" ({point.kind})"))
+        self.on_point(self.branch)
+
+    # -- events
+    def _events(self, old: _State, new: _State) -> None:
+        """Locate a fold (sign change of dλ/ds) or an index change between two accepted points; the located
+        point is recorded before ``new``."""
+        fold = old.tangent[1] * new.tangent[1] < 0
+        i0, i1 = old.point.index, new.point.index
+        changed = i0 is not None and i1 is not None and i0 != i1
+        if not (fold or changed):
+            return
+        k = len(self.branch.points) - 1
+        if fold:
+            located = self._locate(old, new.point.step, lambda st: st.tangent[1], old.tangent[1], new.tangent[1])
+            kind = "fold"
+        else:
+            n = min(i0, i1)
+            f0, f1 = _eigen(old.eigenvalues, n), _eigen(new.eigenvalues, n)
+            located = None if f0 is None or f1 is None else self._locate(old, new.point.step,
+                                                                        lambda st: _eigen(st.eigenvalues, n), f0, f1)
+            kind = "bifurcation"
+        point = None
+        if located is not None:
+            point = dataclasses.replace(located.point, kind=kind)
+            self._accept(point)
+        lam = point.parameter if point is not None else 0.5 * (old.lam + new.lam)
+        self.branch.events.append(Event(kind, lam, (k, k + 1 + (point is not None)), i0, i1, point))
+        self.say(f"{kind} at {self.par.name} ≈ {lam:.8g} (index {i0} → {i1})")
+
+    def _locate(self, old: _State, h: float, f: Callable[[_State], float | None], f0: float,
+                f1: float) -> _State | None:
+        """The point of the step from ``old`` (length ``h``) where ``f`` changes sign: secant iterations
+        (regula falsi) on the arclength, each a predictor–corrector from ``old`` and a certified re-solve."""
+        a, b, best = 0.0, h, None
+        for _ in range(LOCATE_ITERATIONS):
+            s = a + (b - a) * f0 / (f0 - f1) if f0 != f1 else 0.5 * (a + b)
+            if not (min(a, b) < s < max(a, b)):
+                s = 0.5 * (a + b)
+            w_pred = old.w + s * old.tangent[0]
+            got = self._corrected(old, w_pred, old.lam + s * old.tangent[1], s, exact=False)
+            if got is None:
+                break
+            w, lam, its, tangent = got
+            sol, eig = self._certify(w, lam)
+            point = BranchPoint(lam, sol, "point", tangent[1], old.point.s + s, s, its)
+            best = _State(w, lam, tangent, point, eig)
+            value = f(best)
+            if value is None:
+                break
+            if value * f0 > 0:
+                a, f0 = s, value
+            else:
+                b, f1 = s, value
+        return best
+
+
+def _eigen(eigenvalues: list, n: int) -> float | None:
+    """The (n+1)-th smallest eigenvalue, the one that crosses zero when the index goes from n to n+1."""
+    return float(eigenvalues[n]) if len(eigenvalues) > n and eigenvalues[n] is not None else None
+
+
+# ----------------------------------------------------------------------------------------- outputs
+def branch_csv(branch: Branch) -> str:
+    """The branch table: one row per point, columns parameter, energy, index, status, kind, stable, s, step,
+    slope, then the constants."""
+    rows = branch.rows()
+    columns = ["parameter", "energy", "index", "status", "kind", "stable", "s", "step", "slope"]
+    columns += [k for k in CONSTANTS if any(k in r for r in rows)]
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, fieldnames=columns, extrasaction="ignore")
+    writer.writeheader()
+    for r in rows:
+        writer.writerow({k: ("" if r.get(k) is None else r[k]) for k in columns})
+    return text.getvalue()
+
+
+def chosen_points(branch: Branch) -> list[int]:
+    """The points whose solutions are written: the start, each fold and bifurcation, the last point."""
+    keep = [k for k, p in enumerate(branch.points) if p.kind in ("start", "fold", "bifurcation", "end")]
+    if branch.points and len(branch.points) - 1 not in keep:
+        keep.append(len(branch.points) - 1)
+    return keep
+
+
+def write_branch(branch: Branch, directory: Path, stem: str, plot: bool = True) -> list[Path]:
+    """Stage and commit (all or none) ``<stem>_branch.json``, ``<stem>_branch.csv``, ``<stem>_point<k>.json``
+    at the :func:`chosen_points` and, with ``plot``, ``<stem>_branch.png`` and ``<stem>_strip.png``."""
+    import json
+
+    from .outputs import Staged
+
+    with Staged() as staged:
+        staged.write_text(directory / f"{stem}_branch.json", json.dumps(branch.to_dict(), indent=1) + "\n")
+        staged.write_text(directory / f"{stem}_branch.csv", branch_csv(branch))
+        for k in chosen_points(branch):
+            staged.write_text(directory / f"{stem}_point{k}.json", branch.points[k].solution.to_json())
+        if plot and branch.points:
+            from .branch_plot import diagram, strip
+            from .plotting import png
+
+            staged.write_bytes(directory / f"{stem}_branch.png", png(diagram(branch)))
+            staged.write_bytes(directory / f"{stem}_strip.png", png(strip(branch)))
+        return staged.commit()
+
+
+HELP = """\
+Follow the family of solutions of PROBLEM through one of its numbers, --parameter NAME (the dotted field
+name of the problem file, [i] for a vector component: ends.end.position[0], stiffness.amplitude,
+curve.length), from its value in the file to --to VALUE, by pseudo-arclength continuation: around folds,
+with an adaptive step, every point certified and (unless --no-stability) its stability index computed.
+Folds (the parameter turns back) and changes of the index (bifurcations) are located and reported.
+The solutions followed are the stationary points of the energy (solver.mode = "stationary"; a minimize file
+is continued in stationary mode, and the index says which points are minima).
+
+Writes DIR/<stem>_branch.json and DIR/<stem>_branch.csv (one row per point: parameter, energy, index,
+status, kind, ..., the constants), DIR/<stem>_point<k>.json (the start, the folds and bifurcations, the last
+point), DIR/<stem>_branch.png (parameter against energy, coloured by stability) and DIR/<stem>_strip.png.
+
+exit codes: 0 the target was reached and every point is certified, 1 the branch stopped early or a point is
+            not certified (the branch so far is written; the summary says why), 2 invalid input (nothing
+            written), 130 interrupted (the branch so far is written)
+"""
+
+
+def add_parser(sub: Any) -> None:
+    """Register ``ocp-elastica continue`` on the subparsers ``sub``."""
+    p = sub.add_parser("continue", help="follow a family of solutions through a parameter (continuation)",
+                       description=HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("problem", metavar="PROBLEM", help="problem definition file (TOML)")
+    p.add_argument("--parameter", required=True, metavar="NAME", help="dotted field name, e.g. stiffness.amplitude")
+    p.add_argument("--to", required=True, metavar="VALUE", help="final value of the parameter (arithmetic like 2*pi)")
+    p.add_argument("--steps", metavar="N", help=f"the first step moves the parameter by |to − start|/N "
+                   f"(default {DEFAULT_STEPS}); by default no step is longer")
+    p.add_argument("--max-step", metavar="H", help="longest arclength step (ds² = dλ² + θ‖dw‖²)")
+    p.add_argument("-o", "--output-dir", required=True, metavar="DIR", help="directory of the branch's files")
+    p.add_argument("--no-stability", action="store_true", help="skip the stability index (faster; no bifurcations)")
+    p.add_argument("--no-plot", action="store_true", help="do not write the PNG files")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress lines, only the summary")
+
+
+def _number(argument: str, text: str, integer: bool = False) -> float | int:
+    from . import expr
+
+    if integer:
+        try:
+            return int(text.strip())
+        except ValueError:
+            raise ContinuationError(argument, f"expected a whole number, got {text!r}") from None
+    try:
+        return expr.evaluate(text)
+    except ValueError as exc:
+        raise ContinuationError(argument, f"expected a number or arithmetic like 2*pi ({exc})") from None
+
+
+def command(args: argparse.Namespace) -> int:
+    """Run ``ocp-elastica continue`` from parsed options; returns the exit code."""
+    from .outputs import OutputError, prepare_directory, remove_created
+    from .problem import load_problem
+
+    def say(line: str) -> None:
+        try:
+            print(line, file=sys.stderr, flush=True)
+        except OSError:
+            pass
+
+    path, out = Path(args.problem), Path(args.output_dir)
+    try:
+        with interruptible():
+            problem = load_problem(path)
+            to = _number("--to", args.to)
+            steps = None if args.steps is None else _number("--steps", args.steps, integer=True)
+            max_step = None if args.max_step is None else _number("--max-step", args.max_step)
+            check(problem, args.parameter, to, steps, max_step)
+    except (ProblemError, ContinuationError) as exc:
+        say(f"ocp-elastica continue: invalid input: {exc}")
+        return 2
+    except KeyboardInterrupt:
+        say("ocp-elastica continue: interrupted; no output written")
+        return 130
+    try:
+        created = prepare_directory(out)
+    except OutputError as exc:
+        say(f"ocp-elastica continue: invalid input (-o): {exc}; nothing written")
+        return 2
+    written: list[Path] = []
+    try:
+        return _run_and_write(problem, args, to, steps, max_step, out, path.stem, written, say)
+    finally:
+        if not written:
+            remove_created(created)
+
+
+def _run_and_write(problem: Problem, args: argparse.Namespace, to: float, steps: int | None,
+                   max_step: float | None, out: Path, stem: str, written: list[Path],
+                   say: Callable[[str], None]) -> int:
+    code, branch = 0, None
+    try:
+        branch = continue_branch(problem, args.parameter, to, steps, max_step, stability=not args.no_stability,
+                                 progress=(lambda line: None) if args.quiet else
+                                 (lambda line: say(f"ocp-elastica continue: {line}")))
+        code = 0 if branch.ok else 1
+    except ContinuationInterrupted as exc:
+        branch, code = exc.branch, 130
+    except KeyboardInterrupt:
+        say("ocp-elastica continue: interrupted; no output written")
+        return 130
+    except Exception as exc:  # never a traceback
+        say(f"ocp-elastica continue: internal error ({type(exc).__name__}: {exc}); nothing written. Please report it.")
+        return 1
+    try:
+        with interruptible():
+            written += write_branch(branch, out, stem, plot=not args.no_plot)
+    except KeyboardInterrupt:
+        say("ocp-elastica continue: interrupted while writing; no output written")
+        return 130
+    except OSError as exc:
+        say(f"ocp-elastica continue: could not write the outputs in {out} ({exc.strerror or exc}); nothing written")
+        return 1
+    bad = sum(p.status != "solved" for p in branch.points)
+    events = ", ".join(f"{e.kind} at {e.parameter:.6g} (index {e.index_before} → {e.index_after})"
+                       for e in branch.events) or "no folds or bifurcations"
+    head = {0: "REACHED", 1: "FAILED", 130: "INTERRUPTED"}[code]
+    rate = len(branch.points) / branch.seconds if branch.seconds > 0 else 0.0
+    say(f"ocp-elastica continue: {head}: {len(branch.points)} points ({bad} not certified), {branch.reason}; "
+        f"{events}; {branch.seconds:.1f} s ({rate:.2f} points/s); wrote {len(written)} files in {out}")
+    return code
