@@ -38,13 +38,16 @@ from .solution import Solution
 MAX_STEPS = 100_000
 """Largest ``steps`` accepted."""
 DEFAULT_STEPS = 20
+MAX_POINTS = 1000
+"""Default cap of a branch's points."""
 ROOTS = ("curve", "stiffness", "ends")  # the parts of a problem file that hold NLP parameters
 NEWTON_ITERATIONS = 8  # corrector iterations before a step counts as failed
 GROW, SHRINK = 1.5, 0.5  # step factors after a quick corrector / after a rejected step
 QUICK = 3  # corrector iterations that count as quick (the step grows)
 MIN_COSINE = 0.9  # consecutive tangents closer than this angle (≈ 26°), else the step shrinks
 MAX_OFFSET = 0.25  # the corrector may move at most this fraction of the step away from the predictor
-LOCATE_ITERATIONS = 4  # secant iterations that locate a fold or an index change
+FOLD_ITERATIONS = 12  # secant iterations that locate a fold (each a corrector, no re-solve)
+BIFURCATION_ITERATIONS = 3  # secant iterations that locate an index change (each a certified point and its index)
 CONSTANTS = ("a1", "a2", "a3", "b1", "b2", "b3", "c", "mu")
 
 
@@ -323,7 +326,7 @@ class _State:
 
 
 def continue_branch(problem: Problem, parameter_name: str, to: float, steps: int | None = None,
-                    max_step: float | None = None, *, stability: bool = True,
+                    max_step: float | None = None, *, stability: bool = True, max_points: int = MAX_POINTS,
                     progress: Callable[[str], None] | None = None,
                     on_point: Callable[[Branch], None] | None = None) -> Branch:
     """Follow the branch of stationary solutions of ``problem`` through its current value of the field
@@ -335,12 +338,13 @@ def continue_branch(problem: Problem, parameter_name: str, to: float, steps: int
     halved (never a silent jump to another branch). Every accepted point is re-solved by Ipopt on the start's
     mesh and certified; with ``stability`` its index is computed (with the mesh check on the halved mesh), and
     folds (sign change of dλ/ds) and index changes are located by the secant method on the step and reported
-    as events. ``progress(line)`` receives one line per accepted point; ``on_point(branch)`` is called after
+    as events. The branch stops at the target, after ``max_points`` points, when the step falls below 10⁻⁴ of the
+largest, or when it closes on itself (a loop that does not reach the target). ``progress(line)`` receives one line per accepted point; ``on_point(branch)`` is called after
     each. Raises :class:`ContinuationError` for bad input and ``KeyboardInterrupt`` on Ctrl-C (the branch so
     far is in the exception's ``branch`` attribute)."""
     par, target = check(problem, parameter_name, to, steps, max_step)
     span = abs(target - par.start)
-    runner = _Runner(par, target, span / (steps or DEFAULT_STEPS), max_step, stability,
+    runner = _Runner(par, target, span / (steps or DEFAULT_STEPS), max_step, max_points, stability,
                      progress or (lambda line: None), on_point or (lambda branch: None))
     return runner.run()
 
@@ -385,9 +389,10 @@ class ContinuationInterrupted(KeyboardInterrupt):
 class _Runner:
     """One continuation run (the state of :func:`continue_branch`)."""
 
-    def __init__(self, par: Parameter, target: float, first: float, max_step: float | None, stability: bool,
-                 progress: Callable[[str], None], on_point: Callable[[Branch], None]):
+    def __init__(self, par: Parameter, target: float, first: float, max_step: float | None, max_points: int,
+                 stability: bool, progress: Callable[[str], None], on_point: Callable[[Branch], None]):
         self.par, self.target, self.first, self.max_step = par, target, first, max_step
+        self.max_points = max_points
         self.h = self.h_max = self.h_min = 0.0  # set from the start's tangent
         self.stability, self.say, self.on_point = stability, progress, on_point
         self.direction = 1.0 if target > par.start else -1.0
@@ -414,6 +419,10 @@ class _Runner:
         state = start
         while True:
             checkpoint("continuation")
+            if len(self.branch.points) >= self.max_points:
+                self.branch.reason = (f"stopped after {self.max_points} points at {self.par.name} = {state.lam:.6g} "
+                                      "without reaching the target (raise max_points or --max-step)")
+                return
             done = self._advance(state)
             if done is None:
                 return
@@ -422,6 +431,18 @@ class _Runner:
                 self.branch.reached = True
                 self.branch.reason = f"reached {self.par.name} = {self.target:g}"
                 return
+            if self._closed(start, state):
+                self.branch.reason = (f"the branch is a closed loop: it came back to the start without reaching "
+                                      f"{self.par.name} = {self.target:g} (the target is not on this branch)")
+                return
+
+    def _closed(self, start: _State, state: _State) -> bool:
+        """Whether the last step came back to the start: within half a step of it, after a fold."""
+        if not any(e.kind == "fold" for e in self.branch.events):
+            return False
+        dw = state.w - start.w
+        distance = math.sqrt(self.bordered.theta * float(dw @ dw) + (state.lam - start.lam) ** 2)
+        return distance <= 0.5 * state.point.step
 
     def _start(self) -> _State | None:
         from .refinement import solve
@@ -565,13 +586,12 @@ class _Runner:
             return
         k = len(self.branch.points) - 1
         if fold:
-            located = self._locate(old, new.point.step, lambda st: st.tangent[1], old.tangent[1], new.tangent[1])
+            located = self._locate(old, new.point.step, old.tangent[1], new.tangent[1], None)
             kind = "fold"
         else:
             n = min(i0, i1)
             f0, f1 = _eigen(old.eigenvalues, n), _eigen(new.eigenvalues, n)
-            located = None if f0 is None or f1 is None else self._locate(old, new.point.step,
-                                                                        lambda st: _eigen(st.eigenvalues, n), f0, f1)
+            located = None if f0 is None or f1 is None else self._locate(old, new.point.step, f0, f1, n)
             kind = "bifurcation"
         point = None
         if located is not None:
@@ -581,31 +601,41 @@ class _Runner:
         self.branch.events.append(Event(kind, lam, (k, k + 1 + (point is not None)), i0, i1, point))
         self.say(f"{kind} at {self.par.name} ≈ {lam:.8g} (index {i0} → {i1})")
 
-    def _locate(self, old: _State, h: float, f: Callable[[_State], float | None], f0: float,
-                f1: float) -> _State | None:
-        """The point of the step from ``old`` (length ``h``) where ``f`` changes sign: secant iterations
-        (regula falsi) on the arclength, each a predictor–corrector from ``old`` and a certified re-solve."""
-        a, b, best = 0.0, h, None
-        for _ in range(LOCATE_ITERATIONS):
-            s = a + (b - a) * f0 / (f0 - f1) if f0 != f1 else 0.5 * (a + b)
-            if not (min(a, b) < s < max(a, b)):
+    def _locate(self, old: _State, h: float, f0: float, f1: float, eigen: int | None) -> _State | None:
+        """The point of the step from ``old`` (arclength ``h``) where f changes sign, f = dλ/ds (``eigen``
+        None: a fold; from the tangent, no re-solve) or the (eigen+1)-th smallest eigenvalue of the second
+        variation (each iteration certified with its stability): regula falsi with the Illinois modification on
+        the arclength, each iterate a corrector from ``old``. The located point is certified."""
+        a, b, fa, fb, side, found = 0.0, h, f0, f1, 0, None
+        for _ in range(FOLD_ITERATIONS if eigen is None else BIFURCATION_ITERATIONS):
+            s = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
+            if not min(a, b) < s < max(a, b):
                 s = 0.5 * (a + b)
-            w_pred = old.w + s * old.tangent[0]
-            got = self._corrected(old, w_pred, old.lam + s * old.tangent[1], s, exact=False)
+            # between two accepted points the branch is known: the corrector's only check is convergence
+            got = self.bordered.correct(old.w + s * old.tangent[0], old.lam + s * old.tangent[1], old.tangent,
+                                        self.tol)
             if got is None:
                 break
-            w, lam, its, tangent = got
-            sol, eig = self._certify(w, lam)
-            point = BranchPoint(lam, sol, "point", tangent[1], old.point.s + s, s, its)
-            best = _State(w, lam, tangent, point, eig)
-            value = f(best)
+            w, lam, its = got
+            tangent = self.bordered.tangent(w, lam, old.tangent)
+            certified = None if eigen is None else self._certify(w, lam)
+            value = tangent[1] if eigen is None else _eigen(certified[1], eigen)
+            found = (w, lam, its, tangent, s, certified)
             if value is None:
                 break
-            if value * f0 > 0:
-                a, f0 = s, value
+            if value * fa > 0:
+                a, fa = s, value
+                fb, side = (fb / 2 if side == -1 else fb), -1
             else:
-                b, f1 = s, value
-        return best
+                b, fb = s, value
+                fa, side = (fa / 2 if side == 1 else fa), 1
+            if abs(value) <= 1e-10 * max(abs(f0), abs(f1)):
+                break
+        if found is None:
+            return None
+        w, lam, its, tangent, s, certified = found
+        sol, eig = certified if certified is not None else self._certify(w, lam)
+        return _State(w, lam, tangent, BranchPoint(lam, sol, "point", tangent[1], old.point.s + s, s, its), eig)
 
 
 def _eigen(eigenvalues: list, n: int) -> float | None:
