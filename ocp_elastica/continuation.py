@@ -41,6 +41,7 @@ DEFAULT_STEPS = 20
 MAX_POINTS = 1000
 """Default cap of a branch's points."""
 ROOTS = ("curve", "stiffness", "ends")  # the parts of a problem file that hold NLP parameters
+NEWTON_TOL = 1e-10  # largest residual of the scaled rows g accepted by the corrector
 NEWTON_ITERATIONS = 8  # corrector iterations before a step counts as failed
 GROW, SHRINK = 1.5, 0.5  # step factors after a quick corrector / after a rejected step
 QUICK = 3  # corrector iterations that count as quick (the step grows)
@@ -488,7 +489,8 @@ class _Runner:
     def _newton_tol(self) -> float:
         from .status import ipopt_tolerance
 
-        return 0.1 * ipopt_tolerance(self.solver.problem.solver["tol"])
+        # Newton converges quadratically: a tight residual costs one iteration and keeps located folds sharp
+        return min(0.1 * ipopt_tolerance(self.solver.problem.solver["tol"]), NEWTON_TOL)
 
     # -- one step
     def _advance(self, state: _State) -> tuple[_State, bool] | None:

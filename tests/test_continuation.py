@@ -1,0 +1,208 @@
+"""Continuation of families (ocp_elastica.continuation and `ocp-elastica continue`) against closed forms: the
+pinned–pinned elastica along its end gap, the constant-moment family of the paper's 3-fold example along the
+stiffness amplitude, a fold of a clamped strip with an off-centre stiffness bump against its stability index;
+the command's outputs, Ctrl-C and bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+from scipy.special import ellipe, ellipk
+
+from ocp_elastica.cli import main
+from ocp_elastica.continuation import ContinuationError, check, continue_branch
+from ocp_elastica.problem import load_problem
+
+ROOT = Path(__file__).resolve().parent.parent
+PROBLEMS = ROOT / "problems"
+PINNED = PROBLEMS / "pinned_pinned.toml"
+THREEFOLD = PROBLEMS / "paper_planar_3fold_k1.toml"
+
+
+def pinned_energy(gap: float, length: float = 1.0, rho: float = 1.0) -> float:
+    """B of the first pinned–pinned mode (NOTES.md): 2E(m)/K(m) − 1 = g/L, L·B = 8ϱK(E − (1 − m)K)."""
+    m = brentq(lambda m: 2 * ellipe(m) / ellipk(m) - 1 - gap / length, 1e-14, 1 - 1e-14, xtol=1e-15)
+    K, E = ellipk(m), ellipe(m)
+    return 8 * rho * K * (E - (1 - m) * K) / length
+
+
+def test_pinned_pinned_branch_matches_the_elliptic_closed_form_at_every_point():
+    problem = load_problem(PINNED).replace(ends__end__position=[0.95, 0.0])
+    branch = continue_branch(problem, "ends.end.position[0]", 0.05, steps=8, stability=False)
+    tol = problem.solver["tol"]
+    assert branch.reached and branch.ok, branch.reason
+    gaps = np.array([p.parameter for p in branch.points])
+    assert gaps[0] == 0.95 and gaps[-1] == pytest.approx(0.05, abs=1e-14) and len(gaps) >= 9
+    assert np.all(np.diff(gaps) < 0)  # no fold on the first mode: the gap decreases monotonically
+    for p in branch.points:
+        exact = pinned_energy(p.parameter)
+        # the energy converges as h^(2d): the accepted points carry the start's mesh, certified to tol
+        assert abs(p.energy - exact) <= tol * exact, (p.parameter, p.energy, exact)
+        assert p.status == "solved" and p.solution.certificate["passed"]
+    assert not branch.events
+
+
+def test_three_fold_constant_moment_family_from_the_circle_matches_c_and_B_at_every_point():
+    problem = load_problem(THREEFOLD).replace(stiffness__amplitude=0.0)
+    branch = continue_branch(problem, "stiffness.amplitude", 1.0, steps=5, stability=False)
+    tol = problem.solver["tol"]
+    assert branch.reached and branch.ok, branch.reason
+    assert len(branch.points) >= 6
+    for p in branch.points:
+        A = p.parameter
+        inverse = 6 * math.pi / math.sqrt(1.5 ** 2 - A ** 2)  # ∫₀ᴸ ϱ⁻¹ ds over three periods of A sin(s + ξ) + 1.5
+        c = 2 * math.pi / inverse
+        B = 0.5 * c ** 2 * inverse
+        assert abs(p.solution.multipliers["c"] - c) <= tol * c, A
+        assert abs(p.energy - B) <= tol * B, A
+        assert np.max(np.abs(p.solution.multipliers["a"])) <= tol  # the constant-moment curve: a = 0
+    amplitudes = [p.parameter for p in branch.points]
+    assert amplitudes[0] == 0.0 and amplitudes[-1] == pytest.approx(1.0, abs=1e-14)
+
+
+def bump_strip(y: float):
+    """A clamped–clamped strip (tangents e₁, end gap 0.6·L, end raised by y) with an off-centre stiffness
+    bump: the bump breaks the mirror symmetry, so the branch folds (saddle-node) where it meets an unstable one."""
+    return load_problem(PROBLEMS / "clamped_gaussian_bump.toml").replace(
+        stiffness={"profile": "gaussian", "offset": 1.0, "bumps": [{"amplitude": 1.0, "center": 0.3, "width": 0.1}]},
+        ends__end={"position": [0.6, y], "tangent": [1.0, 0.0]}, initial__shape="arc", solver__accuracy="draft")
+
+
+def test_fold_in_the_end_height_agrees_with_the_index_change():
+    branch = continue_branch(bump_strip(0.5), "ends.end.position[1]", 0.79, steps=4, max_points=8)
+    folds = [e for e in branch.events if e.kind == "fold"]
+    assert len(folds) == 1, [e.to_dict() for e in branch.events]
+    fold = folds[0]
+    assert (fold.index_before, fold.index_after) == (0, 1)
+    before, after = branch.points[fold.between[0]], branch.points[fold.between[1]]
+    assert before.index == 0 and after.index == 1 and before.slope > 0 > after.slope
+    # the located point is the turning point of λ along the branch and the second variation's zero there
+    lams = np.array([p.parameter for p in branch.points])
+    assert fold.parameter == pytest.approx(lams.max(), abs=1e-12)
+    assert abs(fold.point.slope) <= 1e-6
+    first = branch.points[0].solution.stability["eigenvalues"][0]
+    assert abs(fold.point.solution.stability["eigenvalues"][0]) <= 1e-6 * first
+    assert fold.point.status == "solved" and fold.point.kind == "fold"
+    assert not branch.reached and "after 8 points" in branch.reason
+
+
+def test_a_closed_branch_stops_where_it_came_back():
+    problem = load_problem(PROBLEMS / "clamped_gaussian_bump.toml").replace(
+        stiffness={"profile": "constant", "value": 1.0}, ends__end={"position": [0.6, 0.0], "tangent": [1.0, 0.0]},
+        solver__accuracy="draft")
+    branch = continue_branch(problem, "ends.end.position[1]", 0.79, steps=5, stability=False)
+    # the symmetric strip's branch in the end height turns at ±0.602 and closes on itself; 0.79 is not on it
+    assert not branch.reached and "closed loop" in branch.reason and not branch.ok
+    folds = sorted(e.parameter for e in branch.events)
+    # mirror images (rotation by π about the chord's midpoint), on a refined mesh that is not symmetric: equal to tol
+    assert len(folds) == 2 and folds[0] == pytest.approx(-folds[1], abs=problem.solver["tol"])
+
+
+# ----------------------------------------------------------------------------------------- the command
+def run(*args, env=None, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "ocp_elastica", "continue", *map(str, args)], cwd=ROOT, text=True,
+                          capture_output=True, env={**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}, **kw)
+
+
+def test_command_writes_the_branch_its_table_points_and_figures(tmp_path):
+    out = tmp_path / "out"
+    # the draft mesh keeps the stability analysis of every point cheap
+    draft = tmp_path / "pinned_pinned.toml"
+    draft.write_text(PINNED.read_text() + '\n[solver]\naccuracy = "draft"\n')
+    r = run(draft, "--parameter", "ends.end.position[0]", "--to", "0.3", "--steps", "3", "-o", out)
+    assert r.returncode == 0, r.stderr
+    assert "point 0: ends.end.position[0] = 0.5" in r.stderr and "REACHED" in r.stderr
+    data = json.loads((out / "pinned_pinned_branch.json").read_text())
+    assert data["reached"] and data["ok"] and data["parameter"] == "ends.end.position[0]"
+    rows = list(csv.DictReader((out / "pinned_pinned_branch.csv").open()))
+    assert list(rows[0])[:4] == ["parameter", "energy", "index", "status"] and {"a1", "a2", "c"} <= set(rows[0])
+    assert len(rows) == len(data["points"]) >= 4
+    for row in rows:
+        assert row["status"] == "solved" and row["index"] == "0"  # the first mode is stable under rigid loading
+        assert float(row["energy"]) == pytest.approx(pinned_energy(float(row["parameter"])), rel=1e-4)  # draft tol
+    last = len(rows) - 1
+    names = sorted(p.name for p in out.iterdir())
+    assert names == sorted(["pinned_pinned_branch.json", "pinned_pinned_branch.csv", "pinned_pinned_branch.png",
+                            "pinned_pinned_strip.png", "pinned_pinned_point0.json", f"pinned_pinned_point{last}.json"])
+    end = json.loads((out / f"pinned_pinned_point{last}.json").read_text())
+    assert end["problem"]["ends"]["end"]["position"][0] == pytest.approx(0.3, abs=1e-14)
+    assert end["stability"]["index"] == 0
+
+
+def test_ctrl_c_writes_the_branch_so_far(tmp_path):
+    out = tmp_path / "out"
+    args = [sys.executable, "-m", "ocp_elastica", "continue", str(PINNED), "--parameter", "ends.end.position[0]",
+            "--to", "0.05", "--steps", "200", "--no-stability", "-o", str(out)]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(args, cwd=ROOT, env=env, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    lines = []
+    for line in proc.stderr:
+        lines.append(line)
+        if "point 3:" in line:
+            proc.send_signal(signal.SIGINT)
+            break
+    rest = proc.communicate(timeout=120)[1]
+    assert proc.returncode == 130, "".join(lines) + rest
+    assert "INTERRUPTED" in rest and "Traceback" not in rest
+    data = json.loads((out / "pinned_pinned_branch.json").read_text())
+    assert data["interrupted"] and not data["reached"] and 4 <= len(data["points"]) < 200
+    rows = list(csv.DictReader((out / "pinned_pinned_branch.csv").open()))
+    assert len(rows) == len(data["points"])
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporaries left
+
+
+def test_interrupt_hook_before_the_first_step(tmp_path):
+    out = tmp_path / "out"
+    r = run(PINNED, "--parameter", "ends.end.position[0]", "--to", "0.3", "--no-stability", "--no-plot", "-o", out,
+            env={"OCP_ELASTICA_INTERRUPT_AT": "continuation"},
+            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert r.returncode == 130 and "Traceback" not in r.stderr
+    data = json.loads((out / "pinned_pinned_branch.json").read_text())
+    assert data["interrupted"] and [p["kind"] for p in data["points"]] == ["start"]
+
+
+@pytest.mark.parametrize("problem, args, argument", [
+    (PINNED, ["--parameter", "ends.end.speed[0]", "--to", "0.3"], "--parameter ends.end.speed[0]: no such field"),
+    (PINNED, ["--parameter", "stiffness.profile", "--to", "0.3"], "not a numeric field"),
+    (PINNED, ["--parameter", "solver.tol", "--to", "1e-6"], "not a parameter of the NLP"),
+    (THREEFOLD, ["--parameter", "curve.turning_number", "--to", "2"], "an integer field"),
+    (PROBLEMS / "holonomy_circle_constant.toml", ["--parameter", "curve.holonomy", "--to", "1.0"],
+     "--parameter curve.holonomy: changes the NLP's structure (curve.holonomy changed)"),
+    (PROBLEMS / "clamped_gaussian_bump.toml", ["--parameter", "ends.end.tangent[1]", "--to", "0.1"],
+     "--parameter ends.end.tangent[1]: changes the NLP's structure"),
+    (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.5"], "--to: equal to the start value"),
+    (PINNED, ["--parameter", "ends.end.position[0]", "--to", "1.5"], "--to: ends.end.position[0] = 1.5 is not a valid"),
+    (PINNED, ["--parameter", "ends.end.position[0]", "--to", "abc"], "--to: expected a number"),
+    (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.3", "--steps", "0"], "--steps: expected a whole"),
+    (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.3", "--steps", "-3"], "--steps: expected a whole"),
+    (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.3", "--steps", "2.5"], "--steps: expected a whole"),
+    (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.3", "--max-step", "0"], "--max-step: expected a"),
+    (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.3", "--max-step", "-1"], "--max-step: expected a"),
+])
+def test_bad_input_exits_2_naming_the_argument_and_writes_nothing(tmp_path, capsys, problem, args, argument):
+    out = tmp_path / "never"
+    code = main(["continue", str(problem), *args, "-o", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert argument in err and err.count("\n") == 1 and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_check_refuses_what_the_api_cannot_continue():
+    problem = load_problem(PINNED)
+    with pytest.raises(ContinuationError, match="--steps"):
+        check(problem, "ends.end.position[0]", 0.3, steps=True)
+    par, target = check(problem, "ends.end.position[0]", "0.25")
+    assert par.start == 0.5 and target == 0.25
+    assert par.changes(0.4) == {"ends__end__position": [0.4, 0.0]}
