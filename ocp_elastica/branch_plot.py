@@ -10,12 +10,16 @@ import numpy as np
 
 STRIP = 8  # curves in the strip, at most
 COLOURS = {True: "tab:green", False: "tab:red", None: "tab:gray"}
-LABELS = {True: "stable (index 0)", False: "unstable (index > 0)", None: "stability not computed or undecided"}
+LABELS = {True: "index 0 (stable)", False: "index > 0 (unstable)",
+          None: "index 0 but undecided (a zero eigenvalue or no mesh check), or not computed"}
 
 
 def _stable(point: Any) -> bool | None:
+    """False for index > 0 (on the solution's mesh), True for index 0 with ``stable`` true, else None."""
     st = point.solution.stability
-    return None if not st else st.get("stable")
+    if not st or st.get("index") is None:
+        return None
+    return False if st["index"] > 0 else (True if st.get("stable") else None)
 
 
 def diagram(branch: Any):
@@ -50,8 +54,10 @@ def diagram(branch: Any):
     ax.set_ylabel("energy B")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
+    import textwrap
+
     status = "target reached" if branch.reached else branch.reason or "stopped"
-    ax.set_title(f"{branch.problem.get('name', '')}: {len(pts)} points, {status}", fontsize=10,
+    ax.set_title(textwrap.fill(f"{branch.problem.get('name', '')}: {len(pts)} points, {status}", 90), fontsize=9,
                  color="black" if branch.ok else "red")
     return fig
 
@@ -73,7 +79,7 @@ def strip(branch: Any):
     from matplotlib.figure import Figure
 
     chosen = strip_points(branch)
-    fig = Figure(figsize=(2.2 * max(len(chosen), 1), 2.8))
+    fig = Figure(figsize=(2.2 * max(len(chosen), 1), 3.0))
     FigureCanvasAgg(fig)
     for i, k in enumerate(chosen):
         p = branch.points[k]
@@ -89,4 +95,5 @@ def strip(branch: Any):
         energy = "—" if p.energy is None else f"{p.energy:.4g}"
         ax.set_title(f"{branch.name.split('.')[-1]} = {p.parameter:.4g}\nB = {energy}, index {index}", fontsize=7)
     fig.suptitle(f"{branch.problem.get('name', '')}: curves along the branch", fontsize=9)
+    fig.subplots_adjust(top=0.72, bottom=0.03, left=0.02, right=0.98)
     return fig

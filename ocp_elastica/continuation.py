@@ -343,7 +343,7 @@ def continue_branch(problem: Problem, parameter_name: str, to: float, steps: int
 largest, or when it closes on itself (a loop that does not reach the target). ``progress(line)`` receives one line per accepted point; ``on_point(branch)`` is called after
     each. Raises :class:`ContinuationError` for bad input and ``KeyboardInterrupt`` on Ctrl-C (the branch so
     far is in the exception's ``branch`` attribute)."""
-    par, target = check(problem, parameter_name, to, steps, max_step)
+    par, target = check(problem, parameter_name, to, steps, max_step, max_points)
     span = abs(target - par.start)
     runner = _Runner(par, target, span / (steps or DEFAULT_STEPS), max_step, max_points, stability,
                      progress or (lambda line: None), on_point or (lambda branch: None))
@@ -351,7 +351,7 @@ largest, or when it closes on itself (a loop that does not reach the target). ``
 
 
 def check(problem: Problem, parameter_name: str, to: float, steps: int | None = None,
-          max_step: float | None = None) -> tuple[Parameter, float]:
+          max_step: float | None = None, max_points: int = MAX_POINTS) -> tuple[Parameter, float]:
     """The checked parameter and target of a continuation (nothing is solved); raises
     :class:`ContinuationError` naming the argument."""
     par = parameter(problem, parameter_name)
@@ -360,6 +360,8 @@ def check(problem: Problem, parameter_name: str, to: float, steps: int | None = 
         raise ContinuationError("--steps", f"expected a whole number of steps from 1 to {MAX_STEPS}, got {steps!r}")
     if max_step is not None and not (isinstance(max_step, (int, float)) and math.isfinite(max_step) and max_step > 0):
         raise ContinuationError("--max-step", f"expected a positive finite step, got {max_step!r}")
+    if isinstance(max_points, bool) or not isinstance(max_points, int) or not 2 <= max_points <= MAX_STEPS:
+        raise ContinuationError("--max-points", f"expected a whole number from 2 to {MAX_STEPS}, got {max_points!r}")
     return par, target
 
 
@@ -561,7 +563,10 @@ class _Runner:
                                       f"{self.par.name} = {lam:g}")
         eig: list = []
         if self.stability and sol.status == "solved":
+            # the mesh check's solve starts from this point (interpolated), not from its own previous one,
+            # which may lie on the other branch after a fold
             self.fine._reparametrise(problem)
+            self.fine._warm = self.fine._interpolated_w(self.solver.warm_trajectory)
             self.fine.solve()
             st = stability.report(self.solver, self.fine)
             sol = dataclasses.replace(sol, stability=st)
@@ -718,6 +723,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--steps", metavar="N", help=f"the first step moves the parameter by |to − start|/N "
                    f"(default {DEFAULT_STEPS}); by default no step is longer")
     p.add_argument("--max-step", metavar="H", help="longest arclength step (ds² = dλ² + θ‖dw‖²)")
+    p.add_argument("--max-points", metavar="N", help=f"stop after N points (default {MAX_POINTS})")
     p.add_argument("-o", "--output-dir", required=True, metavar="DIR", help="directory of the branch's files")
     p.add_argument("--no-stability", action="store_true", help="skip the stability index (faster; no bifurcations)")
     p.add_argument("--no-plot", action="store_true", help="do not write the PNG files")
@@ -756,7 +762,8 @@ def command(args: argparse.Namespace) -> int:
             to = _number("--to", args.to)
             steps = None if args.steps is None else _number("--steps", args.steps, integer=True)
             max_step = None if args.max_step is None else _number("--max-step", args.max_step)
-            check(problem, args.parameter, to, steps, max_step)
+            max_points = MAX_POINTS if args.max_points is None else _number("--max-points", args.max_points, True)
+            check(problem, args.parameter, to, steps, max_step, max_points)
     except (ProblemError, ContinuationError) as exc:
         say(f"ocp-elastica continue: invalid input: {exc}")
         return 2
@@ -770,18 +777,20 @@ def command(args: argparse.Namespace) -> int:
         return 2
     written: list[Path] = []
     try:
-        return _run_and_write(problem, args, to, steps, max_step, out, path.stem, written, say)
+        return _run_and_write(problem, args, (to, steps, max_step, max_points), out, path.stem, written, say)
     finally:
         if not written:
             remove_created(created)
 
 
-def _run_and_write(problem: Problem, args: argparse.Namespace, to: float, steps: int | None,
-                   max_step: float | None, out: Path, stem: str, written: list[Path],
-                   say: Callable[[str], None]) -> int:
+def _run_and_write(problem: Problem, args: argparse.Namespace, numbers: tuple, out: Path, stem: str,
+                   written: list[Path], say: Callable[[str], None]) -> int:
+    """Continue (``numbers`` = to, steps, max_step, max_points), write the branch, print the summary."""
+    to, steps, max_step, max_points = numbers
     code, branch = 0, None
     try:
         branch = continue_branch(problem, args.parameter, to, steps, max_step, stability=not args.no_stability,
+                                 max_points=max_points,
                                  progress=(lambda line: None) if args.quiet else
                                  (lambda line: say(f"ocp-elastica continue: {line}")))
         code = 0 if branch.ok else 1

@@ -93,6 +93,10 @@ def test_fold_in_the_end_height_agrees_with_the_index_change():
     first = branch.points[0].solution.stability["eigenvalues"][0]
     assert abs(fold.point.solution.stability["eigenvalues"][0]) <= 1e-6 * first
     assert fold.point.status == "solved" and fold.point.kind == "fold"
+    # past the fold the curve is a saddle, and its mesh check (halved mesh, started from it) says the same
+    beyond = [p for p in branch.points[fold.between[1]:]]
+    assert beyond and all(p.index == 1 and p.solution.stability["stable"] is False for p in beyond)
+    assert all(p.solution.stability["mesh_check"]["converged"] for p in beyond)
     assert not branch.reached and "after 8 points" in branch.reason
 
 
