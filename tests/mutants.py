@@ -44,6 +44,7 @@ def m(id: str, what: str, file: str, old: str, new: str, *first: str) -> Mutant:
 INDEPENDENT = "tests/test_independent.py"
 SHIPPED_2D = "tests/test_planar_known.py::test_shipped_planar_problems_certify"
 SHIPPED_3D = "tests/test_spatial.py::test_shipped_spatial_problems_certify"
+CONTINUATION = "tests/test_continuation.py"
 
 MUTANTS = [
     # ------------------------------------------------------------------ the paper's equations
@@ -158,6 +159,21 @@ MUTANTS = [
     m("bvp-energy-start", "solve_bvp peer with the energy quadrature started off zero", "baseline_bvp.py",
       "g = ca.vertcat(ya[:nx] - setup.x0(p), ya[nx],", "g = ca.vertcat(ya[:nx] - setup.x0(p), ya[nx] - 1e-6,",
       "tests/test_baseline_bvp.py"),
+    # ------------------------------------------------------------------ continuation
+    m("arc-row-sign", "the corrector's arclength row with −(λ − λ_pred)λ̇", "continuation.py",
+      "arc = self.theta * float(tw @ (w - w_pred)) + tl * (lam - lam_pred)",
+      "arc = self.theta * float(tw @ (w - w_pred)) - tl * (lam - lam_pred)", CONTINUATION),
+    m("parameter-column-sign", "the bordered matrix with −∂g/∂λ", "continuation.py",
+      "return (self.values(lam + h) - self.values(lam - h)) / (2 * h)",
+      "return (self.values(lam - h) - self.values(lam + h)) / (2 * h)", CONTINUATION),
+    m("fold-test-sign", "folds detected where λ̇ keeps its sign", "continuation.py",
+      "fold = old.tangent[1] * new.tangent[1] < 0", "fold = old.tangent[1] * new.tangent[1] > 0", CONTINUATION),
+    m("fold-locate-midpoint", "a fold placed at the middle of its step", "continuation.py",
+      "s = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)", "s = 0.5 * h", CONTINUATION),
+    m("mesh-check-own-start", "the mesh check's solve started from its own previous point", "continuation.py",
+      "            self.fine._warm = self.fine._interpolated_w(self.solver.warm_trajectory)\n", "", CONTINUATION),
+    m("closed-loop-ignored", "a branch that closes on itself is never stopped", "continuation.py",
+      "return distance <= 0.5 * state.point.step", "return False", CONTINUATION),
 ]
 
 

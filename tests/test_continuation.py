@@ -104,7 +104,7 @@ def test_a_closed_branch_stops_where_it_came_back():
     problem = load_problem(PROBLEMS / "clamped_gaussian_bump.toml").replace(
         stiffness={"profile": "constant", "value": 1.0}, ends__end={"position": [0.6, 0.0], "tangent": [1.0, 0.0]},
         solver__accuracy="draft")
-    branch = continue_branch(problem, "ends.end.position[1]", 0.79, steps=5, stability=False)
+    branch = continue_branch(problem, "ends.end.position[1]", 0.79, steps=5, stability=False, max_points=300)
     # the symmetric strip's branch in the end height turns at ±0.602 and closes on itself; 0.79 is not on it
     assert not branch.reached and "closed loop" in branch.reason and not branch.ok
     folds = sorted(e.parameter for e in branch.events)
