@@ -160,9 +160,9 @@ MUTANTS = [
       "g = ca.vertcat(ya[:nx] - setup.x0(p), ya[nx],", "g = ca.vertcat(ya[:nx] - setup.x0(p), ya[nx] - 1e-6,",
       "tests/test_baseline_bvp.py"),
     # ------------------------------------------------------------------ continuation
-    m("arc-row-sign", "the corrector's arclength row with −(λ − λ_pred)λ̇", "continuation.py",
-      "arc = self.theta * float(tw @ (w - w_pred)) + tl * (lam - lam_pred)",
-      "arc = self.theta * float(tw @ (w - w_pred)) - tl * (lam - lam_pred)", CONTINUATION),
+    m("natural-parameter", "the corrector at fixed λ (natural-parameter continuation, stuck at folds)",
+      "continuation.py", "z = self.solve(w, lam, p, t, tw, tl, -np.append(r, arc))",
+      "z = self.solve(w, lam, p, t, 0 * tw, tl, -np.append(r, tl * (lam - lam_pred)))", CONTINUATION),
     m("parameter-column-sign", "the bordered matrix with −∂g/∂λ", "continuation.py",
       "return (self.values(lam + h) - self.values(lam - h)) / (2 * h)",
       "return (self.values(lam - h) - self.values(lam + h)) / (2 * h)", CONTINUATION),
