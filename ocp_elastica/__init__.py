@@ -7,15 +7,16 @@ import sys
 import types
 from importlib import import_module
 
-__all__ = ["ExportError", "Problem", "ProblemError", "Solution", "Solver", "SweepError", "SweepInterrupted",
+__all__ = ["Branch", "ContinuationError", "ExportError", "Problem", "ProblemError", "Solution", "Solver", "SweepError", "SweepInterrupted",
            "SweepResult", "Vary", "export", "export_all", "load_problem", "plan_sweep", "problem_from_dict",
-           "read_npz", "run_sweep", "solve"]
+           "read_npz", "run_sweep", "solve", "continue_branch"]
 __version__ = "0.1.0"
 _HOME = {"ExportError": "export", "export": "export", "export_all": "export", "read_npz": "export",
          "Problem": "problem", "ProblemError": "problem", "load_problem": "problem", "problem_from_dict": "problem",
          "Solution": "solution", "solve": "refinement", "Solver": "solve",
          "SweepError": "sweep", "SweepInterrupted": "sweep", "SweepResult": "sweep", "Vary": "sweep",
-         "plan_sweep": "sweep", "run_sweep": "sweep"}
+         "plan_sweep": "sweep", "run_sweep": "sweep",
+         "Branch": "continuation", "ContinuationError": "continuation", "continue_branch": "continuation"}
 
 
 def __getattr__(name: str):
