@@ -377,7 +377,7 @@ def _check_target(par: Parameter, to: float) -> float:
     try:
         par.problem_at(to)
     except ProblemError as exc:
-        raise ContinuationError("--to", f"{par.name} = {to:g} is not a valid problem ({exc.message if hasattr(exc, 'message') else exc})") from None
+        raise ContinuationError("--to", f"{par.name} = {to:g} is not a valid problem ({exc.field}: {exc.message})") from None
     return to
 
 
@@ -506,8 +506,8 @@ class _Runner:
             h = self.h
             tw, tl = state.tangent
             lam_pred = state.lam + h * tl
-            crossed = (lam_pred - self.target) * self.direction >= 0
-            if crossed and tl * self.direction > 0:
+            crossed = (lam_pred - self.target) * self.direction >= 0 and tl * self.direction > 0
+            if crossed:  # the last step lands on the target
                 h = (self.target - state.lam) / tl
                 lam_pred = self.target
             w_pred = state.w + h * tw
