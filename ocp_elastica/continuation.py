@@ -11,8 +11,8 @@ a :class:`Branch`. The command ``ocp-elastica continue`` writes it (:func:`comma
 Conventions: w are the NLP's scaled variables, λ the parameter in the problem file's units; the arclength
 metric is ds² = dλ² + θ‖dw‖² with θ = 1/len(w) (the mean square of the scaled variables), so a step of size
 h moves the parameter by at most h. Only ``stationary`` solutions are continued: a ``minimize`` problem is
-continued as the stationary points of its energy (the KKT points), whose stability index says which are
-minima.
+solved as usual first and its minimiser polished as a stationary point, the start of the branch of stationary
+points of its energy (the KKT points), whose stability index says which are minima.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ import dataclasses
 import io
 import math
 import sys
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -451,8 +452,8 @@ class _Runner:
         from .refinement import solve
         from .solve import Solver
 
-        problem = self.par.problem.replace(solver__mode="stationary", solver__stability=False)
-        self.par = dataclasses.replace(self.par, problem=problem)
+        original = self.par.problem
+        problem = original.replace(solver__mode="stationary", solver__stability=False)
         built: list = []
 
         def step(pr, mesh, start):
@@ -460,7 +461,16 @@ class _Runner:
             built.append(s)
             return s, s.solve()
 
-        sol = solve(problem, step)
+        with tempfile.TemporaryDirectory() as folder:
+            if original.solver["mode"] == "minimize":
+                # the branch starts at the file's answer: its minimiser, polished as a stationary point
+                least = solve(original.replace(solver__stability=False))
+                if least.status == "solved":
+                    path = least.save(Path(folder) / "start.json")
+                    problem = problem.replace(initial={"shape": "file", "path": str(path)})
+            sol = solve(problem, step)
+        problem = dataclasses.replace(problem, initial=original.initial)
+        self.par = dataclasses.replace(self.par, problem=problem)
         edges = np.asarray(sol.collocation["edges"])
         solver = next((s for s in reversed(built) if len(s.mesh) == len(edges) and np.allclose(s.mesh, edges)), None)
         if sol.status != "solved" or solver is None:
