@@ -80,12 +80,14 @@ def _parser() -> argparse.ArgumentParser:
                    help="directory with the shipped problem files (default: ./problems, or the repository's)")
     from .export import add_parser as add_export_parser
     from .sweep import add_parser as add_sweep_parser
+    from .continuation import add_parser as add_continue_parser
 
     add_export_parser(sub)
     add_sweep_parser(sub)
     from .explore import add_parser as add_explore_parser
 
     add_explore_parser(sub)
+    add_continue_parser(sub)
     return parser
 
 
@@ -111,6 +113,10 @@ def main(argv: list[str] | None = None) -> int:
             from .explore import command as explore
 
             return explore(args)
+        if args.command == "continue":  # keeps the branch computed before a Ctrl-C, and says so itself
+            from .continuation import command as continue_command
+
+            return continue_command(args)
         with interruptible():
             if args.command == "bench":
                 return _bench(args)

@@ -45,6 +45,7 @@ INDEPENDENT = "tests/test_independent.py"
 SHIPPED_2D = "tests/test_planar_known.py::test_shipped_planar_problems_certify"
 SHIPPED_3D = "tests/test_spatial.py::test_shipped_spatial_problems_certify"
 NEWTON = "tests/test_newton.py"
+CONTINUATION = "tests/test_continuation.py"
 
 MUTANTS = [
     # ------------------------------------------------------------------ the paper's equations
@@ -206,6 +207,21 @@ MUTANTS = [
       'low=1 if key == "tries" else 0', "low=0", "tests/test_explore.py"),
     m("perturbation-no-cosine", "open-curve perturbations without the cosines that turn pinned ends", "guesses.py",
       "1 - cosine if closed else cosine", "1 - cosine", "tests/test_explore.py"),
+    # ------------------------------------------------------------------ continuation
+    m("natural-parameter", "the corrector at fixed λ (natural-parameter continuation, stuck at folds)",
+      "continuation.py", "z = self.solve(w, lam, p, t, tw, tl, -np.append(r, arc))",
+      "z = self.solve(w, lam, p, t, 0 * tw, tl, -np.append(r, tl * (lam - lam_pred)))", CONTINUATION),
+    m("parameter-column-sign", "the bordered matrix with −∂g/∂λ", "continuation.py",
+      "return (self.values(lam + h) - self.values(lam - h)) / (2 * h)",
+      "return (self.values(lam - h) - self.values(lam + h)) / (2 * h)", CONTINUATION),
+    m("fold-test-sign", "folds detected where λ̇ keeps its sign", "continuation.py",
+      "fold = old.tangent[1] * new.tangent[1] < 0", "fold = old.tangent[1] * new.tangent[1] > 0", CONTINUATION),
+    m("fold-locate-midpoint", "a fold placed at the middle of its step", "continuation.py",
+      "s = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)", "s = 0.5 * h", CONTINUATION),
+    m("mesh-check-own-start", "the mesh check's solve started from its own previous point", "continuation.py",
+      "            self.fine._warm = self.fine._interpolated_w(self.solver.warm_trajectory)\n", "", CONTINUATION),
+    m("closed-loop-ignored", "a branch that closes on itself is never stopped", "continuation.py",
+      "return distance <= 0.5 * state.point.step", "return False", CONTINUATION),
 ]
 
 
