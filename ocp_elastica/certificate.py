@@ -1,11 +1,14 @@
 """Independent certificate of a solve: re-integrate the Euler–Lagrange ODE with cvodes from the reported
 start point, tangent and constants, and measure how far the re-integrated curve is from the collocation
-curve and from the end conditions. Nothing here reads the collocation polynomials except for comparison.
+curve and from the end conditions, field by field (position, tangent, curvature, Λ). Nothing here reads the
+collocation polynomials except for comparison. A :class:`Certificate` is immutable; its :meth:`to_json` is the
+``certificate`` table of the solution file.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -13,6 +16,75 @@ from . import equations as eq
 from .integrate import INTEGRATOR, integrate
 from .problem import Problem
 from .stiffness import Profile, reference_stiffness
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """The figures of a re-integration, dimensionless: ``deviation`` max |γ − γ_re| / L, ``tangent``
+    max |T − T_re|, ``curvature`` max |κ − κ_re| / max |κ_re| (3-D: the curvature vector T'), ``Lambda``
+    max |Λ − Λ_re| / Λ_scale with Λ_scale = max ½ϱ|κ_re|² + |a| — each between the reported (reconstructed) curve
+    and the re-integrated one on the certificate's grid (NaN where the caller gave no such field); ``closure``
+    the largest end-condition violation with each one in ``gaps``; ``integrator``; 2-D: ``turning_number`` of
+    the re-integrated curve; 3-D: ``holonomy`` (radians or None), ``mu_drift`` (max |μ(s) − μ(0)|·L/ϱ_ref) and
+    ``necessary_condition`` (set by the geometry). ``reintegrated``: the re-integrated fields on the grid
+    (``sigma``, ``position``, ``tangent``, ``curvature``, ``Lambda``, physical units; not written to JSON),
+    compared by the refinement across meshes."""
+
+    dimension: int
+    deviation: float
+    closure: float
+    gaps: dict
+    integrator: str
+    tangent: float = math.nan
+    curvature: float = math.nan
+    Lambda: float = math.nan
+    end_position: list | None = None
+    turning_number: float | None = None
+    holonomy: float | None = None
+    mu_drift: float = math.inf
+    necessary_condition: dict | None = None
+    reintegrated: dict | None = field(default=None, repr=False, compare=False)
+
+    def fields(self) -> dict[str, float]:
+        """The per-field deviations {position, tangent, curvature, Lambda} that were measured (not NaN)."""
+        out = {"position": self.deviation, "tangent": self.tangent, "curvature": self.curvature,
+               "Lambda": self.Lambda}
+        return {k: v for k, v in out.items() if not math.isnan(v)}
+
+    def worst(self) -> float:
+        """The largest figure the verdict compares with tol: every field's deviation, the closure, the μ drift."""
+        return max([*self.fields().values(), self.closure] + ([self.mu_drift] if self.dimension == 3 else []))
+
+    def with_(self, **changes) -> "Certificate":
+        """A copy with ``changes``."""
+        return replace(self, **changes)
+
+    def to_json(self) -> dict:
+        """The solution file's ``certificate`` table (today's keys; per-field deviations added; NaN → None)."""
+        out = {"deviation": self.deviation, "closure": self.closure, "gaps": self.gaps,
+               "end_position": self.end_position, "integrator": self.integrator,
+               **{k: (None if math.isnan(v) else v) for k, v in
+                  (("tangent", self.tangent), ("curvature", self.curvature), ("Lambda", self.Lambda))}}
+        if self.dimension == 2:
+            out["turning_number"] = self.turning_number
+        else:
+            out.update(holonomy=self.holonomy, mu_drift=self.mu_drift)
+            if self.necessary_condition is not None:
+                out["necessary_condition"] = self.necessary_condition
+        return out
+
+
+def _field_deviations(reported: dict, re: dict, a: np.ndarray, L: float) -> dict[str, float]:
+    """Per-field deviations of the ``reported`` fields from the re-integrated ones ``re`` (both with
+    ``tangent`` (n × m), optionally ``curvature`` and ``Lambda``): see :class:`Certificate`."""
+    out = {"tangent": float(np.max(np.linalg.norm(reported["tangent"] - re["tangent"], axis=1)))}
+    if reported.get("curvature") is not None:
+        k_re = re["curvature"].reshape(len(re["rho"]), -1)
+        diff = np.linalg.norm(np.asarray(reported["curvature"]).reshape(k_re.shape) - k_re, axis=1)
+        out["curvature"] = float(np.max(diff) / max(np.max(np.linalg.norm(k_re, axis=1)), 1e-300 / L))
+        scale = np.max(0.5 * re["rho"] * np.sum(k_re ** 2, axis=1)) + float(np.linalg.norm(a))
+        out["Lambda"] = float(np.max(np.abs(reported["Lambda"] - re["Lambda"])) / max(scale, 1e-300))
+    return out
 
 
 def _end_gaps(problem: Problem, position: np.ndarray, tangent: np.ndarray, moment_at, force: float,
@@ -38,20 +110,21 @@ def _end_gaps(problem: Problem, position: np.ndarray, tangent: np.ndarray, momen
     return gaps
 
 
-def failed(reason: str) -> dict:
+def failed(reason: str, dimension: int) -> Certificate:
     """The certificate of a curve whose re-integration failed: infinite figures and the reason."""
-    return {"deviation": math.inf, "closure": math.inf, "gaps": {}, "turning_number": None, "end_position": None,
-            "integrator": f"cvodes: {reason}"}
+    return Certificate(dimension, math.inf, math.inf, {}, f"cvodes: {reason}", math.inf, math.inf, math.inf)
 
 
 def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: float, s: np.ndarray,
-                       theta: np.ndarray, position: np.ndarray) -> dict:
-    """Certificate figures of a planar solution sampled at ``s`` (physical units).
+                       theta: np.ndarray, position: np.ndarray, curvature: np.ndarray | None = None,
+                       lam: np.ndarray | None = None) -> Certificate:
+    """Certificate of a planar solution sampled at ``s`` (physical units): re-integrate the Hafner theorem's
+    ODE from θ(0), γ(0) with (a, c) and compare ``theta``, ``position`` and, when given, the signed
+    ``curvature`` κ and ``lam`` (Λ) with it.
 
-    Returns ``deviation`` (max |γ_reint − γ| / L over the samples), ``closure`` (closed: max of
-    |γ(L) − γ(0)|/L and |T(L) − T(0)|; open: largest violation of the end conditions — positions /L,
-    tangents, and ϱκ·L/ϱ_ref at free tangents), ``turning_number`` of the re-integrated curve and
-    the end values.
+    ``deviation`` is max |γ_reint − γ| / L over the samples, ``closure`` (closed: max of |γ(L) − γ(0)|/L,
+    |T(L) − T(0)| and the turning number's; open: largest violation of the end conditions — positions /L,
+    tangents, and ϱκ·L/ϱ_ref at free tangents), ``turning_number`` that of the re-integrated curve.
     """
     L = problem.length
     x0 = np.array([theta[0], position[0, 0], position[0, 1]])
@@ -59,9 +132,15 @@ def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: flo
     try:
         re = integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, s)
     except RuntimeError as exc:
-        return failed(str(exc))
+        return failed(str(exc), 2)
+    n = len(s)
     deviation = float(np.max(np.linalg.norm(re[:, 1:3] - position, axis=1)) / L)
     tangent = np.column_stack([np.cos(re[:, 0]), np.sin(re[:, 0])])
+    rho = profile.evaluate(s)[0]
+    kappa = eq.pointwise(eq.planar_el_rhs_packed, re, rho, np.broadcast_to(constants, (n, 3)))[:, 0]
+    reint = {"sigma": s / L, "position": re[:, 1:3], "tangent": tangent, "curvature": kappa, "rho": rho,
+             "Lambda": eq.pointwise(eq.planar_lambda, rho, kappa, np.broadcast_to(a, (n, 2)), tangent).ravel()}
+    reported = {"tangent": np.column_stack([np.cos(theta), np.sin(theta)]), "curvature": curvature, "Lambda": lam}
     rho_ref = reference_stiffness(profile, L)
     gaps = _end_gaps(problem, re[:, 1:3], tangent, lambda i: abs(float(eq.planar_moment(re[i, 1:3], a, c))),
                      float(np.linalg.norm(a)), rho_ref)
@@ -69,9 +148,9 @@ def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: flo
     if problem.closed:
         turning = (re[-1, 0] - re[0, 0]) / (2 * math.pi)
         gaps["turning_number"] = float(abs(turning - problem.curve["turning_number"]))
-    return {"deviation": deviation, "closure": max(gaps.values()) if gaps else 0.0, "gaps": gaps,
-            "turning_number": None if turning is None else float(turning),
-            "end_position": re[-1, 1:3].tolist(), "integrator": INTEGRATOR}
+    return Certificate(2, deviation, max(gaps.values()) if gaps else 0.0, gaps, INTEGRATOR,
+                       **_field_deviations(reported, reint, a, L), end_position=re[-1, 1:3].tolist(),
+                       turning_number=None if turning is None else float(turning), reintegrated=reint)
 
 
 def holonomy_angle(z: np.ndarray, w: np.ndarray, t: np.ndarray) -> float:
@@ -85,24 +164,34 @@ def wrapped(angle: float) -> float:
 
 
 def spatial_certificate(problem: Problem, profile: Profile, a: np.ndarray, b: np.ndarray, s: np.ndarray,
-                        position: np.ndarray, tangent0: np.ndarray, normal0: np.ndarray) -> dict:
+                        position: np.ndarray, tangent0: np.ndarray, normal0: np.ndarray,
+                        tangent: np.ndarray | None = None, dtangent: np.ndarray | None = None,
+                        lam: np.ndarray | None = None) -> Certificate:
     """Certificate figures of a spatial solution sampled at ``s`` (physical units): re-integrate condition 4
     with a transported parallel normal from γ(0), T(0), U(0) and the constants.
 
     Returns ``deviation`` (max |γ_reint − γ|/L), ``closure`` (largest end-condition violation: positions /L,
     tangents, holonomy angle, ϱ|T'|·L/ϱ_ref at free tangents, |a|L²/ϱ_ref at free positions, |μ|L/ϱ_ref for an
     open curve without holonomy constraint), ``holonomy`` of the re-integrated curve (closed curves, or open
-    ones with both end normals), ``mu_drift`` = max |μ(s) − μ(0)|·L/ϱ_ref along it."""
+    ones with both end normals), ``mu_drift`` = max |μ(s) − μ(0)|·L/ϱ_ref along it; with ``tangent`` (n × 3),
+    ``dtangent`` T' (n × 3) and ``lam`` (Λ) at ``s`` their deviations too (:class:`Certificate`)."""
     L = problem.length
     x0 = np.concatenate([position[0], tangent0, normal0])
     try:
         re = integrate(eq.spatial_el_rhs_packed, 9, profile,
                        np.concatenate([a, b]), x0, s)
     except RuntimeError as exc:
-        return {**failed(str(exc)), "holonomy": None, "mu_drift": math.inf}
+        return failed(str(exc), 3)
     rho_ref = reference_stiffness(profile, L)
     deviation = float(np.max(np.linalg.norm(re[:, 0:3] - position, axis=1)) / L)
     n = len(re)
+    rho = profile.evaluate(s)[0]
+    dt_re = eq.pointwise(eq.spatial_el_rhs_packed, re, rho, np.broadcast_to(np.concatenate([a, b]), (n, 6)))[:, 3:6]
+    reint = {"sigma": s / L, "position": re[:, 0:3], "tangent": re[:, 3:6], "curvature": dt_re, "rho": rho,
+             "Lambda": eq.pointwise(eq.spatial_lambda, rho, np.sum(dt_re ** 2, axis=1), np.broadcast_to(a, (n, 3)),
+                                    re[:, 3:6]).ravel()}
+    measured = (_field_deviations({"tangent": tangent, "curvature": dtangent, "Lambda": lam}, reint, a, L)
+                if tangent is not None else {})
     mu = eq.pointwise(eq.spatial_mu, re[:, 0:3], re[:, 3:6], np.broadcast_to(a, (n, 3)),
                       np.broadcast_to(b, (n, 3))).ravel()
     mu_drift = float(np.max(np.abs(mu - mu[0])) * L / rho_ref)
@@ -122,9 +211,8 @@ def spatial_certificate(problem: Problem, profile: Profile, a: np.ndarray, b: np
             gaps["twist.mu"] = abs(float(mu[0])) * L / rho_ref
     if prescribed is not None and holonomy is not None:
         gaps["holonomy"] = wrapped(holonomy - prescribed)
-    return {"deviation": deviation, "closure": max(gaps.values()) if gaps else 0.0, "gaps": gaps,
-            "holonomy": holonomy, "mu_drift": mu_drift, "end_position": re[-1, 0:3].tolist(),
-            "integrator": INTEGRATOR}
+    return Certificate(3, deviation, max(gaps.values()) if gaps else 0.0, gaps, INTEGRATOR, **measured,
+                       end_position=re[-1, 0:3].tolist(), holonomy=holonomy, mu_drift=mu_drift, reintegrated=reint)
 
 
 def necessary_condition_check(rho: np.ndarray, position: np.ndarray, tangent: np.ndarray, dtangent: np.ndarray,

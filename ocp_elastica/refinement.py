@@ -25,6 +25,7 @@ from . import progress
 from .interrupt import checkpoint
 from .mesh import MAX_SPLIT, SAFETY, halved, refined  # noqa: F401  (re-exported)
 from .problem import CERTIFIABLE_TOL, Problem
+from .certificate import Certificate
 from .solution import Solution
 from .solve import Solver
 from .status import TIME_LIMIT, Status, conclude
@@ -33,16 +34,49 @@ from .stiffness import reference_stiffness
 RETRIES = 2  # halvings of a first mesh on which Ipopt does not converge (it may be too coarse for the curve)
 
 
-def difference(coarse: Solution, fine: Solution, energy_scale: float) -> dict[str, float]:
-    """The error estimate of ``coarse``: position = its certificate's re-integration deviation (max over the
-    samples of the distance to the exact elastica through the same start point with the same constants,
-    relative to L; it converges at the stage order d + 1 and tracks the true error, docs/design-measurements.md);
-    energy = |B − B_fine| / max(|B_fine|,
-    ``energy_scale``), ``fine`` the solve on the halved mesh. Both are invariant under the symmetries that
-    leave a solution family (a shift of the start point on a closed curve of constant stiffness, a rotation
-    about the axis of aligned clamped ends), where comparing two meshes' positions would not be."""
+def difference(coarse: Solution, fine: Solution, energy_scale: float, coarse_certificate: Certificate | None = None,
+               fine_certificate: Certificate | None = None) -> dict[str, float]:
+    """The error estimate of ``coarse`` (``fine``: the solve on the halved mesh), one number per field:
+
+    - ``position`` (/L), ``tangent`` (absolute), ``curvature`` (relative to max |κ|), ``Lambda`` (relative to
+      max ½ϱκ² + |a|): the coarse certificate's deviation of that field (the reported, reconstructed field
+      against the exact elastica through the same start point with the same constants) plus the largest
+      difference on the coarse certificate's grid between the two meshes' re-integrated curves (the effect
+      of the errors of the constants and of the free start data);
+    - the constants ``a`` (relative to ϱ_ref/L²), ``c`` or ``b`` (relative to ϱ_ref/L): |k − k_fine|;
+    - ``energy``: |B − B_fine| / max(|B_fine|, ``energy_scale``).
+
+    Without the certificates (``None``) only ``position`` (the deviation) and ``energy``. A closed curve of
+    constant stiffness has no fixed start point (it may slide along the curve between the meshes, turning the
+    constants with it in the gauge γ(0) = 0, T(0) = e₁): there the fields are estimated by the deviations alone
+    and the constants are not estimated."""
     de = abs(coarse.energy - fine.energy) / max(abs(fine.energy), energy_scale)
-    return {"position": float(coarse.residuals["reintegration"]), "energy": float(de)}
+    if coarse_certificate is None or fine_certificate is None or coarse_certificate.reintegrated is None \
+            or fine_certificate.reintegrated is None:
+        return {"position": float(coarse.residuals["reintegration"]), "energy": float(de)}
+    if coarse.closed and coarse.problem["stiffness"]["profile"] == "constant":
+        return {**coarse_certificate.fields(), "energy": float(de)}
+    rc, rf = coarse_certificate.reintegrated, fine_certificate.reintegrated
+    index = np.clip(np.searchsorted(rf["sigma"], rc["sigma"] - 1e-13), 0, len(rf["sigma"]) - 1)
+    L = coarse.length
+    kc = rc["curvature"].reshape(len(rc["sigma"]), -1)
+    kf = rf["curvature"].reshape(len(rf["sigma"]), -1)[index]
+    a = np.asarray(coarse.multipliers["a"], dtype=float)
+    scales = {"position": L, "tangent": 1.0, "curvature": max(np.max(np.linalg.norm(kc, axis=1)), 1e-300 / L),
+              "Lambda": max(np.max(0.5 * rc["rho"] * np.sum(kc ** 2, axis=1)) + float(np.linalg.norm(a)), 1e-300)}
+    between = {"position": rc["position"] - rf["position"][index], "tangent": rc["tangent"] - rf["tangent"][index],
+               "curvature": kc - kf, "Lambda": (rc["Lambda"] - rf["Lambda"][index])[:, None]}
+    deviations = coarse_certificate.fields()
+    estimate = {k: float(deviations.get(k, 0.0) + np.max(np.linalg.norm(v.reshape(len(index), -1), axis=1)) /
+                         scales[k]) for k, v in between.items()}
+    rho_ref, units = energy_scale * L, {"a": L * L, "b": L, "c": L}
+    for key in ("a", "b", "c"):
+        if key in coarse.multipliers:
+            gap = np.linalg.norm(np.atleast_1d(np.asarray(coarse.multipliers[key], dtype=float)
+                                               - np.asarray(fine.multipliers[key], dtype=float)))
+            estimate[key] = float(gap * units[key] / rho_ref)
+    estimate["energy"] = float(de)
+    return estimate
 
 
 def _level(solver: Solver, sol: Solution, estimate: dict | None) -> dict:
@@ -111,12 +145,12 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
                        f"the check solve on {check.layout.N} intervals did not converge "
                        f"({check_sol.solver['ipopt_status']}), so there is no error estimate")
             return _finish(sol, solver, None, history, spent, t0, failure)
-        estimate = difference(sol, check_sol, energy_scale)
+        estimate = difference(sol, check_sol, energy_scale, solver.certificate, check.certificate)
         history.append(_level(solver, sol, estimate))
         best = (sol, solver, estimate)
         worst = max(estimate.values())
         mon.say(f"{solver.layout.N} intervals: estimated error position {estimate['position']:.1e}·L, energy "
-                f"{estimate['energy']:.1e} (tol {tol:g})")
+                f"{estimate['energy']:.1e}, worst field {max(estimate, key=estimate.get)} {worst:.1e} (tol {tol:g})")
         if worst <= tol and sol.status == Status.SOLVED:
             return _finish(sol, solver, estimate, history, spent, t0, None, check)
         mesh = refined(solver.mesh, solver.interval_errors(), max(worst, tol), tol, order)

@@ -93,12 +93,16 @@ class Solution:
         return self.status == "solved"
 
     def evaluate(self, s) -> dict[str, Any]:
-        """The curve at the arc lengths ``s`` (any values in [0, L], scalar or array), read off the solve's own
-        collocation polynomials (``collocation``: scheme, degree, mesh ``edges`` in σ = s/L, scaled node states
-        and end state), not interpolated between the samples. Returns ``{"s", "position" (n × dim), "tangent"
-        (n × dim), "curvature"}`` with the curvature the signed κ (n) in 2-D and the curvature vector T' (n × 3)
-        in 3-D. A solution loaded from its JSON evaluates identically. Raises ``ValueError`` without a
-        collocation record (files of earlier versions) or with a null in it (a failed solve)."""
+        """The curve at the arc lengths ``s`` (any values in [0, L], scalar or array), from the solve's own data
+        (``collocation``: scheme, degree, mesh ``edges`` in σ = s/L, scaled node states, end state, scaled
+        ``constants`` and ``stiffness_scale``), not interpolated between the samples: the Euler–Lagrange ODE
+        re-integrated from the state at the left edge of the interval holding s with the solve's constants
+        (:mod:`ocp_elastica.reconstruction`; the samples of the file are made the same way), so every value
+        has the accuracy of the mesh points. Files of versions without ``constants`` are read off the
+        collocation polynomials instead. Returns ``{"s", "position" (n × dim), "tangent" (n × dim),
+        "curvature"}`` with the curvature the signed κ (n) in 2-D and the curvature vector T' (n × 3) in 3-D. A
+        solution loaded from its JSON evaluates identically. Raises ``ValueError`` without a collocation
+        record (files of earlier versions) or with a null in it (a failed solve)."""
         import numpy as np
 
         from .collocation import scheme
@@ -107,7 +111,8 @@ class Solution:
         from .mesh import Mesh
 
         c = self.collocation
-        if not c or any(v is None for row in c["nodes"] for v in row) or None in c["end"]:
+        if (not c or any(v is None for row in c["nodes"] for v in row) or None in c["end"]
+                or None in c.get("constants", ())):
             raise ValueError("this solution has no finite collocation record to evaluate (an earlier version's "
                              "file, or a solve that returned non-finite numbers)")
         mesh = Mesh(np.asarray(c["edges"], dtype=float), scheme(c["scheme"], int(c["degree"])))
@@ -115,8 +120,19 @@ class Solution:
         empty = np.zeros((0, 0))
         trajectory = Trajectory(mesh, nodes, np.asarray(c["end"], dtype=float), empty, empty, empty)
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        values, slopes = trajectory.states(s / self.length)
-        position, tangent, curvature = geometry_for(self.dimension).curve(values, slopes, self.length)
+        geometry = geometry_for(self.dimension)
+        if c.get("constants") is None:
+            values, slopes = trajectory.states(s / self.length)
+        else:
+            from .problem import problem_from_dict
+            from .stiffness import make_profile
+
+            problem = problem_from_dict(self.problem)
+            profile, scale = make_profile(problem.stiffness, problem.closed), float(c["stiffness_scale"])
+            values, slopes = trajectory.reconstructed(
+                s / self.length, geometry.el_rhs, lambda sigma: profile.evaluate(self.length * sigma)[0] / scale,
+                np.asarray(c["constants"], dtype=float), geometry.el_starts(trajectory))
+        position, tangent, curvature = geometry.curve(values, slopes, self.length)
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature}
 
     def to_dict(self) -> dict[str, Any]:

@@ -183,6 +183,7 @@ class Solver:
         checkpoint("certificate")
         fields = self.geometry.fields(self, raw)
         self.scaled_constants = fields.pop("scaled_constants")
+        self.certificate = fields["certificate"]
         fields["energy"] = energy
         certify_seconds = time.perf_counter() - t1
         return self._solution(fields, raw, ipopt, solve_seconds, certify_seconds)
@@ -195,7 +196,11 @@ class Solver:
         k = self.scaled_constants
         return self.trajectory.interval_defects(
             lambda x, rho: eq.pointwise(self.geometry.el_rhs, x, rho, np.broadcast_to(k, (len(rho), len(k)))),
-            lambda sigma: self.profile.evaluate(self.problem.length * sigma)[0] / self.scale.stiffness)
+            self.rho_hat)
+
+    def rho_hat(self, sigma: np.ndarray) -> np.ndarray:
+        """ϱ̂ = ϱ(Lσ)/ϱ_ref at ``sigma`` (any shape)."""
+        return self.profile.evaluate(self.problem.length * np.asarray(sigma))[0] / self.scale.stiffness
 
     def certificate_grid(self) -> np.ndarray:
         """σ = s/L where the certificate compares the collocation curve with its re-integration: d + 2 equally
@@ -219,8 +224,9 @@ class Solver:
             turning = int(round(f["turning_number"]))
         multipliers = {k: (_clean(v) if np.ndim(v) else _num(v)) for k, v in f["multipliers"].items()}
         residuals = {**{k: None if v is None else _num(v) for k, v in f["residuals"].items()},
-                     "reintegration": _num(cert["deviation"]), "closure": _num(cert["closure"])}
-        cert_out = _finite({**cert, "tolerance": tol, "passed": bool(cert_ok), "certify_seconds": certify_seconds})
+                     "reintegration": _num(cert.deviation), "closure": _num(cert.closure)}
+        cert_out = _finite({**cert.to_json(), "tolerance": tol, "passed": bool(cert_ok),
+                            "certify_seconds": certify_seconds})
         return Solution(
             status=verdict.status.value, message=verdict.message, name=pr.name, dimension=pr.dimension, closed=pr.closed,
             length=pr.length, s=_clean(f["s"]), position=_clean(f["position"]), tangent=_clean(f["tangent"]),
@@ -230,7 +236,8 @@ class Solver:
             multipliers=multipliers, residuals=residuals, certificate=cert_out,
             connections=_finite(f["connections"]), conventions=self.geometry.conventions,
             collocation={"scheme": pr.solver["scheme"], "degree": pr.solver["degree"], "edges": self.mesh.tolist(),
-                         "nodes": _clean(raw.X), "end": _clean(raw.xe)},
+                         "nodes": _clean(raw.X), "end": _clean(raw.xe),
+                         "constants": _clean(self.scaled_constants), "stiffness_scale": self.scale.stiffness},
             solver={"mode": pr.solver["mode"], "scheme": pr.solver["scheme"], "intervals": self.layout.N,
                     "degree": pr.solver["degree"], "tol": tol, "iterations": ipopt.iterations,
                     "ipopt_status": ipopt.return_status, "build_seconds": self._build_reported,

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
+    from .certificate import Certificate
     from .problem import Problem
 
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")  # Ipopt return statuses that are a solution
@@ -39,7 +40,7 @@ class Reason(enum.Enum):
                                 "end-condition gap {closure:.2e} (tolerance {tol:g})")
     CERTIFICATE_FAILED = (Status.NOT_CERTIFIED,
                           "Ipopt converged but the certificate failed: re-integration deviation {deviation:.3g}·L, "
-                          "end-condition gap {closure:.3g} ({worst}){drift} (tolerance {tol:g}). {advice}.")
+                          "end-condition gap {closure:.3g} ({worst}){drift}{fields} (tolerance {tol:g}). {advice}.")
     IPOPT_FAILED = (Status.NOT_CONVERGED, "Ipopt stopped with {ipopt} after {iterations} iterations: the result is "
                                           "not a solution. {advice}")
     TIME_LIMIT = (Status.NOT_CONVERGED,
@@ -93,17 +94,16 @@ def ipopt_tolerance(tol: float) -> float:
     return max(1e-14, min(1e-12, 1e-3 * tol))
 
 
-def certificate_passed(certificate: dict, finite: bool, tol: float) -> bool:
-    """The certificate's verdict: finite numbers, re-integration deviation, end-condition gap and (3-D) μ drift
-    all ≤ ``tol``."""
-    return (finite and certificate["deviation"] <= tol and certificate["closure"] <= tol
-            and certificate.get("mu_drift", 0.0) <= tol)
+def certificate_passed(certificate: Certificate, finite: bool, tol: float) -> bool:
+    """The certificate's verdict: finite numbers, and every field's re-integration deviation (position, tangent,
+    curvature, Λ), the end-condition gap and (3-D) the μ drift ≤ ``tol``."""
+    return finite and certificate.worst() <= tol
 
 
-def decide(ipopt: IpoptOutcome, certificate: dict, finite: bool, problem: Problem) -> Verdict:
+def decide(ipopt: IpoptOutcome, certificate: Certificate, finite: bool, problem: Problem) -> Verdict:
     """The status of one solve: not converged when Ipopt stopped (time limit, failure) or returned non-finite
-    numbers, not certified when the certificate (``deviation``, ``closure``, ``gaps``, optional ``mu_drift``,
-    relative to L) exceeds ``solver.tol``, else solved."""
+    numbers, not certified when a figure of the :class:`~ocp_elastica.certificate.Certificate` (the fields'
+    deviations, the closure, the μ drift; dimensionless) exceeds ``solver.tol``, else solved."""
     from .problem import CERTIFIABLE_TOL  # problem.py imports solution.py, which imports this module
 
     tol = problem.solver["tol"]
@@ -117,32 +117,41 @@ def decide(ipopt: IpoptOutcome, certificate: dict, finite: bool, problem: Proble
                                                              advice=failure_advice(problem)))
     if not certificate_passed(certificate, finite, tol):
         reason = Reason.CERTIFICATE_FAILED
-        gaps = certificate["gaps"]
+        gaps = certificate.gaps
         advice = []
-        if max(certificate["deviation"], certificate["closure"]) > 10 * CERTIFIABLE_TOL:
+        if certificate.worst() > 10 * CERTIFIABLE_TOL:
             advice.append("Increase solver.intervals or solver.degree, or loosen solver.tol")
         if tol < CERTIFIABLE_TOL:
             advice.append(f"solver.tol = {tol:g} is below the ≈{CERTIFIABLE_TOL:g} that double precision and "
                           f"the certificate can verify: use tol ≥ {CERTIFIABLE_TOL:g}")
-        drift = f", μ drift {certificate['mu_drift']:.3g}" if "mu_drift" in certificate else ""
+        drift = f", μ drift {certificate.mu_drift:.3g}" if certificate.dimension == 3 else ""
+        above = {k: v for k, v in certificate.fields().items() if k != "position" and not v <= tol}
+        fields = "".join(f", {k} deviation {v:.3g}" for k, v in above.items())
         return Verdict(reason.status, reason, reason.message(
-            deviation=certificate["deviation"], closure=certificate["closure"],
-            worst=max(gaps, key=gaps.get) if gaps else "-", drift=drift, tol=tol, advice=". ".join(advice)))
+            deviation=certificate.deviation, closure=certificate.closure, worst=max(gaps, key=gaps.get) if gaps else "-",
+            drift=drift, fields=fields, tol=tol, advice=". ".join(advice)))
     reason = Reason.CERTIFIED
-    return Verdict(reason.status, reason, reason.message(ipopt=ipopt.return_status, deviation=certificate["deviation"],
-                                                         closure=certificate["closure"], tol=tol))
+    return Verdict(reason.status, reason, reason.message(ipopt=ipopt.return_status, deviation=certificate.deviation,
+                                                         closure=certificate.closure, tol=tol))
 
 
 def conclude(status: str, message: str, estimate: dict | None, failure: str | None, tol: float) -> Verdict:
     """The status of a refined result from its last solve's ``status`` and ``message``: not converged when the
-    refinement stopped short (``failure`` says why), else the solve's, with the error estimate {position,
-    energy} added to the message when it is ≤ ``tol``."""
+    refinement stopped short (``failure`` says why), else the solve's, with the error estimate (one number per
+    field: position, tangent, curvature, Lambda, the constants, energy) added to the message when every one is
+    ≤ ``tol``; the refinement only ends without ``failure`` when they are."""
     if failure is not None and status != Status.NOT_CONVERGED:
         reason = Reason.REFINEMENT_FAILED
         return Verdict(reason.status, reason, reason.message(failure=failure, message=message))
+    if failure is None and estimate is not None and status == Status.SOLVED and not max(estimate.values()) <= tol:
+        worst = max(estimate, key=estimate.get)
+        reason = Reason.REFINEMENT_FAILED
+        return Verdict(reason.status, reason, reason.message(
+            failure=f"the error estimate of the {worst} ({estimate[worst]:.2g}) is above tol = {tol:g}",
+            message=message))
     if estimate is not None and max(estimate.values()) <= tol:
         message += (f"; estimated error: position {estimate['position']:.2e}·L, energy {estimate['energy']:.2e} "
-                    "(relative), ≤ tol")
+                    f"(relative), worst of every field {max(estimate.values()):.2e}, ≤ tol")
     return Verdict(Status(status), None, message)
 
 

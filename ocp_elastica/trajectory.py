@@ -3,7 +3,8 @@
 A :class:`Trajectory` holds the scaled node states of a solve on its :class:`~ocp_elastica.mesh.Mesh`, the
 end state, the controls at the collocation points, the global constants and the continuity multipliers; it
 evaluates the states (and σ-derivatives) at any σ, gives the mesh-point and collocation-point states, the
-defects of an ODE between the nodes, and the variable vector of another mesh (the warm start of a refinement).
+defects of an ODE between the nodes, and the variable vector of another mesh (the warm start of a refinement);
+:meth:`Trajectory.reconstructed` gives the superconvergent states (:mod:`ocp_elastica.reconstruction`).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import numpy as np
 
 from .collocation import lagrange_basis
 from .mesh import Mesh
+from .reconstruction import reconstruct
 
 
 @dataclass(frozen=True)
@@ -57,6 +59,21 @@ class Trajectory:
         h = mesh.edges[k + 1] - mesh.edges[k]
         nodes = self.X.reshape(self.nx, mesh.N, d + 1)[:, k, :]
         return [np.einsum("xkr,rk->xk", nodes, mesh.scheme.basis(t, m)) / h ** m for m in range(derivatives + 1)]
+
+    def interval_starts(self) -> np.ndarray:
+        """States at the left edges σ_0 … σ_{N−1} of the intervals (nx × N)."""
+        return self.X[:, ::self.mesh.scheme.degree + 1]
+
+    def reconstructed(self, sigma: np.ndarray, rhs: Callable, rho: Callable[[np.ndarray], np.ndarray],
+                      constants: np.ndarray, starts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The states and their σ-derivatives (nx × n) at ``sigma`` from the Euler–Lagrange ODE
+        ``rhs(x, ϱ̂, k)`` (packed, scaled; ``rho(σ)`` → ϱ̂, ``constants`` k) integrated from the left edge of each
+        point's interval (:func:`~ocp_elastica.reconstruction.reconstruct`): accurate to the order of the mesh
+        points, not of the polynomials' interior. ``starts`` (the ODE's states at the left edges) default to
+        :meth:`interval_starts`."""
+        values, slopes, _ = reconstruct(self.mesh.edges, self.interval_starts() if starts is None else starts,
+                                        sigma, rhs, rho, constants)
+        return values, slopes
 
     def controls(self, sigma: np.ndarray) -> np.ndarray:
         """The controls interpolated (degree d − 1 through the collocation points of their interval) at ``sigma``."""

@@ -40,6 +40,10 @@ class Geometry(Protocol):
         """(position, tangent, curvature: signed κ in 2-D, the vector T' in 3-D), physical units, from the model's
         scaled states and their σ-derivatives (nx × n)."""
 
+    def el_starts(self, trajectory: "Trajectory") -> np.ndarray:
+        """The states of :meth:`el_rhs` at the intervals' left edges (el_states × N), scaled: the starts of the
+        superconvergent reconstruction."""
+
     def guess(self, problem: "Problem", profile: "Profile") -> Any:
         """The initial guess of ``[initial]`` (raises RuntimeError when a shooting guess cannot be integrated)."""
 

@@ -35,6 +35,11 @@ class Planar:
         theta = values[0]
         return values[1:3].T * length, np.column_stack([np.cos(theta), np.sin(theta)]), slopes[0] / length
 
+    @staticmethod
+    def el_starts(raw: Trajectory) -> np.ndarray:
+        """The Euler–Lagrange states (θ, x̂, ŷ) at the intervals' left edges (3 × N): the model's own."""
+        return raw.interval_starts()
+
     def guess(self, problem: Problem, profile: Profile) -> Guess:
         return planar_guess(problem, profile)
 
@@ -117,19 +122,26 @@ class Planar:
         pr, sc = solver.problem, solver.scale
         L = pr.length
         s = np.linspace(0.0, L, pr.output["samples"])
-        values, slopes, second = raw.states(s / L, derivatives=2)
+        polynomial = raw.states(s / L, derivatives=2)  # the pendulum check reads the polynomials themselves
+        a_hat, c_hat = self._constants(solver, raw)
+        a, c = a_hat * sc.stiffness / L ** 2, c_hat * sc.stiffness / L
+        k_hat = np.array([a_hat[0], a_hat[1], c_hat])
+        # every field from the superconvergent reconstruction (κ from the Hafner theorem itself), not the polynomials
+        values, slopes = raw.reconstructed(s / L, self.el_rhs, solver.rho_hat, k_hat)
         theta = values[0]
         position, tangent, curvature = self.curve(values, slopes, L)
         rho_s, drho_s = solver.profile.evaluate(s)
-        a_hat, c_hat = self._constants(solver, raw)
-        a, c = a_hat * sc.stiffness / L ** 2, c_hat * sc.stiffness / L
         lam = eq.pointwise(eq.planar_lambda, rho_s, curvature, np.broadcast_to(a, (len(s), 2)), tangent).ravel()
         sigma = solver.grid.certificate_grid()
-        at = raw.states(sigma, derivatives=0)[0]
-        cert = planar_certificate(pr, solver.profile, a, c, L * sigma, at[0], at[1:3].T * L)
+        at, at_slopes = raw.reconstructed(sigma, self.el_rhs, solver.rho_hat, k_hat)
+        at_curve = self.curve(at, at_slopes, L)
+        at_lam = eq.pointwise(eq.planar_lambda, solver.profile.evaluate(L * sigma)[0], at_curve[2],
+                              np.broadcast_to(a, (len(sigma), 2)), at_curve[1]).ravel()
+        cert = planar_certificate(pr, solver.profile, a, c, L * sigma, at[0], at_curve[0], at_curve[2], at_lam)
         turning = (raw.xe[0] - raw.X[0, 0]) / (2 * math.pi) if pr.closed else None
         # the paper's connections: the pendulum theorem on the tangent angle, Hafner's inflection line
-        pendulum = connections.pendulum_residual(rho_s, drho_s, theta, curvature, second[0] / L ** 2, a, L)
+        pendulum = connections.pendulum_residual(rho_s, drho_s, polynomial[0][0], polynomial[1][0] / L,
+                                                 polynomial[2][0] / L ** 2, a, L)
         sigma_inflection = connections.inflection_points(s / L, curvature,
                                                          lambda q: raw.states(q, derivatives=1)[1][0])
         inflections = raw.states(sigma_inflection, derivatives=0)[0][1:3].T * L
@@ -139,7 +151,7 @@ class Planar:
                 "residuals": {"euler_lagrange": self._el_residual(solver, raw, a_hat, c_hat), "pendulum": pendulum,
                               "inflection_line": line},
                 "turning_number": turning, "holonomy": None,
-                "scaled_constants": np.array([a_hat[0], a_hat[1], c_hat]),
+                "scaled_constants": k_hat,
                 "connections": {"pendulum": {"q": float(np.linalg.norm(a)), "phi": float(math.atan2(a[1], a[0])),
                                              "equation": "θ'' = −(q/ϱ) sin(θ − φ) − (ϱ'/ϱ)θ'"},
                                 "inflection_points": {"s": (L * sigma_inflection).tolist(),

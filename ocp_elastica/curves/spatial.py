@@ -176,16 +176,28 @@ class Spatial:
             out.append(("frame spin", spin, np.vstack([controls[1], -controls[0]])))
         return out
 
+    @staticmethod
+    def el_starts(raw: Trajectory) -> np.ndarray:
+        """The Euler–Lagrange states (γ̂, T, U) at the intervals' left edges (9 × N): the model's own, with a unit
+        normal ⊥ T appended where the model carries no frame (the reconstruction then drops it)."""
+        starts = raw.interval_starts()
+        if starts.shape[0] == 9:
+            return starts
+        normals = np.array([perpendicular(t) for t in starts[3:6].T])
+        return np.vstack([starts, (normals / np.linalg.norm(normals, axis=1)[:, None]).T])
+
     def fields(self, solver, raw: Trajectory) -> dict:
         pr, sc = solver.problem, solver.scale
         L, framed = pr.length, _framed(pr)
         s = np.linspace(0.0, L, pr.output["samples"])
-        values, slopes, second = raw.states(s / L, derivatives=2)
-        position, tangent, dtangent = self.curve(values, slopes, L)
-        ddt = second[3:6].T / L ** 2
-        rho_s, drho_s = solver.profile.evaluate(s)
+        ddt = raw.states(s / L, derivatives=2)[2][3:6].T / L ** 2
         a_hat, b_hat = self._constants(solver, raw)
         a, b = a_hat * sc.stiffness / L ** 2, b_hat * sc.stiffness / L
+        k_hat = np.concatenate([a_hat, b_hat])
+        # every field from the superconvergent reconstruction (T' from condition 4 itself), not the polynomials
+        values, slopes = raw.reconstructed(s / L, self.el_rhs, solver.rho_hat, k_hat, self.el_starts(raw))
+        position, tangent, dtangent = self.curve(values, slopes, L)
+        rho_s, drho_s = solver.profile.evaluate(s)
         mu = float(eq.spatial_mu(position[0], tangent[0], a, b))
         # parallel frame: the model's own when it carries one, else transported along the samples
         if framed:
@@ -202,22 +214,24 @@ class Spatial:
         scale_force = max(np.max(np.abs(rho_s[:, None] * ddt)), np.linalg.norm(a), 1e-300)
         u0 = E2 if pr.closed and not framed else normal[0]
         sigma = solver.grid.certificate_grid()
-        cert = spatial_certificate(pr, solver.profile, a, b, L * sigma,
-                                   raw.states(sigma, derivatives=0)[0][0:3].T * L, tangent[0], u0)
-        cert["necessary_condition"] = necessary_condition_check(rho_s, position, tangent, dtangent, a, b, mu)
+        at = self.curve(*raw.reconstructed(sigma, self.el_rhs, solver.rho_hat, k_hat, self.el_starts(raw)), L)
+        at_lam = eq.pointwise(eq.spatial_lambda, solver.profile.evaluate(L * sigma)[0], np.sum(at[2] ** 2, axis=1),
+                              np.broadcast_to(a, (len(sigma), 3)), at[1]).ravel()
+        cert = spatial_certificate(pr, solver.profile, a, b, L * sigma, at[0], tangent[0], u0, at[1], at[2], at_lam)
+        cert = cert.with_(necessary_condition=necessary_condition_check(rho_s, position, tangent, dtangent, a, b, mu))
         if framed:
             w_end = E2 if pr.closed else np.asarray(pr.ends["end"]["normal"])
             t_end = tangent[0] if pr.closed else np.asarray(pr.ends["end"]["tangent"])
             holonomy = holonomy_angle(raw.xe[6:9], w_end, t_end)
         else:
-            holonomy = cert["holonomy"]
+            holonomy = cert.holonomy
         filament = connections.filament_motion(s, position, tangent, dtangent, rho_s, drho_s, L)
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
                 "multipliers": {"a": a, "b": b, "mu": mu, "Lambda": lam_s}, "certificate": cert,
                 "residuals": {"euler_lagrange": self._el_residual(solver, raw, a_hat, b_hat),
                               "equiv1": float(np.max(np.linalg.norm(equiv1, axis=1)) / scale_force),
-                              "mu_drift": cert["mu_drift"], "filament_rigidity": filament.pop("residual")},
-                "turning_number": None, "holonomy": holonomy, "scaled_constants": np.concatenate([a_hat, b_hat]),
+                              "mu_drift": cert.mu_drift, "filament_rigidity": filament.pop("residual")},
+                "turning_number": None, "holonomy": holonomy, "scaled_constants": k_hat,
                 "connections": {"filament": {**filament, "c2": connections.C2,
                                              "velocity": "−ϱ T×T' − c₂ϱ'T, fitted modulo T by ω×x + v"}}}
 
