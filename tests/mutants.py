@@ -44,6 +44,7 @@ def m(id: str, what: str, file: str, old: str, new: str, *first: str) -> Mutant:
 INDEPENDENT = "tests/test_independent.py"
 SHIPPED_2D = "tests/test_planar_known.py::test_shipped_planar_problems_certify"
 SHIPPED_3D = "tests/test_spatial.py::test_shipped_spatial_problems_certify"
+FIELDS = "tests/test_field_accuracy.py"
 
 MUTANTS = [
     # ------------------------------------------------------------------ the paper's equations
@@ -158,6 +159,23 @@ MUTANTS = [
     m("bvp-energy-start", "solve_bvp peer with the energy quadrature started off zero", "baseline_bvp.py",
       "g = ca.vertcat(ya[:nx] - setup.x0(p), ya[nx],", "g = ca.vertcat(ya[:nx] - setup.x0(p), ya[nx] - 1e-6,",
       "tests/test_baseline_bvp.py"),
+    # ------------------------------------------------------------------ every field within tol (issue 10 §1)
+    m("gbs-no-extrapolation", "the reconstruction's midpoint rule without its extrapolation (order 2)",
+      "reconstruction.py", "    x = table[-1]\n", "    x = table[0]\n", FIELDS),
+    m("fields-from-polynomials", "planar samples read off the polynomials again", "curves/planar.py",
+      "values, slopes = raw.reconstructed(s / L, self.el_rhs, solver.rho_hat, k_hat)",
+      "values, slopes = raw.states(s / L)", FIELDS),
+    m("evaluate-from-polynomials", "Solution.evaluate reads the polynomials", "solution.py",
+      'if c.get("constants") is None:', "if True:", FIELDS),
+    m("certificate-tangent-zero", "the certificate's tangent deviation forced to 0", "certificate.py",
+      'out = {"tangent": float(np.max(np.linalg.norm(reported["tangent"] - re["tangent"], axis=1)))}',
+      'out = {"tangent": 0.0}', FIELDS),
+    m("verdict-position-only", "the verdict ignores the tangent, curvature and Λ deviations", "certificate.py",
+      "return max([*self.fields().values(), self.closure]", "return max([self.deviation, self.closure]",
+      "tests/test_status.py"),
+    m("estimate-deviation-only", "the fields' estimates without the between-mesh share", "refinement.py",
+      "estimate = {k: float(deviations.get(k, 0.0) + np.max(", "estimate = {k: float(deviations.get(k, 0.0) + 0 * np.max(",
+      FIELDS),
 ]
 
 

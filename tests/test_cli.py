@@ -493,7 +493,7 @@ def test_certificate_grid_is_dense_enough_for_the_mesh(name, changes):
     dense = planar_certificate(problem, make_profile(problem.stiffness, problem.closed),
                                np.asarray(sol.multipliers["a"]), sol.multipliers["c"], np.asarray(sol.s),
                                np.unwrap(np.arctan2(tangent[:, 1], tangent[:, 0])), np.asarray(sol.position))
-    assert 0.9 * dense["deviation"] <= sol.certificate["deviation"] <= 1.01 * dense["deviation"]
+    assert 0.9 * dense.deviation <= sol.certificate["deviation"] <= 1.01 * dense.deviation
 
 
 @pytest.mark.parametrize("umask", [0o022, 0o077])

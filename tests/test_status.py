@@ -5,6 +5,7 @@ import json
 
 import pytest
 
+from ocp_elastica.certificate import Certificate
 from ocp_elastica.problem import CERTIFIABLE_TOL, problem_from_dict
 from ocp_elastica.status import (TIME_LIMIT, IpoptOutcome, Reason, Status, conclude, decide, ipopt_converged,
                                  ipopt_tolerance)
@@ -13,6 +14,11 @@ PROBLEM = problem_from_dict({"name": "p", "curve": {"dimension": 2, "closed": Tr
                                                    "turning_number": 1},
                              "stiffness": {"profile": "constant", "value": 1.0}, "solver": {"tol": 1e-8}})
 GOOD = {"deviation": 3e-10, "closure": 4e-11, "gaps": {"closure": 4e-11}}
+
+
+def certificate(figures: dict) -> Certificate:
+    """A hand-made certificate with these figures (3-D when it has a μ drift)."""
+    return Certificate(3 if "mu_drift" in figures else 2, integrator="test", **figures)
 OK = IpoptOutcome("Solve_Succeeded", True, 7, 32)
 
 
@@ -23,31 +29,32 @@ def test_statuses_are_the_json_strings():
 
 
 def test_converged_and_certified_is_solved_and_quotes_the_certificate():
-    v = decide(OK, GOOD, True, PROBLEM)
+    v = decide(OK, certificate(GOOD), True, PROBLEM)
     assert (v.status, v.reason) == (Status.SOLVED, Reason.CERTIFIED)
     assert "3.00e-10" in v.message and "4.00e-11" in v.message and "1e-08" in v.message
 
 
-@pytest.mark.parametrize("bad", [{"deviation": 2e-8}, {"closure": 2e-8}, {"mu_drift": 2e-8}])
+@pytest.mark.parametrize("bad", [{"deviation": 2e-8}, {"closure": 2e-8}, {"mu_drift": 2e-8}, {"tangent": 2e-8},
+                                 {"curvature": 2e-8}, {"Lambda": 2e-8}])
 def test_any_certificate_figure_above_tol_is_not_certified(bad):
-    v = decide(OK, {**GOOD, **bad}, True, PROBLEM)
+    v = decide(OK, certificate({**GOOD, **bad}), True, PROBLEM)
     assert v.status == Status.NOT_CERTIFIED and "certificate failed" in v.message
     assert ("μ drift" in v.message) == ("mu_drift" in bad)
 
 
 def test_figures_equal_to_tol_pass():
-    assert decide(OK, {**GOOD, "deviation": 1e-8, "closure": 1e-8, "mu_drift": 1e-8}, True, PROBLEM).status == "solved"
+    assert decide(OK, certificate({**GOOD, "deviation": 1e-8, "closure": 1e-8, "mu_drift": 1e-8}), True, PROBLEM).status == "solved"
 
 
 def test_non_finite_numbers_are_never_solved():
-    assert decide(OK, GOOD, False, PROBLEM).status == Status.NOT_CONVERGED
+    assert decide(OK, certificate(GOOD), False, PROBLEM).status == Status.NOT_CONVERGED
 
 
 def test_ipopt_failure_and_time_limit_are_not_converged():
-    failed = decide(IpoptOutcome("Maximum_Iterations_Exceeded", False, 3000, 32), GOOD, True, PROBLEM)
+    failed = decide(IpoptOutcome("Maximum_Iterations_Exceeded", False, 3000, 32), certificate(GOOD), True, PROBLEM)
     assert failed.reason == Reason.IPOPT_FAILED and "Maximum_Iterations_Exceeded after 3000" in failed.message
     assert "Try another initial guess" in failed.message
-    late = decide(IpoptOutcome(TIME_LIMIT, False, 12, 64, 2.5), GOOD, True, PROBLEM)
+    late = decide(IpoptOutcome(TIME_LIMIT, False, 12, 64, 2.5), certificate(GOOD), True, PROBLEM)
     assert late.reason == Reason.TIME_LIMIT and "2.5 s" in late.message and "64 intervals" in late.message
 
 
@@ -58,7 +65,7 @@ def test_acceptable_level_counts_as_converged():
 
 def test_tol_below_the_certifiable_floor_is_explained():
     tight = PROBLEM.replace(solver__tol=CERTIFIABLE_TOL / 10)
-    v = decide(OK, {**GOOD, "deviation": CERTIFIABLE_TOL / 2}, True, tight)
+    v = decide(OK, certificate({**GOOD, "deviation": CERTIFIABLE_TOL / 2}), True, tight)
     assert v.status == Status.NOT_CERTIFIED and "below the" in v.message
 
 
@@ -76,4 +83,12 @@ def test_a_refinement_stopped_short_is_not_converged_and_keeps_the_last_message(
 def test_an_estimate_within_tol_is_quoted_and_one_above_is_not():
     within = conclude("solved", "ok", {"position": 2e-9, "energy": 3e-10}, None, 1e-8)
     assert within.status == Status.SOLVED and "2.00e-09" in within.message and "3.00e-10" in within.message
-    assert conclude("solved", "ok", {"position": 2e-8, "energy": 0.0}, None, 1e-8).message == "ok"
+    assert conclude("not_certified", "ok", {"position": 2e-8, "energy": 0.0}, None, 1e-8).message == "ok"
+
+
+@pytest.mark.parametrize("field", ["position", "tangent", "curvature", "Lambda", "a", "c", "energy"])
+def test_a_solve_with_any_field_estimate_above_tol_is_not_solved(field):
+    estimate = {"position": 1e-9, "tangent": 1e-9, "curvature": 1e-9, "Lambda": 1e-9, "a": 1e-9, "c": 1e-9,
+                "energy": 1e-9, field: 3e-8}
+    v = conclude("solved", "ok", estimate, None, 1e-8)
+    assert v.status == Status.NOT_CONVERGED and f"of the {field} (3e-08)" in v.message
