@@ -3,12 +3,14 @@ interval from its mesh-point state, with the solve's constants.
 
 Gauss–Legendre mesh-point states and the recovered constants converge as h^(2d) (Radau h^(2d−1)), the interior
 of the collocation polynomials only as h^(d+1) and their derivatives as h^d. Integrating the ODE
-x' = f(x, ϱ(σ), k) from the state at the left edge of the interval holding σ to σ gives every field (position,
+x' = f(x, ϱ̂(σ), k) from the state at the left edge of the interval holding σ to σ gives every field (position,
 tangent, and the curvature from the Euler–Lagrange relation itself: ϱκ = −⟨Ja, γ⟩ + c in 2-D, condition 3 in
 3-D) to the order of the mesh-point values, at any σ. The integrator is one Gragg–Bulirsch–Stoer step per
 point (modified midpoint rule with the substeps :data:`STEPS`, Aitken–Neville extrapolation in h²: order
-2·len(STEPS)), built once per right-hand side as a CasADi Function of one point and mapped over all points;
-ϱ̂ at the substeps (the fractions :data:`FRACTIONS` of each step) is evaluated by the profile beforehand.
+2·len(STEPS)), built once per right-hand side and stiffness kind as a CasADi Function of one point and mapped
+over all points. ϱ̂ at the substeps (the fractions :data:`FRACTIONS` of each step) is part of that Function for
+the analytic profiles (its parameters an input) and evaluated by the profile beforehand for tables (a
+B-spline, MX only).
 """
 
 from __future__ import annotations
@@ -20,50 +22,66 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
+from .stiffness import Profile
+
 STEPS = (2, 4, 6, 8, 10, 12)  # midpoint substeps of the extrapolation levels: order 12
 FRACTIONS = tuple(float(f) for f in sorted({Fraction(m, n) for n in STEPS for m in range(n + 1)}))
 
 
 @lru_cache(maxsize=None)
-def _step_function(rhs: Callable, nx: int, nk: int) -> ca.Function:
-    """One Gragg–Bulirsch–Stoer step of x' = rhs(x, ϱ̂, k) from x0 over H for one point: inputs (x0, ϱ̂ at
-    x0 + H·FRACTIONS, H, k), outputs (x(H), x'(H), |last extrapolation correction|∞)."""
-    x0, H, k = ca.SX.sym("x0", nx), ca.SX.sym("H"), ca.SX.sym("k", nk)
-    rho = ca.SX.sym("rho", len(FRACTIONS))
-    at = {f: i for i, f in enumerate(FRACTIONS)}
-    f0 = rhs(x0, rho[0], k)
+def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: int) -> ca.Function:
+    """One Gragg–Bulirsch–Stoer step of x' = rhs(x, ϱ̂, k) from x0 at σ0 over H for one point. Inputs (x0, σ0,
+    H, k, q), outputs (x(σ0 + H), x'(σ0 + H), |last extrapolation correction|∞). With an analytic profile
+    ``kind``, q = (its parameters, L, ϱ_ref) and ϱ̂(σ) = ϱ(Lσ)/ϱ_ref is computed inside; with ``kind`` None,
+    q = ϱ̂ at σ0 + H·FRACTIONS."""
+    x0, s0, H, k = ca.SX.sym("x0", nx), ca.SX.sym("s0"), ca.SX.sym("H"), ca.SX.sym("k", nk)
+    if kind is None:
+        q = ca.SX.sym("rho", len(FRACTIONS))
+        rho = {f: q[i] for i, f in enumerate(FRACTIONS)}
+    else:
+        q = ca.SX.sym("q", n_params + 2)
+        shape = Profile(kind, (0.0,) * n_params)
+        rho = {f: shape.expression(q[n_params] * (s0 + f * H), q[:n_params]) / q[n_params + 1] for f in FRACTIONS}
+    f0 = rhs(x0, rho[0.0], k)
     table: list = []
     for j, n in enumerate(STEPS):
         h = H / n
         previous, current = x0, x0 + h * f0
         for m in range(1, n):
-            previous, current = current, previous + 2 * h * rhs(current, rho[at[float(Fraction(m, n))]], k)
-        row = [0.5 * (current + previous + h * rhs(current, rho[-1], k))]
+            previous, current = current, previous + 2 * h * rhs(current, rho[float(Fraction(m, n))], k)
+        row = [0.5 * (current + previous + h * rhs(current, rho[1.0], k))]
         for i in range(j):  # Aitken–Neville in h²
             ratio = (n / STEPS[j - i - 1]) ** 2
             row.append(row[i] + (row[i] - table[i]) / (ratio - 1.0))
         table = row
     x = table[-1]
-    return ca.Function("gbs_step", [x0, rho, H, k], [x, rhs(x, rho[-1], k), ca.mmax(ca.fabs(table[-1] - table[-2]))])
+    return ca.Function("gbs_step", [x0, s0, H, k, q],
+                       [x, rhs(x, rho[1.0], k), ca.mmax(ca.fabs(table[-1] - table[-2]))])
 
 
-def reconstruct(edges: np.ndarray, starts: np.ndarray, sigma: np.ndarray, rhs: Callable,
-                rho: Callable[[np.ndarray], np.ndarray], constants: np.ndarray
+def reconstruct(edges: np.ndarray, starts: np.ndarray, sigma: np.ndarray, rhs: Callable, constants: np.ndarray,
+                profile: Profile, length: float, stiffness_scale: float
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The Euler–Lagrange states at ``sigma`` integrated from the left edge of each point's interval.
 
     ``edges``: the mesh (σ, N + 1 values); ``starts``: the scaled states at the left edges (nx × N);
     ``rhs(state, ϱ̂, k)``: the packed Euler–Lagrange right-hand side of :mod:`ocp_elastica.equations`;
-    ``rho(σ)`` → ϱ̂ (numpy, any shape); ``constants``: the packed scaled constants k. Returns (states (nx × n),
-    their σ-derivatives f(x, ϱ̂, k) (nx × n), the size of the integrator's last extrapolation correction per
-    point (n), a bound of its error)."""
+    ``constants``: the packed scaled constants k; ϱ̂(σ) = ϱ(Lσ)/ϱ_ref from ``profile``, ``length`` L and
+    ``stiffness_scale`` ϱ_ref. Returns (states (nx × n), their σ-derivatives f(x, ϱ̂, k) (nx × n), the size of
+    the integrator's last extrapolation correction per point (n), a bound of its error)."""
     sigma = np.atleast_1d(np.asarray(sigma, dtype=float))
     edges = np.asarray(edges, dtype=float)
-    N = len(edges) - 1
+    n, N = len(sigma), len(edges) - 1
     k = np.clip(np.searchsorted(edges, sigma, side="right") - 1, 0, N - 1)
     left, H = edges[k], sigma - edges[k]
-    rhos = rho(left[None, :] + np.asarray(FRACTIONS)[:, None] * H[None, :])
     constants = np.asarray(constants, dtype=float)
-    F = _step_function(rhs, starts.shape[0], len(constants)).map(len(sigma))
-    states, slopes, correction = F(starts[:, k], rhos, H[None, :], np.tile(constants[:, None], (1, len(sigma))))
+    if profile.kind == "table":
+        F = _step_function(rhs, starts.shape[0], len(constants), None, 0)
+        q = profile.evaluate(length * (left[None, :] + np.asarray(FRACTIONS)[:, None] * H[None, :]))[0]
+        q = q / stiffness_scale
+    else:
+        F = _step_function(rhs, starts.shape[0], len(constants), profile.kind, len(profile.params))
+        q = np.tile(np.array([*profile.params, length, stiffness_scale])[:, None], (1, n))
+    states, slopes, correction = F.map(n)(starts[:, k], left[None, :], H[None, :],
+                                          np.tile(constants[:, None], (1, n)), q)
     return np.asarray(states), np.asarray(slopes), np.asarray(correction).ravel()

@@ -129,9 +129,9 @@ class Solution:
 
             problem = problem_from_dict(self.problem)
             profile, scale = make_profile(problem.stiffness, problem.closed), float(c["stiffness_scale"])
-            values, slopes = trajectory.reconstructed(
-                s / self.length, geometry.el_rhs, lambda sigma: profile.evaluate(self.length * sigma)[0] / scale,
-                np.asarray(c["constants"], dtype=float), geometry.el_starts(trajectory))
+            values, slopes = trajectory.reconstructed(s / self.length, geometry.el_rhs,
+                                                      np.asarray(c["constants"], dtype=float), profile, self.length,
+                                                      scale, geometry.el_starts(trajectory))
         position, tangent, curvature = geometry.curve(values, slopes, self.length)
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature}
 

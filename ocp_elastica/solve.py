@@ -196,11 +196,12 @@ class Solver:
         k = self.scaled_constants
         return self.trajectory.interval_defects(
             lambda x, rho: eq.pointwise(self.geometry.el_rhs, x, rho, np.broadcast_to(k, (len(rho), len(k)))),
-            self.rho_hat)
+            lambda sigma: self.profile.evaluate(self.problem.length * sigma)[0] / self.scale.stiffness)
 
-    def rho_hat(self, sigma: np.ndarray) -> np.ndarray:
-        """ϱ̂ = ϱ(Lσ)/ϱ_ref at ``sigma`` (any shape)."""
-        return self.profile.evaluate(self.problem.length * np.asarray(sigma))[0] / self.scale.stiffness
+    @property
+    def stiffness_data(self) -> tuple:
+        """(profile, L, ϱ_ref): what ϱ̂(σ) = ϱ(Lσ)/ϱ_ref is computed from."""
+        return self.profile, self.problem.length, self.scale.stiffness
 
     def certificate_grid(self) -> np.ndarray:
         """σ = s/L where the certificate compares the collocation curve with its re-integration: d + 2 equally

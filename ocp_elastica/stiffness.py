@@ -184,7 +184,9 @@ class Profile:
         s = self.symbol.sym("s")
         p = self.symbol.sym("p", len(self.params))
         rho = self.expression(s, p)
-        return ca.Function("rho", [s, p], [rho, ca.jacobian(rho, s)], ["s", "p"], ["rho", "drho"])
+        # dense outputs: a structurally zero ϱ' (constant ϱ) evaluated on a row of n values costs O(n²) otherwise
+        return ca.Function("rho", [s, p], [ca.densify(rho), ca.densify(ca.jacobian(rho, s))], ["s", "p"],
+                           ["rho", "drho"])
 
     def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """ϱ and ϱ' at the arc-length values ``s`` (numpy, same shape as ``s``). Tables: the piece of each s by

@@ -18,6 +18,7 @@ import numpy as np
 from .collocation import lagrange_basis
 from .mesh import Mesh
 from .reconstruction import reconstruct
+from .stiffness import Profile
 
 
 @dataclass(frozen=True)
@@ -64,15 +65,17 @@ class Trajectory:
         """States at the left edges σ_0 … σ_{N−1} of the intervals (nx × N)."""
         return self.X[:, ::self.mesh.scheme.degree + 1]
 
-    def reconstructed(self, sigma: np.ndarray, rhs: Callable, rho: Callable[[np.ndarray], np.ndarray],
-                      constants: np.ndarray, starts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def reconstructed(self, sigma: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
+                      length: float, stiffness_scale: float, starts: np.ndarray | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
         """The states and their σ-derivatives (nx × n) at ``sigma`` from the Euler–Lagrange ODE
-        ``rhs(x, ϱ̂, k)`` (packed, scaled; ``rho(σ)`` → ϱ̂, ``constants`` k) integrated from the left edge of each
-        point's interval (:func:`~ocp_elastica.reconstruction.reconstruct`): accurate to the order of the mesh
-        points, not of the polynomials' interior. ``starts`` (the ODE's states at the left edges) default to
+        ``rhs(x, ϱ̂, k)`` (packed, scaled; ``constants`` k; ϱ̂ = ϱ(Lσ)/ϱ_ref from ``profile``, ``length``,
+        ``stiffness_scale``) integrated from the left edge of each point's interval
+        (:func:`~ocp_elastica.reconstruction.reconstruct`): accurate to the order of the mesh points, not of the
+        polynomials' interior. ``starts`` (the ODE's states at the left edges) default to
         :meth:`interval_starts`."""
         values, slopes, _ = reconstruct(self.mesh.edges, self.interval_starts() if starts is None else starts,
-                                        sigma, rhs, rho, constants)
+                                        sigma, rhs, constants, profile, length, stiffness_scale)
         return values, slopes
 
     def controls(self, sigma: np.ndarray) -> np.ndarray:

@@ -127,13 +127,13 @@ class Planar:
         a, c = a_hat * sc.stiffness / L ** 2, c_hat * sc.stiffness / L
         k_hat = np.array([a_hat[0], a_hat[1], c_hat])
         # every field from the superconvergent reconstruction (κ from the Hafner theorem itself), not the polynomials
-        values, slopes = raw.reconstructed(s / L, self.el_rhs, solver.rho_hat, k_hat)
+        values, slopes = raw.reconstructed(s / L, self.el_rhs, k_hat, *solver.stiffness_data)
         theta = values[0]
         position, tangent, curvature = self.curve(values, slopes, L)
         rho_s, drho_s = solver.profile.evaluate(s)
         lam = eq.pointwise(eq.planar_lambda, rho_s, curvature, np.broadcast_to(a, (len(s), 2)), tangent).ravel()
         sigma = solver.grid.certificate_grid()
-        at, at_slopes = raw.reconstructed(sigma, self.el_rhs, solver.rho_hat, k_hat)
+        at, at_slopes = raw.reconstructed(sigma, self.el_rhs, k_hat, *solver.stiffness_data)
         at_curve = self.curve(at, at_slopes, L)
         at_lam = eq.pointwise(eq.planar_lambda, solver.profile.evaluate(L * sigma)[0], at_curve[2],
                               np.broadcast_to(a, (len(sigma), 2)), at_curve[1]).ravel()

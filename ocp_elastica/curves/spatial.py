@@ -195,7 +195,7 @@ class Spatial:
         a, b = a_hat * sc.stiffness / L ** 2, b_hat * sc.stiffness / L
         k_hat = np.concatenate([a_hat, b_hat])
         # every field from the superconvergent reconstruction (T' from condition 4 itself), not the polynomials
-        values, slopes = raw.reconstructed(s / L, self.el_rhs, solver.rho_hat, k_hat, self.el_starts(raw))
+        values, slopes = raw.reconstructed(s / L, self.el_rhs, k_hat, *solver.stiffness_data, self.el_starts(raw))
         position, tangent, dtangent = self.curve(values, slopes, L)
         rho_s, drho_s = solver.profile.evaluate(s)
         mu = float(eq.spatial_mu(position[0], tangent[0], a, b))
@@ -214,7 +214,7 @@ class Spatial:
         scale_force = max(np.max(np.abs(rho_s[:, None] * ddt)), np.linalg.norm(a), 1e-300)
         u0 = E2 if pr.closed and not framed else normal[0]
         sigma = solver.grid.certificate_grid()
-        at = self.curve(*raw.reconstructed(sigma, self.el_rhs, solver.rho_hat, k_hat, self.el_starts(raw)), L)
+        at = self.curve(*raw.reconstructed(sigma, self.el_rhs, k_hat, *solver.stiffness_data, self.el_starts(raw)), L)
         at_lam = eq.pointwise(eq.spatial_lambda, solver.profile.evaluate(L * sigma)[0], np.sum(at[2] ** 2, axis=1),
                               np.broadcast_to(a, (len(sigma), 3)), at[1]).ravel()
         cert = spatial_certificate(pr, solver.profile, a, b, L * sigma, at[0], tangent[0], u0, at[1], at[2], at_lam)
