@@ -46,15 +46,14 @@ def difference(coarse: Solution, fine: Solution, energy_scale: float, coarse_cer
     - the constants ``a`` (relative to ϱ_ref/L²), ``c`` or ``b`` (relative to ϱ_ref/L): |k − k_fine|;
     - ``energy``: |B − B_fine| / max(|B_fine|, ``energy_scale``).
 
-    Without the certificates (``None``) only ``position`` (the deviation) and ``energy``. A closed curve of
-    constant stiffness has no fixed start point (it may slide along the curve between the meshes, turning the
-    constants with it in the gauge γ(0) = 0, T(0) = e₁): there the fields are estimated by the deviations alone
-    and the constants are not estimated."""
+    Without the certificates (``None``) only ``position`` (the deviation) and ``energy``. Where solutions come in
+    families (:func:`in_family`) the two meshes may pick different members: there the fields are estimated by
+    the deviations alone and the constants are not estimated."""
     de = abs(coarse.energy - fine.energy) / max(abs(fine.energy), energy_scale)
     if coarse_certificate is None or fine_certificate is None or coarse_certificate.reintegrated is None \
             or fine_certificate.reintegrated is None:
         return {"position": float(coarse.residuals["reintegration"]), "energy": float(de)}
-    if coarse.closed and coarse.problem["stiffness"]["profile"] == "constant":
+    if in_family(coarse.problem):
         return {**coarse_certificate.fields(), "energy": float(de)}
     rc, rf = coarse_certificate.reintegrated, fine_certificate.reintegrated
     index = np.clip(np.searchsorted(rf["sigma"], rc["sigma"] - 1e-13), 0, len(rf["sigma"]) - 1)
@@ -77,6 +76,23 @@ def difference(coarse: Solution, fine: Solution, energy_scale: float, coarse_cer
             estimate[key] = float(gap * units[key] / rho_ref)
     estimate["energy"] = float(de)
     return estimate
+
+
+def in_family(problem: dict) -> bool:
+    """Whether the solutions of the (validated, as a dict) problem form a continuous family that the solve does
+    not fix: a closed curve of constant stiffness (its start point slides along the curve, and the constants
+    turn with it in the gauge γ(0) = 0, T(0) = e₁), or an open one whose clamped ends lie on one axis with both
+    tangents along it (the curve turns about that axis)."""
+    if problem["curve"]["closed"]:
+        return problem["stiffness"]["profile"] == "constant"
+    start, end = problem["ends"]["start"], problem["ends"]["end"]
+    if any(e.get(key) is None for e in (start, end) for key in ("position", "tangent")):
+        return False
+    chord = np.asarray(end["position"], dtype=float) - np.asarray(start["position"], dtype=float)
+    if np.linalg.norm(chord) == 0.0:
+        return False
+    axis = chord / np.linalg.norm(chord)
+    return all(np.linalg.norm(np.cross(axis, np.asarray(e["tangent"], dtype=float))) <= 1e-12 for e in (start, end))
 
 
 def _level(solver: Solver, sol: Solution, estimate: dict | None) -> dict:
