@@ -28,7 +28,7 @@ from .problem import CERTIFIABLE_TOL, Problem
 from .certificate import Certificate
 from .solution import Solution
 from .solve import Solver
-from .status import TIME_LIMIT, Status, conclude
+from .status import TIME_LIMIT, Status, conclude, worst_estimate
 from .stiffness import reference_stiffness
 
 RETRIES = 2  # halvings of a first mesh on which Ipopt does not converge (it may be too coarse for the curve)
@@ -164,9 +164,9 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
         estimate = difference(sol, check_sol, energy_scale, solver.certificate, check.certificate)
         history.append(_level(solver, sol, estimate))
         best = (sol, solver, estimate)
-        worst = max(estimate.values())
+        worst = worst_estimate(estimate)
         mon.say(f"{solver.layout.N} intervals: estimated error position {estimate['position']:.1e}·L, energy "
-                f"{estimate['energy']:.1e}, worst field {max(estimate, key=estimate.get)} {worst:.1e} (tol {tol:g})")
+                f"{estimate['energy']:.1e}, worst field {worst:.1e} (tol {tol:g})")
         if worst <= tol and sol.status == Status.SOLVED:
             return _finish(sol, solver, estimate, history, spent, t0, None, check)
         mesh = refined(solver.mesh, solver.interval_errors(), max(worst, tol), tol, order)

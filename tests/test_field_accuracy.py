@@ -15,6 +15,7 @@ import pytest
 import independent
 import ocp_elastica as oe
 from conftest import constant_moment_exact, problem
+from ocp_elastica.status import GATED
 
 FLOOR = 1e-12
 
@@ -60,8 +61,9 @@ def check_fields(sol: oe.Solution, n: int, k: int, offset: float) -> dict:
     assert sol.status == "solved", sol.message
     for field, value in true.items():
         assert value <= tol, (field, value, tol)
-        assert est[field] <= tol, (field, est)
         assert honest(est[field], value), (field, est[field], value)
+        if field in GATED:
+            assert est[field] <= tol, (field, est)
     return true
 
 

@@ -87,8 +87,11 @@ def test_an_estimate_within_tol_is_quoted_and_one_above_is_not():
 
 
 @pytest.mark.parametrize("field", ["position", "tangent", "curvature", "Lambda", "a", "c", "energy"])
-def test_a_solve_with_any_field_estimate_above_tol_is_not_solved(field):
+def test_a_solve_with_a_gated_field_estimate_above_tol_is_not_solved(field):
     estimate = {"position": 1e-9, "tangent": 1e-9, "curvature": 1e-9, "Lambda": 1e-9, "a": 1e-9, "c": 1e-9,
                 "energy": 1e-9, field: 3e-8}
     v = conclude("solved", "ok", estimate, None, 1e-8)
-    assert v.status == Status.NOT_CONVERGED and f"of the {field} (3e-08)" in v.message
+    if field in ("Lambda", "a", "c"):  # reported, not gated: the curve need not determine them (a helix)
+        assert v.status == Status.SOLVED
+    else:
+        assert v.status == Status.NOT_CONVERGED and f"of the {field} (3e-08)" in v.message
