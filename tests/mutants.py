@@ -163,7 +163,7 @@ MUTANTS = [
     m("gbs-no-extrapolation", "the reconstruction's midpoint rule without its extrapolation (order 2)",
       "reconstruction.py", "    x = table[-1]\n", "    x = table[0]\n", FIELDS),
     m("fields-from-polynomials", "planar samples read off the polynomials again", "curves/planar.py",
-      "values, slopes = raw.reconstructed(s / L, self.el_rhs, solver.rho_hat, k_hat)",
+      "values, slopes = raw.reconstructed(s / L, self.el_rhs, k_hat, *solver.stiffness_data)",
       "values, slopes = raw.states(s / L)", FIELDS),
     m("evaluate-from-polynomials", "Solution.evaluate reads the polynomials", "solution.py",
       'if c.get("constants") is None:', "if True:", FIELDS),
