@@ -37,8 +37,8 @@ def assemble(solver: "Solver", f: dict, raw: Trajectory, ipopt: IpoptOutcome, se
         turning = int(round(f["turning_number"]))
     multipliers = {k: (_clean(v) if np.ndim(v) else _num(v)) for k, v in f["multipliers"].items()}
     residuals = {**{k: None if v is None else _num(v) for k, v in f["residuals"].items()},
-                 "reintegration": _num(cert["deviation"]), "closure": _num(cert["closure"])}
-    cert_out = _finite({**cert, "tolerance": tol, "passed": bool(cert_ok), "certify_seconds": seconds["certify"]})
+                 "reintegration": _num(cert.deviation), "closure": _num(cert.closure)}
+    cert_out = _finite({**cert.to_json(), "tolerance": tol, "passed": bool(cert_ok), "certify_seconds": seconds["certify"]})
     return Solution(
         status=verdict.status.value, message=verdict.message, name=pr.name, dimension=pr.dimension, closed=pr.closed,
         length=pr.length, s=_clean(f["s"]), position=_clean(f["position"]), tangent=_clean(f["tangent"]),
@@ -48,7 +48,8 @@ def assemble(solver: "Solver", f: dict, raw: Trajectory, ipopt: IpoptOutcome, se
         multipliers=multipliers, residuals=residuals, certificate=cert_out,
         connections=_finite(f["connections"]), conventions=solver.geometry.conventions,
         collocation={"scheme": pr.solver["scheme"], "degree": pr.solver["degree"], "edges": solver.mesh.tolist(),
-                     "nodes": _clean(raw.X), "end": _clean(raw.xe)},
+                     "nodes": _clean(raw.X), "end": _clean(raw.xe),
+                     "constants": _clean(solver.scaled_constants), "stiffness_scale": solver.scale.stiffness},
         solver={"mode": solver.geometry.mode.name, "scheme": pr.solver["scheme"], "intervals": solver.layout.N,
                 "degree": pr.solver["degree"], "tol": tol, "iterations": ipopt.iterations,
                 "ipopt_status": ipopt.return_status, "build_seconds": seconds["build"],

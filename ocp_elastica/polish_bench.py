@@ -58,7 +58,7 @@ def closure_gap(problem: Problem, constants: dict) -> float:
         cert = spatial_certificate(problem, profile, np.asarray(constants["a"], dtype=float),
                                    np.asarray(constants["b"], dtype=float), s, np.zeros((3, 3)),
                                    np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
-    gaps = cert["gaps"]
+    gaps = cert.gaps
     return max(gaps.get("position", math.inf), gaps.get("tangent", math.inf))
 
 

@@ -209,6 +209,7 @@ class Solver:
         checkpoint("certificate")
         fields = self.geometry.fields(self, raw)
         self.scaled_constants = fields.pop("scaled_constants")
+        self.certificate = fields["certificate"]
         fields["energy"] = energy
         certify_seconds = time.perf_counter() - t1
         return assemble(self, fields, raw, ipopt, {"build": build_reported, "solve": solve_seconds,
@@ -223,6 +224,11 @@ class Solver:
         return self.trajectory.interval_defects(
             lambda x, rho: eq.pointwise(self.geometry.el_rhs, x, rho, np.broadcast_to(k, (len(rho), len(k)))),
             lambda sigma: self.profile.evaluate(self.problem.length * sigma)[0] / self.scale.stiffness)
+
+    @property
+    def stiffness_data(self) -> tuple:
+        """(profile, L, ϱ_ref): what ϱ̂(σ) = ϱ(Lσ)/ϱ_ref is computed from."""
+        return self.profile, self.problem.length, self.scale.stiffness
 
     def certificate_grid(self) -> np.ndarray:
         """σ = s/L where the certificate compares the collocation curve with its re-integration: d + 2 equally

@@ -46,6 +46,7 @@ SHIPPED_2D = "tests/test_planar_known.py::test_shipped_planar_problems_certify"
 SHIPPED_3D = "tests/test_spatial.py::test_shipped_spatial_problems_certify"
 NEWTON = "tests/test_newton.py"
 CONTINUATION = "tests/test_continuation.py"
+FIELDS = "tests/test_field_accuracy.py"
 
 MUTANTS = [
     # ------------------------------------------------------------------ the paper's equations
@@ -135,7 +136,9 @@ MUTANTS = [
     m("no-halving", "a first mesh on which Ipopt fails is not halved", "refinement.py",
       "    retries = RETRIES\n", "    retries = 0\n", "tests/test_accuracy.py"),
     m("estimate-zero", "the position error estimate forced to 0", "refinement.py",
-      '"position": float(coarse.residuals["reintegration"])', '"position": 0.0', "tests/test_accuracy.py"),
+      '    estimate["energy"] = float(de)\n    return estimate\n',
+      '    estimate["energy"] = float(de)\n    estimate["position"] = 0.0\n    return estimate\n',
+      "tests/test_accuracy.py", FIELDS),
     m("accept-far-ends", "end points further apart than L accepted", "problem.py",
       "        if gap > length * (1 + 1e-12):\n", "        if False:\n", "tests/test_mutations.py"),
     m("accept-nonpositive", "a non-positive stiffness accepted", "problem.py",
@@ -222,6 +225,23 @@ MUTANTS = [
       "            self.fine._warm = self.fine._interpolated_w(self.solver.warm_trajectory)\n", "", CONTINUATION),
     m("closed-loop-ignored", "a branch that closes on itself is never stopped", "continuation.py",
       "return distance <= 0.5 * state.point.step", "return False", CONTINUATION),
+    # ------------------------------------------------------------------ every field within tol (issue 10 §1)
+    m("gbs-no-extrapolation", "the reconstruction's midpoint rule without its extrapolation (order 2)",
+      "reconstruction.py", "    x = table[-1]\n", "    x = table[0]\n", FIELDS),
+    m("fields-from-polynomials", "planar samples read off the polynomials again", "curves/planar.py",
+      "values, slopes = raw.reconstructed(s / L, self.el_rhs, k_hat, *solver.stiffness_data)",
+      "values, slopes = raw.states(s / L)", FIELDS),
+    m("evaluate-from-polynomials", "Solution.evaluate reads the polynomials", "solution.py",
+      'if c.get("constants") is None:', "if True:", FIELDS),
+    m("certificate-tangent-zero", "the certificate's tangent deviation forced to 0", "certificate.py",
+      'out = {"tangent": float(np.max(np.linalg.norm(reported["tangent"] - re["tangent"], axis=1)))}',
+      'out = {"tangent": 0.0}', FIELDS),
+    m("verdict-position-only", "the verdict ignores the tangent, curvature and Λ deviations", "certificate.py",
+      "return max([*self.fields().values(), self.closure]", "return max([self.deviation, self.closure]",
+      "tests/test_status.py"),
+    m("estimate-deviation-only", "the fields' estimates without the between-mesh share", "refinement.py",
+      "estimate = {k: float(deviations.get(k, 0.0) + np.max(", "estimate = {k: float(deviations.get(k, 0.0) + 0 * np.max(",
+      FIELDS),
 ]
 
 

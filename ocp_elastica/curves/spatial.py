@@ -11,7 +11,7 @@ import casadi as ca
 import numpy as np
 
 from .. import connections, equations as eq
-from ..certificate import holonomy_angle, necessary_condition_check, spatial_certificate
+from ..certificate import Certificate, holonomy_angle, necessary_condition_check, spatial_certificate
 from ..guesses import SpatialGuess, fit_spatial_constants, spatial_guess
 from ..models import Model, spatial_constants, spatial_model
 from ..scaling import Scaling
@@ -31,23 +31,28 @@ def _framed(problem: Problem) -> bool:
     return problem.curve["holonomy"] is not None
 
 
-def _certificate(solver, raw: Trajectory, a: np.ndarray, b: np.ndarray, mu: float, samples: tuple) -> tuple[dict, float]:
-    """(certificate with its necessary-condition check, holonomy) of a solved trajectory with constants (a, b),
-    μ; ``samples`` = (ϱ, γ, T, T', U) at the output samples. The holonomy is the model's U(L) when it carries
-    the frame, else the certificate's transported one."""
+def _certificate(geometry, solver, raw: Trajectory, constants: tuple, samples: tuple) -> tuple[Certificate, float]:
+    """(certificate with its necessary-condition check, holonomy) of a solved trajectory; ``constants`` = (a, b,
+    μ, k̂ the packed scaled constants), ``samples`` = (ϱ, γ, T, T', U) at the output samples. The certificate
+    compares the superconvergent reconstruction on its own grid with the cvodes re-integration. The holonomy is
+    the model's U(L) when it carries the frame, else the certificate's transported one."""
     pr, L, framed = solver.problem, solver.problem.length, _framed(solver.problem)
+    a, b, mu, k_hat = constants
     rho_s, position, tangent, dtangent, normal = samples
     u0 = E2 if pr.closed and not framed else normal[0]
     sigma = solver.grid.certificate_grid()
-    cert = spatial_certificate(pr, solver.profile, a, b, L * sigma,
-                               raw.states(sigma, derivatives=0)[0][0:3].T * L, tangent[0], u0)
-    cert["necessary_condition"] = necessary_condition_check(rho_s, position, tangent, dtangent, a, b, mu)
+    at = geometry.curve(*raw.reconstructed(sigma, geometry.el_rhs, k_hat, *solver.stiffness_data,
+                                           geometry.el_starts(raw)), L)
+    at_lam = eq.pointwise(eq.spatial_lambda, solver.profile.evaluate(L * sigma)[0], np.sum(at[2] ** 2, axis=1),
+                          np.broadcast_to(a, (len(sigma), 3)), at[1]).ravel()
+    cert = spatial_certificate(pr, solver.profile, a, b, L * sigma, at[0], tangent[0], u0, at[1], at[2], at_lam)
+    cert = cert.with_(necessary_condition=necessary_condition_check(rho_s, position, tangent, dtangent, a, b, mu))
     if framed:
         w_end = E2 if pr.closed else np.asarray(pr.ends["end"]["normal"])
         t_end = tangent[0] if pr.closed else np.asarray(pr.ends["end"]["tangent"])
         holonomy = holonomy_angle(raw.xe[6:9], w_end, t_end)
     else:
-        holonomy = cert["holonomy"]
+        holonomy = cert.holonomy
     return cert, holonomy
 
 
@@ -261,16 +266,28 @@ class Spatial(GeometryBase):
 
     rigid_motions = staticmethod(_rigid_motions)
 
+    @staticmethod
+    def el_starts(raw: Trajectory) -> np.ndarray:
+        """The Euler–Lagrange states (γ̂, T, U) at the intervals' left edges (9 × N): the model's own, with a unit
+        normal ⊥ T appended where the model carries no frame (the reconstruction then drops it)."""
+        starts = raw.interval_starts()
+        if starts.shape[0] == 9:
+            return starts
+        normals = np.array([perpendicular(t) for t in starts[3:6].T])
+        return np.vstack([starts, (normals / np.linalg.norm(normals, axis=1)[:, None]).T])
+
     def fields(self, solver, raw: Trajectory) -> dict:
         pr, sc = solver.problem, solver.scale
         L, framed = pr.length, _framed(pr)
         s = np.linspace(0.0, L, pr.output["samples"])
-        values, slopes, second = raw.states(s / L, derivatives=2)
-        position, tangent, dtangent = self.curve(values, slopes, L)
-        ddt = second[3:6].T / L ** 2
-        rho_s, drho_s = solver.profile.evaluate(s)
+        ddt = raw.states(s / L, derivatives=2)[2][3:6].T / L ** 2
         a_hat, b_hat = self.constants(solver, raw)
         a, b = a_hat * sc.stiffness / L ** 2, b_hat * sc.stiffness / L
+        k_hat = np.concatenate([a_hat, b_hat])
+        # every field from the superconvergent reconstruction (T' from condition 4 itself), not the polynomials
+        values, slopes = raw.reconstructed(s / L, self.el_rhs, k_hat, *solver.stiffness_data, self.el_starts(raw))
+        position, tangent, dtangent = self.curve(values, slopes, L)
+        rho_s, drho_s = solver.profile.evaluate(s)
         mu = float(eq.spatial_mu(position[0], tangent[0], a, b))
         # parallel frame: the model's own when it carries one, else transported along the samples
         if framed:
@@ -285,14 +302,14 @@ class Spatial(GeometryBase):
         equiv1 = eq.pointwise(eq.equiv1_residual, rho_s, drho_s, tangent, dtangent, ddt, lam_s, np.full(n, mu),
                               np.broadcast_to(a, (n, 3)))  # T'' from the state polynomials
         scale_force = max(np.max(np.abs(rho_s[:, None] * ddt)), np.linalg.norm(a), 1e-300)
-        cert, holonomy = _certificate(solver, raw, a, b, mu, (rho_s, position, tangent, dtangent, normal))
+        cert, holonomy = _certificate(self, solver, raw, (a, b, mu, k_hat), (rho_s, position, tangent, dtangent, normal))
         filament = connections.filament_motion(s, position, tangent, dtangent, rho_s, drho_s, L)
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
                 "multipliers": {"a": a, "b": b, "mu": mu, "Lambda": lam_s}, "certificate": cert,
                 "residuals": {"euler_lagrange": self._el_residual(solver, raw, a_hat, b_hat),
                               "equiv1": float(np.max(np.linalg.norm(equiv1, axis=1)) / scale_force),
-                              "mu_drift": cert["mu_drift"], "filament_rigidity": filament.pop("residual")},
-                "turning_number": None, "holonomy": holonomy, "scaled_constants": np.concatenate([a_hat, b_hat]),
+                              "mu_drift": cert.mu_drift, "filament_rigidity": filament.pop("residual")},
+                "turning_number": None, "holonomy": holonomy, "scaled_constants": k_hat,
                 "connections": {"filament": {**filament, "c2": connections.C2,
                                              "velocity": "−ϱ T×T' − c₂ϱ'T, fitted modulo T by ω×x + v"}}}
 
