@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from conftest import constant_moment_exact, problem
+import ocp_elastica as oe
 from ocp_elastica import bench
 from ocp_elastica.baseline_bvp import solve_bvp_baseline
 
@@ -37,7 +38,7 @@ def test_solve_bvp_constant_moment_curve():
 def test_solve_bvp_fixed_mu_reaches_the_collocation_space_curve():
     # the closed space curve posed without a frame: μ fixed to the collocation solution's picks the same curve
     pr = problem("paper_3d_right_stationary")
-    ours = bench.Solver(pr).solve()
+    ours = oe.solve(pr)  # refined to tol: every field certified
     assert ours.status == "solved"
     r = solve_bvp_baseline(pr, 1e-6, mu=ours.multipliers["mu"])
     assert r.status == "solved"
@@ -59,7 +60,7 @@ def test_bench_table_has_the_solve_bvp_columns(tmp_path):
 def test_solve_bvp_on_a_table_stiffness_matches_the_collocation():
     # a table's ϱ(s) is an MX B-spline node: the solve_bvp set-up must take it too
     pr = problem("closed_table_stiffness")
-    ours = bench.Solver(pr).solve()
+    ours = oe.solve(pr)  # refined to tol: every field certified
     r = solve_bvp_baseline(pr, 1e-8)
     assert ours.status == "solved" and r.status == "solved"
     assert abs(r.energy - ours.energy) / ours.energy < 1e-8

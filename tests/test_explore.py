@@ -128,7 +128,9 @@ def test_same_curve_tells_the_modes_apart_and_quotients_the_slide():
     c = rod.collocation
     flip = np.array([-1.0, 1.0, -1.0])
     mirror = dataclasses.replace(rod, collocation={**c, "nodes": (np.asarray(c["nodes"]) * flip[:, None]).tolist(),
-                                                   "end": (np.asarray(c["end"]) * flip).tolist()})
+                                                   "end": (np.asarray(c["end"]) * flip).tolist(),
+                                                   # ϱκ = −⟨Ja, γ⟩ + c mirrored: (a₁, a₂, c) → (a₁, −a₂, −c)
+                                                   "constants": (np.asarray(c["constants"]) * [1.0, -1.0, -1.0]).tolist()})
     assert mirror.evaluate([0.3])["position"][0, 1] == pytest.approx(-rod.evaluate([0.3])["position"][0, 1])
     assert same_curve(rod, mirror)
     pinned = oe.load_problem(PROBLEMS / "pinned_pinned.toml")

@@ -81,7 +81,8 @@ def test_newton_and_ipopt_reach_the_same_solution(name):
         if key in ("a", "b", "c", "mu") and value is not None:
             assert np.allclose(sol.multipliers[key], value, rtol=0, atol=1e-9), key
     assert sol.certificate["passed"] and ref.certificate["passed"]
-    assert sol.certificate["closure"] == pytest.approx(ref.certificate["closure"], rel=1e-2, abs=5e-12)
+    # closures agree to the stopping tolerance of max |g| (1e-11), within which the two roots may differ
+    assert sol.certificate["closure"] == pytest.approx(ref.certificate["closure"], rel=1e-2, abs=2e-11)
     assert np.max(np.abs(np.asarray(sol.position) - np.asarray(ref.position))) <= 1e-9 * problem.length
 
 
