@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from . import equations as eq
+from .curves.layouts import layout_for
 from .integrate import INTEGRATOR, integrate
 from .problem import Problem
 from .stiffness import Profile, reference_stiffness
@@ -25,7 +26,8 @@ class Certificate:
     max |Λ − Λ_re| / Λ_scale with Λ_scale = max ½ϱ|κ_re|² + |a| — each between the reported (reconstructed) curve
     and the re-integrated one on the certificate's grid (NaN where the caller gave no such field); ``closure``
     the largest end-condition violation with each one in ``gaps``; ``integrator``; 2-D: ``turning_number`` of
-    the re-integrated curve; 3-D: ``holonomy`` (radians or None), ``mu_drift`` (max |μ(s) − μ(0)|·L/ϱ_ref) and
+    the re-integrated curve; 3-D: ``holonomy`` (radians or None), ``mu_drift`` (max |μ(s) − μ(0)|·L/ϱ_ref; None
+    for a plane curve) and
     ``necessary_condition`` (set by the geometry). ``reintegrated``: the re-integrated fields on the grid
     (``sigma``, ``position``, ``tangent``, ``curvature``, ``Lambda``, physical units; not written to JSON),
     compared by the refinement across meshes."""
@@ -41,7 +43,7 @@ class Certificate:
     end_position: list | None = None
     turning_number: float | None = None
     holonomy: float | None = None
-    mu_drift: float = math.inf
+    mu_drift: float | None = None
     necessary_condition: dict | None = None
     reintegrated: dict | None = field(default=None, repr=False, compare=False)
 
@@ -53,7 +55,7 @@ class Certificate:
 
     def worst(self) -> float:
         """The largest figure the verdict compares with tol: every field's deviation, the closure, the μ drift."""
-        return max([*self.fields().values(), self.closure] + ([self.mu_drift] if self.dimension == 3 else []))
+        return max([*self.fields().values(), self.closure] + ([] if self.mu_drift is None else [self.mu_drift]))
 
     def with_(self, **changes) -> "Certificate":
         """A copy with ``changes``."""
@@ -65,12 +67,10 @@ class Certificate:
                "end_position": self.end_position, "integrator": self.integrator,
                **{k: (None if math.isnan(v) else v) for k, v in
                   (("tangent", self.tangent), ("curvature", self.curvature), ("Lambda", self.Lambda))}}
-        if self.dimension == 2:
-            out["turning_number"] = self.turning_number
-        else:
-            out.update(holonomy=self.holonomy, mu_drift=self.mu_drift)
-            if self.necessary_condition is not None:
-                out["necessary_condition"] = self.necessary_condition
+        for key in layout_for(self.dimension).certificate_keys:  # 2-D: the turning number; 3-D: holonomy, μ drift
+            out[key] = getattr(self, key)
+        if self.necessary_condition is not None:
+            out["necessary_condition"] = self.necessary_condition
         return out
 
 
@@ -112,7 +112,8 @@ def _end_gaps(problem: Problem, position: np.ndarray, tangent: np.ndarray, momen
 
 def failed(reason: str, dimension: int) -> Certificate:
     """The certificate of a curve whose re-integration failed: infinite figures and the reason."""
-    return Certificate(dimension, math.inf, math.inf, {}, f"cvodes: {reason}", math.inf, math.inf, math.inf)
+    return Certificate(dimension, math.inf, math.inf, {}, f"cvodes: {reason}", math.inf, math.inf, math.inf,
+                       mu_drift=math.inf)
 
 
 def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: float, s: np.ndarray,

@@ -32,6 +32,8 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .curves import mode_for
+from .curves.modes import STATIONARY
 from .interrupt import checkpoint, interruptible
 from .problem import Problem, ProblemError
 from .solution import Solution
@@ -218,7 +220,7 @@ class Branch:
         rate = len(self.points) / self.seconds if self.seconds > 0 else None
         return {"parameter": self.name, "start": self.start, "target": self.target, "reached": self.reached,
                 "ok": self.ok, "interrupted": self.interrupted, "reason": self.reason, "seconds": self.seconds,
-                "points_per_second": rate, "ipopt_solves": self.solves, "mode": "stationary",
+                "points_per_second": rate, "ipopt_solves": self.solves, "mode": STATIONARY.name,
                 "points": [{k: v for k, v in r.items() if k != "name"} for r in self.rows()],
                 "events": [e.to_dict() for e in self.events], "problem": self.problem}
 
@@ -417,7 +419,7 @@ class _Runner:
         return self.branch
 
     def _run(self) -> None:
-        start = self._start()
+        start = _start_state(self)
         if start is None:
             return
         state = start
@@ -447,56 +449,6 @@ class _Runner:
         dw = state.w - start.w
         distance = math.sqrt(self.bordered.theta * float(dw @ dw) + (state.lam - start.lam) ** 2)
         return distance <= 0.5 * state.point.step
-
-    def _start(self) -> _State | None:
-        from .refinement import solve
-        from .solve import Solver
-
-        original = self.par.problem
-        problem = original.replace(solver__mode="stationary", solver__stability=False)
-        built: list = []
-
-        def step(pr, mesh, start):
-            s = Solver(pr, mesh, start=start)
-            built.append(s)
-            return s, s.solve()
-
-        with tempfile.TemporaryDirectory() as folder:
-            if original.solver["mode"] == "minimize":
-                # the branch starts at the file's answer: its minimiser, polished as a stationary point
-                least = solve(original.replace(solver__stability=False))
-                if least.status == "solved":
-                    path = least.save(Path(folder) / "start.json")
-                    problem = problem.replace(initial={"shape": "file", "path": str(path)})
-            sol = solve(problem, step)
-        problem = dataclasses.replace(problem, initial=original.initial)
-        self.par = dataclasses.replace(self.par, problem=problem)
-        edges = np.asarray(sol.collocation["edges"])
-        solver = next((s for s in reversed(built) if len(s.mesh) == len(edges) and np.allclose(s.mesh, edges)), None)
-        if sol.status != "solved" or solver is None:
-            self.branch.reason = f"the start ({self.par.name} = {self.par.start:g}) is not certified: {sol.message}"
-            self.branch.points.append(BranchPoint(self.par.start, sol, "start", 0.0, 0.0, 0.0))
-            return None
-        self.solver = solver
-        self.branch.solves += solver._solves
-        self.bordered = _Bordered(solver, self.par)
-        if self.stability:
-            from .mesh import halved
-
-            self.fine = Solver(solver.problem, halved(solver.mesh), start=solver)
-        w = solver._warm.copy()
-        tol = self._newton_tol()
-        self.tol = tol
-        sol, eig = self._certify(w, self.par.start)
-        tangent = self.bordered.tangent(w, self.par.start, (np.zeros_like(w), self.direction))
-        # the first step moves the parameter by |to − start|/steps; by default no step is longer
-        self.h = self.first / max(abs(tangent[1]), 1e-3)
-        self.h_max = self.max_step if self.max_step is not None else self.h
-        self.h = min(self.h, self.h_max)
-        self.h_min = 1e-4 * self.h_max
-        point = BranchPoint(self.par.start, sol, "start", tangent[1], 0.0, 0.0)
-        self._accept(point)
-        return _State(self.solver._warm.copy(), self.par.start, tangent, point, eig)
 
     def _newton_tol(self) -> float:
         from .status import ipopt_tolerance
@@ -603,12 +555,12 @@ class _Runner:
             return
         k = len(self.branch.points) - 1
         if fold:
-            located = self._locate(old, new.point.step, old.tangent[1], new.tangent[1], None)
+            located = _locate(self, old, new.point.step, old.tangent[1], new.tangent[1], None)
             kind = "fold"
         else:
             n = min(i0, i1)
             f0, f1 = _eigen(old.eigenvalues, n), _eigen(new.eigenvalues, n)
-            located = None if f0 is None or f1 is None else self._locate(old, new.point.step, f0, f1, n)
+            located = None if f0 is None or f1 is None else _locate(self, old, new.point.step, f0, f1, n)
             kind = "bifurcation"
         point = None
         if located is not None:
@@ -618,42 +570,94 @@ class _Runner:
         self.branch.events.append(Event(kind, lam, (k, k + 1 + (point is not None)), i0, i1, point))
         self.say(f"{kind} at {self.par.name} ≈ {lam:.8g} (index {i0} → {i1})")
 
-    def _locate(self, old: _State, h: float, f0: float, f1: float, eigen: int | None) -> _State | None:
-        """The point of the step from ``old`` (arclength ``h``) where f changes sign, f = dλ/ds (``eigen``
-        None: a fold; from the tangent, no re-solve) or the (eigen+1)-th smallest eigenvalue of the second
-        variation (each iteration certified with its stability): regula falsi with the Illinois modification on
-        the arclength, each iterate a corrector from ``old``. The located point is certified."""
-        a, b, fa, fb, side, found = 0.0, h, f0, f1, 0, None
-        for _ in range(FOLD_ITERATIONS if eigen is None else BIFURCATION_ITERATIONS):
-            s = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
-            if not min(a, b) < s < max(a, b):
-                s = 0.5 * (a + b)
-            # between two accepted points the branch is known: the corrector's only check is convergence
-            got = self.bordered.correct(old.w + s * old.tangent[0], old.lam + s * old.tangent[1], old.tangent,
-                                        self.tol)
-            if got is None:
-                break
-            w, lam, its = got
-            tangent = self.bordered.tangent(w, lam, old.tangent)
-            certified = None if eigen is None else self._certify(w, lam)
-            value = tangent[1] if eigen is None else _eigen(certified[1], eigen)
-            found = (w, lam, its, tangent, s, certified)
-            if value is None:
-                break
-            if value * fa > 0:
-                a, fa = s, value
-                fb, side = (fb / 2 if side == -1 else fb), -1
-            else:
-                b, fb = s, value
-                fa, side = (fa / 2 if side == 1 else fa), 1
-            if abs(value) <= 1e-10 * max(abs(f0), abs(f1)):
-                break
-        if found is None:
-            return None
-        w, lam, its, tangent, s, certified = found
-        sol, eig = certified if certified is not None else self._certify(w, lam)
-        return _State(w, lam, tangent, BranchPoint(lam, sol, "point", tangent[1], old.point.s + s, s, its), eig)
 
+
+def _start_state(runner: "_Runner") -> _State | None:
+    from .refinement import solve
+    from .solve import Solver
+
+    original = runner.par.problem
+    problem = original.replace(solver__mode=STATIONARY.name, solver__stability=False)
+    built: list = []
+
+    def step(pr, mesh, start):
+        s = Solver(pr, mesh, start=start)
+        built.append(s)
+        return s, s.solve()
+
+    with tempfile.TemporaryDirectory() as folder:
+        if mode_for(original).minimize:
+            # the branch starts at the file's answer: its minimiser, polished as a stationary point
+            least = solve(original.replace(solver__stability=False))
+            if least.status == "solved":
+                path = least.save(Path(folder) / "start.json")
+                problem = problem.replace(initial={"shape": "file", "path": str(path)})
+        sol = solve(problem, step)
+    problem = dataclasses.replace(problem, initial=original.initial)
+    runner.par = dataclasses.replace(runner.par, problem=problem)
+    edges = np.asarray(sol.collocation["edges"])
+    solver = next((s for s in reversed(built) if len(s.mesh) == len(edges) and np.allclose(s.mesh, edges)), None)
+    if sol.status != "solved" or solver is None:
+        runner.branch.reason = f"the start ({runner.par.name} = {runner.par.start:g}) is not certified: {sol.message}"
+        runner.branch.points.append(BranchPoint(runner.par.start, sol, "start", 0.0, 0.0, 0.0))
+        return None
+    runner.solver = solver
+    runner.branch.solves += solver._solves
+    runner.bordered = _Bordered(solver, runner.par)
+    if runner.stability:
+        from .mesh import halved
+
+        runner.fine = Solver(solver.problem, halved(solver.mesh), start=solver)
+    w = solver._warm.copy()
+    tol = runner._newton_tol()
+    runner.tol = tol
+    sol, eig = runner._certify(w, runner.par.start)
+    tangent = runner.bordered.tangent(w, runner.par.start, (np.zeros_like(w), runner.direction))
+    # the first step moves the parameter by |to − start|/steps; by default no step is longer
+    runner.h = runner.first / max(abs(tangent[1]), 1e-3)
+    runner.h_max = runner.max_step if runner.max_step is not None else runner.h
+    runner.h = min(runner.h, runner.h_max)
+    runner.h_min = 1e-4 * runner.h_max
+    point = BranchPoint(runner.par.start, sol, "start", tangent[1], 0.0, 0.0)
+    runner._accept(point)
+    return _State(runner.solver._warm.copy(), runner.par.start, tangent, point, eig)
+
+
+def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eigen: int | None) -> _State | None:
+    """The point of the step from ``old`` (arclength ``h``) where f changes sign, f = dλ/ds (``eigen``
+    None: a fold; from the tangent, no re-solve) or the (eigen+1)-th smallest eigenvalue of the second
+    variation (each iteration certified with its stability): regula falsi with the Illinois modification on
+    the arclength, each iterate a corrector from ``old``. The located point is certified."""
+    a, b, fa, fb, side, found = 0.0, h, f0, f1, 0, None
+    for _ in range(FOLD_ITERATIONS if eigen is None else BIFURCATION_ITERATIONS):
+        s = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
+        if not min(a, b) < s < max(a, b):
+            s = 0.5 * (a + b)
+        # between two accepted points the branch is known: the corrector's only check is convergence
+        got = runner.bordered.correct(old.w + s * old.tangent[0], old.lam + s * old.tangent[1], old.tangent,
+                                    runner.tol)
+        if got is None:
+            break
+        w, lam, its = got
+        tangent = runner.bordered.tangent(w, lam, old.tangent)
+        certified = None if eigen is None else runner._certify(w, lam)
+        value = tangent[1] if eigen is None else _eigen(certified[1], eigen)
+        found = (w, lam, its, tangent, s, certified)
+        if value is None:
+            break
+        if value * fa > 0:
+            a, fa = s, value
+            fb, side = (fb / 2 if side == -1 else fb), -1
+        else:
+            b, fb = s, value
+            fa, side = (fa / 2 if side == 1 else fa), 1
+        if abs(value) <= 1e-10 * max(abs(f0), abs(f1)):
+            break
+    if found is None:
+        return None
+    w, lam, its, tangent, s, certified = found
+    sol, eig = certified if certified is not None else runner._certify(w, lam)
+    return _State(w, lam, tangent, BranchPoint(lam, sol, "point", tangent[1], old.point.s + s, s, its), eig)
 
 def _eigen(eigenvalues: list, n: int) -> float | None:
     """The (n+1)-th smallest eigenvalue, the one that crosses zero when the index goes from n to n+1."""

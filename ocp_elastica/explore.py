@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from . import progress
+from .curves.modes import STATIONARY
 from .interrupt import checkpoint
 from .problem import Problem
 
@@ -173,7 +174,7 @@ class Exploration:
             row = entry(d.attempt.solution, d.stability, d.found_by)
             row.pop("answer")
             rows.append({"file": f"{stem}_{k}.json", **row})
-        return {"name": self.problem.name, "count": self.count, "found": len(rows), "mode": "stationary",
+        return {"name": self.problem.name, "count": self.count, "found": len(rows), "mode": STATIONARY.name,
                 "deflation": {"power": POWER, "shift": SHIFT, "norm": "root mean square over the mesh-point "
                               "states and the constants (scaled)"},
                 "interrupted": self.interrupted, "seconds": self.seconds, "curves": rows, "solves": self.log}
@@ -185,7 +186,7 @@ def explore(problem: Problem, count: int, *, attempts: int | None = None) -> Exp
     :func:`ocp_elastica.tries.starts` when a deflated solve fails; at most ``attempts`` deflated solves
     (default :data:`ATTEMPTS_PER_CURVE` per curve asked for, plus 2). Progress goes to the active monitor; a
     Ctrl-C ends the search and returns what was found with ``interrupted`` set."""
-    pr = problem.replace(solver__mode="stationary", solver__stability=False)
+    pr = problem.replace(solver__mode=STATIONARY.name, solver__stability=False)
     attempts = ATTEMPTS_PER_CURVE * count + 2 if attempts is None else attempts
     result = Exploration(pr, count)
     t0 = time.perf_counter()

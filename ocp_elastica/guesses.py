@@ -469,17 +469,25 @@ def low_modes(sigma: np.ndarray, coefficients: np.ndarray, closed: bool) -> np.n
     return modes @ c
 
 
-def perturbed(guess: "Guess | SpatialGuess", coefficients: np.ndarray, closed: bool) -> "Guess | SpatialGuess":
-    """``guess`` with its tangent turned by the low modes of :func:`low_modes` (radians): in 2-D θ + Σ c_j φ_j
-    (``coefficients`` (m,)), in 3-D T tilted towards its parallel normal U and T × U by two such sums
-    (``coefficients`` (m, 2)), renormalised. The start point and the tangents at both ends are kept; the
-    positions are re-integrated from the tangent and the guess's constants are dropped (they are fitted again)."""
+def _modes_along(guess: "Guess | SpatialGuess", coefficients: np.ndarray, closed: bool) -> np.ndarray:
     s = guess.s
-    sigma = (s - s[0]) / (s[-1] - s[0])
-    delta = low_modes(sigma, coefficients, closed)
-    if isinstance(guess, Guess):
-        theta = guess.theta + delta
-        return _from_theta(s, theta, np.gradient(theta, s, edge_order=2), guess.position[0])
+    return low_modes((s - s[0]) / (s[-1] - s[0]), coefficients, closed)
+
+
+def perturbed_angle(guess: Guess, coefficients: np.ndarray, closed: bool) -> Guess:
+    """The planar ``guess`` with its tangent angle turned by the low modes of :func:`low_modes` (radians):
+    θ + Σ c_j φ_j, ``coefficients`` (m, 1). The start point is kept; the positions are re-integrated from the
+    angle and the guess's constants are dropped (they are fitted again)."""
+    theta = guess.theta + _modes_along(guess, coefficients, closed)[:, 0]
+    return _from_theta(guess.s, theta, np.gradient(theta, guess.s, edge_order=2), guess.position[0])
+
+
+def perturbed_tangent(guess: SpatialGuess, coefficients: np.ndarray, closed: bool) -> SpatialGuess:
+    """The spatial ``guess`` with T tilted towards its parallel normal U and T × U by two sums of the low modes of
+    :func:`low_modes` (radians; ``coefficients`` (m, 2)), renormalised. The start point is kept; the positions
+    are re-integrated from the tangent and the guess's constants are dropped (they are fitted again)."""
+    s = guess.s
+    delta = _modes_along(guess, coefficients, closed)
     t, u = guess.tangent, guess.normal
     tangent = t + delta[:, :1] * u + delta[:, 1:2] * np.cross(t, u)
     return _spatial_from_tangent(s, tangent, u[0], guess.position[0])

@@ -5,7 +5,9 @@ CasADi turns a SIGINT that arrives inside its C++ code into something else: Ipop
 :func:`interruptible` records the signal and turns whatever comes out of its block — a result or any
 exception — into ``KeyboardInterrupt``. :func:`checkpoint` is the test hook: with
 ``OCP_ELASTICA_INTERRUPT_AT=<phase>`` in the environment the process sends itself SIGINT when it reaches that
-phase, so that tests interrupt each phase at a known point instead of after a sleep.
+phase, so that tests interrupt each phase at a known point instead of after a sleep. A SIGINT whose
+``KeyboardInterrupt`` CasADi swallowed (its SWIG argument conversions call back into Python and discard what
+they raise) is raised again at the next :func:`checkpoint`.
 """
 
 from __future__ import annotations
@@ -19,12 +21,16 @@ from collections.abc import Iterator
 ENVIRONMENT = "OCP_ELASTICA_INTERRUPT_AT"
 ANNOUNCE = "OCP_ELASTICA_ANNOUNCE_AT"
 PHASES = ("validated", "build", "ipopt", "certificate", "refinement", "outputs", "summary")
+_pending = [False]  # a SIGINT was recorded inside an interruptible() block that has not ended yet
 
 
 def checkpoint(phase: str) -> None:
     """Test hooks: send SIGINT to this process if ``OCP_ELASTICA_INTERRUPT_AT`` names ``phase``; print
     ``entering <phase>`` on stderr if ``OCP_ELASTICA_ANNOUNCE_AT`` names it (so that a test can send a real
-    SIGINT from outside while the process is inside the C++ code that follows)."""
+    SIGINT from outside while the process is inside the C++ code that follows). Raises ``KeyboardInterrupt`` if
+    a SIGINT was recorded in the enclosing :func:`interruptible` block (and perhaps swallowed by CasADi)."""
+    if _pending[0]:
+        raise KeyboardInterrupt("interrupted")
     if os.environ.get(ENVIRONMENT) == phase:
         os.kill(os.getpid(), signal.SIGINT)
     if os.environ.get(ANNOUNCE) == phase:
@@ -44,10 +50,11 @@ def interruptible() -> Iterator[None]:
         yield
         return
     hit = False
+    outermost = not _pending[0]
 
     def handler(signum, frame):
         nonlocal hit
-        hit = True
+        hit = _pending[0] = True
         if callable(previous):
             previous(signum, frame)
         raise KeyboardInterrupt
@@ -61,5 +68,7 @@ def interruptible() -> Iterator[None]:
         raise
     finally:
         signal.signal(signal.SIGINT, previous)
+        if outermost:
+            _pending[0] = False
     if hit:
         raise KeyboardInterrupt("interrupted")

@@ -20,7 +20,7 @@ import numpy as np
 
 from . import cache, newton
 from .baseline_bvp import solve_bvp_baseline
-from .certificate import planar_certificate, spatial_certificate
+from .curves import geometry_for
 from .problem import Problem, load_problem
 from .refinement import solve
 from .solve import Solver
@@ -48,17 +48,8 @@ def closure_gap(problem: Problem, constants: dict) -> float:
     """max(|γ(L) − γ(0)|/L, |T(L) − T(0)|) of the curve re-integrated (cvodes) from γ(0) = 0, T(0) = e₁ (2-D: the
     start angle ``theta0``) with the Euler–Lagrange ``constants`` of a closed curve."""
     profile = make_profile(problem.stiffness, problem.closed)
-    L = problem.length
-    s = np.linspace(0.0, L, 3)
-    if problem.dimension == 2:
-        theta0 = float(constants.get("theta0", 0.0))
-        cert = planar_certificate(problem, profile, np.asarray(constants["a"], dtype=float), float(constants["c"]),
-                                  s, np.full(3, theta0), np.zeros((3, 2)))
-    else:
-        cert = spatial_certificate(problem, profile, np.asarray(constants["a"], dtype=float),
-                                   np.asarray(constants["b"], dtype=float), s, np.zeros((3, 3)),
-                                   np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
-    gaps = cert.gaps
+    s = np.linspace(0.0, problem.length, 3)
+    gaps = geometry_for(problem).certificate_from_origin(problem, profile, constants, s).gaps
     return max(gaps.get("position", math.inf), gaps.get("tangent", math.inf))
 
 
@@ -141,7 +132,7 @@ def run(repeats: int = 3, our_menu: dict | None = None, bvp_menu: dict | None = 
     for case, problem in (("3-D right", right), ("planar 3-fold k=1", planar)):
         mu = None
         found = [_said(ours(problem, *setting, repeats), progress) for setting in our_menu[case]]
-        if problem.dimension == 3:
+        if geometry_for(problem).bvp_fixes_mu:
             mu = _mu(problem)
         found += [_said(bvp(problem, tol, repeats, mu), progress) for tol in bvp_menu[case]]
         runs[case] = found

@@ -220,7 +220,7 @@ def _finish(sol: Solution, solver: Solver, estimate: dict | None, history: list[
 
         checkpoint("stability")
         stability = report(solver, check)
-        message += saddle_warning(sol.problem["solver"]["mode"], stability)
+        message += saddle_warning(solver.geometry.mode.minimize, stability)
     verdict = conclude(sol.status, message, estimate, failure, sol.solver["tol"])
     mesh_info = {"intervals": int(solver.layout.N), "uniform": bool(np.allclose(np.diff(solver.mesh),
                                                                               1.0 / solver.layout.N)),

@@ -9,15 +9,15 @@ meshes to a requested accuracy.
 
 from __future__ import annotations
 
-import dataclasses
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import equations as eq, newton, progress
 from .cache import cached_nlpsol, default_directory
 from .collocation import scheme as make_scheme
-from .curves import geometry_for, modes, planar, spatial  # noqa: F401  (loaded with the solver, not in its first build)
+from .curves import geometry_for, planar, spatial  # noqa: F401  (loaded with the solver, not in its first build)
 from .interrupt import checkpoint, interruptible
 from .mesh import Mesh, uniform_mesh  # noqa: F401  (uniform_mesh: re-exported)
 from .models import Model
@@ -31,6 +31,9 @@ from .stiffness import make_profile, reference_stiffness
 from .trajectory import Trajectory
 from .transcription import transcribe
 
+
+if TYPE_CHECKING:
+    from .stability import KKT
 
 
 class Solver:
@@ -244,27 +247,9 @@ class Solver:
         (:mod:`ocp_elastica.stability` reduces them). The controls are the geometry's
         :meth:`energy_controls` (a stationary solve's from its Euler–Lagrange equation); the multipliers are
         fitted by least squares (:func:`ocp_elastica.stability.kkt_point`)."""
-        from .stability import energy_gradient, kkt_point
+        from .stability import solver_kkt
 
-        raw = self.warm_trajectory
-        if raw is None:
-            return None
-        own = self.geometry.mode.minimize  # the mode is valid either way: no re-validation
-        problem = self.problem if own else dataclasses.replace(
-            self.problem, solver=type(self.problem.solver)({**self.problem.solver, "mode": modes.MINIMIZE.name}))
-        energy = self.geometry if own else geometry_for(problem)
-        model = self.model if own else energy.model(problem, self.scale, self.guess, (raw.start, raw.xe), None)
-        if self._energy_nlp is None:  # one structure per Solver: re-solves and sweeps reuse it (values are in p)
-            if own:
-                nlp, layout, derivatives = self._own_nlp
-            else:
-                nlp, layout, _, derivatives = transcribe(model, self.scheme, self.mesh, minimize=True)
-            self._energy_nlp = (nlp, layout, derivatives, energy_gradient(nlp))
-        nlp, layout, derivatives, gradient = self._energy_nlp
-        w = layout.join_w(raw.X, raw.xe, self.geometry.energy_controls(self, raw, model), np.zeros(0))
-        p = np.concatenate([self.rho_points, model.boundary_params])
-        return kkt_point(gradient, layout, derivatives, w, p, model, self.scheme, self.mesh, self.scale, problem,
-                         self.geometry)
+        return solver_kkt(self)
 
 def _what_changed(old: Problem, new: Problem) -> str:
     """The changed fields that fix the NLP's structure, e.g. "ends.end.tangent dropped"."""

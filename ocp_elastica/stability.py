@@ -30,12 +30,16 @@ from __future__ import annotations
 
 import math
 import time
+import dataclasses
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
 from . import inertia
+from .curves import geometry_for
+from .curves.modes import MINIMIZE
+from .transcription import transcribe
 from .collocation import lagrange_basis
 
 CONSTRAINT_TOL = 1e-4  # a symmetry generator satisfies the linearised constraints to this (relative) accuracy
@@ -94,6 +98,31 @@ class KKT:
 def energy_gradient(nlp: dict) -> ca.Function:
     """``grad_f(w, p)``: the gradient of the energy NLP's objective, built once per structure."""
     return ca.Function("grad_f", [nlp["x"], nlp["p"]], [ca.gradient(nlp["f"], nlp["x"])])
+
+
+def solver_kkt(solver) -> "KKT | None":
+    """:meth:`Solver.kkt <ocp_elastica.solve.Solver.kkt>`: the :class:`KKT` of the minimize-mode NLP of
+    ``solver``'s problem and mesh at its last converged solution (None before one). A minimize solver's own NLP
+    is used; a stationary one's is transcribed once and kept in ``solver._energy_nlp`` for its re-solves."""
+    raw = solver.warm_trajectory
+    if raw is None:
+        return None
+    own = solver.geometry.mode.minimize  # the mode is valid either way: no re-validation
+    problem = solver.problem if own else dataclasses.replace(
+        solver.problem, solver=type(solver.problem.solver)({**solver.problem.solver, "mode": MINIMIZE.name}))
+    energy = solver.geometry if own else geometry_for(problem)
+    model = solver.model if own else energy.model(problem, solver.scale, solver.guess, (raw.start, raw.xe), None)
+    if solver._energy_nlp is None:  # one structure per Solver: re-solves and sweeps reuse it (values are in p)
+        if own:
+            nlp, layout, derivatives = solver._own_nlp
+        else:
+            nlp, layout, _, derivatives = transcribe(model, solver.scheme, solver.mesh, minimize=True)
+        solver._energy_nlp = (nlp, layout, derivatives, energy_gradient(nlp))
+    nlp, layout, derivatives, gradient = solver._energy_nlp
+    w = layout.join_w(raw.X, raw.xe, solver.geometry.energy_controls(solver, raw, model), np.zeros(0))
+    p = np.concatenate([solver.rho_points, model.boundary_params])
+    return kkt_point(gradient, layout, derivatives, w, p, model, solver.scheme, solver.mesh, solver.scale, problem,
+                     solver.geometry)
 
 
 def kkt_point(gradient: ca.Function, layout, derivatives: dict, w: np.ndarray, p: np.ndarray, model, scheme,
@@ -684,9 +713,9 @@ def report(solver, refined=None) -> dict | None:
             "seconds": time.perf_counter() - t0}
 
 
-def saddle_warning(mode: str, stability: dict | None) -> str:
-    """The text appended to the message of a ``minimize`` result with index > 0 (else "")."""
-    if mode != "minimize" or not stability or not stability.get("index"):
+def saddle_warning(minimize: bool, stability: dict | None) -> str:
+    """The text appended to the message of a ``minimize`` result (``minimize`` true) with index > 0 (else "")."""
+    if not minimize or not stability or not stability.get("index"):
         return ""
     return (f"; WARNING: index {stability['index']}: not a minimum but a saddle of the energy that Ipopt stopped "
             "at (a lower-energy curve exists nearby under the same constraints); try another initial guess or "

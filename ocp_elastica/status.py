@@ -128,7 +128,7 @@ def decide(ipopt: IpoptOutcome, certificate: Certificate, finite: bool, problem:
         if tol < CERTIFIABLE_TOL:
             advice.append(f"solver.tol = {tol:g} is below the ≈{CERTIFIABLE_TOL:g} that double precision and "
                           f"the certificate can verify: use tol ≥ {CERTIFIABLE_TOL:g}")
-        drift = f", μ drift {certificate.mu_drift:.3g}" if certificate.dimension == 3 else ""
+        drift = "" if certificate.mu_drift is None else f", μ drift {certificate.mu_drift:.3g}"
         above = {k: v for k, v in certificate.fields().items() if k != "position" and not v <= tol}
         fields = "".join(f", {k} deviation {v:.3g}" for k, v in above.items())
         return Verdict(reason.status, reason, reason.message(

@@ -2,7 +2,7 @@
 
 Try 1 is the problem's own guess; then come the other shipped shapes that apply to the problem (open: ``arc``,
 ``line``; closed planar: ``circle``, ``figure_eight``; closed spatial: also ``torus_knot``), then low-mode
-perturbations of the default guess (:func:`ocp_elastica.guesses.perturbed`), each deterministic from
+perturbations of the default guess (the geometry's ``perturbed``), each deterministic from
 ``[initial] seed`` and its number. Every try is refined and certified as a single solve is; the certified ones
 are compared (:func:`same_curve`, modulo the symmetries that map a solution of the problem onto a solution of
 the same problem) and each distinct curve gets its stability index (:func:`ocp_elastica.stability.report`).
@@ -20,7 +20,8 @@ from typing import Any
 import numpy as np
 
 from . import progress
-from .guesses import perturbed
+from .curves import geometry_for, mode_for
+from .curves.layouts import layout_for
 from .interrupt import checkpoint
 from .problem import Problem
 from .solution import Solution
@@ -52,7 +53,7 @@ def starts(problem: Problem, count: int, seed: int = 0) -> list[Start]:
     if not problem.closed:
         shapes = ["arc", "line"]
     else:
-        shapes = ["circle", "figure_eight"] + (["torus_knot"] if problem.dimension == 3 else [])
+        shapes = list(geometry_for(problem).closed_shapes)
     out = [Start(f"the guess ({own})")]
     out += [Start(f"shape {s}", shape=s) for s in shapes if s != own]
     n_modes = 2 * MODES
@@ -62,10 +63,10 @@ def starts(problem: Problem, count: int, seed: int = 0) -> list[Start]:
         # towards the normal U, then towards T × U) plus a little noise in every mode, drawn from [seed, n]
         k, n = n, n + 1
         rng = np.random.default_rng([seed, n])
-        shape = (n_modes,) if problem.dimension == 2 else (n_modes, 2)
-        coefficients = rng.standard_normal(shape) * NOISE
-        mode, column = (k // 2) % n_modes, (k // (2 * n_modes)) % 2
-        coefficients[(mode,) if problem.dimension == 2 else (mode, column)] += AMPLITUDE * (1 - 2 * (k % 2))
+        columns = geometry_for(problem).perturbation_columns
+        coefficients = rng.standard_normal((n_modes, columns)) * NOISE
+        mode, column = (k // 2) % n_modes, (k // (2 * n_modes)) % columns
+        coefficients[mode, column] += AMPLITUDE * (1 - 2 * (k % 2))
         out.append(Start(f"perturbation {n} (seed {seed})", coefficients=coefficients))
     return out[:count]
 
@@ -88,7 +89,7 @@ def start_solver(problem: Problem, start: Start, mesh: np.ndarray | None = None)
         problem = problem.replace(initial__shape=start.shape)
     solver = Solver(problem, mesh)
     if start.coefficients is not None:
-        solver.guess = perturbed(solver.guess, start.coefficients, problem.closed)
+        solver.guess = solver.geometry.perturbed(solver.guess, start.coefficients, problem.closed)
     return solver
 
 
@@ -148,7 +149,7 @@ def same_curve(a: Solution, b: Solution, energy_tol: float = ENERGY_TOL, shape_t
     if a.closed and constant:
         fa, fb = np.abs(np.fft.rfft(ka)) / GRID, np.abs(np.fft.rfft(kb)) / GRID
         return bool(np.max(np.abs(fa - fb)) <= shape_tol * unit)
-    images = [kb, -kb] if a.dimension == 2 else [kb]
+    images = [kb, -kb] if layout_for(a.dimension).in_plane else [kb]  # a plane curve's mirror image has −κ
     if symmetric:
         images += [-k[::-1] for k in images]
     return any(np.max(np.abs(ka - k)) <= shape_tol * unit for k in images)
@@ -215,7 +216,7 @@ def choose(problem: Problem, distinct: list[Distinct]) -> Distinct | None:
     of index 0, else the lowest); stationary → the default guess's (else the first found)."""
     if not distinct:
         return None
-    if problem.solver["mode"] == "stationary":
+    if not mode_for(problem).minimize:
         return distinct[0]
     by_energy = sorted(distinct, key=lambda d: d.attempt.solution.energy)
     for test in (lambda d: d.stability and d.stability.get("stable") is True,
@@ -272,11 +273,12 @@ def assemble(problem: Problem, attempts: list[Attempt], distinct: list[Distinct]
     from .stability import saddle_warning
 
     sol = chosen.attempt.solution
-    why = ("the lowest-energy stable one" if problem.solver["mode"] == "minimize" else
+    minimize = mode_for(problem).minimize
+    why = ("the lowest-energy stable one" if minimize else
            "the one from the default guess" if chosen.attempt is attempts[0] else
            "the first found (the default guess gave none)")
     message = (f"{sol.message}; {found_text(alternatives)} — this is {why}"
-               + saddle_warning(problem.solver["mode"], chosen.stability))
+               + saddle_warning(minimize, chosen.stability))
     return dataclasses.replace(sol, message=message, stability=chosen.stability, alternatives=alternatives,
                                tries=record, problem=problem.to_dict())  # the problem as given, not the try's
 

@@ -242,6 +242,9 @@ MUTANTS = [
     m("estimate-deviation-only", "the fields' estimates without the between-mesh share", "refinement.py",
       "estimate = {k: float(deviations.get(k, 0.0) + np.max(", "estimate = {k: float(deviations.get(k, 0.0) + 0 * np.max(",
       FIELDS),
+    m("interrupt-swallowed", "a SIGINT swallowed by CasADi's conversions is forgotten until the block ends",
+      "interrupt.py", '    if _pending[0]:\n        raise KeyboardInterrupt("interrupted")\n', "",
+      "tests/test_progress.py"),
 ]
 
 

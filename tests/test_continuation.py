@@ -146,7 +146,7 @@ def test_command_writes_the_branch_its_table_points_and_figures(tmp_path):
 def test_ctrl_c_writes_the_branch_so_far(tmp_path):
     out = tmp_path / "out"
     args = [sys.executable, "-m", "ocp_elastica", "continue", str(PINNED), "--parameter", "ends.end.position[0]",
-            "--to", "0.05", "--steps", "200", "--no-stability", "-o", str(out)]
+            "--to", "0.05", "--steps", "200", "--max-step", "0.005", "--no-stability", "-o", str(out)]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen(args, cwd=ROOT, env=env, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))

@@ -4,6 +4,8 @@ import json
 import re
 import time
 
+import pytest
+
 import ocp_elastica as oe
 from conftest import PROBLEMS, constant_moment_exact, problem
 from ocp_elastica import progress
@@ -109,3 +111,30 @@ def test_time_limit_returns_the_best_result_so_far(monkeypatch):
     assert sol.status == "not_converged" and "time limit" in sol.message and "no error estimate" in sol.message
     _, exact = constant_moment_exact(3, 1)
     assert sol.energy == calls[0].energy and abs(sol.energy - exact) < 1e-6 * exact
+
+
+def test_a_sigint_swallowed_inside_the_block_is_raised_at_the_next_checkpoint():
+    # CasADi's SWIG conversions call back into Python and discard what they raise: the handler's
+    # KeyboardInterrupt can be lost there; the recorded signal must still stop the work at the next checkpoint
+    import os
+    import signal
+
+    from ocp_elastica.interrupt import checkpoint, interruptible
+
+    reached = []
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)  # background shells ignore SIGINT
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with interruptible():
+                try:
+                    os.kill(os.getpid(), signal.SIGINT)
+                    time.sleep(0.05)
+                except KeyboardInterrupt:
+                    pass  # what a conversion layer does with it
+                reached.append("after the swallowed interrupt")
+                checkpoint("continuation")
+                reached.append("past the checkpoint")
+    finally:
+        signal.signal(signal.SIGINT, before)
+    assert reached == ["after the swallowed interrupt"]
+    checkpoint("continuation")  # the block has ended: no interrupt is pending any more

@@ -82,6 +82,12 @@ class Geometry(Protocol):
     def el_controls(self, solver, trajectory: "Trajectory") -> np.ndarray:
         """The minimize model's controls from the Euler–Lagrange equation with the trajectory's constants."""
 
+    closed_shapes: tuple[str, ...]  # the shipped initial shapes of a closed curve of this dimension
+    perturbation_columns: int  # the low-mode sums that perturb a guess's tangent (θ; or T towards U, T × U)
+
+    def perturbed(self, guess: Any, coefficients: np.ndarray, closed: bool) -> Any:
+        """``guess`` with its tangent turned by low modes (``coefficients`` (m, perturbation_columns), radians)."""
+
     tangent_states: tuple[int, ...]  # the model states whose variation is the tangent's: θ, or T
 
     def energy_controls(self, solver, trajectory: "Trajectory", model: "Model") -> np.ndarray:
@@ -109,13 +115,20 @@ class Geometry(Protocol):
 def geometry_for(problem: "Problem | int") -> Geometry:
     """The geometry of ``problem``'s dimension, in its ``solver.mode`` (or of the dimension 2 or 3 given, in
     minimize mode: enough for :meth:`Geometry.curve`): the one dimension and mode dispatch of the package."""
-    from .modes import MINIMIZE, MODES
+    from .modes import MINIMIZE
     if isinstance(problem, int):
         dimension, mode = problem, MINIMIZE
     else:
-        dimension, mode = problem.dimension, MODES[problem.solver["mode"]]
+        dimension, mode = problem.dimension, mode_for(problem)
     if dimension == 2:
         from .planar import Planar
         return Planar(mode)
     from .spatial import Spatial
     return Spatial(mode)
+
+
+def mode_for(problem: "Problem") -> "Mode":
+    """The solve mode of ``problem`` (:data:`~ocp_elastica.curves.modes.MINIMIZE` or ``STATIONARY``), from its
+    ``solver.mode``: the one place that reads it (:func:`geometry_for` uses it)."""
+    from .modes import MODES
+    return MODES[problem.solver["mode"]]

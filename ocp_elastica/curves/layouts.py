@@ -18,7 +18,8 @@ class Layout:
     export formats; ``curvature_columns`` the CSV names of the curvature and ``curvature_shape`` its shape per
     sample; ``curvature_note`` the CSV header's line about it; ``curvature_label`` the figure panel's label;
     ``magnitude(curvature)`` |κ| per sample (n), 1/length; ``figure_size`` in inches; ``conventions`` the sign
-    conventions, as written to a solution's ``conventions``."""
+    conventions, as written to a solution's ``conventions``; ``certificate_keys`` the certificate's figures of
+    this dimension in the JSON (:meth:`~ocp_elastica.certificate.Certificate.to_json`)."""
 
     dimension: int
     in_plane: bool
@@ -29,19 +30,20 @@ class Layout:
     magnitude: Callable[[np.ndarray], np.ndarray]
     figure_size: tuple[float, float]
     conventions: str
+    certificate_keys: tuple[str, ...]
 
 
 PLANAR = Layout(2, True, ("kappa",), (),
                 "kappa = signed curvature (1/length), T' = kappa J T with J the +90° rotation",
                 "κ(s) [1/length]", np.abs, (13, 6.6),
                 "arc length s; T = γ'; planar: T' = κ JT (J = +90° rotation), ϱκ = −⟨Ja, γ⟩ + c, "
-                "Λ = ½ϱκ² − ⟨a, T⟩; B = ½∫ϱ|T'|² ds")
+                "Λ = ½ϱκ² − ⟨a, T⟩; B = ½∫ϱ|T'|² ds", ("turning_number",))
 SPATIAL = Layout(3, False, ("kappa1", "kappa2"), (2,),
                  "kappa1, kappa2 = curvature function in the parallel frame N = (U, T×U), T' = −N kappa (1/length)",
                  "|κ|(s) [1/length]", lambda curvature: np.linalg.norm(curvature, axis=1), (13, 7.4),
                  "arc length s; T = γ'; space: ϱγ'' = (a×γ + b)×γ' (condition 4), μ = ⟨a×γ + b, T⟩, "
                  "ϱ T×T' = a×γ + b − μT, Λ = ½ϱ|T'|² + ⟨a, T⟩; curvature (κ₁, κ₂) = (−⟨T', U⟩, −⟨T', T×U⟩) in a "
-                 "parallel frame U; B = ½∫ϱ|T'|² ds")
+                 "parallel frame U; B = ½∫ϱ|T'|² ds", ("holonomy", "mu_drift"))
 
 
 def layout_for(dimension: int) -> Layout:

@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import connections, equations as eq
 from ..certificate import planar_certificate
-from ..guesses import Guess, fit_planar_constants, planar_guess
+from ..guesses import Guess, fit_planar_constants, perturbed_angle, planar_guess
 from ..models import Model, planar_model
 from ..scaling import Scaling
 from ..problem import Problem
@@ -83,6 +83,9 @@ class Planar(GeometryBase):
     """The planar geometry (see :class:`~ocp_elastica.curves.Geometry`)."""
 
     dimension = 2
+    closed_shapes = ("circle", "figure_eight")  # the shipped closed initial shapes of this dimension
+    perturbation_columns = 1  # a perturbation turns the tangent angle θ
+    perturbed = staticmethod(perturbed_angle)
     el_states = 3
     position = slice(1, 3)
     ipopt_options = {"mu_strategy": "monotone"}
@@ -195,7 +198,6 @@ class Planar(GeometryBase):
         k_hat = np.array([a_hat[0], a_hat[1], c_hat])
         # every field from the superconvergent reconstruction (κ from the Hafner theorem itself), not the polynomials
         values, slopes = raw.reconstructed(s / L, self.el_rhs, k_hat, *solver.stiffness_data)
-        theta = values[0]
         position, tangent, curvature = self.curve(values, slopes, L)
         rho_s, drho_s = solver.profile.evaluate(s)
         lam = eq.pointwise(eq.planar_lambda, rho_s, curvature, np.broadcast_to(a, (len(s), 2)), tangent).ravel()
@@ -230,6 +232,16 @@ class Planar(GeometryBase):
         """(constants (a₁, a₂, c), start state (θ, x, y)) of a solution, physical units, for :meth:`el_rhs`."""
         m, p0, t0 = sol.multipliers, np.asarray(sol.position[0]), np.asarray(sol.tangent[0])
         return np.array([*m["a"], m["c"]]), np.array([math.atan2(t0[1], t0[0]), *p0])
+
+    bvp_fixes_mu = False  # solve_bvp poses the plane curve as it is
+
+    @staticmethod
+    def certificate_from_origin(problem: Problem, profile: Profile, constants: dict, s: np.ndarray):
+        """The certificate of the curve re-integrated from γ(0) = 0 at the angle ``constants["theta0"]`` (default
+        0) with the constants {a, c} (physical units) at ``s`` (its gaps are the end conditions')."""
+        theta0 = float(constants.get("theta0", 0.0))
+        return planar_certificate(problem, profile, np.asarray(constants["a"], dtype=float), float(constants["c"]),
+                                  s, np.full(len(s), theta0), np.zeros((len(s), 2)))
 
     @staticmethod
     def known_solution(problem: Problem) -> str | None:

@@ -12,7 +12,7 @@ import numpy as np
 
 from .. import connections, equations as eq
 from ..certificate import Certificate, holonomy_angle, necessary_condition_check, spatial_certificate
-from ..guesses import SpatialGuess, fit_spatial_constants, spatial_guess
+from ..guesses import SpatialGuess, fit_spatial_constants, perturbed_tangent, spatial_guess
 from ..models import Model, spatial_constants, spatial_model
 from ..scaling import Scaling
 from ..problem import Problem
@@ -149,6 +149,9 @@ class Spatial(GeometryBase):
     """The spatial geometry (see :class:`~ocp_elastica.curves.Geometry`)."""
 
     dimension = 3
+    closed_shapes = ("circle", "figure_eight", "torus_knot")  # the shipped closed initial shapes of this dimension
+    perturbation_columns = 2  # a perturbation tilts T towards U and towards T × U
+    perturbed = staticmethod(perturbed_tangent)
     el_states = 9
     position = slice(0, 3)
     # the adaptive barrier update with the probing oracle converges on every shipped space-curve problem, the
@@ -321,6 +324,16 @@ class Spatial(GeometryBase):
             raise NotImplementedError("reference curves of open space curves")
         m, p0, t0 = sol.multipliers, np.asarray(sol.position[0]), np.asarray(sol.tangent[0])
         return np.array([*m["a"], *m["b"]]), np.concatenate([p0, t0, E2])
+
+    bvp_fixes_mu = True  # solve_bvp poses a closed space curve without a frame: μ fixed instead of the holonomy
+
+    @staticmethod
+    def certificate_from_origin(problem: Problem, profile: Profile, constants: dict, s: np.ndarray) -> Certificate:
+        """The certificate of the curve re-integrated from γ(0) = 0, T(0) = e₁, U(0) = e₂ with the constants {a, b}
+        (physical units) at ``s`` (its gaps are the end conditions')."""
+        return spatial_certificate(problem, profile, np.asarray(constants["a"], dtype=float),
+                                   np.asarray(constants["b"], dtype=float), s, np.zeros((len(s), 3)),
+                                   np.array([1.0, 0.0, 0.0]), E2)
 
     @staticmethod
     def known_solution(problem: Problem) -> None:
