@@ -11,6 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from .outputs import say_line as _say
 from . import __version__
 from .interrupt import checkpoint, interruptible
 
@@ -140,14 +141,6 @@ def _bench(args: argparse.Namespace) -> int:
     except Exception as exc:  # never a traceback
         _say(f"ocp-elastica bench: internal error ({type(exc).__name__}: {exc}); please report it")
         return EXIT_FAILED
-
-
-def _say(line: str) -> None:
-    """One line on stderr; a closed or full stderr is not worth a traceback."""
-    try:
-        print(line, file=sys.stderr, flush=True)
-    except OSError:
-        pass
 
 
 def _solve(args: argparse.Namespace) -> int:

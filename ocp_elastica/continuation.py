@@ -23,7 +23,6 @@ import csv
 import dataclasses
 import io
 import math
-import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -760,14 +759,8 @@ def _number(argument: str, text: str, integer: bool = False) -> float | int:
 
 def command(args: argparse.Namespace) -> int:
     """Run ``ocp-elastica continue`` from parsed options; returns the exit code."""
-    from .outputs import OutputError, prepare_directory, remove_created
+    from .outputs import OutputError, prepare_directory, remove_created, say_line as say
     from .problem import load_problem
-
-    def say(line: str) -> None:
-        try:
-            print(line, file=sys.stderr, flush=True)
-        except OSError:
-            pass
 
     path, out = Path(args.problem), Path(args.output_dir)
     try:

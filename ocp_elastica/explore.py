@@ -272,14 +272,8 @@ def add_parser(sub: Any) -> None:
 
 def command(args: argparse.Namespace) -> int:
     """Run ``ocp-elastica explore`` from parsed options; returns the exit code."""
-    from .outputs import OutputError, prepare_directory, remove_created
+    from .outputs import OutputError, prepare_directory, remove_created, say_line as say
     from .problem import ProblemError, load_problem
-
-    def say(line: str) -> None:
-        try:
-            print(line, file=sys.stderr, flush=True)
-        except OSError:
-            pass
 
     if not 1 <= args.count <= MAX_COUNT:
         say(f"ocp-elastica explore: invalid input: --count: expected an integer from 1 to {MAX_COUNT}, "

@@ -9,12 +9,21 @@ the mode the umask gives (0666 & ~umask), like any other program's output.
 from __future__ import annotations
 
 import os
+import sys
 import secrets
 from pathlib import Path
 
 
 class OutputError(Exception):
     """An output folder or file that cannot be used or written; the message is one line for the user."""
+
+
+def say_line(line: str) -> None:
+    """One line on stderr; a closed or full stderr is not worth a traceback."""
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except OSError:
+        pass
 
 
 def _reason(exc: OSError) -> str:

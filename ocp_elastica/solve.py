@@ -86,17 +86,11 @@ class Solver:
         self._own_nlp = (nlp, self.layout, derivatives)  # kkt() analyses a minimize solve in the NLP it solved
         self._start_w = self._interpolated_w(start_traj) if start is not None else None
         checkpoint("build")
-        ipopt_tol = ipopt_tolerance(opts["tol"])
         self.newton = newton.for_stationary(nlp, derivatives, self.layout, self.model,
                                              self.geometry.mode.minimize)
         self._n_g = nlp["g"].numel()
-        # the NLP stays MX, with its exact derivatives assembled from one interval's (transcription): as fast
-        # per Ipopt iteration as an NLP expanded to SX, at a fraction of the build (docs/design-measurements.md)
-        self._ipopt = newton.Lazy(lambda: cached_nlpsol("elastica", nlp, {
-            "expand": False, "print_time": False, **derivatives,
-            "ipopt": {"tol": ipopt_tol, "constr_viol_tol": ipopt_tol, "acceptable_tol": 10 * ipopt_tol,
-                      "max_iter": opts["max_iter"], "print_level": 0, "sb": "yes", "mumps_scaling": 0,
-                      **self.geometry.ipopt_options}}, default_directory()), eager=self.newton is None)
+        self._ipopt = newton.Lazy(lambda: _ipopt(nlp, derivatives, opts, self.geometry.ipopt_options),
+                                  eager=self.newton is None)
         self.build_seconds = time.perf_counter() - t0
 
     @property
@@ -127,10 +121,7 @@ class Solver:
     def _reparametrise(self, problem: Problem) -> None:
         """Switch to ``problem``, which must have the same NLP structure: new ϱ̂ at the collocation points and
         new boundary values; the built Ipopt solver is kept."""
-        if _structure(problem) != _structure(self.problem):
-            raise ValueError(f"these changes alter the NLP's structure ({_what_changed(self.problem, problem)}; only "
-                             "the length, the turning number, the stiffness numbers and end positions are "
-                             "parameters): build a new Solver for them")
+        _check_same_structure(self.problem, problem)
         self._bind(problem)
         if self.warm_trajectory is None:
             self.guess = self.geometry.guess(problem, self.profile)
@@ -223,10 +214,7 @@ class Solver:
         the state polynomials in the Euler–Lagrange ODE (f: the Hafner theorem in 2-D, condition 4 in 3-D, with
         the solve's constants k̂) halfway between the nodes, where collocation does not impose it; relative to L
         (positions) and in radians (directions). It scales as h^(d+1) and says where to refine."""
-        k = self.scaled_constants
-        return self.trajectory.interval_defects(
-            lambda x, rho: eq.pointwise(self.geometry.el_rhs, x, rho, np.broadcast_to(k, (len(rho), len(k)))),
-            lambda sigma: self.profile.evaluate(self.problem.length * sigma)[0] / self.scale.stiffness)
+        return _interval_errors(self)
 
     @property
     def stiffness_data(self) -> tuple:
@@ -250,6 +238,34 @@ class Solver:
         from .stability import solver_kkt
 
         return solver_kkt(self)
+
+def _ipopt(nlp: dict, derivatives, opts: dict, options: dict) -> tuple:
+    """Ipopt's solver Function of ``nlp`` (from the cache) and where it came from: the solver options ``opts``
+    of the problem, the geometry's Ipopt ``options``."""
+    tol = ipopt_tolerance(opts["tol"])
+    # the NLP stays MX, with its exact derivatives assembled from one interval's (transcription): as fast
+    # per Ipopt iteration as an NLP expanded to SX, at a fraction of the build (docs/design-measurements.md)
+    return cached_nlpsol("elastica", nlp, {
+        "expand": False, "print_time": False, **derivatives,
+        "ipopt": {"tol": tol, "constr_viol_tol": tol, "acceptable_tol": 10 * tol, "max_iter": opts["max_iter"],
+                  "print_level": 0, "sb": "yes", "mumps_scaling": 0, **options}}, default_directory())
+
+
+def _interval_errors(solver: Solver) -> np.ndarray:
+    """:meth:`Solver.interval_errors` of a solved ``solver``."""
+    k = solver.scaled_constants
+    return solver.trajectory.interval_defects(
+        lambda x, rho: eq.pointwise(solver.geometry.el_rhs, x, rho, np.broadcast_to(k, (len(rho), len(k)))),
+        lambda sigma: solver.profile.evaluate(solver.problem.length * sigma)[0] / solver.scale.stiffness)
+
+
+def _check_same_structure(old: Problem, new: Problem) -> None:
+    """Raise ValueError (naming what changed) when ``new`` needs another NLP than ``old``."""
+    if _structure(new) != _structure(old):
+        raise ValueError(f"these changes alter the NLP's structure ({_what_changed(old, new)}; only the length, "
+                         "the turning number, the stiffness numbers and end positions are parameters): build a "
+                         "new Solver for them")
+
 
 def _what_changed(old: Problem, new: Problem) -> str:
     """The changed fields that fix the NLP's structure, e.g. "ends.end.tangent dropped"."""

@@ -401,7 +401,7 @@ def solution_row(item: dict, sol: Solution, worker: str, seconds: float) -> dict
     b = list(m.get("b") or []) + [None] * 3
     est = sol.error_estimate or {}
     return {**item["values"], "status": sol.status, "energy": sol.energy,
-            "a1": a[0], "a2": a[1], "a3": a[2] if sol.dimension == 3 else None,
+            "a1": a[0], "a2": a[1], "a3": a[2] if len(a) > 2 else None,
             "b1": b[0], "b2": b[1], "b3": b[2], "c": m.get("c"), "mu": m.get("mu"),
             "turning_number": sol.turning_number, "holonomy": sol.holonomy,
             "stability_index": (sol.stability or {}).get("index"),
