@@ -200,7 +200,7 @@ MUTANTS = [
     m("tries-no-slide", "closed curves of constant ϱ compared without the shift quotient", "tries.py",
       "if a.closed and constant:", "if False:", "tests/test_explore.py"),
     m("tries-no-mirror", "planar curves compared without the reflection κ → −κ", "tries.py",
-      "images = [kb, -kb] if a.dimension == 2 else [kb]", "images = [kb]", "tests/test_explore.py"),
+      "images = [kb, -kb] if layout_for(a.dimension).in_plane else [kb]", "images = [kb]", "tests/test_explore.py"),
     m("tries-highest-energy", "minimize answers the highest-energy stable curve", "tries.py",
       "by_energy = sorted(distinct, key=lambda d: d.attempt.solution.energy)",
       "by_energy = sorted(distinct, key=lambda d: -d.attempt.solution.energy)", "tests/test_explore.py"),
