@@ -793,6 +793,8 @@ def command(args: argparse.Namespace) -> int:
 def _run_and_write(problem: Problem, args: argparse.Namespace, numbers: tuple, out: Path, stem: str,
                    written: list[Path], say: Callable[[str], None]) -> int:
     """Continue (``numbers`` = to, steps, max_step, max_points), write the branch, print the summary."""
+    from .outputs import failure_exit
+
     to, steps, max_step, max_points = numbers
     code, branch = 0, None
     try:
@@ -803,12 +805,8 @@ def _run_and_write(problem: Problem, args: argparse.Namespace, numbers: tuple, o
         code = 0 if branch.ok else 1
     except ContinuationInterrupted as exc:
         branch, code = exc.branch, 130
-    except KeyboardInterrupt:
-        say("ocp-elastica continue: interrupted; no output written")
-        return 130
-    except Exception as exc:  # never a traceback
-        say(f"ocp-elastica continue: internal error ({type(exc).__name__}: {exc}); nothing written. Please report it.")
-        return 1
+    except (KeyboardInterrupt, Exception) as exc:  # never a traceback
+        return failure_exit("continue", exc)
     try:
         with interruptible():
             written += write_branch(branch, out, stem, plot=not args.no_plot)

@@ -272,7 +272,7 @@ def add_parser(sub: Any) -> None:
 
 def command(args: argparse.Namespace) -> int:
     """Run ``ocp-elastica explore`` from parsed options; returns the exit code."""
-    from .outputs import OutputError, prepare_directory, remove_created, say_line as say
+    from .outputs import OutputError, failure_exit, prepare_directory, remove_created, say_line as say
     from .problem import ProblemError, load_problem
 
     if not 1 <= args.count <= MAX_COUNT:
@@ -295,12 +295,8 @@ def command(args: argparse.Namespace) -> int:
     written: list[Path] = []
     try:
         return _run(problem, path.stem, out, args, written, say)
-    except KeyboardInterrupt:
-        say("ocp-elastica explore: interrupted while writing; no output written")
-        return 130
-    except Exception as exc:  # never a traceback
-        say(f"ocp-elastica explore: internal error ({type(exc).__name__}: {exc}); nothing written. Please report it.")
-        return 1
+    except (KeyboardInterrupt, Exception) as exc:  # never a traceback
+        return failure_exit("explore", exc, " while writing")
     finally:
         if not written:
             remove_created(created)

@@ -26,6 +26,17 @@ def say_line(line: str) -> None:
         pass
 
 
+def failure_exit(command: str, exc: BaseException, during: str = "") -> int:
+    """Say why ``ocp-elastica <command>`` ended on ``exc`` with nothing written, and return its exit code: 130
+    for Ctrl-C (interrupted ``during`` what, e.g. " while writing"), 1 for anything else (an internal error)."""
+    if isinstance(exc, KeyboardInterrupt):
+        say_line(f"ocp-elastica {command}: interrupted{during}; no output written")
+        return 130
+    say_line(f"ocp-elastica {command}: internal error ({type(exc).__name__}: {exc}); nothing written. "
+             "Please report it.")
+    return 1
+
+
 def _reason(exc: OSError) -> str:
     return exc.strerror or type(exc).__name__
 
