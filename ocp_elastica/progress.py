@@ -96,7 +96,7 @@ def watching(nlpsol) -> Iterator[Callable[[], bool]]:
     iteration count every :data:`INTERVAL` seconds, and Ipopt stopped at the deadline. Yields
     ``timed_out()``. Without a monitor, or outside the main thread, the block runs unwatched."""
     mon = _current
-    flag = {"hit": False}
+    flag = {"hit": False, "inside": False}
     if (mon is None or (mon.deadline is None and mon.stream is None)
             or threading.current_thread() is not threading.main_thread()
             or signal.getsignal(signal.SIGALRM) not in (signal.SIG_DFL, None)):
@@ -111,7 +111,10 @@ def watching(nlpsol) -> Iterator[Callable[[], bool]]:
     def handler(signum, frame):
         if mon.expired():
             flag["hit"] = True
-            raise _TimeUp
+            if flag["inside"]:
+                raise _TimeUp
+            signal.setitimer(signal.ITIMER_REAL, 1e-4)  # just before the block: strike again inside it
+            return
         try:
             iterations = len(nlpsol.stats().get("iterations", {}).get("inf_pr", []))
         except Exception:  # noqa: BLE001 - statistics are a courtesy; never let them stop a solve
@@ -126,10 +129,18 @@ def watching(nlpsol) -> Iterator[Callable[[], bool]]:
     try:
         arm()
         with hush:
+            flag["inside"] = True
             try:
                 yield lambda: flag["hit"]
             except _TimeUp:
                 flag["hit"] = True
+            except Exception:
+                # CasADi's SWIG argument conversions discard what the handler raises and fail otherwise
+                # (a wrong-arguments error): after the deadline, whatever leaves the block is the time-out
+                if not flag["hit"]:
+                    raise
+            finally:
+                flag["inside"] = False
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)

@@ -245,6 +245,9 @@ MUTANTS = [
     m("interrupt-swallowed", "a SIGINT swallowed by CasADi's conversions is forgotten until the block ends",
       "interrupt.py", '    if _pending[0]:\n        raise KeyboardInterrupt("interrupted")\n', "",
       "tests/test_progress.py"),
+    m("timeup-swallowed", "a deadline swallowed by CasADi's conversions ends as an internal error", "progress.py",
+      '                if not flag["hit"]:\n                    raise\n', "                raise\n",
+      "tests/test_progress.py"),
 ]
 
 

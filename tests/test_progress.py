@@ -138,3 +138,20 @@ def test_a_sigint_swallowed_inside_the_block_is_raised_at_the_next_checkpoint():
         signal.signal(signal.SIGINT, before)
     assert reached == ["after the swallowed interrupt"]
     checkpoint("continuation")  # the block has ended: no interrupt is pending any more
+
+
+def test_a_deadline_swallowed_inside_casadis_conversions_still_ends_as_a_time_out():
+    # the timer's exception may land in a SWIG argument conversion, which discards it and fails with another
+    # error: after the deadline that error is the time-out, not an internal error
+    class Stats:
+        def stats(self):
+            return {}
+
+    with progress.monitor(1e-9):
+        with progress.watching(Stats()) as timed_out:
+            try:
+                time.sleep(0.05)
+            except Exception:
+                pass  # what the conversion layer does with it
+            raise TypeError("Wrong number or type of arguments")
+    assert timed_out()
