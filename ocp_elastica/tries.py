@@ -49,11 +49,8 @@ class Start:
 def starts(problem: Problem, count: int, seed: int = 0) -> list[Start]:
     """The first ``count`` tries of ``problem``: its own guess, the other shapes that apply, then
     perturbations of its guess, the n-th drawn from ``numpy.random.default_rng([seed, n])``."""
-    own = problem.initial["shape"]
-    if not problem.closed:
-        shapes = ["arc", "line"]
-    else:
-        shapes = list(geometry_for(problem).closed_shapes)
+    own, geometry = problem.initial["shape"], geometry_for(problem)
+    shapes = list(geometry.closed_shapes) if problem.closed else ["arc", "line"]
     out = [Start(f"the guess ({own})")]
     out += [Start(f"shape {s}", shape=s) for s in shapes if s != own]
     n_modes = 2 * MODES
@@ -63,7 +60,7 @@ def starts(problem: Problem, count: int, seed: int = 0) -> list[Start]:
         # towards the normal U, then towards T × U) plus a little noise in every mode, drawn from [seed, n]
         k, n = n, n + 1
         rng = np.random.default_rng([seed, n])
-        columns = geometry_for(problem).perturbation_columns
+        columns = geometry.perturbation_columns
         coefficients = rng.standard_normal((n_modes, columns)) * NOISE
         mode, column = (k // 2) % n_modes, (k // (2 * n_modes)) % columns
         coefficients[mode, column] += AMPLITUDE * (1 - 2 * (k % 2))
