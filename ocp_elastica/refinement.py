@@ -21,7 +21,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import progress
+from . import descent, progress
 from .interrupt import checkpoint
 from .mesh import MAX_SPLIT, SAFETY, halved, refined  # noqa: F401  (re-exported)
 from .problem import CERTIFIABLE_TOL, Problem
@@ -106,9 +106,11 @@ Step = Callable[[Problem, "np.ndarray | None", "Solver | None"], "tuple[Solver, 
 
 
 def fresh_step(problem: Problem, mesh: np.ndarray | None, start: Solver | None) -> tuple[Solver, Solution]:
-    """One solve on ``mesh`` with a new build (warm-started from ``start``'s solution when given)."""
-    solver = Solver(problem, mesh, start=start)
-    return solver, solver.solve()
+    """One solve on ``mesh`` with a new build (warm-started from ``start``'s solution when given; a cold solve
+    on the problem's own mesh first descends on a coarse one where that pays, :mod:`ocp_elastica.descent`)."""
+    coarse = descent.basin(problem) if mesh is None and start is None else None
+    solver = Solver(problem, mesh, start=start if start is not None else descent.start(coarse))
+    return solver, descent.credited(solver.solve(), coarse)
 
 
 def solve(problem: Problem, step: Step = fresh_step) -> Solution:

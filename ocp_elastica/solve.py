@@ -46,14 +46,16 @@ class Solver:
     :class:`~ocp_elastica.trajectory.Trajectory`), ``warm_trajectory`` (the last converged one, the warm start of
     another mesh) and ``scaled_constants``."""
 
-    def __init__(self, problem: Problem, mesh: np.ndarray | None = None, start: "Solver | None" = None):
+    def __init__(self, problem: Problem, mesh: np.ndarray | None = None, start: "Solver | None" = None,
+                 ipopt_options: dict | None = None):
         """Build for ``problem`` on ``mesh`` (interval edges in σ = s/L, 0 = σ₀ < … < σ_N = 1; default: the
         problem's ``solver.intervals`` equal intervals). ``start``: a solved Solver of the same problem (any
-        mesh) whose solution, interpolated, replaces the initial guess."""
+        mesh) whose solution, interpolated, replaces the initial guess. ``ipopt_options``: Ipopt options over
+        the geometry's."""
         with interruptible():  # a Ctrl-C inside CasADi's build ends as KeyboardInterrupt, never as a failure
-            self._build(problem, mesh, start)
+            self._build(problem, mesh, start, ipopt_options or {})
 
-    def _build(self, problem: Problem, mesh: np.ndarray | None, start: "Solver | None") -> None:
+    def _build(self, problem: Problem, mesh: np.ndarray | None, start: "Solver | None", ipopt_options: dict) -> None:
         t0 = time.perf_counter()
         opts = problem.solver
         self.geometry = geometry_for(problem)
@@ -89,7 +91,8 @@ class Solver:
         self.newton = newton.for_stationary(nlp, derivatives, self.layout, self.model,
                                              self.geometry.mode.minimize)
         self._n_g = nlp["g"].numel()
-        self._ipopt = newton.Lazy(lambda: _ipopt(nlp, derivatives, opts, self.geometry.ipopt_options),
+        self._ipopt = newton.Lazy(lambda: _ipopt(nlp, derivatives, opts, {**self.geometry.ipopt_options,
+                                                                               **ipopt_options}),
                                   eager=self.newton is None)
         self.build_seconds = time.perf_counter() - t0
 

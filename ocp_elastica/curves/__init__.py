@@ -34,6 +34,7 @@ class Geometry(Protocol):
     el_states: int  # states of the Euler–Lagrange ODE el_rhs: (θ, x, y) or (γ, T, U)
     position: slice  # where the position sits in those states
     ipopt_options: dict  # the Ipopt options this geometry's NLPs converge with
+    descent: bool  # a cold minimize solve descends on a coarse mesh first (ocp_elastica/descent.py)
     conventions: str  # the sign conventions, as written to the solution's ``conventions``
 
     def el_rhs(self, x, rho, k):

@@ -89,6 +89,7 @@ class Planar(GeometryBase):
     el_states = 3
     position = slice(1, 3)
     ipopt_options = {"mu_strategy": "monotone"}
+    descent = False  # planar minimize solves take a few Ipopt iterations from the shipped guesses
     el_rhs = staticmethod(eq.planar_el_rhs_packed)
     conventions = layouts.PLANAR.conventions
 

@@ -157,6 +157,7 @@ class Spatial(GeometryBase):
     # the adaptive barrier update with the probing oracle converges on every shipped space-curve problem, the
     # monotone one stalls on some (docs/design-measurements.md)
     ipopt_options = {"mu_strategy": "adaptive", "mu_oracle": "probing"}
+    descent = True
     el_rhs = staticmethod(eq.spatial_el_rhs_packed)
     conventions = layouts.SPATIAL.conventions
 
