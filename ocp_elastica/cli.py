@@ -307,7 +307,9 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
         "  error estimate   " + (f"position {sol.error_estimate['position']:.2e}·L, energy "
                                  f"{sol.error_estimate['energy']:.2e} (relative), tol {so['tol']:g}"
                                  if sol.error_estimate else f"none ({_no_estimate(sol)})"),
-        f"  Ipopt            {so['ipopt_status']}, {so['iterations']} iterations",
+        f"  Ipopt            {so['ipopt_status']}, {so['iterations']} iterations"
+        + (f", after a descent of {so['descent']['iterations']} on {so['descent']['intervals']} intervals × degree "
+           f"{so['descent']['degree']}" if so.get("descent") else ""),
         f"  stability        {stability_line(sol.stability)}",
         *([f"  tries            {tries_line(sol)}"] if sol.tries else []),
         f"  wall time        build {so['build_seconds']:.3f} s, Ipopt {so['solve_seconds']:.3f} s"

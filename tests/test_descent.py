@@ -1,0 +1,107 @@
+"""The coarse descent of a cold 3-D minimize solve (ocp_elastica/descent.py): it lands on the minimiser that
+the direct solve on the problem's mesh reaches from the same guess (the independent truth here: the same NLP
+solved by Ipopt from the guess, no descent), the problem's mesh then only polishes, its cost is in the
+reported timings, and it is skipped or harmless where it does not apply."""
+
+import os
+
+import numpy as np
+import pytest
+
+import ocp_elastica as oe
+from ocp_elastica import descent
+from ocp_elastica.curves import geometry_for
+from ocp_elastica.refinement import fresh_step, in_family
+
+os.environ.setdefault("OCP_ELASTICA_CACHE", "off")
+
+
+def load(name, **changes):
+    problem = oe.load_problem(f"problems/{name}.toml")
+    return problem.replace(**changes) if changes else problem
+
+
+@pytest.mark.parametrize("name", ["paper_3d_right_minimize", "closed3d_gaussian_bumps", "rod3d_twisted_ends"])
+def test_descent_lands_on_the_direct_minimiser(name):
+    problem = load(name)
+    direct = oe.Solver(problem).solve()  # a bare Solver never descends: Ipopt from the guess on the fine mesh
+    _, sol = fresh_step(problem, None, None)
+    assert direct.status == sol.status == "solved"
+    # both converged to Ipopt's tol 1e-12 on the same NLP: the energies of one minimiser agree to ~1e-14
+    assert sol.energy == pytest.approx(direct.energy, rel=1e-11)
+    scale = max(np.max(np.abs(np.hstack([direct.multipliers[k] for k in ("a", "b")]))), 1e-300)
+    for key in ("a", "b"):
+        got, want = (np.asarray(m[key], dtype=float) for m in (sol.multipliers, direct.multipliers))
+        if in_family(problem.to_dict()):  # the rod turns freely about its chord e₁: compare what it leaves fixed
+            got, want = (np.array([v[0], np.linalg.norm(v)]) for v in (got, want))
+        assert np.allclose(got, want, rtol=0, atol=1e-8 * scale), key
+    record = sol.solver["descent"]
+    assert record["converged"] and (record["intervals"], record["degree"]) == descent.COARSE
+    # the problem's mesh only polishes: a handful of iterations against the direct solve's tens
+    assert sol.solver["iterations"] <= 6 < direct.solver["iterations"]
+    assert record["energy"] == pytest.approx(sol.energy, rel=1e-3)  # the coarse curve is in the same basin
+
+
+def test_the_paper_example_lands_on_a_stable_minimum_in_a_polish():
+    """The 3-D "right" example: 138 Ipopt iterations from the guess on 80 × 5 without the descent; with it the
+    80 × 5 mesh takes a few, and the stability index certifies a minimum (index 0)."""
+    sol = oe.solve(load("paper_3d_right_minimize", solver__stability=True))
+    assert sol.status == "solved"
+    assert sol.stability["index"] == 0 and sol.stability["stable"]
+    assert sol.stability["eigenvalues"][0] > 0.1  # well away from a degenerate minimum (0.92 measured)
+    assert sol.mesh["history"][0]["iterations"] <= 6
+    assert sol.solver["descent"]["iterations"] > 0
+
+
+def test_the_descent_is_in_the_reported_cost():
+    problem = load("rod3d_twisted_ends")
+    coarse = descent.basin(problem)
+    assert coarse is not None and descent.start(coarse) is coarse[0]
+    solver = oe.Solver(problem, start=coarse[0])
+    alone = solver.solve()
+    sol = descent.credited(alone, coarse)
+    spent = coarse[1].solver
+    assert sol.solver["build_seconds"] == pytest.approx(alone.solver["build_seconds"] + spent["build_seconds"])
+    assert sol.solver["solve_seconds"] == pytest.approx(alone.solver["solve_seconds"] + spent["solve_seconds"])
+    assert sol.solver["descent"]["seconds"] == pytest.approx(spent["build_seconds"] + spent["solve_seconds"])
+    assert sol.solver["descent"]["iterations"] == spent["iterations"] > 0
+    assert sol.energy == alone.energy and sol.status == alone.status
+
+
+def test_a_descent_that_does_not_converge_leaves_the_guess(monkeypatch):
+    problem = load("rod3d_free_tangent")
+    direct = oe.Solver(problem).solve()
+    monkeypatch.setattr(descent, "OPTIONS", {**descent.OPTIONS, "max_iter": 1})
+    _, sol = fresh_step(problem, None, None)
+    record = sol.solver["descent"]
+    assert record["iterations"] == 1 and not record["converged"]
+    assert record["ipopt_status"] == "Maximum_Iterations_Exceeded"
+    # the fine solve ran from the guess, exactly as without a descent
+    assert sol.solver["iterations"] == direct.solver["iterations"]
+    assert sol.energy == pytest.approx(direct.energy, rel=1e-14)
+
+
+@pytest.mark.parametrize("name, changes, applies", [
+    ("paper_3d_right_minimize", {}, True),
+    ("rod3d_twisted_ends", {}, True),
+    ("holonomy_circle_constant", {}, False),            # closed, constant ϱ: the coarse NLP is degenerate
+    ("holonomy_torus_knot", {}, False),
+    ("paper_3d_right_stationary", {}, False),           # stationary mode: Newton's polish
+    ("paper_3d_right_minimize", {"solver__intervals": 8}, False),  # 8 × 5 is not 2 × 16 × 4 points
+    ("paper_planar_3fold_k1", {}, False),               # planar: a few iterations from the guesses
+    ("figure_eight", {}, False),
+])
+def test_where_the_descent_applies(name, changes, applies):
+    problem = load(name, **changes)
+    assert descent.applies(problem, geometry_for(problem)) is applies
+    if not applies:
+        assert descent.basin(problem) is None
+
+
+def test_the_switch(monkeypatch):
+    problem = load("paper_3d_right_minimize")
+    monkeypatch.setattr(descent, "ENABLED", False)
+    assert not descent.applies(problem, geometry_for(problem))
+    assert descent.basin(problem) is None
+    sol = oe.Solver(load("rod3d_free_tangent")).solve()
+    assert descent.credited(sol, None) is sol and "descent" not in sol.solver
