@@ -47,6 +47,7 @@ SHIPPED_3D = "tests/test_spatial.py::test_shipped_spatial_problems_certify"
 NEWTON = "tests/test_newton.py"
 CONTINUATION = "tests/test_continuation.py"
 FIELDS = "tests/test_field_accuracy.py"
+DESCENT = "tests/test_descent.py"
 
 MUTANTS = [
     # ------------------------------------------------------------------ the paper's equations
@@ -248,6 +249,16 @@ MUTANTS = [
     m("timeup-swallowed", "a deadline swallowed by CasADi's conversions ends as an internal error", "progress.py",
       '                if not flag["hit"]:\n                    raise\n', "                raise\n",
       "tests/test_progress.py"),
+    # ------------------------------------------------------------------ added with the coarse descent
+    m("descent-elsewhere", "the descent on 12 × 5 (it lands on another minimiser of the 3-D example)", "descent.py",
+      "COARSE = (16, 4)", "COARSE = (12, 5)", DESCENT),
+    m("descent-unconverged-start", "the fine solve starts from a descent that did not converge", "descent.py",
+      "if descent is None or descent[1].status == Status.NOT_CONVERGED:", "if descent is None:", DESCENT),
+    m("descent-cost-dropped", "the descent's build time left out of the reported timings", "descent.py",
+      'timing = {**sol.solver, "build_seconds": sol.solver["build_seconds"] + s["build_seconds"],',
+      'timing = {**sol.solver, "build_seconds": sol.solver["build_seconds"],', DESCENT),
+    m("descent-on-families", "closed curves of constant ϱ descend too (the coarse NLP is degenerate)", "descent.py",
+      "and not (problem.closed and problem.stiffness[\"profile\"] == \"constant\"))", ")", DESCENT),
 ]
 
 
