@@ -250,7 +250,7 @@ MUTANTS = [
       '                if not flag["hit"]:\n                    raise\n', "                raise\n",
       "tests/test_progress.py"),
     # ------------------------------------------------------------------ added with the coarse descent
-    m("descent-elsewhere", "the descent on 12 × 5 (it lands on another minimiser of the 3-D example)", "descent.py",
+    m("descent-elsewhere", "the descent on 12 × 5 instead of the measured 16 × 4", "descent.py",
       "COARSE = (16, 4)", "COARSE = (12, 5)", DESCENT),
     m("descent-unconverged-start", "the fine solve starts from a descent that did not converge", "descent.py",
       "if descent is None or descent[1].status == Status.NOT_CONVERGED:", "if descent is None:", DESCENT),

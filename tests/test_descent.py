@@ -4,6 +4,7 @@ solved by Ipopt from the guess, no descent), the problem's mesh then only polish
 reported timings, and it is skipped or harmless where it does not apply."""
 
 import os
+import time
 
 import numpy as np
 import pytest
@@ -105,3 +106,53 @@ def test_the_switch(monkeypatch):
     assert descent.basin(problem) is None
     sol = oe.Solver(load("rod3d_free_tangent")).solve()
     assert descent.credited(sol, None) is sol and "descent" not in sol.solver
+
+
+DESCENDING = ["paper_3d_right_minimize", "closed3d_gaussian_bumps", "rod3d_twisted_ends", "rod3d_clamped_clamped",
+              "rod3d_free_tangent"]
+
+
+def _whole(problem, enabled: bool):
+    descent.ENABLED = enabled
+    try:
+        t0 = time.perf_counter()
+        sol = oe.solve(problem)
+        return sol, time.perf_counter() - t0
+    finally:
+        descent.ENABLED = True
+
+
+@pytest.mark.benchmark
+def test_descent_benchmark(capsys):
+    """Prints the README's rows (one run, interleaved, medians of 3): the whole oe.solve (refinement, estimate,
+    certificate; cache off, no plot) of every shipped problem the descent applies to, without and with it;
+    then where the 3-D example lands from other coarse meshes."""
+    rows = ["| problem | without: s | Ipopt iterations | with: s | iterations (descent + problem's mesh) | "
+            "energy difference (relative) | speed-up |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for name in DESCENDING:
+        problem = load(name)
+        runs = {False: [], True: []}
+        for _ in range(3):
+            for enabled in (False, True):
+                runs[enabled].append(_whole(problem, enabled))
+        (before, _), (after, _) = runs[False][0], runs[True][0]
+        t_before = float(np.median([t for _, t in runs[False]]))
+        t_after = float(np.median([t for _, t in runs[True]]))
+        its = before.mesh["history"][0]["iterations"]
+        fine, coarse = after.mesh["history"][0]["iterations"], after.solver["descent"]["iterations"]
+        rows.append(f"| `{name}` | {t_before:.3f} | {its} | {t_after:.3f} | {coarse} + {fine} = {coarse + fine} | "
+                    f"{abs(after.energy - before.energy) / before.energy:.1e} | {t_before / t_after:.2f} |")
+        assert after.status == before.status == "solved"
+    problem = load("paper_3d_right_minimize")
+    direct = oe.Solver(problem).solve().energy
+    rows += ["", "| descent mesh | options | descent iterations | energy on 80 × 5 | same minimiser |",
+             "| --- | --- | --- | --- | --- |"]
+    for intervals in (12, 14, 16, 20, 24, 28):
+        for options in (descent.OPTIONS, {}):
+            coarse = oe.Solver(problem.replace(solver__intervals=intervals, solver__degree=4), ipopt_options=options)
+            csol = coarse.solve()
+            fine = oe.Solver(problem, start=coarse if csol.status != "not_converged" else None).solve()
+            rows.append(f"| {intervals} × 4 | {options or 'geometry defaults'} | {csol.solver['iterations']} | "
+                        f"{fine.energy:.10f} | {abs(fine.energy - direct) <= 1e-11 * direct} |")
+    with capsys.disabled():
+        print("\n" + "\n".join(rows))
