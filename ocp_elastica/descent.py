@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 
+from . import progress
 from .curves import geometry_for
 from .problem import Problem
 from .solution import Solution
@@ -49,6 +50,9 @@ def basin(problem: Problem) -> "tuple[Solver, Solution] | None":
     if not applies(problem, geometry_for(problem)):
         return None
     intervals, degree = COARSE
+    mon = progress.current()
+    if mon is not None:
+        mon.say(f"descending on {intervals} intervals × degree {degree} first (the start of the problem's mesh)")
     coarse = Solver(problem.replace(solver__intervals=intervals, solver__degree=degree, solver__refine=False,
                                     solver__stability=False), ipopt_options=OPTIONS)
     return coarse, coarse.solve()
