@@ -11,6 +11,7 @@ import pytest
 
 import ocp_elastica as oe
 from ocp_elastica import descent
+from ocp_elastica.cli import _summary
 from ocp_elastica.curves import geometry_for
 from ocp_elastica.refinement import fresh_step, in_family
 
@@ -54,7 +55,7 @@ def test_the_paper_example_lands_on_a_stable_minimum_in_a_polish():
     assert sol.solver["descent"]["iterations"] > 0
 
 
-def test_the_descent_is_in_the_reported_cost():
+def test_the_descent_is_in_the_reported_cost(tmp_path, capsys):
     problem = load("rod3d_twisted_ends")
     coarse = descent.basin(problem)
     assert coarse is not None and descent.start(coarse) is coarse[0]
@@ -67,6 +68,14 @@ def test_the_descent_is_in_the_reported_cost():
     assert sol.solver["descent"]["seconds"] == pytest.approx(spent["build_seconds"] + spent["solve_seconds"])
     assert sol.solver["descent"]["iterations"] == spent["iterations"] > 0
     assert sol.energy == alone.energy and sol.status == alone.status
+    sol.save(tmp_path / "rod.json")
+    assert oe.Solution.load(tmp_path / "rod.json").solver["descent"] == sol.solver["descent"]
+    _summary(sol, [], quiet=False)
+    _summary(alone, [], quiet=False)
+    lines = [line for line in capsys.readouterr().out.splitlines() if line.lstrip().startswith("Ipopt ")]
+    assert lines[0].endswith(f"{alone.solver['iterations']} iterations, after a descent of {spent['iterations']} "
+                             f"on 16 intervals × degree 4")
+    assert lines[1].endswith(f"{alone.solver['iterations']} iterations")
 
 
 def test_a_descent_that_does_not_converge_leaves_the_guess(monkeypatch):
