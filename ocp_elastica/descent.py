@@ -6,15 +6,15 @@ corrections; the landscape it crosses is the same on a coarse mesh, where an ite
 cold minimize solve of a geometry that asks for it (``geometry.descent``) first solves the problem on
 :data:`COARSE` (intervals, degree) from the guess, with :data:`OPTIONS` over the geometry's Ipopt options, and
 the solve on the problem's own mesh starts from that solution (interpolated) instead of from the guess; it
-only polishes. The descent is skipped where it does not pay: a mesh not at least :data:`MIN_RATIO` times as
-many collocation points as the coarse one, and closed curves of constant stiffness (their start point slides
+only polishes. The descent is skipped where it does not pay: a mesh with fewer than :data:`MIN_RATIO` times
+the coarse mesh's collocation points, and closed curves of constant stiffness (their start point slides
 along the curve, the coarse NLP is degenerate and Ipopt does not converge on it). When the coarse solve does
 not converge, the solve starts from the guess as without a descent. :data:`ENABLED` switches it off (for
 before/after measurements).
 
 The minimiser reached is the one the descent's basin holds, which need not be the one a direct solve on the
-fine mesh reaches when several minimisers compete (the choice of :data:`COARSE` and :data:`OPTIONS` is
-measured, see README "What the solver does"); the stability index (``solver.stability``) certifies it is a
+fine mesh reaches when several minimisers compete (:data:`COARSE` and :data:`OPTIONS` are chosen by
+measurement: README, section Speed); the stability index (``solver.stability``) certifies it is a
 minimum.
 """
 
@@ -31,7 +31,7 @@ from .status import Status
 
 ENABLED = True
 COARSE = (16, 4)  # intervals, degree of the descent's mesh
-OPTIONS = {"max_soc": 0}  # no second-order corrections: the descent's steps are cut by the line search anyway
+OPTIONS = {"max_soc": 0}  # no second-order corrections: with them the landing varies more with the coarse mesh
 MIN_RATIO = 2  # the problem's mesh needs this many times the coarse mesh's collocation points
 
 
@@ -71,7 +71,7 @@ def credited(sol: Solution, descent: "tuple[Solver, Solution] | None") -> Soluti
     it), ``energy`` and ``seconds`` (build + solve). Without a descent, ``sol`` unchanged."""
     if descent is None:
         return sol
-    coarse, csol = descent
+    csol = descent[1]
     s = csol.solver
     record = {"intervals": s["intervals"], "degree": s["degree"], "iterations": s["iterations"],
               "ipopt_status": s["ipopt_status"], "converged": start(descent) is not None, "energy": csol.energy,
