@@ -30,7 +30,7 @@ class Model:
 
     ``nx`` states, ``nu`` controls (one per collocation point), ``ng`` global constants.
     ``boundary_names`` label the boundary rows (for messages and multiplier recovery); ``path(x, u, ϱ̂, G)``
-    gives ``n_path`` equality constraints at every collocation point; ``branch(x(0), x(1), G)`` gives
+    gives ``n_path`` equality constraints at every collocation point; ``branch(x(0), x(1), G, pb)`` gives
     ``n_branch`` inequalities (≥ 0) that pick the branch of end conditions imposed through fewer equations
     than components (T(1) = +t rather than −t, the holonomy h rather than h + π); they are inactive at the
     solution. ``symmetry_integral(x)``, when given, is integrated over [0, 1] and constrained to zero (a
@@ -76,9 +76,14 @@ class _Rows:
         self.names: list[str] = []
         self._values: list[float] = []
         self._rows: list[Callable] = []
+        self._parametric: list[bool] = []
 
-    def add(self, name: str, value: float, row: Callable) -> None:
+    def add(self, name: str, value: float, row: Callable, parametric: bool = False) -> int:
+        """Add the row ``row(x0, xe, G) = value`` or, ``parametric``, ``row(x0, xe, G, value) = 0`` (a value that
+        enters the row nonlinearly); returns its index in the boundary values."""
         self.names.append(name); self._values.append(value); self._rows.append(row)
+        self._parametric.append(parametric)
+        return len(self.names) - 1
 
     def add_vector(self, name: str, vec, row: Callable) -> None:
         for i in range(len(vec)):
@@ -89,8 +94,10 @@ class _Rows:
         return np.array(self._values, dtype=float)
 
     def boundary(self, x0, xe, G, pb):
-        """The residuals row(x(0), x(1), G) − pb, pb the NLP parameters holding the values."""
-        return ca.vertcat(*[row(x0, xe, G) - pb[i] for i, row in enumerate(self._rows)])
+        """The residuals row(x(0), x(1), G) − pb (parametric rows: row(x(0), x(1), G, pb)), pb the NLP parameters
+        holding the values."""
+        return ca.vertcat(*[row(x0, xe, G, pb[i]) if parametric else row(x0, xe, G) - pb[i]
+                            for i, (row, parametric) in enumerate(zip(self._rows, self._parametric))])
 
 
 def _angle(v) -> float:
@@ -231,8 +238,8 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
     else:
         _open_spatial_rows(problem, L, end_tangents, rows, branches, constants, framed, stationary, holonomy_row)
 
-    def branch(x0, xe, G):
-        return ca.vertcat(*[row(x0, xe, G) for row in branches])
+    def branch(x0, xe, G, pb):
+        return ca.vertcat(*[row(x0, xe, G, pb) for row in branches])
 
     # closed curves in minimize mode: the rotation about e₁ still maps solutions to solutions (a zero
     # curvature direction that slows Ipopt down); fix it by putting the centroid in the e₁e₂ plane.
@@ -261,13 +268,14 @@ def _darboux(stationary: bool, framed: bool, constants: Callable) -> Callable:
 
 
 def _holonomy_row(rows: _Rows, branches: list, holonomy: float) -> Callable:
-    """The function adding the holonomy row ⟨U(1), −sin h·W + cos h·T×W⟩ = 0 and its branch
-    ⟨U(1), cos h·W + sin h·T×W⟩ > 0 for the end tangent T and end normal W it is given."""
+    """The function adding the holonomy row ⟨U(1), −sin h·W + cos h·T×W⟩ = 0 (Definition of holonomy) and its
+    branch ⟨U(1), cos h·W + sin h·T×W⟩ > 0 for the end tangent T and end normal W it is given; h is the NLP
+    parameter of the row (boundary value "holonomy"), so a re-solve may change it."""
     def holonomy_row(t_end: np.ndarray, w_end: np.ndarray) -> None:
-        target = -math.sin(holonomy) * w_end + math.cos(holonomy) * np.cross(t_end, w_end)
-        rows.add("holonomy", 0.0, lambda x0, xe, G: ca.dot(xe[6:9], ca.DM(target)))
-        along = math.cos(holonomy) * w_end + math.sin(holonomy) * np.cross(t_end, w_end)
-        branches.append(lambda x0, xe, G: ca.dot(xe[6:9], ca.DM(along)))
+        w, tw = ca.DM(w_end), ca.DM(np.cross(t_end, w_end))
+        i = rows.add("holonomy", holonomy, lambda x0, xe, G, h: ca.dot(xe[6:9], -ca.sin(h) * w + ca.cos(h) * tw),
+                     parametric=True)
+        branches.append(lambda x0, xe, G, pb: ca.dot(xe[6:9], ca.cos(pb[i]) * w + ca.sin(pb[i]) * tw))
 
     return holonomy_row
 
@@ -283,7 +291,7 @@ def _closed_spatial_rows(rows: _Rows, branches: list, constants: Callable, frame
     if framed:
         add_vector("start.normal", e2, lambda x0, xe, G: x0[6:9])
     add_vector("closure.position", np.zeros(3), lambda x0, xe, G: xe[0:3] - x0[0:3])
-    branches.append(lambda x0, xe, G: xe[3])
+    branches.append(lambda x0, xe, G, pb: xe[3])
     if stationary:
         add("closure.tangent", 0.0, lambda x0, xe, G: ca.dot(xe[3:6], ca.cross(ca.DM(e1), constants(G)[1])))
         if not framed:
@@ -317,7 +325,7 @@ def _open_spatial_rows(problem: Problem, L: float, end_tangents: dict[str, np.nd
     if end["tangent"] is not None:
         for i, n in enumerate(perpendicular_pair(np.asarray(end["tangent"]))):
             add(f"end.tangent[{i}]", 0.0, lambda x0, xe, G, n=n: ca.dot(xe[3:6], ca.DM(n)))
-        branches.append(lambda x0, xe, G: ca.dot(xe[3:6], ca.DM(end["tangent"])))
+        branches.append(lambda x0, xe, G, pb: ca.dot(xe[3:6], ca.DM(end["tangent"])))
     if framed:
         holonomy_row(np.asarray(end["tangent"]), np.asarray(end["normal"]))
     if stationary:

@@ -153,9 +153,10 @@ class Solver:
         The first call starts from the problem's initial guess. Later calls reuse the built NLP and start
         warm from the previous solution (in the scaled variables). ``changes`` (dotted fields with ``__``, as
         :meth:`Problem.replace`) may set new values of what enters the NLP as parameters: ``curve__length``,
-        ``curve__turning_number``, the numbers of the stiffness profile (a table's values, not its knots),
-        end positions (``ends__end={"position": [...], ...}`` with the same entries present). Anything else
-        changes the NLP's structure and raises ``ValueError``: build a new ``Solver`` for it. A Ctrl-C anywhere
+        ``curve__turning_number``, ``curve__holonomy`` (when the problem has one), the numbers of the stiffness
+        profile (a table's values, not its knots), end positions (``ends__end={"position": [...], ...}`` with the
+        same entries present). Anything else changes the NLP's structure and raises ``ValueError``: build a new
+        ``Solver`` for it. A Ctrl-C anywhere
         in it (Ipopt, extraction, the certificate's cvodes) raises ``KeyboardInterrupt``."""
         with interruptible():
             return self._solve(changes)
@@ -263,8 +264,8 @@ def _check_same_structure(old: Problem, new: Problem) -> None:
     """Raise ValueError (naming what changed) when ``new`` needs another NLP than ``old``."""
     if _structure(new) != _structure(old):
         raise ValueError(f"these changes alter the NLP's structure ({_what_changed(old, new)}; only the length, "
-                         "the turning number, the stiffness numbers and end positions are parameters): build a "
-                         "new Solver for them")
+                         "the turning number, the holonomy, the stiffness numbers and end positions are "
+                         "parameters): build a new Solver for them")
 
 
 def _what_changed(old: Problem, new: Problem) -> str:
@@ -284,7 +285,7 @@ def _what_changed(old: Problem, new: Problem) -> str:
     for part in ("curve", "solver"):
         for key in sorted(set(getattr(old, part)) | set(getattr(new, part))):
             if getattr(old, part).get(key) != getattr(new, part).get(key) and (part, key) not in (
-                    ("curve", "length"), ("curve", "turning_number")):
+                    ("curve", "length"), ("curve", "turning_number"), ("curve", "holonomy")):
                 notes.append(f"{part}.{key} changed")
     if old.stiffness["profile"] != new.stiffness["profile"]:
         notes.append("stiffness.profile changed")
@@ -300,6 +301,6 @@ def _structure(problem: Problem) -> tuple:
                                for key, value in sorted(e.items())))
                  for which, e in sorted(problem.ends.items()))
     c = problem.curve
-    return (c["dimension"], c["closed"], c["holonomy"], c["turning_number"] is None, st["profile"],
+    return (c["dimension"], c["closed"], c["holonomy"] is None, c["turning_number"] is None, st["profile"],
             len(st.get("bumps", ())), tuple(st.get("s", ())), ends,
             tuple(sorted((k, v) for k, v in problem.solver.items() if k not in ("time_limit", "stability"))))

@@ -133,7 +133,7 @@ def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray,
     if model.symmetry_integral is not None:
         g = ca.vertcat(g, ca.sum2(symmetry_k))
     if model.n_branch:
-        g = ca.vertcat(g, model.branch(X[:, 0], xe, G0))
+        g = ca.vertcat(g, model.branch(X[:, 0], xe, G0, pb))
     energy = ca.sum2(costs)
     f = energy if minimize else ca.MX(0)
     p = ca.vertcat(ca.vec(R), pb)
@@ -167,7 +167,7 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     pbs = ca.SX.sym("pb", model.n_boundary_params)
     y = ca.vertcat(x0, x1, g0)
     boundary = model.boundary(x0, x1, g0, pbs)
-    b = ca.vertcat(boundary, *([model.branch(x0, x1, g0)] if model.n_branch else []))
+    b = ca.vertcat(boundary, *([model.branch(x0, x1, g0, pbs)] if model.n_branch else []))
     n_b = boundary.numel()
     # global offsets of the rows of g and of the variable blocks of w
     r_cont = nx * N * d
