@@ -113,3 +113,16 @@ def test_k_fold_circle_in_space_along_its_length_matches_the_closed_form(tmp_pat
     for p in branch.points:
         exact = 2 * math.pi ** 2 * turns ** 2 * 2.0 / p.parameter
         assert abs(p.energy - exact) <= tol * exact, (p.parameter, p.energy, exact)
+
+
+def test_solver_re_solves_a_new_holonomy_warm_on_its_branch():
+    """``Solver.solve(curve__holonomy=h)`` re-solves the built NLP (Ipopt with the branch inequality that picks
+    U(L) = +(cos h·W + sin h·T×W)): steps of 0.3 up to 1.8 rad past the start, beyond a quarter turn of
+    U(L), each certified with the prescribed holonomy (re-integrated)."""
+    problem = load_problem(BUMPS)
+    solver = Solver(problem)
+    assert solver.solve().status == "solved"
+    for h in np.arange(1.1, 2.61, 0.3):
+        sol = solver.solve(curve__holonomy=float(h))
+        assert sol.status == "solved", (h, sol.message)
+        assert abs(wrapped(sol.certificate["holonomy"] - h)) <= 1e-6
