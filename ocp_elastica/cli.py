@@ -200,14 +200,20 @@ def _solve_and_write(problem, path: Path, out: Path, quiet: bool, written: list[
     from .progress import monitor
     from .refinement import solve
 
+    interrupted = False
     try:
         with monitor(stream=None if quiet else sys.stderr):
             solution = solve(problem)
     except ProblemError as exc:
         _say(f"ocp-elastica: invalid input: {exc}")
         return EXIT_INPUT
-    except KeyboardInterrupt:
-        raise
+    except KeyboardInterrupt as exc:  # tries.TriesInterrupted carries the best of the finished tries: write it
+        solution, interrupted = getattr(exc, "solution", None), True
+        if solution is None:
+            raise
+        from .interrupt import acknowledge
+
+        acknowledge()
     except Exception as exc:
         _say(f"ocp-elastica: internal error while solving {path} ({type(exc).__name__}: {exc}); nothing written. "
              "Please report it with the problem file.")
@@ -237,6 +243,8 @@ def _solve_and_write(problem, path: Path, out: Path, quiet: bool, written: list[
             written.extend(staged.commit())
         except OSError as exc:
             return _write_failed(out, exc)
+    if interrupted:
+        return EXIT_INTERRUPTED
     return EXIT_SOLVED if solution.status == "solved" else EXIT_FAILED
 
 

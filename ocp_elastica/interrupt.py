@@ -22,6 +22,7 @@ ENVIRONMENT = "OCP_ELASTICA_INTERRUPT_AT"
 ANNOUNCE = "OCP_ELASTICA_ANNOUNCE_AT"
 PHASES = ("validated", "build", "ipopt", "certificate", "refinement", "outputs", "summary")
 _pending = [False]  # a SIGINT was recorded inside an interruptible() block that has not ended yet
+_blocks: list[list[bool]] = []  # the "hit" flags of the interruptible() blocks in progress, outermost first
 
 
 def checkpoint(phase: str) -> None:
@@ -49,26 +50,36 @@ def interruptible() -> Iterator[None]:
     if previous is signal.SIG_IGN:
         yield
         return
-    hit = False
+    hit = [False]
     outermost = not _pending[0]
 
     def handler(signum, frame):
-        nonlocal hit
-        hit = _pending[0] = True
+        hit[0] = _pending[0] = True
         if callable(previous):
             previous(signum, frame)
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGINT, handler)
+    _blocks.append(hit)
     try:
         yield
     except BaseException:
-        if hit:
+        if hit[0]:
             raise KeyboardInterrupt("interrupted") from None
         raise
     finally:
         signal.signal(signal.SIGINT, previous)
+        del _blocks[next(i for i, b in enumerate(_blocks) if b is hit)]
         if outermost:
             _pending[0] = False
-    if hit:
+    if hit[0]:
         raise KeyboardInterrupt("interrupted")
+
+
+def acknowledge() -> None:
+    """Mark the SIGINT recorded so far as handled (the caller keeps what was computed before it and carries on,
+    e.g. to write it): the enclosing :func:`interruptible` blocks no longer turn their end into
+    ``KeyboardInterrupt`` for it, and :func:`checkpoint` no longer raises; a later SIGINT interrupts again."""
+    _pending[0] = False
+    for hit in _blocks:
+        hit[0] = False

@@ -224,27 +224,57 @@ def choose(problem: Problem, distinct: list[Distinct]) -> Distinct | None:
     return by_energy[0]
 
 
+class TriesInterrupted(KeyboardInterrupt):
+    """Ctrl-C during the tries after at least one of them gave a certified curve: ``solution`` is the answer
+    among the tries that finished (its message and ``tries["interrupted"]`` say so)."""
+
+    def __init__(self, solution: Solution):
+        super().__init__("interrupted")
+        self.solution = solution
+
+
 def solve_tries(problem: Problem, count: int | None = None) -> Solution:
     """Solve ``problem`` from ``count`` guesses (default ``[initial] tries``) and return the answer (see the
     module) with ``alternatives`` (every distinct certified curve, by energy) and ``tries`` (every try: label,
-    status, energy, which alternative). With ``solver.time_limit`` no try starts after the deadline."""
+    status, energy, which alternative). With ``solver.time_limit`` no try starts after the deadline. A Ctrl-C
+    raises :class:`TriesInterrupted` with the answer among the finished tries (solved and compared) when one
+    of them is certified, else ``KeyboardInterrupt``."""
     count = problem.initial.get("tries", 1) if count is None else count
     seed = problem.initial.get("seed", 0)
     t0 = time.perf_counter()
-    with progress.monitor(problem.solver["time_limit"]) as mon:
-        attempts: list[Attempt] = []
-        distinct: list[Distinct] = []
-        plan = starts(problem, count, seed)
-        for i, start in enumerate(plan, 1):
-            if attempts and mon.expired():
-                break
-            say(mon, f"try {i}/{len(plan)}: {start.label}")
-            att = attempt(problem, start)
-            attempts.append(att)
-            energy = "" if att.solution.energy is None else f", B = {att.solution.energy:.10g}"
-            say(mon, f"try {i}/{len(plan)} ({start.label}): {att.solution.status}{energy}")
-            collect(problem, [att], distinct, mon)
+    attempts: list[Attempt] = []
+    distinct: list[Distinct] = []
+    plan = starts(problem, count, seed)
+    try:
+        with progress.monitor(problem.solver["time_limit"]) as mon:
+            for i, start in enumerate(plan, 1):
+                if attempts and mon.expired():
+                    break
+                if attempts:
+                    checkpoint("tries")
+                say(mon, f"try {i}/{len(plan)}: {start.label}")
+                att = attempt(problem, start)
+                energy = "" if att.solution.energy is None else f", B = {att.solution.energy:.10g}"
+                say(mon, f"try {i}/{len(plan)} ({start.label}): {att.solution.status}{energy}")
+                collect(problem, [att], distinct, mon)
+                attempts.append(att)
+    except KeyboardInterrupt:
+        finished = _finished(attempts, distinct)
+        if not finished:
+            raise
+        sol = assemble(problem, attempts, finished, time.perf_counter() - t0, len(plan))
+        message = f"interrupted (Ctrl-C) after {len(attempts)} of {len(plan)} tries; {sol.message}"
+        raise TriesInterrupted(dataclasses.replace(sol, message=message,
+                                                   tries={**sol.tries, "interrupted": True})) from None
     return assemble(problem, attempts, distinct, time.perf_counter() - t0, len(plan))
+
+
+def _finished(attempts: list[Attempt], distinct: list[Distinct]) -> list[Distinct]:
+    """The distinct curves of the finished ``attempts`` only (a Ctrl-C may land between a try's comparison and
+    its record), each with the labels of finished tries."""
+    labels = {a.start.label for a in attempts}
+    return [dataclasses.replace(d, found_by=[x for x in d.found_by if x in labels])
+            for d in distinct if d.attempt in attempts]
 
 
 def assemble(problem: Problem, attempts: list[Attempt], distinct: list[Distinct], seconds: float,
@@ -257,7 +287,7 @@ def assemble(problem: Problem, attempts: list[Attempt], distinct: list[Distinct]
         e = entry(d.attempt.solution, d.stability, d.found_by)
         e["answer"] = d is chosen
         alternatives.append(e)
-    record = {"count": planned, "run": len(attempts), "seed": problem.initial.get("seed", 0),
+    record = {"count": planned, "run": len(attempts), "seed": problem.initial.get("seed", 0), "interrupted": False,
               "certified": sum(a.solution.status == Status.SOLVED.value for a in attempts),
               "distinct": len(distinct), "seconds": seconds,
               "list": [{"label": a.start.label, "status": a.solution.status, "energy": a.solution.energy,
