@@ -206,6 +206,62 @@ def test_explore_ctrl_c_keeps_the_curves_found(tmp_path):
     assert "interrupted" in run.stderr and "Traceback" not in run.stderr
 
 
+def test_tries_ctrl_c_writes_the_best_of_the_finished_tries(tmp_path):
+    """SIGINT as try 2 starts (the test hook): the one finished try's certified curve is written, its message
+    says the tries were interrupted after 1 of 4, exit 130; it is the arch of a plain single solve."""
+    path = tmp_path / "strip.toml"
+    path.write_text(STRIP)
+    out = tmp_path / "out"
+    run = cli("solve", str(path), "-o", str(out), "--tries", "4", "--no-plot", env={"OCP_ELASTICA_INTERRUPT_AT": "tries"})
+    assert run.returncode == 130, run.stderr
+    assert "Traceback" not in run.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["strip.json"]  # no temporaries, nothing half-written
+    sol = oe.Solution.load(out / "strip.json")
+    assert sol.status == "solved" and sol.message.startswith("interrupted (Ctrl-C) after 1 of 4 tries")
+    assert sol.tries["interrupted"] and sol.tries["run"] == 1 and sol.tries["count"] == 4
+    assert len(sol.alternatives) == 1 and sol.alternatives[0]["found_by"] == ["the guess (arc)"]
+    single = oe.solve(oe.load_problem(path))
+    assert abs(sol.energy - single.energy) <= 1e-10 * single.energy and crests(sol) == 1
+
+
+def test_tries_ctrl_c_from_outside_keeps_the_tries_that_finished(tmp_path):
+    """A real SIGINT sent while try 3 runs (after the hook announces its start): the tries that finished are kept
+    (at least 1 and 2, the guess and the line, both giving the arch), the arch is the answer, exit 130."""
+    path = tmp_path / "strip.toml"
+    path.write_text(STRIP)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "ocp_elastica", "solve", str(path), "-o", str(out), "--tries",
+                             "8", "--no-plot", "-q"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "OCP_ELASTICA_ANNOUNCE_AT": "tries"},
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    seen = 0
+    while seen < 2:
+        line = proc.stderr.readline()
+        assert line, "the process ended before try 3"
+        seen += line.strip() == "entering tries"
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=600)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    sol = oe.Solution.load(out / "strip.json")
+    run = sol.tries["run"]
+    assert 2 <= run < 8 and sol.message.startswith(f"interrupted (Ctrl-C) after {run} of 8 tries")
+    assert sol.status == "solved" and crests(sol) == 1
+    planned = [st.label for st in starts(oe.load_problem(path), 8)]
+    assert [t["label"] for t in sol.tries["list"]] == planned[:run]
+    assert all(t["alternative"] is not None for t in sol.tries["list"])  # each finished try was compared
+    assert sorted(p.name for p in out.iterdir()) == ["strip.json"]
+
+
+def test_tries_ctrl_c_before_any_certified_try_writes_nothing(tmp_path):
+    path = tmp_path / "strip.toml"
+    path.write_text(STRIP)
+    out = tmp_path / "out"
+    run = cli("solve", str(path), "-o", str(out), "--tries", "4", env={"OCP_ELASTICA_INTERRUPT_AT": "ipopt"})
+    assert run.returncode == 130 and "no output written" in run.stderr and "Traceback" not in run.stderr
+    assert not out.exists()
+
+
 # ------------------------------------------------------------------ bad input
 @pytest.mark.parametrize("value, expected", [("0", "initial.tries"), ("65", "initial.tries"), ("-3", "initial.tries")])
 def test_bad_tries_on_the_command_line(tmp_path, value, expected):
