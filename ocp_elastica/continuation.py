@@ -103,7 +103,7 @@ def parameter(problem: Problem, name: str) -> Parameter:
     """Check that ``name`` is a continuous NLP parameter of ``problem``; raises :class:`ContinuationError`
     (argument ``--parameter``) naming what is wrong: an unknown field, not a number, an integer, a field that
     is no parameter of the NLP (the guess, the solver's or output's options) or one that changes its structure
-    (``curve.holonomy``, a tangent, a table's knots)."""
+    (a tangent, a table's knots). ``curve.holonomy`` is a parameter of a problem that prescribes one."""
     from .solve import _structure, _what_changed
     from .sweep import _lookup, _tokens, numeric_fields
 
@@ -128,8 +128,8 @@ def parameter(problem: Problem, name: str) -> Parameter:
             continue
         if _structure(moved) != _structure(problem):
             raise ContinuationError(arg, f"changes the NLP's structure ({_what_changed(problem, moved)}), so it is "
-                                    "not a parameter of the NLP; continue the length, a stiffness number or an end "
-                                    "position component instead")
+                                    "not a parameter of the NLP; continue the length, the holonomy, a stiffness number "
+                                    "or an end position component instead")
         return par
     raise ContinuationError(arg, f"no valid problem near its value {value:g}")
 
@@ -394,7 +394,7 @@ def continue_branch(problem: Problem, parameter_name: str, to: float, steps: int
                     on_point: Callable[[Branch], None] | None = None) -> Branch:
     """Follow the branch of stationary solutions of ``problem`` through its current value of the field
     ``parameter_name`` (dotted, ``[i]`` for a vector component: ``ends.end.position[0]``,
-    ``stiffness.amplitude``, ``curve.length``) until the field reaches ``to``, by pseudo-arclength
+    ``stiffness.amplitude``, ``curve.length``, ``curve.holonomy``) until the field reaches ``to``, by pseudo-arclength
     continuation: around folds in the parameter, with an adaptive step (the first moves the parameter by
     ``|to − start|/steps``, default 20 steps; every step's arclength, in the metric ds² = dλ² + θ‖dw‖² of the
     module's docstring, is at most ``max_step``, default the first step's); a step whose corrector fails, lands far from the predictor or turns the tangent sharply is
@@ -770,7 +770,7 @@ def write_branch(branch: Branch, directory: Path, stem: str, plot: bool = True) 
 HELP = """\
 Follow the family of solutions of PROBLEM through one of its numbers, --parameter NAME (the dotted field
 name of the problem file, [i] for a vector component: ends.end.position[0], stiffness.amplitude,
-curve.length), from its value in the file to --to VALUE, by pseudo-arclength continuation: around folds,
+curve.length, curve.holonomy), from its value in the file to --to VALUE, by pseudo-arclength continuation: around folds,
 with an adaptive step, every point certified and (unless --no-stability) its stability index computed.
 Folds (the parameter turns back) and changes of the index (bifurcations) are located and reported.
 The solutions followed are the stationary points of the energy (solver.mode = "stationary"; a minimize file

@@ -181,8 +181,6 @@ def test_interrupt_hook_before_the_first_step(tmp_path):
     (PINNED, ["--parameter", "stiffness.profile", "--to", "0.3"], "not a numeric field"),
     (PINNED, ["--parameter", "solver.tol", "--to", "1e-6"], "not a parameter of the NLP"),
     (THREEFOLD, ["--parameter", "curve.turning_number", "--to", "2"], "an integer field"),
-    (PROBLEMS / "holonomy_circle_constant.toml", ["--parameter", "curve.holonomy", "--to", "1.0"],
-     "--parameter curve.holonomy: changes the NLP's structure (curve.holonomy changed)"),
     (PROBLEMS / "clamped_gaussian_bump.toml", ["--parameter", "ends.end.tangent[1]", "--to", "0.1"],
      "--parameter ends.end.tangent[1]: changes the NLP's structure"),
     (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.5"], "--to: equal to the start value"),
