@@ -126,3 +126,22 @@ def test_solver_re_solves_a_new_holonomy_warm_on_its_branch():
         sol = solver.solve(curve__holonomy=float(h))
         assert sol.status == "solved", (h, sol.message)
         assert abs(wrapped(sol.certificate["holonomy"] - h)) <= 1e-6
+
+
+def test_continue_command_takes_the_holonomy(tmp_path):
+    """``ocp-elastica continue … --parameter curve.holonomy`` (exit 0): the CSV's parameter column runs from the
+    file's 1.0 to 1.2, with the certified holonomy of each point's re-solve in the point files."""
+    import csv
+    import json
+
+    from ocp_elastica.cli import main
+
+    out = tmp_path / "out"
+    code = main(["continue", str(CONSTANT), "--parameter", "curve.holonomy", "--to", "1.2", "--steps", "2",
+                 "--no-stability", "--no-plot", "-q", "-o", str(out)])
+    assert code == 0
+    rows = list(csv.DictReader((out / "holonomy_circle_constant_branch.csv").open()))
+    hs = [float(r["parameter"]) for r in rows]
+    assert hs[0] == 1.0 and hs[-1] == 1.2 and all(r["status"] == "solved" for r in rows)
+    last = json.loads((out / f"holonomy_circle_constant_point{len(rows) - 1}.json").read_text())
+    assert abs(wrapped(last["certificate"]["holonomy"] - 1.2)) <= 1e-6
