@@ -156,8 +156,8 @@ class Solver:
         ``curve__turning_number``, ``curve__holonomy`` (when the problem has one), the numbers of the stiffness
         profile (a table's values, not its knots), end positions (``ends__end={"position": [...], ...}`` with the
         same entries present). Anything else changes the NLP's structure and raises ``ValueError``: build a new
-        ``Solver`` for it. A Ctrl-C anywhere
-        in it (Ipopt, extraction, the certificate's cvodes) raises ``KeyboardInterrupt``."""
+        ``Solver`` for it. A Ctrl-C anywhere in it (Ipopt, extraction, the certificate's cvodes) raises
+        ``KeyboardInterrupt``."""
         with interruptible():
             return self._solve(changes)
 
@@ -282,6 +282,8 @@ def _what_changed(old: Problem, new: Problem) -> str:
     if any(n.endswith("dropped") for n in notes):
         notes.append("a table such as ends__end={...} replaces the whole end: change one entry with "
                      "ends__end__position=[...]")
+    if (old.curve["holonomy"] is None) != (new.curve["holonomy"] is None):
+        notes.append(f"curve.holonomy {'dropped' if new.curve['holonomy'] is None else 'added'}")
     for part in ("curve", "solver"):
         for key in sorted(set(getattr(old, part)) | set(getattr(new, part))):
             if getattr(old, part).get(key) != getattr(new, part).get(key) and (part, key) not in (
