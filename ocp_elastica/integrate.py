@@ -13,9 +13,10 @@ import numpy as np
 
 from .stiffness import Profile
 
-RTOL = 1e-13
-ATOL = 1e-13
-INTEGRATOR = "cvodes (Adams), rtol = atol = 1e-13"
+RTOL = 1e-14
+ATOL = 1e-14
+INTEGRATOR = "cvodes (Adams), rtol = atol = 1e-14"
+GUESS_TOL = 1e-13  # rtol = atol of the shooting guesses: a starting point needs no more
 
 
 def integrate(rhs: Callable, nx: int, profile: Profile, constants: np.ndarray, x0: np.ndarray,
@@ -30,8 +31,7 @@ def integrate(rhs: Callable, nx: int, profile: Profile, constants: np.ndarray, x
     rho = profile.expression(s, ca.DM(profile.params))
     dae = {"t": s, "x": x, "p": k, "ode": rhs(x, rho, k)}
     grid = np.asarray(grid, dtype=float)
-    # Adams (orders up to 12): on the constant-moment curves its error at rtol = atol = 1e-13 is 6e-13 in the
-    # end angle, against 1e-10 with BDF (orders ≤ 5), which is meant for stiff problems; these are not stiff
+    # Adams (orders up to 12), not BDF (orders ≤ 5, meant for stiff problems; these are not): README, Certificate
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000, "linear_multistep_method": "adams"}
     F = ca.integrator("reintegration", "cvodes", dae, float(grid[0]), grid[1:], opts)
     if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(constants))):

@@ -130,6 +130,27 @@ class Lazy:
         self._value = value
 
 
+class _Buffered:
+    """A CasADi Function of dense vector inputs evaluated into preallocated NumPy outputs (CasADi's ``buffer``
+    interface: no conversion through DM, which costs more than the evaluation for a Jacobian's non-zeros)."""
+
+    def __init__(self, function: ca.Function):
+        self._buffer, self._trigger = function.buffer()
+        self._args = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
+        self._res = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+        for i, a in enumerate(self._args):
+            self._buffer.set_arg(i, memoryview(a))
+        for i, r in enumerate(self._res):
+            self._buffer.set_res(i, memoryview(r))
+
+    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
+        """The outputs (copies, dense: the non-zeros in CasADi's order) at the dense inputs ``args``."""
+        for buffer, a in zip(self._args, args):
+            buffer[:] = a
+        self._trigger()
+        return [r.copy() for r in self._res]
+
+
 class Newton:
     """Damped Newton with condensed linear algebra for the stationary NLP ``nlp`` of layout ``layout``.
 
@@ -141,6 +162,10 @@ class Newton:
     def __init__(self, nlp: dict, jac_g: ca.Function, layout: Layout, n_branch: int):
         self.jac_g = jac_g
         self.g = ca.Function("newton_g", [nlp["x"], nlp["p"]], [nlp["g"]])
+        w, p = nlp["x"], nlp["p"]
+        g, J = jac_g(w, p)
+        self._g = _Buffered(self.g)
+        self._g_and_jac = _Buffered(ca.Function("newton_g_jac", [w, p], [g, J.nz[:]]))
         sp = jac_g.sparsity_out(1)
         n_g, n_w = sp.shape
         self.n_eq = n_g - n_branch
@@ -250,7 +275,7 @@ class Newton:
             alpha = 1.0
             while True:
                 trial = w + alpha * dw
-                g_trial = np.asarray(self.g(trial, p)).ravel()
+                g_trial = self._g(trial, p)[0]
                 merit_trial = 0.5 * float(g_trial[:self.n_eq] @ g_trial[:self.n_eq])
                 if np.isfinite(merit_trial) and merit_trial <= (1 - ARMIJO * alpha) * merit:
                     break
@@ -270,5 +295,5 @@ class Newton:
 
     def _evaluate(self, w: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """g and the non-zeros of its Jacobian at ``w``."""
-        g, J = self.jac_g(w, p)
-        return np.asarray(g).ravel(), np.fromiter(J.nonzeros(), float, J.nnz())
+        g, values = self._g_and_jac(w, p)
+        return g, values

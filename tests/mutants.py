@@ -105,7 +105,7 @@ MUTANTS = [
     m("holonomy-sign", "holonomy angle measured the other way round", "certificate.py",
       "return float(math.atan2(np.dot(z, np.cross(t, w)), np.dot(z, w)) % (2 * math.pi))",
       "return float(math.atan2(np.dot(z, np.cross(w, t)), np.dot(z, w)) % (2 * math.pi))", INDEPENDENT),
-    m("cvodes-loose", "certificate's cvodes at rtol 1e-6", "integrate.py", "RTOL = 1e-13", "RTOL = 1e-6",
+    m("cvodes-loose", "certificate's cvodes at rtol 1e-6", "integrate.py", "RTOL = 1e-14", "RTOL = 1e-6",
       SHIPPED_2D),
     # ------------------------------------------------------------------ outputs
     m("equiv1-drop-a", "the +a term dropped from the Equiv1 residual", "equations.py",
