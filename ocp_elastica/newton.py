@@ -3,7 +3,7 @@
 In stationary mode the NLP has no objective and as many equality rows as unknowns (the last ``n_branch`` rows
 of g are inequalities that only pick a branch: they are checked after convergence). Its solution is the root of
 the collocation equations, which Newton's method finds in a few steps from a good guess. Each step solves
-J δw = −g with the transcription's exact Jacobian (``jac_g``, the same CasADi expressions Ipopt uses). The rows
+J δw = −g with the transcription's exact Jacobian (its entries, the same CasADi expressions Ipopt uses). The rows
 and columns of J split into
 
 * the interior of each interval k: its collocation defects (and path rows) E_k, and the unknowns only they and
@@ -25,7 +25,7 @@ import casadi as ca
 import numpy as np
 
 from . import progress
-from .transcription import Layout
+from .transcription import Layout, Triplets
 
 MAX_ITERATIONS = 12
 """Newton steps before giving up (the caller then falls back to Ipopt): from a guess in the basin the iteration
@@ -73,7 +73,7 @@ def for_stationary(nlp: dict, derivatives: dict, layout: Layout, model, minimize
     condensation, else None (Ipopt only; also when :data:`ENABLED` is off)."""
     if minimize or not ENABLED:
         return None
-    solver = Newton(nlp, derivatives["jac_g"], layout, model.n_branch)
+    solver = Newton(nlp, derivatives.triplets, layout, model.n_branch)
     return solver if solver.square else None
 
 
@@ -154,20 +154,16 @@ class _Buffered:
 class Newton:
     """Damped Newton with condensed linear algebra for the stationary NLP ``nlp`` of layout ``layout``.
 
-    ``jac_g``: the transcription's Function (w, p) → (g, J) with J sparse; ``n_branch``: the number of
-    inequality rows at the end of g. :attr:`square` says whether the structure admits the condensation (each
-    interval's interior block square, as many remaining rows as remaining unknowns); if not, :meth:`solve`
-    must not be called."""
+    ``jacobian``: the transcription's :class:`~ocp_elastica.transcription.Triplets` of the Jacobian of g;
+    ``n_branch``: the number of inequality rows at the end of g. :attr:`square` says whether the structure admits
+    the condensation (each interval's interior block square, as many remaining rows as remaining unknowns); if
+    not, :meth:`solve` must not be called."""
 
-    def __init__(self, nlp: dict, jac_g: ca.Function, layout: Layout, n_branch: int):
-        self.jac_g = jac_g
+    def __init__(self, nlp: dict, jacobian: Triplets, layout: Layout, n_branch: int):
         self.g = ca.Function("newton_g", [nlp["x"], nlp["p"]], [nlp["g"]])
-        w, p = nlp["x"], nlp["p"]
-        g, J = jac_g(w, p)
         self._g = _Buffered(self.g)
-        self._g_and_jac = _Buffered(ca.Function("newton_g_jac", [w, p], [g, J.nz[:]]))
-        sp = jac_g.sparsity_out(1)
-        n_g, n_w = sp.shape
+        self._g_and_jac = _Buffered(jacobian.function)
+        n_g, n_w = nlp["g"].numel(), nlp["x"].numel()
         self.n_eq = n_g - n_branch
         interior_cols, interior_rows = layout.interior_columns(), layout.interior_rows()
         N, n_i = interior_cols.shape
@@ -188,7 +184,7 @@ class Newton:
         row_o[self.outer_rows] = np.arange(len(self.outer_rows))
         m = len(self.outer_rows)
         self.m = m
-        r, c = (np.asarray(v, dtype=int) for v in sp.get_triplet())
+        r, c = jacobian.rows, jacobian.cols
         nz = np.arange(len(r))
         rk, ck = row_k[r], col_k[c]
         inner = (rk >= 0) & (ck >= 0)
@@ -216,14 +212,11 @@ class Newton:
 
     # ------------------------------------------------------------------ one step
     def step(self, g: np.ndarray, values: np.ndarray) -> np.ndarray:
-        """The Newton step δw solving J δw = −g on the equality rows, for J's structural non-zeros ``values``
-        (in ``jac_g``'s order) and the residual ``g`` (the branch rows ignored)."""
+        """The Newton step δw solving J δw = −g on the equality rows, for the values of J's entries ``values``
+        (in the :class:`~ocp_elastica.transcription.Triplets`' order) and the residual ``g`` (the branch rows ignored)."""
         N, n_i, nb = self.N, self.n_i, self.nb
-        A = np.zeros(N * n_i * n_i)
-        A[self.a_at] = values[self.a_nz]
-        rhs = np.zeros(N * n_i * (nb + 1))
-        rhs[self.b_at] = values[self.b_nz]
-        rhs = rhs.reshape(N, n_i, nb + 1)
+        A = np.bincount(self.a_at, values[self.a_nz], minlength=N * n_i * n_i)
+        rhs = np.bincount(self.b_at, values[self.b_nz], minlength=N * n_i * (nb + 1)).reshape(N, n_i, nb + 1)
         rhs[:, :, nb] = g[self.E]
         Y = np.linalg.solve(A.reshape(N, n_i, n_i), rhs)  # A_k⁻¹ [J(E_k, shared_k) | g(E_k)]
         coupling = values[self.c_nz]

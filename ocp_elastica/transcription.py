@@ -216,8 +216,14 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     br, bc = (np.asarray(v, dtype=int) for v in jac_b.sparsity().get_triplet())
     rows.append(b_rows[br]); cols.append(y_cols[bc])
     values.append(_nonzeros(ca.Function("jac_boundary", [x0, x1, g0, pbs], [jac_b])(X0, Xe, G0, pb)))
-    jac = _sparse(n_g, n_w, rows, cols, values)
-    jac_g = ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
+    entries = _column(values)
+    triplets = Triplets(np.concatenate(rows).astype(int), np.concatenate(cols).astype(int),
+                        ca.Function("nlp_jac_g_entries", [w, p], [g, entries]))
+
+    def jacobian() -> ca.Function:
+        """The sparse Jacobian of g (for Ipopt and the analyses), built when first asked for."""
+        jac = _sparse(n_g, n_w, triplets.rows, triplets.cols, entries)
+        return ca.Function("nlp_jac_g", [w, p], [g, jac], ["x", "p"], ["g", "jac_g_x"])
 
     def hessian() -> ca.Function:
         """The Hessian of the Lagrangian (upper triangle), built when first asked for."""
@@ -240,24 +246,37 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
         rows.append(y_cols[br]); cols.append(y_cols[bc])
         lam_bv = ca.vertcat(lam_g[r_bound:r_bound + n_b], lam_g[r_branch:r_branch + model.n_branch])
         values.append(_nonzeros(ca.Function("hess_boundary", [x0, x1, g0, pbs, lam_b], [hess_b])(X0, Xe, G0, pb, lam_bv)))
-        hess = _sparse(n_w, n_w, rows, cols, values)
+        hess = _sparse(n_w, n_w, np.concatenate(rows).astype(int), np.concatenate(cols).astype(int),
+                       _column(values))
         return ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"],
                            ["triu_hess_gamma_x_x"])
 
-    return Derivatives(jac_g, hessian)
+    return Derivatives(triplets, jacobian, hessian)
+
+
+@dataclass(frozen=True)
+class Triplets:
+    """The Jacobian of g as unsorted entries: ``function(w, p)`` → (g, the values of the entries) at (``rows``,
+    ``cols``), entries at the same position summed; what Newton's condensation reads, without the sorted sparse
+    matrix that ``nlpsol`` needs."""
+
+    rows: np.ndarray
+    cols: np.ndarray
+    function: ca.Function
 
 
 class Derivatives(Mapping):
-    """``{"jac_g", "hess_lag"}`` for ``nlpsol``; the Hessian is built on first access (Newton's stationary solves
-    need the Jacobian only)."""
+    """``{"jac_g", "hess_lag"}`` for ``nlpsol``, each built on first access (Newton's stationary solves read the
+    Jacobian's :class:`Triplets` only), and ``triplets``."""
 
-    def __init__(self, jac_g: ca.Function, hessian: Callable[[], ca.Function]):
-        self._values = {"jac_g": jac_g}
-        self._hessian = hessian
+    def __init__(self, triplets: Triplets, jacobian: Callable[[], ca.Function], hessian: Callable[[], ca.Function]):
+        self.triplets = triplets
+        self._values: dict[str, ca.Function] = {}
+        self._make = {"jac_g": jacobian, "hess_lag": hessian}
 
     def __getitem__(self, key: str) -> ca.Function:
-        if key == "hess_lag" and key not in self._values:
-            self._values[key] = self._hessian()
+        if key not in self._values:
+            self._values[key] = self._make[key]()
         return self._values[key]
 
     def __iter__(self) -> Iterator[str]:
@@ -267,15 +286,18 @@ class Derivatives(Mapping):
         return 2
 
 
+def _column(values: list) -> ca.MX:
+    """The MX and DM columns ``values`` stacked into one MX column."""
+    return ca.vertcat(*[ca.MX(x) if isinstance(x, ca.DM) else x for x in values])
+
+
 def _nonzeros(m) -> ca.MX:
     """The structural nonzeros of ``m`` as a column, in CCS order."""
     return m.nz[:] if m.nnz() else ca.MX(0, 1)
 
 
-def _sparse(n_rows: int, n_cols: int, rows: list, cols: list, values: list) -> ca.MX:
-    """The sparse n_rows × n_cols MX matrix with entries values[i] at (rows[i], cols[i]), duplicates summed."""
-    r, c = np.concatenate(rows).astype(int), np.concatenate(cols).astype(int)
-    v = ca.vertcat(*[ca.MX(x) if isinstance(x, ca.DM) else x for x in values])
+def _sparse(n_rows: int, n_cols: int, r: np.ndarray, c: np.ndarray, v: ca.MX) -> ca.MX:
+    """The sparse n_rows × n_cols MX matrix with entries v[i] at (r[i], c[i]), duplicates summed."""
     key = c * n_rows + r  # CCS order: by column, then row
     unique, inverse = np.unique(key, return_inverse=True)
     sp = ca.Sparsity.triplet(n_rows, n_cols, (unique % n_rows).tolist(), (unique // n_rows).tolist())

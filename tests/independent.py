@@ -24,8 +24,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
 
-RTOL = 1e-12
-ATOL = 1e-13
+RTOL = 1e-13  # the reference must be more accurate than the 1e-12 floor of the honesty checks
+ATOL = 1e-14
 
 
 def stiffness(spec: dict, closed: bool) -> Callable[[np.ndarray], np.ndarray]:

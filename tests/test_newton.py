@@ -27,12 +27,13 @@ def _problem(name: str, **changes) -> oe.Problem:
 def _system(solver: Solver) -> tuple:
     """(Newton, g, Jacobian non-zeros, dense J on the equality rows, x0, p) at the solver's initial point."""
     nlp, layout, _, derivatives = transcribe(solver.model, solver.scheme, solver.mesh, minimize=False)
-    nt = newton.Newton(nlp, derivatives["jac_g"], layout, solver.model.n_branch)
+    nt = newton.Newton(nlp, derivatives.triplets, layout, solver.model.n_branch)
     p = np.concatenate([solver.rho_points, solver.model.boundary_params])
     x0 = solver._initial_w()
     g, J = derivatives["jac_g"](x0, p)
     dense = np.asarray(ca.densify(J))[:nt.n_eq]
-    return nt, np.asarray(g).ravel(), np.asarray(J.nonzeros()), dense, x0, p
+    entries = np.asarray(derivatives.triplets.function(x0, p)[1]).ravel()  # the condensation's input order
+    return nt, np.asarray(g).ravel(), entries, dense, x0, p
 
 
 @pytest.mark.parametrize("name, changes", [
