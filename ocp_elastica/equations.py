@@ -150,8 +150,9 @@ def pointwise(equation, *args) -> np.ndarray:
     cols = [np.asarray(a, dtype=float) for a in args]
     n = cols[0].shape[0]
     cols = [c.reshape(n, -1) for c in cols]
-    f = _point_function(equation, tuple(c.shape[1] for c in cols)).map(n)
-    return np.asarray(f(*[c.T for c in cols])).T
+    if n == 0:
+        return np.zeros((0, _point_function(equation, tuple(c.shape[1] for c in cols)).numel_out(0)))
+    return batch(_point_function(equation, tuple(c.shape[1] for c in cols)), n)(*cols)[0]
 
 
 @lru_cache(maxsize=None)
@@ -159,3 +160,37 @@ def _point_function(equation, widths: tuple[int, ...]) -> ca.Function:
     """``equation`` on one point as an SX Function of arguments of the given sizes."""
     syms = [ca.SX.sym(f"x{i}", w) for i, w in enumerate(widths)]
     return ca.Function(equation.__name__, syms, [ca.vec(equation(*syms))])
+
+
+class Batch:
+    """A Function of one point (column inputs and outputs) mapped over n points and evaluated through CasADi's
+    buffer interface straight into NumPy arrays (no DM on the way in or out). Inputs listed in ``shared`` are the
+    same for every point (one column); the others are (n, width) arrays, one row a point. Returns each output as
+    an (n, height) array."""
+
+    def __init__(self, function: ca.Function, n: int, shared: tuple[int, ...] = ()):
+        if not all(function.sparsity_out(i).is_dense() for i in range(function.n_out())):
+            ins = function.sx_in() if function.is_a("SXFunction") else function.mx_in()
+            function = ca.Function(function.name(), ins, [ca.densify(o) for o in function.call(ins)])
+        mapped = function.map(function.name(), "serial", n, list(shared), [])
+        self._buffer, self._trigger = mapped.buffer()
+        self._args = [np.zeros(mapped.nnz_in(i)) for i in range(mapped.n_in())]
+        self._res = [np.zeros(mapped.nnz_out(i)) for i in range(mapped.n_out())]
+        self._heights = [function.numel_out(i) for i in range(function.n_out())]
+        for i, a in enumerate(self._args):
+            self._buffer.set_arg(i, memoryview(a))
+        for i, r in enumerate(self._res):
+            self._buffer.set_res(i, memoryview(r))
+        self.n = n
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        for buffer, a in zip(self._args, args):
+            buffer[:] = np.ravel(a)
+        self._trigger()
+        return [r.reshape(self.n, h).copy() for r, h in zip(self._res, self._heights)]
+
+
+@lru_cache(maxsize=512)
+def batch(function: ca.Function, n: int, shared: tuple[int, ...] = ()) -> Batch:
+    """The :class:`Batch` of ``function`` over ``n`` points (built once per function, n and ``shared``)."""
+    return Batch(function, n, shared)

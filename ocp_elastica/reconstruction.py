@@ -22,6 +22,7 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
+from .equations import batch
 from .stiffness import Profile
 
 STEPS = (2, 4, 6, 8, 10, 12)  # midpoint substeps of the extrapolation levels: order 12
@@ -81,7 +82,7 @@ def reconstruct(edges: np.ndarray, starts: np.ndarray, sigma: np.ndarray, rhs: C
         q = q / stiffness_scale
     else:
         F = _step_function(rhs, starts.shape[0], len(constants), profile.kind, len(profile.params))
-        q = np.tile(np.array([*profile.params, length, stiffness_scale])[:, None], (1, n))
-    states, slopes, correction = F.map(n)(starts[:, k], left[None, :], H[None, :],
-                                          np.tile(constants[:, None], (1, n)), q)
-    return np.asarray(states), np.asarray(slopes), np.asarray(correction).ravel()
+        q = np.array([*profile.params, length, stiffness_scale])
+    shared = (3,) if profile.kind == "table" else (3, 4)
+    states, slopes, correction = batch(F, n, shared)(starts[:, k].T, left, H, constants, q.T if q.ndim == 2 else q)
+    return states.T, slopes.T, correction.ravel()

@@ -20,6 +20,8 @@ import functools
 import casadi as ca
 import numpy as np
 
+from .equations import batch
+
 
 def _slopes(h: np.ndarray, delta: np.ndarray, periodic: bool) -> np.ndarray:
     """First derivatives of the C² cubic spline at the n + 1 knots, from the interval lengths ``h`` and the
@@ -203,8 +205,8 @@ class Profile:
             return c0 + t * (c1 + t * (c2 + t * c3)), c1 + t * (2 * c2 + 3 * t * c3)
         if s.size == 0:
             return np.zeros(s.shape), np.zeros(s.shape)
-        rho, drho = self.function.map(s.size)(s.reshape(1, -1), ca.DM(self.params))
-        return np.asarray(rho).reshape(s.shape), np.asarray(drho).reshape(s.shape)
+        rho, drho = batch(self.function, s.size, (1,))(s, np.asarray(self.params, dtype=float))
+        return rho.reshape(s.shape), drho.reshape(s.shape)
 
 
 def _control_piece(n: int, count: int) -> np.ndarray:
