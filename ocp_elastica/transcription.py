@@ -299,10 +299,14 @@ def _nonzeros(m) -> ca.MX:
 def _sparse(n_rows: int, n_cols: int, r: np.ndarray, c: np.ndarray, v: ca.MX) -> ca.MX:
     """The sparse n_rows × n_cols MX matrix with entries v[i] at (r[i], c[i]), duplicates summed."""
     key = c * n_rows + r  # CCS order: by column, then row
-    unique, inverse = np.unique(key, return_inverse=True)
-    sp = ca.Sparsity.triplet(n_rows, n_cols, (unique % n_rows).tolist(), (unique // n_rows).tolist())
-    if len(unique) == len(key):  # no duplicates: a permutation of the values
-        return ca.MX(sp, v[np.argsort(key, kind="stable").tolist()])
-    combine = ca.DM(ca.Sparsity.triplet(len(unique), len(key), inverse.tolist(), list(range(len(key)))),
-                    np.ones(len(key)))
+    order = np.argsort(key, kind="stable")
+    ordered = key[order]
+    first = np.diff(ordered, prepend=ordered[:1] - 1) != 0  # the first entry of each position
+    unique = ordered[first]
+    colind = np.searchsorted(unique // n_rows, np.arange(n_cols + 1))
+    sp = ca.Sparsity(n_rows, n_cols, colind.tolist(), (unique % n_rows).tolist())
+    if np.all(first):  # no duplicates: a permutation of the values
+        return ca.MX(sp, v[order.tolist()])
+    group = np.cumsum(first) - 1  # the position of each ordered entry among the unique ones
+    combine = ca.DM(ca.Sparsity.triplet(len(unique), len(key), group.tolist(), order.tolist()), np.ones(len(key)))
     return ca.MX(sp, ca.mtimes(combine, v))

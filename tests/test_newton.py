@@ -14,7 +14,9 @@ import ocp_elastica as oe
 from ocp_elastica import newton
 from ocp_elastica.solve import Solver
 from ocp_elastica.status import ipopt_tolerance
-from ocp_elastica.transcription import transcribe
+from ocp_elastica.transcription import _sparse, transcribe
+
+import independent
 
 PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
 STATIONARY = ["paper_3d_right_stationary", "paper_planar_3fold_k1_shooting"]
@@ -168,3 +170,29 @@ def test_a_tolerance_below_rounding_ends_at_a_root_to_rounding():
     sol = solver.solve()
     assert sol.solver["method"] == "newton" and sol.solver["newton_iterations"] <= 5
     assert ipopt_tolerance(1e-11) < solver.polish.residual <= newton.ROUNDING_RESIDUAL * ipopt_tolerance(1e-11)
+
+
+def test_assembled_sparse_matrices_sum_entries_at_the_same_position():
+    # the branch of the assembly that no shipped NLP exercises (its Jacobians and Hessians have no repeats), against
+    # a dense accumulation
+    rng = np.random.default_rng(3)
+    r, c = rng.integers(0, 5, 40), rng.integers(0, 4, 40)
+    values = rng.normal(size=40)
+    v = ca.MX.sym("v", 40)
+    got = np.asarray(ca.densify(ca.Function("m", [v], [_sparse(5, 4, r, c, v)])(values)))
+    want = np.zeros((5, 4))
+    np.add.at(want, (r, c), values)
+    assert np.allclose(got, want, rtol=0, atol=1e-14)
+
+
+def test_tol_1e_11_on_the_3d_polish_is_reached_and_true():
+    # below ≈ 1e-11 the certificate's own re-integration error used to dominate the per-field estimates, and the
+    # refinement multiplied intervals to max_intervals without getting under tol; the closure gap is checked by an
+    # independent re-integration (scipy DOP853 at rtol 1e-13) of the reported constants
+    problem = _problem("paper_3d_right_stationary", solver__tol=1e-11)
+    sol = oe.solve(problem)
+    assert sol.status == "solved", sol.message
+    assert sol.mesh["intervals"] <= 2 * problem.solver.intervals
+    rho = independent.stiffness(problem.stiffness, problem.closed)
+    gap = independent.spatial_closure(rho, sol.multipliers["a"], sol.multipliers["b"], problem.length)
+    assert np.linalg.norm(gap[0:3]) / problem.length <= 1e-11 and np.linalg.norm(gap[3:6]) <= 1e-11
