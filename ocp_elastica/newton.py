@@ -207,8 +207,9 @@ class Newton:
         self.s_slot = slots[:len(direct_keys)]
         self.c_slot = slots[len(direct_keys):]
         self.schur_sparsity = ca.Sparsity.triplet(m, m, (keys % m).tolist(), (keys // m).tolist())
-        self.linsol = ca.Linsol("schur", "qr", self.schur_sparsity)
-        self._factored_once = False
+        entries, right = ca.MX.sym("S", self.schur_sparsity.nnz()), ca.MX.sym("b", m)
+        self._schur_solve = _Buffered(ca.Function("schur_solve", [entries, right], [
+            ca.solve(ca.MX(self.schur_sparsity, entries), right, "qr")]))
 
     # ------------------------------------------------------------------ one step
     def step(self, g: np.ndarray, values: np.ndarray) -> np.ndarray:
@@ -225,12 +226,7 @@ class Newton:
                  - np.bincount(self.c_slot, (coupling[:, None] * Y[self.c_k, self.c_j, :nb]).ravel(),
                                minlength=n_slots))
         b = -g[self.outer_rows] + np.bincount(self.c_row, coupling * Y[self.c_k, self.c_j, nb], minlength=self.m)
-        S = ca.DM(self.schur_sparsity, schur)
-        if not self._factored_once:
-            self.linsol.sfact(S)
-            self._factored_once = True
-        self.linsol.nfact(S)
-        db = np.asarray(self.linsol.solve(S, ca.DM(b))).ravel()
+        db = self._schur_solve(schur, b)[0]
         dw = np.zeros(self.n_w)
         dw[self.outer_cols] = db
         dw[self.I] = -Y[:, :, nb] - np.einsum("kij,kj->ki", Y[:, :, :nb], db[self.shared_o])

@@ -182,13 +182,9 @@ class Profile:
 
     @functools.cached_property
     def function(self) -> ca.Function:
-        """CasADi Function ``rho(s, p) -> (ϱ, ϱ')``, built once per profile."""
-        s = self.symbol.sym("s")
-        p = self.symbol.sym("p", len(self.params))
-        rho = self.expression(s, p)
-        # dense outputs: a structurally zero ϱ' (constant ϱ) evaluated on a row of n values costs O(n²) otherwise
-        return ca.Function("rho", [s, p], [ca.densify(rho), ca.densify(ca.jacobian(rho, s))], ["s", "p"],
-                           ["rho", "drho"])
+        """CasADi Function ``rho(s, p) -> (ϱ, ϱ')``, built once per kind and number of parameters (a table's once
+        per profile: its knots are part of it)."""
+        return _rho_function(self) if self.kind == "table" else _analytic_function(self.kind, len(self.params))
 
     def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """ϱ and ϱ' at the arc-length values ``s`` (numpy, same shape as ``s``). Tables: the piece of each s by
@@ -207,6 +203,23 @@ class Profile:
             return np.zeros(s.shape), np.zeros(s.shape)
         rho, drho = batch(self.function, s.size, (1,))(s, np.asarray(self.params, dtype=float))
         return rho.reshape(s.shape), drho.reshape(s.shape)
+
+
+def _rho_function(profile: Profile) -> ca.Function:
+    """:attr:`Profile.function` of ``profile``."""
+    s = profile.symbol.sym("s")
+    p = profile.symbol.sym("p", len(profile.params))
+    rho = profile.expression(s, p)
+    # dense outputs: a structurally zero ϱ' (constant ϱ) evaluated on a row of n values costs O(n²) otherwise
+    return ca.Function("rho", [s, p], [ca.densify(rho), ca.densify(ca.jacobian(rho, s))], ["s", "p"],
+                       ["rho", "drho"])
+
+
+@functools.lru_cache(maxsize=None)
+def _analytic_function(kind: str, n_params: int) -> ca.Function:
+    """:attr:`Profile.function` of the analytic profiles of ``kind`` with ``n_params`` parameters (shared: the
+    parameters are an input)."""
+    return _rho_function(Profile(kind, (0.0,) * n_params))
 
 
 def _control_piece(n: int, count: int) -> np.ndarray:
