@@ -474,13 +474,14 @@ def test_certificate_does_not_depend_on_the_output_samples(tmp_path):
     assert figures[0] == figures[1] == figures[2]
 
 
-@pytest.mark.parametrize("name,changes", [("paper_planar_3fold_k1", {}),
+@pytest.mark.parametrize("name,changes", [("paper_planar_3fold_k1", {"solver__intervals": 16, "solver__refine": False}),
                                           ("figure_eight", {"solver__intervals": 12, "solver__degree": 3,
                                                             "solver__refine": False})])
 def test_certificate_grid_is_dense_enough_for_the_mesh(name, changes):
     # the deviation inside an interval is a smooth function (the collocation error, of degree about d + 1):
     # d + 2 equally spaced points per interval find its maximum to a few per cent. Independent check: the
-    # same re-integration compared on a uniform grid of 20001 output samples (measured ratios 0.97-1.00)
+    # same re-integration compared on a uniform grid of 20001 output samples (measured ratios 0.97-1.00). Meshes
+    # coarse enough for a deviation far above the re-integration's floor (~2e-13), where it is noise
     import numpy as np
 
     import ocp_elastica as oe
