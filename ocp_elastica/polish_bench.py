@@ -123,10 +123,10 @@ def run(repeats: int = 3, our_menu: dict | None = None, bvp_menu: dict | None = 
     right = load_problem(PROBLEMS / "paper_3d_right_stationary.toml")
     planar = load_problem(PROBLEMS / "paper_planar_3fold_k1.toml")
     our_menu = our_menu or {
-        "3-D right": [(1e-8, 40, 8), (1e-8, 80, 5), (1e-8, 32, 8), (1e-10, 40, 8), (1e-11, 48, 8)],
-        "planar 3-fold k=1": [(1e-6, 16, 5), (1e-7, 32, 5), (1e-8, 64, 5), (1e-8, 32, 6), (1e-10, 64, 5)]}
-    # solve_bvp at tol 1e-8 already closes to ~1e-11 (the re-integration's floor): tighter tolerances only cost
-    bvp_menu = bvp_menu or {"3-D right": [1e-6, 1e-7, 1e-8],
+        "3-D right": [(1e-6, 24, 6), (1e-7, 24, 8), (1e-8, 48, 8), (1e-10, 64, 8), (1e-11, 48, 8), (1e-11, 56, 9)],
+        "planar 3-fold k=1": [(1e-6, 16, 5), (1e-7, 32, 5), (1e-8, 64, 5), (1e-8, 32, 6), (1e-10, 24, 8),
+                              (1e-10, 64, 5)]}
+    bvp_menu = bvp_menu or {"3-D right": [1e-6, 1e-7, 1e-8, 1e-9],
                             "planar 3-fold k=1": [1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]}
     runs: dict[str, list[Run]] = {}
     for case, problem in (("3-D right", right), ("planar 3-fold k=1", planar)):
@@ -207,6 +207,30 @@ def resolves(repeats: int = 5) -> str:
         warm = statistics.median(times)
         lines.append(f"| `{name}` | {field} | {whole:.3f} | {cold:.3f} | {warm:.3f} | {again.solver['method']}, "
                      f"{again.solver['iterations']} | {whole / warm:.1f} | {cold / warm:.1f} |")
+    return "\n".join(lines)
+
+
+def single_solve(repeats: int = 5) -> str:
+    """Markdown: the whole ``oe.solve`` call with its error estimate (``solver.refine`` true: the solve on the
+    file's mesh and the check solve on the halved mesh) against the single-solve path (``solver.refine`` false:
+    one build, one solve, the certificate), medians in one process, with the single solve's phases (build, solve,
+    the rest: fields, reconstruction, certificate, assembly)."""
+    lines = ["| problem | whole call s | single solve s | whole ÷ single | single: build s | solve s | rest s |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for name in ("paper_3d_right_stationary", "paper_planar_3fold_k1"):
+        problem = load_problem(PROBLEMS / f"{name}.toml")
+        single = problem.replace(solver__refine=False)
+        whole, _ = _median(lambda: solve(problem), repeats)
+        phases = []
+
+        def once():
+            sol = solve(single)
+            phases.append((sol.solver["build_seconds"], sol.solver["solve_seconds"], sol.solver["total_seconds"]))
+
+        one, _ = _median(once, repeats)
+        build, run_, total = (statistics.median(p[i] for p in phases) for i in range(3))
+        lines.append(f"| `{name}` | {whole:.3f} | {one:.3f} | {whole / one:.2f} | {build:.3f} | {run_:.3f} | "
+                     f"{total - build - run_:.3f} |")
     return "\n".join(lines)
 
 

@@ -151,14 +151,15 @@ def test_a_root_on_the_wrong_branch_is_left_to_ipopt():
 @pytest.mark.benchmark
 def test_polish_benchmark(capsys):
     """Prints the README's Speed tables of issue 10 (one run): oe.solve against solve_bvp at equal closure gap,
-    the shipped stationary problems before (Ipopt only) and after (Newton), re-solves against cold solves."""
+    the shipped stationary problems before (Ipopt only) and after (Newton), re-solves against cold solves, the whole
+    call against the single-solve path."""
     pytest.importorskip("scipy")
     from ocp_elastica import polish_bench
 
     with capsys.disabled():
         runs, text = polish_bench.run(progress=lambda r: print(r, flush=True))
         print("\n" + polish_bench.machine_line() + "\n\n" + text + "\n\n" + polish_bench.before_after() + "\n\n"
-              + polish_bench.resolves(), flush=True)
+              + polish_bench.resolves() + "\n\n" + polish_bench.single_solve(), flush=True)
     assert all(r.gap < 1e-6 for r in runs if r.ok)
 
 

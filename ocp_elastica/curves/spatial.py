@@ -65,9 +65,14 @@ def _into_rotation_gauge(g: SpatialGuess, profile: Profile, L: float, rs: float)
     use_a = math.hypot(a[1], a[2]) * L * L / rs > 1e-6
     vec = a if use_a else b
     R = rotation_about_e1(vec)
-    position, tangent = g.position @ R.T, g.tangent @ R.T
-    rotated = dataclasses.replace(g, position=position, tangent=tangent, omega=g.omega @ R.T,
-                                  normal=parallel_frame(position, tangent, E2), constants=(R @ a, R @ b))
+    position, tangent, normal = g.position @ R.T, g.tangent @ R.T, g.normal @ R.T
+    # the guess's parallel normal, rotated with it, turned about T by the constant angle that starts it at e₂ (a
+    # parallel frame stays parallel under both), instead of transporting e₂ again
+    u0 = E2 - np.dot(E2, tangent[0]) * tangent[0]
+    turn = math.atan2(np.dot(np.cross(tangent[0], normal[0]), u0), np.dot(normal[0], u0))
+    normal = math.cos(turn) * normal + math.sin(turn) * np.cross(tangent, normal)
+    rotated = dataclasses.replace(g, position=position, tangent=tangent, omega=g.omega @ R.T, normal=normal,
+                                  constants=(R @ a, R @ b))
     return rotated, "a2" if use_a else "b2"
 
 
