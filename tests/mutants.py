@@ -192,6 +192,11 @@ MUTANTS = [
       "schur = (0 * np.bincount(self.s_slot, values[self.s_nz], minlength=n_slots)", NEWTON),
     m("newton-branch-unchecked", "Newton accepts a root on the wrong branch of the end conditions", "newton.py",
       "if branch.size and np.min(branch) < -tol:", "if branch.size and np.min(branch) < -np.inf:", NEWTON),
+    m("sparse-duplicates-lost", "repeated entries of an assembled sparse matrix all added into its first",
+      "transcription.py", "group = np.cumsum(first) - 1", "group = np.cumsum(first) * 0", NEWTON),
+    m("orient-normal-turn", "the rotated guess's normal turned the wrong way about T", "curves/spatial.py",
+      "normal = math.cos(turn) * normal + math.sin(turn) * np.cross(tangent, normal)",
+      "normal = math.cos(turn) * normal - math.sin(turn) * np.cross(tangent, normal)", NEWTON),
     # ------------------------------------------------------------------ added with tries, deflation and explore
     m("deflation-step-sign", "deflated Newton step scaled by 1/(1 + ∇Mᵀδ/M)", "explore.py",
       "denominator = 1 - float(grad @ step) / M", "denominator = 1 + float(grad @ step) / M", "tests/test_explore.py"),

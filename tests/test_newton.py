@@ -197,3 +197,14 @@ def test_tol_1e_11_on_the_3d_polish_is_reached_and_true():
     rho = independent.stiffness(problem.stiffness, problem.closed)
     gap = independent.spatial_closure(rho, sol.multipliers["a"], sol.multipliers["b"], problem.length)
     assert np.linalg.norm(gap[0:3]) / problem.length <= 1e-11 and np.linalg.norm(gap[3:6]) <= 1e-11
+
+
+def test_the_oriented_guess_carries_a_parallel_normal_starting_at_e2():
+    # the closed stationary guess, rotated into the gauge, turns its own normal instead of transporting e₂ again:
+    # against the double-reflection transport of e₂ along the rotated samples (an independent construction)
+    from ocp_elastica.curves.frames import parallel_frame
+
+    guess = Solver(_problem("paper_3d_right_stationary")).guess
+    assert np.allclose(guess.normal[0], [0.0, 1.0, 0.0], rtol=0, atol=1e-12)
+    transported = parallel_frame(guess.position, guess.tangent, np.array([0.0, 1.0, 0.0]))
+    assert np.max(np.abs(guess.normal - transported)) < 1e-9
