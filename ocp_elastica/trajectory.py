@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-import casadi as ca
 import numpy as np
 
 from .collocation import lagrange_basis
@@ -39,7 +38,7 @@ class Trajectory:
         """The collocation polynomials of the NLP variable vector ``w`` laid out by ``layout``
         (:class:`~ocp_elastica.transcription.Layout`; globals: the first interval's copy), with the continuity
         multipliers from the constraint multipliers ``lam_g`` (zero without)."""
-        X, xe, U, G = (np.asarray(v) for v in layout.split_w(ca.DM(w)))
+        X, xe, U, G = layout.split_array(w)
         lam_c = (lam_g[layout.continuity_slice()].reshape(layout.nx, layout.N, order="F")
                  if lam_g is not None else np.zeros((layout.nx, layout.N)))
         return cls(mesh, X, xe.ravel(), U, G[:, 0] if G.size else np.zeros(0), lam_c)

@@ -51,6 +51,13 @@ class Layout:
         G = ca.reshape(w[i:i + self.ng * self.N], self.ng, self.N)
         return X, xe, U, G
 
+    def split_array(self, w: np.ndarray) -> tuple[np.ndarray, ...]:
+        """:meth:`split_w` of a NumPy vector (no CasADi on the way)."""
+        sizes = np.cumsum([self.nx * self.n_nodes, self.nx, self.nu * self.n_points])
+        X, xe, U, G = np.split(np.asarray(w, dtype=float), sizes)
+        return (X.reshape(self.nx, self.n_nodes, order="F"), xe, U.reshape(self.nu, self.n_points, order="F"),
+                G.reshape(self.ng, self.N, order="F"))
+
     def join_w(self, X: np.ndarray, xe: np.ndarray, U: np.ndarray, G: np.ndarray) -> np.ndarray:
         """The variable vector from node states, end state, controls and the globals' values [ng]."""
         return np.concatenate([np.asarray(X).ravel(order="F"), np.ravel(xe), np.asarray(U).ravel(order="F"),
