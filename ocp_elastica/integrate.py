@@ -6,6 +6,7 @@ Used by the shooting initial guess and by the certificate; the right-hand sides 
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Callable
 
 import casadi as ca
@@ -23,23 +24,41 @@ def integrate(rhs: Callable, nx: int, profile: Profile, constants: np.ndarray, x
               grid: np.ndarray, rtol: float = RTOL, atol: float = ATOL) -> np.ndarray:
     """Integrate ``x' = rhs(x, ϱ(s), constants)`` from ``x0`` at s = grid[0]; returns the states at
     ``grid`` as an array of shape (len(grid), nx). Raises ``RuntimeError`` (with a short reason) if cvodes
-    fails, e.g. for the huge constants of a solve that did not converge."""
-    sym = profile.symbol
-    s = sym.sym("s")
-    x = sym.sym("x", nx)
-    k = sym.sym("k", len(constants))
-    rho = profile.expression(s, ca.DM(profile.params))
-    dae = {"t": s, "x": x, "p": k, "ode": rhs(x, rho, k)}
+    fails, e.g. for the huge constants of a solve that did not converge. The integrator is built once per
+    right-hand side, profile kind and grid (the constants and an analytic profile's parameters are its
+    parameters; a table's spline is part of it)."""
     grid = np.asarray(grid, dtype=float)
-    # Adams (orders up to 12), not BDF (orders ≤ 5, meant for stiff problems; these are not): README, Certificate
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000, "linear_multistep_method": "adams"}
-    F = ca.integrator("reintegration", "cvodes", dae, float(grid[0]), grid[1:], opts)
+    if profile.kind == "table":
+        F, q = _integrator(rhs, nx, len(constants), profile, tuple(grid), rtol, atol), []
+    else:
+        F = _shared_integrator(rhs, nx, len(constants), profile.kind, len(profile.params), tuple(grid), rtol, atol)
+        q = list(profile.params)
     if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(constants))):
         raise RuntimeError("non-finite initial state or constants")
     try:
-        out = F(x0=ca.DM(x0), p=ca.DM(constants))
+        out = F(x0=ca.DM(x0), p=ca.DM([*np.asarray(constants, dtype=float), *q]))
     except RuntimeError as exc:
         reason = "CV_TOO_MUCH_WORK" if "TOO_MUCH_WORK" in str(exc) else str(exc).splitlines()[-1]
         raise RuntimeError(f"cvodes failed ({reason})") from None
     xf = np.asarray(out["xf"]).T
     return np.vstack([np.asarray(x0, dtype=float)[None, :], xf])
+
+
+def _integrator(rhs: Callable, nx: int, nk: int, profile: Profile, grid: tuple, rtol: float, atol: float,
+                n_params: int = 0) -> ca.Function:
+    """cvodes on ``grid`` for x' = rhs(x, ϱ(s), k), parameters (k, q): ϱ from ``profile`` with its own values
+    (``n_params`` 0) or with the ``n_params`` parameters q."""
+    sym = profile.symbol
+    s, x, k, q = sym.sym("s"), sym.sym("x", nx), sym.sym("k", nk), sym.sym("q", n_params)
+    rho = profile.expression(s, q if n_params else ca.DM(profile.params))
+    dae = {"t": s, "x": x, "p": ca.vertcat(k, q), "ode": rhs(x, rho, k)}
+    # Adams (orders up to 12), not BDF (orders ≤ 5, meant for stiff problems; these are not): README, Certificate
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000, "linear_multistep_method": "adams"}
+    return ca.integrator("reintegration", "cvodes", dae, grid[0], list(grid[1:]), opts)
+
+
+@lru_cache(maxsize=64)
+def _shared_integrator(rhs: Callable, nx: int, nk: int, kind: str, n_params: int, grid: tuple, rtol: float,
+                       atol: float) -> ca.Function:
+    """:func:`_integrator` of an analytic profile ``kind``, its parameters an input."""
+    return _integrator(rhs, nx, nk, Profile(kind, (0.0,) * n_params), grid, rtol, atol, n_params)
