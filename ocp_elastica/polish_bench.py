@@ -1,7 +1,8 @@
 """The polish benchmark of issue 10: the whole ``oe.solve`` call against scipy's ``solve_bvp`` at equal closure gap.
 
-For each case a menu of runs of both methods is timed in one process (median of ``repeats``, cache off), the
-closure gap of every run is measured the same way — re-integrate the Euler–Lagrange ODE with cvodes from the
+For each case a menu of runs of both methods is timed in one process (median of ``repeats`` rounds, each round
+calling every run of the case once in turn, so that a change of the machine's load strikes both methods alike;
+cache off), the closure gap of every run is measured the same way — re-integrate the Euler–Lagrange ODE with cvodes from the
 run's start point and constants (:mod:`ocp_elastica.certificate`) and take max(|γ(L) − γ(0)|/L, |T(L) − T(0)|) —
 and for every gap level the fastest run of each method reaching it is reported. ``python -m pytest -m benchmark
 -s tests/test_newton.py`` prints the table (scipy: the ``bench`` or ``test`` extra).
@@ -60,33 +61,60 @@ SLOW = 2.0
 def _median(run, repeats: int) -> tuple[float, object]:
     """The median wall time of up to ``repeats`` calls of ``run`` (one if it takes longer than :data:`SLOW`), each
     with the in-memory solver cache cleared, and the last result."""
-    times, out = [], None
+    return _interleaved([run], repeats)[0]
+
+
+def _interleaved(calls: list[Callable[[], object]], repeats: int) -> list[tuple[float, object]]:
+    """(median wall time, last result) of each of ``calls``, timed in ``repeats`` rounds that call each once in
+    turn (so a change of the machine's load strikes every call alike; a call slower than :data:`SLOW` is not
+    repeated), each with the in-memory solver cache cleared."""
+    times: list[list[float]] = [[] for _ in calls]
+    out: list[object] = [None] * len(calls)
     for _ in range(repeats):
-        cache.clear_memory()
-        t0 = time.perf_counter()
-        out = run()
-        times.append(time.perf_counter() - t0)
-        if times[-1] > SLOW:
-            break
-    return statistics.median(times), out
+        for i, call in enumerate(calls):
+            if times[i] and times[i][-1] > SLOW:
+                continue
+            cache.clear_memory()
+            t0 = time.perf_counter()
+            out[i] = call()
+            times[i].append(time.perf_counter() - t0)
+    return [(statistics.median(t), o) for t, o in zip(times, out)]
+
+
+def _our_call(problem: Problem, tol: float, intervals: int, degree: int) -> tuple[Callable, Callable]:
+    """(the whole ``oe.solve`` call at ``tol`` from a first mesh of ``intervals`` × ``degree``, its :class:`Run`
+    from (seconds, solution))."""
+    p = problem.replace(solver__tol=tol, solver__intervals=intervals, solver__degree=degree)
+
+    def finish(seconds: float, sol) -> Run:
+        gaps = sol.certificate["gaps"]  # the certificate re-integrates from the reported start point and constants
+        gap = max(gaps.get("position") or math.inf, gaps.get("tangent") or math.inf)
+        return Run("ocp-elastica", f"tol {tol:g}, {intervals}×{degree}, {sol.mesh['intervals']} intervals",
+                   seconds, gap, sol.energy if sol.energy is not None else math.nan, sol.status == "solved")
+
+    return (lambda: solve(p)), finish
+
+
+def _bvp_call(problem: Problem, tol: float, mu: float | None) -> tuple[Callable, Callable]:
+    """(scipy's ``solve_bvp`` at ``tol``, build included, its :class:`Run` from (seconds, result))."""
+    def finish(seconds: float, r) -> Run:
+        return Run("solve_bvp", f"tol {tol:g}, {len(r.s)} nodes", seconds, closure_gap(problem, r.constants),
+                   r.energy, r.status == "solved")
+
+    return (lambda: solve_bvp_baseline(problem, tol, mu=mu)), finish
 
 
 def ours(problem: Problem, tol: float, intervals: int, degree: int, repeats: int) -> Run:
     """The whole ``oe.solve`` call (refinement, error estimate, certificate) at ``tol`` from a first mesh of
     ``intervals`` × ``degree``."""
-    p = problem.replace(solver__tol=tol, solver__intervals=intervals, solver__degree=degree)
-    seconds, sol = _median(lambda: solve(p), repeats)
-    gaps = sol.certificate["gaps"]  # the certificate re-integrates from the reported start point and constants
-    gap = max(gaps.get("position") or math.inf, gaps.get("tangent") or math.inf)
-    return Run("ocp-elastica", f"tol {tol:g}, {intervals}×{degree}, {sol.mesh['intervals']} intervals",
-               seconds, gap, sol.energy if sol.energy is not None else math.nan, sol.status == "solved")
+    call, finish = _our_call(problem, tol, intervals, degree)
+    return finish(*_median(call, repeats))
 
 
 def bvp(problem: Problem, tol: float, repeats: int, mu: float | None) -> Run:
     """scipy's ``solve_bvp`` (:func:`~ocp_elastica.baseline_bvp.solve_bvp_baseline`) at ``tol``, build included."""
-    seconds, r = _median(lambda: solve_bvp_baseline(problem, tol, mu=mu), repeats)
-    return Run("solve_bvp", f"tol {tol:g}, {len(r.s)} nodes", seconds, closure_gap(problem, r.constants), r.energy,
-               r.status == "solved")
+    call, finish = _bvp_call(problem, tol, mu)
+    return finish(*_median(call, repeats))
 
 
 def fastest(runs: list[Run], method: str, level: float) -> Run | None:
@@ -130,12 +158,11 @@ def run(repeats: int = 3, our_menu: dict | None = None, bvp_menu: dict | None = 
                             "planar 3-fold k=1": [1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]}
     runs: dict[str, list[Run]] = {}
     for case, problem in (("3-D right", right), ("planar 3-fold k=1", planar)):
-        mu = None
-        found = [_said(ours(problem, *setting, repeats), progress) for setting in our_menu[case]]
-        if geometry_for(problem).bvp_fixes_mu:
-            mu = _mu(problem)
-        found += [_said(bvp(problem, tol, repeats, mu), progress) for tol in bvp_menu[case]]
-        runs[case] = found
+        mu = _mu(problem) if geometry_for(problem).bvp_fixes_mu else None
+        pairs = ([_our_call(problem, *setting) for setting in our_menu[case]]
+                 + [_bvp_call(problem, tol, mu) for tol in bvp_menu[case]])
+        timed = _interleaved([call for call, _ in pairs], repeats)
+        runs[case] = [_said(finish(*result), progress) for (_, finish), result in zip(pairs, timed)]
     lines = HEADER + table("3-D right", runs["3-D right"], LEVELS)
     lines += table("planar 3-fold k=1", runs["planar 3-fold k=1"], LEVELS)
     every = ["", "| case | method | setting | s | gap | energy | ok |", "| --- | --- | --- | --- | --- | --- | --- |"]
