@@ -3,7 +3,7 @@
 In stationary mode the NLP has no objective and as many equality rows as unknowns (the last ``n_branch`` rows
 of g are inequalities that only pick a branch: they are checked after convergence). Its solution is the root of
 the collocation equations, which Newton's method finds in a few steps from a good guess. Each step solves
-J δw = −g with the transcription's exact Jacobian (``jac_g``, the same CasADi expressions Ipopt uses). The rows
+J δw = −g with the transcription's exact Jacobian (its entries, the same CasADi expressions Ipopt uses). The rows
 and columns of J split into
 
 * the interior of each interval k: its collocation defects (and path rows) E_k, and the unknowns only they and
@@ -25,7 +25,7 @@ import casadi as ca
 import numpy as np
 
 from . import progress
-from .transcription import Layout
+from .transcription import Layout, Triplets
 
 MAX_ITERATIONS = 12
 """Newton steps before giving up (the caller then falls back to Ipopt): from a guess in the basin the iteration
@@ -73,7 +73,7 @@ def for_stationary(nlp: dict, derivatives: dict, layout: Layout, model, minimize
     condensation, else None (Ipopt only; also when :data:`ENABLED` is off)."""
     if minimize or not ENABLED:
         return None
-    solver = Newton(nlp, derivatives["jac_g"], layout, model.n_branch)
+    solver = Newton(nlp, derivatives.triplets, layout, model.n_branch)
     return solver if solver.square else None
 
 
@@ -130,19 +130,40 @@ class Lazy:
         self._value = value
 
 
+class _Buffered:
+    """A CasADi Function of dense vector inputs evaluated into preallocated NumPy outputs (CasADi's ``buffer``
+    interface: no conversion through DM, which costs more than the evaluation for a Jacobian's non-zeros)."""
+
+    def __init__(self, function: ca.Function):
+        self._buffer, self._trigger = function.buffer()
+        self._args = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
+        self._res = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+        for i, a in enumerate(self._args):
+            self._buffer.set_arg(i, memoryview(a))
+        for i, r in enumerate(self._res):
+            self._buffer.set_res(i, memoryview(r))
+
+    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
+        """The outputs (copies, dense: the non-zeros in CasADi's order) at the dense inputs ``args``."""
+        for buffer, a in zip(self._args, args):
+            buffer[:] = a
+        self._trigger()
+        return [r.copy() for r in self._res]
+
+
 class Newton:
     """Damped Newton with condensed linear algebra for the stationary NLP ``nlp`` of layout ``layout``.
 
-    ``jac_g``: the transcription's Function (w, p) → (g, J) with J sparse; ``n_branch``: the number of
-    inequality rows at the end of g. :attr:`square` says whether the structure admits the condensation (each
-    interval's interior block square, as many remaining rows as remaining unknowns); if not, :meth:`solve`
-    must not be called."""
+    ``jacobian``: the transcription's :class:`~ocp_elastica.transcription.Triplets` of the Jacobian of g;
+    ``n_branch``: the number of inequality rows at the end of g. :attr:`square` says whether the structure admits
+    the condensation (each interval's interior block square, as many remaining rows as remaining unknowns); if
+    not, :meth:`solve` must not be called."""
 
-    def __init__(self, nlp: dict, jac_g: ca.Function, layout: Layout, n_branch: int):
-        self.jac_g = jac_g
+    def __init__(self, nlp: dict, jacobian: Triplets, layout: Layout, n_branch: int):
         self.g = ca.Function("newton_g", [nlp["x"], nlp["p"]], [nlp["g"]])
-        sp = jac_g.sparsity_out(1)
-        n_g, n_w = sp.shape
+        self._g = _Buffered(self.g)
+        self._g_and_jac = _Buffered(jacobian.function)
+        n_g, n_w = nlp["g"].numel(), nlp["x"].numel()
         self.n_eq = n_g - n_branch
         interior_cols, interior_rows = layout.interior_columns(), layout.interior_rows()
         N, n_i = interior_cols.shape
@@ -163,7 +184,7 @@ class Newton:
         row_o[self.outer_rows] = np.arange(len(self.outer_rows))
         m = len(self.outer_rows)
         self.m = m
-        r, c = (np.asarray(v, dtype=int) for v in sp.get_triplet())
+        r, c = jacobian.rows, jacobian.cols
         nz = np.arange(len(r))
         rk, ck = row_k[r], col_k[c]
         inner = (rk >= 0) & (ck >= 0)
@@ -186,19 +207,17 @@ class Newton:
         self.s_slot = slots[:len(direct_keys)]
         self.c_slot = slots[len(direct_keys):]
         self.schur_sparsity = ca.Sparsity.triplet(m, m, (keys % m).tolist(), (keys // m).tolist())
-        self.linsol = ca.Linsol("schur", "qr", self.schur_sparsity)
-        self._factored_once = False
+        entries, right = ca.MX.sym("S", self.schur_sparsity.nnz()), ca.MX.sym("b", m)
+        self._schur_solve = _Buffered(ca.Function("schur_solve", [entries, right], [
+            ca.solve(ca.MX(self.schur_sparsity, entries), right, "qr")]))
 
     # ------------------------------------------------------------------ one step
     def step(self, g: np.ndarray, values: np.ndarray) -> np.ndarray:
-        """The Newton step δw solving J δw = −g on the equality rows, for J's structural non-zeros ``values``
-        (in ``jac_g``'s order) and the residual ``g`` (the branch rows ignored)."""
+        """The Newton step δw solving J δw = −g on the equality rows, for the values of J's entries ``values``
+        (in the :class:`~ocp_elastica.transcription.Triplets`' order) and the residual ``g`` (the branch rows ignored)."""
         N, n_i, nb = self.N, self.n_i, self.nb
-        A = np.zeros(N * n_i * n_i)
-        A[self.a_at] = values[self.a_nz]
-        rhs = np.zeros(N * n_i * (nb + 1))
-        rhs[self.b_at] = values[self.b_nz]
-        rhs = rhs.reshape(N, n_i, nb + 1)
+        A = np.bincount(self.a_at, values[self.a_nz], minlength=N * n_i * n_i)
+        rhs = np.bincount(self.b_at, values[self.b_nz], minlength=N * n_i * (nb + 1)).reshape(N, n_i, nb + 1)
         rhs[:, :, nb] = g[self.E]
         Y = np.linalg.solve(A.reshape(N, n_i, n_i), rhs)  # A_k⁻¹ [J(E_k, shared_k) | g(E_k)]
         coupling = values[self.c_nz]
@@ -207,12 +226,7 @@ class Newton:
                  - np.bincount(self.c_slot, (coupling[:, None] * Y[self.c_k, self.c_j, :nb]).ravel(),
                                minlength=n_slots))
         b = -g[self.outer_rows] + np.bincount(self.c_row, coupling * Y[self.c_k, self.c_j, nb], minlength=self.m)
-        S = ca.DM(self.schur_sparsity, schur)
-        if not self._factored_once:
-            self.linsol.sfact(S)
-            self._factored_once = True
-        self.linsol.nfact(S)
-        db = np.asarray(self.linsol.solve(S, ca.DM(b))).ravel()
+        db = self._schur_solve(schur, b)[0]
         dw = np.zeros(self.n_w)
         dw[self.outer_cols] = db
         dw[self.I] = -Y[:, :, nb] - np.einsum("kij,kj->ki", Y[:, :, :nb], db[self.shared_o])
@@ -250,7 +264,7 @@ class Newton:
             alpha = 1.0
             while True:
                 trial = w + alpha * dw
-                g_trial = np.asarray(self.g(trial, p)).ravel()
+                g_trial = self._g(trial, p)[0]
                 merit_trial = 0.5 * float(g_trial[:self.n_eq] @ g_trial[:self.n_eq])
                 if np.isfinite(merit_trial) and merit_trial <= (1 - ARMIJO * alpha) * merit:
                     break
@@ -270,5 +284,5 @@ class Newton:
 
     def _evaluate(self, w: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """g and the non-zeros of its Jacobian at ``w``."""
-        g, J = self.jac_g(w, p)
-        return np.asarray(g).ravel(), np.fromiter(J.nonzeros(), float, J.nnz())
+        g, values = self._g_and_jac(w, p)
+        return g, values

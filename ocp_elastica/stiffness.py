@@ -20,6 +20,8 @@ import functools
 import casadi as ca
 import numpy as np
 
+from .equations import batch
+
 
 def _slopes(h: np.ndarray, delta: np.ndarray, periodic: bool) -> np.ndarray:
     """First derivatives of the C² cubic spline at the n + 1 knots, from the interval lengths ``h`` and the
@@ -180,13 +182,9 @@ class Profile:
 
     @functools.cached_property
     def function(self) -> ca.Function:
-        """CasADi Function ``rho(s, p) -> (ϱ, ϱ')``, built once per profile."""
-        s = self.symbol.sym("s")
-        p = self.symbol.sym("p", len(self.params))
-        rho = self.expression(s, p)
-        # dense outputs: a structurally zero ϱ' (constant ϱ) evaluated on a row of n values costs O(n²) otherwise
-        return ca.Function("rho", [s, p], [ca.densify(rho), ca.densify(ca.jacobian(rho, s))], ["s", "p"],
-                           ["rho", "drho"])
+        """CasADi Function ``rho(s, p) -> (ϱ, ϱ')``, built once per kind and number of parameters (a table's once
+        per profile: its knots are part of it)."""
+        return _rho_function(self) if self.kind == "table" else _analytic_function(self.kind, len(self.params))
 
     def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """ϱ and ϱ' at the arc-length values ``s`` (numpy, same shape as ``s``). Tables: the piece of each s by
@@ -203,8 +201,25 @@ class Profile:
             return c0 + t * (c1 + t * (c2 + t * c3)), c1 + t * (2 * c2 + 3 * t * c3)
         if s.size == 0:
             return np.zeros(s.shape), np.zeros(s.shape)
-        rho, drho = self.function.map(s.size)(s.reshape(1, -1), ca.DM(self.params))
-        return np.asarray(rho).reshape(s.shape), np.asarray(drho).reshape(s.shape)
+        rho, drho = batch(self.function, s.size, (1,))(s, np.asarray(self.params, dtype=float))
+        return rho.reshape(s.shape), drho.reshape(s.shape)
+
+
+def _rho_function(profile: Profile) -> ca.Function:
+    """:attr:`Profile.function` of ``profile``."""
+    s = profile.symbol.sym("s")
+    p = profile.symbol.sym("p", len(profile.params))
+    rho = profile.expression(s, p)
+    # dense outputs: a structurally zero ϱ' (constant ϱ) evaluated on a row of n values costs O(n²) otherwise
+    return ca.Function("rho", [s, p], [ca.densify(rho), ca.densify(ca.jacobian(rho, s))], ["s", "p"],
+                       ["rho", "drho"])
+
+
+@functools.lru_cache(maxsize=None)
+def _analytic_function(kind: str, n_params: int) -> ca.Function:
+    """:attr:`Profile.function` of the analytic profiles of ``kind`` with ``n_params`` parameters (shared: the
+    parameters are an input)."""
+    return _rho_function(Profile(kind, (0.0,) * n_params))
 
 
 def _control_piece(n: int, count: int) -> np.ndarray:

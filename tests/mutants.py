@@ -106,7 +106,7 @@ MUTANTS = [
     m("holonomy-sign", "holonomy angle measured the other way round", "certificate.py",
       "return float(math.atan2(np.dot(z, np.cross(t, w)), np.dot(z, w)) % (2 * math.pi))",
       "return float(math.atan2(np.dot(z, np.cross(w, t)), np.dot(z, w)) % (2 * math.pi))", INDEPENDENT),
-    m("cvodes-loose", "certificate's cvodes at rtol 1e-6", "integrate.py", "RTOL = 1e-13", "RTOL = 1e-6",
+    m("cvodes-loose", "certificate's cvodes at rtol 1e-6", "integrate.py", "RTOL = 1e-14", "RTOL = 1e-6",
       SHIPPED_2D),
     # ------------------------------------------------------------------ outputs
     m("equiv1-drop-a", "the +a term dropped from the Equiv1 residual", "equations.py",
@@ -193,6 +193,11 @@ MUTANTS = [
       "schur = (0 * np.bincount(self.s_slot, values[self.s_nz], minlength=n_slots)", NEWTON),
     m("newton-branch-unchecked", "Newton accepts a root on the wrong branch of the end conditions", "newton.py",
       "if branch.size and np.min(branch) < -tol:", "if branch.size and np.min(branch) < -np.inf:", NEWTON),
+    m("sparse-duplicates-lost", "repeated entries of an assembled sparse matrix all added into its first",
+      "transcription.py", "group = np.cumsum(first) - 1", "group = np.cumsum(first) * 0", NEWTON),
+    m("orient-normal-turn", "the rotated guess's normal turned the wrong way about T", "curves/spatial.py",
+      "normal = math.cos(turn) * normal + math.sin(turn) * np.cross(tangent, normal)",
+      "normal = math.cos(turn) * normal - math.sin(turn) * np.cross(tangent, normal)", NEWTON),
     # ------------------------------------------------------------------ added with tries, deflation and explore
     m("deflation-step-sign", "deflated Newton step scaled by 1/(1 + ∇Mᵀδ/M)", "explore.py",
       "denominator = 1 - float(grad @ step) / M", "denominator = 1 + float(grad @ step) / M", "tests/test_explore.py"),

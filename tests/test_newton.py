@@ -14,7 +14,9 @@ import ocp_elastica as oe
 from ocp_elastica import newton
 from ocp_elastica.solve import Solver
 from ocp_elastica.status import ipopt_tolerance
-from ocp_elastica.transcription import transcribe
+from ocp_elastica.transcription import _sparse, transcribe
+
+import independent
 
 PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
 STATIONARY = ["paper_3d_right_stationary", "paper_planar_3fold_k1_shooting"]
@@ -27,12 +29,13 @@ def _problem(name: str, **changes) -> oe.Problem:
 def _system(solver: Solver) -> tuple:
     """(Newton, g, Jacobian non-zeros, dense J on the equality rows, x0, p) at the solver's initial point."""
     nlp, layout, _, derivatives = transcribe(solver.model, solver.scheme, solver.mesh, minimize=False)
-    nt = newton.Newton(nlp, derivatives["jac_g"], layout, solver.model.n_branch)
+    nt = newton.Newton(nlp, derivatives.triplets, layout, solver.model.n_branch)
     p = np.concatenate([solver.rho_points, solver.model.boundary_params])
     x0 = solver._initial_w()
     g, J = derivatives["jac_g"](x0, p)
     dense = np.asarray(ca.densify(J))[:nt.n_eq]
-    return nt, np.asarray(g).ravel(), np.asarray(J.nonzeros()), dense, x0, p
+    entries = np.asarray(derivatives.triplets.function(x0, p)[1]).ravel()  # the condensation's input order
+    return nt, np.asarray(g).ravel(), entries, dense, x0, p
 
 
 @pytest.mark.parametrize("name, changes", [
@@ -148,14 +151,15 @@ def test_a_root_on_the_wrong_branch_is_left_to_ipopt():
 @pytest.mark.benchmark
 def test_polish_benchmark(capsys):
     """Prints the README's Speed tables of issue 10 (one run): oe.solve against solve_bvp at equal closure gap,
-    the shipped stationary problems before (Ipopt only) and after (Newton), re-solves against cold solves."""
+    the shipped stationary problems before (Ipopt only) and after (Newton), re-solves against cold solves, the whole
+    call against the single-solve path."""
     pytest.importorskip("scipy")
     from ocp_elastica import polish_bench
 
     with capsys.disabled():
         runs, text = polish_bench.run(progress=lambda r: print(r, flush=True))
         print("\n" + polish_bench.machine_line() + "\n\n" + text + "\n\n" + polish_bench.before_after() + "\n\n"
-              + polish_bench.resolves(), flush=True)
+              + polish_bench.resolves() + "\n\n" + polish_bench.single_solve(), flush=True)
     assert all(r.gap < 1e-6 for r in runs if r.ok)
 
 
@@ -167,3 +171,40 @@ def test_a_tolerance_below_rounding_ends_at_a_root_to_rounding():
     sol = solver.solve()
     assert sol.solver["method"] == "newton" and sol.solver["newton_iterations"] <= 5
     assert ipopt_tolerance(1e-11) < solver.polish.residual <= newton.ROUNDING_RESIDUAL * ipopt_tolerance(1e-11)
+
+
+def test_assembled_sparse_matrices_sum_entries_at_the_same_position():
+    # the branch of the assembly that no shipped NLP exercises (its Jacobians and Hessians have no repeats), against
+    # a dense accumulation
+    rng = np.random.default_rng(3)
+    r, c = rng.integers(0, 5, 40), rng.integers(0, 4, 40)
+    values = rng.normal(size=40)
+    v = ca.MX.sym("v", 40)
+    got = np.asarray(ca.densify(ca.Function("m", [v], [_sparse(5, 4, r, c, v)])(values)))
+    want = np.zeros((5, 4))
+    np.add.at(want, (r, c), values)
+    assert np.allclose(got, want, rtol=0, atol=1e-14)
+
+
+def test_tol_1e_11_on_the_3d_polish_is_reached_and_true():
+    # below ≈ 1e-11 the certificate's own re-integration error used to dominate the per-field estimates, and the
+    # refinement multiplied intervals to max_intervals without getting under tol; the closure gap is checked by an
+    # independent re-integration (scipy DOP853 at rtol 1e-13) of the reported constants
+    problem = _problem("paper_3d_right_stationary", solver__tol=1e-11)
+    sol = oe.solve(problem)
+    assert sol.status == "solved", sol.message
+    assert sol.mesh["intervals"] <= 2 * problem.solver.intervals
+    rho = independent.stiffness(problem.stiffness, problem.closed)
+    gap = independent.spatial_closure(rho, sol.multipliers["a"], sol.multipliers["b"], problem.length)
+    assert np.linalg.norm(gap[0:3]) / problem.length <= 1e-11 and np.linalg.norm(gap[3:6]) <= 1e-11
+
+
+def test_the_oriented_guess_carries_a_parallel_normal_starting_at_e2():
+    # the closed stationary guess, rotated into the gauge, turns its own normal instead of transporting e₂ again:
+    # against the double-reflection transport of e₂ along the rotated samples (an independent construction)
+    from ocp_elastica.curves.frames import parallel_frame
+
+    guess = Solver(_problem("paper_3d_right_stationary")).guess
+    assert np.allclose(guess.normal[0], [0.0, 1.0, 0.0], rtol=0, atol=1e-12)
+    transported = parallel_frame(guess.position, guess.tangent, np.array([0.0, 1.0, 0.0]))
+    assert np.max(np.abs(guess.normal - transported)) < 1e-9
