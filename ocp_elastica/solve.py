@@ -64,7 +64,7 @@ class Solver:
         self.grid = Mesh(self.mesh, self.scheme)
         self.trajectory: Trajectory | None = None
         self.polish: newton.NewtonResult | None = None  # the last solve's Newton run (None: Ipopt only)
-        self._energy_nlp: tuple | None = None  # the minimize transcription of kkt(), built on first use
+        self._energy_nlp: dict | None = None  # the minimize transcriptions of kkt() (own mesh, refined), on first use
         self.warm_trajectory: Trajectory | None = None
         self._bind(problem)
         start_traj = start.warm_trajectory if start is not None else None

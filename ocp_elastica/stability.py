@@ -41,6 +41,7 @@ from .curves import geometry_for
 from .curves.modes import MINIMIZE
 from .transcription import transcribe
 from .collocation import lagrange_basis
+from .mesh import Mesh, halved
 
 CONSTRAINT_TOL = 1e-4  # a symmetry generator satisfies the linearised constraints to this (relative) accuracy
 ZERO_TOL = 1e-6  # |eigenvalue| · L / ϱ_ref below this: a zero mode (symmetry) or, if not a symmetry, degenerate
@@ -100,10 +101,13 @@ def energy_gradient(nlp: dict) -> ca.Function:
     return ca.Function("grad_f", [nlp["x"], nlp["p"]], [ca.gradient(nlp["f"], nlp["x"])])
 
 
-def solver_kkt(solver) -> "KKT | None":
+def solver_kkt(solver, refined: bool = False) -> "KKT | None":
     """:meth:`Solver.kkt <ocp_elastica.solve.Solver.kkt>`: the :class:`KKT` of the minimize-mode NLP of
     ``solver``'s problem and mesh at its last converged solution (None before one). A minimize solver's own NLP
-    is used; a stationary one's is transcribed once and kept in ``solver._energy_nlp`` for its re-solves."""
+    is used; a stationary one's is transcribed once. With ``refined``, the same NLP on the mesh with every
+    interval halved at the solution interpolated onto it (its collocation polynomials at the new nodes, its
+    controls at the new collocation points; no solve): the mesh check's point. The transcriptions are kept in
+    ``solver._energy_nlp`` for its re-solves."""
     raw = solver.warm_trajectory
     if raw is None:
         return None
@@ -113,15 +117,27 @@ def solver_kkt(solver) -> "KKT | None":
     energy = solver.geometry if own else geometry_for(problem)
     model = solver.model if own else energy.model(problem, solver.scale, solver.guess, (raw.start, raw.xe), None)
     if solver._energy_nlp is None:  # one structure per Solver: re-solves and sweeps reuse it (values are in p)
-        if own:
+        solver._energy_nlp = {}
+    built = solver._energy_nlp
+    mesh = halved(solver.mesh) if refined else solver.mesh
+    if refined not in built:
+        if own and not refined:
             nlp, layout, derivatives = solver._own_nlp
         else:
-            nlp, layout, _, derivatives = transcribe(model, solver.scheme, solver.mesh, minimize=True)
-        solver._energy_nlp = (nlp, layout, derivatives, energy_gradient(nlp))
-    nlp, layout, derivatives, gradient = solver._energy_nlp
-    w = layout.join_w(raw.X, raw.xe, solver.geometry.energy_controls(solver, raw, model), np.zeros(0))
-    p = np.concatenate([solver.rho_points, model.boundary_params])
-    return kkt_point(gradient, layout, derivatives, w, p, model, solver.scheme, solver.mesh, solver.scale, problem,
+            nlp, layout, _, derivatives = transcribe(model, solver.scheme, mesh, minimize=True)
+        built[refined] = (nlp, layout, derivatives, energy_gradient(nlp))
+    nlp, layout, derivatives, gradient = built[refined]
+    controls = solver.geometry.energy_controls(solver, raw, model)
+    if refined:
+        grid = Mesh(mesh, solver.scheme)
+        curve = dataclasses.replace(raw, U=controls)
+        w = layout.join_w(curve.states(grid.nodes, derivatives=0)[0], raw.xe, curve.controls(grid.collocation_points),
+                          np.zeros(0))
+        rho = solver.profile.evaluate(problem.length * grid.collocation_points)[0] / solver.scale.stiffness
+    else:
+        w, rho = layout.join_w(raw.X, raw.xe, controls, np.zeros(0)), solver.rho_points
+    p = np.concatenate([rho, model.boundary_params])
+    return kkt_point(gradient, layout, derivatives, w, p, model, solver.scheme, mesh, solver.scale, problem,
                      solver.geometry)
 
 
@@ -668,9 +684,10 @@ def analyse(kkt: KKT, want: int = REPORTED, verify: bool = True) -> dict:
 
 
 def report(solver, refined=None) -> dict | None:
-    """``Solution.stability`` of ``solver``'s last solution: :func:`analyse` on its mesh and on ``refined`` (a
-    solved Solver of the same problem on a finer mesh; default: every interval halved, warm-started), compared.
-    None when the solve did not converge."""
+    """``Solution.stability`` of ``solver``'s last solution: :func:`analyse` on its mesh and on a refined one,
+    compared (the mesh check). The refined mesh is ``refined``'s (a solved Solver of the same problem on a finer
+    mesh) or by default the solution's with every interval halved, at the solution interpolated onto it
+    (:func:`solver_kkt` with ``refined``: no solve). None when the solve did not converge."""
     t0 = time.perf_counter()
     kkt = solver.kkt()
     if kkt is None:
@@ -680,19 +697,13 @@ def report(solver, refined=None) -> dict | None:
     except (ValueError, IndexError, np.linalg.LinAlgError) as exc:
         return {"index": None, "stable": None, "eigenvalues": [], "zero_modes": [], "mesh_check": None,
                 "message": f"not computed: {exc}", "seconds": time.perf_counter() - t0}
-    if refined is None:
-        from .refinement import halved
-        from .solve import Solver
-
-        refined = Solver(solver.problem, halved(solver.mesh), start=solver)
-        refined.solve()
-    fine_kkt = refined.kkt()
     fine = None
-    if fine_kkt is not None:
-        try:
+    try:
+        fine_kkt = solver_kkt(solver, refined=True) if refined is None else refined.kkt()
+        if fine_kkt is not None:
             fine = analyse(fine_kkt, want=3, verify=False)  # what the comparison needs
-        except (ValueError, IndexError, np.linalg.LinAlgError):
-            fine = None
+    except (ValueError, IndexError, np.linalg.LinAlgError):
+        fine = None
     unit = kkt.stiffness / kkt.length
     check = None
     if fine is not None:
@@ -703,7 +714,7 @@ def report(solver, refined=None) -> dict | None:
                  and diff <= MESH_TOL)
         check = {"intervals": fine["intervals"], "index": fine["index"], "eigenvalues": fine["eigenvalues"],
                  "zero_modes": len(fine["zero_modes"]), "difference": diff, "tolerance": MESH_TOL,
-                 "converged": bool(agree)}
+                 "converged": bool(agree), "point": "interpolated" if refined is None else "solved"}
     # undecided when the index is not mesh-converged or a zero eigenvalue is not explained by a symmetry
     stable = None
     if check is not None and check["converged"]:
