@@ -28,6 +28,7 @@ M-orthogonal complement of the zero modes (their M z as extra rows of the KKT ma
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 import dataclasses
@@ -144,26 +145,43 @@ def solver_kkt(solver, refined: bool = False) -> "KKT | None":
 def kkt_point(gradient: ca.Function, layout, derivatives: dict, w: np.ndarray, p: np.ndarray, model, scheme,
               mesh: np.ndarray, scale, problem, geometry) -> KKT:
     """The :class:`KKT` of the minimize-mode NLP (its objective's ``gradient`` from :func:`energy_gradient`, its
-    exact ``derivatives`` from the transcription) at ``w`` with parameters ``p``; λ is the least-squares solution of ∇f + Jᵀλ = 0 (normal equations by sparse
-    Cholesky, one step of refinement)."""
+    exact ``derivatives`` from the transcription) at ``w`` with parameters ``p``; λ is the least-squares solution of
+    ∇f + Jᵀλ = 0 (normal equations, rows in interval order so that their matrix is banded, by sparse Cholesky;
+    one step of refinement)."""
     _, jac = derivatives["jac_g"](w, p)
     n_eq = jac.shape[0] - model.n_branch
-    jeq = jac[:n_eq, :]
+    order = _interval_rows(layout, model.n_path, n_eq)
+    jeq = jac[order.tolist(), :]
     grad = gradient(w, p)
     normal = ca.mtimes(jeq, jeq.T)
     lam = -ca.solve(normal, ca.mtimes(jeq, grad), "csparsecholesky")
-    residual = grad + ca.mtimes(jeq.T, lam)
-    lam -= ca.solve(normal, ca.mtimes(jeq, residual), "csparsecholesky")
+    lam -= ca.solve(normal, ca.mtimes(jeq, grad + ca.mtimes(jeq.T, lam)), "csparsecholesky")
     residual = np.asarray(grad + ca.mtimes(jeq.T, lam)).ravel()
-    lam_full = ca.vertcat(lam, ca.DM.zeros(model.n_branch))
+    lam_rows = np.empty(n_eq)
+    lam_rows[order] = np.asarray(lam).ravel()
+    jeq = jac[:n_eq, :]
+    lam_full = ca.vertcat(lam_rows, ca.DM.zeros(model.n_branch))
     upper = Sparse.of(derivatives["hess_lag"](w, p, 1.0, lam_full))
     off = upper.rows != upper.cols
     hessian = Sparse(np.concatenate([upper.rows, upper.cols[off]]), np.concatenate([upper.cols, upper.rows[off]]),
                      np.concatenate([upper.values, upper.values[off]]), upper.shape)
-    return KKT(np.asarray(w, dtype=float).ravel(), np.asarray(lam).ravel(), hessian, Sparse.of(jeq),
+    return KKT(np.asarray(w, dtype=float).ravel(), lam_rows, hessian, Sparse.of(jeq),
                float(np.linalg.norm(residual) / max(np.linalg.norm(np.asarray(grad)), 1e-300)), layout,
                model.n_path, np.asarray(scheme.tau), np.asarray(mesh, dtype=float), scale.length, scale.stiffness,
                problem, geometry)
+
+
+def _interval_rows(layout, n_path: int, n_eq: int) -> np.ndarray:
+    """The equality rows of the transcription interval by interval (each interval's defects, path rows and
+    continuity row), then the boundary and gauge rows: the order in which J Jᵀ is block banded."""
+    nx, N, d = layout.nx, layout.N, layout.d
+    r_cont = nx * N * d
+    r_path = r_cont + nx * N
+    r_bound = r_path + n_path * N * d
+    k = np.arange(N)[:, None]
+    rows = np.hstack([k * nx * d + np.arange(nx * d), r_path + k * n_path * d + np.arange(n_path * d),
+                      r_cont + k * nx + np.arange(nx)])
+    return np.concatenate([rows.ravel(), np.arange(r_bound, n_eq)])
 
 
 # ----------------------------------------------------------------------------- per-interval blocks
@@ -221,9 +239,9 @@ def _intervals(kkt: KKT) -> _Intervals:
     if np.any(~nxt & (k_col != k_row)):
         raise ValueError("the Jacobian does not have the transcription's interval structure")
     local = np.zeros((N, n_dp + nx, n_loc))
-    np.add.at(local, (k_row[~nxt], l_row[~nxt], l_col[~nxt]), v[~nxt])
+    local[k_row[~nxt], l_row[~nxt], l_col[~nxt]] = v[~nxt]  # the triplets are distinct entries
     nextb = np.zeros((N, nx, nx))
-    np.add.at(nextb, (k_row[nxt], l_row[nxt] - n_dp, l_col[nxt]), v[nxt])
+    nextb[k_row[nxt], l_row[nxt] - n_dp, l_col[nxt]] = v[nxt]
     A, B = local[:, :n_dp, nx:], local[:, :n_dp, :nx]
     Q, R = np.linalg.qr(np.swapaxes(A, 1, 2), mode="complete")  # Aᵀ = Q R: A = R₁ᵀ Q₁ᵀ, null(A) = span Q₂
     diag = np.abs(np.diagonal(R[:, :n_dp, :], axis1=1, axis2=2))
@@ -236,7 +254,7 @@ def _intervals(kkt: KKT) -> _Intervals:
     kc, lc = _local_columns(kkt, H.cols)
     same = (kr == kc) & (kr < N)
     hloc = np.zeros((N, n_loc, n_loc))
-    np.add.at(hloc, (kr[same], lr[same], lc[same]), H.values[same])
+    hloc[kr[same], lr[same], lc[same]] = H.values[same]
     x, wq = np.polynomial.legendre.leggauss(d + 1)
     basis = lagrange_basis(kkt.tau, 0.5 * (x + 1.0))
     m_ref = basis @ np.diag(0.5 * wq) @ basis.T
@@ -396,10 +414,14 @@ class _Banded:
         correction (Euclidean norm in v)."""
         x0, nu, xe = _interval_coordinates(self.kkt, self.iv, g)
         v = np.concatenate([np.concatenate([x0, nu], axis=1).ravel(), xe])[:, None]
-        eye = np.broadcast_to(np.eye(self.n), self.h.shape)
-        f = inertia.factorise(*self.matrix(eye, np.zeros_like(self.hx), np.eye(self.nx), np.zeros((self.size, 0))))
         cont, bound = self.residual(v)
-        return (v + self.solve(f, np.zeros_like(v), -cont, -bound))[:, 0]
+        return (v + self.solve(self._projector, np.zeros_like(v), -cont, -bound))[:, 0]
+
+    @functools.cached_property
+    def _projector(self) -> inertia.Factorisation:
+        """The factorised KKT matrix of the identity: the smallest correction onto the constraints."""
+        eye = np.broadcast_to(np.eye(self.n), self.h.shape)
+        return inertia.factorise(*self.matrix(eye, np.zeros_like(self.hx), np.eye(self.nx), np.zeros((self.size, 0))))
 
 
 def _ritz(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -415,6 +437,17 @@ def _ritz(A: np.ndarray, B: np.ndarray) -> np.ndarray:
         return np.linalg.eigvalsh(W.T @ (0.5 * (A + A.T)) @ W)
 
 
+def _orthonormal(V: np.ndarray) -> np.ndarray:
+    """An orthonormal basis of the columns of ``V`` from the eigen-decomposition of their Gram matrix (directions
+    below 1e-7 of the largest dropped): only matrix products on the tall side. (LAPACK's Householder QR of these
+    blocks runs 100× slower than on random data of the same shape.)"""
+    if V.shape[1] == 0:
+        return V
+    s, U = np.linalg.eigh(V.T @ V)
+    keep = s > 1e-14 * max(s[-1], 1e-300)
+    return V @ (U[:, keep] / np.sqrt(s[keep]))
+
+
 def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6, steps: int = 16) -> tuple[np.ndarray, bool]:
     """The smallest eigenvalues of the pencil (H, M) on the constraints' null space by Rayleigh–Ritz on the block
     Krylov space of the shift-and-invert operator (H − σM)⁻¹M (``f``: the factorised KKT matrix of H − σM, σ below
@@ -426,8 +459,7 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
     previous = None
     for _ in range(steps):
         for _ in range(2):
-            V = V - Q @ (Q.T @ V)
-        V = np.linalg.qr(V)[0]
+            V = _orthonormal(V - Q @ (Q.T @ V))
         MV = space.mv(V)
         A, B = (np.block([[P, Q.T @ PV], [PV.T @ Q, V.T @ PV]]) for P, PV in ((A, space.hv(V)), (B, MV)))
         Q = np.hstack([Q, V])
