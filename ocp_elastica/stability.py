@@ -472,24 +472,32 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
     return vals, False
 
 
-def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True) -> dict:
+def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest: float | None = None,
+                     symmetries: bool = True) -> dict:
     """:func:`analyse` by inertia counts: index = (negative eigenvalues of the KKT matrix of H + ε·M, ε = ZERO_TOL,
     with the zero modes' M-orthogonality as extra rows) − (independent rows); the smallest eigenvalues by
     :func:`_krylov` at −ε (again below the lowest Ritz value if they do not converge), checked by a count at the
     first gap after them
     (every eigenvalue below it found; skipped with ``verify`` false, and ``degenerate`` is then None); ``degenerate``:
-    those within ZERO_TOL of 0."""
+    those within ZERO_TOL of 0. ``lowest``: an estimate of the smallest eigenvalue (scaled units; the solution
+    mesh's, for the mesh check): with a positive index the first shift goes below it. Without ``symmetries`` no
+    zero modes are sought: their eigenvalues (≈ 0) are among the smallest returned."""
     space = _Banded(kkt)
-    modes, zero = _zero_modes(kkt, space.coordinates, space.forms, space.size)
+    modes, zero = (_zero_modes(kkt, space.coordinates, space.forms, space.size) if symmetries
+                   else (np.zeros((space.size, 0)), []))
     rows = space.mv(modes)
     f = space.shifted(-ZERO_TOL, rows)
     index = int(space.below(f, rows))
     dimension = space.size - space.n_rows + int(f.null)  # f.null: dependent constraint rows
     want = min(want, dimension - len(zero))
-    vals, converged = _krylov(space, f, want)
+    if index and lowest is not None and lowest < -ZERO_TOL:  # far below the shift, as on the solution's mesh
+        start, converged = lowest, False
+    else:  # with negative eigenvalues, a few steps to locate them (the count says whether any lie below 0)
+        vals, converged = _krylov(space, f, want, steps=16 if index == 0 else 4)
+        start = vals[0]
     if not converged:  # eigenvalues far below the shift: shift below the lowest Ritz value (counts say when)
         for step in 0.05 * 4.0 ** np.arange(6):
-            sigma = vals[0] - step * max(abs(vals[0]), 1.0)
+            sigma = start - step * max(abs(start), 1.0)
             f = space.shifted(sigma, rows)
             if space.below(f, rows) == 0:
                 break
@@ -698,19 +706,22 @@ def dense_analysis(kkt: KKT) -> dict:
             "method": "dense", "all_eigenvalues": vals}
 
 
-def analyse(kkt: KKT, want: int = REPORTED, verify: bool = True) -> dict:
+def analyse(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest: float | None = None,
+            symmetries: bool = True) -> dict:
     """The index, the ``want`` smallest eigenvalues (energy units, directions with (1/L)∫|δT|² ds = 1) and the
     zero modes of the second variation at ``kkt``: the index by the inertia of the KKT matrix (block elimination
     over the mesh intervals), the eigenvalues by shift-and-invert, checked by one more inertia count (``verify``);
     the dense reduction (:func:`dense_analysis`) when the elimination meets a singular pivot (``method`` says
-    which)."""
+    which). ``lowest``: an estimate of the smallest eigenvalue in energy units (where the shift-and-invert starts
+    when the index is positive); without ``symmetries`` the zero modes are not sought (their ≈ 0 eigenvalues are
+    among those returned)."""
+    unit = kkt.stiffness / kkt.length
     with inertia.one_blas_thread():
         try:
-            out = _sparse_analysis(kkt, want, verify)
+            out = _sparse_analysis(kkt, want, verify, None if lowest is None else lowest / unit, symmetries)
         except inertia.SingularPivot as exc:
             out = {**dense_analysis(kkt), "method": f"dense ({exc})"}
             out.pop("all_eigenvalues")
-    unit = kkt.stiffness / kkt.length
     return {**out, "eigenvalues": (np.asarray(out["eigenvalues"]) * unit).tolist(),
             "stationarity": kkt.stationarity, "intervals": int(kkt.layout.N)}
 
@@ -733,19 +744,23 @@ def report(solver, refined=None) -> dict | None:
     try:
         fine_kkt = solver_kkt(solver, refined=True) if refined is None else refined.kkt()
         if fine_kkt is not None:
-            fine = analyse(fine_kkt, want=3, verify=False)  # what the comparison needs
+            # what the comparison needs: the index, the three smallest eigenvalues and the zero ones (their
+            # count, instead of the symmetry search)
+            fine = analyse(fine_kkt, want=3 + len(main["zero_modes"]), verify=False,
+                           lowest=main["eigenvalues"][0] if main["eigenvalues"] else None, symmetries=False)
     except (ValueError, IndexError, np.linalg.LinAlgError):
         fine = None
     unit = kkt.stiffness / kkt.length
     check = None
     if fine is not None:
-        n = min(3, len(main["eigenvalues"]), len(fine["eigenvalues"]))
-        a, b = np.array(main["eigenvalues"][:n]), np.array(fine["eigenvalues"][:n])
+        values = [v for v in fine["eigenvalues"] if abs(v) > ZERO_TOL * unit]
+        zeros = len(fine["zero_modes"]) + len(fine["eigenvalues"]) - len(values)
+        n = min(3, len(main["eigenvalues"]), len(values))
+        a, b = np.array(main["eigenvalues"][:n]), np.array(values[:n])
         diff = float(np.max(np.abs(a - b) / np.maximum(np.maximum(np.abs(a), np.abs(b)), unit))) if n else 0.0
-        agree = (main["index"] == fine["index"] and len(main["zero_modes"]) == len(fine["zero_modes"])
-                 and diff <= MESH_TOL)
-        check = {"intervals": fine["intervals"], "index": fine["index"], "eigenvalues": fine["eigenvalues"],
-                 "zero_modes": len(fine["zero_modes"]), "difference": diff, "tolerance": MESH_TOL,
+        agree = main["index"] == fine["index"] and len(main["zero_modes"]) == zeros and diff <= MESH_TOL
+        check = {"intervals": fine["intervals"], "index": fine["index"], "eigenvalues": values[:3],
+                 "zero_modes": zeros, "difference": diff, "tolerance": MESH_TOL,
                  "converged": bool(agree), "point": "interpolated" if refined is None else "solved"}
     # undecided when the index is not mesh-converged or a zero eigenvalue is not explained by a symmetry
     stable = None
