@@ -437,14 +437,14 @@ def _ritz(A: np.ndarray, B: np.ndarray) -> np.ndarray:
         return np.linalg.eigvalsh(W.T @ (0.5 * (A + A.T)) @ W)
 
 
-def _orthonormal(V: np.ndarray) -> np.ndarray:
-    """An orthonormal basis of the columns of ``V`` from the eigen-decomposition of their Gram matrix (directions
-    below 1e-7 of the largest dropped): only matrix products on the tall side. (LAPACK's Householder QR of these
-    blocks runs 100× slower than on random data of the same shape.)"""
+def _orthonormal(V: np.ndarray, floor: float) -> np.ndarray:
+    """An orthonormal basis of the columns of ``V`` from the eigen-decomposition of their Gram matrix, without
+    the directions whose squared length is below ``floor``: only matrix products on the tall side. (LAPACK's
+    Householder QR of these blocks runs 100× slower than on random data of the same shape.)"""
     if V.shape[1] == 0:
         return V
     s, U = np.linalg.eigh(V.T @ V)
-    keep = s > 1e-14 * max(s[-1], 1e-300)
+    keep = s > floor
     return V @ (U[:, keep] / np.sqrt(s[keep]))
 
 
@@ -458,8 +458,15 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
     A, B = np.zeros((0, 0)), np.zeros((0, 0))  # Qᵀ H Q and Qᵀ M Q, grown by the new block's rows and columns
     previous = None
     for _ in range(steps):
+        # the new directions: the parts of the unit columns orthogonal to Q (twice, for rounding) longer than 1e-6,
+        # orthonormalised twice (the second time to rounding); none left: the space is invariant
+        V = V / np.maximum(np.linalg.norm(V, axis=0), 1e-300)
         for _ in range(2):
-            V = _orthonormal(V - Q @ (Q.T @ V))
+            V = V - Q @ (Q.T @ V)
+        V = _orthonormal(V, 1e-12)
+        V = _orthonormal(V - Q @ (Q.T @ V), 0.5)
+        if V.shape[1] == 0:
+            return (vals, True) if previous is not None else (np.zeros(0), False)
         MV = space.mv(V)
         A, B = (np.block([[P, Q.T @ PV], [PV.T @ Q, V.T @ PV]]) for P, PV in ((A, space.hv(V)), (B, MV)))
         Q = np.hstack([Q, V])
@@ -744,10 +751,10 @@ def report(solver, refined=None) -> dict | None:
     try:
         fine_kkt = solver_kkt(solver, refined=True) if refined is None else refined.kkt()
         if fine_kkt is not None:
-            # what the comparison needs: the index, the three smallest eigenvalues and the zero ones (their
-            # count, instead of the symmetry search)
-            fine = analyse(fine_kkt, want=3 + len(main["zero_modes"]), verify=False,
-                           lowest=main["eigenvalues"][0] if main["eigenvalues"] else None, symmetries=False)
+            # what the comparison needs: the index, the three smallest eigenvalues, the zero modes (sought only
+            # where the solution mesh has some; a zero eigenvalue elsewhere is among the three and counted)
+            fine = analyse(fine_kkt, want=3, verify=False, symmetries=bool(main["zero_modes"]),
+                           lowest=main["eigenvalues"][0] if main["eigenvalues"] else None)
     except (ValueError, IndexError, np.linalg.LinAlgError):
         fine = None
     unit = kkt.stiffness / kkt.length

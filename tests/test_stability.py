@@ -14,6 +14,7 @@ from scipy.optimize import brentq
 import ocp_elastica as oe
 from conftest import PROBLEMS, problem
 from ocp_elastica.cli import main
+from ocp_elastica.stability import MESH_TOL
 
 
 def _solve(data):
@@ -219,3 +220,45 @@ def test_block_elimination_inertia_and_solve_against_numpy():
         b = rng.standard_normal((m * g + nb, 2))
         x, xb = inertia.solve(one, b[:m * g].reshape(m, g, 2), b[m * g:])
         assert np.allclose(np.concatenate([x.reshape(-1, 2), xb]), np.linalg.solve(K, b), rtol=1e-8, atol=1e-10)
+
+
+def test_mesh_check_flags_a_too_coarse_mesh():
+    # the 2nd pinned–pinned mode on 3 intervals: its energy is within 1e-4 of the closed form and its index is right
+    # (1), but its third eigenvalue is 2e-3 off: the mesh check (6 intervals, the curve interpolated, no solve) must
+    # say so, leave `stable` undecided, and its difference must be the coarse mesh's own eigenvalue error (against
+    # the solution on 64 intervals) to within a factor 2 (the halved mesh's error is 2^(2d) times smaller)
+    from ocp_elastica.mesh import uniform_mesh
+    from ocp_elastica.stability import report, summary
+
+    sol, energy = _pinned_mode(2)
+    p = oe.problem_from_dict(sol.problem)
+    coarse = oe.Solver(p, uniform_mesh(3))
+    assert coarse.solve().energy == pytest.approx(energy, rel=1e-4)
+    s = report(coarse)
+    check = s["mesh_check"]
+    assert s["index"] == check["index"] == 1 and check["intervals"] == 6 and check["point"] == "interpolated"
+    assert not check["converged"] and s["stable"] is None and "NOT mesh-converged" in summary(s)
+    fine = oe.Solver(p, uniform_mesh(64))
+    fine.solve()
+    truth = np.array(report(fine)["eigenvalues"][:3])
+    error = np.max(np.abs(np.array(s["eigenvalues"][:3]) - truth) / np.abs(truth))
+    assert error > MESH_TOL and 0.5 < check["difference"] / error < 2.0
+
+
+@pytest.mark.parametrize("name", ["figure_eight", "rod3d_twisted_ends", "paper_3d_right_stationary"])
+def test_interpolated_mesh_check_equals_the_solved_halved_mesh(name):
+    # the mesh check's refined KKT at the curve interpolated onto the halved mesh against the one at the halved
+    # mesh's own solution: same index and zero modes, eigenvalues to 1e-6 relative (the interpolated curve is off
+    # the halved mesh's solution by its interpolation error, ~tol; the eigenvalues move by as much)
+    from ocp_elastica.mesh import halved
+    from ocp_elastica.stability import report
+
+    p = problem(name)
+    solver = oe.Solver(p)
+    solver.solve()
+    solved = oe.Solver(p, halved(solver.mesh), start=solver)
+    solved.solve()
+    a, b = report(solver)["mesh_check"], report(solver, solved)["mesh_check"]
+    assert a["point"] == "interpolated" and b["point"] == "solved"
+    assert a["converged"] and b["converged"] and a["index"] == b["index"] and a["zero_modes"] == b["zero_modes"]
+    assert np.allclose(a["eigenvalues"], b["eigenvalues"], rtol=1e-6, atol=0)
