@@ -262,3 +262,33 @@ def test_interpolated_mesh_check_equals_the_solved_halved_mesh(name):
     assert a["point"] == "interpolated" and b["point"] == "solved"
     assert a["converged"] and b["converged"] and a["index"] == b["index"] and a["zero_modes"] == b["zero_modes"]
     assert np.allclose(a["eigenvalues"], b["eigenvalues"], rtol=1e-6, atol=0)
+
+
+@pytest.mark.benchmark
+def test_stability_cost_benchmark(capsys):
+    """Prints the README's Stability cost table (one run): per shipped problem, oe.solve with the analysis off, one
+    solve on its final mesh, and stability.report (mesh check interpolated) in the same run, with the ratios."""
+    import time
+
+    from ocp_elastica.stability import report
+
+    rows = []
+    for path in sorted(PROBLEMS.glob("*.toml")):
+        p = oe.load_problem(path).replace(solver__stability=False)
+        t = time.perf_counter()
+        sol = oe.solve(p)
+        solve = time.perf_counter() - t
+        t = time.perf_counter()
+        solver = oe.Solver(p, np.asarray(sol.mesh["edges"]) / sol.length)
+        solver.solve()
+        one = time.perf_counter() - t
+        t = time.perf_counter()
+        s = report(solver)
+        analysis = time.perf_counter() - t
+        rows.append(f"| `{path.stem}` | {s['intervals']} ({s['mesh_check']['intervals']}) | {s['index']} | "
+                    f"{s['mesh_check']['difference']:.0e} | {solve:.2f} | {one:.2f} | {analysis:.2f} | "
+                    f"{analysis / solve:.2f} | {analysis / one:.2f} |")
+        assert s["index"] is not None and s["mesh_check"]["converged"]
+    with capsys.disabled():
+        print("\n| problem | mesh (check) | index | difference | solve s | one-mesh solve s | analysis s | "
+              "÷ solve | ÷ one-mesh solve |\n" + "| --- " * 9 + "|\n" + "\n".join(rows), flush=True)
