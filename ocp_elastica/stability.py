@@ -28,6 +28,7 @@ M-orthogonal complement of the zero modes (their M z as extra rows of the KKT ma
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 import dataclasses
@@ -41,6 +42,7 @@ from .curves import geometry_for
 from .curves.modes import MINIMIZE
 from .transcription import transcribe
 from .collocation import lagrange_basis
+from .mesh import Mesh, halved
 
 CONSTRAINT_TOL = 1e-4  # a symmetry generator satisfies the linearised constraints to this (relative) accuracy
 ZERO_TOL = 1e-6  # |eigenvalue| · L / ϱ_ref below this: a zero mode (symmetry) or, if not a symmetry, degenerate
@@ -100,10 +102,13 @@ def energy_gradient(nlp: dict) -> ca.Function:
     return ca.Function("grad_f", [nlp["x"], nlp["p"]], [ca.gradient(nlp["f"], nlp["x"])])
 
 
-def solver_kkt(solver) -> "KKT | None":
+def solver_kkt(solver, refined: bool = False) -> "KKT | None":
     """:meth:`Solver.kkt <ocp_elastica.solve.Solver.kkt>`: the :class:`KKT` of the minimize-mode NLP of
     ``solver``'s problem and mesh at its last converged solution (None before one). A minimize solver's own NLP
-    is used; a stationary one's is transcribed once and kept in ``solver._energy_nlp`` for its re-solves."""
+    is used; a stationary one's is transcribed once. With ``refined``, the same NLP on the mesh with every
+    interval halved at the solution interpolated onto it (its collocation polynomials at the new nodes, its
+    controls at the new collocation points; no solve): the mesh check's point. The transcriptions are kept in
+    ``solver._energy_nlp`` for its re-solves."""
     raw = solver.warm_trajectory
     if raw is None:
         return None
@@ -113,41 +118,70 @@ def solver_kkt(solver) -> "KKT | None":
     energy = solver.geometry if own else geometry_for(problem)
     model = solver.model if own else energy.model(problem, solver.scale, solver.guess, (raw.start, raw.xe), None)
     if solver._energy_nlp is None:  # one structure per Solver: re-solves and sweeps reuse it (values are in p)
-        if own:
+        solver._energy_nlp = {}
+    built = solver._energy_nlp
+    mesh = halved(solver.mesh) if refined else solver.mesh
+    if refined not in built:
+        if own and not refined:
             nlp, layout, derivatives = solver._own_nlp
         else:
-            nlp, layout, _, derivatives = transcribe(model, solver.scheme, solver.mesh, minimize=True)
-        solver._energy_nlp = (nlp, layout, derivatives, energy_gradient(nlp))
-    nlp, layout, derivatives, gradient = solver._energy_nlp
-    w = layout.join_w(raw.X, raw.xe, solver.geometry.energy_controls(solver, raw, model), np.zeros(0))
-    p = np.concatenate([solver.rho_points, model.boundary_params])
-    return kkt_point(gradient, layout, derivatives, w, p, model, solver.scheme, solver.mesh, solver.scale, problem,
+            nlp, layout, _, derivatives = transcribe(model, solver.scheme, mesh, minimize=True)
+        built[refined] = (nlp, layout, derivatives, energy_gradient(nlp))
+    nlp, layout, derivatives, gradient = built[refined]
+    controls = solver.geometry.energy_controls(solver, raw, model)
+    if refined:
+        grid = Mesh(mesh, solver.scheme)
+        curve = dataclasses.replace(raw, U=controls)
+        w = layout.join_w(curve.states(grid.nodes, derivatives=0)[0], raw.xe, curve.controls(grid.collocation_points),
+                          np.zeros(0))
+        rho = solver.profile.evaluate(problem.length * grid.collocation_points)[0] / solver.scale.stiffness
+    else:
+        w, rho = layout.join_w(raw.X, raw.xe, controls, np.zeros(0)), solver.rho_points
+    p = np.concatenate([rho, model.boundary_params])
+    return kkt_point(gradient, layout, derivatives, w, p, model, solver.scheme, mesh, solver.scale, problem,
                      solver.geometry)
 
 
 def kkt_point(gradient: ca.Function, layout, derivatives: dict, w: np.ndarray, p: np.ndarray, model, scheme,
               mesh: np.ndarray, scale, problem, geometry) -> KKT:
     """The :class:`KKT` of the minimize-mode NLP (its objective's ``gradient`` from :func:`energy_gradient`, its
-    exact ``derivatives`` from the transcription) at ``w`` with parameters ``p``; λ is the least-squares solution of ∇f + Jᵀλ = 0 (normal equations by sparse
-    Cholesky, one step of refinement)."""
+    exact ``derivatives`` from the transcription) at ``w`` with parameters ``p``; λ is the least-squares solution of
+    ∇f + Jᵀλ = 0 (normal equations, rows in interval order so that their matrix is banded, by sparse Cholesky;
+    one step of refinement)."""
     _, jac = derivatives["jac_g"](w, p)
     n_eq = jac.shape[0] - model.n_branch
-    jeq = jac[:n_eq, :]
+    order = _interval_rows(layout, model.n_path, n_eq)
+    jeq = jac[order.tolist(), :]
     grad = gradient(w, p)
     normal = ca.mtimes(jeq, jeq.T)
     lam = -ca.solve(normal, ca.mtimes(jeq, grad), "csparsecholesky")
-    residual = grad + ca.mtimes(jeq.T, lam)
-    lam -= ca.solve(normal, ca.mtimes(jeq, residual), "csparsecholesky")
+    lam -= ca.solve(normal, ca.mtimes(jeq, grad + ca.mtimes(jeq.T, lam)), "csparsecholesky")
     residual = np.asarray(grad + ca.mtimes(jeq.T, lam)).ravel()
-    lam_full = ca.vertcat(lam, ca.DM.zeros(model.n_branch))
+    lam_rows = np.empty(n_eq)
+    lam_rows[order] = np.asarray(lam).ravel()
+    jeq = jac[:n_eq, :]
+    lam_full = ca.vertcat(lam_rows, ca.DM.zeros(model.n_branch))
     upper = Sparse.of(derivatives["hess_lag"](w, p, 1.0, lam_full))
     off = upper.rows != upper.cols
     hessian = Sparse(np.concatenate([upper.rows, upper.cols[off]]), np.concatenate([upper.cols, upper.rows[off]]),
                      np.concatenate([upper.values, upper.values[off]]), upper.shape)
-    return KKT(np.asarray(w, dtype=float).ravel(), np.asarray(lam).ravel(), hessian, Sparse.of(jeq),
+    return KKT(np.asarray(w, dtype=float).ravel(), lam_rows, hessian, Sparse.of(jeq),
                float(np.linalg.norm(residual) / max(np.linalg.norm(np.asarray(grad)), 1e-300)), layout,
                model.n_path, np.asarray(scheme.tau), np.asarray(mesh, dtype=float), scale.length, scale.stiffness,
                problem, geometry)
+
+
+def _interval_rows(layout, n_path: int, n_eq: int) -> np.ndarray:
+    """The equality rows of the transcription interval by interval (each interval's defects, path rows and
+    continuity row), then the boundary and gauge rows: the order in which J Jᵀ is block banded."""
+    nx, N, d = layout.nx, layout.N, layout.d
+    r_cont = nx * N * d
+    r_path = r_cont + nx * N
+    r_bound = r_path + n_path * N * d
+    k = np.arange(N)[:, None]
+    rows = np.hstack([k * nx * d + np.arange(nx * d), r_path + k * n_path * d + np.arange(n_path * d),
+                      r_cont + k * nx + np.arange(nx)])
+    return np.concatenate([rows.ravel(), np.arange(r_bound, n_eq)])
 
 
 # ----------------------------------------------------------------------------- per-interval blocks
@@ -205,9 +239,9 @@ def _intervals(kkt: KKT) -> _Intervals:
     if np.any(~nxt & (k_col != k_row)):
         raise ValueError("the Jacobian does not have the transcription's interval structure")
     local = np.zeros((N, n_dp + nx, n_loc))
-    np.add.at(local, (k_row[~nxt], l_row[~nxt], l_col[~nxt]), v[~nxt])
+    local[k_row[~nxt], l_row[~nxt], l_col[~nxt]] = v[~nxt]  # the triplets are distinct entries
     nextb = np.zeros((N, nx, nx))
-    np.add.at(nextb, (k_row[nxt], l_row[nxt] - n_dp, l_col[nxt]), v[nxt])
+    nextb[k_row[nxt], l_row[nxt] - n_dp, l_col[nxt]] = v[nxt]
     A, B = local[:, :n_dp, nx:], local[:, :n_dp, :nx]
     Q, R = np.linalg.qr(np.swapaxes(A, 1, 2), mode="complete")  # Aᵀ = Q R: A = R₁ᵀ Q₁ᵀ, null(A) = span Q₂
     diag = np.abs(np.diagonal(R[:, :n_dp, :], axis1=1, axis2=2))
@@ -220,7 +254,7 @@ def _intervals(kkt: KKT) -> _Intervals:
     kc, lc = _local_columns(kkt, H.cols)
     same = (kr == kc) & (kr < N)
     hloc = np.zeros((N, n_loc, n_loc))
-    np.add.at(hloc, (kr[same], lr[same], lc[same]), H.values[same])
+    hloc[kr[same], lr[same], lc[same]] = H.values[same]
     x, wq = np.polynomial.legendre.leggauss(d + 1)
     basis = lagrange_basis(kkt.tau, 0.5 * (x + 1.0))
     m_ref = basis @ np.diag(0.5 * wq) @ basis.T
@@ -380,10 +414,14 @@ class _Banded:
         correction (Euclidean norm in v)."""
         x0, nu, xe = _interval_coordinates(self.kkt, self.iv, g)
         v = np.concatenate([np.concatenate([x0, nu], axis=1).ravel(), xe])[:, None]
-        eye = np.broadcast_to(np.eye(self.n), self.h.shape)
-        f = inertia.factorise(*self.matrix(eye, np.zeros_like(self.hx), np.eye(self.nx), np.zeros((self.size, 0))))
         cont, bound = self.residual(v)
-        return (v + self.solve(f, np.zeros_like(v), -cont, -bound))[:, 0]
+        return (v + self.solve(self._projector, np.zeros_like(v), -cont, -bound))[:, 0]
+
+    @functools.cached_property
+    def _projector(self) -> inertia.Factorisation:
+        """The factorised KKT matrix of the identity: the smallest correction onto the constraints."""
+        eye = np.broadcast_to(np.eye(self.n), self.h.shape)
+        return inertia.factorise(*self.matrix(eye, np.zeros_like(self.hx), np.eye(self.nx), np.zeros((self.size, 0))))
 
 
 def _ritz(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -399,6 +437,17 @@ def _ritz(A: np.ndarray, B: np.ndarray) -> np.ndarray:
         return np.linalg.eigvalsh(W.T @ (0.5 * (A + A.T)) @ W)
 
 
+def _orthonormal(V: np.ndarray, floor: float) -> np.ndarray:
+    """An orthonormal basis of the columns of ``V`` from the eigen-decomposition of their Gram matrix, without
+    the directions whose squared length is below ``floor``: only matrix products on the tall side. (LAPACK's
+    Householder QR of these blocks runs 100× slower than on random data of the same shape.)"""
+    if V.shape[1] == 0:
+        return V
+    s, U = np.linalg.eigh(V.T @ V)
+    keep = s > floor
+    return V @ (U[:, keep] / np.sqrt(s[keep]))
+
+
 def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6, steps: int = 16) -> tuple[np.ndarray, bool]:
     """The smallest eigenvalues of the pencil (H, M) on the constraints' null space by Rayleigh–Ritz on the block
     Krylov space of the shift-and-invert operator (H − σM)⁻¹M (``f``: the factorised KKT matrix of H − σM, σ below
@@ -409,9 +458,15 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
     A, B = np.zeros((0, 0)), np.zeros((0, 0))  # Qᵀ H Q and Qᵀ M Q, grown by the new block's rows and columns
     previous = None
     for _ in range(steps):
+        # the new directions: the parts of the unit columns orthogonal to Q (twice, for rounding) longer than 1e-6,
+        # orthonormalised twice (the second time to rounding); none left: the space is invariant
+        V = V / np.maximum(np.linalg.norm(V, axis=0), 1e-300)
         for _ in range(2):
             V = V - Q @ (Q.T @ V)
-        V = np.linalg.qr(V)[0]
+        V = _orthonormal(V, 1e-12)
+        V = _orthonormal(V - Q @ (Q.T @ V), 0.5)
+        if V.shape[1] == 0:
+            return (vals, True) if previous is not None else (np.zeros(0), False)
         MV = space.mv(V)
         A, B = (np.block([[P, Q.T @ PV], [PV.T @ Q, V.T @ PV]]) for P, PV in ((A, space.hv(V)), (B, MV)))
         Q = np.hstack([Q, V])
@@ -424,24 +479,32 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
     return vals, False
 
 
-def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True) -> dict:
+def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest: float | None = None,
+                     symmetries: bool = True) -> dict:
     """:func:`analyse` by inertia counts: index = (negative eigenvalues of the KKT matrix of H + ε·M, ε = ZERO_TOL,
     with the zero modes' M-orthogonality as extra rows) − (independent rows); the smallest eigenvalues by
     :func:`_krylov` at −ε (again below the lowest Ritz value if they do not converge), checked by a count at the
     first gap after them
     (every eigenvalue below it found; skipped with ``verify`` false, and ``degenerate`` is then None); ``degenerate``:
-    those within ZERO_TOL of 0."""
+    those within ZERO_TOL of 0. ``lowest``: an estimate of the smallest eigenvalue (scaled units; the solution
+    mesh's, for the mesh check): with a positive index the first shift goes below it. Without ``symmetries`` no
+    zero modes are sought: their eigenvalues (≈ 0) are among the smallest returned."""
     space = _Banded(kkt)
-    modes, zero = _zero_modes(kkt, space.coordinates, space.forms, space.size)
+    modes, zero = (_zero_modes(kkt, space.coordinates, space.forms, space.size) if symmetries
+                   else (np.zeros((space.size, 0)), []))
     rows = space.mv(modes)
     f = space.shifted(-ZERO_TOL, rows)
     index = int(space.below(f, rows))
     dimension = space.size - space.n_rows + int(f.null)  # f.null: dependent constraint rows
     want = min(want, dimension - len(zero))
-    vals, converged = _krylov(space, f, want)
+    if index and lowest is not None and lowest < -ZERO_TOL:  # far below the shift, as on the solution's mesh
+        start, converged = lowest, False
+    else:  # with negative eigenvalues, a few steps to locate them (the count says whether any lie below 0)
+        vals, converged = _krylov(space, f, want, steps=16 if index == 0 else 4)
+        start = vals[0]
     if not converged:  # eigenvalues far below the shift: shift below the lowest Ritz value (counts say when)
         for step in 0.05 * 4.0 ** np.arange(6):
-            sigma = vals[0] - step * max(abs(vals[0]), 1.0)
+            sigma = start - step * max(abs(start), 1.0)
             f = space.shifted(sigma, rows)
             if space.below(f, rows) == 0:
                 break
@@ -650,27 +713,31 @@ def dense_analysis(kkt: KKT) -> dict:
             "method": "dense", "all_eigenvalues": vals}
 
 
-def analyse(kkt: KKT, want: int = REPORTED, verify: bool = True) -> dict:
+def analyse(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest: float | None = None,
+            symmetries: bool = True) -> dict:
     """The index, the ``want`` smallest eigenvalues (energy units, directions with (1/L)∫|δT|² ds = 1) and the
     zero modes of the second variation at ``kkt``: the index by the inertia of the KKT matrix (block elimination
     over the mesh intervals), the eigenvalues by shift-and-invert, checked by one more inertia count (``verify``);
     the dense reduction (:func:`dense_analysis`) when the elimination meets a singular pivot (``method`` says
-    which)."""
+    which). ``lowest``: an estimate of the smallest eigenvalue in energy units (where the shift-and-invert starts
+    when the index is positive); without ``symmetries`` the zero modes are not sought (their ≈ 0 eigenvalues are
+    among those returned)."""
+    unit = kkt.stiffness / kkt.length
     with inertia.one_blas_thread():
         try:
-            out = _sparse_analysis(kkt, want, verify)
+            out = _sparse_analysis(kkt, want, verify, None if lowest is None else lowest / unit, symmetries)
         except inertia.SingularPivot as exc:
             out = {**dense_analysis(kkt), "method": f"dense ({exc})"}
             out.pop("all_eigenvalues")
-    unit = kkt.stiffness / kkt.length
     return {**out, "eigenvalues": (np.asarray(out["eigenvalues"]) * unit).tolist(),
             "stationarity": kkt.stationarity, "intervals": int(kkt.layout.N)}
 
 
 def report(solver, refined=None) -> dict | None:
-    """``Solution.stability`` of ``solver``'s last solution: :func:`analyse` on its mesh and on ``refined`` (a
-    solved Solver of the same problem on a finer mesh; default: every interval halved, warm-started), compared.
-    None when the solve did not converge."""
+    """``Solution.stability`` of ``solver``'s last solution: :func:`analyse` on its mesh and on a refined one,
+    compared (the mesh check). The refined mesh is ``refined``'s (a solved Solver of the same problem on a finer
+    mesh) or by default the solution's with every interval halved, at the solution interpolated onto it
+    (:func:`solver_kkt` with ``refined``: no solve). None when the solve did not converge."""
     t0 = time.perf_counter()
     kkt = solver.kkt()
     if kkt is None:
@@ -680,30 +747,28 @@ def report(solver, refined=None) -> dict | None:
     except (ValueError, IndexError, np.linalg.LinAlgError) as exc:
         return {"index": None, "stable": None, "eigenvalues": [], "zero_modes": [], "mesh_check": None,
                 "message": f"not computed: {exc}", "seconds": time.perf_counter() - t0}
-    if refined is None:
-        from .refinement import halved
-        from .solve import Solver
-
-        refined = Solver(solver.problem, halved(solver.mesh), start=solver)
-        refined.solve()
-    fine_kkt = refined.kkt()
     fine = None
-    if fine_kkt is not None:
-        try:
-            fine = analyse(fine_kkt, want=3, verify=False)  # what the comparison needs
-        except (ValueError, IndexError, np.linalg.LinAlgError):
-            fine = None
+    try:
+        fine_kkt = solver_kkt(solver, refined=True) if refined is None else refined.kkt()
+        if fine_kkt is not None:
+            # what the comparison needs: the index, the three smallest eigenvalues, the zero modes (sought only
+            # where the solution mesh has some; a zero eigenvalue elsewhere is among the three and counted)
+            fine = analyse(fine_kkt, want=3, verify=False, symmetries=bool(main["zero_modes"]),
+                           lowest=main["eigenvalues"][0] if main["eigenvalues"] else None)
+    except (ValueError, IndexError, np.linalg.LinAlgError):
+        fine = None
     unit = kkt.stiffness / kkt.length
     check = None
     if fine is not None:
-        n = min(3, len(main["eigenvalues"]), len(fine["eigenvalues"]))
-        a, b = np.array(main["eigenvalues"][:n]), np.array(fine["eigenvalues"][:n])
+        values = [v for v in fine["eigenvalues"] if abs(v) > ZERO_TOL * unit]
+        zeros = len(fine["zero_modes"]) + len(fine["eigenvalues"]) - len(values)
+        n = min(3, len(main["eigenvalues"]), len(values))
+        a, b = np.array(main["eigenvalues"][:n]), np.array(values[:n])
         diff = float(np.max(np.abs(a - b) / np.maximum(np.maximum(np.abs(a), np.abs(b)), unit))) if n else 0.0
-        agree = (main["index"] == fine["index"] and len(main["zero_modes"]) == len(fine["zero_modes"])
-                 and diff <= MESH_TOL)
-        check = {"intervals": fine["intervals"], "index": fine["index"], "eigenvalues": fine["eigenvalues"],
-                 "zero_modes": len(fine["zero_modes"]), "difference": diff, "tolerance": MESH_TOL,
-                 "converged": bool(agree)}
+        agree = main["index"] == fine["index"] and len(main["zero_modes"]) == zeros and diff <= MESH_TOL
+        check = {"intervals": fine["intervals"], "index": fine["index"], "eigenvalues": values[:3],
+                 "zero_modes": zeros, "difference": diff, "tolerance": MESH_TOL,
+                 "converged": bool(agree), "point": "interpolated" if refined is None else "solved"}
     # undecided when the index is not mesh-converged or a zero eigenvalue is not explained by a symmetry
     stable = None
     if check is not None and check["converged"]:

@@ -14,6 +14,7 @@ from scipy.optimize import brentq
 import ocp_elastica as oe
 from conftest import PROBLEMS, problem
 from ocp_elastica.cli import main
+from ocp_elastica.stability import MESH_TOL
 
 
 def _solve(data):
@@ -219,3 +220,75 @@ def test_block_elimination_inertia_and_solve_against_numpy():
         b = rng.standard_normal((m * g + nb, 2))
         x, xb = inertia.solve(one, b[:m * g].reshape(m, g, 2), b[m * g:])
         assert np.allclose(np.concatenate([x.reshape(-1, 2), xb]), np.linalg.solve(K, b), rtol=1e-8, atol=1e-10)
+
+
+def test_mesh_check_flags_a_too_coarse_mesh():
+    # the 2nd pinned–pinned mode on 3 intervals: its energy is within 1e-4 of the closed form and its index is right
+    # (1), but its third eigenvalue is 2e-3 off: the mesh check (6 intervals, the curve interpolated, no solve) must
+    # say so, leave `stable` undecided, and its difference must be the coarse mesh's own eigenvalue error (against
+    # the solution on 64 intervals) to within a factor 2 (the halved mesh's error is 2^(2d) times smaller)
+    from ocp_elastica.mesh import uniform_mesh
+    from ocp_elastica.stability import report, summary
+
+    sol, energy = _pinned_mode(2)
+    p = oe.problem_from_dict(sol.problem)
+    coarse = oe.Solver(p, uniform_mesh(3))
+    assert coarse.solve().energy == pytest.approx(energy, rel=1e-4)
+    s = report(coarse)
+    check = s["mesh_check"]
+    assert s["index"] == check["index"] == 1 and check["intervals"] == 6 and check["point"] == "interpolated"
+    assert not check["converged"] and s["stable"] is None and "NOT mesh-converged" in summary(s)
+    fine = oe.Solver(p, uniform_mesh(64))
+    fine.solve()
+    truth = np.array(report(fine)["eigenvalues"][:3])
+    error = np.max(np.abs(np.array(s["eigenvalues"][:3]) - truth) / np.abs(truth))
+    assert error > MESH_TOL and 0.5 < check["difference"] / error < 2.0
+
+
+@pytest.mark.parametrize("name", ["figure_eight", "rod3d_twisted_ends", "paper_3d_right_stationary"])
+def test_interpolated_mesh_check_equals_the_solved_halved_mesh(name):
+    # the mesh check's refined KKT at the curve interpolated onto the halved mesh against the one at the halved
+    # mesh's own solution: same index and zero modes, eigenvalues to 1e-6 relative (the interpolated curve is off
+    # the halved mesh's solution by its interpolation error, ~tol; the eigenvalues move by as much)
+    from ocp_elastica.mesh import halved
+    from ocp_elastica.stability import report
+
+    p = problem(name)
+    solver = oe.Solver(p)
+    solver.solve()
+    solved = oe.Solver(p, halved(solver.mesh), start=solver)
+    solved.solve()
+    a, b = report(solver)["mesh_check"], report(solver, solved)["mesh_check"]
+    assert a["point"] == "interpolated" and b["point"] == "solved"
+    assert a["converged"] and b["converged"] and a["index"] == b["index"] and a["zero_modes"] == b["zero_modes"]
+    assert np.allclose(a["eigenvalues"], b["eigenvalues"], rtol=1e-6, atol=0)
+
+
+@pytest.mark.benchmark
+def test_stability_cost_benchmark(capsys):
+    """Prints the README's Stability cost table (one run): per shipped problem, oe.solve with the analysis off, one
+    solve on its final mesh, and stability.report (mesh check interpolated) in the same run, with the ratios."""
+    import time
+
+    from ocp_elastica.stability import report
+
+    rows = []
+    for path in sorted(PROBLEMS.glob("*.toml")):
+        p = oe.load_problem(path).replace(solver__stability=False)
+        t = time.perf_counter()
+        sol = oe.solve(p)
+        solve = time.perf_counter() - t
+        t = time.perf_counter()
+        solver = oe.Solver(p, np.asarray(sol.mesh["edges"]) / sol.length)
+        solver.solve()
+        one = time.perf_counter() - t
+        t = time.perf_counter()
+        s = report(solver)
+        analysis = time.perf_counter() - t
+        rows.append(f"| `{path.stem}` | {s['intervals']} ({s['mesh_check']['intervals']}) | {s['index']} | "
+                    f"{s['mesh_check']['difference']:.0e} | {solve:.2f} | {one:.2f} | {analysis:.2f} | "
+                    f"{analysis / solve:.2f} | {analysis / one:.2f} |")
+        assert s["index"] is not None and s["mesh_check"]["converged"]
+    with capsys.disabled():
+        print("\n| problem | mesh (check) | index | difference | solve s | one-mesh solve s | analysis s | "
+              "÷ solve | ÷ one-mesh solve |\n" + "| --- " * 9 + "|\n" + "\n".join(rows), flush=True)
