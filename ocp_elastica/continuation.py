@@ -50,7 +50,7 @@ QUICK = 3  # corrector iterations that count as quick (the step grows)
 MIN_COSINE = 0.9  # consecutive tangents closer than this angle (≈ 26°), else the step shrinks
 MAX_OFFSET = 0.25  # the corrector may move at most this fraction of the step away from the predictor
 FOLD_ITERATIONS = 12  # secant iterations that locate a fold (each a corrector, no re-solve)
-BIFURCATION_ITERATIONS = 3  # secant iterations that locate an index change (each a certified point and its index)
+BIFURCATION_ITERATIONS = 8  # secant iterations that locate an index change (each a certified point and its index)
 CONSTANTS = ("a1", "a2", "a3", "b1", "b2", "b3", "c", "mu")
 
 
@@ -421,25 +421,29 @@ class _Runner:
         start = _start_state(self)
         if start is None:
             return
+        self._check_last(self._follow(start))
+
+    def _follow(self, start: _State) -> _State:
+        """Step from ``start`` until the branch stops (its reason set); the last accepted state."""
         state = start
         while True:
             checkpoint("continuation")
             if len(self.branch.points) >= self.max_points:
                 self.branch.reason = (f"stopped after {self.max_points} points at {self.par.name} = {state.lam:.6g} "
                                       "without reaching the target (raise max_points or --max-step)")
-                return
+                return state
             done = self._advance(state)
             if done is None:
-                return
+                return state
             state, finished = done
             if finished:
                 self.branch.reached = True
                 self.branch.reason = f"reached {self.par.name} = {self.target:g}"
-                return
+                return state
             if self._closed(start, state):
                 self.branch.reason = (f"the branch is a closed loop: it came back to the start without reaching "
                                       f"{self.par.name} = {self.target:g} (the target is not on this branch)")
-                return
+                return state
 
     def _closed(self, start: _State, state: _State) -> bool:
         """Whether the last step came back to the start: within half a step of it, after a fold."""
@@ -510,8 +514,10 @@ class _Runner:
             return None
         return w, lam, its, new_tangent
 
-    def _certify(self, w: np.ndarray, lam: float) -> tuple[Solution, list]:
-        """The Ipopt re-solve at λ warm from w (the point's Solution and certificate) and its stability."""
+    def _certify(self, w: np.ndarray, lam: float, check: bool = False) -> tuple[Solution, list]:
+        """The Ipopt re-solve at λ warm from w (the point's Solution and certificate) and its stability: with
+        ``check`` the full report with the mesh check on the halved mesh (the start, each event, the last point),
+        else the index and smallest eigenvalues on the solution's mesh only (:func:`_mesh_stability`)."""
         from . import stability
 
         problem = self.par.unchecked_at(lam)
@@ -524,15 +530,27 @@ class _Runner:
                                       f"{self.par.name} = {lam:g}")
         eig: list = []
         if self.stability and sol.status == "solved":
-            # the mesh check's solve starts from this point (interpolated), not from its own previous one,
-            # which may lie on the other branch after a fold
-            self.fine._reparametrise(problem)
-            self.fine._warm = self.fine._interpolated_w(self.solver.warm_trajectory)
-            self.fine.solve()
-            st = stability.report(self.solver, self.fine)
+            if check:
+                # the mesh check's solve starts from this point (interpolated), not from its own previous one,
+                # which may lie on the other branch after a fold
+                self.fine._reparametrise(problem)
+                self.fine._warm = self.fine._interpolated_w(self.solver.warm_trajectory)
+                self.fine.solve()
+                st = stability.report(self.solver, self.fine)
+            else:
+                st = _mesh_stability(self.solver)
             sol = dataclasses.replace(sol, stability=st)
             eig = list((st or {}).get("eigenvalues") or [])
         return sol, eig
+
+    def _check_last(self, state: _State) -> None:
+        """Re-solve the branch's last point with the full stability report (mesh check included)."""
+        last = self.branch.points[-1]
+        if not self.stability or last is not state.point or last.kind == "start" or last.status != "solved":
+            return
+        sol, eig = self._certify(state.w, state.lam, check=True)
+        if sol.status == "solved":
+            state.point.solution, state.eigenvalues = sol, eig
 
     def _accept(self, point: BranchPoint) -> None:
         self.branch.points.append(point)
@@ -610,7 +628,7 @@ def _start_state(runner: "_Runner") -> _State | None:
     w = solver._warm.copy()
     tol = runner._newton_tol()
     runner.tol = tol
-    sol, eig = runner._certify(w, runner.par.start)
+    sol, eig = runner._certify(w, runner.par.start, check=True)
     tangent = runner.bordered.tangent(w, runner.par.start, (np.zeros_like(w), runner.direction))
     # the first step moves the parameter by |to − start|/steps; by default no step is longer
     runner.h = runner.first / max(abs(tangent[1]), 1e-3)
@@ -641,7 +659,7 @@ def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eige
         tangent = runner.bordered.tangent(w, lam, old.tangent)
         certified = None if eigen is None else runner._certify(w, lam)
         value = tangent[1] if eigen is None else _eigen(certified[1], eigen)
-        found = (w, lam, its, tangent, s, certified)
+        found = (w, lam, its, tangent, s)
         if value is None:
             break
         if value * fa > 0:
@@ -654,9 +672,34 @@ def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eige
             break
     if found is None:
         return None
-    w, lam, its, tangent, s, certified = found
-    sol, eig = certified if certified is not None else runner._certify(w, lam)
+    w, lam, its, tangent, s = found
+    sol, eig = runner._certify(w, lam, check=True)  # the located point with its mesh check
     return _State(w, lam, tangent, BranchPoint(lam, sol, "point", tangent[1], old.point.s + s, s, its), eig)
+
+
+def _mesh_stability(solver) -> dict | None:
+    """``Solution.stability`` of a point between a branch's mesh-checked ones: the index (inertia count), the
+    smallest eigenvalues and the zero modes on the solution's mesh only (:func:`ocp_elastica.stability.analyse`
+    without its verifying count), ``mesh_check`` null; ``degenerate`` counts the computed eigenvalues within
+    ZERO_TOL of 0, and ``stable`` follows from the index (null when such an eigenvalue is left)."""
+    from . import stability
+
+    t0 = time.perf_counter()
+    kkt = solver.kkt()
+    if kkt is None:
+        return None
+    try:
+        out = stability.analyse(kkt, verify=False)
+    except (ValueError, IndexError, np.linalg.LinAlgError) as exc:
+        return {"index": None, "stable": None, "eigenvalues": [], "zero_modes": [], "mesh_check": None,
+                "message": f"not computed: {exc}", "seconds": time.perf_counter() - t0}
+    unit = kkt.stiffness / kkt.length
+    near = sum(abs(v) <= stability.ZERO_TOL * unit for v in out["eigenvalues"])
+    stable = False if out["index"] > 0 else (True if near == 0 else None)
+    return {**out, "degenerate": near, "stable": stable, "mesh_check": None,
+            "normalisation": "(1/L)∫₀ᴸ|δT|² ds = 1; eigenvalues = δ²B in energy units",
+            "seconds": time.perf_counter() - t0}
+
 
 def _eigen(eigenvalues: list, n: int) -> float | None:
     """The (n+1)-th smallest eigenvalue, the one that crosses zero when the index goes from n to n+1."""

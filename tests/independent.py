@@ -18,6 +18,7 @@ to compare with their tolerances.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -224,3 +225,84 @@ def assert_agrees(sol, position_tol: float | None = None) -> dict:
         if key in r:
             assert r[key] <= bound, f"{sol.name}: independent {key} difference {r[key]:.3g} > {bound:.3g} ({r})"
     return r
+
+
+# ----------------------------------------------------------------------------------------- second variation
+# An independent discretisation of planar open rods and of their second variation (numpy and scipy only): the
+# curve as its tangent angle θ(s) at N + 1 equally spaced points, B = ½∫ϱθ'² ds by the midpoint rule on the
+# differences, the end gap ∫(cos θ, sin θ) ds by the trapezoid rule (both O(h²)); clamped ends fix θ there,
+# pinned ends leave it free (the natural condition ϱθ' = 0 comes out of the discrete stationarity).
+
+
+@dataclass
+class ThetaRod:
+    """A stationary planar rod on the θ grid: ``theta`` at the N + 1 points s_i = iL/N, the end-gap multipliers
+    ``a`` (∇B = a₁∇X + a₂∇Y with X, Y the end gap's components), its energy and Newton's last residual."""
+
+    s: np.ndarray
+    theta: np.ndarray
+    a: np.ndarray
+    energy: float
+    residual: float
+
+
+def _theta_parts(rho: Callable, length: float, n: int):
+    s = np.linspace(0.0, length, n + 1)
+    h = length / n
+    r = np.asarray(rho(0.5 * (s[1:] + s[:-1])), dtype=float)  # ϱ at the midpoints
+    w = np.full(n + 1, h)
+    w[[0, -1]] = 0.5 * h  # trapezoid weights
+    K = np.zeros((n + 1, n + 1))
+    i = np.arange(n)
+    np.add.at(K, (i, i), r / h)
+    np.add.at(K, (i + 1, i + 1), r / h)
+    np.add.at(K, (i, i + 1), -r / h)
+    np.add.at(K, (i + 1, i), -r / h)
+    return s, w, r, K
+
+
+def theta_rod(rho: Callable, length: float, n: int, gap: tuple[float, float], theta: np.ndarray,
+              clamped: tuple[bool, bool], a: np.ndarray | None = None, tol: float = 1e-12) -> ThetaRod:
+    """Newton on the stationarity of B − a·(∫(cos θ, sin θ) − gap) over θ (the clamped ends' values kept
+    from ``theta``, the N + 1 initial values) and a; raises RuntimeError when it does not converge."""
+    s, w, r, K = _theta_parts(rho, length, n)
+    free = np.ones(n + 1, dtype=bool)
+    free[0], free[-1] = not clamped[0], not clamped[1]
+    th = np.asarray(theta, dtype=float).copy()
+    a = np.zeros(2) if a is None else np.asarray(a, dtype=float).copy()
+    g = np.asarray(gap, dtype=float)
+    m = int(free.sum())
+    for _ in range(60):
+        J = np.vstack([-w * np.sin(th), w * np.cos(th)])[:, free]  # ∇X, ∇Y
+        grad = (K @ th)[free] - J.T @ a
+        c = np.array([w @ np.cos(th), w @ np.sin(th)]) - g
+        F = np.concatenate([grad, c])
+        res = float(np.max(np.abs(F)))
+        if res <= tol:
+            return ThetaRod(s, th, a, float(0.5 * np.sum(r * np.diff(th) ** 2) / (length / n)), res)
+        H = K[np.ix_(free, free)] + np.diag((a[0] * w * np.cos(th) + a[1] * w * np.sin(th))[free])
+        A = np.block([[H, -J.T], [J, np.zeros((2, 2))]])
+        step = np.linalg.solve(A, -F)
+        th[free] += step[:m]
+        a += step[m:]
+    raise RuntimeError(f"theta_rod: Newton did not converge (residual {res:.3g})")
+
+
+def theta_second_variation(rho: Callable, length: float, rod: ThetaRod, clamped: tuple[bool, bool],
+                           count: int = 4) -> np.ndarray:
+    """The ``count`` smallest eigenvalues of the second variation of B at the stationary ``rod`` on the
+    linearised end-gap constraints (and the clamped ends): Zᵀ(∇²_θ Lagrangian)Z against the mass of the
+    tangent's variation (1/L)∫δθ² ds (trapezoid), Z an orthonormal basis of the constraints' null space; energy
+    units, directions normalised as the package's report does (so the two can be compared)."""
+    from scipy.linalg import eigh, null_space
+
+    n = len(rod.theta) - 1
+    s, w, r, K = _theta_parts(rho, length, n)
+    free = np.ones(n + 1, dtype=bool)
+    free[0], free[-1] = not clamped[0], not clamped[1]
+    th, a = rod.theta, rod.a
+    H = K + np.diag(a[0] * w * np.cos(th) + a[1] * w * np.sin(th))
+    J = np.vstack([-w * np.sin(th), w * np.cos(th)])
+    Z = null_space(J[:, free])
+    Hf, Mf = H[np.ix_(free, free)], np.diag(w[free] / length)
+    return eigh(Z.T @ Hf @ Z, Z.T @ Mf @ Z, eigvals_only=True, subset_by_index=[0, count - 1])
