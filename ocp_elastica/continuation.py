@@ -656,7 +656,9 @@ def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eige
         if got is None:
             break
         w, lam, its = got
-        tangent = runner.bordered.tangent(w, lam, old.tangent)
+        # at a bifurcation the kernel of [∂g/∂w, ∂g/∂λ] is two-dimensional (two branches cross): the branch
+        # passes through along the step's tangent
+        tangent = runner.bordered.tangent(w, lam, old.tangent) if eigen is None else old.tangent
         certified = None if eigen is None else runner._certify(w, lam)
         value = tangent[1] if eigen is None else _eigen(certified[1], eigen)
         found = (w, lam, its, tangent, s)

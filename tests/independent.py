@@ -261,13 +261,19 @@ def _theta_parts(rho: Callable, length: float, n: int):
     return s, w, r, K
 
 
+def _free(n: int, clamped: tuple[bool, bool]) -> np.ndarray:
+    """The grid points whose θ is unknown: all but the clamped ends."""
+    free = np.ones(n + 1, dtype=bool)
+    free[0], free[-1] = not clamped[0], not clamped[1]
+    return free
+
+
 def theta_rod(rho: Callable, length: float, n: int, gap: tuple[float, float], theta: np.ndarray,
               clamped: tuple[bool, bool], a: np.ndarray | None = None, tol: float = 1e-12) -> ThetaRod:
     """Newton on the stationarity of B − a·(∫(cos θ, sin θ) − gap) over θ (the clamped ends' values kept
     from ``theta``, the N + 1 initial values) and a; raises RuntimeError when it does not converge."""
     s, w, r, K = _theta_parts(rho, length, n)
-    free = np.ones(n + 1, dtype=bool)
-    free[0], free[-1] = not clamped[0], not clamped[1]
+    free = _free(n, clamped)
     th = np.asarray(theta, dtype=float).copy()
     a = np.zeros(2) if a is None else np.asarray(a, dtype=float).copy()
     g = np.asarray(gap, dtype=float)
@@ -294,15 +300,14 @@ def theta_second_variation(rho: Callable, length: float, rod: ThetaRod, clamped:
     linearised end-gap constraints (and the clamped ends): Zᵀ(∇²_θ Lagrangian)Z against the mass of the
     tangent's variation (1/L)∫δθ² ds (trapezoid), Z an orthonormal basis of the constraints' null space; energy
     units, directions normalised as the package's report does (so the two can be compared)."""
-    from scipy.linalg import eigh, null_space
-
     n = len(rod.theta) - 1
     s, w, r, K = _theta_parts(rho, length, n)
-    free = np.ones(n + 1, dtype=bool)
-    free[0], free[-1] = not clamped[0], not clamped[1]
+    free = _free(n, clamped)
     th, a = rod.theta, rod.a
     H = K + np.diag(a[0] * w * np.cos(th) + a[1] * w * np.sin(th))
-    J = np.vstack([-w * np.sin(th), w * np.cos(th)])
-    Z = null_space(J[:, free])
-    Hf, Mf = H[np.ix_(free, free)], np.diag(w[free] / length)
-    return eigh(Z.T @ Hf @ Z, Z.T @ Mf @ Z, eigvals_only=True, subset_by_index=[0, count - 1])
+    J = np.vstack([-w * np.sin(th), w * np.cos(th)])[:, free]
+    Z = np.linalg.qr(J.T, mode="complete")[0][:, 2:]  # orthonormal basis of the null space of J
+    A = Z.T @ H[np.ix_(free, free)] @ Z
+    C = np.linalg.cholesky(Z.T @ (w[free, None] / length * Z))
+    Ci = np.linalg.inv(C)
+    return np.linalg.eigvalsh(Ci @ A @ Ci.T)[:count]
