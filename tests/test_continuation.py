@@ -93,10 +93,12 @@ def test_fold_in_the_end_height_agrees_with_the_index_change():
     first = branch.points[0].solution.stability["eigenvalues"][0]
     assert abs(fold.point.solution.stability["eigenvalues"][0]) <= 1e-6 * first
     assert fold.point.status == "solved" and fold.point.kind == "fold"
-    # past the fold the curve is a saddle, and its mesh check (halved mesh, started from it) says the same
+    # past the fold the curve is a saddle, and the mesh check at the last point (halved mesh, started from it)
+    # says the same (the points between the start, the events and the last one are analysed on their own mesh)
     beyond = [p for p in branch.points[fold.between[1]:]]
     assert beyond and all(p.index == 1 and p.solution.stability["stable"] is False for p in beyond)
-    assert all(p.solution.stability["mesh_check"]["converged"] for p in beyond)
+    last = branch.points[-1].solution.stability["mesh_check"]
+    assert last["converged"] and last["index"] == 1
     assert not branch.reached and "after 8 points" in branch.reason
 
 
