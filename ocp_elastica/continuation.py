@@ -262,16 +262,46 @@ class _Bordered:
         self.g = g_of
         self.bordered = ca.Function("bordered", [w, p, t, c, cl, b], [ca.solve(A, b, "csparse")])
         self.g_all = ca.Function("g_all", [w, p], [g])
+        self.line: tuple[float, np.ndarray, np.ndarray] | None = None  # see fit_line
 
     def values(self, lam: float) -> np.ndarray:
-        """p(λ): ϱ̂ at the collocation points and the boundary values of the problem at λ."""
+        """p(λ): ϱ̂ at the collocation points and the boundary values of the problem at λ (on the line found by
+        :meth:`fit_line` when p is affine in λ, else evaluated; either way the Solver's own parameters are not
+        changed: the re-solve at a point binds its problem itself)."""
+        if self.line is not None:
+            lam0, p0, dp = self.line
+            return p0 + (lam - lam0) * dp
+        return self._evaluate(lam)
+
+    def _evaluate(self, lam: float) -> np.ndarray:
         self.solver._reparametrise(self.par.unchecked_at(lam))
         return np.concatenate([self.solver.rho_points, self.solver.model.boundary_params])
 
     def slope(self, lam: float) -> np.ndarray:
-        """dp/dλ by central differences (p(λ) is a numpy evaluation of the stiffness and end values)."""
+        """dp/dλ: the line's, or by central differences (p(λ) is a numpy evaluation of the stiffness and end
+        values)."""
+        if self.line is not None:
+            return self.line[2]
         h = 1e-6 * max(1.0, abs(lam))
-        return (self.values(lam + h) - self.values(lam - h)) / (2 * h)
+        return (self._evaluate(lam + h) - self._evaluate(lam - h)) / (2 * h)
+
+    def fit_line(self, lam0: float, target: float) -> None:
+        """Use p(λ) = p(λ₀) + (λ − λ₀)·dp/dλ from now on, dp/dλ the secant from λ₀ to the target, when that line
+        reproduces p to rounding (1e-12 of max|p|) halfway and half a span beyond both ends (end positions,
+        amplitudes, offsets and table values enter p linearly): the corrector then evaluates no stiffness
+        profile. The Solver is left bound to λ₀."""
+        span = target - lam0
+        p0 = self._evaluate(lam0)
+        dp = (self._evaluate(target) - p0) / span
+        scale = max(1.0, float(np.max(np.abs(p0))))
+        try:
+            off = max(float(np.max(np.abs(self._evaluate(lam) - p0 - (lam - lam0) * dp)))
+                      for lam in (lam0 + 0.5 * span, target + 0.5 * span, lam0 - 0.5 * span))
+        except (ValueError, ArithmeticError):  # a value beyond the ends that the profile cannot take
+            off = math.inf
+        if off <= 1e-12 * scale:
+            self.line = (lam0, p0, dp)
+        self._evaluate(lam0)
 
     def solve(self, w: np.ndarray, lam: float, p: np.ndarray, t: np.ndarray, c: np.ndarray, cl: float,
               b: np.ndarray) -> np.ndarray:
@@ -621,6 +651,7 @@ def _start_state(runner: "_Runner") -> _State | None:
     runner.solver = solver
     runner.branch.solves += solver._solves
     runner.bordered = _Bordered(solver, runner.par)
+    runner.bordered.fit_line(runner.par.start, runner.target)
     if runner.stability:
         from .mesh import halved
 
