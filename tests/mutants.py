@@ -46,6 +46,7 @@ SHIPPED_2D = "tests/test_planar_known.py::test_shipped_planar_problems_certify"
 SHIPPED_3D = "tests/test_spatial.py::test_shipped_spatial_problems_certify"
 NEWTON = "tests/test_newton.py"
 CONTINUATION = "tests/test_continuation.py"
+BIFURCATION = "tests/test_bifurcation.py"
 FIELDS = "tests/test_field_accuracy.py"
 
 MUTANTS = [
@@ -225,6 +226,19 @@ MUTANTS = [
       "            self.fine._warm = self.fine._interpolated_w(self.solver.warm_trajectory)\n", "", CONTINUATION),
     m("closed-loop-ignored", "a branch that closes on itself is never stopped", "continuation.py",
       "return distance <= 0.5 * state.point.step", "return False", CONTINUATION),
+    m("index-change-ignored", "a change of the index without a fold is not reported", "continuation.py",
+      "changed = i0 is not None and i1 is not None and i0 != i1", "changed = False", BIFURCATION),
+    m("bifurcation-wrong-eigenvalue", "a bifurcation located on the eigenvalue above the crossing one",
+      "continuation.py", "return float(eigenvalues[n]) if", "return float(eigenvalues[n + 1]) if", BIFURCATION),
+    m("bifurcation-few-iterations", "a bifurcation located by one secant step", "continuation.py",
+      "BIFURCATION_ITERATIONS = 8", "BIFURCATION_ITERATIONS = 1", BIFURCATION),
+    m("branch-points-all-stable", "points between the mesh checks called stable whatever their index",
+      "continuation.py", 'stable = False if out["index"] > 0 else (True if near == 0 else None)', "stable = True",
+      BIFURCATION),
+    m("no-mesh-check-at-the-end", "the branch's last point keeps its one-mesh analysis", "continuation.py",
+      "self._check_last(self._follow(start))", "self._follow(start)", BIFURCATION),
+    m("affine-line-sign", "p(λ) on the line with the slope's sign flipped", "continuation.py",
+      "return p0 + (lam - lam0) * dp", "return p0 - (lam - lam0) * dp", CONTINUATION),
     # ------------------------------------------------------------------ every field within tol (issue 10 §1)
     m("gbs-no-extrapolation", "the reconstruction's midpoint rule without its extrapolation (order 2)",
       "reconstruction.py", "    x = table[-1]\n", "    x = table[0]\n", FIELDS),
