@@ -576,7 +576,8 @@ class _Runner:
     def _check_last(self, state: _State) -> None:
         """Re-solve the branch's last point with the full stability report (mesh check included)."""
         last = self.branch.points[-1]
-        if not self.stability or last is not state.point or last.kind == "start" or last.status != "solved":
+        if not self.stability or last is not state.point or last.status != "solved" or \
+                (last.solution.stability or {}).get("mesh_check") is not None:
             return
         sol, eig = self._certify(state.w, state.lam, check=True)
         if sol.status == "solved":

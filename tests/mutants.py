@@ -223,7 +223,7 @@ MUTANTS = [
     m("fold-locate-midpoint", "a fold placed at the middle of its step", "continuation.py",
       "s = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)", "s = 0.5 * h", CONTINUATION),
     m("mesh-check-own-start", "the mesh check's solve started from its own previous point", "continuation.py",
-      "            self.fine._warm = self.fine._interpolated_w(self.solver.warm_trajectory)\n", "", CONTINUATION),
+      "                self.fine._warm = self.fine._interpolated_w(self.solver.warm_trajectory)\n", "", CONTINUATION),
     m("closed-loop-ignored", "a branch that closes on itself is never stopped", "continuation.py",
       "return distance <= 0.5 * state.point.step", "return False", CONTINUATION),
     m("index-change-ignored", "a change of the index without a fold is not reported", "continuation.py",
