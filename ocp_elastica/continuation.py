@@ -5,8 +5,9 @@ Data flow: problem + parameter name → :func:`continue_branch` (the parameter c
 corrector on the bordered system {g(w, λ) = 0, θ⟨w − w_pred, ẇ⟩ + (λ − λ_pred)λ̇ = 0} (:class:`_Bordered`,
 one per Solver, with CasADi's sparse LU) → each accepted point re-solved by Ipopt at its λ (warm: the usual
 :class:`~ocp_elastica.solution.Solution` and certificate) and its stability index
-(:func:`ocp_elastica.stability.report`) → folds (sign change of λ̇) and index changes located on the step →
-a :class:`Branch`. The command ``ocp-elastica continue`` writes it (:func:`command`).
+(:func:`ocp_elastica.stability.report` with its mesh check at the start, the events and the last point;
+:func:`_mesh_stability` on the start's mesh between them) → folds (sign change of λ̇) and index changes
+located on the step → a :class:`Branch`. The command ``ocp-elastica continue`` writes it (:func:`command`).
 
 Conventions: w are the NLP's scaled variables, λ the parameter in the problem file's units; the arclength
 metric is ds² = dλ² + θ‖dw‖² with θ = 1/len(w) (the mean square of the scaled variables), so a step of size
@@ -369,9 +370,9 @@ def continue_branch(problem: Problem, parameter_name: str, to: float, steps: int
     ``|to − start|/steps``, default 20 steps; every step's arclength, in the metric ds² = dλ² + θ‖dw‖² of the
     module's docstring, is at most ``max_step``, default the first step's); a step whose corrector fails, lands far from the predictor or turns the tangent sharply is
     halved (never a silent jump to another branch). Every accepted point is re-solved by Ipopt on the start's
-    mesh and certified; with ``stability`` its index is computed (with the mesh check on the halved mesh), and
-    folds (sign change of dλ/ds) and index changes are located by the secant method on the step and reported
-    as events. The branch stops at the target, after ``max_points`` points, when the step falls below 10⁻⁴ of the
+    mesh and certified; with ``stability`` its index and smallest eigenvalues are computed on that mesh (and
+    with the mesh check on the halved mesh at the start, at each event and at the last point), and folds (sign
+    change of dλ/ds) and index changes are located by the secant method on the step and reported as events. The branch stops at the target, after ``max_points`` points, when the step falls below 10⁻⁴ of the
 largest, or when it closes on itself (a loop that does not reach the target). ``progress(line)`` receives one line per accepted point; ``on_point(branch)`` is called after
     each. Raises :class:`ContinuationError` for bad input and ``KeyboardInterrupt`` on Ctrl-C (the branch so
     far is in the exception's ``branch`` attribute)."""
