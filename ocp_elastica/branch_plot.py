@@ -11,7 +11,7 @@ import numpy as np
 STRIP = 8  # curves in the strip, at most
 COLOURS = {True: "tab:green", False: "tab:red", None: "tab:gray"}
 LABELS = {True: "index 0 (stable)", False: "index > 0 (unstable)",
-          None: "index 0 but undecided (a zero eigenvalue or no mesh check), or not computed"}
+          None: "index 0 but undecided (a zero eigenvalue, or the mesh check disagrees), or not computed"}
 
 
 def _stable(point: Any) -> bool | None:
