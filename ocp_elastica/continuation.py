@@ -5,8 +5,9 @@ Data flow: problem + parameter name → :func:`continue_branch` (the parameter c
 corrector on the bordered system {g(w, λ) = 0, θ⟨w − w_pred, ẇ⟩ + (λ − λ_pred)λ̇ = 0} (:class:`_Bordered`,
 one per Solver, with CasADi's sparse LU) → each accepted point re-solved by Ipopt at its λ (warm: the usual
 :class:`~ocp_elastica.solution.Solution` and certificate) and its stability index
-(:func:`ocp_elastica.stability.report`) → folds (sign change of λ̇) and index changes located on the step →
-a :class:`Branch`. The command ``ocp-elastica continue`` writes it (:func:`command`).
+(:func:`ocp_elastica.stability.report` with its mesh check at the start, the events and the last point;
+:func:`_mesh_stability` on the start's mesh between them) → folds (sign change of λ̇) and index changes
+located on the step → a :class:`Branch`. The command ``ocp-elastica continue`` writes it (:func:`command`).
 
 Conventions: w are the NLP's scaled variables, λ the parameter in the problem file's units; the arclength
 metric is ds² = dλ² + θ‖dw‖² with θ = 1/len(w) (the mean square of the scaled variables), so a step of size
@@ -50,7 +51,7 @@ QUICK = 3  # corrector iterations that count as quick (the step grows)
 MIN_COSINE = 0.9  # consecutive tangents closer than this angle (≈ 26°), else the step shrinks
 MAX_OFFSET = 0.25  # the corrector may move at most this fraction of the step away from the predictor
 FOLD_ITERATIONS = 12  # secant iterations that locate a fold (each a corrector, no re-solve)
-BIFURCATION_ITERATIONS = 3  # secant iterations that locate an index change (each a certified point and its index)
+BIFURCATION_ITERATIONS = 8  # secant iterations that locate an index change (each a certified point and its index)
 SINGULAR = 1e-9  # ∂g/∂w counts as singular (a free symmetry) when |∂g/∂w·v|/|v| ≤ this × its largest entry
 CONSTANTS = ("a1", "a2", "a3", "b1", "b2", "b3", "c", "mu")
 
@@ -287,16 +288,46 @@ class _Bordered:
                                                                  ca.mmax(ca.fabs(J))])
         self.null: tuple[np.ndarray, np.ndarray] | None = None  # (u, v) when ∂g/∂w is singular
         self._probed = False
+        self.line: tuple[float, np.ndarray, np.ndarray] | None = None  # see fit_line
 
     def values(self, lam: float) -> np.ndarray:
-        """p(λ): ϱ̂ at the collocation points and the boundary values of the problem at λ."""
+        """p(λ): ϱ̂ at the collocation points and the boundary values of the problem at λ (on the line found by
+        :meth:`fit_line` when p is affine in λ, else evaluated; either way the Solver's own parameters are not
+        changed: the re-solve at a point binds its problem itself)."""
+        if self.line is not None:
+            lam0, p0, dp = self.line
+            return p0 + (lam - lam0) * dp
+        return self._evaluate(lam)
+
+    def _evaluate(self, lam: float) -> np.ndarray:
         self.solver._reparametrise(self.par.unchecked_at(lam))
         return np.concatenate([self.solver.rho_points, self.solver.model.boundary_params])
 
     def slope(self, lam: float) -> np.ndarray:
-        """dp/dλ by central differences (p(λ) is a numpy evaluation of the stiffness and end values)."""
+        """dp/dλ: the line's, or by central differences (p(λ) is a numpy evaluation of the stiffness and end
+        values)."""
+        if self.line is not None:
+            return self.line[2]
         h = 1e-6 * max(1.0, abs(lam))
-        return (self.values(lam + h) - self.values(lam - h)) / (2 * h)
+        return (self._evaluate(lam + h) - self._evaluate(lam - h)) / (2 * h)
+
+    def fit_line(self, lam0: float, target: float) -> None:
+        """Use p(λ) = p(λ₀) + (λ − λ₀)·dp/dλ from now on, dp/dλ the secant from λ₀ to the target, when that line
+        reproduces p to rounding (1e-12 of max|p|) halfway and half a span beyond both ends (end positions,
+        amplitudes, offsets and table values enter p linearly): the corrector then evaluates no stiffness
+        profile. The Solver is left bound to λ₀."""
+        span = target - lam0
+        p0 = self._evaluate(lam0)
+        dp = (self._evaluate(target) - p0) / span
+        scale = max(1.0, float(np.max(np.abs(p0))))
+        try:
+            off = max(float(np.max(np.abs(self._evaluate(lam) - p0 - (lam - lam0) * dp)))
+                      for lam in (lam0 + 0.5 * span, target + 0.5 * span, lam0 - 0.5 * span))
+        except (ValueError, ArithmeticError):  # a value beyond the ends that the profile cannot take
+            off = math.inf
+        if off <= 1e-12 * scale:
+            self.line = (lam0, p0, dp)
+        self._evaluate(lam0)
 
     def _kernel(self, w: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """The unit left and right null vectors (u, v) of ∂g/∂w at (w, p) when it is singular, else None: v from
@@ -399,9 +430,9 @@ def continue_branch(problem: Problem, parameter_name: str, to: float, steps: int
     ``|to − start|/steps``, default 20 steps; every step's arclength, in the metric ds² = dλ² + θ‖dw‖² of the
     module's docstring, is at most ``max_step``, default the first step's); a step whose corrector fails, lands far from the predictor or turns the tangent sharply is
     halved (never a silent jump to another branch). Every accepted point is re-solved by Ipopt on the start's
-    mesh and certified; with ``stability`` its index is computed (with the mesh check on the halved mesh), and
-    folds (sign change of dλ/ds) and index changes are located by the secant method on the step and reported
-    as events. The branch stops at the target, after ``max_points`` points, when the step falls below 10⁻⁴ of the
+    mesh and certified; with ``stability`` its index and smallest eigenvalues are computed on that mesh (and
+    with the mesh check on the halved mesh at the start, at each event and at the last point), and folds (sign
+    change of dλ/ds) and index changes are located by the secant method on the step and reported as events. The branch stops at the target, after ``max_points`` points, when the step falls below 10⁻⁴ of the
 largest, or when it closes on itself (a loop that does not reach the target). ``progress(line)`` receives one line per accepted point; ``on_point(branch)`` is called after
     each. Raises :class:`ContinuationError` for bad input and ``KeyboardInterrupt`` on Ctrl-C (the branch so
     far is in the exception's ``branch`` attribute)."""
@@ -481,25 +512,29 @@ class _Runner:
         start = _start_state(self)
         if start is None:
             return
+        self._check_last(self._follow(start))
+
+    def _follow(self, start: _State) -> _State:
+        """Step from ``start`` until the branch stops (its reason set); the last accepted state."""
         state = start
         while True:
             checkpoint("continuation")
             if len(self.branch.points) >= self.max_points:
                 self.branch.reason = (f"stopped after {self.max_points} points at {self.par.name} = {state.lam:.6g} "
                                       "without reaching the target (raise max_points or --max-step)")
-                return
+                return state
             done = self._advance(state)
             if done is None:
-                return
+                return state
             state, finished = done
             if finished:
                 self.branch.reached = True
                 self.branch.reason = f"reached {self.par.name} = {self.target:g}"
-                return
+                return state
             if self._closed(start, state):
                 self.branch.reason = (f"the branch is a closed loop: it came back to the start without reaching "
                                       f"{self.par.name} = {self.target:g} (the target is not on this branch)")
-                return
+                return state
 
     def _closed(self, start: _State, state: _State) -> bool:
         """Whether the last step came back to the start: within half a step of it, after a fold."""
@@ -570,8 +605,10 @@ class _Runner:
             return None
         return w, lam, its, new_tangent
 
-    def _certify(self, w: np.ndarray, lam: float) -> tuple[Solution, list]:
-        """The Ipopt re-solve at λ warm from w (the point's Solution and certificate) and its stability."""
+    def _certify(self, w: np.ndarray, lam: float, check: bool = False) -> tuple[Solution, list]:
+        """The Ipopt re-solve at λ warm from w (the point's Solution and certificate) and its stability: with
+        ``check`` the full report with the mesh check on the halved mesh (the start, each event, the last point),
+        else the index and smallest eigenvalues on the solution's mesh only (:func:`_mesh_stability`)."""
         from . import stability
 
         problem = self.par.unchecked_at(lam)
@@ -584,15 +621,28 @@ class _Runner:
                                       f"{self.par.name} = {lam:g}")
         eig: list = []
         if self.stability and sol.status == "solved":
-            # the mesh check's solve starts from this point (interpolated), not from its own previous one,
-            # which may lie on the other branch after a fold
-            self.fine._reparametrise(problem)
-            self.fine._warm = self.fine._interpolated_w(self.solver.warm_trajectory)
-            self.fine.solve()
-            st = stability.report(self.solver, self.fine)
+            if check:
+                # the mesh check's solve starts from this point (interpolated), not from its own previous one,
+                # which may lie on the other branch after a fold
+                self.fine._reparametrise(problem)
+                self.fine._warm = self.fine._interpolated_w(self.solver.warm_trajectory)
+                self.fine.solve()
+                st = stability.report(self.solver, self.fine)
+            else:
+                st = _mesh_stability(self.solver)
             sol = dataclasses.replace(sol, stability=st)
             eig = list((st or {}).get("eigenvalues") or [])
         return sol, eig
+
+    def _check_last(self, state: _State) -> None:
+        """Re-solve the branch's last point with the full stability report (mesh check included)."""
+        last = self.branch.points[-1]
+        if not self.stability or last is not state.point or last.status != "solved" or \
+                (last.solution.stability or {}).get("mesh_check") is not None:
+            return
+        sol, eig = self._certify(state.w, state.lam, check=True)
+        if sol.status == "solved":
+            state.point.solution, state.eigenvalues = sol, eig
 
     def _accept(self, point: BranchPoint) -> None:
         self.branch.points.append(point)
@@ -663,6 +713,7 @@ def _start_state(runner: "_Runner") -> _State | None:
     runner.solver = solver
     runner.branch.solves += solver._solves
     runner.bordered = _Bordered(solver, runner.par)
+    runner.bordered.fit_line(runner.par.start, runner.target)
     if runner.stability:
         from .mesh import halved
 
@@ -670,7 +721,7 @@ def _start_state(runner: "_Runner") -> _State | None:
     w = solver._warm.copy()
     tol = runner._newton_tol()
     runner.tol = tol
-    sol, eig = runner._certify(w, runner.par.start)
+    sol, eig = runner._certify(w, runner.par.start, check=True)
     tangent = runner.bordered.tangent(w, runner.par.start, (np.zeros_like(w), runner.direction))
     # the first step moves the parameter by |to − start|/steps; by default no step is longer
     runner.h = runner.first / max(abs(tangent[1]), 1e-3)
@@ -698,10 +749,12 @@ def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eige
         if got is None:
             break
         w, lam, its = got
-        tangent = runner.bordered.tangent(w, lam, old.tangent)
+        # at a bifurcation the kernel of [∂g/∂w, ∂g/∂λ] is two-dimensional (two branches cross): the branch
+        # passes through along the step's tangent
+        tangent = runner.bordered.tangent(w, lam, old.tangent) if eigen is None else old.tangent
         certified = None if eigen is None else runner._certify(w, lam)
         value = tangent[1] if eigen is None else _eigen(certified[1], eigen)
-        found = (w, lam, its, tangent, s, certified)
+        found = (w, lam, its, tangent, s)
         if value is None:
             break
         if value * fa > 0:
@@ -714,9 +767,34 @@ def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eige
             break
     if found is None:
         return None
-    w, lam, its, tangent, s, certified = found
-    sol, eig = certified if certified is not None else runner._certify(w, lam)
+    w, lam, its, tangent, s = found
+    sol, eig = runner._certify(w, lam, check=True)  # the located point with its mesh check
     return _State(w, lam, tangent, BranchPoint(lam, sol, "point", tangent[1], old.point.s + s, s, its), eig)
+
+
+def _mesh_stability(solver) -> dict | None:
+    """``Solution.stability`` of a point between a branch's mesh-checked ones: the index (inertia count), the
+    smallest eigenvalues and the zero modes on the solution's mesh only (:func:`ocp_elastica.stability.analyse`
+    without its verifying count), ``mesh_check`` null; ``degenerate`` counts the computed eigenvalues within
+    ZERO_TOL of 0, and ``stable`` follows from the index (null when such an eigenvalue is left)."""
+    from . import stability
+
+    t0 = time.perf_counter()
+    kkt = solver.kkt()
+    if kkt is None:
+        return None
+    try:
+        out = stability.analyse(kkt, verify=False)
+    except (ValueError, IndexError, np.linalg.LinAlgError) as exc:
+        return {"index": None, "stable": None, "eigenvalues": [], "zero_modes": [], "mesh_check": None,
+                "message": f"not computed: {exc}", "seconds": time.perf_counter() - t0}
+    unit = kkt.stiffness / kkt.length
+    near = sum(abs(v) <= stability.ZERO_TOL * unit for v in out["eigenvalues"])
+    stable = False if out["index"] > 0 else (True if near == 0 else None)
+    return {**out, "degenerate": near, "stable": stable, "mesh_check": None,
+            "normalisation": "(1/L)∫₀ᴸ|δT|² ds = 1; eigenvalues = δ²B in energy units",
+            "seconds": time.perf_counter() - t0}
+
 
 def _eigen(eigenvalues: list, n: int) -> float | None:
     """The (n+1)-th smallest eigenvalue, the one that crosses zero when the index goes from n to n+1."""
