@@ -59,29 +59,82 @@ def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: 
                        [x, rhs(x, rho[1.0], k), ca.mmax(ca.fabs(table[-1] - table[-2]))])
 
 
+def _mapped_inputs(F_of: Callable, left: np.ndarray, H: np.ndarray, nx: int, constants: np.ndarray,
+                   profile: Profile, length: float, stiffness_scale: float) -> tuple[ca.Function, np.ndarray]:
+    """(the one-point Function ``F_of(nx, nk, kind, n_params)`` for this profile, its stiffness input q (· × n))
+    of the steps from ``left`` over ``H`` (σ, n each): ϱ̂ at the substeps for a table, else the profile's
+    parameters with L and ϱ_ref."""
+    n = len(left)
+    if profile.kind == "table":
+        q = profile.evaluate(length * (left[None, :] + np.asarray(FRACTIONS)[:, None] * H[None, :]))[0]
+        return F_of(nx, len(constants), None, 0), q / stiffness_scale
+    q = np.tile(np.array([*profile.params, length, stiffness_scale])[:, None], (1, n))
+    return F_of(nx, len(constants), profile.kind, len(profile.params)), q
+
+
 def reconstruct(edges: np.ndarray, starts: np.ndarray, sigma: np.ndarray, rhs: Callable, constants: np.ndarray,
-                profile: Profile, length: float, stiffness_scale: float
+                profile: Profile, length: float, stiffness_scale: float, pieces: int = 1
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The Euler–Lagrange states at ``sigma`` integrated from the left edge of each point's interval.
 
     ``edges``: the mesh (σ, N + 1 values); ``starts``: the scaled states at the left edges (nx × N);
     ``rhs(state, ϱ̂, k)``: the packed Euler–Lagrange right-hand side of :mod:`ocp_elastica.equations`;
     ``constants``: the packed scaled constants k; ϱ̂(σ) = ϱ(Lσ)/ϱ_ref from ``profile``, ``length`` L and
-    ``stiffness_scale`` ϱ_ref. Returns (states (nx × n), their σ-derivatives f(x, ϱ̂, k) (nx × n), the size of
-    the integrator's last extrapolation correction per point (n), a bound of its error)."""
+    ``stiffness_scale`` ϱ_ref; ``pieces`` equal steps from the edge to each point (the reported fields: one).
+    Returns (states (nx × n), their σ-derivatives f(x, ϱ̂, k) (nx × n), the size of the integrator's last
+    extrapolation correction per point (n), a bound of its error)."""
     sigma = np.atleast_1d(np.asarray(sigma, dtype=float))
     edges = np.asarray(edges, dtype=float)
-    n, N = len(sigma), len(edges) - 1
+    N = len(edges) - 1
     k = np.clip(np.searchsorted(edges, sigma, side="right") - 1, 0, N - 1)
-    left, H = edges[k], sigma - edges[k]
-    constants = np.asarray(constants, dtype=float)
-    if profile.kind == "table":
-        F = _step_function(rhs, starts.shape[0], len(constants), None, 0)
-        q = profile.evaluate(length * (left[None, :] + np.asarray(FRACTIONS)[:, None] * H[None, :]))[0]
-        q = q / stiffness_scale
-    else:
-        F = _step_function(rhs, starts.shape[0], len(constants), profile.kind, len(profile.params))
-        q = np.tile(np.array([*profile.params, length, stiffness_scale])[:, None], (1, n))
-    states, slopes, correction = F.map(n)(starts[:, k], left[None, :], H[None, :],
-                                          np.tile(constants[:, None], (1, n)), q)
-    return np.asarray(states), np.asarray(slopes), np.asarray(correction).ravel()
+    return _steps(_step_function, starts[:, k], edges[k], sigma - edges[k], rhs, constants, profile, length,
+                  stiffness_scale, pieces)
+
+
+def _steps(function: Callable, x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, constants: np.ndarray,
+           profile: Profile, length: float, stiffness_scale: float, pieces: int) -> tuple:
+    """``pieces`` consecutive steps of ``function(rhs, nx, nk, kind, n_params)`` from the states ``x`` at
+    ``left`` over ``H`` (n points); returns the last step's outputs, with sensitivities (when the function
+    has them) chained over the steps and the extrapolation corrections summed."""
+    n, constants = len(left), np.asarray(constants, dtype=float)
+    ks = np.tile(constants[:, None], (1, n))
+    chained, total, sensitivities = None, np.zeros(n), function is _flow_function
+    for j in range(pieces):
+        start, h = left + j * H / pieces, H / pieces
+        F, q = _mapped_inputs(lambda *key: function(rhs, *key), start, h, x.shape[0], constants, profile, length,
+                              stiffness_scale)
+        out = [np.asarray(v) for v in F.map(n)(x, start[None, :], h[None, :], ks, q)]
+        x = out[0]
+        if sensitivities:  # ∂x/∂x0, ∂x/∂k
+            nx, nk = x.shape[0], len(constants)
+            A = out[1].reshape(nx, n, nx).transpose(1, 0, 2)
+            B = out[2].reshape(nx, n, nk).transpose(1, 0, 2)
+            chained = (A, B) if chained is None else (A @ chained[0], A @ chained[1] + B)
+            out[1], out[2] = chained
+        else:
+            total += out[2].ravel()
+            out[2] = total
+    return tuple(out)
+
+
+@lru_cache(maxsize=None)
+def _flow_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: int) -> ca.Function:
+    """The step of :func:`_step_function` with its sensitivities: inputs (x0, σ0, H, k, q), outputs
+    (x(σ0 + H), ∂x/∂x0 (nx × nx), ∂x/∂k (nx × nk)), exact derivatives of the discrete step (CasADi AD)."""
+    step = _step_function(rhs, nx, nk, kind, n_params)
+    x0, s0, H, k = ca.SX.sym("x0", nx), ca.SX.sym("s0"), ca.SX.sym("H"), ca.SX.sym("k", nk)
+    q = ca.SX.sym("q", step.size1_in(4))
+    x = step(x0, s0, H, k, q)[0]
+    return ca.Function("gbs_flow", [x0, s0, H, k, q], [x, ca.jacobian(x, x0), ca.jacobian(x, k)])
+
+
+def interval_flows(edges: np.ndarray, starts: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
+                   length: float, stiffness_scale: float, pieces: int = 1, sensitivities: bool = True
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The flow Φ_i(x_i, k) of the Euler–Lagrange ODE across every mesh interval from its left-edge state
+    (``pieces`` steps of the reconstruction's integrator per interval; other arguments as :func:`reconstruct`)
+    and, with ``sensitivities``, (Φ (nx × N), ∂Φ_i/∂x_i (N × nx × nx), ∂Φ_i/∂k (N × nx × nk)): the blocks of the
+    multiple-shooting Jacobian; without, (Φ, its σ-derivative, the summed extrapolation corrections (N))."""
+    edges = np.asarray(edges, dtype=float)
+    return _steps(_flow_function if sensitivities else _step_function, starts, edges[:-1], np.diff(edges), rhs,
+                  constants, profile, length, stiffness_scale, pieces)

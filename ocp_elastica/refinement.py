@@ -28,7 +28,8 @@ from .problem import CERTIFIABLE_TOL, Problem
 from .certificate import Certificate
 from .solution import Solution
 from .solve import Solver
-from .status import TIME_LIMIT, Status, conclude, worst_estimate
+from .estimate import estimate as single_mesh
+from .status import TIME_LIMIT, Status, conclude, gated_keys, worst_estimate
 from .stiffness import reference_stiffness
 
 RETRIES = 2  # halvings of a first mesh on which Ipopt does not converge (it may be too coarse for the curve)
@@ -137,6 +138,7 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
     tol, cap = opts["tol"], opts["max_intervals"]
     energy_scale = reference_stiffness(solver.profile, problem.length) / problem.length
     order = opts["degree"] + 1
+    keys = gated_keys(in_family(problem.to_dict()))
     history: list[dict] = []
     spent: list[Solution] = [sol]
     solver, sol = _retry_halved(problem, mon, step, solver, sol, history, spent)
@@ -152,21 +154,15 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
         if mon.expired():
             history.append(_level(solver, sol, None))
             return _finish(sol, solver, None, history, spent, t0, _time_limit(None, mon))
-        mon.say(f"estimating the error: solving on {2 * solver.layout.N} intervals (every interval halved)")
-        check, check_sol = step(problem, halved(solver.mesh), solver)
-        spent.append(check_sol)
-        if check_sol.status == Status.NOT_CONVERGED:
+        check, estimate, failure = _estimate(problem, mon, step, solver, sol, spent, energy_scale)
+        if failure is not None:
             history.append(_level(solver, sol, None))
-            failure = (_time_limit(None, mon) if check_sol.solver["ipopt_status"] == TIME_LIMIT else
-                       f"the check solve on {check.layout.N} intervals did not converge "
-                       f"({check_sol.solver['ipopt_status']}), so there is no error estimate")
             return _finish(sol, solver, None, history, spent, t0, failure)
-        estimate = difference(sol, check_sol, energy_scale, solver.certificate, check.certificate)
         history.append(_level(solver, sol, estimate))
         best = (sol, solver, estimate)
-        worst = worst_estimate(estimate)
+        worst = worst_estimate(estimate, keys)
         mon.say(f"{solver.layout.N} intervals: estimated error position {estimate['position']:.1e}·L, energy "
-                f"{estimate['energy']:.1e}, worst field {worst:.1e} (tol {tol:g})")
+                f"{estimate['energy']:.1e}, worst gated field {worst:.1e} (tol {tol:g})")
         if worst <= tol and sol.status == Status.SOLVED:
             return _finish(sol, solver, estimate, history, spent, t0, None, check)
         mesh = refined(solver.mesh, solver.interval_errors(), max(worst, tol), tol, order)
@@ -178,12 +174,33 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
                            f"the degree, or loosen tol")
         if mon.expired():
             return _finish(sol, solver, estimate, history, spent, t0, _time_limit(estimate, mon))
-        if len(mesh) == len(check.mesh) and np.allclose(mesh, check.mesh, rtol=0, atol=1e-15):
-            solver, sol = check, check_sol
+        if check is not None and len(mesh) == len(check.mesh) and np.allclose(mesh, check.mesh, rtol=0, atol=1e-15):
+            solver, sol = check, spent[-1]
         else:
             mon.say(f"refining: solving on {len(mesh) - 1} intervals")
             solver, sol = step(problem, mesh, solver)
             spent.append(sol)
+
+
+def _estimate(problem: Problem, mon: progress.Monitor, step: Step, solver: Solver, sol: Solution,
+              spent: list[Solution], energy_scale: float) -> tuple[Solver | None, dict | None, str | None]:
+    """(the halved-mesh check solver or None, the error estimate of ``sol``, the failure or None): from the
+    solve's own mesh (:func:`ocp_elastica.estimate.estimate`), else — where its linearised correction is not
+    trusted — from the difference to the solve on the mesh with every interval halved (warm-started; appended
+    to ``spent``)."""
+    checkpoint("estimate")
+    estimate = single_mesh(solver, sol)
+    if estimate is not None:
+        return None, estimate, None
+    mon.say(f"estimating the error: solving on {2 * solver.layout.N} intervals (every interval halved)")
+    check, check_sol = step(problem, halved(solver.mesh), solver)
+    spent.append(check_sol)
+    if check_sol.status == Status.NOT_CONVERGED:
+        failure = (_time_limit(None, mon) if check_sol.solver["ipopt_status"] == TIME_LIMIT else
+                   f"the check solve on {check.layout.N} intervals did not converge "
+                   f"({check_sol.solver['ipopt_status']}), so there is no error estimate")
+        return check, None, failure
+    return check, difference(sol, check_sol, energy_scale, solver.certificate, check.certificate), None
 
 
 def _retry_halved(problem: Problem, mon: progress.Monitor, step: Step, solver: Solver, sol: Solution,
@@ -221,7 +238,7 @@ def _finish(sol: Solution, solver: Solver, estimate: dict | None, history: list[
         checkpoint("stability")
         stability = report(solver, check)
         message += saddle_warning(solver.geometry.mode.minimize, stability)
-    verdict = conclude(sol.status, message, estimate, failure, sol.solver["tol"])
+    verdict = conclude(sol.status, message, estimate, failure, sol.solver["tol"], gated_keys(in_family(sol.problem)))
     mesh_info = {"intervals": int(solver.layout.N), "uniform": bool(np.allclose(np.diff(solver.mesh),
                                                                               1.0 / solver.layout.N)),
                  "edges": (solver.mesh * sol.length).tolist(), "history": history}

@@ -17,10 +17,11 @@ if TYPE_CHECKING:
     from .certificate import Certificate
     from .problem import Problem
 
-# the error estimates that tol bounds (status "solved" needs each ≤ tol); the others (Λ, the constants) are
-# reported: where the curve does not determine them (an elastic helix has a family of constants) the two meshes
-# of the estimate may pick different ones while every field of the curve agrees
+# the error estimates that tol bounds (status "solved" needs each ≤ tol); FIXED ones are gated too wherever the
+# problem fixes them: not where its solutions form a family (refinement.in_family), along which the constants
+# (and Λ, which holds a) change while every field of the curve stays
 GATED = ("position", "tangent", "curvature", "energy")
+FIXED = ("Lambda", "a", "b", "c")
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")  # Ipopt return statuses that are a solution
 TIME_LIMIT = "Stopped_At_Time_Limit"  # our status for an Ipopt run stopped by solver.time_limit (not Ipopt's)
 
@@ -139,33 +140,41 @@ def decide(ipopt: IpoptOutcome, certificate: Certificate, finite: bool, problem:
                                                          closure=certificate.closure, tol=tol))
 
 
-def conclude(status: str, message: str, estimate: dict | None, failure: str | None, tol: float) -> Verdict:
+def conclude(status: str, message: str, estimate: dict | None, failure: str | None, tol: float,
+             keys: tuple[str, ...] = GATED) -> Verdict:
     """The status of a refined result from its last solve's ``status`` and ``message``: not converged when the
-    refinement stopped short (``failure`` says why) or a gated estimate (:data:`GATED`: position, tangent,
-    curvature, energy) is above ``tol``, else the solve's, with the error estimate added to the message."""
+    refinement stopped short (``failure`` says why) or a gated estimate (``keys``: by default :data:`GATED`,
+    position, tangent, curvature, energy; see :func:`gated_keys`) is above ``tol``, else the solve's, with the
+    error estimate added to the message."""
     if failure is not None and status != Status.NOT_CONVERGED:
         reason = Reason.REFINEMENT_FAILED
         return Verdict(reason.status, reason, reason.message(failure=failure, message=message))
-    if failure is None and estimate is not None and status == Status.SOLVED and not worst_estimate(estimate) <= tol:
-        worst = max(gated(estimate), key=estimate.get)
+    if failure is None and estimate is not None and status == Status.SOLVED and not worst_estimate(estimate, keys) <= tol:
+        worst = max(gated(estimate, keys), key=estimate.get)
         reason = Reason.REFINEMENT_FAILED
         return Verdict(reason.status, reason, reason.message(
             failure=f"the error estimate of the {worst} ({estimate[worst]:.2g}) is above tol = {tol:g}",
             message=message))
-    if estimate is not None and worst_estimate(estimate) <= tol:
+    if estimate is not None and worst_estimate(estimate, keys) <= tol:
         message += (f"; estimated error: position {estimate['position']:.2e}·L, energy {estimate['energy']:.2e} "
-                    f"(relative), worst of the curve's fields {worst_estimate(estimate):.2e}, ≤ tol")
+                    f"(relative), worst gated field {worst_estimate(estimate, keys):.2e}, ≤ tol")
     return Verdict(Status(status), None, message)
 
 
-def gated(estimate: dict) -> dict:
-    """The entries of an error estimate that tol bounds (:data:`GATED`)."""
-    return {k: v for k, v in estimate.items() if k in GATED}
+def gated_keys(family: bool) -> tuple[str, ...]:
+    """The estimates that tol bounds: :data:`GATED`, and :data:`FIXED` (Λ, the constants) unless the problem's
+    solutions form a ``family``."""
+    return GATED if family else GATED + FIXED
 
 
-def worst_estimate(estimate: dict) -> float:
+def gated(estimate: dict, keys: tuple[str, ...] = GATED) -> dict:
+    """The entries of an error estimate that tol bounds (``keys``)."""
+    return {k: v for k, v in estimate.items() if k in keys}
+
+
+def worst_estimate(estimate: dict, keys: tuple[str, ...] = GATED) -> float:
     """The largest of the gated error estimates (what must be ≤ tol)."""
-    return max(gated(estimate).values())
+    return max(gated(estimate, keys).values())
 
 
 def failure_advice(problem: Problem) -> str:

@@ -43,6 +43,10 @@ class Geometry(Protocol):
         """(position, tangent, curvature: signed κ in 2-D, the vector T' in 3-D), physical units, from the model's
         scaled states and their σ-derivatives (nx × n)."""
 
+    def arc_multiplier(self, rho: np.ndarray, curvature: np.ndarray, a: np.ndarray, tangent: np.ndarray) -> np.ndarray:
+        """The arc-length multiplier Λ (n) from ϱ (n), the curvature as :meth:`curve` gives it, the constant a and
+        the tangent (n × dimension), physical units."""
+
     def el_starts(self, trajectory: "Trajectory") -> np.ndarray:
         """The states of :meth:`el_rhs` at the intervals' left edges (el_states × N), scaled: the starts of the
         superconvergent reconstruction."""

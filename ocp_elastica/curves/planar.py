@@ -100,6 +100,11 @@ class Planar(GeometryBase):
         return values[1:3].T * length, np.column_stack([np.cos(theta), np.sin(theta)]), slopes[0] / length
 
     @staticmethod
+    def arc_multiplier(rho: np.ndarray, curvature: np.ndarray, a: np.ndarray, tangent: np.ndarray) -> np.ndarray:
+        """Λ (n) at n points from ϱ, the signed κ, the constant a and T (physical units; Hafner theorem)."""
+        return eq.pointwise(eq.planar_lambda, rho, curvature, np.broadcast_to(a, (len(rho), 2)), tangent).ravel()
+
+    @staticmethod
     def el_starts(raw: Trajectory) -> np.ndarray:
         """The Euler–Lagrange states (θ, x̂, ŷ) at the intervals' left edges (3 × N): the model's own."""
         return raw.interval_starts()

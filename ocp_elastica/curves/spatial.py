@@ -166,6 +166,12 @@ class Spatial(GeometryBase):
         and their σ-derivatives (nx × n) of a curve of length L."""
         return values[0:3].T * length, values[3:6].T, slopes[3:6].T / length
 
+    @staticmethod
+    def arc_multiplier(rho: np.ndarray, curvature: np.ndarray, a: np.ndarray, tangent: np.ndarray) -> np.ndarray:
+        """Λ (n) at n points from ϱ, the curvature vector T', the constant a and T (physical units; Equiv1)."""
+        return eq.pointwise(eq.spatial_lambda, rho, np.sum(curvature ** 2, axis=1),
+                            np.broadcast_to(a, (len(rho), 3)), tangent).ravel()
+
     def guess(self, problem: Problem, profile: Profile) -> SpatialGuess:
         return spatial_guess(problem, profile)
 
