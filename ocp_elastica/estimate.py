@@ -11,31 +11,45 @@ stationary model (boundary, closure, turning, holonomy and natural conditions, w
 minimum-norm least-squares solve, so that families of solutions stay solvable) estimates the error of the
 mesh-point states and of the constants to first order; on a mesh too coarse for that, a few more Newton
 steps on the same system follow. The flows take 2, 4 or 8 integrator steps per interval, so that the jumps
-are the collocation's error and not the integrator's. Each field's estimate is the largest difference on the
-certificate's grid between the reconstruction from the corrected (x_i + δx_i, k + δk) and the reported one
-(never below the certificate's deviation of that field);
-the energy's is the difference between the reported (collocation) energy and ½∫ϱκ² of the corrected
-reconstruction by Gauss–Legendre quadrature. The correction is trusted when it removes the residual
+are the collocation's error and not the integrator's. Each field's estimate is the largest difference at the
+mesh points between the corrected (x_i + δx_i, k + δk) and the reported field (its curvature and Λ from the
+Euler–Lagrange relation), and never below the certificate's deviation of that field (the reported field
+against cvodes from the same start and constants, on the certificate's grid: what the reconstruction between
+the mesh points adds); the energy's is the difference between the reported (collocation) energy and ½∫ϱκ² of
+the corrected curve, integrated as one more state of the checking flows. The correction is trusted when it removes the residual
 (‖F(x + δ)‖ ≤ ‖F(x)‖/4, or at rounding level): else :func:`estimate` returns None and the caller falls back to
 a second solve.
 """
 
 from __future__ import annotations
 
+from functools import lru_cache
+from typing import Callable
+
 import casadi as ca
 import numpy as np
 
+from . import equations as eq
 from .curves.modes import STATIONARY
 from .reconstruction import interval_flows, reconstruct
 from .stiffness import reference_stiffness
 
 CONTRACTION = 0.25  # ‖F(x + δ)‖ / ‖F(x)‖ above which the linearisation is not trusted
-ROUNDING = 1e-13  # a residual (scaled units) at this level is rounding, whatever the ratio
+ROUNDING = 1e-12  # a residual (scaled units) at this level is rounding, whatever the ratio
 PIECES = (2, 4, 8)  # integrator steps per interval of the flows tried (the reported fields take one)
-RCOND = 1e-9
-QUADRATURE = 2  # Gauss–Legendre points of the energy per interval, in units of d + 1
-NEWTON = 4  # Newton steps at most (a coarse mesh's error is beyond the linear regime)  # singular values of the condensed system below this fraction of the largest: a family's directions
+RCOND = 1e-9  # singular values of the condensed system below this fraction of the largest: a family's directions
+NEWTON = 4  # Newton steps at most (a coarse mesh's error is beyond the linear regime)
 GAUGE_COMPONENT = {"a2": 1, "b2": 4}  # the packed constant that a closed stationary solve's rotation gauge fixes
+
+
+@lru_cache(maxsize=None)
+def _with_energy(rhs: Callable, tangent_states: tuple[int, ...]) -> Callable:
+    """The right-hand side ``rhs`` with the scaled energy B̂ = ∫½ϱ̂κ̂² dσ appended as one more state (κ̂² = |dT/dσ|²,
+    T the ``tangent_states``: θ' = κ̂ in the plane, T' in space)."""
+    def augmented(state, rho, k):
+        f = rhs(state[:-1], rho, k)
+        return ca.vertcat(f, eq.energy_density(rho, ca.sumsqr(ca.vertcat(*[f[j] for j in tangent_states]))))
+    return augmented
 
 
 def _end_rows(solver, raw) -> ca.Function:
@@ -50,21 +64,25 @@ def _end_rows(solver, raw) -> ca.Function:
     return ca.Function("end_rows", [x0, xe, k], [g, ca.jacobian(g, x0), ca.jacobian(g, xe), ca.jacobian(g, k)])
 
 
-def _residual(solver, rows: ca.Function, starts: np.ndarray, end: np.ndarray, k: np.ndarray, pieces: int) -> float:
-    """‖F‖∞ of the multiple-shooting system at mesh-point states (``starts``, ``end``) and constants ``k``, the
-    flows integrated in ``pieces`` steps per interval."""
-    flow = interval_flows(solver.mesh, starts, solver.geometry.el_rhs, k, *solver.stiffness_data, pieces, False)[0]
+def _checked(solver, rows: ca.Function, starts: np.ndarray, end: np.ndarray, k: np.ndarray, pieces: int
+             ) -> tuple[float, float]:
+    """(‖F‖∞ of the multiple-shooting system, the scaled energy B̂ of the flows) at mesh-point states
+    (``starts``, ``end``) and constants ``k``, the flows integrated in ``pieces`` steps per interval."""
+    geometry = solver.geometry
+    augmented = np.vstack([starts, np.zeros((1, starts.shape[1]))])
+    flow = interval_flows(solver.mesh, augmented, _with_energy(geometry.el_rhs, tuple(geometry.tangent_states)), k,
+                          *solver.stiffness_data, pieces, False)[0]
     following = np.concatenate([starts[:, 1:], end[:, None]], axis=1)
     g = np.asarray(rows(starts[:, 0], end, k)[0]).ravel()
-    return float(max(np.max(np.abs(flow - following)), np.max(np.abs(g), initial=0.0)))
+    return float(max(np.max(np.abs(flow[:-1] - following)), np.max(np.abs(g), initial=0.0))), float(np.sum(flow[-1]))
 
 
-def correction(solver) -> tuple[np.ndarray, np.ndarray, np.ndarray, int] | None:
+def correction(solver) -> tuple[np.ndarray, np.ndarray, float] | None:
     """The linearised correction of a solved ``solver``'s mesh-point states and constants (scaled): (δ of the
-    interval starts (nx × N), δ of the end state (nx), δk, the integrator's steps per interval that resolve
-    the flows), or None when the linearisation does not remove the residual. The flows take ``p`` steps per
-    interval (p = 2, 4, …, :data:`MAX_PIECES`) and the correction is checked with 2p, so that the jumps are the
-    collocation's and not the integrator's error."""
+    mesh-point states x_0 … x_N (nx × (N + 1)), δk, the scaled energy B̂ of the corrected curve), or None when
+    the linearisation does not remove the residual. The flows take ``p`` steps per interval (p in
+    :data:`PIECES`) and the correction is checked with 2p, so that the jumps are the collocation's error and
+    not the integrator's."""
     rows = _end_rows(solver, solver.trajectory)
     for pieces in PIECES:
         fix = _linearised(solver, rows, pieces)
@@ -78,26 +96,27 @@ def _linearised(solver, rows: ca.Function, pieces: int) -> tuple | None:
     system from the solve's point until the residual is a hundredth of the first (at most :data:`NEWTON`; one
     on a mesh that resolves the curve), checked with ``2·pieces`` steps."""
     raw, k0 = solver.trajectory, np.asarray(solver.scaled_constants, dtype=float)
-    starts0, end0 = raw.interval_starts(), raw.xe
-    starts, end, k = starts0, end0, k0
-    before = _residual(solver, rows, starts, end, k, 2 * pieces)
+    x0 = np.concatenate([raw.interval_starts(), raw.xe[:, None]], axis=1)
+    x, k, before = x0, k0, None
     for _ in range(NEWTON):
-        d_starts, d_end, dk = _newton_step(solver, rows, starts, end, k, pieces)
-        starts, end, k = starts + d_starts, end + d_end, k + dk
-        after = _residual(solver, rows, starts, end, k, 2 * pieces)
+        dx, dk, residual = _newton_step(solver, rows, x, k, pieces)
+        before = residual if before is None else before
+        x, k = x + dx, k + dk
+        after, energy = _checked(solver, rows, x[:, :-1], x[:, -1], k, 2 * pieces)
         if after <= max(0.01 * before, ROUNDING):
             break
     if not (after <= max(CONTRACTION * before, ROUNDING)):
         return None
-    return starts - starts0, end - end0, k - k0, 2 * pieces
+    return x - x0, k - k0, energy
 
 
-def _newton_step(solver, rows: ca.Function, starts: np.ndarray, end: np.ndarray, k: np.ndarray, pieces: int
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The minimum-norm Gauss–Newton step −J⁺F of the multiple-shooting system at (``starts``, ``end``, ``k``)."""
-    nx, nk, N = starts.shape[0], len(k), starts.shape[1]
-    flow, A, B = interval_flows(solver.mesh, starts, solver.geometry.el_rhs, k, *solver.stiffness_data, pieces)
-    jumps = flow - np.concatenate([starts[:, 1:], end[:, None]], axis=1)
+def _newton_step(solver, rows: ca.Function, x: np.ndarray, k: np.ndarray, pieces: int
+                 ) -> tuple[np.ndarray, np.ndarray, float]:
+    """The minimum-norm Gauss–Newton step −J⁺F of the multiple-shooting system at the mesh-point states ``x``
+    (nx × (N + 1)) and constants ``k``: (δx, δk, ‖F‖∞)."""
+    nx, nk, N = x.shape[0], len(k), x.shape[1] - 1
+    flow, A, B = interval_flows(solver.mesh, x[:, :-1], solver.geometry.el_rhs, k, *solver.stiffness_data, pieces)
+    jumps = flow - x[:, 1:]
     # δx_{i+1} = A_i δx_i + B_i δk + r_i, condensed: δx_i = M_i (δx_0, δk, 1)
     M = np.zeros((N + 1, nx, nx + nk + 1))
     M[0, :, :nx] = np.eye(nx)
@@ -105,7 +124,7 @@ def _newton_step(solver, rows: ca.Function, starts: np.ndarray, end: np.ndarray,
         M[i + 1] = A[i] @ M[i]
         M[i + 1, :, nx:nx + nk] += B[i]
         M[i + 1, :, -1] += jumps[:, i]
-    g, ga, gb, gk = (np.asarray(v) for v in rows(starts[:, 0], end, k))
+    g, ga, gb, gk = (np.asarray(v) for v in rows(x[:, 0], x[:, -1], k))
     g = g.ravel()
     system = np.hstack([ga, gk]) + gb @ M[N][:, :-1]
     rhs = -(g + gb @ M[N][:, -1])
@@ -115,33 +134,22 @@ def _newton_step(solver, rows: ca.Function, starts: np.ndarray, end: np.ndarray,
         row[0, nx + GAUGE_COMPONENT[gauge]] = 1.0
         system, rhs = np.vstack([system, row]), np.append(rhs, 0.0)
     z = np.linalg.lstsq(system, rhs, rcond=RCOND)[0]
-    delta = M @ np.append(z, 1.0)  # (N + 1) × nx
-    return delta[:-1].T, delta[-1], z[nx:]
+    residual = float(max(np.max(np.abs(jumps)), np.max(np.abs(g), initial=0.0)))
+    return (M @ np.append(z, 1.0)).T, z[nx:], residual
 
 
-def _fields(solver, starts: np.ndarray, k: np.ndarray, sigma: np.ndarray, pieces: int) -> dict:
-    """Position, tangent, curvature, Λ (physical units) of the reconstruction from ``starts`` with the scaled
-    constants ``k`` at ``sigma`` (``pieces`` integrator steps from the interval's edge), and the physical a."""
+def _fields(solver, x: np.ndarray, k: np.ndarray) -> dict:
+    """Position, tangent, curvature (n × ·), Λ (n × 1) at the mesh points (physical units) of the states ``x``
+    there (nx × (N + 1), scaled) with the scaled constants ``k`` (curvature from the Euler–Lagrange relation),
+    and the physical a."""
     geometry, profile, L, rs = solver.geometry, *solver.stiffness_data
-    values, slopes, _ = reconstruct(solver.mesh, starts, sigma, geometry.el_rhs, k, profile, L, rs, pieces)
-    position, tangent, curvature = geometry.curve(values, slopes, L)
-    rho = profile.evaluate(L * sigma)[0]
+    rho = profile.evaluate(L * solver.mesh)[0]
+    n = len(rho)
+    slopes = eq.pointwise(geometry.el_rhs, x.T, rho / rs, np.broadcast_to(k, (n, len(k)))).T
+    position, tangent, curvature = geometry.curve(x, slopes, L)
     a = np.asarray(k[:geometry.dimension]) * rs / L ** 2
-    return {"position": position, "tangent": tangent, "curvature": curvature.reshape(len(sigma), -1), "rho": rho,
-            "a": a, "Lambda": geometry.arc_multiplier(rho, curvature, a, tangent)[:, None]}
-
-
-def _energy(solver, starts: np.ndarray, k: np.ndarray, pieces: int) -> float:
-    """½∫ϱ|κ|² ds of the reconstruction from ``starts`` with ``k``: Gauss–Legendre with :data:`QUADRATURE`·(d + 1)
-    points per interval (order 4(d + 1), beyond the mesh points' 2d for a smooth integrand, also on a coarse
-    mesh)."""
-    nodes, weights = np.polynomial.legendre.leggauss(QUADRATURE * (solver.grid.scheme.degree + 1))
-    t, w = 0.5 * (nodes + 1.0), 0.5 * weights
-    sigma = solver.grid.points_at(t)
-    f = _fields(solver, starts, k, sigma, pieces)
-    density = 0.5 * f["rho"] * np.sum(f["curvature"] ** 2, axis=1)
-    L = solver.problem.length
-    return float(L * np.sum((solver.grid.h[:, None] * w[None, :]).ravel() * density))
+    return {"position": position, "tangent": tangent, "curvature": curvature.reshape(n, -1), "rho": rho, "a": a,
+            "Lambda": geometry.arc_multiplier(rho, curvature, a, tangent)[:, None]}
 
 
 def estimate(solver, sol) -> dict[str, float] | None:
@@ -152,19 +160,18 @@ def estimate(solver, sol) -> dict[str, float] | None:
     fix = correction(solver)
     if fix is None:
         return None
-    d_starts, _, dk, pieces = fix
+    dx, dk, energy = fix
     raw, k = solver.trajectory, np.asarray(solver.scaled_constants, dtype=float)
     starts = raw.interval_starts()
-    sigma = solver.certificate_grid()
-    # the reported fields (one step from the edge) against the corrected ones, integrated accurately
-    now, corrected = _fields(solver, starts, k, sigma, 1), _fields(solver, starts + d_starts, k + dk, sigma, pieces)
+    # the reported curve at σ = 1: reconstructed from the last interval's start, as the samples are
+    last = reconstruct(solver.mesh, starts, np.ones(1), solver.geometry.el_rhs, k, *solver.stiffness_data)[0]
+    x = np.concatenate([starts, raw.xe[:, None]], axis=1)
+    now, corrected = _fields(solver, np.concatenate([starts, last], axis=1), k), _fields(solver, x + dx, k + dk)
     L = solver.problem.length
     scales = {"position": L, "tangent": 1.0,
               "curvature": max(np.max(np.linalg.norm(now["curvature"], axis=1)), 1e-300 / L),
               "Lambda": max(np.max(0.5 * now["rho"] * np.sum(now["curvature"] ** 2, axis=1))
                             + float(np.linalg.norm(now["a"])), 1e-300)}
-    # never below the certificate's deviation (the reported field against cvodes from the same start and
-    # constants): at the floor, where the reference integrations' own errors show
     deviation = solver.certificate.fields()
     out = {key: max(float(np.max(np.linalg.norm(corrected[key] - now[key], axis=1)) / scale), deviation.get(key, 0.0))
            for key, scale in scales.items()}
@@ -174,7 +181,6 @@ def estimate(solver, sol) -> dict[str, float] | None:
             size = int(np.size(sol.multipliers[key]))
             out[key] = float(np.linalg.norm(dk[offset:offset + size]))
             offset += size
-    energy_scale = reference_stiffness(solver.profile, L) / L
-    exact = _energy(solver, starts + d_starts, k + dk, pieces)
-    out["energy"] = abs(sol.energy - exact) / max(abs(exact), energy_scale)
+    exact = energy * solver.scale.energy
+    out["energy"] = abs(sol.energy - exact) / max(abs(exact), reference_stiffness(solver.profile, L) / L)
     return out

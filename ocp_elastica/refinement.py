@@ -154,11 +154,13 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
         if mon.expired():
             history.append(_level(solver, sol, None))
             return _finish(sol, solver, None, history, spent, t0, _time_limit(None, mon))
+        t_estimate = time.perf_counter()
         check, estimate, failure = _estimate(problem, mon, step, solver, sol, spent, energy_scale)
+        seconds = {"estimate_seconds": time.perf_counter() - t_estimate}
         if failure is not None:
-            history.append(_level(solver, sol, None))
+            history.append({**_level(solver, sol, None), **seconds})
             return _finish(sol, solver, None, history, spent, t0, failure)
-        history.append(_level(solver, sol, estimate))
+        history.append({**_level(solver, sol, estimate), **seconds})
         best = (sol, solver, estimate)
         worst = worst_estimate(estimate, keys)
         mon.say(f"{solver.layout.N} intervals: estimated error position {estimate['position']:.1e}·L, energy "
@@ -245,6 +247,7 @@ def _finish(sol: Solution, solver: Solver, estimate: dict | None, history: list[
     timing = {**sol.solver,
               "build_seconds": math.fsum(s.solver["build_seconds"] for s in spent),
               "solve_seconds": math.fsum(s.solver["solve_seconds"] for s in spent),
+              "estimate_seconds": math.fsum(level.get("estimate_seconds", 0.0) for level in history),
               "total_seconds": time.perf_counter() - t0, "solves": len(spent)}
     return dataclasses.replace(sol, status=verdict.status.value, message=verdict.message, error_estimate=estimate,
                                mesh=mesh_info, solver=timing, stability=stability)
