@@ -150,8 +150,14 @@ def pointwise(equation, *args) -> np.ndarray:
     cols = [np.asarray(a, dtype=float) for a in args]
     n = cols[0].shape[0]
     cols = [c.reshape(n, -1) for c in cols]
-    f = _point_function(equation, tuple(c.shape[1] for c in cols)).map(n)
+    f = _mapped(equation, tuple(c.shape[1] for c in cols), n)
     return np.asarray(f(*[c.T for c in cols])).T
+
+
+@lru_cache(maxsize=256)
+def _mapped(equation, widths: tuple[int, ...], n: int) -> ca.Function:
+    """:func:`_point_function` mapped over n points (kept: creating a map costs milliseconds)."""
+    return _point_function(equation, widths).map(n)
 
 
 @lru_cache(maxsize=None)

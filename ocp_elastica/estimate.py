@@ -31,12 +31,14 @@ import numpy as np
 
 from . import equations as eq
 from .curves.modes import STATIONARY
-from .reconstruction import interval_flows, reconstruct
+from .reconstruction import interval_flows
 from .stiffness import reference_stiffness
 
 CONTRACTION = 0.25  # ‖F(x + δ)‖ / ‖F(x)‖ above which the linearisation is not trusted
 ROUNDING = 1e-12  # a residual (scaled units) at this level is rounding, whatever the ratio
 PIECES = (2, 4, 8)  # integrator steps per interval of the flows tried (the reported fields take one)
+MAX_PIECES = 64  # steps per interval at most for the energy of the corrected curve
+ENERGY_ROUNDING = 1e-13  # relative changes of the integrated energy below this are rounding
 RCOND = 1e-9  # singular values of the condensed system below this fraction of the largest: a family's directions
 NEWTON = 4  # Newton steps at most (a coarse mesh's error is beyond the linear regime)
 GAUGE_COMPONENT = {"a2": 1, "b2": 4}  # the packed constant that a closed stationary solve's rotation gauge fixes
@@ -65,25 +67,29 @@ def _end_rows(solver, raw) -> ca.Function:
 
 
 def _checked(solver, rows: ca.Function, starts: np.ndarray, end: np.ndarray, k: np.ndarray, pieces: int
-             ) -> tuple[float, float]:
-    """(‖F‖∞ of the multiple-shooting system, the scaled energy B̂ of the flows) at mesh-point states
-    (``starts``, ``end``) and constants ``k``, the flows integrated in ``pieces`` steps per interval."""
+             ) -> tuple[float, float, float]:
+    """(‖F‖∞ of the multiple-shooting system, the scaled energy B̂ of the flows, the sum of the integrator's
+    last extrapolation corrections: a bound of the error of B̂) at mesh-point states (``starts``, ``end``) and
+    constants ``k``, the flows integrated in ``pieces`` steps per interval."""
     geometry = solver.geometry
     augmented = np.vstack([starts, np.zeros((1, starts.shape[1]))])
-    flow = interval_flows(solver.mesh, augmented, _with_energy(geometry.el_rhs, tuple(geometry.tangent_states)), k,
-                          *solver.stiffness_data, pieces, False)[0]
+    flow, _, corrections = interval_flows(solver.mesh, augmented, _with_energy(geometry.el_rhs,
+                                                                               tuple(geometry.tangent_states)),
+                                          k, *solver.stiffness_data, pieces, False)
     following = np.concatenate([starts[:, 1:], end[:, None]], axis=1)
     g = np.asarray(rows(starts[:, 0], end, k)[0]).ravel()
-    return float(max(np.max(np.abs(flow[:-1] - following)), np.max(np.abs(g), initial=0.0))), float(np.sum(flow[-1]))
+    return (float(max(np.max(np.abs(flow[:-1] - following)), np.max(np.abs(g), initial=0.0))),
+            float(np.sum(flow[-1])), float(np.sum(corrections)))
 
 
-def correction(solver) -> tuple[np.ndarray, np.ndarray, float] | None:
+def correction(solver, rows: ca.Function | None = None) -> tuple[np.ndarray, np.ndarray, tuple, int] | None:
     """The linearised correction of a solved ``solver``'s mesh-point states and constants (scaled): (δ of the
-    mesh-point states x_0 … x_N (nx × (N + 1)), δk, the scaled energy B̂ of the corrected curve), or None when
+    mesh-point states x_0 … x_N (nx × (N + 1)), δk, (the scaled energy B̂ of the corrected curve, a bound of its
+    integration error), the integrator steps per interval it was integrated with), or None when
     the linearisation does not remove the residual. The flows take ``p`` steps per interval (p in
     :data:`PIECES`) and the correction is checked with 2p, so that the jumps are the collocation's error and
     not the integrator's."""
-    rows = _end_rows(solver, solver.trajectory)
+    rows = _end_rows(solver, solver.trajectory) if rows is None else rows
     for pieces in PIECES:
         fix = _linearised(solver, rows, pieces)
         if fix is not None:
@@ -102,12 +108,12 @@ def _linearised(solver, rows: ca.Function, pieces: int) -> tuple | None:
         dx, dk, residual = _newton_step(solver, rows, x, k, pieces)
         before = residual if before is None else before
         x, k = x + dx, k + dk
-        after, energy = _checked(solver, rows, x[:, :-1], x[:, -1], k, 2 * pieces)
+        after, energy, bound = _checked(solver, rows, x[:, :-1], x[:, -1], k, 2 * pieces)
         if after <= max(0.01 * before, ROUNDING):
             break
     if not (after <= max(CONTRACTION * before, ROUNDING)):
         return None
-    return x - x0, k - k0, energy
+    return x - x0, k - k0, (energy, bound), 2 * pieces
 
 
 def _newton_step(solver, rows: ca.Function, x: np.ndarray, k: np.ndarray, pieces: int
@@ -115,7 +121,8 @@ def _newton_step(solver, rows: ca.Function, x: np.ndarray, k: np.ndarray, pieces
     """The minimum-norm Gauss–Newton step −J⁺F of the multiple-shooting system at the mesh-point states ``x``
     (nx × (N + 1)) and constants ``k``: (δx, δk, ‖F‖∞)."""
     nx, nk, N = x.shape[0], len(k), x.shape[1] - 1
-    flow, A, B = interval_flows(solver.mesh, x[:, :-1], solver.geometry.el_rhs, k, *solver.stiffness_data, pieces)
+    flow = interval_flows(solver.mesh, x[:, :-1], solver.geometry.el_rhs, k, *solver.stiffness_data, pieces, False)[0]
+    _, A, B = interval_flows(solver.mesh, x[:, :-1], solver.geometry.el_rhs, k, *solver.stiffness_data)
     jumps = flow - x[:, 1:]
     # δx_{i+1} = A_i δx_i + B_i δk + r_i, condensed: δx_i = M_i (δx_0, δk, 1)
     M = np.zeros((N + 1, nx, nx + nk + 1))
@@ -139,11 +146,11 @@ def _newton_step(solver, rows: ca.Function, x: np.ndarray, k: np.ndarray, pieces
 
 
 def _fields(solver, x: np.ndarray, k: np.ndarray) -> dict:
-    """Position, tangent, curvature (n × ·), Λ (n × 1) at the mesh points (physical units) of the states ``x``
-    there (nx × (N + 1), scaled) with the scaled constants ``k`` (curvature from the Euler–Lagrange relation),
+    """Position, tangent, curvature (n × ·), Λ (n × 1) (physical units) of the states ``x`` (nx × 2N, scaled)
+    at σ_0 … σ_{N−1}, σ_1 … σ_N with the scaled constants ``k`` (curvature from the Euler–Lagrange relation),
     and the physical a."""
     geometry, profile, L, rs = solver.geometry, *solver.stiffness_data
-    rho = profile.evaluate(L * solver.mesh)[0]
+    rho = profile.evaluate(L * np.concatenate([solver.mesh[:-1], solver.mesh[1:]]))[0]
     n = len(rho)
     slopes = eq.pointwise(geometry.el_rhs, x.T, rho / rs, np.broadcast_to(k, (n, len(k)))).T
     position, tangent, curvature = geometry.curve(x, slopes, L)
@@ -157,23 +164,26 @@ def estimate(solver, sol) -> dict[str, float] | None:
     :func:`ocp_elastica.refinement.difference` (position / L, tangent, curvature / max |κ|, Λ / (max ½ϱκ² + |a|),
     each constant of ``sol.multipliers`` relative to ϱ_ref/L² (a) or ϱ_ref/L (b, c), energy relative to
     max(|B|, ϱ_ref/L)), or None when the linearised correction is not trusted (:func:`correction`)."""
-    fix = correction(solver)
+    rows = _end_rows(solver, solver.trajectory)
+    fix = correction(solver, rows)
     if fix is None:
         return None
-    dx, dk, energy = fix
+    dx, dk, (energy, bound), pieces = fix
     raw, k = solver.trajectory, np.asarray(solver.scaled_constants, dtype=float)
     starts = raw.interval_starts()
-    # the reported curve at σ = 1: reconstructed from the last interval's start, as the samples are
-    last = reconstruct(solver.mesh, starts, np.ones(1), solver.geometry.el_rhs, k, *solver.stiffness_data)[0]
     x = np.concatenate([starts, raw.xe[:, None]], axis=1)
-    now, corrected = _fields(solver, np.concatenate([starts, last], axis=1), k), _fields(solver, x + dx, k + dk)
+    # the reported curve at both sides of every mesh point: its state there, and (from the left) the
+    # reconstruction across the interval before it — one integrator step, as the samples are made
+    ends = interval_flows(solver.mesh, starts, solver.geometry.el_rhs, k, *solver.stiffness_data, 1, False)[0]
+    now = _fields(solver, np.concatenate([starts, ends], axis=1), k)
+    corrected = _fields(solver, np.concatenate([x[:, :-1], x[:, 1:]], axis=1) + np.concatenate([dx[:, :-1], dx[:, 1:]],
+                                                                                                 axis=1), k + dk)
     L = solver.problem.length
     scales = {"position": L, "tangent": 1.0,
               "curvature": max(np.max(np.linalg.norm(now["curvature"], axis=1)), 1e-300 / L),
               "Lambda": max(np.max(0.5 * now["rho"] * np.sum(now["curvature"] ** 2, axis=1))
                             + float(np.linalg.norm(now["a"])), 1e-300)}
-    deviation = solver.certificate.fields()
-    out = {key: max(float(np.max(np.linalg.norm(corrected[key] - now[key], axis=1)) / scale), deviation.get(key, 0.0))
+    out = {key: float(np.max(np.linalg.norm(corrected[key] - now[key], axis=1)) / scale)
            for key, scale in scales.items()}
     offset = 0
     for key in ("a", "b", "c"):
@@ -181,6 +191,10 @@ def estimate(solver, sol) -> dict[str, float] | None:
             size = int(np.size(sol.multipliers[key]))
             out[key] = float(np.linalg.norm(dk[offset:offset + size]))
             offset += size
+    reported = sol.energy / solver.scale.energy
+    while pieces < MAX_PIECES and not bound <= max(0.1 * abs(reported - energy), ENERGY_ROUNDING * abs(energy)):
+        pieces *= 2  # integrated finer until its error bound is < 1/10 of the estimate (or rounding)
+        energy, bound = _checked(solver, rows, x[:, :-1] + dx[:, :-1], x[:, -1] + dx[:, -1], k + dk, pieces)[1:]
     exact = energy * solver.scale.energy
     out["energy"] = abs(sol.energy - exact) / max(abs(exact), reference_stiffness(solver.profile, L) / L)
     return out

@@ -25,15 +25,18 @@ import numpy as np
 from .stiffness import Profile
 
 STEPS = (2, 4, 6, 8, 10, 12)  # midpoint substeps of the extrapolation levels: order 12
+SENSITIVITY_STEPS = (2, 4, 6)  # order 6: the sensitivities of a Newton step need not be as accurate as the flow
 FRACTIONS = tuple(float(f) for f in sorted({Fraction(m, n) for n in STEPS for m in range(n + 1)}))
 
 
 @lru_cache(maxsize=None)
-def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: int) -> ca.Function:
+def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: int,
+                   steps: tuple[int, ...] = STEPS) -> ca.Function:
     """One Gragg–Bulirsch–Stoer step of x' = rhs(x, ϱ̂, k) from x0 at σ0 over H for one point. Inputs (x0, σ0,
     H, k, q), outputs (x(σ0 + H), x'(σ0 + H), |last extrapolation correction|∞). With an analytic profile
     ``kind``, q = (its parameters, L, ϱ_ref) and ϱ̂(σ) = ϱ(Lσ)/ϱ_ref is computed inside; with ``kind`` None,
-    q = ϱ̂ at σ0 + H·FRACTIONS."""
+    q = ϱ̂ at σ0 + H·FRACTIONS. ``steps``: the midpoint substeps of the extrapolation levels (a subset of
+    :data:`STEPS`; order 2·len(steps))."""
     x0, s0, H, k = ca.SX.sym("x0", nx), ca.SX.sym("s0"), ca.SX.sym("H"), ca.SX.sym("k", nk)
     if kind is None:
         q = ca.SX.sym("rho", len(FRACTIONS))
@@ -44,14 +47,14 @@ def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: 
         rho = {f: shape.expression(q[n_params] * (s0 + f * H), q[:n_params]) / q[n_params + 1] for f in FRACTIONS}
     f0 = rhs(x0, rho[0.0], k)
     table: list = []
-    for j, n in enumerate(STEPS):
+    for j, n in enumerate(steps):
         h = H / n
         previous, current = x0, x0 + h * f0
         for m in range(1, n):
             previous, current = current, previous + 2 * h * rhs(current, rho[float(Fraction(m, n))], k)
         row = [0.5 * (current + previous + h * rhs(current, rho[1.0], k))]
         for i in range(j):  # Aitken–Neville in h²
-            ratio = (n / STEPS[j - i - 1]) ** 2
+            ratio = (n / steps[j - i - 1]) ** 2
             row.append(row[i] + (row[i] - table[i]) / (ratio - 1.0))
         table = row
     x = table[-1]
@@ -103,7 +106,7 @@ def _steps(function: Callable, x: np.ndarray, left: np.ndarray, H: np.ndarray, r
         start, h = left + j * H / pieces, H / pieces
         F, q = _mapped_inputs(lambda *key: function(rhs, *key), start, h, x.shape[0], constants, profile, length,
                               stiffness_scale)
-        out = [np.asarray(v) for v in F.map(n)(x, start[None, :], h[None, :], ks, q)]
+        out = [np.asarray(v) for v in _mapped(F, n)(x, start[None, :], h[None, :], ks, q)]
         x = out[0]
         if sensitivities:  # ∂x/∂x0, ∂x/∂k
             nx, nk = x.shape[0], len(constants)
@@ -117,11 +120,18 @@ def _steps(function: Callable, x: np.ndarray, left: np.ndarray, H: np.ndarray, r
     return tuple(out)
 
 
+@lru_cache(maxsize=64)
+def _mapped(function: ca.Function, n: int) -> ca.Function:
+    """``function`` mapped over n points (kept: a map costs about a millisecond to create)."""
+    return function.map(n)
+
+
 @lru_cache(maxsize=None)
 def _flow_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: int) -> ca.Function:
-    """The step of :func:`_step_function` with its sensitivities: inputs (x0, σ0, H, k, q), outputs
-    (x(σ0 + H), ∂x/∂x0 (nx × nx), ∂x/∂k (nx × nk)), exact derivatives of the discrete step (CasADi AD)."""
-    step = _step_function(rhs, nx, nk, kind, n_params)
+    """A step of :func:`_step_function` of order 2·len(:data:`SENSITIVITY_STEPS`) with its sensitivities:
+    inputs (x0, σ0, H, k, q), outputs (x(σ0 + H), ∂x/∂x0 (nx × nx), ∂x/∂k (nx × nk)), the derivatives of that
+    discrete step (CasADi AD): a Newton matrix, not the flow itself."""
+    step = _step_function(rhs, nx, nk, kind, n_params, SENSITIVITY_STEPS)
     x0, s0, H, k = ca.SX.sym("x0", nx), ca.SX.sym("s0"), ca.SX.sym("H"), ca.SX.sym("k", nk)
     q = ca.SX.sym("q", step.size1_in(4))
     x = step(x0, s0, H, k, q)[0]

@@ -76,18 +76,19 @@ def spatial_rhs(rho: Callable, a: np.ndarray, b: np.ndarray) -> Callable:
     return f
 
 
-def _integrate(f: Callable, x0: np.ndarray, s: np.ndarray) -> np.ndarray:
-    out = solve_ivp(f, (s[0], s[-1]), x0, method="DOP853", t_eval=s, rtol=RTOL, atol=ATOL)
+def _integrate(f: Callable, x0: np.ndarray, s: np.ndarray, rtol: float = RTOL) -> np.ndarray:
+    out = solve_ivp(f, (s[0], s[-1]), x0, method="DOP853", t_eval=s, rtol=rtol, atol=min(ATOL, rtol))
     assert out.success, out.message
     return out.y.T
 
 
 def planar_curve(rho: Callable, a: np.ndarray, c: float, theta0: float, start: np.ndarray,
-                 s: np.ndarray) -> np.ndarray:
+                 s: np.ndarray, rtol: float = RTOL) -> np.ndarray:
     """The planar elastic curve with constants (a, c) from γ(s[0]) = ``start`` at tangent angle ``theta0``:
-    the states (θ, x, y, B(s)) at the arc lengths ``s``, B the energy accumulated from s[0]."""
+    the states (θ, x, y, B(s)) at the arc lengths ``s``, B the energy accumulated from s[0] (DOP853 at
+    ``rtol``)."""
     return _integrate(planar_rhs(rho, np.asarray(a, dtype=float), c),
-                      np.array([theta0, *np.asarray(start, dtype=float), 0.0]), np.asarray(s, dtype=float))
+                      np.array([theta0, *np.asarray(start, dtype=float), 0.0]), np.asarray(s, dtype=float), rtol)
 
 
 def spatial_closure(rho: Callable, a: np.ndarray, b: np.ndarray, length: float) -> np.ndarray:

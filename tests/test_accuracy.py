@@ -21,13 +21,17 @@ from ocp_elastica.stiffness import make_profile
 from conftest import constant_moment_exact, problem
 
 FLOOR = 1e-12
+# the reference curve's tolerance: at independent.RTOL = 1e-12 its own error (1.1e-12·L at the end of the
+# 3-fold curve) is above the floor and above the error of a solve at tol 1e-8
+EXACT_RTOL = 3e-14
 FIGURE_EIGHT_BL = 56.21980487066069
 
 
 def exact_curve(p: oe.Problem, c: float, s: np.ndarray) -> np.ndarray:
-    """The constant-moment curve (a = 0, ϱκ = c) from γ(0) = 0, θ(0) = 0 at the arc lengths s."""
+    """The constant-moment curve (a = 0, ϱκ = c) from γ(0) = 0, θ(0) = 0 at the arc lengths s: DOP853 at
+    rtol EXACT_RTOL."""
     rho = independent.stiffness(p.stiffness, p.closed)
-    return independent.planar_curve(rho, np.zeros(2), c, 0.0, np.zeros(2), s)[:, 1:3]
+    return independent.planar_curve(rho, np.zeros(2), c, 0.0, np.zeros(2), s, EXACT_RTOL)[:, 1:3]
 
 
 def honest(estimate: float, true: float) -> bool:

@@ -18,6 +18,7 @@ from conftest import constant_moment_exact, problem
 from ocp_elastica.status import GATED
 
 FLOOR = 1e-12
+EXACT_RTOL = 3e-14  # the reference curve's tolerance (at 1e-12 its own error is above the floor)
 
 
 def honest(estimate: float, true: float) -> bool:
@@ -37,7 +38,7 @@ def true_errors(sol: oe.Solution, n: int, k: int, offset: float, s: np.ndarray |
         dense = sol.evaluate(s)
         position, tangent, kappa = dense["position"], dense["tangent"], dense["curvature"]
     grid = np.union1d(s, [0.0])
-    exact = independent.planar_curve(rho, np.zeros(2), c, 0.0, np.zeros(2), grid)
+    exact = independent.planar_curve(rho, np.zeros(2), c, 0.0, np.zeros(2), grid, EXACT_RTOL)
     exact = exact[np.searchsorted(grid, s)]
     kappa_exact = c / rho(s)
     t_exact = np.column_stack([np.cos(exact[:, 0]), np.sin(exact[:, 0])])
