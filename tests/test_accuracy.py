@@ -197,3 +197,74 @@ def test_other_paper_examples_refine_honestly(n, k):
     assert honest(sol.error_estimate["position"], true_position), (sol.error_estimate, true_position)
     for level in sol.mesh["history"]:
         assert honest(level["estimate"]["energy"], abs(level["energy"] - B) / B), level
+
+
+# ------------------------------------------------------------------ the estimate without a second solve (issue 10)
+def test_a_mesh_that_meets_tol_is_solved_once():
+    # the estimate comes from the solve's own mesh (estimate.py): no check solve on the halved mesh
+    for name in ("paper_planar_3fold_k1", "pinned_pinned"):
+        sol = oe.solve(problem(name))
+        assert sol.status == "solved", sol.message
+        assert sol.solver["solves"] == len(sol.mesh["history"]) == 1, sol.mesh["history"]
+        assert 0.0 < sol.solver["estimate_seconds"] < sol.solver["total_seconds"]
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-9])
+def test_the_halved_mesh_fallback_is_honest(monkeypatch, tol):
+    # where the linearised correction is not trusted the halved-mesh solve estimates the error, as before
+    monkeypatch.setattr(refinement, "single_mesh", lambda solver, sol: None)
+    sol = oe.solve(problem("paper_planar_3fold_k1", solver__tol=tol, solver__intervals=8))
+    c, B = constant_moment_exact(3, 1)
+    assert sol.status == "solved", sol.message
+    assert sol.solver["solves"] > len([h for h in sol.mesh["history"] if h["status"] != "not attempted"])
+    true_position = np.max(np.linalg.norm(np.asarray(sol.position) - exact_curve(sol_problem(sol), c,
+                                                                                 np.asarray(sol.s)), axis=1))
+    true_position /= sol.length
+    assert true_position <= tol and honest(sol.error_estimate["position"], true_position), sol.error_estimate
+    for level in sol.mesh["history"]:
+        assert honest(level["estimate"]["energy"], abs(level["energy"] - B) / B), level
+
+
+@pytest.mark.parametrize("name,intervals", [("paper_3d_right_stationary", 24), ("rod3d_free_tangent", 4),
+                                            ("pinned_pinned", 3)])
+def test_single_mesh_estimate_against_a_refined_solve(name, intervals):
+    # truth by refinement: the solve on a mesh 4× finer (its error is 4^(2d) ≈ 1e7 times smaller) gives the
+    # error of the coarse solve's mesh points, constants and energy; the estimate must be honest for each
+    # (3-D closed with a rotation gauge, 3-D open with a free tangent, 2-D pinned–pinned)
+    from ocp_elastica import estimate
+    base = oe.load_problem(refinement_root() / "problems" / f"{name}.toml").replace(solver__refine=False)
+    coarse, fine = (refinement.Solver(base.replace(solver__intervals=n)) for n in (intervals, 4 * intervals))
+    sol, ref = coarse.solve(), fine.solve()
+    assert sol.status in ("solved", "not_certified") and ref.status == "solved"
+    est = estimate.estimate(coarse, sol)
+    assert est is not None
+    s_ref = np.asarray(ref.s)
+    assert np.allclose(np.asarray(sol.s), s_ref)
+    true = {"position": np.max(np.linalg.norm(np.asarray(sol.position) - np.asarray(ref.position), axis=1)) / sol.length,
+            "energy": abs(sol.energy - ref.energy) / max(abs(ref.energy), coarse.scale.stiffness / sol.length)}
+    scale = {"a": coarse.scale.stiffness / sol.length ** 2, "b": coarse.scale.stiffness / sol.length,
+             "c": coarse.scale.stiffness / sol.length}
+    for key in ("a", "b", "c"):
+        if key in sol.multipliers:
+            true[key] = float(np.linalg.norm(np.atleast_1d(np.asarray(sol.multipliers[key], dtype=float)
+                                                           - np.asarray(ref.multipliers[key], dtype=float)))) / scale[key]
+    assert true["position"] > 1e3 * FLOOR and true["energy"] > FLOOR, true  # coarse enough to mean something
+    for key, value in true.items():
+        assert honest(est[key], value), (key, est[key], value)
+
+
+def refinement_root():
+    from pathlib import Path
+    return Path(__file__).resolve().parent.parent
+
+
+def test_constants_and_lambda_are_gated_unless_the_problem_has_a_family():
+    from ocp_elastica.status import Status, conclude, gated_keys
+    estimate = {"position": 1e-10, "tangent": 1e-10, "curvature": 1e-10, "energy": 1e-12, "Lambda": 1e-10,
+                "a": 3e-8, "c": 1e-10}
+    fixed = conclude("solved", "m", estimate, None, 1e-8, gated_keys(False))
+    family = conclude("solved", "m", estimate, None, 1e-8, gated_keys(True))
+    assert fixed.status == Status.NOT_CONVERGED and "error estimate of the a" in fixed.message
+    assert family.status == Status.SOLVED
+    assert refinement.in_family(problem("circle_3fold").to_dict())
+    assert not refinement.in_family(problem("paper_planar_3fold_k1").to_dict())

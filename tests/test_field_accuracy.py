@@ -6,7 +6,7 @@ including stiffness contrasts r = max ϱ / min ϱ up to 1e4 (sinusoid of amplitu
 Honesty as the issue states it: true/2 ≤ estimate ≤ 100·true wherever the true error is above the 1e-12 floor
 of Ipopt's tolerance and double precision; and true ≤ tol whenever the status is solved. The scales are the
 README's (Accuracy): position / L, tangent absolute, curvature / max|κ|, Λ / (max ½ϱκ² + |a|), a / (ϱ_ref/L²),
-c / (ϱ_ref/L), energy relative.
+c / (ϱ_ref/L), energy / max(B, ϱ_ref/L).
 """
 
 import numpy as np
@@ -48,7 +48,7 @@ def true_errors(sol: oe.Solution, n: int, k: int, offset: float, s: np.ndarray |
            "curvature": float(np.max(np.abs(kappa - kappa_exact)) / np.max(np.abs(kappa_exact))),
            "a": float(np.linalg.norm(sol.multipliers["a"])) * L * L / rho_ref,
            "c": abs(sol.multipliers["c"] - c) * L / rho_ref,
-           "energy": abs(sol.energy - B) / B}
+           "energy": abs(sol.energy - B) / max(B, rho_ref / L)}  # the README's scale: B < ϱ_ref/L at contrast 1e4
     if len(s) == len(sol.s):
         out["Lambda"] = float(np.max(np.abs(np.asarray(sol.multipliers["Lambda"]) - lam_exact))
                               / np.max(lam_exact))
