@@ -15,7 +15,7 @@ import pytest
 import independent
 import ocp_elastica as oe
 from conftest import constant_moment_exact, problem
-from ocp_elastica.status import GATED
+from ocp_elastica.status import gated_keys
 
 FLOOR = 1e-12
 EXACT_RTOL = 3e-14  # the reference curve's tolerance (at 1e-12 its own error is above the floor)
@@ -63,7 +63,7 @@ def check_fields(sol: oe.Solution, n: int, k: int, offset: float) -> dict:
     for field, value in true.items():
         assert value <= tol, (field, value, tol)
         assert honest(est[field], value), (field, est[field], value)
-        if field in GATED:
+        if field in gated_keys(False):  # the constant-moment curves are not a family: every estimate is gated
             assert est[field] <= tol, (field, est)
     return true
 
@@ -74,12 +74,15 @@ def test_every_field_within_tol_with_honest_estimates(name, n, k, tol):
     check_fields(oe.solve(problem(name, solver__tol=tol, solver__intervals=8)), n, k, 1.5)
 
 
-@pytest.mark.parametrize("contrast", [1e2])
-def test_stiffness_contrast(contrast):
+@pytest.mark.parametrize("contrast,tol", [(1e2, 1e-8), (1e4, 1e-6), (1e3, 1e-10)])
+def test_stiffness_contrast(contrast, tol):
+    # a representative part of the sweep below (at contrast 1e4 the single-mesh estimate is honest where the
+    # halved-mesh one overshot the position error 130×)
     offset = (contrast + 1) / (contrast - 1)
-    sol = oe.solve(problem("paper_planar_3fold_k1", stiffness__offset=offset, solver__tol=1e-8,
+    sol = oe.solve(problem("paper_planar_3fold_k1", stiffness__offset=offset, solver__tol=tol,
                            solver__max_intervals=1024))
     check_fields(sol, 3, 1, offset)
+    assert sol.solver["solves"] == len(sol.mesh["history"])  # no check solve on a halved mesh
 
 
 @pytest.mark.benchmark
