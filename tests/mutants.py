@@ -47,6 +47,7 @@ SHIPPED_3D = "tests/test_spatial.py::test_shipped_spatial_problems_certify"
 NEWTON = "tests/test_newton.py"
 CONTINUATION = "tests/test_continuation.py"
 FIELDS = "tests/test_field_accuracy.py"
+ESTIMATE = "tests/test_accuracy.py"
 
 MUTANTS = [
     # ------------------------------------------------------------------ the paper's equations
@@ -138,7 +139,7 @@ MUTANTS = [
     m("estimate-zero", "the position error estimate forced to 0", "refinement.py",
       '    estimate["energy"] = float(de)\n    return estimate\n',
       '    estimate["energy"] = float(de)\n    estimate["position"] = 0.0\n    return estimate\n',
-      "tests/test_accuracy.py", FIELDS),
+      "tests/test_accuracy.py::test_the_halved_mesh_fallback_is_honest", FIELDS),
     m("accept-far-ends", "end points further apart than L accepted", "problem.py",
       "        if gap > length * (1 + 1e-12):\n", "        if False:\n", "tests/test_mutations.py"),
     m("accept-nonpositive", "a non-positive stiffness accepted", "problem.py",
@@ -241,7 +242,21 @@ MUTANTS = [
       "tests/test_status.py"),
     m("estimate-deviation-only", "the fields' estimates without the between-mesh share", "refinement.py",
       "estimate = {k: float(deviations.get(k, 0.0) + np.max(", "estimate = {k: float(deviations.get(k, 0.0) + 0 * np.max(",
-      FIELDS),
+      "tests/test_accuracy.py::test_the_halved_mesh_fallback_is_honest", FIELDS),
+    # ------------------------------------------------------------------ the estimate from one solve (issue 10)
+    m("ms-jump-sign", "the multiple-shooting jumps with the wrong sign", "estimate.py",
+      "    jumps = flow - x[:, 1:]\n", "    jumps = x[:, 1:] - flow\n", ESTIMATE, FIELDS),
+    m("ms-no-constant-sensitivity", "the correction ignores the constants' effect on the flows", "estimate.py",
+      "        M[i + 1, :, nx:nx + nk] += B[i]\n", "", ESTIMATE, FIELDS),
+    m("ms-energy-doubled", "the corrected curve's energy density ϱκ² instead of ½ϱκ²", "estimate.py",
+      "eq.energy_density(rho, ca.sumsqr(", "2 * eq.energy_density(rho, ca.sumsqr(", ESTIMATE, FIELDS),
+    m("ms-gauge-dropped", "the closed stationary solve's rotation gauge left out of the correction", "estimate.py",
+      "    if gauge is not None:\n        row = np.zeros", "    if False:\n        row = np.zeros", ESTIMATE),
+    m("ms-left-limits-dropped", "the reported curve before each mesh point taken as the mesh-point state",
+      "estimate.py", "now = _fields(solver, np.concatenate([starts, ends], axis=1), k)",
+      "now = _fields(solver, np.concatenate([starts, x[:, 1:]], axis=1), k)", ESTIMATE, FIELDS),
+    m("fixed-never-gated", "Λ and the constants never gated", "status.py",
+      "    return GATED if family else GATED + FIXED\n", "    return GATED\n", ESTIMATE),
     m("interrupt-swallowed", "a SIGINT swallowed by CasADi's conversions is forgotten until the block ends",
       "interrupt.py", '    if _pending[0]:\n        raise KeyboardInterrupt("interrupted")\n', "",
       "tests/test_progress.py"),
