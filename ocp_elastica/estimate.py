@@ -41,6 +41,7 @@ MAX_PIECES = 64  # steps per interval at most for the energy of the corrected cu
 ENERGY_ROUNDING = 1e-13  # relative changes of the integrated energy below this are rounding
 RCOND = 1e-9  # singular values of the condensed system below this fraction of the largest: a family's directions
 NEWTON = 4  # Newton steps at most (a coarse mesh's error is beyond the linear regime)
+SETTLED = 1e-4  # Newton steps stop once the residual is this fraction of the first
 GAUGE_COMPONENT = {"a2": 1, "b2": 4}  # the packed constant that a closed stationary solve's rotation gauge fixes
 
 
@@ -99,7 +100,7 @@ def correction(solver, rows: ca.Function | None = None) -> tuple[np.ndarray, np.
 
 def _linearised(solver, rows: ca.Function, pieces: int) -> tuple | None:
     """:func:`correction` with the flows in ``pieces`` steps per interval: Newton steps on the multiple-shooting
-    system from the solve's point until the residual is a hundredth of the first (at most :data:`NEWTON`; one
+    system from the solve's point until the residual is :data:`SETTLED` of the first (at most :data:`NEWTON`; one
     on a mesh that resolves the curve), checked with ``2·pieces`` steps."""
     raw, k0 = solver.trajectory, np.asarray(solver.scaled_constants, dtype=float)
     x0 = np.concatenate([raw.interval_starts(), raw.xe[:, None]], axis=1)
@@ -109,7 +110,7 @@ def _linearised(solver, rows: ca.Function, pieces: int) -> tuple | None:
         before = residual if before is None else before
         x, k = x + dx, k + dk
         after, energy, bound = _checked(solver, rows, x[:, :-1], x[:, -1], k, 2 * pieces)
-        if after <= max(0.01 * before, ROUNDING):
+        if after <= max(SETTLED * before, ROUNDING):
             break
     if not (after <= max(CONTRACTION * before, ROUNDING)):
         return None
