@@ -104,14 +104,14 @@ def _linearised(solver, rows: ca.Function, pieces: int) -> tuple | None:
     on a mesh that resolves the curve), checked with ``2·pieces`` steps."""
     raw, k0 = solver.trajectory, np.asarray(solver.scaled_constants, dtype=float)
     x0 = np.concatenate([raw.interval_starts(), raw.xe[:, None]], axis=1)
-    x, k, before = x0, k0, None
+    x, k, before, after = x0, k0, None, np.inf
     for _ in range(NEWTON):
         dx, dk, residual = _newton_step(solver, rows, x, k, pieces)
         before = residual if before is None else before
-        x, k = x + dx, k + dk
+        x, k, previous = x + dx, k + dk, after
         after, energy, bound = _checked(solver, rows, x[:, :-1], x[:, -1], k, 2 * pieces)
-        if after <= max(SETTLED * before, ROUNDING):
-            break
+        if after <= max(SETTLED * before, ROUNDING) or after > 0.1 * previous:  # settled, or stalled: the
+            break  # flows in ``pieces`` steps are not accurate enough for more
     if not (after <= max(CONTRACTION * before, ROUNDING)):
         return None
     return x - x0, k - k0, (energy, bound), 2 * pieces

@@ -25,7 +25,7 @@ import numpy as np
 from .stiffness import Profile
 
 STEPS = (2, 4, 6, 8, 10, 12)  # midpoint substeps of the extrapolation levels: order 12
-SENSITIVITY_STEPS = (2, 4)  # order 4: the sensitivities of a Newton step need not be as accurate as the flow
+SENSITIVITY_STEPS = (2, 4, 6)  # order 6: the sensitivities of a Newton step need not be as accurate as the flow
 FRACTIONS = tuple(float(f) for f in sorted({Fraction(m, n) for n in STEPS for m in range(n + 1)}))
 
 
