@@ -20,7 +20,7 @@ from collections.abc import Iterator
 
 ENVIRONMENT = "OCP_ELASTICA_INTERRUPT_AT"
 ANNOUNCE = "OCP_ELASTICA_ANNOUNCE_AT"
-PHASES = ("validated", "build", "ipopt", "certificate", "refinement", "outputs", "summary")
+PHASES = ("validated", "build", "ipopt", "certificate", "refinement", "estimate", "outputs", "summary")
 _pending = [False]  # a SIGINT was recorded inside an interruptible() block that has not ended yet
 
 

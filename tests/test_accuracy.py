@@ -223,6 +223,9 @@ def test_the_halved_mesh_fallback_is_honest(monkeypatch, tol):
     assert true_position <= tol and honest(sol.error_estimate["position"], true_position), sol.error_estimate
     for level in sol.mesh["history"]:
         assert honest(level["estimate"]["energy"], abs(level["energy"] - B) / B), level
+    from test_field_accuracy import true_errors
+    for field, value in true_errors(sol, 3, 1, 1.5).items():  # every field: the deviations plus the between-mesh share
+        assert honest(sol.error_estimate[field], value), (field, sol.error_estimate[field], value)
 
 
 @pytest.mark.parametrize("name,intervals", [("paper_3d_right_stationary", 24), ("rod3d_free_tangent", 4),
