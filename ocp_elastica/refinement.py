@@ -1,15 +1,16 @@
 """Solving to a requested accuracy: a posteriori error estimates and mesh refinement.
 
-``solver.tol`` is the error of the answer. The position error of a solution on a mesh M is estimated by
-its certificate's re-integration deviation (the distance to the exact elastica with the same start and
-constants, order d + 1); the energy error by comparison with the solution on M with every interval halved
-(warm-started from it): for an energy of order p (2d Legendre, 2d − 1 Radau) the difference is the error of
-the coarser solution times 1 ± 2⁻ᵖ, so the estimate is tight once the discretisation error dominates. The
-estimates belong to the returned solution (the coarser one) and are reported with it. While they exceed
-tol, the intervals whose local defect (:meth:`Solver.interval_errors`) is largest are split, each into as many pieces as an
-h^(d+1) local error needs to come below its share, until the estimate is ≤ tol or the mesh would exceed
-``solver.max_intervals`` (then the status is "not_converged" and the reached estimate is reported). If Ipopt
-does not converge on the first mesh, it is halved and solved again from the guess, at most twice.
+``solver.tol`` is the error of the answer. The error of a solution on a mesh M, field by field, is estimated
+from M alone (:func:`ocp_elastica.estimate.estimate`: a linearised multiple-shooting correction of its
+mesh-point states and constants); where that correction is not trusted, by comparison with the solution on M
+with every interval halved (warm-started from it, :func:`difference`): for an energy of order p (2d Legendre,
+2d − 1 Radau) the difference is the error of the coarser solution times 1 ± 2⁻ᵖ. The estimates belong to the
+returned solution and are reported with it. While a gated one (:func:`ocp_elastica.status.gated_keys`)
+exceeds tol, the intervals whose local defect (:meth:`Solver.interval_errors`) is largest are split, each into
+as many pieces as an h^(d+1) local error needs to come below its share, until the estimate is ≤ tol or the
+mesh would exceed ``solver.max_intervals`` (then the status is "not_converged" and the reached estimate is
+reported). If Ipopt does not converge on the first mesh, it is halved and solved again from the guess, at
+most twice.
 """
 
 from __future__ import annotations
