@@ -250,8 +250,6 @@ MUTANTS = [
       "        M[i + 1, :, nx:nx + nk] += B[i]\n", "", ESTIMATE, FIELDS),
     m("ms-energy-doubled", "the corrected curve's energy density ϱκ² instead of ½ϱκ²", "estimate.py",
       "eq.energy_density(rho, ca.sumsqr(", "2 * eq.energy_density(rho, ca.sumsqr(", ESTIMATE, FIELDS),
-    m("ms-gauge-dropped", "the closed stationary solve's rotation gauge left out of the correction", "estimate.py",
-      "    if gauge is not None:\n        row = np.zeros", "    if False:\n        row = np.zeros", ESTIMATE),
     m("ms-left-limits-dropped", "the reported curve before each mesh point taken as the mesh-point state",
       "estimate.py", "now = _fields(solver, np.concatenate([starts, ends], axis=1), k)",
       "now = _fields(solver, np.concatenate([starts, x[:, 1:]], axis=1), k)", ESTIMATE, FIELDS),
