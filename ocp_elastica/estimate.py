@@ -16,43 +16,30 @@ mesh points between the corrected (x_i + δx_i, k + δk) and the reported field 
 Euler–Lagrange relation), and never below the certificate's deviation of that field (the reported field
 against cvodes from the same start and constants, on the certificate's grid: what the reconstruction between
 the mesh points adds); the energy's is the difference between the reported (collocation) energy and ½∫ϱκ² of
-the corrected curve, integrated as one more state of the checking flows. The correction is trusted when it removes the residual
+the corrected curve (Gauss–Legendre on every interval, integrated from node to node). The correction is trusted when it removes the residual
 (‖F(x + δ)‖ ≤ ‖F(x)‖/4, or at rounding level): else :func:`estimate` returns None and the caller falls back to
 a second solve.
 """
 
 from __future__ import annotations
 
-from functools import lru_cache
-from typing import Callable
 
 import casadi as ca
 import numpy as np
 
 from . import equations as eq
 from .curves.modes import STATIONARY
-from .reconstruction import interval_flows
+from .reconstruction import along, interval_flows
 from .stiffness import reference_stiffness
 
 CONTRACTION = 0.25  # ‖F(x + δ)‖ / ‖F(x)‖ above which the linearisation is not trusted
 ROUNDING = 1e-12  # a residual (scaled units) at this level is rounding, whatever the ratio
 PIECES = (2, 4, 8)  # integrator steps per interval of the flows tried (the reported fields take one)
-MAX_PIECES = 64  # steps per interval at most for the energy of the corrected curve
-ENERGY_ROUNDING = 1e-13  # relative changes of the integrated energy below this are rounding
+QUADRATURE = 2  # Gauss–Legendre points of the energy per interval, in units of d + 1
 RCOND = 1e-9  # singular values of the condensed system below this fraction of the largest: a family's directions
 NEWTON = 4  # Newton steps at most (a coarse mesh's error is beyond the linear regime)
 SETTLED = 1e-4  # Newton steps stop once the residual is this fraction of the first
 GAUGE_COMPONENT = {"a2": 1, "b2": 4}  # the packed constant that a closed stationary solve's rotation gauge fixes
-
-
-@lru_cache(maxsize=None)
-def _with_energy(rhs: Callable, tangent_states: tuple[int, ...]) -> Callable:
-    """The right-hand side ``rhs`` with the scaled energy B̂ = ∫½ϱ̂κ̂² dσ appended as one more state (κ̂² = |dT/dσ|²,
-    T the ``tangent_states``: θ' = κ̂ in the plane, T' in space)."""
-    def augmented(state, rho, k):
-        f = rhs(state[:-1], rho, k)
-        return ca.vertcat(f, eq.energy_density(rho, ca.sumsqr(ca.vertcat(*[f[j] for j in tangent_states]))))
-    return augmented
 
 
 def _end_rows(solver, raw) -> ca.Function:
@@ -67,26 +54,19 @@ def _end_rows(solver, raw) -> ca.Function:
     return ca.Function("end_rows", [x0, xe, k], [g, ca.jacobian(g, x0), ca.jacobian(g, xe), ca.jacobian(g, k)])
 
 
-def _checked(solver, rows: ca.Function, starts: np.ndarray, end: np.ndarray, k: np.ndarray, pieces: int
-             ) -> tuple[float, float, float]:
-    """(‖F‖∞ of the multiple-shooting system, the scaled energy B̂ of the flows, the sum of the integrator's
-    last extrapolation corrections: a bound of the error of B̂) at mesh-point states (``starts``, ``end``) and
-    constants ``k``, the flows integrated in ``pieces`` steps per interval."""
-    geometry = solver.geometry
-    augmented = np.vstack([starts, np.zeros((1, starts.shape[1]))])
-    flow, _, corrections = interval_flows(solver.mesh, augmented, _with_energy(geometry.el_rhs,
-                                                                               tuple(geometry.tangent_states)),
-                                          k, *solver.stiffness_data, pieces, False)
+def _checked(solver, rows: ca.Function, starts: np.ndarray, end: np.ndarray, k: np.ndarray, pieces: int) -> float:
+    """‖F‖∞ of the multiple-shooting system at mesh-point states (``starts``, ``end``) and constants ``k``, the
+    flows integrated in ``pieces`` steps per interval."""
+    flow = interval_flows(solver.mesh, starts, solver.geometry.el_rhs, k, *solver.stiffness_data, pieces, False)[0]
     following = np.concatenate([starts[:, 1:], end[:, None]], axis=1)
     g = np.asarray(rows(starts[:, 0], end, k)[0]).ravel()
-    return (float(max(np.max(np.abs(flow[:-1] - following)), np.max(np.abs(g), initial=0.0))),
-            float(np.sum(flow[-1])), float(np.sum(corrections)))
+    return float(max(np.max(np.abs(flow - following)), np.max(np.abs(g), initial=0.0)))
 
 
-def correction(solver, rows: ca.Function | None = None) -> tuple[np.ndarray, np.ndarray, tuple, int] | None:
+def correction(solver, rows: ca.Function | None = None) -> tuple[np.ndarray, np.ndarray, int] | None:
     """The linearised correction of a solved ``solver``'s mesh-point states and constants (scaled): (δ of the
-    mesh-point states x_0 … x_N (nx × (N + 1)), δk, (the scaled energy B̂ of the corrected curve, a bound of its
-    integration error), the integrator steps per interval it was integrated with), or None when
+    mesh-point states x_0 … x_N (nx × (N + 1)), δk, the integrator steps per interval whose flows it was checked
+    with), or None when
     the linearisation does not remove the residual. The flows take ``p`` steps per interval (p in
     :data:`PIECES`) and the correction is checked with 2p, so that the jumps are the collocation's error and
     not the integrator's."""
@@ -109,12 +89,12 @@ def _linearised(solver, rows: ca.Function, pieces: int) -> tuple | None:
         dx, dk, residual = _newton_step(solver, rows, x, k, pieces)
         before = residual if before is None else before
         x, k, previous = x + dx, k + dk, after
-        after, energy, bound = _checked(solver, rows, x[:, :-1], x[:, -1], k, 2 * pieces)
+        after = _checked(solver, rows, x[:, :-1], x[:, -1], k, 2 * pieces)
         if after <= max(SETTLED * before, ROUNDING) or after > 0.1 * previous:  # settled, or stalled: the
             break  # flows in ``pieces`` steps are not accurate enough for more
     if not (after <= max(CONTRACTION * before, ROUNDING)):
         return None
-    return x - x0, k - k0, (energy, bound), 2 * pieces
+    return x - x0, k - k0, 2 * pieces
 
 
 def _newton_step(solver, rows: ca.Function, x: np.ndarray, k: np.ndarray, pieces: int
@@ -160,6 +140,20 @@ def _fields(solver, x: np.ndarray, k: np.ndarray) -> dict:
             "Lambda": geometry.arc_multiplier(rho, curvature, a, tangent)[:, None]}
 
 
+def _energy(solver, starts: np.ndarray, k: np.ndarray) -> float:
+    """The scaled energy B̂ = ∫½ϱ̂κ̂² dσ of the curve integrated from the mesh-point states ``starts`` with ``k``
+    (from node to node of the quadrature), by Gauss–Legendre with :data:`QUADRATURE`·(d + 1) points per interval
+    (order 4(d + 1), beyond the mesh points' 2d); κ̂² = |dT/dσ|², T the geometry's ``tangent_states``."""
+    geometry, mesh = solver.geometry, solver.grid
+    nodes, weights = np.polynomial.legendre.leggauss(QUADRATURE * (mesh.scheme.degree + 1))
+    t = 0.5 * (nodes + 1.0)
+    _, slopes = along(solver.mesh, starts, t, geometry.el_rhs, k, *solver.stiffness_data)
+    profile, L, rs = solver.stiffness_data
+    rho = profile.evaluate(L * (solver.mesh[:-1][None, :] + t[:, None] * mesh.h[None, :]).ravel())[0] / rs
+    kappa2 = np.sum(slopes[:, list(geometry.tangent_states), :] ** 2, axis=1).ravel()
+    return float(np.sum((0.5 * weights[:, None] * mesh.h[None, :]).ravel() * 0.5 * rho * kappa2))
+
+
 def estimate(solver, sol) -> dict[str, float] | None:
     """The error estimate of the solution ``sol`` of ``solver`` from its own mesh, one number per field as in
     :func:`ocp_elastica.refinement.difference` (position / L, tangent, curvature / max |κ|, Λ / (max ½ϱκ² + |a|),
@@ -169,7 +163,7 @@ def estimate(solver, sol) -> dict[str, float] | None:
     fix = correction(solver, rows)
     if fix is None:
         return None
-    dx, dk, (energy, bound), pieces = fix
+    dx, dk, _ = fix
     raw, k = solver.trajectory, np.asarray(solver.scaled_constants, dtype=float)
     starts = raw.interval_starts()
     x = np.concatenate([starts, raw.xe[:, None]], axis=1)
@@ -192,10 +186,7 @@ def estimate(solver, sol) -> dict[str, float] | None:
             size = int(np.size(sol.multipliers[key]))
             out[key] = float(np.linalg.norm(dk[offset:offset + size]))
             offset += size
-    reported = sol.energy / solver.scale.energy
-    while pieces < MAX_PIECES and not bound <= max(0.1 * abs(reported - energy), ENERGY_ROUNDING * abs(energy)):
-        pieces *= 2  # integrated finer until its error bound is < 1/10 of the estimate (or rounding)
-        energy, bound = _checked(solver, rows, x[:, :-1] + dx[:, :-1], x[:, -1] + dx[:, -1], k + dk, pieces)[1:]
+    energy = _energy(solver, x[:, :-1] + dx[:, :-1], k + dk)
     exact = energy * solver.scale.energy
     out["energy"] = abs(sol.energy - exact) / max(abs(exact), reference_stiffness(solver.profile, L) / L)
     return out

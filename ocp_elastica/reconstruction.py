@@ -120,6 +120,24 @@ def _steps(function: Callable, x: np.ndarray, left: np.ndarray, H: np.ndarray, r
     return tuple(out)
 
 
+def along(edges: np.ndarray, starts: np.ndarray, fractions: np.ndarray, rhs: Callable, constants: np.ndarray,
+          profile: Profile, length: float, stiffness_scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """The states and σ-derivatives (nx × N, one block per fraction) at σ_i + t·h_i for the increasing
+    ``fractions`` t ∈ (0, 1] of every interval, integrated from its left-edge state from one fraction to the
+    next (one step each: short steps, accurate beyond the mesh points' order); other arguments as
+    :func:`reconstruct`. Returns (states, derivatives), each (len(fractions), nx, N)."""
+    edges = np.asarray(edges, dtype=float)
+    left, h = edges[:-1], np.diff(edges)
+    x, previous, states, slopes = starts, 0.0, [], []
+    for t in fractions:
+        x, dx, _ = _steps(_step_function, x, left + previous * h, (t - previous) * h, rhs, constants, profile, length,
+                          stiffness_scale, 1)
+        states.append(x)
+        slopes.append(dx)
+        previous = t
+    return np.array(states), np.array(slopes)
+
+
 @lru_cache(maxsize=64)
 def _mapped(function: ca.Function, n: int) -> ca.Function:
     """``function`` mapped over n points (kept: a map costs about a millisecond to create)."""
