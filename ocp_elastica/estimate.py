@@ -151,7 +151,7 @@ def _energy(solver, starts: np.ndarray, k: np.ndarray) -> float:
     profile, L, rs = solver.stiffness_data
     rho = profile.evaluate(L * (solver.mesh[:-1][None, :] + t[:, None] * mesh.h[None, :]).ravel())[0] / rs
     kappa2 = np.sum(slopes[:, list(geometry.tangent_states), :] ** 2, axis=1).ravel()
-    return float(np.sum((0.5 * weights[:, None] * mesh.h[None, :]).ravel() * 0.5 * rho * kappa2))
+    return float(np.sum((0.5 * weights[:, None] * mesh.h[None, :]).ravel() * eq.energy_density(rho, kappa2)))
 
 
 def estimate(solver, sol) -> dict[str, float] | None:

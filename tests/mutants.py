@@ -249,7 +249,7 @@ MUTANTS = [
     m("ms-no-constant-sensitivity", "the correction ignores the constants' effect on the flows", "estimate.py",
       "        M[i + 1, :, nx:nx + nk] += B[i]\n", "", ESTIMATE, FIELDS),
     m("ms-energy-doubled", "the corrected curve's energy density ϱκ² instead of ½ϱκ²", "estimate.py",
-      "eq.energy_density(rho, ca.sumsqr(", "2 * eq.energy_density(rho, ca.sumsqr(", ESTIMATE, FIELDS),
+      "* eq.energy_density(rho, kappa2)))", "* 2 * eq.energy_density(rho, kappa2)))", ESTIMATE, FIELDS),
     m("ms-left-limits-dropped", "the reported curve before each mesh point taken as the mesh-point state",
       "estimate.py", "now = _fields(solver, np.concatenate([starts, ends], axis=1), k)",
       "now = _fields(solver, np.concatenate([starts, x[:, 1:]], axis=1), k)", ESTIMATE, FIELDS),
