@@ -156,7 +156,8 @@ def _energy(solver, starts: np.ndarray, k: np.ndarray) -> float:
 
 def estimate(solver, sol) -> dict[str, float] | None:
     """The error estimate of the solution ``sol`` of ``solver`` from its own mesh, one number per field as in
-    :func:`ocp_elastica.refinement.difference` (position / L, tangent, curvature / max |κ|, Λ / (max ½ϱκ² + |a|),
+    :func:`ocp_elastica.refinement.difference` (position / L, tangent, curvature / max(max |κ|, 1/L),
+    Λ / max(max ½ϱκ² + |a|, ϱ_ref/L²),
     each constant of ``sol.multipliers`` relative to ϱ_ref/L² (a) or ϱ_ref/L (b, c), energy relative to
     max(|B|, ϱ_ref/L)), or None when the linearised correction is not trusted (:func:`correction`)."""
     rows = _end_rows(solver, solver.trajectory)
@@ -173,11 +174,12 @@ def estimate(solver, sol) -> dict[str, float] | None:
     now = _fields(solver, np.concatenate([starts, ends], axis=1), k)
     corrected = _fields(solver, np.concatenate([x[:, :-1], x[:, 1:]], axis=1) + np.concatenate([dx[:, :-1], dx[:, 1:]],
                                                                                                  axis=1), k + dk)
-    L = solver.problem.length
+    L, rs = solver.problem.length, solver.scale.stiffness
+    # curvature and Λ relative to their size, but at least 1/L and ϱ_ref/L² (a straight segment has κ = 0)
     scales = {"position": L, "tangent": 1.0,
-              "curvature": max(np.max(np.linalg.norm(now["curvature"], axis=1)), 1e-300 / L),
+              "curvature": max(np.max(np.linalg.norm(now["curvature"], axis=1)), 1.0 / L),
               "Lambda": max(np.max(0.5 * now["rho"] * np.sum(now["curvature"] ** 2, axis=1))
-                            + float(np.linalg.norm(now["a"])), 1e-300)}
+                            + float(np.linalg.norm(now["a"])), rs / L ** 2)}
     out = {key: float(np.max(np.linalg.norm(corrected[key] - now[key], axis=1)) / scale)
            for key, scale in scales.items()}
     offset = 0
