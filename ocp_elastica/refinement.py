@@ -192,6 +192,7 @@ def _estimate(problem: Problem, mon: progress.Monitor, step: Step, solver: Solve
     trusted — from the difference to the solve on the mesh with every interval halved (warm-started; appended
     to ``spent``)."""
     checkpoint("estimate")
+    mon.say(f"estimating the error on {solver.layout.N} intervals (linearised multiple-shooting correction)")
     estimate = single_mesh(solver, sol)
     if estimate is not None:
         return None, estimate, None

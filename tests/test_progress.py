@@ -37,7 +37,7 @@ def test_progress_names_meshes_iterations_and_estimates(tmp_path, capsys, monkey
     tried = [h["intervals"] for h in data["mesh"]["history"] if h["status"] != "not attempted"]
     assert len(tried) >= 2, tried  # a multi-mesh solve
     assert texts[0].startswith("paper-3d-right-minimize: solving on 16 intervals")
-    assert any(t.startswith("estimating the error: solving on 32 intervals") for t in texts)
+    assert any(t.startswith("estimating the error on 16 intervals") for t in texts)  # from that mesh alone
     estimates = [t for t in texts if "estimated error position" in t]
     assert len(estimates) == len(tried)
     last = data["mesh"]["history"][-1]["estimate"]
