@@ -168,6 +168,9 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
                 f"{estimate['energy']:.1e}, worst gated field {worst:.1e} (tol {tol:g})")
         if worst <= tol and sol.status == Status.SOLVED:
             return _finish(sol, solver, estimate, history, spent, t0, None, check)
+        if not math.isfinite(worst):  # no mesh can be sized from it
+            return _finish(sol, solver, estimate, history, spent, t0,
+                           f"the error estimate is not finite ({worst}): no refinement can be sized from it")
         mesh = refined(solver.mesh, solver.interval_errors(), max(worst, tol), tol, order)
         if len(mesh) - 1 > cap:
             history.append({"intervals": len(mesh) - 1, "status": "not attempted", "estimate": None})

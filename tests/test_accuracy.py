@@ -271,3 +271,12 @@ def test_constants_and_lambda_are_gated_unless_the_problem_has_a_family():
     assert family.status == Status.SOLVED
     assert refinement.in_family(problem("circle_3fold").to_dict())
     assert not refinement.in_family(problem("paper_planar_3fold_k1").to_dict())
+
+
+def test_a_non_finite_estimate_stops_the_refinement_loudly(monkeypatch):
+    def infinite(solver, sol):
+        return {"position": float("inf"), "tangent": 0.0, "curvature": 0.0, "energy": 0.0}
+    monkeypatch.setattr(refinement, "single_mesh", infinite)
+    sol = oe.solve(problem("paper_planar_3fold_k1", solver__intervals=8))
+    assert sol.status == "not_converged" and "not finite" in sol.message
+    assert sol.solver["solves"] == 1
