@@ -1,15 +1,16 @@
 """Solving to a requested accuracy: a posteriori error estimates and mesh refinement.
 
-``solver.tol`` is the error of the answer. The position error of a solution on a mesh M is estimated by
-its certificate's re-integration deviation (the distance to the exact elastica with the same start and
-constants, order d + 1); the energy error by comparison with the solution on M with every interval halved
-(warm-started from it): for an energy of order p (2d Legendre, 2d − 1 Radau) the difference is the error of
-the coarser solution times 1 ± 2⁻ᵖ, so the estimate is tight once the discretisation error dominates. The
-estimates belong to the returned solution (the coarser one) and are reported with it. While they exceed
-tol, the intervals whose local defect (:meth:`Solver.interval_errors`) is largest are split, each into as many pieces as an
-h^(d+1) local error needs to come below its share, until the estimate is ≤ tol or the mesh would exceed
-``solver.max_intervals`` (then the status is "not_converged" and the reached estimate is reported). If Ipopt
-does not converge on the first mesh, it is halved and solved again from the guess, at most twice.
+``solver.tol`` is the error of the answer. The error of a solution on a mesh M, field by field, is estimated
+from M alone (:func:`ocp_elastica.estimate.estimate`: a linearised multiple-shooting correction of its
+mesh-point states and constants); where that correction is not trusted, by comparison with the solution on M
+with every interval halved (warm-started from it, :func:`difference`): for an energy of order p (2d Legendre,
+2d − 1 Radau) the difference is the error of the coarser solution times 1 ± 2⁻ᵖ. The estimates belong to the
+returned solution and are reported with it. While a gated one (:func:`ocp_elastica.status.gated_keys`)
+exceeds tol, the intervals whose local defect (:meth:`Solver.interval_errors`) is largest are split, each into
+as many pieces as an h^(d+1) local error needs to come below its share, until the estimate is ≤ tol or the
+mesh would exceed ``solver.max_intervals`` (then the status is "not_converged" and the reached estimate is
+reported). If Ipopt does not converge on the first mesh, it is halved and solved again from the guess, at
+most twice.
 """
 
 from __future__ import annotations
@@ -28,7 +29,8 @@ from .problem import CERTIFIABLE_TOL, Problem
 from .certificate import Certificate
 from .solution import Solution
 from .solve import Solver
-from .status import TIME_LIMIT, Status, conclude, worst_estimate
+from .estimate import estimate as single_mesh
+from .status import TIME_LIMIT, Status, conclude, gated_keys, worst_estimate
 from .stiffness import reference_stiffness
 
 RETRIES = 2  # halvings of a first mesh on which Ipopt does not converge (it may be too coarse for the curve)
@@ -139,6 +141,7 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
     tol, cap = opts["tol"], opts["max_intervals"]
     energy_scale = reference_stiffness(solver.profile, problem.length) / problem.length
     order = opts["degree"] + 1
+    keys = gated_keys(in_family(problem.to_dict()))
     history: list[dict] = []
     spent: list[Solution] = [sol]
     solver, sol = _retry_halved(problem, mon, step, solver, sol, history, spent)
@@ -154,23 +157,22 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
         if mon.expired():
             history.append(_level(solver, sol, None))
             return _finish(sol, solver, None, history, spent, t0, _time_limit(None, mon))
-        mon.say(f"estimating the error: solving on {2 * solver.layout.N} intervals (every interval halved)")
-        check, check_sol = step(problem, halved(solver.mesh), solver)
-        spent.append(check_sol)
-        if check_sol.status == Status.NOT_CONVERGED:
-            history.append(_level(solver, sol, None))
-            failure = (_time_limit(None, mon) if check_sol.solver["ipopt_status"] == TIME_LIMIT else
-                       f"the check solve on {check.layout.N} intervals did not converge "
-                       f"({check_sol.solver['ipopt_status']}), so there is no error estimate")
+        t_estimate = time.perf_counter()
+        check, estimate, failure = _estimate(problem, mon, step, solver, sol, spent, energy_scale)
+        seconds = {"estimate_seconds": time.perf_counter() - t_estimate}
+        if failure is not None:
+            history.append({**_level(solver, sol, None), **seconds})
             return _finish(sol, solver, None, history, spent, t0, failure)
-        estimate = difference(sol, check_sol, energy_scale, solver.certificate, check.certificate)
-        history.append(_level(solver, sol, estimate))
+        history.append({**_level(solver, sol, estimate), **seconds})
         best = (sol, solver, estimate)
-        worst = worst_estimate(estimate)
+        worst = worst_estimate(estimate, keys)
         mon.say(f"{solver.layout.N} intervals: estimated error position {estimate['position']:.1e}·L, energy "
-                f"{estimate['energy']:.1e}, worst field {worst:.1e} (tol {tol:g})")
+                f"{estimate['energy']:.1e}, worst gated field {worst:.1e} (tol {tol:g})")
         if worst <= tol and sol.status == Status.SOLVED:
             return _finish(sol, solver, estimate, history, spent, t0, None, check)
+        if not math.isfinite(worst):  # no mesh can be sized from it
+            return _finish(sol, solver, estimate, history, spent, t0,
+                           f"the error estimate is not finite ({worst}): no refinement can be sized from it")
         mesh = refined(solver.mesh, solver.interval_errors(), max(worst, tol), tol, order)
         if len(mesh) - 1 > cap:
             history.append({"intervals": len(mesh) - 1, "status": "not attempted", "estimate": None})
@@ -180,12 +182,34 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
                            f"the degree, or loosen tol")
         if mon.expired():
             return _finish(sol, solver, estimate, history, spent, t0, _time_limit(estimate, mon))
-        if len(mesh) == len(check.mesh) and np.allclose(mesh, check.mesh, rtol=0, atol=1e-15):
-            solver, sol = check, check_sol
+        if check is not None and len(mesh) == len(check.mesh) and np.allclose(mesh, check.mesh, rtol=0, atol=1e-15):
+            solver, sol = check, spent[-1]
         else:
             mon.say(f"refining: solving on {len(mesh) - 1} intervals")
             solver, sol = step(problem, mesh, solver)
             spent.append(sol)
+
+
+def _estimate(problem: Problem, mon: progress.Monitor, step: Step, solver: Solver, sol: Solution,
+              spent: list[Solution], energy_scale: float) -> tuple[Solver | None, dict | None, str | None]:
+    """(the halved-mesh check solver or None, the error estimate of ``sol``, the failure or None): from the
+    solve's own mesh (:func:`ocp_elastica.estimate.estimate`), else — where its linearised correction is not
+    trusted — from the difference to the solve on the mesh with every interval halved (warm-started; appended
+    to ``spent``)."""
+    checkpoint("estimate")
+    mon.say(f"estimating the error on {solver.layout.N} intervals (linearised multiple-shooting correction)")
+    estimate = single_mesh(solver, sol)
+    if estimate is not None:
+        return None, estimate, None
+    mon.say(f"estimating the error: solving on {2 * solver.layout.N} intervals (every interval halved)")
+    check, check_sol = step(problem, halved(solver.mesh), solver)
+    spent.append(check_sol)
+    if check_sol.status == Status.NOT_CONVERGED:
+        failure = (_time_limit(None, mon) if check_sol.solver["ipopt_status"] == TIME_LIMIT else
+                   f"the check solve on {check.layout.N} intervals did not converge "
+                   f"({check_sol.solver['ipopt_status']}), so there is no error estimate")
+        return check, None, failure
+    return check, difference(sol, check_sol, energy_scale, solver.certificate, check.certificate), None
 
 
 def _retry_halved(problem: Problem, mon: progress.Monitor, step: Step, solver: Solver, sol: Solution,
@@ -223,13 +247,14 @@ def _finish(sol: Solution, solver: Solver, estimate: dict | None, history: list[
         checkpoint("stability")
         stability = report(solver, check)
         message += saddle_warning(solver.geometry.mode.minimize, stability)
-    verdict = conclude(sol.status, message, estimate, failure, sol.solver["tol"])
+    verdict = conclude(sol.status, message, estimate, failure, sol.solver["tol"], gated_keys(in_family(sol.problem)))
     mesh_info = {"intervals": int(solver.layout.N), "uniform": bool(np.allclose(np.diff(solver.mesh),
                                                                               1.0 / solver.layout.N)),
                  "edges": (solver.mesh * sol.length).tolist(), "history": history}
     timing = {**sol.solver,
               "build_seconds": math.fsum(s.solver["build_seconds"] for s in spent),
               "solve_seconds": math.fsum(s.solver["solve_seconds"] for s in spent),
+              "estimate_seconds": math.fsum(level.get("estimate_seconds", 0.0) for level in history),
               "total_seconds": time.perf_counter() - t0, "solves": len(spent)}
     return dataclasses.replace(sol, status=verdict.status.value, message=verdict.message, error_estimate=estimate,
                                mesh=mesh_info, solver=timing, stability=stability)

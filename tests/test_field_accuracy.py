@@ -6,7 +6,7 @@ including stiffness contrasts r = max ϱ / min ϱ up to 1e4 (sinusoid of amplitu
 Honesty as the issue states it: true/2 ≤ estimate ≤ 100·true wherever the true error is above the 1e-12 floor
 of Ipopt's tolerance and double precision; and true ≤ tol whenever the status is solved. The scales are the
 README's (Accuracy): position / L, tangent absolute, curvature / max|κ|, Λ / (max ½ϱκ² + |a|), a / (ϱ_ref/L²),
-c / (ϱ_ref/L), energy relative.
+c / (ϱ_ref/L), energy / max(B, ϱ_ref/L).
 """
 
 import numpy as np
@@ -15,9 +15,10 @@ import pytest
 import independent
 import ocp_elastica as oe
 from conftest import constant_moment_exact, problem
-from ocp_elastica.status import GATED
+from ocp_elastica.status import gated_keys
 
 FLOOR = 1e-12
+EXACT_RTOL = 3e-14  # the reference curve's tolerance (at 1e-12 its own error is above the floor)
 
 
 def honest(estimate: float, true: float) -> bool:
@@ -37,7 +38,7 @@ def true_errors(sol: oe.Solution, n: int, k: int, offset: float, s: np.ndarray |
         dense = sol.evaluate(s)
         position, tangent, kappa = dense["position"], dense["tangent"], dense["curvature"]
     grid = np.union1d(s, [0.0])
-    exact = independent.planar_curve(rho, np.zeros(2), c, 0.0, np.zeros(2), grid)
+    exact = independent.planar_curve(rho, np.zeros(2), c, 0.0, np.zeros(2), grid, EXACT_RTOL)
     exact = exact[np.searchsorted(grid, s)]
     kappa_exact = c / rho(s)
     t_exact = np.column_stack([np.cos(exact[:, 0]), np.sin(exact[:, 0])])
@@ -47,7 +48,7 @@ def true_errors(sol: oe.Solution, n: int, k: int, offset: float, s: np.ndarray |
            "curvature": float(np.max(np.abs(kappa - kappa_exact)) / np.max(np.abs(kappa_exact))),
            "a": float(np.linalg.norm(sol.multipliers["a"])) * L * L / rho_ref,
            "c": abs(sol.multipliers["c"] - c) * L / rho_ref,
-           "energy": abs(sol.energy - B) / B}
+           "energy": abs(sol.energy - B) / max(B, rho_ref / L)}  # the README's scale: B < ϱ_ref/L at contrast 1e4
     if len(s) == len(sol.s):
         out["Lambda"] = float(np.max(np.abs(np.asarray(sol.multipliers["Lambda"]) - lam_exact))
                               / np.max(lam_exact))
@@ -62,7 +63,7 @@ def check_fields(sol: oe.Solution, n: int, k: int, offset: float) -> dict:
     for field, value in true.items():
         assert value <= tol, (field, value, tol)
         assert honest(est[field], value), (field, est[field], value)
-        if field in GATED:
+        if field in gated_keys(False):  # the constant-moment curves are not a family: every estimate is gated
             assert est[field] <= tol, (field, est)
     return true
 
@@ -73,12 +74,15 @@ def test_every_field_within_tol_with_honest_estimates(name, n, k, tol):
     check_fields(oe.solve(problem(name, solver__tol=tol, solver__intervals=8)), n, k, 1.5)
 
 
-@pytest.mark.parametrize("contrast", [1e2])
-def test_stiffness_contrast(contrast):
+@pytest.mark.parametrize("contrast,tol", [(1e2, 1e-8), (1e4, 1e-6), (1e3, 1e-10)])
+def test_stiffness_contrast(contrast, tol):
+    # a representative part of the sweep below (at contrast 1e4 the single-mesh estimate is honest where the
+    # halved-mesh one overshot the position error 130×)
     offset = (contrast + 1) / (contrast - 1)
-    sol = oe.solve(problem("paper_planar_3fold_k1", stiffness__offset=offset, solver__tol=1e-8,
+    sol = oe.solve(problem("paper_planar_3fold_k1", stiffness__offset=offset, solver__tol=tol,
                            solver__max_intervals=1024))
     check_fields(sol, 3, 1, offset)
+    assert sol.solver["solves"] == len(sol.mesh["history"])  # no check solve on a halved mesh
 
 
 @pytest.mark.benchmark

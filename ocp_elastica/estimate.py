@@ -1,0 +1,194 @@
+"""The error estimate of one solve without a second one: a linearised multiple-shooting correction
+(Newton–Kantorovich a-posteriori estimate) from the superconvergent reconstruction.
+
+The reported curve is the reconstruction (:mod:`ocp_elastica.reconstruction`): the Euler–Lagrange ODE
+x' = f(x, ϱ̂, k) integrated across each interval from its mesh-point state x_i with the solve's constants k.
+Let Φ_i(x_i, k) be that flow to the next mesh point. The exact elastica (x*_i, k*) satisfies the
+multiple-shooting system F = 0: the jumps Φ_i(x_i, k) − x_{i+1} and the end rows g(x_0, x_N, k) of the
+stationary model (boundary, closure, turning, holonomy and natural conditions, written once in
+:mod:`ocp_elastica.models`), with the rotation gauge of a closed stationary solve. The correction
+δ = −J⁺F (J the block-bidiagonal Jacobian; condensed to the start state and the constants, then a
+minimum-norm least-squares solve, so that families of solutions stay solvable) estimates the error of the
+mesh-point states and of the constants to first order; on a mesh too coarse for that, a few more Newton
+steps on the same system follow. The flows take 2, 4 or 8 integrator steps per interval, so that the jumps
+are the collocation's error and not the integrator's. Each field's estimate is the largest difference at the
+mesh points between the corrected (x_i + δx_i, k + δk) and the reported field (its curvature and Λ from the
+Euler–Lagrange relation), and never below the certificate's deviation of that field (the reported field
+against cvodes from the same start and constants, on the certificate's grid: what the reconstruction between
+the mesh points adds); the energy's is the difference between the reported (collocation) energy and ½∫ϱκ² of
+the corrected curve (Gauss–Legendre on every interval, integrated from node to node). The correction is trusted when it removes the residual
+(‖F(x + δ)‖ ≤ ‖F(x)‖/4, or at rounding level): else :func:`estimate` returns None and the caller falls back to
+a second solve.
+"""
+
+from __future__ import annotations
+
+
+import casadi as ca
+import numpy as np
+
+from . import equations as eq
+from .curves.modes import STATIONARY
+from .reconstruction import along, interval_flows
+from .stiffness import reference_stiffness
+
+CONTRACTION = 0.25  # ‖F(x + δ)‖ / ‖F(x)‖ above which the linearisation is not trusted
+ROUNDING = 1e-12  # a residual (scaled units) at this level is rounding, whatever the ratio
+PIECES = (2, 4, 8)  # integrator steps per interval of the flows tried (the reported fields take one)
+QUADRATURE = 2  # Gauss–Legendre points of the energy per interval, in units of d + 1
+RCOND = 1e-9  # singular values of the condensed system below this fraction of the largest: a family's directions
+NEWTON = 4  # Newton steps at most (a coarse mesh's error is beyond the linear regime)
+SETTLED = 1e-4  # Newton steps stop once the residual is this fraction of the first
+GAUGE_COMPONENT = {"a2": 1, "b2": 4}  # the packed constant that a closed stationary solve's rotation gauge fixes
+
+
+def _end_rows(solver, raw) -> ca.Function:
+    """g(x(0), x(1), k) of the stationary model of ``solver``'s problem (constants packed as the geometry's k,
+    every component free: the rotation gauge is added separately), with its Jacobians, as a CasADi Function;
+    the branches of the end conditions are the solved curve's."""
+    geometry = type(solver.geometry)(STATIONARY)
+    model = geometry.model(solver.problem, solver.scale, None, (raw.X[:, 0], raw.xe), None)
+    nx, nk = raw.nx, len(solver.scaled_constants)
+    x0, xe, k = ca.SX.sym("x0", nx), ca.SX.sym("xe", nx), ca.SX.sym("k", nk)
+    g = model.boundary(x0, xe, k, ca.DM(model.boundary_params))
+    return ca.Function("end_rows", [x0, xe, k], [g, ca.jacobian(g, x0), ca.jacobian(g, xe), ca.jacobian(g, k)])
+
+
+def _checked(solver, rows: ca.Function, starts: np.ndarray, end: np.ndarray, k: np.ndarray, pieces: int) -> float:
+    """‖F‖∞ of the multiple-shooting system at mesh-point states (``starts``, ``end``) and constants ``k``, the
+    flows integrated in ``pieces`` steps per interval."""
+    flow = interval_flows(solver.mesh, starts, solver.geometry.el_rhs, k, *solver.stiffness_data, pieces, False)[0]
+    following = np.concatenate([starts[:, 1:], end[:, None]], axis=1)
+    g = np.asarray(rows(starts[:, 0], end, k)[0]).ravel()
+    return float(max(np.max(np.abs(flow - following)), np.max(np.abs(g), initial=0.0)))
+
+
+def correction(solver, rows: ca.Function | None = None) -> tuple[np.ndarray, np.ndarray, int] | None:
+    """The linearised correction of a solved ``solver``'s mesh-point states and constants (scaled): (δ of the
+    mesh-point states x_0 … x_N (nx × (N + 1)), δk, the integrator steps per interval whose flows it was checked
+    with), or None when
+    the linearisation does not remove the residual. The flows take ``p`` steps per interval (p in
+    :data:`PIECES`) and the correction is checked with 2p, so that the jumps are the collocation's error and
+    not the integrator's."""
+    rows = _end_rows(solver, solver.trajectory) if rows is None else rows
+    for pieces in PIECES:
+        fix = _linearised(solver, rows, pieces)
+        if fix is not None:
+            return fix
+    return None
+
+
+def _linearised(solver, rows: ca.Function, pieces: int) -> tuple | None:
+    """:func:`correction` with the flows in ``pieces`` steps per interval: Newton steps on the multiple-shooting
+    system from the solve's point until the residual is :data:`SETTLED` of the first (at most :data:`NEWTON`; one
+    on a mesh that resolves the curve), checked with ``2·pieces`` steps."""
+    raw, k0 = solver.trajectory, np.asarray(solver.scaled_constants, dtype=float)
+    x0 = np.concatenate([raw.interval_starts(), raw.xe[:, None]], axis=1)
+    x, k, before, after = x0, k0, None, np.inf
+    for _ in range(NEWTON):
+        dx, dk, residual = _newton_step(solver, rows, x, k, pieces)
+        before = residual if before is None else before
+        x, k, previous = x + dx, k + dk, after
+        after = _checked(solver, rows, x[:, :-1], x[:, -1], k, 2 * pieces)
+        if after <= max(SETTLED * before, ROUNDING) or after > 0.1 * previous:  # settled, or stalled: the
+            break  # flows in ``pieces`` steps are not accurate enough for more
+    if not (after <= max(CONTRACTION * before, ROUNDING)):
+        return None
+    return x - x0, k - k0, 2 * pieces
+
+
+def _newton_step(solver, rows: ca.Function, x: np.ndarray, k: np.ndarray, pieces: int
+                 ) -> tuple[np.ndarray, np.ndarray, float]:
+    """The minimum-norm Gauss–Newton step −J⁺F of the multiple-shooting system at the mesh-point states ``x``
+    (nx × (N + 1)) and constants ``k``: (δx, δk, ‖F‖∞)."""
+    nx, nk, N = x.shape[0], len(k), x.shape[1] - 1
+    flow = interval_flows(solver.mesh, x[:, :-1], solver.geometry.el_rhs, k, *solver.stiffness_data, pieces, False)[0]
+    _, A, B = interval_flows(solver.mesh, x[:, :-1], solver.geometry.el_rhs, k, *solver.stiffness_data)
+    jumps = flow - x[:, 1:]
+    # δx_{i+1} = A_i δx_i + B_i δk + r_i, condensed: δx_i = M_i (δx_0, δk, 1)
+    M = np.zeros((N + 1, nx, nx + nk + 1))
+    M[0, :, :nx] = np.eye(nx)
+    for i in range(N):
+        M[i + 1] = A[i] @ M[i]
+        M[i + 1, :, nx:nx + nk] += B[i]
+        M[i + 1, :, -1] += jumps[:, i]
+    g, ga, gb, gk = (np.asarray(v) for v in rows(x[:, 0], x[:, -1], k))
+    g = g.ravel()
+    system = np.hstack([ga, gk]) + gb @ M[N][:, :-1]
+    rhs = -(g + gb @ M[N][:, -1])
+    gauge = solver.model.rotation_gauge
+    if gauge is not None:
+        row = np.zeros((1, nx + nk))
+        row[0, nx + GAUGE_COMPONENT[gauge]] = 1.0
+        system, rhs = np.vstack([system, row]), np.append(rhs, 0.0)
+    z = np.linalg.lstsq(system, rhs, rcond=RCOND)[0]
+    residual = float(max(np.max(np.abs(jumps)), np.max(np.abs(g), initial=0.0)))
+    return (M @ np.append(z, 1.0)).T, z[nx:], residual
+
+
+def _fields(solver, x: np.ndarray, k: np.ndarray) -> dict:
+    """Position, tangent, curvature (n × ·), Λ (n × 1) (physical units) of the states ``x`` (nx × 2N, scaled)
+    at σ_0 … σ_{N−1}, σ_1 … σ_N with the scaled constants ``k`` (curvature from the Euler–Lagrange relation),
+    and the physical a."""
+    geometry, profile, L, rs = solver.geometry, *solver.stiffness_data
+    rho = profile.evaluate(L * np.concatenate([solver.mesh[:-1], solver.mesh[1:]]))[0]
+    n = len(rho)
+    slopes = eq.pointwise(geometry.el_rhs, x.T, rho / rs, np.broadcast_to(k, (n, len(k)))).T
+    position, tangent, curvature = geometry.curve(x, slopes, L)
+    a = np.asarray(k[:geometry.dimension]) * rs / L ** 2
+    return {"position": position, "tangent": tangent, "curvature": curvature.reshape(n, -1), "rho": rho, "a": a,
+            "Lambda": geometry.arc_multiplier(rho, curvature, a, tangent)[:, None]}
+
+
+def _energy(solver, starts: np.ndarray, k: np.ndarray) -> float:
+    """The scaled energy B̂ = ∫½ϱ̂κ̂² dσ of the curve integrated from the mesh-point states ``starts`` with ``k``
+    (from node to node of the quadrature), by Gauss–Legendre with :data:`QUADRATURE`·(d + 1) points per interval
+    (order 4(d + 1), beyond the mesh points' 2d); κ̂² = |dT/dσ|², T the geometry's ``tangent_states``."""
+    geometry, mesh = solver.geometry, solver.grid
+    nodes, weights = np.polynomial.legendre.leggauss(QUADRATURE * (mesh.scheme.degree + 1))
+    t = 0.5 * (nodes + 1.0)
+    _, slopes = along(solver.mesh, starts, t, geometry.el_rhs, k, *solver.stiffness_data)
+    profile, L, rs = solver.stiffness_data
+    rho = profile.evaluate(L * (solver.mesh[:-1][None, :] + t[:, None] * mesh.h[None, :]).ravel())[0] / rs
+    kappa2 = np.sum(slopes[:, list(geometry.tangent_states), :] ** 2, axis=1).ravel()
+    return float(np.sum((0.5 * weights[:, None] * mesh.h[None, :]).ravel() * eq.energy_density(rho, kappa2)))
+
+
+def estimate(solver, sol) -> dict[str, float] | None:
+    """The error estimate of the solution ``sol`` of ``solver`` from its own mesh, one number per field as in
+    :func:`ocp_elastica.refinement.difference` (position / L, tangent, curvature / max(max |κ|, 1/L),
+    Λ / max(max ½ϱκ² + |a|, ϱ_ref/L²),
+    each constant of ``sol.multipliers`` relative to ϱ_ref/L² (a) or ϱ_ref/L (b, c), energy relative to
+    max(|B|, ϱ_ref/L)), or None when the linearised correction is not trusted (:func:`correction`)."""
+    rows = _end_rows(solver, solver.trajectory)
+    fix = correction(solver, rows)
+    if fix is None:
+        return None
+    dx, dk, _ = fix
+    raw, k = solver.trajectory, np.asarray(solver.scaled_constants, dtype=float)
+    starts = raw.interval_starts()
+    x = np.concatenate([starts, raw.xe[:, None]], axis=1)
+    # the reported curve at both sides of every mesh point: its state there, and (from the left) the
+    # reconstruction across the interval before it — one integrator step, as the samples are made
+    ends = interval_flows(solver.mesh, starts, solver.geometry.el_rhs, k, *solver.stiffness_data, 1, False)[0]
+    now = _fields(solver, np.concatenate([starts, ends], axis=1), k)
+    corrected = _fields(solver, np.concatenate([x[:, :-1], x[:, 1:]], axis=1) + np.concatenate([dx[:, :-1], dx[:, 1:]],
+                                                                                                 axis=1), k + dk)
+    L, rs = solver.problem.length, solver.scale.stiffness
+    # curvature and Λ relative to their size, but at least 1/L and ϱ_ref/L² (a straight segment has κ = 0)
+    scales = {"position": L, "tangent": 1.0,
+              "curvature": max(np.max(np.linalg.norm(now["curvature"], axis=1)), 1.0 / L),
+              "Lambda": max(np.max(0.5 * now["rho"] * np.sum(now["curvature"] ** 2, axis=1))
+                            + float(np.linalg.norm(now["a"])), rs / L ** 2)}
+    out = {key: float(np.max(np.linalg.norm(corrected[key] - now[key], axis=1)) / scale)
+           for key, scale in scales.items()}
+    offset = 0
+    for key in ("a", "b", "c"):
+        if key in sol.multipliers:
+            size = int(np.size(sol.multipliers[key]))
+            out[key] = float(np.linalg.norm(dk[offset:offset + size]))
+            offset += size
+    energy = _energy(solver, x[:, :-1] + dx[:, :-1], k + dk)
+    exact = energy * solver.scale.energy
+    out["energy"] = abs(sol.energy - exact) / max(abs(exact), reference_stiffness(solver.profile, L) / L)
+    return out
