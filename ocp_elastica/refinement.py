@@ -30,9 +30,10 @@ from .certificate import Certificate
 from .solution import Solution
 from .solve import Solver
 from .estimate import estimate as single_mesh
-from .status import TIME_LIMIT, Status, conclude, gated_keys, worst_estimate
+from .status import TIME_LIMIT, Status, conclude, gated, gated_keys, worst_estimate
 from .stiffness import reference_stiffness
 
+STALLS = 2  # refinements in a row that do not halve the worst gated estimate: it sits at its rounding floor
 RETRIES = 2  # halvings of a first mesh on which Ipopt does not converge (it may be too coarse for the curve)
 
 
@@ -146,6 +147,7 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
     spent: list[Solution] = [sol]
     solver, sol = _retry_halved(problem, mon, step, solver, sol, history, spent)
     best: tuple[Solution, Solver, dict | None] | None = None  # the last converged solve and its estimate
+    stalls, last = 0, math.inf
     while True:
         if sol.status == Status.NOT_CONVERGED:
             history.append(_level(solver, sol, None))
@@ -173,6 +175,9 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
         if not math.isfinite(worst):  # no mesh can be sized from it
             return _finish(sol, solver, estimate, history, spent, t0,
                            f"the error estimate is not finite ({worst}): no refinement can be sized from it")
+        stalls, last = (stalls + 1 if worst > 0.5 * last else 0), worst
+        if stalls >= STALLS:
+            return _finish(sol, solver, estimate, history, spent, t0, _stalled(estimate, keys, tol, history))
         mesh = refined(solver.mesh, solver.interval_errors(), max(worst, tol), tol, order)
         if len(mesh) - 1 > cap:
             history.append({"intervals": len(mesh) - 1, "status": "not attempted", "estimate": None})
@@ -225,6 +230,17 @@ def _retry_halved(problem: Problem, mon: progress.Monitor, step: Step, solver: S
         (solver, sol), retries = step(problem, halved(solver.mesh), None), retries - 1
         spent.append(sol)
     return solver, sol
+
+
+def _stalled(estimate: dict, keys: tuple[str, ...], tol: float, history: list[dict]) -> str:
+    """The failure message of a refinement whose worst gated estimate stopped decreasing: the discretisation
+    error of an order-(d + 1) mesh falls by far more than 2 per refinement, so what is left is rounding."""
+    field = max(gated(estimate, keys), key=lambda k: estimate[k])
+    levels = ", ".join(f"{h['estimate'][field]:.1e} on {h['intervals']}" for h in history[-STALLS - 1:]
+                       if h.get("estimate"))
+    return (f"the error estimate of {field} stopped decreasing under refinement ({levels} intervals): it is at "
+            f"that field's rounding floor, so tol = {tol:g} cannot be certified on any mesh; loosen tol to "
+            f"{2 * estimate[field]:.1g} or more")
 
 
 def _time_limit(estimate: dict | None, mon: progress.Monitor) -> str:

@@ -280,3 +280,32 @@ def test_a_non_finite_estimate_stops_the_refinement_loudly(monkeypatch):
     sol = oe.solve(problem("paper_planar_3fold_k1", solver__intervals=8))
     assert sol.status == "not_converged" and "not finite" in sol.message
     assert sol.solver["solves"] == 1
+
+
+def test_an_estimate_at_its_rounding_floor_stops_the_refinement_with_advice(monkeypatch):
+    # a field whose estimate no refinement lowers (here: c held at 3e-10 by a wrapper; the discretisation part
+    # of every other field keeps falling) must not drive the mesh to max_intervals: after STALLS refinements in
+    # a row that do not halve it the refinement stops, names the field and says which tol can be certified
+    real = refinement.single_mesh
+
+    def floored(solver, sol):
+        out = real(solver, sol)
+        return None if out is None else {**out, "c": max(out["c"], 3e-10)}
+    monkeypatch.setattr(refinement, "single_mesh", floored)
+    sol = oe.solve(problem("paper_planar_3fold_k1", solver__tol=1e-10, solver__intervals=8,
+                           solver__max_intervals=4096))
+    assert sol.status == "not_converged"
+    assert "error estimate of c stopped decreasing" in sol.message and "loosen tol to 6e-10" in sol.message
+    cs = [h["estimate"]["c"] for h in sol.mesh["history"] if h.get("estimate")]
+    assert cs[-refinement.STALLS - 1:] == [3e-10] * (refinement.STALLS + 1) and cs[-refinement.STALLS - 2] > 3e-10
+    assert sol.mesh["intervals"] < 200 and sol.certificate["passed"]
+
+
+def test_tol_1e_11_from_degree_9_stops_at_the_floor_of_the_force_instead_of_running_to_the_cap():
+    # the 3-D polish from 56 × 9: the estimate of a stays at ≈ 1e-11 of ϱ_ref/L² from 80 intervals on (the
+    # rounding floor of the linearised correction at degree 9), which no mesh lowers; before, the refinement
+    # went on to 900 intervals and then refused the 1,800-interval mesh
+    sol = oe.solve(problem("paper_3d_right_stationary", solver__tol=1e-11, solver__intervals=56,
+                           solver__degree=9))
+    assert sol.status == "not_converged" and "stopped decreasing" in sol.message, sol.message
+    assert sol.mesh["intervals"] <= 200
