@@ -40,8 +40,7 @@ import numpy as np
 from . import inertia
 from .curves import geometry_for
 from .curves.modes import MINIMIZE
-from .equations import Batch
-from .transcription import _nonzeros, transcribe
+from .transcription import transcribe
 from .collocation import lagrange_basis
 from .mesh import Mesh, halved
 
@@ -103,43 +102,13 @@ def energy_gradient(nlp: dict) -> ca.Function:
     return ca.Function("grad_f", [nlp["x"], nlp["p"]], [ca.gradient(nlp["f"], nlp["x"])])
 
 
-class Evaluation:
-    """What :func:`kkt_point` evaluates for one transcription, set up once (kept with it in
-    ``Solver._energy_nlp``): the Jacobian of g, the Hessian of the Lagrangian and the objective's gradient
-    evaluated through CasADi's buffers straight into NumPy (:class:`~ocp_elastica.equations.Batch`), the triplets
-    of their sparsity patterns, and the equality rows of the Jacobian in interval order (:func:`_interval_rows`)
-    as a sparsity and the nonzeros of J that it holds."""
-
-    def __init__(self, nlp: dict, layout, derivatives, model):
-        jac, hess = derivatives["jac_g"], derivatives["hess_lag"]
-        self.jacobian = _nonzeros_batch(jac, 1)
-        self.hessian = _nonzeros_batch(hess, 0)
-        self.gradient = Batch(energy_gradient(nlp), 1)
-        js, hs = jac.sparsity_out(1), hess.sparsity_out(0)
-        self.j_rows, self.j_cols = (np.asarray(v, dtype=int) for v in js.get_triplet())
-        self.h_rows, self.h_cols = (np.asarray(v, dtype=int) for v in hs.get_triplet())
-        self.shape = js.shape
-        self.n_eq = js.size1() - model.n_branch
-        self.order = _interval_rows(layout, model.n_path, self.n_eq)
-        index = ca.DM(js, np.arange(1.0, js.nnz() + 1.0))[self.order.tolist(), :]  # 1-based: no zero values
-        self.ordered = index.sparsity()
-        self.ordered_nz = np.asarray(index.nonzeros(), dtype=int) - 1
-        self.layout, self.model = layout, model
-
-
-def _nonzeros_batch(function: ca.Function, output: int) -> Batch:
-    """``function``'s output ``output`` as the column of its structural nonzeros (CCS order), buffered."""
-    ins = function.mx_in()
-    return Batch(ca.Function(f"{function.name()}_nz", ins, [_nonzeros(function.call(ins)[output])]), 1)
-
-
 def solver_kkt(solver, refined: bool = False) -> "KKT | None":
     """:meth:`Solver.kkt <ocp_elastica.solve.Solver.kkt>`: the :class:`KKT` of the minimize-mode NLP of
     ``solver``'s problem and mesh at its last converged solution (None before one). A minimize solver's own NLP
     is used; a stationary one's is transcribed once. With ``refined``, the same NLP on the mesh with every
     interval halved at the solution interpolated onto it (its collocation polynomials at the new nodes, its
-    controls at the new collocation points; no solve): the mesh check's point. The transcriptions and their
-    :class:`Evaluation` are kept in ``solver._energy_nlp`` for its re-solves."""
+    controls at the new collocation points; no solve): the mesh check's point. The transcriptions are kept in
+    ``solver._energy_nlp`` for its re-solves."""
     raw = solver.warm_trajectory
     if raw is None:
         return None
@@ -157,8 +126,8 @@ def solver_kkt(solver, refined: bool = False) -> "KKT | None":
             nlp, layout, derivatives = solver._own_nlp
         else:
             nlp, layout, _, derivatives = transcribe(model, solver.scheme, mesh, minimize=True)
-        built[refined] = (nlp, layout, derivatives, Evaluation(nlp, layout, derivatives, model))
-    nlp, layout, derivatives, evaluation = built[refined]
+        built[refined] = (nlp, layout, derivatives, energy_gradient(nlp))
+    nlp, layout, derivatives, gradient = built[refined]
     controls = solver.geometry.energy_controls(solver, raw, model)
     if refined:
         grid = Mesh(mesh, solver.scheme)
@@ -169,38 +138,38 @@ def solver_kkt(solver, refined: bool = False) -> "KKT | None":
     else:
         w, rho = layout.join_w(raw.X, raw.xe, controls, np.zeros(0)), solver.rho_points
     p = np.concatenate([rho, model.boundary_params])
-    return kkt_point(evaluation, w, p, solver.scheme, mesh, solver.scale, problem, solver.geometry)
+    return kkt_point(gradient, layout, derivatives, w, p, model, solver.scheme, mesh, solver.scale, problem,
+                     solver.geometry)
 
 
-def kkt_point(evaluation: Evaluation, w: np.ndarray, p: np.ndarray, scheme, mesh: np.ndarray, scale, problem,
-              geometry) -> KKT:
-    """The :class:`KKT` of the minimize-mode NLP of ``evaluation`` at ``w`` with parameters ``p``; λ is the
-    least-squares solution of ∇f + Jᵀλ = 0 (normal equations, rows in interval order so that their matrix is
-    banded, by sparse LDLᵀ; one step of refinement)."""
-    ev = evaluation
-    n_eq = ev.n_eq
-    values = ev.jacobian(w, p)[0][0]
-    jeq = ca.DM(ev.ordered, values[ev.ordered_nz])
-    jt = jeq.T
-    grad = ca.DM(ev.gradient(w, p)[0][0])
-    normal = ca.mtimes(jeq, jt)
+def kkt_point(gradient: ca.Function, layout, derivatives: dict, w: np.ndarray, p: np.ndarray, model, scheme,
+              mesh: np.ndarray, scale, problem, geometry) -> KKT:
+    """The :class:`KKT` of the minimize-mode NLP (its objective's ``gradient`` from :func:`energy_gradient`, its
+    exact ``derivatives`` from the transcription) at ``w`` with parameters ``p``; λ is the least-squares solution of
+    ∇f + Jᵀλ = 0 (normal equations, rows in interval order so that their matrix is banded, by sparse LDLᵀ;
+    one step of refinement)."""
+    _, jac = derivatives["jac_g"](w, p)
+    n_eq = jac.shape[0] - model.n_branch
+    order = _interval_rows(layout, model.n_path, n_eq)
+    jeq = jac[order.tolist(), :]
+    grad = gradient(w, p)
+    normal = ca.mtimes(jeq, jeq.T)
     cholesky = _normal_solver(normal.sparsity())
     lam = -cholesky.solve(normal, ca.mtimes(jeq, grad))
-    lam -= cholesky.solve(normal, ca.mtimes(jeq, grad + ca.mtimes(jt, lam)))
-    residual = np.asarray(grad + ca.mtimes(jt, lam)).ravel()
+    lam -= cholesky.solve(normal, ca.mtimes(jeq, grad + ca.mtimes(jeq.T, lam)))
+    residual = np.asarray(grad + ca.mtimes(jeq.T, lam)).ravel()
     lam_rows = np.empty(n_eq)
-    lam_rows[ev.order] = np.asarray(lam).ravel()
-    eq = ev.j_rows < n_eq
-    lam_full = np.concatenate([lam_rows, np.zeros(ev.model.n_branch)])
-    h = ev.hessian(w, p, 1.0, lam_full)[0][0]
-    off = ev.h_rows != ev.h_cols
-    hessian = Sparse(np.concatenate([ev.h_rows, ev.h_cols[off]]), np.concatenate([ev.h_cols, ev.h_rows[off]]),
-                     np.concatenate([h, h[off]]), (ev.shape[1], ev.shape[1]))
-    return KKT(np.asarray(w, dtype=float).ravel(), lam_rows, hessian,
-               Sparse(ev.j_rows[eq], ev.j_cols[eq], values[eq], (n_eq, ev.shape[1])),
-               float(np.linalg.norm(residual) / max(np.linalg.norm(np.asarray(grad)), 1e-300)), ev.layout,
-               ev.model.n_path, np.asarray(scheme.tau), np.asarray(mesh, dtype=float), scale.length,
-               scale.stiffness, problem, geometry)
+    lam_rows[order] = np.asarray(lam).ravel()
+    jeq = jac[:n_eq, :]
+    lam_full = ca.vertcat(lam_rows, ca.DM.zeros(model.n_branch))
+    upper = Sparse.of(derivatives["hess_lag"](w, p, 1.0, lam_full))
+    off = upper.rows != upper.cols
+    hessian = Sparse(np.concatenate([upper.rows, upper.cols[off]]), np.concatenate([upper.cols, upper.rows[off]]),
+                     np.concatenate([upper.values, upper.values[off]]), upper.shape)
+    return KKT(np.asarray(w, dtype=float).ravel(), lam_rows, hessian, Sparse.of(jeq),
+               float(np.linalg.norm(residual) / max(np.linalg.norm(np.asarray(grad)), 1e-300)), layout,
+               model.n_path, np.asarray(scheme.tau), np.asarray(mesh, dtype=float), scale.length, scale.stiffness,
+               problem, geometry)
 
 
 _NORMAL_SOLVERS: dict = {}
