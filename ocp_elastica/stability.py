@@ -146,7 +146,7 @@ def kkt_point(gradient: ca.Function, layout, derivatives: dict, w: np.ndarray, p
               mesh: np.ndarray, scale, problem, geometry) -> KKT:
     """The :class:`KKT` of the minimize-mode NLP (its objective's ``gradient`` from :func:`energy_gradient`, its
     exact ``derivatives`` from the transcription) at ``w`` with parameters ``p``; λ is the least-squares solution of
-    ∇f + Jᵀλ = 0 (normal equations, rows in interval order so that their matrix is banded, by sparse LDLᵀ;
+    ∇f + Jᵀλ = 0 (normal equations, rows in interval order so that their matrix is banded, by sparse Cholesky;
     one step of refinement)."""
     _, jac = derivatives["jac_g"](w, p)
     n_eq = jac.shape[0] - model.n_branch
@@ -154,9 +154,8 @@ def kkt_point(gradient: ca.Function, layout, derivatives: dict, w: np.ndarray, p
     jeq = jac[order.tolist(), :]
     grad = gradient(w, p)
     normal = ca.mtimes(jeq, jeq.T)
-    cholesky = _normal_solver(normal.sparsity())
-    lam = -cholesky.solve(normal, ca.mtimes(jeq, grad))
-    lam -= cholesky.solve(normal, ca.mtimes(jeq, grad + ca.mtimes(jeq.T, lam)))
+    lam = -ca.solve(normal, ca.mtimes(jeq, grad), "csparsecholesky")
+    lam -= ca.solve(normal, ca.mtimes(jeq, grad + ca.mtimes(jeq.T, lam)), "csparsecholesky")
     residual = np.asarray(grad + ca.mtimes(jeq.T, lam)).ravel()
     lam_rows = np.empty(n_eq)
     lam_rows[order] = np.asarray(lam).ravel()
@@ -170,23 +169,6 @@ def kkt_point(gradient: ca.Function, layout, derivatives: dict, w: np.ndarray, p
                float(np.linalg.norm(residual) / max(np.linalg.norm(np.asarray(grad)), 1e-300)), layout,
                model.n_path, np.asarray(scheme.tau), np.asarray(mesh, dtype=float), scale.length, scale.stiffness,
                problem, geometry)
-
-
-_NORMAL_SOLVERS: dict = {}
-
-
-def _normal_solver(sparsity: ca.Sparsity) -> ca.Linsol:
-    """CasADi's sparse LDLᵀ (``ldl``) of matrices with this ``sparsity`` (the normal equations of one
-    transcription), its symbolic factorisation done once: a solve is then one numeric factorisation (for the
-    banded normal matrix in interval order, 0.6× CSparse's Cholesky with its ordering, which ``ca.solve`` redoes
-    on every call)."""
-    key = (sparsity.size1(), sparsity.nnz(), sparsity.hash())
-    found = _NORMAL_SOLVERS.get(key)
-    if found is None or found[0] != sparsity:
-        if len(_NORMAL_SOLVERS) >= 64:
-            _NORMAL_SOLVERS.clear()
-        found = _NORMAL_SOLVERS[key] = (sparsity, ca.Linsol("normal", "ldl", sparsity))
-    return found[1]
 
 
 def _interval_rows(layout, n_path: int, n_eq: int) -> np.ndarray:
