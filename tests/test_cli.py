@@ -559,8 +559,18 @@ class _InterruptedIpopt:
         return getattr(self.solver, name)
 
 
+@pytest.fixture
+def sigint_delivered():
+    """Ctrl-C reaches this process as Python's KeyboardInterrupt even when the suite runs as a background job
+    (which inherits SIGINT ignored, and the command line keeps an ignored SIGINT ignored, as nohup expects)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 @pytest.mark.parametrize("where", ["certificate's cvodes", "Ipopt", "build", "shooting guess's cvodes"])
-def test_ctrl_c_that_casadi_turns_into_a_failure_still_ends_in_130(tmp_path, capsys, monkeypatch, where):
+def test_ctrl_c_that_casadi_turns_into_a_failure_still_ends_in_130(tmp_path, capsys, monkeypatch, where,
+                                                                   sigint_delivered):
     import importlib
 
     solve_module = importlib.import_module("ocp_elastica.solve")
