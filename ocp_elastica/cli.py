@@ -313,7 +313,7 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
         f"  mesh             {so['intervals']} intervals × degree {so['degree']} ({so['scheme']}), mode {so['mode']}"
         + (f"; meshes tried: {tried}" if tried else ""),
         "  error estimate   " + (f"position {sol.error_estimate['position']:.2e}·L, energy "
-                                 f"{sol.error_estimate['energy']:.2e} (relative), tol {so['tol']:g}"
+                                 f"{sol.error_estimate['energy']:.2e} (relative), {_worst_gated(sol)}, tol {so['tol']:g}"
                                  if sol.error_estimate else f"none ({_no_estimate(sol)})"),
         f"  Ipopt            {so['ipopt_status']}, {so['iterations']} iterations"
         + (f", after a descent of {so['descent']['iterations']} on {so['descent']['intervals']} intervals × degree "
@@ -333,6 +333,16 @@ GATED = ("reintegration", "closure", "mu_drift")  # the residuals that decide "s
 def _figure(key: str, residuals: dict) -> str:
     value = residuals[key]
     return f"{key} {value:.2e}" if value is not None else f"{key} n/a"
+
+
+def _worst_gated(sol) -> str:
+    """The largest of the estimates that tol bounds, named (README, Accuracy: which fields are gated)."""
+    from .refinement import in_family
+    from .status import gated, gated_keys
+
+    bounded = gated(sol.error_estimate, gated_keys(in_family(sol.problem)))
+    field = max(bounded, key=lambda k: bounded[k])
+    return f"worst gated field {field} {bounded[field]:.2e}"
 
 
 def _no_estimate(sol) -> str:

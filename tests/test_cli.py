@@ -642,6 +642,11 @@ def test_summary_says_why_there_is_no_estimate_and_what_is_gated(tmp_problem, tm
     assert "reintegration" in lines["residuals"] and "gated" in lines["residuals"]
     assert "euler_lagrange" not in lines["residuals"] and "equiv1" not in lines["residuals"]
     assert "euler_lagrange" in lines["not"] and "equiv1" in lines["not"]
+    # the estimate line names the largest gated estimate of the JSON (Λ and the constants count: not a family)
+    data = json.loads((tmp_path / "c" / "rod3d_free_tangent.json").read_text())
+    estimate = data["error_estimate"]
+    field = max(estimate, key=lambda k: estimate[k])
+    assert f"worst gated field {field} {estimate[field]:.2e}" in lines["error"]
 
 
 def test_resolve_with_a_whole_end_table_says_why_and_how():
