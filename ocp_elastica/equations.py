@@ -11,6 +11,7 @@ scaled variables they hold with κ̂ = Lκ, â = a L²/ϱ_ref, b̂ = b L/ϱ_ref,
 
 from __future__ import annotations
 
+import threading
 from functools import lru_cache
 
 import casadi as ca
@@ -162,32 +163,45 @@ def _point_function(equation, widths: tuple[int, ...]) -> ca.Function:
     return ca.Function(equation.__name__, syms, [ca.vec(equation(*syms))])
 
 
+class Buffered:
+    """A CasADi Function of dense inputs evaluated into preallocated NumPy arrays through CasADi's buffer
+    interface (no DM on the way in or out, which costs more than the evaluation for a Jacobian's non-zeros).
+    Returns copies of the outputs (their non-zeros in CasADi's order). The buffers are shared by every caller,
+    so a lock serialises the calls: a sweep may solve in several threads of one process (Dask workers)."""
+
+    def __init__(self, function: ca.Function):
+        self._buffer, self._trigger = function.buffer()
+        self._args = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
+        self._res = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
+        for i, a in enumerate(self._args):
+            self._buffer.set_arg(i, memoryview(a))
+        for i, r in enumerate(self._res):
+            self._buffer.set_res(i, memoryview(r))
+        self._lock = threading.Lock()
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        with self._lock:
+            for buffer, a in zip(self._args, args):
+                buffer[:] = np.ravel(a)
+            self._trigger()
+            return [r.copy() for r in self._res]
+
+
 class Batch:
-    """A Function of one point (column inputs and outputs) mapped over n points and evaluated through CasADi's
-    buffer interface straight into NumPy arrays (no DM on the way in or out). Inputs listed in ``shared`` are the
-    same for every point (one column); the others are (n, width) arrays, one row a point. Returns each output as
-    an (n, height) array."""
+    """A Function of one point (column inputs and outputs) mapped over n points and evaluated as
+    :class:`Buffered`. Inputs listed in ``shared`` are the same for every point (one column); the others are
+    (n, width) arrays, one row a point. Returns each output as an (n, height) array."""
 
     def __init__(self, function: ca.Function, n: int, shared: tuple[int, ...] = ()):
         if not all(function.sparsity_out(i).is_dense() for i in range(function.n_out())):
             ins = function.sx_in() if function.is_a("SXFunction") else function.mx_in()
             function = ca.Function(function.name(), ins, [ca.densify(o) for o in function.call(ins)])
-        mapped = function.map(function.name(), "serial", n, list(shared), [])
-        self._buffer, self._trigger = mapped.buffer()
-        self._args = [np.zeros(mapped.nnz_in(i)) for i in range(mapped.n_in())]
-        self._res = [np.zeros(mapped.nnz_out(i)) for i in range(mapped.n_out())]
+        self._call = Buffered(function.map(function.name(), "serial", n, list(shared), []))
         self._heights = [function.numel_out(i) for i in range(function.n_out())]
-        for i, a in enumerate(self._args):
-            self._buffer.set_arg(i, memoryview(a))
-        for i, r in enumerate(self._res):
-            self._buffer.set_res(i, memoryview(r))
         self.n = n
 
     def __call__(self, *args) -> list[np.ndarray]:
-        for buffer, a in zip(self._args, args):
-            buffer[:] = np.ravel(a)
-        self._trigger()
-        return [r.reshape(self.n, h).copy() for r, h in zip(self._res, self._heights)]
+        return [r.reshape(self.n, h) for r, h in zip(self._call(*args), self._heights)]
 
 
 @lru_cache(maxsize=512)

@@ -25,6 +25,7 @@ import casadi as ca
 import numpy as np
 
 from . import progress
+from .equations import Buffered
 from .transcription import Layout, Triplets
 
 MAX_ITERATIONS = 12
@@ -130,27 +131,6 @@ class Lazy:
         self._value = value
 
 
-class _Buffered:
-    """A CasADi Function of dense vector inputs evaluated into preallocated NumPy outputs (CasADi's ``buffer``
-    interface: no conversion through DM, which costs more than the evaluation for a Jacobian's non-zeros)."""
-
-    def __init__(self, function: ca.Function):
-        self._buffer, self._trigger = function.buffer()
-        self._args = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
-        self._res = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
-        for i, a in enumerate(self._args):
-            self._buffer.set_arg(i, memoryview(a))
-        for i, r in enumerate(self._res):
-            self._buffer.set_res(i, memoryview(r))
-
-    def __call__(self, *args: np.ndarray) -> list[np.ndarray]:
-        """The outputs (copies, dense: the non-zeros in CasADi's order) at the dense inputs ``args``."""
-        for buffer, a in zip(self._args, args):
-            buffer[:] = a
-        self._trigger()
-        return [r.copy() for r in self._res]
-
-
 class Newton:
     """Damped Newton with condensed linear algebra for the stationary NLP ``nlp`` of layout ``layout``.
 
@@ -161,8 +141,8 @@ class Newton:
 
     def __init__(self, nlp: dict, jacobian: Triplets, layout: Layout, n_branch: int):
         self.g = ca.Function("newton_g", [nlp["x"], nlp["p"]], [nlp["g"]])
-        self._g = _Buffered(self.g)
-        self._g_and_jac = _Buffered(jacobian.function)
+        self._g = Buffered(self.g)
+        self._g_and_jac = Buffered(jacobian.function)
         n_g, n_w = nlp["g"].numel(), nlp["x"].numel()
         self.n_eq = n_g - n_branch
         interior_cols, interior_rows = layout.interior_columns(), layout.interior_rows()
@@ -208,7 +188,7 @@ class Newton:
         self.c_slot = slots[len(direct_keys):]
         self.schur_sparsity = ca.Sparsity.triplet(m, m, (keys % m).tolist(), (keys // m).tolist())
         entries, right = ca.MX.sym("S", self.schur_sparsity.nnz()), ca.MX.sym("b", m)
-        self._schur_solve = _Buffered(ca.Function("schur_solve", [entries, right], [
+        self._schur_solve = Buffered(ca.Function("schur_solve", [entries, right], [
             ca.solve(ca.MX(self.schur_sparsity, entries), right, "qr")]))
 
     # ------------------------------------------------------------------ one step
