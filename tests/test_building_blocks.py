@@ -153,3 +153,31 @@ def test_assembled_derivatives_equal_casadis(name, mode):
     ours_h = np.asarray(ca.densify(derivatives["hess_lag"](x, p, 0.7, lam_g)))
     theirs_h = np.triu(np.asarray(ca.densify(hess(x, p, 0.7, lam_g))))
     assert np.allclose(ours_h, theirs_h, rtol=1e-12, atol=1e-12)
+
+
+def test_a_shared_batch_gives_every_thread_its_own_answer():
+    # the batches are cached per Function and point count, so threads solving in one process (Dask workers)
+    # share them; without the lock their buffers were overwritten mid-call (wrong values, or a crash)
+    import threading
+
+    import casadi as ca
+
+    from ocp_elastica.equations import batch
+
+    x = ca.SX.sym("x", 3)
+    shared = batch(ca.Function("f", [x], [ca.sin(x) * 2 + x ** 2]), 400)
+    wrong = []
+
+    def work(seed):
+        rng = np.random.default_rng(seed)
+        for _ in range(150):
+            a = rng.standard_normal((400, 3))
+            if not np.allclose(shared(a)[0], np.sin(a) * 2 + a ** 2, rtol=1e-14, atol=1e-14):
+                wrong.append(seed)
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not wrong
