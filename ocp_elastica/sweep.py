@@ -27,6 +27,7 @@ import os
 import re
 import socket
 import sys
+import threading
 import time
 from collections import OrderedDict
 from dataclasses import dataclass, field
@@ -463,17 +464,19 @@ def _process_main(wid: int, base: dict, source: str, directory: str, tasks: Any,
 
 
 _DASK_STATE: dict[int, PointSolver] = {}
+_DASK_LOCK = threading.Lock()  # one task at a time in a worker process (see _dask_chunk)
 
 
 def _dask_chunk(base: dict, source: str, items: list[dict]) -> list[tuple[dict, Solution | None]]:
-    """A Dask task: solve ``items`` in order (plain dicts in, rows and solutions out)."""
-    import threading
-
-    _limit_threads()
-    solver = _DASK_STATE.get(threading.get_ident())
-    if solver is None:
-        solver = _DASK_STATE[threading.get_ident()] = PointSolver(f"{socket.gethostname()}:{os.getpid()}")
-    return [solver.run(base, source, item) for item in items]
+    """A Dask task: solve ``items`` in order (plain dicts in, rows and solutions out). The tasks of one worker
+    process run one at a time, whatever its thread count: solves in concurrent threads of one process crash it
+    (CasADi Functions shared between the solves are built and evaluated concurrently)."""
+    with _DASK_LOCK:
+        _limit_threads()
+        solver = _DASK_STATE.get(threading.get_ident())
+        if solver is None:
+            solver = _DASK_STATE[threading.get_ident()] = PointSolver(f"{socket.gethostname()}:{os.getpid()}")
+        return [solver.run(base, source, item) for item in items]
 
 
 # ----------------------------------------------------------------------------------------- output

@@ -263,6 +263,20 @@ def test_dask_local_cluster_runs_the_sweep(tmp_path):
     assert oe.Solution.load(tmp_path / "points" / "p0000001.json").certificate["passed"]
 
 
+def test_a_dask_worker_with_several_threads_solves_its_tasks_one_at_a_time(tmp_path):
+    # a worker started with the default thread count runs tasks in concurrent threads of one process; solves
+    # there crashed the process (shared CasADi Functions), so the tasks of a process take turns
+    distributed = pytest.importorskip("dask.distributed")
+    p = oe.load_problem(PLANAR)
+    vary = ["stiffness.amplitude=0.2:0.9:12"]
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=4, processes=True,
+                                  dashboard_address=":0") as cluster:
+        result = oe.run_sweep(p, vary, tmp_path, scheduler=cluster.scheduler_address, plot=False)
+    t = result.table()
+    assert result.ok and result.computed == 12
+    np.testing.assert_allclose(t["energy"], [exact_energy(a) for a in np.linspace(0.2, 0.9, 12)], rtol=1e-9)
+
+
 # ------------------------------------------------------------------------------------------ command line
 def test_cli_sweep_progress_outputs_and_exit_codes(tmp_path):
     out = tmp_path / "out"
