@@ -237,7 +237,7 @@ def _stalled(estimate: dict, keys: tuple[str, ...], tol: float, history: list[di
     error of an order-(d + 1) mesh falls by far more than 2 per refinement, so what is left is rounding."""
     field = max(gated(estimate, keys), key=lambda k: estimate[k])
     levels = ", ".join(f"{h['estimate'][field]:.1e} on {h['intervals']}" for h in history[-STALLS - 1:]
-                       if h.get("estimate"))
+                       if field in (h.get("estimate") or {}))
     return (f"the error estimate of {field} stopped decreasing under refinement ({levels} intervals): it is at "
             f"that field's rounding floor, so tol = {tol:g} cannot be certified on any mesh; loosen tol to "
             f"{2 * estimate[field]:.1g} or more")
