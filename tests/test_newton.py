@@ -51,7 +51,10 @@ def test_condensed_step_equals_a_dense_solve_of_the_whole_jacobian(name, changes
     assert nt.m == dense.shape[0] - nt.I.size
     want = np.linalg.solve(dense, -g[:nt.n_eq])
     got = nt.step(g, values)
-    assert np.max(np.abs(got - want)) <= 1e-12 * np.max(np.abs(want))
+    # two backward-stable solves of one system differ by at most about cond(J)·eps relative (3-D 5 × 4:
+    # cond 2.3e5: measured 1.0e-12 on this machine, under 1e-12 on an earlier one)
+    bound = np.linalg.cond(dense) * np.finfo(float).eps
+    assert np.max(np.abs(got - want)) <= bound * np.max(np.abs(want))
     # and it is a Newton step: the linearised residual vanishes
     assert np.max(np.abs(dense @ got + g[:nt.n_eq])) <= 1e-12 * max(1.0, np.max(np.abs(g)))
 
