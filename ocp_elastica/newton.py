@@ -14,6 +14,12 @@ and columns of J split into
 Eliminating δI_k = −A_k⁻¹ (g_E,k + J[E_k, B] δb) — one batch of small dense solves — leaves the Schur complement
 S = J[R, B] − Σ_k J[R, I_k] A_k⁻¹ J[E_k, B] on the mesh-point unknowns, a sparse block-bidiagonal matrix of
 about (nx + ng)·N rows, factored by CasADi's sparse QR. A backtracking line search on ½|g|² damps the steps.
+
+A warm re-solve (a small change of the parameters) may ask for chord steps (``frozen``): it solves with the
+Jacobian factorisation kept by the previous such solve, frozen (one evaluation of g, small products and the
+Schur solve: a quarter of a full step), as long as each step cuts max |g| by :data:`CHORD_CONTRACTION`; a step
+that does not is discarded, and one full step, which also keeps A_k⁻¹, the coupling A_k⁻¹ J[E_k, B] and the
+Schur complement (about twice a plain step), refreshes the factorisation for the next chord steps.
 """
 
 from __future__ import annotations
@@ -38,6 +44,10 @@ ARMIJO = 1e-4
 ROUNDING_RESIDUAL, ROUNDING_STEP = 100.0, 1e-12
 """A tol below what double precision reaches: max |g| ≤ ROUNDING_RESIDUAL·tol and a Newton step below
 ROUNDING_STEP·max(1, |w|∞) (a root to rounding, the residual no longer falling) also count as converged."""
+CHORD_CONTRACTION = 0.25
+"""A chord step (frozen Jacobian) is kept when it cuts max |g| at least by this factor; else full steps resume."""
+MAX_CHORD_STEPS = 2 * MAX_ITERATIONS
+"""Chord steps of one solve at most (they converge linearly, at least by :data:`CHORD_CONTRACTION` a step)."""
 CONVERGED = "Newton_Converged"
 """The solve's ``solver.ipopt_status`` when Newton converged (and Ipopt was not run)."""
 
@@ -53,6 +63,8 @@ class NewtonResult:
     iterations: int
     residual: float
     reason: str
+    chord_steps: int = 0
+    """How many of the ``iterations`` were chord steps (the Jacobian of an earlier step, frozen)."""
 
     def result(self, n_g: int) -> dict:
         """The solve's result in the shape of Ipopt's: the root and the ``n_g`` constraint multipliers, zero (the
@@ -78,17 +90,20 @@ def for_stationary(nlp: dict, derivatives: dict, layout: Layout, model, minimize
     return solver if solver.square else None
 
 
-def run(solver: "Newton | None", w0: np.ndarray, p: np.ndarray, tol: float) -> NewtonResult | None:
+def run(solver: "Newton | None", w0: np.ndarray, p: np.ndarray, tol: float, frozen: bool = False
+        ) -> NewtonResult | None:
     """:meth:`Newton.solve` when there is a Newton solver, else None."""
-    return None if solver is None else solver.solve(w0, p, tol)
+    return None if solver is None else solver.solve(w0, p, tol, frozen=frozen)
 
 
 def report(result: NewtonResult | None) -> dict:
     """The JSON ``solver`` entries of a solve: ``method`` ("newton" when Newton converged, else "ipopt"),
-    ``newton_iterations`` (0 without a Newton run) and, after a fallback to Ipopt, ``newton_failure`` (why)."""
+    ``newton_iterations`` (0 without a Newton run; chord steps included), ``newton_chord_steps`` (how many of
+    them reused a kept factorisation) and, after a fallback to Ipopt, ``newton_failure`` (why)."""
     if result is None:
-        return {"method": "ipopt", "newton_iterations": 0}
-    out = {"method": "newton" if result.converged else "ipopt", "newton_iterations": result.iterations}
+        return {"method": "ipopt", "newton_iterations": 0, "newton_chord_steps": 0}
+    out = {"method": "newton" if result.converged else "ipopt", "newton_iterations": result.iterations,
+           "newton_chord_steps": result.chord_steps}
     if not result.converged:
         out["newton_failure"] = result.reason
     return out
@@ -147,6 +162,7 @@ class Newton:
         self.n_eq = n_g - n_branch
         interior_cols, interior_rows = layout.interior_columns(), layout.interior_rows()
         N, n_i = interior_cols.shape
+        self._kept: _Frozen | None = None  # the factorisation of the last full step of a frozen solve
         self.square = interior_rows.shape[1] == n_i and n_g - n_branch - interior_rows.size == n_w - interior_cols.size
         if not self.square:
             return
@@ -195,52 +211,89 @@ class Newton:
     def step(self, g: np.ndarray, values: np.ndarray) -> np.ndarray:
         """The Newton step δw solving J δw = −g on the equality rows, for the values of J's entries ``values``
         (in the :class:`~ocp_elastica.transcription.Triplets`' order) and the residual ``g`` (the branch rows ignored)."""
+        return self._full_step(g, values, keep=False)[0]
+
+    def _full_step(self, g: np.ndarray, values: np.ndarray, keep: bool) -> tuple[np.ndarray, "_Frozen | None"]:
+        """:meth:`step` and, with ``keep``, its factorisation for chord steps (A_k⁻¹ solved for as well)."""
         N, n_i, nb = self.N, self.n_i, self.nb
         A = np.bincount(self.a_at, values[self.a_nz], minlength=N * n_i * n_i)
         rhs = np.bincount(self.b_at, values[self.b_nz], minlength=N * n_i * (nb + 1)).reshape(N, n_i, nb + 1)
         rhs[:, :, nb] = g[self.E]
-        Y = np.linalg.solve(A.reshape(N, n_i, n_i), rhs)  # A_k⁻¹ [J(E_k, shared_k) | g(E_k)]
+        if keep:
+            rhs = np.concatenate([rhs, np.broadcast_to(np.eye(n_i), (N, n_i, n_i))], axis=2)
+        Y = np.linalg.solve(A.reshape(N, n_i, n_i), rhs)  # A_k⁻¹ [J(E_k, shared_k) | g(E_k) (| I)]
         coupling = values[self.c_nz]
         n_slots = self.schur_sparsity.nnz()
         schur = (np.bincount(self.s_slot, values[self.s_nz], minlength=n_slots)
                  - np.bincount(self.c_slot, (coupling[:, None] * Y[self.c_k, self.c_j, :nb]).ravel(),
                                minlength=n_slots))
-        b = -g[self.outer_rows] + np.bincount(self.c_row, coupling * Y[self.c_k, self.c_j, nb], minlength=self.m)
+        frozen = _Frozen(Y[:, :, nb + 1:], Y[:, :, :nb], coupling, schur) if keep else None
+        return self._back_substitute(g, Y[:, :, nb], Y[:, :, :nb], coupling, schur), frozen
+
+    def _chord_step(self, g: np.ndarray, frozen: "_Frozen") -> np.ndarray:
+        """The step δw solving J₀ δw = −g with the Jacobian J₀ of an earlier full step (``frozen``)."""
+        return self._back_substitute(g, np.einsum("kij,kj->ki", frozen.inverse, g[self.E]), frozen.coupled,
+                                     frozen.coupling, frozen.schur)
+
+    def _back_substitute(self, g: np.ndarray, y: np.ndarray, coupled: np.ndarray, coupling: np.ndarray,
+                         schur: np.ndarray) -> np.ndarray:
+        """δw from y = A_k⁻¹ g(E_k), ``coupled`` = A_k⁻¹ J(E_k, shared_k), the coupling entries J(R, I_k) and the
+        Schur complement's entries: the mesh-point unknowns from S δb = −g_R + J(R, I) y, then the interiors."""
+        b = -g[self.outer_rows] + np.bincount(self.c_row, coupling * y[self.c_k, self.c_j], minlength=self.m)
         db = self._schur_solve(schur, b)[0]
         dw = np.zeros(self.n_w)
         dw[self.outer_cols] = db
-        dw[self.I] = -Y[:, :, nb] - np.einsum("kij,kj->ki", Y[:, :, :nb], db[self.shared_o])
+        dw[self.I] = -y - np.einsum("kij,kj->ki", coupled, db[self.shared_o])
         return dw
 
     # ------------------------------------------------------------------ the iteration
-    def solve(self, w0: np.ndarray, p: np.ndarray, tol: float, max_iter: int | None = None) -> NewtonResult:
+    def solve(self, w0: np.ndarray, p: np.ndarray, tol: float, max_iter: int | None = None,
+              frozen: bool = False) -> NewtonResult:
         """Damped Newton from ``w0`` for parameters ``p`` until max |g| ≤ ``tol`` on the equality rows (then the
-        branch rows must be ≥ −tol), at most ``max_iter`` steps (default :data:`MAX_ITERATIONS`); stops early, not
-        converged, when a step is not finite, the line search fails or the active progress monitor's deadline has
-        passed."""
+        branch rows must be ≥ −tol), at most ``max_iter`` full steps (default :data:`MAX_ITERATIONS`); stops early,
+        not converged, when a step is not finite, the line search fails or the active progress monitor's deadline
+        has passed. ``frozen``: after the first full step, chord steps with its Jacobian while they contract (a warm
+        re-solve, where the Jacobian hardly changes), from the start with the factorisation kept by the last frozen solve
+        if there is one (a Jacobian of a nearby point: it converges more slowly, to the same root)."""
         max_iter = MAX_ITERATIONS if max_iter is None else max_iter
         w = np.array(w0, dtype=float)
         mon = progress.current()
-        g, values = self._evaluate(w, p)
+        kept = self._kept if frozen else None
+        refreshed = False
+        if kept is None:
+            g, values = self._evaluate(w, p)
+        else:  # the Jacobian only if a chord step fails
+            g, values = self._g(w, p)[0], None
         merit = 0.5 * float(g[:self.n_eq] @ g[:self.n_eq])
-        for it in range(max_iter + 1):
+        full = chords = 0
+        while True:
             residual = float(np.max(np.abs(g[:self.n_eq]))) if self.n_eq else 0.0
             if not np.isfinite(residual):
-                return NewtonResult(w, False, it, residual, "non-finite residual")
+                return NewtonResult(w, False, full + chords, residual, "non-finite residual", chords)
             if residual <= tol:
-                return self._finish(w, g, it, residual, tol)
-            if it == max_iter:
-                break
+                return self._finish(w, g, full + chords, residual, tol, chords)
             if mon is not None and mon.expired():
-                return NewtonResult(w, False, it, residual, "time limit")
+                return NewtonResult(w, False, full + chords, residual, "time limit", chords)
+            if kept is not None and chords < MAX_CHORD_STEPS:
+                trial = w + self._chord_step(g, kept)
+                g_trial = self._g(trial, p)[0]
+                if np.all(np.isfinite(trial)) and np.max(np.abs(g_trial[:self.n_eq])) <= CHORD_CONTRACTION * residual:
+                    w, g, values, chords = trial, g_trial, None, chords + 1
+                    merit = 0.5 * float(g[:self.n_eq] @ g[:self.n_eq])
+                    continue
+            kept = None
+            if full == max_iter:
+                break
+            if values is None:  # after chord steps: the Jacobian at the current point
+                g, values = self._evaluate(w, p)
             try:
-                dw = self.step(g, values)
+                dw, kept = self._full_step(g, values, keep=frozen and not refreshed)
             except (RuntimeError, np.linalg.LinAlgError) as exc:  # a singular interval block or Schur complement
-                return NewtonResult(w, False, it, residual, f"linear solve failed ({exc})")
+                return NewtonResult(w, False, full + chords, residual, f"linear solve failed ({exc})", chords)
             if not np.all(np.isfinite(dw)):
-                return NewtonResult(w, False, it, residual, "non-finite step")
+                return NewtonResult(w, False, full + chords, residual, "non-finite step", chords)
             if residual <= ROUNDING_RESIDUAL * tol and np.max(np.abs(dw)) <= ROUNDING_STEP * max(1.0, np.max(np.abs(w))):
-                return self._finish(w, g, it, residual, tol)  # a root to rounding: tol is below double precision
+                return self._finish(w, g, full + chords, residual, tol, chords)  # a root to rounding: tol is below double precision
             alpha = 1.0
             while True:
                 trial = w + alpha * dw
@@ -250,19 +303,39 @@ class Newton:
                     break
                 alpha *= 0.5
                 if alpha < MIN_STEP:
-                    return NewtonResult(w, False, it, residual, "line search failed")
-            w, merit = trial, merit_trial
-            g, values = self._evaluate(w, p)
-        return NewtonResult(w, False, max_iter, residual, f"not converged in {max_iter} Newton steps")
+                    return NewtonResult(w, False, full + chords, residual, "line search failed", chords)
+            if kept is not None:
+                self._kept, refreshed = kept, True
+            if alpha < 1.0:
+                kept = None  # a damped step: far from the root, where a frozen Jacobian does not pay
+            w, merit, full = trial, merit_trial, full + 1
+            if kept is None:
+                g, values = self._evaluate(w, p)
+            else:
+                g, values = g_trial, None
+        return NewtonResult(w, False, full + chords, residual, f"not converged in {max_iter} Newton steps", chords)
 
-    def _finish(self, w: np.ndarray, g: np.ndarray, iterations: int, residual: float, tol: float) -> NewtonResult:
+    def _finish(self, w: np.ndarray, g: np.ndarray, iterations: int, residual: float, tol: float,
+                chords: int = 0) -> NewtonResult:
         """The result at a root of the equality rows: converged unless a branch row is below −tol."""
         branch = g[self.n_eq:]
         if branch.size and np.min(branch) < -tol:
-            return NewtonResult(w, False, iterations, residual, "converged to the wrong branch of the end conditions")
-        return NewtonResult(w, True, iterations, residual, "")
+            return NewtonResult(w, False, iterations, residual, "converged to the wrong branch of the end conditions",
+                                chords)
+        return NewtonResult(w, True, iterations, residual, "", chords)
 
     def _evaluate(self, w: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """g and the non-zeros of its Jacobian at ``w``."""
         g, values = self._g_and_jac(w, p)
         return g, values
+
+
+@dataclass(frozen=True)
+class _Frozen:
+    """The factorisation of one full Newton step kept for chord steps: A_k⁻¹ [N × n_i × n_i], A_k⁻¹ J(E_k, shared_k)
+    (``coupled``), the coupling entries J(R, I_k) and the Schur complement's entries."""
+
+    inverse: np.ndarray
+    coupled: np.ndarray
+    coupling: np.ndarray
+    schur: np.ndarray

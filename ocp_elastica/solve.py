@@ -36,6 +36,13 @@ if TYPE_CHECKING:
     from .stability import KKT
 
 
+PREDICTOR_REACH = 8.0
+"""A re-solve predicts its start from the last two solutions for a step of at most this many times theirs."""
+PREDICTOR_ALIGNMENT = 0.05
+"""... and when the parameters' step is off the line of the last two by at most this fraction of it (a change of L
+moves ϱ̂ at the collocation points, ϱ(Lσ)/ϱ_ref, slightly off the line: 0.7 % on the 3-D "right" curve)."""
+
+
 class Solver:
     """Build once (guess, model, NLP, Ipopt) for a problem; :meth:`solve` runs and certifies it.
 
@@ -60,6 +67,7 @@ class Solver:
         opts = problem.solver
         self.geometry = geometry_for(problem)
         self._warm: np.ndarray | None = None
+        self._converged: list[tuple[np.ndarray, np.ndarray]] = []  # the last two converged (w, p): the predictor's
         self._solves = 0
         self.scheme = make_scheme(opts["scheme"], opts["degree"])
         self.mesh = uniform_mesh(opts["intervals"]) if mesh is None else np.asarray(mesh, dtype=float)
@@ -145,6 +153,23 @@ class Solver:
         X = start.states(self.grid.nodes, derivatives=0)[0]
         return self.layout.join_w(X, start.xe, start.controls(self.grid.collocation_points), start.G)
 
+    def _predicted(self, p: np.ndarray) -> np.ndarray:
+        """The warm start of a re-solve at parameters ``p``: the secant predictor w₂ + t (w₂ − w₁) of the last two
+        converged solutions (w₁ at p₁, w₂ at p₂) when p − p₂ ≈ t (p₂ − p₁) (a step along the line of the last two,
+        to :data:`PREDICTOR_ALIGNMENT`, |t| ≤ :data:`PREDICTOR_REACH`: its error is second order in the step, the
+        previous solution's first order), else the previous solution w₂. Only the start changes: the solve
+        converges to its tolerance from either."""
+        w2, p2 = self._converged[-1] if self._converged else (self._warm, p)
+        if len(self._converged) < 2:
+            return w2
+        w1, p1 = self._converged[0]
+        before, step = p2 - p1, p - p2
+        size = float(before @ before)
+        t = float(step @ before) / size if size > 0 else 0.0
+        if t == 0.0 or abs(t) > PREDICTOR_REACH or np.linalg.norm(step - t * before) > PREDICTOR_ALIGNMENT * np.linalg.norm(step):
+            return w2
+        return w2 + t * (w2 - w1)
+
     def _initial_w(self) -> np.ndarray:
         states, controls, G = self.geometry.initial_point(self)
         return self.layout.join_w(states[:, :-1], states[:, -1], controls, G)
@@ -175,13 +200,14 @@ class Solver:
         p = np.concatenate([self.rho_points, self.model.boundary_params])
         ubg = np.zeros(self._n_g)
         ubg[len(ubg) - self.model.n_branch:] = np.inf
-        x0 = (self._warm if self._warm is not None else
+        x0 = (self._predicted(p) if self._warm is not None else
               self._start_w if self._start_w is not None else self._initial_w())
         checkpoint("ipopt")
         result = None
         with progress.monitor(self.problem.solver["time_limit"]) as mon:
             mon.label = f"mesh of {self.layout.N} intervals"
-            self.polish = newton.run(self.newton, x0, p, ipopt_tolerance(self.problem.solver["tol"]))
+            self.polish = newton.run(self.newton, x0, p, ipopt_tolerance(self.problem.solver["tol"]),
+                                     frozen=self._warm is not None)
             if self.polish is not None and self.polish.converged:
                 result, stats, timed_out = self.polish.result(len(ubg)), self.polish.stats(), lambda: False
             else:
@@ -199,6 +225,7 @@ class Solver:
         self.trajectory = raw
         if np.all(np.isfinite(w)) and ipopt_converged(stats):
             self._warm = w
+            self._converged = [*self._converged[-1:], (w, p)]
             self.warm_trajectory = Trajectory.from_nlp(self.grid, self.layout, w)
         ipopt = IpoptOutcome(stats.get("return_status", "unknown"), bool(stats.get("success")),
                              int(stats.get("iter_count", -1)), self.layout.N, stats.get("time_limit"))

@@ -130,7 +130,9 @@ def test_a_re_solve_takes_a_few_newton_steps():
     first = solver.solve()
     again = solver.solve(curve__length=problem.length * 1.002)
     assert first.status == again.status == "solved"
-    assert again.solver["method"] == "newton" and again.solver["newton_iterations"] <= 4
+    # the first re-solve: one full step (its factorisation kept), then chord steps with it
+    assert again.solver["method"] == "newton" and again.solver["newton_iterations"] <= 8
+    assert again.solver["newton_iterations"] - again.solver["newton_chord_steps"] == 1
     fresh = Solver(problem.replace(curve__length=problem.length * 1.002)).solve()
     assert again.energy == pytest.approx(fresh.energy, rel=1e-11)
 
