@@ -137,6 +137,54 @@ def test_a_re_solve_takes_a_few_newton_steps():
     assert again.energy == pytest.approx(fresh.energy, rel=1e-11)
 
 
+@pytest.mark.parametrize("name, field, step", [
+    ("paper_3d_right_stationary", "curve__length", 0.0005),  # Newton: chord steps with a kept factorisation
+    ("pinned_pinned", "ends__end__position", 0.02),  # minimize: Ipopt from the predicted start
+])
+def test_predicted_re_solves_give_the_cold_solution_at_the_new_parameter(name, field, step):
+    # a sequence of re-solves along a line of parameter values (the predictor's case: from the third solve on the
+    # start is the secant of the last two), each against a fresh Solver at the same value. Both converge to the
+    # same tolerance (max |g| ≤ ipopt_tolerance(1e-8) = 1e-12 in scaled units), so they agree to about that
+    # times the conditioning: 4e-13 (energy) and 1.4e-13 L (positions) measured; asserted with a margin of ~100
+    problem = _problem(name)
+    base = problem.length if field == "curve__length" else np.asarray(problem.ends["end"]["position"])
+    solver = Solver(problem)
+    solver.solve()
+    for i in range(1, 5):
+        value = base * (1 + step * i) if field == "curve__length" else (base + [step * i, 0.0]).tolist()
+        again = solver.solve(**{field: value})
+        fresh = Solver(problem.replace(**{field: value})).solve()
+        assert again.status == fresh.status == "solved"
+        assert again.energy == pytest.approx(fresh.energy, rel=1e-11)
+        assert np.max(np.abs(np.asarray(again.position) - np.asarray(fresh.position))) <= 1e-10 * again.length
+        if name == "paper_3d_right_stationary" and i > 1:  # chord steps only, with the first re-solve's factorisation
+            assert again.solver["method"] == "newton"
+            assert again.solver["newton_iterations"] == again.solver["newton_chord_steps"] >= 1
+
+
+def test_the_secant_predictor_is_second_order_in_the_step():
+    # three solutions at L, L(1 + δ), L(1 + 2δ): the secant of the first two predicts the third with an error
+    # O(δ²), the second solution (the warm start without a predictor) misses it by O(δ): at δ = 5e-4 the
+    # prediction must be ≥ 10× closer (measured: 95×, 7.5e-4 against 7.2e-2 in w); a wrong sign: 2× farther
+    problem = _problem("paper_3d_right_stationary")
+    L, delta = problem.length, 5e-4
+    solver = Solver(problem)
+    solver.solve()
+    solver.solve(curve__length=L * (1 + delta))
+    previous = solver._warm
+    solver._reparametrise(solver.problem.replace(curve__length=L * (1 + 2 * delta)))
+    p = np.concatenate([solver.rho_points, solver.model.boundary_params])
+    predicted = solver._predicted(p)
+    exact = Solver(problem.replace(curve__length=L * (1 + 2 * delta)))
+    exact.solve()
+    truth = exact._warm
+    assert np.max(np.abs(predicted - truth)) <= 0.1 * np.max(np.abs(previous - truth))
+    # a step off the line of the last two (another parameter changed): no prediction, the last solution
+    solver._reparametrise(solver.problem.replace(curve__length=L * (1 + 2 * delta), curve__holonomy=0.1))
+    q = np.concatenate([solver.rho_points, solver.model.boundary_params])
+    assert np.array_equal(solver._predicted(q), previous)
+
+
 def test_a_root_on_the_wrong_branch_is_left_to_ipopt():
     # the holonomy row ⟨U(L), target⟩ = 0 holds for h and h − π alike; the branch row ⟨U(L), along⟩ ≥ 0 tells
     # them apart. Started from the curve of holonomy h, the problem of h − π is at a root of its equalities at
