@@ -232,8 +232,10 @@ def resolves(repeats: int = 5) -> str:
             again = solver.solve(**{field: value(next(count))})
             times.append(time.perf_counter() - t0)
         warm = statistics.median(times)
+        chords = again.solver.get("newton_chord_steps", 0)
+        its = f"{again.solver['iterations']}" + (f" ({chords} chord)" if chords else "")
         lines.append(f"| `{name}` | {field} | {whole:.3f} | {cold:.3f} | {warm:.3f} | {again.solver['method']}, "
-                     f"{again.solver['iterations']} | {whole / warm:.1f} | {cold / warm:.1f} |")
+                     f"{its} | {whole / warm:.1f} | {cold / warm:.1f} |")
     return "\n".join(lines)
 
 
