@@ -315,6 +315,10 @@ class Newton:
                 g, values = g_trial, None
         return NewtonResult(w, False, full + chords, residual, f"not converged in {max_iter} Newton steps", chords)
 
+    def residual(self, w: np.ndarray, p: np.ndarray) -> float:
+        """max |g(w, p)| over the equality rows."""
+        return float(np.max(np.abs(self._g(w, p)[0][:self.n_eq]), initial=0.0))
+
     def _finish(self, w: np.ndarray, g: np.ndarray, iterations: int, residual: float, tol: float,
                 chords: int = 0) -> NewtonResult:
         """The result at a root of the equality rows: converged unless a branch row is below −tol."""

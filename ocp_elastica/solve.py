@@ -154,21 +154,27 @@ class Solver:
         return self.layout.join_w(X, start.xe, start.controls(self.grid.collocation_points), start.G)
 
     def _predicted(self, p: np.ndarray) -> np.ndarray:
-        """The warm start of a re-solve at parameters ``p``: the secant predictor w₂ + t (w₂ − w₁) of the last two
-        converged solutions (w₁ at p₁, w₂ at p₂) when p − p₂ ≈ t (p₂ − p₁) (a step along the line of the last two,
-        to :data:`PREDICTOR_ALIGNMENT`, |t| ≤ :data:`PREDICTOR_REACH`: its error is second order in the step, the
-        previous solution's first order), else the previous solution w₂. Only the start changes: the solve
-        converges to its tolerance from either."""
-        w2, p2 = self._converged[-1] if self._converged else (self._warm, p)
-        if len(self._converged) < 2:
-            return w2
-        w1, p1 = self._converged[0]
+        """The warm start of a Newton re-solve at parameters ``p``: the secant predictor w₂ + t (w₂ − w₁) of the
+        last two converged solutions (w₁ at p₁, w₂ at p₂) when p − p₂ ≈ t (p₂ − p₁) (a step along the line of the
+        last two, to :data:`PREDICTOR_ALIGNMENT`, |t| ≤ :data:`PREDICTOR_REACH`: its error is second order in the
+        step, the previous solution's first order) and its residual is the smaller, else the previous solution
+        w₂. Only the start changes: the solve converges to its tolerance from either. A warm start set from
+        outside (``_warm`` replaced, as the continuation's corrector does) is used as it is, and so is w₂ in
+        minimize mode (Ipopt from a predicted start may wander: on the degenerate family of a closed curve of
+        constant ϱ it ran 500 iterations where it needs 4 from w₂)."""
+        if self.newton is None or len(self._converged) < 2 or self._warm is not self._converged[-1][0]:
+            return self._warm
+        (w1, p1), (w2, p2) = self._converged
         before, step = p2 - p1, p - p2
         size = float(before @ before)
         t = float(step @ before) / size if size > 0 else 0.0
-        if t == 0.0 or abs(t) > PREDICTOR_REACH or np.linalg.norm(step - t * before) > PREDICTOR_ALIGNMENT * np.linalg.norm(step):
+        off = np.linalg.norm(step - t * before)
+        if t == 0.0 or abs(t) > PREDICTOR_REACH or off > PREDICTOR_ALIGNMENT * np.linalg.norm(step):
             return w2
-        return w2 + t * (w2 - w1)
+        predicted = w2 + t * (w2 - w1)
+        # kept only if its residual max |g| at p is below w₂'s (on a smooth branch O(step²) against O(step))
+        residual = self.newton.residual
+        return predicted if residual(predicted, p) < residual(w2, p) else w2
 
     def _initial_w(self) -> np.ndarray:
         states, controls, G = self.geometry.initial_point(self)

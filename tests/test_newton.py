@@ -139,7 +139,7 @@ def test_a_re_solve_takes_a_few_newton_steps():
 
 @pytest.mark.parametrize("name, field, step", [
     ("paper_3d_right_stationary", "curve__length", 0.0005),  # Newton: chord steps with a kept factorisation
-    ("pinned_pinned", "ends__end__position", 0.02),  # minimize: Ipopt from the predicted start
+    ("pinned_pinned", "ends__end__position", 0.02),  # minimize: Ipopt from the last solution, no predictor
 ])
 def test_predicted_re_solves_give_the_cold_solution_at_the_new_parameter(name, field, step):
     # a sequence of re-solves along a line of parameter values (the predictor's case: from the third solve on the
