@@ -203,7 +203,7 @@ MUTANTS = [
       'np.einsum("kij,kj->ki", frozen.inverse, g[self.E])', 'np.einsum("kij,kj->ki", frozen.inverse, -g[self.E])',
       "tests/test_newton.py::test_predicted_re_solves_give_the_cold_solution_at_the_new_parameter"),
     m("resolve-predictor-sign", "the re-solve's secant predictor steps backwards, w₂ − t (w₂ − w₁)", "solve.py",
-      "return w2 + t * (w2 - w1)", "return w2 - t * (w2 - w1)",
+      "predicted = w2 + t * (w2 - w1)", "predicted = w2 - t * (w2 - w1)",
       "tests/test_newton.py::test_the_secant_predictor_is_second_order_in_the_step"),
     m("newton-branch-unchecked", "Newton accepts a root on the wrong branch of the end conditions", "newton.py",
       "if branch.size and np.min(branch) < -tol:", "if branch.size and np.min(branch) < -np.inf:", NEWTON),
