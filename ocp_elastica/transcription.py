@@ -113,17 +113,13 @@ def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray,
     h = ca.SX.sym("h")
     G = ca.SX.sym("G", model.ng)
     slopes = ca.mtimes(Xk, ca.DM(scheme.C))
-    defects, paths, cost, symmetry = [], [], 0, 0
+    dynamics, costs, path_block, symmetries = _at_points(model, d)(Xk[:, 1:], Uk, Rk, ca.repmat(G, 1, d))
+    cost, symmetry = 0, 0
     for j in range(d):
-        x, u, rho = Xk[:, j + 1], Uk[:, j], Rk[0, j]
-        defects.append(h * model.dynamics(x, u, rho, G) - slopes[:, j])
-        cost += h * scheme.B[j] * model.cost(x, u, rho, G)
-        if model.n_path:
-            paths.append(model.path(x, u, rho, G))
+        cost += h * scheme.B[j] * costs[0, j]
         if model.symmetry_integral is not None:
-            symmetry += h * scheme.B[j] * model.symmetry_integral(x)
-    path_block = ca.horzcat(*paths) if paths else ca.SX(0, d)
-    outputs = [ca.horzcat(*defects), ca.mtimes(Xk, ca.DM(scheme.D)), cost, path_block, symmetry]
+            symmetry += h * scheme.B[j] * symmetries[0, j]
+    outputs = [h * dynamics - slopes, ca.mtimes(Xk, ca.DM(scheme.D)), cost, path_block, symmetry]
     interval = ca.Function("interval", [Xk, Uk, Rk, h, G], outputs)
     mapped = interval.map(N, "serial")
 
@@ -135,12 +131,13 @@ def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray,
     defect, ends, costs, path, symmetry_k = mapped(X, U, R, H, Gv)
     starts = ca.horzcat(X[:, (d + 1)::(d + 1)], xe)
     G0 = Gv[:, 0]
-    g = ca.vertcat(ca.vec(defect), ca.vec(starts - ends), ca.vec(path), model.boundary(X[:, 0], xe, G0, pb),
-                   ca.vec(Gv[:, 1:] - Gv[:, :-1]))
+    end_rows = _end_rows(model)
+    boundary, branch = ca.Function("end_rows", *end_rows)(X[:, 0], xe, G0, pb)
+    g = ca.vertcat(ca.vec(defect), ca.vec(starts - ends), ca.vec(path), boundary, ca.vec(Gv[:, 1:] - Gv[:, :-1]))
     if model.symmetry_integral is not None:
         g = ca.vertcat(g, ca.sum2(symmetry_k))
     if model.n_branch:
-        g = ca.vertcat(g, model.branch(X[:, 0], xe, G0, pb))
+        g = ca.vertcat(g, branch)
     energy = ca.sum2(costs)
     f = energy if minimize else ca.MX(0)
     p = ca.vertcat(ca.vec(R), pb)
@@ -148,9 +145,30 @@ def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray,
     local = {"z": ca.vertcat(ca.vec(Xk), ca.vec(Uk), G), "args": [Xk, Uk, Rk, h, G],
              "c": ca.vertcat(ca.vec(outputs[0]), -outputs[1], ca.vec(path_block),
                              *([outputs[4]] if model.symmetry_integral is not None else [])),
-             "cost": cost if minimize else ca.SX(0)}
+             "cost": cost if minimize else ca.SX(0), "ends": end_rows}
     derivatives = _derivatives(model, lay, nlp, local, (X, U, R, H, Gv))
     return nlp, lay, ca.Function("energy", [w, p], [energy]), derivatives
+
+
+def _end_rows(model: Model) -> tuple[list[ca.SX], list[ca.SX]]:
+    """The model's boundary and branch rows on SX symbols: ([x(0), x(1), G₀, pb], [boundary, branch]). The NLP
+    calls them as one Function on its MX variables (one node instead of a few MX operations per row, the same
+    arithmetic); the derivatives differentiate the SX rows."""
+    x0, x1 = ca.SX.sym("x0", model.nx), ca.SX.sym("x1", model.nx)
+    g0, pb = ca.SX.sym("g0", model.ng), ca.SX.sym("pb", model.n_boundary_params)
+    branch = model.branch(x0, x1, g0, pb) if model.n_branch else ca.SX(0, 1)
+    return [x0, x1, g0, pb], [model.boundary(x0, x1, g0, pb), branch]
+
+
+def _at_points(model: Model, d: int) -> ca.Function:
+    """The model at one collocation point (x, u, ϱ̂, G) → (dynamics, cost, path rows, symmetry integrand), mapped
+    over the d points of an interval: called on SX it inlines the same expressions as d separate evaluations,
+    at a fifth of the Python-side graph building."""
+    x, u, rho, G = ca.SX.sym("x", model.nx), ca.SX.sym("u", model.nu), ca.SX.sym("rho"), ca.SX.sym("G", model.ng)
+    outputs = [model.dynamics(x, u, rho, G), model.cost(x, u, rho, G),
+               model.path(x, u, rho, G) if model.n_path else ca.SX(0, 1),
+               model.symmetry_integral(x) if model.symmetry_integral is not None else ca.SX(1, 1)]
+    return ca.Function("at_point", [x, u, rho, G], outputs).map(d)
 
 
 def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tuple) -> "Derivatives":
@@ -170,11 +188,9 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     n_g, n_w = g.numel(), lay.n_w()
     X, U, R, H, Gv = blocks
     # boundary and branch rows on y = (x(0), x(1), G₀)
-    x0, x1, g0 = ca.SX.sym("x0", nx), ca.SX.sym("x1", nx), ca.SX.sym("g0", ng)
-    pbs = ca.SX.sym("pb", model.n_boundary_params)
+    (x0, x1, g0, pbs), (boundary, branch) = local["ends"]
     y = ca.vertcat(x0, x1, g0)
-    boundary = model.boundary(x0, x1, g0, pbs)
-    b = ca.vertcat(boundary, *([model.branch(x0, x1, g0, pbs)] if model.n_branch else []))
+    b = ca.vertcat(boundary, *([branch] if model.n_branch else []))
     n_b = boundary.numel()
     # global offsets of the rows of g and of the variable blocks of w
     r_cont = nx * N * d
