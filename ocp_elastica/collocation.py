@@ -14,9 +14,16 @@ def lagrange_basis(nodes: np.ndarray, t: np.ndarray, derivative: int = 0) -> np.
     """The ``derivative``-th derivative (0, 1 or 2) of the Lagrange basis through ``nodes`` at the points ``t``;
     shape (len(nodes), len(t)). Evaluated in product form, multiplying the linear factors one by one with
     the product rule (stable; monomial coefficients lose digits fast with the degree)."""
+    return lagrange_bases(nodes, t, derivative)[derivative]
+
+
+def lagrange_bases(nodes: np.ndarray, t: np.ndarray, derivatives: int = 2) -> list[np.ndarray]:
+    """The Lagrange basis through ``nodes`` at ``t`` and its first ``derivatives`` (at most 2) derivatives, each
+    (len(nodes), len(t)), from one pass of :func:`lagrange_basis`'s product form (the products of the lower
+    derivatives are needed for the higher ones anyway)."""
     nodes = np.asarray(nodes, dtype=float)
     t = np.atleast_1d(np.asarray(t, dtype=float))
-    out = np.empty((len(nodes), len(t)))
+    out = [np.empty((len(nodes), len(t))) for _ in range(derivatives + 1)]
     for r, nr in enumerate(nodes):
         p, dp, ddp = np.ones_like(t), np.zeros_like(t), np.zeros_like(t)
         for q, nq in enumerate(nodes):
@@ -24,10 +31,13 @@ def lagrange_basis(nodes: np.ndarray, t: np.ndarray, derivative: int = 0) -> np.
                 continue
             slope = 1.0 / (nr - nq)
             g = (t - nq) * slope
-            ddp = ddp * g + 2 * dp * slope
-            dp = dp * g + p * slope
+            if derivatives >= 2:
+                ddp = ddp * g + 2 * dp * slope
+            if derivatives >= 1:
+                dp = dp * g + p * slope
             p = p * g
-        out[r] = (p, dp, ddp)[derivative]
+        for m in range(derivatives + 1):
+            out[m][r] = (p, dp, ddp)[m]
     return out
 
 
@@ -50,6 +60,10 @@ class Scheme:
     def basis(self, t: np.ndarray, derivative: int = 0) -> np.ndarray:
         """The ``derivative``-th derivative (0–2) of the d+1 state basis polynomials at ``t`` in [0, 1]."""
         return lagrange_basis(self.tau, t, derivative)
+
+    def bases(self, t: np.ndarray, derivatives: int) -> list[np.ndarray]:
+        """The d+1 state basis polynomials at ``t`` in [0, 1] and their first ``derivatives`` (0–2) derivatives."""
+        return lagrange_bases(self.tau, t, derivatives)
 
 
 @lru_cache(maxsize=None)

@@ -58,7 +58,8 @@ class Trajectory:
         k, t = mesh.locate(sigma)
         h = mesh.edges[k + 1] - mesh.edges[k]
         nodes = self.X.reshape(self.nx, mesh.N, d + 1)[:, k, :]
-        return [np.einsum("xkr,rk->xk", nodes, mesh.scheme.basis(t, m)) / h ** m for m in range(derivatives + 1)]
+        return [np.einsum("xkr,rk->xk", nodes, basis) / h ** m
+                for m, basis in enumerate(mesh.scheme.bases(t, derivatives))]
 
     def interval_starts(self) -> np.ndarray:
         """States at the left edges σ_0 … σ_{N−1} of the intervals (nx × N)."""
