@@ -88,7 +88,9 @@ class Planar(GeometryBase):
     perturbed = staticmethod(perturbed_angle)
     el_states = 3
     position = slice(1, 3)
-    ipopt_options = {"mu_strategy": "monotone"}
+    # constraint multipliers start at zero, not at Ipopt's least-squares estimate: that estimate costs a factorisation
+    # of its own and, from the shipped guesses, an iteration more (3 → 2 on the paper's closed planar curves)
+    ipopt_options = {"mu_strategy": "monotone", "constr_mult_init_max": 0.0}
     descent = False  # planar minimize solves take a few Ipopt iterations from the shipped guesses
     el_rhs = staticmethod(eq.planar_el_rhs_packed)
     conventions = layouts.PLANAR.conventions
