@@ -71,3 +71,16 @@ def test_halved_and_refined_meshes():
     assert np.all(np.isin(uniform_mesh(4), new))
     counts = np.histogram(new[:-1], bins=uniform_mesh(4))[0]
     assert counts[1] == counts[2] == 1 and counts[0] > counts[3] >= 1
+
+
+@pytest.mark.parametrize("name", ["legendre", "radau"])
+@pytest.mark.parametrize("d", [2, 3, 5])
+def test_second_derivatives_of_a_degree_d_polynomial_are_exact(name, d):
+    # the one-pass basis (collocation.lagrange_bases) gives every derivative at once; the second against the exact
+    # d(d − 1)σ^(d−2) and 2: the basis's rounding (1e-15) is amplified by 1/h² ≤ 400 on the 0.05-wide interval
+    traj = trajectory(name, d)
+    sigma = np.random.default_rng(2).uniform(0, 1, 200)
+    values, slopes, curvatures = traj.states(sigma, derivatives=2)
+    exact = np.vstack([d * (d - 1) * sigma ** (d - 2), np.full_like(sigma, 2.0)])
+    assert np.allclose(curvatures, exact, rtol=0, atol=1e-9)
+    assert np.array_equal(values, traj.states(sigma, derivatives=0)[0])
