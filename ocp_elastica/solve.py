@@ -248,9 +248,10 @@ def _ipopt(nlp: dict, derivatives, opts: dict, options: dict) -> tuple:
     of the problem, the geometry's Ipopt ``options``."""
     tol = ipopt_tolerance(opts["tol"])
     # the NLP stays MX, with its exact derivatives assembled from one interval's (transcription): as fast
-    # per Ipopt iteration as an NLP expanded to SX, at a fraction of the build (docs/design-measurements.md)
+    # per Ipopt iteration as an NLP expanded to SX, at a fraction of the build (docs/design-measurements.md);
+    # nothing reads the parameters' multipliers, so CasADi builds no gradient of the Lagrangian for them
     return cached_nlpsol("elastica", nlp, {
-        "expand": False, "print_time": False, **derivatives,
+        "expand": False, "print_time": False, "calc_lam_p": False, "no_nlp_grad": True, **derivatives,
         "ipopt": {"tol": tol, "constr_viol_tol": tol, "acceptable_tol": 10 * tol, "max_iter": opts["max_iter"],
                   "print_level": 0, "sb": "yes", "mumps_scaling": 0, **options}}, default_directory())
 
