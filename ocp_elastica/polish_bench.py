@@ -152,8 +152,8 @@ def run(repeats: int = 3, our_menu: dict | None = None, bvp_menu: dict | None = 
     planar = load_problem(PROBLEMS / "paper_planar_3fold_k1.toml")
     our_menu = our_menu or {
         "3-D right": [(1e-6, 24, 6), (1e-7, 24, 8), (1e-8, 48, 8), (1e-10, 64, 8), (1e-11, 48, 8), (1e-11, 56, 9)],
-        "planar 3-fold k=1": [(1e-6, 16, 5), (1e-7, 32, 5), (1e-8, 64, 5), (1e-8, 32, 6), (1e-10, 24, 8),
-                              (1e-10, 64, 5)]}
+        "planar 3-fold k=1": [(1e-6, 16, 5), (1e-6, 20, 6), (1e-7, 32, 5), (1e-8, 64, 5), (1e-8, 32, 6),
+                              (1e-10, 24, 8), (1e-10, 64, 5)]}
     bvp_menu = bvp_menu or {"3-D right": [1e-6, 1e-7, 1e-8, 1e-9],
                             "planar 3-fold k=1": [1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]}
     runs: dict[str, list[Run]] = {}
