@@ -106,25 +106,7 @@ def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray,
     N = len(mesh) - 1
     lay = Layout(model.nx, model.nu, model.ng, N, scheme.degree, model.n_path)
     d = scheme.degree
-    # one interval: defects, end state and cost
-    Xk = ca.SX.sym("Xk", model.nx, d + 1)
-    Uk = ca.SX.sym("Uk", model.nu, d)
-    Rk = ca.SX.sym("Rk", 1, d)
-    h = ca.SX.sym("h")
-    G = ca.SX.sym("G", model.ng)
-    slopes = ca.mtimes(Xk, ca.DM(scheme.C))
-    defects, paths, cost, symmetry = [], [], 0, 0
-    for j in range(d):
-        x, u, rho = Xk[:, j + 1], Uk[:, j], Rk[0, j]
-        defects.append(h * model.dynamics(x, u, rho, G) - slopes[:, j])
-        cost += h * scheme.B[j] * model.cost(x, u, rho, G)
-        if model.n_path:
-            paths.append(model.path(x, u, rho, G))
-        if model.symmetry_integral is not None:
-            symmetry += h * scheme.B[j] * model.symmetry_integral(x)
-    path_block = ca.horzcat(*paths) if paths else ca.SX(0, d)
-    outputs = [ca.horzcat(*defects), ca.mtimes(Xk, ca.DM(scheme.D)), cost, path_block, symmetry]
-    interval = ca.Function("interval", [Xk, Uk, Rk, h, G], outputs)
+    interval, local = _interval(model, scheme, minimize)
     mapped = interval.map(N, "serial")
 
     w = ca.MX.sym("w", lay.n_w())
@@ -145,12 +127,114 @@ def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray,
     f = energy if minimize else ca.MX(0)
     p = ca.vertcat(ca.vec(R), pb)
     nlp = {"x": w, "p": p, "f": f, "g": g}
+    derivatives = _derivatives(model, lay, nlp, local, (X, U, R, H, Gv))
+    return nlp, lay, ca.Function("energy", [w, p], [energy]), derivatives
+
+
+def _interval(model: Model, scheme: Scheme, minimize: bool) -> tuple[ca.Function, dict]:
+    """One interval's Function ``interval(Xk, Uk, Rk, h, G)`` → (defects, end state, cost, path rows, symmetry
+    integral) and its SX pieces ``{z, args, c, cost}`` for the derivatives: the interval's variables z, the
+    Function's arguments, its constraint rows c (defects, −end state, path rows, symmetry integral) and its cost
+    (0 in stationary mode)."""
+    d = scheme.degree
+    Xk = ca.SX.sym("Xk", model.nx, d + 1)
+    Uk = ca.SX.sym("Uk", model.nu, d)
+    Rk = ca.SX.sym("Rk", 1, d)
+    h = ca.SX.sym("h")
+    G = ca.SX.sym("G", model.ng)
+    slopes = ca.mtimes(Xk, ca.DM(scheme.C))
+    defects, paths, cost, symmetry = [], [], 0, 0
+    for j in range(d):
+        x, u, rho = Xk[:, j + 1], Uk[:, j], Rk[0, j]
+        defects.append(h * model.dynamics(x, u, rho, G) - slopes[:, j])
+        cost += h * scheme.B[j] * model.cost(x, u, rho, G)
+        if model.n_path:
+            paths.append(model.path(x, u, rho, G))
+        if model.symmetry_integral is not None:
+            symmetry += h * scheme.B[j] * model.symmetry_integral(x)
+    path_block = ca.horzcat(*paths) if paths else ca.SX(0, d)
+    outputs = [ca.horzcat(*defects), ca.mtimes(Xk, ca.DM(scheme.D)), cost, path_block, symmetry]
+    interval = ca.Function("interval", [Xk, Uk, Rk, h, G], outputs)
     local = {"z": ca.vertcat(ca.vec(Xk), ca.vec(Uk), G), "args": [Xk, Uk, Rk, h, G],
              "c": ca.vertcat(ca.vec(outputs[0]), -outputs[1], ca.vec(path_block),
                              *([outputs[4]] if model.symmetry_integral is not None else [])),
              "cost": cost if minimize else ca.SX(0)}
-    derivatives = _derivatives(model, lay, nlp, local, (X, U, R, H, Gv))
-    return nlp, lay, ca.Function("energy", [w, p], [energy]), derivatives
+    return interval, local
+
+
+def _boundary_rows(model: Model) -> tuple:
+    """(x0, x1, g0, pb, y, b): the boundary and branch rows b (SX) on y = (x(0), x(1), G₀) and parameters pb."""
+    x0, x1, g0 = ca.SX.sym("x0", model.nx), ca.SX.sym("x1", model.nx), ca.SX.sym("g0", model.ng)
+    pbs = ca.SX.sym("pb", model.n_boundary_params)
+    b = ca.vertcat(model.boundary(x0, x1, g0, pbs), *([model.branch(x0, x1, g0, pbs)] if model.n_branch else []))
+    return x0, x1, g0, pbs, ca.vertcat(x0, x1, g0), b
+
+
+def _hessians(local: dict, boundary_args: tuple, b: ca.SX, y: ca.SX) -> tuple[ca.Function, ca.Function]:
+    """``hess_interval(Xk, Uk, Rk, h, G, λ_c, σ)``: the upper triangle of one interval's Hessian of
+    λ_cᵀc + σ·cost in z; ``hess_boundary(x0, x1, g0, pb, λ_b)``: that of λ_bᵀb in y."""
+    c, z = local["c"], local["z"]
+    lam_c, sigma = ca.SX.sym("lam_c", c.numel()), ca.SX.sym("sigma")
+    hess_local = ca.triu(ca.hessian(ca.dot(lam_c, c) + sigma * local["cost"], z)[0])
+    lam_b = ca.SX.sym("lam_b", b.numel())
+    hess_b = ca.triu(ca.hessian(ca.dot(lam_b, b), y)[0])
+    return (ca.Function("hess_interval", local["args"] + [lam_c, sigma], [hess_local]),
+            ca.Function("hess_boundary", [*boundary_args, lam_b], [hess_b]))
+
+
+class _Maps:
+    """Where one interval's local rows and columns (those of :func:`_interval`'s c and z) and the boundary rows
+    (of :func:`_boundary_rows`' b and y) sit in the NLP's g and w, for N intervals: row r of interval k is
+    ``row_of[r] + k·row_step[r]`` (the symmetry integral's row is shared: step 0), column j is
+    ``col_of[j] + k·col_step[j]``."""
+
+    def __init__(self, model: Model, lay: Layout, n_b: int):
+        nx, nu, ng, N, d = lay.nx, lay.nu, lay.ng, lay.N, lay.d
+        self.N, self.n_b = N, n_b
+        self.r_cont = nx * N * d
+        self.r_path = self.r_cont + nx * N
+        self.r_bound = self.r_path + model.n_path * N * d
+        self.r_link = self.r_bound + self.n_b
+        self.r_symmetry = self.r_link + ng * (N - 1)
+        self.r_branch = self.r_symmetry + (1 if model.symmetry_integral is not None else 0)
+        self.n_g = self.r_branch + model.n_branch
+        self.c_xe = nx * lay.n_nodes
+        self.c_u = self.c_xe + nx
+        self.c_g = self.c_u + nu * lay.n_points
+        n_def, n_path = nx * d, model.n_path * d
+        self.row_of = np.concatenate([np.arange(n_def), self.r_cont + np.arange(nx), self.r_path + np.arange(n_path)])
+        self.row_step = np.concatenate([np.full(n_def, n_def), np.full(nx, nx), np.full(n_path, n_path)])
+        if model.symmetry_integral is not None:
+            self.row_of, self.row_step = np.append(self.row_of, self.r_symmetry), np.append(self.row_step, 0)
+        self.col_of = np.concatenate([np.arange(nx * (d + 1)), self.c_u + np.arange(nu * d), self.c_g + np.arange(ng)])
+        self.col_step = np.concatenate([np.full(nx * (d + 1), nx * (d + 1)), np.full(nu * d, nu * d), np.full(ng, ng)])
+        self.b_rows = np.concatenate([self.r_bound + np.arange(self.n_b), self.r_branch + np.arange(model.n_branch)])
+        self.y_cols = np.concatenate([np.arange(nx), self.c_xe + np.arange(nx), self.c_g + np.arange(ng)])
+        self._nx, self._ng, self._d = nx, ng, d
+
+    def rows(self, local: np.ndarray) -> np.ndarray:
+        """The rows of g of the local rows ``local``, interval by interval ([N × len(local)], flattened)."""
+        return (self.row_of[local][None, :] + np.arange(self.N)[:, None] * self.row_step[local][None, :]).ravel()
+
+    def cols(self, local: np.ndarray) -> np.ndarray:
+        """The columns of w of the local columns ``local``, interval by interval (flattened)."""
+        return (self.col_of[local][None, :] + np.arange(self.N)[:, None] * self.col_step[local][None, :]).ravel()
+
+    def interval_multipliers(self) -> np.ndarray:
+        """The rows of g whose multipliers form each interval's λ_c (the local rows' multipliers), column by
+        column (interval k's λ_c is entries [k·n_c, (k+1)·n_c))."""
+        return self.rows(np.arange(len(self.row_of)))
+
+    def constant_entries(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rows, cols, values) of the Jacobian's constant entries: +1 on the next interval's first node in each
+        continuity row (x(1) for the last interval), ±1 in the globals' link rows G_{k+1} − G_k."""
+        nx, ng, N, d = self._nx, self._ng, self.N, self._d
+        k = np.repeat(np.arange(N), nx)
+        nxt = np.where(k < N - 1, np.tile(np.arange(nx), N) + nx * (d + 1) * (k + 1), self.c_xe + np.tile(np.arange(nx), N))
+        r = self.r_link + np.arange(ng * (N - 1))
+        gk = self.c_g + np.arange(ng * (N - 1))
+        return (np.concatenate([self.r_cont + np.arange(nx * N), r, r]), np.concatenate([nxt, gk + ng, gk]),
+                np.concatenate([np.ones(nx * N), np.ones(len(r)), -np.ones(len(r))]))
 
 
 def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tuple) -> "Derivatives":
@@ -163,43 +247,15 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     boundary block; the Hessian is the interval Hessian of λ_kᵀc_k + σ·cost_k, mapped, plus the boundary
     block. Building them costs one interval's derivatives, not the derivatives of the whole graph (which is
     what CasADi's generic ``nlpsol`` set-up spends its time on, docs/design-measurements.md)"""
-    # one function on purpose: the Jacobian and the (lazy) Hessian share the row and column maps set up first (a
-    # dozen offsets and index arrays that a split would have to pass around)
-    nx, nu, ng, N, d = lay.nx, lay.nu, lay.ng, lay.N, lay.d
+    nx, N = lay.nx, lay.N
     w, p, g = nlp["x"], nlp["p"], nlp["g"]
     n_g, n_w = g.numel(), lay.n_w()
     X, U, R, H, Gv = blocks
-    # boundary and branch rows on y = (x(0), x(1), G₀)
-    x0, x1, g0 = ca.SX.sym("x0", nx), ca.SX.sym("x1", nx), ca.SX.sym("g0", ng)
-    pbs = ca.SX.sym("pb", model.n_boundary_params)
-    y = ca.vertcat(x0, x1, g0)
-    boundary = model.boundary(x0, x1, g0, pbs)
-    b = ca.vertcat(boundary, *([model.branch(x0, x1, g0, pbs)] if model.n_branch else []))
-    n_b = boundary.numel()
-    # global offsets of the rows of g and of the variable blocks of w
-    r_cont = nx * N * d
-    r_path = r_cont + nx * N
-    r_bound = r_path + model.n_path * N * d
-    r_link = r_bound + n_b
-    r_symmetry = r_link + ng * (N - 1)
-    r_branch = r_symmetry + (1 if model.symmetry_integral is not None else 0)
-    c_xe = nx * lay.n_nodes
-    c_u = c_xe + nx
-    c_g = c_u + nu * lay.n_points
-    k = np.arange(N)
-    # local rows → global rows (per interval k), local z → global columns
-    n_def, n_path = nx * d, model.n_path * d
-    row_of = np.concatenate([np.arange(n_def), r_cont + np.arange(nx), r_path + np.arange(n_path)])
-    row_step = np.concatenate([np.full(n_def, n_def), np.full(nx, nx), np.full(n_path, n_path)])
-    if model.symmetry_integral is not None:
-        row_of, row_step = np.append(row_of, r_symmetry), np.append(row_step, 0)
-    col_of = np.concatenate([np.arange(nx * (d + 1)), c_u + np.arange(nu * d), c_g + np.arange(ng)])
-    col_step = np.concatenate([np.full(nx * (d + 1), nx * (d + 1)), np.full(nu * d, nu * d), np.full(ng, ng)])
+    x0, x1, g0, pbs, y, b = _boundary_rows(model)
+    m = _Maps(model, lay, b.numel() - model.n_branch)
     args = local["args"]
     z, c = local["z"], local["c"]
-    b_rows = np.concatenate([r_bound + np.arange(n_b), r_branch + np.arange(model.n_branch)])
-    y_cols = np.concatenate([np.arange(nx), c_xe + np.arange(nx), c_g + np.arange(ng)])
-    X0, Xe, G0 = X[:, 0], w[c_xe:c_xe + nx], Gv[:, 0]
+    X0, Xe, G0 = X[:, 0], w[m.c_xe:m.c_xe + nx], Gv[:, 0]
     pb = p[lay.n_points:]
 
     # Jacobian
@@ -207,21 +263,12 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     Jk = ca.Function("jac_interval", args, [jac_local]).map(N, "serial")(X, U, R, H, Gv)
     lr, lc = jac_local.sparsity().get_triplet()
     lr, lc = np.asarray(lr, dtype=int), np.asarray(lc, dtype=int)
-    rows = [(row_of[lr][None, :] + k[:, None] * row_step[lr][None, :]).ravel()]
-    cols = [(col_of[lc][None, :] + k[:, None] * col_step[lc][None, :]).ravel()]
-    values = [_nonzeros(Jk)]
-    # continuity: + the next interval's first node (x(1) for the last interval)
-    r = r_cont + np.arange(nx * N)
-    nxt = np.where(np.repeat(k, nx) < N - 1, np.tile(np.arange(nx), N) + nx * (d + 1) * (np.repeat(k, nx) + 1),
-                   c_xe + np.tile(np.arange(nx), N))
-    rows.append(r); cols.append(nxt); values.append(ca.DM.ones(nx * N))
-    # globals links G_{k+1} − G_k
-    r = r_link + np.arange(ng * (N - 1))
-    gk = c_g + np.arange(ng * (N - 1))
-    rows += [r, r]; cols += [gk + ng, gk]; values += [ca.DM.ones(len(r)), -ca.DM.ones(len(r))]
+    rows, cols, values = [m.rows(lr)], [m.cols(lc)], [_nonzeros(Jk)]
+    r, cl, v = m.constant_entries()  # continuity (+ the next interval's first node) and the globals' links
+    rows.append(r); cols.append(cl); values.append(ca.DM(v))
     jac_b = ca.jacobian(b, y)
     br, bc = (np.asarray(v, dtype=int) for v in jac_b.sparsity().get_triplet())
-    rows.append(b_rows[br]); cols.append(y_cols[bc])
+    rows.append(m.b_rows[br]); cols.append(m.y_cols[bc])
     values.append(_nonzeros(ca.Function("jac_boundary", [x0, x1, g0, pbs], [jac_b])(X0, Xe, G0, pb)))
     entries = _column(values)
     triplets = Triplets(np.concatenate(rows).astype(int), np.concatenate(cols).astype(int),
@@ -235,24 +282,14 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     def hessian() -> ca.Function:
         """The Hessian of the Lagrangian (upper triangle), built when first asked for."""
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_g)
-        lam_c, sigma = ca.SX.sym("lam_c", c.numel()), ca.SX.sym("sigma")
-        hess_local = ca.triu(ca.hessian(ca.dot(lam_c, c) + sigma * local["cost"], z)[0])
-        lam_blocks = [ca.reshape(lam_g[:r_cont], n_def, N), ca.reshape(lam_g[r_cont:r_path], nx, N),
-                      ca.reshape(lam_g[r_path:r_bound], n_path, N)]
-        if model.symmetry_integral is not None:
-            lam_blocks.append(ca.repmat(lam_g[r_symmetry], 1, N))
-        Hk = ca.Function("hess_interval", args + [lam_c, sigma], [hess_local]).map(N, "serial")(
-            X, U, R, H, Gv, ca.vertcat(*lam_blocks), ca.repmat(lam_f, 1, N))
-        hr, hc = (np.asarray(v, dtype=int) for v in hess_local.sparsity().get_triplet())
-        rows = [(col_of[hr][None, :] + k[:, None] * col_step[hr][None, :]).ravel()]
-        cols = [(col_of[hc][None, :] + k[:, None] * col_step[hc][None, :]).ravel()]
-        values = [_nonzeros(Hk)]
-        lam_b = ca.SX.sym("lam_b", b.numel())
-        hess_b = ca.triu(ca.hessian(ca.dot(lam_b, b), y)[0])
-        br, bc = (np.asarray(v, dtype=int) for v in hess_b.sparsity().get_triplet())
-        rows.append(y_cols[br]); cols.append(y_cols[bc])
-        lam_bv = ca.vertcat(lam_g[r_bound:r_bound + n_b], lam_g[r_branch:r_branch + model.n_branch])
-        values.append(_nonzeros(ca.Function("hess_boundary", [x0, x1, g0, pbs, lam_b], [hess_b])(X0, Xe, G0, pb, lam_bv)))
+        hess_interval, hess_boundary = _hessians(local, (x0, x1, g0, pbs), b, y)
+        Hk = hess_interval.map(N, "serial")(X, U, R, H, Gv, ca.reshape(lam_g[m.interval_multipliers().tolist()],
+                                                                        c.numel(), N), ca.repmat(lam_f, 1, N))
+        hr, hc = (np.asarray(v, dtype=int) for v in hess_interval.sparsity_out(0).get_triplet())
+        rows, cols, values = [m.cols(hr)], [m.cols(hc)], [_nonzeros(Hk)]
+        br, bc = (np.asarray(v, dtype=int) for v in hess_boundary.sparsity_out(0).get_triplet())
+        rows.append(m.y_cols[br]); cols.append(m.y_cols[bc])
+        values.append(_nonzeros(hess_boundary(X0, Xe, G0, pb, lam_g[m.b_rows.tolist()])))
         hess = _sparse(n_w, n_w, np.concatenate(rows).astype(int), np.concatenate(cols).astype(int),
                        _column(values))
         return ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"],
