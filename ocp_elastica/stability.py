@@ -40,7 +40,7 @@ import numpy as np
 from . import inertia
 from .curves import geometry_for
 from .curves.modes import MINIMIZE
-from .transcription import transcribe
+from .transcription import PointDerivatives
 from .collocation import lagrange_basis
 from .mesh import Mesh, halved
 
@@ -104,11 +104,12 @@ def energy_gradient(nlp: dict) -> ca.Function:
 
 def solver_kkt(solver, refined: bool = False) -> "KKT | None":
     """:meth:`Solver.kkt <ocp_elastica.solve.Solver.kkt>`: the :class:`KKT` of the minimize-mode NLP of
-    ``solver``'s problem and mesh at its last converged solution (None before one). A minimize solver's own NLP
-    is used; a stationary one's is transcribed once. With ``refined``, the same NLP on the mesh with every
+    ``solver``'s problem and mesh at its last converged solution (None before one), a stationary solve's at its
+    curve with the controls of its Euler–Lagrange equation. With ``refined``, the same NLP on the mesh with every
     interval halved at the solution interpolated onto it (its collocation polynomials at the new nodes, its
-    controls at the new collocation points; no solve): the mesh check's point. The transcriptions are kept in
-    ``solver._energy_nlp`` for its re-solves."""
+    controls at the new collocation points; no solve): the mesh check's point. The derivatives are evaluated by
+    :class:`~ocp_elastica.transcription.PointDerivatives` (the transcription's one-interval Functions over the
+    mesh, no NLP built), made once per Solver and kept in ``solver._energy_nlp`` for its re-solves."""
     raw = solver.warm_trajectory
     if raw is None:
         return None
@@ -118,57 +119,77 @@ def solver_kkt(solver, refined: bool = False) -> "KKT | None":
     energy = solver.geometry if own else geometry_for(problem)
     model = solver.model if own else energy.model(problem, solver.scale, solver.guess, (raw.start, raw.xe), None)
     if solver._energy_nlp is None:  # one structure per Solver: re-solves and sweeps reuse it (values are in p)
-        solver._energy_nlp = {}
-    built = solver._energy_nlp
+        solver._energy_nlp = PointDerivatives(model, solver.scheme)
+    derivatives = solver._energy_nlp
     mesh = halved(solver.mesh) if refined else solver.mesh
-    if refined not in built:
-        if own and not refined:
-            nlp, layout, derivatives = solver._own_nlp
-        else:
-            nlp, layout, _, derivatives = transcribe(model, solver.scheme, mesh, minimize=True)
-        built[refined] = (nlp, layout, derivatives, energy_gradient(nlp))
-    nlp, layout, derivatives, gradient = built[refined]
     controls = solver.geometry.energy_controls(solver, raw, model)
     if refined:
         grid = Mesh(mesh, solver.scheme)
         curve = dataclasses.replace(raw, U=controls)
-        w = layout.join_w(curve.states(grid.nodes, derivatives=0)[0], raw.xe, curve.controls(grid.collocation_points),
-                          np.zeros(0))
+        w = derivatives.layout(len(mesh) - 1).join_w(curve.states(grid.nodes, derivatives=0)[0], raw.xe,
+                                                     curve.controls(grid.collocation_points), np.zeros(0))
         rho = solver.profile.evaluate(problem.length * grid.collocation_points)[0] / solver.scale.stiffness
     else:
-        w, rho = layout.join_w(raw.X, raw.xe, controls, np.zeros(0)), solver.rho_points
+        w, rho = solver.layout.join_w(raw.X, raw.xe, controls, np.zeros(0)), solver.rho_points
     p = np.concatenate([rho, model.boundary_params])
-    return kkt_point(gradient, layout, derivatives, w, p, model, solver.scheme, mesh, solver.scale, problem,
-                     solver.geometry)
+    rows, cols, values, n_g, grad, layout = derivatives.jacobian(mesh, w, p)
+    return _kkt(rows, cols, values, n_g, grad, lambda lam: derivatives.hessian(mesh, w, p, lam), layout, w, model,
+                solver.scheme, mesh, solver.scale, problem, solver.geometry)
 
 
 def kkt_point(gradient: ca.Function, layout, derivatives: dict, w: np.ndarray, p: np.ndarray, model, scheme,
               mesh: np.ndarray, scale, problem, geometry) -> KKT:
     """The :class:`KKT` of the minimize-mode NLP (its objective's ``gradient`` from :func:`energy_gradient`, its
     exact ``derivatives`` from the transcription) at ``w`` with parameters ``p``; λ is the least-squares solution of
-    ∇f + Jᵀλ = 0 (normal equations, rows in interval order so that their matrix is banded, by sparse Cholesky;
-    one step of refinement)."""
-    _, jac = derivatives["jac_g"](w, p)
-    n_eq = jac.shape[0] - model.n_branch
+    ∇f + Jᵀλ = 0 (see :func:`_kkt`)."""
+    jac = Sparse.of(derivatives["jac_g"](w, p)[1])
+
+    def hessian(lam: np.ndarray) -> tuple:
+        h = Sparse.of(derivatives["hess_lag"](w, p, 1.0, lam))
+        return h.rows, h.cols, h.values
+
+    return _kkt(jac.rows, jac.cols, jac.values, jac.shape[0], np.asarray(gradient(w, p)).ravel(), hessian, layout, w, model,
+                scheme, mesh, scale, problem, geometry)
+
+
+def _csc(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, shape: tuple[int, int]) -> ca.DM:
+    """The sparse DM with the distinct entries ``values`` at (``rows``, ``cols``)."""
+    order = np.lexsort((rows, cols))
+    colind = np.searchsorted(cols[order], np.arange(shape[1] + 1))
+    return ca.DM(ca.Sparsity(shape[0], shape[1], colind.tolist(), rows[order].tolist()), values[order])
+
+
+def _kkt(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n_g: int, grad: np.ndarray, hessian, layout, w: np.ndarray,
+         model, scheme, mesh: np.ndarray, scale, problem, geometry) -> KKT:
+    """The :class:`KKT` from the Jacobian of g (distinct entries at ``rows``, ``cols``; every row of g, the
+    ``model.n_branch`` inequalities last; ``n_g`` rows), the objective's gradient and ``hessian(λ)`` → the triplets of the
+    upper triangle of the Hessian of the Lagrangian (repeated positions summed). λ is the least-squares
+    solution of ∇f + Jᵀλ = 0 over the equality rows (normal equations, rows in interval order so that their
+    matrix is banded, by sparse Cholesky; one step of refinement)."""
+    n_w = layout.n_w()
+    n_eq = n_g - model.n_branch
+    eq = rows < n_eq
     order = _interval_rows(layout, model.n_path, n_eq)
-    jeq = jac[order.tolist(), :]
-    grad = gradient(w, p)
+    position = np.empty(n_eq, dtype=int)
+    position[order] = np.arange(n_eq)
+    jeq = _csc(position[rows[eq]], cols[eq], values[eq], (n_eq, n_w))
+    grad_dm = ca.DM(grad)
     normal = ca.mtimes(jeq, jeq.T)
-    lam = -ca.solve(normal, ca.mtimes(jeq, grad), "csparsecholesky")
-    lam -= ca.solve(normal, ca.mtimes(jeq, grad + ca.mtimes(jeq.T, lam)), "csparsecholesky")
-    residual = np.asarray(grad + ca.mtimes(jeq.T, lam)).ravel()
-    lam_rows = np.empty(n_eq)
-    lam_rows[order] = np.asarray(lam).ravel()
-    jeq = jac[:n_eq, :]
-    lam_full = ca.vertcat(lam_rows, ca.DM.zeros(model.n_branch))
-    upper = Sparse.of(derivatives["hess_lag"](w, p, 1.0, lam_full))
-    off = upper.rows != upper.cols
-    hessian = Sparse(np.concatenate([upper.rows, upper.cols[off]]), np.concatenate([upper.cols, upper.rows[off]]),
-                     np.concatenate([upper.values, upper.values[off]]), upper.shape)
-    return KKT(np.asarray(w, dtype=float).ravel(), lam_rows, hessian, Sparse.of(jeq),
-               float(np.linalg.norm(residual) / max(np.linalg.norm(np.asarray(grad)), 1e-300)), layout,
-               model.n_path, np.asarray(scheme.tau), np.asarray(mesh, dtype=float), scale.length, scale.stiffness,
-               problem, geometry)
+    lam = -ca.solve(normal, ca.mtimes(jeq, grad_dm), "csparsecholesky")
+    lam -= ca.solve(normal, ca.mtimes(jeq, grad_dm + ca.mtimes(jeq.T, lam)), "csparsecholesky")
+    residual = np.asarray(grad_dm + ca.mtimes(jeq.T, lam)).ravel()
+    lam_rows = np.asarray(lam).ravel()[position]
+    hr, hc, hv = hessian(np.concatenate([lam_rows, np.zeros(model.n_branch)]))
+    key, where = np.unique(hr * n_w + hc, return_inverse=True)
+    hv = np.bincount(where.ravel(), hv, minlength=len(key))
+    hr, hc = key // n_w, key % n_w
+    off = hr != hc
+    hess = Sparse(np.concatenate([hr, hc[off]]), np.concatenate([hc, hr[off]]), np.concatenate([hv, hv[off]]),
+                  (n_w, n_w))
+    return KKT(np.asarray(w, dtype=float).ravel(), lam_rows, hess, Sparse(rows[eq], cols[eq], values[eq], (n_eq, n_w)),
+               float(np.linalg.norm(residual) / max(np.linalg.norm(grad), 1e-300)), layout, model.n_path,
+               np.asarray(scheme.tau), np.asarray(mesh, dtype=float), scale.length, scale.stiffness, problem,
+               geometry)
 
 
 def _interval_rows(layout, n_path: int, n_eq: int) -> np.ndarray:

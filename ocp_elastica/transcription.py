@@ -354,3 +354,64 @@ def _sparse(n_rows: int, n_cols: int, r: np.ndarray, c: np.ndarray, v: ca.MX) ->
     group = np.cumsum(first) - 1  # the position of each ordered entry among the unique ones
     combine = ca.DM(ca.Sparsity.triplet(len(unique), len(key), group.tolist(), order.tolist()), np.ones(len(key)))
     return ca.MX(sp, ca.mtimes(combine, v))
+
+
+class PointDerivatives:
+    """The exact derivatives of :func:`transcribe`'s NLP evaluated numerically at a point, on any mesh of the same
+    structure, without building the NLP: the one-interval SX Functions that the transcription maps (its
+    Jacobian, the gradient of its cost, its Hessian; those of the boundary rows) evaluated over the mesh's
+    intervals and placed by the same row and column maps. Built once per model and scheme; what the stability
+    analysis of a solution needs on its own mesh and on the halved one."""
+
+    def __init__(self, model: Model, scheme: Scheme, minimize: bool = True):
+        _, local = _interval(model, scheme, minimize)
+        x0, x1, g0, pbs, y, b = _boundary_rows(model)
+        c, z, args = local["c"], local["z"], local["args"]
+        self._jac = ca.Function("jac_interval", args, [ca.jacobian(c, z), ca.densify(ca.gradient(local["cost"], z))])
+        self._jac_b = ca.Function("jac_boundary", [x0, x1, g0, pbs], [ca.jacobian(b, y)])
+        self._hess, self._hess_b = _hessians(local, (x0, x1, g0, pbs), b, y)
+        self._local = [np.asarray(v, dtype=int) for f in (self._jac, self._jac_b, self._hess, self._hess_b)
+                       for v in f.sparsity_out(0).get_triplet()]
+        self.model, self.d, self.n_c, self.n_b = model, scheme.degree, c.numel(), b.numel() - model.n_branch
+        self._mapped: dict[tuple[str, int], ca.Function] = {}
+
+    def layout(self, N: int) -> Layout:
+        """The :class:`Layout` of the NLP on N intervals."""
+        m = self.model
+        return Layout(m.nx, m.nu, m.ng, N, self.d, m.n_path)
+
+    def _map(self, which: str, N: int) -> ca.Function:
+        if (which, N) not in self._mapped:
+            self._mapped[which, N] = getattr(self, which).map(N, "serial")
+        return self._mapped[which, N]
+
+    def _args(self, mesh: np.ndarray, w: np.ndarray, p: np.ndarray) -> tuple[Layout, _Maps, list, list]:
+        lay = self.layout(len(mesh) - 1)
+        X, xe, U, G = lay.split_array(w)
+        interval = [X, U, p[None, :lay.n_points], np.diff(mesh)[None, :], G]
+        return lay, _Maps(self.model, lay, self.n_b), interval, [X[:, 0], xe, G[:, 0], p[lay.n_points:]]
+
+    def jacobian(self, mesh: np.ndarray, w: np.ndarray, p: np.ndarray) -> tuple:
+        """(rows, cols, values) of the Jacobian of g (distinct entries), the number of rows of g, the objective's
+        gradient and the layout, at ``w`` with parameters ``p`` on the mesh with edges ``mesh``."""
+        lay, m, interval, boundary = self._args(mesh, w, p)
+        jac, grad = self._map("_jac", lay.N)(*interval)
+        jb = self._jac_b(*boundary)
+        r, c, v = m.constant_entries()
+        lr, lc, br, bc = self._local[:4]
+        gradient = np.zeros(lay.n_w())
+        np.add.at(gradient, m.cols(np.arange(len(m.col_of))), np.asarray(grad).ravel(order="F"))
+        return (np.concatenate([m.rows(lr), r, m.b_rows[br]]), np.concatenate([m.cols(lc), c, m.y_cols[bc]]),
+                np.concatenate([np.asarray(jac.nonzeros()), v, np.asarray(jb.nonzeros())]), m.n_g, gradient, lay)
+
+    def hessian(self, mesh: np.ndarray, w: np.ndarray, p: np.ndarray, lam: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(rows, cols, values) of the upper triangle of the Hessian of the Lagrangian f + λᵀg (``lam``: one
+        multiplier per row of g), entries at the same position not yet summed."""
+        lay, m, interval, boundary = self._args(mesh, w, p)
+        lam_c = lam[m.interval_multipliers()].reshape(lay.N, self.n_c).T
+        hk = self._map("_hess", lay.N)(*interval, lam_c, np.ones((1, lay.N)))
+        hb = self._hess_b(*boundary, lam[m.b_rows])
+        hr, hc, br, bc = self._local[4:]
+        return (np.concatenate([m.cols(hr), m.y_cols[br]]), np.concatenate([m.cols(hc), m.y_cols[bc]]),
+                np.concatenate([np.asarray(hk.nonzeros()), np.asarray(hb.nonzeros())]))
