@@ -154,31 +154,33 @@ def kkt_point(gradient: ca.Function, layout, derivatives: dict, w: np.ndarray, p
 
 def _csc(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, shape: tuple[int, int]) -> ca.DM:
     """The sparse DM with the distinct entries ``values`` at (``rows``, ``cols``)."""
-    order = np.lexsort((rows, cols))
+    order = np.argsort(cols * shape[0] + rows)
     colind = np.searchsorted(cols[order], np.arange(shape[1] + 1))
     return ca.DM(ca.Sparsity(shape[0], shape[1], colind.tolist(), rows[order].tolist()), values[order])
 
 
-def _kkt(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n_g: int, grad: np.ndarray, hessian, layout, w: np.ndarray,
-         model, scheme, mesh: np.ndarray, scale, problem, geometry) -> KKT:
+def _kkt(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n_g: int, grad: np.ndarray, hessian, layout,
+         w: np.ndarray, model, scheme, mesh: np.ndarray, scale, problem, geometry) -> KKT:
     """The :class:`KKT` from the Jacobian of g (distinct entries at ``rows``, ``cols``; every row of g, the
-    ``model.n_branch`` inequalities last; ``n_g`` rows), the objective's gradient and ``hessian(λ)`` → the triplets of the
-    upper triangle of the Hessian of the Lagrangian (repeated positions summed). λ is the least-squares
-    solution of ∇f + Jᵀλ = 0 over the equality rows (normal equations, rows in interval order so that their
-    matrix is banded, by sparse Cholesky; one step of refinement)."""
+    ``model.n_branch`` inequalities last; ``n_g`` rows), the objective's gradient and ``hessian(λ)`` → the
+    triplets of the upper triangle of the Hessian of the Lagrangian (repeated positions summed). λ is the
+    least-squares solution of ∇f + Jᵀλ = 0 over the equality rows (normal equations, rows in interval order so
+    that their matrix is banded, by sparse Cholesky; one step of refinement; the products with J and Jᵀ by
+    NumPy)."""
     n_w = layout.n_w()
     n_eq = n_g - model.n_branch
     eq = rows < n_eq
     order = _interval_rows(layout, model.n_path, n_eq)
     position = np.empty(n_eq, dtype=int)
     position[order] = np.arange(n_eq)
-    jeq = _csc(position[rows[eq]], cols[eq], values[eq], (n_eq, n_w))
-    grad_dm = ca.DM(grad)
-    normal = ca.mtimes(jeq, jeq.T)
-    lam = -ca.solve(normal, ca.mtimes(jeq, grad_dm), "csparsecholesky")
-    lam -= ca.solve(normal, ca.mtimes(jeq, grad_dm + ca.mtimes(jeq.T, lam)), "csparsecholesky")
-    residual = np.asarray(grad_dm + ca.mtimes(jeq.T, lam)).ravel()
-    lam_rows = np.asarray(lam).ravel()[position]
+    jac = Sparse(position[rows[eq]], cols[eq], values[eq], (n_eq, n_w))  # rows in interval order
+    transposed = Sparse(jac.cols, jac.rows, jac.values, (n_w, n_eq))
+    normal = ca.mtimes(_csc(jac.rows, jac.cols, jac.values, jac.shape),
+                       _csc(transposed.rows, transposed.cols, transposed.values, transposed.shape))
+    lam = -np.asarray(ca.solve(normal, jac.matvec(grad), "csparsecholesky")).ravel()
+    lam -= np.asarray(ca.solve(normal, jac.matvec(grad + transposed.matvec(lam)), "csparsecholesky")).ravel()
+    residual = grad + transposed.matvec(lam)
+    lam_rows = lam[position]
     hr, hc, hv = hessian(np.concatenate([lam_rows, np.zeros(model.n_branch)]))
     key, where = np.unique(hr * n_w + hc, return_inverse=True)
     hv = np.bincount(where.ravel(), hv, minlength=len(key))
