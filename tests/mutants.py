@@ -177,6 +177,10 @@ MUTANTS = [
     m("mesh-check-zero-modes-uncounted", "the mesh check forgets the refined mesh's zero modes found by the search",
       "stability.py", 'zeros = len(fine["zero_modes"]) + len(fine["eigenvalues"]) - len(values)',
       'zeros = len(fine["eigenvalues"]) - len(values)', "tests/test_stability.py"),
+    m("point-derivatives-no-boundary-hessian", "the analysis' Hessian of the Lagrangian without the boundary rows' "
+      "curvature (PointDerivatives)", "transcription.py",
+      "np.concatenate([np.asarray(hk.nonzeros()), np.asarray(hb.nonzeros())]))",
+      "np.concatenate([np.asarray(hk.nonzeros()), 0 * np.asarray(hb.nonzeros())]))", "tests/test_stability.py"),
     m("gauge-rotation-sign", "the rotation into the closed space gauge turns the other way", "curves/shooting.py",
       "return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])", "return np.array([[1, 0, 0], [0, c, s], [0, -s, c]])",
       "tests/test_geometry.py"),

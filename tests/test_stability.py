@@ -159,6 +159,46 @@ def test_a_re_solve_reuses_the_energy_nlp_and_agrees_with_a_fresh_build():
     assert again["index"] == 0 and np.allclose(again["eigenvalues"], want, rtol=1e-9, atol=0)
 
 
+@pytest.mark.parametrize("name, minimize", [("pinned_pinned", True), ("rod3d_free_tangent", True),
+                                            ("closed3d_gaussian_bumps", True), ("paper_3d_right_stationary", False)])
+def test_point_derivatives_equal_casadi_ad_of_the_transcribed_nlp(name, minimize):
+    # the KKT data of the analysis come from the one-interval Functions evaluated over a mesh, placed by index maps
+    # (transcription.PointDerivatives, no NLP built): against CasADi's own AD of the whole transcribed MX NLP on an
+    # uneven 5-interval mesh at a random point, multipliers and parameters (path rows, branch rows, symmetry
+    # integral; the stationary model's globals and their link rows). Same arithmetic on the same expressions:
+    # equal to rounding, 1e-10 relative to the largest entry
+    import casadi as ca
+
+    from ocp_elastica.transcription import PointDerivatives, transcribe
+
+    solver = oe.Solver(problem(name))
+    model, scheme = solver.model, solver.scheme
+    mesh = np.array([0.0, 0.1, 0.35, 0.5, 0.8, 1.0])
+    nlp, layout, _, _ = transcribe(model, scheme, mesh, minimize=minimize)
+    rng = np.random.default_rng(7)
+    w = rng.standard_normal(layout.n_w())
+    p = np.concatenate([1.0 + rng.random(layout.n_points), model.boundary_params])
+    lam = rng.standard_normal(nlp["g"].numel())
+    x, pp = nlp["x"], nlp["p"]
+    truth = ca.Function("truth", [x, pp], [ca.jacobian(nlp["g"], x), ca.gradient(nlp["f"], x),
+                                           ca.hessian(nlp["f"] + ca.dot(ca.DM(lam), nlp["g"]), x)[0]])
+    jac, grad, hess = (np.asarray(ca.densify(v)) for v in truth(w, p))
+    point = PointDerivatives(model, scheme, minimize)
+    rows, cols, values, n_g, gradient, lay = point.jacobian(mesh, w, p)
+    assert n_g == jac.shape[0] and lay.n_w() == jac.shape[1]
+    got = np.zeros(jac.shape)
+    got[rows, cols] = values  # distinct entries
+    assert len(set(zip(rows.tolist(), cols.tolist()))) == len(rows)
+    assert np.allclose(got, jac, rtol=0, atol=1e-10 * np.abs(jac).max())
+    assert np.allclose(gradient, grad.ravel(), rtol=0, atol=1e-10 * max(np.abs(grad).max(), 1.0))
+    hr, hc, hv = point.hessian(mesh, w, p, lam)
+    upper = np.zeros(hess.shape)
+    np.add.at(upper, (hr, hc), hv)
+    assert np.all(hr <= hc)
+    full = upper + np.triu(upper, 1).T
+    assert np.allclose(full, hess, rtol=0, atol=1e-10 * np.abs(hess).max())
+
+
 @pytest.mark.parametrize("name", ["pinned_pinned", "figure_eight", "rod3d_twisted_ends"])
 def test_inertia_count_equals_the_dense_reduced_hessian(name):
     # the sparse path (inertia of the block-tridiagonal KKT matrix, shift-and-invert eigenvalues) against the dense
