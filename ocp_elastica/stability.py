@@ -107,7 +107,8 @@ def solver_kkt(solver, refined: bool = False) -> "KKT | None":
     ``solver``'s problem and mesh at its last converged solution (None before one), a stationary solve's at its
     curve with the controls of its Euler–Lagrange equation. With ``refined``, the same NLP on the mesh with every
     interval halved at the solution interpolated onto it (its collocation polynomials at the new nodes, its
-    controls at the new collocation points; no solve): the mesh check's point. The derivatives are evaluated by
+    controls at the new collocation points; no solve): the mesh check's point. A minimize solve is analysed on its
+    own mesh in the NLP it solved (:func:`kkt_point`); elsewhere the derivatives are evaluated by
     :class:`~ocp_elastica.transcription.PointDerivatives` (the transcription's one-interval Functions over the
     mesh, no NLP built), made once per Solver and kept in ``solver._energy_nlp`` for its re-solves."""
     raw = solver.warm_trajectory
@@ -119,10 +120,20 @@ def solver_kkt(solver, refined: bool = False) -> "KKT | None":
     energy = solver.geometry if own else geometry_for(problem)
     model = solver.model if own else energy.model(problem, solver.scale, solver.guess, (raw.start, raw.xe), None)
     if solver._energy_nlp is None:  # one structure per Solver: re-solves and sweeps reuse it (values are in p)
-        solver._energy_nlp = PointDerivatives(model, solver.scheme)
-    derivatives = solver._energy_nlp
+        solver._energy_nlp = {}
+    built = solver._energy_nlp
     mesh = halved(solver.mesh) if refined else solver.mesh
     controls = solver.geometry.energy_controls(solver, raw, model)
+    if own and not refined:  # the NLP it solved: its derivatives are built already
+        nlp, layout, derivatives = solver._own_nlp
+        if "gradient" not in built:
+            built["gradient"] = energy_gradient(nlp)
+        return kkt_point(built["gradient"], layout, derivatives, layout.join_w(raw.X, raw.xe, controls, np.zeros(0)),
+                         np.concatenate([solver.rho_points, model.boundary_params]), model, solver.scheme, mesh,
+                         solver.scale, problem, solver.geometry)
+    if "point" not in built:
+        built["point"] = PointDerivatives(model, solver.scheme)
+    derivatives = built["point"]
     if refined:
         grid = Mesh(mesh, solver.scheme)
         curve = dataclasses.replace(raw, U=controls)
