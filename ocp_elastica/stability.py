@@ -159,8 +159,8 @@ def kkt_point(gradient: ca.Function, layout, derivatives: dict, w: np.ndarray, p
         h = Sparse.of(derivatives["hess_lag"](w, p, 1.0, lam))
         return h.rows, h.cols, h.values
 
-    return _kkt(jac.rows, jac.cols, jac.values, jac.shape[0], np.asarray(gradient(w, p)).ravel(), hessian, layout, w, model,
-                scheme, mesh, scale, problem, geometry)
+    return _kkt(jac.rows, jac.cols, jac.values, jac.shape[0], np.asarray(gradient(w, p)).ravel(), hessian, layout,
+                w, model, scheme, mesh, scale, problem, geometry)
 
 
 def _csc(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, shape: tuple[int, int]) -> ca.DM:

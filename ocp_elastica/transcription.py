@@ -230,7 +230,8 @@ class _Maps:
         continuity row (x(1) for the last interval), ±1 in the globals' link rows G_{k+1} − G_k."""
         nx, ng, N, d = self._nx, self._ng, self.N, self._d
         k = np.repeat(np.arange(N), nx)
-        nxt = np.where(k < N - 1, np.tile(np.arange(nx), N) + nx * (d + 1) * (k + 1), self.c_xe + np.tile(np.arange(nx), N))
+        nxt = np.where(k < N - 1, np.tile(np.arange(nx), N) + nx * (d + 1) * (k + 1),
+                       self.c_xe + np.tile(np.arange(nx), N))
         r = self.r_link + np.arange(ng * (N - 1))
         gk = self.c_g + np.arange(ng * (N - 1))
         return (np.concatenate([self.r_cont + np.arange(nx * N), r, r]), np.concatenate([nxt, gk + ng, gk]),
