@@ -165,3 +165,79 @@ def test_descent_benchmark(capsys):
                         f"{fine.energy:.10f} | {abs(fine.energy - direct) <= 1e-11 * direct} |")
     with capsys.disabled():
         print("\n" + "\n".join(rows))
+
+
+def _projected(fg, jac, w, steps=8):
+    """``w`` moved onto the equality rows g = 0 by Gauss–Newton steps of least norm, and the steps taken (None:
+    not feasible to 1e-9 after ``steps``)."""
+    for k in range(steps + 1):
+        f, c = fg(w)
+        if np.abs(c).max() < 1e-9:
+            return w, k
+        A = jac(w)
+        w = w - A.T @ np.linalg.solve(A @ A.T, c)
+    return w, None
+
+
+@pytest.mark.benchmark
+def test_saddle_escape_benchmark(capsys):
+    """Issue 10's idea of leaving the saddle along negative curvature, measured: on the descent's mesh, from the
+    guess made feasible, a step along each of the two lowest eigenvectors of the reduced Hessian (both signs,
+    max-norm t), projected back onto the constraints, then the descent's Ipopt from there and the polish on
+    80 × 5. Prints the energy reached by the step, Ipopt's iterations and the minimiser each start lands on."""
+    import casadi as ca
+    from ocp_elastica.inertia import one_blas_thread
+
+    problem = load("paper_3d_right_minimize")
+    coarse_problem = problem.replace(solver__intervals=descent.COARSE[0], solver__degree=descent.COARSE[1],
+                                     solver__refine=False, solver__stability=False)
+    solver = oe.Solver(coarse_problem, ipopt_options=descent.OPTIONS)
+    nlp, _, derivatives = solver._own_nlp
+    p = np.concatenate([solver.rho_points, solver.model.boundary_params])
+    n_eq = nlp["g"].numel() - solver.model.n_branch
+    values = ca.Function("fg", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
+    gradient = ca.Function("grad", [nlp["x"], nlp["p"]], [ca.gradient(nlp["f"], nlp["x"])])
+
+    def fg(w):
+        f, g = values(w, p)
+        return float(f), np.asarray(g).ravel()[:n_eq]
+
+    def jac(w):
+        return np.asarray(derivatives["jac_g"](w, p)[1].full())[:n_eq]
+
+    direct = oe.Solver(problem).solve().energy
+    rows = ["| start | energy (scaled) | projection steps | descent iterations | then on 80 × 5 | B | same minimiser |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
+    with one_blas_thread():
+        t0 = time.perf_counter()
+        w, restored = _projected(fg, jac, solver._initial_w())
+        assert restored is not None
+        A = jac(w)
+        Q, R = np.linalg.qr(A.T, mode="complete")
+        Y, Z = Q[:, :n_eq], Q[:, n_eq:]
+        lam = -np.linalg.solve(R[:n_eq], Y.T @ np.asarray(gradient(w, p)).ravel())
+        upper = np.asarray(derivatives["hess_lag"](w, p, 1.0, np.concatenate(
+            [lam, np.zeros(solver.model.n_branch)])).full())
+        eig, vec = np.linalg.eigh(Z.T @ (upper + np.triu(upper, 1).T) @ Z)
+        eigen_seconds = time.perf_counter() - t0
+        assert eig[0] < 0  # the guess is a saddle of the coarse NLP too (its index on 80 × 5 is ≥ 1)
+        starts = [("guess, made feasible", w, restored)]
+        for j in (0, 1):
+            z = Z @ vec[:, j] / np.abs(Z @ vec[:, j]).max()
+            for sign in (1, -1):
+                for t in (1.0, 4.0):
+                    moved, steps = _projected(fg, jac, w + sign * t * z)
+                    if steps is not None:
+                        starts.append((f"eigenvector {j}, {'+' if sign > 0 else '−'}{t:g}", moved, steps))
+        search_seconds = time.perf_counter() - t0 - eigen_seconds
+    for label, start, steps in starts:
+        coarse = oe.Solver(coarse_problem, ipopt_options=descent.OPTIONS)
+        coarse._start_w = start  # the descent's NLP from this point instead of the guess
+        csol = coarse.solve()
+        fine = oe.Solver(problem, start=coarse if csol.status != "not_converged" else None).solve()
+        rows.append(f"| {label} | {fg(start)[0]:.4f} | {steps} | {csol.solver['iterations']} | "
+                    f"{fine.solver['iterations']} | {fine.energy:.10f} | {abs(fine.energy - direct) <= 1e-11 * direct} |")
+    with capsys.disabled():
+        print(f"\nlowest reduced-Hessian eigenvalues at the feasible guess: {np.array2string(eig[:4], precision=3)}; "
+              f"eigen-analysis {eigen_seconds:.2f} s, projected steps {search_seconds:.2f} s")
+        print("\n".join(rows))
