@@ -500,7 +500,7 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
         V = _orthonormal(V, 1e-12)
         V = _orthonormal(V - Q @ (Q.T @ V), 0.5)
         if V.shape[1] == 0:
-            return (vals, True) if previous is not None else (np.zeros(0), False)
+            return (previous, True) if previous is not None else (np.zeros(0), False)
         MV = space.mv(V)
         A, B = (np.block([[P, Q.T @ PV], [PV.T @ Q, V.T @ PV]]) for P, PV in ((A, space.hv(V)), (B, MV)))
         Q = np.hstack([Q, V])
