@@ -52,6 +52,7 @@ MIN_COSINE = 0.9  # consecutive tangents closer than this angle (≈ 26°), else
 MAX_OFFSET = 0.25  # the corrector may move at most this fraction of the step away from the predictor
 FOLD_ITERATIONS = 12  # secant iterations that locate a fold (each a corrector, no re-solve)
 BIFURCATION_ITERATIONS = 8  # secant iterations that locate an index change (each a certified point and its index)
+NATURAL = 0.2  # a step where |dλ/ds| is at least this is corrected at fixed λ (Newton), else on the bordered system
 SINGULAR = 1e-9  # ∂g/∂w counts as singular (a free symmetry) when |∂g/∂w·v|/|v| ≤ this × its largest entry
 CONSTANTS = ("a1", "a2", "a3", "b1", "b2", "b3", "c", "mu")
 
@@ -494,6 +495,7 @@ class _Runner:
         self.direction = 1.0 if target > par.start else -1.0
         self.branch = Branch(par.name, par.start, target, problem=par.problem.to_dict())
         self.solver = self.fine = self.bordered = None
+        self.symmetries = True  # whether the points between the mesh checks seek zero modes (as the start has)
 
     # -- set-up
     def run(self) -> Branch:
@@ -567,7 +569,8 @@ class _Runner:
                 h = (self.target - state.lam) / tl
                 lam_pred = self.target
             w_pred = state.w + h * tw
-            found = self._corrected(state, w_pred, lam_pred, h, exact=crossed)
+            found = self._natural(state, w_pred, lam_pred, h) or self._corrected(state, w_pred, lam_pred, h,
+                                                                                 exact=crossed)
             if found is None:
                 self.h *= SHRINK
                 continue
@@ -586,6 +589,31 @@ class _Runner:
             if its <= QUICK:
                 self.h = min(self.h * GROW, self.h_max)
             return new, finished
+
+    def _natural(self, state: _State, w_pred: np.ndarray, lam_pred: float,
+                 h: float) -> tuple[np.ndarray, float, int, tuple] | None:
+        """The point of a step where the branch is steep in λ (|λ̇| ≥ ``NATURAL``), corrected at λ = λ_pred by the
+        Solver's own Newton iteration on g(w, p(λ_pred)) = 0 (the square stationary system its re-solve runs;
+        cheaper than the bordered corrector, which stays for folds, symmetric branches and whatever this
+        rejects): (w, λ_pred, iterations, tangent), or None when Newton does not converge, lands more than
+        ``MAX_OFFSET`` of the step away from the predictor, or the new tangent turns sharply or reverses λ̇."""
+        from . import newton
+
+        if self.solver.newton is None or self.bordered.null is not None or abs(state.tangent[1]) < NATURAL:
+            return None
+        self.solver._reparametrise(self.par.unchecked_at(lam_pred))
+        p = np.concatenate([self.solver.rho_points, self.solver.model.boundary_params])
+        got = newton.run(self.solver.newton, w_pred, p, self.tol)
+        if got is None or not got.converged:
+            return None
+        w = got.w
+        if math.sqrt(self.bordered.theta * float((w - w_pred) @ (w - w_pred))) > MAX_OFFSET * abs(h):
+            return None
+        tangent = self.bordered.tangent(w, lam_pred, state.tangent)
+        cosine = self.bordered.theta * float(tangent[0] @ state.tangent[0]) + tangent[1] * state.tangent[1]
+        if cosine < MIN_COSINE or tangent[1] * state.tangent[1] <= 0:
+            return None
+        return w, lam_pred, got.iterations, tangent
 
     def _corrected(self, state: _State, w_pred: np.ndarray, lam_pred: float, h: float,
                    exact: bool) -> tuple[np.ndarray, float, int, tuple] | None:
@@ -629,7 +657,7 @@ class _Runner:
                 self.fine.solve()
                 st = stability.report(self.solver, self.fine)
             else:
-                st = _mesh_stability(self.solver)
+                st = _mesh_stability(self.solver, self.symmetries)
             sol = dataclasses.replace(sol, stability=st)
             eig = list((st or {}).get("eigenvalues") or [])
         return sol, eig
@@ -722,6 +750,9 @@ def _start_state(runner: "_Runner") -> _State | None:
     tol = runner._newton_tol()
     runner.tol = tol
     sol, eig = runner._certify(w, runner.par.start, check=True)
+    # the zero modes are those of the problem's symmetries (its structure, the same along the branch): where the
+    # start has none, the points between the mesh checks do not seek them (the index is the same either way)
+    runner.symmetries = bool((sol.stability or {}).get("zero_modes"))
     tangent = runner.bordered.tangent(w, runner.par.start, (np.zeros_like(w), runner.direction))
     # the first step moves the parameter by |to − start|/steps; by default no step is longer
     runner.h = runner.first / max(abs(tangent[1]), 1e-3)
@@ -772,11 +803,12 @@ def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eige
     return _State(w, lam, tangent, BranchPoint(lam, sol, "point", tangent[1], old.point.s + s, s, its), eig)
 
 
-def _mesh_stability(solver) -> dict | None:
+def _mesh_stability(solver, symmetries: bool = True) -> dict | None:
     """``Solution.stability`` of a point between a branch's mesh-checked ones: the index (inertia count), the
     smallest eigenvalues and the zero modes on the solution's mesh only (:func:`ocp_elastica.stability.analyse`
-    without its verifying count), ``mesh_check`` null; ``degenerate`` counts the computed eigenvalues within
-    ZERO_TOL of 0, and ``stable`` follows from the index (null when such an eigenvalue is left)."""
+    without its verifying count; without ``symmetries`` no zero modes are sought: a branch whose start has
+    none), ``mesh_check`` null; ``degenerate`` counts the computed eigenvalues within ZERO_TOL of 0, and
+    ``stable`` follows from the index (null when such an eigenvalue is left)."""
     from . import stability
 
     t0 = time.perf_counter()
@@ -784,7 +816,7 @@ def _mesh_stability(solver) -> dict | None:
     if kkt is None:
         return None
     try:
-        out = stability.analyse(kkt, verify=False)
+        out = stability.analyse(kkt, verify=False, symmetries=symmetries)
     except (ValueError, IndexError, np.linalg.LinAlgError) as exc:
         return {"index": None, "stable": None, "eigenvalues": [], "zero_modes": [], "mesh_check": None,
                 "message": f"not computed: {exc}", "seconds": time.perf_counter() - t0}
