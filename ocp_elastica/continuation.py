@@ -259,7 +259,10 @@ class _Bordered:
         from .transcription import transcribe
 
         self.solver, self.par = solver, par
-        nlp, _, _, derivatives = transcribe(solver.model, solver.scheme, solver.mesh, minimize=False)
+        if solver.geometry.mode.minimize:
+            nlp, _, _, derivatives = transcribe(solver.model, solver.scheme, solver.mesh, minimize=False)
+        else:  # the Solver's own NLP (a branch's start always is stationary)
+            nlp, _, derivatives = solver._own_nlp
         n_w = nlp["x"].numel()
         self.n_eq = nlp["g"].numel() - solver.model.n_branch
         self.theta = 1.0 / n_w
@@ -290,6 +293,7 @@ class _Bordered:
         self.null: tuple[np.ndarray, np.ndarray] | None = None  # (u, v) when ∂g/∂w is singular
         self._probed = False
         self.line: tuple[float, np.ndarray, np.ndarray] | None = None  # see fit_line
+        self._last: tuple[float, np.ndarray] | None = None  # the last λ evaluated and its p
 
     def values(self, lam: float) -> np.ndarray:
         """p(λ): ϱ̂ at the collocation points and the boundary values of the problem at λ (on the line found by
@@ -301,8 +305,12 @@ class _Bordered:
         return self._evaluate(lam)
 
     def _evaluate(self, lam: float) -> np.ndarray:
+        if self._last is not None and self._last[0] == lam:  # the corrector's last λ is the tangent's
+            return self._last[1]
         self.solver._reparametrise(self.par.unchecked_at(lam))
-        return np.concatenate([self.solver.rho_points, self.solver.model.boundary_params])
+        p = np.concatenate([self.solver.rho_points, self.solver.model.boundary_params])
+        self._last = (lam, p)
+        return p
 
     def slope(self, lam: float) -> np.ndarray:
         """dp/dλ: the line's, or by central differences (p(λ) is a numpy evaluation of the stiffness and end
@@ -328,6 +336,7 @@ class _Bordered:
             off = math.inf
         if off <= 1e-12 * scale:
             self.line = (lam0, p0, dp)
+        self._last = None
         self._evaluate(lam0)
 
     def _kernel(self, w: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -601,9 +610,7 @@ class _Runner:
 
         if self.solver.newton is None or self.bordered.null is not None or abs(state.tangent[1]) < NATURAL:
             return None
-        self.solver._reparametrise(self.par.unchecked_at(lam_pred))
-        p = np.concatenate([self.solver.rho_points, self.solver.model.boundary_params])
-        got = newton.run(self.solver.newton, w_pred, p, self.tol)
+        got = newton.run(self.solver.newton, w_pred, self.bordered.values(lam_pred), self.tol)
         if got is None or not got.converged:
             return None
         w = got.w
@@ -727,7 +734,7 @@ def _start_state(runner: "_Runner") -> _State | None:
             # the branch starts at the file's answer: its minimiser, polished as a stationary point
             least = solve(original.replace(solver__stability=False))
             if least.status == "solved":
-                path = least.save(Path(folder) / "start.json")
+                path = _guess_file(least, Path(folder) / "start.json")
                 problem = problem.replace(initial={"shape": "file", "path": str(path)})
         sol = solve(problem, step)
     problem = dataclasses.replace(problem, initial=original.initial)
@@ -762,6 +769,17 @@ def _start_state(runner: "_Runner") -> _State | None:
     point = BranchPoint(runner.par.start, sol, "start", tangent[1], 0.0, 0.0)
     runner._accept(point)
     return _State(runner.solver._warm.copy(), runner.par.start, tangent, point, eig)
+
+
+def _guess_file(sol: Solution, path: Path) -> Path:
+    """Write what an initial guess file is read for (:func:`ocp_elastica.solution.read_guess_file`: the samples
+    s, position, tangent, curvature, the dimension and the multipliers) of ``sol`` to ``path``: a fraction of
+    the whole solution file's cost."""
+    import json
+
+    path.write_text(json.dumps({k: getattr(sol, k) for k in ("dimension", "s", "position", "tangent", "curvature",
+                                                             "multipliers")}), encoding="utf-8")
+    return path
 
 
 def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eigen: int | None) -> _State | None:
