@@ -420,13 +420,15 @@ class _Bordered:
 # ----------------------------------------------------------------------------------------- continuation
 @dataclass
 class _State:
-    """An accepted point in the NLP's variables: w, λ, the unit tangent and the point's record."""
+    """An accepted point in the NLP's variables: w, λ, the unit tangent, the point's record, its eigenvalues and
+    the change of the tangent per arclength over the step that reached it."""
 
     w: np.ndarray
     lam: float
     tangent: tuple[np.ndarray, float]
     point: BranchPoint
     eigenvalues: list = field(default_factory=list)
+    bend: tuple[np.ndarray, float] | None = None  # d(tangent)/ds over the step that reached it (the predictor's)
 
 
 def continue_branch(problem: Problem, parameter_name: str, to: float, steps: int | None = None,
@@ -572,12 +574,15 @@ class _Runner:
                 return None
             h = self.h
             tw, tl = state.tangent
-            lam_pred = state.lam + h * tl
-            crossed = (lam_pred - self.target) * self.direction >= 0 and tl * self.direction > 0
+            bw, bl = state.bend if state.bend is not None else (0.0, 0.0)
+            lam_pred = state.lam + h * tl + 0.5 * h * h * bl
+            crossed = (max((lam_pred - self.target) * self.direction, (state.lam + h * tl - self.target) *
+                           self.direction) >= 0 and tl * self.direction > 0)
             if crossed:  # the last step lands on the target
                 h = (self.target - state.lam) / tl
                 lam_pred = self.target
-            w_pred = state.w + h * tw
+            # the predictor: second order along the branch, its bend from the last step's change of tangent
+            w_pred = state.w + h * tw + 0.5 * h * h * bw
             found = self._natural(state, w_pred, lam_pred, h) or self._corrected(state, w_pred, lam_pred, h,
                                                                                  exact=crossed)
             if found is None:
@@ -592,7 +597,7 @@ class _Runner:
             finished = crossed and abs(lam - self.target) <= 1e-12 * max(1.0, abs(self.target))
             kind = "end" if finished else "point"
             point = BranchPoint(lam, sol, kind, tangent[1], state.point.s + h, h, its)
-            new = _State(w, lam, tangent, point, eig)
+            new = _State(w, lam, tangent, point, eig, ((tangent[0] - tw) / h, (tangent[1] - tl) / h))
             self._events(state, new)
             self._accept(point)
             if its <= QUICK:
