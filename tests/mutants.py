@@ -228,6 +228,8 @@ MUTANTS = [
     m("natural-parameter", "the corrector at fixed λ (natural-parameter continuation, stuck at folds)",
       "continuation.py", "z = self.solve(w, lam, p, t, tw, tl, -np.append(r, arc))",
       "z = self.solve(w, lam, p, t, 0 * tw, tl, -np.append(r, tl * (lam - lam_pred)))", CONTINUATION),
+    m("natural-steps-only-near-folds", "the fixed-λ Newton correction taken where the branch is flat in λ, not steep",
+      "continuation.py", "abs(state.tangent[1]) < NATURAL:", "abs(state.tangent[1]) >= NATURAL:", CONTINUATION),
     m("parameter-column-sign", "the bordered matrix with −∂g/∂λ", "continuation.py",
       "return (self._evaluate(lam + h) - self._evaluate(lam - h)) / (2 * h)",
       "return (self._evaluate(lam - h) - self._evaluate(lam + h)) / (2 * h)", CONTINUATION),

@@ -52,6 +52,27 @@ def test_pinned_pinned_branch_matches_the_elliptic_closed_form_at_every_point():
     assert not branch.events
 
 
+def test_steep_steps_are_corrected_at_fixed_parameter_by_newton_and_stay_on_the_branch(monkeypatch):
+    """Where |dλ/ds| ≥ NATURAL (the pinned–pinned branch: 0.42–0.51) a step is corrected by the Solver's Newton
+    at λ_pred, not by the bordered corrector (which stays for folds): no bordered corrector runs, and every
+    point is the closed form's."""
+    from ocp_elastica import continuation
+
+    calls = []
+    bordered = continuation._Bordered.correct
+    monkeypatch.setattr(continuation._Bordered, "correct", lambda self, *a: calls.append(a[1]) or bordered(self, *a))
+    problem = load_problem(PINNED).replace(ends__end__position=[0.95, 0.0])
+    branch = continue_branch(problem, "ends.end.position[0]", 0.5, steps=5, stability=False)
+    tol = problem.solver["tol"]
+    assert branch.reached and branch.ok, branch.reason
+    assert calls == [] and len(branch.points) >= 6
+    assert all(abs(p.slope) >= continuation.NATURAL for p in branch.points)
+    assert all(p.newton >= 1 for p in branch.points[1:])  # each step's Newton iterations from the predictor
+    for p in branch.points:
+        exact = pinned_energy(p.parameter)
+        assert abs(p.energy - exact) <= tol * exact, (p.parameter, p.energy, exact)
+
+
 def test_three_fold_constant_moment_family_from_the_circle_matches_c_and_B_at_every_point():
     problem = load_problem(THREEFOLD).replace(stiffness__amplitude=0.0)
     branch = continue_branch(problem, "stiffness.amplitude", 1.0, steps=5, stability=False)
