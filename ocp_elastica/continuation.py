@@ -589,12 +589,12 @@ class _Runner:
                 self.h *= SHRINK
                 continue
             w, lam, its, tangent = found
-            sol, eig = self._certify(w, lam)
+            finished = crossed and abs(lam - self.target) <= 1e-12 * max(1.0, abs(self.target))
+            sol, eig = self._certify(w, lam, check=finished)  # the last point with its mesh check
             if sol.status != "solved" or self.solver._warm is None:
                 self.h *= SHRINK
                 continue
             w = self.solver._warm.copy()
-            finished = crossed and abs(lam - self.target) <= 1e-12 * max(1.0, abs(self.target))
             kind = "end" if finished else "point"
             point = BranchPoint(lam, sol, kind, tangent[1], state.point.s + h, h, its)
             new = _State(w, lam, tangent, point, eig, ((tangent[0] - tw) / h, (tangent[1] - tl) / h))
@@ -675,7 +675,8 @@ class _Runner:
         return sol, eig
 
     def _check_last(self, state: _State) -> None:
-        """Re-solve the branch's last point with the full stability report (mesh check included)."""
+        """Re-solve the branch's last point with the full stability report (mesh check included) when it has
+        none (a branch that stopped before its target; the target's point is checked when accepted)."""
         last = self.branch.points[-1]
         if not self.stability or last is not state.point or last.status != "solved" or \
                 (last.solution.stability or {}).get("mesh_check") is not None:

@@ -261,8 +261,10 @@ MUTANTS = [
     m("branch-points-all-stable", "points between the mesh checks called stable whatever their index",
       "continuation.py", 'stable = False if out["index"] > 0 else (True if near == 0 else None)', "stable = True",
       BIFURCATION),
-    m("no-mesh-check-at-the-end", "the branch's last point keeps its one-mesh analysis", "continuation.py",
-      "self._check_last(self._follow(start))", "self._follow(start)", BIFURCATION),
+    Mutant("no-mesh-check-at-the-end", "the branch's last point keeps its one-mesh analysis (neither checked when "
+           "accepted on the target nor re-solved at the end)",
+           (("continuation.py", "self._certify(w, lam, check=finished)", "self._certify(w, lam)"),
+            ("continuation.py", "self._check_last(self._follow(start))", "self._follow(start)")), (BIFURCATION,)),
     m("affine-line-sign", "p(λ) on the line with the slope's sign flipped", "continuation.py",
       "return p0 + (lam - lam0) * dp", "return p0 - (lam - lam0) * dp", CONTINUATION),
     # ------------------------------------------------------------------ every field within tol (issue 10 §1)
