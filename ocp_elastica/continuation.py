@@ -52,6 +52,7 @@ MIN_COSINE = 0.9  # consecutive tangents closer than this angle (≈ 26°), else
 MAX_OFFSET = 0.25  # the corrector may move at most this fraction of the step away from the predictor
 FOLD_ITERATIONS = 12  # secant iterations that locate a fold (each a corrector, no re-solve)
 BIFURCATION_ITERATIONS = 8  # secant iterations that locate an index change (each a certified point and its index)
+NATURAL = 0.2  # a step where |dλ/ds| is at least this is corrected at fixed λ (Newton), else on the bordered system
 SINGULAR = 1e-9  # ∂g/∂w counts as singular (a free symmetry) when |∂g/∂w·v|/|v| ≤ this × its largest entry
 CONSTANTS = ("a1", "a2", "a3", "b1", "b2", "b3", "c", "mu")
 
@@ -258,7 +259,10 @@ class _Bordered:
         from .transcription import transcribe
 
         self.solver, self.par = solver, par
-        nlp, _, _, derivatives = transcribe(solver.model, solver.scheme, solver.mesh, minimize=False)
+        if solver.geometry.mode.minimize:
+            nlp, _, _, derivatives = transcribe(solver.model, solver.scheme, solver.mesh, minimize=False)
+        else:  # the Solver's own NLP (a branch's start always is stationary)
+            nlp, _, derivatives = solver._own_nlp
         n_w = nlp["x"].numel()
         self.n_eq = nlp["g"].numel() - solver.model.n_branch
         self.theta = 1.0 / n_w
@@ -289,6 +293,7 @@ class _Bordered:
         self.null: tuple[np.ndarray, np.ndarray] | None = None  # (u, v) when ∂g/∂w is singular
         self._probed = False
         self.line: tuple[float, np.ndarray, np.ndarray] | None = None  # see fit_line
+        self._last: tuple[float, np.ndarray] | None = None  # the last λ evaluated and its p
 
     def values(self, lam: float) -> np.ndarray:
         """p(λ): ϱ̂ at the collocation points and the boundary values of the problem at λ (on the line found by
@@ -300,8 +305,12 @@ class _Bordered:
         return self._evaluate(lam)
 
     def _evaluate(self, lam: float) -> np.ndarray:
+        if self._last is not None and self._last[0] == lam:  # the corrector's last λ is the tangent's
+            return self._last[1]
         self.solver._reparametrise(self.par.unchecked_at(lam))
-        return np.concatenate([self.solver.rho_points, self.solver.model.boundary_params])
+        p = np.concatenate([self.solver.rho_points, self.solver.model.boundary_params])
+        self._last = (lam, p)
+        return p
 
     def slope(self, lam: float) -> np.ndarray:
         """dp/dλ: the line's, or by central differences (p(λ) is a numpy evaluation of the stiffness and end
@@ -327,6 +336,7 @@ class _Bordered:
             off = math.inf
         if off <= 1e-12 * scale:
             self.line = (lam0, p0, dp)
+        self._last = None
         self._evaluate(lam0)
 
     def _kernel(self, w: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
@@ -410,13 +420,15 @@ class _Bordered:
 # ----------------------------------------------------------------------------------------- continuation
 @dataclass
 class _State:
-    """An accepted point in the NLP's variables: w, λ, the unit tangent and the point's record."""
+    """An accepted point in the NLP's variables: w, λ, the unit tangent, the point's record, its eigenvalues and
+    the change of the tangent per arclength over the step that reached it."""
 
     w: np.ndarray
     lam: float
     tangent: tuple[np.ndarray, float]
     point: BranchPoint
     eigenvalues: list = field(default_factory=list)
+    bend: tuple[np.ndarray, float] | None = None  # d(tangent)/ds over the step that reached it (the predictor's)
 
 
 def continue_branch(problem: Problem, parameter_name: str, to: float, steps: int | None = None,
@@ -494,6 +506,7 @@ class _Runner:
         self.direction = 1.0 if target > par.start else -1.0
         self.branch = Branch(par.name, par.start, target, problem=par.problem.to_dict())
         self.solver = self.fine = self.bordered = None
+        self.symmetries = True  # whether the points between the mesh checks seek zero modes (as the start has)
 
     # -- set-up
     def run(self) -> Branch:
@@ -561,31 +574,58 @@ class _Runner:
                 return None
             h = self.h
             tw, tl = state.tangent
-            lam_pred = state.lam + h * tl
-            crossed = (lam_pred - self.target) * self.direction >= 0 and tl * self.direction > 0
+            bw, bl = state.bend if state.bend is not None else (0.0, 0.0)
+            lam_pred = state.lam + h * tl + 0.5 * h * h * bl
+            crossed = (max((lam_pred - self.target) * self.direction, (state.lam + h * tl - self.target) *
+                           self.direction) >= 0 and tl * self.direction > 0)
             if crossed:  # the last step lands on the target
                 h = (self.target - state.lam) / tl
                 lam_pred = self.target
-            w_pred = state.w + h * tw
-            found = self._corrected(state, w_pred, lam_pred, h, exact=crossed)
+            # the predictor: second order along the branch, its bend from the last step's change of tangent
+            w_pred = state.w + h * tw + 0.5 * h * h * bw
+            found = self._natural(state, w_pred, lam_pred, h) or self._corrected(state, w_pred, lam_pred, h,
+                                                                                 exact=crossed)
             if found is None:
                 self.h *= SHRINK
                 continue
             w, lam, its, tangent = found
-            sol, eig = self._certify(w, lam)
+            finished = crossed and abs(lam - self.target) <= 1e-12 * max(1.0, abs(self.target))
+            sol, eig = self._certify(w, lam, check=finished)  # the last point with its mesh check
             if sol.status != "solved" or self.solver._warm is None:
                 self.h *= SHRINK
                 continue
             w = self.solver._warm.copy()
-            finished = crossed and abs(lam - self.target) <= 1e-12 * max(1.0, abs(self.target))
             kind = "end" if finished else "point"
             point = BranchPoint(lam, sol, kind, tangent[1], state.point.s + h, h, its)
-            new = _State(w, lam, tangent, point, eig)
+            new = _State(w, lam, tangent, point, eig, ((tangent[0] - tw) / h, (tangent[1] - tl) / h))
             self._events(state, new)
             self._accept(point)
             if its <= QUICK:
                 self.h = min(self.h * GROW, self.h_max)
             return new, finished
+
+    def _natural(self, state: _State, w_pred: np.ndarray, lam_pred: float,
+                 h: float) -> tuple[np.ndarray, float, int, tuple] | None:
+        """The point of a step where the branch is steep in λ (|λ̇| ≥ ``NATURAL``), corrected at λ = λ_pred by the
+        Solver's own Newton iteration on g(w, p(λ_pred)) = 0 (the square stationary system its re-solve runs;
+        cheaper than the bordered corrector, which stays for folds, symmetric branches and whatever this
+        rejects): (w, λ_pred, iterations, tangent), or None when Newton does not converge, lands more than
+        ``MAX_OFFSET`` of the step away from the predictor, or the new tangent turns sharply or reverses λ̇."""
+        from . import newton
+
+        if self.solver.newton is None or self.bordered.null is not None or abs(state.tangent[1]) < NATURAL:
+            return None
+        got = newton.run(self.solver.newton, w_pred, self.bordered.values(lam_pred), self.tol)
+        if got is None or not got.converged:
+            return None
+        w = got.w
+        if math.sqrt(self.bordered.theta * float((w - w_pred) @ (w - w_pred))) > MAX_OFFSET * abs(h):
+            return None
+        tangent = self.bordered.tangent(w, lam_pred, state.tangent)
+        cosine = self.bordered.theta * float(tangent[0] @ state.tangent[0]) + tangent[1] * state.tangent[1]
+        if cosine < MIN_COSINE or tangent[1] * state.tangent[1] <= 0:
+            return None
+        return w, lam_pred, got.iterations, tangent
 
     def _corrected(self, state: _State, w_pred: np.ndarray, lam_pred: float, h: float,
                    exact: bool) -> tuple[np.ndarray, float, int, tuple] | None:
@@ -629,13 +669,14 @@ class _Runner:
                 self.fine.solve()
                 st = stability.report(self.solver, self.fine)
             else:
-                st = _mesh_stability(self.solver)
+                st = _mesh_stability(self.solver, self.symmetries)
             sol = dataclasses.replace(sol, stability=st)
             eig = list((st or {}).get("eigenvalues") or [])
         return sol, eig
 
     def _check_last(self, state: _State) -> None:
-        """Re-solve the branch's last point with the full stability report (mesh check included)."""
+        """Re-solve the branch's last point with the full stability report (mesh check included) when it has
+        none (a branch that stopped before its target; the target's point is checked when accepted)."""
         last = self.branch.points[-1]
         if not self.stability or last is not state.point or last.status != "solved" or \
                 (last.solution.stability or {}).get("mesh_check") is not None:
@@ -699,7 +740,7 @@ def _start_state(runner: "_Runner") -> _State | None:
             # the branch starts at the file's answer: its minimiser, polished as a stationary point
             least = solve(original.replace(solver__stability=False))
             if least.status == "solved":
-                path = least.save(Path(folder) / "start.json")
+                path = _guess_file(least, Path(folder) / "start.json")
                 problem = problem.replace(initial={"shape": "file", "path": str(path)})
         sol = solve(problem, step)
     problem = dataclasses.replace(problem, initial=original.initial)
@@ -722,6 +763,9 @@ def _start_state(runner: "_Runner") -> _State | None:
     tol = runner._newton_tol()
     runner.tol = tol
     sol, eig = runner._certify(w, runner.par.start, check=True)
+    # the zero modes are those of the problem's symmetries (its structure, the same along the branch): where the
+    # start has none, the points between the mesh checks do not seek them (the index is the same either way)
+    runner.symmetries = bool((sol.stability or {}).get("zero_modes"))
     tangent = runner.bordered.tangent(w, runner.par.start, (np.zeros_like(w), runner.direction))
     # the first step moves the parameter by |to − start|/steps; by default no step is longer
     runner.h = runner.first / max(abs(tangent[1]), 1e-3)
@@ -731,6 +775,17 @@ def _start_state(runner: "_Runner") -> _State | None:
     point = BranchPoint(runner.par.start, sol, "start", tangent[1], 0.0, 0.0)
     runner._accept(point)
     return _State(runner.solver._warm.copy(), runner.par.start, tangent, point, eig)
+
+
+def _guess_file(sol: Solution, path: Path) -> Path:
+    """Write what an initial guess file is read for (:func:`ocp_elastica.solution.read_guess_file`: the samples
+    s, position, tangent, curvature, the dimension and the multipliers) of ``sol`` to ``path``: a fraction of
+    the whole solution file's cost."""
+    import json
+
+    path.write_text(json.dumps({k: getattr(sol, k) for k in ("dimension", "s", "position", "tangent", "curvature",
+                                                             "multipliers")}), encoding="utf-8")
+    return path
 
 
 def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eigen: int | None) -> _State | None:
@@ -772,11 +827,12 @@ def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eige
     return _State(w, lam, tangent, BranchPoint(lam, sol, "point", tangent[1], old.point.s + s, s, its), eig)
 
 
-def _mesh_stability(solver) -> dict | None:
+def _mesh_stability(solver, symmetries: bool = True) -> dict | None:
     """``Solution.stability`` of a point between a branch's mesh-checked ones: the index (inertia count), the
     smallest eigenvalues and the zero modes on the solution's mesh only (:func:`ocp_elastica.stability.analyse`
-    without its verifying count), ``mesh_check`` null; ``degenerate`` counts the computed eigenvalues within
-    ZERO_TOL of 0, and ``stable`` follows from the index (null when such an eigenvalue is left)."""
+    without its verifying count; without ``symmetries`` no zero modes are sought: a branch whose start has
+    none), ``mesh_check`` null; ``degenerate`` counts the computed eigenvalues within ZERO_TOL of 0, and
+    ``stable`` follows from the index (null when such an eigenvalue is left)."""
     from . import stability
 
     t0 = time.perf_counter()
@@ -784,7 +840,7 @@ def _mesh_stability(solver) -> dict | None:
     if kkt is None:
         return None
     try:
-        out = stability.analyse(kkt, verify=False)
+        out = stability.analyse(kkt, verify=False, symmetries=symmetries)
     except (ValueError, IndexError, np.linalg.LinAlgError) as exc:
         return {"index": None, "stable": None, "eigenvalues": [], "zero_modes": [], "mesh_check": None,
                 "message": f"not computed: {exc}", "seconds": time.perf_counter() - t0}

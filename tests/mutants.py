@@ -242,6 +242,8 @@ MUTANTS = [
     m("natural-parameter", "the corrector at fixed λ (natural-parameter continuation, stuck at folds)",
       "continuation.py", "z = self.solve(w, lam, p, t, tw, tl, -np.append(r, arc))",
       "z = self.solve(w, lam, p, t, 0 * tw, tl, -np.append(r, tl * (lam - lam_pred)))", CONTINUATION),
+    m("natural-steps-only-near-folds", "the fixed-λ Newton correction taken where the branch is flat in λ, not steep",
+      "continuation.py", "abs(state.tangent[1]) < NATURAL:", "abs(state.tangent[1]) >= NATURAL:", CONTINUATION),
     m("parameter-column-sign", "the bordered matrix with −∂g/∂λ", "continuation.py",
       "return (self._evaluate(lam + h) - self._evaluate(lam - h)) / (2 * h)",
       "return (self._evaluate(lam - h) - self._evaluate(lam + h)) / (2 * h)", CONTINUATION),
@@ -273,8 +275,10 @@ MUTANTS = [
     m("branch-points-all-stable", "points between the mesh checks called stable whatever their index",
       "continuation.py", 'stable = False if out["index"] > 0 else (True if near == 0 else None)', "stable = True",
       BIFURCATION),
-    m("no-mesh-check-at-the-end", "the branch's last point keeps its one-mesh analysis", "continuation.py",
-      "self._check_last(self._follow(start))", "self._follow(start)", BIFURCATION),
+    Mutant("no-mesh-check-at-the-end", "the branch's last point keeps its one-mesh analysis (neither checked when "
+           "accepted on the target nor re-solved at the end)",
+           (("continuation.py", "self._certify(w, lam, check=finished)", "self._certify(w, lam)"),
+            ("continuation.py", "self._check_last(self._follow(start))", "self._follow(start)")), (BIFURCATION,)),
     m("affine-line-sign", "p(λ) on the line with the slope's sign flipped", "continuation.py",
       "return p0 + (lam - lam0) * dp", "return p0 - (lam - lam0) * dp", CONTINUATION),
     # ------------------------------------------------------------------ every field within tol (issue 10 §1)
