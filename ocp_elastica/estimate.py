@@ -16,7 +16,8 @@ mesh points between the corrected (x_i + δx_i, k + δk) and the reported field 
 Euler–Lagrange relation), and never below the certificate's deviation of that field (the reported field
 against cvodes from the same start and constants, on the certificate's grid: what the reconstruction between
 the mesh points adds); the energy's is the difference between the reported (collocation) energy and ½∫ϱκ² of
-the corrected curve (Gauss–Legendre on every interval, integrated from node to node). The correction is trusted when it removes the residual
+the corrected curve (its density a state of the flows that check the correction, so integrated to their order).
+The correction is trusted when it removes the residual
 (‖F(x + δ)‖ ≤ ‖F(x)‖/4, or at rounding level): else :func:`estimate` returns None and the caller falls back to
 a second solve.
 """
@@ -29,13 +30,12 @@ import numpy as np
 
 from . import equations as eq
 from .curves.modes import STATIONARY
-from .reconstruction import along, interval_flows
+from .reconstruction import interval_flows
 from .stiffness import reference_stiffness
 
 CONTRACTION = 0.25  # ‖F(x + δ)‖ / ‖F(x)‖ above which the linearisation is not trusted
 ROUNDING = 1e-12  # a residual (scaled units) at this level is rounding, whatever the ratio
 PIECES = (2, 4, 8)  # integrator steps per interval of the flows tried (the reported fields take one)
-QUADRATURE = 2  # Gauss–Legendre points of the energy per interval, in units of d + 1
 RCOND = 1e-9  # singular values of the condensed system below this fraction of the largest: a family's directions
 NEWTON = 4  # Newton steps at most (a coarse mesh's error is beyond the linear regime)
 SETTLED = 1e-4  # Newton steps stop once the residual is this fraction of the first
@@ -54,13 +54,18 @@ def _end_rows(solver, raw) -> ca.Function:
     return ca.Function("end_rows", [x0, xe, k], [g, ca.jacobian(g, x0), ca.jacobian(g, xe), ca.jacobian(g, k)])
 
 
-def _checked(solver, rows: ca.Function, starts: np.ndarray, end: np.ndarray, k: np.ndarray, pieces: int) -> float:
-    """‖F‖∞ of the multiple-shooting system at mesh-point states (``starts``, ``end``) and constants ``k``, the
-    flows integrated in ``pieces`` steps per interval."""
-    flow = interval_flows(solver.mesh, starts, solver.geometry.el_rhs, k, *solver.stiffness_data, pieces, False)[0]
+def _checked(solver, rows: ca.Function, starts: np.ndarray, end: np.ndarray, k: np.ndarray, pieces: int
+             ) -> tuple[float, float]:
+    """(‖F‖∞ of the multiple-shooting system, the scaled energy B̂ = ∫½ϱ̂κ̂² dσ of the curve integrated from
+    the states ``starts``) at mesh-point states (``starts``, ``end``) and constants ``k``, the flows integrated
+    in ``pieces`` steps per interval, the energy density of the states that carry the tangent (θ, or T)
+    integrated by the same flows."""
+    flow, _, _, energy = interval_flows(solver.mesh, starts, solver.geometry.el_rhs, k, *solver.stiffness_data,
+                                        pieces, False)
     following = np.concatenate([starts[:, 1:], end[:, None]], axis=1)
     g = np.asarray(rows(starts[:, 0], end, k)[0]).ravel()
-    return float(max(np.max(np.abs(flow - following)), np.max(np.abs(g), initial=0.0)))
+    residual = float(max(np.max(np.abs(flow - following)), np.max(np.abs(g), initial=0.0)))
+    return residual, float(np.sum(energy[list(solver.geometry.tangent_states)]))
 
 
 def correction(solver, rows: ca.Function | None = None) -> tuple[np.ndarray, np.ndarray, int] | None:
@@ -70,6 +75,12 @@ def correction(solver, rows: ca.Function | None = None) -> tuple[np.ndarray, np.
     the linearisation does not remove the residual. The flows take ``p`` steps per interval (p in
     :data:`PIECES`) and the correction is checked with 2p, so that the jumps are the collocation's error and
     not the integrator's."""
+    fix = _corrected(solver, rows)
+    return None if fix is None else fix[:3]
+
+
+def _corrected(solver, rows: ca.Function | None = None) -> tuple[np.ndarray, np.ndarray, int, float] | None:
+    """:func:`correction` and the scaled energy of the corrected curve, from the flows that checked it."""
     rows = _end_rows(solver, solver.trajectory) if rows is None else rows
     for pieces in PIECES:
         fix = _linearised(solver, rows, pieces)
@@ -81,7 +92,8 @@ def correction(solver, rows: ca.Function | None = None) -> tuple[np.ndarray, np.
 def _linearised(solver, rows: ca.Function, pieces: int) -> tuple | None:
     """:func:`correction` with the flows in ``pieces`` steps per interval: Newton steps on the multiple-shooting
     system from the solve's point until the residual is :data:`SETTLED` of the first (at most :data:`NEWTON`; one
-    on a mesh that resolves the curve), checked with ``2·pieces`` steps."""
+    on a mesh that resolves the curve), checked with ``2·pieces`` steps: (δx, δk, 2·pieces, the scaled energy of
+    the corrected curve from the checking flows), or None."""
     raw, k0 = solver.trajectory, np.asarray(solver.scaled_constants, dtype=float)
     x0 = np.concatenate([raw.interval_starts(), raw.xe[:, None]], axis=1)
     x, k, before, after = x0, k0, None, np.inf
@@ -89,12 +101,12 @@ def _linearised(solver, rows: ca.Function, pieces: int) -> tuple | None:
         dx, dk, residual = _newton_step(solver, rows, x, k, pieces)
         before = residual if before is None else before
         x, k, previous = x + dx, k + dk, after
-        after = _checked(solver, rows, x[:, :-1], x[:, -1], k, 2 * pieces)
+        after, energy = _checked(solver, rows, x[:, :-1], x[:, -1], k, 2 * pieces)
         if after <= max(SETTLED * before, ROUNDING) or after > 0.1 * previous:  # settled, or stalled: the
             break  # flows in ``pieces`` steps are not accurate enough for more
     if not (after <= max(CONTRACTION * before, ROUNDING)):
         return None
-    return x - x0, k - k0, 2 * pieces
+    return x - x0, k - k0, 2 * pieces, energy
 
 
 def _newton_step(solver, rows: ca.Function, x: np.ndarray, k: np.ndarray, pieces: int
@@ -140,20 +152,6 @@ def _fields(solver, x: np.ndarray, k: np.ndarray) -> dict:
             "Lambda": geometry.arc_multiplier(rho, curvature, a, tangent)[:, None]}
 
 
-def _energy(solver, starts: np.ndarray, k: np.ndarray) -> float:
-    """The scaled energy B̂ = ∫½ϱ̂κ̂² dσ of the curve integrated from the mesh-point states ``starts`` with ``k``
-    (from node to node of the quadrature), by Gauss–Legendre with :data:`QUADRATURE`·(d + 1) points per interval
-    (order 4(d + 1), beyond the mesh points' 2d); κ̂² = |dT/dσ|², T the geometry's ``tangent_states``."""
-    geometry, mesh = solver.geometry, solver.grid
-    nodes, weights = np.polynomial.legendre.leggauss(QUADRATURE * (mesh.scheme.degree + 1))
-    t = 0.5 * (nodes + 1.0)
-    _, slopes = along(solver.mesh, starts, t, geometry.el_rhs, k, *solver.stiffness_data)
-    profile, L, rs = solver.stiffness_data
-    rho = profile.evaluate(L * (solver.mesh[:-1][None, :] + t[:, None] * mesh.h[None, :]).ravel())[0] / rs
-    kappa2 = np.sum(slopes[:, list(geometry.tangent_states), :] ** 2, axis=1).ravel()
-    return float(np.sum((0.5 * weights[:, None] * mesh.h[None, :]).ravel() * eq.energy_density(rho, kappa2)))
-
-
 def estimate(solver, sol) -> dict[str, float] | None:
     """The error estimate of the solution ``sol`` of ``solver`` from its own mesh, one number per field as in
     :func:`ocp_elastica.refinement.difference` (position / L, tangent, curvature / max(max |κ|, 1/L),
@@ -161,10 +159,10 @@ def estimate(solver, sol) -> dict[str, float] | None:
     each constant of ``sol.multipliers`` relative to ϱ_ref/L² (a) or ϱ_ref/L (b, c), energy relative to
     max(|B|, ϱ_ref/L)), or None when the linearised correction is not trusted (:func:`correction`)."""
     rows = _end_rows(solver, solver.trajectory)
-    fix = correction(solver, rows)
+    fix = _corrected(solver, rows)
     if fix is None:
         return None
-    dx, dk, _ = fix
+    dx, dk, _, energy = fix
     raw, k = solver.trajectory, np.asarray(solver.scaled_constants, dtype=float)
     starts = raw.interval_starts()
     x = np.concatenate([starts, raw.xe[:, None]], axis=1)
@@ -188,7 +186,6 @@ def estimate(solver, sol) -> dict[str, float] | None:
             size = int(np.size(sol.multipliers[key]))
             out[key] = float(np.linalg.norm(dk[offset:offset + size]))
             offset += size
-    energy = _energy(solver, x[:, :-1] + dx[:, :-1], k + dk)
     exact = energy * solver.scale.energy
     out["energy"] = abs(sol.energy - exact) / max(abs(exact), reference_stiffness(solver.profile, L) / L)
     return out

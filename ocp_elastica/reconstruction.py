@@ -22,7 +22,7 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from .equations import batch
+from .equations import batch, energy_density
 from .stiffness import Profile
 
 STEPS = (2, 4, 6, 8, 10, 12)  # midpoint substeps of the extrapolation levels: order 12
@@ -31,36 +31,63 @@ FRACTIONS = tuple(float(f) for f in sorted({Fraction(m, n) for n in STEPS for m 
 
 
 @lru_cache(maxsize=None)
+def _rhs_function(rhs: Callable, nx: int, nk: int, energy: bool) -> ca.Function:
+    """rhs(x, ϱ̂, k) as an SX Function of one point (called on symbols it inlines the expression graph in C++,
+    far cheaper than rebuilding it in Python at every substep of a step); with ``energy`` of the state
+    (x, w) (2·nx), w' = energy_density(ϱ̂, x'ᵢ²) for every state i."""
+    x, rho, k = ca.SX.sym("x", nx), ca.SX.sym("rho"), ca.SX.sym("k", nk)
+    slope = rhs(x, rho, k)
+    if not energy:
+        return ca.Function("el_rhs", [x, rho, k], [slope])
+    w = ca.SX.sym("w", nx)
+    return ca.Function("el_rhs_energy", [ca.vertcat(x, w), rho, k], [ca.vertcat(slope, energy_density(rho, slope ** 2))])
+
+
+@lru_cache(maxsize=None)
+def _profile_function(kind: str, n_params: int) -> ca.Function:
+    """ϱ̂(σ) = ϱ(Lσ)/ϱ_ref of an analytic profile ``kind`` as an SX Function of (σ, q = (its parameters, L,
+    ϱ_ref))."""
+    s, q = ca.SX.sym("s"), ca.SX.sym("q", n_params + 2)
+    shape = Profile(kind, (0.0,) * n_params)
+    return ca.Function("rho_hat", [s, q], [shape.expression(q[n_params] * s, q[:n_params]) / q[n_params + 1]])
+
+
+@lru_cache(maxsize=None)
 def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: int,
-                   steps: tuple[int, ...] = STEPS) -> ca.Function:
+                   steps: tuple[int, ...] = STEPS, energy: bool = True) -> ca.Function:
     """One Gragg–Bulirsch–Stoer step of x' = rhs(x, ϱ̂, k) from x0 at σ0 over H for one point. Inputs (x0, σ0,
-    H, k, q), outputs (x(σ0 + H), x'(σ0 + H), |last extrapolation correction|∞). With an analytic profile
-    ``kind``, q = (its parameters, L, ϱ_ref) and ϱ̂(σ) = ϱ(Lσ)/ϱ_ref is computed inside; with ``kind`` None,
-    q = ϱ̂ at σ0 + H·FRACTIONS. ``steps``: the midpoint substeps of the extrapolation levels (a subset of
-    :data:`STEPS`; order 2·len(steps))."""
+    H, k, q), outputs (x(σ0 + H), x'(σ0 + H), |last extrapolation correction of x|∞ and, with ``energy``,
+    w = ∫ energy_density(ϱ̂, x'ᵢ²) dσ over the step for every state i (nx): quadrature states of the same
+    step, so of its order, from which the error estimate sums the bending energy ∫½ϱ̂κ̂² of the states that
+    carry the tangent). With an analytic profile ``kind``, q = (its parameters, L, ϱ_ref) and ϱ̂(σ) =
+    ϱ(Lσ)/ϱ_ref is computed inside; with ``kind`` None, q = ϱ̂ at σ0 + H·FRACTIONS. ``steps``: the midpoint
+    substeps of the extrapolation levels (a subset of :data:`STEPS`; order 2·len(steps))."""
     x0, s0, H, k = ca.SX.sym("x0", nx), ca.SX.sym("s0"), ca.SX.sym("H"), ca.SX.sym("k", nk)
+    f = _rhs_function(rhs, nx, nk, energy)
+    needed = sorted({Fraction(m, n) for n in steps for m in range(n + 1)})
     if kind is None:
         q = ca.SX.sym("rho", len(FRACTIONS))
-        rho = {f: q[i] for i, f in enumerate(FRACTIONS)}
+        rho = {float(t): q[FRACTIONS.index(float(t))] for t in needed}
     else:
         q = ca.SX.sym("q", n_params + 2)
-        shape = Profile(kind, (0.0,) * n_params)
-        rho = {f: shape.expression(q[n_params] * (s0 + f * H), q[:n_params]) / q[n_params + 1] for f in FRACTIONS}
-    f0 = rhs(x0, rho[0.0], k)
+        profile = _profile_function(kind, n_params)
+        rho = {float(t): profile(s0 + float(t) * H, q) for t in needed}
+    z0 = ca.vertcat(x0, ca.SX.zeros(nx)) if energy else x0  # the quadrature states start at 0
+    f0 = f(z0, rho[0.0], k)
     table: list = []
     for j, n in enumerate(steps):
         h = H / n
-        previous, current = x0, x0 + h * f0
+        previous, current = z0, z0 + h * f0
         for m in range(1, n):
-            previous, current = current, previous + 2 * h * rhs(current, rho[float(Fraction(m, n))], k)
-        row = [0.5 * (current + previous + h * rhs(current, rho[1.0], k))]
+            previous, current = current, previous + 2 * h * f(current, rho[float(Fraction(m, n))], k)
+        row = [0.5 * (current + previous + h * f(current, rho[1.0], k))]
         for i in range(j):  # Aitken–Neville in h²
             ratio = (n / steps[j - i - 1]) ** 2
             row.append(row[i] + (row[i] - table[i]) / (ratio - 1.0))
         table = row
-    x = table[-1]
+    x, correction = table[-1][:nx], ca.mmax(ca.fabs(table[-1][:nx] - table[-2][:nx]))
     return ca.Function("gbs_step", [x0, s0, H, k, q],
-                       [x, rhs(x, rho[1.0], k), ca.mmax(ca.fabs(table[-1] - table[-2]))])
+                       [x, f(table[-1], rho[1.0], k)[:nx], correction, *([table[-1][nx:]] if energy else [])])
 
 
 def _mapped_inputs(F_of: Callable, left: np.ndarray, H: np.ndarray, nx: int, constants: np.ndarray,
@@ -92,17 +119,17 @@ def reconstruct(edges: np.ndarray, starts: np.ndarray, sigma: np.ndarray, rhs: C
     N = len(edges) - 1
     k = np.clip(np.searchsorted(edges, sigma, side="right") - 1, 0, N - 1)
     return _steps(_step_function, starts[:, k], edges[k], sigma - edges[k], rhs, constants, profile, length,
-                  stiffness_scale, pieces)
+                  stiffness_scale, pieces)[:3]
 
 
 def _steps(function: Callable, x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, constants: np.ndarray,
            profile: Profile, length: float, stiffness_scale: float, pieces: int) -> tuple:
     """``pieces`` consecutive steps of ``function(rhs, nx, nk, kind, n_params)`` from the states ``x`` at
     ``left`` over ``H`` (n points); returns the last step's outputs, with sensitivities (when the function
-    has them) chained over the steps and the extrapolation corrections summed."""
+    has them) chained over the steps, the extrapolation corrections and the energy quadratures summed."""
     n, constants = len(left), np.asarray(constants, dtype=float)
     nx, nk = x.shape[0], len(constants)
-    chained, total, sensitivities = None, np.zeros(n), function is _flow_function
+    chained, total, energy, sensitivities = None, np.zeros(n), np.zeros((nx, n)), function is _flow_function
     for j in range(pieces):
         start, h = left + j * H / pieces, H / pieces
         F, q = _mapped_inputs(lambda *key: function(rhs, *key), start, h, nx, constants, profile, length,
@@ -115,27 +142,9 @@ def _steps(function: Callable, x: np.ndarray, left: np.ndarray, H: np.ndarray, r
             chained = (A, B) if chained is None else (A @ chained[0], A @ chained[1] + B)
             out = [x, *chained]
         else:
-            total = total + res[2].ravel()
-            out = [x, res[1].T, total]
+            total, energy = total + res[2].ravel(), energy + res[3].T
+            out = [x, res[1].T, total, energy]
     return tuple(out)
-
-
-def along(edges: np.ndarray, starts: np.ndarray, fractions: np.ndarray, rhs: Callable, constants: np.ndarray,
-          profile: Profile, length: float, stiffness_scale: float) -> tuple[np.ndarray, np.ndarray]:
-    """The states and σ-derivatives (nx × N, one block per fraction) at σ_i + t·h_i for the increasing
-    ``fractions`` t ∈ (0, 1] of every interval, integrated from its left-edge state from one fraction to the
-    next (one step each: short steps, accurate beyond the mesh points' order); other arguments as
-    :func:`reconstruct`. Returns (states, derivatives), each (len(fractions), nx, N)."""
-    edges = np.asarray(edges, dtype=float)
-    left, h = edges[:-1], np.diff(edges)
-    x, previous, states, slopes = starts, 0.0, [], []
-    for t in fractions:
-        x, dx, _ = _steps(_step_function, x, left + previous * h, (t - previous) * h, rhs, constants, profile, length,
-                          stiffness_scale, 1)
-        states.append(x)
-        slopes.append(dx)
-        previous = t
-    return np.array(states), np.array(slopes)
 
 
 @lru_cache(maxsize=None)
@@ -143,20 +152,22 @@ def _flow_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: 
     """A step of :func:`_step_function` of order 2·len(:data:`SENSITIVITY_STEPS`) with its sensitivities:
     inputs (x0, σ0, H, k, q), outputs (x(σ0 + H), ∂x/∂x0 (nx × nx), ∂x/∂k (nx × nk)), the derivatives of that
     discrete step (CasADi AD): a Newton matrix, not the flow itself."""
-    step = _step_function(rhs, nx, nk, kind, n_params, SENSITIVITY_STEPS)
+    step = _step_function(rhs, nx, nk, kind, n_params, SENSITIVITY_STEPS, False)
     x0, s0, H, k = ca.SX.sym("x0", nx), ca.SX.sym("s0"), ca.SX.sym("H"), ca.SX.sym("k", nk)
     q = ca.SX.sym("q", step.size1_in(4))
     x = step(x0, s0, H, k, q)[0]
-    return ca.Function("gbs_flow", [x0, s0, H, k, q], [x, ca.jacobian(x, x0), ca.jacobian(x, k)])
+    return ca.Function("gbs_flow", [x0, s0, H, k, q],
+                       [x, ca.densify(ca.jacobian(x, x0)), ca.densify(ca.jacobian(x, k))])
 
 
 def interval_flows(edges: np.ndarray, starts: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
                    length: float, stiffness_scale: float, pieces: int = 1, sensitivities: bool = True
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                   ) -> tuple[np.ndarray, ...]:
     """The flow Φ_i(x_i, k) of the Euler–Lagrange ODE across every mesh interval from its left-edge state
     (``pieces`` steps of the reconstruction's integrator per interval; other arguments as :func:`reconstruct`)
     and, with ``sensitivities``, (Φ (nx × N), ∂Φ_i/∂x_i (N × nx × nx), ∂Φ_i/∂k (N × nx × nk)): the blocks of the
-    multiple-shooting Jacobian; without, (Φ, its σ-derivative, the summed extrapolation corrections (N))."""
+    multiple-shooting Jacobian; without, (Φ, its σ-derivative, the summed extrapolation corrections (N), every
+    state's ∫ energy_density(ϱ̂, x'ᵢ²) dσ across each interval (nx × N): see :func:`_step_function`)."""
     edges = np.asarray(edges, dtype=float)
     return _steps(_flow_function if sensitivities else _step_function, starts, edges[:-1], np.diff(edges), rhs,
                   constants, profile, length, stiffness_scale, pieces)

@@ -265,7 +265,7 @@ MUTANTS = [
       "return p0 + (lam - lam0) * dp", "return p0 - (lam - lam0) * dp", CONTINUATION),
     # ------------------------------------------------------------------ every field within tol (issue 10 §1)
     m("gbs-no-extrapolation", "the reconstruction's midpoint rule without its extrapolation (order 2)",
-      "reconstruction.py", "    x = table[-1]\n", "    x = table[0]\n", FIELDS),
+      "reconstruction.py", "    x, correction = table[-1][:nx],", "    x, correction = table[0][:nx],", FIELDS),
     m("fields-from-polynomials", "planar samples read off the polynomials again", "curves/planar.py",
       "values, slopes = raw.reconstructed(s / L, self.el_rhs, k_hat, *solver.stiffness_data)",
       "values, slopes = raw.states(s / L)", FIELDS),
@@ -286,7 +286,8 @@ MUTANTS = [
     m("ms-no-constant-sensitivity", "the correction ignores the constants' effect on the flows", "estimate.py",
       "        M[i + 1, :, nx:nx + nk] += B[i]\n", "", ESTIMATE, FIELDS),
     m("ms-energy-doubled", "the corrected curve's energy density ϱκ² instead of ½ϱκ²", "estimate.py",
-      "* eq.energy_density(rho, kappa2)))", "* 2 * eq.energy_density(rho, kappa2)))", ESTIMATE, FIELDS),
+      "float(np.sum(energy[list(solver.geometry.tangent_states)]))",
+      "float(2 * np.sum(energy[list(solver.geometry.tangent_states)]))", ESTIMATE, FIELDS),
     m("ms-left-limits-dropped", "the reported curve before each mesh point taken as the mesh-point state",
       "estimate.py", "now = _fields(solver, np.concatenate([starts, ends], axis=1), k)",
       "now = _fields(solver, np.concatenate([starts, x[:, 1:]], axis=1), k)", ESTIMATE, FIELDS),
