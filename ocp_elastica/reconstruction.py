@@ -31,14 +31,12 @@ FRACTIONS = tuple(float(f) for f in sorted({Fraction(m, n) for n in STEPS for m 
 
 
 @lru_cache(maxsize=None)
-def _rhs_function(rhs: Callable, nx: int, nk: int, energy: bool) -> ca.Function:
-    """rhs(x, ϱ̂, k) as an SX Function of one point (called on symbols it inlines the expression graph in C++,
-    far cheaper than rebuilding it in Python at every substep of a step); with ``energy`` of the state
-    (x, w) (2·nx), w' = energy_density(ϱ̂, x'ᵢ²) for every state i."""
+def _rhs_function(rhs: Callable, nx: int, nk: int) -> ca.Function:
+    """rhs(x, ϱ̂, k) of the state (x, w) (2·nx) with w' = energy_density(ϱ̂, x'ᵢ²) for every state i, as an
+    SX Function of one point (called on symbols it inlines the expression graph in C++, far cheaper than
+    rebuilding it in Python at every substep of a step)."""
     x, rho, k = ca.SX.sym("x", nx), ca.SX.sym("rho"), ca.SX.sym("k", nk)
     slope = rhs(x, rho, k)
-    if not energy:
-        return ca.Function("el_rhs", [x, rho, k], [slope])
     w = ca.SX.sym("w", nx)
     return ca.Function("el_rhs_energy", [ca.vertcat(x, w), rho, k], [ca.vertcat(slope, energy_density(rho, slope ** 2))])
 
@@ -54,16 +52,16 @@ def _profile_function(kind: str, n_params: int) -> ca.Function:
 
 @lru_cache(maxsize=None)
 def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: int,
-                   steps: tuple[int, ...] = STEPS, energy: bool = True) -> ca.Function:
+                   steps: tuple[int, ...] = STEPS) -> ca.Function:
     """One Gragg–Bulirsch–Stoer step of x' = rhs(x, ϱ̂, k) from x0 at σ0 over H for one point. Inputs (x0, σ0,
-    H, k, q), outputs (x(σ0 + H), x'(σ0 + H), |last extrapolation correction of x|∞ and, with ``energy``,
+    H, k, q), outputs (x(σ0 + H), x'(σ0 + H), |last extrapolation correction of x|∞,
     w = ∫ energy_density(ϱ̂, x'ᵢ²) dσ over the step for every state i (nx): quadrature states of the same
     step, so of its order, from which the error estimate sums the bending energy ∫½ϱ̂κ̂² of the states that
     carry the tangent). With an analytic profile ``kind``, q = (its parameters, L, ϱ_ref) and ϱ̂(σ) =
     ϱ(Lσ)/ϱ_ref is computed inside; with ``kind`` None, q = ϱ̂ at σ0 + H·FRACTIONS. ``steps``: the midpoint
     substeps of the extrapolation levels (a subset of :data:`STEPS`; order 2·len(steps))."""
     x0, s0, H, k = ca.SX.sym("x0", nx), ca.SX.sym("s0"), ca.SX.sym("H"), ca.SX.sym("k", nk)
-    f = _rhs_function(rhs, nx, nk, energy)
+    f = _rhs_function(rhs, nx, nk)
     needed = sorted({Fraction(m, n) for n in steps for m in range(n + 1)})
     if kind is None:
         q = ca.SX.sym("rho", len(FRACTIONS))
@@ -72,7 +70,7 @@ def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: 
         q = ca.SX.sym("q", n_params + 2)
         profile = _profile_function(kind, n_params)
         rho = {float(t): profile(s0 + float(t) * H, q) for t in needed}
-    z0 = ca.vertcat(x0, ca.SX.zeros(nx)) if energy else x0  # the quadrature states start at 0
+    z0 = ca.vertcat(x0, ca.SX.zeros(nx))  # the quadrature states start at 0
     f0 = f(z0, rho[0.0], k)
     table: list = []
     for j, n in enumerate(steps):
@@ -87,7 +85,7 @@ def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: 
         table = row
     x, correction = table[-1][:nx], ca.mmax(ca.fabs(table[-1][:nx] - table[-2][:nx]))
     return ca.Function("gbs_step", [x0, s0, H, k, q],
-                       [x, f(table[-1], rho[1.0], k)[:nx], correction, *([table[-1][nx:]] if energy else [])])
+                       [x, f(table[-1], rho[1.0], k)[:nx], correction, table[-1][nx:]])
 
 
 def _mapped_inputs(F_of: Callable, left: np.ndarray, H: np.ndarray, nx: int, constants: np.ndarray,
@@ -118,46 +116,74 @@ def reconstruct(edges: np.ndarray, starts: np.ndarray, sigma: np.ndarray, rhs: C
     edges = np.asarray(edges, dtype=float)
     N = len(edges) - 1
     k = np.clip(np.searchsorted(edges, sigma, side="right") - 1, 0, N - 1)
-    return _steps(_step_function, starts[:, k], edges[k], sigma - edges[k], rhs, constants, profile, length,
+    return _steps(starts[:, k], edges[k], sigma - edges[k], rhs, constants, profile, length,
                   stiffness_scale, pieces)[:3]
 
 
-def _steps(function: Callable, x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, constants: np.ndarray,
-           profile: Profile, length: float, stiffness_scale: float, pieces: int) -> tuple:
-    """``pieces`` consecutive steps of ``function(rhs, nx, nk, kind, n_params)`` from the states ``x`` at
-    ``left`` over ``H`` (n points); returns the last step's outputs, with sensitivities (when the function
-    has them) chained over the steps, the extrapolation corrections and the energy quadratures summed."""
+def _steps(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
+           length: float, stiffness_scale: float, pieces: int) -> tuple:
+    """``pieces`` consecutive steps of :func:`_step_function` from the states ``x`` at ``left`` over ``H`` (n
+    points): (the states, their σ-derivatives, the extrapolation corrections and the energy quadratures
+    summed over the steps)."""
     n, constants = len(left), np.asarray(constants, dtype=float)
-    nx, nk = x.shape[0], len(constants)
-    chained, total, energy, sensitivities = None, np.zeros(n), np.zeros((nx, n)), function is _flow_function
+    nx = x.shape[0]
+    total, energy = np.zeros(n), np.zeros((nx, n))
     for j in range(pieces):
         start, h = left + j * H / pieces, H / pieces
-        F, q = _mapped_inputs(lambda *key: function(rhs, *key), start, h, nx, constants, profile, length,
+        F, q = _mapped_inputs(lambda *key: _step_function(rhs, *key), start, h, nx, constants, profile, length,
                               stiffness_scale)
         res = batch(F, n, (3,))(x.T, start, h, constants, q.T)  # rows: points; the constants shared
         x = res[0].T
-        if sensitivities:  # ∂x/∂x0, ∂x/∂k: each point's block, stored column-major in its row
-            A = res[1].reshape(n, nx, nx).transpose(0, 2, 1)
-            B = res[2].reshape(n, nk, nx).transpose(0, 2, 1)
-            chained = (A, B) if chained is None else (A @ chained[0], A @ chained[1] + B)
-            out = [x, *chained]
-        else:
-            total, energy = total + res[2].ravel(), energy + res[3].T
-            out = [x, res[1].T, total, energy]
-    return tuple(out)
+        total, energy = total + res[2].ravel(), energy + res[3].T
+    return x, res[1].T, total, energy
 
 
 @lru_cache(maxsize=None)
-def _flow_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: int) -> ca.Function:
-    """A step of :func:`_step_function` of order 2·len(:data:`SENSITIVITY_STEPS`) with its sensitivities:
-    inputs (x0, σ0, H, k, q), outputs (x(σ0 + H), ∂x/∂x0 (nx × nx), ∂x/∂k (nx × nk)), the derivatives of that
-    discrete step (CasADi AD): a Newton matrix, not the flow itself."""
-    step = _step_function(rhs, nx, nk, kind, n_params, SENSITIVITY_STEPS, False)
-    x0, s0, H, k = ca.SX.sym("x0", nx), ca.SX.sym("s0"), ca.SX.sym("H"), ca.SX.sym("k", nk)
-    q = ca.SX.sym("q", step.size1_in(4))
-    x = step(x0, s0, H, k, q)[0]
-    return ca.Function("gbs_flow", [x0, s0, H, k, q],
-                       [x, ca.densify(ca.jacobian(x, x0)), ca.densify(ca.jacobian(x, k))])
+def _linearised_rhs(rhs: Callable, nx: int, nk: int) -> ca.Function:
+    """(rhs(x, ϱ̂, k), ∂rhs/∂x (nx × nx), ∂rhs/∂k (nx × nk)) as a dense SX Function of one point."""
+    x, rho, k = ca.SX.sym("x", nx), ca.SX.sym("rho"), ca.SX.sym("k", nk)
+    f = rhs(x, rho, k)
+    return ca.Function("el_rhs_linearised", [x, rho, k],
+                       [f, ca.densify(ca.jacobian(f, x)), ca.densify(ca.jacobian(f, k))])
+
+
+def _sensitivity_step(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, constants: np.ndarray,
+                      profile: Profile, length: float, stiffness_scale: float
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One Gragg–Bulirsch–Stoer step of order 2·len(:data:`SENSITIVITY_STEPS`) from the states ``x`` (nx × n)
+    at ``left`` over ``H`` (n each), carried out on the state and its sensitivities together: each midpoint
+    substep x ← x_prev + 2h f(x) is differentiated, S ← S_prev + 2h (∂f/∂x S + [0 | ∂f/∂k]) with S = ∂x/∂(x0, k),
+    and the extrapolation is linear, so (x, ∂x/∂x0 (n × nx × nx), ∂x/∂k (n × nx × nk)) are that discrete step
+    and its exact derivatives (forward-mode differentiation by hand, every substep one batched evaluation of
+    the right-hand side with its Jacobians over all points: nothing to build but that one small Function)."""
+    n, nx, nk, steps = len(left), x.shape[0], len(constants), SENSITIVITY_STEPS
+    g = batch(_linearised_rhs(rhs, nx, nk), n, (2,))
+    fractions = sorted({Fraction(m, s) for s in steps for m in range(s + 1)})
+    rho = profile.evaluate(length * (left[None, :] + np.array([float(t) for t in fractions])[:, None] * H[None, :]))[0]
+    rho = dict(zip(fractions, rho / stiffness_scale))
+
+    def slope(z: np.ndarray, t: Fraction) -> np.ndarray:
+        f, jx, jk = g(z[:, :, 0], rho[t], constants)
+        jx, jk = jx.reshape(n, nx, nx).transpose(0, 2, 1), jk.reshape(n, nk, nx).transpose(0, 2, 1)
+        ds = jx @ z[:, :, 1:]
+        ds[:, :, nx:] += jk
+        return np.concatenate([f[:, :, None], ds], axis=2)
+
+    z0 = np.concatenate([x.T[:, :, None], np.broadcast_to(np.eye(nx, nx + nk), (n, nx, nx + nk))], axis=2)
+    f0 = slope(z0, Fraction(0))
+    table: list = []
+    for j, m in enumerate(steps):
+        h = (H / m)[:, None, None]
+        previous, current = z0, z0 + h * f0
+        for i in range(1, m):
+            previous, current = current, previous + 2 * h * slope(current, Fraction(i, m))
+        row = [0.5 * (current + previous + h * slope(current, Fraction(1)))]
+        for i in range(j):  # Aitken–Neville in h², as in _step_function
+            ratio = (m / steps[j - i - 1]) ** 2
+            row.append(row[i] + (row[i] - table[i]) / (ratio - 1.0))
+        table = row
+    z = table[-1]
+    return z[:, :, 0].T, z[:, :, 1:nx + 1], z[:, :, nx + 1:]
 
 
 def interval_flows(edges: np.ndarray, starts: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
@@ -169,5 +195,12 @@ def interval_flows(edges: np.ndarray, starts: np.ndarray, rhs: Callable, constan
     multiple-shooting Jacobian; without, (Φ, its σ-derivative, the summed extrapolation corrections (N), every
     state's ∫ energy_density(ϱ̂, x'ᵢ²) dσ across each interval (nx × N): see :func:`_step_function`)."""
     edges = np.asarray(edges, dtype=float)
-    return _steps(_flow_function if sensitivities else _step_function, starts, edges[:-1], np.diff(edges), rhs,
-                  constants, profile, length, stiffness_scale, pieces)
+    if not sensitivities:
+        return _steps(starts, edges[:-1], np.diff(edges), rhs, constants, profile, length,
+                      stiffness_scale, pieces)
+    constants, x, chained = np.asarray(constants, dtype=float), starts, None
+    for j in range(pieces):
+        H = np.diff(edges) / pieces
+        x, A, B = _sensitivity_step(x, edges[:-1] + j * H, H, rhs, constants, profile, length, stiffness_scale)
+        chained = (A, B) if chained is None else (A @ chained[0], A @ chained[1] + B)
+    return x, *chained
