@@ -23,7 +23,7 @@ ROOT = HERE.parent.parent
 def run_once(tree: Path, name: str) -> dict:
     """One ``oe.solve`` of the shipped problem ``name`` in a fresh Python process importing ``ocp_elastica``
     from the source tree ``tree``."""
-    env = {**os.environ, "PYTHONPATH": str(tree), "OCP_ELASTICA_CACHE": "off"}
+    env = {**os.environ, "PYTHONPATH": str(tree), "OCP_ELASTICA_CACHE": "off", "PYTHONDONTWRITEBYTECODE": "1"}
     out = subprocess.run([sys.executable, str(HERE), name], env=env, cwd=str(tree), capture_output=True, text=True,
                          check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
