@@ -38,7 +38,8 @@ def _rhs_function(rhs: Callable, nx: int, nk: int) -> ca.Function:
     x, rho, k = ca.SX.sym("x", nx), ca.SX.sym("rho"), ca.SX.sym("k", nk)
     slope = rhs(x, rho, k)
     w = ca.SX.sym("w", nx)
-    return ca.Function("el_rhs_energy", [ca.vertcat(x, w), rho, k], [ca.vertcat(slope, energy_density(rho, slope ** 2))])
+    return ca.Function("el_rhs_energy", [ca.vertcat(x, w), rho, k],
+                       [ca.vertcat(slope, energy_density(rho, slope ** 2))])
 
 
 @lru_cache(maxsize=None)

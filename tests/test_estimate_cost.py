@@ -33,8 +33,9 @@ def test_estimate_cost_benchmark(capsys):
             " / ".join(fmt.format(g[key]) for g in got)
             for key, fmt in (("total", "{:.3f}"), ("estimate", "{:.3f}"), ("share", "{:.0%}"))) + " |")
     shares = sorted(figures[(name, ROOT)]["share"] for name in names)
-    rows.append(f"\nnow: {sum(s <= 0.2 for s in shares)} of {len(shares)} within 20 %, median {shares[len(shares) // 2]:.0%}, "
-                f"at most {shares[-1]:.0%}; load average {os.getloadavg()[0]:.1f}")
+    rows.append(f"\nnow: {sum(s <= 0.2 for s in shares)} of {len(shares)} within 20 %, "
+                f"median {shares[len(shares) // 2]:.0%}, at most {shares[-1]:.0%}; "
+                f"load average {os.getloadavg()[0]:.1f}")
     with capsys.disabled():
         print("\n" + "\n".join(rows))
     assert all(figures[(name, ROOT)]["status"] == "solved" for name in names)
