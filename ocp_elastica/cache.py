@@ -54,7 +54,7 @@ MEMORY_ENTRIES = 8
 """Solvers kept in memory per process (least recently used dropped first): a 3-D solver of 256 intervals
 holds a few hundred MB."""
 
-_memory: OrderedDict[str, ca.Function] = OrderedDict()
+_memory: OrderedDict[tuple[int, str], ca.Function] = OrderedDict()  # by (thread, key): see cached_nlpsol
 _lock = threading.Lock()
 
 
@@ -134,14 +134,17 @@ def cached_nlpsol(name: str, nlp: dict, options: dict, directory: Path | None, *
     "source": "memory" | "disk" | "built"}``: ``path`` is the entry's file (None when nothing is on disk),
     ``seconds`` the time spent here (key + load, or key + build + save). Never raises for cache trouble
     (unreadable, corrupt or foreign files, unwritable directory); errors of ``ca.nlpsol`` itself propagate.
-    A solver from memory is the same Function object as before: do not call it from two threads at once."""
+    A solver from memory is the same Function object as one returned before in the same thread, never in
+    another: one Ipopt Function called from two threads at once crashes the process (its memory is shared),
+    so threads solving problems of one structure each build (or load) their own."""
     t0 = time.perf_counter()
     key = cache_key(name, nlp, options, plugin)
     expected = _shape(nlp)
+    slot = (threading.get_ident(), key)
     with _lock:
-        solver = _memory.get(key)
+        solver = _memory.get(slot)
         if solver is not None:
-            _memory.move_to_end(key)
+            _memory.move_to_end(slot)
     directory = Path(directory) if directory is not None else None
     path = directory / f"{key}{SUFFIX}" if directory is not None else None
     if solver is not None:
@@ -150,12 +153,12 @@ def cached_nlpsol(name: str, nlp: dict, options: dict, directory: Path | None, *
     if path is not None:
         solver = _load(path, key, name, expected)
         if solver is not None:
-            _remember(key, solver)
+            _remember(slot, solver)
             return solver, _info(True, key, path, t0, "disk")
     t_build = time.perf_counter()
     solver = ca.nlpsol(name, plugin, nlp, options)
     build_seconds = time.perf_counter() - t_build
-    _remember(key, solver)
+    _remember(slot, solver)
     threshold = MIN_BUILD_SECONDS if min_build_seconds is None else min_build_seconds
     stored = None
     if directory is not None and build_seconds >= threshold:
@@ -169,10 +172,10 @@ def _info(hit: bool, key: str, path: Path | None, t0: float, source: str) -> dic
             "seconds": time.perf_counter() - t0, "source": source}
 
 
-def _remember(key: str, solver: ca.Function) -> None:
+def _remember(slot: tuple[int, str], solver: ca.Function) -> None:
     with _lock:
-        _memory[key] = solver
-        _memory.move_to_end(key)
+        _memory[slot] = solver
+        _memory.move_to_end(slot)
         while len(_memory) > MEMORY_ENTRIES:
             _memory.popitem(last=False)
 

@@ -6,6 +6,7 @@ Used by the shooting initial guess and by the certificate; the right-hand sides 
 
 from __future__ import annotations
 
+import threading
 from functools import lru_cache
 from typing import Callable
 
@@ -31,7 +32,8 @@ def integrate(rhs: Callable, nx: int, profile: Profile, constants: np.ndarray, x
     if profile.kind == "table":
         F, q = _integrator(rhs, nx, len(constants), profile, tuple(grid), rtol, atol), []
     else:
-        F = _shared_integrator(rhs, nx, len(constants), profile.kind, len(profile.params), tuple(grid), rtol, atol)
+        F = _shared_integrator(rhs, nx, len(constants), profile.kind, len(profile.params), tuple(grid), rtol, atol,
+                               threading.get_ident())
         q = list(profile.params)
     if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(constants))):
         raise RuntimeError("non-finite initial state or constants")
@@ -59,6 +61,7 @@ def _integrator(rhs: Callable, nx: int, nk: int, profile: Profile, grid: tuple, 
 
 @lru_cache(maxsize=64)
 def _shared_integrator(rhs: Callable, nx: int, nk: int, kind: str, n_params: int, grid: tuple, rtol: float,
-                       atol: float) -> ca.Function:
-    """:func:`_integrator` of an analytic profile ``kind``, its parameters an input."""
+                       atol: float, thread: int) -> ca.Function:
+    """:func:`_integrator` of an analytic profile ``kind``, its parameters an input; one per ``thread`` (its
+    ident): a cvodes Function called from two threads at once crashes the process (its memory is shared)."""
     return _integrator(rhs, nx, nk, Profile(kind, (0.0,) * n_params), grid, rtol, atol, n_params)
