@@ -50,6 +50,7 @@ BIFURCATION = "tests/test_bifurcation.py"
 FIELDS = "tests/test_field_accuracy.py"
 DESCENT = "tests/test_descent.py"
 ESTIMATE = "tests/test_accuracy.py"
+THREADS = "tests/test_threads.py"
 
 MUTANTS = [
     # ------------------------------------------------------------------ the paper's equations
@@ -314,6 +315,11 @@ MUTANTS = [
       'timing = {**sol.solver, "build_seconds": sol.solver["build_seconds"],', DESCENT),
     m("descent-on-families", "closed curves of constant ϱ descend too (the coarse NLP is degenerate)", "descent.py",
       "and not (problem.closed and problem.stiffness[\"profile\"] == \"constant\"))", ")", DESCENT),
+    m("solver-cache-shared-by-threads", "threads get the same Ipopt Function from the in-memory solver cache",
+      "cache.py", "slot = (threading.get_ident(), key)", "slot = (0, key)", THREADS),
+    m("integrator-shared-by-threads", "threads call the same cvodes integrator", "integrate.py",
+      "tuple(grid), rtol, atol,\n                               threading.get_ident())",
+      "tuple(grid), rtol, atol,\n                               0)", THREADS),
 ]
 
 
