@@ -55,3 +55,44 @@ def test_concurrent_solves_in_threads_match_serial_solves():
         np.testing.assert_allclose(threaded, serial, rtol=1e-12, atol=0)
         # and the closed form (NOTES.md), to the accuracy the certificate promises at this tolerance
         np.testing.assert_allclose(serial, exact_energy(a), rtol=1e-9)
+
+
+INTEGRATE = textwrap.dedent("""
+    import json, sys, threading
+    import numpy as np
+    from ocp_elastica import equations as eq
+    from ocp_elastica.integrate import integrate
+    from ocp_elastica.stiffness import Profile
+
+    threads, rounds = int(sys.argv[1]), int(sys.argv[2])
+    grid = np.linspace(0.0, 12.0, 400)
+    cases = [(Profile("sinusoid", (0.3 + 0.1 * i, 1.5, 0.0, 1.0)), np.array([0.2 * i, 0.1, 0.5 + 0.1 * i]))
+             for i in range(threads)]
+    run = lambda i: integrate(eq.planar_el_rhs_packed, 3, cases[i][0], cases[i][1], np.zeros(3), grid)
+    serial = [run(i) for i in range(threads)]  # builds the integrator the threads would share
+    differ = [0] * threads  # rounds whose curve is not the serial one, or that raised (cvodes failed)
+
+    def work(i):
+        for _ in range(rounds):
+            try:
+                differ[i] += int(not np.array_equal(run(i), serial[i]))
+            except RuntimeError:
+                differ[i] += 1
+
+    workers = [threading.Thread(target=work, args=(i,)) for i in range(threads)]
+    for t in workers:
+        t.start()
+    for t in workers:
+        t.join()
+    print(json.dumps(differ))
+""")
+
+
+def test_integrations_in_threads_give_each_thread_its_own_answer():
+    # the certificate's cvodes integrators are kept per right-hand side, profile kind and grid: threads that
+    # shared one crashed the process, got another thread's curve or a cvodes failure
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "OCP_ELASTICA_CACHE": "off"}
+    r = subprocess.run([sys.executable, "-c", INTEGRATE, str(THREADS), "150"], env=env, capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, f"exit {r.returncode} (a negative one is the signal that killed it)\n{r.stderr[-3000:]}"
+    assert json.loads(r.stdout.strip().splitlines()[-1]) == [0] * THREADS  # bit for bit the serial integration
