@@ -469,8 +469,8 @@ _DASK_LOCK = threading.Lock()  # one task at a time in a worker process (see _da
 
 def _dask_chunk(base: dict, source: str, items: list[dict]) -> list[tuple[dict, Solution | None]]:
     """A Dask task: solve ``items`` in order (plain dicts in, rows and solutions out). The tasks of one worker
-    process run one at a time, whatever its thread count: solves in concurrent threads of one process crash it
-    (CasADi Functions shared between the solves are built and evaluated concurrently)."""
+    process run one at a time, whatever its thread count: concurrent solves are safe (solvers and integrators
+    are kept per thread) but, on a worker's cores, no faster (README, Sweeps)."""
     with _DASK_LOCK:
         _limit_threads()
         solver = _DASK_STATE.get(threading.get_ident())

@@ -264,8 +264,8 @@ def test_dask_local_cluster_runs_the_sweep(tmp_path):
 
 
 def test_a_dask_worker_with_several_threads_solves_its_tasks_one_at_a_time(tmp_path):
-    # a worker started with the default thread count runs tasks in concurrent threads of one process; solves
-    # there crashed the process (shared CasADi Functions), so the tasks of a process take turns
+    # a worker started with the default thread count runs tasks in concurrent threads of one process; the tasks
+    # of a process take turns (solves there once crashed the process: Ipopt and cvodes Functions shared)
     distributed = pytest.importorskip("dask.distributed")
     p = oe.load_problem(PLANAR)
     vary = ["stiffness.amplitude=0.2:0.9:12"]
