@@ -10,10 +10,15 @@ import os
 import subprocess
 import sys
 import textwrap
+import threading
 
+import casadi as ca
 import numpy as np
 
 from conftest import PROBLEMS, ROOT
+from ocp_elastica import cache, integrate
+from ocp_elastica import equations as eq
+from ocp_elastica.stiffness import Profile
 from test_sweep import exact_energy
 
 THREADS = 4
@@ -61,6 +66,7 @@ INTEGRATE = textwrap.dedent("""
     import json, sys, threading
     import numpy as np
     from ocp_elastica import equations as eq
+from ocp_elastica.stiffness import Profile
     from ocp_elastica.integrate import integrate
     from ocp_elastica.stiffness import Profile
 
@@ -96,3 +102,40 @@ def test_integrations_in_threads_give_each_thread_its_own_answer():
                        text=True, timeout=120)
     assert r.returncode == 0, f"exit {r.returncode} (a negative one is the signal that killed it)\n{r.stderr[-3000:]}"
     assert json.loads(r.stdout.strip().splitlines()[-1]) == [0] * THREADS  # bit for bit the serial integration
+
+
+def _in_thread(call):
+    """``call()`` run in a new thread; its result."""
+    out = []
+    worker = threading.Thread(target=lambda: out.append(call()))
+    worker.start()
+    worker.join()
+    return out[0]
+
+
+def test_a_solver_from_memory_is_never_another_threads():
+    x = ca.MX.sym("x", 2)
+    nlp = {"x": x, "f": ca.sumsqr(x - 1)}
+    options = {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes"}}
+    cache.clear_memory()
+    try:
+        mine, _ = cache.cached_nlpsol("threads", nlp, options, None)
+        again, info = cache.cached_nlpsol("threads", nlp, options, None)
+        theirs, their_info = _in_thread(lambda: cache.cached_nlpsol("threads", nlp, options, None))
+    finally:
+        cache.clear_memory()
+    assert again is mine and info["source"] == "memory"
+    assert theirs is not mine and their_info["source"] == "built"
+
+
+def test_an_integrator_is_never_shared_between_threads():
+    grid = np.linspace(0.0, 1.0, 7)  # a grid of its own: no other test's integrator
+    profile, k = Profile("sinusoid", (0.3, 1.5, 0.0, 1.0)), np.array([0.1, 0.2, 0.5])
+    run = lambda: integrate.integrate(eq.planar_el_rhs_packed, 3, profile, k, np.zeros(3), grid)
+    built = lambda: integrate._shared_integrator.cache_info().misses
+    before = built()
+    first = run()
+    np.testing.assert_array_equal(run(), first)
+    assert built() == before + 1  # the thread's second integration reuses its integrator
+    np.testing.assert_array_equal(_in_thread(run), first)
+    assert built() == before + 2  # another thread builds its own
