@@ -66,7 +66,6 @@ INTEGRATE = textwrap.dedent("""
     import json, sys, threading
     import numpy as np
     from ocp_elastica import equations as eq
-from ocp_elastica.stiffness import Profile
     from ocp_elastica.integrate import integrate
     from ocp_elastica.stiffness import Profile
 
