@@ -30,7 +30,7 @@ import numpy as np
 
 from . import equations as eq
 from .curves.modes import STATIONARY
-from .reconstruction import interval_flows
+from .reconstruction import chained, interval_flows
 from .stiffness import reference_stiffness
 
 CONTRACTION = 0.25  # ‖F(x + δ)‖ / ‖F(x)‖ above which the linearisation is not trusted
@@ -167,8 +167,9 @@ def estimate(solver, sol) -> dict[str, float] | None:
     starts = raw.interval_starts()
     x = np.concatenate([starts, raw.xe[:, None]], axis=1)
     # the reported curve at both sides of every mesh point: its state there, and (from the left) the
-    # reconstruction across the interval before it — one integrator step, as the samples are made
-    ends = interval_flows(solver.mesh, starts, solver.geometry.el_rhs, k, *solver.stiffness_data, 1, False)[0]
+    # reconstruction across the interval before it — chained through the certificate grid, as the samples are made
+    fractions = np.append(solver.grid.certificate_fractions(), 1.0)
+    ends = chained(solver.mesh, starts, fractions, solver.geometry.el_rhs, k, *solver.stiffness_data)[0][:, :, -1]
     now = _fields(solver, np.concatenate([starts, ends], axis=1), k)
     corrected = _fields(solver, np.concatenate([x[:, :-1], x[:, 1:]], axis=1) + np.concatenate([dx[:, :-1], dx[:, 1:]],
                                                                                                  axis=1), k + dk)

@@ -68,10 +68,14 @@ class Mesh:
         k = np.clip(np.searchsorted(self.edges, sigma, side="right") - 1, 0, self.N - 1)
         return k, (sigma - self.edges[k]) / (self.edges[k + 1] - self.edges[k])
 
+    def certificate_fractions(self) -> np.ndarray:
+        """The local coordinates j/(d + 1), j = 0 … d, of the certificate grid on every interval."""
+        return np.linspace(0.0, 1.0, self.scheme.degree + 2)[:-1]
+
     def certificate_grid(self) -> np.ndarray:
         """σ where the certificate compares the collocation curve with its re-integration: d + 2 equally spaced
         points on every mesh interval (its edges included)."""
-        return np.append(self.points_at(np.linspace(0.0, 1.0, self.scheme.degree + 2)[:-1]), 1.0)
+        return np.append(self.points_at(self.certificate_fractions()), 1.0)
 
     def defect_points(self) -> np.ndarray:
         """σ halfway between consecutive nodes (and between the last node and the interval's end) of every

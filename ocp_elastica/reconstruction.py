@@ -27,16 +27,19 @@ from .stiffness import Profile
 
 STEPS = (2, 4, 6, 8, 10, 12)  # midpoint substeps of the extrapolation levels: order 12
 SENSITIVITY_STEPS = (2, 4, 6)  # order 6: the sensitivities of a Newton step need not be as accurate as the flow
+DENSE_STEPS = (2, 4, 6, 8)  # order 8 over at most h/(d + 1), from the nearest certificate-grid point: see reconstruct
 FRACTIONS = tuple(float(f) for f in sorted({Fraction(m, n) for n in STEPS for m in range(n + 1)}))
 
 
 @lru_cache(maxsize=None)
-def _rhs_function(rhs: Callable, nx: int, nk: int) -> ca.Function:
-    """rhs(x, ϱ̂, k) of the state (x, w) (2·nx) with w' = energy_density(ϱ̂, x'ᵢ²) for every state i, as an
-    SX Function of one point (called on symbols it inlines the expression graph in C++, far cheaper than
-    rebuilding it in Python at every substep of a step)."""
+def _rhs_function(rhs: Callable, nx: int, nk: int, quadratures: bool = True) -> ca.Function:
+    """rhs(x, ϱ̂, k) of the state (x, w) (2·nx) with w' = energy_density(ϱ̂, x'ᵢ²) for every state i (without
+    ``quadratures``: of x alone), as an SX Function of one point (called on symbols it inlines the expression
+    graph in C++, far cheaper than rebuilding it in Python at every substep of a step)."""
     x, rho, k = ca.SX.sym("x", nx), ca.SX.sym("rho"), ca.SX.sym("k", nk)
     slope = rhs(x, rho, k)
+    if not quadratures:
+        return ca.Function("el_rhs", [x, rho, k], [slope])
     w = ca.SX.sym("w", nx)
     return ca.Function("el_rhs_energy", [ca.vertcat(x, w), rho, k],
                        [ca.vertcat(slope, energy_density(rho, slope ** 2))])
@@ -53,16 +56,18 @@ def _profile_function(kind: str, n_params: int) -> ca.Function:
 
 @lru_cache(maxsize=None)
 def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: int,
-                   steps: tuple[int, ...] = STEPS) -> ca.Function:
+                   steps: tuple[int, ...] = STEPS, quadratures: bool = True) -> ca.Function:
     """One Gragg–Bulirsch–Stoer step of x' = rhs(x, ϱ̂, k) from x0 at σ0 over H for one point. Inputs (x0, σ0,
     H, k, q), outputs (x(σ0 + H), x'(σ0 + H), |last extrapolation correction of x|∞,
     w = ∫ energy_density(ϱ̂, x'ᵢ²) dσ over the step for every state i (nx): quadrature states of the same
     step, so of its order, from which the error estimate sums the bending energy ∫½ϱ̂κ̂² of the states that
     carry the tangent). With an analytic profile ``kind``, q = (its parameters, L, ϱ_ref) and ϱ̂(σ) =
     ϱ(Lσ)/ϱ_ref is computed inside; with ``kind`` None, q = ϱ̂ at σ0 + H·FRACTIONS. ``steps``: the midpoint
-    substeps of the extrapolation levels (a subset of :data:`STEPS`; order 2·len(steps))."""
+    substeps of the extrapolation levels (a subset of :data:`STEPS`; order 2·len(steps)); without
+    ``quadratures`` the step carries x alone (about 40 % fewer operations) and w is empty (0 × 1)."""
     x0, s0, H, k = ca.SX.sym("x0", nx), ca.SX.sym("s0"), ca.SX.sym("H"), ca.SX.sym("k", nk)
-    f = _rhs_function(rhs, nx, nk)
+    nw = nx if quadratures else 0
+    f = _rhs_function(rhs, nx, nk, quadratures)
     needed = sorted({Fraction(m, n) for n in steps for m in range(n + 1)})
     if kind is None:
         q = ca.SX.sym("rho", len(FRACTIONS))
@@ -71,7 +76,7 @@ def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: 
         q = ca.SX.sym("q", n_params + 2)
         profile = _profile_function(kind, n_params)
         rho = {float(t): profile(s0 + float(t) * H, q) for t in needed}
-    z0 = ca.vertcat(x0, ca.SX.zeros(nx))  # the quadrature states start at 0
+    z0 = ca.vertcat(x0, ca.SX.zeros(nw))  # the quadrature states start at 0
     f0 = f(z0, rho[0.0], k)
     table: list = []
     for j, n in enumerate(steps):
@@ -86,7 +91,8 @@ def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: 
         table = row
     x, correction = table[-1][:nx], ca.mmax(ca.fabs(table[-1][:nx] - table[-2][:nx]))
     return ca.Function("gbs_step", [x0, s0, H, k, q],
-                       [x, f(table[-1], rho[1.0], k)[:nx], correction, table[-1][nx:]])
+                       [x, f(table[-1], rho[1.0], k)[:nx], correction,
+                        table[-1][nx:] if quadratures else ca.SX(0, 1)])
 
 
 def _mapped_inputs(F_of: Callable, left: np.ndarray, H: np.ndarray, nx: int, constants: np.ndarray,
@@ -103,14 +109,18 @@ def _mapped_inputs(F_of: Callable, left: np.ndarray, H: np.ndarray, nx: int, con
 
 
 def reconstruct(edges: np.ndarray, starts: np.ndarray, sigma: np.ndarray, rhs: Callable, constants: np.ndarray,
-                profile: Profile, length: float, stiffness_scale: float, pieces: int = 1
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                profile: Profile, length: float, stiffness_scale: float, pieces: int = 1,
+                steps: tuple[int, ...] = STEPS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The Euler–Lagrange states at ``sigma`` integrated from the left edge of each point's interval.
 
     ``edges``: the mesh (σ, N + 1 values); ``starts``: the scaled states at the left edges (nx × N);
     ``rhs(state, ϱ̂, k)``: the packed Euler–Lagrange right-hand side of :mod:`ocp_elastica.equations`;
     ``constants``: the packed scaled constants k; ϱ̂(σ) = ϱ(Lσ)/ϱ_ref from ``profile``, ``length`` L and
-    ``stiffness_scale`` ϱ_ref; ``pieces`` equal steps from the edge to each point (the reported fields: one).
+    ``stiffness_scale`` ϱ_ref; ``pieces`` equal steps from the edge to each point (the reported fields: one);
+    ``steps``: the extrapolation levels (order 2·len(steps)). The "edges" need not be a mesh: the output samples
+    are integrated with :data:`DENSE_STEPS` from the reconstructed states on the certificate grid (d + 2 points
+    per interval, so over at most h/(d + 1): an order-8 step there is as accurate as the order-12 step over h,
+    tests/test_field_accuracy.py, at a third of the operations).
     Returns (states (nx × n), their σ-derivatives f(x, ϱ̂, k) (nx × n), the size of the integrator's last
     extrapolation correction per point (n), a bound of its error)."""
     sigma = np.atleast_1d(np.asarray(sigma, dtype=float))
@@ -118,24 +128,50 @@ def reconstruct(edges: np.ndarray, starts: np.ndarray, sigma: np.ndarray, rhs: C
     N = len(edges) - 1
     k = np.clip(np.searchsorted(edges, sigma, side="right") - 1, 0, N - 1)
     return _steps(starts[:, k], edges[k], sigma - edges[k], rhs, constants, profile, length,
-                  stiffness_scale, pieces)[:3]
+                  stiffness_scale, pieces, steps, quadratures=False)[:3]
+
+
+def chained(edges: np.ndarray, starts: np.ndarray, fractions: np.ndarray, rhs: Callable, constants: np.ndarray,
+            profile: Profile, length: float, stiffness_scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """The Euler–Lagrange states and their σ-derivatives (each nx × N × m) at σ_k + t_j h_k on every interval k
+    of the mesh ``edges`` for the local coordinates ``fractions`` 0 = t_0 < t_1 < … < t_{m−1} ≤ 1: t_0 is the
+    interval's start state (``starts``, nx × N), each next point one step of order 8 (:data:`DENSE_STEPS`) from
+    the previous one, all intervals at once (other arguments as :func:`reconstruct`). On the certificate grid
+    (t_j = j/(d + 1)) the steps are h/(d + 1) long: a tenth of the operations of an order-12 step over h
+    from the edge per point, and more accurate on a curve that bends fast across an interval (measured on
+    paper_3d_right_stationary, 48 × 8: 2e-11 against 1.8e-9, tests/test_field_accuracy.py)."""
+    edges, fractions = np.asarray(edges, dtype=float), np.asarray(fractions, dtype=float)
+    left, h = edges[:-1], np.diff(edges)
+    nx, N = starts.shape
+    rho = profile.evaluate(length * left)[0] / stiffness_scale
+    slope = batch(_rhs_function(rhs, nx, len(constants), False), N, (2,))(starts.T, rho, constants)[0].T
+    values, slopes = [starts], [slope]
+    for j in range(1, len(fractions)):
+        x, dx, _, _ = _steps(values[-1], left + fractions[j - 1] * h, (fractions[j] - fractions[j - 1]) * h, rhs,
+                             constants, profile, length, stiffness_scale, 1, DENSE_STEPS, quadratures=False)
+        values.append(x)
+        slopes.append(dx)
+    return np.stack(values, axis=2), np.stack(slopes, axis=2)
 
 
 def _steps(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
-           length: float, stiffness_scale: float, pieces: int) -> tuple:
-    """``pieces`` consecutive steps of :func:`_step_function` from the states ``x`` at ``left`` over ``H`` (n
-    points): (the states, their σ-derivatives, the extrapolation corrections and the energy quadratures
-    summed over the steps)."""
+           length: float, stiffness_scale: float, pieces: int, steps: tuple[int, ...] = STEPS,
+           quadratures: bool = True) -> tuple:
+    """``pieces`` consecutive steps of :func:`_step_function` (levels ``steps``) from the states ``x`` at
+    ``left`` over ``H`` (n points): (the states, their σ-derivatives, the extrapolation corrections and the
+    energy quadratures summed over the steps; zero without ``quadratures``)."""
     n, constants = len(left), np.asarray(constants, dtype=float)
     nx = x.shape[0]
     total, energy = np.zeros(n), np.zeros((nx, n))
     for j in range(pieces):
         start, h = left + j * H / pieces, H / pieces
-        F, q = _mapped_inputs(lambda *key: _step_function(rhs, *key), start, h, nx, constants, profile, length,
-                              stiffness_scale)
+        F, q = _mapped_inputs(lambda *key: _step_function(rhs, *key, steps, quadratures), start, h, nx, constants,
+                              profile, length, stiffness_scale)
         res = batch(F, n, (3,))(x.T, start, h, constants, q.T)  # rows: points; the constants shared
         x = res[0].T
-        total, energy = total + res[2].ravel(), energy + res[3].T
+        total = total + res[2].ravel()
+        if quadratures:
+            energy = energy + res[3].T
     return x, res[1].T, total, energy
 
 

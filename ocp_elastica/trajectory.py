@@ -16,7 +16,7 @@ import numpy as np
 
 from .collocation import lagrange_basis
 from .mesh import Mesh
-from .reconstruction import reconstruct
+from .reconstruction import DENSE_STEPS, chained, reconstruct
 from .stiffness import Profile
 
 
@@ -66,17 +66,39 @@ class Trajectory:
         return self.X[:, ::self.mesh.scheme.degree + 1]
 
     def reconstructed(self, sigma: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
-                      length: float, stiffness_scale: float, starts: np.ndarray | None = None
-                      ) -> tuple[np.ndarray, np.ndarray]:
+                      length: float, stiffness_scale: float, starts: np.ndarray | None = None,
+                      via: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The states and their σ-derivatives (nx × n) at ``sigma`` from the Euler–Lagrange ODE
         ``rhs(x, ϱ̂, k)`` (packed, scaled; ``constants`` k; ϱ̂ = ϱ(Lσ)/ϱ_ref from ``profile``, ``length``,
         ``stiffness_scale``) integrated from the left edge of each point's interval
         (:func:`~ocp_elastica.reconstruction.reconstruct`): accurate to the order of the mesh points, not of the
         polynomials' interior. ``starts`` (the ODE's states at the left edges) default to
-        :meth:`interval_starts`."""
+        :meth:`interval_starts`. ``via`` = (σ of a finer grid with the edges among its points, e.g. the
+        certificate grid, the states reconstructed there (nx × its length)): each point integrated from the
+        nearest grid point on its left instead, at order 8 (:data:`~ocp_elastica.reconstruction.DENSE_STEPS`)."""
+        if via is not None:
+            values, slopes, _ = reconstruct(via[0], via[1], sigma, rhs, constants, profile, length, stiffness_scale,
+                                            steps=DENSE_STEPS)
+            return values, slopes
         values, slopes, _ = reconstruct(self.mesh.edges, self.interval_starts() if starts is None else starts,
                                         sigma, rhs, constants, profile, length, stiffness_scale)
         return values, slopes
+
+    def certificate_states(self, rhs: Callable, constants: np.ndarray, profile: Profile, length: float,
+                           stiffness_scale: float, starts: np.ndarray | None = None
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(σ of the certificate grid (:meth:`Mesh.certificate_grid`), the reconstructed states there and their
+        σ-derivatives (nx × its length)): on every interval from its left edge's state (``starts``, default
+        :meth:`interval_starts`) by chained short steps (:func:`~ocp_elastica.reconstruction.chained`), σ = 1 one
+        step more from the last interval's last point (arguments as :meth:`reconstructed`)."""
+        mesh = self.mesh
+        values, slopes = chained(mesh.edges, self.interval_starts() if starts is None else starts,
+                                 mesh.certificate_fractions(), rhs, constants, profile, length, stiffness_scale)
+        values, slopes = (v.reshape(v.shape[0], -1) for v in (values, slopes))
+        sigma = mesh.certificate_grid()
+        end, end_slope, _ = reconstruct(sigma[-2:], values[:, -1:], sigma[-1:], rhs, constants, profile, length,
+                                        stiffness_scale, steps=DENSE_STEPS)
+        return sigma, np.hstack([values, end]), np.hstack([slopes, end_slope])
 
     def controls(self, sigma: np.ndarray) -> np.ndarray:
         """The controls interpolated (degree d − 1 through the collocation points of their interval) at ``sigma``."""

@@ -228,12 +228,14 @@ def test_the_halved_mesh_fallback_is_honest(monkeypatch, tol):
         assert honest(sol.error_estimate[field], value), (field, sol.error_estimate[field], value)
 
 
-@pytest.mark.parametrize("name,intervals", [("paper_3d_right_stationary", 24), ("rod3d_free_tangent", 4),
+@pytest.mark.parametrize("name,intervals", [("paper_3d_right_stationary", 20), ("rod3d_free_tangent", 4),
                                             ("pinned_pinned", 3)])
 def test_single_mesh_estimate_against_a_refined_solve(name, intervals):
     # truth by refinement: the solve on a mesh 4× finer (its error is 4^(2d) ≈ 1e7 times smaller) gives the
     # error of the coarse solve's mesh points, constants and energy; the estimate must be honest for each
-    # (3-D closed with a rotation gauge, 3-D open with a free tangent, 2-D pinned–pinned)
+    # (3-D closed with a rotation gauge, 3-D open with a free tangent, 2-D pinned–pinned). The 3-D curve on 20
+    # intervals: position error 1.8e-9 (on 24, 5e-11 since the samples are chained through the certificate grid;
+    # 4.5e-8 before, the error of one order-12 step across an interval that turns T by ~2 rad)
     from ocp_elastica import estimate
     base = oe.load_problem(refinement_root() / "problems" / f"{name}.toml").replace(solver__refine=False)
     coarse, fine = (refinement.Solver(base.replace(solver__intervals=n)) for n in (intervals, 4 * intervals))
@@ -302,10 +304,18 @@ def test_an_estimate_at_its_rounding_floor_stops_the_refinement_with_advice(monk
 
 
 def test_tol_1e_11_from_degree_9_stops_at_the_floor_of_the_force_instead_of_running_to_the_cap():
-    # the 3-D polish from 56 × 9: the estimate of a stays at ≈ 1e-11 of ϱ_ref/L² from 80 intervals on (the
-    # rounding floor of the linearised correction at degree 9), which no mesh lowers; before, the refinement
-    # went on to 900 intervals and then refused the 1,800-interval mesh
+    # the 3-D polish from 56 × 9: the estimate of a is ≈ 1e-11 of ϱ_ref/L² (the rounding floor of the linearised
+    # correction at degree 9), which no mesh lowers; before, the refinement went on to 900 intervals and then
+    # refused the 1,800-interval mesh. With the samples chained through the certificate grid (their error no
+    # longer that of one step across an interval) 68 intervals meet it (a: estimate 6.3e-12, 1.0e-11 from a
+    # 160 × 9 solve, itself at that floor; before: 56 → 80 → 101 → 118, "stopped decreasing" at 1.1e-11)
     sol = oe.solve(problem("paper_3d_right_stationary", solver__tol=1e-11, solver__intervals=56,
                            solver__degree=9))
-    assert sol.status == "not_converged" and "stopped decreasing" in sol.message, sol.message
+    assert sol.status == "solved" or (sol.status == "not_converged" and "stopped decreasing" in sol.message), \
+        sol.message
     assert sol.mesh["intervals"] <= 200
+    ref = oe.solve(problem("paper_3d_right_stationary", solver__tol=1e-9, solver__intervals=160, solver__degree=9,
+                           solver__refine=False))
+    scale = sol.collocation["stiffness_scale"] / sol.length ** 2  # ϱ_ref/L²
+    true_a = np.linalg.norm(np.asarray(sol.multipliers["a"]) - np.asarray(ref.multipliers["a"])) / scale
+    assert true_a <= 3e-11 and true_a / 3 <= sol.error_estimate["a"]  # at the floor: within 3× of it

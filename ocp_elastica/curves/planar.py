@@ -204,13 +204,13 @@ class Planar(GeometryBase):
         a_hat, c_hat = self.constants(solver, raw)
         a, c = a_hat * sc.stiffness / L ** 2, c_hat * sc.stiffness / L
         k_hat = np.array([a_hat[0], a_hat[1], c_hat])
-        # every field from the superconvergent reconstruction (κ from the Hafner theorem itself), not the polynomials
-        values, slopes = raw.reconstructed(s / L, self.el_rhs, k_hat, *solver.stiffness_data)
+        # every field from the superconvergent reconstruction (κ from the Hafner theorem itself), not the polynomials:
+        # on the certificate grid chained from the mesh points, at the samples from the nearest grid point on the left
+        sigma, at, at_slopes = raw.certificate_states(self.el_rhs, k_hat, *solver.stiffness_data)
+        values, slopes = raw.reconstructed(s / L, self.el_rhs, k_hat, *solver.stiffness_data, via=(sigma, at))
         position, tangent, curvature = self.curve(values, slopes, L)
         rho_s, drho_s = solver.profile.evaluate(s)
         lam = eq.pointwise(eq.planar_lambda, rho_s, curvature, np.broadcast_to(a, (len(s), 2)), tangent).ravel()
-        sigma = solver.grid.certificate_grid()
-        at, at_slopes = raw.reconstructed(sigma, self.el_rhs, k_hat, *solver.stiffness_data)
         at_curve = self.curve(at, at_slopes, L)
         at_lam = eq.pointwise(eq.planar_lambda, solver.profile.evaluate(L * sigma)[0], at_curve[2],
                               np.broadcast_to(a, (len(sigma), 2)), at_curve[1]).ravel()

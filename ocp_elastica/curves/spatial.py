@@ -31,18 +31,19 @@ def _framed(problem: Problem) -> bool:
     return problem.curve["holonomy"] is not None
 
 
-def _certificate(geometry, solver, raw: Trajectory, constants: tuple, samples: tuple) -> tuple[Certificate, float]:
+def _certificate(geometry, solver, raw: Trajectory, constants: tuple, samples: tuple,
+                 grid: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[Certificate, float]:
     """(certificate with its necessary-condition check, holonomy) of a solved trajectory; ``constants`` = (a, b,
-    μ, k̂ the packed scaled constants), ``samples`` = (ϱ, γ, T, T', U) at the output samples. The certificate
-    compares the superconvergent reconstruction on its own grid with the cvodes re-integration. The holonomy is
-    the model's U(L) when it carries the frame, else the certificate's transported one."""
+    μ, k̂ the packed scaled constants), ``samples`` = (ϱ, γ, T, T', U) at the output samples, ``grid`` = (σ of
+    the certificate grid, the reconstructed states there and their σ-derivatives). The certificate compares
+    the superconvergent reconstruction on its own grid with the cvodes re-integration. The holonomy is the
+    model's U(L) when it carries the frame, else the certificate's transported one."""
     pr, L, framed = solver.problem, solver.problem.length, _framed(solver.problem)
     a, b, mu, k_hat = constants
     rho_s, position, tangent, dtangent, normal = samples
     u0 = E2 if pr.closed and not framed else normal[0]
-    sigma = solver.grid.certificate_grid()
-    at = geometry.curve(*raw.reconstructed(sigma, geometry.el_rhs, k_hat, *solver.stiffness_data,
-                                           geometry.el_starts(raw)), L)
+    sigma = grid[0]
+    at = geometry.curve(grid[1], grid[2], L)
     at_lam = eq.pointwise(eq.spatial_lambda, solver.profile.evaluate(L * sigma)[0], np.sum(at[2] ** 2, axis=1),
                           np.broadcast_to(a, (len(sigma), 3)), at[1]).ravel()
     cert = spatial_certificate(pr, solver.profile, a, b, L * sigma, at[0], tangent[0], u0, at[1], at[2], at_lam)
@@ -299,8 +300,10 @@ class Spatial(GeometryBase):
         a_hat, b_hat = self.constants(solver, raw)
         a, b = a_hat * sc.stiffness / L ** 2, b_hat * sc.stiffness / L
         k_hat = np.concatenate([a_hat, b_hat])
-        # every field from the superconvergent reconstruction (T' from condition 4 itself), not the polynomials
-        values, slopes = raw.reconstructed(s / L, self.el_rhs, k_hat, *solver.stiffness_data, self.el_starts(raw))
+        # every field from the superconvergent reconstruction (T' from condition 4 itself), not the polynomials:
+        # on the certificate grid chained from the mesh points, at the samples from the nearest grid point on the left
+        sigma, at, at_slopes = raw.certificate_states(self.el_rhs, k_hat, *solver.stiffness_data, self.el_starts(raw))
+        values, slopes = raw.reconstructed(s / L, self.el_rhs, k_hat, *solver.stiffness_data, via=(sigma, at))
         position, tangent, dtangent = self.curve(values, slopes, L)
         rho_s, drho_s = solver.profile.evaluate(s)
         mu = float(eq.spatial_mu(position[0], tangent[0], a, b))
@@ -317,7 +320,8 @@ class Spatial(GeometryBase):
         equiv1 = eq.pointwise(eq.equiv1_residual, rho_s, drho_s, tangent, dtangent, ddt, lam_s, np.full(n, mu),
                               np.broadcast_to(a, (n, 3)))  # T'' from the state polynomials
         scale_force = max(np.max(np.abs(rho_s[:, None] * ddt)), np.linalg.norm(a), 1e-300)
-        cert, holonomy = _certificate(self, solver, raw, (a, b, mu, k_hat), (rho_s, position, tangent, dtangent, normal))
+        cert, holonomy = _certificate(self, solver, raw, (a, b, mu, k_hat), (rho_s, position, tangent, dtangent, normal),
+                                      (sigma, at, at_slopes))
         filament = connections.filament_motion(s, position, tangent, dtangent, rho_s, drho_s, L)
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
                 "multipliers": {"a": a, "b": b, "mu": mu, "Lambda": lam_s}, "certificate": cert,
