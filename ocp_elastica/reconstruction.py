@@ -10,7 +10,9 @@ point (modified midpoint rule with the substeps :data:`STEPS`, Aitken–Neville 
 2·len(STEPS)), built once per right-hand side and stiffness kind as a CasADi Function of one point and mapped
 over all points. ϱ̂ at the substeps (the fractions :data:`FRACTIONS` of each step) is part of that Function for
 the analytic profiles (its parameters an input) and evaluated by the profile beforehand for tables (a
-B-spline, MX only).
+B-spline, MX only). The reported fields take the short road (:func:`chained`, :data:`DENSE_STEPS`): order-8
+steps chained through the certificate grid from each interval's start, each sample one step from the nearest grid
+point; the multiple-shooting flows of the estimate keep the order-12 steps across whole intervals.
 """
 
 from __future__ import annotations
