@@ -246,6 +246,7 @@ def test_single_mesh_estimate_against_a_refined_solve(name, intervals):
     s_ref = np.asarray(ref.s)
     assert np.allclose(np.asarray(sol.s), s_ref)
     true = {"position": np.max(np.linalg.norm(np.asarray(sol.position) - np.asarray(ref.position), axis=1)) / sol.length,
+            "tangent": np.max(np.linalg.norm(np.asarray(sol.tangent) - np.asarray(ref.tangent), axis=1)),
             "energy": abs(sol.energy - ref.energy) / max(abs(ref.energy), coarse.scale.stiffness / sol.length)}
     scale = {"a": coarse.scale.stiffness / sol.length ** 2, "b": coarse.scale.stiffness / sol.length,
              "c": coarse.scale.stiffness / sol.length}
@@ -256,6 +257,11 @@ def test_single_mesh_estimate_against_a_refined_solve(name, intervals):
     assert true["position"] > 1e3 * FLOOR and true["energy"] > FLOOR, true  # coarse enough to mean something
     for key, value in true.items():
         assert honest(est[key], value), (key, est[key], value)
+    # the reported curve is the reconstruction, so its error at the samples is the corrected states' difference
+    # from it at both sides of every mesh point: measured 0.99–1.02 of the true error for position and tangent on
+    # these three; without the left limits (the reconstruction across each interval) 0.55–0.66
+    for key in ("position", "tangent"):
+        assert est[key] >= 0.8 * true[key], (key, est[key], true[key])
 
 
 def refinement_root():
