@@ -91,6 +91,7 @@ class KKT:
     stiffness: float
     problem: object
     geometry: object
+    jacobian_blocks: tuple | None = None  # (local, nextb, rest) of :func:`_jacobian_blocks`, when already split
 
     @property
     def closed(self) -> bool:
@@ -163,11 +164,12 @@ def kkt_point(gradient: ca.Function, layout, derivatives: dict, w: np.ndarray, p
                 w, model, scheme, mesh, scale, problem, geometry)
 
 
-def _csc(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, shape: tuple[int, int]) -> ca.DM:
-    """The sparse DM with the distinct entries ``values`` at (``rows``, ``cols``)."""
-    order = np.argsort(cols * shape[0] + rows)
-    colind = np.searchsorted(cols[order], np.arange(shape[1] + 1))
-    return ca.DM(ca.Sparsity(shape[0], shape[1], colind.tolist(), rows[order].tolist()), values[order])
+@dataclass
+class _Shape:
+    """What :func:`_blocks` reads of a :class:`KKT`: the transcription's layout and number of path rows."""
+
+    layout: object
+    n_path: int
 
 
 def _kkt(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n_g: int, grad: np.ndarray, hessian, layout,
@@ -175,21 +177,28 @@ def _kkt(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n_g: int, grad:
     """The :class:`KKT` from the Jacobian of g (distinct entries at ``rows``, ``cols``; every row of g, the
     ``model.n_branch`` inequalities last; ``n_g`` rows), the objective's gradient and ``hessian(λ)`` → the
     triplets of the upper triangle of the Hessian of the Lagrangian (repeated positions summed). λ is the
-    least-squares solution of ∇f + Jᵀλ = 0 over the equality rows (normal equations, rows in interval order so
-    that their matrix is banded, by sparse Cholesky; one step of refinement; the products with J and Jᵀ by
-    NumPy)."""
+    least-squares solution of ∇f + Jᵀλ = 0 over the equality rows: the normal equations J Jᵀ λ = −J∇f (and one
+    step of refinement), whose matrix, rows in interval order, is block tridiagonal with the boundary rows as a
+    border (:func:`_normal_matrix`, solved by :mod:`ocp_elastica.inertia`); the products with J and Jᵀ by NumPy."""
     n_w = layout.n_w()
     n_eq = n_g - model.n_branch
     eq = rows < n_eq
+    jacobian = Sparse(rows[eq], cols[eq], values[eq], (n_eq, n_w))
+    blocks = _jacobian_blocks(_Shape(layout, model.n_path), jacobian)
     order = _interval_rows(layout, model.n_path, n_eq)
     position = np.empty(n_eq, dtype=int)
     position[order] = np.arange(n_eq)
     jac = Sparse(position[rows[eq]], cols[eq], values[eq], (n_eq, n_w))  # rows in interval order
     transposed = Sparse(jac.cols, jac.rows, jac.values, (n_w, n_eq))
-    normal = ca.mtimes(_csc(jac.rows, jac.cols, jac.values, jac.shape),
-                       _csc(transposed.rows, transposed.cols, transposed.values, transposed.shape))
-    lam = -np.asarray(ca.solve(normal, jac.matvec(grad), "csparsecholesky")).ravel()
-    lam -= np.asarray(ca.solve(normal, jac.matvec(grad + transposed.matvec(lam)), "csparsecholesky")).ravel()
+    normal = inertia.factorise(*_normal_matrix(_Shape(layout, model.n_path), *blocks))
+    N, g = blocks[0].shape[:2]
+
+    def solve(rhs: np.ndarray) -> np.ndarray:
+        x, xb = inertia.solve(normal, rhs[:N * g].reshape(N, g, 1), rhs[N * g:, None])
+        return np.concatenate([x.ravel(), xb.ravel()])
+
+    lam = -solve(jac.matvec(grad))
+    lam -= solve(jac.matvec(grad + transposed.matvec(lam)))
     residual = grad + transposed.matvec(lam)
     lam_rows = lam[position]
     hr, hc, hv = hessian(np.concatenate([lam_rows, np.zeros(model.n_branch)]))
@@ -199,10 +208,34 @@ def _kkt(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n_g: int, grad:
     off = hr != hc
     hess = Sparse(np.concatenate([hr, hc[off]]), np.concatenate([hc, hr[off]]), np.concatenate([hv, hv[off]]),
                   (n_w, n_w))
-    return KKT(np.asarray(w, dtype=float).ravel(), lam_rows, hess, Sparse(rows[eq], cols[eq], values[eq], (n_eq, n_w)),
+    return KKT(np.asarray(w, dtype=float).ravel(), lam_rows, hess, jacobian,
                float(np.linalg.norm(residual) / max(np.linalg.norm(grad), 1e-300)), layout, model.n_path,
                np.asarray(scheme.tau), np.asarray(mesh, dtype=float), scale.length, scale.stiffness, problem,
-               geometry)
+               geometry, blocks)
+
+
+def _normal_matrix(shape, local: np.ndarray, nextb: np.ndarray, rest: Sparse) -> tuple:
+    """J Jᵀ with the equality rows in interval order (:func:`_interval_rows`) as the blocks (D, E, F, G) of
+    :func:`ocp_elastica.inertia.factorise`: interval k's rows (its defects, path and continuity rows) touch its
+    own columns and x_0^(k+1) only, so they couple to the rows of intervals k ± 1 and of the boundary (the
+    border)."""
+    N, g, n_loc = local.shape
+    nx = nextb.shape[1]
+    n_dp = g - nx
+    kc, lc = _local_columns(shape, rest.cols)
+    inner = kc < N
+    bint, bx = np.zeros((rest.shape[0], N, n_loc)), np.zeros((rest.shape[0], nx))
+    np.add.at(bint, (rest.rows[inner], kc[inner], lc[inner]), rest.values[inner])
+    np.add.at(bx, (rest.rows[~inner], lc[~inner]), rest.values[~inner])
+    D = local @ np.swapaxes(local, 1, 2)
+    D[:, n_dp:, n_dp:] += nextb @ np.swapaxes(nextb, 1, 2)
+    E = np.zeros((N - 1, g, g))
+    E[:, n_dp:, :] = nextb[:-1] @ np.swapaxes(local[1:, :, :nx], 1, 2)
+    F = np.einsum("kgl,rkl->kgr", local, bint)
+    F[:-1, n_dp:, :] += nextb[:-1] @ np.transpose(bint[:, 1:, :nx], (1, 2, 0))
+    F[-1, n_dp:, :] += nextb[-1] @ bx.T
+    G = np.einsum("rkl,skl->rs", bint, bint) + bx @ bx.T
+    return D, E, F, G
 
 
 def _interval_rows(layout, n_path: int, n_eq: int) -> np.ndarray:
@@ -259,9 +292,12 @@ def _local_columns(kkt: KKT, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return k, local
 
 
-def _intervals(kkt: KKT) -> _Intervals:
+def _jacobian_blocks(kkt, J: Sparse) -> tuple[np.ndarray, np.ndarray, Sparse]:
+    """The equality Jacobian ``J`` split by interval (``kkt``: a :class:`KKT` or :class:`_Shape`): ``local``
+    [N, n_dp + nx, n_loc] (interval k's defect, path and continuity rows on its own columns), ``nextb``
+    [N, nx, nx] (its continuity rows on x_0^(k+1), x(1) for the last) and the boundary and gauge rows, numbered
+    from 0."""
     nx, nu, N, d, npath, r_cont, r_path, r_bound, c_xe, c_u, n_dp, n_loc = _blocks(kkt)
-    J = kkt.jacobian
     dyn = J.rows < r_bound
     r, c, v = J.rows[dyn], J.cols[dyn], J.values[dyn]
     k_row = np.where(r < r_cont, r // (nx * d), np.where(r < r_path, (r - r_cont) // nx,
@@ -276,6 +312,13 @@ def _intervals(kkt: KKT) -> _Intervals:
     local[k_row[~nxt], l_row[~nxt], l_col[~nxt]] = v[~nxt]  # the triplets are distinct entries
     nextb = np.zeros((N, nx, nx))
     nextb[k_row[nxt], l_row[nxt] - n_dp, l_col[nxt]] = v[nxt]
+    rest = Sparse(J.rows[~dyn] - r_bound, J.cols[~dyn], J.values[~dyn], (int(J.shape[0] - r_bound), J.shape[1]))
+    return local, nextb, rest
+
+
+def _intervals(kkt: KKT) -> _Intervals:
+    nx, nu, N, d, npath, r_cont, r_path, r_bound, c_xe, c_u, n_dp, n_loc = _blocks(kkt)
+    local, nextb, rest = kkt.jacobian_blocks or _jacobian_blocks(kkt, kkt.jacobian)
     A, B = local[:, :n_dp, nx:], local[:, :n_dp, :nx]
     Q, R = np.linalg.qr(np.swapaxes(A, 1, 2), mode="complete")  # Aᵀ = Q R: A = R₁ᵀ Q₁ᵀ, null(A) = span Q₂
     diag = np.abs(np.diagonal(R[:, :n_dp, :], axis1=1, axis2=2))
@@ -297,7 +340,6 @@ def _intervals(kkt: KKT) -> _Intervals:
     for i in kkt.geometry.tangent_states:
         idx = np.arange(d + 1) * nx + i
         mloc[:, idx[:, None], idx[None, :]] += h[:, None, None] * m_ref[None]
-    rest = Sparse(J.rows[~dyn] - r_bound, J.cols[~dyn], J.values[~dyn], (int(J.shape[0] - r_bound), J.shape[1]))
     return _Intervals(local, nextb, particular, null, hloc, Sparse(H.rows[~same], H.cols[~same], H.values[~same],
                                                                       H.shape), mloc, rest)
 
