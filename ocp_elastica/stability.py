@@ -190,15 +190,16 @@ def _kkt(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n_g: int, grad:
     position[order] = np.arange(n_eq)
     jac = Sparse(position[rows[eq]], cols[eq], values[eq], (n_eq, n_w))  # rows in interval order
     transposed = Sparse(jac.cols, jac.rows, jac.values, (n_w, n_eq))
-    normal = inertia.factorise(*_normal_matrix(_Shape(layout, model.n_path), *blocks))
     N, g = blocks[0].shape[:2]
+    with inertia.one_blas_thread():
+        normal = inertia.factorise(*_normal_matrix(_Shape(layout, model.n_path), *blocks))
 
-    def solve(rhs: np.ndarray) -> np.ndarray:
-        x, xb = inertia.solve(normal, rhs[:N * g].reshape(N, g, 1), rhs[N * g:, None])
-        return np.concatenate([x.ravel(), xb.ravel()])
+        def solve(rhs: np.ndarray) -> np.ndarray:
+            x, xb = inertia.solve(normal, rhs[:N * g].reshape(N, g, 1), rhs[N * g:, None])
+            return np.concatenate([x.ravel(), xb.ravel()])
 
-    lam = -solve(jac.matvec(grad))
-    lam -= solve(jac.matvec(grad + transposed.matvec(lam)))
+        lam = -solve(jac.matvec(grad))
+        lam -= solve(jac.matvec(grad + transposed.matvec(lam)))
     residual = grad + transposed.matvec(lam)
     lam_rows = lam[position]
     hr, hc, hv = hessian(np.concatenate([lam_rows, np.zeros(model.n_branch)]))
@@ -231,10 +232,11 @@ def _normal_matrix(shape, local: np.ndarray, nextb: np.ndarray, rest: Sparse) ->
     D[:, n_dp:, n_dp:] += nextb @ np.swapaxes(nextb, 1, 2)
     E = np.zeros((N - 1, g, g))
     E[:, n_dp:, :] = nextb[:-1] @ np.swapaxes(local[1:, :, :nx], 1, 2)
-    F = np.einsum("kgl,rkl->kgr", local, bint)
+    F = local @ np.transpose(bint, (1, 2, 0))
     F[:-1, n_dp:, :] += nextb[:-1] @ np.transpose(bint[:, 1:, :nx], (1, 2, 0))
     F[-1, n_dp:, :] += nextb[-1] @ bx.T
-    G = np.einsum("rkl,skl->rs", bint, bint) + bx @ bx.T
+    flat = bint.reshape(len(bint), -1)
+    G = flat @ flat.T + bx @ bx.T
     return D, E, F, G
 
 
