@@ -179,7 +179,7 @@ def _kkt(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n_g: int, grad:
     triplets of the upper triangle of the Hessian of the Lagrangian (repeated positions summed). λ is the
     least-squares solution of ∇f + Jᵀλ = 0 over the equality rows: the normal equations J Jᵀ λ = −J∇f (and one
     step of refinement), whose matrix, rows in interval order, is block tridiagonal with the boundary rows as a
-    border (:func:`_normal_matrix`, solved by :mod:`ocp_elastica.inertia`); the products with J and Jᵀ by NumPy."""
+    border (:class:`_NormalEquations`); the products with J and Jᵀ by NumPy."""
     n_w = layout.n_w()
     n_eq = n_g - model.n_branch
     eq = rows < n_eq
@@ -190,16 +190,10 @@ def _kkt(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n_g: int, grad:
     position[order] = np.arange(n_eq)
     jac = Sparse(position[rows[eq]], cols[eq], values[eq], (n_eq, n_w))  # rows in interval order
     transposed = Sparse(jac.cols, jac.rows, jac.values, (n_w, n_eq))
-    N, g = blocks[0].shape[:2]
     with inertia.one_blas_thread():
-        normal = inertia.factorise(*_normal_matrix(_Shape(layout, model.n_path), *blocks))
-
-        def solve(rhs: np.ndarray) -> np.ndarray:
-            x, xb = inertia.solve(normal, rhs[:N * g].reshape(N, g, 1), rhs[N * g:, None])
-            return np.concatenate([x.ravel(), xb.ravel()])
-
-        lam = -solve(jac.matvec(grad))
-        lam -= solve(jac.matvec(grad + transposed.matvec(lam)))
+        normal = _NormalEquations(_Shape(layout, model.n_path), *blocks)
+        lam = -normal.solve(jac.matvec(grad))
+        lam -= normal.solve(jac.matvec(grad + transposed.matvec(lam)))
     residual = grad + transposed.matvec(lam)
     lam_rows = lam[position]
     hr, hc, hv = hessian(np.concatenate([lam_rows, np.zeros(model.n_branch)]))
@@ -251,6 +245,47 @@ def _interval_rows(layout, n_path: int, n_eq: int) -> np.ndarray:
     rows = np.hstack([k * nx * d + np.arange(nx * d), r_path + k * n_path * d + np.arange(n_path * d),
                       r_cont + k * nx + np.arange(nx)])
     return np.concatenate([rows.ravel(), np.arange(r_bound, n_eq)])
+
+
+class _NormalEquations:
+    """J Jᵀ (:func:`_normal_matrix`) factorised: each interval's defect and path rows (their block P_k = A_k A_kᵀ
+    positive definite, coupled only to the continuity rows of intervals k and k − 1 and to the border) are
+    eliminated first, interval by interval, which leaves a block-tridiagonal matrix of the continuity rows (nx ×
+    nx blocks) with the border, factorised by :func:`ocp_elastica.inertia.factorise`: O(N) work on the small
+    blocks instead of block cyclic reduction on the (nx + n_path)·d + nx ones."""
+
+    def __init__(self, shape, local: np.ndarray, nextb: np.ndarray, rest: Sparse):
+        D, E, F, G = _normal_matrix(shape, local, nextb, rest)
+        N, g = D.shape[:2]
+        p = g - nextb.shape[1]
+        self.N, self.g, self.p = N, g, p
+        self.inv = np.linalg.inv(D[:, :p, :p])
+        self.W = E[:, p:, :p]  # interval k's continuity rows × interval k + 1's defect and path rows
+        Q, Fp = D[:, :p, p:], F[:, :p]
+        self.PQ, self.PF = self.inv @ Q, self.inv @ Fp
+        self.PW = self.inv[1:] @ np.swapaxes(self.W, 1, 2)
+        Wt = np.swapaxes(self.PW, 1, 2)
+        S = D[:, p:, p:] - np.swapaxes(Q, 1, 2) @ self.PQ
+        S[:-1] -= Wt @ np.swapaxes(self.W, 1, 2)
+        C = E[:, p:, p:] - Wt @ Q[1:]
+        Fc = F[:, p:] - np.swapaxes(Q, 1, 2) @ self.PF
+        Fc[:-1] -= Wt @ Fp[1:]
+        G = G - np.sum(np.swapaxes(Fp, 1, 2) @ self.PF, axis=0)
+        self.Q, self.Fp = Q, Fp
+        self.reduced = inertia.factorise(0.5 * (S + np.swapaxes(S, 1, 2)), C, Fc, 0.5 * (G + G.T))
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """(J Jᵀ)⁻¹ ``rhs`` (rows in interval order, the boundary rows last)."""
+        N, g, p = self.N, self.g, self.p
+        r = rhs[:N * g].reshape(N, g, 1)
+        u = self.inv @ r[:, :p]
+        rc = r[:, p:] - np.swapaxes(self.Q, 1, 2) @ u
+        rc[:-1] -= self.W @ u[1:]
+        rb = rhs[N * g:, None] - np.sum(np.swapaxes(self.Fp, 1, 2) @ u, axis=0)
+        c, mu = inertia.solve(self.reduced, rc, rb)
+        lp = u - self.PQ @ c - self.PF @ mu
+        lp[1:] -= self.PW @ c[:-1]
+        return np.concatenate([np.concatenate([lp, c], axis=1).ravel(), mu.ravel()])
 
 
 # ----------------------------------------------------------------------------- per-interval blocks
