@@ -169,6 +169,9 @@ MUTANTS = [
     m("inertia-hessian-sign", "stability analysis of −H instead of the Hessian of the Lagrangian", "stability.py",
       "self.h = sym(np.swapaxes(T, 1, 2) @ iv.hessian @ T)", "self.h = -sym(np.swapaxes(T, 1, 2) @ iv.hessian @ T)",
       "tests/test_stability.py"),
+    m("normal-equations-coupling-dropped", "least-squares multipliers without the defect rows' coupling to the "
+      "previous interval's continuity rows (back substitution)", "stability.py",
+      "        lp[1:] -= self.PW @ c[:-1]\n", "", "tests/test_stability.py::test_multipliers_are_the_dense_least_squares_solution"),
     m("inertia-pivots-uncounted", "block elimination counting only the border's negative eigenvalues", "inertia.py",
       "        negative += neg\n", "        negative += 0 * neg\n", "tests/test_stability.py"),
     m("mesh-check-controls-misplaced", "the mesh check's controls interpolated at the wrong points of the halved mesh",

@@ -231,6 +231,38 @@ def test_inertia_count_of_saddles_equals_the_dense_count():
         assert np.allclose(sparse["eigenvalues"], dense["eigenvalues"], rtol=1e-8, atol=0)
 
 
+@pytest.mark.parametrize("name", ["pinned_pinned", "figure_eight", "paper_3d_right_stationary"])
+def test_multipliers_are_the_dense_least_squares_solution(name):
+    # λ of the analysis (normal equations J Jᵀ condensed interval by interval onto the continuity rows, then block
+    # elimination) against NumPy's dense least squares min |∇f + Jᵀλ| (SVD; ∇f by CasADi's AD of the transcribed
+    # energy NLP) at the same point, on an uneven 6-interval mesh: open planar, closed planar (boundary rows on the
+    # whole curve: the border), the stationary 3-D saddle (degree 8, fitted multipliers). The same solution of the
+    # same linear problem: equal to rounding amplified by the conditioning of J (1e-8 relative to the largest
+    # multiplier); the same residual |∇f + Jᵀλ|/|∇f| (rounding, 1e-12, where the system is consistent; the
+    # discretisation's consistency, ≈ 5e-3, for the stationary saddle on this coarse mesh)
+    import casadi as ca
+
+    from ocp_elastica.transcription import transcribe
+
+    solver = oe.Solver(problem(name), np.array([0.0, 0.1, 0.3, 0.45, 0.7, 0.85, 1.0]))
+    solver.solve()
+    kkt = solver.kkt()
+    if solver.geometry.mode.minimize:
+        nlp, model = solver._own_nlp[0], solver.model
+    else:
+        model = solver._energy_nlp["point"].model
+        nlp = transcribe(model, solver.scheme, kkt.mesh, minimize=True)[0]
+    grad_f = ca.Function("grad_f", [nlp["x"], nlp["p"]], [ca.gradient(nlp["f"], nlp["x"])])
+    grad = np.asarray(grad_f(kkt.w, np.concatenate([solver.rho_points, model.boundary_params]))).ravel()
+    jac = kkt.jacobian
+    dense = np.zeros(jac.shape)
+    dense[jac.rows, jac.cols] = jac.values
+    truth = np.linalg.lstsq(dense.T, -grad, rcond=None)[0]
+    assert np.max(np.abs(kkt.lam - truth)) <= 1e-8 * np.max(np.abs(truth))
+    residual = np.linalg.norm(grad + dense.T @ truth) / np.linalg.norm(grad)
+    assert kkt.stationarity == pytest.approx(residual, rel=1e-6, abs=1e-12)
+
+
 def test_block_elimination_inertia_and_solve_against_numpy():
     # random symmetric bordered block-tridiagonal matrices (odd and even block counts, batched shifts): the number
     # of negative eigenvalues and the solution against numpy's dense eigvalsh and solve
