@@ -10,7 +10,8 @@ stationary model (boundary, closure, turning, holonomy and natural conditions, w
 δ = −J⁺F (J the block-bidiagonal Jacobian; condensed to the start state and the constants, then a
 minimum-norm least-squares solve, so that families of solutions stay solvable) estimates the error of the
 mesh-point states and of the constants to first order; on a mesh too coarse for that, a few more Newton
-steps on the same system follow. The flows take 2, 4 or 8 integrator steps per interval, so that the jumps
+steps on the same system follow. The flows take p(d + 1) order-8 steps per interval (p = 1, 2 or 4: the
+steps of the reported fields' reconstruction, so the same CasADi Function), checked with 2p(d + 1), so that the jumps
 are the collocation's error and not the integrator's. Each field's estimate is the largest difference at the
 mesh points between the corrected (x_i + δx_i, k + δk) and the reported field (its curvature and Λ from the
 Euler–Lagrange relation), and never below the certificate's deviation of that field (the reported field
@@ -30,12 +31,12 @@ import numpy as np
 
 from . import equations as eq
 from .curves.modes import STATIONARY
-from .reconstruction import chained, interval_flows
+from .reconstruction import DENSE_STEPS, chained, interval_flows
 from .stiffness import reference_stiffness
 
 CONTRACTION = 0.25  # ‖F(x + δ)‖ / ‖F(x)‖ above which the linearisation is not trusted
 ROUNDING = 1e-12  # a residual (scaled units) at this level is rounding, whatever the ratio
-PIECES = (2, 4, 8)  # integrator steps per interval of the flows tried (the reported fields take one)
+PIECES = (1, 2, 4)  # order-8 steps per interval of the flows tried, in units of d + 1 (the fields' chained steps)
 RCOND = 1e-9  # singular values of the condensed system below this fraction of the largest: a family's directions
 NEWTON = 4  # Newton steps at most (a coarse mesh's error is beyond the linear regime)
 SETTLED = 1e-4  # Newton steps stop once the residual is this fraction of the first
@@ -61,7 +62,7 @@ def _checked(solver, rows: ca.Function, starts: np.ndarray, end: np.ndarray, k: 
     in ``pieces`` steps per interval, the energy density of the states that carry the tangent (θ, or T)
     integrated by the same flows."""
     flow, _, _, energy = interval_flows(solver.mesh, starts, solver.geometry.el_rhs, k, *solver.stiffness_data,
-                                        pieces, False)
+                                        pieces, False, DENSE_STEPS)
     following = np.concatenate([starts[:, 1:], end[:, None]], axis=1)
     g = np.asarray(rows(starts[:, 0], end, k)[0]).ravel()
     residual = float(max(np.max(np.abs(flow - following)), np.max(np.abs(g), initial=0.0)))
@@ -72,8 +73,8 @@ def correction(solver, rows: ca.Function | None = None) -> tuple[np.ndarray, np.
     """The linearised correction of a solved ``solver``'s mesh-point states and constants (scaled): (δ of the
     mesh-point states x_0 … x_N (nx × (N + 1)), δk, the integrator steps per interval whose flows it was checked
     with), or None when
-    the linearisation does not remove the residual. The flows take ``p`` steps per interval (p in
-    :data:`PIECES`) and the correction is checked with 2p, so that the jumps are the collocation's error and
+    the linearisation does not remove the residual. The flows take ``p(d + 1)`` order-8 steps per interval (p in
+    :data:`PIECES`) and the correction is checked with 2p(d + 1), so that the jumps are the collocation's error and
     not the integrator's."""
     fix = _corrected(solver, rows)
     return None if fix is None else fix[:3]
@@ -83,7 +84,7 @@ def _corrected(solver, rows: ca.Function | None = None) -> tuple[np.ndarray, np.
     """:func:`correction` and the scaled energy of the corrected curve, from the flows that checked it."""
     rows = _end_rows(solver, solver.trajectory) if rows is None else rows
     for pieces in PIECES:
-        fix = _linearised(solver, rows, pieces)
+        fix = _linearised(solver, rows, pieces * len(solver.grid.certificate_fractions()))
         if fix is not None:
             return fix
     return None
@@ -114,7 +115,8 @@ def _newton_step(solver, rows: ca.Function, x: np.ndarray, k: np.ndarray, pieces
     """The minimum-norm Gauss–Newton step −J⁺F of the multiple-shooting system at the mesh-point states ``x``
     (nx × (N + 1)) and constants ``k``: (δx, δk, ‖F‖∞)."""
     nx, nk, N = x.shape[0], len(k), x.shape[1] - 1
-    flow = interval_flows(solver.mesh, x[:, :-1], solver.geometry.el_rhs, k, *solver.stiffness_data, pieces, False)[0]
+    flow = interval_flows(solver.mesh, x[:, :-1], solver.geometry.el_rhs, k, *solver.stiffness_data, pieces, False,
+                          DENSE_STEPS)[0]
     _, A, B = interval_flows(solver.mesh, x[:, :-1], solver.geometry.el_rhs, k, *solver.stiffness_data)
     jumps = flow - x[:, 1:]
     # δx_{i+1} = A_i δx_i + B_i δk + r_i, condensed: δx_i = M_i (δx_0, δk, 1)

@@ -12,7 +12,8 @@ over all points. ϱ̂ at the substeps (the fractions :data:`FRACTIONS` of each s
 the analytic profiles (its parameters an input) and evaluated by the profile beforehand for tables (a
 B-spline, MX only). The reported fields take the short road (:func:`chained`, :data:`DENSE_STEPS`): order-8
 steps chained through the certificate grid from each interval's start, each sample one step from the nearest grid
-point; the multiple-shooting flows of the estimate keep the order-12 steps across whole intervals.
+point; the multiple-shooting flows of the estimate take the same order-8 steps, d + 1 (or more) per interval. All
+of them carry the energy quadratures (the estimate needs them), so that a process builds one step Function.
 """
 
 from __future__ import annotations
@@ -130,7 +131,7 @@ def reconstruct(edges: np.ndarray, starts: np.ndarray, sigma: np.ndarray, rhs: C
     N = len(edges) - 1
     k = np.clip(np.searchsorted(edges, sigma, side="right") - 1, 0, N - 1)
     return _steps(starts[:, k], edges[k], sigma - edges[k], rhs, constants, profile, length,
-                  stiffness_scale, pieces, steps, quadratures=False)[:3]
+                  stiffness_scale, pieces, steps)[:3]
 
 
 def chained(edges: np.ndarray, starts: np.ndarray, fractions: np.ndarray, rhs: Callable, constants: np.ndarray,
@@ -150,7 +151,7 @@ def chained(edges: np.ndarray, starts: np.ndarray, fractions: np.ndarray, rhs: C
     values, slopes = [starts], [slope]
     for j in range(1, len(fractions)):
         x, dx, _, _ = _steps(values[-1], left + fractions[j - 1] * h, (fractions[j] - fractions[j - 1]) * h, rhs,
-                             constants, profile, length, stiffness_scale, 1, DENSE_STEPS, quadratures=False)
+                             constants, profile, length, stiffness_scale, 1, DENSE_STEPS)
         values.append(x)
         slopes.append(dx)
     return np.stack(values, axis=2), np.stack(slopes, axis=2)
@@ -226,17 +227,18 @@ def _sensitivity_step(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Calla
 
 
 def interval_flows(edges: np.ndarray, starts: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
-                   length: float, stiffness_scale: float, pieces: int = 1, sensitivities: bool = True
-                   ) -> tuple[np.ndarray, ...]:
+                   length: float, stiffness_scale: float, pieces: int = 1, sensitivities: bool = True,
+                   steps: tuple[int, ...] = STEPS) -> tuple[np.ndarray, ...]:
     """The flow Φ_i(x_i, k) of the Euler–Lagrange ODE across every mesh interval from its left-edge state
     (``pieces`` steps of the reconstruction's integrator per interval; other arguments as :func:`reconstruct`)
     and, with ``sensitivities``, (Φ (nx × N), ∂Φ_i/∂x_i (N × nx × nx), ∂Φ_i/∂k (N × nx × nk)): the blocks of the
     multiple-shooting Jacobian; without, (Φ, its σ-derivative, the summed extrapolation corrections (N), every
-    state's ∫ energy_density(ϱ̂, x'ᵢ²) dσ across each interval (nx × N): see :func:`_step_function`)."""
+    state's ∫ energy_density(ϱ̂, x'ᵢ²) dσ across each interval (nx × N): see :func:`_step_function`), the
+    flow's steps of the extrapolation levels ``steps`` (the estimate: :data:`DENSE_STEPS`, the fields' Function)."""
     edges = np.asarray(edges, dtype=float)
     if not sensitivities:
         return _steps(starts, edges[:-1], np.diff(edges), rhs, constants, profile, length,
-                      stiffness_scale, pieces)
+                      stiffness_scale, pieces, steps)
     constants, x, chained = np.asarray(constants, dtype=float), starts, None
     for j in range(pieces):
         H = np.diff(edges) / pieces
