@@ -10,9 +10,11 @@ stationary model (boundary, closure, turning, holonomy and natural conditions, w
 δ = −J⁺F (J the block-bidiagonal Jacobian; condensed to the start state and the constants, then a
 minimum-norm least-squares solve, so that families of solutions stay solvable) estimates the error of the
 mesh-point states and of the constants to first order; on a mesh too coarse for that, a few more Newton
-steps on the same system follow. The flows take p(d + 1) order-8 steps per interval (p = 1, 2 or 4: the
-steps of the reported fields' reconstruction, so the same CasADi Function), checked with 2p(d + 1), so that the jumps
-are the collocation's error and not the integrator's. Each field's estimate is the largest difference at the
+steps on the same system follow. The flows take p(d + 1) order-8 steps per interval (p = 1, 2 or 4;
+p = 1 the steps of the reported fields' reconstruction through the certificate grid, the same CasADi Function,
+and its flows at the solve's point the reported curve's left limits), each step over h/(p(d + 1)) as accurate
+as an order-12 step over h (tests/test_field_accuracy.py), so that the jumps are the collocation's error and not
+the integrator's; the correction is checked with the same flows. Each field's estimate is the largest difference at the
 mesh points between the corrected (x_i + δx_i, k + δk) and the reported field (its curvature and Λ from the
 Euler–Lagrange relation), and never below the certificate's deviation of that field (the reported field
 against cvodes from the same start and constants, on the certificate's grid: what the reconstruction between
@@ -31,7 +33,7 @@ import numpy as np
 
 from . import equations as eq
 from .curves.modes import STATIONARY
-from .reconstruction import DENSE_STEPS, chained, interval_flows
+from .reconstruction import DENSE_STEPS, interval_flows
 from .stiffness import reference_stiffness
 
 CONTRACTION = 0.25  # ‖F(x + δ)‖ / ‖F(x)‖ above which the linearisation is not trusted
@@ -74,49 +76,62 @@ def correction(solver, rows: ca.Function | None = None) -> tuple[np.ndarray, np.
     mesh-point states x_0 … x_N (nx × (N + 1)), δk, the integrator steps per interval whose flows it was checked
     with), or None when
     the linearisation does not remove the residual. The flows take ``p(d + 1)`` order-8 steps per interval (p in
-    :data:`PIECES`) and the correction is checked with 2p(d + 1), so that the jumps are the collocation's error and
-    not the integrator's."""
+    :data:`PIECES`), the correction checked with the same flows."""
     fix = _corrected(solver, rows)
     return None if fix is None else fix[:3]
 
 
-def _corrected(solver, rows: ca.Function | None = None) -> tuple[np.ndarray, np.ndarray, int, float] | None:
-    """:func:`correction` and the scaled energy of the corrected curve, from the flows that checked it."""
+def _corrected(solver, rows: ca.Function | None = None, flow: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray, int, float] | None:
+    """:func:`correction` and the scaled energy of the corrected curve, from the flows that checked it; ``flow``:
+    the flows at the solve's point in d + 1 steps per interval (:func:`_solved_flow`) if already computed."""
     rows = _end_rows(solver, solver.trajectory) if rows is None else rows
-    for pieces in PIECES:
-        fix = _linearised(solver, rows, pieces * len(solver.grid.certificate_fractions()))
+    for p in PIECES:
+        fix = _linearised(solver, rows, p * len(solver.grid.certificate_fractions()), flow if p == 1 else None)
         if fix is not None:
             return fix
     return None
 
 
-def _linearised(solver, rows: ca.Function, pieces: int) -> tuple | None:
+def _solved_flow(solver) -> np.ndarray:
+    """The flows (nx × N) across every interval from the solve's mesh-point states with its constants, in d + 1
+    order-8 steps: the reported curve's left limits at the mesh points, as the fields are made (chained through
+    the certificate grid), and the first flows of :func:`_linearised` with p = 1."""
+    return interval_flows(solver.mesh, solver.trajectory.interval_starts(), solver.geometry.el_rhs,
+                          np.asarray(solver.scaled_constants, dtype=float), *solver.stiffness_data,
+                          len(solver.grid.certificate_fractions()), False, DENSE_STEPS)[0]
+
+
+def _linearised(solver, rows: ca.Function, pieces: int, flow: np.ndarray | None = None) -> tuple | None:
     """:func:`correction` with the flows in ``pieces`` steps per interval: Newton steps on the multiple-shooting
     system from the solve's point until the residual is :data:`SETTLED` of the first (at most :data:`NEWTON`; one
-    on a mesh that resolves the curve), checked with ``2·pieces`` steps: (δx, δk, 2·pieces, the scaled energy of
-    the corrected curve from the checking flows), or None."""
+    on a mesh that resolves the curve), checked with the same flows: (δx, δk, ``pieces``, the scaled energy of
+    the corrected curve from the checking flows), or None. ``flow``: the flows at the solve's point, if known."""
     raw, k0 = solver.trajectory, np.asarray(solver.scaled_constants, dtype=float)
     x0 = np.concatenate([raw.interval_starts(), raw.xe[:, None]], axis=1)
     x, k, before, after = x0, k0, None, np.inf
     for _ in range(NEWTON):
-        dx, dk, residual = _newton_step(solver, rows, x, k, pieces)
+        dx, dk, residual = _newton_step(solver, rows, x, k, pieces, flow)
+        flow = None
         before = residual if before is None else before
         x, k, previous = x + dx, k + dk, after
-        after, energy = _checked(solver, rows, x[:, :-1], x[:, -1], k, 2 * pieces)
+        after, energy = _checked(solver, rows, x[:, :-1], x[:, -1], k, pieces)
         if after <= max(SETTLED * before, ROUNDING) or after > 0.1 * previous:  # settled, or stalled: the
             break  # flows in ``pieces`` steps are not accurate enough for more
     if not (after <= max(CONTRACTION * before, ROUNDING)):
         return None
-    return x - x0, k - k0, 2 * pieces, energy
+    return x - x0, k - k0, pieces, energy
 
 
-def _newton_step(solver, rows: ca.Function, x: np.ndarray, k: np.ndarray, pieces: int
-                 ) -> tuple[np.ndarray, np.ndarray, float]:
+def _newton_step(solver, rows: ca.Function, x: np.ndarray, k: np.ndarray, pieces: int,
+                 flow: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
     """The minimum-norm Gauss–Newton step −J⁺F of the multiple-shooting system at the mesh-point states ``x``
-    (nx × (N + 1)) and constants ``k``: (δx, δk, ‖F‖∞)."""
+    (nx × (N + 1)) and constants ``k``: (δx, δk, ‖F‖∞); ``flow``: the flows from ``x`` in ``pieces`` steps, if
+    known."""
     nx, nk, N = x.shape[0], len(k), x.shape[1] - 1
-    flow = interval_flows(solver.mesh, x[:, :-1], solver.geometry.el_rhs, k, *solver.stiffness_data, pieces, False,
-                          DENSE_STEPS)[0]
+    if flow is None:
+        flow = interval_flows(solver.mesh, x[:, :-1], solver.geometry.el_rhs, k, *solver.stiffness_data, pieces,
+                              False, DENSE_STEPS)[0]
     _, A, B = interval_flows(solver.mesh, x[:, :-1], solver.geometry.el_rhs, k, *solver.stiffness_data)
     jumps = flow - x[:, 1:]
     # δx_{i+1} = A_i δx_i + B_i δk + r_i, condensed: δx_i = M_i (δx_0, δk, 1)
@@ -161,17 +176,15 @@ def estimate(solver, sol) -> dict[str, float] | None:
     each constant of ``sol.multipliers`` relative to ϱ_ref/L² (a) or ϱ_ref/L (b, c), energy relative to
     max(|B|, ϱ_ref/L)), or None when the linearised correction is not trusted (:func:`correction`)."""
     rows = _end_rows(solver, solver.trajectory)
-    fix = _corrected(solver, rows)
+    ends = _solved_flow(solver)
+    fix = _corrected(solver, rows, ends)
     if fix is None:
         return None
     dx, dk, _, energy = fix
     raw, k = solver.trajectory, np.asarray(solver.scaled_constants, dtype=float)
     starts = raw.interval_starts()
     x = np.concatenate([starts, raw.xe[:, None]], axis=1)
-    # the reported curve at both sides of every mesh point: its state there, and (from the left) the
-    # reconstruction across the interval before it — chained through the certificate grid, as the samples are made
-    fractions = np.append(solver.grid.certificate_fractions(), 1.0)
-    ends = chained(solver.mesh, starts, fractions, solver.geometry.el_rhs, k, *solver.stiffness_data)[0][:, :, -1]
+    # the reported curve at both sides of every mesh point: its state there, and (from the left) ``ends``
     now = _fields(solver, np.concatenate([starts, ends], axis=1), k)
     corrected = _fields(solver, np.concatenate([x[:, :-1], x[:, 1:]], axis=1) + np.concatenate([dx[:, :-1], dx[:, 1:]],
                                                                                                  axis=1), k + dk)
