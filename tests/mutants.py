@@ -320,6 +320,10 @@ MUTANTS = [
     m("ms-left-limits-dropped", "the reported curve before each mesh point taken as the mesh-point state",
       "estimate.py", "now = _fields(solver, np.concatenate([starts, ends], axis=1), k)",
       "now = _fields(solver, np.concatenate([starts, x[:, 1:]], axis=1), k)", ESTIMATE, FIELDS),
+    m("ms-solved-flow-one-step", "the flows at the solve's point (the left limits and the first Newton flows) in one "
+      "order-8 step per interval instead of d + 1", "estimate.py",
+      "len(solver.grid.certificate_fractions()), False, DENSE_STEPS)[0]", "1, False, DENSE_STEPS)[0]", ESTIMATE,
+      FIELDS),
     m("fixed-never-gated", "Λ and the constants never gated", "status.py",
       "    return GATED if family else GATED + FIXED\n", "    return GATED\n", ESTIMATE),
     m("buffer-unlocked", "the shared buffered evaluations without their lock", "equations.py",
