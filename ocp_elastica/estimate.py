@@ -95,11 +95,14 @@ def _corrected(solver, rows: ca.Function | None = None, flow: np.ndarray | None 
 
 def _solved_flow(solver) -> np.ndarray:
     """The flows (nx × N) across every interval from the solve's mesh-point states with its constants, in d + 1
-    order-8 steps: the reported curve's left limits at the mesh points, as the fields are made (chained through
-    the certificate grid), and the first flows of :func:`_linearised` with p = 1."""
-    return interval_flows(solver.mesh, solver.trajectory.interval_starts(), solver.geometry.el_rhs,
-                          np.asarray(solver.scaled_constants, dtype=float), *solver.stiffness_data,
-                          len(solver.grid.certificate_fractions()), False, DENSE_STEPS)[0]
+    order-8 steps: the reported curve's left limits at the mesh points, chained through the certificate grid from
+    the states the fields took there (:meth:`~ocp_elastica.trajectory.Trajectory.interval_ends`, from the
+    geometry's starts, e.g. with a frame appended: the model's states are the leading rows), and the first flows
+    of :func:`_linearised` with p = 1."""
+    raw = solver.trajectory
+    ends = raw.interval_ends(solver.geometry.el_rhs, np.asarray(solver.scaled_constants, dtype=float),
+                             *solver.stiffness_data, solver.geometry.el_starts(raw))
+    return ends[:raw.nx]
 
 
 def _linearised(solver, rows: ca.Function, pieces: int, flow: np.ndarray | None = None) -> tuple | None:

@@ -150,11 +150,19 @@ def chained(edges: np.ndarray, starts: np.ndarray, fractions: np.ndarray, rhs: C
     slope = batch(_rhs_function(rhs, nx, len(constants), False), N, (2,))(starts.T, rho, constants)[0].T
     values, slopes = [starts], [slope]
     for j in range(1, len(fractions)):
-        x, dx, _, _ = _steps(values[-1], left + fractions[j - 1] * h, (fractions[j] - fractions[j - 1]) * h, rhs,
-                             constants, profile, length, stiffness_scale, 1, DENSE_STEPS)
+        x, dx = advanced(values[-1], left + fractions[j - 1] * h, (fractions[j] - fractions[j - 1]) * h, rhs,
+                         constants, profile, length, stiffness_scale)
         values.append(x)
         slopes.append(dx)
     return np.stack(values, axis=2), np.stack(slopes, axis=2)
+
+
+def advanced(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, constants: np.ndarray,
+             profile: Profile, length: float, stiffness_scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """(the states, their σ-derivatives) (nx × n) one order-8 step (:data:`DENSE_STEPS`) from the states ``x``
+    (nx × n) at ``left`` over ``H`` (n each): a step of :func:`chained` (other arguments as :func:`reconstruct`)."""
+    x, dx, _, _ = _steps(x, left, H, rhs, constants, profile, length, stiffness_scale, 1, DENSE_STEPS)
+    return x, dx
 
 
 def _steps(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,

@@ -9,14 +9,14 @@ defects of an ODE between the nodes, and the variable vector of another mesh (th
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
 from .collocation import lagrange_basis
 from .mesh import Mesh
-from .reconstruction import DENSE_STEPS, chained, reconstruct
+from .reconstruction import DENSE_STEPS, advanced, chained, reconstruct
 from .stiffness import Profile
 
 
@@ -24,7 +24,9 @@ from .stiffness import Profile
 class Trajectory:
     """Scaled collocation data on ``mesh``: node states ``X`` (nx × N(d+1)), end state ``xe`` (nx), controls
     ``U`` (nu × Nd), globals ``G`` (ng; their first interval's copy) and the multipliers of the continuity
-    constraints ``lam_continuity`` (nx × N: column k sits at the end of interval k)."""
+    constraints ``lam_continuity`` (nx × N: column k sits at the end of interval k). ``chained_cache``: the last
+    chained certificate-grid states (:meth:`certificate_states`) with the arguments they were made from, which
+    :meth:`interval_ends` reuses only when its own arguments are equal."""
 
     mesh: Mesh
     X: np.ndarray
@@ -32,6 +34,7 @@ class Trajectory:
     U: np.ndarray
     G: np.ndarray
     lam_continuity: np.ndarray
+    chained_cache: list = field(default_factory=list, compare=False, repr=False)
 
     @classmethod
     def from_nlp(cls, mesh: Mesh, layout, w: np.ndarray, lam_g: np.ndarray | None = None) -> "Trajectory":
@@ -92,13 +95,40 @@ class Trajectory:
         :meth:`interval_starts`) by chained short steps (:func:`~ocp_elastica.reconstruction.chained`), σ = 1 one
         step more from the last interval's last point (arguments as :meth:`reconstructed`)."""
         mesh = self.mesh
-        values, slopes = chained(mesh.edges, self.interval_starts() if starts is None else starts,
-                                 mesh.certificate_fractions(), rhs, constants, profile, length, stiffness_scale)
+        values, slopes = self._chained(rhs, constants, profile, length, stiffness_scale, starts)
         values, slopes = (v.reshape(v.shape[0], -1) for v in (values, slopes))
         sigma = mesh.certificate_grid()
         end, end_slope, _ = reconstruct(sigma[-2:], values[:, -1:], sigma[-1:], rhs, constants, profile, length,
                                         stiffness_scale, steps=DENSE_STEPS)
         return sigma, np.hstack([values, end]), np.hstack([slopes, end_slope])
+
+    def _chained(self, rhs: Callable, constants: np.ndarray, profile: Profile, length: float,
+                 stiffness_scale: float, starts: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`~ocp_elastica.reconstruction.chained` through the certificate fractions (each nx × N × (d + 1)):
+        from :attr:`chained_cache` when that was made from equal arguments (the same ``rhs`` and ``profile``,
+        equal constants, length, scale and starts), else computed and cached."""
+        starts = np.array(self.interval_starts() if starts is None else starts, dtype=float)
+        key = (rhs, profile, float(length), float(stiffness_scale), np.array(constants, dtype=float), starts)
+        for cached, result in self.chained_cache:
+            if cached[:4] == key[:4] and np.array_equal(cached[4], key[4]) and np.array_equal(cached[5], key[5]):
+                return result
+        result = chained(self.mesh.edges, starts, self.mesh.certificate_fractions(), rhs, constants, profile,
+                         length, stiffness_scale)
+        self.chained_cache[:] = [(key, result)]
+        return result
+
+    def interval_ends(self, rhs: Callable, constants: np.ndarray, profile: Profile, length: float,
+                      stiffness_scale: float, starts: np.ndarray | None = None) -> np.ndarray:
+        """The flows (nx × N) of the Euler–Lagrange ODE across every interval from its left edge's state
+        (``starts``, default :meth:`interval_starts`) in d + 1 chained order-8 steps: the reconstructed curve's left
+        limits at σ_1 … σ_N. The first d steps are those of :meth:`certificate_states` (reused when made from equal
+        arguments), the last one from the interval's last certificate-grid point to its right edge (arguments as
+        :meth:`reconstructed`)."""
+        edges = self.mesh.edges
+        values, _ = self._chained(rhs, constants, profile, length, stiffness_scale, starts)
+        last = self.mesh.certificate_fractions()[-1]
+        return advanced(values[:, :, -1], edges[:-1] + last * np.diff(edges), (1.0 - last) * np.diff(edges), rhs,
+                        constants, profile, length, stiffness_scale)[0]
 
     def controls(self, sigma: np.ndarray) -> np.ndarray:
         """The controls interpolated (degree d − 1 through the collocation points of their interval) at ``sigma``."""
