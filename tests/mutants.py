@@ -53,6 +53,11 @@ ESTIMATE = "tests/test_accuracy.py"
 THREADS = "tests/test_threads.py"
 
 MUTANTS = [
+    # ------------------------------------------------------------------ the estimate's reuse of the fields' states
+    m("stale-chained-constants", "the cached chained states reused for other constants", "trajectory.py",
+      "np.array_equal(cached[4], key[4]) and ", "", "tests/test_trajectory.py"),
+    m("stale-chained-starts", "the cached chained states reused for other starts", "trajectory.py",
+      " and np.array_equal(cached[5], key[5])", "", "tests/test_trajectory.py"),
     # ------------------------------------------------------------------ the paper's equations
     m("rotate90-sign", "J rotates by −90° instead of +90°", "equations.py",
       "return ca.vertcat(-v[1], v[0])", "return ca.vertcat(v[1], -v[0])", SHIPPED_2D),

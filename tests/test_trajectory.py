@@ -84,3 +84,31 @@ def test_second_derivatives_of_a_degree_d_polynomial_are_exact(name, d):
     exact = np.vstack([d * (d - 1) * sigma ** (d - 2), np.full_like(sigma, 2.0)])
     assert np.allclose(curvatures, exact, rtol=0, atol=1e-9)
     assert np.array_equal(values, traj.states(sigma, derivatives=0)[0])
+
+
+def test_interval_ends_reach_the_exact_circle_and_never_reuse_stale_chained_states():
+    # a = 0, constant ϱ̂ = 2: θ' = c/2, the circle θ = θ0 + cσ/2, γ = γ0 + (2/c)(sin θ − sin θ0, cos θ0 − cos θ),
+    # exact; d + 1 order-8 steps over h/(d + 1) ≤ 0.05 of an arc turning by c h/2 ≤ 0.3 rad: error far below 1e-12
+    from ocp_elastica.equations import planar_el_rhs_packed
+    from ocp_elastica.stiffness import Profile
+
+    mesh = Mesh(EDGES, scheme("legendre", 3))
+    profile, rng = Profile("constant", (2.0,)), np.random.default_rng(3)
+
+    def circle(sigma, start, c):
+        theta = start[0] + c * (sigma - EDGES[:-1]) / 2
+        return np.vstack([theta, start[1] + 2 / c * (np.sin(theta) - np.sin(start[0])),
+                          start[2] + 2 / c * (np.cos(start[0]) - np.cos(theta))])
+
+    starts = rng.uniform(-1, 1, (3, mesh.N))
+    traj = Trajectory(mesh, np.repeat(starts, 4, axis=1), np.zeros(3), np.zeros((0, 0)), np.zeros(0),
+                      np.zeros((3, mesh.N)))
+    for c, begin in ((3.0, None), (3.0, None), (1.5, None), (1.5, starts[::-1].copy())):
+        k = np.array([0.0, 0.0, c])
+        at = traj.certificate_states(planar_el_rhs_packed, k, profile, 1.0, 1.0, begin)[1]  # fills the cache
+        assert np.array_equal(at[:, :-1:4], starts if begin is None else begin)
+        other = np.array([0.0, 0.0, c + 0.5])  # then asked for other constants, and for the cached ones
+        for constants in (other, k):
+            first = starts if begin is None else begin
+            ends = traj.interval_ends(planar_el_rhs_packed, constants, profile, 1.0, 1.0, begin)
+            assert np.max(np.abs(ends - circle(EDGES[1:], first, constants[2]))) < 1e-12
