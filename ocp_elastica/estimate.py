@@ -12,7 +12,8 @@ minimum-norm least-squares solve, so that families of solutions stay solvable) e
 mesh-point states and of the constants to first order; on a mesh too coarse for that, a few more Newton
 steps on the same system follow. The flows take p(d + 1) order-8 steps per interval (p = 1, 2 or 4;
 p = 1 the steps of the reported fields' reconstruction through the certificate grid, the same CasADi Function,
-and its flows at the solve's point the reported curve's left limits), each step over h/(p(d + 1)) as accurate
+and its flows at the solve's point the reported curve's left limits, continued from the fields' own states on
+that grid by one step per interval), each step over h/(p(d + 1)) as accurate
 as an order-12 step over h (tests/test_field_accuracy.py), so that the jumps are the collocation's error and not
 the integrator's; the correction is checked with the same flows. Each field's estimate is the largest difference at the
 mesh points between the corrected (x_i + δx_i, k + δk) and the reported field (its curvature and Λ from the
