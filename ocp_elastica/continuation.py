@@ -740,7 +740,7 @@ def _start_state(runner: "_Runner") -> _State | None:
             # the branch starts at the file's answer: its minimiser, polished as a stationary point
             least = solve(original.replace(solver__stability=False))
             if least.status == "solved":
-                path = _guess_file(least, Path(folder) / "start.json")
+                path = least.save_guess(Path(folder) / "start.json")
                 problem = problem.replace(initial={"shape": "file", "path": str(path)})
         sol = solve(problem, step)
     problem = dataclasses.replace(problem, initial=original.initial)
@@ -775,17 +775,6 @@ def _start_state(runner: "_Runner") -> _State | None:
     point = BranchPoint(runner.par.start, sol, "start", tangent[1], 0.0, 0.0)
     runner._accept(point)
     return _State(runner.solver._warm.copy(), runner.par.start, tangent, point, eig)
-
-
-def _guess_file(sol: Solution, path: Path) -> Path:
-    """Write what an initial guess file is read for (:func:`ocp_elastica.solution.read_guess_file`: the samples
-    s, position, tangent, curvature, the dimension and the multipliers) of ``sol`` to ``path``: a fraction of
-    the whole solution file's cost."""
-    import json
-
-    path.write_text(json.dumps({k: getattr(sol, k) for k in ("dimension", "s", "position", "tangent", "curvature",
-                                                             "multipliers")}), encoding="utf-8")
-    return path
 
 
 def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eigen: int | None) -> _State | None:

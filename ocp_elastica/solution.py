@@ -161,6 +161,11 @@ class Solution:
         creates missing parent folders; returns the path."""
         return write_atomic(path, self.to_json())
 
+    def save_guess(self, path: str | Path) -> Path:
+        """Write, as :meth:`save` does, only what :func:`read_guess_file` reads (the dimension, the samples
+        :data:`GUESS_SAMPLES` and the multipliers): an initial guess file at a fraction of the whole file's cost."""
+        return write_json(path, {key: getattr(self, key) for key in ("dimension", *GUESS_SAMPLES, "multipliers")})
+
     @classmethod
     def load(cls, path: str | Path) -> "Solution":
         """Read a solution JSON written by :meth:`save`."""
@@ -178,6 +183,9 @@ class Solution:
 MAX_GUESS_BYTES = 512 * 2 ** 20  # a solution file of 10⁶ samples is about 200 MB
 
 
+GUESS_SAMPLES = ("s", "position", "tangent", "curvature")  # the samples a guess file must hold
+
+
 def read_guess_file(path: str | Path, dimension: int) -> dict[str, Any]:
     """The curve of a solution file for use as an initial guess of a problem of ``dimension`` (a 2-D solution
     may start a 3-D problem, not the other way round).
@@ -189,7 +197,7 @@ def read_guess_file(path: str | Path, dimension: int) -> dict[str, Any]:
     lengths, fewer than 2 samples), non-finite numbers, arc lengths not starting at 0 or not strictly
     increasing, a ``dimension`` field that disagrees with the arrays, a 3-D solution for a 2-D problem."""
     data = _read_json_object(Path(path))
-    for key in ("s", "position", "tangent", "curvature"):
+    for key in GUESS_SAMPLES:
         if key not in data:
             raise ValueError(f"not a solution file: missing '{key}'")
 
