@@ -59,18 +59,16 @@ def _profile_function(kind: str, n_params: int) -> ca.Function:
 
 @lru_cache(maxsize=None)
 def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: int,
-                   steps: tuple[int, ...] = STEPS, quadratures: bool = True) -> ca.Function:
+                   steps: tuple[int, ...] = STEPS) -> ca.Function:
     """One Gragg–Bulirsch–Stoer step of x' = rhs(x, ϱ̂, k) from x0 at σ0 over H for one point. Inputs (x0, σ0,
     H, k, q), outputs (x(σ0 + H), x'(σ0 + H), |last extrapolation correction of x|∞,
     w = ∫ energy_density(ϱ̂, x'ᵢ²) dσ over the step for every state i (nx): quadrature states of the same
     step, so of its order, from which the error estimate sums the bending energy ∫½ϱ̂κ̂² of the states that
     carry the tangent). With an analytic profile ``kind``, q = (its parameters, L, ϱ_ref) and ϱ̂(σ) =
     ϱ(Lσ)/ϱ_ref is computed inside; with ``kind`` None, q = ϱ̂ at σ0 + H·FRACTIONS. ``steps``: the midpoint
-    substeps of the extrapolation levels (a subset of :data:`STEPS`; order 2·len(steps)); without
-    ``quadratures`` the step carries x alone (about 40 % fewer operations) and w is empty (0 × 1)."""
+    substeps of the extrapolation levels (a subset of :data:`STEPS`; order 2·len(steps))."""
     x0, s0, H, k = ca.SX.sym("x0", nx), ca.SX.sym("s0"), ca.SX.sym("H"), ca.SX.sym("k", nk)
-    nw = nx if quadratures else 0
-    f = _rhs_function(rhs, nx, nk, quadratures)
+    f = _rhs_function(rhs, nx, nk)
     needed = sorted({Fraction(m, n) for n in steps for m in range(n + 1)})
     if kind is None:
         q = ca.SX.sym("rho", len(FRACTIONS))
@@ -79,7 +77,7 @@ def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: 
         q = ca.SX.sym("q", n_params + 2)
         profile = _profile_function(kind, n_params)
         rho = {float(t): profile(s0 + float(t) * H, q) for t in needed}
-    z0 = ca.vertcat(x0, ca.SX.zeros(nw))  # the quadrature states start at 0
+    z0 = ca.vertcat(x0, ca.SX.zeros(nx))  # the quadrature states start at 0
     f0 = f(z0, rho[0.0], k)
     table: list = []
     for j, n in enumerate(steps):
@@ -94,8 +92,7 @@ def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: 
         table = row
     x, correction = table[-1][:nx], ca.mmax(ca.fabs(table[-1][:nx] - table[-2][:nx]))
     return ca.Function("gbs_step", [x0, s0, H, k, q],
-                       [x, f(table[-1], rho[1.0], k)[:nx], correction,
-                        table[-1][nx:] if quadratures else ca.SX(0, 1)])
+                       [x, f(table[-1], rho[1.0], k)[:nx], correction, table[-1][nx:]])
 
 
 def _mapped_inputs(F_of: Callable, left: np.ndarray, H: np.ndarray, nx: int, constants: np.ndarray,
@@ -166,23 +163,21 @@ def advanced(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, cons
 
 
 def _steps(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
-           length: float, stiffness_scale: float, pieces: int, steps: tuple[int, ...] = STEPS,
-           quadratures: bool = True) -> tuple:
+           length: float, stiffness_scale: float, pieces: int, steps: tuple[int, ...] = STEPS) -> tuple:
     """``pieces`` consecutive steps of :func:`_step_function` (levels ``steps``) from the states ``x`` at
     ``left`` over ``H`` (n points): (the states, their σ-derivatives, the extrapolation corrections and the
-    energy quadratures summed over the steps; zero without ``quadratures``)."""
+    energy quadratures summed over the steps)."""
     n, constants = len(left), np.asarray(constants, dtype=float)
     nx = x.shape[0]
     total, energy = np.zeros(n), np.zeros((nx, n))
     for j in range(pieces):
         start, h = left + j * H / pieces, H / pieces
-        F, q = _mapped_inputs(lambda *key: _step_function(rhs, *key, steps, quadratures), start, h, nx, constants,
+        F, q = _mapped_inputs(lambda *key: _step_function(rhs, *key, steps), start, h, nx, constants,
                               profile, length, stiffness_scale)
         res = batch(F, n, (3,))(x.T, start, h, constants, q.T)  # rows: points; the constants shared
         x = res[0].T
         total = total + res[2].ravel()
-        if quadratures:
-            energy = energy + res[3].T
+        energy = energy + res[3].T
     return x, res[1].T, total, energy
 
 
