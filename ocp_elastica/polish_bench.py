@@ -270,3 +270,26 @@ def machine_line() -> str:
     from .bench import machine
 
     return f"{machine()}; load average at the end {os.getloadavg()[0]:.1f}"
+
+
+def conditioning_floor(problem: Problem, constants: dict, samples: int = 16, seed: int = 0) -> list[float]:
+    """The closure gaps (:func:`closure_gap`) of ``samples`` copies of ``constants`` whose every component is
+    multiplied by 1 + ε·z (ε = 2⁻⁵², z standard normal, deterministic from ``seed``): how far rounding the
+    constants to double precision alone moves the gap. No method that reports its constants in double precision
+    can be measured below this spread."""
+    rng = np.random.default_rng(seed)
+    eps = np.finfo(float).eps
+    return [closure_gap(problem, {k: np.asarray(v, dtype=float) * (1.0 + eps * rng.standard_normal(np.shape(v)))
+                                  for k, v in constants.items()}) for _ in range(samples)]
+
+
+def floor_line(samples: int = 16) -> str:
+    """One sentence for the README: the 3-D "right" curve's gap (tol 1e-10, 64 × 8) and its conditioning floor."""
+    problem = load_problem(PROBLEMS / "paper_3d_right_stationary.toml").replace(
+        solver__tol=1e-10, solver__intervals=64, solver__degree=8)
+    sol = solve(problem)
+    constants = {k: np.asarray(sol.multipliers[k], dtype=float) for k in ("a", "b")}
+    gaps = conditioning_floor(problem, constants, samples)
+    return (f"3-D right, tol 1e-10 on 64×8: closure gap {closure_gap(problem, constants):.1e} from γ(0) = 0, "
+            f"T(0) = e₁; with its constants a, b perturbed by 1 ulp ({samples} samples): median "
+            f"{statistics.median(gaps):.1e}, min {min(gaps):.1e}, max {max(gaps):.1e}")

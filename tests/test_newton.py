@@ -212,8 +212,26 @@ def test_polish_benchmark(capsys):
     with capsys.disabled():
         runs, text = polish_bench.run(progress=lambda r: print(r, flush=True))
         print("\n" + polish_bench.machine_line() + "\n\n" + text + "\n\n" + polish_bench.before_after() + "\n\n"
-              + polish_bench.resolves() + "\n\n" + polish_bench.single_solve(), flush=True)
+              + polish_bench.resolves() + "\n\n" + polish_bench.single_solve() + "\n\n"
+              + polish_bench.floor_line(), flush=True)
     assert all(r.gap < 1e-6 for r in runs if r.ok)
+
+
+def test_one_ulp_in_the_constants_moves_the_3d_closure_gap_by_about_1e_12():
+    # The 1e-12 level of the polish table: the closure gap of the re-integrated 3-D "right" curve is as
+    # sensitive to its constants as this, so a 1-ulp change of a and b alone spreads it over ~1e-13 … 1e-11.
+    pytest.importorskip("scipy")
+    from ocp_elastica import polish_bench
+
+    problem = oe.load_problem(polish_bench.PROBLEMS / "paper_3d_right_stationary.toml")
+    sol = oe.solve(problem)
+    assert sol.status == "solved"
+    constants = {k: np.asarray(sol.multipliers[k], dtype=float) for k in ("a", "b")}
+    base = polish_bench.closure_gap(problem, constants)
+    gaps = polish_bench.conditioning_floor(problem, constants, samples=8)
+    assert len(set(gaps)) == 8  # every sample perturbed differently
+    assert max(abs(g - base) for g in gaps) > 1e-13
+    assert max(gaps) < 1e-10
 
 
 def test_a_tolerance_below_rounding_ends_at_a_root_to_rounding():
