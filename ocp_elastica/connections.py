@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Callable
 
 import numpy as np
@@ -46,8 +47,13 @@ def filament_motion(s: np.ndarray, position: np.ndarray, tangent: np.ndarray, dt
     v = −b), ``rotation`` ω (1/length · stiffness/length: V has units of stiffness/length), ``translation`` v,
     and the screw ``axis``: its unit ``direction`` (ω/|ω|, or v/|v| for a pure translation, when
     |ω|·L ≤ 1e-8·|v|), a ``point`` on it (ω×v/|ω|², None for a translation) and the ``pitch`` ⟨ω, v⟩/|ω|²
-    (length; None for a translation)."""
+    (length; None for a translation). Non-finite samples (a solve that diverged): every number NaN, the axis
+    unknown (None), so that the solution reports them as null instead of raising."""
     n = len(s)
+    if not all(np.all(np.isfinite(x)) for x in (position, tangent, dtangent, rho, drho)):
+        nan = [math.nan] * 3
+        return {"residual": math.nan, "rotation": nan, "translation": nan,
+                "axis": {"direction": None, "point": None, "pitch": None}}
     velocity = eq.pointwise(eq.filament_velocity, rho, drho, tangent, dtangent, np.full(n, C2))
     centre = np.mean(position, axis=0)
     x = position - centre

@@ -122,6 +122,18 @@ def test_filament_fit_ignores_the_tangential_velocity(spatial_solutions, monkeyp
     assert np.allclose(results[0]["rotation"], results[2]["rotation"], rtol=1e-9, atol=1e-12)
 
 
+def test_filament_fit_of_a_diverged_curve_is_nan_not_an_exception(spatial_solutions):
+    # Ipopt ending at a NaN iterate hands the fields NaN samples: lstsq would raise "SVD did not converge"
+    sol = spatial_solutions["paper_3d_right_stationary"]
+    s, pos, tan = _arrays(sol)
+    rho = np.asarray(sol.stiffness)
+    pos = pos.copy()
+    pos[3, 1] = np.nan
+    fit = connections.filament_motion(s, pos, tan, np.gradient(tan, s, axis=0), rho, np.gradient(rho, s), sol.length)
+    assert math.isnan(fit["residual"]) and all(math.isnan(x) for x in fit["rotation"] + fit["translation"])
+    assert fit["axis"] == {"direction": None, "point": None, "pitch": None}
+
+
 def test_constant_stiffness_axis_is_the_monodromy_axis():
     # constant ϱ, prescribed holonomy: the motion is a screw about the axis of a (the monodromy axis)
     sol = oe.solve(problem("holonomy_circle_constant"))
