@@ -183,8 +183,10 @@ def _projected(fg, jac, w, steps=8):
 def test_saddle_escape_benchmark(capsys):
     """Issue 10's idea of leaving the saddle along negative curvature, measured: on the descent's mesh, from the
     guess made feasible, a step along each of the two lowest eigenvectors of the reduced Hessian (both signs,
-    max-norm t), projected back onto the constraints, then the descent's Ipopt from there and the polish on
-    80 × 5. Prints the energy reached by the step, Ipopt's iterations and the minimiser each start lands on."""
+    max-norm t), projected back onto the constraints (the curvilinear step: the projection is its second-order
+    correction), then the descent's Ipopt from there and the polish on 80 × 5. Prints the energy reached by the
+    step, Ipopt's iterations and the minimiser each start lands on (choosing the sign and t by the energy: the
+    row of least energy)."""
     import casadi as ca
     from ocp_elastica.inertia import one_blas_thread
 
@@ -225,8 +227,8 @@ def test_saddle_escape_benchmark(capsys):
         for j in (0, 1):
             z = Z @ vec[:, j] / np.abs(Z @ vec[:, j]).max()
             for sign in (1, -1):
-                for t in (1.0, 4.0):
-                    moved, steps = _projected(fg, jac, w + sign * t * z)
+                for t in (1.0, 4.0, 8.0, 16.0):
+                    moved, steps = _projected(fg, jac, w + sign * t * z, steps=20)
                     if steps is not None:
                         starts.append((f"eigenvector {j}, {'+' if sign > 0 else '−'}{t:g}", moved, steps))
         search_seconds = time.perf_counter() - t0 - eigen_seconds
