@@ -353,16 +353,42 @@ def _jacobian_blocks(kkt, J: Sparse) -> tuple[np.ndarray, np.ndarray, Sparse]:
     return local, nextb, rest
 
 
+def _interval_null_spaces(rows: np.ndarray, nx: int, d: int) -> tuple[np.ndarray, np.ndarray]:
+    """(P_k, N_k) of :class:`_Intervals` from every interval's defect and path rows ``rows`` [N, (nx + n_path)·d,
+    n_loc] (columns x_0^k, the node states 1 … d, the controls): the defects' block on the node states (the
+    collocation matrix, invertible) eliminates them, y_s = −A_s⁻¹(A_u y_u + B_s x_0), which leaves the path rows
+    R y_u = r x_0 on the controls (their null space and least-norm solution by a QR factorisation of the small
+    Rᵀ); the basis of what the rows leave free is orthonormalised through its Gram matrix (Cholesky) and P_k is the
+    least-norm solution y of A y = −B x_0 (a particular one minus its part in the null space): O(n³) batched LU
+    and small products instead of a complete QR factorisation of each interval's (n_loc − nx)-square block."""
+    ns = nx * d
+    A_s, A_u, B_s = rows[:, :ns, nx:nx + ns], rows[:, :ns, nx + ns:], rows[:, :ns, :nx]
+    E = np.linalg.solve(A_s, np.concatenate([A_u, B_s], axis=2))  # A_s⁻¹ [A_u, B_s]
+    Eu, Ex = E[:, :, :A_u.shape[2]], E[:, :, A_u.shape[2]:]
+    n_u = A_u.shape[2]
+    if rows.shape[1] > ns:  # path rows: R y_u = r x_0 with R = P_u − P_s A_s⁻¹ A_u, r = P_s A_s⁻¹ B_s − B_x
+        P_s, P_u, P_x = rows[:, ns:, nx:nx + ns], rows[:, ns:, nx + ns:], rows[:, ns:, :nx]
+        R, r = P_u - P_s @ Eu, P_s @ Ex - P_x
+        Q, T = np.linalg.qr(np.swapaxes(R, 1, 2), mode="complete")  # Rᵀ = Q T
+        m = R.shape[1]
+        diag = np.abs(np.diagonal(T[:, :m, :], axis1=1, axis2=2))
+        if np.min(diag) <= 1e-13 * np.max(diag):
+            raise ValueError("an interval's path rows are singular")
+        Z, y_u = Q[:, :, m:], Q[:, :, :m] @ np.linalg.solve(np.swapaxes(T[:, :m, :], 1, 2), r)
+    else:
+        Z, y_u = np.broadcast_to(np.eye(n_u), (len(rows), n_u, n_u)), np.zeros((len(rows), n_u, nx))
+    basis = np.concatenate([-Eu @ Z, Z], axis=1)
+    gram = np.swapaxes(basis, 1, 2) @ basis
+    L = np.linalg.cholesky(0.5 * (gram + np.swapaxes(gram, 1, 2)))
+    null = np.swapaxes(np.linalg.solve(L, np.swapaxes(basis, 1, 2)), 1, 2)  # basis L⁻ᵀ: orthonormal
+    y0 = np.concatenate([-Ex - Eu @ y_u, y_u], axis=1)
+    return y0 - null @ (np.swapaxes(null, 1, 2) @ y0), null
+
+
 def _intervals(kkt: KKT) -> _Intervals:
     nx, nu, N, d, npath, r_cont, r_path, r_bound, c_xe, c_u, n_dp, n_loc = _blocks(kkt)
     local, nextb, rest = kkt.jacobian_blocks or _jacobian_blocks(kkt, kkt.jacobian)
-    A, B = local[:, :n_dp, nx:], local[:, :n_dp, :nx]
-    Q, R = np.linalg.qr(np.swapaxes(A, 1, 2), mode="complete")  # Aᵀ = Q R: A = R₁ᵀ Q₁ᵀ, null(A) = span Q₂
-    diag = np.abs(np.diagonal(R[:, :n_dp, :], axis1=1, axis2=2))
-    if np.min(diag) <= 1e-13 * np.max(diag):
-        raise ValueError("an interval's collocation block is singular")
-    particular = -Q[:, :, :n_dp] @ np.linalg.solve(np.swapaxes(R[:, :n_dp, :], 1, 2), B)  # least-norm y of A y = −B x
-    null = Q[:, :, n_dp:]  # what the interval's rows leave free
+    particular, null = _interval_null_spaces(local[:, :n_dp], nx, d)
     H = kkt.hessian
     kr, lr = _local_columns(kkt, H.rows)
     kc, lc = _local_columns(kkt, H.cols)
@@ -440,7 +466,7 @@ class _Banded:
         self.cb, self.cbx = np.zeros((rest.shape[0], N, n)), np.zeros((rest.shape[0], nx))
         np.add.at(self.cb, (rest.rows[inner], kc[inner]), rest.values[inner][:, None] * T[kc[inner], lc[inner]])
         np.add.at(self.cbx, (rest.rows[~inner], lc[~inner]), rest.values[~inner])
-        self.kkt, self.iv, self.N, self.n, self.nx = kkt, iv, N, n, nx
+        self.kkt, self.iv, self.N, self.n, self.nx, self.T = kkt, iv, N, n, nx, T
         self.size = N * n + nx
         self.n_rows = N * nx + rest.shape[0]  # equality rows in these coordinates
 
@@ -522,6 +548,18 @@ class _Banded:
         x, xb = inertia.solve(f, r, rb)
         return np.concatenate([x[:, :n].reshape(-1, p), xb[:nx]])
 
+    def local(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The columns of ``v`` as every interval's local columns [N, n_loc, p] (node states, controls) and x(1)."""
+        V, xe = self.split(v)
+        return self.T @ V, xe
+
+    def from_local(self, y: np.ndarray, xe: np.ndarray) -> np.ndarray:
+        """The coordinates (x_0^k, ν_k = N_kᵀ y_k; x(1)) of local columns ``y`` [N, n_loc, p] and x(1) ``xe``
+        (not moved onto the constraints' null space)."""
+        nx = self.nx
+        v = np.concatenate([y[:, :nx], np.swapaxes(self.iv.null, 1, 2) @ y[:, nx:]], axis=1)
+        return np.concatenate([v.reshape(self.N * self.n, -1), xe])
+
     def coordinates(self, g: np.ndarray) -> np.ndarray:
         """The coordinates of the w-vector ``g``, moved onto the constraints' null space by the smallest
         correction (Euclidean norm in v)."""
@@ -561,15 +599,24 @@ def _orthonormal(V: np.ndarray, floor: float) -> np.ndarray:
     return V @ (U[:, keep] / np.sqrt(s[keep]))
 
 
-def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6, steps: int = 16) -> tuple[np.ndarray, bool]:
+def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6, steps: int = 16,
+            start: np.ndarray | None = None) -> tuple[np.ndarray, bool, np.ndarray | None]:
     """The smallest eigenvalues of the pencil (H, M) on the constraints' null space by Rayleigh–Ritz on the block
     Krylov space of the shift-and-invert operator (H − σM)⁻¹M (``f``: the factorised KKT matrix of H − σM, σ below
     the wanted eigenvalues, or near them), until the ``want`` smallest change by less than 1e-9 relative (the
-    flag: whether they did within ``steps``)."""
-    V = space.solve(f, space.mv(np.random.default_rng(0).standard_normal((space.size, block))))
+    flag: whether they did within ``steps``), and the Ritz vectors of the ``block`` smallest (columns in v; None
+    when the Rayleigh–Ritz mass matrix is only semi-definite). ``start``: the first block (e.g. the eigenvectors
+    of a coarser mesh, :func:`_prolonged`: at most ``block`` − 1 of them), filled up with fixed pseudo-random
+    columns."""
+    V = np.random.default_rng(0).standard_normal((space.size, block))
+    if start is not None:  # its columns first; at least one pseudo-random one, for what a coarse mesh misses
+        used = min(start.shape[1], block - 1)
+        V[:, :used] = start[:, :used]
+    V = space.solve(f, space.mv(V))
     Q = np.zeros((space.size, 0))
     A, B = np.zeros((0, 0)), np.zeros((0, 0))  # Qᵀ H Q and Qᵀ M Q, grown by the new block's rows and columns
     previous = None
+    vals, converged = np.zeros(0), False
     for _ in range(steps):
         # the new directions: the parts of the unit columns orthogonal to Q (twice, for rounding) longer than 1e-6,
         # orthonormalised twice (the second time to rounding); none left: the space is invariant
@@ -579,21 +626,53 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
         V = _orthonormal(V, 1e-12)
         V = _orthonormal(V - Q @ (Q.T @ V), 0.5)
         if V.shape[1] == 0:
-            return (previous, True) if previous is not None else (np.zeros(0), False)
+            converged = previous is not None
+            break
         MV = space.mv(V)
         A, B = (np.block([[P, Q.T @ PV], [PV.T @ Q, V.T @ PV]]) for P, PV in ((A, space.hv(V)), (B, MV)))
         Q = np.hstack([Q, V])
         vals = _ritz(A, B)
         if previous is not None and len(previous) >= want and len(vals) > want and np.all(
                 np.abs(vals[:want] - previous[:want]) <= 1e-9 * np.maximum(np.abs(vals[:want]), 1.0)):
-            return vals, True
+            converged = True
+            break
         previous = vals
         V = space.solve(f, MV)
-    return vals, False
+    if not len(vals):
+        return vals, False, None
+    try:
+        vectors = Q @ _generalised(A, B)[1][:, :block]
+    except np.linalg.LinAlgError:
+        vectors = None
+    return vals, converged, vectors
+
+
+def _prolonged(space: _Banded, coarse: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> np.ndarray | None:
+    """The coarse mesh's Ritz vectors ``coarse`` = (its mesh edges, local columns [N_c, n_loc, p], x(1) [nx, p])
+    interpolated onto ``space``'s mesh when that is the coarse one with every interval halved (each half's nodes
+    and collocation points on the coarse interval's state and control polynomials), as coordinates of
+    ``space``; None otherwise."""
+    if coarse is None:
+        return None
+    mesh, y, xe = coarse
+    kkt = space.kkt
+    if (y.shape[1] != space.T.shape[1] or len(kkt.mesh) != 2 * len(mesh) - 1
+            or not np.allclose(kkt.mesh, halved(mesh), rtol=0, atol=1e-14)):
+        return None
+    nx, nu, d, tau = kkt.layout.nx, kkt.layout.nu, kkt.layout.d, kkt.tau
+    fine = np.empty((2 * len(y),) + y.shape[1:])
+    for half in (0, 1):
+        nodes = lagrange_basis(tau, 0.5 * (half + tau))  # [coarse node r, fine node j]
+        points = lagrange_basis(tau[1:], 0.5 * (half + tau[1:]))
+        P = np.zeros((y.shape[1], y.shape[1]))
+        P[:nx * (d + 1), :nx * (d + 1)] = np.kron(nodes.T, np.eye(nx))
+        P[nx * (d + 1):, nx * (d + 1):] = np.kron(points.T, np.eye(nu))
+        fine[half::2] = P @ y
+    return space.from_local(fine, xe)
 
 
 def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest: float | None = None,
-                     symmetries: bool = True) -> dict:
+                     symmetries: bool = True, start: tuple | None = None) -> dict:
     """:func:`analyse` by inertia counts: index = (negative eigenvalues of the KKT matrix of H + ε·M, ε = ZERO_TOL,
     with the zero modes' M-orthogonality as extra rows) − (independent rows); the smallest eigenvalues by
     :func:`_krylov` at −ε (again below the lowest Ritz value if they do not converge), checked by a count at the
@@ -601,8 +680,12 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
     (every eigenvalue below it found; skipped with ``verify`` false, and ``degenerate`` is then None); ``degenerate``:
     those within ZERO_TOL of 0. ``lowest``: an estimate of the smallest eigenvalue (scaled units; the solution
     mesh's, for the mesh check): with a positive index the first shift goes below it. Without ``symmetries`` no
-    zero modes are sought: their eigenvalues (≈ 0) are among the smallest returned."""
+    zero modes are sought: their eigenvalues (≈ 0) are among the smallest returned. ``start``: the ``directions``
+    of a coarser mesh's analysis (below), whose interpolation onto this mesh starts the Krylov iteration when
+    this mesh is that one halved (:func:`_prolonged`). ``directions``: the final Ritz vectors as (mesh edges,
+    local columns, x(1)), or None."""
     space = _Banded(kkt)
+    first = _prolonged(space, start)
     modes, zero = (_zero_modes(kkt, space.coordinates, space.forms, space.size) if symmetries
                    else (np.zeros((space.size, 0)), []))
     rows = space.mv(modes)
@@ -613,7 +696,7 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
     if index and lowest is not None and lowest < -ZERO_TOL:  # far below the shift, as on the solution's mesh
         start, converged = lowest, False
     else:  # with negative eigenvalues, a few steps to locate them (the count says whether any lie below 0)
-        vals, converged = _krylov(space, f, want, steps=16 if index == 0 else 4)
+        vals, converged, vectors = _krylov(space, f, want, steps=16 if index == 0 else 4, start=first)
         start = vals[0]
     if not converged:  # eigenvalues far below the shift: shift below the lowest Ritz value (counts say when)
         for step in 0.05 * 4.0 ** np.arange(6):
@@ -623,10 +706,11 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
                 break
         else:
             raise inertia.SingularPivot("no shift below the smallest eigenvalue found")
-        vals = _krylov(space, f, want)[0]
+        vals, _, vectors = _krylov(space, f, want, start=first)
+    directions = None if vectors is None else (kkt.mesh, *space.local(vectors))
     if not verify:
         return {"index": index, "eigenvalues": vals[:want], "zero_modes": zero, "degenerate": None,
-                "dimension": dimension, "method": "inertia"}
+                "dimension": dimension, "method": "inertia", "directions": directions}
     gaps = np.nonzero(np.diff(vals) > 1e-6 * np.maximum(np.abs(vals[1:]), 1.0))[0]
     gaps = gaps[gaps >= want - 1]
     cut = 0.5 * (vals[gaps[0]] + vals[gaps[0] + 1]) if len(gaps) else None
@@ -637,7 +721,7 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
     degenerate = (int(np.sum(np.abs(vals[:gaps[0] + 1]) <= ZERO_TOL)) if points[0] == cut
                   else int(counts[0]) - index)
     return {"index": index, "eigenvalues": vals[:want], "zero_modes": zero, "degenerate": degenerate,
-            "dimension": dimension, "method": "inertia"}
+            "dimension": dimension, "method": "inertia", "directions": directions}
 
 
 # ----------------------------------------------------------------------------- dense: the reduced Hessian
@@ -827,21 +911,25 @@ def dense_analysis(kkt: KKT) -> dict:
 
 
 def analyse(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest: float | None = None,
-            symmetries: bool = True) -> dict:
+            symmetries: bool = True, start: tuple | None = None, directions: bool = False) -> dict:
     """The index, the ``want`` smallest eigenvalues (energy units, directions with (1/L)∫|δT|² ds = 1) and the
     zero modes of the second variation at ``kkt``: the index by the inertia of the KKT matrix (block elimination
     over the mesh intervals), the eigenvalues by shift-and-invert, checked by one more inertia count (``verify``);
     the dense reduction (:func:`dense_analysis`) when the elimination meets a singular pivot (``method`` says
     which). ``lowest``: an estimate of the smallest eigenvalue in energy units (where the shift-and-invert starts
     when the index is positive); without ``symmetries`` the zero modes are not sought (their ≈ 0 eigenvalues are
-    among those returned)."""
+    among those returned). With ``directions`` the result carries the Ritz vectors of the smallest eigenvalues
+    (``directions``: None after the dense fallback), which as ``start`` of the analysis of the same problem on
+    this mesh with every interval halved start its Krylov iteration there (the mesh check)."""
     unit = kkt.stiffness / kkt.length
     with inertia.one_blas_thread():
         try:
-            out = _sparse_analysis(kkt, want, verify, None if lowest is None else lowest / unit, symmetries)
+            out = _sparse_analysis(kkt, want, verify, None if lowest is None else lowest / unit, symmetries, start)
         except inertia.SingularPivot as exc:
-            out = {**dense_analysis(kkt), "method": f"dense ({exc})"}
+            out = {**dense_analysis(kkt), "method": f"dense ({exc})", "directions": None}
             out.pop("all_eigenvalues")
+    if not directions:
+        out.pop("directions")
     return {**out, "eigenvalues": (np.asarray(out["eigenvalues"]) * unit).tolist(),
             "stationarity": kkt.stationarity, "intervals": int(kkt.layout.N)}
 
@@ -856,7 +944,8 @@ def report(solver, refined=None) -> dict | None:
     if kkt is None:
         return None
     try:
-        main = analyse(kkt)
+        main = analyse(kkt, directions=True)
+        coarse = main.pop("directions")
     except (ValueError, IndexError, np.linalg.LinAlgError) as exc:
         return {"index": None, "stable": None, "eigenvalues": [], "zero_modes": [], "mesh_check": None,
                 "message": f"not computed: {exc}", "seconds": time.perf_counter() - t0}
@@ -865,9 +954,10 @@ def report(solver, refined=None) -> dict | None:
         fine_kkt = solver_kkt(solver, refined=True) if refined is None else refined.kkt()
         if fine_kkt is not None:
             # what the comparison needs: the index, the three smallest eigenvalues, the zero modes (sought only
-            # where the solution mesh has some; a zero eigenvalue elsewhere is among the three and counted)
+            # where the solution mesh has some; a zero eigenvalue elsewhere is among the three and counted), the
+            # Krylov iteration started from the solution mesh's eigenvectors
             fine = analyse(fine_kkt, want=3, verify=False, symmetries=bool(main["zero_modes"]),
-                           lowest=main["eigenvalues"][0] if main["eigenvalues"] else None)
+                           lowest=main["eigenvalues"][0] if main["eigenvalues"] else None, start=coarse)
     except (ValueError, IndexError, np.linalg.LinAlgError):
         fine = None
     unit = kkt.stiffness / kkt.length
