@@ -25,8 +25,11 @@ PIVOT_TOL = 1e-13  # a pivot block with |eigenvalue| below this × its largest i
 
 
 @functools.cache
-def _openblas() -> tuple | None:
-    """(get, set) of the number of threads of the OpenBLAS that numpy loaded, or None (not found, not Linux)."""
+def _openblas() -> tuple:
+    """(get, set) of the number of threads of every OpenBLAS loaded in the process (numpy's, and CasADi's own copy
+    when it is loaded: both export the thread control under different names); empty when none is found (not
+    Linux). Taking only the first library found held CasADi's copy to one thread and left numpy's on its default."""
+    found = []
     try:
         with open("/proc/self/maps") as maps:
             paths = sorted({line.split()[-1] for line in maps if "openblas" in line.lower() and ".so" in line})
@@ -36,28 +39,27 @@ def _openblas() -> tuple | None:
                 get = getattr(lib, f"{prefix}openblas_get_num_threads{suffix}", None)
                 put = getattr(lib, f"{prefix}openblas_set_num_threads{suffix}", None)
                 if get is not None and put is not None:
-                    return get, put
+                    found.append((get, put))
+                    break
     except OSError:
         pass
-    return None
+    return tuple(found)
 
 
 @contextmanager
 def one_blas_thread():
-    """Numpy's OpenBLAS on one thread inside the block: the elimination makes many small LAPACK calls, for which
-    threads only add synchronisation (on a loaded machine 10–100× the call itself). A no-op where the library's
-    thread control is not found."""
-    lib = _openblas()
-    if lib is None:
-        yield
-        return
-    get, put = lib
-    before = get()
-    put(1)
+    """Every OpenBLAS (numpy's first of all) on one thread inside the block: the elimination makes many small
+    LAPACK calls, for which threads only add synchronisation (on a loaded machine 10–100× the call itself). A no-op
+    where the libraries' thread control is not found."""
+    libs = _openblas()
+    before = [get() for get, _ in libs]
+    for _, put in libs:
+        put(1)
     try:
         yield
     finally:
-        put(before)
+        for (_, put), n in zip(libs, before):
+            put(n)
 
 
 class SingularPivot(ValueError):

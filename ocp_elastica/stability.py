@@ -938,8 +938,14 @@ def report(solver, refined=None) -> dict | None:
     """``Solution.stability`` of ``solver``'s last solution: :func:`analyse` on its mesh and on a refined one,
     compared (the mesh check). The refined mesh is ``refined``'s (a solved Solver of the same problem on a finer
     mesh) or by default the solution's with every interval halved, at the solution interpolated onto it
-    (:func:`solver_kkt` with ``refined``: no solve). None when the solve did not converge."""
-    t0 = time.perf_counter()
+    (:func:`solver_kkt` with ``refined``: no solve). None when the solve did not converge. (Every OpenBLAS on one
+    thread throughout: :func:`ocp_elastica.inertia.one_blas_thread`.)"""
+    with inertia.one_blas_thread():
+        return _report(solver, refined, time.perf_counter())
+
+
+def _report(solver, refined, t0: float) -> dict | None:
+    """:func:`report`, started at ``t0``."""
     kkt = solver.kkt()
     if kkt is None:
         return None
