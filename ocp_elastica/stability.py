@@ -608,7 +608,7 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
     when the Rayleigh–Ritz mass matrix is only semi-definite). ``start``: the first block (e.g. the eigenvectors
     of a coarser mesh, :func:`_prolonged`: at most ``block`` − 1 of them), filled up with fixed pseudo-random
     columns."""
-    V = np.random.default_rng(0).standard_normal((space.size, block))
+    V = _pseudo_random(space.size, block)
     if start is not None:  # its columns first; at least one pseudo-random one, for what a coarse mesh misses
         used = min(start.shape[1], block - 1)
         V[:, :used] = start[:, :used]
@@ -647,6 +647,30 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
     return vals, converged, vectors
 
 
+def _pseudo_random(rows: int, cols: int) -> np.ndarray:
+    """A fixed matrix of uniformly scattered numbers in (−1, 1) (the fractional part of a scaled sine, a classic
+    hash): the Krylov iteration's start, without importing numpy.random (≈10 ms on the first analysis of a
+    process)."""
+    x = np.sin(np.arange(1, rows * cols + 1, dtype=float) * 12.9898) * 43758.5453
+    return (2.0 * (x - np.floor(x)) - 1.0).reshape(rows, cols)
+
+
+@functools.lru_cache(maxsize=16)
+def _halving(tau: tuple, nx: int, nu: int) -> tuple[np.ndarray, np.ndarray]:
+    """The maps of one interval's local columns (node states, controls) onto those of its two halves: the
+    Lagrange polynomials through the nodes ``tau`` (states) and the collocation points (controls) at the halves'
+    nodes and points."""
+    t = np.asarray(tau)
+    maps = []
+    for half in (0, 1):
+        P = np.zeros(((len(t)) * nx + (len(t) - 1) * nu,) * 2)
+        n = len(t) * nx
+        P[:n, :n] = np.kron(lagrange_basis(t, 0.5 * (half + t)).T, np.eye(nx))
+        P[n:, n:] = np.kron(lagrange_basis(t[1:], 0.5 * (half + t[1:])).T, np.eye(nu))
+        maps.append(P)
+    return maps[0], maps[1]
+
+
 def _prolonged(space: _Banded, coarse: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> np.ndarray | None:
     """The coarse mesh's Ritz vectors ``coarse`` = (its mesh edges, local columns [N_c, n_loc, p], x(1) [nx, p])
     interpolated onto ``space``'s mesh when that is the coarse one with every interval halved (each half's nodes
@@ -659,14 +683,8 @@ def _prolonged(space: _Banded, coarse: tuple[np.ndarray, np.ndarray, np.ndarray]
     if (y.shape[1] != space.T.shape[1] or len(kkt.mesh) != 2 * len(mesh) - 1
             or not np.allclose(kkt.mesh, halved(mesh), rtol=0, atol=1e-14)):
         return None
-    nx, nu, d, tau = kkt.layout.nx, kkt.layout.nu, kkt.layout.d, kkt.tau
     fine = np.empty((2 * len(y),) + y.shape[1:])
-    for half in (0, 1):
-        nodes = lagrange_basis(tau, 0.5 * (half + tau))  # [coarse node r, fine node j]
-        points = lagrange_basis(tau[1:], 0.5 * (half + tau[1:]))
-        P = np.zeros((y.shape[1], y.shape[1]))
-        P[:nx * (d + 1), :nx * (d + 1)] = np.kron(nodes.T, np.eye(nx))
-        P[nx * (d + 1):, nx * (d + 1):] = np.kron(points.T, np.eye(nu))
+    for half, P in enumerate(_halving(tuple(kkt.tau.tolist()), kkt.layout.nx, kkt.layout.nu)):
         fine[half::2] = P @ y
     return space.from_local(fine, xe)
 
