@@ -411,7 +411,7 @@ def _interval_coordinates(kkt: KKT, iv: _Intervals, g: np.ndarray) -> tuple[np.n
     """(x_0^k [N, nx], ν_k = N_kᵀ y_k [N, q], x(1) [nx]) of the w-vector ``g``."""
     lay = kkt.layout
     nx, nu, N, d = lay.nx, lay.nu, lay.N, lay.d
-    X, xe, U, _ = (np.asarray(b) for b in lay.split_w(ca.DM(g)))
+    X, xe, U, _ = lay.split_array(g)
     nodes = X.reshape(nx, N, d + 1)
     y = np.concatenate([nodes[:, :, 1:].transpose(1, 2, 0).reshape(N, nx * d),
                         U.reshape(nu, N, d).transpose(1, 2, 0).reshape(N, nu * d)], axis=1)
@@ -849,7 +849,7 @@ def _generators(kkt: KKT) -> tuple[np.ndarray, list[str]]:
     """The infinitesimal rigid motions and the shift s → s + ε (closed curves) as w-vectors (columns)."""
     lay = kkt.layout
     nx, nu, N, d = lay.nx, lay.nu, lay.N, lay.d
-    X, xe, U, _ = (np.asarray(b) for b in lay.split_w(ca.DM(kkt.w)))
+    X, xe, U, _ = lay.split_array(kkt.w)
     xe = xe.ravel()
     h = np.diff(kkt.mesh)
     nodes = X.reshape(nx, N, d + 1)
