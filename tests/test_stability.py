@@ -336,6 +336,60 @@ def test_interpolated_mesh_check_equals_the_solved_halved_mesh(name):
     assert np.allclose(a["eigenvalues"], b["eigenvalues"], rtol=1e-6, atol=0)
 
 
+@pytest.mark.parametrize("name", ["pinned_pinned", "circle_3fold"])
+def test_prolonged_ritz_vectors_are_the_halved_mesh_eigenvectors(name):
+    # the solution mesh's Ritz vectors interpolated onto the halved mesh (the mesh check's Krylov start): after one
+    # shift-and-invert step (which also puts them on the halved mesh's constraints) their Rayleigh–Ritz values are
+    # the halved mesh's three smallest eigenvalues (its own verified analysis from a pseudo-random start) to 1e-7
+    # relative (the eigenvectors differ by the meshes' discretisation error, ~1e-6, and the values by its square);
+    # a pseudo-random block after the same step is off by more than 1e-3: the interpolation is what converges
+    from ocp_elastica import stability
+
+    solver = oe.Solver(problem(name))
+    solver.solve()
+    directions = stability._sparse_analysis(solver.kkt())["directions"]
+    fine = stability.solver_kkt(solver, refined=True)
+    truth = np.array(stability._sparse_analysis(fine, symmetries=False)["eigenvalues"][:3])
+    space = stability._Banded(fine)
+    f = space.shifted(-stability.ZERO_TOL, np.zeros((space.size, 0)))
+
+    def one_step(V):
+        W = space.solve(f, space.mv(V))
+        return stability._ritz(W.T @ space.hv(W), W.T @ space.mv(W))[:3]
+
+    start = stability._prolonged(space, directions)
+    assert start is not None and start.shape == (space.size, 6)
+    assert np.allclose(one_step(start), truth, rtol=1e-7, atol=0)
+    assert np.max(np.abs(one_step(stability._pseudo_random(space.size, 6)) / truth - 1)) > 1e-3
+    assert stability._prolonged(stability._Banded(solver.kkt()), directions) is None  # not the halved mesh
+
+
+def test_one_blas_thread_holds_numpys_openblas():
+    # numpy's own OpenBLAS (not only CasADi's bundled copy, which the process also loads) runs on one thread inside
+    # the analysis, whatever it was set to before, and is restored afterwards
+    import ctypes
+
+    from ocp_elastica import inertia
+
+    oe.Solver(problem("pinned_pinned"))  # CasADi's libraries loaded, as in a solve
+    with open("/proc/self/maps") as maps:
+        paths = sorted({line.split()[-1] for line in maps if "openblas" in line.lower() and "numpy" in line})
+    names = [f"{a}openblas_{{}}_num_threads{b}" for a, b in (("scipy_", "64_"), ("scipy_", ""), ("", "64_"), ("", ""))]
+    lib = ctypes.CDLL(paths[0]) if paths else None
+    name = next((n for n in names if lib is not None and hasattr(lib, n.format("get"))), None)
+    if name is None:
+        pytest.skip("numpy's OpenBLAS thread control not found")
+    get, put = getattr(lib, name.format("get")), getattr(lib, name.format("set"))
+    before = get()
+    put(2)
+    try:
+        with inertia.one_blas_thread():
+            assert get() == 1
+        assert get() == 2
+    finally:
+        put(before)
+
+
 @pytest.mark.benchmark
 def test_stability_cost_benchmark(capsys):
     """Prints the README's Stability cost table (one run): per shipped problem, oe.solve with the analysis off, one
