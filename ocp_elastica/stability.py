@@ -446,7 +446,9 @@ class _Banded:
         T[:, nx:, nx:] = iv.null
         sym = lambda a: 0.5 * (a + np.swapaxes(a, 1, 2))  # noqa: E731
         self.h = sym(np.swapaxes(T, 1, 2) @ iv.hessian @ T)
-        self.m = sym(np.swapaxes(T, 1, 2) @ iv.mass @ T)
+        tangent = np.nonzero(np.any(iv.mass != 0, axis=(0, 2)))[0]  # the mass matrix lives on the tangent's rows
+        Tt = T[:, tangent]
+        self.m = sym(np.swapaxes(Tt, 1, 2) @ iv.mass[:, tangent][:, :, tangent] @ Tt)
         self.c = iv.local[:, -nx:, :] @ T
         self.nextb = iv.nextb
         self.hx, self.hxx = np.zeros((N, n, nx)), np.zeros((nx, nx))
