@@ -36,14 +36,14 @@ import threading
 import time
 from collections import OrderedDict
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import casadi as ca
 
 ENV_DIRECTORY = "OCP_ELASTICA_CACHE"
 """Environment variable: the cache directory; ``off`` (or empty) disables the disk cache."""
-FORMAT = 1
-"""Layout version of the cache entries (part of the key)."""
+FORMAT = 2
+"""Layout version of the cache entries (part of the key; 2: the key hashes the graph's digest)."""
 SUFFIX = ".casadi"
 MIN_BUILD_SECONDS = 1.0
 """Builds faster than this are not written to disk: loading a solver takes about as long as building an MX NLP,
@@ -56,6 +56,7 @@ holds a few hundred MB."""
 
 _memory: OrderedDict[tuple[int, str], ca.Function] = OrderedDict()  # by (thread, key): see cached_nlpsol
 _lock = threading.Lock()
+_forgetters: list[Callable[[], None]] = []  # other in-memory stores of built Functions: see on_clear_memory
 
 
 def default_directory() -> Path | None:
@@ -76,9 +77,19 @@ def default_directory() -> Path | None:
 
 
 def clear_memory() -> None:
-    """Forget the solvers kept in memory by this process (the disk cache is untouched)."""
+    """Forget the solvers kept in memory by this process, and the transcriptions (every store registered with
+    :func:`on_clear_memory`), so that the next build is cold; the disk cache is untouched."""
     with _lock:
         _memory.clear()
+        _digests.clear()
+    for forget in _forgetters:
+        forget()
+
+
+def on_clear_memory(forget: Callable[[], None]) -> Callable[[], None]:
+    """Register ``forget`` (no arguments) to be called by :func:`clear_memory`; returns it (a decorator)."""
+    _forgetters.append(forget)
+    return forget
 
 
 def _package_version() -> str:
@@ -110,8 +121,8 @@ def graph_function(nlp: dict) -> ca.Function:
 
 
 def cache_key(name: str, nlp: dict, options: dict, plugin: str = "ipopt") -> str:
-    """sha256 (hex) of the serialised NLP graph, the name, the plugin, the options (JSON with sorted
-    keys), the CasADi and ocp_elastica versions and :data:`FORMAT`. The graph's serialisation is the same
+    """sha256 (hex) of the name, the plugin, the options (JSON with sorted keys), the CasADi and ocp_elastica
+    versions, :data:`FORMAT` and the sha256 of the serialised NLP graph. The graph's serialisation is the same
     in every process (it numbers nodes in graph order and writes doubles bit-exactly), so equal structures
     give equal keys across runs and any changed baked-in constant gives another."""
     header = json.dumps({"format": FORMAT, "name": name, "plugin": plugin, "options": options,
@@ -119,8 +130,31 @@ def cache_key(name: str, nlp: dict, options: dict, plugin: str = "ipopt") -> str
                         sort_keys=True, separators=(",", ":"), default=_jsonable)
     digest = hashlib.sha256(header.encode())
     digest.update(b"\0")
-    digest.update(graph_function(nlp).serialize().encode())
+    digest.update(_graph_digest(nlp).encode())
     return digest.hexdigest()
+
+
+GRAPH_DIGESTS = 16
+"""NLP graphs whose digest is remembered (by identity: a transcription built before hands out the same graph)."""
+_digests: OrderedDict[tuple[int, ...], tuple[tuple, str]] = OrderedDict()
+
+
+def _graph_digest(nlp: dict) -> str:
+    """sha256 (hex) of :func:`graph_function` (nlp)'s serialisation, remembered for the same x, p, f and g objects
+    (held, so that their ids stay theirs): serialising a large graph costs milliseconds."""
+    parts = tuple(nlp.get(k) for k in ("x", "p", "f", "g"))
+    ids = tuple(id(v) for v in parts)
+    with _lock:
+        hit = _digests.get(ids)
+        if hit is not None and all(a is b for a, b in zip(hit[0], parts)):
+            _digests.move_to_end(ids)
+            return hit[1]
+    digest = hashlib.sha256(graph_function(nlp).serialize().encode()).hexdigest()
+    with _lock:
+        _digests[ids] = (parts, digest)
+        while len(_digests) > GRAPH_DIGESTS:
+            _digests.popitem(last=False)
+    return digest
 
 
 def cached_nlpsol(name: str, nlp: dict, options: dict, directory: Path | None, *, plugin: str = "ipopt",

@@ -24,6 +24,7 @@ Schur complement (about twice a plain step), refreshes the factorisation for the
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from typing import Callable
 
@@ -332,6 +333,13 @@ class Newton:
         """g and the non-zeros of its Jacobian at ``w``."""
         g, values = self._g_and_jac(w, p)
         return g, values
+
+    def fresh(self) -> "Newton":
+        """A Newton solver sharing this one's set-up (its Functions, buffers and index maps: a structure built
+        before) without the factorisation it kept for chord steps, which belongs to its own solves."""
+        other = copy.copy(self)
+        other._kept = None
+        return other
 
 
 @dataclass(frozen=True)

@@ -96,8 +96,7 @@ class Solver:
         self._own_nlp = (nlp, self.layout, derivatives)  # kkt() analyses a minimize solve in the NLP it solved
         self._start_w = self._interpolated_w(start_traj) if start is not None else None
         checkpoint("build")
-        self.newton = newton.for_stationary(nlp, derivatives, self.layout, self.model,
-                                             self.geometry.mode.minimize)
+        self.newton = _newton(nlp, derivatives, self.layout, self.model, self.geometry.mode.minimize)
         self._n_g = nlp["g"].numel()
         self._ipopt = newton.Lazy(lambda: _ipopt(nlp, derivatives, opts, {**self.geometry.ipopt_options,
                                                                                **ipopt_options}),
@@ -275,6 +274,17 @@ class Solver:
         from .stability import solver_kkt
 
         return solver_kkt(self)
+
+def _newton(nlp: dict, derivatives, layout, model: Model, minimize: bool) -> "newton.Newton | None":
+    """Newton's solver of a stationary NLP (:func:`newton.for_stationary`), set up once per transcription (a
+    Solver of a structure built before in this thread shares the transcription's) and given to each Solver without
+    another's kept factorisation."""
+    key = ("newton", newton.ENABLED, minimize)
+    if key not in derivatives.shared:
+        derivatives.shared[key] = newton.for_stationary(nlp, derivatives, layout, model, minimize)
+    shared = derivatives.shared[key]
+    return None if shared is None else shared.fresh()
+
 
 def _ipopt(nlp: dict, derivatives, opts: dict, options: dict) -> tuple:
     """Ipopt's solver Function of ``nlp`` (from the cache) and where it came from: the solver options ``opts``

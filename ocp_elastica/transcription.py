@@ -12,14 +12,20 @@ graph stay mapped and the NLP is built without expanding it to one large SX grap
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
+from . import cache
 from .collocation import Scheme
 from .models import Model
+
+MEMORY_ENTRIES = 8
+"""Transcriptions (and one-interval kits) kept in memory per thread, least recently used dropped first."""
 
 
 @dataclass
@@ -101,45 +107,155 @@ def transcribe(model: Model, scheme: Scheme, mesh: np.ndarray,
     """The NLP ``{x, p, f, g}`` (MX) of ``model`` on the mesh with edges ``mesh`` (0 = σ₀ < … < σ_N = 1), its
     layout, the Function ``energy(w, p)`` (the scaled bending energy by the scheme's quadrature, in both
     modes) and the NLP's exact derivatives ``{"jac_g", "hess_lag"}`` for ``nlpsol`` (see :func:`_derivatives`).
-    All rows of g are equalities (= 0) except the last ``model.n_branch`` (≥ 0)."""
-    mesh = np.asarray(mesh, dtype=float)
-    N = len(mesh) - 1
-    lay = Layout(model.nx, model.nu, model.ng, N, scheme.degree, model.n_path)
-    d = scheme.degree
-    interval, local = _interval(model, scheme, minimize)
-    mapped = interval.map(N, "serial")
+    All rows of g are equalities (= 0) except the last ``model.n_branch`` (≥ 0).
 
+    Built once per structure in each thread: a model whose point equations and end rows are the same SX graphs
+    (:func:`_kit`) on the same scheme and mesh gets the same objects again (what varies between such problems,
+    ϱ̂ at the collocation points and the boundary values, is in p); :func:`ocp_elastica.cache.clear_memory`
+    forgets them."""
+    mesh = np.asarray(mesh, dtype=float)
+    kit = _kit(model, scheme, minimize)
+    return _remembered(_built, (kit.key, mesh.tobytes()), lambda: _transcribe(kit, mesh))
+
+
+def _transcribe(kit: "_Kit", mesh: np.ndarray) -> tuple[dict, Layout, ca.Function, "Derivatives"]:
+    """:func:`transcribe` from the one-interval ``kit`` on ``mesh``."""
+    N = len(mesh) - 1
+    lay = kit.layout(N)
+    d = lay.d
     w = ca.MX.sym("w", lay.n_w())
     X, xe, U, Gv = lay.split_w(w)
     R = ca.MX.sym("rho", 1, lay.n_points)
-    pb = ca.MX.sym("pb", model.n_boundary_params)
+    pb = ca.MX.sym("pb", kit.n_boundary_params)
     H = ca.DM(np.diff(mesh)).T
-    defect, ends, costs, path, symmetry_k = mapped(X, U, R, H, Gv)
+    defect, ends, costs, path, symmetry_k = kit.mapped("interval", N)(X, U, R, H, Gv)
     starts = ca.horzcat(X[:, (d + 1)::(d + 1)], xe)
     G0 = Gv[:, 0]
     # the boundary and branch rows as one SX Function called on the MX variables (one node instead of a few MX
     # operations per row, the same arithmetic); the derivatives differentiate the same SX rows
-    x0, x1, g0, pbs, _, b = local["ends"]
-    rows = ca.Function("end_rows", [x0, x1, g0, pbs], [b])(X[:, 0], xe, G0, pb)
-    n_b = b.numel() - model.n_branch
+    rows = kit.end_rows(X[:, 0], xe, G0, pb)
+    n_b = kit.n_b
     g = ca.vertcat(ca.vec(defect), ca.vec(starts - ends), ca.vec(path), rows[:n_b], ca.vec(Gv[:, 1:] - Gv[:, :-1]))
-    if model.symmetry_integral is not None:
+    if kit.symmetry:
         g = ca.vertcat(g, ca.sum2(symmetry_k))
-    if model.n_branch:
+    if kit.n_branch:
         g = ca.vertcat(g, rows[n_b:])
     energy = ca.sum2(costs)
-    f = energy if minimize else ca.MX(0)
+    f = energy if kit.minimize else ca.MX(0)
     p = ca.vertcat(ca.vec(R), pb)
     nlp = {"x": w, "p": p, "f": f, "g": g}
-    derivatives = _derivatives(model, lay, nlp, local, (X, U, R, H, Gv))
+    derivatives = _derivatives(kit, lay, nlp, (X, U, R, H, Gv))
     return nlp, lay, ca.Function("energy", [w, p], [energy]), derivatives
 
 
-def _interval(model: Model, scheme: Scheme, minimize: bool) -> tuple[ca.Function, dict]:
+@dataclass
+class _Kit:
+    """What the transcription of one model structure on one scheme builds before it sees a mesh: the interval's
+    Function and SX pieces (:func:`_interval`), the end rows' Function, the SX Jacobians of both with their
+    sparsity triplets, the Hessians (on first use) and the maps over N intervals (once per N)."""
+
+    key: tuple
+    interval: ca.Function
+    local: dict
+    end_rows: ca.Function
+    jac_interval: ca.Function
+    jac_boundary: ca.Function
+    jac_local: tuple[np.ndarray, np.ndarray]
+    jac_ends: tuple[np.ndarray, np.ndarray]
+    nx: int
+    nu: int
+    ng: int
+    d: int
+    n_path: int
+    n_branch: int
+    n_b: int
+    n_boundary_params: int
+    symmetry: bool
+    minimize: bool
+    _maps: dict = field(default_factory=dict)
+    _hessians: tuple | None = None
+
+    def layout(self, N: int) -> Layout:
+        """The :class:`Layout` of the NLP on N intervals."""
+        return Layout(self.nx, self.nu, self.ng, N, self.d, self.n_path)
+
+    def mapped(self, which: str, N: int) -> ca.Function:
+        """The Function ``which`` ("interval", "jac_interval", "hess_interval") mapped over N intervals."""
+        if (which, N) not in self._maps:
+            function = self.hessians()[0] if which == "hess_interval" else getattr(self, which)
+            self._maps[which, N] = function.map(N, "serial")
+        return self._maps[which, N]
+
+    def hessians(self) -> tuple[ca.Function, ca.Function]:
+        """(hess_interval, hess_boundary) of :func:`_hessians`, built on first use."""
+        if self._hessians is None:
+            x0, x1, g0, pbs, y, b = self.local["ends"]
+            self._hessians = _hessians(self.local, (x0, x1, g0, pbs), b, y)
+        return self._hessians
+
+
+_kits: OrderedDict = OrderedDict()  # (thread, key) → _Kit
+_built: OrderedDict = OrderedDict()  # (thread, kit key, mesh) → transcribe's result
+_lock = threading.Lock()
+
+
+def _remembered(store: OrderedDict, key: tuple, make: Callable):
+    """``store``'s entry for ``key`` in this thread, made by ``make()`` when missing (the CasADi Functions of one
+    thread are never another's: see :func:`ocp_elastica.cache.cached_nlpsol`); at most :data:`MEMORY_ENTRIES`."""
+    slot = (threading.get_ident(), key)
+    with _lock:
+        if slot in store:
+            store.move_to_end(slot)
+            return store[slot]
+    value = make()
+    with _lock:
+        store[slot] = value
+        while len(store) > MEMORY_ENTRIES:
+            store.popitem(last=False)
+    return value
+
+
+@cache.on_clear_memory
+def _forget() -> None:
+    """Drop every remembered kit and transcription (the next build is cold)."""
+    with _lock:
+        _kits.clear()
+        _built.clear()
+
+
+def _kit(model: Model, scheme: Scheme, minimize: bool) -> _Kit:
+    """The :class:`_Kit` of ``model`` on ``scheme``: keyed by the serialised SX graphs of the model's point
+    equations and end rows (every constant baked into them, to the last bit), its sizes, the scheme and the
+    mode, so two models that would build the same Functions share one."""
+    point = _point_function(model)
+    x0, x1, g0, pbs, y, b = ends = _boundary_rows(model)
+    end_rows = ca.Function("end_rows", [x0, x1, g0, pbs], [b])
+    sizes = (model.nx, model.nu, model.ng, model.n_path, model.n_branch, model.n_boundary_params,
+             model.symmetry_integral is not None)
+    key = (point.serialize(), end_rows.serialize(), sizes, scheme.name, scheme.degree, minimize)
+    return _remembered(_kits, key, lambda: _make_kit(key, model, scheme, minimize, point, ends, end_rows))
+
+
+def _make_kit(key: tuple, model: Model, scheme: Scheme, minimize: bool, point: ca.Function, ends: tuple,
+              end_rows: ca.Function) -> _Kit:
+    interval, local = _interval(model, scheme, minimize, point.map(scheme.degree), ends)
+    x0, x1, g0, pbs, y, b = ends
+    z, c = local["z"], local["c"]
+    jac_local, jac_b = ca.jacobian(c, z), ca.jacobian(b, y)
+    triplet = (lambda m: tuple(np.asarray(v, dtype=int) for v in m.sparsity().get_triplet()))
+    return _Kit(key, interval, local, end_rows, ca.Function("jac_interval", local["args"], [jac_local]),
+                ca.Function("jac_boundary", [x0, x1, g0, pbs], [jac_b]), triplet(jac_local), triplet(jac_b),
+                model.nx, model.nu, model.ng, scheme.degree, model.n_path, model.n_branch,
+                b.numel() - model.n_branch, model.n_boundary_params, model.symmetry_integral is not None, minimize)
+
+
+def _interval(model: Model, scheme: Scheme, minimize: bool, at_points: ca.Function | None = None,
+              ends: tuple | None = None) -> tuple[ca.Function, dict]:
     """One interval's Function ``interval(Xk, Uk, Rk, h, G)`` → (defects, end state, cost, path rows, symmetry
-    integral) and its SX pieces ``{z, args, c, cost}`` for the derivatives: the interval's variables z, the
-    Function's arguments, its constraint rows c (defects, −end state, path rows, symmetry integral) and its cost
-    (0 in stationary mode)."""
+    integral) and its SX pieces ``{z, args, c, cost, ends}`` for the derivatives: the interval's variables z, the
+    Function's arguments, its constraint rows c (defects, −end state, path rows, symmetry integral), its cost
+    (0 in stationary mode) and the end rows of :func:`_boundary_rows`. ``at_points``, ``ends``: the model's point
+    Function mapped over the d collocation points and its end rows, if already built."""
     d = scheme.degree
     Xk = ca.SX.sym("Xk", model.nx, d + 1)
     Uk = ca.SX.sym("Uk", model.nu, d)
@@ -147,18 +263,19 @@ def _interval(model: Model, scheme: Scheme, minimize: bool) -> tuple[ca.Function
     h = ca.SX.sym("h")
     G = ca.SX.sym("G", model.ng)
     slopes = ca.mtimes(Xk, ca.DM(scheme.C))
-    dynamics, costs, path_block, symmetries = _at_points(model, d)(Xk[:, 1:], Uk, Rk, ca.repmat(G, 1, d))
-    cost, symmetry = 0, 0
-    for j in range(d):
-        cost += h * scheme.B[j] * costs[0, j]
-        if model.symmetry_integral is not None:
-            symmetry += h * scheme.B[j] * symmetries[0, j]
+    at_points = _point_function(model).map(d) if at_points is None else at_points
+    dynamics, costs, path_block, symmetries = at_points(Xk[:, 1:], Uk, Rk, ca.repmat(G, 1, d))
+    # the quadrature Σ_j (h·B_j)·f_j in one elementwise product and one row sum (the same operations, in the same
+    # order, as a loop over j)
+    weights = h * ca.DM(scheme.B).T
+    cost = ca.sum2(weights * costs)
+    symmetry = ca.sum2(weights * symmetries) if model.symmetry_integral is not None else 0
     outputs = [h * dynamics - slopes, ca.mtimes(Xk, ca.DM(scheme.D)), cost, path_block, symmetry]
     interval = ca.Function("interval", [Xk, Uk, Rk, h, G], outputs)
     local = {"z": ca.vertcat(ca.vec(Xk), ca.vec(Uk), G), "args": [Xk, Uk, Rk, h, G],
              "c": ca.vertcat(ca.vec(outputs[0]), -outputs[1], ca.vec(path_block),
                              *([outputs[4]] if model.symmetry_integral is not None else [])),
-             "cost": cost if minimize else ca.SX(0), "ends": _boundary_rows(model)}
+             "cost": cost if minimize else ca.SX(0), "ends": _boundary_rows(model) if ends is None else ends}
     return interval, local
 
 
@@ -170,15 +287,15 @@ def _boundary_rows(model: Model) -> tuple:
     return x0, x1, g0, pbs, ca.vertcat(x0, x1, g0), b
 
 
-def _at_points(model: Model, d: int) -> ca.Function:
-    """The model at one collocation point (x, u, ϱ̂, G) → (dynamics, cost, path rows, symmetry integrand), mapped
-    over the d points of an interval: called on SX it inlines the same expressions as d separate evaluations,
+def _point_function(model: Model) -> ca.Function:
+    """The model at one collocation point (x, u, ϱ̂, G) → (dynamics, cost, path rows, symmetry integrand); mapped
+    over the d points of an interval and called on SX it inlines the same expressions as d separate evaluations,
     at a fifth of the Python-side graph building."""
     x, u, rho, G = ca.SX.sym("x", model.nx), ca.SX.sym("u", model.nu), ca.SX.sym("rho"), ca.SX.sym("G", model.ng)
     outputs = [model.dynamics(x, u, rho, G), model.cost(x, u, rho, G),
                model.path(x, u, rho, G) if model.n_path else ca.SX(0, 1),
                model.symmetry_integral(x) if model.symmetry_integral is not None else ca.SX(1, 1)]
-    return ca.Function("at_point", [x, u, rho, G], outputs).map(d)
+    return ca.Function("at_point", [x, u, rho, G], outputs)
 
 
 def _hessians(local: dict, boundary_args: tuple, b: ca.SX, y: ca.SX) -> tuple[ca.Function, ca.Function]:
@@ -199,27 +316,27 @@ class _Maps:
     ``row_of[r] + k·row_step[r]`` (the symmetry integral's row is shared: step 0), column j is
     ``col_of[j] + k·col_step[j]``."""
 
-    def __init__(self, model: Model, lay: Layout, n_b: int):
-        nx, nu, ng, N, d = lay.nx, lay.nu, lay.ng, lay.N, lay.d
+    def __init__(self, lay: Layout, n_b: int, n_branch: int, symmetry: bool):
+        nx, nu, ng, N, d, n_path = lay.nx, lay.nu, lay.ng, lay.N, lay.d, lay.n_path
         self.N, self.n_b = N, n_b
         self.r_cont = nx * N * d
         self.r_path = self.r_cont + nx * N
-        self.r_bound = self.r_path + model.n_path * N * d
+        self.r_bound = self.r_path + n_path * N * d
         self.r_link = self.r_bound + self.n_b
         self.r_symmetry = self.r_link + ng * (N - 1)
-        self.r_branch = self.r_symmetry + (1 if model.symmetry_integral is not None else 0)
-        self.n_g = self.r_branch + model.n_branch
+        self.r_branch = self.r_symmetry + (1 if symmetry else 0)
+        self.n_g = self.r_branch + n_branch
         self.c_xe = nx * lay.n_nodes
         self.c_u = self.c_xe + nx
         self.c_g = self.c_u + nu * lay.n_points
-        n_def, n_path = nx * d, model.n_path * d
+        n_def, n_path = nx * d, n_path * d
         self.row_of = np.concatenate([np.arange(n_def), self.r_cont + np.arange(nx), self.r_path + np.arange(n_path)])
         self.row_step = np.concatenate([np.full(n_def, n_def), np.full(nx, nx), np.full(n_path, n_path)])
-        if model.symmetry_integral is not None:
+        if symmetry:
             self.row_of, self.row_step = np.append(self.row_of, self.r_symmetry), np.append(self.row_step, 0)
         self.col_of = np.concatenate([np.arange(nx * (d + 1)), self.c_u + np.arange(nu * d), self.c_g + np.arange(ng)])
         self.col_step = np.concatenate([np.full(nx * (d + 1), nx * (d + 1)), np.full(nu * d, nu * d), np.full(ng, ng)])
-        self.b_rows = np.concatenate([self.r_bound + np.arange(self.n_b), self.r_branch + np.arange(model.n_branch)])
+        self.b_rows = np.concatenate([self.r_bound + np.arange(self.n_b), self.r_branch + np.arange(n_branch)])
         self.y_cols = np.concatenate([np.arange(nx), self.c_xe + np.arange(nx), self.c_g + np.arange(ng)])
         self._nx, self._ng, self._d = nx, ng, d
 
@@ -249,7 +366,7 @@ class _Maps:
                 np.concatenate([np.ones(nx * N), np.ones(len(r)), -np.ones(len(r))]))
 
 
-def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tuple) -> "Derivatives":
+def _derivatives(kit: _Kit, lay: Layout, nlp: dict, blocks: tuple) -> "Derivatives":
     """Exact Jacobian of g and Hessian of the Lagrangian σf + λᵀg, assembled from per-interval blocks.
 
     Every row of g belongs to one interval (its defects, path rows, −end in the continuity row, its share of
@@ -257,31 +374,26 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     z_k = (X_k, U_k, G_k) are its own. So the Jacobian is the SX Jacobian of one interval, mapped over the
     mesh, scattered into place, plus the constant ±1 of the continuity and globals-link rows and the small
     boundary block; the Hessian is the interval Hessian of λ_kᵀc_k + σ·cost_k, mapped, plus the boundary
-    block. Building them costs one interval's derivatives, not the derivatives of the whole graph (which is
-    what CasADi's generic ``nlpsol`` set-up spends its time on, docs/design-measurements.md)"""
+    block. Building them costs one interval's derivatives (once per structure: the ``kit``'s), not the derivatives
+    of the whole graph (which is what CasADi's generic ``nlpsol`` set-up spends its time on,
+    docs/design-measurements.md)"""
     nx, N = lay.nx, lay.N
     w, p, g = nlp["x"], nlp["p"], nlp["g"]
     n_g, n_w = g.numel(), lay.n_w()
     X, U, R, H, Gv = blocks
-    x0, x1, g0, pbs, y, b = local["ends"]
-    m = _Maps(model, lay, b.numel() - model.n_branch)
-    args = local["args"]
-    z, c = local["z"], local["c"]
+    m = _Maps(lay, kit.n_b, kit.n_branch, kit.symmetry)
     X0, Xe, G0 = X[:, 0], w[m.c_xe:m.c_xe + nx], Gv[:, 0]
     pb = p[lay.n_points:]
 
     # Jacobian
-    jac_local = ca.jacobian(c, z)
-    Jk = ca.Function("jac_interval", args, [jac_local]).map(N, "serial")(X, U, R, H, Gv)
-    lr, lc = jac_local.sparsity().get_triplet()
-    lr, lc = np.asarray(lr, dtype=int), np.asarray(lc, dtype=int)
+    Jk = kit.mapped("jac_interval", N)(X, U, R, H, Gv)
+    lr, lc = kit.jac_local
     rows, cols, values = [m.rows(lr)], [m.cols(lc)], [_nonzeros(Jk)]
     r, cl, v = m.constant_entries()  # continuity (+ the next interval's first node) and the globals' links
     rows.append(r); cols.append(cl); values.append(ca.DM(v))
-    jac_b = ca.jacobian(b, y)
-    br, bc = (np.asarray(v, dtype=int) for v in jac_b.sparsity().get_triplet())
+    br, bc = kit.jac_ends
     rows.append(m.b_rows[br]); cols.append(m.y_cols[bc])
-    values.append(_nonzeros(ca.Function("jac_boundary", [x0, x1, g0, pbs], [jac_b])(X0, Xe, G0, pb)))
+    values.append(_nonzeros(kit.jac_boundary(X0, Xe, G0, pb)))
     entries = _column(values)
     triplets = Triplets(np.concatenate(rows).astype(int), np.concatenate(cols).astype(int),
                         ca.Function("nlp_jac_g_entries", [w, p], [g, entries]))
@@ -294,9 +406,10 @@ def _derivatives(model: Model, lay: Layout, nlp: dict, local: dict, blocks: tupl
     def hessian() -> ca.Function:
         """The Hessian of the Lagrangian (upper triangle), built when first asked for."""
         lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_g)
-        hess_interval, hess_boundary = _hessians(local, (x0, x1, g0, pbs), b, y)
-        Hk = hess_interval.map(N, "serial")(X, U, R, H, Gv, ca.reshape(lam_g[m.interval_multipliers().tolist()],
-                                                                        c.numel(), N), ca.repmat(lam_f, 1, N))
+        hess_interval, hess_boundary = kit.hessians()
+        Hk = kit.mapped("hess_interval", N)(X, U, R, H, Gv, ca.reshape(lam_g[m.interval_multipliers().tolist()],
+                                                                       kit.local["c"].numel(), N),
+                                            ca.repmat(lam_f, 1, N))
         hr, hc = (np.asarray(v, dtype=int) for v in hess_interval.sparsity_out(0).get_triplet())
         rows, cols, values = [m.cols(hr)], [m.cols(hc)], [_nonzeros(Hk)]
         br, bc = (np.asarray(v, dtype=int) for v in hess_boundary.sparsity_out(0).get_triplet())
@@ -327,6 +440,9 @@ class Derivatives(Mapping):
 
     def __init__(self, triplets: Triplets, jacobian: Callable[[], ca.Function], hessian: Callable[[], ca.Function]):
         self.triplets = triplets
+        self.shared: dict = {}
+        """Objects built from this NLP once for every Solver that shares it (:func:`transcribe` remembers it): the
+        Newton set-up."""
         self._values: dict[str, ca.Function] = {}
         self._make = {"jac_g": jacobian, "hess_lag": hessian}
 
@@ -376,12 +492,13 @@ class PointDerivatives:
     analysis of a solution needs on its own mesh and on the halved one."""
 
     def __init__(self, model: Model, scheme: Scheme, minimize: bool = True):
-        _, local = _interval(model, scheme, minimize)
+        kit = _kit(model, scheme, minimize)
+        local = kit.local
         x0, x1, g0, pbs, y, b = local["ends"]
         c, z, args = local["c"], local["z"], local["args"]
         self._jac = ca.Function("jac_interval", args, [ca.jacobian(c, z), ca.densify(ca.gradient(local["cost"], z))])
         self._jac_b = ca.Function("jac_boundary", [x0, x1, g0, pbs], [ca.jacobian(b, y)])
-        self._hess, self._hess_b = _hessians(local, (x0, x1, g0, pbs), b, y)
+        self._hess, self._hess_b = kit.hessians()
         self._local = [np.asarray(v, dtype=int) for f in (self._jac, self._jac_b, self._hess, self._hess_b)
                        for v in f.sparsity_out(0).get_triplet()]
         self.model, self.d, self.n_c, self.n_b = model, scheme.degree, c.numel(), b.numel() - model.n_branch
@@ -401,7 +518,7 @@ class PointDerivatives:
         lay = self.layout(len(mesh) - 1)
         X, xe, U, G = lay.split_array(w)
         interval = [X, U, p[None, :lay.n_points], np.diff(mesh)[None, :], G]
-        return lay, _Maps(self.model, lay, self.n_b), interval, [X[:, 0], xe, G[:, 0], p[lay.n_points:]]
+        return lay, _Maps(lay, self.n_b, self.model.n_branch, self.model.symmetry_integral is not None), interval, [X[:, 0], xe, G[:, 0], p[lay.n_points:]]
 
     def jacobian(self, mesh: np.ndarray, w: np.ndarray, p: np.ndarray) -> tuple:
         """(rows, cols, values) of the Jacobian of g (distinct entries), the number of rows of g, the objective's
