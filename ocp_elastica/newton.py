@@ -336,10 +336,8 @@ class Newton:
 
     def fresh(self) -> "Newton":
         """A Newton solver sharing this one's set-up (its Functions, buffers and index maps: a structure built
-        before) without the factorisation it kept for chord steps, which belongs to its own solves."""
-        other = copy.copy(self)
-        other._kept = None
-        return other
+        before); the factorisation it keeps for chord steps is its own (set by its own solves)."""
+        return copy.copy(self)
 
 
 @dataclass(frozen=True)

@@ -144,31 +144,77 @@ def _said(run: Run, progress) -> Run:
     return run
 
 
+PLANAR_STATIONARY = "planar 3-fold k=1, stationary"
+"""The planar case posed as solve_bvp poses it: the Euler–Lagrange boundary-value problem (stationary mode, Newton),
+from the minimize file's circle guess."""
+
+
+def cases() -> dict[str, Problem]:
+    """The benchmark's problems by case name: the 3-D "right" stationary polish, the planar 3-fold k = 1 curve in
+    its file's minimize mode (Ipopt) and in stationary mode (:data:`PLANAR_STATIONARY`)."""
+    planar = load_problem(PROBLEMS / "paper_planar_3fold_k1.toml")
+    return {"3-D right": load_problem(PROBLEMS / "paper_3d_right_stationary.toml"), "planar 3-fold k=1": planar,
+            PLANAR_STATIONARY: planar.replace(solver__mode="stationary")}
+
+
 def run(repeats: int = 3, our_menu: dict | None = None, bvp_menu: dict | None = None,
         progress: Callable[[Run], None] | None = None) -> tuple[list[Run], str]:
-    """Every run of the menus and the markdown table: the 3-D "right" stationary polish and the planar 3-fold
-    k = 1 curve (minimize mode), each at :data:`LEVELS`."""
-    right = load_problem(PROBLEMS / "paper_3d_right_stationary.toml")
-    planar = load_problem(PROBLEMS / "paper_planar_3fold_k1.toml")
+    """Every run of the menus and the markdown table: the :func:`cases`, each at :data:`LEVELS` (our runs cold:
+    the in-memory solvers and transcriptions cleared before each call)."""
+    problems = cases()
+    planar_bvp = [1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
     our_menu = our_menu or {
         "3-D right": [(1e-6, 24, 6), (1e-7, 24, 8), (1e-8, 48, 8), (1e-10, 64, 8), (1e-11, 48, 8), (1e-11, 56, 9)],
-        "planar 3-fold k=1": [(1e-6, 16, 5), (1e-6, 20, 6), (1e-7, 32, 5), (1e-8, 64, 5), (1e-8, 32, 6),
-                              (1e-10, 24, 8), (1e-10, 64, 5)]}
-    bvp_menu = bvp_menu or {"3-D right": [1e-6, 1e-7, 1e-8, 1e-9],
-                            "planar 3-fold k=1": [1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]}
+        "planar 3-fold k=1": [(1e-6, 20, 6), (1e-7, 32, 5), (1e-8, 32, 6), (1e-10, 64, 5)],
+        PLANAR_STATIONARY: [(1e-5, 20, 6), (1e-5, 16, 8), (1e-5, 20, 7), (1e-7, 32, 5), (1e-8, 32, 6),
+                            (1e-10, 24, 8), (1e-10, 64, 5)]}
+    bvp_menu = bvp_menu or {"3-D right": [1e-6, 1e-7, 1e-8, 1e-9], "planar 3-fold k=1": planar_bvp,
+                            PLANAR_STATIONARY: planar_bvp}
     runs: dict[str, list[Run]] = {}
-    for case, problem in (("3-D right", right), ("planar 3-fold k=1", planar)):
+    for case in our_menu:
+        problem = problems[case]
         mu = _mu(problem) if geometry_for(problem).bvp_fixes_mu else None
         pairs = ([_our_call(problem, *setting) for setting in our_menu[case]]
                  + [_bvp_call(problem, tol, mu) for tol in bvp_menu[case]])
         timed = _interleaved([call for call, _ in pairs], repeats)
         runs[case] = [_said(finish(*result), progress) for (_, finish), result in zip(pairs, timed)]
-    lines = HEADER + table("3-D right", runs["3-D right"], LEVELS)
-    lines += table("planar 3-fold k=1", runs["planar 3-fold k=1"], LEVELS)
+    lines = HEADER + [row for case in our_menu for row in table(case, runs[case], LEVELS)]
     every = ["", "| case | method | setting | s | gap | energy | ok |", "| --- | --- | --- | --- | --- | --- | --- |"]
     every += [f"| {case} | {r.method} | {r.setting} | {r.seconds:.3f} | {r.gap:.1e} | {r.energy:.15g} | {r.ok} |"
               for case, rs in runs.items() for r in rs]
     return [r for rs in runs.values() for r in rs], "\n".join(lines + every)
+
+
+WARM = ((PLANAR_STATIONARY, (1e-5, 20, 6), 1e-5), (PLANAR_STATIONARY, (1e-7, 32, 5), 1e-5),
+        ("planar 3-fold k=1", (1e-7, 32, 5), 1e-5))
+"""The first and the second call of a structure: case, our (tol, intervals, degree), solve_bvp's tol."""
+
+
+def first_and_second(repeats: int = 5, settings=WARM) -> str:
+    """Markdown: the whole ``oe.solve`` call as the first of its structure in the process (every in-memory solver
+    and transcription cleared before it, as the polish table times it) and as the second (right after it: the
+    structure's transcription, Newton set-up and Ipopt solver are remembered; a re-solve in a sweep, the
+    continuation, a second mesh of the same structure), with solve_bvp (build included) in the same rounds,
+    medians of ``repeats`` rounds."""
+    problems = cases()
+    lines = ["| case | ours: setting | first call s | second call s | solve_bvp: tol | s | solve_bvp ÷ first | "
+             "solve_bvp ÷ second |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for case, (tol, intervals, degree), bvp_tol in settings:
+        problem = problems[case]
+        ours_call, _ = _our_call(problem, tol, intervals, degree)
+        bvp_call, _ = _bvp_call(problem, bvp_tol, None)
+        times: list[list[float]] = [[], [], []]
+        for _ in range(repeats):
+            for i, (call, clear) in enumerate(((ours_call, True), (ours_call, False), (bvp_call, True))):
+                if clear:
+                    cache.clear_memory()
+                t0 = time.perf_counter()
+                call()
+                times[i].append(time.perf_counter() - t0)
+        first, second, peer = (statistics.median(t) for t in times)
+        lines.append(f"| {case} | tol {tol:g}, {intervals}×{degree} | {first:.4f} | {second:.4f} | {bvp_tol:g} | "
+                     f"{peer:.4f} | {peer / first:.2f} | {peer / second:.2f} |")
+    return "\n".join(lines)
 
 
 def _mu(problem: Problem) -> float | None:

@@ -51,6 +51,7 @@ FIELDS = "tests/test_field_accuracy.py"
 DESCENT = "tests/test_descent.py"
 ESTIMATE = "tests/test_accuracy.py"
 THREADS = "tests/test_threads.py"
+BUILD_CACHE = "tests/test_build_cache.py"
 
 MUTANTS = [
     # ------------------------------------------------------------------ the estimate's reuse of the fields' states
@@ -364,6 +365,18 @@ MUTANTS = [
     m("integrator-shared-by-threads", "threads call the same cvodes integrator", "integrate.py",
       "tuple(grid), rtol, atol,\n                               threading.get_ident())",
       "tuple(grid), rtol, atol,\n                               0)", THREADS),
+    # ------------------------------------------------------------------ the transcriptions remembered per structure
+    m("transcription-key-without-mesh", "a remembered transcription reused on another mesh of the same structure",
+      "transcription.py", "(kit.key, mesh.tobytes())", "(kit.key,)", BUILD_CACHE),
+    m("kit-key-without-end-rows", "a one-interval kit reused for other end rows (another baked-in end tangent)",
+      "transcription.py", "key = (point.serialize(), end_rows.serialize(), sizes,", "key = (point.serialize(), sizes,",
+      BUILD_CACHE),
+    m("transcription-shared-by-threads", "threads share the remembered transcriptions", "transcription.py",
+      "slot = (threading.get_ident(), key)", "slot = (0, key)", BUILD_CACHE),
+    m("newton-shared-by-solvers", "Solvers of one structure share one Newton solver (and its kept factorisation)",
+      "solve.py", "return None if shared is None else shared.fresh()", "return shared", BUILD_CACHE),
+    m("clear-memory-keeps-transcriptions", "cache.clear_memory leaves the remembered transcriptions (no cold build)",
+      "cache.py", "    for forget in _forgetters:\n        forget()\n", "", BUILD_CACHE),
 ]
 
 

@@ -211,8 +211,9 @@ def test_polish_benchmark(capsys):
 
     with capsys.disabled():
         runs, text = polish_bench.run(progress=lambda r: print(r, flush=True))
-        print("\n" + polish_bench.machine_line() + "\n\n" + text + "\n\n" + polish_bench.before_after() + "\n\n"
-              + polish_bench.resolves() + "\n\n" + polish_bench.single_solve(), flush=True)
+        print("\n" + polish_bench.machine_line() + "\n\n" + text + "\n\n" + polish_bench.first_and_second() + "\n\n"
+              + polish_bench.before_after() + "\n\n" + polish_bench.resolves() + "\n\n" + polish_bench.single_solve(),
+              flush=True)
     assert all(r.gap < 1e-6 for r in runs if r.ok)
 
 
