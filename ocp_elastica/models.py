@@ -53,6 +53,11 @@ class Model:
     n_branch: int = 0
     symmetry_integral: Callable | None = None
     rotation_gauge: str | None = None
+    fingerprint: tuple | None = None
+    """What determines the model's CasADi graphs (point equations, end and branch rows) completely, where its
+    builder can say so cheaply (the planar models: the mode and the names of the end rows, each name one fixed
+    row); the transcription shares the built Functions of models with equal fingerprints. None: it compares the
+    serialised graphs instead."""
 
     @property
     def n_boundary_params(self) -> int:
@@ -150,8 +155,10 @@ def planar_model(problem: Problem, scale: Scaling, end_angle_guess: float | None
         _open_planar_rows(problem, L, end_angle_guess, rows, stationary)
 
     nu, ng = mode.unknowns(controls=1, constants=3)
+    # every planar row of a given name has one form, its value a parameter: the graphs follow from the names
     return Model(nx=3, nu=nu, ng=ng, dynamics=dynamics, cost=cost,
-                 boundary=rows.boundary, boundary_params=rows.values, boundary_names=rows.names)
+                 boundary=rows.boundary, boundary_params=rows.values, boundary_names=rows.names,
+                 fingerprint=("planar", stationary, tuple(rows.names)))
 
 
 def _open_planar_rows(problem: Problem, L: float, end_angle_guess: float | None, rows: _Rows,

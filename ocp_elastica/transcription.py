@@ -224,20 +224,29 @@ def _forget() -> None:
 
 
 def _kit(model: Model, scheme: Scheme, minimize: bool) -> _Kit:
-    """The :class:`_Kit` of ``model`` on ``scheme``: keyed by the serialised SX graphs of the model's point
-    equations and end rows (every constant baked into them, to the last bit), its sizes, the scheme and the
-    mode, so two models that would build the same Functions share one."""
-    point = _point_function(model)
-    x0, x1, g0, pbs, y, b = ends = _boundary_rows(model)
-    end_rows = ca.Function("end_rows", [x0, x1, g0, pbs], [b])
+    """The :class:`_Kit` of ``model`` on ``scheme``, shared by models that would build the same Functions: keyed by
+    the model's :attr:`~ocp_elastica.models.Model.fingerprint` where its builder gives one, else by the serialised
+    SX graphs of its point equations and end rows (every constant baked into them, to the last bit); with its
+    sizes, the scheme and the mode."""
     sizes = (model.nx, model.nu, model.ng, model.n_path, model.n_branch, model.n_boundary_params,
              model.symmetry_integral is not None)
-    key = (point.serialize(), end_rows.serialize(), sizes, scheme.name, scheme.degree, minimize)
-    return _remembered(_kits, key, lambda: _make_kit(key, model, scheme, minimize, point, ends, end_rows))
+    common = (sizes, scheme.name, scheme.degree, minimize)
+    if model.fingerprint is not None:
+        key = ("fingerprint", model.fingerprint, *common)
+        return _remembered(_kits, key, lambda: _make_kit(key, model, scheme, minimize, _graphs(model)))
+    graphs = _graphs(model)
+    key = (graphs[0].serialize(), graphs[2].serialize(), *common)
+    return _remembered(_kits, key, lambda: _make_kit(key, model, scheme, minimize, graphs))
 
 
-def _make_kit(key: tuple, model: Model, scheme: Scheme, minimize: bool, point: ca.Function, ends: tuple,
-              end_rows: ca.Function) -> _Kit:
+def _graphs(model: Model) -> tuple[ca.Function, tuple, ca.Function]:
+    """(the point Function, the end rows of :func:`_boundary_rows`, their Function) of ``model``."""
+    x0, x1, g0, pbs, y, b = ends = _boundary_rows(model)
+    return _point_function(model), ends, ca.Function("end_rows", [x0, x1, g0, pbs], [b])
+
+
+def _make_kit(key: tuple, model: Model, scheme: Scheme, minimize: bool, graphs: tuple) -> _Kit:
+    point, ends, end_rows = graphs
     interval, local = _interval(model, scheme, minimize, point.map(scheme.degree), ends)
     x0, x1, g0, pbs, y, b = ends
     z, c = local["z"], local["c"]

@@ -91,3 +91,30 @@ def test_another_thread_builds_its_own():
     worker.join()
     assert out[0] is not mine
     assert Solver(_planar())._own_nlp[0] is mine
+
+
+def _planar_variants():
+    """Planar problems of every kind of end rows, in both modes: the shipped ones and open ones with ends dropped."""
+    from conftest import shipped
+
+    names = shipped(2)
+    out = [problem(n, solver__mode=mode) for n in names for mode in ("minimize", "stationary")]
+    for mode in ("minimize", "stationary"):
+        out.append(problem("pinned_pinned", solver__mode=mode, ends__end={"position": [0.5, 0.0], "tangent": [1.0, 0.0]}))
+        out.append(problem("sinusoid_open_pinned_clamped", solver__mode=mode,  # another start angle, the same rows
+                           ends__start={"position": [0.0, 0.0], "tangent": [1.0, 0.0]}))
+        out.append(problem("sinusoid_open_pinned_clamped", solver__mode=mode, ends__end={"tangent": [1.0, 0.0]}))
+    return out
+
+
+def test_a_planar_fingerprint_names_one_graph():
+    # the planar models are keyed by their fingerprint (mode, names of the end rows) instead of their serialised
+    # graphs: equal fingerprints must mean equal graphs, over every kind of planar end conditions in both modes
+    from ocp_elastica.transcription import _graphs
+
+    graphs: dict[tuple, set] = {}
+    for p in _planar_variants():
+        model = Solver(p).model
+        point, _, end_rows = _graphs(model)
+        graphs.setdefault(model.fingerprint, set()).add(point.serialize() + end_rows.serialize())
+    assert len(graphs) >= 6 and all(len(g) == 1 for g in graphs.values())
