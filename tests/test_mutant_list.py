@@ -1,0 +1,23 @@
+"""The mutant list (tests/mutants.py) stays runnable: a refactor that moves a mutant's text would otherwise leave a
+mutant that changes nothing and "survives" only when somebody runs the list by hand."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mutants
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_every_mutant_text_occurs_exactly_once_and_its_first_tests_exist():
+    ids = [x.id for x in mutants.MUTANTS]
+    assert len(ids) == len(set(ids)), "mutant ids must be unique"
+    wrong = []
+    for x in mutants.MUTANTS:
+        for file, old, new in x.edits:
+            count = (mutants.PACKAGE / file).read_text(encoding="utf-8").count(old)
+            if count != 1 or old == new:
+                wrong.append(f"{x.id}: {file} holds its text {count} times")
+        wrong += [f"{x.id}: no test file {t}" for t in x.first if not (ROOT / t.split("::")[0]).is_file()]
+    assert not wrong, "\n".join(wrong)
