@@ -87,12 +87,29 @@ def _our_call(problem: Problem, tol: float, intervals: int, degree: int) -> tupl
     p = problem.replace(solver__tol=tol, solver__intervals=intervals, solver__degree=degree)
 
     def finish(seconds: float, sol) -> Run:
-        gaps = sol.certificate["gaps"]  # the certificate re-integrates from the reported start point and constants
-        gap = max(gaps.get("position") or math.inf, gaps.get("tangent") or math.inf)
+        constants = _constants(sol)
+        if constants is None:  # the certificate re-integrates from the reported start point and constants
+            gaps = sol.certificate["gaps"]
+            gap = max(gaps.get("position") or math.inf, gaps.get("tangent") or math.inf)
+        else:  # measured as solve_bvp's run is: from γ(0) = 0 along T(0)
+            gap = closure_gap(problem, constants)
         return Run("ocp-elastica", f"tol {tol:g}, {intervals}×{degree}, {sol.mesh['intervals']} intervals",
                    seconds, gap, sol.energy if sol.energy is not None else math.nan, sol.status == "solved")
 
     return (lambda: solve(p)), finish
+
+
+def _constants(sol) -> dict | None:
+    """The solution's Euler–Lagrange constants as :func:`closure_gap` takes them (2-D: a, c and the start angle;
+    3-D: a, b, when the curve starts along e₁, as the stationary gauge puts it), None when unknown or not finite."""
+    m, t0 = sol.multipliers, sol.tangent[0] if sol.tangent else None
+    if t0 is None or not all(x is not None and math.isfinite(x) for x in t0):
+        return None
+    if sol.dimension == 2:
+        return {"a": m["a"], "c": m["c"], "theta0": math.atan2(t0[1], t0[0])} if m.get("c") is not None else None
+    if m.get("b") is None or np.linalg.norm(np.asarray(t0) - (1.0, 0.0, 0.0)) > 1e-14:
+        return None
+    return {"a": m["a"], "b": m["b"]}
 
 
 def _bvp_call(problem: Problem, tol: float, mu: float | None) -> tuple[Callable, Callable]:
