@@ -186,6 +186,89 @@ def _steps(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, consta
     return x, res[1].T, total, energy
 
 
+HERMITE_POINTS = 4
+"""The dense output's stencil: at every σ the Hermite polynomial through the states, their first and second
+σ-derivatives at this many consecutive points of the interval's own chain (its certificate-grid points and its
+right edge reached by one more step; fewer when the interval has fewer: degree 1), degree 3·4 − 1 = 11."""
+
+
+@lru_cache(maxsize=None)
+def _second_derivative_function(rhs: Callable, nx: int, nk: int) -> ca.Function:
+    """x'' = ∂f/∂x·f + ∂f/∂ϱ̂·ϱ̂' of x' = f(x, ϱ̂, k) as an SX Function of one point (x, ϱ̂, ϱ̂', k)."""
+    x, rho, drho, k = ca.SX.sym("x", nx), ca.SX.sym("rho"), ca.SX.sym("drho"), ca.SX.sym("k", nk)
+    f = rhs(x, rho, k)
+    return ca.Function("el_rhs_second", [x, rho, drho, k], [ca.jtimes(f, x, f) + ca.jacobian(f, rho) * drho])
+
+
+def second_derivatives(x: np.ndarray, sigma: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
+                       length: float, stiffness_scale: float) -> np.ndarray:
+    """The σ-derivatives x'' (nx × n) of the Euler–Lagrange ODE's solution through the states ``x`` (nx × n) at
+    ``sigma`` (other arguments as :func:`reconstruct`; ϱ̂' = L·ϱ'(Lσ)/ϱ_ref)."""
+    nx, n = x.shape
+    rho, drho = profile.evaluate(length * np.asarray(sigma, dtype=float))
+    F = batch(_second_derivative_function(rhs, nx, len(constants)), n, (3,))
+    return F(x.T, rho / stiffness_scale, drho * length / stiffness_scale, np.asarray(constants, dtype=float))[0].T
+
+
+@lru_cache(maxsize=8)
+def _hermite_stencil(edges: bytes, points: int, sigma: bytes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(interval k (n), first stencil point j (n), weights (3 × n × m)) of :func:`hermite` for the mesh ``edges``
+    with ``points`` equally spaced chain points per interval (edges included) at ``sigma`` (float64 bytes): the
+    weights of the values and of the first and second derivatives in units of the point spacing. They depend on
+    the mesh and the samples only, so a re-solve reuses them."""
+    edges_, sigma_ = np.frombuffer(edges), np.frombuffer(sigma)
+    N, m = len(edges_) - 1, min(HERMITE_POINTS, points)
+    k = np.clip(np.searchsorted(edges_, sigma_, side="right") - 1, 0, N - 1)
+    u = (sigma_ - edges_[k]) / (edges_[k + 1] - edges_[k]) * (points - 1)  # in point spacings from the edge
+    j = np.clip(np.floor(u).astype(int) - (m // 2 - 1), 0, points - m)
+    return k, j, _hermite_weights(u - j, m)
+
+
+def _hermite_weights(r: np.ndarray, m: int) -> np.ndarray:
+    """The weights (3 × n × m) of the values, first and second derivatives at the nodes 0, 1, …, m − 1 of the
+    Hermite polynomial of degree 3m − 1 at the points ``r`` (n), in product form (stable, as the Lagrange basis):
+    with L_i = ℓ_i³ (ℓ_i the Lagrange basis of the nodes), e = r − i, α = 3 Σ_{j≠i} 1/(i − j) and
+    β = 3 Σ_{j≠i} 1/(i − j)², the basis of node i is L_i·(1 − αe + (α² + β)e²/2), L_i·e·(1 − αe), L_i·e²/2."""
+    z = np.arange(m, dtype=float)
+    e = np.asarray(r, dtype=float)[None, :] - z[:, None]  # m × n
+    out = np.empty((3, len(r), m))
+    for i in range(m):
+        others = np.delete(z, i)
+        cube = np.prod((np.asarray(r, dtype=float)[:, None] - others[None, :]) / (z[i] - others)[None, :], axis=1) ** 3
+        alpha, beta = 3 * np.sum(1.0 / (z[i] - others)), 3 * np.sum(1.0 / (z[i] - others) ** 2)
+        out[0, :, i] = cube * (1 - alpha * e[i] + 0.5 * (alpha ** 2 + beta) * e[i] ** 2)
+        out[1, :, i] = cube * e[i] * (1 - alpha * e[i])
+        out[2, :, i] = cube * 0.5 * e[i] ** 2
+    return out
+
+
+def hermite(edges: np.ndarray, values: np.ndarray, slopes: np.ndarray, curvatures: np.ndarray,
+            sigma: np.ndarray) -> np.ndarray:
+    """The states (nx × n) at ``sigma`` from a chain of each interval of the mesh ``edges``: ``values``,
+    ``slopes`` and ``curvatures`` (their first and second σ-derivatives), each nx × N × P at P equally spaced
+    points of each interval, its edges included; at every σ the Hermite polynomial through the
+    :data:`HERMITE_POINTS` consecutive points of its interval nearest to it (degree 11)."""
+    edges, sigma = np.asarray(edges, dtype=float), np.atleast_1d(np.asarray(sigma, dtype=float))
+    points = values.shape[2]
+    k, j, weights = _hermite_stencil(edges.tobytes(), points, sigma.tobytes())
+    idx = j[:, None] + np.arange(weights.shape[2])[None, :]
+    spacing = (np.diff(edges)[k] / (points - 1))[:, None]
+    rows = k[:, None]
+    return (np.einsum("xnm,nm->xn", values[:, rows, idx], weights[0])
+            + np.einsum("xnm,nm->xn", slopes[:, rows, idx], weights[1] * spacing)
+            + np.einsum("xnm,nm->xn", curvatures[:, rows, idx], weights[2] * spacing ** 2))
+
+
+def slopes_at(x: np.ndarray, sigma: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
+              length: float, stiffness_scale: float) -> np.ndarray:
+    """f(x, ϱ̂(σ), k) (nx × n) at the states ``x`` (nx × n) at ``sigma``: the ODE's σ-derivatives there (other
+    arguments as :func:`reconstruct`)."""
+    nx, n = x.shape
+    rho = profile.evaluate(length * np.asarray(sigma, dtype=float))[0] / stiffness_scale
+    F = batch(_rhs_function(rhs, nx, len(constants), False), n, (2,))
+    return F(x.T, rho, np.asarray(constants, dtype=float))[0].T
+
+
 @lru_cache(maxsize=None)
 def _linearised_rhs(rhs: Callable, nx: int, nk: int) -> ca.Function:
     """(rhs(x, ϱ̂, k), ∂rhs/∂x (nx × nx), ∂rhs/∂k (nx × nk)) as a dense SX Function of one point."""

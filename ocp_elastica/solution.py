@@ -107,8 +107,8 @@ class Solution:
         (``collocation``: scheme, degree, mesh ``edges`` in σ = s/L, scaled node states, end state, scaled
         ``constants`` and ``stiffness_scale``), not interpolated between the samples: the Euler–Lagrange ODE
         re-integrated with the solve's constants from the state at the left edge of the interval holding s,
-        through the certificate grid (:mod:`ocp_elastica.reconstruction`; the samples of the file are made the
-        same way), so every value
+        through the certificate grid, and its dense output between (:meth:`~ocp_elastica.trajectory.Trajectory.dense`;
+        the samples of the file are made the same way), so every value
         has the accuracy of the mesh points. Files of versions without ``constants`` are read off the
         collocation polynomials instead. Returns ``{"s", "position" (n × dim), "tangent" (n × dim),
         "curvature"}`` with the curvature the signed κ (n) in 2-D and the curvature vector T' (n × 3) in 3-D. A
@@ -141,8 +141,7 @@ class Solution:
             problem = problem_from_dict(self.problem)
             profile, scale = make_profile(problem.stiffness, problem.closed), float(c["stiffness_scale"])
             args = (geometry.el_rhs, np.asarray(c["constants"], dtype=float), profile, self.length, scale)
-            grid, at, _ = trajectory.certificate_states(*args, geometry.el_starts(trajectory))
-            values, slopes = trajectory.reconstructed(s / self.length, *args, via=(grid, at))
+            values, slopes = trajectory.dense(s / self.length, *args, geometry.el_starts(trajectory))
         position, tangent, curvature = geometry.curve(values, slopes, self.length)
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature}
 

@@ -10,13 +10,14 @@ defects of an ODE between the nodes, and the variable vector of another mesh (th
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Callable
 
 import numpy as np
 
-from .collocation import lagrange_basis
+from .collocation import lagrange_basis, scheme
 from .mesh import Mesh
-from .reconstruction import DENSE_STEPS, advanced, chained, reconstruct
+from .reconstruction import DENSE_STEPS, advanced, chained, hermite, reconstruct, second_derivatives, slopes_at
 from .stiffness import Profile
 
 
@@ -25,8 +26,9 @@ class Trajectory:
     """Scaled collocation data on ``mesh``: node states ``X`` (nx × N(d+1)), end state ``xe`` (nx), controls
     ``U`` (nu × Nd), globals ``G`` (ng; their first interval's copy) and the multipliers of the continuity
     constraints ``lam_continuity`` (nx × N: column k sits at the end of interval k). ``chained_cache``: the last
-    chained certificate-grid states (:meth:`certificate_states`) with the arguments they were made from, which
-    :meth:`interval_ends` reuses only when its own arguments are equal."""
+    chained certificate-grid states (:meth:`certificate_states`; with the intervals' right edges once
+    :meth:`interval_ends` or :meth:`dense` asked for them) with the arguments they were made from, which
+    these reuse only when their own arguments are equal."""
 
     mesh: Mesh
     X: np.ndarray
@@ -58,11 +60,10 @@ class Trajectory:
     def states(self, sigma: np.ndarray, derivatives: int = 1) -> list[np.ndarray]:
         """The state polynomials and their first ``derivatives`` σ-derivatives at ``sigma`` (each nx × n)."""
         mesh, d = self.mesh, self.mesh.scheme.degree
-        k, t = mesh.locate(sigma)
-        h = mesh.edges[k + 1] - mesh.edges[k]
+        sigma = np.atleast_1d(np.asarray(sigma, dtype=float))
+        k, h, bases = _located_bases(mesh.scheme.name, d, mesh.edges.tobytes(), sigma.tobytes(), derivatives)
         nodes = self.X.reshape(self.nx, mesh.N, d + 1)[:, k, :]
-        return [np.einsum("xkr,rk->xk", nodes, basis) / h ** m
-                for m, basis in enumerate(mesh.scheme.bases(t, derivatives))]
+        return [np.einsum("xkr,rk->xk", nodes, basis) / h ** m for m, basis in enumerate(bases)]
 
     def interval_starts(self) -> np.ndarray:
         """States at the left edges σ_0 … σ_{N−1} of the intervals (nx × N)."""
@@ -87,6 +88,28 @@ class Trajectory:
                                         sigma, rhs, constants, profile, length, stiffness_scale)
         return values, slopes
 
+    def dense(self, sigma: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile, length: float,
+              stiffness_scale: float, starts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The reconstructed states and their σ-derivatives (nx × n) at any ``sigma``, the dense output of the
+        reported fields: each interval's chain through the certificate grid (:meth:`certificate_states`) and on to
+        its right edge (:meth:`interval_ends`), with the ODE's first and second derivatives at those points, and
+        at every σ the Hermite polynomial of degree 11 through the 4 chain points of its interval nearest to it
+        (:func:`~ocp_elastica.reconstruction.hermite`), the σ-derivative from the ODE at that state. Between
+        chain points h/(d + 1) apart its error is that of an order-12 method over them, below the chain's own
+        (tests/test_field_accuracy.py), at a fraction of a step per point (arguments as :meth:`reconstructed`)."""
+        chain = self._chain(rhs, constants, profile, length, stiffness_scale, starts, ends=True)
+        if "curvatures" not in chain:
+            edges = self.mesh.edges
+            points = edges[:-1, None] + np.diff(edges)[:, None] * np.append(self.mesh.certificate_fractions(), 1.0)
+            values = np.concatenate([chain["values"], chain["end"][:, :, None]], axis=2)
+            slopes = np.concatenate([chain["slopes"], chain["end_slope"][:, :, None]], axis=2)
+            nx = values.shape[0]
+            curvatures = second_derivatives(values.reshape(nx, -1), points.ravel(), rhs, constants, profile, length,
+                                            stiffness_scale).reshape(values.shape)
+            chain.update(points=(values, slopes), curvatures=curvatures)
+        values = hermite(self.mesh.edges, *chain["points"], chain["curvatures"], sigma)
+        return values, slopes_at(values, sigma, rhs, constants, profile, length, stiffness_scale)
+
     def certificate_states(self, rhs: Callable, constants: np.ndarray, profile: Profile, length: float,
                            stiffness_scale: float, starts: np.ndarray | None = None
                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -95,27 +118,38 @@ class Trajectory:
         :meth:`interval_starts`) by chained short steps (:func:`~ocp_elastica.reconstruction.chained`), σ = 1 one
         step more from the last interval's last point (arguments as :meth:`reconstructed`)."""
         mesh = self.mesh
-        values, slopes = self._chained(rhs, constants, profile, length, stiffness_scale, starts)
-        values, slopes = (v.reshape(v.shape[0], -1) for v in (values, slopes))
+        chain = self._chain(rhs, constants, profile, length, stiffness_scale, starts)
+        values, slopes = (v.reshape(v.shape[0], -1) for v in (chain["values"], chain["slopes"]))
         sigma = mesh.certificate_grid()
         end, end_slope, _ = reconstruct(sigma[-2:], values[:, -1:], sigma[-1:], rhs, constants, profile, length,
                                         stiffness_scale, steps=DENSE_STEPS)
         return sigma, np.hstack([values, end]), np.hstack([slopes, end_slope])
 
-    def _chained(self, rhs: Callable, constants: np.ndarray, profile: Profile, length: float,
-                 stiffness_scale: float, starts: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-        """:func:`~ocp_elastica.reconstruction.chained` through the certificate fractions (each nx × N × (d + 1)):
-        from :attr:`chained_cache` when that was made from equal arguments (the same ``rhs`` and ``profile``,
-        equal constants, length, scale and starts), else computed and cached."""
+    def _chain(self, rhs: Callable, constants: np.ndarray, profile: Profile, length: float,
+               stiffness_scale: float, starts: np.ndarray | None, ends: bool = False) -> dict:
+        """:func:`~ocp_elastica.reconstruction.chained` through the certificate fractions as {"values", "slopes"}
+        (each nx × N × (d + 1)) and, with ``ends``, the flows to the intervals' right edges {"end", "end_slope"}
+        (nx × N: one order-8 step more from each interval's last point): from :attr:`chained_cache` when that was
+        made from equal arguments (the same ``rhs`` and ``profile``, equal constants, length, scale and starts),
+        else computed and cached (the dict itself, so what is added to it later is cached too)."""
         starts = np.array(self.interval_starts() if starts is None else starts, dtype=float)
         key = (rhs, profile, float(length), float(stiffness_scale), np.array(constants, dtype=float), starts)
+        chain = None
         for cached, result in self.chained_cache:
             if cached[:4] == key[:4] and np.array_equal(cached[4], key[4]) and np.array_equal(cached[5], key[5]):
-                return result
-        result = chained(self.mesh.edges, starts, self.mesh.certificate_fractions(), rhs, constants, profile,
-                         length, stiffness_scale)
-        self.chained_cache[:] = [(key, result)]
-        return result
+                chain = result
+        if chain is None:
+            values, slopes = chained(self.mesh.edges, starts, self.mesh.certificate_fractions(), rhs, constants,
+                                     profile, length, stiffness_scale)
+            chain = {"values": values, "slopes": slopes}
+            self.chained_cache[:] = [(key, chain)]
+        if ends and "end" not in chain:
+            edges = self.mesh.edges
+            last = self.mesh.certificate_fractions()[-1]
+            left, H = edges[:-1] + last * np.diff(edges), (1.0 - last) * np.diff(edges)
+            chain["end"], chain["end_slope"] = advanced(chain["values"][:, :, -1], left, H, rhs, constants, profile,
+                                                        length, stiffness_scale)
+        return chain
 
     def interval_ends(self, rhs: Callable, constants: np.ndarray, profile: Profile, length: float,
                       stiffness_scale: float, starts: np.ndarray | None = None) -> np.ndarray:
@@ -123,12 +157,8 @@ class Trajectory:
         (``starts``, default :meth:`interval_starts`) in d + 1 chained order-8 steps: the reconstructed curve's left
         limits at σ_1 … σ_N. The first d steps are those of :meth:`certificate_states` (reused when made from equal
         arguments), the last one from the interval's last certificate-grid point to its right edge (arguments as
-        :meth:`reconstructed`)."""
-        edges = self.mesh.edges
-        values, _ = self._chained(rhs, constants, profile, length, stiffness_scale, starts)
-        last = self.mesh.certificate_fractions()[-1]
-        return advanced(values[:, :, -1], edges[:-1] + last * np.diff(edges), (1.0 - last) * np.diff(edges), rhs,
-                        constants, profile, length, stiffness_scale)[0]
+        :meth:`reconstructed`; the fields' :meth:`dense` made them already)."""
+        return self._chain(rhs, constants, profile, length, stiffness_scale, starts, ends=True)["end"]
 
     def controls(self, sigma: np.ndarray) -> np.ndarray:
         """The controls interpolated (degree d − 1 through the collocation points of their interval) at ``sigma``."""
@@ -159,3 +189,14 @@ class Trajectory:
         defect = np.abs(slopes - rhs(values.T, rho(sigma)).T)
         h = self.mesh.h
         return h * defect.max(axis=0).reshape(len(h), -1).max(axis=1)
+
+
+@lru_cache(maxsize=16)
+def _located_bases(scheme_name: str, degree: int, edges: bytes, sigma: bytes, derivatives: int
+                   ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """(interval of each σ, its length, the state basis and its first ``derivatives`` derivatives there) on the
+    mesh ``edges`` of the scheme (float64 bytes, as ``sigma``): they depend on the mesh and the points only, so
+    the samples of a re-solve on the same mesh reuse them."""
+    mesh = Mesh(np.frombuffer(edges), scheme(scheme_name, degree))
+    k, t = mesh.locate(np.frombuffer(sigma))
+    return k, mesh.edges[k + 1] - mesh.edges[k], mesh.scheme.bases(t, derivatives)

@@ -205,9 +205,9 @@ class Planar(GeometryBase):
         a, c = a_hat * sc.stiffness / L ** 2, c_hat * sc.stiffness / L
         k_hat = np.array([a_hat[0], a_hat[1], c_hat])
         # every field from the superconvergent reconstruction (κ from the Hafner theorem itself), not the polynomials:
-        # on the certificate grid chained from the mesh points, at the samples from the nearest grid point on the left
+        # on the certificate grid chained from the mesh points, at the samples its dense output (Hermite, degree 11)
         sigma, at, at_slopes = raw.certificate_states(self.el_rhs, k_hat, *solver.stiffness_data)
-        values, slopes = raw.reconstructed(s / L, self.el_rhs, k_hat, *solver.stiffness_data, via=(sigma, at))
+        values, slopes = raw.dense(s / L, self.el_rhs, k_hat, *solver.stiffness_data)
         position, tangent, curvature = self.curve(values, slopes, L)
         rho_s, drho_s = solver.profile.evaluate(s)
         lam = eq.pointwise(eq.planar_lambda, rho_s, curvature, np.broadcast_to(a, (len(s), 2)), tangent).ravel()

@@ -301,9 +301,10 @@ class Spatial(GeometryBase):
         a, b = a_hat * sc.stiffness / L ** 2, b_hat * sc.stiffness / L
         k_hat = np.concatenate([a_hat, b_hat])
         # every field from the superconvergent reconstruction (T' from condition 4 itself), not the polynomials:
-        # on the certificate grid chained from the mesh points, at the samples from the nearest grid point on the left
-        sigma, at, at_slopes = raw.certificate_states(self.el_rhs, k_hat, *solver.stiffness_data, self.el_starts(raw))
-        values, slopes = raw.reconstructed(s / L, self.el_rhs, k_hat, *solver.stiffness_data, via=(sigma, at))
+        # on the certificate grid chained from the mesh points, at the samples its dense output (Hermite, degree 11)
+        starts = self.el_starts(raw)
+        sigma, at, at_slopes = raw.certificate_states(self.el_rhs, k_hat, *solver.stiffness_data, starts)
+        values, slopes = raw.dense(s / L, self.el_rhs, k_hat, *solver.stiffness_data, starts)
         position, tangent, dtangent = self.curve(values, slopes, L)
         rho_s, drho_s = solver.profile.evaluate(s)
         mu = float(eq.spatial_mu(position[0], tangent[0], a, b))
