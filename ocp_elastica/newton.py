@@ -158,6 +158,7 @@ class Newton:
         self.g = ca.Function("newton_g", [nlp["x"], nlp["p"]], [nlp["g"]])
         self._g = Buffered(self.g)
         self._g_and_jac = Buffered(jacobian.function)
+        self._recent: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # the last two (w, p, g) of :meth:`residual`
         n_g, n_w = nlp["g"].numel(), nlp["x"].numel()
         self.n_eq = n_g - n_branch
         interior_cols, interior_rows = layout.interior_columns(), layout.interior_rows()
@@ -232,7 +233,7 @@ class Newton:
 
     def _chord_step(self, g: np.ndarray, frozen: "_Frozen") -> np.ndarray:
         """The step δw solving J₀ δw = −g with the Jacobian J₀ of an earlier full step (``frozen``)."""
-        return self._back_substitute(g, np.einsum("kij,kj->ki", frozen.inverse, g[self.E]), frozen.coupled,
+        return self._back_substitute(g, np.matmul(frozen.inverse, g[self.E][:, :, None])[:, :, 0], frozen.coupled,
                                      frozen.coupling, frozen.schur)
 
     def _back_substitute(self, g: np.ndarray, y: np.ndarray, coupled: np.ndarray, coupling: np.ndarray,
@@ -243,7 +244,7 @@ class Newton:
         db = self._schur_solve(schur, b)[0]
         dw = np.zeros(self.n_w)
         dw[self.outer_cols] = db
-        dw[self.I] = -y - np.einsum("kij,kj->ki", coupled, db[self.shared_o])
+        dw[self.I] = -y - np.matmul(coupled, db[self.shared_o][:, :, None])[:, :, 0]
         return dw
 
     # ------------------------------------------------------------------ the iteration
@@ -263,7 +264,7 @@ class Newton:
         if kept is None:
             g, values = self._evaluate(w, p)
         else:  # the Jacobian only if a chord step fails
-            g, values = self._g(w, p)[0], None
+            g, values = self._g_at(w, p), None
         merit = 0.5 * float(g[:self.n_eq] @ g[:self.n_eq])
         full = chords = 0
         while True:
@@ -316,8 +317,18 @@ class Newton:
         return NewtonResult(w, False, full + chords, residual, f"not converged in {max_iter} Newton steps", chords)
 
     def residual(self, w: np.ndarray, p: np.ndarray) -> float:
-        """max |g(w, p)| over the equality rows."""
-        return float(np.max(np.abs(self._g(w, p)[0][:self.n_eq]), initial=0.0))
+        """max |g(w, p)| over the equality rows (g kept for the start of a :meth:`solve` at one of the last two
+        points asked for: the re-solve's predictor compares two starts, then the solve begins at one of them)."""
+        g = self._g(w, p)[0]
+        self._recent = [*self._recent[-1:], (np.array(w, dtype=float), np.array(p, dtype=float), g)]
+        return float(np.max(np.abs(g[:self.n_eq]), initial=0.0))
+
+    def _g_at(self, w: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """g(w, p), from the points :meth:`residual` evaluated when it is one of them."""
+        for w_, p_, g in self._recent:
+            if np.array_equal(w_, w) and np.array_equal(p_, p):
+                return g
+        return self._g(w, p)[0]
 
     def _finish(self, w: np.ndarray, g: np.ndarray, iterations: int, residual: float, tol: float,
                 chords: int = 0) -> NewtonResult:
