@@ -140,6 +140,29 @@ def test_a_re_solve_takes_a_few_newton_steps():
     assert again.energy == pytest.approx(fresh.energy, rel=1e-11)
 
 
+def test_a_solve_from_a_point_the_predictor_compared_starts_from_that_points_residual():
+    # the predictor evaluates max |g| at its prediction and at the last solution, and the solve then starts at one
+    # of them with that g kept: starting at the second one gives exactly the solve that evaluates its own g
+    problem = _problem("paper_3d_right_stationary")
+    solver = Solver(problem)
+    solver.solve()
+    solver.solve(curve__length=problem.length * 1.001)  # a kept factorisation: the chord steps' start needs g only
+    w2 = solver._warm
+    solver._reparametrise(problem.replace(curve__length=problem.length * 1.002))  # a new length: w2 is no root
+    p = np.concatenate([solver.rho_points, solver.model.boundary_params])
+    other = w2 + 1e-6 * np.sin(np.arange(len(w2)))
+    tol = ipopt_tolerance(1e-8)
+    nt = solver.newton
+    kept = nt._kept
+    nt._recent = []
+    own = nt.solve(w2, p, tol, frozen=True)
+    nt._kept = kept
+    assert nt.residual(other, p) != nt.residual(w2, p)
+    after = nt.solve(w2, p, tol, frozen=True)
+    assert own.converged and after.converged and after.iterations == own.iterations >= 2
+    assert np.array_equal(after.w, own.w)
+
+
 @pytest.mark.parametrize("name, field, step", [
     ("paper_3d_right_stationary", "curve__length", 0.0005),  # Newton: chord steps with a kept factorisation
     ("pinned_pinned", "ends__end__position", 0.02),  # minimize: Ipopt from the last solution, no predictor

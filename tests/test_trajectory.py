@@ -112,3 +112,48 @@ def test_interval_ends_reach_the_exact_circle_and_never_reuse_stale_chained_stat
             first = starts if begin is None else begin
             ends = traj.interval_ends(planar_el_rhs_packed, constants, profile, 1.0, 1.0, begin)
             assert np.max(np.abs(ends - circle(EDGES[1:], first, constants[2]))) < 1e-12
+
+
+@pytest.mark.parametrize("m", [3, 4])
+def test_hermite_weights_reproduce_every_polynomial_of_degree_3m_minus_1(m):
+    # values, first and second derivatives at the nodes 0 … m − 1 determine a polynomial of degree 3m − 1: the
+    # weights give it back exactly (to rounding) anywhere on the stencil, and not one of degree 3m
+    from ocp_elastica.reconstruction import _hermite_weights
+
+    r = np.linspace(0.0, m - 1.0, 97)
+    w = _hermite_weights(r, m)
+    z = np.arange(m, dtype=float)
+    for k in range(3 * m + 1):
+        data = (z ** k, k * z ** max(k - 1, 0), k * (k - 1) * z ** max(k - 2, 0))
+        error = np.max(np.abs(sum(w[i] @ data[i] for i in range(3)) - r ** k)) / max(1.0, (m - 1.0) ** k)
+        assert error < 1e-14 if k < 3 * m else error > 1e-6, (k, error)
+
+
+@pytest.mark.parametrize("intervals,d", [(10, 3), (8, 5), (32, 1)])
+def test_dense_output_follows_the_exact_curve_between_the_chain_points(intervals, d):
+    # a = 0: ϱ̂θ' = c, θ = θ0 + c∫dσ/ϱ̂ with the varying ϱ̂ = 1.5 + 0.5 sin(2πσ) (its derivative enters the second
+    # derivatives of the states); the exact θ by Gauss–Legendre quadrature of 1/ϱ̂ (40 points per piece, exact to
+    # rounding), the tangent angle the state checked. Degree-11 Hermite (degree 8 for d = 1: 3 chain points per
+    # interval) between chain points h/(d + 1) apart, on meshes that resolve ϱ̂ (1/ϱ̂ is singular 0.28 off the real
+    # axis: a stencil wider than that, d = 3 on an interval of 0.4, errs by 1e-8): within 1e-13 of the exact
+    # curve, as the order-8 step from the nearest grid point on the left it replaces
+    from ocp_elastica.equations import planar_el_rhs_packed
+    from ocp_elastica.stiffness import Profile
+
+    edges = uniform_mesh(intervals)
+    mesh = Mesh(edges, scheme("legendre", d))
+    profile, c = Profile("sinusoid", (0.5, 1.5, 0.0, 2 * np.pi)), 2.0  # ϱ = 0.5 sin(2πs) + 1.5, L = 1
+    x, w = np.polynomial.legendre.leggauss(40)
+
+    def theta(sigma):
+        left = edges[np.clip(np.searchsorted(edges, sigma, side="right") - 1, 0, mesh.N - 1)]
+        half = (sigma - left) / 2
+        nodes = left[:, None] + half[:, None] * (x[None, :] + 1)
+        return c * half * np.sum(w[None, :] / (0.5 * np.sin(2 * np.pi * nodes) + 1.5), axis=1)
+
+    traj = Trajectory(mesh, np.zeros((3, mesh.N * (d + 1))), np.zeros(3), np.zeros((0, 0)), np.zeros(0),
+                      np.zeros((3, mesh.N)))
+    sigma = np.random.default_rng(5).uniform(0.0, 1.0, 301)
+    values, slopes = traj.dense(sigma, planar_el_rhs_packed, np.array([0.0, 0.0, c]), profile, 1.0, 1.0)
+    assert np.max(np.abs(values[0] - theta(sigma))) < 1e-13
+    assert np.max(np.abs(slopes[0] - c / (0.5 * np.sin(2 * np.pi * sigma) + 1.5))) < 1e-13
