@@ -11,8 +11,10 @@ point (modified midpoint rule with the substeps :data:`STEPS`, Aitken–Neville 
 over all points. ϱ̂ at the substeps (the fractions :data:`FRACTIONS` of each step) is part of that Function for
 the analytic profiles (its parameters an input) and evaluated by the profile beforehand for tables (a
 B-spline, MX only). The reported fields take the short road (:func:`chained`, :data:`DENSE_STEPS`): order-8
-steps chained through the certificate grid from each interval's start, each sample one step from the nearest grid
-point; the multiple-shooting flows of the estimate take the same order-8 steps, d + 1 (or more) per interval. Only
+steps chained through the certificate grid from each interval's start and on to its right edge, and between those
+points the dense output :func:`hermite` (degree 11 through the values, first and second derivatives of the 4
+nearest, :data:`HERMITE_POINTS`); the multiple-shooting flows of the estimate take the same order-8 steps, d + 1
+(or more) per interval. Only
 the flows that check the estimate's correction carry the energy quadratures (a second state of every state's
 energy density): the fields' steps are of the states alone, a third fewer operations (the states' arithmetic is
 the same, so their values are too).
@@ -32,7 +34,7 @@ from .stiffness import Profile
 
 STEPS = (2, 4, 6, 8, 10, 12)  # midpoint substeps of the extrapolation levels: order 12
 SENSITIVITY_STEPS = (2, 4, 6)  # order 6: the sensitivities of a Newton step need not be as accurate as the flow
-DENSE_STEPS = (2, 4, 6, 8)  # order 8 over at most h/(d + 1), from the nearest certificate-grid point: see reconstruct
+DENSE_STEPS = (2, 4, 6, 8)  # order 8 over h/(d + 1), between the certificate-grid points: see chained
 FRACTIONS = tuple(float(f) for f in sorted({Fraction(m, n) for n in STEPS for m in range(n + 1)}))
 
 
