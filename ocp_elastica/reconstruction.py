@@ -245,14 +245,16 @@ def _hermite_weights(r: np.ndarray, m: int) -> np.ndarray:
 
 
 def hermite(edges: np.ndarray, values: np.ndarray, slopes: np.ndarray, curvatures: np.ndarray,
-            sigma: np.ndarray) -> np.ndarray:
+            sigma: np.ndarray, cache: bool = True) -> np.ndarray:
     """The states (nx × n) at ``sigma`` from a chain of each interval of the mesh ``edges``: ``values``,
     ``slopes`` and ``curvatures`` (their first and second σ-derivatives), each nx × N × P at P equally spaced
     points of each interval, its edges included; at every σ the Hermite polynomial through the
-    :data:`HERMITE_POINTS` consecutive points of its interval nearest to it (degree 11)."""
+    :data:`HERMITE_POINTS` consecutive points of its interval nearest to it (degree 11). ``cache``: keep the
+    stencil's weights for the next call with the same mesh and points."""
     edges, sigma = np.asarray(edges, dtype=float), np.atleast_1d(np.asarray(sigma, dtype=float))
     points = values.shape[2]
-    k, j, weights = _hermite_stencil(edges.tobytes(), points, sigma.tobytes())
+    stencil = _hermite_stencil if cache else _hermite_stencil.__wrapped__
+    k, j, weights = stencil(edges.tobytes(), points, sigma.tobytes())
     idx = j[:, None] + np.arange(weights.shape[2])[None, :]
     spacing = (np.diff(edges)[k] / (points - 1))[:, None]
     rows = k[:, None]

@@ -21,6 +21,12 @@ from .reconstruction import DENSE_STEPS, advanced, chained, hermite, reconstruct
 from .stiffness import Profile
 
 
+CACHED_POINTS = 8192
+"""Point sets up to this size have their bases (:meth:`Trajectory.states`) and dense-output weights
+(:func:`~ocp_elastica.reconstruction.hermite`) cached: the samples, the defect points; a user's long array is not
+kept."""
+
+
 @dataclass(frozen=True)
 class Trajectory:
     """Scaled collocation data on ``mesh``: node states ``X`` (nx × N(d+1)), end state ``xe`` (nx), controls
@@ -61,7 +67,8 @@ class Trajectory:
         """The state polynomials and their first ``derivatives`` σ-derivatives at ``sigma`` (each nx × n)."""
         mesh, d = self.mesh, self.mesh.scheme.degree
         sigma = np.atleast_1d(np.asarray(sigma, dtype=float))
-        k, h, bases = _located_bases(mesh.scheme.name, d, mesh.edges.tobytes(), sigma.tobytes(), derivatives)
+        located = _located_bases if sigma.size <= CACHED_POINTS else _located_bases.__wrapped__
+        k, h, bases = located(mesh.scheme.name, d, mesh.edges.tobytes(), sigma.tobytes(), derivatives)
         nodes = self.X.reshape(self.nx, mesh.N, d + 1)[:, k, :]
         return [np.einsum("xkr,rk->xk", nodes, basis) / h ** m for m, basis in enumerate(bases)]
 
@@ -107,7 +114,8 @@ class Trajectory:
             curvatures = second_derivatives(values.reshape(nx, -1), points.ravel(), rhs, constants, profile, length,
                                             stiffness_scale).reshape(values.shape)
             chain.update(points=(values, slopes), curvatures=curvatures)
-        values = hermite(self.mesh.edges, *chain["points"], chain["curvatures"], sigma)
+        values = hermite(self.mesh.edges, *chain["points"], chain["curvatures"], sigma,
+                         cache=np.size(sigma) <= CACHED_POINTS)
         return values, slopes_at(values, sigma, rhs, constants, profile, length, stiffness_scale)
 
     def certificate_states(self, rhs: Callable, constants: np.ndarray, profile: Profile, length: float,
