@@ -11,9 +11,13 @@ point (modified midpoint rule with the substeps :data:`STEPS`, Aitken–Neville 
 over all points. ϱ̂ at the substeps (the fractions :data:`FRACTIONS` of each step) is part of that Function for
 the analytic profiles (its parameters an input) and evaluated by the profile beforehand for tables (a
 B-spline, MX only). The reported fields take the short road (:func:`chained`, :data:`DENSE_STEPS`): order-8
-steps chained through the certificate grid from each interval's start, each sample one step from the nearest grid
-point; the multiple-shooting flows of the estimate take the same order-8 steps, d + 1 (or more) per interval. All
-of them carry the energy quadratures (the estimate needs them), so that a process builds one step Function.
+steps chained through the certificate grid from each interval's start and on to its right edge, and between those
+points the dense output :func:`hermite` (degree 11 through the values, first and second derivatives of the 4
+nearest, :data:`HERMITE_POINTS`); the multiple-shooting flows of the estimate take the same order-8 steps, d + 1
+(or more) per interval. Only
+the flows that check the estimate's correction carry the energy quadratures (a second state of every state's
+energy density): the fields' steps are of the states alone, a third fewer operations (the states' arithmetic is
+the same, so their values are too).
 """
 
 from __future__ import annotations
@@ -30,7 +34,7 @@ from .stiffness import Profile
 
 STEPS = (2, 4, 6, 8, 10, 12)  # midpoint substeps of the extrapolation levels: order 12
 SENSITIVITY_STEPS = (2, 4, 6)  # order 6: the sensitivities of a Newton step need not be as accurate as the flow
-DENSE_STEPS = (2, 4, 6, 8)  # order 8 over at most h/(d + 1), from the nearest certificate-grid point: see reconstruct
+DENSE_STEPS = (2, 4, 6, 8)  # order 8 over h/(d + 1), between the certificate-grid points: see chained
 FRACTIONS = tuple(float(f) for f in sorted({Fraction(m, n) for n in STEPS for m in range(n + 1)}))
 
 
@@ -59,16 +63,16 @@ def _profile_function(kind: str, n_params: int) -> ca.Function:
 
 @lru_cache(maxsize=None)
 def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: int,
-                   steps: tuple[int, ...] = STEPS) -> ca.Function:
+                   steps: tuple[int, ...] = STEPS, quadratures: bool = True) -> ca.Function:
     """One Gragg–Bulirsch–Stoer step of x' = rhs(x, ϱ̂, k) from x0 at σ0 over H for one point. Inputs (x0, σ0,
-    H, k, q), outputs (x(σ0 + H), x'(σ0 + H), |last extrapolation correction of x|∞,
-    w = ∫ energy_density(ϱ̂, x'ᵢ²) dσ over the step for every state i (nx): quadrature states of the same
-    step, so of its order, from which the error estimate sums the bending energy ∫½ϱ̂κ̂² of the states that
-    carry the tangent). With an analytic profile ``kind``, q = (its parameters, L, ϱ_ref) and ϱ̂(σ) =
-    ϱ(Lσ)/ϱ_ref is computed inside; with ``kind`` None, q = ϱ̂ at σ0 + H·FRACTIONS. ``steps``: the midpoint
-    substeps of the extrapolation levels (a subset of :data:`STEPS`; order 2·len(steps))."""
+    H, k, q), outputs (x(σ0 + H), x'(σ0 + H), |last extrapolation correction of x|∞ and, with
+    ``quadratures``, w = ∫ energy_density(ϱ̂, x'ᵢ²) dσ over the step for every state i (nx): quadrature states
+    of the same step, so of its order, from which the error estimate sums the bending energy ∫½ϱ̂κ̂² of the
+    states that carry the tangent). With an analytic profile ``kind``, q = (its parameters, L, ϱ_ref) and
+    ϱ̂(σ) = ϱ(Lσ)/ϱ_ref is computed inside; with ``kind`` None, q = ϱ̂ at σ0 + H·FRACTIONS. ``steps``: the
+    midpoint substeps of the extrapolation levels (a subset of :data:`STEPS`; order 2·len(steps))."""
     x0, s0, H, k = ca.SX.sym("x0", nx), ca.SX.sym("s0"), ca.SX.sym("H"), ca.SX.sym("k", nk)
-    f = _rhs_function(rhs, nx, nk)
+    f = _rhs_function(rhs, nx, nk, quadratures)
     needed = sorted({Fraction(m, n) for n in steps for m in range(n + 1)})
     if kind is None:
         q = ca.SX.sym("rho", len(FRACTIONS))
@@ -77,7 +81,7 @@ def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: 
         q = ca.SX.sym("q", n_params + 2)
         profile = _profile_function(kind, n_params)
         rho = {float(t): profile(s0 + float(t) * H, q) for t in needed}
-    z0 = ca.vertcat(x0, ca.SX.zeros(nx))  # the quadrature states start at 0
+    z0 = ca.vertcat(x0, ca.SX.zeros(nx)) if quadratures else x0  # the quadrature states start at 0
     f0 = f(z0, rho[0.0], k)
     table: list = []
     for j, n in enumerate(steps):
@@ -91,8 +95,8 @@ def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: 
             row.append(row[i] + (row[i] - table[i]) / (ratio - 1.0))
         table = row
     x, correction = table[-1][:nx], ca.mmax(ca.fabs(table[-1][:nx] - table[-2][:nx]))
-    return ca.Function("gbs_step", [x0, s0, H, k, q],
-                       [x, f(table[-1], rho[1.0], k)[:nx], correction, table[-1][nx:]])
+    outputs = [x, f(table[-1], rho[1.0], k)[:nx], correction]
+    return ca.Function("gbs_step", [x0, s0, H, k, q], outputs + [table[-1][nx:]] if quadratures else outputs)
 
 
 def _mapped_inputs(F_of: Callable, left: np.ndarray, H: np.ndarray, nx: int, constants: np.ndarray,
@@ -128,7 +132,7 @@ def reconstruct(edges: np.ndarray, starts: np.ndarray, sigma: np.ndarray, rhs: C
     N = len(edges) - 1
     k = np.clip(np.searchsorted(edges, sigma, side="right") - 1, 0, N - 1)
     return _steps(starts[:, k], edges[k], sigma - edges[k], rhs, constants, profile, length,
-                  stiffness_scale, pieces, steps)[:3]
+                  stiffness_scale, pieces, steps, quadratures=False)[:3]
 
 
 def chained(edges: np.ndarray, starts: np.ndarray, fractions: np.ndarray, rhs: Callable, constants: np.ndarray,
@@ -158,27 +162,115 @@ def advanced(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, cons
              profile: Profile, length: float, stiffness_scale: float) -> tuple[np.ndarray, np.ndarray]:
     """(the states, their σ-derivatives) (nx × n) one order-8 step (:data:`DENSE_STEPS`) from the states ``x``
     (nx × n) at ``left`` over ``H`` (n each): a step of :func:`chained` (other arguments as :func:`reconstruct`)."""
-    x, dx, _, _ = _steps(x, left, H, rhs, constants, profile, length, stiffness_scale, 1, DENSE_STEPS)
+    x, dx, _, _ = _steps(x, left, H, rhs, constants, profile, length, stiffness_scale, 1, DENSE_STEPS,
+                         quadratures=False)
     return x, dx
 
 
 def _steps(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
-           length: float, stiffness_scale: float, pieces: int, steps: tuple[int, ...] = STEPS) -> tuple:
+           length: float, stiffness_scale: float, pieces: int, steps: tuple[int, ...] = STEPS,
+           quadratures: bool = True) -> tuple:
     """``pieces`` consecutive steps of :func:`_step_function` (levels ``steps``) from the states ``x`` at
     ``left`` over ``H`` (n points): (the states, their σ-derivatives, the extrapolation corrections and the
-    energy quadratures summed over the steps)."""
+    energy quadratures summed over the steps: zero without ``quadratures``)."""
     n, constants = len(left), np.asarray(constants, dtype=float)
     nx = x.shape[0]
     total, energy = np.zeros(n), np.zeros((nx, n))
     for j in range(pieces):
         start, h = left + j * H / pieces, H / pieces
-        F, q = _mapped_inputs(lambda *key: _step_function(rhs, *key, steps), start, h, nx, constants,
+        F, q = _mapped_inputs(lambda *key: _step_function(rhs, *key, steps, quadratures), start, h, nx, constants,
                               profile, length, stiffness_scale)
         res = batch(F, n, (3,))(x.T, start, h, constants, q.T)  # rows: points; the constants shared
         x = res[0].T
         total = total + res[2].ravel()
-        energy = energy + res[3].T
+        if quadratures:
+            energy = energy + res[3].T
     return x, res[1].T, total, energy
+
+
+HERMITE_POINTS = 4
+"""The dense output's stencil: at every σ the Hermite polynomial through the states, their first and second
+σ-derivatives at this many consecutive points of the interval's own chain (its certificate-grid points and its
+right edge reached by one more step; fewer when the interval has fewer: degree 1), degree 3·4 − 1 = 11."""
+
+
+@lru_cache(maxsize=None)
+def _second_derivative_function(rhs: Callable, nx: int, nk: int) -> ca.Function:
+    """x'' = ∂f/∂x·f + ∂f/∂ϱ̂·ϱ̂' of x' = f(x, ϱ̂, k) as an SX Function of one point (x, ϱ̂, ϱ̂', k)."""
+    x, rho, drho, k = ca.SX.sym("x", nx), ca.SX.sym("rho"), ca.SX.sym("drho"), ca.SX.sym("k", nk)
+    f = rhs(x, rho, k)
+    return ca.Function("el_rhs_second", [x, rho, drho, k], [ca.jtimes(f, x, f) + ca.jacobian(f, rho) * drho])
+
+
+def second_derivatives(x: np.ndarray, sigma: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
+                       length: float, stiffness_scale: float) -> np.ndarray:
+    """The σ-derivatives x'' (nx × n) of the Euler–Lagrange ODE's solution through the states ``x`` (nx × n) at
+    ``sigma`` (other arguments as :func:`reconstruct`; ϱ̂' = L·ϱ'(Lσ)/ϱ_ref)."""
+    nx, n = x.shape
+    rho, drho = profile.evaluate(length * np.asarray(sigma, dtype=float))
+    F = batch(_second_derivative_function(rhs, nx, len(constants)), n, (3,))
+    return F(x.T, rho / stiffness_scale, drho * length / stiffness_scale, np.asarray(constants, dtype=float))[0].T
+
+
+@lru_cache(maxsize=8)
+def _hermite_stencil(edges: bytes, points: int, sigma: bytes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(interval k (n), first stencil point j (n), weights (3 × n × m)) of :func:`hermite` for the mesh ``edges``
+    with ``points`` equally spaced chain points per interval (edges included) at ``sigma`` (float64 bytes): the
+    weights of the values and of the first and second derivatives in units of the point spacing. They depend on
+    the mesh and the samples only, so a re-solve reuses them."""
+    edges_, sigma_ = np.frombuffer(edges), np.frombuffer(sigma)
+    N, m = len(edges_) - 1, min(HERMITE_POINTS, points)
+    k = np.clip(np.searchsorted(edges_, sigma_, side="right") - 1, 0, N - 1)
+    u = (sigma_ - edges_[k]) / (edges_[k + 1] - edges_[k]) * (points - 1)  # in point spacings from the edge
+    j = np.clip(np.floor(u).astype(int) - (m // 2 - 1), 0, points - m)
+    return k, j, _hermite_weights(u - j, m)
+
+
+def _hermite_weights(r: np.ndarray, m: int) -> np.ndarray:
+    """The weights (3 × n × m) of the values, first and second derivatives at the nodes 0, 1, …, m − 1 of the
+    Hermite polynomial of degree 3m − 1 at the points ``r`` (n), in product form (stable, as the Lagrange basis):
+    with L_i = ℓ_i³ (ℓ_i the Lagrange basis of the nodes), e = r − i, α = 3 Σ_{j≠i} 1/(i − j) and
+    β = 3 Σ_{j≠i} 1/(i − j)², the basis of node i is L_i·(1 − αe + (α² + β)e²/2), L_i·e·(1 − αe), L_i·e²/2."""
+    z = np.arange(m, dtype=float)
+    e = np.asarray(r, dtype=float)[None, :] - z[:, None]  # m × n
+    out = np.empty((3, len(r), m))
+    for i in range(m):
+        others = np.delete(z, i)
+        cube = np.prod((np.asarray(r, dtype=float)[:, None] - others[None, :]) / (z[i] - others)[None, :], axis=1) ** 3
+        alpha, beta = 3 * np.sum(1.0 / (z[i] - others)), 3 * np.sum(1.0 / (z[i] - others) ** 2)
+        out[0, :, i] = cube * (1 - alpha * e[i] + 0.5 * (alpha ** 2 + beta) * e[i] ** 2)
+        out[1, :, i] = cube * e[i] * (1 - alpha * e[i])
+        out[2, :, i] = cube * 0.5 * e[i] ** 2
+    return out
+
+
+def hermite(edges: np.ndarray, values: np.ndarray, slopes: np.ndarray, curvatures: np.ndarray,
+            sigma: np.ndarray, cache: bool = True) -> np.ndarray:
+    """The states (nx × n) at ``sigma`` from a chain of each interval of the mesh ``edges``: ``values``,
+    ``slopes`` and ``curvatures`` (their first and second σ-derivatives), each nx × N × P at P equally spaced
+    points of each interval, its edges included; at every σ the Hermite polynomial through the
+    :data:`HERMITE_POINTS` consecutive points of its interval nearest to it (degree 11). ``cache``: keep the
+    stencil's weights for the next call with the same mesh and points."""
+    edges, sigma = np.asarray(edges, dtype=float), np.atleast_1d(np.asarray(sigma, dtype=float))
+    points = values.shape[2]
+    stencil = _hermite_stencil if cache else _hermite_stencil.__wrapped__
+    k, j, weights = stencil(edges.tobytes(), points, sigma.tobytes())
+    idx = j[:, None] + np.arange(weights.shape[2])[None, :]
+    spacing = (np.diff(edges)[k] / (points - 1))[:, None]
+    rows = k[:, None]
+    return (np.einsum("xnm,nm->xn", values[:, rows, idx], weights[0])
+            + np.einsum("xnm,nm->xn", slopes[:, rows, idx], weights[1] * spacing)
+            + np.einsum("xnm,nm->xn", curvatures[:, rows, idx], weights[2] * spacing ** 2))
+
+
+def slopes_at(x: np.ndarray, sigma: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
+              length: float, stiffness_scale: float) -> np.ndarray:
+    """f(x, ϱ̂(σ), k) (nx × n) at the states ``x`` (nx × n) at ``sigma``: the ODE's σ-derivatives there (other
+    arguments as :func:`reconstruct`)."""
+    nx, n = x.shape
+    rho = profile.evaluate(length * np.asarray(sigma, dtype=float))[0] / stiffness_scale
+    F = batch(_rhs_function(rhs, nx, len(constants), False), n, (2,))
+    return F(x.T, rho, np.asarray(constants, dtype=float))[0].T
 
 
 @lru_cache(maxsize=None)
