@@ -275,6 +275,7 @@ class _Bordered:
         column = ca.jtimes(g_of(w, p), p, t)
         A = ca.vertcat(ca.horzcat(J, column), ca.horzcat(c.T, cl))
         self.g = g_of
+        self.dg_dlam = ca.Function("dg_dlam", [w, p, t], [column])
         self.bordered = ca.Function("bordered", [w, p, t, c, cl, b], [ca.solve(A, b, "csparse")])
         self.g_all = ca.Function("g_all", [w, p], [g])
         # the symmetry's treatment: u, v the left and right null vectors of ∂g/∂w (see the class docstring)
@@ -378,6 +379,18 @@ class _Bordered:
         b[-1] = 1.0
         z = self.solve(w, lam, p, t, previous[0], previous[1], b)
         return self._unit(z)
+
+    def regular_tangent(self, newton, w: np.ndarray, lam: float,
+                        previous: tuple[np.ndarray, float]) -> tuple[np.ndarray, float]:
+        """:meth:`tangent` where ∂g/∂w is regular (no symmetry; away from folds), by the Solver's ``newton``
+        condensed solve instead of the bordered LU: ẇ = λ̇·z with ∂g/∂w·z = −∂g/∂λ, normalised and oriented
+        along ``previous`` (the same kernel of [∂g/∂w, ∂g/∂λ])."""
+        p = self.values(lam)
+        rhs = np.zeros(self.n_eq + self.solver.model.n_branch)
+        rhs[:self.n_eq] = -np.asarray(self.dg_dlam(w, p, self.slope(lam))).ravel()
+        z = np.append(newton.solve_linear(w, p, rhs), 1.0)
+        sign = 1.0 if self.theta * float(z[:-1] @ previous[0]) + previous[1] >= 0 else -1.0
+        return self._unit(sign * z)
 
     def _unit(self, z: np.ndarray) -> tuple[np.ndarray, float]:
         n = math.sqrt(self.theta * float(z[:-1] @ z[:-1]) + z[-1] ** 2)
@@ -621,7 +634,12 @@ class _Runner:
         w = got.w
         if math.sqrt(self.bordered.theta * float((w - w_pred) @ (w - w_pred))) > MAX_OFFSET * abs(h):
             return None
-        tangent = self.bordered.tangent(w, lam_pred, state.tangent)
+        try:
+            tangent = self.bordered.regular_tangent(self.solver.newton, w, lam_pred, state.tangent)
+        except (RuntimeError, np.linalg.LinAlgError):  # ∂g/∂w singular here: the bordered corrector decides
+            return None
+        if not np.all(np.isfinite(tangent[0])):
+            return None
         cosine = self.bordered.theta * float(tangent[0] @ state.tangent[0]) + tangent[1] * state.tangent[1]
         if cosine < MIN_COSINE or tangent[1] * state.tangent[1] <= 0:
             return None

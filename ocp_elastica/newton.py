@@ -315,6 +315,11 @@ class Newton:
                 g, values = g_trial, None
         return NewtonResult(w, False, full + chords, residual, f"not converged in {max_iter} Newton steps", chords)
 
+    def solve_linear(self, w: np.ndarray, p: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """z with J z = ``rhs`` on the equality rows, J the Jacobian of g at (w, p) (``rhs`` over every row of g,
+        the branch rows ignored): one condensed step's linear algebra, e.g. a branch's tangent."""
+        return self.step(-np.asarray(rhs, dtype=float), self._evaluate(w, p)[1])
+
     def residual(self, w: np.ndarray, p: np.ndarray) -> float:
         """max |g(w, p)| over the equality rows."""
         return float(np.max(np.abs(self._g(w, p)[0][:self.n_eq]), initial=0.0))
