@@ -37,6 +37,7 @@ from .curves.modes import STATIONARY
 from .interrupt import checkpoint, interruptible
 from .problem import Problem, ProblemError
 from .solution import Solution
+from .tracking import Tracker
 
 MAX_STEPS = 100_000
 """Largest ``steps`` accepted."""
@@ -520,6 +521,7 @@ class _Runner:
         self.branch = Branch(par.name, par.start, target, problem=par.problem.to_dict())
         self.solver = self.fine = self.bordered = None
         self.symmetries = True  # whether the points between the mesh checks seek zero modes (as the start has)
+        self.tracker = Tracker()  # the smallest eigenpairs, warm-started from point to point between mesh checks
 
     # -- set-up
     def run(self) -> Branch:
@@ -687,7 +689,7 @@ class _Runner:
                 self.fine.solve()
                 st = stability.report(self.solver, self.fine)
             else:
-                st = _mesh_stability(self.solver, self.symmetries)
+                st = _mesh_stability(self.solver, self.symmetries, self.tracker)
             sol = dataclasses.replace(sol, stability=st)
             eig = list((st or {}).get("eigenvalues") or [])
         return sol, eig
@@ -834,11 +836,12 @@ def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eige
     return _State(w, lam, tangent, BranchPoint(lam, sol, "point", tangent[1], old.point.s + s, s, its), eig)
 
 
-def _mesh_stability(solver, symmetries: bool = True) -> dict | None:
+def _mesh_stability(solver, symmetries: bool = True, tracker: Tracker | None = None) -> dict | None:
     """``Solution.stability`` of a point between a branch's mesh-checked ones: the index (inertia count), the
     smallest eigenvalues and the zero modes on the solution's mesh only (:func:`ocp_elastica.stability.analyse`
     without its verifying count; without ``symmetries`` no zero modes are sought: a branch whose start has
-    none), ``mesh_check`` null; ``degenerate`` counts the computed eigenvalues within ZERO_TOL of 0, and
+    none, and with a ``tracker`` the eigenvalues are warm-started from the last point's,
+    :mod:`ocp_elastica.tracking`), ``mesh_check`` null; ``degenerate`` counts the computed eigenvalues within ZERO_TOL of 0, and
     ``stable`` follows from the index (null when such an eigenvalue is left)."""
     from . import stability
 
@@ -847,7 +850,8 @@ def _mesh_stability(solver, symmetries: bool = True) -> dict | None:
     if kkt is None:
         return None
     try:
-        out = stability.analyse(kkt, verify=False, symmetries=symmetries)
+        out = (tracker.analyse(kkt) if tracker is not None and not symmetries else
+               stability.analyse(kkt, verify=False, symmetries=symmetries))
     except (ValueError, IndexError, np.linalg.LinAlgError) as exc:
         return {"index": None, "stable": None, "eigenvalues": [], "zero_modes": [], "mesh_check": None,
                 "message": f"not computed: {exc}", "seconds": time.perf_counter() - t0}
