@@ -67,11 +67,19 @@ def _coordinates(space, local: tuple[np.ndarray, np.ndarray]) -> np.ndarray | No
 def _krylov(space, f: inertia.Factorisation, start: np.ndarray, want: int) -> tuple[np.ndarray, np.ndarray, bool]:
     """The smallest eigenpairs of the pencil (H, M) on the constraints' null space by Rayleigh–Ritz on the block
     Krylov space of (H − σM)⁻¹M (``f`` its factorised KKT matrix) from the block ``start``: (values, Ritz vectors
-    [size, k], converged), converged when the ``want`` smallest change by less than :data:`TOL` relative."""
+    [size, k], converged), converged when the ``want`` smallest change by less than :data:`TOL` relative. From a
+    warm start the values converge in two or three block steps, after which the solves' rounding is most of what
+    a new block adds: a step that changes them more than the step before (in exact arithmetic they only decrease,
+    ever more slowly) ends the iteration at the step before when that one changed them by at most ``10·TOL``."""
     V = space.solve(f, space.mv(start))
     Q = np.zeros((space.size, 0))
     A, B = np.zeros((0, 0)), np.zeros((0, 0))
-    previous, vals, Y = None, np.zeros(0), np.zeros((0, 0))
+    previous, change, size = None, np.inf, 0
+
+    def pairs(k: int) -> tuple[np.ndarray, np.ndarray]:
+        vals, Y = _pairs(A[:k, :k], B[:k, :k])
+        return vals, Q[:, :k] @ Y
+
     for _ in range(TRACKED_STEPS):
         V = V / np.maximum(np.linalg.norm(V, axis=0), 1e-300)
         for _ in range(2):
@@ -79,17 +87,21 @@ def _krylov(space, f: inertia.Factorisation, start: np.ndarray, want: int) -> tu
         V = stability._orthonormal(V, FLOOR)
         V = stability._orthonormal(V - Q @ (Q.T @ V), 0.5)
         if V.shape[1] == 0:  # the space is invariant: its Ritz pairs are exact
-            return vals, Q @ Y, previous is not None
+            return (*pairs(len(A)), previous is not None)
         MV = space.mv(V)
         A, B = (np.block([[P, Q.T @ PV], [PV.T @ Q, V.T @ PV]]) for P, PV in ((A, space.hv(V)), (B, MV)))
         Q = np.hstack([Q, V])
-        vals, Y = _pairs(A, B)
-        if previous is not None and len(previous) >= want and len(vals) > want and np.all(
-                np.abs(vals[:want] - previous[:want]) <= TOL * np.maximum(np.abs(vals[:want]), 1.0)):
-            return vals, Q @ Y, True
-        previous = vals
+        vals = stability._ritz(A, B)  # the values only; the vectors once, at the end
+        if previous is not None and len(previous) >= want and len(vals) > want:
+            new = float(np.max(np.abs(vals[:want] - previous[:want]) / np.maximum(np.abs(vals[:want]), 1.0)))
+            if new <= TOL:
+                return (*pairs(len(A)), True)
+            if new > change and change <= 10 * TOL:
+                return (*pairs(size), True)
+            change = new
+        previous, size = vals, len(A)
         V = space.solve(f, MV)
-    return vals, Q @ Y, False
+    return vals, Q, False
 
 
 def analyse(kkt: stability.KKT, previous: tuple[np.ndarray, np.ndarray] | None, want: int = stability.REPORTED,
