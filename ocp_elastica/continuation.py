@@ -6,7 +6,8 @@ corrector on the bordered system {g(w, λ) = 0, θ⟨w − w_pred, ẇ⟩ + (λ 
 one per Solver, with CasADi's sparse LU) → each accepted point re-solved by Ipopt at its λ (warm: the usual
 :class:`~ocp_elastica.solution.Solution` and certificate) and its stability index
 (:func:`ocp_elastica.stability.report` with its mesh check at the start, the events and the last point;
-:func:`_mesh_stability` on the start's mesh between them) → folds (sign change of λ̇) and index changes
+:func:`_mesh_stability` on the start's mesh between them, its eigenvalues warm-started from point to point by
+:mod:`ocp_elastica.tracking`) → folds (sign change of λ̇) and index changes
 located on the step → a :class:`Branch`. The command ``ocp-elastica continue`` writes it (:func:`command`).
 
 Conventions: w are the NLP's scaled variables, λ the parameter in the problem file's units; the arclength
@@ -624,7 +625,7 @@ class _Runner:
         """The point of a step where the branch is steep in λ (|λ̇| ≥ ``NATURAL``), corrected at λ = λ_pred by the
         Solver's own Newton iteration on g(w, p(λ_pred)) = 0 (the square stationary system its re-solve runs;
         cheaper than the bordered corrector, which stays for folds, symmetric branches and whatever this
-        rejects): (w, λ_pred, iterations, tangent), or None when Newton does not converge, lands more than
+        rejects; the new tangent by the same condensed solve, :meth:`_Bordered.regular_tangent`): (w, λ_pred, iterations, tangent), or None when Newton does not converge, lands more than
         ``MAX_OFFSET`` of the step away from the predictor, or the new tangent turns sharply or reverses λ̇."""
         from . import newton
 

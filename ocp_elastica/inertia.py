@@ -26,10 +26,13 @@ PIVOT_TOL = 1e-13  # a pivot block with |eigenvalue| below this × its largest i
 
 @functools.cache
 def _openblas() -> tuple | None:
-    """(get, set) of the number of threads of the OpenBLAS that numpy loaded, or None (not found, not Linux)."""
+    """(get, set) of the number of threads of the OpenBLAS that numpy loaded, or None (not found, not Linux). Its
+    library is looked for first among those under numpy's directory: CasADi's own OpenBLAS, once a plugin loaded
+    it, would otherwise come first by name and leave numpy's threads as they were."""
     try:
         with open("/proc/self/maps") as maps:
-            paths = sorted({line.split()[-1] for line in maps if "openblas" in line.lower() and ".so" in line})
+            paths = sorted({line.split()[-1] for line in maps if "openblas" in line.lower() and ".so" in line},
+                           key=lambda path: ("numpy" not in path, path))  # numpy's first (CasADi may load its own)
         for path in paths:
             lib = ctypes.CDLL(path)
             for prefix, suffix in (("scipy_", "64_"), ("scipy_", ""), ("", "64_"), ("", "")):
