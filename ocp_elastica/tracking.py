@@ -25,6 +25,7 @@ import numpy as np
 from . import inertia, stability
 
 TRACKED_STEPS = 8  # block steps of a warm-started iteration before the point is analysed from scratch
+COLD_STEPS = 16  # block steps from a random block (the first point after a mesh check), as stability's iteration
 TOL = 1e-9  # the wanted Ritz values change by less than this (relative) from one block step to the next
 FLOOR = 1e-12  # a new direction is kept when more than 1e-6 of it is new (as in stability's iteration)
 EXTRA = 3  # random columns added to the previous point's vectors in the start block
@@ -64,10 +65,12 @@ def _coordinates(space, local: tuple[np.ndarray, np.ndarray]) -> np.ndarray | No
     return np.concatenate([np.concatenate([loc[:, :nx], nu], axis=1).reshape(space.N * space.n, -1), xe])
 
 
-def _krylov(space, f: inertia.Factorisation, start: np.ndarray, want: int) -> tuple[np.ndarray, np.ndarray, bool]:
+def _krylov(space, f: inertia.Factorisation, start: np.ndarray, want: int,
+            steps: int = TRACKED_STEPS) -> tuple[np.ndarray, np.ndarray, bool]:
     """The smallest eigenpairs of the pencil (H, M) on the constraints' null space by Rayleigh–Ritz on the block
     Krylov space of (H − σM)⁻¹M (``f`` its factorised KKT matrix) from the block ``start``: (values, Ritz vectors
-    [size, k], converged), converged when the ``want`` smallest change by less than :data:`TOL` relative. From a
+    [size, k], converged), converged within ``steps`` block steps when the ``want`` smallest change by less than
+    :data:`TOL` relative. From a
     warm start the values converge in two or three block steps, after which the solves' rounding is most of what
     a new block adds: a step that changes them more than the step before (in exact arithmetic they only decrease,
     ever more slowly) ends the iteration at the step before when that one changed them by at most ``10·TOL``."""
@@ -80,7 +83,7 @@ def _krylov(space, f: inertia.Factorisation, start: np.ndarray, want: int) -> tu
         vals, Y = _pairs(A[:k, :k], B[:k, :k])
         return vals, Q[:, :k] @ Y
 
-    for _ in range(TRACKED_STEPS):
+    for _ in range(steps):
         V = V / np.maximum(np.linalg.norm(V, axis=0), 1e-300)
         for _ in range(2):
             V = V - Q @ (Q.T @ V)
@@ -142,11 +145,11 @@ def _tracked(kkt: stability.KKT, previous: tuple[np.ndarray, np.ndarray] | None,
         f = space.shifted(sigma, rows)
         if space.below(f, rows) != 0:
             return None
-    start = None if previous is None else _coordinates(space, previous)
+    warm = None if previous is None else _coordinates(space, previous)
     rng = np.random.default_rng(0)
-    extra = rng.standard_normal((space.size, EXTRA if start is not None else want + 1))
-    start = extra if start is None else np.hstack([start, extra])
-    vals, vectors, converged = _krylov(space, f, start, want)
+    extra = rng.standard_normal((space.size, EXTRA if warm is not None else want + 1))
+    start = extra if warm is None else np.hstack([warm, extra])
+    vals, vectors, converged = _krylov(space, f, start, want, TRACKED_STEPS if warm is not None else COLD_STEPS)
     if not converged or len(vals) < want or int(np.sum(vals < -stability.ZERO_TOL)) != index:
         return None
     return ({"index": index, "eigenvalues": vals[:want], "zero_modes": [], "degenerate": None,
