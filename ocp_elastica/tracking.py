@@ -70,7 +70,8 @@ def _krylov(space, f: inertia.Factorisation, start: np.ndarray, want: int,
     """The smallest eigenpairs of the pencil (H, M) on the constraints' null space by Rayleigh–Ritz on the block
     Krylov space of (H − σM)⁻¹M (``f`` its factorised KKT matrix) from the block ``start``: (values, Ritz vectors
     [size, k], converged), converged within ``steps`` block steps when the ``want`` smallest change by less than
-    :data:`TOL` relative. From a
+    :data:`TOL` relative, or when the last change squared over the one before is (the next change, at the
+    observed rate of convergence) — one step fewer where the eigenvectors move more between points. From a
     warm start the values converge in two or three block steps, after which the solves' rounding is most of what
     a new block adds: a step that changes them more than the step before (in exact arithmetic they only decrease,
     ever more slowly) ends the iteration at the step before when that one changed them by at most ``10·TOL``."""
@@ -97,7 +98,7 @@ def _krylov(space, f: inertia.Factorisation, start: np.ndarray, want: int,
         vals = stability._ritz(A, B)  # the values only; the vectors once, at the end
         if previous is not None and len(previous) >= want and len(vals) > want:
             new = float(np.max(np.abs(vals[:want] - previous[:want]) / np.maximum(np.abs(vals[:want]), 1.0)))
-            if new <= TOL:
+            if new <= TOL or (new < change < np.inf and new * new / change <= TOL):  # or the next one would be
                 return (*pairs(len(A)), True)
             if new > change and change <= 10 * TOL:
                 return (*pairs(size), True)
