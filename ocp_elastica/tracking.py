@@ -71,14 +71,13 @@ def _krylov(space, f: inertia.Factorisation, start: np.ndarray, want: int,
     Krylov space of (H − σM)⁻¹M (``f`` its factorised KKT matrix) from the block ``start``: (values, Ritz vectors
     [size, k], converged), converged within ``steps`` block steps when the ``want`` smallest change by less than
     :data:`TOL` relative, or when the last change squared over the one before is (the next change, at the
-    observed rate of convergence) — one step fewer where the eigenvectors move more between points. From a
-    warm start the values converge in two or three block steps, after which the solves' rounding is most of what
-    a new block adds: a step that changes them more than the step before (in exact arithmetic they only decrease,
-    ever more slowly) ends the iteration at the step before when that one changed them by at most ``10·TOL``."""
+    observed rate of convergence) — one step fewer where the eigenvectors move more between points, and before
+    the solves' rounding is most of what a new block adds (it then spoils the Ritz values: the point would be
+    analysed from scratch). From a warm start the values converge in two or three block steps."""
     V = space.solve(f, space.mv(start))
     Q = np.zeros((space.size, 0))
     A, B = np.zeros((0, 0)), np.zeros((0, 0))
-    previous, change, size = None, np.inf, 0
+    previous, change = None, np.inf
 
     def pairs(k: int) -> tuple[np.ndarray, np.ndarray]:
         vals, Y = _pairs(A[:k, :k], B[:k, :k])
@@ -100,10 +99,8 @@ def _krylov(space, f: inertia.Factorisation, start: np.ndarray, want: int,
             new = float(np.max(np.abs(vals[:want] - previous[:want]) / np.maximum(np.abs(vals[:want]), 1.0)))
             if new <= TOL or (new < change < np.inf and new * new / change <= TOL):  # or the next one would be
                 return (*pairs(len(A)), True)
-            if new > change and change <= 10 * TOL:
-                return (*pairs(size), True)
             change = new
-        previous, size = vals, len(A)
+        previous = vals
         V = space.solve(f, MV)
     return vals, Q, False
 
