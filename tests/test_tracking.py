@@ -2,9 +2,12 @@
 scratch (ocp_elastica.stability.analyse, its eigenvalues verified by an inertia count at the first gap after
 them), and a planted missed crossing: a start block that holds no negative eigendirection at a point of index 1.
 
-Tolerances: both iterations stop when the wanted Ritz values change by less than 1e-9 (relative to max(|λ|, 1)
-in the scaled units) from one block step to the next, and the verified analysis is exact to about that; 1e-8
-relative leaves a factor 10 (found: ≤ 1e-9 on the pinned–pinned branch).
+Tolerances: the analysis from scratch stops when the wanted Ritz values change by less than 1e-9 (relative to
+max(|λ|, 1) in the scaled units) from one block step to the next, and is then exact to ~1e-11 (against the dense
+reduction); the tracked iteration stops there too, or one step earlier when the next change, extrapolated at the
+observed rate of convergence, would be below 1e-9 — an estimate, not a bound: found up to 7.7e-9 (the smallest
+eigenvalue at g = 0.15·L). 5e-8 relative leaves a factor 6; an eigenvalue of the wrong point or a missed one is
+off by 1e-3 or more.
 """
 
 from __future__ import annotations
@@ -47,7 +50,7 @@ def test_tracked_eigenvalues_equal_the_verified_analysis_along_the_pinned_pinned
         out = tracker.analyse(kkt)
         truth = stability.analyse(kkt)  # from scratch, the eigenvalues checked by an inertia count
         assert out["index"] == truth["index"] == 0
-        assert relative(out["eigenvalues"], truth["eigenvalues"]) <= 1e-8
+        assert relative(out["eigenvalues"], truth["eigenvalues"]) <= 5e-8
         methods.append(out["method"])
     assert methods.count("inertia (tracked)") == len(methods)  # every point warm-started (the first from random)
 
@@ -81,13 +84,13 @@ def test_a_missed_negative_eigenvalue_is_caught_by_the_inertia_count(index_one, 
     kkt, truth = index_one
     six, vectors = tracking.analyse(kkt, None, want=6, lowest=truth["eigenvalues"][0])
     assert six["method"] == "inertia (tracked)" and vectors is not None
-    assert relative(six["eigenvalues"][:5], truth["eigenvalues"]) <= 1e-8
+    assert relative(six["eigenvalues"][:5], truth["eigenvalues"]) <= 5e-8
     above = (vectors[0][:, :, 1:], vectors[1][:, 1:])  # without the negative eigendirection
     monkeypatch.setattr(tracking, "EXTRA", 0)
     out, _ = tracking.analyse(kkt, above, lowest=truth["eigenvalues"][0])
     assert out["index"] == 1
     assert out["method"] != "inertia (tracked)"
-    assert relative(out["eigenvalues"], truth["eigenvalues"]) <= 1e-8
+    assert relative(out["eigenvalues"], truth["eigenvalues"]) <= 5e-8
 
 
 @pytest.mark.parametrize("shift_below", [False, True])
@@ -100,4 +103,4 @@ def test_a_positive_index_is_tracked_below_its_negative_eigenvalue(index_one, sh
     out, _ = tracking.analyse(kkt, vectors, lowest=truth["eigenvalues"][0] if shift_below else None)
     assert out["index"] == 1
     assert (out["method"] == "inertia (tracked)") == shift_below
-    assert relative(out["eigenvalues"], truth["eigenvalues"]) <= 1e-8
+    assert relative(out["eigenvalues"], truth["eigenvalues"]) <= 5e-8
