@@ -6,7 +6,8 @@ corrector on the bordered system {g(w, λ) = 0, θ⟨w − w_pred, ẇ⟩ + (λ 
 one per Solver, with CasADi's sparse LU) → each accepted point re-solved by Ipopt at its λ (warm: the usual
 :class:`~ocp_elastica.solution.Solution` and certificate) and its stability index
 (:func:`ocp_elastica.stability.report` with its mesh check at the start, the events and the last point;
-:func:`_mesh_stability` on the start's mesh between them) → folds (sign change of λ̇) and index changes
+:func:`_mesh_stability` on the start's mesh between them, its eigenvalues warm-started from point to point by
+:mod:`ocp_elastica.tracking`) → folds (sign change of λ̇) and index changes
 located on the step → a :class:`Branch`. The command ``ocp-elastica continue`` writes it (:func:`command`).
 
 Conventions: w are the NLP's scaled variables, λ the parameter in the problem file's units; the arclength
@@ -37,6 +38,7 @@ from .curves.modes import STATIONARY
 from .interrupt import checkpoint, interruptible
 from .problem import Problem, ProblemError
 from .solution import Solution
+from .tracking import Tracker
 
 MAX_STEPS = 100_000
 """Largest ``steps`` accepted."""
@@ -275,6 +277,7 @@ class _Bordered:
         column = ca.jtimes(g_of(w, p), p, t)
         A = ca.vertcat(ca.horzcat(J, column), ca.horzcat(c.T, cl))
         self.g = g_of
+        self.dg_dlam = ca.Function("dg_dlam", [w, p, t], [column])
         self.bordered = ca.Function("bordered", [w, p, t, c, cl, b], [ca.solve(A, b, "csparse")])
         self.g_all = ca.Function("g_all", [w, p], [g])
         # the symmetry's treatment: u, v the left and right null vectors of ∂g/∂w (see the class docstring)
@@ -378,6 +381,18 @@ class _Bordered:
         b[-1] = 1.0
         z = self.solve(w, lam, p, t, previous[0], previous[1], b)
         return self._unit(z)
+
+    def regular_tangent(self, newton, w: np.ndarray, lam: float,
+                        previous: tuple[np.ndarray, float]) -> tuple[np.ndarray, float]:
+        """:meth:`tangent` where ∂g/∂w is regular (no symmetry; away from folds), by the Solver's ``newton``
+        condensed solve instead of the bordered LU: ẇ = λ̇·z with ∂g/∂w·z = −∂g/∂λ, normalised and oriented
+        along ``previous`` (the same kernel of [∂g/∂w, ∂g/∂λ])."""
+        p = self.values(lam)
+        rhs = np.zeros(self.n_eq + self.solver.model.n_branch)
+        rhs[:self.n_eq] = -np.asarray(self.dg_dlam(w, p, self.slope(lam))).ravel()
+        z = np.append(newton.solve_linear(w, p, rhs), 1.0)
+        sign = 1.0 if self.theta * float(z[:-1] @ previous[0]) + previous[1] >= 0 else -1.0
+        return self._unit(sign * z)
 
     def _unit(self, z: np.ndarray) -> tuple[np.ndarray, float]:
         n = math.sqrt(self.theta * float(z[:-1] @ z[:-1]) + z[-1] ** 2)
@@ -507,6 +522,7 @@ class _Runner:
         self.branch = Branch(par.name, par.start, target, problem=par.problem.to_dict())
         self.solver = self.fine = self.bordered = None
         self.symmetries = True  # whether the points between the mesh checks seek zero modes (as the start has)
+        self.tracker = Tracker()  # the smallest eigenpairs, warm-started from point to point between mesh checks
 
     # -- set-up
     def run(self) -> Branch:
@@ -609,7 +625,7 @@ class _Runner:
         """The point of a step where the branch is steep in λ (|λ̇| ≥ ``NATURAL``), corrected at λ = λ_pred by the
         Solver's own Newton iteration on g(w, p(λ_pred)) = 0 (the square stationary system its re-solve runs;
         cheaper than the bordered corrector, which stays for folds, symmetric branches and whatever this
-        rejects): (w, λ_pred, iterations, tangent), or None when Newton does not converge, lands more than
+        rejects; the new tangent by the same condensed solve, :meth:`_Bordered.regular_tangent`): (w, λ_pred, iterations, tangent), or None when Newton does not converge, lands more than
         ``MAX_OFFSET`` of the step away from the predictor, or the new tangent turns sharply or reverses λ̇."""
         from . import newton
 
@@ -621,7 +637,12 @@ class _Runner:
         w = got.w
         if math.sqrt(self.bordered.theta * float((w - w_pred) @ (w - w_pred))) > MAX_OFFSET * abs(h):
             return None
-        tangent = self.bordered.tangent(w, lam_pred, state.tangent)
+        try:
+            tangent = self.bordered.regular_tangent(self.solver.newton, w, lam_pred, state.tangent)
+        except (RuntimeError, np.linalg.LinAlgError):  # ∂g/∂w singular here: the bordered corrector decides
+            return None
+        if not np.all(np.isfinite(tangent[0])):
+            return None
         cosine = self.bordered.theta * float(tangent[0] @ state.tangent[0]) + tangent[1] * state.tangent[1]
         if cosine < MIN_COSINE or tangent[1] * state.tangent[1] <= 0:
             return None
@@ -669,7 +690,7 @@ class _Runner:
                 self.fine.solve()
                 st = stability.report(self.solver, self.fine)
             else:
-                st = _mesh_stability(self.solver, self.symmetries)
+                st = _mesh_stability(self.solver, self.symmetries, self.tracker)
             sol = dataclasses.replace(sol, stability=st)
             eig = list((st or {}).get("eigenvalues") or [])
         return sol, eig
@@ -816,11 +837,12 @@ def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eige
     return _State(w, lam, tangent, BranchPoint(lam, sol, "point", tangent[1], old.point.s + s, s, its), eig)
 
 
-def _mesh_stability(solver, symmetries: bool = True) -> dict | None:
+def _mesh_stability(solver, symmetries: bool = True, tracker: Tracker | None = None) -> dict | None:
     """``Solution.stability`` of a point between a branch's mesh-checked ones: the index (inertia count), the
     smallest eigenvalues and the zero modes on the solution's mesh only (:func:`ocp_elastica.stability.analyse`
     without its verifying count; without ``symmetries`` no zero modes are sought: a branch whose start has
-    none), ``mesh_check`` null; ``degenerate`` counts the computed eigenvalues within ZERO_TOL of 0, and
+    none, and with a ``tracker`` the eigenvalues are warm-started from the last point's,
+    :mod:`ocp_elastica.tracking`), ``mesh_check`` null; ``degenerate`` counts the computed eigenvalues within ZERO_TOL of 0, and
     ``stable`` follows from the index (null when such an eigenvalue is left)."""
     from . import stability
 
@@ -829,7 +851,8 @@ def _mesh_stability(solver, symmetries: bool = True) -> dict | None:
     if kkt is None:
         return None
     try:
-        out = stability.analyse(kkt, verify=False, symmetries=symmetries)
+        out = (tracker.analyse(kkt) if tracker is not None and not symmetries else
+               stability.analyse(kkt, verify=False, symmetries=symmetries))
     except (ValueError, IndexError, np.linalg.LinAlgError) as exc:
         return {"index": None, "stable": None, "eigenvalues": [], "zero_modes": [], "mesh_check": None,
                 "message": f"not computed: {exc}", "seconds": time.perf_counter() - t0}
