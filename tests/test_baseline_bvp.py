@@ -1,8 +1,6 @@
 """The benchmark's second peer, scipy's solve_bvp on the same Euler–Lagrange boundary-value problem
 (ocp_elastica.baseline_bvp), against closed forms and against our collocation."""
 
-import math
-
 import numpy as np
 import pytest
 

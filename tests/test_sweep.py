@@ -20,7 +20,7 @@ import pytest
 import ocp_elastica as oe
 from ocp_elastica.sweep import STATUSES, SweepError, Vary, plan_sweep
 
-from conftest import PROBLEMS, ROOT, problem
+from conftest import PROBLEMS, ROOT
 
 PLANAR = PROBLEMS / "paper_planar_3fold_k1.toml"
 
