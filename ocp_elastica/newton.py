@@ -65,11 +65,15 @@ class NewtonResult:
     reason: str
     chord_steps: int = 0
     """How many of the ``iterations`` were chord steps (the Jacobian of an earlier step, frozen)."""
+    lam: np.ndarray | None = None
+    """The constraint multipliers (Newton on a KKT system, :mod:`ocp_elastica.kkt`); None: zero."""
+    method: str = "newton"
+    """The JSON ``solver.method`` when converged."""
 
     def result(self, n_g: int) -> dict:
-        """The solve's result in the shape of Ipopt's: the root and the ``n_g`` constraint multipliers, zero (the
-        stationary NLP has no objective)."""
-        return {"x": self.w, "lam_g": np.zeros(n_g)}
+        """The solve's result in the shape of Ipopt's: the root and the ``n_g`` constraint multipliers (zero for
+        the stationary NLP, which has no objective)."""
+        return {"x": self.w, "lam_g": np.zeros(n_g) if self.lam is None else self.lam}
 
     def stats(self) -> dict:
         """The solve's statistics in the shape of Ipopt's ``stats()``."""
@@ -102,7 +106,7 @@ def report(result: NewtonResult | None) -> dict:
     them reused a kept factorisation) and, after a fallback to Ipopt, ``newton_failure`` (why)."""
     if result is None:
         return {"method": "ipopt", "newton_iterations": 0, "newton_chord_steps": 0}
-    out = {"method": "newton" if result.converged else "ipopt", "newton_iterations": result.iterations,
+    out = {"method": result.method if result.converged else "ipopt", "newton_iterations": result.iterations,
            "newton_chord_steps": result.chord_steps}
     if not result.converged:
         out["newton_failure"] = result.reason

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import equations as eq, newton, progress
+from . import equations as eq, kkt, newton, progress
 from .cache import cached_nlpsol, default_directory
 from .collocation import scheme as make_scheme
 from .curves import geometry_for, planar, spatial  # noqa: F401  (loaded with the solver, not in its first build)
@@ -67,6 +67,8 @@ class Solver:
         opts = problem.solver
         self.geometry = geometry_for(problem)
         self._warm: np.ndarray | None = None
+        self._warm_lam: np.ndarray | None = None  # the multipliers of the last converged solve (a KKT re-solve's start)
+        self._kkt: kkt.KKTNewton | None = None  # Newton on the minimize NLP's KKT system, built at the first re-solve
         self._converged: list[tuple[np.ndarray, np.ndarray]] = []  # the last two converged (w, p): the predictor's
         self._solves = 0
         self.scheme = make_scheme(opts["scheme"], opts["degree"])
@@ -214,6 +216,8 @@ class Solver:
             mon.label = f"mesh of {self.layout.N} intervals"
             self.polish = newton.run(self.newton, x0, p, ipopt_tolerance(self.problem.solver["tol"]),
                                      frozen=self._warm is not None)
+            if self.polish is None:  # a minimize re-solve: Newton on the KKT system, Ipopt if it fails
+                self.polish = kkt.run(self, x0, p, ipopt_tolerance(self.problem.solver["tol"]))
             if self.polish is not None and self.polish.converged:
                 result, stats, timed_out = self.polish.result(len(ubg)), self.polish.stats(), lambda: False
             else:
@@ -230,7 +234,7 @@ class Solver:
         raw = Trajectory.from_nlp(self.grid, self.layout, w, np.asarray(result["lam_g"]).ravel())
         self.trajectory = raw
         if np.all(np.isfinite(w)) and ipopt_converged(stats):
-            self._warm = w
+            self._warm, self._warm_lam = w, np.asarray(result["lam_g"], dtype=float).ravel()
             self._converged = [*self._converged[-1:], (w, p)]
             self.warm_trajectory = Trajectory.from_nlp(self.grid, self.layout, w)
         ipopt = IpoptOutcome(stats.get("return_status", "unknown"), bool(stats.get("success")),

@@ -1,0 +1,261 @@
+"""Newton's method on the KKT system of a minimize-mode NLP: a warm re-solve without Ipopt.
+
+A minimize re-solve (``Solver.solve(**changes)`` after a converged solve) starts at the previous minimiser (w, λ)
+of the NLP min f(w, p) subject to g(w, p) = 0 (the last ``n_branch`` rows of g are inequalities that only pick
+a branch: inactive, checked after convergence). For a small change of p the new minimiser is the root near it of
+the square KKT system
+
+    F(w, λ) = (∇f + Jᵀλ, g) = 0,
+
+with the Newton matrix K = [[H, Jᵀ], [J, 0]], H = ∇²(f + λᵀg) the Hessian of the Lagrangian (CasADi's sign
+convention: Ipopt's ``lam_g``). K is built from the transcription's own exact derivatives (the Hessian and
+Jacobian Ipopt uses), its entries evaluated through the buffer interface, and factorised by CasADi's sparse QR
+with the sparsity fixed once per Solver (the symbolic part once). A backtracking line search on ½|F|² damps the
+steps. Converged: max |g| and max |∇f + Jᵀλ| ≤ the tolerance Ipopt is given (or a step at rounding level with the
+residual within 100× of it), every branch row ≥ −tol, and the inertia of K at the last step that of a local
+minimiser on the constraint manifold: n_neg(K) = the number of equality rows (the reduced Hessian positive
+definite). Anything else — not converged in :data:`MAX_ITERATIONS` steps, a failed line search, a saddle — and
+the caller runs Ipopt from the same start.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from . import progress
+from .equations import Buffered
+from .transcription import Layout
+from . import inertia
+from .newton import ARMIJO, MIN_STEP, ROUNDING_RESIDUAL, ROUNDING_STEP, NewtonResult
+
+MAX_ITERATIONS = 8
+"""Newton steps before giving up (then Ipopt): a re-solve from the previous minimiser converges in 2–4."""
+METHOD = "kkt-newton"
+"""The JSON ``solver.method`` of a re-solve that Newton on the KKT system finished."""
+ENABLED = True
+"""Whether minimize re-solves try Newton on the KKT system first (the benchmark switches it off)."""
+
+
+class KKTNewton:
+    """Damped Newton on the KKT system of the minimize NLP ``nlp`` (exact ``derivatives`` of the transcription:
+    ``{"jac_g", "hess_lag"}``); ``n_branch`` inequality rows at the end of g. Built on the first minimize
+    re-solve."""
+
+    def __init__(self, nlp: dict, derivatives, layout: Layout, n_branch: int):
+        w, p = nlp["x"], nlp["p"]
+        n_g, n_w = nlp["g"].numel(), w.numel()
+        self.n_eq, self.n_w, self.n_branch = n_g - n_branch, n_w, n_branch
+        lam = ca.MX.sym("lam", self.n_eq)
+        lam_g = ca.vertcat(lam, ca.MX(n_branch, 1))
+        upper = derivatives["hess_lag"](w, p, 1.0, lam_g)
+        hessian = upper + ca.triu(upper, False).T
+        g, jac = derivatives["jac_g"](w, p)
+        jac = jac[:self.n_eq, :]
+        residual = ca.vertcat(ca.gradient(nlp["f"], w) + ca.mtimes(jac.T, lam), g[:self.n_eq])
+        matrix = ca.blockcat([[hessian, jac.T], [jac, ca.MX(self.n_eq, self.n_eq)]])
+        self._residual = Buffered(ca.Function("kkt_residual", [w, p, lam], [residual, g[self.n_eq:]]))
+        self._matrix = Buffered(ca.Function("kkt_matrix", [w, p, lam], [matrix.nz[:], residual, g[self.n_eq:]]))
+        self._blocks = _Blocks(matrix.sparsity(), layout, self.n_eq)
+
+    def residual(self, w: np.ndarray, lam: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(F = (∇f + Jᵀλ, g_eq), the branch rows) at (w, λ_eq)."""
+        return tuple(self._residual(w, p, lam))
+
+    def solve(self, w0: np.ndarray, lam0: np.ndarray, p: np.ndarray, tol: float,
+              max_iter: int = MAX_ITERATIONS) -> NewtonResult:
+        """Damped Newton from (``w0``, ``lam0``: every row of g's multipliers) for parameters ``p`` until
+        max |F| ≤ ``tol``; the result's ``lam`` holds every row's multiplier (the branch rows' zero)."""
+        n_w = self.n_w
+        z = np.concatenate([np.asarray(w0, dtype=float), np.asarray(lam0, dtype=float)[:self.n_eq]])
+        mon = progress.current()
+        steps = 0
+        values, F, branch = self._matrix(z[:n_w], p, z[n_w:])
+        merit = 0.5 * float(F @ F)
+        count = None  # the inertia of the last factorised KKT matrix
+        while True:
+            residual = float(np.max(np.abs(F)))
+            if not np.isfinite(residual):
+                return self._result(z, False, steps, residual, "non-finite residual")
+            if residual <= tol:
+                return self._finish(z, values, branch, count, steps, residual, tol)
+            if steps == max_iter:
+                return self._result(z, False, steps, residual, f"not converged in {max_iter} KKT Newton steps")
+            if mon is not None and mon.expired():
+                return self._result(z, False, steps, residual, "time limit")
+            try:
+                with inertia.one_blas_thread():
+                    dz, negative, null = self._blocks.solve(values, F)
+            except inertia.SingularPivot:
+                return self._result(z, False, steps, residual, "singular KKT matrix (not a strict minimiser)")
+            dz = -dz
+            count = (negative, null)
+            if not np.all(np.isfinite(dz)):
+                return self._result(z, False, steps, residual, "non-finite step")
+            if residual <= ROUNDING_RESIDUAL * tol and np.max(np.abs(dz)) <= ROUNDING_STEP * max(1.0, np.max(np.abs(z))):
+                return self._finish(z, values, branch, count, steps, residual, tol)
+            alpha = 1.0
+            trial = z + dz
+            values_trial, F_trial, branch_trial = self._matrix(trial[:n_w], p, trial[n_w:])  # kept if the full step is accepted
+            while True:
+                merit_trial = 0.5 * float(F_trial @ F_trial)
+                if np.isfinite(merit_trial) and merit_trial <= (1 - ARMIJO * alpha) * merit:
+                    break
+                alpha *= 0.5
+                if alpha < MIN_STEP:
+                    return self._result(z, False, steps, residual, "line search failed")
+                trial = z + alpha * dz
+                F_trial, values_trial = self._residual(trial[:n_w], p, trial[n_w:])[0], None
+            z, merit, steps = trial, merit_trial, steps + 1
+            if values_trial is None:
+                values, F, branch = self._matrix(z[:n_w], p, z[n_w:])
+            else:
+                values, F, branch = values_trial, F_trial, branch_trial
+
+    def _finish(self, z: np.ndarray, values: np.ndarray, branch: np.ndarray, count: tuple[int, int] | None,
+                steps: int, residual: float, tol: float) -> NewtonResult:
+        """The result at a root of F (there the KKT matrix's non-zeros ``values`` and the ``branch`` rows; ``count``
+        the inertia of the last step's KKT matrix, None before a step: then that of ``values``): converged unless
+        a branch row is below −tol or the KKT matrix is singular or has another number of negative eigenvalues
+        than equality rows."""
+        if branch.size and np.min(branch) < -tol:
+            return self._result(z, False, steps, residual, "converged to the wrong branch of the end conditions")
+        if count is None:
+            try:
+                with inertia.one_blas_thread():
+                    count = self._blocks.solve(values, np.zeros(len(z)))[1:]
+            except inertia.SingularPivot:
+                return self._result(z, False, steps, residual, "singular KKT matrix (not a strict minimiser)")
+        negative, null = count
+        if null or negative != self.n_eq:
+            return self._result(z, False, steps, residual, f"not a minimiser: the KKT matrix has {negative} negative "
+                                f"and {null} zero eigenvalues for {self.n_eq} equality rows (a saddle or degenerate)")
+        return self._result(z, True, steps, residual, "")
+
+    def _result(self, z: np.ndarray, converged: bool, steps: int, residual: float, reason: str) -> NewtonResult:
+        lam = np.concatenate([z[self.n_w:], np.zeros(self.n_branch)])
+        return NewtonResult(z[:self.n_w].copy(), converged, steps, residual, reason, lam=lam, method=METHOD)
+
+
+def run(solver, w0: np.ndarray, p: np.ndarray, tol: float) -> NewtonResult | None:
+    """A minimize re-solve of ``solver`` (:class:`~ocp_elastica.solve.Solver`) by :class:`KKTNewton` from
+    ``w0`` and the last converged solve's multipliers, the Newton solver built on first use; None (Ipopt only)
+    for a first solve, in stationary mode or with :data:`ENABLED` off."""
+    if not (ENABLED and solver.geometry.mode.minimize and solver._warm is not None and solver._warm_lam is not None):
+        return None
+    if solver._kkt is None:
+        nlp, _, derivatives = solver._own_nlp
+        solver._kkt = KKTNewton(nlp, derivatives, solver.layout, solver.model.n_branch)
+    return solver._kkt.solve(w0, solver._warm_lam, p, tol)
+
+
+class _Blocks:
+    """The KKT matrix (sparsity ``sparsity``, unknowns z = (w, λ_eq)) split by mesh interval. Interval k's
+    private part — the states at its collocation points, its controls and the multipliers of its defect and path
+    rows — couples only to its own outer part — its mesh-point state (and globals' copy) and the multiplier of its
+    continuity row — and to the border (the end state, the boundary, gauge and symmetry rows' multipliers); the
+    outer parts form a block-tridiagonal matrix (a continuity row reaches the next mesh-point state). So the
+    private blocks are eliminated first (a batch of small dense inverses; their inertia from their rows and reduced Hessians),
+    and their Schur complement, block tridiagonal with the border, is factorised by
+    :func:`ocp_elastica.inertia.factorise`; by Sylvester's law the negative eigenvalues of K are those of the
+    private blocks plus those of the complement."""
+
+    def __init__(self, sparsity: ca.Sparsity, layout: Layout, n_eq: int):
+        n_w, N = layout.n_w(), layout.N
+        n = n_w + n_eq
+        block, place = np.full(n, -1), np.zeros(n, dtype=int)
+        cont = np.arange(n_w + layout.continuity_slice().start, n_w + layout.continuity_slice().stop).reshape(N, -1)
+        private = np.hstack([layout.interior_columns(), n_w + layout.interior_rows()])
+        members = np.hstack([private, layout.interval_columns(), cont])
+        block[members] = np.arange(N)[:, None]
+        place[members] = np.arange(members.shape[1])[None, :]
+        border = np.flatnonzero(block < 0)
+        place[border] = np.arange(len(border))
+        self.N, self.g, self.m, self.nb = N, members.shape[1], private.shape[1], len(border)
+        self.members, self.border, self.n_i = members, border, layout.interior_columns().shape[1]
+        self.square = layout.n_path == 0  # the defect rows on the collocation states: a square block
+        rows, cols = (np.asarray(v, dtype=int) for v in sparsity.get_triplet())
+        br, bc = block[rows], block[cols]
+        nz = np.arange(len(rows))
+        inner, border_r, border_c = (br >= 0) & (bc >= 0), br < 0, bc < 0
+        outer = place >= self.m
+        if (np.any(inner & (br != bc) & ~(outer[rows] & outer[cols])) or np.any(inner & (np.abs(br - bc) > 1))):
+            raise ValueError("the KKT matrix does not have the transcription's interval structure")
+        g = self.g
+        sel = inner & (br == bc)
+        self.d_nz, self.d_at = nz[sel], (br[sel] * g + place[rows[sel]]) * g + place[cols[sel]]
+        sel = inner & (bc == br + 1)
+        self.e_nz, self.e_at = nz[sel], (br[sel] * g + place[rows[sel]]) * g + place[cols[sel]]
+        sel = ~border_r & border_c
+        self.f_nz, self.f_at = nz[sel], (br[sel] * g + place[rows[sel]]) * self.nb + place[cols[sel]]
+        sel = border_r & border_c
+        self.g_nz, self.g_at = nz[sel], place[rows[sel]] * self.nb + place[cols[sel]]
+
+    def solve(self, values: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, int, int]:
+        """K⁻¹ ``right`` (in the order of z) for the KKT matrix with non-zeros ``values``, the number of negative
+        eigenvalues of K and the rank deficiency of the border's final complement (dependent rows: then the
+        solution is a least-squares one); raises :class:`~ocp_elastica.inertia.SingularPivot` when a private
+        block or a pivot of the complement is singular."""
+        N, g, nb, m = self.N, self.g, self.nb, self.m
+        n_out = g - m
+        D = np.zeros(N * g * g)
+        D[self.d_at] = values[self.d_nz]
+        D = D.reshape(N, g, g)
+        E = np.zeros(N * g * g)
+        E[self.e_at] = values[self.e_nz]
+        F = np.zeros(N * g * nb)
+        F[self.f_at] = values[self.f_nz]
+        F = F.reshape(N, g, nb)
+        G = np.zeros(nb * nb)
+        G[self.g_at] = values[self.g_nz]
+        r = right[self.members]
+        C, Fp = D[:, :m, m:], F[:, :m]
+        # K_k⁻¹ [C_k | F_k | r_k]: the couplings to the outer part and the border, the private right-hand side
+        negative, coupled = self._private(D[:, :m, :m], np.concatenate([C, Fp, r[:, :m, None]], axis=2))
+        Ct, Ft = np.swapaxes(C, 1, 2), np.swapaxes(Fp, 1, 2)
+        kc, kf, u = coupled[:, :, :n_out], coupled[:, :, n_out:n_out + nb], coupled[:, :, -1:]
+        reduced = inertia.factorise(D[:, m:, m:] - Ct @ kc, E.reshape(N, g, g)[:-1, m:, m:], F[:, m:] - Ct @ kf,
+                                    G.reshape(nb, nb) - np.sum(Ft @ kf, axis=0))
+        x, xb = inertia.solve(reduced, r[:, m:, None] - Ct @ u, right[self.border][:, None] - np.sum(Ft @ u, axis=0))
+        out = np.empty_like(right)
+        out[self.members] = np.concatenate([(u - kc @ x - kf @ xb)[:, :, 0], x[:, :, 0]], axis=1)
+        out[self.border] = xb[:, 0]
+        return out, negative + int(reduced.negative), int(reduced.null)
+
+    def _private(self, K: np.ndarray, right: np.ndarray) -> tuple[int, np.ndarray]:
+        """The negative eigenvalues of the private blocks K_k = [[H_k, A_kᵀ], [A_k, 0]] (A_k: the interval's defect
+        and path rows on its private columns, full row rank) — the rows' count plus those of the reduced Hessian
+        Z_kᵀ H_k Z_k on the null space of A_k (Gould 1985) — and K_k⁻¹ ``right``, by the null-space method: A_k =
+        [A_x, A_u] with A_x the defect rows on the states at the collocation points (square when there are no path
+        rows), Z_k = [−A_x⁻¹ A_u; I]. With path rows Z_k comes from a QR factorisation of A_kᵀ and K_k⁻¹ from an LU.
+        Raises SingularPivot when A_k is rank deficient or a reduced Hessian singular."""
+        n_i = self.n_i
+        H, A = K[:, :n_i, :n_i], K[:, n_i:, :n_i]
+        n_r = A.shape[1]
+        if self.square:
+            try:
+                Ti = np.linalg.inv(A[:, :, :n_r])
+            except np.linalg.LinAlgError:
+                raise inertia.SingularPivot("an interval's defect rows are rank deficient") from None
+            Z = np.concatenate([-Ti @ A[:, :, n_r:], np.broadcast_to(np.eye(n_i - n_r), (len(A), n_i - n_r, n_i - n_r))],
+                               axis=1)
+        else:
+            Q, R = np.linalg.qr(np.swapaxes(A, 1, 2), mode="complete")
+            diag = np.abs(np.diagonal(R[:, :n_r], axis1=1, axis2=2))
+            if np.min(diag) <= inertia.PIVOT_TOL * np.max(diag):
+                raise inertia.SingularPivot("an interval's defect and path rows are rank deficient")
+            Z = Q[:, :, n_r:]
+        Zt = np.swapaxes(Z, 1, 2)
+        reduced = Zt @ H @ Z
+        eig = np.linalg.eigvalsh(reduced)
+        if np.any(np.abs(eig) <= inertia.PIVOT_TOL * np.max(np.abs(eig), axis=1, keepdims=True)):
+            raise inertia.SingularPivot("an interval's reduced Hessian is singular")
+        negative = len(A) * n_r + int(np.sum(eig < 0))
+        if not self.square:
+            return negative, np.linalg.solve(K, right)
+        a, b = right[:, :n_i], right[:, n_i:]
+        x = np.zeros_like(a)
+        x[:, :n_r] = Ti @ b  # A x = b
+        x += Z @ np.linalg.solve(reduced, Zt @ (a - H @ x))  # and the reduced Hessian's rows
+        y = np.swapaxes(Ti, 1, 2) @ (a - H @ x)[:, :n_r]  # A_xᵀ y = (a − H x) on the states
+        return negative, np.concatenate([x, y], axis=1)
