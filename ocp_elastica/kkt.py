@@ -20,6 +20,8 @@ the caller runs Ipopt from the same start.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 
@@ -27,12 +29,15 @@ from . import progress
 from .equations import Buffered
 from .transcription import Layout
 from . import inertia
-from .newton import ARMIJO, MIN_STEP, ROUNDING_RESIDUAL, ROUNDING_STEP, NewtonResult
+from .newton import ARMIJO, CHORD_CONTRACTION, MAX_CHORD_STEPS, MIN_STEP, ROUNDING_RESIDUAL, ROUNDING_STEP, NewtonResult
 
 MAX_ITERATIONS = 8
 """Newton steps before giving up (then Ipopt): a re-solve from the previous minimiser converges in 2–4."""
 METHOD = "kkt-newton"
 """The JSON ``solver.method`` of a re-solve that Newton on the KKT system finished."""
+POLISH = 1e-2
+"""After chord steps a re-solve ends at max |F| ≤ POLISH·tol (or where a chord step stops contracting): a linearly
+converging iteration stops just below tol, and the energy's error is first order in the residual."""
 ENABLED = True
 """Whether minimize re-solves try Newton on the KKT system first (the benchmark switches it off)."""
 
@@ -56,7 +61,8 @@ class KKTNewton:
         matrix = ca.blockcat([[hessian, jac.T], [jac, ca.MX(self.n_eq, self.n_eq)]])
         self._residual = Buffered(ca.Function("kkt_residual", [w, p, lam], [residual, g[self.n_eq:]]))
         self._matrix = Buffered(ca.Function("kkt_matrix", [w, p, lam], [matrix.nz[:], residual, g[self.n_eq:]]))
-        self._blocks = _Blocks(matrix.sparsity(), layout, self.n_eq)
+        self.sparsity = matrix.sparsity()
+        self._blocks = _Blocks(self.sparsity, layout, self.n_eq)
 
     def residual(self, w: np.ndarray, lam: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(F = (∇f + Jᵀλ, g_eq), the branch rows) at (w, λ_eq)."""
@@ -69,72 +75,89 @@ class KKTNewton:
         n_w = self.n_w
         z = np.concatenate([np.asarray(w0, dtype=float), np.asarray(lam0, dtype=float)[:self.n_eq]])
         mon = progress.current()
-        steps = 0
+        steps = chords = 0
         values, F, branch = self._matrix(z[:n_w], p, z[n_w:])
         merit = 0.5 * float(F @ F)
+        factors = None  # the last full step's factorisation, while chord steps with it contract
         count = None  # the inertia of the last factorised KKT matrix
         while True:
             residual = float(np.max(np.abs(F)))
             if not np.isfinite(residual):
-                return self._result(z, False, steps, residual, "non-finite residual")
-            if residual <= tol:
-                return self._finish(z, values, branch, count, steps, residual, tol)
-            if steps == max_iter:
-                return self._result(z, False, steps, residual, f"not converged in {max_iter} KKT Newton steps")
+                return self._result(z, False, steps, residual, "non-finite residual", chords)
+            # chord steps converge linearly, ending just below tol: they continue to POLISH·tol while they contract
+            if residual <= tol and (factors is None or residual <= POLISH * tol or chords >= MAX_CHORD_STEPS):
+                return self._finish(z, p, values, branch, count, steps, residual, tol, chords)
             if mon is not None and mon.expired():
-                return self._result(z, False, steps, residual, "time limit")
+                return self._result(z, False, steps, residual, "time limit", chords)
+            if factors is not None and chords < MAX_CHORD_STEPS:
+                with inertia.one_blas_thread():
+                    trial = z - self._blocks.apply(factors, F)
+                F_trial, branch_trial = self._residual(trial[:n_w], p, trial[n_w:])
+                if np.all(np.isfinite(F_trial)) and np.max(np.abs(F_trial)) <= CHORD_CONTRACTION * residual:
+                    z, F, branch, values, chords = trial, F_trial, branch_trial, None, chords + 1
+                    merit = 0.5 * float(F @ F)
+                    continue
+                if residual <= tol:  # converged; the chord step no longer contracts (rounding)
+                    return self._finish(z, p, values, branch, count, steps, residual, tol, chords)
+            factors = None
+            if steps == max_iter:
+                return self._result(z, False, steps, residual, f"not converged in {max_iter} KKT Newton steps", chords)
+            if values is None:  # after chord steps: the KKT matrix at the current point
+                values, F, branch = self._matrix(z[:n_w], p, z[n_w:])
             try:
                 with inertia.one_blas_thread():
-                    dz, negative, null = self._blocks.solve(values, F)
+                    factors = self._blocks.factorise(values)
+                    dz = -self._blocks.apply(factors, F)
             except inertia.SingularPivot:
-                return self._result(z, False, steps, residual, "singular KKT matrix (not a strict minimiser)")
-            dz = -dz
-            count = (negative, null)
+                return self._result(z, False, steps, residual, "singular KKT matrix (not a strict minimiser)", chords)
+            count = (factors.negative, factors.null)
             if not np.all(np.isfinite(dz)):
-                return self._result(z, False, steps, residual, "non-finite step")
+                return self._result(z, False, steps, residual, "non-finite step", chords)
             if residual <= ROUNDING_RESIDUAL * tol and np.max(np.abs(dz)) <= ROUNDING_STEP * max(1.0, np.max(np.abs(z))):
-                return self._finish(z, values, branch, count, steps, residual, tol)
+                return self._finish(z, p, values, branch, count, steps, residual, tol, chords)
             alpha = 1.0
-            trial = z + dz
-            values_trial, F_trial, branch_trial = self._matrix(trial[:n_w], p, trial[n_w:])  # kept if the full step is accepted
             while True:
+                trial = z + alpha * dz
+                F_trial, branch_trial = self._residual(trial[:n_w], p, trial[n_w:])
                 merit_trial = 0.5 * float(F_trial @ F_trial)
                 if np.isfinite(merit_trial) and merit_trial <= (1 - ARMIJO * alpha) * merit:
                     break
                 alpha *= 0.5
                 if alpha < MIN_STEP:
-                    return self._result(z, False, steps, residual, "line search failed")
-                trial = z + alpha * dz
-                F_trial, values_trial = self._residual(trial[:n_w], p, trial[n_w:])[0], None
-            z, merit, steps = trial, merit_trial, steps + 1
-            if values_trial is None:
-                values, F, branch = self._matrix(z[:n_w], p, z[n_w:])
-            else:
-                values, F, branch = values_trial, F_trial, branch_trial
+                    return self._result(z, False, steps, residual, "line search failed", chords)
+            if alpha < 1.0:
+                factors = None  # a damped step: far from the root, where a frozen matrix does not pay
+            z, F, branch, values, merit, steps = trial, F_trial, branch_trial, None, merit_trial, steps + 1
 
-    def _finish(self, z: np.ndarray, values: np.ndarray, branch: np.ndarray, count: tuple[int, int] | None,
-                steps: int, residual: float, tol: float) -> NewtonResult:
+    def _finish(self, z: np.ndarray, p: np.ndarray, values: np.ndarray | None, branch: np.ndarray,
+                count: tuple[int, int] | None, steps: int, residual: float, tol: float, chords: int) -> NewtonResult:
         """The result at a root of F (there the KKT matrix's non-zeros ``values`` and the ``branch`` rows; ``count``
         the inertia of the last step's KKT matrix, None before a step: then that of ``values``): converged unless
         a branch row is below −tol or the KKT matrix is singular or has another number of negative eigenvalues
         than equality rows."""
         if branch.size and np.min(branch) < -tol:
-            return self._result(z, False, steps, residual, "converged to the wrong branch of the end conditions")
+            return self._result(z, False, steps, residual, "converged to the wrong branch of the end conditions",
+                                chords)
         if count is None:
+            if values is None:
+                values = self._matrix(z[:self.n_w], p, z[self.n_w:])[0]
             try:
                 with inertia.one_blas_thread():
-                    count = self._blocks.solve(values, np.zeros(len(z)))[1:]
+                    factors = self._blocks.factorise(values)
             except inertia.SingularPivot:
-                return self._result(z, False, steps, residual, "singular KKT matrix (not a strict minimiser)")
+                return self._result(z, False, steps, residual, "singular KKT matrix (not a strict minimiser)", chords)
+            count = (factors.negative, factors.null)
         negative, null = count
         if null or negative != self.n_eq:
             return self._result(z, False, steps, residual, f"not a minimiser: the KKT matrix has {negative} negative "
-                                f"and {null} zero eigenvalues for {self.n_eq} equality rows (a saddle or degenerate)")
-        return self._result(z, True, steps, residual, "")
+                                f"and {null} zero eigenvalues for {self.n_eq} equality rows (a saddle or degenerate)",
+                                chords)
+        return self._result(z, True, steps, residual, "", chords)
 
-    def _result(self, z: np.ndarray, converged: bool, steps: int, residual: float, reason: str) -> NewtonResult:
+    def _result(self, z: np.ndarray, converged: bool, steps: int, residual: float, reason: str,
+                chords: int) -> NewtonResult:
         lam = np.concatenate([z[self.n_w:], np.zeros(self.n_branch)])
-        return NewtonResult(z[:self.n_w].copy(), converged, steps, residual, reason, lam=lam, method=METHOD)
+        return NewtonResult(z[:self.n_w].copy(), converged, steps + chords, residual, reason, chords, lam, METHOD)
 
 
 def run(solver, w0: np.ndarray, p: np.ndarray, tol: float) -> NewtonResult | None:
@@ -191,11 +214,11 @@ class _Blocks:
         sel = border_r & border_c
         self.g_nz, self.g_at = nz[sel], place[rows[sel]] * self.nb + place[cols[sel]]
 
-    def solve(self, values: np.ndarray, right: np.ndarray) -> tuple[np.ndarray, int, int]:
-        """K⁻¹ ``right`` (in the order of z) for the KKT matrix with non-zeros ``values``, the number of negative
-        eigenvalues of K and the rank deficiency of the border's final complement (dependent rows: then the
-        solution is a least-squares one); raises :class:`~ocp_elastica.inertia.SingularPivot` when a private
-        block or a pivot of the complement is singular."""
+    def factorise(self, values: np.ndarray) -> "_Factors":
+        """The factorisation of the KKT matrix with non-zeros ``values``, with its number of negative eigenvalues and
+        the rank deficiency of the border's final complement (dependent rows: then :meth:`apply` gives a
+        least-squares solution); raises :class:`~ocp_elastica.inertia.SingularPivot` when a private block or a
+        pivot of the complement is singular."""
         N, g, nb, m = self.N, self.g, self.nb, self.m
         n_out = g - m
         D = np.zeros(N * g * g)
@@ -208,27 +231,34 @@ class _Blocks:
         F = F.reshape(N, g, nb)
         G = np.zeros(nb * nb)
         G[self.g_at] = values[self.g_nz]
-        r = right[self.members]
         C, Fp = D[:, :m, m:], F[:, :m]
-        # K_k⁻¹ [C_k | F_k | r_k]: the couplings to the outer part and the border, the private right-hand side
-        negative, coupled = self._private(D[:, :m, :m], np.concatenate([C, Fp, r[:, :m, None]], axis=2))
+        negative, private = self._private(D[:, :m, :m])
+        coupled = self._private_solve(private, np.concatenate([C, Fp], axis=2))  # K_k⁻¹ [C_k | F_k]
         Ct, Ft = np.swapaxes(C, 1, 2), np.swapaxes(Fp, 1, 2)
-        kc, kf, u = coupled[:, :, :n_out], coupled[:, :, n_out:n_out + nb], coupled[:, :, -1:]
+        kc, kf = coupled[:, :, :n_out], coupled[:, :, n_out:]
         reduced = inertia.factorise(D[:, m:, m:] - Ct @ kc, E.reshape(N, g, g)[:-1, m:, m:], F[:, m:] - Ct @ kf,
                                     G.reshape(nb, nb) - np.sum(Ft @ kf, axis=0))
-        x, xb = inertia.solve(reduced, r[:, m:, None] - Ct @ u, right[self.border][:, None] - np.sum(Ft @ u, axis=0))
-        out = np.empty_like(right)
-        out[self.members] = np.concatenate([(u - kc @ x - kf @ xb)[:, :, 0], x[:, :, 0]], axis=1)
-        out[self.border] = xb[:, 0]
-        return out, negative + int(reduced.negative), int(reduced.null)
+        return _Factors(negative + int(reduced.negative), int(reduced.null), private, reduced, Ct, Ft, kc, kf)
 
-    def _private(self, K: np.ndarray, right: np.ndarray) -> tuple[int, np.ndarray]:
+    def apply(self, f: "_Factors", right: np.ndarray) -> np.ndarray:
+        """K⁻¹ ``right`` (in the order of z) with the factorisation ``f``."""
+        m = self.m
+        r = right[self.members]
+        u = self._private_solve(f.private, r[:, :m, None])
+        x, xb = inertia.solve(f.reduced, r[:, m:, None] - f.Ct @ u, right[self.border][:, None] - np.sum(f.Ft @ u, axis=0))
+        out = np.empty_like(right)
+        out[self.members] = np.concatenate([(u - f.kc @ x - f.kf @ xb)[:, :, 0], x[:, :, 0]], axis=1)
+        out[self.border] = xb[:, 0]
+        return out
+
+    def _private(self, K: np.ndarray) -> tuple[int, tuple]:
         """The negative eigenvalues of the private blocks K_k = [[H_k, A_kᵀ], [A_k, 0]] (A_k: the interval's defect
         and path rows on its private columns, full row rank) — the rows' count plus those of the reduced Hessian
-        Z_kᵀ H_k Z_k on the null space of A_k (Gould 1985) — and K_k⁻¹ ``right``, by the null-space method: A_k =
-        [A_x, A_u] with A_x the defect rows on the states at the collocation points (square when there are no path
-        rows), Z_k = [−A_x⁻¹ A_u; I]. With path rows Z_k comes from a QR factorisation of A_kᵀ and K_k⁻¹ from an LU.
-        Raises SingularPivot when A_k is rank deficient or a reduced Hessian singular."""
+        Z_kᵀ H_k Z_k on the null space of A_k (Gould 1985) — and what :meth:`_private_solve` needs. Null-space
+        method: A_k = [A_x, A_u] with A_x the defect rows on the states at the collocation points (square when
+        there are no path rows), Z_k = [−A_x⁻¹ A_u; I]; with path rows Z_k comes from a QR factorisation of A_kᵀ
+        and K_k is inverted as a whole. Raises SingularPivot when A_k is rank deficient or a reduced Hessian
+        singular."""
         n_i = self.n_i
         H, A = K[:, :n_i, :n_i], K[:, n_i:, :n_i]
         n_r = A.shape[1]
@@ -252,10 +282,34 @@ class _Blocks:
             raise inertia.SingularPivot("an interval's reduced Hessian is singular")
         negative = len(A) * n_r + int(np.sum(eig < 0))
         if not self.square:
-            return negative, np.linalg.solve(K, right)
+            return negative, (np.linalg.inv(K),)
+        return negative, (H, Ti, Z, Zt, np.linalg.inv(reduced))
+
+    def _private_solve(self, factors: tuple, right: np.ndarray) -> np.ndarray:
+        """K_k⁻¹ ``right`` [N, m, p] with the private factors of :meth:`_private`."""
+        if len(factors) == 1:
+            return factors[0] @ right
+        H, Ti, Z, Zt, reduced_inverse = factors
+        n_i, n_r = self.n_i, Ti.shape[1]
         a, b = right[:, :n_i], right[:, n_i:]
         x = np.zeros_like(a)
         x[:, :n_r] = Ti @ b  # A x = b
-        x += Z @ np.linalg.solve(reduced, Zt @ (a - H @ x))  # and the reduced Hessian's rows
+        x += Z @ (reduced_inverse @ (Zt @ (a - H @ x)))  # and the reduced Hessian's rows
         y = np.swapaxes(Ti, 1, 2) @ (a - H @ x)[:, :n_r]  # A_xᵀ y = (a − H x) on the states
-        return negative, np.concatenate([x, y], axis=1)
+        return np.concatenate([x, y], axis=1)
+
+
+@dataclass(frozen=True)
+class _Factors:
+    """:meth:`_Blocks.factorise`: the number of negative eigenvalues of K and the rank deficiency of the border's
+    final complement (``null``), the private blocks' factors, the complement's factorisation, the couplings
+    C_kᵀ, F_kᵀ of the private parts to their outer parts and the border, and K_k⁻¹ C_k, K_k⁻¹ F_k."""
+
+    negative: int
+    null: int
+    private: tuple
+    reduced: inertia.Factorisation
+    Ct: np.ndarray
+    Ft: np.ndarray
+    kc: np.ndarray
+    kf: np.ndarray
