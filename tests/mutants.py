@@ -51,6 +51,7 @@ FIELDS = "tests/test_field_accuracy.py"
 DESCENT = "tests/test_descent.py"
 ESTIMATE = "tests/test_accuracy.py"
 THREADS = "tests/test_threads.py"
+KKT = "tests/test_kkt.py"
 
 MUTANTS = [
     # ------------------------------------------------------------------ the estimate's reuse of the fields' states
@@ -367,6 +368,13 @@ MUTANTS = [
     m("integrator-shared-by-threads", "threads call the same cvodes integrator", "integrate.py",
       "tuple(grid), rtol, atol,\n                               threading.get_ident())",
       "tuple(grid), rtol, atol,\n                               0)", THREADS),
+    # ------------------------------------------------------------------ minimize re-solves: Newton on the KKT system
+    m("kkt-hessian-sign", "the Hessian of the Lagrangian enters the KKT matrix with the wrong sign", "kkt.py",
+      "hessian = upper + ca.triu(upper, False).T", "hessian = -(upper + ca.triu(upper, False).T)", KKT),
+    m("kkt-inertia-unchecked", "a KKT point with too many negative eigenvalues accepted as a minimiser", "kkt.py",
+      "if null or negative != self.n_eq:", "if null:", KKT),
+    m("kkt-null-space-sign", "the reduced Hessian's correction of a private block's solve subtracted", "kkt.py",
+      "x += Z @ (reduced_inverse", "x -= Z @ (reduced_inverse", KKT),
 ]
 
 
