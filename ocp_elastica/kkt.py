@@ -8,14 +8,20 @@ the square KKT system
     F(w, λ) = (∇f + Jᵀλ, g) = 0,
 
 with the Newton matrix K = [[H, Jᵀ], [J, 0]], H = ∇²(f + λᵀg) the Hessian of the Lagrangian (CasADi's sign
-convention: Ipopt's ``lam_g``). K is built from the transcription's own exact derivatives (the Hessian and
-Jacobian Ipopt uses), its entries evaluated through the buffer interface, and factorised by CasADi's sparse QR
-with the sparsity fixed once per Solver (the symbolic part once). A backtracking line search on ½|F|² damps the
-steps. Converged: max |g| and max |∇f + Jᵀλ| ≤ the tolerance Ipopt is given (or a step at rounding level with the
-residual within 100× of it), every branch row ≥ −tol, and the inertia of K at the last step that of a local
-minimiser on the constraint manifold: n_neg(K) = the number of equality rows (the reduced Hessian positive
-definite). Anything else — not converged in :data:`MAX_ITERATIONS` steps, a failed line search, a saddle — and
-the caller runs Ipopt from the same start.
+convention: Ipopt's ``lam_g``), built once per Solver (at its first re-solve) from the transcription's own exact
+derivatives — the Hessian and Jacobian Ipopt uses — and evaluated through the buffer interface. K is factorised
+by interval (:class:`_Blocks`: each interval's private unknowns and defect multipliers eliminated by the
+null-space method, the rest block tridiagonal for :func:`ocp_elastica.inertia.factorise`), which also gives its
+inertia. A full step factorises K; the following steps are chord steps with that factorisation (a residual
+evaluation and the solve) while each cuts max |F| at least by ``CHORD_CONTRACTION``; a backtracking line search
+on ½|F|² damps the full steps. Converged: max |F| ≤ the tolerance Ipopt is given (after chord steps ≤
+:data:`POLISH` times it, or where a chord step stops contracting; or a full step at rounding level with the
+residual within 100× of it), every branch row ≥ −tol, and the inertia of the last factorised K — at the last
+full step's point, from which the chord steps converged with contraction ≤ 1/4: the spectral radius of
+K₀⁻¹(K₀ − K) below 1 keeps K₀ + t(K − K₀) non-singular on the way, so the inertia is K's too (empirically: the
+contraction estimates that radius) — that of a strict local minimiser on the constraint manifold: n_neg(K) = the
+number of equality rows, no zero pivot. Anything else — not converged in :data:`MAX_ITERATIONS` full steps, a
+failed line search, a saddle or a degenerate point — and the caller runs Ipopt from the same start.
 """
 
 from __future__ import annotations
@@ -32,7 +38,8 @@ from . import inertia
 from .newton import ARMIJO, CHORD_CONTRACTION, MAX_CHORD_STEPS, MIN_STEP, ROUNDING_RESIDUAL, ROUNDING_STEP, NewtonResult
 
 MAX_ITERATIONS = 8
-"""Newton steps before giving up (then Ipopt): a re-solve from the previous minimiser converges in 2–4."""
+"""Full Newton steps before giving up (then Ipopt): a re-solve from the previous minimiser takes 1–2 and chord
+steps."""
 METHOD = "kkt-newton"
 """The JSON ``solver.method`` of a re-solve that Newton on the KKT system finished."""
 POLISH = 1e-2
@@ -162,14 +169,18 @@ class KKTNewton:
 
 def run(solver, w0: np.ndarray, p: np.ndarray, tol: float) -> NewtonResult | None:
     """A minimize re-solve of ``solver`` (:class:`~ocp_elastica.solve.Solver`) by :class:`KKTNewton` from
-    ``w0`` and the last converged solve's multipliers, the Newton solver built on first use; None (Ipopt only)
-    for a first solve, in stationary mode or with :data:`ENABLED` off."""
+    ``w0`` and the last converged solve's multipliers, the Newton solver built on first use (``solver._kkt``;
+    False when the KKT matrix lacks the interval structure); None (Ipopt only) for a first solve, in stationary
+    mode, without that structure or with :data:`ENABLED` off."""
     if not (ENABLED and solver.geometry.mode.minimize and solver._warm is not None and solver._warm_lam is not None):
         return None
     if solver._kkt is None:
         nlp, _, derivatives = solver._own_nlp
-        solver._kkt = KKTNewton(nlp, derivatives, solver.layout, solver.model.n_branch)
-    return solver._kkt.solve(w0, solver._warm_lam, p, tol)
+        try:
+            solver._kkt = KKTNewton(nlp, derivatives, solver.layout, solver.model.n_branch)
+        except ValueError:
+            solver._kkt = False
+    return solver._kkt.solve(w0, solver._warm_lam, p, tol) if solver._kkt else None
 
 
 class _Blocks:

@@ -101,7 +101,8 @@ def run(solver: "Newton | None", w0: np.ndarray, p: np.ndarray, tol: float, froz
 
 
 def report(result: NewtonResult | None) -> dict:
-    """The JSON ``solver`` entries of a solve: ``method`` ("newton" when Newton converged, else "ipopt"),
+    """The JSON ``solver`` entries of a solve: ``method`` ("newton" when Newton converged — "kkt-newton" for Newton
+    on a minimize NLP's KKT system, :mod:`ocp_elastica.kkt` — else "ipopt"),
     ``newton_iterations`` (0 without a Newton run; chord steps included), ``newton_chord_steps`` (how many of
     them reused a kept factorisation) and, after a fallback to Ipopt, ``newton_failure`` (why)."""
     if result is None:

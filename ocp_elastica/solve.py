@@ -68,7 +68,7 @@ class Solver:
         self.geometry = geometry_for(problem)
         self._warm: np.ndarray | None = None
         self._warm_lam: np.ndarray | None = None  # the multipliers of the last converged solve (a KKT re-solve's start)
-        self._kkt: kkt.KKTNewton | None = None  # Newton on the minimize NLP's KKT system, built at the first re-solve
+        self._kkt: kkt.KKTNewton | bool | None = None  # Newton on the minimize NLP's KKT system (first re-solve)
         self._converged: list[tuple[np.ndarray, np.ndarray]] = []  # the last two converged (w, p): the predictor's
         self._solves = 0
         self.scheme = make_scheme(opts["scheme"], opts["degree"])
