@@ -13,11 +13,12 @@ derivatives — the Hessian and Jacobian Ipopt uses — and evaluated through th
 by interval (:class:`_Blocks`: each interval's private unknowns and defect multipliers eliminated by the
 null-space method, the rest block tridiagonal for :func:`ocp_elastica.inertia.factorise`), which also gives its
 inertia. A full step factorises K; the following steps are chord steps with that factorisation (a residual
-evaluation and the solve) while each cuts max |F| at least by ``CHORD_CONTRACTION``; a backtracking line search
-on ½|F|² damps the full steps. Converged: max |F| ≤ the tolerance Ipopt is given (after chord steps ≤
+evaluation and the solve) while each cuts max |F| at least by ``CHORD_CONTRACTION``, and a converged re-solve
+keeps it for the next one, which starts with chord steps (a sweep's re-solves then factorise only when a chord
+step stops contracting); a backtracking line search on ½|F|² damps the full steps. Converged: max |F| ≤ the tolerance Ipopt is given (after chord steps ≤
 :data:`POLISH` times it, or where a chord step stops contracting; or a full step at rounding level with the
 residual within 100× of it), every branch row ≥ −tol, and the inertia of the last factorised K — at the last
-full step's point, from which the chord steps converged with contraction ≤ 1/4: the spectral radius of
+full step's point (possibly of an earlier re-solve), from which the chord steps converged with contraction ≤ 1/4: the spectral radius of
 K₀⁻¹(K₀ − K) below 1 keeps K₀ + t(K − K₀) non-singular on the way, so the inertia is K's too (empirically: the
 contraction estimates that radius) — that of a strict local minimiser on the constraint manifold: n_neg(K) = the
 number of equality rows, no zero pivot. Anything else — not converged in :data:`MAX_ITERATIONS` full steps, a
@@ -70,6 +71,7 @@ class KKTNewton:
         self._matrix = Buffered(ca.Function("kkt_matrix", [w, p, lam], [matrix.nz[:], residual, g[self.n_eq:]]))
         self.sparsity = matrix.sparsity()
         self._blocks = _Blocks(self.sparsity, layout, self.n_eq)
+        self._kept: _Factors | None = None  # the factorisation whose inertia the last converged solve checked
 
     def residual(self, w: np.ndarray, lam: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(F = (∇f + Jᵀλ, g_eq), the branch rows) at (w, λ_eq)."""
@@ -83,17 +85,22 @@ class KKTNewton:
         z = np.concatenate([np.asarray(w0, dtype=float), np.asarray(lam0, dtype=float)[:self.n_eq]])
         mon = progress.current()
         steps = chords = 0
-        values, F, branch = self._matrix(z[:n_w], p, z[n_w:])
+        # the last factorisation, while chord steps with it contract: at first the one kept by the last converged
+        # re-solve (its inertia checked there), so a re-solve may need no new factorisation at all
+        factors = counted = self._kept
+        self._kept = None
+        if factors is None:
+            values, F, branch = self._matrix(z[:n_w], p, z[n_w:])
+        else:
+            values, (F, branch) = None, self._residual(z[:n_w], p, z[n_w:])
         merit = 0.5 * float(F @ F)
-        factors = None  # the last full step's factorisation, while chord steps with it contract
-        count = None  # the inertia of the last factorised KKT matrix
         while True:
             residual = float(np.max(np.abs(F)))
             if not np.isfinite(residual):
                 return self._result(z, False, steps, residual, "non-finite residual", chords)
             # chord steps converge linearly, ending just below tol: they continue to POLISH·tol while they contract
             if residual <= tol and (factors is None or residual <= POLISH * tol or chords >= MAX_CHORD_STEPS):
-                return self._finish(z, p, values, branch, count, steps, residual, tol, chords)
+                return self._finish(z, p, values, branch, counted, steps, residual, tol, chords)
             if mon is not None and mon.expired():
                 return self._result(z, False, steps, residual, "time limit", chords)
             if factors is not None and chords < MAX_CHORD_STEPS:
@@ -105,7 +112,7 @@ class KKTNewton:
                     merit = 0.5 * float(F @ F)
                     continue
                 if residual <= tol:  # converged; the chord step no longer contracts (rounding)
-                    return self._finish(z, p, values, branch, count, steps, residual, tol, chords)
+                    return self._finish(z, p, values, branch, counted, steps, residual, tol, chords)
             factors = None
             if steps == max_iter:
                 return self._result(z, False, steps, residual, f"not converged in {max_iter} KKT Newton steps", chords)
@@ -113,15 +120,14 @@ class KKTNewton:
                 values, F, branch = self._matrix(z[:n_w], p, z[n_w:])
             try:
                 with inertia.one_blas_thread():
-                    factors = self._blocks.factorise(values)
+                    factors = counted = self._blocks.factorise(values)
                     dz = -self._blocks.apply(factors, F)
             except inertia.SingularPivot:
                 return self._result(z, False, steps, residual, "singular KKT matrix (not a strict minimiser)", chords)
-            count = (factors.negative, factors.null)
             if not np.all(np.isfinite(dz)):
                 return self._result(z, False, steps, residual, "non-finite step", chords)
             if residual <= ROUNDING_RESIDUAL * tol and np.max(np.abs(dz)) <= ROUNDING_STEP * max(1.0, np.max(np.abs(z))):
-                return self._finish(z, p, values, branch, count, steps, residual, tol, chords)
+                return self._finish(z, p, values, branch, counted, steps, residual, tol, chords)
             alpha = 1.0
             while True:
                 trial = z + alpha * dz
@@ -137,28 +143,28 @@ class KKTNewton:
             z, F, branch, values, merit, steps = trial, F_trial, branch_trial, None, merit_trial, steps + 1
 
     def _finish(self, z: np.ndarray, p: np.ndarray, values: np.ndarray | None, branch: np.ndarray,
-                count: tuple[int, int] | None, steps: int, residual: float, tol: float, chords: int) -> NewtonResult:
-        """The result at a root of F (there the KKT matrix's non-zeros ``values`` and the ``branch`` rows; ``count``
-        the inertia of the last step's KKT matrix, None before a step: then that of ``values``): converged unless
-        a branch row is below −tol or the KKT matrix is singular or has another number of negative eigenvalues
-        than equality rows."""
+                counted: "_Factors | None", steps: int, residual: float, tol: float, chords: int) -> NewtonResult:
+        """The result at a root of F (there the KKT matrix's non-zeros ``values`` and the ``branch`` rows; ``counted``
+        the last factorisation, whose inertia is checked, None without one: then that of ``values``): converged
+        unless a branch row is below −tol or the KKT matrix is singular or has another number of negative
+        eigenvalues than equality rows. A converged solve keeps ``counted`` for the next re-solve's chord steps."""
         if branch.size and np.min(branch) < -tol:
             return self._result(z, False, steps, residual, "converged to the wrong branch of the end conditions",
                                 chords)
-        if count is None:
+        if counted is None:
             if values is None:
                 values = self._matrix(z[:self.n_w], p, z[self.n_w:])[0]
             try:
                 with inertia.one_blas_thread():
-                    factors = self._blocks.factorise(values)
+                    counted = self._blocks.factorise(values)
             except inertia.SingularPivot:
                 return self._result(z, False, steps, residual, "singular KKT matrix (not a strict minimiser)", chords)
-            count = (factors.negative, factors.null)
-        negative, null = count
+        negative, null = counted.negative, counted.null
         if null or negative != self.n_eq:
             return self._result(z, False, steps, residual, f"not a minimiser: the KKT matrix has {negative} negative "
                                 f"and {null} zero eigenvalues for {self.n_eq} equality rows (a saddle or degenerate)",
                                 chords)
+        self._kept = counted
         return self._result(z, True, steps, residual, "", chords)
 
     def _result(self, z: np.ndarray, converged: bool, steps: int, residual: float, reason: str,

@@ -160,3 +160,20 @@ def test_singular_private_blocks_raise_singular_pivot():
     rows, cols = (np.asarray(v) for v in newton.sparsity.get_triplet())
     with pytest.raises(inertia.SingularPivot):
         newton._blocks.factorise(np.where((rows >= n_w) | (cols >= n_w), 0.0, values))  # no constraint rows
+
+
+def test_later_re_solves_reuse_the_kept_factorisation(monkeypatch):
+    """After the first re-solve (one full step, its factorisation kept with its inertia), re-solves along a
+    sequence of end positions take chord steps only, to the same minimiser as Ipopt's re-solves."""
+    problem = _problem("pinned_pinned")
+    newton_solver, ipopt_solver = Solver(problem), Solver(problem)
+    newton_solver.solve()
+    ipopt_solver.solve()
+    for i, gap in enumerate((0.51, 0.52, 0.53)):
+        monkeypatch.setattr(kkt, "ENABLED", True)
+        got = newton_solver.solve(ends__end__position=[gap, 0.0])
+        monkeypatch.setattr(kkt, "ENABLED", False)
+        want = ipopt_solver.solve(ends__end__position=[gap, 0.0])
+        assert got.solver["method"] == "kkt-newton" and got.status == "solved"
+        assert (got.solver["newton_chord_steps"] == got.solver["newton_iterations"]) == (i > 0)
+        assert abs(got.energy - want.energy) <= 5e-12 * want.energy  # see the test against Ipopt's re-solve
