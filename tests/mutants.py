@@ -51,7 +51,6 @@ FIELDS = "tests/test_field_accuracy.py"
 DESCENT = "tests/test_descent.py"
 ESTIMATE = "tests/test_accuracy.py"
 THREADS = "tests/test_threads.py"
-KKT = "tests/test_kkt.py"
 
 MUTANTS = [
     # ------------------------------------------------------------------ the estimate's reuse of the fields' states
@@ -251,6 +250,13 @@ MUTANTS = [
       'low=1 if key == "tries" else 0', "low=0", "tests/test_explore.py"),
     m("perturbation-no-cosine", "open-curve perturbations without the cosines that turn pinned ends", "guesses.py",
       "1 - cosine if closed else cosine", "1 - cosine", "tests/test_explore.py"),
+    # ------------------------------------------------------------------ minimize re-solves: Newton on the KKT system
+    m("kkt-hessian-sign", "the Hessian of the Lagrangian enters the KKT matrix with the wrong sign", "kkt.py",
+      "hessian = upper + ca.triu(upper, False).T", "hessian = -(upper + ca.triu(upper, False).T)", "tests/test_kkt.py"),
+    m("kkt-inertia-unchecked", "a KKT point with too many negative eigenvalues accepted as a minimiser", "kkt.py",
+      "if null or negative != self.n_eq:", "if null:", "tests/test_kkt.py"),
+    m("kkt-null-space-sign", "the reduced Hessian's correction of a private block's solve subtracted", "kkt.py",
+      "x += Z @ (reduced_inverse", "x -= Z @ (reduced_inverse", "tests/test_kkt.py"),
     # ------------------------------------------------------------------ continuation
     m("natural-parameter", "the corrector at fixed λ (natural-parameter continuation, stuck at folds)",
       "continuation.py", "z = self.solve(w, lam, p, t, tw, tl, -np.append(r, arc))",
@@ -368,13 +374,6 @@ MUTANTS = [
     m("integrator-shared-by-threads", "threads call the same cvodes integrator", "integrate.py",
       "tuple(grid), rtol, atol,\n                               threading.get_ident())",
       "tuple(grid), rtol, atol,\n                               0)", THREADS),
-    # ------------------------------------------------------------------ minimize re-solves: Newton on the KKT system
-    m("kkt-hessian-sign", "the Hessian of the Lagrangian enters the KKT matrix with the wrong sign", "kkt.py",
-      "hessian = upper + ca.triu(upper, False).T", "hessian = -(upper + ca.triu(upper, False).T)", KKT),
-    m("kkt-inertia-unchecked", "a KKT point with too many negative eigenvalues accepted as a minimiser", "kkt.py",
-      "if null or negative != self.n_eq:", "if null:", KKT),
-    m("kkt-null-space-sign", "the reduced Hessian's correction of a private block's solve subtracted", "kkt.py",
-      "x += Z @ (reduced_inverse", "x -= Z @ (reduced_inverse", KKT),
 ]
 
 
