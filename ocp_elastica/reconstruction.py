@@ -14,10 +14,10 @@ B-spline, MX only). The reported fields take the short road (:func:`chained`, :d
 steps chained through the certificate grid from each interval's start and on to its right edge, and between those
 points the dense output :func:`hermite` (degree 11 through the values, first and second derivatives of the 4
 nearest, :data:`HERMITE_POINTS`); the multiple-shooting flows of the estimate take the same order-8 steps, d + 1
-(or more) per interval. Only
-the flows that check the estimate's correction carry the energy quadratures (a second state of every state's
-energy density): the fields' steps are of the states alone, a third fewer operations (the states' arithmetic is
-the same, so their values are too).
+(or more) per interval. All of them carry the energy quadratures (the estimate needs them), so that a process
+builds one step Function: steps of the states alone are a third fewer operations, but their own Function's build
+in every process cost the first solve's estimate more than they saved (measured: 11 of 23 shipped problems over
+the estimate's 20 % instead of none).
 """
 
 from __future__ import annotations
@@ -63,16 +63,16 @@ def _profile_function(kind: str, n_params: int) -> ca.Function:
 
 @lru_cache(maxsize=None)
 def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: int,
-                   steps: tuple[int, ...] = STEPS, quadratures: bool = True) -> ca.Function:
+                   steps: tuple[int, ...] = STEPS) -> ca.Function:
     """One Gragg–Bulirsch–Stoer step of x' = rhs(x, ϱ̂, k) from x0 at σ0 over H for one point. Inputs (x0, σ0,
-    H, k, q), outputs (x(σ0 + H), x'(σ0 + H), |last extrapolation correction of x|∞ and, with
-    ``quadratures``, w = ∫ energy_density(ϱ̂, x'ᵢ²) dσ over the step for every state i (nx): quadrature states
-    of the same step, so of its order, from which the error estimate sums the bending energy ∫½ϱ̂κ̂² of the
-    states that carry the tangent). With an analytic profile ``kind``, q = (its parameters, L, ϱ_ref) and
-    ϱ̂(σ) = ϱ(Lσ)/ϱ_ref is computed inside; with ``kind`` None, q = ϱ̂ at σ0 + H·FRACTIONS. ``steps``: the
-    midpoint substeps of the extrapolation levels (a subset of :data:`STEPS`; order 2·len(steps))."""
+    H, k, q), outputs (x(σ0 + H), x'(σ0 + H), |last extrapolation correction of x|∞,
+    w = ∫ energy_density(ϱ̂, x'ᵢ²) dσ over the step for every state i (nx): quadrature states of the same
+    step, so of its order, from which the error estimate sums the bending energy ∫½ϱ̂κ̂² of the states that
+    carry the tangent). With an analytic profile ``kind``, q = (its parameters, L, ϱ_ref) and ϱ̂(σ) =
+    ϱ(Lσ)/ϱ_ref is computed inside; with ``kind`` None, q = ϱ̂ at σ0 + H·FRACTIONS. ``steps``: the midpoint
+    substeps of the extrapolation levels (a subset of :data:`STEPS`; order 2·len(steps))."""
     x0, s0, H, k = ca.SX.sym("x0", nx), ca.SX.sym("s0"), ca.SX.sym("H"), ca.SX.sym("k", nk)
-    f = _rhs_function(rhs, nx, nk, quadratures)
+    f = _rhs_function(rhs, nx, nk)
     needed = sorted({Fraction(m, n) for n in steps for m in range(n + 1)})
     if kind is None:
         q = ca.SX.sym("rho", len(FRACTIONS))
@@ -81,7 +81,7 @@ def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: 
         q = ca.SX.sym("q", n_params + 2)
         profile = _profile_function(kind, n_params)
         rho = {float(t): profile(s0 + float(t) * H, q) for t in needed}
-    z0 = ca.vertcat(x0, ca.SX.zeros(nx)) if quadratures else x0  # the quadrature states start at 0
+    z0 = ca.vertcat(x0, ca.SX.zeros(nx))  # the quadrature states start at 0
     f0 = f(z0, rho[0.0], k)
     table: list = []
     for j, n in enumerate(steps):
@@ -95,8 +95,8 @@ def _step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: 
             row.append(row[i] + (row[i] - table[i]) / (ratio - 1.0))
         table = row
     x, correction = table[-1][:nx], ca.mmax(ca.fabs(table[-1][:nx] - table[-2][:nx]))
-    outputs = [x, f(table[-1], rho[1.0], k)[:nx], correction]
-    return ca.Function("gbs_step", [x0, s0, H, k, q], outputs + [table[-1][nx:]] if quadratures else outputs)
+    return ca.Function("gbs_step", [x0, s0, H, k, q],
+                       [x, f(table[-1], rho[1.0], k)[:nx], correction, table[-1][nx:]])
 
 
 def _mapped_inputs(F_of: Callable, left: np.ndarray, H: np.ndarray, nx: int, constants: np.ndarray,
@@ -132,7 +132,7 @@ def reconstruct(edges: np.ndarray, starts: np.ndarray, sigma: np.ndarray, rhs: C
     N = len(edges) - 1
     k = np.clip(np.searchsorted(edges, sigma, side="right") - 1, 0, N - 1)
     return _steps(starts[:, k], edges[k], sigma - edges[k], rhs, constants, profile, length,
-                  stiffness_scale, pieces, steps, quadratures=False)[:3]
+                  stiffness_scale, pieces, steps)[:3]
 
 
 def chained(edges: np.ndarray, starts: np.ndarray, fractions: np.ndarray, rhs: Callable, constants: np.ndarray,
@@ -162,29 +162,26 @@ def advanced(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, cons
              profile: Profile, length: float, stiffness_scale: float) -> tuple[np.ndarray, np.ndarray]:
     """(the states, their σ-derivatives) (nx × n) one order-8 step (:data:`DENSE_STEPS`) from the states ``x``
     (nx × n) at ``left`` over ``H`` (n each): a step of :func:`chained` (other arguments as :func:`reconstruct`)."""
-    x, dx, _, _ = _steps(x, left, H, rhs, constants, profile, length, stiffness_scale, 1, DENSE_STEPS,
-                         quadratures=False)
+    x, dx, _, _ = _steps(x, left, H, rhs, constants, profile, length, stiffness_scale, 1, DENSE_STEPS)
     return x, dx
 
 
 def _steps(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
-           length: float, stiffness_scale: float, pieces: int, steps: tuple[int, ...] = STEPS,
-           quadratures: bool = True) -> tuple:
+           length: float, stiffness_scale: float, pieces: int, steps: tuple[int, ...] = STEPS) -> tuple:
     """``pieces`` consecutive steps of :func:`_step_function` (levels ``steps``) from the states ``x`` at
     ``left`` over ``H`` (n points): (the states, their σ-derivatives, the extrapolation corrections and the
-    energy quadratures summed over the steps: zero without ``quadratures``)."""
+    energy quadratures summed over the steps)."""
     n, constants = len(left), np.asarray(constants, dtype=float)
     nx = x.shape[0]
     total, energy = np.zeros(n), np.zeros((nx, n))
     for j in range(pieces):
         start, h = left + j * H / pieces, H / pieces
-        F, q = _mapped_inputs(lambda *key: _step_function(rhs, *key, steps, quadratures), start, h, nx, constants,
+        F, q = _mapped_inputs(lambda *key: _step_function(rhs, *key, steps), start, h, nx, constants,
                               profile, length, stiffness_scale)
         res = batch(F, n, (3,))(x.T, start, h, constants, q.T)  # rows: points; the constants shared
         x = res[0].T
         total = total + res[2].ravel()
-        if quadratures:
-            energy = energy + res[3].T
+        energy = energy + res[3].T
     return x, res[1].T, total, energy
 
 
