@@ -14,7 +14,7 @@ import numpy as np
 
 from . import equations as eq
 from .curves.layouts import layout_for
-from .integrate import INTEGRATOR, integrate
+from .integrate import RTOL, integrate, integrator_text
 from .problem import Problem
 from .stiffness import Profile, reference_stiffness
 
@@ -26,7 +26,7 @@ class Certificate:
     max |Λ − Λ_re| / Λ_scale with Λ_scale = max ½ϱ|κ_re|² + |a| — each between the reported (reconstructed) curve
     and the re-integrated one on the certificate's grid (NaN where the caller gave no such field); ``closure``
     the largest end-condition violation with each one in ``gaps``; ``integrator``; 2-D: ``turning_number`` of
-    the re-integrated curve; 3-D: ``holonomy`` (radians or None), ``mu_drift`` (max |μ(s) − μ(0)|·L/ϱ_ref; None
+    the re-integrated curve; ``rtol`` the cvodes rtol = atol used; 3-D: ``holonomy`` (radians or None), ``mu_drift`` (max |μ(s) − μ(0)|·L/ϱ_ref; None
     for a plane curve) and
     ``necessary_condition`` (set by the geometry). ``reintegrated``: the re-integrated fields on the grid
     (``sigma``, ``position``, ``tangent``, ``curvature``, ``Lambda``, physical units; not written to JSON),
@@ -44,6 +44,7 @@ class Certificate:
     turning_number: float | None = None
     holonomy: float | None = None
     mu_drift: float | None = None
+    rtol: float = RTOL
     necessary_condition: dict | None = None
     reintegrated: dict | None = field(default=None, repr=False, compare=False)
 
@@ -64,7 +65,7 @@ class Certificate:
     def to_json(self) -> dict:
         """The solution file's ``certificate`` table (today's keys; per-field deviations added; NaN → None)."""
         out = {"deviation": self.deviation, "closure": self.closure, "gaps": self.gaps,
-               "end_position": self.end_position, "integrator": self.integrator,
+               "end_position": self.end_position, "integrator": self.integrator, "rtol": self.rtol,
                **{k: (None if math.isnan(v) else v) for k, v in
                   (("tangent", self.tangent), ("curvature", self.curvature), ("Lambda", self.Lambda))}}
         for key in layout_for(self.dimension).certificate_keys:  # 2-D: the turning number; 3-D: holonomy, μ drift
@@ -118,10 +119,10 @@ def failed(reason: str, dimension: int) -> Certificate:
 
 def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: float, s: np.ndarray,
                        theta: np.ndarray, position: np.ndarray, curvature: np.ndarray | None = None,
-                       lam: np.ndarray | None = None) -> Certificate:
+                       lam: np.ndarray | None = None, rtol: float = RTOL) -> Certificate:
     """Certificate of a planar solution sampled at ``s`` (physical units): re-integrate the Hafner theorem's
-    ODE from θ(0), γ(0) with (a, c) and compare ``theta``, ``position`` and, when given, the signed
-    ``curvature`` κ and ``lam`` (Λ) with it.
+    ODE from θ(0), γ(0) with (a, c) by cvodes at rtol = atol = ``rtol`` and compare ``theta``, ``position`` and,
+    when given, the signed ``curvature`` κ and ``lam`` (Λ) with it.
 
     ``deviation`` is max |γ_reint − γ| / L over the samples, ``closure`` (closed: max of |γ(L) − γ(0)|/L,
     |T(L) − T(0)| and the turning number's; open: largest violation of the end conditions — positions /L,
@@ -131,7 +132,7 @@ def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: flo
     x0 = np.array([theta[0], position[0, 0], position[0, 1]])
     constants = np.array([a[0], a[1], c])
     try:
-        re = integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, s)
+        re = integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, s, rtol, rtol)
     except RuntimeError as exc:
         return failed(str(exc), 2)
     n = len(s)
@@ -149,9 +150,9 @@ def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: flo
     if problem.closed:
         turning = (re[-1, 0] - re[0, 0]) / (2 * math.pi)
         gaps["turning_number"] = float(abs(turning - problem.curve["turning_number"]))
-    return Certificate(2, deviation, max(gaps.values()) if gaps else 0.0, gaps, INTEGRATOR,
+    return Certificate(2, deviation, max(gaps.values()) if gaps else 0.0, gaps, integrator_text(rtol),
                        **_field_deviations(reported, reint, a, L), end_position=re[-1, 1:3].tolist(),
-                       turning_number=None if turning is None else float(turning), reintegrated=reint)
+                       turning_number=None if turning is None else float(turning), rtol=rtol, reintegrated=reint)
 
 
 def holonomy_angle(z: np.ndarray, w: np.ndarray, t: np.ndarray) -> float:
@@ -167,9 +168,10 @@ def wrapped(angle: float) -> float:
 def spatial_certificate(problem: Problem, profile: Profile, a: np.ndarray, b: np.ndarray, s: np.ndarray,
                         position: np.ndarray, tangent0: np.ndarray, normal0: np.ndarray,
                         tangent: np.ndarray | None = None, dtangent: np.ndarray | None = None,
-                        lam: np.ndarray | None = None) -> Certificate:
+                        lam: np.ndarray | None = None, rtol: float = RTOL) -> Certificate:
     """Certificate figures of a spatial solution sampled at ``s`` (physical units): re-integrate condition 4
-    with a transported parallel normal from γ(0), T(0), U(0) and the constants.
+    with a transported parallel normal from γ(0), T(0), U(0) and the constants by cvodes at rtol = atol =
+    ``rtol``.
 
     Returns ``deviation`` (max |γ_reint − γ|/L), ``closure`` (largest end-condition violation: positions /L,
     tangents, holonomy angle, ϱ|T'|·L/ϱ_ref at free tangents, |a|L²/ϱ_ref at free positions, |μ|L/ϱ_ref for an
@@ -179,8 +181,7 @@ def spatial_certificate(problem: Problem, profile: Profile, a: np.ndarray, b: np
     L = problem.length
     x0 = np.concatenate([position[0], tangent0, normal0])
     try:
-        re = integrate(eq.spatial_el_rhs_packed, 9, profile,
-                       np.concatenate([a, b]), x0, s)
+        re = integrate(eq.spatial_el_rhs_packed, 9, profile, np.concatenate([a, b]), x0, s, rtol, rtol)
     except RuntimeError as exc:
         return failed(str(exc), 3)
     rho_ref = reference_stiffness(profile, L)
@@ -212,8 +213,9 @@ def spatial_certificate(problem: Problem, profile: Profile, a: np.ndarray, b: np
             gaps["twist.mu"] = abs(float(mu[0])) * L / rho_ref
     if prescribed is not None and holonomy is not None:
         gaps["holonomy"] = wrapped(holonomy - prescribed)
-    return Certificate(3, deviation, max(gaps.values()) if gaps else 0.0, gaps, INTEGRATOR, **measured,
-                       end_position=re[-1, 0:3].tolist(), holonomy=holonomy, mu_drift=mu_drift, reintegrated=reint)
+    return Certificate(3, deviation, max(gaps.values()) if gaps else 0.0, gaps, integrator_text(rtol), **measured,
+                       end_position=re[-1, 0:3].tolist(), holonomy=holonomy, mu_drift=mu_drift, rtol=rtol,
+                       reintegrated=reint)
 
 
 def necessary_condition_check(rho: np.ndarray, position: np.ndarray, tangent: np.ndarray, dtangent: np.ndarray,

@@ -17,8 +17,28 @@ from .stiffness import Profile
 
 RTOL = 1e-14
 ATOL = 1e-14
-INTEGRATOR = "cvodes (Adams), rtol = atol = 1e-14"
 GUESS_TOL = 1e-13  # rtol = atol of the shooting guesses: a starting point needs no more
+# the certificate's rtol = atol for a solve at tol: CERTIFICATE_FACTOR·tol within CERTIFICATE_RANGE, so that its own
+# error (its figures against those of an RTOL run) stays ≤ 1e-2·tol (tests/test_certificate_tolerance.py)
+CERTIFICATE_FACTOR = 3e-6
+CERTIFICATE_RANGE = (RTOL, 1e-9)
+
+
+def certificate_tolerance(tol: float | None) -> float:
+    """rtol = atol of the certificate's cvodes for a solve at ``tol``: clamp(CERTIFICATE_FACTOR·tol, 1e-14,
+    1e-9), so :data:`RTOL` for tol ≤ 1e-11 (README, Accuracy); :data:`RTOL` without a tol."""
+    if tol is None:
+        return RTOL
+    low, high = CERTIFICATE_RANGE
+    return min(max(CERTIFICATE_FACTOR * tol, low), high)
+
+
+def integrator_text(rtol: float) -> str:
+    """The certificate's ``integrator`` text for cvodes at rtol = atol = ``rtol``."""
+    return f"cvodes (Adams), rtol = atol = {rtol:.3g}"
+
+
+INTEGRATOR = integrator_text(RTOL)
 
 
 def integrate(rhs: Callable, nx: int, profile: Profile, constants: np.ndarray, x0: np.ndarray,

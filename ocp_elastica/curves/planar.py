@@ -11,6 +11,7 @@ import numpy as np
 
 from .. import connections, equations as eq
 from ..certificate import planar_certificate
+from ..integrate import certificate_tolerance
 from ..guesses import Guess, fit_planar_constants, perturbed_angle, planar_guess
 from ..models import Model, planar_model
 from ..scaling import Scaling
@@ -214,7 +215,8 @@ class Planar(GeometryBase):
         at_curve = self.curve(at, at_slopes, L)
         at_lam = eq.pointwise(eq.planar_lambda, solver.profile.evaluate(L * sigma)[0], at_curve[2],
                               np.broadcast_to(a, (len(sigma), 2)), at_curve[1]).ravel()
-        cert = planar_certificate(pr, solver.profile, a, c, L * sigma, at[0], at_curve[0], at_curve[2], at_lam)
+        cert = planar_certificate(pr, solver.profile, a, c, L * sigma, at[0], at_curve[0], at_curve[2], at_lam,
+                                  certificate_tolerance(pr.solver["tol"]))
         turning = (raw.xe[0] - raw.X[0, 0]) / (2 * math.pi) if pr.closed else None
         # the paper's connections: the pendulum theorem on the tangent angle, Hafner's inflection line
         pendulum = connections.pendulum_residual(rho_s, drho_s, polynomial[0][0], polynomial[1][0] / L,

@@ -12,6 +12,7 @@ import numpy as np
 
 from .. import connections, equations as eq
 from ..certificate import Certificate, holonomy_angle, necessary_condition_check, spatial_certificate
+from ..integrate import certificate_tolerance
 from ..guesses import SpatialGuess, fit_spatial_constants, perturbed_tangent, spatial_guess
 from ..models import Model, spatial_constants, spatial_model
 from ..scaling import Scaling
@@ -46,7 +47,8 @@ def _certificate(geometry, solver, raw: Trajectory, constants: tuple, samples: t
     at = geometry.curve(grid[1], grid[2], L)
     at_lam = eq.pointwise(eq.spatial_lambda, solver.profile.evaluate(L * sigma)[0], np.sum(at[2] ** 2, axis=1),
                           np.broadcast_to(a, (len(sigma), 3)), at[1]).ravel()
-    cert = spatial_certificate(pr, solver.profile, a, b, L * sigma, at[0], tangent[0], u0, at[1], at[2], at_lam)
+    cert = spatial_certificate(pr, solver.profile, a, b, L * sigma, at[0], tangent[0], u0, at[1], at[2], at_lam,
+                               certificate_tolerance(pr.solver["tol"]))
     cert = cert.with_(necessary_condition=necessary_condition_check(rho_s, position, tangent, dtangent, a, b, mu))
     if framed:
         w_end = E2 if pr.closed else np.asarray(pr.ends["end"]["normal"])
