@@ -117,6 +117,12 @@ MUTANTS = [
       "return float(math.atan2(np.dot(z, np.cross(w, t)), np.dot(z, w)) % (2 * math.pi))", INDEPENDENT),
     m("cvodes-loose", "certificate's cvodes at rtol 1e-6", "integrate.py", "RTOL = 1e-14", "RTOL = 1e-6",
       SHIPPED_2D),
+    m("cert-rtol-factor", "certificate's cvodes rtol 100× looser for a given tol", "integrate.py",
+      "CERTIFICATE_FACTOR = 3e-6", "CERTIFICATE_FACTOR = 3e-4",
+      "tests/test_certificate_tolerance.py::test_certificate_own_error_below_a_hundredth_of_tol"),
+    m("cert-rtol-unclamped", "certificate's cvodes rtol not clamped to [1e-14, 1e-9]", "integrate.py",
+      "return min(max(CERTIFICATE_FACTOR * tol, low), high)", "return CERTIFICATE_FACTOR * tol",
+      "tests/test_certificate_tolerance.py"),
     # ------------------------------------------------------------------ outputs
     m("equiv1-drop-a", "the +a term dropped from the Equiv1 residual", "equations.py",
       "- lam * tangent - mu * ca.cross(tangent, dtangent) + a)", "- lam * tangent - mu * ca.cross(tangent, dtangent))",
