@@ -279,6 +279,7 @@ class Solver:
 
         return solver_kkt(self)
 
+
 def _newton(nlp: dict, derivatives, layout, model: Model, minimize: bool) -> "newton.Newton | None":
     """Newton's solver of a stationary NLP (:func:`newton.for_stationary`), set up once per transcription (a
     Solver of a structure built before in this thread shares the transcription's) and given to each Solver without
