@@ -125,13 +125,11 @@ class Trajectory:
         σ-derivatives (nx × its length)): on every interval from its left edge's state (``starts``, default
         :meth:`interval_starts`) by chained short steps (:func:`~ocp_elastica.reconstruction.chained`), σ = 1 one
         step more from the last interval's last point (arguments as :meth:`reconstructed`)."""
-        mesh = self.mesh
-        chain = self._chain(rhs, constants, profile, length, stiffness_scale, starts)
+        chain = self._chain(rhs, constants, profile, length, stiffness_scale, starts, ends=True)
         values, slopes = (v.reshape(v.shape[0], -1) for v in (chain["values"], chain["slopes"]))
-        sigma = mesh.certificate_grid()
-        end, end_slope, _ = reconstruct(sigma[-2:], values[:, -1:], sigma[-1:], rhs, constants, profile, length,
-                                        stiffness_scale, steps=DENSE_STEPS)
-        return sigma, np.hstack([values, end]), np.hstack([slopes, end_slope])
+        # σ = 1: the last interval's step to its right edge, which the dense output and the estimate take too
+        return (self.mesh.certificate_grid(), np.hstack([values, chain["end"][:, -1:]]),
+                np.hstack([slopes, chain["end_slope"][:, -1:]]))
 
     def _chain(self, rhs: Callable, constants: np.ndarray, profile: Profile, length: float,
                stiffness_scale: float, starts: np.ndarray | None, ends: bool = False) -> dict:
