@@ -26,7 +26,8 @@ CERTIFICATE_RANGE = (RTOL, 1e-9)
 
 def certificate_tolerance(tol: float | None) -> float:
     """rtol = atol of the certificate's cvodes for a solve at ``tol``: clamp(CERTIFICATE_FACTOR·tol, 1e-14,
-    1e-9), so :data:`RTOL` for tol ≤ 1e-11 (README, Accuracy); :data:`RTOL` without a tol."""
+    1e-9), so :data:`RTOL` for tol ≤ 3.3e-9 (every tol ≤ 1e-11 among them: README, Accuracy); :data:`RTOL`
+    without a tol."""
     if tol is None:
         return RTOL
     low, high = CERTIFICATE_RANGE
