@@ -602,22 +602,26 @@ def _orthonormal(V: np.ndarray, floor: float) -> np.ndarray:
 
 
 def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6, steps: int = 16,
-            start: np.ndarray | None = None) -> tuple[np.ndarray, bool, np.ndarray | None]:
+            start: np.ndarray | None = None, fill: int = 1, extrapolate: bool = False
+            ) -> tuple[np.ndarray, bool, np.ndarray | None]:
     """The smallest eigenvalues of the pencil (H, M) on the constraints' null space by Rayleigh–Ritz on the block
     Krylov space of the shift-and-invert operator (H − σM)⁻¹M (``f``: the factorised KKT matrix of H − σM, σ below
     the wanted eigenvalues, or near them), until the ``want`` smallest change by less than 1e-9 relative (the
     flag: whether they did within ``steps``), and the Ritz vectors of the ``block`` smallest (columns in v; None
     when the Rayleigh–Ritz mass matrix is only semi-definite). ``start``: the first block (e.g. the eigenvectors
-    of a coarser mesh, :func:`_prolonged`: at most ``block`` − 1 of them), filled up with fixed pseudo-random
-    columns."""
+    of a coarser mesh, :func:`_prolonged`: at most ``block`` − ``fill`` of them), filled up with fixed pseudo-random
+    columns (``fill`` = 0 and a start of ``block`` columns: the caller's block as it is, :mod:`ocp_elastica.tracking`).
+    ``extrapolate``: converged also when the last change squared over the one before is below 1e-9 (the next
+    change at the observed rate: one block step fewer from a warm start, before the solves' rounding is most of
+    what a new block adds)."""
     V = _pseudo_random(space.size, block)
-    if start is not None:  # its columns first; at least one pseudo-random one, for what a coarse mesh misses
-        used = min(start.shape[1], block - 1)
+    if start is not None:  # its columns first; at least ``fill`` pseudo-random ones, for what the start misses
+        used = min(start.shape[1], block - fill)
         V[:, :used] = start[:, :used]
     V = space.solve(f, space.mv(V))
     Q = np.zeros((space.size, 0))
     A, B = np.zeros((0, 0)), np.zeros((0, 0))  # Qᵀ H Q and Qᵀ M Q, grown by the new block's rows and columns
-    previous = None
+    previous, change = None, np.inf
     vals, converged = np.zeros(0), False
     for _ in range(steps):
         # the new directions: the parts of the unit columns orthogonal to Q (twice, for rounding) longer than 1e-6,
@@ -634,10 +638,12 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
         A, B = (np.block([[P, Q.T @ PV], [PV.T @ Q, V.T @ PV]]) for P, PV in ((A, space.hv(V)), (B, MV)))
         Q = np.hstack([Q, V])
         vals = _ritz(A, B)
-        if previous is not None and len(previous) >= want and len(vals) > want and np.all(
-                np.abs(vals[:want] - previous[:want]) <= 1e-9 * np.maximum(np.abs(vals[:want]), 1.0)):
-            converged = True
-            break
+        if previous is not None and len(previous) >= want and len(vals) > want:
+            new = float(np.max(np.abs(vals[:want] - previous[:want]) / np.maximum(np.abs(vals[:want]), 1.0)))
+            if new <= 1e-9 or (extrapolate and new < change < np.inf and new * new / change <= 1e-9):
+                converged = True
+                break
+            change = new
         previous = vals
         V = space.solve(f, MV)
     if not len(vals):

@@ -3,9 +3,9 @@
 Between a branch's mesh-checked points (:mod:`ocp_elastica.continuation`) the second variation changes little
 from one point to the next, and so do its smallest eigenpairs. :func:`analyse` computes what
 :func:`ocp_elastica.stability.analyse` (without the verifying count and the zero-mode search) does, in the same
-coordinates and by the same shift-and-invert block Krylov iteration with Rayleigh–Ritz, but starts the iteration
-from the previous point's Ritz vectors (plus three random columns) instead of a random block, so it converges in a
-few block steps instead of about seven; it returns the new Ritz vectors for the next point.
+coordinates and by the same shift-and-invert block Krylov iteration with Rayleigh–Ritz (its ``_krylov``), but
+starts it from the previous point's Ritz vectors (plus three random columns) instead of a random block, so it
+converges in a few block steps instead of about seven; it returns the new Ritz vectors for the next point.
 
 The index is never tracked: it is the inertia count of the KKT matrix of H + εM (ε = ZERO_TOL), the very
 factorisation the shift-and-invert iteration needs, so every point's index is exact (Sylvester; Maddocks)
@@ -26,83 +26,7 @@ from . import inertia, stability
 
 TRACKED_STEPS = 8  # block steps of a warm-started iteration before the point is analysed from scratch
 COLD_STEPS = 16  # block steps from a random block (the first point after a mesh check), as stability's iteration
-TOL = 1e-9  # the wanted Ritz values change by less than this (relative) from one block step to the next
-FLOOR = 1e-12  # a new direction is kept when more than 1e-6 of it is new (as in stability's iteration)
 EXTRA = 3  # random columns added to the previous point's vectors in the start block
-
-
-def _pairs(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues (ascending) and B-orthonormal eigenvectors of the pencil (A, B), B positive definite
-    (Cholesky) or, when it is only semi-definite to rounding, on the range of B."""
-    A, B = 0.5 * (A + A.T), 0.5 * (B + B.T)
-    try:
-        W = np.linalg.inv(np.linalg.cholesky(B)).T
-    except np.linalg.LinAlgError:
-        s, U = np.linalg.eigh(B)
-        keep = s > 1e-12 * max(s[-1], 1e-300)
-        W = U[:, keep] / np.sqrt(s[keep])
-    vals, Y = np.linalg.eigh(W.T @ A @ W)
-    return vals, W @ Y
-
-
-def _local(space, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The columns ``v`` in interval-local form: each interval's local columns [N, n_loc, p] (x_0^k, then
-    y_k = P_k x_0^k + N_k ν_k), and x(1) [nx, p]."""
-    V, xe = space.split(v)
-    nx = space.nx
-    x0, nu = V[:, :nx], V[:, nx:]
-    return np.concatenate([x0, space.iv.particular @ x0 + space.iv.null @ nu], axis=1), xe
-
-
-def _coordinates(space, local: tuple[np.ndarray, np.ndarray]) -> np.ndarray | None:
-    """The Krylov coordinates v = (x_0^k, ν_k = N_kᵀ y_k, x(1)) of interval-local columns (the inverse of
-    :func:`_local` on the linearised defect rows' solutions), None when they belong to another mesh."""
-    loc, xe = local
-    nx = space.nx
-    if loc.shape[0] != space.N or loc.shape[1] != space.iv.null.shape[1] + nx:
-        return None
-    nu = np.swapaxes(space.iv.null, 1, 2) @ loc[:, nx:]
-    return np.concatenate([np.concatenate([loc[:, :nx], nu], axis=1).reshape(space.N * space.n, -1), xe])
-
-
-def _krylov(space, f: inertia.Factorisation, start: np.ndarray, want: int,
-            steps: int = TRACKED_STEPS) -> tuple[np.ndarray, np.ndarray, bool]:
-    """The smallest eigenpairs of the pencil (H, M) on the constraints' null space by Rayleigh–Ritz on the block
-    Krylov space of (H − σM)⁻¹M (``f`` its factorised KKT matrix) from the block ``start``: (values, Ritz vectors
-    [size, k], converged), converged within ``steps`` block steps when the ``want`` smallest change by less than
-    :data:`TOL` relative, or when the last change squared over the one before is (the next change, at the
-    observed rate of convergence) — one step fewer where the eigenvectors move more between points, and before
-    the solves' rounding is most of what a new block adds (it then spoils the Ritz values: the point would be
-    analysed from scratch). From a warm start the values converge in two or three block steps."""
-    V = space.solve(f, space.mv(start))
-    Q = np.zeros((space.size, 0))
-    A, B = np.zeros((0, 0)), np.zeros((0, 0))
-    previous, change = None, np.inf
-
-    def pairs(k: int) -> tuple[np.ndarray, np.ndarray]:
-        vals, Y = _pairs(A[:k, :k], B[:k, :k])
-        return vals, Q[:, :k] @ Y
-
-    for _ in range(steps):
-        V = V / np.maximum(np.linalg.norm(V, axis=0), 1e-300)
-        for _ in range(2):
-            V = V - Q @ (Q.T @ V)
-        V = stability._orthonormal(V, FLOOR)
-        V = stability._orthonormal(V - Q @ (Q.T @ V), 0.5)
-        if V.shape[1] == 0:  # the space is invariant: its Ritz pairs are exact
-            return (*pairs(len(A)), previous is not None)
-        MV = space.mv(V)
-        A, B = (np.block([[P, Q.T @ PV], [PV.T @ Q, V.T @ PV]]) for P, PV in ((A, space.hv(V)), (B, MV)))
-        Q = np.hstack([Q, V])
-        vals = stability._ritz(A, B)  # the values only; the vectors once, at the end
-        if previous is not None and len(previous) >= want and len(vals) > want:
-            new = float(np.max(np.abs(vals[:want] - previous[:want]) / np.maximum(np.abs(vals[:want]), 1.0)))
-            if new <= TOL or (new < change < np.inf and new * new / change <= TOL):  # or the next one would be
-                return (*pairs(len(A)), True)
-            change = new
-        previous = vals
-        V = space.solve(f, MV)
-    return vals, Q, False
 
 
 def analyse(kkt: stability.KKT, previous: tuple[np.ndarray, np.ndarray] | None, want: int = stability.REPORTED,
@@ -143,15 +67,19 @@ def _tracked(kkt: stability.KKT, previous: tuple[np.ndarray, np.ndarray] | None,
         f = space.shifted(sigma, rows)
         if space.below(f, rows) != 0:
             return None
-    warm = None if previous is None else _coordinates(space, previous)
+    y, xe = previous if previous is not None else (None, None)
+    warm = (space.from_local(y, xe) if y is not None and y.shape[0] == space.N and y.shape[1] == space.T.shape[1]
+            else None)  # None: no previous point, or another mesh's
     rng = np.random.default_rng(0)
     extra = rng.standard_normal((space.size, EXTRA if warm is not None else want + 1))
     start = extra if warm is None else np.hstack([warm, extra])
-    vals, vectors, converged = _krylov(space, f, start, want, TRACKED_STEPS if warm is not None else COLD_STEPS)
-    if not converged or len(vals) < want or int(np.sum(vals < -stability.ZERO_TOL)) != index:
+    vals, converged, vectors = stability._krylov(space, f, want, start.shape[1], TRACKED_STEPS if warm is not None
+                                                 else COLD_STEPS, start=start, fill=0, extrapolate=True)
+    if (not converged or vectors is None or len(vals) < want
+            or int(np.sum(vals < -stability.ZERO_TOL)) != index):
         return None
     return ({"index": index, "eigenvalues": vals[:want], "zero_modes": [], "degenerate": None,
-             "dimension": dimension, "method": "inertia (tracked)"}, _local(space, vectors[:, :want]))
+             "dimension": dimension, "method": "inertia (tracked)"}, space.local(vectors[:, :want]))
 
 
 class Tracker:
