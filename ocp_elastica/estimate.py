@@ -28,6 +28,7 @@ a second solve.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 
 import casadi as ca
 import numpy as np
@@ -36,6 +37,7 @@ from . import equations as eq
 from .curves.modes import STATIONARY
 from .reconstruction import DENSE_STEPS, interval_flows
 from .stiffness import reference_stiffness
+from .transcription import remembered_end_rows
 
 CONTRACTION = 0.25  # ‖F(x + δ)‖ / ‖F(x)‖ above which the linearisation is not trusted
 ROUNDING = 1e-12  # a residual (scaled units) at this level is rounding, whatever the ratio
@@ -46,19 +48,36 @@ SETTLED = 1e-4  # Newton steps stop once the residual is this fraction of the fi
 GAUGE_COMPONENT = {"a2": 1, "b2": 4}  # the packed constant that a closed stationary solve's rotation gauge fixes
 
 
-def _end_rows(solver, raw) -> ca.Function:
+EndRows = Callable[[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, ...]]
+"""g(x(0), x(1), k) → (g, ∂g/∂x(0), ∂g/∂x(1), ∂g/∂k) as arrays: :func:`_end_rows`."""
+
+
+def _end_rows(solver, raw) -> EndRows:
     """g(x(0), x(1), k) of the stationary model of ``solver``'s problem (constants packed as the geometry's k,
-    every component free: the rotation gauge is added separately), with its Jacobians, as a CasADi Function;
-    the branches of the end conditions are the solved curve's."""
+    every component free: the rotation gauge is added separately), with its Jacobians; the branches of the end
+    conditions are the solved curve's (the values of its end rows). A stationary solve of a planar curve built
+    these rows (as SX Functions of the row values) in its transcription: they are evaluated from there
+    (:func:`~ocp_elastica.transcription.remembered_end_rows`); else built here as a CasADi Function."""
     geometry = type(solver.geometry)(STATIONARY)
     model = geometry.model(solver.problem, solver.scale, None, (raw.X[:, 0], raw.xe), None)
     nx, nk = raw.nx, len(solver.scaled_constants)
+    kit = (remembered_end_rows(model, solver.scheme, False) if model.ng == nk and not
+           solver.geometry.mode.minimize else None)
+    if kit is not None:
+        values = np.asarray(model.boundary_params, dtype=float)
+
+        def rows(x0, xe, k) -> tuple[np.ndarray, ...]:
+            g, jac = kit(x0, xe, k, values)
+            return g, jac[:, :nx], jac[:, nx:2 * nx], jac[:, 2 * nx:]
+
+        return rows
     x0, xe, k = ca.SX.sym("x0", nx), ca.SX.sym("xe", nx), ca.SX.sym("k", nk)
     g = model.boundary(x0, xe, k, ca.DM(model.boundary_params))
-    return ca.Function("end_rows", [x0, xe, k], [g, ca.jacobian(g, x0), ca.jacobian(g, xe), ca.jacobian(g, k)])
+    function = ca.Function("end_rows", [x0, xe, k], [g, ca.jacobian(g, x0), ca.jacobian(g, xe), ca.jacobian(g, k)])
+    return lambda x0_, xe_, k_: tuple(np.asarray(v) for v in function(x0_, xe_, k_))
 
 
-def _checked(solver, rows: ca.Function, starts: np.ndarray, end: np.ndarray, k: np.ndarray, pieces: int
+def _checked(solver, rows: EndRows, starts: np.ndarray, end: np.ndarray, k: np.ndarray, pieces: int
              ) -> tuple[float, float]:
     """(‖F‖∞ of the multiple-shooting system, the scaled energy B̂ = ∫½ϱ̂κ̂² dσ of the curve integrated from
     the states ``starts``) at mesh-point states (``starts``, ``end``) and constants ``k``, the flows integrated
@@ -72,7 +91,7 @@ def _checked(solver, rows: ca.Function, starts: np.ndarray, end: np.ndarray, k: 
     return residual, float(np.sum(energy[list(solver.geometry.tangent_states)]))
 
 
-def correction(solver, rows: ca.Function | None = None) -> tuple[np.ndarray, np.ndarray, int] | None:
+def correction(solver, rows: EndRows | None = None) -> tuple[np.ndarray, np.ndarray, int] | None:
     """The linearised correction of a solved ``solver``'s mesh-point states and constants (scaled): (δ of the
     mesh-point states x_0 … x_N (nx × (N + 1)), δk, the integrator steps per interval whose flows it was checked
     with), or None when
@@ -82,7 +101,7 @@ def correction(solver, rows: ca.Function | None = None) -> tuple[np.ndarray, np.
     return None if fix is None else fix[:3]
 
 
-def _corrected(solver, rows: ca.Function | None = None, flow: np.ndarray | None = None
+def _corrected(solver, rows: EndRows | None = None, flow: np.ndarray | None = None
                ) -> tuple[np.ndarray, np.ndarray, int, float] | None:
     """:func:`correction` and the scaled energy of the corrected curve, from the flows that checked it; ``flow``:
     the flows at the solve's point in d + 1 steps per interval (:func:`_solved_flow`) if already computed."""
@@ -106,7 +125,7 @@ def _solved_flow(solver) -> np.ndarray:
     return ends[:raw.nx]
 
 
-def _linearised(solver, rows: ca.Function, pieces: int, flow: np.ndarray | None = None) -> tuple | None:
+def _linearised(solver, rows: EndRows, pieces: int, flow: np.ndarray | None = None) -> tuple | None:
     """:func:`correction` with the flows in ``pieces`` steps per interval: Newton steps on the multiple-shooting
     system from the solve's point until the residual is :data:`SETTLED` of the first (at most :data:`NEWTON`; one
     on a mesh that resolves the curve), checked with the same flows: (δx, δk, ``pieces``, the scaled energy of
@@ -127,7 +146,7 @@ def _linearised(solver, rows: ca.Function, pieces: int, flow: np.ndarray | None 
     return x - x0, k - k0, pieces, energy
 
 
-def _newton_step(solver, rows: ca.Function, x: np.ndarray, k: np.ndarray, pieces: int,
+def _newton_step(solver, rows: EndRows, x: np.ndarray, k: np.ndarray, pieces: int,
                  flow: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
     """The minimum-norm Gauss–Newton step −J⁺F of the multiple-shooting system at the mesh-point states ``x``
     (nx × (N + 1)) and constants ``k``: (δx, δk, ‖F‖∞); ``flow``: the flows from ``x`` in ``pieces`` steps, if

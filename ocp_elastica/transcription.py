@@ -228,15 +228,41 @@ def _kit(model: Model, scheme: Scheme, minimize: bool) -> _Kit:
     the model's :attr:`~ocp_elastica.models.Model.fingerprint` where its builder gives one, else by the serialised
     SX graphs of its point equations and end rows (every constant baked into them, to the last bit); with its
     sizes, the scheme and the mode."""
-    sizes = (model.nx, model.nu, model.ng, model.n_path, model.n_branch, model.n_boundary_params,
-             model.symmetry_integral is not None)
-    common = (sizes, scheme.name, scheme.degree, minimize)
+    common = _common_key(model, scheme, minimize)
     if model.fingerprint is not None:
         key = ("fingerprint", model.fingerprint, *common)
         return _remembered(_kits, key, lambda: _make_kit(key, model, scheme, minimize, _graphs(model)))
     graphs = _graphs(model)
     key = (graphs[0].serialize(), graphs[2].serialize(), *common)
     return _remembered(_kits, key, lambda: _make_kit(key, model, scheme, minimize, graphs))
+
+
+def _common_key(model: Model, scheme: Scheme, minimize: bool) -> tuple:
+    """What a kit's key holds besides the model's graphs: its sizes, the scheme and the mode."""
+    sizes = (model.nx, model.nu, model.ng, model.n_path, model.n_branch, model.n_boundary_params,
+             model.symmetry_integral is not None)
+    return sizes, scheme.name, scheme.degree, minimize
+
+
+def remembered_end_rows(model: Model, scheme: Scheme, minimize: bool
+                        ) -> Callable[..., tuple[np.ndarray, np.ndarray]] | None:
+    """The end rows of a fingerprinted ``model`` from the kit this thread built for it (a transcription of its
+    structure on ``scheme`` in mode ``minimize``), without building anything: ``rows(x(0), x(1), G, pb)`` → (the
+    boundary rows b (n_b), their dense Jacobian in (x(0), x(1), G) (n_b × (2nx + ng))), the branch rows left
+    out; None when the model has no fingerprint or no such kit is remembered (then the caller builds its own)."""
+    if model.fingerprint is None:
+        return None
+    slot = (threading.get_ident(), ("fingerprint", model.fingerprint, *_common_key(model, scheme, minimize)))
+    with _lock:
+        kit = _kits.get(slot)
+    if kit is None:
+        return None
+
+    def rows(x0, x1, g0, pb) -> tuple[np.ndarray, np.ndarray]:
+        b = np.asarray(kit.end_rows(x0, x1, g0, pb)).ravel()
+        return b[:kit.n_b], np.asarray(ca.densify(kit.jac_boundary(x0, x1, g0, pb)))[:kit.n_b]
+
+    return rows
 
 
 def _graphs(model: Model) -> tuple[ca.Function, tuple, ca.Function]:
