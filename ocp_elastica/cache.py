@@ -16,6 +16,9 @@ into it, to the last bit, and is the same in every process), the solver name and
 sorted keys: Ipopt's ``print_level`` is part of the key like every other option), the CasADi version and
 the ocp_elastica version. Any change of structure, options or versions gives another key, so stale entries
 are never read, only left behind (and pruned, least recently used first, past :data:`MAX_BYTES`).
+Without a disk cache (``directory`` None) a key need not be the same in another process: the in-memory store is
+then keyed by the identity of the NLP's graph objects and option Functions (:func:`memory_key`, held with the
+solver so that their ids stay theirs) instead of serialising the graph, which costs milliseconds on a first build.
 
 On disk an entry is ``<key>.casadi`` (what ``Function.save`` writes) and ``<key>.json`` (its sha256, size
 and the versions): a file whose digest does not match, or that CasADi cannot read, is a miss and is rebuilt
@@ -54,7 +57,8 @@ MEMORY_ENTRIES = 8
 """Solvers kept in memory per process (least recently used dropped first): a 3-D solver of 256 intervals
 holds a few hundred MB."""
 
-_memory: OrderedDict[tuple[int, str], ca.Function] = OrderedDict()  # by (thread, key): see cached_nlpsol
+_memory: OrderedDict[tuple[int, str], tuple[ca.Function, tuple]] = OrderedDict()  # (thread, key) → (solver, the
+# objects a memory_key names): see cached_nlpsol
 _lock = threading.Lock()
 _forgetters: list[Callable[[], None]] = []  # other in-memory stores of built Functions: see on_clear_memory
 
@@ -125,13 +129,33 @@ def cache_key(name: str, nlp: dict, options: dict, plugin: str = "ipopt") -> str
     versions, :data:`FORMAT` and the sha256 of the serialised NLP graph. The graph's serialisation is the same
     in every process (it numbers nodes in graph order and writes doubles bit-exactly), so equal structures
     give equal keys across runs and any changed baked-in constant gives another."""
-    header = json.dumps({"format": FORMAT, "name": name, "plugin": plugin, "options": options,
-                         "casadi": ca.__version__, "ocp_elastica": _package_version()},
-                        sort_keys=True, separators=(",", ":"), default=_jsonable)
-    digest = hashlib.sha256(header.encode())
+    digest = _header(name, options, plugin)
     digest.update(b"\0")
     digest.update(_graph_digest(nlp).encode())
     return digest.hexdigest()
+
+
+def _header(name: str, options: dict, plugin: str) -> "hashlib._Hash":
+    """sha256 state of everything in a key but the graph: the name, plugin, options (JSON, sorted keys) and
+    versions."""
+    header = json.dumps({"format": FORMAT, "name": name, "plugin": plugin, "options": options,
+                         "casadi": ca.__version__, "ocp_elastica": _package_version()},
+                        sort_keys=True, separators=(",", ":"), default=_jsonable)
+    return hashlib.sha256(header.encode())
+
+
+def memory_key(name: str, nlp: dict, options: dict, plugin: str = "ipopt") -> tuple[str, tuple]:
+    """(key, the objects it names) of the in-memory store when there is no disk cache: sha256 (hex) of what
+    :func:`cache_key` hashes but the graph, and of the identities of the NLP's x, p, f, g and of the Functions
+    among the options (the exact derivatives): the same objects give the same key, an equal graph built anew
+    another (a miss, never a wrong hit, as long as the objects are held: :func:`cached_nlpsol` keeps them with
+    the solver). No serialisation: the transcription hands out the same objects for the same structure."""
+    parts = tuple(nlp.get(k) for k in ("x", "p", "f", "g")) + tuple(
+        v for _, v in sorted(options.items()) if isinstance(v, ca.Function))
+    digest = _header(name, options, plugin)
+    digest.update(b"\0identity:")
+    digest.update(repr(tuple(id(v) for v in parts)).encode())
+    return digest.hexdigest(), parts
 
 
 GRAPH_DIGESTS = 16
@@ -165,21 +189,25 @@ def cached_nlpsol(name: str, nlp: dict, options: dict, directory: Path | None, *
     loading a solver costs about as much as building one that took less; 0 stores every build).
 
     Returns the solver and ``{"hit": bool, "key": str, "path": str | None, "seconds": float,
-    "source": "memory" | "disk" | "built"}``: ``path`` is the entry's file (None when nothing is on disk),
+    "source": "memory" | "disk" | "built"}``: ``key`` is :func:`cache_key` (without a ``directory``
+    :func:`memory_key`: a solver from memory then needs the same NLP objects, as the transcription hands out for one
+    structure), ``path`` the entry's file (None when nothing is on disk),
     ``seconds`` the time spent here (key + load, or key + build + save). Never raises for cache trouble
     (unreadable, corrupt or foreign files, unwritable directory); errors of ``ca.nlpsol`` itself propagate.
     A solver from memory is the same Function object as one returned before in the same thread, never in
     another: one Ipopt Function called from two threads at once crashes the process (its memory is shared),
     so threads solving problems of one structure each build (or load) their own."""
     t0 = time.perf_counter()
-    key = cache_key(name, nlp, options, plugin)
+    directory = Path(directory) if directory is not None else None
+    key, parts = memory_key(name, nlp, options, plugin) if directory is None else (
+        cache_key(name, nlp, options, plugin), ())
     expected = _shape(nlp)
     slot = (threading.get_ident(), key)
     with _lock:
-        solver = _memory.get(slot)
-        if solver is not None:
+        held = _memory.get(slot)
+        solver = None if held is None else held[0]
+        if held is not None:
             _memory.move_to_end(slot)
-    directory = Path(directory) if directory is not None else None
     path = directory / f"{key}{SUFFIX}" if directory is not None else None
     if solver is not None:
         on_disk = path is not None and path.is_file()
@@ -187,12 +215,12 @@ def cached_nlpsol(name: str, nlp: dict, options: dict, directory: Path | None, *
     if path is not None:
         solver = _load(path, key, name, expected)
         if solver is not None:
-            _remember(slot, solver)
+            _remember(slot, solver, parts)
             return solver, _info(True, key, path, t0, "disk")
     t_build = time.perf_counter()
     solver = ca.nlpsol(name, plugin, nlp, options)
     build_seconds = time.perf_counter() - t_build
-    _remember(slot, solver)
+    _remember(slot, solver, parts)
     threshold = MIN_BUILD_SECONDS if min_build_seconds is None else min_build_seconds
     stored = None
     if directory is not None and build_seconds >= threshold:
@@ -206,9 +234,10 @@ def _info(hit: bool, key: str, path: Path | None, t0: float, source: str) -> dic
             "seconds": time.perf_counter() - t0, "source": source}
 
 
-def _remember(slot: tuple[int, str], solver: ca.Function) -> None:
+def _remember(slot: tuple[int, str], solver: ca.Function, parts: tuple) -> None:
+    """Keep ``solver`` in memory under ``slot``, with the objects its key names by identity (``parts``)."""
     with _lock:
-        _memory[slot] = solver
+        _memory[slot] = (solver, parts)
         _memory.move_to_end(slot)
         while len(_memory) > MEMORY_ENTRIES:
             _memory.popitem(last=False)
