@@ -180,11 +180,18 @@ class _Kit:
         return Layout(self.nx, self.nu, self.ng, N, self.d, self.n_path)
 
     def mapped(self, which: str, N: int) -> ca.Function:
-        """The Function ``which`` ("interval", "jac_interval", "hess_interval") mapped over N intervals."""
+        """The Function ``which`` ("interval", "jac_interval", "hess_interval", "grad_interval") mapped over N
+        intervals."""
         if (which, N) not in self._maps:
-            function = self.hessians()[0] if which == "hess_interval" else getattr(self, which)
+            function = (self.hessians()[0] if which == "hess_interval" else self.gradient() if which == "grad_interval"
+                        else getattr(self, which))
             self._maps[which, N] = function.map(N, "serial")
         return self._maps[which, N]
+
+    def gradient(self) -> ca.Function:
+        """``grad_interval(Xk, Uk, Rk, h, G)``: the gradient of the interval's cost in its variables z (dense)."""
+        return ca.Function("grad_interval", self.local["args"], [ca.densify(ca.gradient(self.local["cost"],
+                                                                                          self.local["z"]))])
 
     def hessians(self) -> tuple[ca.Function, ca.Function]:
         """(hess_interval, hess_boundary) of :func:`_hessians`, built on first use."""
@@ -455,7 +462,15 @@ def _derivatives(kit: _Kit, lay: Layout, nlp: dict, blocks: tuple) -> "Derivativ
         return ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"],
                            ["triu_hess_gamma_x_x"])
 
-    return Derivatives(triplets, jacobian, hessian)
+    def gradient() -> ca.Function:
+        """The objective and its gradient (for Ipopt in minimize mode), built when first asked for: the interval's
+        SX gradient of its cost, mapped, in its intervals' own columns (no two intervals share one)."""
+        grad = kit.mapped("grad_interval", N)(X, U, R, H, Gv)
+        columns = m.cols(np.arange(len(m.col_of)))
+        dense = ca.densify(_sparse(n_w, 1, columns, np.zeros_like(columns), ca.vec(grad)))  # Ipopt reads it dense
+        return ca.Function("nlp_grad_f", [w, p], [nlp["f"], dense], ["x", "p"], ["f", "grad_f_x"])
+
+    return Derivatives(triplets, jacobian, hessian, gradient if kit.minimize else None)
 
 
 @dataclass(frozen=True)
@@ -473,13 +488,14 @@ class Derivatives(Mapping):
     """``{"jac_g", "hess_lag"}`` for ``nlpsol``, each built on first access (Newton's stationary solves read the
     Jacobian's :class:`Triplets` only), and ``triplets``."""
 
-    def __init__(self, triplets: Triplets, jacobian: Callable[[], ca.Function], hessian: Callable[[], ca.Function]):
+    def __init__(self, triplets: Triplets, jacobian: Callable[[], ca.Function], hessian: Callable[[], ca.Function],
+                 gradient: Callable[[], ca.Function] | None = None):
         self.triplets = triplets
         self.shared: dict = {}
         """Objects built from this NLP once for every Solver that shares it (:func:`transcribe` remembers it): the
         Newton set-up."""
         self._values: dict[str, ca.Function] = {}
-        self._make = {"jac_g": jacobian, "hess_lag": hessian}
+        self._make = {"jac_g": jacobian, "hess_lag": hessian, **({"grad_f": gradient} if gradient else {})}
 
     def __getitem__(self, key: str) -> ca.Function:
         if key not in self._values:
@@ -487,10 +503,10 @@ class Derivatives(Mapping):
         return self._values[key]
 
     def __iter__(self) -> Iterator[str]:
-        return iter(("jac_g", "hess_lag"))
+        return iter(self._make)
 
     def __len__(self) -> int:
-        return 2
+        return len(self._make)
 
 
 def _column(values: list) -> ca.MX:
