@@ -36,7 +36,6 @@ import numpy as np
 from . import equations as eq
 from .curves.modes import STATIONARY
 from .reconstruction import DENSE_STEPS, interval_flows
-from .stiffness import reference_stiffness
 from .transcription import remembered_end_rows
 
 CONTRACTION = 0.25  # ‖F(x + δ)‖ / ‖F(x)‖ above which the linearisation is not trusted
@@ -226,5 +225,5 @@ def estimate(solver, sol) -> dict[str, float] | None:
             out[key] = float(np.linalg.norm(dk[offset:offset + size]))
             offset += size
     exact = energy * solver.scale.energy
-    out["energy"] = abs(sol.energy - exact) / max(abs(exact), reference_stiffness(solver.profile, L) / L)
+    out["energy"] = abs(sol.energy - exact) / max(abs(exact), rs / L)
     return out

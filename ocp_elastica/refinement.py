@@ -31,7 +31,6 @@ from .solution import Solution
 from .solve import Solver
 from .estimate import estimate as single_mesh
 from .status import TIME_LIMIT, Status, conclude, gated, gated_keys, worst_estimate
-from .stiffness import reference_stiffness
 
 STALLS = 2  # refinements in a row that do not halve the worst gated estimate: it sits at its rounding floor
 RETRIES = 2  # halvings of a first mesh on which Ipopt does not converge (it may be too coarse for the curve)
@@ -140,7 +139,7 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
     if not opts["refine"] or opts["tol"] < CERTIFIABLE_TOL:  # below it the certificate says why; no mesh helps
         return _finish(sol, solver, None, [_level(solver, sol, None)], [sol], t0, None)
     tol, cap = opts["tol"], opts["max_intervals"]
-    energy_scale = reference_stiffness(solver.profile, problem.length) / problem.length
+    energy_scale = solver.scale.stiffness / problem.length  # ϱ_ref/L (the solver's scaling: reference_stiffness)
     order = opts["degree"] + 1
     keys = gated_keys(in_family(problem.to_dict()))
     history: list[dict] = []
