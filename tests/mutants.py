@@ -52,6 +52,7 @@ DESCENT = "tests/test_descent.py"
 ESTIMATE = "tests/test_accuracy.py"
 THREADS = "tests/test_threads.py"
 BUILD_CACHE = "tests/test_build_cache.py"
+FIRST_CALL = "tests/test_first_call.py"
 
 MUTANTS = [
     # ------------------------------------------------------------------ the estimate's reuse of the fields' states
@@ -420,6 +421,26 @@ MUTANTS = [
       "solve.py", "return None if shared is None else shared.fresh()", "return shared", BUILD_CACHE),
     m("clear-memory-keeps-transcriptions", "cache.clear_memory leaves the remembered transcriptions (no cold build)",
       "cache.py", "    for forget in _forgetters:\n        forget()\n", "", BUILD_CACHE),
+    # ------------------------------------------------------------------ the planar first call (issue 10)
+    m("kit-end-rows-ends-swapped", "the estimate's end rows from the kit with ∂g/∂x(0) and ∂g/∂x(1) swapped",
+      "estimate.py", "return g, jac[:, :nx], jac[:, nx:2 * nx], jac[:, 2 * nx:]",
+      "return g, jac[:, nx:2 * nx], jac[:, :nx], jac[:, 2 * nx:]", FIRST_CALL),
+    m("kit-end-rows-without-values", "the estimate's end rows from the kit without the row values (closure, ends)",
+      "estimate.py", "g, jac = kit(x0, xe, k, values)", "g, jac = kit(x0, xe, k, 0 * values)", FIRST_CALL),
+    m("kit-end-rows-keyed-without-mode", "the kit's end rows looked up for a minimize transcription",
+      "transcription.py",
+      'slot = (threading.get_ident(), ("fingerprint", model.fingerprint, *_common_key(model, scheme, minimize)))',
+      'slot = (threading.get_ident(), ("fingerprint", model.fingerprint, *_common_key(model, scheme, True)))',
+      FIRST_CALL),
+    m("memory-key-without-objective", "the in-memory solver key (no disk cache) blind to the objective",
+      "cache.py", 'parts = tuple(nlp.get(k) for k in ("x", "p", "f", "g")) + tuple(',
+      'parts = tuple(nlp.get(k) for k in ("x", "p", "g")) + tuple(',
+      FIRST_CALL),
+    m("memory-key-without-option-functions", "the in-memory solver key (no disk cache) blind to the derivatives given",
+      "cache.py", "v for _, v in sorted(options.items()) if isinstance(v, ca.Function))",
+      "v for _, v in sorted(options.items()) if False)", FIRST_CALL),
+    m("grad-f-doubled", "Ipopt's objective gradient twice the objective's", "transcription.py",
+      'ca.densify(ca.gradient(self.local["cost"],', 'ca.densify(ca.gradient(2 * self.local["cost"],', FIRST_CALL),
 ]
 
 
