@@ -212,26 +212,49 @@ def first_and_second(repeats: int = 5, settings=WARM) -> str:
     and transcription cleared before it, as the polish table times it) and as the second (right after it: the
     structure's transcription, Newton set-up and Ipopt solver are remembered; a re-solve in a sweep, the
     continuation, a second mesh of the same structure), with solve_bvp (build included) in the same rounds,
-    medians of ``repeats`` rounds."""
+    medians of ``repeats`` rounds; then the first call's phases (:func:`phases`, medians of the same calls)."""
     problems = cases()
     lines = ["| case | ours: setting | first call s | second call s | solve_bvp: tol | s | solve_bvp ÷ first | "
              "solve_bvp ÷ second |", "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    breakdown = ["", "| case | ours: setting | first call: " + " s | ".join(PHASES) + " s |",
+                 "| --- | --- | " + " | ".join("---" for _ in PHASES) + " |"]
     for case, (tol, intervals, degree), bvp_tol in settings:
         problem = problems[case]
         ours_call, _ = _our_call(problem, tol, intervals, degree)
         bvp_call, _ = _bvp_call(problem, bvp_tol, None)
         times: list[list[float]] = [[], [], []]
+        first_phases = []
         for _ in range(repeats):
             for i, (call, clear) in enumerate(((ours_call, True), (ours_call, False), (bvp_call, True))):
                 if clear:
                     cache.clear_memory()
                 t0 = time.perf_counter()
-                call()
+                out = call()
                 times[i].append(time.perf_counter() - t0)
+                if i == 0:
+                    first_phases.append(phases(out))
         first, second, peer = (statistics.median(t) for t in times)
         lines.append(f"| {case} | tol {tol:g}, {intervals}×{degree} | {first:.4f} | {second:.4f} | {bvp_tol:g} | "
                      f"{peer:.4f} | {peer / first:.2f} | {peer / second:.2f} |")
-    return "\n".join(lines)
+        breakdown.append(f"| {case} | tol {tol:g}, {intervals}×{degree} | " + " | ".join(
+            f"{statistics.median(p[k] for p in first_phases):.4f}" for k in PHASES) + " |")
+    return "\n".join(lines + breakdown)
+
+
+PHASES = ("build", "solve", "certify", "estimate", "rest")
+"""The phases of a whole ``oe.solve`` call that :func:`phases` reports."""
+
+
+def phases(sol) -> dict[str, float]:
+    """The phases (s) of the whole ``oe.solve`` call that returned ``sol``, from its own timings: build (guess,
+    model, transcription, Newton's set-up or Ipopt's creation) and solve (Newton or Ipopt) summed over the
+    call's solves, certify (fields, reconstruction, certificate) of the returned solve, estimate (the error
+    estimates), rest (everything else: assembly, refinement, the other solves' certify)."""
+    timing = sol.solver
+    out = {"build": timing["build_seconds"], "solve": timing["solve_seconds"],
+           "certify": sol.certificate.get("certify_seconds") or 0.0, "estimate": timing.get("estimate_seconds", 0.0)}
+    out["rest"] = timing["total_seconds"] - sum(out.values())
+    return out
 
 
 def _mu(problem: Problem) -> float | None:
