@@ -15,7 +15,8 @@ null-space method, the rest block tridiagonal for :func:`ocp_elastica.inertia.fa
 inertia. A full step factorises K; the following steps are chord steps with that factorisation (a residual
 evaluation and the solve) while each cuts max |F| at least by ``CHORD_CONTRACTION``, and a converged re-solve
 keeps it for the next one, which starts with chord steps (a sweep's re-solves then factorise only when a chord
-step stops contracting); a backtracking line search on ½|F|² damps the full steps. Converged: max |F| ≤ the tolerance Ipopt is given (after chord steps ≤
+step stops contracting) — Anderson-accelerated (:class:`Anderson`), from the secant prediction of the last two
+solutions (w and λ) when it has the smaller max |F| (pinned–pinned: 4 chord steps instead of 7); a backtracking line search on ½|F|² damps the full steps. Converged: max |F| ≤ the tolerance Ipopt is given (after chord steps ≤
 :data:`POLISH` times it, or where a chord step stops contracting; or a full step at rounding level with the
 residual within 100× of it), every branch row ≥ −tol, and the inertia of the last factorised K — at the last
 full step's point (possibly of an earlier re-solve), from which the chord steps converged with contraction ≤ 1/4: the spectral radius of
@@ -48,6 +49,40 @@ POLISH = 1e-2
 converging iteration stops just below tol, and the energy's error is first order in the residual."""
 ENABLED = True
 """Whether minimize re-solves try Newton on the KKT system first (the benchmark switches it off)."""
+ANDERSON_MEMORY = 3
+"""Chord steps are Anderson-accelerated over this many earlier steps of the same solve (0: plain chord steps)."""
+
+
+class Anderson:
+    """Anderson acceleration (type II, memory :data:`ANDERSON_MEMORY`) of the chord iteration z ← z + d(z),
+    d(z) = −K₀⁻¹F(z) with a kept factorisation K₀. With the accepted iterates z_j and their steps d_j of the last
+    m steps, the next iterate from z (step d) is z + d − (ΔZ + ΔD)γ, ΔZ = [z − z_j], ΔD = [d − d_j], γ minimising
+    |d − ΔDγ| (least squares): on a linear F that is GMRES on K₀⁻¹F = 0, which removes the few eigenvalues of
+    I − K₀⁻¹K that slow the plain iteration (K's change since K₀) one per step. No evaluation beyond the plain
+    iteration's; the first step of a solve is the plain chord step."""
+
+    def __init__(self, memory: int = ANDERSON_MEMORY):
+        self.memory = memory
+        self._z: list[np.ndarray] = []
+        self._d: list[np.ndarray] = []
+
+    def propose(self, z: np.ndarray, d: np.ndarray) -> np.ndarray | None:
+        """The accelerated next iterate from ``z`` and its chord step ``d``; None without history (then z + d)."""
+        if not self._z:
+            return None
+        dD = d - np.asarray(self._d)  # [k × n], one row a difference
+        gamma = np.linalg.lstsq(dD @ dD.T, dD @ d, rcond=None)[0]  # the normal equations: k ≤ 3 unknowns
+        return z + d - gamma @ (z - np.asarray(self._z) + dD)
+
+    def accept(self, z: np.ndarray, d: np.ndarray) -> None:
+        """Remember the iterate ``z`` and its step ``d`` once the step from it was taken."""
+        if self.memory:
+            self._z, self._d = [*self._z[1 - self.memory:], z], [*self._d[1 - self.memory:], d]
+
+    def reset(self) -> None:
+        """Forget the history (the next proposal is the plain chord step)."""
+        self._z, self._d = [], []
+
 
 
 class KKTNewton:
@@ -78,13 +113,15 @@ class KKTNewton:
         return tuple(self._residual(w, p, lam))
 
     def solve(self, w0: np.ndarray, lam0: np.ndarray, p: np.ndarray, tol: float,
-              max_iter: int = MAX_ITERATIONS) -> NewtonResult:
+              max_iter: int = MAX_ITERATIONS, predicted: tuple[np.ndarray, np.ndarray] | None = None) -> NewtonResult:
         """Damped Newton from (``w0``, ``lam0``: every row of g's multipliers) for parameters ``p`` until
-        max |F| ≤ ``tol``; the result's ``lam`` holds every row's multiplier (the branch rows' zero)."""
+        max |F| ≤ ``tol``; the result's ``lam`` holds every row's multiplier (the branch rows' zero). ``predicted``:
+        another start (w, λ), taken instead when a factorisation is kept and its max |F| is the smaller."""
         n_w = self.n_w
         z = np.concatenate([np.asarray(w0, dtype=float), np.asarray(lam0, dtype=float)[:self.n_eq]])
         mon = progress.current()
         steps = chords = 0
+        accel = Anderson()
         # the last factorisation, while chord steps with it contract: at first the one kept by the last converged
         # re-solve (its inertia checked there), so a re-solve may need no new factorisation at all
         factors = counted = self._kept
@@ -93,6 +130,12 @@ class KKTNewton:
             values, F, branch = self._matrix(z[:n_w], p, z[n_w:])
         else:
             values, (F, branch) = None, self._residual(z[:n_w], p, z[n_w:])
+            if predicted is not None:
+                other = np.concatenate([np.asarray(predicted[0], dtype=float),
+                                        np.asarray(predicted[1], dtype=float)[:self.n_eq]])
+                F_other, branch_other = self._residual(other[:n_w], p, other[n_w:])
+                if np.max(np.abs(F_other)) < np.max(np.abs(F)):
+                    z, F, branch = other, F_other, branch_other
         merit = 0.5 * float(F @ F)
         while True:
             residual = float(np.max(np.abs(F)))
@@ -105,15 +148,17 @@ class KKTNewton:
                 return self._result(z, False, steps, residual, "time limit", chords)
             if factors is not None and chords < MAX_CHORD_STEPS:
                 with inertia.one_blas_thread():
-                    trial = z - self._blocks.apply(factors, F)
-                F_trial, branch_trial = self._residual(trial[:n_w], p, trial[n_w:])
-                if np.all(np.isfinite(F_trial)) and np.max(np.abs(F_trial)) <= CHORD_CONTRACTION * residual:
-                    z, F, branch, values, chords = trial, F_trial, branch_trial, None, chords + 1
+                    d = -self._blocks.apply(factors, F)
+                # at residual ≤ tol a failed proposal ends the solve (rounding): no plain step tried after it
+                accepted = self._chord(accel, z, d, p, CHORD_CONTRACTION * residual, retry=residual > tol)
+                if accepted is not None:
+                    (z, F, branch), values, chords = accepted, None, chords + 1
                     merit = 0.5 * float(F @ F)
                     continue
                 if residual <= tol:  # converged; the chord step no longer contracts (rounding)
                     return self._finish(z, p, values, branch, counted, steps, residual, tol, chords)
             factors = None
+            accel.reset()
             if steps == max_iter:
                 return self._result(z, False, steps, residual, f"not converged in {max_iter} KKT Newton steps", chords)
             if values is None:  # after chord steps: the KKT matrix at the current point
@@ -141,6 +186,20 @@ class KKTNewton:
             if alpha < 1.0:
                 factors = None  # a damped step: far from the root, where a frozen matrix does not pay
             z, F, branch, values, merit, steps = trial, F_trial, branch_trial, None, merit_trial, steps + 1
+
+    def _chord(self, accel: Anderson, z: np.ndarray, d: np.ndarray, p: np.ndarray, bound: float, retry: bool
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """A chord step from ``z`` (its plain step ``d``) to max |F| ≤ ``bound``: the Anderson proposal of ``accel``
+        or, if that does not get there and ``retry``, the plain step; (new z, its F, its branch rows), None when
+        none does."""
+        proposal = accel.propose(z, d)
+        for trial in (z + d,) if proposal is None else (proposal, z + d) if retry else (proposal,):
+            F, branch = self._residual(trial[:self.n_w], p, trial[self.n_w:])
+            if np.all(np.isfinite(F)) and np.max(np.abs(F)) <= bound:
+                accel.accept(z, d)
+                return trial, F, branch
+            accel.reset()
+        return None
 
     def _finish(self, z: np.ndarray, p: np.ndarray, values: np.ndarray | None, branch: np.ndarray,
                 counted: "_Factors | None", steps: int, residual: float, tol: float, chords: int) -> NewtonResult:
@@ -186,7 +245,10 @@ def run(solver, w0: np.ndarray, p: np.ndarray, tol: float) -> NewtonResult | Non
             solver._kkt = KKTNewton(nlp, derivatives, solver.layout, solver.model.n_branch)
         except ValueError:
             solver._kkt = False
-    return solver._kkt.solve(w0, solver._warm_lam, p, tol) if solver._kkt else None
+    if not solver._kkt:
+        return None
+    return solver._kkt.solve(w0, solver._warm_lam, p, tol, predicted=solver._secant_prediction(p) if w0 is solver._warm
+                             else None)
 
 
 class _Blocks:

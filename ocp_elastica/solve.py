@@ -69,7 +69,7 @@ class Solver:
         self._warm: np.ndarray | None = None
         self._warm_lam: np.ndarray | None = None  # the multipliers of the last converged solve (a KKT re-solve's start)
         self._kkt: kkt.KKTNewton | bool | None = None  # Newton on the minimize NLP's KKT system (first re-solve)
-        self._converged: list[tuple[np.ndarray, np.ndarray]] = []  # the last two converged (w, p): the predictor's
+        self._converged: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # the last two converged (w, p, λ): the predictor's
         self._solves = 0
         self.scheme = make_scheme(opts["scheme"], opts["degree"])
         self.mesh = uniform_mesh(opts["intervals"]) if mesh is None else np.asarray(mesh, dtype=float)
@@ -163,19 +163,35 @@ class Solver:
         outside (``_warm`` replaced, as the continuation's corrector does) is used as it is, and so is w₂ in
         minimize mode (Ipopt from a predicted start may wander: on the degenerate family of a closed curve of
         constant ϱ it ran 500 iterations where it needs 4 from w₂)."""
-        if self.newton is None or len(self._converged) < 2 or self._warm is not self._converged[-1][0]:
+        t = self._secant(p) if self.newton is not None else None
+        if t is None:
             return self._warm
-        (w1, p1), (w2, p2) = self._converged
-        before, step = p2 - p1, p - p2
-        size = float(before @ before)
-        t = float(step @ before) / size if size > 0 else 0.0
-        off = np.linalg.norm(step - t * before)
-        if t == 0.0 or abs(t) > PREDICTOR_REACH or off > PREDICTOR_ALIGNMENT * np.linalg.norm(step):
-            return w2
+        (w1, _, _), (w2, _, _) = self._converged
         predicted = w2 + t * (w2 - w1)
         # kept only if its residual max |g| at p is below w₂'s (on a smooth branch O(step²) against O(step))
         residual = self.newton.residual
         return predicted if residual(predicted, p) < residual(w2, p) else w2
+
+    def _secant(self, p: np.ndarray) -> float | None:
+        """t with p − p₂ ≈ t (p₂ − p₁) for the last two converged solves (p₁, p₂) — to :data:`PREDICTOR_ALIGNMENT`,
+        0 < |t| ≤ :data:`PREDICTOR_REACH` — when the warm start is the last solution; else None (no prediction)."""
+        if len(self._converged) < 2 or self._warm is not self._converged[-1][0]:
+            return None
+        (_, p1, _), (_, p2, _) = self._converged
+        before, step = p2 - p1, p - p2
+        size = float(before @ before)
+        t = float(step @ before) / size if size > 0 else 0.0
+        off = np.linalg.norm(step - t * before)
+        return None if t == 0.0 or abs(t) > PREDICTOR_REACH or off > PREDICTOR_ALIGNMENT * np.linalg.norm(step) else t
+
+    def _secant_prediction(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """The secant prediction (w, λ) at ``p`` from the last two converged solves (:meth:`_secant`), or None: a
+        minimize re-solve's second start (:func:`ocp_elastica.kkt.run`; Ipopt, if needed, starts at w₂)."""
+        t = self._secant(p)
+        if t is None:
+            return None
+        (w1, _, lam1), (w2, _, lam2) = self._converged
+        return w2 + t * (w2 - w1), lam2 + t * (lam2 - lam1)
 
     def _initial_w(self) -> np.ndarray:
         states, controls, G = self.geometry.initial_point(self)
@@ -234,7 +250,7 @@ class Solver:
         self.trajectory = raw
         if np.all(np.isfinite(w)) and ipopt_converged(stats):
             self._warm, self._warm_lam = w, np.asarray(result["lam_g"], dtype=float).ravel()
-            self._converged = [*self._converged[-1:], (w, p)]
+            self._converged = [*self._converged[-1:], (w, p, self._warm_lam)]
             self.warm_trajectory = Trajectory.from_nlp(self.grid, self.layout, w)
         ipopt = IpoptOutcome(stats.get("return_status", "unknown"), bool(stats.get("success")),
                              int(stats.get("iter_count", -1)), self.layout.N, stats.get("time_limit"))
