@@ -6,8 +6,8 @@ Used by the shooting initial guess and by the certificate; the right-hand sides 
 
 from __future__ import annotations
 
+import math
 import threading
-from functools import lru_cache
 from typing import Callable
 
 import casadi as ca
@@ -48,14 +48,14 @@ def integrate(rhs: Callable, nx: int, profile: Profile, constants: np.ndarray, x
     ``grid`` as an array of shape (len(grid), nx). Raises ``RuntimeError`` (with a short reason) if cvodes
     fails, e.g. for the huge constants of a solve that did not converge. The integrator is built once per
     right-hand side, profile kind and grid (the constants and an analytic profile's parameters are its
-    parameters; a table's spline is part of it)."""
+    parameters; a table's spline is part of it); an analytic profile's grid c·g₀ reuses the one of g₀
+    (:func:`_shared_integrator`)."""
     grid = np.asarray(grid, dtype=float)
     if profile.kind == "table":
         F, q = _integrator(rhs, nx, len(constants), profile, tuple(grid), rtol, atol), []
     else:
-        F = _shared_integrator(rhs, nx, len(constants), profile.kind, len(profile.params), tuple(grid), rtol, atol,
-                               threading.get_ident())
-        q = list(profile.params)
+        F, scale = _shared_integrator(rhs, nx, len(constants), profile.kind, len(profile.params), grid, rtol, atol)
+        q = [*profile.params, scale]
     if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(constants))):
         raise RuntimeError("non-finite initial state or constants")
     try:
@@ -68,21 +68,49 @@ def integrate(rhs: Callable, nx: int, profile: Profile, constants: np.ndarray, x
 
 
 def _integrator(rhs: Callable, nx: int, nk: int, profile: Profile, grid: tuple, rtol: float, atol: float,
-                n_params: int = 0) -> ca.Function:
+                n_params: int = 0, scaled: bool = False) -> ca.Function:
     """cvodes on ``grid`` for x' = rhs(x, ϱ(s), k), parameters (k, q): ϱ from ``profile`` with its own values
-    (``n_params`` 0) or with the ``n_params`` parameters q."""
+    (``n_params`` 0) or with the ``n_params`` parameters q. ``scaled``: one more parameter c, the ODE in t = s/c,
+    dx/dt = c·rhs(x, ϱ(ct), k), so that the outputs at ``grid`` are the states at c·``grid`` (c = 1: the unscaled
+    ODE, the same floating-point operations)."""
     sym = profile.symbol
-    s, x, k, q = sym.sym("s"), sym.sym("x", nx), sym.sym("k", nk), sym.sym("q", n_params)
-    rho = profile.expression(s, q if n_params else ca.DM(profile.params))
-    dae = {"t": s, "x": x, "p": ca.vertcat(k, q), "ode": rhs(x, rho, k)}
+    s, x, k, q, c = sym.sym("s"), sym.sym("x", nx), sym.sym("k", nk), sym.sym("q", n_params), sym.sym("c", 1 if scaled else 0)
+    at = c * s if scaled else s
+    rho = profile.expression(at, q if n_params else ca.DM(profile.params))
+    ode = rhs(x, rho, k)
+    dae = {"t": s, "x": x, "p": ca.vertcat(k, q, c), "ode": c * ode if scaled else ode}
     # Adams (orders up to 12), not BDF (orders ≤ 5, meant for stiff problems; these are not): README, Certificate
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000, "linear_multistep_method": "adams"}
     return ca.integrator("reintegration", "cvodes", dae, grid[0], list(grid[1:]), opts)
 
 
-@lru_cache(maxsize=64)
-def _shared_integrator(rhs: Callable, nx: int, nk: int, kind: str, n_params: int, grid: tuple, rtol: float,
-                       atol: float, thread: int) -> ca.Function:
-    """:func:`_integrator` of an analytic profile ``kind``, its parameters an input; one per ``thread`` (its
-    ident): a cvodes Function called from two threads at once crashes the process (its memory is shared)."""
-    return _integrator(rhs, nx, nk, Profile(kind, (0.0,) * n_params), grid, rtol, atol, n_params)
+SCALE_REACH = 0.1
+"""A grid c·g₀ with |c − 1| ≤ SCALE_REACH reuses the integrator built for g₀ (a re-solve's new length L moves the
+certificate grid s = Lσ: 1.3 ms of building saved), integrating the time-scaled ODE; farther, a new one."""
+SHARED = 64
+"""Integrators kept (the least recently used dropped)."""
+_shared: list[tuple[tuple, np.ndarray, ca.Function]] = []
+_shared_lock = threading.Lock()
+
+
+def _shared_integrator(rhs: Callable, nx: int, nk: int, kind: str, n_params: int, grid: np.ndarray, rtol: float,
+                       atol: float) -> tuple[ca.Function, float]:
+    """(:func:`_integrator` of an analytic profile ``kind``, its parameters an input, time-scaled; the scale c) for
+    ``grid``: the one built for a grid g₀ with ``grid`` = c·g₀ (to 8 ulp; |c − 1| ≤ :data:`SCALE_REACH`), else a
+    new one (c = 1). One per thread: a cvodes Function called from two threads at once crashes the process (its
+    memory is shared)."""
+    key = (rhs, nx, nk, kind, n_params, len(grid), rtol, atol, threading.get_ident())
+    size = float(np.max(np.abs(grid)))
+    with _shared_lock:
+        for i, (other, base, F) in enumerate(_shared):
+            if other != key:
+                continue
+            c = grid[-1] / base[-1] if base[-1] != 0 else math.nan
+            if abs(c - 1.0) <= SCALE_REACH and np.all(np.abs(grid - c * base) <= 8 * np.finfo(float).eps * size):
+                _shared.insert(0, _shared.pop(i))
+                return F, float(c)
+    F = _integrator(rhs, nx, nk, Profile(kind, (0.0,) * n_params), tuple(grid), rtol, atol, n_params, scaled=True)
+    with _shared_lock:
+        _shared.insert(0, (key, grid.copy(), F))
+        del _shared[SHARED:]
+    return F, 1.0
