@@ -61,8 +61,8 @@ class Anderson:
     I − K₀⁻¹K that slow the plain iteration (K's change since K₀) one per step. No evaluation beyond the plain
     iteration's; the first step of a solve is the plain chord step."""
 
-    def __init__(self, memory: int = ANDERSON_MEMORY):
-        self.memory = memory
+    def __init__(self, memory: int | None = None):
+        self.memory = ANDERSON_MEMORY if memory is None else memory
         self._z: list[np.ndarray] = []
         self._d: list[np.ndarray] = []
 

@@ -135,7 +135,12 @@ class Problem:
 
     def replace(self, **changes: Any) -> "Problem":
         """A re-validated copy with ``changes`` applied: keys are dotted field paths with ``__`` for the dot,
-        e.g. ``replace(curve__length=10.0, solver__intervals=128)``."""
+        e.g. ``replace(curve__length=10.0, solver__intervals=128)``. Changes within the stiffness and end tables
+        only (a re-solve's) re-validate those tables and the stiffness's positivity, which nothing else depends
+        on (without a sweep table, which reads them all); the same problem and errors as a whole validation."""
+        sections = {key.split("__", 1)[0] for key in changes}
+        if changes and self.sweep is None and sections <= LOCAL_SECTIONS:
+            return self._replace_local(sections, changes)
         data = self.to_dict()
         if "initial__shape" in changes:
             data["initial"] = {}  # options of the old shape do not carry over to a new one
@@ -155,6 +160,32 @@ class Problem:
                 target = target.setdefault(part, {})
             target[last] = value
         return validate(data, self.source, text=None, base_dir=Path(self.source).parent)
+
+    def _replace_local(self, sections: set[str], changes: dict[str, Any]) -> "Problem":
+        """:meth:`replace` of ``changes`` within the tables ``sections`` (of :data:`LOCAL_SECTIONS`): those tables
+        of :meth:`to_dict` changed and validated as :func:`validate` does, in its order, the others kept."""
+        data = _prune({part: getattr(self, part) for part in sections})
+        for key, value in changes.items():
+            *path, last = key.split("__")
+            target = data
+            for part in path:
+                target = target.setdefault(part, {})
+            target[last] = value
+        check = _Checker(self.source, None)
+        new = {}
+        if "stiffness" in sections:
+            new["stiffness"] = Fields(_stiffness(check, data, self.curve))
+        if "ends" in sections:
+            new["ends"] = Fields(_ends(check, data, self.curve))
+        problem = dataclasses.replace(self, **new)
+        if "stiffness" in sections:
+            _check_stiffness_positive(check, problem)
+        return problem
+
+
+LOCAL_SECTIONS = frozenset({"stiffness", "ends"})
+"""The tables that :meth:`Problem.replace` re-validates alone when only they change: no other table's validation
+reads them (the stiffness's positivity on [0, L] reads the curve's length, which is not among them)."""
 
 
 def _prune(obj: Any) -> Any:

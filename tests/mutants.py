@@ -273,6 +273,17 @@ MUTANTS = [
       "if null or negative != self.n_eq:", "if null:", "tests/test_kkt.py"),
     m("kkt-null-space-sign", "the reduced Hessian's correction of a private block's solve subtracted", "kkt.py",
       "x += Z @ (reduced_inverse", "x -= Z @ (reduced_inverse", "tests/test_kkt.py"),
+    # ------------------------------------------------------------------ cheaper re-solves
+    m("kkt-anderson-sign", "the Anderson proposal adds the combination of earlier steps instead of subtracting it",
+      "kkt.py", "return z + d - gamma @ (z - np.asarray(self._z) + dD)",
+      "return z + d + gamma @ (z - np.asarray(self._z) + dD)", "tests/test_resolve_cost.py"),
+    m("kkt-secant-lambda-kept", "the secant prediction extrapolates w but keeps the last multipliers", "solve.py",
+      "return w2 + t * (w2 - w1), lam2 + t * (lam2 - lam1)", "return w2 + t * (w2 - w1), lam2",
+      "tests/test_resolve_cost.py"),
+    m("integrator-unscaled-reuse", "a scaled grid reuses the integrator without scaling the ODE", "integrate.py",
+      '"ode": c * ode if scaled else ode', '"ode": ode', "tests/test_resolve_cost.py"),
+    m("replace-local-no-positivity", "a stiffness change by replace() not checked for ϱ > 0 on [0, L]", "problem.py",
+      "            _check_stiffness_positive(check, problem)\n", "            pass\n", "tests/test_resolve_cost.py"),
     # ------------------------------------------------------------------ continuation
     m("natural-parameter", "the corrector at fixed λ (natural-parameter continuation, stuck at folds)",
       "continuation.py", "z = self.solve(w, lam, p, t, tw, tl, -np.append(r, arc))",

@@ -1,0 +1,140 @@
+"""What makes a re-solve (``Solver.solve(**changes)``) cheaper than a cold solve, each against an independent
+computation: the KKT re-solve's Anderson-accelerated chord steps from the secant prediction (the same minimiser
+as plain chord steps and as a cold solve, in fewer steps), the certificate's integrator reused for a scaled grid
+(the states of a freshly built one), and ``Problem.replace`` re-validating only the stiffness and end tables
+(the problem and the errors of a whole validation)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ocp_elastica as oe
+from ocp_elastica import equations as eq, integrate as integration, kkt
+from ocp_elastica.problem import ProblemError, validate
+from ocp_elastica.solve import Solver
+from ocp_elastica.stiffness import make_profile
+
+PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
+
+
+def _problem(name: str) -> oe.Problem:
+    return oe.load_problem(PROBLEMS / f"{name}.toml")
+
+
+def _sweep(monkeypatch, memory: int, predict: bool) -> list:
+    """pinned–pinned re-solves at end positions 0.51 … 0.55 (a sweep's steps along a line), with Anderson memory
+    ``memory`` and the secant prediction on or off: the solutions."""
+    monkeypatch.setattr(kkt, "ANDERSON_MEMORY", memory)
+    solver = Solver(_problem("pinned_pinned"))
+    solver.solve()
+    if not predict:
+        monkeypatch.setattr(solver, "_secant_prediction", lambda p: None)
+    return [solver.solve(ends__end__position=[0.5 + 0.01 * i, 0.0]) for i in range(1, 6)]
+
+
+def test_accelerated_predicted_kkt_re_solves_take_fewer_chord_steps_to_the_same_minimiser(monkeypatch):
+    # both iterations stop at max |F| ≤ 1e-2 × Ipopt's tolerance (1e-14 here) or where a step stops contracting
+    # (rounding); the energy is first order in the residual (ΔB ≈ λ·Δg, |λ| up to 48), so they agree to a few
+    # 1e-13: measured against the exact elastica (NOTES.md) plain ≤ 2.3e-14, accelerated and predicted ≤ 2.1e-13
+    # relative, asserted 1e-12 (as tests/test_kkt.py's exact re-solves). Chord steps after the first re-solve
+    # (which factorises): plain 6–8 each, accelerated from the prediction 4 each (measured); asserted: every
+    # re-solve at most the plain one's less 2
+    from test_kkt import _elastica_energy
+
+    memory = kkt.ANDERSON_MEMORY
+    plain = _sweep(monkeypatch, 0, False)
+    fast = _sweep(monkeypatch, memory, True)
+    for i, (a, b) in enumerate(zip(plain, fast)):
+        assert a.solver["method"] == b.solver["method"] == "kkt-newton" and a.status == b.status == "solved"
+        exact = _elastica_energy(0.51 + 0.01 * i)
+        assert abs(a.energy - exact) <= 1e-12 * exact and abs(b.energy - exact) <= 1e-12 * exact
+    for a, b in zip(plain[1:], fast[1:]):
+        assert b.solver["newton_chord_steps"] == b.solver["newton_iterations"]
+        assert b.solver["newton_iterations"] <= a.solver["newton_iterations"] - 2
+
+
+def test_the_secant_prediction_of_w_and_lambda_is_second_order_in_the_step():
+    # KKT residual max |F| at the last minimiser (w₂, λ₂) is first order in the step of the end position (0.01),
+    # the secant prediction's second order: measured 1.0e-2 against 1.5e-5; asserted ≥ 100× smaller. A
+    # prediction of w alone (λ₂ kept) stays first order in the multipliers' rows: 1e-2 (asserted ≥ 10× above)
+    solver = Solver(_problem("pinned_pinned"))
+    solver.solve()
+    for gap in (0.51, 0.52):
+        solver.solve(ends__end__position=[gap, 0.0])
+    solver._reparametrise(solver.problem.replace(ends__end__position=[0.53, 0.0]))
+    p = np.concatenate([solver.rho_points, solver.model.boundary_params])
+    newton = solver._kkt
+    w, lam = solver._secant_prediction(p)
+
+    def worst(w_, lam_):
+        return float(np.max(np.abs(newton.residual(w_, lam_[:newton.n_eq], p)[0])))
+
+    last = worst(solver._warm, solver._warm_lam)
+    assert worst(w, lam) <= 1e-2 * last
+    assert worst(w, solver._warm_lam) >= 10 * worst(w, lam)
+
+
+def test_a_scaled_grid_reuses_the_integrator_and_gives_a_fresh_integrators_states():
+    # the planar Euler–Lagrange ODE with a sinusoidal ϱ on s ∈ [0, 10] and on 1.03 times that grid: the second
+    # call builds no integrator (the first one's, time-scaled by c = 1.03) and its states equal those of an
+    # integrator built for the scaled grid itself, both at rtol = atol = 1e-14: measured 2e-15, asserted 1e-12
+    profile = make_profile({"profile": "sinusoid", "amplitude": 0.5, "offset": 1.5, "phase": 0.2,
+                            "wavenumber": 2.0}, False)
+    constants, x0 = np.array([0.3, -0.2, 0.4]), np.array([0.1, 0.0, 0.0])
+    grid = np.linspace(0.0, 10.0, 13)
+    integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, grid)
+    built = list(integration._shared)
+    got = integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, 1.03 * grid)
+    assert integration._shared[0][2] is built[0][2] and len(integration._shared) == len(built)
+    fresh = integration._integrator(eq.planar_el_rhs_packed, 3, 3, profile, tuple(1.03 * grid), integration.RTOL,
+                                    integration.ATOL)
+    want = np.asarray(fresh(x0=x0, p=constants)["xf"]).T
+    assert np.max(np.abs(got[1:] - want)) <= 1e-12
+    # the same grid again (c = 1) gives the first call's states bit for bit; a grid 20 % longer builds its own
+    assert np.array_equal(integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, grid),
+                          integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, grid))
+    integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, 1.2 * grid)
+    assert integration._shared[0][2] is not built[0][2]
+
+
+def _whole(problem: oe.Problem, **changes):
+    """``problem`` with ``changes`` by a whole validation (as :meth:`Problem.replace` does for other changes)."""
+    data = problem.to_dict()
+    for key, value in changes.items():
+        *path, last = key.split("__")
+        target = data
+        for part in path:
+            target = target.setdefault(part, {})
+        target[last] = value
+    return validate(data, problem.source, text=None, base_dir=Path(problem.source).parent)
+
+
+CHANGES = [{"ends__end__position": [0.53, 0.0]}, {"ends__end__position": [5.0, 0.0]}, {"ends__end__position": [0.5]},
+           {"ends__end__position": None}, {"ends__end__tangent": [0.0, 2.0]}, {"ends__end": {"position": [0.1, 0.0]}},
+           {"ends__start__normal": [0.0, 0.0, 1.0]}, {"ends__end__turning": 0.5}, {"stiffness__amplitude": 1.03},
+           {"stiffness__amplitude": 5.0}, {"stiffness__amplitude": "x"}, {"stiffness__foo": 1},
+           {"stiffness__offset": -3.0}, {"stiffness__wavenumber": 1e30},
+           {"stiffness": {"profile": "constant", "value": 2.0}},
+           {"stiffness__amplitude": 1.02, "ends__end__position": [0.4, 0.1]}]
+
+
+@pytest.mark.parametrize("name", ["pinned_pinned", "paper_planar_3fold_k1", "paper_3d_right_stationary",
+                                  "clamped_gaussian_bump"])
+def test_replace_of_stiffness_and_ends_equals_a_whole_validation(name):
+    problem = _problem(name)
+    outcomes = set()
+    for changes in CHANGES:
+        try:
+            want = _whole(problem, **changes)
+        except ProblemError as exc:
+            with pytest.raises(ProblemError) as got:
+                problem.replace(**changes)
+            assert (str(got.value), got.value.field, got.value.line) == (str(exc), exc.field, exc.line)
+            outcomes.add("error")
+            continue
+        assert problem.replace(**changes) == want
+        outcomes.add("valid")
+    assert outcomes == {"error", "valid"}
