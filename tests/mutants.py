@@ -413,8 +413,7 @@ MUTANTS = [
     m("solver-cache-shared-by-threads", "threads get the same Ipopt Function from the in-memory solver cache",
       "cache.py", "slot = (threading.get_ident(), key)", "slot = (0, key)", THREADS),
     m("integrator-shared-by-threads", "threads call the same cvodes integrator", "integrate.py",
-      "tuple(grid), rtol, atol,\n                               threading.get_ident())",
-      "tuple(grid), rtol, atol,\n                               0)", THREADS),
+      "len(grid), rtol, atol, threading.get_ident())", "len(grid), rtol, atol, 0)", THREADS),
     # ------------------------------------------------------------------ the transcriptions remembered per structure
     m("transcription-key-without-mesh", "a remembered transcription reused on another mesh of the same structure",
       "transcription.py", "(kit.key, mesh.tobytes())", "(kit.key,)", BUILD_CACHE),
