@@ -15,8 +15,9 @@ null-space method, the rest block tridiagonal for :func:`ocp_elastica.inertia.fa
 inertia. A full step factorises K; the following steps are chord steps with that factorisation (a residual
 evaluation and the solve) while each cuts max |F| at least by ``CHORD_CONTRACTION``, and a converged re-solve
 keeps it for the next one, which starts with chord steps (a sweep's re-solves then factorise only when a chord
-step stops contracting) — Anderson-accelerated (:class:`Anderson`), from the secant prediction of the last two
-solutions (w and λ) when it has the smaller max |F| (pinned–pinned: 4 chord steps instead of 7); a backtracking line search on ½|F|² damps the full steps. Converged: max |F| ≤ the tolerance Ipopt is given (after chord steps ≤
+step stops contracting) — Anderson-accelerated (:class:`Anderson`), from the extrapolation of the last
+solutions (w and λ: secant or quadratic) when it has the smaller max |F| (pinned–pinned: 4 chord steps
+instead of 7); a backtracking line search on ½|F|² damps the full steps. Converged: max |F| ≤ the tolerance Ipopt is given (after chord steps ≤
 :data:`POLISH` times it, or where a chord step stops contracting; or a full step at rounding level with the
 residual within 100× of it), every branch row ≥ −tol, and the inertia of the last factorised K — at the last
 full step's point (possibly of an earlier re-solve), from which the chord steps converged with contraction ≤ 1/4: the spectral radius of
@@ -252,7 +253,7 @@ def run(solver, w0: np.ndarray, p: np.ndarray, tol: float) -> NewtonResult | Non
             solver._kkt = False
     if not solver._kkt:
         return None
-    return solver._kkt.solve(w0, solver._warm_lam, p, tol, predicted=solver._secant_prediction(p) if w0 is solver._warm
+    return solver._kkt.solve(w0, solver._warm_lam, p, tol, predicted=solver._prediction(p) if w0 is solver._warm
                              else None)
 
 

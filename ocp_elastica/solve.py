@@ -9,6 +9,7 @@ meshes to a requested accuracy.
 
 from __future__ import annotations
 
+import math
 import time
 from typing import TYPE_CHECKING
 
@@ -69,7 +70,7 @@ class Solver:
         self._warm: np.ndarray | None = None
         self._warm_lam: np.ndarray | None = None  # the multipliers of the last converged solve (a KKT re-solve's start)
         self._kkt: kkt.KKTNewton | bool | None = None  # Newton on the minimize NLP's KKT system (first re-solve)
-        self._converged: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # the last two converged (w, p, λ): the predictor's
+        self._converged: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # the last three converged (w, p, λ): the predictor's
         self._solves = 0
         self.scheme = make_scheme(opts["scheme"], opts["degree"])
         self.mesh = uniform_mesh(opts["intervals"]) if mesh is None else np.asarray(mesh, dtype=float)
@@ -155,43 +156,61 @@ class Solver:
         return self.layout.join_w(X, start.xe, start.controls(self.grid.collocation_points), start.G)
 
     def _predicted(self, p: np.ndarray) -> np.ndarray:
-        """The warm start of a Newton re-solve at parameters ``p``: the secant predictor w₂ + t (w₂ − w₁) of the
-        last two converged solutions (w₁ at p₁, w₂ at p₂) when p − p₂ ≈ t (p₂ − p₁) (a step along the line of the
-        last two, to :data:`PREDICTOR_ALIGNMENT`, |t| ≤ :data:`PREDICTOR_REACH`: its error is second order in the
-        step, the previous solution's first order) and its residual is the smaller, else the previous solution
-        w₂. Only the start changes: the solve converges to its tolerance from either. A warm start set from
-        outside (``_warm`` replaced, as the continuation's corrector does) is used as it is, and so is w₂ in
+        """The warm start of a Newton re-solve at parameters ``p``: the extrapolation of the last converged
+        solutions along their line of parameters (:meth:`_weights`: the secant w₂ + t (w₂ − w₁) of the last two,
+        or the quadratic through the last three when they lie on the line too; its error is second or third order
+        in the step, the previous solution's first order) when its residual is the smaller, else the previous
+        solution w₂. Only the start changes: the solve converges to its tolerance from either. A warm start set
+        from outside (``_warm`` replaced, as the continuation's corrector does) is used as it is, and so is w₂ in
         minimize mode (Ipopt from a predicted start may wander: on the degenerate family of a closed curve of
-        constant ϱ it ran 500 iterations where it needs 4 from w₂)."""
-        t = self._secant(p) if self.newton is not None else None
-        if t is None:
+        constant ϱ it ran 500 iterations where it needs 4 from w₂; the KKT re-solve takes :meth:`_prediction`)."""
+        weights = self._weights(p) if self.newton is not None else None
+        if weights is None:
             return self._warm
-        (w1, _, _), (w2, _, _) = self._converged
-        predicted = w2 + t * (w2 - w1)
+        w2 = self._warm
+        predicted = weights @ np.asarray([c[0] for c in self._converged[-len(weights):]])
         # kept only if its residual max |g| at p is below w₂'s (on a smooth branch O(step²) against O(step))
         residual = self.newton.residual
         return predicted if residual(predicted, p) < residual(w2, p) else w2
 
-    def _secant(self, p: np.ndarray) -> float | None:
-        """t with p − p₂ ≈ t (p₂ − p₁) for the last two converged solves (p₁, p₂) — to :data:`PREDICTOR_ALIGNMENT`,
-        0 < |t| ≤ :data:`PREDICTOR_REACH` — when the warm start is the last solution; else None (no prediction)."""
+    def _weights(self, p: np.ndarray) -> np.ndarray | None:
+        """The Lagrange weights at ``p`` of the last converged solves (oldest first) along the line of the last
+        two parameters p₂ → p₃: p − p₃ ≈ t (p₃ − p₂) to :data:`PREDICTOR_ALIGNMENT`, 0 < |t| ≤
+        :data:`PREDICTOR_REACH` (else None: no prediction; also when the warm start is not the last solution).
+        Two weights (−t, 1 + t), the secant; three, the quadratic, when the solve before them lies on that line as
+        well (at τ (p₃ − p₂) from p₃, |τ| ≤ :data:`PREDICTOR_REACH`, τ at least 0.1 away from −1 and 0)."""
         if len(self._converged) < 2 or self._warm is not self._converged[-1][0]:
             return None
-        (_, p1, _), (_, p2, _) = self._converged
-        before, step = p2 - p1, p - p2
+        p2, p3 = self._converged[-2][1], self._converged[-1][1]
+        before = p3 - p2
         size = float(before @ before)
-        t = float(step @ before) / size if size > 0 else 0.0
-        off = np.linalg.norm(step - t * before)
-        return None if t == 0.0 or abs(t) > PREDICTOR_REACH or off > PREDICTOR_ALIGNMENT * np.linalg.norm(step) else t
-
-    def _secant_prediction(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """The secant prediction (w, λ) at ``p`` from the last two converged solves (:meth:`_secant`), or None: a
-        minimize re-solve's second start (:func:`ocp_elastica.kkt.run`; Ipopt, if needed, starts at w₂)."""
-        t = self._secant(p)
-        if t is None:
+        if size == 0.0:
             return None
-        (w1, _, lam1), (w2, _, lam2) = self._converged
-        return w2 + t * (w2 - w1), lam2 + t * (lam2 - lam1)
+
+        def along(q: np.ndarray) -> tuple[float, bool]:
+            """(τ with q − p₃ ≈ τ (p₃ − p₂), whether q lies on the line to the alignment)."""
+            tau = float((q - p3) @ before) / size
+            return tau, bool(np.linalg.norm(q - p3 - tau * before) <= PREDICTOR_ALIGNMENT * np.linalg.norm(q - p3))
+
+        t, aligned = along(p)
+        if t == 0.0 or abs(t) > PREDICTOR_REACH or not aligned:
+            return None
+        nodes = [-1.0, 0.0]
+        if len(self._converged) == 3:
+            tau, aligned = along(self._converged[0][1])
+            if aligned and abs(tau) <= PREDICTOR_REACH and min(abs(tau + 1.0), abs(tau)) >= 0.1:
+                nodes.insert(0, tau)
+        return np.array([math.prod((t - b) / (a - b) for j, b in enumerate(nodes) if j != i)
+                         for i, a in enumerate(nodes)])
+
+    def _prediction(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """The extrapolation (w, λ) at ``p`` of the last converged solves (:meth:`_weights`), or None: a minimize
+        re-solve's second start (:func:`ocp_elastica.kkt.run`; Ipopt, if needed, starts at the last solution)."""
+        weights = self._weights(p)
+        if weights is None:
+            return None
+        kept = self._converged[-len(weights):]
+        return weights @ np.asarray([c[0] for c in kept]), weights @ np.asarray([c[2] for c in kept])
 
     def _initial_w(self) -> np.ndarray:
         states, controls, G = self.geometry.initial_point(self)
@@ -250,7 +269,7 @@ class Solver:
         self.trajectory = raw
         if np.all(np.isfinite(w)) and ipopt_converged(stats):
             self._warm, self._warm_lam = w, np.asarray(result["lam_g"], dtype=float).ravel()
-            self._converged = [*self._converged[-1:], (w, p, self._warm_lam)]
+            self._converged = [*self._converged[-2:], (w, p, self._warm_lam)]
             self.warm_trajectory = Trajectory.from_nlp(self.grid, self.layout, w)
         ipopt = IpoptOutcome(stats.get("return_status", "unknown"), bool(stats.get("success")),
                              int(stats.get("iter_count", -1)), self.layout.N, stats.get("time_limit"))

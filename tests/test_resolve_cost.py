@@ -1,6 +1,6 @@
 """What makes a re-solve (``Solver.solve(**changes)``) cheaper than a cold solve, each against an independent
-computation: the KKT re-solve's Anderson-accelerated chord steps from the secant prediction (the same minimiser
-as plain chord steps and as a cold solve, in fewer steps), the certificate's integrator reused for a scaled grid
+computation: the KKT re-solve's Anderson-accelerated chord steps from the extrapolated last solutions (the same
+minimiser as plain chord steps and the exact elastica, in fewer steps), the re-solve's quadratic predictor, the certificate's integrator reused for a scaled grid
 (the states of a freshly built one), and ``Problem.replace`` re-validating only the stiffness and end tables
 (the problem and the errors of a whole validation)."""
 
@@ -26,20 +26,20 @@ def _problem(name: str) -> oe.Problem:
 
 def _sweep(monkeypatch, memory: int, predict: bool) -> list:
     """pinned–pinned re-solves at end positions 0.51 … 0.55 (a sweep's steps along a line), with Anderson memory
-    ``memory`` and the secant prediction on or off: the solutions."""
+    ``memory`` and the prediction (secant, then quadratic) on or off: the solutions."""
     monkeypatch.setattr(kkt, "ANDERSON_MEMORY", memory)
     solver = Solver(_problem("pinned_pinned"))
     solver.solve()
     if not predict:
-        monkeypatch.setattr(solver, "_secant_prediction", lambda p: None)
+        monkeypatch.setattr(solver, "_prediction", lambda p: None)
     return [solver.solve(ends__end__position=[0.5 + 0.01 * i, 0.0]) for i in range(1, 6)]
 
 
 def test_accelerated_predicted_kkt_re_solves_take_fewer_chord_steps_to_the_same_minimiser(monkeypatch):
     # both iterations stop at max |F| ≤ 1e-2 × Ipopt's tolerance (1e-14 here) or where a step stops contracting
     # (rounding); the energy is first order in the residual (ΔB ≈ λ·Δg, |λ| up to 48), so they agree to a few
-    # 1e-13: measured against the exact elastica (NOTES.md) plain ≤ 2.3e-14, accelerated and predicted ≤ 2.1e-13
-    # relative, asserted 1e-12 (as tests/test_kkt.py's exact re-solves). Chord steps after the first re-solve
+    # 1e-13: measured against the exact elastica (NOTES.md) plain ≤ 2.1e-14, accelerated and predicted ≤ 2.7e-14
+    # relative (2.1e-13 with the secant only), asserted 1e-12 (as tests/test_kkt.py's exact re-solves). Chord steps after the first re-solve
     # (which factorises): plain 6–8 each, accelerated from the prediction 4 each (measured); asserted: every
     # re-solve at most the plain one's less 2
     from test_kkt import _elastica_energy
@@ -56,10 +56,11 @@ def test_accelerated_predicted_kkt_re_solves_take_fewer_chord_steps_to_the_same_
         assert b.solver["newton_iterations"] <= a.solver["newton_iterations"] - 2
 
 
-def test_the_secant_prediction_of_w_and_lambda_is_second_order_in_the_step():
-    # KKT residual max |F| at the last minimiser (w₂, λ₂) is first order in the step of the end position (0.01),
-    # the secant prediction's second order: measured 1.0e-2 against 1.5e-5; asserted ≥ 100× smaller. A
-    # prediction of w alone (λ₂ kept) stays first order in the multipliers' rows: 1e-2 (asserted ≥ 10× above)
+def test_the_prediction_of_w_and_lambda_is_of_higher_order_in_the_step():
+    # KKT residual max |F| at the last minimiser (w₃, λ₃) is first order in the step of the end position (0.01),
+    # the quadratic prediction through the last three third order: measured 1.0e-2 against 8.6e-8; asserted
+    # ≥ 100× smaller. A prediction of w alone (λ₃ kept) stays first order in the multipliers: 4.2e-4 (asserted
+    # ≥ 10× above)
     solver = Solver(_problem("pinned_pinned"))
     solver.solve()
     for gap in (0.51, 0.52):
@@ -67,7 +68,7 @@ def test_the_secant_prediction_of_w_and_lambda_is_second_order_in_the_step():
     solver._reparametrise(solver.problem.replace(ends__end__position=[0.53, 0.0]))
     p = np.concatenate([solver.rho_points, solver.model.boundary_params])
     newton = solver._kkt
-    w, lam = solver._secant_prediction(p)
+    w, lam = solver._prediction(p)
 
     def worst(w_, lam_):
         return float(np.max(np.abs(newton.residual(w_, lam_[:newton.n_eq], p)[0])))
@@ -138,3 +139,28 @@ def test_replace_of_stiffness_and_ends_equals_a_whole_validation(name):
         assert problem.replace(**changes) == want
         outcomes.add("valid")
     assert outcomes == {"error", "valid"}
+
+
+def test_three_solves_on_a_line_predict_the_next_to_third_order():
+    # the 3-D "right" curve at L(1 + kδ), k = 0, 1, 2 (δ = 5e-4): the quadratic through the three predicts the
+    # solution at k = 3 with an error O(δ³), the secant of the last two O(δ²): max |g| at the start measured
+    # 9.7e-6 against 2.1e-4 (the last solution's 6.4e-3); asserted ≥ 5× below the secant's. With the oldest solve
+    # off the line (another holonomy) the prediction is the secant again
+    problem = _problem("paper_3d_right_stationary")
+    L, delta = problem.length, 5e-4
+    solver = Solver(problem)
+    solver.solve()
+    for k in (1, 2):
+        solver.solve(curve__length=L * (1 + k * delta))
+    (w1, _, _), (w2, _, _), (w3, _, _) = solver._converged
+    solver._reparametrise(solver.problem.replace(curve__length=L * (1 + 3 * delta)))
+    p = np.concatenate([solver.rho_points, solver.model.boundary_params])
+    weights = solver._weights(p)
+    assert weights.shape == (3,) and abs(weights.sum() - 1.0) <= 1e-12
+    quadratic = solver._prediction(p)[0]
+    secant = w3 + (w3 - w2)
+    residual = solver.newton.residual
+    assert residual(quadratic, p) <= 0.2 * residual(secant, p) <= 0.2 * residual(w3, p)
+    assert np.array_equal(solver._predicted(p), quadratic)
+    solver._converged[0] = (w1, solver._converged[0][1] + 1.0, solver._converged[0][2])  # the oldest off the line
+    assert solver._weights(p).shape == (2,)
