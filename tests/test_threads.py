@@ -131,7 +131,7 @@ def test_an_integrator_is_never_shared_between_threads():
     grid = np.linspace(0.0, 1.0, 7)  # a grid of its own: no other test's integrator
     profile, k = Profile("sinusoid", (0.3, 1.5, 0.0, 1.0)), np.array([0.1, 0.2, 0.5])
     run = lambda: integrate.integrate(eq.planar_el_rhs_packed, 3, profile, k, np.zeros(3), grid)
-    built = lambda: integrate._shared_integrator.cache_info().misses
+    built = lambda: sum(np.array_equal(base, grid) for _, base, _ in integrate._shared)  # integrators kept for it
     before = built()
     first = run()
     np.testing.assert_array_equal(run(), first)
