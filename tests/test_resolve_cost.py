@@ -81,7 +81,8 @@ def test_the_prediction_of_w_and_lambda_is_of_higher_order_in_the_step():
 def test_a_scaled_grid_reuses_the_integrator_and_gives_a_fresh_integrators_states():
     # the planar Euler–Lagrange ODE with a sinusoidal ϱ on s ∈ [0, 10] and on 1.03 times that grid: the second
     # call builds no integrator (the first one's, time-scaled by c = 1.03) and its states equal those of an
-    # integrator built for the scaled grid itself, both at rtol = atol = 1e-14: measured 2e-15, asserted 1e-12
+    # integrator built for the scaled grid itself, both at rtol = atol = 1e-14, to their integration error (another
+    # step sequence): measured 4.6e-13 (|x| up to 6.6 on s ∈ [0, 10.3]), asserted 5e-12
     profile = make_profile({"profile": "sinusoid", "amplitude": 0.5, "offset": 1.5, "phase": 0.2,
                             "wavenumber": 2.0}, False)
     constants, x0 = np.array([0.3, -0.2, 0.4]), np.array([0.1, 0.0, 0.0])
@@ -93,7 +94,7 @@ def test_a_scaled_grid_reuses_the_integrator_and_gives_a_fresh_integrators_state
     fresh = integration._integrator(eq.planar_el_rhs_packed, 3, 3, profile, tuple(1.03 * grid), integration.RTOL,
                                     integration.ATOL)
     want = np.asarray(fresh(x0=x0, p=constants)["xf"]).T
-    assert np.max(np.abs(got[1:] - want)) <= 1e-12
+    assert np.max(np.abs(got[1:] - want)) <= 5e-12
     # the same grid again (c = 1) gives the first call's states bit for bit; a grid 20 % longer builds its own
     assert np.array_equal(integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, grid),
                           integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, grid))
