@@ -74,7 +74,8 @@ def _integrator(rhs: Callable, nx: int, nk: int, profile: Profile, grid: tuple, 
     dx/dt = c·rhs(x, ϱ(ct), k), so that the outputs at ``grid`` are the states at c·``grid`` (c = 1: the unscaled
     ODE, the same floating-point operations)."""
     sym = profile.symbol
-    s, x, k, q, c = sym.sym("s"), sym.sym("x", nx), sym.sym("k", nk), sym.sym("q", n_params), sym.sym("c", 1 if scaled else 0)
+    s, x, k, q = sym.sym("s"), sym.sym("x", nx), sym.sym("k", nk), sym.sym("q", n_params)
+    c = sym.sym("c", 1 if scaled else 0)
     at = c * s if scaled else s
     rho = profile.expression(at, q if n_params else ca.DM(profile.params))
     ode = rhs(x, rho, k)

@@ -17,8 +17,8 @@ evaluation and the solve) while each cuts max |F| at least by ``CHORD_CONTRACTIO
 keeps it for the next one, which starts with chord steps (a sweep's re-solves then factorise only when a chord
 step stops contracting) — Anderson-accelerated (:class:`Anderson`), from the extrapolation of the last
 solutions (w and λ: secant or quadratic) when it has the smaller max |F| (pinned–pinned: 4 chord steps
-instead of 7); a backtracking line search on ½|F|² damps the full steps. Converged: max |F| ≤ the tolerance Ipopt is given (after chord steps ≤
-:data:`POLISH` times it, or where a chord step stops contracting; or a full step at rounding level with the
+instead of 7); a backtracking line search on ½|F|² damps the full steps. Converged: max |F| ≤ the tolerance
+Ipopt is given (after chord steps ≤ :data:`POLISH` times it, or where a chord step stops contracting; or a full step at rounding level with the
 residual within 100× of it), every branch row ≥ −tol, and the inertia of the last factorised K — at the last
 full step's point (possibly of an earlier re-solve), from which the chord steps converged with contraction ≤ 1/4: the spectral radius of
 K₀⁻¹(K₀ − K) below 1 keeps K₀ + t(K − K₀) non-singular on the way, so the inertia is K's too (empirically: the

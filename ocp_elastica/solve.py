@@ -70,7 +70,8 @@ class Solver:
         self._warm: np.ndarray | None = None
         self._warm_lam: np.ndarray | None = None  # the multipliers of the last converged solve (a KKT re-solve's start)
         self._kkt: kkt.KKTNewton | bool | None = None  # Newton on the minimize NLP's KKT system (first re-solve)
-        self._converged: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # the last three converged (w, p, λ): the predictor's
+        # the last three converged (w, p, λ): the predictor's
+        self._converged: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self._solves = 0
         self.scheme = make_scheme(opts["scheme"], opts["degree"])
         self.mesh = uniform_mesh(opts["intervals"]) if mesh is None else np.asarray(mesh, dtype=float)

@@ -1,8 +1,8 @@
 """What makes a re-solve (``Solver.solve(**changes)``) cheaper than a cold solve, each against an independent
 computation: the KKT re-solve's Anderson-accelerated chord steps from the extrapolated last solutions (the same
-minimiser as plain chord steps and the exact elastica, in fewer steps), the re-solve's quadratic predictor, the certificate's integrator reused for a scaled grid
-(the states of a freshly built one), and ``Problem.replace`` re-validating only the stiffness and end tables
-(the problem and the errors of a whole validation)."""
+minimiser as plain chord steps and the exact elastica, in fewer steps), the re-solve's quadratic predictor, the
+certificate's integrator reused for a scaled grid (the states of a freshly built one), and ``Problem.replace``
+re-validating only the stiffness and end tables (the problem and the errors of a whole validation)."""
 
 from __future__ import annotations
 
@@ -39,9 +39,9 @@ def test_accelerated_predicted_kkt_re_solves_take_fewer_chord_steps_to_the_same_
     # both iterations stop at max |F| ≤ 1e-2 × Ipopt's tolerance (1e-14 here) or where a step stops contracting
     # (rounding); the energy is first order in the residual (ΔB ≈ λ·Δg, |λ| up to 48), so they agree to a few
     # 1e-13: measured against the exact elastica (NOTES.md) plain ≤ 2.1e-14, accelerated and predicted ≤ 2.7e-14
-    # relative (2.1e-13 with the secant only), asserted 1e-12 (as tests/test_kkt.py's exact re-solves). Chord steps after the first re-solve
-    # (which factorises): plain 6–8 each, accelerated from the prediction 4 each (measured); asserted: every
-    # re-solve at most the plain one's less 2
+    # relative (2.1e-13 with the secant only), asserted 1e-12 (as tests/test_kkt.py's exact re-solves). Chord
+    # steps after the first re-solve (which factorises): plain 6–8 each, accelerated from the prediction 4 each
+    # (measured); asserted: every re-solve at most the plain one's less 2
     from test_kkt import _elastica_energy
 
     memory = kkt.ANDERSON_MEMORY
