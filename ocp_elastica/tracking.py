@@ -4,8 +4,10 @@ Between a branch's mesh-checked points (:mod:`ocp_elastica.continuation`) the se
 from one point to the next, and so do its smallest eigenpairs. :func:`analyse` computes what
 :func:`ocp_elastica.stability.analyse` (without the verifying count and the zero-mode search) does, in the same
 coordinates and by the same shift-and-invert block Krylov iteration with Rayleigh–Ritz (its ``_krylov``), but
-starts it from the previous point's Ritz vectors (plus three random columns) instead of a random block, so it
-converges in a few block steps instead of about seven; it returns the new Ritz vectors for the next point.
+starts it from the previous point's Ritz vectors (the wanted five and the next two, plus one random column) instead
+of a random block, so it converges in a few block steps instead of about seven; it returns the new Ritz vectors
+for the next point. (Seven vectors and one random column instead of five and three: the same block of 8, and on
+pinned–pinned 2.1 block solves a point instead of 3.3; the 3-fold branch takes 3.05 either way.)
 
 The index is never tracked: it is the inertia count of the KKT matrix of H + εM (ε = ZERO_TOL), the very
 factorisation the shift-and-invert iteration needs, so every point's index is exact (Sylvester; Maddocks)
@@ -26,7 +28,8 @@ from . import inertia, stability
 
 TRACKED_STEPS = 8  # block steps of a warm-started iteration before the point is analysed from scratch
 COLD_STEPS = 16  # block steps from a random block (the first point after a mesh check), as stability's iteration
-EXTRA = 3  # random columns added to the previous point's vectors in the start block
+EXTRA = 1  # random columns added to the previous point's vectors in the start block
+KEEP = 2  # Ritz vectors carried to the next point beyond the wanted ones (its start block: want + KEEP + EXTRA)
 
 
 def analyse(kkt: stability.KKT, previous: tuple[np.ndarray, np.ndarray] | None, want: int = stability.REPORTED,
@@ -79,7 +82,7 @@ def _tracked(kkt: stability.KKT, previous: tuple[np.ndarray, np.ndarray] | None,
             or int(np.sum(vals < -stability.ZERO_TOL)) != index):
         return None
     return ({"index": index, "eigenvalues": vals[:want], "zero_modes": [], "degenerate": None,
-             "dimension": dimension, "method": "inertia (tracked)"}, space.local(vectors[:, :want]))
+             "dimension": dimension, "method": "inertia (tracked)"}, space.local(vectors[:, :want + KEEP]))
 
 
 class Tracker:

@@ -77,8 +77,8 @@ def index_one(tmp_path_factory):
 
 
 def test_a_missed_negative_eigenvalue_is_caught_by_the_inertia_count(index_one, monkeypatch):
-    """At a point of index 1 the tracking is started from the exact eigenvectors of the 2nd … 6th eigenvalues
-    only, without random columns: that block spans an invariant subspace, so its Ritz values are λ₂ … λ₆ > 0 and
+    """At a point of index 1 the tracking is started from the exact eigenvectors of the 2nd … 7th eigenvalues
+    only, without random columns: that block spans an invariant subspace, so its Ritz values are λ₂ … λ₇ > 0 and
     miss λ₁ < 0. The inertia count says index 1, the tracked values have no negative one: the point must be
     analysed from scratch and report λ₁."""
     kkt, truth = index_one
