@@ -144,6 +144,13 @@ def factorise(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: f
     return Factorisation(negative, np.sum(small, axis=-1), levels, (e, d[..., :, None] * v, small))
 
 
+def part(f: Factorisation, i: int) -> Factorisation:
+    """Matrix ``i`` of a factorisation batched over one leading axis (e.g. one of several shifts), unbatched: what
+    :func:`solve` takes."""
+    levels = [_Level(lev.inv[i], lev.left[i], lev.right[i], lev.border[i], lev.m) for lev in f.levels]
+    return Factorisation(f.negative[i], f.null[i], levels, tuple(a[i] for a in f.schur))
+
+
 def solve(f: Factorisation, r: np.ndarray, rb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The solution (x [m, g, p], x_b [nb, p]) of K x = (r, r_b) for an unbatched factorisation; on the
     final border block's null space (dependent constraint rows) the least-squares solution."""

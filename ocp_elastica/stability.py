@@ -712,10 +712,21 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
     local columns, x(1)), or None."""
     space = _Banded(kkt)
     first = _prolonged(space, start)
-    modes, zero = (_zero_modes(kkt, space.coordinates, space.forms, space.size) if symmetries
-                   else (np.zeros((space.size, 0)), []))
+    modes, zero, near = np.zeros((space.size, 0)), [], None
+    candidates = _symmetry_candidates(kkt) if symmetries else None
+    f = None
+    if candidates is not None and candidates[2].shape[1]:
+        # the counts at ±ε in one batched factorisation: equal, no eigenvalue lies within ZERO_TOL of 0, so there
+        # is no zero mode to seek (and none is degenerate)
+        pair = space.shifted(np.array([-ZERO_TOL, ZERO_TOL]), modes)
+        counts = space.below(pair, modes)
+        if counts[0] == counts[1]:
+            f, near = inertia.part(pair, 0), 0
+        else:
+            modes, zero = _zero_modes(kkt, space.coordinates, space.forms, space.size, candidates)
     rows = space.mv(modes)
-    f = space.shifted(-ZERO_TOL, rows)
+    if f is None:
+        f = space.shifted(-ZERO_TOL, rows)
     index = int(space.below(f, rows))
     dimension = space.size - space.n_rows + int(f.null)  # f.null: dependent constraint rows
     want = min(want, dimension - len(zero))
@@ -740,12 +751,19 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
     gaps = np.nonzero(np.diff(vals) > 1e-6 * np.maximum(np.abs(vals[1:]), 1.0))[0]
     gaps = gaps[gaps >= want - 1]
     cut = 0.5 * (vals[gaps[0]] + vals[gaps[0] + 1]) if len(gaps) else None
-    points = [cut] if cut is not None and cut > ZERO_TOL else [ZERO_TOL] + ([cut] if cut is not None else [])
-    counts = space.below(space.shifted(np.array(points), rows), rows)
+    if near is not None:  # the counts at ±ε were taken: only the one at the cut is left
+        points = [cut] if cut is not None else []
+    else:
+        points = [cut] if cut is not None and cut > ZERO_TOL else [ZERO_TOL] + ([cut] if cut is not None else [])
+    counts = space.below(space.shifted(np.array(points), rows), rows) if points else np.zeros(0, dtype=int)
     if cut is not None and int(counts[-1]) != gaps[0] + 1:
         raise inertia.SingularPivot("the Krylov eigenvalues missed one (inertia count)")
-    degenerate = (int(np.sum(np.abs(vals[:gaps[0] + 1]) <= ZERO_TOL)) if points[0] == cut
-                  else int(counts[0]) - index)
+    if near is not None:
+        degenerate = near
+    elif points[0] == cut:
+        degenerate = int(np.sum(np.abs(vals[:gaps[0] + 1]) <= ZERO_TOL))
+    else:
+        degenerate = int(counts[0]) - index
     return {"index": index, "eigenvalues": vals[:want], "zero_modes": zero, "degenerate": degenerate,
             "dimension": dimension, "method": "inertia", "directions": directions}
 
@@ -880,10 +898,11 @@ def _generators(kkt: KKT) -> tuple[np.ndarray, list[str]]:
     return np.column_stack(cols), names
 
 
-def _zero_modes(kkt: KKT, coordinates, forms, size: int) -> tuple[np.ndarray, list[dict]]:
-    """The symmetry directions with a vanishing second variation, as columns in the coordinates of a reduced
-    space (``coordinates``: w-vector → its coordinates on the constraints' null space; ``forms``: columns X →
-    (XᵀHX, XᵀMX); ``size``: its dimension), and their descriptions."""
+def _symmetry_candidates(kkt: KKT) -> tuple:
+    """The combinations of the symmetry generators (:func:`_generators`) that satisfy the linearised constraints:
+    (an orthonormal basis Q of the generators' span, the generators' coefficients ``back`` of Q, the combinations
+    as columns of coefficients of Q, the generators' names); no columns when none does (then no zero mode exists
+    and no factorisation is needed to say so)."""
     G, names = _generators(kkt)
     G = G / np.linalg.norm(G, axis=0)
     # an orthonormal basis of their span (on a circle the slide is a rotation about its centre)
@@ -894,9 +913,18 @@ def _zero_modes(kkt: KKT, coordinates, forms, size: int) -> tuple[np.ndarray, li
     R = np.column_stack([kkt.jacobian.matvec(Q[:, i]) for i in range(rank)])
     vals, vecs = np.linalg.eigh(R.T @ R)
     keep = [i for i in range(len(vals)) if _constraint_residual(kkt, Q @ vecs[:, i]) <= CONSTRAINT_TOL]
-    if not keep:
+    return Q, back, vecs[:, keep], names
+
+
+def _zero_modes(kkt: KKT, coordinates, forms, size: int, candidates: tuple | None = None
+                ) -> tuple[np.ndarray, list[dict]]:
+    """The symmetry directions with a vanishing second variation, as columns in the coordinates of a reduced
+    space (``coordinates``: w-vector → its coordinates on the constraints' null space; ``forms``: columns X →
+    (XᵀHX, XᵀMX); ``size``: its dimension), and their descriptions. ``candidates``: those of
+    :func:`_symmetry_candidates` when already found."""
+    Q, back, combos, names = _symmetry_candidates(kkt) if candidates is None else candidates
+    if not combos.shape[1]:
         return np.zeros((size, 0)), []
-    combos = vecs[:, keep]
     X = np.column_stack([coordinates(Q @ combos[:, i]) for i in range(combos.shape[1])])
     q, y = _generalised(*forms(X))
     modes, out = [], []
