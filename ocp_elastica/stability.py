@@ -731,7 +731,7 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
     dimension = space.size - space.n_rows + int(f.null)  # f.null: dependent constraint rows
     want = min(want, dimension - len(zero))
     if index and lowest is not None and lowest < -ZERO_TOL:  # far below the shift, as on the solution's mesh
-        start, converged = lowest, False
+        start, converged, vectors = lowest, False, None
     else:  # with negative eigenvalues, a few steps to locate them (the count says whether any lie below 0)
         vals, converged, vectors = _krylov(space, f, want, steps=16 if index == 0 else 4, start=first)
         start = vals[0]
@@ -743,7 +743,8 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
                 break
         else:
             raise inertia.SingularPivot("no shift below the smallest eigenvalue found")
-        vals, _, vectors = _krylov(space, f, want, start=first)
+        # started from the located eigenvectors (the mesh check's from the solution mesh's)
+        vals, _, vectors = _krylov(space, f, want, start=vectors if first is None else first)
     directions = None if vectors is None else (kkt.mesh, *space.local(vectors))
     if not verify:
         return {"index": index, "eigenvalues": vals[:want], "zero_modes": zero, "degenerate": None,
