@@ -70,10 +70,18 @@ def _t(a: np.ndarray) -> np.ndarray:
     return np.swapaxes(a, -1, -2)
 
 
-def _inverse(blocks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _inverse(blocks: np.ndarray, definite: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Inverses of the symmetric ``blocks`` and their numbers of negative eigenvalues (over the last axis
-    before the block)."""
-    e = np.linalg.eigvalsh(blocks)  # values only, and an LU inverse: 2/3 of the time of eigh's vectors
+    before the block). ``definite``: the blocks are positive definite, their inertia known: a Cholesky
+    factorisation (its squared diagonal, the pivots, none below PIVOT_TOL × the largest) checks it instead of the
+    eigenvalues, at a fraction of their cost."""
+    if definite:
+        try:
+            e = np.diagonal(np.linalg.cholesky(blocks), axis1=-2, axis2=-1) ** 2
+        except np.linalg.LinAlgError:
+            raise SingularPivot("a pivot block of the block elimination is not positive definite") from None
+    else:
+        e = np.linalg.eigvalsh(blocks)  # values only, and an LU inverse: 2/3 of the time of eigh's vectors
     scale = np.max(np.abs(e), axis=-1, keepdims=True)
     if np.any(np.abs(e) <= PIVOT_TOL * np.maximum(scale, 1e-300)):
         raise SingularPivot("a pivot block of the block elimination is singular")
@@ -102,10 +110,13 @@ class Factorisation:
     schur: tuple = field(repr=False)  # eigen-decomposition (values, vectors) of the final border block
 
 
-def factorise(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: float = 1e-12) -> Factorisation:
+def factorise(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: float = 1e-12,
+              definite: bool = False) -> Factorisation:
     """Factorise the matrix with diagonal blocks ``D`` [..., m, g, g], super-diagonal blocks ``E``
     [..., m−1, g, g], border columns ``F`` [..., m, g, nb] and border block ``G`` [..., nb, nb]. Raises
-    :class:`SingularPivot` when a pivot block is singular."""
+    :class:`SingularPivot` when a pivot block is singular. ``definite``: the block-tridiagonal part is positive
+    definite (so is every pivot block; e.g. a Gram matrix), which is checked by Cholesky factorisations instead
+    of the pivots' eigenvalues (a pivot that is not raises :class:`SingularPivot`)."""
     batch = np.broadcast_shapes(D.shape[:-3], E.shape[:-3], F.shape[:-3], G.shape[:-2])
     D = np.broadcast_to(D, batch + D.shape[-3:]).copy()
     E = np.broadcast_to(E, batch + E.shape[-3:]).copy()
@@ -115,7 +126,7 @@ def factorise(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: f
     levels = []
     while D.shape[-3]:
         m = D.shape[-3]
-        inv, neg = _inverse(D[..., 0::2, :, :])
+        inv, neg = _inverse(D[..., 0::2, :, :], definite)
         negative += neg
         ne, no = inv.shape[-3], m // 2
         nr = min(no, ne - 1)  # odd blocks with an even block after them

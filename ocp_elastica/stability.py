@@ -73,7 +73,8 @@ class Sparse:
 class KKT:
     """The energy-minimisation NLP at a solution (scaled variables: σ = s/L, γ̂ = γ/L, B̂ = B·L/ϱ_ref).
 
-    ``hessian``: the full symmetric Hessian of the Lagrangian f + λᵀg; ``jacobian``: the equality rows of ∂g/∂w;
+    ``hessian``: the full symmetric Hessian of the Lagrangian f + λᵀg (a position may repeat: its values sum);
+    ``jacobian``: the equality rows of ∂g/∂w;
     ``lam``: their multipliers; ``stationarity``: |∇f + Jᵀλ| / |∇f| (0 up to Ipopt's tolerance in minimize
     mode; the discretisation's consistency for a stationary solution). ``layout``, ``n_path``, ``tau``,
     ``mesh`` locate the blocks of w; ``length``, ``stiffness`` the scales; ``tangent`` the state rows of T."""
@@ -197,10 +198,7 @@ def _kkt(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n_g: int, grad:
     residual = grad + transposed.matvec(lam)
     lam_rows = lam[position]
     hr, hc, hv = hessian(np.concatenate([lam_rows, np.zeros(model.n_branch)]))
-    key, where = np.unique(hr * n_w + hc, return_inverse=True)
-    hv = np.bincount(where.ravel(), hv, minlength=len(key))
-    hr, hc = key // n_w, key % n_w
-    off = hr != hc
+    off = hr != hc  # repeated positions stay repeated: every use of the triplets sums them
     hess = Sparse(np.concatenate([hr, hc[off]]), np.concatenate([hc, hr[off]]), np.concatenate([hv, hv[off]]),
                   (n_w, n_w))
     return KKT(np.asarray(w, dtype=float).ravel(), lam_rows, hess, jacobian,
@@ -272,7 +270,7 @@ class _NormalEquations:
         Fc[:-1] -= Wt @ Fp[1:]
         G = G - np.sum(np.swapaxes(Fp, 1, 2) @ self.PF, axis=0)
         self.Q, self.Fp = Q, Fp
-        self.reduced = inertia.factorise(0.5 * (S + np.swapaxes(S, 1, 2)), C, Fc, 0.5 * (G + G.T))
+        self.reduced = inertia.factorise(0.5 * (S + np.swapaxes(S, 1, 2)), C, Fc, 0.5 * (G + G.T), definite=True)
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """(J Jᵀ)⁻¹ ``rhs`` (rows in interval order, the boundary rows last)."""
@@ -393,8 +391,8 @@ def _intervals(kkt: KKT) -> _Intervals:
     kr, lr = _local_columns(kkt, H.rows)
     kc, lc = _local_columns(kkt, H.cols)
     same = (kr == kc) & (kr < N)
-    hloc = np.zeros((N, n_loc, n_loc))
-    hloc[kr[same], lr[same], lc[same]] = H.values[same]
+    hloc = np.bincount((kr[same] * n_loc + lr[same]) * n_loc + lc[same], H.values[same],
+                       minlength=N * n_loc * n_loc).reshape(N, n_loc, n_loc)  # repeated positions summed
     x, wq = np.polynomial.legendre.leggauss(d + 1)
     basis = lagrange_basis(kkt.tau, 0.5 * (x + 1.0))
     m_ref = basis @ np.diag(0.5 * wq) @ basis.T
@@ -635,7 +633,7 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
             converged = previous is not None
             break
         MV = space.mv(V)
-        A, B = (np.block([[P, Q.T @ PV], [PV.T @ Q, V.T @ PV]]) for P, PV in ((A, space.hv(V)), (B, MV)))
+        A, B = (_bordered(P, Q.T @ PV, V.T @ PV) for P, PV in ((A, space.hv(V)), (B, MV)))
         Q = np.hstack([Q, V])
         vals = _ritz(A, B)
         if previous is not None and len(previous) >= want and len(vals) > want:
@@ -653,6 +651,14 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
     except np.linalg.LinAlgError:
         vectors = None
     return vals, converged, vectors
+
+
+def _bordered(P: np.ndarray, C: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """The symmetric matrix [[P, C], [Cᵀ, S]] (numpy's ``block`` costs more than the products at these sizes)."""
+    k = P.shape[0]
+    out = np.empty((k + S.shape[0],) * 2)
+    out[:k, :k], out[:k, k:], out[k:, :k], out[k:, k:] = P, C, C.T, S
+    return out
 
 
 def _pseudo_random(rows: int, cols: int) -> np.ndarray:
