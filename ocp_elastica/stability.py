@@ -755,6 +755,11 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
     if not verify:
         return {"index": index, "eigenvalues": vals[:want], "zero_modes": zero, "degenerate": None,
                 "dimension": dimension, "method": "inertia", "directions": directions}
+    if near is not None and want <= index == int(np.sum(vals < -ZERO_TOL)):
+        # every wanted eigenvalue lies below −ε, where the index was counted, and as many Ritz values (each above
+        # its eigenvalue) as the count: none was missed, and the ±ε counts gave ``degenerate``
+        return {"index": index, "eigenvalues": vals[:want], "zero_modes": zero, "degenerate": near,
+                "dimension": dimension, "method": "inertia", "directions": directions}
     gaps = np.nonzero(np.diff(vals) > 1e-6 * np.maximum(np.abs(vals[1:]), 1.0))[0]
     gaps = gaps[gaps >= want - 1]
     cut = 0.5 * (vals[gaps[0]] + vals[gaps[0] + 1]) if len(gaps) else None
