@@ -199,11 +199,13 @@ def test_point_derivatives_equal_casadi_ad_of_the_transcribed_nlp(name, minimize
     assert np.allclose(full, hess, rtol=0, atol=1e-10 * np.abs(hess).max())
 
 
-@pytest.mark.parametrize("name", ["pinned_pinned", "figure_eight", "rod3d_twisted_ends"])
+@pytest.mark.parametrize("name", ["pinned_pinned", "figure_eight", "rod3d_twisted_ends", "paper_planar_3fold_k2"])
 def test_inertia_count_equals_the_dense_reduced_hessian(name):
     # the sparse path (inertia of the block-tridiagonal KKT matrix, shift-and-invert eigenvalues) against the dense
     # reduction Zᵀ H Z / Zᵀ M Z (every eigenvalue): same index, zero modes, dimension; eigenvalues to 1e-8 relative
-    # (both are exact linear algebra on the same matrices: rounding, and the Krylov iteration stopped at 1e-10)
+    # (both are exact linear algebra on the same matrices: rounding, and the Krylov iteration stopped at 1e-10).
+    # pinned–pinned: no symmetry candidate; figure-eight, twisted rod: a zero mode (the ±ε counts differ, the
+    # search runs); the 3-fold k = 2 curve: a candidate (slide with rotation) whose ±ε counts agree, no search
     from ocp_elastica import stability
 
     solver = oe.Solver(problem(name))
@@ -215,6 +217,28 @@ def test_inertia_count_equals_the_dense_reduced_hessian(name):
         assert sparse[key] == dense[key]
     assert len(sparse["zero_modes"]) == len(dense["zero_modes"])
     assert np.allclose(sparse["eigenvalues"], dense["eigenvalues"], rtol=1e-8, atol=0)
+
+
+def test_a_missed_negative_eigenvalue_is_refused(monkeypatch):
+    # with index ≥ the eigenvalues wanted (the 3-D saddle: 5 ≥ 3) the count at −ε verifies them only when as many
+    # Ritz values lie below −ε: a Krylov run that misses the lowest eigenvalue (planted: its smallest Ritz value
+    # dropped) must be refused (SingularPivot, on which `analyse` falls back to the dense reduction)
+    from ocp_elastica import inertia, stability
+
+    solver = oe.Solver(problem("paper_3d_right_stationary"))
+    solver.solve()
+    kkt = solver.kkt()
+    good = stability._sparse_analysis(kkt, want=3)
+    assert good["index"] == 5 and good["degenerate"] == 0 and len(good["eigenvalues"]) == 3
+    krylov = stability._krylov
+
+    def missing(*args, **kwargs):
+        vals, converged, vectors = krylov(*args, **kwargs)
+        return vals[1:], converged, vectors
+
+    monkeypatch.setattr(stability, "_krylov", missing)
+    with pytest.raises(inertia.SingularPivot):
+        stability._sparse_analysis(kkt, want=3)
 
 
 def test_inertia_count_of_saddles_equals_the_dense_count():
@@ -292,6 +316,26 @@ def test_block_elimination_inertia_and_solve_against_numpy():
         b = rng.standard_normal((m * g + nb, 2))
         x, xb = inertia.solve(one, b[:m * g].reshape(m, g, 2), b[m * g:])
         assert np.allclose(np.concatenate([x.reshape(-1, 2), xb]), np.linalg.solve(K, b), rtol=1e-8, atol=1e-10)
+        for i in (0, 2):  # one matrix of the batch, unbatched: its own solve
+            x, xb = inertia.solve(inertia.part(f, i), b[:m * g].reshape(m, g, 2), b[m * g:])
+            assert np.allclose(np.concatenate([x.reshape(-1, 2), xb]), np.linalg.solve(Ks[i], b), rtol=1e-8,
+                               atol=1e-10)
+        # positive definite (a Gram matrix, as the least squares' normal equations): the Cholesky-checked pivots
+        # solve as the eigenvalue-checked ones, none negative; an indefinite one is refused
+        A = rng.standard_normal((m * g + nb, m * g + nb + 2))
+        P = np.zeros_like(K)
+        P[:, :] = np.where(K != 0, 1.0, 0.0) * (A @ A.T)  # its block pattern, definite after adding the diagonal
+        P += np.diag(np.abs(P).sum(axis=1))
+        blocks = [P[i * g:(i + 1) * g, i * g:(i + 1) * g] for i in range(m)]
+        upper = [P[i * g:(i + 1) * g, (i + 1) * g:(i + 2) * g] for i in range(m - 1)]
+        border = [P[i * g:(i + 1) * g, m * g:] for i in range(m)]
+        args = (np.array(blocks), np.array(upper).reshape(m - 1, g, g), np.array(border), P[m * g:, m * g:])
+        pd = inertia.factorise(*args, definite=True)
+        assert int(pd.negative) == 0
+        x, xb = inertia.solve(pd, b[:m * g].reshape(m, g, 2), b[m * g:])
+        assert np.allclose(np.concatenate([x.reshape(-1, 2), xb]), np.linalg.solve(P, b), rtol=1e-8, atol=1e-10)
+        with pytest.raises(inertia.SingularPivot):
+            inertia.factorise(D, E, F, G, definite=True)
 
 
 def test_mesh_check_flags_a_too_coarse_mesh():
