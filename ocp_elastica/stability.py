@@ -722,11 +722,13 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
     candidates = _symmetry_candidates(kkt) if symmetries else None
     f = None
     if candidates is not None and candidates[2].shape[1]:
-        # the counts at ±ε in one batched factorisation: equal, no eigenvalue lies within ZERO_TOL of 0, so there
-        # is no zero mode to seek (and none is degenerate)
-        pair = space.shifted(np.array([-ZERO_TOL, ZERO_TOL]), modes)
-        counts = space.below(pair, modes)
-        if counts[0] == counts[1]:
+        counts = None
+        if _unlikely_zero(space, candidates):
+            # the counts at ±ε in one batched factorisation: equal, no eigenvalue lies within ZERO_TOL of 0, so
+            # there is no zero mode to seek (and none is degenerate)
+            pair = space.shifted(np.array([-ZERO_TOL, ZERO_TOL]), modes)
+            counts = space.below(pair, modes)
+        if counts is not None and counts[0] == counts[1]:
             f, near = inertia.part(pair, 0), 0
         else:
             modes, zero = _zero_modes(kkt, space.coordinates, space.forms, space.size, candidates)
@@ -926,6 +928,30 @@ def _symmetry_candidates(kkt: KKT) -> tuple:
     vals, vecs = np.linalg.eigh(R.T @ R)
     keep = [i for i in range(len(vals)) if _constraint_residual(kkt, Q @ vecs[:, i]) <= CONSTRAINT_TOL]
     return Q, back, vecs[:, keep], names
+
+
+LIKELY_ZERO = 10 * ZERO_TOL  # the unprojected candidates' smallest |Rayleigh quotient| below this: search first
+
+
+def _unlikely_zero(space: "_Banded", candidates: tuple) -> bool:
+    """Whether no combination of the symmetry ``candidates`` (:func:`_symmetry_candidates`) is likely a zero mode:
+    the smallest |Rayleigh quotient| of the pencil (H, M) on their span, as w-vectors (not moved onto the
+    constraints, so only an estimate) is above LIKELY_ZERO. It only chooses the order of the exact steps: the
+    counts at ±ε first (no search when they agree), or the search first (where a symmetry likely is one)."""
+    kkt = space.kkt
+    Q, _, combos, _ = candidates
+    X = Q @ combos
+    nx, nu, N, d = kkt.layout.nx, kkt.layout.nu, kkt.layout.N, kkt.layout.d
+    c_u = nx * kkt.layout.n_nodes + nx
+    y = np.concatenate([X[:nx * (d + 1) * N].reshape(N, nx * (d + 1), -1),
+                        X[c_u:c_u + N * d * nu].reshape(N, nu * d, -1)], axis=1)  # interval k's local columns
+    mass = np.einsum("kip,kij,kjq->pq", y, space.iv.mass, y)
+    hess = X.T @ np.column_stack([kkt.hessian.matvec(X[:, i]) for i in range(X.shape[1])])
+    try:
+        q = _generalised(hess, mass)[0]
+    except np.linalg.LinAlgError:  # a combination without a tangent variation: no estimate
+        return False
+    return bool(np.min(np.abs(q)) > LIKELY_ZERO)
 
 
 def _zero_modes(kkt: KKT, coordinates, forms, size: int, candidates: tuple | None = None

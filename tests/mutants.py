@@ -198,9 +198,13 @@ MUTANTS = [
       "inertia.py", "                    found.append((get, put))\n                    break\n",
       "                    return ((get, put),)\n", "tests/test_stability.py::test_one_blas_thread_holds_numpys_openblas"),
     m("zero-modes-skipped-unequal", "no zero-mode search whenever the count at +ε is not below the one at −ε "
-      "(instead of only when they agree)", "stability.py", "        if counts[0] == counts[1]:\n",
-      "        if counts[0] <= counts[1]:\n",
-      "tests/test_stability.py::test_figure_eight_slide_is_a_zero_mode_not_an_instability"),
+      "(instead of only when they agree)", "stability.py", "        if counts is not None and counts[0] == counts[1]:\n",
+      "        if counts is not None and counts[0] <= counts[1]:\n",
+      "tests/test_stability.py::test_zero_modes_found_whichever_step_comes_first"),
+    m("likely-zero-inverted", "the counts at ±ε taken first where a symmetry is likely a zero mode, the search first "
+      "elsewhere", "stability.py", "return bool(np.min(np.abs(q)) > LIKELY_ZERO)",
+      "return bool(np.min(np.abs(q)) <= LIKELY_ZERO)",
+      "tests/test_stability.py::test_zero_modes_found_whichever_step_comes_first"),
     m("negative-verify-unchecked", "the count at −ε taken as the verification of the wanted negative eigenvalues "
       "without checking that as many Ritz values lie below it", "stability.py",
       "    if near is not None and want <= index == int(np.sum(vals < -ZERO_TOL)):",

@@ -204,8 +204,9 @@ def test_inertia_count_equals_the_dense_reduced_hessian(name):
     # the sparse path (inertia of the block-tridiagonal KKT matrix, shift-and-invert eigenvalues) against the dense
     # reduction Zᵀ H Z / Zᵀ M Z (every eigenvalue): same index, zero modes, dimension; eigenvalues to 1e-8 relative
     # (both are exact linear algebra on the same matrices: rounding, and the Krylov iteration stopped at 1e-10).
-    # pinned–pinned: no symmetry candidate; figure-eight, twisted rod: a zero mode (the ±ε counts differ, the
-    # search runs); the 3-fold k = 2 curve: a candidate (slide with rotation) whose ±ε counts agree, no search
+    # pinned–pinned: no symmetry candidate; figure-eight, twisted rod: a zero mode (likely one: searched first);
+    # the 3-fold k = 2 curve: a candidate (slide with rotation), unlikely a zero mode, whose ±ε counts agree: no
+    # search
     from ocp_elastica import stability
 
     solver = oe.Solver(problem(name))
@@ -217,6 +218,31 @@ def test_inertia_count_equals_the_dense_reduced_hessian(name):
         assert sparse[key] == dense[key]
     assert len(sparse["zero_modes"]) == len(dense["zero_modes"])
     assert np.allclose(sparse["eigenvalues"], dense["eigenvalues"], rtol=1e-8, atol=0)
+
+
+def test_zero_modes_found_whichever_step_comes_first(monkeypatch):
+    # the unprojected Rayleigh quotients of the symmetry candidates only order the exact steps: the figure-eight's
+    # slide is likely a zero mode (searched first), the 3-fold k = 2 curve's slide with rotation is not (counts at
+    # ±ε first); forced to take the counts first, the figure-eight's differ, the search runs and finds the same
+    # zero mode, index, degeneracy and eigenvalues (the same linear algebra: to rounding, 1e-10)
+    from ocp_elastica import stability
+
+    def kkt_of(name):
+        solver = oe.Solver(problem(name))
+        solver.solve()
+        return solver.kkt()
+
+    other = kkt_of("paper_planar_3fold_k2")
+    assert stability._unlikely_zero(stability._Banded(other), stability._symmetry_candidates(other))
+    kkt = kkt_of("figure_eight")
+    assert not stability._unlikely_zero(stability._Banded(kkt), stability._symmetry_candidates(kkt))
+    first = stability._sparse_analysis(kkt)
+    monkeypatch.setattr(stability, "_unlikely_zero", lambda *args: True)
+    counted = stability._sparse_analysis(kkt)
+    assert len(first["zero_modes"]) == len(counted["zero_modes"]) == 1
+    for key in ("index", "degenerate", "dimension"):
+        assert first[key] == counted[key]
+    assert np.allclose(first["eigenvalues"], counted["eigenvalues"], rtol=1e-10, atol=0)
 
 
 def test_a_missed_negative_eigenvalue_is_refused(monkeypatch):
