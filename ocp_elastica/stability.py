@@ -73,7 +73,8 @@ class Sparse:
 class KKT:
     """The energy-minimisation NLP at a solution (scaled variables: σ = s/L, γ̂ = γ/L, B̂ = B·L/ϱ_ref).
 
-    ``hessian``: the full symmetric Hessian of the Lagrangian f + λᵀg; ``jacobian``: the equality rows of ∂g/∂w;
+    ``hessian``: the full symmetric Hessian of the Lagrangian f + λᵀg (a position may repeat: its values sum);
+    ``jacobian``: the equality rows of ∂g/∂w;
     ``lam``: their multipliers; ``stationarity``: |∇f + Jᵀλ| / |∇f| (0 up to Ipopt's tolerance in minimize
     mode; the discretisation's consistency for a stationary solution). ``layout``, ``n_path``, ``tau``,
     ``mesh`` locate the blocks of w; ``length``, ``stiffness`` the scales; ``tangent`` the state rows of T."""
@@ -197,10 +198,7 @@ def _kkt(rows: np.ndarray, cols: np.ndarray, values: np.ndarray, n_g: int, grad:
     residual = grad + transposed.matvec(lam)
     lam_rows = lam[position]
     hr, hc, hv = hessian(np.concatenate([lam_rows, np.zeros(model.n_branch)]))
-    key, where = np.unique(hr * n_w + hc, return_inverse=True)
-    hv = np.bincount(where.ravel(), hv, minlength=len(key))
-    hr, hc = key // n_w, key % n_w
-    off = hr != hc
+    off = hr != hc  # repeated positions stay repeated: every use of the triplets sums them
     hess = Sparse(np.concatenate([hr, hc[off]]), np.concatenate([hc, hr[off]]), np.concatenate([hv, hv[off]]),
                   (n_w, n_w))
     return KKT(np.asarray(w, dtype=float).ravel(), lam_rows, hess, jacobian,
@@ -272,7 +270,7 @@ class _NormalEquations:
         Fc[:-1] -= Wt @ Fp[1:]
         G = G - np.sum(np.swapaxes(Fp, 1, 2) @ self.PF, axis=0)
         self.Q, self.Fp = Q, Fp
-        self.reduced = inertia.factorise(0.5 * (S + np.swapaxes(S, 1, 2)), C, Fc, 0.5 * (G + G.T))
+        self.reduced = inertia.factorise(0.5 * (S + np.swapaxes(S, 1, 2)), C, Fc, 0.5 * (G + G.T), definite=True)
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """(J Jᵀ)⁻¹ ``rhs`` (rows in interval order, the boundary rows last)."""
@@ -393,8 +391,8 @@ def _intervals(kkt: KKT) -> _Intervals:
     kr, lr = _local_columns(kkt, H.rows)
     kc, lc = _local_columns(kkt, H.cols)
     same = (kr == kc) & (kr < N)
-    hloc = np.zeros((N, n_loc, n_loc))
-    hloc[kr[same], lr[same], lc[same]] = H.values[same]
+    hloc = np.bincount((kr[same] * n_loc + lr[same]) * n_loc + lc[same], H.values[same],
+                       minlength=N * n_loc * n_loc).reshape(N, n_loc, n_loc)  # repeated positions summed
     x, wq = np.polynomial.legendre.leggauss(d + 1)
     basis = lagrange_basis(kkt.tau, 0.5 * (x + 1.0))
     m_ref = basis @ np.diag(0.5 * wq) @ basis.T
@@ -635,7 +633,7 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
             converged = previous is not None
             break
         MV = space.mv(V)
-        A, B = (np.block([[P, Q.T @ PV], [PV.T @ Q, V.T @ PV]]) for P, PV in ((A, space.hv(V)), (B, MV)))
+        A, B = (_bordered(P, Q.T @ PV, V.T @ PV) for P, PV in ((A, space.hv(V)), (B, MV)))
         Q = np.hstack([Q, V])
         vals = _ritz(A, B)
         if previous is not None and len(previous) >= want and len(vals) > want:
@@ -653,6 +651,14 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
     except np.linalg.LinAlgError:
         vectors = None
     return vals, converged, vectors
+
+
+def _bordered(P: np.ndarray, C: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """The symmetric matrix [[P, C], [Cᵀ, S]] (numpy's ``block`` costs more than the products at these sizes)."""
+    k = P.shape[0]
+    out = np.empty((k + S.shape[0],) * 2)
+    out[:k, :k], out[:k, k:], out[k:, :k], out[k:, k:] = P, C, C.T, S
+    return out
 
 
 def _pseudo_random(rows: int, cols: int) -> np.ndarray:
@@ -712,15 +718,28 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
     local columns, x(1)), or None."""
     space = _Banded(kkt)
     first = _prolonged(space, start)
-    modes, zero = (_zero_modes(kkt, space.coordinates, space.forms, space.size) if symmetries
-                   else (np.zeros((space.size, 0)), []))
+    modes, zero, near = np.zeros((space.size, 0)), [], None
+    candidates = _symmetry_candidates(kkt) if symmetries else None
+    f = None
+    if candidates is not None and candidates[2].shape[1]:
+        counts = None
+        if _unlikely_zero(space, candidates):
+            # the counts at ±ε in one batched factorisation: equal, no eigenvalue lies within ZERO_TOL of 0, so
+            # there is no zero mode to seek (and none is degenerate)
+            pair = space.shifted(np.array([-ZERO_TOL, ZERO_TOL]), modes)
+            counts = space.below(pair, modes)
+        if counts is not None and counts[0] == counts[1]:
+            f, near = inertia.part(pair, 0), 0
+        else:
+            modes, zero = _zero_modes(kkt, space.coordinates, space.forms, space.size, candidates)
     rows = space.mv(modes)
-    f = space.shifted(-ZERO_TOL, rows)
+    if f is None:
+        f = space.shifted(-ZERO_TOL, rows)
     index = int(space.below(f, rows))
     dimension = space.size - space.n_rows + int(f.null)  # f.null: dependent constraint rows
     want = min(want, dimension - len(zero))
     if index and lowest is not None and lowest < -ZERO_TOL:  # far below the shift, as on the solution's mesh
-        start, converged = lowest, False
+        start, converged, vectors = lowest, False, None
     else:  # with negative eigenvalues, a few steps to locate them (the count says whether any lie below 0)
         vals, converged, vectors = _krylov(space, f, want, steps=16 if index == 0 else 4, start=first)
         start = vals[0]
@@ -732,20 +751,33 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
                 break
         else:
             raise inertia.SingularPivot("no shift below the smallest eigenvalue found")
-        vals, _, vectors = _krylov(space, f, want, start=first)
+        # started from the located eigenvectors (the mesh check's from the solution mesh's)
+        vals, _, vectors = _krylov(space, f, want, start=vectors if first is None else first)
     directions = None if vectors is None else (kkt.mesh, *space.local(vectors))
     if not verify:
         return {"index": index, "eigenvalues": vals[:want], "zero_modes": zero, "degenerate": None,
                 "dimension": dimension, "method": "inertia", "directions": directions}
+    if near is not None and want <= index == int(np.sum(vals < -ZERO_TOL)):
+        # every wanted eigenvalue lies below −ε, where the index was counted, and as many Ritz values (each above
+        # its eigenvalue) as the count: none was missed, and the ±ε counts gave ``degenerate``
+        return {"index": index, "eigenvalues": vals[:want], "zero_modes": zero, "degenerate": near,
+                "dimension": dimension, "method": "inertia", "directions": directions}
     gaps = np.nonzero(np.diff(vals) > 1e-6 * np.maximum(np.abs(vals[1:]), 1.0))[0]
     gaps = gaps[gaps >= want - 1]
     cut = 0.5 * (vals[gaps[0]] + vals[gaps[0] + 1]) if len(gaps) else None
-    points = [cut] if cut is not None and cut > ZERO_TOL else [ZERO_TOL] + ([cut] if cut is not None else [])
-    counts = space.below(space.shifted(np.array(points), rows), rows)
+    if near is not None:  # the counts at ±ε were taken: only the one at the cut is left
+        points = [cut] if cut is not None else []
+    else:
+        points = [cut] if cut is not None and cut > ZERO_TOL else [ZERO_TOL] + ([cut] if cut is not None else [])
+    counts = space.below(space.shifted(np.array(points), rows), rows) if points else np.zeros(0, dtype=int)
     if cut is not None and int(counts[-1]) != gaps[0] + 1:
         raise inertia.SingularPivot("the Krylov eigenvalues missed one (inertia count)")
-    degenerate = (int(np.sum(np.abs(vals[:gaps[0] + 1]) <= ZERO_TOL)) if points[0] == cut
-                  else int(counts[0]) - index)
+    if near is not None:
+        degenerate = near
+    elif points[0] == cut:
+        degenerate = int(np.sum(np.abs(vals[:gaps[0] + 1]) <= ZERO_TOL))
+    else:
+        degenerate = int(counts[0]) - index
     return {"index": index, "eigenvalues": vals[:want], "zero_modes": zero, "degenerate": degenerate,
             "dimension": dimension, "method": "inertia", "directions": directions}
 
@@ -880,10 +912,11 @@ def _generators(kkt: KKT) -> tuple[np.ndarray, list[str]]:
     return np.column_stack(cols), names
 
 
-def _zero_modes(kkt: KKT, coordinates, forms, size: int) -> tuple[np.ndarray, list[dict]]:
-    """The symmetry directions with a vanishing second variation, as columns in the coordinates of a reduced
-    space (``coordinates``: w-vector → its coordinates on the constraints' null space; ``forms``: columns X →
-    (XᵀHX, XᵀMX); ``size``: its dimension), and their descriptions."""
+def _symmetry_candidates(kkt: KKT) -> tuple:
+    """The combinations of the symmetry generators (:func:`_generators`) that satisfy the linearised constraints:
+    (an orthonormal basis Q of the generators' span, the generators' coefficients ``back`` of Q, the combinations
+    as columns of coefficients of Q, the generators' names); no columns when none does (then no zero mode exists
+    and no factorisation is needed to say so)."""
     G, names = _generators(kkt)
     G = G / np.linalg.norm(G, axis=0)
     # an orthonormal basis of their span (on a circle the slide is a rotation about its centre)
@@ -894,9 +927,42 @@ def _zero_modes(kkt: KKT, coordinates, forms, size: int) -> tuple[np.ndarray, li
     R = np.column_stack([kkt.jacobian.matvec(Q[:, i]) for i in range(rank)])
     vals, vecs = np.linalg.eigh(R.T @ R)
     keep = [i for i in range(len(vals)) if _constraint_residual(kkt, Q @ vecs[:, i]) <= CONSTRAINT_TOL]
-    if not keep:
+    return Q, back, vecs[:, keep], names
+
+
+LIKELY_ZERO = 10 * ZERO_TOL  # the unprojected candidates' smallest |Rayleigh quotient| below this: search first
+
+
+def _unlikely_zero(space: "_Banded", candidates: tuple) -> bool:
+    """Whether no combination of the symmetry ``candidates`` (:func:`_symmetry_candidates`) is likely a zero mode:
+    the smallest |Rayleigh quotient| of the pencil (H, M) on their span, as w-vectors (not moved onto the
+    constraints, so only an estimate) is above LIKELY_ZERO. It only chooses the order of the exact steps: the
+    counts at ±ε first (no search when they agree), or the search first (where a symmetry likely is one)."""
+    kkt = space.kkt
+    Q, _, combos, _ = candidates
+    X = Q @ combos
+    nx, nu, N, d = kkt.layout.nx, kkt.layout.nu, kkt.layout.N, kkt.layout.d
+    c_u = nx * kkt.layout.n_nodes + nx
+    y = np.concatenate([X[:nx * (d + 1) * N].reshape(N, nx * (d + 1), -1),
+                        X[c_u:c_u + N * d * nu].reshape(N, nu * d, -1)], axis=1)  # interval k's local columns
+    mass = np.einsum("kip,kij,kjq->pq", y, space.iv.mass, y)
+    hess = X.T @ np.column_stack([kkt.hessian.matvec(X[:, i]) for i in range(X.shape[1])])
+    try:
+        q = _generalised(hess, mass)[0]
+    except np.linalg.LinAlgError:  # a combination without a tangent variation: no estimate
+        return False
+    return bool(np.min(np.abs(q)) > LIKELY_ZERO)
+
+
+def _zero_modes(kkt: KKT, coordinates, forms, size: int, candidates: tuple | None = None
+                ) -> tuple[np.ndarray, list[dict]]:
+    """The symmetry directions with a vanishing second variation, as columns in the coordinates of a reduced
+    space (``coordinates``: w-vector → its coordinates on the constraints' null space; ``forms``: columns X →
+    (XᵀHX, XᵀMX); ``size``: its dimension), and their descriptions. ``candidates``: those of
+    :func:`_symmetry_candidates` when already found."""
+    Q, back, combos, names = _symmetry_candidates(kkt) if candidates is None else candidates
+    if not combos.shape[1]:
         return np.zeros((size, 0)), []
-    combos = vecs[:, keep]
     X = np.column_stack([coordinates(Q @ combos[:, i]) for i in range(combos.shape[1])])
     q, y = _generalised(*forms(X))
     modes, out = [], []
