@@ -16,7 +16,8 @@ gauge rows. The KKT matrix in these coordinates is block tridiagonal with a bord
 multipliers): its inertia, by block cyclic reduction (:mod:`ocp_elastica.inertia`), gives the number of
 eigenvalues of the pencil (Zᵀ H Z, Zᵀ M Z) below any shift σ (the KKT matrix of H − σM), so the index is a
 count at σ = −ZERO_TOL, in O(N) work. The smallest eigenvalues come from shift-and-invert block Krylov and
-Rayleigh–Ritz, checked by an inertia count (the count at −ε itself where the index covers every wanted one). Directions are normalised to (1/L)∫₀ᴸ |δT|² ds = 1, so the
+Rayleigh–Ritz, checked by an inertia count (the count at −ε itself where the index covers every wanted one).
+Directions are normalised to (1/L)∫₀ᴸ |δT|² ds = 1, so the
 eigenvalues are second variations δ²B in energy units. Continuous symmetries that the gauges leave free (the
 start point sliding along a closed curve of constant ϱ, a rotation about an axis the end conditions leave
 free) are found among the generators of rigid motions and of the shift s → s + ε: a combination that satisfies
