@@ -158,12 +158,28 @@ def chained(edges: np.ndarray, starts: np.ndarray, fractions: np.ndarray, rhs: C
     return np.stack(values, axis=2), np.stack(slopes, axis=2)
 
 
+@lru_cache(maxsize=None)
+def _state_step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: int) -> ca.Function:
+    """The :func:`_step_function` of :data:`DENSE_STEPS` with its first two outputs only (x(σ0 + H), x'(σ0 + H)):
+    its graph inlined into a new SX Function of those outputs, which keeps only the operations they need (no
+    energy quadratures, no extrapolation correction: 1827 instead of 2847 instructions in 3-D), the same
+    floating-point operations on them, so the same bits, at ≈ 0.65 of the time; built from the step Function in
+    ≈ 1 ms (a Function of the states alone from the equations again: ≈ 5 ms)."""
+    full = _step_function(rhs, nx, nk, kind, n_params, DENSE_STEPS)
+    inputs = full.sx_in()
+    return ca.Function("gbs_state_step", inputs, full.call(inputs)[:2])
+
+
 def advanced(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, constants: np.ndarray,
              profile: Profile, length: float, stiffness_scale: float) -> tuple[np.ndarray, np.ndarray]:
     """(the states, their σ-derivatives) (nx × n) one order-8 step (:data:`DENSE_STEPS`) from the states ``x``
-    (nx × n) at ``left`` over ``H`` (n each): a step of :func:`chained` (other arguments as :func:`reconstruct`)."""
-    x, dx, _, _ = _steps(x, left, H, rhs, constants, profile, length, stiffness_scale, 1, DENSE_STEPS)
-    return x, dx
+    (nx × n) at ``left`` over ``H`` (n each): a step of :func:`chained` (other arguments as :func:`reconstruct`),
+    by :func:`_state_step_function` (the step of :func:`_steps` without what only the estimate reads)."""
+    constants = np.asarray(constants, dtype=float)
+    F, q = _mapped_inputs(lambda *key: _state_step_function(rhs, *key), left, H, x.shape[0], constants, profile,
+                          length, stiffness_scale)
+    res = batch(F, len(left), (3,))(x.T, left, H, constants, q.T)
+    return res[0].T, res[1].T
 
 
 def _steps(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
