@@ -137,25 +137,45 @@ def reconstruct(edges: np.ndarray, starts: np.ndarray, sigma: np.ndarray, rhs: C
 
 def chained(edges: np.ndarray, starts: np.ndarray, fractions: np.ndarray, rhs: Callable, constants: np.ndarray,
             profile: Profile, length: float, stiffness_scale: float) -> tuple[np.ndarray, np.ndarray]:
-    """The Euler–Lagrange states and their σ-derivatives (each nx × N × m) at σ_k + t_j h_k on every interval k
-    of the mesh ``edges`` for the local coordinates ``fractions`` 0 = t_0 < t_1 < … < t_{m−1} ≤ 1: t_0 is the
-    interval's start state (``starts``, nx × N), each next point one step of order 8 (:data:`DENSE_STEPS`) from
-    the previous one, all intervals at once (other arguments as :func:`reconstruct`). On the certificate grid
-    (t_j = j/(d + 1)) the steps are h/(d + 1) long: a tenth of the operations of an order-12 step over h
-    from the edge per point, and more accurate on a curve that bends fast across an interval (measured on
-    paper_3d_right_stationary, 48 × 8: 2e-11 against 1.8e-9, tests/test_field_accuracy.py)."""
+    """The Euler–Lagrange states and their σ-derivatives (each nx × N × (m + 1)) at σ_k + t_j h_k on every interval
+    k of the mesh ``edges`` for the local coordinates ``fractions`` 0 = t_0 < t_1 < … < t_{m−1} < 1 and t_m = 1 (the
+    right edge): t_0 is the interval's start state (``starts``, nx × N), each next point one step of order 8
+    (:data:`DENSE_STEPS`) from the previous one, all intervals and steps in one mapped evaluation
+    (:func:`_chain_function`; other arguments as :func:`reconstruct`). On the certificate grid (t_j = j/(d + 1))
+    the steps are h/(d + 1) long: a tenth of the operations of an order-12 step over h from the edge per point,
+    and more accurate on a curve that bends fast across an interval (measured on paper_3d_right_stationary,
+    48 × 8: 2e-11 against 1.8e-9, tests/test_field_accuracy.py)."""
     edges, fractions = np.asarray(edges, dtype=float), np.asarray(fractions, dtype=float)
     left, h = edges[:-1], np.diff(edges)
     nx, N = starts.shape
+    m = len(fractions)
+    through = np.append(fractions, 1.0)
+    lefts, H = left[:, None] + through[None, :-1] * h[:, None], np.diff(through)[None, :] * h[:, None]  # N × m
+    constants = np.asarray(constants, dtype=float)
+    F, q = _mapped_inputs(lambda *key: _chain_function(rhs, *key, m), lefts.ravel(), H.ravel(), nx, constants,
+                          profile, length, stiffness_scale)
+    q = q.reshape(-1, N, m).transpose(1, 2, 0).reshape(N, -1)  # a point's (· × m), column by column
     rho = profile.evaluate(length * left)[0] / stiffness_scale
-    slope = batch(_rhs_function(rhs, nx, len(constants), False), N, (2,))(starts.T, rho, constants)[0].T
-    values, slopes = [starts], [slope]
-    for j in range(1, len(fractions)):
-        x, dx = advanced(values[-1], left + fractions[j - 1] * h, (fractions[j] - fractions[j - 1]) * h, rhs,
-                         constants, profile, length, stiffness_scale)
+    values, slopes = batch(F, N, (4,))(starts.T, rho, lefts, H, constants, q)
+    return tuple(v.reshape(N, m + 1, nx).transpose(2, 0, 1) for v in (values, slopes))
+
+
+@lru_cache(maxsize=None)
+def _chain_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_params: int, steps: int) -> ca.Function:
+    """One interval's chain of :func:`chained` as an MX Function of (x0, ϱ̂0, the steps' starts σ (steps), their
+    lengths (steps), k, q (· × steps), a column per step as :func:`_mapped_inputs` gives it for one step): the
+    slope f(x0, ϱ̂0, k) and ``steps`` calls of :func:`_state_step_function`, each from the state the previous one
+    reached; outputs the states and their σ-derivatives (nx × (steps + 1), column 0 at x0). Calls of the same SX
+    Functions as the steps one at a time, so the same bits, with no Python between the steps."""
+    step, slope = _state_step_function(rhs, nx, nk, kind, n_params), _rhs_function(rhs, nx, nk, False)
+    x0, rho0, k = ca.MX.sym("x0", nx), ca.MX.sym("rho0"), ca.MX.sym("k", nk)
+    lefts, H, q = ca.MX.sym("lefts", steps), ca.MX.sym("H", steps), ca.MX.sym("q", step.numel_in(4), steps)
+    values, slopes = [x0], [slope(x0, rho0, k)]
+    for j in range(steps):
+        x, dx = step(values[-1], lefts[j], H[j], k, q[:, j])
         values.append(x)
         slopes.append(dx)
-    return np.stack(values, axis=2), np.stack(slopes, axis=2)
+    return ca.Function("gbs_chain", [x0, rho0, lefts, H, k, q], [ca.horzcat(*values), ca.horzcat(*slopes)])
 
 
 @lru_cache(maxsize=None)
@@ -164,22 +184,10 @@ def _state_step_function(rhs: Callable, nx: int, nk: int, kind: str | None, n_pa
     its graph inlined into a new SX Function of those outputs, which keeps only the operations they need (no
     energy quadratures, no extrapolation correction: 1827 instead of 2847 instructions in 3-D), the same
     floating-point operations on them, so the same bits, at ≈ 0.65 of the time; built from the step Function in
-    ≈ 1 ms (a Function of the states alone from the equations again: ≈ 5 ms)."""
+    ≈ 1 ms (a Function of the states alone from the equations again: ≈ 5 ms). The steps of :func:`chained`."""
     full = _step_function(rhs, nx, nk, kind, n_params, DENSE_STEPS)
     inputs = full.sx_in()
     return ca.Function("gbs_state_step", inputs, full.call(inputs)[:2])
-
-
-def advanced(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, constants: np.ndarray,
-             profile: Profile, length: float, stiffness_scale: float) -> tuple[np.ndarray, np.ndarray]:
-    """(the states, their σ-derivatives) (nx × n) one order-8 step (:data:`DENSE_STEPS`) from the states ``x``
-    (nx × n) at ``left`` over ``H`` (n each): a step of :func:`chained` (other arguments as :func:`reconstruct`),
-    by :func:`_state_step_function` (the step of :func:`_steps` without what only the estimate reads)."""
-    constants = np.asarray(constants, dtype=float)
-    F, q = _mapped_inputs(lambda *key: _state_step_function(rhs, *key), left, H, x.shape[0], constants, profile,
-                          length, stiffness_scale)
-    res = batch(F, len(left), (3,))(x.T, left, H, constants, q.T)
-    return res[0].T, res[1].T
 
 
 def _steps(x: np.ndarray, left: np.ndarray, H: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,

@@ -17,7 +17,7 @@ import numpy as np
 
 from .collocation import lagrange_basis, scheme
 from .mesh import Mesh
-from .reconstruction import DENSE_STEPS, advanced, chained, hermite, reconstruct, second_derivatives, slopes_at
+from .reconstruction import DENSE_STEPS, chained, hermite, reconstruct, second_derivatives, slopes_at
 from .stiffness import Profile
 
 
@@ -32,9 +32,9 @@ class Trajectory:
     """Scaled collocation data on ``mesh``: node states ``X`` (nx × N(d+1)), end state ``xe`` (nx), controls
     ``U`` (nu × Nd), globals ``G`` (ng; their first interval's copy) and the multipliers of the continuity
     constraints ``lam_continuity`` (nx × N: column k sits at the end of interval k). ``chained_cache``: the last
-    chained certificate-grid states (:meth:`certificate_states`; with the intervals' right edges once
-    :meth:`interval_ends` or :meth:`dense` asked for them) with the arguments they were made from, which
-    these reuse only when their own arguments are equal."""
+    chained certificate-grid states and the intervals' right edges (:meth:`certificate_states`,
+    :meth:`interval_ends`, :meth:`dense`) with the arguments they were made from, which these reuse only when
+    their own arguments are equal."""
 
     mesh: Mesh
     X: np.ndarray
@@ -104,17 +104,14 @@ class Trajectory:
         (:func:`~ocp_elastica.reconstruction.hermite`), the σ-derivative from the ODE at that state. Between
         chain points h/(d + 1) apart its error is that of an order-12 method over them, below the chain's own
         (tests/test_field_accuracy.py), at a fraction of a step per point (arguments as :meth:`reconstructed`)."""
-        chain = self._chain(rhs, constants, profile, length, stiffness_scale, starts, ends=True)
+        chain = self._chain(rhs, constants, profile, length, stiffness_scale, starts)
         if "curvatures" not in chain:
             edges = self.mesh.edges
             points = edges[:-1, None] + np.diff(edges)[:, None] * np.append(self.mesh.certificate_fractions(), 1.0)
-            values = np.concatenate([chain["values"], chain["end"][:, :, None]], axis=2)
-            slopes = np.concatenate([chain["slopes"], chain["end_slope"][:, :, None]], axis=2)
-            nx = values.shape[0]
-            curvatures = second_derivatives(values.reshape(nx, -1), points.ravel(), rhs, constants, profile, length,
-                                            stiffness_scale).reshape(values.shape)
-            chain.update(points=(values, slopes), curvatures=curvatures)
-        values = hermite(self.mesh.edges, *chain["points"], chain["curvatures"], sigma,
+            values = chain["values"]
+            chain["curvatures"] = second_derivatives(values.reshape(values.shape[0], -1), points.ravel(), rhs,
+                                                     constants, profile, length, stiffness_scale).reshape(values.shape)
+        values = hermite(self.mesh.edges, chain["values"], chain["slopes"], chain["curvatures"], sigma,
                          cache=np.size(sigma) <= CACHED_POINTS)
         return values, slopes_at(values, sigma, rhs, constants, profile, length, stiffness_scale)
 
@@ -125,36 +122,29 @@ class Trajectory:
         σ-derivatives (nx × its length)): on every interval from its left edge's state (``starts``, default
         :meth:`interval_starts`) by chained short steps (:func:`~ocp_elastica.reconstruction.chained`), σ = 1 one
         step more from the last interval's last point (arguments as :meth:`reconstructed`)."""
-        chain = self._chain(rhs, constants, profile, length, stiffness_scale, starts, ends=True)
-        values, slopes = (v.reshape(v.shape[0], -1) for v in (chain["values"], chain["slopes"]))
-        # σ = 1: the last interval's step to its right edge, which the dense output and the estimate take too
-        return (self.mesh.certificate_grid(), np.hstack([values, chain["end"][:, -1:]]),
-                np.hstack([slopes, chain["end_slope"][:, -1:]]))
+        chain = self._chain(rhs, constants, profile, length, stiffness_scale, starts)
+        # every interval's chain without its right edge, then σ = 1: the last interval's step to its right edge,
+        # which the dense output and the estimate take too
+        values, slopes = (np.hstack([v[:, :, :-1].reshape(v.shape[0], -1), v[:, -1, -1:]])
+                          for v in (chain["values"], chain["slopes"]))
+        return self.mesh.certificate_grid(), values, slopes
 
     def _chain(self, rhs: Callable, constants: np.ndarray, profile: Profile, length: float,
-               stiffness_scale: float, starts: np.ndarray | None, ends: bool = False) -> dict:
-        """:func:`~ocp_elastica.reconstruction.chained` through the certificate fractions as {"values", "slopes"}
-        (each nx × N × (d + 1)) and, with ``ends``, the flows to the intervals' right edges {"end", "end_slope"}
-        (nx × N: one order-8 step more from each interval's last point): from :attr:`chained_cache` when that was
-        made from equal arguments (the same ``rhs`` and ``profile``, equal constants, length, scale and starts),
-        else computed and cached (the dict itself, so what is added to it later is cached too)."""
+               stiffness_scale: float, starts: np.ndarray | None) -> dict:
+        """:func:`~ocp_elastica.reconstruction.chained` through the certificate fractions and on to the intervals'
+        right edges as {"values", "slopes"} (each nx × N × (d + 2): one order-8 step more from each interval's
+        last certificate-grid point to its right edge): from :attr:`chained_cache` when that was made from equal
+        arguments (the same ``rhs`` and ``profile``, equal constants, length, scale and starts), else computed and
+        cached (the dict itself, so what is added to it later is cached too)."""
         starts = np.array(self.interval_starts() if starts is None else starts, dtype=float)
         key = (rhs, profile, float(length), float(stiffness_scale), np.array(constants, dtype=float), starts)
-        chain = None
         for cached, result in self.chained_cache:
             if cached[:4] == key[:4] and np.array_equal(cached[4], key[4]) and np.array_equal(cached[5], key[5]):
-                chain = result
-        if chain is None:
-            values, slopes = chained(self.mesh.edges, starts, self.mesh.certificate_fractions(), rhs, constants,
-                                     profile, length, stiffness_scale)
-            chain = {"values": values, "slopes": slopes}
-            self.chained_cache[:] = [(key, chain)]
-        if ends and "end" not in chain:
-            edges = self.mesh.edges
-            last = self.mesh.certificate_fractions()[-1]
-            left, H = edges[:-1] + last * np.diff(edges), (1.0 - last) * np.diff(edges)
-            chain["end"], chain["end_slope"] = advanced(chain["values"][:, :, -1], left, H, rhs, constants, profile,
-                                                        length, stiffness_scale)
+                return result
+        values, slopes = chained(self.mesh.edges, starts, self.mesh.certificate_fractions(), rhs, constants, profile,
+                                 length, stiffness_scale)
+        chain = {"values": values, "slopes": slopes}
+        self.chained_cache[:] = [(key, chain)]
         return chain
 
     def interval_ends(self, rhs: Callable, constants: np.ndarray, profile: Profile, length: float,
@@ -164,7 +154,7 @@ class Trajectory:
         limits at σ_1 … σ_N. The first d steps are those of :meth:`certificate_states` (reused when made from equal
         arguments), the last one from the interval's last certificate-grid point to its right edge (arguments as
         :meth:`reconstructed`; the fields' :meth:`dense` made them already)."""
-        return self._chain(rhs, constants, profile, length, stiffness_scale, starts, ends=True)["end"]
+        return self._chain(rhs, constants, profile, length, stiffness_scale, starts)["values"][:, :, -1]
 
     def controls(self, sigma: np.ndarray) -> np.ndarray:
         """The controls interpolated (degree d − 1 through the collocation points of their interval) at ``sigma``."""

@@ -60,6 +60,15 @@ MUTANTS = [
       "np.array_equal(cached[4], key[4]) and ", "", "tests/test_trajectory.py"),
     m("stale-chained-starts", "the cached chained states reused for other starts", "trajectory.py",
       " and np.array_equal(cached[5], key[5])", "", "tests/test_trajectory.py"),
+    m("stale-chained-length", "the cached chained states reused for another length and scale", "trajectory.py",
+      "if cached[:4] == key[:4] and", "if cached[:2] == key[:2] and", "tests/test_fields_cost.py"),
+    # ------------------------------------------------------------------ the chain in one call (issue 10, fields4)
+    m("chain-step-order-12", "the chain's state step cut from the order-12 step instead of the order-8 one",
+      "reconstruction.py", "full = _step_function(rhs, nx, nk, kind, n_params, DENSE_STEPS)",
+      "full = _step_function(rhs, nx, nk, kind, n_params)", "tests/test_fields_cost.py"),
+    m("chain-table-columns", "a table's ϱ̂ at the substeps handed to the chain's steps in the wrong order",
+      "reconstruction.py", "q = q.reshape(-1, N, m).transpose(1, 2, 0).reshape(N, -1)",
+      "q = q.reshape(-1, N, m).transpose(1, 0, 2).reshape(N, -1)", "tests/test_fields_cost.py"),
     # ------------------------------------------------------------------ the paper's equations
     m("rotate90-sign", "J rotates by −90° instead of +90°", "equations.py",
       "return ca.vertcat(-v[1], v[0])", "return ca.vertcat(v[1], -v[0])", SHIPPED_2D),
@@ -345,8 +354,8 @@ MUTANTS = [
       "values, slopes = raw.dense(s / L, self.el_rhs, k_hat, *solver.stiffness_data)",
       "values, slopes = raw.states(s / L)", FIELDS),
     m("chain-stiffness-shifted", "the certificate grid's chained steps take ϱ̂ from one grid point further on",
-      "reconstruction.py", "x, dx = advanced(values[-1], left + fractions[j - 1] * h,",
-      "x, dx = advanced(values[-1], left + fractions[j] * h,", FIELDS),
+      "reconstruction.py", "lefts, H = left[:, None] + through[None, :-1] * h[:, None],",
+      "lefts, H = left[:, None] + through[None, 1:] * h[:, None],", FIELDS),
     m("hermite-value-weight-sign", "the dense output's value weights with the first-order term's sign flipped",
       "reconstruction.py", "out[0, :, i] = cube * (1 - alpha * e[i] +", "out[0, :, i] = cube * (1 + alpha * e[i] +",
       "tests/test_trajectory.py", FIELDS),
@@ -387,7 +396,9 @@ MUTANTS = [
       "now = _fields(solver, np.concatenate([starts, x[:, 1:]], axis=1), k)", ESTIMATE, FIELDS),
     m("ms-solved-flow-one-step", "the flows at the solve's point (the left limits and the first Newton flows) in one "
       "order-8 step per interval instead of d + 1", "trajectory.py",
-      'advanced(chain["values"][:, :, -1], left, H,', 'advanced(chain["values"][:, :, 0], edges[:-1], np.diff(edges),',
+      'return self._chain(rhs, constants, profile, length, stiffness_scale, starts)["values"][:, :, -1]',
+      "return chained(self.mesh.edges, self.interval_starts() if starts is None else starts, np.zeros(1), rhs, "
+      "constants, profile, length, stiffness_scale)[0][:, :, -1]",
       ESTIMATE, FIELDS),
     m("fixed-never-gated", "Λ and the constants never gated", "status.py",
       "    return GATED if family else GATED + FIXED\n", "    return GATED\n", ESTIMATE),
