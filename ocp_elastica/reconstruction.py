@@ -137,9 +137,9 @@ def reconstruct(edges: np.ndarray, starts: np.ndarray, sigma: np.ndarray, rhs: C
 
 def chained(edges: np.ndarray, starts: np.ndarray, fractions: np.ndarray, rhs: Callable, constants: np.ndarray,
             profile: Profile, length: float, stiffness_scale: float) -> tuple[np.ndarray, np.ndarray]:
-    """The Euler–Lagrange states and their σ-derivatives (each nx × N × (m + 1)) at σ_k + t_j h_k on every interval
-    k of the mesh ``edges`` for the local coordinates ``fractions`` 0 = t_0 < t_1 < … < t_{m−1} < 1 and t_m = 1 (the
-    right edge): t_0 is the interval's start state (``starts``, nx × N), each next point one step of order 8
+    """The Euler–Lagrange states and their σ-derivatives (each nx × N × (m + 1)) at σ_k + t_j h_k on every
+    interval k of the mesh ``edges`` for the local coordinates ``fractions`` 0 = t_0 < t_1 < … < t_{m−1} < 1 and
+    t_m = 1 (the right edge): t_0 is the interval's start state (``starts``, nx × N), each next point one step of order 8
     (:data:`DENSE_STEPS`) from the previous one, all intervals and steps in one mapped evaluation
     (:func:`_chain_function`; other arguments as :func:`reconstruct`). On the certificate grid (t_j = j/(d + 1))
     the steps are h/(d + 1) long: a tenth of the operations of an order-12 step over h from the edge per point,
