@@ -119,10 +119,12 @@ def failed(reason: str, dimension: int) -> Certificate:
 
 def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: float, s: np.ndarray,
                        theta: np.ndarray, position: np.ndarray, curvature: np.ndarray | None = None,
-                       lam: np.ndarray | None = None, rtol: float = RTOL) -> Certificate:
+                       lam: np.ndarray | None = None, rtol: float = RTOL, rho: np.ndarray | None = None,
+                       rho_ref: float | None = None) -> Certificate:
     """Certificate of a planar solution sampled at ``s`` (physical units): re-integrate the Hafner theorem's
     ODE from θ(0), γ(0) with (a, c) by cvodes at rtol = atol = ``rtol`` and compare ``theta``, ``position`` and,
-    when given, the signed ``curvature`` κ and ``lam`` (Λ) with it.
+    when given, the signed ``curvature`` κ and ``lam`` (Λ) with it. ``rho``, ``rho_ref``: ϱ at ``s`` and
+    :func:`~ocp_elastica.stiffness.reference_stiffness` when the caller has them (else computed here).
 
     ``deviation`` is max |γ_reint − γ| / L over the samples, ``closure`` (closed: max of |γ(L) − γ(0)|/L,
     |T(L) − T(0)| and the turning number's; open: largest violation of the end conditions — positions /L,
@@ -138,12 +140,12 @@ def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: flo
     n = len(s)
     deviation = float(np.max(np.linalg.norm(re[:, 1:3] - position, axis=1)) / L)
     tangent = np.column_stack([np.cos(re[:, 0]), np.sin(re[:, 0])])
-    rho = profile.evaluate(s)[0]
+    rho = profile.evaluate(s)[0] if rho is None else rho
     kappa = eq.pointwise(eq.planar_el_rhs_packed, re, rho, np.broadcast_to(constants, (n, 3)))[:, 0]
     reint = {"sigma": s / L, "position": re[:, 1:3], "tangent": tangent, "curvature": kappa, "rho": rho,
              "Lambda": eq.pointwise(eq.planar_lambda, rho, kappa, np.broadcast_to(a, (n, 2)), tangent).ravel()}
     reported = {"tangent": np.column_stack([np.cos(theta), np.sin(theta)]), "curvature": curvature, "Lambda": lam}
-    rho_ref = reference_stiffness(profile, L)
+    rho_ref = reference_stiffness(profile, L) if rho_ref is None else rho_ref
     gaps = _end_gaps(problem, re[:, 1:3], tangent, lambda i: abs(float(eq.planar_moment(re[i, 1:3], a, c))),
                      float(np.linalg.norm(a)), rho_ref)
     turning = None
@@ -168,7 +170,8 @@ def wrapped(angle: float) -> float:
 def spatial_certificate(problem: Problem, profile: Profile, a: np.ndarray, b: np.ndarray, s: np.ndarray,
                         position: np.ndarray, tangent0: np.ndarray, normal0: np.ndarray,
                         tangent: np.ndarray | None = None, dtangent: np.ndarray | None = None,
-                        lam: np.ndarray | None = None, rtol: float = RTOL) -> Certificate:
+                        lam: np.ndarray | None = None, rtol: float = RTOL, rho: np.ndarray | None = None,
+                        rho_ref: float | None = None) -> Certificate:
     """Certificate figures of a spatial solution sampled at ``s`` (physical units): re-integrate condition 4
     with a transported parallel normal from γ(0), T(0), U(0) and the constants by cvodes at rtol = atol =
     ``rtol``.
@@ -177,17 +180,18 @@ def spatial_certificate(problem: Problem, profile: Profile, a: np.ndarray, b: np
     tangents, holonomy angle, ϱ|T'|·L/ϱ_ref at free tangents, |a|L²/ϱ_ref at free positions, |μ|L/ϱ_ref for an
     open curve without holonomy constraint), ``holonomy`` of the re-integrated curve (closed curves, or open
     ones with both end normals), ``mu_drift`` = max |μ(s) − μ(0)|·L/ϱ_ref along it; with ``tangent`` (n × 3),
-    ``dtangent`` T' (n × 3) and ``lam`` (Λ) at ``s`` their deviations too (:class:`Certificate`)."""
+    ``dtangent`` T' (n × 3) and ``lam`` (Λ) at ``s`` their deviations too (:class:`Certificate`); ``rho``,
+    ``rho_ref`` as in :func:`planar_certificate`."""
     L = problem.length
     x0 = np.concatenate([position[0], tangent0, normal0])
     try:
         re = integrate(eq.spatial_el_rhs_packed, 9, profile, np.concatenate([a, b]), x0, s, rtol, rtol)
     except RuntimeError as exc:
         return failed(str(exc), 3)
-    rho_ref = reference_stiffness(profile, L)
+    rho_ref = reference_stiffness(profile, L) if rho_ref is None else rho_ref
     deviation = float(np.max(np.linalg.norm(re[:, 0:3] - position, axis=1)) / L)
     n = len(re)
-    rho = profile.evaluate(s)[0]
+    rho = profile.evaluate(s)[0] if rho is None else rho
     dt_re = eq.pointwise(eq.spatial_el_rhs_packed, re, rho, np.broadcast_to(np.concatenate([a, b]), (n, 6)))[:, 3:6]
     reint = {"sigma": s / L, "position": re[:, 0:3], "tangent": re[:, 3:6], "curvature": dt_re, "rho": rho,
              "Lambda": eq.pointwise(eq.spatial_lambda, rho, np.sum(dt_re ** 2, axis=1), np.broadcast_to(a, (n, 3)),

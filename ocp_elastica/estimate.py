@@ -177,12 +177,17 @@ def _newton_step(solver, rows: EndRows, x: np.ndarray, k: np.ndarray, pieces: in
     return (M @ np.append(z, 1.0)).T, z[nx:], residual
 
 
-def _fields(solver, x: np.ndarray, k: np.ndarray) -> dict:
+def _sides_stiffness(solver) -> np.ndarray:
+    """ϱ at σ_0 … σ_{N−1}, σ_1 … σ_N (both sides of every mesh point, as :func:`_fields` takes its states)."""
+    profile, L = solver.stiffness_data[0], solver.stiffness_data[1]
+    return profile.evaluate(L * np.concatenate([solver.mesh[:-1], solver.mesh[1:]]))[0]
+
+
+def _fields(solver, x: np.ndarray, k: np.ndarray, rho: np.ndarray) -> dict:
     """Position, tangent, curvature (n × ·), Λ (n × 1) (physical units) of the states ``x`` (nx × 2N, scaled)
     at σ_0 … σ_{N−1}, σ_1 … σ_N with the scaled constants ``k`` (curvature from the Euler–Lagrange relation),
-    and the physical a."""
-    geometry, profile, L, rs = solver.geometry, *solver.stiffness_data
-    rho = profile.evaluate(L * np.concatenate([solver.mesh[:-1], solver.mesh[1:]]))[0]
+    ϱ there (``rho``, :func:`_sides_stiffness`), and the physical a."""
+    geometry, _, L, rs = solver.geometry, *solver.stiffness_data
     n = len(rho)
     slopes = eq.pointwise(geometry.el_rhs, x.T, rho / rs, np.broadcast_to(k, (n, len(k)))).T
     position, tangent, curvature = geometry.curve(x, slopes, L)
@@ -207,9 +212,10 @@ def estimate(solver, sol) -> dict[str, float] | None:
     starts = raw.interval_starts()
     x = np.concatenate([starts, raw.xe[:, None]], axis=1)
     # the reported curve at both sides of every mesh point: its state there, and (from the left) ``ends``
-    now = _fields(solver, np.concatenate([starts, ends], axis=1), k)
+    rho = _sides_stiffness(solver)
+    now = _fields(solver, np.concatenate([starts, ends], axis=1), k, rho)
     corrected = _fields(solver, np.concatenate([x[:, :-1], x[:, 1:]], axis=1) + np.concatenate([dx[:, :-1], dx[:, 1:]],
-                                                                                                 axis=1), k + dk)
+                                                                                                 axis=1), k + dk, rho)
     L, rs = solver.problem.length, solver.scale.stiffness
     # curvature and Λ relative to their size, but at least 1/L and ϱ_ref/L² (a straight segment has κ = 0)
     scales = {"position": L, "tangent": 1.0,

@@ -726,9 +726,24 @@ def _formats(check: _Checker, table: dict, curve: dict) -> list[str]:
     return out
 
 
+def _bounded_by_parameters(stiffness: dict) -> bool:
+    """Whether the validated ``stiffness`` passes :func:`_check_stiffness_positive` by its parameters alone: a
+    constant in [1/HUGE, HUGE] (what its validation requires), or a sinusoid with offset − |amplitude| ≥ 1/HUGE and
+    offset + |amplitude| ≤ HUGE. Every evaluated ϱ lies between those two sums as rounded: |sin| ≤ 1, and the
+    rounded product and sum are monotone in their arguments, so no grid point can fail."""
+    if stiffness["profile"] == "constant":
+        return 1 / HUGE <= stiffness["value"] <= HUGE
+    if stiffness["profile"] == "sinusoid":
+        offset, amplitude = float(stiffness["offset"]), abs(float(stiffness["amplitude"]))
+        return offset - amplitude >= 1 / HUGE and offset + amplitude <= HUGE
+    return False
+
+
 def _check_stiffness_positive(check: _Checker, problem: Problem) -> None:
     from .stiffness import make_profile
 
+    if _bounded_by_parameters(problem.stiffness):
+        return
     profile = make_profile(problem.stiffness, problem.closed)
     s = np.linspace(0.0, problem.length, STIFFNESS_GRID)
     s = np.union1d(s, profile.critical_points(problem.length))

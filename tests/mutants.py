@@ -413,8 +413,8 @@ MUTANTS = [
       "estimate.py", "float(np.sum(energy[list(solver.geometry.tangent_states)]))", "float(np.sum(energy))",
       ESTIMATE, FIELDS),
     m("ms-left-limits-dropped", "the reported curve before each mesh point taken as the mesh-point state",
-      "estimate.py", "now = _fields(solver, np.concatenate([starts, ends], axis=1), k)",
-      "now = _fields(solver, np.concatenate([starts, x[:, 1:]], axis=1), k)", ESTIMATE, FIELDS),
+      "estimate.py", "now = _fields(solver, np.concatenate([starts, ends], axis=1), k, rho)",
+      "now = _fields(solver, np.concatenate([starts, x[:, 1:]], axis=1), k, rho)", ESTIMATE, FIELDS),
     m("ms-solved-flow-one-step", "the flows at the solve's point (the left limits and the first Newton flows) in one "
       "order-8 step per interval instead of d + 1", "trajectory.py",
       'return self._chain(rhs, constants, profile, length, stiffness_scale, starts)["values"][:, :, -1]',

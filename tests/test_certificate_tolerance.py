@@ -32,10 +32,10 @@ def recorded_calls(monkeypatch, name: str) -> list[tuple]:
     for module, fname, n in ((planar, "planar_certificate", 10), (spatial, "spatial_certificate", 12)):
         original = getattr(certificate_module, fname)
 
-        def record(*args, _f=original, _n=n):
+        def record(*args, _f=original, _n=n, **known):
             if len(args) == _n:  # a solve's certificate (rtol last), not one from the origin
-                calls.append((_f, args[:-1]))
-            return _f(*args)
+                calls.append((_f, args[:-1], known))
+            return _f(*args, **known)
         monkeypatch.setattr(module, fname, record)
     sol = oe.solve(problem(name))
     assert sol.status == "solved", sol.message
@@ -59,11 +59,11 @@ def test_json_says_which_rtol():
 @pytest.mark.parametrize("name", SHIPPED)
 def test_certificate_own_error_below_a_hundredth_of_tol(monkeypatch, name):
     calls = recorded_calls(monkeypatch, name)
-    f, args = calls[-1]  # the answer's certificate
-    exact = figures(f(*args, rtol=integrate.RTOL))
+    f, args, known = calls[-1]  # the answer's certificate (with the ϱ and ϱ_ref its caller passed)
+    exact = figures(f(*args, rtol=integrate.RTOL, **known))
     worst = {}
     for tol in TOLS:
-        got = figures(f(*args, rtol=integrate.certificate_tolerance(tol)))
+        got = figures(f(*args, rtol=integrate.certificate_tolerance(tol), **known))
         assert got.keys() == exact.keys()
         error = max(abs(got[k] - exact[k]) for k in exact)
         worst[tol] = error / tol

@@ -135,8 +135,8 @@ class Planar(GeometryBase):
     def _constants_guess(solver) -> np.ndarray:
         """The guess's (â₁, â₂, ĉ), scaled: its own constants, else fitted to it."""
         L, rs, guess = solver.problem.length, solver.scale.stiffness, solver.guess
-        rho, _ = solver.profile.evaluate(guess.s)
-        k = guess.constants if guess.constants is not None else fit_planar_constants(guess, rho)
+        k = (guess.constants if guess.constants is not None
+             else fit_planar_constants(guess, solver.profile.evaluate(guess.s)[0]))
         return np.array([k[0] * L * L / rs, k[1] * L * L / rs, k[2] * L / rs])
 
     @staticmethod
@@ -213,10 +213,11 @@ class Planar(GeometryBase):
         rho_s, drho_s = solver.profile.evaluate(s)
         lam = eq.pointwise(eq.planar_lambda, rho_s, curvature, np.broadcast_to(a, (len(s), 2)), tangent).ravel()
         at_curve = self.curve(at, at_slopes, L)
-        at_lam = eq.pointwise(eq.planar_lambda, solver.profile.evaluate(L * sigma)[0], at_curve[2],
-                              np.broadcast_to(a, (len(sigma), 2)), at_curve[1]).ravel()
+        at_rho = solver.profile.evaluate(L * sigma)[0]
+        at_lam = eq.pointwise(eq.planar_lambda, at_rho, at_curve[2], np.broadcast_to(a, (len(sigma), 2)),
+                              at_curve[1]).ravel()
         cert = planar_certificate(pr, solver.profile, a, c, L * sigma, at[0], at_curve[0], at_curve[2], at_lam,
-                                  certificate_tolerance(pr.solver["tol"]))
+                                  certificate_tolerance(pr.solver["tol"]), rho=at_rho, rho_ref=sc.stiffness)
         turning = (raw.xe[0] - raw.X[0, 0]) / (2 * math.pi) if pr.closed else None
         # the paper's connections: the pendulum theorem on the tangent angle, Hafner's inflection line
         pendulum = connections.pendulum_residual(rho_s, drho_s, polynomial[0][0], polynomial[1][0] / L,

@@ -45,10 +45,11 @@ def _certificate(geometry, solver, raw: Trajectory, constants: tuple, samples: t
     u0 = E2 if pr.closed and not framed else normal[0]
     sigma = grid[0]
     at = geometry.curve(grid[1], grid[2], L)
-    at_lam = eq.pointwise(eq.spatial_lambda, solver.profile.evaluate(L * sigma)[0], np.sum(at[2] ** 2, axis=1),
+    at_rho = solver.profile.evaluate(L * sigma)[0]
+    at_lam = eq.pointwise(eq.spatial_lambda, at_rho, np.sum(at[2] ** 2, axis=1),
                           np.broadcast_to(a, (len(sigma), 3)), at[1]).ravel()
     cert = spatial_certificate(pr, solver.profile, a, b, L * sigma, at[0], tangent[0], u0, at[1], at[2], at_lam,
-                               certificate_tolerance(pr.solver["tol"]))
+                               certificate_tolerance(pr.solver["tol"]), rho=at_rho, rho_ref=solver.scale.stiffness)
     cert = cert.with_(necessary_condition=necessary_condition_check(rho_s, position, tangent, dtangent, a, b, mu))
     if framed:
         w_end = E2 if pr.closed else np.asarray(pr.ends["end"]["normal"])
