@@ -740,10 +740,17 @@ def _bounded_by_parameters(stiffness: dict) -> bool:
 
 
 def _check_stiffness_positive(check: _Checker, problem: Problem) -> None:
+    """ϱ positive and finite on [0, L] within [1/HUGE, HUGE]: by the parameters when they bound it
+    (:func:`_bounded_by_parameters`), else on the grid (:func:`_check_stiffness_on_grid`, its errors)."""
+    if not _bounded_by_parameters(problem.stiffness):
+        _check_stiffness_on_grid(check, problem)
+
+
+def _check_stiffness_on_grid(check: _Checker, problem: Problem) -> None:
+    """ϱ within [1/HUGE, HUGE] at :data:`STIFFNESS_GRID` points of [0, L], the profile's critical points and a
+    table's knots; raises the first failure."""
     from .stiffness import make_profile
 
-    if _bounded_by_parameters(problem.stiffness):
-        return
     profile = make_profile(problem.stiffness, problem.closed)
     s = np.linspace(0.0, problem.length, STIFFNESS_GRID)
     s = np.union1d(s, profile.critical_points(problem.length))

@@ -310,7 +310,7 @@ class Spatial(GeometryBase):
         values, slopes = raw.dense(s / L, self.el_rhs, k_hat, *solver.stiffness_data, starts)
         position, tangent, dtangent = self.curve(values, slopes, L)
         rho_s, drho_s = solver.profile.evaluate(s)
-        mu = float(eq.spatial_mu(position[0], tangent[0], a, b))
+        mu = float(eq.pointwise(eq.spatial_mu, position[:1], tangent[:1], a[None, :], b[None, :])[0, 0])
         # parallel frame: the model's own when it carries one, else transported along the samples
         if framed:
             normal = values[6:9].T
