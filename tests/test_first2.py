@@ -13,7 +13,7 @@ import ocp_elastica as oe
 from conftest import problem
 from ocp_elastica import certificate, equations as eq, problem as problem_module
 from ocp_elastica.curves import planar, spatial
-from ocp_elastica.stiffness import make_profile, reference_stiffness
+from ocp_elastica.stiffness import reference_stiffness
 
 
 def _figures(cert) -> dict:
