@@ -43,3 +43,14 @@ def tmp_problem(tmp_path):
         path.write_text(text, encoding="utf-8")
         return path
     return write
+
+
+@pytest.fixture
+def fresh_memory(monkeypatch):
+    """No disk cache, and the in-memory solvers and transcriptions forgotten before and after the test."""
+    from ocp_elastica import cache
+
+    monkeypatch.setenv(cache.ENV_DIRECTORY, "off")
+    cache.clear_memory()
+    yield
+    cache.clear_memory()

@@ -54,21 +54,22 @@ THREADS = "tests/test_threads.py"
 BUILD_CACHE = "tests/test_build_cache.py"
 FIRST_CALL = "tests/test_first_call.py"
 
-FIRST2 = "tests/test_first2.py"
+SHARED_EVALUATIONS = "tests/test_shared_evaluations.py"
 
 MUTANTS = [
-    # ------------------------------------------------------------------ per-solve costs cut (issue 10, first2)
-    m("first2-certificate-rho-ref", "the planar certificate handed twice the solver's ϱ_ref", "curves/planar.py",
-      "rho=at_rho, rho_ref=sc.stiffness)", "rho=at_rho, rho_ref=2 * sc.stiffness)", FIRST2),
-    m("first2-certificate-rho", "the planar certificate handed ϱ at its grid reversed", "curves/planar.py",
-      "rho=at_rho, rho_ref=sc.stiffness)", "rho=at_rho[::-1], rho_ref=sc.stiffness)", FIRST2),
-    m("first2-spatial-certificate-rho", "the 3-D certificate handed ϱ at its grid 1 % too large", "curves/spatial.py",
-      "rho=at_rho, rho_ref=solver.scale.stiffness)", "rho=1.01 * at_rho, rho_ref=solver.scale.stiffness)", FIRST2),
-    m("first2-sinusoid-bound-sign", "a sinusoid's lower bound taken as offset + |amplitude|", "problem.py",
-      "return offset - amplitude >= 1 / HUGE and", "return offset + amplitude >= 1 / HUGE and", FIRST2,
+    # ----------------------------------------------------- per-solve costs cut (issue 10): ϱ and μ evaluated once
+    m("shared-certificate-rho-ref", "the planar certificate handed twice the solver's ϱ_ref", "curves/planar.py",
+      "rho=at_rho, rho_ref=sc.stiffness)", "rho=at_rho, rho_ref=2 * sc.stiffness)", SHARED_EVALUATIONS),
+    m("shared-certificate-rho", "the planar certificate handed ϱ at its grid reversed", "curves/planar.py",
+      "rho=at_rho, rho_ref=sc.stiffness)", "rho=at_rho[::-1], rho_ref=sc.stiffness)", SHARED_EVALUATIONS),
+    m("shared-spatial-certificate-rho", "the 3-D certificate handed ϱ at its grid 1 % too large", "curves/spatial.py",
+      "rho=at_rho, rho_ref=solver.scale.stiffness)", "rho=1.01 * at_rho, rho_ref=solver.scale.stiffness)",
+      SHARED_EVALUATIONS),
+    m("shared-sinusoid-bound-sign", "a sinusoid's lower bound taken as offset + |amplitude|", "problem.py",
+      "return offset - amplitude >= 1 / HUGE and", "return offset + amplitude >= 1 / HUGE and", SHARED_EVALUATIONS,
       "tests/test_cli.py"),
-    m("first2-mu-last-sample", "3-D μ from the last sample's tangent", "curves/spatial.py",
-      "tangent[:1], a[None, :]", "tangent[-1:], a[None, :]", FIRST2),
+    m("shared-mu-last-sample", "3-D μ from the last sample's tangent", "curves/spatial.py",
+      "tangent[:1], a[None, :]", "tangent[-1:], a[None, :]", SHARED_EVALUATIONS),
     # ------------------------------------------------------------------ the estimate's reuse of the fields' states
     m("stale-chained-constants", "the cached chained states reused for other constants", "trajectory.py",
       "np.array_equal(cached[4], key[4]) and ", "", "tests/test_trajectory.py"),

@@ -19,12 +19,7 @@ from conftest import problem
 from ocp_elastica import cache
 
 
-@pytest.fixture(autouse=True)
-def isolated(monkeypatch):
-    monkeypatch.setenv(cache.ENV_DIRECTORY, "off")
-    cache.clear_memory()
-    yield
-    cache.clear_memory()
+pytestmark = pytest.mark.usefixtures("fresh_memory")
 
 
 class _Recorder:

@@ -11,12 +11,7 @@ from conftest import problem
 from ocp_elastica import cache, estimate, transcription
 
 
-@pytest.fixture(autouse=True)
-def isolated(monkeypatch):
-    monkeypatch.setenv(cache.ENV_DIRECTORY, "off")
-    cache.clear_memory()
-    yield
-    cache.clear_memory()
+pytestmark = pytest.mark.usefixtures("fresh_memory")
 
 
 def _solved(name: str, **changes) -> oe.Solver:

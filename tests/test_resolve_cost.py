@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import ocp_elastica as oe
-from ocp_elastica import equations as eq, integrate as integration, kkt
-from ocp_elastica.problem import ProblemError, validate
+from ocp_elastica import equations as eq, integrate as integration, kkt, problem as problem_module
+from ocp_elastica.problem import ProblemError
 from ocp_elastica.solve import Solver
 from ocp_elastica.stiffness import make_profile
 
@@ -102,16 +102,12 @@ def test_a_scaled_grid_reuses_the_integrator_and_gives_a_fresh_integrators_state
     assert integration._shared[0][2] is not built[0][2]
 
 
-def _whole(problem: oe.Problem, **changes):
-    """``problem`` with ``changes`` by a whole validation (as :meth:`Problem.replace` does for other changes)."""
-    data = problem.to_dict()
-    for key, value in changes.items():
-        *path, last = key.split("__")
-        target = data
-        for part in path:
-            target = target.setdefault(part, {})
-        target[last] = value
-    return validate(data, problem.source, text=None, base_dir=Path(problem.source).parent)
+def _whole(problem: oe.Problem, monkeypatch, **changes):
+    """``problem`` with ``changes`` by a whole validation: :meth:`Problem.replace` with no table re-validated on its
+    own (as it does for changes outside the stiffness and end tables)."""
+    with monkeypatch.context() as patch:
+        patch.setattr(problem_module, "LOCAL_SECTIONS", frozenset())
+        return problem.replace(**changes)
 
 
 CHANGES = [{"ends__end__position": [0.53, 0.0]}, {"ends__end__position": [5.0, 0.0]}, {"ends__end__position": [0.5]},
@@ -125,12 +121,12 @@ CHANGES = [{"ends__end__position": [0.53, 0.0]}, {"ends__end__position": [5.0, 0
 
 @pytest.mark.parametrize("name", ["pinned_pinned", "paper_planar_3fold_k1", "paper_3d_right_stationary",
                                   "clamped_gaussian_bump"])
-def test_replace_of_stiffness_and_ends_equals_a_whole_validation(name):
+def test_replace_of_stiffness_and_ends_equals_a_whole_validation(name, monkeypatch):
     problem = _problem(name)
     outcomes = set()
     for changes in CHANGES:
         try:
-            want = _whole(problem, **changes)
+            want = _whole(problem, monkeypatch, **changes)
         except ProblemError as exc:
             with pytest.raises(ProblemError) as got:
                 problem.replace(**changes)

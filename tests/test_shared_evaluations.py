@@ -1,4 +1,4 @@
-"""Per-solve costs cut in issue 10 (branch first2), each against what it replaces: the certificate given ϱ at its
+"""Per-solve costs cut in issue 10, each against what it replaces: the certificate given ϱ at its
 grid and ϱ_ref by the fields (instead of evaluating them again), the positivity check of ϱ decided by a constant's
 or sinusoid's parameters (instead of 4001 points), 3-D μ at the first sample by the mapped point Function
 (instead of DM arithmetic)."""
