@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Callable
 
 import casadi as ca
@@ -86,25 +88,48 @@ def _integrator(rhs: Callable, nx: int, nk: int, profile: Profile, grid: tuple, 
 
 
 SCALE_REACH = 0.1
-"""A grid c·g₀ with |c − 1| ≤ SCALE_REACH reuses the integrator built for g₀ (a re-solve's new length L moves the
-certificate grid s = Lσ: 1.3 ms of building saved), integrating the time-scaled ODE; farther, a new one."""
+"""Within :func:`rescaling` (a Solver's re-solve), a grid c·g₀ with |c − 1| ≤ SCALE_REACH reuses the integrator
+built for g₀ (a re-solve's new length L moves the certificate grid s = Lσ: 1.3 ms of building saved), integrating
+the time-scaled ODE; farther, a new one."""
 SHARED = 64
 """Integrators kept (the least recently used dropped)."""
 _shared: list[tuple[tuple, np.ndarray, ca.Function]] = []
 _shared_lock = threading.Lock()
+_scope = threading.local()  # .rescaling: whether this thread is inside rescaling()
+
+
+@contextmanager
+def rescaling(allowed: bool = True) -> Iterator[None]:
+    """Within it (in this thread; ``allowed`` False: as outside), a grid that is a scaled copy of one integrated
+    before may reuse that integrator, time-scaled (:func:`_shared_integrator`): for a Solver's re-solves, whose
+    answers depend on the solve before them anyway (their warm start). Outside, only the very same grid reuses
+    one, so that a cold solve's certificate and shooting guess are bit for bit those of a fresh process, whatever
+    the process integrated before."""
+    before = getattr(_scope, "rescaling", False)
+    _scope.rescaling = allowed
+    try:
+        yield
+    finally:
+        _scope.rescaling = before
 
 
 def _shared_integrator(rhs: Callable, nx: int, nk: int, kind: str, n_params: int, grid: np.ndarray, rtol: float,
                        atol: float) -> tuple[ca.Function, float]:
     """(:func:`_integrator` of an analytic profile ``kind``, its parameters an input, time-scaled; the scale c) for
-    ``grid``: the one built for a grid g₀ with ``grid`` = c·g₀ (to 8 ulp; |c − 1| ≤ :data:`SCALE_REACH`), else a
-    new one (c = 1). One per thread: a cvodes Function called from two threads at once crashes the process (its
-    memory is shared)."""
+    ``grid``: the one built for the same grid g₀ (c = 1), or, within :func:`rescaling`, for a grid g₀ with
+    ``grid`` = c·g₀ (to 8 ulp; |c − 1| ≤ :data:`SCALE_REACH`), else a new one (c = 1). One per thread: a cvodes
+    Function called from two threads at once crashes the process (its memory is shared)."""
     key = (rhs, nx, nk, kind, n_params, len(grid), rtol, atol, threading.get_ident())
     size = float(np.max(np.abs(grid)))
+    scaled = getattr(_scope, "rescaling", False)
     with _shared_lock:
         for i, (other, base, F) in enumerate(_shared):
             if other != key:
+                continue
+            if not scaled:
+                if np.array_equal(grid, base):
+                    _shared.insert(0, _shared.pop(i))
+                    return F, 1.0
                 continue
             c = grid[-1] / base[-1] if base[-1] != 0 else math.nan
             if abs(c - 1.0) <= SCALE_REACH and np.all(np.abs(grid - c * base) <= 8 * np.finfo(float).eps * size):

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import equations as eq, kkt, newton, progress
+from . import equations as eq, integrate, kkt, newton, progress
 from .cache import cached_nlpsol, default_directory
 from .collocation import scheme as make_scheme
 from .curves import geometry_for, planar, spatial  # noqa: F401  (loaded with the solver, not in its first build)
@@ -229,7 +229,7 @@ class Solver:
         same entries present). Anything else changes the NLP's structure and raises ``ValueError``: build a new
         ``Solver`` for it. A Ctrl-C anywhere in it (Ipopt, extraction, the certificate's cvodes) raises
         ``KeyboardInterrupt``."""
-        with interruptible():
+        with interruptible(), integrate.rescaling(self._solves > 0):  # a re-solve may reuse a scaled integrator
             return self._solve(changes)
 
     def _solve(self, changes: dict) -> Solution:

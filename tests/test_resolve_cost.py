@@ -15,7 +15,7 @@ import ocp_elastica as oe
 from ocp_elastica import equations as eq, integrate as integration, kkt, problem as problem_module
 from ocp_elastica.problem import ProblemError
 from ocp_elastica.solve import Solver
-from ocp_elastica.stiffness import make_profile
+from ocp_elastica.stiffness import Profile, make_profile
 
 PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
 
@@ -89,7 +89,8 @@ def test_a_scaled_grid_reuses_the_integrator_and_gives_a_fresh_integrators_state
     grid = np.linspace(0.0, 10.0, 13)
     integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, grid)
     built = list(integration._shared)
-    got = integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, 1.03 * grid)
+    with integration.rescaling():  # as in a Solver's re-solve
+        got = integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, 1.03 * grid)
     assert integration._shared[0][2] is built[0][2] and len(integration._shared) == len(built)
     fresh = integration._integrator(eq.planar_el_rhs_packed, 3, 3, profile, tuple(1.03 * grid), integration.RTOL,
                                     integration.ATOL)
@@ -98,8 +99,32 @@ def test_a_scaled_grid_reuses_the_integrator_and_gives_a_fresh_integrators_state
     # the same grid again (c = 1) gives the first call's states bit for bit; a grid 20 % longer builds its own
     assert np.array_equal(integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, grid),
                           integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, grid))
-    integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, 1.2 * grid)
+    with integration.rescaling():
+        integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, 1.2 * grid)
     assert integration._shared[0][2] is not built[0][2]
+
+
+def test_outside_a_re_solve_a_scaled_grid_builds_its_own_integrator():
+    # a cold solve's certificate must not depend on what the process integrated before: outside rescaling() the
+    # 1.03 times longer grid is not integrated by the first grid's integrator, and its states are bit for bit
+    # those of an integrator built for it in a process that integrated nothing before (a fresh one)
+    profile = make_profile({"profile": "sinusoid", "amplitude": 0.5, "offset": 1.5, "phase": 0.3,
+                            "wavenumber": 2.0}, False)
+    constants, x0 = np.array([0.3, -0.2, 0.4]), np.array([0.1, 0.0, 0.0])
+    grid = np.linspace(0.0, 9.0, 11)  # a grid of its own: no other test's integrator
+    integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, grid)
+    first = integration._shared[0][2]
+    got = integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, 1.03 * grid)
+    assert integration._shared[0][2] is not first
+    fresh = integration._integrator(eq.planar_el_rhs_packed, 3, 3, Profile("sinusoid", (0.0,) * 4),
+                                    tuple(1.03 * grid), integration.RTOL, integration.ATOL, 4, scaled=True)
+    want = np.asarray(fresh(x0=x0, p=np.concatenate([constants, profile.params, [1.0]]))["xf"]).T
+    assert np.array_equal(got[1:], want)
+    with integration.rescaling(False):  # an explicit "no" inside a re-solve's scope acts as outside
+        with integration.rescaling():
+            pass
+        integration.integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, 1.05 * grid)
+    assert len({id(F) for key, base, F in integration._shared[:3]}) == 3
 
 
 def _whole(problem: oe.Problem, monkeypatch, **changes):
@@ -161,3 +186,14 @@ def test_three_solves_on_a_line_predict_the_next_to_third_order():
     assert np.array_equal(solver._predicted(p), quadratic)
     solver._converged[0] = (w1, solver._converged[0][1] + 1.0, solver._converged[0][2])  # the oldest off the line
     assert solver._weights(p).shape == (2,)
+
+
+def test_a_re_solve_at_a_new_length_reuses_the_certificates_integrator_and_a_cold_solve_does_not():
+    problem = _problem("paper_planar_3fold_k1")
+    solver = Solver(problem)
+    solver.solve()
+    kept = {id(F) for _, _, F in integration._shared}
+    again = solver.solve(curve__length=problem.length * 1.01)
+    assert again.status == "solved" and {id(F) for _, _, F in integration._shared} == kept
+    cold = oe.solve(problem.replace(curve__length=problem.length * 1.02, solver__refine=False))
+    assert cold.status == "solved" and {id(F) for _, _, F in integration._shared} != kept
