@@ -14,10 +14,11 @@ B-spline, MX only). The reported fields take the short road (:func:`chained`, :d
 steps chained through the certificate grid from each interval's start and on to its right edge, and between those
 points the dense output :func:`hermite` (degree 11 through the values, first and second derivatives of the 4
 nearest, :data:`HERMITE_POINTS`); the multiple-shooting flows of the estimate take the same order-8 steps, d + 1
-(or more) per interval. All of them carry the energy quadratures (the estimate needs them), so that a process
-builds one step Function: steps of the states alone are a third fewer operations, but their own Function's build
-in every process cost the first solve's estimate more than they saved (measured: 11 of 23 shipped problems over
-the estimate's 20 % instead of none).
+(or more) per interval. A process builds one step Function of that order, with the energy quadratures (the
+estimate needs them); the chain steps with the states-only Function derived from it (its graph inlined, the
+quadratures dropped: ≈ 1 ms to derive, a third fewer operations). A states-only step Function built from the
+equations again took ≈ 5 ms in every process and cost the first solve's estimate more than it saved (measured:
+11 of 23 shipped problems over the estimate's 20 % instead of none).
 """
 
 from __future__ import annotations
@@ -112,39 +113,21 @@ def _mapped_inputs(F_of: Callable, left: np.ndarray, H: np.ndarray, nx: int, con
     return F_of(nx, len(constants), profile.kind, len(profile.params)), q
 
 
-def reconstruct(edges: np.ndarray, starts: np.ndarray, sigma: np.ndarray, rhs: Callable, constants: np.ndarray,
-                profile: Profile, length: float, stiffness_scale: float, pieces: int = 1,
-                steps: tuple[int, ...] = STEPS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The Euler–Lagrange states at ``sigma`` integrated from the left edge of each point's interval.
-
-    ``edges``: the mesh (σ, N + 1 values); ``starts``: the scaled states at the left edges (nx × N);
-    ``rhs(state, ϱ̂, k)``: the packed Euler–Lagrange right-hand side of :mod:`ocp_elastica.equations`;
-    ``constants``: the packed scaled constants k; ϱ̂(σ) = ϱ(Lσ)/ϱ_ref from ``profile``, ``length`` L and
-    ``stiffness_scale`` ϱ_ref; ``pieces`` equal steps from the edge to each point (the reported fields: one);
-    ``steps``: the extrapolation levels (order 2·len(steps)). The "edges" need not be a mesh: the output samples
-    are integrated with :data:`DENSE_STEPS` from the reconstructed states on the certificate grid (d + 2 points
-    per interval, so over at most h/(d + 1): an order-8 step there is as accurate as the order-12 step over h,
-    tests/test_field_accuracy.py, at a third of the operations).
-    Returns (states (nx × n), their σ-derivatives f(x, ϱ̂, k) (nx × n), the size of the integrator's last
-    extrapolation correction per point (n), a bound of its error)."""
-    sigma = np.atleast_1d(np.asarray(sigma, dtype=float))
-    edges = np.asarray(edges, dtype=float)
-    N = len(edges) - 1
-    k = np.clip(np.searchsorted(edges, sigma, side="right") - 1, 0, N - 1)
-    return _steps(starts[:, k], edges[k], sigma - edges[k], rhs, constants, profile, length,
-                  stiffness_scale, pieces, steps)[:3]
-
-
 def chained(edges: np.ndarray, starts: np.ndarray, fractions: np.ndarray, rhs: Callable, constants: np.ndarray,
             profile: Profile, length: float, stiffness_scale: float) -> tuple[np.ndarray, np.ndarray]:
     """The Euler–Lagrange states and their σ-derivatives (each nx × N × (m + 1)) at σ_k + t_j h_k on every
     interval k of the mesh ``edges`` for the local coordinates ``fractions`` 0 = t_0 < t_1 < … < t_{m−1} < 1 and
     t_m = 1 (the right edge): t_0 is the interval's start state (``starts``, nx × N), each next point one step of order 8
     (:data:`DENSE_STEPS`) from the previous one, all intervals and steps in one mapped evaluation
-    (:func:`_chain_function`; other arguments as :func:`reconstruct`). On the certificate grid (t_j = j/(d + 1))
+    (:func:`_chain_function`; other arguments as :func:`chained`). On the certificate grid (t_j = j/(d + 1))
     the steps are h/(d + 1) long: a tenth of the operations of an order-12 step over h from the edge per point,
     and more accurate on a curve that bends fast across an interval (measured on paper_3d_right_stationary,
-    48 × 8: 2e-11 against 1.8e-9, tests/test_field_accuracy.py)."""
+    48 × 8: 2e-11 against 1.8e-9, tests/test_field_accuracy.py).
+
+    ``edges``: the mesh (σ, N + 1 values); ``starts``: the scaled states at the left edges (nx × N);
+    ``rhs(state, ϱ̂, k)``: the packed Euler–Lagrange right-hand side of :mod:`ocp_elastica.equations`;
+    ``constants``: the packed scaled constants k; ϱ̂(σ) = ϱ(Lσ)/ϱ_ref from ``profile``, ``length`` L and
+    ``stiffness_scale`` ϱ_ref (the other functions of this module take them in the same meaning)."""
     edges, fractions = np.asarray(edges, dtype=float), np.asarray(fractions, dtype=float)
     left, h = edges[:-1], np.diff(edges)
     nx, N = starts.shape
@@ -226,7 +209,7 @@ def _second_derivative_function(rhs: Callable, nx: int, nk: int) -> ca.Function:
 def second_derivatives(x: np.ndarray, sigma: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
                        length: float, stiffness_scale: float) -> np.ndarray:
     """The σ-derivatives x'' (nx × n) of the Euler–Lagrange ODE's solution through the states ``x`` (nx × n) at
-    ``sigma`` (other arguments as :func:`reconstruct`; ϱ̂' = L·ϱ'(Lσ)/ϱ_ref)."""
+    ``sigma`` (other arguments as :func:`chained`; ϱ̂' = L·ϱ'(Lσ)/ϱ_ref)."""
     nx, n = x.shape
     rho, drho = profile.evaluate(length * np.asarray(sigma, dtype=float))
     F = batch(_second_derivative_function(rhs, nx, len(constants)), n, (3,))
@@ -287,7 +270,7 @@ def hermite(edges: np.ndarray, values: np.ndarray, slopes: np.ndarray, curvature
 def slopes_at(x: np.ndarray, sigma: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
               length: float, stiffness_scale: float) -> np.ndarray:
     """f(x, ϱ̂(σ), k) (nx × n) at the states ``x`` (nx × n) at ``sigma``: the ODE's σ-derivatives there (other
-    arguments as :func:`reconstruct`)."""
+    arguments as :func:`chained`)."""
     nx, n = x.shape
     rho = profile.evaluate(length * np.asarray(sigma, dtype=float))[0] / stiffness_scale
     F = batch(_rhs_function(rhs, nx, len(constants), False), n, (2,))
@@ -346,7 +329,7 @@ def interval_flows(edges: np.ndarray, starts: np.ndarray, rhs: Callable, constan
                    length: float, stiffness_scale: float, pieces: int = 1, sensitivities: bool = True,
                    steps: tuple[int, ...] = STEPS) -> tuple[np.ndarray, ...]:
     """The flow Φ_i(x_i, k) of the Euler–Lagrange ODE across every mesh interval from its left-edge state
-    (``pieces`` steps of the reconstruction's integrator per interval; other arguments as :func:`reconstruct`)
+    (``pieces`` steps of the reconstruction's integrator per interval; other arguments as :func:`chained`)
     and, with ``sensitivities``, (Φ (nx × N), ∂Φ_i/∂x_i (N × nx × nx), ∂Φ_i/∂k (N × nx × nk)): the blocks of the
     multiple-shooting Jacobian; without, (Φ, its σ-derivative, the summed extrapolation corrections (N), every
     state's ∫ energy_density(ϱ̂, x'ᵢ²) dσ across each interval (nx × N): see :func:`_step_function`), the

@@ -4,7 +4,8 @@ A :class:`Trajectory` holds the scaled node states of a solve on its :class:`~oc
 end state, the controls at the collocation points, the global constants and the continuity multipliers; it
 evaluates the states (and σ-derivatives) at any σ, gives the mesh-point and collocation-point states, the
 defects of an ODE between the nodes, and the variable vector of another mesh (the warm start of a refinement);
-:meth:`Trajectory.reconstructed` gives the superconvergent states (:mod:`ocp_elastica.reconstruction`).
+:meth:`Trajectory.dense` and :meth:`Trajectory.certificate_states` give the superconvergent states
+(:mod:`ocp_elastica.reconstruction`).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import numpy as np
 
 from .collocation import lagrange_basis, scheme
 from .mesh import Mesh
-from .reconstruction import DENSE_STEPS, chained, hermite, reconstruct, second_derivatives, slopes_at
+from .reconstruction import chained, hermite, second_derivatives, slopes_at
 from .stiffness import Profile
 
 
@@ -76,25 +77,6 @@ class Trajectory:
         """States at the left edges σ_0 … σ_{N−1} of the intervals (nx × N)."""
         return self.X[:, ::self.mesh.scheme.degree + 1]
 
-    def reconstructed(self, sigma: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,
-                      length: float, stiffness_scale: float, starts: np.ndarray | None = None,
-                      via: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """The states and their σ-derivatives (nx × n) at ``sigma`` from the Euler–Lagrange ODE
-        ``rhs(x, ϱ̂, k)`` (packed, scaled; ``constants`` k; ϱ̂ = ϱ(Lσ)/ϱ_ref from ``profile``, ``length``,
-        ``stiffness_scale``) integrated from the left edge of each point's interval
-        (:func:`~ocp_elastica.reconstruction.reconstruct`): accurate to the order of the mesh points, not of the
-        polynomials' interior. ``starts`` (the ODE's states at the left edges) default to
-        :meth:`interval_starts`. ``via`` = (σ of a finer grid with the edges among its points, e.g. the
-        certificate grid, the states reconstructed there (nx × its length)): each point integrated from the
-        nearest grid point on its left instead, at order 8 (:data:`~ocp_elastica.reconstruction.DENSE_STEPS`)."""
-        if via is not None:
-            values, slopes, _ = reconstruct(via[0], via[1], sigma, rhs, constants, profile, length, stiffness_scale,
-                                            steps=DENSE_STEPS)
-            return values, slopes
-        values, slopes, _ = reconstruct(self.mesh.edges, self.interval_starts() if starts is None else starts,
-                                        sigma, rhs, constants, profile, length, stiffness_scale)
-        return values, slopes
-
     def dense(self, sigma: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile, length: float,
               stiffness_scale: float, starts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The reconstructed states and their σ-derivatives (nx × n) at any ``sigma``, the dense output of the
@@ -103,7 +85,7 @@ class Trajectory:
         at every σ the Hermite polynomial of degree 11 through the 4 chain points of its interval nearest to it
         (:func:`~ocp_elastica.reconstruction.hermite`), the σ-derivative from the ODE at that state. Between
         chain points h/(d + 1) apart its error is that of an order-12 method over them, below the chain's own
-        (tests/test_field_accuracy.py), at a fraction of a step per point (arguments as :meth:`reconstructed`)."""
+        (tests/test_field_accuracy.py), at a fraction of a step per point (arguments as :func:`~ocp_elastica.reconstruction.chained`)."""
         chain = self._chain(rhs, constants, profile, length, stiffness_scale, starts)
         if "curvatures" not in chain:
             edges = self.mesh.edges
@@ -121,7 +103,7 @@ class Trajectory:
         """(σ of the certificate grid (:meth:`Mesh.certificate_grid`), the reconstructed states there and their
         σ-derivatives (nx × its length)): on every interval from its left edge's state (``starts``, default
         :meth:`interval_starts`) by chained short steps (:func:`~ocp_elastica.reconstruction.chained`), σ = 1 one
-        step more from the last interval's last point (arguments as :meth:`reconstructed`)."""
+        step more from the last interval's last point (arguments as :func:`~ocp_elastica.reconstruction.chained`)."""
         chain = self._chain(rhs, constants, profile, length, stiffness_scale, starts)
         # every interval's chain without its right edge, then σ = 1: the last interval's step to its right edge,
         # which the dense output and the estimate take too
@@ -153,7 +135,7 @@ class Trajectory:
         (``starts``, default :meth:`interval_starts`) in d + 1 chained order-8 steps: the reconstructed curve's left
         limits at σ_1 … σ_N. The first d steps are those of :meth:`certificate_states` (reused when made from equal
         arguments), the last one from the interval's last certificate-grid point to its right edge (arguments as
-        :meth:`reconstructed`; the fields' :meth:`dense` made them already)."""
+        :func:`~ocp_elastica.reconstruction.chained`; the fields' :meth:`dense` made them already)."""
         return self._chain(rhs, constants, profile, length, stiffness_scale, starts)["values"][:, :, -1]
 
     def controls(self, sigma: np.ndarray) -> np.ndarray:
