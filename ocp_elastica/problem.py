@@ -153,24 +153,14 @@ class Problem:
             for key in PRESETS[changes["solver__accuracy"]] if changes["solver__accuracy"] in PRESETS else ():
                 if f"solver__{key}" not in changes:
                     data["solver"].pop(key, None)
-        for key, value in changes.items():
-            *path, last = key.split("__")
-            target = data
-            for part in path:
-                target = target.setdefault(part, {})
-            target[last] = value
+        _apply(data, changes)
         return validate(data, self.source, text=None, base_dir=Path(self.source).parent)
 
     def _replace_local(self, sections: set[str], changes: dict[str, Any]) -> "Problem":
         """:meth:`replace` of ``changes`` within the tables ``sections`` (of :data:`LOCAL_SECTIONS`): those tables
         of :meth:`to_dict` changed and validated as :func:`validate` does, in its order, the others kept."""
         data = _prune({part: getattr(self, part) for part in sections})
-        for key, value in changes.items():
-            *path, last = key.split("__")
-            target = data
-            for part in path:
-                target = target.setdefault(part, {})
-            target[last] = value
+        _apply(data, changes)
         check = _Checker(self.source, None)
         new = {}
         if "stiffness" in sections:
@@ -181,6 +171,16 @@ class Problem:
         if "stiffness" in sections:
             _check_stiffness_positive(check, problem)
         return problem
+
+
+def _apply(data: dict, changes: dict[str, Any]) -> None:
+    """Set each of ``changes`` (dotted field paths with ``__`` for the dot) in the nested dict ``data``."""
+    for key, value in changes.items():
+        *path, last = key.split("__")
+        target = data
+        for part in path:
+            target = target.setdefault(part, {})
+        target[last] = value
 
 
 LOCAL_SECTIONS = frozenset({"stiffness", "ends"})
