@@ -34,7 +34,7 @@ from .transcription import transcribe
 
 
 if TYPE_CHECKING:
-    from .stability import KKT
+    from .second_variation import KKT
 
 
 PREDICTOR_REACH = 8.0
@@ -311,7 +311,7 @@ class Solver:
         (:mod:`ocp_elastica.stability` reduces them). The controls are the geometry's
         :meth:`energy_controls` (a stationary solve's from its Euler–Lagrange equation); the multipliers are
         fitted by least squares (:func:`ocp_elastica.stability.kkt_point`)."""
-        from .stability import solver_kkt
+        from .second_variation import solver_kkt
 
         return solver_kkt(self)
 

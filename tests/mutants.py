@@ -211,7 +211,7 @@ MUTANTS = [
       "self.h = sym(np.swapaxes(T, 1, 2) @ iv.hessian @ T)", "self.h = -sym(np.swapaxes(T, 1, 2) @ iv.hessian @ T)",
       "tests/test_stability.py"),
     m("normal-equations-coupling-dropped", "least-squares multipliers without the defect rows' coupling to the "
-      "previous interval's continuity rows (back substitution)", "stability.py",
+      "previous interval's continuity rows (back substitution)", "second_variation.py",
       "        lp[1:] -= self.PW @ c[:-1]\n", "", "tests/test_stability.py::test_multipliers_are_the_dense_least_squares_solution"),
     m("null-space-sign", "the interval null spaces with the node states' elimination of the wrong sign",
       "stability.py", "basis = np.concatenate([-Eu @ Z, Z], axis=1)", "basis = np.concatenate([Eu @ Z, Z], axis=1)",
@@ -246,7 +246,7 @@ MUTANTS = [
     m("inertia-pivots-uncounted", "block elimination counting only the border's negative eigenvalues", "inertia.py",
       "        negative += neg\n", "        negative += 0 * neg\n", "tests/test_stability.py"),
     m("mesh-check-controls-misplaced", "the mesh check's controls interpolated at the wrong points of the halved mesh",
-      "stability.py", "curve.controls(grid.collocation_points)", "curve.controls(np.sqrt(grid.collocation_points))",
+      "second_variation.py", "curve.controls(grid.collocation_points)", "curve.controls(np.sqrt(grid.collocation_points))",
       "tests/test_stability.py"),
     m("mesh-check-zero-modes-uncounted", "the mesh check forgets the refined mesh's zero modes found by the search",
       "stability.py", 'zeros = len(fine["zero_modes"]) + len(fine["eigenvalues"]) - len(values)',
