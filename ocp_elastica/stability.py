@@ -29,7 +29,6 @@ M-orthogonal complement of the zero modes (their M z as extra rows of the KKT ma
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 from dataclasses import dataclass
@@ -37,10 +36,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import inertia
+from .banded import _Banded, _interval_coordinates, _intervals, _prolonged
 from .collocation import lagrange_basis
-from .mesh import halved
-from .second_variation import KKT, Sparse, _blocks, _jacobian_blocks, _local_columns, solver_kkt
-from .second_variation import energy_gradient, kkt_point  # noqa: F401  (re-exported)
+from .second_variation import KKT, _blocks, _local_columns, solver_kkt
+from .second_variation import Sparse, energy_gradient, kkt_point  # noqa: F401  (re-exported)
 
 CONSTRAINT_TOL = 1e-4  # a symmetry generator satisfies the linearised constraints to this (relative) accuracy
 ZERO_TOL = 1e-6  # |eigenvalue| · L / ϱ_ref below this: a zero mode (symmetry) or, if not a symmetry, degenerate
@@ -49,87 +48,6 @@ REPORTED = 5  # eigenvalues reported
 
 
 # ----------------------------------------------------------------------------- per-interval blocks
-@dataclass
-class _Intervals:
-    """The KKT data split by mesh interval. Interval k's local columns are its d + 1 node states (x_0^k first) and
-    its d controls (``n_loc``); its dynamics rows are its defects and path rows (``n_dp``), then its continuity
-    row (nx). ``particular`` [N, n_loc − nx, nx] and ``null`` [N, n_loc − nx, q]: y_k = P_k x_0^k + N_k ν_k (the
-    interval's columns after x_0^k) solves the linearised defect and path rows for every ν_k (N_k orthonormal,
-    N_kᵀ P_k = 0)."""
-
-    local: np.ndarray  # [N, n_dp + nx, n_loc] the interval's dynamics rows on its own columns
-    nextb: np.ndarray  # [N, nx, nx] the continuity row's block on x_0^(k+1) (x(1) for the last interval)
-    particular: np.ndarray
-    null: np.ndarray
-    hessian: np.ndarray  # [N, n_loc, n_loc]
-    extra: Sparse  # the Hessian's entries that are not inside one interval (those of x(1))
-    mass: np.ndarray  # [N, n_loc, n_loc] of ∫|δT|² dσ over the interval (exact Gauss–Legendre quadrature)
-    rest: Sparse  # the boundary and gauge rows, numbered from 0
-
-
-def _interval_null_spaces(rows: np.ndarray, nx: int, d: int) -> tuple[np.ndarray, np.ndarray]:
-    """(P_k, N_k) of :class:`_Intervals` from every interval's defect and path rows ``rows`` [N, (nx + n_path)·d,
-    n_loc] (columns x_0^k, the node states 1 … d, the controls): the defects' block on the node states (the
-    collocation matrix, invertible) eliminates them, y_s = −A_s⁻¹(A_u y_u + B_s x_0), which leaves the path rows
-    R y_u = r x_0 on the controls (their null space and least-norm solution by a QR factorisation of the small
-    Rᵀ); the basis of what the rows leave free is orthonormalised through its Gram matrix (Cholesky) and P_k is the
-    least-norm solution y of A y = −B x_0 (a particular one minus its part in the null space): O(n³) batched LU
-    and small products instead of a complete QR factorisation of each interval's (n_loc − nx)-square block."""
-    ns = nx * d
-    A_s, A_u, B_s = rows[:, :ns, nx:nx + ns], rows[:, :ns, nx + ns:], rows[:, :ns, :nx]
-    E = np.linalg.solve(A_s, np.concatenate([A_u, B_s], axis=2))  # A_s⁻¹ [A_u, B_s]
-    Eu, Ex = E[:, :, :A_u.shape[2]], E[:, :, A_u.shape[2]:]
-    n_u = A_u.shape[2]
-    if rows.shape[1] > ns:  # path rows: R y_u = r x_0 with R = P_u − P_s A_s⁻¹ A_u, r = P_s A_s⁻¹ B_s − B_x
-        P_s, P_u, P_x = rows[:, ns:, nx:nx + ns], rows[:, ns:, nx + ns:], rows[:, ns:, :nx]
-        R, r = P_u - P_s @ Eu, P_s @ Ex - P_x
-        Q, T = np.linalg.qr(np.swapaxes(R, 1, 2), mode="complete")  # Rᵀ = Q T
-        m = R.shape[1]
-        diag = np.abs(np.diagonal(T[:, :m, :], axis1=1, axis2=2))
-        if np.min(diag) <= 1e-13 * np.max(diag):
-            raise ValueError("an interval's path rows are singular")
-        Z, y_u = Q[:, :, m:], Q[:, :, :m] @ np.linalg.solve(np.swapaxes(T[:, :m, :], 1, 2), r)
-    else:
-        Z, y_u = np.broadcast_to(np.eye(n_u), (len(rows), n_u, n_u)), np.zeros((len(rows), n_u, nx))
-    basis = np.concatenate([-Eu @ Z, Z], axis=1)
-    gram = np.swapaxes(basis, 1, 2) @ basis
-    L = np.linalg.cholesky(0.5 * (gram + np.swapaxes(gram, 1, 2)))
-    null = np.swapaxes(np.linalg.solve(L, np.swapaxes(basis, 1, 2)), 1, 2)  # basis L⁻ᵀ: orthonormal
-    y0 = np.concatenate([-Ex - Eu @ y_u, y_u], axis=1)
-    return y0 - null @ (np.swapaxes(null, 1, 2) @ y0), null
-
-
-def _intervals(kkt: KKT) -> _Intervals:
-    nx, nu, N, d, npath, r_cont, r_path, r_bound, c_xe, c_u, n_dp, n_loc = _blocks(kkt)
-    local, nextb, rest = kkt.jacobian_blocks or _jacobian_blocks(kkt, kkt.jacobian)
-    particular, null = _interval_null_spaces(local[:, :n_dp], nx, d)
-    H = kkt.hessian
-    kr, lr = _local_columns(kkt, H.rows)
-    kc, lc = _local_columns(kkt, H.cols)
-    same = (kr == kc) & (kr < N)
-    hloc = np.bincount((kr[same] * n_loc + lr[same]) * n_loc + lc[same], H.values[same],
-                       minlength=N * n_loc * n_loc).reshape(N, n_loc, n_loc)  # repeated positions summed
-    x, wq = np.polynomial.legendre.leggauss(d + 1)
-    basis = lagrange_basis(kkt.tau, 0.5 * (x + 1.0))
-    m_ref = basis @ np.diag(0.5 * wq) @ basis.T
-    mloc = np.zeros((N, n_loc, n_loc))
-    h = np.diff(kkt.mesh)
-    for i in kkt.geometry.tangent_states:
-        idx = np.arange(d + 1) * nx + i
-        mloc[:, idx[:, None], idx[None, :]] += h[:, None, None] * m_ref[None]
-    return _Intervals(local, nextb, particular, null, hloc, Sparse(H.rows[~same], H.cols[~same], H.values[~same],
-                                                                      H.shape), mloc, rest)
-
-
-def _interval_coordinates(kkt: KKT, iv: _Intervals, g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(x_0^k [N, nx], ν_k = N_kᵀ y_k [N, q], x(1) [nx]) of the w-vector ``g``."""
-    lay = kkt.layout
-    nx, nu, N, d = lay.nx, lay.nu, lay.N, lay.d
-    X, xe, U, _ = lay.split_array(g)
-    nodes = X.reshape(nx, N, d + 1)
-    y = np.concatenate([nodes[:, :, 1:].transpose(1, 2, 0).reshape(N, nx * d),
-                        U.reshape(nu, N, d).transpose(1, 2, 0).reshape(N, nu * d)], axis=1)
-    return nodes[:, :, 0].T, np.einsum("kmq,km->kq", iv.null, y), xe.ravel()
 
 
 def _constraint_residual(kkt: KKT, g: np.ndarray) -> float:
@@ -141,154 +59,6 @@ def _constraint_residual(kkt: KKT, g: np.ndarray) -> float:
 
 
 # ----------------------------------------------------------------------------- sparse: inertia of the KKT matrix
-class _Banded:
-    """The second variation in the coordinates v = (v_0, …, v_{N−1}, x(1)), v_k = (x_0^k, ν_k) (interval k's
-    start state and the free parameters of its defect rows): per-interval blocks ``h``, ``m`` of the Hessian of
-    the Lagrangian and of the mass matrix, the couplings ``hx``, ``hxx`` of x(1), the continuity rows
-    c_k v_k + nextb_k x_0^(k+1) = 0 and the boundary rows ``cb`` v + ``cbx`` x(1) = 0. Its KKT matrix, ordered
-    interval by interval (v_k with the multipliers of its continuity row) with x(1), the boundary rows' and the
-    zero modes' multipliers as a border, is block tridiagonal (:mod:`ocp_elastica.inertia`)."""
-
-    def __init__(self, kkt: KKT):
-        iv = _intervals(kkt)
-        nx, N = kkt.layout.nx, kkt.layout.N
-        n_loc, q = iv.hessian.shape[1], iv.null.shape[2]
-        n = nx + q
-        T = np.zeros((N, n_loc, n))
-        T[:, :nx, :nx] = np.eye(nx)
-        T[:, nx:, :nx] = iv.particular
-        T[:, nx:, nx:] = iv.null
-        sym = lambda a: 0.5 * (a + np.swapaxes(a, 1, 2))  # noqa: E731
-        self.h = sym(np.swapaxes(T, 1, 2) @ iv.hessian @ T)
-        tangent = np.nonzero(np.any(iv.mass != 0, axis=(0, 2)))[0]  # the mass matrix lives on the tangent's rows
-        Tt = T[:, tangent]
-        self.m = sym(np.swapaxes(Tt, 1, 2) @ iv.mass[:, tangent][:, :, tangent] @ Tt)
-        self.c = iv.local[:, -nx:, :] @ T
-        self.nextb = iv.nextb
-        self.hx, self.hxx = np.zeros((N, n, nx)), np.zeros((nx, nx))
-        e = iv.extra
-        ka, la = _local_columns(kkt, e.rows)
-        kb, lb = _local_columns(kkt, e.cols)
-        if np.any((ka < N) & (kb < N)):
-            raise ValueError("the Hessian couples two intervals")
-        for i in np.nonzero(kb == N)[0]:  # the (x(1), interval) entries are the transposes of these
-            if ka[i] == N:
-                self.hxx[la[i], lb[i]] += e.values[i]
-            else:
-                self.hx[ka[i], :, lb[i]] += e.values[i] * T[ka[i], la[i]]
-        rest = iv.rest
-        kc, lc = _local_columns(kkt, rest.cols)
-        inner = kc < N
-        self.cb, self.cbx = np.zeros((rest.shape[0], N, n)), np.zeros((rest.shape[0], nx))
-        np.add.at(self.cb, (rest.rows[inner], kc[inner]), rest.values[inner][:, None] * T[kc[inner], lc[inner]])
-        np.add.at(self.cbx, (rest.rows[~inner], lc[~inner]), rest.values[~inner])
-        self.kkt, self.iv, self.N, self.n, self.nx, self.T = kkt, iv, N, n, nx, T
-        self.size = N * n + nx
-        self.n_rows = N * nx + rest.shape[0]  # equality rows in these coordinates
-
-    def split(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return v[:-self.nx].reshape(self.N, self.n, v.shape[1]), v[-self.nx:]
-
-    def hv(self, v: np.ndarray) -> np.ndarray:
-        """The Hessian of the Lagrangian times the columns of ``v``."""
-        V, xe = self.split(v)
-        top = self.h @ V + self.hx @ xe
-        end = np.einsum("kni,knp->ip", self.hx, V) + self.hxx @ xe
-        return np.concatenate([top.reshape(self.N * self.n, v.shape[1]), end])
-
-    def mv(self, v: np.ndarray) -> np.ndarray:
-        """The mass matrix times the columns of ``v``."""
-        V, xe = self.split(v)
-        return np.concatenate([(self.m @ V).reshape(self.N * self.n, v.shape[1]), np.zeros_like(xe)])
-
-    def forms(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return X.T @ self.hv(X), X.T @ self.mv(X)
-
-    def residual(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The continuity rows [N, nx, p] and the boundary rows [n_r, p] at the columns of ``v``."""
-        V, xe = self.split(v)
-        following = np.concatenate([V[1:, :self.nx], xe[None]], axis=0)
-        return (self.c @ V + self.nextb @ following,
-                np.einsum("rkn,knp->rp", self.cb, V) + self.cbx @ xe)
-
-    def matrix(self, blocks: np.ndarray, hx: np.ndarray, hxx: np.ndarray, rows: np.ndarray):
-        """The bordered block-tridiagonal KKT matrix (D, E, F, G of :func:`ocp_elastica.inertia.factorise`) with
-        the Hessian blocks ``blocks`` [..., N, n, n] (a leading batch axis: one matrix per shift), x(1)'s
-        couplings ``hx``, ``hxx`` and the extra rows ``rows``ᵀ v = 0 (the zero modes' M z)."""
-        N, n, nx = self.N, self.n, self.nx
-        g, nr, nz = n + nx, self.cb.shape[0], rows.shape[1]
-        D = np.zeros(blocks.shape[:-3] + (N, g, g))
-        D[..., :n, :n] = blocks
-        D[..., :n, n:] = np.swapaxes(self.c, 1, 2)
-        D[..., n:, :n] = self.c
-        E = np.zeros((N - 1, g, g))
-        E[:, n:, :nx] = self.nextb[:-1]
-        Z, Zx = self.split(rows)
-        F = np.zeros((N, g, nx + nr + nz))
-        F[:, :n, :nx] = hx
-        F[:, :n, nx:nx + nr] = np.transpose(self.cb, (1, 2, 0))
-        F[:, :n, nx + nr:] = Z
-        F[-1, n:, :nx] = self.nextb[-1]
-        G = np.zeros((nx + nr + nz,) * 2)
-        G[:nx, :nx] = hxx
-        G[:nx, nx:nx + nr], G[nx:nx + nr, :nx] = self.cbx.T, self.cbx
-        G[:nx, nx + nr:], G[nx + nr:, :nx] = Zx, Zx.T
-        return D, E, F, G
-
-    def shifted(self, sigma, rows: np.ndarray) -> inertia.Factorisation:
-        """The factorised KKT matrix of H − σM (σ a number, or an array of them: a batch)."""
-        sigma = np.asarray(sigma, dtype=float)
-        blocks = self.h - sigma[..., None, None, None] * self.m
-        return inertia.factorise(*self.matrix(blocks, self.hx, self.hxx, rows))
-
-    def below(self, f: inertia.Factorisation, rows: np.ndarray) -> np.ndarray:
-        """The number of eigenvalues of the pencil (H, M) below the shift σ of ``f`` = :meth:`shifted` (σ, rows),
-        on the null space of the constraints and of ``rows``ᵀ: the negative eigenvalues of the KKT matrix minus
-        its independent rows (Sylvester; Maddocks)."""
-        return f.negative - (self.n_rows + rows.shape[1] - f.null)
-
-    def solve(self, f: inertia.Factorisation, rhs: np.ndarray, continuity=None, boundary=None) -> np.ndarray:
-        """The v-part of the KKT solve with right-hand side ``rhs`` (the Hessian rows) and the constraint rows'
-        values (default 0)."""
-        N, n, nx = self.N, self.n, self.nx
-        p = rhs.shape[1]
-        V, xe = self.split(rhs)
-        r = np.zeros((N, n + nx, p))
-        r[:, :n] = V
-        if continuity is not None:
-            r[:, n:] = continuity
-        rb = np.zeros((f.schur[0].shape[0], p))
-        rb[:nx] = xe
-        if boundary is not None:
-            rb[nx:nx + len(boundary)] = boundary
-        x, xb = inertia.solve(f, r, rb)
-        return np.concatenate([x[:, :n].reshape(-1, p), xb[:nx]])
-
-    def local(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The columns of ``v`` as every interval's local columns [N, n_loc, p] (node states, controls) and x(1)."""
-        V, xe = self.split(v)
-        return self.T @ V, xe
-
-    def from_local(self, y: np.ndarray, xe: np.ndarray) -> np.ndarray:
-        """The coordinates (x_0^k, ν_k = N_kᵀ y_k; x(1)) of local columns ``y`` [N, n_loc, p] and x(1) ``xe``
-        (not moved onto the constraints' null space)."""
-        nx = self.nx
-        v = np.concatenate([y[:, :nx], np.swapaxes(self.iv.null, 1, 2) @ y[:, nx:]], axis=1)
-        return np.concatenate([v.reshape(self.N * self.n, -1), xe])
-
-    def coordinates(self, g: np.ndarray) -> np.ndarray:
-        """The coordinates of the w-vector ``g``, moved onto the constraints' null space by the smallest
-        correction (Euclidean norm in v)."""
-        x0, nu, xe = _interval_coordinates(self.kkt, self.iv, g)
-        v = np.concatenate([np.concatenate([x0, nu], axis=1).ravel(), xe])[:, None]
-        cont, bound = self.residual(v)
-        return (v + self.solve(self._projector, np.zeros_like(v), -cont, -bound))[:, 0]
-
-    @functools.cached_property
-    def _projector(self) -> inertia.Factorisation:
-        """The factorised KKT matrix of the identity: the smallest correction onto the constraints."""
-        eye = np.broadcast_to(np.eye(self.n), self.h.shape)
-        return inertia.factorise(*self.matrix(eye, np.zeros_like(self.hx), np.eye(self.nx), np.zeros((self.size, 0))))
 
 
 def _ritz(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -383,40 +153,6 @@ def _pseudo_random(rows: int, cols: int) -> np.ndarray:
     process)."""
     x = np.sin(np.arange(1, rows * cols + 1, dtype=float) * 12.9898) * 43758.5453
     return (2.0 * (x - np.floor(x)) - 1.0).reshape(rows, cols)
-
-
-@functools.lru_cache(maxsize=16)
-def _halving(tau: tuple, nx: int, nu: int) -> tuple[np.ndarray, np.ndarray]:
-    """The maps of one interval's local columns (node states, controls) onto those of its two halves: the
-    Lagrange polynomials through the nodes ``tau`` (states) and the collocation points (controls) at the halves'
-    nodes and points."""
-    t = np.asarray(tau)
-    maps = []
-    for half in (0, 1):
-        P = np.zeros(((len(t)) * nx + (len(t) - 1) * nu,) * 2)
-        n = len(t) * nx
-        P[:n, :n] = np.kron(lagrange_basis(t, 0.5 * (half + t)).T, np.eye(nx))
-        P[n:, n:] = np.kron(lagrange_basis(t[1:], 0.5 * (half + t[1:])).T, np.eye(nu))
-        maps.append(P)
-    return maps[0], maps[1]
-
-
-def _prolonged(space: _Banded, coarse: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> np.ndarray | None:
-    """The coarse mesh's Ritz vectors ``coarse`` = (its mesh edges, local columns [N_c, n_loc, p], x(1) [nx, p])
-    interpolated onto ``space``'s mesh when that is the coarse one with every interval halved (each half's nodes
-    and collocation points on the coarse interval's state and control polynomials), as coordinates of
-    ``space``; None otherwise."""
-    if coarse is None:
-        return None
-    mesh, y, xe = coarse
-    kkt = space.kkt
-    if (y.shape[1] != space.T.shape[1] or len(kkt.mesh) != 2 * len(mesh) - 1
-            or not np.allclose(kkt.mesh, halved(mesh), rtol=0, atol=1e-14)):
-        return None
-    fine = np.empty((2 * len(y),) + y.shape[1:])
-    for half, P in enumerate(_halving(tuple(kkt.tau.tolist()), kkt.layout.nx, kkt.layout.nu)):
-        fine[half::2] = P @ y
-    return space.from_local(fine, xe)
 
 
 def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest: float | None = None,
