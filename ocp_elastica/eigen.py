@@ -52,8 +52,9 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
     the wanted eigenvalues, or near them), until the ``want`` smallest change by less than 1e-9 relative (the
     flag: whether they did within ``steps``), and the Ritz vectors of the ``block`` smallest (columns in v; None
     when the Rayleigh–Ritz mass matrix is only semi-definite). ``start``: the first block (e.g. the eigenvectors
-    of a coarser mesh, :func:`ocp_elastica.banded._prolonged`: at most ``block`` − ``fill`` of them), filled up with fixed pseudo-random
-    columns (``fill`` = 0 and a start of ``block`` columns: the caller's block as it is, :mod:`ocp_elastica.tracking`).
+    of a coarser mesh, :func:`ocp_elastica.banded._prolonged`: at most ``block`` − ``fill`` of them), filled up
+    with fixed pseudo-random columns (``fill`` = 0 and a start of ``block`` columns: the caller's block as it is,
+    :mod:`ocp_elastica.tracking`).
     ``extrapolate``: converged also when the last change squared over the one before is below 1e-9 (the next
     change at the observed rate: one block step fewer from a warm start, before the solves' rounding is most of
     what a new block adds)."""

@@ -1,6 +1,6 @@
-"""The data of the second variation at a solution: the KKT point (w, λ) of the energy-minimisation NLP — the
-Hessian of the Lagrangian, the equality Jacobian split by mesh interval, and the least-squares multipliers from
-the block-banded normal equations J Jᵀ λ = −J∇f (Maddocks 1984: the second variation is H on the null space of J).
+"""The data of the second variation at a solution (Maddocks 1984: the Hessian of the Lagrangian H on the null
+space of the constraint Jacobian J): the KKT point (w, λ) of the energy-minimisation NLP, its H and J (J split by
+mesh interval), the least-squares multipliers from the block-banded normal equations J Jᵀ λ = −J∇f.
 """
 
 from __future__ import annotations

@@ -25,6 +25,10 @@ from __future__ import annotations
 import numpy as np
 
 from . import inertia, stability
+from .banded import _Banded
+from .eigen import _krylov
+from .second_variation import KKT
+from .symmetries import ZERO_TOL
 
 TRACKED_STEPS = 8  # block steps of a warm-started iteration before the point is analysed from scratch
 COLD_STEPS = 16  # block steps from a random block (the first point after a mesh check), as stability's iteration
@@ -32,7 +36,7 @@ EXTRA = 1  # random columns added to the previous point's vectors in the start b
 KEEP = 2  # Ritz vectors carried to the next point beyond the wanted ones (its start block: want + KEEP + EXTRA)
 
 
-def analyse(kkt: stability.KKT, previous: tuple[np.ndarray, np.ndarray] | None, want: int = stability.REPORTED,
+def analyse(kkt: KKT, previous: tuple[np.ndarray, np.ndarray] | None, want: int = stability.REPORTED,
             lowest: float | None = None) -> tuple[dict, tuple[np.ndarray, np.ndarray] | None]:
     """:func:`ocp_elastica.stability.analyse` (``verify`` and ``symmetries`` off) at ``kkt``, warm-started from
     ``previous`` (the vectors this returned at the branch's previous point, or None: a random start block):
@@ -54,19 +58,19 @@ def analyse(kkt: stability.KKT, previous: tuple[np.ndarray, np.ndarray] | None, 
              "stationarity": kkt.stationarity, "intervals": int(kkt.layout.N)}, vectors)
 
 
-def _tracked(kkt: stability.KKT, previous: tuple[np.ndarray, np.ndarray] | None, want: int,
+def _tracked(kkt: KKT, previous: tuple[np.ndarray, np.ndarray] | None, want: int,
              lowest: float | None) -> tuple[dict, tuple[np.ndarray, np.ndarray]] | None:
     """:func:`analyse` in scaled units, None where the point must be analysed from scratch."""
-    space = stability._Banded(kkt)
+    space = _Banded(kkt)
     rows = np.zeros((space.size, 0))
-    f = space.shifted(-stability.ZERO_TOL, rows)
+    f = space.shifted(-ZERO_TOL, rows)
     index = int(space.below(f, rows))
     dimension = space.size - space.n_rows + int(f.null)
     want = min(want, dimension)
     if index:  # shift-and-invert near −ε would find the eigenvalues near 0 first: shift below the smallest
         if lowest is None:
             return None
-        sigma = min(lowest, -stability.ZERO_TOL) - 0.05 * max(abs(lowest), 1.0)
+        sigma = min(lowest, -ZERO_TOL) - 0.05 * max(abs(lowest), 1.0)
         f = space.shifted(sigma, rows)
         if space.below(f, rows) != 0:
             return None
@@ -76,10 +80,10 @@ def _tracked(kkt: stability.KKT, previous: tuple[np.ndarray, np.ndarray] | None,
     rng = np.random.default_rng(0)
     extra = rng.standard_normal((space.size, EXTRA if warm is not None else want + 1))
     start = extra if warm is None else np.hstack([warm, extra])
-    vals, converged, vectors = stability._krylov(space, f, want, start.shape[1], TRACKED_STEPS if warm is not None
-                                                 else COLD_STEPS, start=start, fill=0, extrapolate=True)
+    vals, converged, vectors = _krylov(space, f, want, start.shape[1], TRACKED_STEPS if warm is not None
+                                       else COLD_STEPS, start=start, fill=0, extrapolate=True)
     if (not converged or vectors is None or len(vals) < want
-            or int(np.sum(vals < -stability.ZERO_TOL)) != index):
+            or int(np.sum(vals < -ZERO_TOL)) != index):
         return None
     return ({"index": index, "eigenvalues": vals[:want], "zero_modes": [], "degenerate": None,
              "dimension": dimension, "method": "inertia (tracked)"}, space.local(vectors[:, :want + KEEP]))
@@ -92,7 +96,7 @@ class Tracker:
         self.vectors: tuple[np.ndarray, np.ndarray] | None = None
         self.lowest: float | None = None
 
-    def analyse(self, kkt: stability.KKT) -> dict:
+    def analyse(self, kkt: KKT) -> dict:
         """:func:`analyse` at ``kkt`` from the last point's vectors; keeps this point's for the next."""
         out, self.vectors = analyse(kkt, self.vectors, lowest=self.lowest)
         self.lowest = out["eigenvalues"][0] if out["eigenvalues"] else None

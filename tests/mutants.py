@@ -227,7 +227,7 @@ MUTANTS = [
       "        if counts is not None and counts[0] <= counts[1]:\n",
       "tests/test_stability.py::test_zero_modes_found_whichever_step_comes_first"),
     m("likely-zero-inverted", "the counts at ±ε taken first where a symmetry is likely a zero mode, the search first "
-      "elsewhere", "stability.py", "return bool(np.min(np.abs(q)) > LIKELY_ZERO)",
+      "elsewhere", "symmetries.py", "return bool(np.min(np.abs(q)) > LIKELY_ZERO)",
       "return bool(np.min(np.abs(q)) <= LIKELY_ZERO)",
       "tests/test_stability.py::test_zero_modes_found_whichever_step_comes_first"),
     m("negative-verify-unchecked", "the count at −ε taken as the verification of the wanted negative eigenvalues "
@@ -370,7 +370,7 @@ MUTANTS = [
     m("tries-interrupt-not-acknowledged", "the tries' Ctrl-C not acknowledged before writing the best curve",
       "cli.py", "        acknowledge()\n", "", "tests/test_explore.py::test_tries_ctrl_c_writes_the_best_of_the_finished_tries"),
     m("tracking-trusts-its-ritz-values", "tracked eigenvalues kept when they miss a negative one the inertia count finds",
-      "tracking.py", " or int(np.sum(vals < -stability.ZERO_TOL)) != index", "", "tests/test_tracking.py"),
+      "tracking.py", " or int(np.sum(vals < -ZERO_TOL)) != index", "", "tests/test_tracking.py"),
     m("tracking-regular-tangent-sign", "a steep step's tangent not oriented along the previous one",
       "continuation.py", "sign = 1.0 if self.theta * float(z[:-1] @ previous[0]) + previous[1] >= 0 else -1.0",
       "sign = 1.0", CONTINUATION),

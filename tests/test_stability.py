@@ -225,7 +225,7 @@ def test_zero_modes_found_whichever_step_comes_first(monkeypatch):
     # slide is likely a zero mode (searched first), the 3-fold k = 2 curve's slide with rotation is not (counts at
     # ±ε first); forced to take the counts first, the figure-eight's differ, the search runs and finds the same
     # zero mode, index, degeneracy and eigenvalues (the same linear algebra: to rounding, 1e-10)
-    from ocp_elastica import stability
+    from ocp_elastica import banded, stability, symmetries
 
     def kkt_of(name):
         solver = oe.Solver(problem(name))
@@ -233,9 +233,9 @@ def test_zero_modes_found_whichever_step_comes_first(monkeypatch):
         return solver.kkt()
 
     other = kkt_of("paper_planar_3fold_k2")
-    assert stability._unlikely_zero(stability._Banded(other), stability._symmetry_candidates(other))
+    assert symmetries._unlikely_zero(banded._Banded(other), symmetries._symmetry_candidates(other))
     kkt = kkt_of("figure_eight")
-    assert not stability._unlikely_zero(stability._Banded(kkt), stability._symmetry_candidates(kkt))
+    assert not symmetries._unlikely_zero(banded._Banded(kkt), symmetries._symmetry_candidates(kkt))
     first = stability._sparse_analysis(kkt)
     monkeypatch.setattr(stability, "_unlikely_zero", lambda *args: True)
     counted = stability._sparse_analysis(kkt)
@@ -249,14 +249,14 @@ def test_a_missed_negative_eigenvalue_is_refused(monkeypatch):
     # with index ≥ the eigenvalues wanted (the 3-D saddle: 5 ≥ 3) the count at −ε verifies them only when as many
     # Ritz values lie below −ε: a Krylov run that misses the lowest eigenvalue (planted: its smallest Ritz value
     # dropped) must be refused (SingularPivot, on which `analyse` falls back to the dense reduction)
-    from ocp_elastica import inertia, stability
+    from ocp_elastica import eigen, inertia, stability
 
     solver = oe.Solver(problem("paper_3d_right_stationary"))
     solver.solve()
     kkt = solver.kkt()
     good = stability._sparse_analysis(kkt, want=3)
     assert good["index"] == 5 and good["degenerate"] == 0 and len(good["eigenvalues"]) == 3
-    krylov = stability._krylov
+    krylov = eigen._krylov
 
     def missing(*args, **kwargs):
         vals, converged, vectors = krylov(*args, **kwargs)
@@ -413,25 +413,25 @@ def test_prolonged_ritz_vectors_are_the_halved_mesh_eigenvectors(name):
     # the halved mesh's three smallest eigenvalues (its own verified analysis from a pseudo-random start) to 1e-7
     # relative (the eigenvectors differ by the meshes' discretisation error, ~1e-6, and the values by its square);
     # a pseudo-random block after the same step is off by more than 1e-3: the interpolation is what converges
-    from ocp_elastica import stability
+    from ocp_elastica import banded, eigen, stability
 
     solver = oe.Solver(problem(name))
     solver.solve()
     directions = stability._sparse_analysis(solver.kkt())["directions"]
     fine = stability.solver_kkt(solver, refined=True)
     truth = np.array(stability._sparse_analysis(fine, symmetries=False)["eigenvalues"][:3])
-    space = stability._Banded(fine)
+    space = banded._Banded(fine)
     f = space.shifted(-stability.ZERO_TOL, np.zeros((space.size, 0)))
 
     def one_step(V):
         W = space.solve(f, space.mv(V))
-        return stability._ritz(W.T @ space.hv(W), W.T @ space.mv(W))[:3]
+        return eigen._ritz(W.T @ space.hv(W), W.T @ space.mv(W))[:3]
 
-    start = stability._prolonged(space, directions)
+    start = banded._prolonged(space, directions)
     assert start is not None and start.shape == (space.size, 6)
     assert np.allclose(one_step(start), truth, rtol=1e-7, atol=0)
-    assert np.max(np.abs(one_step(stability._pseudo_random(space.size, 6)) / truth - 1)) > 1e-3
-    assert stability._prolonged(stability._Banded(solver.kkt()), directions) is None  # not the halved mesh
+    assert np.max(np.abs(one_step(eigen._pseudo_random(space.size, 6)) / truth - 1)) > 1e-3
+    assert banded._prolonged(banded._Banded(solver.kkt()), directions) is None  # not the halved mesh
 
 
 def test_one_blas_thread_holds_numpys_openblas():

@@ -1,0 +1,120 @@
+"""Symmetries and zero modes of the second variation: the generators of rigid motions and of the start point's
+shift s → s + ε (closed curves), their combinations that satisfy the linearised constraints, and those whose
+second variation vanishes (zero modes, on whose M-orthogonal complement the index is counted); ZERO_TOL is what
+counts as a zero eigenvalue.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .banded import _Banded
+from .collocation import lagrange_basis
+from .eigen import _generalised
+from .second_variation import KKT
+
+
+CONSTRAINT_TOL = 1e-4  # a symmetry generator satisfies the linearised constraints to this (relative) accuracy
+ZERO_TOL = 1e-6  # |eigenvalue| · L / ϱ_ref below this: a zero mode (symmetry) or, if not a symmetry, degenerate
+
+
+def _constraint_residual(kkt: KKT, g: np.ndarray) -> float:
+    """|J_eq g|, each row scaled by its norm, relative to |g| (root mean square over the rows)."""
+    J = kkt.jacobian
+    scale_rows = np.sqrt(np.bincount(J.rows, J.values ** 2, minlength=J.shape[0]))
+    res = J.matvec(g) / np.maximum(scale_rows, 1e-300)
+    return float(np.linalg.norm(res) / max(np.linalg.norm(g), 1e-300) / math.sqrt(max(len(res), 1)))
+
+
+def _generators(kkt: KKT) -> tuple[np.ndarray, list[str]]:
+    """The infinitesimal rigid motions and the shift s → s + ε (closed curves) as w-vectors (columns)."""
+    lay = kkt.layout
+    nx, nu, N, d = lay.nx, lay.nu, lay.N, lay.d
+    X, xe, U, _ = lay.split_array(kkt.w)
+    xe = xe.ravel()
+    h = np.diff(kkt.mesh)
+    nodes = X.reshape(nx, N, d + 1)
+    dX = np.einsum("xkr,rq->xkq", nodes, lagrange_basis(kkt.tau, kkt.tau, 1)) / h[None, :, None]
+    dxe = nodes[:, -1, :] @ lagrange_basis(kkt.tau, [1.0], 1)[:, 0] / h[-1]
+    Uk = U.reshape(nu, N, d)
+    dU = (np.einsum("ukr,rq->ukq", Uk, lagrange_basis(kkt.tau[1:], kkt.tau[1:], 1)) / h[None, :, None]
+          if d > 1 else np.zeros_like(Uk))
+    cols, names = [], []
+
+    def add(name, x, e, u):
+        cols.append(lay.join_w(np.asarray(x).reshape(nx, -1), e, np.asarray(u).reshape(nu, -1), np.zeros(0)))
+        names.append(name)
+
+    if kkt.closed:
+        add("slide", dX.reshape(nx, -1), dxe, dU.reshape(nu, -1))
+    allx = np.concatenate([X, xe[:, None]], axis=1)
+    for name, dx, du in kkt.geometry.rigid_motions(kkt.problem, allx, U):
+        add(name, dx[:, :-1], dx[:, -1], du)
+    return np.column_stack(cols), names
+
+
+def _symmetry_candidates(kkt: KKT) -> tuple:
+    """The combinations of the symmetry generators (:func:`_generators`) that satisfy the linearised constraints:
+    (an orthonormal basis Q of the generators' span, the generators' coefficients ``back`` of Q, the combinations
+    as columns of coefficients of Q, the generators' names); no columns when none does (then no zero mode exists
+    and no factorisation is needed to say so)."""
+    G, names = _generators(kkt)
+    G = G / np.linalg.norm(G, axis=0)
+    # an orthonormal basis of their span (on a circle the slide is a rotation about its centre)
+    u, sv, vt = np.linalg.svd(G, full_matrices=False)
+    rank = int(np.sum(sv > 1e-8 * sv[0]))
+    Q, back = u[:, :rank], vt[:rank].T / sv[:rank]  # G @ back = Q
+    # combinations that satisfy the linearised constraints: smallest |Jg| on the unit sphere of the span
+    R = np.column_stack([kkt.jacobian.matvec(Q[:, i]) for i in range(rank)])
+    vals, vecs = np.linalg.eigh(R.T @ R)
+    keep = [i for i in range(len(vals)) if _constraint_residual(kkt, Q @ vecs[:, i]) <= CONSTRAINT_TOL]
+    return Q, back, vecs[:, keep], names
+
+
+LIKELY_ZERO = 10 * ZERO_TOL  # the unprojected candidates' smallest |Rayleigh quotient| below this: search first
+
+
+def _unlikely_zero(space: "_Banded", candidates: tuple) -> bool:
+    """Whether no combination of the symmetry ``candidates`` (:func:`_symmetry_candidates`) is likely a zero mode:
+    the smallest |Rayleigh quotient| of the pencil (H, M) on their span, as w-vectors (not moved onto the
+    constraints, so only an estimate) is above LIKELY_ZERO. It only chooses the order of the exact steps: the
+    counts at ±ε first (no search when they agree), or the search first (where a symmetry likely is one)."""
+    kkt = space.kkt
+    Q, _, combos, _ = candidates
+    X = Q @ combos
+    nx, nu, N, d = kkt.layout.nx, kkt.layout.nu, kkt.layout.N, kkt.layout.d
+    c_u = nx * kkt.layout.n_nodes + nx
+    y = np.concatenate([X[:nx * (d + 1) * N].reshape(N, nx * (d + 1), -1),
+                        X[c_u:c_u + N * d * nu].reshape(N, nu * d, -1)], axis=1)  # interval k's local columns
+    mass = np.einsum("kip,kij,kjq->pq", y, space.iv.mass, y)
+    hess = X.T @ np.column_stack([kkt.hessian.matvec(X[:, i]) for i in range(X.shape[1])])
+    try:
+        q = _generalised(hess, mass)[0]
+    except np.linalg.LinAlgError:  # a combination without a tangent variation: no estimate
+        return False
+    return bool(np.min(np.abs(q)) > LIKELY_ZERO)
+
+
+def _zero_modes(kkt: KKT, coordinates, forms, size: int, candidates: tuple | None = None
+                ) -> tuple[np.ndarray, list[dict]]:
+    """The symmetry directions with a vanishing second variation, as columns in the coordinates of a reduced
+    space (``coordinates``: w-vector → its coordinates on the constraints' null space; ``forms``: columns X →
+    (XᵀHX, XᵀMX); ``size``: its dimension), and their descriptions. ``candidates``: those of
+    :func:`_symmetry_candidates` when already found."""
+    Q, back, combos, names = _symmetry_candidates(kkt) if candidates is None else candidates
+    if not combos.shape[1]:
+        return np.zeros((size, 0)), []
+    X = np.column_stack([coordinates(Q @ combos[:, i]) for i in range(combos.shape[1])])
+    q, y = _generalised(*forms(X))
+    modes, out = [], []
+    for i in range(len(q)):
+        if abs(q[i]) <= ZERO_TOL:
+            alpha = back @ combos @ y[:, i]
+            alpha /= np.max(np.abs(alpha))
+            main = sorted(range(len(names)), key=lambda j: -abs(alpha[j]))
+            what = ", ".join(f"{alpha[j]:+.3g}·{names[j]}" for j in main if abs(alpha[j]) > 1e-6)
+            modes.append(X @ y[:, i])
+            out.append({"generator": what, "eigenvalue": float(q[i]) * kkt.stiffness / kkt.length})
+    return (np.column_stack(modes) if modes else np.zeros((size, 0))), out
