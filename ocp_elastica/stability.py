@@ -25,6 +25,12 @@ the linearised constraints and has a vanishing Rayleigh quotient is a zero mode;
 M-orthogonal complement of the zero modes (their M z as extra rows of the KKT matrix). The dense reduction
 (a null-space basis swept forward over the intervals, every eigenvalue of the reduced pencil) is kept as
 :func:`dense_analysis`: the tests' reference, and the fallback when the elimination meets a singular pivot.
+
+This module holds the two analyses, the report with its mesh check and the summary lines; the pieces, in the
+order the data flows: :mod:`~ocp_elastica.second_variation` (the KKT data and the least-squares multipliers),
+:mod:`~ocp_elastica.banded` (the interval coordinates and their KKT matrix), :mod:`~ocp_elastica.eigen` (block
+Krylov, Rayleigh–Ritz), :mod:`~ocp_elastica.symmetries` (zero modes, ZERO_TOL), :mod:`~ocp_elastica.reduced_hessian`
+(the dense reduction).
 """
 
 from __future__ import annotations
