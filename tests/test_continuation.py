@@ -56,11 +56,11 @@ def test_steep_steps_are_corrected_at_fixed_parameter_by_newton_and_stay_on_the_
     """Where |dλ/ds| ≥ NATURAL (the pinned–pinned branch: 0.42–0.51) a step is corrected by the Solver's Newton
     at λ_pred, not by the bordered corrector (which stays for folds): no bordered corrector runs, and every
     point is the closed form's."""
-    from ocp_elastica import continuation
+    from ocp_elastica import continuation, corrector
 
     calls = []
-    bordered = continuation._Bordered.correct
-    monkeypatch.setattr(continuation._Bordered, "correct", lambda self, *a: calls.append(a[1]) or bordered(self, *a))
+    bordered = corrector._Bordered.correct
+    monkeypatch.setattr(corrector._Bordered, "correct", lambda self, *a: calls.append(a[1]) or bordered(self, *a))
     problem = load_problem(PINNED).replace(ends__end__position=[0.95, 0.0])
     branch = continue_branch(problem, "ends.end.position[0]", 0.5, steps=5, stability=False)
     tol = problem.solver["tol"]
