@@ -251,6 +251,13 @@ MUTANTS = [
     m("mesh-check-zero-modes-uncounted", "the mesh check forgets the refined mesh's zero modes found by the search",
       "stability.py", 'zeros = len(fine["zero_modes"]) + len(fine["eigenvalues"]) - len(values)',
       'zeros = len(fine["eigenvalues"]) - len(values)', "tests/test_stability.py"),
+    m("split-re-export-dropped", "ocp_elastica.stability.kkt_point no longer importable after its move to "
+      "second_variation.py", "stability.py",
+      "from .second_variation import Sparse, energy_gradient, kkt_point  # noqa: F401  (re-exported)",
+      "from .second_variation import Sparse, energy_gradient  # noqa: F401  (re-exported)", "tests/test_structure.py"),
+    m("split-import-cycle", "the KKT data module importing the analysis that imports it (an import cycle)",
+      "second_variation.py", "from .mesh import Mesh, halved\n",
+      "from .mesh import Mesh, halved\nfrom . import stability  # noqa: F401\n", "tests/test_structure.py"),
     m("point-derivatives-no-boundary-hessian", "the analysis' Hessian of the Lagrangian without the boundary rows' "
       "curvature (PointDerivatives)", "transcription.py",
       "np.concatenate([np.asarray(hk.nonzeros()), np.asarray(hb.nonzeros())]))",
