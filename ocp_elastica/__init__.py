@@ -16,7 +16,7 @@ _HOME = {"ExportError": "export", "export": "export", "export_all": "export", "r
          "Solution": "solution", "solve": "refinement", "Solver": "solve",
          "SweepError": "sweep", "SweepInterrupted": "sweep", "SweepResult": "sweep", "Vary": "sweep",
          "plan_sweep": "sweep", "run_sweep": "sweep",
-         "Branch": "continuation", "ContinuationError": "continuation", "continue_branch": "continuation"}
+         "Branch": "branch", "ContinuationError": "parameter", "continue_branch": "continuation"}
 
 
 def __getattr__(name: str):

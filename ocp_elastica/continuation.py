@@ -471,6 +471,7 @@ def _mesh_stability(solver, symmetries: bool = True, tracker: Tracker | None = N
     :mod:`ocp_elastica.tracking`), ``mesh_check`` null; ``degenerate`` counts the computed eigenvalues within ZERO_TOL of 0, and
     ``stable`` follows from the index (null when such an eigenvalue is left)."""
     from . import stability
+    from .symmetries import ZERO_TOL
 
     t0 = time.perf_counter()
     kkt = solver.kkt()
@@ -483,7 +484,7 @@ def _mesh_stability(solver, symmetries: bool = True, tracker: Tracker | None = N
         return {"index": None, "stable": None, "eigenvalues": [], "zero_modes": [], "mesh_check": None,
                 "message": f"not computed: {exc}", "seconds": time.perf_counter() - t0}
     unit = kkt.stiffness / kkt.length
-    near = sum(abs(v) <= stability.ZERO_TOL * unit for v in out["eigenvalues"])
+    near = sum(abs(v) <= ZERO_TOL * unit for v in out["eigenvalues"])
     stable = False if out["index"] > 0 else (True if near == 0 else None)
     return {**out, "degenerate": near, "stable": stable, "mesh_check": None,
             "normalisation": "(1/L)∫₀ᴸ|δT|² ds = 1; eigenvalues = δ²B in energy units",
