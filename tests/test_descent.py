@@ -3,6 +3,7 @@ the direct solve on the problem's mesh reaches from the same guess (the independ
 solved by Ipopt from the guess, no descent), the problem's mesh then only polishes, its cost is in the
 reported timings, and it is skipped or harmless where it does not apply."""
 
+import math
 import os
 import time
 
@@ -243,3 +244,219 @@ def test_saddle_escape_benchmark(capsys):
         print(f"\nlowest reduced-Hessian eigenvalues at the feasible guess: {np.array2string(eig[:4], precision=3)}; "
               f"eigen-analysis {eigen_seconds:.2f} s, projected steps {search_seconds:.2f} s")
         print("\n".join(rows))
+
+
+class _Iterates:
+    """Ipopt's ``iteration_callback``: records every iterate (w, scaled energy, λ_g, g) of the solve it is given
+    to (iteration 0 is the start)."""
+
+    def __init__(self):
+        import casadi as ca
+
+        self.seen = []
+        recorder = self
+
+        class Callback(ca.Callback):
+            def __init__(self, nx, ng, npar):
+                ca.Callback.__init__(self)
+                self.sizes = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "lam_p": npar}
+                self.construct("iterates", {})
+
+            def get_n_in(self):
+                return ca.nlpsol_n_out()
+
+            def get_n_out(self):
+                return 1
+
+            def get_name_in(self, i):
+                return ca.nlpsol_out(i)
+
+            def get_name_out(self, i):
+                return "ret"
+
+            def get_sparsity_in(self, i):
+                name = ca.nlpsol_out(i)
+                return ca.Sparsity.scalar() if name == "f" else ca.Sparsity.dense(self.sizes[name])
+
+            def eval(self, arg):
+                x, f, g, _, lam_g = (np.asarray(a, dtype=float).ravel().copy() for a in arg[:5])
+                recorder.seen.append((x, float(f[0]), lam_g, g))
+                return [0]
+
+        self.callback_class = Callback
+
+    def patch(self, monkeypatch):
+        """Every Ipopt solver built from now on (no cache) reports its iterates here."""
+        import casadi as ca
+        import importlib
+
+        solve_module = importlib.import_module("ocp_elastica.solve")
+        kept = []
+
+        def built(name, nlp, options, directory, **_):
+            callback = self.callback_class(nlp["x"].numel(), nlp["g"].numel(), nlp["p"].numel())
+            kept.append(callback)
+            return ca.nlpsol(name, "ipopt", nlp, {**options, "iteration_callback": callback}), {"source": "built"}
+
+        monkeypatch.setattr(solve_module, "cached_nlpsol", built)
+
+
+def _iterate_file(coarse, w, lam, path, samples=4001):
+    """Iterate ``w`` (multipliers ``lam``) of the descent's Solver as a solution file: its collocation polynomials
+    (not a reconstruction, which assumes a stationary curve) and the constants of its continuity multipliers."""
+    import json
+    from ocp_elastica.trajectory import Trajectory
+
+    raw = Trajectory.from_nlp(coarse.grid, coarse.layout, w, lam)
+    a_hat, b_hat = coarse.geometry.constants_from_multipliers(coarse, raw)
+    L, rs = coarse.problem.length, coarse.scale.stiffness
+    s = np.linspace(0.0, L, samples)
+    X = raw.states(s / L, derivatives=0)[0]
+    tangent = X[3:6].T / np.linalg.norm(X[3:6].T, axis=1, keepdims=True)
+    path.write_text(json.dumps({"dimension": 3, "s": s.tolist(), "position": (X[0:3].T * L).tolist(),
+                                "tangent": tangent.tolist(), "curvature": np.zeros((samples, 2)).tolist(),
+                                "multipliers": {"a": (a_hat * rs / L ** 2).tolist(), "b": (b_hat * rs / L).tolist()}}))
+
+
+def _minimize_point(st, mn):
+    """A stationary Solver's curve as the minimize NLP's variables on the same mesh: closed curves turned about e₁
+    into the minimize gauge (centroid in the e₁e₂ plane; of the two such turns the smaller), the parallel
+    normal turned about T back to U(0) = e₂; the controls from the Euler–Lagrange Darboux vector."""
+    raw, g = st.warm_trajectory, st.geometry
+    a_hat, b_hat = g.constants(st, raw)
+    omega = g._omega(st, raw, a_hat, b_hat).T
+    points = raw.collocation_states()
+    framed = raw.X.shape[0] == 9
+    phi = 0.0
+    if st.problem.closed:
+        weights = (st.grid.h[:, None] * st.scheme.B[None, :]).ravel()
+        phi = math.atan2(-(points[2] @ weights), points[1] @ weights)
+        phi = min((phi, phi + math.pi), key=lambda t: abs(t - round(t / (2 * math.pi)) * 2 * math.pi))
+    c, s = math.cos(phi), math.sin(phi)
+    R = np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
+
+    def turned(X):
+        X = X.copy()
+        for i in range(0, X.shape[0], 3):
+            X[i:i + 3] = R @ X[i:i + 3]
+        if framed:  # U(0) = R e₂ back to e₂: the constant turn −φ about T keeps the frame parallel
+            X[6:9] = c * X[6:9] - s * np.cross(X[3:6].T, X[6:9].T).T
+        return X
+
+    points, omega = turned(points), R @ omega
+    controls = (np.vstack([-np.sum(omega * np.cross(points[3:6].T, points[6:9].T).T, axis=0),
+                           np.sum(omega * points[6:9], axis=0)]) if framed else omega)
+    return mn.layout.join_w(turned(raw.X), turned(raw.xe[:, None])[:, 0], controls, np.zeros(0))
+
+
+def _minimize_polish(problem, st):
+    """The minimize answer on ``st``'s mesh from its stationary curve: Newton on the minimize NLP's KKT system
+    (least-squares multipliers; its inertia check certifies a strict local minimiser), else (a family's zero
+    eigenvalue) Ipopt from the same point. (label with the steps, steps, energy, converged)."""
+    from ocp_elastica import stability
+    from ocp_elastica.kkt import KKTNewton
+    from ocp_elastica.status import ipopt_tolerance
+
+    mn = oe.Solver(problem.replace(solver__refine=False, solver__stability=False), mesh=st.mesh)
+    nlp, layout, derivatives = mn._own_nlp
+    w0 = _minimize_point(st, mn)
+    p = np.concatenate([mn.rho_points, mn.model.boundary_params])
+    point = stability.kkt_point(stability.energy_gradient(nlp), layout, derivatives, w0, p, mn.model, mn.scheme,
+                                mn.mesh, mn.scale, mn.problem, mn.geometry)
+    run = KKTNewton(nlp, derivatives, layout, mn.model.n_branch).solve(
+        w0, np.concatenate([point.lam, np.zeros(mn.model.n_branch)]), p, ipopt_tolerance(problem.solver["tol"]))
+    if run.converged:
+        return (f"KKT {run.iterations - run.chord_steps} + {run.chord_steps}", run.iterations,
+                float(mn.energy_function(run.w, p)) * mn.scale.energy, True)
+    mn._start_w = w0
+    sol = mn.solve()
+    return (f"Ipopt {sol.solver['iterations']} (KKT: {run.reason[:40]})", sol.solver["iterations"], sol.energy,
+            sol.status == "solved")
+
+
+def _polished(problem, coarse, iterate, energy, path, polish_minimum=False):
+    """The stationary polish from one descent iterate: (Newton full steps, chord steps, converged, status,
+    energy, stability index, accepted, the minimize polish (:func:`_minimize_polish`) or None). The minimize polish
+    runs when accepted, or with ``polish_minimum`` for any certified curve of index 0."""
+    from ocp_elastica import stability
+
+    _iterate_file(coarse, iterate[0], iterate[2], path)
+    st = oe.Solver(problem.replace(solver__mode="stationary", initial__shape="file", initial__path=str(path),
+                                   solver__refine=False, solver__stability=False, solver__max_iter=1))
+    sol = st.solve()
+    run = st.polish
+    converged = run is not None and run.converged
+    index = stability.report(st)["index"] if converged else None
+    accepted = converged and index == 0 and sol.energy <= energy
+    return (run.iterations - run.chord_steps, run.chord_steps, converged, sol.status, sol.energy, index, accepted,
+            _minimize_polish(problem, st) if accepted or (polish_minimum and sol.status == "solved" and index == 0)
+            else None)
+
+
+@pytest.mark.benchmark
+def test_stationary_polish_benchmark(tmp_path, monkeypatch, capsys):
+    """Issue 10's stationary polish once the minimiser's basin is reached, measured: every iterate of the coarse
+    descent's Ipopt recorded; from iterate k its curve (collocation polynomials) and constants (continuity
+    multipliers) go as a solution file to the problem in stationary mode ([initial] shape = "file", Newton on the
+    problem's own mesh); accepted when Newton converges, the stability index is 0 and the energy is ≤ the
+    iterate's; then Newton on the minimize NLP's KKT system (inertia-checked) gives the minimize answer. Prints the
+    paper example's table k → (Newton steps, landed curve, index) and, for every descending file, the first
+    accepted k and the count k + Newton + polish against the descent's (+ 4 or so on the problem's mesh)."""
+    import json
+
+    golden = json.loads(open("tests/golden.json").read())
+    recorder = _Iterates()
+    recorder.patch(monkeypatch)
+    lines = []
+    for name in DESCENDING:
+        problem = load(name)
+        B = golden[name]["energy"]
+        recorder.seen.clear()
+        coarse, csol = descent.basin(problem)
+        seen = list(recorder.seen)
+        energies = [f * coarse.scale.energy for _, f, _, _ in seen]
+        n_eq = len(seen[0][3]) - coarse.model.n_branch
+        within = {frac: next((k for k, e in enumerate(energies) if e <= (1 + frac) * B), None) for frac in (.5, .2, .05)}
+        lines.append(f"\n`{name}`: descent {csol.solver['iterations']} Ipopt iterations; energy first within 50 %, "
+                     f"20 %, 5 % of B = {B:.10f} at iterations {within[.5]}, {within[.2]}, {within[.05]}")
+        paper = name == "paper_3d_right_minimize"
+        ks = ([10, 20, 30, 40, 50, 52, 56, 58, 60, 63, 66, 68, 70, 74, 78, 82, 86, 89, 90, 94] if paper
+              else range(len(seen)))
+        if paper:
+            lines += ["| k | energy of iterate k | max defect | Newton full + chord | stationary B | status | index | "
+                      "accepted | minimize polish (full + chord) | minimize B | golden |", "| --- " * 11 + "|"]
+        first = certified = None
+        schedule, attempts, scheduled = (20, 30, 40, 50, 58, 66, 74, 82, 90), 0, False  # the issue's, then every 8
+        for k in ks:
+            row = _polished(problem, coarse, seen[k], energies[k], tmp_path / f"{name}_{k}.json", certified is None)
+            full, chord, converged, status, energy, index, accepted, polish = row
+            same = polish is not None and polish[3] and abs(polish[2] - B) <= 1e-11 * B
+            if certified is None and polish is not None and status == "solved":
+                certified = (k, full, chord, polish[0], polish[1], same)
+            if paper and k in schedule and not scheduled:
+                attempts += full + chord
+            if accepted:
+                assert same, (name, k, polish)  # an accepted polish lands on the golden minimiser
+                if paper and k in schedule and not scheduled:
+                    scheduled = True
+                    lines.append(f"(checkpoints {schedule[:schedule.index(k) + 1]}: {k} Ipopt + {attempts} Newton "
+                                 f"steps of all attempts + {polish[0]} = {k + attempts + polish[1]} in all)")
+            if paper:
+                polish_cells = f"{polish[0]} | {polish[2]:.10f} | {same}" if polish is not None else "– | – | –"
+
+                lines.append(f"| {k} | {energies[k]:.4f} | {np.abs(seen[k][3][:n_eq]).max():.1e} | {full} + {chord} | "
+                             f"{energy if converged else float('nan'):.10f} | {status} | {index} | {accepted} | {polish_cells} |")
+            if accepted and first is None:
+                first = (k, full, chord, polish[0], polish[1])
+                if not paper and certified is not None:
+                    break
+        if first is not None:
+            k, full, chord, label, steps = first
+            lines.append(f"first accepted k = {k}: {k} Ipopt + {full} + {chord} Newton (full + chord) + {label} "
+                         f"= {k + full + chord + steps} in all")
+        if certified is not None:
+            k, full, chord, label, steps, same = certified
+            lines.append(f"first certified curve of index 0 (whatever its energy): k = {k}, {k} + {full} + {chord} + "
+                         f"{label} = {k + full + chord + steps} in all, golden minimiser: {same}")
+    with capsys.disabled():
+        print("\n".join(lines))
