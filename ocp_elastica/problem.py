@@ -142,6 +142,9 @@ class Problem:
         if changes and self.sweep is None and sections <= LOCAL_SECTIONS:
             return self._replace_local(sections, changes)
         data = self.to_dict()
+        new_path = changes.get("initial__path")
+        if isinstance(new_path, (str, Path)) and not Path(new_path).is_absolute():
+            changes = {**changes, "initial__path": str(Path(self.source).parent / new_path)}  # as in the file
         if "initial__shape" in changes:
             data["initial"] = {}  # options of the old shape do not carry over to a new one
         if "solver__mode" in changes and "solver__max_iter" not in changes:
@@ -154,7 +157,7 @@ class Problem:
                 if f"solver__{key}" not in changes:
                     data["solver"].pop(key, None)
         _apply(data, changes)
-        return validate(data, self.source, text=None, base_dir=Path(self.source).parent)
+        return validate(data, self.source, text=None, base_dir=Path("."))  # initial.path is resolved already
 
     def _replace_local(self, sections: set[str], changes: dict[str, Any]) -> "Problem":
         """:meth:`replace` of ``changes`` within the tables ``sections`` (of :data:`LOCAL_SECTIONS`): those tables

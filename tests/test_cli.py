@@ -418,6 +418,25 @@ def test_good_guess_file_still_starts_a_solve(tmp_path, tmp_problem, good_soluti
     assert main(["solve", str(path), "-o", str(tmp_path / "out"), "--no-plot", "-q"]) == 0
 
 
+def test_guess_file_of_a_problem_in_another_folder_survives_command_line_options(tmp_path, good_solution,
+                                                                                   monkeypatch):
+    """A relative problem path (``solve sub/p.toml``) whose guess file is relative to it: every command-line
+    option re-validates the problem (Problem.replace), which must not join the folder to the already resolved
+    path a second time (it used to: 'sub/sub/good.json': does not exist, exit 2)."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "good.json").write_text(good_solution)
+    (tmp_path / "sub" / "guess.toml").write_text(VALID.replace("turning_number = 1", "turning_number = 0").replace(
+        'profile = "sinusoid"\namplitude = 1.0\noffset = 1.5\nphase = 4.1314', 'profile = "constant"\nvalue = 1.0')
+        + '[initial]\nshape = "file"\npath = "good.json"\n')
+    assert main(["solve", "sub/guess.toml", "-o", "out", "--no-plot", "-q", "--tol", "1e-6"]) == 0
+    problem = oe.load_problem("sub/guess.toml")
+    assert Path(problem.initial.path) == Path("sub/good.json")
+    assert problem.replace(solver__tol=1e-6).initial.path == problem.initial.path
+    (tmp_path / "sub" / "other.json").write_text(good_solution)  # a new path is relative to the problem file
+    assert Path(problem.replace(initial__path="other.json").initial.path) == Path("sub/other.json")
+
+
 EXTREME = [
     ("curve.length", 'length = "6*pi"', "length = 1e308", "at most 1e+50"),
     ("curve.length", 'length = "6*pi"', "length = 5e-324", "at least 1e-50"),
