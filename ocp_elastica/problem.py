@@ -240,6 +240,8 @@ class _Checker:
             header = re.fullmatch(r"\[\[?\s*([^\]]+?)\s*\]?\]", line)
             if header:
                 current = [p.strip().strip('"') for p in header.group(1).split(".")]
+                if current == parts:  # the field is this table: its header's line
+                    return number
                 continue
             if re.match(rf'"?{re.escape(key)}"?\s*=', line):
                 for depth in range(len(table), -1, -1):

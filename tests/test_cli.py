@@ -162,6 +162,18 @@ def test_error_names_the_line(tmp_problem, capsys):
     assert f"p.toml:{line}: stiffness.offset" in err
 
 
+@pytest.mark.parametrize("extra, field, header", [
+    ('[initial]\nshape = "file"\n', "initial.path", "[initial]"),  # a required key missing: its table's line
+    ("[extra]\nx = 1\n", "extra", "[extra]"),                       # an unknown table: its header's line
+])
+def test_error_without_a_line_of_its_own_names_its_table_header(tmp_problem, capsys, extra, field, header):
+    text = VALID.replace("turning_number = 1", "turning_number = 0") + extra
+    path = tmp_problem(text)
+    assert main(["solve", str(path)]) == 2
+    line = next(i for i, l in enumerate(text.splitlines(), 1) if l == header)
+    assert f"p.toml:{line}: {field}:" in capsys.readouterr().err
+
+
 def test_missing_problem_file(tmp_path, capsys):
     assert main(["solve", str(tmp_path / "absent.toml")]) == 2
     assert "cannot read" in capsys.readouterr().err
