@@ -166,6 +166,7 @@ def reference(problem: Problem, config: Config) -> Reference:
 # ----------------------------------------------------------------------------- runs
 def _errors(ref: Reference, L: float, energy: float | None, s: np.ndarray, position: np.ndarray) -> tuple[float, float]:
     e = abs(energy - ref.energy) / abs(ref.energy) if energy is not None and math.isfinite(energy) else math.nan
+    position = np.asarray(position, dtype=float)  # a solution's non-finite samples are None: NaN here
     if ref.curve is None or not np.all(np.isfinite(position)):
         return e, math.nan
     return e, float(np.max(np.linalg.norm(position - ref.curve(s), axis=1)) / L)
