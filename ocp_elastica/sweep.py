@@ -19,6 +19,7 @@ import argparse
 import copy
 import csv
 import dataclasses
+import difflib
 import io
 import itertools
 import json
@@ -158,7 +159,8 @@ def _check_name(vary: Vary, data: dict) -> bool:
         value = _lookup(data, _tokens(vary.name))
     except (ValueError, KeyError):
         names = numeric_fields(data)
-        close = [n for n in names if n.endswith(vary.name.split(".")[-1])][:3]
+        close = [n for n in names if n.endswith(vary.name.split(".")[-1])][:3] or \
+            difflib.get_close_matches(vary.name, names, n=1, cutoff=0.8)
         hint = f"did you mean {', '.join(close)}?" if close else f"numeric fields: {', '.join(names)}"
         raise SweepError(arg, f"no such field in this problem; {hint}") from None
     if isinstance(value, bool) or not isinstance(value, (int, float)):

@@ -68,6 +68,7 @@ def test_bad_ranges_name_the_argument(text, fragment):
 @pytest.mark.parametrize("vary, argument, fragment", [
     (["nope=0:1:2"], "--vary nope", "no such field"),
     (["amplitude=0:1:2"], "--vary amplitude", "stiffness.amplitude"),
+    (["curve.lenght=0:1:2"], "--vary curve.lenght", "did you mean curve.length?"),  # a typo: the closest match
     (["curve.closed=0:1:2"], "--vary curve.closed", "not a numeric field"),
     (["name=0:1:2"], "--vary name", "not a numeric field"),
     (["curve.turning_number=1:2:3"], "--vary curve.turning_number=1:2:3", "integer field"),
