@@ -28,6 +28,11 @@ from typing import Callable, Iterator, TextIO
 INTERVAL = 1.0
 """Seconds between two progress lines, at least."""
 
+RETRY = 0.5
+"""Seconds after which a time-out strikes again while the watched block still runs: CasADi discards what the
+handler raises inside its argument conversions, and the run would then go on unwatched. Long enough for a
+stopped Ipopt to return (a strike in the conversion of its results would lose the stopped iterate)."""
+
 
 @dataclass
 class Monitor:
@@ -112,6 +117,7 @@ def watching(nlpsol) -> Iterator[Callable[[], bool]]:
         if mon.expired():
             flag["hit"] = True
             if flag["inside"]:
+                signal.setitimer(signal.ITIMER_REAL, RETRY)  # again, should this one be lost
                 raise _TimeUp
             signal.setitimer(signal.ITIMER_REAL, 1e-4)  # just before the block: strike again inside it
             return
@@ -133,8 +139,10 @@ def watching(nlpsol) -> Iterator[Callable[[], bool]]:
             try:
                 yield lambda: flag["hit"]
             except _TimeUp:
+                flag["inside"] = False  # no further strike raises
                 flag["hit"] = True
             except Exception:
+                flag["inside"] = False
                 # CasADi's SWIG argument conversions discard what the handler raises and fail otherwise
                 # (a wrong-arguments error): after the deadline, whatever leaves the block is the time-out
                 if not flag["hit"]:

@@ -155,3 +155,25 @@ def test_a_deadline_swallowed_inside_casadis_conversions_still_ends_as_a_time_ou
                 pass  # what the conversion layer does with it
             raise TypeError("Wrong number or type of arguments")
     assert timed_out()
+
+
+def test_a_lost_time_out_strikes_again_until_ipopt_stops():
+    # the deadline already past when a watched run starts (the coarse descent used it up): the timer's first
+    # exception lands in CasADi's argument conversion, which discards it; the run that follows must still be
+    # stopped. It used to run to its end unwatched: `solve paper_3d_right_minimize --time-limit 0.2` took 6 s,
+    # 138 Ipopt iterations after the descent's time-out.
+    class Stats:
+        def stats(self):
+            return {}
+
+    steps = []
+    with progress.monitor(1e-9):
+        with progress.watching(Stats()) as timed_out:
+            try:
+                time.sleep(0.05)
+            except Exception:
+                pass  # what the conversion layer does with it
+            for _ in range(300):  # "Ipopt's iterations": 3 s unless stopped
+                steps.append(1)
+                time.sleep(0.01)
+    assert timed_out() and len(steps) < 300
