@@ -506,6 +506,20 @@ MUTANTS = [
       "v for _, v in sorted(options.items()) if False)", FIRST_CALL),
     m("grad-f-doubled", "Ipopt's objective gradient twice the objective's", "transcription.py",
       'ca.densify(ca.gradient(self.local["cost"],', 'ca.densify(ca.gradient(2 * self.local["cost"],', FIRST_CALL),
+    # ----------------------------------------------------- fresh-user QA pass (qa5)
+    m("replace-rejoins-guess-path", "Problem.replace joins the problem's folder to the resolved initial.path again",
+      "problem.py", 'base_dir=Path("."))  # initial.path is resolved already', "base_dir=Path(self.source).parent)",
+      "tests/test_cli.py::test_guess_file_of_a_problem_in_another_folder_survives_command_line_options"),
+    m("table-error-without-header-line", "an error on a table names no line (its header's is not looked up)",
+      "problem.py", "if current == parts:  # the field is this table", "if False:  # the field is this table",
+      "tests/test_cli.py::test_error_without_a_line_of_its_own_names_its_table_header"),
+    m("time-out-struck-once", "a time-out exception that CasADi discards is not raised again",
+      "progress.py", "signal.setitimer(signal.ITIMER_REAL, RETRY)  # again, should this one be lost",
+      "pass  # again, should this one be lost",
+      "tests/test_progress.py::test_a_lost_time_out_strikes_again_until_ipopt_stops"),
+    m("bench-none-samples", "the benchmark's errors of a solution with None samples as an object array",
+      "bench.py", "position = np.asarray(position, dtype=float)  # a solution's", "position = np.asarray(position)  # a solution's",
+      "tests/test_baseline.py::test_a_diverged_collocation_run_is_a_row_not_a_crash"),
 ]
 
 
