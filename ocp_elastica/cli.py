@@ -321,7 +321,7 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
         f"  stability        {stability_line(sol.stability)}",
         *([f"  tries            {tries_line(sol)}"] if sol.tries else []),
         f"  wall time        build {so['build_seconds']:.3f} s, Ipopt {so['solve_seconds']:.3f} s"
-        + (f" over {so['solves']} solves, total {so['total_seconds']:.3f} s" if "solves" in so else ""),
+        + (f" over {so['solves']} solve{'' if so['solves'] == 1 else 's'}, total {so['total_seconds']:.3f} s" if "solves" in so else ""),
         "  wrote            " + ", ".join(str(p) for p in written),
     ]
     print("\n".join(lines))
