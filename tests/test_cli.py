@@ -175,7 +175,7 @@ def test_error_without_a_line_of_its_own_names_its_table_header(tmp_problem, cap
 
 
 def test_summary_counts_one_solve_in_the_singular(tmp_path, capsys):
-    assert main(["solve", str(PROBLEMS / "pinned_pinned.toml"), "-o", str(tmp_path), "--no-plot", "-q"]) == 0
+    assert main(["solve", str(PROBLEMS / "pinned_pinned.toml"), "-o", str(tmp_path), "--no-plot"]) == 0
     line = next(l for l in capsys.readouterr().out.splitlines() if l.lstrip().startswith("wall time"))
     assert " over 1 solve, total " in line, line
 
