@@ -218,11 +218,12 @@ def _solve_and_write(problem, path: Path, out: Path, quiet: bool, written: list[
         _say(f"ocp-elastica: internal error while solving {path} ({type(exc).__name__}: {exc}); nothing written. "
              "Please report it with the problem file.")
         return EXIT_FAILED
-    finals = [out / f"{path.stem}.json"] + ([out / f"{path.stem}.png"] if problem.output["plot"] else [])
+    plot = problem.output["plot"] and _drawable(solution)
+    finals = [out / f"{path.stem}.json"] + ([out / f"{path.stem}.png"] if plot else [])
     with Staged() as staged:
         try:
             staged.write_text(finals[0], solution.to_json())
-            if problem.output["plot"]:
+            if plot:
                 from .plotting import figure, png
 
                 staged.write_bytes(finals[1], png(figure(solution)))
@@ -246,6 +247,19 @@ def _solve_and_write(problem, path: Path, out: Path, quiet: bool, written: list[
     if interrupted:
         return EXIT_INTERRUPTED
     return EXIT_SOLVED if solution.status == "solved" else EXIT_FAILED
+
+
+def _drawable(solution) -> bool:
+    """Whether the figure can be drawn; a solution whose samples are not all finite (a diverged Ipopt run: it is
+    then not "solved") gets a warning instead, as for the exports."""
+    from .export import ExportError, check_solution
+
+    try:
+        check_solution(solution)
+    except ExportError as exc:
+        _say(f"ocp-elastica: {solution.status}; no figure written: {exc}")
+        return False
+    return True
 
 
 def _stage_exports(solution, formats: list[str], stem: Path, staged) -> list[Path]:

@@ -520,6 +520,9 @@ MUTANTS = [
     m("bench-none-samples", "the benchmark's errors of a solution with None samples as an object array",
       "bench.py", "position = np.asarray(position, dtype=float)  # a solution's", "position = np.asarray(position)  # a solution's",
       "tests/test_baseline.py::test_a_diverged_collocation_run_is_a_row_not_a_crash"),
+    m("figure-of-non-finite-samples", "solve draws the figure of a solution whose samples are not finite",
+      "cli.py", 'plot = problem.output["plot"] and _drawable(solution)', 'plot = problem.output["plot"]',
+      "tests/test_cli.py::test_a_diverged_solve_writes_its_json_without_a_figure_and_without_a_traceback"),
 ]
 
 
