@@ -651,8 +651,13 @@ def connect(address: str) -> Any:
     :data:`CONNECT_TIMEOUT` seconds; :class:`SweepError` if dask is missing or the scheduler does not answer."""
     try:
         from dask.distributed import Client
+        from distributed.comm import get_address_host_port
     except ImportError:
         raise SweepError("--scheduler", "needs Dask: pip install 'ocp-elastica[dask]'") from None
+    try:  # before the Client: one that fails to parse it leaves a traceback behind when it is collected
+        get_address_host_port(address)
+    except ValueError as exc:
+        raise SweepError("--scheduler", f"expected an address tcp://HOST:PORT, got {address!r} ({exc})") from None
     try:
         return Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
     except (OSError, TimeoutError, ValueError, TypeError) as exc:

@@ -523,6 +523,8 @@ MUTANTS = [
     m("figure-of-non-finite-samples", "solve draws the figure of a solution whose samples are not finite",
       "cli.py", 'plot = problem.output["plot"] and _drawable(solution)', 'plot = problem.output["plot"]',
       "tests/test_cli.py::test_a_diverged_solve_writes_its_json_without_a_figure_and_without_a_traceback"),
+    m("scheduler-address-unchecked", "a malformed --scheduler address goes straight to dask's Client",
+      "sweep.py", "        get_address_host_port(address)\n", "        pass\n", "tests/test_sweep.py"),
 ]
 
 

@@ -298,6 +298,7 @@ def test_cli_sweep_progress_outputs_and_exit_codes(tmp_path):
     (["--vary", "stiffness.amplitude=0:1:10000", "--vary", "curve.length=15:25:1000"], "--yes"),
     (["--vary", "stiffness.amplitude=0:1:2", "--workers", "0"], "--workers"),
     (["--vary", "stiffness.amplitude=0:1:2", "--scheduler", "tcp://127.0.0.1:9"], "--scheduler: cannot reach"),
+    (["--vary", "stiffness.amplitude=0:1:2", "--scheduler", "foo"], "--scheduler: expected an address tcp://HOST:PORT"),
     ([], "nothing to vary"),
 ])
 def test_cli_bad_input_exits_2_and_writes_nothing(tmp_path, args, fragment):
