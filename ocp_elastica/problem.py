@@ -205,7 +205,7 @@ def load_problem(path: str | Path) -> Problem:
     path = Path(path)
     name = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # a byte order mark is not TOML
     except OSError as exc:
         raise ProblemError(name, "", f"cannot read the file ({exc.strerror})") from None
     except UnicodeDecodeError:

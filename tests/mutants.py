@@ -525,6 +525,9 @@ MUTANTS = [
       "tests/test_cli.py::test_a_diverged_solve_writes_its_json_without_a_figure_and_without_a_traceback"),
     m("scheduler-address-unchecked", "a malformed --scheduler address goes straight to dask's Client",
       "sweep.py", "        get_address_host_port(address)\n", "        pass\n", "tests/test_sweep.py"),
+    m("problem-file-with-bom", "a problem file's UTF-8 byte order mark read as text", "problem.py",
+      'read_text(encoding="utf-8-sig")  # a byte order mark', 'read_text(encoding="utf-8")  # a byte order mark',
+      "tests/test_cli.py::test_a_byte_order_mark_is_not_a_syntax_error"),
 ]
 
 

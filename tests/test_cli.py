@@ -192,6 +192,13 @@ def test_a_diverged_solve_writes_its_json_without_a_figure_and_without_a_traceba
     assert json.loads((out / "paper_3d_right_stationary.json").read_text())["status"] == "not_converged"
 
 
+def test_a_byte_order_mark_is_not_a_syntax_error(tmp_path):
+    # editors on Windows save UTF-8 with a BOM; tomllib alone reports "Invalid statement (at line 1, column 1)"
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + (PROBLEMS / "pinned_pinned.toml").read_bytes())
+    assert oe.load_problem(path).ends == oe.load_problem(PROBLEMS / "pinned_pinned.toml").ends
+
+
 def test_missing_problem_file(tmp_path, capsys):
     assert main(["solve", str(tmp_path / "absent.toml")]) == 2
     assert "cannot read" in capsys.readouterr().err
