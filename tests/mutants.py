@@ -528,6 +528,8 @@ MUTANTS = [
     m("problem-file-with-bom", "a problem file's UTF-8 byte order mark read as text", "problem.py",
       'read_text(encoding="utf-8-sig")  # a byte order mark', 'read_text(encoding="utf-8")  # a byte order mark',
       "tests/test_cli.py::test_a_byte_order_mark_is_not_a_syntax_error"),
+    m("vary-typo-without-closest-match", "an unknown --vary NAME gets only the suffix matches, no closest field",
+      "sweep.py", "difflib.get_close_matches(vary.name, names, n=1, cutoff=0.8)", "[]", "tests/test_sweep.py"),
 ]
 
 
