@@ -19,6 +19,7 @@ import argparse
 import copy
 import csv
 import dataclasses
+import difflib
 import io
 import itertools
 import json
@@ -158,7 +159,8 @@ def _check_name(vary: Vary, data: dict) -> bool:
         value = _lookup(data, _tokens(vary.name))
     except (ValueError, KeyError):
         names = numeric_fields(data)
-        close = [n for n in names if n.endswith(vary.name.split(".")[-1])][:3]
+        close = [n for n in names if n.endswith(vary.name.split(".")[-1])][:3] or \
+            difflib.get_close_matches(vary.name, names, n=1, cutoff=0.8)
         hint = f"did you mean {', '.join(close)}?" if close else f"numeric fields: {', '.join(names)}"
         raise SweepError(arg, f"no such field in this problem; {hint}") from None
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -649,8 +651,13 @@ def connect(address: str) -> Any:
     :data:`CONNECT_TIMEOUT` seconds; :class:`SweepError` if dask is missing or the scheduler does not answer."""
     try:
         from dask.distributed import Client
+        from distributed.comm import get_address_host_port
     except ImportError:
         raise SweepError("--scheduler", "needs Dask: pip install 'ocp-elastica[dask]'") from None
+    try:  # before the Client: one that fails to parse it leaves a traceback behind when it is collected
+        get_address_host_port(address)
+    except ValueError as exc:
+        raise SweepError("--scheduler", f"expected an address tcp://HOST:PORT, got {address!r} ({exc})") from None
     try:
         return Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
     except (OSError, TimeoutError, ValueError, TypeError) as exc:

@@ -162,6 +162,43 @@ def test_error_names_the_line(tmp_problem, capsys):
     assert f"p.toml:{line}: stiffness.offset" in err
 
 
+@pytest.mark.parametrize("extra, field, header", [
+    ('[initial]\nshape = "file"\n', "initial.path", "[initial]"),  # a required key missing: its table's line
+    ("[extra]\nx = 1\n", "extra", "[extra]"),                       # an unknown table: its header's line
+])
+def test_error_without_a_line_of_its_own_names_its_table_header(tmp_problem, capsys, extra, field, header):
+    text = VALID.replace("turning_number = 1", "turning_number = 0") + extra
+    path = tmp_problem(text)
+    assert main(["solve", str(path)]) == 2
+    line = next(i for i, l in enumerate(text.splitlines(), 1) if l == header)
+    assert f"p.toml:{line}: {field}:" in capsys.readouterr().err
+
+
+def test_summary_counts_one_solve_in_the_singular(tmp_path, capsys):
+    assert main(["solve", str(PROBLEMS / "pinned_pinned.toml"), "-o", str(tmp_path), "--no-plot"]) == 0
+    line = next(l for l in capsys.readouterr().out.splitlines() if l.lstrip().startswith("wall time"))
+    assert " over 1 solve, total " in line, line
+
+
+def test_a_diverged_solve_writes_its_json_without_a_figure_and_without_a_traceback(tmp_path, capsys):
+    # the paper's 3-D saddle on radau 8 × 3 does not converge and overflows: its samples are null in the JSON;
+    # the figure used to end in a matplotlib traceback ("Axis limits cannot be NaN or Inf")
+    out = tmp_path / "out"
+    assert main(["solve", str(PROBLEMS / "paper_3d_right_stationary.toml"), "--scheme", "radau", "--degree", "3",
+                 "--intervals", "8", "--no-refine", "-o", str(out), "-q"]) == 1
+    captured = capsys.readouterr()
+    assert "no figure written" in one_line(captured.err) and captured.out.startswith("NOT_CONVERGED")
+    assert sorted(p.name for p in out.iterdir()) == ["paper_3d_right_stationary.json"]
+    assert json.loads((out / "paper_3d_right_stationary.json").read_text())["status"] == "not_converged"
+
+
+def test_a_byte_order_mark_is_not_a_syntax_error(tmp_path):
+    # editors on Windows save UTF-8 with a BOM; tomllib alone reports "Invalid statement (at line 1, column 1)"
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + (PROBLEMS / "pinned_pinned.toml").read_bytes())
+    assert oe.load_problem(path).ends == oe.load_problem(PROBLEMS / "pinned_pinned.toml").ends
+
+
 def test_missing_problem_file(tmp_path, capsys):
     assert main(["solve", str(tmp_path / "absent.toml")]) == 2
     assert "cannot read" in capsys.readouterr().err
@@ -416,6 +453,25 @@ def test_good_guess_file_still_starts_a_solve(tmp_path, tmp_problem, good_soluti
         'profile = "sinusoid"\namplitude = 1.0\noffset = 1.5\nphase = 4.1314', 'profile = "constant"\nvalue = 1.0')
         + '[initial]\nshape = "file"\npath = "good.json"\n', "guess.toml")
     assert main(["solve", str(path), "-o", str(tmp_path / "out"), "--no-plot", "-q"]) == 0
+
+
+def test_guess_file_of_a_problem_in_another_folder_survives_command_line_options(tmp_path, good_solution,
+                                                                                   monkeypatch):
+    """A relative problem path (``solve sub/p.toml``) whose guess file is relative to it: every command-line
+    option re-validates the problem (Problem.replace), which must not join the folder to the already resolved
+    path a second time (it used to: 'sub/sub/good.json': does not exist, exit 2)."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "good.json").write_text(good_solution)
+    (tmp_path / "sub" / "guess.toml").write_text(VALID.replace("turning_number = 1", "turning_number = 0").replace(
+        'profile = "sinusoid"\namplitude = 1.0\noffset = 1.5\nphase = 4.1314', 'profile = "constant"\nvalue = 1.0')
+        + '[initial]\nshape = "file"\npath = "good.json"\n')
+    assert main(["solve", "sub/guess.toml", "-o", "out", "--no-plot", "-q", "--tol", "1e-6"]) == 0
+    problem = oe.load_problem("sub/guess.toml")
+    assert Path(problem.initial.path) == Path("sub/good.json")
+    assert problem.replace(solver__tol=1e-6).initial.path == problem.initial.path
+    (tmp_path / "sub" / "other.json").write_text(good_solution)  # a new path is relative to the problem file
+    assert Path(problem.replace(initial__path="other.json").initial.path) == Path("sub/other.json")
 
 
 EXTREME = [
