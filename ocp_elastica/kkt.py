@@ -29,7 +29,7 @@ failed line search, a saddle or a degenerate point — and the caller runs Ipopt
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -52,6 +52,11 @@ ENABLED = True
 """Whether minimize re-solves try Newton on the KKT system first (the benchmark switches it off)."""
 ANDERSON_MEMORY = 3
 """Chord steps are Anderson-accelerated over this many earlier steps of the same solve (0: plain chord steps)."""
+DENSE_LIMIT = 600
+"""A factorisation carried into a later re-solve has its chord solves done with explicit inverses
+(:meth:`_Blocks.densify`) when the Schur complement of the private blocks has at most this many unknowns. Measured
+(load 3): 2-D, 64 intervals, 391 unknowns: a solve 0.56 → 0.14 ms, formed once in ≈ 17 ms (a sweep's re-solves keep
+one factorisation); 3-D, 64 intervals, 783: 0.66 → 0.49 ms for 69 ms, not worth it."""
 
 
 class Anderson:
@@ -132,6 +137,8 @@ class KKTNewton:
         # re-solve (its inertia checked there), so a re-solve may need no new factorisation at all
         factors = counted = self._kept
         self._kept = None
+        if factors is not None:  # kept across re-solves: its chord solves by explicit inverses from now on
+            self._blocks.densify(factors)
         if factors is None:
             values, F, branch = self._matrix(z[:n_w], p, z[n_w:])
         else:
@@ -326,14 +333,46 @@ class _Blocks:
         return _Factors(negative + int(reduced.negative), int(reduced.null), private, reduced, Ct, Ft, kc, kf)
 
     def apply(self, f: "_Factors", right: np.ndarray) -> np.ndarray:
-        """K⁻¹ ``right`` (in the order of z) with the factorisation ``f``."""
+        """K⁻¹ ``right`` (in the order of z) with the factorisation ``f`` (by its explicit inverses once
+        :meth:`densify` formed them)."""
         m = self.m
+        if f.dense:
+            return self._apply_dense(f, right)
         r = right[self.members]
         u = self._private_solve(f.private, r[:, :m, None])
         x, xb = inertia.solve(f.reduced, r[:, m:, None] - f.Ct @ u, right[self.border][:, None] - np.sum(f.Ft @ u, axis=0))
         out = np.empty_like(right)
         out[self.members] = np.concatenate([(u - f.kc @ x - f.kf @ xb)[:, :, 0], x[:, :, 0]], axis=1)
         out[self.border] = xb[:, 0]
+        return out
+
+    def densify(self, f: "_Factors") -> None:
+        """Form, once, the explicit inverses of ``f``'s private blocks K_k and of the Schur complement S of them
+        (block tridiagonal with the border, ≤ :data:`DENSE_LIMIT` unknowns; its columns by the block solve of the
+        identity): :meth:`apply` is then K⁻¹r = (u − K_k⁻¹C_k x − K_k⁻¹F_k x_b, x, x_b) with u = K_k⁻¹r_k and
+        (x, x_b) = S⁻¹(r_outer − C_kᵀu, r_b − Σ F_kᵀu) by dense products, a few NumPy calls instead of the
+        elimination's levels (the same solve to rounding: an error ≈ cond · eps either way)."""
+        n_out = self.g - self.m
+        n = self.N * n_out + self.nb
+        if f.dense or n > DENSE_LIMIT:
+            return
+        with inertia.one_blas_thread():
+            private = self._private_solve(f.private, np.broadcast_to(np.eye(self.m), (self.N, self.m, self.m)).copy())
+            unit = np.eye(n)
+            x, xb = inertia.solve(f.reduced, unit[:self.N * n_out].reshape(self.N, n_out, n), unit[self.N * n_out:])
+        f.dense[:] = [private, np.vstack([x.reshape(self.N * n_out, n), xb])]
+
+    def _apply_dense(self, f: "_Factors", right: np.ndarray) -> np.ndarray:
+        """:meth:`apply` with the explicit inverses of :meth:`densify`."""
+        m, N = self.m, self.N
+        private, schur = f.dense
+        r = right[self.members]
+        u = private @ r[:, :m, None]
+        y = schur @ np.concatenate([(r[:, m:, None] - f.Ct @ u).ravel(), right[self.border] - np.sum(f.Ft @ u, axis=0)[:, 0]])
+        x, xb = y[:N * (self.g - m)].reshape(N, self.g - m, 1), y[N * (self.g - m):]
+        out = np.empty_like(right)
+        out[self.members] = np.concatenate([(u - f.kc @ x - f.kf @ xb[:, None])[:, :, 0], x[:, :, 0]], axis=1)
+        out[self.border] = xb
         return out
 
     def _private(self, K: np.ndarray) -> tuple[int, tuple]:
@@ -388,7 +427,8 @@ class _Blocks:
 class _Factors:
     """:meth:`_Blocks.factorise`: the number of negative eigenvalues of K and the rank deficiency of the border's
     final complement (``null``), the private blocks' factors, the complement's factorisation, the couplings
-    C_kᵀ, F_kᵀ of the private parts to their outer parts and the border, and K_k⁻¹ C_k, K_k⁻¹ F_k."""
+    C_kᵀ, F_kᵀ of the private parts to their outer parts and the border, K_k⁻¹ C_k, K_k⁻¹ F_k, and the explicit
+    inverses of :meth:`_Blocks.densify` once formed."""
 
     negative: int
     null: int
@@ -398,3 +438,4 @@ class _Factors:
     Ft: np.ndarray
     kc: np.ndarray
     kf: np.ndarray
+    dense: list = field(default_factory=list, compare=False, repr=False)  # [K_k⁻¹, S⁻¹] once densified

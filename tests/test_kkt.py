@@ -47,6 +47,12 @@ def test_condensed_kkt_solve_and_inertia_equal_dense_linear_algebra(name, change
     want = np.linalg.solve(dense, F)
     # two backward-stable solves of one system agree to about cond(K)·eps relative
     assert np.max(np.abs(x - want)) <= 10 * np.linalg.cond(dense) * np.finfo(float).eps * np.max(np.abs(want))
+    # the chord steps' solve by the explicit inverses of the private blocks and their Schur complement: the same
+    # bound (the inverses' columns are such solves, their products add rounding of the same order)
+    newton._blocks.densify(factors)
+    assert factors.dense
+    x = newton._blocks.apply(factors, F)
+    assert np.max(np.abs(x - want)) <= 10 * np.linalg.cond(dense) * np.finfo(float).eps * np.max(np.abs(want))
     eig = np.linalg.eigvalsh(dense)
     assert null == 0 and negative == np.sum(eig < 0) == newton.n_eq  # a strict minimiser: n_neg(K) = equality rows
     # the Hessian's sign flipped (a maximiser's KKT matrix): the count follows the dense one

@@ -197,3 +197,24 @@ def test_a_re_solve_at_a_new_length_reuses_the_certificates_integrator_and_a_col
     assert again.status == "solved" and {id(F) for _, _, F in integration._shared} == kept
     cold = oe.solve(problem.replace(curve__length=problem.length * 1.02, solver__refine=False))
     assert cold.status == "solved" and {id(F) for _, _, F in integration._shared} != kept
+
+
+def test_a_factorisation_kept_across_re_solves_solves_its_chord_steps_by_explicit_inverses(monkeypatch):
+    # pinned–pinned 0.51 … 0.55: the first re-solve factorises and keeps it, the later ones carry it (explicit
+    # inverses, kkt.densify) — against the same sweep with block solves only (DENSE_LIMIT 0). The chord solves
+    # differ by rounding (2–3e-16 relative, tests/test_kkt.py), so the iterations end at the same minimiser:
+    # energies measured equal to ≤ 6e-15 relative, asserted 1e-13 (both ≤ 1e-12 from the exact elastica, as above)
+    from test_kkt import _elastica_energy
+
+    dense = _sweep(monkeypatch, kkt.ANDERSON_MEMORY, True)
+    solver = Solver(_problem("pinned_pinned"))
+    solver.solve()
+    for i in range(1, 4):
+        solver.solve(ends__end__position=[0.5 + 0.01 * i, 0.0])
+    assert solver._kkt._kept.dense
+    monkeypatch.setattr(kkt, "DENSE_LIMIT", 0)
+    blocks = _sweep(monkeypatch, kkt.ANDERSON_MEMORY, True)
+    for i, (a, b) in enumerate(zip(dense, blocks)):
+        assert a.solver["method"] == b.solver["method"] == "kkt-newton" and a.status == b.status == "solved"
+        assert abs(a.energy - b.energy) <= 1e-13 * abs(b.energy)
+        assert abs(a.energy - _elastica_energy(0.51 + 0.01 * i)) <= 1e-12 * a.energy
