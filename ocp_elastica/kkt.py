@@ -45,9 +45,13 @@ MAX_ITERATIONS = 8
 steps."""
 METHOD = "kkt-newton"
 """The JSON ``solver.method`` of a re-solve that Newton on the KKT system finished."""
-POLISH = 1e-2
+POLISH = 1e-1
 """After chord steps a re-solve ends at max |F| ≤ POLISH·tol (or where a chord step stops contracting): a linearly
-converging iteration stops just below tol, and the energy's error is first order in the residual."""
+converging iteration stops just below tol, and the energy's error is first order in the residual (stopping at tol
+itself moved pinned–pinned energies by up to 1.1e-11 relative). At Ipopt's tolerance 1e-12 of the shipped files the
+residual's rounding floor is 1.1–8e-14, so 1e-2 (1e-14) was never reached and every re-solve ended with a chord
+step that failed to contract, one residual and solve wasted; 1e-1 stops at that same point (24 re-solves of
+pinned–pinned and the 3-fold: bit for bit the same results)."""
 ENABLED = True
 """Whether minimize re-solves try Newton on the KKT system first (the benchmark switches it off)."""
 ANDERSON_MEMORY = 3

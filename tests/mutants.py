@@ -327,6 +327,8 @@ MUTANTS = [
       "kkt.py", "(u - f.kc @ x - f.kf @ xb[:, None])", "(u - f.kc @ x)", "tests/test_kkt.py"),
     m("kkt-never-densified", "a factorisation carried into later re-solves keeps solving by the block elimination",
       "kkt.py", "            self._blocks.densify(factors)\n", "            pass\n", "tests/test_resolve_cost.py"),
+    m("kkt-polish-below-rounding", "the chord steps polish to 1e-2 × tol, below the residual's rounding floor",
+      "kkt.py", "POLISH = 1e-1\n", "POLISH = 1e-2\n", "tests/test_resolve_cost.py"),
     m("kkt-secant-lambda-kept", "the prediction extrapolates w but keeps the last multipliers", "solve.py",
       "weights @ np.asarray([c[2] for c in kept])", "kept[-1][2]",
       "tests/test_resolve_cost.py"),

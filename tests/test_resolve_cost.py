@@ -36,7 +36,7 @@ def _sweep(monkeypatch, memory: int, predict: bool) -> list:
 
 
 def test_accelerated_predicted_kkt_re_solves_take_fewer_chord_steps_to_the_same_minimiser(monkeypatch):
-    # both iterations stop at max |F| ≤ 1e-2 × Ipopt's tolerance (1e-14 here) or where a step stops contracting
+    # both iterations stop at max |F| ≤ 1e-1 × Ipopt's tolerance (1e-13 here) or where a step stops contracting
     # (rounding); the energy is first order in the residual (ΔB ≈ λ·Δg, |λ| up to 48), so they agree to a few
     # 1e-13: measured against the exact elastica (NOTES.md) plain ≤ 2.1e-14, accelerated and predicted ≤ 2.7e-14
     # relative (2.1e-13 with the secant only), asserted 1e-12 (as tests/test_kkt.py's exact re-solves). Chord
@@ -218,3 +218,40 @@ def test_a_factorisation_kept_across_re_solves_solves_its_chord_steps_by_explici
         assert a.solver["method"] == b.solver["method"] == "kkt-newton" and a.status == b.status == "solved"
         assert abs(a.energy - b.energy) <= 1e-13 * abs(b.energy)
         assert abs(a.energy - _elastica_energy(0.51 + 0.01 * i)) <= 1e-12 * a.energy
+
+
+def _counted_sweep(monkeypatch, polish: float) -> list:
+    """The pinned–pinned sweep of :func:`_sweep` (accelerated, predicted) stopping its chord steps at max |F| ≤
+    ``polish`` × Ipopt's tolerance: (solution, residual evaluations of the KKT system) of each re-solve after the
+    first."""
+    monkeypatch.setattr(kkt, "POLISH", polish)
+    solver = Solver(_problem("pinned_pinned"))
+    solver.solve()
+    solver.solve(ends__end__position=[0.51, 0.0])
+    newton, count = solver._kkt, [0]
+    residual = newton._residual
+
+    def counted(*args):
+        count[0] += 1
+        return residual(*args)
+
+    monkeypatch.setattr(newton, "_residual", counted)
+    out = []
+    for i in range(2, 6):
+        count[0] = 0
+        out.append((solver.solve(ends__end__position=[0.5 + 0.01 * i, 0.0]), count[0]))
+    return out
+
+
+def test_the_chord_steps_stop_at_the_residuals_rounding_floor_without_a_failed_step(monkeypatch):
+    # at Ipopt's tolerance 1e-12 the KKT residual's floor is 1.1–1.8e-14 here: stopping at ≤ 1e-2 × tol (1e-14)
+    # every re-solve tried one more chord step, which failed to contract and was thrown away; at ≤ 1e-1 × tol
+    # (kkt.POLISH) it stops at that same point: the same solutions bit for bit, one residual evaluation fewer
+    # (each re-solve: the start, the prediction and one per chord step)
+    polish = kkt.POLISH
+    before, after = _counted_sweep(monkeypatch, 1e-2), _counted_sweep(monkeypatch, polish)
+    for (a, n_a), (b, n_b) in zip(before, after):
+        assert b.solver["method"] == "kkt-newton" and b.status == "solved"
+        assert a.energy == b.energy and a.collocation["nodes"] == b.collocation["nodes"]
+        assert a.solver["newton_chord_steps"] == b.solver["newton_chord_steps"]
+        assert n_b == b.solver["newton_chord_steps"] + 2 == n_a - 1
