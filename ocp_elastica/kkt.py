@@ -16,7 +16,7 @@ inertia. A full step factorises K; the following steps are chord steps with that
 evaluation and the solve) while each cuts max |F| at least by ``CHORD_CONTRACTION``, and a converged re-solve
 keeps it for the next one, which starts with chord steps (a sweep's re-solves then factorise only when a chord
 step stops contracting) — Anderson-accelerated (:class:`Anderson`), from the extrapolation of the last
-solutions (w and λ: secant or quadratic) when it has the smaller max |F| (pinned–pinned: 4 chord steps
+solutions (w and λ: secant or quadratic) unless its first chord step fails (pinned–pinned: 4 chord steps
 instead of 7); a backtracking line search on ½|F|² damps the full steps. Converged: max |F| ≤ the tolerance
 Ipopt is given (after chord steps ≤ :data:`POLISH` times it, or where a chord step stops contracting; or a full step at rounding level with the
 residual within 100× of it), every branch row ≥ −tol, and the inertia of the last factorised K — at the last
@@ -131,7 +131,9 @@ class KKTNewton:
               max_iter: int = MAX_ITERATIONS, predicted: tuple[np.ndarray, np.ndarray] | None = None) -> NewtonResult:
         """Damped Newton from (``w0``, ``lam0``: every row of g's multipliers) for parameters ``p`` until
         max |F| ≤ ``tol``; the result's ``lam`` holds every row's multiplier (the branch rows' zero). ``predicted``:
-        another start (w, λ), taken instead when a factorisation is kept and its max |F| is the smaller."""
+        another start (w, λ), taken instead when a factorisation is kept, unless its residual is not finite or the
+        first chord step from it does not contract (then from (w0, λ0)): the last solution's residual, first order
+        in the change of p where the prediction's is second or third, is evaluated only then."""
         n_w = self.n_w
         z = np.concatenate([np.asarray(w0, dtype=float), np.asarray(lam0, dtype=float)[:self.n_eq]])
         mon = progress.current()
@@ -143,16 +145,19 @@ class KKTNewton:
         self._kept = None
         if factors is not None:  # kept across re-solves: its chord solves by explicit inverses from now on
             self._blocks.densify(factors)
+        # with a kept factorisation and a prediction: chord steps from the prediction, unless its residual is not
+        # finite or its first chord step fails, then from the last solution (``fallback``, not evaluated before)
+        fallback = None
         if factors is None:
             values, F, branch = self._matrix(z[:n_w], p, z[n_w:])
         else:
-            values, (F, branch) = None, self._residual(z[:n_w], p, z[n_w:])
             if predicted is not None:
-                other = np.concatenate([np.asarray(predicted[0], dtype=float),
-                                        np.asarray(predicted[1], dtype=float)[:self.n_eq]])
-                F_other, branch_other = self._residual(other[:n_w], p, other[n_w:])
-                if np.max(np.abs(F_other)) < np.max(np.abs(F)):
-                    z, F, branch = other, F_other, branch_other
+                fallback, z = z, np.concatenate([np.asarray(predicted[0], dtype=float),
+                                                 np.asarray(predicted[1], dtype=float)[:self.n_eq]])
+            values, (F, branch) = None, self._residual(z[:n_w], p, z[n_w:])
+            if fallback is not None and not np.all(np.isfinite(F)):
+                z, fallback = fallback, None
+                F, branch = self._residual(z[:n_w], p, z[n_w:])
         merit = 0.5 * float(F @ F)
         while True:
             residual = float(np.max(np.abs(F)))
@@ -169,8 +174,14 @@ class KKTNewton:
                 # at residual ≤ tol a failed proposal ends the solve (rounding): no plain step tried after it
                 accepted = self._chord(accel, z, d, p, CHORD_CONTRACTION * residual, retry=residual > tol)
                 if accepted is not None:
-                    (z, F, branch), values, chords = accepted, None, chords + 1
+                    (z, F, branch), values, chords, fallback = accepted, None, chords + 1, None
                     merit = 0.5 * float(F @ F)
+                    continue
+                if fallback is not None and residual > tol:  # the prediction's first chord step failed
+                    z, fallback = fallback, None
+                    F, branch = self._residual(z[:n_w], p, z[n_w:])
+                    merit = 0.5 * float(F @ F)
+                    accel.reset()
                     continue
                 if residual <= tol:  # converged; the chord step no longer contracts (rounding)
                     return self._finish(z, p, values, branch, counted, steps, residual, tol, chords)

@@ -247,11 +247,53 @@ def test_the_chord_steps_stop_at_the_residuals_rounding_floor_without_a_failed_s
     # at Ipopt's tolerance 1e-12 the KKT residual's floor is 1.1–1.8e-14 here: stopping at ≤ 1e-2 × tol (1e-14)
     # every re-solve tried one more chord step, which failed to contract and was thrown away; at ≤ 1e-1 × tol
     # (kkt.POLISH) it stops at that same point: the same solutions bit for bit, one residual evaluation fewer
-    # (each re-solve: the start, the prediction and one per chord step)
+    # (each re-solve: the prediction and one per chord step; the last solution's only when the prediction fails)
     polish = kkt.POLISH
     before, after = _counted_sweep(monkeypatch, 1e-2), _counted_sweep(monkeypatch, polish)
     for (a, n_a), (b, n_b) in zip(before, after):
         assert b.solver["method"] == "kkt-newton" and b.status == "solved"
         assert a.energy == b.energy and a.collocation["nodes"] == b.collocation["nodes"]
         assert a.solver["newton_chord_steps"] == b.solver["newton_chord_steps"]
-        assert n_b == b.solver["newton_chord_steps"] + 2 == n_a - 1
+        assert n_b == b.solver["newton_chord_steps"] + 1 == n_a - 1
+
+
+
+@pytest.mark.parametrize("spoil", ["first chord step fails", "not finite"])
+def test_a_prediction_whose_first_chord_step_fails_gives_way_to_the_last_solution(monkeypatch, spoil):
+    # the re-solve 0.52 → 0.53 starts from the prediction (w, λ) with the kept factorisation; here either its first
+    # chord step is made to fail, or one entry of the prediction is NaN: the chord steps start again from the last
+    # solution (whose residual is evaluated only then, max |F| 1e-2) and converge from there, no full step, to the
+    # exact elastica (1e-12 as above)
+    from test_kkt import _elastica_energy
+
+    solver = Solver(_problem("pinned_pinned"))
+    solver.solve()
+    for gap in (0.51, 0.52):
+        solver.solve(ends__end__position=[gap, 0.0])
+    newton, starts = solver._kkt, []
+    if spoil == "not finite":
+        predict = solver._prediction
+
+        def spoilt(p):
+            w, lam = predict(p)
+            w = w.copy()
+            w[0] = np.nan
+            return w, lam
+
+        monkeypatch.setattr(solver, "_prediction", spoilt)
+    else:
+        chord = newton._chord
+
+        def failing_first(accel, z, *args, **kwargs):
+            starts.append(z)
+            return None if len(starts) == 1 else chord(accel, z, *args, **kwargs)
+
+        monkeypatch.setattr(newton, "_chord", failing_first)
+    last = solver._warm
+    sol = solver.solve(ends__end__position=[0.53, 0.0])
+    assert sol.solver["method"] == "kkt-newton" and sol.status == "solved"
+    assert sol.solver["newton_iterations"] == sol.solver["newton_chord_steps"] > 0
+    assert abs(sol.energy - _elastica_energy(0.53)) <= 1e-12 * sol.energy
+    if starts:  # the second chord step starts from the last solution, not from the prediction
+        assert not np.array_equal(starts[0], starts[1])
+        assert np.array_equal(starts[1][:newton.n_w], last)
