@@ -146,8 +146,8 @@ def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: flo
              "Lambda": eq.pointwise(eq.planar_lambda, rho, kappa, np.broadcast_to(a, (n, 2)), tangent).ravel()}
     reported = {"tangent": np.column_stack([np.cos(theta), np.sin(theta)]), "curvature": curvature, "Lambda": lam}
     rho_ref = reference_stiffness(profile, L) if rho_ref is None else rho_ref
-    gaps = _end_gaps(problem, re[:, 1:3], tangent, lambda i: abs(float(eq.planar_moment(re[i, 1:3], a, c))),
-                     float(np.linalg.norm(a)), rho_ref)
+    moments = np.abs(eq.pointwise(eq.planar_moment, re[[0, -1], 1:3], np.broadcast_to(a, (2, 2)), np.full(2, c)))
+    gaps = _end_gaps(problem, re[:, 1:3], tangent, lambda i: float(moments[i, 0]), float(np.linalg.norm(a)), rho_ref)
     turning = None
     if problem.closed:
         turning = (re[-1, 0] - re[0, 0]) / (2 * math.pi)

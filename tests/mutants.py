@@ -338,6 +338,8 @@ MUTANTS = [
     m("kkt-nan-prediction-kept", "a prediction with a non-finite residual is not replaced by the last solution",
       "kkt.py", "            if fallback is not None and not np.all(np.isfinite(F)):\n",
       "            if False:\n", "tests/test_resolve_cost.py"),
+    m("certificate-end-moment-of-start", "a planar certificate's end moment gap is the start's", "certificate.py",
+      "lambda i: float(moments[i, 0])", "lambda i: float(moments[0, 0])", "tests/test_certificate_tolerance.py"),
     m("kkt-secant-lambda-kept", "the prediction extrapolates w but keeps the last multipliers", "solve.py",
       "weights @ np.asarray([c[2] for c in kept])", "kept[-1][2]",
       "tests/test_resolve_cost.py"),
