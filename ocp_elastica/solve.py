@@ -98,6 +98,7 @@ class Solver:
         nlp, self.layout, self.energy_function, derivatives = transcribe(self.model, self.scheme, self.mesh,
                                                                          minimize=self.geometry.mode.minimize)
         self._own_nlp = (nlp, self.layout, derivatives)  # kkt() analyses a minimize solve in the NLP it solved
+        self._energy: eq.Buffered | None = None  # energy_function through the buffer interface (first solve)
         self._start_w = self._interpolated_w(start_traj) if start is not None else None
         checkpoint("build")
         self.newton = _newton(nlp, derivatives, self.layout, self.model, self.geometry.mode.minimize)
@@ -274,7 +275,9 @@ class Solver:
             self.warm_trajectory = Trajectory.from_nlp(self.grid, self.layout, w)
         ipopt = IpoptOutcome(stats.get("return_status", "unknown"), bool(stats.get("success")),
                              int(stats.get("iter_count", -1)), self.layout.N, stats.get("time_limit"))
-        energy = float(self.energy_function(w, p)) * self.scale.energy
+        if self._energy is None:
+            self._energy = eq.Buffered(self.energy_function)  # no DM on the way: 0.27 → 0.10 ms a call (64 × 5)
+        energy = float(self._energy(w, p)[0][0]) * self.scale.energy
         t1 = time.perf_counter()
         checkpoint("certificate")
         fields = self.geometry.fields(self, raw)
