@@ -95,10 +95,10 @@ def for_stationary(nlp: dict, derivatives: dict, layout: Layout, model, minimize
     return solver if solver.square else None
 
 
-def run(solver: "Newton | None", w0: np.ndarray, p: np.ndarray, tol: float, frozen: bool = False
-        ) -> NewtonResult | None:
+def run(solver: "Newton | None", w0: np.ndarray, p: np.ndarray, tol: float, frozen: bool = False,
+        fallback: np.ndarray | None = None) -> NewtonResult | None:
     """:meth:`Newton.solve` when there is a Newton solver, else None."""
-    return None if solver is None else solver.solve(w0, p, tol, frozen=frozen)
+    return None if solver is None else solver.solve(w0, p, tol, frozen=frozen, fallback=fallback)
 
 
 def report(result: NewtonResult | None) -> dict:
@@ -254,19 +254,29 @@ class Newton:
         return dw
 
     # ------------------------------------------------------------------ the iteration
+    @property
+    def has_kept(self) -> bool:
+        """Whether a frozen solve kept a factorisation (the next frozen solve starts with chord steps)."""
+        return self._kept is not None
+
     def solve(self, w0: np.ndarray, p: np.ndarray, tol: float, max_iter: int | None = None,
-              frozen: bool = False) -> NewtonResult:
+              frozen: bool = False, fallback: np.ndarray | None = None) -> NewtonResult:
         """Damped Newton from ``w0`` for parameters ``p`` until max |g| ≤ ``tol`` on the equality rows (then the
         branch rows must be ≥ −tol), at most ``max_iter`` full steps (default :data:`MAX_ITERATIONS`); stops early,
         not converged, when a step is not finite, the line search fails or the active progress monitor's deadline
         has passed. ``frozen``: after the first full step, chord steps with its Jacobian while they contract (a warm
         re-solve, where the Jacobian hardly changes), from the start with the factorisation kept by the last frozen solve
-        if there is one (a Jacobian of a nearby point: it converges more slowly, to the same root)."""
+        if there is one (a Jacobian of a nearby point: it converges more slowly, to the same root). ``fallback``: the
+        start taken instead when the residual at ``w0`` is not finite or the first chord step from it fails (a
+        re-solve from a prediction falls back on the last solution, whose g is evaluated only then); ignored without
+        a kept factorisation."""
         max_iter = MAX_ITERATIONS if max_iter is None else max_iter
         w = np.array(w0, dtype=float)
         mon = progress.current()
         kept = self._kept if frozen else None
         refreshed = False
+        if kept is None:
+            fallback = None
         if kept is None:
             g, values = self._evaluate(w, p)
         else:  # the Jacobian only if a chord step fails
@@ -275,6 +285,11 @@ class Newton:
         full = chords = 0
         while True:
             residual = float(np.max(np.abs(g[:self.n_eq]))) if self.n_eq else 0.0
+            if fallback is not None and not np.isfinite(residual):
+                w, fallback = np.array(fallback, dtype=float), None
+                g = self._g_at(w, p)
+                merit = 0.5 * float(g[:self.n_eq] @ g[:self.n_eq])
+                continue
             if not np.isfinite(residual):
                 return NewtonResult(w, False, full + chords, residual, "non-finite residual", chords)
             if residual <= tol:
@@ -285,7 +300,12 @@ class Newton:
                 trial = w + self._chord_step(g, kept)
                 g_trial = self._g(trial, p)[0]
                 if np.all(np.isfinite(trial)) and np.max(np.abs(g_trial[:self.n_eq])) <= CHORD_CONTRACTION * residual:
-                    w, g, values, chords = trial, g_trial, None, chords + 1
+                    w, g, values, chords, fallback = trial, g_trial, None, chords + 1, None
+                    merit = 0.5 * float(g[:self.n_eq] @ g[:self.n_eq])
+                    continue
+                if fallback is not None:  # the first chord step from w0 failed: from the fallback
+                    w, fallback = np.array(fallback, dtype=float), None
+                    g = self._g_at(w, p)
                     merit = 0.5 * float(g[:self.n_eq] @ g[:self.n_eq])
                     continue
             kept = None

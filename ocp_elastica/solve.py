@@ -162,7 +162,9 @@ class Solver:
         solutions along their line of parameters (:meth:`_weights`: the secant w₂ + t (w₂ − w₁) of the last two,
         or the quadratic through the last three when they lie on the line too; its error is second or third order
         in the step, the previous solution's first order) when its residual is the smaller, else the previous
-        solution w₂. Only the start changes: the solve converges to its tolerance from either. A warm start set
+        solution w₂; with a factorisation kept by the Newton solver the prediction without comparing (its first chord
+        step decides: :func:`ocp_elastica.newton.run`'s ``fallback``). Only the start changes: the solve converges to
+        its tolerance from either. A warm start set
         from outside (``_warm`` replaced, as the continuation's corrector does) is used as it is, and so is w₂ in
         minimize mode (Ipopt from a predicted start may wander: on the degenerate family of a closed curve of
         constant ϱ it ran 500 iterations where it needs 4 from w₂; the KKT re-solve takes :meth:`_prediction`)."""
@@ -171,6 +173,8 @@ class Solver:
             return self._warm
         w2 = self._warm
         predicted = weights @ np.asarray([c[0] for c in self._converged[-len(weights):]])
+        if self.newton.has_kept:  # its chord steps decide (newton.run's fallback): no residual evaluated here
+            return predicted
         # kept only if its residual max |g| at p is below w₂'s (on a smooth branch O(step²) against O(step))
         residual = self.newton.residual
         return predicted if residual(predicted, p) < residual(w2, p) else w2
@@ -251,7 +255,9 @@ class Solver:
         with progress.monitor(self.problem.solver["time_limit"]) as mon:
             mon.label = f"mesh of {self.layout.N} intervals"
             self.polish = newton.run(self.newton, x0, p, ipopt_tolerance(self.problem.solver["tol"]),
-                                     frozen=self._warm is not None)
+                                     frozen=self._warm is not None,
+                                     fallback=self._warm if self._warm is not None and x0 is not self._warm
+                                     and self.newton.has_kept else None)
             if self.polish is None:  # a minimize re-solve: Newton on the KKT system, Ipopt if it fails
                 self.polish = kkt.run(self, x0, p, ipopt_tolerance(self.problem.solver["tol"]))
             if self.polish is not None and self.polish.converged:

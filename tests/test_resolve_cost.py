@@ -297,3 +297,48 @@ def test_a_prediction_whose_first_chord_step_fails_gives_way_to_the_last_solutio
     if starts:  # the second chord step starts from the last solution, not from the prediction
         assert not np.array_equal(starts[0], starts[1])
         assert np.array_equal(starts[1][:newton.n_w], last)
+
+
+@pytest.mark.parametrize("spoil", ["first chord step fails", "not finite"])
+def test_a_stationary_prediction_whose_first_chord_step_fails_gives_way_to_the_last_solution(monkeypatch, spoil):
+    # 3-D "right" at L·(1 + 0.0005 i): from the third re-solve on the Newton solver keeps a factorisation and the
+    # re-solve starts from the quadratic prediction without evaluating the last solution's residual (newton.residual
+    # not called); spoilt — its first chord step made to fail, or a NaN in it — the chord steps start again from
+    # the last solution and converge from there, no full step, to the same curve as the unspoilt re-solve (energies
+    # measured 7e-14 relative apart, asserted 1e-12: both solve to Ipopt's tolerance)
+    problem = _problem("paper_3d_right_stationary")
+    L = problem.length
+    solvers = [Solver(problem), Solver(problem)]
+    for solver in solvers:
+        solver.solve()
+        for i in (1, 2):
+            solver.solve(curve__length=L * (1 + 0.0005 * i))
+    clean, spoilt = solvers
+    assert clean.newton.has_kept
+    calls = []
+    residual = clean.newton.residual
+    monkeypatch.setattr(clean.newton, "residual", lambda *args: calls.append(1) or residual(*args))
+    want = clean.solve(curve__length=L * 1.0015)
+    assert not calls and want.solver["method"] == "newton"
+    newton = spoilt.newton
+    if spoil == "not finite":
+        weights = spoilt._weights
+
+        def spoilt_weights(p):
+            out = weights(p)
+            return None if out is None else out * np.nan
+
+        monkeypatch.setattr(spoilt, "_weights", spoilt_weights)
+    else:
+        chord, count = newton._chord_step, []
+
+        def failing_first(g, frozen):
+            count.append(1)
+            step = chord(g, frozen)
+            return 1e3 * step if len(count) == 1 else step
+
+        monkeypatch.setattr(newton, "_chord_step", failing_first)
+    got = spoilt.solve(curve__length=L * 1.0015)
+    assert got.status == "solved" and got.solver["method"] == "newton"
+    assert got.solver["newton_iterations"] == got.solver["newton_chord_steps"] > 0
+    assert abs(got.energy - want.energy) <= 1e-12 * abs(want.energy)
