@@ -15,7 +15,7 @@ null-space method, the rest block tridiagonal for :func:`ocp_elastica.inertia.fa
 inertia. A full step factorises K; the following steps are chord steps with that factorisation (a residual
 evaluation and the solve) while each cuts max |F| at least by ``CHORD_CONTRACTION``, and a converged re-solve
 keeps it for the next one, which starts with chord steps (a sweep's re-solves then factorise only when a chord
-step stops contracting) — Anderson-accelerated (:class:`Anderson`), from the extrapolation of the last
+step stops contracting; a kept factorisation solves by explicit inverses, :meth:`_Blocks.densify`) — Anderson-accelerated (:class:`Anderson`), from the extrapolation of the last
 solutions (w and λ: secant or quadratic) unless its first chord step fails (pinned–pinned: 4 chord steps
 instead of 7); a backtracking line search on ½|F|² damps the full steps. Converged: max |F| ≤ the tolerance
 Ipopt is given (after chord steps ≤ :data:`POLISH` times it, or where a chord step stops contracting; or a full step at rounding level with the
