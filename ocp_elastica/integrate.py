@@ -15,6 +15,7 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
+from .equations import Buffered
 from .stiffness import Profile
 
 RTOL = 1e-14
@@ -54,18 +55,17 @@ def integrate(rhs: Callable, nx: int, profile: Profile, constants: np.ndarray, x
     (:func:`_shared_integrator`)."""
     grid = np.asarray(grid, dtype=float)
     if profile.kind == "table":
-        F, q = _integrator(rhs, nx, len(constants), profile, tuple(grid), rtol, atol), []
+        F, q = Buffered(_integrator(rhs, nx, len(constants), profile, tuple(grid), rtol, atol)), []
     else:
         F, scale = _shared_integrator(rhs, nx, len(constants), profile.kind, len(profile.params), grid, rtol, atol)
         q = [*profile.params, scale]
     if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(constants))):
         raise RuntimeError("non-finite initial state or constants")
-    try:
-        out = F(x0=ca.DM(x0), p=ca.DM([*np.asarray(constants, dtype=float), *q]))
+    try:  # through the buffer interface: the inputs (x0, z0, p, …) and xf (nx × len(grid) − 1) without DM
+        xf = F(x0, (), [*np.asarray(constants, dtype=float), *q])[0].reshape(len(grid) - 1, nx)
     except RuntimeError as exc:
         reason = "CV_TOO_MUCH_WORK" if "TOO_MUCH_WORK" in str(exc) else str(exc).splitlines()[-1]
         raise RuntimeError(f"cvodes failed ({reason})") from None
-    xf = np.asarray(out["xf"]).T
     return np.vstack([np.asarray(x0, dtype=float)[None, :], xf])
 
 
@@ -93,7 +93,7 @@ built for g₀ (a re-solve's new length L moves the certificate grid s = Lσ: 1.
 the time-scaled ODE; farther, a new one."""
 SHARED = 64
 """Integrators kept (the least recently used dropped)."""
-_shared: list[tuple[tuple, np.ndarray, ca.Function]] = []
+_shared: list[tuple[tuple, np.ndarray, Buffered]] = []
 _shared_lock = threading.Lock()
 _scope = threading.local()  # .rescaling: whether this thread is inside rescaling()
 
@@ -114,8 +114,9 @@ def rescaling(allowed: bool = True) -> Iterator[None]:
 
 
 def _shared_integrator(rhs: Callable, nx: int, nk: int, kind: str, n_params: int, grid: np.ndarray, rtol: float,
-                       atol: float) -> tuple[ca.Function, float]:
-    """(:func:`_integrator` of an analytic profile ``kind``, its parameters an input, time-scaled; the scale c) for
+                       atol: float) -> tuple[Buffered, float]:
+    """(:func:`_integrator` of an analytic profile ``kind`` as :class:`~ocp_elastica.equations.Buffered`, its
+    parameters an input, time-scaled; the scale c) for
     ``grid``: the one built for the same grid g₀ (c = 1), or, within :func:`rescaling`, for a grid g₀ with
     ``grid`` = c·g₀ (to 8 ulp; |c − 1| ≤ :data:`SCALE_REACH`), else a new one (c = 1). One per thread: a cvodes
     Function called from two threads at once crashes the process (its memory is shared)."""
@@ -135,7 +136,8 @@ def _shared_integrator(rhs: Callable, nx: int, nk: int, kind: str, n_params: int
             if abs(c - 1.0) <= SCALE_REACH and np.all(np.abs(grid - c * base) <= 8 * np.finfo(float).eps * size):
                 _shared.insert(0, _shared.pop(i))
                 return F, float(c)
-    F = _integrator(rhs, nx, nk, Profile(kind, (0.0,) * n_params), tuple(grid), rtol, atol, n_params, scaled=True)
+    F = Buffered(_integrator(rhs, nx, nk, Profile(kind, (0.0,) * n_params), tuple(grid), rtol, atol, n_params,
+                             scaled=True))
     with _shared_lock:
         _shared.insert(0, (key, grid.copy(), F))
         del _shared[SHARED:]

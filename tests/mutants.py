@@ -348,6 +348,8 @@ MUTANTS = [
     m("newton-prediction-compared", "a stationary re-solve with a kept factorisation still compares two residuals",
       "solve.py", "if self.newton.has_kept:  # its chord steps decide", "if False:  # its chord steps decide",
       "tests/test_resolve_cost.py"),
+    m("integrate-buffer-order", "cvodes' states read from the buffer in the wrong order (nx × n as n × nx)",
+      "integrate.py", "[0].reshape(len(grid) - 1, nx)", "[0].reshape(nx, len(grid) - 1).T", "tests/test_resolve_cost.py"),
     m("kkt-secant-lambda-kept", "the prediction extrapolates w but keeps the last multipliers", "solve.py",
       "weights @ np.asarray([c[2] for c in kept])", "kept[-1][2]",
       "tests/test_resolve_cost.py"),
