@@ -137,7 +137,10 @@ class Solver:
         """Switch to ``problem``, which must have the same NLP structure: new ϱ̂ at the collocation points and
         new boundary values; the built Ipopt solver is kept."""
         _check_same_structure(self.problem, problem)
-        self._bind(problem)
+        if problem.stiffness == self.problem.stiffness and problem.length == self.problem.length:
+            self.problem = problem  # the same profile, scales and ϱ̂ at the collocation points (e.g. new end positions)
+        else:
+            self._bind(problem)
         if self.warm_trajectory is None:
             self.guess = self.geometry.guess(problem, self.profile)
             self._start_w = None
