@@ -15,9 +15,10 @@ null-space method, the rest block tridiagonal for :func:`ocp_elastica.inertia.fa
 inertia. A full step factorises K; the following steps are chord steps with that factorisation (a residual
 evaluation and the solve) while each cuts max |F| at least by ``CHORD_CONTRACTION``, and a converged re-solve
 keeps it for the next one, which starts with chord steps (a sweep's re-solves then factorise only when a chord
-step stops contracting; a kept factorisation solves by explicit inverses, :meth:`_Blocks.densify`) — Anderson-accelerated (:class:`Anderson`), from the extrapolation of the last
-solutions (w and λ: secant or quadratic) unless its first chord step fails (pinned–pinned: 4 chord steps
-instead of 7); a backtracking line search on ½|F|² damps the full steps. Converged: max |F| ≤ the tolerance
+step stops contracting; a kept factorisation solves by explicit inverses, :meth:`_Blocks.densify`) —
+Anderson-accelerated (:class:`Anderson`), from the extrapolation of the last solutions (w and λ: secant or
+quadratic) unless its first chord step fails (pinned–pinned: 4 chord steps instead of 7); a backtracking line
+search on ½|F|² damps the full steps. Converged: max |F| ≤ the tolerance
 Ipopt is given (after chord steps ≤ :data:`POLISH` times it, or where a chord step stops contracting; or a full step at rounding level with the
 residual within 100× of it), every branch row ≥ −tol, and the inertia of the last factorised K — at the last
 full step's point (possibly of an earlier re-solve), from which the chord steps converged with contraction ≤ 1/4: the spectral radius of
@@ -59,8 +60,8 @@ ANDERSON_MEMORY = 3
 DENSE_LIMIT = 600
 """A factorisation carried into a later re-solve has its chord solves done with explicit inverses
 (:meth:`_Blocks.densify`) when the Schur complement of the private blocks has at most this many unknowns. Measured
-(load 3): 2-D, 64 intervals, 391 unknowns: a solve 0.56 → 0.14 ms, formed once in ≈ 17 ms (a sweep's re-solves keep
-one factorisation); 3-D, 64 intervals, 783: 0.66 → 0.49 ms for 69 ms, not worth it."""
+(load 3): 2-D, 64 intervals, 391 unknowns: a solve 0.56 → 0.14 ms, formed once in 3–17 ms (a sweep's re-solves
+keep one factorisation); 3-D, 64 intervals, 783: 0.66 → 0.49 ms for 69 ms, not worth it."""
 
 
 class Anderson:
@@ -383,7 +384,8 @@ class _Blocks:
         private, schur = f.dense
         r = right[self.members]
         u = private @ r[:, :m, None]
-        y = schur @ np.concatenate([(r[:, m:, None] - f.Ct @ u).ravel(), right[self.border] - np.sum(f.Ft @ u, axis=0)[:, 0]])
+        y = schur @ np.concatenate([(r[:, m:, None] - f.Ct @ u).ravel(),
+                                    right[self.border] - np.sum(f.Ft @ u, axis=0)[:, 0]])
         x, xb = y[:N * (self.g - m)].reshape(N, self.g - m, 1), y[N * (self.g - m):]
         out = np.empty_like(right)
         out[self.members] = np.concatenate([(u - f.kc @ x - f.kf @ xb[:, None])[:, :, 0], x[:, :, 0]], axis=1)

@@ -276,9 +276,7 @@ class Newton:
         kept = self._kept if frozen else None
         refreshed = False
         if kept is None:
-            fallback = None
-        if kept is None:
-            g, values = self._evaluate(w, p)
+            g, values, fallback = *self._evaluate(w, p), None
         else:  # the Jacobian only if a chord step fails
             g, values = self._g_at(w, p), None
         merit = 0.5 * float(g[:self.n_eq] @ g[:self.n_eq])
