@@ -15,9 +15,10 @@ null-space method, the rest block tridiagonal for :func:`ocp_elastica.inertia.fa
 inertia. A full step factorises K; the following steps are chord steps with that factorisation (a residual
 evaluation and the solve) while each cuts max |F| at least by ``CHORD_CONTRACTION``, and a converged re-solve
 keeps it for the next one, which starts with chord steps (a sweep's re-solves then factorise only when a chord
-step stops contracting) — Anderson-accelerated (:class:`Anderson`), from the extrapolation of the last
-solutions (w and λ: secant or quadratic) when it has the smaller max |F| (pinned–pinned: 4 chord steps
-instead of 7); a backtracking line search on ½|F|² damps the full steps. Converged: max |F| ≤ the tolerance
+step stops contracting; a kept factorisation solves by explicit inverses, :meth:`_Blocks.densify`) —
+Anderson-accelerated (:class:`Anderson`), from the extrapolation of the last solutions (w and λ: secant or
+quadratic) unless its first chord step fails (pinned–pinned: 4 chord steps instead of 7); a backtracking line
+search on ½|F|² damps the full steps. Converged: max |F| ≤ the tolerance
 Ipopt is given (after chord steps ≤ :data:`POLISH` times it, or where a chord step stops contracting; or a full step at rounding level with the
 residual within 100× of it), every branch row ≥ −tol, and the inertia of the last factorised K — at the last
 full step's point (possibly of an earlier re-solve), from which the chord steps converged with contraction ≤ 1/4: the spectral radius of
@@ -29,7 +30,7 @@ failed line search, a saddle or a degenerate point — and the caller runs Ipopt
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -45,13 +46,22 @@ MAX_ITERATIONS = 8
 steps."""
 METHOD = "kkt-newton"
 """The JSON ``solver.method`` of a re-solve that Newton on the KKT system finished."""
-POLISH = 1e-2
+POLISH = 1e-1
 """After chord steps a re-solve ends at max |F| ≤ POLISH·tol (or where a chord step stops contracting): a linearly
-converging iteration stops just below tol, and the energy's error is first order in the residual."""
+converging iteration stops just below tol, and the energy's error is first order in the residual (stopping at tol
+itself moved pinned–pinned energies by up to 1.1e-11 relative). At Ipopt's tolerance 1e-12 of the shipped files the
+residual's rounding floor is 1.1–8e-14, so 1e-2 (1e-14) was never reached and every re-solve ended with a chord
+step that failed to contract, one residual and solve wasted; 1e-1 stops at that same point (24 re-solves of
+pinned–pinned and the 3-fold: bit for bit the same results)."""
 ENABLED = True
 """Whether minimize re-solves try Newton on the KKT system first (the benchmark switches it off)."""
 ANDERSON_MEMORY = 3
 """Chord steps are Anderson-accelerated over this many earlier steps of the same solve (0: plain chord steps)."""
+DENSE_LIMIT = 600
+"""A factorisation carried into a later re-solve has its chord solves done with explicit inverses
+(:meth:`_Blocks.densify`) when the Schur complement of the private blocks has at most this many unknowns. Measured
+(load 3): 2-D, 64 intervals, 391 unknowns: a solve 0.56 → 0.14 ms, formed once in 3–17 ms (a sweep's re-solves
+keep one factorisation); 3-D, 64 intervals, 783: 0.66 → 0.49 ms for 69 ms, not worth it."""
 
 
 class Anderson:
@@ -122,7 +132,9 @@ class KKTNewton:
               max_iter: int = MAX_ITERATIONS, predicted: tuple[np.ndarray, np.ndarray] | None = None) -> NewtonResult:
         """Damped Newton from (``w0``, ``lam0``: every row of g's multipliers) for parameters ``p`` until
         max |F| ≤ ``tol``; the result's ``lam`` holds every row's multiplier (the branch rows' zero). ``predicted``:
-        another start (w, λ), taken instead when a factorisation is kept and its max |F| is the smaller."""
+        another start (w, λ), taken instead when a factorisation is kept, unless its residual is not finite or the
+        first chord step from it does not contract (then from (w0, λ0)): the last solution's residual, first order
+        in the change of p where the prediction's is second or third, is evaluated only then."""
         n_w = self.n_w
         z = np.concatenate([np.asarray(w0, dtype=float), np.asarray(lam0, dtype=float)[:self.n_eq]])
         mon = progress.current()
@@ -132,16 +144,21 @@ class KKTNewton:
         # re-solve (its inertia checked there), so a re-solve may need no new factorisation at all
         factors = counted = self._kept
         self._kept = None
+        if factors is not None:  # kept across re-solves: its chord solves by explicit inverses from now on
+            self._blocks.densify(factors)
+        # with a kept factorisation and a prediction: chord steps from the prediction, unless its residual is not
+        # finite or its first chord step fails, then from the last solution (``fallback``, not evaluated before)
+        fallback = None
         if factors is None:
             values, F, branch = self._matrix(z[:n_w], p, z[n_w:])
         else:
-            values, (F, branch) = None, self._residual(z[:n_w], p, z[n_w:])
             if predicted is not None:
-                other = np.concatenate([np.asarray(predicted[0], dtype=float),
-                                        np.asarray(predicted[1], dtype=float)[:self.n_eq]])
-                F_other, branch_other = self._residual(other[:n_w], p, other[n_w:])
-                if np.max(np.abs(F_other)) < np.max(np.abs(F)):
-                    z, F, branch = other, F_other, branch_other
+                fallback, z = z, np.concatenate([np.asarray(predicted[0], dtype=float),
+                                                 np.asarray(predicted[1], dtype=float)[:self.n_eq]])
+            values, (F, branch) = None, self._residual(z[:n_w], p, z[n_w:])
+            if fallback is not None and not np.all(np.isfinite(F)):
+                z, fallback = fallback, None
+                F, branch = self._residual(z[:n_w], p, z[n_w:])
         merit = 0.5 * float(F @ F)
         while True:
             residual = float(np.max(np.abs(F)))
@@ -158,8 +175,14 @@ class KKTNewton:
                 # at residual ≤ tol a failed proposal ends the solve (rounding): no plain step tried after it
                 accepted = self._chord(accel, z, d, p, CHORD_CONTRACTION * residual, retry=residual > tol)
                 if accepted is not None:
-                    (z, F, branch), values, chords = accepted, None, chords + 1
+                    (z, F, branch), values, chords, fallback = accepted, None, chords + 1, None
                     merit = 0.5 * float(F @ F)
+                    continue
+                if fallback is not None and residual > tol:  # the prediction's first chord step failed
+                    z, fallback = fallback, None
+                    F, branch = self._residual(z[:n_w], p, z[n_w:])
+                    merit = 0.5 * float(F @ F)
+                    accel.reset()
                     continue
                 if residual <= tol:  # converged; the chord step no longer contracts (rounding)
                     return self._finish(z, p, values, branch, counted, steps, residual, tol, chords)
@@ -326,14 +349,47 @@ class _Blocks:
         return _Factors(negative + int(reduced.negative), int(reduced.null), private, reduced, Ct, Ft, kc, kf)
 
     def apply(self, f: "_Factors", right: np.ndarray) -> np.ndarray:
-        """K⁻¹ ``right`` (in the order of z) with the factorisation ``f``."""
+        """K⁻¹ ``right`` (in the order of z) with the factorisation ``f`` (by its explicit inverses once
+        :meth:`densify` formed them)."""
         m = self.m
+        if f.dense:
+            return self._apply_dense(f, right)
         r = right[self.members]
         u = self._private_solve(f.private, r[:, :m, None])
         x, xb = inertia.solve(f.reduced, r[:, m:, None] - f.Ct @ u, right[self.border][:, None] - np.sum(f.Ft @ u, axis=0))
         out = np.empty_like(right)
         out[self.members] = np.concatenate([(u - f.kc @ x - f.kf @ xb)[:, :, 0], x[:, :, 0]], axis=1)
         out[self.border] = xb[:, 0]
+        return out
+
+    def densify(self, f: "_Factors") -> None:
+        """Form, once, the explicit inverses of ``f``'s private blocks K_k and of the Schur complement S of them
+        (block tridiagonal with the border, ≤ :data:`DENSE_LIMIT` unknowns; its columns by the block solve of the
+        identity): :meth:`apply` is then K⁻¹r = (u − K_k⁻¹C_k x − K_k⁻¹F_k x_b, x, x_b) with u = K_k⁻¹r_k and
+        (x, x_b) = S⁻¹(r_outer − C_kᵀu, r_b − Σ F_kᵀu) by dense products, a few NumPy calls instead of the
+        elimination's levels (the same solve to rounding: an error ≈ cond · eps either way)."""
+        n_out = self.g - self.m
+        n = self.N * n_out + self.nb
+        if f.dense or n > DENSE_LIMIT:
+            return
+        with inertia.one_blas_thread():
+            private = self._private_solve(f.private, np.broadcast_to(np.eye(self.m), (self.N, self.m, self.m)).copy())
+            unit = np.eye(n)
+            x, xb = inertia.solve(f.reduced, unit[:self.N * n_out].reshape(self.N, n_out, n), unit[self.N * n_out:])
+        f.dense[:] = [private, np.vstack([x.reshape(self.N * n_out, n), xb])]
+
+    def _apply_dense(self, f: "_Factors", right: np.ndarray) -> np.ndarray:
+        """:meth:`apply` with the explicit inverses of :meth:`densify`."""
+        m, N = self.m, self.N
+        private, schur = f.dense
+        r = right[self.members]
+        u = private @ r[:, :m, None]
+        y = schur @ np.concatenate([(r[:, m:, None] - f.Ct @ u).ravel(),
+                                    right[self.border] - np.sum(f.Ft @ u, axis=0)[:, 0]])
+        x, xb = y[:N * (self.g - m)].reshape(N, self.g - m, 1), y[N * (self.g - m):]
+        out = np.empty_like(right)
+        out[self.members] = np.concatenate([(u - f.kc @ x - f.kf @ xb[:, None])[:, :, 0], x[:, :, 0]], axis=1)
+        out[self.border] = xb
         return out
 
     def _private(self, K: np.ndarray) -> tuple[int, tuple]:
@@ -388,7 +444,8 @@ class _Blocks:
 class _Factors:
     """:meth:`_Blocks.factorise`: the number of negative eigenvalues of K and the rank deficiency of the border's
     final complement (``null``), the private blocks' factors, the complement's factorisation, the couplings
-    C_kᵀ, F_kᵀ of the private parts to their outer parts and the border, and K_k⁻¹ C_k, K_k⁻¹ F_k."""
+    C_kᵀ, F_kᵀ of the private parts to their outer parts and the border, K_k⁻¹ C_k, K_k⁻¹ F_k, and the explicit
+    inverses of :meth:`_Blocks.densify` once formed."""
 
     negative: int
     null: int
@@ -398,3 +455,4 @@ class _Factors:
     Ft: np.ndarray
     kc: np.ndarray
     kf: np.ndarray
+    dense: list = field(default_factory=list, compare=False, repr=False)  # [K_k⁻¹, S⁻¹] once densified

@@ -98,6 +98,7 @@ class Solver:
         nlp, self.layout, self.energy_function, derivatives = transcribe(self.model, self.scheme, self.mesh,
                                                                          minimize=self.geometry.mode.minimize)
         self._own_nlp = (nlp, self.layout, derivatives)  # kkt() analyses a minimize solve in the NLP it solved
+        self._energy: eq.Buffered | None = None  # energy_function through the buffer interface (first solve)
         self._start_w = self._interpolated_w(start_traj) if start is not None else None
         checkpoint("build")
         self.newton = _newton(nlp, derivatives, self.layout, self.model, self.geometry.mode.minimize)
@@ -136,7 +137,10 @@ class Solver:
         """Switch to ``problem``, which must have the same NLP structure: new ϱ̂ at the collocation points and
         new boundary values; the built Ipopt solver is kept."""
         _check_same_structure(self.problem, problem)
-        self._bind(problem)
+        if problem.stiffness == self.problem.stiffness and problem.length == self.problem.length:
+            self.problem = problem  # the same profile, scales and ϱ̂ at the collocation points (e.g. new end positions)
+        else:
+            self._bind(problem)
         if self.warm_trajectory is None:
             self.guess = self.geometry.guess(problem, self.profile)
             self._start_w = None
@@ -161,7 +165,9 @@ class Solver:
         solutions along their line of parameters (:meth:`_weights`: the secant w₂ + t (w₂ − w₁) of the last two,
         or the quadratic through the last three when they lie on the line too; its error is second or third order
         in the step, the previous solution's first order) when its residual is the smaller, else the previous
-        solution w₂. Only the start changes: the solve converges to its tolerance from either. A warm start set
+        solution w₂; with a factorisation kept by the Newton solver the prediction without comparing (its first chord
+        step decides: :func:`ocp_elastica.newton.run`'s ``fallback``). Only the start changes: the solve converges to
+        its tolerance from either. A warm start set
         from outside (``_warm`` replaced, as the continuation's corrector does) is used as it is, and so is w₂ in
         minimize mode (Ipopt from a predicted start may wander: on the degenerate family of a closed curve of
         constant ϱ it ran 500 iterations where it needs 4 from w₂; the KKT re-solve takes :meth:`_prediction`)."""
@@ -170,6 +176,8 @@ class Solver:
             return self._warm
         w2 = self._warm
         predicted = weights @ np.asarray([c[0] for c in self._converged[-len(weights):]])
+        if self.newton.has_kept:  # its chord steps decide (newton.run's fallback): no residual evaluated here
+            return predicted
         # kept only if its residual max |g| at p is below w₂'s (on a smooth branch O(step²) against O(step))
         residual = self.newton.residual
         return predicted if residual(predicted, p) < residual(w2, p) else w2
@@ -250,7 +258,9 @@ class Solver:
         with progress.monitor(self.problem.solver["time_limit"]) as mon:
             mon.label = f"mesh of {self.layout.N} intervals"
             self.polish = newton.run(self.newton, x0, p, ipopt_tolerance(self.problem.solver["tol"]),
-                                     frozen=self._warm is not None)
+                                     frozen=self._warm is not None,
+                                     fallback=self._warm if self._warm is not None and x0 is not self._warm
+                                     and self.newton.has_kept else None)
             if self.polish is None:  # a minimize re-solve: Newton on the KKT system, Ipopt if it fails
                 self.polish = kkt.run(self, x0, p, ipopt_tolerance(self.problem.solver["tol"]))
             if self.polish is not None and self.polish.converged:
@@ -274,7 +284,9 @@ class Solver:
             self.warm_trajectory = Trajectory.from_nlp(self.grid, self.layout, w)
         ipopt = IpoptOutcome(stats.get("return_status", "unknown"), bool(stats.get("success")),
                              int(stats.get("iter_count", -1)), self.layout.N, stats.get("time_limit"))
-        energy = float(self.energy_function(w, p)) * self.scale.energy
+        if self._energy is None:
+            self._energy = eq.Buffered(self.energy_function)  # no DM on the way: 0.27 → 0.10 ms a call (64 × 5)
+        energy = float(self._energy(w, p)[0][0]) * self.scale.energy
         t1 = time.perf_counter()
         checkpoint("certificate")
         fields = self.geometry.fields(self, raw)

@@ -36,7 +36,7 @@ def _sweep(monkeypatch, memory: int, predict: bool) -> list:
 
 
 def test_accelerated_predicted_kkt_re_solves_take_fewer_chord_steps_to_the_same_minimiser(monkeypatch):
-    # both iterations stop at max |F| ≤ 1e-2 × Ipopt's tolerance (1e-14 here) or where a step stops contracting
+    # both iterations stop at max |F| ≤ 1e-1 × Ipopt's tolerance (1e-13 here) or where a step stops contracting
     # (rounding); the energy is first order in the residual (ΔB ≈ λ·Δg, |λ| up to 48), so they agree to a few
     # 1e-13: measured against the exact elastica (NOTES.md) plain ≤ 2.1e-14, accelerated and predicted ≤ 2.7e-14
     # relative (2.1e-13 with the secant only), asserted 1e-12 (as tests/test_kkt.py's exact re-solves). Chord
@@ -197,3 +197,148 @@ def test_a_re_solve_at_a_new_length_reuses_the_certificates_integrator_and_a_col
     assert again.status == "solved" and {id(F) for _, _, F in integration._shared} == kept
     cold = oe.solve(problem.replace(curve__length=problem.length * 1.02, solver__refine=False))
     assert cold.status == "solved" and {id(F) for _, _, F in integration._shared} != kept
+
+
+def test_a_factorisation_kept_across_re_solves_solves_its_chord_steps_by_explicit_inverses(monkeypatch):
+    # pinned–pinned 0.51 … 0.55: the first re-solve factorises and keeps it, the later ones carry it (explicit
+    # inverses, kkt.densify) — against the same sweep with block solves only (DENSE_LIMIT 0). The chord solves
+    # differ by rounding (2–3e-16 relative, tests/test_kkt.py), so the iterations end at the same minimiser:
+    # energies measured equal to ≤ 6e-15 relative, asserted 1e-13 (both ≤ 1e-12 from the exact elastica, as above)
+    from test_kkt import _elastica_energy
+
+    dense = _sweep(monkeypatch, kkt.ANDERSON_MEMORY, True)
+    solver = Solver(_problem("pinned_pinned"))
+    solver.solve()
+    for i in range(1, 4):
+        solver.solve(ends__end__position=[0.5 + 0.01 * i, 0.0])
+    assert solver._kkt._kept.dense
+    monkeypatch.setattr(kkt, "DENSE_LIMIT", 0)
+    blocks = _sweep(monkeypatch, kkt.ANDERSON_MEMORY, True)
+    for i, (a, b) in enumerate(zip(dense, blocks)):
+        assert a.solver["method"] == b.solver["method"] == "kkt-newton" and a.status == b.status == "solved"
+        assert abs(a.energy - b.energy) <= 1e-13 * abs(b.energy)
+        assert abs(a.energy - _elastica_energy(0.51 + 0.01 * i)) <= 1e-12 * a.energy
+
+
+def _counted_sweep(monkeypatch, polish: float) -> list:
+    """The pinned–pinned sweep of :func:`_sweep` (accelerated, predicted) stopping its chord steps at max |F| ≤
+    ``polish`` × Ipopt's tolerance: (solution, residual evaluations of the KKT system) of each re-solve after the
+    first."""
+    monkeypatch.setattr(kkt, "POLISH", polish)
+    solver = Solver(_problem("pinned_pinned"))
+    solver.solve()
+    solver.solve(ends__end__position=[0.51, 0.0])
+    newton, count = solver._kkt, [0]
+    residual = newton._residual
+
+    def counted(*args):
+        count[0] += 1
+        return residual(*args)
+
+    monkeypatch.setattr(newton, "_residual", counted)
+    out = []
+    for i in range(2, 6):
+        count[0] = 0
+        out.append((solver.solve(ends__end__position=[0.5 + 0.01 * i, 0.0]), count[0]))
+    return out
+
+
+def test_the_chord_steps_stop_at_the_residuals_rounding_floor_without_a_failed_step(monkeypatch):
+    # at Ipopt's tolerance 1e-12 the KKT residual's floor is 1.1–1.8e-14 here: stopping at ≤ 1e-2 × tol (1e-14)
+    # every re-solve tried one more chord step, which failed to contract and was thrown away; at ≤ 1e-1 × tol
+    # (kkt.POLISH) it stops at that same point: the same solutions bit for bit, one residual evaluation fewer
+    # (each re-solve: the prediction and one per chord step; the last solution's only when the prediction fails)
+    polish = kkt.POLISH
+    before, after = _counted_sweep(monkeypatch, 1e-2), _counted_sweep(monkeypatch, polish)
+    for (a, n_a), (b, n_b) in zip(before, after):
+        assert b.solver["method"] == "kkt-newton" and b.status == "solved"
+        assert a.energy == b.energy and a.collocation["nodes"] == b.collocation["nodes"]
+        assert a.solver["newton_chord_steps"] == b.solver["newton_chord_steps"]
+        assert n_b == b.solver["newton_chord_steps"] + 1 == n_a - 1
+
+
+
+@pytest.mark.parametrize("spoil", ["first chord step fails", "not finite"])
+def test_a_prediction_whose_first_chord_step_fails_gives_way_to_the_last_solution(monkeypatch, spoil):
+    # the re-solve 0.52 → 0.53 starts from the prediction (w, λ) with the kept factorisation; here either its first
+    # chord step is made to fail, or one entry of the prediction is NaN: the chord steps start again from the last
+    # solution (whose residual is evaluated only then, max |F| 1e-2) and converge from there, no full step, to the
+    # exact elastica (1e-12 as above)
+    from test_kkt import _elastica_energy
+
+    solver = Solver(_problem("pinned_pinned"))
+    solver.solve()
+    for gap in (0.51, 0.52):
+        solver.solve(ends__end__position=[gap, 0.0])
+    newton, starts = solver._kkt, []
+    if spoil == "not finite":
+        predict = solver._prediction
+
+        def spoilt(p):
+            w, lam = predict(p)
+            w = w.copy()
+            w[0] = np.nan
+            return w, lam
+
+        monkeypatch.setattr(solver, "_prediction", spoilt)
+    else:
+        chord = newton._chord
+
+        def failing_first(accel, z, *args, **kwargs):
+            starts.append(z)
+            return None if len(starts) == 1 else chord(accel, z, *args, **kwargs)
+
+        monkeypatch.setattr(newton, "_chord", failing_first)
+    last = solver._warm
+    sol = solver.solve(ends__end__position=[0.53, 0.0])
+    assert sol.solver["method"] == "kkt-newton" and sol.status == "solved"
+    assert sol.solver["newton_iterations"] == sol.solver["newton_chord_steps"] > 0
+    assert abs(sol.energy - _elastica_energy(0.53)) <= 1e-12 * sol.energy
+    if starts:  # the second chord step starts from the last solution, not from the prediction
+        assert not np.array_equal(starts[0], starts[1])
+        assert np.array_equal(starts[1][:newton.n_w], last)
+
+
+@pytest.mark.parametrize("spoil", ["first chord step fails", "not finite"])
+def test_a_stationary_prediction_whose_first_chord_step_fails_gives_way_to_the_last_solution(monkeypatch, spoil):
+    # 3-D "right" at L·(1 + 0.0005 i): from the third re-solve on the Newton solver keeps a factorisation and the
+    # re-solve starts from the quadratic prediction without evaluating the last solution's residual (newton.residual
+    # not called); spoilt — its first chord step made to fail, or a NaN in it — the chord steps start again from
+    # the last solution and converge from there, no full step, to the same curve as the unspoilt re-solve (energies
+    # measured 7e-14 relative apart, asserted 1e-12: both solve to Ipopt's tolerance)
+    problem = _problem("paper_3d_right_stationary")
+    L = problem.length
+    solvers = [Solver(problem), Solver(problem)]
+    for solver in solvers:
+        solver.solve()
+        for i in (1, 2):
+            solver.solve(curve__length=L * (1 + 0.0005 * i))
+    clean, spoilt = solvers
+    assert clean.newton.has_kept
+    calls = []
+    residual = clean.newton.residual
+    monkeypatch.setattr(clean.newton, "residual", lambda *args: calls.append(1) or residual(*args))
+    want = clean.solve(curve__length=L * 1.0015)
+    assert not calls and want.solver["method"] == "newton"
+    newton = spoilt.newton
+    if spoil == "not finite":
+        weights = spoilt._weights
+
+        def spoilt_weights(p):
+            out = weights(p)
+            return None if out is None else out * np.nan
+
+        monkeypatch.setattr(spoilt, "_weights", spoilt_weights)
+    else:
+        chord, count = newton._chord_step, []
+
+        def failing_first(g, frozen):
+            count.append(1)
+            step = chord(g, frozen)
+            return 1e3 * step if len(count) == 1 else step
+
+        monkeypatch.setattr(newton, "_chord_step", failing_first)
+    got = spoilt.solve(curve__length=L * 1.0015)
+    assert got.status == "solved" and got.solver["method"] == "newton"
+    assert got.solver["newton_iterations"] == got.solver["newton_chord_steps"] > 0
+    assert abs(got.energy - want.energy) <= 1e-12 * abs(want.energy)
