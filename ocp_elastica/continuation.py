@@ -611,6 +611,10 @@ def _run_and_write(problem: Problem, args: argparse.Namespace, numbers: tuple, o
                        for e in branch.events) or "no folds or bifurcations"
     head = {0: "REACHED", 1: "FAILED", 130: "INTERRUPTED"}[code]
     rate = len(branch.points) / branch.seconds if branch.seconds > 0 else 0.0
-    say(f"ocp-elastica continue: {head}: {len(branch.points)} points ({bad} not certified), {branch.reason}; "
-        f"{events}; {branch.seconds:.1f} s ({rate:.2f} points/s); wrote {len(written)} files in {out}")
+    line = (f"ocp-elastica continue: {head}: {len(branch.points)} points ({bad} not certified), {branch.reason}; "
+            f"{events}; {branch.seconds:.1f} s ({rate:.2f} points/s); wrote {len(written)} files in {out}")
+    try:  # the summary on stdout, as solve, explore and sweep print theirs
+        print(line, flush=True)
+    except BrokenPipeError:  # stdout closed early: not an error of the run (the files are written)
+        pass
     return code

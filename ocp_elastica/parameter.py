@@ -13,6 +13,7 @@ from typing import Any
 from .problem import Problem, ProblemError
 
 ROOTS = ("curve", "stiffness", "ends")  # the parts of a problem file that hold NLP parameters
+BAKED_IN = ("tangent", "normal")  # the end fields that fix the NLP's structure (solve._structure)
 
 
 class ContinuationError(ValueError):
@@ -71,14 +72,22 @@ def parameter(problem: Problem, name: str) -> Parameter:
     try:
         value = _lookup(data, _tokens(name))
     except (ValueError, KeyError):
-        names = [n for n in numeric_fields(data) if n.split(".")[0] in ROOTS]
-        raise ContinuationError(arg, f"no such field in this problem; numeric fields: {', '.join(names)}") from None
+        names = [n for n in numeric_fields(data) if n.split(".")[0] in ROOTS
+                 and isinstance(_lookup(data, _tokens(n)), float)]
+        raise ContinuationError(arg, f"no such field in this problem; real fields: {', '.join(names)}") from None
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ContinuationError(arg, f"not a numeric field (it holds {type(value).__name__} {value!r})")
     if isinstance(value, int):
         raise ContinuationError(arg, "an integer field: a family is continued in a real number")
     if name.split(".")[0] not in ROOTS:
         raise ContinuationError(arg, "not a parameter of the NLP (only fields under curve, stiffness and ends are)")
+    tokens = _tokens(name)
+    if tokens[0] == "ends" and len(tokens) > 2 and tokens[2] in BAKED_IN:
+        # a unit vector, normalised by the validation: a small move of one component may leave it unchanged,
+        # so the trial moves below could not see that it is baked into the NLP (solve._structure)
+        raise ContinuationError(arg, f"changes the NLP's structure (ends.{tokens[1]}.{tokens[2]} is baked into it), so "
+                                "it is not a parameter of the NLP; continue the length, the holonomy, a stiffness "
+                                "number or an end position component instead")
     par = Parameter(name, problem, float(value))
     for trial in (value * (1 + 1e-3) + 1e-3, value * (1 - 1e-3) - 1e-3):
         try:

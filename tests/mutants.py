@@ -571,6 +571,15 @@ MUTANTS = [
       "tests/test_cli.py::test_a_byte_order_mark_is_not_a_syntax_error"),
     m("vary-typo-without-closest-match", "an unknown --vary NAME gets only the suffix matches, no closest field",
       "sweep.py", "difflib.get_close_matches(vary.name, names, n=1, cutoff=0.8)", "[]", "tests/test_sweep.py"),
+    m("continue-tangent-component-accepted", "a continuation parameter in an end tangent or normal left to the trial "
+      "moves, which the normalisation hides", "parameter.py", 'tokens[2] in BAKED_IN:', 'tokens[2] in ():',
+      "tests/test_continuation.py::test_bad_input_exits_2_naming_the_argument_and_writes_nothing"),
+    m("continue-lists-integer-fields", "an unknown --parameter lists curve.dimension, which it then refuses",
+      "parameter.py", "and isinstance(_lookup(data, _tokens(n)), float)]", "]",
+      "tests/test_continuation.py::test_an_unknown_parameter_lists_only_the_real_fields"),
+    m("continue-summary-on-stderr", "the continuation's summary line on stderr instead of stdout", "continuation.py",
+      "        print(line, flush=True)\n", "        say(line)\n",
+      "tests/test_continuation.py::test_command_writes_the_branch_its_table_points_and_figures"),
 ]
 
 

@@ -20,7 +20,7 @@ from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
 from ocp_elastica.cli import main
-from ocp_elastica.continuation import ContinuationError, check, continue_branch
+from ocp_elastica.continuation import ContinuationError, check, continue_branch, parameter
 from ocp_elastica.problem import load_problem
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -148,7 +148,8 @@ def test_command_writes_the_branch_its_table_points_and_figures(tmp_path):
     draft.write_text(PINNED.read_text() + '\n[solver]\naccuracy = "draft"\n')
     r = run(draft, "--parameter", "ends.end.position[0]", "--to", "0.3", "--steps", "3", "-o", out)
     assert r.returncode == 0, r.stderr
-    assert "point 0: ends.end.position[0] = 0.5" in r.stderr and "REACHED" in r.stderr
+    assert "point 0: ends.end.position[0] = 0.5" in r.stderr and "REACHED" not in r.stderr
+    assert r.stdout.startswith("ocp-elastica continue: REACHED") and r.stdout.count("\n") == 1  # the summary
     data = json.loads((out / "pinned_pinned_branch.json").read_text())
     assert data["reached"] and data["ok"] and data["parameter"] == "ends.end.position[0]"
     rows = list(csv.DictReader((out / "pinned_pinned_branch.csv").open()))
@@ -171,7 +172,7 @@ def test_ctrl_c_writes_the_branch_so_far(tmp_path):
     args = [sys.executable, "-m", "ocp_elastica", "continue", str(PINNED), "--parameter", "ends.end.position[0]",
             "--to", "0.05", "--steps", "200", "--max-step", "0.005", "--no-stability", "-o", str(out)]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen(args, cwd=ROOT, env=env, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True,
+    proc = subprocess.Popen(args, cwd=ROOT, env=env, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     lines = []
     for line in proc.stderr:
@@ -179,9 +180,9 @@ def test_ctrl_c_writes_the_branch_so_far(tmp_path):
         if "point 3:" in line:
             proc.send_signal(signal.SIGINT)
             break
-    rest = proc.communicate(timeout=120)[1]
+    summary, rest = proc.communicate(timeout=120)
     assert proc.returncode == 130, "".join(lines) + rest
-    assert "INTERRUPTED" in rest and "Traceback" not in rest
+    assert "INTERRUPTED" in summary and "Traceback" not in rest
     data = json.loads((out / "pinned_pinned_branch.json").read_text())
     assert data["interrupted"] and not data["reached"] and 4 <= len(data["points"]) < 200
     rows = list(csv.DictReader((out / "pinned_pinned_branch.csv").open()))
@@ -206,6 +207,11 @@ def test_interrupt_hook_before_the_first_step(tmp_path):
     (THREEFOLD, ["--parameter", "curve.turning_number", "--to", "2"], "an integer field"),
     (PROBLEMS / "clamped_gaussian_bump.toml", ["--parameter", "ends.end.tangent[1]", "--to", "0.1"],
      "--parameter ends.end.tangent[1]: changes the NLP's structure"),
+    # a small move of the first component of [1, 0] is normalised away: refused all the same
+    (PROBLEMS / "clamped_gaussian_bump.toml", ["--parameter", "ends.end.tangent[0]", "--to", "0.5"],
+     "--parameter ends.end.tangent[0]: changes the NLP's structure"),
+    (PROBLEMS / "rod3d_twisted_ends.toml", ["--parameter", "ends.end.normal[1]", "--to", "0.5"],
+     "--parameter ends.end.normal[1]: changes the NLP's structure"),
     (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.5"], "--to: equal to the start value"),
     (PINNED, ["--parameter", "ends.end.position[0]", "--to", "1.5"], "--to: ends.end.position[0] = 1.5 is not a valid"),
     (PINNED, ["--parameter", "ends.end.position[0]", "--to", "abc"], "--to: expected a number"),
@@ -231,3 +237,13 @@ def test_check_refuses_what_the_api_cannot_continue():
     par, target = check(problem, "ends.end.position[0]", "0.25")
     assert par.start == 0.5 and target == 0.25
     assert par.changes(0.4) == {"ends__end__position": [0.4, 0.0]}
+
+
+def test_an_unknown_parameter_lists_only_the_real_fields():
+    # curve.dimension is a number too, but an integer one that parameter() refuses: not offered
+    with pytest.raises(ContinuationError) as info:
+        check(load_problem(PINNED), "ends.end.speed[0]", 0.3)
+    listed = info.value.message.split("real fields: ")[1].split(", ")
+    assert "curve.dimension" not in listed and {"curve.length", "ends.end.position[0]"} <= set(listed)
+    for name in listed:  # each one it offers is accepted as a parameter
+        assert parameter(load_problem(PINNED), name).name == name
