@@ -14,7 +14,7 @@ import io
 import json
 import math
 import sys
-from dataclasses import MISSING, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 from xml.sax.saxutils import escape
@@ -81,16 +81,11 @@ def load_solution(path: str | Path) -> Solution:
         raise ExportError(f"{path}: not a solution JSON file (not UTF-8 text)") from None
     except json.JSONDecodeError as exc:
         raise ExportError(f"{path}:{exc.lineno}: not a solution JSON file (invalid JSON: {exc.msg})") from None
-    except (TypeError, AttributeError):
+    except (TypeError, AttributeError, ValueError):
         raise ExportError(f"{path}: not a solution JSON file written by ocp-elastica "
-                          f"(expected an object with the fields {', '.join(_required_fields())})") from None
+                          f"(expected an object with the fields {', '.join(Solution.required_fields())})") from None
     check_solution(sol, str(path))
     return sol
-
-
-def _required_fields() -> list[str]:
-    return [name for name, f in Solution.__dataclass_fields__.items()
-            if f.default is MISSING and f.default_factory is MISSING]
 
 
 def check_solution(sol: Solution, source: str = "<solution>") -> None:

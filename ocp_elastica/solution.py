@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import asdict, dataclass, field
+from dataclasses import MISSING, asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -172,8 +172,21 @@ class Solution:
             return cls.from_dict(json.load(fh))
 
     @classmethod
+    def required_fields(cls) -> list[str]:
+        """The fields a solution's dict must hold (those without a default), in their order."""
+        return [name for name, f in cls.__dataclass_fields__.items()
+                if f.default is MISSING and f.default_factory is MISSING]
+
+    @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "Solution":
-        """The inverse of :meth:`to_dict`: fields not of this version go to ``extra``."""
+        """The inverse of :meth:`to_dict`: fields not of this version go to ``extra``. Raises ``ValueError``
+        naming the missing fields when ``data`` is not a solution's dict (e.g. another JSON file)."""
+        if not isinstance(data, dict):
+            raise ValueError(f"not a solution written by ocp-elastica (a JSON {type(data).__name__}, expected an "
+                             "object)")
+        missing = [name for name in cls.required_fields() if name not in data]
+        if missing:
+            raise ValueError(f"not a solution written by ocp-elastica (missing fields: {', '.join(missing)})")
         names = {f for f in cls.__dataclass_fields__ if f != "extra"}
         known = {k: v for k, v in data.items() if k in names}
         return cls(**known, extra={k: v for k, v in data.items() if k not in names})

@@ -580,6 +580,9 @@ MUTANTS = [
     m("continue-summary-on-stderr", "the continuation's summary line on stderr instead of stdout", "continuation.py",
       "        print(line, flush=True)\n", "        say(line)\n",
       "tests/test_continuation.py::test_command_writes_the_branch_its_table_points_and_figures"),
+    m("solution-load-missing-unchecked", "Solution.from_dict of another JSON object raises Solution's TypeError",
+      "solution.py", "        if missing:\n", "        if False:\n",
+      "tests/test_building_blocks.py::test_loading_a_json_that_is_no_solution_says_so"),
 ]
 
 

@@ -181,3 +181,13 @@ def test_a_shared_batch_gives_every_thread_its_own_answer():
     for t in threads:
         t.join()
     assert not wrong
+
+
+@pytest.mark.parametrize("text, says", [('{"status": "solved", "energy": 1.0}', "missing fields: message, name"),
+                                        ("[1, 2]", "a JSON list, expected an object")])
+def test_loading_a_json_that_is_no_solution_says_so(tmp_path, text, says):
+    path = tmp_path / "other.json"
+    path.write_text(text)
+    with pytest.raises(ValueError, match="not a solution written by ocp-elastica") as info:
+        oe.Solution.load(path)
+    assert says in str(info.value)
