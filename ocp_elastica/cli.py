@@ -168,7 +168,7 @@ def _solve(args: argparse.Namespace) -> int:
         if args.tries is not None:
             changes["initial__tries"] = args.tries
         if changes:
-            problem = problem.replace(**changes)
+            problem = _with_options(problem, changes)
     except ProblemError as exc:
         _say(f"ocp-elastica: invalid input: {exc}")
         return EXIT_INPUT
@@ -190,6 +190,30 @@ def _solve(args: argparse.Namespace) -> int:
             remove_created(created)
     return code
 
+
+
+# the solve options and the problem file's fields they set
+OPTION_FIELDS = {"solver.accuracy": "--accuracy", "solver.mode": "--mode", "solver.intervals": "--intervals",
+                 "solver.degree": "--degree", "solver.scheme": "--scheme", "solver.tol": "--tol",
+                 "solver.max_intervals": "--max-intervals", "solver.time_limit": "--time-limit",
+                 "solver.refine": "--no-refine", "solver.stability": "--stability", "output.samples": "--samples",
+                 "output.plot": "--no-plot", "output.formats": "--formats", "output.style": "--style",
+                 "initial.tries": "--tries"}
+
+
+def _with_options(problem, changes: dict):
+    """``problem`` with the command line's ``changes``; a value the validation refuses raises a
+    :class:`~ocp_elastica.problem.ProblemError` naming the option (``--tol``) and the field it sets, not the
+    problem file, which is valid."""
+    from .problem import ProblemError
+
+    try:
+        return problem.replace(**changes)
+    except ProblemError as exc:
+        option = OPTION_FIELDS.get(exc.field)
+        if option is None or exc.field.replace(".", "__") not in changes:
+            raise
+        raise ProblemError(option, "", f"{exc.message} (it sets {exc.field})") from None
 
 
 def _solve_and_write(problem, path: Path, out: Path, quiet: bool, written: list[Path]) -> int:

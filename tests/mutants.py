@@ -583,6 +583,9 @@ MUTANTS = [
     m("solution-load-missing-unchecked", "Solution.from_dict of another JSON object raises Solution's TypeError",
       "solution.py", "        if missing:\n", "        if False:\n",
       "tests/test_building_blocks.py::test_loading_a_json_that_is_no_solution_says_so"),
+    m("option-error-names-the-file", "a refused command-line value reported against the (valid) problem file",
+      "cli.py", "        if option is None or exc.field", "        if True or exc.field",
+      "tests/test_cli.py::test_a_bad_option_value_names_the_option_not_the_valid_file"),
 ]
 
 

@@ -154,6 +154,19 @@ def test_bad_input_exit_2_with_message(name, text, expected, tmp_problem, tmp_pa
     assert not out.exists()
 
 
+@pytest.mark.parametrize("option, value, says", [("--tol", "-1", "expected a positive number, got -1"),
+                                                  ("--degree", "99", "expected an integer from 1 to 9"),
+                                                  ("--tries", "0", "expected an integer from 1 to 64"),
+                                                  ("--formats", "xyz", "unknown format 'xyz'")])
+def test_a_bad_option_value_names_the_option_not_the_valid_file(option, value, says, tmp_problem, tmp_path, capsys):
+    path = tmp_problem(VALID)
+    out = tmp_path / "out"
+    assert main(["solve", str(path), option, value, "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"ocp-elastica: invalid input: {option}: {says}") and err.count("\n") == 1, err
+    assert str(path) not in err and not out.exists()
+
+
 def test_error_names_the_line(tmp_problem, capsys):
     path = tmp_problem(VALID.replace("offset = 1.5", "offset = \"x\""))
     assert main(["solve", str(path)]) == 2
