@@ -287,10 +287,23 @@ def _holonomy_row(rows: _Rows, branches: list, holonomy: float) -> Callable:
     return holonomy_row
 
 
+def closure_tangent_branch(t_end, b):
+    """The branch row |b|²⟨T(L), e₁⟩ − ⟨b, e₁⟩² ≥ 0 of a closed space curve in stationary mode, on its end
+    tangent ``t_end`` and moment constant ``b``.
+
+    The row ⟨T(L), e₁×b⟩ = 0 and the conserved μ = ⟨a×γ + b, T⟩ (with γ(L) = 0: ⟨b, T(L)⟩ = ⟨b, e₁⟩) leave two
+    unit end tangents: e₁ and its reflection R = 2⟨e₁, b̂⟩b̂ − e₁ about b̂, with ⟨R, e₁⟩ = cos 2φ (φ the angle
+    of b and e₁), a kink at the closure. The row is |b|²(⟨T(L), e₁⟩ − cos²φ), the midpoint of the two values of
+    ⟨T(L), e₁⟩: +|e₁×b|² at e₁, −|e₁×b|² at R (the sign ⟨T(L), e₁⟩ alone is blind to R whenever φ < 45°).
+    Polynomial, so finite for every b; it vanishes only with e₁×b, where R = e₁ and the closure row is void."""
+    return ca.dot(b, b) * t_end[0] - b[0] ** 2
+
+
 def _closed_spatial_rows(rows: _Rows, branches: list, constants: Callable, framed: bool, stationary: bool,
                          holonomy_row: Callable) -> None:
     """The end rows of a closed space curve: the gauge γ(0) = 0, T(0) = e₁ (U(0) = e₂), closure, the tangent's
-    independent closure rows, μ = 0 for a free holonomy, the holonomy."""
+    independent closure rows and their branch (T(L) = e₁, not −e₁ or, in stationary mode, the reflection of e₁
+    about b: :func:`closure_tangent_branch`), μ = 0 for a free holonomy, the holonomy."""
     add, add_vector = rows.add, rows.add_vector
     e1, e2 = np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
     add_vector("start.position", np.zeros(3), lambda x0, xe, G: x0[0:3])
@@ -298,13 +311,14 @@ def _closed_spatial_rows(rows: _Rows, branches: list, constants: Callable, frame
     if framed:
         add_vector("start.normal", e2, lambda x0, xe, G: x0[6:9])
     add_vector("closure.position", np.zeros(3), lambda x0, xe, G: xe[0:3] - x0[0:3])
-    branches.append(lambda x0, xe, G, pb: xe[3])
     if stationary:
+        branches.append(lambda x0, xe, G, pb: closure_tangent_branch(xe[3:6], constants(G)[1]))
         add("closure.tangent", 0.0, lambda x0, xe, G: ca.dot(xe[3:6], ca.cross(ca.DM(e1), constants(G)[1])))
         if not framed:
             # free holonomy: its multiplier vanishes (natural condition μ = 0)
             add("twist.mu", 0.0, lambda x0, xe, G: eq.spatial_mu(x0[0:3], x0[3:6], *constants(G)))
     else:
+        branches.append(lambda x0, xe, G, pb: xe[3])
         add("closure.tangent[1]", 0.0, lambda x0, xe, G: xe[4])
         add("closure.tangent[2]", 0.0, lambda x0, xe, G: xe[5])
     if framed:
