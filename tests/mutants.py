@@ -371,6 +371,8 @@ MUTANTS = [
     m("holonomy-branch-baked", "the holonomy's branch row keeps the built value of h", "models.py",
       "ca.cos(pb[i]) * w + ca.sin(pb[i]) * tw", "ca.cos(holonomy) * w + ca.sin(holonomy) * tw",
       "tests/test_continuation_3d.py::test_solver_re_solves_a_new_holonomy_warm_on_its_branch"),
+    m("closure-branch-sign-only", "closed 3-D stationary: the branch row ⟨T(L), e₁⟩ (blind to T(L)'s reflection about b)",
+      "models.py", "closure_tangent_branch(xe[3:6], constants(G)[1])", "xe[3]", "tests/test_closure_branch.py"),
     m("phase-condition-off", "no phase condition when a free symmetry makes ∂g/∂w singular", "corrector.py",
       "self.null = self._kernel(w, p) or self.null", "self.null = None",
       "tests/test_continuation_3d.py::test_constant_stiffness_holonomy_curve_continues_through_its_slide_symmetry"),
