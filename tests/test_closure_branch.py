@@ -102,7 +102,7 @@ def test_stationary_from_descent_iterate_does_not_accept_the_kink(tmp_path):
     assert np.linalg.norm(t_end - reflection(b)) < 1e-9  # the cone and plane argument, to the Newton tolerance
     assert np.linalg.norm(t_end - E1) > 0.05
     assert row(t_end, b) < -0.5 * np.linalg.norm(np.cross(E1, b)) ** 2
-    # the fallback: Ipopt, on the branch of e₁ (to its tolerance 1e-11, the constraint tolerance of the rows)
+    # the fallback: Ipopt (tolerance 1e-12 on the rows, solver.tol = 1e-8), on the branch of e₁
     assert sol.solver["method"] == "ipopt" and sol.solver["newton_failure"] == WRONG_BRANCH
     assert sol.solver["ipopt_status"] == "Solve_Succeeded"
     t_end, b = end(st.warm_trajectory)
