@@ -140,15 +140,18 @@ def test_a_sigint_swallowed_inside_the_block_is_raised_at_the_next_checkpoint():
     checkpoint("continuation")  # the block has ended: no interrupt is pending any more
 
 
+class _NoStats:
+    """A watched run without Ipopt statistics."""
+
+    def stats(self):
+        return {}
+
+
 def test_a_deadline_swallowed_inside_casadis_conversions_still_ends_as_a_time_out():
     # the timer's exception may land in a SWIG argument conversion, which discards it and fails with another
     # error: after the deadline that error is the time-out, not an internal error
-    class Stats:
-        def stats(self):
-            return {}
-
     with progress.monitor(1e-9):
-        with progress.watching(Stats()) as timed_out:
+        with progress.watching(_NoStats()) as timed_out:
             try:
                 time.sleep(0.05)
             except Exception:
@@ -162,13 +165,9 @@ def test_a_lost_time_out_strikes_again_until_ipopt_stops():
     # exception lands in CasADi's argument conversion, which discards it; the run that follows must still be
     # stopped. It used to run to its end unwatched: `solve paper_3d_right_minimize --time-limit 0.2` took 6 s,
     # 138 Ipopt iterations after the descent's time-out.
-    class Stats:
-        def stats(self):
-            return {}
-
     steps = []
     with progress.monitor(1e-9):
-        with progress.watching(Stats()) as timed_out:
+        with progress.watching(_NoStats()) as timed_out:
             try:
                 time.sleep(0.05)
             except Exception:
