@@ -168,7 +168,7 @@ def _newton_step(solver, rows: EndRows, x: np.ndarray, k: np.ndarray, pieces: in
     system = np.hstack([ga, gk]) + gb @ M[N][:, :-1]
     rhs = -(g + gb @ M[N][:, -1])
     gauge = solver.model.rotation_gauge
-    if gauge is not None:
+    if gauge in GAUGE_COMPONENT:  # the axis gauge of aligned open ends: the minimum-norm solve fixes that rotation
         row = np.zeros((1, nx + nk))
         row[0, nx + GAUGE_COMPONENT[gauge]] = 1.0
         system, rhs = np.vstack([system, row]), np.append(rhs, 0.0)

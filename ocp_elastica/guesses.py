@@ -315,7 +315,10 @@ def _spatial_file(problem: Problem, s: np.ndarray) -> SpatialGuess:
     pad = np.zeros((len(pos), 3 - pos.shape[1]))  # a plane curve embedded in R³ at z = 0
     pos, tan = np.hstack([pos, pad]), np.hstack([tan, pad])
     tangent = np.column_stack([np.interp(s, src_s * scale, tan[:, i]) for i in range(3)])
-    guess = _spatial_from_tangent(s, tangent, e2 if problem.closed else None, pos[0])
+    # the parallel normal starts where the model's does: e₂ (closed), the prescribed start normal (open), else any
+    normal = None if problem.closed else (problem.ends.get("start") or {}).get("normal")
+    u0 = e2 if problem.closed else None if normal is None else np.asarray(normal, dtype=float)
+    guess = _spatial_from_tangent(s, tangent, u0, pos[0])
     m = data["multipliers"]
     if data["dimension"] == 3 and "a" in m and "b" in m:
         guess.constants = (np.asarray(m["a"]) / scale ** 2, np.asarray(m["b"]) / scale)

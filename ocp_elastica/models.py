@@ -36,7 +36,8 @@ class Model:
     solution. ``symmetry_integral(x)``, when given, is integrated over [0, 1] and constrained to zero (a
     condition fixing a continuous symmetry that the boundary conditions leave free). ``rotation_gauge``
     ("a2", "b2" or None) says which component of the stationary globals is fixed to zero instead (see
-    :func:`spatial_constants`).
+    :func:`spatial_constants`); "axis": an open space curve with aligned clamped ends whose rotation about their
+    axis a boundary row fixes (see :func:`_open_spatial_rows`).
     """
 
     nx: int
@@ -193,7 +194,7 @@ def _open_planar_rows(problem: Problem, L: float, end_angle_guess: float | None,
 def spatial_constants(G, gauge: str | None):
     """(â, b̂) from the stationary model's globals. Closed curves fix the rotation about e₁ by a zero
     component: ``gauge = "a2"`` carries (â₁, â₃, b̂) with a₂ = 0 (the paper's tables), ``"b2"`` carries
-    (â, b̂₁, b̂₃) with b₂ = 0 (needed when a is parallel to e₁, e.g. a = 0); open curves (None) carry all six."""
+    (â, b̂₁, b̂₃) with b₂ = 0 (needed when a is parallel to e₁, e.g. a = 0); open curves (None, "axis") carry all six."""
     if gauge == "a2":
         return ca.vertcat(G[0], 0, G[1]), G[2:5]
     if gauge == "b2":
@@ -201,8 +202,39 @@ def spatial_constants(G, gauge: str | None):
     return G[0:3], G[3:6]
 
 
+def aligned_axis(ends: dict, same_direction: bool = True) -> np.ndarray | None:
+    """The unit axis of an open curve's clamped ends when both end positions and both end tangents are
+    prescribed and lie on one line through the start (the tangents parallel to the chord, to rounding; the
+    normals may be anything) and, ``same_direction``, the two tangents point the same way; else None. The curve
+    turned about that axis then meets the same end conditions."""
+    start, end = ends["start"], ends["end"]
+    if any(e.get(key) is None for e in (start, end) for key in ("position", "tangent")):
+        return None
+    chord = np.asarray(end["position"], dtype=float) - np.asarray(start["position"], dtype=float)
+    if np.linalg.norm(chord) == 0.0:
+        return None
+    axis = chord / np.linalg.norm(chord)
+    tangents = [np.asarray(e["tangent"], dtype=float) for e in (start, end)]
+    aligned = all(np.linalg.norm(t - np.dot(t, axis) * axis) <= 1e-12 for t in tangents)
+    return axis if aligned and (not same_direction or np.dot(*tangents) > 0) else None
+
+
+AXIS_GAUGE_FLOOR = 1e-6
+"""The smallest component of the scaled force â off the axis that the axis gauge ⟨â, n⟩ = 0 can use."""
+
+
+def axis_gauge_normal(axis: np.ndarray, a_hat: np.ndarray) -> np.ndarray | None:
+    """The unit normal n = d × â / |d × â| of the stationary axis gauge ⟨â, n⟩ = 0 (d the ends' axis, â the
+    guess's scaled force: the gauge keeps â in the plane of d and the guess's â), or None when â is (nearly)
+    along the axis (|d × â| ≤ :data:`AXIS_GAUGE_FLOOR`), where this gauge does not apply."""
+    n = np.cross(axis, a_hat)
+    size = float(np.linalg.norm(n))
+    return n / size if size > AXIS_GAUGE_FLOOR else None
+
+
 def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.ndarray],
-                  gauge: str | None = None, mode: "Mode | None" = None) -> Model:
+                  gauge: str | None = None, mode: "Mode | None" = None,
+                  axis_normal: np.ndarray | None = None) -> Model:
     """Spatial model, states (γ̂, T) and, when a holonomy is prescribed, a parallel normal U (9 states).
 
     ``minimize``: without a frame, control ω (the Darboux vector, T' = ω×T) with the path constraint
@@ -216,7 +248,9 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
     ⟨U(1), −sin h·W + cos h·T×W⟩ = 0 (W the end normal: e₂ for closed curves). ``end_tangents`` are the
     initial guess's end tangents: the natural condition m×T = 0 at a free tangent is imposed on the two
     directions orthogonal to the guess's tangent there. ``mode``: a :mod:`~ocp_elastica.curves.modes`
-    strategy (default: the problem's)."""
+    strategy (default: the problem's). ``axis_normal``, with ``gauge = "axis"`` (stationary, open, clamped ends
+    on one axis, :func:`aligned_axis`): the normal n of the gauge row that fixes the rotation about the axis
+    (:func:`axis_gauge_normal`, :func:`_open_spatial_rows`)."""
     mode = _mode(problem, mode)
     stationary = mode.carries_constants
     holonomy = problem.curve["holonomy"]
@@ -243,7 +277,9 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
     if closed:
         _closed_spatial_rows(rows, branches, constants, framed, stationary, holonomy_row)
     else:
-        _open_spatial_rows(problem, L, end_tangents, rows, branches, constants, framed, stationary, holonomy_row)
+        axis = None if gauge != "axis" or not stationary else _checked_axis(problem, axis_normal)
+        _open_spatial_rows(problem, L, end_tangents, rows, branches, constants, framed, stationary, holonomy_row,
+                           axis)
 
     def branch(x0, xe, G, pb):
         return ca.vertcat(*[row(x0, xe, G, pb) for row in branches])
@@ -257,7 +293,7 @@ def spatial_model(problem: Problem, scale: Scaling, end_tangents: dict[str, np.n
     return Model(nx=9 if framed else 6, nu=nu, ng=ng, dynamics=dynamics, cost=cost, boundary=rows.boundary,
                  boundary_params=rows.values, boundary_names=rows.names, path=path if free_twist else None,
                  n_path=1 if free_twist else 0, branch=branch, n_branch=len(branches), symmetry_integral=centroid,
-                 rotation_gauge=gauge if closed and stationary else None)
+                 rotation_gauge=gauge if stationary and (closed or gauge == "axis") else None)
 
 
 def _darboux(stationary: bool, framed: bool, constants: Callable) -> Callable:
@@ -311,11 +347,27 @@ def _closed_spatial_rows(rows: _Rows, branches: list, constants: Callable, frame
         holonomy_row(e1, e2)
 
 
+def _checked_axis(problem: Problem, axis_normal: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """(d, n): the axis of the problem's aligned clamped ends and the axis gauge's normal; ValueError when the
+    ends are not aligned (a re-solve that moved an end off the axis: the gauged model no longer applies)."""
+    axis = aligned_axis(problem.ends)
+    if axis is None or axis_normal is None or abs(float(np.dot(axis, axis_normal))) > 1e-12:
+        raise ValueError("the clamped ends no longer lie on one axis, which the stationary model's gauge of the "
+                         "rotation about that axis needs: build a new Solver for this problem")
+    return axis, np.asarray(axis_normal, dtype=float)
+
+
 def _open_spatial_rows(problem: Problem, L: float, end_tangents: dict[str, np.ndarray], rows: _Rows,
                        branches: list, constants: Callable, framed: bool, stationary: bool,
-                       holonomy_row: Callable) -> None:
+                       holonomy_row: Callable, axis: tuple[np.ndarray, np.ndarray] | None = None) -> None:
     """The end rows of an open space curve: the prescribed positions, tangents (two rows at the end), normals
-    and holonomy; in stationary mode the natural conditions of free ends (m×T = 0, a = 0, μ = 0)."""
+    and holonomy; in stationary mode the natural conditions of free ends (m×T = 0, a = 0, μ = 0).
+
+    ``axis`` = (d, n) (stationary, clamped ends on the axis d, :func:`aligned_axis`): the curve turned about d,
+    with the constants turned alike, meets every end row, so the rows fix no rotation and the Jacobian is
+    singular. There μ = ⟨â×γ̂ + b̂, T⟩ is conserved and T(0) = T(1) = ±d, so
+    ⟨γ̂(1) − γ̂(0), d × â⟩ = 0 follows from the other rows: the end position is imposed along d and along d × n
+    only, and the gauge row ⟨â, n⟩ = 0 (n ⊥ d, from the guess) takes the place of its component along n."""
     add, add_vector = rows.add, rows.add_vector
     start, end = problem.ends["start"], problem.ends["end"]
     sel = {"start": lambda x0, xe: x0, "end": lambda x0, xe: xe}
@@ -327,7 +379,11 @@ def _open_spatial_rows(problem: Problem, L: float, end_tangents: dict[str, np.nd
         add("start.unit_tangent", 1.0, lambda x0, xe, G: ca.dot(x0[3:6], x0[3:6]))
     if framed:
         add_vector("start.normal", start["normal"], lambda x0, xe, G: x0[6:9])
-    if end["position"] is not None:
+    if axis is not None:
+        for name, direction in (("axial", axis[0]), ("across", np.cross(axis[0], axis[1]))):
+            add(f"end.position.{name}", float(np.dot(end["position"], direction)) / L,
+                lambda x0, xe, G, v=ca.DM(direction): ca.dot(xe[0:3], v))
+    elif end["position"] is not None:
         add_vector("end.position", np.asarray(end["position"]) / L, lambda x0, xe, G: xe[0:3])
     if end["tangent"] is not None:
         for i, n in enumerate(perpendicular_pair(np.asarray(end["tangent"]))):
@@ -350,3 +406,5 @@ def _open_spatial_rows(problem: Problem, L: float, end_tangents: dict[str, np.nd
         if not framed:
             # no holonomy constraint: its multiplier vanishes (natural condition μ = 0)
             add("twist.mu", 0.0, lambda x0, xe, G: eq.spatial_mu(x0[0:3], x0[3:6], *constants(G)))
+        if axis is not None:
+            add("gauge.axis", 0.0, lambda x0, xe, G, n=ca.DM(axis[1]): ca.dot(constants(G)[0], n))

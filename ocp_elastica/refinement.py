@@ -25,6 +25,7 @@ import numpy as np
 from . import descent, progress
 from .interrupt import checkpoint
 from .mesh import MAX_SPLIT, SAFETY, halved, refined  # noqa: F401  (re-exported)
+from .models import aligned_axis
 from .problem import CERTIFIABLE_TOL, Problem
 from .certificate import Certificate
 from .solution import Solution
@@ -87,15 +88,7 @@ def in_family(problem: dict) -> bool:
     tangents along it (the curve turns about that axis)."""
     if problem["curve"]["closed"]:
         return problem["stiffness"]["profile"] == "constant"
-    start, end = problem["ends"]["start"], problem["ends"]["end"]
-    if any(e.get(key) is None for e in (start, end) for key in ("position", "tangent")):
-        return False
-    chord = np.asarray(end["position"], dtype=float) - np.asarray(start["position"], dtype=float)
-    if np.linalg.norm(chord) == 0.0:
-        return False
-    axis = chord / np.linalg.norm(chord)
-    tangents = [np.asarray(e["tangent"], dtype=float) for e in (start, end)]
-    return all(np.linalg.norm(t - np.dot(t, axis) * axis) <= 1e-12 for t in tangents)  # both along the chord
+    return aligned_axis(problem["ends"], same_direction=False) is not None
 
 
 def _level(solver: Solver, sol: Solution, estimate: dict | None) -> dict:

@@ -14,10 +14,10 @@ from .. import connections, equations as eq
 from ..certificate import Certificate, holonomy_angle, necessary_condition_check, spatial_certificate
 from ..integrate import certificate_tolerance
 from ..guesses import SpatialGuess, fit_spatial_constants, perturbed_tangent, spatial_guess
-from ..models import Model, spatial_constants, spatial_model
+from ..models import Model, aligned_axis, axis_gauge_normal, spatial_constants, spatial_model
 from ..scaling import Scaling
 from ..problem import Problem
-from ..stiffness import Profile
+from ..stiffness import Profile, make_profile
 from ..trajectory import Trajectory
 from .frames import parallel_frame, perpendicular
 from . import layouts
@@ -78,6 +78,18 @@ def _into_rotation_gauge(g: SpatialGuess, profile: Profile, L: float, rs: float)
     rotated = dataclasses.replace(g, position=position, tangent=tangent, omega=g.omega @ R.T, normal=normal,
                                   constants=(R @ a, R @ b))
     return rotated, "a2" if use_a else "b2"
+
+
+def _axis_normal(problem: Problem, guess: SpatialGuess, profile: Profile, scale: Scaling) -> np.ndarray | None:
+    """The normal n of the axis gauge ⟨â, n⟩ = 0 of an open stationary curve whose clamped ends lie on one axis,
+    from the guess's force (its own constants, else fitted), or None (ends not aligned, or the force along the
+    axis: :func:`~ocp_elastica.models.axis_gauge_normal`)."""
+    axis = aligned_axis(problem.ends)
+    if axis is None or problem.closed:
+        return None
+    rho, _ = profile.evaluate(guess.s)
+    a = guess.constants[0] if guess.constants is not None else fit_spatial_constants(guess, rho)[0]
+    return axis_gauge_normal(axis, np.asarray(a, dtype=float) * scale.length ** 2 / scale.stiffness)
 
 
 def _rigid_motions(problem: Problem, states: np.ndarray, controls: np.ndarray) -> list[tuple]:
@@ -187,18 +199,24 @@ class Spatial(GeometryBase):
 
     def orient(self, solver) -> tuple[SpatialGuess, str | None]:
         """A closed stationary guess rotated about e₁ so that its fitted constants satisfy the stationary gauge
-        (a new guess), with the gauge: a₂ = 0 when a has a component off the e₁ axis, else b₂ = 0. Other
-        problems keep the guess and have no rotation gauge."""
+        (a new guess), with the gauge: a₂ = 0 when a has a component off the e₁ axis, else b₂ = 0. An open
+        stationary curve with clamped ends on one axis (:func:`~ocp_elastica.models.aligned_axis`) keeps its
+        guess, with the gauge "axis" when the guess's force has a component off the axis (the model's row
+        ⟨â, n⟩ = 0, see :func:`_axis_normal`). Other problems keep the guess and have no rotation gauge."""
         pr = solver.problem
-        if not (pr.closed and self.mode.carries_constants):
+        if not self.mode.carries_constants:
             return solver.guess, None
+        if not pr.closed:
+            return solver.guess, "axis" if _axis_normal(pr, solver.guess, solver.profile, solver.scale) is not None else None
         return _into_rotation_gauge(solver.guess, solver.profile, pr.length, solver.scale.stiffness)
 
     def model(self, problem: Problem, scale: Scaling, guess: SpatialGuess, ends: tuple | None,
               rotation: str | None) -> Model:
         tangents = ({"start": ends[0][3:6], "end": ends[1][3:6]} if ends is not None else
                     {"start": guess.tangent[0], "end": guess.tangent[-1]})
-        return spatial_model(problem, scale, tangents, rotation, mode=self.mode)
+        normal = _axis_normal(problem, guess, make_profile(problem.stiffness, problem.closed), scale) \
+            if rotation == "axis" else None
+        return spatial_model(problem, scale, tangents, rotation, mode=self.mode, axis_normal=normal)
 
     def initial_point(self, solver) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         L, guess, grid, model = solver.problem.length, solver.guess, solver.grid, solver.model
