@@ -589,6 +589,10 @@ MUTANTS = [
     m("aligned-gauge-keeps-implied-row", "the axis gauge drops the end position across the axis instead of the implied "
       "component along n", "models.py", '("across", np.cross(axis[0], axis[1]))', '("across", axis[1])',
       "tests/test_aligned_gauge.py"),
+    m("file-guess-normal-ignored", "an open framed curve's file guess starts its parallel normal at any perpendicular, "
+      "not at the prescribed start normal", "guesses.py",
+      "u0 = e2 if problem.closed else None if normal is None else np.asarray(normal, dtype=float)",
+      "u0 = e2 if problem.closed else None", "tests/test_aligned_gauge.py"),
 ]
 
 

@@ -61,6 +61,13 @@ def test_stationary_solve_of_the_twisted_rod_converges_by_newton_to_the_minimise
     assert len(zero) == 1 and "rotation e1" in zero[0]["generator"] and sol.stability["index"] == 0
 
 
+def test_a_file_guess_of_an_open_framed_curve_starts_at_the_prescribed_normal(minimiser):
+    """The guess's parallel normal starts at ends.start.normal (the model's row U(0) = W), not at an arbitrary
+    perpendicular of T(0) (it was e₃ against the file's e₂: max |g| = 1 at the start, and Newton failed)."""
+    guess = Solver(stationary(minimiser[1])).guess
+    assert np.linalg.norm(guess.normal[0] - [0.0, 1.0, 0.0]) <= 1e-12
+
+
 def test_the_axis_gauge_row_exists_only_for_aligned_clamped_ends(minimiser):
     """The stationary twisted rod: the end position along e₁ and across (two rows), the gauge row; its
     minimize model, an end moved off the axis, and the non-aligned shipped open rods keep their rows."""
