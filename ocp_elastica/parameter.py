@@ -65,6 +65,7 @@ def parameter(problem: Problem, name: str) -> Parameter:
     is no parameter of the NLP (the guess, the solver's or output's options) or one that changes its structure
     (a tangent, a table's knots). ``curve.holonomy`` is a parameter of a problem that prescribes one."""
     from .solve import _structure, _what_changed
+    from .models import aligned_axis
     from .sweep import _lookup, _tokens, numeric_fields
 
     arg = f"--parameter {name}"
@@ -98,5 +99,11 @@ def parameter(problem: Problem, name: str) -> Parameter:
             raise ContinuationError(arg, f"changes the NLP's structure ({_what_changed(problem, moved)}), so it is "
                                     "not a parameter of the NLP; continue the length, the holonomy, a stiffness number "
                                     "or an end position component instead")
+        if problem.dimension == 3 and not problem.closed and aligned_axis(problem.ends) is not None \
+                and aligned_axis(moved.ends) is None:
+            raise ContinuationError(arg, "moves a clamped end off the axis that both clamped ends and their tangents "
+                                    "lie on, where the stationary model fixes the rotation about that axis by a gauge "
+                                    "(README, Conventions); continue an end position along the axis, the length, the "
+                                    "holonomy or a stiffness number instead")
         return par
     raise ContinuationError(arg, f"no valid problem near its value {value:g}")

@@ -593,6 +593,9 @@ MUTANTS = [
       "not at the prescribed start normal", "guesses.py",
       "u0 = e2 if problem.closed else None if normal is None else np.asarray(normal, dtype=float)",
       "u0 = e2 if problem.closed else None", "tests/test_aligned_gauge.py"),
+    m("continue-off-axis-accepted", "a continuation parameter that moves a clamped end off the aligned ends' axis is "
+      "accepted (the gauged model then raises mid-branch)", "parameter.py", "and aligned_axis(moved.ends) is None:",
+      "and aligned_axis(moved.ends) is None and False:", "tests/test_aligned_gauge.py"),
 ]
 
 

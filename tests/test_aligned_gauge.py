@@ -13,6 +13,7 @@ import ocp_elastica as oe
 from ocp_elastica.continuation import continue_branch
 from ocp_elastica.curves import geometry_for
 from ocp_elastica.models import aligned_axis
+from ocp_elastica.parameter import parameter
 from ocp_elastica.solve import Solver
 
 from conftest import problem
@@ -113,3 +114,13 @@ def test_short_continuation_of_the_twisted_rod_reaches_its_target():
     assert np.all(np.diff(energies) > 0)
     for p in branch.points:
         assert np.linalg.norm(np.asarray(p.solution.position[-1]) - [p.parameter, 0.0, 0.0]) <= 1e-6
+
+
+def test_continuing_an_end_off_the_axis_is_refused_at_once():
+    """The gauged stationary model needs the ends on their axis: a parameter that moves one off it is refused
+    before any solve (it ran 124 s into a failed start before the gauge); along the axis it is accepted."""
+    pr = problem("rod3d_twisted_ends")
+    for name in ("ends.end.position[1]", "ends.start.position[2]"):
+        with pytest.raises(oe.ContinuationError, match="off the axis"):
+            continue_branch(pr, name, 0.05, steps=2, stability=False)
+    assert parameter(pr, "ends.end.position[0]").start == 0.6
