@@ -194,7 +194,8 @@ def _open_planar_rows(problem: Problem, L: float, end_angle_guess: float | None,
 def spatial_constants(G, gauge: str | None):
     """(â, b̂) from the stationary model's globals. Closed curves fix the rotation about e₁ by a zero
     component: ``gauge = "a2"`` carries (â₁, â₃, b̂) with a₂ = 0 (the paper's tables), ``"b2"`` carries
-    (â, b̂₁, b̂₃) with b₂ = 0 (needed when a is parallel to e₁, e.g. a = 0); open curves (None, "axis") carry all six."""
+    (â, b̂₁, b̂₃) with b₂ = 0 (needed when a is parallel to e₁, e.g. a = 0); open curves (None, "axis") carry
+    all six."""
     if gauge == "a2":
         return ca.vertcat(G[0], 0, G[1]), G[2:5]
     if gauge == "b2":
@@ -365,9 +366,10 @@ def _open_spatial_rows(problem: Problem, L: float, end_tangents: dict[str, np.nd
 
     ``axis`` = (d, n) (stationary, clamped ends on the axis d, :func:`aligned_axis`): the curve turned about d,
     with the constants turned alike, meets every end row, so the rows fix no rotation and the Jacobian is
-    singular. There μ = ⟨â×γ̂ + b̂, T⟩ is conserved and T(0) = T(1) = ±d, so
-    ⟨γ̂(1) − γ̂(0), d × â⟩ = 0 follows from the other rows: the end position is imposed along d and along d × n
-    only, and the gauge row ⟨â, n⟩ = 0 (n ⊥ d, from the guess) takes the place of its component along n."""
+    singular. There μ = ⟨â×γ̂ + b̂, T⟩ is conserved and T(0) = T(1) = ±d, so ⟨γ̂(1) − γ̂(0), d × â⟩ = 0 follows
+    from the other rows: the end position is imposed along d and along d × n only, and the gauge row ⟨â, n⟩ = 0
+    (n ⊥ d, from the guess; â stays in the plane of d and n × d, where d × â ∥ n) takes the place of its
+    component along n."""
     add, add_vector = rows.add, rows.add_vector
     start, end = problem.ends["start"], problem.ends["end"]
     sel = {"start": lambda x0, xe: x0, "end": lambda x0, xe: xe}

@@ -584,7 +584,7 @@ MUTANTS = [
       "solution.py", "        if missing:\n", "        if False:\n",
       "tests/test_building_blocks.py::test_loading_a_json_that_is_no_solution_says_so"),
     m("aligned-gauge-dropped", "the stationary twisted rod (clamped ends on one axis) without the axis gauge: singular",
-      "curves/spatial.py", 'return solver.guess, "axis" if _axis_normal(pr, solver.guess, solver.profile, solver.scale) is not None else None',
+      "curves/spatial.py", 'return solver.guess, "axis" if aligned else None',
       "return solver.guess, None", "tests/test_aligned_gauge.py"),
     m("aligned-gauge-keeps-implied-row", "the axis gauge drops the end position across the axis instead of the implied "
       "component along n", "models.py", '("across", np.cross(axis[0], axis[1]))', '("across", axis[1])',

@@ -207,7 +207,8 @@ class Spatial(GeometryBase):
         if not self.mode.carries_constants:
             return solver.guess, None
         if not pr.closed:
-            return solver.guess, "axis" if _axis_normal(pr, solver.guess, solver.profile, solver.scale) is not None else None
+            aligned = _axis_normal(pr, solver.guess, solver.profile, solver.scale) is not None
+            return solver.guess, "axis" if aligned else None
         return _into_rotation_gauge(solver.guess, solver.profile, pr.length, solver.scale.stiffness)
 
     def model(self, problem: Problem, scale: Scaling, guess: SpatialGuess, ends: tuple | None,
