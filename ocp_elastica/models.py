@@ -381,10 +381,12 @@ def _open_spatial_rows(problem: Problem, L: float, end_tangents: dict[str, np.nd
         add("start.unit_tangent", 1.0, lambda x0, xe, G: ca.dot(x0[3:6], x0[3:6]))
     if framed:
         add_vector("start.normal", start["normal"], lambda x0, xe, G: x0[6:9])
-    if axis is not None:
-        for name, direction in (("axial", axis[0]), ("across", np.cross(axis[0], axis[1]))):
-            add(f"end.position.{name}", float(np.dot(end["position"], direction)) / L,
-                lambda x0, xe, G, v=ca.DM(direction): ca.dot(xe[0:3], v))
+    if axis is not None:  # the values do not depend on n: ⟨γ(L) − γ(0), d × n⟩ = 0 on the axis
+        add("end.position.axial", float(np.dot(end["position"], axis[0])) / L,
+            lambda x0, xe, G, v=ca.DM(axis[0]): ca.dot(xe[0:3], v))
+        across = np.cross(axis[0], axis[1])
+        add("end.position.across", float(np.dot(np.subtract(end["position"], start["position"]), across)) / L,
+            lambda x0, xe, G, v=ca.DM(across): ca.dot(xe[0:3] - x0[0:3], v))
     elif end["position"] is not None:
         add_vector("end.position", np.asarray(end["position"]) / L, lambda x0, xe, G: xe[0:3])
     if end["tangent"] is not None:

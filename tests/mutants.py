@@ -587,7 +587,7 @@ MUTANTS = [
       "curves/spatial.py", 'return solver.guess, "axis" if aligned else None',
       "return solver.guess, None", "tests/test_aligned_gauge.py"),
     m("aligned-gauge-keeps-implied-row", "the axis gauge drops the end position across the axis instead of the implied "
-      "component along n", "models.py", '("across", np.cross(axis[0], axis[1]))', '("across", axis[1])',
+      "component along n", "models.py", "across = np.cross(axis[0], axis[1])", "across = axis[1]",
       "tests/test_aligned_gauge.py"),
     m("file-guess-normal-ignored", "an open framed curve's file guess starts its parallel normal at any perpendicular, "
       "not at the prescribed start normal", "guesses.py",
@@ -596,6 +596,9 @@ MUTANTS = [
     m("continue-off-axis-accepted", "a continuation parameter that moves a clamped end off the aligned ends' axis is "
       "accepted (the gauged model then raises mid-branch)", "parameter.py", "and aligned_axis(moved.ends) is None:",
       "and aligned_axis(moved.ends) is None and False:", "tests/test_aligned_gauge.py"),
+    m("axis-gauge-needs-the-guess-force", "a re-solve whose new guess has no force off the aligned ends' axis gets no "
+      "gauge normal (the continuation's halved-mesh solver raised)", "curves/spatial.py",
+      "normal = perpendicular_pair(axis)[0]", "normal = None", "tests/test_aligned_gauge.py"),
 ]
 
 

@@ -35,9 +35,10 @@ def minimiser(tmp_path_factory):
 
 
 def stationary(path, **changes) -> oe.Problem:
-    # max_iter: should Newton fail, Ipopt's fallback stops soon (the singular system ran its 100 iterations, 64 s)
+    # should Newton fail, Ipopt's fallback stops soon (the singular system ran its 100 iterations, 64 s), and so
+    # does the solve: once on the minimiser's mesh (the file's 64 intervals), time-limited
     return problem("rod3d_twisted_ends", solver__mode="stationary", initial__shape="file", initial__path=str(path),
-                   solver__max_iter=5, **changes)
+                   solver__max_iter=5, solver__time_limit=30.0, **changes)
 
 
 def test_stationary_solve_of_the_twisted_rod_converges_by_newton_to_the_minimiser(minimiser):
@@ -124,3 +125,15 @@ def test_continuing_an_end_off_the_axis_is_refused_at_once():
         with pytest.raises(oe.ContinuationError, match="off the axis"):
             continue_branch(pr, name, 0.05, steps=2, stability=False)
     assert parameter(pr, "ends.end.position[0]").start == 0.6
+
+
+def test_continuation_with_the_stability_index_keeps_the_gauge_on_the_halved_mesh():
+    """With the index, the mesh check's solver on the halved mesh takes the start's gauge and, re-parametrised
+    with the problem's own (helix) guess, whose force lies along the axis, the same row values (it raised
+    before): 2 steps at the file's accuracy reach the target, every point a minimum (index 0) with the
+    rotation's zero mode (at draft accuracy that eigenvalue is 1e-5, above the zero-mode threshold 1e-6)."""
+    branch = continue_branch(problem("rod3d_twisted_ends"), "ends.end.position[0]", 0.58, steps=2)
+    assert branch.reached and branch.ok, branch.reason
+    for p in branch.points:
+        st = p.solution.stability
+        assert st["index"] == 0 and any("rotation e1" in z["generator"] for z in st["zero_modes"]), p.parameter

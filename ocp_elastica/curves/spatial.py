@@ -19,7 +19,7 @@ from ..scaling import Scaling
 from ..problem import Problem
 from ..stiffness import Profile, make_profile
 from ..trajectory import Trajectory
-from .frames import parallel_frame, perpendicular
+from .frames import parallel_frame, perpendicular, perpendicular_pair
 from . import layouts
 from .base import GeometryBase
 from .shooting import ShootingSetup, rotation_about_e1
@@ -215,8 +215,13 @@ class Spatial(GeometryBase):
               rotation: str | None) -> Model:
         tangents = ({"start": ends[0][3:6], "end": ends[1][3:6]} if ends is not None else
                     {"start": guess.tangent[0], "end": guess.tangent[-1]})
-        normal = _axis_normal(problem, guess, make_profile(problem.stiffness, problem.closed), scale) \
-            if rotation == "axis" else None
+        normal, axis = None, aligned_axis(problem.ends) if rotation == "axis" else None
+        if axis is not None:
+            normal = _axis_normal(problem, guess, make_profile(problem.stiffness, problem.closed), scale)
+            if normal is None:
+                # a re-solve whose new guess has no force off the axis (its model gives only the row values, which
+                # do not depend on n): any n ⊥ d
+                normal = perpendicular_pair(axis)[0]
         return spatial_model(problem, scale, tangents, rotation, mode=self.mode, axis_normal=normal)
 
     def initial_point(self, solver) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
