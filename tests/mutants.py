@@ -588,6 +588,22 @@ MUTANTS = [
     m("option-error-names-the-file", "a refused command-line value reported against the (valid) problem file",
       "cli.py", "        if option is None or exc.field", "        if True or exc.field",
       "tests/test_cli.py::test_a_bad_option_value_names_the_option_not_the_valid_file"),
+    m("aligned-gauge-dropped", "the stationary twisted rod (clamped ends on one axis) without the axis gauge: singular",
+      "curves/spatial.py", 'return solver.guess, "axis" if aligned else None',
+      "return solver.guess, None", "tests/test_aligned_gauge.py"),
+    m("aligned-gauge-keeps-implied-row", "the axis gauge drops the end position across the axis instead of the implied "
+      "component along n", "models.py", "across = np.cross(axis[0], axis[1])", "across = axis[1]",
+      "tests/test_aligned_gauge.py"),
+    m("file-guess-normal-ignored", "an open framed curve's file guess starts its parallel normal at any perpendicular, "
+      "not at the prescribed start normal", "guesses.py",
+      "u0 = e2 if problem.closed else None if normal is None else np.asarray(normal, dtype=float)",
+      "u0 = e2 if problem.closed else None", "tests/test_aligned_gauge.py"),
+    m("continue-off-axis-accepted", "a continuation parameter that moves a clamped end off the aligned ends' axis is "
+      "accepted (the gauged model then raises mid-branch)", "parameter.py", "and aligned_axis(moved.ends) is None:",
+      "and aligned_axis(moved.ends) is None and False:", "tests/test_aligned_gauge.py"),
+    m("axis-gauge-needs-the-guess-force", "a re-solve whose new guess has no force off the aligned ends' axis gets no "
+      "gauge normal (the continuation's halved-mesh solver raised)", "curves/spatial.py",
+      "normal = perpendicular_pair(axis)[0]", "normal = None", "tests/test_aligned_gauge.py"),
 ]
 
 
