@@ -138,6 +138,8 @@ def _linearised(solver, rows: EndRows, pieces: int, flow: np.ndarray | None = No
         before = residual if before is None else before
         x, k, previous = x + dx, k + dk, after
         after, energy = _checked(solver, rows, x[:, :-1], x[:, -1], k, pieces)
+        if not np.isfinite(after):  # the corrected curve's flows overflow: far outside the linear regime
+            return None
         if after <= max(SETTLED * before, ROUNDING) or after > 0.1 * previous:  # settled, or stalled: the
             break  # flows in ``pieces`` steps are not accurate enough for more
     if not (after <= max(CONTRACTION * before, ROUNDING)):

@@ -588,6 +588,9 @@ MUTANTS = [
     m("option-error-names-the-file", "a refused command-line value reported against the (valid) problem file",
       "cli.py", "        if option is None or exc.field", "        if True or exc.field",
       "tests/test_cli.py::test_a_bad_option_value_names_the_option_not_the_valid_file"),
+    m("estimate-overflow-trusted", "an estimate whose corrected flows overflow goes on to the next Newton step",
+      "estimate.py", "        if not np.isfinite(after):", "        if False:",
+      "tests/test_honesty_scan.py::test_an_estimate_whose_correction_overflows_is_not_trusted"),
 ]
 
 

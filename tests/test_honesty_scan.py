@@ -1,0 +1,24 @@
+"""Regressions found by the honesty scan (tests/honesty_scan.py, a benchmark script): each a problem a user could
+write whose error estimate misbehaved."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import honesty_scan  # noqa: E402
+from ocp_elastica import estimate, refinement  # noqa: E402
+
+
+def test_an_estimate_whose_correction_overflows_is_not_trusted():
+    # an open 3-D rod with twisted ends and contrast 1e3 on 30 wavelengths, on the draft preset's first mesh
+    # (16 × 4, far too coarse): the Newton correction of the multiple-shooting system overflows the flows (‖F‖ = inf
+    # after the first step) and the next step's least-squares solve raised LinAlgError out of oe.solve; now the
+    # estimate says it does not trust the correction (None), and the refinement falls back to the halved-mesh solve
+    data, _ = honesty_scan.CASES["3d twisted ends holonomy 1.2 sinusoid k=30 contrast 1e3"]
+    with np.errstate(over="ignore", invalid="ignore"):
+        solver = refinement.Solver(honesty_scan.build(data, {"accuracy": "draft", "refine": False}))
+        sol = solver.solve()
+        assert sol.status in ("solved", "not_certified")
+        assert estimate.estimate(solver, sol) is None
