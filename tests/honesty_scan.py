@@ -221,9 +221,10 @@ def _inverse_integral(rho, a: float, b: float) -> float:
     return value
 
 
-def exact_fields(sol, truth: tuple) -> dict:
-    """The closed-form curve (a = 0, ϱκ ≡ c) at the samples of ``sol``: position, tangent, curvature, Λ, a, c, B."""
-    s = np.asarray(sol.s, dtype=float)
+def exact_fields(sol, truth: tuple, s: np.ndarray | None = None) -> dict:
+    """The closed-form curve (a = 0, ϱκ ≡ c) at the samples of ``sol`` (or at ``s``): position, tangent, curvature,
+    Λ, a, c, B."""
+    s = np.asarray(sol.s if s is None else s, dtype=float)
     L = float(sol.length)
     rho, _ = _scales(sol.problem, L)
     # ∫ϱ⁻¹ piecewise over the samples' spacing (narrow bumps): adaptive quadrature on each of 64 pieces
@@ -238,7 +239,8 @@ def exact_fields(sol, truth: tuple) -> dict:
         delta = turn if turn is not None else theta1 - theta0
         c = delta / inv
     start = np.asarray(sol.problem.get("ends", {}).get("start", {}).get("position", [0.0, 0.0]), dtype=float)
-    re = independent.planar_curve(rho, np.zeros(2), c, theta0, start, s, EXACT_RTOL)
+    grid = np.union1d(s, [0.0])
+    re = independent.planar_curve(rho, np.zeros(2), c, theta0, start, grid, EXACT_RTOL)[np.searchsorted(grid, s)]
     kappa = c / rho(s)
     return {"position": re[:, 1:3], "tangent": np.column_stack([np.cos(re[:, 0]), np.sin(re[:, 0])]),
             "curvature": kappa, "Lambda": 0.5 * rho(s) * kappa ** 2, "a": np.zeros(2), "c": c,
@@ -283,6 +285,23 @@ def true_errors(sol, ref: dict) -> dict:
     return out
 
 
+def dense_errors(sol, truth: Any, rsol: Any, s: np.ndarray) -> dict:
+    """The true errors of ``sol.evaluate(s)`` (position / L, tangent, curvature: κ in 2-D, the vector T' in 3-D,
+    / max(max|κ|, 1/L)) against the reference solution's ``evaluate(s)`` or the closed form."""
+    L = float(sol.length)
+    now = sol.evaluate(s)
+    if truth == "reference":
+        ref = rsol.evaluate(s)
+    else:
+        ref = exact_fields(sol, truth, s)
+    kn = np.asarray(now["curvature"], dtype=float).reshape(len(s), -1)
+    kr = np.asarray(ref["curvature"], dtype=float).reshape(len(s), -1)
+    return {"dense position": float(np.max(np.linalg.norm(now["position"] - ref["position"], axis=1))) / L,
+            "dense tangent": float(np.max(np.linalg.norm(now["tangent"] - ref["tangent"], axis=1))),
+            "dense curvature": float(np.max(np.linalg.norm(kn - kr, axis=1)))
+            / max(float(np.max(np.linalg.norm(kr, axis=1))), 1.0 / L)}
+
+
 def reference(data: dict) -> tuple[Any, dict, str]:
     """The reference solve (tol 1e-11, fine preset, max 4096 intervals): (solution, its fields, a note)."""
     import ocp_elastica as oe
@@ -308,6 +327,7 @@ def scan_case(name: str) -> list[dict]:
     data, truth = CASES[name]
     rows: list[dict] = []
     ref_floor: dict = {}
+    rsol = None
     if truth == "reference":
         t0 = time.perf_counter()
         try:
@@ -342,6 +362,8 @@ def scan_case(name: str) -> list[dict]:
             row["note"] = f"other branch: B {sol.energy:.6g} vs {ref['energy']:.6g}"
             continue
         true = true_errors(sol, ref)
+        dense_s = np.sort(np.random.default_rng(7).uniform(0.0, float(sol.length), 499))
+        true.update(dense_errors(sol, truth, rsol if truth == "reference" else None, dense_s))
         try:
             row["closure"] = independent.check(sol)["closure"]
         except Exception as exc:  # noqa: BLE001
@@ -350,10 +372,11 @@ def scan_case(name: str) -> list[dict]:
         gated = gated_keys(family)
         tol = sol.solver["tol"]
         for key, value in true.items():
-            e = est.get(key)
+            field = key.replace("dense ", "")  # Solution.evaluate(s) promises the samples' accuracy
+            e = est.get(field)
             # the reference's own error is at most twice its estimate (the honesty bound it is held to): the true
             # error lies in [value − u, value + u]; every flag needs the whole interval on the wrong side
-            u = 2 * ref_floor.get(key, 0.0)
+            u = 2 * ref_floor.get(field, 0.0)
             floor = max(FLOOR, u)
             flags = []
             if e is not None and value > floor:
@@ -361,9 +384,9 @@ def scan_case(name: str) -> list[dict]:
                     flags.append("LOW")
                 if e > 100 * (value + u):
                     flags.append("HIGH")
-            if sol.status == "solved" and value - u > max(tol, FLOOR) and key in gated:
+            if sol.status == "solved" and value - u > max(tol, FLOOR) and field in gated:
                 flags.append("TOL")
-            if sol.status == "solved" and e is not None and e > tol and key in gated:
+            if sol.status == "solved" and e is not None and e > tol and field in gated and field == key:
                 flags.append("GATE")
             row["fields"][key] = {"estimate": e, "true": value, "floor": floor, "flags": flags}
             row["flags"] += [f"{f}:{key}" for f in flags]
@@ -390,7 +413,7 @@ def fmt(row: dict) -> str:
         e, t = f["estimate"], f["true"]
         ratio = e / t if e is not None and t > 0 else float("nan")
         mark = "" if t > f["floor"] else "~"
-        parts.append(f"{key}: {e if e is not None else float('nan'):.1e}/{t:.1e}{mark}({ratio:.2g})")
+        parts.append(f"{key.replace('dense ', 'd.')}: {e if e is not None else float('nan'):.1e}/{t:.1e}{mark}({ratio:.2g})")
     if "closure" in row:
         parts.append(f"closure {row['closure']:.1e}")
     tail = " | " + ", ".join(parts) if parts else ""
