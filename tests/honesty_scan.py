@@ -44,7 +44,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.integrate import quad
+from scipy.integrate import quad, solve_ivp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import independent  # noqa: E402
@@ -221,6 +221,29 @@ def _inverse_integral(rho, a: float, b: float) -> float:
     return value
 
 
+def _exact_curve(rho, c: float, theta0: float, start: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """θ(s) = θ₀ + c∫₀ˢϱ⁻¹ by adaptive quadrature between consecutive points, and γ(s) by DOP853 (rtol 3e-14)
+    chained from point to point, so that every value is a step's end and not DOP853's dense output (whose error,
+    ~2e-12 in T on a contrast-1e3 curve, would sit above the floor)."""
+    order = np.argsort(s)
+    points = np.concatenate([[0.0], np.asarray(s, dtype=float)[order]])
+    theta = np.empty(len(points))
+    position = np.empty((len(points), 2))
+    theta[0], position[0] = theta0, start
+    f = lambda x, y: [math.cos(y[2]), math.sin(y[2]), c / float(rho(np.array(x)))]
+    for i in range(1, len(points)):
+        a, b = points[i - 1], points[i]
+        if b == a:
+            theta[i], position[i] = theta[i - 1], position[i - 1]
+            continue
+        theta[i] = theta[i - 1] + c * _inverse_integral(rho, a, b)
+        out = solve_ivp(f, (a, b), [*position[i - 1], theta[i - 1]], method="DOP853", rtol=EXACT_RTOL, atol=1e-15)
+        position[i] = out.y[0:2, -1]
+    back = np.empty(len(s), dtype=int)
+    back[order] = np.arange(1, len(points))
+    return theta[back], position[back]
+
+
 def exact_fields(sol, truth: tuple, s: np.ndarray | None = None) -> dict:
     """The closed-form curve (a = 0, ϱκ ≡ c) at the samples of ``sol`` (or at ``s``): position, tangent, curvature,
     Λ, a, c, B."""
@@ -239,10 +262,9 @@ def exact_fields(sol, truth: tuple, s: np.ndarray | None = None) -> dict:
         delta = turn if turn is not None else theta1 - theta0
         c = delta / inv
     start = np.asarray(sol.problem.get("ends", {}).get("start", {}).get("position", [0.0, 0.0]), dtype=float)
-    grid = np.union1d(s, [0.0])
-    re = independent.planar_curve(rho, np.zeros(2), c, theta0, start, grid, EXACT_RTOL)[np.searchsorted(grid, s)]
+    theta, position = _exact_curve(rho, c, theta0, start, s)
     kappa = c / rho(s)
-    return {"position": re[:, 1:3], "tangent": np.column_stack([np.cos(re[:, 0]), np.sin(re[:, 0])]),
+    return {"position": position, "tangent": np.column_stack([np.cos(theta), np.sin(theta)]),
             "curvature": kappa, "Lambda": 0.5 * rho(s) * kappa ** 2, "a": np.zeros(2), "c": c,
             "energy": 0.5 * c * c * inv}
 
