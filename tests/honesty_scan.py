@@ -21,6 +21,11 @@ max(max ½ϱκ² + |a|, ϱ_ref/L²), a / (ϱ_ref/L²), b, c / (ϱ_ref/L), energy
   (c = 2πk/∫ϱ⁻¹) and the planar cantilever with a clamped start and a free end of prescribed tangent (no force,
   c = Δθ/∫ϱ⁻¹). ∫ϱ⁻¹ by scipy's adaptive quadrature, the curve θ = θ₀ + c∫ϱ⁻¹ by DOP853 at rtol 3e-14
   (tests/independent.py evaluates ϱ without the package);
+- ``aligned``: a table on equal knot intervals: unrefined uniform meshes with every knot a mesh point (10 and
+  20 intervals per knot interval, degree 7); their difference is the reference's uncertainty. (ϱ‴ jumps at a
+  knot; an integrator stepping across one loses its order without noticing: tests/independent.py's DOP853 at rtol
+  1e-13 re-integrates the closed steep table's tol-1e-11 solution with a closure gap of 3.5e-9 (1.7e-9 at rtol
+  1e-14), against 1.7e-11 for DOP853 restarted at every knot and 1.9e-11 for Radau);
 - ``reference``: where no closed form exists, the same problem solved at tol 1e-11 from the ``fine`` preset
   (128 × 6) with max_intervals 4096, compared at the same 401 samples. Its own error is bounded by its estimate
   (≤ 1e-11) and checked independently: its DOP853 re-integration from its start point and constants
@@ -118,7 +123,7 @@ CASES: dict[str, tuple[dict, Any]] = {
     "2d pinned-pinned 3 bumps contrast 1e2": (planar_open({"position": [0.0, 0.0]}, {"position": [0.5, 0.0]},
                                                           gaussian(1.0, (99.0, 0.3, 0.02), (20.0, 0.6, 0.05),
                                                                    (50.0, 0.85, 0.03))), "reference"),
-    "2d clamped-pinned steep table": (planar_open(CLAMP, {"position": [0.4, 0.5]}, STEEP), "reference"),
+    "2d clamped-pinned steep table": (planar_open(CLAMP, {"position": [0.4, 0.5]}, STEEP), ("aligned", 20)),
     "2d pinned-clamped sinusoid k=40 contrast 1e2": (planar_open({"position": [0.0, 0.0]},
                                                                  {"position": [0.6, 0.3], "tangent": [0.0, -1.0]},
                                                                  contrast_sinusoid(1e2, 40.0)), "reference"),
@@ -148,12 +153,12 @@ CASES: dict[str, tuple[dict, Any]] = {
                                                            (50.0, 5.0, 0.13)), TWO_PI, 2), "reference"),
     "2d closed bump figure-eight turning 0": (planar_closed(gaussian(1.0, (3.0, 1.5, 0.3)), TWO_PI, 0,
                                                             "figure_eight"), "reference"),
-    "2d closed steep table turning 1": (planar_closed(STEEP_CLOSED, TWO_PI, 1), "reference"),
+    "2d closed steep table turning 1": (planar_closed(STEEP_CLOSED, TWO_PI, 1), ("aligned", 24)),
     "2d closed sinusoid k=7.3 (jump) turning 3": (planar_closed(sinusoid(0.8, 1.0, 7.3), TWO_PI, 3), "reference"),
     # spatial open
     "3d cc narrow bump contrast 10": (spatial_open(CLAMP3, {"position": [0.4, 0.3, 0.3], "tangent": [0.0, 0.0, 1.0]},
                                                    gaussian(1.0, (9.0, 0.5, 0.02))), "reference"),
-    "3d clamped-pinned steep table": (spatial_open(CLAMP3, {"position": [0.3, 0.4, -0.3]}, STEEP), "reference"),
+    "3d clamped-pinned steep table": (spatial_open(CLAMP3, {"position": [0.3, 0.4, -0.3]}, STEEP), ("aligned", 20)),
     "3d pinned-clamped sinusoid k=40 contrast 1e2": (spatial_open({"position": [0.0, 0.0, 0.0]},
                                                                   {"position": [0.5, 0.2, 0.3],
                                                                    "tangent": [0.0, 1.0, 0.0]},
@@ -177,7 +182,7 @@ CASES: dict[str, tuple[dict, Any]] = {
                                                           "reference"),
     "3d closed holonomy 0.8 narrow bump 0.02L": (spatial_closed(gaussian(1.0, (9.0, 2.0, 0.02 * TWO_PI)),
                                                                 TWO_PI, 0.8), "reference"),
-    "3d closed holonomy 2.0 steep table": (spatial_closed(STEEP_CLOSED, TWO_PI, 2.0), "reference"),
+    "3d closed holonomy 2.0 steep table": (spatial_closed(STEEP_CLOSED, TWO_PI, 2.0), ("aligned", 24)),
     "3d closed holonomy 1.0 sinusoid k=6 contrast 1e2": (spatial_closed(contrast_sinusoid(1e2, 6.0), TWO_PI, 1.0),
                                                          "reference"),
     "3d closed holonomy 4.0 three bumps 2 turns": (spatial_closed(gaussian(1.0, (5.0, 1.0, 0.2), (3.0, 3.0, 0.1),
@@ -312,7 +317,7 @@ def dense_errors(sol, truth: Any, rsol: Any, s: np.ndarray) -> dict:
     / max(max|κ|, 1/L)) against the reference solution's ``evaluate(s)`` or the closed form."""
     L = float(sol.length)
     now = sol.evaluate(s)
-    if truth == "reference":
+    if rsol is not None:
         ref = rsol.evaluate(s)
     else:
         ref = exact_fields(sol, truth, s)
@@ -322,6 +327,22 @@ def dense_errors(sol, truth: Any, rsol: Any, s: np.ndarray) -> dict:
             "dense tangent": float(np.max(np.linalg.norm(now["tangent"] - ref["tangent"], axis=1))),
             "dense curvature": float(np.max(np.linalg.norm(kn - kr, axis=1)))
             / max(float(np.max(np.linalg.norm(kr, axis=1))), 1.0 / L)}
+
+
+def aligned_reference(data: dict, knots: int) -> tuple[Any, dict, dict, str]:
+    """The reference of a table on ``knots`` equal knot intervals: unrefined uniform meshes of 10 and 20 intervals
+    per knot interval at degree 7, so that every knot is a mesh point and the collocation keeps its order (ϱ‴
+    jumps at the knots: an integrator stepping across them loses it, see the module docstring). (the finer
+    solution, its fields, the two meshes' difference per field as the reference's uncertainty, a note)."""
+    import ocp_elastica as oe
+    coarse, fine = (oe.solve(build(data, {"intervals": n * knots, "degree": 7, "refine": False, "tol": 1e-11}))
+                    for n in (10, 20))
+    spread = true_errors(coarse, solution_fields(fine))
+    note = f"aligned ref {fine.status} N={fine.mesh['intervals']}x7, spread to N/2: " + \
+        ", ".join(f"{k} {v:.0e}" for k, v in spread.items())
+    if max(spread.values()) > 1e-9:
+        note += " UNRELIABLE"
+    return fine, solution_fields(fine), spread, note
 
 
 def reference(data: dict) -> tuple[Any, dict, str]:
@@ -350,13 +371,16 @@ def scan_case(name: str) -> list[dict]:
     rows: list[dict] = []
     ref_floor: dict = {}
     rsol = None
-    if truth == "reference":
+    if truth == "reference" or truth[0] == "aligned":
         t0 = time.perf_counter()
         try:
-            rsol, ref, note = reference(data)
+            if truth == "reference":
+                rsol, ref, note = reference(data)
+                ref_floor = dict(rsol.error_estimate or {})
+            else:
+                rsol, ref, ref_floor, note = aligned_reference(data, truth[1])
         except Exception as exc:  # a case the package refuses is reported, not scanned
             return [{"case": name, "setting": "reference", "status": f"error: {exc}", "fields": {}, "flags": []}]
-        ref_floor = dict(rsol.error_estimate or {})
         rows.append({"case": name, "setting": "reference", "status": rsol.status, "fields": {},
                      "note": f"{note} {time.perf_counter() - t0:.1f}s", "flags": []})
         if "UNRELIABLE" in note:
@@ -378,14 +402,14 @@ def scan_case(name: str) -> list[dict]:
         if sol.status != "solved" and not est:
             row["note"] = (sol.message or "")[:100]
             continue
-        if truth != "reference":
+        if truth[0] in ("moment", "cantilever"):
             ref = exact_fields(sol, truth)
         if abs(sol.energy - ref["energy"]) > 1e-3 * max(abs(ref["energy"]), 1e-300):
             row["note"] = f"other branch: B {sol.energy:.6g} vs {ref['energy']:.6g}"
             continue
         true = true_errors(sol, ref)
         dense_s = np.sort(np.random.default_rng(7).uniform(0.0, float(sol.length), 499))
-        true.update(dense_errors(sol, truth, rsol if truth == "reference" else None, dense_s))
+        true.update(dense_errors(sol, truth, rsol, dense_s))
         try:
             row["closure"] = independent.check(sol)["closure"]
         except Exception as exc:  # noqa: BLE001
