@@ -5,6 +5,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import honesty_scan  # noqa: E402
@@ -22,3 +23,13 @@ def test_an_estimate_whose_correction_overflows_is_not_trusted():
         sol = solver.solve()
         assert sol.status in ("solved", "not_certified")
         assert estimate.estimate(solver, sol) is None
+
+
+@pytest.mark.benchmark
+def test_honesty_scan_planar_presets():
+    # a quick part of the scan (planar cases, the draft / standard / fine presets; the whole scan is
+    # ``python tests/honesty_scan.py --jobs 2``, about 15 min on 2 cores): every estimate honest and every solved
+    # field within tol, against the closed forms and the references (the refine = false rows are not run here)
+    with np.errstate(over="ignore", invalid="ignore"):
+        status = honesty_scan.main(["--only", "2d", "--settings", "draft", "standard", "fine"])
+    assert status == 0
