@@ -363,7 +363,9 @@ def reference(data: dict) -> tuple[Any, dict, str]:
 
 
 # ------------------------------------------------------------------------------------------------ scan
-def scan_case(name: str) -> list[dict]:
+def scan_case(name: str, settings: dict | None = None) -> list[dict]:
+    """Every row of the case ``name``: its reference (if any), then one per setting (``settings``, by default
+    :data:`SETTINGS`)."""
     import ocp_elastica as oe
     from ocp_elastica.refinement import in_family
     from ocp_elastica.status import gated_keys
@@ -385,7 +387,7 @@ def scan_case(name: str) -> list[dict]:
                      "note": f"{note} {time.perf_counter() - t0:.1f}s", "flags": []})
         if "UNRELIABLE" in note:
             return rows
-    for setting, changes in SETTINGS.items():
+    for setting, changes in (SETTINGS if settings is None else settings).items():
         t0 = time.perf_counter()
         try:
             sol = oe.solve(build(data, changes))
