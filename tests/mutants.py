@@ -604,6 +604,9 @@ MUTANTS = [
     m("axis-gauge-needs-the-guess-force", "a re-solve whose new guess has no force off the aligned ends' axis gets no "
       "gauge normal (the continuation's halved-mesh solver raised)", "curves/spatial.py",
       "normal = perpendicular_pair(axis)[0]", "normal = None", "tests/test_aligned_gauge.py"),
+    m("estimate-overflow-trusted", "an estimate whose corrected flows overflow goes on to the next Newton step",
+      "estimate.py", "        if not np.isfinite(after):", "        if False:",
+      "tests/test_honesty_scan.py::test_an_estimate_whose_correction_overflows_is_not_trusted"),
 ]
 
 
