@@ -54,3 +54,22 @@ def fresh_memory(monkeypatch):
     cache.clear_memory()
     yield
     cache.clear_memory()
+
+
+@pytest.fixture
+def overflowing_solves(monkeypatch):
+    """``Solver.solve`` as after an Ipopt run that diverged to overflow: status not_converged and the position
+    samples of the second half non-finite, held as None (as the assembly writes them). Which runs overflow
+    depends on the machine's floating-point path (the 3-D saddle on radau 8 × 3 did on one, stayed finite on
+    another), so the tests of that case make it happen."""
+    import dataclasses
+
+    real = oe.Solver.solve
+
+    def solve(self, *args, **changes):
+        sol = real(self, *args, **changes)
+        half = len(sol.position) // 2
+        position = [p if i < half else [None] * len(p) for i, p in enumerate(sol.position)]
+        return dataclasses.replace(sol, status="not_converged", position=position)
+
+    monkeypatch.setattr(oe.Solver, "solve", solve)

@@ -93,9 +93,9 @@ def test_bench_writes_its_outputs(tmp_path, capsys):
     assert (tmp_path / "bench.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_a_diverged_collocation_run_is_a_row_not_a_crash():
+def test_a_diverged_collocation_run_is_a_row_not_a_crash(overflowing_solves):
     # `ocp-elastica bench --quick` used to stop with "internal error (TypeError: ufunc 'isfinite' …)": the
-    # paper's 3-D saddle on radau 8 × 3 does not converge and overflows, and the solution holds its non-finite
+    # paper's 3-D saddle on radau 8 × 3 did not converge and overflowed, and the solution holds its non-finite
     # samples as None (never a plausible number); the run must be a not_converged row without a position error.
     pr = problem("paper_3d_right_stationary")
     ref = bench.Reference(18.665744358698, lambda s: np.zeros((len(s), 3)), "test: only the row's shape matters")

@@ -193,8 +193,9 @@ def test_summary_counts_one_solve_in_the_singular(tmp_path, capsys):
     assert " over 1 solve, total " in line, line
 
 
-def test_a_diverged_solve_writes_its_json_without_a_figure_and_without_a_traceback(tmp_path, capsys):
-    # the paper's 3-D saddle on radau 8 × 3 does not converge and overflows: its samples are null in the JSON;
+def test_a_diverged_solve_writes_its_json_without_a_figure_and_without_a_traceback(tmp_path, capsys,
+                                                                                 overflowing_solves):
+    # the paper's 3-D saddle on radau 8 × 3 did not converge and overflowed: its samples are null in the JSON;
     # the figure used to end in a matplotlib traceback ("Axis limits cannot be NaN or Inf")
     out = tmp_path / "out"
     assert main(["solve", str(PROBLEMS / "paper_3d_right_stationary.toml"), "--scheme", "radau", "--degree", "3",
@@ -202,7 +203,8 @@ def test_a_diverged_solve_writes_its_json_without_a_figure_and_without_a_traceba
     captured = capsys.readouterr()
     assert "no figure written" in one_line(captured.err) and captured.out.startswith("NOT_CONVERGED")
     assert sorted(p.name for p in out.iterdir()) == ["paper_3d_right_stationary.json"]
-    assert json.loads((out / "paper_3d_right_stationary.json").read_text())["status"] == "not_converged"
+    written = json.loads((out / "paper_3d_right_stationary.json").read_text())
+    assert written["status"] == "not_converged" and written["position"][-1] == [None, None, None]
 
 
 def test_a_byte_order_mark_is_not_a_syntax_error(tmp_path):
