@@ -57,7 +57,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--max-intervals", type=int, metavar="N",
                    help="cap of the refined mesh (default 1024); above it the solve ends not_converged")
     p.add_argument("--no-refine", action="store_true",
-                   help="solve once on the given mesh: no refinement and no error estimate (certificate only)")
+                   help="solve once on the given mesh, estimating its error there: no refinement (an estimate above "
+                        "tol makes it not_converged)")
     p.add_argument("--samples", type=int, metavar="M", help="points of the uniform s-grid in the JSON (2 … 100001; the certificate uses its own grid)")
     p.add_argument("--no-plot", action="store_true", help="do not write the PNG (matplotlib is not imported)")
     p.add_argument("--formats", metavar="LIST",
@@ -388,10 +389,10 @@ def _no_estimate(sol) -> str:
     from .problem import CERTIFIABLE_TOL
 
     solver = sol.problem["solver"]
-    if not solver["refine"]:
-        return "solver.refine = false"
     if solver["tol"] < CERTIFIABLE_TOL:
         return f"tol below the certifiable {CERTIFIABLE_TOL:g}"
+    if not solver["refine"]:
+        return "solver.refine = false: the one solve, or its check solve, did not converge; see the message"
     return "the refinement stopped before a converged check solve; see the message"
 
 

@@ -109,7 +109,7 @@ def fresh_step(problem: Problem, mesh: np.ndarray | None, start: Solver | None) 
 
 
 def solve(problem: Problem, step: Step = fresh_step) -> Solution:
-    """Solve ``problem`` to its ``solver.tol`` (or once on its mesh when ``solver.refine`` is false) and return
+    """Solve ``problem`` to its ``solver.tol`` (or once on its mesh, estimated there, when ``solver.refine`` is false) and return
     the solution with ``error_estimate`` {position, energy} and ``mesh`` {intervals, edges, history}. With
     ``solver.time_limit`` the work stops at that many seconds: the best converged solution so far (else the
     stopped one) is returned as "not_converged". Progress goes to the active :func:`progress.monitor`.
@@ -129,10 +129,12 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
     t0 = time.perf_counter()
     mon.say(f"{problem.name}: solving on {opts['intervals']} intervals × degree {opts['degree']}")
     solver, sol = step(problem, None, None)
-    if not opts["refine"] or opts["tol"] < CERTIFIABLE_TOL:  # below it the certificate says why; no mesh helps
+    if opts["tol"] < CERTIFIABLE_TOL:  # below it the certificate says why; no mesh helps
         return _finish(sol, solver, None, [_level(solver, sol, None)], [sol], t0, None)
-    tol, cap = opts["tol"], opts["max_intervals"]
     energy_scale = solver.scale.stiffness / problem.length  # ϱ_ref/L (the solver's scaling: reference_stiffness)
+    if not opts["refine"]:
+        return _unrefined(problem, mon, step, solver, sol, t0, energy_scale)
+    tol, cap = opts["tol"], opts["max_intervals"]
     order = opts["degree"] + 1
     keys = gated_keys(in_family(problem.to_dict()))
     history: list[dict] = []
@@ -185,6 +187,27 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
             mon.say(f"refining: solving on {len(mesh) - 1} intervals")
             solver, sol = step(problem, mesh, solver)
             spent.append(sol)
+
+
+def _unrefined(problem: Problem, mon: progress.Monitor, step: Step, solver: Solver, sol: Solution, t0: float,
+               energy_scale: float) -> Solution:
+    """``solver.refine = false``: the solve on the file's mesh, estimated there like a refinement level (the
+    certificate's closure does not bound the constants) and, where a gated estimate of a certified solve is above
+    tol, not converged: tol is the error of the answer whether or not the mesh may be refined to reach it."""
+    spent = [sol]
+    if sol.status == Status.NOT_CONVERGED:
+        return _finish(sol, solver, None, [_level(solver, sol, None)], spent, t0, None)
+    t_estimate = time.perf_counter()
+    check, estimate, failure = _estimate(problem, mon, step, solver, sol, spent, energy_scale)
+    history = [{**_level(solver, sol, estimate), "estimate_seconds": time.perf_counter() - t_estimate}]
+    tol, keys = problem.solver["tol"], gated_keys(in_family(problem.to_dict()))
+    if sol.status == Status.SOLVED and failure is None and estimate is not None \
+            and not worst_estimate(estimate, keys) <= tol:  # (a failed certificate keeps its not_certified)
+        field = max(gated(estimate, keys), key=lambda k: estimate[k])
+        failure = (f"the error estimate of {field} ({estimate[field]:.2g}) is above tol = {tol:g} on these "
+                   f"{solver.layout.N} intervals, which solver.refine = false keeps: set refine = true (or drop "
+                   f"--no-refine), or raise solver.intervals or the degree, or loosen tol")
+    return _finish(sol, solver, estimate, history, spent, t0, failure, check)
 
 
 def _estimate(problem: Problem, mon: progress.Monitor, step: Step, solver: Solver, sol: Solution,

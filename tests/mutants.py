@@ -604,6 +604,13 @@ MUTANTS = [
     m("axis-gauge-needs-the-guess-force", "a re-solve whose new guess has no force off the aligned ends' axis gets no "
       "gauge normal (the continuation's halved-mesh solver raised)", "curves/spatial.py",
       "normal = perpendicular_pair(axis)[0]", "normal = None", "tests/test_aligned_gauge.py"),
+    m("unrefined-not-estimated", "refine = false answers solved on the certificate alone (its closure does not bound "
+      "the constants)", "refinement.py", "        return _unrefined(problem, mon, step, solver, sol, t0, energy_scale)",
+      "        return _finish(sol, solver, None, [_level(solver, sol, None)], [sol], t0, None)",
+      "tests/test_accuracy.py::test_no_refine_on_a_mesh_too_coarse_for_tol_is_not_converged"),
+    m("unrefined-failure-unexplained", "an unrefined answer above tol without the advice that refine = false keeps "
+      "its mesh", "refinement.py", "and not worst_estimate(estimate, keys) <= tol:  # (a failed",
+      "and False:  # (a failed", "tests/test_accuracy.py::test_no_refine_on_a_mesh_too_coarse_for_tol_is_not_converged"),
     m("estimate-overflow-trusted", "an estimate whose corrected flows overflow goes on to the next Newton step",
       "estimate.py", "        if not np.isfinite(after):", "        if False:",
       "tests/test_honesty_scan.py::test_an_estimate_whose_correction_overflows_is_not_trusted"),

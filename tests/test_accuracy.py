@@ -8,6 +8,7 @@ error is above the floor that Ipopt's tolerance and double precision leave (1e-1
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -139,10 +140,29 @@ def test_refined_mesh_is_graded_where_the_stiffness_is_small():
     assert honest(sol.error_estimate["position"], true_position / sol.length)
 
 
-def test_no_refine_solves_once_without_estimate():
-    sol = oe.solve(problem("paper_planar_3fold_k1", solver__refine=False))
-    assert sol.status == "solved" and sol.error_estimate is None
-    assert sol.solver["solves"] == 1 and len(sol.mesh["history"]) == 1
+def test_no_refine_solves_once_and_estimates_on_that_mesh():
+    # 24 × 5 at tol 1e-6: errors well above the floor, below tol; the answer stays on those 24 intervals
+    sol = oe.solve(problem("paper_planar_3fold_k1", solver__refine=False, solver__intervals=24, solver__tol=1e-6))
+    assert sol.status == "solved" and sol.solver["solves"] == 1 and len(sol.mesh["history"]) == 1
+    assert sol.mesh["intervals"] == 24 and sol.mesh["history"][0]["estimate"] == sol.error_estimate
+    c, B = constant_moment_exact(3, 1)
+    true_position = np.max(np.linalg.norm(np.asarray(sol.position) - exact_curve(sol_problem(sol), c,
+                                                                                 np.asarray(sol.s)), axis=1))
+    assert 1e-9 < true_position / sol.length <= 1e-6 and abs(sol.energy - B) / B > FLOOR
+    assert honest(sol.error_estimate["position"], true_position / sol.length)
+    assert honest(sol.error_estimate["energy"], abs(sol.energy - B) / B)
+
+
+@pytest.mark.parametrize("name, field, true", [
+    # the honesty scan's reproducers: solved on the certificate alone (before the estimate on the one mesh),
+    # with a off by 1.2e-8 and 9e-8 (against tol-1e-11 references) at tol 1e-8
+    ("2d_cc_narrow_bump_0_02L_contrast_10__unrefined_48x5", "a", 1.2e-8),
+    ("2d_closed_narrow_bump_0_02L_turning_1__unrefined_48x5", "a", 9e-8)])
+def test_no_refine_on_a_mesh_too_coarse_for_tol_is_not_converged(name, field, true):
+    sol = oe.solve(oe.load_problem(Path(__file__).parent / "honesty" / f"{name}.toml"))
+    assert sol.status == "not_converged" and sol.solver["solves"] == 1
+    assert f"error estimate of {field} " in sol.message and "solver.refine = false keeps" in sol.message
+    assert true / 2 <= sol.error_estimate[field] <= 2 * true
 
 
 def test_presets_and_overrides():

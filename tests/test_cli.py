@@ -69,7 +69,7 @@ def test_failed_solve_exits_1_and_says_so(tmp_problem, tmp_path, capsys):
     assert code == 1
     data = json.loads((tmp_path / "o" / "coarse.json").read_text())
     assert data["status"] == "not_certified" and "intervals" in data["message"]
-    assert data["error_estimate"] is None
+    assert data["error_estimate"]["position"] > 1e-10  # estimated on the one mesh, far above tol
     assert "NOT_CERTIFIED" in capsys.readouterr().out
 
 
@@ -707,7 +707,7 @@ def test_summary_says_why_there_is_no_estimate_and_what_is_gated(tmp_problem, tm
     assert "error estimate" in out and "solver.refine = false" not in out
     assert main(["solve", str(path), "-o", str(tmp_path / "b"), "--no-plot", "--no-refine"]) == 1
     out = capsys.readouterr().out
-    assert "none (solver.refine = false)" in out
+    assert "none (solver.refine = false: the one solve, or its check solve, did not converge" in out
     assert main(["solve", str(PROBLEMS / "rod3d_free_tangent.toml"), "-o", str(tmp_path / "c"), "--no-plot"]) == 0
     lines = {line.split()[0]: line for line in capsys.readouterr().out.splitlines() if line.startswith("  ")}
     assert "reintegration" in lines["residuals"] and "gated" in lines["residuals"]
