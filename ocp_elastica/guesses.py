@@ -340,6 +340,11 @@ def _spatial_closed_shape(problem: Problem, s: np.ndarray) -> SpatialGuess:
         d = np.gradient(curve, arc, axis=0)
         tangent = np.column_stack([np.interp(sigma * arc[-1], arc, d[:, i]) for i in range(3)])
         tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+        if ini["perturbation"]:  # tilted toward e₃ by ψ(s) = perturbation·sin(2π(p + q)s/L)
+            up = np.eye(3)[2] - tangent[:, 2:3] * tangent
+            up /= np.maximum(np.linalg.norm(up, axis=1, keepdims=True), 1e-300)
+            psi = ini["perturbation"] * np.sin(2 * np.pi * (p + q) * sigma)[:, None]
+            tangent = np.cos(psi) * tangent + np.sin(psi) * up
         tangent = tangent @ _rotation_to(tangent[0], e1).T
     else:
         if shape == "circle":

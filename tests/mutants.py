@@ -604,6 +604,9 @@ MUTANTS = [
     m("axis-gauge-needs-the-guess-force", "a re-solve whose new guess has no force off the aligned ends' axis gets no "
       "gauge normal (the continuation's halved-mesh solver raised)", "curves/spatial.py",
       "normal = perpendicular_pair(axis)[0]", "normal = None", "tests/test_aligned_gauge.py"),
+    m("torus-knot-perturbation-ignored", "the torus_knot guess validates its perturbation and ignores it",
+      "guesses.py", '        if ini["perturbation"]:  # tilted toward', '        if False:  # tilted toward',
+      "tests/test_guesses.py::test_torus_knot_guess_takes_its_perturbation"),
     m("unrefined-not-estimated", "refine = false answers solved on the certificate alone (its closure does not bound "
       "the constants)", "refinement.py", "        return _unrefined(problem, mon, step, solver, sol, t0, energy_scale)",
       "        return _finish(sol, solver, None, [_level(solver, sol, None)], [sol], t0, None)",

@@ -186,3 +186,17 @@ def test_resolve_with_another_turning_matches_a_fresh_build():
     assert again.status == fresh.status == "solved"
     assert _turning(again) == pytest.approx(2 / 3, abs=1e-9)
     assert again.energy == pytest.approx(fresh.energy, rel=1e-9)
+
+
+def test_torus_knot_guess_takes_its_perturbation():
+    # `perturbation` of the torus_knot guess was validated and then ignored; it tilts the tangent toward e₃ by
+    # ψ(s) = perturbation·sin(2π(p + q)s/L), so the knot's unit tangent turns by exactly |ψ| (the tilt is ⊥ T)
+    knot = problem("holonomy_torus_knot")
+    assert knot.initial["shape"] == "torus_knot"
+    flat = spatial_guess(knot.replace(initial__perturbation=0.0), make_profile(knot.stiffness, False))
+    tilted = spatial_guess(knot.replace(initial__perturbation=0.3), make_profile(knot.stiffness, False))
+    assert np.abs(np.linalg.norm(tilted.tangent, axis=1) - 1).max() < 1e-12
+    sigma = np.linspace(0.0, 1.0, len(flat.tangent))
+    psi = 0.3 * np.abs(np.sin(2 * np.pi * (knot.initial["p"] + knot.initial["q"]) * sigma))
+    turned = np.arccos(np.clip(np.sum(flat.tangent * tilted.tangent, axis=1), -1, 1))
+    assert np.abs(turned - psi).max() < 1e-9 and psi.max() > 0.29
