@@ -988,5 +988,7 @@ def command(args: argparse.Namespace) -> int:
             client.close()
     status = "SOLVED" if result.ok else "FAILED"
     print(f"{status}: {result.solved}/{result.total} points solved, {result.failed} failed "
-          f"({result.computed} computed now); wrote {', '.join(str(p) for p in result.files)}")
+          f"({result.computed} computed now); wrote {result.directory / 'sweep.json'}, "
+          f"{result.directory / 'points'}/ ({result.solved + result.failed} point files), "
+          f"{', '.join(str(p) for p in result.files)}")
     return 0 if result.ok else 1

@@ -285,6 +285,8 @@ def test_cli_sweep_progress_outputs_and_exit_codes(tmp_path):
     assert r.returncode == 1, r.stderr  # amplitude 1.5 is invalid
     assert "points/s" in r.stderr and "3/3 points" in r.stderr and "Traceback" not in r.stderr
     assert r.stdout.startswith("FAILED: 2/3 points solved, 1 failed")
+    for written in (out / "sweep.json", f"{out / 'points'}/ (3 point files)", out / "sweep.csv", out / "sweep.png"):
+        assert str(written) in r.stdout  # the final line names everything the sweep wrote
     assert {f.name for f in out.iterdir()} == {"points", "sweep.csv", "sweep.npz", "sweep.json", "sweep.png"}
     assert len(point_files(out)) == 3
     quiet = cli(str(PLANAR), "--vary", "stiffness.amplitude=0.3:1.5:3", "-o", str(out), "-q")
