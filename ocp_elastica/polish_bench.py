@@ -326,21 +326,21 @@ def resolves(repeats: int = 5) -> str:
 
 
 def single_solve(repeats: int = 5) -> str:
-    """Markdown: the whole ``oe.solve`` call with its error estimate (``solver.refine`` true: the solve on the
-    file's mesh and the check solve on the halved mesh) against the single-solve path (``solver.refine`` false:
-    one build, one solve, the certificate), medians in one process, with the single solve's phases (build, solve,
-    the rest: fields, reconstruction, certificate, assembly)."""
+    """Markdown: the whole ``oe.solve`` call with its error estimate (the refinement: the solve on the file's
+    mesh, estimated there) against the single-solve path (``Solver(problem).solve()``: one build, one solve, the
+    certificate, no estimate), medians in one process, with the single solve's phases (build, solve, the rest:
+    fields, reconstruction, certificate, assembly)."""
     lines = ["| problem | whole call s | single solve s | whole ÷ single | single: build s | solve s | rest s |",
              "| --- | --- | --- | --- | --- | --- | --- |"]
     for name in ("paper_3d_right_stationary", "paper_planar_3fold_k1"):
         problem = load_problem(PROBLEMS / f"{name}.toml")
-        single = problem.replace(solver__refine=False)
         whole, _ = _median(lambda: solve(problem), repeats)
         phases = []
 
         def once():
-            sol = solve(single)
-            phases.append((sol.solver["build_seconds"], sol.solver["solve_seconds"], sol.solver["total_seconds"]))
+            t0 = time.perf_counter()
+            sol = Solver(problem).solve()
+            phases.append((sol.solver["build_seconds"], sol.solver["solve_seconds"], time.perf_counter() - t0))
 
         one, _ = _median(once, repeats)
         build, run_, total = (statistics.median(p[i] for p in phases) for i in range(3))
