@@ -11,7 +11,7 @@ import numpy as np
 
 from . import equations as eq
 from .curves.frames import parallel_frame, perpendicular  # noqa: F401  (parallel_frame: re-exported)
-from .integrate import GUESS_TOL, integrate
+from .integrate import GUESS_STEPS, GUESS_TOL, integrate
 from .problem import Problem
 from .solution import read_guess_file
 from .stiffness import Profile
@@ -61,7 +61,8 @@ def planar_guess(problem: Problem, profile: Profile) -> Guess:
     if shape == "shooting":
         constants = np.array([ini["a"][0], ini["a"][1], ini["c"]])
         x0 = np.array([math.atan2(ini["tangent"][1], ini["tangent"][0]), *ini["position"]])
-        states = integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, s, GUESS_TOL, GUESS_TOL)
+        states = integrate(eq.planar_el_rhs_packed, 3, profile, constants, x0, s, GUESS_TOL, GUESS_TOL,
+                           GUESS_STEPS)
         rho, _ = profile.evaluate(s)
         n = len(s)
         kappa = eq.pointwise(eq.planar_moment, states[:, 1:3], np.broadcast_to(constants[0:2], (n, 2)),
@@ -297,7 +298,8 @@ def _spatial_shooting(problem: Problem, profile: Profile, s: np.ndarray) -> Spat
     if problem.closed and abs(np.dot(t0, e1)) > 1 - 1e-12:
         u0 = e2
     x0 = np.concatenate([ini["position"], t0, u0])
-    states = integrate(eq.spatial_el_rhs_packed, 9, profile, np.concatenate([a, b]), x0, s, GUESS_TOL, GUESS_TOL)
+    states = integrate(eq.spatial_el_rhs_packed, 9, profile, np.concatenate([a, b]), x0, s, GUESS_TOL, GUESS_TOL,
+                       GUESS_STEPS)
     rho, _ = profile.evaluate(s)
     n = len(s)
     omega = eq.pointwise(eq.spatial_omega, states[:, 0:3], states[:, 3:6], np.broadcast_to(a, (n, 3)),

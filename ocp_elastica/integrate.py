@@ -21,6 +21,9 @@ from .stiffness import Profile
 RTOL = 1e-14
 ATOL = 1e-14
 GUESS_TOL = 1e-13  # rtol = atol of the shooting guesses: a starting point needs no more
+GUESS_STEPS = 500  # cvodes steps at most between two of a shooting guess's 2001 samples: one that needs more winds
+# too fast for any mesh to follow, and absurd constants (a = 1e6) otherwise cost minutes before the input error
+MAX_STEPS = 200000  # cvodes steps at most between two output points of the certificate
 # the certificate's rtol = atol for a solve at tol: CERTIFICATE_FACTOR·tol within CERTIFICATE_RANGE, so that its own
 # error (its figures against those of an RTOL run) stays ≤ 1e-2·tol (tests/test_certificate_tolerance.py)
 CERTIFICATE_FACTOR = 3e-6
@@ -46,31 +49,35 @@ INTEGRATOR = integrator_text(RTOL)
 
 
 def integrate(rhs: Callable, nx: int, profile: Profile, constants: np.ndarray, x0: np.ndarray,
-              grid: np.ndarray, rtol: float = RTOL, atol: float = ATOL) -> np.ndarray:
+              grid: np.ndarray, rtol: float = RTOL, atol: float = ATOL, max_steps: int = MAX_STEPS) -> np.ndarray:
     """Integrate ``x' = rhs(x, ϱ(s), constants)`` from ``x0`` at s = grid[0]; returns the states at
     ``grid`` as an array of shape (len(grid), nx). Raises ``RuntimeError`` (with a short reason) if cvodes
-    fails, e.g. for the huge constants of a solve that did not converge. The integrator is built once per
+    fails, e.g. for the huge constants of a solve that did not converge, or needs more than ``max_steps`` steps
+    between two points of ``grid`` (``CV_TOO_MUCH_WORK``). The integrator is built once per
     right-hand side, profile kind and grid (the constants and an analytic profile's parameters are its
     parameters; a table's spline is part of it); an analytic profile's grid c·g₀ reuses the one of g₀
     (:func:`_shared_integrator`)."""
     grid = np.asarray(grid, dtype=float)
     if profile.kind == "table":
-        F, q = Buffered(_integrator(rhs, nx, len(constants), profile, tuple(grid), rtol, atol)), []
+        F, q = Buffered(_integrator(rhs, nx, len(constants), profile, tuple(grid), rtol, atol,
+                                    max_steps=max_steps)), []
     else:
-        F, scale = _shared_integrator(rhs, nx, len(constants), profile.kind, len(profile.params), grid, rtol, atol)
+        F, scale = _shared_integrator(rhs, nx, len(constants), profile.kind, len(profile.params), grid, rtol, atol,
+                                      max_steps)
         q = [*profile.params, scale]
     if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(constants))):
         raise RuntimeError("non-finite initial state or constants")
     try:  # through the buffer interface: the inputs (x0, z0, p, …) and xf (nx × len(grid) − 1) without DM
         xf = F(x0, (), [*np.asarray(constants, dtype=float), *q])[0].reshape(len(grid) - 1, nx)
     except RuntimeError as exc:
-        reason = "CV_TOO_MUCH_WORK" if "TOO_MUCH_WORK" in str(exc) else str(exc).splitlines()[-1]
+        reason = (f"CV_TOO_MUCH_WORK: more than {max_steps} steps between two of its {len(grid)} points"
+                  if "TOO_MUCH_WORK" in str(exc) else str(exc).splitlines()[-1])
         raise RuntimeError(f"cvodes failed ({reason})") from None
     return np.vstack([np.asarray(x0, dtype=float)[None, :], xf])
 
 
 def _integrator(rhs: Callable, nx: int, nk: int, profile: Profile, grid: tuple, rtol: float, atol: float,
-                n_params: int = 0, scaled: bool = False) -> ca.Function:
+                n_params: int = 0, scaled: bool = False, max_steps: int = MAX_STEPS) -> ca.Function:
     """cvodes on ``grid`` for x' = rhs(x, ϱ(s), k), parameters (k, q): ϱ from ``profile`` with its own values
     (``n_params`` 0) or with the ``n_params`` parameters q. ``scaled``: one more parameter c, the ODE in t = s/c,
     dx/dt = c·rhs(x, ϱ(ct), k), so that the outputs at ``grid`` are the states at c·``grid`` (c = 1: the unscaled
@@ -83,7 +90,7 @@ def _integrator(rhs: Callable, nx: int, nk: int, profile: Profile, grid: tuple, 
     ode = rhs(x, rho, k)
     dae = {"t": s, "x": x, "p": ca.vertcat(k, q, c), "ode": c * ode if scaled else ode}
     # Adams (orders up to 12), not BDF (orders ≤ 5, meant for stiff problems; these are not): README, Certificate
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200000, "linear_multistep_method": "adams"}
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": max_steps, "linear_multistep_method": "adams"}
     return ca.integrator("reintegration", "cvodes", dae, grid[0], list(grid[1:]), opts)
 
 
@@ -114,13 +121,13 @@ def rescaling(allowed: bool = True) -> Iterator[None]:
 
 
 def _shared_integrator(rhs: Callable, nx: int, nk: int, kind: str, n_params: int, grid: np.ndarray, rtol: float,
-                       atol: float) -> tuple[Buffered, float]:
+                       atol: float, max_steps: int = MAX_STEPS) -> tuple[Buffered, float]:
     """(:func:`_integrator` of an analytic profile ``kind`` as :class:`~ocp_elastica.equations.Buffered`, its
     parameters an input, time-scaled; the scale c) for
     ``grid``: the one built for the same grid g₀ (c = 1), or, within :func:`rescaling`, for a grid g₀ with
     ``grid`` = c·g₀ (to 8 ulp; |c − 1| ≤ :data:`SCALE_REACH`), else a new one (c = 1). One per thread: a cvodes
     Function called from two threads at once crashes the process (its memory is shared)."""
-    key = (rhs, nx, nk, kind, n_params, len(grid), rtol, atol, threading.get_ident())
+    key = (rhs, nx, nk, kind, n_params, len(grid), rtol, atol, max_steps, threading.get_ident())
     size = float(np.max(np.abs(grid)))
     scaled = getattr(_scope, "rescaling", False)
     with _shared_lock:
@@ -137,7 +144,7 @@ def _shared_integrator(rhs: Callable, nx: int, nk: int, kind: str, n_params: int
                 _shared.insert(0, _shared.pop(i))
                 return F, float(c)
     F = Buffered(_integrator(rhs, nx, nk, Profile(kind, (0.0,) * n_params), tuple(grid), rtol, atol, n_params,
-                             scaled=True))
+                             scaled=True, max_steps=max_steps))
     with _shared_lock:
         _shared.insert(0, (key, grid.copy(), F))
         del _shared[SHARED:]

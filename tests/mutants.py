@@ -512,7 +512,7 @@ MUTANTS = [
     m("solver-cache-shared-by-threads", "threads get the same Ipopt Function from the in-memory solver cache",
       "cache.py", "slot = (threading.get_ident(), key)", "slot = (0, key)", THREADS),
     m("integrator-shared-by-threads", "threads call the same cvodes integrator", "integrate.py",
-      "len(grid), rtol, atol, threading.get_ident())", "len(grid), rtol, atol, 0)", THREADS),
+      "rtol, atol, max_steps, threading.get_ident())", "rtol, atol, max_steps, 0)", THREADS),
     # ------------------------------------------------------------------ the transcriptions remembered per structure
     m("transcription-key-without-mesh", "a remembered transcription reused on another mesh of the same structure",
       "transcription.py", "(kit.key, mesh.tobytes())", "(kit.key,)", BUILD_CACHE),
@@ -607,6 +607,11 @@ MUTANTS = [
     m("torus-knot-perturbation-ignored", "the torus_knot guess validates its perturbation and ignores it",
       "guesses.py", '        if ini["perturbation"]:  # tilted toward', '        if False:  # tilted toward',
       "tests/test_guesses.py::test_torus_knot_guess_takes_its_perturbation"),
+    m("guess-steps-unbounded", "a shooting guess that winds too fast integrated with the certificate's step budget "
+      "(seconds to minutes before Ipopt fails on it)", "guesses.py",
+      "from .integrate import GUESS_STEPS, GUESS_TOL, integrate",
+      "from .integrate import MAX_STEPS as GUESS_STEPS, GUESS_TOL, integrate",
+      "tests/test_cli.py::test_a_shooting_guess_that_winds_too_fast_is_refused_at_once"),
     m("unrefined-not-estimated", "refine = false answers solved on the certificate alone (its closure does not bound "
       "the constants)", "refinement.py", "        return _unrefined(problem, mon, step, solver, sol, t0, energy_scale)",
       "        return _finish(sol, solver, None, [_level(solver, sol, None)], [sol], t0, None)",

@@ -242,6 +242,17 @@ def test_unintegrable_shooting_guess_is_an_input_error(tmp_problem, tmp_path, ca
     assert not (tmp_path / "o").exists()
 
 
+def test_a_shooting_guess_that_winds_too_fast_is_refused_at_once(tmp_problem, tmp_path, capsys):
+    # c = 1e4 turns the tangent 1e4 rad per unit length (≈ 1.9e5 turns over L = 6π): no mesh can follow it, and
+    # cvodes took 5.5 s to integrate it (a = c = 1e6: minutes) before Ipopt failed on it; the guess's cvodes
+    # now stops at integrate.GUESS_STEPS steps between two samples
+    path = tmp_problem(VALID + '[initial]\nshape = "shooting"\na = [0.0, 0.0]\nc = 1e4\n', "wound.toml")
+    assert main(["solve", str(path), "-o", str(tmp_path / "o"), "-q"]) == 2
+    err = capsys.readouterr().err
+    assert "initial" in err and "CV_TOO_MUCH_WORK: more than 500 steps between two of its 2001 points" in err
+    assert not (tmp_path / "o").exists()
+
+
 SPATIAL = """
 [curve]
 dimension = 3
