@@ -391,8 +391,11 @@ def _no_estimate(sol) -> str:
     solver = sol.problem["solver"]
     if solver["tol"] < CERTIFIABLE_TOL:
         return f"tol below the certifiable {CERTIFIABLE_TOL:g}"
+    tried = (sol.mesh or {}).get("history") or []
+    if tried and all(level["status"] == "not_converged" for level in tried):
+        return f"no solve converged ({len(tried)} tried); see the message"
     if not solver["refine"]:
-        return "solver.refine = false: the one solve, or its check solve, did not converge; see the message"
+        return "solver.refine = false: its check solve on the halved mesh did not converge; see the message"
     return "the refinement stopped before a converged check solve; see the message"
 
 

@@ -612,6 +612,9 @@ MUTANTS = [
       "from .integrate import GUESS_STEPS, GUESS_TOL, integrate",
       "from .integrate import MAX_STEPS as GUESS_STEPS, GUESS_TOL, integrate",
       "tests/test_cli.py::test_a_shooting_guess_that_winds_too_fast_is_refused_at_once"),
+    m("no-estimate-reason-blames-the-check", "a run on which no solve converged says its refinement stopped before a "
+      "converged check solve", "cli.py", "    if tried and all(level", "    if False and all(level",
+      "tests/test_cli.py::test_summary_says_why_there_is_no_estimate_and_what_is_gated"),
     m("unrefined-not-estimated", "refine = false answers solved on the certificate alone (its closure does not bound "
       "the constants)", "refinement.py", "        return _unrefined(problem, mon, step, solver, sol, t0, energy_scale)",
       "        return _finish(sol, solver, None, [_level(solver, sol, None)], [sol], t0, None)",

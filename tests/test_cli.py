@@ -715,10 +715,10 @@ def test_summary_says_why_there_is_no_estimate_and_what_is_gated(tmp_problem, tm
     path = tmp_problem(VALID + "[solver]\nmax_iter = 1\n", "m.toml")
     assert main(["solve", str(path), "-o", str(tmp_path / "a"), "--no-plot"]) == 1
     out = capsys.readouterr().out
-    assert "error estimate" in out and "solver.refine = false" not in out
+    assert "error estimate   none (no solve converged (3 tried); see the message)" in out  # two halvings
     assert main(["solve", str(path), "-o", str(tmp_path / "b"), "--no-plot", "--no-refine"]) == 1
     out = capsys.readouterr().out
-    assert "none (solver.refine = false: the one solve, or its check solve, did not converge" in out
+    assert "error estimate   none (no solve converged (1 tried); see the message)" in out
     assert main(["solve", str(PROBLEMS / "rod3d_free_tangent.toml"), "-o", str(tmp_path / "c"), "--no-plot"]) == 0
     lines = {line.split()[0]: line for line in capsys.readouterr().out.splitlines() if line.startswith("  ")}
     assert "reintegration" in lines["residuals"] and "gated" in lines["residuals"]
