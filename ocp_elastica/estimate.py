@@ -24,6 +24,14 @@ the corrected curve (its density a state of the flows that check the correction,
 The correction is trusted when it removes the residual
 (‖F(x + δ)‖ ≤ ‖F(x)‖/4, or at rounding level): else :func:`estimate` returns None and the caller falls back to
 a second solve.
+
+The least-squares solve drops the directions of the condensed system whose singular values lie below
+:data:`SYMMETRY` of the largest (an exact discrete symmetry, at rounding level); where the problem's solutions
+form a family (:func:`ocp_elastica.refinement.in_family`) also those below :data:`RCOND` (the family's
+directions, which the discretisation lifts to ~1e-11). Elsewhere a direction between the two is a near-family
+(e.g. a closed curve of nearly constant ϱ, whose start point nearly slides along it): it is kept, so the
+estimate carries the error along it — the solve fixes a member only to about its residual over that singular
+value — and :func:`weak_direction` names it for the refinement's failure message.
 """
 
 from __future__ import annotations
@@ -35,6 +43,7 @@ import numpy as np
 
 from . import equations as eq
 from .curves.modes import STATIONARY
+from .models import in_family
 from .reconstruction import DENSE_STEPS, interval_flows
 from .transcription import remembered_end_rows
 
@@ -42,6 +51,7 @@ CONTRACTION = 0.25  # ‖F(x + δ)‖ / ‖F(x)‖ above which the linearisation
 ROUNDING = 1e-12  # a residual (scaled units) at this level is rounding, whatever the ratio
 PIECES = (1, 2, 4)  # order-8 steps per interval of the flows tried, in units of d + 1 (the fields' chained steps)
 RCOND = 1e-9  # singular values of the condensed system below this fraction of the largest: a family's directions
+SYMMETRY = 1e-13  # … below this fraction: an exact discrete symmetry (rounding), dropped for every problem
 NEWTON = 4  # Newton steps at most (a coarse mesh's error is beyond the linear regime)
 SETTLED = 1e-4  # Newton steps stop once the residual is this fraction of the first
 GAUGE_COMPONENT = {"a2": 1, "b2": 4}  # the packed constant that a closed stationary solve's rotation gauge fixes
@@ -147,11 +157,11 @@ def _linearised(solver, rows: EndRows, pieces: int, flow: np.ndarray | None = No
     return x - x0, k - k0, pieces, energy
 
 
-def _newton_step(solver, rows: EndRows, x: np.ndarray, k: np.ndarray, pieces: int,
-                 flow: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
-    """The minimum-norm Gauss–Newton step −J⁺F of the multiple-shooting system at the mesh-point states ``x``
-    (nx × (N + 1)) and constants ``k``: (δx, δk, ‖F‖∞); ``flow``: the flows from ``x`` in ``pieces`` steps, if
-    known."""
+def _condensed(solver, rows: EndRows, x: np.ndarray, k: np.ndarray, pieces: int, flow: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """The multiple-shooting system at the mesh-point states ``x`` (nx × (N + 1)) and constants ``k``, condensed
+    to the start state and the constants: (the matrix, the right-hand side, M with δx_i = M_i (δx_0, δk, 1),
+    ‖F‖∞); ``flow``: the flows from ``x`` in ``pieces`` steps, if known."""
     nx, nk, N = x.shape[0], len(k), x.shape[1] - 1
     if flow is None:
         flow = interval_flows(solver.mesh, x[:, :-1], solver.geometry.el_rhs, k, *solver.stiffness_data, pieces,
@@ -174,9 +184,39 @@ def _newton_step(solver, rows: EndRows, x: np.ndarray, k: np.ndarray, pieces: in
         row = np.zeros((1, nx + nk))
         row[0, nx + GAUGE_COMPONENT[gauge]] = 1.0
         system, rhs = np.vstack([system, row]), np.append(rhs, 0.0)
-    z = np.linalg.lstsq(system, rhs, rcond=RCOND)[0]
     residual = float(max(np.max(np.abs(jumps)), np.max(np.abs(g), initial=0.0)))
-    return (M @ np.append(z, 1.0)).T, z[nx:], residual
+    return system, rhs, M, residual
+
+
+def _cut(solver) -> float:
+    """The singular values of the condensed system below this fraction of the largest are dropped: :data:`RCOND`
+    where the problem's solutions form a family (:func:`~ocp_elastica.models.in_family`), else :data:`SYMMETRY`."""
+    return RCOND if in_family(solver.problem.to_dict()) else SYMMETRY
+
+
+def _newton_step(solver, rows: EndRows, x: np.ndarray, k: np.ndarray, pieces: int,
+                 flow: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
+    """The minimum-norm Gauss–Newton step −J⁺F of the multiple-shooting system at the mesh-point states ``x``
+    (nx × (N + 1)) and constants ``k``, the singular values below :func:`_cut` dropped: (δx, δk, ‖F‖∞);
+    ``flow``: the flows from ``x`` in ``pieces`` steps, if known."""
+    system, rhs, M, residual = _condensed(solver, rows, x, k, pieces, flow)
+    z = np.linalg.lstsq(system, rhs, rcond=_cut(solver))[0]
+    return (M @ np.append(z, 1.0)).T, z[x.shape[0]:], residual
+
+
+def weak_direction(solver) -> float | None:
+    """The smallest singular value of the condensed multiple-shooting system at a solved ``solver``'s point,
+    relative to the largest, when it lies in [:data:`SYMMETRY`, :data:`RCOND`) and the problem is not in a
+    family (a near-family, which the estimate keeps); else None."""
+    if _cut(solver) == RCOND:
+        return None
+    raw = solver.trajectory
+    x = np.concatenate([raw.interval_starts(), raw.xe[:, None]], axis=1)
+    system = _condensed(solver, _end_rows(solver, raw), x, np.asarray(solver.scaled_constants, dtype=float),
+                        len(solver.grid.certificate_fractions()))[0]
+    s = np.linalg.svd(system, compute_uv=False)
+    weak = s[(s >= SYMMETRY * s[0]) & (s < RCOND * s[0])] / s[0]
+    return float(np.min(weak)) if weak.size else None
 
 
 def _sides_stiffness(solver) -> np.ndarray:

@@ -25,12 +25,12 @@ import numpy as np
 from . import descent, progress
 from .interrupt import checkpoint
 from .mesh import MAX_SPLIT, SAFETY, halved, refined  # noqa: F401  (re-exported)
-from .models import aligned_axis
+from .models import in_family  # noqa: F401  (re-exported)
 from .problem import CERTIFIABLE_TOL, Problem
 from .certificate import Certificate
 from .solution import Solution
 from .solve import Solver
-from .estimate import estimate as single_mesh
+from .estimate import estimate as single_mesh, weak_direction
 from .status import TIME_LIMIT, Status, conclude, gated, gated_keys, worst_estimate
 
 STALLS = 2  # refinements in a row that do not halve the worst gated estimate: it sits at its rounding floor
@@ -79,16 +79,6 @@ def difference(coarse: Solution, fine: Solution, energy_scale: float, coarse_cer
             estimate[key] = float(gap * units[key] / rho_ref)
     estimate["energy"] = float(de)
     return estimate
-
-
-def in_family(problem: dict) -> bool:
-    """Whether the solutions of the (validated, as a dict) problem form a continuous family that the solve does
-    not fix: a closed curve of constant stiffness (its start point slides along the curve, and the constants
-    turn with it in the gauge γ(0) = 0, T(0) = e₁), or an open one whose clamped ends lie on one axis with both
-    tangents along it (the curve turns about that axis)."""
-    if problem["curve"]["closed"]:
-        return problem["stiffness"]["profile"] == "constant"
-    return aligned_axis(problem["ends"], same_direction=False) is not None
 
 
 def _level(solver: Solver, sol: Solution, estimate: dict | None) -> dict:
@@ -169,14 +159,15 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
                            f"the error estimate is not finite ({worst}): no refinement can be sized from it")
         stalls, last = (stalls + 1 if worst > 0.5 * last else 0), worst
         if stalls >= STALLS:
-            return _finish(sol, solver, estimate, history, spent, t0, _stalled(estimate, keys, tol, history))
+            return _finish(sol, solver, estimate, history, spent, t0,
+                           _stalled(estimate, keys, tol, history) + _near_family(solver))
         mesh = refined(solver.mesh, solver.interval_errors(), max(worst, tol), tol, order)
         if len(mesh) - 1 > cap:
             history.append({"intervals": len(mesh) - 1, "status": "not attempted", "estimate": None})
             return _finish(sol, solver, estimate, history, spent, t0,
                            f"the error estimate {worst:.2g} is above tol = {tol:g} and the next mesh needs "
                            f"{len(mesh) - 1} intervals > solver.max_intervals = {cap}: raise max_intervals or "
-                           f"the degree, or loosen tol")
+                           f"the degree, or loosen tol" + _near_family(solver))
         if mon.expired():
             return _finish(sol, solver, estimate, history, spent, t0, _time_limit(estimate, mon))
         if check is not None and len(mesh) == len(check.mesh) and np.allclose(mesh, check.mesh, rtol=0, atol=1e-15):
@@ -233,6 +224,18 @@ def _stalled(estimate: dict, keys: tuple[str, ...], tol: float, history: list[di
     return (f"the error estimate of {field} stopped decreasing under refinement ({levels} intervals): it is at "
             f"that field's rounding floor, so tol = {tol:g} cannot be certified on any mesh; loosen tol to "
             f"{2 * estimate[field]:.1g} or more")
+
+
+def _near_family(solver: Solver) -> str:
+    """The failure messages' note on a near-family (:func:`ocp_elastica.estimate.weak_direction`): why the
+    estimate may not come down with the mesh; "" where the solve's linearised system has no such direction."""
+    weak = weak_direction(solver)
+    if weak is None:
+        return ""
+    return (f". The solutions nearly form a family here (e.g. a closed curve of nearly constant stiffness, whose "
+            f"start point nearly slides along it): the linearised system's weakest direction has singular value "
+            f"{weak:.1e} of the largest, so the solve fixes the member, and with it the constants, only to about "
+            f"its residual over {weak:.1e}; the estimate carries that error")
 
 
 def _time_limit(estimate: dict | None, mon: progress.Monitor) -> str:
