@@ -607,6 +607,10 @@ MUTANTS = [
     m("estimate-overflow-trusted", "an estimate whose corrected flows overflow goes on to the next Newton step",
       "estimate.py", "        if not np.isfinite(after):", "        if False:",
       "tests/test_honesty_scan.py::test_an_estimate_whose_correction_overflows_is_not_trusted"),
+    m("near-family-dropped", "the estimate drops a near-family's direction (singular value in [1e-13, 1e-9) of the "
+      "condensed system, a problem not in a family) as a family's: the reproducer solved with a's estimate 5e-12",
+      "estimate.py", "return RCOND if in_family(solver.problem.to_dict()) else SYMMETRY", "return RCOND",
+      "tests/test_near_family.py"),
 ]
 
 
