@@ -27,8 +27,8 @@ a second solve.
 
 The least-squares solve drops the directions of the condensed system whose singular values lie below
 :data:`SYMMETRY` of the largest (an exact discrete symmetry, at rounding level); where the problem's solutions
-form a family (:func:`ocp_elastica.refinement.in_family`) also those below :data:`RCOND` (the family's
-directions, which the discretisation lifts to ~1e-11). Elsewhere a direction between the two is a near-family
+form a family (:func:`ocp_elastica.models.in_family`) also those below :data:`RCOND` (the family's
+directions, which the discretisation lifts to 1e-12–1e-11). Elsewhere a direction between the two is a near-family
 (e.g. a closed curve of nearly constant ϱ, whose start point nearly slides along it): it is kept, so the
 estimate carries the error along it — the solve fixes a member only to about its residual over that singular
 value — and :func:`weak_direction` names it for the refinement's failure message.
