@@ -55,8 +55,8 @@ def test_families_and_regular_problems_have_no_weak_direction():
 
 @pytest.mark.benchmark
 def test_the_near_family_reproducer_is_not_solved():
-    # the whole refinement (about a minute: 128 → 410 → 1245 intervals, the estimate of a at its rounding floor
-    # 7.6e-8, 7.4e-8, 1.5e-7): not_converged, and the message says why
+    # the whole refinement (15 s here with the build cache warm: 128 → 410 → 1245 intervals, the estimate of a at
+    # its rounding floor, 7.6e-8, 7.4e-8, 1.5e-7): not_converged, and the message says why
     sol = oe.solve(oe.load_problem(REPRODUCER))
     print(sol.message)
     assert sol.status == "not_converged"
