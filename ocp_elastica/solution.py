@@ -19,6 +19,20 @@ from .outputs import Staged
 from .status import Status
 
 STATUSES = tuple(s.value for s in Status)  # the JSON strings of ocp_elastica.status.Status
+EVALUATE_SLACK = 1e-9  # Solution.evaluate accepts s in [−slack·L, (1 + slack)·L]: rounding of s = σL, not more
+
+
+def _check_arc_lengths(s, length: float) -> None:
+    """Raise ``ValueError`` unless every arc length in ``s`` (an array, length units) is finite and within
+    [0, ``length``] up to :data:`EVALUATE_SLACK`·``length``, naming the first offending value."""
+    import numpy as np
+
+    slack = EVALUATE_SLACK * length
+    bad = ~np.isfinite(s) | (s < -slack) | (s > length + slack)
+    if np.any(bad):
+        value = float(s[np.argmax(bad)])
+        raise ValueError(f"Solution.evaluate: s = {value!r} is outside the curve's arc lengths [0, L] = "
+                         f"[0, {length!r}]")
 
 
 def write_atomic(path: str | Path, data: str | bytes) -> Path:
@@ -113,7 +127,9 @@ class Solution:
         collocation polynomials instead. Returns ``{"s", "position" (n × dim), "tangent" (n × dim),
         "curvature"}`` with the curvature the signed κ (n) in 2-D and the curvature vector T' (n × 3) in 3-D. A
         solution loaded from its JSON evaluates identically. Raises ``ValueError`` without a collocation
-        record (files of earlier versions) or with a null in it (a failed solve)."""
+        record (files of earlier versions) or with a null in it (a failed solve), and for an ``s`` that is not
+        finite or lies outside [0, L] by more than :data:`EVALUATE_SLACK`·L (the polynomials extrapolated there
+        are no part of the curve)."""
         import numpy as np
 
         from .collocation import scheme
@@ -131,6 +147,7 @@ class Solution:
         empty = np.zeros((0, 0))
         trajectory = Trajectory(mesh, nodes, np.asarray(c["end"], dtype=float), empty, empty, empty)
         s = np.atleast_1d(np.asarray(s, dtype=float))
+        _check_arc_lengths(s, self.length)
         geometry = geometry_for(self.dimension)
         if c.get("constants") is None:
             values, slopes = trajectory.states(s / self.length)

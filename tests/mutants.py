@@ -617,6 +617,9 @@ MUTANTS = [
     m("estimate-overflow-trusted", "an estimate whose corrected flows overflow goes on to the next Newton step",
       "estimate.py", "        if not np.isfinite(after):", "        if False:",
       "tests/test_honesty_scan.py::test_an_estimate_whose_correction_overflows_is_not_trusted"),
+    m("evaluate-off-the-curve", "Solution.evaluate extrapolates the polynomials past [0, L] (s = -1 gave positions "
+      "of 680·L) instead of refusing", "solution.py", "        _check_arc_lengths(s, self.length)\n", "",
+      "tests/test_evaluate.py::test_an_arc_length_off_the_curve_is_refused"),
 ]
 
 

@@ -66,6 +66,17 @@ def test_a_file_without_the_record_says_so(circle):
         oe.Solution.from_dict(data).evaluate([0.0])
 
 
+def test_an_arc_length_off_the_curve_is_refused(circle):
+    # the polynomials extrapolated past the ends are no part of the curve (s = -1 on figure-eight-sized curves gave
+    # positions of 680·L, silently); the rounding of σ·L is accepted
+    L = circle.length
+    for bad in (-0.01 * L, 1.01 * L, math.nan, math.inf):
+        with pytest.raises(ValueError, match=r"outside the curve's arc lengths \[0, L\]"):
+            circle.evaluate([0.5 * L, bad])
+    ends = circle.evaluate([-1e-12 * L, L * (1 + 1e-12)])
+    assert np.allclose(ends["position"], [circle.position[0], circle.position[-1]], rtol=0, atol=1e-10 * L)
+
+
 def test_conventions_follow_the_dimension(circle, space):
     assert "planar" in circle.conventions and "JT" in circle.conventions
     assert "condition 4" in space.conventions and "planar" not in space.conventions
