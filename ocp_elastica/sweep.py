@@ -182,7 +182,9 @@ def check_table(table: Any, data: dict) -> dict:
         raise SweepError("", "expected a table with vary = [...] and combine")
     for key in table:
         if key not in ("vary", "combine"):
-            raise SweepError(key, "unknown key; allowed: vary, combine")
+            close = difflib.get_close_matches(str(key)[:100], ("vary", "combine"), n=1, cutoff=0.6)
+            raise SweepError(key, f"unknown key; did you mean '{close[0]}'?" if close else
+                             "unknown key; allowed: vary, combine")
     raw = table.get("vary")
     if not isinstance(raw, list) or not raw or not all(isinstance(v, str) for v in raw):
         raise SweepError("vary", 'expected a non-empty list of "NAME=START:STOP:COUNT" strings')

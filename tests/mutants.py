@@ -620,6 +620,10 @@ MUTANTS = [
     m("evaluate-off-the-curve", "Solution.evaluate extrapolates the polynomials past [0, L] (s = -1 gave positions "
       "of 680·L) instead of refusing", "solution.py", "        _check_arc_lengths(s, self.length)\n", "",
       "tests/test_evaluate.py::test_an_arc_length_off_the_curve_is_refused"),
+    m("sweep-table-key-no-suggestion", "a typo of a [sweep] key lists the allowed keys without the closest one",
+      "sweep.py", 'raise SweepError(key, f"unknown key; did you mean \'{close[0]}\'?" if close else',
+      'raise SweepError(key, "unknown key" if close else',
+      "tests/test_sweep.py::test_sweep_table_in_the_problem_file"),
 ]
 
 

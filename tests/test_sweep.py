@@ -325,6 +325,9 @@ def test_sweep_table_in_the_problem_file(tmp_path, tmp_problem):
     assert not (tmp_path / "bad").exists()
     with pytest.raises(oe.ProblemError, match="sweep.combine"):
         oe.load_problem(tmp_problem(text.replace('"grid"', '"mesh"'), "c.toml"))
+    # a typo of a key gets the closest one, as everywhere else in the file
+    with pytest.raises(oe.ProblemError, match=r"sweep\.combin: unknown key; did you mean 'combine'\?"):
+        oe.load_problem(tmp_problem(text.replace("combine =", "combin ="), "d.toml"))
 
 
 def test_ctrl_c_keeps_finished_points_and_a_rerun_completes(tmp_path):
