@@ -45,7 +45,7 @@ from .eigen import _generalised, _krylov
 from .reduced_hessian import _eliminate, _pivots, _reduce
 from .second_variation import KKT, solver_kkt
 from .second_variation import Sparse, energy_gradient, kkt_point  # noqa: F401  (re-exported)
-from .symmetries import ZERO_TOL, _symmetry_candidates, _unlikely_zero, _zero_modes
+from .symmetries import ZERO_TOL, _symmetry_candidates, _unlikely_zero, _zero_modes, zero_tolerance
 from .symmetries import CONSTRAINT_TOL, LIKELY_ZERO  # noqa: F401  (re-exported)
 
 MESH_TOL = 1e-3  # smallest eigenvalues on the solution and refined meshes agree to this, relative to max(|λ|, ϱ_ref/L)
@@ -73,9 +73,11 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
     if candidates is not None and candidates[2].shape[1]:
         counts = None
         if _unlikely_zero(space, candidates):
-            # the counts at ±ε in one batched factorisation: equal, no eigenvalue lies within ZERO_TOL of 0, so
-            # there is no zero mode to seek (and none is degenerate)
-            pair = space.shifted(np.array([-ZERO_TOL, ZERO_TOL]), modes)
+            # the counts at ±ε' (ε' = zero_tolerance: what a symmetry's second variation may be) in one batched
+            # factorisation: equal, no eigenvalue lies within ε' of 0, so there is no zero mode to seek (and none
+            # is degenerate)
+            eps = zero_tolerance(kkt)
+            pair = space.shifted(np.array([-eps, eps]), modes)
             counts = space.below(pair, modes)
         if counts is not None and counts[0] == counts[1]:
             f, near = inertia.part(pair, 0), 0

@@ -18,6 +18,18 @@ from .second_variation import KKT
 
 CONSTRAINT_TOL = 1e-4  # a symmetry generator satisfies the linearised constraints to this (relative) accuracy
 ZERO_TOL = 1e-6  # |eigenvalue| · L / ϱ_ref below this: a zero mode (symmetry) or, if not a symmetry, degenerate
+SYMMETRY_TOL_MAX = 1e-3  # the largest zero_tolerance (the mesh check's tolerance: eigenvalues agree to no better)
+
+
+def zero_tolerance(kkt: KKT) -> float:
+    """|δ²B|·L/ϱ_ref below which a symmetry direction that satisfies the linearised constraints is a zero mode:
+    ZERO_TOL, or 10·solver.tol for a looser tol (at most SYMMETRY_TOL_MAX). A symmetry of the continuous problem
+    that the mesh breaks (the start point's slide on a closed curve of constant ϱ) keeps a second variation of
+    the discretisation's size, and an exact one at the mesh check's interpolated (not solved) point one of that
+    point's stationarity: 4e-5 … 8e-5 on the shipped zero-mode files at the draft preset (tol 1e-4), where a
+    fixed 1e-6 counted the figure-eight's slide as an unstable direction."""
+    tol = float(kkt.problem.solver["tol"])
+    return min(max(ZERO_TOL, 10.0 * tol), SYMMETRY_TOL_MAX)
 
 
 def _constraint_residual(kkt: KKT, g: np.ndarray) -> float:
@@ -110,7 +122,7 @@ def _zero_modes(kkt: KKT, coordinates, forms, size: int, candidates: tuple | Non
     q, y = _generalised(*forms(X))
     modes, out = [], []
     for i in range(len(q)):
-        if abs(q[i]) <= ZERO_TOL:
+        if abs(q[i]) <= zero_tolerance(kkt):
             alpha = back @ combos @ y[:, i]
             alpha /= np.max(np.abs(alpha))
             main = sorted(range(len(names)), key=lambda j: -abs(alpha[j]))

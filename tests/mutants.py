@@ -624,6 +624,10 @@ MUTANTS = [
       "sweep.py", 'raise SweepError(key, f"unknown key; did you mean \'{close[0]}\'?" if close else',
       'raise SweepError(key, "unknown key" if close else',
       "tests/test_sweep.py::test_sweep_table_in_the_problem_file"),
+    m("zero-tolerance-fixed", "a symmetry's second variation is a zero mode only below the fixed 1e-6, whatever tol (at "
+      "the draft preset the figure-eight's slide was an unstable direction, with the saddle WARNING)", "symmetries.py",
+      "    return min(max(ZERO_TOL, 10.0 * tol), SYMMETRY_TOL_MAX)", "    return ZERO_TOL",
+      "tests/test_stability.py::test_zero_modes_at_the_draft_preset"),
 ]
 
 

@@ -131,7 +131,8 @@ def test_continuation_with_the_stability_index_keeps_the_gauge_on_the_halved_mes
     """With the index, the mesh check's solver on the halved mesh takes the start's gauge and, re-parametrised
     with the problem's own (helix) guess, whose force lies along the axis, the same row values (it raised
     before): 2 steps at the file's accuracy reach the target, every point a minimum (index 0) with the
-    rotation's zero mode (at draft accuracy that eigenvalue is 1e-5, above the zero-mode threshold 1e-6)."""
+    rotation's zero mode (at draft accuracy that eigenvalue is 5e-5: the zero-mode tolerance follows tol there,
+    test_stability's test_zero_modes_at_the_draft_preset)."""
     branch = continue_branch(problem("rod3d_twisted_ends"), "ends.end.position[0]", 0.58, steps=2)
     assert branch.reached and branch.ok, branch.reason
     for p in branch.points:

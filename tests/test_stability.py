@@ -5,6 +5,7 @@ buckled mode, and the zero mode of the figure-eight's sliding start point."""
 
 import json
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ import ocp_elastica as oe
 from conftest import PROBLEMS, problem
 from ocp_elastica.cli import main
 from ocp_elastica.stability import MESH_TOL
+from ocp_elastica.symmetries import ZERO_TOL, zero_tolerance
 
 
 def _solve(data):
@@ -122,6 +124,24 @@ def test_aligned_clamped_ends_rotation_is_a_zero_mode():
     s = _checked(sol)
     assert len(s["zero_modes"]) == 1 and "rotation e1" in s["zero_modes"][0]["generator"]
     assert s["index"] == 0 and s["degenerate"] == 0 and s["stable"] is True and s["eigenvalues"][0] > 1.0
+
+
+@pytest.mark.parametrize("name, generator", [("figure_eight", "slide"), ("holonomy_circle_constant", "slide"),
+                                             ("rod3d_twisted_ends", "rotation e1")])
+def test_zero_modes_at_the_draft_preset(name, generator):
+    """At draft accuracy (16 × 4, tol 1e-4) a symmetry's second variation is 4e-5 … 8e-5·ϱ_ref/L on these files
+    (the mesh breaks the slide; the mesh check's interpolated point is stationary only to the discretisation):
+    the zero-mode tolerance follows tol (10·tol), so they are zero modes as at the file's accuracy, not an
+    unstable direction (the figure-eight was index 1, UNSTABLE, with the saddle WARNING) nor an undecided one
+    (the other two: NOT mesh-converged, index 1 on the halved mesh)."""
+    sol = oe.solve(problem(name, solver__stability=True, solver__accuracy="draft"))
+    s = _checked(sol)
+    assert len(s["zero_modes"]) == 1 and generator in s["zero_modes"][0]["generator"]
+    assert s["index"] == 0 and s["stable"] is True and s["mesh_check"]["converged"], s
+    assert "WARNING" not in sol.message
+    # at the file's accuracy the threshold is the fixed 1e-6 (10·tol is below it)
+    assert zero_tolerance(SimpleNamespace(problem=problem(name))) == ZERO_TOL
+    assert zero_tolerance(SimpleNamespace(problem=problem(name, solver__accuracy="draft"))) == pytest.approx(1e-3)
 
 
 def test_off_by_default_and_the_cli_flag(tmp_path):
