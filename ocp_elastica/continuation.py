@@ -177,7 +177,7 @@ class _Runner:
             checkpoint("continuation")
             if len(self.branch.points) >= self.max_points:
                 self.branch.reason = (f"stopped after {self.max_points} points at {self.par.name} = {state.lam:.6g} "
-                                      "without reaching the target (raise max_points or --max-step)")
+                                      "without reaching the target (raise --max-points, or --max-step for longer steps)")
                 return state
             done = self._advance(state)
             if done is None:

@@ -628,6 +628,9 @@ MUTANTS = [
       "the draft preset the figure-eight's slide was an unstable direction, with the saddle WARNING)", "symmetries.py",
       "    return min(max(ZERO_TOL, 10.0 * tol), SYMMETRY_TOL_MAX)", "    return ZERO_TOL",
       "tests/test_stability.py::test_zero_modes_at_the_draft_preset"),
+    m("max-points-advice-api-name", "a branch stopped by --max-points advises raising 'max_points' (the Python name)",
+      "continuation.py", "(raise --max-points, or --max-step for longer steps)", "(raise max_points or --max-step)",
+      "tests/test_continuation.py::test_a_branch_stopped_by_max_points_names_the_options_to_raise"),
 ]
 
 

@@ -141,6 +141,14 @@ def run(*args, env=None, **kw) -> subprocess.CompletedProcess:
                           capture_output=True, env={**os.environ, "PYTHONPATH": str(ROOT), **(env or {})}, **kw)
 
 
+def test_a_branch_stopped_by_max_points_names_the_options_to_raise():
+    # the advice names the command's options (it said "max_points", the Python argument, beside --max-step)
+    branch = continue_branch(load_problem(PINNED), "ends.end.position[0]", 0.05, steps=20, stability=False,
+                             max_points=2)
+    assert not branch.reached and len(branch.points) == 2
+    assert "raise --max-points, or --max-step for longer steps" in branch.reason, branch.reason
+
+
 def test_command_writes_the_branch_its_table_points_and_figures(tmp_path):
     out = tmp_path / "out"
     # the draft mesh keeps the stability analysis of every point cheap
