@@ -76,7 +76,9 @@ def _krylov(space: _Banded, f: inertia.Factorisation, want: int, block: int = 6,
         V = _orthonormal(V, 1e-12)
         V = _orthonormal(V - Q @ (Q.T @ V), 0.5)
         if V.shape[1] == 0:
-            converged = previous is not None
+            # invariant, or the block collapsed in rounding (an eigenvalue next to the shift swamps the solves):
+            # converged only with the wanted eigenvalues among the Ritz values
+            converged = previous is not None and len(vals) >= want
             break
         MV = space.mv(V)
         A, B = (_bordered(P, Q.T @ PV, V.T @ PV) for P, PV in ((A, space.hv(V)), (B, MV)))

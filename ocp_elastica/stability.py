@@ -104,6 +104,8 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
             raise inertia.SingularPivot("no shift below the smallest eigenvalue found")
         # started from the located eigenvectors (the mesh check's from the solution mesh's)
         vals, _, vectors = _krylov(space, f, want, start=vectors if first is None else first)
+    if len(vals) < want:  # the verifying count needs a gap after the wanted ones: without them it cannot check
+        raise inertia.SingularPivot(f"the Krylov iteration found {len(vals)} of the {want} eigenvalues wanted")
     directions = None if vectors is None else (kkt.mesh, *space.local(vectors))
     if not verify:
         return {"index": index, "eigenvalues": vals[:want], "zero_modes": zero, "degenerate": None,

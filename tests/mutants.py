@@ -631,6 +631,11 @@ MUTANTS = [
     m("max-points-advice-api-name", "a branch stopped by --max-points advises raising 'max_points' (the Python name)",
       "continuation.py", "(raise --max-points, or --max-step for longer steps)", "(raise max_points or --max-step)",
       "tests/test_continuation.py::test_a_branch_stopped_by_max_points_names_the_options_to_raise"),
+    m("krylov-collapse-converged", "a Krylov block that collapsed to fewer Ritz values than wanted (an eigenvalue "
+      "next to the shift) counts as converged", "eigen.py",
+      "            converged = previous is not None and len(vals) >= want\n",
+      "            converged = previous is not None\n",
+      "tests/test_stability.py::test_an_eigenvalue_next_to_the_shift_does_not_hide_the_others"),
 ]
 
 

@@ -240,6 +240,23 @@ def test_inertia_count_equals_the_dense_reduced_hessian(name):
     assert np.allclose(sparse["eigenvalues"], dense["eigenvalues"], rtol=1e-8, atol=0)
 
 
+def test_an_eigenvalue_next_to_the_shift_does_not_hide_the_others():
+    """The torus knot on 32 × 4 (draft) has an eigenvalue of 6.5e-10 (its slide, which the mesh keeps but the
+    generator misses), 1e-6 from the shift: the shift-and-invert solves are all along it, the block collapsed to
+    two directions and that was taken for convergence — smallest δ²B reported as 6.5e-10, 18.5 (the next two,
+    3.24 and 3.71, missed; no gap after the wanted five, so the verifying count had nothing to check). Now
+    fewer Ritz values than wanted is not convergence: the shift goes below them, as the dense reduction finds."""
+    from ocp_elastica import stability
+
+    solver = oe.Solver(problem("holonomy_torus_knot", solver__accuracy="draft", solver__intervals=32))
+    solver.solve()
+    kkt = solver.kkt()
+    sparse, dense = stability._sparse_analysis(kkt), stability.dense_analysis(kkt)
+    assert sparse["method"] == "inertia" and len(sparse["eigenvalues"]) == stability.REPORTED
+    assert sparse["index"] == dense["index"] == 0 and sparse["degenerate"] == dense["degenerate"] == 1
+    assert np.allclose(sparse["eigenvalues"][1:], dense["eigenvalues"][1:stability.REPORTED], rtol=1e-8, atol=0)
+
+
 def test_zero_modes_found_whichever_step_comes_first(monkeypatch):
     # the unprojected Rayleigh quotients of the symmetry candidates only order the exact steps: the figure-eight's
     # slide is likely a zero mode (searched first), the 3-fold k = 2 curve's slide with rotation is not (counts at
