@@ -621,10 +621,11 @@ def _check_shape(check: _Checker, t: dict, shape: str, options: tuple[str, ...],
     if shape in ("torus_knot", "helix") and dim != 3:
         raise check.fail("initial.shape", f"shape '{shape}' is a space curve: it needs curve.dimension = 3")
     if shape in ("circle", "figure_eight", "torus_knot") and not closed:
-        raise check.fail("initial.shape", f"shape '{shape}' is closed: for an open curve use arc, line, shooting or file")
+        others = "arc, line, helix" if dim == 3 else "arc, line"
+        raise check.fail("initial.shape", f"shape '{shape}' is closed: for an open curve use {others}, shooting or file")
     if shape in ("line", "arc", "helix") and closed:
-        raise check.fail("initial.shape", f"shape '{shape}' is open: for a closed curve use circle, figure_eight, "
-                         "torus_knot, shooting or file")
+        others = "circle, figure_eight, torus_knot" if dim == 3 else "circle, figure_eight"
+        raise check.fail("initial.shape", f"shape '{shape}' is open: for a closed curve use {others}, shooting or file")
 
 
 def _shape_options(check: _Checker, t: dict, shape: str, curve: dict, base_dir: Path) -> dict:

@@ -636,6 +636,11 @@ MUTANTS = [
       "            converged = previous is not None and len(vals) >= want\n",
       "            converged = previous is not None\n",
       "tests/test_stability.py::test_an_eigenvalue_next_to_the_shift_does_not_hide_the_others"),
+    m("closed-shapes-offer-torus-knot-in-2d", "a planar closed file given an open shape is offered torus_knot (a space "
+      "curve, refused next)", "problem.py",
+      'others = "circle, figure_eight, torus_knot" if dim == 3 else "circle, figure_eight"',
+      'others = "circle, figure_eight, torus_knot"',
+      "tests/test_guesses.py::test_a_shape_of_the_other_closedness_offers_the_shapes_of_this_dimension"),
 ]
 
 

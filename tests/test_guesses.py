@@ -200,3 +200,17 @@ def test_torus_knot_guess_takes_its_perturbation():
     psi = 0.3 * np.abs(np.sin(2 * np.pi * (knot.initial["p"] + knot.initial["q"]) * sigma))
     turned = np.arccos(np.clip(np.sum(flat.tangent * tilted.tangent, axis=1), -1, 1))
     assert np.abs(turned - psi).max() < 1e-9 and psi.max() > 0.29
+
+
+@pytest.mark.parametrize("name, shape, offered", [
+    ("paper_planar_3fold_k1", "line", "circle, figure_eight, shooting or file"),
+    ("holonomy_circle_constant", "arc", "circle, figure_eight, torus_knot, shooting or file"),
+    ("pinned_pinned", "circle", "arc, line, shooting or file"),
+    ("rod3d_free_tangent", "figure_eight", "arc, line, helix, shooting or file"),
+])
+def test_a_shape_of_the_other_closedness_offers_the_shapes_of_this_dimension(name, shape, offered, tmp_problem):
+    # a planar file was offered torus_knot (then refused as a space curve), a space curve not offered helix
+    text = (PROBLEMS / f"{name}.toml").read_text().split("[initial]")[0] + f'[initial]\nshape = "{shape}"\n'
+    with pytest.raises(oe.ProblemError, match="initial.shape") as info:
+        oe.load_problem(tmp_problem(text))
+    assert str(info.value).endswith(f"use {offered}"), str(info.value)
