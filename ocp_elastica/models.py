@@ -207,8 +207,9 @@ def aligned_axis(ends: dict, same_direction: bool = True) -> np.ndarray | None:
     """The unit axis of an open curve's clamped ends when both end positions and both end tangents are
     prescribed and lie on one line through the start (the tangents parallel to the chord, to rounding; the
     normals may be anything) and, ``same_direction``, the two tangents point the same way; else None. The curve
-    turned about that axis then meets the same end conditions."""
-    start, end = ends["start"], ends["end"]
+    turned about that axis then meets the same end conditions. ``ends`` may lack an end without any condition
+    (as :meth:`Problem.to_dict` leaves it out)."""
+    start, end = ends.get("start") or {}, ends.get("end") or {}
     if any(e.get(key) is None for e in (start, end) for key in ("position", "tangent")):
         return None
     chord = np.asarray(end["position"], dtype=float) - np.asarray(start["position"], dtype=float)

@@ -138,3 +138,33 @@ def test_continuation_with_the_stability_index_keeps_the_gauge_on_the_halved_mes
     for p in branch.points:
         st = p.solution.stability
         assert st["index"] == 0 and any("rotation e1" in z["generator"] for z in st["zero_modes"]), p.parameter
+
+
+CANTILEVER = """[curve]
+dimension = {dim}
+closed = false
+length = 1.0
+
+[stiffness]
+profile = "constant"
+value = 1.0
+
+[ends]
+{which} = {{ position = {zero}, tangent = {e1} }}
+"""
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("which", ["start", "end"])
+def test_a_rod_with_one_end_given_solves(dim, which, tmp_problem):
+    """[ends] with one entry only (a cantilever: the other end free, each entry optional): the validated problem
+    as a dict leaves the free end out, and the refinement's family test read it (KeyError: an internal error);
+    unloaded, the rod is straight along the clamped tangent, B = 0."""
+    zero, e1 = ([0.0] * dim), ([1.0] + [0.0] * (dim - 1))
+    pr = oe.load_problem(tmp_problem(CANTILEVER.format(dim=dim, which=which, zero=zero, e1=e1)))
+    assert set(pr.to_dict()["ends"]) == {which}
+    assert aligned_axis(pr.to_dict()["ends"]) is None
+    sol = oe.solve(pr)
+    assert sol.status == "solved" and abs(sol.energy) <= 1e-12, sol.message
+    chord = np.asarray(sol.position[-1]) - np.asarray(sol.position[0])
+    assert np.allclose(chord, e1, atol=1e-10)
