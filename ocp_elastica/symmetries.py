@@ -73,7 +73,12 @@ def _symmetry_candidates(kkt: KKT) -> tuple:
     as columns of coefficients of Q, the generators' names); no columns when none does (then no zero mode exists
     and no factorisation is needed to say so)."""
     G, names = _generators(kkt)
-    G = G / np.linalg.norm(G, axis=0)
+    # a generator that moves nothing is no direction (the rotation of a straight rod about its own line)
+    norms = np.linalg.norm(G, axis=0)
+    moving = norms > 1e-12 * max(float(np.max(norms, initial=0.0)), 1e-300)
+    G, names = G[:, moving] / norms[moving], [name for name, keep in zip(names, moving) if keep]
+    if not G.shape[1]:
+        return np.zeros((G.shape[0], 0)), np.zeros((0, 0)), np.zeros((0, 0)), names
     # an orthonormal basis of their span (on a circle the slide is a rotation about its centre)
     u, sv, vt = np.linalg.svd(G, full_matrices=False)
     rank = int(np.sum(sv > 1e-8 * sv[0]))

@@ -641,6 +641,15 @@ MUTANTS = [
       'others = "circle, figure_eight, torus_knot" if dim == 3 else "circle, figure_eight"',
       'others = "circle, figure_eight, torus_knot"',
       "tests/test_guesses.py::test_a_shape_of_the_other_closedness_offers_the_shapes_of_this_dimension"),
+    m("one-end-keyerror", "the aligned-ends test indexes both ends of the problem dict, which leaves a free end out "
+      "(a cantilever with one [ends] entry: internal error)", "models.py",
+      'start, end = ends.get("start") or {}, ends.get("end") or {}', 'start, end = ends["start"], ends["end"]',
+      "tests/test_aligned_gauge.py::test_a_rod_with_one_end_given_solves"),
+    m("zero-generator-kept", "a symmetry generator that moves nothing (a straight rod's rotation about itself) is "
+      "normalised (0/0: the SVD fails, no stability)", "symmetries.py",
+      "    G, names = G[:, moving] / norms[moving], [name for name, keep in zip(names, moving) if keep]\n",
+      "    G = G / norms\n",
+      "tests/test_stability.py::test_a_straight_space_rod_has_its_two_bending_planes"),
 ]
 
 

@@ -144,6 +144,20 @@ def test_zero_modes_at_the_draft_preset(name, generator):
     assert zero_tolerance(SimpleNamespace(problem=problem(name, solver__accuracy="draft"))) == pytest.approx(1e-3)
 
 
+def test_a_straight_space_rod_has_its_two_bending_planes(tmp_path):
+    """A straight 3-D cantilever (start clamped along e₁, end free, ϱ = 1, L = 1): the rotation about its own
+    line moves nothing, and that zero generator made the symmetry search's SVD fail ('not computed: SVD did not
+    converge', after a RuntimeWarning). δ²B = ∫|δT'|² on δT(0) = 0: ((k − ½)π)², each twice (two planes)."""
+    path = tmp_path / "cantilever.toml"
+    path.write_text('[curve]\ndimension = 3\nclosed = false\nlength = 1.0\n[stiffness]\nprofile = "constant"\n'
+                    'value = 1.0\n[ends]\nstart = { position = [0.0, 0.0, 0.0], tangent = [1.0, 0.0, 0.0] }\n')
+    sol = oe.solve(oe.load_problem(path).replace(solver__stability=True))
+    s = _checked(sol)
+    exact = [(math.pi / 2) ** 2] * 2 + [(3 * math.pi / 2) ** 2] * 2 + [(5 * math.pi / 2) ** 2]
+    assert s["index"] == 0 and s["stable"] is True and not s["zero_modes"]
+    assert np.allclose(s["eigenvalues"], exact, rtol=1e-8)
+
+
 def test_off_by_default_and_the_cli_flag(tmp_path):
     assert oe.solve(problem("pinned_pinned")).stability is None
     assert main(["solve", str(PROBLEMS / "pinned_pinned.toml"), "-o", str(tmp_path), "--no-plot", "--stability"]) == 0
