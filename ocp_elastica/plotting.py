@@ -177,10 +177,11 @@ def _planar_view(fig, cell, data: _Data, style: str) -> None:
                       lw=1, label="inflection line ⟨Ja, x⟩ = c")
         ax.plot(points[:, 0], points[:, 1], "x", color="#c0392b", ms=7, mew=1.6, label="inflection points (κ = 0)")
     side = fig.add_subplot(grid[1], label="phase portrait")
-    _phase_portrait(side, data)
+    portrait = _phase_portrait(side, data)
     fig.legend(*ax.get_legend_handles_labels(), loc="lower left", bbox_to_anchor=(0.04, 0.0), ncol=3,
                fontsize=8, frameon=False)
-    _colourbar(fig, mappable)
+    # the paper style's band is not coloured, but the phase portrait is (where ϱ varies): its colour bar
+    _colourbar(fig, mappable if mappable is not None else portrait)
 
 
 def _colourbar(fig, mappable) -> None:
@@ -203,12 +204,14 @@ def _inflections(sol: Solution, data: _Data) -> np.ndarray:
     return 0.5 * (data.pos[i] + data.pos[j])
 
 
-def _phase_portrait(ax, data: _Data) -> None:
-    """θ against the moment ϱθ' (pendulum theorem: the damped / variable-length pendulum)."""
+def _phase_portrait(ax, data: _Data):
+    """θ against the moment ϱθ' (pendulum theorem: the damped / variable-length pendulum); returns the line
+    coloured by ϱ where it varies (for the colour bar), else None."""
     theta = np.unwrap(np.arctan2(data.tan[:, 1], data.tan[:, 0]))
     moment = data.rho * data.kappa
+    coloured = None
     if data.varies:
-        _lines(ax, np.column_stack([theta, moment]), data, width=1.6)
+        coloured = _lines(ax, np.column_stack([theta, moment]), data, width=1.6)
     else:
         ax.plot(theta, moment, color=CURVE_COLOUR, lw=1.6)
     ax.plot(theta[0], moment[0], "o", color="black", ms=4)
@@ -224,6 +227,7 @@ def _phase_portrait(ax, data: _Data) -> None:
     ax.set_title("pendulum phase portrait", fontsize=10)
     ax.grid(alpha=0.25)
     ax.ticklabel_format(useOffset=False)
+    return coloured
 
 
 def _spatial_views(fig, cell, data: _Data, style: str) -> None:

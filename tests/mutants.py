@@ -650,6 +650,9 @@ MUTANTS = [
       "    G, names = G[:, moving] / norms[moving], [name for name, keep in zip(names, moving) if keep]\n",
       "    G = G / norms\n",
       "tests/test_stability.py::test_a_straight_space_rod_has_its_two_bending_planes"),
+    m("paper-portrait-colour-bar-dropped", "the paper style's phase portrait coloured by ϱ without its colour bar",
+      "plotting.py", "    _colourbar(fig, mappable if mappable is not None else portrait)",
+      "    _colourbar(fig, mappable)", "tests/test_plotting.py::test_paper_style_band_width_follows_rho"),
 ]
 
 

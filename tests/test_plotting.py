@@ -136,6 +136,9 @@ def test_paper_style_band_width_follows_rho(sols):
     widths = np.array([np.linalg.norm(p.vertices[0] - p.vertices[3]) for p in quads])  # 2w at each sample
     rho = np.asarray(sol.stiffness)[:-1]
     assert np.allclose(widths / widths.max(), rho / rho.max(), rtol=1e-9)
+    # the band is one colour, the phase portrait coloured by ϱ: its colour bar is drawn (it was left out)
+    assert "colour bar" in _axes(figure(sol, style="paper"))
+    assert "colour bar" not in _axes(figure(sols["figure_eight"], style="paper"))  # constant ϱ: one colour
     ax3 = _axes(figure(sols["paper_3d_right_stationary"], style="paper"))["perspective"]
     assert ax3.collections  # the tube surface
     with pytest.raises(ValueError, match="style"):
