@@ -82,7 +82,9 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
         if counts is not None and counts[0] == counts[1]:
             f, near = inertia.part(pair, 0), 0
         else:
-            modes, zero = _zero_modes(kkt, space.coordinates, space.forms, space.size, candidates)
+            near_zero = space.shifted(-ZERO_TOL, modes)  # inverse iteration on the candidates, towards 0
+            modes, zero = _zero_modes(kkt, space.coordinates, space.forms, space.size, candidates,
+                                      refine=lambda X: space.solve(near_zero, space.mv(X)))
     rows = space.mv(modes)
     if f is None:
         f = space.shifted(-ZERO_TOL, rows)
@@ -141,7 +143,8 @@ def dense_analysis(kkt: KKT) -> dict:
     Cost O((d·N·controls)³)."""
     red = _reduce(kkt)
     H, M = red.hessian, red.mass
-    modes, zero = _zero_modes(kkt, red.coordinates, lambda X: (X.T @ H @ X, X.T @ M @ X), H.shape[0])
+    modes, zero = _zero_modes(kkt, red.coordinates, lambda X: (X.T @ H @ X, X.T @ M @ X), H.shape[0],
+                              refine=lambda X: np.linalg.solve(H + ZERO_TOL * M, M @ X))
     if modes.shape[1]:
         basic, free, K = _pivots((M @ modes).T)
         H, M = _eliminate(H, basic, free, K), _eliminate(M, basic, free, K)

@@ -114,24 +114,44 @@ def _unlikely_zero(space: "_Banded", candidates: tuple) -> bool:
     return bool(np.min(np.abs(q)) > LIKELY_ZERO)
 
 
-def _zero_modes(kkt: KKT, coordinates, forms, size: int, candidates: tuple | None = None
+ZERO_MODE_COSINE = 0.99  # a refined symmetry direction stays this close (M-cosine) to the generators' span
+
+
+def _zero_modes(kkt: KKT, coordinates, forms, size: int, candidates: tuple | None = None, refine=None
                 ) -> tuple[np.ndarray, list[dict]]:
     """The symmetry directions with a vanishing second variation, as columns in the coordinates of a reduced
     space (``coordinates``: w-vector → its coordinates on the constraints' null space; ``forms``: columns X →
     (XᵀHX, XᵀMX); ``size``: its dimension), and their descriptions. ``candidates``: those of
-    :func:`_symmetry_candidates` when already found."""
+    :func:`_symmetry_candidates` when already found. ``refine``: columns X → (H + εM)⁻¹MX, one step of inverse
+    iteration (ε = ZERO_TOL): a generator that the mesh only approximates (the slide, read off the polynomials'
+    derivatives) is off the discrete zero mode by the discretisation, which puts its Rayleigh quotient far above
+    the mode's eigenvalue (2e-3 against 6.5e-10 on the torus knot at 32 × 4); the step removes that, and a
+    direction counts only while it stays within :data:`ZERO_MODE_COSINE` of the generators' span (so it cannot
+    become another low eigenvector)."""
     Q, back, combos, names = _symmetry_candidates(kkt) if candidates is None else candidates
     if not combos.shape[1]:
         return np.zeros((size, 0)), []
     X = np.column_stack([coordinates(Q @ combos[:, i]) for i in range(combos.shape[1])])
-    q, y = _generalised(*forms(X))
+    n = X.shape[1]
+    if refine is None:
+        Y = X
+        hy, my = forms(X)
+        mxx, mxy = my, my
+    else:
+        Y = refine(X)
+        Y = Y / np.maximum(np.linalg.norm(Y, axis=0), 1e-300)
+        hb, mb = forms(np.hstack([X, Y]))
+        hy, my, mxx, mxy = hb[n:, n:], mb[n:, n:], mb[:n, :n], mb[:n, n:]
+    q, y = _generalised(hy, my)
     modes, out = [], []
     for i in range(len(q)):
-        if abs(q[i]) <= zero_tolerance(kkt):
-            alpha = back @ combos @ y[:, i]
+        c = np.linalg.solve(mxx, mxy @ y[:, i])  # the M-projection of the direction onto the generators' span
+        cosine = math.sqrt(max(float(c @ mxx @ c), 0.0) / max(float(y[:, i] @ my @ y[:, i]), 1e-300))
+        if abs(q[i]) <= zero_tolerance(kkt) and cosine >= ZERO_MODE_COSINE:
+            alpha = back @ combos @ c
             alpha /= np.max(np.abs(alpha))
             main = sorted(range(len(names)), key=lambda j: -abs(alpha[j]))
             what = ", ".join(f"{alpha[j]:+.3g}·{names[j]}" for j in main if abs(alpha[j]) > 1e-6)
-            modes.append(X @ y[:, i])
+            modes.append(Y @ y[:, i])
             out.append({"generator": what, "eigenvalue": float(q[i]) * kkt.stiffness / kkt.length})
     return (np.column_stack(modes) if modes else np.zeros((size, 0))), out

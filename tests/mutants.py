@@ -653,6 +653,11 @@ MUTANTS = [
     m("paper-portrait-colour-bar-dropped", "the paper style's phase portrait coloured by ϱ without its colour bar",
       "plotting.py", "    _colourbar(fig, mappable if mappable is not None else portrait)",
       "    _colourbar(fig, mappable)", "tests/test_plotting.py::test_paper_style_band_width_follows_rho"),
+    m("zero-mode-unrefined", "the symmetry candidates' Rayleigh quotients taken without the inverse-iteration step "
+      "(the torus knot's slide at draft, 2e-3 against its 6.5e-10, undecided)", "stability.py",
+      "                                      refine=lambda X: space.solve(near_zero, space.mv(X)))",
+      "                                      refine=None)",
+      "tests/test_stability.py::test_zero_modes_at_the_draft_preset"),
 ]
 
 

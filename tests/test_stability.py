@@ -127,13 +127,15 @@ def test_aligned_clamped_ends_rotation_is_a_zero_mode():
 
 
 @pytest.mark.parametrize("name, generator", [("figure_eight", "slide"), ("holonomy_circle_constant", "slide"),
-                                             ("rod3d_twisted_ends", "rotation e1")])
+                                             ("rod3d_twisted_ends", "rotation e1"), ("holonomy_torus_knot", "slide")])
 def test_zero_modes_at_the_draft_preset(name, generator):
     """At draft accuracy (16 × 4, tol 1e-4) a symmetry's second variation is 4e-5 … 8e-5·ϱ_ref/L on these files
     (the mesh breaks the slide; the mesh check's interpolated point is stationary only to the discretisation):
     the zero-mode tolerance follows tol (10·tol), so they are zero modes as at the file's accuracy, not an
     unstable direction (the figure-eight was index 1, UNSTABLE, with the saddle WARNING) nor an undecided one
-    (the other two: NOT mesh-converged, index 1 on the halved mesh)."""
+    (the other two: NOT mesh-converged, index 1 on the halved mesh). The torus knot's slide generator, read off
+    the polynomials of 32 × 4, has a Rayleigh quotient of 2e-3 though its discrete zero mode's eigenvalue is
+    6.5e-10: one step of inverse iteration on the candidates finds it (it was undecided, degenerate)."""
     sol = oe.solve(problem(name, solver__stability=True, solver__accuracy="draft"))
     s = _checked(sol)
     assert len(s["zero_modes"]) == 1 and generator in s["zero_modes"][0]["generator"]
@@ -259,16 +261,19 @@ def test_an_eigenvalue_next_to_the_shift_does_not_hide_the_others():
     generator misses), 1e-6 from the shift: the shift-and-invert solves are all along it, the block collapsed to
     two directions and that was taken for convergence — smallest δ²B reported as 6.5e-10, 18.5 (the next two,
     3.24 and 3.71, missed; no gap after the wanted five, so the verifying count had nothing to check). Now
-    fewer Ritz values than wanted is not convergence: the shift goes below them, as the dense reduction finds."""
+    fewer Ritz values than wanted is not convergence: the shift goes below them, as the dense reduction finds.
+    (Without the symmetry search, which now finds that eigenvalue's direction a zero mode: the dense reduction's
+    eigenvalues are those of the rest.)"""
     from ocp_elastica import stability
 
     solver = oe.Solver(problem("holonomy_torus_knot", solver__accuracy="draft", solver__intervals=32))
     solver.solve()
     kkt = solver.kkt()
-    sparse, dense = stability._sparse_analysis(kkt), stability.dense_analysis(kkt)
+    sparse, dense = stability._sparse_analysis(kkt, symmetries=False), stability.dense_analysis(kkt)
     assert sparse["method"] == "inertia" and len(sparse["eigenvalues"]) == stability.REPORTED
-    assert sparse["index"] == dense["index"] == 0 and sparse["degenerate"] == dense["degenerate"] == 1
-    assert np.allclose(sparse["eigenvalues"][1:], dense["eigenvalues"][1:stability.REPORTED], rtol=1e-8, atol=0)
+    assert sparse["index"] == dense["index"] == 0 and sparse["degenerate"] == len(dense["zero_modes"]) == 1
+    assert abs(sparse["eigenvalues"][0]) <= stability.ZERO_TOL
+    assert np.allclose(sparse["eigenvalues"][1:], dense["eigenvalues"][:stability.REPORTED - 1], rtol=1e-8, atol=0)
 
 
 def test_zero_modes_found_whichever_step_comes_first(monkeypatch):
