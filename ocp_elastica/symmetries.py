@@ -141,7 +141,12 @@ def _zero_modes(kkt: KKT, coordinates, forms, size: int, candidates: tuple | Non
         Y = refine(X)
         Y = Y / np.maximum(np.linalg.norm(Y, axis=0), 1e-300)
         hb, mb = forms(np.hstack([X, Y]))
-        hy, my, mxx, mxy = hb[n:, n:], mb[n:, n:], mb[:n, :n], mb[:n, n:]
+        # the steps of several candidates may all turn to one mode: an M-orthonormal basis of what they span
+        w, V = np.linalg.eigh(0.5 * (mb[n:, n:] + mb[n:, n:].T))
+        keep = w > 1e-12 * max(float(w[-1]), 1e-300)
+        T = V[:, keep] / np.sqrt(w[keep])
+        Y, hy, my = Y @ T, T.T @ hb[n:, n:] @ T, np.eye(int(np.sum(keep)))
+        mxx, mxy = mb[:n, :n], mb[:n, n:] @ T
     q, y = _generalised(hy, my)
     modes, out = [], []
     for i in range(len(q)):

@@ -658,6 +658,10 @@ MUTANTS = [
       "                                      refine=lambda X: space.solve(near_zero, space.mv(X)))",
       "                                      refine=None)",
       "tests/test_stability.py::test_zero_modes_at_the_draft_preset"),
+    m("refined-candidates-not-orthonormalised", "the inverse-iteration steps of several candidates used as they are "
+      "(all turned to one mode: a singular mass matrix)", "symmetries.py",
+      "        keep = w > 1e-12 * max(float(w[-1]), 1e-300)\n", "        keep = w > -np.inf\n",
+      "tests/test_stability.py::test_inertia_count_equals_the_dense_reduced_hessian"),
 ]
 
 

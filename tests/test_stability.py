@@ -235,14 +235,16 @@ def test_point_derivatives_equal_casadi_ad_of_the_transcribed_nlp(name, minimize
     assert np.allclose(full, hess, rtol=0, atol=1e-10 * np.abs(hess).max())
 
 
-@pytest.mark.parametrize("name", ["pinned_pinned", "figure_eight", "rod3d_twisted_ends", "paper_planar_3fold_k2"])
+@pytest.mark.parametrize("name", ["pinned_pinned", "figure_eight", "rod3d_twisted_ends", "paper_planar_3fold_k2",
+                                  "holonomy_torus_knot"])
 def test_inertia_count_equals_the_dense_reduced_hessian(name):
     # the sparse path (inertia of the block-tridiagonal KKT matrix, shift-and-invert eigenvalues) against the dense
     # reduction Zᵀ H Z / Zᵀ M Z (every eigenvalue): same index, zero modes, dimension; eigenvalues to 1e-8 relative
     # (both are exact linear algebra on the same matrices: rounding, and the Krylov iteration stopped at 1e-10).
     # pinned–pinned: no symmetry candidate; figure-eight, twisted rod: a zero mode (likely one: searched first);
     # the 3-fold k = 2 curve: a candidate (slide with rotation), unlikely a zero mode, whose ±ε counts agree: no
-    # search
+    # search; the torus knot: two candidates whose inverse-iteration steps both turn to its one slide mode (the
+    # dense reduction's Cholesky of their mass matrix failed until the steps were orthonormalised)
     from ocp_elastica import stability
 
     solver = oe.Solver(problem(name))
