@@ -53,7 +53,7 @@ REPORTED = 5  # eigenvalues reported
 
 
 def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest: float | None = None,
-                     symmetries: bool = True, start: tuple | None = None) -> dict:
+                     symmetries: bool = True, start: tuple | None = None, zero_tol: float | None = None) -> dict:
     """:func:`analyse` by inertia counts: index = (negative eigenvalues of the KKT matrix of H + ε·M, ε = ZERO_TOL,
     with the zero modes' M-orthogonality as extra rows) − (independent rows); the smallest eigenvalues by
     :func:`_krylov` at −ε (again below the lowest Ritz value if they do not converge), checked by a count at the
@@ -64,7 +64,8 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
     zero modes are sought: their eigenvalues (≈ 0) are among the smallest returned. ``start``: the ``directions``
     of a coarser mesh's analysis (below), whose interpolation onto this mesh starts the Krylov iteration when
     this mesh is that one halved (:func:`_prolonged`). ``directions``: the final Ritz vectors as (mesh edges,
-    local columns, x(1)), or None."""
+    local columns, x(1)), or None. ``zero_tol``: the symmetries' zero-mode tolerance (default
+    :func:`~ocp_elastica.symmetries.zero_tolerance`)."""
     space = _Banded(kkt)
     first = _prolonged(space, start)
     modes, zero, near = np.zeros((space.size, 0)), [], None
@@ -76,7 +77,7 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
             # the counts at ±ε' (ε' = zero_tolerance: what a symmetry's second variation may be) in one batched
             # factorisation: equal, no eigenvalue lies within ε' of 0, so there is no zero mode to seek (and none
             # is degenerate)
-            eps = zero_tolerance(kkt)
+            eps = zero_tolerance(kkt) if zero_tol is None else zero_tol
             pair = space.shifted(np.array([-eps, eps]), modes)
             counts = space.below(pair, modes)
         if counts is not None and counts[0] == counts[1]:
@@ -84,7 +85,7 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
         else:
             near_zero = space.shifted(-ZERO_TOL, modes)  # inverse iteration on the candidates, towards 0
             modes, zero = _zero_modes(kkt, space.coordinates, space.forms, space.size, candidates,
-                                      refine=lambda X: space.solve(near_zero, space.mv(X)))
+                                      refine=lambda X: space.solve(near_zero, space.mv(X)), tolerance=zero_tol)
     rows = space.mv(modes)
     if f is None:
         f = space.shifted(-ZERO_TOL, rows)
@@ -137,14 +138,14 @@ def _sparse_analysis(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest
             "dimension": dimension, "method": "inertia", "directions": directions}
 
 
-def dense_analysis(kkt: KKT) -> dict:
+def dense_analysis(kkt: KKT, zero_tol: float | None = None) -> dict:
     """:func:`analyse` by the dense reduced Hessian (every eigenvalue of Zᵀ H Z against Zᵀ M Z): the reference
     the inertia count is tested against, and the fallback when the block elimination meets a singular pivot.
-    Cost O((d·N·controls)³)."""
+    Cost O((d·N·controls)³). ``zero_tol`` as for :func:`_sparse_analysis`."""
     red = _reduce(kkt)
     H, M = red.hessian, red.mass
     modes, zero = _zero_modes(kkt, red.coordinates, lambda X: (X.T @ H @ X, X.T @ M @ X), H.shape[0],
-                              refine=lambda X: np.linalg.solve(H + ZERO_TOL * M, M @ X))
+                              refine=lambda X: np.linalg.solve(H + ZERO_TOL * M, M @ X), tolerance=zero_tol)
     if modes.shape[1]:
         basic, free, K = _pivots((M @ modes).T)
         H, M = _eliminate(H, basic, free, K), _eliminate(M, basic, free, K)
@@ -155,7 +156,8 @@ def dense_analysis(kkt: KKT) -> dict:
 
 
 def analyse(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest: float | None = None,
-            symmetries: bool = True, start: tuple | None = None, directions: bool = False) -> dict:
+            symmetries: bool = True, start: tuple | None = None, directions: bool = False,
+            zero_tol: float | None = None) -> dict:
     """The index, the ``want`` smallest eigenvalues (energy units, directions with (1/L)∫|δT|² ds = 1) and the
     zero modes of the second variation at ``kkt``: the index by the inertia of the KKT matrix (block elimination
     over the mesh intervals), the eigenvalues by shift-and-invert, checked by one more inertia count (``verify``);
@@ -164,13 +166,16 @@ def analyse(kkt: KKT, want: int = REPORTED, verify: bool = True, lowest: float |
     when the index is positive); without ``symmetries`` the zero modes are not sought (their ≈ 0 eigenvalues are
     among those returned). With ``directions`` the result carries the Ritz vectors of the smallest eigenvalues
     (``directions``: None after the dense fallback), which as ``start`` of the analysis of the same problem on
-    this mesh with every interval halved start its Krylov iteration there (the mesh check)."""
+    this mesh with every interval halved start its Krylov iteration there (the mesh check). ``zero_tol``: the
+    |δ²B|·L/ϱ_ref below which a symmetry direction is a zero mode (default
+    :func:`~ocp_elastica.symmetries.zero_tolerance`)."""
     unit = kkt.stiffness / kkt.length
     with inertia.one_blas_thread():
         try:
-            out = _sparse_analysis(kkt, want, verify, None if lowest is None else lowest / unit, symmetries, start)
+            out = _sparse_analysis(kkt, want, verify, None if lowest is None else lowest / unit, symmetries, start,
+                                   zero_tol)
         except inertia.SingularPivot as exc:
-            out = {**dense_analysis(kkt), "method": f"dense ({exc})", "directions": None}
+            out = {**dense_analysis(kkt, zero_tol), "method": f"dense ({exc})", "directions": None}
             out.pop("all_eigenvalues")
     if not directions:
         out.pop("directions")
@@ -205,9 +210,14 @@ def _report(solver, refined, t0: float) -> dict | None:
         if fine_kkt is not None:
             # what the comparison needs: the index, the three smallest eigenvalues, the zero modes (sought only
             # where the solution mesh has some; a zero eigenvalue elsewhere is among the three and counted), the
-            # Krylov iteration started from the solution mesh's eigenvectors
+            # Krylov iteration started from the solution mesh's eigenvectors. The interpolated point is stationary
+            # on the halved mesh only to the discretisation, and a symmetry's second variation there is of that
+            # size (3e-6 … 2e-3·ϱ_ref/L at degree 4 on the shipped zero-mode files, where the solution mesh has
+            # ≤ 1e-8): within the check's own tolerance of 0 it agrees with the solution mesh's zero mode
+            zero_tol = max(zero_tolerance(fine_kkt), MESH_TOL) if refined is None else None
             fine = analyse(fine_kkt, want=3, verify=False, symmetries=bool(main["zero_modes"]),
-                           lowest=main["eigenvalues"][0] if main["eigenvalues"] else None, start=coarse)
+                           lowest=main["eigenvalues"][0] if main["eigenvalues"] else None, start=coarse,
+                           zero_tol=zero_tol)
     except (ValueError, IndexError, np.linalg.LinAlgError):
         fine = None
     unit = kkt.stiffness / kkt.length

@@ -117,8 +117,8 @@ def _unlikely_zero(space: "_Banded", candidates: tuple) -> bool:
 ZERO_MODE_COSINE = 0.99  # a refined symmetry direction stays this close (M-cosine) to the generators' span
 
 
-def _zero_modes(kkt: KKT, coordinates, forms, size: int, candidates: tuple | None = None, refine=None
-                ) -> tuple[np.ndarray, list[dict]]:
+def _zero_modes(kkt: KKT, coordinates, forms, size: int, candidates: tuple | None = None, refine=None,
+                tolerance: float | None = None) -> tuple[np.ndarray, list[dict]]:
     """The symmetry directions with a vanishing second variation, as columns in the coordinates of a reduced
     space (``coordinates``: w-vector → its coordinates on the constraints' null space; ``forms``: columns X →
     (XᵀHX, XᵀMX); ``size``: its dimension), and their descriptions. ``candidates``: those of
@@ -127,7 +127,9 @@ def _zero_modes(kkt: KKT, coordinates, forms, size: int, candidates: tuple | Non
     derivatives) is off the discrete zero mode by the discretisation, which puts its Rayleigh quotient far above
     the mode's eigenvalue (2e-3 against 6.5e-10 on the torus knot at 32 × 4); the step removes that, and a
     direction counts only while it stays within :data:`ZERO_MODE_COSINE` of the generators' span (so it cannot
-    become another low eigenvector)."""
+    become another low eigenvector). ``tolerance``: the |δ²B|·L/ϱ_ref below which a direction is a zero mode
+    (default :func:`zero_tolerance`)."""
+    tolerance = zero_tolerance(kkt) if tolerance is None else tolerance
     Q, back, combos, names = _symmetry_candidates(kkt) if candidates is None else candidates
     if not combos.shape[1]:
         return np.zeros((size, 0)), []
@@ -152,7 +154,7 @@ def _zero_modes(kkt: KKT, coordinates, forms, size: int, candidates: tuple | Non
     for i in range(len(q)):
         c = np.linalg.solve(mxx, mxy @ y[:, i])  # the M-projection of the direction onto the generators' span
         cosine = math.sqrt(max(float(c @ mxx @ c), 0.0) / max(float(y[:, i] @ my @ y[:, i]), 1e-300))
-        if abs(q[i]) <= zero_tolerance(kkt) and cosine >= ZERO_MODE_COSINE:
+        if abs(q[i]) <= tolerance and cosine >= ZERO_MODE_COSINE:
             alpha = back @ combos @ c
             alpha /= np.max(np.abs(alpha))
             main = sorted(range(len(names)), key=lambda j: -abs(alpha[j]))

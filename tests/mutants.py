@@ -655,13 +655,18 @@ MUTANTS = [
       "    _colourbar(fig, mappable)", "tests/test_plotting.py::test_paper_style_band_width_follows_rho"),
     m("zero-mode-unrefined", "the symmetry candidates' Rayleigh quotients taken without the inverse-iteration step "
       "(the torus knot's slide at draft, 2e-3 against its 6.5e-10, undecided)", "stability.py",
-      "                                      refine=lambda X: space.solve(near_zero, space.mv(X)))",
-      "                                      refine=None)",
+      "refine=lambda X: space.solve(near_zero, space.mv(X)), tolerance=zero_tol)",
+      "refine=None, tolerance=zero_tol)",
       "tests/test_stability.py::test_zero_modes_at_the_draft_preset"),
     m("refined-candidates-not-orthonormalised", "the inverse-iteration steps of several candidates used as they are "
       "(all turned to one mode: a singular mass matrix)", "symmetries.py",
       "        keep = w > 1e-12 * max(float(w[-1]), 1e-300)\n", "        keep = w > -np.inf\n",
       "tests/test_stability.py::test_inertia_count_equals_the_dense_reduced_hessian"),
+    m("interpolated-check-strict-zero", "the mesh check at the interpolated point takes the solution mesh's zero-mode "
+      "tolerance (degree 4, tol 1e-8: 'NOT mesh-converged: index 1')", "stability.py",
+      "            zero_tol = max(zero_tolerance(fine_kkt), MESH_TOL) if refined is None else None\n",
+      "            zero_tol = None\n",
+      "tests/test_stability.py::test_mesh_check_at_the_interpolated_point_keeps_the_zero_mode"),
 ]
 
 

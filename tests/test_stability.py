@@ -258,6 +258,20 @@ def test_inertia_count_equals_the_dense_reduced_hessian(name):
     assert np.allclose(sparse["eigenvalues"], dense["eigenvalues"], rtol=1e-8, atol=0)
 
 
+@pytest.mark.parametrize("name", ["figure_eight", "rod3d_twisted_ends"])
+def test_mesh_check_at_the_interpolated_point_keeps_the_zero_mode(name):
+    """Degree 4 with tol 1e-8 (draft mesh, refined to 32 intervals): the solution mesh finds its zero mode to
+    1e-8, but the solution interpolated onto the halved mesh is stationary there only to the discretisation, and
+    the symmetry's second variation is -3e-6 (twisted rod) … 3e-4 (figure-eight) there: counted as a negative
+    eigenvalue, both were 'undecided, NOT mesh-converged: index 1 on 64 intervals'. Within the check's tolerance
+    of 0 it is the same zero mode."""
+    sol = oe.solve(problem(name, solver__stability=True, solver__accuracy="draft", solver__tol=1e-8))
+    s = sol.stability
+    check = s["mesh_check"]
+    assert check["point"] == "interpolated" and check["index"] == 0 and check["zero_modes"] == 1, check
+    assert s["index"] == 0 and s["stable"] is True and check["converged"] and len(s["zero_modes"]) == 1
+
+
 def test_an_eigenvalue_next_to_the_shift_does_not_hide_the_others():
     """The torus knot on 32 × 4 (draft) has an eigenvalue of 6.5e-10 (its slide, which the mesh keeps but the
     generator misses), 1e-6 from the shift: the shift-and-invert solves are all along it, the block collapsed to
