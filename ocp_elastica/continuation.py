@@ -382,6 +382,7 @@ def _start_state(runner: "_Runner") -> _State | None:
         built.append(s)
         return s, s.solve()
 
+    least = None  # a minimize file's own solve
     with tempfile.TemporaryDirectory() as folder:
         if mode_for(original).minimize:
             # the branch starts at the file's answer: its minimiser, polished as a stationary point
@@ -395,7 +396,10 @@ def _start_state(runner: "_Runner") -> _State | None:
     edges = np.asarray(sol.collocation["edges"])
     solver = next((s for s in reversed(built) if len(s.mesh) == len(edges) and np.allclose(s.mesh, edges)), None)
     if sol.status != "solved" or solver is None:
-        runner.branch.reason = f"the start ({runner.par.name} = {runner.par.start:g}) is not certified: {sol.message}"
+        # where the file's minimize solve failed, that is the cause (the stationary solve from the file's guess
+        # that follows advises minimize mode, the file's own)
+        why = sol.message if least is None or least.status == "solved" else f"its minimize solve: {least.message}"
+        runner.branch.reason = f"the start ({runner.par.name} = {runner.par.start:g}) is not certified: {why}"
         runner.branch.points.append(BranchPoint(runner.par.start, sol, "start", 0.0, 0.0, 0.0))
         return None
     runner.solver = solver
@@ -611,7 +615,8 @@ def _run_and_write(problem: Problem, args: argparse.Namespace, numbers: tuple, o
                        for e in branch.events) or "no folds or bifurcations"
     head = {0: "REACHED", 1: "FAILED", 130: "INTERRUPTED"}[code]
     rate = len(branch.points) / branch.seconds if branch.seconds > 0 else 0.0
-    line = (f"ocp-elastica continue: {head}: {len(branch.points)} points ({bad} not certified), {branch.reason}; "
+    count = f"{len(branch.points)} point{'s' if len(branch.points) != 1 else ''}"
+    line = (f"ocp-elastica continue: {head}: {count} ({bad} not certified), {branch.reason.rstrip('.')}; "
             f"{events}; {branch.seconds:.1f} s ({rate:.2f} points/s); wrote {len(written)} files in {out}")
     try:  # the summary on stdout, as solve, explore and sweep print theirs
         print(line, flush=True)

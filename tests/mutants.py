@@ -667,6 +667,11 @@ MUTANTS = [
       "            zero_tol = max(zero_tolerance(fine_kkt), MESH_TOL) if refined is None else None\n",
       "            zero_tol = None\n",
       "tests/test_stability.py::test_mesh_check_at_the_interpolated_point_keeps_the_zero_mode"),
+    m("continue-start-minimize-failure-hidden", "a minimize file whose own solve failed reports the stationary "
+      "polish's message (advising minimize mode, the file's own)", "continuation.py",
+      'why = sol.message if least is None or least.status == "solved" else f"its minimize solve: {least.message}"',
+      "why = sol.message",
+      "tests/test_continuation.py::test_a_start_whose_minimize_solve_fails_names_that_failure"),
 ]
 
 

@@ -149,6 +149,20 @@ def test_a_branch_stopped_by_max_points_names_the_options_to_raise():
     assert "raise --max-points, or --max-step for longer steps" in branch.reason, branch.reason
 
 
+def test_a_start_whose_minimize_solve_fails_names_that_failure(tmp_path):
+    """A minimize file whose own solve does not converge (the twisted rod with holonomy 100, 30 Ipopt iterations):
+    the branch's reason is that solve's message, not the stationary polish's advice to use minimize mode (the
+    file's own); the summary says '1 point', without the '.;' of a message ending in a full stop."""
+    text = (PROBLEMS / "rod3d_twisted_ends.toml").read_text().replace("holonomy = 1.2", "holonomy = 100")
+    path = tmp_path / "twisted.toml"
+    path.write_text(text + '\n[solver]\nmax_iter = 30\nmax_intervals = 64\n')
+    r = run(path, "--parameter", "curve.length", "--to", "1.1", "--steps", "2", "-o", tmp_path / "out", "-q")
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "FAILED: 1 point (1 not certified), the start (curve.length = 1) is not certified: its minimize solve: " \
+        "Ipopt stopped" in r.stdout, r.stdout
+    assert 'solver.mode = "minimize"' not in r.stdout and ".;" not in r.stdout
+
+
 def test_command_writes_the_branch_its_table_points_and_figures(tmp_path):
     out = tmp_path / "out"
     # the draft mesh keeps the stability analysis of every point cheap
