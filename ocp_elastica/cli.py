@@ -329,11 +329,12 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
 
     tried = " → ".join(str(h["intervals"]) for h in (sol.mesh or {}).get("history", [])
                        if h["status"] != "not attempted")
-    consts = f"a = [{', '.join(f'{v:.10g}' for v in m['a'])}]"
+    # + 0.0: a constant that is exactly zero (an unloaded rod's) is printed 0, not -0
+    consts = f"a = [{', '.join(f'{v + 0.0:.10g}' for v in m['a'])}]"
     if m.get("c") is not None:
-        consts += f", c = {m['c']:.12g}"
+        consts += f", c = {m['c'] + 0.0:.12g}"
     if m.get("b") is not None:
-        consts += f", b = [{', '.join(f'{v:.10g}' for v in m['b'])}], mu = {m['mu']:.10g}"
+        consts += f", b = [{', '.join(f'{v + 0.0:.10g}' for v in m['b'])}], mu = {m['mu'] + 0.0:.10g}"
     lines = [
         f"  energy B         {sol.energy:.14g}" if sol.energy is not None else "  energy B         n/a",
         f"  length L         {sol.length:.14g}",

@@ -672,6 +672,9 @@ MUTANTS = [
       'why = sol.message if least is None or least.status == "solved" else f"its minimize solve: {least.message}"',
       "why = sol.message",
       "tests/test_continuation.py::test_a_start_whose_minimize_solve_fails_names_that_failure"),
+    m("summary-negative-zero", "the summary prints an exactly zero constant as -0", "cli.py",
+      "f'{v + 0.0:.10g}' for v in m['a']", "f'{v:.10g}' for v in m['a']",
+      "tests/test_cli.py::test_zero_constants_are_printed_without_a_sign"),
 ]
 
 

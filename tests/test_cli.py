@@ -193,6 +193,15 @@ def test_summary_counts_one_solve_in_the_singular(tmp_path, capsys):
     assert " over 1 solve, total " in line, line
 
 
+def test_zero_constants_are_printed_without_a_sign(tmp_problem, tmp_path, capsys):
+    # an unloaded cantilever (start clamped, end free): a = 0 exactly, as -0.0 from the multipliers ("a = [-0, -0]")
+    text = ('[curve]\ndimension = 2\nclosed = false\nlength = 1.0\n[stiffness]\nprofile = "constant"\n'
+            'value = 1.0\n[ends]\nstart = { position = [0.0, 0.0], tangent = [1.0, 0.0] }\n')
+    assert main(["solve", str(tmp_problem(text)), "-o", str(tmp_path), "--no-plot"]) == 0
+    line = next(l for l in capsys.readouterr().out.splitlines() if l.lstrip().startswith("constants"))
+    assert "-0," not in line and "-0]" not in line and "a = [0, 0]" in line, line
+
+
 def test_a_diverged_solve_writes_its_json_without_a_figure_and_without_a_traceback(tmp_path, capsys,
                                                                                  overflowing_solves):
     # the paper's 3-D saddle on radau 8 × 3 did not converge and overflowed: its samples are null in the JSON;
