@@ -18,6 +18,18 @@ from .second_variation import KKT
 
 CONSTRAINT_TOL = 1e-4  # a symmetry generator satisfies the linearised constraints to this (relative) accuracy
 ZERO_TOL = 1e-6  # |eigenvalue| · L / ϱ_ref below this: a zero mode (symmetry) or, if not a symmetry, degenerate
+SYMMETRY_TOL_MAX = 1e-3  # the largest zero_tolerance (the mesh check's tolerance: eigenvalues agree to no better)
+
+
+def zero_tolerance(kkt: KKT) -> float:
+    """|δ²B|·L/ϱ_ref below which a symmetry direction that satisfies the linearised constraints is a zero mode:
+    ZERO_TOL, or 10·solver.tol for a looser tol (at most SYMMETRY_TOL_MAX). A symmetry of the continuous problem
+    that the mesh breaks (the start point's slide on a closed curve of constant ϱ) keeps a second variation of
+    the discretisation's size, and an exact one at the mesh check's interpolated (not solved) point one of that
+    point's stationarity: 4e-5 … 8e-5 on the shipped zero-mode files at the draft preset (tol 1e-4), where a
+    fixed 1e-6 counted the figure-eight's slide as an unstable direction."""
+    tol = float(kkt.problem.solver["tol"])
+    return min(max(ZERO_TOL, 10.0 * tol), SYMMETRY_TOL_MAX)
 
 
 def _constraint_residual(kkt: KKT, g: np.ndarray) -> float:
@@ -61,7 +73,12 @@ def _symmetry_candidates(kkt: KKT) -> tuple:
     as columns of coefficients of Q, the generators' names); no columns when none does (then no zero mode exists
     and no factorisation is needed to say so)."""
     G, names = _generators(kkt)
-    G = G / np.linalg.norm(G, axis=0)
+    # a generator that moves nothing is no direction (the rotation of a straight rod about its own line)
+    norms = np.linalg.norm(G, axis=0)
+    moving = norms > 1e-12 * max(float(np.max(norms, initial=0.0)), 1e-300)
+    G, names = G[:, moving] / norms[moving], [name for name, keep in zip(names, moving) if keep]
+    if not G.shape[1]:
+        return np.zeros((G.shape[0], 0)), np.zeros((0, 0)), np.zeros((0, 0)), names
     # an orthonormal basis of their span (on a circle the slide is a rotation about its centre)
     u, sv, vt = np.linalg.svd(G, full_matrices=False)
     rank = int(np.sum(sv > 1e-8 * sv[0]))
@@ -97,24 +114,51 @@ def _unlikely_zero(space: "_Banded", candidates: tuple) -> bool:
     return bool(np.min(np.abs(q)) > LIKELY_ZERO)
 
 
-def _zero_modes(kkt: KKT, coordinates, forms, size: int, candidates: tuple | None = None
-                ) -> tuple[np.ndarray, list[dict]]:
+ZERO_MODE_COSINE = 0.99  # a refined symmetry direction stays this close (M-cosine) to the generators' span
+
+
+def _zero_modes(kkt: KKT, coordinates, forms, size: int, candidates: tuple | None = None, refine=None,
+                tolerance: float | None = None) -> tuple[np.ndarray, list[dict]]:
     """The symmetry directions with a vanishing second variation, as columns in the coordinates of a reduced
     space (``coordinates``: w-vector → its coordinates on the constraints' null space; ``forms``: columns X →
     (XᵀHX, XᵀMX); ``size``: its dimension), and their descriptions. ``candidates``: those of
-    :func:`_symmetry_candidates` when already found."""
+    :func:`_symmetry_candidates` when already found. ``refine``: columns X → (H + εM)⁻¹MX, one step of inverse
+    iteration (ε = ZERO_TOL): a generator that the mesh only approximates (the slide, read off the polynomials'
+    derivatives) is off the discrete zero mode by the discretisation, which puts its Rayleigh quotient far above
+    the mode's eigenvalue (2e-3 against 6.5e-10 on the torus knot at 32 × 4); the step removes that, and a
+    direction counts only while it stays within :data:`ZERO_MODE_COSINE` of the generators' span (so it cannot
+    become another low eigenvector). ``tolerance``: the |δ²B|·L/ϱ_ref below which a direction is a zero mode
+    (default :func:`zero_tolerance`)."""
+    tolerance = zero_tolerance(kkt) if tolerance is None else tolerance
     Q, back, combos, names = _symmetry_candidates(kkt) if candidates is None else candidates
     if not combos.shape[1]:
         return np.zeros((size, 0)), []
     X = np.column_stack([coordinates(Q @ combos[:, i]) for i in range(combos.shape[1])])
-    q, y = _generalised(*forms(X))
+    n = X.shape[1]
+    if refine is None:
+        Y = X
+        hy, my = forms(X)
+        mxx, mxy = my, my
+    else:
+        Y = refine(X)
+        Y = Y / np.maximum(np.linalg.norm(Y, axis=0), 1e-300)
+        hb, mb = forms(np.hstack([X, Y]))
+        # the steps of several candidates may all turn to one mode: an M-orthonormal basis of what they span
+        w, V = np.linalg.eigh(0.5 * (mb[n:, n:] + mb[n:, n:].T))
+        keep = w > 1e-12 * max(float(w[-1]), 1e-300)
+        T = V[:, keep] / np.sqrt(w[keep])
+        Y, hy, my = Y @ T, T.T @ hb[n:, n:] @ T, np.eye(int(np.sum(keep)))
+        mxx, mxy = mb[:n, :n], mb[:n, n:] @ T
+    q, y = _generalised(hy, my)
     modes, out = [], []
     for i in range(len(q)):
-        if abs(q[i]) <= ZERO_TOL:
-            alpha = back @ combos @ y[:, i]
+        c = np.linalg.solve(mxx, mxy @ y[:, i])  # the M-projection of the direction onto the generators' span
+        cosine = math.sqrt(max(float(c @ mxx @ c), 0.0) / max(float(y[:, i] @ my @ y[:, i]), 1e-300))
+        if abs(q[i]) <= tolerance and cosine >= ZERO_MODE_COSINE:
+            alpha = back @ combos @ c
             alpha /= np.max(np.abs(alpha))
             main = sorted(range(len(names)), key=lambda j: -abs(alpha[j]))
             what = ", ".join(f"{alpha[j]:+.3g}·{names[j]}" for j in main if abs(alpha[j]) > 1e-6)
-            modes.append(X @ y[:, i])
+            modes.append(Y @ y[:, i])
             out.append({"generator": what, "eigenvalue": float(q[i]) * kkt.stiffness / kkt.length})
     return (np.column_stack(modes) if modes else np.zeros((size, 0))), out

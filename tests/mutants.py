@@ -629,6 +629,64 @@ MUTANTS = [
       "condensed system, a problem not in a family) as a family's: the reproducer solved with a's estimate 5e-12",
       "estimate.py", "return RCOND if in_family(solver.problem.to_dict()) else SYMMETRY", "return RCOND",
       "tests/test_near_family.py"),
+    m("evaluate-off-the-curve", "Solution.evaluate extrapolates the polynomials past [0, L] (s = -1 gave positions "
+      "of 680·L) instead of refusing", "solution.py", "        _check_arc_lengths(s, self.length)\n", "",
+      "tests/test_evaluate.py::test_an_arc_length_off_the_curve_is_refused"),
+    m("sweep-table-key-no-suggestion", "a typo of a [sweep] key lists the allowed keys without the closest one",
+      "sweep.py", 'raise SweepError(key, f"unknown key; did you mean \'{close[0]}\'?" if close else',
+      'raise SweepError(key, "unknown key" if close else',
+      "tests/test_sweep.py::test_sweep_table_in_the_problem_file"),
+    m("zero-tolerance-fixed", "a symmetry's second variation is a zero mode only below the fixed 1e-6, whatever tol (at "
+      "the draft preset the figure-eight's slide was an unstable direction, with the saddle WARNING)", "symmetries.py",
+      "    return min(max(ZERO_TOL, 10.0 * tol), SYMMETRY_TOL_MAX)", "    return ZERO_TOL",
+      "tests/test_stability.py::test_zero_modes_at_the_draft_preset"),
+    m("max-points-advice-api-name", "a branch stopped by --max-points advises raising 'max_points' (the Python name)",
+      "continuation.py", "(raise --max-points, or --max-step for longer steps)", "(raise max_points or --max-step)",
+      "tests/test_continuation.py::test_a_branch_stopped_by_max_points_names_the_options_to_raise"),
+    m("krylov-collapse-converged", "a Krylov block that collapsed to fewer Ritz values than wanted (an eigenvalue "
+      "next to the shift) counts as converged", "eigen.py",
+      "            converged = previous is not None and len(vals) >= want\n",
+      "            converged = previous is not None\n",
+      "tests/test_stability.py::test_an_eigenvalue_next_to_the_shift_does_not_hide_the_others"),
+    m("closed-shapes-offer-torus-knot-in-2d", "a planar closed file given an open shape is offered torus_knot (a space "
+      "curve, refused next)", "problem.py",
+      'others = "circle, figure_eight, torus_knot" if dim == 3 else "circle, figure_eight"',
+      'others = "circle, figure_eight, torus_knot"',
+      "tests/test_guesses.py::test_a_shape_of_the_other_closedness_offers_the_shapes_of_this_dimension"),
+    m("one-end-keyerror", "the aligned-ends test indexes both ends of the problem dict, which leaves a free end out "
+      "(a cantilever with one [ends] entry: internal error)", "models.py",
+      'start, end = ends.get("start") or {}, ends.get("end") or {}', 'start, end = ends["start"], ends["end"]',
+      "tests/test_aligned_gauge.py::test_a_rod_with_one_end_given_solves"),
+    m("zero-generator-kept", "a symmetry generator that moves nothing (a straight rod's rotation about itself) is "
+      "normalised (0/0: the SVD fails, no stability)", "symmetries.py",
+      "    G, names = G[:, moving] / norms[moving], [name for name, keep in zip(names, moving) if keep]\n",
+      "    G = G / norms\n",
+      "tests/test_stability.py::test_a_straight_space_rod_has_its_two_bending_planes"),
+    m("paper-portrait-colour-bar-dropped", "the paper style's phase portrait coloured by ϱ without its colour bar",
+      "plotting.py", "    _colourbar(fig, mappable if mappable is not None else portrait)",
+      "    _colourbar(fig, mappable)", "tests/test_plotting.py::test_paper_style_band_width_follows_rho"),
+    m("zero-mode-unrefined", "the symmetry candidates' Rayleigh quotients taken without the inverse-iteration step "
+      "(the torus knot's slide at draft, 2e-3 against its 6.5e-10, undecided)", "stability.py",
+      "refine=lambda X: space.solve(near_zero, space.mv(X)), tolerance=zero_tol)",
+      "refine=None, tolerance=zero_tol)",
+      "tests/test_stability.py::test_zero_modes_at_the_draft_preset"),
+    m("refined-candidates-not-orthonormalised", "the inverse-iteration steps of several candidates used as they are "
+      "(all turned to one mode: a singular mass matrix)", "symmetries.py",
+      "        keep = w > 1e-12 * max(float(w[-1]), 1e-300)\n", "        keep = w > -np.inf\n",
+      "tests/test_stability.py::test_inertia_count_equals_the_dense_reduced_hessian"),
+    m("interpolated-check-strict-zero", "the mesh check at the interpolated point takes the solution mesh's zero-mode "
+      "tolerance (degree 4, tol 1e-8: 'NOT mesh-converged: index 1')", "stability.py",
+      "            zero_tol = max(zero_tolerance(fine_kkt), MESH_TOL) if refined is None else None\n",
+      "            zero_tol = None\n",
+      "tests/test_stability.py::test_mesh_check_at_the_interpolated_point_keeps_the_zero_mode"),
+    m("continue-start-minimize-failure-hidden", "a minimize file whose own solve failed reports the stationary "
+      "polish's message (advising minimize mode, the file's own)", "continuation.py",
+      'why = sol.message if least is None or least.status == "solved" else f"its minimize solve: {least.message}"',
+      "why = sol.message",
+      "tests/test_continuation.py::test_a_start_whose_minimize_solve_fails_names_that_failure"),
+    m("summary-negative-zero", "the summary prints an exactly zero constant as -0", "cli.py",
+      "f'{v + 0.0:.10g}' for v in m['a']", "f'{v:.10g}' for v in m['a']",
+      "tests/test_cli.py::test_zero_constants_are_printed_without_a_sign"),
 ]
 
 

@@ -131,9 +131,40 @@ def test_continuation_with_the_stability_index_keeps_the_gauge_on_the_halved_mes
     """With the index, the mesh check's solver on the halved mesh takes the start's gauge and, re-parametrised
     with the problem's own (helix) guess, whose force lies along the axis, the same row values (it raised
     before): 2 steps at the file's accuracy reach the target, every point a minimum (index 0) with the
-    rotation's zero mode (at draft accuracy that eigenvalue is 1e-5, above the zero-mode threshold 1e-6)."""
+    rotation's zero mode (at draft accuracy that eigenvalue is 5e-5: the zero-mode tolerance follows tol there,
+    test_stability's test_zero_modes_at_the_draft_preset)."""
     branch = continue_branch(problem("rod3d_twisted_ends"), "ends.end.position[0]", 0.58, steps=2)
     assert branch.reached and branch.ok, branch.reason
     for p in branch.points:
         st = p.solution.stability
         assert st["index"] == 0 and any("rotation e1" in z["generator"] for z in st["zero_modes"]), p.parameter
+
+
+CANTILEVER = """[curve]
+dimension = {dim}
+closed = false
+length = 1.0
+
+[stiffness]
+profile = "constant"
+value = 1.0
+
+[ends]
+{which} = {{ position = {zero}, tangent = {e1} }}
+"""
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("which", ["start", "end"])
+def test_a_rod_with_one_end_given_solves(dim, which, tmp_problem):
+    """[ends] with one entry only (a cantilever: the other end free, each entry optional): the validated problem
+    as a dict leaves the free end out, and the refinement's family test read it (KeyError: an internal error);
+    unloaded, the rod is straight along the clamped tangent, B = 0."""
+    zero, e1 = ([0.0] * dim), ([1.0] + [0.0] * (dim - 1))
+    pr = oe.load_problem(tmp_problem(CANTILEVER.format(dim=dim, which=which, zero=zero, e1=e1)))
+    assert set(pr.to_dict()["ends"]) == {which}
+    assert aligned_axis(pr.to_dict()["ends"]) is None
+    sol = oe.solve(pr)
+    assert sol.status == "solved" and abs(sol.energy) <= 1e-12, sol.message
+    chord = np.asarray(sol.position[-1]) - np.asarray(sol.position[0])
+    assert np.allclose(chord, e1, atol=1e-10)

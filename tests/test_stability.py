@@ -5,6 +5,7 @@ buckled mode, and the zero mode of the figure-eight's sliding start point."""
 
 import json
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ import ocp_elastica as oe
 from conftest import PROBLEMS, problem
 from ocp_elastica.cli import main
 from ocp_elastica.stability import MESH_TOL
+from ocp_elastica.symmetries import ZERO_TOL, zero_tolerance
 
 
 def _solve(data):
@@ -124,6 +126,40 @@ def test_aligned_clamped_ends_rotation_is_a_zero_mode():
     assert s["index"] == 0 and s["degenerate"] == 0 and s["stable"] is True and s["eigenvalues"][0] > 1.0
 
 
+@pytest.mark.parametrize("name, generator", [("figure_eight", "slide"), ("holonomy_circle_constant", "slide"),
+                                             ("rod3d_twisted_ends", "rotation e1"), ("holonomy_torus_knot", "slide")])
+def test_zero_modes_at_the_draft_preset(name, generator):
+    """At draft accuracy (16 × 4, tol 1e-4) a symmetry's second variation is 4e-5 … 8e-5·ϱ_ref/L on these files
+    (the mesh breaks the slide; the mesh check's interpolated point is stationary only to the discretisation):
+    the zero-mode tolerance follows tol (10·tol), so they are zero modes as at the file's accuracy, not an
+    unstable direction (the figure-eight was index 1, UNSTABLE, with the saddle WARNING) nor an undecided one
+    (the other two: NOT mesh-converged, index 1 on the halved mesh). The torus knot's slide generator, read off
+    the polynomials of 32 × 4, has a Rayleigh quotient of 2e-3 though its discrete zero mode's eigenvalue is
+    6.5e-10: one step of inverse iteration on the candidates finds it (it was undecided, degenerate)."""
+    sol = oe.solve(problem(name, solver__stability=True, solver__accuracy="draft"))
+    s = _checked(sol)
+    assert len(s["zero_modes"]) == 1 and generator in s["zero_modes"][0]["generator"]
+    assert s["index"] == 0 and s["stable"] is True and s["mesh_check"]["converged"], s
+    assert "WARNING" not in sol.message
+    # at the file's accuracy the threshold is the fixed 1e-6 (10·tol is below it)
+    assert zero_tolerance(SimpleNamespace(problem=problem(name))) == ZERO_TOL
+    assert zero_tolerance(SimpleNamespace(problem=problem(name, solver__accuracy="draft"))) == pytest.approx(1e-3)
+
+
+def test_a_straight_space_rod_has_its_two_bending_planes(tmp_path):
+    """A straight 3-D cantilever (start clamped along e₁, end free, ϱ = 1, L = 1): the rotation about its own
+    line moves nothing, and that zero generator made the symmetry search's SVD fail ('not computed: SVD did not
+    converge', after a RuntimeWarning). δ²B = ∫|δT'|² on δT(0) = 0: ((k − ½)π)², each twice (two planes)."""
+    path = tmp_path / "cantilever.toml"
+    path.write_text('[curve]\ndimension = 3\nclosed = false\nlength = 1.0\n[stiffness]\nprofile = "constant"\n'
+                    'value = 1.0\n[ends]\nstart = { position = [0.0, 0.0, 0.0], tangent = [1.0, 0.0, 0.0] }\n')
+    sol = oe.solve(oe.load_problem(path).replace(solver__stability=True))
+    s = _checked(sol)
+    exact = [(math.pi / 2) ** 2] * 2 + [(3 * math.pi / 2) ** 2] * 2 + [(5 * math.pi / 2) ** 2]
+    assert s["index"] == 0 and s["stable"] is True and not s["zero_modes"]
+    assert np.allclose(s["eigenvalues"], exact, rtol=1e-8)
+
+
 def test_off_by_default_and_the_cli_flag(tmp_path):
     assert oe.solve(problem("pinned_pinned")).stability is None
     assert main(["solve", str(PROBLEMS / "pinned_pinned.toml"), "-o", str(tmp_path), "--no-plot", "--stability"]) == 0
@@ -199,14 +235,16 @@ def test_point_derivatives_equal_casadi_ad_of_the_transcribed_nlp(name, minimize
     assert np.allclose(full, hess, rtol=0, atol=1e-10 * np.abs(hess).max())
 
 
-@pytest.mark.parametrize("name", ["pinned_pinned", "figure_eight", "rod3d_twisted_ends", "paper_planar_3fold_k2"])
+@pytest.mark.parametrize("name", ["pinned_pinned", "figure_eight", "rod3d_twisted_ends", "paper_planar_3fold_k2",
+                                  "holonomy_torus_knot"])
 def test_inertia_count_equals_the_dense_reduced_hessian(name):
     # the sparse path (inertia of the block-tridiagonal KKT matrix, shift-and-invert eigenvalues) against the dense
     # reduction Zᵀ H Z / Zᵀ M Z (every eigenvalue): same index, zero modes, dimension; eigenvalues to 1e-8 relative
     # (both are exact linear algebra on the same matrices: rounding, and the Krylov iteration stopped at 1e-10).
     # pinned–pinned: no symmetry candidate; figure-eight, twisted rod: a zero mode (likely one: searched first);
     # the 3-fold k = 2 curve: a candidate (slide with rotation), unlikely a zero mode, whose ±ε counts agree: no
-    # search
+    # search; the torus knot: two candidates whose inverse-iteration steps both turn to its one slide mode (the
+    # dense reduction's Cholesky of their mass matrix failed until the steps were orthonormalised)
     from ocp_elastica import stability
 
     solver = oe.Solver(problem(name))
@@ -218,6 +256,40 @@ def test_inertia_count_equals_the_dense_reduced_hessian(name):
         assert sparse[key] == dense[key]
     assert len(sparse["zero_modes"]) == len(dense["zero_modes"])
     assert np.allclose(sparse["eigenvalues"], dense["eigenvalues"], rtol=1e-8, atol=0)
+
+
+@pytest.mark.parametrize("name", ["figure_eight", "rod3d_twisted_ends"])
+def test_mesh_check_at_the_interpolated_point_keeps_the_zero_mode(name):
+    """Degree 4 with tol 1e-8 (draft mesh, refined to 32 intervals): the solution mesh finds its zero mode to
+    1e-8, but the solution interpolated onto the halved mesh is stationary there only to the discretisation, and
+    the symmetry's second variation is -3e-6 (twisted rod) … 3e-4 (figure-eight) there: counted as a negative
+    eigenvalue, both were 'undecided, NOT mesh-converged: index 1 on 64 intervals'. Within the check's tolerance
+    of 0 it is the same zero mode."""
+    sol = oe.solve(problem(name, solver__stability=True, solver__accuracy="draft", solver__tol=1e-8))
+    s = sol.stability
+    check = s["mesh_check"]
+    assert check["point"] == "interpolated" and check["index"] == 0 and check["zero_modes"] == 1, check
+    assert s["index"] == 0 and s["stable"] is True and check["converged"] and len(s["zero_modes"]) == 1
+
+
+def test_an_eigenvalue_next_to_the_shift_does_not_hide_the_others():
+    """The torus knot on 32 × 4 (draft) has an eigenvalue of 6.5e-10 (its slide, which the mesh keeps but the
+    generator misses), 1e-6 from the shift: the shift-and-invert solves are all along it, the block collapsed to
+    two directions and that was taken for convergence — smallest δ²B reported as 6.5e-10, 18.5 (the next two,
+    3.24 and 3.71, missed; no gap after the wanted five, so the verifying count had nothing to check). Now
+    fewer Ritz values than wanted is not convergence: the shift goes below them, as the dense reduction finds.
+    (Without the symmetry search, which now finds that eigenvalue's direction a zero mode: the dense reduction's
+    eigenvalues are those of the rest.)"""
+    from ocp_elastica import stability
+
+    solver = oe.Solver(problem("holonomy_torus_knot", solver__accuracy="draft", solver__intervals=32))
+    solver.solve()
+    kkt = solver.kkt()
+    sparse, dense = stability._sparse_analysis(kkt, symmetries=False), stability.dense_analysis(kkt)
+    assert sparse["method"] == "inertia" and len(sparse["eigenvalues"]) == stability.REPORTED
+    assert sparse["index"] == dense["index"] == 0 and sparse["degenerate"] == len(dense["zero_modes"]) == 1
+    assert abs(sparse["eigenvalues"][0]) <= stability.ZERO_TOL
+    assert np.allclose(sparse["eigenvalues"][1:], dense["eigenvalues"][:stability.REPORTED - 1], rtol=1e-8, atol=0)
 
 
 def test_zero_modes_found_whichever_step_comes_first(monkeypatch):
