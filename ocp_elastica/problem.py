@@ -687,6 +687,10 @@ def _solver(check: _Checker, data: dict) -> dict:
                          f"{CERTIFIABLE_TOL:g} double precision cannot certify a curve anyway)")
     mode = check.choice(t, "solver.mode", tuple(MODES), d["mode"])
     intervals = check.integer(t, "solver.intervals", d["intervals"], 1, 100000)
+    cap = t.get("max_intervals")
+    if isinstance(cap, int) and not isinstance(cap, bool) and 1 <= cap < intervals:
+        raise check.fail("solver.max_intervals", f"expected an integer from solver.intervals = {intervals} (the first "
+                         f"mesh, which the cap cannot be below) to 100000, got {cap}")
     return {"accuracy": accuracy, "mode": mode,
             "intervals": intervals,
             "degree": check.integer(t, "solver.degree", d["degree"], 1, 9),  # CasADi has points up to 9

@@ -615,6 +615,9 @@ MUTANTS = [
     m("no-estimate-reason-blames-the-check", "a run on which no solve converged says its refinement stopped before a "
       "converged check solve", "cli.py", "    if tried and all(level", "    if False and all(level",
       "tests/test_cli.py::test_summary_says_why_there_is_no_estimate_and_what_is_gated"),
+    m("cap-below-mesh-unexplained", "a max_intervals below the first mesh refused as 'expected an integer from 64' "
+      "without saying that 64 is solver.intervals", "problem.py", "and 1 <= cap < intervals:", "and False:",
+      "tests/test_cli.py::test_bad_spatial_input_exit_2"),
     m("unrefined-not-estimated", "refine = false answers solved on the certificate alone (its closure does not bound "
       "the constants)", "refinement.py", "        return _unrefined(problem, mon, step, solver, sol, t0, energy_scale)",
       "        return _finish(sol, solver, None, [_level(solver, sol, None)], [sol], t0, None)",

@@ -288,6 +288,8 @@ BAD_3D = [
     ("torus_knot_in_2d", VALID + '[initial]\nshape = "torus_knot"\n', "dimension = 3"),
     ("shooting_b_in_2d", VALID + '[initial]\nshape = "shooting"\na = [0.0, 0.0]\nb = [0.0, 0.0, 1.0]\nc = 1.0\n',
      "initial.b"),
+    ("cap_below_the_first_mesh", VALID + "[solver]\nintervals = 64\nmax_intervals = 8\n",
+     ":14: solver.max_intervals: expected an integer from solver.intervals = 64 (the first mesh"),
 ]
 
 
