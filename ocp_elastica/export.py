@@ -10,6 +10,7 @@ in millimetres). A solution that is not "solved" says so in every file it is exp
 from __future__ import annotations
 
 import argparse
+import difflib
 import io
 import json
 import math
@@ -201,7 +202,15 @@ def stage_all(solution: Solution, paths: list[str | Path], staged: Staged, **opt
     return [path for path, _ in rendered]
 
 
+OPTIONS = ("radius", "radius_law", "sides", "units", "strip_width")  # the keyword options of :func:`render`
+
+
 def _render_all(solution: Solution, paths: list[str | Path], **options) -> list[tuple[Path, bytes]]:
+    for key in options:
+        if key not in OPTIONS:
+            close = difflib.get_close_matches(key, OPTIONS, n=1)
+            raise ExportError(f"unknown export option {key!r}" + (f"; did you mean {close[0]!r}?" if close else "")
+                              + f" (expected: {', '.join(OPTIONS)})")
     return [(Path(p), render(solution, format_of(p), **options)) for p in paths]
 
 

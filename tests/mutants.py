@@ -618,6 +618,9 @@ MUTANTS = [
     m("cap-below-mesh-unexplained", "a max_intervals below the first mesh refused as 'expected an integer from 64' "
       "without saying that 64 is solver.intervals", "problem.py", "and 1 <= cap < intervals:", "and False:",
       "tests/test_cli.py::test_bad_spatial_input_exit_2"),
+    m("export-option-typo-typeerror", "oe.export with a misspelt option raises render()'s TypeError",
+      "export.py", "        if key not in OPTIONS:\n", "        if False:\n",
+      "tests/test_export.py::test_an_unknown_option_of_the_api_is_an_export_error_naming_it"),
     m("unrefined-not-estimated", "refine = false answers solved on the certificate alone (its closure does not bound "
       "the constants)", "refinement.py", "        return _unrefined(problem, mon, step, solver, sol, t0, energy_scale)",
       "        return _finish(sol, solver, None, [_level(solver, sol, None)], [sol], t0, None)",

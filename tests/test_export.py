@@ -44,6 +44,14 @@ def arrays(sol):
             "Lambda": np.asarray(sol.multipliers["Lambda"])}
 
 
+def test_an_unknown_option_of_the_api_is_an_export_error_naming_it(loaded, tmp_path):
+    # it was a TypeError about the internal render() ("got an unexpected keyword argument 'radus'")
+    sol = loaded["planar_closed"]
+    with pytest.raises(oe.ExportError, match=r"unknown export option 'radus'; did you mean 'radius'\?"):
+        oe.export(sol, tmp_path / "tube.obj", radus=0.1)
+    assert not (tmp_path / "tube.obj").exists()
+
+
 # ---------------------------------------------------------------------------------------------- CSV, NPZ, VTP
 @pytest.mark.parametrize("case", CASES)
 def test_csv_round_trip(loaded, case, tmp_path):
