@@ -535,7 +535,8 @@ def _ends(check: _Checker, data: dict, curve: dict) -> dict:
             if out[which]["tangent"] is None:
                 raise check.fail(f"ends.{which}.normal", "a normal needs the tangent at the same end")
             if abs(np.dot(out[which]["normal"], out[which]["tangent"])) > 1e-9:
-                raise check.fail(f"ends.{which}.normal", "expected a unit vector orthogonal to the tangent at that end")
+                raise check.fail(f"ends.{which}.normal", "expected a vector orthogonal to the tangent at that end "
+                                 "(its length does not matter: it is normalised, like the tangent)")
     if closed:
         return {}
     start, end = out["start"], out["end"]

@@ -293,6 +293,14 @@ BAD_3D = [
 ]
 
 
+def test_an_end_normal_of_any_length_is_normalised(tmp_problem):
+    # the README: tangents and normals are normalised (the refusal of a slanted normal used to say "unit vector")
+    text = SPATIAL.replace("tangent = [1.0, 0.0, 0.0] }", "tangent = [2.0, 0.0, 0.0], normal = [0.0, 3.0, 0.0] }", 1)
+    start = oe.load_problem(tmp_problem(text, "n.toml")).ends["start"]
+    assert np.allclose(start["tangent"], [1, 0, 0], rtol=0, atol=1e-15)
+    assert np.allclose(start["normal"], [0, 1, 0], rtol=0, atol=1e-15)
+
+
 @pytest.mark.parametrize("name,text,expected", BAD_3D, ids=[b[0] for b in BAD_3D])
 def test_bad_spatial_input_exit_2(name, text, expected, tmp_problem, tmp_path, capsys):
     path = tmp_problem(text, f"{name}.toml")
