@@ -9,6 +9,7 @@ meshes to a requested accuracy.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from typing import TYPE_CHECKING
@@ -257,12 +258,13 @@ class Solver:
         result = None
         with progress.monitor(self.problem.solver["time_limit"]) as mon:
             mon.label = f"mesh of {self.layout.N} intervals"
-            self.polish = newton.run(self.newton, x0, p, ipopt_tolerance(self.problem.solver["tol"]),
-                                     frozen=self._warm is not None,
-                                     fallback=self._warm if self._warm is not None and x0 is not self._warm
-                                     and self.newton.has_kept else None)
-            if self.polish is None:  # a minimize re-solve: Newton on the KKT system, Ipopt if it fails
-                self.polish = kkt.run(self, x0, p, ipopt_tolerance(self.problem.solver["tol"]))
+            with np.errstate(all="ignore"):  # a diverging Newton iterate is judged by its finiteness: Ipopt then
+                self.polish = newton.run(self.newton, x0, p, ipopt_tolerance(self.problem.solver["tol"]),
+                                         frozen=self._warm is not None,
+                                         fallback=self._warm if self._warm is not None and x0 is not self._warm
+                                         and self.newton.has_kept else None)
+                if self.polish is None:  # a minimize re-solve: Newton on the KKT system, Ipopt if it fails
+                    self.polish = kkt.run(self, x0, p, ipopt_tolerance(self.problem.solver["tol"]))
             if self.polish is not None and self.polish.converged:
                 result, stats, timed_out = self.polish.result(len(ubg)), self.polish.stats(), lambda: False
             else:
@@ -289,7 +291,10 @@ class Solver:
         energy = float(self._energy(w, p)[0][0]) * self.scale.energy
         t1 = time.perf_counter()
         checkpoint("certificate")
-        fields = self.geometry.fields(self, raw)
+        # an iterate Ipopt did not converge on may overflow in the fields: its numbers become inf/NaN, written as
+        # null, and its status says not converged (no numpy warning on the way)
+        with np.errstate(all="ignore") if not ipopt.converged else contextlib.nullcontext():
+            fields = self.geometry.fields(self, raw)
         self.scaled_constants = fields.pop("scaled_constants")
         self.certificate = fields["certificate"]
         fields["energy"] = energy

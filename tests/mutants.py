@@ -621,6 +621,13 @@ MUTANTS = [
     m("export-option-typo-typeerror", "oe.export with a misspelt option raises render()'s TypeError",
       "export.py", "        if key not in OPTIONS:\n", "        if False:\n",
       "tests/test_export.py::test_an_unknown_option_of_the_api_is_an_export_error_naming_it"),
+    m("diverged-fields-warn", "the fields of an iterate Ipopt did not converge on print numpy's overflow warnings",
+      "solve.py", 'with np.errstate(all="ignore") if not ipopt.converged else contextlib.nullcontext():',
+      "with contextlib.nullcontext():",
+      "tests/test_status.py::test_a_diverged_start_is_not_converged_without_numpy_warnings"),
+    m("diverging-newton-warns", "a diverging Newton iterate prints numpy's overflow warnings before Ipopt takes over",
+      "solve.py", 'with np.errstate(all="ignore"):  # a diverging Newton', "with contextlib.nullcontext():  # a diverging Newton",
+      "tests/test_status.py::test_a_diverged_start_is_not_converged_without_numpy_warnings"),
     m("unrefined-not-estimated", "refine = false answers solved on the certificate alone (its closure does not bound "
       "the constants)", "refinement.py", "        return _unrefined(problem, mon, step, solver, sol, t0, energy_scale)",
       "        return _finish(sol, solver, None, [_level(solver, sol, None)], [sol], t0, None)",

@@ -95,3 +95,26 @@ def test_a_solve_with_a_gated_field_estimate_above_tol_is_not_solved(field):
         assert v.status == Status.SOLVED
     else:
         assert v.status == Status.NOT_CONVERGED and f"of the {field} (3e-08)" in v.message
+
+
+@pytest.mark.parametrize("name, intervals, degree, factor", [
+    ("paper_3d_right_stationary", 6, 2, 1e160),  # Newton first, then Ipopt: Invalid_Number_Detected
+    ("pinned_pinned", 8, 3, 1e200)])               # Ipopt only (minimize mode)
+def test_a_diverged_start_is_not_converged_without_numpy_warnings(name, intervals, degree, factor):
+    # a start that overflows (the guess scaled by 1e160: what a diverging iterate looks like) used to print numpy
+    # RuntimeWarnings ("overflow encountered in matmul / in square") from Newton's steps and from the fields of the
+    # unconverged iterate before the result said not_converged; its numbers are null, its status says why
+    import warnings
+
+    import ocp_elastica as oe
+    from conftest import problem
+
+    solver = oe.Solver(problem(name, solver__max_iter=1, solver__intervals=intervals, solver__degree=degree))
+    w = solver._initial_w()
+    solver._initial_w = lambda: w * factor
+    solver._start_w = None
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        sol = solver.solve()
+    assert sol.status == "not_converged"
+    assert any(v is None for v in sol.position[-1]) or abs(sol.position[-1][0]) > 1e100
