@@ -124,8 +124,9 @@ class Solution:
         through the certificate grid, and its dense output between (:meth:`~ocp_elastica.trajectory.Trajectory.dense`;
         the samples of the file are made the same way), so every value
         has the accuracy of the mesh points. Files of versions without ``constants`` are read off the
-        collocation polynomials instead. Returns ``{"s", "position" (n × dim), "tangent" (n × dim),
-        "curvature"}`` with the curvature the signed κ (n) in 2-D and the curvature vector T' (n × 3) in 3-D. A
+        collocation polynomials instead. Returns ``{"s" (n), "position" (n × dim), "tangent" (n × dim),
+        "curvature"}`` with the curvature the signed κ (n) in 2-D and the curvature vector T' (n × 3) in 3-D, n the
+        number of values in ``s`` (an array of any shape is read flat, in C order; empty: n = 0). A
         solution loaded from its JSON evaluates identically. Raises ``ValueError`` without a collocation
         record (files of earlier versions) or with a null in it (a failed solve), and for an ``s`` that is not
         finite or lies outside [0, L] by more than :data:`EVALUATE_SLACK`·L (the polynomials extrapolated there
@@ -146,8 +147,10 @@ class Solution:
         nodes = np.asarray(c["nodes"], dtype=float)
         empty = np.zeros((0, 0))
         trajectory = Trajectory(mesh, nodes, np.asarray(c["end"], dtype=float), empty, empty, empty)
-        s = np.atleast_1d(np.asarray(s, dtype=float))
+        s = np.asarray(s, dtype=float).ravel()
         _check_arc_lengths(s, self.length)
+        if s.size == 0:  # no points: the fields' shapes with no rows (the dense output maps over at least one)
+            return {key: value[:0] for key, value in self.evaluate(0.0).items()}
         geometry = geometry_for(self.dimension)
         if c.get("constants") is None:
             values, slopes = trajectory.states(s / self.length)

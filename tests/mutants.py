@@ -693,6 +693,14 @@ MUTANTS = [
     m("summary-negative-zero", "the summary prints an exactly zero constant as -0", "cli.py",
       "f'{v + 0.0:.10g}' for v in m['a']", "f'{v:.10g}' for v in m['a']",
       "tests/test_cli.py::test_zero_constants_are_printed_without_a_sign"),
+    m("evaluate-empty-s", "Solution.evaluate([]) reaches the dense output's map over no points (CasADi's RuntimeError "
+      "'Degenerate map operation') instead of returning empty fields", "solution.py",
+      "        if s.size == 0:", "        if False:",
+      "tests/test_evaluate.py::test_any_shape_of_s_is_read_flat_and_none_gives_empty_fields"),
+    m("evaluate-s-not-flat", "Solution.evaluate gives s back in its own shape (2 × 2) beside 4 rows of positions",
+      "solution.py", "        s = np.asarray(s, dtype=float).ravel()\n",
+      "        s = np.atleast_1d(np.asarray(s, dtype=float))\n",
+      "tests/test_evaluate.py::test_any_shape_of_s_is_read_flat_and_none_gives_empty_fields"),
 ]
 
 

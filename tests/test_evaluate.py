@@ -77,6 +77,18 @@ def test_an_arc_length_off_the_curve_is_refused(circle):
     assert np.allclose(ends["position"], [circle.position[0], circle.position[-1]], rtol=0, atol=1e-10 * L)
 
 
+def test_any_shape_of_s_is_read_flat_and_none_gives_empty_fields(circle, space):
+    # a 2 × 2 array of s gave "s" back 2 × 2 but 4 rows of positions; s = [] raised CasADi's "Degenerate map
+    # operation" (a RuntimeError)
+    for sol in (circle, space):
+        L = sol.length
+        grid = np.array([[0.1, 0.2], [0.3, 0.4]]) * L
+        e, flat = sol.evaluate(grid), sol.evaluate(grid.ravel())
+        assert e["s"].shape == (4,) and all(np.array_equal(e[k], flat[k]) for k in e)
+        empty, one = sol.evaluate([]), sol.evaluate(0.0)
+        assert {k: v.shape for k, v in empty.items()} == {k: (0, *v.shape[1:]) for k, v in one.items()}
+
+
 def test_conventions_follow_the_dimension(circle, space):
     assert "planar" in circle.conventions and "JT" in circle.conventions
     assert "condition 4" in space.conventions and "planar" not in space.conventions
