@@ -58,9 +58,12 @@ class Solution:
     relative to L), ``closure``
     (closure or end-condition gap of the re-integrated curve, relative to L). ``certificate`` holds
     the raw figures and thresholds; ``solver`` the discretisation, iterations and timings (seconds).
-    ``error_estimate``: ``{"position": max |γ − γ_exact| / L over the certificate's grid, "energy": |B − B_exact| /
-    max(|B|, ϱ_ref/L)}`` estimated by comparison with the solve on the mesh with every interval halved (None
-    without refinement); ``mesh``: ``{"intervals", "uniform", "edges" (in s), "history"}``, one history entry
+    ``error_estimate``: ``{"position": max |γ − γ_exact| / L at both sides of every mesh point, "tangent",
+    "curvature", "Lambda", the constants', "energy": |B − B_exact| / max(|B|, ϱ_ref/L)}`` (README, "Accuracy"),
+    estimated on the solve's own mesh by a Newton–Kantorovich step of the multiple-shooting system
+    (:mod:`ocp_elastica.estimate`; where that step does not remove the residual, by comparison with the solve on
+    the mesh with every interval halved); also with ``solver.refine = false``, None from a one-mesh
+    :meth:`Solver.solve <ocp_elastica.solve.Solver.solve>` and when no converged solve was estimated; ``mesh``: ``{"intervals", "uniform", "edges" (in s), "history"}``, one history entry
     per mesh tried (intervals, status, energy, estimate, iterations, timings). ``ends_turning``: the turning
     (θ(L) − θ(0))/2π in turns imposed between the two prescribed tangents of an open planar curve (the
     branch of the end angle), else None. ``connections``: the paper's
