@@ -40,7 +40,7 @@ from .curves.modes import STATIONARY
 from .interrupt import checkpoint, interruptible
 from .parameter import ContinuationError, Parameter, parameter
 from .parameter import ROOTS  # noqa: F401  (re-exported)
-from .problem import Problem, ProblemError
+from .problem import Problem, ProblemError, require_problem
 from .solution import Solution
 from .tracking import Tracker
 
@@ -90,6 +90,7 @@ def continue_branch(problem: Problem, parameter_name: str, to: float, steps: int
 largest, or when it closes on itself (a loop that does not reach the target). ``progress(line)`` receives one line per accepted point; ``on_point(branch)`` is called after
     each. Raises :class:`ContinuationError` for bad input and ``KeyboardInterrupt`` on Ctrl-C (the branch so
     far is in the exception's ``branch`` attribute)."""
+    require_problem(problem, "continue_branch")
     par, target = check(problem, parameter_name, to, steps, max_step, max_points)
     span = abs(target - par.start)
     runner = _Runner(par, target, span / (steps or DEFAULT_STEPS), max_step, max_points, stability,

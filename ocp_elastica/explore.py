@@ -28,7 +28,7 @@ import numpy as np
 from . import progress
 from .curves.modes import STATIONARY
 from .interrupt import checkpoint
-from .problem import Problem
+from .problem import Problem, require_problem
 
 # CasADi and the solver are imported where they are used, so that `ocp-elastica --help` does not load them
 
@@ -186,6 +186,7 @@ def explore(problem: Problem, count: int, *, attempts: int | None = None) -> Exp
     :func:`ocp_elastica.tries.starts` when a deflated solve fails; at most ``attempts`` deflated solves
     (default :data:`ATTEMPTS_PER_CURVE` per curve asked for, plus 2). Progress goes to the active monitor; a
     Ctrl-C ends the search and returns what was found with ``interrupted`` set."""
+    require_problem(problem, "explore")
     pr = problem.replace(solver__mode=STATIONARY.name, solver__stability=False)
     attempts = ATTEMPTS_PER_CURVE * count + 2 if attempts is None else attempts
     result = Exploration(pr, count)

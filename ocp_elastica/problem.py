@@ -218,6 +218,16 @@ def load_problem(path: str | Path) -> Problem:
     return validate(data, name, text=text, base_dir=path.parent, stem=path.stem)
 
 
+def require_problem(value: Any, caller: str) -> None:
+    """Raise ``TypeError`` naming ``caller`` (e.g. "oe.solve") unless ``value`` is a :class:`Problem`: a path or a
+    dict is read by :func:`load_problem` or :func:`problem_from_dict` first (they gave an AttributeError deep
+    inside, "'str' object has no attribute 'initial'")."""
+    if not isinstance(value, Problem):
+        kind = "a path" if isinstance(value, (str, Path)) else f"a {type(value).__name__}"
+        raise TypeError(f"{caller} expects a Problem, got {kind}: read a problem file with "
+                        "oe.load_problem(path), a dict with oe.problem_from_dict(data)")
+
+
 def problem_from_dict(data: dict, source: str = "<dict>") -> Problem:
     """Validate a problem given as a dict with the file's structure (e.g. the ``problem`` field of a solution)."""
     return validate(copy.deepcopy(data), source, text=None, base_dir=Path("."))

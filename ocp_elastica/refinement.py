@@ -26,7 +26,7 @@ from . import descent, progress
 from .interrupt import checkpoint
 from .mesh import MAX_SPLIT, SAFETY, halved, refined  # noqa: F401  (re-exported)
 from .models import in_family  # noqa: F401  (re-exported)
-from .problem import CERTIFIABLE_TOL, Problem
+from .problem import CERTIFIABLE_TOL, Problem, require_problem
 from .certificate import Certificate
 from .solution import Solution
 from .solve import Solver
@@ -106,6 +106,7 @@ def solve(problem: Problem, step: Step = fresh_step) -> Solution:
     ``step(problem, mesh, start)`` runs each solve (default :func:`fresh_step`; a sweep passes one that
     re-solves solvers it built before). With ``[initial] tries`` > 1 (and the default ``step``) the problem is
     solved from that many guesses and the answer carries the others (:func:`ocp_elastica.tries.solve_tries`)."""
+    require_problem(problem, "oe.solve")
     if step is fresh_step and problem.initial.get("tries", 1) > 1:
         from .tries import solve_tries
 

@@ -23,7 +23,7 @@ from .interrupt import checkpoint, interruptible
 from .mesh import Mesh, uniform_mesh  # noqa: F401  (uniform_mesh: re-exported)
 from .models import Model
 from .scaling import Scaling
-from .problem import Problem, ProblemError
+from .problem import Problem, ProblemError, require_problem
 from .assembly import _clean, assemble  # noqa: F401  (_clean: re-exported)
 from .solution import Solution
 from .status import (TIME_LIMIT, IpoptOutcome, certificate_passed, decide, failure_advice, ipopt_converged,  # noqa: F401
@@ -60,6 +60,7 @@ class Solver:
         problem's ``solver.intervals`` equal intervals). ``start``: a solved Solver of the same problem (any
         mesh) whose solution, interpolated, replaces the initial guess. ``ipopt_options``: Ipopt options over
         the geometry's."""
+        require_problem(problem, "oe.Solver")
         with interruptible():  # a Ctrl-C inside CasADi's build ends as KeyboardInterrupt, never as a failure
             self._build(problem, mesh, start, ipopt_options or {})
 

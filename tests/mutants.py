@@ -701,6 +701,9 @@ MUTANTS = [
       "solution.py", "        s = np.asarray(s, dtype=float).ravel()\n",
       "        s = np.atleast_1d(np.asarray(s, dtype=float))\n",
       "tests/test_evaluate.py::test_any_shape_of_s_is_read_flat_and_none_gives_empty_fields"),
+    m("solve-takes-a-path", "oe.solve given a path (or a dict) fails deep inside with AttributeError: 'str' object has "
+      "no attribute 'initial'", "problem.py", "    if not isinstance(value, Problem):\n", "    if False:\n",
+      "tests/test_building_blocks.py::test_the_entry_points_refuse_what_is_not_a_problem_by_name"),
 ]
 
 

@@ -129,6 +129,18 @@ def test_resolve_refuses_structural_changes():
         solver.solve(ends__end={"position": [0.5, 0.0], "tangent": [1.0, 0.0]})
 
 
+@pytest.mark.parametrize("wrong", ["problems/pinned_pinned.toml", {"curve": {"dimension": 2}}, None])
+def test_the_entry_points_refuse_what_is_not_a_problem_by_name(wrong):
+    # a path given to oe.solve raised AttributeError: 'str' object has no attribute 'initial'
+    from ocp_elastica.explore import explore
+
+    calls = {"oe.solve": oe.solve, "oe.Solver": oe.Solver,
+             "continue_branch": lambda p: oe.continue_branch(p, "curve.length", 2.0), "explore": lambda p: explore(p, 2)}
+    for name, call in calls.items():
+        with pytest.raises(TypeError, match=rf"^{name} expects a Problem, got .*oe\.load_problem\(path\)"):
+            call(wrong)
+
+
 @pytest.mark.parametrize("name,mode", [("pinned_pinned", "minimize"), ("paper_planar_3fold_k1", "stationary"),
                                        ("holonomy_torus_knot", "minimize"), ("paper_3d_right_stationary", "stationary"),
                                        ("rod3d_free_tangent", "minimize")])
