@@ -39,6 +39,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
 }
 PROFILES = ("constant", "sinusoid", "gaussian", "table")
 SHAPES = ("circle", "figure_eight", "line", "arc", "shooting", "file", "torus_knot", "helix")
+MAX_TOL = 1e-1  # the loosest solver.tol accepted: a relative error of 10 % (README, Problem files)
 CERTIFIABLE_TOL = 1e-11  # relative accuracy that double precision and the certificate's cvodes (1e-13) can verify
 STIFFNESS_GRID = 4001  # points of the positivity check of ϱ on [0, L]
 # Ranges the nondimensionalisation (s by L, ϱ by its mean) carries in double precision: the scaled constants
@@ -693,8 +694,8 @@ def _solver(check: _Checker, data: dict) -> dict:
     accuracy = check.choice(t, "solver.accuracy", tuple(PRESETS), DEFAULTS["solver"]["accuracy"])
     d = {**DEFAULTS["solver"], **PRESETS[accuracy]}
     tol = check.number(t, "solver.tol", d["tol"], positive=True)
-    if tol < 1e-16 or tol > 1e-1:
-        raise check.fail("solver.tol", f"expected a tolerance between 1e-16 and 1e-1, got {tol:g} (below about "
+    if tol < 1e-16 or tol > MAX_TOL:
+        raise check.fail("solver.tol", f"expected a tolerance between 1e-16 and {MAX_TOL:g}, got {tol:g} (below about "
                          f"{CERTIFIABLE_TOL:g} double precision cannot certify a curve anyway)")
     mode = check.choice(t, "solver.mode", tuple(MODES), d["mode"])
     intervals = check.integer(t, "solver.intervals", d["intervals"], 1, 100000)

@@ -26,7 +26,7 @@ from . import descent, progress
 from .interrupt import checkpoint
 from .mesh import MAX_SPLIT, SAFETY, halved, refined  # noqa: F401  (re-exported)
 from .models import in_family  # noqa: F401  (re-exported)
-from .problem import CERTIFIABLE_TOL, Problem, require_problem
+from .problem import CERTIFIABLE_TOL, MAX_TOL, Problem, require_problem
 from .certificate import Certificate
 from .solution import Solution
 from .solve import Solver
@@ -241,13 +241,20 @@ def _retry_halved(problem: Problem, mon: progress.Monitor, step: Step, solver: S
 
 def _stalled(estimate: dict, keys: tuple[str, ...], tol: float, history: list[dict]) -> str:
     """The failure message of a refinement whose worst gated estimate stopped decreasing: the discretisation
-    error of an order-(d + 1) mesh falls by far more than 2 per refinement, so what is left is rounding."""
+    error of an order-(d + 1) mesh falls by far more than 2 per refinement, so what is left is rounding — unless
+    the estimate is so large that the tol it would need exceeds :data:`MAX_TOL` (a relative error of order 1: the
+    curve is not resolved on any mesh, e.g. a stiffness close to zero somewhere), which no tol certifies."""
     field = max(gated(estimate, keys), key=lambda k: estimate[k])
     levels = ", ".join(f"{h['estimate'][field]:.1e} on {h['intervals']}" for h in history[-STALLS - 1:]
                        if field in (h.get("estimate") or {}))
-    return (f"the error estimate of {field} stopped decreasing under refinement ({levels} intervals): it is at "
-            f"that field's rounding floor, so tol = {tol:g} cannot be certified on any mesh; loosen tol to "
-            f"{2 * estimate[field]:.1g} or more")
+    stopped = f"the error estimate of {field} stopped decreasing under refinement ({levels} intervals)"
+    if 2 * estimate[field] > MAX_TOL:
+        return (f"{stopped}: at that size not rounding error but a curve that no mesh resolves (a stiffness close to "
+                f"zero somewhere, a kink, a solve that fails on every mesh), so no tol (at most {MAX_TOL:g}) can "
+                "certify it; check the problem (its stiffness contrast, its end conditions) or start from another "
+                "guess ([initial] shape, or a previous solution file)")
+    return (f"{stopped}: it is at that field's rounding floor, so tol = {tol:g} cannot be certified on any mesh; "
+            f"loosen tol to {2 * estimate[field]:.1g} or more")
 
 
 def _near_family(solver: Solver) -> str:

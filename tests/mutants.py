@@ -704,6 +704,10 @@ MUTANTS = [
     m("solve-takes-a-path", "oe.solve given a path (or a dict) fails deep inside with AttributeError: 'str' object has "
       "no attribute 'initial'", "problem.py", "    if not isinstance(value, Problem):\n", "    if False:\n",
       "tests/test_building_blocks.py::test_the_entry_points_refuse_what_is_not_a_problem_by_name"),
+    m("stall-order-one-rounding", "a refinement stalled at an estimate of order 1 (2.0 in the tangent) is called a "
+      "rounding floor with the advice 'loosen tol to 4', a tol the problem file refuses", "refinement.py",
+      "    if 2 * estimate[field] > MAX_TOL:\n", "    if False:\n",
+      "tests/test_accuracy.py::test_an_estimate_that_stalls_at_order_one_is_not_called_a_rounding_floor"),
 ]
 
 

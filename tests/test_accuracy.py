@@ -329,6 +329,22 @@ def test_an_estimate_at_its_rounding_floor_stops_the_refinement_with_advice(monk
     assert sol.mesh["intervals"] < 200 and sol.certificate["passed"]
 
 
+def test_an_estimate_that_stalls_at_order_one_is_not_called_a_rounding_floor(monkeypatch):
+    # clamped_gaussian_bump with stiffness.offset = 0 (ϱ ≈ 1e-8 at the ends): the tangent's estimate stayed at 2.0 on
+    # 16, 46, 126 intervals and the message called that "that field's rounding floor" and advised "loosen tol to 4
+    # or more", a tol that the problem file refuses (at most 0.1). Here c is held at 0.3 by a wrapper
+    real = refinement.single_mesh
+
+    def floored(solver, sol):
+        out = real(solver, sol)
+        return None if out is None else {**out, "c": max(out["c"], 0.3)}
+    monkeypatch.setattr(refinement, "single_mesh", floored)
+    sol = oe.solve(problem("paper_planar_3fold_k1", solver__tol=1e-4, solver__intervals=8))
+    assert sol.status == "not_converged" and "error estimate of c stopped decreasing" in sol.message
+    assert "rounding floor" not in sol.message and "loosen tol" not in sol.message
+    assert "no tol (at most 0.1) can certify it" in sol.message
+
+
 def test_tol_1e_11_from_degree_9_stops_at_the_floor_of_the_force_instead_of_running_to_the_cap():
     # the 3-D polish from 56 × 9: the estimate of a is ≈ 1e-11 of ϱ_ref/L² (the rounding floor of the linearised
     # correction at degree 9), which no mesh lowers; before, the refinement went on to 900 intervals and then
