@@ -215,12 +215,36 @@ def _render_all(solution: Solution, paths: list[str | Path], **options) -> list[
 
 
 def read_npz(path: str | Path) -> Solution:
-    """The :class:`Solution` stored in an NPZ export (the inverse of the ``npz`` format)."""
-    with np.load(path, allow_pickle=False) as data:
-        meta = json.loads(str(data["metadata"]))
-        arrays = {key: data[key].tolist() for key in _ARRAYS}
+    """The :class:`Solution` stored in an NPZ export (the inverse of the ``npz`` format). Raises
+    :class:`ExportError` (a ``ValueError``) naming the file when it is no NPZ export of ocp-elastica: not a NumPy
+    archive, a single array, an archive without the ``metadata`` string or one of the sample arrays, metadata that
+    is not a solution's JSON (numpy's KeyError or its message about pickled data before); ``OSError`` when it
+    cannot be read."""
+    def refuse(why: str) -> ExportError:
+        return ExportError(f"{path}: not an NPZ export of ocp-elastica ({why})")
+
+    try:
+        loaded = np.load(path, allow_pickle=False)
+    except (ValueError, EOFError):  # another format: numpy's message is about pickled data
+        raise refuse("not a NumPy archive") from None
+    if not isinstance(loaded, np.lib.npyio.NpzFile):
+        raise refuse("a single NumPy array, not an archive")
+    with loaded as data:
+        missing = [key for key in ("metadata", *_ARRAYS) if key not in data.files]
+        if missing:
+            raise refuse(f"missing arrays: {', '.join(missing)}")
+        try:
+            meta = json.loads(str(data["metadata"]))
+            arrays = {key: data[key].tolist() for key in _ARRAYS}
+        except (ValueError, RecursionError):  # metadata not JSON, an array of objects
+            raise refuse("its metadata is not a solution's JSON") from None
+    if not isinstance(meta, dict) or not isinstance(meta.get("multipliers"), dict):
+        raise refuse("its metadata is not a solution's JSON")
     meta["multipliers"] = {**meta["multipliers"], "Lambda": arrays.pop("Lambda")}
-    return Solution.from_dict({**meta, **arrays})
+    try:
+        return Solution.from_dict({**meta, **arrays})
+    except ValueError as exc:
+        raise refuse(str(exc)) from None
 
 
 # ---------------------------------------------------------------------------------------------- samples

@@ -708,6 +708,10 @@ MUTANTS = [
       "rounding floor with the advice 'loosen tol to 4', a tol the problem file refuses", "refinement.py",
       "    if 2 * estimate[field] > MAX_TOL:\n", "    if False:\n",
       "tests/test_accuracy.py::test_an_estimate_that_stalls_at_order_one_is_not_called_a_rounding_floor"),
+    m("read-npz-no-missing-check", "oe.read_npz of an archive without the metadata array raises numpy's KeyError "
+      "instead of an ExportError naming the file", "export.py",
+      "        if missing:\n", "        if False:\n",
+      "tests/test_export.py::test_read_npz_refuses_what_is_no_export_naming_the_file"),
 ]
 
 

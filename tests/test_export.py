@@ -101,6 +101,37 @@ def test_npz_holds_the_whole_solution(loaded, case, tmp_path):
     assert oe.read_npz(path).to_dict() == sol.to_dict()
 
 
+def test_read_npz_refuses_what_is_no_export_naming_the_file(loaded, tmp_path):
+    good = oe.export(loaded["planar_closed"], tmp_path / "curve.npz")
+    with np.load(good, allow_pickle=False) as data:
+        stored = {key: data[key] for key in data.files}
+    cases = {"text.npz": None, "single.npy": None, "no_meta.npz": "metadata", "no_tangent.npz": "tangent",
+             "bad_meta.npz": "not json", "list_meta.npz": "[1, 2]"}
+    (tmp_path / "text.npz").write_text("s,x,y\n0,1,2\n")
+    np.save(tmp_path / "single.npy", np.arange(3.0))
+    for name, change in cases.items():
+        if name in ("text.npz", "single.npy"):
+            continue
+        arrays_ = dict(stored)
+        if name.startswith("no_"):
+            arrays_.pop(change)
+        else:
+            arrays_["metadata"] = np.array(change)
+        np.savez(tmp_path / name, **arrays_)
+    reasons = {"text.npz": "not a NumPy archive", "single.npy": "a single NumPy array",
+               "no_meta.npz": "missing arrays: metadata", "no_tangent.npz": "missing arrays: tangent",
+               "bad_meta.npz": "metadata is not a solution's JSON", "list_meta.npz": "metadata is not a solution's JSON"}
+    for name, reason in reasons.items():
+        with pytest.raises(ExportError, match=re.escape(reason)) as info:
+            oe.read_npz(tmp_path / name)
+        assert str(tmp_path / name) in str(info.value) and "ocp-elastica" in str(info.value)
+    meta = json.loads(str(stored["metadata"]))
+    del meta["energy"]
+    np.savez(tmp_path / "no_energy.npz", **{**stored, "metadata": np.array(json.dumps(meta))})
+    with pytest.raises(ExportError, match="missing fields: energy"):
+        oe.read_npz(tmp_path / "no_energy.npz")
+
+
 def vtp_arrays(path):
     root = ET.parse(path).getroot()
     assert root.tag == "VTKFile" and root.get("type") == "PolyData"
