@@ -700,6 +700,25 @@ MUTANTS = [
     m("summary-negative-zero", "the summary prints an exactly zero constant as -0", "cli.py",
       "f'{v + 0.0:.10g}' for v in m['a']", "f'{v:.10g}' for v in m['a']",
       "tests/test_cli.py::test_zero_constants_are_printed_without_a_sign"),
+    m("evaluate-empty-s", "Solution.evaluate([]) reaches the dense output's map over no points (CasADi's RuntimeError "
+      "'Degenerate map operation') instead of returning empty fields", "solution.py",
+      "        if s.size == 0:", "        if False:",
+      "tests/test_evaluate.py::test_any_shape_of_s_is_read_flat_and_none_gives_empty_fields"),
+    m("evaluate-s-not-flat", "Solution.evaluate gives s back in its own shape (2 × 2) beside 4 rows of positions",
+      "solution.py", "        s = np.asarray(s, dtype=float).ravel()\n",
+      "        s = np.atleast_1d(np.asarray(s, dtype=float))\n",
+      "tests/test_evaluate.py::test_any_shape_of_s_is_read_flat_and_none_gives_empty_fields"),
+    m("solve-takes-a-path", "oe.solve given a path (or a dict) fails deep inside with AttributeError: 'str' object has "
+      "no attribute 'initial'", "problem.py", "    if not isinstance(value, Problem):\n", "    if False:\n",
+      "tests/test_building_blocks.py::test_the_entry_points_refuse_what_is_not_a_problem_by_name"),
+    m("stall-order-one-rounding", "a refinement stalled at an estimate of order 1 (2.0 in the tangent) is called a "
+      "rounding floor with the advice 'loosen tol to 4', a tol the problem file refuses", "refinement.py",
+      "    if 2 * estimate[field] > MAX_TOL:\n", "    if False:\n",
+      "tests/test_accuracy.py::test_an_estimate_that_stalls_at_order_one_is_not_called_a_rounding_floor"),
+    m("read-npz-no-missing-check", "oe.read_npz of an archive without the metadata array raises numpy's KeyError "
+      "instead of an ExportError naming the file", "export.py",
+      "        if missing:\n", "        if False:\n",
+      "tests/test_export.py::test_read_npz_refuses_what_is_no_export_naming_the_file"),
 ]
 
 
