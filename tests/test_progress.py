@@ -140,6 +140,14 @@ def test_a_sigint_swallowed_inside_the_block_is_raised_at_the_next_checkpoint():
     checkpoint("continuation")  # the block has ended: no interrupt is pending any more
 
 
+def _sleep_through_the_deadline():
+    """Sleep past a 1e-9 s deadline, discarding the timer's exception as CasADi's argument conversion does."""
+    try:
+        time.sleep(0.05)
+    except Exception:
+        pass  # what the conversion layer does with it
+
+
 class _NoStats:
     """A watched run without Ipopt statistics."""
 
@@ -152,10 +160,7 @@ def test_a_deadline_swallowed_inside_casadis_conversions_still_ends_as_a_time_ou
     # error: after the deadline that error is the time-out, not an internal error
     with progress.monitor(1e-9):
         with progress.watching(_NoStats()) as timed_out:
-            try:
-                time.sleep(0.05)
-            except Exception:
-                pass  # what the conversion layer does with it
+            _sleep_through_the_deadline()
             raise TypeError("Wrong number or type of arguments")
     assert timed_out()
 
@@ -168,10 +173,7 @@ def test_a_lost_time_out_strikes_again_until_ipopt_stops():
     steps = []
     with progress.monitor(1e-9):
         with progress.watching(_NoStats()) as timed_out:
-            try:
-                time.sleep(0.05)
-            except Exception:
-                pass  # what the conversion layer does with it
+            _sleep_through_the_deadline()
             for _ in range(300):  # "Ipopt's iterations": 3 s unless stopped
                 steps.append(1)
                 time.sleep(0.01)
