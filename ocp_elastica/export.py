@@ -14,6 +14,7 @@ import difflib
 import io
 import json
 import math
+import numbers
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -106,6 +107,10 @@ def check_solution(sol: Solution, source: str = "<solution>") -> None:
         raise fail("length", f"expected a number, got {sol.length!r}") from None
     if not (math.isfinite(length) and length > 0):
         raise fail("length", f"expected a positive number, got {sol.length!r}")
+    for name in ("energy", "holonomy"):
+        value = getattr(sol, name)
+        if value is not None and (isinstance(value, bool) or not isinstance(value, numbers.Real)):
+            raise fail(name, f"expected a number or null, got {value!r}")
     lam = sol.multipliers.get("Lambda") if isinstance(sol.multipliers, dict) else None
     fields = {"s": (sol.s, ()), "position": (sol.position, (d,)), "tangent": (sol.tangent, (d,)),
               "curvature": (sol.curvature, layout.curvature_shape), "stiffness": (sol.stiffness, ()),

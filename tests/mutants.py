@@ -719,6 +719,10 @@ MUTANTS = [
       "instead of an ExportError naming the file", "export.py",
       "        if missing:\n", "        if False:\n",
       "tests/test_export.py::test_read_npz_refuses_what_is_no_export_naming_the_file"),
+    m("export-energy-unchecked", "export of a solution JSON whose energy is not a number (\"x\") writes it into "
+      "the CSV header and crashes the VTP writer with a traceback instead of exit 2 naming the field", "export.py",
+      '    for name in ("energy", "holonomy"):\n', '    for name in ("holonomy",):\n',
+      "tests/test_export.py::test_cli_export_non_numeric_energy_or_holonomy_exit_2"),
 ]
 
 

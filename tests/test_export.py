@@ -518,6 +518,16 @@ def test_cli_export_inconsistent_samples_exit_2(solution_file, loaded, tmp_path,
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize("field, value", [("energy", "x"), ("energy", True), ("holonomy", [1.0])])
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_cli_export_non_numeric_energy_or_holonomy_exit_2(solution_file, tmp_path, capsys, field, value, fmt):
+    src = solution_file("planar_open", **{field: value})
+    code = main(["export", str(src), "--to", str(tmp_path / "o" / f"a.{fmt}")])
+    err = capsys.readouterr().err
+    assert code == 2 and f"field '{field}': expected a number or null" in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
 def test_cli_export_of_an_unsolved_solution_exits_1(solution_file, tmp_path, capsys):
     src = solution_file("planar_open", status="not_certified", message="certificate failed")
     target = tmp_path / "a.csv"
