@@ -302,7 +302,9 @@ def _stage_exports(solution, formats: list[str], stem: Path, staged) -> list[Pat
 
 
 def _write_failed(out: Path, exc: OSError) -> int:
-    _say(f"ocp-elastica: cannot write the outputs to {out} ({exc.strerror or exc}); nothing written")
+    from .outputs import os_reason
+
+    _say(f"ocp-elastica: cannot write the outputs to {out} ({os_reason(exc)}); nothing written")
     return EXIT_FAILED
 
 

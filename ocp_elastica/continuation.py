@@ -588,7 +588,7 @@ def command(args: argparse.Namespace) -> int:
 def _run_and_write(problem: Problem, args: argparse.Namespace, numbers: tuple, out: Path, stem: str,
                    written: list[Path], say: Callable[[str], None]) -> int:
     """Continue (``numbers`` = to, steps, max_step, max_points), write the branch, print the summary."""
-    from .outputs import failure_exit
+    from .outputs import failure_exit, os_reason
 
     to, steps, max_step, max_points = numbers
     code, branch = 0, None
@@ -609,7 +609,7 @@ def _run_and_write(problem: Problem, args: argparse.Namespace, numbers: tuple, o
         say("ocp-elastica continue: interrupted while writing; no output written")
         return 130
     except OSError as exc:
-        say(f"ocp-elastica continue: could not write the outputs in {out} ({exc.strerror or exc}); nothing written")
+        say(f"ocp-elastica continue: could not write the outputs in {out} ({os_reason(exc)}); nothing written")
         return 1
     bad = sum(p.status != "solved" for p in branch.points)
     events = ", ".join(f"{e.kind} at {e.parameter:.6g} (index {e.index_before} → {e.index_after})"

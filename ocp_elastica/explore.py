@@ -304,7 +304,7 @@ def command(args: argparse.Namespace) -> int:
 
 
 def _run(problem: Problem, stem: str, out: Path, args: argparse.Namespace, written: list[Path], say) -> int:
-    from .outputs import Staged
+    from .outputs import Staged, os_reason
 
     with progress.monitor(stream=None if args.quiet else sys.stderr):
         result = explore(problem, args.count)
@@ -323,7 +323,7 @@ def _run(problem: Problem, stem: str, out: Path, args: argparse.Namespace, writt
                 staged.write_bytes(out / f"{stem}_explore.png", png(contact_sheet(solutions, titles, problem.name)))
             written.extend(staged.commit())
         except OSError as exc:
-            say(f"ocp-elastica explore: cannot write the outputs to {out} ({exc.strerror or exc}); nothing written")
+            say(f"ocp-elastica explore: cannot write the outputs to {out} ({os_reason(exc)}); nothing written")
             return 1
     found = ", ".join(f"{row['energy']:.10g} ({_stability_word(row)})" for row in index["curves"])
     head = "INTERRUPTED" if result.interrupted else "FOUND" if solutions else "FAILED"

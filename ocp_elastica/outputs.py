@@ -41,6 +41,11 @@ def _reason(exc: OSError) -> str:
     return exc.strerror or type(exc).__name__
 
 
+def os_reason(exc: OSError) -> str:
+    """Why ``exc`` failed, after the file it names if any ("out/a.json: Is a directory")."""
+    return f"{exc.filename}: {exc.strerror}" if exc.filename and exc.strerror else exc.strerror or str(exc)
+
+
 def _create(final: Path) -> tuple[int, Path]:
     """A new empty file next to ``final`` (hidden, random name, same suffix), opened for writing."""
     for _ in range(100):
@@ -122,7 +127,10 @@ class Staged:
         done: list[Path] = []
         try:
             for tmp, final in self._pairs:
-                os.replace(tmp, final)
+                try:
+                    os.replace(tmp, final)
+                except OSError as exc:
+                    raise OSError(exc.errno, exc.strerror, str(final)) from None
                 done.append(final)
         except BaseException:
             for final in done:

@@ -723,6 +723,12 @@ MUTANTS = [
       "the CSV header and crashes the VTP writer with a traceback instead of exit 2 naming the field", "export.py",
       '    for name in ("energy", "holonomy"):\n', '    for name in ("holonomy",):\n',
       "tests/test_export.py::test_cli_export_non_numeric_energy_or_holonomy_exit_2"),
+    m("rename-names-temporary", "a failed rename of the staged outputs names the hidden temporary (export: 'cannot "
+      "write out/.b.csv.1a2b3c4d.tmp.csv') or only the -o folder (solve: 'cannot write the outputs to out (Is a "
+      "directory)'), not the output file that is in the way", "outputs.py",
+      "raise OSError(exc.errno, exc.strerror, str(final)) from None", "raise",
+      "tests/test_cli.py::test_a_failed_rename_names_the_output_file_not_the_folder",
+      "tests/test_export.py::test_cli_export_onto_a_folder_names_that_target_not_a_temporary"),
 ]
 
 

@@ -798,6 +798,15 @@ def test_a_failed_rename_leaves_none_of_the_outputs(tmp_path, capsys):
     assert sorted(p.name for p in out.iterdir()) == ["pinned_pinned.png"]
 
 
+def test_a_failed_rename_names_the_output_file_not_the_folder(tmp_path, capsys):
+    out = tmp_path / "out"
+    (out / "pinned_pinned.json").mkdir(parents=True)  # -o itself is a fine folder: the JSON's name is taken
+    assert main(["solve", PINNED, "-o", str(out), "--no-plot", "-q"]) == 1
+    err = capsys.readouterr().err
+    assert f"({out / 'pinned_pinned.json'}: Is a directory); nothing written" in err, err
+    assert sorted(p.name for p in out.iterdir()) == ["pinned_pinned.json"]
+
+
 def test_a_real_ctrl_c_inside_ipopt_ends_in_130(tmp_path):
     # the process says when it enters Ipopt (OCP_ELASTICA_ANNOUNCE_AT) and a real SIGINT is sent from outside
     # right then: it arrives inside Ipopt's C++ code (CasADi then warns "KeyboardInterruptException") or in the

@@ -528,6 +528,15 @@ def test_cli_export_non_numeric_energy_or_holonomy_exit_2(solution_file, tmp_pat
     assert not (tmp_path / "o").exists()
 
 
+def test_cli_export_onto_a_folder_names_that_target_not_a_temporary(solution_file, tmp_path, capsys):
+    (tmp_path / "o" / "b.csv").mkdir(parents=True)
+    code = main(["export", str(solution_file("planar_open")), "--to", str(tmp_path / "o" / "a.csv"),
+                 "--to", str(tmp_path / "o" / "b.csv")])
+    err = capsys.readouterr().err
+    assert code == 2 and f"cannot write {tmp_path / 'o' / 'b.csv'} (Is a directory); nothing written" in err, err
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["b.csv"]
+
+
 def test_cli_export_of_an_unsolved_solution_exits_1(solution_file, tmp_path, capsys):
     src = solution_file("planar_open", status="not_certified", message="certificate failed")
     target = tmp_path / "a.csv"
