@@ -495,7 +495,15 @@ class SweepDirectory:
         return self.path / "points" / f"p{index:07d}.json"
 
     def check(self, plan: SweepPlan) -> None:
-        """:class:`SweepError` if the directory holds a different sweep."""
+        """:class:`SweepError` if the directory holds a different sweep, or a folder or file where the sweep's
+        files or its ``points`` folder go."""
+        for name in ("sweep.json", "sweep.csv", "sweep.npz", "sweep.png"):
+            if (self.path / name).is_dir():
+                raise SweepError("-o", f"{self.path / name} is a folder, where the sweep writes a file: remove it "
+                                 "or choose another directory")
+        if (self.path / "points").exists() and not (self.path / "points").is_dir():
+            raise SweepError("-o", f"{self.path / 'points'} is not a folder, where the sweep writes its points: "
+                             "remove it or choose another directory")
         manifest = self.path / "sweep.json"
         if not manifest.exists():
             return

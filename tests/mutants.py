@@ -729,6 +729,10 @@ MUTANTS = [
       "raise OSError(exc.errno, exc.strerror, str(final)) from None", "raise",
       "tests/test_cli.py::test_a_failed_rename_names_the_output_file_not_the_folder",
       "tests/test_export.py::test_cli_export_onto_a_folder_names_that_target_not_a_temporary"),
+    m("sweep-output-in-the-way", "a folder named DIR/sweep.csv is found only after every point is computed and "
+      "written, as 'invalid input: -o DIR: cannot write there (Is a directory)', exit 2", "sweep.py",
+      "            if (self.path / name).is_dir():\n", "            if False:\n",
+      "tests/test_sweep.py::test_a_folder_or_file_in_the_way_of_the_outputs_is_refused_before_any_point"),
 ]
 
 

@@ -213,6 +213,16 @@ def test_another_sweep_in_the_same_directory_is_refused(tmp_path):
     assert {f: f.stat().st_mtime_ns for f in tmp_path.rglob("*")} == before
 
 
+@pytest.mark.parametrize("taken, kind", [("sweep.csv", "folder"), ("sweep.png", "folder"), ("points", "file")])
+def test_a_folder_or_file_in_the_way_of_the_outputs_is_refused_before_any_point(tmp_path, taken, kind):
+    # was: every point computed and written, then "invalid input: -o DIR: cannot write there (Is a directory)"
+    (tmp_path / taken).mkdir() if kind == "folder" else (tmp_path / taken).write_text("x")
+    with pytest.raises(SweepError) as err:
+        oe.run_sweep(oe.load_problem(PLANAR), ["stiffness.amplitude=0.3:0.6:2"], tmp_path, workers=1)
+    assert err.value.argument == "-o" and str(tmp_path / taken) in err.value.message
+    assert [f.name for f in tmp_path.iterdir()] == [taken]
+
+
 def test_pool_matches_one_process_and_survives_a_killed_worker(tmp_path, monkeypatch):
     """Two spawned workers with one chunk each (5 and 4 points); one is killed (SIGKILL) once the first point
     is written, so its chunk has points left: the point it was solving is recorded as "error", the rest of its
