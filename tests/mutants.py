@@ -733,6 +733,10 @@ MUTANTS = [
       "written, as 'invalid input: -o DIR: cannot write there (Is a directory)', exit 2", "sweep.py",
       "            if (self.path / name).is_dir():\n", "            if False:\n",
       "tests/test_sweep.py::test_a_folder_or_file_in_the_way_of_the_outputs_is_refused_before_any_point"),
+    m("continue-max-points-one", "continue --max-points 1 is accepted (a branch of the start alone) where the README "
+      "says whole numbers from 2", "continuation.py",
+      "not 2 <= max_points <= MAX_STEPS", "not 1 <= max_points <= MAX_STEPS",
+      "tests/test_continuation.py::test_bad_input_exits_2_naming_the_argument_and_writes_nothing"),
 ]
 
 

@@ -242,6 +242,11 @@ def test_interrupt_hook_before_the_first_step(tmp_path):
     (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.3", "--steps", "2.5"], "--steps: expected a whole"),
     (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.3", "--max-step", "0"], "--max-step: expected a"),
     (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.3", "--max-step", "-1"], "--max-step: expected a"),
+    # a branch is the start and at least one more point (README: from 2, not "positive")
+    (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.3", "--max-points", "1"],
+     "--max-points: expected a whole number from 2 to"),
+    (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.3", "--max-points", "0"],
+     "--max-points: expected a whole number from 2 to"),
 ])
 def test_bad_input_exits_2_naming_the_argument_and_writes_nothing(tmp_path, capsys, problem, args, argument):
     out = tmp_path / "never"
