@@ -211,6 +211,10 @@ OPTIONS = ("radius", "radius_law", "sides", "units", "strip_width")  # the keywo
 
 
 def _render_all(solution: Solution, paths: list[str | Path], **options) -> list[tuple[Path, bytes]]:
+    if not isinstance(solution, Solution):
+        kind = "a path" if isinstance(solution, (str, Path)) else f"a {type(solution).__name__}"
+        raise TypeError(f"oe.export and oe.export_all expect a Solution, got {kind}: read a solution file with "
+                        "oe.Solution.load(path), an NPZ export with oe.read_npz(path)")
     for key in options:
         if key not in OPTIONS:
             close = difflib.get_close_matches(key, OPTIONS, n=1)

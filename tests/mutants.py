@@ -737,6 +737,10 @@ MUTANTS = [
       "says whole numbers from 2", "continuation.py",
       "not 2 <= max_points <= MAX_STEPS", "not 1 <= max_points <= MAX_STEPS",
       "tests/test_continuation.py::test_bad_input_exits_2_naming_the_argument_and_writes_nothing"),
+    m("export-takes-a-path", "oe.export given the solution file's path fails inside with AttributeError: 'str' "
+      "object has no attribute 'name'", "export.py",
+      "    if not isinstance(solution, Solution):\n", "    if False:\n",
+      "tests/test_export.py::test_export_of_what_is_not_a_solution_is_a_type_error_naming_the_loader"),
 ]
 
 

@@ -6,6 +6,7 @@ import json
 import math
 import re
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -434,6 +435,16 @@ def solution_file(loaded, tmp_path):
         sol = dataclasses.replace(loaded[case], **changes) if changes else loaded[case]
         return sol.save(tmp_path / f"{case}.json")
     return write
+
+
+@pytest.mark.parametrize("wrong", ["sol.json", Path("sol.json"), {"status": "solved"}])
+def test_export_of_what_is_not_a_solution_is_a_type_error_naming_the_loader(tmp_path, wrong):
+    # a path given to oe.export raised AttributeError: 'str' object has no attribute 'name'
+    for call in (lambda: oe.export(wrong, tmp_path / "a.csv"), lambda: oe.export_all(wrong, [tmp_path / "a.csv"])):
+        with pytest.raises(TypeError, match=r"^oe\.export and oe\.export_all expect a Solution, got .*"
+                                            r"oe\.Solution\.load\(path\)"):
+            call()
+    assert not list(tmp_path.iterdir())
 
 
 def test_cli_export_every_format(solution_file, tmp_path, capsys):
