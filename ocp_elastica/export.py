@@ -215,6 +215,9 @@ def _render_all(solution: Solution, paths: list[str | Path], **options) -> list[
         kind = "a path" if isinstance(solution, (str, Path)) else f"a {type(solution).__name__}"
         raise TypeError(f"oe.export and oe.export_all expect a Solution, got {kind}: read a solution file with "
                         "oe.Solution.load(path), an NPZ export with oe.read_npz(path)")
+    if isinstance(paths, (str, Path)):
+        raise TypeError(f"oe.export_all expects a list of paths, got the single path {str(paths)!r}: write [path], "
+                        "or oe.export(solution, path)")
     for key in options:
         if key not in OPTIONS:
             close = difflib.get_close_matches(key, OPTIONS, n=1)

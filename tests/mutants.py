@@ -741,6 +741,10 @@ MUTANTS = [
       "object has no attribute 'name'", "export.py",
       "    if not isinstance(solution, Solution):\n", "    if False:\n",
       "tests/test_export.py::test_export_of_what_is_not_a_solution_is_a_type_error_naming_the_loader"),
+    m("export-all-single-path", "oe.export_all(sol, 'out/a.csv') reads the string as a list of one-character paths and "
+      "says '/: no file extension'", "export.py",
+      "    if isinstance(paths, (str, Path)):\n", "    if False:\n",
+      "tests/test_export.py::test_export_all_of_a_single_path_is_a_type_error"),
 ]
 
 

@@ -447,6 +447,14 @@ def test_export_of_what_is_not_a_solution_is_a_type_error_naming_the_loader(tmp_
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize("single", ["a.csv", Path("a.csv")])
+def test_export_all_of_a_single_path_is_a_type_error(loaded, tmp_path, single):
+    # a string was read character by character: ExportError "/: no file extension"
+    with pytest.raises(TypeError, match=r"^oe\.export_all expects a list of paths, got the single path 'a\.csv'"):
+        oe.export_all(loaded["planar_open"], single)
+    assert [p.name for p in oe.export_all(loaded["planar_open"], [tmp_path / single])] == ["a.csv"]
+
+
 def test_cli_export_every_format(solution_file, tmp_path, capsys):
     src = solution_file("planar_closed")
     targets = [tmp_path / "out" / "sub" / f"curve.{f}" for f in FORMATS]
