@@ -24,6 +24,7 @@ import io
 import itertools
 import json
 import math
+import numbers
 import os
 import re
 import socket
@@ -96,6 +97,11 @@ class Vary:
 
     def checked(self, arg: str | None = None) -> "Vary":
         """This spec if its range is usable, else :class:`SweepError`."""
+        for what, x, kind in (("START", self.start, numbers.Real), ("STOP", self.stop, numbers.Real),
+                              ("COUNT", self.count, numbers.Integral)):
+            if isinstance(x, bool) or not isinstance(x, kind):
+                raise SweepError(arg or f"--vary {self.name}",
+                                 f"{what} must be {'an integer' if what == 'COUNT' else 'a number'}, got {x!r}")
         arg = arg or f"--vary {self}"
         if not (math.isfinite(self.start) and math.isfinite(self.stop)):
             raise SweepError(arg, "START and STOP must be finite")

@@ -745,6 +745,10 @@ MUTANTS = [
       "says '/: no file extension'", "export.py",
       "    if isinstance(paths, (str, Path)):\n", "    if False:\n",
       "tests/test_export.py::test_export_all_of_a_single_path_is_a_type_error"),
+    m("vary-types-unchecked", "oe.Vary('curve.length', 'a', 25, 3) in plan_sweep fails with Python's ValueError "
+      "\"Unknown format code 'g' for object of type 'str'\" instead of a SweepError naming START", "sweep.py",
+      "            if isinstance(x, bool) or not isinstance(x, kind):\n", "            if False:\n",
+      "tests/test_sweep.py::test_a_vary_of_the_api_with_wrong_types_is_a_sweep_error"),
 ]
 
 

@@ -80,6 +80,20 @@ def test_bad_names(vary, argument, fragment):
     assert err.value.argument == argument and fragment in err.value.message
 
 
+@pytest.mark.parametrize("vary, fragment", [
+    (Vary("curve.length", "a", 25, 3), "START must be a number, got 'a'"),  # was: Unknown format code 'g'
+    (Vary("curve.length", 15, None, 3), "STOP must be a number, got None"),
+    (Vary("curve.length", 15, 25, 2.5), "COUNT must be an integer, got 2.5"),
+    (Vary("curve.length", 15, 25, "3"), "COUNT must be an integer, got '3'"),
+    (Vary("curve.length", True, 25, 3), "START must be a number, got True"),
+])
+def test_a_vary_of_the_api_with_wrong_types_is_a_sweep_error(vary, fragment):
+    with pytest.raises(SweepError) as err:
+        plan_sweep(oe.load_problem(PLANAR), [vary])
+    assert err.value.argument == "--vary curve.length" and err.value.message == fragment
+    assert len(plan_sweep(oe.load_problem(PLANAR), [Vary("curve.length", 15, np.float64(25), np.int64(3))]).points) == 3
+
+
 def test_large_sweeps_need_yes_and_are_not_materialised():
     p = oe.load_problem(PLANAR)
     t0 = time.perf_counter()
