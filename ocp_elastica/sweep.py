@@ -254,6 +254,9 @@ def plan_sweep(problem: Problem, vary: Sequence[Vary | str] | None = None, combi
     "grid". Raises :class:`SweepError` for bad input. A point whose values make an invalid problem (found by
     its worker) is recorded as "invalid"; it does not stop the sweep."""
     table = problem.sweep or {}
+    if isinstance(vary, (str, Vary)):
+        raise SweepError("--vary", f"expected a list of specs, got the single {type(vary).__name__} {str(vary)!r}: "
+                         "write [spec]")
     if vary is None or len(vary) == 0:
         if not table:
             raise SweepError("--vary", "nothing to vary: give --vary NAME=START:STOP:COUNT or a [sweep] table")

@@ -749,6 +749,10 @@ MUTANTS = [
       "\"Unknown format code 'g' for object of type 'str'\" instead of a SweepError naming START", "sweep.py",
       "            if isinstance(x, bool) or not isinstance(x, kind):\n", "            if False:\n",
       "tests/test_sweep.py::test_a_vary_of_the_api_with_wrong_types_is_a_sweep_error"),
+    m("sweep-single-spec", "oe.run_sweep(problem, 'curve.length=15:25:3', ...) parses the string character by "
+      "character ('--vary c: expected NAME=START:STOP:COUNT'); a single Vary is a TypeError from len()", "sweep.py",
+      "    if isinstance(vary, (str, Vary)):\n", "    if False:\n",
+      "tests/test_sweep.py::test_a_single_spec_instead_of_a_list_is_a_sweep_error_saying_so"),
 ]
 
 

@@ -94,6 +94,18 @@ def test_a_vary_of_the_api_with_wrong_types_is_a_sweep_error(vary, fragment):
     assert len(plan_sweep(oe.load_problem(PLANAR), [Vary("curve.length", 15, np.float64(25), np.int64(3))]).points) == 3
 
 
+@pytest.mark.parametrize("single", ["curve.length=15:25:3", Vary("curve.length", 15, 25, 3)])
+def test_a_single_spec_instead_of_a_list_is_a_sweep_error_saying_so(tmp_path, single):
+    # a string was parsed character by character: "--vary c: expected NAME=START:STOP:COUNT"
+    for call in (lambda: plan_sweep(oe.load_problem(PLANAR), single),
+                 lambda: oe.run_sweep(oe.load_problem(PLANAR), single, tmp_path / "out", workers=1)):
+        with pytest.raises(SweepError) as err:
+            call()
+        assert err.value.argument == "--vary" and "expected a list of specs, got the single" in err.value.message
+        assert "curve.length=15" in err.value.message and "write [spec]" in err.value.message
+    assert not (tmp_path / "out").exists()
+
+
 def test_large_sweeps_need_yes_and_are_not_materialised():
     p = oe.load_problem(PLANAR)
     t0 = time.perf_counter()
