@@ -696,6 +696,8 @@ def run_sweep(problem: Problem, vary: Sequence[Vary | str] | None, output_dir: s
     :class:`SweepError` for bad input (nothing written). Ctrl-C ends the workers, writes the table of the
     finished points and re-raises KeyboardInterrupt."""
     plan = plan_sweep(problem, vary, combine, yes)
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise SweepError("--workers", f"expected a positive number of processes, got {workers!r}")
     client = connect(scheduler) if isinstance(scheduler, str) else scheduler
     try:
         return execute(plan, output_dir, workers=workers, client=client, retry_failed=retry_failed, quiet=quiet,

@@ -753,6 +753,10 @@ MUTANTS = [
       "character ('--vary c: expected NAME=START:STOP:COUNT'); a single Vary is a TypeError from len()", "sweep.py",
       "    if isinstance(vary, (str, Vary)):\n", "    if False:\n",
       "tests/test_sweep.py::test_a_single_spec_instead_of_a_list_is_a_sweep_error_saying_so"),
+    m("run-sweep-workers-unchecked", "oe.run_sweep(..., workers=0) runs on all cores and workers=-1 in this process "
+      "(the CLI refuses both); workers=2.5 is a TypeError after sweep.json is written", "sweep.py",
+      "    if workers is not None and (isinstance(workers, bool)", "    if False and (isinstance(workers, bool)",
+      "tests/test_sweep.py::test_run_sweep_refuses_a_worker_count_that_is_not_positive_before_writing"),
 ]
 
 

@@ -106,6 +106,15 @@ def test_a_single_spec_instead_of_a_list_is_a_sweep_error_saying_so(tmp_path, si
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize("workers", [0, -1, 2.5, True])
+def test_run_sweep_refuses_a_worker_count_that_is_not_positive_before_writing(tmp_path, workers):
+    # 0 and -1 ran silently (on all cores, in this process), 2.5 failed with a TypeError after writing sweep.json
+    with pytest.raises(SweepError) as err:
+        oe.run_sweep(oe.load_problem(PLANAR), ["curve.length=15:25:3"], tmp_path / "out", workers=workers)
+    assert err.value.argument == "--workers" and f"got {workers!r}" in err.value.message
+    assert not (tmp_path / "out").exists()
+
+
 def test_large_sweeps_need_yes_and_are_not_materialised():
     p = oe.load_problem(PLANAR)
     t0 = time.perf_counter()
