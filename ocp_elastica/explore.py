@@ -187,6 +187,8 @@ def explore(problem: Problem, count: int, *, attempts: int | None = None) -> Exp
     (default :data:`ATTEMPTS_PER_CURVE` per curve asked for, plus 2). Progress goes to the active monitor; a
     Ctrl-C ends the search and returns what was found with ``interrupted`` set."""
     require_problem(problem, "explore")
+    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_COUNT:
+        raise ValueError(f"explore: count: expected an integer from 1 to {MAX_COUNT}, got {count!r}")
     pr = problem.replace(solver__mode=STATIONARY.name, solver__stability=False)
     attempts = ATTEMPTS_PER_CURVE * count + 2 if attempts is None else attempts
     result = Exploration(pr, count)

@@ -757,6 +757,11 @@ MUTANTS = [
       "(the CLI refuses both); workers=2.5 is a TypeError after sweep.json is written", "sweep.py",
       "    if workers is not None and (isinstance(workers, bool)", "    if False and (isinstance(workers, bool)",
       "tests/test_sweep.py::test_run_sweep_refuses_a_worker_count_that_is_not_positive_before_writing"),
+    m("explore-count-unchecked", "explore(problem, 0) or (problem, 65) searches (the CLI refuses both: 1 … 64); a "
+      "count of '2' or 2.5 fails inside with a TypeError", "explore.py",
+      "    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_COUNT:\n",
+      "    if False:\n",
+      "tests/test_explore.py::test_explore_of_the_api_refuses_a_count_outside_1_to_64"),
 ]
 
 

@@ -303,3 +303,12 @@ def test_tries_and_seed_in_the_file_validate_back(tmp_path):
     problem = oe.load_problem(path)
     assert problem.initial["tries"] == 3 and problem.initial["seed"] == 7
     assert oe.problem_from_dict(problem.to_dict()).initial == problem.initial
+
+
+@pytest.mark.parametrize("count", [0, 65, 2.5, "2", True])
+def test_explore_of_the_api_refuses_a_count_outside_1_to_64(count):
+    # 0 and 65 were searched for (the CLI refuses both); "2" and 2.5 failed inside with a TypeError
+    from ocp_elastica.explore import explore
+
+    with pytest.raises(ValueError, match=rf"^explore: count: expected an integer from 1 to 64, got {count!r}$"):
+        explore(oe.load_problem(PROBLEMS / "pinned_pinned.toml"), count)
