@@ -720,10 +720,14 @@ def _solver(check: _Checker, data: dict) -> dict:
 def _output(check: _Checker, data: dict, curve: dict) -> dict:
     d = DEFAULTS["output"]
     t = check.table(data, "output", tuple(d))
-    return {"samples": check.integer(t, "output.samples", d["samples"], 2, MAX_SAMPLES),
-            "plot": check.boolean(t, "output.plot", d["plot"]),
-            "formats": _formats(check, t, curve),
-            "style": check.choice(t, "output.style", ("standard", "paper"), d["style"])}
+    out = {"samples": check.integer(t, "output.samples", d["samples"], 2, MAX_SAMPLES),
+           "plot": check.boolean(t, "output.plot", d["plot"]),
+           "formats": _formats(check, t, curve),
+           "style": check.choice(t, "output.style", ("standard", "paper"), d["style"])}
+    if curve["closed"] and "obj" in out["formats"] and out["samples"] < 4:
+        raise check.fail("output.samples", f"expected at least 4 for the obj export of a closed curve (its tube "
+                         f"welds the last ring to the first), got {out['samples']}")
+    return out
 
 
 def _formats(check: _Checker, table: dict, curve: dict) -> list[str]:

@@ -762,6 +762,10 @@ MUTANTS = [
       "    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_COUNT:\n",
       "    if False:\n",
       "tests/test_explore.py::test_explore_of_the_api_refuses_a_count_outside_1_to_64"),
+    m("closed-obj-few-samples", "solve --samples 3 --formats csv,obj of a closed curve exits 0 with none of the "
+      "exports written (the OBJ tube needs 4 samples), instead of exit 2 naming --samples before the solve",
+      "problem.py", 'and "obj" in out["formats"] and out["samples"] < 4:', 'and False:',
+      "tests/test_export.py::test_obj_of_a_closed_curve_with_fewer_than_4_samples_exit_2_before_the_solve"),
 ]
 
 

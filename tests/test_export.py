@@ -593,6 +593,18 @@ def test_bad_formats_in_the_problem_file_exit_2(tmp_problem, tmp_path, capsys, f
     assert not (tmp_path / "o").exists()
 
 
+def test_obj_of_a_closed_curve_with_fewer_than_4_samples_exit_2_before_the_solve(tmp_path, capsys):
+    # was: solved, exit 0, JSON and PNG written, and none of the asked exports ("no exports written: a closed
+    # curve's tube needs at least 4 samples") -- not even the CSV
+    args = ["solve", str(problem("figure_eight").source), "-o", str(tmp_path / "o"), "-q"]
+    assert main(args + ["--samples", "3", "--formats", "csv,obj"]) == 2
+    err = capsys.readouterr().err
+    assert "--samples: expected at least 4 for the obj export of a closed curve" in err and "got 3" in err
+    assert not (tmp_path / "o").exists()
+    assert main(args + ["--samples", "4", "--formats", "csv,obj"]) == 0
+    assert sorted(p.suffix for p in (tmp_path / "o").iterdir()) == [".csv", ".json", ".obj", ".png"]
+
+
 def test_svg_format_of_a_space_problem_exit_2(tmp_path, capsys):
     code = main(["solve", str(problem("rod3d_clamped_clamped").source), "-o", str(tmp_path / "o"),
                  "--formats", "obj,svg"])
