@@ -766,6 +766,10 @@ MUTANTS = [
       "exports written (the OBJ tube needs 4 samples), instead of exit 2 naming --samples before the solve",
       "problem.py", 'and "obj" in out["formats"] and out["samples"] < 4:', 'and False:',
       "tests/test_export.py::test_obj_of_a_closed_curve_with_fewer_than_4_samples_exit_2_before_the_solve"),
+    m("quiet-full-summary", "solve -q prints the whole summary, not only its status line", "cli.py",
+      "    print(f\"{status}: {sol.name} — {sol.message}\")\n    if quiet:\n",
+      "    print(f\"{status}: {sol.name} — {sol.message}\")\n    if False:\n",
+      "tests/test_cli.py::test_quiet_prints_only_the_status_line_of_the_summary"),
 ]
 
 

@@ -798,6 +798,16 @@ def test_a_failed_rename_leaves_none_of_the_outputs(tmp_path, capsys):
     assert sorted(p.name for p in out.iterdir()) == ["pinned_pinned.png"]
 
 
+def test_quiet_prints_only_the_status_line_of_the_summary(tmp_path, capsys):
+    # README: -q silences the progress and cuts the summary to its first line
+    assert main(["solve", PINNED, "-o", str(tmp_path / "o"), "--no-plot", "-q"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out.startswith("SOLVED: pinned_pinned") and captured.out.count("\n") == 1
+    assert "energy B" not in captured.out and captured.err == ""
+    assert main(["solve", PINNED, "-o", str(tmp_path / "o"), "--no-plot"]) == 0
+    assert "  energy B " in capsys.readouterr().out
+
+
 def test_a_failed_rename_names_the_output_file_not_the_folder(tmp_path, capsys):
     out = tmp_path / "out"
     (out / "pinned_pinned.json").mkdir(parents=True)  # -o itself is a fine folder: the JSON's name is taken
