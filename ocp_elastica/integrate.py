@@ -90,7 +90,10 @@ def _integrator(rhs: Callable, nx: int, nk: int, profile: Profile, grid: tuple, 
     ode = rhs(x, rho, k)
     dae = {"t": s, "x": x, "p": ca.vertcat(k, q, c), "ode": c * ode if scaled else ode}
     # Adams (orders up to 12), not BDF (orders ≤ 5, meant for stiff problems; these are not): README, Certificate
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": max_steps, "linear_multistep_method": "adams"}
+    # SUNDIALS's own messages ("mxstep steps taken before reaching tout") off: a failure is a RuntimeError,
+    # worded by integrate()
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": max_steps, "linear_multistep_method": "adams",
+            "disable_internal_warnings": True}
     return ca.integrator("reintegration", "cvodes", dae, grid[0], list(grid[1:]), opts)
 
 

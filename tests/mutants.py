@@ -770,6 +770,10 @@ MUTANTS = [
       "    print(f\"{status}: {sol.name} — {sol.message}\")\n    if quiet:\n",
       "    print(f\"{status}: {sol.name} — {sol.message}\")\n    if False:\n",
       "tests/test_cli.py::test_quiet_prints_only_the_status_line_of_the_summary"),
+    m("sundials-messages-on", "a cvodes failure (the refused shooting guess) prints SUNDIALS's own 'At t = …, mxstep "
+      "steps taken before reaching tout.' line before the one message", "integrate.py",
+      '            "disable_internal_warnings": True}', '            "disable_internal_warnings": False}',
+      "tests/test_cli.py::test_a_refused_shooting_guess_prints_one_line_and_no_sundials_message"),
 ]
 
 

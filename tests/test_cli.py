@@ -262,6 +262,15 @@ def test_a_shooting_guess_that_winds_too_fast_is_refused_at_once(tmp_problem, tm
     assert not (tmp_path / "o").exists()
 
 
+def test_a_refused_shooting_guess_prints_one_line_and_no_sundials_message(tmp_problem, tmp_path, capfd):
+    # SUNDIALS printed its own "At t = 0.00178959, mxstep steps taken before reaching tout." before the message
+    path = tmp_problem(VALID + '[initial]\nshape = "shooting"\na = [0.0, 0.0]\nc = 1e4\n', "wound.toml")
+    assert main(["solve", str(path), "-o", str(tmp_path / "o"), "-q"]) == 2
+    err = capfd.readouterr().err
+    assert err.startswith("ocp-elastica: invalid input: ") and err.count("\n") == 1, err
+    assert "mxstep" not in err and "CV_TOO_MUCH_WORK" in err
+
+
 SPATIAL = """
 [curve]
 dimension = 3
