@@ -213,7 +213,7 @@ class _Runner:
         minimum (the branch stops, with the reason)."""
         while True:
             if self.h < self.h_min:
-                self.branch.reason = (f"stopped at {self.par.name} = {state.lam:.6g}: the step fell below "
+                self.branch.reason = (f"stopped at {self.par.name} = {state.lam:.12g}: the step fell below "
                                       f"{self.h_min:.3g} (corrector failures or sharp turns of the branch)")
                 return None
             h = self.h

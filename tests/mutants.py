@@ -774,6 +774,11 @@ MUTANTS = [
       "steps taken before reaching tout.' line before the one message", "integrate.py",
       '            "disable_internal_warnings": True}', '            "disable_internal_warnings": False}',
       "tests/test_cli.py::test_a_refused_shooting_guess_prints_one_line_and_no_sundials_message"),
+    m("stopped-at-rounded", "a branch whose step vanished at 0.9999999992 on the way to 1 says 'stopped at "
+      "ends.end.position[0] = 1', the target, as if reached", "continuation.py",
+      'f"stopped at {self.par.name} = {state.lam:.12g}: the step fell below "',
+      'f"stopped at {self.par.name} = {state.lam:.6g}: the step fell below "',
+      "tests/test_continuation.py::test_a_branch_stopped_short_of_the_target_does_not_name_the_target_as_where_it_stopped"),
 ]
 
 

@@ -257,6 +257,16 @@ def test_bad_input_exits_2_naming_the_argument_and_writes_nothing(tmp_path, caps
     assert not out.exists()
 
 
+def test_a_branch_stopped_short_of_the_target_does_not_name_the_target_as_where_it_stopped():
+    # towards the straight segment (gap = L) the step shrinks to nothing at 0.9999999992: the reason said
+    # "stopped at ends.end.position[0] = 1", the target itself, as if reached
+    branch = continue_branch(load_problem(PINNED), "ends.end.position[0]", 1.0, stability=False)
+    last = branch.points[-1].parameter
+    assert not branch.reached and 0.999 < last < 1.0
+    assert branch.reason.startswith(f"stopped at ends.end.position[0] = {last:.12g}: the step fell below")
+    assert f"{last:.12g}" != "1"
+
+
 def test_check_refuses_what_the_api_cannot_continue():
     problem = load_problem(PINNED)
     with pytest.raises(ContinuationError, match="--steps"):
