@@ -187,6 +187,8 @@ def explore(problem: Problem, count: int, *, attempts: int | None = None) -> Exp
     (default :data:`ATTEMPTS_PER_CURVE` per curve asked for, plus 2). Progress goes to the active monitor; a
     Ctrl-C ends the search and returns what was found with ``interrupted`` set."""
     require_problem(problem, "explore")
+    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_COUNT:
+        raise ValueError(f"explore: count: expected an integer from 1 to {MAX_COUNT}, got {count!r}")
     pr = problem.replace(solver__mode=STATIONARY.name, solver__stability=False)
     attempts = ATTEMPTS_PER_CURVE * count + 2 if attempts is None else attempts
     result = Exploration(pr, count)
@@ -304,7 +306,7 @@ def command(args: argparse.Namespace) -> int:
 
 
 def _run(problem: Problem, stem: str, out: Path, args: argparse.Namespace, written: list[Path], say) -> int:
-    from .outputs import Staged
+    from .outputs import Staged, os_reason
 
     with progress.monitor(stream=None if args.quiet else sys.stderr):
         result = explore(problem, args.count)
@@ -323,7 +325,7 @@ def _run(problem: Problem, stem: str, out: Path, args: argparse.Namespace, writt
                 staged.write_bytes(out / f"{stem}_explore.png", png(contact_sheet(solutions, titles, problem.name)))
             written.extend(staged.commit())
         except OSError as exc:
-            say(f"ocp-elastica explore: cannot write the outputs to {out} ({exc.strerror or exc}); nothing written")
+            say(f"ocp-elastica explore: cannot write the outputs to {out} ({os_reason(exc)}); nothing written")
             return 1
     found = ", ".join(f"{row['energy']:.10g} ({_stability_word(row)})" for row in index["curves"])
     head = "INTERRUPTED" if result.interrupted else "FOUND" if solutions else "FAILED"

@@ -14,6 +14,7 @@ import difflib
 import io
 import json
 import math
+import numbers
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -106,6 +107,10 @@ def check_solution(sol: Solution, source: str = "<solution>") -> None:
         raise fail("length", f"expected a number, got {sol.length!r}") from None
     if not (math.isfinite(length) and length > 0):
         raise fail("length", f"expected a positive number, got {sol.length!r}")
+    for name in ("energy", "holonomy"):
+        value = getattr(sol, name)
+        if value is not None and (isinstance(value, bool) or not isinstance(value, numbers.Real)):
+            raise fail(name, f"expected a number or null, got {value!r}")
     lam = sol.multipliers.get("Lambda") if isinstance(sol.multipliers, dict) else None
     fields = {"s": (sol.s, ()), "position": (sol.position, (d,)), "tangent": (sol.tangent, (d,)),
               "curvature": (sol.curvature, layout.curvature_shape), "stiffness": (sol.stiffness, ()),
@@ -206,6 +211,13 @@ OPTIONS = ("radius", "radius_law", "sides", "units", "strip_width")  # the keywo
 
 
 def _render_all(solution: Solution, paths: list[str | Path], **options) -> list[tuple[Path, bytes]]:
+    if not isinstance(solution, Solution):
+        kind = "a path" if isinstance(solution, (str, Path)) else f"a {type(solution).__name__}"
+        raise TypeError(f"oe.export and oe.export_all expect a Solution, got {kind}: read a solution file with "
+                        "oe.Solution.load(path), an NPZ export with oe.read_npz(path)")
+    if isinstance(paths, (str, Path)):
+        raise TypeError(f"oe.export_all expects a list of paths, got the single path {str(paths)!r}: write [path], "
+                        "or oe.export(solution, path)")
     for key in options:
         if key not in OPTIONS:
             close = difflib.get_close_matches(key, OPTIONS, n=1)

@@ -24,6 +24,7 @@ import io
 import itertools
 import json
 import math
+import numbers
 import os
 import re
 import socket
@@ -96,6 +97,11 @@ class Vary:
 
     def checked(self, arg: str | None = None) -> "Vary":
         """This spec if its range is usable, else :class:`SweepError`."""
+        for what, x, kind in (("START", self.start, numbers.Real), ("STOP", self.stop, numbers.Real),
+                              ("COUNT", self.count, numbers.Integral)):
+            if isinstance(x, bool) or not isinstance(x, kind):
+                raise SweepError(arg or f"--vary {self.name}",
+                                 f"{what} must be {'an integer' if what == 'COUNT' else 'a number'}, got {x!r}")
         arg = arg or f"--vary {self}"
         if not (math.isfinite(self.start) and math.isfinite(self.stop)):
             raise SweepError(arg, "START and STOP must be finite")
@@ -248,6 +254,9 @@ def plan_sweep(problem: Problem, vary: Sequence[Vary | str] | None = None, combi
     "grid". Raises :class:`SweepError` for bad input. A point whose values make an invalid problem (found by
     its worker) is recorded as "invalid"; it does not stop the sweep."""
     table = problem.sweep or {}
+    if isinstance(vary, (str, Vary)):
+        raise SweepError("--vary", f"expected a list of specs, got the single {type(vary).__name__} {str(vary)!r}: "
+                         "write [spec]")
     if vary is None or len(vary) == 0:
         if not table:
             raise SweepError("--vary", "nothing to vary: give --vary NAME=START:STOP:COUNT or a [sweep] table")
@@ -495,7 +504,15 @@ class SweepDirectory:
         return self.path / "points" / f"p{index:07d}.json"
 
     def check(self, plan: SweepPlan) -> None:
-        """:class:`SweepError` if the directory holds a different sweep."""
+        """:class:`SweepError` if the directory holds a different sweep, or a folder or file where the sweep's
+        files or its ``points`` folder go."""
+        for name in ("sweep.json", "sweep.csv", "sweep.npz", "sweep.png"):
+            if (self.path / name).is_dir():
+                raise SweepError("-o", f"{self.path / name} is a folder, where the sweep writes a file: remove it "
+                                 "or choose another directory")
+        if (self.path / "points").exists() and not (self.path / "points").is_dir():
+            raise SweepError("-o", f"{self.path / 'points'} is not a folder, where the sweep writes its points: "
+                             "remove it or choose another directory")
         manifest = self.path / "sweep.json"
         if not manifest.exists():
             return
@@ -679,6 +696,8 @@ def run_sweep(problem: Problem, vary: Sequence[Vary | str] | None, output_dir: s
     :class:`SweepError` for bad input (nothing written). Ctrl-C ends the workers, writes the table of the
     finished points and re-raises KeyboardInterrupt."""
     plan = plan_sweep(problem, vary, combine, yes)
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise SweepError("--workers", f"expected a positive number of processes, got {workers!r}")
     client = connect(scheduler) if isinstance(scheduler, str) else scheduler
     try:
         return execute(plan, output_dir, workers=workers, client=client, retry_failed=retry_failed, quiet=quiet,

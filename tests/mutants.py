@@ -719,6 +719,66 @@ MUTANTS = [
       "instead of an ExportError naming the file", "export.py",
       "        if missing:\n", "        if False:\n",
       "tests/test_export.py::test_read_npz_refuses_what_is_no_export_naming_the_file"),
+    m("export-energy-unchecked", "export of a solution JSON whose energy is not a number (\"x\") writes it into "
+      "the CSV header and crashes the VTP writer with a traceback instead of exit 2 naming the field", "export.py",
+      '    for name in ("energy", "holonomy"):\n', '    for name in ("holonomy",):\n',
+      "tests/test_export.py::test_cli_export_non_numeric_energy_or_holonomy_exit_2"),
+    m("rename-names-temporary", "a failed rename of the staged outputs names the hidden temporary (export: 'cannot "
+      "write out/.b.csv.1a2b3c4d.tmp.csv') or only the -o folder (solve: 'cannot write the outputs to out (Is a "
+      "directory)'), not the output file that is in the way", "outputs.py",
+      "raise OSError(exc.errno, exc.strerror, str(final)) from None", "raise",
+      "tests/test_cli.py::test_a_failed_rename_names_the_output_file_not_the_folder",
+      "tests/test_export.py::test_cli_export_onto_a_folder_names_that_target_not_a_temporary"),
+    m("sweep-output-in-the-way", "a folder named DIR/sweep.csv is found only after every point is computed and "
+      "written, as 'invalid input: -o DIR: cannot write there (Is a directory)', exit 2", "sweep.py",
+      "            if (self.path / name).is_dir():\n", "            if False:\n",
+      "tests/test_sweep.py::test_a_folder_or_file_in_the_way_of_the_outputs_is_refused_before_any_point"),
+    m("continue-max-points-one", "continue --max-points 1 is accepted (a branch of the start alone) where the README "
+      "says whole numbers from 2", "continuation.py",
+      "not 2 <= max_points <= MAX_STEPS", "not 1 <= max_points <= MAX_STEPS",
+      "tests/test_continuation.py::test_bad_input_exits_2_naming_the_argument_and_writes_nothing"),
+    m("export-takes-a-path", "oe.export given the solution file's path fails inside with AttributeError: 'str' "
+      "object has no attribute 'name'", "export.py",
+      "    if not isinstance(solution, Solution):\n", "    if False:\n",
+      "tests/test_export.py::test_export_of_what_is_not_a_solution_is_a_type_error_naming_the_loader"),
+    m("export-all-single-path", "oe.export_all(sol, 'out/a.csv') reads the string as a list of one-character paths and "
+      "says '/: no file extension'", "export.py",
+      "    if isinstance(paths, (str, Path)):\n", "    if False:\n",
+      "tests/test_export.py::test_export_all_of_a_single_path_is_a_type_error"),
+    m("vary-types-unchecked", "oe.Vary('curve.length', 'a', 25, 3) in plan_sweep fails with Python's ValueError "
+      "\"Unknown format code 'g' for object of type 'str'\" instead of a SweepError naming START", "sweep.py",
+      "            if isinstance(x, bool) or not isinstance(x, kind):\n", "            if False:\n",
+      "tests/test_sweep.py::test_a_vary_of_the_api_with_wrong_types_is_a_sweep_error"),
+    m("sweep-single-spec", "oe.run_sweep(problem, 'curve.length=15:25:3', ...) parses the string character by "
+      "character ('--vary c: expected NAME=START:STOP:COUNT'); a single Vary is a TypeError from len()", "sweep.py",
+      "    if isinstance(vary, (str, Vary)):\n", "    if False:\n",
+      "tests/test_sweep.py::test_a_single_spec_instead_of_a_list_is_a_sweep_error_saying_so"),
+    m("run-sweep-workers-unchecked", "oe.run_sweep(..., workers=0) runs on all cores and workers=-1 in this process "
+      "(the CLI refuses both); workers=2.5 is a TypeError after sweep.json is written", "sweep.py",
+      "    if workers is not None and (isinstance(workers, bool)", "    if False and (isinstance(workers, bool)",
+      "tests/test_sweep.py::test_run_sweep_refuses_a_worker_count_that_is_not_positive_before_writing"),
+    m("explore-count-unchecked", "explore(problem, 0) or (problem, 65) searches (the CLI refuses both: 1 … 64); a "
+      "count of '2' or 2.5 fails inside with a TypeError", "explore.py",
+      "    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= MAX_COUNT:\n",
+      "    if False:\n",
+      "tests/test_explore.py::test_explore_of_the_api_refuses_a_count_outside_1_to_64"),
+    m("closed-obj-few-samples", "solve --samples 3 --formats csv,obj of a closed curve exits 0 with none of the "
+      "exports written (the OBJ tube needs 4 samples), instead of exit 2 naming --samples before the solve",
+      "problem.py", 'and "obj" in out["formats"] and out["samples"] < 4:', 'and False:',
+      "tests/test_export.py::test_obj_of_a_closed_curve_with_fewer_than_4_samples_exit_2_before_the_solve"),
+    m("quiet-full-summary", "solve -q prints the whole summary, not only its status line", "cli.py",
+      "    print(f\"{status}: {sol.name} — {sol.message}\")\n    if quiet:\n",
+      "    print(f\"{status}: {sol.name} — {sol.message}\")\n    if False:\n",
+      "tests/test_cli.py::test_quiet_prints_only_the_status_line_of_the_summary"),
+    m("sundials-messages-on", "a cvodes failure (the refused shooting guess) prints SUNDIALS's own 'At t = …, mxstep "
+      "steps taken before reaching tout.' line before the one message", "integrate.py",
+      '            "disable_internal_warnings": True}', '            "disable_internal_warnings": False}',
+      "tests/test_cli.py::test_a_refused_shooting_guess_prints_one_line_and_no_sundials_message"),
+    m("stopped-at-rounded", "a branch whose step vanished at 0.9999999992 on the way to 1 says 'stopped at "
+      "ends.end.position[0] = 1', the target, as if reached", "continuation.py",
+      'f"stopped at {self.par.name} = {state.lam:.12g}: the step fell below "',
+      'f"stopped at {self.par.name} = {state.lam:.6g}: the step fell below "',
+      "tests/test_continuation.py::test_a_branch_stopped_short_of_the_target_does_not_name_the_target_as_where_it_stopped"),
 ]
 
 

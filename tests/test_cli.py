@@ -262,6 +262,15 @@ def test_a_shooting_guess_that_winds_too_fast_is_refused_at_once(tmp_problem, tm
     assert not (tmp_path / "o").exists()
 
 
+def test_a_refused_shooting_guess_prints_one_line_and_no_sundials_message(tmp_problem, tmp_path, capfd):
+    # SUNDIALS printed its own "At t = 0.00178959, mxstep steps taken before reaching tout." before the message
+    path = tmp_problem(VALID + '[initial]\nshape = "shooting"\na = [0.0, 0.0]\nc = 1e4\n', "wound.toml")
+    assert main(["solve", str(path), "-o", str(tmp_path / "o"), "-q"]) == 2
+    err = capfd.readouterr().err
+    assert err.startswith("ocp-elastica: invalid input: ") and err.count("\n") == 1, err
+    assert "mxstep" not in err and "CV_TOO_MUCH_WORK" in err
+
+
 SPATIAL = """
 [curve]
 dimension = 3
@@ -796,6 +805,25 @@ def test_a_failed_rename_leaves_none_of_the_outputs(tmp_path, capsys):
     assert main(["solve", PINNED, "-o", str(out)]) == 1
     assert "cannot write the outputs" in capsys.readouterr().err
     assert sorted(p.name for p in out.iterdir()) == ["pinned_pinned.png"]
+
+
+def test_quiet_prints_only_the_status_line_of_the_summary(tmp_path, capsys):
+    # README: -q silences the progress and cuts the summary to its first line
+    assert main(["solve", PINNED, "-o", str(tmp_path / "o"), "--no-plot", "-q"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out.startswith("SOLVED: pinned_pinned") and captured.out.count("\n") == 1
+    assert "energy B" not in captured.out and captured.err == ""
+    assert main(["solve", PINNED, "-o", str(tmp_path / "o"), "--no-plot"]) == 0
+    assert "  energy B " in capsys.readouterr().out
+
+
+def test_a_failed_rename_names_the_output_file_not_the_folder(tmp_path, capsys):
+    out = tmp_path / "out"
+    (out / "pinned_pinned.json").mkdir(parents=True)  # -o itself is a fine folder: the JSON's name is taken
+    assert main(["solve", PINNED, "-o", str(out), "--no-plot", "-q"]) == 1
+    err = capsys.readouterr().err
+    assert f"({out / 'pinned_pinned.json'}: Is a directory); nothing written" in err, err
+    assert sorted(p.name for p in out.iterdir()) == ["pinned_pinned.json"]
 
 
 def test_a_real_ctrl_c_inside_ipopt_ends_in_130(tmp_path):

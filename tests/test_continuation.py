@@ -242,6 +242,11 @@ def test_interrupt_hook_before_the_first_step(tmp_path):
     (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.3", "--steps", "2.5"], "--steps: expected a whole"),
     (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.3", "--max-step", "0"], "--max-step: expected a"),
     (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.3", "--max-step", "-1"], "--max-step: expected a"),
+    # a branch is the start and at least one more point (README: from 2, not "positive")
+    (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.3", "--max-points", "1"],
+     "--max-points: expected a whole number from 2 to"),
+    (PINNED, ["--parameter", "ends.end.position[0]", "--to", "0.3", "--max-points", "0"],
+     "--max-points: expected a whole number from 2 to"),
 ])
 def test_bad_input_exits_2_naming_the_argument_and_writes_nothing(tmp_path, capsys, problem, args, argument):
     out = tmp_path / "never"
@@ -250,6 +255,16 @@ def test_bad_input_exits_2_naming_the_argument_and_writes_nothing(tmp_path, caps
     assert code == 2, err
     assert argument in err and err.count("\n") == 1 and "Traceback" not in err
     assert not out.exists()
+
+
+def test_a_branch_stopped_short_of_the_target_does_not_name_the_target_as_where_it_stopped():
+    # towards the straight segment (gap = L) the step shrinks to nothing at 0.9999999992: the reason said
+    # "stopped at ends.end.position[0] = 1", the target itself, as if reached
+    branch = continue_branch(load_problem(PINNED), "ends.end.position[0]", 1.0, stability=False)
+    last = branch.points[-1].parameter
+    assert not branch.reached and 0.999 < last < 1.0
+    assert branch.reason.startswith(f"stopped at ends.end.position[0] = {last:.12g}: the step fell below")
+    assert f"{last:.12g}" != "1"
 
 
 def test_check_refuses_what_the_api_cannot_continue():

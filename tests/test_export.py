@@ -6,6 +6,7 @@ import json
 import math
 import re
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -436,6 +437,24 @@ def solution_file(loaded, tmp_path):
     return write
 
 
+@pytest.mark.parametrize("wrong", ["sol.json", Path("sol.json"), {"status": "solved"}])
+def test_export_of_what_is_not_a_solution_is_a_type_error_naming_the_loader(tmp_path, wrong):
+    # a path given to oe.export raised AttributeError: 'str' object has no attribute 'name'
+    for call in (lambda: oe.export(wrong, tmp_path / "a.csv"), lambda: oe.export_all(wrong, [tmp_path / "a.csv"])):
+        with pytest.raises(TypeError, match=r"^oe\.export and oe\.export_all expect a Solution, got .*"
+                                            r"oe\.Solution\.load\(path\)"):
+            call()
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("single", ["a.csv", Path("a.csv")])
+def test_export_all_of_a_single_path_is_a_type_error(loaded, tmp_path, single):
+    # a string was read character by character: ExportError "/: no file extension"
+    with pytest.raises(TypeError, match=r"^oe\.export_all expects a list of paths, got the single path 'a\.csv'"):
+        oe.export_all(loaded["planar_open"], single)
+    assert [p.name for p in oe.export_all(loaded["planar_open"], [tmp_path / single])] == ["a.csv"]
+
+
 def test_cli_export_every_format(solution_file, tmp_path, capsys):
     src = solution_file("planar_closed")
     targets = [tmp_path / "out" / "sub" / f"curve.{f}" for f in FORMATS]
@@ -518,6 +537,25 @@ def test_cli_export_inconsistent_samples_exit_2(solution_file, loaded, tmp_path,
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize("field, value", [("energy", "x"), ("energy", True), ("holonomy", [1.0])])
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_cli_export_non_numeric_energy_or_holonomy_exit_2(solution_file, tmp_path, capsys, field, value, fmt):
+    src = solution_file("planar_open", **{field: value})
+    code = main(["export", str(src), "--to", str(tmp_path / "o" / f"a.{fmt}")])
+    err = capsys.readouterr().err
+    assert code == 2 and f"field '{field}': expected a number or null" in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_cli_export_onto_a_folder_names_that_target_not_a_temporary(solution_file, tmp_path, capsys):
+    (tmp_path / "o" / "b.csv").mkdir(parents=True)
+    code = main(["export", str(solution_file("planar_open")), "--to", str(tmp_path / "o" / "a.csv"),
+                 "--to", str(tmp_path / "o" / "b.csv")])
+    err = capsys.readouterr().err
+    assert code == 2 and f"cannot write {tmp_path / 'o' / 'b.csv'} (Is a directory); nothing written" in err, err
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["b.csv"]
+
+
 def test_cli_export_of_an_unsolved_solution_exits_1(solution_file, tmp_path, capsys):
     src = solution_file("planar_open", status="not_certified", message="certificate failed")
     target = tmp_path / "a.csv"
@@ -553,6 +591,18 @@ def test_bad_formats_in_the_problem_file_exit_2(tmp_problem, tmp_path, capsys, f
     err = capsys.readouterr().err
     assert "output.formats" in err and expected in err and f":{len(text.splitlines()) + 3}:" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_obj_of_a_closed_curve_with_fewer_than_4_samples_exit_2_before_the_solve(tmp_path, capsys):
+    # was: solved, exit 0, JSON and PNG written, and none of the asked exports ("no exports written: a closed
+    # curve's tube needs at least 4 samples") -- not even the CSV
+    args = ["solve", str(problem("figure_eight").source), "-o", str(tmp_path / "o"), "-q"]
+    assert main(args + ["--samples", "3", "--formats", "csv,obj"]) == 2
+    err = capsys.readouterr().err
+    assert "--samples: expected at least 4 for the obj export of a closed curve" in err and "got 3" in err
+    assert not (tmp_path / "o").exists()
+    assert main(args + ["--samples", "4", "--formats", "csv,obj"]) == 0
+    assert sorted(p.suffix for p in (tmp_path / "o").iterdir()) == [".csv", ".json", ".obj", ".png"]
 
 
 def test_svg_format_of_a_space_problem_exit_2(tmp_path, capsys):

@@ -80,6 +80,41 @@ def test_bad_names(vary, argument, fragment):
     assert err.value.argument == argument and fragment in err.value.message
 
 
+@pytest.mark.parametrize("vary, fragment", [
+    (Vary("curve.length", "a", 25, 3), "START must be a number, got 'a'"),  # was: Unknown format code 'g'
+    (Vary("curve.length", 15, None, 3), "STOP must be a number, got None"),
+    (Vary("curve.length", 15, 25, 2.5), "COUNT must be an integer, got 2.5"),
+    (Vary("curve.length", 15, 25, "3"), "COUNT must be an integer, got '3'"),
+    (Vary("curve.length", True, 25, 3), "START must be a number, got True"),
+])
+def test_a_vary_of_the_api_with_wrong_types_is_a_sweep_error(vary, fragment):
+    with pytest.raises(SweepError) as err:
+        plan_sweep(oe.load_problem(PLANAR), [vary])
+    assert err.value.argument == "--vary curve.length" and err.value.message == fragment
+    assert len(plan_sweep(oe.load_problem(PLANAR), [Vary("curve.length", 15, np.float64(25), np.int64(3))]).points) == 3
+
+
+@pytest.mark.parametrize("single", ["curve.length=15:25:3", Vary("curve.length", 15, 25, 3)])
+def test_a_single_spec_instead_of_a_list_is_a_sweep_error_saying_so(tmp_path, single):
+    # a string was parsed character by character: "--vary c: expected NAME=START:STOP:COUNT"
+    for call in (lambda: plan_sweep(oe.load_problem(PLANAR), single),
+                 lambda: oe.run_sweep(oe.load_problem(PLANAR), single, tmp_path / "out", workers=1)):
+        with pytest.raises(SweepError) as err:
+            call()
+        assert err.value.argument == "--vary" and "expected a list of specs, got the single" in err.value.message
+        assert "curve.length=15" in err.value.message and "write [spec]" in err.value.message
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("workers", [0, -1, 2.5, True])
+def test_run_sweep_refuses_a_worker_count_that_is_not_positive_before_writing(tmp_path, workers):
+    # 0 and -1 ran silently (on all cores, in this process), 2.5 failed with a TypeError after writing sweep.json
+    with pytest.raises(SweepError) as err:
+        oe.run_sweep(oe.load_problem(PLANAR), ["curve.length=15:25:3"], tmp_path / "out", workers=workers)
+    assert err.value.argument == "--workers" and f"got {workers!r}" in err.value.message
+    assert not (tmp_path / "out").exists()
+
+
 def test_large_sweeps_need_yes_and_are_not_materialised():
     p = oe.load_problem(PLANAR)
     t0 = time.perf_counter()
@@ -211,6 +246,16 @@ def test_another_sweep_in_the_same_directory_is_refused(tmp_path):
         oe.run_sweep(p, ["stiffness.amplitude=0.3:0.7:2"], tmp_path, workers=1)
     assert err.value.argument == "-o" and "another sweep" in err.value.message
     assert {f: f.stat().st_mtime_ns for f in tmp_path.rglob("*")} == before
+
+
+@pytest.mark.parametrize("taken, kind", [("sweep.csv", "folder"), ("sweep.png", "folder"), ("points", "file")])
+def test_a_folder_or_file_in_the_way_of_the_outputs_is_refused_before_any_point(tmp_path, taken, kind):
+    # was: every point computed and written, then "invalid input: -o DIR: cannot write there (Is a directory)"
+    (tmp_path / taken).mkdir() if kind == "folder" else (tmp_path / taken).write_text("x")
+    with pytest.raises(SweepError) as err:
+        oe.run_sweep(oe.load_problem(PLANAR), ["stiffness.amplitude=0.3:0.6:2"], tmp_path, workers=1)
+    assert err.value.argument == "-o" and str(tmp_path / taken) in err.value.message
+    assert [f.name for f in tmp_path.iterdir()] == [taken]
 
 
 def test_pool_matches_one_process_and_survives_a_killed_worker(tmp_path, monkeypatch):
