@@ -290,7 +290,8 @@ def assemble(problem: Problem, attempts: list[Attempt], distinct: list[Distinct]
     record = {"count": planned, "run": len(attempts), "seed": problem.initial.get("seed", 0), "interrupted": False,
               "certified": sum(a.solution.status == Status.SOLVED.value for a in attempts),
               "distinct": len(distinct), "seconds": seconds,
-              "list": [{"label": a.start.label, "status": a.solution.status, "energy": a.solution.energy,
+              "list": [{"label": a.start.label, "status": a.solution.status,
+                        "energy": a.solution.energy if a.solution.status == Status.SOLVED.value else None,
                         "alternative": next((k for k, d in enumerate(ordered)
                                              if a.start.label in d.found_by), None)} for a in attempts]}
     if chosen is None:

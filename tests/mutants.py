@@ -779,6 +779,9 @@ MUTANTS = [
       'f"stopped at {self.par.name} = {state.lam:.12g}: the step fell below "',
       'f"stopped at {self.par.name} = {state.lam:.6g}: the step fell below "',
       "tests/test_continuation.py::test_a_branch_stopped_short_of_the_target_does_not_name_the_target_as_where_it_stopped"),
+    m("try-energy-of-no-curve", "a try that gave no certified curve lists its iterate's energy (0.0 for the line)",
+      "tries.py", "a.solution.energy if a.solution.status == Status.SOLVED.value else None", "a.solution.energy",
+      "tests/test_explore.py::test_a_try_without_a_certified_curve_lists_no_energy"),
 ]
 
 

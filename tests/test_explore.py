@@ -312,3 +312,15 @@ def test_explore_of_the_api_refuses_a_count_outside_1_to_64(count):
 
     with pytest.raises(ValueError, match=rf"^explore: count: expected an integer from 1 to 64, got {count!r}$"):
         explore(oe.load_problem(PROBLEMS / "pinned_pinned.toml"), count)
+
+
+def test_a_try_without_a_certified_curve_lists_no_energy():
+    # the straight line cannot reach pinned ends half a length apart within 15 iterations: that try stops
+    # not_converged, and its iterate's energy (0 for the line) must not be listed beside the curves' energies
+    problem = oe.load_problem(PROBLEMS / "pinned_pinned.toml").replace(initial__tries=2, solver__max_iter=15)
+    sol = oe.solve(problem)
+    arc, line = sol.tries["list"]
+    assert line["label"] == "shape line" and line["status"] != "solved"
+    assert line["energy"] is None and line["alternative"] is None
+    assert arc["status"] == "solved" and arc["energy"] == sol.energy > 0
+    assert sol.tries["certified"] == 1
