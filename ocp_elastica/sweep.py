@@ -691,9 +691,10 @@ def run_sweep(problem: Problem, vary: Sequence[Vary | str] | None, output_dir: s
 
     ``vary``: ``Vary`` specs or ``"NAME=START:STOP:COUNT"`` strings (None: the problem's [sweep] table);
     ``combine``: "grid" (every combination) or "zip". ``workers``: local processes (default: the cores; 1 =
-    this process); ``scheduler``: a Dask scheduler address or ``dask.distributed.Client`` instead. Points
-    already in ``output_dir`` are skipped, failed ones recomputed only with ``retry_failed``. Raises
-    :class:`SweepError` for bad input (nothing written). Ctrl-C ends the workers, writes the table of the
+    this process; they are spawned, so the calling script's call must be under ``if __name__ == "__main__":``);
+    ``scheduler``: a Dask scheduler address or ``dask.distributed.Client`` instead. Points already in
+    ``output_dir`` are skipped, failed ones recomputed only with ``retry_failed``. Raises :class:`SweepError` for
+    bad input (nothing written) and when the local workers all die before taking a point. Ctrl-C ends the workers, writes the table of the
     finished points and re-raises KeyboardInterrupt."""
     plan = plan_sweep(problem, vary, combine, yes)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
@@ -820,7 +821,9 @@ class _Pool:
         self.procs: dict[int, Any] = {}
         self.state: dict[int, dict] = {}
         self.done: set[int] = set()
-        self.next_id = workers
+        self.next_id, self.workers = workers, workers
+        self.heard: set[int] = set()  # the workers that sent a message
+        self.startup_exits: list[int | None] = []  # exit codes of workers that died before their first message
 
     def start_all(self, workers: int) -> None:
         """Start the workers with one BLAS/MUMPS thread each (the environment they inherit), then restore this
@@ -838,15 +841,16 @@ class _Pool:
                     os.environ[k] = v
 
     def start(self, wid: int) -> None:
-        self.procs[wid] = self.ctx.Process(target=_process_main, args=(wid, self.base, self.plan.problem.source,
-                                                                       str(self.out.path), self.tasks, self.results),
-                                           daemon=True)
-        self.procs[wid].start()
+        proc = self.ctx.Process(target=_process_main, args=(wid, self.base, self.plan.problem.source,
+                                                            str(self.out.path), self.tasks, self.results), daemon=True)
+        proc.start()
+        self.procs[wid] = proc  # only a started process: stop() joins them
         self.state[wid] = {"chunk": None, "current": None, "idle": False}
 
     def receive(self, msg: tuple) -> None:
         """One worker message: idle, took a chunk, started a point, or a point's row."""
         kind, wid = msg[0], msg[1]
+        self.heard.add(wid)
         if kind == "idle":
             self.state[wid]["idle"] = True
         elif kind == "chunk":
@@ -876,6 +880,8 @@ class _Pool:
                 continue
             self.procs.pop(wid)
             info = self.state.pop(wid)
+            if wid not in self.heard:
+                self._died_at_startup(proc.exitcode)
             current, cid = info["current"], info["chunk"]
             if current is not None and current not in self.done:
                 self.done.add(current)
@@ -894,6 +900,19 @@ class _Pool:
                 self.next_id += 1
             self.start(self.next_id)
             self.next_id += 1
+
+    def _died_at_startup(self, exitcode: int | None) -> None:
+        """Count a worker that died before its first message; once as many died so as there are workers and none
+        was ever heard from, raise SweepError: replacing them would go on for ever."""
+        self.startup_exits.append(exitcode)
+        if self.heard or len(self.startup_exits) < max(2, self.workers):
+            return
+        codes = ", ".join(sorted({str(c) for c in self.startup_exits}))
+        raise SweepError("workers", f"the worker processes ended before taking a point ({len(self.startup_exits)} "
+                         f"of them, exit code {codes}; their tracebacks are above): a spawned worker imports the "
+                         "script that called oe.run_sweep again, so put that call under `if __name__ == "
+                         "\"__main__\":` in a script file (not standard input), or pass workers=1 to solve "
+                         "in this process")
 
     def stop(self) -> None:
         """Ask every worker to end; after a complete run wait up to 2 s in all, then terminate the rest."""

@@ -296,6 +296,23 @@ def test_pool_matches_one_process_and_survives_a_killed_worker(tmp_path, monkeyp
     assert final.ok and final.computed == len(errors)
 
 
+def test_workers_that_die_at_start_up_end_the_sweep_with_the_reason(tmp_path):
+    # a script without the main guard: each spawned worker imports it again and dies starting its own pool; the
+    # coordinator replaced them for ever (the sweep hung, printing tracebacks). Now it gives up after two deaths.
+    script = tmp_path / "noguard.py"
+    script.write_text("import ocp_elastica as oe\n"
+                      f"p = oe.load_problem({str(PROBLEMS / 'pinned_pinned.toml')!r})\n"
+                      f"oe.run_sweep(p, ['ends.end.position[0]=0.4:0.6:3'], {str(tmp_path / 'out')!r}, workers=2)\n")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=60)
+    assert run.returncode == 1
+    last = run.stderr.strip().splitlines()[-1]
+    assert last.startswith("ocp_elastica.sweep.SweepError: workers: the worker processes ended before taking a "
+                           "point (2 of them, exit code 1;")
+    assert 'if __name__ == "__main__":' in last and "workers=1" in last
+    assert not list((tmp_path / "out").glob("points/*.json"))
+
+
 def test_dask_local_cluster_runs_the_sweep(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     p = oe.load_problem(PLANAR)
