@@ -144,15 +144,20 @@ def chosen_points(branch: Branch) -> list[int]:
 
 def write_branch(branch: Branch, directory: Path, stem: str, plot: bool = True) -> list[Path]:
     """Stage and commit (all or none) ``<stem>_branch.json``, ``<stem>_branch.csv``, ``<stem>_point<k>.json``
-    at the :func:`chosen_points` and, with ``plot``, ``<stem>_branch.png`` and ``<stem>_strip.png``."""
+    at the :func:`chosen_points` (named by each point's ``solution`` in the branch JSON, null for the others) and,
+    with ``plot``, ``<stem>_branch.png`` and ``<stem>_strip.png``."""
     import json
 
     from .outputs import Staged
 
+    chosen = chosen_points(branch)
+    data = branch.to_dict()
+    for k, point in enumerate(data["points"]):  # which file holds each point's solution (older runs' stay)
+        point["solution"] = f"{stem}_point{k}.json" if k in chosen else None
     with Staged() as staged:
-        staged.write_text(directory / f"{stem}_branch.json", json.dumps(branch.to_dict(), indent=1) + "\n")
+        staged.write_text(directory / f"{stem}_branch.json", json.dumps(data, indent=1) + "\n")
         staged.write_text(directory / f"{stem}_branch.csv", branch_csv(branch))
-        for k in chosen_points(branch):
+        for k in chosen:
             staged.write_text(directory / f"{stem}_point{k}.json", branch.points[k].solution.to_json())
         if plot and branch.points:
             from .branch_plot import diagram, strip

@@ -785,6 +785,9 @@ MUTANTS = [
     m("sweep-replaces-dying-workers", "workers that die at start-up (a script without the main guard) are replaced "
       "for ever: the sweep hangs", "sweep.py", "        if self.heard or len(self.startup_exits) < max(2, self.workers):",
       "        if True:", "tests/test_sweep.py::test_workers_that_die_at_start_up_end_the_sweep_with_the_reason"),
+    m("branch-point-file-unnamed", "the branch JSON does not say which point files are this run's",
+      "branch.py", '        point["solution"] = f"{stem}_point{k}.json" if k in chosen else None',
+      '        point["solution"] = None', "tests/test_continuation.py::test_command_writes_the_branch_its_table_points_and_figures"),
 ]
 
 

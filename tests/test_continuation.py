@@ -184,6 +184,8 @@ def test_command_writes_the_branch_its_table_points_and_figures(tmp_path):
     names = sorted(p.name for p in out.iterdir())
     assert names == sorted(["pinned_pinned_branch.json", "pinned_pinned_branch.csv", "pinned_pinned_branch.png",
                             "pinned_pinned_strip.png", "pinned_pinned_point0.json", f"pinned_pinned_point{last}.json"])
+    assert [p["solution"] for p in data["points"]] == (["pinned_pinned_point0.json"] + [None] * (last - 1)
+                                                       + [f"pinned_pinned_point{last}.json"])
     end = json.loads((out / f"pinned_pinned_point{last}.json").read_text())
     assert end["problem"]["ends"]["end"]["position"][0] == pytest.approx(0.3, abs=1e-14)
     assert end["stability"]["index"] == 0
