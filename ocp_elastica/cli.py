@@ -32,8 +32,16 @@ exit codes: 0 solved and certified, 1 not converged or certificate failed (the J
 """
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser whose usage errors are one line (the error and where the options are listed), not the
+    usage block above it."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (options: {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="ocp-elastica", description="Elastic curves with variable bending "
+    parser = _Parser(prog="ocp-elastica", description="Elastic curves with variable bending "
                                      "stiffness: direct collocation (CasADi) + Ipopt, with an independent certificate.")
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")

@@ -788,6 +788,9 @@ MUTANTS = [
     m("branch-point-file-unnamed", "the branch JSON does not say which point files are this run's",
       "branch.py", '        point["solution"] = f"{stem}_point{k}.json" if k in chosen else None',
       '        point["solution"] = None', "tests/test_continuation.py::test_command_writes_the_branch_its_table_points_and_figures"),
+    m("usage-block-on-error", "a malformed command line prints argparse's usage block above the error",
+      "cli.py", "    parser = _Parser(prog=", "    parser = argparse.ArgumentParser(prog=",
+      "tests/test_cli.py::test_a_malformed_command_line_is_one_line_naming_the_argument"),
 ]
 
 

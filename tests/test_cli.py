@@ -843,3 +843,18 @@ def test_a_real_ctrl_c_inside_ipopt_ends_in_130(tmp_path):
     assert proc.returncode == 130, err
     assert err.strip().splitlines()[-1] == "ocp-elastica: interrupted; no output written" and "Traceback" not in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("args, says", [
+    (["solve", str(PROBLEMS / "pinned_pinned.toml"), "--tol", "abc"],
+     "ocp-elastica solve: error: argument --tol: invalid float value: 'abc' (options: ocp-elastica solve --help)"),
+    (["explore", str(PROBLEMS / "pinned_pinned.toml"), "--count", "1.5"],
+     "ocp-elastica explore: error: argument --count: invalid int value: '1.5' (options: ocp-elastica explore --help)"),
+    (["sovle", "x.toml"], "ocp-elastica: error: argument COMMAND: invalid choice: 'sovle'"),
+    ([], "ocp-elastica: error: the following arguments are required: COMMAND (options: ocp-elastica --help)"),
+])
+def test_a_malformed_command_line_is_one_line_naming_the_argument(args, says):
+    # argparse printed its usage block above the error; the error alone, with where the options are, is enough
+    r = cli(*args)
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.count("\n") == 1 and r.stderr.startswith(says), r.stderr
