@@ -791,6 +791,10 @@ MUTANTS = [
     m("usage-block-on-error", "a malformed command line prints argparse's usage block above the error",
       "cli.py", "    parser = _Parser(prog=", "    parser = argparse.ArgumentParser(prog=",
       "tests/test_cli.py::test_a_malformed_command_line_is_one_line_naming_the_argument"),
+    m("filament-fit-of-its-own-constants", "the filament fit is fed T' from condition 4 with the solve's a, b (exact by construction)",
+      "curves/spatial.py", "connections.filament_motion(s, *self.curve(polynomial[0], polynomial[1], L), rho_s, drho_s, L)",
+      "connections.filament_motion(s, position, tangent, dtangent, rho_s, drho_s, L)",
+      "tests/test_connections.py::test_filament_rigidity_reads_the_polynomials_and_converges_as_h_to_the_degree"),
 ]
 
 

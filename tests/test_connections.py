@@ -88,6 +88,16 @@ def test_filament_rigidity_of_elastic_solutions(spatial_solutions, name):
     assert abs(abs(np.dot(fil["axis"]["direction"], a)) / np.linalg.norm(a) - 1) < 1e-8
 
 
+def test_filament_rigidity_reads_the_polynomials_and_converges_as_h_to_the_degree():
+    # T' from condition 4 with the solve's own a, b would make the fit exact by construction (≈1e-14 on any
+    # mesh, the check vacuous); read off the degree-3 state polynomials it converges as h^3 (measured 8.0×
+    # per halving, 1.1e-3 on 8 intervals)
+    coarse = problem("rod3d_free_tangent", solver__intervals=8, solver__degree=3, solver__refine=False)
+    first, second = (oe.solve(coarse.replace(solver__intervals=n)).residuals["filament_rigidity"] for n in (8, 16))
+    assert first > 1e-5
+    assert 5 < first / second < 12
+
+
 @pytest.mark.parametrize("name", ["rod3d_clamped_clamped", "paper_3d_right_stationary"])
 def test_filament_rigidity_fails_for_a_perturbed_stiffness_or_curve(spatial_solutions, name):
     sol = spatial_solutions[name]

@@ -323,7 +323,8 @@ class Spatial(GeometryBase):
         pr, sc = solver.problem, solver.scale
         L, framed = pr.length, _framed(pr)
         s = np.linspace(0.0, L, pr.output["samples"])
-        ddt = raw.states(s / L, derivatives=2)[2][3:6].T / L ** 2
+        polynomial = raw.states(s / L, derivatives=2)  # the filament check reads the polynomials themselves
+        ddt = polynomial[2][3:6].T / L ** 2
         a_hat, b_hat = self.constants(solver, raw)
         a, b = a_hat * sc.stiffness / L ** 2, b_hat * sc.stiffness / L
         k_hat = np.concatenate([a_hat, b_hat])
@@ -350,7 +351,7 @@ class Spatial(GeometryBase):
         scale_force = max(np.max(np.abs(rho_s[:, None] * ddt)), np.linalg.norm(a), 1e-300)
         cert, holonomy = _certificate(self, solver, raw, (a, b, mu, k_hat), (rho_s, position, tangent, dtangent, normal),
                                       (sigma, at, at_slopes))
-        filament = connections.filament_motion(s, position, tangent, dtangent, rho_s, drho_s, L)
+        filament = connections.filament_motion(s, *self.curve(polynomial[0], polynomial[1], L), rho_s, drho_s, L)
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature, "stiffness": rho_s,
                 "multipliers": {"a": a, "b": b, "mu": mu, "Lambda": lam_s}, "certificate": cert,
                 "residuals": {"euler_lagrange": self._el_residual(solver, raw, a_hat, b_hat),
