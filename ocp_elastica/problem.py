@@ -157,14 +157,14 @@ class Problem:
             for key in PRESETS[changes["solver__accuracy"]] if changes["solver__accuracy"] in PRESETS else ():
                 if f"solver__{key}" not in changes:
                     data["solver"].pop(key, None)
-        _apply(data, changes)
+        _apply(data, changes, self.source)
         return validate(data, self.source, text=None, base_dir=Path("."))  # initial.path is resolved already
 
     def _replace_local(self, sections: set[str], changes: dict[str, Any]) -> "Problem":
         """:meth:`replace` of ``changes`` within the tables ``sections`` (of :data:`LOCAL_SECTIONS`): those tables
         of :meth:`to_dict` changed and validated as :func:`validate` does, in its order, the others kept."""
         data = _prune({part: getattr(self, part) for part in sections})
-        _apply(data, changes)
+        _apply(data, changes, self.source)
         check = _Checker(self.source, None)
         new = {}
         if "stiffness" in sections:
@@ -177,13 +177,17 @@ class Problem:
         return problem
 
 
-def _apply(data: dict, changes: dict[str, Any]) -> None:
-    """Set each of ``changes`` (dotted field paths with ``__`` for the dot) in the nested dict ``data``."""
+def _apply(data: dict, changes: dict[str, Any], source: str) -> None:
+    """Set each of ``changes`` (dotted field paths with ``__`` for the dot) in the nested dict ``data``; a path
+    through a field that is not a table (``curve__length__x``) is a :class:`ProblemError` of ``source``."""
     for key, value in changes.items():
         *path, last = key.split("__")
         target = data
-        for part in path:
+        for i, part in enumerate(path):
             target = target.setdefault(part, {})
+            if not isinstance(target, dict):
+                raise ProblemError(source, ".".join(path[:i + 1]), f"is {_kind(target)}, not a table: no field "
+                                   f"{'.'.join(path[i + 1:] + [last])} to set in it ({key})")
         target[last] = value
 
 

@@ -795,6 +795,9 @@ MUTANTS = [
       "curves/spatial.py", "connections.filament_motion(s, *self.curve(polynomial[0], polynomial[1], L), rho_s, drho_s, L)",
       "connections.filament_motion(s, position, tangent, dtangent, rho_s, drho_s, L)",
       "tests/test_connections.py::test_filament_rigidity_reads_the_polynomials_and_converges_as_h_to_the_degree"),
+    m("replace-through-a-scalar", "Problem.replace walks through a field that is no table (TypeError: 'float' object does not support item assignment)",
+      "problem.py", "            if not isinstance(target, dict):", "            if False:",
+      "tests/test_building_blocks.py::test_replace_through_a_field_that_is_no_table_names_it"),
 ]
 
 

@@ -88,6 +88,17 @@ def test_problem_defaults_are_filled():
     assert p.initial == {"shape": "circle", "turns": 1}
 
 
+@pytest.mark.parametrize("change, field", [({"curve__length__x": 1}, "curve.length"),
+                                           ({"ends__start__position__x": 1}, "ends.start.position"),
+                                           ({"stiffness__value__a": 2.0}, "stiffness.value")])
+def test_replace_through_a_field_that_is_no_table_names_it(change, field):
+    # the whole validation and the stiffness / ends shortcut both: a ProblemError naming the field, not a TypeError
+    # ("'float' object does not support item assignment", "list indices must be integers")
+    with pytest.raises(oe.ProblemError) as got:
+        problem("pinned_pinned").replace(**change)
+    assert got.value.field == field and "not a table" in got.value.message and next(iter(change)) in str(got.value)
+
+
 @pytest.mark.parametrize("spec", [
     {"profile": "sinusoid", "amplitude": 1.0, "offset": 1.0, "phase": 0.3, "wavenumber": 7.0},
     {"profile": "sinusoid", "amplitude": -0.8, "offset": 1.0, "phase": 2.0, "wavenumber": -3.0},
