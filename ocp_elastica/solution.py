@@ -150,7 +150,11 @@ class Solution:
         nodes = np.asarray(c["nodes"], dtype=float)
         empty = np.zeros((0, 0))
         trajectory = Trajectory(mesh, nodes, np.asarray(c["end"], dtype=float), empty, empty, empty)
-        s = np.asarray(s, dtype=float).ravel()
+        given = np.asarray(s)
+        if given.dtype.kind not in "iuf":  # None or a string read as NaN or a float() error, complex as a TypeError
+            raise ValueError(f"Solution.evaluate: s must be real numbers, arc lengths in [0, L] = [0, {self.length!r}]; "
+                             f"got {str(s)[:60]!r} (a {type(s).__name__})")
+        s = given.astype(float).ravel()
         _check_arc_lengths(s, self.length)
         if s.size == 0:  # no points: the fields' shapes with no rows (the dense output maps over at least one)
             return {key: value[:0] for key, value in self.evaluate(0.0).items()}

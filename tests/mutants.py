@@ -705,8 +705,8 @@ MUTANTS = [
       "        if s.size == 0:", "        if False:",
       "tests/test_evaluate.py::test_any_shape_of_s_is_read_flat_and_none_gives_empty_fields"),
     m("evaluate-s-not-flat", "Solution.evaluate gives s back in its own shape (2 × 2) beside 4 rows of positions",
-      "solution.py", "        s = np.asarray(s, dtype=float).ravel()\n",
-      "        s = np.atleast_1d(np.asarray(s, dtype=float))\n",
+      "solution.py", "        s = given.astype(float).ravel()\n",
+      "        s = np.atleast_1d(given.astype(float))\n",
       "tests/test_evaluate.py::test_any_shape_of_s_is_read_flat_and_none_gives_empty_fields"),
     m("solve-takes-a-path", "oe.solve given a path (or a dict) fails deep inside with AttributeError: 'str' object has "
       "no attribute 'initial'", "problem.py", "    if not isinstance(value, Problem):\n", "    if False:\n",
@@ -798,6 +798,9 @@ MUTANTS = [
     m("replace-through-a-scalar", "Problem.replace walks through a field that is no table (TypeError: 'float' object does not support item assignment)",
       "problem.py", "            if not isinstance(target, dict):", "            if False:",
       "tests/test_building_blocks.py::test_replace_through_a_field_that_is_no_table_names_it"),
+    m("evaluate-reads-none-as-nan", "Solution.evaluate converts s to float unchecked: None reported as 's = nan', a string or complex without context",
+      "solution.py", '        if given.dtype.kind not in "iuf":', '        if False:',
+      "tests/test_evaluate.py::test_an_arc_length_that_is_no_real_number_is_one_value_error"),
 ]
 
 

@@ -77,6 +77,15 @@ def test_an_arc_length_off_the_curve_is_refused(circle):
     assert np.allclose(ends["position"], [circle.position[0], circle.position[-1]], rtol=0, atol=1e-10 * L)
 
 
+def test_an_arc_length_that_is_no_real_number_is_one_value_error(circle):
+    # None was read as NaN ("s = nan is outside …", a value the caller never passed), a string gave numpy's
+    # "could not convert string to float" without saying where, a complex number a TypeError
+    for bad in (None, [0.1, None], "abc", 1 + 2j, [True]):
+        with pytest.raises(ValueError, match=r"^Solution.evaluate: s must be real numbers, arc lengths in \[0, L\]"):
+            circle.evaluate(bad)
+    assert circle.evaluate(np.arange(2))["s"].tolist() == [0.0, 1.0]  # integers are arc lengths
+
+
 def test_any_shape_of_s_is_read_flat_and_none_gives_empty_fields(circle, space):
     # a 2 × 2 array of s gave "s" back 2 × 2 but 4 rows of positions; s = [] raised CasADi's "Degenerate map
     # operation" (a RuntimeError)
