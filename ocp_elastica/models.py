@@ -224,11 +224,11 @@ def aligned_axis(ends: dict, same_direction: bool = True) -> np.ndarray | None:
 def in_family(problem: dict) -> bool:
     """Whether the solutions of the (validated, as a dict) problem form a continuous family that the solve does
     not fix: a closed curve of constant stiffness (its start point slides along the curve, and the constants
-    turn with it in the gauge γ(0) = 0, T(0) = e₁), or an open one whose clamped ends lie on one axis with both
-    tangents along it (the curve turns about that axis)."""
+    turn with it in the gauge γ(0) = 0, T(0) = e₁), or an open space curve whose clamped ends lie on one axis with
+    both tangents along it (the curve turns about that axis; in the plane there is no such turn)."""
     if problem["curve"]["closed"]:
         return problem["stiffness"]["profile"] == "constant"
-    return aligned_axis(problem["ends"], same_direction=False) is not None
+    return problem["curve"]["dimension"] == 3 and aligned_axis(problem["ends"], same_direction=False) is not None
 
 
 AXIS_GAUGE_FLOOR = 1e-6

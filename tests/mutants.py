@@ -801,6 +801,9 @@ MUTANTS = [
     m("evaluate-reads-none-as-nan", "Solution.evaluate converts s to float unchecked: None reported as 's = nan', a string or complex without context",
       "solution.py", '        if given.dtype.kind not in "iuf":', '        if False:',
       "tests/test_evaluate.py::test_an_arc_length_that_is_no_real_number_is_one_value_error"),
+    m("planar-axis-family", "a planar rod with clamped ends on one axis is taken for a family: its constants and Λ go ungated",
+      "models.py", 'return problem["curve"]["dimension"] == 3 and aligned_axis(', 'return aligned_axis(',
+      "tests/test_accuracy.py::test_a_planar_rod_with_clamped_ends_on_one_axis_has_its_constants_gated"),
 ]
 
 

@@ -301,6 +301,17 @@ def test_constants_and_lambda_are_gated_unless_the_problem_has_a_family():
     assert not refinement.in_family(problem("paper_planar_3fold_k1").to_dict())
 
 
+def test_a_planar_rod_with_clamped_ends_on_one_axis_has_its_constants_gated():
+    # the turn about the ends' axis is a family of space curves only: clamped_gaussian_bump (2-D, ends and tangents
+    # on e₁) was taken for one, so at tol 1e-5 on 16 × 3 it stopped "solved" with the estimate of a at 2.8e-5
+    # (its true error, against the fine preset at tol 1e-11, 2.8e-5 too); now refined until a is within tol
+    assert not refinement.in_family(problem("clamped_gaussian_bump").to_dict())
+    assert refinement.in_family(problem("rod3d_twisted_ends").to_dict())
+    sol = oe.solve(problem("clamped_gaussian_bump", solver__tol=1e-5, solver__intervals=16, solver__degree=3))
+    assert sol.status == "solved", sol.message
+    assert all(sol.error_estimate[k] <= 1e-5 for k in ("Lambda", "a", "c")), sol.error_estimate
+
+
 def test_a_non_finite_estimate_stops_the_refinement_loudly(monkeypatch):
     def infinite(solver, sol):
         return {"position": float("inf"), "tangent": 0.0, "curvature": 0.0, "energy": 0.0}
