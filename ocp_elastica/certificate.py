@@ -159,7 +159,8 @@ def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: flo
 
 def holonomy_angle(z: np.ndarray, w: np.ndarray, t: np.ndarray) -> float:
     """The angle h ∈ [0, 2π) with z = cos h·w + sin h·t×w (Definition of holonomy, z the transported normal)."""
-    return float(math.atan2(np.dot(z, np.cross(t, w)), np.dot(z, w)) % (2 * math.pi))
+    h = math.atan2(np.dot(z, np.cross(t, w)), np.dot(z, w)) % (2 * math.pi)
+    return float(h) if h < 2 * math.pi else 0.0  # a sine of −1e-17 reduces to 2π in floating point
 
 
 def wrapped(angle: float) -> float:

@@ -138,8 +138,8 @@ MUTANTS = [
       "deviation = float(np.max(np.linalg.norm(re[:, 1:3] - position, axis=1)) / L)", "deviation = 0.0",
       "tests/test_accuracy.py"),
     m("holonomy-sign", "holonomy angle measured the other way round", "certificate.py",
-      "return float(math.atan2(np.dot(z, np.cross(t, w)), np.dot(z, w)) % (2 * math.pi))",
-      "return float(math.atan2(np.dot(z, np.cross(w, t)), np.dot(z, w)) % (2 * math.pi))", INDEPENDENT),
+      "h = math.atan2(np.dot(z, np.cross(t, w)), np.dot(z, w)) % (2 * math.pi)",
+      "h = math.atan2(np.dot(z, np.cross(w, t)), np.dot(z, w)) % (2 * math.pi)", INDEPENDENT),
     m("cvodes-loose", "certificate's cvodes at rtol 1e-6", "integrate.py", "RTOL = 1e-14", "RTOL = 1e-6",
       SHIPPED_2D),
     m("cert-rtol-factor", "certificate's cvodes rtol 100× looser for a given tol", "integrate.py",
@@ -804,6 +804,9 @@ MUTANTS = [
     m("planar-axis-family", "a planar rod with clamped ends on one axis is taken for a family: its constants and Λ go ungated",
       "models.py", 'return problem["curve"]["dimension"] == 3 and aligned_axis(', 'return aligned_axis(',
       "tests/test_accuracy.py::test_a_planar_rod_with_clamped_ends_on_one_axis_has_its_constants_gated"),
+    m("holonomy-two-pi", "holonomy_angle reduces a sine of -1e-17 to 2*pi: a planar loop's holonomy 6.283185307179586, outside [0, 2*pi)",
+      "certificate.py", "    return float(h) if h < 2 * math.pi else 0.0", "    return float(h)",
+      "tests/test_independent.py::test_holonomy_angle_of_a_planar_loop_is_zero_not_two_pi"),
 ]
 
 

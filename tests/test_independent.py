@@ -70,6 +70,19 @@ def test_holonomy_angle_inverts_its_definition(h):
         assert holonomy_angle(z, w, t) == pytest.approx(h, abs=1e-14)
 
 
+def test_holonomy_angle_of_a_planar_loop_is_zero_not_two_pi():
+    # the doubly covered circle in R³ (free holonomy, planar: h = 0) came back with U(L) a rounding below U₀, a
+    # sine of −1e-17, which % 2π made 2π = 6.283185307179586: outside [0, 2π), in the JSON and the summary
+    t, w = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
+    for sine in (-1e-17, -1e-300, -0.0, 0.0):
+        h = holonomy_angle(w + sine * np.cross(t, w), w, t)
+        assert 0.0 <= h < 2 * math.pi and h == pytest.approx(0.0, abs=1e-15)
+    sol = oe.solve(oe.problem_from_dict({"curve": {"dimension": 3, "closed": True, "length": 2 * math.pi},
+                                         "stiffness": {"profile": "constant", "value": 1.0},
+                                         "initial": {"shape": "circle", "turns": 2}}))
+    assert sol.status == "solved" and 0.0 <= sol.holonomy < 1e-9
+
+
 # ---------------------------------------------------------------------------------------------- an elastic helix
 # Constant ϱ = 1, one turn on L = 1: γ(s) = (r cos(s/c) − r, r sin(s/c), hs/c), c² = r² + h², κ = r/c², τ = h/c².
 # The Darboux vector τT + κB = e₃/c is constant, so with a = 0, b = e₃/c, μ = τ condition 3 holds
