@@ -162,11 +162,11 @@ class Solution:
         if c.get("constants") is None:
             values, slopes = trajectory.states(s / self.length)
         else:
-            from .problem import problem_from_dict
             from .stiffness import make_profile
 
-            problem = problem_from_dict(self.problem)
-            profile, scale = make_profile(problem.stiffness, problem.closed), float(c["stiffness_scale"])
+            # the validated stiffness table alone: re-validating the whole problem reads an initial.path guess
+            # file, which need not exist where the solution is read
+            profile, scale = make_profile(self.problem["stiffness"], self.closed), float(c["stiffness_scale"])
             args = (geometry.el_rhs, np.asarray(c["constants"], dtype=float), profile, self.length, scale)
             values, slopes = trajectory.dense(s / self.length, *args, geometry.el_starts(trajectory))
         position, tangent, curvature = geometry.curve(values, slopes, self.length)

@@ -807,6 +807,10 @@ MUTANTS = [
     m("holonomy-two-pi", "holonomy_angle reduces a sine of -1e-17 to 2*pi: a planar loop's holonomy 6.283185307179586, outside [0, 2*pi)",
       "certificate.py", "    return float(h) if h < 2 * math.pi else 0.0", "    return float(h)",
       "tests/test_independent.py::test_holonomy_angle_of_a_planar_loop_is_zero_not_two_pi"),
+    m("evaluate-revalidates-problem", "Solution.evaluate re-validates the whole problem: a loaded file whose initial.path guess is gone raises",
+      "solution.py", 'profile, scale = make_profile(self.problem["stiffness"], self.closed)',
+      'profile, scale = make_profile(__import__("ocp_elastica.problem", fromlist=["p"]).problem_from_dict(self.problem).stiffness, self.closed)',
+      "tests/test_evaluate.py::test_a_loaded_solution_evaluates_without_the_guess_file_it_started_from"),
 ]
 
 

@@ -59,6 +59,21 @@ def test_a_loaded_solution_evaluates_identically(circle, space, tmp_path):
         assert all(np.array_equal(a[k], b[k]) for k in a)
 
 
+def test_a_loaded_solution_evaluates_without_the_guess_file_it_started_from(circle, tmp_path):
+    # a solve from [initial] shape = "file" keeps initial.path in its problem; evaluate re-validated the whole
+    # problem and so raised "initial.path: '…/prev.json': does not exist" once that file was moved or the JSON
+    # read on another machine, though it needs only the stiffness
+    circle.save(tmp_path / "prev.json")
+    (tmp_path / "p.toml").write_text((PROBLEMS / "circle_3fold.toml").read_text(encoding="utf-8").replace(
+        'shape = "circle"\nturns = 3', 'shape = "file"\npath = "prev.json"'), encoding="utf-8")
+    sol = oe.solve(oe.load_problem(tmp_path / "p.toml"))
+    assert sol.status == "solved" and sol.problem["initial"]["shape"] == "file"
+    sol.save(tmp_path / "out.json")
+    (tmp_path / "prev.json").unlink()
+    loaded = oe.Solution.load(tmp_path / "out.json")
+    assert np.array_equal(loaded.evaluate(loaded.s)["position"], np.asarray(sol.position))
+
+
 def test_a_file_without_the_record_says_so(circle):
     data = json.loads(circle.to_json())
     del data["collocation"]
