@@ -7,8 +7,10 @@ what to change.
 
 from __future__ import annotations
 
+import decimal
 import json
 import math
+import numbers
 import os
 from dataclasses import MISSING, asdict, dataclass, field
 from pathlib import Path
@@ -151,7 +153,9 @@ class Solution:
         empty = np.zeros((0, 0))
         trajectory = Trajectory(mesh, nodes, np.asarray(c["end"], dtype=float), empty, empty, empty)
         given = np.asarray(s)
-        if given.dtype.kind not in "iuf":  # None or a string read as NaN or a float() error, complex as a TypeError
+        real = given.dtype.kind in "iuf" or (given.dtype.kind == "O" and all(
+            isinstance(v, (numbers.Real, decimal.Decimal)) and not isinstance(v, bool) for v in given.ravel()))
+        if not real:  # None or a string read as NaN or a float() error, complex as a TypeError
             raise ValueError(f"Solution.evaluate: s must be real numbers, arc lengths in [0, L] = [0, {self.length!r}]; "
                              f"got {str(s)[:60]!r} (a {type(s).__name__})")
         s = given.astype(float).ravel()

@@ -799,7 +799,7 @@ MUTANTS = [
       "problem.py", "            if not isinstance(target, dict):", "            if False:",
       "tests/test_building_blocks.py::test_replace_through_a_field_that_is_no_table_names_it"),
     m("evaluate-reads-none-as-nan", "Solution.evaluate converts s to float unchecked: None reported as 's = nan', a string or complex without context",
-      "solution.py", '        if given.dtype.kind not in "iuf":', '        if False:',
+      "solution.py", '        if not real:', '        if False:',
       "tests/test_evaluate.py::test_an_arc_length_that_is_no_real_number_is_one_value_error"),
     m("planar-axis-family", "a planar rod with clamped ends on one axis is taken for a family: its constants and Λ go ungated",
       "models.py", 'return problem["curve"]["dimension"] == 3 and aligned_axis(', 'return aligned_axis(',

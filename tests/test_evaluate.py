@@ -3,6 +3,8 @@ trip, against closed forms between the samples; and non-finite numbers written a
 
 import json
 import math
+from decimal import Decimal
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -98,7 +100,8 @@ def test_an_arc_length_that_is_no_real_number_is_one_value_error(circle):
     for bad in (None, [0.1, None], "abc", 1 + 2j, [True]):
         with pytest.raises(ValueError, match=r"^Solution.evaluate: s must be real numbers, arc lengths in \[0, L\]"):
             circle.evaluate(bad)
-    assert circle.evaluate(np.arange(2))["s"].tolist() == [0.0, 1.0]  # integers are arc lengths
+    assert circle.evaluate(np.arange(2))["s"].tolist() == [0.0, 1.0]  # integers are arc lengths, and any real
+    assert circle.evaluate([Fraction(1, 2), Decimal("0.25")])["s"].tolist() == [0.5, 0.25]
 
 
 def test_any_shape_of_s_is_read_flat_and_none_gives_empty_fields(circle, space):
