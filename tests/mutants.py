@@ -811,6 +811,10 @@ MUTANTS = [
       "solution.py", 'profile, scale = make_profile(self.problem["stiffness"], self.closed)',
       'profile, scale = make_profile(__import__("ocp_elastica.problem", fromlist=["p"]).problem_from_dict(self.problem).stiffness, self.closed)',
       "tests/test_evaluate.py::test_a_loaded_solution_evaluates_without_the_guess_file_it_started_from"),
+    m("frame-ignores-start-normal", "an open space curve's sample frame starts at T(0)xe_i, not at its start normal: free-twist holonomy off by pi/2, kappa1/kappa2 in another frame",
+      "curves/spatial.py", "            start_normal = None if pr.closed else (pr.ends.get(\"start\") or {}).get(\"normal\")",
+      "            start_normal = None",
+      "tests/test_spatial.py::test_free_twist_with_end_normals_is_measured_from_the_start_normal"),
 ]
 
 

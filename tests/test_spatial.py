@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 import ocp_elastica as oe
 import independent
@@ -154,6 +155,30 @@ def test_prescribed_holonomy_is_achieved(h):
     assert math.cos(sol.holonomy - h) == pytest.approx(1.0, abs=1e-12)
     assert sol.certificate["gaps"]["holonomy"] < 1e-8
     assert sol.residuals["mu_drift"] < 1e-9
+
+
+def test_free_twist_with_end_normals_is_measured_from_the_start_normal():
+    # README Conventions: the parallel frame starts at the start normal W_a when one is given, and an open curve's
+    # holonomy transports U₀ = W_a to U(L) = cos h·W_b + sin h·T(L)×W_b. With end normals but no prescribed
+    # holonomy (free twist) the frame started at T(0)×e₂ = e₃ instead of W_a = e₂: the holonomy was off by π/2
+    # (3.5567 against 1.9859) and κ₁, κ₂ were those of another frame (off by 6.7 and 10.5)
+    data = problem("rod3d_twisted_ends").to_dict()
+    data["curve"].pop("holonomy")
+    data["ends"]["end"]["position"] = [0.6, 0.1, 0.05]  # off the axis: no family of turned curves
+    sol = oe.solve(oe.problem_from_dict(data))
+    assert sol.status == "solved", sol.message
+    w_a, w_b = (np.asarray(data["ends"][e]["normal"], dtype=float) for e in ("start", "end"))
+    a, b = np.asarray(sol.multipliers["a"]), np.asarray(sol.multipliers["b"])
+    s = np.asarray(sol.s)
+    rhs = independent.spatial_rhs(independent.stiffness(sol.problem["stiffness"], False), a, b)
+    re = solve_ivp(rhs, (0.0, sol.length), np.concatenate([sol.position[0], sol.tangent[0], w_a, [0.0]]),
+                   method="DOP853", t_eval=s, rtol=1e-13, atol=1e-14).y.T
+    u_end, t_end = re[-1, 6:9], re[-1, 3:6]
+    h = math.atan2(np.dot(u_end, np.cross(t_end, w_b)), np.dot(u_end, w_b)) % (2 * math.pi)
+    assert math.cos(sol.holonomy - h) == pytest.approx(1.0, abs=1e-12)
+    dt = np.array([rhs(si, x)[3:6] for si, x in zip(s, re)])
+    kappa = np.column_stack([-np.sum(dt * re[:, 6:9], axis=1), -np.sum(dt * np.cross(re[:, 3:6], re[:, 6:9]), axis=1)])
+    assert np.max(np.abs(np.asarray(sol.curvature) - kappa)) < 1e-8 * np.max(np.abs(kappa))
 
 
 def test_modes_agree_in_3d():

@@ -340,7 +340,9 @@ class Spatial(GeometryBase):
         if framed:
             normal = values[6:9].T
         else:
-            normal = parallel_frame(position, tangent, E2 if pr.closed else perpendicular(tangent[0]))
+            start_normal = None if pr.closed else (pr.ends.get("start") or {}).get("normal")
+            normal = parallel_frame(position, tangent, E2 if pr.closed else perpendicular(tangent[0])
+                                    if start_normal is None else np.asarray(start_normal, dtype=float))
         binormal = np.cross(tangent, normal)
         curvature = np.column_stack([-np.sum(dtangent * normal, axis=1), -np.sum(dtangent * binormal, axis=1)])
         k2 = np.sum(dtangent ** 2, axis=1)
