@@ -7,8 +7,10 @@ what to change.
 
 from __future__ import annotations
 
+import decimal
 import json
 import math
+import numbers
 import os
 from dataclasses import MISSING, asdict, dataclass, field
 from pathlib import Path
@@ -150,7 +152,13 @@ class Solution:
         nodes = np.asarray(c["nodes"], dtype=float)
         empty = np.zeros((0, 0))
         trajectory = Trajectory(mesh, nodes, np.asarray(c["end"], dtype=float), empty, empty, empty)
-        s = np.asarray(s, dtype=float).ravel()
+        given = np.asarray(s)
+        real = given.dtype.kind in "iuf" or (given.dtype.kind == "O" and all(
+            isinstance(v, (numbers.Real, decimal.Decimal)) and not isinstance(v, bool) for v in given.ravel()))
+        if not real:  # None or a string read as NaN or a float() error, complex as a TypeError
+            raise ValueError(f"Solution.evaluate: s must be real numbers, arc lengths in [0, L] = [0, {self.length!r}]; "
+                             f"got {str(s)[:60]!r} (a {type(s).__name__})")
+        s = given.astype(float).ravel()
         _check_arc_lengths(s, self.length)
         if s.size == 0:  # no points: the fields' shapes with no rows (the dense output maps over at least one)
             return {key: value[:0] for key, value in self.evaluate(0.0).items()}
@@ -158,11 +166,11 @@ class Solution:
         if c.get("constants") is None:
             values, slopes = trajectory.states(s / self.length)
         else:
-            from .problem import problem_from_dict
             from .stiffness import make_profile
 
-            problem = problem_from_dict(self.problem)
-            profile, scale = make_profile(problem.stiffness, problem.closed), float(c["stiffness_scale"])
+            # the validated stiffness table alone: re-validating the whole problem reads an initial.path guess
+            # file, which need not exist where the solution is read
+            profile, scale = make_profile(self.problem["stiffness"], self.closed), float(c["stiffness_scale"])
             args = (geometry.el_rhs, np.asarray(c["constants"], dtype=float), profile, self.length, scale)
             values, slopes = trajectory.dense(s / self.length, *args, geometry.el_starts(trajectory))
         position, tangent, curvature = geometry.curve(values, slopes, self.length)

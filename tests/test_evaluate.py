@@ -3,6 +3,8 @@ trip, against closed forms between the samples; and non-finite numbers written a
 
 import json
 import math
+from decimal import Decimal
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -59,6 +61,21 @@ def test_a_loaded_solution_evaluates_identically(circle, space, tmp_path):
         assert all(np.array_equal(a[k], b[k]) for k in a)
 
 
+def test_a_loaded_solution_evaluates_without_the_guess_file_it_started_from(circle, tmp_path):
+    # a solve from [initial] shape = "file" keeps initial.path in its problem; evaluate re-validated the whole
+    # problem and so raised "initial.path: '…/prev.json': does not exist" once that file was moved or the JSON
+    # read on another machine, though it needs only the stiffness
+    circle.save(tmp_path / "prev.json")
+    (tmp_path / "p.toml").write_text((PROBLEMS / "circle_3fold.toml").read_text(encoding="utf-8").replace(
+        'shape = "circle"\nturns = 3', 'shape = "file"\npath = "prev.json"'), encoding="utf-8")
+    sol = oe.solve(oe.load_problem(tmp_path / "p.toml"))
+    assert sol.status == "solved" and sol.problem["initial"]["shape"] == "file"
+    sol.save(tmp_path / "out.json")
+    (tmp_path / "prev.json").unlink()
+    loaded = oe.Solution.load(tmp_path / "out.json")
+    assert np.array_equal(loaded.evaluate(loaded.s)["position"], np.asarray(sol.position))
+
+
 def test_a_file_without_the_record_says_so(circle):
     data = json.loads(circle.to_json())
     del data["collocation"]
@@ -75,6 +92,16 @@ def test_an_arc_length_off_the_curve_is_refused(circle):
             circle.evaluate([0.5 * L, bad])
     ends = circle.evaluate([-1e-12 * L, L * (1 + 1e-12)])
     assert np.allclose(ends["position"], [circle.position[0], circle.position[-1]], rtol=0, atol=1e-10 * L)
+
+
+def test_an_arc_length_that_is_no_real_number_is_one_value_error(circle):
+    # None was read as NaN ("s = nan is outside …", a value the caller never passed), a string gave numpy's
+    # "could not convert string to float" without saying where, a complex number a TypeError
+    for bad in (None, [0.1, None], "abc", 1 + 2j, [True]):
+        with pytest.raises(ValueError, match=r"^Solution.evaluate: s must be real numbers, arc lengths in \[0, L\]"):
+            circle.evaluate(bad)
+    assert circle.evaluate(np.arange(2))["s"].tolist() == [0.0, 1.0]  # integers are arc lengths, and any real
+    assert circle.evaluate([Fraction(1, 2), Decimal("0.25")])["s"].tolist() == [0.5, 0.25]
 
 
 def test_any_shape_of_s_is_read_flat_and_none_gives_empty_fields(circle, space):
