@@ -870,6 +870,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--timeout", type=float, default=1800.0, help="seconds per suite run (default 1800)")
     args = parser.parse_args(argv)
     mutants = [x for x in MUTANTS if not args.only or x.id in args.only]
+    unknown = sorted(set(args.only or ()) - {x.id for x in MUTANTS})
+    if unknown:
+        parser.error(f"--only: no mutant named {', '.join(unknown)} (ids are separated by spaces; --list shows them)")
     if args.list:
         for x in mutants:
             print(f"{x.id:28s} {x.what}")

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 import mutants
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -21,3 +23,10 @@ def test_every_mutant_text_occurs_exactly_once_and_its_first_tests_exist():
                 wrong.append(f"{x.id}: {file} holds its text {count} times")
         wrong += [f"{x.id}: no test file {t}" for t in x.first if not (ROOT / t.split("::")[0]).is_file()]
     assert not wrong, "\n".join(wrong)
+
+
+def test_an_unknown_only_id_is_refused_before_any_run(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        mutants.main(["--only", "energy-factor,moment-sign"])
+    assert exit_.value.code == 2
+    assert "no mutant named energy-factor,moment-sign (ids are separated by spaces" in capsys.readouterr().err
