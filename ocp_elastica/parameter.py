@@ -66,6 +66,7 @@ def parameter(problem: Problem, name: str) -> Parameter:
     (a tangent, a table's knots). ``curve.holonomy`` is a parameter of a problem that prescribes one."""
     from .solve import _structure, _what_changed
     from .models import aligned_axis
+    from .stiffness import periodic_table
     from .sweep import _lookup, _tokens, numeric_fields
 
     arg = f"--parameter {name}"
@@ -99,6 +100,12 @@ def parameter(problem: Problem, name: str) -> Parameter:
             raise ContinuationError(arg, f"changes the NLP's structure ({_what_changed(problem, moved)}), so it is "
                                     "not a parameter of the NLP; continue the length, the holonomy, a stiffness number "
                                     "or an end position component instead")
+        if problem.closed and problem.stiffness["profile"] == "table" \
+                and periodic_table(problem.stiffness["values"]) and not periodic_table(moved.stiffness["values"]):
+            raise ContinuationError(arg, "moves an end value of the closed curve's periodic stiffness table (first and "
+                                    "last value equal): the table becomes non-periodic and its spline switches from "
+                                    "periodic to not-a-knot, so ϱ jumps at the start and the family is not continuous "
+                                    "in it; continue an interior value, the length or an end position instead")
         if problem.dimension == 3 and not problem.closed and aligned_axis(problem.ends) is not None \
                 and aligned_axis(moved.ends) is None:
             raise ContinuationError(arg, "moves a clamped end off the axis that both clamped ends and their tangents "

@@ -815,6 +815,10 @@ MUTANTS = [
       "curves/spatial.py", "            start_normal = None if pr.closed else (pr.ends.get(\"start\") or {}).get(\"normal\")",
       "            start_normal = None",
       "tests/test_spatial.py::test_free_twist_with_end_normals_is_measured_from_the_start_normal"),
+    m("continue-periodic-table-end", "continuation accepts values[0] of a closed periodic table: its spline switches to not-a-knot (rho jumps) and the branch stops at its start",
+      "parameter.py", 'and periodic_table(problem.stiffness["values"]) and not periodic_table(moved.stiffness["values"]):',
+      'and False:',
+      "tests/test_continuation.py::test_an_end_value_of_a_periodic_closed_table_is_refused_an_interior_one_continued"),
 ]
 
 

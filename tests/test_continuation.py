@@ -278,6 +278,21 @@ def test_check_refuses_what_the_api_cannot_continue():
     assert par.changes(0.4) == {"ends__end__position": [0.4, 0.0]}
 
 
+def test_an_end_value_of_a_periodic_closed_table_is_refused_an_interior_one_continued():
+    """Moving values[0] (or the last) of closed_table_stiffness's periodic table makes it non-periodic, which
+    switches its spline to not-a-knot: ϱ jumps by 0.053 for a move of 1e-3, and the branch used to stop at its
+    start ('the step fell below 6.53e-06', exit 1). Refused up front; an interior value is continued, and a closed
+    not-a-knot table's first value too."""
+    problem = load_problem(PROBLEMS / "closed_table_stiffness.toml")
+    for name in ("stiffness.values[0]", "stiffness.values[6]"):
+        with pytest.raises(ContinuationError, match="periodic to not-a-knot") as info:
+            check(problem, name, 1.2)
+        assert info.value.argument == f"--parameter {name}"
+    assert check(problem, "stiffness.values[3]", 0.4)[0].start == 0.3
+    open_ends = problem.replace(stiffness={**problem.stiffness, "values": [1.0, 0.6, 0.35, 0.3, 0.45, 0.8, 1.3]})
+    assert check(open_ends, "stiffness.values[0]", 1.2)[0].start == 1.0
+
+
 def test_an_unknown_parameter_lists_only_the_real_fields():
     # curve.dimension is a number too, but an integer one that parameter() refuses: not offered
     with pytest.raises(ContinuationError) as info:
