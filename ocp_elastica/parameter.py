@@ -91,10 +91,12 @@ def parameter(problem: Problem, name: str) -> Parameter:
                                 "it is not a parameter of the NLP; continue the length, the holonomy, a stiffness "
                                 "number or an end position component instead")
     par = Parameter(name, problem, float(value))
+    why = ""
     for trial in (value * (1 + 1e-3) + 1e-3, value * (1 - 1e-3) - 1e-3):
         try:
             moved = par.problem_at(trial)
-        except ProblemError:
+        except ProblemError as exc:
+            why = f" ({name} = {trial:g}: {exc.field}: {exc.message})"
             continue
         if _structure(moved) != _structure(problem):
             raise ContinuationError(arg, f"changes the NLP's structure ({_what_changed(problem, moved)}), so it is "
@@ -113,4 +115,4 @@ def parameter(problem: Problem, name: str) -> Parameter:
                                     "(README, Conventions); continue an end position along the axis, the length, the "
                                     "holonomy or a stiffness number instead")
         return par
-    raise ContinuationError(arg, f"no valid problem near its value {value:g}")
+    raise ContinuationError(arg, f"no valid problem near its value {value:g}{why}")

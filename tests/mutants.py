@@ -819,6 +819,9 @@ MUTANTS = [
       "parameter.py", 'and periodic_table(problem.stiffness["values"]) and not periodic_table(moved.stiffness["values"]):',
       'and False:',
       "tests/test_continuation.py::test_an_end_value_of_a_periodic_closed_table_is_refused_an_interior_one_continued"),
+    m("continue-no-valid-problem-silent", "a parameter with no valid problem near its value is refused without the rule the moved problem breaks",
+      "parameter.py", 'f"no valid problem near its value {value:g}{why}"', 'f"no valid problem near its value {value:g}"',
+      "tests/test_continuation.py::test_a_parameter_with_no_valid_problem_near_it_says_why"),
 ]
 
 

@@ -293,6 +293,17 @@ def test_an_end_value_of_a_periodic_closed_table_is_refused_an_interior_one_cont
     assert check(open_ends, "stiffness.values[0]", 1.2)[0].start == 1.0
 
 
+def test_a_parameter_with_no_valid_problem_near_it_says_why():
+    """curve.length of a closed table: every other length leaves the knots short of [0, L]. The refusal said only
+    'no valid problem near its value 6.28319'; it now names the rule that the moved problem breaks."""
+    with pytest.raises(ContinuationError) as info:
+        check(load_problem(PROBLEMS / "closed_table_stiffness.toml"), "curve.length", 7.0)
+    assert info.value.argument == "--parameter curve.length"
+    assert info.value.message.startswith("no valid problem near its value 6.28319 (curve.length = 6.2759: "
+                                         "stiffness.s: a closed curve needs a table spanning exactly [0, L]"), \
+        info.value.message
+
+
 def test_an_unknown_parameter_lists_only_the_real_fields():
     # curve.dimension is a number too, but an integer one that parameter() refuses: not offered
     with pytest.raises(ContinuationError) as info:
