@@ -347,7 +347,12 @@ def _rounded(values: np.ndarray, data: _Data, derived: bool, constant: bool = Fa
     if spread == 0.0 or constant or (derived and spread <= 10 * quantum):
         value = round(float(np.mean(values)) / quantum) * quantum
         digits = max(0, -int(math.floor(math.log10(quantum)))) if quantum < 1 else 0
-        note = f"constant: {value:.{digits}f}" + (f" (± {quantum:.0e})" if spread else "")
+        if value and not 1e-4 <= abs(value) < 1e6:  # fixed point would print dozens of zeros or rounding digits
+            figures = max(0, int(math.floor(math.log10(abs(value)))) - int(round(math.log10(quantum))))
+            text = f"{value:.{figures}e}"
+        else:
+            text = f"{value:.{digits}f}"
+        note = f"constant: {text}" + (f" (± {quantum:.0e})" if spread else "")
         return np.full_like(values, value), note
     return values, ""
 

@@ -822,6 +822,9 @@ MUTANTS = [
     m("continue-no-valid-problem-silent", "a parameter with no valid problem near its value is refused without the rule the moved problem breaks",
       "parameter.py", 'f"no valid problem near its value {value:g}{why}"', 'f"no valid problem near its value {value:g}"',
       "tests/test_continuation.py::test_a_parameter_with_no_valid_problem_near_it_says_why"),
+    m("constant-note-fixed-point", "a constant panel's note prints 1e50 in fixed point: 51 digits, the last 35 the double's binary expansion",
+      "plotting.py", "if value and not 1e-4 <= abs(value) < 1e6:", "if False:",
+      "tests/test_plotting.py::test_constant_notes_at_extreme_stiffness_are_readable"),
 ]
 
 

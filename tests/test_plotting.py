@@ -205,3 +205,18 @@ def test_the_inflection_line_passes_through_the_inflection_points(sols, name):
     off = points - p1
     distance = np.abs(off[:, 0] * direction[1] - off[:, 1] * direction[0])
     assert len(points) >= 1 and np.max(distance) < 1e-6 * sol.length
+
+
+@pytest.mark.parametrize("value", [1e50, 1e-50])
+def test_constant_notes_at_extreme_stiffness_are_readable(value):
+    """ϱ ≡ 1e±50 (the allowed range): the notes give the significant digits, not 51 digits of which the last
+    35 are the double's binary expansion (1e50 printed "100000000000000007629769841091887003294964970946560")
+    nor 50 leading zeros."""
+    sol = oe.solve(problem("pinned_pinned", stiffness__value=value))
+    panels = _axes(figure(sol))
+    rho_text = panels["rho"].texts[0].get_text()
+    lam_text = panels["Lambda"].texts[0].get_text()
+    exponent = f"e{int(np.log10(value)):+03d}"
+    assert rho_text.startswith("constant: 1.0") and rho_text.endswith(exponent) and len(rho_text) < 30
+    assert lam_text.startswith("constant: -9.5867") and len(lam_text) < 45  # Λ ≈ −0.95867·ϱ/L²
+    assert "0000000000" not in rho_text + lam_text
