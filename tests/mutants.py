@@ -825,6 +825,10 @@ MUTANTS = [
     m("constant-note-fixed-point", "a constant panel's note prints 1e50 in fixed point: 51 digits, the last 35 the double's binary expansion",
       "plotting.py", "if value and not 1e-4 <= abs(value) < 1e6:", "if False:",
       "tests/test_plotting.py::test_constant_notes_at_extreme_stiffness_are_readable"),
+    m("planar-circle-guess-one-turn", "the planar circle guess ignores initial.turns and always turns once",
+      "guesses.py", "return _from_theta(s, 2 * math.pi * k * s / L, np.full_like(s, 2 * math.pi * k / L))",
+      "return _from_theta(s, 2 * math.pi * s / L, np.full_like(s, 2 * math.pi / L))",
+      "tests/test_extremes.py::test_a_far_circle_guess_reaches_the_curve_the_readme_names"),
 ]
 
 

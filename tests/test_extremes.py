@@ -6,6 +6,7 @@ import time
 import pytest
 
 import ocp_elastica as oe
+from conftest import problem
 from extremes import CASES
 
 
@@ -52,3 +53,14 @@ def test_extremes_table():
         rows.append(f"| {case.name} | {case.expect} | {sol.status} | {err} | {r['reintegration']:.1e} | "
                     f"{r['closure']:.1e} | {tried} | {seconds:.2f} |")
     print("\n" + "\n".join(rows))
+
+
+def test_a_far_circle_guess_reaches_the_curve_the_readme_names():
+    """The README's example of a far guess (Numerical stability at the extremes, "Guesses"): on
+    paper_planar_3fold_k1 (k = 1) a circle guess of two turns ends certified on another stationary curve,
+    B = 5.36, and one of three turns on the minimiser itself, B = 1.17, both on the default 64 intervals."""
+    for turns, energy in ((2, 5.356909003), (3, 1.170802455)):
+        sol = oe.solve(problem("paper_planar_3fold_k1", initial__turns=turns))
+        assert sol.status == "solved" and sol.turning_number == 1
+        assert sol.energy == pytest.approx(energy, rel=1e-8)
+        assert [h["intervals"] for h in sol.mesh["history"]] == [64]
