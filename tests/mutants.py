@@ -829,6 +829,10 @@ MUTANTS = [
       "guesses.py", "return _from_theta(s, 2 * math.pi * k * s / L, np.full_like(s, 2 * math.pi * k / L))",
       "return _from_theta(s, 2 * math.pi * s / L, np.full_like(s, 2 * math.pi / L))",
       "tests/test_extremes.py::test_a_far_circle_guess_reaches_the_curve_the_readme_names"),
+    m("helix-zero-pitch-flat", "the helix takes its pitch even when 0 (absent or written): a flat coil at the start instead of the default pitch spanning the chord",
+      "guesses.py", 'advance = ini["pitch"] * n if ini["pitch"] else np.linalg.norm(chord)',
+      'advance = ini["pitch"] * n if "pitch" in ini else np.linalg.norm(chord)',
+      "tests/test_guesses.py::test_helix_guess_advances_along_the_chord_by_turns_times_pitch"),
 ]
 
 

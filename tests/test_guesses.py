@@ -214,3 +214,17 @@ def test_a_shape_of_the_other_closedness_offers_the_shapes_of_this_dimension(nam
     with pytest.raises(oe.ProblemError, match="initial.shape") as info:
         oe.load_problem(tmp_problem(text))
     assert str(info.value).endswith(f"use {offered}"), str(info.value)
+
+
+@pytest.mark.parametrize("pitch, advance", [(None, 0.5), (0.0, 0.5), (0.1, 0.2), (-0.1, -0.2), (5.0, 1.0)])
+def test_helix_guess_advances_along_the_chord_by_turns_times_pitch(pitch, advance):
+    """The helix's end point is the start plus turns·pitch along the chord (absent or 0: the chord itself;
+    negative: against it; more than L: capped at L, a straight line), on its cylinder about the chord."""
+    flat = problem("rod3d_clamped_clamped").to_dict()
+    flat["ends"] = {"start": {"position": [0.0, 0.0, 0.0]}, "end": {"position": [0.5, 0.0, 0.0]}}
+    flat["stiffness"] = {"profile": "constant", "value": 1.0}
+    flat["initial"] = {"shape": "helix", "turns": 2} | ({} if pitch is None else {"pitch": pitch})
+    prob = oe.problem_from_dict(flat)
+    g = spatial_guess(prob, make_profile(prob.stiffness, False))
+    assert np.abs(g.position[-1] - [advance, 0.0, 0.0]).max() < 1e-9
+    assert np.abs(g.tangent[:, 0] - advance / prob.length).max() < 1e-12  # constant climb along the chord
