@@ -34,6 +34,7 @@ from .baseline import shoot
 from .baseline_bvp import solve_bvp_baseline
 from .curves import geometry_for
 from .integrate import integrate
+from .outputs import OutputError, prepare_directory, remove_created
 from .problem import Problem, load_problem
 from .solve import Solver
 from .stiffness import make_profile
@@ -417,14 +418,23 @@ def problems_directory(given: str | Path | None) -> Path | None:
 def run(quick: bool, out_dir: Path, config: Config | None = None, problems: str | Path | None = None) -> int:
     """Run the suite (``config`` overrides the quick/full choice) on the problem files in ``problems`` (see
     :func:`problems_directory`), write DIR/bench.{csv,md,png} and print the Markdown; returns the exit code
-    (0 done; 1 a reference could not be computed, nothing written; 2 the problem files were not found)."""
+    (0 done; 1 a reference could not be computed, nothing written; 2 the problem files were not found or the
+    output folder is unusable, found before the run)."""
     directory = problems_directory(problems)
     if directory is None:
         print("ocp-elastica bench: the shipped problem files were not found: run it from the repository root "
               "(it reads problems/*.toml) or pass --problems DIR", file=sys.stderr)
         return 2
+    try:
+        created = prepare_directory(out_dir)
+    except OutputError as exc:
+        print(f"ocp-elastica bench: {exc}", file=sys.stderr)
+        return 2
     with _no_disk_cache():
-        return _run(config or configuration(quick), Path(out_dir), directory)
+        code = _run(config or configuration(quick), Path(out_dir), directory)
+    if code:
+        remove_created(created)
+    return code
 
 
 @contextlib.contextmanager

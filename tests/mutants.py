@@ -833,6 +833,9 @@ MUTANTS = [
       "guesses.py", 'advance = ini["pitch"] * n if ini["pitch"] else np.linalg.norm(chord)',
       'advance = ini["pitch"] * n if "pitch" in ini else np.linalg.norm(chord)',
       "tests/test_guesses.py::test_helix_guess_advances_along_the_chord_by_turns_times_pitch"),
+    m("bench-output-checked-late", "bench -o FILE runs the whole benchmark, then ends in an internal error (FileExistsError) instead of exit 2 at once",
+      "bench.py", "created = prepare_directory(out_dir)", "created = []",
+      "tests/test_cli.py::test_bench_refuses_an_unusable_output_folder_before_the_run"),
 ]
 
 

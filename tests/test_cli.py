@@ -325,6 +325,25 @@ def test_bench_without_the_problem_files_says_where_to_run_it(tmp_path, capsys):
     assert not (tmp_path / "b").exists()
 
 
+def test_bench_refuses_an_unusable_output_folder_before_the_run(tmp_path, capsys, monkeypatch):
+    """-o an existing file: exit 2 with the reason at once, not an "internal error" after the whole run (36 s
+    with --quick, 4 minutes without); a run that fails leaves no folder it created, one that succeeds keeps it."""
+    from ocp_elastica import bench
+
+    runs = []
+    monkeypatch.setattr(bench, "_run",
+                        lambda config, out_dir, directory: runs.append(out_dir) or int(out_dir.name != "ok"))
+    (tmp_path / "file").write_text("")
+    for target in (tmp_path / "file", tmp_path / "file" / "sub"):
+        assert main(["bench", "--quick", "-o", str(target)]) == 2
+        err = capsys.readouterr().err
+        assert "not a folder" in err and "internal error" not in err, err
+    assert runs == []
+    assert main(["bench", "--quick", "-o", str(tmp_path / "new" / "failed")]) == 1  # _run's 1: no reference
+    assert not (tmp_path / "new").exists()
+    assert main(["bench", "--quick", "-o", str(tmp_path / "ok")]) == 0 and (tmp_path / "ok").is_dir()
+
+
 # ------------------------------------------------------------------------------------- faults (issue 16)
 import os
 import signal
