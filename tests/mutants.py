@@ -836,6 +836,9 @@ MUTANTS = [
     m("bench-output-checked-late", "bench -o FILE runs the whole benchmark, then ends in an internal error (FileExistsError) instead of exit 2 at once",
       "bench.py", "created = prepare_directory(out_dir)", "created = []",
       "tests/test_cli.py::test_bench_refuses_an_unusable_output_folder_before_the_run"),
+    m("circle-turns-zero-default", "the circle guess's turns default to the turning number even when it is 0: a circle guess for a turning number 0 is refused",
+      "problem.py", 'turns = curve["turning_number"] if curve["turning_number"] else 1', 'turns = curve["turning_number"] or 0',
+      "tests/test_guesses.py::test_circle_guess_turns_default_to_the_turning_number_and_to_one_for_zero"),
 ]
 
 

@@ -228,3 +228,12 @@ def test_helix_guess_advances_along_the_chord_by_turns_times_pitch(pitch, advanc
     g = spatial_guess(prob, make_profile(prob.stiffness, False))
     assert np.abs(g.position[-1] - [advance, 0.0, 0.0]).max() < 1e-9
     assert np.abs(g.tangent[:, 0] - advance / prob.length).max() < 1e-12  # constant climb along the chord
+
+
+def test_circle_guess_turns_default_to_the_turning_number_and_to_one_for_zero():
+    for k, turns in ((-2, -2), (3, 3), (0, 1)):
+        prob = problem("figure_eight", curve__turning_number=k, initial__shape="circle")
+        assert prob.initial["turns"] == turns
+        g = planar_guess(prob, make_profile(prob.stiffness, True))
+        assert (g.theta[-1] - g.theta[0]) / (2 * math.pi) == pytest.approx(turns, abs=1e-12)
+        assert np.abs(g.position[-1] - g.position[0]).max() < 1e-9 * prob.length
