@@ -347,7 +347,9 @@ def _rounded(values: np.ndarray, data: _Data, derived: bool, constant: bool = Fa
     if spread == 0.0 or constant or (derived and spread <= 10 * quantum):
         value = round(float(np.mean(values)) / quantum) * quantum
         digits = max(0, -int(math.floor(math.log10(quantum)))) if quantum < 1 else 0
-        if value and not 1e-4 <= abs(value) < 1e6:  # fixed point would print dozens of zeros or rounding digits
+        if value == 0.0:  # κ ≡ 0 of a straight segment: its quantum is ~1e-308
+            text = "0"
+        elif not 1e-4 <= abs(value) < 1e6:  # fixed point would print dozens of zeros or rounding digits
             figures = max(0, int(math.floor(math.log10(abs(value)))) - int(round(math.log10(quantum))))
             text = f"{value:.{figures}e}"
         else:

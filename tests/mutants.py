@@ -823,7 +823,7 @@ MUTANTS = [
       "parameter.py", 'f"no valid problem near its value {value:g}{why}"', 'f"no valid problem near its value {value:g}"',
       "tests/test_continuation.py::test_a_parameter_with_no_valid_problem_near_it_says_why"),
     m("constant-note-fixed-point", "a constant panel's note prints 1e50 in fixed point: 51 digits, the last 35 the double's binary expansion",
-      "plotting.py", "if value and not 1e-4 <= abs(value) < 1e6:", "if False:",
+      "plotting.py", "elif not 1e-4 <= abs(value) < 1e6:", "elif False:",
       "tests/test_plotting.py::test_constant_notes_at_extreme_stiffness_are_readable"),
     m("planar-circle-guess-one-turn", "the planar circle guess ignores initial.turns and always turns once",
       "guesses.py", "return _from_theta(s, 2 * math.pi * k * s / L, np.full_like(s, 2 * math.pi * k / L))",
@@ -839,6 +839,9 @@ MUTANTS = [
     m("circle-turns-zero-default", "the circle guess's turns default to the turning number even when it is 0: a circle guess for a turning number 0 is refused",
       "problem.py", 'turns = curve["turning_number"] if curve["turning_number"] else 1', 'turns = curve["turning_number"] or 0',
       "tests/test_guesses.py::test_circle_guess_turns_default_to_the_turning_number_and_to_one_for_zero"),
+    m("constant-note-zero-decimals", "a constant note of a field that is exactly 0 (the straight segment's kappa) prints 308 decimals",
+      "plotting.py", "if value == 0.0:  # κ ≡ 0", "if False:  # κ ≡ 0",
+      "tests/test_plotting.py::test_straight_segment_notes_say_zero"),
 ]
 
 

@@ -220,3 +220,13 @@ def test_constant_notes_at_extreme_stiffness_are_readable(value):
     assert rho_text.startswith("constant: 1.0") and rho_text.endswith(exponent) and len(rho_text) < 30
     assert lam_text.startswith("constant: -9.5867") and len(lam_text) < 45  # Λ ≈ −0.95867·ϱ/L²
     assert "0000000000" not in rho_text + lam_text
+
+
+def test_straight_segment_notes_say_zero():
+    """End gap exactly L (the straight segment, B = 0): κ ≡ 0 and Λ ≡ 0 are noted "constant: 0", not with
+    the 308 decimals of a quantum scaled by max |κ| = 0."""
+    sol = oe.solve(problem("pinned_pinned", ends__end__position=[1.0, 0.0]))
+    assert sol.status == "solved" and sol.energy == 0.0
+    panels = _axes(figure(sol))
+    assert [t.get_text() for t in panels["kappa"].texts] == ["constant: 0"]
+    assert [t.get_text() for t in panels["Lambda"].texts] == ["constant: 0"]
