@@ -422,8 +422,11 @@ def run(quick: bool, out_dir: Path, config: Config | None = None, problems: str 
     output folder is unusable, found before the run)."""
     directory = problems_directory(problems)
     if directory is None:
-        print("ocp-elastica bench: the shipped problem files were not found: run it from the repository root "
-              "(it reads problems/*.toml) or pass --problems DIR", file=sys.stderr)
+        missing = [f"{case}.toml" for case in configuration(False).cases
+                   if problems is not None and not (Path(problems) / f"{case}.toml").is_file()]
+        where = f" ({problems} has no {', '.join(missing)})" if missing else ""
+        print(f"ocp-elastica bench: the shipped problem files were not found{where}: run it from the repository "
+              "root (it reads problems/*.toml) or pass --problems DIR", file=sys.stderr)
         return 2
     try:
         created = prepare_directory(out_dir)

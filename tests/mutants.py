@@ -842,6 +842,9 @@ MUTANTS = [
     m("constant-note-zero-decimals", "a constant note of a field that is exactly 0 (the straight segment's kappa) prints 308 decimals",
       "plotting.py", "if value == 0.0:  # κ ≡ 0", "if False:  # κ ≡ 0",
       "tests/test_plotting.py::test_straight_segment_notes_say_zero"),
+    m("bench-problems-dir-unnamed", "bench --problems DIR without the files does not say which folder lacks which files",
+      "bench.py", "where = f\" ({problems} has no {', '.join(missing)})\" if missing else \"\"", "where = \"\"",
+      "tests/test_cli.py::test_bench_without_the_problem_files_says_where_to_run_it"),
 ]
 
 

@@ -323,6 +323,12 @@ def test_bench_without_the_problem_files_says_where_to_run_it(tmp_path, capsys):
     assert main(["bench", "--quick", "--problems", str(tmp_path), "-o", str(tmp_path / "b")]) == 2
     assert "--problems DIR" in capsys.readouterr().err
     assert not (tmp_path / "b").exists()
+    # a --problems DIR that lacks some of them: the folder and the missing files named
+    (tmp_path / "figure_eight.toml").write_text((PROBLEMS / "figure_eight.toml").read_text())
+    assert main(["bench", "--quick", "--problems", str(tmp_path), "-o", str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err
+    assert f"{tmp_path} has no paper_planar_3fold_k1.toml, paper_planar_5fold_k3.toml, pinned_pinned.toml" in err, err
+    assert "figure_eight" not in err
 
 
 def test_bench_refuses_an_unusable_output_folder_before_the_run(tmp_path, capsys, monkeypatch):
