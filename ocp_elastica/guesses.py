@@ -202,7 +202,7 @@ def _arc_angle(ratio: float) -> float:
     for _ in range(200):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if math.sin(mid) / mid > ratio else (lo, mid)
-    return 2 * lo if ratio > 0 else 2 * math.pi - 1e-3
+    return 2 * lo if ratio > 0 else 2 * math.pi  # coincident ends: the full circle, closed exactly
 
 
 def file_guess(path: str, length: float, s: np.ndarray) -> Guess:

@@ -845,6 +845,9 @@ MUTANTS = [
     m("bench-problems-dir-unnamed", "bench --problems DIR without the files does not say which folder lacks which files",
       "bench.py", "where = f\" ({problems} has no {', '.join(missing)})\" if missing else \"\"", "where = \"\"",
       "tests/test_cli.py::test_bench_without_the_problem_files_says_where_to_run_it"),
+    m("arc-guess-circle-short", "the arc guess between coincident pinned ends is the circle less 1e-3 rad: 1.6e-4 L short of the end position",
+      "guesses.py", "else 2 * math.pi  # coincident ends", "else 2 * math.pi - 1e-3  # coincident ends",
+      "tests/test_guesses.py::test_arc_guess_between_coincident_pinned_ends_is_the_full_circle_through_them"),
 ]
 
 

@@ -237,3 +237,18 @@ def test_circle_guess_turns_default_to_the_turning_number_and_to_one_for_zero():
         g = planar_guess(prob, make_profile(prob.stiffness, True))
         assert (g.theta[-1] - g.theta[0]) / (2 * math.pi) == pytest.approx(turns, abs=1e-12)
         assert np.abs(g.position[-1] - g.position[0]).max() < 1e-9 * prob.length
+
+
+@pytest.mark.parametrize("dimension", [2, 3])
+def test_arc_guess_between_coincident_pinned_ends_is_the_full_circle_through_them(dimension):
+    """End gap 0 without tangents: the circular arc over the chord is the full circle, through both end
+    positions as the README says (it was the circle less 1e-3 rad: 1.6e-4·L short of the end)."""
+    flat = problem("pinned_pinned").to_dict()
+    zero = [0.0] * dimension
+    flat["curve"]["dimension"] = dimension
+    flat["ends"] = {"start": {"position": zero}, "end": {"position": zero}}
+    prob = oe.problem_from_dict(flat)
+    g = (planar_guess if dimension == 2 else spatial_guess)(prob, make_profile(prob.stiffness, False))
+    assert np.abs(g.position[-1] - g.position[0]).max() < 1e-12 * prob.length
+    centre = g.position[:-1].mean(axis=0)  # the last sample repeats the first
+    assert np.linalg.norm(g.position - centre, axis=1) == pytest.approx(prob.length / (2 * math.pi), rel=1e-5)
