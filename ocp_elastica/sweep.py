@@ -697,8 +697,7 @@ def run_sweep(problem: Problem, vary: Sequence[Vary | str] | None, output_dir: s
     bad input (nothing written) and when the local workers all die before taking a point. Ctrl-C ends the workers, writes the table of the
     finished points and re-raises KeyboardInterrupt."""
     plan = plan_sweep(problem, vary, combine, yes)
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise SweepError("--workers", f"expected a positive number of processes, got {workers!r}")
+    check_workers(workers)
     client = connect(scheduler) if isinstance(scheduler, str) else scheduler
     try:
         return execute(plan, output_dir, workers=workers, client=client, retry_failed=retry_failed, quiet=quiet,
@@ -987,6 +986,12 @@ def add_parser(sub: Any) -> None:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress, only the final line")
 
 
+def check_workers(workers: Any) -> None:
+    """:class:`SweepError` unless ``workers`` is None (the cores) or a positive integer (``--workers``)."""
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise SweepError("--workers", f"expected a positive number of processes, got {workers!r}")
+
+
 def command(args: argparse.Namespace) -> int:
     """Run ``ocp-elastica sweep`` from parsed options; returns the exit code."""
     from .problem import load_problem
@@ -995,8 +1000,10 @@ def command(args: argparse.Namespace) -> int:
         print(f"ocp-elastica sweep: invalid input: {message}", file=sys.stderr)
         return 2
 
-    if args.workers is not None and args.workers < 1:
-        return invalid(f"--workers: expected a positive number of processes, got {args.workers}")
+    try:
+        check_workers(args.workers)
+    except SweepError as exc:
+        return invalid(str(exc))
     if args.scheduler is not None and args.workers is not None:
         return invalid("--workers: not used with --scheduler (the cluster has its own workers)")
     client = None
