@@ -98,24 +98,26 @@ def fresh_step(problem: Problem, mesh: np.ndarray | None, start: Solver | None) 
     return solver, descent.credited(solver.solve(), coarse)
 
 
-def solve(problem: Problem, step: Step = fresh_step) -> Solution:
+def solve(problem: Problem, step: Step = fresh_step, retries: int = RETRIES) -> Solution:
     """Solve ``problem`` to its ``solver.tol`` (or once on its mesh, estimated there, when ``solver.refine`` is false) and return
     the solution with ``error_estimate`` {position, energy} and ``mesh`` {intervals, edges, history}. With
     ``solver.time_limit`` the work stops at that many seconds: the best converged solution so far (else the
     stopped one) is returned as "not_converged". Progress goes to the active :func:`progress.monitor`.
     ``step(problem, mesh, start)`` runs each solve (default :func:`fresh_step`; a sweep passes one that
     re-solves solvers it built before). With ``[initial] tries`` > 1 (and the default ``step``) the problem is
-    solved from that many guesses and the answer carries the others (:func:`ocp_elastica.tries.solve_tries`)."""
+    solved from that many guesses and the answer carries the others (:func:`ocp_elastica.tries.solve_tries`).
+    ``retries``: how many times a first mesh on which Ipopt does not converge is halved and solved again from
+    the guess (the tries pass 0 for their alternative guesses)."""
     require_problem(problem, "oe.solve")
     if step is fresh_step and problem.initial.get("tries", 1) > 1:
         from .tries import solve_tries
 
         return solve_tries(problem)
     with progress.monitor(problem.solver["time_limit"]) as mon:
-        return _refine(problem, mon, step)
+        return _refine(problem, mon, step, retries)
 
 
-def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
+def _refine(problem: Problem, mon: progress.Monitor, step: Step, retries: int = RETRIES) -> Solution:
     opts = problem.solver
     t0 = time.perf_counter()
     mon.say(f"{problem.name}: solving on {opts['intervals']} intervals × degree {opts['degree']}")
@@ -130,7 +132,7 @@ def _refine(problem: Problem, mon: progress.Monitor, step: Step) -> Solution:
     keys = gated_keys(in_family(problem.to_dict()))
     history: list[dict] = []
     spent: list[Solution] = [sol]
-    solver, sol = _retry_halved(problem, mon, step, solver, sol, history, spent)
+    solver, sol = _retry_halved(problem, mon, step, solver, sol, history, spent, retries)
     best: tuple[Solution, Solver, dict | None] | None = None  # the last converged solve and its estimate
     stalls, last = 0, math.inf
     while True:
@@ -225,11 +227,10 @@ def _estimate(problem: Problem, mon: progress.Monitor, step: Step, solver: Solve
 
 
 def _retry_halved(problem: Problem, mon: progress.Monitor, step: Step, solver: Solver, sol: Solution,
-                  history: list[dict], spent: list[Solution]) -> tuple[Solver, Solution]:
+                  history: list[dict], spent: list[Solution], retries: int) -> tuple[Solver, Solution]:
     """A first mesh on which Ipopt fails is too coarse for the curve: start again from the guess on the halved
-    mesh, at most RETRIES times, within ``solver.max_intervals`` and the time limit; returns the last solve
+    mesh, at most ``retries`` times, within ``solver.max_intervals`` and the time limit; returns the last solve
     (``history`` and ``spent`` record the attempts)."""
-    retries = RETRIES
     while (sol.status == Status.NOT_CONVERGED and retries and 2 * solver.layout.N <= problem.solver["max_intervals"]
            and not mon.expired()):
         history.append(_level(solver, sol, None))

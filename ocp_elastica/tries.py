@@ -93,8 +93,11 @@ def start_solver(problem: Problem, start: Start, mesh: np.ndarray | None = None)
 def attempt(problem: Problem, start: Start, warm: Any = None) -> Attempt:
     """Solve ``problem`` (refined, certified, without the stability analysis) from the guess of ``start``, or,
     with ``warm`` (what :class:`~ocp_elastica.solve.Solver` reads from a ``start`` Solver: ``warm_trajectory``,
-    ``guess``, ``model``), from that solution."""
-    from .refinement import solve
+    ``guess``, ``model``), from that solution. Only the problem's own guess is solved again on halved meshes
+    when Ipopt does not converge on the first (:data:`ocp_elastica.refinement.RETRIES`): another try's guess that
+    fails there is a poor start, not a coarse mesh, and the next try covers it (a deflated start from a
+    solution, ``warm``, is retried like the own guess)."""
+    from .refinement import RETRIES, solve
 
     pr = problem.replace(solver__stability=False)
     built: list[tuple[Solver, Solver | None]] = []
@@ -107,7 +110,8 @@ def attempt(problem: Problem, start: Start, warm: Any = None) -> Attempt:
         built.append((solver, previous))
         return solver, solver.solve()
 
-    sol = solve(pr, step)
+    own = start.shape is None and start.coefficients is None
+    sol = solve(pr, step, RETRIES if own else 0)
     edges = np.asarray(sol.mesh["edges"]) / sol.length if sol.mesh else None
     final = next((s for s, _ in reversed(built) if edges is not None and len(s.mesh) == len(edges)
                   and np.allclose(s.mesh, edges, rtol=0, atol=1e-12)), None)

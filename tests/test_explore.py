@@ -324,3 +324,18 @@ def test_a_try_without_a_certified_curve_lists_no_energy():
     assert line["energy"] is None and line["alternative"] is None
     assert arc["status"] == "solved" and arc["energy"] == sol.energy > 0
     assert sol.tries["certified"] == 1
+
+
+def test_only_the_own_guess_is_retried_on_halved_meshes():
+    # a first mesh where Ipopt does not converge is halved and solved again from the guess (twice) for the
+    # problem's own guess; another try's guess that fails there is a poor start: with the retries, the line
+    # of pinned_pinned ran 500 iterations on 64, 128 and 256 intervals (15 s of `--tries 3`), now on 64 only
+    from ocp_elastica.refinement import RETRIES
+    from ocp_elastica.tries import Start, attempt
+
+    problem = oe.load_problem(PROBLEMS / "pinned_pinned.toml").replace(solver__max_iter=2)
+    own = attempt(problem, Start("the guess (arc)"))
+    line = attempt(problem, Start("shape line", shape="line"))
+    assert own.solution.status == line.solution.status == "not_converged"
+    assert [h["intervals"] for h in own.solution.mesh["history"]] == [64 * 2 ** k for k in range(RETRIES + 1)]
+    assert [h["intervals"] for h in line.solution.mesh["history"]] == [64]
