@@ -238,6 +238,16 @@ def problem_from_dict(data: dict, source: str = "<dict>") -> Problem:
     return validate(copy.deepcopy(data), source, text=None, base_dir=Path("."))
 
 
+def field_error(problem: Problem, field: str, message: str) -> ProblemError:
+    """A :class:`ProblemError` found after validation (e.g. while building the guess): the ``field`` of
+    ``problem`` with its line in the source file when that file can still be read."""
+    try:
+        text = Path(problem.source).read_text(encoding="utf-8")
+    except (OSError, ValueError):
+        text = None
+    return _Checker(problem.source, text).fail(field, message)
+
+
 # --------------------------------------------------------------------------------------------------
 class _Checker:
     """Field access with errors that carry file, line and dotted field name."""

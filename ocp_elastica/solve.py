@@ -24,7 +24,7 @@ from .interrupt import checkpoint, interruptible
 from .mesh import Mesh, uniform_mesh  # noqa: F401  (uniform_mesh: re-exported)
 from .models import Model
 from .scaling import Scaling
-from .problem import Problem, ProblemError, require_problem
+from .problem import Problem, field_error, require_problem
 from .assembly import _clean, assemble  # noqa: F401  (_clean: re-exported)
 from .solution import Solution
 from .status import (TIME_LIMIT, IpoptOutcome, certificate_passed, decide, failure_advice, ipopt_converged,  # noqa: F401
@@ -93,8 +93,8 @@ class Solver:
             try:
                 self.guess = self.geometry.guess(problem, self.profile)
             except RuntimeError as exc:  # a shooting guess that cvodes cannot integrate over [0, L]
-                raise ProblemError(problem.source, "initial", f"the shooting guess could not be integrated over "
-                                   f"[0, L] ({exc}): choose other constants or another initial shape") from None
+                raise field_error(problem, "initial", f"the shooting guess could not be integrated over [0, L] "
+                                  f"({exc}): choose other constants or another initial shape") from None
             self.guess, rotation = self.geometry.orient(self)
             self.model = self._make_model(problem, rotation, None)
         nlp, self.layout, self.energy_function, derivatives = transcribe(self.model, self.scheme, self.mesh,

@@ -247,7 +247,9 @@ def test_unintegrable_shooting_guess_is_an_input_error(tmp_problem, tmp_path, ca
     path = tmp_problem(VALID + '[initial]\nshape = "shooting"\na = [0.0, 0.0]\nc = 0.3\n')
     assert main(["solve", str(path), "-o", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
-    assert "initial" in err and "shooting guess could not be integrated" in err and "CV_TOO_MUCH_WORK" in err
+    assert "shooting guess could not be integrated" in err and "CV_TOO_MUCH_WORK" in err
+    line = VALID.count("\n") + 1  # the [initial] header's line, like every other refusal of a field's line
+    assert f"{path}:{line}: initial: " in err, err
     assert not (tmp_path / "o").exists()
 
 
