@@ -55,7 +55,9 @@ class BranchPoint:
 @dataclass
 class Event:
     """A fold (λ̇ changes sign) or a bifurcation (the stability index changes without a fold) located between
-    the accepted points ``between``: the located parameter value, index before and after, the point."""
+    the accepted points ``between``: the located parameter value, index before and after, the point, and
+    ``error``, the estimate of the parameter value's error (folds: the location's own bound plus the fold's shift
+    on the halved mesh; None when not estimated)."""
 
     kind: str
     parameter: float
@@ -63,9 +65,11 @@ class Event:
     index_before: int | None
     index_after: int | None
     point: BranchPoint | None
+    error: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        return {"kind": self.kind, "parameter": self.parameter, "between": list(self.between),
+        return {"kind": self.kind, "parameter": self.parameter, "parameter_error": self.error,
+                "between": list(self.between),
                 "index_before": self.index_before, "index_after": self.index_after,
                 "energy": None if self.point is None else self.point.energy,
                 "status": None if self.point is None else self.point.status}

@@ -54,7 +54,6 @@ GROW, SHRINK = 1.5, 0.5  # step factors after a quick corrector / after a reject
 QUICK = 3  # corrector iterations that count as quick (the step grows)
 MIN_COSINE = 0.9  # consecutive tangents closer than this angle (≈ 26°), else the step shrinks
 MAX_OFFSET = 0.25  # the corrector may move at most this fraction of the step away from the predictor
-FOLD_ITERATIONS = 12  # secant iterations that locate a fold (each a corrector, no re-solve)
 BIFURCATION_ITERATIONS = 8  # secant iterations that locate an index change (each a certified point and its index)
 NATURAL = 0.2  # a step where |dλ/ds| is at least this is corrected at fixed λ (Newton), else on the bordered system
 
@@ -148,7 +147,7 @@ class _Runner:
         self.stability, self.say, self.on_point = stability, progress, on_point
         self.direction = 1.0 if target > par.start else -1.0
         self.branch = Branch(par.name, par.start, target, problem=par.problem.to_dict())
-        self.solver = self.fine = self.bordered = None
+        self.solver = self.fine = self.bordered = self.fine_bordered = None
         self.symmetries = True  # whether the points between the mesh checks seek zero modes (as the start has)
         self.tracker = Tracker()  # the smallest eigenpairs, warm-started from point to point between mesh checks
 
@@ -353,8 +352,9 @@ class _Runner:
         if not (fold or changed):
             return
         k = len(self.branch.points) - 1
+        value = error = None  # a fold's value and its error estimate (a bifurcation: the point's λ, no estimate)
         if fold:
-            located = _locate(self, old, new.point.step, old.tangent[1], new.tangent[1], None)
+            located, value, error = self._fold(old, new)
             kind = "fold"
         else:
             n = min(i0, i1)
@@ -365,9 +365,46 @@ class _Runner:
         if located is not None:
             point = dataclasses.replace(located.point, kind=kind)
             self._accept(point)
-        lam = point.parameter if point is not None else 0.5 * (old.lam + new.lam)
-        self.branch.events.append(Event(kind, lam, (k, k + 1 + (point is not None)), i0, i1, point))
-        self.say(f"{kind} at {self.par.name} ≈ {lam:.8g} (index {i0} → {i1})")
+        if point is None:
+            value = error = None
+        lam = value if value is not None else (point.parameter if point is not None else 0.5 * (old.lam + new.lam))
+        self.branch.events.append(Event(kind, lam, (k, k + 1 + (point is not None)), i0, i1, point, error))
+        bound = "" if error is None else f" ± {error:.2g}"
+        self.say(f"{kind} at {self.par.name} ≈ {lam:.8g}{bound} (index {i0} → {i1})")
+
+    def _fold(self, old: _State, new: _State) -> tuple[_State | None, float | None, float | None]:
+        """The fold between ``old`` and ``new`` (:func:`ocp_elastica.folds.locate`): its point, certified with its
+        mesh check, the fold value and the estimate of its error: the location's own bound plus the fold's shift
+        on the halved mesh (:func:`ocp_elastica.folds.mesh_error`; None when its correctors fail or the branch
+        has a free symmetry)."""
+        from . import folds
+
+        found = folds.locate(self.bordered, old, new, self.tol)
+        if found is None:
+            return None, None, None
+        sol, eig = self._certify(found.w, found.lam, check=True)  # the located point with its mesh check
+        point = BranchPoint(found.lam, sol, "point", found.tangent[1], old.point.s + found.s, found.s,
+                            found.iterations)
+        mesh = None if self.bordered.null is not None else folds.mesh_error(self.solver, *self._halved(), found,
+                                                                             self.tol)
+        return (_State(found.w, found.lam, found.tangent, point, eig), found.parameter,
+                None if mesh is None else found.algebraic + mesh)
+
+    def _fine_solver(self):
+        """The Solver on the halved start mesh (the mesh check's and the folds' error estimate's), built once."""
+        if self.fine is None:
+            from .mesh import halved
+            from .solve import Solver
+
+            self.fine = Solver(self.solver.problem, halved(self.solver.mesh), start=self.solver)
+        return self.fine
+
+    def _halved(self):
+        """The halved mesh's Solver and its bordered corrector, built once per branch."""
+        if self.fine_bordered is None:
+            self.fine_bordered = _Bordered(self._fine_solver(), self.par)
+            self.fine_bordered.fit_line(self.par.start, self.target)
+        return self.fine, self.fine_bordered
 
 
 def _start_state(runner: "_Runner") -> _State | None:
@@ -408,9 +445,7 @@ def _start_state(runner: "_Runner") -> _State | None:
     runner.bordered = _Bordered(solver, runner.par)
     runner.bordered.fit_line(runner.par.start, runner.target)
     if runner.stability:
-        from .mesh import halved
-
-        runner.fine = Solver(solver.problem, halved(solver.mesh), start=solver)
+        runner._fine_solver()
     w = solver._warm.copy()
     tol = runner._newton_tol()
     runner.tol = tol
@@ -429,13 +464,13 @@ def _start_state(runner: "_Runner") -> _State | None:
     return _State(runner.solver._warm.copy(), runner.par.start, tangent, point, eig)
 
 
-def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eigen: int | None) -> _State | None:
-    """The point of the step from ``old`` (arclength ``h``) where f changes sign, f = dλ/ds (``eigen``
-    None: a fold; from the tangent, no re-solve) or the (eigen+1)-th smallest eigenvalue of the second
-    variation (each iteration certified with its stability): regula falsi with the Illinois modification on
-    the arclength, each iterate a corrector from ``old``. The located point is certified."""
+def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eigen: int) -> _State | None:
+    """The point of the step from ``old`` (arclength ``h``) where the (eigen+1)-th smallest eigenvalue f of the
+    second variation changes sign (each iteration certified with its stability): regula falsi with the Illinois
+    modification on the arclength, each iterate a corrector from ``old``. The located point is certified.
+    (Folds: :mod:`ocp_elastica.folds`.)"""
     a, b, fa, fb, side, found = 0.0, h, f0, f1, 0, None
-    for _ in range(FOLD_ITERATIONS if eigen is None else BIFURCATION_ITERATIONS):
+    for _ in range(BIFURCATION_ITERATIONS):
         s = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)
         if not min(a, b) < s < max(a, b):
             s = 0.5 * (a + b)
@@ -447,9 +482,8 @@ def _locate(runner: "_Runner", old: _State, h: float, f0: float, f1: float, eige
         w, lam, its = got
         # at a bifurcation the kernel of [∂g/∂w, ∂g/∂λ] is two-dimensional (two branches cross): the branch
         # passes through along the step's tangent
-        tangent = runner.bordered.tangent(w, lam, old.tangent) if eigen is None else old.tangent
-        certified = None if eigen is None else runner._certify(w, lam)
-        value = tangent[1] if eigen is None else _eigen(certified[1], eigen)
+        tangent = old.tangent
+        value = _eigen(runner._certify(w, lam)[1], eigen)
         found = (w, lam, its, tangent, s)
         if value is None:
             break

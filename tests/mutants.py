@@ -47,6 +47,7 @@ SHIPPED_3D = "tests/test_spatial.py::test_shipped_spatial_problems_certify"
 NEWTON = "tests/test_newton.py"
 CONTINUATION = "tests/test_continuation.py"
 BIFURCATION = "tests/test_bifurcation.py"
+FOLDS = "tests/test_fold_location.py"
 FIELDS = "tests/test_field_accuracy.py"
 DESCENT = "tests/test_descent.py"
 ESTIMATE = "tests/test_accuracy.py"
@@ -393,8 +394,19 @@ MUTANTS = [
       "return (self._evaluate(lam - h) - self._evaluate(lam + h)) / (2 * h)", CONTINUATION),
     m("fold-test-sign", "folds detected where λ̇ keeps its sign", "continuation.py",
       "fold = old.tangent[1] * new.tangent[1] < 0", "fold = old.tangent[1] * new.tangent[1] > 0", CONTINUATION),
-    m("fold-locate-midpoint", "a fold placed at the middle of its step", "continuation.py",
-      "s = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)", "s = 0.5 * h", CONTINUATION),
+    m("fold-locate-midpoint", "a fold's value the mean of its step's end values", "folds.py",
+      "return Fold(w, lam, tangent, s, its, d, delta, vertex[0], vertex[1])",
+      "return Fold(w, lam, tangent, s, its, d, delta, 0.5 * (old.lam + new.lam), vertex[1])", FOLDS),
+    m("bifurcation-locate-midpoint", "a bifurcation placed at the middle of its step", "continuation.py",
+      "s = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)", "s = 0.5 * h", BIFURCATION),
+    m("fold-value-at-the-point", "a fold's value the λ of the corrector's point nearest to it, not the fit's extreme "
+      "(1.4e-9 off on the symmetric strip, where the fold is close to a bifurcation)", "folds.py",
+      "return self.lam if self.vertex is None else self.vertex", "return self.lam", FOLDS),
+    m("fold-error-without-mesh", "a fold's parameter_error without the halved mesh's shift of the fold",
+      "continuation.py", "None if mesh is None else found.algebraic + mesh)", "None if mesh is None else found.algebraic)",
+      FOLDS),
+    m("fold-parabola-value", "a fold's value the parabola's vertex, not the quartic's extreme", "folds.py",
+      "value = float(np.polyval(quartic, top))", "value = float(np.polyval(quadratic, parabola_top))", CONTINUATION),
     m("mesh-check-own-start", "the mesh check's solve started from its own previous point", "continuation.py",
       "                self.fine._warm = self.fine._interpolated_w(self.solver.warm_trajectory)\n", "", CONTINUATION),
     m("closed-loop-ignored", "a branch that closes on itself is never stopped", "continuation.py",
