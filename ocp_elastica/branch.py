@@ -56,8 +56,8 @@ class BranchPoint:
 class Event:
     """A fold (λ̇ changes sign) or a bifurcation (the stability index changes without a fold) located between
     the accepted points ``between``: the located parameter value, index before and after, the point, and
-    ``error``, the estimate of the parameter value's error (folds: the location's own bound plus the fold's shift
-    on the halved mesh; None when not estimated)."""
+    ``error``, the estimate of the parameter value's error (the location's own bound plus the event's shift on the
+    halved mesh; None when not estimated)."""
 
     kind: str
     parameter: float

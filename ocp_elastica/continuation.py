@@ -352,7 +352,7 @@ class _Runner:
         if not (fold or changed):
             return
         k = len(self.branch.points) - 1
-        value = error = None  # a fold's value and its error estimate (a bifurcation: the point's λ, no estimate)
+        value = error = None  # a fold's value (a bifurcation's: its point's λ) and the error estimate
         if fold:
             located, value, error = self._fold(old, new)
             kind = "fold"
@@ -360,6 +360,7 @@ class _Runner:
             n = min(i0, i1)
             f0, f1 = _eigen(old.eigenvalues, n), _eigen(new.eigenvalues, n)
             located = None if f0 is None or f1 is None else _locate(self, old, new.point.step, f0, f1, n)
+            error = None if located is None else self._crossing_error(located, n, (f1 - f0) / (new.lam - old.lam))
             kind = "bifurcation"
         point = None
         if located is not None:
@@ -389,6 +390,25 @@ class _Runner:
                                                                              self.tol)
         return (_State(found.w, found.lam, found.tangent, point, eig), found.parameter,
                 None if mesh is None else found.algebraic + mesh)
+
+    def _crossing_error(self, located: _State, n: int, rate: float) -> float | None:
+        """The error estimate of a bifurcation's parameter value at ``located`` (its mesh check just solved on the
+        halved mesh), from the crossing eigenvalue μ (the (n+1)-th smallest) and its rate dμ/dλ over the step:
+        |μ|/|rate| (the secant's own error, to first order) plus |μ_h/2 − μ|/|rate| (the crossing's shift on the
+        halved mesh, its eigenvalues computed again there without the mesh check's filter of values near 0).
+        None without the eigenvalues."""
+        from . import stability
+
+        mu = _eigen(located.eigenvalues, n)
+        kkt = None if mu is None or rate == 0 or not self.stability else self.fine.kkt()
+        if kkt is None:
+            return None
+        try:
+            fine = _eigen(stability.analyse(kkt, want=n + 2, verify=False, symmetries=self.symmetries)["eigenvalues"],
+                          n)
+        except (ValueError, IndexError, np.linalg.LinAlgError):
+            return None
+        return None if fine is None else (abs(mu) + abs(fine - mu)) / abs(rate)
 
     def _fine_solver(self):
         """The Solver on the halved start mesh (the mesh check's and the folds' error estimate's), built once."""

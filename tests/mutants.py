@@ -399,6 +399,9 @@ MUTANTS = [
       "return Fold(w, lam, tangent, s, its, d, delta, 0.5 * (old.lam + new.lam), vertex[1])", FOLDS),
     m("bifurcation-locate-midpoint", "a bifurcation placed at the middle of its step", "continuation.py",
       "s = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)", "s = 0.5 * h", BIFURCATION),
+    m("bifurcation-error-wrong-eigenvalue", "a bifurcation's parameter_error from the halved mesh's eigenvalue above "
+      "the crossing one", "continuation.py", 'symmetries=self.symmetries)["eigenvalues"],\n                          n)',
+      'symmetries=self.symmetries)["eigenvalues"],\n                          n + 1)', BIFURCATION),
     m("fold-value-at-the-point", "a fold's value the λ of the corrector's point nearest to it, not the fit's extreme "
       "(1.4e-9 off on the symmetric strip, where the fold is close to a bifurcation)", "folds.py",
       "return self.lam if self.vertex is None else self.vertex", "return self.lam", FOLDS),

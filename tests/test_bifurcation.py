@@ -122,6 +122,22 @@ def test_the_index_changes_without_a_fold_where_the_branch_meets_the_figure_eigh
         assert p.solution.stability["stable"] is (p.parameter > 0)
 
 
+def test_the_bifurcations_parameter_error_against_its_exact_value(branch):
+    """g* = 0 exactly (the figure-eight): the event's parameter_error — the crossing eigenvalue left at the point
+    and its shift on the halved mesh, over dμ/dg — is at least half the true error and at most 100 times it (the
+    true error is above the rounding floor: 3e-13·L measured, the eigenvalue there 2e-11·ϱ/L over dμ/dg ≈ 80),
+    and both are far below tol × the parameter's scale (0.6·L, the span)."""
+    tol = clamped_strip(0.3).solver["tol"]
+    event = branch.events[0]
+    true = abs(event.parameter - 0.0)
+    assert event.error is not None and event.to_dict()["parameter_error"] == event.error
+    assert true <= tol * 0.6 and event.error <= tol * 0.6
+    if true > 1e-14:
+        assert true / 2 <= event.error <= 100 * true, (true, event.error)
+    else:
+        assert event.error <= 1e-12, event.error
+
+
 def test_the_mesh_check_runs_at_the_start_the_event_and_the_last_point(branch):
     checked = [k for k, p in enumerate(branch.points) if p.solution.stability["mesh_check"] is not None]
     event = branch.points.index(branch.events[0].point)
