@@ -121,3 +121,28 @@ def test_the_symmetric_strips_folds_are_mirror_images_and_agree_with_the_refined
     bound = problem.solver["tol"] * 0.79
     assert_honest(high.parameter, high.error, reference.parameter, bound, floor=10 * reference.error)
     assert_honest(low.parameter, low.error, -reference.parameter, bound, floor=10 * reference.error)
+
+
+def test_the_command_reports_the_fold_with_its_error(tmp_path):
+    """``ocp-elastica continue``: the summary names the fold with its estimate, the branch JSON's event carries it."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    path = tmp_path / "bump.toml"
+    path.write_text((PROBLEMS / "clamped_gaussian_bump.toml").read_text()
+                    .replace("bumps = [{ amplitude = 4.0, center = 0.5, width = 0.08 }]",
+                             "bumps = [{ amplitude = 1.0, center = 0.3, width = 0.1 }]")
+                    .replace("end = { position = [0.6, 0.0]", "end = { position = [0.6, 0.5]")
+                    + '\n[solver]\naccuracy = "draft"\n')
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "ocp_elastica", "continue", str(path), "--parameter",
+                        "ends.end.position[1]", "--to", "0.79", "--steps", "4", "--max-points", "8", "-o", str(out),
+                        "-q", "--no-plot"], cwd=ROOT, text=True, capture_output=True,
+                       env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert r.returncode == 1, r.stdout + r.stderr  # stopped after 8 points, short of the target
+    (event,) = json.loads((out / "bump_branch.json").read_text())["events"]
+    assert event["kind"] == "fold" and 0 < event["parameter_error"] <= 1e-4 * 0.5
+    assert abs(event["parameter"] - 0.6124285166924) <= 1e-9  # the shooting fold of the first test
+    assert f"fold at {event['parameter']:.6g} ± {event['parameter_error']:.2g} (index 0 → 1)" in r.stdout, r.stdout
