@@ -8,7 +8,7 @@ determined (on the symmetric clamped strip the corrector's λ there scatters by 
 residual 1e-13 or not: that fold is close to a bifurcation, ⟨u, ∂g/∂λ⟩ = 5e-8·|u||∂g/∂λ| with u the left null
 vector of ∂g/∂w). The fold value λ* is read off λ alone, a few δ away from the fold (:func:`_vertex`): the
 stationary value of the least-squares quartic through the corrected λ at the offsets ±δ, ±2δ, ±3δ along the
-point's tangent, its error the distance from the parabola's vertex plus the quartic's misfit. That value is the
+point's tangent, its error the distance from the cubic's extreme plus the quartic's misfit. That value is the
 event's parameter. :func:`mesh_error` reads the fold value of the halved mesh (the mesh check's Solver) the same
 way from the interpolated point: its difference from the located one estimates the discretisation error of λ*
 (Gauss–Legendre converges as h^(2d), so the halved mesh's fold is the far more accurate one).
@@ -29,8 +29,8 @@ RECENTRE = 2  # fits again around the extreme when it lies beyond the offsets ±
 @dataclass
 class Fold:
     """A located fold on the branch's mesh: the corrector's point (w, λ), its unit tangent, the arclength ``s``
-    from the step's first point, the corrector's iterations, λ̈ (the secant's dλ̇/ds), the fit's spacing
-    ``delta``, the fold value ``vertex`` (:func:`_vertex`; None when it failed) and the location's own error bound
+    from the step's first point, the corrector's iterations, λ̈ (dλ̇/ds over the step), the fit's spacing
+    ``delta`` and ``direction``, the fold value ``vertex`` (:func:`_vertex`; None when it failed) and the location's own error bound
     ``algebraic`` (of the vertex, or of λ without one)."""
 
     w: np.ndarray
@@ -40,6 +40,7 @@ class Fold:
     iterations: int
     curvature: float
     delta: float
+    direction: tuple[np.ndarray, float]
     vertex: float | None
     algebraic: float
 
@@ -64,6 +65,7 @@ def locate(bordered, old, new, tol: float) -> Fold | None:
     a = (old.w, old.lam, old.tangent, 0.0)
     b = (new.w, new.lam, new.tangent, h)
     q, p = (a, b) if abs(a[2][1]) >= abs(b[2][1]) else (b, a)  # p: the latest point, q: the one before
+    direction = p[2]  # the fits' direction: a regular point's tangent (at the fold it may be the crossing branch's)
     (s_a, f_a), (s_b, _) = sorted([(a[3], a[2][1]), (b[3], b[2][1])])
     d = (p[2][1] - q[2][1]) / (p[3] - q[3])
     near, its = None, 0
@@ -86,46 +88,51 @@ def locate(bordered, old, new, tol: float) -> Fold | None:
             s_b = s_next
         if abs(sigma) <= delta:
             break
-    if near is None or d == 0:
+    curvature = (b[2][1] - a[2][1]) / h  # λ̈ over the step (the secant's last one is noise near a degenerate fold)
+    if near is None or curvature == 0:
         return None
     w, lam, tangent, s = near
     for _ in range(RECENTRE + 1):
-        vertex = _vertex(bordered, w, lam, tangent, d, delta, tol)
+        vertex = _vertex(bordered, w, lam, direction, curvature, delta, tol)
         if vertex is None or abs(vertex[2]) <= 3 * delta or abs(vertex[2]) > abs(h):
             break
         # the extreme lies beyond the offsets but within a step (the secant's point was still far): fit again there
-        sigma = vertex[2]
-        got = bordered.correct(w + sigma * tangent[0], lam + sigma * tangent[1] + 0.5 * sigma * sigma * d, tangent,
-                               tol)
+        got = _along(bordered, w, lam, direction, curvature, vertex[2], tol)
         if got is None:
             vertex = None
             break
         w, lam, its = got
-        tangent, s = bordered.tangent(w, lam, tangent), s + sigma
+        tangent, s = bordered.tangent(w, lam, direction), s + vertex[2]
     if vertex is None or abs(vertex[2]) > 3 * delta:  # the point's λ, its error the λ̇ left there and its residual
-        return Fold(w, lam, tangent, s, its, d, delta, None,
-                    tangent[1] ** 2 / (2 * abs(d)) + _next_step(bordered, w, lam, tangent))
-    sigma = vertex[2]  # the point at the extreme's offset, kept if its λ is the closer to the fold value
-    got = bordered.correct(w + sigma * tangent[0], lam + sigma * tangent[1] + 0.5 * sigma * sigma * d, tangent, tol)
-    if got is not None and abs(got[1] - vertex[0]) < abs(lam - vertex[0]):
+        return Fold(w, lam, tangent, s, its, curvature, delta, direction, None,
+                    tangent[1] ** 2 / (2 * abs(curvature)) + _next_step(bordered, w, lam, tangent))
+    got = _along(bordered, w, lam, direction, curvature, vertex[2], tol)
+    if got is not None and abs(got[1] - vertex[0]) < abs(lam - vertex[0]):  # the point at the extreme's offset
         w, lam, its = got
-        tangent, s = bordered.tangent(w, lam, tangent), s + sigma
-    return Fold(w, lam, tangent, s, its, d, delta, vertex[0], vertex[1])
+        tangent, s = bordered.tangent(w, lam, direction), s + vertex[2]
+    return Fold(w, lam, tangent, s, its, curvature, delta, direction, vertex[0], vertex[1])
+
+
+def _along(bordered, w: np.ndarray, lam: float, direction: tuple[np.ndarray, float], curvature: float,
+           sigma: float, tol: float) -> tuple[np.ndarray, float, int] | None:
+    """The corrector on the hyperplane normal to ``direction`` at the offset ``sigma`` from (w, λ) (second-order
+    predictor in λ with ``curvature`` λ̈)."""
+    got = bordered.correct(w + sigma * direction[0], lam + sigma * direction[1] + 0.5 * sigma * sigma * curvature,
+                           direction, tol)
+    return None if got is None else (got[0], float(got[1]), got[2])
 
 
 def _vertex(bordered, w: np.ndarray, lam: float, direction: tuple[np.ndarray, float], curvature: float,
             delta: float, tol: float) -> tuple[float, float, float] | None:
     """(λ_v, error, offset): the extreme value of λ along the branch near (w, λ), from the corrected λ at the arclength
     offsets ±δ, ±2δ, ±3δ along ``direction`` (each a corrector on the hyperplane normal to it; ``curvature`` λ̈ the
-    predictor's): the stationary value of their least-squares quartic in the offset, and as its error the
-    distance from the least-squares parabola's vertex plus the quartic's largest misfit, and the extreme's
-    offset. The point (w, λ) itself is not among them: right at the fold the hyperplane's corrector is the least
+    predictor's): the stationary value of their least-squares quartic in the offset, as its error the distance
+    from the least-squares cubic's extreme plus the quartic's largest misfit, and the extreme's offset. The point (w, λ) itself is not among them: right at the fold the hyperplane's corrector is the least
     well conditioned. None when a corrector fails or the values have no maximum or minimum."""
     x = np.array([-3.0, -2.0, -1.0, 1.0, 2.0, 3.0])
     values = []
     for sigma in x * delta:
-        got = bordered.correct(w + sigma * direction[0],
-                               lam + sigma * direction[1] + 0.5 * sigma * sigma * curvature, direction, tol)
+        got = _along(bordered, w, lam, direction, curvature, sigma, tol)
         if got is None:
             return None
         values.append(got[1] - lam)
@@ -140,8 +147,12 @@ def _vertex(bordered, w: np.ndarray, lam: float, direction: tuple[np.ndarray, fl
     if not abs(top) <= 3.0:  # beyond the offsets: the parabola's vertex says where (the quartic may not)
         return (math.nan, math.inf, parabola_top * delta) if math.isfinite(parabola_top) else None
     value = float(np.polyval(quartic, top))
+    cubic = np.polyfit(x, values, 3)
+    lower = top
+    for _ in range(8):  # the cubic's extreme next to the quartic's
+        lower -= np.polyval(np.polyder(cubic), lower) / np.polyval(np.polyder(cubic, 2), lower)
     misfit = float(np.max(np.abs(np.polyval(quartic, x) - values)))
-    return lam + value, abs(value - float(np.polyval(quadratic, parabola_top))) + misfit, top * delta
+    return lam + value, abs(value - float(np.polyval(cubic, lower))) + misfit, top * delta
 
 
 def _next_step(bordered, w: np.ndarray, lam: float, tangent: tuple[np.ndarray, float]) -> float:
@@ -156,8 +167,8 @@ def _next_step(bordered, w: np.ndarray, lam: float, tangent: tuple[np.ndarray, f
 def mesh_error(coarse, fine, fine_bordered, fold: Fold, tol: float) -> float | None:
     """|λ*_h/2 − λ*_h| plus its fit's error: the fold value of the halved mesh (the Solver ``fine`` and its
     corrector ``fine_bordered``) against the located one (``fold``'s vertex, on the Solver ``coarse``'s mesh). A
-    corrector from the interpolated fold on the hyperplane normal to the interpolated tangent, then
-    :func:`_vertex` along that tangent (the maximum or minimum of λ on the branch, whatever the parametrisation);
+    corrector from the interpolated fold on the hyperplane normal to the interpolated direction of its fit, then
+    :func:`_vertex` along it (the maximum or minimum of λ on the branch, whatever the parametrisation);
     None when a corrector fails or ``fold`` has no vertex."""
     from .trajectory import Trajectory
 
@@ -165,9 +176,9 @@ def mesh_error(coarse, fine, fine_bordered, fold: Fold, tol: float) -> float | N
         return fine._interpolated_w(Trajectory.from_nlp(coarse.grid, coarse.layout, w))
 
     w0 = on_fine(fold.w)
-    tw = on_fine(fold.w + fold.tangent[0]) - w0  # the interpolation is linear in w
-    norm = math.sqrt(fine_bordered.theta * float(tw @ tw) + fold.tangent[1] ** 2)
-    tangent = (tw / norm, fold.tangent[1] / norm)
+    tw = on_fine(fold.w + fold.direction[0]) - w0  # the interpolation is linear in w
+    norm = math.sqrt(fine_bordered.theta * float(tw @ tw) + fold.direction[1] ** 2)
+    tangent = (tw / norm, fold.direction[1] / norm)
     got = fine_bordered.correct(w0, fold.lam, tangent, tol)
     if got is None:
         return None

@@ -395,8 +395,9 @@ MUTANTS = [
     m("fold-test-sign", "folds detected where λ̇ keeps its sign", "continuation.py",
       "fold = old.tangent[1] * new.tangent[1] < 0", "fold = old.tangent[1] * new.tangent[1] > 0", CONTINUATION),
     m("fold-locate-midpoint", "a fold's value the mean of its step's end values", "folds.py",
-      "return Fold(w, lam, tangent, s, its, d, delta, vertex[0], vertex[1])",
-      "return Fold(w, lam, tangent, s, its, d, delta, 0.5 * (old.lam + new.lam), vertex[1])", FOLDS),
+      "return Fold(w, lam, tangent, s, its, curvature, delta, direction, vertex[0], vertex[1])",
+      "return Fold(w, lam, tangent, s, its, curvature, delta, direction, 0.5 * (old.lam + new.lam), vertex[1])",
+      FOLDS),
     m("bifurcation-locate-midpoint", "a bifurcation placed at the middle of its step", "continuation.py",
       "s = (a * fb - b * fa) / (fb - fa) if fb != fa else 0.5 * (a + b)", "s = 0.5 * h", BIFURCATION),
     m("bifurcation-error-wrong-eigenvalue", "a bifurcation's parameter_error from the halved mesh's eigenvalue above "
@@ -410,6 +411,10 @@ MUTANTS = [
     m("fold-error-without-mesh", "a fold's parameter_error without the halved mesh's shift of the fold",
       "continuation.py", "None if mesh is None else found.algebraic + mesh)", "None if mesh is None else found.algebraic)",
       FOLDS),
+    m("fold-fit-along-the-points-tangent", "a fold's fit along the tangent at the secant's point (at a fold close to "
+      "a bifurcation, the crossing branch's), not the step end's", "folds.py",
+      "vertex = _vertex(bordered, w, lam, direction, curvature, delta, tol)",
+      "vertex = _vertex(bordered, w, lam, tangent, curvature, delta, tol)", FOLDS),
     m("fold-parabola-value", "a fold's value the parabola's vertex, not the quartic's extreme", "folds.py",
       "value = float(np.polyval(quartic, top))", "value = float(np.polyval(quadratic, parabola_top))", CONTINUATION),
     m("mesh-check-own-start", "the mesh check's solve started from its own previous point", "continuation.py",

@@ -9,7 +9,8 @@ independent truth.
   precision (the meshes are not symmetric: to the discretisation error too, which the estimate bounds). Shooting
   is not a usable truth there (its fold value moves by 1e-9 between integration tolerances 1e-12 and 1e-13: the
   fold is close to a bifurcation and the shooting Jacobian nearly singular twice over); the truth is the same fold
-  on the standard mesh (degree 5 instead of 4, tol 1e-8, 64 intervals) — mesh refinement.
+  on a mesh of 32 intervals instead of 16 — mesh refinement (it agrees with 64 intervals and with the standard
+  preset's degree-5 mesh to 1e-13 and 5e-12).
 
 The estimate must be honest (at least half the true error) and not useless (at most 100 times it) wherever the
 true error is above the truth's own precision ``FLOOR``, and the error itself within the problem's tol times the
@@ -39,10 +40,10 @@ def bump_strip(y: float):
         ends__end={"position": [0.6, y], "tangent": [1.0, 0.0]}, initial__shape="arc", solver__accuracy="draft")
 
 
-def symmetric_strip(accuracy: str):
+def symmetric_strip(**solver):
     return load_problem(PROBLEMS / "clamped_gaussian_bump.toml").replace(
         stiffness={"profile": "constant", "value": 1.0}, ends__end={"position": [0.6, 0.0], "tangent": [1.0, 0.0]},
-        solver__accuracy=accuracy)
+        **{f"solver__{k}": v for k, v in {"accuracy": "draft", **solver}.items()})
 
 
 def shoot(q: np.ndarray, rho) -> tuple[np.ndarray, np.ndarray]:
@@ -107,20 +108,21 @@ def test_the_bump_strips_fold_and_its_error_against_shooting():
 
 
 def test_the_symmetric_strips_folds_are_mirror_images_and_agree_with_the_refined_mesh():
-    problem = symmetric_strip("draft")
+    problem = symmetric_strip()
     branch = continue_branch(problem, "ends.end.position[1]", 0.79, steps=5, stability=False, max_points=300)
     low, high = sorted(branch.events, key=lambda e: e.parameter)
     assert [low.kind, high.kind] == ["fold", "fold"]
     # mirror images: opposite to within both estimates (before: 1.3e-7 apart, the secant's stall)
     assert abs(low.parameter + high.parameter) <= low.error + high.error
     assert abs(low.parameter + high.parameter) <= 1e-10
-    fine = continue_branch(symmetric_strip("standard"), "ends.end.position[1]", 0.79, steps=5, stability=False,
+    # the draft mesh has 16 intervals: 32 make its discretisation error 2^8 times smaller
+    fine = continue_branch(symmetric_strip(intervals=32), "ends.end.position[1]", 0.79, steps=5, stability=False,
                            max_points=300)
     reference = max(fine.events, key=lambda e: e.parameter)
-    assert reference.error is not None and reference.error <= 1e-11  # far below the draft's error
+    assert reference.error is not None and reference.error <= 1e-11  # far below the draft's error (2.7e-11)
     bound = problem.solver["tol"] * 0.79
-    assert_honest(high.parameter, high.error, reference.parameter, bound, floor=10 * reference.error)
-    assert_honest(low.parameter, low.error, -reference.parameter, bound, floor=10 * reference.error)
+    assert_honest(high.parameter, high.error, reference.parameter, bound, floor=2 * reference.error)
+    assert_honest(low.parameter, low.error, -reference.parameter, bound, floor=2 * reference.error)
 
 
 def test_the_command_reports_the_fold_with_its_error(tmp_path):
@@ -146,3 +148,18 @@ def test_the_command_reports_the_fold_with_its_error(tmp_path):
     assert event["kind"] == "fold" and 0 < event["parameter_error"] <= 1e-4 * 0.5
     assert abs(event["parameter"] - 0.6124285166924) <= 1e-9  # the shooting fold of the first test
     assert f"fold at {event['parameter']:.6g} ± {event['parameter_error']:.2g} (index 0 → 1)" in r.stdout, r.stdout
+
+
+def test_the_symmetric_strips_folds_on_the_standard_preset_are_located_and_estimated():
+    """On the standard preset (degree 5, tol 1e-8) the tangent at the second fold's secant point is the crossing
+    branch's (the fold is close to a pitchfork): the fit along it found no extreme and the fold was reported at the
+    point's λ, 1e-7 off, without an estimate. Fitted along the step end's tangent, both folds have their value and
+    estimate: mirror images to within both estimates, and against the draft preset's 32-interval mesh (degree 4)."""
+    branch = continue_branch(symmetric_strip(accuracy="standard"), "ends.end.position[1]", 0.79, steps=5,
+                             stability=False, max_points=300)
+    low, high = sorted(branch.events, key=lambda e: e.parameter)
+    assert low.error is not None and high.error is not None
+    assert abs(low.parameter + high.parameter) <= low.error + high.error <= 1e-9
+    reference = 0.6020976231033  # the 32-interval draft mesh's fold (± 1.8e-12), the test above
+    assert abs(high.parameter - reference) <= high.error + 2e-12
+    assert abs(low.parameter + reference) <= low.error + 2e-12
