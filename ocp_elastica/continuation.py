@@ -667,7 +667,8 @@ def _run_and_write(problem: Problem, args: argparse.Namespace, numbers: tuple, o
         return 1
     bad = sum(p.status != "solved" for p in branch.points)
     events = ", ".join(f"{e.kind} at {e.parameter:.6g}{'' if e.error is None else f' ± {e.error:.2g}'} "
-                       f"(index {e.index_before} → {e.index_after})" for e in branch.events) or "no folds or bifurcations"
+                       f"(index {e.index_before} → {e.index_after})" for e in branch.events)
+    events = events or "no folds or bifurcations"
     head = {0: "REACHED", 1: "FAILED", 130: "INTERRUPTED"}[code]
     rate = len(branch.points) / branch.seconds if branch.seconds > 0 else 0.0
     count = f"{len(branch.points)} point{'s' if len(branch.points) != 1 else ''}"

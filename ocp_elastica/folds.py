@@ -7,8 +7,9 @@ iterate on λ̇ to the end: near a fold the tangent's λ̇ and the corrector's �
 determined (on the symmetric clamped strip the corrector's λ there scatters by up to 1e-7 between starts,
 residual 1e-13 or not: that fold is close to a bifurcation, ⟨u, ∂g/∂λ⟩ = 5e-8·|u||∂g/∂λ| with u the left null
 vector of ∂g/∂w). The fold value λ* is read off λ alone, a few δ away from the fold (:func:`_vertex`): the
-stationary value of the least-squares quartic through the corrected λ at the offsets ±δ, ±2δ, ±3δ along the
-point's tangent, its error the distance from the cubic's extreme plus the quartic's misfit. That value is the
+stationary value of the least-squares quartic through the corrected λ at the offsets ±δ, ±2δ, ±3δ from the point
+on hyperplanes normal to the tangent of the step's end nearer the fold (at the point itself the tangent may be the
+crossing branch's), its error the distance from the cubic's extreme plus the quartic's misfit. That value is the
 event's parameter. :func:`mesh_error` reads the fold value of the halved mesh (the mesh check's Solver) the same
 way from the interpolated point: its difference from the located one estimates the discretisation error of λ*
 (Gauss–Legendre converges as h^(2d), so the halved mesh's fold is the far more accurate one).
@@ -18,8 +19,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .continuation import _State
+    from .corrector import _Bordered
+    from .solve import Solver
 
 FOLD_ITERATIONS = 12  # secant iterations that bring a point near a fold (each a corrector, no re-solve)
 DELTA = 1e-2  # the fit's spacing of offsets, a fraction of the step (the secant stops within it)
@@ -30,8 +37,8 @@ RECENTRE = 2  # fits again around the extreme when it lies beyond the offsets ±
 class Fold:
     """A located fold on the branch's mesh: the corrector's point (w, λ), its unit tangent, the arclength ``s``
     from the step's first point, the corrector's iterations, λ̈ (dλ̇/ds over the step), the fit's spacing
-    ``delta`` and ``direction``, the fold value ``vertex`` (:func:`_vertex`; None when it failed) and the location's own error bound
-    ``algebraic`` (of the vertex, or of λ without one)."""
+    ``delta`` and ``direction``, the fold value ``vertex`` (:func:`_vertex`; None when it failed) and the
+    location's own error bound ``algebraic`` (of the vertex, or of λ without one)."""
 
     w: np.ndarray
     lam: float
@@ -50,16 +57,16 @@ class Fold:
         return self.lam if self.vertex is None else self.vertex
 
 
-def locate(bordered, old, new, tol: float) -> Fold | None:
+def locate(bordered: "_Bordered", old: "_State", new: "_State", tol: float) -> Fold | None:
     """The fold between the accepted states ``old`` and ``new`` (λ̇ of opposite signs, ``new`` at arclength
     ``new.point.s``): secant iterations on the arclength from the end of the step with the smaller |λ̇|, each a
     corrector of residual ``tol`` from the latest point along its own tangent (second-order predictor, its bend
     from the last two tangents), kept inside the step's bracket (bisection otherwise), until a step is shorter
     than δ = ``DELTA``·step (or after ``FOLD_ITERATIONS``): that is the fold's point; then the fold value by
-    :func:`_vertex` around it, fitted again around the extreme it finds when that lies beyond the offsets but
-    within a step, and the fold's point moved to the extreme's offset when that brings its λ closer to the value
-    (when the fit fails, the point's λ, its error bound λ̇²/(2|λ̈|) plus its corrector's next δλ). None if no
-    corrector converged."""
+    :func:`_vertex` around it along the tangent of the step's end nearer the fold, fitted again around the
+    extreme it finds when that lies beyond the offsets but within a step, and the fold's point moved to the
+    extreme's offset when that brings its λ closer to the value (when the fit fails, the point's λ, its error
+    bound λ̇²/(2|λ̈|) plus its corrector's next δλ). None if no corrector converged."""
     h = new.point.s - old.point.s
     delta = DELTA * abs(h)
     a = (old.w, old.lam, old.tangent, 0.0)
@@ -113,7 +120,7 @@ def locate(bordered, old, new, tol: float) -> Fold | None:
     return Fold(w, lam, tangent, s, its, curvature, delta, direction, vertex[0], vertex[1])
 
 
-def _along(bordered, w: np.ndarray, lam: float, direction: tuple[np.ndarray, float], curvature: float,
+def _along(bordered: "_Bordered", w: np.ndarray, lam: float, direction: tuple[np.ndarray, float], curvature: float,
            sigma: float, tol: float) -> tuple[np.ndarray, float, int] | None:
     """The corrector on the hyperplane normal to ``direction`` at the offset ``sigma`` from (w, λ) (second-order
     predictor in λ with ``curvature`` λ̈)."""
@@ -122,13 +129,14 @@ def _along(bordered, w: np.ndarray, lam: float, direction: tuple[np.ndarray, flo
     return None if got is None else (got[0], float(got[1]), got[2])
 
 
-def _vertex(bordered, w: np.ndarray, lam: float, direction: tuple[np.ndarray, float], curvature: float,
+def _vertex(bordered: "_Bordered", w: np.ndarray, lam: float, direction: tuple[np.ndarray, float], curvature: float,
             delta: float, tol: float) -> tuple[float, float, float] | None:
-    """(λ_v, error, offset): the extreme value of λ along the branch near (w, λ), from the corrected λ at the arclength
-    offsets ±δ, ±2δ, ±3δ along ``direction`` (each a corrector on the hyperplane normal to it; ``curvature`` λ̈ the
-    predictor's): the stationary value of their least-squares quartic in the offset, as its error the distance
-    from the least-squares cubic's extreme plus the quartic's largest misfit, and the extreme's offset. The point (w, λ) itself is not among them: right at the fold the hyperplane's corrector is the least
-    well conditioned. None when a corrector fails or the values have no maximum or minimum."""
+    """(λ_v, error, offset): the extreme value of λ along the branch near (w, λ), from the corrected λ at the
+    arclength offsets ±δ, ±2δ, ±3δ along ``direction`` (each a corrector on the hyperplane normal to it;
+    ``curvature`` λ̈ the predictor's): the stationary value of their least-squares quartic in the offset, as its
+    error the distance from the least-squares cubic's extreme plus the quartic's largest misfit, and the
+    extreme's offset. The point (w, λ) itself is not among them: right at the fold the hyperplane's corrector is
+    the least well conditioned. None when a corrector fails or the values have no maximum or minimum."""
     x = np.array([-3.0, -2.0, -1.0, 1.0, 2.0, 3.0])
     values = []
     for sigma in x * delta:
@@ -155,7 +163,7 @@ def _vertex(bordered, w: np.ndarray, lam: float, direction: tuple[np.ndarray, fl
     return lam + value, abs(value - float(np.polyval(cubic, lower))) + misfit, top * delta
 
 
-def _next_step(bordered, w: np.ndarray, lam: float, tangent: tuple[np.ndarray, float]) -> float:
+def _next_step(bordered: "_Bordered", w: np.ndarray, lam: float, tangent: tuple[np.ndarray, float]) -> float:
     """|δλ| of one more Newton step of the bordered system at the corrector's point (the arclength row held at
     zero): the λ error its residual leaves."""
     p = bordered.values(lam)
@@ -164,7 +172,7 @@ def _next_step(bordered, w: np.ndarray, lam: float, tangent: tuple[np.ndarray, f
     return abs(float(z[-1])) if np.all(np.isfinite(z)) else math.inf
 
 
-def mesh_error(coarse, fine, fine_bordered, fold: Fold, tol: float) -> float | None:
+def mesh_error(coarse: "Solver", fine: "Solver", fine_bordered: "_Bordered", fold: Fold, tol: float) -> float | None:
     """|λ*_h/2 − λ*_h| plus its fit's error: the fold value of the halved mesh (the Solver ``fine`` and its
     corrector ``fine_bordered``) against the located one (``fold``'s vertex, on the Solver ``coarse``'s mesh). A
     corrector from the interpolated fold on the hyperplane normal to the interpolated direction of its fit, then
