@@ -72,6 +72,17 @@ def energy_gradient(nlp: dict) -> ca.Function:
     return ca.Function("grad_f", [nlp["x"], nlp["p"]], [ca.gradient(nlp["f"], nlp["x"])])
 
 
+def objective_gradient(nlp: dict, derivatives) -> ca.Function:
+    """``grad_f(w, p)`` of a minimize NLP: the transcription's own ``grad_f`` (the interval's SX gradient of its
+    cost, mapped: Ipopt's, built with the NLP, equal to CasADi's gradient of the whole graph to the bit), else
+    :func:`energy_gradient` (whose reverse-mode derivative of the whole MX graph took 16 ms on the first
+    analysis of a 64-interval planar Solver)."""
+    if "grad_f" not in derivatives:
+        return energy_gradient(nlp)
+    own = derivatives["grad_f"]
+    return ca.Function("grad_f", [nlp["x"], nlp["p"]], [own(nlp["x"], nlp["p"])[1]])
+
+
 def solver_kkt(solver, refined: bool = False) -> "KKT | None":
     """:meth:`Solver.kkt <ocp_elastica.solve.Solver.kkt>`: the :class:`KKT` of the minimize-mode NLP of
     ``solver``'s problem and mesh at its last converged solution (None before one), a stationary solve's at its
@@ -97,7 +108,7 @@ def solver_kkt(solver, refined: bool = False) -> "KKT | None":
     if own and not refined:  # the NLP it solved: its derivatives are built already
         nlp, layout, derivatives = solver._own_nlp
         if "gradient" not in built:
-            built["gradient"] = energy_gradient(nlp)
+            built["gradient"] = objective_gradient(nlp, derivatives)
         return kkt_point(built["gradient"], layout, derivatives, layout.join_w(raw.X, raw.xe, controls, np.zeros(0)),
                          np.concatenate([solver.rho_points, model.boundary_params]), model, solver.scheme, mesh,
                          solver.scale, problem, solver.geometry)

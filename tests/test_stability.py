@@ -385,6 +385,28 @@ def test_multipliers_are_the_dense_least_squares_solution(name):
     assert kkt.stationarity == pytest.approx(residual, rel=1e-6, abs=1e-12)
 
 
+def test_the_analysis_gradient_is_the_whole_graphs():
+    # a minimize Solver's analysis takes the objective's gradient from the transcription's own grad_f (Ipopt's,
+    # already built) instead of differentiating the whole MX graph anew: against CasADi's reverse mode of nlp["f"]
+    # at random points (both reverse-mode derivatives of the same interval costs: 1e-14 relative); without a grad_f
+    # (a stationary NLP) the whole graph's
+    import casadi as ca
+
+    from ocp_elastica.second_variation import energy_gradient, objective_gradient
+
+    solver = oe.Solver(problem("pinned_pinned", solver__intervals=8))
+    nlp, _, derivatives = solver._own_nlp
+    reference = ca.Function("reference", [nlp["x"], nlp["p"]], [ca.gradient(nlp["f"], nlp["x"])])
+    p = np.concatenate([solver.rho_points, solver.model.boundary_params])
+    rng = np.random.default_rng(5)
+    for gradient in (objective_gradient(nlp, derivatives), objective_gradient(nlp, {})):
+        for _ in range(3):
+            w = rng.standard_normal(nlp["x"].numel())
+            grad, truth = (np.asarray(ca.densify(f(w, p))).ravel() for f in (gradient, reference))
+            assert np.max(np.abs(grad - truth)) <= 1e-14 * np.max(np.abs(truth))
+    assert objective_gradient(nlp, {}).n_out() == energy_gradient(nlp).n_out() == 1
+
+
 def test_block_elimination_inertia_and_solve_against_numpy():
     # random symmetric bordered block-tridiagonal matrices (odd and even block counts, batched shifts): the number
     # of negative eigenvalues and the solution against numpy's dense eigvalsh and solve
