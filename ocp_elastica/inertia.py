@@ -96,6 +96,9 @@ class _Level:
     right: np.ndarray  # B_t = K[2t+1, 2t+2] (odd block t to the even block after it)
     border: np.ndarray  # F of the eliminated blocks
     m: int
+    inv_left: np.ndarray  # inv_{2t} A_t (the elimination's products, reused by the back substitution)
+    right_inv: np.ndarray  # B_t inv_{2t+2}
+    inv_border: np.ndarray  # inv_{2t} F_{2t}
 
 
 @dataclass
@@ -132,15 +135,16 @@ def factorise(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: f
         nr = min(no, ne - 1)  # odd blocks with an even block after them
         A, B = E[..., 0::2, :, :][..., :no, :, :], E[..., 1::2, :, :][..., :nr, :, :]
         Fe = F[..., 0::2, :, :]
-        levels.append(_Level(inv, A, B, Fe, m))
-        G = G - np.sum(_t(Fe) @ inv @ Fe, axis=-3)
+        iF = inv @ Fe
+        iA = inv[..., :no, :, :] @ A  # inv_{2t} A_t
+        Bi = B @ inv[..., 1:nr + 1, :, :]  # B_t inv_{2t+2}
+        levels.append(_Level(inv, A, B, Fe, m, iA, Bi, iF))
+        G = G - np.sum(_t(Fe) @ iF, axis=-3)
         if no == 0:
             break
         Do, Fo = D[..., 1::2, :, :], F[..., 1::2, :, :]
-        iA = inv[..., :no, :, :] @ A  # inv_{2t} A_t
         Do = Do - _t(A) @ iA
         Fo = Fo - _t(iA) @ Fe[..., :no, :, :]
-        Bi = B @ inv[..., 1:nr + 1, :, :]  # B_t inv_{2t+2}
         Do[..., :nr, :, :] -= Bi @ _t(B)
         Fo[..., :nr, :, :] -= Bi @ Fe[..., 1:nr + 1, :, :]
         E = -(Bi[..., :no - 1, :, :] @ A[..., 1:no, :, :])
@@ -158,7 +162,8 @@ def factorise(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: f
 def part(f: Factorisation, i: int) -> Factorisation:
     """Matrix ``i`` of a factorisation batched over one leading axis (e.g. one of several shifts), unbatched: what
     :func:`solve` takes."""
-    levels = [_Level(lev.inv[i], lev.left[i], lev.right[i], lev.border[i], lev.m) for lev in f.levels]
+    levels = [_Level(lev.inv[i], lev.left[i], lev.right[i], lev.border[i], lev.m, lev.inv_left[i], lev.right_inv[i],
+                     lev.inv_border[i]) for lev in f.levels]
     return Factorisation(f.negative[i], f.null[i], levels, tuple(a[i] for a in f.schur))
 
 
@@ -174,19 +179,19 @@ def solve(f: Factorisation, r: np.ndarray, rb: np.ndarray) -> tuple[np.ndarray, 
         no, nr = len(lev.left), len(lev.right)
         ro = ro - _t(lev.left) @ u[:no]
         ro[:nr] -= lev.right @ u[1:nr + 1]
-        saved.append(re)
+        saved.append(u)
         r = ro
     e, v, small = f.schur
     coef = _t(v) @ rb
     coef = np.where(small[:, None], 0.0, coef / np.where(small, 1.0, e)[:, None])
     xb = v @ coef
     x = np.zeros((0,) + r.shape[1:])
-    for lev, re in zip(reversed(f.levels), reversed(saved)):
+    for lev, u in zip(reversed(f.levels), reversed(saved)):
+        # inv_{2t} (r_{2t} − F_{2t} x_b − A_t x_t − B_{t−1}ᵀ x_{t−1}) from the elimination's products
         no, nr = len(lev.left), len(lev.right)
-        rhs = re - lev.border @ xb
-        rhs[:no] -= lev.left @ x
-        rhs[1:nr + 1] -= _t(lev.right) @ x[:nr]
-        xe = lev.inv @ rhs
+        xe = u - lev.inv_border @ xb
+        xe[:no] -= lev.inv_left @ x
+        xe[1:nr + 1] -= _t(lev.right_inv) @ x[:nr]
         full = np.empty((lev.m,) + xe.shape[1:])
         full[0::2], full[1::2] = xe, x
         x = full

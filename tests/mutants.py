@@ -853,6 +853,10 @@ MUTANTS = [
       'ca.Function("grad_f", [nlp["x"], nlp["p"]], [own(nlp["x"], nlp["p"])[1]])',
       'ca.Function("grad_f", [nlp["x"], nlp["p"]], [own(nlp["x"], 0 * nlp["p"])[1]])',
       "tests/test_stability.py::test_the_analysis_gradient_is_the_whole_graphs"),
+    m("inertia-back-substitution-right-dropped", "the block elimination's back substitution without the coupling to the "
+      "odd block before (B_{t−1}ᵀ x_{t−1}, from the kept product B inv)", "inertia.py",
+      "        xe[1:nr + 1] -= _t(lev.right_inv) @ x[:nr]\n", "",
+      "tests/test_stability.py::test_block_elimination_inertia_and_solve_against_numpy"),
 ]
 
 
