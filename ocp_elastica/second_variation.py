@@ -133,8 +133,15 @@ def kkt_point(gradient: ca.Function, layout, derivatives: dict, w: np.ndarray, p
               mesh: np.ndarray, scale, problem, geometry) -> KKT:
     """The :class:`KKT` of the minimize-mode NLP (its objective's ``gradient`` from :func:`energy_gradient`, its
     exact ``derivatives`` from the transcription) at ``w`` with parameters ``p``; λ is the least-squares solution of
-    ∇f + Jᵀλ = 0 (see :func:`_kkt`)."""
-    jac = Sparse.of(derivatives["jac_g"](w, p)[1])
+    ∇f + Jᵀλ = 0 (see :func:`_kkt`). The Jacobian from the transcription's unsorted
+    :class:`~ocp_elastica.transcription.Triplets` where ``derivatives`` has them (distinct entries: the sorted
+    sparse ``jac_g`` and its conversion to triplets took twice as long), else from ``jac_g``."""
+    triplets = getattr(derivatives, "triplets", None)
+    if triplets is not None:
+        values = np.asarray(triplets.function(w, p)[1]).ravel()
+        jac = Sparse(triplets.rows, triplets.cols, values, (triplets.function.size1_out(0), layout.n_w()))
+    else:
+        jac = Sparse.of(derivatives["jac_g"](w, p)[1])
 
     def hessian(lam: np.ndarray) -> tuple:
         h = Sparse.of(derivatives["hess_lag"](w, p, 1.0, lam))

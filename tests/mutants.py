@@ -857,6 +857,15 @@ MUTANTS = [
       "odd block before (B_{t−1}ᵀ x_{t−1}, from the kept product B inv)", "inertia.py",
       "        xe[1:nr + 1] -= _t(lev.right_inv) @ x[:nr]\n", "",
       "tests/test_stability.py::test_block_elimination_inertia_and_solve_against_numpy"),
+    m("kkt-point-triplets-shape-rows", "kkt_point's Jacobian from the triplets with as many rows as x has entries "
+      "(the size of the wrong output of the triplets' function)", "second_variation.py",
+      "(triplets.function.size1_out(0), layout.n_w())", "(triplets.function.size1_in(0), layout.n_w())",
+      "tests/test_stability.py::test_kkt_point_from_the_jacobians_triplets_equals_the_sparse_jacobians"),
+    m("kkt-point-triplets-values-misplaced", "kkt_point's Jacobian values from the triplets placed in sorted order "
+      "(those of the sorted sparse jac_g) against the triplets' unsorted positions", "second_variation.py",
+      "        values = np.asarray(triplets.function(w, p)[1]).ravel()\n",
+      "        values = np.sort(np.asarray(triplets.function(w, p)[1]).ravel())\n",
+      "tests/test_stability.py::test_kkt_point_from_the_jacobians_triplets_equals_the_sparse_jacobians"),
 ]
 
 

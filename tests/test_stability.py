@@ -407,6 +407,35 @@ def test_the_analysis_gradient_is_the_whole_graphs():
     assert objective_gradient(nlp, {}).n_out() == energy_gradient(nlp).n_out() == 1
 
 
+@pytest.mark.parametrize("name", ["pinned_pinned", "figure_eight", "paper_3d_right_minimize"])
+def test_kkt_point_from_the_jacobians_triplets_equals_the_sparse_jacobians(name):
+    # kkt_point reads the constraint Jacobian from the transcription's unsorted triplets instead of the sorted
+    # sparse jac_g Ipopt uses: the positions are distinct (the analysis assigns them) and the entries the same to
+    # the bit (the same SX expressions), so J, λ and the Hessian agree (λ to rounding: sums in another order)
+    from ocp_elastica.second_variation import kkt_point, objective_gradient
+
+    solver = oe.Solver(problem(name, solver__intervals=6))
+    solver.solve()
+    nlp, layout, derivatives = solver._own_nlp
+    tr = derivatives.triplets
+    assert len(np.unique(tr.rows * layout.n_w() + tr.cols)) == len(tr.rows)
+    raw = solver.warm_trajectory
+    w = layout.join_w(raw.X, raw.xe, solver.geometry.energy_controls(solver, raw, solver.model), np.zeros(0))
+    p = np.concatenate([solver.rho_points, solver.model.boundary_params])
+    args = (layout, w, p, solver.model, solver.scheme, solver.mesh, solver.scale, solver.problem, solver.geometry)
+    gradient = objective_gradient(nlp, derivatives)
+    fast = kkt_point(gradient, args[0], derivatives, *args[1:])
+    sparse = kkt_point(gradient, args[0], {"jac_g": derivatives["jac_g"], "hess_lag": derivatives["hess_lag"]},
+                       *args[1:])
+    for a in (fast, sparse):
+        assert a.jacobian.shape == (sparse.jacobian.shape[0], layout.n_w())
+    triplets = [sorted(zip(k.jacobian.rows.tolist(), k.jacobian.cols.tolist(), k.jacobian.values.tolist()))
+                for k in (fast, sparse)]
+    assert triplets[0] == triplets[1]
+    assert np.max(np.abs(fast.lam - sparse.lam)) <= 1e-10 * np.max(np.abs(sparse.lam))
+    assert fast.stationarity == pytest.approx(sparse.stationarity, rel=1e-6, abs=1e-13)
+
+
 def test_block_elimination_inertia_and_solve_against_numpy():
     # random symmetric bordered block-tridiagonal matrices (odd and even block counts, batched shifts): the number
     # of negative eigenvalues and the solution against numpy's dense eigvalsh and solve
