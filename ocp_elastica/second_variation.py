@@ -6,6 +6,7 @@ mesh interval), the least-squares multipliers from the block-banded normal equat
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import casadi as ca
@@ -288,9 +289,43 @@ def _blocks(kkt: KKT):
 
 def _local_columns(kkt: KKT, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(interval, local column) of the w-columns ``c``; the end state x(1) has interval N, local column 0…nx−1."""
-    nx, nu, N, d, _, _, _, _, c_xe, c_u, _, _ = _blocks(kkt)
+    sizes = _blocks(kkt)
+    k, local = _column_table(*sizes)
+    if c.size and int(np.max(c)) >= len(k):  # past the controls (globals): computed
+        return _column_formula(sizes, c)
+    return k[c], local[c]
+
+
+def _column_formula(sizes: tuple, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_local_columns` computed for every entry of ``c``."""
+    nx, nu, N, d, _, _, _, _, c_xe, c_u, _, _ = sizes
     k = np.where(c < c_xe, (c // nx) // (d + 1), np.where(c < c_u, N, ((c - c_u) // max(nu, 1)) // d))
     local = np.where(c < c_xe, c - k * (d + 1) * nx, np.where(c < c_u, c - c_xe, nx * (d + 1) + (c - c_u) - k * d * nu))
+    return k, local
+
+
+@functools.lru_cache(maxsize=8)
+def _column_table(*sizes) -> tuple:
+    """(interval, local column) of every column of w up to the controls' last (:func:`_blocks`' ``sizes``):
+    looked up by :func:`_local_columns` instead of computed for every entry (10⁵ of them on the 3-D saddle's
+    halved mesh)."""
+    nx, nu, N, d, _, _, _, _, c_xe, c_u, _, _ = sizes
+    k, local = _column_formula(sizes, np.arange(c_u + nu * d * N))
+    for a in (k, local):
+        a.flags.writeable = False
+    return k, local
+
+
+@functools.lru_cache(maxsize=8)
+def _row_table(nx, nu, N, d, npath, r_cont, r_path, r_bound, c_xe, c_u, n_dp, n_loc) -> tuple:
+    """(interval, local row) of every dynamics row of g (defects, continuity, path rows: those before r_bound),
+    as :func:`_jacobian_blocks` numbers them."""
+    r = np.arange(r_bound)
+    k = np.where(r < r_cont, r // (nx * d), np.where(r < r_path, (r - r_cont) // nx, ((r - r_path) // max(npath, 1)) // d))
+    local = np.where(r < r_cont, r % (nx * d), np.where(r < r_path, n_dp + (r - r_cont) % nx,
+                                                         nx * d + (r - r_path) - k * d * npath))
+    for a in (k, local):
+        a.flags.writeable = False
     return k, local
 
 
@@ -299,19 +334,19 @@ def _jacobian_blocks(kkt, J: Sparse) -> tuple[np.ndarray, np.ndarray, Sparse]:
     [N, n_dp + nx, n_loc] (interval k's defect, path and continuity rows on its own columns), ``nextb``
     [N, nx, nx] (its continuity rows on x_0^(k+1), x(1) for the last) and the boundary and gauge rows, numbered
     from 0."""
-    nx, nu, N, d, npath, r_cont, r_path, r_bound, c_xe, c_u, n_dp, n_loc = _blocks(kkt)
+    sizes = _blocks(kkt)
+    nx, nu, N, d, npath, r_cont, r_path, r_bound, c_xe, c_u, n_dp, n_loc = sizes
     dyn = J.rows < r_bound
     r, c, v = J.rows[dyn], J.cols[dyn], J.values[dyn]
-    k_row = np.where(r < r_cont, r // (nx * d), np.where(r < r_path, (r - r_cont) // nx,
-                                                           ((r - r_path) // max(npath, 1)) // d))
-    l_row = np.where(r < r_cont, r % (nx * d), np.where(r < r_path, n_dp + (r - r_cont) % nx,
-                                                         nx * d + (r - r_path) - k_row * d * npath))
+    k_row, l_row = (a[r] for a in _row_table(*sizes))
     k_col, l_col = _local_columns(kkt, c)
     nxt = (k_col == k_row + 1) & (l_col < nx)
     if np.any(~nxt & (k_col != k_row)):
         raise ValueError("the Jacobian does not have the transcription's interval structure")
-    local = np.zeros((N, n_dp + nx, n_loc))
-    local[k_row[~nxt], l_row[~nxt], l_col[~nxt]] = v[~nxt]  # the triplets are distinct entries
+    own = ~nxt
+    local = np.zeros(N * (n_dp + nx) * n_loc)
+    local[(k_row[own] * (n_dp + nx) + l_row[own]) * n_loc + l_col[own]] = v[own]  # the triplets are distinct entries
+    local = local.reshape(N, n_dp + nx, n_loc)
     nextb = np.zeros((N, nx, nx))
     nextb[k_row[nxt], l_row[nxt] - n_dp, l_col[nxt]] = v[nxt]
     rest = Sparse(J.rows[~dyn] - r_bound, J.cols[~dyn], J.values[~dyn], (int(J.shape[0] - r_bound), J.shape[1]))

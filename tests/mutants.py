@@ -866,6 +866,15 @@ MUTANTS = [
       "        values = np.asarray(triplets.function(w, p)[1]).ravel()\n",
       "        values = np.sort(np.asarray(triplets.function(w, p)[1]).ravel())\n",
       "tests/test_stability.py::test_kkt_point_from_the_jacobians_triplets_equals_the_sparse_jacobians"),
+    m("jacobian-blocks-flat-stride", "the interval blocks of the Jacobian filled through flat indices with the "
+      "stride of the defect and path rows only (the continuity rows land in the next interval's)", "second_variation.py",
+      "local[(k_row[own] * (n_dp + nx) + l_row[own]) * n_loc + l_col[own]] = v[own]",
+      "local[(k_row[own] * n_dp + l_row[own]) * n_loc + l_col[own]] = v[own]",
+      "tests/test_stability.py::test_the_jacobians_interval_blocks_rebuild_it"),
+    m("row-table-continuity-offset", "the row table numbers an interval's continuity rows from 0 (over its defects) "
+      "instead of after its defect and path rows", "second_variation.py",
+      "np.where(r < r_path, n_dp + (r - r_cont) % nx,", "np.where(r < r_path, (r - r_cont) % nx,",
+      "tests/test_stability.py::test_the_jacobians_interval_blocks_rebuild_it"),
 ]
 
 

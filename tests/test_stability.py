@@ -436,6 +436,39 @@ def test_kkt_point_from_the_jacobians_triplets_equals_the_sparse_jacobians(name)
     assert fast.stationarity == pytest.approx(sparse.stationarity, rel=1e-6, abs=1e-13)
 
 
+@pytest.mark.parametrize("name", ["pinned_pinned", "figure_eight", "paper_3d_right_stationary"])
+def test_the_jacobians_interval_blocks_rebuild_it(name):
+    # the split of the equality Jacobian by interval (the rows' and columns' intervals looked up in tables built
+    # once per size, the interval blocks filled through flat indices) put back where the transcription numbers its
+    # rows and columns (defects, continuity, path rows; node states, x(1), controls) is the dense Jacobian; and the
+    # column lookup equals the formula it tabulates, also past the controls (where it is computed)
+    from ocp_elastica.second_variation import _blocks, _column_formula, _jacobian_blocks, _local_columns
+
+    solver = oe.Solver(problem(name, solver__intervals=5))
+    solver.solve()
+    kkt = solver.kkt()
+    J = kkt.jacobian
+    dense = np.zeros(J.shape)
+    np.add.at(dense, (J.rows, J.cols), J.values)
+    local, nextb, rest = _jacobian_blocks(kkt, J)
+    nx, nu, N, d, npath, r_cont, r_path, r_bound, c_xe, c_u, n_dp, n_loc = _blocks(kkt)
+    rebuilt = np.zeros(J.shape)
+    for k in range(N):
+        rows = np.concatenate([k * nx * d + np.arange(nx * d), r_path + k * npath * d + np.arange(npath * d),
+                               r_cont + k * nx + np.arange(nx)])
+        cols = np.concatenate([k * (d + 1) * nx + np.arange((d + 1) * nx), c_u + k * nu * d + np.arange(nu * d)])
+        following = (k + 1) * (d + 1) * nx + np.arange(nx) if k < N - 1 else c_xe + np.arange(nx)
+        rebuilt[np.ix_(rows, cols)] += local[k]
+        rebuilt[np.ix_(rows[-nx:], following)] += nextb[k]
+    np.add.at(rebuilt, (r_bound + rest.rows, rest.cols), rest.values)
+    assert np.array_equal(rebuilt, dense)
+    columns = np.arange(kkt.layout.n_w() + 7)
+    for got, truth in zip(_local_columns(kkt, columns[:-7]), _column_formula(_blocks(kkt), columns[:-7])):
+        assert np.array_equal(got, truth)
+    for got, truth in zip(_local_columns(kkt, columns), _column_formula(_blocks(kkt), columns)):
+        assert np.array_equal(got, truth)
+
+
 def test_block_elimination_inertia_and_solve_against_numpy():
     # random symmetric bordered block-tridiagonal matrices (odd and even block counts, batched shifts): the number
     # of negative eigenvalues and the solution against numpy's dense eigvalsh and solve
