@@ -31,8 +31,17 @@ class _Intervals:
     null: np.ndarray
     hessian: np.ndarray  # [N, n_loc, n_loc]
     extra: Sparse  # the Hessian's entries that are not inside one interval (those of x(1))
-    mass: np.ndarray  # [N, n_loc, n_loc] of ∫|δT|² dσ over the interval (exact Gauss–Legendre quadrature)
+    tangent: np.ndarray  # the local columns of the tangent's node states (ascending): where the mass matrix lives
+    tangent_mass: np.ndarray  # [N, len(tangent), len(tangent)] of ∫|δT|² dσ over the interval (exact Gauss–Legendre)
     rest: Sparse  # the boundary and gauge rows, numbered from 0
+
+    @property
+    def mass(self) -> np.ndarray:
+        """[N, n_loc, n_loc]: the mass matrix on all of the interval's local columns (zero off the tangent's)."""
+        N, n_loc = self.hessian.shape[:2]
+        out = np.zeros((N, n_loc, n_loc))
+        out[:, self.tangent[:, None], self.tangent[None, :]] = self.tangent_mass
+        return out
 
 
 def _interval_null_spaces(rows: np.ndarray, nx: int, d: int) -> tuple[np.ndarray, np.ndarray]:
@@ -80,13 +89,13 @@ def _intervals(kkt: KKT) -> _Intervals:
     x, wq = np.polynomial.legendre.leggauss(d + 1)
     basis = lagrange_basis(kkt.tau, 0.5 * (x + 1.0))
     m_ref = basis @ np.diag(0.5 * wq) @ basis.T
-    mloc = np.zeros((N, n_loc, n_loc))
-    h = np.diff(kkt.mesh)
-    for i in kkt.geometry.tangent_states:
-        idx = np.arange(d + 1) * nx + i
-        mloc[:, idx[:, None], idx[None, :]] += h[:, None, None] * m_ref[None]
+    states = sorted(kkt.geometry.tangent_states)
+    tangent = (np.arange(d + 1)[:, None] * nx + np.array(states, dtype=int)[None, :]).ravel()  # ascending
+    # node j of state i is entry j·len(states) + (i's position): the blocks m_ref of each state, interleaved
+    mloc = (np.diff(kkt.mesh)[:, None, None, None, None] * m_ref[None, :, None, :, None]
+            * np.eye(len(states))[None, None, :, None, :]).reshape(N, len(tangent), len(tangent))
     return _Intervals(local, nextb, particular, null, hloc, Sparse(H.rows[~same], H.cols[~same], H.values[~same],
-                                                                      H.shape), mloc, rest)
+                                                                      H.shape), tangent, mloc, rest)
 
 
 def _interval_coordinates(kkt: KKT, iv: _Intervals, g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -119,9 +128,8 @@ class _Banded:
         T[:, nx:, nx:] = iv.null
         sym = lambda a: 0.5 * (a + np.swapaxes(a, 1, 2))  # noqa: E731
         self.h = sym(np.swapaxes(T, 1, 2) @ iv.hessian @ T)
-        tangent = np.nonzero(np.any(iv.mass != 0, axis=(0, 2)))[0]  # the mass matrix lives on the tangent's rows
-        Tt = T[:, tangent]
-        self.m = sym(np.swapaxes(Tt, 1, 2) @ iv.mass[:, tangent][:, :, tangent] @ Tt)
+        Tt = T[:, iv.tangent]  # the mass matrix lives on the tangent's rows
+        self.m = sym(np.swapaxes(Tt, 1, 2) @ iv.tangent_mass @ Tt)
         self.c = iv.local[:, -nx:, :] @ T
         self.nextb = iv.nextb
         self.hx, self.hxx = np.zeros((N, n, nx)), np.zeros((nx, nx))

@@ -105,7 +105,8 @@ def _unlikely_zero(space: "_Banded", candidates: tuple) -> bool:
     c_u = nx * kkt.layout.n_nodes + nx
     y = np.concatenate([X[:nx * (d + 1) * N].reshape(N, nx * (d + 1), -1),
                         X[c_u:c_u + N * d * nu].reshape(N, nu * d, -1)], axis=1)  # interval k's local columns
-    mass = np.einsum("kip,kij,kjq->pq", y, space.iv.mass, y)
+    yt = y[:, space.iv.tangent]
+    mass = np.einsum("kip,kij,kjq->pq", yt, space.iv.tangent_mass, yt)
     hess = X.T @ np.column_stack([kkt.hessian.matvec(X[:, i]) for i in range(X.shape[1])])
     try:
         q = _generalised(hess, mass)[0]

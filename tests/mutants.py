@@ -875,6 +875,10 @@ MUTANTS = [
       "instead of after its defect and path rows", "second_variation.py",
       "np.where(r < r_path, n_dp + (r - r_cont) % nx,", "np.where(r < r_path, (r - r_cont) % nx,",
       "tests/test_stability.py::test_the_jacobians_interval_blocks_rebuild_it"),
+    m("tangent-mass-coupled-components", "the interval mass matrix coupling different components of the 3-D "
+      "tangent (a block of ones where the identity keeps them apart)", "banded.py",
+      "* np.eye(len(states))[None, None, :, None, :]", "* np.ones((len(states),) * 2)[None, None, :, None, :]",
+      "tests/test_stability.py::test_the_interval_mass_matrix_is_the_tangents_mean_square"),
 ]
 
 

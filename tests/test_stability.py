@@ -469,6 +469,34 @@ def test_the_jacobians_interval_blocks_rebuild_it(name):
         assert np.array_equal(got, truth)
 
 
+@pytest.mark.parametrize("name", ["pinned_pinned", "paper_3d_right_stationary"])
+def test_the_interval_mass_matrix_is_the_tangents_mean_square(name):
+    # the per-interval mass matrix, kept on the tangent's node states only (planar θ; the three components of T in
+    # 3-D), against ∫|δT|² dσ of the interpolated tangent variation by a 20-point Gauss rule (exact for these
+    # polynomials) for random local columns; the full-size view is zero off the tangent's columns
+    from ocp_elastica.banded import _intervals
+    from ocp_elastica.collocation import lagrange_basis
+
+    solver = oe.Solver(problem(name, solver__intervals=5))
+    solver.solve()
+    kkt = solver.kkt()
+    iv = _intervals(kkt)
+    nx, d, N = kkt.layout.nx, kkt.layout.d, kkt.layout.N
+    n_loc = iv.hessian.shape[1]
+    y = np.random.default_rng(7).standard_normal((N, n_loc))
+    x, wq = np.polynomial.legendre.leggauss(20)
+    basis = lagrange_basis(kkt.tau, 0.5 * (x + 1.0))  # [d + 1, 20]
+    h = np.diff(kkt.mesh)
+    truth = sum(h[k] * np.sum(0.5 * wq * (y[k, np.arange(d + 1) * nx + i] @ basis) ** 2)
+                for k in range(N) for i in kkt.geometry.tangent_states)
+    yt = y[:, iv.tangent]
+    assert np.einsum("ki,kij,kj->", yt, iv.tangent_mass, yt) == pytest.approx(truth, rel=1e-13)
+    full = iv.mass
+    assert np.einsum("ki,kij,kj->", y, full, y) == pytest.approx(truth, rel=1e-13)
+    off = np.setdiff1d(np.arange(n_loc), iv.tangent)
+    assert not np.any(full[:, off, :]) and not np.any(full[:, :, off])
+
+
 def test_block_elimination_inertia_and_solve_against_numpy():
     # random symmetric bordered block-tridiagonal matrices (odd and even block counts, batched shifts): the number
     # of negative eigenvalues and the solution against numpy's dense eigvalsh and solve
