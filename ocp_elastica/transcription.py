@@ -543,27 +543,21 @@ class PointDerivatives:
     analysis of a solution needs on its own mesh and on the halved one."""
 
     def __init__(self, model: Model, scheme: Scheme, minimize: bool = True):
+        # the kit's own Functions and maps (its interval Jacobian and cost gradient, its Hessians; once per N for
+        # every user of the kit): building the interval's SX Jacobians again took 14 ms of the 3-D saddle's
+        # first analysis
         kit = _kit(model, scheme, minimize)
-        local = kit.local
-        x0, x1, g0, pbs, y, b = local["ends"]
-        c, z, args = local["c"], local["z"], local["args"]
-        self._jac = ca.Function("jac_interval", args, [ca.jacobian(c, z), ca.densify(ca.gradient(local["cost"], z))])
-        self._jac_b = ca.Function("jac_boundary", [x0, x1, g0, pbs], [ca.jacobian(b, y)])
+        self._kit = kit
         self._hess, self._hess_b = kit.hessians()
-        self._local = [np.asarray(v, dtype=int) for f in (self._jac, self._jac_b, self._hess, self._hess_b)
-                       for v in f.sparsity_out(0).get_triplet()]
-        self.model, self.d, self.n_c, self.n_b = model, scheme.degree, c.numel(), b.numel() - model.n_branch
-        self._mapped: dict[tuple[str, int], ca.Function] = {}
+        self._local = [*kit.jac_local, *kit.jac_ends, *(np.asarray(v, dtype=int) for f in (self._hess, self._hess_b)
+                                                        for v in f.sparsity_out(0).get_triplet())]
+        b = kit.local["ends"][5]
+        self.model, self.d, self.n_c, self.n_b = model, scheme.degree, kit.local["c"].numel(), b.numel() - model.n_branch
 
     def layout(self, N: int) -> Layout:
         """The :class:`Layout` of the NLP on N intervals."""
         m = self.model
         return Layout(m.nx, m.nu, m.ng, N, self.d, m.n_path)
-
-    def _map(self, which: str, N: int) -> ca.Function:
-        if (which, N) not in self._mapped:
-            self._mapped[which, N] = getattr(self, which).map(N, "serial")
-        return self._mapped[which, N]
 
     def _args(self, mesh: np.ndarray, w: np.ndarray, p: np.ndarray) -> tuple[Layout, _Maps, list, list]:
         lay = self.layout(len(mesh) - 1)
@@ -575,8 +569,9 @@ class PointDerivatives:
         """(rows, cols, values) of the Jacobian of g (distinct entries), the number of rows of g, the objective's
         gradient and the layout, at ``w`` with parameters ``p`` on the mesh with edges ``mesh``."""
         lay, m, interval, boundary = self._args(mesh, w, p)
-        jac, grad = self._map("_jac", lay.N)(*interval)
-        jb = self._jac_b(*boundary)
+        jac = self._kit.mapped("jac_interval", lay.N)(*interval)
+        grad = self._kit.mapped("grad_interval", lay.N)(*interval)
+        jb = self._kit.jac_boundary(*boundary)
         r, c, v = m.constant_entries()
         lr, lc, br, bc = self._local[:4]
         gradient = np.zeros(lay.n_w())
@@ -590,7 +585,7 @@ class PointDerivatives:
         multiplier per row of g), entries at the same position not yet summed."""
         lay, m, interval, boundary = self._args(mesh, w, p)
         lam_c = lam[m.interval_multipliers()].reshape(lay.N, self.n_c).T
-        hk = self._map("_hess", lay.N)(*interval, lam_c, np.ones((1, lay.N)))
+        hk = self._kit.mapped("hess_interval", lay.N)(*interval, lam_c, np.ones((1, lay.N)))
         hb = self._hess_b(*boundary, lam[m.b_rows])
         hr, hc, br, bc = self._local[4:]
         return (np.concatenate([m.cols(hr), m.y_cols[br]]), np.concatenate([m.cols(hc), m.y_cols[bc]]),

@@ -879,6 +879,11 @@ MUTANTS = [
       "tangent (a block of ones where the identity keeps them apart)", "banded.py",
       "* np.eye(len(states))[None, None, :, None, :]", "* np.ones((len(states),) * 2)[None, None, :, None, :]",
       "tests/test_stability.py::test_the_interval_mass_matrix_is_the_tangents_mean_square"),
+    m("point-derivatives-gradient-lost", "PointDerivatives' objective gradient (from the kit's mapped cost gradient) "
+      "dropped: a stationary solve's and the halved mesh's multipliers fitted to ∇f = 0", "transcription.py",
+      '        grad = self._kit.mapped("grad_interval", lay.N)(*interval)\n',
+      '        grad = 0 * self._kit.mapped("grad_interval", lay.N)(*interval)\n',
+      "tests/test_stability.py::test_point_derivatives_equal_casadi_ad_of_the_transcribed_nlp"),
 ]
 
 
