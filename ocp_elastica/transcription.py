@@ -22,6 +22,7 @@ import numpy as np
 
 from . import cache
 from .collocation import Scheme
+from .equations import Buffered
 from .models import Model
 
 MEMORY_ENTRIES = 8
@@ -553,6 +554,16 @@ class PointDerivatives:
                                                         for v in f.sparsity_out(0).get_triplet())]
         b = kit.local["ends"][5]
         self.model, self.d, self.n_c, self.n_b = model, scheme.degree, kit.local["c"].numel(), b.numel() - model.n_branch
+        self._buffered: dict[tuple[str, int], Buffered] = {}
+
+    def _mapped(self, which: str, N: int, *args: np.ndarray) -> np.ndarray:
+        """The non-zeros (CasADi's order) of the kit's map ``which`` over N intervals at the 2-D ``args`` (each
+        [rows, N·columns]), evaluated through CasADi's buffers (:class:`~ocp_elastica.equations.Buffered`, one per
+        Function and N): passing the arguments as DM and reading the non-zeros as a Python list took 2.0 of the
+        2.2 ms of the Jacobian on paper_planar_5fold_k3's halved mesh."""
+        if (which, N) not in self._buffered:
+            self._buffered[which, N] = Buffered(self._kit.mapped(which, N))
+        return self._buffered[which, N](*(np.transpose(a) for a in args))[0]  # column-major, as CasADi stores them
 
     def layout(self, N: int) -> Layout:
         """The :class:`Layout` of the NLP on N intervals."""
@@ -569,15 +580,15 @@ class PointDerivatives:
         """(rows, cols, values) of the Jacobian of g (distinct entries), the number of rows of g, the objective's
         gradient and the layout, at ``w`` with parameters ``p`` on the mesh with edges ``mesh``."""
         lay, m, interval, boundary = self._args(mesh, w, p)
-        jac = self._kit.mapped("jac_interval", lay.N)(*interval)
-        grad = self._kit.mapped("grad_interval", lay.N)(*interval)
+        jac = self._mapped("jac_interval", lay.N, *interval)
+        grad = self._mapped("grad_interval", lay.N, *interval)
         jb = self._kit.jac_boundary(*boundary)
         r, c, v = m.constant_entries()
         lr, lc, br, bc = self._local[:4]
         gradient = np.zeros(lay.n_w())
-        np.add.at(gradient, m.cols(np.arange(len(m.col_of))), np.asarray(grad).ravel(order="F"))
+        np.add.at(gradient, m.cols(np.arange(len(m.col_of))), grad)
         return (np.concatenate([m.rows(lr), r, m.b_rows[br]]), np.concatenate([m.cols(lc), c, m.y_cols[bc]]),
-                np.concatenate([np.asarray(jac.nonzeros()), v, np.asarray(jb.nonzeros())]), m.n_g, gradient, lay)
+                np.concatenate([jac, v, np.asarray(jb.nonzeros())]), m.n_g, gradient, lay)
 
     def hessian(self, mesh: np.ndarray, w: np.ndarray, p: np.ndarray, lam: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -585,8 +596,8 @@ class PointDerivatives:
         multiplier per row of g), entries at the same position not yet summed."""
         lay, m, interval, boundary = self._args(mesh, w, p)
         lam_c = lam[m.interval_multipliers()].reshape(lay.N, self.n_c).T
-        hk = self._kit.mapped("hess_interval", lay.N)(*interval, lam_c, np.ones((1, lay.N)))
+        hk = self._mapped("hess_interval", lay.N, *interval, lam_c, np.ones((1, lay.N)))
         hb = self._hess_b(*boundary, lam[m.b_rows])
         hr, hc, br, bc = self._local[4:]
         return (np.concatenate([m.cols(hr), m.y_cols[br]]), np.concatenate([m.cols(hc), m.y_cols[bc]]),
-                np.concatenate([np.asarray(hk.nonzeros()), np.asarray(hb.nonzeros())]))
+                np.concatenate([hk, np.asarray(hb.nonzeros())]))

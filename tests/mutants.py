@@ -260,8 +260,8 @@ MUTANTS = [
       "from .mesh import Mesh, halved\nfrom . import stability  # noqa: F401\n", "tests/test_structure.py"),
     m("point-derivatives-no-boundary-hessian", "the analysis' Hessian of the Lagrangian without the boundary rows' "
       "curvature (PointDerivatives)", "transcription.py",
-      "np.concatenate([np.asarray(hk.nonzeros()), np.asarray(hb.nonzeros())]))",
-      "np.concatenate([np.asarray(hk.nonzeros()), 0 * np.asarray(hb.nonzeros())]))", "tests/test_stability.py"),
+      "np.concatenate([hk, np.asarray(hb.nonzeros())]))",
+      "np.concatenate([hk, 0 * np.asarray(hb.nonzeros())]))", "tests/test_stability.py"),
     m("gauge-rotation-sign", "the rotation into the closed space gauge turns the other way", "curves/shooting.py",
       "return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])", "return np.array([[1, 0, 0], [0, c, s], [0, -s, c]])",
       "tests/test_geometry.py"),
@@ -881,8 +881,13 @@ MUTANTS = [
       "tests/test_stability.py::test_the_interval_mass_matrix_is_the_tangents_mean_square"),
     m("point-derivatives-gradient-lost", "PointDerivatives' objective gradient (from the kit's mapped cost gradient) "
       "dropped: a stationary solve's and the halved mesh's multipliers fitted to ∇f = 0", "transcription.py",
-      '        grad = self._kit.mapped("grad_interval", lay.N)(*interval)\n',
-      '        grad = 0 * self._kit.mapped("grad_interval", lay.N)(*interval)\n',
+      '        grad = self._mapped("grad_interval", lay.N, *interval)\n',
+      '        grad = 0 * self._mapped("grad_interval", lay.N, *interval)\n',
+      "tests/test_stability.py::test_point_derivatives_equal_casadi_ad_of_the_transcribed_nlp"),
+    m("point-derivatives-row-major-arguments", "PointDerivatives' buffered maps given their matrix arguments row by "
+      "row (NumPy's order) where CasADi reads them column by column", "transcription.py",
+      "return self._buffered[which, N](*(np.transpose(a) for a in args))[0]",
+      "return self._buffered[which, N](*args)[0]",
       "tests/test_stability.py::test_point_derivatives_equal_casadi_ad_of_the_transcribed_nlp"),
 ]
 
