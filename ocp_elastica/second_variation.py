@@ -73,26 +73,16 @@ def energy_gradient(nlp: dict) -> ca.Function:
     return ca.Function("grad_f", [nlp["x"], nlp["p"]], [ca.gradient(nlp["f"], nlp["x"])])
 
 
-def objective_gradient(nlp: dict, derivatives) -> ca.Function:
-    """``grad_f(w, p)`` of a minimize NLP: the transcription's own ``grad_f`` (the interval's SX gradient of its
-    cost, mapped: Ipopt's, built with the NLP, equal to CasADi's gradient of the whole graph to the bit), else
-    :func:`energy_gradient` (whose reverse-mode derivative of the whole MX graph took 16 ms on the first
-    analysis of a 64-interval planar Solver)."""
-    if "grad_f" not in derivatives:
-        return energy_gradient(nlp)
-    own = derivatives["grad_f"]
-    return ca.Function("grad_f", [nlp["x"], nlp["p"]], [own(nlp["x"], nlp["p"])[1]])
-
-
 def solver_kkt(solver, refined: bool = False) -> "KKT | None":
     """:meth:`Solver.kkt <ocp_elastica.solve.Solver.kkt>`: the :class:`KKT` of the minimize-mode NLP of
     ``solver``'s problem and mesh at its last converged solution (None before one), a stationary solve's at its
     curve with the controls of its Euler–Lagrange equation. With ``refined``, the same NLP on the mesh with every
     interval halved at the solution interpolated onto it (its collocation polynomials at the new nodes, its
-    controls at the new collocation points; no solve): the mesh check's point. A minimize solve is analysed on its
-    own mesh in the NLP it solved (:func:`kkt_point`); elsewhere the derivatives are evaluated by
+    controls at the new collocation points; no solve): the mesh check's point. The derivatives are evaluated by
     :class:`~ocp_elastica.transcription.PointDerivatives` (the transcription's one-interval Functions over the
-    mesh, no NLP built), made once per Solver and kept in ``solver._energy_nlp`` for its re-solves."""
+    mesh, no NLP built; for a minimize solve on its own mesh the same Functions as its NLP's, equal to the bit and
+    1.3× faster than :func:`kkt_point` on them), made once per Solver and kept in ``solver._energy_nlp`` for its
+    re-solves."""
     raw = solver.warm_trajectory
     if raw is None:
         return None
@@ -106,13 +96,6 @@ def solver_kkt(solver, refined: bool = False) -> "KKT | None":
     built = solver._energy_nlp
     mesh = halved(solver.mesh) if refined else solver.mesh
     controls = solver.geometry.energy_controls(solver, raw, model)
-    if own and not refined:  # the NLP it solved: its derivatives are built already
-        nlp, layout, derivatives = solver._own_nlp
-        if "gradient" not in built:
-            built["gradient"] = objective_gradient(nlp, derivatives)
-        return kkt_point(built["gradient"], layout, derivatives, layout.join_w(raw.X, raw.xe, controls, np.zeros(0)),
-                         np.concatenate([solver.rho_points, model.boundary_params]), model, solver.scheme, mesh,
-                         solver.scale, problem, solver.geometry)
     if "point" not in built:
         built["point"] = PointDerivatives(model, solver.scheme)
     derivatives = built["point"]

@@ -848,11 +848,6 @@ MUTANTS = [
     m("arc-guess-circle-short", "the arc guess between coincident pinned ends is the circle less 1e-3 rad: 1.6e-4 L short of the end position",
       "guesses.py", "else 2 * math.pi  # coincident ends", "else 2 * math.pi - 1e-3  # coincident ends",
       "tests/test_guesses.py::test_arc_guess_between_coincident_pinned_ends_is_the_full_circle_through_them"),
-    m("analysis-gradient-without-parameters", "the analysis' objective gradient from the transcription's grad_f called "
-      "without the NLP's parameters (ϱ at the collocation points: zero energy)", "second_variation.py",
-      'ca.Function("grad_f", [nlp["x"], nlp["p"]], [own(nlp["x"], nlp["p"])[1]])',
-      'ca.Function("grad_f", [nlp["x"], nlp["p"]], [own(nlp["x"], 0 * nlp["p"])[1]])',
-      "tests/test_stability.py::test_the_analysis_gradient_is_the_whole_graphs"),
     m("inertia-back-substitution-right-dropped", "the block elimination's back substitution without the coupling to the "
       "odd block before (B_{t−1}ᵀ x_{t−1}, from the kept product B inv)", "inertia.py",
       "        xe[1:nr + 1] -= _t(lev.right_inv) @ x[:nr]\n", "",

@@ -385,34 +385,12 @@ def test_multipliers_are_the_dense_least_squares_solution(name):
     assert kkt.stationarity == pytest.approx(residual, rel=1e-6, abs=1e-12)
 
 
-def test_the_analysis_gradient_is_the_whole_graphs():
-    # a minimize Solver's analysis takes the objective's gradient from the transcription's own grad_f (Ipopt's,
-    # already built) instead of differentiating the whole MX graph anew: against CasADi's reverse mode of nlp["f"]
-    # at random points (both reverse-mode derivatives of the same interval costs: 1e-14 relative); without a grad_f
-    # (a stationary NLP) the whole graph's
-    import casadi as ca
-
-    from ocp_elastica.second_variation import energy_gradient, objective_gradient
-
-    solver = oe.Solver(problem("pinned_pinned", solver__intervals=8))
-    nlp, _, derivatives = solver._own_nlp
-    reference = ca.Function("reference", [nlp["x"], nlp["p"]], [ca.gradient(nlp["f"], nlp["x"])])
-    p = np.concatenate([solver.rho_points, solver.model.boundary_params])
-    rng = np.random.default_rng(5)
-    for gradient in (objective_gradient(nlp, derivatives), objective_gradient(nlp, {})):
-        for _ in range(3):
-            w = rng.standard_normal(nlp["x"].numel())
-            grad, truth = (np.asarray(ca.densify(f(w, p))).ravel() for f in (gradient, reference))
-            assert np.max(np.abs(grad - truth)) <= 1e-14 * np.max(np.abs(truth))
-    assert objective_gradient(nlp, {}).n_out() == energy_gradient(nlp).n_out() == 1
-
-
 @pytest.mark.parametrize("name", ["pinned_pinned", "figure_eight", "paper_3d_right_minimize"])
 def test_kkt_point_from_the_jacobians_triplets_equals_the_sparse_jacobians(name):
     # kkt_point reads the constraint Jacobian from the transcription's unsorted triplets instead of the sorted
     # sparse jac_g Ipopt uses: the positions are distinct (the analysis assigns them) and the entries the same to
     # the bit (the same SX expressions), so J, λ and the Hessian agree (λ to rounding: sums in another order)
-    from ocp_elastica.second_variation import kkt_point, objective_gradient
+    from ocp_elastica.second_variation import energy_gradient, kkt_point
 
     solver = oe.Solver(problem(name, solver__intervals=6))
     solver.solve()
@@ -423,7 +401,7 @@ def test_kkt_point_from_the_jacobians_triplets_equals_the_sparse_jacobians(name)
     w = layout.join_w(raw.X, raw.xe, solver.geometry.energy_controls(solver, raw, solver.model), np.zeros(0))
     p = np.concatenate([solver.rho_points, solver.model.boundary_params])
     args = (layout, w, p, solver.model, solver.scheme, solver.mesh, solver.scale, solver.problem, solver.geometry)
-    gradient = objective_gradient(nlp, derivatives)
+    gradient = energy_gradient(nlp)
     fast = kkt_point(gradient, args[0], derivatives, *args[1:])
     sparse = kkt_point(gradient, args[0], {"jac_g": derivatives["jac_g"], "hess_lag": derivatives["hess_lag"]},
                        *args[1:])
