@@ -175,7 +175,7 @@ def solve(f: Factorisation, r: np.ndarray, rb: np.ndarray) -> tuple[np.ndarray, 
     for lev in f.levels:
         re, ro = r[0::2], r[1::2]
         u = lev.inv @ re
-        rb -= np.sum(_t(lev.border) @ u, axis=0)
+        rb -= _t(lev.inv_border.reshape(-1, rb.shape[0])) @ re.reshape(-1, rb.shape[1])  # Σ_t F_{2t}ᵀ u_t, one product
         no, nr = len(lev.left), len(lev.right)
         ro = ro - _t(lev.left) @ u[:no]
         ro[:nr] -= lev.right @ u[1:nr + 1]
@@ -189,7 +189,7 @@ def solve(f: Factorisation, r: np.ndarray, rb: np.ndarray) -> tuple[np.ndarray, 
     for lev, u in zip(reversed(f.levels), reversed(saved)):
         # inv_{2t} (r_{2t} − F_{2t} x_b − A_t x_t − B_{t−1}ᵀ x_{t−1}) from the elimination's products
         no, nr = len(lev.left), len(lev.right)
-        xe = u - lev.inv_border @ xb
+        xe = u - (lev.inv_border.reshape(-1, xb.shape[0]) @ xb).reshape(u.shape)
         xe[:no] -= lev.inv_left @ x
         xe[1:nr + 1] -= _t(lev.right_inv) @ x[:nr]
         full = np.empty((lev.m,) + xe.shape[1:])

@@ -884,6 +884,10 @@ MUTANTS = [
       "return self._buffered[which, N](*(np.transpose(a) for a in args))[0]",
       "return self._buffered[which, N](*args)[0]",
       "tests/test_stability.py::test_point_derivatives_equal_casadi_ad_of_the_transcribed_nlp"),
+    m("inertia-forward-border-without-inverse", "the block elimination's forward pass updating the border's right-hand "
+      "side with F_{2t}ᵀ r_{2t} instead of F_{2t}ᵀ inv_{2t} r_{2t}", "inertia.py",
+      "rb -= _t(lev.inv_border.reshape(-1, rb.shape[0]))", "rb -= _t(lev.border.reshape(-1, rb.shape[0]))",
+      "tests/test_stability.py::test_block_elimination_inertia_and_solve_against_numpy"),
 ]
 
 
