@@ -86,9 +86,7 @@ def _intervals(kkt: KKT) -> _Intervals:
     same = (kr == kc) & (kr < N)
     hloc = np.bincount((kr[same] * n_loc + lr[same]) * n_loc + lc[same], H.values[same],
                        minlength=N * n_loc * n_loc).reshape(N, n_loc, n_loc)  # repeated positions summed
-    x, wq = np.polynomial.legendre.leggauss(d + 1)
-    basis = lagrange_basis(kkt.tau, 0.5 * (x + 1.0))
-    m_ref = basis @ np.diag(0.5 * wq) @ basis.T
+    m_ref = _reference_mass(tuple(kkt.tau.tolist()))
     states = sorted(kkt.geometry.tangent_states)
     tangent = (np.arange(d + 1)[:, None] * nx + np.array(states, dtype=int)[None, :]).ravel()  # ascending
     # node j of state i is entry j·len(states) + (i's position): the blocks m_ref of each state, interleaved
@@ -96,6 +94,17 @@ def _intervals(kkt: KKT) -> _Intervals:
             * np.eye(len(states))[None, None, :, None, :]).reshape(N, len(tangent), len(tangent))
     return _Intervals(local, nextb, particular, null, hloc, Sparse(H.rows[~same], H.cols[~same], H.values[~same],
                                                                       H.shape), tangent, mloc, rest)
+
+
+@functools.lru_cache(maxsize=16)
+def _reference_mass(tau: tuple) -> np.ndarray:
+    """∫₀¹ ℓ_i ℓ_j dt of the Lagrange basis through the nodes ``tau`` (Gauss–Legendre with len(tau) points: exact),
+    once per scheme."""
+    x, wq = np.polynomial.legendre.leggauss(len(tau))
+    basis = lagrange_basis(np.array(tau), 0.5 * (x + 1.0))
+    out = basis @ np.diag(0.5 * wq) @ basis.T
+    out.flags.writeable = False
+    return out
 
 
 def _interval_coordinates(kkt: KKT, iv: _Intervals, g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

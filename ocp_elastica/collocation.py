@@ -17,6 +17,15 @@ def lagrange_basis(nodes: np.ndarray, t: np.ndarray, derivative: int = 0) -> np.
     return lagrange_bases(nodes, t, derivative)[derivative]
 
 
+@lru_cache(maxsize=64)
+def fixed_basis(nodes: tuple, t: tuple, derivative: int = 0) -> np.ndarray:
+    """:func:`lagrange_basis` at fixed points (tuples, e.g. a scheme's own nodes), computed once and read-only:
+    the stability analysis asks for the same few on every call."""
+    out = lagrange_basis(np.array(nodes), np.array(t), derivative)
+    out.flags.writeable = False
+    return out
+
+
 def lagrange_bases(nodes: np.ndarray, t: np.ndarray, derivatives: int = 2) -> list[np.ndarray]:
     """The Lagrange basis through ``nodes`` at ``t`` and its first ``derivatives`` (at most 2) derivatives, each
     (len(nodes), len(t)), from one pass of :func:`lagrange_basis`'s product form (the products of the lower

@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from .banded import _Banded
-from .collocation import lagrange_basis
+from .collocation import fixed_basis
 from .eigen import _generalised
 from .second_variation import KKT
 
@@ -48,10 +48,11 @@ def _generators(kkt: KKT) -> tuple[np.ndarray, list[str]]:
     xe = xe.ravel()
     h = np.diff(kkt.mesh)
     nodes = X.reshape(nx, N, d + 1)
-    dX = np.einsum("xkr,rq->xkq", nodes, lagrange_basis(kkt.tau, kkt.tau, 1)) / h[None, :, None]
-    dxe = nodes[:, -1, :] @ lagrange_basis(kkt.tau, [1.0], 1)[:, 0] / h[-1]
+    tau = tuple(kkt.tau.tolist())
+    dX = np.einsum("xkr,rq->xkq", nodes, fixed_basis(tau, tau, 1)) / h[None, :, None]
+    dxe = nodes[:, -1, :] @ fixed_basis(tau, (1.0,), 1)[:, 0] / h[-1]
     Uk = U.reshape(nu, N, d)
-    dU = (np.einsum("ukr,rq->ukq", Uk, lagrange_basis(kkt.tau[1:], kkt.tau[1:], 1)) / h[None, :, None]
+    dU = (np.einsum("ukr,rq->ukq", Uk, fixed_basis(tau[1:], tau[1:], 1)) / h[None, :, None]
           if d > 1 else np.zeros_like(Uk))
     cols, names = [], []
 

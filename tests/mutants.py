@@ -888,6 +888,15 @@ MUTANTS = [
       "side with F_{2t}ᵀ r_{2t} instead of F_{2t}ᵀ inv_{2t} r_{2t}", "inertia.py",
       "rb -= _t(lev.inv_border.reshape(-1, rb.shape[0]))", "rb -= _t(lev.border.reshape(-1, rb.shape[0]))",
       "tests/test_stability.py::test_block_elimination_inertia_and_solve_against_numpy"),
+    m("reference-mass-inexact-rule", "the reference mass matrix by a Gauss rule of d points (exact to degree 2d − 1, "
+      "not the 2d of the basis' products)", "banded.py",
+      "    x, wq = np.polynomial.legendre.leggauss(len(tau))\n", "    x, wq = np.polynomial.legendre.leggauss(len(tau) - 1)\n",
+      "tests/test_stability.py::test_fixed_collocation_matrices_are_the_lagrange_basis_once"),
+    m("fixed-basis-no-derivative", "the cached collocation matrices ignoring the derivative asked for (the slide "
+      "generator from the basis itself)", "collocation.py",
+      "    out = lagrange_basis(np.array(nodes), np.array(t), derivative)\n",
+      "    out = lagrange_basis(np.array(nodes), np.array(t), 0)\n",
+      "tests/test_stability.py::test_fixed_collocation_matrices_are_the_lagrange_basis_once"),
 ]
 
 

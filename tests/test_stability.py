@@ -475,6 +475,26 @@ def test_the_interval_mass_matrix_is_the_tangents_mean_square(name):
     assert not np.any(full[:, off, :]) and not np.any(full[:, :, off])
 
 
+def test_fixed_collocation_matrices_are_the_lagrange_basis_once():
+    # the analysis' constant matrices (the basis' derivative at a scheme's nodes, the reference mass matrix), kept
+    # per scheme: the same numbers as computed afresh, read-only, one object per scheme; the mass matrix against
+    # a 20-point Gauss rule of the products of the basis (degree 2d: exact)
+    from ocp_elastica.banded import _reference_mass
+    from ocp_elastica.collocation import fixed_basis, lagrange_basis
+
+    tau = tuple(oe.Solver(problem("pinned_pinned", solver__intervals=4)).scheme.tau)
+    for derivative in (0, 1):
+        got = fixed_basis(tau, tau, derivative)
+        assert np.array_equal(got, lagrange_basis(np.array(tau), np.array(tau), derivative))
+        assert not got.flags.writeable and fixed_basis(tau, tau, derivative) is got
+    x, w = np.polynomial.legendre.leggauss(20)
+    basis = lagrange_basis(np.array(tau), 0.5 * (x + 1.0))
+    truth = (basis * (0.5 * w)) @ basis.T
+    mass = _reference_mass(tau)
+    assert np.max(np.abs(mass - truth)) <= 1e-14 * np.max(np.abs(truth))
+    assert not mass.flags.writeable and _reference_mass(tau) is mass
+
+
 def test_block_elimination_inertia_and_solve_against_numpy():
     # random symmetric bordered block-tridiagonal matrices (odd and even block counts, batched shifts): the number
     # of negative eigenvalues and the solution against numpy's dense eigvalsh and solve
