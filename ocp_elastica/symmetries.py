@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from .banded import _Banded
-from .collocation import lagrange_basis
+from .collocation import fixed_basis
 from .eigen import _generalised
 from .second_variation import KKT
 
@@ -48,10 +48,11 @@ def _generators(kkt: KKT) -> tuple[np.ndarray, list[str]]:
     xe = xe.ravel()
     h = np.diff(kkt.mesh)
     nodes = X.reshape(nx, N, d + 1)
-    dX = np.einsum("xkr,rq->xkq", nodes, lagrange_basis(kkt.tau, kkt.tau, 1)) / h[None, :, None]
-    dxe = nodes[:, -1, :] @ lagrange_basis(kkt.tau, [1.0], 1)[:, 0] / h[-1]
+    tau = tuple(kkt.tau.tolist())
+    dX = np.einsum("xkr,rq->xkq", nodes, fixed_basis(tau, tau, 1)) / h[None, :, None]
+    dxe = nodes[:, -1, :] @ fixed_basis(tau, (1.0,), 1)[:, 0] / h[-1]
     Uk = U.reshape(nu, N, d)
-    dU = (np.einsum("ukr,rq->ukq", Uk, lagrange_basis(kkt.tau[1:], kkt.tau[1:], 1)) / h[None, :, None]
+    dU = (np.einsum("ukr,rq->ukq", Uk, fixed_basis(tau[1:], tau[1:], 1)) / h[None, :, None]
           if d > 1 else np.zeros_like(Uk))
     cols, names = [], []
 
@@ -105,7 +106,8 @@ def _unlikely_zero(space: "_Banded", candidates: tuple) -> bool:
     c_u = nx * kkt.layout.n_nodes + nx
     y = np.concatenate([X[:nx * (d + 1) * N].reshape(N, nx * (d + 1), -1),
                         X[c_u:c_u + N * d * nu].reshape(N, nu * d, -1)], axis=1)  # interval k's local columns
-    mass = np.einsum("kip,kij,kjq->pq", y, space.iv.mass, y)
+    yt = y[:, space.iv.tangent]
+    mass = np.einsum("kip,kij,kjq->pq", yt, space.iv.tangent_mass, yt)
     hess = X.T @ np.column_stack([kkt.hessian.matvec(X[:, i]) for i in range(X.shape[1])])
     try:
         q = _generalised(hess, mass)[0]

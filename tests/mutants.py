@@ -238,8 +238,8 @@ MUTANTS = [
       "    if near is not None and want <= index:",
       "tests/test_stability.py::test_a_missed_negative_eigenvalue_is_refused"),
     m("batch-part-first", "one matrix of a batched factorisation taken with the first matrix's couplings",
-      "inertia.py", "_Level(lev.inv[i], lev.left[i], lev.right[i], lev.border[i], lev.m)",
-      "_Level(lev.inv[i], lev.left[0], lev.right[0], lev.border[0], lev.m)",
+      "inertia.py", "_Level(lev.inv[i], lev.left[i], lev.right[i], lev.border[i], lev.m, lev.inv_left[i], lev.right_inv[i],",
+      "_Level(lev.inv[i], lev.left[0], lev.right[0], lev.border[0], lev.m, lev.inv_left[0], lev.right_inv[0],",
       "tests/test_stability.py::test_block_elimination_inertia_and_solve_against_numpy"),
     m("definite-pivots-unchecked", "the Cholesky-checked (definite) elimination accepting indefinite pivots",
       "inertia.py", "            raise SingularPivot(\"a pivot block of the block elimination is not positive definite\") from None",
@@ -262,8 +262,8 @@ MUTANTS = [
       "from .mesh import Mesh, halved\nfrom . import stability  # noqa: F401\n", "tests/test_structure.py"),
     m("point-derivatives-no-boundary-hessian", "the analysis' Hessian of the Lagrangian without the boundary rows' "
       "curvature (PointDerivatives)", "transcription.py",
-      "np.concatenate([np.asarray(hk.nonzeros()), np.asarray(hb.nonzeros())]))",
-      "np.concatenate([np.asarray(hk.nonzeros()), 0 * np.asarray(hb.nonzeros())]))", "tests/test_stability.py"),
+      "np.concatenate([hk, np.asarray(hb.nonzeros())]))",
+      "np.concatenate([hk, 0 * np.asarray(hb.nonzeros())]))", "tests/test_stability.py"),
     m("gauge-rotation-sign", "the rotation into the closed space gauge turns the other way", "curves/shooting.py",
       "return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])", "return np.array([[1, 0, 0], [0, c, s], [0, -s, c]])",
       "tests/test_geometry.py"),
@@ -877,6 +877,55 @@ MUTANTS = [
     m("arc-guess-circle-short", "the arc guess between coincident pinned ends is the circle less 1e-3 rad: 1.6e-4 L short of the end position",
       "guesses.py", "else 2 * math.pi  # coincident ends", "else 2 * math.pi - 1e-3  # coincident ends",
       "tests/test_guesses.py::test_arc_guess_between_coincident_pinned_ends_is_the_full_circle_through_them"),
+    m("inertia-back-substitution-right-dropped", "the block elimination's back substitution without the coupling to the "
+      "odd block before (B_{t−1}ᵀ x_{t−1}, from the kept product B inv)", "inertia.py",
+      "        xe[1:nr + 1] -= _t(lev.right_inv) @ x[:nr]\n", "",
+      "tests/test_stability.py::test_block_elimination_inertia_and_solve_against_numpy"),
+    m("kkt-point-triplets-shape-rows", "kkt_point's Jacobian from the triplets with as many rows as x has entries "
+      "(the size of the wrong output of the triplets' function)", "second_variation.py",
+      "(triplets.function.size1_out(0), layout.n_w())", "(triplets.function.size1_in(0), layout.n_w())",
+      "tests/test_stability.py::test_kkt_point_from_the_jacobians_triplets_equals_the_sparse_jacobians"),
+    m("kkt-point-triplets-values-misplaced", "kkt_point's Jacobian values from the triplets placed in sorted order "
+      "(those of the sorted sparse jac_g) against the triplets' unsorted positions", "second_variation.py",
+      "        values = np.asarray(triplets.function(w, p)[1]).ravel()\n",
+      "        values = np.sort(np.asarray(triplets.function(w, p)[1]).ravel())\n",
+      "tests/test_stability.py::test_kkt_point_from_the_jacobians_triplets_equals_the_sparse_jacobians"),
+    m("jacobian-blocks-flat-stride", "the interval blocks of the Jacobian filled through flat indices with the "
+      "stride of the defect and path rows only (the continuity rows land in the next interval's)", "second_variation.py",
+      "local[(k_row[own] * (n_dp + nx) + l_row[own]) * n_loc + l_col[own]] = v[own]",
+      "local[(k_row[own] * n_dp + l_row[own]) * n_loc + l_col[own]] = v[own]",
+      "tests/test_stability.py::test_the_jacobians_interval_blocks_rebuild_it"),
+    m("row-table-continuity-offset", "the row table numbers an interval's continuity rows from 0 (over its defects) "
+      "instead of after its defect and path rows", "second_variation.py",
+      "np.where(r < r_path, n_dp + (r - r_cont) % nx,", "np.where(r < r_path, (r - r_cont) % nx,",
+      "tests/test_stability.py::test_the_jacobians_interval_blocks_rebuild_it"),
+    m("tangent-mass-coupled-components", "the interval mass matrix coupling different components of the 3-D "
+      "tangent (a block of ones where the identity keeps them apart)", "banded.py",
+      "* np.eye(len(states))[None, None, :, None, :]", "* np.ones((len(states),) * 2)[None, None, :, None, :]",
+      "tests/test_stability.py::test_the_interval_mass_matrix_is_the_tangents_mean_square"),
+    m("point-derivatives-gradient-lost", "PointDerivatives' objective gradient (from the kit's mapped cost gradient) "
+      "dropped: a stationary solve's and the halved mesh's multipliers fitted to ∇f = 0", "transcription.py",
+      '        grad = self._mapped("grad_interval", lay.N, *interval)\n',
+      '        grad = 0 * self._mapped("grad_interval", lay.N, *interval)\n',
+      "tests/test_stability.py::test_point_derivatives_equal_casadi_ad_of_the_transcribed_nlp"),
+    m("point-derivatives-row-major-arguments", "PointDerivatives' buffered maps given their matrix arguments row by "
+      "row (NumPy's order) where CasADi reads them column by column", "transcription.py",
+      "return self._buffered[which, N](*(np.transpose(a) for a in args))[0]",
+      "return self._buffered[which, N](*args)[0]",
+      "tests/test_stability.py::test_point_derivatives_equal_casadi_ad_of_the_transcribed_nlp"),
+    m("inertia-forward-border-without-inverse", "the block elimination's forward pass updating the border's right-hand "
+      "side with F_{2t}ᵀ r_{2t} instead of F_{2t}ᵀ inv_{2t} r_{2t}", "inertia.py",
+      "rb -= _t(lev.inv_border.reshape(-1, rb.shape[0]))", "rb -= _t(lev.border.reshape(-1, rb.shape[0]))",
+      "tests/test_stability.py::test_block_elimination_inertia_and_solve_against_numpy"),
+    m("reference-mass-inexact-rule", "the reference mass matrix by a Gauss rule of d points (exact to degree 2d − 1, "
+      "not the 2d of the basis' products)", "banded.py",
+      "    x, wq = np.polynomial.legendre.leggauss(len(tau))\n", "    x, wq = np.polynomial.legendre.leggauss(len(tau) - 1)\n",
+      "tests/test_stability.py::test_fixed_collocation_matrices_are_the_lagrange_basis_once"),
+    m("fixed-basis-no-derivative", "the cached collocation matrices ignoring the derivative asked for (the slide "
+      "generator from the basis itself)", "collocation.py",
+      "    out = lagrange_basis(np.array(nodes), np.array(t), derivative)\n",
+      "    out = lagrange_basis(np.array(nodes), np.array(t), 0)\n",
+      "tests/test_stability.py::test_fixed_collocation_matrices_are_the_lagrange_basis_once"),
 ]
 
 

@@ -385,6 +385,116 @@ def test_multipliers_are_the_dense_least_squares_solution(name):
     assert kkt.stationarity == pytest.approx(residual, rel=1e-6, abs=1e-12)
 
 
+@pytest.mark.parametrize("name", ["pinned_pinned", "figure_eight", "paper_3d_right_minimize"])
+def test_kkt_point_from_the_jacobians_triplets_equals_the_sparse_jacobians(name):
+    # kkt_point reads the constraint Jacobian from the transcription's unsorted triplets instead of the sorted
+    # sparse jac_g Ipopt uses: the positions are distinct (the analysis assigns them) and the entries the same to
+    # the bit (the same SX expressions), so J, λ and the Hessian agree (λ to rounding: sums in another order)
+    from ocp_elastica.second_variation import energy_gradient, kkt_point
+
+    solver = oe.Solver(problem(name, solver__intervals=6))
+    solver.solve()
+    nlp, layout, derivatives = solver._own_nlp
+    tr = derivatives.triplets
+    assert len(np.unique(tr.rows * layout.n_w() + tr.cols)) == len(tr.rows)
+    raw = solver.warm_trajectory
+    w = layout.join_w(raw.X, raw.xe, solver.geometry.energy_controls(solver, raw, solver.model), np.zeros(0))
+    p = np.concatenate([solver.rho_points, solver.model.boundary_params])
+    args = (layout, w, p, solver.model, solver.scheme, solver.mesh, solver.scale, solver.problem, solver.geometry)
+    gradient = energy_gradient(nlp)
+    fast = kkt_point(gradient, args[0], derivatives, *args[1:])
+    sparse = kkt_point(gradient, args[0], {"jac_g": derivatives["jac_g"], "hess_lag": derivatives["hess_lag"]},
+                       *args[1:])
+    for a in (fast, sparse):
+        assert a.jacobian.shape == (sparse.jacobian.shape[0], layout.n_w())
+    triplets = [sorted(zip(k.jacobian.rows.tolist(), k.jacobian.cols.tolist(), k.jacobian.values.tolist()))
+                for k in (fast, sparse)]
+    assert triplets[0] == triplets[1]
+    assert np.max(np.abs(fast.lam - sparse.lam)) <= 1e-10 * np.max(np.abs(sparse.lam))
+    assert fast.stationarity == pytest.approx(sparse.stationarity, rel=1e-6, abs=1e-13)
+
+
+@pytest.mark.parametrize("name", ["pinned_pinned", "figure_eight", "paper_3d_right_stationary"])
+def test_the_jacobians_interval_blocks_rebuild_it(name):
+    # the split of the equality Jacobian by interval (the rows' and columns' intervals looked up in tables built
+    # once per size, the interval blocks filled through flat indices) put back where the transcription numbers its
+    # rows and columns (defects, continuity, path rows; node states, x(1), controls) is the dense Jacobian; and the
+    # column lookup equals the formula it tabulates, also past the controls (where it is computed)
+    from ocp_elastica.second_variation import _blocks, _column_formula, _jacobian_blocks, _local_columns
+
+    solver = oe.Solver(problem(name, solver__intervals=5))
+    solver.solve()
+    kkt = solver.kkt()
+    J = kkt.jacobian
+    dense = np.zeros(J.shape)
+    np.add.at(dense, (J.rows, J.cols), J.values)
+    local, nextb, rest = _jacobian_blocks(kkt, J)
+    nx, nu, N, d, npath, r_cont, r_path, r_bound, c_xe, c_u, n_dp, n_loc = _blocks(kkt)
+    rebuilt = np.zeros(J.shape)
+    for k in range(N):
+        rows = np.concatenate([k * nx * d + np.arange(nx * d), r_path + k * npath * d + np.arange(npath * d),
+                               r_cont + k * nx + np.arange(nx)])
+        cols = np.concatenate([k * (d + 1) * nx + np.arange((d + 1) * nx), c_u + k * nu * d + np.arange(nu * d)])
+        following = (k + 1) * (d + 1) * nx + np.arange(nx) if k < N - 1 else c_xe + np.arange(nx)
+        rebuilt[np.ix_(rows, cols)] += local[k]
+        rebuilt[np.ix_(rows[-nx:], following)] += nextb[k]
+    np.add.at(rebuilt, (r_bound + rest.rows, rest.cols), rest.values)
+    assert np.array_equal(rebuilt, dense)
+    columns = np.arange(kkt.layout.n_w() + 7)
+    for got, truth in zip(_local_columns(kkt, columns[:-7]), _column_formula(_blocks(kkt), columns[:-7])):
+        assert np.array_equal(got, truth)
+    for got, truth in zip(_local_columns(kkt, columns), _column_formula(_blocks(kkt), columns)):
+        assert np.array_equal(got, truth)
+
+
+@pytest.mark.parametrize("name", ["pinned_pinned", "paper_3d_right_stationary"])
+def test_the_interval_mass_matrix_is_the_tangents_mean_square(name):
+    # the per-interval mass matrix, kept on the tangent's node states only (planar θ; the three components of T in
+    # 3-D), against ∫|δT|² dσ of the interpolated tangent variation by a 20-point Gauss rule (exact for these
+    # polynomials) for random local columns; the full-size view is zero off the tangent's columns
+    from ocp_elastica.banded import _intervals
+    from ocp_elastica.collocation import lagrange_basis
+
+    solver = oe.Solver(problem(name, solver__intervals=5))
+    solver.solve()
+    kkt = solver.kkt()
+    iv = _intervals(kkt)
+    nx, d, N = kkt.layout.nx, kkt.layout.d, kkt.layout.N
+    n_loc = iv.hessian.shape[1]
+    y = np.random.default_rng(7).standard_normal((N, n_loc))
+    x, wq = np.polynomial.legendre.leggauss(20)
+    basis = lagrange_basis(kkt.tau, 0.5 * (x + 1.0))  # [d + 1, 20]
+    h = np.diff(kkt.mesh)
+    truth = sum(h[k] * np.sum(0.5 * wq * (y[k, np.arange(d + 1) * nx + i] @ basis) ** 2)
+                for k in range(N) for i in kkt.geometry.tangent_states)
+    yt = y[:, iv.tangent]
+    assert np.einsum("ki,kij,kj->", yt, iv.tangent_mass, yt) == pytest.approx(truth, rel=1e-13)
+    full = iv.mass
+    assert np.einsum("ki,kij,kj->", y, full, y) == pytest.approx(truth, rel=1e-13)
+    off = np.setdiff1d(np.arange(n_loc), iv.tangent)
+    assert not np.any(full[:, off, :]) and not np.any(full[:, :, off])
+
+
+def test_fixed_collocation_matrices_are_the_lagrange_basis_once():
+    # the analysis' constant matrices (the basis' derivative at a scheme's nodes, the reference mass matrix), kept
+    # per scheme: the same numbers as computed afresh, read-only, one object per scheme; the mass matrix against
+    # a 20-point Gauss rule of the products of the basis (degree 2d: exact)
+    from ocp_elastica.banded import _reference_mass
+    from ocp_elastica.collocation import fixed_basis, lagrange_basis
+
+    tau = tuple(oe.Solver(problem("pinned_pinned", solver__intervals=4)).scheme.tau)
+    for derivative in (0, 1):
+        got = fixed_basis(tau, tau, derivative)
+        assert np.array_equal(got, lagrange_basis(np.array(tau), np.array(tau), derivative))
+        assert not got.flags.writeable and fixed_basis(tau, tau, derivative) is got
+    x, w = np.polynomial.legendre.leggauss(20)
+    basis = lagrange_basis(np.array(tau), 0.5 * (x + 1.0))
+    truth = (basis * (0.5 * w)) @ basis.T
+    mass = _reference_mass(tau)
+    assert np.max(np.abs(mass - truth)) <= 1e-14 * np.max(np.abs(truth))
+    assert not mass.flags.writeable and _reference_mass(tau) is mass
+
+
 def test_block_elimination_inertia_and_solve_against_numpy():
     # random symmetric bordered block-tridiagonal matrices (odd and even block counts, batched shifts): the number
     # of negative eigenvalues and the solution against numpy's dense eigvalsh and solve
