@@ -5,12 +5,11 @@ problem at any of its values (:class:`Parameter`).
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from .problem import Problem, ProblemError
+from .problem import Fields, Problem, ProblemError, thaw
 
 ROOTS = ("curve", "stiffness", "ends")  # the parts of a problem file that hold NLP parameters
 BAKED_IN = ("tangent", "normal")  # the end fields that fix the NLP's structure (solve._structure)
@@ -51,12 +50,12 @@ class Parameter:
         from .sweep import _tokens
 
         tokens = _tokens(self.name)
-        table = copy.deepcopy(getattr(self.problem, tokens[0]))
+        table = thaw(getattr(self.problem, tokens[0]))
         parent = table
         for t in tokens[1:-1]:
             parent = parent[t]
         parent[tokens[-1]] = float(value)
-        return dataclasses.replace(self.problem, **{tokens[0]: table})
+        return dataclasses.replace(self.problem, **{tokens[0]: Fields(table)})
 
 
 def parameter(problem: Problem, name: str) -> Parameter:

@@ -67,9 +67,18 @@ class ProblemError(ValueError):
         super().__init__(f"{where}: {field}: {message}" if field else f"{where}: {message}")
 
 
+READ_ONLY = ("a problem's tables are read-only (the problem was validated as a whole): make a changed, "
+             "re-validated copy with problem.replace(curve__length=..., ends__end__position=[...], ...)")
+
+
+def _read_only(self, *args: Any, **kwargs: Any) -> Any:
+    raise TypeError(READ_ONLY)
+
+
 class Fields(dict):
-    """A table of the problem: a dict whose entries are also attributes (``problem.curve.length``,
-    ``problem.ends.start.position``); nested tables are Fields too."""
+    """A table of the problem: a read-only dict whose entries are also attributes (``problem.curve.length``,
+    ``problem.ends.start.position``); nested tables are Fields too, lists are :class:`Values`. Any write
+    raises ``TypeError`` naming :meth:`Problem.replace`; ``dict(table)`` is a plain copy."""
 
     def __init__(self, data: dict | None = None):
         super().__init__({k: _fields(v) for k, v in (data or {}).items()})
@@ -83,18 +92,49 @@ class Fields(dict):
     def __dir__(self) -> list[str]:
         return sorted(set(super().__dir__()) | set(self))
 
+    def __reduce__(self) -> tuple:
+        return Fields, (dict(self),)  # pickle and copy rebuild it whole, not item by item
+
+    __setitem__ = __delitem__ = __setattr__ = __delattr__ = __ior__ = _read_only
+    clear = pop = popitem = setdefault = update = _read_only
+
+
+class Values(list):
+    """A list of a problem's table (a vector, a table's knots or values, the Gaussian bumps): read-only like
+    :class:`Fields`; equal to the plain list of its items, ``list(values)`` is a plain copy."""
+
+    def __init__(self, items: Any = ()):
+        super().__init__(_fields(v) for v in items)
+
+    def __reduce__(self) -> tuple:
+        return Values, (list(self),)
+
+    __setitem__ = __delitem__ = __iadd__ = __imul__ = _read_only
+    append = extend = insert = pop = remove = reverse = sort = clear = _read_only
+
 
 def _fields(value: Any) -> Any:
     if isinstance(value, dict):
         return Fields(value)
     if isinstance(value, list):
-        return [_fields(v) for v in value]
+        return Values(value)
+    return value
+
+
+def thaw(value: Any) -> Any:
+    """A plain, writable deep copy (dicts and lists) of a problem's table or list, Nones kept: to change and
+    wrap in :class:`Fields` again (re-validated, or checked by the caller)."""
+    if isinstance(value, dict):
+        return {k: thaw(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [thaw(v) for v in value]
     return value
 
 
 @dataclass(frozen=True)
 class Problem:
-    """A validated problem. Arrays are plain lists of floats; every optional field has its default filled in.
+    """A validated problem, read-only throughout (change it with :meth:`replace`). Arrays are lists of floats
+    (:class:`Values`, equal to plain lists); every optional field has its default filled in.
 
     ``curve``: dimension (2 or 3), closed, length L (> 0), turning_number (closed planar), holonomy
     (radians in [0, 2π), or None); ``stiffness``: the profile table; ``ends``: for open curves

@@ -848,6 +848,14 @@ MUTANTS = [
     m("arc-guess-circle-short", "the arc guess between coincident pinned ends is the circle less 1e-3 rad: 1.6e-4 L short of the end position",
       "guesses.py", "else 2 * math.pi  # coincident ends", "else 2 * math.pi - 1e-3  # coincident ends",
       "tests/test_guesses.py::test_arc_guess_between_coincident_pinned_ends_is_the_full_circle_through_them"),
+    m("problem-tables-writable", "a problem's tables take item and attribute writes: p.stiffness['value'] = -1 is solved unvalidated (B = −5.7, \"solved\"), p.curve.length = 0.3 is silently ignored",
+      "problem.py", "__setitem__ = __delitem__ = __setattr__ = __delattr__ = __ior__ = _read_only",
+      "__delitem__ = __delattr__ = __ior__ = _read_only",
+      "tests/test_building_blocks.py::test_a_problem_is_read_only_its_tables_and_vectors_too"),
+    m("problem-vectors-writable", "a vector of a problem (an end position) takes item writes: p.ends.end.position[0] = 5 bypasses the validation",
+      "problem.py", "__setitem__ = __delitem__ = __iadd__ = __imul__ = _read_only",
+      "__delitem__ = __iadd__ = __imul__ = _read_only",
+      "tests/test_building_blocks.py::test_a_problem_is_read_only_its_tables_and_vectors_too"),
 ]
 
 

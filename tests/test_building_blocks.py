@@ -99,6 +99,43 @@ def test_replace_through_a_field_that_is_no_table_names_it(change, field):
     assert got.value.field == field and "not a table" in got.value.message and next(iter(change)) in str(got.value)
 
 
+@pytest.mark.parametrize("mutate", [
+    lambda p: p.stiffness.__setitem__("value", -1.0),      # a negative stiffness, solved to B = −5.7, "solved"
+    lambda p: setattr(p.curve, "length", 0.3),              # shadowed p.curve.length, silently ignored by solve
+    lambda p: p.ends.end.update(position=[5.0, 0.0]),
+    lambda p: p.solver.pop("tol"),
+    lambda p: p.ends.end.position.__setitem__(0, 5.0),      # a vector inside a table
+    lambda p: p.ends.end.position.append(0.0),
+    lambda p: delattr(p.curve, "closed"),
+])
+def test_a_problem_is_read_only_its_tables_and_vectors_too(mutate):
+    # a Problem is validated as a whole; writing into one of its tables would bypass that (item assignment) or be
+    # ignored by the solver (attribute assignment): both raise, naming Problem.replace, and the problem is unchanged
+    p = problem("pinned_pinned")
+    before = p.to_dict()
+    with pytest.raises(TypeError, match=r"read-only.*replace"):
+        mutate(p)
+    assert p.to_dict() == before and p.curve.length == 1.0 and p.stiffness.value == 1.0
+    assert oe.solve(p).energy == pytest.approx(5.700591761515525, rel=1e-10)  # NOTES.md, pinned–pinned g = L/2
+
+
+def test_a_read_only_problem_still_copies_pickles_and_reads_as_plain_data():
+    import copy
+    import json
+    import pickle
+
+    p = problem("pinned_pinned")
+    for again in (pickle.loads(pickle.dumps(p)), copy.deepcopy(p), copy.copy(p)):
+        assert again == p and again.to_dict() == p.to_dict()
+    assert p.ends.start.position == [0.0, 0.0] and isinstance(p.ends.start.position, list)
+    assert json.loads(json.dumps(p.to_dict())) == p.to_dict()
+    changed = p.replace(stiffness__value=2.0, ends__end__position=[0.4, 0.0])
+    assert changed.stiffness.value == 2.0 and changed.ends.end.position == [0.4, 0.0] and p.stiffness.value == 1.0
+    plain = dict(p.curve)
+    plain["length"] = 2.0  # a copy is the user's to change
+    assert p.curve.length == 1.0
+
+
 @pytest.mark.parametrize("spec", [
     {"profile": "sinusoid", "amplitude": 1.0, "offset": 1.0, "phase": 0.3, "wavenumber": 7.0},
     {"profile": "sinusoid", "amplitude": -0.8, "offset": 1.0, "phase": 2.0, "wavenumber": -3.0},
