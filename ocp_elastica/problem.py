@@ -405,10 +405,10 @@ class _Checker:
     def vector(self, table: dict, field: str, size: int | None, default: Any = ...,
                unit: bool = False, bound: float = HUGE) -> Any:
         key = field.split(".")[-1]
-        if key not in table:
-            return self._absent(field, default, f"missing required list of {size} numbers")
-        raw = table[key]
         what = f"a list of {size} numbers" if size else "a list of numbers"
+        if key not in table:
+            return self._absent(field, default, f"missing required {what[2:]}")
+        raw = table[key]
         if not isinstance(raw, list):
             raise self.fail(field, f"expected {what}, got {_kind(raw)}")
         if size is not None and len(raw) != size:

@@ -856,6 +856,9 @@ MUTANTS = [
       "problem.py", "__setitem__ = __delitem__ = __iadd__ = __imul__ = _read_only",
       "__delitem__ = __iadd__ = __imul__ = _read_only",
       "tests/test_building_blocks.py::test_a_problem_is_read_only_its_tables_and_vectors_too"),
+    m("missing-list-none-numbers", "a missing table s or values is reported as 'missing required list of None numbers'",
+      "problem.py", 'f"missing required {what[2:]}"', 'f"missing required list of {size} numbers"',
+      "tests/test_stiffness.py::test_bad_tables_are_input_errors"),
 ]
 
 

@@ -108,6 +108,8 @@ def test_hundred_thousand_knots_validate():
     (lambda d: d["stiffness"]["s"].reverse(), "stiffness.s", "increasing"),
     (lambda d: d["stiffness"].update(s=d["stiffness"]["s"][:2], values=d["stiffness"]["values"][:2]),
      "stiffness.s", "expected at least"),
+    (lambda d: d["stiffness"].pop("values"), "stiffness.values", "missing required list of numbers"),  # not "of None"
+    (lambda d: d["stiffness"].pop("s"), "stiffness.s", "missing required list of numbers"),
 ])
 def test_bad_tables_are_input_errors(change, field, words):
     data = _ring(9)
