@@ -26,7 +26,7 @@ import numpy as np
 from .curves.layouts import layout_for
 from .curves.frames import parallel_frame  # the one parallel-frame transport (also public here)
 from .outputs import Staged
-from .solution import Solution
+from .solution import STATUSES, Solution
 
 FORMATS = {
     "csv": "the samples (s, position, tangent, curvature, ϱ, Λ) as a table with a commented header",
@@ -96,15 +96,23 @@ def check_solution(sol: Solution, source: str = "<solution>") -> None:
     def fail(field: str, message: str) -> ExportError:
         return ExportError(f"{source}: field '{field}': {message}")
 
+    if isinstance(sol.dimension, bool) or not isinstance(sol.dimension, int):
+        raise fail("dimension", f"expected 2 or 3, got {sol.dimension!r}")
     try:
         layout = layout_for(sol.dimension)
     except ValueError as exc:
         raise fail("dimension", str(exc)) from None
     d = sol.dimension
-    try:
-        length = float(sol.length)
-    except (TypeError, ValueError):
-        raise fail("length", f"expected a number, got {sol.length!r}") from None
+    if sol.status not in STATUSES:
+        raise fail("status", f"expected one of {', '.join(STATUSES)}, got {sol.status!r}")
+    for name in ("name", "message", "conventions"):
+        if not isinstance(getattr(sol, name), str):
+            raise fail(name, f"expected a string, got {getattr(sol, name)!r}")
+    if not isinstance(sol.closed, bool):
+        raise fail("closed", f"expected true or false, got {sol.closed!r}")
+    if isinstance(sol.length, bool) or not isinstance(sol.length, numbers.Real):
+        raise fail("length", f"expected a number, got {sol.length!r}")
+    length = float(sol.length)
     if not (math.isfinite(length) and length > 0):
         raise fail("length", f"expected a positive number, got {sol.length!r}")
     for name in ("energy", "holonomy"):

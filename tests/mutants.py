@@ -859,6 +859,15 @@ MUTANTS = [
     m("missing-list-none-numbers", "a missing table s or values is reported as 'missing required list of None numbers'",
       "problem.py", 'f"missing required {what[2:]}"', 'f"missing required list of {size} numbers"',
       "tests/test_stiffness.py::test_bad_tables_are_input_errors"),
+    m("export-status-unchecked", "export of a solution file with a null or unknown status: a traceback (after writing an NPZ) or a file headed STATUS GREAT",
+      "export.py", "if sol.status not in STATUSES:", "if False:",
+      "tests/test_export.py::test_cli_export_mistyped_fields_exit_2"),
+    m("export-dimension-type-unchecked", "export of a solution file whose dimension is a list or 2.0: a traceback (unhashable type) instead of exit 2",
+      "export.py", "if isinstance(sol.dimension, bool) or not isinstance(sol.dimension, int):", "if False:",
+      "tests/test_export.py::test_cli_export_mistyped_fields_exit_2"),
+    m("export-closed-unchecked", "export of a solution file whose closed is \"x\" or null: written, as closed or open by its truthiness",
+      "export.py", "if not isinstance(sol.closed, bool):", "if False:",
+      "tests/test_export.py::test_cli_export_mistyped_fields_exit_2"),
 ]
 
 

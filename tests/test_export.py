@@ -547,6 +547,25 @@ def test_cli_export_non_numeric_energy_or_holonomy_exit_2(solution_file, tmp_pat
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize("field, value, expected", [
+    ("dimension", [], "expected 2 or 3"), ("dimension", 2.0, "expected 2 or 3"),
+    ("status", None, "expected one of solved, not_certified, not_converged"),
+    ("status", "great", "expected one of solved, not_certified, not_converged"),
+    ("name", 3, "expected a string"), ("message", None, "expected a string"), ("conventions", [], "expected a string"),
+    ("closed", "x", "expected true or false"), ("closed", None, "expected true or false"),
+    ("length", True, "expected a number"),
+])
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_cli_export_mistyped_fields_exit_2(solution_file, tmp_path, capsys, field, value, expected, fmt):
+    # each of these was a traceback (exit 1, an NPZ already written for a null status) or a file whose header
+    # says "STATUS GREAT", or an open curve's OBJ welded shut by a truthy "closed"
+    src = solution_file("planar_open", **{field: value})
+    code = main(["export", str(src), "--to", str(tmp_path / "o" / f"a.{fmt}")])
+    err = capsys.readouterr().err
+    assert code == 2 and f"field '{field}': {expected}" in err and "Traceback" not in err, err
+    assert not (tmp_path / "o").exists()
+
+
 def test_cli_export_onto_a_folder_names_that_target_not_a_temporary(solution_file, tmp_path, capsys):
     (tmp_path / "o" / "b.csv").mkdir(parents=True)
     code = main(["export", str(solution_file("planar_open")), "--to", str(tmp_path / "o" / "a.csv"),
