@@ -311,7 +311,7 @@ class _Checker:
 
     def table(self, data: dict, field: str, allowed: tuple[str, ...], required: bool = False) -> dict:
         value = data.get(field.split(".")[-1]) if field else data
-        if value is None:
+        if value is None and field:  # the whole problem (field "") must be a table, not None
             if required:
                 raise self.fail(field, "missing required table")
             return {}

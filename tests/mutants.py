@@ -868,6 +868,9 @@ MUTANTS = [
     m("export-closed-unchecked", "export of a solution file whose closed is \"x\" or null: written, as closed or open by its truthiness",
       "export.py", "if not isinstance(sol.closed, bool):", "if False:",
       "tests/test_export.py::test_cli_export_mistyped_fields_exit_2"),
+    m("problem-none-not-a-table", "oe.problem_from_dict(None) is a TypeError (\"argument of type 'NoneType' is not iterable\") instead of a ProblemError",
+      "problem.py", "if value is None and field:  # the whole problem", "if value is None:  # the whole problem",
+      "tests/test_building_blocks.py::test_problem_from_what_is_no_dict_names_what_it_got"),
 ]
 
 

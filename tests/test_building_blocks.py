@@ -119,6 +119,14 @@ def test_a_problem_is_read_only_its_tables_and_vectors_too(mutate):
     assert oe.solve(p).energy == pytest.approx(5.700591761515525, rel=1e-10)  # NOTES.md, pinned–pinned g = L/2
 
 
+@pytest.mark.parametrize("data, kind", [(None, "NoneType"), ([1], "a list"), ("curve", "a string")])
+def test_problem_from_what_is_no_dict_names_what_it_got(data, kind):
+    # None was a TypeError "argument of type 'NoneType' is not iterable"
+    with pytest.raises(oe.ProblemError) as got:
+        oe.problem_from_dict(data)
+    assert str(got.value) == f"<dict>: expected a table, got {kind}"
+
+
 def test_a_read_only_problem_still_copies_pickles_and_reads_as_plain_data():
     import copy
     import json
