@@ -37,6 +37,56 @@ def _check_arc_lengths(s, length: float) -> None:
                          f"[0, {length!r}]")
 
 
+def _collocation_arrays(c: dict, dimension: int) -> dict[str, Any] | None:
+    """The arrays ``edges``, ``nodes``, ``end`` and ``constants`` (None in files of versions without them) of the
+    collocation record ``c`` of a solution of ``dimension``; None when they are not finite (a null in them, as a
+    failed solve writes). Raises ``ValueError`` naming the first malformed entry (a hand-edited or truncated file: a
+    missing or mistyped entry, edges not increasing from 0 to 1, node or end states or constants of the wrong
+    shape), which :meth:`Solution.evaluate` would otherwise meet as an IndexError, a CasADi assertion or, for
+    reversed edges, as positions far off the curve."""
+    import numpy as np
+
+    def bad(key: str, expected: str) -> ValueError:
+        return ValueError(f"Solution.evaluate: the collocation record is malformed: collocation.{key}: expected "
+                          f"{expected}")
+
+    def floats(key: str) -> np.ndarray:
+        try:
+            return np.asarray(c.get(key), dtype=float)  # null entries become NaN: not finite
+        except (TypeError, ValueError):  # a string, a table, a ragged list: no array of the shape wanted
+            return np.zeros(())
+
+    scheme, degree = c.get("scheme"), c.get("degree")
+    if scheme not in ("legendre", "radau"):
+        raise bad("scheme", f"legendre or radau, got {scheme!r}")
+    if isinstance(degree, bool) or not isinstance(degree, int) or not 1 <= degree <= 9:
+        raise bad("degree", f"an integer from 1 to 9, got {degree!r}")
+    edges = floats("edges")
+    if (edges.ndim != 1 or edges.size < 2 or not np.all(np.isfinite(edges)) or np.any(np.diff(edges) <= 0)
+            or abs(edges[0]) > 1e-12 or abs(edges[-1] - 1.0) > 1e-12):
+        raise bad("edges", "increasing mesh edges from 0 to 1 (σ = s/L)")
+    columns, rows = (edges.size - 1) * (degree + 1), (3,) if dimension == 2 else (6, 9)
+    nodes = floats("nodes")
+    if nodes.ndim != 2 or nodes.shape[0] not in rows or nodes.shape[1] != columns:
+        raise bad("nodes", f"{' or '.join(map(str, rows))} rows of {columns} numbers (one per state; "
+                  f"{edges.size - 1} intervals × (degree + 1) nodes)")
+    end = floats("end")
+    if end.shape != (nodes.shape[0],):
+        raise bad("end", f"{nodes.shape[0]} numbers (the end state)")
+    arrays = {"edges": edges, "nodes": nodes, "end": end, "constants": None}
+    if c.get("constants") is not None:
+        constants, count = floats("constants"), 3 if dimension == 2 else 6
+        if constants.shape != (count,):
+            raise bad("constants", f"{count} numbers (the scaled constants)")
+        scale = c.get("stiffness_scale")
+        if (isinstance(scale, bool) or not isinstance(scale, numbers.Real) or not math.isfinite(scale)
+                or scale <= 0):
+            raise bad("stiffness_scale", f"a positive number, got {scale!r}")
+        arrays["constants"] = constants
+    finite = all(np.all(np.isfinite(v)) for v in arrays.values() if v is not None)
+    return arrays if finite else None
+
+
 def write_atomic(path: str | Path, data: str | bytes) -> Path:
     """Write ``data`` (text as UTF-8) to ``path`` atomically: a temporary file in the same folder, renamed into
     place, with the mode a plain open would give (0666 less the umask). Parent folders are created."""
@@ -144,14 +194,13 @@ class Solution:
         from .mesh import Mesh
 
         c = self.collocation
-        if (not c or any(v is None for row in c["nodes"] for v in row) or None in c["end"]
-                or None in c.get("constants", ())):
+        arrays = _collocation_arrays(c, self.dimension) if c else None
+        if arrays is None:
             raise ValueError("this solution has no finite collocation record to evaluate (an earlier version's "
                              "file, or a solve that returned non-finite numbers)")
-        mesh = Mesh(np.asarray(c["edges"], dtype=float), scheme(c["scheme"], int(c["degree"])))
-        nodes = np.asarray(c["nodes"], dtype=float)
+        mesh = Mesh(arrays["edges"], scheme(c["scheme"], c["degree"]))
         empty = np.zeros((0, 0))
-        trajectory = Trajectory(mesh, nodes, np.asarray(c["end"], dtype=float), empty, empty, empty)
+        trajectory = Trajectory(mesh, arrays["nodes"], arrays["end"], empty, empty, empty)
         given = np.asarray(s)
         real = given.dtype.kind in "iuf" or (given.dtype.kind == "O" and all(
             isinstance(v, (numbers.Real, decimal.Decimal)) and not isinstance(v, bool) for v in given.ravel()))
@@ -163,7 +212,7 @@ class Solution:
         if s.size == 0:  # no points: the fields' shapes with no rows (the dense output maps over at least one)
             return {key: value[:0] for key, value in self.evaluate(0.0).items()}
         geometry = geometry_for(self.dimension)
-        if c.get("constants") is None:
+        if arrays["constants"] is None:
             values, slopes = trajectory.states(s / self.length)
         else:
             from .stiffness import make_profile
@@ -171,7 +220,7 @@ class Solution:
             # the validated stiffness table alone: re-validating the whole problem reads an initial.path guess
             # file, which need not exist where the solution is read
             profile, scale = make_profile(self.problem["stiffness"], self.closed), float(c["stiffness_scale"])
-            args = (geometry.el_rhs, np.asarray(c["constants"], dtype=float), profile, self.length, scale)
+            args = (geometry.el_rhs, arrays["constants"], profile, self.length, scale)
             values, slopes = trajectory.dense(s / self.length, *args, geometry.el_starts(trajectory))
         position, tangent, curvature = geometry.curve(values, slopes, self.length)
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature}

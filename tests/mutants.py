@@ -451,7 +451,7 @@ MUTANTS = [
       "predictor evaluated last", "newton.py", "if np.array_equal(w_, w) and np.array_equal(p_, p):",
       "if np.array_equal(p_, p):", "tests/test_newton.py"),
     m("evaluate-from-polynomials", "Solution.evaluate reads the polynomials", "solution.py",
-      'if c.get("constants") is None:', "if True:", FIELDS),
+      'if arrays["constants"] is None:', "if True:", FIELDS),
     m("certificate-tangent-zero", "the certificate's tangent deviation forced to 0", "certificate.py",
       'out = {"tangent": float(np.max(np.linalg.norm(reported["tangent"] - re["tangent"], axis=1)))}',
       'out = {"tangent": 0.0}', FIELDS),
@@ -871,6 +871,12 @@ MUTANTS = [
     m("problem-none-not-a-table", "oe.problem_from_dict(None) is a TypeError (\"argument of type 'NoneType' is not iterable\") instead of a ProblemError",
       "problem.py", "if value is None and field:  # the whole problem", "if value is None:  # the whole problem",
       "tests/test_building_blocks.py::test_problem_from_what_is_no_dict_names_what_it_got"),
+    m("collocation-edges-unchecked", "Solution.evaluate of a file whose mesh edges are reversed: positions of 1e10·L without a word",
+      "solution.py", 'raise bad("edges", "increasing mesh edges from 0 to 1 (σ = s/L)")', "pass",
+      "tests/test_evaluate.py::test_a_malformed_collocation_record_is_one_value_error_naming_the_entry"),
+    m("collocation-nodes-shape-unchecked", "Solution.evaluate of a file with a node row missing: an IndexError or a CasADi assertion, not a ValueError naming collocation.nodes",
+      "solution.py", "if nodes.ndim != 2 or nodes.shape[0] not in rows or nodes.shape[1] != columns:", "if nodes.ndim != 2:",
+      "tests/test_evaluate.py::test_a_malformed_collocation_record_is_one_value_error_naming_the_entry"),
 ]
 
 

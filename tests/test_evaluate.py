@@ -83,6 +83,34 @@ def test_a_file_without_the_record_says_so(circle):
         oe.Solution.from_dict(data).evaluate([0.0])
 
 
+@pytest.mark.parametrize("key, change, words", [
+    ("edges", lambda v: v[::-1], "edges: expected increasing mesh edges from 0 to 1"),  # positions of 1e10·L
+    ("edges", lambda v: v[:-1], "edges: expected increasing mesh edges from 0 to 1"),
+    ("edges", lambda v: v[:1] + v[2:], "nodes: expected 3 rows of 378 numbers"),  # one interval fewer than nodes
+    ("edges", lambda v: None, "edges: expected increasing mesh edges from 0 to 1"),
+    ("nodes", lambda v: v[:-1], "nodes: expected"),
+    ("nodes", lambda v: None, "nodes: expected"),
+    ("nodes", lambda v: 3, "nodes: expected"),
+    ("degree", lambda v: 12, "degree: expected an integer from 1 to 9"),
+    ("degree", lambda v: None, "degree: expected an integer from 1 to 9"),
+    ("scheme", lambda v: "gauss", "scheme: expected legendre or radau"),
+    ("end", lambda v: 3, "end: expected"),
+    ("end", lambda v: [], "end: expected"),
+    ("constants", lambda v: [], "constants: expected"),
+    ("constants", lambda v: "x", "constants: expected"),
+    ("stiffness_scale", lambda v: None, "stiffness_scale: expected a positive number"),
+    ("stiffness_scale", lambda v: [], "stiffness_scale: expected a positive number"),
+])
+def test_a_malformed_collocation_record_is_one_value_error_naming_the_entry(circle, key, change, words):
+    # a hand-edited or truncated file gave IndexError, TypeError or CasADi's assertions, or (edges reversed)
+    # positions of 1e10·L without a word
+    data = json.loads(circle.to_json())
+    data["collocation"][key] = change(data["collocation"][key])
+    with pytest.raises(ValueError, match=r"^Solution.evaluate: the collocation record is malformed: collocation\."
+                       + words.replace("(", r"\(")):
+        oe.Solution.from_dict(data).evaluate([0.1, 0.5])
+
+
 def test_an_arc_length_off_the_curve_is_refused(circle):
     # the polynomials extrapolated past the ends are no part of the curve (s = -1 on figure-eight-sized curves gave
     # positions of 680·L, silently); the rounding of σ·L is accepted
