@@ -171,6 +171,14 @@ class Solution:
     def ok(self) -> bool:
         return self.status == "solved"
 
+    def __repr__(self) -> str:
+        """A one-line summary (status, name, dimension, closed, length, energy, the number of samples, message),
+        not every sample and record: those are the fields (``sol.position``, …) and :meth:`to_dict`."""
+        samples = len(self.s) if isinstance(self.s, list) else None
+        return (f"Solution(status={self.status!r}, name={self.name!r}, dimension={self.dimension!r}, "
+                f"closed={self.closed!r}, length={self.length!r}, energy={self.energy!r}, samples={samples!r}, "
+                f"message={self.message!r})")
+
     def evaluate(self, s) -> dict[str, Any]:
         """The curve at the arc lengths ``s`` (any values in [0, L], scalar or array), from the solve's own data
         (``collocation``: scheme, degree, mesh ``edges`` in σ = s/L, scaled node states, end state, scaled

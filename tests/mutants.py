@@ -877,6 +877,9 @@ MUTANTS = [
     m("collocation-nodes-shape-unchecked", "Solution.evaluate of a file with a node row missing: an IndexError or a CasADi assertion, not a ValueError naming collocation.nodes",
       "solution.py", "if nodes.ndim != 2 or nodes.shape[0] not in rows or nodes.shape[1] != columns:", "if nodes.ndim != 2:",
       "tests/test_evaluate.py::test_a_malformed_collocation_record_is_one_value_error_naming_the_entry"),
+    m("solution-repr-every-sample", "repr(solution) is the dataclass's: every sample and record, 86 kB at 401 samples, 20 MB at 100 001",
+      "solution.py", "def __repr__(self) -> str:", "def _summary(self) -> str:",
+      "tests/test_building_blocks.py::test_a_solution_repr_is_a_short_summary_not_every_sample"),
 ]
 
 

@@ -78,6 +78,19 @@ def test_solution_roundtrip_and_resume(tmp_path):
     assert again.energy == pytest.approx(sol.energy, rel=1e-10)
 
 
+def test_a_solution_repr_is_a_short_summary_not_every_sample():
+    # the dataclass repr printed every sample, constant and record: 86 kB for 401 samples (about 20 MB with
+    # output.samples = 100 001), so a notebook cell ending in `sol`, or a repr of a branch of 20 points, flooded
+    sol = oe.solve(problem("pinned_pinned", output__samples=4001))
+    text = repr(sol)
+    assert text == str(sol) and len(text) < 200 + len(sol.message)
+    assert text.startswith("Solution(status='solved', name='pinned_pinned', dimension=2, closed=False, length=1.0, ")
+    assert f"energy={sol.energy!r}, samples=4001, message={sol.message!r})" in text
+    from ocp_elastica.branch import BranchPoint
+
+    assert len(repr(BranchPoint(1.0, sol, "start", 1.0, 0.0, 0.0))) < 300 + len(sol.message)
+
+
 def test_problem_defaults_are_filled():
     p = problem("paper_planar_3fold_k1")
     assert p.name == "paper-planar-3fold-k1"
