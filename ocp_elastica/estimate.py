@@ -143,7 +143,10 @@ def _linearised(solver, rows: EndRows, pieces: int, flow: np.ndarray | None = No
     x0 = np.concatenate([raw.interval_starts(), raw.xe[:, None]], axis=1)
     x, k, before, after = x0, k0, None, np.inf
     for _ in range(NEWTON):
-        dx, dk, residual = _newton_step(solver, rows, x, k, pieces, flow)
+        step = _newton_step(solver, rows, x, k, pieces, flow)
+        if step is None:
+            return None
+        dx, dk, residual = step
         flow = None
         before = residual if before is None else before
         x, k, previous = x + dx, k + dk, after
@@ -171,10 +174,11 @@ def _condensed(solver, rows: EndRows, x: np.ndarray, k: np.ndarray, pieces: int,
     # δx_{i+1} = A_i δx_i + B_i δk + r_i, condensed: δx_i = M_i (δx_0, δk, 1)
     M = np.zeros((N + 1, nx, nx + nk + 1))
     M[0, :, :nx] = np.eye(nx)
-    for i in range(N):
-        M[i + 1] = A[i] @ M[i]
-        M[i + 1, :, nx:nx + nk] += B[i]
-        M[i + 1, :, -1] += jumps[:, i]
+    with np.errstate(over="ignore", invalid="ignore"):  # far outside the linear regime the products overflow:
+        for i in range(N):                               # a system that is not finite, which the callers refuse
+            M[i + 1] = A[i] @ M[i]
+            M[i + 1, :, nx:nx + nk] += B[i]
+            M[i + 1, :, -1] += jumps[:, i]
     g, ga, gb, gk = (np.asarray(v) for v in rows(x[:, 0], x[:, -1], k))
     g = g.ravel()
     system = np.hstack([ga, gk]) + gb @ M[N][:, :-1]
@@ -195,11 +199,14 @@ def _cut(solver) -> float:
 
 
 def _newton_step(solver, rows: EndRows, x: np.ndarray, k: np.ndarray, pieces: int,
-                 flow: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float]:
+                 flow: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, float] | None:
     """The minimum-norm Gauss–Newton step −J⁺F of the multiple-shooting system at the mesh-point states ``x``
     (nx × (N + 1)) and constants ``k``, the singular values below :func:`_cut` dropped: (δx, δk, ‖F‖∞);
-    ``flow``: the flows from ``x`` in ``pieces`` steps, if known."""
+    ``flow``: the flows from ``x`` in ``pieces`` steps, if known. None when the condensed system is not finite
+    (its products overflow: no linearisation to trust, where LAPACK's SVD would fail)."""
     system, rhs, M, residual = _condensed(solver, rows, x, k, pieces, flow)
+    if not (np.all(np.isfinite(system)) and np.all(np.isfinite(rhs)) and np.all(np.isfinite(M))):
+        return None
     z = np.linalg.lstsq(system, rhs, rcond=_cut(solver))[0]
     return (M @ np.append(z, 1.0)).T, z[x.shape[0]:], residual
 
@@ -214,6 +221,8 @@ def weak_direction(solver) -> float | None:
     x = np.concatenate([raw.interval_starts(), raw.xe[:, None]], axis=1)
     system = _condensed(solver, _end_rows(solver, raw), x, np.asarray(solver.scaled_constants, dtype=float),
                         len(solver.grid.certificate_fractions()))[0]
+    if not np.all(np.isfinite(system)):
+        return None
     s = np.linalg.svd(system, compute_uv=False)
     weak = s[(s >= SYMMETRY * s[0]) & (s < RCOND * s[0])] / s[0]
     return float(np.min(weak)) if weak.size else None

@@ -880,6 +880,9 @@ MUTANTS = [
     m("solution-repr-every-sample", "repr(solution) is the dataclass's: every sample and record, 86 kB at 401 samples, 20 MB at 100 001",
       "solution.py", "def __repr__(self) -> str:", "def _summary(self) -> str:",
       "tests/test_building_blocks.py::test_a_solution_repr_is_a_short_summary_not_every_sample"),
+    m("estimate-overflow-lapack", "an error estimate whose condensed multiple-shooting system overflows goes on to LAPACK: LinAlgError, an internal error of the CLI",
+      "estimate.py", "if not (np.all(np.isfinite(system)) and np.all(np.isfinite(rhs)) and np.all(np.isfinite(M))):", "if False:",
+      "tests/test_extremes.py::test_an_error_estimate_whose_linearisation_overflows_is_not_an_internal_error"),
 ]
 
 

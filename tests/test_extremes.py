@@ -64,3 +64,20 @@ def test_a_far_circle_guess_reaches_the_curve_the_readme_names():
         assert sol.status == "solved" and sol.turning_number == 1
         assert sol.energy == pytest.approx(energy, rel=1e-8)
         assert [h["intervals"] for h in sol.mesh["history"]] == [64]
+
+
+def test_an_error_estimate_whose_linearisation_overflows_is_not_an_internal_error():
+    # a pinned start whose tangent crosses the chord, the end 0.999 L away: the curve turns by 90° within 1e-3 L of
+    # slack; on 32 intervals the solve converges but its condensed multiple-shooting system overflows, and the
+    # estimate died in LAPACK (LinAlgError "SVD did not converge", CLI: "internal error", after RuntimeWarnings
+    # on stderr). Now that linearisation is not trusted: a clear failure, with the estimate of the halved mesh
+    import warnings
+
+    p = problem("pinned_pinned", ends__start={"position": [0.0, 0.0], "tangent": [0.0, 1.0]},
+                ends__end__position=[0.999, 0.0], solver__intervals=32, solver__refine=False)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        sol = oe.solve(p)
+    assert sol.status in ("not_certified", "not_converged") and "intervals" in sol.message, sol.message
+    assert sol.error_estimate is not None and sol.error_estimate["position"] > sol.solver["tol"]
+    assert not [w for w in caught if issubclass(w.category, RuntimeWarning)], [str(w.message) for w in caught]
