@@ -78,6 +78,19 @@ def test_solution_roundtrip_and_resume(tmp_path):
     assert again.energy == pytest.approx(sol.energy, rel=1e-10)
 
 
+def test_a_solution_repr_is_a_short_summary_not_every_sample():
+    # the dataclass repr printed every sample, constant and record: 86 kB for 401 samples (about 20 MB with
+    # output.samples = 100 001), so a notebook cell ending in `sol`, or a repr of a branch of 20 points, flooded
+    sol = oe.solve(problem("pinned_pinned", output__samples=4001))
+    text = repr(sol)
+    assert text == str(sol) and len(text) < 200 + len(sol.message)
+    assert text.startswith("Solution(status='solved', name='pinned_pinned', dimension=2, closed=False, length=1.0, ")
+    assert f"energy={sol.energy!r}, samples=4001, message={sol.message!r})" in text
+    from ocp_elastica.branch import BranchPoint
+
+    assert len(repr(BranchPoint(1.0, sol, "start", 1.0, 0.0, 0.0))) < 300 + len(sol.message)
+
+
 def test_problem_defaults_are_filled():
     p = problem("paper_planar_3fold_k1")
     assert p.name == "paper-planar-3fold-k1"
@@ -97,6 +110,51 @@ def test_replace_through_a_field_that_is_no_table_names_it(change, field):
     with pytest.raises(oe.ProblemError) as got:
         problem("pinned_pinned").replace(**change)
     assert got.value.field == field and "not a table" in got.value.message and next(iter(change)) in str(got.value)
+
+
+@pytest.mark.parametrize("mutate", [
+    lambda p: p.stiffness.__setitem__("value", -1.0),      # a negative stiffness, solved to B = −5.7, "solved"
+    lambda p: setattr(p.curve, "length", 0.3),              # shadowed p.curve.length, silently ignored by solve
+    lambda p: p.ends.end.update(position=[5.0, 0.0]),
+    lambda p: p.solver.pop("tol"),
+    lambda p: p.ends.end.position.__setitem__(0, 5.0),      # a vector inside a table
+    lambda p: p.ends.end.position.append(0.0),
+    lambda p: delattr(p.curve, "closed"),
+])
+def test_a_problem_is_read_only_its_tables_and_vectors_too(mutate):
+    # a Problem is validated as a whole; writing into one of its tables would bypass that (item assignment) or be
+    # ignored by the solver (attribute assignment): both raise, naming Problem.replace, and the problem is unchanged
+    p = problem("pinned_pinned")
+    before = p.to_dict()
+    with pytest.raises(TypeError, match=r"read-only.*replace"):
+        mutate(p)
+    assert p.to_dict() == before and p.curve.length == 1.0 and p.stiffness.value == 1.0
+    assert oe.solve(p).energy == pytest.approx(5.700591761515525, rel=1e-10)  # NOTES.md, pinned–pinned g = L/2
+
+
+@pytest.mark.parametrize("data, kind", [(None, "NoneType"), ([1], "a list"), ("curve", "a string")])
+def test_problem_from_what_is_no_dict_names_what_it_got(data, kind):
+    # None was a TypeError "argument of type 'NoneType' is not iterable"
+    with pytest.raises(oe.ProblemError) as got:
+        oe.problem_from_dict(data)
+    assert str(got.value) == f"<dict>: expected a table, got {kind}"
+
+
+def test_a_read_only_problem_still_copies_pickles_and_reads_as_plain_data():
+    import copy
+    import json
+    import pickle
+
+    p = problem("pinned_pinned")
+    for again in (pickle.loads(pickle.dumps(p)), copy.deepcopy(p), copy.copy(p)):
+        assert again == p and again.to_dict() == p.to_dict()
+    assert p.ends.start.position == [0.0, 0.0] and isinstance(p.ends.start.position, list)
+    assert json.loads(json.dumps(p.to_dict())) == p.to_dict()
+    changed = p.replace(stiffness__value=2.0, ends__end__position=[0.4, 0.0])
+    assert changed.stiffness.value == 2.0 and changed.ends.end.position == [0.4, 0.0] and p.stiffness.value == 1.0
+    plain = dict(p.curve)
+    plain["length"] = 2.0  # a copy is the user's to change
+    assert p.curve.length == 1.0
 
 
 @pytest.mark.parametrize("spec", [
