@@ -714,6 +714,11 @@ def _shape_options(check: _Checker, t: dict, shape: str, curve: dict, base_dir: 
     elif shape == "torus_knot":
         out["p"] = check.integer(t, "initial.p", 2, 1, 1000)
         out["q"] = check.integer(t, "initial.q", 3, 1, 1000)
+        common = math.gcd(out["p"], out["q"])
+        if common > 1:  # the curve would run common times around the (p/common, q/common) knot
+            raise check.fail("initial.q", f"expected p and q without a common factor (a torus knot), got p = "
+                                          f"{out['p']}, q = {out['q']}: that curve runs {common} times around the "
+                                          f"({out['p'] // common}, {out['q'] // common}) torus knot")
         out["perturbation"] = check.number(t, "initial.perturbation", 0.0, bound=FAR)
     elif shape == "helix":
         out["turns"] = check.integer(t, "initial.turns", 1, 1, MAX_COUNT)

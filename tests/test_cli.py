@@ -297,6 +297,11 @@ BAD_3D = [
      + "[ends]\nstart = { position = [0.0, 0.0], tangent = [1.0, 0.0], normal = [0.0, 1.0] }\n"
        "end = { position = [1.0, 0.0] }\n", "space curves"),
     ("torus_knot_in_2d", VALID + '[initial]\nshape = "torus_knot"\n', "dimension = 3"),
+    # not a knot: the (2, 4) "knot" is the (1, 2) one traced twice (the README promises a (p, q) torus knot)
+    ("torus_knot_not_coprime", SPATIAL.replace("closed = false", "closed = true").split("[ends]")[0]
+     + '[initial]\nshape = "torus_knot"\np = 2\nq = 4\n',
+     ":12: initial.q: expected p and q without a common factor (a torus knot), got p = 2, q = 4: that curve runs "
+     "2 times around the (1, 2) torus knot"),
     ("shooting_b_in_2d", VALID + '[initial]\nshape = "shooting"\na = [0.0, 0.0]\nb = [0.0, 0.0, 1.0]\nc = 1.0\n',
      "initial.b"),
     ("cap_below_the_first_mesh", VALID + "[solver]\nintervals = 64\nmax_intervals = 8\n",
