@@ -237,7 +237,8 @@ class Solver:
         ``curve__turning_number``, ``curve__holonomy`` (when the problem has one), the numbers of the stiffness
         profile (a table's values, not its knots), end positions (``ends__end={"position": [...], ...}`` with the
         same entries present). Anything else changes the NLP's structure and raises ``ValueError``: build a new
-        ``Solver`` for it. A Ctrl-C anywhere in it (Ipopt, extraction, the certificate's cvodes) raises
+        ``Solver`` for it. Changes persist: :attr:`problem` becomes the changed problem, and later calls change
+        it further (a call without changes solves it again). A Ctrl-C anywhere in it (Ipopt, extraction, the certificate's cvodes) raises
         ``KeyboardInterrupt``."""
         with interruptible(), integrate.rescaling(self._solves > 0):  # a re-solve may reuse a scaled integrator
             return self._solve(changes)

@@ -190,6 +190,27 @@ def test_resolve_with_new_parameters_matches_a_fresh_build(name, change):
     assert again.problem == fresh.problem
 
 
+def test_resolve_changes_persist_until_changed_again():
+    # the README: a re-solve's changes stay in the Solver's problem; each answer against the pinned–pinned
+    # elastica's closed form L·B = 8K(E − (1 − m)K), 2E/K − 1 = gap/L (ϱ ≡ 1, NOTES.md)
+    from scipy.optimize import brentq
+    from scipy.special import ellipe, ellipk
+
+    def exact(gap, length):
+        m = brentq(lambda m: 2 * ellipe(m) / ellipk(m) - 1 - gap / length, 1e-12, 1 - 1e-12)
+        return 8 * ellipk(m) * (ellipe(m) - (1 - m) * ellipk(m)) / length
+
+    solver = oe.Solver(problem("pinned_pinned"))
+    steps = [({"ends__end__position": [0.3, 0.0]}, 0.3, 1.0), ({}, 0.3, 1.0), ({"curve__length": 1.1}, 0.3, 1.1),
+             ({"ends__end__position": [0.4, 0.0]}, 0.4, 1.1), ({}, 0.4, 1.1)]
+    for change, gap, length in steps:
+        sol = solver.solve(**change)
+        assert sol.status == "solved"
+        assert solver.problem.ends.end.position[0] == sol.problem["ends"]["end"]["position"][0] == gap
+        assert solver.problem.curve.length == sol.length == length
+        assert sol.energy == pytest.approx(exact(gap, length), rel=1e-9)
+
+
 def test_resolve_refuses_structural_changes():
     solver = oe.Solver(problem("pinned_pinned"))
     with pytest.raises(ValueError, match="structure"):
