@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from . import expr
+from .readonly import ReadOnlyDict, ReadOnlyList, pair, thaw  # noqa: F401  (thaw re-exported)
 from .curves.modes import MODES, STATIONARY_MAX_ITER  # noqa: F401  (re-exported)
 from .solution import read_guess_file
 
@@ -71,17 +72,13 @@ READ_ONLY = ("a problem's tables are read-only (the problem was validated as a w
              "re-validated copy with problem.replace(curve__length=..., ends__end__position=[...], ...)")
 
 
-def _read_only(self, *args: Any, **kwargs: Any) -> Any:
-    raise TypeError(READ_ONLY)
-
-
-class Fields(dict):
+class Fields(ReadOnlyDict):
     """A table of the problem: a read-only dict whose entries are also attributes (``problem.curve.length``,
     ``problem.ends.start.position``); nested tables are Fields too, lists are :class:`Values`. Any write
     raises ``TypeError`` naming :meth:`Problem.replace`; ``dict(table)`` is a plain copy."""
 
-    def __init__(self, data: dict | None = None):
-        super().__init__({k: _fields(v) for k, v in (data or {}).items()})
+    __slots__ = ()
+    read_only = READ_ONLY
 
     def __getattr__(self, name: str) -> Any:
         try:
@@ -92,43 +89,16 @@ class Fields(dict):
     def __dir__(self) -> list[str]:
         return sorted(set(super().__dir__()) | set(self))
 
-    def __reduce__(self) -> tuple:
-        return Fields, (dict(self),)  # pickle and copy rebuild it whole, not item by item
 
-    __setitem__ = __delitem__ = __setattr__ = __delattr__ = __ior__ = _read_only
-    clear = pop = popitem = setdefault = update = _read_only
-
-
-class Values(list):
+class Values(ReadOnlyList):
     """A list of a problem's table (a vector, a table's knots or values, the Gaussian bumps): read-only like
     :class:`Fields`; equal to the plain list of its items, ``list(values)`` is a plain copy."""
 
-    def __init__(self, items: Any = ()):
-        super().__init__(_fields(v) for v in items)
-
-    def __reduce__(self) -> tuple:
-        return Values, (list(self),)
-
-    __setitem__ = __delitem__ = __iadd__ = __imul__ = _read_only
-    append = extend = insert = pop = remove = reverse = sort = clear = _read_only
+    __slots__ = ()
+    read_only = READ_ONLY
 
 
-def _fields(value: Any) -> Any:
-    if isinstance(value, dict):
-        return Fields(value)
-    if isinstance(value, list):
-        return Values(value)
-    return value
-
-
-def thaw(value: Any) -> Any:
-    """A plain, writable deep copy (dicts and lists) of a problem's table or list, Nones kept: to change and
-    wrap in :class:`Fields` again (re-validated, or checked by the caller)."""
-    if isinstance(value, dict):
-        return {k: thaw(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [thaw(v) for v in value]
-    return value
+pair(Fields, Values)
 
 
 @dataclass(frozen=True)

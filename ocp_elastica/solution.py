@@ -1,8 +1,8 @@
 """The solution object and its JSON file (the output contract: later versions add fields, never rename).
 
-A :class:`Solution` is immutable; its ``status`` is "solved" (Ipopt converged and the certificate
-passed), "not_certified" (converged, certificate failed) or "not_converged"; ``message`` says why and
-what to change.
+A :class:`Solution` is immutable, its records and samples too (:class:`Record`, :class:`Samples`); its
+``status`` is "solved" (Ipopt converged and the certificate passed), "not_certified" (converged, certificate
+failed) or "not_converged"; ``message`` says why and what to change.
 """
 
 from __future__ import annotations
@@ -12,12 +12,13 @@ import json
 import math
 import numbers
 import os
-from dataclasses import MISSING, asdict, dataclass, field
+from dataclasses import MISSING, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 from .curves.layouts import layout_for
 from .outputs import Staged
+from .readonly import ReadOnlyDict, ReadOnlyList, freeze, pair, thaw
 from .status import Status
 
 STATUSES = tuple(s.value for s in Status)  # the JSON strings of ocp_elastica.status.Status
@@ -87,6 +88,31 @@ def _collocation_arrays(c: dict, dimension: int) -> dict[str, Any] | None:
     return arrays if finite else None
 
 
+READ_ONLY = ("a Solution is read-only, its records and samples too (the record of one solve): make a changed copy "
+             "with dataclasses.replace(sol, field=...), or change the plain copy data = sol.to_dict() and read it "
+             "back with oe.Solution.from_dict(data)")
+
+
+class Record(ReadOnlyDict):
+    """A record of a :class:`Solution` (``multipliers``, ``solver``, ``mesh``, ``collocation``, …): a read-only
+    dict, its dicts and lists too (a write raises ``TypeError`` saying how to get a changed copy); ``dict(record)``
+    is a plain copy."""
+
+    __slots__ = ()
+    read_only = READ_ONLY
+
+
+class Samples(ReadOnlyList):
+    """A list of a :class:`Solution` (``s``, ``position``, the rows of ``collocation.nodes``, …): read-only like
+    :class:`Record`; equal to the plain list of its items, ``list(samples)`` is a plain copy."""
+
+    __slots__ = ()
+    read_only = READ_ONLY
+
+
+pair(Record, Samples)
+
+
 def write_atomic(path: str | Path, data: str | bytes) -> Path:
     """Write ``data`` (text as UTF-8) to ``path`` atomically: a temporary file in the same folder, renamed into
     place, with the mode a plain open would give (0666 less the umask). Parent folders are created."""
@@ -101,7 +127,9 @@ def write_atomic(path: str | Path, data: str | bytes) -> Path:
 @dataclass(frozen=True)
 class Solution:
     """A computed curve with its evidence. Units: those of the problem file (arc length s, positions,
-    curvature 1/length, stiffness ϱ, energy B = ½∫ϱ|T'|² ds in stiffness/length).
+    curvature 1/length, stiffness ϱ, energy B = ½∫ϱ|T'|² ds in stiffness/length). Read-only throughout: the
+    dicts and lists in it are :class:`Record` and :class:`Samples` (a write raises ``TypeError``); a changed copy
+    is ``dataclasses.replace(sol, field=...)`` or ``Solution.from_dict`` of the plain copy :meth:`to_dict`.
 
     ``multipliers``: in 2-D ``{"a": [a1, a2], "c": c, "Lambda": [...]}`` with ϱκ = −⟨Ja, γ⟩ + c and
     Λ = ½ϱκ² − ⟨a, T⟩ (Hafner theorem). ``residuals``: ``euler_lagrange`` (max |ϱκ + ⟨Ja, γ⟩ − c| at the
@@ -160,6 +188,11 @@ class Solution:
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        for name in self.__dataclass_fields__:  # read-only throughout: evaluate, export and save read these
+            value = getattr(self, name)
+            frozen = freeze(value, Record.kinds)
+            if frozen is not value:
+                object.__setattr__(self, name, frozen)
         if self.conventions is None:
             try:
                 conventions = layout_for(self.dimension).conventions
@@ -234,7 +267,9 @@ class Solution:
         return {"s": s, "position": position, "tangent": tangent, "curvature": curvature}
 
     def to_dict(self) -> dict[str, Any]:
-        data = asdict(self)
+        """The solution as plain, writable dicts and lists (the JSON file's object; :meth:`from_dict` reads it
+        back), the fields of ``extra`` at the top level."""
+        data = {f.name: thaw(getattr(self, f.name)) for f in fields(self)}
         extra = data.pop("extra")
         data.update(extra)
         return data

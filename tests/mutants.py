@@ -927,11 +927,11 @@ MUTANTS = [
       "    out = lagrange_basis(np.array(nodes), np.array(t), 0)\n",
       "tests/test_stability.py::test_fixed_collocation_matrices_are_the_lagrange_basis_once"),
     m("problem-tables-writable", "a problem's tables take item and attribute writes: p.stiffness['value'] = -1 is solved unvalidated (B = −5.7, \"solved\"), p.curve.length = 0.3 is silently ignored",
-      "problem.py", "__setitem__ = __delitem__ = __setattr__ = __delattr__ = __ior__ = _read_only",
+      "readonly.py", "__setitem__ = __delitem__ = __setattr__ = __delattr__ = __ior__ = _read_only",
       "__delitem__ = __delattr__ = __ior__ = _read_only",
       "tests/test_building_blocks.py::test_a_problem_is_read_only_its_tables_and_vectors_too"),
     m("problem-vectors-writable", "a vector of a problem (an end position) takes item writes: p.ends.end.position[0] = 5 bypasses the validation",
-      "problem.py", "__setitem__ = __delitem__ = __iadd__ = __imul__ = _read_only",
+      "readonly.py", "__setitem__ = __delitem__ = __iadd__ = __imul__ = _read_only",
       "__delitem__ = __iadd__ = __imul__ = _read_only",
       "tests/test_building_blocks.py::test_a_problem_is_read_only_its_tables_and_vectors_too"),
     m("missing-list-none-numbers", "a missing table s or values is reported as 'missing required list of None numbers'",
@@ -961,6 +961,19 @@ MUTANTS = [
     m("estimate-overflow-lapack", "an error estimate whose condensed multiple-shooting system overflows goes on to LAPACK: LinAlgError, an internal error of the CLI",
       "estimate.py", "if not (np.all(np.isfinite(system)) and np.all(np.isfinite(rhs)) and np.all(np.isfinite(M))):", "if False:",
       "tests/test_extremes.py::test_an_error_estimate_whose_linearisation_overflows_is_not_an_internal_error"),
+    m("solution-records-writable", "a Solution's records and samples take writes: sol.collocation['edges'].reverse() or "
+      "sol.multipliers['a'][0] = 5 silently change the later evaluate, export and save",
+      "solution.py", "frozen = freeze(value, Record.kinds)", "frozen = value",
+      "tests/test_solution_read_only.py::test_a_solution_refuses_writes_into_its_records_and_samples"),
+    m("solution-sample-rows-writable", "the rows of a Solution's samples (a position, a node row) take writes: "
+      "sol.position[0][0] = 99 goes into the saved file",
+      "readonly.py", "return kinds[1](map(kinds[1], value))", "return kinds[1](value)",
+      "tests/test_solution_read_only.py::test_a_solution_refuses_writes_into_its_records_and_samples"),
+    m("solution-to-dict-shares-records", "Solution.to_dict() hands out the read-only records themselves: the copy "
+      "to change refuses every write",
+      "solution.py", "data = {f.name: thaw(getattr(self, f.name)) for f in fields(self)}",
+      "data = {f.name: getattr(self, f.name) for f in fields(self)}",
+      "tests/test_solution_read_only.py::test_changed_copies_come_from_to_dict_and_dataclasses_replace"),
 ]
 
 
