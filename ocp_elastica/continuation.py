@@ -40,6 +40,7 @@ from .curves.modes import STATIONARY
 from .interrupt import checkpoint, interruptible
 from .parameter import ContinuationError, Parameter, parameter
 from .parameter import ROOTS  # noqa: F401  (re-exported)
+from .plain import plain
 from .problem import Problem, ProblemError, require_problem
 from .solution import Solution
 from .tracking import Tracker
@@ -100,7 +101,8 @@ largest, or when it closes on itself (a loop that does not reach the target). ``
 def check(problem: Problem, parameter_name: str, to: float, steps: int | None = None,
           max_step: float | None = None, max_points: int = MAX_POINTS) -> tuple[Parameter, float]:
     """The checked parameter and target of a continuation (nothing is solved); raises
-    :class:`ContinuationError` naming the argument."""
+    :class:`ContinuationError` naming the argument; numpy numbers are read as Python ones."""
+    to, steps, max_step, max_points = (plain(x) for x in (to, steps, max_step, max_points))
     par = parameter(problem, parameter_name)
     target = _check_target(par, to)
     if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= MAX_STEPS):

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from . import expr
+from .plain import plain
 from .readonly import ReadOnlyDict, ReadOnlyList, pair, thaw  # noqa: F401  (thaw re-exported)
 from .curves.modes import MODES, STATIONARY_MAX_ITER  # noqa: F401  (re-exported)
 from .solution import read_guess_file
@@ -148,7 +149,9 @@ class Problem:
         """A re-validated copy with ``changes`` applied: keys are dotted field paths with ``__`` for the dot,
         e.g. ``replace(curve__length=10.0, solver__intervals=128)``. Changes within the stiffness and end tables
         only (a re-solve's) re-validate those tables and the stiffness's positivity, which nothing else depends
-        on (without a sweep table, which reads them all); the same problem and errors as a whole validation."""
+        on (without a sweep table, which reads them all); the same problem and errors as a whole validation.
+        numpy values are read as the Python values they stand for (:func:`~ocp_elastica.plain.plain`)."""
+        changes = {key: plain(value) for key, value in changes.items()}
         sections = {key.split("__", 1)[0] for key in changes}
         if changes and self.sweep is None and sections <= LOCAL_SECTIONS:
             return self._replace_local(sections, changes)
@@ -244,8 +247,9 @@ def require_problem(value: Any, caller: str) -> None:
 
 
 def problem_from_dict(data: dict, source: str = "<dict>") -> Problem:
-    """Validate a problem given as a dict with the file's structure (e.g. the ``problem`` field of a solution)."""
-    return validate(copy.deepcopy(data), source, text=None, base_dir=Path("."))
+    """Validate a problem given as a dict with the file's structure (e.g. the ``problem`` field of a solution);
+    numpy values in it are read as the Python values they stand for (:func:`~ocp_elastica.plain.plain`)."""
+    return validate(plain(copy.deepcopy(data)), source, text=None, base_dir=Path("."))
 
 
 def field_error(problem: Problem, field: str, message: str) -> ProblemError:

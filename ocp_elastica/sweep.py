@@ -39,6 +39,7 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 
 from . import expr
+from .plain import plain
 from .progress import INTERVAL
 from .problem import Problem, ProblemError, problem_from_dict
 from .solution import Solution, write_atomic, write_json
@@ -78,6 +79,10 @@ class Vary:
     start: float
     stop: float
     count: int
+
+    def __post_init__(self) -> None:
+        for key in ("start", "stop", "count"):  # numpy numbers as Python ones (checked by checked())
+            object.__setattr__(self, key, plain(getattr(self, key)))
 
     @classmethod
     def parse(cls, text: str) -> "Vary":

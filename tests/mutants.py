@@ -974,6 +974,26 @@ MUTANTS = [
       "solution.py", "data = {f.name: thaw(getattr(self, f.name)) for f in fields(self)}",
       "data = {f.name: getattr(self, f.name) for f in fields(self)}",
       "tests/test_solution_read_only.py::test_changed_copies_come_from_to_dict_and_dataclasses_replace"),
+    m("numpy-arrays-refused", "a numpy array where a list of numbers is expected refused: "
+      "problem.replace(ends__end__position=np.array([0.5, 0])) is 'expected a list of 2 numbers, got ndarray'",
+      "plain.py", "return plain(value.tolist())", "return value",
+      "tests/test_numpy_values.py::test_replace_takes_numpy_values_as_the_python_values"),
+    m("numpy-scalars-kept", "numpy scalars kept as they are: curve__turning_number=np.int64(3) is 'expected an integer, "
+      "got int64', np.bool_ 'expected true or false, got bool'",
+      "plain.py", "return value.item()", "return value",
+      "tests/test_numpy_values.py::test_replace_takes_numpy_values_as_the_python_values"),
+    m("replace-numpy-unconverted", "Problem.replace (and Solver.solve(**changes)) passes numpy values to the validation "
+      "unconverted", "problem.py", "changes = {key: plain(value) for key, value in changes.items()}",
+      "changes = dict(changes)", "tests/test_numpy_values.py::test_replace_takes_numpy_values_as_the_python_values"),
+    m("problem-from-dict-numpy", "oe.problem_from_dict refuses a numpy array or np.int64 in the dict",
+      "problem.py", "return validate(plain(copy.deepcopy(data)),", "return validate(copy.deepcopy(data),",
+      "tests/test_numpy_values.py::test_problem_from_dict_takes_numpy_values"),
+    m("vary-numpy-kept", "oe.Vary keeps numpy numbers: its count an np.int64 (no JSON number)",
+      "sweep.py", "object.__setattr__(self, key, plain(getattr(self, key)))", "pass",
+      "tests/test_numpy_values.py::test_vary_takes_numpy_numbers_and_keeps_python_ones"),
+    m("continuation-numpy-refused", "the continuation's steps = np.int64(10) refused ('expected a whole number of "
+      "steps')", "continuation.py", "    to, steps, max_step, max_points = (plain(x) for x in (to, steps, max_step, max_points))\n",
+      "", "tests/test_numpy_values.py::test_continuation_arguments_take_numpy_numbers"),
 ]
 
 
