@@ -930,11 +930,11 @@ MUTANTS = [
       "    out = lagrange_basis(np.array(nodes), np.array(t), 0)\n",
       "tests/test_stability.py::test_fixed_collocation_matrices_are_the_lagrange_basis_once"),
     m("problem-tables-writable", "a problem's tables take item and attribute writes: p.stiffness['value'] = -1 is solved unvalidated (B = −5.7, \"solved\"), p.curve.length = 0.3 is silently ignored",
-      "problem.py", "__setitem__ = __delitem__ = __setattr__ = __delattr__ = __ior__ = _read_only",
+      "readonly.py", "__setitem__ = __delitem__ = __setattr__ = __delattr__ = __ior__ = _read_only",
       "__delitem__ = __delattr__ = __ior__ = _read_only",
       "tests/test_building_blocks.py::test_a_problem_is_read_only_its_tables_and_vectors_too"),
     m("problem-vectors-writable", "a vector of a problem (an end position) takes item writes: p.ends.end.position[0] = 5 bypasses the validation",
-      "problem.py", "__setitem__ = __delitem__ = __iadd__ = __imul__ = _read_only",
+      "readonly.py", "__setitem__ = __delitem__ = __iadd__ = __imul__ = _read_only",
       "__delitem__ = __iadd__ = __imul__ = _read_only",
       "tests/test_building_blocks.py::test_a_problem_is_read_only_its_tables_and_vectors_too"),
     m("missing-list-none-numbers", "a missing table s or values is reported as 'missing required list of None numbers'",
@@ -964,6 +964,39 @@ MUTANTS = [
     m("estimate-overflow-lapack", "an error estimate whose condensed multiple-shooting system overflows goes on to LAPACK: LinAlgError, an internal error of the CLI",
       "estimate.py", "if not (np.all(np.isfinite(system)) and np.all(np.isfinite(rhs)) and np.all(np.isfinite(M))):", "if False:",
       "tests/test_extremes.py::test_an_error_estimate_whose_linearisation_overflows_is_not_an_internal_error"),
+    m("solution-records-writable", "a Solution's records and samples take writes: sol.collocation['edges'].reverse() or "
+      "sol.multipliers['a'][0] = 5 silently change the later evaluate, export and save",
+      "solution.py", "frozen = freeze(value, Record.kinds)", "frozen = value",
+      "tests/test_solution_read_only.py::test_a_solution_refuses_writes_into_its_records_and_samples"),
+    m("solution-sample-rows-writable", "the rows of a Solution's samples (a position, a node row) take writes: "
+      "sol.position[0][0] = 99 goes into the saved file",
+      "readonly.py", "return kinds[1](map(kinds[1], value))", "return kinds[1](value)",
+      "tests/test_solution_read_only.py::test_a_solution_refuses_writes_into_its_records_and_samples"),
+    m("solution-to-dict-shares-records", "Solution.to_dict() hands out the read-only records themselves: the copy "
+      "to change refuses every write",
+      "solution.py", "data = {f.name: thaw(getattr(self, f.name)) for f in fields(self)}",
+      "data = {f.name: getattr(self, f.name) for f in fields(self)}",
+      "tests/test_solution_read_only.py::test_changed_copies_come_from_to_dict_and_dataclasses_replace"),
+    m("numpy-arrays-refused", "a numpy array where a list of numbers is expected refused: "
+      "problem.replace(ends__end__position=np.array([0.5, 0])) is 'expected a list of 2 numbers, got ndarray'",
+      "plain.py", "return plain(value.tolist())", "return value",
+      "tests/test_numpy_values.py::test_replace_takes_numpy_values_as_the_python_values"),
+    m("numpy-scalars-kept", "numpy scalars kept as they are: curve__turning_number=np.int64(3) is 'expected an integer, "
+      "got int64', np.bool_ 'expected true or false, got bool'",
+      "plain.py", "return value.item()", "return value",
+      "tests/test_numpy_values.py::test_replace_takes_numpy_values_as_the_python_values"),
+    m("replace-numpy-unconverted", "Problem.replace (and Solver.solve(**changes)) passes numpy values to the validation "
+      "unconverted", "problem.py", "changes = {key: plain(value) for key, value in changes.items()}",
+      "changes = dict(changes)", "tests/test_numpy_values.py::test_replace_takes_numpy_values_as_the_python_values"),
+    m("problem-from-dict-numpy", "oe.problem_from_dict refuses a numpy array or np.int64 in the dict",
+      "problem.py", "return validate(plain(copy.deepcopy(data)),", "return validate(copy.deepcopy(data),",
+      "tests/test_numpy_values.py::test_problem_from_dict_takes_numpy_values"),
+    m("vary-numpy-kept", "oe.Vary keeps numpy numbers: its count an np.int64 (no JSON number)",
+      "sweep.py", "object.__setattr__(self, key, plain(getattr(self, key)))", "pass",
+      "tests/test_numpy_values.py::test_vary_takes_numpy_numbers_and_keeps_python_ones"),
+    m("continuation-numpy-refused", "the continuation's steps = np.int64(10) refused ('expected a whole number of "
+      "steps')", "continuation.py", "    to, steps, max_step, max_points = (plain(x) for x in (to, steps, max_step, max_points))\n",
+      "", "tests/test_numpy_values.py::test_continuation_arguments_take_numpy_numbers"),
 ]
 
 
