@@ -40,6 +40,7 @@ def assert_plain(value) -> None:
     ("pinned_pinned", {"solver__intervals": np.int64(2000), "solver__refine": np.bool_(False)},
      {"solver__intervals": 2000, "solver__refine": False}),  # max_intervals follows the intervals up to 2000
     ("circle_3fold", {"curve__turning_number": np.int64(2)}, {"curve__turning_number": 2}),
+    ("pinned_pinned", {"ends__end__position": (0.4, np.int64(0))}, {"ends__end__position": [0.4, 0]}),  # a tuple
     ("closed_table_stiffness", {"stiffness__values": np.array([1.0, 0.5, 0.35, 0.3, 0.45, 0.8, 1.0])},
      {"stiffness__values": [1.0, 0.5, 0.35, 0.3, 0.45, 0.8, 1.0]}),
 ])
