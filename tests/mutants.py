@@ -500,7 +500,7 @@ MUTANTS = [
     m("ms-jump-sign", "the multiple-shooting jumps with the wrong sign", "estimate.py",
       "    jumps = flow - x[:, 1:]\n", "    jumps = x[:, 1:] - flow\n", ESTIMATE, FIELDS),
     m("ms-no-constant-sensitivity", "the correction ignores the constants' effect on the flows", "estimate.py",
-      "        M[i + 1, :, nx:nx + nk] += B[i]\n", "", ESTIMATE, FIELDS),
+      "            M[i + 1, :, nx:nx + nk] += B[i]\n", "", ESTIMATE, FIELDS),
     m("ms-energy-doubled", "the corrected curve's energy density ϱκ² instead of ½ϱκ²", "estimate.py",
       "float(np.sum(energy[list(solver.geometry.tangent_states)]))",
       "float(2 * np.sum(energy[list(solver.geometry.tangent_states)]))", ESTIMATE, FIELDS),
@@ -1010,7 +1010,8 @@ class Sources:
     def __init__(self) -> None:
         self.original = {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in PACKAGE.rglob("*.py")}
 
-    def apply(self, mutant: Mutant) -> None:
+    def mutated(self, mutant: Mutant) -> dict[Path, str]:
+        """The mutated texts of the files ``mutant`` edits, each compiled (a SyntaxError names the mutant's file)."""
         texts: dict[Path, str] = {}
         for name, old, new in mutant.edits:
             path = PACKAGE / name
@@ -1021,6 +1022,10 @@ class Sources:
             texts[path] = text.replace(old, new)
         for path, text in texts.items():
             compile(text, str(path), "exec")
+        return texts
+
+    def apply(self, mutant: Mutant) -> None:
+        for path, text in self.mutated(mutant).items():
             path.write_text(text, encoding="utf-8")
 
     def restore(self) -> None:

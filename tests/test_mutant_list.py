@@ -25,6 +25,19 @@ def test_every_mutant_text_occurs_exactly_once_and_its_first_tests_exist():
     assert not wrong, "\n".join(wrong)
 
 
+def test_every_mutated_source_compiles():
+    # a mutant that deletes a line inside a block indented deeper than its text (qa12 moved estimate.py's loop
+    # into a `with`) left the rest of that line's indentation: an IndentationError that stopped the whole run
+    sources = mutants.Sources()
+    wrong = []
+    for x in mutants.MUTANTS:
+        try:
+            sources.mutated(x)
+        except SyntaxError as exc:
+            wrong.append(f"{x.id}: {exc.msg} in {Path(exc.filename).name}:{exc.lineno}")
+    assert not wrong, "\n".join(wrong)
+
+
 def test_an_unknown_only_id_is_refused_before_any_run(capsys):
     with pytest.raises(SystemExit) as exit_:
         mutants.main(["--only", "energy-factor,moment-sign"])
