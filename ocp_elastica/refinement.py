@@ -282,15 +282,17 @@ def _time_limit(estimate: dict | None, mon: progress.Monitor) -> str:
 def _finish(sol: Solution, solver: Solver, estimate: dict | None, history: list[dict], spent: list[Solution],
             t0: float, failure: str | None, check: Solver | None = None) -> Solution:
     """The returned solution: status and message with the estimate, the mesh and the summed timings, and with
-    ``solver.stability`` the stability index (``check``: the solved halved mesh, for its mesh check)."""
-    message, stability = sol.message, None
-    if sol.problem["solver"]["stability"] and sol.status != Status.NOT_CONVERGED:
+    ``solver.stability`` the stability index (``check``: the solved halved mesh, for its mesh check), none for a
+    result that did not converge (also when only the refinement stopped short of tol)."""
+    stability, keys = None, gated_keys(in_family(sol.problem))
+    verdict = conclude(sol.status, sol.message, estimate, failure, sol.solver["tol"], keys)
+    if sol.problem["solver"]["stability"] and verdict.status != Status.NOT_CONVERGED:
         from .stability import report, saddle_warning
 
         checkpoint("stability")
         stability = report(solver, check)
-        message += saddle_warning(solver.geometry.mode.minimize, stability)
-    verdict = conclude(sol.status, message, estimate, failure, sol.solver["tol"], gated_keys(in_family(sol.problem)))
+        verdict = conclude(sol.status, sol.message + saddle_warning(solver.geometry.mode.minimize, stability),
+                           estimate, failure, sol.solver["tol"], keys)
     mesh_info = {"intervals": int(solver.layout.N), "uniform": bool(np.allclose(np.diff(solver.mesh),
                                                                               1.0 / solver.layout.N)),
                  "edges": (solver.mesh * sol.length).tolist(), "history": history}

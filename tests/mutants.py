@@ -1000,6 +1000,9 @@ MUTANTS = [
     m("continuation-numpy-refused", "the continuation's steps = np.int64(10) refused ('expected a whole number of "
       "steps')", "continuation.py", "    to, steps, max_step, max_points = (plain(x) for x in (to, steps, max_step, max_points))\n",
       "", "tests/test_numpy_values.py::test_continuation_arguments_take_numpy_numbers"),
+    m("stability-of-not-converged", "a refined result that stopped short of tol (not_converged) gets a stability index",
+      "refinement.py", 'and verdict.status != Status.NOT_CONVERGED:', 'and sol.status != Status.NOT_CONVERGED:',
+      "tests/test_stability.py::test_no_stability_index_for_a_result_that_did_not_converge"),
 ]
 
 

@@ -167,6 +167,16 @@ def test_off_by_default_and_the_cli_flag(tmp_path):
     assert data["stability"]["index"] == 0 and data["problem"]["solver"]["stability"] is True
 
 
+def test_no_stability_index_for_a_result_that_did_not_converge():
+    # README Stability/JSON: `stability` is null when the solve did not converge, and `not_converged` includes the
+    # refinement stopping short of tol (max_intervals). Here Ipopt converges on every mesh (degree 2 on 8 intervals),
+    # so only the refined result's final status says it failed: its index (of a curve 1e-3 off) was reported.
+    sol = oe.solve(problem("pinned_pinned", solver__intervals=8, solver__max_intervals=8, solver__degree=2,
+                           solver__stability=True))
+    assert sol.status == "not_converged" and "max_intervals" in sol.message
+    assert sol.stability is None and sol.to_dict()["stability"] is None
+
+
 def test_stability_field_must_be_a_boolean(tmp_path, capsys):
     text = (PROBLEMS / "pinned_pinned.toml").read_text() + '\n[solver]\nstability = "yes"\n'
     path = tmp_path / "bad.toml"
