@@ -103,11 +103,14 @@ def check(problem: Problem, parameter_name: str, to: float, steps: int | None = 
     """The checked parameter and target of a continuation (nothing is solved); raises
     :class:`ContinuationError` naming the argument; numpy numbers are read as Python ones."""
     to, steps, max_step, max_points = (plain(x) for x in (to, steps, max_step, max_points))
+    if not isinstance(parameter_name, str):
+        raise ContinuationError("--parameter", f"expected a dotted field name (a string), got {parameter_name!r}")
     par = parameter(problem, parameter_name)
     target = _check_target(par, to)
     if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= MAX_STEPS):
         raise ContinuationError("--steps", f"expected a whole number of steps from 1 to {MAX_STEPS}, got {steps!r}")
-    if max_step is not None and not (isinstance(max_step, (int, float)) and math.isfinite(max_step) and max_step > 0):
+    if max_step is not None and (isinstance(max_step, bool) or not (isinstance(max_step, (int, float))
+                                                                   and math.isfinite(max_step) and max_step > 0)):
         raise ContinuationError("--max-step", f"expected a positive finite step, got {max_step!r}")
     if isinstance(max_points, bool) or not isinstance(max_points, int) or not 2 <= max_points <= MAX_STEPS:
         raise ContinuationError("--max-points", f"expected a whole number from 2 to {MAX_STEPS}, got {max_points!r}")
@@ -115,6 +118,8 @@ def check(problem: Problem, parameter_name: str, to: float, steps: int | None = 
 
 
 def _check_target(par: Parameter, to: float) -> float:
+    if isinstance(to, bool):
+        raise ContinuationError("--to", f"expected a number, got {to!r}")
     try:
         to = float(to)
     except (TypeError, ValueError):

@@ -1003,6 +1003,15 @@ MUTANTS = [
     m("stability-of-not-converged", "a refined result that stopped short of tol (not_converged) gets a stability index",
       "refinement.py", 'and verdict.status != Status.NOT_CONVERGED:', 'and sol.status != Status.NOT_CONVERGED:',
       "tests/test_stability.py::test_no_stability_index_for_a_result_that_did_not_converge"),
+    m("continuation-to-true", "continue_branch(problem, name, True) continues to 1.0 (True read as a number)",
+      "continuation.py", "    if isinstance(to, bool):\n", "    if False:\n",
+      "tests/test_continuation.py::test_check_refuses_what_the_api_cannot_continue"),
+    m("continuation-max-step-true", "continue_branch(..., max_step=True) takes a step of 1",
+      "continuation.py", "(isinstance(max_step, bool) or not (", "(False or not (",
+      "tests/test_continuation.py::test_check_refuses_what_the_api_cannot_continue"),
+    m("continuation-name-unchecked", "continue_branch(problem, 3, ...) an AttributeError instead of the --parameter message",
+      "continuation.py", "    if not isinstance(parameter_name, str):\n", "    if False:\n",
+      "tests/test_continuation.py::test_check_refuses_what_the_api_cannot_continue"),
 ]
 
 

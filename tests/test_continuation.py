@@ -273,6 +273,14 @@ def test_check_refuses_what_the_api_cannot_continue():
     problem = load_problem(PINNED)
     with pytest.raises(ContinuationError, match="--steps"):
         check(problem, "ends.end.position[0]", 0.3, steps=True)
+    # True is no number (as for --steps): it was read as 1.0, a target and a step; a non-string name was an
+    # AttributeError
+    with pytest.raises(ContinuationError, match="--to: expected a number, got True"):
+        check(problem, "ends.end.position[0]", True)
+    with pytest.raises(ContinuationError, match="--max-step: expected a positive finite step, got True"):
+        check(problem, "ends.end.position[0]", 0.3, max_step=True)
+    with pytest.raises(ContinuationError, match="--parameter: expected a dotted field name"):
+        check(problem, 3, 0.3)
     par, target = check(problem, "ends.end.position[0]", "0.25")
     assert par.start == 0.5 and target == 0.25
     assert par.changes(0.4) == {"ends__end__position": [0.4, 0.0]}
