@@ -217,10 +217,11 @@ class _Runner:
     def _advance(self, state: _State) -> tuple[_State, bool] | None:
         """Take one accepted step from ``state`` (shrinking it as needed); None when the step falls below its
         minimum (the branch stops, with the reason)."""
+        uncertified = None  # the certificate's message when the last shrink was a point that did not certify
         while True:
             if self.h < self.h_min:
                 self.branch.reason = (f"stopped at {self.par.name} = {state.lam:.12g}: the step fell below "
-                                      f"{self.h_min:.3g} (corrector failures or sharp turns of the branch)")
+                                      f"{self.h_min:.3g} ({self._why_shrunk(uncertified)})")
                 return None
             h = self.h
             tw, tl = state.tangent
@@ -236,13 +237,13 @@ class _Runner:
             found = self._natural(state, w_pred, lam_pred, h) or self._corrected(state, w_pred, lam_pred, h,
                                                                                  exact=crossed)
             if found is None:
-                self.h *= SHRINK
+                self.h, uncertified = self.h * SHRINK, None
                 continue
             w, lam, its, tangent = found
             finished = crossed and abs(lam - self.target) <= 1e-12 * max(1.0, abs(self.target))
             sol, eig = self._certify(w, lam, check=finished)  # the last point with its mesh check
             if sol.status != "solved" or self.solver._warm is None:
-                self.h *= SHRINK
+                self.h, uncertified = self.h * SHRINK, sol.message
                 continue
             w = self.solver._warm.copy()
             kind = "end" if finished else "point"
@@ -253,6 +254,14 @@ class _Runner:
             if its <= QUICK:
                 self.h = min(self.h * GROW, self.h_max)
             return new, finished
+
+    def _why_shrunk(self, uncertified: str | None) -> str:
+        """Why the step fell below its minimum: corrector failures or sharp turns, or (``uncertified``, the last
+        rejected point's certificate message) points that converge but do not certify on the start's mesh."""
+        if uncertified is None:
+            return "corrector failures or sharp turns of the branch"
+        return (f"the points beyond do not certify on the start's mesh of {int(self.solver.layout.N)} intervals, on "
+                f"which the whole branch is solved; the last: {uncertified.rstrip('.')}")
 
     def _natural(self, state: _State, w_pred: np.ndarray, lam_pred: float,
                  h: float) -> tuple[np.ndarray, float, int, tuple] | None:

@@ -1012,6 +1012,10 @@ MUTANTS = [
     m("continuation-name-unchecked", "continue_branch(problem, 3, ...) an AttributeError instead of the --parameter message",
       "continuation.py", "    if not isinstance(parameter_name, str):\n", "    if False:\n",
       "tests/test_continuation.py::test_check_refuses_what_the_api_cannot_continue"),
+    m("continuation-uncertified-unsaid", "a branch stopped by points that do not certify on the start's mesh blames "
+      "corrector failures or sharp turns", "continuation.py", "self.h, uncertified = self.h * SHRINK, sol.message",
+      "self.h, uncertified = self.h * SHRINK, None",
+      "tests/test_continuation.py::test_a_branch_stopped_by_points_that_do_not_certify_on_the_start_mesh_says_so"),
 ]
 
 

@@ -19,6 +19,7 @@ import pytest
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
+import ocp_elastica as oe
 from ocp_elastica.cli import main
 from ocp_elastica.continuation import ContinuationError, check, continue_branch, parameter
 from ocp_elastica.problem import load_problem
@@ -267,6 +268,22 @@ def test_a_branch_stopped_short_of_the_target_does_not_name_the_target_as_where_
     assert not branch.reached and 0.999 < last < 1.0
     assert branch.reason.startswith(f"stopped at ends.end.position[0] = {last:.12g}: the step fell below")
     assert f"{last:.12g}" != "1"
+
+
+def test_a_branch_stopped_by_points_that_do_not_certify_on_the_start_mesh_says_so():
+    # draft preset at degree 3: the circle (amplitude 0) certifies on 16 intervals, the branch is solved on them,
+    # and towards the paper's ϱ the certificate's tangent deviation passes tol = 1e-4 near amplitude 0.77; the
+    # reason blamed "corrector failures or sharp turns of the branch", which the user cannot act on
+    problem = load_problem(THREEFOLD).replace(stiffness__amplitude=0.0, solver__accuracy="draft", solver__degree=3)
+    branch = continue_branch(problem, "stiffness.amplitude", 1.0, steps=7, stability=False)
+    last = branch.points[-1].parameter
+    assert not branch.reached and 0.5 < last < 1.0
+    assert "the points beyond do not certify on the start's mesh of 16 intervals" in branch.reason
+    assert "the certificate failed" in branch.reason and "corrector failures" not in branch.reason
+    # independently: just beyond, that mesh does not certify the curve, and a refined solve does
+    beyond = problem.replace(stiffness__amplitude=last + 0.01)
+    assert oe.solve(beyond.replace(solver__intervals=16, solver__refine=False)).status != "solved"
+    assert oe.solve(beyond).status == "solved"
 
 
 def test_check_refuses_what_the_api_cannot_continue():
