@@ -58,6 +58,20 @@ class Parameter:
         return dataclasses.replace(self.problem, **{tokens[0]: Fields(table)})
 
 
+def _baked_in(tokens: list[str | int]) -> bool:
+    """Whether the field of these name tokens is an end's tangent or normal (part of the NLP's structure)."""
+    return tokens[0] == "ends" and len(tokens) > 2 and tokens[2] in BAKED_IN
+
+
+def _accepted(problem: Problem, name: str) -> bool:
+    """Whether :func:`parameter` takes the existing real field ``name`` (the list that an unknown name offers)."""
+    try:
+        parameter(problem, name)
+    except ContinuationError:
+        return False
+    return True
+
+
 def parameter(problem: Problem, name: str) -> Parameter:
     """Check that ``name`` is a continuous NLP parameter of ``problem``; raises :class:`ContinuationError`
     (argument ``--parameter``) naming what is wrong: an unknown field, not a number, an integer, a field that
@@ -73,8 +87,7 @@ def parameter(problem: Problem, name: str) -> Parameter:
     try:
         value = _lookup(data, _tokens(name))
     except (ValueError, KeyError):
-        names = [n for n in numeric_fields(data) if n.split(".")[0] in ROOTS
-                 and isinstance(_lookup(data, _tokens(n)), float)]
+        names = [n for n in numeric_fields(data) if _accepted(problem, n)]
         raise ContinuationError(arg, f"no such field in this problem; real fields: {', '.join(names)}") from None
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ContinuationError(arg, f"not a numeric field (it holds {type(value).__name__} {value!r})")
@@ -83,7 +96,7 @@ def parameter(problem: Problem, name: str) -> Parameter:
     if name.split(".")[0] not in ROOTS:
         raise ContinuationError(arg, "not a parameter of the NLP (only fields under curve, stiffness and ends are)")
     tokens = _tokens(name)
-    if tokens[0] == "ends" and len(tokens) > 2 and tokens[2] in BAKED_IN:
+    if _baked_in(tokens):
         # a unit vector, normalised by the validation: a small move of one component may leave it unchanged,
         # so the trial moves below could not see that it is baked into the NLP (solve._structure)
         raise ContinuationError(arg, f"changes the NLP's structure (ends.{tokens[1]}.{tokens[2]} is baked into it), so "

@@ -609,10 +609,10 @@ MUTANTS = [
     m("vary-typo-without-closest-match", "an unknown --vary NAME gets only the suffix matches, no closest field",
       "sweep.py", "difflib.get_close_matches(vary.name, names, n=1, cutoff=0.8)", "[]", "tests/test_sweep.py"),
     m("continue-tangent-component-accepted", "a continuation parameter in an end tangent or normal left to the trial "
-      "moves, which the normalisation hides", "parameter.py", 'tokens[2] in BAKED_IN:', 'tokens[2] in ():',
+      "moves, which the normalisation hides", "parameter.py", 'and tokens[2] in BAKED_IN\n', 'and tokens[2] in ()\n',
       "tests/test_continuation.py::test_bad_input_exits_2_naming_the_argument_and_writes_nothing"),
     m("continue-lists-integer-fields", "an unknown --parameter lists curve.dimension, which it then refuses",
-      "parameter.py", "and isinstance(_lookup(data, _tokens(n)), float)]", "]",
+      "parameter.py", "if _accepted(problem, n)]", "]",
       "tests/test_continuation.py::test_an_unknown_parameter_lists_only_the_real_fields"),
     m("continue-summary-on-stderr", "the continuation's summary line on stderr instead of stdout", "continuation.py",
       "        print(line, flush=True)\n", "        say(line)\n",
@@ -1016,6 +1016,11 @@ MUTANTS = [
       "corrector failures or sharp turns", "continuation.py", "self.h, uncertified = self.h * SHRINK, sol.message",
       "self.h, uncertified = self.h * SHRINK, None",
       "tests/test_continuation.py::test_a_branch_stopped_by_points_that_do_not_certify_on_the_start_mesh_says_so"),
+    m("continuation-lists-tangents", "the 'no such field' message lists real fields that --parameter refuses: "
+      "end tangent components, off-axis ends, a closed table's knots and end values",
+      "parameter.py", "if _accepted(problem, n)]",
+      "if n.split('.')[0] in ROOTS and isinstance(_lookup(data, _tokens(n)), float)]",
+      "tests/test_continuation.py::test_an_unknown_parameter_lists_only_the_real_fields"),
 ]
 
 

@@ -329,11 +329,19 @@ def test_a_parameter_with_no_valid_problem_near_it_says_why():
         info.value.message
 
 
-def test_an_unknown_parameter_lists_only_the_real_fields():
-    # curve.dimension is a number too, but an integer one that parameter() refuses: not offered
+@pytest.mark.parametrize("path, expected", [
+    (PINNED, {"curve.length", "ends.end.position[0]"}),
+    (PROBLEMS / "sinusoid_open_pinned_clamped.toml", {"curve.length", "ends.end.position[0]"}),
+    (PROBLEMS / "rod3d_twisted_ends.toml", {"curve.length", "ends.end.position[0]"}),
+    (PROBLEMS / "closed_table_stiffness.toml", {"stiffness.values[1]"})])
+def test_an_unknown_parameter_lists_only_the_real_fields(path, expected):
+    # curve.dimension is a number too, but an integer one that parameter() refuses: not offered; nor what the
+    # shipped files offered and parameter() then refused: the clamped start's tangent components of the sinusoid
+    # file (baked into the NLP), the twisted rod's off-axis end components, the closed table's knots, its end values
+    # and its curve.length (the knots end at L)
     with pytest.raises(ContinuationError) as info:
-        check(load_problem(PINNED), "ends.end.speed[0]", 0.3)
+        check(load_problem(path), "ends.end.speed[0]", 0.3)
     listed = info.value.message.split("real fields: ")[1].split(", ")
-    assert "curve.dimension" not in listed and {"curve.length", "ends.end.position[0]"} <= set(listed)
+    assert "curve.dimension" not in listed and expected <= set(listed)
     for name in listed:  # each one it offers is accepted as a parameter
-        assert parameter(load_problem(PINNED), name).name == name
+        assert parameter(load_problem(path), name).name == name
