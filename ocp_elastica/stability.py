@@ -223,13 +223,15 @@ def _report(solver, refined, t0: float) -> dict | None:
     unit = kkt.stiffness / kkt.length
     check = None
     if fine is not None:
-        values = [v for v in fine["eigenvalues"] if abs(v) > ZERO_TOL * unit]
-        zeros = len(fine["zero_modes"]) + len(fine["eigenvalues"]) - len(values)
-        n = min(3, len(main["eigenvalues"]), len(values))
-        a, b = np.array(main["eigenvalues"][:n]), np.array(values[:n])
+        # like with like: a zero eigenvalue that no symmetry explains (a fold's) stays among both meshes' smallest
+        # and is counted with the zero modes on both (on the solution mesh it is `degenerate`)
+        zeros, main_zeros = (len(r["zero_modes"]) + sum(abs(v) <= ZERO_TOL * unit for v in r["eigenvalues"][:3])
+                             for r in (fine, main))
+        n = min(3, len(main["eigenvalues"]), len(fine["eigenvalues"]))
+        a, b = np.array(main["eigenvalues"][:n]), np.array(fine["eigenvalues"][:n])
         diff = float(np.max(np.abs(a - b) / np.maximum(np.maximum(np.abs(a), np.abs(b)), unit))) if n else 0.0
-        agree = main["index"] == fine["index"] and len(main["zero_modes"]) == zeros and diff <= MESH_TOL
-        check = {"intervals": fine["intervals"], "index": fine["index"], "eigenvalues": values[:3],
+        agree = main["index"] == fine["index"] and main_zeros == zeros and diff <= MESH_TOL
+        check = {"intervals": fine["intervals"], "index": fine["index"], "eigenvalues": fine["eigenvalues"][:3],
                  "zero_modes": zeros, "difference": diff, "tolerance": MESH_TOL,
                  "converged": bool(agree), "point": "interpolated" if refined is None else "solved"}
     # undecided when the index is not mesh-converged or a zero eigenvalue is not explained by a symmetry

@@ -251,8 +251,8 @@ MUTANTS = [
       "second_variation.py", "curve.controls(grid.collocation_points)", "curve.controls(np.sqrt(grid.collocation_points))",
       "tests/test_stability.py"),
     m("mesh-check-zero-modes-uncounted", "the mesh check forgets the refined mesh's zero modes found by the search",
-      "stability.py", 'zeros = len(fine["zero_modes"]) + len(fine["eigenvalues"]) - len(values)',
-      'zeros = len(fine["eigenvalues"]) - len(values)', "tests/test_stability.py"),
+      "stability.py", '(len(r["zero_modes"]) + sum(',
+      '((len(r["zero_modes"]) if r is main else 0) + sum(', "tests/test_stability.py"),
     m("split-re-export-dropped", "ocp_elastica.stability.kkt_point no longer importable after its move to "
       "second_variation.py", "stability.py",
       "from .second_variation import Sparse, energy_gradient, kkt_point  # noqa: F401  (re-exported)",
@@ -1021,6 +1021,10 @@ MUTANTS = [
       "parameter.py", "if _accepted(problem, n)]",
       "if n.split('.')[0] in ROOTS and isinstance(_lookup(data, _tokens(n)), float)]",
       "tests/test_continuation.py::test_an_unknown_parameter_lists_only_the_real_fields"),
+    m("mesh-check-fold-zero-unmatched", "the mesh check counts the halved mesh's unexplained zero eigenvalue as a zero "
+      "mode but not the solution mesh's (a located fold: 'NOT mesh-converged')", "stability.py",
+      'for r in (fine, main))', 'for r in (fine, {**main, "eigenvalues": []}))',
+      "tests/test_continuation.py::test_the_folds_mesh_check_compares_its_zero_eigenvalue_with_the_halved_meshs"),
 ]
 
 

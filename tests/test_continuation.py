@@ -124,6 +124,22 @@ def test_fold_in_the_end_height_agrees_with_the_index_change():
     assert not branch.reached and "after 8 points" in branch.reason
 
 
+def test_the_folds_mesh_check_compares_its_zero_eigenvalue_with_the_halved_meshs():
+    # standard preset: at the located fold both meshes have the zero eigenvalue (2.06e-8, not a symmetry:
+    # `degenerate`, so `stable` stays null) and the same others (144.5266, 222.8008); the check compared the
+    # solution mesh's zero with the halved mesh's first nonzero one: difference 1.0, "NOT mesh-converged"
+    branch = continue_branch(bump_strip(0.5).replace(solver__accuracy="standard"), "ends.end.position[1]", 0.79,
+                             steps=4, max_points=7)
+    (fold,) = branch.events
+    st = fold.point.solution.stability
+    check = st["mesh_check"]
+    assert fold.kind == "fold" and st["degenerate"] == 1 and st["zero_modes"] == [] and st["stable"] is None
+    assert check["intervals"] == 2 * st["intervals"] and check["index"] == st["index"] == 0
+    assert abs(check["eigenvalues"][0]) <= 1e-6 and abs(st["eigenvalues"][0]) <= 1e-6
+    assert np.allclose(check["eigenvalues"][1:3], st["eigenvalues"][1:3], rtol=1e-8)
+    assert check["zero_modes"] == 1 and check["converged"] and check["difference"] <= 1e-8
+
+
 def test_a_closed_branch_stops_where_it_came_back():
     problem = load_problem(PROBLEMS / "clamped_gaussian_bump.toml").replace(
         stiffness={"profile": "constant", "value": 1.0}, ends__end={"position": [0.6, 0.0], "tangent": [1.0, 0.0]},
