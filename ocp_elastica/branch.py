@@ -67,6 +67,12 @@ class Event:
     point: BranchPoint | None
     error: float | None = None
 
+    def indices(self) -> str:
+        """The summary's "(index 0 → 1)", or "(index not computed)" without the stability index."""
+        if self.index_before is None and self.index_after is None:
+            return "(index not computed)"
+        return f"(index {self.index_before} → {self.index_after})"
+
     def to_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "parameter": self.parameter, "parameter_error": self.error,
                 "between": list(self.between),

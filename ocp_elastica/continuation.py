@@ -385,9 +385,10 @@ class _Runner:
         if point is None:
             value = error = None
         lam = value if value is not None else (point.parameter if point is not None else 0.5 * (old.lam + new.lam))
-        self.branch.events.append(Event(kind, lam, (k, k + 1 + (point is not None)), i0, i1, point, error))
+        event = Event(kind, lam, (k, k + 1 + (point is not None)), i0, i1, point, error)
+        self.branch.events.append(event)
         bound = "" if error is None else f" ± {error:.2g}"
-        self.say(f"{kind} at {self.par.name} ≈ {lam:.8g}{bound} (index {i0} → {i1})")
+        self.say(f"{kind} at {self.par.name} ≈ {lam:.8g}{bound} {event.indices()}")
 
     def _fold(self, old: _State, new: _State) -> tuple[_State | None, float | None, float | None]:
         """The fold between ``old`` and ``new`` (:func:`ocp_elastica.folds.locate`): its point, certified with its
@@ -683,7 +684,7 @@ def _run_and_write(problem: Problem, args: argparse.Namespace, numbers: tuple, o
         return 1
     bad = sum(p.status != "solved" for p in branch.points)
     events = ", ".join(f"{e.kind} at {e.parameter:.6g}{'' if e.error is None else f' ± {e.error:.2g}'} "
-                       f"(index {e.index_before} → {e.index_after})" for e in branch.events)
+                       f"{e.indices()}" for e in branch.events)
     events = events or "no folds or bifurcations"
     head = {0: "REACHED", 1: "FAILED", 130: "INTERRUPTED"}[code]
     rate = len(branch.points) / branch.seconds if branch.seconds > 0 else 0.0

@@ -1025,6 +1025,9 @@ MUTANTS = [
       "mode but not the solution mesh's (a located fold: 'NOT mesh-converged')", "stability.py",
       'for r in (fine, main))', 'for r in (fine, {**main, "eigenvalues": []}))',
       "tests/test_continuation.py::test_the_folds_mesh_check_compares_its_zero_eigenvalue_with_the_halved_meshs"),
+    m("event-index-none-printed", "a fold located with --no-stability is summarised '(index None → None)'",
+      "branch.py", "        if self.index_before is None and self.index_after is None:\n", "        if False:\n",
+      "tests/test_continuation.py::test_a_fold_without_the_index_says_so_in_the_summary"),
 ]
 
 

@@ -140,6 +140,24 @@ def test_the_folds_mesh_check_compares_its_zero_eigenvalue_with_the_halved_meshs
     assert check["zero_modes"] == 1 and check["converged"] and check["difference"] <= 1e-8
 
 
+def test_a_fold_without_the_index_says_so_in_the_summary(tmp_path, capsys):
+    # --no-stability: the fold is located all the same; its summary and progress said "(index None → None)"
+    path = tmp_path / "bump.toml"
+    path.write_text((PROBLEMS / "clamped_gaussian_bump.toml").read_text()
+                    .replace("bumps = [{ amplitude = 4.0, center = 0.5, width = 0.08 }]",
+                             "bumps = [{ amplitude = 1.0, center = 0.3, width = 0.1 }]")
+                    .replace("end = { position = [0.6, 0.0]", "end = { position = [0.6, 0.5]")
+                    + '\n[solver]\naccuracy = "draft"\n')
+    code = main(["continue", str(path), "--parameter", "ends.end.position[1]", "--to", "0.79", "--steps", "4",
+                 "--max-points", "8", "--no-stability", "--no-plot", "-o", str(tmp_path / "out")])
+    captured = capsys.readouterr()
+    assert code == 1  # stopped after 8 points, short of the target
+    event = json.loads((tmp_path / "out" / "bump_branch.json").read_text())["events"][0]
+    assert event["kind"] == "fold" and event["index_before"] is None and abs(event["parameter"] - 0.612429) < 1e-6
+    assert f"fold at {event['parameter']:.6g} ± {event['parameter_error']:.2g} (index not computed)" in captured.out
+    assert "(index not computed)" in captured.err and "None" not in captured.out + captured.err
+
+
 def test_a_closed_branch_stops_where_it_came_back():
     problem = load_problem(PROBLEMS / "clamped_gaussian_bump.toml").replace(
         stiffness={"profile": "constant", "value": 1.0}, ends__end={"position": [0.6, 0.0], "tangent": [1.0, 0.0]},
