@@ -103,11 +103,14 @@ def check(problem: Problem, parameter_name: str, to: float, steps: int | None = 
     """The checked parameter and target of a continuation (nothing is solved); raises
     :class:`ContinuationError` naming the argument; numpy numbers are read as Python ones."""
     to, steps, max_step, max_points = (plain(x) for x in (to, steps, max_step, max_points))
+    if not isinstance(parameter_name, str):
+        raise ContinuationError("--parameter", f"expected a dotted field name (a string), got {parameter_name!r}")
     par = parameter(problem, parameter_name)
     target = _check_target(par, to)
     if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or not 1 <= steps <= MAX_STEPS):
         raise ContinuationError("--steps", f"expected a whole number of steps from 1 to {MAX_STEPS}, got {steps!r}")
-    if max_step is not None and not (isinstance(max_step, (int, float)) and math.isfinite(max_step) and max_step > 0):
+    if max_step is not None and (isinstance(max_step, bool) or not (isinstance(max_step, (int, float))
+                                                                   and math.isfinite(max_step) and max_step > 0)):
         raise ContinuationError("--max-step", f"expected a positive finite step, got {max_step!r}")
     if isinstance(max_points, bool) or not isinstance(max_points, int) or not 2 <= max_points <= MAX_STEPS:
         raise ContinuationError("--max-points", f"expected a whole number from 2 to {MAX_STEPS}, got {max_points!r}")
@@ -115,6 +118,8 @@ def check(problem: Problem, parameter_name: str, to: float, steps: int | None = 
 
 
 def _check_target(par: Parameter, to: float) -> float:
+    if isinstance(to, bool):
+        raise ContinuationError("--to", f"expected a number, got {to!r}")
     try:
         to = float(to)
     except (TypeError, ValueError):
@@ -212,10 +217,11 @@ class _Runner:
     def _advance(self, state: _State) -> tuple[_State, bool] | None:
         """Take one accepted step from ``state`` (shrinking it as needed); None when the step falls below its
         minimum (the branch stops, with the reason)."""
+        uncertified = None  # the certificate's message when the last shrink was a point that did not certify
         while True:
             if self.h < self.h_min:
                 self.branch.reason = (f"stopped at {self.par.name} = {state.lam:.12g}: the step fell below "
-                                      f"{self.h_min:.3g} (corrector failures or sharp turns of the branch)")
+                                      f"{self.h_min:.3g} ({self._why_shrunk(uncertified)})")
                 return None
             h = self.h
             tw, tl = state.tangent
@@ -231,13 +237,13 @@ class _Runner:
             found = self._natural(state, w_pred, lam_pred, h) or self._corrected(state, w_pred, lam_pred, h,
                                                                                  exact=crossed)
             if found is None:
-                self.h *= SHRINK
+                self.h, uncertified = self.h * SHRINK, None
                 continue
             w, lam, its, tangent = found
             finished = crossed and abs(lam - self.target) <= 1e-12 * max(1.0, abs(self.target))
             sol, eig = self._certify(w, lam, check=finished)  # the last point with its mesh check
             if sol.status != "solved" or self.solver._warm is None:
-                self.h *= SHRINK
+                self.h, uncertified = self.h * SHRINK, sol.message
                 continue
             w = self.solver._warm.copy()
             kind = "end" if finished else "point"
@@ -248,6 +254,14 @@ class _Runner:
             if its <= QUICK:
                 self.h = min(self.h * GROW, self.h_max)
             return new, finished
+
+    def _why_shrunk(self, uncertified: str | None) -> str:
+        """Why the step fell below its minimum: corrector failures or sharp turns, or (``uncertified``, the last
+        rejected point's certificate message) points that converge but do not certify on the start's mesh."""
+        if uncertified is None:
+            return "corrector failures or sharp turns of the branch"
+        return (f"the points beyond do not certify on the start's mesh of {int(self.solver.layout.N)} intervals, on "
+                f"which the whole branch is solved; the last: {uncertified.rstrip('.')}")
 
     def _natural(self, state: _State, w_pred: np.ndarray, lam_pred: float,
                  h: float) -> tuple[np.ndarray, float, int, tuple] | None:
@@ -371,9 +385,10 @@ class _Runner:
         if point is None:
             value = error = None
         lam = value if value is not None else (point.parameter if point is not None else 0.5 * (old.lam + new.lam))
-        self.branch.events.append(Event(kind, lam, (k, k + 1 + (point is not None)), i0, i1, point, error))
+        event = Event(kind, lam, (k, k + 1 + (point is not None)), i0, i1, point, error)
+        self.branch.events.append(event)
         bound = "" if error is None else f" ± {error:.2g}"
-        self.say(f"{kind} at {self.par.name} ≈ {lam:.8g}{bound} (index {i0} → {i1})")
+        self.say(f"{kind} at {self.par.name} ≈ {lam:.8g}{bound} {event.indices()}")
 
     def _fold(self, old: _State, new: _State) -> tuple[_State | None, float | None, float | None]:
         """The fold between ``old`` and ``new`` (:func:`ocp_elastica.folds.locate`): its point, certified with its
@@ -669,7 +684,7 @@ def _run_and_write(problem: Problem, args: argparse.Namespace, numbers: tuple, o
         return 1
     bad = sum(p.status != "solved" for p in branch.points)
     events = ", ".join(f"{e.kind} at {e.parameter:.6g}{'' if e.error is None else f' ± {e.error:.2g}'} "
-                       f"(index {e.index_before} → {e.index_after})" for e in branch.events)
+                       f"{e.indices()}" for e in branch.events)
     events = events or "no folds or bifurcations"
     head = {0: "REACHED", 1: "FAILED", 130: "INTERRUPTED"}[code]
     rate = len(branch.points) / branch.seconds if branch.seconds > 0 else 0.0

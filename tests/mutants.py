@@ -251,8 +251,8 @@ MUTANTS = [
       "second_variation.py", "curve.controls(grid.collocation_points)", "curve.controls(np.sqrt(grid.collocation_points))",
       "tests/test_stability.py"),
     m("mesh-check-zero-modes-uncounted", "the mesh check forgets the refined mesh's zero modes found by the search",
-      "stability.py", 'zeros = len(fine["zero_modes"]) + len(fine["eigenvalues"]) - len(values)',
-      'zeros = len(fine["eigenvalues"]) - len(values)', "tests/test_stability.py"),
+      "stability.py", '(len(r["zero_modes"]) + sum(',
+      '((len(r["zero_modes"]) if r is main else 0) + sum(', "tests/test_stability.py"),
     m("split-re-export-dropped", "ocp_elastica.stability.kkt_point no longer importable after its move to "
       "second_variation.py", "stability.py",
       "from .second_variation import Sparse, energy_gradient, kkt_point  # noqa: F401  (re-exported)",
@@ -609,10 +609,10 @@ MUTANTS = [
     m("vary-typo-without-closest-match", "an unknown --vary NAME gets only the suffix matches, no closest field",
       "sweep.py", "difflib.get_close_matches(vary.name, names, n=1, cutoff=0.8)", "[]", "tests/test_sweep.py"),
     m("continue-tangent-component-accepted", "a continuation parameter in an end tangent or normal left to the trial "
-      "moves, which the normalisation hides", "parameter.py", 'tokens[2] in BAKED_IN:', 'tokens[2] in ():',
+      "moves, which the normalisation hides", "parameter.py", 'and tokens[2] in BAKED_IN\n', 'and tokens[2] in ()\n',
       "tests/test_continuation.py::test_bad_input_exits_2_naming_the_argument_and_writes_nothing"),
     m("continue-lists-integer-fields", "an unknown --parameter lists curve.dimension, which it then refuses",
-      "parameter.py", "and isinstance(_lookup(data, _tokens(n)), float)]", "]",
+      "parameter.py", "if _accepted(problem, n)]", "]",
       "tests/test_continuation.py::test_an_unknown_parameter_lists_only_the_real_fields"),
     m("continue-summary-on-stderr", "the continuation's summary line on stderr instead of stdout", "continuation.py",
       "        print(line, flush=True)\n", "        say(line)\n",
@@ -1000,6 +1000,34 @@ MUTANTS = [
     m("continuation-numpy-refused", "the continuation's steps = np.int64(10) refused ('expected a whole number of "
       "steps')", "continuation.py", "    to, steps, max_step, max_points = (plain(x) for x in (to, steps, max_step, max_points))\n",
       "", "tests/test_numpy_values.py::test_continuation_arguments_take_numpy_numbers"),
+    m("stability-of-not-converged", "a refined result that stopped short of tol (not_converged) gets a stability index",
+      "refinement.py", 'and verdict.status != Status.NOT_CONVERGED:', 'and sol.status != Status.NOT_CONVERGED:',
+      "tests/test_stability.py::test_no_stability_index_for_a_result_that_did_not_converge"),
+    m("continuation-to-true", "continue_branch(problem, name, True) continues to 1.0 (True read as a number)",
+      "continuation.py", "    if isinstance(to, bool):\n", "    if False:\n",
+      "tests/test_continuation.py::test_check_refuses_what_the_api_cannot_continue"),
+    m("continuation-max-step-true", "continue_branch(..., max_step=True) takes a step of 1",
+      "continuation.py", "(isinstance(max_step, bool) or not (", "(False or not (",
+      "tests/test_continuation.py::test_check_refuses_what_the_api_cannot_continue"),
+    m("continuation-name-unchecked", "continue_branch(problem, 3, ...) an AttributeError instead of the --parameter message",
+      "continuation.py", "    if not isinstance(parameter_name, str):\n", "    if False:\n",
+      "tests/test_continuation.py::test_check_refuses_what_the_api_cannot_continue"),
+    m("continuation-uncertified-unsaid", "a branch stopped by points that do not certify on the start's mesh blames "
+      "corrector failures or sharp turns", "continuation.py", "self.h, uncertified = self.h * SHRINK, sol.message",
+      "self.h, uncertified = self.h * SHRINK, None",
+      "tests/test_continuation.py::test_a_branch_stopped_by_points_that_do_not_certify_on_the_start_mesh_says_so"),
+    m("continuation-lists-tangents", "the 'no such field' message lists real fields that --parameter refuses: "
+      "end tangent components, off-axis ends, a closed table's knots and end values",
+      "parameter.py", "if _accepted(problem, n)]",
+      "if n.split('.')[0] in ROOTS and isinstance(_lookup(data, _tokens(n)), float)]",
+      "tests/test_continuation.py::test_an_unknown_parameter_lists_only_the_real_fields"),
+    m("mesh-check-fold-zero-unmatched", "the mesh check counts the halved mesh's unexplained zero eigenvalue as a zero "
+      "mode but not the solution mesh's (a located fold: 'NOT mesh-converged')", "stability.py",
+      'for r in (fine, main))', 'for r in (fine, {**main, "eigenvalues": []}))',
+      "tests/test_continuation.py::test_the_folds_mesh_check_compares_its_zero_eigenvalue_with_the_halved_meshs"),
+    m("event-index-none-printed", "a fold located with --no-stability is summarised '(index None → None)'",
+      "branch.py", "        if self.index_before is None and self.index_after is None:\n", "        if False:\n",
+      "tests/test_continuation.py::test_a_fold_without_the_index_says_so_in_the_summary"),
 ]
 
 

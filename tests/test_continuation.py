@@ -19,6 +19,7 @@ import pytest
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
+import ocp_elastica as oe
 from ocp_elastica.cli import main
 from ocp_elastica.continuation import ContinuationError, check, continue_branch, parameter
 from ocp_elastica.problem import load_problem
@@ -121,6 +122,40 @@ def test_fold_in_the_end_height_agrees_with_the_index_change():
     last = branch.points[-1].solution.stability["mesh_check"]
     assert last["converged"] and last["index"] == 1
     assert not branch.reached and "after 8 points" in branch.reason
+
+
+def test_the_folds_mesh_check_compares_its_zero_eigenvalue_with_the_halved_meshs():
+    # standard preset: at the located fold both meshes have the zero eigenvalue (2.06e-8, not a symmetry:
+    # `degenerate`, so `stable` stays null) and the same others (144.5266, 222.8008); the check compared the
+    # solution mesh's zero with the halved mesh's first nonzero one: difference 1.0, "NOT mesh-converged"
+    branch = continue_branch(bump_strip(0.5).replace(solver__accuracy="standard"), "ends.end.position[1]", 0.79,
+                             steps=4, max_points=7)
+    (fold,) = branch.events
+    st = fold.point.solution.stability
+    check = st["mesh_check"]
+    assert fold.kind == "fold" and st["degenerate"] == 1 and st["zero_modes"] == [] and st["stable"] is None
+    assert check["intervals"] == 2 * st["intervals"] and check["index"] == st["index"] == 0
+    assert abs(check["eigenvalues"][0]) <= 1e-6 and abs(st["eigenvalues"][0]) <= 1e-6
+    assert np.allclose(check["eigenvalues"][1:3], st["eigenvalues"][1:3], rtol=1e-8)
+    assert check["zero_modes"] == 1 and check["converged"] and check["difference"] <= 1e-8
+
+
+def test_a_fold_without_the_index_says_so_in_the_summary(tmp_path, capsys):
+    # --no-stability: the fold is located all the same; its summary and progress said "(index None → None)"
+    path = tmp_path / "bump.toml"
+    path.write_text((PROBLEMS / "clamped_gaussian_bump.toml").read_text()
+                    .replace("bumps = [{ amplitude = 4.0, center = 0.5, width = 0.08 }]",
+                             "bumps = [{ amplitude = 1.0, center = 0.3, width = 0.1 }]")
+                    .replace("end = { position = [0.6, 0.0]", "end = { position = [0.6, 0.5]")
+                    + '\n[solver]\naccuracy = "draft"\n')
+    code = main(["continue", str(path), "--parameter", "ends.end.position[1]", "--to", "0.79", "--steps", "4",
+                 "--max-points", "8", "--no-stability", "--no-plot", "-o", str(tmp_path / "out")])
+    captured = capsys.readouterr()
+    assert code == 1  # stopped after 8 points, short of the target
+    event = json.loads((tmp_path / "out" / "bump_branch.json").read_text())["events"][0]
+    assert event["kind"] == "fold" and event["index_before"] is None and abs(event["parameter"] - 0.612429) < 1e-6
+    assert f"fold at {event['parameter']:.6g} ± {event['parameter_error']:.2g} (index not computed)" in captured.out
+    assert "(index not computed)" in captured.err and "None" not in captured.out + captured.err
 
 
 def test_a_closed_branch_stops_where_it_came_back():
@@ -269,10 +304,34 @@ def test_a_branch_stopped_short_of_the_target_does_not_name_the_target_as_where_
     assert f"{last:.12g}" != "1"
 
 
+def test_a_branch_stopped_by_points_that_do_not_certify_on_the_start_mesh_says_so():
+    # draft preset at degree 3: the circle (amplitude 0) certifies on 16 intervals, the branch is solved on them,
+    # and towards the paper's ϱ the certificate's tangent deviation passes tol = 1e-4 near amplitude 0.77; the
+    # reason blamed "corrector failures or sharp turns of the branch", which the user cannot act on
+    problem = load_problem(THREEFOLD).replace(stiffness__amplitude=0.0, solver__accuracy="draft", solver__degree=3)
+    branch = continue_branch(problem, "stiffness.amplitude", 1.0, steps=7, stability=False)
+    last = branch.points[-1].parameter
+    assert not branch.reached and 0.5 < last < 1.0
+    assert "the points beyond do not certify on the start's mesh of 16 intervals" in branch.reason
+    assert "the certificate failed" in branch.reason and "corrector failures" not in branch.reason
+    # independently: just beyond, that mesh does not certify the curve, and a refined solve does
+    beyond = problem.replace(stiffness__amplitude=last + 0.01)
+    assert oe.solve(beyond.replace(solver__intervals=16, solver__refine=False)).status != "solved"
+    assert oe.solve(beyond).status == "solved"
+
+
 def test_check_refuses_what_the_api_cannot_continue():
     problem = load_problem(PINNED)
     with pytest.raises(ContinuationError, match="--steps"):
         check(problem, "ends.end.position[0]", 0.3, steps=True)
+    # True is no number (as for --steps): it was read as 1.0, a target and a step; a non-string name was an
+    # AttributeError
+    with pytest.raises(ContinuationError, match="--to: expected a number, got True"):
+        check(problem, "ends.end.position[0]", True)
+    with pytest.raises(ContinuationError, match="--max-step: expected a positive finite step, got True"):
+        check(problem, "ends.end.position[0]", 0.3, max_step=True)
+    with pytest.raises(ContinuationError, match="--parameter: expected a dotted field name"):
+        check(problem, 3, 0.3)
     par, target = check(problem, "ends.end.position[0]", "0.25")
     assert par.start == 0.5 and target == 0.25
     assert par.changes(0.4) == {"ends__end__position": [0.4, 0.0]}
@@ -304,11 +363,19 @@ def test_a_parameter_with_no_valid_problem_near_it_says_why():
         info.value.message
 
 
-def test_an_unknown_parameter_lists_only_the_real_fields():
-    # curve.dimension is a number too, but an integer one that parameter() refuses: not offered
+@pytest.mark.parametrize("path, expected", [
+    (PINNED, {"curve.length", "ends.end.position[0]"}),
+    (PROBLEMS / "sinusoid_open_pinned_clamped.toml", {"curve.length", "ends.end.position[0]"}),
+    (PROBLEMS / "rod3d_twisted_ends.toml", {"curve.length", "ends.end.position[0]"}),
+    (PROBLEMS / "closed_table_stiffness.toml", {"stiffness.values[1]"})])
+def test_an_unknown_parameter_lists_only_the_real_fields(path, expected):
+    # curve.dimension is a number too, but an integer one that parameter() refuses: not offered; nor what the
+    # shipped files offered and parameter() then refused: the clamped start's tangent components of the sinusoid
+    # file (baked into the NLP), the twisted rod's off-axis end components, the closed table's knots, its end values
+    # and its curve.length (the knots end at L)
     with pytest.raises(ContinuationError) as info:
-        check(load_problem(PINNED), "ends.end.speed[0]", 0.3)
+        check(load_problem(path), "ends.end.speed[0]", 0.3)
     listed = info.value.message.split("real fields: ")[1].split(", ")
-    assert "curve.dimension" not in listed and {"curve.length", "ends.end.position[0]"} <= set(listed)
+    assert "curve.dimension" not in listed and expected <= set(listed)
     for name in listed:  # each one it offers is accepted as a parameter
-        assert parameter(load_problem(PINNED), name).name == name
+        assert parameter(load_problem(path), name).name == name
