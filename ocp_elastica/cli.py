@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .outputs import say_line as _say
+from .outputs import folder, say_line as _say
 from . import __version__
 from .interrupt import checkpoint, interruptible
 
@@ -48,7 +48,7 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("solve", help="solve a problem file", description=SOLVE_HELP,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("problem", metavar="PROBLEM", help="problem definition file (TOML)")
-    p.add_argument("-o", "--output-dir", default=".", metavar="DIR",
+    p.add_argument("-o", "--output-dir", type=folder, default=".", metavar="DIR",
                    help="directory for <stem>.json and <stem>.png (created if missing; default: current directory)")
     p.add_argument("--mode", choices=("minimize", "stationary"),
                    help="minimize: least bending energy; stationary: solve the Euler-Lagrange equations "
@@ -84,7 +84,7 @@ def _parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="measure accuracy against wall time (ours, RK4 shooting and solve_bvp)",
                        description=BENCH_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     b.add_argument("--quick", action="store_true", help="fewer degrees, meshes and step counts (0.5-1.5 min on 2 cores)")
-    b.add_argument("-o", "--output-dir", default=".", metavar="DIR",
+    b.add_argument("-o", "--output-dir", type=folder, default=".", metavar="DIR",
                    help="directory for bench.csv, bench.md and bench.png (created if missing; default: .)")
     b.add_argument("--problems", metavar="DIR",
                    help="directory with the shipped problem files (default: ./problems, or the repository's)")

@@ -38,6 +38,7 @@ from .corrector import NEWTON_ITERATIONS, SINGULAR  # noqa: F401  (re-exported)
 from .curves import mode_for
 from .curves.modes import STATIONARY
 from .interrupt import checkpoint, interruptible
+from .outputs import folder
 from .parameter import ContinuationError, Parameter, parameter
 from .parameter import ROOTS  # noqa: F401  (re-exported)
 from .plain import plain
@@ -603,7 +604,7 @@ def add_parser(sub: Any) -> None:
                    f"(default {DEFAULT_STEPS}); by default no step is longer")
     p.add_argument("--max-step", metavar="H", help="longest arclength step (ds² = dλ² + θ‖dw‖²)")
     p.add_argument("--max-points", metavar="N", help=f"stop after N points (default {MAX_POINTS})")
-    p.add_argument("-o", "--output-dir", required=True, metavar="DIR", help="directory of the branch's files")
+    p.add_argument("-o", "--output-dir", type=folder, required=True, metavar="DIR", help="directory of the branch's files")
     p.add_argument("--no-stability", action="store_true", help="skip the stability index (faster; no bifurcations)")
     p.add_argument("--no-plot", action="store_true", help="do not write the PNG files")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress lines, only the summary")

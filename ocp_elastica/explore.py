@@ -28,6 +28,7 @@ import numpy as np
 from . import progress
 from .curves.modes import STATIONARY
 from .interrupt import checkpoint
+from .outputs import folder
 from .problem import Problem, require_problem
 
 # CasADi and the solver are imported where they are used, so that `ocp-elastica --help` does not load them
@@ -268,7 +269,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument("problem", metavar="PROBLEM", help="problem definition file (TOML)")
     p.add_argument("--count", type=int, default=3, metavar="N",
                    help=f"distinct curves wanted (1 … {MAX_COUNT}; default 3)")
-    p.add_argument("-o", "--output-dir", required=True, metavar="DIR", help="directory for the curves' files")
+    p.add_argument("-o", "--output-dir", type=folder, required=True, metavar="DIR", help="directory for the curves' files")
     p.add_argument("--no-plot", action="store_true", help="do not write the contact sheet PNG")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
 

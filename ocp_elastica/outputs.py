@@ -14,6 +14,16 @@ import secrets
 from pathlib import Path
 
 
+def folder(text: str) -> str:
+    """The ``-o DIR`` of the commands (an argparse ``type``): an empty or blank DIR is refused — it would write
+    into the current folder, which a shell variable that is unset (``-o "$OUT"``) does not mean."""
+    if not text.strip():
+        import argparse
+
+        raise argparse.ArgumentTypeError("expected a folder, got an empty name (for the current folder: -o .)")
+    return text
+
+
 class OutputError(Exception):
     """An output folder or file that cannot be used or written; the message is one line for the user."""
 

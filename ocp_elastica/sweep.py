@@ -39,6 +39,7 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 
 from . import expr
+from .outputs import folder
 from .plain import plain
 from .progress import INTERVAL
 from .problem import Problem, ProblemError, problem_from_dict
@@ -982,7 +983,7 @@ def add_parser(sub: Any) -> None:
                      help="every combination of the values (default)")
     how.add_argument("--zip", dest="combine", action="store_const", const="zip",
                      help="the i-th values of every --vary together (equal COUNTs)")
-    p.add_argument("-o", "--output-dir", required=True, metavar="DIR", help="directory of the sweep's files")
+    p.add_argument("-o", "--output-dir", type=folder, required=True, metavar="DIR", help="directory of the sweep's files")
     p.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: the cores)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler (tcp://HOST:PORT)")
     p.add_argument("--retry-failed", action="store_true", help="recompute the points that failed before")

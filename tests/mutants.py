@@ -320,6 +320,8 @@ MUTANTS = [
     m("tuple-refused", "a tuple where the file has a list (ends__end__position=(0.4, 0)) refused as 'got tuple'",
       "plain.py", "if isinstance(value, (list, tuple)):  # a tuple", "if isinstance(value, list):  # a tuple",
       "tests/test_numpy_values.py"),
+    m("empty-output-folder", "-o '' accepted: every command wrote into the current folder", "outputs.py",
+      "    if not text.strip():\n", "    if False:\n", "tests/test_cli.py::test_an_empty_output_folder_is_refused"),
     m("tries-no-slide", "closed curves of constant ϱ compared without the shift quotient", "tries.py",
       "if a.closed and constant:", "if False:", "tests/test_explore.py"),
     m("tries-no-mirror", "planar curves compared without the reflection κ → −κ", "tries.py",

@@ -890,3 +890,19 @@ def test_a_malformed_command_line_is_one_line_naming_the_argument(args, says):
     r = cli(*args)
     assert r.returncode == 2 and r.stdout == ""
     assert r.stderr.count("\n") == 1 and r.stderr.startswith(says), r.stderr
+
+
+@pytest.mark.parametrize("command", [["solve", "{p}"], ["explore", "{p}", "--count", "2"],
+                                     ["continue", "{p}", "--parameter", "curve.length", "--to", "1.1"],
+                                     ["sweep", "{p}", "--vary", "curve.length=1:2:2"], ["bench", "--quick"]],
+                         ids=lambda c: c[0])
+def test_an_empty_output_folder_is_refused(command, tmp_path, monkeypatch, capsys):
+    # -o "" (an unset shell variable in -o "$OUT") wrote into the current folder
+    monkeypatch.chdir(tmp_path)
+    args = [a.format(p=PROBLEMS / "pinned_pinned.toml") for a in command]
+    with pytest.raises(SystemExit) as exit_:
+        main([*args, "-o", ""])
+    assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert f"ocp-elastica {command[0]}: error: argument -o/--output-dir: expected a folder, got an empty name" in err
+    assert err.count("\n") == 1 and list(tmp_path.iterdir()) == []
