@@ -166,6 +166,8 @@ class Problem:
         new_intervals = changes.get("solver__intervals")
         if isinstance(new_intervals, int) and "solver__max_intervals" not in changes and "max_intervals" in data["solver"]:
             data["solver"]["max_intervals"] = max(data["solver"]["max_intervals"], new_intervals)  # the cap follows
+        if "curve__turning_number" in changes:
+            _drop_turning_defaults(data["initial"], self.curve["turning_number"], changes)
         if "solver__accuracy" in changes:  # a new preset brings its own mesh and tolerance
             for key in PRESETS[changes["solver__accuracy"]] if changes["solver__accuracy"] in PRESETS else ():
                 if f"solver__{key}" not in changes:
@@ -188,6 +190,19 @@ class Problem:
         if "stiffness" in sections:
             _check_stiffness_positive(check, problem)
         return problem
+
+
+def _drop_turning_defaults(initial: dict, turning_number: int | None, changes: dict[str, Any]) -> None:
+    """Remove from the ``initial`` table (of :meth:`Problem.to_dict`) what was the default for the old
+    ``turning_number`` and not set in ``changes``, so that validation fills in the new turning number's: the
+    shape (figure-eight for 0, else circle) and the circle's turns (the turning number, 1 for 0)."""
+    old_turns = turning_number or 1
+    default_shape = "figure_eight" if turning_number == 0 else "circle"
+    if initial.get("turns", old_turns) == old_turns and "initial__turns" not in changes:
+        if initial.get("shape") == default_shape and "initial__shape" not in changes:
+            initial.pop("shape", None)
+        if initial.get("shape", "circle") == "circle":
+            initial.pop("turns", None)
 
 
 def _apply(data: dict, changes: dict[str, Any], source: str) -> None:

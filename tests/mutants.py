@@ -1000,6 +1000,11 @@ MUTANTS = [
     m("continuation-numpy-refused", "the continuation's steps = np.int64(10) refused ('expected a whole number of "
       "steps')", "continuation.py", "    to, steps, max_step, max_points = (plain(x) for x in (to, steps, max_step, max_points))\n",
       "", "tests/test_numpy_values.py::test_continuation_arguments_take_numpy_numbers"),
+    # ------------------------------------------------- QA 15: mirror cases of the conventions (tests/test_mirror_cases.py)
+    m("replace-turns-stale", "replace(curve__turning_number=-1) keeps the old default circle turns (+1)", "problem.py",
+      'initial.pop("turns", None)', "pass", "tests/test_mirror_cases.py"),
+    m("replace-shape-stale", "replace(curve__turning_number=0) keeps the old default circle shape", "problem.py",
+      'initial.pop("shape", None)', "pass", "tests/test_mirror_cases.py"),
 ]
 
 
