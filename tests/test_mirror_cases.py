@@ -24,3 +24,90 @@ def test_replace_turning_number_moves_the_default_circle_guess():
     assert zero.initial["shape"] == "figure_eight" and "turns" not in zero.initial
     back = zero.replace(curve__turning_number=1)
     assert back.initial["shape"] == "circle" and back.initial["turns"] == 1
+
+
+def _moved(p: oe.Problem, matrix: np.ndarray, shift: np.ndarray) -> oe.Problem:
+    """The problem moved by x ↦ Mx + p: end positions, tangents and normals (a reflection's holonomy: 2π − h)."""
+    changes = {}
+    for end in ("start", "end"):
+        for key in ("position", "tangent", "normal"):
+            value = p.ends[end].get(key)
+            if value is not None:
+                changes[f"ends__{end}__{key}"] = (matrix @ np.asarray(value, float)
+                                                  + (shift if key == "position" else 0.0)).tolist()
+    if p.curve.get("holonomy") is not None and np.linalg.det(matrix) < 0:
+        changes["curve__holonomy"] = 2 * np.pi - p.curve["holonomy"]
+    return p.replace(**changes)
+
+
+def test_planar_rigid_motion_reflection_and_reversal_transform_the_constants_as_documented():
+    """README Conventions: x ↦ Rx + p gives a ↦ Ra, c ↦ c + ⟨JRa, p⟩, κ and Λ unchanged; a reflection S gives
+    κ ↦ −κ, a ↦ Sa, c ↦ −c, ends_turning ↦ −ends_turning; the reversed curve κ(s) ↦ −κ(L − s), a ↦ −a, c ↦ −c,
+    Λ(s) ↦ Λ(L − s). Tolerances: 1e-9 of each quantity's scale; the solves agree to 1e-11 (measured)."""
+    base = problem("clamped_gaussian_bump")
+    ref = oe.solve(base)
+    angle, shift = 0.7, np.array([2.0, -1.0])
+    rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    J = np.array([[0.0, -1.0], [1.0, 0.0]])
+    a = np.asarray(ref.multipliers["a"])
+    scale_a, scale_c = np.linalg.norm(a), abs(ref.multipliers["c"]) + np.linalg.norm(a)
+    moved = oe.solve(_moved(base, rot, shift))
+    assert moved.status == "solved"
+    assert np.abs(np.asarray(moved.position) - (np.asarray(ref.position) @ rot.T + shift)).max() < 1e-9
+    assert np.abs(np.asarray(moved.multipliers["a"]) - rot @ a).max() < 1e-9 * scale_a
+    assert abs(moved.multipliers["c"] - (ref.multipliers["c"] + (J @ rot @ a) @ shift)) < 1e-9 * scale_c * 3
+    assert np.abs(np.asarray(moved.curvature) - np.asarray(ref.curvature)).max() < 1e-9 * np.abs(ref.curvature).max()
+    flip = np.diag([1.0, -1.0])
+    turned = problem("clamped_gaussian_bump", ends__end__tangent=[0.0, 1.0], ends__end__position=[0.5, 0.3])
+    up = oe.solve(turned)
+    down = oe.solve(_moved(turned, flip, np.zeros(2)))
+    assert up.status == down.status == "solved" and abs(up.ends_turning - 0.25) < 1e-12
+    assert down.ends_turning == -up.ends_turning
+    assert abs(down.energy - up.energy) < 1e-10 * up.energy
+    assert np.abs(np.asarray(down.curvature) + np.asarray(up.curvature)).max() < 1e-9 * np.abs(up.curvature).max()
+    assert np.abs(np.asarray(down.multipliers["a"]) - flip @ up.multipliers["a"]).max() < 1e-9 * np.linalg.norm(
+        up.multipliers["a"])
+    assert abs(down.multipliers["c"] + up.multipliers["c"]) < 1e-9 * abs(up.multipliers["c"])
+    forward = problem("sinusoid_open_pinned_clamped")
+    backward = forward.replace(stiffness__phase=np.pi, ends__start={"position": [1.2, 0.0]},
+                               ends__end={"position": [0.0, 0.0], "tangent": [0.0, -1.0]})  # ϱ(L − s)
+    f, b = oe.solve(forward), oe.solve(backward)
+    assert f.status == b.status == "solved" and abs(b.energy - f.energy) < 1e-10 * f.energy
+    assert np.abs(np.asarray(b.position) - np.asarray(f.position)[::-1]).max() < 1e-9
+    assert np.abs(np.asarray(b.curvature) + np.asarray(f.curvature)[::-1]).max() < 1e-9 * np.abs(f.curvature).max()
+    assert np.abs(np.asarray(b.multipliers["a"]) + f.multipliers["a"]).max() < 1e-9 * np.linalg.norm(f.multipliers["a"])
+    assert abs(b.multipliers["c"] + f.multipliers["c"]) < 1e-9 * np.linalg.norm(f.multipliers["a"])
+    lam = np.asarray(f.multipliers["Lambda"])
+    assert np.abs(np.asarray(b.multipliers["Lambda"]) - lam[::-1]).max() < 1e-9 * np.abs(lam).max()
+
+
+def test_spatial_rigid_motion_and_reflection_transform_the_constants_as_documented():
+    """README Conventions, 3-D: x ↦ Rx + p gives a ↦ Ra, b ↦ Rb − Ra×p, μ, Λ, |κ| unchanged; a reflection S gives
+    a ↦ Sa, b ↦ −Sb, μ ↦ −μ and the holonomy h ↦ 2π − h (end normals given, twist free: the achieved one)."""
+    rot = np.array([[0.36, 0.48, -0.8], [-0.8, 0.6, 0.0], [0.48, 0.64, 0.6]])  # a rotation (orthogonal, det 1)
+    shift = np.array([1.0, 2.0, -0.5])
+    base = problem("rod3d_clamped_clamped")
+    ref = oe.solve(base)
+    a, b = np.asarray(ref.multipliers["a"]), np.asarray(ref.multipliers["b"])
+    scale = np.linalg.norm(a) + np.linalg.norm(b)
+    moved = oe.solve(_moved(base, rot, shift))
+    assert moved.status == "solved"
+    assert np.abs(np.asarray(moved.position) - (np.asarray(ref.position) @ rot.T + shift)).max() < 1e-9
+    assert np.abs(np.asarray(moved.multipliers["a"]) - rot @ a).max() < 1e-9 * scale
+    assert np.abs(np.asarray(moved.multipliers["b"]) - (rot @ b - np.cross(rot @ a, shift))).max() < 1e-9 * scale * 3
+    kappa = np.linalg.norm(ref.curvature, axis=1)
+    assert np.abs(np.linalg.norm(moved.curvature, axis=1) - kappa).max() < 1e-9 * kappa.max()
+    data = problem("rod3d_twisted_ends").to_dict()
+    del data["curve"]["holonomy"]  # end normals, free twist: the holonomy is the achieved one
+    data["ends"]["end"] = {"position": [0.5, 0.2, 0.1], "tangent": [0.0, 1.0, 0.0], "normal": [0.0, 0.0, 1.0]}
+    framed = oe.problem_from_dict(data)
+    flip = np.diag([1.0, -1.0, 1.0])
+    right, left = oe.solve(framed), oe.solve(_moved(framed, flip, np.zeros(3)))
+    assert right.status == left.status == "solved" and abs(right.holonomy - 3.9398013610) < 1e-8
+    assert abs(left.holonomy - (2 * np.pi - right.holonomy)) < 1e-9
+    a, b = np.asarray(right.multipliers["a"]), np.asarray(right.multipliers["b"])
+    scale = np.linalg.norm(a) + np.linalg.norm(b)
+    assert np.abs(np.asarray(left.multipliers["a"]) - flip @ a).max() < 1e-9 * scale
+    assert np.abs(np.asarray(left.multipliers["b"]) + flip @ b).max() < 1e-9 * scale
+    assert abs(left.multipliers["mu"] + right.multipliers["mu"]) < 1e-9 * scale
+    assert np.abs(np.asarray(left.position) - np.asarray(right.position) @ flip).max() < 1e-9
