@@ -1030,6 +1030,11 @@ MUTANTS = [
     m("event-index-none-printed", "a fold located with --no-stability is summarised '(index None → None)'",
       "branch.py", "        if self.index_before is None and self.index_after is None:\n", "        if False:\n",
       "tests/test_continuation.py::test_a_fold_without_the_index_says_so_in_the_summary"),
+    # ------------------------------------------------- QA 15: mirror cases of the conventions (tests/test_mirror_cases.py)
+    m("replace-turns-stale", "replace(curve__turning_number=-1) keeps the old default circle turns (+1)", "problem.py",
+      'initial.pop("turns", None)', "pass", "tests/test_mirror_cases.py"),
+    m("replace-shape-stale", "replace(curve__turning_number=0) keeps the old default circle shape", "problem.py",
+      'initial.pop("shape", None)', "pass", "tests/test_mirror_cases.py"),
 ]
 
 
