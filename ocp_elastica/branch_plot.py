@@ -53,7 +53,12 @@ def diagram(branch: Any):
     ax.set_xlabel(branch.name)
     ax.set_ylabel("energy B")
     ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    # below the axes, never over a point ("best" inside them covered the last point of a rising branch)
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=8, frameon=False)
+        rows = (len(handles) + 1) // 2
+        fig.subplots_adjust(bottom=0.12 + 0.045 * rows)
     import textwrap
 
     status = "target reached" if branch.reached else branch.reason or "stopped"

@@ -379,3 +379,27 @@ def test_an_unknown_parameter_lists_only_the_real_fields(path, expected):
     assert "curve.dimension" not in listed and expected <= set(listed)
     for name in listed:  # each one it offers is accepted as a parameter
         assert parameter(load_problem(path), name).name == name
+
+
+def test_the_diagrams_legend_covers_no_point_of_the_branch():
+    # the legend sat inside the axes ("best") and could hide points (the last one of a rising branch): a branch
+    # whose points fill the whole axes leaves "best" no free corner; every point must stay visible
+    from types import SimpleNamespace
+
+    from ocp_elastica.branch_plot import diagram
+
+    grid = [(x, y) for x in np.linspace(0, 1, 12) for y in np.linspace(0, 1, 12)]
+    stability = [None, {"index": 0, "stable": True}, {"index": 1, "stable": False}]
+    points = [SimpleNamespace(parameter=x, energy=y, status="solved", s=k,
+                              solution=SimpleNamespace(stability=stability[k % 3])) for k, (x, y) in enumerate(grid)]
+    branch = SimpleNamespace(points=points, events=[], name="curve.length", problem={"name": "grid"}, reached=True,
+                             reason=None, ok=True)
+    fig = diagram(branch)
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    legends = fig.legends + ([ax.get_legend()] if ax.get_legend() else [])
+    assert legends and len(legends[0].get_texts()) == 4  # three stability classes and the start
+    boxes = [lg.get_window_extent() for lg in legends]
+    xy = ax.transData.transform(grid)
+    assert not any(b.contains(x, y) for b in boxes for x, y in xy)
+    assert all(ax.get_window_extent().contains(x, y) for x, y in xy)  # every point is drawn inside the axes
