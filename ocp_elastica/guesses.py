@@ -376,8 +376,8 @@ def _spatial_open_shape(problem: Problem, s: np.ndarray) -> SpatialGuess:
         f = perpendicular(e)
     f /= np.linalg.norm(f)
     if shape == "helix":
-        n = ini["turns"]
-        advance = ini["pitch"] * n if ini["pitch"] else np.linalg.norm(chord)  # along the chord by default
+        n = ini["turns"]  # n < 0: left-handed (φ turns the other way), the same advance along the chord
+        advance = ini["pitch"] * abs(n) if ini["pitch"] else np.linalg.norm(chord)  # along the chord by default
         climb = math.asin(min(advance / L, 1.0))
         phi = 2 * np.pi * n * s / L
         g = np.cross(e, f)

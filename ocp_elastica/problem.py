@@ -710,7 +710,9 @@ def _shape_options(check: _Checker, t: dict, shape: str, curve: dict, base_dir: 
                                           f"({out['p'] // common}, {out['q'] // common}) torus knot")
         out["perturbation"] = check.number(t, "initial.perturbation", 0.0, bound=FAR)
     elif shape == "helix":
-        out["turns"] = check.integer(t, "initial.turns", 1, 1, MAX_COUNT)
+        out["turns"] = check.integer(t, "initial.turns", 1, -MAX_COUNT, MAX_COUNT)
+        if out["turns"] == 0:
+            raise check.fail("initial.turns", "expected a non-zero number of turns (negative: a left-handed helix)")
         out["pitch"] = check.number(t, "initial.pitch", 0.0, bound=FAR * curve["length"])
     elif shape == "shooting":
         out["a"] = check.vector(t, "initial.a", dim, bound=1e100)

@@ -297,6 +297,8 @@ BAD_3D = [
      + "[ends]\nstart = { position = [0.0, 0.0], tangent = [1.0, 0.0], normal = [0.0, 1.0] }\n"
        "end = { position = [1.0, 0.0] }\n", "space curves"),
     ("torus_knot_in_2d", VALID + '[initial]\nshape = "torus_knot"\n', "dimension = 3"),
+    ("helix_zero_turns", SPATIAL + '[initial]\nshape = "helix"\nturns = 0\n',
+     ":14: initial.turns: expected a non-zero number of turns (negative: a left-handed helix)"),
     # not a knot: the (2, 4) "knot" is the (1, 2) one traced twice (the README promises a (p, q) torus knot)
     ("torus_knot_not_coprime", SPATIAL.replace("closed = false", "closed = true").split("[ends]")[0]
      + '[initial]\nshape = "torus_knot"\np = 2\nq = 4\n',

@@ -230,6 +230,35 @@ def test_helix_guess_advances_along_the_chord_by_turns_times_pitch(pitch, advanc
     assert np.abs(g.tangent[:, 0] - advance / prob.length).max() < 1e-12  # constant climb along the chord
 
 
+@pytest.mark.parametrize("pitch", [None, 0.2, -0.1])
+def test_a_helix_of_negative_turns_is_the_mirror_image_of_the_positive_one(pitch):
+    """turns = −n: the left-handed helix, the right-handed one of n turns reflected in the plane of the chord and
+    the start tangent (the component along chord × that tangent negated), with the same advance along the chord."""
+    flat = problem("rod3d_twisted_ends").to_dict()
+    del flat["curve"]["holonomy"]
+    flat["ends"] = {"start": {"position": [0.0, 0.0, 0.0], "tangent": [0.6, 0.8, 0.0]},
+                    "end": {"position": [0.5, 0.0, 0.0]}}
+    guesses = []
+    for turns in (2, -2):
+        flat["initial"] = {"shape": "helix", "turns": turns} | ({} if pitch is None else {"pitch": pitch})
+        prob = oe.problem_from_dict(flat)
+        guesses.append(spatial_guess(prob, make_profile(prob.stiffness, False)))
+    right, left = guesses
+    mirror = np.diag([1.0, 1.0, -1.0])  # chord e₁, start tangent's side e₂: the plane z = 0
+    assert np.abs(left.position - right.position @ mirror).max() < 1e-12
+    assert np.abs(left.tangent - right.tangent @ mirror).max() < 1e-12
+    assert np.ptp(right.position[:, 2]) > 1e-2 * prob.length  # a real helix, not a plane curve
+
+
+def test_the_mirrored_twisted_rod_is_reached_from_the_left_handed_helix():
+    # the mirror image of rod3d_twisted_ends (holonomy 2π − 1.2) was not_converged from the right-handed helix
+    right = oe.solve(problem("rod3d_twisted_ends"))
+    left = oe.solve(problem("rod3d_twisted_ends", curve__holonomy=2 * math.pi - 1.2, initial__turns=-1))
+    assert right.status == left.status == "solved"
+    assert left.energy == pytest.approx(right.energy, rel=1e-10)
+    assert left.holonomy == pytest.approx(2 * math.pi - 1.2, abs=1e-9)
+
+
 def test_circle_guess_turns_default_to_the_turning_number_and_to_one_for_zero():
     for k, turns in ((-2, -2), (3, 3), (0, 1)):
         prob = problem("figure_eight", curve__turning_number=k, initial__shape="circle")

@@ -35,6 +35,8 @@ def test_every_mutated_source_compiles():
             sources.mutated(x)
         except SyntaxError as exc:
             wrong.append(f"{x.id}: {exc.msg} in {Path(exc.filename).name}:{exc.lineno}")
+        except ValueError as exc:  # its text is not there once (the test above names it too)
+            wrong.append(str(exc))
     assert not wrong, "\n".join(wrong)
 
 
