@@ -73,3 +73,22 @@ def overflowing_solves(monkeypatch):
         return dataclasses.replace(sol, status="not_converged", position=position)
 
     monkeypatch.setattr(oe.Solver, "solve", solve)
+
+
+def bump_strip(y: float) -> oe.Problem:
+    """A clamped–clamped strip (tangents e₁, end gap 0.6·L, end raised by y) with an off-centre stiffness
+    bump: the bump breaks the mirror symmetry, so the branch folds (saddle-node) where it meets an unstable one
+    (at y = 0.612429: tests/test_continuation.py, tests/test_fold_location.py)."""
+    return problem("clamped_gaussian_bump").replace(
+        stiffness={"profile": "gaussian", "offset": 1.0, "bumps": [{"amplitude": 1.0, "center": 0.3, "width": 0.1}]},
+        ends__end={"position": [0.6, y], "tangent": [1.0, 0.0]}, initial__shape="arc", solver__accuracy="draft")
+
+
+def bump_strip_file(path: Path) -> Path:
+    """:func:`bump_strip` at y = 0.5 as a problem file at ``path``, for the command line."""
+    path.write_text((PROBLEMS / "clamped_gaussian_bump.toml").read_text()
+                    .replace("bumps = [{ amplitude = 4.0, center = 0.5, width = 0.08 }]",
+                             "bumps = [{ amplitude = 1.0, center = 0.3, width = 0.1 }]")
+                    .replace("end = { position = [0.6, 0.0]", "end = { position = [0.6, 0.5]")
+                    + '\n[solver]\naccuracy = "draft"\n')
+    return path

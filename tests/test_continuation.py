@@ -20,6 +20,7 @@ from scipy.optimize import brentq
 from scipy.special import ellipe, ellipk
 
 import ocp_elastica as oe
+from conftest import bump_strip, bump_strip_file
 from ocp_elastica.cli import main
 from ocp_elastica.continuation import ContinuationError, check, continue_branch, parameter
 from ocp_elastica.problem import load_problem
@@ -92,12 +93,6 @@ def test_three_fold_constant_moment_family_from_the_circle_matches_c_and_B_at_ev
     assert amplitudes[0] == 0.0 and amplitudes[-1] == pytest.approx(1.0, abs=1e-14)
 
 
-def bump_strip(y: float):
-    """A clamped–clamped strip (tangents e₁, end gap 0.6·L, end raised by y) with an off-centre stiffness
-    bump: the bump breaks the mirror symmetry, so the branch folds (saddle-node) where it meets an unstable one."""
-    return load_problem(PROBLEMS / "clamped_gaussian_bump.toml").replace(
-        stiffness={"profile": "gaussian", "offset": 1.0, "bumps": [{"amplitude": 1.0, "center": 0.3, "width": 0.1}]},
-        ends__end={"position": [0.6, y], "tangent": [1.0, 0.0]}, initial__shape="arc", solver__accuracy="draft")
 
 
 def test_fold_in_the_end_height_agrees_with_the_index_change():
@@ -142,12 +137,7 @@ def test_the_folds_mesh_check_compares_its_zero_eigenvalue_with_the_halved_meshs
 
 def test_a_fold_without_the_index_says_so_in_the_summary(tmp_path, capsys):
     # --no-stability: the fold is located all the same; its summary and progress said "(index None → None)"
-    path = tmp_path / "bump.toml"
-    path.write_text((PROBLEMS / "clamped_gaussian_bump.toml").read_text()
-                    .replace("bumps = [{ amplitude = 4.0, center = 0.5, width = 0.08 }]",
-                             "bumps = [{ amplitude = 1.0, center = 0.3, width = 0.1 }]")
-                    .replace("end = { position = [0.6, 0.0]", "end = { position = [0.6, 0.5]")
-                    + '\n[solver]\naccuracy = "draft"\n')
+    path = bump_strip_file(tmp_path / "bump.toml")
     code = main(["continue", str(path), "--parameter", "ends.end.position[1]", "--to", "0.79", "--steps", "4",
                  "--max-points", "8", "--no-stability", "--no-plot", "-o", str(tmp_path / "out")])
     captured = capsys.readouterr()

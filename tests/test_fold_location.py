@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from conftest import bump_strip, bump_strip_file
 from ocp_elastica.continuation import continue_branch
 from ocp_elastica.problem import load_problem
 
@@ -33,11 +34,6 @@ PROBLEMS = ROOT / "problems"
 FLOOR = 1e-12  # the shooting fold's precision (DOP853 at rtol 1e-13; it agrees with the halved mesh's to 3e-14)
 
 
-def bump_strip(y: float):
-    """The off-centre bump strip of tests/test_continuation.py."""
-    return load_problem(PROBLEMS / "clamped_gaussian_bump.toml").replace(
-        stiffness={"profile": "gaussian", "offset": 1.0, "bumps": [{"amplitude": 1.0, "center": 0.3, "width": 0.1}]},
-        ends__end={"position": [0.6, y], "tangent": [1.0, 0.0]}, initial__shape="arc", solver__accuracy="draft")
 
 
 def symmetric_strip(**solver):
@@ -132,12 +128,7 @@ def test_the_command_reports_the_fold_with_its_error(tmp_path):
     import subprocess
     import sys
 
-    path = tmp_path / "bump.toml"
-    path.write_text((PROBLEMS / "clamped_gaussian_bump.toml").read_text()
-                    .replace("bumps = [{ amplitude = 4.0, center = 0.5, width = 0.08 }]",
-                             "bumps = [{ amplitude = 1.0, center = 0.3, width = 0.1 }]")
-                    .replace("end = { position = [0.6, 0.0]", "end = { position = [0.6, 0.5]")
-                    + '\n[solver]\naccuracy = "draft"\n')
+    path = bump_strip_file(tmp_path / "bump.toml")
     out = tmp_path / "out"
     r = subprocess.run([sys.executable, "-m", "ocp_elastica", "continue", str(path), "--parameter",
                         "ends.end.position[1]", "--to", "0.79", "--steps", "4", "--max-points", "8", "-o", str(out),
