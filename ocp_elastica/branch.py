@@ -73,6 +73,12 @@ class Event:
             return "(index not computed)"
         return f"(index {self.index_before} → {self.index_after})"
 
+    def located(self, digits: int) -> str:
+        """"0.612429 ± 1.1e-10 (index 0 → 1)": the parameter value to ``digits`` digits, its error estimate when
+        there is one, and :meth:`indices` (the progress line's and the summary's text of the event)."""
+        bound = "" if self.error is None else f" ± {self.error:.2g}"
+        return f"{self.parameter:.{digits}g}{bound} {self.indices()}"
+
     def to_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "parameter": self.parameter, "parameter_error": self.error,
                 "between": list(self.between),

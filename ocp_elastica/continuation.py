@@ -388,8 +388,7 @@ class _Runner:
         lam = value if value is not None else (point.parameter if point is not None else 0.5 * (old.lam + new.lam))
         event = Event(kind, lam, (k, k + 1 + (point is not None)), i0, i1, point, error)
         self.branch.events.append(event)
-        bound = "" if error is None else f" ± {error:.2g}"
-        self.say(f"{kind} at {self.par.name} ≈ {lam:.8g}{bound} {event.indices()}")
+        self.say(f"{kind} at {self.par.name} ≈ {event.located(8)}")
 
     def _fold(self, old: _State, new: _State) -> tuple[_State | None, float | None, float | None]:
         """The fold between ``old`` and ``new`` (:func:`ocp_elastica.folds.locate`): its point, certified with its
@@ -684,9 +683,7 @@ def _run_and_write(problem: Problem, args: argparse.Namespace, numbers: tuple, o
         say(f"ocp-elastica continue: could not write the outputs in {out} ({os_reason(exc)}); nothing written")
         return 1
     bad = sum(p.status != "solved" for p in branch.points)
-    events = ", ".join(f"{e.kind} at {e.parameter:.6g}{'' if e.error is None else f' ± {e.error:.2g}'} "
-                       f"{e.indices()}" for e in branch.events)
-    events = events or "no folds or bifurcations"
+    events = ", ".join(f"{e.kind} at {e.located(6)}" for e in branch.events) or "no folds or bifurcations"
     head = {0: "REACHED", 1: "FAILED", 130: "INTERRUPTED"}[code]
     rate = len(branch.points) / branch.seconds if branch.seconds > 0 else 0.0
     count = f"{len(branch.points)} point{'s' if len(branch.points) != 1 else ''}"

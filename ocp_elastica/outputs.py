@@ -8,9 +8,10 @@ the mode the umask gives (0666 & ~umask), like any other program's output.
 
 from __future__ import annotations
 
+import argparse
 import os
-import sys
 import secrets
+import sys
 from pathlib import Path
 
 
@@ -18,8 +19,6 @@ def folder(text: str) -> str:
     """The ``-o DIR`` of the commands (an argparse ``type``): an empty or blank DIR is refused — it would write
     into the current folder, which a shell variable that is unset (``-o "$OUT"``) does not mean."""
     if not text.strip():
-        import argparse
-
         raise argparse.ArgumentTypeError("expected a folder, got an empty name (for the current folder: -o .)")
     return text
 

@@ -425,8 +425,9 @@ MUTANTS = [
     m("bifurcation-error-wrong-eigenvalue", "a bifurcation's parameter_error from the halved mesh's eigenvalue above "
       "the crossing one", "continuation.py", 'symmetries=self.symmetries)["eigenvalues"],\n                          n)',
       'symmetries=self.symmetries)["eigenvalues"],\n                          n + 1)', BIFURCATION),
-    m("continue-summary-without-error", "the continue summary's events without their parameter_error",
-      "continuation.py", "{'' if e.error is None else f' ± {e.error:.2g}'}", "", FOLDS),
+    m("continue-summary-without-error", "the continue summary's (and progress line's) events without their "
+      "parameter_error", "branch.py", 'bound = "" if self.error is None else f" ± {self.error:.2g}"', 'bound = ""',
+      FOLDS),
     m("fold-value-at-the-point", "a fold's value the λ of the corrector's point nearest to it, not the fit's extreme "
       "(1.4e-9 off on the symmetric strip, where the fold is close to a bifurcation)", "folds.py",
       "return self.lam if self.vertex is None else self.vertex", "return self.lam", FOLDS),
