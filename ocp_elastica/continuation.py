@@ -449,7 +449,8 @@ def _start_state(runner: "_Runner") -> _State | None:
     from .solve import Solver
 
     original = runner.par.problem
-    problem = original.replace(solver__mode=STATIONARY.name, solver__stability=False)
+    stationary = original.replace(solver__mode=STATIONARY.name, solver__stability=False)
+    problem = stationary
     built: list = []
 
     def step(pr, mesh, start):
@@ -466,7 +467,7 @@ def _start_state(runner: "_Runner") -> _State | None:
                 path = least.save_guess(Path(folder) / "start.json")
                 problem = problem.replace(initial={"shape": "file", "path": str(path)})
         sol = solve(problem, step)
-    problem = dataclasses.replace(problem, initial=original.initial)
+    problem = stationary  # the file's own guess again (a minimize file's start was its minimiser)
     runner.par = dataclasses.replace(runner.par, problem=problem)
     edges = np.asarray(sol.collocation["edges"])
     solver = next((s for s in reversed(built) if len(s.mesh) == len(edges) and np.allclose(s.mesh, edges)), None)

@@ -13,6 +13,8 @@ import difflib
 import math
 import re
 import tomllib
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -125,6 +127,11 @@ class Problem:
     output: dict
     source: str = "<dict>"
     sweep: dict | None = None  # the [sweep] table (vary, combine), validated by ocp_elastica.sweep
+    given: frozenset | None = dataclasses.field(default=None, repr=False, compare=False)
+    """The dotted paths of the fields the file (or dict) set, e.g. ``"solver.intervals"`` (a list is one field):
+    :meth:`replace` keeps those and lets validation fill in every other default anew, so that a default that
+    depends on another field (the turning number of a closed planar curve, a mode's iteration limit, the guess
+    of a turning number) follows a change of it. None: every field counts as set."""
 
     @property
     def dimension(self) -> int:
@@ -155,41 +162,89 @@ class Problem:
         sections = {key.split("__", 1)[0] for key in changes}
         if changes and self.sweep is None and sections <= LOCAL_SECTIONS:
             return self._replace_local(sections, changes)
-        data = self.to_dict()
+        data = _set_only(self.to_dict(), self.given)
         new_path = changes.get("initial__path")
         if isinstance(new_path, (str, Path)) and not Path(new_path).is_absolute():
             changes = {**changes, "initial__path": str(Path(self.source).parent / new_path)}  # as in the file
-        if "initial__shape" in changes:
-            data["initial"] = {}  # options of the old shape do not carry over to a new one
-        if "solver__mode" in changes and "solver__max_iter" not in changes:
-            data["solver"].pop("max_iter", None)  # the new mode's default iteration limit
+        _drop_options_of_a_new_kind(data, changes)
         new_intervals = changes.get("solver__intervals")
-        if isinstance(new_intervals, int) and "solver__max_intervals" not in changes and "max_intervals" in data["solver"]:
+        if isinstance(new_intervals, int) and "solver__max_intervals" not in changes and "max_intervals" in data.get("solver", {}):
             data["solver"]["max_intervals"] = max(data["solver"]["max_intervals"], new_intervals)  # the cap follows
-        if "curve__turning_number" in changes:
+        if "curve__turning_number" in changes and "initial" in data:
             _drop_turning_defaults(data["initial"], self.curve["turning_number"], changes)
         if "solver__accuracy" in changes:  # a new preset brings its own mesh and tolerance
             for key in PRESETS[changes["solver__accuracy"]] if changes["solver__accuracy"] in PRESETS else ():
                 if f"solver__{key}" not in changes:
-                    data["solver"].pop(key, None)
+                    data.get("solver", {}).pop(key, None)
         _apply(data, changes, self.source)
-        return validate(data, self.source, text=None, base_dir=Path("."))  # initial.path is resolved already
+        with self._naming_what_was_set(changes):
+            return validate(data, self.source, text=None, base_dir=Path("."))  # initial.path is resolved already
+
+    @contextmanager
+    def _naming_what_was_set(self, changes: dict[str, Any]) -> Iterator[None]:
+        """Within it, a :class:`ProblemError` of a field that this problem set and ``changes`` did not change says
+        how to remove it (``replace(field=None)``): the change made it wrong, not the value."""
+        try:
+            yield
+        except ProblemError as exc:
+            key = exc.field.replace(".", "__")
+            if exc.field not in (self.given or ()) or key in changes:
+                raise
+            raise ProblemError(exc.file, exc.field, f"{exc.message} (the problem sets {exc.field}; "
+                               f"replace({key}=None) removes it)", exc.line) from None
 
     def _replace_local(self, sections: set[str], changes: dict[str, Any]) -> "Problem":
         """:meth:`replace` of ``changes`` within the tables ``sections`` (of :data:`LOCAL_SECTIONS`): those tables
         of :meth:`to_dict` changed and validated as :func:`validate` does, in its order, the others kept."""
-        data = _prune({part: getattr(self, part) for part in sections})
+        data = _set_only(_prune({part: getattr(self, part) for part in sections}), self.given)
+        _drop_options_of_a_new_kind(data, changes)
         _apply(data, changes, self.source)
         check = _Checker(self.source, None)
         new = {}
-        if "stiffness" in sections:
-            new["stiffness"] = Fields(_stiffness(check, data, self.curve))
-        if "ends" in sections:
-            new["ends"] = Fields(_ends(check, data, self.curve))
-        problem = dataclasses.replace(self, **new)
-        if "stiffness" in sections:
-            _check_stiffness_positive(check, problem)
+        with self._naming_what_was_set(changes):
+            if "stiffness" in sections:
+                new["stiffness"] = Fields(_stiffness(check, data, self.curve))
+            if "ends" in sections:
+                new["ends"] = Fields(_ends(check, data, self.curve))
+            kept = frozenset(path for path in self.given or () if path.split(".", 1)[0] not in sections)
+            problem = dataclasses.replace(self, **new, given=None if self.given is None else kept | _paths(data))
+            if "stiffness" in sections:
+                _check_stiffness_positive(check, problem)
         return problem
+
+
+def _paths(data: dict, prefix: str = "") -> frozenset:
+    """The dotted paths of the fields in the nested dict ``data`` (tables are walked into; any other value,
+    a list among them, is one field)."""
+    out: set[str] = set()
+    for key, value in data.items():
+        path = f"{prefix}{key}"
+        out |= _paths(value, f"{path}.") if isinstance(value, dict) and key != "sweep" else {path}
+    return frozenset(out)
+
+
+def _set_only(data: dict, given: frozenset | None, prefix: str = "") -> dict:
+    """``data`` (of :meth:`Problem.to_dict`) with only the fields whose paths are in ``given`` (and the tables on
+    the way to them): what validation filled in is left for it to fill in again.
+    ``given`` None: all of ``data``."""
+    if given is None:
+        return data
+    out = {}
+    for key, value in data.items():
+        path = f"{prefix}{key}"
+        if path in given:
+            out[key] = value
+        elif isinstance(value, dict) and any(g.startswith(f"{path}.") for g in given):
+            out[key] = _set_only(value, given, f"{path}.")
+    return out
+
+
+def _drop_options_of_a_new_kind(data: dict, changes: dict[str, Any]) -> None:
+    """A change of the guess's shape or of the stiffness's profile starts that table afresh: the old shape's
+    options and the old profile's parameters do not carry over (they are not the new one's)."""
+    for table, kind in (("initial", "shape"), ("stiffness", "profile")):
+        if f"{table}__{kind}" in changes and table in data:
+            data[table] = {}
 
 
 def _drop_turning_defaults(initial: dict, turning_number: int | None, changes: dict[str, Any]) -> None:
@@ -211,6 +266,12 @@ def _apply(data: dict, changes: dict[str, Any], source: str) -> None:
     for key, value in changes.items():
         *path, last = key.split("__")
         target = data
+        if value is None:  # the field removed: as if the file had not set it
+            for part in path:
+                target = target.get(part) if isinstance(target, dict) else None
+            if isinstance(target, dict):
+                target.pop(last, None)
+            continue
         for i, part in enumerate(path):
             target = target.setdefault(part, {})
             if not isinstance(target, dict):
@@ -469,7 +530,7 @@ def validate(data: dict, file: str, text: str | None, base_dir: Path, stem: str 
             problem = dataclasses.replace(problem, sweep=check_table(data["sweep"], problem.to_dict()))
         except SweepError as exc:
             raise check.fail(f"sweep.{exc.argument}" if exc.argument else "sweep", exc.message) from None
-    return problem
+    return dataclasses.replace(problem, given=_paths(data) | {"name"})  # the name: the file's stem if not set
 
 
 def _curve(check: _Checker, data: dict) -> dict:

@@ -1043,6 +1043,21 @@ MUTANTS = [
       'initial.pop("turns", None)', "pass", "tests/test_mirror_cases.py"),
     m("replace-shape-stale", "replace(curve__turning_number=0) keeps the old default circle shape", "problem.py",
       'initial.pop("shape", None)', "pass", "tests/test_mirror_cases.py"),
+    # ------------------------------------------------- replace as an edit of the file (tests/test_replace_given.py)
+    m("replace-keeps-filled-defaults", "replace starts from every field of to_dict, the defaults validation filled in "
+      "among them (a closed planar curve's turning number 1 survives curve.dimension = 3)", "problem.py",
+      "    if given is None:\n        return data", "    if True:\n        return data", "tests/test_replace_given.py"),
+    m("replace-profile-params-carry", "a new stiffness profile keeps the old profile's parameters", "problem.py",
+      '(("initial", "shape"), ("stiffness", "profile"))', '(("initial", "shape"),)', "tests/test_replace_given.py"),
+    m("replace-none-not-removed", "replace(field=None) sets None instead of removing the field", "problem.py",
+      "        if value is None:  # the field removed: as if the file had not set it", "        if False:",
+      "tests/test_replace_given.py"),
+    m("replace-no-removal-hint", "an error of a field the problem set does not say replace(field=None) removes it",
+      "problem.py", "if exc.field not in (self.given or ()) or key in changes:", "if True:",
+      "tests/test_replace_given.py"),
+    m("local-replace-forgets-set-fields", "the re-solve path's replace keeps the old problem's set fields, not its "
+      "own changes'", "problem.py", "given=None if self.given is None else kept | _paths(data)", "given=self.given",
+      "tests/test_replace_given.py"),
 ]
 
 
