@@ -9,7 +9,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from .problem import Fields, Problem, ProblemError, thaw
+from .problem import Fields, Problem, ProblemError, holonomy_in_range, thaw
 
 ROOTS = ("curve", "stiffness", "ends")  # the parts of a problem file that hold NLP parameters
 BAKED_IN = ("tangent", "normal")  # the end fields that fix the NLP's structure (solve._structure)
@@ -46,7 +46,8 @@ class Parameter:
     def unchecked_at(self, value: float) -> Problem:
         """The problem with the field at ``value``, not re-validated: for the values between the validated
         start and target (the full validation samples ϱ on a fine grid and costs more than a warm re-solve;
-        the caller checks ϱ > 0 at the collocation points)."""
+        the caller checks ϱ > 0 at the collocation points; a holonomy is stored reduced to [0, 2π), as validation
+        stores it, while λ itself runs on)."""
         from .sweep import _tokens
 
         tokens = _tokens(self.name)
@@ -54,7 +55,7 @@ class Parameter:
         parent = table
         for t in tokens[1:-1]:
             parent = parent[t]
-        parent[tokens[-1]] = float(value)
+        parent[tokens[-1]] = holonomy_in_range(float(value)) if tokens == ["curve", "holonomy"] else float(value)
         return dataclasses.replace(self.problem, **{tokens[0]: Fields(table)})
 
 

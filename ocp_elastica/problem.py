@@ -552,9 +552,14 @@ def _curve(check: _Checker, data: dict) -> dict:
     if "holonomy" in t:
         if dim != 3:
             raise check.fail("curve.holonomy", "a holonomy is defined only for space curves (dimension = 3)")
-        h = check.number(t, "curve.holonomy", bound=FAR) % TWO_PI
-        out["holonomy"] = 0.0 if h >= TWO_PI else h  # x % 2π rounds to 2π for tiny negative x
+        out["holonomy"] = holonomy_in_range(check.number(t, "curve.holonomy", bound=FAR))
     return out
+
+
+def holonomy_in_range(h: float) -> float:
+    """A holonomy angle (radians) reduced to [0, 2π), as the problem stores it."""
+    h = h % TWO_PI
+    return 0.0 if h >= TWO_PI else h  # x % 2π rounds to 2π for tiny negative x
 
 
 def _stiffness(check: _Checker, data: dict, curve: dict) -> dict:

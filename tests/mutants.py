@@ -1058,6 +1058,9 @@ MUTANTS = [
     m("local-replace-forgets-set-fields", "the re-solve path's replace keeps the old problem's set fields, not its "
       "own changes'", "problem.py", "given=None if self.given is None else kept | _paths(data)", "given=self.given",
       "tests/test_replace_given.py"),
+    m("branch-point-holonomy-raw", "a branch point's problem keeps a holonomy past 2π raw (validation reduces it)",
+      "parameter.py", 'holonomy_in_range(float(value)) if tokens == ["curve", "holonomy"] else float(value)',
+      "float(value)", "tests/test_continuation_3d.py::test_a_branch_point_problem_is_the_validated_problem_at_its_value"),
 ]
 
 

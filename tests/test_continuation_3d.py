@@ -145,3 +145,21 @@ def test_continue_command_takes_the_holonomy(tmp_path):
     assert hs[0] == 1.0 and hs[-1] == 1.2 and all(r["status"] == "solved" for r in rows)
     last = json.loads((out / f"holonomy_circle_constant_point{len(rows) - 1}.json").read_text())
     assert abs(wrapped(last["certificate"]["holonomy"] - 1.2)) <= 1e-6
+
+
+@pytest.mark.parametrize("name, field, values", [
+    ("rod3d_twisted_ends", "curve.holonomy", (1.3, 2 * math.pi + 0.5, -0.25, 4 * math.pi)),
+    ("paper_planar_3fold_k1", "stiffness.amplitude", (0.5, 1.25)),
+    ("pinned_pinned", "ends.end.position[0]", (0.3, 0.75)),
+])
+def test_a_branch_point_problem_is_the_validated_problem_at_its_value(name, field, values):
+    """The corrector's unvalidated problem at λ (what each point's Solution and point file carry) is the problem
+    that validating the field at λ gives: a holonomy past 2π (λ runs on) is stored reduced to [0, 2π), as
+    loading the point file would store it."""
+    from ocp_elastica.parameter import parameter
+
+    par = parameter(load_problem(PROBLEMS / f"{name}.toml"), field)
+    for value in values:
+        assert par.unchecked_at(value).to_dict() == par.problem_at(value).to_dict(), value
+    if field == "curve.holonomy":
+        assert par.unchecked_at(2 * math.pi + 0.5).curve["holonomy"] == pytest.approx(0.5, abs=1e-15)
