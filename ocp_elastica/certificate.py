@@ -120,7 +120,7 @@ def failed(reason: str, dimension: int) -> Certificate:
 def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: float, s: np.ndarray,
                        theta: np.ndarray, position: np.ndarray, curvature: np.ndarray | None = None,
                        lam: np.ndarray | None = None, rtol: float = RTOL, rho: np.ndarray | None = None,
-                       rho_ref: float | None = None) -> Certificate:
+                       rho_ref: float | None = None, ends_turning: float | None = None) -> Certificate:
     """Certificate of a planar solution sampled at ``s`` (physical units): re-integrate the Hafner theorem's
     ODE from θ(0), γ(0) with (a, c) by cvodes at rtol = atol = ``rtol`` and compare ``theta``, ``position`` and,
     when given, the signed ``curvature`` κ and ``lam`` (Λ) with it. ``rho``, ``rho_ref``: ϱ at ``s`` and
@@ -128,7 +128,10 @@ def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: flo
 
     ``deviation`` is max |γ_reint − γ| / L over the samples, ``closure`` (closed: max of |γ(L) − γ(0)|/L,
     |T(L) − T(0)| and the turning number's; open: largest violation of the end conditions — positions /L,
-    tangents, and ϱκ·L/ϱ_ref at free tangents), ``turning_number`` that of the re-integrated curve.
+    tangents, and ϱκ·L/ϱ_ref at free tangents, and with ``ends_turning`` — the turning (θ(L) − θ(0))/2π that an
+    open curve's two prescribed tangents impose — the re-integrated curve's distance from it in turns, which the
+    tangents alone cannot see: a curve with one loop more has the same end tangents), ``turning_number`` that of
+    the re-integrated curve.
     """
     L = problem.length
     x0 = np.array([theta[0], position[0, 0], position[0, 1]])
@@ -152,6 +155,8 @@ def planar_certificate(problem: Problem, profile: Profile, a: np.ndarray, c: flo
     if problem.closed:
         turning = (re[-1, 0] - re[0, 0]) / (2 * math.pi)
         gaps["turning_number"] = float(abs(turning - problem.curve["turning_number"]))
+    elif ends_turning is not None:
+        gaps["end.turning"] = float(abs((re[-1, 0] - re[0, 0]) / (2 * math.pi) - ends_turning))
     return Certificate(2, deviation, max(gaps.values()) if gaps else 0.0, gaps, integrator_text(rtol),
                        **_field_deviations(reported, reint, a, L), end_position=re[-1, 1:3].tolist(),
                        turning_number=None if turning is None else float(turning), rtol=rtol, reintegrated=reint)

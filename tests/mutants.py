@@ -60,9 +60,9 @@ SHARED_EVALUATIONS = "tests/test_shared_evaluations.py"
 MUTANTS = [
     # ----------------------------------------------------- per-solve costs cut (issue 10): ϱ and μ evaluated once
     m("shared-certificate-rho-ref", "the planar certificate handed twice the solver's ϱ_ref", "curves/planar.py",
-      "rho=at_rho, rho_ref=sc.stiffness)", "rho=at_rho, rho_ref=2 * sc.stiffness)", SHARED_EVALUATIONS),
+      "rho=at_rho, rho_ref=sc.stiffness,", "rho=at_rho, rho_ref=2 * sc.stiffness,", SHARED_EVALUATIONS),
     m("shared-certificate-rho", "the planar certificate handed ϱ at its grid reversed", "curves/planar.py",
-      "rho=at_rho, rho_ref=sc.stiffness)", "rho=at_rho[::-1], rho_ref=sc.stiffness)", SHARED_EVALUATIONS),
+      "rho=at_rho, rho_ref=sc.stiffness,", "rho=at_rho[::-1], rho_ref=sc.stiffness,", SHARED_EVALUATIONS),
     m("shared-spatial-certificate-rho", "the 3-D certificate handed ϱ at its grid 1 % too large", "curves/spatial.py",
       "rho=at_rho, rho_ref=solver.scale.stiffness)", "rho=1.01 * at_rho, rho_ref=solver.scale.stiffness)",
       SHARED_EVALUATIONS),
@@ -1061,6 +1061,12 @@ MUTANTS = [
     m("branch-point-holonomy-raw", "a branch point's problem keeps a holonomy past 2π raw (validation reduces it)",
       "parameter.py", 'holonomy_in_range(float(value)) if tokens == ["curve", "holonomy"] else float(value)',
       "float(value)", "tests/test_continuation_3d.py::test_a_branch_point_problem_is_the_validated_problem_at_its_value"),
+    m("end-turning-unchecked", "the certificate of an open planar curve does not compare its turning with the imposed one",
+      "certificate.py", "    elif ends_turning is not None:\n", "    elif False:\n",
+      "tests/test_end_turning.py::test_a_curve_off_the_imposed_branch_fails_its_certificate"),
+    m("end-theta-row-a-turn-off", "the end angle row imposes one turn more than the model's ends_turning says",
+      "models.py", 'add("end.theta", target, lambda x0, xe, G: xe[0])',
+      'add("end.theta", target, lambda x0, xe, G: xe[0] - 2 * math.pi)', "tests/test_end_turning.py"),
 ]
 
 

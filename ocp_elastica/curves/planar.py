@@ -217,7 +217,8 @@ class Planar(GeometryBase):
         at_lam = eq.pointwise(eq.planar_lambda, at_rho, at_curve[2], np.broadcast_to(a, (len(sigma), 2)),
                               at_curve[1]).ravel()
         cert = planar_certificate(pr, solver.profile, a, c, L * sigma, at[0], at_curve[0], at_curve[2], at_lam,
-                                  certificate_tolerance(pr.solver["tol"]), rho=at_rho, rho_ref=sc.stiffness)
+                                  certificate_tolerance(pr.solver["tol"]), rho=at_rho, rho_ref=sc.stiffness,
+                                  ends_turning=solver.model.ends_turning)
         turning = (raw.xe[0] - raw.X[0, 0]) / (2 * math.pi) if pr.closed else None
         # the paper's connections: the pendulum theorem on the tangent angle, Hafner's inflection line
         pendulum = connections.pendulum_residual(rho_s, drho_s, polynomial[0][0], polynomial[1][0] / L,
