@@ -6,6 +6,7 @@ interpolation of directions onto the mesh with every interval halved (the mesh c
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -107,6 +108,33 @@ def _reference_mass(tau: tuple) -> np.ndarray:
     return out
 
 
+def tangent_columns(kkt: KKT, iv: _Intervals, X: np.ndarray) -> np.ndarray:
+    """[N, len(iv.tangent), p]: the tangent's node states of every interval (its local columns ``iv.tangent``) of
+    the w-vectors ``X`` (columns), where the mass matrix lives."""
+    nx, nu, N, d = kkt.layout.nx, kkt.layout.nu, kkt.layout.N, kkt.layout.d
+    c_u = nx * kkt.layout.n_nodes + nx
+    y = np.concatenate([X[:nx * (d + 1) * N].reshape(N, nx * (d + 1), -1),
+                        X[c_u:c_u + N * d * nu].reshape(N, nu * d, -1)], axis=1)  # interval k's local columns
+    return y[:, iv.tangent]
+
+
+def quotient_directions(kkt: KKT, iv: _Intervals) -> np.ndarray:
+    """[N, len(iv.tangent), r]: the rotations that a closed curve's gauge fixes
+    (:func:`~ocp_elastica.symmetries.gauged_rotations`) on the tangent's node states, made orthonormal in the mass
+    (Σ_k y_kᵀ M_k y_k = I; a rotation that turns no tangent dropped). The mass of a variation v modulo them is
+    vᵀMv − |Σ_k y_kᵀ M_k v_k|²: the smallest mass of v + ρ over the rotations ρ (no columns for an open curve)."""
+    from .symmetries import gauged_rotations
+
+    R = gauged_rotations(kkt)
+    yt = tangent_columns(kkt, iv, R)
+    if not R.shape[1]:
+        return yt
+    gram = np.einsum("kip,kij,kjq->pq", yt, iv.tangent_mass, yt)
+    s, V = np.linalg.eigh(0.5 * (gram + gram.T))
+    keep = s > 1e-12 * max(float(s[-1]), 1e-300)
+    return yt @ (V[:, keep] / np.sqrt(s[keep]))
+
+
 def _interval_coordinates(kkt: KKT, iv: _Intervals, g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(x_0^k [N, nx], ν_k = N_kᵀ y_k [N, q], x(1) [nx]) of the w-vector ``g``."""
     lay = kkt.layout
@@ -173,9 +201,22 @@ class _Banded:
         return np.concatenate([top.reshape(self.N * self.n, v.shape[1]), end])
 
     def mv(self, v: np.ndarray) -> np.ndarray:
-        """The mass matrix times the columns of ``v``."""
+        """The mass matrix times the columns of ``v``: M_q = M − QQᵀ, the mass modulo the gauged rotations
+        (:attr:`quotient`)."""
         V, xe = self.split(v)
-        return np.concatenate([(self.m @ V).reshape(self.N * self.n, v.shape[1]), np.zeros_like(xe)])
+        out = np.concatenate([(self.m @ V).reshape(self.N * self.n, v.shape[1]), np.zeros_like(xe)])
+        Q = self.quotient
+        return out - Q @ (Q.T @ v) if Q.shape[1] else out
+
+    @functools.cached_property
+    def quotient(self) -> np.ndarray:
+        """[size, r]: Q with M_q = M − QQᵀ in these coordinates, Q = M R for the mass-orthonormal rotations R that a
+        closed curve's gauge fixes (:func:`quotient_directions`); vᵀM_qv is the mass of v modulo them, so that an
+        eigenvalue does not depend on where on the curve the gauge put γ(0) and T(0) (on a circle of constant ϱ the
+        gauged mass gave 4.14 and 37.8 for the closed forms 15.8 and 63.2). No columns for an open curve."""
+        yt = quotient_directions(self.kkt, self.iv)
+        q = np.swapaxes(self.T[:, self.iv.tangent], 1, 2) @ (self.iv.tangent_mass @ yt)  # [N, n, r]
+        return np.concatenate([q.reshape(self.N * self.n, -1), np.zeros((self.nx, q.shape[2]))])
 
     def forms(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return X.T @ self.hv(X), X.T @ self.mv(X)
@@ -215,7 +256,23 @@ class _Banded:
         """The factorised KKT matrix of H − σM (σ a number, or an array of them: a batch)."""
         sigma = np.asarray(sigma, dtype=float)
         blocks = self.h - sigma[..., None, None, None] * self.m
-        return inertia.factorise(*self.matrix(blocks, self.hx, self.hxx, rows))
+        D, E, F, G = self.matrix(blocks, self.hx, self.hxx, rows)
+        Q = self.quotient
+        if not Q.shape[1]:
+            return inertia.factorise(D, E, F, G)
+        # H − σM_q = H − σM + σQQᵀ as the Schur complement of the border block −s·I (s = ±1, the sign of σ) in
+        # [[H − σM, √|σ|·Q], [√|σ|·Qᵀ, −s·I]]: its inertia is that of H − σM_q plus r negatives where s = 1
+        r, sign = Q.shape[1], np.where(sigma >= 0, 1.0, -1.0)
+        Qk, _ = self.split(Q)  # Q vanishes on x(1), where no mass is
+        C = np.zeros(sigma.shape + (self.N, F.shape[-2], r))
+        C[..., :self.n, :] = np.sqrt(np.abs(sigma))[..., None, None, None] * Qk
+        F = np.concatenate([np.broadcast_to(F, sigma.shape + F.shape), C], axis=-1)
+        nb = G.shape[-1]
+        Gq = np.zeros(sigma.shape + (nb + r, nb + r))
+        Gq[..., :nb, :nb] = G
+        Gq[..., nb:, nb:] = -sign[..., None, None] * np.eye(r)
+        f = inertia.factorise(D, E, F, Gq)
+        return dataclasses.replace(f, negative=f.negative - r * (sign > 0))
 
     def below(self, f: inertia.Factorisation, rows: np.ndarray) -> np.ndarray:
         """The number of eigenvalues of the pencil (H, M) below the shift σ of ``f`` = :meth:`shifted` (σ, rows),

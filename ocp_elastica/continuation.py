@@ -564,7 +564,7 @@ def _mesh_stability(solver, symmetries: bool = True, tracker: Tracker | None = N
     near = sum(abs(v) <= ZERO_TOL * unit for v in out["eigenvalues"])
     stable = False if out["index"] > 0 else (True if near == 0 else None)
     return {**out, "degenerate": near, "stable": stable, "mesh_check": None,
-            "normalisation": "(1/L)∫₀ᴸ|δT|² ds = 1; eigenvalues = δ²B in energy units",
+            "normalisation": stability.NORMALISATION,
             "seconds": time.perf_counter() - t0}
 
 

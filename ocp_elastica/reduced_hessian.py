@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .banded import _interval_coordinates, _intervals
+from .banded import _interval_coordinates, _intervals, quotient_directions
 from .second_variation import KKT, _blocks, _local_columns
 
 
@@ -57,6 +57,10 @@ def _reduce(kkt: KKT) -> _Reduced:
     if len(iv.extra.rows):
         hess += rows_of(iv.extra.rows).T @ (iv.extra.values[:, None] * rows_of(iv.extra.cols))
     mass = _sandwich(iv.mass, Z, used)
+    yq = quotient_directions(kkt, iv)  # the mass modulo the gauged rotations (closed curves), as the inertia count's
+    if yq.shape[2]:
+        C = np.einsum("kin,kij,kjr->nr", Z[:, iv.tangent, :], iv.tangent_mass, yq)
+        mass = mass - C @ C.T
     hess, mass = (_eliminate(0.5 * (m + m.T), basic, free, K) for m in (hess, mass))
 
     def coordinates(g: np.ndarray) -> np.ndarray:

@@ -17,7 +17,8 @@ multipliers): its inertia, by block cyclic reduction (:mod:`ocp_elastica.inertia
 eigenvalues of the pencil (Zᵀ H Z, Zᵀ M Z) below any shift σ (the KKT matrix of H − σM), so the index is a
 count at σ = −ZERO_TOL, in O(N) work. The smallest eigenvalues come from shift-and-invert block Krylov and
 Rayleigh–Ritz, checked by an inertia count (the count at −ε itself where the index covers every wanted one).
-Directions are normalised to (1/L)∫₀ᴸ |δT|² ds = 1, so the
+Directions are normalised to (1/L)∫₀ᴸ |δT|² ds = 1 (a closed curve's modulo the rigid rotations that its gauge
+fixes, :attr:`ocp_elastica.banded._Banded.quotient`: the eigenvalues do not depend on where γ(0) is), so the
 eigenvalues are second variations δ²B in energy units. Continuous symmetries that the gauges leave free (the
 start point sliding along a closed curve of constant ϱ, a rotation about an axis the end conditions leave
 free) are found among the generators of rigid motions and of the shift s → s + ε: a combination that satisfies
@@ -49,6 +50,9 @@ from .symmetries import ZERO_TOL, _symmetry_candidates, _unlikely_zero, _zero_mo
 from .symmetries import CONSTRAINT_TOL, LIKELY_ZERO  # noqa: F401  (re-exported)
 
 MESH_TOL = 1e-3  # smallest eigenvalues on the solution and refined meshes agree to this, relative to max(|λ|, ϱ_ref/L)
+NORMALISATION = ("(1/L)∫₀ᴸ|δT|² ds = 1, for a closed curve modulo the rigid rotations (min over them); "
+                 "eigenvalues = δ²B in energy units")
+"""The JSON's ``stability.normalisation``: how a direction is normalised (README, Stability: Directions and units)."""
 REPORTED = 5  # eigenvalues reported
 
 
@@ -239,7 +243,7 @@ def _report(solver, refined, t0: float) -> dict | None:
     if check is not None and check["converged"]:
         stable = False if main["index"] > 0 else (True if main["degenerate"] == 0 else None)
     return {**main, "stable": stable, "mesh_check": check,
-            "normalisation": "(1/L)∫₀ᴸ|δT|² ds = 1; eigenvalues = δ²B in energy units",
+            "normalisation": NORMALISATION,
             "seconds": time.perf_counter() - t0}
 
 

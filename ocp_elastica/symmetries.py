@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from .banded import _Banded
+from .banded import _Banded, tangent_columns
 from .collocation import fixed_basis
 from .eigen import _generalised
 from .second_variation import KKT
@@ -68,6 +68,17 @@ def _generators(kkt: KKT) -> tuple[np.ndarray, list[str]]:
     return np.column_stack(cols), names
 
 
+def gauged_rotations(kkt: KKT) -> np.ndarray:
+    """The infinitesimal rotations that a closed curve's problem is invariant under and its gauge rows
+    (T(0) = e₁; in 3-D also the rotation about e₁) fix, as w-vectors (columns); none for an open curve, whose end
+    conditions fix them or leave them free (then a zero mode). Translations move no tangent: they do not enter the
+    mass, modulo which the eigenvalues are taken (:attr:`ocp_elastica.banded._Banded.quotient`)."""
+    if not kkt.closed:
+        return np.zeros((kkt.w.size, 0))
+    G, names = _generators(kkt)
+    return G[:, [i for i, name in enumerate(names) if name.startswith("rotation")]]
+
+
 def _symmetry_candidates(kkt: KKT) -> tuple:
     """The combinations of the symmetry generators (:func:`_generators`) that satisfy the linearised constraints:
     (an orthonormal basis Q of the generators' span, the generators' coefficients ``back`` of Q, the combinations
@@ -102,11 +113,7 @@ def _unlikely_zero(space: "_Banded", candidates: tuple) -> bool:
     kkt = space.kkt
     Q, _, combos, _ = candidates
     X = Q @ combos
-    nx, nu, N, d = kkt.layout.nx, kkt.layout.nu, kkt.layout.N, kkt.layout.d
-    c_u = nx * kkt.layout.n_nodes + nx
-    y = np.concatenate([X[:nx * (d + 1) * N].reshape(N, nx * (d + 1), -1),
-                        X[c_u:c_u + N * d * nu].reshape(N, nu * d, -1)], axis=1)  # interval k's local columns
-    yt = y[:, space.iv.tangent]
+    yt = tangent_columns(kkt, space.iv, X)
     mass = np.einsum("kip,kij,kjq->pq", yt, space.iv.tangent_mass, yt)
     hess = X.T @ np.column_stack([kkt.hessian.matvec(X[:, i]) for i in range(X.shape[1])])
     try:

@@ -1067,6 +1067,19 @@ MUTANTS = [
     m("end-theta-row-a-turn-off", "the end angle row imposes one turn more than the model's ends_turning says",
       "models.py", 'add("end.theta", target, lambda x0, xe, G: xe[0])',
       'add("end.theta", target, lambda x0, xe, G: xe[0] - 2 * math.pi)', "tests/test_end_turning.py"),
+    # ------------------------------------- eigenvalues modulo the gauged rotations (tests/test_stability.py)
+    m("stability-no-quotient", "a closed curve's directions normalised as gauged (δT(0) = 0), not modulo rotations",
+      "symmetries.py", "    if not kkt.closed:\n        return np.zeros((kkt.w.size, 0))",
+      "    if True:\n        return np.zeros((kkt.w.size, 0))",
+      "tests/test_stability.py::test_planar_circle_eigenvalues_are_the_closed_form"),
+    m("stability-quotient-mv-only-shift", "the Krylov space's mass without the quotient (the shifts keep it)",
+      "banded.py", "return out - Q @ (Q.T @ v) if Q.shape[1] else out", "return out",
+      "tests/test_stability.py::test_planar_circle_eigenvalues_are_the_closed_form"),
+    m("stability-quotient-count", "the quotient border's r negative pivots counted as eigenvalues below σ > 0",
+      "banded.py", "negative=f.negative - r * (sign > 0)", "negative=f.negative",
+      "tests/test_stability.py::test_planar_circle_eigenvalues_are_the_closed_form"),
+    m("dense-reference-gauged", "the dense reference's mass without the quotient", "reduced_hessian.py",
+      "    if yq.shape[2]:\n", "    if False:\n", "tests/test_stability.py"),
 ]
 
 

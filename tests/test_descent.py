@@ -51,7 +51,7 @@ def test_the_paper_example_lands_on_a_stable_minimum_in_a_polish():
     sol = oe.solve(load("paper_3d_right_minimize", solver__stability=True))
     assert sol.status == "solved"
     assert sol.stability["index"] == 0 and sol.stability["stable"]
-    assert sol.stability["eigenvalues"][0] > 0.1  # well away from a degenerate minimum (0.92 measured)
+    assert sol.stability["eigenvalues"][0] > 0.1  # well away from a degenerate minimum (3.13 measured)
     assert sol.mesh["history"][0]["iterations"] <= 6
     assert sol.solver["descent"]["iterations"] > 0
 

@@ -34,25 +34,44 @@ def _checked(sol):
 
 
 def test_planar_circle_eigenvalues_are_the_closed_form():
-    # a = 0 on the circle, so δ²B = ∫ϱ δθ'² ds on {δθ(0) = δθ(L) = 0 (gauge, turning number), ∫δθ JT ds = 0
-    # (closure)}, directions with (1/L)∫δθ² ds = 1. Independent truth: a Galerkin solve in the sine basis.
+    # a = 0 on the circle, so δ²B = ∫ϱ δθ'² ds on the periodic δθ with ∫δθ JT ds = 0 (closure), each direction
+    # normalised modulo the rotations (δθ → δθ + ω, which the gauge δθ(0) = 0 fixes): min_ω (1/L)∫(δθ + ω)² ds = 1,
+    # i.e. δθ of mean 0. Closed form: δθ = cos, sin(2πns/L) for n ≥ 1, n ≠ k (closure removes n = k), each with
+    # δ²B = 4π²n²ϱ/L, twice.
     L, rho, k = 5.0, 2.0, 3
     sol = oe.solve(problem("circle_3fold", solver__stability=True))
     s = _checked(sol)
     assert s["index"] == 0 and s["stable"] is True
-    n = np.arange(1, 801)
-    x, w = np.polynomial.legendre.leggauss(40)  # on each of 100 panels
-    edges = np.linspace(0.0, L, 101)
-    t = (edges[:-1, None] + 0.5 * np.diff(edges)[:, None] * (x + 1.0)).ravel()
-    wt = (0.5 * np.diff(edges)[:, None] * w).ravel()
-    theta = 2 * math.pi * k * t / L
-    basis = np.sin(np.outer(n, t) * math.pi / L)
-    C = np.vstack([basis @ (wt * np.cos(theta)), basis @ (wt * np.sin(theta))])
-    Z = np.linalg.svd(C)[2][2:].T
-    stiff = rho * (n * math.pi / L) ** 2 * L / 2  # ∫ϱφ_n'² ds; the mass (1/L)∫φ_n² ds = 1/2, Z orthonormal
-    exact = np.linalg.eigvalsh(2 * Z.T @ (stiff[:, None] * Z))[:3]  # Galerkin error ~ n⁻³: 3e-8 here
-    assert np.allclose(s["eigenvalues"][:3], exact, rtol=1e-6)
+    exact = [4 * math.pi ** 2 * n * n * rho / L for n in (1, 1, 2, 2, 4)]
+    assert np.allclose(s["eigenvalues"], exact, rtol=1e-9)  # the collocation's eigenvalue error: ≤ 1e-12 here
+    assert s["method"] == "inertia"  # verified by the shifted counts, no fallback to the dense reference
+    assert np.allclose(s["mesh_check"]["eigenvalues"], exact[:3], rtol=1e-9)
     assert s["zero_modes"] == []  # on a circle the slide is a rotation, which the gauge fixes
+
+
+def test_a_closed_curves_eigenvalues_do_not_depend_on_where_its_start_point_is(tmp_path):
+    """The figure-eight (constant ϱ: its start point slides) solved again from its own curve with the start
+    point moved by L/7 and L/3 along it: the same curve, γ(0) and T(0) elsewhere, and the same eigenvalues. The
+    gauged mass (δγ(0) = 0, δT(0) = 0 without the quotient) gave 24.4, 6.8 and 6.3 as the smallest."""
+    base = problem("figure_eight", solver__stability=True)
+    first = oe.solve(base)
+    n = len(first.s) - 1
+    for shift in (n // 7, n // 3):
+        moved = {"dimension": 2, "s": list(first.s)}
+        for key in ("position", "tangent", "curvature"):
+            values = np.roll(np.asarray(getattr(first, key))[:-1], -shift, axis=0)
+            values = np.concatenate([values, values[:1]])
+            moved[key] = (values - values[0] if key == "position" else values).tolist()
+        path = tmp_path / f"moved_{shift}.json"
+        path.write_text(json.dumps(moved))
+        again = oe.solve(base.replace(initial={"shape": "file", "path": str(path)}))
+        assert again.status == "solved" and abs(again.energy - first.energy) <= 1e-12 * first.energy
+        # the same curve started near first's sample ``shift`` (the slide lets the solve move it a little): its
+        # curvature there, not at first's start
+        assert abs(again.curvature[0] - first.curvature[shift]) < 1e-2 < 0.1 < abs(again.curvature[0] - first.curvature[0])
+        assert again.stability["index"] == first.stability["index"] == 0
+        assert np.allclose(again.stability["eigenvalues"], first.stability["eigenvalues"], rtol=1e-8)
+        assert len(again.stability["zero_modes"]) == 1  # the slide
 
 
 def _pinned_mode(n, gap=0.5):
