@@ -74,6 +74,18 @@ def test_a_closed_curves_eigenvalues_do_not_depend_on_where_its_start_point_is(t
         assert len(again.stability["zero_modes"]) == 1  # the slide
 
 
+def test_a_sliding_space_loops_eigenvalues_are_the_same_wherever_its_solves_put_the_start():
+    """``holonomy_circle_constant`` (constant ϱ: the start point slides) on 64 and 128 intervals: the same curve,
+    its start point elsewhere (|T'(0)| 0.91 and 0.54), and — modulo the rotations the gauge fixes — the same
+    eigenvalues (the gauged normalisation gave 4.95, 7.87, 21.5 and 5.76, 6.92, 18.4)."""
+    coarse, fine = (oe.solve(problem("holonomy_circle_constant", solver__stability=True, solver__intervals=n))
+                    for n in (64, 128))
+    assert abs(coarse.energy - fine.energy) <= 1e-12 * fine.energy
+    assert abs(np.linalg.norm(coarse.curvature[0]) - np.linalg.norm(fine.curvature[0])) > 0.1  # started elsewhere
+    assert coarse.stability["index"] == fine.stability["index"] == 0
+    assert np.allclose(coarse.stability["eigenvalues"], fine.stability["eigenvalues"], rtol=1e-8)
+
+
 def _pinned_mode(n, gap=0.5):
     m = brentq(lambda m: 2 * ellipe(m) / ellipk(m) - 1 - gap, 1e-9, 1 - 1e-12)
     K, E = ellipk(m), ellipe(m)
