@@ -111,6 +111,8 @@ class Branch:
         return self.reached and all(p.status == "solved" for p in self.points)
 
     def rows(self) -> list[dict[str, Any]]:
+        """One dict per accepted point, the branch CSV's columns (parameter, energy, index, status, …, the
+        constants)."""
         return [p.row(self.name) for p in self.points]
 
     def to_dict(self) -> dict[str, Any]:

@@ -14,7 +14,10 @@ import numbers
 import os
 from dataclasses import MISSING, dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # numpy itself is imported where it is used: reading a JSON needs none
+    from numpy.typing import ArrayLike
 
 from .curves.layouts import layout_for
 from .outputs import Staged
@@ -212,7 +215,7 @@ class Solution:
                 f"closed={self.closed!r}, length={self.length!r}, energy={self.energy!r}, samples={samples!r}, "
                 f"message={self.message!r})")
 
-    def evaluate(self, s) -> dict[str, Any]:
+    def evaluate(self, s: float | ArrayLike) -> dict[str, Any]:
         """The curve at the arc lengths ``s`` (any values in [0, L], scalar or array), from the solve's own data
         (``collocation``: scheme, degree, mesh ``edges`` in σ = s/L, scaled node states, end state, scaled
         ``constants`` and ``stiffness_scale``), not interpolated between the samples: the Euler–Lagrange ODE

@@ -122,6 +122,7 @@ class Vary:
         return self
 
     def values(self) -> np.ndarray:
+        """The ``count`` values of the field, evenly spaced from ``start`` to ``stop`` (both included)."""
         return np.linspace(self.start, self.stop, self.count)
 
     def __str__(self) -> str:
