@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import newton
-from .solution import Solution
+from .solution import Samples, Solution
 from .status import IpoptOutcome, certificate_passed, decide
 from .trajectory import Trajectory
 
@@ -59,9 +59,18 @@ def assemble(solver: "Solver", f: dict, raw: Trajectory, ipopt: IpoptOutcome, se
 
 
 def _clean(values) -> list:
-    """The array as nested lists, a non-finite number as None (JSON null: never a plausible number)."""
+    """The array as nested lists, a non-finite number as None (JSON null: never a plausible number). A finite
+    vector or matrix comes as the read-only :class:`~ocp_elastica.solution.Samples` (rows too) that the Solution
+    keeps: its freeze takes them as they are instead of checking every number's type again (0.1–0.2 ms of a
+    re-solve's samples)."""
     values = np.asarray(values, dtype=float)
-    return values.tolist() if np.all(np.isfinite(values)) else _finite(values.tolist())
+    if not np.all(np.isfinite(values)):
+        return _finite(values.tolist())
+    if values.ndim == 1:
+        return Samples(values.tolist())
+    if values.ndim == 2:
+        return Samples(map(Samples, values.tolist()))
+    return values.tolist()
 
 
 def _num(x: float) -> float | None:

@@ -1043,6 +1043,10 @@ MUTANTS = [
       'initial.pop("turns", None)', "pass", "tests/test_mirror_cases.py"),
     m("replace-shape-stale", "replace(curve__turning_number=0) keeps the old default circle shape", "problem.py",
       'initial.pop("shape", None)', "pass", "tests/test_mirror_cases.py"),
+    # ------------------------------------------------- a re-solve's Python work (branch resolve13, tests/test_resolve_overhead.py)
+    m("assembly-plain-rows", "the assembly hands the Solution plain sample rows (its freeze checks every number again)",
+      "assembly.py", "        return Samples(map(Samples, values.tolist()))\n", "        return values.tolist()\n",
+      "tests/test_resolve_overhead.py"),
 ]
 
 
