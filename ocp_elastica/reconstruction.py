@@ -217,17 +217,21 @@ def second_derivatives(x: np.ndarray, sigma: np.ndarray, rhs: Callable, constant
 
 
 @lru_cache(maxsize=8)
-def _hermite_stencil(edges: bytes, points: int, sigma: bytes) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(interval k (n), first stencil point j (n), weights (3 × n × m)) of :func:`hermite` for the mesh ``edges``
-    with ``points`` equally spaced chain points per interval (edges included) at ``sigma`` (float64 bytes): the
-    weights of the values and of the first and second derivatives in units of the point spacing. They depend on
-    the mesh and the samples only, so a re-solve reuses them."""
+def _hermite_stencil(edges: bytes, points: int, sigma: bytes) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+    """(the stencil's chain points (n × m) as flat indices into an interval-major nx × (N·``points``) array, the
+    weights of the values and of the σ-derivatives (each n × m)) of :func:`hermite` for the mesh ``edges`` with
+    ``points`` equally spaced chain points per interval (edges included) at ``sigma`` (float64 bytes): the
+    weights of the derivatives already multiplied by the point spacing and its square. They depend on the mesh
+    and the samples only, so a re-solve reuses them whole (0.1 ms of its dense output)."""
     edges_, sigma_ = np.frombuffer(edges), np.frombuffer(sigma)
     N, m = len(edges_) - 1, min(HERMITE_POINTS, points)
     k = np.clip(np.searchsorted(edges_, sigma_, side="right") - 1, 0, N - 1)
     u = (sigma_ - edges_[k]) / (edges_[k + 1] - edges_[k]) * (points - 1)  # in point spacings from the edge
     j = np.clip(np.floor(u).astype(int) - (m // 2 - 1), 0, points - m)
-    return k, j, _hermite_weights(u - j, m)
+    weights = _hermite_weights(u - j, m)
+    spacing = (np.diff(edges_)[k] / (points - 1))[:, None]
+    flat = (k * points)[:, None] + j[:, None] + np.arange(m)[None, :]
+    return flat, (weights[0], weights[1] * spacing, weights[2] * spacing ** 2)
 
 
 def _hermite_weights(r: np.ndarray, m: int) -> np.ndarray:
@@ -256,15 +260,12 @@ def hermite(edges: np.ndarray, values: np.ndarray, slopes: np.ndarray, curvature
     :data:`HERMITE_POINTS` consecutive points of its interval nearest to it (degree 11). ``cache``: keep the
     stencil's weights for the next call with the same mesh and points."""
     edges, sigma = np.asarray(edges, dtype=float), np.atleast_1d(np.asarray(sigma, dtype=float))
-    points = values.shape[2]
+    nx, points = values.shape[0], values.shape[2]
     stencil = _hermite_stencil if cache else _hermite_stencil.__wrapped__
-    k, j, weights = stencil(edges.tobytes(), points, sigma.tobytes())
-    idx = j[:, None] + np.arange(weights.shape[2])[None, :]
-    spacing = (np.diff(edges)[k] / (points - 1))[:, None]
-    rows = k[:, None]
-    return (np.einsum("xnm,nm->xn", values[:, rows, idx], weights[0])
-            + np.einsum("xnm,nm->xn", slopes[:, rows, idx], weights[1] * spacing)
-            + np.einsum("xnm,nm->xn", curvatures[:, rows, idx], weights[2] * spacing ** 2))
+    flat, (w0, w1, w2) = stencil(edges.tobytes(), points, sigma.tobytes())
+    return (np.einsum("xnm,nm->xn", values.reshape(nx, -1)[:, flat], w0)
+            + np.einsum("xnm,nm->xn", slopes.reshape(nx, -1)[:, flat], w1)
+            + np.einsum("xnm,nm->xn", curvatures.reshape(nx, -1)[:, flat], w2))
 
 
 def slopes_at(x: np.ndarray, sigma: np.ndarray, rhs: Callable, constants: np.ndarray, profile: Profile,

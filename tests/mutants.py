@@ -1047,6 +1047,8 @@ MUTANTS = [
     m("assembly-plain-rows", "the assembly hands the Solution plain sample rows (its freeze checks every number again)",
       "assembly.py", "        return Samples(map(Samples, values.tolist()))\n", "        return values.tolist()\n",
       "tests/test_resolve_overhead.py"),
+    m("hermite-stencil-curvature-spacing", "the cached Hermite weights of the second derivatives scaled by the spacing once",
+      "reconstruction.py", "weights[2] * spacing ** 2)", "weights[2] * spacing)", "tests/test_resolve_overhead.py"),
 ]
 
 

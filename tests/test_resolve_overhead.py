@@ -39,3 +39,36 @@ def test_the_assembly_hands_the_solution_read_only_samples_it_keeps_as_they_are(
     assert plain["collocation"]["nodes"] == np.asarray(solver.trajectory.X).tolist()
     # a non-finite number is still written as null (a plain list: the Solution's freeze wraps it)
     assert assembly._clean([[1.0, float("nan")]]) == [[1.0, None]]
+
+
+def test_the_cached_hermite_stencil_holds_the_gather_and_the_spacing_scaled_weights():
+    # the dense output's per-sample work (which chain points, the weights with the point spacing in them) is
+    # cached with the mesh and the samples, so a re-solve's Hermite step is three gathers and sums; checked against
+    # the stencil rebuilt here from its definition: the HERMITE_POINTS chain points of σ's interval nearest to it
+    from ocp_elastica import reconstruction as rec
+
+    rng = np.random.default_rng(3)
+    edges = np.concatenate([[0.0], np.sort(rng.uniform(0.0, 1.0, 9)), [1.0]])
+    sigma = np.concatenate([rng.uniform(0.0, 1.0, 57), edges])
+    points, nx = 6, 3
+    flat, (w0, w1, w2) = rec._hermite_stencil(edges.tobytes(), points, sigma.tobytes())
+    m = rec.HERMITE_POINTS
+    k = np.clip(np.searchsorted(edges, sigma, side="right") - 1, 0, len(edges) - 2)
+    u = (sigma - edges[k]) / np.diff(edges)[k] * (points - 1)
+    j = np.clip(np.floor(u).astype(int) - (m // 2 - 1), 0, points - m)
+    assert np.array_equal(flat // points, np.repeat(k[:, None], m, axis=1))
+    assert np.array_equal(flat % points, j[:, None] + np.arange(m))
+    weights = rec._hermite_weights(u - j, m)
+    spacing = (np.diff(edges)[k] / (points - 1))[:, None]
+    assert np.array_equal(w0, weights[0]) and np.array_equal(w1, weights[1] * spacing)
+    assert np.array_equal(w2, weights[2] * spacing ** 2)
+    # the Hermite polynomial of a cubic chain reproduces it (degree 11 ≥ 3) at every σ, from the cached stencil
+    grid = edges[:-1, None] + np.diff(edges)[:, None] * np.linspace(0.0, 1.0, points)[None, :]
+    c = rng.standard_normal((nx, 4))
+    values = np.stack([np.polyval(ci[::-1], grid) for ci in c])
+    slopes = np.stack([np.polyval(np.polyder(ci[::-1]), grid) for ci in c])
+    curvatures = np.stack([np.polyval(np.polyder(ci[::-1], 2), grid) for ci in c])
+    exact = np.stack([np.polyval(ci[::-1], sigma) for ci in c])
+    assert np.allclose(rec.hermite(edges, values, slopes, curvatures, sigma), exact, rtol=0, atol=1e-12)
+    assert np.array_equal(rec.hermite(edges, values, slopes, curvatures, sigma),
+                          rec.hermite(edges, values, slopes, curvatures, sigma, cache=False))
