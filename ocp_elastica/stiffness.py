@@ -188,9 +188,9 @@ class Profile:
 
     def evaluate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """ϱ and ϱ' at the arc-length values ``s`` (numpy, same shape as ``s``). Tables: the piece of each s by
-        binary search, Horner's rule (linear in len(s), logarithmic in the knots); the analytic profiles: the
-        scalar Function mapped over the row of all values (a constant ϱ called unmapped on a row takes 0.17 s
-        for 4001 values)."""
+        binary search, Horner's rule (linear in len(s), logarithmic in the knots); a constant: its
+        :meth:`expression` evaluated on the array (ϱ' = 0); the other analytic profiles: the scalar Function
+        mapped over the row of all values (a constant ϱ called unmapped on a row takes 0.17 s for 4001 values)."""
         s = np.asarray(s, dtype=float)
         if self.kind == "table":
             knots = self._knot_array
@@ -201,6 +201,9 @@ class Profile:
             return c0 + t * (c1 + t * (c2 + t * c3)), c1 + t * (2 * c2 + 3 * t * c3)
         if s.size == 0:
             return np.zeros(s.shape), np.zeros(s.shape)
+        if self.kind == "constant":  # its expression on the array itself, the same floating-point operation as the
+            # mapped Function's (0.03–0.1 ms a call saved, a re-solve of pinned–pinned makes seven)
+            return np.asarray(self.expression(s, np.asarray(self.params, dtype=float))), np.zeros(s.shape)
         rho, drho = batch(self.function, s.size, (1,))(s, np.asarray(self.params, dtype=float))
         return rho.reshape(s.shape), drho.reshape(s.shape)
 

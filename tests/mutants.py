@@ -1049,6 +1049,9 @@ MUTANTS = [
       "tests/test_resolve_overhead.py"),
     m("hermite-stencil-curvature-spacing", "the cached Hermite weights of the second derivatives scaled by the spacing once",
       "reconstruction.py", "weights[2] * spacing ** 2)", "weights[2] * spacing)", "tests/test_resolve_overhead.py"),
+    m("constant-stiffness-slope", "a constant ϱ evaluated on the array gets the slope ϱ' = 1", "stiffness.py",
+      "np.asarray(self.params, dtype=float))), np.zeros(s.shape)", "np.asarray(self.params, dtype=float))), np.ones(s.shape)",
+      "tests/test_resolve_overhead.py"),
 ]
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from conftest import problem
 from ocp_elastica import assembly
@@ -72,3 +73,19 @@ def test_the_cached_hermite_stencil_holds_the_gather_and_the_spacing_scaled_weig
     assert np.allclose(rec.hermite(edges, values, slopes, curvatures, sigma), exact, rtol=0, atol=1e-12)
     assert np.array_equal(rec.hermite(edges, values, slopes, curvatures, sigma),
                           rec.hermite(edges, values, slopes, curvatures, sigma, cache=False))
+
+
+@pytest.mark.parametrize("value", [1.0, 0.7310000001, 3.0e5])
+def test_a_constant_stiffness_is_evaluated_on_the_array_as_the_mapped_function_does(value, monkeypatch):
+    from ocp_elastica import stiffness
+    from ocp_elastica.equations import batch
+
+    profile = stiffness.Profile("constant", (value,))
+    s = np.concatenate([np.linspace(0.0, 7.5, 401), [1e-300, 1e300]])
+    mapped = [r.ravel() for r in batch(profile.function, s.size, (1,))(s, np.asarray(profile.params))]
+    monkeypatch.setattr(stiffness, "batch", lambda *a, **k: pytest.fail("a constant ϱ evaluated through CasADi"))
+    rho, drho = profile.evaluate(s)
+    assert np.array_equal(rho, mapped[0]) and np.array_equal(drho, mapped[1]) and not np.any(drho)
+    grid = np.zeros((2, 3))  # the shape of s, a scalar's too
+    assert profile.evaluate(grid)[0].shape == profile.evaluate(grid)[1].shape == (2, 3)
+    assert np.shape(profile.evaluate(2.0)[0]) == np.shape(profile.evaluate(2.0)[1]) == ()
