@@ -141,11 +141,12 @@ def _transcribe(kit: "_Kit", mesh: np.ndarray) -> tuple[dict, Layout, ca.Functio
         g = ca.vertcat(g, ca.sum2(symmetry_k))
     if kit.n_branch:
         g = ca.vertcat(g, rows[n_b:])
-    energy = ca.sum2(costs)
-    f = energy if kit.minimize else ca.MX(0)
+    f = ca.sum2(costs) if kit.minimize else ca.MX(0)
     p = ca.vertcat(ca.vec(R), pb)
     nlp = {"x": w, "p": p, "f": f, "g": g}
     derivatives = _derivatives(kit, lay, nlp, (X, U, R, H, Gv))
+    # the reported energy from the energy quadratures alone, not the whole interval map (f keeps the latter's)
+    energy = ca.sum2(kit.mapped("energy_interval", N)(X, U, R, H, Gv))
     return nlp, lay, ca.Function("energy", [w, p], [energy]), derivatives
 
 
@@ -181,11 +182,11 @@ class _Kit:
         return Layout(self.nx, self.nu, self.ng, N, self.d, self.n_path)
 
     def mapped(self, which: str, N: int) -> ca.Function:
-        """The Function ``which`` ("interval", "jac_interval", "hess_interval", "grad_interval") mapped over N
-        intervals."""
+        """The Function ``which`` ("interval", "jac_interval", "hess_interval", "grad_interval", "energy_interval")
+        mapped over N intervals."""
         if (which, N) not in self._maps:
             function = (self.hessians()[0] if which == "hess_interval" else self.gradient() if which == "grad_interval"
-                        else getattr(self, which))
+                        else self.energy() if which == "energy_interval" else getattr(self, which))
             self._maps[which, N] = function.map(N, "serial")
         return self._maps[which, N]
 
@@ -193,6 +194,12 @@ class _Kit:
         """``grad_interval(Xk, Uk, Rk, h, G)``: the gradient of the interval's cost in its variables z (dense)."""
         return ca.Function("grad_interval", self.local["args"], [ca.densify(ca.gradient(self.local["cost"],
                                                                                           self.local["z"]))])
+
+    def energy(self) -> ca.Function:
+        """``energy_interval(Xk, Uk, Rk, h, G)``: the interval's energy quadrature alone (the interval Function's
+        cost output, by the same SX nodes), without its defects, end state and path rows: the reported energy of a
+        solve costs a fifth of an evaluation of g instead of more than one (3-D "right", 48 × 8: 0.56 → 0.1 ms)."""
+        return ca.Function("energy_interval", self.local["args"], [self.local["energy"]])
 
     def hessians(self) -> tuple[ca.Function, ca.Function]:
         """(hess_interval, hess_boundary) of :func:`_hessians`, built on first use."""
@@ -295,9 +302,10 @@ def _make_kit(key: tuple, model: Model, scheme: Scheme, minimize: bool, graphs: 
 def _interval(model: Model, scheme: Scheme, minimize: bool, at_points: ca.Function | None = None,
               ends: tuple | None = None) -> tuple[ca.Function, dict]:
     """One interval's Function ``interval(Xk, Uk, Rk, h, G)`` → (defects, end state, cost, path rows, symmetry
-    integral) and its SX pieces ``{z, args, c, cost, ends}`` for the derivatives: the interval's variables z, the
-    Function's arguments, its constraint rows c (defects, −end state, path rows, symmetry integral), its cost
-    (0 in stationary mode) and the end rows of :func:`_boundary_rows`. ``at_points``, ``ends``: the model's point
+    integral) and its SX pieces ``{z, args, c, cost, energy, ends}`` for the derivatives: the interval's variables z,
+    the Function's arguments, its constraint rows c (defects, −end state, path rows, symmetry integral), its cost
+    (0 in stationary mode), its energy quadrature (the cost output, in both modes) and the end rows of
+    :func:`_boundary_rows`. ``at_points``, ``ends``: the model's point
     Function mapped over the d collocation points and its end rows, if already built."""
     d = scheme.degree
     Xk = ca.SX.sym("Xk", model.nx, d + 1)
@@ -318,7 +326,8 @@ def _interval(model: Model, scheme: Scheme, minimize: bool, at_points: ca.Functi
     local = {"z": ca.vertcat(ca.vec(Xk), ca.vec(Uk), G), "args": [Xk, Uk, Rk, h, G],
              "c": ca.vertcat(ca.vec(outputs[0]), -outputs[1], ca.vec(path_block),
                              *([outputs[4]] if model.symmetry_integral is not None else [])),
-             "cost": cost if minimize else ca.SX(0), "ends": _boundary_rows(model) if ends is None else ends}
+             "cost": cost if minimize else ca.SX(0), "energy": cost,
+             "ends": _boundary_rows(model) if ends is None else ends}
     return interval, local
 
 

@@ -1052,6 +1052,8 @@ MUTANTS = [
     m("constant-stiffness-slope", "a constant ϱ evaluated on the array gets the slope ϱ' = 1", "stiffness.py",
       "np.asarray(self.params, dtype=float))), np.zeros(s.shape)", "np.asarray(self.params, dtype=float))), np.ones(s.shape)",
       "tests/test_resolve_overhead.py"),
+    m("energy-zero-when-stationary", "the reported energy's quadrature follows the NLP cost (zero in stationary mode)",
+      "transcription.py", '"energy": cost,', '"energy": cost if minimize else ca.SX(0),', "tests/test_golden.py"),
 ]
 
 

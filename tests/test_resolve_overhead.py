@@ -89,3 +89,24 @@ def test_a_constant_stiffness_is_evaluated_on_the_array_as_the_mapped_function_d
     grid = np.zeros((2, 3))  # the shape of s, a scalar's too
     assert profile.evaluate(grid)[0].shape == profile.evaluate(grid)[1].shape == (2, 3)
     assert np.shape(profile.evaluate(2.0)[0]) == np.shape(profile.evaluate(2.0)[1]) == ()
+
+
+def test_the_reported_energy_evaluates_the_energy_quadratures_alone_to_the_same_bits():
+    # the energy of every solve (cold and re-solve) by a map of the interval's energy quadrature only, not of the
+    # whole interval Function (defects, end state, path rows); the same SX nodes, so the NLP objective — the
+    # whole map's cost sum in minimize mode — is the same number to the bit, at the solution and off it
+    import casadi as ca
+
+    solver = Solver(problem("pinned_pinned"))
+    sol = solver.solve()
+    F = solver.energy_function
+    calls = [F.instruction_MX(k).which_function().name() for k in range(F.n_instructions())
+             if F.instruction_MX(k).is_call()]
+    assert calls == [f"map{solver.layout.N}_energy_interval"]
+    nlp = solver._own_nlp[0]
+    objective = ca.Function("f", [nlp["x"], nlp["p"]], [nlp["f"]])
+    p = np.concatenate([solver.rho_points, solver.model.boundary_params])
+    rng = np.random.default_rng(5)
+    for w in (solver._warm, solver._warm * (1 + 1e-3 * rng.standard_normal(solver._warm.size))):
+        assert float(F(w, p)) == float(objective(w, p))
+    assert sol.energy == float(F(solver._warm, p)) * solver.scale.energy
