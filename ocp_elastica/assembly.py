@@ -61,8 +61,8 @@ def assemble(solver: "Solver", f: dict, raw: Trajectory, ipopt: IpoptOutcome, se
 def _clean(values) -> list:
     """The array as nested lists, a non-finite number as None (JSON null: never a plausible number). A finite
     vector or matrix comes as the read-only :class:`~ocp_elastica.solution.Samples` (rows too) that the Solution
-    keeps: its freeze takes them as they are instead of checking every number's type again (0.1–0.2 ms of a
-    re-solve's samples)."""
+    keeps: its freeze takes them as they are instead of checking every number's type again (0.2 ms of a
+    planar re-solve's assembly, 0.5 ms of a 3-D one)."""
     values = np.asarray(values, dtype=float)
     if not np.all(np.isfinite(values)):
         return _finite(values.tolist())
