@@ -1080,6 +1080,17 @@ MUTANTS = [
       "tests/test_stability.py::test_planar_circle_eigenvalues_are_the_closed_form"),
     m("dense-reference-gauged", "the dense reference's mass without the quotient", "reduced_hessian.py",
       "    if yq.shape[2]:\n", "    if False:\n", "tests/test_stability.py"),
+    # ------------------------------------------------- a re-solve's Python work (branch resolve13, tests/test_resolve_overhead.py)
+    m("assembly-plain-rows", "the assembly hands the Solution plain sample rows (its freeze checks every number again)",
+      "assembly.py", "        return Samples(map(Samples, values.tolist()))\n", "        return values.tolist()\n",
+      "tests/test_resolve_overhead.py"),
+    m("hermite-stencil-curvature-spacing", "the cached Hermite weights of the second derivatives scaled by the spacing once",
+      "reconstruction.py", "weights[2] * spacing ** 2)", "weights[2] * spacing)", "tests/test_resolve_overhead.py"),
+    m("constant-stiffness-slope", "a constant ϱ evaluated on the array gets the slope ϱ' = 1", "stiffness.py",
+      "np.asarray(self.params, dtype=float))), np.zeros(s.shape)", "np.asarray(self.params, dtype=float))), np.ones(s.shape)",
+      "tests/test_resolve_overhead.py"),
+    m("energy-zero-when-stationary", "the reported energy's quadrature follows the NLP cost (zero in stationary mode)",
+      "transcription.py", '"energy": cost,', '"energy": cost if minimize else ca.SX(0),', "tests/test_golden.py"),
 ]
 
 
