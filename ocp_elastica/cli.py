@@ -339,12 +339,11 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
 
     tried = " → ".join(str(h["intervals"]) for h in (sol.mesh or {}).get("history", [])
                        if h["status"] != "not attempted")
-    # + 0.0: a constant that is exactly zero (an unloaded rod's) is printed 0, not -0
-    consts = f"a = [{', '.join(f'{v + 0.0:.10g}' for v in m['a'])}]"
-    if m.get("c") is not None:
-        consts += f", c = {m['c'] + 0.0:.12g}"
-    if m.get("b") is not None:
-        consts += f", b = [{', '.join(f'{v + 0.0:.10g}' for v in m['b'])}], mu = {m['mu'] + 0.0:.10g}"
+    consts = f"a = [{', '.join(_constant(v) for v in m['a'])}]"
+    if "c" in m:
+        consts += f", c = {_constant(m['c'], '.12g')}"
+    if "b" in m:
+        consts += f", b = [{', '.join(_constant(v) for v in m['b'])}], mu = {_constant(m['mu'])}"
     lines = [
         f"  energy B         {sol.energy:.14g}" if sol.energy is not None else "  energy B         n/a",
         f"  length L         {sol.length:.14g}",
@@ -378,6 +377,12 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
 
 
 GATED = ("reintegration", "closure", "mu_drift")  # the residuals that decide "solved" (with Ipopt's status)
+
+
+def _constant(value: float | None, spec: str = ".10g") -> str:
+    """A constant of the summary: n/a where it is not finite (null in the JSON); + 0.0 prints an exactly zero
+    constant (an unloaded rod's) as 0, not -0."""
+    return f"{value + 0.0:{spec}}" if value is not None else "n/a"
 
 
 def _figure(key: str, residuals: dict) -> str:

@@ -743,7 +743,7 @@ MUTANTS = [
       "why = sol.message",
       "tests/test_continuation.py::test_a_start_whose_minimize_solve_fails_names_that_failure"),
     m("summary-negative-zero", "the summary prints an exactly zero constant as -0", "cli.py",
-      "f'{v + 0.0:.10g}' for v in m['a']", "f'{v:.10g}' for v in m['a']",
+      'return f"{value + 0.0:{spec}}"', 'return f"{value:{spec}}"',
       "tests/test_cli.py::test_zero_constants_are_printed_without_a_sign"),
     m("evaluate-empty-s", "Solution.evaluate([]) reaches the dense output's map over no points (CasADi's RuntimeError "
       "'Degenerate map operation') instead of returning empty fields", "solution.py",
@@ -1043,6 +1043,10 @@ MUTANTS = [
       'initial.pop("turns", None)', "pass", "tests/test_mirror_cases.py"),
     m("replace-shape-stale", "replace(curve__turning_number=0) keeps the old default circle shape", "problem.py",
       'initial.pop("shape", None)', "pass", "tests/test_mirror_cases.py"),
+    # ------------------------------------------------- QA 16: the README read top to bottom
+    m("summary-null-constant", "the summary formats a non-finite (null) constant as a number: a TypeError traceback",
+      "cli.py", 'if value is not None else "n/a"', 'if True else "n/a"',
+      "tests/test_cli.py::test_a_solve_whose_constants_are_not_finite_prints_its_summary_without_a_traceback"),
 ]
 
 

@@ -216,6 +216,31 @@ def test_a_diverged_solve_writes_its_json_without_a_figure_and_without_a_traceba
     assert written["status"] == "not_converged" and written["position"][-1] == [None, None, None]
 
 
+def test_a_solve_whose_constants_are_not_finite_prints_its_summary_without_a_traceback(tmp_path, capsys,
+                                                                                      monkeypatch):
+    # a diverged run's non-finite constants are written as null (README, The solution JSON); the summary's
+    # constants line formatted them as numbers and ended in a TypeError traceback (unless -q)
+    import dataclasses
+
+    real = oe.Solver.solve
+
+    def solve(self, *args, **changes):
+        sol = real(self, *args, **changes)
+        unknown = {"a": [None] * 3, "b": [None] * 3, "mu": None}
+        return dataclasses.replace(sol, status="not_converged", multipliers={**sol.multipliers, **unknown})
+
+    monkeypatch.setattr(oe.Solver, "solve", solve)
+    out = tmp_path / "out"
+    assert main(["solve", str(PROBLEMS / "paper_3d_right_stationary.toml"), "--no-refine", "--no-plot",
+                 "-o", str(out)]) == 1
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("NOT_CONVERGED")
+    constants = next(l for l in lines if l.lstrip().startswith("constants"))
+    assert constants.split(None, 1)[1] == "a = [n/a, n/a, n/a], b = [n/a, n/a, n/a], mu = n/a", constants
+    written = json.loads((out / "paper_3d_right_stationary.json").read_text())
+    assert written["multipliers"]["a"] == [None] * 3 and written["multipliers"]["mu"] is None
+
+
 def test_a_byte_order_mark_is_not_a_syntax_error(tmp_path):
     # editors on Windows save UTF-8 with a BOM; tomllib alone reports "Invalid statement (at line 1, column 1)"
     path = tmp_path / "bom.toml"
