@@ -343,8 +343,12 @@ def closure_tangent_branch(t_end, b):
     unit end tangents: e₁ and its reflection R = 2⟨e₁, b̂⟩b̂ − e₁ about b̂, with ⟨R, e₁⟩ = cos 2φ (φ the angle
     of b and e₁), a kink at the closure. The row is |b|²(⟨T(L), e₁⟩ − cos²φ), the midpoint of the two values of
     ⟨T(L), e₁⟩: +|e₁×b|² at e₁, −|e₁×b|² at R (the sign ⟨T(L), e₁⟩ alone is blind to R whenever φ < 45°).
-    Polynomial, so finite for every b; it vanishes only with e₁×b, where R = e₁ and the closure row is void."""
-    return ca.dot(b, b) * t_end[0] - b[0] ** 2
+    Divided by 1 + |b|² (b scaled, bL/ϱ_ref), so that it stays O(1) like the other rows, between −2 and 1:
+    unscaled it was 126 at the root that ``explore`` deflates on ``holonomy_circle_constant``, and the Ipopt
+    polish from there ran into its iteration limits (not_converged) instead of converging. A rational function
+    with a positive denominator, so finite for every b and of the same sign; it vanishes only with e₁×b, where
+    R = e₁ and the closure row is void."""
+    return (ca.dot(b, b) * t_end[0] - b[0] ** 2) / (1 + ca.dot(b, b))
 
 
 def _closed_spatial_rows(rows: _Rows, branches: list, constants: Callable, framed: bool, stationary: bool,

@@ -1047,6 +1047,12 @@ MUTANTS = [
     m("summary-null-constant", "the summary formats a non-finite (null) constant as a number: a TypeError traceback",
       "cli.py", 'if value is not None else "n/a"', 'if True else "n/a"',
       "tests/test_cli.py::test_a_solve_whose_constants_are_not_finite_prints_its_summary_without_a_traceback"),
+    m("closure-branch-unscaled", "the stationary closure's branch row of a closed space curve not divided by 1 + |b|²: "
+      "126 at explore's root on holonomy_circle_constant, whose Ipopt polish then does not converge",
+      "models.py", "return (ca.dot(b, b) * t_end[0] - b[0] ** 2) / (1 + ca.dot(b, b))",
+      "return ca.dot(b, b) * t_end[0] - b[0] ** 2",
+      "tests/test_closure_branch.py::test_row_is_of_order_one_for_large_moments",
+      "tests/test_explore.py::test_explore_finds_the_holonomy_loop_from_its_own_circle"),
 ]
 
 

@@ -41,10 +41,22 @@ def test_row_separates_e1_from_its_reflection(b):
     assert R @ b == pytest.approx(E1 @ b, abs=1e-14 * np.linalg.norm(b))
     phi = np.arccos(abs(b[0]) / np.linalg.norm(b))
     assert R[0] == pytest.approx(np.cos(2 * phi), abs=1e-14)  # the old row ⟨T(L), e₁⟩: positive at R when φ < 45°
-    gap = np.linalg.norm(np.cross(E1, b)) ** 2  # |b|² sin²φ
+    gap = np.linalg.norm(np.cross(E1, b)) ** 2 / (1 + b @ b)  # |b|² sin²φ, scaled by 1 + |b|²
     assert row(E1, b) == pytest.approx(gap, rel=1e-13)
     assert row(R, b) == pytest.approx(-gap, rel=1e-12)
     assert row(-E1, b) < 0  # the minimize branch's other root, −e₁, stays excluded
+
+
+@pytest.mark.parametrize("b", [[0.0, 0.0, 1e3], [50.0, 20.0, -30.0], [-7.0, 0.1, 0.0]])
+def test_row_is_of_order_one_for_large_moments(b):
+    # like the other rows (O(1) in the scaled units): |b|²⟨T(L), e₁⟩ − ⟨b, e₁⟩² alone grew as |b|², 126 at the
+    # root explore deflates on holonomy_circle_constant, where Ipopt's polish then ran into its iteration limits
+    b = np.array(b)
+    sin2 = np.linalg.norm(np.cross(E1, b)) ** 2 / (b @ b)
+    for t, sign in ((E1, 1), (reflection(b), -1), (-E1, None)):
+        assert -2.0 <= row(t, b) <= 1.0
+        if sign is not None:
+            assert row(t, b) == pytest.approx(sign * sin2 * (b @ b) / (1 + b @ b), rel=1e-12)
 
 
 def test_row_degenerate_cases():
@@ -53,7 +65,7 @@ def test_row_degenerate_cases():
     assert np.allclose(reflection(b), E1)
     assert row(E1, b) == 0.0
     assert row(E1, np.zeros(3)) == 0.0
-    assert row(np.array([0.6, 0.8, 0.0]), b) == pytest.approx(4.0 * (0.6 - 1.0))
+    assert row(np.array([0.6, 0.8, 0.0]), b) == pytest.approx(4.0 * (0.6 - 1.0) / 5.0)
 
 
 def _iterate_file(problem, k: int, path: str) -> None:
@@ -101,10 +113,10 @@ def test_stationary_from_descent_iterate_does_not_accept_the_kink(tmp_path):
     t_end, b = end(Trajectory.from_nlp(st.grid, st.layout, st.polish.w))
     assert np.linalg.norm(t_end - reflection(b)) < 1e-9  # the cone and plane argument, to the Newton tolerance
     assert np.linalg.norm(t_end - E1) > 0.05
-    assert row(t_end, b) < -0.5 * np.linalg.norm(np.cross(E1, b)) ** 2
+    assert row(t_end, b) < -0.5 * np.linalg.norm(np.cross(E1, b)) ** 2 / (1 + b @ b)
     # the fallback: Ipopt (tolerance 1e-12 on the rows, solver.tol = 1e-8), on the branch of e₁
     assert sol.solver["method"] == "ipopt" and sol.solver["newton_failure"] == WRONG_BRANCH
     assert sol.solver["ipopt_status"] == "Solve_Succeeded"
     t_end, b = end(st.warm_trajectory)
     assert np.linalg.norm(t_end - E1) < 1e-10
-    assert row(t_end, b) > 0.5 * np.linalg.norm(np.cross(E1, b)) ** 2
+    assert row(t_end, b) > 0.5 * np.linalg.norm(np.cross(E1, b)) ** 2 / (1 + b @ b)

@@ -175,6 +175,23 @@ def test_explore_finds_the_first_two_euler_modes_with_their_index(tmp_path):
     assert "deflated solve" in run.stderr and "FOUND: 2 of 2 distinct curves" in run.stdout
 
 
+def test_explore_finds_the_holonomy_loop_from_its_own_circle():
+    # a closed space curve with a holonomy (square in its equations: deflated). The first deflated solve, from the
+    # file's tilted circle, reaches the loop that minimize certifies; its polish on the undeflated system (Ipopt,
+    # with the stationary closure's branch row) ran into its iteration limits when that row was 126 there
+    # (unscaled), and explore went on to other starts (B = 8.7889 from the figure-eight) without finding it
+    from ocp_elastica.explore import explore
+
+    problem = oe.load_problem(PROBLEMS / "holonomy_circle_constant.toml")
+    found = explore(problem, 1)
+    assert found.log[0]["start"] == "the guess (circle)" and found.log[0]["status"] == "new"
+    (sol,) = found.solutions
+    least = oe.solve(problem)  # the minimize transcription: another NLP, the same curve
+    assert sol.status == "solved" == least.status and sol.solver["mode"] == "stationary"
+    assert sol.energy == pytest.approx(least.energy, rel=1e-8)  # 4.761588136 (README, Shipped problems)
+    assert sol.holonomy == pytest.approx(1.0, abs=1e-8) and sol.stability["index"] == 0
+
+
 def test_deflation_moves_off_a_known_root():
     # the deflated Newton iteration started at a known root must not return it
     from ocp_elastica.explore import Deflated
