@@ -743,7 +743,7 @@ MUTANTS = [
       "why = sol.message",
       "tests/test_continuation.py::test_a_start_whose_minimize_solve_fails_names_that_failure"),
     m("summary-negative-zero", "the summary prints an exactly zero constant as -0", "cli.py",
-      "f'{v + 0.0:.10g}' for v in m['a']", "f'{v:.10g}' for v in m['a']",
+      'return f"{value + 0.0:{spec}}"', 'return f"{value:{spec}}"',
       "tests/test_cli.py::test_zero_constants_are_printed_without_a_sign"),
     m("evaluate-empty-s", "Solution.evaluate([]) reaches the dense output's map over no points (CasADi's RuntimeError "
       "'Degenerate map operation') instead of returning empty fields", "solution.py",
@@ -1091,6 +1091,16 @@ MUTANTS = [
       "tests/test_resolve_overhead.py"),
     m("energy-zero-when-stationary", "the reported energy's quadrature follows the NLP cost (zero in stationary mode)",
       "transcription.py", '"energy": cost,', '"energy": cost if minimize else ca.SX(0),', "tests/test_golden.py"),
+    # ------------------------------------------------- QA 16: the README read top to bottom
+    m("summary-null-constant", "the summary formats a non-finite (null) constant as a number: a TypeError traceback",
+      "cli.py", 'if value is not None else "n/a"', 'if True else "n/a"',
+      "tests/test_cli.py::test_a_solve_whose_constants_are_not_finite_prints_its_summary_without_a_traceback"),
+    m("closure-branch-unscaled", "the stationary closure's branch row of a closed space curve not divided by 1 + |b|²: "
+      "126 at explore's root on holonomy_circle_constant, whose Ipopt polish then does not converge",
+      "models.py", "return (ca.dot(b, b) * t_end[0] - b[0] ** 2) / (1 + ca.dot(b, b))",
+      "return ca.dot(b, b) * t_end[0] - b[0] ** 2",
+      "tests/test_closure_branch.py::test_row_is_of_order_one_for_large_moments",
+      "tests/test_explore.py::test_explore_finds_the_holonomy_loop_from_its_own_circle"),
 ]
 
 
