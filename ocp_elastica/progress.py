@@ -31,7 +31,8 @@ INTERVAL = 1.0
 RETRY = 0.5
 """Seconds after which a time-out strikes again while the watched block still runs: CasADi discards what the
 handler raises inside its argument conversions, and the run would then go on unwatched. Long enough for a
-stopped Ipopt to return (a strike in the conversion of its results would lose the stopped iterate)."""
+stopped Ipopt to return (a strike in the conversion of its results would lose what it hands back: a point of the
+interrupted run without its multipliers, not the stopped iterate; README, Using it, time limit)."""
 
 
 @dataclass
