@@ -215,7 +215,14 @@ class _Banded:
         """The factorised KKT matrix of H − σM (σ a number, or an array of them: a batch)."""
         sigma = np.asarray(sigma, dtype=float)
         blocks = self.h - sigma[..., None, None, None] * self.m
-        return inertia.factorise(*self.matrix(blocks, self.hx, self.hxx, rows))
+        return inertia.factorise(*self.matrix(blocks, self.hx, self.hxx, rows), private=self._private)
+
+    @functools.cached_property
+    def _private(self) -> np.ndarray:
+        """The indices of ν_k in a block of :meth:`matrix`: coupled only inside their interval and to the border,
+        eliminated first (:func:`ocp_elastica.inertia.factorise`), which leaves the levels (x_0^k, its
+        continuity row's multipliers), 2·nx square, instead of n + nx."""
+        return np.arange(self.nx, self.n)
 
     def below(self, f: inertia.Factorisation, rows: np.ndarray) -> np.ndarray:
         """The number of eigenvalues of the pencil (H, M) below the shift σ of ``f`` = :meth:`shifted` (σ, rows),
@@ -264,7 +271,8 @@ class _Banded:
     def _projector(self) -> inertia.Factorisation:
         """The factorised KKT matrix of the identity: the smallest correction onto the constraints."""
         eye = np.broadcast_to(np.eye(self.n), self.h.shape)
-        return inertia.factorise(*self.matrix(eye, np.zeros_like(self.hx), np.eye(self.nx), np.zeros((self.size, 0))))
+        return inertia.factorise(*self.matrix(eye, np.zeros_like(self.hx), np.eye(self.nx), np.zeros((self.size, 0))),
+                                 private=self._private)
 
 
 @functools.lru_cache(maxsize=16)

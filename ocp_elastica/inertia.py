@@ -9,7 +9,10 @@ by Sylvester's law of inertia the number of negative eigenvalues of K is the sum
 Schur complement on the border (the inertia of a symmetric matrix is that of any of its block LDLᵀ
 factorisations, whatever the order of elimination). Cost: O(m g³) in log₂ m vectorised levels, and a solve
 O(m g²) per right-hand side. Every array may carry leading batch dimensions (several matrices factorised at
-once, e.g. several shifts of one matrix); a solve uses an unbatched factorisation.
+once, e.g. several shifts of one matrix); a solve uses an unbatched factorisation. Indices of every block that
+the super-diagonal blocks leave alone (``private``: coupled only inside their block and to the border, as an
+interval's free directions ν_k in the second variation's KKT matrix) can be eliminated first, all blocks at once,
+so that the levels run on the smaller blocks of the others.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ from __future__ import annotations
 import ctypes
 import functools
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -102,6 +105,16 @@ class _Level:
 
 
 @dataclass
+class _Private:
+    """The private part of every block, eliminated before the levels (:func:`factorise` with ``private``)."""
+
+    own: np.ndarray  # the private indices of a block
+    keep: np.ndarray  # the others (coupled to the neighbouring blocks)
+    inv: np.ndarray  # [..., m, p, p] inverses of the private blocks
+    coupled: np.ndarray  # [..., m, p, k + nb] inv · [D[own, keep] | F[own]]
+
+
+@dataclass
 class Factorisation:
     """Block LDLᵀ of a bordered block-tridiagonal matrix: ``negative`` eigenvalues of the matrix, the rank
     deficiency ``null`` of its final border Schur complement (eigenvalues below ``tol`` once it is equilibrated:
@@ -111,15 +124,21 @@ class Factorisation:
     null: np.ndarray
     levels: list = field(repr=False)
     schur: tuple = field(repr=False)  # eigen-decomposition (values, vectors) of the final border block
+    private: _Private | None = field(default=None, repr=False)
 
 
 def factorise(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: float = 1e-12,
-              definite: bool = False) -> Factorisation:
+              definite: bool = False, private: np.ndarray | None = None) -> Factorisation:
     """Factorise the matrix with diagonal blocks ``D`` [..., m, g, g], super-diagonal blocks ``E``
     [..., m−1, g, g], border columns ``F`` [..., m, g, nb] and border block ``G`` [..., nb, nb]. Raises
     :class:`SingularPivot` when a pivot block is singular. ``definite``: the block-tridiagonal part is positive
     definite (so is every pivot block; e.g. a Gram matrix), which is checked by Cholesky factorisations instead
-    of the pivots' eigenvalues (a pivot that is not raises :class:`SingularPivot`)."""
+    of the pivots' eigenvalues (a pivot that is not raises :class:`SingularPivot`). ``private``: indices of every
+    block that ``E`` leaves alone (coupled only inside their block and to the border): those are eliminated
+    first, every block's at once (their blocks' inertia counted), and the levels run on the Schur complement's
+    smaller blocks of the other indices (the elimination's cost goes with the cube of the block size)."""
+    if private is not None:
+        return _factorise_private(D, E, F, G, tol, definite, np.asarray(private, dtype=int))
     batch = np.broadcast_shapes(D.shape[:-3], E.shape[:-3], F.shape[:-3], G.shape[:-2])
     D = np.broadcast_to(D, batch + D.shape[-3:]).copy()
     E = np.broadcast_to(E, batch + E.shape[-3:]).copy()
@@ -159,17 +178,58 @@ def factorise(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: f
     return Factorisation(negative, np.sum(small, axis=-1), levels, (e, d[..., :, None] * v, small))
 
 
+def _factorise_private(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: float, definite: bool,
+                       own: np.ndarray) -> Factorisation:
+    """:func:`factorise` with the ``private`` indices ``own`` of every block eliminated first."""
+    keep = np.setdiff1d(np.arange(D.shape[-1]), own)
+    if np.any(E[..., own, :]) or np.any(E[..., :, own]):
+        raise ValueError("the private indices are coupled to the neighbouring blocks")
+    K = D[..., own[:, None], own]
+    try:  # mostly positive definite (the Hessian on an interval's free directions): Cholesky, 1/8 of eigvalsh's time
+        inv, neg = _inverse(K, True)
+    except SingularPivot:
+        if definite:
+            raise
+        inv, neg = _inverse(K)
+    C = D[..., keep[:, None], own]  # D[keep, own]
+    F_own = F[..., own, :]
+    F_own = np.broadcast_to(F_own, np.broadcast_shapes(inv.shape[:-2], F_own.shape[:-2]) + F_own.shape[-2:])
+    inv = np.broadcast_to(inv, F_own.shape[:-2] + inv.shape[-2:])
+    coupled = inv @ np.concatenate([np.broadcast_to(_t(C), F_own.shape[:-2] + _t(C).shape[-2:]), F_own], axis=-1)
+    k = len(keep)
+    Dk = D[..., keep[:, None], keep] - C @ coupled[..., :k]
+    Fk = F[..., keep, :] - C @ coupled[..., k:]
+    Gk = G - np.sum(_t(F_own) @ coupled[..., k:], axis=-3)
+    inner = factorise(0.5 * (Dk + _t(Dk)), E[..., keep[:, None], keep], Fk, 0.5 * (Gk + _t(Gk)), tol, definite)
+    return Factorisation(inner.negative + neg, inner.null, inner.levels, inner.schur,
+                         _Private(own, keep, inv, coupled))
+
+
 def part(f: Factorisation, i: int) -> Factorisation:
     """Matrix ``i`` of a factorisation batched over one leading axis (e.g. one of several shifts), unbatched: what
     :func:`solve` takes."""
     levels = [_Level(lev.inv[i], lev.left[i], lev.right[i], lev.border[i], lev.m, lev.inv_left[i], lev.right_inv[i],
                      lev.inv_border[i]) for lev in f.levels]
-    return Factorisation(f.negative[i], f.null[i], levels, tuple(a[i] for a in f.schur))
+    p = f.private
+    private = None if p is None else _Private(p.own, p.keep, p.inv[i], p.coupled[i])
+    return Factorisation(f.negative[i], f.null[i], levels, tuple(a[i] for a in f.schur), private)
 
 
 def solve(f: Factorisation, r: np.ndarray, rb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The solution (x [m, g, p], x_b [nb, p]) of K x = (r, r_b) for an unbatched factorisation; on the
     final border block's null space (dependent constraint rows) the least-squares solution."""
+    p = f.private
+    if p is not None:  # the private parts first: u = inv r_own, their couplings off the others' right-hand sides
+        k, nb = len(p.keep), rb.shape[0]
+        r_own = r[:, p.own]
+        u = p.inv @ r_own
+        rk = r[:, p.keep] - _t(p.coupled[..., :k]) @ r_own
+        rb = rb - _t(p.coupled[..., k:].reshape(-1, nb)) @ r_own.reshape(-1, r.shape[-1])
+        xk, xb = solve(replace(f, private=None), rk, rb)
+        x = np.empty(r.shape)
+        x[:, p.keep] = xk
+        x[:, p.own] = u - p.coupled[..., :k] @ xk - p.coupled[..., k:] @ xb
+        return x, xb
     rb = rb.copy()
     saved = []
     for lev in f.levels:

@@ -247,6 +247,14 @@ MUTANTS = [
       "tests/test_stability.py::test_block_elimination_inertia_and_solve_against_numpy"),
     m("inertia-pivots-uncounted", "block elimination counting only the border's negative eigenvalues", "inertia.py",
       "        negative += neg\n", "        negative += 0 * neg\n", "tests/test_stability.py"),
+    m("private-pivots-uncounted", "the private blocks (ν_k) eliminated before the levels without their negative "
+      "eigenvalues counted", "inertia.py", "return Factorisation(inner.negative + neg, inner.null",
+      "return Factorisation(inner.negative + 0 * neg, inner.null",
+      "tests/test_stability.py::test_block_elimination_with_private_parts_against_numpy"),
+    m("private-solve-border-skipped", "a solve with private parts leaving their couplings off the border's "
+      "right-hand side", "inertia.py",
+      "        rb = rb - _t(p.coupled[..., k:].reshape(-1, nb)) @ r_own.reshape(-1, r.shape[-1])\n",
+      "        rb = rb.copy()\n", "tests/test_stability.py::test_block_elimination_with_private_parts_against_numpy"),
     m("mesh-check-controls-misplaced", "the mesh check's controls interpolated at the wrong points of the halved mesh",
       "second_variation.py", "curve.controls(grid.collocation_points)", "curve.controls(np.sqrt(grid.collocation_points))",
       "tests/test_stability.py"),

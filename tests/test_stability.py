@@ -556,6 +556,59 @@ def test_block_elimination_inertia_and_solve_against_numpy():
             inertia.factorise(D, E, F, G, definite=True)
 
 
+def test_block_elimination_with_private_parts_against_numpy():
+    # the KKT matrix's ν_k (coupled only inside their interval and to the border) eliminated before the levels:
+    # random bordered block-tridiagonal matrices whose super-diagonal blocks leave the private indices alone, with
+    # definite private blocks (the Cholesky path) and indefinite ones (the eigenvalue path), batched shifts: the
+    # number of negative eigenvalues and the solution (of every matrix of the batch) against numpy's dense
+    # eigvalsh and solve; a private index that the super-diagonal blocks touch is refused
+    from ocp_elastica import inertia
+
+    rng = np.random.default_rng(5)
+    own = np.array([1, 3, 4])
+    for m, definite_private in ((1, True), (4, True), (7, False), (8, False)):
+        g, nb = 6, 2
+        D = rng.standard_normal((m, g, g)); D = D + np.swapaxes(D, 1, 2)
+        if definite_private:
+            D[:, own[:, None], own] += 10.0 * np.eye(len(own))
+        E = rng.standard_normal((m - 1, g, g))
+        E[:, own, :] = 0.0
+        E[:, :, own] = 0.0
+        F = rng.standard_normal((m, g, nb))
+        G = rng.standard_normal((nb, nb)); G = G + G.T
+        K = np.zeros((m * g + nb,) * 2)
+        for i in range(m):
+            K[i * g:(i + 1) * g, i * g:(i + 1) * g] = D[i]
+            K[i * g:(i + 1) * g, m * g:] = F[i]
+            K[m * g:, i * g:(i + 1) * g] = F[i].T
+            if i < m - 1:
+                K[i * g:(i + 1) * g, (i + 1) * g:(i + 2) * g] = E[i]
+                K[(i + 1) * g:(i + 2) * g, i * g:(i + 1) * g] = E[i].T
+        K[m * g:, m * g:] = G
+        shifts = np.array([-0.3, 0.0, 0.8])
+        f = inertia.factorise(D[None] - shifts[:, None, None, None] * np.eye(g), E, F, G, private=own)
+        assert f.private is not None
+        Ks = [K - s * np.diag(np.r_[np.ones(m * g), np.zeros(nb)]) for s in shifts]
+        negative = [int(np.sum(np.linalg.eigvalsh(k) < 0)) for k in Ks]
+        assert f.negative.tolist() == negative
+        if not definite_private:  # the private blocks' own negative eigenvalues are part of the count
+            assert min(int(np.sum(np.linalg.eigvalsh(D[i][np.ix_(own, own)]) < 0)) for i in range(m)) > 0
+        b = rng.standard_normal((m * g + nb, 2))
+        for i in range(len(shifts)):
+            x, xb = inertia.solve(inertia.part(f, i), b[:m * g].reshape(m, g, 2), b[m * g:])
+            assert np.allclose(np.concatenate([x.reshape(-1, 2), xb]), np.linalg.solve(Ks[i], b), rtol=1e-8,
+                               atol=1e-10)
+        one = inertia.factorise(D, E, F, G, private=own)
+        assert int(one.negative) == int(np.sum(np.linalg.eigvalsh(K) < 0))
+        x, xb = inertia.solve(one, b[:m * g].reshape(m, g, 2), b[m * g:])
+        assert np.allclose(np.concatenate([x.reshape(-1, 2), xb]), np.linalg.solve(K, b), rtol=1e-8, atol=1e-10)
+        if m > 1:
+            touched = E.copy()
+            touched[0, own[0], 0] = 1.0
+            with pytest.raises(ValueError, match="private"):
+                inertia.factorise(D, touched, F, G, private=own)
+
+
 def test_mesh_check_flags_a_too_coarse_mesh():
     # the 2nd pinned–pinned mode on 3 intervals: its energy is within 1e-4 of the closed form and its index is right
     # (1), but its third eigenvalue is 2e-3 off: the mesh check (6 intervals, the curve interpolated, no solve) must
