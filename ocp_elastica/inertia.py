@@ -184,21 +184,20 @@ def _factorise_private(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarra
     keep = np.setdiff1d(np.arange(D.shape[-1]), own)
     if np.any(E[..., own, :]) or np.any(E[..., :, own]):
         raise ValueError("the private indices are coupled to the neighbouring blocks")
-    K = D[..., own[:, None], own]
+    k = len(keep)
+    order = np.concatenate([keep, own])  # one gathered copy, then views: the others first, the private last
+    D = D[..., order[:, None], order]
+    F = np.broadcast_to(F[..., order, :], D.shape[:-2] + (len(order), F.shape[-1]))
+    K, C, F_own = D[..., k:, k:], D[..., :k, k:], F[..., k:, :]
     try:  # mostly positive definite (the Hessian on an interval's free directions): Cholesky, 1/8 of eigvalsh's time
         inv, neg = _inverse(K, True)
     except SingularPivot:
         if definite:
             raise
         inv, neg = _inverse(K)
-    C = D[..., keep[:, None], own]  # D[keep, own]
-    F_own = F[..., own, :]
-    F_own = np.broadcast_to(F_own, np.broadcast_shapes(inv.shape[:-2], F_own.shape[:-2]) + F_own.shape[-2:])
-    inv = np.broadcast_to(inv, F_own.shape[:-2] + inv.shape[-2:])
-    coupled = inv @ np.concatenate([np.broadcast_to(_t(C), F_own.shape[:-2] + _t(C).shape[-2:]), F_own], axis=-1)
-    k = len(keep)
-    Dk = D[..., keep[:, None], keep] - C @ coupled[..., :k]
-    Fk = F[..., keep, :] - C @ coupled[..., k:]
+    coupled = inv @ np.concatenate([_t(C), F_own], axis=-1)  # inv · [D[own, keep] | F[own]]
+    Dk = D[..., :k, :k] - C @ coupled[..., :k]
+    Fk = F[..., :k, :] - C @ coupled[..., k:]
     Gk = G - np.sum(_t(F_own) @ coupled[..., k:], axis=-3)
     inner = factorise(0.5 * (Dk + _t(Dk)), E[..., keep[:, None], keep], Fk, 0.5 * (Gk + _t(Gk)), tol, definite)
     return Factorisation(inner.negative + neg, inner.null, inner.levels, inner.schur,
@@ -220,12 +219,11 @@ def solve(f: Factorisation, r: np.ndarray, rb: np.ndarray) -> tuple[np.ndarray, 
     final border block's null space (dependent constraint rows) the least-squares solution."""
     p = f.private
     if p is not None:  # the private parts first: u = inv r_own, their couplings off the others' right-hand sides
-        k, nb = len(p.keep), rb.shape[0]
+        k = len(p.keep)
         r_own = r[:, p.own]
         u = p.inv @ r_own
-        rk = r[:, p.keep] - _t(p.coupled[..., :k]) @ r_own
-        rb = rb - _t(p.coupled[..., k:].reshape(-1, nb)) @ r_own.reshape(-1, r.shape[-1])
-        xk, xb = solve(replace(f, private=None), rk, rb)
+        c = _t(p.coupled) @ r_own  # [D[keep, own] | F[own]]ᵀ inv r_own, one product
+        xk, xb = solve(replace(f, private=None), r[:, p.keep] - c[:, :k], rb - np.sum(c[:, k:], axis=0))
         x = np.empty(r.shape)
         x[:, p.keep] = xk
         x[:, p.own] = u - p.coupled[..., :k] @ xk - p.coupled[..., k:] @ xb

@@ -253,8 +253,7 @@ MUTANTS = [
       "tests/test_stability.py::test_block_elimination_with_private_parts_against_numpy"),
     m("private-solve-border-skipped", "a solve with private parts leaving their couplings off the border's "
       "right-hand side", "inertia.py",
-      "        rb = rb - _t(p.coupled[..., k:].reshape(-1, nb)) @ r_own.reshape(-1, r.shape[-1])\n",
-      "        rb = rb.copy()\n", "tests/test_stability.py::test_block_elimination_with_private_parts_against_numpy"),
+      "r[:, p.keep] - c[:, :k], rb - np.sum(c[:, k:], axis=0))", "r[:, p.keep] - c[:, :k], rb)", "tests/test_stability.py::test_block_elimination_with_private_parts_against_numpy"),
     m("mesh-check-controls-misplaced", "the mesh check's controls interpolated at the wrong points of the halved mesh",
       "second_variation.py", "curve.controls(grid.collocation_points)", "curve.controls(np.sqrt(grid.collocation_points))",
       "tests/test_stability.py"),
