@@ -32,12 +32,14 @@ def zero_tolerance(kkt: KKT) -> float:
     return min(max(ZERO_TOL, 10.0 * tol), SYMMETRY_TOL_MAX)
 
 
-def _constraint_residual(kkt: KKT, g: np.ndarray) -> float:
-    """|J_eq g|, each row scaled by its norm, relative to |g| (root mean square over the rows)."""
+def _constraint_residuals(kkt: KKT, G: np.ndarray, JG: np.ndarray) -> np.ndarray:
+    """|J_eq g|, each row scaled by its norm, relative to |g| (root mean square over the rows), of every column g
+    of ``G`` (``JG``: J_eq G, already formed)."""
     J = kkt.jacobian
     scale_rows = np.sqrt(np.bincount(J.rows, J.values ** 2, minlength=J.shape[0]))
-    res = J.matvec(g) / np.maximum(scale_rows, 1e-300)
-    return float(np.linalg.norm(res) / max(np.linalg.norm(g), 1e-300) / math.sqrt(max(len(res), 1)))
+    res = JG / np.maximum(scale_rows, 1e-300)[:, None]
+    return (np.linalg.norm(res, axis=0) / np.maximum(np.linalg.norm(G, axis=0), 1e-300)
+            / math.sqrt(max(res.shape[0], 1)))
 
 
 def _generators(kkt: KKT) -> tuple[np.ndarray, list[str]]:
@@ -87,7 +89,7 @@ def _symmetry_candidates(kkt: KKT) -> tuple:
     # combinations that satisfy the linearised constraints: smallest |Jg| on the unit sphere of the span
     R = np.column_stack([kkt.jacobian.matvec(Q[:, i]) for i in range(rank)])
     vals, vecs = np.linalg.eigh(R.T @ R)
-    keep = [i for i in range(len(vals)) if _constraint_residual(kkt, Q @ vecs[:, i]) <= CONSTRAINT_TOL]
+    keep = np.flatnonzero(_constraint_residuals(kkt, Q @ vecs, R @ vecs) <= CONSTRAINT_TOL)  # J Q v = R v
     return Q, back, vecs[:, keep], names
 
 
