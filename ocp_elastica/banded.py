@@ -168,9 +168,17 @@ class _Banded:
     def hv(self, v: np.ndarray) -> np.ndarray:
         """The Hessian of the Lagrangian times the columns of ``v``."""
         V, xe = self.split(v)
-        top = self.h @ V + self.hx @ xe
-        end = np.einsum("kni,knp->ip", self.hx, V) + self.hxx @ xe
+        top = self.h @ V
+        k, hx = self._coupled  # x(1) couples to a few intervals only (the last; the first on a closed curve)
+        top[k] += hx @ xe
+        end = np.einsum("kni,knp->ip", hx, V[k]) + self.hxx @ xe
         return np.concatenate([top.reshape(self.N * self.n, v.shape[1]), end])
+
+    @functools.cached_property
+    def _coupled(self) -> tuple[np.ndarray, np.ndarray]:
+        """(the intervals whose blocks ``hx`` couple them to x(1), those blocks)."""
+        k = np.flatnonzero(np.any(self.hx != 0, axis=(1, 2)))
+        return k, self.hx[k]
 
     def mv(self, v: np.ndarray) -> np.ndarray:
         """The mass matrix times the columns of ``v``."""

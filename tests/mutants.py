@@ -247,6 +247,9 @@ MUTANTS = [
       "tests/test_stability.py::test_block_elimination_inertia_and_solve_against_numpy"),
     m("inertia-pivots-uncounted", "block elimination counting only the border's negative eigenvalues", "inertia.py",
       "        negative += neg\n", "        negative += 0 * neg\n", "tests/test_stability.py"),
+    m("hv-end-coupling-sign", "the Hessian product subtracting the end state's couplings to the intervals",
+      "banded.py", "        top[k] += hx @ xe\n", "        top[k] -= hx @ xe\n",
+      "tests/test_stability.py::test_hessian_product_with_end_state_couplings_against_the_assembled_matrix"),
     m("private-pivots-uncounted", "the private blocks (ν_k) eliminated before the levels without their negative "
       "eigenvalues counted", "inertia.py", "return Factorisation(inner.negative + neg, inner.null",
       "return Factorisation(inner.negative + 0 * neg, inner.null",

@@ -609,6 +609,30 @@ def test_block_elimination_with_private_parts_against_numpy():
                 inertia.factorise(D, touched, F, G, private=own)
 
 
+def test_hessian_product_with_end_state_couplings_against_the_assembled_matrix():
+    # hv skips the intervals that the end state x(1) does not couple to (none on the shipped files: x(1) enters
+    # only linear rows); with couplings planted on the first and the last interval (as a boundary term of a
+    # closed curve would put them) the product must equal that of the Hessian assembled densely from its blocks
+    from ocp_elastica import banded
+
+    solver = oe.Solver(problem("pinned_pinned"), np.linspace(0.0, 1.0, 9))
+    solver.solve()
+    space = banded._Banded(solver.kkt())
+    N, n, nx = space.N, space.n, space.nx
+    rng = np.random.default_rng(11)
+    space.hx = np.zeros((N, n, nx))
+    space.hx[[0, N - 1]] = rng.standard_normal((2, n, nx))
+    space.hxx = rng.standard_normal((nx, nx)); space.hxx += space.hxx.T
+    dense = np.zeros((space.size, space.size))
+    for k in range(N):
+        dense[k * n:(k + 1) * n, k * n:(k + 1) * n] = space.h[k]
+        dense[k * n:(k + 1) * n, N * n:] = space.hx[k]
+        dense[N * n:, k * n:(k + 1) * n] = space.hx[k].T
+    dense[N * n:, N * n:] = space.hxx
+    V = rng.standard_normal((space.size, 3))
+    assert np.allclose(space.hv(V), dense @ V, rtol=1e-12, atol=1e-12 * np.max(np.abs(dense @ V)))
+
+
 def test_mesh_check_flags_a_too_coarse_mesh():
     # the 2nd pinned–pinned mode on 3 intervals: its energy is within 1e-4 of the closed form and its index is right
     # (1), but its third eigenvalue is 2e-3 off: the mesh check (6 intervals, the curve interpolated, no solve) must
