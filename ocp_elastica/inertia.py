@@ -12,7 +12,9 @@ O(m g²) per right-hand side. Every array may carry leading batch dimensions (se
 once, e.g. several shifts of one matrix); a solve uses an unbatched factorisation. Indices of every block that
 the super-diagonal blocks leave alone (``private``: coupled only inside their block and to the border, as an
 interval's free directions ν_k in the second variation's KKT matrix) can be eliminated first, all blocks at once,
-so that the levels run on the smaller blocks of the others.
+so that the levels run on the smaller blocks of the others. Once the blocks left hold at most DENSE_TAIL rows in
+all they are merged into one pivot block: one level instead of the last few, each a handful of NumPy calls on a
+few small blocks.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 PIVOT_TOL = 1e-13  # a pivot block with |eigenvalue| below this × its largest is singular: no factorisation
+DENSE_TAIL = 48  # the last blocks, once they are at most this many rows in all, merged into one pivot block
 
 
 @functools.cache
@@ -102,6 +105,7 @@ class _Level:
     inv_left: np.ndarray  # inv_{2t} A_t (the elimination's products, reused by the back substitution)
     right_inv: np.ndarray  # B_t inv_{2t+2}
     inv_border: np.ndarray  # inv_{2t} F_{2t}
+    merged: int = 0  # > 0: the level's one block is the previous level's ``merged`` blocks as one (a dense tail)
 
 
 @dataclass
@@ -148,6 +152,9 @@ def factorise(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: f
     levels = []
     while D.shape[-3]:
         m = D.shape[-3]
+        merged = 0
+        if 1 < m and m * D.shape[-1] <= DENSE_TAIL:  # one pivot block for the rest: one level instead of log₂ m
+            D, E, F, merged, m = *_merged(D, E, F), m, 1
         inv, neg = _inverse(D[..., 0::2, :, :], definite)
         negative += neg
         ne, no = inv.shape[-3], m // 2
@@ -157,7 +164,7 @@ def factorise(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: f
         iF = inv @ Fe
         iA = inv[..., :no, :, :] @ A  # inv_{2t} A_t
         Bi = B @ inv[..., 1:nr + 1, :, :]  # B_t inv_{2t+2}
-        levels.append(_Level(inv, A, B, Fe, m, iA, Bi, iF))
+        levels.append(_Level(inv, A, B, Fe, m, iA, Bi, iF, merged))
         G = G - np.sum(_t(Fe) @ iF, axis=-3)
         if no == 0:
             break
@@ -176,6 +183,21 @@ def factorise(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: f
     small = np.abs(e) <= tol
     negative += np.sum((e < 0) & ~small, axis=-1)
     return Factorisation(negative, np.sum(small, axis=-1), levels, (e, d[..., :, None] * v, small))
+
+
+def _merged(D: np.ndarray, E: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The block-tridiagonal blocks ``D``, ``E`` (and border columns ``F``) of m blocks as one block of m·g rows:
+    the last levels of the reduction, each a handful of small NumPy calls on fewer blocks, as one pivot (its
+    inertia and inverse as any pivot's; by Sylvester's law the count is the same)."""
+    m, g = D.shape[-3], D.shape[-1]
+    T = np.zeros(D.shape[:-3] + (1, m * g, m * g))
+    for i in range(m):
+        T[..., 0, i * g:(i + 1) * g, i * g:(i + 1) * g] = D[..., i, :, :]
+        if i < m - 1:
+            T[..., 0, i * g:(i + 1) * g, (i + 1) * g:(i + 2) * g] = E[..., i, :, :]
+            T[..., 0, (i + 1) * g:(i + 2) * g, i * g:(i + 1) * g] = _t(E[..., i, :, :])
+    return (T, np.zeros(D.shape[:-3] + (0, m * g, m * g)),
+            np.ascontiguousarray(F).reshape(F.shape[:-3] + (1, m * g, F.shape[-1])))
 
 
 def _factorise_private(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray, tol: float, definite: bool,
@@ -208,7 +230,7 @@ def part(f: Factorisation, i: int) -> Factorisation:
     """Matrix ``i`` of a factorisation batched over one leading axis (e.g. one of several shifts), unbatched: what
     :func:`solve` takes."""
     levels = [_Level(lev.inv[i], lev.left[i], lev.right[i], lev.border[i], lev.m, lev.inv_left[i], lev.right_inv[i],
-                     lev.inv_border[i]) for lev in f.levels]
+                     lev.inv_border[i], lev.merged) for lev in f.levels]
     p = f.private
     private = None if p is None else _Private(p.own, p.keep, p.inv[i], p.coupled[i])
     return Factorisation(f.negative[i], f.null[i], levels, tuple(a[i] for a in f.schur), private)
@@ -231,6 +253,8 @@ def solve(f: Factorisation, r: np.ndarray, rb: np.ndarray) -> tuple[np.ndarray, 
     rb = rb.copy()
     saved = []
     for lev in f.levels:
+        if lev.merged:
+            r = r.reshape(1, -1, r.shape[-1])
         re, ro = r[0::2], r[1::2]
         u = lev.inv @ re
         rb -= _t(lev.inv_border.reshape(-1, rb.shape[0])) @ re.reshape(-1, rb.shape[1])  # Σ_t F_{2t}ᵀ u_t, one product
@@ -252,5 +276,5 @@ def solve(f: Factorisation, r: np.ndarray, rb: np.ndarray) -> tuple[np.ndarray, 
         xe[1:nr + 1] -= _t(lev.right_inv) @ x[:nr]
         full = np.empty((lev.m,) + xe.shape[1:])
         full[0::2], full[1::2] = xe, x
-        x = full
+        x = full.reshape(lev.merged, -1, full.shape[-1]) if lev.merged else full
     return x, xb

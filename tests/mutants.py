@@ -250,6 +250,10 @@ MUTANTS = [
     m("hv-end-coupling-sign", "the Hessian product subtracting the end state's couplings to the intervals",
       "banded.py", "        top[k] += hx @ xe\n", "        top[k] -= hx @ xe\n",
       "tests/test_stability.py::test_hessian_product_with_end_state_couplings_against_the_assembled_matrix"),
+    m("dense-tail-one-sided", "the merged tail block of the reduction without the transposes of its super-diagonal "
+      "blocks", "inertia.py",
+      "            T[..., 0, (i + 1) * g:(i + 2) * g, i * g:(i + 1) * g] = _t(E[..., i, :, :])\n", "            pass\n",
+      "tests/test_stability.py::test_block_elimination_inertia_and_solve_against_numpy"),
     m("private-pivots-uncounted", "the private blocks (ν_k) eliminated before the levels without their negative "
       "eigenvalues counted", "inertia.py", "return Factorisation(inner.negative + neg, inner.null",
       "return Factorisation(inner.negative + 0 * neg, inner.null",

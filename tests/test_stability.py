@@ -511,7 +511,7 @@ def test_block_elimination_inertia_and_solve_against_numpy():
     from ocp_elastica import inertia
 
     rng = np.random.default_rng(3)
-    for m in (1, 2, 3, 6, 11):
+    for m in (1, 2, 3, 6, 11, 23):  # 6 and more: the last blocks merged into one pivot (inertia.DENSE_TAIL)
         g, nb = 5, 3
         D = rng.standard_normal((m, g, g)); D = D + np.swapaxes(D, 1, 2)
         E = rng.standard_normal((m - 1, g, g))
