@@ -196,9 +196,17 @@ class _Banded:
     def hv(self, v: np.ndarray) -> np.ndarray:
         """The Hessian of the Lagrangian times the columns of ``v``."""
         V, xe = self.split(v)
-        top = self.h @ V + self.hx @ xe
-        end = np.einsum("kni,knp->ip", self.hx, V) + self.hxx @ xe
+        top = self.h @ V
+        k, hx = self._coupled  # x(1) couples to a few intervals only (the last; the first on a closed curve)
+        top[k] += hx @ xe
+        end = np.einsum("kni,knp->ip", hx, V[k]) + self.hxx @ xe
         return np.concatenate([top.reshape(self.N * self.n, v.shape[1]), end])
+
+    @functools.cached_property
+    def _coupled(self) -> tuple[np.ndarray, np.ndarray]:
+        """(the intervals whose blocks ``hx`` couple them to x(1), those blocks)."""
+        k = np.flatnonzero(np.any(self.hx != 0, axis=(1, 2)))
+        return k, self.hx[k]
 
     def mv(self, v: np.ndarray) -> np.ndarray:
         """The mass matrix times the columns of ``v``: M_q = M − QQᵀ, the mass modulo the gauged rotations
@@ -259,7 +267,7 @@ class _Banded:
         D, E, F, G = self.matrix(blocks, self.hx, self.hxx, rows)
         Q = self.quotient
         if not Q.shape[1]:
-            return inertia.factorise(D, E, F, G)
+            return inertia.factorise(D, E, F, G, private=self._private)
         # H − σM_q = H − σM + σQQᵀ as the Schur complement of the border block −s·I (s = ±1, the sign of σ) in
         # [[H − σM, √|σ|·Q], [√|σ|·Qᵀ, −s·I]]: its inertia is that of H − σM_q plus r negatives where s = 1
         r, sign = Q.shape[1], np.where(sigma >= 0, 1.0, -1.0)
@@ -271,8 +279,15 @@ class _Banded:
         Gq = np.zeros(sigma.shape + (nb + r, nb + r))
         Gq[..., :nb, :nb] = G
         Gq[..., nb:, nb:] = -sign[..., None, None] * np.eye(r)
-        f = inertia.factorise(D, E, F, Gq)
+        f = inertia.factorise(D, E, F, Gq, private=self._private)
         return dataclasses.replace(f, negative=f.negative - r * (sign > 0))
+
+    @functools.cached_property
+    def _private(self) -> np.ndarray:
+        """The indices of ν_k in a block of :meth:`matrix`: coupled only inside their interval and to the border,
+        eliminated first (:func:`ocp_elastica.inertia.factorise`), which leaves the levels (x_0^k, its
+        continuity row's multipliers), 2·nx square, instead of n + nx."""
+        return np.arange(self.nx, self.n)
 
     def below(self, f: inertia.Factorisation, rows: np.ndarray) -> np.ndarray:
         """The number of eigenvalues of the pencil (H, M) below the shift σ of ``f`` = :meth:`shifted` (σ, rows),
@@ -321,7 +336,8 @@ class _Banded:
     def _projector(self) -> inertia.Factorisation:
         """The factorised KKT matrix of the identity: the smallest correction onto the constraints."""
         eye = np.broadcast_to(np.eye(self.n), self.h.shape)
-        return inertia.factorise(*self.matrix(eye, np.zeros_like(self.hx), np.eye(self.nx), np.zeros((self.size, 0))))
+        return inertia.factorise(*self.matrix(eye, np.zeros_like(self.hx), np.eye(self.nx), np.zeros((self.size, 0))),
+                                 private=self._private)
 
 
 @functools.lru_cache(maxsize=16)

@@ -247,6 +247,20 @@ MUTANTS = [
       "tests/test_stability.py::test_block_elimination_inertia_and_solve_against_numpy"),
     m("inertia-pivots-uncounted", "block elimination counting only the border's negative eigenvalues", "inertia.py",
       "        negative += neg\n", "        negative += 0 * neg\n", "tests/test_stability.py"),
+    m("hv-end-coupling-sign", "the Hessian product subtracting the end state's couplings to the intervals",
+      "banded.py", "        top[k] += hx @ xe\n", "        top[k] -= hx @ xe\n",
+      "tests/test_stability.py::test_hessian_product_with_end_state_couplings_against_the_assembled_matrix"),
+    m("dense-tail-one-sided", "the merged tail block of the reduction without the transposes of its super-diagonal "
+      "blocks", "inertia.py",
+      "            T[..., 0, (i + 1) * g:(i + 2) * g, i * g:(i + 1) * g] = _t(E[..., i, :, :])\n", "            pass\n",
+      "tests/test_stability.py::test_block_elimination_inertia_and_solve_against_numpy"),
+    m("private-pivots-uncounted", "the private blocks (ν_k) eliminated before the levels without their negative "
+      "eigenvalues counted", "inertia.py", "return Factorisation(inner.negative + neg, inner.null",
+      "return Factorisation(inner.negative + 0 * neg, inner.null",
+      "tests/test_stability.py::test_block_elimination_with_private_parts_against_numpy"),
+    m("private-solve-border-skipped", "a solve with private parts leaving their couplings off the border's "
+      "right-hand side", "inertia.py",
+      "r[:, p.keep] - c[:, :k], rb - np.sum(c[:, k:], axis=0))", "r[:, p.keep] - c[:, :k], rb)", "tests/test_stability.py::test_block_elimination_with_private_parts_against_numpy"),
     m("mesh-check-controls-misplaced", "the mesh check's controls interpolated at the wrong points of the halved mesh",
       "second_variation.py", "curve.controls(grid.collocation_points)", "curve.controls(np.sqrt(grid.collocation_points))",
       "tests/test_stability.py"),
