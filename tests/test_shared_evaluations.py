@@ -37,11 +37,12 @@ def test_the_certificate_with_the_fields_stiffness_is_the_one_computing_its_own(
     monkeypatch.setattr(module, fname, record)
     oe.solve(problem(name))
     args, known = calls[-1]
-    assert set(known) == {"rho", "rho_ref"}
+    assert set(known) - {"ends_turning"} == {"rho", "rho_ref"}  # the imposed turning: open planar curves
     pr, profile, s = args[0], args[1], args[4]
     assert np.array_equal(known["rho"], profile.evaluate(s)[0])
     assert known["rho_ref"] == reference_stiffness(profile, pr.length)
-    given, own = original(*args, **known), original(*args)
+    turning = {key: value for key, value in known.items() if key == "ends_turning"}
+    given, own = original(*args, **known), original(*args, **turning)
     assert _figures(given) == _figures(own)
     assert all(math.isfinite(v) for v in _figures(own).values())
 
