@@ -41,7 +41,7 @@ from collections.abc import Callable
 import casadi as ca
 import numpy as np
 
-from . import equations as eq
+from . import equations as eq, referred
 from .curves.modes import STATIONARY
 from .models import in_family
 from .reconstruction import DENSE_STEPS, interval_flows
@@ -251,7 +251,8 @@ def estimate(solver, sol) -> dict[str, float] | None:
     """The error estimate of the solution ``sol`` of ``solver`` from its own mesh, one number per field as in
     :func:`ocp_elastica.refinement.difference` (position / L, tangent, curvature / max(max |κ|, 1/L),
     Λ / max(max ½ϱκ² + |a|, ϱ_ref/L²),
-    each constant of ``sol.multipliers`` relative to ϱ_ref/L² (a) or ϱ_ref/L (b, c), energy relative to
+    each constant of ``sol.multipliers`` relative to ϱ_ref/L² (a) or ϱ_ref/L (b, c: referred to the curve's
+    start point, :func:`ocp_elastica.referred.at_point`), energy relative to
     max(|B|, ϱ_ref/L)), or None when the linearised correction is not trusted (:func:`correction`)."""
     rows = _end_rows(solver, solver.trajectory)
     ends = _solved_flow(solver)
@@ -275,12 +276,15 @@ def estimate(solver, sol) -> dict[str, float] | None:
                             + float(np.linalg.norm(now["a"])), rs / L ** 2)}
     out = {key: float(np.max(np.linalg.norm(corrected[key] - now[key], axis=1)) / scale)
            for key, scale in scales.items()}
-    offset = 0
-    for key in ("a", "b", "c"):
+    dim = solver.geometry.dimension
+    out["a"] = float(np.linalg.norm(dk[:dim]))
+    for key in ("b", "c"):
         if key in sol.multipliers:
             size = int(np.size(sol.multipliers[key]))
-            out[key] = float(np.linalg.norm(dk[offset:offset + size]))
-            offset += size
+            # referred to the curve's start point, so that where the file puts the origin does not enter
+            was = referred.at_point(k[:dim] / L, k[dim:dim + size], now["position"][0])
+            fixed = referred.at_point((k + dk)[:dim] / L, (k + dk)[dim:dim + size], corrected["position"][0])
+            out[key] = float(np.linalg.norm(fixed - was))
     exact = energy * solver.scale.energy
     out["energy"] = abs(sol.energy - exact) / max(abs(exact), rs / L)
     return out

@@ -22,7 +22,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import descent, progress
+from . import descent, progress, referred
 from .interrupt import checkpoint
 from .mesh import MAX_SPLIT, SAFETY, halved, refined  # noqa: F401  (re-exported)
 from .models import in_family  # noqa: F401  (re-exported)
@@ -46,7 +46,8 @@ def difference(coarse: Solution, fine: Solution, energy_scale: float, coarse_cer
       against the exact elastica through the same start point with the same constants) plus the largest
       difference on the coarse certificate's grid between the two meshes' re-integrated curves (the effect
       of the errors of the constants and of the free start data);
-    - the constants ``a`` (relative to ϱ_ref/L²), ``c`` or ``b`` (relative to ϱ_ref/L): |k − k_fine|;
+    - the constants ``a`` (relative to ϱ_ref/L²), ``c`` or ``b`` (relative to ϱ_ref/L, referred to each curve's
+      start point: :func:`ocp_elastica.referred.at_point`): |k − k_fine|;
     - ``energy``: |B − B_fine| / max(|B_fine|, ``energy_scale``).
 
     Without the certificates (``None``) only ``position`` (the deviation) and ``energy``. Where solutions come in
@@ -74,9 +75,11 @@ def difference(coarse: Solution, fine: Solution, energy_scale: float, coarse_cer
     rho_ref, units = energy_scale * L, {"a": L * L, "b": L, "c": L}
     for key in ("a", "b", "c"):
         if key in coarse.multipliers:
-            gap = np.linalg.norm(np.atleast_1d(np.asarray(coarse.multipliers[key], dtype=float)
-                                               - np.asarray(fine.multipliers[key], dtype=float)))
-            estimate[key] = float(gap * units[key] / rho_ref)
+            both = [np.asarray(sol.multipliers[key], dtype=float) for sol in (coarse, fine)]
+            if key != "a":  # referred to the start point: where the file puts the origin does not enter
+                both = [referred.at_point(sol.multipliers["a"], value, sol.position[0])
+                        for sol, value in zip((coarse, fine), both)]
+            estimate[key] = float(np.linalg.norm(np.atleast_1d(both[0] - both[1])) * units[key] / rho_ref)
     estimate["energy"] = float(de)
     return estimate
 

@@ -1080,6 +1080,16 @@ MUTANTS = [
       "tests/test_stability.py::test_planar_circle_eigenvalues_are_the_closed_form"),
     m("dense-reference-gauged", "the dense reference's mass without the quotient", "reduced_hessian.py",
       "    if yq.shape[2]:\n", "    if False:\n", "tests/test_stability.py"),
+    # ------------------------------------- constants' estimates referred to the start point (tests/test_mirror_cases.py)
+    m("estimate-constants-at-origin", "the single-mesh estimate of c, b taken at the file's origin, not at the start point",
+      "estimate.py",
+      '            was = referred.at_point(k[:dim] / L, k[dim:dim + size], now["position"][0])\n'
+      '            fixed = referred.at_point((k + dk)[:dim] / L, (k + dk)[dim:dim + size], corrected["position"][0])\n',
+      "            was, fixed = k[dim:dim + size], (k + dk)[dim:dim + size]\n",
+      "tests/test_mirror_cases.py::test_a_problem_far_from_the_origin_is_estimated_and_certified_as_near_it"),
+    m("difference-constants-at-origin", "the halved-mesh estimate of c, b taken at the file's origin",
+      "refinement.py", 'if key != "a":', "if False:",
+      "tests/test_mirror_cases.py::test_a_problem_far_from_the_origin_is_estimated_and_certified_as_near_it"),
 ]
 
 

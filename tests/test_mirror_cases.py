@@ -1,8 +1,10 @@
 """Mirror cases of the documented conventions, checked against closed forms (NOTES.md) and the mirrored solution."""
 
 import numpy as np
+import pytest
 
 import ocp_elastica as oe
+from ocp_elastica import refinement
 from conftest import constant_moment_exact, problem
 
 
@@ -111,3 +113,34 @@ def test_spatial_rigid_motion_and_reflection_transform_the_constants_as_document
     assert np.abs(np.asarray(left.multipliers["b"]) + flip @ b).max() < 1e-9 * scale
     assert abs(left.multipliers["mu"] + right.multipliers["mu"]) < 1e-9 * scale
     assert np.abs(np.asarray(left.position) - np.asarray(right.position) @ flip).max() < 1e-9
+
+
+@pytest.mark.parametrize("fallback", [False, True])
+def test_a_problem_far_from_the_origin_is_estimated_and_certified_as_near_it(monkeypatch, fallback):
+    """Moved by p = 100·L per axis, `clamped_gaussian_bump` and `rod3d_clamped_clamped` are the same problems: the
+    constants that depend on the origin (2-D c ↦ c + ⟨Ja, p⟩, 3-D b ↦ b − a×p) carry the error of a times |p|,
+    so their error estimate is taken referred to the start point (README Accuracy). Measured against it as such,
+    c's estimate was 2e-7·ϱ_ref/L and b's 1.7e-7: the refinement ran to 229 and 226 intervals and stopped
+    `not_converged` at a "rounding floor". Now both stay on 64 intervals, solved, their constants estimated to
+    ≤ 1e-9 (measured 6e-11, 9e-11; the a estimates 5e-10, 3e-10: the coordinates' rounding, 100× the unmoved).
+    The same with the halved-mesh fallback estimate (the difference of two solves, each referred to its start)."""
+    if fallback:
+        monkeypatch.setattr(refinement, "single_mesh", lambda solver, sol: None)
+    turned = {"ends__end__tangent": [0.0, 1.0], "ends__end__position": [0.5, 0.3]}  # no mirror-image twin
+    for name, dim, changes in (("clamped_gaussian_bump", 2, turned), ("rod3d_clamped_clamped", 3, {})):
+        base = problem(name, **changes)
+        shift = np.full(dim, 100.0)
+        ref, far = oe.solve(base), oe.solve(_moved(base, np.eye(dim), shift))
+        assert ref.status == far.status == "solved", far.message
+        assert far.mesh["intervals"] == ref.mesh["intervals"] == 64
+        key = "c" if dim == 2 else "b"
+        assert far.error_estimate[key] <= 1e-9 and ref.error_estimate[key] <= 1e-9
+        assert abs(far.energy - ref.energy) <= 1e-9 * ref.energy
+        assert np.abs(np.asarray(far.position) - (np.asarray(ref.position) + shift)).max() < 1e-9
+        a = np.asarray(ref.multipliers["a"])
+        if dim == 2:
+            moved = ref.multipliers["c"] + a[0] * shift[1] - a[1] * shift[0]
+        else:
+            moved = np.asarray(ref.multipliers["b"]) - np.cross(a, shift)
+        # the moved constant is as accurate as a·|p|: a's error (≤ 1e-9·ϱ_ref/L², L = 1) times |p| ≤ 174
+        assert np.abs(np.asarray(far.multipliers[key]) - moved).max() < 1e-9 * np.linalg.norm(a) * 174
