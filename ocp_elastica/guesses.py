@@ -146,7 +146,9 @@ def _meet_chord(sigma: np.ndarray, base: np.ndarray, shapes: np.ndarray, target:
         if pq is not None:
             theta = base[coarse] + pq @ shapes[:, coarse]
             bend = float(np.sum(np.diff(theta) ** 2 / np.diff(sigma[coarse])))
-            candidates.append((round(bend, 6), float(np.linalg.norm(pq)), tuple(pq)))
+            # rounded, so that a tie (a shape and its mirror image, equally bent) is not broken by rounding noise:
+            # the chord of a moved problem, end − start, differs in its last bits
+            candidates.append((round(bend, 6), round(float(np.linalg.norm(pq)), 6), tuple(np.round(pq, 6)), tuple(pq)))
     for *_, pq in sorted(candidates):
         polished = _newton(_chord_residual(sigma, base, shapes, target), np.array(pq), 1e-13, 10)
         if polished is not None:

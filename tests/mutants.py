@@ -1090,6 +1090,10 @@ MUTANTS = [
     m("difference-constants-at-origin", "the halved-mesh estimate of c, b taken at the file's origin",
       "refinement.py", 'if key != "a":', "if False:",
       "tests/test_mirror_cases.py::test_a_problem_far_from_the_origin_is_estimated_and_certified_as_near_it"),
+    m("arc-guess-tie-unrounded", "the arc guess's tie between mirror images broken by the unrounded (p, q)",
+      "guesses.py", "round(float(np.linalg.norm(pq)), 6), tuple(np.round(pq, 6)), tuple(pq)))",
+      "float(np.linalg.norm(pq)), tuple(pq), tuple(pq)))",
+      "tests/test_mirror_cases.py::test_the_arc_guess_of_a_moved_problem_is_the_moved_guess"),
 ]
 
 

@@ -144,3 +144,24 @@ def test_a_problem_far_from_the_origin_is_estimated_and_certified_as_near_it(mon
             moved = np.asarray(ref.multipliers["b"]) - np.cross(a, shift)
         # the moved constant is as accurate as a·|p|: a's error (≤ 1e-9·ϱ_ref/L², L = 1) times |p| ≤ 174
         assert np.abs(np.asarray(far.multipliers[key]) - moved).max() < 1e-9 * np.linalg.norm(a) * 174
+
+
+def test_the_arc_guess_of_a_moved_problem_is_the_moved_guess():
+    """The strip of `bump_strip` (end raised by 0.5, tangents e₁) has two equally bent arc guesses, mirror images
+    under the half turn about the chord's midpoint (q = ±0.835 on sin 2πσ; ∫θ'² = 19.7353491475675 for both). The
+    tie was broken by the unrounded (p, q): moved by (5, 7), the chord end − start = (0.5999999999999996, 0.5)
+    picked the other one, and the solve stopped at another minimum (B = 10.4331 instead of 11.2995). Now the
+    moved guess, the solve and its energy are the unmoved ones moved."""
+    from conftest import bump_strip
+    from ocp_elastica.guesses import planar_guess
+    from ocp_elastica.stiffness import make_profile
+
+    base = bump_strip(0.5)
+    shift = np.array([5.0, 7.0])
+    far = _moved(base, np.eye(2), shift)
+    near_guess, far_guess = (planar_guess(p, make_profile(p.stiffness, p.closed)) for p in (base, far))
+    assert np.abs(far_guess.theta - near_guess.theta).max() < 1e-9
+    ref, moved = oe.solve(base), oe.solve(far)
+    assert ref.status == moved.status == "solved"
+    assert abs(moved.energy - ref.energy) < 1e-10 * ref.energy and abs(ref.energy - 11.2995184) < 1e-6
+    assert np.abs(np.asarray(moved.position) - (np.asarray(ref.position) + shift)).max() < 1e-9
