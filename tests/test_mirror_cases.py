@@ -165,3 +165,88 @@ def test_the_arc_guess_of_a_moved_problem_is_the_moved_guess():
     assert ref.status == moved.status == "solved"
     assert abs(moved.energy - ref.energy) < 1e-10 * ref.energy and abs(ref.energy - 11.2995184) < 1e-6
     assert np.abs(np.asarray(moved.position) - (np.asarray(ref.position) + shift)).max() < 1e-9
+
+
+def _ratio_close(new, old, factor: float, rtol: float) -> bool:
+    new, old = np.atleast_1d(np.asarray(new, float)), np.atleast_1d(np.asarray(old, float))
+    return bool(np.abs(new - factor * old).max() <= rtol * factor * np.abs(old).max())
+
+
+def test_a_similar_problem_scales_every_number_as_documented():
+    """README Conventions, similar problems: s ↦ λs (L ↦ λL, ϱ(s) ↦ kϱ(s/λ)) gives γ ↦ λγ, κ ↦ κ/λ, B ↦ kB/λ, a ↦ ka/λ²,
+    c, b, μ ↦ k(c, b, μ)/λ, Λ ↦ kΛ/λ², eigenvalues ↦ k/λ times; turning number, holonomy, index, every relative error
+    estimate and residual unchanged (NOTES.md, Scaling). λ = 3, k = 5 on `closed_table_stiffness` (a table: its knots
+    scale), λ = 2, k = 3 on a closed 3-D loop of sinusoidal ϱ with holonomy 0.8. Measured: the constants and
+    eigenvalues to 1e-12 relative, the estimates to 2e-3 where they are above 1e-11 (below, rounding: 3.6e-13 and
+    4.9e-13 for the loop's tangent)."""
+    table = problem("closed_table_stiffness", solver__stability=True)
+    d = table.to_dict()
+    lam, k = 3.0, 5.0
+    d["curve"]["length"] = lam * d["curve"]["length"]
+    d["stiffness"]["s"] = [lam * x for x in d["stiffness"]["s"]]
+    d["stiffness"]["values"] = [k * v for v in d["stiffness"]["values"]]
+    loop = problem("closed3d_gaussian_bumps", solver__stability=True,
+                   stiffness={"profile": "sinusoid", "amplitude": 0.5, "offset": 1.5, "phase": 0.3})
+    e = loop.to_dict()
+    e["curve"]["length"] = 2 * e["curve"]["length"]
+    e["stiffness"].update(amplitude=1.5, offset=4.5, wavenumber=0.5)  # 3·ϱ(s/2)
+    for base, scaled, lam, k in ((table, oe.problem_from_dict(d), 3.0, 5.0), (loop, oe.problem_from_dict(e), 2.0, 3.0)):
+        one, two = oe.solve(base), oe.solve(scaled)
+        assert one.status == two.status == "solved"
+        assert abs(two.energy - k / lam * one.energy) < 1e-12 * k / lam * one.energy
+        assert np.abs(np.asarray(two.position) - lam * np.asarray(one.position)).max() < 1e-9 * lam
+        assert _ratio_close(two.curvature, one.curvature, 1 / lam, 1e-9)
+        assert _ratio_close(two.multipliers["a"], one.multipliers["a"], k / lam ** 2, 1e-9)
+        assert _ratio_close(two.multipliers["Lambda"], one.multipliers["Lambda"], k / lam ** 2, 1e-9)
+        for key in ("b", "c", "mu"):
+            if one.multipliers.get(key) is not None:
+                assert _ratio_close(two.multipliers[key], one.multipliers[key], k / lam, 1e-9), key
+        assert two.turning_number == one.turning_number
+        assert (two.holonomy is None) == (one.holonomy is None)
+        if one.holonomy is not None:
+            assert abs(two.holonomy - one.holonomy) < 1e-9
+        s1, s2 = one.stability, two.stability
+        assert s1["index"] == s2["index"] == 0 and s1["stable"] is s2["stable"] is True
+        assert _ratio_close(s2["eigenvalues"], s1["eigenvalues"], k / lam, 1e-9)
+        assert _ratio_close(s2["mesh_check"]["eigenvalues"], s1["mesh_check"]["eigenvalues"], k / lam, 1e-9)
+        for key, value in one.error_estimate.items():  # relative measures: the same numbers above rounding
+            assert abs(two.error_estimate[key] - value) <= 0.05 * value + 1e-12, key
+        assert two.mesh["intervals"] == one.mesh["intervals"]
+
+
+def test_a_closed_loop_started_elsewhere_and_a_reversed_rod_keep_their_invariants():
+    """A closed 3-D loop of sinusoidal ϱ = 0.5 sin(s + φ) + 1.5 (holonomy 0.8) started 1.1 and 2.5 further along (φ
+    shifted: the same curve, moved rigidly by the gauge γ(0) = 0, T(0) = e₁): B, the holonomy, μ, |a|, ⟨a, b⟩, the
+    index and the eigenvalues are the same (measured to 1e-13 relative; 1e-8 asked, the mesh check's 3e-9). The
+    reversed `rod3d_clamped_clamped` (ϱ(L − s), ends swapped, tangents negated), README Conventions 3-D: a ↦ −a,
+    b ↦ −b, μ and the holonomy unchanged, Λ(s) ↦ Λ(L − s), the same eigenvalues (measured 1e-12)."""
+    loop = problem("closed3d_gaussian_bumps", solver__stability=True,
+                   stiffness={"profile": "sinusoid", "amplitude": 0.5, "offset": 1.5, "phase": 0.3})
+    shifts = (0.0, 1.1, 2.5)
+    sols = [oe.solve(loop.replace(stiffness__phase=0.3 + shift)) for shift in shifts]
+    ref = sols[0]
+    a0, b0 = np.asarray(ref.multipliers["a"]), np.asarray(ref.multipliers["b"])
+    for shift, sol in zip(shifts[1:], sols[1:]):
+        a, b = np.asarray(sol.multipliers["a"]), np.asarray(sol.multipliers["b"])
+        assert sol.status == "solved" and abs(sol.energy - ref.energy) < 1e-10 * ref.energy
+        assert abs(sol.holonomy - ref.holonomy) < 1e-9 and abs(sol.multipliers["mu"] - ref.multipliers["mu"]) < 1e-8
+        assert abs(np.linalg.norm(a) - np.linalg.norm(a0)) < 1e-8 and abs(a @ b - a0 @ b0) < 1e-8
+        # the same curve started further along: |T'| at s is the reference's at s + shift (re-evaluated there)
+        L = sol.length
+        along = np.linalg.norm(ref.evaluate((np.asarray(sol.s) + shift) % L)["curvature"], axis=1)
+        assert np.abs(np.linalg.norm(sol.curvature, axis=1) - along).max() < 1e-8 * along.max()
+        assert sol.stability["index"] == 0
+        assert np.allclose(sol.stability["eigenvalues"], ref.stability["eigenvalues"], rtol=1e-8)
+    rod = problem("rod3d_clamped_clamped", solver__stability=True)  # ϱ = 0.4 sin(5s + 0.5) + 1, L = 1
+    back = rod.replace(stiffness__phase=np.pi - 5.5, ends__start={"position": [0.3, 0.4, 0.2], "tangent": [0, 0, -1.0]},
+                       ends__end={"position": [0.0, 0.0, 0.0], "tangent": [-1.0, 0.0, 0.0]})
+    f, b = oe.solve(rod), oe.solve(back)
+    assert f.status == b.status == "solved" and abs(b.energy - f.energy) < 1e-10 * f.energy
+    scale = np.linalg.norm(f.multipliers["a"]) + np.linalg.norm(f.multipliers["b"])
+    assert np.abs(np.asarray(b.multipliers["a"]) + f.multipliers["a"]).max() < 1e-9 * scale
+    assert np.abs(np.asarray(b.multipliers["b"]) + f.multipliers["b"]).max() < 1e-9 * scale
+    assert abs(b.multipliers["mu"] - f.multipliers["mu"]) < 1e-9 * scale
+    lam = np.asarray(f.multipliers["Lambda"])
+    assert np.abs(np.asarray(b.multipliers["Lambda"]) - lam[::-1]).max() < 1e-9 * np.abs(lam).max()
+    assert np.abs(np.asarray(b.position) - np.asarray(f.position)[::-1]).max() < 1e-9
+    assert np.allclose(b.stability["eigenvalues"], f.stability["eigenvalues"], rtol=1e-8)
