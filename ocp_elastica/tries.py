@@ -27,6 +27,7 @@ from .problem import Problem
 from .solution import Solution
 from .solve import Solver
 from .status import Status
+from .stiffness import make_profile
 
 MODES = 3  # frequencies in a perturbation (two modes each: guesses.low_modes)
 AMPLITUDE = 2.0  # radians: the perturbed mode's coefficient
@@ -34,6 +35,7 @@ NOISE = 0.2  # radians: the standard deviation of the other modes' coefficients
 ENERGY_TOL = 1e-6  # relative energy difference below which two curves may be the same (also ≥ 100·tol)
 SHAPE_TOL = 1e-3  # relative curvature difference (against max |κ|) below which two curves are the same
 GRID = 512  # arc-length samples of the curvature comparison
+PERIODS = 64  # the shortest period of ϱ looked for on a closed curve: L/64
 
 
 @dataclass(frozen=True)
@@ -119,12 +121,29 @@ def attempt(problem: Problem, start: Start, warm: Any = None) -> Attempt:
     return Attempt(start, sol, final, check)
 
 
-def curvature_signature(sol: Solution) -> np.ndarray:
+def curvature_signature(sol: Solution, shift: float = 0.0) -> np.ndarray:
     """The curvature on a uniform grid of :data:`GRID` arc lengths (2-D: signed κ; 3-D: |T'|), as a
-    function of σ = s/L: a description of the shape independent of rigid motions."""
-    sigma = (np.arange(GRID) + 0.5) / GRID
+    function of σ = s/L: a description of the shape independent of rigid motions; with ``shift`` (a fraction of
+    L, closed curves) that of the curve started at σ = ``shift``."""
+    sigma = ((np.arange(GRID) + 0.5) / GRID + shift) % 1.0
     k = np.asarray(sol.evaluate(sigma * sol.length)["curvature"], dtype=float)
     return k if k.ndim == 1 else np.linalg.norm(k, axis=1)
+
+
+def period_shifts(sol: Solution) -> list[float]:
+    """The start-point shifts (fractions of L) that map ϱ onto itself on a closed curve: j/m, j = 0 … m − 1, for
+    the largest m ≤ :data:`PERIODS` with ϱ(s + L/m) = ϱ(s) on the grid to 1e-9 of max ϱ (the paper's 3-fold
+    files: m = 3); [0] for open curves and for ϱ of no such period."""
+    if not sol.closed:
+        return [0.0]
+    profile = make_profile(sol.to_dict()["problem"]["stiffness"], True)
+    s = sol.length * (np.arange(GRID) + 0.5) / GRID
+    rho = profile.evaluate(s)[0]
+    scale = np.max(np.abs(rho))
+    for m in range(PERIODS, 1, -1):
+        if np.max(np.abs(profile.evaluate((s + sol.length / m) % sol.length)[0] - rho)) <= 1e-9 * scale:
+            return [j / m for j in range(m)]
+    return [0.0]
 
 
 def _symmetric_stiffness(sol: Solution) -> tuple[bool, bool]:
@@ -139,8 +158,9 @@ def same_curve(a: Solution, b: Solution, energy_tol: float = ENERGY_TOL, shape_t
     ``energy_tol`` (relative) and curvature functions equal to ``shape_tol`` (relative to max |κ|) up to the
     symmetries that map a solution onto a solution of the same problem — rigid motions and reflections
     (the curvature is compared in 2-D up to its sign, in 3-D as |κ|), the reversal s → L − s where ϱ is
-    symmetric, and on a closed curve of constant ϱ the shift of the start point (then the magnitudes of the
-    curvature's Fourier coefficients are compared, which no shift, reversal or sign changes)."""
+    symmetric, on a closed curve the shift of the start point by a period of ϱ (:func:`period_shifts`), and on
+    a closed curve of constant ϱ any shift of the start point (then the magnitudes of the curvature's Fourier
+    coefficients are compared, which no shift, reversal or sign changes)."""
     scale = max(abs(a.energy), abs(b.energy), 1e-300)
     if abs(a.energy - b.energy) > energy_tol * scale:
         return False
@@ -150,7 +170,8 @@ def same_curve(a: Solution, b: Solution, energy_tol: float = ENERGY_TOL, shape_t
     if a.closed and constant:
         fa, fb = np.abs(np.fft.rfft(ka)) / GRID, np.abs(np.fft.rfft(kb)) / GRID
         return bool(np.max(np.abs(fa - fb)) <= shape_tol * unit)
-    images = [kb, -kb] if layout_for(a.dimension).in_plane else [kb]  # a plane curve's mirror image has −κ
+    shifted = [kb] + [curvature_signature(b, shift) for shift in period_shifts(a)[1:]]  # a period of ϱ further on
+    images = [m * k for k in shifted for m in ((1, -1) if layout_for(a.dimension).in_plane else (1,))]  # −κ: mirror
     if symmetric:
         images += [-k[::-1] for k in images]
     return any(np.max(np.abs(ka - k)) <= shape_tol * unit for k in images)

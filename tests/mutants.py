@@ -332,7 +332,7 @@ MUTANTS = [
     m("tries-no-slide", "closed curves of constant ϱ compared without the shift quotient", "tries.py",
       "if a.closed and constant:", "if False:", "tests/test_explore.py"),
     m("tries-no-mirror", "planar curves compared without the reflection κ → −κ", "tries.py",
-      "images = [kb, -kb] if layout_for(a.dimension).in_plane else [kb]", "images = [kb]", "tests/test_explore.py"),
+      "for m in ((1, -1) if layout_for(a.dimension).in_plane else (1,))]", "for m in (1,)]", "tests/test_explore.py"),
     m("tries-highest-energy", "minimize answers the highest-energy stable curve", "tries.py",
       "by_energy = sorted(distinct, key=lambda d: d.attempt.solution.energy)",
       "by_energy = sorted(distinct, key=lambda d: -d.attempt.solution.energy)", "tests/test_explore.py"),
@@ -1094,6 +1094,9 @@ MUTANTS = [
       "guesses.py", "round(float(np.linalg.norm(pq)), 6), tuple(np.round(pq, 6)), tuple(pq)))",
       "float(np.linalg.norm(pq)), tuple(pq), tuple(pq)))",
       "tests/test_mirror_cases.py::test_the_arc_guess_of_a_moved_problem_is_the_moved_guess"),
+    m("tries-no-period-shift", "a closed curve started one period of ϱ later counted as another curve",
+      "tries.py", "            return [j / m for j in range(m)]", "            return [0.0]",
+      "tests/test_explore.py::test_a_curve_started_one_stiffness_period_later_is_the_same_curve"),
 ]
 
 

@@ -339,3 +339,20 @@ def test_only_the_own_guess_is_retried_on_halved_meshes():
     assert own.solution.status == line.solution.status == "not_converged"
     assert [h["intervals"] for h in own.solution.mesh["history"]] == [64 * 2 ** k for k in range(RETRIES + 1)]
     assert [h["intervals"] for h in line.solution.mesh["history"]] == [64]
+
+
+def test_a_curve_started_one_stiffness_period_later_is_the_same_curve():
+    """The paper's 3-fold file: ϱ = sin(s + ξ) + 1.5 on L = 6π repeats after L/3, so a solution started 2π further
+    along is the same curve (a symmetry of the problem). 16 tries reported four distinct curves, B = 1.1708 and
+    three times B = 5.356909, the same curve started at its three stiffness periods (their κ equal to 4e-12 after
+    the shift L/3 or 2L/3). Now two, the second found by ≥ 3 tries; the shifts are the periods of ϱ only."""
+    from conftest import problem
+
+    sol = oe.solve(problem("paper_planar_3fold_k1", initial__tries=16))
+    energies = [e["energy"] for e in sol.alternatives]
+    assert len(energies) == 2 and energies[0] == pytest.approx(1.1708024551734544, rel=1e-9)
+    assert len(sol.alternatives[1]["found_by"]) >= 3
+    from ocp_elastica.tries import period_shifts
+    assert period_shifts(sol) == [0.0, 1 / 3, 2 / 3]
+    loop = oe.solve(problem("closed_table_stiffness"))  # one period of ϱ on [0, L]: no shift but none
+    assert period_shifts(loop) == [0.0]
