@@ -250,3 +250,22 @@ def test_a_closed_loop_started_elsewhere_and_a_reversed_rod_keep_their_invariant
     assert np.abs(np.asarray(b.multipliers["Lambda"]) - lam[::-1]).max() < 1e-9 * np.abs(lam).max()
     assert np.abs(np.asarray(b.position) - np.asarray(f.position)[::-1]).max() < 1e-9
     assert np.allclose(b.stability["eigenvalues"], f.stability["eigenvalues"], rtol=1e-8)
+
+
+def test_a_reversed_clamped_strip_negates_its_end_turning_and_mirrors_its_inflection_points():
+    """README Conventions, reversal in 2-D: `ends_turning` ↦ −`ends_turning`, inflection points s ↦ L − s (the same
+    points of the plane), the pendulum's q kept and φ ↦ φ + π (a ↦ −a). The bump strip turned up (end tangent e₂):
+    0.25 ↦ −0.25, inflections 0.1687, 0.8666 ↦ 0.1334, 0.8313 (measured: to 1e-12)."""
+    turned = problem("clamped_gaussian_bump", ends__end__tangent=[0.0, 1.0], ends__end__position=[0.5, 0.3])
+    back = turned.replace(ends__start={"position": [0.5, 0.3], "tangent": [0.0, -1.0]},
+                          ends__end={"position": [0.0, 0.0], "tangent": [-1.0, 0.0]})  # ϱ symmetric about L/2
+    f, b = oe.solve(turned), oe.solve(back)
+    assert f.status == b.status == "solved" and abs(b.energy - f.energy) < 1e-10 * f.energy
+    assert f.ends_turning == 0.25 and b.ends_turning == -0.25
+    fi, bi = f.connections["inflection_points"], b.connections["inflection_points"]
+    assert len(fi["s"]) == len(bi["s"]) == 2
+    assert np.allclose(sorted(f.length - np.asarray(fi["s"])), sorted(bi["s"]), atol=1e-9)
+    assert np.allclose(np.asarray(fi["position"])[::-1], bi["position"], atol=1e-9)
+    fp, bp = f.connections["pendulum"], b.connections["pendulum"]
+    assert abs(bp["q"] - fp["q"]) < 1e-9 * fp["q"]
+    assert abs(np.angle(np.exp(1j * (bp["phi"] - fp["phi"] - np.pi)))) < 1e-9
