@@ -346,7 +346,7 @@ MUTANTS = [
     m("tries-no-slide", "closed curves of constant ϱ compared without the shift quotient", "tries.py",
       "if a.closed and constant:", "if False:", "tests/test_explore.py"),
     m("tries-no-mirror", "planar curves compared without the reflection κ → −κ", "tries.py",
-      "images = [kb, -kb] if layout_for(a.dimension).in_plane else [kb]", "images = [kb]", "tests/test_explore.py"),
+      "for m in ((1, -1) if layout_for(a.dimension).in_plane else (1,))]", "for m in (1,)]", "tests/test_explore.py"),
     m("tries-highest-energy", "minimize answers the highest-energy stable curve", "tries.py",
       "by_energy = sorted(distinct, key=lambda d: d.attempt.solution.energy)",
       "by_energy = sorted(distinct, key=lambda d: -d.attempt.solution.energy)", "tests/test_explore.py"),
@@ -1115,6 +1115,23 @@ MUTANTS = [
       "return ca.dot(b, b) * t_end[0] - b[0] ** 2",
       "tests/test_closure_branch.py::test_row_is_of_order_one_for_large_moments",
       "tests/test_explore.py::test_explore_finds_the_holonomy_loop_from_its_own_circle"),
+    # ------------------------------------- constants' estimates referred to the start point (tests/test_mirror_cases.py)
+    m("estimate-constants-at-origin", "the single-mesh estimate of c, b taken at the file's origin, not at the start point",
+      "estimate.py",
+      '            was = referred.at_point(k[:dim] / L, k[dim:dim + size], now["position"][0])\n'
+      '            fixed = referred.at_point((k + dk)[:dim] / L, (k + dk)[dim:dim + size], corrected["position"][0])\n',
+      "            was, fixed = k[dim:dim + size], (k + dk)[dim:dim + size]\n",
+      "tests/test_mirror_cases.py::test_a_problem_far_from_the_origin_is_estimated_and_certified_as_near_it"),
+    m("difference-constants-at-origin", "the halved-mesh estimate of c, b taken at the file's origin",
+      "refinement.py", 'if key != "a":', "if False:",
+      "tests/test_mirror_cases.py::test_a_problem_far_from_the_origin_is_estimated_and_certified_as_near_it"),
+    m("arc-guess-tie-unrounded", "the arc guess's tie between mirror images broken by the unrounded (p, q)",
+      "guesses.py", "round(float(np.linalg.norm(pq)), 6), tuple(np.round(pq, 6)), tuple(pq)))",
+      "float(np.linalg.norm(pq)), tuple(pq), tuple(pq)))",
+      "tests/test_mirror_cases.py::test_the_arc_guess_of_a_moved_problem_is_the_moved_guess"),
+    m("tries-no-period-shift", "a closed curve started one period of ϱ later counted as another curve",
+      "tries.py", "            return [j / m for j in range(m)]", "            return [0.0]",
+      "tests/test_explore.py::test_a_curve_started_one_stiffness_period_later_is_the_same_curve"),
 ]
 
 
