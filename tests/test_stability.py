@@ -536,6 +536,21 @@ def test_fixed_collocation_matrices_are_the_lagrange_basis_once():
     assert not mass.flags.writeable and _reference_mass(tau) is mass
 
 
+def _assembled(D: np.ndarray, E: np.ndarray, F: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """The dense symmetric matrix of the bordered block-tridiagonal blocks D, E, F, G (inertia.factorise's)."""
+    m, g, nb = D.shape[0], D.shape[1], G.shape[0]
+    K = np.zeros((m * g + nb,) * 2)
+    for i in range(m):
+        K[i * g:(i + 1) * g, i * g:(i + 1) * g] = D[i]
+        K[i * g:(i + 1) * g, m * g:] = F[i]
+        K[m * g:, i * g:(i + 1) * g] = F[i].T
+        if i < m - 1:
+            K[i * g:(i + 1) * g, (i + 1) * g:(i + 2) * g] = E[i]
+            K[(i + 1) * g:(i + 2) * g, i * g:(i + 1) * g] = E[i].T
+    K[m * g:, m * g:] = G
+    return K
+
+
 def test_block_elimination_inertia_and_solve_against_numpy():
     # random symmetric bordered block-tridiagonal matrices (odd and even block counts, batched shifts): the number
     # of negative eigenvalues and the solution against numpy's dense eigvalsh and solve
@@ -548,15 +563,7 @@ def test_block_elimination_inertia_and_solve_against_numpy():
         E = rng.standard_normal((m - 1, g, g))
         F = rng.standard_normal((m, g, nb))
         G = rng.standard_normal((nb, nb)); G = G + G.T
-        K = np.zeros((m * g + nb,) * 2)
-        for i in range(m):
-            K[i * g:(i + 1) * g, i * g:(i + 1) * g] = D[i]
-            K[i * g:(i + 1) * g, m * g:] = F[i]
-            K[m * g:, i * g:(i + 1) * g] = F[i].T
-            if i < m - 1:
-                K[i * g:(i + 1) * g, (i + 1) * g:(i + 2) * g] = E[i]
-                K[(i + 1) * g:(i + 2) * g, i * g:(i + 1) * g] = E[i].T
-        K[m * g:, m * g:] = G
+        K = _assembled(D, E, F, G)
         shifts = np.array([-0.7, 0.0, 0.9])
         f = inertia.factorise(D[None] - shifts[:, None, None, None] * np.eye(g), E, F, G)
         Ks = [K - s * np.diag(np.r_[np.ones(m * g), np.zeros(nb)]) for s in shifts]
@@ -607,15 +614,7 @@ def test_block_elimination_with_private_parts_against_numpy():
         E[:, :, own] = 0.0
         F = rng.standard_normal((m, g, nb))
         G = rng.standard_normal((nb, nb)); G = G + G.T
-        K = np.zeros((m * g + nb,) * 2)
-        for i in range(m):
-            K[i * g:(i + 1) * g, i * g:(i + 1) * g] = D[i]
-            K[i * g:(i + 1) * g, m * g:] = F[i]
-            K[m * g:, i * g:(i + 1) * g] = F[i].T
-            if i < m - 1:
-                K[i * g:(i + 1) * g, (i + 1) * g:(i + 2) * g] = E[i]
-                K[(i + 1) * g:(i + 2) * g, i * g:(i + 1) * g] = E[i].T
-        K[m * g:, m * g:] = G
+        K = _assembled(D, E, F, G)
         shifts = np.array([-0.3, 0.0, 0.8])
         f = inertia.factorise(D[None] - shifts[:, None, None, None] * np.eye(g), E, F, G, private=own)
         assert f.private is not None
