@@ -257,8 +257,8 @@ class SweepPlan:
 def plan_sweep(problem: Problem, vary: Sequence[Vary | str] | None = None, combine: str | None = None,
                yes: bool = False) -> SweepPlan:
     """Validate the sweep (nothing is solved or written). ``vary`` defaults to the problem's ``[sweep]``
-    table, ``combine`` ("grid": every combination; "zip": the i-th values together) to the table's or
-    "grid". Raises :class:`SweepError` for bad input. A point whose values make an invalid problem (found by
+    table, ``combine`` ("grid": every combination; "zip": the i-th values together) to "grid" (to the table's
+    when ``vary`` is the table's: given specs replace the whole table). Raises :class:`SweepError` for bad input. A point whose values make an invalid problem (found by
     its worker) is recorded as "invalid"; it does not stop the sweep."""
     table = problem.sweep or {}
     if isinstance(vary, (str, Vary)):
@@ -268,7 +268,8 @@ def plan_sweep(problem: Problem, vary: Sequence[Vary | str] | None = None, combi
         if not table:
             raise SweepError("--vary", "nothing to vary: give --vary NAME=START:STOP:COUNT or a [sweep] table")
         vary = table["vary"]
-    combine = combine or table.get("combine", "grid")
+        combine = combine or table.get("combine", "grid")  # the table's combine goes with the table's specs only
+    combine = combine or "grid"
     if combine not in ("grid", "zip"):
         raise SweepError("combine", f"expected grid or zip, got {combine!r}")
     varies = tuple(v if isinstance(v, Vary) else Vary.parse(v) for v in vary)

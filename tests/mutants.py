@@ -841,6 +841,10 @@ MUTANTS = [
     m("try-energy-of-no-curve", "a try that gave no certified curve lists its iterate's energy (0.0 for the line)",
       "tries.py", "a.solution.energy if a.solution.status == Status.SOLVED.value else None", "a.solution.energy",
       "tests/test_explore.py::test_a_try_without_a_certified_curve_lists_no_energy"),
+    m("sweep-table-combine-kept", "--vary on the command line replaces the [sweep] table's specs but keeps its "
+      "combine = \"zip\": two --vary without --zip run zipped, unequal COUNTs refused as '--zip: ...'", "sweep.py",
+      '    combine = combine or "grid"\n', '    combine = combine or table.get("combine", "grid")\n',
+      "tests/test_sweep.py::test_command_line_specs_replace_the_whole_sweep_table_combine_included"),
     m("sweep-replaces-dying-workers", "workers that die at start-up (a script without the main guard) are replaced "
       "for ever: the sweep hangs", "sweep.py", "        if self.heard or len(self.startup_exits) < max(2, self.workers):",
       "        if True:", "tests/test_sweep.py::test_workers_that_die_at_start_up_end_the_sweep_with_the_reason"),

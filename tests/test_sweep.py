@@ -144,6 +144,19 @@ def test_grid_order_is_a_snake_through_neighbours():
     assert plan.points[7].values == {"stiffness.amplitude": 0.0, "curve.length": 25.0, "stiffness.offset": 3.0}
 
 
+def test_command_line_specs_replace_the_whole_sweep_table_combine_included(tmp_problem):
+    # was: --vary replaced the table's specs but kept its combine = "zip": two --vary without --zip ran 2 zipped
+    # points instead of the documented default grid of 4, and COUNTs 2 and 3 were refused as "--zip: every --vary
+    # needs the same COUNT" although --zip was never given
+    table = '\n[sweep]\nvary = ["stiffness.amplitude=0.3:0.6:2", "curve.length=18:19:2"]\ncombine = "zip"\n'
+    p = oe.load_problem(tmp_problem(PLANAR.read_text() + table))
+    own = plan_sweep(p)
+    assert own.combine == "zip" and own.shape is None and len(own.points) == 2
+    given = plan_sweep(p, ["stiffness.amplitude=0.3:0.6:2", "curve.length=18:19:3"])
+    assert given.combine == "grid" and given.shape == (2, 3) and len(given.points) == 6
+    assert plan_sweep(p, ["stiffness.amplitude=0.3:0.6:2", "curve.length=18:19:2"], "zip").shape is None
+
+
 def test_vector_elements_and_integer_fields():
     p = oe.load_problem(PROBLEMS / "pinned_pinned.toml")
     plan = plan_sweep(p, ["ends.end.position[0]=0.3:0.5:3", "solver.intervals=16:32:2"])
