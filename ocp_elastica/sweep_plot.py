@@ -1,5 +1,6 @@
 """The summary figure of a sweep: energy over the swept parameter (one varied field, or a zip: over the first),
-a heat map of the energy for a grid of two, energy against the point index otherwise. Failed points are
+a heat map of the energy for a grid of two (a field of one value, START = STOP, is no axis), energy against
+the point index otherwise. Failed points are
 marked in red. matplotlib is imported only here."""
 
 from __future__ import annotations
@@ -24,22 +25,30 @@ def plot_sweep(plan: Any, table: list[dict], path: str | Path) -> Path:
     fig = Figure(figsize=(8, 5.5))
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    if plan.shape is not None and len(plan.shape) == 2:
-        x, y = plan.varies[1].values(), plan.varies[0].values()
-        grid = energy_ok.reshape(plan.shape)
+    # a grid's fields of one value (START = STOP) are no axes: a heat map one cell high is drawn empty
+    moving = [k for k, n in enumerate(plan.shape) if n > 1] if plan.shape is not None else [0]
+    if len(moving) == 2:
+        j, i = moving
+        x, y = plan.varies[i].values(), plan.varies[j].values()
+        grid = energy_ok.reshape(len(y), len(x))
         mesh = ax.pcolormesh(x, y, np.ma.masked_invalid(grid), shading="nearest", cmap="viridis")
         fig.colorbar(mesh, ax=ax, label="energy B")
-        bad = failed.reshape(plan.shape)
+        bad = failed.reshape(grid.shape)
         if bad.any():
             yy, xx = np.nonzero(bad)
             ax.plot(x[xx], y[yy], "rx", ms=6, label="failed")
             ax.legend(loc="best", fontsize=8)
-        ax.set_xlabel(names[1])
-        ax.set_ylabel(names[0])
+        ax.set_xlabel(names[i])
+        ax.set_ylabel(names[j])
     else:
-        if plan.shape is None or len(plan.shape) == 1:
-            x = np.array([float(r[names[0]]) for r in table])
-            ax.set_xlabel(names[0] + (f" (zip with {', '.join(names[1:])})" if len(names) > 1 else ""))
+        if len(moving) <= 1:
+            k = moving[0] if moving else 0
+            x = np.array([float(r[names[k]]) for r in table])
+            if plan.shape is None:
+                others = f"zip with {', '.join(names[1:])}"
+            else:
+                others = ", ".join(f"{v.name} = {v.start:g}" for v in plan.varies if v.name != names[k])
+            ax.set_xlabel(names[k] + (f" ({others})" if len(names) > 1 else ""))
         else:
             x = np.arange(len(table))
             ax.set_xlabel("point (grid index, last field fastest: " + " × ".join(names) + ")")

@@ -845,6 +845,10 @@ MUTANTS = [
       "combine = \"zip\": two --vary without --zip run zipped, unequal COUNTs refused as '--zip: ...'", "sweep.py",
       '    combine = combine or "grid"\n', '    combine = combine or table.get("combine", "grid")\n',
       "tests/test_sweep.py::test_command_line_specs_replace_the_whole_sweep_table_combine_included"),
+    m("sweep-plot-singleton-axis", "a grid of two fields, one of a single value (START = STOP), is drawn as a heat "
+      "map one cell high: an empty figure", "sweep_plot.py", "enumerate(plan.shape) if n > 1]",
+      "enumerate(plan.shape) if n > 0]",
+      "tests/test_sweep.py::test_the_figure_draws_every_solved_energy_over_the_fields_that_move"),
     m("sweep-replaces-dying-workers", "workers that die at start-up (a script without the main guard) are replaced "
       "for ever: the sweep hangs", "sweep.py", "        if self.heard or len(self.startup_exits) < max(2, self.workers):",
       "        if True:", "tests/test_sweep.py::test_workers_that_die_at_start_up_end_the_sweep_with_the_reason"),

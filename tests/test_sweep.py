@@ -353,6 +353,38 @@ def test_a_dask_worker_with_several_threads_solves_its_tasks_one_at_a_time(tmp_p
     np.testing.assert_allclose(t["energy"], [exact_energy(a) for a in np.linspace(0.2, 0.9, 12)], rtol=1e-9)
 
 
+def _drawn(monkeypatch, tmp_path, vary: list[str], combine: str = "grid") -> tuple:
+    """The figure plot_sweep draws for made-up rows (energy = 1 + index, point 1 failed) and those energies."""
+    from ocp_elastica import plotting
+    from ocp_elastica.sweep_plot import plot_sweep
+
+    figures = []
+    monkeypatch.setattr(plotting, "png", lambda fig: figures.append(fig) or b"")
+    plan = plan_sweep(oe.load_problem(PLANAR), vary, combine)
+    table = [{**pt.values, "point": pt.index, "status": "error" if pt.index == 1 else "solved",
+              "energy": None if pt.index == 1 else 1.0 + pt.index} for pt in plan.points]
+    plot_sweep(plan, table, tmp_path / "sweep.png")
+    energy = np.array([np.nan if r["energy"] is None else r["energy"] for r in table])
+    return figures[0].axes[0], energy
+
+
+def test_the_figure_draws_every_solved_energy_over_the_fields_that_move(monkeypatch, tmp_path):
+    # was: a grid of two fields, one of them of a single value (START = STOP), drew a heat map one cell high,
+    # which matplotlib leaves empty: a blank figure titled "5/6 points solved"
+    ax, energy = _drawn(monkeypatch, tmp_path, ["stiffness.amplitude=0.5:0.5:1", "curve.length=15:25:6"])
+    assert ax.get_xlabel() == "curve.length (stiffness.amplitude = 0.5)"
+    line = ax.get_lines()[0]
+    np.testing.assert_array_equal(line.get_xdata(), np.linspace(15, 25, 6))
+    np.testing.assert_array_equal(line.get_ydata(), energy)
+    # three fields, the middle one fixed: the heat map of the other two, rows the first
+    ax, energy = _drawn(monkeypatch, tmp_path, ["stiffness.amplitude=0.3:0.6:2", "stiffness.offset=1.5:1.5:1",
+                                               "curve.length=15:25:3"])
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("curve.length", "stiffness.amplitude")
+    cells = ax.collections[0].get_array()
+    np.testing.assert_array_equal(np.ma.filled(cells, np.nan).reshape(2, 3), energy.reshape(2, 3))
+    np.testing.assert_array_equal(ax.get_lines()[0].get_xydata(), [[20.0, 0.3]])  # the failed point's cross
+
+
 # ------------------------------------------------------------------------------------------ command line
 def test_cli_sweep_progress_outputs_and_exit_codes(tmp_path):
     out = tmp_path / "out"
