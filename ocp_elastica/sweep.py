@@ -384,6 +384,8 @@ class PointSolver:
         from .refinement import solve
         from .solve import Solver, _structure
 
+        if problem.initial.get("tries", 1) > 1:  # the tries' own guesses, as oe.solve: no warm start
+            return solve(problem)
         structure, layout = _structure(problem), _layout(problem.to_dict())
 
         def step(p: Problem, mesh: np.ndarray | None, start: Any) -> tuple[Any, Solution]:

@@ -849,6 +849,9 @@ MUTANTS = [
       "map one cell high: an empty figure", "sweep_plot.py", "enumerate(plan.shape) if n > 1]",
       "enumerate(plan.shape) if n > 0]",
       "tests/test_sweep.py::test_the_figure_draws_every_solved_energy_over_the_fields_that_move"),
+    m("sweep-ignores-tries", "[initial] tries is ignored inside a sweep: one warm re-solve per point, the point "
+      "files without tries and alternatives", "sweep.py", 'if problem.initial.get("tries", 1) > 1:  # the tries',
+      "if False:  # the tries", "tests/test_sweep.py::test_a_sweep_honours_the_files_tries_as_a_single_solve_does"),
     m("sweep-replaces-dying-workers", "workers that die at start-up (a script without the main guard) are replaced "
       "for ever: the sweep hangs", "sweep.py", "        if self.heard or len(self.startup_exits) < max(2, self.workers):",
       "        if True:", "tests/test_sweep.py::test_workers_that_die_at_start_up_end_the_sweep_with_the_reason"),

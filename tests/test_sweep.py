@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
+from scipy.special import ellipe, ellipk
 
 import ocp_elastica as oe
 from ocp_elastica.sweep import STATUSES, SweepError, Vary, plan_sweep
@@ -231,6 +233,22 @@ def test_the_stability_index_is_a_column_when_the_file_asks_for_it(tmp_path):
     assert list(on["stability_index"]) == [0, 0]
     off = oe.run_sweep(p, ["stiffness.amplitude=0.4:0.8:2"], tmp_path / "off", workers=1, plot=False).table()
     assert np.all(np.isnan(off["stability_index"]))
+
+
+def test_a_sweep_honours_the_files_tries_as_a_single_solve_does(tmp_path):
+    # was: [initial] tries was ignored inside a sweep (one warm re-solve per point): the point files had
+    # tries = alternatives = null where oe.solve of the same problem ran the tries and listed the curves
+    p = oe.load_problem(PROBLEMS / "pinned_pinned.toml").replace(initial__tries=3)
+    vary = ["ends.end.position[0]=0.4:0.5:2"]
+    t = oe.run_sweep(p, vary, tmp_path, workers=1, plot=False).table()
+    exact = [8 * ellipk(m) * (ellipe(m) - (1 - m) * ellipk(m))  # mode 1 of the pinned–pinned elastica (NOTES.md)
+             for m in (brentq(lambda m, g=g: 2 * ellipe(m) / ellipk(m) - 1 - g, 1e-12, 1 - 1e-12) for g in (0.4, 0.5))]
+    np.testing.assert_allclose(t["energy"], exact, rtol=1e-9)
+    cold = oe.solve(p.replace(**plan_sweep(p, vary).points[0].changes))
+    sol = oe.Solution.load(tmp_path / "points" / "p0000000.json")
+    assert sol.tries["run"] == cold.tries["run"] == 3 and sol.tries["certified"] == cold.tries["certified"]
+    assert [e["energy"] for e in sol.alternatives] == pytest.approx([e["energy"] for e in cold.alternatives],
+                                                                    rel=1e-12)
 
 
 # ------------------------------------------------------------------------------------------ resumption, failures
