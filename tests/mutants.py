@@ -852,6 +852,10 @@ MUTANTS = [
     m("sweep-ignores-tries", "[initial] tries is ignored inside a sweep: one warm re-solve per point, the point "
       "files without tries and alternatives", "sweep.py", 'if problem.initial.get("tries", 1) > 1:  # the tries',
       "if False:  # the tries", "tests/test_sweep.py::test_a_sweep_honours_the_files_tries_as_a_single_solve_does"),
+    m("sweep-solver-kept-per-layout", "a sweep's kept solvers keyed by the variable layout, not the NLP structure: "
+      "a point with another end tangent re-solves the previous point's NLP", "sweep.py",
+      "            key = (structure, intervals)\n", "            key = (layout, intervals)\n",
+      "tests/test_sweep.py::test_a_field_baked_into_the_nlp_gets_a_new_build_at_every_value"),
     m("sweep-replaces-dying-workers", "workers that die at start-up (a script without the main guard) are replaced "
       "for ever: the sweep hangs", "sweep.py", "        if self.heard or len(self.startup_exits) < max(2, self.workers):",
       "        if True:", "tests/test_sweep.py::test_workers_that_die_at_start_up_end_the_sweep_with_the_reason"),

@@ -170,9 +170,8 @@ def test_vector_elements_and_integer_fields():
 
 
 def test_points_are_grouped_by_variable_layout():
-    """End positions are NLP parameters, holonomy values are baked into the NLP (a new build per point), but
-    neither changes the variable layout: one group each, in snake order, so each point starts from its
-    neighbour."""
+    """End positions and holonomy values are NLP parameters (re-solved warm); neither changes the variable
+    layout: one group each, in snake order, so each point starts from its neighbour."""
     p = oe.load_problem(PROBLEMS / "pinned_pinned.toml")
     plan = plan_sweep(p, ["ends.end.position[0]=0.3:0.5:3"])
     assert len({pt.group for pt in plan.points}) == 1 and plan.order == [0, 1, 2]
@@ -222,6 +221,22 @@ def test_resolves_use_each_points_own_parameters(tmp_path):
     for i in (0, 5):
         fresh = oe.solve(p.replace(**plan.points[i].changes))
         assert abs(fresh.energy - t["energy"][i]) <= 1e-10 * fresh.energy
+
+
+def test_a_field_baked_into_the_nlp_gets_a_new_build_at_every_value(tmp_path):
+    """End tangents are baked into the NLP (positions and the holonomy are parameters): a sweep of a tangent
+    component builds a solver per value, never re-solves the previous one; each curve leaves along its own
+    tangent and its energy is a fresh solve's."""
+    p = oe.load_problem(PROBLEMS / "clamped_gaussian_bump.toml")
+    vary = ["ends.end.tangent[1]=0:0.6:3"]
+    t = oe.run_sweep(p, vary, tmp_path, workers=1, plot=False).table()
+    assert set(t["status"]) == {"solved"}
+    for pt in plan_sweep(p, vary).points:
+        sol = oe.Solution.load(tmp_path / "points" / f"p{pt.index:07d}.json")
+        want = np.array([1.0, pt.values["ends.end.tangent[1]"]]) / math.hypot(1.0, pt.values["ends.end.tangent[1]"])
+        np.testing.assert_allclose(sol.tangent[-1], want, atol=1e-9)
+        fresh = oe.solve(p.replace(**pt.changes))
+        assert abs(fresh.energy - sol.energy) <= 1e-10 * fresh.energy
 
 
 def test_the_stability_index_is_a_column_when_the_file_asks_for_it(tmp_path):
