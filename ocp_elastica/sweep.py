@@ -472,18 +472,36 @@ def _process_main(wid: int, base: dict, source: str, directory: str, tasks: Any,
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the coordinator handles Ctrl-C and ends the workers
     _limit_threads()
     solver = PointSolver(f"{socket.gethostname()}:{os.getpid()}")
+    coordinator = os.getppid()
     while True:
         results.put(("idle", wid))
-        chunk = tasks.get()
+        chunk = _next_chunk(tasks, coordinator)
         if chunk is None:
-            return
+            break
         cid, items = chunk
         results.put(("chunk", wid, cid))
         for item in items:
+            if os.getppid() != coordinator:
+                break
             results.put(("start", wid, item["index"]))
             row, sol = solver.run(base, source, item)
             SweepDirectory(directory).write_point(row, sol)
             results.put(("done", wid, row))
+    if os.getppid() != coordinator:
+        results.cancel_join_thread()  # nobody reads the results: do not wait at exit to flush them
+
+
+def _next_chunk(tasks: Any, coordinator: int) -> Any:
+    """The next chunk (None: stop), or None once the coordinator process is gone (killed, e.g. by SIGTERM or
+    SIGKILL, without ending its workers): a worker never outlives it."""
+    import queue
+
+    while os.getppid() == coordinator:
+        try:
+            return tasks.get(timeout=1.0)
+        except queue.Empty:
+            continue
+    return None
 
 
 _DASK_STATE: dict[int, PointSolver] = {}

@@ -856,6 +856,10 @@ MUTANTS = [
       "a point with another end tangent re-solves the previous point's NLP", "sweep.py",
       "            key = (structure, intervals)\n", "            key = (layout, intervals)\n",
       "tests/test_sweep.py::test_a_field_baked_into_the_nlp_gets_a_new_build_at_every_value"),
+    m("sweep-workers-outlive-coordinator", "a sweep killed by SIGTERM or SIGKILL leaves its workers running: they "
+      "solve the rest of their chunks and then wait for tasks for ever", "sweep.py",
+      "    while os.getppid() == coordinator:\n", "    while True:\n",
+      "tests/test_sweep.py::test_workers_end_when_their_coordinator_is_killed"),
     m("sweep-replaces-dying-workers", "workers that die at start-up (a script without the main guard) are replaced "
       "for ever: the sweep hangs", "sweep.py", "        if self.heard or len(self.startup_exits) < max(2, self.workers):",
       "        if True:", "tests/test_sweep.py::test_workers_that_die_at_start_up_end_the_sweep_with_the_reason"),

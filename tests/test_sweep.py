@@ -342,6 +342,41 @@ def test_pool_matches_one_process_and_survives_a_killed_worker(tmp_path, monkeyp
     assert final.ok and final.computed == len(errors)
 
 
+def _children(pid: int) -> list[int]:
+    """The pids of a process's children (Linux /proc)."""
+    found = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        found += [int(c) for c in (task / "children").read_text().split()]
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="reads the process tree from Linux /proc")
+def test_workers_end_when_their_coordinator_is_killed(tmp_path):
+    # was: a sweep command killed by SIGTERM (timeout(1), a batch system) or SIGKILL left its spawned workers
+    # running: they solved the rest of their chunks, wrote those points, then waited for tasks for ever, holding
+    # the command's stdout and stderr open
+    out = tmp_path / "out"
+    args = [sys.executable, "-m", "ocp_elastica", "sweep", str(PLANAR), "--vary", "stiffness.amplitude=0.2:1.2:40",
+            "-o", str(out), "--workers", "2", "--no-plot", "-q"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "OCP_ELASTICA_CACHE": "off"}
+    proc = subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not point_files(out):
+        time.sleep(0.02)
+    workers = _children(proc.pid)
+    assert point_files(out) and workers
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(timeout=60)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and any(Path(f"/proc/{w}").exists() for w in workers):
+        time.sleep(0.1)
+    alive = [w for w in workers if Path(f"/proc/{w}").exists()]
+    for w in alive:
+        os.kill(w, signal.SIGKILL)
+    assert not alive
+    assert 1 <= len(point_files(out)) < 40  # they stopped after their points in flight
+
+
 def test_workers_that_die_at_start_up_end_the_sweep_with_the_reason(tmp_path):
     # a script without the main guard: each spawned worker imports it again and dies starting its own pool; the
     # coordinator replaced them for ever (the sweep hung, printing tracebacks). Now it gives up after two deaths.
