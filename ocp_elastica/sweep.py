@@ -384,7 +384,9 @@ class PointSolver:
         from .refinement import solve
         from .solve import Solver, _structure
 
-        if problem.initial.get("tries", 1) > 1:  # the tries' own guesses, as oe.solve: no warm start
+        # from the point's own guesses, as oe.solve, no warm start: a varied guess (initial.*) or the tries'
+        guessed = any(key.split("__")[0] == "initial" for key in changes)
+        if guessed or problem.initial.get("tries", 1) > 1:
             return solve(problem)
         structure, layout = _structure(problem), _layout(problem.to_dict())
 

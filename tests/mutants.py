@@ -850,8 +850,8 @@ MUTANTS = [
       "enumerate(plan.shape) if n > 0]",
       "tests/test_sweep.py::test_the_figure_draws_every_solved_energy_over_the_fields_that_move"),
     m("sweep-ignores-tries", "[initial] tries is ignored inside a sweep: one warm re-solve per point, the point "
-      "files without tries and alternatives", "sweep.py", 'if problem.initial.get("tries", 1) > 1:  # the tries',
-      "if False:  # the tries", "tests/test_sweep.py::test_a_sweep_honours_the_files_tries_as_a_single_solve_does"),
+      "files without tries and alternatives", "sweep.py", 'or problem.initial.get("tries", 1) > 1:',
+      "or False:", "tests/test_sweep.py::test_a_sweep_honours_the_files_tries_as_a_single_solve_does"),
     m("sweep-solver-kept-per-layout", "a sweep's kept solvers keyed by the variable layout, not the NLP structure: "
       "a point with another end tangent re-solves the previous point's NLP", "sweep.py",
       "            key = (structure, intervals)\n", "            key = (layout, intervals)\n",
@@ -860,6 +860,10 @@ MUTANTS = [
       "solve the rest of their chunks and then wait for tasks for ever", "sweep.py",
       "    while os.getppid() == coordinator:\n", "    while True:\n",
       "tests/test_sweep.py::test_workers_end_when_their_coordinator_is_killed"),
+    m("sweep-ignores-varied-guess", "a sweep of an initial.* field re-solves the previous point's curve: the varied "
+      "guess has no effect (initial.turns = 2 on holonomy_circle_constant: B = 4.76, not the fresh solve's 8.79)",
+      "sweep.py", "if guessed or", "if False or",
+      "tests/test_sweep.py::test_a_varied_initial_guess_is_each_points_own_start"),
     m("sweep-replaces-dying-workers", "workers that die at start-up (a script without the main guard) are replaced "
       "for ever: the sweep hangs", "sweep.py", "        if self.heard or len(self.startup_exits) < max(2, self.workers):",
       "        if True:", "tests/test_sweep.py::test_workers_that_die_at_start_up_end_the_sweep_with_the_reason"),

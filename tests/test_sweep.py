@@ -266,6 +266,20 @@ def test_a_sweep_honours_the_files_tries_as_a_single_solve_does(tmp_path):
                                                                     rel=1e-12)
 
 
+def test_a_varied_initial_guess_is_each_points_own_start(tmp_path):
+    # was: the guess is no part of the NLP, so a sweep of initial.turns re-solved the previous point's curve at
+    # every point: turns 1 and 2 both gave B = 4.7616, where a fresh solve from the 2-fold circle gives 8.7889
+    p = oe.load_problem(PROBLEMS / "holonomy_circle_constant.toml")
+    vary = ["initial.turns=1:2:2"]
+    t = oe.run_sweep(p, vary, tmp_path, workers=1, plot=False).table()
+    assert set(t["status"]) == {"solved"}
+    np.testing.assert_allclose(t["holonomy"], 1.0, atol=1e-9)  # the prescribed holonomy, at both
+    fresh = oe.solve(p.replace(**plan_sweep(p, vary).points[0].changes))
+    assert abs(t["energy"][0] - fresh.energy) <= 1e-10 * fresh.energy
+    # from the 2-fold circle another certified curve (a fresh solve: B = 8.7889, 23 s, not repeated here)
+    assert t["energy"][1] > 1.5 * t["energy"][0]
+
+
 # ------------------------------------------------------------------------------------------ resumption, failures
 def test_rerun_skips_finished_points_and_retry_recomputes_failed(tmp_path):
     """solver.max_iter = 1 cannot converge: that point is recorded as not_converged and the sweep goes on."""
