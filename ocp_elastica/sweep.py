@@ -257,8 +257,8 @@ class SweepPlan:
 def plan_sweep(problem: Problem, vary: Sequence[Vary | str] | None = None, combine: str | None = None,
                yes: bool = False) -> SweepPlan:
     """Validate the sweep (nothing is solved or written). ``vary`` defaults to the problem's ``[sweep]``
-    table, ``combine`` ("grid": every combination; "zip": the i-th values together) to the table's or
-    "grid". Raises :class:`SweepError` for bad input. A point whose values make an invalid problem (found by
+    table, ``combine`` ("grid": every combination; "zip": the i-th values together) to "grid" (to the table's
+    when ``vary`` is the table's: given specs replace the whole table). Raises :class:`SweepError` for bad input. A point whose values make an invalid problem (found by
     its worker) is recorded as "invalid"; it does not stop the sweep."""
     table = problem.sweep or {}
     if isinstance(vary, (str, Vary)):
@@ -268,7 +268,8 @@ def plan_sweep(problem: Problem, vary: Sequence[Vary | str] | None = None, combi
         if not table:
             raise SweepError("--vary", "nothing to vary: give --vary NAME=START:STOP:COUNT or a [sweep] table")
         vary = table["vary"]
-    combine = combine or table.get("combine", "grid")
+        combine = combine or table.get("combine", "grid")  # the table's combine goes with the table's specs only
+    combine = combine or "grid"
     if combine not in ("grid", "zip"):
         raise SweepError("combine", f"expected grid or zip, got {combine!r}")
     varies = tuple(v if isinstance(v, Vary) else Vary.parse(v) for v in vary)
@@ -383,6 +384,10 @@ class PointSolver:
         from .refinement import solve
         from .solve import Solver, _structure
 
+        # from the point's own guesses, as oe.solve, no warm start: a varied guess (initial.*) or the tries'
+        guessed = any(key.split("__")[0] == "initial" for key in changes)
+        if guessed or problem.initial.get("tries", 1) > 1:
+            return solve(problem)
         structure, layout = _structure(problem), _layout(problem.to_dict())
 
         def step(p: Problem, mesh: np.ndarray | None, start: Any) -> tuple[Any, Solution]:
@@ -469,18 +474,36 @@ def _process_main(wid: int, base: dict, source: str, directory: str, tasks: Any,
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the coordinator handles Ctrl-C and ends the workers
     _limit_threads()
     solver = PointSolver(f"{socket.gethostname()}:{os.getpid()}")
+    coordinator = os.getppid()
     while True:
         results.put(("idle", wid))
-        chunk = tasks.get()
+        chunk = _next_chunk(tasks, coordinator)
         if chunk is None:
-            return
+            break
         cid, items = chunk
         results.put(("chunk", wid, cid))
         for item in items:
+            if os.getppid() != coordinator:
+                break
             results.put(("start", wid, item["index"]))
             row, sol = solver.run(base, source, item)
             SweepDirectory(directory).write_point(row, sol)
             results.put(("done", wid, row))
+    if os.getppid() != coordinator:
+        results.cancel_join_thread()  # nobody reads the results: do not wait at exit to flush them
+
+
+def _next_chunk(tasks: Any, coordinator: int) -> Any:
+    """The next chunk (None: stop), or None once the coordinator process is gone (killed, e.g. by SIGTERM or
+    SIGKILL, without ending its workers): a worker never outlives it."""
+    import queue
+
+    while os.getppid() == coordinator:
+        try:
+            return tasks.get(timeout=1.0)
+        except queue.Empty:
+            continue
+    return None
 
 
 _DASK_STATE: dict[int, PointSolver] = {}

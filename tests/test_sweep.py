@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
+from scipy.special import ellipe, ellipk
 
 import ocp_elastica as oe
 from ocp_elastica.sweep import STATUSES, SweepError, Vary, plan_sweep
@@ -144,6 +146,19 @@ def test_grid_order_is_a_snake_through_neighbours():
     assert plan.points[7].values == {"stiffness.amplitude": 0.0, "curve.length": 25.0, "stiffness.offset": 3.0}
 
 
+def test_command_line_specs_replace_the_whole_sweep_table_combine_included(tmp_problem):
+    # was: --vary replaced the table's specs but kept its combine = "zip": two --vary without --zip ran 2 zipped
+    # points instead of the documented default grid of 4, and COUNTs 2 and 3 were refused as "--zip: every --vary
+    # needs the same COUNT" although --zip was never given
+    table = '\n[sweep]\nvary = ["stiffness.amplitude=0.3:0.6:2", "curve.length=18:19:2"]\ncombine = "zip"\n'
+    p = oe.load_problem(tmp_problem(PLANAR.read_text() + table))
+    own = plan_sweep(p)
+    assert own.combine == "zip" and own.shape is None and len(own.points) == 2
+    given = plan_sweep(p, ["stiffness.amplitude=0.3:0.6:2", "curve.length=18:19:3"])
+    assert given.combine == "grid" and given.shape == (2, 3) and len(given.points) == 6
+    assert plan_sweep(p, ["stiffness.amplitude=0.3:0.6:2", "curve.length=18:19:2"], "zip").shape is None
+
+
 def test_vector_elements_and_integer_fields():
     p = oe.load_problem(PROBLEMS / "pinned_pinned.toml")
     plan = plan_sweep(p, ["ends.end.position[0]=0.3:0.5:3", "solver.intervals=16:32:2"])
@@ -155,9 +170,8 @@ def test_vector_elements_and_integer_fields():
 
 
 def test_points_are_grouped_by_variable_layout():
-    """End positions are NLP parameters, holonomy values are baked into the NLP (a new build per point), but
-    neither changes the variable layout: one group each, in snake order, so each point starts from its
-    neighbour."""
+    """End positions and holonomy values are NLP parameters (re-solved warm); neither changes the variable
+    layout: one group each, in snake order, so each point starts from its neighbour."""
     p = oe.load_problem(PROBLEMS / "pinned_pinned.toml")
     plan = plan_sweep(p, ["ends.end.position[0]=0.3:0.5:3"])
     assert len({pt.group for pt in plan.points}) == 1 and plan.order == [0, 1, 2]
@@ -209,6 +223,22 @@ def test_resolves_use_each_points_own_parameters(tmp_path):
         assert abs(fresh.energy - t["energy"][i]) <= 1e-10 * fresh.energy
 
 
+def test_a_field_baked_into_the_nlp_gets_a_new_build_at_every_value(tmp_path):
+    """End tangents are baked into the NLP (positions and the holonomy are parameters): a sweep of a tangent
+    component builds a solver per value, never re-solves the previous one; each curve leaves along its own
+    tangent and its energy is a fresh solve's."""
+    p = oe.load_problem(PROBLEMS / "clamped_gaussian_bump.toml")
+    vary = ["ends.end.tangent[1]=0:0.6:3"]
+    t = oe.run_sweep(p, vary, tmp_path, workers=1, plot=False).table()
+    assert set(t["status"]) == {"solved"}
+    for pt in plan_sweep(p, vary).points:
+        sol = oe.Solution.load(tmp_path / "points" / f"p{pt.index:07d}.json")
+        want = np.array([1.0, pt.values["ends.end.tangent[1]"]]) / math.hypot(1.0, pt.values["ends.end.tangent[1]"])
+        np.testing.assert_allclose(sol.tangent[-1], want, atol=1e-9)
+        fresh = oe.solve(p.replace(**pt.changes))
+        assert abs(fresh.energy - sol.energy) <= 1e-10 * fresh.energy
+
+
 def test_the_stability_index_is_a_column_when_the_file_asks_for_it(tmp_path):
     # the constant-moment curves are the energy minimisers of their turning number (NOTES.md): index 0; without
     # solver.stability the column is empty (NaN), never a made-up 0
@@ -218,6 +248,36 @@ def test_the_stability_index_is_a_column_when_the_file_asks_for_it(tmp_path):
     assert list(on["stability_index"]) == [0, 0]
     off = oe.run_sweep(p, ["stiffness.amplitude=0.4:0.8:2"], tmp_path / "off", workers=1, plot=False).table()
     assert np.all(np.isnan(off["stability_index"]))
+
+
+def test_a_sweep_honours_the_files_tries_as_a_single_solve_does(tmp_path):
+    # was: [initial] tries was ignored inside a sweep (one warm re-solve per point): the point files had
+    # tries = alternatives = null where oe.solve of the same problem ran the tries and listed the curves
+    p = oe.load_problem(PROBLEMS / "pinned_pinned.toml").replace(initial__tries=3)
+    vary = ["ends.end.position[0]=0.4:0.5:2"]
+    t = oe.run_sweep(p, vary, tmp_path, workers=1, plot=False).table()
+    exact = [8 * ellipk(m) * (ellipe(m) - (1 - m) * ellipk(m))  # mode 1 of the pinned–pinned elastica (NOTES.md)
+             for m in (brentq(lambda m, g=g: 2 * ellipe(m) / ellipk(m) - 1 - g, 1e-12, 1 - 1e-12) for g in (0.4, 0.5))]
+    np.testing.assert_allclose(t["energy"], exact, rtol=1e-9)
+    cold = oe.solve(p.replace(**plan_sweep(p, vary).points[0].changes))
+    sol = oe.Solution.load(tmp_path / "points" / "p0000000.json")
+    assert sol.tries["run"] == cold.tries["run"] == 3 and sol.tries["certified"] == cold.tries["certified"]
+    assert [e["energy"] for e in sol.alternatives] == pytest.approx([e["energy"] for e in cold.alternatives],
+                                                                    rel=1e-12)
+
+
+def test_a_varied_initial_guess_is_each_points_own_start(tmp_path):
+    # was: the guess is no part of the NLP, so a sweep of initial.turns re-solved the previous point's curve at
+    # every point: turns 1 and 2 both gave B = 4.7616, where a fresh solve from the 2-fold circle gives 8.7889
+    p = oe.load_problem(PROBLEMS / "holonomy_circle_constant.toml")
+    vary = ["initial.turns=1:2:2"]
+    t = oe.run_sweep(p, vary, tmp_path, workers=1, plot=False).table()
+    assert set(t["status"]) == {"solved"}
+    np.testing.assert_allclose(t["holonomy"], 1.0, atol=1e-9)  # the prescribed holonomy, at both
+    fresh = oe.solve(p.replace(**plan_sweep(p, vary).points[0].changes))
+    assert abs(t["energy"][0] - fresh.energy) <= 1e-10 * fresh.energy
+    # from the 2-fold circle another certified curve (a fresh solve: B = 8.7889, 23 s, not repeated here)
+    assert t["energy"][1] > 1.5 * t["energy"][0]
 
 
 # ------------------------------------------------------------------------------------------ resumption, failures
@@ -296,6 +356,41 @@ def test_pool_matches_one_process_and_survives_a_killed_worker(tmp_path, monkeyp
     assert final.ok and final.computed == len(errors)
 
 
+def _children(pid: int) -> list[int]:
+    """The pids of a process's children (Linux /proc)."""
+    found = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        found += [int(c) for c in (task / "children").read_text().split()]
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="reads the process tree from Linux /proc")
+def test_workers_end_when_their_coordinator_is_killed(tmp_path):
+    # was: a sweep command killed by SIGTERM (timeout(1), a batch system) or SIGKILL left its spawned workers
+    # running: they solved the rest of their chunks, wrote those points, then waited for tasks for ever, holding
+    # the command's stdout and stderr open
+    out = tmp_path / "out"
+    args = [sys.executable, "-m", "ocp_elastica", "sweep", str(PLANAR), "--vary", "stiffness.amplitude=0.2:1.2:40",
+            "-o", str(out), "--workers", "2", "--no-plot", "-q"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "OCP_ELASTICA_CACHE": "off"}
+    proc = subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not point_files(out):
+        time.sleep(0.02)
+    workers = _children(proc.pid)
+    assert point_files(out) and workers
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(timeout=60)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and any(Path(f"/proc/{w}").exists() for w in workers):
+        time.sleep(0.1)
+    alive = [w for w in workers if Path(f"/proc/{w}").exists()]
+    for w in alive:
+        os.kill(w, signal.SIGKILL)
+    assert not alive
+    assert 1 <= len(point_files(out)) < 40  # they stopped after their points in flight
+
+
 def test_workers_that_die_at_start_up_end_the_sweep_with_the_reason(tmp_path):
     # a script without the main guard: each spawned worker imports it again and dies starting its own pool; the
     # coordinator replaced them for ever (the sweep hung, printing tracebacks). Now it gives up after two deaths.
@@ -338,6 +433,38 @@ def test_a_dask_worker_with_several_threads_solves_its_tasks_one_at_a_time(tmp_p
     t = result.table()
     assert result.ok and result.computed == 12
     np.testing.assert_allclose(t["energy"], [exact_energy(a) for a in np.linspace(0.2, 0.9, 12)], rtol=1e-9)
+
+
+def _drawn(monkeypatch, tmp_path, vary: list[str], combine: str = "grid") -> tuple:
+    """The figure plot_sweep draws for made-up rows (energy = 1 + index, point 1 failed) and those energies."""
+    from ocp_elastica import plotting
+    from ocp_elastica.sweep_plot import plot_sweep
+
+    figures = []
+    monkeypatch.setattr(plotting, "png", lambda fig: figures.append(fig) or b"")
+    plan = plan_sweep(oe.load_problem(PLANAR), vary, combine)
+    table = [{**pt.values, "point": pt.index, "status": "error" if pt.index == 1 else "solved",
+              "energy": None if pt.index == 1 else 1.0 + pt.index} for pt in plan.points]
+    plot_sweep(plan, table, tmp_path / "sweep.png")
+    energy = np.array([np.nan if r["energy"] is None else r["energy"] for r in table])
+    return figures[0].axes[0], energy
+
+
+def test_the_figure_draws_every_solved_energy_over_the_fields_that_move(monkeypatch, tmp_path):
+    # was: a grid of two fields, one of them of a single value (START = STOP), drew a heat map one cell high,
+    # which matplotlib leaves empty: a blank figure titled "5/6 points solved"
+    ax, energy = _drawn(monkeypatch, tmp_path, ["stiffness.amplitude=0.5:0.5:1", "curve.length=15:25:6"])
+    assert ax.get_xlabel() == "curve.length (stiffness.amplitude = 0.5)"
+    line = ax.get_lines()[0]
+    np.testing.assert_array_equal(line.get_xdata(), np.linspace(15, 25, 6))
+    np.testing.assert_array_equal(line.get_ydata(), energy)
+    # three fields, the middle one fixed: the heat map of the other two, rows the first
+    ax, energy = _drawn(monkeypatch, tmp_path, ["stiffness.amplitude=0.3:0.6:2", "stiffness.offset=1.5:1.5:1",
+                                               "curve.length=15:25:3"])
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("curve.length", "stiffness.amplitude")
+    cells = ax.collections[0].get_array()
+    np.testing.assert_array_equal(np.ma.filled(cells, np.nan).reshape(2, 3), energy.reshape(2, 3))
+    np.testing.assert_array_equal(ax.get_lines()[0].get_xydata(), [[20.0, 0.3]])  # the failed point's cross
 
 
 # ------------------------------------------------------------------------------------------ command line
