@@ -267,17 +267,20 @@ def test_a_sweep_honours_the_files_tries_as_a_single_solve_does(tmp_path):
 
 
 def test_a_varied_initial_guess_is_each_points_own_start(tmp_path):
-    # was: the guess is no part of the NLP, so a sweep of initial.turns re-solved the previous point's curve at
-    # every point: turns 1 and 2 both gave B = 4.7616, where a fresh solve from the 2-fold circle gives 8.7889
-    p = oe.load_problem(PROBLEMS / "holonomy_circle_constant.toml")
-    vary = ["initial.turns=1:2:2"]
+    # was: the guess is no part of the NLP, so a sweep of a guess field re-solved the previous point's curve at
+    # every point. Pinned–pinned (gap 0.5 L), stationary, from the shooting guess of the n-th Euler mode,
+    # a = ((2nK)², 0): varying a₁ from mode 1's to mode 2's must give both modes, L·B = 8n²K(E − (1 − m)K)
+    m = brentq(lambda m: 2 * ellipe(m) / ellipk(m) - 1 - 0.5, 1e-9, 1 - 1e-12)
+    K, E = ellipk(m), ellipe(m)
+    alpha = 2 * math.asin(math.sqrt(m))
+    p = oe.load_problem(PROBLEMS / "pinned_pinned.toml").replace(
+        solver__mode="stationary", initial={"shape": "shooting", "a": [(2 * K) ** 2, 0.0], "c": 0.0,
+                                            "position": [0.0, 0.0], "tangent": [math.cos(alpha), math.sin(alpha)]})
+    vary = [f"initial.a[0]={float((2 * K) ** 2)!r}:{float((4 * K) ** 2)!r}:2"]
     t = oe.run_sweep(p, vary, tmp_path, workers=1, plot=False).table()
     assert set(t["status"]) == {"solved"}
-    np.testing.assert_allclose(t["holonomy"], 1.0, atol=1e-9)  # the prescribed holonomy, at both
-    fresh = oe.solve(p.replace(**plan_sweep(p, vary).points[0].changes))
-    assert abs(t["energy"][0] - fresh.energy) <= 1e-10 * fresh.energy
-    # from the 2-fold circle another certified curve (a fresh solve: B = 8.7889, 23 s, not repeated here)
-    assert t["energy"][1] > 1.5 * t["energy"][0]
+    exact = [8 * n * n * K * (E - (1 - m) * K) for n in (1, 2)]
+    np.testing.assert_allclose(t["energy"], exact, rtol=1e-10)  # the second point is mode 2, not mode 1 again
 
 
 # ------------------------------------------------------------------------------------------ resumption, failures
