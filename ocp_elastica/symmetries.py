@@ -44,10 +44,12 @@ def _constraint_residuals(kkt: KKT, G: np.ndarray, JG: np.ndarray) -> np.ndarray
 
 def _generators(kkt: KKT) -> tuple[np.ndarray, list[str]]:
     """The infinitesimal rigid motions and the shift s → s + ε (closed curves) as w-vectors (columns)."""
+    rigid, names = _rigid_motions(kkt)
+    if not kkt.closed:
+        return rigid, names
     lay = kkt.layout
     nx, nu, N, d = lay.nx, lay.nu, lay.N, lay.d
-    X, xe, U, _ = lay.split_array(kkt.w)
-    xe = xe.ravel()
+    X, _, U, _ = lay.split_array(kkt.w)
     h = np.diff(kkt.mesh)
     nodes = X.reshape(nx, N, d + 1)
     tau = tuple(kkt.tau.tolist())
@@ -56,18 +58,20 @@ def _generators(kkt: KKT) -> tuple[np.ndarray, list[str]]:
     Uk = U.reshape(nu, N, d)
     dU = (np.einsum("ukr,rq->ukq", Uk, fixed_basis(tau[1:], tau[1:], 1)) / h[None, :, None]
           if d > 1 else np.zeros_like(Uk))
-    cols, names = [], []
+    slide = lay.join_w(dX.reshape(nx, -1), dxe, dU.reshape(nu, -1), np.zeros(0))
+    return np.column_stack([slide, rigid]), ["slide", *names]
 
-    def add(name, x, e, u):
-        cols.append(lay.join_w(np.asarray(x).reshape(nx, -1), e, np.asarray(u).reshape(nu, -1), np.zeros(0)))
-        names.append(name)
 
-    if kkt.closed:
-        add("slide", dX.reshape(nx, -1), dxe, dU.reshape(nu, -1))
-    allx = np.concatenate([X, xe[:, None]], axis=1)
-    for name, dx, du in kkt.geometry.rigid_motions(kkt.problem, allx, U):
-        add(name, dx[:, :-1], dx[:, -1], du)
-    return np.column_stack(cols), names
+def _rigid_motions(kkt: KKT) -> tuple[np.ndarray, list[str]]:
+    """The infinitesimal rigid motions of the geometry (translations, rotations, a parallel frame's turn) as
+    w-vectors (columns) and their names."""
+    lay = kkt.layout
+    X, xe, U, _ = lay.split_array(kkt.w)
+    allx = np.concatenate([X, xe.reshape(-1, 1)], axis=1)
+    motions = kkt.geometry.rigid_motions(kkt.problem, allx, U)
+    cols = [lay.join_w(dx[:, :-1], dx[:, -1], np.asarray(du).reshape(lay.nu, -1), np.zeros(0))
+            for _, dx, du in motions]
+    return np.column_stack(cols), [name for name, _, _ in motions]
 
 
 def gauged_rotations(kkt: KKT) -> np.ndarray:
@@ -77,7 +81,7 @@ def gauged_rotations(kkt: KKT) -> np.ndarray:
     mass, modulo which the eigenvalues are taken (:attr:`ocp_elastica.banded._Banded.quotient`)."""
     if not kkt.closed:
         return np.zeros((kkt.w.size, 0))
-    G, names = _generators(kkt)
+    G, names = _rigid_motions(kkt)
     return G[:, [i for i, name in enumerate(names) if name.startswith("rotation")]]
 
 
