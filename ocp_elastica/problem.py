@@ -248,9 +248,11 @@ def _drop_options_of_a_new_kind(data: dict, changes: dict[str, Any]) -> None:
 
 
 def _drop_turning_defaults(initial: dict, turning_number: int | None, changes: dict[str, Any]) -> None:
-    """Remove from the ``initial`` table (of :meth:`Problem.to_dict`) what was the default for the old
-    ``turning_number`` and not set in ``changes``, so that validation fills in the new turning number's: the
-    shape (figure-eight for 0, else circle) and the circle's turns (the turning number, 1 for 0)."""
+    """Remove from the ``initial`` table (the fields the problem set, :func:`_set_only`) what equals the default
+    for the old ``turning_number`` and is not set in ``changes``, so that validation fills in the new turning
+    number's: the shape (figure-eight for 0, else circle) and the circle's turns (the turning number, 1 for 0).
+    Fields left to their defaults are not in the table and follow anyway; this is for a file that spells the
+    default out (``circle_3fold``: turns = 3 with turning_number = 3)."""
     old_turns = turning_number or 1
     default_shape = "figure_eight" if turning_number == 0 else "circle"
     if initial.get("turns", old_turns) == old_turns and "initial__turns" not in changes:
