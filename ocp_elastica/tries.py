@@ -13,6 +13,8 @@ default guess; all distinct curves are listed in ``Solution.alternatives``, ever
 from __future__ import annotations
 
 import dataclasses
+import functools
+import json
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -133,17 +135,24 @@ def curvature_signature(sol: Solution, shift: float = 0.0) -> np.ndarray:
 def period_shifts(sol: Solution) -> list[float]:
     """The start-point shifts (fractions of L) that map ϱ onto itself on a closed curve: j/m, j = 0 … m − 1, for
     the largest m ≤ :data:`PERIODS` with ϱ(s + L/m) = ϱ(s) on the grid to 1e-9 of max ϱ (the paper's 3-fold
-    files: m = 3); [0] for open curves and for ϱ of no such period."""
+    files: m = 3); [0] for open curves and for ϱ of no such period. Found once per stiffness and length: every
+    pair of tries compares against the same."""
     if not sol.closed:
         return [0.0]
-    profile = make_profile(sol.to_dict()["problem"]["stiffness"], True)
-    s = sol.length * (np.arange(GRID) + 0.5) / GRID
+    return list(_period_shifts(json.dumps(sol.problem["stiffness"], sort_keys=True), float(sol.length)))
+
+
+@functools.lru_cache(maxsize=64)
+def _period_shifts(stiffness: str, length: float) -> tuple[float, ...]:
+    """:func:`period_shifts` of the stiffness table ``stiffness`` (JSON) on a closed curve of that length."""
+    profile = make_profile(json.loads(stiffness), True)
+    s = length * (np.arange(GRID) + 0.5) / GRID
     rho = profile.evaluate(s)[0]
     scale = np.max(np.abs(rho))
     for m in range(PERIODS, 1, -1):
-        if np.max(np.abs(profile.evaluate((s + sol.length / m) % sol.length)[0] - rho)) <= 1e-9 * scale:
-            return [j / m for j in range(m)]
-    return [0.0]
+        if np.max(np.abs(profile.evaluate((s + length / m) % length)[0] - rho)) <= 1e-9 * scale:
+            return tuple(j / m for j in range(m))
+    return (0.0,)
 
 
 def _symmetric_stiffness(sol: Solution) -> tuple[bool, bool]:

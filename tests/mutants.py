@@ -1153,7 +1153,7 @@ MUTANTS = [
       "float(np.linalg.norm(pq)), tuple(pq), tuple(pq)))",
       "tests/test_mirror_cases.py::test_the_arc_guess_of_a_moved_problem_is_the_moved_guess"),
     m("tries-no-period-shift", "a closed curve started one period of ϱ later counted as another curve",
-      "tries.py", "            return [j / m for j in range(m)]", "            return [0.0]",
+      "tries.py", "            return tuple(j / m for j in range(m))", "            return (0.0,)",
       "tests/test_explore.py::test_a_curve_started_one_stiffness_period_later_is_the_same_curve"),
 ]
 
