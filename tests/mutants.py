@@ -745,7 +745,7 @@ MUTANTS = [
     m("refined-candidates-not-orthonormalised", "the inverse-iteration steps of several candidates used as they are "
       "(all turned to one mode: a singular mass matrix)", "symmetries.py",
       "        keep = w > 1e-12 * max(float(w[-1]), 1e-300)\n", "        keep = w > -np.inf\n",
-      "tests/test_stability.py::test_inertia_count_equals_the_dense_reduced_hessian"),
+      "tests/test_stability.py::test_refined_candidates_that_turn_to_one_mode_give_one_zero_mode"),
     m("interpolated-check-strict-zero", "the mesh check at the interpolated point takes the solution mesh's zero-mode "
       "tolerance (degree 4, tol 1e-8: 'NOT mesh-converged: index 1')", "stability.py",
       "            zero_tol = max(zero_tolerance(fine_kkt), MESH_TOL) if refined is None else None\n",

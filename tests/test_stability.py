@@ -276,6 +276,24 @@ def test_point_derivatives_equal_casadi_ad_of_the_transcribed_nlp(name, minimize
     assert np.allclose(full, hess, rtol=0, atol=1e-10 * np.abs(hess).max())
 
 
+def test_refined_candidates_that_turn_to_one_mode_give_one_zero_mode():
+    # two symmetry candidates whose refinement steps are the same direction (the torus knot's two slide
+    # combinations turn to its one slide mode, there to 1e-16 of the Gram matrix; here exactly, the step the
+    # projection onto the mode): their mass matrix is singular, so only an M-orthonormal basis of what they span
+    # may enter the eigenproblem — one zero mode, found, finite
+    from ocp_elastica.symmetries import _zero_modes
+
+    H, M = np.diag([0.0, 1.0, 2.0, 3.0]), np.eye(4)
+    combos = np.array([[1.0, 1.0], [1.0, -1.0], [0.0, 0.0], [0.0, 0.0]]) / math.sqrt(2)  # orthonormal candidates
+    candidates = (np.eye(4), np.eye(4), combos, ["slide", "rotation e3", "translation e1", "translation e2"])
+    onto_mode = np.diag([1.0, 0.0, 0.0, 0.0])
+    units = SimpleNamespace(stiffness=1.0, length=1.0)  # ϱ_ref/L = 1: the eigenvalues as they are
+    modes, zero = _zero_modes(units, lambda g: g, lambda X: (X.T @ H @ X, X.T @ M @ X), 4, candidates,
+                              refine=lambda X: onto_mode @ X, tolerance=1e-6)
+    assert len(zero) == 1 and modes.shape == (4, 1) and np.all(np.isfinite(modes))
+    assert abs(zero[0]["eigenvalue"]) <= 1e-6 and zero[0]["generator"].startswith("+1·slide")
+
+
 @pytest.mark.parametrize("name", ["pinned_pinned", "figure_eight", "rod3d_twisted_ends", "paper_planar_3fold_k2",
                                   "holonomy_torus_knot"])
 def test_inertia_count_equals_the_dense_reduced_hessian(name):
