@@ -1077,7 +1077,7 @@ MUTANTS = [
       "tests/test_continuation.py::test_a_fold_without_the_index_says_so_in_the_summary"),
     # ------------------------------------------------- QA 15: mirror cases of the conventions (tests/test_mirror_cases.py)
     m("replace-turns-stale", "replace(curve__turning_number=-1) keeps the old default circle turns (+1)", "problem.py",
-      'initial.pop("turns", None)', "pass", "tests/test_mirror_cases.py"),
+      'initial.pop("turns", None)', "pass", "tests/test_replace_given.py::test_a_turning_number_change_moves_guess_turns_the_file_spells_out_as_its_default"),
     m("replace-shape-stale", "replace(curve__turning_number=0) keeps the old default circle shape", "problem.py",
       'initial.pop("shape", None)', "pass", "tests/test_mirror_cases.py"),
     # ------------------------------------------------- replace as an edit of the file (tests/test_replace_given.py)
@@ -1196,7 +1196,10 @@ def run_suite(mutant: Mutant, timeout: float) -> tuple[str, float]:
     t0 = time.perf_counter()
     # pytest does not keep the order of overlapping arguments: the likely catchers run alone first
     for targets in ([list(mutant.first)] if mutant.first else []) + [["tests"]]:
-        cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *targets]
+        # the list's own check fails on every mutated tree (the mutant's text is gone): it catches nothing
+        cmd = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+               "--deselect", "tests/test_mutant_list.py::test_every_mutant_text_occurs_exactly_once_and_its_first_tests_exist",
+               "--deselect", "tests/test_mutant_list.py::test_every_mutated_source_compiles", *targets]
         try:
             run = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True,
                                  timeout=max(1.0, timeout - (time.perf_counter() - t0)))

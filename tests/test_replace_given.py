@@ -93,3 +93,12 @@ def test_a_local_replace_records_what_it_set():
     assert moved.replace(solver__mode="stationary").solver["max_iter"] == \
         base.replace(solver__mode="stationary").solver["max_iter"]
     assert same(moved.replace(ends__end__tangent=None), base.replace(ends__end__position=[0.4, 0.0]))
+
+
+def test_a_turning_number_change_moves_guess_turns_the_file_spells_out_as_its_default():
+    """``circle_3fold`` sets turns = 3 with turning_number = 3, the default spelled out: a new turning number moves
+    them, as the default would move (turns the file sets to anything else stay)."""
+    base = oe.load_problem(PROBLEMS / "circle_3fold.toml")
+    assert base.initial["turns"] == 3 and "initial.turns" in base.given
+    assert base.replace(curve__turning_number=2).initial["turns"] == 2
+    assert base.replace(initial__turns=5).replace(curve__turning_number=2).initial["turns"] == 5
