@@ -696,7 +696,7 @@ MUTANTS = [
       "and False:  # (a failed", "tests/test_accuracy.py::test_no_refine_on_a_mesh_too_coarse_for_tol_is_not_converged"),
     m("estimate-overflow-trusted", "an estimate whose corrected flows overflow goes on to the next Newton step",
       "estimate.py", "        if not np.isfinite(after):", "        if False:",
-      "tests/test_honesty_scan.py::test_an_estimate_whose_correction_overflows_is_not_trusted"),
+      "tests/test_honesty_scan.py::test_no_newton_step_from_an_overflowed_correction"),
     m("near-family-dropped", "the estimate drops a near-family's direction (singular value in [1e-13, 1e-9) of the "
       "condensed system, a problem not in a family) as a family's: the reproducer solved with a's estimate 5e-12",
       "estimate.py", "return RCOND if in_family(solver.problem.to_dict()) else SYMMETRY", "return RCOND",

@@ -25,6 +25,34 @@ def test_an_estimate_whose_correction_overflows_is_not_trusted():
         assert estimate.estimate(solver, sol) is None
 
 
+
+def test_no_newton_step_from_an_overflowed_correction(monkeypatch):
+    # the same case: a corrected curve whose checking flows overflow (‖F‖ = inf) is given up at once, not taken as
+    # the start of the next Newton step (which can only overflow again, or raise): every Newton step starts from
+    # a point whose flows were finite (the solve's own, or a correction whose check was finite)
+    data, _ = honesty_scan.CASES["3d twisted ends holonomy 1.2 sinusoid k=30 contrast 1e3"]
+    checked, steps, overflowed = estimate._checked, estimate._newton_step, []
+    last = {}
+
+    def check(solver, rows, starts, end, k, pieces):
+        out = checked(solver, rows, starts, end, k, pieces)
+        last.update(starts=np.array(starts), bad=not np.isfinite(out[0]))
+        overflowed.append(last["bad"])
+        return out
+
+    def step(solver, rows, x, k, pieces, flow=None):
+        assert not (last.get("bad") and np.array_equal(x[:, :-1], last["starts"])), \
+            "a Newton step from a correction whose flows overflowed"
+        return steps(solver, rows, x, k, pieces, flow)
+
+    with np.errstate(over="ignore", invalid="ignore"):
+        solver = refinement.Solver(honesty_scan.build(data, {"accuracy": "draft", "refine": False}))
+        sol = solver.solve()
+        monkeypatch.setattr(estimate, "_checked", check)
+        monkeypatch.setattr(estimate, "_newton_step", step)
+        assert estimate.estimate(solver, sol) is None
+    assert any(overflowed)  # the case does reach the overflow
+
 @pytest.mark.benchmark
 def test_honesty_scan_planar_presets():
     # a quick part of the scan (planar cases, the draft / standard / fine presets; the whole scan is
