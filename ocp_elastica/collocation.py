@@ -66,6 +66,12 @@ class Scheme:
     D: np.ndarray
     B: np.ndarray
 
+    @property
+    def slope_norm(self) -> float:
+        """max_j ‖C_j‖₂: how much the rounding of the node values can move a collocation slope, per unit of
+        their rounding (:func:`~ocp_elastica.status.nlp_tolerance`)."""
+        return float(np.max(np.linalg.norm(self.C, axis=0)))
+
     def basis(self, t: np.ndarray, derivative: int = 0) -> np.ndarray:
         """The ``derivative``-th derivative (0–2) of the d+1 state basis polynomials at ``t`` in [0, 1]."""
         return lagrange_basis(self.tau, t, derivative)

@@ -48,7 +48,9 @@ from .reconstruction import DENSE_STEPS, interval_flows
 from .transcription import remembered_end_rows
 
 CONTRACTION = 0.25  # ‖F(x + δ)‖ / ‖F(x)‖ above which the linearisation is not trusted
-ROUNDING = 1e-12  # a residual (scaled units) at this level is rounding, whatever the ratio
+ROUNDING = 1e-12  # a residual (scaled units) at this level is rounding, whatever the ratio …
+ROUNDING_STATES = 64  # … or at this many ε·max|x̂| (θ̂ = 1257 of a 200-turn circle: its flows' residual stops
+# at 3e-12 … 2e-11; below |x̂| ≈ 70, the shipped files' 11 turns, ROUNDING is the larger)
 PIECES = (1, 2, 4)  # order-8 steps per interval of the flows tried, in units of d + 1 (the fields' chained steps)
 RCOND = 1e-9  # singular values of the condensed system below this fraction of the largest: a family's directions
 SYMMETRY = 1e-13  # … below this fraction: an exact discrete symmetry (rounding), dropped for every problem
@@ -142,6 +144,7 @@ def _linearised(solver, rows: EndRows, pieces: int, flow: np.ndarray | None = No
     raw, k0 = solver.trajectory, np.asarray(solver.scaled_constants, dtype=float)
     x0 = np.concatenate([raw.interval_starts(), raw.xe[:, None]], axis=1)
     x, k, before, after = x0, k0, None, np.inf
+    rounding = max(ROUNDING, ROUNDING_STATES * np.finfo(float).eps * float(np.max(np.abs(x0))))
     for _ in range(NEWTON):
         step = _newton_step(solver, rows, x, k, pieces, flow)
         if step is None:
@@ -153,9 +156,9 @@ def _linearised(solver, rows: EndRows, pieces: int, flow: np.ndarray | None = No
         after, energy = _checked(solver, rows, x[:, :-1], x[:, -1], k, pieces)
         if not np.isfinite(after):  # the corrected curve's flows overflow: far outside the linear regime
             return None
-        if after <= max(SETTLED * before, ROUNDING) or after > 0.1 * previous:  # settled, or stalled: the
+        if after <= max(SETTLED * before, rounding) or after > 0.1 * previous:  # settled, or stalled: the
             break  # flows in ``pieces`` steps are not accurate enough for more
-    if not (after <= max(CONTRACTION * before, ROUNDING)):
+    if not (after <= max(CONTRACTION * before, rounding)):
         return None
     return x - x0, k - k0, pieces, energy
 

@@ -17,6 +17,8 @@ from .solution import read_guess_file
 from .stiffness import Profile
 
 FINE = 2001
+SAMPLES_PER_TURN = 64  # a guess of many known turns is sampled at least this finely (its positions are integrated
+# by the trapezoid rule and interpolated linearly: 6.7 samples a turn made a 300-turn circle 7 % too small)
 J0_FIRST_ZERO = 2.404825557695773  # ∫₀¹ cos(A sin 2πσ) dσ = J₀(A) = 0 closes the figure-eight exactly
 
 
@@ -38,6 +40,31 @@ class Guess:
         return states, np.interp(s, self.s, self.curvature)
 
 
+def samples(problem: Problem) -> int:
+    """How many arc-length samples the guess of ``problem`` has: :data:`FINE`, or :data:`SAMPLES_PER_TURN` per
+    turn of a shape whose turns are known in advance (a circle's ``turns``, a helix's, a torus knot's max(p, q))."""
+    ini = problem.initial
+    turns = {"circle": ini.get("turns"), "helix": ini.get("turns"),
+             "torus_knot": max(ini.get("p") or 0, ini.get("q") or 0)}.get(ini["shape"]) or 0
+    return max(FINE, SAMPLES_PER_TURN * math.ceil(abs(turns)) + 1)
+
+
+def turns(guess: "Guess | SpatialGuess") -> float:
+    """The total turning of a guess in turns, (1/2π)∫|T'| ds, summed over its samples (planar: |Δθ|; spatial:
+    the angles between consecutive tangents)."""
+    if isinstance(guess, Guess):
+        return float(np.sum(np.abs(np.diff(guess.theta))) / (2 * math.pi))
+    dots = np.clip(np.sum(guess.tangent[1:] * guess.tangent[:-1], axis=1), -1.0, 1.0)
+    return float(np.sum(np.arccos(dots)) / (2 * math.pi))
+
+
+def magnitude(guess: "Guess | SpatialGuess", length: float) -> float:
+    """The largest scaled state of a guess (the NLP's variables: θ in radians, positions over L, unit vectors):
+    max(1, max |θ|, max |γ|/L)."""
+    theta = float(np.max(np.abs(guess.theta))) if isinstance(guess, Guess) else 0.0
+    return max(1.0, theta, float(np.max(np.abs(guess.position))) / length)
+
+
 def _from_theta(s: np.ndarray, theta: np.ndarray, kappa: np.ndarray, origin=(0.0, 0.0)) -> Guess:
     ds = np.diff(s)
     tx, ty = np.cos(theta), np.sin(theta)
@@ -49,7 +76,7 @@ def _from_theta(s: np.ndarray, theta: np.ndarray, kappa: np.ndarray, origin=(0.0
 def planar_guess(problem: Problem, profile: Profile) -> Guess:
     """The initial guess of a planar problem, as chosen in its ``[initial]`` table."""
     L = problem.length
-    s = np.linspace(0.0, L, FINE)
+    s = np.linspace(0.0, L, samples(problem))
     ini = problem.initial
     shape = ini["shape"]
     if shape == "circle":
@@ -279,7 +306,7 @@ def spatial_guess(problem: Problem, profile: Profile) -> SpatialGuess:
     """The initial guess of a spatial problem, as chosen in its ``[initial]`` table; closed curves are placed
     in the gauge γ(0) = 0, T(0) = e₁, U(0) = e₂; open ones start at the start position (and tangent)."""
     L = problem.length
-    s = np.linspace(0.0, L, FINE)
+    s = np.linspace(0.0, L, samples(problem))
     shape = problem.initial["shape"]
     if shape == "shooting":
         return _spatial_shooting(problem, profile, s)
@@ -336,7 +363,7 @@ def _spatial_closed_shape(problem: Problem, s: np.ndarray) -> SpatialGuess:
     sigma = s / L
     if shape == "torus_knot":
         p, q = ini["p"], ini["q"]
-        t = np.linspace(0, 2 * np.pi, 20 * FINE)
+        t = np.linspace(0, 2 * np.pi, 20 * len(s))
         R, r = 1.0, 0.45
         curve = np.column_stack([(R + r * np.cos(q * t)) * np.cos(p * t), (R + r * np.cos(q * t)) * np.sin(p * t),
                                  r * np.sin(q * t)])

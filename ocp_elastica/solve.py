@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import equations as eq, integrate, kkt, newton, progress
+from . import equations as eq, guesses, integrate, kkt, newton, progress
 from .cache import cached_nlpsol, default_directory
 from .collocation import scheme as make_scheme
 from .curves import geometry_for, planar, spatial  # noqa: F401  (loaded with the solver, not in its first build)
@@ -28,7 +28,7 @@ from .problem import Problem, field_error, require_problem
 from .assembly import _clean, assemble  # noqa: F401  (_clean: re-exported)
 from .solution import Solution
 from .status import (TIME_LIMIT, IpoptOutcome, certificate_passed, decide, failure_advice, ipopt_converged,  # noqa: F401
-                     ipopt_tolerance)
+                     ipopt_tolerance, nlp_tolerance)
 from .stiffness import make_profile, reference_stiffness
 from .trajectory import Trajectory
 from .transcription import transcribe
@@ -38,6 +38,7 @@ if TYPE_CHECKING:
     from .second_variation import KKT
 
 
+NODES_PER_TURN = 18  # a default first mesh has at least this many nodes a turn of the guess (3 intervals of degree 5)
 PREDICTOR_REACH = 8.0
 """A re-solve predicts its start from the last two solutions for a step of at most this many times theirs."""
 PREDICTOR_ALIGNMENT = 0.05
@@ -95,6 +96,8 @@ class Solver:
             except RuntimeError as exc:  # a shooting guess that cvodes cannot integrate over [0, L]
                 raise field_error(problem, "initial", f"the shooting guess could not be integrated over [0, L] "
                                   f"({exc}): choose other constants or another initial shape") from None
+            if mesh is None:
+                self._resolve_guess(problem)
             self.guess, rotation = self.geometry.orient(self)
             self.model = self._make_model(problem, rotation, None)
         nlp, self.layout, self.energy_function, derivatives = transcribe(self.model, self.scheme, self.mesh,
@@ -102,11 +105,15 @@ class Solver:
         self._own_nlp = (nlp, self.layout, derivatives)  # kkt() analyses a minimize solve in the NLP it solved
         self._energy: eq.Buffered | None = None  # energy_function through the buffer interface (first solve)
         self._start_w = self._interpolated_w(start_traj) if start is not None else None
+        # the tolerance of Newton and Ipopt: the request's, or the rounding floor of the defects at the start's size
+        size = (guesses.magnitude(self.guess, problem.length) if start is None else
+                float(np.max(np.abs(self._start_w[:self.layout.nx * (self.layout.n_nodes + 1)]))))
+        self.nlp_tolerance = nlp_tolerance(opts["tol"], self.scheme.slope_norm, size)
         checkpoint("build")
         self.newton = _newton(nlp, derivatives, self.layout, self.model, self.geometry.mode.minimize)
         self._n_g = nlp["g"].numel()
-        self._ipopt = newton.Lazy(lambda: _ipopt(nlp, derivatives, opts, {**self.geometry.ipopt_options,
-                                                                               **ipopt_options}),
+        self._ipopt = newton.Lazy(lambda: _ipopt(nlp, derivatives, opts, self.nlp_tolerance,
+                                                 {**self.geometry.ipopt_options, **ipopt_options}),
                                   eager=self.newton is None)
         self.build_seconds = time.perf_counter() - t0
 
@@ -124,6 +131,20 @@ class Solver:
         """Where the Ipopt solver came from (:func:`~ocp_elastica.cache.cached_nlpsol`); source "not built" while
         Newton has needed no Ipopt."""
         return self._ipopt.get()[1] if self._ipopt.ready else {"source": "not built"}
+
+    def _resolve_guess(self, problem: Problem) -> None:
+        """A default first mesh too coarse for the guess's turning gets :data:`NODES_PER_TURN` nodes a turn of it
+        (within ``solver.max_intervals``): 64 intervals of degree 5 alias a 300-turn circle into another curve,
+        from which Ipopt does not converge. A ``solver.intervals`` that the problem file sets is kept."""
+        if "solver.intervals" in (problem.given or ()):
+            return
+        opts = problem.solver
+        needed = min(math.ceil(NODES_PER_TURN * guesses.turns(self.guess) / (opts["degree"] + 1)),
+                     opts["max_intervals"])
+        if needed > len(self.mesh) - 1:
+            self.mesh = uniform_mesh(needed)
+            self.grid = Mesh(self.mesh, self.scheme)
+            self._bind(problem)
 
     def _bind(self, problem: Problem) -> None:
         """The values the NLP is solved for: the problem, its stiffness profile, the scales and ϱ̂ at the
@@ -261,12 +282,12 @@ class Solver:
         with progress.monitor(self.problem.solver["time_limit"]) as mon:
             mon.label = f"mesh of {self.layout.N} intervals"
             with np.errstate(all="ignore"):  # a diverging Newton iterate is judged by its finiteness: Ipopt then
-                self.polish = newton.run(self.newton, x0, p, ipopt_tolerance(self.problem.solver["tol"]),
+                self.polish = newton.run(self.newton, x0, p, self.nlp_tolerance,
                                          frozen=self._warm is not None,
                                          fallback=self._warm if self._warm is not None and x0 is not self._warm
                                          and self.newton.has_kept else None)
                 if self.polish is None:  # a minimize re-solve: Newton on the KKT system, Ipopt if it fails
-                    self.polish = kkt.run(self, x0, p, ipopt_tolerance(self.problem.solver["tol"]))
+                    self.polish = kkt.run(self, x0, p, self.nlp_tolerance)
             if self.polish is not None and self.polish.converged:
                 result, stats, timed_out = self.polish.result(len(ubg)), self.polish.stats(), lambda: False
             else:
@@ -346,10 +367,10 @@ def _newton(nlp: dict, derivatives, layout, model: Model, minimize: bool) -> "ne
     return None if shared is None else shared.fresh()
 
 
-def _ipopt(nlp: dict, derivatives, opts: dict, options: dict) -> tuple:
+def _ipopt(nlp: dict, derivatives, opts: dict, tol: float, options: dict) -> tuple:
     """Ipopt's solver Function of ``nlp`` (from the cache) and where it came from: the solver options ``opts``
-    of the problem, the geometry's Ipopt ``options``."""
-    tol = ipopt_tolerance(opts["tol"])
+    of the problem, Ipopt's tolerance ``tol`` (:func:`~ocp_elastica.status.nlp_tolerance`), the geometry's Ipopt
+    ``options``."""
     # the NLP stays MX, with its exact derivatives assembled from one interval's (transcription): as fast
     # per Ipopt iteration as an NLP expanded to SX, at a fraction of the build (docs/design-measurements.md);
     # nothing reads the parameters' multipliers, so CasADi builds no gradient of the Lagrangian for them

@@ -99,6 +99,22 @@ def ipopt_tolerance(tol: float) -> float:
     return max(1e-14, min(1e-12, 1e-3 * tol))
 
 
+def nlp_tolerance(tol: float, slope_norm: float, magnitude: float) -> float:
+    """The tolerance Newton and Ipopt solve the NLP to: :func:`ipopt_tolerance` of ``tol``, or, where that lies
+    below what the collocation defects can reach in double precision, their rounding floor. A variable of size
+    |x̂| (``magnitude``: the largest scaled state of the start point, e.g. θ̂ = 2πk of a k-turn circle, or γ̂ of
+    a curve far from the origin) is held to within ½ulp ≤ ε|x̂|/2, which moves a collocation slope Σ_r C_rj x̂_r
+    by about ‖C_j‖₂·ε|x̂|/2 (the roundings independent); ``slope_norm`` = max_j ‖C_j‖₂. The floor is twice that,
+    ‖C‖·ε·|x̂|, rounded up to a power of 2 (nearby magnitudes share one Ipopt solver): the defects of a
+    300-turn circle on degree 5 stop at 5.7e-12 (‖C‖ε|x̂| = 1.7e-11), above Ipopt's 1e-12. It lies below
+    1e-12 up to |x̂| ≈ 110 on degree 5 (17 turns) and 60 on degree 8, where the tolerance is
+    :func:`ipopt_tolerance`'s. The answer's accuracy is judged by the certificate and the error estimate either
+    way."""
+    floor = slope_norm * 2.0 ** -52 * magnitude
+    base = ipopt_tolerance(tol)
+    return base if floor <= base else 2.0 ** math.ceil(math.log2(floor))
+
+
 def certificate_passed(certificate: Certificate, finite: bool, tol: float) -> bool:
     """The certificate's verdict: finite numbers, and every field's re-integration deviation (position, tangent,
     curvature, Λ), the end-condition gap and (3-D) the μ drift ≤ ``tol``."""

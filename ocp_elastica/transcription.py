@@ -313,7 +313,12 @@ def _interval(model: Model, scheme: Scheme, minimize: bool, at_points: ca.Functi
     Rk = ca.SX.sym("Rk", 1, d)
     h = ca.SX.sym("h")
     G = ca.SX.sym("G", model.ng)
-    slopes = ca.mtimes(Xk, ca.DM(scheme.C))
+    # slopes and end state from the differences x_j − x_0 (the columns of C sum to 0, the weights D to 1): the same
+    # polynomial, with the rounding of the combinations relative to the interval's change instead of |x| (θ̂ of a
+    # 300-turn circle is 1885, a curve 10⁴·L from the origin has γ̂ ≈ 10⁴: |x|·Σ|C|·ε was above Ipopt's tolerance)
+    x0 = Xk[:, 0]
+    change = Xk[:, 1:] - ca.repmat(x0, 1, d)
+    slopes = ca.mtimes(change, ca.DM(scheme.C[1:, :]))
     at_points = _point_function(model).map(d) if at_points is None else at_points
     dynamics, costs, path_block, symmetries = at_points(Xk[:, 1:], Uk, Rk, ca.repmat(G, 1, d))
     # the quadrature Σ_j (h·B_j)·f_j in one elementwise product and one row sum (the same operations, in the same
@@ -321,7 +326,7 @@ def _interval(model: Model, scheme: Scheme, minimize: bool, at_points: ca.Functi
     weights = h * ca.DM(scheme.B).T
     cost = ca.sum2(weights * costs)
     symmetry = ca.sum2(weights * symmetries) if model.symmetry_integral is not None else 0
-    outputs = [h * dynamics - slopes, ca.mtimes(Xk, ca.DM(scheme.D)), cost, path_block, symmetry]
+    outputs = [h * dynamics - slopes, x0 + ca.mtimes(change, ca.DM(scheme.D[1:])), cost, path_block, symmetry]
     interval = ca.Function("interval", [Xk, Uk, Rk, h, G], outputs)
     local = {"z": ca.vertcat(ca.vec(Xk), ca.vec(Uk), G), "args": [Xk, Uk, Rk, h, G],
              "c": ca.vertcat(ca.vec(outputs[0]), -outputs[1], ca.vec(path_block),

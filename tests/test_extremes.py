@@ -57,9 +57,11 @@ def test_extremes_table():
 
 def test_a_far_circle_guess_reaches_the_curve_the_readme_names():
     """The README's example of a far guess (Numerical stability at the extremes, "Guesses"): on
-    paper_planar_3fold_k1 (k = 1) a circle guess of two turns ends certified on another stationary curve,
-    B = 5.36, and one of three turns on the minimiser itself, B = 1.17, both on the default 64 intervals."""
-    for turns, energy in ((2, 5.356909003), (3, 1.170802455)):
+    paper_planar_3fold_k1 (k = 1) a circle guess of five turns ends certified on another stationary curve,
+    B = 5.36, and one of two or three turns on the minimiser itself, B = 1.17, all on the default 64 intervals.
+    (Which basin a far guess reaches depends on Ipopt's path, down to rounding: until the collocation slopes were
+    taken from the node values' changes, two turns reached B = 5.36.)"""
+    for turns, energy in ((5, 5.356909003), (2, 1.170802455), (3, 1.170802455)):
         sol = oe.solve(problem("paper_planar_3fold_k1", initial__turns=turns))
         assert sol.status == "solved" and sol.turning_number == 1
         assert sol.energy == pytest.approx(energy, rel=1e-8)

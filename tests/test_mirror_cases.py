@@ -177,8 +177,10 @@ def test_a_similar_problem_scales_every_number_as_documented():
     c, b, μ ↦ k(c, b, μ)/λ, Λ ↦ kΛ/λ², eigenvalues ↦ k/λ times; turning number, holonomy, index, every relative error
     estimate and residual unchanged (NOTES.md, Scaling). λ = 3, k = 5 on `closed_table_stiffness` (a table: its knots
     scale), λ = 2, k = 3 on a closed 3-D loop of sinusoidal ϱ with holonomy 0.8. Measured: the constants and
-    eigenvalues to 1e-12 relative, the estimates to 2e-3 where they are above 1e-11 (below, rounding: 3.6e-13 and
-    4.9e-13 for the loop's tangent)."""
+    eigenvalues to 1e-12 relative, the estimates to 2e-3 where they are above 1e-10 (below, they measure where Ipopt
+    stopped under its 1e-12, not the discretisation: the loop's a 2.0e-11 and 4.4e-11, its tangent 1.4e-12 and
+    2.9e-12; 6.6e-12 and 6.4e-12, 3.6e-13 and 4.9e-13 before the collocation slopes came from the node values'
+    changes, and either half of that change alone gives other numbers of the same size)."""
     table = problem("closed_table_stiffness", solver__stability=True)
     d = table.to_dict()
     lam, k = 3.0, 5.0
@@ -210,7 +212,7 @@ def test_a_similar_problem_scales_every_number_as_documented():
         assert _ratio_close(s2["eigenvalues"], s1["eigenvalues"], k / lam, 1e-9)
         assert _ratio_close(s2["mesh_check"]["eigenvalues"], s1["mesh_check"]["eigenvalues"], k / lam, 1e-9)
         for key, value in one.error_estimate.items():  # relative measures: the same numbers above rounding
-            assert abs(two.error_estimate[key] - value) <= 0.05 * value + 1e-12, key
+            assert abs(two.error_estimate[key] - value) <= 0.05 * value + 1e-10, key  # below: Ipopt's stop
         assert two.mesh["intervals"] == one.mesh["intervals"]
 
 

@@ -24,9 +24,11 @@ TRUTH_SPREAD = 5e-8
 
 
 def test_a_near_family_direction_is_kept_in_the_estimate():
-    # the fine preset's first mesh (128 × 6, tol 1e-10) without refinement: its a lies 8.3e-8 from the reference's,
-    # and the estimate of a must be at least half of what the reference leaves of that (it was 5.2e-12 with the
-    # direction dropped; kept it is 7.6e-8), far above tol, so that no refinement stops "solved" on it
+    # the fine preset's first mesh (128 × 6, tol 1e-10) without refinement: its a lies 7.2e-9 from the reference's
+    # (8.3e-8 until the collocation slopes came from the node values' changes: the near-family member is fixed only to
+    # rounding over the weak direction), and the estimate of a must be at least half of what the reference leaves of
+    # that (it was 5.2e-12 with the direction dropped; kept it is 7.2e-9), far above tol, so that no refinement stops
+    # "solved" on it
     d = copy.deepcopy(oe.load_problem(REPRODUCER).to_dict())
     d["solver"]["refine"] = False
     solver, sol = refinement.fresh_step(oe.problem_from_dict(d), None, None)
@@ -36,7 +38,7 @@ def test_a_near_family_direction_is_kept_in_the_estimate():
     est = estimate.estimate(solver, sol)
     print(f"|a − a_ref| {gap:.2e}, estimate {est['a']:.2e}")
     assert est["a"] >= (gap - TRUTH_SPREAD) / 2
-    assert est["a"] > 100 * sol.solver["tol"]
+    assert est["a"] > 10 * sol.solver["tol"]
     weak = estimate.weak_direction(solver)
     assert weak is not None and 5e-10 < weak < 2e-9
     note = refinement._near_family(solver)
