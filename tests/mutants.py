@@ -1155,6 +1155,13 @@ MUTANTS = [
     m("tries-no-period-shift", "a closed curve started one period of ϱ later counted as another curve",
       "tries.py", "            return tuple(j / m for j in range(m))", "            return (0.0,)",
       "tests/test_explore.py::test_a_curve_started_one_stiffness_period_later_is_the_same_curve"),
+    # ------------------------------------------------- QA 19: the mechanics read off a solution (tests/test_mechanics.py)
+    m("conventions-planar-force-end", "the planar conventions put a on the rod's s = L end (it acts at s = 0)",
+      "curves/layouts.py", "a = force on the rod at s = 0 (−a at s = L)", "a = force on the rod at s = L (−a at s = 0)",
+      "tests/test_mechanics.py::test_the_conventions_say_where_the_constants_act"),
+    m("conventions-spatial-force-end", "the 3-D conventions give a the planar sign (force on the rod at s = 0)",
+      "curves/layouts.py", "a = force on the rod at s = L (−a at s = 0; the", "a = force on the rod at s = 0 (−a at s = L; the",
+      "tests/test_mechanics.py::test_the_conventions_say_where_the_constants_act"),
 ]
 
 

@@ -37,13 +37,18 @@ PLANAR = Layout(2, True, ("kappa",), (),
                 "kappa = signed curvature (1/length), T' = kappa J T with J the +90° rotation",
                 "κ(s) [1/length]", np.abs, (13, 6.6),
                 "arc length s; T = γ'; planar: T' = κ JT (J = +90° rotation), ϱκ = −⟨Ja, γ⟩ + c, "
-                "Λ = ½ϱκ² − ⟨a, T⟩; B = ½∫ϱ|T'|² ds", ("turning_number",))
+                "Λ = ½ϱκ² − ⟨a, T⟩; B = ½∫ϱ|T'|² ds; mechanics: a = force on the rod at s = 0 (−a at s = L), "
+                "ϱκ = bending moment about +e₃ on the part before s (the moment on the rod at s = L, −ϱκ(0) at "
+                "s = 0), c = that moment about the origin (ϱκ(0) when γ(0) = 0), axial tension −⟨a, T⟩, dB/dL = −Λ(L)", ("turning_number",))
 SPATIAL = Layout(3, False, ("kappa1", "kappa2"), (2,),
                  "kappa1, kappa2 = curvature function in the parallel frame N = (U, T×U), T' = −N kappa (1/length)",
                  "|κ|(s) [1/length]", lambda curvature: np.linalg.norm(curvature, axis=1), (13, 7.4),
                  "arc length s; T = γ'; space: ϱγ'' = (a×γ + b)×γ' (condition 4), μ = ⟨a×γ + b, T⟩, "
                  "ϱ T×T' = a×γ + b − μT, Λ = ½ϱ|T'|² + ⟨a, T⟩; curvature (κ₁, κ₂) = (−⟨T', U⟩, −⟨T', T×U⟩) in a "
-                 "parallel frame U; B = ½∫ϱ|T'|² ds", ("holonomy", "mu_drift"))
+                 "parallel frame U; B = ½∫ϱ|T'|² ds; mechanics: a = force on the rod at s = L (−a at s = 0; the "
+                 "2-D a's opposite), a×γ + b = ϱT×T' + μT = moment on the part before s (the moment on the rod "
+                 "at s = L), b = that moment about the origin, μ = twisting moment = dB/dh, axial tension ⟨a, T⟩, "
+                 "dB/dL = −Λ(L)", ("holonomy", "mu_drift"))
 
 
 def layout_for(dimension: int) -> Layout:

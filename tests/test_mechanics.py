@@ -1,0 +1,263 @@
+"""The mechanics an engineer reads off a solution, against independent statics and closed forms (README,
+Conventions, "Reading the mechanics"): the end reactions from the constants (by virtual work: the derivative
+of the energy with respect to an end's position, angle or the length), the bending moment along the rod
+against the moment of the end force, Euler's buckling loads and elastica mode shapes (scipy's elliptic
+functions), a free end's zero force, the twisting moment about a rod's chord. Nothing here calls the
+package's own residuals or equations: truth is numpy/scipy and the principle of virtual work."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+from scipy.interpolate import CubicSpline
+from scipy.optimize import brentq
+from scipy.special import ellipe, ellipj, ellipk
+
+import ocp_elastica as oe
+from conftest import problem
+
+J = np.array([[0.0, -1.0], [1.0, 0.0]])
+BUMP = {"profile": "gaussian", "offset": 1.0, "bumps": [{"amplitude": 4.0, "center": 0.5, "width": 0.08}]}
+
+
+def _solve(data: dict) -> oe.Solution:
+    sol = oe.solve(oe.problem_from_dict(data))
+    assert sol.status == "solved", sol.message
+    return sol
+
+
+def _rod(ends: dict, stiffness: dict, length: float = 1.0, dimension: int = 2, **more) -> dict:
+    return {"curve": {"dimension": dimension, "closed": False, "length": length}, "stiffness": stiffness,
+            "ends": ends, "initial": {"shape": "arc"}, **more}
+
+
+def _parameter(gap: float) -> float:
+    """m = k² of the Euler elastica with end gap g (as a fraction of L, one half-wave per K): 2E/K − 1 = g."""
+    return brentq(lambda m: 2 * ellipe(m) / ellipk(m) - 1 - gap, 1e-14, 1 - 1e-14)
+
+
+@pytest.mark.parametrize("gap, rho, length", [(0.999, 1.0, 1.0), (0.999, 2e5, 1000.0), (0.5, 3.0, 2.0)])
+def test_pinned_pinned_rod_carries_eulers_load_in_the_elastica_shape(gap, rho, length):
+    """Pinned ends held g·L apart along e₁: the support pushes the rod at s = 0 along +e₁ with Euler's elastica
+    load a₁ = ϱ(2K/L)² (→ π²ϱ/L² as g → L), no transverse force, no moment at the pins (c = ϱκ(0) = ϱκ(L) = 0),
+    the end angle 2 arcsin k and the deflection y(s) = −(2k/ω)·cn(ωs + K) ≥ 0, ω = 2K/L (up to the mirror image):
+    y_max = kL/K. Units: ϱ in N·mm² and L in mm (the second case) give the same numbers scaled as ϱ/L²."""
+    sol = _solve(_rod({"start": {"position": [0.0, 0.0]}, "end": {"position": [gap * length, 0.0]}},
+                      {"profile": "constant", "value": rho}, length))
+    m = _parameter(gap)
+    K, k = ellipk(m), np.sqrt(m)
+    omega = 2 * K / length
+    a = np.asarray(sol.multipliers["a"])
+    force = rho * omega ** 2
+    assert abs(a[0] - force) < 1e-9 * force and abs(a[1]) < 1e-9 * force
+    if gap > 0.99:
+        assert 0 < a[0] * length ** 2 / (np.pi ** 2 * rho) - 1 < 1e-3     # just above Euler's π²ϱ/L²
+    moment = rho * np.asarray(sol.curvature)
+    assert max(abs(sol.multipliers["c"]), abs(moment[0]), abs(moment[-1])) < 1e-9 * force * length
+    s = np.asarray(sol.s)
+    y = np.asarray(sol.position)[:, 1]
+    side = np.sign(y[len(y) // 2])
+    assert np.max(np.abs(side * y + (2 * k / omega) * ellipj(omega * s + K, m)[1])) < 1e-9 * length
+    assert abs(np.max(side * y) - k * length / K) < 1e-9 * length
+    start_angle = np.arctan2(sol.tangent[0][1], sol.tangent[0][0])
+    assert abs(abs(start_angle) - 2 * np.arcsin(k)) < 1e-9
+
+
+def test_clamped_clamped_rod_carries_four_times_eulers_load_in_the_one_minus_cn_shape():
+    """Clamped–clamped along e₁, gap 0.999·L: one full wave of the elastica, a₁ = ϱ(4K/L)² (→ 4π²ϱ/L²),
+    y(s) = (2k/ω)(1 − cn ωs), ω = 4K/L (→ the 1 − cos(2πs/L) mode), and the clamp moment |c| = |ϱκ(0)| = 2kωϱ."""
+    rho, length, gap = 2.0, 1.0, 0.999
+    sol = _solve(_rod({"start": {"position": [0.0, 0.0], "tangent": [1.0, 0.0]},
+                       "end": {"position": [gap * length, 0.0], "tangent": [1.0, 0.0]}},
+                      {"profile": "constant", "value": rho}, length))
+    m = _parameter(gap)
+    K, k = ellipk(m), np.sqrt(m)
+    omega = 4 * K / length
+    a = np.asarray(sol.multipliers["a"])
+    assert abs(a[0] - rho * omega ** 2) < 1e-9 * a[0] and abs(a[1]) < 1e-9 * a[0]
+    assert 0 < a[0] * length ** 2 / (4 * np.pi ** 2 * rho) - 1 < 1e-3
+    moment = rho * np.asarray(sol.curvature)
+    assert abs(abs(sol.multipliers["c"]) - 2 * k * omega * rho) < 1e-9 * rho
+    assert abs(moment[0] - sol.multipliers["c"]) < 1e-9 * rho and abs(moment[-1] - moment[0]) < 1e-9 * rho
+    s = np.asarray(sol.s)
+    y = np.asarray(sol.position)[:, 1]
+    side = np.sign(y[len(y) // 2])
+    assert np.max(np.abs(side * y - (2 * k / omega) * (1 - ellipj(omega * s, m)[1]))) < 1e-9 * length
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_higher_pinned_modes_carry_n_squared_times_the_load(n):
+    """The n-th pinned–pinned mode (stationary mode from a shooting guess 2 % off): |a| = ϱ(2nK/L)²,
+    L·B = 8n²ϱK(E − (1 − m)K), the force along the chord (compression). Started at T(0) = e₁, so the chord
+    is turned by −2 arcsin k."""
+    gap = 0.5
+    m = _parameter(gap)
+    K, alpha = ellipk(m), 2 * np.arcsin(np.sqrt(m))
+    chord = np.array([np.cos(alpha), -np.sin(alpha)])
+    force = (2 * n * K) ** 2
+    sol = _solve(_rod({"start": {"position": [0.0, 0.0]}, "end": {"position": (gap * chord).tolist()}},
+                      {"profile": "constant", "value": 1.0}, solver={"mode": "stationary"},
+                      initial={"shape": "shooting", "a": (1.02 * force * chord).tolist(), "c": 0.0}))
+    a = np.asarray(sol.multipliers["a"])
+    assert abs(a @ chord - force) < 1e-9 * force and abs(a @ J @ chord) < 1e-9 * force
+    assert abs(sol.energy - 8 * n * n * K * (ellipe(m) - (1 - m) * K)) < 1e-9 * sol.energy
+
+
+def _central(base: dict, change, h: float) -> float:
+    """dB/dp by central differences of two solves of ``base`` with ``change(data, ±h)`` applied."""
+    energies = []
+    for sign in (1, -1):
+        data = copy.deepcopy(base)
+        change(data, sign * h)
+        energies.append(_solve(data).energy)
+    return (energies[0] - energies[1]) / (2 * h)
+
+
+def _unit(angle: float) -> list[float]:
+    return [float(np.cos(angle)), float(np.sin(angle))]
+
+
+def test_planar_constants_are_the_end_reactions_by_virtual_work():
+    """Virtual work on a clamped strip with a stiff bump, end raised and turned: moving an end by δx changes B
+    by (force of the support on the rod there)·δx, turning it by δθ by (moment on the rod)·δθ, growing the rod
+    at s = L by δL (ends held) by −Λ(L)·δL. So the force on the rod is a at s = 0 and −a at s = L, the moment on
+    the rod ϱκ(L) at s = L and −ϱκ(0) at s = 0 (ϱκ the bending moment about +e₃ that the part beyond s exerts on
+    the part before it), c = ϱκ(0) with γ(0) = 0. h = 1e-4: the truncation error h²·B''' is below 1e-7·|a|."""
+    base = _rod({"start": {"position": [0.0, 0.0], "tangent": [1.0, 0.0]},
+                 "end": {"position": [0.6, 0.1], "tangent": _unit(0.3)}}, BUMP)
+    sol = _solve(base)
+    a, c = np.asarray(sol.multipliers["a"]), sol.multipliers["c"]
+    moment = np.asarray(sol.stiffness) * np.asarray(sol.curvature)
+    scale = np.linalg.norm(a)
+    h = 1e-4
+
+    def end_x(data, e, axis=0, which="end"):
+        data["ends"][which]["position"][axis] += e
+
+    assert abs(_central(base, end_x, h) + a[0]) < 1e-6 * scale
+    assert abs(_central(base, lambda d, e: end_x(d, e, 1), h) + a[1]) < 1e-6 * scale
+    assert abs(_central(base, lambda d, e: end_x(d, e, 0, "start"), h) - a[0]) < 1e-6 * scale
+    assert abs(_central(base, lambda d, e: d["ends"]["end"].update(tangent=_unit(0.3 + e)), h)
+               - moment[-1]) < 1e-6 * scale
+    assert abs(_central(base, lambda d, e: d["ends"]["start"].update(tangent=_unit(e)), h)
+               + moment[0]) < 1e-6 * scale
+    assert abs(c - moment[0]) < 1e-9 * scale
+    assert abs(_central(base, lambda d, e: d["curve"].update(length=1.0 + e), h)
+               + sol.multipliers["Lambda"][-1]) < 1e-6 * scale
+
+
+def test_spatial_constants_are_the_end_reactions_by_virtual_work():
+    """In 3-D the sign of a is the other one (a₃ᴰ = −(a, 0) embeds the plane): the force on the rod is a at
+    s = L and −a at s = 0; dB/dL = −Λ(L) as in 2-D; on `rod3d_clamped_clamped` (sinusoidal ϱ, free twist)."""
+    base = problem("rod3d_clamped_clamped").to_dict()
+    sol = _solve(base)
+    a = np.asarray(sol.multipliers["a"])
+    scale = np.linalg.norm(a)
+    h = 1e-4
+    for axis in range(3):
+        def move(data, e, axis=axis):
+            data["ends"]["end"]["position"][axis] += e
+        assert abs(_central(base, move, h) - a[axis]) < 1e-6 * scale
+    assert abs(_central(base, lambda d, e: d["curve"].update(length=1.0 + e), h)
+               + sol.multipliers["Lambda"][-1]) < 1e-6 * scale
+    assert abs(sol.multipliers["mu"]) < 1e-9 * scale                  # free twist: no twisting moment
+
+
+@pytest.mark.parametrize("name", ["clamped_gaussian_bump", "sinusoid_open_pinned_clamped", "closed_table_stiffness",
+                                  "pinned_pinned"])
+def test_planar_bending_moment_is_the_moment_of_the_end_force(name):
+    """Statics of every section: the bending moment ϱ(s)κ(s) on the JSON's samples equals the end moment c plus
+    the moment about γ(s) of the force −a that the part beyond s carries, c + (γ(s) × a)·e₃ = c − ⟨Ja, γ(s)⟩;
+    pinned ends carry no moment."""
+    sol = oe.solve(problem(name))
+    assert sol.status == "solved", sol.message
+    position, a = np.asarray(sol.position), np.asarray(sol.multipliers["a"])
+    moment = np.asarray(sol.stiffness) * np.asarray(sol.curvature)
+    statics = sol.multipliers["c"] + position[:, 0] * a[1] - position[:, 1] * a[0]
+    scale = np.max(np.abs(moment))
+    assert np.max(np.abs(moment - statics)) < 1e-9 * scale
+    for which, index in (("start", 0), ("end", -1)):
+        if not sol.closed and "tangent" not in sol.problem["ends"][which]:
+            assert abs(moment[index]) < 1e-9 * scale
+
+
+def test_a_stiff_middle_curves_less_than_a_uniform_strip():
+    """The same clamped strip (gap 0.6·L) with ϱ ≡ 1 and with a stiff Gaussian middle (gaussian profile) and the
+    same middle as a table: where ϱ ≥ 3 the stiff strip's |κ| stays below 70 % of the uniform strip's there (measured 4.66 against 6.97), and at the
+    soft clamps it bends more; the table strip agrees with the Gaussian one to its spline error."""
+    ends = {"start": {"position": [0.0, 0.0], "tangent": [1.0, 0.0]}, "end": {"position": [0.6, 0.0], "tangent": [1.0, 0.0]}}
+    knots = np.linspace(0.0, 1.0, 41)
+    table = {"profile": "table", "s": knots.tolist(),
+             "values": (1 + 4 * np.exp(-(knots - 0.5) ** 2 / (2 * 0.08 ** 2))).tolist()}
+    uniform, bump, tab = (_solve(_rod(ends, p)) for p in ({"profile": "constant", "value": 1.0}, BUMP, table))
+    rho = np.asarray(bump.stiffness)
+    stiff = rho >= 3.0
+    assert stiff.sum() > 10
+    assert np.max(np.abs(bump.curvature)[stiff]) < 0.7 * np.min(np.abs(uniform.curvature)[stiff])
+    assert abs(bump.curvature[0]) > 1.3 * abs(uniform.curvature[0])
+    assert np.max(np.abs(np.asarray(tab.curvature) - bump.curvature)) < 0.05 * np.max(np.abs(bump.curvature))
+
+
+@pytest.mark.parametrize("dimension", [2, 3])
+def test_a_cantilever_with_a_free_end_carries_no_force_and_a_constant_moment(dimension):
+    """Clamped at s = 0, free end position, end tangent prescribed (the only load a file can put on a free
+    end: a pure end moment): no force (a = 0), so the moment is constant, ϱκ = c with c·∫ϱ⁻¹ = the turning
+    angle (2-D: θ(L) = 1 rad; 3-D: the end tangent at 1 rad from e₁ in the plane of e₁ and (0, 0.6, 0.8), b = the
+    constant moment vector ϱT×T', perpendicular to that plane, |b|·∫ϱ⁻¹ = 1)."""
+    stiffness = {"profile": "sinusoid", "amplitude": 0.3, "offset": 1.0, "wavenumber": 4.0}
+    integral = quad(lambda s: 1 / (0.3 * np.sin(4 * s) + 1.0), 0.0, 1.0)[0]
+    if dimension == 2:
+        ends = {"start": {"position": [0.0, 0.0], "tangent": [1.0, 0.0]}, "end": {"tangent": _unit(1.0)}}
+    else:
+        normal = np.array([0.0, 0.6, 0.8])
+        tangent = np.cos(1.0) * np.array([1.0, 0.0, 0.0]) + np.sin(1.0) * normal
+        ends = {"start": {"position": [0.0, 0.0, 0.0], "tangent": [1.0, 0.0, 0.0]},
+                "end": {"tangent": tangent.tolist()}}
+    sol = _solve(_rod(ends, stiffness, dimension=dimension))
+    assert np.linalg.norm(sol.multipliers["a"]) < 1e-9
+    if dimension == 2:
+        assert abs(sol.multipliers["c"] * integral - 1.0) < 1e-9
+        moment = np.asarray(sol.stiffness) * np.asarray(sol.curvature)
+        assert np.max(np.abs(moment - sol.multipliers["c"])) < 1e-9
+    else:
+        b = np.asarray(sol.multipliers["b"])
+        assert abs(np.linalg.norm(b) * integral - 1.0) < 1e-9
+        assert np.linalg.norm(np.cross(b, np.cross([1.0, 0.0, 0.0], normal))) < 1e-9
+        assert abs(sol.multipliers["mu"]) < 1e-9
+
+
+@pytest.mark.parametrize("name", ["rod3d_twisted_ends", "rod3d_clamped_clamped", "rod3d_free_tangent"])
+def test_spatial_moment_balance_on_the_samples(name):
+    """Condition 3 read as statics: the internal moment, bending ϱT×T' plus twist μT, equals a×γ + b at every
+    sample (T' from a cubic spline through the JSON's tangents: error ~ (L/400)³·|T''''|, below 1e-6 of the
+    moment away from the two end samples); μ = ⟨a×γ + b, T⟩ is the twisting moment. `rod3d_twisted_ends`
+    (clamped along its chord d = e₁): the torque about the chord is the same at both ends and equals μ = ⟨b, d⟩,
+    the holonomy's multiplier dB/dh (tests/test_continuation_3d.py)."""
+    sol = oe.solve(problem(name))
+    assert sol.status == "solved", sol.message
+    s, position, tangent = np.asarray(sol.s), np.asarray(sol.position), np.asarray(sol.tangent)
+    a, b, mu = np.asarray(sol.multipliers["a"]), np.asarray(sol.multipliers["b"]), sol.multipliers["mu"]
+    bend = np.asarray(sol.stiffness)[:, None] * np.cross(tangent, CubicSpline(s, tangent).derivative()(s))
+    statics = np.cross(a, position) + b
+    scale = np.max(np.linalg.norm(statics, axis=1))
+    assert np.max(np.abs(bend + mu * tangent - statics)[3:-3]) < 1e-6 * scale
+    assert np.max(np.abs(np.sum(statics * tangent, axis=1) - mu)) < 1e-9 * scale
+    if name == "rod3d_twisted_ends":
+        chord = position[-1] / np.linalg.norm(position[-1])
+        assert abs(statics[0] @ chord - mu) < 1e-9 * scale and abs(statics[-1] @ chord - mu) < 1e-9 * scale
+        assert abs(b @ chord - mu) < 1e-9 * scale and abs(mu) > 1e-3
+
+
+def test_the_conventions_say_where_the_constants_act():
+    """The JSON's (and CSV's) `conventions` string states the reading the tests above verify: which end a acts
+    on and with which sign (opposite in 2-D and 3-D), what ϱκ and μ are, the tension and dB/dL = −Λ(L)."""
+    planar = oe.solve(problem("pinned_pinned")).conventions
+    spatial = oe.solve(problem("rod3d_free_tangent")).conventions
+    assert "a = force on the rod at s = 0 (−a at s = L)" in planar
+    assert "ϱκ = bending moment about +e₃ on the part before s (the moment on the rod at s = L" in planar
+    assert "axial tension −⟨a, T⟩, dB/dL = −Λ(L)" in planar
+    assert "a = force on the rod at s = L (−a at s = 0; the 2-D a's opposite)" in spatial
+    assert "μ = twisting moment = dB/dh, axial tension ⟨a, T⟩, dB/dL = −Λ(L)" in spatial
