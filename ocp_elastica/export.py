@@ -144,6 +144,14 @@ def check_solution(sol: Solution, source: str = "<solution>") -> None:
         raise fail("stiffness", "expected positive values")
     if np.any(np.linalg.norm(np.asarray(sol.tangent, dtype=float), axis=1) < 0.5):
         raise fail("tangent", "expected unit vectors")
+    for name, shape in _constant_shapes(d).items():
+        try:
+            value = np.asarray(sol.multipliers.get(name), dtype=float)
+        except (TypeError, ValueError):
+            value = None
+        if value is None or value.shape != shape:
+            raise fail(f"multipliers.{name}", f"expected {shape[0] if shape else 'a'} number"
+                       f"{'s' if shape else ''} (null where not finite)")
 
 
 def format_of(path: str | Path) -> str:
@@ -278,6 +286,23 @@ def _samples(sol: Solution) -> dict[str, np.ndarray]:
             "Lambda": np.asarray(sol.multipliers["Lambda"], dtype=float)}
 
 
+def _constant_shapes(dimension: int) -> dict[str, tuple[int, ...]]:
+    """The constants (the end force and moment: README, Conventions, Reading the mechanics) and their shapes."""
+    return {"a": (2,), "c": ()} if dimension == 2 else {"a": (3,), "b": (3,), "mu": ()}
+
+
+def _constants(sol: Solution) -> dict[str, np.ndarray]:
+    """The solution's constants as float arrays, NaN where the JSON has null (not finite)."""
+    return {name: np.asarray(sol.multipliers.get(name), dtype=float) for name in _constant_shapes(sol.dimension)}
+
+
+def _constant_text(value: np.ndarray) -> str:
+    """A constant as exact JSON: shortest round-trip numbers, null where not finite."""
+    def one(v: float) -> str:
+        return repr(float(v)) if math.isfinite(v) else "null"
+    return one(value) if value.ndim == 0 else "[" + ", ".join(one(v) for v in value) + "]"
+
+
 def columns(dimension: int) -> list[str]:
     """Column names of the CSV export: s, position, tangent, curvature (2-D: signed κ; 3-D: κ₁, κ₂ in the
     parallel frame), rho (ϱ), Lambda (Λ)."""
@@ -302,6 +327,8 @@ def _csv(sol: Solution) -> bytes:
         "tx, ty(, tz) = unit tangent T = dγ/ds",
         layout_for(sol.dimension).curvature_note,
         "rho = bending stiffness ϱ(s) (stiffness units); Lambda = arc-length multiplier Λ (stiffness/length²)",
+        "constants (end force and moment, see conventions): "
+        + "; ".join(f"{name} = {_constant_text(value)}" for name, value in _constants(sol).items()),
         f"conventions: {sol.conventions}",
     ]
     lines = [f"# {h}" for h in head] + [",".join(columns(sol.dimension))]
@@ -343,6 +370,7 @@ def _vtp(sol: Solution) -> bytes:
              array("length", np.array([sol.length]), 1)]
     if sol.holonomy is not None:
         field.append(array("holonomy", np.array([sol.holonomy]), 1))
+    field += [array(name, value.reshape(-1), value.size) for name, value in _constants(sol).items()]
     comment = escape(f"ocp-elastica solution {sol.name}; {_status_line(sol)}; {sol.conventions}").replace("--", "- -")
     text = "\n".join([
         '<?xml version="1.0"?>',

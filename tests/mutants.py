@@ -1162,6 +1162,12 @@ MUTANTS = [
     m("conventions-spatial-force-end", "the 3-D conventions give a the planar sign (force on the rod at s = 0)",
       "curves/layouts.py", "a = force on the rod at s = L (−a at s = 0; the", "a = force on the rod at s = 0 (−a at s = L; the",
       "tests/test_mechanics.py::test_the_conventions_say_where_the_constants_act"),
+    m("csv-constants-rounded", "the CSV's constants line rounds a, c (b, μ) to 6 digits", "export.py",
+      'return repr(float(v)) if math.isfinite(v) else "null"', 'return f"{float(v):.6g}" if math.isfinite(v) else "null"',
+      "tests/test_export.py::test_csv_and_vtp_carry_the_end_reactions"),
+    m("vtp-constants-missing", "the VTP's field data without the constants", "export.py",
+      "field += [array(name, value.reshape(-1), value.size) for name, value in _constants(sol).items()]",
+      "field += []", "tests/test_export.py::test_csv_and_vtp_carry_the_end_reactions"),
 ]
 
 

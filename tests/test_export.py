@@ -653,3 +653,46 @@ def test_exports_get_the_mode_of_the_umask(loaded, tmp_path):
         os.umask(old)
     assert path.stat().st_mode & 0o777 == 0o640
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary left behind
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_csv_and_vtp_carry_the_end_reactions(loaded, case, tmp_path):
+    """The constants are the rod's end force and moment (README, Conventions, Reading the mechanics): an engineer
+    who takes the CSV to a spreadsheet or the VTP to ParaView needs them as exactly as the JSON has them (they
+    were in neither file). 2-D: a, c; 3-D: a, b, mu; a value that is not finite (null in the JSON) reads null /
+    NaN. Checked against the JSON's numbers, and on pinned_pinned against the independent load ϱ(2K/L)²."""
+    sol = loaded[case]
+    names = ("a", "c") if sol.dimension == 2 else ("a", "b", "mu")
+    header = [line for line in oe.export(sol, tmp_path / "c.csv").read_text(encoding="utf-8").splitlines()
+              if line.startswith("# constants")]
+    assert len(header) == 1
+    written = dict(part.split(" = ") for part in header[0].split(": ", 1)[1].split("; "))
+    assert list(written) == list(names)
+    field = vtp_arrays(oe.export(sol, tmp_path / "c.vtp"))[3]
+    for name in names:
+        assert np.array_equal(np.asarray(json.loads(written[name]), float), sol.multipliers[name])
+        assert np.array_equal(np.ravel(field[name]), np.ravel(sol.multipliers[name]))
+    broken = dataclasses.replace(sol, multipliers={**sol.multipliers, "a": [None] * sol.dimension})
+    assert "a = [null, " in oe.export(broken, tmp_path / "b.csv").read_text(encoding="utf-8")
+    assert np.all(np.isnan(vtp_arrays(oe.export(broken, tmp_path / "b.vtp"))[3]["a"]))
+
+
+def test_a_pinned_rod_exports_eulers_load(tmp_path):
+    from scipy.optimize import brentq
+    from scipy.special import ellipe, ellipk
+
+    sol = oe.solve(problem("pinned_pinned"))
+    m = brentq(lambda m: 2 * ellipe(m) / ellipk(m) - 1.5, 1e-12, 1 - 1e-12)   # end gap 0.5·L, ϱ = L = 1
+    header = next(line for line in oe.export(sol, tmp_path / "p.csv").read_text(encoding="utf-8").splitlines()
+                  if line.startswith("# constants"))
+    a = json.loads(header.split("a = ", 1)[1].split(";", 1)[0])
+    assert abs(a[0] - (2 * ellipk(m)) ** 2) < 1e-9 * a[0] and abs(a[1]) < 1e-9 * a[0]
+
+
+@pytest.mark.parametrize("value", [[1.0], "x", [[1.0, 2.0]]])
+def test_a_malformed_constant_is_an_export_error_naming_it(loaded, tmp_path, value):
+    broken = dataclasses.replace(loaded["planar_open"], multipliers={**loaded["planar_open"].multipliers, "a": value})
+    for fmt in ("csv", "vtp", "npz"):
+        with pytest.raises(oe.ExportError, match=r"field 'multipliers\.a': expected 2 numbers \(null where not finite\)"):
+            oe.export(broken, tmp_path / f"a.{fmt}")
+        assert not (tmp_path / f"a.{fmt}").exists()
