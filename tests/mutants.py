@@ -1168,6 +1168,9 @@ MUTANTS = [
     m("vtp-constants-missing", "the VTP's field data without the constants", "export.py",
       "field += [array(name, value.reshape(-1), value.size) for name, value in _constants(sol).items()]",
       "field += []", "tests/test_export.py::test_csv_and_vtp_carry_the_end_reactions"),
+    m("gaussian-bump-off-centre", "a Gaussian bump centred 0.01 further along than its file says", "stiffness.py",
+      "rho += amp * ca.exp(-((s - center) ** 2)", "rho += amp * ca.exp(-((s - center - 0.01) ** 2)",
+      "tests/test_mechanics.py::test_the_bump_strip_file_states_its_own_curvatures"),
 ]
 
 

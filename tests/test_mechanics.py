@@ -261,3 +261,29 @@ def test_the_conventions_say_where_the_constants_act():
     assert "axial tension −⟨a, T⟩, dB/dL = −Λ(L)" in planar
     assert "a = force on the rod at s = L (−a at s = 0; the 2-D a's opposite)" in spatial
     assert "μ = twisting moment = dB/dh, axial tension ⟨a, T⟩, dB/dL = −Λ(L)" in spatial
+
+
+def test_the_bump_strip_file_states_its_own_curvatures():
+    """`clamped_gaussian_bump.toml` tells the reader how the stiff middle shows in the curvature; its figures
+    (read from the file's comment) must be the solve's: the largest |κ| on 0.4 ≤ s ≤ 0.6, the clamps' κ (signed:
+    since branch qa17 the strip bends below the chord, c < 0), the same for ϱ ≡ 1, and B. They said |κ| ≤ 4.8
+    (it is 4.94) and κ = 12.5 at the clamps (it is −12.48)."""
+    import re
+
+    from conftest import PROBLEMS
+    text = (PROBLEMS / "clamped_gaussian_bump.toml").read_text(encoding="utf-8")
+    comment = " ".join(line.lstrip("# ") for line in text.splitlines() if line.startswith("#"))
+    number = r"(−?[0-9]+(?:\.[0-9]+)?)"
+    found = re.search(rf"\|κ\| ≤ {number} on {number} ≤ s ≤ {number} \(ϱ ≡ 1: {number}\) and κ = {number} at the "
+                      rf"clamps \(ϱ ≡ 1: {number}[^)]*\); B = {number}", comment)
+    assert found, comment
+    bound, lo, hi, uniform_mid, clamp, uniform_clamp, energy = (float(g.replace("−", "-")) for g in found.groups())
+    for sol, mid, ends in ((oe.solve(problem("clamped_gaussian_bump")), bound, clamp),
+                           (oe.solve(problem("clamped_gaussian_bump", stiffness={"profile": "constant", "value": 1.0})),
+                            uniform_mid, uniform_clamp)):
+        assert sol.status == "solved", sol.message
+        s, kappa = np.asarray(sol.s), np.asarray(sol.curvature)
+        middle = np.max(np.abs(kappa[(s >= lo) & (s <= hi)]))
+        assert middle <= mid and middle > mid - 0.05                 # the bound is stated to two digits
+        assert abs(kappa[0] - ends) < 0.005 and abs(kappa[-1] - ends) < 0.005
+    assert abs(oe.solve(problem("clamped_gaussian_bump")).energy - energy) < 1e-8
