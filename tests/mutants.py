@@ -1171,6 +1171,9 @@ MUTANTS = [
     m("gaussian-bump-off-centre", "a Gaussian bump centred 0.01 further along than its file says", "stiffness.py",
       "rho += amp * ca.exp(-((s - center) ** 2)", "rho += amp * ca.exp(-((s - center - 0.01) ** 2)",
       "tests/test_mechanics.py::test_the_bump_strip_file_states_its_own_curvatures"),
+    m("planar-a-reported-at-end", "the planar JSON's a is the force on the rod at s = L (−a), the solve's own a kept",
+      "curves/planar.py", '"multipliers": {"a": a, "c": c, "Lambda": lam}', '"multipliers": {"a": -a, "c": c, "Lambda": lam}',
+      "tests/test_mechanics.py::test_a_cantilever_under_a_tip_load_is_the_clamped_pinned_rod_through_its_tip"),
 ]
 
 

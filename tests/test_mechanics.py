@@ -287,3 +287,28 @@ def test_the_bump_strip_file_states_its_own_curvatures():
         assert middle <= mid and middle > mid - 0.05                 # the bound is stated to two digits
         assert abs(kappa[0] - ends) < 0.005 and abs(kappa[-1] - ends) < 0.005
     assert abs(oe.solve(problem("clamped_gaussian_bump")).energy - energy) < 1e-8
+
+
+def test_a_cantilever_under_a_tip_load_is_the_clamped_pinned_rod_through_its_tip():
+    """README's recipe for a dead load: the rod clamped at s = 0 and pinned at the tip of a cantilever loaded by
+    P·e₂ carries at its pin the force −a = P·e₂ and no moment. The tip is found independently: the tapered
+    cantilever (ϱθ')' = −P cos θ, θ(0) = 0, ϱθ'(L) = 0 (moment balance about the tip) shot with scipy, P = 2,
+    ϱ = 1 + 0.3 sin 4s, L = 1 (a large deflection: the tip turns by 0.71 rad)."""
+    from scipy.integrate import solve_ivp
+
+    load = 2.0
+    rho = lambda s: 1 + 0.3 * np.sin(4 * s)
+
+    def shoot(moment0):
+        rhs = lambda s, y: [y[1] / rho(s), -load * np.cos(y[0]), np.cos(y[0]), np.sin(y[0])]  # θ, M = ϱθ', x, y
+        return solve_ivp(rhs, (0.0, 1.0), [0.0, moment0, 0.0, 0.0], rtol=1e-12, atol=1e-12).y[:, -1]
+
+    moment0 = brentq(lambda m0: shoot(m0)[1], 0.0, 2 * load)
+    theta, _, x_tip, y_tip = shoot(moment0)
+    assert theta > 0.5
+    sol = _solve(_rod({"start": {"position": [0.0, 0.0], "tangent": [1.0, 0.0]}, "end": {"position": [x_tip, y_tip]}},
+                      {"profile": "sinusoid", "amplitude": 0.3, "offset": 1.0, "wavenumber": 4.0}))
+    a = np.asarray(sol.multipliers["a"])
+    assert np.linalg.norm(-a - [0.0, load]) < 1e-8 * load                # measured 8e-11
+    assert abs(sol.multipliers["c"] - moment0) < 1e-8 * load            # the clamp moment ϱκ(0) = P·x_tip
+    assert abs(np.arctan2(sol.tangent[-1][1], sol.tangent[-1][0]) - theta) < 1e-8
