@@ -371,7 +371,10 @@ class _Checker:
     def fail(self, field: str, message: str) -> ProblemError:
         return ProblemError(self.file, field, message, self.line_of(field) if field else None)
 
-    def table(self, data: dict, field: str, allowed: tuple[str, ...], required: bool = False) -> dict:
+    def table(self, data: dict, field: str, allowed: tuple[str, ...], required: bool = False,
+              explained: dict[str, str] | None = None) -> dict:
+        """The table ``field`` of ``data`` ({} when absent and not ``required``); a key outside ``allowed`` fails
+        with a did-you-mean, or with ``explained[key]`` where that says why such a key cannot be given."""
         value = data.get(field.split(".")[-1]) if field else data
         if value is None and field:  # the whole problem (field "") must be a table, not None
             if required:
@@ -383,6 +386,8 @@ class _Checker:
             if key not in allowed:
                 close = difflib.get_close_matches(key[:100], allowed, n=1, cutoff=0.6)
                 hint = f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(allowed)}"
+                if explained and key in explained:
+                    hint = f"; allowed: {', '.join(allowed)}: {explained[key]}"
                 name = _cut(key) if key else '""'
                 raise self.fail(f"{field}.{name}" if field else name, f"unknown key{hint}")
         return value
@@ -638,6 +643,11 @@ def _check_table(check: _Checker, s: list[float], values: list[float], curve: di
         raise check.fail("stiffness.s", f"the table must span [0, L] = [0, {length:g}], got [{s[0]:g}, {s[-1]:g}]")
 
 
+_LOADS = ("force", "load", "moment", "torque")  # end keys of a dead load, which no end can carry
+_RIGID_LOADING = ("loading is rigid, an end prescribes its position and tangent (3-D: normal) and the force and moment "
+                  "there are the reactions a, c (3-D a, b, mu) of the solution (README, Conventions, Reading the mechanics)")
+
+
 def _ends(check: _Checker, data: dict, curve: dict) -> dict:
     dim, closed, length = curve["dimension"], curve["closed"], curve["length"]
     if "ends" in data and closed:
@@ -645,7 +655,8 @@ def _ends(check: _Checker, data: dict, curve: dict) -> dict:
     t = check.table(data, "ends", ("start", "end"))
     out: dict[str, dict] = {}
     for which in ("start", "end"):
-        e = check.table(t, f"ends.{which}", ("position", "tangent", "normal") + (("turning",) if which == "end" else ()))
+        e = check.table(t, f"ends.{which}", ("position", "tangent", "normal") + (("turning",) if which == "end" else ()),
+                        explained=dict.fromkeys(_LOADS, _RIGID_LOADING))
         out[which] = {"position": check.vector(e, f"ends.{which}.position", dim, None, bound=FAR * length),
                       "tangent": check.vector(e, f"ends.{which}.tangent", dim, None, unit=True),
                       "normal": check.vector(e, f"ends.{which}.normal", dim, None, unit=True)}

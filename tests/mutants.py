@@ -1174,6 +1174,9 @@ MUTANTS = [
     m("planar-a-reported-at-end", "the planar JSON's a is the force on the rod at s = L (−a), the solve's own a kept",
       "curves/planar.py", '"multipliers": {"a": a, "c": c, "Lambda": lam}', '"multipliers": {"a": -a, "c": c, "Lambda": lam}',
       "tests/test_mechanics.py::test_a_cantilever_under_a_tip_load_is_the_clamped_pinned_rod_through_its_tip"),
+    m("end-force-key-unexplained", "an end's force / moment key refused without saying that loading is rigid",
+      "problem.py", "explained=dict.fromkeys(_LOADS, _RIGID_LOADING))", "explained=None)",
+      "tests/test_cli.py::test_bad_input_exit_2_with_message"),
 ]
 
 

@@ -139,6 +139,15 @@ BAD = [
     ("degree_too_high", VALID + "[solver]\ndegree = 10\n", "solver.degree"),
     ("holonomy_planar", VALID.replace("turning_number = 1", "turning_number = 1\nholonomy = 1.0"), "curve.holonomy"),
     ("missing_file", VALID + '[initial]\nshape = "file"\npath = "nope.json"\n', "initial.path"),
+    # an engineer's first try at a tip load: say why no end takes one and where the reactions are (it was only
+    # "unknown key; allowed: position, tangent, normal, turning")
+    ("end_force", VALID.replace("closed = true", "closed = false").replace("turning_number = 1", "")
+     + "[ends]\nstart = { position = [0.0, 0.0], tangent = [1.0, 0.0] }\nend = { force = [0.0, -1.0] }\n",
+     "ends.end.force: unknown key; allowed: position, tangent, normal, turning: loading is rigid, an end prescribes "
+     "its position and tangent (3-D: normal) and the force and moment there are the reactions a, c (3-D a, b, mu)"),
+    ("start_moment", VALID.replace("closed = true", "closed = false").replace("turning_number = 1", "")
+     + "[ends]\nstart = { position = [0.0, 0.0], moment = 1.0 }\nend = { position = [1.0, 0.0] }\n",
+     "ends.start.moment: unknown key; allowed: position, tangent, normal: loading is rigid"),
 ]
 
 
