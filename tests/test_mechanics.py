@@ -312,3 +312,21 @@ def test_a_cantilever_under_a_tip_load_is_the_clamped_pinned_rod_through_its_tip
     assert np.linalg.norm(-a - [0.0, load]) < 1e-8 * load                # measured 8e-11
     assert abs(sol.multipliers["c"] - moment0) < 1e-8 * load            # the clamp moment ϱκ(0) = P·x_tip
     assert abs(np.arctan2(sol.tangent[-1][1], sol.tangent[-1][0]) - theta) < 1e-8
+
+
+def test_the_figure_eight_ring_carries_the_elastica_force_through_every_section():
+    """A closed ring has no support: −a is the force each part exerts on the other across every section, and
+    statics of the section gives ϱκ(s) = c − ⟨Ja, γ(s)⟩ on the samples. The figure-eight (ϱ ≡ 1, L = 2π) is one
+    period of the elastica with m = 0.8261147659849704 (NOTES.md): |a| = ϱ(4K/L)², and its inflection points,
+    where the moment vanishes, lie on the line of action of a."""
+    sol = oe.solve(problem("figure_eight"))
+    assert sol.status == "solved", sol.message
+    a, c = np.asarray(sol.multipliers["a"]), sol.multipliers["c"]
+    force = (4 * ellipk(0.8261147659849704) / sol.length) ** 2
+    assert abs(np.linalg.norm(a) - force) < 1e-9 * force
+    position = np.asarray(sol.position)
+    moment = np.asarray(sol.stiffness) * np.asarray(sol.curvature)
+    assert np.max(np.abs(moment - (c + position[:, 0] * a[1] - position[:, 1] * a[0]))) < 1e-9 * np.max(np.abs(moment))
+    inflections = np.asarray(sol.connections["inflection_points"]["position"])
+    assert len(inflections) == 2
+    assert np.max(np.abs(c + inflections[:, 0] * a[1] - inflections[:, 1] * a[0])) < 1e-8 * force * sol.length
