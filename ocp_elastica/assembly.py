@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import newton
+from .reactions import end_reactions
 from .solution import Samples, Solution
 from .status import IpoptOutcome, certificate_passed, decide
 from .trajectory import Trajectory
@@ -39,13 +40,15 @@ def assemble(solver: "Solver", f: dict, raw: Trajectory, ipopt: IpoptOutcome, se
     residuals = {**{k: None if v is None else _num(v) for k, v in f["residuals"].items()},
                  "reintegration": _num(cert.deviation), "closure": _num(cert.closure)}
     cert_out = _finite({**cert.to_json(), "tolerance": tol, "passed": bool(cert_ok), "certify_seconds": seconds["certify"]})
+    position = _clean(f["position"])
     return Solution(
         status=verdict.status.value, message=verdict.message, name=pr.name, dimension=pr.dimension, closed=pr.closed,
-        length=pr.length, s=_clean(f["s"]), position=_clean(f["position"]), tangent=_clean(f["tangent"]),
+        length=pr.length, s=_clean(f["s"]), position=position, tangent=_clean(f["tangent"]),
         curvature=_clean(f["curvature"]), stiffness=_clean(f["stiffness"]), energy=_num(f["energy"]),
         turning_number=turning, holonomy=None if f["holonomy"] is None else _num(f["holonomy"]),
         ends_turning=solver.model.ends_turning,
         multipliers=multipliers, residuals=residuals, certificate=cert_out,
+        reactions=end_reactions(pr.dimension, pr.closed, multipliers, position[0], position[-1]),
         connections=_finite(f["connections"]), conventions=solver.geometry.conventions,
         collocation={"scheme": pr.solver["scheme"], "degree": pr.solver["degree"], "edges": solver.mesh.tolist(),
                      "nodes": _clean(raw.X), "end": _clean(raw.xe),

@@ -349,6 +349,10 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
         f"  length L         {sol.length:.14g}",
         f"  constants        {consts}",
     ]
+    if sol.reactions:
+        lines.append("  end reactions    on the rod: " + "; ".join(
+            f"at s = {where}: force {_vector(r['force'])}, moment {_moment(r['moment'])}"
+            for where, r in (("0", sol.reactions["start"]), ("L", sol.reactions["end"]))))
     if sol.turning_number is not None:
         lines.append(f"  turning number   {sol.turning_number}")
     if sol.ends_turning is not None:
@@ -383,6 +387,15 @@ def _constant(value: float | None, spec: str = ".10g") -> str:
     """A constant of the summary: n/a where it is not finite (null in the JSON); + 0.0 prints an exactly zero
     constant (an unloaded rod's) as 0, not -0."""
     return f"{value + 0.0:{spec}}" if value is not None else "n/a"
+
+
+def _vector(values) -> str:
+    return f"[{', '.join(_constant(v) for v in values)}]"
+
+
+def _moment(value) -> str:
+    """A reaction moment: 2-D a number (about +e₃), 3-D a vector."""
+    return _vector(value) if isinstance(value, (list, tuple)) else _constant(value)
 
 
 def _figure(key: str, residuals: dict) -> str:

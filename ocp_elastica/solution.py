@@ -155,6 +155,9 @@ class Solution:
     ``conventions``: the sign conventions of the solution's dimension. ``collocation``: the solve's own
     polynomials ``{"scheme", "degree", "edges" (σ = s/L), "nodes" (scaled node states), "end"}``, read by
     :meth:`evaluate` (None in files of earlier versions).
+    ``reactions``: an open curve's end reactions, ``{"start": {"force", "moment"}, "end": {...}}``, the force and
+    moment (2-D: about +e₃) that each support exerts on the rod (:func:`ocp_elastica.reactions.end_reactions`;
+    None for closed curves, non-finite constants and files of earlier versions).
     ``stability`` (with ``solver.stability``, else None): ``{"index", "eigenvalues" (the smallest second
     variations δ²B, energy units, directions with (1/L)∫|δT|² ds = 1), "zero_modes", "stable", "mesh_check",
     …}`` (README, "Stability").
@@ -188,6 +191,7 @@ class Solution:
     collocation: dict | None = None
     alternatives: list | None = None  # with [initial] tries > 1: every distinct certified curve (ocp_elastica.tries)
     tries: dict | None = None  # with [initial] tries > 1: count, seed, each try's label, status, energy
+    reactions: dict | None = None  # open curves: the supports' force and moment on the rod (ocp_elastica.reactions)
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:

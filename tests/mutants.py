@@ -1177,6 +1177,15 @@ MUTANTS = [
     m("end-force-key-unexplained", "an end's force / moment key refused without saying that loading is rigid",
       "problem.py", "explained=dict.fromkeys(_LOADS, _RIGID_LOADING))", "explained=None)",
       "tests/test_cli.py::test_bad_input_exit_2_with_message"),
+    m("reaction-planar-end-moment-sign", "the 2-D end reaction's moment −ϱκ(L) (the part before L on the support)",
+      "reactions.py", '"moment": moment(end)}}', '"moment": 0.0 - moment(end)}}',
+      "tests/test_mechanics.py::test_planar_constants_are_the_end_reactions_by_virtual_work"),
+    m("reaction-spatial-force-planar-sign", "the 3-D end reaction's force −a, the planar sign", "reactions.py",
+      '"end": {"force": a, "moment": moment3(end)}}', '"end": {"force": [0.0 - v for v in a], "moment": moment3(end)}}',
+      "tests/test_mechanics.py::test_spatial_constants_are_the_end_reactions_by_virtual_work"),
+    m("reaction-spatial-moment-cross-order", "the 3-D reaction moment's first component from γ×a instead of a×γ",
+      "reactions.py", "a[1] * x[2] - a[2] * x[1] + b[0]", "a[2] * x[1] - a[1] * x[2] + b[0]",
+      "tests/test_mechanics.py::test_spatial_constants_are_the_end_reactions_by_virtual_work"),
 ]
 
 

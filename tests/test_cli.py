@@ -202,6 +202,17 @@ def test_summary_counts_one_solve_in_the_singular(tmp_path, capsys):
     assert " over 1 solve, total " in line, line
 
 
+def test_summary_gives_an_open_rods_end_reactions(tmp_path, capsys):
+    # the supports' force and moment on the rod (README, Conventions, Reading the mechanics): Euler's pinned load
+    # ϱ(2K/L)² = 13.31852815 pushes at s = 0 along +e₁ and at s = L back; a closed ring has no supports
+    assert main(["solve", str(PROBLEMS / "pinned_pinned.toml"), "-o", str(tmp_path), "--no-plot"]) == 0
+    line = next(l for l in capsys.readouterr().out.splitlines() if l.lstrip().startswith("end reactions"))
+    assert line.startswith("  end reactions    on the rod: at s = 0: force [13.31852815, ") and \
+        "; at s = L: force [-13.31852815, " in line, line
+    assert main(["solve", str(PROBLEMS / "circle_3fold.toml"), "-o", str(tmp_path), "--no-plot"]) == 0
+    assert "end reactions" not in capsys.readouterr().out
+
+
 def test_zero_constants_are_printed_without_a_sign(tmp_problem, tmp_path, capsys):
     # an unloaded cantilever (start clamped, end free): a = 0 exactly, as -0.0 from the multipliers ("a = [-0, -0]")
     text = ('[curve]\ndimension = 2\nclosed = false\nlength = 1.0\n[stiffness]\nprofile = "constant"\n'
@@ -209,6 +220,8 @@ def test_zero_constants_are_printed_without_a_sign(tmp_problem, tmp_path, capsys
     assert main(["solve", str(tmp_problem(text)), "-o", str(tmp_path), "--no-plot"]) == 0
     line = next(l for l in capsys.readouterr().out.splitlines() if l.lstrip().startswith("constants"))
     assert "-0," not in line and "-0]" not in line and "a = [0, 0]" in line, line
+    sol = json.loads((tmp_path / "p.json").read_text())
+    assert json.dumps(sol["reactions"]).count("-0.0") == 0, sol["reactions"]
 
 
 def test_a_diverged_solve_writes_its_json_without_a_figure_and_without_a_traceback(tmp_path, capsys,

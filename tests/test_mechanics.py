@@ -137,21 +137,27 @@ def test_planar_constants_are_the_end_reactions_by_virtual_work():
     def end_x(data, e, axis=0, which="end"):
         data["ends"][which]["position"][axis] += e
 
-    assert abs(_central(base, end_x, h) + a[0]) < 1e-6 * scale
-    assert abs(_central(base, lambda d, e: end_x(d, e, 1), h) + a[1]) < 1e-6 * scale
-    assert abs(_central(base, lambda d, e: end_x(d, e, 0, "start"), h) - a[0]) < 1e-6 * scale
-    assert abs(_central(base, lambda d, e: d["ends"]["end"].update(tangent=_unit(0.3 + e)), h)
-               - moment[-1]) < 1e-6 * scale
-    assert abs(_central(base, lambda d, e: d["ends"]["start"].update(tangent=_unit(e)), h)
-               + moment[0]) < 1e-6 * scale
+    force_end = [_central(base, end_x, h), _central(base, lambda d, e: end_x(d, e, 1), h)]
+    force_start_x = _central(base, lambda d, e: end_x(d, e, 0, "start"), h)
+    moment_end = _central(base, lambda d, e: d["ends"]["end"].update(tangent=_unit(0.3 + e)), h)
+    moment_start = _central(base, lambda d, e: d["ends"]["start"].update(tangent=_unit(e)), h)
+    assert np.max(np.abs(np.add(force_end, a))) < 1e-6 * scale and abs(force_start_x - a[0]) < 1e-6 * scale
+    assert abs(moment_end - moment[-1]) < 1e-6 * scale and abs(moment_start + moment[0]) < 1e-6 * scale
     assert abs(c - moment[0]) < 1e-9 * scale
     assert abs(_central(base, lambda d, e: d["curve"].update(length=1.0 + e), h)
                + sol.multipliers["Lambda"][-1]) < 1e-6 * scale
+    # the solution's own reading of them: `reactions`, the force and moment of each support on the rod
+    reactions = sol.reactions
+    assert np.max(np.abs(np.subtract(reactions["end"]["force"], force_end))) < 1e-6 * scale
+    assert abs(reactions["start"]["force"][0] - force_start_x) < 1e-6 * scale
+    assert abs(reactions["end"]["moment"] - moment_end) < 1e-6 * scale
+    assert abs(reactions["start"]["moment"] - moment_start) < 1e-6 * scale
 
 
 def test_spatial_constants_are_the_end_reactions_by_virtual_work():
     """In 3-D the sign of a is the other one (a₃ᴰ = −(a, 0) embeds the plane): the force on the rod is a at
-    s = L and −a at s = 0; dB/dL = −Λ(L) as in 2-D; on `rod3d_clamped_clamped` (sinusoidal ϱ, free twist)."""
+    s = L and −a at s = 0, the moment on the rod at s = L is a×γ(L) + b (`reactions`); dB/dL = −Λ(L) as in 2-D;
+    on `rod3d_clamped_clamped` (sinusoidal ϱ, free twist, end tangent e₃)."""
     base = problem("rod3d_clamped_clamped").to_dict()
     sol = _solve(base)
     a = np.asarray(sol.multipliers["a"])
@@ -160,7 +166,13 @@ def test_spatial_constants_are_the_end_reactions_by_virtual_work():
     for axis in range(3):
         def move(data, e, axis=axis):
             data["ends"]["end"]["position"][axis] += e
-        assert abs(_central(base, move, h) - a[axis]) < 1e-6 * scale
+        derivative = _central(base, move, h)
+        assert abs(derivative - a[axis]) < 1e-6 * scale
+        assert abs(sol.reactions["end"]["force"][axis] - derivative) < 1e-6 * scale
+    # turning the end tangent e₃ about e₁ and e₂ by δ: dB/dδ = the support's moment on the rod about that axis
+    for axis, turned in ((0, lambda e: [0.0, -np.sin(e), np.cos(e)]), (1, lambda e: [np.sin(e), 0.0, np.cos(e)])):
+        derivative = _central(base, lambda d, e, turned=turned: d["ends"]["end"].update(tangent=turned(e)), h)
+        assert abs(sol.reactions["end"]["moment"][axis] - derivative) < 1e-6 * scale
     assert abs(_central(base, lambda d, e: d["curve"].update(length=1.0 + e), h)
                + sol.multipliers["Lambda"][-1]) < 1e-6 * scale
     assert abs(sol.multipliers["mu"]) < 1e-9 * scale                  # free twist: no twisting moment
@@ -312,6 +324,10 @@ def test_a_cantilever_under_a_tip_load_is_the_clamped_pinned_rod_through_its_tip
     assert np.linalg.norm(-a - [0.0, load]) < 1e-8 * load                # measured 8e-11
     assert abs(sol.multipliers["c"] - moment0) < 1e-8 * load            # the clamp moment ϱκ(0) = P·x_tip
     assert abs(np.arctan2(sol.tangent[-1][1], sol.tangent[-1][0]) - theta) < 1e-8
+    tip, clamp = sol.reactions["end"], sol.reactions["start"]           # the load at the tip, the clamp's reaction
+    assert np.linalg.norm(np.subtract(tip["force"], [0.0, load])) < 1e-8 * load and abs(tip["moment"]) < 1e-8 * load
+    assert np.linalg.norm(np.add(clamp["force"], [0.0, load])) < 1e-8 * load
+    assert abs(clamp["moment"] + load * x_tip) < 1e-8 * load           # the clamp holds the moment −P·x_tip
 
 
 def test_the_figure_eight_ring_carries_the_elastica_force_through_every_section():
@@ -330,3 +346,20 @@ def test_the_figure_eight_ring_carries_the_elastica_force_through_every_section(
     inflections = np.asarray(sol.connections["inflection_points"]["position"])
     assert len(inflections) == 2
     assert np.max(np.abs(c + inflections[:, 0] * a[1] - inflections[:, 1] * a[0])) < 1e-8 * force * sol.length
+
+
+def test_reactions_are_kept_by_the_json_and_absent_where_there_are_no_supports(tmp_path):
+    """`reactions` goes through the JSON file unchanged; a closed ring has none; a file of an earlier version
+    (without the field) reads None; a constant that is not finite (null) gives none rather than a number."""
+    from ocp_elastica.reactions import end_reactions
+
+    sol = oe.solve(problem("sinusoid_open_pinned_clamped"))
+    assert oe.Solution.load(sol.save(tmp_path / "s.json")).reactions == sol.reactions
+    data = sol.to_dict()
+    del data["reactions"]
+    assert oe.Solution.from_dict(data).reactions is None
+    assert oe.solve(problem("paper_planar_3fold_k1")).reactions is None
+    assert end_reactions(2, False, {"a": [1.0, None], "c": 0.0}, [0.0, 0.0], [1.0, 0.0]) is None
+    assert end_reactions(3, False, {"a": [0.0] * 3, "b": [0.0, 0.0, float("nan")]}, [0.0] * 3, [1.0] * 3) is None
+    assert end_reactions(2, False, {"a": [1.0, 2.0], "c": 3.0}, [0.0, 0.0], [1.0, 0.5]) == {
+        "start": {"force": [1.0, 2.0], "moment": -3.0}, "end": {"force": [-1.0, -2.0], "moment": 3.0 + 2.0 - 0.5}}
