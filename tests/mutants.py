@@ -1186,6 +1186,9 @@ MUTANTS = [
     m("reaction-spatial-moment-cross-order", "the 3-D reaction moment's first component from γ×a instead of a×γ",
       "reactions.py", "a[1] * x[2] - a[2] * x[1] + b[0]", "a[2] * x[1] - a[1] * x[2] + b[0]",
       "tests/test_mechanics.py::test_spatial_constants_are_the_end_reactions_by_virtual_work"),
+    m("straight-segment-refused", "end points exactly L apart refused as further than L", "problem.py",
+      "if gap > length * (1 + 1e-12):", "if gap > length * (1 - 1e-12):",
+      "tests/test_mechanics.py::test_a_rod_held_straight_at_its_length_reports_no_force_its_buckled_neighbour_eulers"),
 ]
 
 

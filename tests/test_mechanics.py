@@ -363,3 +363,16 @@ def test_reactions_are_kept_by_the_json_and_absent_where_there_are_no_supports(t
     assert end_reactions(3, False, {"a": [0.0] * 3, "b": [0.0, 0.0, float("nan")]}, [0.0] * 3, [1.0] * 3) is None
     assert end_reactions(2, False, {"a": [1.0, 2.0], "c": 3.0}, [0.0, 0.0], [1.0, 0.5]) == {
         "start": {"force": [1.0, 2.0], "moment": -3.0}, "end": {"force": [-1.0, -2.0], "moment": 3.0 + 2.0 - 0.5}}
+
+
+def test_a_rod_held_straight_at_its_length_reports_no_force_its_buckled_neighbour_eulers():
+    """README: the straight segment's force is statically indeterminate; the solver reports a = 0 (one of the
+    forces that hold it), while the gap 1e-7·L shorter is the buckled rod carrying Euler's π²ϱ/L² (to 1e-6, the
+    elliptic correction being 1e-7): an engineer must not read the taut rod's 0 as the limit of the loaded one."""
+    def pinned(gap):
+        return _solve(_rod({"start": {"position": [0.0, 0.0]}, "end": {"position": [gap, 0.0]}},
+                           {"profile": "constant", "value": 1.0}))
+
+    straight, buckled = pinned(1.0), pinned(1.0 - 1e-7)
+    assert np.linalg.norm(straight.multipliers["a"]) < 1e-9 and straight.energy < 1e-12
+    assert abs(buckled.multipliers["a"][0] / np.pi ** 2 - 1) < 1e-6
