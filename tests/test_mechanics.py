@@ -376,3 +376,30 @@ def test_a_rod_held_straight_at_its_length_reports_no_force_its_buckled_neighbou
     straight, buckled = pinned(1.0), pinned(1.0 - 1e-7)
     assert np.linalg.norm(straight.multipliers["a"]) < 1e-9 and straight.energy < 1e-12
     assert abs(buckled.multipliers["a"][0] / np.pi ** 2 - 1) < 1e-6
+
+
+@pytest.mark.parametrize("dimension", [2, 3])
+def test_reaction_moments_are_the_bending_moments_at_the_ends_of_a_rod_away_from_the_origin(dimension):
+    """`reactions` moments at the supports of a bump strip started at (5, 7[, 1]) (c, b are moments about the
+    origin, not about the start): 2-D −ϱκ(0) and ϱκ(L) from the samples' curvature (to 1e-9 of the moment);
+    3-D −m(0) and m(L), m = ϱT×T' + μT with T' from a cubic spline through the sampled tangents (its end
+    derivative one-sided: 1e-4 of the moment; measured 4e-6)."""
+    if dimension == 2:
+        ends = {"start": {"position": [5.0, 7.0], "tangent": [0.0, 1.0]},
+                "end": {"position": [5.1, 7.6], "tangent": [0.0, 1.0]}}
+    else:
+        ends = {"start": {"position": [5.0, 7.0, 1.0], "tangent": [0.0, 1.0, 0.0]},
+                "end": {"position": [5.1, 7.6, 1.2], "tangent": [0.0, 0.0, 1.0]}}
+    sol = _solve(_rod(ends, BUMP, dimension=dimension))
+    rho = np.asarray(sol.stiffness)
+    if dimension == 2:
+        moment = rho * np.asarray(sol.curvature)
+        tolerance = 1e-9
+    else:
+        s, tangent = np.asarray(sol.s), np.asarray(sol.tangent)
+        moment = (rho[:, None] * np.cross(tangent, CubicSpline(s, tangent).derivative()(s))
+                  + sol.multipliers["mu"] * tangent)
+        tolerance = 1e-4
+    scale = np.max(np.abs(moment))
+    assert np.max(np.abs(np.add(sol.reactions["start"]["moment"], moment[0]))) < tolerance * scale
+    assert np.max(np.abs(np.subtract(sol.reactions["end"]["moment"], moment[-1]))) < tolerance * scale
