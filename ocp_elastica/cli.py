@@ -365,8 +365,8 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
         "  not gated        " + ", ".join(_figure(k, r) for k in r if k not in GATED),
         f"  mesh             {so['intervals']} intervals × degree {so['degree']} ({so['scheme']}), mode {so['mode']}"
         + (f"; meshes tried: {tried}" if tried else ""),
-        "  error estimate   " + (f"position {sol.error_estimate['position']:.2e}·L, energy "
-                                 f"{sol.error_estimate['energy']:.2e} (relative), {_worst_gated(sol)}, tol {so['tol']:g}"
+        "  error estimate   " + (f"position {sol.error_estimate['position']:.2e}·L, "
+                                 f"{_energy_estimate(sol)}, {_worst_gated(sol)}, tol {so['tol']:g}"
                                  if sol.error_estimate else f"none ({_no_estimate(sol)})"),
         f"  Ipopt            {so['ipopt_status']}, {so['iterations']} iterations"
         + (f", after a descent of {so['descent']['iterations']} on {so['descent']['intervals']} intervals × degree "
@@ -401,6 +401,15 @@ def _moment(value) -> str:
 def _figure(key: str, residuals: dict) -> str:
     value = residuals[key]
     return f"{key} {value:.2e}" if value is not None else f"{key} n/a"
+
+
+def _energy_estimate(sol) -> str:
+    """The energy estimate, relative to max(|B|, ϱ_ref/L), with the error relative to B where B is below ϱ_ref/L."""
+    from .status import energy_estimate_text
+
+    rho_ref = (sol.collocation or {}).get("stiffness_scale")
+    return energy_estimate_text(sol.error_estimate["energy"], sol.energy,
+                                None if rho_ref is None else rho_ref / sol.length)
 
 
 def _worst_gated(sol) -> str:

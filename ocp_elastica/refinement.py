@@ -288,14 +288,15 @@ def _finish(sol: Solution, solver: Solver, estimate: dict | None, history: list[
     ``solver.stability`` the stability index (``check``: the solved halved mesh, for its mesh check), none for a
     result that did not converge (also when only the refinement stopped short of tol)."""
     stability, keys = None, gated_keys(in_family(sol.problem))
-    verdict = conclude(sol.status, sol.message, estimate, failure, sol.solver["tol"], keys)
+    scale = {"energy": sol.energy, "floor": solver.scale.stiffness / sol.length}
+    verdict = conclude(sol.status, sol.message, estimate, failure, sol.solver["tol"], keys, **scale)
     if sol.problem["solver"]["stability"] and verdict.status != Status.NOT_CONVERGED:
         from .stability import report, saddle_warning
 
         checkpoint("stability")
         stability = report(solver, check)
         verdict = conclude(sol.status, sol.message + saddle_warning(solver.geometry.mode.minimize, stability),
-                           estimate, failure, sol.solver["tol"], keys)
+                           estimate, failure, sol.solver["tol"], keys, **scale)
     mesh_info = {"intervals": int(solver.layout.N), "uniform": bool(np.allclose(np.diff(solver.mesh),
                                                                               1.0 / solver.layout.N)),
                  "edges": (solver.mesh * sol.length).tolist(), "history": history}

@@ -140,12 +140,22 @@ def decide(ipopt: IpoptOutcome, certificate: Certificate, finite: bool, problem:
                                                          closure=certificate.closure, tol=tol))
 
 
+def energy_estimate_text(relative: float, energy: float | None, floor: float | None) -> str:
+    """The energy estimate as the message and the summary print it. ``relative`` is |δB| / max(|B|, floor), the
+    floor ϱ_ref/L (README, Accuracy): "(relative)" when |B| ≥ floor; below it (a nearly straight rod, B ≪ ϱ_ref/L)
+    it is not relative to B, so the error relative to B itself is given beside it."""
+    if energy is None or floor is None or not abs(energy) < floor:
+        return f"energy {relative:.2e} (relative)"
+    of_energy = f"{relative * floor / abs(energy):.1e} of B" if energy else "B = 0"
+    return f"energy {relative:.2e} of ϱ_ref/L ({of_energy})"
+
+
 def conclude(status: str, message: str, estimate: dict | None, failure: str | None, tol: float,
-             keys: tuple[str, ...] = GATED) -> Verdict:
+             keys: tuple[str, ...] = GATED, energy: float | None = None, floor: float | None = None) -> Verdict:
     """The status of a refined result from its last solve's ``status`` and ``message``: not converged when the
     refinement stopped short (``failure`` says why) or a gated estimate (``keys``: by default :data:`GATED`,
     position, tangent, curvature, energy; see :func:`gated_keys`) is above ``tol``, else the solve's, with the
-    error estimate added to the message."""
+    error estimate added to the message (``energy`` B and ``floor`` ϱ_ref/L: :func:`energy_estimate_text`)."""
     if failure is not None and status != Status.NOT_CONVERGED:
         reason = Reason.REFINEMENT_FAILED
         return Verdict(reason.status, reason, reason.message(failure=failure, message=message))
@@ -156,8 +166,9 @@ def conclude(status: str, message: str, estimate: dict | None, failure: str | No
             failure=f"the error estimate of the {worst} ({estimate[worst]:.2g}) is above tol = {tol:g}",
             message=message))
     if estimate is not None and worst_estimate(estimate, keys) <= tol:
-        message += (f"; estimated error: position {estimate['position']:.2e}·L, energy {estimate['energy']:.2e} "
-                    f"(relative), worst gated field {worst_estimate(estimate, keys):.2e}, ≤ tol")
+        message += (f"; estimated error: position {estimate['position']:.2e}·L, "
+                    f"{energy_estimate_text(estimate['energy'], energy, floor)}, "
+                    f"worst gated field {worst_estimate(estimate, keys):.2e}, ≤ tol")
     return Verdict(Status(status), None, message)
 
 

@@ -8,6 +8,7 @@ package's own residuals or equations: truth is numpy/scipy and the principle of 
 from __future__ import annotations
 
 import copy
+import re
 
 import numpy as np
 import pytest
@@ -280,8 +281,6 @@ def test_the_bump_strip_file_states_its_own_curvatures():
     (read from the file's comment) must be the solve's: the largest |κ| on 0.4 ≤ s ≤ 0.6, the clamps' κ (signed:
     since branch qa17 the strip bends below the chord, c < 0), the same for ϱ ≡ 1, and B. They said |κ| ≤ 4.8
     (it is 4.94) and κ = 12.5 at the clamps (it is −12.48)."""
-    import re
-
     from conftest import PROBLEMS
     text = (PROBLEMS / "clamped_gaussian_bump.toml").read_text(encoding="utf-8")
     comment = " ".join(line.lstrip("# ") for line in text.splitlines() if line.startswith("#"))
@@ -403,3 +402,32 @@ def test_reaction_moments_are_the_bending_moments_at_the_ends_of_a_rod_away_from
     scale = np.max(np.abs(moment))
     assert np.max(np.abs(np.add(sol.reactions["start"]["moment"], moment[0]))) < tolerance * scale
     assert np.max(np.abs(np.subtract(sol.reactions["end"]["moment"], moment[-1]))) < tolerance * scale
+
+
+def test_a_nearly_straight_rods_energy_estimate_says_what_it_is_relative_to(tmp_path, capsys):
+    """The energy estimate is |δB| / max(|B|, ϱ_ref/L) (README, Accuracy). A rod buckled by a gap 1e-5·L short of
+    straight has B·L/ϱ ≈ π²·1e-5/2, so that figure is 1e4 smaller than the energy's own relative error: the message
+    and the summary said "(relative)" (6.46e-09 against a true 6.5e-05 on 4 × 2 intervals). They now give the
+    floor and the error relative to B, which is checked against the elliptic-integral energy (within a factor 2:
+    the estimate of an unrefined 4-interval mesh)."""
+    from ocp_elastica.cli import main
+
+    gap = 0.99999
+    data = _rod({"start": {"position": [0.0, 0.0]}, "end": {"position": [gap, 0.0]}},
+                {"profile": "constant", "value": 1.0}, solver={"intervals": 4, "degree": 2, "tol": 1e-2})
+    sol = _solve(data)
+    m = _parameter(gap)
+    exact = 8 * ellipk(m) * (ellipe(m) - (1 - m) * ellipk(m))
+    found = re.search(r"energy ([0-9.e+-]+) of ϱ_ref/L \(([0-9.e+-]+) of B\)", sol.message)
+    assert found, sol.message
+    floor_figure, of_energy = (float(g) for g in found.groups())
+    true_relative = abs(sol.energy - exact) / exact
+    assert 0.5 < of_energy / true_relative < 2
+    assert abs(floor_figure - sol.error_estimate["energy"]) <= 0.01 * floor_figure
+    path = tmp_path / "near.toml"
+    path.write_text('[curve]\ndimension = 2\nclosed = false\nlength = 1.0\n[stiffness]\nprofile = "constant"\n'
+                    f'value = 1.0\n[ends]\nstart = {{ position = [0.0, 0.0] }}\nend = {{ position = [{gap}, 0.0] }}\n'
+                    '[solver]\nintervals = 4\ndegree = 2\ntol = 1e-2\n', encoding="utf-8")
+    assert main(["solve", str(path), "-o", str(tmp_path / "o"), "--no-plot"]) == 0
+    line = next(l for l in capsys.readouterr().out.splitlines() if l.lstrip().startswith("error estimate"))
+    assert f"of ϱ_ref/L ({of_energy:.1e} of B)" in line and "(relative)" not in line, line
