@@ -58,6 +58,7 @@ def test_pinned_pinned_rod_carries_eulers_load_in_the_elastica_shape(gap, rho, l
         assert 0 < a[0] * length ** 2 / (np.pi ** 2 * rho) - 1 < 1e-3     # just above Euler's π²ϱ/L²
     moment = rho * np.asarray(sol.curvature)
     assert max(abs(sol.multipliers["c"]), abs(moment[0]), abs(moment[-1])) < 1e-9 * force * length
+    assert max(abs(sol.reactions["start"]["moment"]), abs(sol.reactions["end"]["moment"])) < 1e-9 * force * length
     s = np.asarray(sol.s)
     y = np.asarray(sol.position)[:, 1]
     side = np.sign(y[len(y) // 2])
@@ -258,6 +259,8 @@ def test_spatial_moment_balance_on_the_samples(name):
     scale = np.max(np.linalg.norm(statics, axis=1))
     assert np.max(np.abs(bend + mu * tangent - statics)[3:-3]) < 1e-6 * scale
     assert np.max(np.abs(np.sum(statics * tangent, axis=1) - mu)) < 1e-9 * scale
+    if name == "rod3d_free_tangent":                                   # a pin holds no moment: m(L) = 0
+        assert np.linalg.norm(sol.reactions["end"]["moment"]) < 1e-9 * scale
     if name == "rod3d_twisted_ends":
         chord = position[-1] / np.linalg.norm(position[-1])
         assert abs(statics[0] @ chord - mu) < 1e-9 * scale and abs(statics[-1] @ chord - mu) < 1e-9 * scale
