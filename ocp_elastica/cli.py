@@ -349,6 +349,10 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
         f"  length L         {sol.length:.14g}",
         f"  constants        {consts}",
     ]
+    if sol.reactions:
+        lines.append("  end reactions    on the rod: " + "; ".join(
+            f"at s = {where}: force {_vector(r['force'])}, moment {_moment(r['moment'])}"
+            for where, r in (("0", sol.reactions["start"]), ("L", sol.reactions["end"]))))
     if sol.turning_number is not None:
         lines.append(f"  turning number   {sol.turning_number}")
     if sol.ends_turning is not None:
@@ -361,8 +365,8 @@ def _summary(sol, written: list[Path], quiet: bool) -> None:
         "  not gated        " + ", ".join(_figure(k, r) for k in r if k not in GATED),
         f"  mesh             {so['intervals']} intervals × degree {so['degree']} ({so['scheme']}), mode {so['mode']}"
         + (f"; meshes tried: {tried}" if tried else ""),
-        "  error estimate   " + (f"position {sol.error_estimate['position']:.2e}·L, energy "
-                                 f"{sol.error_estimate['energy']:.2e} (relative), {_worst_gated(sol)}, tol {so['tol']:g}"
+        "  error estimate   " + (f"position {sol.error_estimate['position']:.2e}·L, "
+                                 f"{_energy_estimate(sol)}, {_worst_gated(sol)}, tol {so['tol']:g}"
                                  if sol.error_estimate else f"none ({_no_estimate(sol)})"),
         f"  Ipopt            {so['ipopt_status']}, {so['iterations']} iterations"
         + (f", after a descent of {so['descent']['iterations']} on {so['descent']['intervals']} intervals × degree "
@@ -385,9 +389,27 @@ def _constant(value: float | None, spec: str = ".10g") -> str:
     return f"{value + 0.0:{spec}}" if value is not None else "n/a"
 
 
+def _vector(values) -> str:
+    return f"[{', '.join(_constant(v) for v in values)}]"
+
+
+def _moment(value) -> str:
+    """A reaction moment: 2-D a number (about +e₃), 3-D a vector."""
+    return _vector(value) if isinstance(value, (list, tuple)) else _constant(value)
+
+
 def _figure(key: str, residuals: dict) -> str:
     value = residuals[key]
     return f"{key} {value:.2e}" if value is not None else f"{key} n/a"
+
+
+def _energy_estimate(sol) -> str:
+    """The energy estimate, relative to max(|B|, ϱ_ref/L), with the error relative to B where B is below ϱ_ref/L."""
+    from .status import energy_estimate_text
+
+    rho_ref = (sol.collocation or {}).get("stiffness_scale")
+    return energy_estimate_text(sol.error_estimate["energy"], sol.energy,
+                                None if rho_ref is None else rho_ref / sol.length)
 
 
 def _worst_gated(sol) -> str:
