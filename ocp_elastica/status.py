@@ -119,7 +119,7 @@ def decide(ipopt: IpoptOutcome, certificate: Certificate, finite: bool, problem:
     if not ipopt.converged or not finite:
         reason = Reason.IPOPT_FAILED
         return Verdict(reason.status, reason, reason.message(ipopt=ipopt.return_status, iterations=ipopt.iterations,
-                                                             advice=failure_advice(problem)))
+                                                             advice=failure_advice(problem, ipopt)))
     if not certificate_passed(certificate, finite, tol):
         reason = Reason.CERTIFICATE_FAILED
         gaps = certificate.gaps
@@ -177,11 +177,18 @@ def worst_estimate(estimate: dict, keys: tuple[str, ...] = GATED) -> float:
     return max(gated(estimate, keys).values())
 
 
-def failure_advice(problem: Problem) -> str:
-    """What to try after Ipopt did not converge, fitted to the run: another guess, more intervals; a
-    ``minimize`` run to get a starting curve only for a stationary run; the trefoil guess for a closed space
-    curve with a holonomy near π started from another shape."""
+MAX_ITERATIONS = "Maximum_Iterations_Exceeded"  # Ipopt's status when it used up solver.max_iter
+
+
+def failure_advice(problem: Problem, ipopt: IpoptOutcome | None = None) -> str:
+    """What to try after Ipopt did not converge, fitted to the run: a higher ``solver.max_iter`` first when
+    Ipopt used it up (``ipopt``, the outcome, says so); another guess, more intervals; a ``minimize`` run to get
+    a starting curve only for a stationary run; the trefoil guess for a closed space curve with a holonomy near
+    π started from another shape."""
     advice = "Try another initial guess ([initial] shape, or a previous solution file)"
+    if ipopt is not None and ipopt.return_status == MAX_ITERATIONS:
+        advice = (f"Raise solver.max_iter (it is {problem.solver['max_iter']}, all used), or try another initial "
+                  "guess ([initial] shape, or a previous solution file)")
     h = problem.curve["holonomy"]
     if problem.closed and h is not None and abs(h - math.pi) < 0.5 and problem.initial["shape"] != "torus_knot":
         advice += ("; for a holonomy near π, [initial] shape = \"torus_knot\" (a trefoil) reaches it where a tilted "

@@ -1155,6 +1155,9 @@ MUTANTS = [
     m("tries-no-period-shift", "a closed curve started one period of ϱ later counted as another curve",
       "tries.py", "            return tuple(j / m for j in range(m))", "            return (0.0,)",
       "tests/test_explore.py::test_a_curve_started_one_stiffness_period_later_is_the_same_curve"),
+    m("max-iter-advice-lost", "a solve that used up solver.max_iter advised only another guess or more intervals",
+      "status.py", "if ipopt is not None and ipopt.return_status == MAX_ITERATIONS:", "if False:",
+      "tests/test_status.py::test_used_up_iterations_advise_raising_max_iter_first"),
 ]
 
 

@@ -53,9 +53,22 @@ def test_non_finite_numbers_are_never_solved():
 def test_ipopt_failure_and_time_limit_are_not_converged():
     failed = decide(IpoptOutcome("Maximum_Iterations_Exceeded", False, 3000, 32), certificate(GOOD), True, PROBLEM)
     assert failed.reason == Reason.IPOPT_FAILED and "Maximum_Iterations_Exceeded after 3000" in failed.message
-    assert "Try another initial guess" in failed.message
+    assert "another initial guess" in failed.message
     late = decide(IpoptOutcome(TIME_LIMIT, False, 12, 64, 2.5), certificate(GOOD), True, PROBLEM)
     assert late.reason == Reason.TIME_LIMIT and "2.5 s" in late.message and "64 intervals" in late.message
+
+
+def test_used_up_iterations_advise_raising_max_iter_first():
+    # a careless max_iter (the user's 1, PROBLEM's default 500) is what Ipopt ran out of: the message says so and
+    # names its value, where it gave only "another guess, or more intervals"; any other failure does not name it
+    few = PROBLEM.replace(solver__max_iter=1)
+    used_up = decide(IpoptOutcome("Maximum_Iterations_Exceeded", False, 1, 32), certificate(GOOD), True, few)
+    assert used_up.message.split(": the result is not a solution. ")[1].startswith(
+        "Raise solver.max_iter (it is 1, all used), or try another initial guess"), used_up.message
+    default = decide(IpoptOutcome("Maximum_Iterations_Exceeded", False, 500, 32), certificate(GOOD), True, PROBLEM)
+    assert "solver.max_iter (it is 500, all used)" in default.message
+    restoration = decide(IpoptOutcome("Restoration_Failed", False, 40, 32), certificate(GOOD), True, few)
+    assert "max_iter" not in restoration.message and "Try another initial guess" in restoration.message
 
 
 def test_acceptable_level_counts_as_converged():
