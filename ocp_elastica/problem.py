@@ -380,6 +380,9 @@ class _Checker:
         if not isinstance(value, dict):
             raise self.fail(field, f"expected a table, got {_kind(value)}")
         for key in value:
+            if not isinstance(key, str):  # a dict's key (TOML's are strings): difflib slicing it was a TypeError
+                raise self.fail(field, f"expected a table whose keys are field names (strings), got the key "
+                                f"{_cut(repr(key))} ({_kind(key)})")
             if key not in allowed:
                 close = difflib.get_close_matches(key[:100], allowed, n=1, cutoff=0.6)
                 hint = f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(allowed)}"

@@ -1158,6 +1158,9 @@ MUTANTS = [
     m("max-iter-advice-lost", "a solve that used up solver.max_iter advised only another guess or more intervals",
       "status.py", "if ipopt is not None and ipopt.return_status == MAX_ITERATIONS:", "if False:",
       "tests/test_status.py::test_used_up_iterations_advise_raising_max_iter_first"),
+    m("dict-key-not-string", "a problem dict with a non-string key: a TypeError from difflib, not a ProblemError",
+      "problem.py", "if not isinstance(key, str):  # a dict's key", "if False:  # a dict's key",
+      "tests/test_building_blocks.py::test_a_dict_key_that_is_no_string_is_named"),
 ]
 
 

@@ -140,6 +140,18 @@ def test_problem_from_what_is_no_dict_names_what_it_got(data, kind):
     assert str(got.value) == f"<dict>: expected a table, got {kind}"
 
 
+@pytest.mark.parametrize("data, field, key", [
+    ({1: 2}, "", "1"), ({"curve": {("length",): 2.0}}, "curve", "('length',)"),
+    ({**problem("pinned_pinned").to_dict(), "ends": {"end": {0: [0.5, 0.0]}}}, "ends.end", "0")])
+def test_a_dict_key_that_is_no_string_is_named(data, field, key):
+    # a non-string key (possible in a dict, never in TOML) was a TypeError from difflib, "'int' object is not
+    # subscriptable"; now the table holding it and the key are named
+    with pytest.raises(oe.ProblemError) as got:
+        oe.problem_from_dict(data)
+    assert got.value.field == field
+    assert f"keys are field names (strings), got the key {key} (" in got.value.message, got.value.message
+
+
 def test_a_read_only_problem_still_copies_pickles_and_reads_as_plain_data():
     import copy
     import json
