@@ -172,8 +172,9 @@ class Problem:
             data["solver"]["max_intervals"] = max(data["solver"]["max_intervals"], new_intervals)  # the cap follows
         if "curve__turning_number" in changes and "initial" in data:
             _drop_turning_defaults(data["initial"], self.curve["turning_number"], changes)
-        if "solver__accuracy" in changes:  # a new preset brings its own mesh and tolerance
-            for key in PRESETS[changes["solver__accuracy"]] if changes["solver__accuracy"] in PRESETS else ():
+        preset = changes.get("solver__accuracy")
+        if isinstance(preset, str):  # a new preset brings its own mesh and tolerance (a list: validation's error)
+            for key in PRESETS.get(preset, ()):
                 if f"solver__{key}" not in changes:
                     data.get("solver", {}).pop(key, None)
         _apply(data, changes, self.source)

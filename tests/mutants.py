@@ -1161,6 +1161,9 @@ MUTANTS = [
     m("dict-key-not-string", "a problem dict with a non-string key: a TypeError from difflib, not a ProblemError",
       "problem.py", "if not isinstance(key, str):  # a dict's key", "if False:  # a dict's key",
       "tests/test_building_blocks.py::test_a_dict_key_that_is_no_string_is_named"),
+    m("replace-preset-unhashable", "replace(solver__accuracy=[...]) looked the list up among the presets: a TypeError",
+      "problem.py", "        if isinstance(preset, str):  # a new preset", "        if preset is not None:  # a new preset",
+      "tests/test_building_blocks.py::test_replace_with_an_accuracy_that_is_no_name_says_what_was_expected"),
 ]
 
 

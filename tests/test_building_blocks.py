@@ -152,6 +152,16 @@ def test_a_dict_key_that_is_no_string_is_named(data, field, key):
     assert f"keys are field names (strings), got the key {key} (" in got.value.message, got.value.message
 
 
+@pytest.mark.parametrize("value, got", [(["draft"], "['draft']"), ({"draft": 1}, "{'draft': 1}"), ("ultra", "'ultra'")])
+def test_replace_with_an_accuracy_that_is_no_name_says_what_was_expected(value, got):
+    # a list or a table as the preset was a TypeError, "unhashable type: 'list'", from looking it up among the
+    # presets before validation; now it is the field's error, as a file's would be
+    with pytest.raises(oe.ProblemError) as err:
+        problem("pinned_pinned").replace(solver__accuracy=value)
+    assert err.value.field == "solver.accuracy"
+    assert err.value.message.startswith(f"expected one of draft, standard, fine, got {got}")  # a did-you-mean may follow
+
+
 def test_a_read_only_problem_still_copies_pickles_and_reads_as_plain_data():
     import copy
     import json
