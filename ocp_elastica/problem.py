@@ -54,6 +54,19 @@ LENGTHS = (1e-6, 1e12)  # curve.length: below, the certificate's cvodes (absolut
 FAR = 1e6  # largest |position| / L (ends, shooting start, Gaussian centres, table knots) and |angle| in radians
 MAX_COUNT = 10**6  # largest turning number, number of turns, Ipopt iterations
 MAX_SAMPLES = 100_001  # output.samples: the JSON and the figure grow with it, the certificate does not
+# the keys each table of a problem file may hold ("": the top level; ends.start, ends.end: the inline end tables)
+TABLE_FIELDS: dict[str, tuple[str, ...]] = {
+    "": ("name", "description", "curve", "stiffness", "ends", "initial", "solver", "output", "sweep"),
+    "curve": ("dimension", "closed", "length", "turning_number", "holonomy"),
+    "stiffness": ("profile", "value", "amplitude", "offset", "phase", "wavenumber", "bumps", "s", "values"),
+    "ends": ("start", "end"),
+    "ends.start": ("position", "tangent", "normal"),
+    "ends.end": ("position", "tangent", "normal", "turning"),
+    "initial": ("shape", "turns", "tilt", "perturbation", "a", "b", "c", "position", "tangent", "path", "p", "q",
+                "pitch", "tries", "seed"),
+    "solver": tuple(DEFAULTS["solver"]),
+    "output": tuple(DEFAULTS["output"]),
+}
 
 
 def _cut(text: str, limit: int = 60) -> str:
@@ -372,7 +385,10 @@ class _Checker:
     def fail(self, field: str, message: str) -> ProblemError:
         return ProblemError(self.file, field, message, self.line_of(field) if field else None)
 
-    def table(self, data: dict, field: str, allowed: tuple[str, ...], required: bool = False) -> dict:
+    def table(self, data: dict, field: str, required: bool = False) -> dict:
+        """The table ``field`` of ``data`` (``""``: ``data`` itself), whose keys must be its
+        :data:`TABLE_FIELDS`; an unknown key is named with a did-you-mean, or with the table it belongs in."""
+        allowed = TABLE_FIELDS[field]
         value = data.get(field.split(".")[-1]) if field else data
         if value is None and field:  # the whole problem (field "") must be a table, not None
             if required:
@@ -385,8 +401,9 @@ class _Checker:
                 raise self.fail(field, f"expected a table whose keys are field names (strings), got the key "
                                 f"{_cut(repr(key))} ({_kind(key)})")
             if key not in allowed:
+                homes = [_table_name(t) for t, keys in TABLE_FIELDS.items() if key in keys and t]
                 close = difflib.get_close_matches(key[:100], allowed, n=1, cutoff=0.6)
-                hint = f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(allowed)}"
+                hint = (f"; {key} is a field of {', '.join(homes)}, not of {_table_name(field)}" if homes else f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(allowed)}")
                 name = _cut(key) if key else '""'
                 raise self.fail(f"{field}.{name}" if field else name, f"unknown key{hint}")
         return value
@@ -507,6 +524,12 @@ def _element(check: _Checker, item: Any, field: str, index: int, bound: float = 
     return value
 
 
+def _table_name(table: str) -> str:
+    """A table of :data:`TABLE_FIELDS` as a message names it: ``[output]``, ``ends.start`` (an inline table), or
+    the top level."""
+    return "the top level" if not table else table if "." in table else f"[{table}]"
+
+
 def _kind(value: Any) -> str:
     return {bool: "a boolean", str: "a string", int: "an integer", float: "a number", list: "a list",
             dict: "a table"}.get(type(value), type(value).__name__)
@@ -516,8 +539,7 @@ def _kind(value: Any) -> str:
 def validate(data: dict, file: str, text: str | None, base_dir: Path, stem: str | None = None) -> Problem:
     """Validate the parsed problem ``data``; ``file``/``text`` are used for error messages."""
     check = _Checker(file, text)
-    check.table(data, "", ("name", "description", "curve", "stiffness", "ends", "initial", "solver", "output",
-                           "sweep"))
+    check.table(data, "")
     name = check.string(data, "name", stem or Path(file).stem)
     description = check.string(data, "description", "")
     curve = _curve(check, data)
@@ -540,7 +562,7 @@ def validate(data: dict, file: str, text: str | None, base_dir: Path, stem: str 
 
 
 def _curve(check: _Checker, data: dict) -> dict:
-    t = check.table(data, "curve", ("dimension", "closed", "length", "turning_number", "holonomy"), required=True)
+    t = check.table(data, "curve", required=True)
     dim = check.integer(t, "curve.dimension", 2, 2, 3)
     closed = check.boolean(t, "curve.closed")
     length = check.number(t, "curve.length", positive=True)
@@ -569,8 +591,7 @@ def holonomy_in_range(h: float) -> float:
 
 
 def _stiffness(check: _Checker, data: dict, curve: dict) -> dict:
-    allowed = ("profile", "value", "amplitude", "offset", "phase", "wavenumber", "bumps", "s", "values")
-    t = check.table(data, "stiffness", allowed, required=True)
+    t = check.table(data, "stiffness", required=True)
     kind = check.choice(t, "stiffness.profile", PROFILES)
     per_kind = {"constant": ("value",), "sinusoid": ("amplitude", "offset", "phase", "wavenumber"),
                 "gaussian": ("offset", "bumps"), "table": ("s", "values")}
@@ -646,10 +667,10 @@ def _ends(check: _Checker, data: dict, curve: dict) -> dict:
     dim, closed, length = curve["dimension"], curve["closed"], curve["length"]
     if "ends" in data and closed:
         raise check.fail("ends", "a closed curve has no end conditions: remove [ends] or set curve.closed = false")
-    t = check.table(data, "ends", ("start", "end"))
+    t = check.table(data, "ends")
     out: dict[str, dict] = {}
     for which in ("start", "end"):
-        e = check.table(t, f"ends.{which}", ("position", "tangent", "normal") + (("turning",) if which == "end" else ()))
+        e = check.table(t, f"ends.{which}")
         out[which] = {"position": check.vector(e, f"ends.{which}.position", dim, None, bound=FAR * length),
                       "tangent": check.vector(e, f"ends.{which}.tangent", dim, None, unit=True),
                       "normal": check.vector(e, f"ends.{which}.normal", dim, None, unit=True)}
@@ -718,9 +739,7 @@ MAX_TRIES = 64  # [initial] tries: solves from that many distinct guesses (ocp_e
 def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:
     """The ``[initial]`` table: its shape (default: the figure-eight or the circle for closed curves, the arc
     for open ones), checked against the curve, and the options of that shape."""
-    allowed = ("shape", "turns", "tilt", "perturbation", "a", "b", "c", "position", "tangent", "path", "p", "q",
-               "pitch", "tries", "seed")
-    t = check.table(data, "initial", allowed)
+    t = check.table(data, "initial")
     dim, closed = curve["dimension"], curve["closed"]
     if closed:
         default = "figure_eight" if curve["turning_number"] == 0 else "circle"
@@ -812,7 +831,7 @@ def _shape_options(check: _Checker, t: dict, shape: str, curve: dict, base_dir: 
 
 
 def _solver(check: _Checker, data: dict) -> dict:
-    t = check.table(data, "solver", tuple(DEFAULTS["solver"]))
+    t = check.table(data, "solver")
     accuracy = check.choice(t, "solver.accuracy", tuple(PRESETS), DEFAULTS["solver"]["accuracy"])
     d = {**DEFAULTS["solver"], **PRESETS[accuracy]}
     tol = check.number(t, "solver.tol", d["tol"], positive=True)
@@ -841,7 +860,7 @@ def _solver(check: _Checker, data: dict) -> dict:
 
 def _output(check: _Checker, data: dict, curve: dict) -> dict:
     d = DEFAULTS["output"]
-    t = check.table(data, "output", tuple(d))
+    t = check.table(data, "output")
     out = {"samples": check.integer(t, "output.samples", d["samples"], 2, MAX_SAMPLES),
            "plot": check.boolean(t, "output.plot", d["plot"]),
            "formats": _formats(check, t, curve),

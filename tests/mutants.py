@@ -1164,6 +1164,9 @@ MUTANTS = [
     m("replace-preset-unhashable", "replace(solver__accuracy=[...]) looked the list up among the presets: a TypeError",
       "problem.py", "        if isinstance(preset, str):  # a new preset", "        if preset is not None:  # a new preset",
       "tests/test_building_blocks.py::test_replace_with_an_accuracy_that_is_no_name_says_what_was_expected"),
+    m("wrong-table-unnamed", "a key of another table (samples in [stiffness]) got a far-fetched did-you-mean",
+      "problem.py", "homes = [_table_name(t) for t, keys in TABLE_FIELDS.items() if key in keys and t]", "homes = []",
+      "tests/test_cli.py::test_bad_input_exit_2_with_message"),
 ]
 
 

@@ -139,6 +139,14 @@ BAD = [
     ("degree_too_high", VALID + "[solver]\ndegree = 10\n", "solver.degree"),
     ("holonomy_planar", VALID.replace("turning_number = 1", "turning_number = 1\nholonomy = 1.0"), "curve.holonomy"),
     ("missing_file", VALID + '[initial]\nshape = "file"\npath = "nope.json"\n', "initial.path"),
+    # a key in the wrong table names the table it belongs in (it gave "did you mean 'amplitude'?" for samples)
+    ("key_in_wrong_table", VALID.replace("phase = 4.1314", "phase = 4.1314\nsamples = 1001"),
+     "key_in_wrong_table.toml:12: stiffness.samples: unknown key; samples is a field of [output], not of [stiffness]"),
+    ("key_at_top_level", "length = 6.0\n" + VALID, "key_at_top_level.toml:1: length: unknown key; length is a field of [curve], not of "
+     "the top level"),
+    ("key_of_the_other_end", VALID.replace("closed = true", "closed = false").replace("turning_number = 1", "")
+     + "[ends]\nstart = { position = [0.0, 0.0], tangent = [1.0, 0.0], turning = 0 }\n",
+     "ends.start.turning: unknown key; turning is a field of ends.end, not of ends.start"),
 ]
 
 
