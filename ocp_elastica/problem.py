@@ -325,6 +325,9 @@ def load_problem(path: str | Path) -> Problem:
     except tomllib.TOMLDecodeError as exc:
         match = re.search(r"line (\d+)", str(exc))
         raise ProblemError(name, "", f"TOML syntax error: {exc}", int(match.group(1)) if match else None) from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise ProblemError(name, "", "TOML nested too deeply (arrays or inline tables inside each other, hundreds of "
+                           "levels): not a problem file") from None
     return validate(data, name, text=text, base_dir=path.parent, stem=path.stem)
 
 

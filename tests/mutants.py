@@ -1167,6 +1167,9 @@ MUTANTS = [
     m("wrong-table-unnamed", "a key of another table (samples in [stiffness]) got a far-fetched did-you-mean",
       "problem.py", "homes = [_table_name(t) for t, keys in TABLE_FIELDS.items() if key in keys and t]", "homes = []",
       "tests/test_cli.py::test_bad_input_exit_2_with_message"),
+    m("toml-recursion-uncaught", "a TOML file nested thousands of levels deep: tomllib's RecursionError, unnamed",
+      "problem.py", "    except RecursionError:  # tomllib parses", "    except ArithmeticError:  # tomllib parses",
+      "tests/test_cli.py::test_bad_input_exit_2_with_message"),
 ]
 
 

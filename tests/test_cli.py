@@ -147,6 +147,9 @@ BAD = [
     ("key_of_the_other_end", VALID.replace("closed = true", "closed = false").replace("turning_number = 1", "")
      + "[ends]\nstart = { position = [0.0, 0.0], tangent = [1.0, 0.0], turning = 0 }\n",
      "ends.start.turning: unknown key; turning is a field of ends.end, not of ends.start"),
+    # tomllib's RecursionError: was "could not be validated (RecursionError: maximum recursion depth exceeded)"
+    ("deep_nesting", VALID + "[output]\nformats = " + "[" * 5000 + "]" * 5000 + "\n",
+     "deep_nesting.toml: TOML nested too deeply (arrays or inline tables inside each other"),
 ]
 
 
