@@ -2,7 +2,7 @@
 
 Exit codes: 0 solved and certified; 1 ran but did not converge or failed its certificate, or the outputs
 could not be written (nothing written); 2 invalid input, including an unusable output folder (nothing
-written); 130 interrupted (nothing written).
+written); 130 interrupted (nothing written); 143 terminated by SIGTERM (handled as an interruption).
 """
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ from pathlib import Path
 
 from .outputs import folder, say_line as _say
 from . import __version__
-from .interrupt import checkpoint, interruptible
+from .interrupt import checkpoint, interruptible, terminable, terminated
 
-EXIT_SOLVED, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_SOLVED, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
 
 SOLVE_HELP = """\
 Solve the elastic-curve problem in PROBLEM (a TOML file, see problems/ and the README) and write
@@ -28,7 +28,7 @@ Outputs are all or none: nothing stays behind when writing any of them (or the s
 
 exit codes: 0 solved and certified, 1 not converged or certificate failed (the JSON says why) or the outputs
             could not be written (nothing written), 2 invalid input or an unusable -o DIR (nothing written,
-            found before the solve), 130 interrupted (nothing written)
+            found before the solve), 130 interrupted (nothing written), 143 terminated by SIGTERM (as 130)
 """
 
 
@@ -127,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
             from .continuation import command as continue_command
 
             return continue_command(args)
-        with interruptible():
+        with terminable(), interruptible():
             if args.command == "bench":
                 return _bench(args)
             if args.command == "export":
@@ -136,6 +136,9 @@ def main(argv: list[str] | None = None) -> int:
                 return command(args)
             return _solve(args)
     except KeyboardInterrupt:
+        if terminated():
+            _say("ocp-elastica: terminated (SIGTERM); no output written")
+            return EXIT_TERMINATED
         _say("ocp-elastica: interrupted; no output written")
         return EXIT_INTERRUPTED
 

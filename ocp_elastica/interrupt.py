@@ -83,3 +83,37 @@ def acknowledge() -> None:
     _pending[0] = False
     for hit in _blocks:
         hit[0] = False
+
+
+_terminated = [False]  # a SIGTERM arrived and was turned into a SIGINT by terminable()
+
+
+@contextlib.contextmanager
+def terminable() -> Iterator[None]:
+    """Within it, SIGTERM (``kill PID``, a batch system's time-out) ends the command as Ctrl-C does — the
+    partial outputs removed, one line on stderr — by sending SIGINT to this process; :func:`terminated` then
+    says so (the caller's exit code is 143, 128 + SIGTERM). Where SIGINT is ignored (``nohup``, a background
+    job of a non-interactive shell) or outside the main thread a SIGTERM keeps its default meaning: the
+    process ends at once."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:  # nothing would take it: end as before
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            os.kill(os.getpid(), signal.SIGTERM)
+            return
+        _terminated[0] = True
+        os.kill(os.getpid(), signal.SIGINT)
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def terminated() -> bool:
+    """Whether a SIGTERM arrived inside :func:`terminable` (and was handled as a Ctrl-C)."""
+    return _terminated[0]

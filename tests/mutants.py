@@ -1170,6 +1170,13 @@ MUTANTS = [
     m("toml-recursion-uncaught", "a TOML file nested thousands of levels deep: tomllib's RecursionError, unnamed",
       "problem.py", "    except RecursionError:  # tomllib parses", "    except ArithmeticError:  # tomllib parses",
       "tests/test_cli.py::test_bad_input_exit_2_with_message"),
+    m("sigterm-not-handled", "SIGTERM killed solve at once (exit -15), leaving the -o folder it had created",
+      "cli.py", "        with terminable(), interruptible():", "        with interruptible():",
+      "tests/test_cli.py::test_a_sigterm_ends_like_ctrl_c_in_143_with_nothing_written"),
+    m("sigterm-lost-where-sigint-ignored", "under nohup (SIGINT ignored) a SIGTERM became an ignored SIGINT: the solve ran on",
+      "interrupt.py", "if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:  # nothing would take it",
+      "if False:  # nothing would take it",
+      "tests/test_cli.py::test_a_sigterm_where_ctrl_c_is_ignored_still_ends_the_process"),
 ]
 
 

@@ -915,6 +915,41 @@ def test_a_real_ctrl_c_inside_ipopt_ends_in_130(tmp_path):
     assert not out.exists()
 
 
+def test_a_sigterm_ends_like_ctrl_c_in_143_with_nothing_written(tmp_path):
+    # kill PID (a batch system's time-out) ended the process at once (exit -15), leaving the -o folder it had
+    # created (and, had it landed while the outputs were staged, their temporaries); now it is handled as a Ctrl-C
+    # is, by the same path (the per-phase SIGINT hooks above check that path's clean-up in every phase): partial
+    # outputs removed, one line, exit 143 = 128 + SIGTERM. Sent inside Ipopt's C++ code, as the real Ctrl-C above.
+    from ocp_elastica.interrupt import ANNOUNCE
+
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "ocp_elastica", "solve", str(PROBLEMS / "holonomy_torus_knot.toml"),
+                             "-o", str(out), "-q"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, ANNOUNCE: "ipopt"},
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert proc.stderr.readline() == "entering ipopt\n"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines()[-1] == "ocp-elastica: terminated (SIGTERM); no output written", err
+    assert "Traceback" not in err and not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_a_sigterm_where_ctrl_c_is_ignored_still_ends_the_process(tmp_path):
+    # nohup and a non-interactive shell's background jobs ignore SIGINT: a SIGTERM turned into a SIGINT would be
+    # lost there and the solve would run on; it keeps its default meaning instead
+    from ocp_elastica.interrupt import ANNOUNCE
+
+    proc = subprocess.Popen([sys.executable, "-m", "ocp_elastica", "solve", str(PROBLEMS / "holonomy_torus_knot.toml"),
+                             "-o", str(tmp_path / "out"), "-q"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env={**os.environ, ANNOUNCE: "ipopt"},
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    assert proc.stderr.readline() == "entering ipopt\n"
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=300)
+    assert proc.returncode == -signal.SIGTERM
+
+
 @pytest.mark.parametrize("args, says", [
     (["solve", str(PROBLEMS / "pinned_pinned.toml"), "--tol", "abc"],
      "ocp-elastica solve: error: argument --tol: invalid float value: 'abc' (options: ocp-elastica solve --help)"),
