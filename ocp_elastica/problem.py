@@ -419,8 +419,9 @@ class _Checker:
         return default
 
     def number(self, table: dict, field: str, default: Any = ..., positive: bool = False,
-               finite: bool = True, bound: float = HUGE) -> Any:
-        """A number (or arithmetic string) with |value| ≤ ``bound``; ``positive``: also ≥ 1/HUGE."""
+               finite: bool = True, bound: float | None = HUGE) -> Any:
+        """A number (or arithmetic string) with |value| ≤ ``bound``; ``positive``: also ≥ 1/HUGE. ``bound`` None:
+        the caller checks the field's own range (narrower than these), so that its message is the one given."""
         key = field.split(".")[-1]
         if key not in table:
             return self._absent(field, default, "missing required number")
@@ -441,10 +442,10 @@ class _Checker:
             raise self.fail(field, f"expected a finite number, got {value}")
         if positive and not value > 0:
             raise self.fail(field, f"expected a positive number, got {value:g}")
-        if positive and value < 1 / HUGE:
+        if positive and value < 1 / HUGE and bound is not None:
             raise self.fail(field, f"expected a positive number of at least {1 / HUGE:g} (the field's documented "
                             f"range), got {value:g}")
-        if finite and abs(value) > bound:
+        if finite and bound is not None and abs(value) > bound:
             raise self.fail(field, f"expected a number of magnitude at most {bound:g} (the field's documented "
                             f"range), got {value:g}")
         return value
@@ -568,7 +569,7 @@ def _curve(check: _Checker, data: dict) -> dict:
     t = check.table(data, "curve", required=True)
     dim = check.integer(t, "curve.dimension", 2, 2, 3)
     closed = check.boolean(t, "curve.closed")
-    length = check.number(t, "curve.length", positive=True)
+    length = check.number(t, "curve.length", positive=True, bound=None)
     if not LENGTHS[0] <= length <= LENGTHS[1]:
         raise check.fail("curve.length", f"expected a length from {LENGTHS[0]:g} to {LENGTHS[1]:g} (the range the "
                          f"solver and its certificate are tested on; change the unit of length), got {length:g}")
@@ -837,7 +838,7 @@ def _solver(check: _Checker, data: dict) -> dict:
     t = check.table(data, "solver")
     accuracy = check.choice(t, "solver.accuracy", tuple(PRESETS), DEFAULTS["solver"]["accuracy"])
     d = {**DEFAULTS["solver"], **PRESETS[accuracy]}
-    tol = check.number(t, "solver.tol", d["tol"], positive=True)
+    tol = check.number(t, "solver.tol", d["tol"], positive=True, bound=None)
     if tol < 1e-16 or tol > MAX_TOL:
         raise check.fail("solver.tol", f"expected a tolerance between 1e-16 and {MAX_TOL:g}, got {tol:g} (below about "
                          f"{CERTIFIABLE_TOL:g} double precision cannot certify a curve anyway)")

@@ -1177,6 +1177,12 @@ MUTANTS = [
       "interrupt.py", "if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:  # nothing would take it",
       "if False:  # nothing would take it",
       "tests/test_cli.py::test_a_sigterm_where_ctrl_c_is_ignored_still_ends_the_process"),
+    m("length-range-generic", "curve.length = 1e300 refused as 'at most 1e+50', not with its range 1e-6 … 1e12",
+      "problem.py", 'check.number(t, "curve.length", positive=True, bound=None)', 'check.number(t, "curve.length", positive=True)',
+      "tests/test_cli.py::test_bad_input_exit_2_with_message"),
+    m("tol-range-generic", "solver.tol = 1e300 refused as 'at most 1e+50', not with its range 1e-16 … 0.1",
+      "problem.py", 'check.number(t, "solver.tol", d["tol"], positive=True, bound=None)',
+      'check.number(t, "solver.tol", d["tol"], positive=True)', "tests/test_cli.py::test_bad_input_exit_2_with_message"),
 ]
 
 

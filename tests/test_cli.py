@@ -147,6 +147,12 @@ BAD = [
     ("key_of_the_other_end", VALID.replace("closed = true", "closed = false").replace("turning_number = 1", "")
      + "[ends]\nstart = { position = [0.0, 0.0], tangent = [1.0, 0.0], turning = 0 }\n",
      "ends.start.turning: unknown key; turning is a field of ends.end, not of ends.start"),
+    # a length or tol far outside its range: the field's range, not the generic 1e-50 … 1e50 of any number ("at
+    # most 1e+50" for length = 1e300, where 1e13 already is refused)
+    ("length_huge", VALID.replace('"6*pi"', "1e300"), "curve.length: expected a length from 1e-06 to 1e+12"),
+    ("length_tiny", VALID.replace('"6*pi"', "1e-300"), "curve.length: expected a length from 1e-06 to 1e+12"),
+    ("tol_huge", VALID + "[solver]\ntol = 1e300\n", "solver.tol: expected a tolerance between 1e-16 and 0.1, got 1e+300"),
+    ("tol_tiny", VALID + "[solver]\ntol = 1e-300\n", "solver.tol: expected a tolerance between 1e-16 and 0.1, got 1e-300"),
     # tomllib's RecursionError: was "could not be validated (RecursionError: maximum recursion depth exceeded)"
     ("deep_nesting", VALID + "[output]\nformats = " + "[" * 5000 + "]" * 5000 + "\n",
      "deep_nesting.toml: TOML nested too deeply (arrays or inline tables inside each other"),
@@ -599,8 +605,8 @@ def test_guess_file_of_a_problem_in_another_folder_survives_command_line_options
 
 
 EXTREME = [
-    ("curve.length", 'length = "6*pi"', "length = 1e308", "at most 1e+50"),
-    ("curve.length", 'length = "6*pi"', "length = 5e-324", "at least 1e-50"),
+    ("curve.length", 'length = "6*pi"', "length = 1e308", "from 1e-06 to 1e+12"),  # its range, not any number's
+    ("curve.length", 'length = "6*pi"', "length = 5e-324", "from 1e-06 to 1e+12"),
     ("curve.length", 'length = "6*pi"', "length = 1e13", "from 1e-06 to 1e+12"),
     ("curve.length", 'length = "6*pi"', "length = 1e-7", "from 1e-06 to 1e+12"),
     ("stiffness.amplitude", "amplitude = 1.0", "amplitude = 1e308", "at most 1e+50"),
