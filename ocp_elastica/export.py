@@ -25,7 +25,7 @@ import numpy as np
 
 from .curves.layouts import layout_for
 from .curves.frames import parallel_frame  # the one parallel-frame transport (also public here)
-from .outputs import Staged
+from .outputs import OutputError, Staged, prepare_directory, remove_created
 from .solution import STATUSES, Solution
 
 FORMATS = {
@@ -195,15 +195,25 @@ def export(solution: Solution, path: str | Path, **options) -> Path:
 
 def export_all(solution: Solution, paths: list[str | Path], **options) -> list[Path]:
     """Write ``solution`` to every path (format from each extension), parent folders created: all are rendered
-    before anything is created, so bad options or formats write none, and a failed write leaves none of them.
-    Returns the paths."""
+    before anything is created, so bad options or formats write none, and a failed write leaves none of them
+    (nor the folders it created). A folder that cannot be made or written (a parent that is a file, a read-only
+    file system) is an :class:`ExportError` naming the path and why. Returns the paths."""
     rendered = _render_all(solution, paths, **options)
-    for path, _ in rendered:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    with Staged() as staged:
-        for path, data in rendered:
-            staged.write_bytes(path, data)
-        return staged.commit()
+    created: list[list[Path]] = []
+    try:
+        for path in dict.fromkeys(path for path, _ in rendered):
+            try:
+                created.append(prepare_directory(path.parent))
+            except OutputError as exc:
+                raise ExportError(f"{path}: {exc}") from None
+        with Staged() as staged:
+            for path, data in rendered:
+                staged.write_bytes(path, data)
+            return staged.commit()
+    except BaseException:
+        for folders in reversed(created):
+            remove_created(folders)
+        raise
 
 
 def stage_all(solution: Solution, paths: list[str | Path], staged: Staged, **options) -> list[Path]:

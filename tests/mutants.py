@@ -1183,6 +1183,12 @@ MUTANTS = [
     m("tol-range-generic", "solver.tol = 1e300 refused as 'at most 1e+50', not with its range 1e-16 … 0.1",
       "problem.py", 'check.number(t, "solver.tol", d["tol"], positive=True, bound=None)',
       'check.number(t, "solver.tol", d["tol"], positive=True)', "tests/test_cli.py::test_bad_input_exit_2_with_message"),
+    m("export-folder-unchecked", "export --to under a file: 'cannot write afile (File exists)', a bare FileExistsError",
+      "export.py", "created.append(prepare_directory(path.parent))", "path.parent.mkdir(parents=True, exist_ok=True)",
+      "tests/test_export.py::test_export_under_a_file_names_the_folder_and_leaves_no_folder_behind"),
+    m("export-folders-left", "a refused export left the folders it had made for its other --to files",
+      "export.py", "remove_created(folders)", "folders.clear()",
+      "tests/test_export.py::test_export_under_a_file_names_the_folder_and_leaves_no_folder_behind"),
 ]
 
 

@@ -575,6 +575,22 @@ def test_cli_export_onto_a_folder_names_that_target_not_a_temporary(solution_fil
     assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["b.csv"]
 
 
+def test_export_under_a_file_names_the_folder_and_leaves_no_folder_behind(solution_file, tmp_path, capsys):
+    # a --to whose folder is a file was "cannot write afile (File exists)" (oe.export: a bare FileExistsError), and
+    # the folders made for the other --to stayed; now it is the folder's error, as solve's -o gives it, and
+    # nothing of the export remains
+    (tmp_path / "afile").write_text("x")
+    first, bad = tmp_path / "o" / "new" / "a.csv", tmp_path / "afile" / "b.csv"
+    code = main(["export", str(solution_file("planar_open")), "--to", str(first), "--to", str(bad)])
+    err = capsys.readouterr().err
+    assert code == 2 and err == (f"ocp-elastica export: invalid input: {bad}: output folder {tmp_path / 'afile'} "
+                                 "is not a folder; nothing written\n"), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "planar_open.json"]  # no folder o
+    with pytest.raises(ExportError, match=r"b\.csv: output folder .*afile/deeper is inside .*afile, which is "
+                                             r"not a folder"):
+        oe.export(oe.Solution.load(solution_file("planar_open")), tmp_path / "afile" / "deeper" / "b.csv")
+
+
 def test_cli_export_of_an_unsolved_solution_exits_1(solution_file, tmp_path, capsys):
     src = solution_file("planar_open", status="not_certified", message="certificate failed")
     target = tmp_path / "a.csv"
