@@ -66,6 +66,28 @@ def _create(final: Path) -> tuple[int, Path]:
     raise FileExistsError(f"no free temporary name beside {final}")
 
 
+def _missing(directory: Path) -> list[Path]:
+    """``directory`` and its parents that do not exist yet, deepest first."""
+    missing = []
+    probe = directory
+    while not probe.exists() and not probe.is_symlink() and probe != probe.parent:
+        missing.append(probe)
+        probe = probe.parent
+    return missing
+
+
+def not_a_folder(directory: str | Path) -> str | None:
+    """Why ``directory`` cannot be an output folder because it, or the nearest of its parents that exists, is
+    not a folder ("output folder X is not a folder", "... is inside P, which is not a folder"); None if not so."""
+    directory = Path(directory)
+    missing = _missing(directory)
+    probe = missing[-1].parent if missing else directory
+    if probe.exists() and not probe.is_dir():
+        what = "is" if probe == directory else f"is inside {probe}, which is"
+        return f"output folder {directory} {what} not a folder"
+    return None
+
+
 def prepare_directory(directory: str | Path) -> list[Path]:
     """Make ``directory`` usable for output before a run: create it (and missing parents) and create and
     remove a probe file in it. Returns the folders created, deepest first (see :func:`remove_created`).
@@ -73,15 +95,11 @@ def prepare_directory(directory: str | Path) -> list[Path]:
     a file, a read-only or virtual file system, no permission); anything it created is removed again."""
     directory = Path(directory)
     created: list[Path] = []
-    missing = []
-    probe = directory
-    while not probe.exists() and not probe.is_symlink() and probe != probe.parent:
-        missing.append(probe)
-        probe = probe.parent
+    missing = _missing(directory)
     try:
-        if probe.exists() and not probe.is_dir():
-            what = "is" if probe == directory else f"is inside {probe}, which is"
-            raise OutputError(f"output folder {directory} {what} not a folder")
+        refused = not_a_folder(directory)
+        if refused:
+            raise OutputError(refused)
         for folder in reversed(missing):
             folder.mkdir()
             created.insert(0, folder)

@@ -39,7 +39,7 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 
 from . import expr
-from .outputs import folder
+from .outputs import folder, not_a_folder
 from .plain import plain
 from .progress import INTERVAL
 from .problem import Problem, ProblemError, problem_from_dict
@@ -535,7 +535,10 @@ class SweepDirectory:
 
     def check(self, plan: SweepPlan) -> None:
         """:class:`SweepError` if the directory holds a different sweep, or a folder or file where the sweep's
-        files or its ``points`` folder go."""
+        files or its ``points`` folder go, or if it cannot be a folder (it, or a parent, is a file)."""
+        refused = not_a_folder(self.path)
+        if refused:
+            raise SweepError("-o", refused)
         for name in ("sweep.json", "sweep.csv", "sweep.npz", "sweep.png"):
             if (self.path / name).is_dir():
                 raise SweepError("-o", f"{self.path / name} is a folder, where the sweep writes a file: remove it "

@@ -1189,6 +1189,9 @@ MUTANTS = [
     m("export-folders-left", "a refused export left the folders it had made for its other --to files",
       "export.py", "remove_created(folders)", "folders.clear()",
       "tests/test_export.py::test_export_under_a_file_names_the_folder_and_leaves_no_folder_behind"),
+    m("sweep-folder-a-file", "sweep -o FILE: '-o FILE: cannot write there (File exists)', not solve's 'is not a folder'",
+      "sweep.py", "        refused = not_a_folder(self.path)\n", "        refused = None\n",
+      "tests/test_sweep.py::test_an_output_folder_that_is_a_file_is_refused_as_solve_refuses_it"),
 ]
 
 

@@ -321,6 +321,20 @@ def test_a_folder_or_file_in_the_way_of_the_outputs_is_refused_before_any_point(
     assert [f.name for f in tmp_path.iterdir()] == [taken]
 
 
+@pytest.mark.parametrize("below", ["", "sub"])
+def test_an_output_folder_that_is_a_file_is_refused_as_solve_refuses_it(tmp_path, capsys, below):
+    # -o FILE (or FILE/sub) was "-o FILE: cannot write there (File exists)" / "(Not a directory)"; solve, explore
+    # and continue say "output folder FILE is not a folder": the sweep now says the same, before any point
+    (tmp_path / "afile").write_text("x")
+    out = tmp_path / "afile" / below if below else tmp_path / "afile"
+    from ocp_elastica.cli import main
+
+    assert main(["sweep", str(PLANAR), "--vary", "stiffness.amplitude=0.3:0.6:2", "-o", str(out)]) == 2
+    inside = f" is inside {tmp_path / 'afile'}, which is" if below else " is"
+    assert capsys.readouterr().err == f"ocp-elastica sweep: invalid input: -o: output folder {out}{inside} not a folder\n"
+    assert [f.name for f in tmp_path.iterdir()] == ["afile"]
+
+
 def test_pool_matches_one_process_and_survives_a_killed_worker(tmp_path, monkeypatch):
     """Two spawned workers with one chunk each (5 and 4 points); one is killed (SIGKILL) once the first point
     is written, so its chunk has points left: the point it was solving is recorded as "error", the rest of its
