@@ -709,12 +709,29 @@ def _ends(check: _Checker, data: dict, curve: dict) -> dict:
                 if tan is not None and np.dot(tan, chord) < 1 - 1e-9:
                     raise check.fail(f"ends.{which}.tangent", "infeasible: the end points are exactly L apart, so the "
                                      "curve is the straight segment and its tangent must point from start to end")
+            _check_straight_holonomy(check, curve["holonomy"], start["normal"], end["normal"], chord)
     if end["turning"] is not None:
         _check_turning(check, start["tangent"], end["tangent"], end["turning"], dim)
     if curve["holonomy"] is not None and (start["normal"] is None or end["normal"] is None):
         raise check.fail("curve.holonomy", "an open curve's holonomy needs a unit normal at both ends "
                          "(ends.start.normal and ends.end.normal)")
     return out
+
+
+def _check_straight_holonomy(check: _Checker, holonomy: float | None, w_start: list | None, w_end: list | None,
+                             chord: np.ndarray) -> None:
+    """A straight segment (end points exactly L apart) carries the start normal along unturned, so its holonomy
+    is the angle of the end normals about the chord: a prescribed other one is infeasible (Ipopt ground through
+    its meshes for minutes on it)."""
+    if holonomy is None or w_start is None or w_end is None:
+        return
+    from .certificate import holonomy_angle, wrapped
+
+    straight = holonomy_angle(np.asarray(w_start), np.asarray(w_end), chord)
+    if wrapped(holonomy - straight) > 1e-9:
+        raise check.fail("curve.holonomy", f"infeasible: the end points are exactly L apart, so the curve is the "
+                         f"straight segment, which carries ends.start.normal along unturned: its holonomy is "
+                         f"{straight:.9g} rad (the angle of the end normals about it), got {holonomy:.9g}")
 
 
 MAX_TURNING = 1e4  # turns of an open planar curve's end angle (ends.end.turning)

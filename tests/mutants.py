@@ -1192,6 +1192,9 @@ MUTANTS = [
     m("sweep-folder-a-file", "sweep -o FILE: '-o FILE: cannot write there (File exists)', not solve's 'is not a folder'",
       "sweep.py", "        refused = not_a_folder(self.path)\n", "        refused = None\n",
       "tests/test_sweep.py::test_an_output_folder_that_is_a_file_is_refused_as_solve_refuses_it"),
+    m("straight-holonomy-unchecked", "a straight rod (gap = L) with a holonomy its end normals cannot have: minutes of Ipopt",
+      "problem.py", "    if wrapped(holonomy - straight) > 1e-9:", "    if False:",
+      "tests/test_cli.py::test_a_straight_rod_with_another_twist_than_its_normals_is_infeasible"),
 ]
 
 

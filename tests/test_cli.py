@@ -171,6 +171,39 @@ def test_bad_input_exit_2_with_message(name, text, expected, tmp_problem, tmp_pa
     assert not out.exists()
 
 
+STRAIGHT_ROD = """[curve]
+dimension = 3
+closed = false
+length = 1.0
+holonomy = {h}
+[stiffness]
+profile = "constant"
+value = 1.0
+[ends]
+start = {{ position = [0.0, 0.0, 0.0], tangent = [1.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }}
+end = {{ position = [1.0, 0.0, 0.0], tangent = [1.0, 0.0, 0.0], normal = {w} }}
+"""
+
+
+@pytest.mark.parametrize("w, h, got, straight", [("[0.0, 1.0, 0.0]", "1.2", "1.2", "0"),
+                                                 ("[0.0, 0.0, 1.0]", '"pi/2"', "1.57079633", "4.71238898")])
+def test_a_straight_rod_with_another_twist_than_its_normals_is_infeasible(w, h, got, straight, tmp_problem, tmp_path,
+                                                                          capsys):
+    # end points exactly L apart: the rod is the straight segment, along which the parallel normal stays W_a, so
+    # U(L) = W_a = cos h·W_b + sin h·T×W_b fixes h (W_b = W_a: 0; W_b = e3 with T = e1: T×W_b = −e2, h = 3π/2).
+    # Another h was accepted and Ipopt ground through 64, 128, 256 intervals for over 5 minutes (killed then)
+    path = tmp_problem(STRAIGHT_ROD.format(w=w, h=h))
+    assert main(["solve", str(path), "-o", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err == (
+        f"ocp-elastica: invalid input: {path}:5: curve.holonomy: infeasible: the end points are exactly L apart, so "
+        f"the curve is the straight segment, which carries ends.start.normal along unturned: its holonomy is "
+        f"{straight} rad (the angle of the end normals about it), got {got}\n")
+    assert not (tmp_path / "out").exists()
+    right = "0.0" if straight == "0" else '"3*pi/2"'
+    assert oe.load_problem(tmp_problem(STRAIGHT_ROD.format(w=w, h=right))).curve.holonomy == pytest.approx(
+        float(straight), abs=1e-8)
+
+
 @pytest.mark.parametrize("option, value, says", [("--tol", "-1", "expected a positive number, got -1"),
                                                   ("--degree", "99", "expected an integer from 1 to 9"),
                                                   ("--tries", "0", "expected an integer from 1 to 64"),
