@@ -18,6 +18,25 @@ def uniform_mesh(intervals: int) -> np.ndarray:
     return np.linspace(0.0, 1.0, intervals + 1)
 
 
+def checked_edges(mesh: object, caller: str) -> np.ndarray:
+    """``mesh`` as interval edges in σ: a list of at least 2 finite numbers, strictly increasing from exactly 0
+    to exactly 1; else a ``ValueError`` naming ``caller`` (a scalar, an empty list or unsorted edges reached
+    numpy's IndexError, CasADi's "Dimensions must be non-negative" or 500 Ipopt iterations on negative
+    intervals)."""
+    expected = f"{caller}: mesh: expected interval edges in σ = s/L, at least 2 numbers strictly increasing from 0 to 1"
+    try:
+        edges = np.asarray(mesh, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{expected}, got {type(mesh).__name__} {str(mesh)[:60]!r}") from None
+    if edges.ndim != 1 or len(edges) < 2 or not np.all(np.isfinite(edges)):
+        raise ValueError(f"{expected}, got {np.array2string(edges, threshold=8)[:80]}")
+    if edges[0] != 0.0 or edges[-1] != 1.0 or not np.all(np.diff(edges) > 0):
+        raise ValueError(f"{expected}, got edges from {edges[0]:g} to {edges[-1]:g}"
+                         + ("" if np.all(np.diff(edges) > 0) else f", not increasing at index "
+                            f"{int(np.argmax(np.diff(edges) <= 0)) + 1}"))
+    return edges
+
+
 def halved(mesh: np.ndarray) -> np.ndarray:
     """The mesh with every interval split in two equal halves."""
     return np.sort(np.concatenate([mesh, 0.5 * (mesh[:-1] + mesh[1:])]))

@@ -21,7 +21,7 @@ from .cache import cached_nlpsol, default_directory
 from .collocation import scheme as make_scheme
 from .curves import geometry_for, planar, spatial  # noqa: F401  (loaded with the solver, not in its first build)
 from .interrupt import checkpoint, interruptible
-from .mesh import Mesh, uniform_mesh  # noqa: F401  (uniform_mesh: re-exported)
+from .mesh import Mesh, checked_edges, uniform_mesh  # noqa: F401  (uniform_mesh: re-exported)
 from .models import Model
 from .scaling import Scaling
 from .problem import Problem, field_error, require_problem
@@ -76,7 +76,7 @@ class Solver:
         self._converged: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         self._solves = 0
         self.scheme = make_scheme(opts["scheme"], opts["degree"])
-        self.mesh = uniform_mesh(opts["intervals"]) if mesh is None else np.asarray(mesh, dtype=float)
+        self.mesh = uniform_mesh(opts["intervals"]) if mesh is None else checked_edges(mesh, "oe.Solver")
         self.grid = Mesh(self.mesh, self.scheme)
         self.trajectory: Trajectory | None = None
         self.polish: newton.NewtonResult | None = None  # the last solve's Newton run (None: Ipopt only)

@@ -1195,6 +1195,9 @@ MUTANTS = [
     m("straight-holonomy-unchecked", "a straight rod (gap = L) with a holonomy its end normals cannot have: minutes of Ipopt",
       "problem.py", "    if wrapped(holonomy - straight) > 1e-9:", "    if False:",
       "tests/test_cli.py::test_a_straight_rod_with_another_twist_than_its_normals_is_infeasible"),
+    m("solver-mesh-unchecked", "oe.Solver(problem, mesh) built on any array: IndexError, CasADi's assertion, negative intervals",
+      "solve.py", 'checked_edges(mesh, "oe.Solver")', "np.asarray(mesh, dtype=float)",
+      "tests/test_building_blocks.py::test_a_solver_mesh_that_is_no_set_of_edges_of_0_to_1_is_refused_by_name"),
 ]
 
 

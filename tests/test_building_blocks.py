@@ -162,6 +162,19 @@ def test_replace_with_an_accuracy_that_is_no_name_says_what_was_expected(value, 
     assert err.value.message.startswith(f"expected one of draft, standard, fine, got {got}")  # a did-you-mean may follow
 
 
+@pytest.mark.parametrize("mesh, says", [
+    (-1, "got -1."), ([], "got []"), ("abc", "got str 'abc'"), ([[0, 1]], "got [[0. 1.]]"),
+    ([0, float("nan"), 1], "got [ 0. nan  1.]"), ([0.2, 0.6, 1.0], "got edges from 0.2 to 1"),
+    ([0, 0.5, 2.0], "got edges from 0 to 2"), ([0, 0.5, 0.4, 1], "got edges from 0 to 1, not increasing at index 2")])
+def test_a_solver_mesh_that_is_no_set_of_edges_of_0_to_1_is_refused_by_name(mesh, says):
+    # a scalar was numpy's IndexError, [] CasADi's "Dimensions must be non-negative, got -16-by-1", and unsorted
+    # edges (a negative interval) were built and ran Ipopt to its 500 iterations (B = -4.1e6, not_converged)
+    with pytest.raises(ValueError) as err:
+        oe.Solver(problem("pinned_pinned"), mesh)
+    assert str(err.value) == ("oe.Solver: mesh: expected interval edges in σ = s/L, at least 2 numbers strictly "
+                              f"increasing from 0 to 1, {says}")
+
+
 def test_a_read_only_problem_still_copies_pickles_and_reads_as_plain_data():
     import copy
     import json
