@@ -189,6 +189,11 @@ def _solve(args: argparse.Namespace) -> int:
         return EXIT_INPUT
     checkpoint("validated")
     out = Path(args.output_dir)
+    clash = _overwrites_problem(path, out, problem)
+    if clash is not None:
+        _say(f"ocp-elastica: invalid input (-o): the output {clash} is the problem file itself, which it would "
+             f"overwrite: name the problem file {path.stem}.toml or choose another -o; nothing written")
+        return EXIT_INPUT
     try:
         created = prepare_directory(out)
     except OutputError as exc:
@@ -296,6 +301,18 @@ def _drawable(solution) -> bool:
         _say(f"ocp-elastica: {solution.status}; no figure written: {exc}")
         return False
     return True
+
+
+def _overwrites_problem(path: Path, out: Path, problem) -> Path | None:
+    """The problem file ``path`` when one of the outputs in ``out`` (``<stem>.json``, the PNG, the exports of
+    ``output.formats``) is that very file (a problem named ``x.json`` solved into its own folder), else None."""
+    names = ["json"] + (["png"] if problem.output["plot"] else []) + list(problem.output["formats"])
+    try:
+        here = path.resolve()
+        return next((out / f"{path.stem}.{name}" for name in names if (out / f"{path.stem}.{name}").resolve() == here),
+                    None)
+    except OSError:  # a loop of symbolic links: prepare_directory names it
+        return None
 
 
 def _stage_exports(solution, formats: list[str], stem: Path, staged) -> list[Path]:

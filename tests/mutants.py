@@ -1198,6 +1198,9 @@ MUTANTS = [
     m("solver-mesh-unchecked", "oe.Solver(problem, mesh) built on any array: IndexError, CasADi's assertion, negative intervals",
       "solve.py", 'checked_edges(mesh, "oe.Solver")', "np.asarray(mesh, dtype=float)",
       "tests/test_building_blocks.py::test_a_solver_mesh_that_is_no_set_of_edges_of_0_to_1_is_refused_by_name"),
+    m("output-overwrites-problem", "solve pp.json -o its folder replaced the problem file by its solution",
+      "cli.py", "    clash = _overwrites_problem(path, out, problem)", "    clash = None",
+      "tests/test_cli.py::test_an_output_that_is_the_problem_file_itself_is_refused"),
 ]
 
 

@@ -954,6 +954,22 @@ def test_a_real_ctrl_c_inside_ipopt_ends_in_130(tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.parametrize("name, options, output", [("pp.json", [], "pp.json"), ("pp.png", [], "pp.png"),
+                                                   ("pp.csv", ["--formats", "csv"], "pp.csv")])
+def test_an_output_that_is_the_problem_file_itself_is_refused(tmp_path, capsys, name, options, output):
+    # a problem file named pp.json (or pp.png, or pp.csv with the csv export) solved into its own folder was
+    # replaced by its solution (exit 0): the input destroyed without a word
+    problem = tmp_path / name
+    problem.write_text(Path(PINNED).read_text())
+    before = problem.read_bytes()
+    assert main(["solve", str(problem), "-o", str(tmp_path), "-q", *options]) == 2
+    assert capsys.readouterr().err == (f"ocp-elastica: invalid input (-o): the output {tmp_path / output} is the "
+                                       "problem file itself, which it would overwrite: name the problem file pp.toml "
+                                       "or choose another -o; nothing written\n")
+    assert problem.read_bytes() == before and [p.name for p in tmp_path.iterdir()] == [name]
+    assert main(["solve", str(problem), "-o", str(tmp_path / "elsewhere"), "-q", "--no-plot", *options]) == 0
+
+
 def test_a_sigterm_ends_like_ctrl_c_in_143_with_nothing_written(tmp_path):
     # kill PID (a batch system's time-out) ended the process at once (exit -15), leaving the -o folder it had
     # created (and, had it landed while the outputs were staged, their temporaries); now it is handled as a Ctrl-C
