@@ -324,7 +324,9 @@ def load_problem(path: str | Path) -> Problem:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         match = re.search(r"line (\d+)", str(exc))
-        raise ProblemError(name, "", f"TOML syntax error: {exc}", int(match.group(1)) if match else None) from None
+        hint = ("; the file is JSON (a solution?): a problem file is TOML, see problems/ (a solution can be its "
+                "guess: [initial] shape = \"file\", path = ...)" if text.lstrip().startswith("{") else "")
+        raise ProblemError(name, "", f"TOML syntax error: {exc}{hint}", int(match.group(1)) if match else None) from None
     except RecursionError:  # tomllib parses nested arrays and inline tables recursively
         raise ProblemError(name, "", "TOML nested too deeply (arrays or inline tables inside each other, hundreds of "
                            "levels): not a problem file") from None

@@ -1201,6 +1201,9 @@ MUTANTS = [
     m("output-overwrites-problem", "solve pp.json -o its folder replaced the problem file by its solution",
       "cli.py", "    clash = _overwrites_problem(path, out, problem)", "    clash = None",
       "tests/test_cli.py::test_an_output_that_is_the_problem_file_itself_is_refused"),
+    m("json-problem-unexplained", "a solution JSON given as the problem file: only TOML's 'Invalid statement'",
+      "problem.py", 'if text.lstrip().startswith("{") else ""', 'if False else ""',
+      "tests/test_cli.py::test_bad_input_exit_2_with_message"),
 ]
 
 

@@ -153,6 +153,10 @@ BAD = [
     ("length_tiny", VALID.replace('"6*pi"', "1e-300"), "curve.length: expected a length from 1e-06 to 1e+12"),
     ("tol_huge", VALID + "[solver]\ntol = 1e300\n", "solver.tol: expected a tolerance between 1e-16 and 0.1, got 1e+300"),
     ("tol_tiny", VALID + "[solver]\ntol = 1e-300\n", "solver.tol: expected a tolerance between 1e-16 and 0.1, got 1e-300"),
+    # a solution JSON given as the problem: TOML's "Invalid statement" only; now it says what the file is
+    ("json_given", '{\n "status": "solved",\n "energy": 5.7\n}\n', 'json_given.toml:1: TOML syntax error: Invalid '
+     'statement (at line 1, column 1); the file is JSON (a solution?): a problem file is TOML, see problems/ (a '
+     'solution can be its guess: [initial] shape = "file", path = ...)'),
     # tomllib's RecursionError: was "could not be validated (RecursionError: maximum recursion depth exceeded)"
     ("deep_nesting", VALID + "[output]\nformats = " + "[" * 5000 + "]" * 5000 + "\n",
      "deep_nesting.toml: TOML nested too deeply (arrays or inline tables inside each other"),
