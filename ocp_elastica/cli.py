@@ -122,11 +122,13 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "explore":  # keeps the curves found before a Ctrl-C, and says so itself
             from .explore import command as explore
 
-            return explore(args)
+            with terminable():
+                return _terminated_code(explore(args))
         if args.command == "continue":  # keeps the branch computed before a Ctrl-C, and says so itself
             from .continuation import command as continue_command
 
-            return continue_command(args)
+            with terminable():
+                return _terminated_code(continue_command(args))
         with terminable(), interruptible():
             if args.command == "bench":
                 return _bench(args)
@@ -141,6 +143,11 @@ def main(argv: list[str] | None = None) -> int:
             return EXIT_TERMINATED
         _say("ocp-elastica: interrupted; no output written")
         return EXIT_INTERRUPTED
+
+
+def _terminated_code(code: int) -> int:
+    """A command's exit ``code``, 143 instead of its 130 when the interruption was a SIGTERM (:func:`terminable`)."""
+    return EXIT_TERMINATED if code == EXIT_INTERRUPTED and terminated() else code
 
 
 def _bench(args: argparse.Namespace) -> int:

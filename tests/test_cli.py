@@ -994,6 +994,28 @@ def test_a_sigterm_ends_like_ctrl_c_in_143_with_nothing_written(tmp_path):
     assert "Traceback" not in err and not out.exists() and list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("command", [["explore", "--count", "3"], ["continue", "--parameter", "curve.holonomy", "--to",
+                                                                   "2.5"]])
+def test_a_sigterm_ends_explore_and_continue_as_their_ctrl_c_in_143(tmp_path, command):
+    # explore and continue were killed at once by SIGTERM (exit -15, the -o folder left empty); now they end as
+    # on Ctrl-C, writing what they finished (an index that says interrupted), with exit 143
+    from ocp_elastica.interrupt import ANNOUNCE
+
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "ocp_elastica", command[0], str(PROBLEMS / "holonomy_torus_knot.toml"),
+                             *command[1:], "-o", str(out), "-q", "--no-plot"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env={**os.environ, ANNOUNCE: "ipopt"},
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert proc.stderr.readline() == "entering ipopt\n"
+    proc.send_signal(signal.SIGTERM)
+    so, err = proc.communicate(timeout=300)
+    assert proc.returncode == 143, err
+    assert "INTERRUPTED: 0 " in so and "Traceback" not in err, (so, err)
+    index = out / f"holonomy_torus_knot_{'explore' if command[0] == 'explore' else 'branch'}.json"
+    data = json.loads(index.read_text())
+    assert data["interrupted"] is True
+
+
 def test_a_sigterm_where_ctrl_c_is_ignored_still_ends_the_process(tmp_path):
     # nohup and a non-interactive shell's background jobs ignore SIGINT: a SIGTERM turned into a SIGINT would be
     # lost there and the solve would run on; it keeps its default meaning instead
