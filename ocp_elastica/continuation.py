@@ -93,6 +93,10 @@ largest, or when it closes on itself (a loop that does not reach the target). ``
     far is in the exception's ``branch`` attribute)."""
     require_problem(problem, "continue_branch")
     par, target = check(problem, parameter_name, to, steps, max_step, max_points)
+    for name, hook, takes in (("progress", progress, "a line (str)"), ("on_point", on_point, "the branch")):
+        if hook is not None and not callable(hook):  # it failed after the first point was solved, not callable
+            raise TypeError(f"continue_branch: {name} must be a function of {takes} or None, got "
+                            f"{type(hook).__name__} {hook!r:.60}")
     span = abs(target - par.start)
     runner = _Runner(par, target, span / (steps or DEFAULT_STEPS), max_step, max_points, stability,
                      progress or (lambda line: None), on_point or (lambda branch: None))

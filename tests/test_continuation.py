@@ -327,6 +327,18 @@ def test_check_refuses_what_the_api_cannot_continue():
     assert par.changes(0.4) == {"ends__end__position": [0.4, 0.0]}
 
 
+@pytest.mark.parametrize("hook", ["progress", "on_point"])
+def test_a_hook_that_is_no_function_is_refused_before_anything_is_solved(hook, monkeypatch):
+    # progress=3 was "'int' object is not callable", raised once the first point had been solved and certified
+    import ocp_elastica.continuation as continuation
+
+    monkeypatch.setattr(continuation._Runner, "run", lambda self: pytest.fail("the branch was started"))
+    with pytest.raises(TypeError) as err:
+        oe.continue_branch(load_problem(PINNED), "curve.length", 1.1, **{hook: 3})
+    takes = "a line (str)" if hook == "progress" else "the branch"
+    assert str(err.value) == f"continue_branch: {hook} must be a function of {takes} or None, got int 3"
+
+
 def test_an_end_value_of_a_periodic_closed_table_is_refused_an_interior_one_continued():
     """Moving values[0] (or the last) of closed_table_stiffness's periodic table makes it non-periodic, which
     switches its spline to not-a-knot: ϱ jumps by 0.053 for a move of 1e-3, and the branch used to stop at its
