@@ -136,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
                 from .export import command
 
                 return command(args)
-            return _solve(args)
+            return _terminated_code(_solve(args))  # --tries: the finished tries written, then 130 (or 143)
     except KeyboardInterrupt:
         if terminated():
             _say("ocp-elastica: terminated (SIGTERM); no output written")
