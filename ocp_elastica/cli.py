@@ -2,7 +2,7 @@
 
 Exit codes: 0 solved and certified; 1 ran but did not converge or failed its certificate, or the outputs
 could not be written (nothing written); 2 invalid input, including an unusable output folder (nothing
-written); 130 interrupted (nothing written).
+written); 130 interrupted (nothing written); 143 terminated by SIGTERM (handled as an interruption).
 """
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ from pathlib import Path
 
 from .outputs import folder, say_line as _say
 from . import __version__
-from .interrupt import checkpoint, interruptible
+from .interrupt import checkpoint, interruptible, terminable, terminated
 
-EXIT_SOLVED, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_SOLVED, EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
 
 SOLVE_HELP = """\
 Solve the elastic-curve problem in PROBLEM (a TOML file, see problems/ and the README) and write
@@ -28,7 +28,7 @@ Outputs are all or none: nothing stays behind when writing any of them (or the s
 
 exit codes: 0 solved and certified, 1 not converged or certificate failed (the JSON says why) or the outputs
             could not be written (nothing written), 2 invalid input or an unusable -o DIR (nothing written,
-            found before the solve), 130 interrupted (nothing written)
+            found before the solve), 130 interrupted (nothing written), 143 terminated by SIGTERM (as 130)
 """
 
 
@@ -122,22 +122,32 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "explore":  # keeps the curves found before a Ctrl-C, and says so itself
             from .explore import command as explore
 
-            return explore(args)
+            with terminable():
+                return _terminated_code(explore(args))
         if args.command == "continue":  # keeps the branch computed before a Ctrl-C, and says so itself
             from .continuation import command as continue_command
 
-            return continue_command(args)
-        with interruptible():
+            with terminable():
+                return _terminated_code(continue_command(args))
+        with terminable(), interruptible():
             if args.command == "bench":
                 return _bench(args)
             if args.command == "export":
                 from .export import command
 
                 return command(args)
-            return _solve(args)
+            return _terminated_code(_solve(args))  # --tries: the finished tries written, then 130 (or 143)
     except KeyboardInterrupt:
+        if terminated():
+            _say("ocp-elastica: terminated (SIGTERM); no output written")
+            return EXIT_TERMINATED
         _say("ocp-elastica: interrupted; no output written")
         return EXIT_INTERRUPTED
+
+
+def _terminated_code(code: int) -> int:
+    """A command's exit ``code``, 143 instead of its 130 when the interruption was a SIGTERM (:func:`terminable`)."""
+    return EXIT_TERMINATED if code == EXIT_INTERRUPTED and terminated() else code
 
 
 def _bench(args: argparse.Namespace) -> int:
@@ -186,6 +196,11 @@ def _solve(args: argparse.Namespace) -> int:
         return EXIT_INPUT
     checkpoint("validated")
     out = Path(args.output_dir)
+    clash = _overwrites_problem(path, out, problem)
+    if clash is not None:
+        _say(f"ocp-elastica: invalid input (-o): the output {clash} is the problem file itself, which it would "
+             f"overwrite: name the problem file {path.stem}.toml or choose another -o; nothing written")
+        return EXIT_INPUT
     try:
         created = prepare_directory(out)
     except OutputError as exc:
@@ -293,6 +308,18 @@ def _drawable(solution) -> bool:
         _say(f"ocp-elastica: {solution.status}; no figure written: {exc}")
         return False
     return True
+
+
+def _overwrites_problem(path: Path, out: Path, problem) -> Path | None:
+    """The problem file ``path`` when one of the outputs in ``out`` (``<stem>.json``, the PNG, the exports of
+    ``output.formats``) is that very file (a problem named ``x.json`` solved into its own folder), else None."""
+    names = ["json"] + (["png"] if problem.output["plot"] else []) + list(problem.output["formats"])
+    try:
+        here = path.resolve()
+        return next((out / f"{path.stem}.{name}" for name in names if (out / f"{path.stem}.{name}").resolve() == here),
+                    None)
+    except OSError:  # a loop of symbolic links: prepare_directory names it
+        return None
 
 
 def _stage_exports(solution, formats: list[str], stem: Path, staged) -> list[Path]:

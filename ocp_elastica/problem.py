@@ -54,6 +54,19 @@ LENGTHS = (1e-6, 1e12)  # curve.length: below, the certificate's cvodes (absolut
 FAR = 1e6  # largest |position| / L (ends, shooting start, Gaussian centres, table knots) and |angle| in radians
 MAX_COUNT = 10**6  # largest turning number, number of turns, Ipopt iterations
 MAX_SAMPLES = 100_001  # output.samples: the JSON and the figure grow with it, the certificate does not
+# the keys each table of a problem file may hold ("": the top level; ends.start, ends.end: the inline end tables)
+TABLE_FIELDS: dict[str, tuple[str, ...]] = {
+    "": ("name", "description", "curve", "stiffness", "ends", "initial", "solver", "output", "sweep"),
+    "curve": ("dimension", "closed", "length", "turning_number", "holonomy"),
+    "stiffness": ("profile", "value", "amplitude", "offset", "phase", "wavenumber", "bumps", "s", "values"),
+    "ends": ("start", "end"),
+    "ends.start": ("position", "tangent", "normal"),
+    "ends.end": ("position", "tangent", "normal", "turning"),
+    "initial": ("shape", "turns", "tilt", "perturbation", "a", "b", "c", "position", "tangent", "path", "p", "q",
+                "pitch", "tries", "seed"),
+    "solver": tuple(DEFAULTS["solver"]),
+    "output": tuple(DEFAULTS["output"]),
+}
 
 
 def _cut(text: str, limit: int = 60) -> str:
@@ -172,8 +185,9 @@ class Problem:
             data["solver"]["max_intervals"] = max(data["solver"]["max_intervals"], new_intervals)  # the cap follows
         if "curve__turning_number" in changes and "initial" in data:
             _drop_turning_defaults(data["initial"], self.curve["turning_number"], changes)
-        if "solver__accuracy" in changes:  # a new preset brings its own mesh and tolerance
-            for key in PRESETS[changes["solver__accuracy"]] if changes["solver__accuracy"] in PRESETS else ():
+        preset = changes.get("solver__accuracy")
+        if isinstance(preset, str):  # a new preset brings its own mesh and tolerance (a list: validation's error)
+            for key in PRESETS.get(preset, ()):
                 if f"solver__{key}" not in changes:
                     data.get("solver", {}).pop(key, None)
         _apply(data, changes, self.source)
@@ -310,7 +324,12 @@ def load_problem(path: str | Path) -> Problem:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         match = re.search(r"line (\d+)", str(exc))
-        raise ProblemError(name, "", f"TOML syntax error: {exc}", int(match.group(1)) if match else None) from None
+        hint = ("; the file is JSON (a solution?): a problem file is TOML, see problems/ (a solution can be its "
+                "guess: [initial] shape = \"file\", path = ...)" if text.lstrip().startswith("{") else "")
+        raise ProblemError(name, "", f"TOML syntax error: {exc}{hint}", int(match.group(1)) if match else None) from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise ProblemError(name, "", "TOML nested too deeply (arrays or inline tables inside each other, hundreds of "
+                           "levels): not a problem file") from None
     return validate(data, name, text=text, base_dir=path.parent, stem=path.stem)
 
 
@@ -371,10 +390,11 @@ class _Checker:
     def fail(self, field: str, message: str) -> ProblemError:
         return ProblemError(self.file, field, message, self.line_of(field) if field else None)
 
-    def table(self, data: dict, field: str, allowed: tuple[str, ...], required: bool = False,
-              explained: dict[str, str] | None = None) -> dict:
-        """The table ``field`` of ``data`` ({} when absent and not ``required``); a key outside ``allowed`` fails
-        with a did-you-mean, or with ``explained[key]`` where that says why such a key cannot be given."""
+    def table(self, data: dict, field: str, required: bool = False, explained: dict[str, str] | None = None) -> dict:
+        """The table ``field`` of ``data`` (``""``: ``data`` itself), whose keys must be its
+        :data:`TABLE_FIELDS`; an unknown key is named with ``explained[key]`` where that says why such a key
+        cannot be given, else with the table it belongs in or a did-you-mean."""
+        allowed = TABLE_FIELDS[field]
         value = data.get(field.split(".")[-1]) if field else data
         if value is None and field:  # the whole problem (field "") must be a table, not None
             if required:
@@ -383,9 +403,13 @@ class _Checker:
         if not isinstance(value, dict):
             raise self.fail(field, f"expected a table, got {_kind(value)}")
         for key in value:
+            if not isinstance(key, str):  # a dict's key (TOML's are strings): difflib slicing it was a TypeError
+                raise self.fail(field, f"expected a table whose keys are field names (strings), got the key "
+                                f"{_cut(repr(key))} ({_kind(key)})")
             if key not in allowed:
+                homes = [_table_name(t) for t, keys in TABLE_FIELDS.items() if key in keys and t]
                 close = difflib.get_close_matches(key[:100], allowed, n=1, cutoff=0.6)
-                hint = f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(allowed)}"
+                hint = (f"; {key} is a field of {', '.join(homes)}, not of {_table_name(field)}" if homes else f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(allowed)}")
                 if explained and key in explained:
                     hint = f"; allowed: {', '.join(allowed)}: {explained[key]}"
                 name = _cut(key) if key else '""'
@@ -400,8 +424,9 @@ class _Checker:
         return default
 
     def number(self, table: dict, field: str, default: Any = ..., positive: bool = False,
-               finite: bool = True, bound: float = HUGE) -> Any:
-        """A number (or arithmetic string) with |value| ≤ ``bound``; ``positive``: also ≥ 1/HUGE."""
+               finite: bool = True, bound: float | None = HUGE) -> Any:
+        """A number (or arithmetic string) with |value| ≤ ``bound``; ``positive``: also ≥ 1/HUGE. ``bound`` None:
+        the caller checks the field's own range (narrower than these), so that its message is the one given."""
         key = field.split(".")[-1]
         if key not in table:
             return self._absent(field, default, "missing required number")
@@ -422,10 +447,10 @@ class _Checker:
             raise self.fail(field, f"expected a finite number, got {value}")
         if positive and not value > 0:
             raise self.fail(field, f"expected a positive number, got {value:g}")
-        if positive and value < 1 / HUGE:
+        if positive and value < 1 / HUGE and bound is not None:
             raise self.fail(field, f"expected a positive number of at least {1 / HUGE:g} (the field's documented "
                             f"range), got {value:g}")
-        if finite and abs(value) > bound:
+        if finite and bound is not None and abs(value) > bound:
             raise self.fail(field, f"expected a number of magnitude at most {bound:g} (the field's documented "
                             f"range), got {value:g}")
         return value
@@ -508,6 +533,12 @@ def _element(check: _Checker, item: Any, field: str, index: int, bound: float = 
     return value
 
 
+def _table_name(table: str) -> str:
+    """A table of :data:`TABLE_FIELDS` as a message names it: ``[output]``, ``ends.start`` (an inline table), or
+    the top level."""
+    return "the top level" if not table else table if "." in table else f"[{table}]"
+
+
 def _kind(value: Any) -> str:
     return {bool: "a boolean", str: "a string", int: "an integer", float: "a number", list: "a list",
             dict: "a table"}.get(type(value), type(value).__name__)
@@ -517,8 +548,7 @@ def _kind(value: Any) -> str:
 def validate(data: dict, file: str, text: str | None, base_dir: Path, stem: str | None = None) -> Problem:
     """Validate the parsed problem ``data``; ``file``/``text`` are used for error messages."""
     check = _Checker(file, text)
-    check.table(data, "", ("name", "description", "curve", "stiffness", "ends", "initial", "solver", "output",
-                           "sweep"))
+    check.table(data, "")
     name = check.string(data, "name", stem or Path(file).stem)
     description = check.string(data, "description", "")
     curve = _curve(check, data)
@@ -541,10 +571,10 @@ def validate(data: dict, file: str, text: str | None, base_dir: Path, stem: str 
 
 
 def _curve(check: _Checker, data: dict) -> dict:
-    t = check.table(data, "curve", ("dimension", "closed", "length", "turning_number", "holonomy"), required=True)
+    t = check.table(data, "curve", required=True)
     dim = check.integer(t, "curve.dimension", 2, 2, 3)
     closed = check.boolean(t, "curve.closed")
-    length = check.number(t, "curve.length", positive=True)
+    length = check.number(t, "curve.length", positive=True, bound=None)
     if not LENGTHS[0] <= length <= LENGTHS[1]:
         raise check.fail("curve.length", f"expected a length from {LENGTHS[0]:g} to {LENGTHS[1]:g} (the range the "
                          f"solver and its certificate are tested on; change the unit of length), got {length:g}")
@@ -570,8 +600,7 @@ def holonomy_in_range(h: float) -> float:
 
 
 def _stiffness(check: _Checker, data: dict, curve: dict) -> dict:
-    allowed = ("profile", "value", "amplitude", "offset", "phase", "wavenumber", "bumps", "s", "values")
-    t = check.table(data, "stiffness", allowed, required=True)
+    t = check.table(data, "stiffness", required=True)
     kind = check.choice(t, "stiffness.profile", PROFILES)
     per_kind = {"constant": ("value",), "sinusoid": ("amplitude", "offset", "phase", "wavenumber"),
                 "gaussian": ("offset", "bumps"), "table": ("s", "values")}
@@ -652,11 +681,10 @@ def _ends(check: _Checker, data: dict, curve: dict) -> dict:
     dim, closed, length = curve["dimension"], curve["closed"], curve["length"]
     if "ends" in data and closed:
         raise check.fail("ends", "a closed curve has no end conditions: remove [ends] or set curve.closed = false")
-    t = check.table(data, "ends", ("start", "end"))
+    t = check.table(data, "ends")
     out: dict[str, dict] = {}
     for which in ("start", "end"):
-        e = check.table(t, f"ends.{which}", ("position", "tangent", "normal") + (("turning",) if which == "end" else ()),
-                        explained=dict.fromkeys(_LOADS, _RIGID_LOADING))
+        e = check.table(t, f"ends.{which}", explained=dict.fromkeys(_LOADS, _RIGID_LOADING))
         out[which] = {"position": check.vector(e, f"ends.{which}.position", dim, None, bound=FAR * length),
                       "tangent": check.vector(e, f"ends.{which}.tangent", dim, None, unit=True),
                       "normal": check.vector(e, f"ends.{which}.normal", dim, None, unit=True)}
@@ -691,12 +719,29 @@ def _ends(check: _Checker, data: dict, curve: dict) -> dict:
                 if tan is not None and np.dot(tan, chord) < 1 - 1e-9:
                     raise check.fail(f"ends.{which}.tangent", "infeasible: the end points are exactly L apart, so the "
                                      "curve is the straight segment and its tangent must point from start to end")
+            _check_straight_holonomy(check, curve["holonomy"], start["normal"], end["normal"], chord)
     if end["turning"] is not None:
         _check_turning(check, start["tangent"], end["tangent"], end["turning"], dim)
     if curve["holonomy"] is not None and (start["normal"] is None or end["normal"] is None):
         raise check.fail("curve.holonomy", "an open curve's holonomy needs a unit normal at both ends "
                          "(ends.start.normal and ends.end.normal)")
     return out
+
+
+def _check_straight_holonomy(check: _Checker, holonomy: float | None, w_start: list | None, w_end: list | None,
+                             chord: np.ndarray) -> None:
+    """A straight segment (end points exactly L apart) carries the start normal along unturned, so its holonomy
+    is the angle of the end normals about the chord: a prescribed other one is infeasible (Ipopt ground through
+    its meshes for minutes on it)."""
+    if holonomy is None or w_start is None or w_end is None:
+        return
+    from .certificate import holonomy_angle, wrapped
+
+    straight = holonomy_angle(np.asarray(w_start), np.asarray(w_end), chord)
+    if wrapped(holonomy - straight) > 1e-9:
+        raise check.fail("curve.holonomy", f"infeasible: the end points are exactly L apart, so the curve is the "
+                         f"straight segment, which carries ends.start.normal along unturned: its holonomy is "
+                         f"{straight:.9g} rad (the angle of the end normals about it), got {holonomy:.9g}")
 
 
 MAX_TURNING = 1e4  # turns of an open planar curve's end angle (ends.end.turning)
@@ -725,9 +770,7 @@ MAX_TRIES = 64  # [initial] tries: solves from that many distinct guesses (ocp_e
 def _initial(check: _Checker, data: dict, curve: dict, base_dir: Path) -> dict:
     """The ``[initial]`` table: its shape (default: the figure-eight or the circle for closed curves, the arc
     for open ones), checked against the curve, and the options of that shape."""
-    allowed = ("shape", "turns", "tilt", "perturbation", "a", "b", "c", "position", "tangent", "path", "p", "q",
-               "pitch", "tries", "seed")
-    t = check.table(data, "initial", allowed)
+    t = check.table(data, "initial")
     dim, closed = curve["dimension"], curve["closed"]
     if closed:
         default = "figure_eight" if curve["turning_number"] == 0 else "circle"
@@ -819,10 +862,10 @@ def _shape_options(check: _Checker, t: dict, shape: str, curve: dict, base_dir: 
 
 
 def _solver(check: _Checker, data: dict) -> dict:
-    t = check.table(data, "solver", tuple(DEFAULTS["solver"]))
+    t = check.table(data, "solver")
     accuracy = check.choice(t, "solver.accuracy", tuple(PRESETS), DEFAULTS["solver"]["accuracy"])
     d = {**DEFAULTS["solver"], **PRESETS[accuracy]}
-    tol = check.number(t, "solver.tol", d["tol"], positive=True)
+    tol = check.number(t, "solver.tol", d["tol"], positive=True, bound=None)
     if tol < 1e-16 or tol > MAX_TOL:
         raise check.fail("solver.tol", f"expected a tolerance between 1e-16 and {MAX_TOL:g}, got {tol:g} (below about "
                          f"{CERTIFIABLE_TOL:g} double precision cannot certify a curve anyway)")
@@ -848,7 +891,7 @@ def _solver(check: _Checker, data: dict) -> dict:
 
 def _output(check: _Checker, data: dict, curve: dict) -> dict:
     d = DEFAULTS["output"]
-    t = check.table(data, "output", tuple(d))
+    t = check.table(data, "output")
     out = {"samples": check.integer(t, "output.samples", d["samples"], 2, MAX_SAMPLES),
            "plot": check.boolean(t, "output.plot", d["plot"]),
            "formats": _formats(check, t, curve),

@@ -148,6 +148,27 @@ BAD = [
     ("start_moment", VALID.replace("closed = true", "closed = false").replace("turning_number = 1", "")
      + "[ends]\nstart = { position = [0.0, 0.0], moment = 1.0 }\nend = { position = [1.0, 0.0] }\n",
      "ends.start.moment: unknown key; allowed: position, tangent, normal: loading is rigid"),
+    # a key in the wrong table names the table it belongs in (it gave "did you mean 'amplitude'?" for samples)
+    ("key_in_wrong_table", VALID.replace("phase = 4.1314", "phase = 4.1314\nsamples = 1001"),
+     "key_in_wrong_table.toml:12: stiffness.samples: unknown key; samples is a field of [output], not of [stiffness]"),
+    ("key_at_top_level", "length = 6.0\n" + VALID, "key_at_top_level.toml:1: length: unknown key; length is a field of [curve], not of "
+     "the top level"),
+    ("key_of_the_other_end", VALID.replace("closed = true", "closed = false").replace("turning_number = 1", "")
+     + "[ends]\nstart = { position = [0.0, 0.0], tangent = [1.0, 0.0], turning = 0 }\n",
+     "ends.start.turning: unknown key; turning is a field of ends.end, not of ends.start"),
+    # a length or tol far outside its range: the field's range, not the generic 1e-50 … 1e50 of any number ("at
+    # most 1e+50" for length = 1e300, where 1e13 already is refused)
+    ("length_huge", VALID.replace('"6*pi"', "1e300"), "curve.length: expected a length from 1e-06 to 1e+12"),
+    ("length_tiny", VALID.replace('"6*pi"', "1e-300"), "curve.length: expected a length from 1e-06 to 1e+12"),
+    ("tol_huge", VALID + "[solver]\ntol = 1e300\n", "solver.tol: expected a tolerance between 1e-16 and 0.1, got 1e+300"),
+    ("tol_tiny", VALID + "[solver]\ntol = 1e-300\n", "solver.tol: expected a tolerance between 1e-16 and 0.1, got 1e-300"),
+    # a solution JSON given as the problem: TOML's "Invalid statement" only; now it says what the file is
+    ("json_given", '{\n "status": "solved",\n "energy": 5.7\n}\n', 'json_given.toml:1: TOML syntax error: Invalid '
+     'statement (at line 1, column 1); the file is JSON (a solution?): a problem file is TOML, see problems/ (a '
+     'solution can be its guess: [initial] shape = "file", path = ...)'),
+    # tomllib's RecursionError: was "could not be validated (RecursionError: maximum recursion depth exceeded)"
+    ("deep_nesting", VALID + "[output]\nformats = " + "[" * 5000 + "]" * 5000 + "\n",
+     "deep_nesting.toml: TOML nested too deeply (arrays or inline tables inside each other"),
 ]
 
 
@@ -161,6 +182,39 @@ def test_bad_input_exit_2_with_message(name, text, expected, tmp_problem, tmp_pa
     assert expected in err, err
     assert str(path) in err and "Traceback" not in err
     assert not out.exists()
+
+
+STRAIGHT_ROD = """[curve]
+dimension = 3
+closed = false
+length = 1.0
+holonomy = {h}
+[stiffness]
+profile = "constant"
+value = 1.0
+[ends]
+start = {{ position = [0.0, 0.0, 0.0], tangent = [1.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }}
+end = {{ position = [1.0, 0.0, 0.0], tangent = [1.0, 0.0, 0.0], normal = {w} }}
+"""
+
+
+@pytest.mark.parametrize("w, h, got, straight", [("[0.0, 1.0, 0.0]", "1.2", "1.2", "0"),
+                                                 ("[0.0, 0.0, 1.0]", '"pi/2"', "1.57079633", "4.71238898")])
+def test_a_straight_rod_with_another_twist_than_its_normals_is_infeasible(w, h, got, straight, tmp_problem, tmp_path,
+                                                                          capsys):
+    # end points exactly L apart: the rod is the straight segment, along which the parallel normal stays W_a, so
+    # U(L) = W_a = cos h·W_b + sin h·T×W_b fixes h (W_b = W_a: 0; W_b = e3 with T = e1: T×W_b = −e2, h = 3π/2).
+    # Another h was accepted and Ipopt ground through 64, 128, 256 intervals for over 5 minutes (killed then)
+    path = tmp_problem(STRAIGHT_ROD.format(w=w, h=h))
+    assert main(["solve", str(path), "-o", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err == (
+        f"ocp-elastica: invalid input: {path}:5: curve.holonomy: infeasible: the end points are exactly L apart, so "
+        f"the curve is the straight segment, which carries ends.start.normal along unturned: its holonomy is "
+        f"{straight} rad (the angle of the end normals about it), got {got}\n")
+    assert not (tmp_path / "out").exists()
+    right = "0.0" if straight == "0" else '"3*pi/2"'
+    assert oe.load_problem(tmp_problem(STRAIGHT_ROD.format(w=w, h=right))).curve.holonomy == pytest.approx(
+        float(straight), abs=1e-8)
 
 
 @pytest.mark.parametrize("option, value, says", [("--tol", "-1", "expected a positive number, got -1"),
@@ -610,8 +664,8 @@ def test_guess_file_of_a_problem_in_another_folder_survives_command_line_options
 
 
 EXTREME = [
-    ("curve.length", 'length = "6*pi"', "length = 1e308", "at most 1e+50"),
-    ("curve.length", 'length = "6*pi"', "length = 5e-324", "at least 1e-50"),
+    ("curve.length", 'length = "6*pi"', "length = 1e308", "from 1e-06 to 1e+12"),  # its range, not any number's
+    ("curve.length", 'length = "6*pi"', "length = 5e-324", "from 1e-06 to 1e+12"),
     ("curve.length", 'length = "6*pi"', "length = 1e13", "from 1e-06 to 1e+12"),
     ("curve.length", 'length = "6*pi"', "length = 1e-7", "from 1e-06 to 1e+12"),
     ("stiffness.amplitude", "amplitude = 1.0", "amplitude = 1e308", "at most 1e+50"),
@@ -924,6 +978,79 @@ def test_a_real_ctrl_c_inside_ipopt_ends_in_130(tmp_path):
     assert proc.returncode == 130, err
     assert err.strip().splitlines()[-1] == "ocp-elastica: interrupted; no output written" and "Traceback" not in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("name, options, output", [("pp.json", [], "pp.json"), ("pp.png", [], "pp.png"),
+                                                   ("pp.csv", ["--formats", "csv"], "pp.csv")])
+def test_an_output_that_is_the_problem_file_itself_is_refused(tmp_path, capsys, name, options, output):
+    # a problem file named pp.json (or pp.png, or pp.csv with the csv export) solved into its own folder was
+    # replaced by its solution (exit 0): the input destroyed without a word
+    problem = tmp_path / name
+    problem.write_text(Path(PINNED).read_text())
+    before = problem.read_bytes()
+    assert main(["solve", str(problem), "-o", str(tmp_path), "-q", *options]) == 2
+    assert capsys.readouterr().err == (f"ocp-elastica: invalid input (-o): the output {tmp_path / output} is the "
+                                       "problem file itself, which it would overwrite: name the problem file pp.toml "
+                                       "or choose another -o; nothing written\n")
+    assert problem.read_bytes() == before and [p.name for p in tmp_path.iterdir()] == [name]
+    assert main(["solve", str(problem), "-o", str(tmp_path / "elsewhere"), "-q", "--no-plot", *options]) == 0
+
+
+def test_a_sigterm_ends_like_ctrl_c_in_143_with_nothing_written(tmp_path):
+    # kill PID (a batch system's time-out) ended the process at once (exit -15), leaving the -o folder it had
+    # created (and, had it landed while the outputs were staged, their temporaries); now it is handled as a Ctrl-C
+    # is, by the same path (the per-phase SIGINT hooks above check that path's clean-up in every phase): partial
+    # outputs removed, one line, exit 143 = 128 + SIGTERM. Sent inside Ipopt's C++ code, as the real Ctrl-C above.
+    from ocp_elastica.interrupt import ANNOUNCE
+
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "ocp_elastica", "solve", str(PROBLEMS / "holonomy_torus_knot.toml"),
+                             "-o", str(out), "-q"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, ANNOUNCE: "ipopt"},
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert proc.stderr.readline() == "entering ipopt\n"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 143, err
+    assert err.strip().splitlines()[-1] == "ocp-elastica: terminated (SIGTERM); no output written", err
+    assert "Traceback" not in err and not out.exists() and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("command", [["explore", "--count", "3"], ["continue", "--parameter", "curve.holonomy", "--to",
+                                                                   "2.5"]])
+def test_a_sigterm_ends_explore_and_continue_as_their_ctrl_c_in_143(tmp_path, command):
+    # explore and continue were killed at once by SIGTERM (exit -15, the -o folder left empty); now they end as
+    # on Ctrl-C, writing what they finished (an index that says interrupted), with exit 143
+    from ocp_elastica.interrupt import ANNOUNCE
+
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "ocp_elastica", command[0], str(PROBLEMS / "holonomy_torus_knot.toml"),
+                             *command[1:], "-o", str(out), "-q", "--no-plot"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env={**os.environ, ANNOUNCE: "ipopt"},
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert proc.stderr.readline() == "entering ipopt\n"
+    proc.send_signal(signal.SIGTERM)
+    so, err = proc.communicate(timeout=300)
+    assert proc.returncode == 143, err
+    assert "INTERRUPTED: 0 " in so and "Traceback" not in err, (so, err)
+    index = out / f"holonomy_torus_knot_{'explore' if command[0] == 'explore' else 'branch'}.json"
+    data = json.loads(index.read_text())
+    assert data["interrupted"] is True
+
+
+def test_a_sigterm_where_ctrl_c_is_ignored_still_ends_the_process(tmp_path):
+    # nohup and a non-interactive shell's background jobs ignore SIGINT: a SIGTERM turned into a SIGINT would be
+    # lost there and the solve would run on; it keeps its default meaning instead
+    from ocp_elastica.interrupt import ANNOUNCE
+
+    proc = subprocess.Popen([sys.executable, "-m", "ocp_elastica", "solve", str(PROBLEMS / "holonomy_torus_knot.toml"),
+                             "-o", str(tmp_path / "out"), "-q"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env={**os.environ, ANNOUNCE: "ipopt"},
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    assert proc.stderr.readline() == "entering ipopt\n"
+    proc.send_signal(signal.SIGTERM)
+    proc.communicate(timeout=300)
+    assert proc.returncode == -signal.SIGTERM
 
 
 @pytest.mark.parametrize("args, says", [
