@@ -28,12 +28,13 @@ STATUSES = tuple(s.value for s in Status)  # the JSON strings of ocp_elastica.st
 EVALUATE_SLACK = 1e-9  # Solution.evaluate accepts s in [−slack·L, (1 + slack)·L]: rounding of s = σL, not more
 
 
-def _check_arc_lengths(s, length: float) -> None:
+def _check_arc_lengths(s, length: float, rounding: float = EVALUATE_SLACK) -> None:
     """Raise ``ValueError`` unless every arc length in ``s`` (an array, length units) is finite and within
-    [0, ``length``] up to :data:`EVALUATE_SLACK`·``length``, naming the first offending value."""
+    [0, ``length``] up to max(:data:`EVALUATE_SLACK`, ``rounding``)·``length``, naming the first offending value
+    (``rounding``: the relative spacing of the caller's number type, so that float32(L) is the curve's end)."""
     import numpy as np
 
-    slack = EVALUATE_SLACK * length
+    slack = max(EVALUATE_SLACK, rounding) * length
     bad = ~np.isfinite(s) | (s < -slack) | (s > length + slack)
     if np.any(bad):
         value = float(s[np.argmax(bad)])
@@ -228,7 +229,8 @@ class Solution:
         number of values in ``s`` (an array of any shape is read flat, in C order; empty: n = 0). A
         solution loaded from its JSON evaluates identically. Raises ``ValueError`` without a collocation
         record (files of earlier versions) or with a null in it (a failed solve), and for an ``s`` that is not
-        finite or lies outside [0, L] by more than :data:`EVALUATE_SLACK`·L (the polynomials extrapolated there
+        finite or lies outside [0, L] by more than :data:`EVALUATE_SLACK`·L, or by more than the spacing of a
+        float32 or float16 ``s`` (float32(L) may exceed L: it is the end) (the polynomials extrapolated there
         are no part of the curve)."""
         import numpy as np
 
@@ -252,7 +254,7 @@ class Solution:
             raise ValueError(f"Solution.evaluate: s must be real numbers, arc lengths in [0, L] = [0, {self.length!r}]; "
                              f"got {str(s)[:60]!r} (a {type(s).__name__})")
         s = given.astype(float).ravel()
-        _check_arc_lengths(s, self.length)
+        _check_arc_lengths(s, self.length, float(np.finfo(given.dtype).eps) if given.dtype.kind == "f" else 0.0)
         if s.size == 0:  # no points: the fields' shapes with no rows (the dense output maps over at least one)
             return {key: value[:0] for key, value in self.evaluate(0.0).items()}
         geometry = geometry_for(self.dimension)

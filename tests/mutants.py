@@ -702,7 +702,7 @@ MUTANTS = [
       "estimate.py", "return RCOND if in_family(solver.problem.to_dict()) else SYMMETRY", "return RCOND",
       "tests/test_near_family.py"),
     m("evaluate-off-the-curve", "Solution.evaluate extrapolates the polynomials past [0, L] (s = -1 gave positions "
-      "of 680·L) instead of refusing", "solution.py", "        _check_arc_lengths(s, self.length)\n", "",
+      "of 680·L) instead of refusing", "solution.py", "        _check_arc_lengths(s, self.length, float(", "        (lambda *a: None)(s, self.length, float(",
       "tests/test_evaluate.py::test_an_arc_length_off_the_curve_is_refused"),
     m("sweep-table-key-no-suggestion", "a typo of a [sweep] key lists the allowed keys without the closest one",
       "sweep.py", 'raise SweepError(key, f"unknown key; did you mean \'{close[0]}\'?" if close else',
@@ -1155,6 +1155,10 @@ MUTANTS = [
     m("tries-no-period-shift", "a closed curve started one period of ϱ later counted as another curve",
       "tries.py", "            return tuple(j / m for j in range(m))", "            return (0.0,)",
       "tests/test_explore.py::test_a_curve_started_one_stiffness_period_later_is_the_same_curve"),
+    m("evaluate-float32-end-refused", "Solution.evaluate refuses float32(L), the float32 end of the curve (2π rounds up "
+      "by 1.7e-7): np.linspace(0, L, n, dtype=np.float32) from a renderer raised 'outside the curve's arc lengths'",
+      "solution.py", 'float(np.finfo(given.dtype).eps) if given.dtype.kind == "f" else 0.0', "0.0",
+      "tests/test_evaluate.py::test_float32_arc_lengths_reach_the_end_of_the_curve"),
 ]
 
 

@@ -122,6 +122,24 @@ def test_an_arc_length_off_the_curve_is_refused(circle):
     assert np.allclose(ends["position"], [circle.position[0], circle.position[-1]], rtol=0, atol=1e-10 * L)
 
 
+def test_float32_arc_lengths_reach_the_end_of_the_curve(space):
+    # a renderer's np.linspace(0, L, n, dtype=np.float32) ends at float32(L), which for L = 2π is 1.7e-7 past L:
+    # it was refused as "outside the curve's arc lengths"; now the spacing of the caller's type is the slack
+    L = space.length
+    grid = np.linspace(0, L, 9, dtype=np.float32)
+    assert float(grid[-1]) - L > 1e-9 * L  # the end rounds up, by more than the float64 slack
+    e = space.evaluate(grid)
+    assert e["s"].tolist() == grid.astype(float).tolist()
+    # at float32's own precision the ends are the curve's ends: |γ(s) − γ(L)| ≤ |s − L| (|T| = 1)
+    ends = np.asarray(space.position)[[0, -1]]
+    assert np.max(np.linalg.norm(e["position"][[0, -1]] - ends, axis=1)) <= 1.2e-7 * L
+    assert np.allclose(e["tangent"][-1], space.tangent[-1], rtol=0, atol=1e-6)
+    with pytest.raises(ValueError, match="outside the curve's arc lengths"):  # a float32 step past the end is not
+        space.evaluate(np.float32(L * (1 + 1e-5)))
+    with pytest.raises(ValueError, match="outside the curve's arc lengths"):  # nor a float64 one of the same size
+        space.evaluate(L + 1.75e-7)
+
+
 def test_an_arc_length_that_is_no_real_number_is_one_value_error(circle):
     # None was read as NaN ("s = nan is outside …", a value the caller never passed), a string gave numpy's
     # "could not convert string to float" without saying where, a complex number a TypeError
