@@ -416,9 +416,15 @@ def radius_profile(solution: Solution, radius: float | None = None, radius_law: 
         i = int(np.argmax(bend))
         raise ExportError(f"the radius {radius:g} is too large: the tube would fold on itself where the curve "
                           f"bends more tightly than its radius (at s = {solution.s[i]:.6g}, curvature radius "
-                          f"1/|κ| = {1 / kappa[i]:.4g} against r = {radius * shape[i]:.4g}); use a radius below "
-                          f"{limit:.4g}")
+                          f"1/|κ| = {1 / kappa[i]:.6g} against r = {radius * shape[i]:.6g}); use a radius below "
+                          f"{_rounded_down(limit):.4g}")
     return radius * shape
+
+
+def _rounded_down(x: float, digits: int = 4) -> float:
+    """``x`` > 0 rounded down to ``digits`` significant digits (a bound quoted as "below" must not round up)."""
+    quantum = 10.0 ** (math.floor(math.log10(x)) - digits + 1)
+    return math.floor(x / quantum) * quantum
 
 
 def tube_mesh(solution: Solution, radius: float | None = None, radius_law: str = "quartic-root",

@@ -1159,6 +1159,10 @@ MUTANTS = [
       "by 1.7e-7): np.linspace(0, L, n, dtype=np.float32) from a renderer raised 'outside the curve's arc lengths'",
       "solution.py", 'float(np.finfo(given.dtype).eps) if given.dtype.kind == "f" else 0.0', "0.0",
       "tests/test_evaluate.py::test_float32_arc_lengths_reach_the_end_of_the_curve"),
+    m("radius-limit-rounded-up", "the refused OBJ radius quotes the folding limit 1.23456789 as 'use a radius below "
+      "1.235' (rounded to nearest), and 1.2349, below the quoted value, is refused again", "export.py",
+      "{_rounded_down(limit):.4g}", "{limit:.4g}",
+      "tests/test_export.py::test_the_largest_admissible_radius_quoted_is_admissible"),
 ]
 
 

@@ -299,6 +299,20 @@ def test_torus_volume_and_radius_limit():
     assert tube_mesh(sol).r0 == pytest.approx(0.01 * sol.length)  # default L/100, far below the limit 2
 
 
+def test_the_largest_admissible_radius_quoted_is_admissible():
+    # the refusal quoted the folding limit 1/max(shape·|κ|) = 1.23456789 as "use a radius below 1.235" (rounded up),
+    # and a radius of 1.2349 below that was refused again, "1/|κ| = 1.235 against r = 1.235"
+    sol = synthetic_circle(1.23456789)
+    with pytest.raises(ExportError, match="too large") as refused:
+        render(sol, "obj", radius=1.3)
+    quoted = float(re.search(r"use a radius below ([0-9.e+-]+)$", str(refused.value)).group(1))
+    assert quoted <= 1.23456789 and quoted == pytest.approx(1.23456789, rel=1e-3)
+    tube = tube_mesh(sol, radius=0.9999 * quoted)  # just below the quoted value: accepted
+    assert tube.r0 == pytest.approx(0.9999 * quoted)
+    with pytest.raises(ExportError, match=r"1/\|κ\| = 1\.23457 against r = 1\.2349\)"):
+        render(sol, "obj", radius=1.2349)  # above the limit: refused, and the comparison shows why
+
+
 def test_default_radius_shrinks_where_the_curve_bends_tightly():
     sol = synthetic_circle(1.0)
     kappa = np.full(len(sol.s), 1.0)
