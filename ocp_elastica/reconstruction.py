@@ -216,6 +216,12 @@ def second_derivatives(x: np.ndarray, sigma: np.ndarray, rhs: Callable, constant
     return F(x.T, rho / stiffness_scale, drho * length / stiffness_scale, np.asarray(constants, dtype=float))[0].T
 
 
+def interval_of(edges: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    """The index of the mesh interval whose chain :func:`hermite` reads at each ``sigma``: [σ_k, σ_{k+1}), the
+    last interval closed (a σ at a mesh point belongs to the interval it starts)."""
+    return np.clip(np.searchsorted(edges, sigma, side="right") - 1, 0, len(edges) - 2)
+
+
 @lru_cache(maxsize=8)
 def _hermite_stencil(edges: bytes, points: int, sigma: bytes) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
     """(the stencil's chain points (n × m) as flat indices into an interval-major nx × (N·``points``) array, the
@@ -224,8 +230,8 @@ def _hermite_stencil(edges: bytes, points: int, sigma: bytes) -> tuple[np.ndarra
     weights of the derivatives already multiplied by the point spacing and its square. They depend on the mesh
     and the samples only, so a re-solve reuses them whole (0.1 ms of its dense output)."""
     edges_, sigma_ = np.frombuffer(edges), np.frombuffer(sigma)
-    N, m = len(edges_) - 1, min(HERMITE_POINTS, points)
-    k = np.clip(np.searchsorted(edges_, sigma_, side="right") - 1, 0, N - 1)
+    m = min(HERMITE_POINTS, points)
+    k = interval_of(edges_, sigma_)
     u = (sigma_ - edges_[k]) / (edges_[k + 1] - edges_[k]) * (points - 1)  # in point spacings from the edge
     j = np.clip(np.floor(u).astype(int) - (m // 2 - 1), 0, points - m)
     weights = _hermite_weights(u - j, m)

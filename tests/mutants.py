@@ -1163,6 +1163,10 @@ MUTANTS = [
       "1.235' (rounded to nearest), and 1.2349, below the quoted value, is refused again", "export.py",
       "{_rounded_down(limit):.4g}", "{limit:.4g}",
       "tests/test_export.py::test_the_largest_admissible_radius_quoted_is_admissible"),
+    m("unframed-normal-not-chained", "a 3-D model without a frame takes (κ₁, κ₂) in each interval's own restarted "
+      "normal, not the parallel frame chained across the mesh points (the JSON curvature jumps at every mesh point)",
+      "curves/spatial.py", "np.concatenate([[0.0], np.cumsum(turns)])", "np.zeros(len(turns) + 1)",
+      "tests/test_spatial.py::test_curvature_function_of_a_model_without_a_frame_does_not_depend_on_the_sample_count"),
 ]
 
 

@@ -181,6 +181,28 @@ def test_free_twist_with_end_normals_is_measured_from_the_start_normal():
     assert np.max(np.abs(np.asarray(sol.curvature) - kappa)) < 1e-8 * np.max(np.abs(kappa))
 
 
+@pytest.mark.parametrize("name, u0", [("rod3d_clamped_clamped", [0.0, 0.0, 1.0]),  # T(0)×e₂ = e₃ (no start normal)
+                                      ("closed3d_gaussian_bumps", [0.0, 1.0, 0.0])])  # closed: U(0) = e₂
+def test_curvature_function_of_a_model_without_a_frame_does_not_depend_on_the_sample_count(name, u0):
+    # a model without a parallel normal (3-D, no holonomy) took (κ₁, κ₂) in a frame transported along the output
+    # samples (fourth order in their spacing): with output.samples = 11, rod3d_clamped_clamped's were off by 9e-5 of
+    # max |κ| (5e-3 with 5 samples) at tol 1e-8, while every other field is the same at any sample count; now the
+    # reconstruction's frame, chained across the mesh points. Truth: DOP853 on condition 4 with U' = −⟨U, T'⟩T.
+    data = problem(name).to_dict()
+    data["curve"].pop("holonomy", None)  # closed3d_gaussian_bumps: free twist, no frame in the model
+    data["output"] = {**data.get("output", {}), "samples": 11}
+    sol = oe.solve(oe.problem_from_dict(data))
+    assert sol.status == "solved", sol.message
+    a, b = np.asarray(sol.multipliers["a"]), np.asarray(sol.multipliers["b"])
+    s = np.asarray(sol.s)
+    rhs = independent.spatial_rhs(independent.stiffness(sol.problem["stiffness"], sol.closed), a, b)
+    re = solve_ivp(rhs, (0.0, sol.length), np.concatenate([sol.position[0], sol.tangent[0], u0, [0.0]]),
+                   method="DOP853", t_eval=s, rtol=1e-13, atol=1e-14).y.T
+    dt = np.array([rhs(si, x)[3:6] for si, x in zip(s, re)])
+    kappa = np.column_stack([-np.sum(dt * re[:, 6:9], axis=1), -np.sum(dt * np.cross(re[:, 3:6], re[:, 6:9]), axis=1)])
+    assert np.max(np.abs(np.asarray(sol.curvature) - kappa)) < 1e-9 * np.max(np.abs(kappa))
+
+
 def test_modes_agree_in_3d():
     a = oe.solve(problem("rod3d_clamped_clamped"))
     b = oe.solve(problem("rod3d_clamped_clamped", solver__mode="stationary"))

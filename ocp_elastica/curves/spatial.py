@@ -13,13 +13,14 @@ import numpy as np
 from .. import connections, equations as eq
 from ..certificate import Certificate, holonomy_angle, necessary_condition_check, spatial_certificate
 from ..integrate import certificate_tolerance
+from ..reconstruction import interval_of
 from ..guesses import SpatialGuess, fit_spatial_constants, perturbed_tangent, spatial_guess
 from ..models import Model, aligned_axis, axis_gauge_normal, spatial_constants, spatial_model
 from ..scaling import Scaling
 from ..problem import Problem
 from ..stiffness import Profile, make_profile
 from ..trajectory import Trajectory
-from .frames import parallel_frame, perpendicular, perpendicular_pair
+from .frames import perpendicular, perpendicular_pair
 from . import layouts
 from .base import GeometryBase
 from .shooting import ShootingSetup, rotation_about_e1
@@ -30,6 +31,23 @@ E2 = np.array([0.0, 1.0, 0.0])
 def _framed(problem: Problem) -> bool:
     """Whether the model carries a parallel normal U (a prescribed holonomy)."""
     return problem.curve["holonomy"] is not None
+
+
+def _chained_normal(edges: np.ndarray, starts: np.ndarray, ends: np.ndarray, sigma: np.ndarray,
+                    restarted: np.ndarray, tangent: np.ndarray, u0: np.ndarray) -> np.ndarray:
+    """The parallel normal U (n × 3) at the samples ``sigma`` of a model that carries no frame, to the accuracy of
+    the reconstruction. There each interval k transports its own start normal P_k (``starts[6:9]``, ⊥ T), which
+    gives the normals ``restarted`` (n × 3) at the samples (the interval of :func:`~ocp_elastica.reconstruction.
+    interval_of`) and P_k's left limit at the next mesh point (``ends[6:9]``); the parallel frame started at ``u0``
+    (made ⊥ T(0), unit) is U = cos φ_k P_k + sin φ_k T×P_k, with φ_0 the angle of u0 from P_0 and each φ_{k+1} − φ_k
+    the angle of P_k's left limit from P_{k+1} about T (the transport is a rotation, linear in U)."""
+    p, t = starts[6:9].T, starts[3:6].T
+    q = np.cross(t, p)
+    u0 = u0 - np.dot(u0, t[0]) * t[0]
+    turns = np.arctan2(np.sum(ends[6:9, :-1].T * q[1:], axis=1), np.sum(ends[6:9, :-1].T * p[1:], axis=1))
+    phi = np.arctan2(np.dot(u0, q[0]), np.dot(u0, p[0])) + np.concatenate([[0.0], np.cumsum(turns)])
+    k = interval_of(edges, sigma)
+    return np.cos(phi[k])[:, None] * restarted + np.sin(phi[k])[:, None] * np.cross(tangent, restarted)
 
 
 def _certificate(geometry, solver, raw: Trajectory, constants: tuple, samples: tuple,
@@ -336,13 +354,15 @@ class Spatial(GeometryBase):
         position, tangent, dtangent = self.curve(values, slopes, L)
         rho_s, drho_s = solver.profile.evaluate(s)
         mu = float(eq.pointwise(eq.spatial_mu, position[:1], tangent[:1], a[None, :], b[None, :])[0, 0])
-        # parallel frame: the model's own when it carries one, else transported along the samples
+        # parallel frame: the model's own when it carries one, else the reconstruction's, chained across the mesh
         if framed:
             normal = values[6:9].T
         else:
             start_normal = None if pr.closed else (pr.ends.get("start") or {}).get("normal")
-            normal = parallel_frame(position, tangent, E2 if pr.closed else perpendicular(tangent[0])
-                                    if start_normal is None else np.asarray(start_normal, dtype=float))
+            u0 = (E2 if pr.closed else perpendicular(tangent[0]) if start_normal is None else
+                  np.asarray(start_normal, dtype=float))
+            ends = raw.interval_ends(self.el_rhs, k_hat, *solver.stiffness_data, starts)
+            normal = _chained_normal(raw.mesh.edges, starts, ends, s / L, values[6:9].T, tangent, u0)
         binormal = np.cross(tangent, normal)
         curvature = np.column_stack([-np.sum(dtangent * normal, axis=1), -np.sum(dtangent * binormal, axis=1)])
         k2 = np.sum(dtangent ** 2, axis=1)
