@@ -226,7 +226,10 @@ class Solution:
         has the accuracy of the mesh points. Files of versions without ``constants`` are read off the
         collocation polynomials instead. Returns ``{"s" (n), "position" (n × dim), "tangent" (n × dim),
         "curvature"}`` with the curvature the signed κ (n) in 2-D and the curvature vector T' (n × 3) in 3-D, n the
-        number of values in ``s`` (an array of any shape is read flat, in C order; empty: n = 0). A
+        number of values in ``s`` (an array of any shape is read flat, in C order; empty: n = 0); in 3-D also
+        ``"normal"`` (n × 3), the parallel normal U of the samples' curvature function (κ₁, κ₂) = (−⟨T', U⟩,
+        −⟨T', T×U⟩): (T, U, T×U) is a right-handed orthonormal frame without twist (U' = −⟨U, T'⟩T), to sweep a
+        tube along the curve (on a closed curve U(L) is U(0) turned about T by the holonomy). A
         solution loaded from its JSON evaluates identically. Raises ``ValueError`` without a collocation
         record (files of earlier versions) or with a null in it (a failed solve), and for an ``s`` that is not
         finite or lies outside [0, L] by more than :data:`EVALUATE_SLACK`·L, or by more than the spacing of a
@@ -267,9 +270,15 @@ class Solution:
             # file, which need not exist where the solution is read
             profile, scale = make_profile(self.problem["stiffness"], self.closed), float(c["stiffness_scale"])
             args = (geometry.el_rhs, arrays["constants"], profile, self.length, scale)
-            values, slopes = trajectory.dense(s / self.length, *args, geometry.el_starts(trajectory))
+            starts = geometry.el_starts(trajectory)
+            values, slopes = trajectory.dense(s / self.length, *args, starts)
         position, tangent, curvature = geometry.curve(values, slopes, self.length)
-        return {"s": s, "position": position, "tangent": tangent, "curvature": curvature}
+        out = {"s": s, "position": position, "tangent": tangent, "curvature": curvature}
+        if self.dimension == 3 and (arrays["constants"] is not None or trajectory.nx == 9):
+            start = (self.problem.get("ends") or {}).get("start") or {}
+            out["normal"] = (values[6:9].T if arrays["constants"] is None else geometry.parallel_normal(
+                trajectory, s / self.length, values, tangent, starts, args, self.closed, start.get("normal")))
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         """The solution as plain, writable dicts and lists (the JSON file's object; :meth:`from_dict` reads it

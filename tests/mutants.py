@@ -894,8 +894,8 @@ MUTANTS = [
       'profile, scale = make_profile(__import__("ocp_elastica.problem", fromlist=["p"]).problem_from_dict(self.problem).stiffness, self.closed)',
       "tests/test_evaluate.py::test_a_loaded_solution_evaluates_without_the_guess_file_it_started_from"),
     m("frame-ignores-start-normal", "an open space curve's sample frame starts at T(0)xe_i, not at its start normal: free-twist holonomy off by pi/2, kappa1/kappa2 in another frame",
-      "curves/spatial.py", "            start_normal = None if pr.closed else (pr.ends.get(\"start\") or {}).get(\"normal\")",
-      "            start_normal = None",
+      "curves/spatial.py", "        start_normal = None if pr.closed else (pr.ends.get(\"start\") or {}).get(\"normal\")",
+      "        start_normal = None",
       "tests/test_spatial.py::test_free_twist_with_end_normals_is_measured_from_the_start_normal"),
     m("continue-periodic-table-end", "continuation accepts values[0] of a closed periodic table: its spline switches to not-a-knot (rho jumps) and the branch stops at its start",
       "parameter.py", 'and periodic_table(problem.stiffness["values"]) and not periodic_table(moved.stiffness["values"]):',
@@ -1167,6 +1167,15 @@ MUTANTS = [
       "normal, not the parallel frame chained across the mesh points (the JSON curvature jumps at every mesh point)",
       "curves/spatial.py", "np.concatenate([[0.0], np.cumsum(turns)])", "np.zeros(len(turns) + 1)",
       "tests/test_spatial.py::test_curvature_function_of_a_model_without_a_frame_does_not_depend_on_the_sample_count"),
+    m("evaluate-normal-restarted", "Solution.evaluate's 3-D normal is each interval's own restarted normal, not the "
+      "parallel frame of (κ₁, κ₂): it jumps at every mesh point of a model without a frame", "solution.py",
+      'out["normal"] = (values[6:9].T if arrays["constants"] is None else', 'out["normal"] = (values[6:9].T if True else',
+      "tests/test_evaluate.py::test_3d_evaluate_gives_the_parallel_frame_of_the_curvature_function"),
+    m("evaluate-ignores-start-normal", "Solution.evaluate's 3-D normal starts at T(0)×e_i, not at the open curve's "
+      "start normal, so it is not the frame of the file's (κ₁, κ₂)", "solution.py",
+      'trajectory, s / self.length, values, tangent, starts, args, self.closed, start.get("normal")))',
+      'trajectory, s / self.length, values, tangent, starts, args, self.closed, None))',
+      "tests/test_spatial.py::test_free_twist_with_end_normals_is_measured_from_the_start_normal"),
 ]
 
 

@@ -9,8 +9,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
+import independent
 import ocp_elastica as oe
+from conftest import problem
 from ocp_elastica.solve import _clean
 
 PROBLEMS = Path(__file__).resolve().parent.parent / "problems"
@@ -120,6 +123,43 @@ def test_an_arc_length_off_the_curve_is_refused(circle):
             circle.evaluate([0.5 * L, bad])
     ends = circle.evaluate([-1e-12 * L, L * (1 + 1e-12)])
     assert np.allclose(ends["position"], [circle.position[0], circle.position[-1]], rtol=0, atol=1e-10 * L)
+
+
+@pytest.mark.parametrize("name, u0", [("rod3d_clamped_clamped", [0.0, 0.0, 1.0]),  # no frame in the model: T(0)×e₂
+                                      ("closed3d_gaussian_bumps", [0.0, 1.0, 0.0])])  # holonomy 0.8: U(0) = e₂
+def test_3d_evaluate_gives_the_parallel_frame_of_the_curvature_function(name, u0, tmp_path):
+    # a tube swept along a space curve needs a twist-free frame; evaluate gave none, and the U of the JSON's
+    # (κ₁, κ₂) was nowhere. Truth: DOP853 on condition 4 with U' = −⟨U, T'⟩T from the reported start, U(0) as the
+    # README's Conventions say
+    sol = oe.solve(problem(name))
+    assert sol.status == "solved", sol.message
+    L, a, b = sol.length, np.asarray(sol.multipliers["a"]), np.asarray(sol.multipliers["b"])
+    rhs = independent.spatial_rhs(independent.stiffness(sol.problem["stiffness"], sol.closed), a, b)
+    s = np.sort(np.concatenate([np.random.default_rng(5).uniform(0, L, 200), [0.0, L]]))
+    re = solve_ivp(rhs, (0.0, L), np.concatenate([sol.position[0], sol.tangent[0], u0, [0.0]]), method="DOP853",
+                   t_eval=s, rtol=1e-13, atol=1e-14).y.T
+    e = sol.evaluate(s)
+    u, t = e["normal"], e["tangent"]
+    assert np.max(np.linalg.norm(u - re[:, 6:9], axis=1)) < 1e-9
+    assert np.max(np.abs(np.sum(u * t, axis=1))) < 1e-12 and np.max(np.abs(np.linalg.norm(u, axis=1) - 1)) < 1e-12
+    # continuous across the mesh points, where each interval's reconstruction starts afresh
+    edges, eps = np.asarray(sol.mesh["edges"])[1:-1], 1e-13 * L  # |U'| ≤ |κ|: the true change is below 1e-12
+    jump = sol.evaluate(edges + eps)["normal"] - sol.evaluate(edges - eps)["normal"]
+    assert np.max(np.linalg.norm(jump, axis=1)) < 1e-10
+    # the frame of the samples' curvature function: (κ₁, κ₂) = (−⟨T', U⟩, −⟨T', T×U⟩)
+    at = sol.evaluate(sol.s)
+    kappa = np.column_stack([-np.sum(at["curvature"] * at["normal"], axis=1),
+                             -np.sum(at["curvature"] * np.cross(at["tangent"], at["normal"]), axis=1)])
+    assert np.max(np.abs(kappa - np.asarray(sol.curvature))) < 1e-12 * np.max(np.abs(kappa))
+    if sol.closed:  # U(L) = cos h·U(0) + sin h·T(0)×U(0): the twist a renderer must take out at the seam
+        h = sol.holonomy
+        assert np.linalg.norm(u[-1] - (math.cos(h) * u[0] + math.sin(h) * np.cross(t[0], u[0]))) < 1e-9
+    back = oe.Solution.load(sol.save(tmp_path / "curve.json")).evaluate(s)
+    assert np.array_equal(back["normal"], u)
+
+
+def test_2d_evaluate_has_no_normal(circle):
+    assert set(circle.evaluate([0.0, 1.0])) == {"s", "position", "tangent", "curvature"}
 
 
 def test_float32_arc_lengths_reach_the_end_of_the_curve(space):

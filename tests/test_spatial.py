@@ -179,6 +179,7 @@ def test_free_twist_with_end_normals_is_measured_from_the_start_normal():
     dt = np.array([rhs(si, x)[3:6] for si, x in zip(s, re)])
     kappa = np.column_stack([-np.sum(dt * re[:, 6:9], axis=1), -np.sum(dt * np.cross(re[:, 3:6], re[:, 6:9]), axis=1)])
     assert np.max(np.abs(np.asarray(sol.curvature) - kappa)) < 1e-8 * np.max(np.abs(kappa))
+    assert np.max(np.linalg.norm(sol.evaluate(s)["normal"] - re[:, 6:9], axis=1)) < 1e-9  # evaluate's frame: the same
 
 
 @pytest.mark.parametrize("name, u0", [("rod3d_clamped_clamped", [0.0, 0.0, 1.0]),  # T(0)×e₂ = e₃ (no start normal)

@@ -337,6 +337,21 @@ class Spatial(GeometryBase):
         normals = np.array([perpendicular(t) for t in starts[3:6].T])
         return np.vstack([starts, (normals / np.linalg.norm(normals, axis=1)[:, None]).T])
 
+    @staticmethod
+    def parallel_normal(raw: Trajectory, sigma: np.ndarray, values: np.ndarray, tangent: np.ndarray,
+                        starts: np.ndarray, chain: tuple, closed: bool, start_normal=None) -> np.ndarray:
+        """The parallel normal U (n × 3) of the curvature function (κ₁, κ₂) at ``sigma``, from the reconstructed
+        states ``values`` (9 × n, :meth:`Trajectory.dense` from ``starts``, :meth:`el_starts`) and the unit tangents
+        there: the model's own U when it carries one, else the reconstruction's normal chained across the mesh
+        points (:func:`_chained_normal`) from U(0) = e₂ (closed), the start normal given, or T(0)×e_i normalised
+        (README Conventions). ``chain``: (rhs, constants, profile, length, stiffness scale) of the dense output."""
+        if raw.nx == 9:
+            return values[6:9].T
+        u0 = (E2 if closed else perpendicular(starts[3:6, 0]) if start_normal is None else
+              np.asarray(start_normal, dtype=float))
+        ends = raw.interval_ends(*chain, starts)
+        return _chained_normal(raw.mesh.edges, starts, ends, sigma, values[6:9].T, tangent, u0)
+
     def fields(self, solver, raw: Trajectory) -> dict:
         pr, sc = solver.problem, solver.scale
         L, framed = pr.length, _framed(pr)
@@ -354,15 +369,9 @@ class Spatial(GeometryBase):
         position, tangent, dtangent = self.curve(values, slopes, L)
         rho_s, drho_s = solver.profile.evaluate(s)
         mu = float(eq.pointwise(eq.spatial_mu, position[:1], tangent[:1], a[None, :], b[None, :])[0, 0])
-        # parallel frame: the model's own when it carries one, else the reconstruction's, chained across the mesh
-        if framed:
-            normal = values[6:9].T
-        else:
-            start_normal = None if pr.closed else (pr.ends.get("start") or {}).get("normal")
-            u0 = (E2 if pr.closed else perpendicular(tangent[0]) if start_normal is None else
-                  np.asarray(start_normal, dtype=float))
-            ends = raw.interval_ends(self.el_rhs, k_hat, *solver.stiffness_data, starts)
-            normal = _chained_normal(raw.mesh.edges, starts, ends, s / L, values[6:9].T, tangent, u0)
+        start_normal = None if pr.closed else (pr.ends.get("start") or {}).get("normal")
+        normal = self.parallel_normal(raw, s / L, values, tangent, starts, (self.el_rhs, k_hat, *solver.stiffness_data),
+                                      pr.closed, start_normal)
         binormal = np.cross(tangent, normal)
         curvature = np.column_stack([-np.sum(dtangent * normal, axis=1), -np.sum(dtangent * binormal, axis=1)])
         k2 = np.sum(dtangent ** 2, axis=1)
