@@ -339,10 +339,10 @@ def _vtp(sol: Solution) -> bytes:
         return (f'<DataArray type="{kind}"{named} NumberOfComponents="{components}" format="ascii">'
                 f"{fmt}</DataArray>")
 
-    field = [array("energy", np.array([sol.energy if sol.energy is not None else math.nan]), 1),
-             array("length", np.array([sol.length]), 1)]
-    if sol.holonomy is not None:
-        field.append(array("holonomy", np.array([sol.holonomy]), 1))
+    # a null energy or holonomy is left out: VTK's ASCII reader cannot read "nan", and a number there would be a
+    # plausible value
+    field = [array(name, np.array([value]), 1) for name, value in
+             (("energy", sol.energy), ("length", sol.length), ("holonomy", sol.holonomy)) if value is not None]
     comment = escape(f"ocp-elastica solution {sol.name}; {_status_line(sol)}; {sol.conventions}").replace("--", "- -")
     text = "\n".join([
         '<?xml version="1.0"?>',

@@ -1176,6 +1176,12 @@ MUTANTS = [
       'trajectory, s / self.length, values, tangent, starts, args, self.closed, start.get("normal")))',
       'trajectory, s / self.length, values, tangent, starts, args, self.closed, None))',
       "tests/test_spatial.py::test_free_twist_with_end_normals_is_measured_from_the_start_normal"),
+    m("vtp-null-energy-nan", "the VTP of a solution whose energy is null writes energy 'nan', which VTK's ASCII reader "
+      "cannot read", "export.py",
+      '(("energy", sol.energy), ("length", sol.length), ("holonomy", sol.holonomy)) if value is not None]',
+      '(("energy", math.nan if sol.energy is None else sol.energy), ("length", sol.length), '
+      '("holonomy", sol.holonomy)) if value is not None]',
+      "tests/test_export.py::test_vtp_of_a_solution_without_energy_holds_only_numbers_vtk_reads"),
 ]
 
 

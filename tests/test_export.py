@@ -168,6 +168,20 @@ def test_vtp_round_trip(loaded, case, tmp_path):
         assert field["holonomy"][0] == sol.holonomy
 
 
+def test_vtp_of_a_solution_without_energy_holds_only_numbers_vtk_reads(loaded, tmp_path):
+    # a not-converged file whose energy is null was written with energy "nan" in the field data: VTK's ASCII
+    # parser reads numbers with a C++ stream, which stops at "nan" (ParaView: "Error reading ascii data"); the
+    # field is now left out, like a null holonomy
+    sol = dataclasses.replace(loaded["space_closed"], status="not_converged", message="Ipopt gave up", energy=None)
+    root = ET.fromstring(render(sol, "vtp"))
+    number = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")  # what a C++ stream reads as a double
+    for array in root.iter("DataArray"):
+        assert all(number.match(token) for token in array.text.split()), array.get("Name")
+    field = {a.get("Name"): float(a.text) for a in root.find("PolyData/FieldData")}
+    assert field == {"length": sol.length, "holonomy": sol.holonomy}
+    assert b"NOT_CONVERGED" in render(sol, "vtp")
+
+
 # ---------------------------------------------------------------------------------------------- OBJ
 def load_obj(path):
     mesh = trimesh.load(path, process=False, force="mesh")
