@@ -229,7 +229,8 @@ class Solution:
         number of values in ``s`` (an array of any shape is read flat, in C order; empty: n = 0); in 3-D also
         ``"normal"`` (n × 3), the parallel normal U of the samples' curvature function (κ₁, κ₂) = (−⟨T', U⟩,
         −⟨T', T×U⟩): (T, U, T×U) is a right-handed orthonormal frame without twist (U' = −⟨U, T'⟩T), to sweep a
-        tube along the curve (on a closed curve U(L) is U(0) turned about T by the holonomy). A
+        tube along the curve (on a closed curve U(L) is U(0) turned about T by the holonomy; a file of a version
+        without ``constants`` has it only when its model carries U). A
         solution loaded from its JSON evaluates identically. Raises ``ValueError`` without a collocation
         record (files of earlier versions) or with a null in it (a failed solve), and for an ``s`` that is not
         finite or lies outside [0, L] by more than :data:`EVALUATE_SLACK`·L, or by more than the spacing of a
