@@ -26,6 +26,7 @@ from .status import Status
 
 STATUSES = tuple(s.value for s in Status)  # the JSON strings of ocp_elastica.status.Status
 EVALUATE_SLACK = 1e-9  # Solution.evaluate accepts s in [−slack·L, (1 + slack)·L]: rounding of s = σL, not more
+EVALUATE_CHUNK = 65536  # Solution.evaluate's points per dense-output call: bounds its working set (≈ 40 MB)
 
 
 def _check_arc_lengths(s, length: float, rounding: float = EVALUATE_SLACK) -> None:
@@ -239,7 +240,6 @@ class Solution:
         import numpy as np
 
         from .collocation import scheme
-        from .curves import geometry_for
         from .trajectory import Trajectory
         from .mesh import Mesh
 
@@ -261,6 +261,21 @@ class Solution:
         _check_arc_lengths(s, self.length, float(np.finfo(given.dtype).eps) if given.dtype.kind == "f" else 0.0)
         if s.size == 0:  # no points: the fields' shapes with no rows (the dense output maps over at least one)
             return {key: value[:0] for key, value in self.evaluate(0.0).items()}
+        out: dict[str, Any] = {}
+        for i in range(0, s.size, EVALUATE_CHUNK):  # in chunks: the dense output's working set is ~0.6 kB a point
+            part = self._evaluate_chunk(s[i:i + EVALUATE_CHUNK], trajectory, arrays)
+            for key, value in part.items():
+                if key not in out:
+                    out[key] = np.empty((s.size, *value.shape[1:]))
+                out[key][i:i + len(value)] = value
+        return out
+
+    def _evaluate_chunk(self, s, trajectory, arrays: dict[str, Any]) -> dict[str, Any]:
+        """:meth:`evaluate` at the checked arc lengths ``s`` (a float array) on the solve's ``trajectory``."""
+        import numpy as np
+
+        from .curves import geometry_for
+
         geometry = geometry_for(self.dimension)
         if arrays["constants"] is None:
             values, slopes = trajectory.states(s / self.length)
@@ -269,6 +284,7 @@ class Solution:
 
             # the validated stiffness table alone: re-validating the whole problem reads an initial.path guess
             # file, which need not exist where the solution is read
+            c = self.collocation
             profile, scale = make_profile(self.problem["stiffness"], self.closed), float(c["stiffness_scale"])
             args = (geometry.el_rhs, arrays["constants"], profile, self.length, scale)
             starts = geometry.el_starts(trajectory)

@@ -1182,6 +1182,10 @@ MUTANTS = [
       '(("energy", math.nan if sol.energy is None else sol.energy), ("length", sol.length), '
       '("holonomy", sol.holonomy)) if value is not None]',
       "tests/test_export.py::test_vtp_of_a_solution_without_energy_holds_only_numbers_vtk_reads"),
+    m("evaluate-unchunked", "Solution.evaluate runs the dense output over all points at once: 400,000 points of a 3-D "
+      "curve peak at ~6× the fields returned (1 GB of RSS for 10⁶)", "solution.py",
+      "EVALUATE_CHUNK = 65536", "EVALUATE_CHUNK = 1 << 40",
+      "tests/test_evaluate.py::test_many_arc_lengths_are_evaluated_in_bounded_memory"),
 ]
 
 

@@ -158,6 +158,29 @@ def test_3d_evaluate_gives_the_parallel_frame_of_the_curvature_function(name, u0
     assert np.array_equal(back["normal"], u)
 
 
+def test_many_arc_lengths_are_evaluated_in_bounded_memory(space):
+    # a renderer's fine polyline: 400,000 points of a 3-D curve took a peak of ~6× the 42 MB of fields returned
+    # (the dense output's stencils and states of every point at once: 1 GB of RSS for 10⁶ points); now in chunks of
+    # EVALUATE_CHUNK points, whose working set (about 1 kB a point: 63 MB measured) comes on top of the output
+    import tracemalloc
+
+    from ocp_elastica.solution import EVALUATE_CHUNK
+
+    s = np.linspace(0.0, space.length, 400_000)
+    space.evaluate(s[:10])  # CasADi's Functions built outside the measurement
+    tracemalloc.start()
+    try:
+        e = space.evaluate(s)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    output = sum(v.nbytes for v in e.values())
+    assert peak < output + 1600 * EVALUATE_CHUNK, (peak / 1e6, output / 1e6)  # measured: 104 MB, bound 146
+    edges = np.array([0, EVALUATE_CHUNK - 1, EVALUATE_CHUNK, EVALUATE_CHUNK + 1, len(s) - 1])
+    alone = space.evaluate(s[edges])  # the chunks' seams: the same numbers as points evaluated on their own
+    assert all(np.array_equal(alone[k], e[k][edges]) for k in e)
+
+
 def test_2d_evaluate_has_no_normal(circle):
     assert set(circle.evaluate([0.0, 1.0])) == {"s", "position", "tangent", "curvature"}
 
