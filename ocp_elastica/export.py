@@ -376,11 +376,12 @@ def _vtp(sol: Solution) -> bytes:
         return (f'<DataArray type="{kind}"{named} NumberOfComponents="{components}" format="ascii">'
                 f"{fmt}</DataArray>")
 
-    field = [array("energy", np.array([sol.energy if sol.energy is not None else math.nan]), 1),
-             array("length", np.array([sol.length]), 1)]
-    if sol.holonomy is not None:
-        field.append(array("holonomy", np.array([sol.holonomy]), 1))
-    field += [array(name, value.reshape(-1), value.size) for name, value in _constants(sol).items()]
+    # a null energy or holonomy, or a constant that is not finite, is left out: VTK's ASCII reader cannot read
+    # "nan", and a number there would be a plausible value
+    field = [array(name, np.array([value]), 1) for name, value in
+             (("energy", sol.energy), ("length", sol.length), ("holonomy", sol.holonomy)) if value is not None]
+    field += [array(name, value.reshape(-1), value.size) for name, value in _constants(sol).items()
+              if np.all(np.isfinite(value))]
     comment = escape(f"ocp-elastica solution {sol.name}; {_status_line(sol)}; {sol.conventions}").replace("--", "- -")
     text = "\n".join([
         '<?xml version="1.0"?>',
@@ -454,9 +455,15 @@ def radius_profile(solution: Solution, radius: float | None = None, radius_law: 
         i = int(np.argmax(bend))
         raise ExportError(f"the radius {radius:g} is too large: the tube would fold on itself where the curve "
                           f"bends more tightly than its radius (at s = {solution.s[i]:.6g}, curvature radius "
-                          f"1/|κ| = {1 / kappa[i]:.4g} against r = {radius * shape[i]:.4g}); use a radius below "
-                          f"{limit:.4g}")
+                          f"1/|κ| = {1 / kappa[i]:.6g} against r = {radius * shape[i]:.6g}); use a radius below "
+                          f"{_rounded_down(limit):.4g}")
     return radius * shape
+
+
+def _rounded_down(x: float, digits: int = 4) -> float:
+    """``x`` > 0 rounded down to ``digits`` significant digits (a bound quoted as "below" must not round up)."""
+    quantum = 10.0 ** (math.floor(math.log10(x)) - digits + 1)
+    return math.floor(x / quantum) * quantum
 
 
 def tube_mesh(solution: Solution, radius: float | None = None, radius_law: str = "quartic-root",

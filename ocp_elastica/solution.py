@@ -26,14 +26,16 @@ from .status import Status
 
 STATUSES = tuple(s.value for s in Status)  # the JSON strings of ocp_elastica.status.Status
 EVALUATE_SLACK = 1e-9  # Solution.evaluate accepts s in [−slack·L, (1 + slack)·L]: rounding of s = σL, not more
+EVALUATE_CHUNK = 65536  # Solution.evaluate's points per dense-output call: bounds its working set (≈ 40 MB)
 
 
-def _check_arc_lengths(s, length: float) -> None:
+def _check_arc_lengths(s, length: float, rounding: float = EVALUATE_SLACK) -> None:
     """Raise ``ValueError`` unless every arc length in ``s`` (an array, length units) is finite and within
-    [0, ``length``] up to :data:`EVALUATE_SLACK`·``length``, naming the first offending value."""
+    [0, ``length``] up to max(:data:`EVALUATE_SLACK`, ``rounding``)·``length``, naming the first offending value
+    (``rounding``: the relative spacing of the caller's number type, so that float32(L) is the curve's end)."""
     import numpy as np
 
-    slack = EVALUATE_SLACK * length
+    slack = max(EVALUATE_SLACK, rounding) * length
     bad = ~np.isfinite(s) | (s < -slack) | (s > length + slack)
     if np.any(bad):
         value = float(s[np.argmax(bad)])
@@ -229,15 +231,19 @@ class Solution:
         has the accuracy of the mesh points. Files of versions without ``constants`` are read off the
         collocation polynomials instead. Returns ``{"s" (n), "position" (n × dim), "tangent" (n × dim),
         "curvature"}`` with the curvature the signed κ (n) in 2-D and the curvature vector T' (n × 3) in 3-D, n the
-        number of values in ``s`` (an array of any shape is read flat, in C order; empty: n = 0). A
+        number of values in ``s`` (an array of any shape is read flat, in C order; empty: n = 0); in 3-D also
+        ``"normal"`` (n × 3), the parallel normal U of the samples' curvature function (κ₁, κ₂) = (−⟨T', U⟩,
+        −⟨T', T×U⟩): (T, U, T×U) is a right-handed orthonormal frame without twist (U' = −⟨U, T'⟩T), to sweep a
+        tube along the curve (on a closed curve U(L) is U(0) turned about T by the holonomy; a file of a version
+        without ``constants`` has it only when its model carries U). A
         solution loaded from its JSON evaluates identically. Raises ``ValueError`` without a collocation
         record (files of earlier versions) or with a null in it (a failed solve), and for an ``s`` that is not
-        finite or lies outside [0, L] by more than :data:`EVALUATE_SLACK`·L (the polynomials extrapolated there
+        finite or lies outside [0, L] by more than :data:`EVALUATE_SLACK`·L, or by more than the spacing of a
+        float32 or float16 ``s`` (float32(L) may exceed L: it is the end) (the polynomials extrapolated there
         are no part of the curve)."""
         import numpy as np
 
         from .collocation import scheme
-        from .curves import geometry_for
         from .trajectory import Trajectory
         from .mesh import Mesh
 
@@ -256,9 +262,24 @@ class Solution:
             raise ValueError(f"Solution.evaluate: s must be real numbers, arc lengths in [0, L] = [0, {self.length!r}]; "
                              f"got {str(s)[:60]!r} (a {type(s).__name__})")
         s = given.astype(float).ravel()
-        _check_arc_lengths(s, self.length)
+        _check_arc_lengths(s, self.length, float(np.finfo(given.dtype).eps) if given.dtype.kind == "f" else 0.0)
         if s.size == 0:  # no points: the fields' shapes with no rows (the dense output maps over at least one)
             return {key: value[:0] for key, value in self.evaluate(0.0).items()}
+        out: dict[str, Any] = {}
+        for i in range(0, s.size, EVALUATE_CHUNK):  # in chunks: the dense output's working set is ~0.6 kB a point
+            part = self._evaluate_chunk(s[i:i + EVALUATE_CHUNK], trajectory, arrays)
+            for key, value in part.items():
+                if key not in out:
+                    out[key] = np.empty((s.size, *value.shape[1:]))
+                out[key][i:i + len(value)] = value
+        return out
+
+    def _evaluate_chunk(self, s, trajectory, arrays: dict[str, Any]) -> dict[str, Any]:
+        """:meth:`evaluate` at the checked arc lengths ``s`` (a float array) on the solve's ``trajectory``."""
+        import numpy as np
+
+        from .curves import geometry_for
+
         geometry = geometry_for(self.dimension)
         if arrays["constants"] is None:
             values, slopes = trajectory.states(s / self.length)
@@ -267,11 +288,18 @@ class Solution:
 
             # the validated stiffness table alone: re-validating the whole problem reads an initial.path guess
             # file, which need not exist where the solution is read
+            c = self.collocation
             profile, scale = make_profile(self.problem["stiffness"], self.closed), float(c["stiffness_scale"])
             args = (geometry.el_rhs, arrays["constants"], profile, self.length, scale)
-            values, slopes = trajectory.dense(s / self.length, *args, geometry.el_starts(trajectory))
+            starts = geometry.el_starts(trajectory)
+            values, slopes = trajectory.dense(s / self.length, *args, starts)
         position, tangent, curvature = geometry.curve(values, slopes, self.length)
-        return {"s": s, "position": position, "tangent": tangent, "curvature": curvature}
+        out = {"s": s, "position": position, "tangent": tangent, "curvature": curvature}
+        if self.dimension == 3 and (arrays["constants"] is not None or trajectory.nx == 9):
+            start = (self.problem.get("ends") or {}).get("start") or {}
+            out["normal"] = (values[6:9].T if arrays["constants"] is None else geometry.parallel_normal(
+                trajectory, s / self.length, values, tangent, starts, args, self.closed, start.get("normal")))
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         """The solution as plain, writable dicts and lists (the JSON file's object; :meth:`from_dict` reads it

@@ -702,7 +702,7 @@ MUTANTS = [
       "estimate.py", "return RCOND if in_family(solver.problem.to_dict()) else SYMMETRY", "return RCOND",
       "tests/test_near_family.py"),
     m("evaluate-off-the-curve", "Solution.evaluate extrapolates the polynomials past [0, L] (s = -1 gave positions "
-      "of 680·L) instead of refusing", "solution.py", "        _check_arc_lengths(s, self.length)\n", "",
+      "of 680·L) instead of refusing", "solution.py", "        _check_arc_lengths(s, self.length, float(", "        (lambda *a: None)(s, self.length, float(",
       "tests/test_evaluate.py::test_an_arc_length_off_the_curve_is_refused"),
     m("sweep-table-key-no-suggestion", "a typo of a [sweep] key lists the allowed keys without the closest one",
       "sweep.py", 'raise SweepError(key, f"unknown key; did you mean \'{close[0]}\'?" if close else',
@@ -894,8 +894,8 @@ MUTANTS = [
       'profile, scale = make_profile(__import__("ocp_elastica.problem", fromlist=["p"]).problem_from_dict(self.problem).stiffness, self.closed)',
       "tests/test_evaluate.py::test_a_loaded_solution_evaluates_without_the_guess_file_it_started_from"),
     m("frame-ignores-start-normal", "an open space curve's sample frame starts at T(0)xe_i, not at its start normal: free-twist holonomy off by pi/2, kappa1/kappa2 in another frame",
-      "curves/spatial.py", "            start_normal = None if pr.closed else (pr.ends.get(\"start\") or {}).get(\"normal\")",
-      "            start_normal = None",
+      "curves/spatial.py", "        start_normal = None if pr.closed else (pr.ends.get(\"start\") or {}).get(\"normal\")",
+      "        start_normal = None",
       "tests/test_spatial.py::test_free_twist_with_end_normals_is_measured_from_the_start_normal"),
     m("continue-periodic-table-end", "continuation accepts values[0] of a closed periodic table: its spline switches to not-a-knot (rho jumps) and the branch stops at its start",
       "parameter.py", 'and periodic_table(problem.stiffness["values"]) and not periodic_table(moved.stiffness["values"]):',
@@ -1190,8 +1190,12 @@ MUTANTS = [
       'return repr(float(v)) if math.isfinite(v) else "null"', 'return f"{float(v):.6g}" if math.isfinite(v) else "null"',
       "tests/test_export.py::test_csv_and_vtp_carry_the_end_reactions"),
     m("vtp-constants-missing", "the VTP's field data without the constants", "export.py",
-      "field += [array(name, value.reshape(-1), value.size) for name, value in _constants(sol).items()]",
-      "field += []", "tests/test_export.py::test_csv_and_vtp_carry_the_end_reactions"),
+      "    field += [array(name, value.reshape(-1), value.size) for name, value in _constants(sol).items()\n"
+      "              if np.all(np.isfinite(value))]\n", "",
+      "tests/test_export.py::test_csv_and_vtp_carry_the_end_reactions"),
+    m("vtp-constant-nan-kept", "the VTP writes a constant that is not finite as nan, which VTK's ASCII reader cannot read",
+      "export.py", "              if np.all(np.isfinite(value))]", "              ]",
+      "tests/test_export.py::test_csv_and_vtp_carry_the_end_reactions"),
     m("gaussian-bump-off-centre", "a Gaussian bump centred 0.01 further along than its file says", "stiffness.py",
       "rho += amp * ca.exp(-((s - center) ** 2)", "rho += amp * ca.exp(-((s - center - 0.01) ** 2)",
       "tests/test_mechanics.py::test_the_bump_strip_file_states_its_own_curvatures"),
@@ -1284,6 +1288,37 @@ MUTANTS = [
     m("json-problem-unexplained", "a solution JSON given as the problem file: only TOML's 'Invalid statement'",
       "problem.py", 'if text.lstrip().startswith("{") else ""', 'if False else ""',
       "tests/test_cli.py::test_bad_input_exit_2_with_message"),
+    m("evaluate-float32-end-refused", "Solution.evaluate refuses float32(L), the float32 end of the curve (2π rounds up "
+      "by 1.7e-7): np.linspace(0, L, n, dtype=np.float32) from a renderer raised 'outside the curve's arc lengths'",
+      "solution.py", 'float(np.finfo(given.dtype).eps) if given.dtype.kind == "f" else 0.0', "0.0",
+      "tests/test_evaluate.py::test_float32_arc_lengths_reach_the_end_of_the_curve"),
+    m("radius-limit-rounded-up", "the refused OBJ radius quotes the folding limit 1.23456789 as 'use a radius below "
+      "1.235' (rounded to nearest), and 1.2349, below the quoted value, is refused again", "export.py",
+      "{_rounded_down(limit):.4g}", "{limit:.4g}",
+      "tests/test_export.py::test_the_largest_admissible_radius_quoted_is_admissible"),
+    m("unframed-normal-not-chained", "a 3-D model without a frame takes (κ₁, κ₂) in each interval's own restarted "
+      "normal, not the parallel frame chained across the mesh points (the JSON curvature jumps at every mesh point)",
+      "curves/spatial.py", "np.concatenate([[0.0], np.cumsum(turns)])", "np.zeros(len(turns) + 1)",
+      "tests/test_spatial.py::test_curvature_function_of_a_model_without_a_frame_does_not_depend_on_the_sample_count"),
+    m("evaluate-normal-restarted", "Solution.evaluate's 3-D normal is each interval's own restarted normal, not the "
+      "parallel frame of (κ₁, κ₂): it jumps at every mesh point of a model without a frame", "solution.py",
+      'out["normal"] = (values[6:9].T if arrays["constants"] is None else', 'out["normal"] = (values[6:9].T if True else',
+      "tests/test_evaluate.py::test_3d_evaluate_gives_the_parallel_frame_of_the_curvature_function"),
+    m("evaluate-ignores-start-normal", "Solution.evaluate's 3-D normal starts at T(0)×e_i, not at the open curve's "
+      "start normal, so it is not the frame of the file's (κ₁, κ₂)", "solution.py",
+      'trajectory, s / self.length, values, tangent, starts, args, self.closed, start.get("normal")))',
+      'trajectory, s / self.length, values, tangent, starts, args, self.closed, None))',
+      "tests/test_spatial.py::test_free_twist_with_end_normals_is_measured_from_the_start_normal"),
+    m("vtp-null-energy-nan", "the VTP of a solution whose energy is null writes energy 'nan', which VTK's ASCII reader "
+      "cannot read", "export.py",
+      '(("energy", sol.energy), ("length", sol.length), ("holonomy", sol.holonomy)) if value is not None]',
+      '(("energy", math.nan if sol.energy is None else sol.energy), ("length", sol.length), '
+      '("holonomy", sol.holonomy)) if value is not None]',
+      "tests/test_export.py::test_vtp_of_a_solution_without_energy_holds_only_numbers_vtk_reads"),
+    m("evaluate-unchunked", "Solution.evaluate runs the dense output over all points at once: 400,000 points of a 3-D "
+      "curve peak at ~6× the fields returned (1 GB of RSS for 10⁶)", "solution.py",
+      "EVALUATE_CHUNK = 65536", "EVALUATE_CHUNK = 1 << 40",
+      "tests/test_evaluate.py::test_many_arc_lengths_are_evaluated_in_bounded_memory"),
 ]
 
 

@@ -168,6 +168,21 @@ def test_vtp_round_trip(loaded, case, tmp_path):
         assert field["holonomy"][0] == sol.holonomy
 
 
+def test_vtp_of_a_solution_without_energy_holds_only_numbers_vtk_reads(loaded, tmp_path):
+    # a not-converged file whose energy is null was written with energy "nan" in the field data: VTK's ASCII
+    # parser reads numbers with a C++ stream, which stops at "nan" (ParaView: "Error reading ascii data"); the
+    # field is now left out, like a null holonomy
+    sol = dataclasses.replace(loaded["space_closed"], status="not_converged", message="Ipopt gave up", energy=None)
+    root = ET.fromstring(render(sol, "vtp"))
+    number = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")  # what a C++ stream reads as a double
+    for array in root.iter("DataArray"):
+        assert all(number.match(token) for token in array.text.split()), array.get("Name")
+    field = {a.get("Name"): [float(v) for v in a.text.split()] for a in root.find("PolyData/FieldData")}
+    constants = {name: np.ravel(sol.multipliers[name]).tolist() for name in ("a", "b", "mu")}  # qa19: finite here
+    assert field == {"length": [sol.length], "holonomy": [sol.holonomy], **constants}
+    assert b"NOT_CONVERGED" in render(sol, "vtp")
+
+
 # ---------------------------------------------------------------------------------------------- OBJ
 def load_obj(path):
     mesh = trimesh.load(path, process=False, force="mesh")
@@ -297,6 +312,20 @@ def test_torus_volume_and_radius_limit():
     with pytest.raises(ExportError, match="too large.*below 2"):
         render(sol, "obj", radius=2.0)
     assert tube_mesh(sol).r0 == pytest.approx(0.01 * sol.length)  # default L/100, far below the limit 2
+
+
+def test_the_largest_admissible_radius_quoted_is_admissible():
+    # the refusal quoted the folding limit 1/max(shape·|κ|) = 1.23456789 as "use a radius below 1.235" (rounded up),
+    # and a radius of 1.2349 below that was refused again, "1/|κ| = 1.235 against r = 1.235"
+    sol = synthetic_circle(1.23456789)
+    with pytest.raises(ExportError, match="too large") as refused:
+        render(sol, "obj", radius=1.3)
+    quoted = float(re.search(r"use a radius below ([0-9.e+-]+)$", str(refused.value)).group(1))
+    assert quoted <= 1.23456789 and quoted == pytest.approx(1.23456789, rel=1e-3)
+    tube = tube_mesh(sol, radius=0.9999 * quoted)  # just below the quoted value: accepted
+    assert tube.r0 == pytest.approx(0.9999 * quoted)
+    with pytest.raises(ExportError, match=r"1/\|κ\| = 1\.23457 against r = 1\.2349\)"):
+        render(sol, "obj", radius=1.2349)  # above the limit: refused, and the comparison shows why
 
 
 def test_default_radius_shrinks_where_the_curve_bends_tightly():
@@ -675,8 +704,9 @@ def test_exports_get_the_mode_of_the_umask(loaded, tmp_path):
 def test_csv_and_vtp_carry_the_end_reactions(loaded, case, tmp_path):
     """The constants are the rod's end force and moment (README, Conventions, Reading the mechanics): an engineer
     who takes the CSV to a spreadsheet or the VTP to ParaView needs them as exactly as the JSON has them (they
-    were in neither file). 2-D: a, c; 3-D: a, b, mu; a value that is not finite (null in the JSON) reads null /
-    NaN. Checked against the JSON's numbers, and on pinned_pinned against the independent load ϱ(2K/L)²."""
+    were in neither file). 2-D: a, c; 3-D: a, b, mu; a value that is not finite (null in the JSON) reads null in
+    the CSV and is left out of the VTP (VTK's ASCII reader cannot read nan, qa21). Checked against the JSON's
+    numbers, and on pinned_pinned against the independent load ϱ(2K/L)²."""
     sol = loaded[case]
     names = ("a", "c") if sol.dimension == 2 else ("a", "b", "mu")
     header = [line for line in oe.export(sol, tmp_path / "c.csv").read_text(encoding="utf-8").splitlines()
@@ -690,7 +720,8 @@ def test_csv_and_vtp_carry_the_end_reactions(loaded, case, tmp_path):
         assert np.array_equal(np.ravel(field[name]), np.ravel(sol.multipliers[name]))
     broken = dataclasses.replace(sol, multipliers={**sol.multipliers, "a": [None] * sol.dimension})
     assert "a = [null, " in oe.export(broken, tmp_path / "b.csv").read_text(encoding="utf-8")
-    assert np.all(np.isnan(vtp_arrays(oe.export(broken, tmp_path / "b.vtp"))[3]["a"]))
+    kept = vtp_arrays(oe.export(broken, tmp_path / "b.vtp"))[3]
+    assert "a" not in kept and all(name in kept for name in names[1:])
 
 
 def test_a_pinned_rod_exports_eulers_load(tmp_path):
