@@ -40,22 +40,19 @@ class Guess:
         return states, np.interp(s, self.s, self.curvature)
 
 
+def planned_turns(problem: Problem) -> float:
+    """The turns of a guess shape that the problem file spells out: a circle's or a helix's ``turns``, a torus
+    knot's max(p, q); 0 for the other shapes (a shooting guess's winding is the constants', a wild one's is no
+    mesh to resolve)."""
+    ini = problem.initial
+    return float(abs({"circle": ini.get("turns"), "helix": ini.get("turns"),
+                      "torus_knot": max(ini.get("p") or 0, ini.get("q") or 0)}.get(ini["shape"]) or 0))
+
+
 def samples(problem: Problem) -> int:
     """How many arc-length samples the guess of ``problem`` has: :data:`FINE`, or :data:`SAMPLES_PER_TURN` per
-    turn of a shape whose turns are known in advance (a circle's ``turns``, a helix's, a torus knot's max(p, q))."""
-    ini = problem.initial
-    turns = {"circle": ini.get("turns"), "helix": ini.get("turns"),
-             "torus_knot": max(ini.get("p") or 0, ini.get("q") or 0)}.get(ini["shape"]) or 0
-    return max(FINE, SAMPLES_PER_TURN * math.ceil(abs(turns)) + 1)
-
-
-def turns(guess: "Guess | SpatialGuess") -> float:
-    """The total turning of a guess in turns, (1/2π)∫|T'| ds, summed over its samples (planar: |Δθ|; spatial:
-    the angles between consecutive tangents)."""
-    if isinstance(guess, Guess):
-        return float(np.sum(np.abs(np.diff(guess.theta))) / (2 * math.pi))
-    dots = np.clip(np.sum(guess.tangent[1:] * guess.tangent[:-1], axis=1), -1.0, 1.0)
-    return float(np.sum(np.arccos(dots)) / (2 * math.pi))
+    turn of :func:`planned_turns`."""
+    return max(FINE, SAMPLES_PER_TURN * math.ceil(planned_turns(problem)) + 1)
 
 
 def magnitude(guess: "Guess | SpatialGuess", length: float) -> float:

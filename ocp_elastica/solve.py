@@ -133,13 +133,15 @@ class Solver:
         return self._ipopt.get()[1] if self._ipopt.ready else {"source": "not built"}
 
     def _resolve_guess(self, problem: Problem) -> None:
-        """A default first mesh too coarse for the guess's turning gets :data:`NODES_PER_TURN` nodes a turn of it
-        (within ``solver.max_intervals``): 64 intervals of degree 5 alias a 300-turn circle into another curve,
-        from which Ipopt does not converge. A ``solver.intervals`` that the problem file sets is kept."""
+        """A default first mesh too coarse for the turns the guess shape spells out
+        (:func:`~ocp_elastica.guesses.planned_turns`) gets :data:`NODES_PER_TURN` nodes a turn (within
+        ``solver.max_intervals``): 64 intervals of degree 5 alias a 300-turn circle into another curve, from which
+        Ipopt does not converge. A ``solver.intervals`` that the problem file sets is kept; a shooting guess
+        that winds off (a = [50, 50] on the 3-fold file: 77 turns) keeps the preset's, on which it fails fast."""
         if "solver.intervals" in (problem.given or ()):
             return
         opts = problem.solver
-        needed = min(math.ceil(NODES_PER_TURN * guesses.turns(self.guess) / (opts["degree"] + 1)),
+        needed = min(math.ceil(NODES_PER_TURN * guesses.planned_turns(problem) / (opts["degree"] + 1)),
                      opts["max_intervals"])
         if needed > len(self.mesh) - 1:
             self.mesh = uniform_mesh(needed)

@@ -1168,7 +1168,7 @@ MUTANTS = [
       "guesses.py", "    theta = float(np.max(np.abs(guess.theta))) if isinstance(guess, Guess) else 0.0",
       "    theta = 0.0", "tests/test_large_states.py::test_a_300_turn_circle_is_solved_on_its_first_mesh"),
     m("guess-samples-fixed", "a guess of many turns sampled at the fixed 2001 points",
-      "guesses.py", "    return max(FINE, SAMPLES_PER_TURN * math.ceil(abs(turns)) + 1)", "    return FINE",
+      "guesses.py", "    return max(FINE, SAMPLES_PER_TURN * math.ceil(planned_turns(problem)) + 1)", "    return FINE",
       "tests/test_large_states.py::test_the_guess_of_many_turns_is_sampled_finely_enough_to_be_that_circle"),
     m("first-mesh-not-resolved", "the default first mesh kept however many turns the guess has",
       "solve.py", "        if needed > len(self.mesh) - 1:", "        if False:",

@@ -61,12 +61,16 @@ def test_the_guess_of_many_turns_is_sampled_finely_enough_to_be_that_circle():
     radius = p.length / (2 * math.pi * 300)
     centre = g.position.mean(axis=0)
     assert np.abs(np.linalg.norm(g.position - centre, axis=1) / radius - 1).max() < 1e-3  # 2001 samples: 7 % off
-    assert abs(guesses.turns(g) - 300) < 1e-9
+    assert abs(np.sum(np.abs(np.diff(g.theta))) / (2 * math.pi) - 300) < 1e-9
     assert solver.layout.N == 900  # 18 nodes a turn at degree 5, the default first mesh
     # a first mesh the file sets is kept, and a shipped file's default stays the preset's
     assert oe.Solver(_circle(300, solver__intervals=64)).layout.N == 64
     assert oe.Solver(problem("paper_planar_5fold_k11")).layout.N == 192
     assert oe.Solver(problem("paper_planar_3fold_k7")).layout.N == 128
+    # a shooting guess that winds off (77 turns) keeps the preset's mesh, on which it fails fast (on 231, 462 and
+    # 924 intervals it took 17.5 s to fail instead of 3)
+    wild = problem("paper_planar_3fold_k1_shooting", initial__a=[50.0, 50.0], initial__c=30.0)
+    assert oe.Solver(wild).layout.N == 64
 
 
 def test_the_nlp_tolerance_is_the_requests_unless_rounding_forbids_it():
