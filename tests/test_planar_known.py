@@ -15,13 +15,15 @@ PAPER = [(3, 1), (3, 2), (3, 4), (3, 7), (5, 1), (5, 3), (5, 6), (5, 11)]
 @pytest.mark.parametrize("n,k", PAPER)
 def test_paper_examples_are_constant_moment_curves(n, k):
     # the minimiser of turning number k on n whole stiffness periods is the constant-moment curve (a = 0);
-    # the collocation energy is a Gauss quadrature of a periodic integrand, so it is exact far below 1e-9
+    # the collocation energy is a Gauss quadrature of a periodic integrand, so it is exact to rounding: measured
+    # 1e-16 … 1.5e-15 relative on the eight files since the collocation slopes come from the node values' changes
+    # (4e-14 … 1.3e-13 before: the slopes' sums rounded at ε·θ̂, θ̂ up to 2πk)
     sol = oe.solve(problem(f"paper_planar_{n}fold_k{k}"))
     c_exact, B_exact = constant_moment_exact(n, k)
     assert sol.status == "solved", sol.message
     assert sol.turning_number == k
     assert sol.multipliers["c"] == pytest.approx(c_exact, rel=1e-9)
-    assert sol.energy == pytest.approx(B_exact, rel=1e-9)
+    assert sol.energy == pytest.approx(B_exact, rel=1e-14)
     # a in units of ϱ_ref / L² (the curve's own scale: ϱκ ~ c)
     rho_ref = np.mean(sol.stiffness)
     assert np.linalg.norm(sol.multipliers["a"]) * sol.length ** 2 / rho_ref < 1e-9 * sol.length
