@@ -29,7 +29,7 @@ from .models import in_family  # noqa: F401  (re-exported)
 from .problem import CERTIFIABLE_TOL, MAX_TOL, Problem, require_problem
 from .certificate import Certificate
 from .solution import Solution
-from .solve import Solver
+from .solve import Solver, first_intervals
 from .estimate import estimate as single_mesh, weak_direction
 from .status import TIME_LIMIT, Status, conclude, gated, gated_keys, worst_estimate
 
@@ -123,7 +123,7 @@ def solve(problem: Problem, step: Step = fresh_step, retries: int = RETRIES) -> 
 def _refine(problem: Problem, mon: progress.Monitor, step: Step, retries: int = RETRIES) -> Solution:
     opts = problem.solver
     t0 = time.perf_counter()
-    mon.say(f"{problem.name}: solving on {opts['intervals']} intervals × degree {opts['degree']}")
+    mon.say(f"{problem.name}: solving on {first_intervals(problem)} intervals × degree {opts['degree']}")
     solver, sol = step(problem, None, None)
     if opts["tol"] < CERTIFIABLE_TOL:  # below it the certificate says why; no mesh helps
         return _finish(sol, solver, None, [_level(solver, sol, None)], [sol], t0, None)

@@ -133,16 +133,8 @@ class Solver:
         return self._ipopt.get()[1] if self._ipopt.ready else {"source": "not built"}
 
     def _resolve_guess(self, problem: Problem) -> None:
-        """A default first mesh too coarse for the turns the guess shape spells out
-        (:func:`~ocp_elastica.guesses.planned_turns`) gets :data:`NODES_PER_TURN` nodes a turn (within
-        ``solver.max_intervals``): 64 intervals of degree 5 alias a 300-turn circle into another curve, from which
-        Ipopt does not converge. A ``solver.intervals`` that the problem file sets is kept; a shooting guess
-        that winds off (a = [50, 50] on the 3-fold file: 77 turns) keeps the preset's, on which it fails fast."""
-        if "solver.intervals" in (problem.given or ()):
-            return
-        opts = problem.solver
-        needed = min(math.ceil(NODES_PER_TURN * guesses.planned_turns(problem) / (opts["degree"] + 1)),
-                     opts["max_intervals"])
+        """The default first mesh of :func:`first_intervals`, where that has more intervals than the preset's."""
+        needed = first_intervals(problem)
         if needed > len(self.mesh) - 1:
             self.mesh = uniform_mesh(needed)
             self.grid = Mesh(self.mesh, self.scheme)
@@ -356,6 +348,19 @@ class Solver:
         from .second_variation import solver_kkt
 
         return solver_kkt(self)
+
+
+def first_intervals(problem: Problem) -> int:
+    """The intervals of a Solver's default first mesh: ``solver.intervals``, or, where the file does not set it
+    and the guess shape spells out more turns than that resolves (:func:`~ocp_elastica.guesses.planned_turns`),
+    :data:`NODES_PER_TURN` nodes a turn (within ``solver.max_intervals``): 64 intervals of degree 5 alias a
+    300-turn circle into another curve, from which Ipopt does not converge. A shooting guess that winds off
+    (a = [50, 50] on the 3-fold file: 77 turns) keeps the preset's, on which it fails fast."""
+    opts = problem.solver
+    if "solver.intervals" in (problem.given or ()):
+        return opts["intervals"]
+    needed = math.ceil(NODES_PER_TURN * guesses.planned_turns(problem) / (opts["degree"] + 1))
+    return max(opts["intervals"], min(needed, opts["max_intervals"]))
 
 
 def _newton(nlp: dict, derivatives, layout, model: Model, minimize: bool) -> "newton.Newton | None":

@@ -1175,7 +1175,7 @@ MUTANTS = [
       "solve.py", "        if needed > len(self.mesh) - 1:", "        if False:",
       "tests/test_large_states.py::test_the_guess_of_many_turns_is_sampled_finely_enough_to_be_that_circle"),
     m("first-mesh-given-ignored", "a first mesh the problem file sets is replaced by the guess's resolution",
-      "solve.py", '        if "solver.intervals" in (problem.given or ()):\n            return\n', "",
+      "solve.py", '    if "solver.intervals" in (problem.given or ()):\n        return opts["intervals"]\n', "",
       "tests/test_large_states.py::test_the_guess_of_many_turns_is_sampled_finely_enough_to_be_that_circle"),
     m("estimate-rounding-absolute", "the linearised estimate's rounding level absolute (1e-12), whatever the states' size",
       "estimate.py", "    rounding = max(ROUNDING, ROUNDING_STATES * np.finfo(float).eps * float(np.max(np.abs(x0))))",
