@@ -961,10 +961,14 @@ def test_a_failed_rename_names_the_output_file_not_the_folder(tmp_path, capsys):
     assert sorted(p.name for p in out.iterdir()) == ["pinned_pinned.json"]
 
 
-def test_a_real_ctrl_c_inside_ipopt_ends_in_130(tmp_path):
-    # the process says when it enters Ipopt (OCP_ELASTICA_ANNOUNCE_AT) and a real SIGINT is sent from outside
+@pytest.mark.parametrize("sig, code, says", [(signal.SIGINT, 130, "interrupted"),
+                                             (signal.SIGTERM, 143, "terminated (SIGTERM)")], ids=["ctrl-c", "sigterm"])
+def test_a_real_signal_inside_ipopt_ends_cleanly(tmp_path, sig, code, says):
+    # the process says when it enters Ipopt (OCP_ELASTICA_ANNOUNCE_AT) and a real signal is sent from outside
     # right then: it arrives inside Ipopt's C++ code (CasADi then warns "KeyboardInterruptException") or in the
-    # few Python steps before it; both must end in 130 (the deterministic hooks above cover each phase alone)
+    # few Python steps before it; a Ctrl-C must end in 130 (the deterministic hooks above cover each phase alone).
+    # A SIGTERM (kill PID, a batch system's time-out) ended the process at once (exit -15), leaving the -o folder
+    # it had created; now it is handled as a Ctrl-C is, by the same path: nothing written, one line, exit 143
     from ocp_elastica.interrupt import ANNOUNCE
 
     out = tmp_path / "out"
@@ -973,11 +977,11 @@ def test_a_real_ctrl_c_inside_ipopt_ends_in_130(tmp_path):
                             env={**os.environ, ANNOUNCE: "ipopt"},
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert proc.stderr.readline() == "entering ipopt\n"
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=300)
-    assert proc.returncode == 130, err
-    assert err.strip().splitlines()[-1] == "ocp-elastica: interrupted; no output written" and "Traceback" not in err
-    assert not out.exists()
+    assert proc.returncode == code, err
+    assert err.strip().splitlines()[-1] == f"ocp-elastica: {says}; no output written", err
+    assert "Traceback" not in err and not out.exists() and list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize("name, options, output", [("pp.json", [], "pp.json"), ("pp.png", [], "pp.png"),
@@ -994,26 +998,6 @@ def test_an_output_that_is_the_problem_file_itself_is_refused(tmp_path, capsys, 
                                        "or choose another -o; nothing written\n")
     assert problem.read_bytes() == before and [p.name for p in tmp_path.iterdir()] == [name]
     assert main(["solve", str(problem), "-o", str(tmp_path / "elsewhere"), "-q", "--no-plot", *options]) == 0
-
-
-def test_a_sigterm_ends_like_ctrl_c_in_143_with_nothing_written(tmp_path):
-    # kill PID (a batch system's time-out) ended the process at once (exit -15), leaving the -o folder it had
-    # created (and, had it landed while the outputs were staged, their temporaries); now it is handled as a Ctrl-C
-    # is, by the same path (the per-phase SIGINT hooks above check that path's clean-up in every phase): partial
-    # outputs removed, one line, exit 143 = 128 + SIGTERM. Sent inside Ipopt's C++ code, as the real Ctrl-C above.
-    from ocp_elastica.interrupt import ANNOUNCE
-
-    out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "ocp_elastica", "solve", str(PROBLEMS / "holonomy_torus_knot.toml"),
-                             "-o", str(out), "-q"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, ANNOUNCE: "ipopt"},
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    assert proc.stderr.readline() == "entering ipopt\n"
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=300)
-    assert proc.returncode == 143, err
-    assert err.strip().splitlines()[-1] == "ocp-elastica: terminated (SIGTERM); no output written", err
-    assert "Traceback" not in err and not out.exists() and list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize("command", [["explore", "--count", "3"], ["continue", "--parameter", "curve.holonomy", "--to",

@@ -241,31 +241,12 @@ def test_tries_ctrl_c_writes_the_best_of_the_finished_tries(tmp_path):
     assert abs(sol.energy - single.energy) <= 1e-10 * single.energy and crests(sol) == 1
 
 
-def test_tries_sigterm_from_outside_keeps_the_tries_that_finished_and_exits_143(tmp_path):
-    """As the Ctrl-C below, with SIGTERM (handled as Ctrl-C): the finished tries' arch is written, exit 143 (it
-    was 130, the SIGTERM unsaid, while a SIGTERM that wrote nothing gave 143)."""
-    path = tmp_path / "strip.toml"
-    path.write_text(STRIP)
-    out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "ocp_elastica", "solve", str(path), "-o", str(out), "--tries",
-                             "8", "--no-plot", "-q"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "OCP_ELASTICA_ANNOUNCE_AT": "tries"},
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    seen = 0
-    while seen < 2:
-        line = proc.stderr.readline()
-        assert line, "the process ended before try 3"
-        seen += line.strip() == "entering tries"
-    proc.send_signal(signal.SIGTERM)
-    _, stderr = proc.communicate(timeout=600)
-    assert proc.returncode == 143, stderr
-    sol = oe.Solution.load(out / "strip.json")
-    assert 2 <= sol.tries["run"] < 8 and sol.status == "solved" and crests(sol) == 1
-
-
-def test_tries_ctrl_c_from_outside_keeps_the_tries_that_finished(tmp_path):
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["ctrl-c", "sigterm"])
+def test_tries_ctrl_c_from_outside_keeps_the_tries_that_finished(tmp_path, sig, code):
     """A real SIGINT sent while try 3 runs (after the hook announces its start): the tries that finished are kept
-    (at least 1 and 2, the guess and the line, both giving the arch), the arch is the answer, exit 130."""
+    (at least 1 and 2, the guess and the line, both giving the arch), the arch is the answer, exit 130. A SIGTERM
+    is handled as Ctrl-C: the same, exit 143 (it was 130, the SIGTERM unsaid, while a SIGTERM that wrote nothing
+    gave 143)."""
     path = tmp_path / "strip.toml"
     path.write_text(STRIP)
     out = tmp_path / "out"
@@ -278,9 +259,9 @@ def test_tries_ctrl_c_from_outside_keeps_the_tries_that_finished(tmp_path):
         line = proc.stderr.readline()
         assert line, "the process ended before try 3"
         seen += line.strip() == "entering tries"
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=600)
-    assert proc.returncode == 130, stderr
+    assert proc.returncode == code, stderr
     assert "Traceback" not in stderr
     sol = oe.Solution.load(out / "strip.json")
     run = sol.tries["run"]
