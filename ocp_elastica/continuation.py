@@ -37,6 +37,7 @@ from .corrector import _Bordered
 from .corrector import NEWTON_ITERATIONS, SINGULAR  # noqa: F401  (re-exported)
 from .curves import mode_for
 from .curves.modes import STATIONARY
+from . import interrupt
 from .interrupt import checkpoint, interruptible
 from .outputs import folder
 from .parameter import ContinuationError, Parameter, parameter
@@ -170,7 +171,7 @@ class _Runner:
             with interruptible():
                 self._run()
         except KeyboardInterrupt:
-            self.branch.interrupted, self.branch.reason = True, "interrupted (Ctrl-C)"
+            self.branch.interrupted, self.branch.reason = True, f"interrupted ({interrupt.cause()})"
             self.branch.seconds = time.perf_counter() - t0
             raise ContinuationInterrupted(self.branch) from None
         self.branch.seconds = time.perf_counter() - t0

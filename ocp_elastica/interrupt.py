@@ -117,3 +117,8 @@ def terminable() -> Iterator[None]:
 def terminated() -> bool:
     """Whether a SIGTERM arrived inside :func:`terminable` (and was handled as a Ctrl-C)."""
     return _terminated[0]
+
+
+def cause() -> str:
+    """What interrupted the command, for the messages it writes: "SIGTERM" (:func:`terminated`) or "Ctrl-C"."""
+    return "SIGTERM" if terminated() else "Ctrl-C"

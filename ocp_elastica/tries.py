@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from . import progress
+from . import interrupt, progress
 from .curves import geometry_for, mode_for
 from .curves.layouts import layout_for
 from .interrupt import checkpoint
@@ -297,7 +297,7 @@ def solve_tries(problem: Problem, count: int | None = None) -> Solution:
         if not finished:
             raise
         sol = assemble(problem, attempts, finished, time.perf_counter() - t0, len(plan))
-        message = f"interrupted (Ctrl-C) after {len(attempts)} of {len(plan)} tries; {sol.message}"
+        message = f"interrupted ({interrupt.cause()}) after {len(attempts)} of {len(plan)} tries; {sol.message}"
         raise TriesInterrupted(dataclasses.replace(sol, message=message,
                                                    tries={**sol.tries, "interrupted": True})) from None
     return assemble(problem, attempts, distinct, time.perf_counter() - t0, len(plan))

@@ -1020,6 +1020,8 @@ def test_a_sigterm_ends_explore_and_continue_as_their_ctrl_c_in_143(tmp_path, co
     index = out / f"holonomy_torus_knot_{'explore' if command[0] == 'explore' else 'branch'}.json"
     data = json.loads(index.read_text())
     assert data["interrupted"] is True
+    if command[0] == "continue":  # the branch's reason names the SIGTERM (it said "interrupted (Ctrl-C)")
+        assert data["reason"] == "interrupted (SIGTERM)", data["reason"]
 
 
 def test_a_sigterm_where_ctrl_c_is_ignored_still_ends_the_process(tmp_path):

@@ -265,7 +265,8 @@ def test_tries_ctrl_c_from_outside_keeps_the_tries_that_finished(tmp_path, sig, 
     assert "Traceback" not in stderr
     sol = oe.Solution.load(out / "strip.json")
     run = sol.tries["run"]
-    assert 2 <= run < 8 and sol.message.startswith(f"interrupted (Ctrl-C) after {run} of 8 tries")
+    said = "SIGTERM" if sig == signal.SIGTERM else "Ctrl-C"  # the message names what stopped it
+    assert 2 <= run < 8 and sol.message.startswith(f"interrupted ({said}) after {run} of 8 tries")
     assert sol.status == "solved" and crests(sol) == 1
     planned = [st.label for st in starts(oe.load_problem(path), 8)]
     assert [t["label"] for t in sol.tries["list"]] == planned[:run]
