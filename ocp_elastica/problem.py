@@ -409,9 +409,12 @@ class _Checker:
             if key not in allowed:
                 homes = [_table_name(t) for t, keys in TABLE_FIELDS.items() if key in keys and t]
                 close = difflib.get_close_matches(key[:100], allowed, n=1, cutoff=0.6)
-                hint = (f"; {key} is a field of {', '.join(homes)}, not of {_table_name(field)}" if homes else f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(allowed)}")
                 if explained and key in explained:
                     hint = f"; allowed: {', '.join(allowed)}: {explained[key]}"
+                elif homes:
+                    hint = f"; {key} is a field of {', '.join(homes)}, not of {_table_name(field)}"
+                else:
+                    hint = f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(allowed)}"
                 name = _cut(key) if key else '""'
                 raise self.fail(f"{field}.{name}" if field else name, f"unknown key{hint}")
         return value
